@@ -1,0 +1,156 @@
+"""The measured-data CSV schema shared by sim output, replay, bench runs, identification and analysis.
+
+One row per sample, comma separated, a header line of column names. Units are fixed:
+
+======== ====== =====================================================
+column   unit   meaning
+======== ====== =====================================================
+t        s      time, strictly increasing
+N        rpm    engine speed
+wg_dc    %      wastegate solenoid duty cycle (0..100)
+p_ic     kPa    boost pressure after the intercooler (what the ECU measures)
+p_amb    kPa    ambient pressure
+T_amb    K      ambient temperature
+m_air    kg/s   air mass flow
+throttle %      throttle opening (0..100)
+p_ref    kPa    boost pressure reference
+p_wg     kPa    wastegate actuator pressure
+wg_pos   %      wastegate position (0 closed .. 100 open)
+p_ac     kPa    pressure after compressor
+p_bc     kPa    pressure before compressor
+p_im     kPa    intake manifold pressure
+w_tc     rad/s  turbocharger shaft speed
+======== ====== =====================================================
+
+Extra columns (controller terms such as ``u_ff``, ``P``, ``I``, ``D``) are carried through.
+Empty cells and ``nan`` read as NaN except in ``t``, which must be finite.
+"""
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ecuboost.errors import DataFormatError
+
+SCHEMA_UNITS = {
+    "t": "s",
+    "N": "rpm",
+    "wg_dc": "%",
+    "p_ic": "kPa",
+    "p_amb": "kPa",
+    "T_amb": "K",
+    "m_air": "kg/s",
+    "throttle": "%",
+    "p_ref": "kPa",
+    "p_wg": "kPa",
+    "wg_pos": "%",
+    "p_ac": "kPa",
+    "p_bc": "kPa",
+    "p_im": "kPa",
+    "w_tc": "rad/s",
+}
+"""Every schema column and its unit, in the order columns are written."""
+
+
+@dataclass(frozen=True)
+class MeasuredData:
+    """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS)."""
+
+    columns: dict
+    source: str
+
+    def __getitem__(self, name):
+        """Return column ``name`` as a float64 array."""
+        return self.columns[name]
+
+    def __contains__(self, name):
+        """Tell whether column ``name`` is present."""
+        return name in self.columns
+
+    def __len__(self):
+        """Return the number of rows."""
+        return len(self.columns["t"])
+
+
+def _parse_cell(text):
+    """Return the float value of one CSV cell; empty and 'nan' give NaN; raise ValueError otherwise."""
+    text = text.strip()
+    return math.nan if text == "" else float(text)
+
+
+def _locate_bad_cell(path, header):
+    """Scan ``path`` row by row and raise DataFormatError naming the first unreadable line and column."""
+    with open(path, newline="") as handle:
+        reader = csv.reader(handle)
+        next(reader)
+        for line_no, row in enumerate(reader, start=2):
+            if len(row) != len(header):
+                raise DataFormatError(f"{path}: line {line_no}: {len(row)} cells, header has {len(header)}")
+            for name, cell in zip(header, row):
+                try:
+                    _parse_cell(cell)
+                except ValueError:
+                    raise DataFormatError(
+                        f"{path}: line {line_no}, column {name!r}: {cell!r} is not a number"
+                    ) from None
+    raise DataFormatError(f"{path}: unreadable numeric data")
+
+
+def read_measured(path, required=("t",)) -> MeasuredData:
+    """Read a measured-data CSV; raise DataFormatError naming file, line and column on bad input."""
+    path = Path(path)
+    try:
+        with open(path, newline="") as handle:
+            header = [name.strip() for name in next(csv.reader(handle))]
+    except FileNotFoundError:
+        raise DataFormatError(f"{path}: no such file") from None
+    except StopIteration:
+        raise DataFormatError(f"{path}: empty file, expected a header line") from None
+    except UnicodeDecodeError:
+        raise DataFormatError(f"{path}: not a text CSV file") from None
+    duplicates = sorted({name for name in header if header.count(name) > 1})
+    if duplicates:
+        raise DataFormatError(f"{path}: line 1: duplicate columns {duplicates}")
+    missing = [name for name in required if name not in header]
+    if missing:
+        raise DataFormatError(f"{path}: line 1: missing required columns {missing} (have {header})")
+    try:
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64,
+                           converters=_parse_cell)
+    except ValueError:
+        _locate_bad_cell(path, header)
+    if table.size == 0:
+        raise DataFormatError(f"{path}: no data rows")
+    if table.shape[1] != len(header):
+        _locate_bad_cell(path, header)
+    columns = {name: np.ascontiguousarray(table[:, j]) for j, name in enumerate(header)}
+    if "t" in columns:
+        _check_time(columns["t"], path)
+    return MeasuredData(columns, str(path))
+
+
+def _check_time(t, path):
+    """Raise DataFormatError naming the line where ``t`` (s) is non-finite or not increasing."""
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise DataFormatError(f"{path}: line {bad[0] + 2}, column 't': time is {t[bad[0]]}, must be finite")
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        i = back[0] + 1
+        raise DataFormatError(
+            f"{path}: line {i + 2}, column 't': time {t[i]!r} s does not increase (previous {t[i - 1]!r} s)"
+        )
+
+
+def write_measured(path, columns: dict) -> None:
+    """Write ``columns`` (name -> 1-D array, schema units) to a CSV; schema columns first, in schema order."""
+    names = [n for n in SCHEMA_UNITS if n in columns] + [n for n in columns if n not in SCHEMA_UNITS]
+    lengths = {len(np.asarray(columns[n])) for n in names}
+    if len(lengths) != 1:
+        raise ValueError(f"columns differ in length: { {n: len(columns[n]) for n in names} }")
+    table = np.column_stack([np.asarray(columns[n], dtype=np.float64) for n in names])
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
