@@ -28,6 +28,7 @@ Empty cells and ``nan`` read as NaN except in ``t``, which must be finite.
 
 import csv
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -118,8 +119,10 @@ def read_measured(path, required=("t",)) -> MeasuredData:
     if missing:
         raise DataFormatError(f"{path}: line 1: missing required columns {missing} (have {header})")
     try:
-        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64,
-                           converters=_parse_cell)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # an empty body is reported below
+            table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64,
+                               converters=_parse_cell)
     except ValueError:
         _locate_bad_cell(path, header)
     if table.size == 0:
