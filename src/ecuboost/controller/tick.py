@@ -1,0 +1,169 @@
+"""The ECU tick: feedforward map plus discrete PID, one fixed step Ts (thesis ch. 3, fig. 3.1).
+
+``tick(params, state, out, r_kPa, y_kPa, N_rpm) -> duty %`` is nopython, allocation-free and
+callable from other compiled code. Each tick runs the named steps
+
+    setpoint -> observe -> feedforward -> feedback -> output
+
+and falls back to the calibrated fail-safe duty when a step finds bad input (or overboost):
+the PID memory is then left as it was, and the first valid tick after the fallback restarts the
+derivative memory, so the loop resumes bumplessly. Anti-windup is conditional integration: an
+integration step that would push the unclamped output further into the active limit is skipped.
+"""
+
+import math
+
+import numba
+
+from ecuboost.controller.layout import (
+    FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
+    FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
+    OUT_U_FF, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF, P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN,
+    P_FF_P_OFF, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF, P_KP_BETA, P_KP_LEN, P_KP_OFF, P_N_MAX,
+    P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX, P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO,
+    P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I, S_OVERBOOST, S_RESTART, STATE_LEN,
+)
+from ecuboost.controller.tables import interp1, interp2
+
+
+@numba.njit(cache=True)
+def input_faults(x, lo, hi, bit_nonfinite, bit_range):
+    """Return the fault bits of one input: bit_nonfinite if NaN/inf, bit_range if outside [lo, hi]."""
+    if not math.isfinite(x):
+        return bit_nonfinite
+    if x < lo or x > hi:
+        return bit_range
+    return 0
+
+
+@numba.njit(cache=True)
+def gain_at(params, off_index, len_index, N_rpm):
+    """Return the gain table at (params[off_index], params[len_index]) interpolated at N (rpm)."""
+    return interp1(params, int(params[off_index]), int(params[len_index]), N_rpm)
+
+
+@numba.njit(cache=True)
+def setpoint(params, r_kPa):
+    """Setpoint step: return the fault bits of the boost reference r (kPa)."""
+    return input_faults(r_kPa, params[P_R_MIN], params[P_R_MAX], FAULT_R_NONFINITE, FAULT_R_RANGE)
+
+
+@numba.njit(cache=True)
+def observe(params, state, y_kPa, N_rpm):
+    """Observe step: return fault bits of y (kPa) and N (rpm); update the overboost latch from a valid y."""
+    y_bits = input_faults(y_kPa, params[P_Y_MIN], params[P_Y_MAX], FAULT_Y_NONFINITE, FAULT_Y_RANGE)
+    if y_bits == 0:
+        if y_kPa > params[P_OVERBOOST]:
+            state[S_OVERBOOST] = 1.0
+        elif y_kPa < params[P_OVERBOOST] - params[P_OB_HYST]:
+            state[S_OVERBOOST] = 0.0
+    bits = y_bits | input_faults(N_rpm, params[P_N_MIN], params[P_N_MAX], FAULT_N_NONFINITE, FAULT_N_RANGE)
+    if state[S_OVERBOOST] != 0.0:
+        bits |= FAULT_OVERBOOST
+    return bits
+
+
+@numba.njit(cache=True)
+def feedforward(params, r_kPa, N_rpm):
+    """Feedforward step: return the duty (%) of the clamped bilinear map FF(p_ref = r kPa, N rpm)."""
+    return interp2(params, int(params[P_FF_P_OFF]), int(params[P_FF_P_LEN]),
+                   int(params[P_FF_N_OFF]), int(params[P_FF_N_LEN]), int(params[P_FF_DUTY_OFF]),
+                   r_kPa, N_rpm)
+
+
+@numba.njit(cache=True)
+def scheduled_kp(params, e_kPa, N_rpm):
+    """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 for |e| <= e1, linear to kp_beta*Kp0 at e2, then flat."""
+    kp0 = gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm)
+    e1 = params[P_E1]
+    e2 = params[P_E2]
+    mag = abs(e_kPa)
+    if mag <= e1:
+        return kp0
+    if mag >= e2:
+        return params[P_KP_BETA] * kp0
+    return kp0 * (1.0 + (params[P_KP_BETA] - 1.0) * (mag - e1) / (e2 - e1))
+
+
+@numba.njit(cache=True)
+def filtered_derivative(params, state, r_kPa, y_kPa, N_rpm):
+    """Advance eq. 3.4 on e_d = beta_d*r - y (kPa) and return d_n (kPa/s); zero input step on restart."""
+    tf = gain_at(params, P_TF_OFF, P_TF_LEN, N_rpm)
+    e_d = params[P_BETA_D] * r_kPa - y_kPa
+    step = 0.0 if state[S_RESTART] != 0.0 else e_d - state[S_ED_PREV]
+    d = (tf * state[S_D] + step) / (tf + params[P_TS])
+    state[S_D] = d
+    state[S_ED_PREV] = e_d
+    state[S_RESTART] = 0.0
+    return d
+
+
+@numba.njit(cache=True)
+def integrate(params, state, e_kPa, N_rpm, u_rest):
+    """Advance I_n = I_(n-1) + Ki*Ts*e (%) unless that pushes u_rest + I (%) further past a limit."""
+    step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
+    i_new = state[S_I] + step
+    u = u_rest + i_new
+    if (u > params[P_U_HI] and step > 0.0) or (u < params[P_U_LO] and step < 0.0):
+        i_new = state[S_I]
+    state[S_I] = i_new
+    return i_new
+
+
+@numba.njit(cache=True)
+def fail_safe(params, state, out, faults):
+    """Fallback output: write the fail-safe duty (%) and fault bits, hold the PID memory, return the duty."""
+    u = params[P_FAILSAFE]
+    state[S_RESTART] = 1.0
+    out[OUT_U] = u
+    out[OUT_U_FF] = 0.0
+    out[OUT_P] = 0.0
+    out[OUT_I] = state[S_I]
+    out[OUT_D] = 0.0
+    out[OUT_KP] = 0.0
+    out[OUT_SAT] = 0.0
+    out[OUT_FAULT] = faults
+    return u
+
+
+@numba.njit(cache=True)
+def tick(params, state, out, r_kPa, y_kPa, N_rpm):
+    """Advance the controller one tick Ts and return the wastegate duty (%) for r, y (kPa), N (rpm)."""
+    # setpoint -> observe: any bad input or overboost falls back to the fail-safe duty
+    faults = setpoint(params, r_kPa) | observe(params, state, y_kPa, N_rpm)
+    if faults != 0:
+        return fail_safe(params, state, out, faults)
+    # feedforward
+    u_ff = feedforward(params, r_kPa, N_rpm)
+    # feedback: scheduled P, filtered D on e_d (eq. 3.4), I with conditional integration
+    e = r_kPa - y_kPa
+    kp = scheduled_kp(params, e, N_rpm)
+    p = kp * e
+    d = gain_at(params, P_KD_OFF, P_KD_LEN, N_rpm) * filtered_derivative(params, state, r_kPa, y_kPa, N_rpm)
+    i = integrate(params, state, e, N_rpm, u_ff + p + d)
+    # output: clamp to [u_lo, u_hi]
+    u = u_ff + p + i + d
+    sat = 0.0
+    if u > params[P_U_HI]:
+        u = params[P_U_HI]
+        sat = 1.0
+    elif u < params[P_U_LO]:
+        u = params[P_U_LO]
+        sat = -1.0
+    out[OUT_U] = u
+    out[OUT_U_FF] = u_ff
+    out[OUT_P] = p
+    out[OUT_I] = i
+    out[OUT_D] = d
+    out[OUT_KP] = kp
+    out[OUT_SAT] = sat
+    out[OUT_FAULT] = 0.0
+    return u
+
+
+@numba.njit(cache=True)
+def reset(state):
+    """Reset the controller memory in place: zero terms, overboost cleared, bumpless next tick."""
+    for k in range(STATE_LEN):
+        state[k] = 0.0
+    state[S_RESTART] = 1.0
