@@ -1,0 +1,25 @@
+"""Plant simulator: the thesis' wastegate actuator model (chapter 2) on a turbocharged-engine mean value model.
+
+Submodels: ``actuator`` (eq. 2.1, 2.4, 2.5), ``restriction`` (eq. 2.2, 2.3, section 2.4.1),
+``dynamics`` (section 2.6), ``parameters`` (the parameter file).
+"""
+
+from ecuboost.plant.actuator import (
+    SHAPES, actuator_pressure, hysteresis, interp_clamped, position_from_pressure, pressure_linear,
+    pressure_plateau, pressure_quadratic, quadratic_coefficients,
+)
+from ecuboost.plant.dynamics import delay_length, delay_step, first_order_step, position_step, position_zoh
+from ecuboost.plant.parameters import PlantParameters, default_plant_path, load_plant_parameters
+from ecuboost.plant.restriction import (
+    compressor_outlet_temperature, critical_ratio, downstream_pressure, psi, restriction_flow, upstream_for_psi,
+    upstream_pressure,
+)
+
+__all__ = [
+    "SHAPES", "actuator_pressure", "hysteresis", "interp_clamped", "position_from_pressure", "pressure_linear",
+    "pressure_plateau", "pressure_quadratic", "quadratic_coefficients",
+    "delay_length", "delay_step", "first_order_step", "position_step", "position_zoh",
+    "PlantParameters", "default_plant_path", "load_plant_parameters",
+    "compressor_outlet_temperature", "critical_ratio", "downstream_pressure", "psi", "restriction_flow",
+    "upstream_for_psi", "upstream_pressure",
+]

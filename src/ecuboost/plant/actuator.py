@@ -1,0 +1,97 @@
+"""Wastegate actuator submodels of thesis chapter 2: duty cycle -> actuator pressure -> wastegate position.
+
+Every function is a scalar ``numba.njit`` function usable from Python and from compiled code.
+Units: pressures kPa, duty cycle and position %, engine speed rpm.
+
+Convention (thesis 2.4.1): duty 0 feeds p_ac to the actuator (wastegate pushed open),
+duty 100 feeds p_bc (wastegate held closed by its spring).
+"""
+
+import numpy as np
+from numba import njit
+
+SHAPE_LINEAR = 0
+SHAPE_QUADRATIC = 1
+SHAPE_PLATEAU = 2
+SHAPES = {"linear": SHAPE_LINEAR, "quadratic": SHAPE_QUADRATIC, "quadratic_plateau": SHAPE_PLATEAU}
+"""Pressure-map shapes by name: eq. 2.4, eq. 2.5, and eq. 2.5 held at p_ac a few % above u_min."""
+
+
+@njit(cache=True)
+def interp_clamped(x, xs, ys):
+    """Linearly interpolate table (xs ascending, ys) at x, holding the end values outside the table."""
+    n = xs.shape[0]
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    i = np.searchsorted(xs, x) - 1
+    w = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[i] + w * (ys[i + 1] - ys[i])
+
+
+@njit(cache=True)
+def position_from_pressure(p_wg_kPa, k_pct_per_kPa, p0_kPa):
+    """Wastegate position (%) from actuator pressure (kPa), eq. 2.1, saturated to [0, 100]."""
+    pos = k_pct_per_kPa * (p_wg_kPa - p0_kPa)
+    return min(max(pos, 0.0), 100.0)
+
+
+@njit(cache=True)
+def pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct):
+    """Actuator pressure (kPa) from duty (%) by linear interpolation between p_ac and p_bc, eq. 2.4."""
+    if wg_dc_pct <= u_min_pct:
+        return p_ac_kPa
+    if wg_dc_pct >= u_max_pct:
+        return p_bc_kPa
+    span = u_max_pct - u_min_pct
+    return p_ac_kPa * (u_max_pct - wg_dc_pct) / span + p_bc_kPa * (wg_dc_pct - u_min_pct) / span
+
+
+@njit(cache=True)
+def quadratic_coefficients(p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
+    """Coefficients (a kPa/%^2, b kPa/%, c kPa) of eq. 2.5 meeting the three conditions of section 2.4.3."""
+    span = u_max_pct - u_min_pct
+    dp = p_ac_kPa - p_bc_kPa
+    a = 2.0 * (1.0 - 2.0 * alpha) * dp / (span * span)
+    b = -dp / span - a * (u_max_pct + u_min_pct)
+    c = p_bc_kPa - a * u_max_pct * u_max_pct - b * u_max_pct
+    return a, b, c
+
+
+@njit(cache=True)
+def pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
+    """Actuator pressure (kPa) from duty (%) by the second degree polynomial model, eq. 2.5."""
+    if wg_dc_pct <= u_min_pct:
+        return p_ac_kPa
+    if wg_dc_pct >= u_max_pct:
+        return p_bc_kPa
+    a, b, c = quadratic_coefficients(p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha)
+    return (a * wg_dc_pct + b) * wg_dc_pct + c
+
+
+@njit(cache=True)
+def pressure_plateau(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
+    """Actuator pressure (kPa): eq. 2.5 with p_wg held at p_ac up to u_min + plateau (%), the flat top of section 2.4.3."""
+    return pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct + plateau_pct, u_max_pct, alpha)
+
+
+@njit(cache=True)
+def actuator_pressure(shape, wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
+    """Actuator pressure (kPa) from duty (%) with the map shape code SHAPE_* (eq. 2.4 or 2.5)."""
+    if shape == SHAPE_LINEAR:
+        return pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct)
+    if shape == SHAPE_PLATEAU:
+        return pressure_plateau(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct)
+    return pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha)
+
+
+@njit(cache=True)
+def hysteresis(wg_dc_pct, held_pct, width_pct):
+    """Duty (%) seen by the solenoid through a play of total width (%) around the held value (%)."""
+    half = 0.5 * width_pct
+    if wg_dc_pct > held_pct + half:
+        return wg_dc_pct - half
+    if wg_dc_pct < held_pct - half:
+        return wg_dc_pct + half
+    return held_pct

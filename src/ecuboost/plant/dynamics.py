@@ -1,0 +1,68 @@
+"""Wastegate dynamics of thesis section 2.6: transport delay on actuator pressure, position dynamics eq. 2.6.
+
+The position filter (beta*T*s + 1)/(T*s + 1)^2 is realised as two cascaded first-order lags
+x1 = u/(T s + 1), x2 = x1/(T s + 1), y = beta*x1 + (1 - beta)*x2, and discretised exactly
+for a zero-order-held input.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def position_zoh(T_s, beta, dt_s):
+    """Exact ZOH discretisation of eq. 2.6 at step dt_s (s): returns (phi 2x2, gamma 2, c 2), y = c . x."""
+    e = math.exp(-dt_s / T_s)
+    h = dt_s / T_s
+    phi = np.empty((2, 2))
+    phi[0, 0] = e
+    phi[0, 1] = 0.0
+    phi[1, 0] = h * e
+    phi[1, 1] = e
+    gamma = np.empty(2)
+    gamma[0] = 1.0 - e
+    gamma[1] = 1.0 - e - h * e
+    c = np.empty(2)
+    c[0] = beta
+    c[1] = 1.0 - beta
+    return phi, gamma, c
+
+
+@njit(cache=True)
+def position_step(x, e, h, beta, u):
+    """Advance the eq. 2.6 state x (2 values, %) one step with input u (%); e = exp(-dt/T), h = dt/T; returns y (%)."""
+    x1 = x[0]
+    x[0] = e * x1 + (1.0 - e) * u
+    x[1] = h * e * x1 + e * x[1] + (1.0 - e - h * e) * u
+    return beta * x[0] + (1.0 - beta) * x[1]
+
+
+@njit(cache=True)
+def delay_length(delay_s, dt_s):
+    """Number of whole steps (>= 0) that realise a transport delay of delay_s at step dt_s (s)."""
+    return int(round(delay_s / dt_s))
+
+
+@njit(cache=True)
+def delay_step(buffer, index, value):
+    """Push value into the ring buffer at index and return (value from len(buffer) steps ago, next index)."""
+    n = buffer.shape[0]
+    if n == 0:
+        return value, 0
+    out = buffer[index]
+    buffer[index] = value
+    index += 1
+    if index == n:
+        index = 0
+    return out, index
+
+
+@njit(cache=True)
+def first_order_step(y, u, dt_s, tau_s):
+    """Exact ZOH step of the first-order lag 1/(tau s + 1) from output y with input u; tau_s <= 0 passes u."""
+    if tau_s <= 0.0:
+        return u
+    e = math.exp(-dt_s / tau_s)
+    return e * y + (1.0 - e) * u

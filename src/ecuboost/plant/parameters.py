@@ -1,0 +1,246 @@
+"""Plant parameter file: load the shipped defaults, apply a model file's overrides, validate, pack for numba.
+
+The packed array ``PlantParameters.array`` holds the scalars at the indices ``P_*`` below and the two
+engine-speed tables (eq. 2.1 position table, eq. 2.6 dynamics table) after them, located by
+``P_POS_OFF``/``P_POS_LEN`` and ``P_DYN_OFF``/``P_DYN_LEN``.
+"""
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ecuboost.errors import ModelParameterError
+from ecuboost.plant.actuator import SHAPES
+
+SCALARS = (
+    "gas.R_air", "gas.gamma_air", "gas.cp_air", "gas.R_exh", "gas.gamma_exh", "gas.cp_exh",
+    "actuator.linear_u_min_pct", "actuator.linear_u_max_pct", "actuator.quadratic_u_min_pct",
+    "actuator.quadratic_u_max_pct", "actuator.quadratic_alpha", "actuator.plateau_pct", "actuator.delay_s",
+    "actuator.hysteresis_pct", "actuator.gain_ratio",
+    "restriction.air_filter_area_m2", "restriction.intercooler_area_m2", "restriction.tol_kPa",
+    "engine.displacement_m3", "engine.eta_vol", "engine.afr_stoich", "engine.lambda_", "engine.T_em_base_K",
+    "engine.T_em_per_kg_s", "engine.T_em_max_K", "engine.intercooler_effectiveness",
+    "engine.throttle_area_max_m2", "engine.throttle_area_leak_m2", "engine.exhaust_drop_kPa_s2_per_kg2",
+    "engine.psi_linear_ratio",
+    "volumes.intercooler_m3", "volumes.intake_manifold_m3", "volumes.exhaust_manifold_m3",
+    "turbo.inertia_kg_m2", "turbo.friction_W_s2", "turbo.compressor_radius_m", "turbo.compressor_psi_max",
+    "turbo.compressor_phi_max", "turbo.compressor_eta_max", "turbo.compressor_eta_phi_opt",
+    "turbo.compressor_eta_width", "turbo.compressor_eta_min", "turbo.turbine_area_m2", "turbo.turbine_radius_m",
+    "turbo.turbine_eta_max", "turbo.turbine_bsr_opt", "turbo.turbine_eta_width", "turbo.turbine_power_scale",
+    "turbo.wastegate_area_m2", "turbo.w_min_rad_s",
+    "sensor.p_ic_bias_kPa", "sensor.p_ic_lag_s", "sensor.pulsation_kPa",
+)
+"""Every scalar parameter as 'section.key', in packed-array order."""
+
+TABLES = {
+    "actuator.position": ("position_N_rpm", "position_k_pct_per_kPa", "position_p0_kPa"),
+    "actuator.dynamics": ("dynamics_N_rpm", "dynamics_T_s", "dynamics_beta"),
+}
+"""The engine-speed tables: name -> (speed axis key, first value key, second value key) in [actuator]."""
+
+CHOICES = {"actuator.pressure_shape": SHAPES}
+"""Parameters given by name, packed as their code."""
+
+NONNEGATIVE = {"actuator.plateau_pct", "actuator.delay_s", "actuator.hysteresis_pct", "engine.throttle_area_leak_m2",
+               "engine.exhaust_drop_kPa_s2_per_kg2", "turbo.friction_W_s2", "sensor.p_ic_lag_s",
+               "sensor.pulsation_kPa", "turbo.wastegate_area_m2"}
+"""Scalars that may be zero; every other scalar except the sensor bias must be > 0."""
+
+_INDEX = {name: i for i, name in enumerate(SCALARS)}
+P_R_AIR = _INDEX["gas.R_air"]
+P_GAMMA_AIR = _INDEX["gas.gamma_air"]
+P_CP_AIR = _INDEX["gas.cp_air"]
+P_R_EXH = _INDEX["gas.R_exh"]
+P_GAMMA_EXH = _INDEX["gas.gamma_exh"]
+P_CP_EXH = _INDEX["gas.cp_exh"]
+P_LIN_UMIN = _INDEX["actuator.linear_u_min_pct"]
+P_LIN_UMAX = _INDEX["actuator.linear_u_max_pct"]
+P_QUAD_UMIN = _INDEX["actuator.quadratic_u_min_pct"]
+P_QUAD_UMAX = _INDEX["actuator.quadratic_u_max_pct"]
+P_ALPHA = _INDEX["actuator.quadratic_alpha"]
+P_PLATEAU = _INDEX["actuator.plateau_pct"]
+P_DELAY = _INDEX["actuator.delay_s"]
+P_HYST = _INDEX["actuator.hysteresis_pct"]
+P_GAIN_RATIO = _INDEX["actuator.gain_ratio"]
+P_A_AF = _INDEX["restriction.air_filter_area_m2"]
+P_A_IC = _INDEX["restriction.intercooler_area_m2"]
+P_TOL = _INDEX["restriction.tol_kPa"]
+P_VD = _INDEX["engine.displacement_m3"]
+P_ETA_VOL = _INDEX["engine.eta_vol"]
+P_AFR = _INDEX["engine.afr_stoich"]
+P_LAMBDA = _INDEX["engine.lambda_"]
+P_TEM0 = _INDEX["engine.T_em_base_K"]
+P_TEM_K = _INDEX["engine.T_em_per_kg_s"]
+P_TEM_MAX = _INDEX["engine.T_em_max_K"]
+P_IC_EFF = _INDEX["engine.intercooler_effectiveness"]
+P_A_TH_MAX = _INDEX["engine.throttle_area_max_m2"]
+P_A_TH_LEAK = _INDEX["engine.throttle_area_leak_m2"]
+P_EXH_DROP = _INDEX["engine.exhaust_drop_kPa_s2_per_kg2"]
+P_PI_LIN = _INDEX["engine.psi_linear_ratio"]
+P_V_IC = _INDEX["volumes.intercooler_m3"]
+P_V_IM = _INDEX["volumes.intake_manifold_m3"]
+P_V_EM = _INDEX["volumes.exhaust_manifold_m3"]
+P_J = _INDEX["turbo.inertia_kg_m2"]
+P_FRIC = _INDEX["turbo.friction_W_s2"]
+P_RC = _INDEX["turbo.compressor_radius_m"]
+P_PSI_MAX = _INDEX["turbo.compressor_psi_max"]
+P_PHI_MAX = _INDEX["turbo.compressor_phi_max"]
+P_ETAC_MAX = _INDEX["turbo.compressor_eta_max"]
+P_ETAC_OPT = _INDEX["turbo.compressor_eta_phi_opt"]
+P_ETAC_W = _INDEX["turbo.compressor_eta_width"]
+P_ETAC_MIN = _INDEX["turbo.compressor_eta_min"]
+P_A_T = _INDEX["turbo.turbine_area_m2"]
+P_RT = _INDEX["turbo.turbine_radius_m"]
+P_ETAT_MAX = _INDEX["turbo.turbine_eta_max"]
+P_BSR_OPT = _INDEX["turbo.turbine_bsr_opt"]
+P_ETAT_W = _INDEX["turbo.turbine_eta_width"]
+P_T_SCALE = _INDEX["turbo.turbine_power_scale"]
+P_A_WG = _INDEX["turbo.wastegate_area_m2"]
+P_W_MIN = _INDEX["turbo.w_min_rad_s"]
+P_BIAS = _INDEX["sensor.p_ic_bias_kPa"]
+P_LAG = _INDEX["sensor.p_ic_lag_s"]
+P_PULSE = _INDEX["sensor.pulsation_kPa"]
+P_SHAPE = len(SCALARS)
+P_POS_OFF = P_SHAPE + 1
+P_POS_LEN = P_SHAPE + 2
+P_DYN_OFF = P_SHAPE + 3
+P_DYN_LEN = P_SHAPE + 4
+P_HEADER_LEN = P_SHAPE + 5
+
+
+@dataclass(frozen=True)
+class PlantParameters:
+    """Validated plant parameters: ``values`` ('section.key' -> value), ``sources`` (files read), packed ``array``."""
+
+    values: dict
+    sources: tuple
+    array: np.ndarray
+
+    def __getitem__(self, name):
+        """Return the parameter 'section.key' as given in the files."""
+        return self.values[name]
+
+    def with_overrides(self, overrides: dict, source="overrides"):
+        """Return new parameters with 'section.key' -> value overrides applied and validated."""
+        values = dict(self.values)
+        for name, value in overrides.items():
+            if name not in values:
+                raise ModelParameterError(f"{source}: unknown parameter {name!r}")
+            values[name] = value
+        return _build(values, self.sources + (source,))
+
+
+def default_plant_path() -> Path:
+    """Path of the plant parameter file shipped in the package."""
+    return Path(str(resources.files("ecuboost") / "data" / "plant.toml"))
+
+
+def _read_toml(path):
+    """Read a TOML file as a dict; raise ModelParameterError naming the file on failure."""
+    try:
+        with open(path, "rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise ModelParameterError(f"{path}: no such model file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelParameterError(f"{path}: not valid TOML: {exc}") from None
+
+
+def _flatten(doc, path):
+    """Map a two-level TOML document to 'section.key' -> value; raise on values outside sections."""
+    flat = {}
+    for section, table in doc.items():
+        if not isinstance(table, dict):
+            raise ModelParameterError(f"{path}: key {section!r} must be inside a [section]")
+        for key, value in table.items():
+            flat[f"{section}.{key}"] = value
+    return flat
+
+
+def load_plant_parameters(path=None) -> PlantParameters:
+    """Load the shipped plant parameters, then override them with the model TOML at ``path`` if given."""
+    default = default_plant_path()
+    values = _flatten(_read_toml(default), default)
+    sources = (str(default),)
+    if path is not None:
+        overrides = _flatten(_read_toml(path), path)
+        for name in overrides:
+            if name not in values:
+                raise ModelParameterError(f"{path}: unknown parameter {name!r} (known: see docs/plant.md)")
+        values.update(overrides)
+        sources += (str(path),)
+    return _build(values, sources)
+
+
+def _number(values, name, source):
+    """Return parameter ``name`` as a finite float or raise ModelParameterError naming it."""
+    value = values[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ModelParameterError(f"{source}: {name} = {value!r} must be a finite number")
+    return float(value)
+
+
+def _table(values, name, source):
+    """Return the table ``name`` of TABLES as three float64 arrays, validated."""
+    keys = [f"actuator.{key}" for key in TABLES[name]]
+    arrays = []
+    for key in keys:
+        value = values[key]
+        if not isinstance(value, list) or not value:
+            raise ModelParameterError(f"{source}: {key} must be a non-empty list of numbers")
+        try:
+            arrays.append(np.array([_number({key: v}, key, source) for v in value]))
+        except ModelParameterError:
+            raise ModelParameterError(f"{source}: {key} = {value!r} must hold finite numbers only") from None
+    axis = arrays[0]
+    for key, arr in zip(keys[1:], arrays[1:]):
+        if arr.shape != axis.shape:
+            raise ModelParameterError(f"{source}: {key} has {arr.size} values, {keys[0]} has {axis.size}")
+    if np.any(np.diff(axis) <= 0):
+        raise ModelParameterError(f"{source}: {keys[0]} must increase strictly")
+    return arrays
+
+
+def _build(values, sources) -> PlantParameters:
+    """Validate ``values`` and pack them into a PlantParameters."""
+    source = " + ".join(sources)
+    header = np.empty(P_HEADER_LEN)
+    for i, name in enumerate(SCALARS):
+        header[i] = _number(values, name, source)
+        if name in NONNEGATIVE and header[i] < 0 or name not in NONNEGATIVE | {"sensor.p_ic_bias_kPa"} and header[i] <= 0:
+            bound = ">= 0" if name in NONNEGATIVE else "> 0"
+            raise ModelParameterError(f"{source}: {name} = {header[i]!r} must be {bound}")
+    for name, codes in CHOICES.items():
+        if values[name] not in codes:
+            raise ModelParameterError(f"{source}: {name} = {values[name]!r} must be one of {sorted(codes)}")
+        header[P_SHAPE] = codes[values[name]]
+    checks = (
+        (P_LIN_UMIN, P_LIN_UMAX, "actuator.linear_u_min_pct < actuator.linear_u_max_pct"),
+        (P_QUAD_UMIN, P_QUAD_UMAX, "actuator.quadratic_u_min_pct < actuator.quadratic_u_max_pct"),
+    )
+    for lo, hi, rule in checks:
+        if not header[lo] < header[hi]:
+            raise ModelParameterError(f"{source}: needs {rule}")
+    if header[P_QUAD_UMIN] + header[P_PLATEAU] >= header[P_QUAD_UMAX]:
+        raise ModelParameterError(f"{source}: actuator.plateau_pct leaves no active region")
+    if not 0.0 < header[P_ALPHA] < 1.0:
+        raise ModelParameterError(f"{source}: actuator.quadratic_alpha = {header[P_ALPHA]} must lie in (0, 1)")
+    if not 0.0 < header[P_PI_LIN] < 1.0 or not 0.0 < header[P_IC_EFF] <= 1.0:
+        raise ModelParameterError(f"{source}: engine.psi_linear_ratio and intercooler_effectiveness must lie in (0, 1)")
+    pos = _table(values, "actuator.position", source)
+    dyn = _table(values, "actuator.dynamics", source)
+    if np.any(dyn[1] <= 0):
+        raise ModelParameterError(f"{source}: actuator.dynamics_T_s must be > 0")
+    if np.any(pos[1] < 0):
+        raise ModelParameterError(f"{source}: actuator.position_k_pct_per_kPa must be >= 0")
+    header[P_POS_OFF] = P_HEADER_LEN
+    header[P_POS_LEN] = pos[0].size
+    header[P_DYN_OFF] = P_HEADER_LEN + 3 * pos[0].size
+    header[P_DYN_LEN] = dyn[0].size
+    array = np.concatenate([header, *pos, *dyn])
+    array.setflags(write=False)
+    return PlantParameters(dict(values), tuple(sources), array)

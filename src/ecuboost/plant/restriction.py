@@ -1,0 +1,90 @@
+"""Compressible-flow restriction of thesis eq. 2.2 and the feeding pressures of section 2.4.1.
+
+Pressures kPa, temperatures K, mass flows kg/s, areas m^2, R in J/(kg K).
+p_bc follows from ambient pressure and the air-filter flow; p_ac from the pressure after the
+intercooler and the intercooler flow, by the iterative procedure of section 2.4.1.
+"""
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def critical_ratio(gamma):
+    """Critical pressure ratio (p_aft/p_bef) below which eq. 2.2c is choked."""
+    return (2.0 / (gamma + 1.0)) ** (gamma / (gamma - 1.0))
+
+
+@njit(cache=True)
+def psi(pi, gamma):
+    """Flow function Psi of pressure ratio pi = p_aft/p_bef, eq. 2.2c (choked below the critical ratio)."""
+    pi = min(max(pi, critical_ratio(gamma)), 1.0)
+    value = 2.0 * gamma / (gamma - 1.0) * (pi ** (2.0 / gamma) - pi ** ((gamma + 1.0) / gamma))
+    return math.sqrt(max(value, 0.0))
+
+
+@njit(cache=True)
+def restriction_flow(p_bef_kPa, p_aft_kPa, T_bef_K, area_m2, R, gamma):
+    """Mass flow (kg/s) through a restriction from p_bef to p_aft (kPa), eq. 2.2a; negative if it flows backwards."""
+    if p_aft_kPa > p_bef_kPa:
+        return -restriction_flow(p_aft_kPa, p_bef_kPa, T_bef_K, area_m2, R, gamma)
+    return 1000.0 * p_bef_kPa / math.sqrt(R * T_bef_K) * area_m2 * psi(p_aft_kPa / p_bef_kPa, gamma)
+
+
+@njit(cache=True)
+def compressor_outlet_temperature(T_bc_K, pi_c, eta_c, gamma):
+    """Compressor outlet temperature (K), T_ac = T_bc (1 + (pi_c^((gamma-1)/gamma) - 1)/eta_c) (eq. 2.3 as meant)."""
+    return T_bc_K * (1.0 + (pi_c ** ((gamma - 1.0) / gamma) - 1.0) / eta_c)
+
+
+@njit(cache=True)
+def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa):
+    """Pressure after a restriction (kPa) that passes m_kg_s from p_bef (kPa), eq. 2.2 inverted by Newton steps."""
+    if m_kg_s <= 0.0:
+        return p_bef_kPa
+    c2 = 2.0 * gamma / (gamma - 1.0)
+    target = (m_kg_s * math.sqrt(R * T_bef_K) / (1000.0 * p_bef_kPa * area_m2)) ** 2
+    pi_crit = critical_ratio(gamma)
+    if target >= psi(pi_crit, gamma) ** 2:
+        return p_bef_kPa * pi_crit
+    pi = 1.0
+    for _ in range(50):
+        a = pi ** (2.0 / gamma)
+        b = pi ** ((gamma + 1.0) / gamma)
+        f = c2 * (a - b) - target
+        df = c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / pi
+        step = f / df
+        pi = max(pi - step, pi_crit)
+        if abs(step) * p_bef_kPa < tol_kPa:
+            break
+    return p_bef_kPa * pi
+
+
+@njit(cache=True)
+def upstream_for_psi(p_aft_kPa, g, gamma):
+    """Upstream pressure p (kPa) with p*Psi(p_aft/p) = g*p_aft, solved exactly (inverse of strictly increasing f, section 2.4.1)."""
+    if g <= 0.0:
+        return p_aft_kPa
+    c2 = 2.0 * gamma / (gamma - 1.0)
+    # (Psi/pi)^2 = c2 (x^2 - x) with x = pi^((1-gamma)/gamma) >= 1
+    x = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * g * g / c2))
+    pi = x ** (gamma / (1.0 - gamma))
+    pi_crit = critical_ratio(gamma)
+    if pi < pi_crit:
+        pi = psi(pi_crit, gamma) / g
+    return p_aft_kPa / pi
+
+
+@njit(cache=True)
+def upstream_pressure(p_aft_kPa, m_kg_s, T_bc_K, p_bc_kPa, eta_c, area_m2, R, gamma, tol_kPa, p_guess_kPa):
+    """p_ac (kPa) from p_ic (kPa) and flow (kg/s) by the iteration of section 2.4.1; returns (p_ac, iterations)."""
+    p_ac = p_guess_kPa
+    for it in range(1, 51):
+        T_ac = compressor_outlet_temperature(T_bc_K, max(p_ac / p_bc_kPa, 1.0), eta_c, gamma)
+        g = m_kg_s * math.sqrt(R * T_ac) / (1000.0 * area_m2 * p_aft_kPa)
+        p_new = upstream_for_psi(p_aft_kPa, g, gamma)
+        if abs(p_new - p_ac) < tol_kPa:
+            return p_new, it
+        p_ac = p_new
+    return p_ac, 50
