@@ -1,0 +1,41 @@
+"""``ecuboost identify STEP.csv [--json OUT.json]``: identify the second-order model from one logged duty step."""
+
+import json
+from pathlib import Path
+
+from ecuboost.errors import ExperimentRejected
+from ecuboost.measured import read_measured
+from ecuboost.tuning.identify import Limits, identify_measured, rejected_dict
+
+
+def _region(text):
+    """Parse 'LO:HI' (duty %) into a tuple of two floats."""
+    lo, hi = (float(v) for v in text.split(":"))
+    return lo, hi
+
+
+def add_arguments(parser):
+    """Declare the options of ``ecuboost identify``."""
+    parser.add_argument("step", help="measured-data CSV with columns t, wg_dc, p_ic (and N) around one duty step")
+    parser.add_argument("--json", dest="json_out", help="write the result as JSON to this file")
+    parser.add_argument("--active-region", type=_region, default=Limits().active_region_pct, metavar="LO:HI",
+                        help="duty range (%%) in which the actuator responds; steps leaving it are rejected")
+
+
+def run(args) -> int:
+    """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
+    data = read_measured(args.step, required=("t", "wg_dc", "p_ic"))
+    try:
+        result = identify_measured(data, Limits(active_region_pct=args.active_region)).to_dict()
+    except ExperimentRejected as exc:
+        result = rejected_dict(str(exc))
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(result, indent=2) + "\n")
+    if not result["accepted"]:
+        print(f"rejected: {result['reason']}")
+        return 1
+    for name, unit in (("K", "kPa/%"), ("zeta", ""), ("T", "s"), ("delay_s", "s")):
+        lo, hi = result[f"{name}_ci"]
+        print(f"{name:8s} {result[name]:10.4g} {unit:6s} 95% [{lo:.4g}, {hi:.4g}]")
+    print(f"nrmse    {result['nrmse']:10.4g}")
+    return 0
