@@ -85,6 +85,10 @@ class Calibration:
         """Validate a parsed calibration mapping; raise CalibrationError naming ``source`` and the key."""
         return _Reader(source).calibration(d)
 
+    def updated(self, changes, source=None) -> "Calibration":
+        """Return a validated copy with ``changes`` (file layout, e.g. {"pid": {"Kp": 2.0}}) merged in."""
+        return Calibration.from_dict(_merged(self.to_dict(), changes), self.source if source is None else source)
+
     def to_dict(self) -> dict:
         """Return the calibration as a TOML-ready mapping (the file layout)."""
         return {
@@ -114,6 +118,17 @@ class Calibration:
                 "N_valid_rpm": list(self.N_valid_rpm),
             },
         }
+
+
+def _merged(base, changes):
+    """Return ``base`` with ``changes`` merged in: sections ([pid], ...) key by key, other values replaced."""
+    merged = dict(base)
+    for key, value in changes.items():
+        if key in _SECTIONS and isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = {**merged[key], **value}
+        else:
+            merged[key] = value
+    return merged
 
 
 def _gain_to_toml(gain):

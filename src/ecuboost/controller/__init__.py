@@ -4,7 +4,7 @@ See ``layout`` for the array layouts and fault bits, ``tick`` for the control la
 """
 
 from ecuboost.controller.layout import (
-    FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
+    FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U,
     OUT_U_FF, STATE_LEN, new_outputs, new_state, pack,
 )
@@ -19,5 +19,5 @@ __all__ = [
     "Controller", "pack", "new_state", "new_outputs", "tick", "reset",
     "OUT_U", "OUT_U_FF", "OUT_P", "OUT_I", "OUT_D", "OUT_KP", "OUT_SAT", "OUT_FAULT", "OUT_LEN",
     "STATE_LEN", "FAULT_Y_NONFINITE", "FAULT_Y_RANGE", "FAULT_R_NONFINITE", "FAULT_R_RANGE",
-    "FAULT_N_NONFINITE", "FAULT_N_RANGE", "FAULT_OVERBOOST", "FAULT_BAD_INPUT",
+    "FAULT_N_NONFINITE", "FAULT_N_RANGE", "FAULT_OVERBOOST", "FAULT_NUMERIC", "FAULT_BAD_INPUT",
 ]

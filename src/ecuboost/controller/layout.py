@@ -61,7 +61,7 @@ OUT_P = 2           # proportional term [%]
 OUT_I = 3           # integral term [%]
 OUT_D = 4           # derivative term [%]
 OUT_KP = 5          # scheduled proportional gain Kp(e) [%/kPa]
-OUT_SAT = 6         # +1 saturated at u_hi, -1 at u_lo, 0 not saturated
+OUT_SAT = 6         # +1 at or above u_hi (clamped), -1 at or below u_lo, 0 inside
 OUT_FAULT = 7       # fault bit flags FAULT_*, as a float
 OUT_LEN = 8
 
@@ -72,6 +72,7 @@ FAULT_R_RANGE = 8        # r outside protection.r_valid_kPa
 FAULT_N_NONFINITE = 16   # engine speed N is NaN or infinite
 FAULT_N_RANGE = 32       # N outside protection.N_valid_rpm
 FAULT_OVERBOOST = 64     # overboost latched: y went above overboost_kPa, not yet below the hysteresis
+FAULT_NUMERIC = 128      # the PID sum overflowed (absurd gains); memory not committed
 
 
 def _gain_table(gain):

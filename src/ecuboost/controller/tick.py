@@ -6,9 +6,11 @@ callable from other compiled code. Each tick runs the named steps
     setpoint -> observe -> feedforward -> feedback -> output
 
 and falls back to the calibrated fail-safe duty when a step finds bad input (or overboost):
-the PID memory is then left as it was, and the first valid tick after the fallback restarts the
-derivative memory, so the loop resumes bumplessly. Anti-windup is conditional integration: an
-integration step that would push the unclamped output further into the active limit is skipped.
+the PID memory is then left as it was (it is committed only after the output is known to be
+finite), and the first valid tick after the fallback restarts the
+derivative memory, so the loop resumes bumplessly. Anti-windup is conditional integration: while the
+unclamped output (with the previous integral) is at or past a limit, integration steps that push
+further into that limit are skipped; steps back out of it run at once.
 """
 
 import math
@@ -16,7 +18,7 @@ import math
 import numba
 
 from ecuboost.controller.layout import (
-    FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
+    FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
     OUT_U_FF, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF, P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN,
     P_FF_P_OFF, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF, P_KP_BETA, P_KP_LEN, P_KP_OFF, P_N_MAX,
@@ -86,28 +88,21 @@ def scheduled_kp(params, e_kPa, N_rpm):
 
 
 @numba.njit(cache=True)
-def filtered_derivative(params, state, r_kPa, y_kPa, N_rpm):
-    """Advance eq. 3.4 on e_d = beta_d*r - y (kPa) and return d_n (kPa/s); zero input step on restart."""
+def filtered_derivative(params, state, e_d_kPa, N_rpm):
+    """Return d_n (kPa/s) of eq. 3.4 for derivative input e_d = beta_d*r - y (kPa); zero step on restart."""
     tf = gain_at(params, P_TF_OFF, P_TF_LEN, N_rpm)
-    e_d = params[P_BETA_D] * r_kPa - y_kPa
-    step = 0.0 if state[S_RESTART] != 0.0 else e_d - state[S_ED_PREV]
-    d = (tf * state[S_D] + step) / (tf + params[P_TS])
-    state[S_D] = d
-    state[S_ED_PREV] = e_d
-    state[S_RESTART] = 0.0
-    return d
+    step = 0.0 if state[S_RESTART] != 0.0 else e_d_kPa - state[S_ED_PREV]
+    return (tf * state[S_D] + step) / (tf + params[P_TS])
 
 
 @numba.njit(cache=True)
 def integrate(params, state, e_kPa, N_rpm, u_rest):
-    """Advance I_n = I_(n-1) + Ki*Ts*e (%) unless that pushes u_rest + I (%) further past a limit."""
+    """Return I_n = I_(n-1) + Ki*Ts*e (%), held at I_(n-1) while u_rest + I_(n-1) (%) is past the limit e pushes to."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
-    i_new = state[S_I] + step
-    u = u_rest + i_new
-    if (u > params[P_U_HI] and step > 0.0) or (u < params[P_U_LO] and step < 0.0):
-        i_new = state[S_I]
-    state[S_I] = i_new
-    return i_new
+    u = u_rest + state[S_I]
+    if (u >= params[P_U_HI] and step > 0.0) or (u <= params[P_U_LO] and step < 0.0):
+        return state[S_I]
+    return state[S_I] + step
 
 
 @numba.njit(cache=True)
@@ -139,17 +134,25 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     e = r_kPa - y_kPa
     kp = scheduled_kp(params, e, N_rpm)
     p = kp * e
-    d = gain_at(params, P_KD_OFF, P_KD_LEN, N_rpm) * filtered_derivative(params, state, r_kPa, y_kPa, N_rpm)
+    e_d = params[P_BETA_D] * r_kPa - y_kPa
+    d_filt = filtered_derivative(params, state, e_d, N_rpm)
+    d = gain_at(params, P_KD_OFF, P_KD_LEN, N_rpm) * d_filt
     i = integrate(params, state, e, N_rpm, u_ff + p + d)
-    # output: clamp to [u_lo, u_hi]
+    # output: clamp to [u_lo, u_hi] (at a limit counts as saturated), then commit the memory
     u = u_ff + p + i + d
+    if not math.isfinite(u):
+        return fail_safe(params, state, out, FAULT_NUMERIC)
     sat = 0.0
-    if u > params[P_U_HI]:
+    if u >= params[P_U_HI]:
         u = params[P_U_HI]
         sat = 1.0
-    elif u < params[P_U_LO]:
+    elif u <= params[P_U_LO]:
         u = params[P_U_LO]
         sat = -1.0
+    state[S_I] = i
+    state[S_D] = d_filt
+    state[S_ED_PREV] = e_d
+    state[S_RESTART] = 0.0
     out[OUT_U] = u
     out[OUT_U_FF] = u_ff
     out[OUT_P] = p
