@@ -1,0 +1,137 @@
+"""Encode and decode DBC messages: cantools, or a layout precomputed once from cantools' signals.
+
+The fast path handles little-endian integer signals without multiplexing (all of ``ecuboost.dbc``);
+it takes raw values from cantools' own ``conversion.numeric_scaled_to_raw`` and only replaces the
+generic bit packing, so a test checks it bit-exact against ``Message.encode`` / ``Message.decode``.
+E2E profile 2 headers are applied and checked with ``cantools.autosar``.
+"""
+
+import math
+
+import can
+from cantools.autosar import apply_profile2_crc, check_profile2_crc
+
+from ecuboost.bus.database import COUNTER_SIGNAL, CRC_SIGNAL, is_e2e_protected
+from ecuboost.errors import BusError
+
+
+def _layout(signal) -> tuple:
+    """Return (name, shift, mask, sign bit, scale, offset, to_raw, minimum, maximum) of a cantools signal."""
+    tolerance = abs(signal.conversion.scale) * 1e-6
+    minimum = -math.inf if signal.minimum is None else signal.minimum - tolerance
+    maximum = math.inf if signal.maximum is None else signal.maximum + tolerance
+    return (signal.name, signal.start, (1 << signal.length) - 1,
+            1 << (signal.length - 1) if signal.is_signed else 0,
+            signal.conversion.scale, signal.conversion.offset, signal.conversion.numeric_scaled_to_raw,
+            minimum, maximum)
+
+
+def _fast_path_possible(message) -> bool:
+    """Tell whether every signal of cantools ``message`` fits the precomputed little-endian layout."""
+    return not message.is_multiplexed() and all(
+        s.byte_order == "little_endian" and not s.conversion.is_float for s in message.signals
+    )
+
+
+class MessageCodec:
+    """Encode/decode the payload of one DBC message (physical units as in the DBC)."""
+
+    def __init__(self, message, fast=True):
+        self.message = message
+        self.name = message.name
+        self.frame_id = message.frame_id
+        self.length = message.length
+        self.e2e = is_e2e_protected(message)
+        self.signal_names = tuple(s.name for s in message.signals)
+        self.fast = fast and _fast_path_possible(message)
+        self._layout = tuple(_layout(s) for s in message.signals)
+        self.ranges = {s.name: (s.minimum, s.maximum) for s in message.signals}
+
+    def saturate(self, values: dict) -> dict:
+        """Return ``values`` clipped into each signal's DBC [minimum, maximum] (as a real sensor saturates)."""
+        out = dict(values)
+        for name, (low, high) in self.ranges.items():
+            if name in out:
+                out[name] = min(max(out[name], low), high)
+        return out
+
+    def out_of_range(self, values: dict):
+        """Return the name of the first signal of ``values`` missing or outside its DBC range, else None."""
+        for name, *_, low, high in self._layout:
+            value = values.get(name)
+            if not (isinstance(value, (int, float)) and low <= value <= high):
+                return name
+        return None
+
+    def _reject(self, values):
+        """Raise BusError naming the message and the first signal of ``values`` missing or out of range."""
+        name = self.out_of_range(values)
+        if name is not None and name not in values:
+            raise BusError(f"{self.name}: signal {name!r} missing (need {list(self.signal_names)})")
+        if name is not None:
+            raise BusError(f"{self.name}: signal {name} = {values[name]!r} outside {list(self.ranges[name])}")
+
+    def encode(self, values: dict) -> bytes:
+        """Return the payload for ``values`` (signal name -> physical value); E2E fields as given."""
+        if not self.fast:
+            self._reject(values)
+            return bytes(self.message.encode(values, strict=True))
+        word = 0
+        try:
+            for name, shift, mask, _, _, _, to_raw, low, high in self._layout:
+                value = values[name]
+                if not low <= value <= high:
+                    break
+                word |= (to_raw(value) & mask) << shift
+            else:
+                return word.to_bytes(self.length, "little")
+        except (KeyError, TypeError):
+            pass
+        self._reject(values)
+        raise BusError(f"{self.name}: cannot encode {values!r}")
+
+    def decode(self, data: bytes) -> dict:
+        """Return signal name -> physical value (numbers, no choice names) of payload ``data``."""
+        if len(data) != self.length:
+            raise BusError(f"{self.name}: payload has {len(data)} bytes, DBC says {self.length}")
+        if not self.fast:
+            return self.message.decode(bytes(data), decode_choices=False)
+        word = int.from_bytes(data, "little")
+        out = {}
+        for name, shift, mask, sign_bit, scale, offset, _, _, _ in self._layout:
+            raw = (word >> shift) & mask
+            if raw & sign_bit:
+                raw -= mask + 1
+            out[name] = raw * scale + offset
+        return out
+
+    def encode_protected(self, values: dict, counter: int) -> bytes:
+        """Return the payload for ``values`` with E2E profile 2 Counter and CRC filled in (counter 0..15)."""
+        payload = self.encode({**values, CRC_SIGNAL: 0, COUNTER_SIGNAL: counter & 0xF})
+        return bytes(apply_profile2_crc(payload, self.message))
+
+    def crc_ok(self, data: bytes) -> bool:
+        """Tell whether the E2E profile 2 CRC in payload ``data`` is correct."""
+        return bool(check_profile2_crc(bytes(data), self.message))
+
+
+class Codec:
+    """All message codecs of a cantools database, by name and by frame ID."""
+
+    def __init__(self, db, fast=True):
+        self.db = db
+        self.by_name = {m.name: MessageCodec(m, fast) for m in db.messages}
+        self.by_id = {c.frame_id: c for c in self.by_name.values()}
+
+    def __getitem__(self, name) -> MessageCodec:
+        """Return the codec of message ``name``."""
+        try:
+            return self.by_name[name]
+        except KeyError:
+            raise BusError(f"message {name!r} is not in the DBC (have {sorted(self.by_name)})") from None
+
+    def frame(self, name, payload: bytes, timestamp=0.0) -> can.Message:
+        """Return a python-can Message of DBC message ``name`` carrying ``payload``; ``timestamp`` in s."""
+        codec = self[name]
+        return can.Message(arbitration_id=codec.frame_id, is_extended_id=False, data=payload,
+                           timestamp=timestamp)

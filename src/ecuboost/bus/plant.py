@@ -1,0 +1,102 @@
+"""The plant simulator as a bus peer: steps ``ecuboost.plant.Plant`` at its internal rate.
+
+The newest valid ``WastegateCmd`` duty is applied from the next plant step. ``EngineSensors`` is
+sent at once on each valid command (so it answers with ``CmdEcho`` = the command's counter) and
+at least every cycle time; ``ActuatorState`` and ``PlantAux`` go out at their cycle times.
+Engine speed and throttle come from ``operating_point(t)`` if given, else from the newest valid
+``OperatingPoint`` frame (holding ``N_rpm`` / ``throttle_pct`` until the first one arrives).
+"""
+
+from ecuboost.bus.database import (
+    ACTUATOR_STATE, ENGINE_SENSORS, OPERATING_POINT, PLANT_AUX, WASTEGATE_CMD, cycle_time_s,
+)
+from ecuboost.bus.peer import Peer
+from ecuboost.bus.validation import FrameValidator
+
+SENSOR_SIGNALS = ("p_ic", "N", "throttle", "p_amb")
+ACTUATOR_SIGNALS = ("p_wg", "wg_pos", "p_ac", "p_bc")
+AUX_SIGNALS = ("p_im", "m_air", "w_tc", "T_amb")
+
+
+class PlantPeer(Peer):
+    """A Plant on the bus; its time advances in whole steps of ``plant.dt_s``."""
+
+    def __init__(self, link, codec, plant, p_amb_kPa, T_amb_K, operating_point=None, N_rpm=2500.0,
+                 throttle_pct=100.0, duty_pct=0.0, sim_clock=False):
+        super().__init__(link, codec, sim_clock)
+        self.plant = plant
+        self.period_s = plant.dt_s
+        self.ambient = {"p_amb": p_amb_kPa, "T_amb": T_amb_K}
+        self.operating_point = operating_point
+        self.N_rpm = N_rpm
+        self.throttle_pct = throttle_pct
+        self.duty_pct = duty_pct
+        self.validator = FrameValidator(codec, accept=(WASTEGATE_CMD, OPERATING_POINT))
+        db = codec.db
+        self._cycle = {n: cycle_time_s(db.get_message_by_name(n)) for n in (ENGINE_SENSORS, ACTUATOR_STATE, PLANT_AUX)}
+        self._last_sent = dict.fromkeys(self._cycle, None)
+        self.steps = 0
+        self._echo = 0
+
+    def on_frame(self, msg, t) -> None:
+        """Take a valid WastegateCmd (duty %, answered with EngineSensors) or OperatingPoint (rpm, %)."""
+        checked = self.validator.check(msg)
+        if checked is None:
+            return
+        name, values = checked
+        if name == WASTEGATE_CMD:
+            self.duty_pct = values["wg_dc"]
+            self._echo = int(values["Counter"])
+            self._send_sensors(t)
+        else:
+            self.N_rpm, self.throttle_pct = values["N_req"], values["throttle_req"]
+
+    def _inputs(self, t):
+        """Return (throttle %, N rpm) at t (s): from the scenario or the newest OperatingPoint."""
+        if self.operating_point is not None:
+            point = self.operating_point(t)
+            self.N_rpm, self.throttle_pct = point["N"], point["throttle"]
+        return self.throttle_pct, self.N_rpm
+
+    def on_tick(self, t, late_s) -> None:
+        """Advance the plant to t (s) in whole steps, then send the frames whose cycle has come."""
+        target = int(round(t / self.period_s))
+        throttle, N = self._inputs(t)
+        n = target - self.steps
+        if n == 1:
+            self.plant.step(self.duty_pct, throttle, N)
+        elif n > 1:
+            self.plant.advance(n * self.period_s, self.duty_pct, throttle, N)
+        self.steps = max(self.steps, target)
+        for name, send in ((ENGINE_SENSORS, self._send_sensors), (ACTUATOR_STATE, self._send_actuator),
+                           (PLANT_AUX, self._send_aux)):
+            last = self._last_sent[name]
+            if last is None or t - last >= self._cycle[name] - 1e-9:
+                send(t)
+
+    def _signals(self, names) -> dict:
+        """Return the plant outputs ``names`` in schema units (ambient and inputs included)."""
+        out = {**self.plant.outputs(), **self.ambient, "N": self.N_rpm, "throttle": self.throttle_pct}
+        return {n: float(out[n]) for n in names}
+
+    def _emit(self, name, values, t) -> None:
+        """Send message ``name`` with ``values`` clipped into the DBC ranges, as a sensor saturates."""
+        self.send(name, self.codec[name].saturate(values), t)
+        self._last_sent[name] = t
+
+    def _send_sensors(self, t) -> None:
+        """Send EngineSensors: p_ic, p_amb (kPa), N (rpm), throttle (%), and the command echo."""
+        self._emit(ENGINE_SENSORS, {**self._signals(SENSOR_SIGNALS), "CmdEcho": self._echo}, t)
+
+    def _send_actuator(self, t) -> None:
+        """Send ActuatorState: p_wg, p_ac, p_bc (kPa), wg_pos (%)."""
+        self._emit(ACTUATOR_STATE, self._signals(ACTUATOR_SIGNALS), t)
+
+    def _send_aux(self, t) -> None:
+        """Send PlantAux: p_im (kPa), m_air (kg/s), w_tc (rad/s), T_amb (K)."""
+        self._emit(PLANT_AUX, self._signals(AUX_SIGNALS), t)
+
+    def stats(self) -> dict:
+        """Return plant steps, rejected frames and link counters."""
+        return {"plant_steps": self.steps, "frames_rejected": self.validator.total_rejected,
+                "rejected": dict(self.validator.rejected), **{f"link_{k}": v for k, v in self.link.stats().items()}}

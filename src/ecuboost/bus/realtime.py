@@ -1,0 +1,61 @@
+"""Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period on time.monotonic.
+
+Between deadlines the runner waits on the bus, so frames are handled as they arrive. A call that
+starts a whole period or more late skips the slots it overran (counted as deadline misses by the
+peer); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then sends
+what it owes (the ECU: fail-safe duty) and flushes its log.
+"""
+
+import signal
+import threading
+import time
+
+from ecuboost.bus.timing import missed_slots
+
+
+class StopFlag:
+    """Set by a signal handler or another thread to end a real-time loop."""
+
+    def __init__(self):
+        self.event = threading.Event()
+
+    def set(self, *_):
+        """Ask the loop to stop (usable as a signal handler)."""
+        self.event.set()
+
+    def is_set(self) -> bool:
+        """Tell whether the loop should stop."""
+        return self.event.is_set()
+
+
+def install_signal_handlers(stop: StopFlag) -> None:
+    """Make SIGINT and SIGTERM set ``stop`` instead of killing the process (main thread only)."""
+    signal.signal(signal.SIGINT, stop.set)
+    signal.signal(signal.SIGTERM, stop.set)
+
+
+def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic) -> float:
+    """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return run time (s)."""
+    period = peer.period_s
+    t0 = clock()
+    k = 0
+    try:
+        while not stop.is_set():
+            deadline = t0 + k * period
+            if duration_s is not None and deadline - t0 > duration_s:
+                break
+            while True:
+                wait = deadline - clock()
+                if wait <= 0 or stop.is_set():
+                    break
+                msg = peer.link.recv(min(wait, 0.1))
+                if msg is not None:
+                    peer.on_frame(msg, clock() - t0)
+            if stop.is_set():
+                break
+            late = clock() - deadline
+            peer.on_tick(k * period, late)
+            k += 1 + missed_slots(late, period)
+    finally:
+        peer.close(clock() - t0)
+    return clock() - t0
