@@ -1,0 +1,23 @@
+"""``ecuboost replay IN.csv --cal CAL.toml -o OUT.csv``: run the controller tick over logged inputs."""
+
+import numpy as np
+
+from ecuboost.calibration import load_calibration
+from ecuboost.replay import replay_file
+
+
+def add_arguments(parser):
+    """Declare the replay options."""
+    parser.add_argument("input", help="CSV with columns t (s), p_ref (kPa), p_ic (kPa), N (rpm)")
+    parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
+    parser.add_argument("-o", "--output", required=True, help="output CSV: inputs plus wg_dc and the terms")
+
+
+def run(args) -> int:
+    """Replay the input file and print a one-line summary."""
+    columns = replay_file(load_calibration(args.cal), args.input, args.output)
+    n = len(columns["t"])
+    faults = int(np.count_nonzero(columns["fault"]))
+    saturated = int(np.count_nonzero(columns["sat"]))
+    print(f"replayed {n} ticks to {args.output}: {faults} in fail-safe, {saturated} saturated")
+    return 0

@@ -1,0 +1,62 @@
+"""Replay logged controller inputs through the compiled tick, one CSV row per tick.
+
+Input columns (measured-data schema): ``t`` (s), ``p_ref`` (kPa), ``p_ic`` (kPa, the measured
+boost), ``N`` (rpm). The rows must be ticks at the calibration's ``Ts`` (within 1 %). Output
+repeats them and adds ``wg_dc`` (%), ``u_ff``, ``P``, ``I``, ``D`` (%), ``Kp`` (%/kPa), ``sat``
+(-1/0/1) and ``fault`` (FAULT_* bits). NaN or out-of-range inputs are replayed as the ECU would
+see them: fail-safe duty and fault bits.
+"""
+
+import numba
+import numpy as np
+
+from ecuboost.controller import (
+    OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, new_state, pack, tick,
+)
+from ecuboost.errors import DataFormatError
+from ecuboost.measured import read_measured, write_measured
+
+INPUTS = ("t", "p_ref", "p_ic", "N")
+TERMS = {"wg_dc": OUT_U, "u_ff": OUT_U_FF, "P": OUT_P, "I": OUT_I, "D": OUT_D, "Kp": OUT_KP,
+         "sat": OUT_SAT, "fault": OUT_FAULT}
+TICK_TOLERANCE = 0.01
+"""Largest accepted deviation of a time step from Ts, relative to Ts."""
+
+
+@numba.njit(cache=True)
+def run_ticks(params, state, r_kPa, y_kPa, N_rpm, result):
+    """Fill result[k] with the outputs (OUT_*) of tick k over r, y (kPa) and N (rpm)."""
+    for k in range(r_kPa.size):
+        tick(params, state, result[k], r_kPa[k], y_kPa[k], N_rpm[k])
+
+
+def check_tick_spacing(t, Ts, source):
+    """Raise DataFormatError naming the first line whose time step (s) is not Ts within 1 %."""
+    off = np.flatnonzero(np.abs(np.diff(t) - Ts) > TICK_TOLERANCE * Ts)
+    if off.size:
+        i = off[0] + 1
+        raise DataFormatError(
+            f"{source}: line {i + 2}, column 't': step {t[i] - t[i - 1]:.6g} s from the previous row, "
+            f"the calibration tick is Ts = {Ts:g} s (rows must be ticks within 1 %)"
+        )
+
+
+def replay(cal, data) -> dict:
+    """Run the tick of calibration ``cal`` over MeasuredData ``data``; return the output columns."""
+    missing = [name for name in INPUTS if name not in data]
+    if missing:
+        raise DataFormatError(f"{data.source}: line 1: missing required columns {missing}")
+    check_tick_spacing(data["t"], cal.Ts, data.source)
+    params = pack(cal)
+    result = np.empty((len(data), OUT_LEN))
+    run_ticks(params, new_state(params), data["p_ref"], data["p_ic"], data["N"], result)
+    columns = {name: data[name] for name in INPUTS}
+    columns.update({name: result[:, index] for name, index in TERMS.items()})
+    return columns
+
+
+def replay_file(cal, in_path, out_path) -> dict:
+    """Replay CSV ``in_path`` with calibration ``cal``, write CSV ``out_path``; return the output columns."""
+    columns = replay(cal, read_measured(in_path, required=INPUTS))
+    write_measured(out_path, columns)
+    return columns

@@ -1,0 +1,135 @@
+"""Calibration files: the shipped default loads, round trips, and every kind of mistake names key and file."""
+
+import copy
+
+import pytest
+
+from ecuboost.calibration import (
+    Calibration, Gain, default_calibration_path, load_calibration, write_calibration,
+)
+from ecuboost.errors import CalibrationError
+
+
+def default_dict():
+    """Return the shipped calibration in file layout."""
+    return load_calibration().to_dict()
+
+
+def test_shipped_default_loads_with_documented_values():
+    cal = load_calibration(default_calibration_path())
+    assert cal.Ts == 0.01
+    assert cal.Kp == Gain((), (1.0,)) and cal.Kp.is_scalar
+    assert (cal.u_lo, cal.u_hi, cal.failsafe_duty) == (0.0, 100.0, 0.0)
+    assert len(cal.ff_duty) == len(cal.ff_N) and all(len(row) == len(cal.ff_p_ref) for row in cal.ff_duty)
+    assert cal.source.endswith("default_cal.toml")
+
+
+def test_round_trip_through_a_file_keeps_every_value(tmp_path):
+    cal = load_calibration().updated({"pid": {"Ki": {"N": [1500.0, 6000.0], "value": [0.4, 0.7]}}})
+    path = write_calibration(cal, tmp_path / "sub" / "tuned.toml")
+    again = load_calibration(path)
+    assert again.to_dict() == cal.to_dict()
+    assert again.Ki == Gain((1500.0, 6000.0), (0.4, 0.7))
+    assert again.source == str(path)
+
+
+def test_writing_an_invalid_mapping_is_refused_and_writes_nothing(tmp_path):
+    d = default_dict()
+    d["pid"]["u_lo"] = 100.0
+    with pytest.raises(CalibrationError, match="pid.u_lo"):
+        write_calibration(d, tmp_path / "bad.toml")
+    assert not (tmp_path / "bad.toml").exists()
+
+
+def test_integers_are_accepted_as_numbers():
+    d = default_dict()
+    d["pid"]["Kp"] = 2
+    assert Calibration.from_dict(d, "x.toml").Kp == Gain((), (2.0,))
+
+
+def edit(path, value):
+    """Return a function that sets (or, for value=KeyError, deletes) the dotted key ``path`` in a mapping."""
+    def apply(d):
+        *parents, last = path.split(".")
+        node = d
+        for key in parents:
+            node = node[key]
+        if value is KeyError:
+            del node[last]
+        else:
+            node[last] = value
+    return apply
+
+
+CASES = [
+    (edit("Ts", KeyError), "Ts", "missing"),
+    (edit("pid.Kd", KeyError), "pid.Kd", "missing"),
+    (edit("protection", KeyError), "protection", "missing"),
+    (edit("pid.Kq", 1.0), "pid.Kq", "unknown"),
+    (edit("extra", 1.0), "extra", "unknown"),
+    (edit("Ts", 0.0), "Ts", "> 0"),
+    (edit("Ts", "fast"), "Ts", "number"),
+    (edit("Ts", True), "Ts", "number"),
+    (edit("Ts", float("nan")), "Ts", "finite"),
+    (edit("pid.Kp", -1.0), "pid.Kp", ">= 0"),
+    (edit("pid.Ki", -0.1), "pid.Ki", ">= 0"),
+    (edit("pid.Tf", -0.01), "pid.Tf", ">= 0"),
+    (edit("pid.Kd", {"N": [1000.0, 3000.0], "value": [0.1, -0.1]}), "pid.Kd.value[1]", ">= 0"),
+    (edit("pid.Kd", {"N": [3000.0, 1000.0], "value": [0.1, 0.1]}), "pid.Kd.N", "unsorted"),
+    (edit("pid.Kd", {"N": [1000.0, 1000.0], "value": [0.1, 0.1]}), "pid.Kd.N", "duplicate"),
+    (edit("pid.Kd", {"N": [1000.0, 3000.0], "value": [0.1]}), "pid.Kd.value", "entries"),
+    (edit("pid.Kd", {"N": [1000.0], "value": [0.1], "x": 1}), "pid.Kd.x", "unknown"),
+    (edit("pid.Kd", {"value": [0.1]}), "pid.Kd.N", "missing"),
+    (edit("pid.beta_d", 1.5), "pid.beta_d", "<= 1"),
+    (edit("pid.u_lo", 100.0), "pid.u_lo", "< pid.u_hi"),
+    (edit("gain_schedule.e2", 10.0), "gain_schedule.e2", "> gain_schedule.e1"),
+    (edit("gain_schedule.e2", 5.0), "gain_schedule.e2", "> gain_schedule.e1"),
+    (edit("gain_schedule.e1", -1.0), "gain_schedule.e1", ">= 0"),
+    (edit("gain_schedule.kp_beta", -2.0), "gain_schedule.kp_beta", ">= 0"),
+    (edit("feedforward.p_ref", [100.0, 160.0, 130.0, 190.0, 220.0]), "feedforward.p_ref", "unsorted"),
+    (edit("feedforward.N", [1500.0, 2500.0, 2500.0, 4500.0, 6000.0]), "feedforward.N", "duplicate"),
+    (edit("feedforward.N", []), "feedforward.N", "non-empty"),
+    (edit("feedforward.duty", [[0.0] * 5] * 4), "feedforward.duty", "one row per feedforward.N"),
+    (edit("feedforward.duty", [[0.0] * 5] * 4 + [[0.0] * 4]), "feedforward.duty[4]", "columns"),
+    (edit("feedforward.duty", [[0.0] * 5] * 4 + [[0.0, 0.0, 120.0, 0.0, 0.0]]), "feedforward.duty[4][2]", "<= 100"),
+    (edit("feedforward.duty", "flat"), "feedforward.duty", "one row"),
+    (edit("protection.failsafe_duty", -5.0), "protection.failsafe_duty", ">= 0"),
+    (edit("protection.overboost_hyst_kPa", -1.0), "protection.overboost_hyst_kPa", ">= 0"),
+    (edit("protection.y_valid_kPa", [400.0, 20.0]), "protection.y_valid_kPa", "lo < hi"),
+    (edit("protection.N_valid_rpm", [500.0]), "protection.N_valid_rpm", "lo < hi"),
+    (edit("protection.r_valid_kPa", 90.0), "protection.r_valid_kPa", "list"),
+    (edit("notes", 3), "notes", "string"),
+    (edit("pid", 3.0), "pid", "table"),
+]
+
+
+@pytest.mark.parametrize(("change", "key", "words"), CASES, ids=[c[1] + ":" + c[2] for c in CASES])
+def test_each_mistake_is_an_error_naming_the_key_and_the_file(tmp_path, change, key, words):
+    d = copy.deepcopy(default_dict())
+    change(d)
+    with pytest.raises(CalibrationError) as info:
+        Calibration.from_dict(d, "cals/wrong.toml")
+    message = str(info.value)
+    assert message.startswith(f"cals/wrong.toml: {key}: "), message
+    assert words in message
+
+
+def test_file_errors_name_the_file(tmp_path):
+    missing = tmp_path / "nope.toml"
+    with pytest.raises(CalibrationError, match="nope.toml: no such"):
+        load_calibration(missing)
+    broken = tmp_path / "broken.toml"
+    broken.write_text("Ts = = 0.01\n")
+    with pytest.raises(CalibrationError, match="broken.toml: not valid TOML"):
+        load_calibration(broken)
+    typo = tmp_path / "typo.toml"
+    text = default_calibration_path().read_text().replace("kp_beta", "kp_betta")
+    typo.write_text(text)
+    with pytest.raises(CalibrationError, match=r"typo.toml: gain_schedule.kp_beta: missing"):
+        load_calibration(typo)
+
+
+def test_calibration_is_frozen():
+    cal = load_calibration()
+    with pytest.raises(AttributeError):
+        cal.Ts = 0.02
