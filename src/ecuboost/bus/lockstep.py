@@ -5,6 +5,9 @@ after each tick all frames on the bus are delivered before anything else happens
 bus delivers synchronously). Frames carry the simulated time as timestamp.
 """
 
+from ecuboost.bus.link import BusLink, open_bus
+from ecuboost.bus.peer import Peer
+
 
 def _deliver(peers) -> int:
     """Hand every pending frame to its peer (t = that peer's current time); return how many."""
@@ -41,3 +44,22 @@ def run_lockstep(peers, duration_s, after_step=None) -> float:
             after_step()
         now_us = min(state["k"] * state["us"] for _, state in table)
     return end_us / 1e6
+
+
+def close_lockstep(peers, t) -> None:
+    """Close ``peers`` last to first at t (s), delivering each one's parting frames to those still open."""
+    still_open = list(peers)
+    while still_open:
+        still_open.pop().close(t)
+        _deliver([(peer, {"t": t}) for peer in still_open])
+
+
+def virtual_link(channel, logger=None) -> BusLink:
+    """Return a BusLink on python-can ``virtual`` channel ``channel`` that keeps frame timestamps."""
+    return BusLink(lambda: open_bus("virtual", channel, preserve_timestamps=True), logger=logger)
+
+
+class Recorder(Peer):
+    """A silent peer whose link logs every frame on the bus (give it a python-can Logger)."""
+
+    period_s = 1.0
