@@ -1,0 +1,141 @@
+"""Run each actuator submodel on the data's own inputs and fit its free parameters on a training split.
+
+Pressure submodel: inputs wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa); free parameter u_max (%).
+Position submodel: inputs p_wg (kPa), N (rpm) -> wg_pos (%); free parameter dp0_kPa (opening-pressure
+offset). Every other parameter keeps its nominal value unless a supported effect changes it.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ecuboost.analysis import model
+from ecuboost.plant import SHAPES
+
+BLOCK_S = 6.0
+"""Length (s) of the alternating blocks of the time split: two blocks train, the third is held out."""
+
+
+def split(t_s, valid):
+    """Training and held-out masks over t_s (s): 6 s blocks, two of every three train, the third held out."""
+    block = np.floor((t_s - t_s[0]) / BLOCK_S).astype(np.int64)
+    heldout = (block % 3) == 2
+    return valid & ~heldout, valid & heldout
+
+
+def pulsation_phase(t_s, N_rpm):
+    """Exhaust-valve phase (rad) integrated from N/30 Hz (4 cylinders, four-stroke, section 2.2.1)."""
+    dt = np.diff(t_s, prepend=t_s[0])
+    return 2.0 * np.pi * np.cumsum(N_rpm / 30.0 * dt)
+
+
+def pulsation_term(cols, ab):
+    """Pulsation a*sin(phase) + b*cos(phase) (signal units) for coefficients ``ab``; 0 when both are 0."""
+    a, b = ab
+    if a == 0.0 and b == 0.0:
+        return 0.0
+    phase = pulsation_phase(cols["t"], cols["N"])
+    return a * np.sin(phase) + b * np.cos(phase)
+
+
+def predict_pressure(params, cols):
+    """Actuator pressure p_wg (kPa) of model ``params`` for the duty and feeding pressures in ``cols``."""
+    u = cols["wg_dc"]
+    if params["hysteresis_pct"] > 0.0:
+        u = model.play(u, params["hysteresis_pct"])
+    p = model.pressure_series(SHAPES[params["shape"]], u, cols["p_ac"], cols["p_bc"], params["u_min"],
+                              params["u_max"], params["alpha"], params["plateau_pct"])
+    return model.delayed(cols["t"], p, params["delay_s"]) + pulsation_term(cols, params["p_wg_pulsation_ab"])
+
+
+def predict_position(params, cols, p_wg_kPa, fs_hz):
+    """Wastegate position wg_pos (%) of model ``params`` for actuator pressure p_wg_kPa and speed in ``cols``."""
+    n = p_wg_kPa.size
+    dp0 = np.full(n, params["dp0_kPa"])
+    ratio = np.full(n, params["gain_ratio"])
+    drift = params["drift"]
+    if drift is not None:
+        shift = drift["slope"] * (cols[drift["signal"]] - drift["center"])
+        if drift["parameter"] == "p0":
+            dp0 += shift
+        else:
+            ratio *= 1.0 + shift
+    N = cols["N"]
+    static = model.static_position(p_wg_kPa, N, params["pos_N"], params["pos_k"], params["pos_p0"], ratio, dp0)
+    T = np.interp(N, params["dyn_N"], params["dyn_T"])
+    beta = np.interp(N, params["dyn_N"], params["dyn_beta"])
+    pos = np.clip(model.lead_lag(static, 1.0 / fs_hz, T, beta), 0.0, 100.0)
+    return pos + pulsation_term(cols, params["pulsation_ab"])
+
+
+@dataclass
+class Submodel:
+    """One submodel: name, measured output column, input columns, the data, training and held-out masks."""
+
+    name: str
+    signal: str
+    inputs: tuple
+    data: object
+    train: np.ndarray
+    heldout: np.ndarray
+    nominal: dict = None
+
+    def residual(self, params):
+        """Measured minus predicted output over the whole record (output units)."""
+        return self.data[self.signal] - self.predict(params)
+
+    def mse(self, params, mask):
+        """Mean squared residual over ``mask`` (output units squared)."""
+        r = self.residual(params)[mask]
+        return float(np.mean(r * r))
+
+    def fit(self, params, names, x0, lower, upper):
+        """Least-squares ``names`` (bounds lower..upper) on the training split, others held; return new params."""
+        def resid(x):
+            return self.residual(dict(params, **dict(zip(names, x))))[self.train]
+
+        x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
+        result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60)
+        return dict(params, **{n: float(v) for n, v in zip(names, result.x)})
+
+
+class PressureModel(Submodel):
+    """Actuator pressure p_wg (kPa) from duty and feeding pressures: hysteresis, map eq 2.4/2.5, delay."""
+
+    def predict(self, params):
+        """Predicted p_wg (kPa) over the whole record."""
+        return predict_pressure(params, self.data)
+
+    def fit_free(self, params):
+        """Refit u_max (%) on the training split; return new params."""
+        return self.fit(params, ("u_max",), [params["u_max"]], [params["u_min"] + params["plateau_pct"] + 5.0],
+                        [100.0])
+
+
+class PositionModel(Submodel):
+    """Wastegate position wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, dynamics eq 2.6."""
+
+    def predict(self, params):
+        """Predicted wg_pos (%) over the whole record."""
+        p_wg = self.data["p_wg"] - pulsation_term(self.data, params["p_wg_pulsation_ab"])
+        return predict_position(params, self.data, p_wg, self.data.fs_hz)
+
+    def fit_free(self, params):
+        """Refit the opening-pressure offset dp0_kPa on the training split; return new params."""
+        return self.fit(params, ("dp0_kPa",), [params["dp0_kPa"]], [-60.0], [60.0])
+
+
+def build(data):
+    """The submodels the data's columns allow, and {name: missing columns} for those it does not."""
+    train, heldout = split(data["t"], data.valid)
+    specs = (("pressure", PressureModel, "p_wg", ("wg_dc", "p_ac", "p_bc")),
+             ("position", PositionModel, "wg_pos", ("p_wg", "N")))
+    built, missing = {}, {}
+    for name, cls, signal, needed in specs:
+        absent = [c for c in (signal,) + needed if c not in data]
+        if absent:
+            missing[name] = absent
+        else:
+            built[name] = cls(name, signal, needed, data, train, heldout)
+    return built, missing

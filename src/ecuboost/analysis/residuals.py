@@ -1,0 +1,96 @@
+"""Residual statistics of one submodel: per region, whiteness (Ljung-Box), spectrum, cross-correlation, direction."""
+
+import numpy as np
+from scipy import signal, stats
+
+LJUNG_BOX_LAGS = 20
+WHITE_P = 0.01
+"""Ljung-Box p-value below which residuals are called non-white."""
+DECIMATE_HZ = 20.0
+"""Residuals are averaged down to about this rate before the whiteness test (sensor noise is white)."""
+SPEED_BINS_RPM = (0.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0, 1e9)
+
+
+def ljung_box(x, lags=LJUNG_BOX_LAGS):
+    """Ljung-Box statistic Q and p-value of the series x for autocorrelation up to ``lags``."""
+    x = x - x.mean()
+    n = x.size
+    denom = np.dot(x, x)
+    if n <= lags + 1 or denom == 0:
+        return 0.0, 1.0
+    rho = np.array([np.dot(x[:-k], x[k:]) / denom for k in range(1, lags + 1)])
+    q = n * (n + 2) * np.sum(rho * rho / (n - np.arange(1, lags + 1)))
+    return float(q), float(stats.chi2.sf(q, lags))
+
+
+def decimated(x, fs_hz):
+    """x averaged over consecutive groups of samples down to about DECIMATE_HZ (Hz)."""
+    m = max(1, int(round(fs_hz / DECIMATE_HZ)))
+    n = x.size // m * m
+    return x[:n].reshape(-1, m).mean(axis=1)
+
+
+def whiteness(r, fs_hz):
+    """Ljung-Box test of the residual r (decimated): {'Q', 'p_value', 'white'}."""
+    q, p = ljung_box(decimated(r, fs_hz))
+    return {"Q": q, "p_value": p, "white": p >= WHITE_P}
+
+
+def dominant_frequency(r, fs_hz):
+    """Frequency (Hz) of the largest Welch power of residual r, excluding DC."""
+    f, p = signal.welch(r - r.mean(), fs=fs_hz, nperseg=int(min(r.size, 8 * fs_hz)))
+    return float(f[1:][np.argmax(p[1:])])
+
+
+def cross_correlation(r, x, fs_hz, max_lag_s=1.0):
+    """Largest |normalised cross-correlation| of residual r with input x over lags up to max_lag_s, and its lag (s)."""
+    r = r - r.mean()
+    x = x - x.mean()
+    scale = np.sqrt(np.dot(r, r) * np.dot(x, x))
+    if scale == 0:
+        return 0.0, 0.0
+    lags = int(max_lag_s * fs_hz)
+    full = signal.correlate(r, x, mode="full", method="fft") / scale
+    mid = x.size - 1
+    window = full[mid - lags: mid + lags + 1]
+    i = int(np.argmax(np.abs(window)))
+    return float(window[i]), (i - lags) / fs_hz
+
+
+def summary(sub, params):
+    """Residual statistics of submodel ``sub`` under model ``params`` over its valid samples."""
+    d = sub.data
+    r_full = sub.residual(params)
+    mask = d.valid
+    r = r_full[mask]
+    out = {"signal": sub.signal, "mean": float(r.mean()), "rms": float(np.sqrt(np.mean(r * r))),
+           "whiteness": whiteness(r_full, d.fs_hz), "dominant_hz": dominant_frequency(r_full, d.fs_hz)}
+    if "N" in d:
+        regions = {}
+        for lo, hi in zip(SPEED_BINS_RPM[:-1], SPEED_BINS_RPM[1:]):
+            sel = mask & (d["N"] >= lo) & (d["N"] < hi)
+            if sel.sum() > 10:
+                regions[f"N {lo:.0f}-{min(hi, 9999):.0f} rpm"] = {"n": int(sel.sum()), "mean": float(r_full[sel].mean()),
+                                                                  "rms": float(np.sqrt(np.mean(r_full[sel] ** 2)))}
+        out["speed_regions"] = regions
+    if "wg_dc" in d:
+        u = d["wg_dc"]
+        duty = {}
+        for label, sel in (("below u_min", u <= params["u_min"]), ("active", (u > params["u_min"]) & (u < params["u_max"])),
+                           ("above u_max", u >= params["u_max"])):
+            sel = sel & mask
+            if sel.sum() > 10:
+                duty[label] = {"n": int(sel.sum()), "mean": float(r_full[sel].mean()),
+                               "rms": float(np.sqrt(np.mean(r_full[sel] ** 2)))}
+        out["duty_regions"] = duty
+        du = np.gradient(u)
+        up, down = mask & (du > 0), mask & (du < 0)
+        if up.sum() > 10 and down.sum() > 10:
+            out["rising_minus_falling"] = float(r_full[up].mean() - r_full[down].mean())
+    xc = {}
+    for name in sub.inputs + tuple(n for n in ("t", "T_amb", "p_amb", "throttle") if n in d and n not in sub.inputs):
+        if np.ptp(d[name]) > 0:
+            c, lag = cross_correlation(r_full, d[name], d.fs_hz)
+            xc[name] = {"corr": c, "lag_s": lag}
+    out["cross_correlation"] = xc
+    return out

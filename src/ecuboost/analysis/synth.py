@@ -1,0 +1,133 @@
+"""Seeded generator of "measured" actuator data from a truth plant: the nominal model plus hidden effects.
+
+The truth plant is the nominal actuator model of :mod:`ecuboost.analysis.model` with one or two
+catalogue effects drawn at random (kind, magnitude), driven by random duty steps and ramps at
+random engine speeds, with sensor noise and a random sample rate. ``generate(seed)`` replays exactly.
+"""
+
+import numpy as np
+from scipy.signal import lfilter
+
+from ecuboost.analysis import compare
+from ecuboost.analysis import nominal as nominal_mod
+from ecuboost.plant import load_plant_parameters
+
+ACTUATOR_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "actuator_hysteresis",
+                    "gain_error", "aliased_pulsation", "parameter_drift")
+SAMPLE_RATES_HZ = (50.0, 80.0, 100.0, 200.0)
+
+
+def draw_effect(name, rng, nominal):
+    """Draw the hidden parameters of effect ``name`` at a magnitude the analysis must detect."""
+    sign = float(rng.choice((-1.0, 1.0)))
+    if name == "transport_delay":
+        return {"delay_s": max(0.0, nominal["delay_s"] + sign * rng.uniform(0.05, 0.2))}
+    if name == "position_dynamics":
+        return {"T_s": rng.uniform(0.12, 0.3), "beta": rng.uniform(1.0, 3.5)}
+    if name == "pressure_map_shape":
+        if rng.random() < 0.5:
+            return {"shape": "linear"}
+        return {"shape": "quadratic_plateau", "plateau_pct": rng.uniform(4.0, 10.0)}
+    if name == "actuator_hysteresis":
+        return {"width_pct": rng.uniform(4.0, 12.0)}
+    if name == "gain_error":
+        return {"ratio": 1.0 + sign * rng.uniform(0.15, 0.35)}
+    if name == "aliased_pulsation":
+        return {"amplitude_kPa": rng.uniform(2.0, 5.0), "phase": rng.uniform(0.0, 2.0 * np.pi)}
+    if name == "parameter_drift":
+        return {"parameter": "p0", "signal": "t", "total_kPa": sign * rng.uniform(5.0, 10.0)}
+    raise ValueError(f"unknown effect {name!r}")
+
+
+def truth_model(effects, cols, nominal):
+    """Analysis model dict of the truth plant: the nominal model changed by the hidden ``effects``."""
+    params = dict(nominal)
+    for name, p in effects.items():
+        if name == "transport_delay":
+            params["delay_s"] = p["delay_s"]
+        elif name == "position_dynamics":
+            params = nominal_mod.with_dynamics(params, p["T_s"], p["beta"])
+        elif name == "pressure_map_shape":
+            params["shape"] = p["shape"]
+            params["u_min"], params["u_max"] = nominal_mod.shape_limits(load_plant_parameters().values, p["shape"])
+            params["plateau_pct"] = p.get("plateau_pct", 0.0)
+        elif name == "actuator_hysteresis":
+            params["hysteresis_pct"] = p["width_pct"]
+        elif name == "gain_error":
+            params["gain_ratio"] = p["ratio"]
+        elif name == "parameter_drift":
+            t = cols["t"]
+            params["drift"] = {"parameter": "p0", "signal": "t", "center": float(t.mean()),
+                               "slope": p["total_kPa"] / float(t[-1] - t[0])}
+    return params
+
+
+def draw_truth(rng, n_effects, nominal):
+    """Draw ``n_effects`` distinct effects with their parameters: {name: params}."""
+    names = [str(n) for n in rng.choice(ACTUATOR_EFFECTS, size=n_effects, replace=False)]
+    return {name: draw_effect(name, rng, nominal) for name in names}
+
+
+def inputs(rng, duration_s, fs_hz):
+    """Random operating points: engine speed segments (rpm), duty steps and ramps (%), feeding pressures (kPa)."""
+    n = int(round(duration_s * fs_hz))
+    t = np.arange(n) / fs_hz
+    N = np.empty(n)
+    wg_dc = np.empty(n)
+    i = 0
+    while i < n:
+        length = int(rng.uniform(8.0, 16.0) * fs_hz)
+        N[i:i + length] = rng.uniform(2000.0, 5000.0)
+        i += length
+    i = 0
+    level = rng.uniform(0.0, 100.0)
+    while i < n:
+        length = int(rng.uniform(0.8, 3.0) * fs_hz)
+        target = rng.uniform(0.0, 100.0)
+        if rng.random() < 0.25:
+            wg_dc[i:i + length] = np.linspace(level, target, length)[: n - i]
+        else:
+            wg_dc[i:i + length] = target
+        level = target
+        i += length
+    p_amb = np.full(n, rng.uniform(95.0, 102.0))
+    T_amb = np.full(n, rng.uniform(280.0, 305.0))
+    boost = np.interp(N, [2000.0, 3500.0, 5000.0], [70.0, 120.0, 130.0])
+    share = 0.3 + 0.7 * np.clip((wg_dc - 5.0) / 90.0, 0.0, 1.0)
+    tau = 0.4
+    a = np.exp(-1.0 / (tau * fs_hz))
+    target = boost * share
+    lift = lfilter([1.0 - a], [1.0, -a], target, zi=[a * target[0]])[0]
+    p_ac = p_amb + 8.0 + lift
+    p_bc = p_amb - 0.02 * lift
+    throttle = np.full(n, 100.0)
+    return {"t": t, "N": N, "wg_dc": wg_dc, "p_amb": p_amb, "T_amb": T_amb, "throttle": throttle,
+            "p_ac": p_ac, "p_bc": p_bc}
+
+
+def pulsation(t_s, N_rpm, amplitude_kPa, phase):
+    """Exhaust-valve pulsation (kPa) at N/30 Hz sampled at t_s without anti-alias filter (section 2.2.1)."""
+    dt = np.diff(t_s, prepend=t_s[0])
+    return amplitude_kPa * np.sin(phase + 2.0 * np.pi * np.cumsum(N_rpm / 30.0 * dt))
+
+
+def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
+    """Measured-data columns and the hidden truth {name: params} for ``seed`` (effects drawn unless given)."""
+    rng = np.random.default_rng(seed)
+    nominal = nominal_mod.nominal_model()
+    fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
+    if effects is None:
+        effects = draw_truth(rng, n_effects if n_effects is not None else int(rng.integers(1, 3)), nominal)
+    cols = inputs(rng, duration_s, fs_hz)
+    truth = truth_model(effects, cols, nominal)
+    p_wg = compare.predict_pressure(truth, cols)
+    pos = compare.predict_position(truth, cols, p_wg, fs_hz)
+    noise_p, noise_pos = rng.uniform(0.3, 1.0), rng.uniform(0.3, 1.0)
+    cols["p_wg"] = p_wg + rng.normal(0.0, noise_p, p_wg.size)
+    if "aliased_pulsation" in effects:
+        e = effects["aliased_pulsation"]
+        cols["p_wg"] += e["amplitude_kPa"] * np.sin(e["phase"] + compare.pulsation_phase(cols["t"], cols["N"]))
+    cols["wg_pos"] = pos + rng.normal(0.0, noise_pos, pos.size)
+    cols["p_ac"] = cols["p_ac"] + rng.normal(0.0, 0.2, p_wg.size)
+    cols["p_bc"] = cols["p_bc"] + rng.normal(0.0, 0.2, p_wg.size)
+    return cols, effects
