@@ -1,7 +1,7 @@
 """Plant parameter file: load the shipped defaults, apply a model file's overrides, validate, pack for numba.
 
-The packed array ``PlantParameters.array`` holds the scalars at the indices ``P_*`` below and the two
-engine-speed tables (eq. 2.1 position table, eq. 2.6 dynamics table) after them, located by
+The packed array ``PlantParameters.array`` holds the scalars at the indices ``P_*`` below, a few
+derived constants, and the two engine-speed tables (eq. 2.1 position table, eq. 2.6 dynamics table) after them, located by
 ``P_POS_OFF``/``P_POS_LEN`` and ``P_DYN_OFF``/``P_DYN_LEN``.
 """
 
@@ -15,6 +15,7 @@ import numpy as np
 
 from ecuboost.errors import ModelParameterError
 from ecuboost.plant.actuator import SHAPES
+from ecuboost.plant.restriction import critical_ratio, psi
 
 SCALARS = (
     "gas.R_air", "gas.gamma_air", "gas.cp_air", "gas.R_exh", "gas.gamma_exh", "gas.cp_exh",
@@ -109,7 +110,11 @@ P_POS_OFF = P_SHAPE + 1
 P_POS_LEN = P_SHAPE + 2
 P_DYN_OFF = P_SHAPE + 3
 P_DYN_LEN = P_SHAPE + 4
-P_HEADER_LEN = P_SHAPE + 5
+P_PSI_LIN_AIR = P_SHAPE + 5    # derived: Psi at engine.psi_linear_ratio, air and exhaust gas
+P_PSI_LIN_EXH = P_SHAPE + 6
+P_PSI_CRIT_AIR = P_SHAPE + 7   # derived: Psi at the critical pressure ratio, air and exhaust gas
+P_PSI_CRIT_EXH = P_SHAPE + 8
+P_HEADER_LEN = P_SHAPE + 9
 
 
 @dataclass(frozen=True)
@@ -237,6 +242,10 @@ def _build(values, sources) -> PlantParameters:
         raise ModelParameterError(f"{source}: actuator.dynamics_T_s must be > 0")
     if np.any(pos[1] < 0):
         raise ModelParameterError(f"{source}: actuator.position_k_pct_per_kPa must be >= 0")
+    for gamma, lin, crit in ((header[P_GAMMA_AIR], P_PSI_LIN_AIR, P_PSI_CRIT_AIR),
+                             (header[P_GAMMA_EXH], P_PSI_LIN_EXH, P_PSI_CRIT_EXH)):
+        header[lin] = psi(header[P_PI_LIN], gamma)
+        header[crit] = psi(critical_ratio(gamma), gamma)
     header[P_POS_OFF] = P_HEADER_LEN
     header[P_POS_LEN] = pos[0].size
     header[P_DYN_OFF] = P_HEADER_LEN + 3 * pos[0].size

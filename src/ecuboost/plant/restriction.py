@@ -39,23 +39,23 @@ def compressor_outlet_temperature(T_bc_K, pi_c, eta_c, gamma):
 
 
 @njit(cache=True)
-def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa):
-    """Pressure after a restriction (kPa) that passes m_kg_s from p_bef (kPa), eq. 2.2 inverted by Newton steps."""
+def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, p_guess_kPa):
+    """Pressure after a restriction (kPa) passing m_kg_s from p_bef (kPa): eq. 2.2 inverted by Newton steps from a guess."""
     if m_kg_s <= 0.0:
         return p_bef_kPa
     c2 = 2.0 * gamma / (gamma - 1.0)
+    x_crit = 2.0 / (gamma + 1.0)
     target = (m_kg_s * math.sqrt(R * T_bef_K) / (1000.0 * p_bef_kPa * area_m2)) ** 2
-    pi_crit = critical_ratio(gamma)
-    if target >= psi(pi_crit, gamma) ** 2:
-        return p_bef_kPa * pi_crit
-    pi = 1.0
+    pi = min(p_guess_kPa / p_bef_kPa, 1.0)
+    # Psi^2 = c2 (a - b) with x = pi^((gamma-1)/gamma), a = pi^(2/gamma) = x^(2/(gamma-1)), b = a x
     for _ in range(50):
-        a = pi ** (2.0 / gamma)
-        b = pi ** ((gamma + 1.0) / gamma)
-        f = c2 * (a - b) - target
-        df = c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / pi
-        step = f / df
-        pi = max(pi - step, pi_crit)
+        x = pi ** ((gamma - 1.0) / gamma) if pi > 0.0 else 0.0
+        if x <= x_crit:
+            return p_bef_kPa * critical_ratio(gamma)
+        a = x ** (2.0 / (gamma - 1.0))
+        b = a * x
+        step = (c2 * (a - b) - target) / (c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / pi)
+        pi = min(pi - step, 1.0)
         if abs(step) * p_bef_kPa < tol_kPa:
             break
     return p_bef_kPa * pi
@@ -67,13 +67,11 @@ def upstream_for_psi(p_aft_kPa, g, gamma):
     if g <= 0.0:
         return p_aft_kPa
     c2 = 2.0 * gamma / (gamma - 1.0)
-    # (Psi/pi)^2 = c2 (x^2 - x) with x = pi^((1-gamma)/gamma) >= 1
+    # (Psi/pi)^2 = c2 (x^2 - x) with x = pi^((1-gamma)/gamma) >= 1; choked when x > (gamma+1)/2
     x = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * g * g / c2))
-    pi = x ** (gamma / (1.0 - gamma))
-    pi_crit = critical_ratio(gamma)
-    if pi < pi_crit:
-        pi = psi(pi_crit, gamma) / g
-    return p_aft_kPa / pi
+    if x > 0.5 * (gamma + 1.0):
+        return p_aft_kPa * g / psi(critical_ratio(gamma), gamma)
+    return p_aft_kPa * x ** (gamma / (gamma - 1.0))
 
 
 @njit(cache=True)

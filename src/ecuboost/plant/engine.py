@@ -1,0 +1,243 @@
+"""Mean value model of a 2-litre 4-cylinder turbocharged SI engine with the thesis' wastegate actuator.
+
+After Eriksson et al. (thesis refs [2], [4]): air filter and intercooler as restrictions (eq. 2.2,
+p_bc and p_ac algebraic, section 2.4.1), ellipse compressor map with efficiency, intercooler
+volume (p_ic), throttle, intake manifold (p_im), volumetric-efficiency cylinder flow, exhaust
+manifold (p_em), turbine and wastegate as nozzles, turbo shaft J dw/dt = (P_t - P_c)/w - friction.
+Engine speed is an input. One call of ``plant_step`` advances the whole plant by the step in
+``state[S_DT]``: explicit Euler, with the throttle flow and the exhaust-manifold outflow
+linearly implicit (their time constants are below a millisecond at full throttle).
+Units: kPa, K, kg/s, rad/s, %, rpm, s.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ecuboost.plant.actuator import SHAPE_LINEAR, actuator_pressure, hysteresis, interp_clamped, position_from_pressure
+from ecuboost.plant.dynamics import delay_length, delay_step, position_step
+from ecuboost.plant.layout import (
+    O_LEN, O_M_AIR, O_M_CYL, O_P_AC, O_P_BC, O_P_EM, O_P_IC, O_P_IC_TRUE, O_P_IM, O_P_SENS, O_P_WG, O_T_AC,
+    O_W_TC, O_WG_POS, S_BETA, S_DELAY_IDX, S_DT, S_E, S_H, S_K, S_LAG_E, S_LEN, S_N_CACHE, S_P_AC, S_P_BC, S_P_EM,
+    S_P_IC, S_P_IM, S_P0, S_P_SENS, S_PHASE, S_TIME, S_U_HELD, S_W_TC, S_X1, S_X2,
+)
+from ecuboost.plant.parameters import (
+    P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_AFR, P_ALPHA, P_BIAS, P_BSR_OPT, P_CP_AIR,
+    P_CP_EXH, P_DELAY, P_DYN_LEN, P_DYN_OFF, P_ETA_VOL, P_ETAC_MAX, P_ETAC_MIN, P_ETAC_OPT, P_ETAC_W, P_ETAT_MAX,
+    P_ETAT_W, P_EXH_DROP, P_FRIC, P_GAIN_RATIO, P_GAMMA_AIR, P_GAMMA_EXH, P_HYST, P_IC_EFF, P_J, P_LAG, P_LAMBDA,
+    P_LIN_UMAX, P_LIN_UMIN, P_PHI_MAX, P_PI_LIN, P_PSI_CRIT_AIR, P_PSI_CRIT_EXH, P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_PSI_MAX, P_PULSE,
+    P_QUAD_UMAX, P_QUAD_UMIN, P_R_AIR, P_R_EXH, P_RC, P_RT, P_SHAPE, P_T_SCALE, P_TEM0, P_TEM_K, P_TEM_MAX,
+    P_TOL, P_V_EM, P_V_IC, P_V_IM, P_VD, P_W_MIN,
+)
+from ecuboost.plant.restriction import downstream_pressure, upstream_for_psi
+
+
+@njit(cache=True)
+def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
+    """Psi of eq. 2.2c and dPsi/dpi, linear through (1, 0) above pi_lin (Psi there: psi_lin), psi_crit when choked."""
+    if pi >= pi_lin:
+        slope = -psi_lin / (1.0 - pi_lin)
+        return slope * (pi - 1.0), slope
+    x = pi ** ((gamma - 1.0) / gamma)
+    if x <= 2.0 / (gamma + 1.0):
+        return psi_crit, 0.0
+    c2 = 2.0 * gamma / (gamma - 1.0)
+    a = x ** (2.0 / (gamma - 1.0))
+    b = a * x
+    value = math.sqrt(c2 * (a - b))
+    return value, c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / (2.0 * value * pi)
+
+
+@njit(cache=True)
+def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
+    """Compressor flow (kg/s), power (W) and outlet temperature (K, eq. 2.3 as meant) from the ellipse map."""
+    gamma = params[P_GAMMA_AIR]
+    cp = params[P_CP_AIR]
+    u_tip = params[P_RC] * max(w_rad_s, params[P_W_MIN])
+    head = max(p_ac_kPa / p_bc_kPa, 1e-3) ** ((gamma - 1.0) / gamma) - 1.0
+    psi_c = 2.0 * cp * T_bc_K * head / (u_tip * u_tip)
+    ratio = max(psi_c, 0.0) / params[P_PSI_MAX]
+    phi_rel = math.sqrt(1.0 - ratio * ratio) if ratio < 1.0 else 0.0
+    rho = 1000.0 * p_bc_kPa / (params[P_R_AIR] * T_bc_K)
+    area = math.pi * params[P_RC] * params[P_RC]
+    m_c = rho * area * u_tip * params[P_PHI_MAX] * phi_rel
+    d = phi_rel - params[P_ETAC_OPT]
+    eta = max(params[P_ETAC_MAX] - params[P_ETAC_W] * d * d, params[P_ETAC_MIN])
+    rise = max(head, 0.0) / eta
+    return m_c, m_c * cp * T_bc_K * rise, T_bc_K * (1.0 + rise)
+
+
+@njit(cache=True)
+def throttle_area(params, throttle_pct):
+    """Effective throttle area (m^2) from throttle opening (%)."""
+    theta = min(max(throttle_pct, 0.0), 100.0)
+    return params[P_A_TH_LEAK] + (params[P_A_TH_MAX] - params[P_A_TH_LEAK]) * (1.0 - math.cos(math.pi * theta / 200.0))
+
+
+@njit(cache=True)
+def cylinder_flow(params, p_im_kPa, T_im_K, N_rpm):
+    """Air flow into the cylinders (kg/s) by volumetric efficiency: eta p V_d N/(120 R T)."""
+    return params[P_ETA_VOL] * 1000.0 * p_im_kPa * params[P_VD] * N_rpm / (120.0 * params[P_R_AIR] * T_im_K)
+
+
+@njit(cache=True)
+def exhaust_temperature(params, m_cyl_kg_s):
+    """Exhaust manifold temperature (K), rising linearly with air flow (kg/s) up to a ceiling."""
+    return min(params[P_TEM0] + params[P_TEM_K] * m_cyl_kg_s, params[P_TEM_MAX])
+
+
+@njit(cache=True)
+def turbine_power(params, m_t_kg_s, T_em_K, pi_t, w_rad_s):
+    """Turbine power (W) from flow (kg/s), inlet temperature (K), pressure ratio p_at/p_em and shaft speed (rad/s)."""
+    gamma = params[P_GAMMA_EXH]
+    cp = params[P_CP_EXH]
+    drop = 1.0 - min(pi_t, 1.0) ** ((gamma - 1.0) / gamma)
+    if drop <= 0.0 or m_t_kg_s <= 0.0:
+        return 0.0
+    bsr = params[P_RT] * w_rad_s / math.sqrt(2.0 * cp * T_em_K * drop)
+    d = bsr / params[P_BSR_OPT] - 1.0
+    eta = max(params[P_ETAT_MAX] * (1.0 - params[P_ETAT_W] * d * d), 0.0)
+    return params[P_T_SCALE] * m_t_kg_s * cp * T_em_K * eta * drop
+
+
+@njit(cache=True)
+def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
+    """Advance the actuator one step: return (delayed p_wg kPa, wg_pos %) from duty (%) and feeding pressures."""
+    u = hysteresis(wg_dc_pct, state[S_U_HELD], params[P_HYST])
+    state[S_U_HELD] = u
+    shape = int(params[P_SHAPE])
+    if shape == SHAPE_LINEAR:
+        u_min, u_max = params[P_LIN_UMIN], params[P_LIN_UMAX]
+    else:
+        u_min, u_max = params[P_QUAD_UMIN], params[P_QUAD_UMAX]
+    p_static = actuator_pressure(shape, u, p_ac_kPa, p_bc_kPa, u_min, u_max, params[P_ALPHA], params[P_PLATEAU])
+    idx = int(state[S_DELAY_IDX])
+    p_wg, idx = delay_step(state[S_LEN:], idx, p_static)
+    state[S_DELAY_IDX] = idx
+    if N_rpm != state[S_N_CACHE]:
+        off, n = int(params[P_POS_OFF]), int(params[P_POS_LEN])
+        axis = params[off:off + n]
+        state[S_K] = params[P_GAIN_RATIO] * interp_clamped(N_rpm, axis, params[off + n:off + 2 * n])
+        state[S_P0] = interp_clamped(N_rpm, axis, params[off + 2 * n:off + 3 * n])
+        doff, dn = int(params[P_DYN_OFF]), int(params[P_DYN_LEN])
+        daxis = params[doff:doff + dn]
+        T = interp_clamped(N_rpm, daxis, params[doff + dn:doff + 2 * dn])
+        state[S_BETA] = interp_clamped(N_rpm, daxis, params[doff + 2 * dn:doff + 3 * dn])
+        state[S_E] = math.exp(-state[S_DT] / T)
+        state[S_H] = state[S_DT] / T
+        state[S_N_CACHE] = N_rpm
+    x_static = position_from_pressure(p_wg, state[S_K], state[S_P0])
+    pos = position_step(state[S_X1:S_X2 + 1], state[S_E], state[S_H], state[S_BETA], x_static)
+    return p_wg, min(max(pos, 0.0), 100.0)
+
+
+@njit(cache=True)
+def pulsation(params, state, N_rpm, phase_rad):
+    """Exhaust-valve pulsation on p_ic (kPa) at crank phase (rad): N/30 Hz through the sensor lag (thesis 2.2.1)."""
+    amp = params[P_PULSE]
+    if amp == 0.0:
+        return 0.0
+    wt = 0.0
+    if state[S_LAG_E] > 0.0:
+        wt = 2.0 * math.pi * N_rpm / 30.0 * state[S_DT] / -math.log(state[S_LAG_E])
+    return amp / math.sqrt(1.0 + wt * wt) * math.sin(phase_rad - math.atan(wt))
+
+
+@njit(cache=True)
+def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
+    """Advance the plant one internal step with duty (%), throttle (%), speed (rpm), ambient (kPa, K); fill out."""
+    dt = state[S_DT]
+    p_ic, p_im, p_em, w = state[S_P_IC], state[S_P_IM], state[S_P_EM], state[S_W_TC]
+    gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
+    p_wg, wg_pos = actuator_step(params, state, wg_dc_pct, N_rpm, state[S_P_AC], state[S_P_BC])
+
+    # intake: compressor map at the previous feeding pressures, then p_bc, p_ac for this flow (2.4.1)
+    # (one step of the section 2.4.1 iteration per plant step: T_ac from the previous p_ac)
+    m_c, P_c, T_ac = compressor(params, state[S_P_BC], state[S_P_AC], T_amb_K, w)
+    p_bc = downstream_pressure(p_amb_kPa, T_amb_K, m_c, params[P_A_AF], R, gamma, params[P_TOL], state[S_P_BC])
+    g_ac = m_c * math.sqrt(R * T_ac) / (1000.0 * params[P_A_IC] * p_ic)
+    p_ac = upstream_for_psi(p_ic, g_ac, gamma)
+    T_ic = T_ac - params[P_IC_EFF] * (T_ac - T_amb_K)
+
+    # throttle between p_ic and p_im, linearly implicit in both pressures
+    k_th = 1000.0 * throttle_area(params, throttle_pct) / math.sqrt(R * T_ic)
+    psi_th, dpsi_th = psi_linearised(p_im / p_ic, gamma, params[P_PI_LIN], params[P_PSI_LIN_AIR],
+                                     params[P_PSI_CRIT_AIR])
+    m_th = k_th * p_ic * psi_th
+    g_ic = k_th * (psi_th - p_im / p_ic * dpsi_th)
+    g_im = k_th * dpsi_th
+    m_cyl = cylinder_flow(params, p_im, T_ic, N_rpm)
+    a_ic = R * T_ic / (1000.0 * params[P_V_IC])
+    a_im = R * T_ic / (1000.0 * params[P_V_IM])
+    m_th = (m_th + dt * (g_ic * a_ic * m_c - g_im * a_im * m_cyl)) / (1.0 + dt * (g_ic * a_ic - g_im * a_im))
+
+    # exhaust: manifold outflow through turbine and wastegate, linearly implicit in p_em
+    m_exh = m_cyl * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
+    T_em = exhaust_temperature(params, m_cyl)
+    p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh
+    k_em = 1000.0 / math.sqrt(params[P_R_EXH] * T_em)
+    a_t = params[P_A_T]
+    a_all = a_t + params[P_A_WG] * wg_pos / 100.0
+    pi_t = p_at / p_em
+    psi_t, dpsi_t = psi_linearised(pi_t, params[P_GAMMA_EXH], params[P_PI_LIN], params[P_PSI_LIN_EXH],
+                                   params[P_PSI_CRIT_EXH])
+    m_out = k_em * a_all * p_em * psi_t
+    g_em = k_em * a_all * (psi_t - pi_t * dpsi_t)
+    a_em = params[P_R_EXH] * T_em / (1000.0 * params[P_V_EM])
+    dp_em = dt * a_em * (m_exh - m_out) / (1.0 + dt * a_em * g_em)
+    m_t = (m_out + g_em * dp_em) * a_t / a_all
+
+    # turbo shaft
+    P_t = turbine_power(params, m_t, T_em, pi_t, w)
+    w_eff = max(w, params[P_W_MIN])
+    dw = dt * (P_t - P_c - params[P_FRIC] * w * w) / (params[P_J] * w_eff)
+
+    state[S_P_IC] = p_ic + dt * a_ic * (m_c - m_th)
+    state[S_P_IM] = p_im + dt * a_im * (m_th - m_cyl)
+    state[S_P_EM] = p_em + dp_em
+    state[S_W_TC] = max(w + dw, 0.0)
+    state[S_P_AC] = p_ac
+    state[S_P_BC] = p_bc
+    state[S_TIME] += dt
+    phase = state[S_PHASE] + 2.0 * math.pi * N_rpm / 30.0 * dt
+    state[S_PHASE] = phase - 2.0 * math.pi if phase >= 2.0 * math.pi else phase
+
+    # p_ic sensor: bias and first-order lag, pulsation added on top
+    e = state[S_LAG_E]
+    state[S_P_SENS] = e * state[S_P_SENS] + (1.0 - e) * (state[S_P_IC] + params[P_BIAS])
+
+    out[O_P_IC_TRUE] = state[S_P_IC]
+    out[O_P_SENS] = state[S_P_SENS]
+    out[O_P_IC] = state[S_P_SENS] + pulsation(params, state, N_rpm, state[S_PHASE])
+    out[O_P_IM] = state[S_P_IM]
+    out[O_P_AC] = p_ac
+    out[O_P_BC] = p_bc
+    out[O_P_WG] = p_wg
+    out[O_WG_POS] = wg_pos
+    out[O_M_AIR] = m_c
+    out[O_W_TC] = state[S_W_TC]
+    out[O_P_EM] = state[S_P_EM]
+    out[O_M_CYL] = m_cyl
+    out[O_T_AC] = T_ac
+    return out[O_P_IC]
+
+
+def new_state(params, dt_s, p_amb_kPa, T_amb_K):
+    """Return a plant state at rest (all pressures ambient, slow shaft) for step dt_s (s)."""
+    arr = params.array if hasattr(params, "array") else params
+    n_delay = delay_length(arr[P_DELAY], dt_s)
+    state = np.zeros(S_LEN + n_delay)
+    state[[S_P_IC, S_P_IM, S_P_AC, S_P_BC, S_P_SENS]] = p_amb_kPa
+    state[S_P_EM] = p_amb_kPa + 2.0
+    state[S_W_TC] = 3000.0
+    state[S_N_CACHE] = -1.0
+    state[S_DT] = dt_s
+    state[S_LAG_E] = math.exp(-dt_s / arr[P_LAG]) if arr[P_LAG] > 0 else 0.0
+    state[S_LEN:] = p_amb_kPa
+    return state
+
+
+def new_outputs():
+    """Return a zeroed plant output vector (indices O_*)."""
+    return np.zeros(O_LEN)

@@ -1,0 +1,55 @@
+"""Input schedules: engine speed, throttle, duty and boost reference held or ramped between knots.
+
+A ``Schedule`` has knot times ``t`` (s, from 0, increasing), values ``values[k, IN_*]`` and flags
+``ramp[k]``: from knot k-1 to knot k the inputs ramp linearly if ``ramp[k]``, else knot k-1's values
+are held until knot k.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+IN_N = 0          # engine speed [rpm]
+IN_THROTTLE = 1   # throttle [%]
+IN_WG_DC = 2      # wastegate duty [%]
+IN_P_REF = 3      # boost reference [kPa]
+IN_LEN = 4
+INPUT_NAMES = ("N", "throttle", "wg_dc", "p_ref")
+"""Schema name of each input column."""
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Knot times (s), input values per knot (columns IN_*) and ramp flags, as float64 arrays."""
+
+    t: np.ndarray
+    values: np.ndarray
+    ramp: np.ndarray
+
+    @classmethod
+    def constant(cls, N_rpm, throttle_pct=100.0, wg_dc_pct=np.nan, p_ref_kPa=np.nan):
+        """Return a schedule holding one set of inputs (rpm, %, %, kPa) for ever."""
+        return cls(np.zeros(1), np.array([[N_rpm, throttle_pct, wg_dc_pct, p_ref_kPa]], dtype=np.float64),
+                   np.zeros(1))
+
+    def first(self):
+        """Return the schedule holding this schedule's values at t = 0."""
+        return Schedule(self.t[:1].copy(), self.values[:1].copy(), np.zeros(1))
+
+
+@njit(cache=True)
+def advance_knot(t_knots, k, t_s):
+    """Return the index of the last knot at or before t_s (s), searching forward from knot k."""
+    while k + 1 < t_knots.shape[0] and t_knots[k + 1] <= t_s:
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def input_at(t_knots, values, ramp, k, t_s, col):
+    """Value of input column col at t_s (s) in knot k's interval: held, or ramped towards knot k+1."""
+    if k + 1 < t_knots.shape[0] and ramp[k + 1] > 0.0:
+        w = (t_s - t_knots[k]) / (t_knots[k + 1] - t_knots[k])
+        return values[k, col] + w * (values[k + 1, col] - values[k, col])
+    return values[k, col]

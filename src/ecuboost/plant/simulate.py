@@ -1,0 +1,159 @@
+"""Compiled fixed-step simulation of the plant, open loop (duty from the schedule) or closed loop.
+
+In closed loop the controller core's ``tick`` runs every Ts (from the calibration) inside the same
+compiled loop; it sees the measured p_ic of the latest plant step (plus p_ic noise) and its duty is
+held until the next tick. Rows are written at ``sample_rate``: signals are interpolated between the
+two plant steps around each row time, the exhaust pulsation is evaluated at the row time itself
+(so it aliases exactly as a sampled sensor signal does, thesis 2.2.1), then per-column noise is added.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ecuboost.controller import OUT_D, OUT_FAULT, OUT_I, OUT_P, OUT_U_FF, new_outputs as new_ctrl_outputs
+from ecuboost.controller import new_state as new_ctrl_state
+from ecuboost.controller import pack, tick
+from ecuboost.controller.layout import P_TS
+from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
+from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
+from ecuboost.plant.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
+
+R_T = 0
+R_IN = 1                       # the IN_LEN inputs follow
+R_P_AMB = R_IN + len(INPUT_NAMES)
+R_T_AMB = R_P_AMB + 1
+R_OUT = R_T_AMB + 1            # the O_LEN plant outputs follow
+R_CTRL = R_OUT + O_LEN         # controller terms u_ff, P, I, D, fault
+ROW_LEN = R_CTRL + 5
+CONTROL_NAMES = ("u_ff", "P", "I", "D", "fault")
+ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_NAMES
+"""Column name of every row index."""
+
+
+@njit(cache=True)
+def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_amb, cout, noise):
+    """Fill row k at t_k (s): inputs, outputs interpolated with weight w, pulsation at t_k, noise."""
+    row = rows[k]
+    row[R_T] = t_k
+    row[R_IN + IN_N] = N
+    row[R_IN + IN_THROTTLE] = th
+    row[R_IN + IN_WG_DC] = duty
+    row[R_IN + IN_P_REF] = r
+    row[R_P_AMB] = p_amb
+    row[R_T_AMB] = T_amb
+    for j in range(O_LEN):
+        row[R_OUT + j] = prev[j] + w * (out[j] - prev[j])
+    lag_back = (1.0 - w) * state[S_DT]
+    phase = state[S_PHASE] - 2.0 * math.pi * N / 30.0 * lag_back
+    row[R_OUT + O_P_IC] = row[R_OUT + O_P_SENS] + pulsation(params, state, N, phase)
+    row[R_CTRL] = cout[OUT_U_FF]
+    row[R_CTRL + 1] = cout[OUT_P]
+    row[R_CTRL + 2] = cout[OUT_I]
+    row[R_CTRL + 3] = cout[OUT_D]
+    row[R_CTRL + 4] = cout[OUT_FAULT]
+    for j in range(ROW_LEN):
+        if noise[j] > 0.0:
+            row[j] += noise[j] * np.random.normal()
+
+
+@njit(cache=True)
+def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
+             closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
+    """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s)."""
+    if seed >= 0:
+        np.random.seed(seed)
+    dt = state[S_DT]
+    prev = out.copy()
+    k_knot = 0
+    k_row = 0
+    n_rows = rows.shape[0]
+    n_tick = 0
+    Ts = cparams[P_TS] if closed else 1.0
+    duty = values[0, IN_WG_DC]
+    r = np.nan
+    for i in range(n_steps):
+        t = i * dt
+        k_knot = advance_knot(t_knots, k_knot, t)
+        N = input_at(t_knots, values, ramp, k_knot, t, IN_N)
+        th = input_at(t_knots, values, ramp, k_knot, t, IN_THROTTLE)
+        if closed:
+            r = input_at(t_knots, values, ramp, k_knot, t, IN_P_REF)
+            if t >= n_tick * Ts - 1e-9:
+                y = out[O_P_IC]
+                if noise[R_OUT + O_P_IC] > 0.0:
+                    y += noise[R_OUT + O_P_IC] * np.random.normal()
+                duty = tick(cparams, cstate, cout, r, y, N)
+                n_tick += 1
+        else:
+            duty = input_at(t_knots, values, ramp, k_knot, t, IN_WG_DC)
+        if i == 0:
+            while k_row < n_rows and k_row * row_dt <= 1e-12:
+                _record(rows, k_row, 0.0, 1.0, out, out, state, params, N, th, duty, r, p_amb_kPa, T_amb_K,
+                        cout, noise)
+                k_row += 1
+        prev[:] = out
+        plant_step(params, state, out, duty, th, N, p_amb_kPa, T_amb_K)
+        t_new = (i + 1) * dt
+        while k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
+            t_k = k_row * row_dt
+            w = min(max((t_k - t) / dt, 0.0), 1.0)
+            _record(rows, k_row, t_k, w, prev, out, state, params, N, th, duty, r, p_amb_kPa, T_amb_K,
+                    cout, noise)
+            k_row += 1
+    return k_row
+
+
+def _noise_vector(noise):
+    """Per-row-column noise standard deviations from {schema name: std} (units of the column)."""
+    vec = np.zeros(ROW_LEN)
+    for name, std in (noise or {}).items():
+        vec[ROW_NAMES.index(name)] = std
+    return vec
+
+
+def _columns(rows, closed):
+    """Map the row matrix to {schema name: column}; open loop drops p_ref and controller terms."""
+    names = ROW_NAMES if closed else tuple(n for n in ROW_NAMES if n not in ("p_ref",) + CONTROL_NAMES)
+    return {name: np.ascontiguousarray(rows[:, ROW_NAMES.index(name)]) for name in names}
+
+
+def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
+              controller):
+    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns."""
+    arr = params.array
+    state = new_state(params, dt_s, p_amb_kPa, T_amb_K)
+    out = new_outputs()
+    closed = controller is not None
+    if closed:
+        cparams = pack(controller)
+        cstate, cout = new_ctrl_state(cparams), new_ctrl_outputs()
+    else:
+        cparams, cstate, cout = np.zeros(1), np.zeros(1), np.zeros(8)
+    first = schedule.first()
+    nothing = np.zeros((0, ROW_LEN))
+    zero_noise = np.zeros(ROW_LEN)
+    run_loop(arr, state, out, first.t, first.values, first.ramp, max(int(round(warmup_s / dt_s)), 1), 1.0,
+             nothing, zero_noise, -1, closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
+    state[S_TIME] = 0.0
+    n_rows = int(math.floor(duration_s * sample_rate_Hz + 1e-9)) + 1
+    rows = np.full((n_rows, ROW_LEN), np.nan)
+    n_steps = int(math.ceil(duration_s / dt_s - 1e-9))
+    run_loop(arr, state, out, schedule.t, schedule.values, schedule.ramp, n_steps, 1.0 / sample_rate_Hz, rows,
+             _noise_vector(noise), seed, closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
+    return _columns(rows, closed)
+
+
+def simulate_open_loop(params, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3, T_amb_K=298.0,
+                       dt_s=0.001, warmup_s=5.0, noise=None, seed=0):
+    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} sampled at sample_rate_Hz."""
+    return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
+                     None)
+
+
+def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3,
+                         T_amb_K=298.0, dt_s=0.001, warmup_s=5.0, noise=None, seed=0):
+    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} incl. controller terms."""
+    return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
+                     calibration)

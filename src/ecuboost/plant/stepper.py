@@ -1,0 +1,60 @@
+"""A Python-steppable plant for loops driven from Python (bus peer, tuning experiments)."""
+
+import math
+
+from numba import njit
+
+from ecuboost.errors import ScenarioError
+from ecuboost.plant.engine import new_outputs, new_state, plant_step
+from ecuboost.plant.layout import OUTPUT_NAMES, S_TIME
+from ecuboost.plant.parameters import load_plant_parameters
+
+
+@njit(cache=True)
+def advance_steps(params, state, out, n_steps, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
+    """Run n_steps plant steps with constant inputs (%, %, rpm, kPa, K); return the last measured p_ic (kPa)."""
+    y = math.nan
+    for _ in range(n_steps):
+        y = plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K)
+    return y
+
+
+def _check_inputs(wg_dc_pct, throttle_pct, N_rpm):
+    """Raise ScenarioError unless duty and throttle are in [0, 100] % and N in (0, 10000] rpm."""
+    for name, value, lo, hi in (("wg_dc", wg_dc_pct, 0.0, 100.0), ("throttle", throttle_pct, 0.0, 100.0),
+                                ("N", N_rpm, 1.0, 10000.0)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+            raise ScenarioError(f"plant input {name} = {value!r} must be a number in [{lo:g}, {hi:g}]")
+
+
+class Plant:
+    """One plant instance: ``params`` (PlantParameters), ambient p (kPa) and T (K), internal step ``dt_s`` (s)."""
+
+    def __init__(self, params=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001):
+        """Start the plant at rest: pressures ambient, shaft slow (call ``advance`` to settle it)."""
+        self.params = params if params is not None else load_plant_parameters()
+        self.p_amb_kPa = float(p_amb_kPa)
+        self.T_amb_K = float(T_amb_K)
+        self.dt_s = float(dt_s)
+        self.state = new_state(self.params, self.dt_s, self.p_amb_kPa, self.T_amb_K)
+        self.out = new_outputs()
+
+    @property
+    def t(self) -> float:
+        """Plant time (s) since construction."""
+        return float(self.state[S_TIME])
+
+    def step(self, wg_dc_pct, throttle_pct, N_rpm) -> float:
+        """Advance one internal step with duty (%), throttle (%), speed (rpm); return the measured p_ic (kPa)."""
+        return self.advance(self.dt_s, wg_dc_pct, throttle_pct, N_rpm)
+
+    def advance(self, duration_s, wg_dc_pct, throttle_pct, N_rpm) -> float:
+        """Advance round(duration_s/dt_s) (at least one) steps in compiled code; return the measured p_ic (kPa)."""
+        _check_inputs(wg_dc_pct, throttle_pct, N_rpm)
+        n = max(int(round(duration_s / self.dt_s)), 1)
+        return advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
+                             float(N_rpm), self.p_amb_kPa, self.T_amb_K)
+
+    def outputs(self) -> dict:
+        """Return the last step's signals in schema names (kPa, %, kg/s, rad/s) plus p_em, p_ic_true, m_cyl, T_ac."""
+        return {name: float(value) for name, value in zip(OUTPUT_NAMES, self.out)}
