@@ -84,12 +84,12 @@ def load(path, dbc=None) -> Dataset:
 
 
 def read_log(path, dbc):
-    """Decode a .blf/.asc log with the DBC into schema columns sampled as logged; return (columns, frame counts)."""
+    """Decode a .blf/.asc log with ``dbc`` (default: the shipped DBC) into schema columns; return (columns, frame counts)."""
     import can
     import cantools
 
     if dbc is None:
-        raise DataFormatError(f"{path}: a bus log needs --dbc to decode its frames")
+        dbc = default_dbc_path()
     try:
         db = cantools.database.load_file(str(dbc))
     except (OSError, cantools.database.UnsupportedDatabaseFormatError) as exc:
@@ -122,6 +122,13 @@ def read_log(path, dbc):
         raise DataFormatError(f"{path}: no frame decoded with {dbc} ({counts['unknown_id']} unknown-ID frames)")
     counts["unknown_ids"] = sorted(unknown_ids)
     return _grid_from_series(path, series), counts
+
+
+def default_dbc_path():
+    """Path of the DBC shipped in the package (used when no --dbc is given)."""
+    from importlib import resources
+
+    return str(resources.files("ecuboost") / "data" / "ecuboost.dbc")
 
 
 def _grid_from_series(path, series):

@@ -1,0 +1,113 @@
+"""Hidden-effect tests: synthetic data from a truth plant with 0-2 hidden effects; the analysis must name them.
+
+Each seed draws the effects, their magnitudes, operating points, noise and sample rate. A hidden effect
+counts as detected when it is supported, its parameter is within TOLERANCE and its held-out gain is
+positive. Any supported effect that was not hidden is a false positive.
+"""
+
+import numpy as np
+import pytest
+
+from ecuboost.analysis import extend, loading, synth
+from ecuboost.analysis.effects.pulsation import alias_hz
+
+EFFECT_SEEDS = range(100, 130)
+CLEAN_SEEDS = range(500, 512)
+SLOW_EFFECT_SEEDS = range(1000, 1150)
+SLOW_CLEAN_SEEDS = range(2000, 2050)
+MIN_DETECTION = 0.95
+
+
+def parameter_ok(name, truth, found, fs_hz):
+    """Whether the estimated parameters of ``found`` match the hidden ``truth`` within the stated tolerance."""
+    p = found.parameters
+    if name == "transport_delay":
+        return abs(p["delay_s"] - truth["delay_s"]) <= max(0.01, 1.0 / fs_hz)
+    if name == "position_dynamics":
+        return abs(p["T_s"] - truth["T_s"]) <= 0.15 * truth["T_s"] and abs(p["beta"] - truth["beta"]) <= 0.15 * truth["beta"]
+    if name == "pressure_map_shape":
+        if p["shape"] != truth["shape"]:
+            return False
+        return truth["shape"] != "quadratic_plateau" or abs(p["plateau_pct"] - truth["plateau_pct"]) <= 1.0
+    if name == "actuator_hysteresis":
+        return abs(p["width_pct"] - truth["width_pct"]) <= 1.0
+    if name == "gain_error":
+        return abs(p["ratio"] - truth["ratio"]) <= 0.03
+    if name == "aliased_pulsation":
+        return (abs(p["amplitude"] - truth["amplitude_kPa"]) <= 0.15 * truth["amplitude_kPa"]
+                and abs(p["apparent_hz"] - alias_hz(p["true_hz"], fs_hz)) < 1e-9)
+    if name == "parameter_drift":
+        return (p["parameter"] == truth["parameter"] and p["signal"] == truth["signal"]
+                and abs(p["change_over_record"] - truth["total_kPa"]) <= 0.25 * abs(truth["total_kPa"]))
+    raise AssertionError(name)
+
+
+def run_seed(seed, n_effects=None):
+    """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz)."""
+    cols, truth = synth.generate(seed, n_effects=n_effects)
+    data = loading.prepare(cols, f"seed {seed}")
+    analysis = extend.analyse(data)
+    return truth, {f.name: f for f in analysis.findings if f.supported}, data.fs_hz
+
+
+def score(seeds, n_effects):
+    """Per-effect detection counts and false positives over ``seeds``; also the list of failure descriptions."""
+    hidden, detected, false_pos, failures = {}, {}, {}, []
+    for seed in seeds:
+        truth, found, fs_hz = run_seed(seed, n_effects)
+        for name, params in truth.items():
+            hidden[name] = hidden.get(name, 0) + 1
+            f = found.get(name)
+            ok = f is not None and parameter_ok(name, params, f, fs_hz) and f.gain["heldout"]["relative_gain"] > 0
+            detected[name] = detected.get(name, 0) + ok
+            if not ok:
+                failures.append(f"seed {seed}: {name} {params} -> {f.parameters if f else 'not supported'}")
+        for name in set(found) - set(truth):
+            false_pos[name] = false_pos.get(name, 0) + 1
+            failures.append(f"seed {seed}: false positive {name} {found[name].parameters} (hidden {truth})")
+    return hidden, detected, false_pos, failures
+
+
+def report(capsys, title, hidden, detected, false_pos, runs):
+    """Print per-effect detection and false-positive rates."""
+    with capsys.disabled():
+        print(f"\n{title}: {runs} records")
+        for name in sorted(set(hidden) | set(false_pos)):
+            n = hidden.get(name, 0)
+            rate = f"{detected.get(name, 0)}/{n} = {detected.get(name, 0) / n:.0%}" if n else "-"
+            print(f"  {name:22s} detected {rate:14s} false positives {false_pos.get(name, 0)}/{runs}")
+
+
+def check(capsys, effect_seeds, clean_seeds):
+    """Run effect and clean seeds, print rates, assert detection >= 95 % and no false positive on clean data."""
+    hidden, detected, false_pos, failures = score(effect_seeds, None)
+    report(capsys, "hidden effects", hidden, detected, false_pos, len(effect_seeds))
+    _, _, clean_fp, clean_failures = score(clean_seeds, 0)
+    report(capsys, "clean data", {}, {}, clean_fp, len(clean_seeds))
+    total = sum(hidden.values())
+    rate = sum(detected.values()) / total
+    assert not clean_failures, clean_failures
+    assert rate >= MIN_DETECTION, (rate, failures)
+    spurious = sum(false_pos.values()) / len(effect_seeds)
+    assert spurious <= 1.0 - MIN_DETECTION, (spurious, failures)
+
+
+def test_hidden_effects_are_found_and_clean_data_gives_none(capsys):
+    check(capsys, EFFECT_SEEDS, CLEAN_SEEDS)
+
+
+@pytest.mark.slow
+def test_hidden_effects_many_seeds(capsys):
+    check(capsys, SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS)
+
+
+@pytest.mark.parametrize("name", synth.ACTUATOR_EFFECTS)
+def test_each_effect_alone_is_found_with_its_parameter(name):
+    rng = np.random.default_rng(hash(name) % 1000)
+    effect = {name: synth.draw_effect(name, rng, synth.nominal_mod.nominal_model())}
+    cols, truth = synth.generate(7, effects=effect)
+    data = loading.prepare(cols, name)
+    found = {f.name: f for f in extend.analyse(data).findings if f.supported}
+    assert set(found) == {name}, {n: f.parameters for n, f in found.items()}
+    assert parameter_ok(name, truth[name], found[name], data.fs_hz), found[name].parameters
+    assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
