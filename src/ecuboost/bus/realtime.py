@@ -1,8 +1,8 @@
 """Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period on time.monotonic.
 
-Between deadlines the runner waits on the bus, so frames are handled as they arrive. A call that
-starts a whole period or more late skips the slots it overran (counted as deadline misses by the
-peer); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then sends
+Between deadlines the runner waits on the bus, so frames are handled as they arrive. A tick that
+comes a whole period or more late moves on to the current slot, skipping those it overran (the
+peer counts them as deadline misses from the lateness it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then sends
 what it owes (the ECU: fail-safe duty) and flushes its log.
 """
 
@@ -34,8 +34,11 @@ def install_signal_handlers(stop: StopFlag) -> None:
     signal.signal(signal.SIGTERM, stop.set)
 
 
-def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic) -> float:
-    """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return run time (s)."""
+def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on_started=None) -> float:
+    """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return run time (s).
+
+    ``on_started()`` is called once, after the first tick.
+    """
     period = peer.period_s
     t0 = clock()
     k = 0
@@ -54,8 +57,11 @@ def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic) ->
             if stop.is_set():
                 break
             late = clock() - deadline
+            k += missed_slots(late, period)
             peer.on_tick(k * period, late)
-            k += 1 + missed_slots(late, period)
+            if k == 0 and on_started is not None:
+                on_started()
+            k += 1
     finally:
         peer.close(clock() - t0)
     return clock() - t0

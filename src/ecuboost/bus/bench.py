@@ -1,0 +1,209 @@
+"""The HIL bench: plant, ECU and test driver on one bus, the whole bus recorded, the run evaluated.
+
+``interface="virtual"``: the embedded default; all peers run in this process in lockstep on
+simulated time (deterministic). Any other interface (``socketcan`` on vcan0): the plant and the
+ECU run as separate ``ecuboost plant`` / ``ecuboost ecu`` processes on their own clocks; this
+process records the bus and drives the scenario in real time, then stops both with SIGTERM.
+
+RUN/ receives: ``bus.blf`` (or ``bus.asc``), ``run.csv`` (measured-data schema, decoded from the
+log through the DBC), ``metrics.json`` and ``run.png``; ``ecu_stats.json`` / ``plant_stats.json``.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import can
+
+from ecuboost.bus.codec import Codec
+from ecuboost.bus.database import BOOST_REQUEST, ENGINE_SENSORS, WASTEGATE_CMD, load_database
+from ecuboost.bus.driver import DriverPeer
+from ecuboost.bus.ecu import EcuPeer
+from ecuboost.bus.link import BusLink, open_bus
+from ecuboost.bus.lockstep import Recorder, close_lockstep, run_lockstep, virtual_link
+from ecuboost.bus.metrics import step_response_metrics
+from ecuboost.bus.plant import PlantPeer
+from ecuboost.bus.plot import plot_run
+from ecuboost.bus.realtime import StopFlag, run_realtime
+from ecuboost.bus.record import decode_log, read_log
+from ecuboost.calibration import load_calibration
+from ecuboost.errors import BusError
+from ecuboost.measured import write_measured
+from ecuboost.plant.stepper import Plant
+
+SETTLE_S = 3.0
+"""Time (s) the plant runs at the scenario's first operating point and fail-safe duty before the run."""
+READY_TIMEOUT_S = 180.0
+"""How long (s) the process bench waits for the plant's and ECU's first frames (slow guests)."""
+
+
+@dataclass(frozen=True)
+class BenchSetup:
+    """What one bench run needs: the scenario profile and its context, calibration and plant model files."""
+
+    profile: object          # t (s) -> {"p_ref": kPa, "N": rpm, "throttle": %}
+    duration_s: float
+    p_amb_kPa: float
+    T_amb_K: float
+    scenario_path: str
+    cal_path: str = None
+    model_path: str = None
+
+
+def settled_plant(params, p_amb_kPa, T_amb_K, N_rpm, throttle_pct, duty_pct) -> Plant:
+    """Return a Plant run for SETTLE_S at speed (rpm), throttle and duty (%) in ambient p (kPa), T (K)."""
+    plant = Plant(params, p_amb_kPa, T_amb_K)
+    plant.advance(SETTLE_S, duty_pct, throttle_pct, N_rpm)
+    return plant
+
+
+def run_embedded(setup, params, log_path, channel=None) -> dict:
+    """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats."""
+    channel = channel or f"ecuboost-{uuid.uuid4()}"
+    codec = Codec(load_database())
+    cal = load_calibration(setup.cal_path)
+    start = setup.profile(0.0)
+    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), codec, sim_clock=True)
+    driver = DriverPeer(virtual_link(channel), codec, setup.profile, sim_clock=True)
+    model = settled_plant(params, setup.p_amb_kPa, setup.T_amb_K, start["N"], start["throttle"], cal.failsafe_duty)
+    plant = PlantPeer(virtual_link(channel), codec, model, setup.p_amb_kPa, setup.T_amb_K,
+                      N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=cal.failsafe_duty, sim_clock=True)
+    ecu = EcuPeer(virtual_link(channel), codec, cal, sim_clock=True)
+    peers = [recorder, driver, plant, ecu]
+    run_lockstep(peers, setup.duration_s)
+    close_lockstep(peers, setup.duration_s)
+    return {"ecu": ecu.stats(), "plant": plant.stats()}
+
+
+class _Seen(can.Listener):
+    """Remembers which frame IDs have been on the bus, and the timestamp of the first of each."""
+
+    def __init__(self):
+        self.first = {}
+        self.changed = threading.Event()
+
+    def on_message_received(self, msg):
+        """Note the frame's ID."""
+        if msg.arbitration_id not in self.first:
+            self.first[msg.arbitration_id] = msg.timestamp
+            self.changed.set()
+
+
+def _peer_command(name, setup, interface, channel, stats_path):
+    """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench."""
+    argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
+            "--stats", str(stats_path)]
+    if name == "ecu" and setup.cal_path:
+        argv += ["--cal", str(setup.cal_path)]
+    if name == "plant":
+        start = setup.profile(0.0)
+        argv += ["--p-amb", str(setup.p_amb_kPa), "--T-amb", str(setup.T_amb_K), "--N", str(start["N"]),
+                 "--throttle", str(start["throttle"])]
+        argv += ["--cal", str(setup.cal_path)] if setup.cal_path else []
+        argv += ["--model", str(setup.model_path)] if setup.model_path else []
+    return argv
+
+
+def _stop(process, name, timeout_s=30.0) -> None:
+    """SIGTERM ``process`` and wait; kill it if it does not end within ``timeout_s``; raise if it failed."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+    try:
+        process.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+        raise BusError(f"ecuboost {name} did not stop within {timeout_s:g} s of SIGTERM") from None
+    if process.returncode != 0:
+        raise BusError(f"ecuboost {name} exited with code {process.returncode}")
+
+
+def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
+    """Start plant and ECU processes, record the bus, drive the scenario; return (stats, t0 of the run)."""
+    codec = Codec(load_database())
+    recorder_bus = open_bus(interface, channel)
+    seen = _Seen()
+    logger = can.Logger(str(log_path))
+    notifier = can.Notifier(recorder_bus, [logger, seen])
+    stats_paths = {name: Path(out_dir) / f"{name}_stats.json" for name in ("plant", "ecu")}
+    processes = {}
+    try:
+        for name in ("plant", "ecu"):
+            processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name]))
+        wanted = {codec[ENGINE_SENSORS].frame_id, codec[WASTEGATE_CMD].frame_id}
+        deadline = time.monotonic() + READY_TIMEOUT_S
+        while not wanted <= set(seen.first):
+            for name, process in processes.items():
+                if process.poll() is not None:
+                    raise BusError(f"ecuboost {name} exited with code {process.returncode} before it was ready")
+            if time.monotonic() > deadline:
+                raise BusError(f"no frames from plant and ECU on {interface} {channel} within {READY_TIMEOUT_S:g} s")
+            seen.changed.wait(0.2)
+            seen.changed.clear()
+        driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), codec, setup.profile)
+        run_realtime(driver, StopFlag(), duration_s=setup.duration_s)
+    finally:
+        for name, process in processes.items():
+            _stop(process, name)
+        notifier.stop()
+        logger.stop()
+        recorder_bus.shutdown()
+    stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
+    return stats, seen.first.get(codec[BOOST_REQUEST].frame_id)
+
+
+def evaluate(log_path, out_dir, stats, t0=None, meta=None) -> dict:
+    """Decode the bus log into run.csv, compute metrics.json and draw run.png in ``out_dir``; return metrics."""
+    out_dir = Path(out_dir)
+    codec = Codec(load_database())
+    columns, rejected_in_log = decode_log(read_log(log_path), codec, t0)
+    if len(columns["t"]) < 2:
+        raise BusError(f"{log_path}: fewer than two EngineSensors frames in the log, nothing to evaluate")
+    write_measured(out_dir / "run.csv", columns)
+    ecu, plant = stats["ecu"], stats["plant"]
+    response = step_response_metrics(columns["t"], columns["p_ref"], columns["p_ic"])
+    steps = response.pop("steps")
+    metrics = {
+        **response,
+        "deadline_misses": ecu["deadline_misses"],
+        "latency_p50_ms": ecu["latency_p50_ms"],
+        "latency_p99_ms": ecu["latency_p99_ms"],
+        "frames_rejected": ecu["frames_rejected"] + plant["frames_rejected"],
+        "jitter_p50_ms": ecu["jitter_p50_ms"],
+        "jitter_p99_ms": ecu["jitter_p99_ms"],
+        "failsafe_ticks": ecu["failsafe_ticks"],
+        "frames_logged": len(read_log(log_path)),
+        "frames_rejected_in_log": rejected_in_log,
+        **(meta or {}),
+    }
+    metrics["steps"] = steps
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    plot_run(columns, out_dir / "run.png", title=(meta or {}).get("scenario", ""))
+    return metrics
+
+
+def run_bench(setup, params, out_dir, interface="virtual", channel=None, log_format="blf") -> dict:
+    """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics."""
+    if log_format not in ("blf", "asc"):
+        raise BusError(f"log format {log_format!r}: use 'blf' or 'asc'")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / f"bus.{log_format}"
+    started = time.monotonic()
+    if interface == "virtual":
+        stats, t0 = run_embedded(setup, params, log_path, channel), 0.0
+        for name, peer_stats in stats.items():
+            (out_dir / f"{name}_stats.json").write_text(json.dumps(peer_stats, indent=2) + "\n")
+    else:
+        stats, t0 = run_processes(setup, log_path, out_dir, interface, channel)
+    meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
+            "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
+            "scenario": str(setup.scenario_path), "duration_s": setup.duration_s,
+            "wall_time_s": time.monotonic() - started, "log": log_path.name}
+    return evaluate(log_path, out_dir, stats, t0, meta)

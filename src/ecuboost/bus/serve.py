@@ -1,0 +1,62 @@
+"""The plant and the ECU as stand-alone real-time bus processes (``ecuboost plant`` / ``ecuboost ecu``).
+
+Each opens its bus, optionally logs every frame it sends and receives (python-can Logger),
+runs until SIGINT / SIGTERM or ``duration_s``, then sends its parting frames, flushes the log and
+writes its statistics as JSON.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import can
+
+from ecuboost.bus.codec import Codec
+from ecuboost.bus.database import load_database
+from ecuboost.bus.ecu import EcuPeer
+from ecuboost.bus.link import BusLink, open_bus
+from ecuboost.bus.plant import PlantPeer
+from ecuboost.bus.realtime import StopFlag, install_signal_handlers, run_realtime
+
+
+def _link(interface, channel, log_path) -> BusLink:
+    """Open a reconnecting link on ``interface``/``channel``, logging to ``log_path`` if given."""
+    logger = can.Logger(str(log_path)) if log_path else None
+    return BusLink(lambda: open_bus(interface, channel), logger=logger)
+
+
+def _stop_flag(stop) -> StopFlag:
+    """Return ``stop``, or a new StopFlag set by SIGINT / SIGTERM when none is given (main thread)."""
+    if stop is not None:
+        return stop
+    stop = StopFlag()
+    install_signal_handlers(stop)
+    return stop
+
+
+def _announce(what, interface, channel):
+    """Return a callback printing one line to stderr when ``what`` has started ticking."""
+    return lambda: print(f"ecuboost {what}: running on {interface} {channel}", file=sys.stderr, flush=True)
+
+
+def _finish(stats, stats_path) -> dict:
+    """Write ``stats`` as JSON to ``stats_path`` (if given) and return them."""
+    if stats_path:
+        Path(stats_path).write_text(json.dumps(stats, indent=2) + "\n")
+    return stats
+
+
+def serve_ecu(cal, interface, channel, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
+    """Run the ECU peer with calibration ``cal`` in real time; return (and write) its stats."""
+    ecu = EcuPeer(_link(interface, channel, log_path), Codec(load_database()), cal)
+    run_realtime(ecu, _stop_flag(stop), duration_s, on_started=_announce("ecu", interface, channel))
+    return _finish(ecu.stats(), stats_path)
+
+
+def serve_plant(plant, p_amb_kPa, T_amb_K, interface, channel, operating_point=None, N_rpm=2500.0,
+                throttle_pct=100.0, duty_pct=0.0, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
+    """Run the plant peer around ``plant`` in real time; return (and write) its stats."""
+    peer = PlantPeer(_link(interface, channel, log_path), Codec(load_database()), plant, p_amb_kPa, T_amb_K,
+                     operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct, duty_pct=duty_pct)
+    run_realtime(peer, _stop_flag(stop), duration_s, on_started=_announce("plant", interface, channel))
+    return _finish(peer.stats(), stats_path)
