@@ -1,0 +1,92 @@
+"""``ecuboost tune``: step experiments per speed, identification, IMC-PID gains, verification, calibration + report."""
+
+import functools
+import sys
+import time
+from pathlib import Path
+
+from ecuboost.calibration import load_calibration
+from ecuboost.errors import EcuboostError
+
+
+def _speeds(text):
+    """Parse 'START:STOP:STEP' (inclusive, rpm) or a comma list into a list of speeds (rpm)."""
+    if ":" in text:
+        start, stop, step = (float(v) for v in text.split(":"))
+        if step <= 0 or stop < start:
+            raise ValueError(text)
+        count = int(round((stop - start) / step)) + 1
+        return [start + k * step for k in range(count)]
+    return [float(v) for v in text.split(",")]
+
+
+def _lambda(text):
+    """Parse λ (s) or 'auto' (None: select it by the λ study)."""
+    return None if text == "auto" else float(text)
+
+
+def add_arguments(parser):
+    """Declare the options of ``ecuboost tune``."""
+    parser.add_argument("--plant", choices=("sim", "bus"), default="sim",
+                        help="run the experiments on the plant simulator or over CAN against the plant peer")
+    parser.add_argument("--interface", default="virtual", help="python-can interface for --plant bus")
+    parser.add_argument("--channel", default="vcan0", help="python-can channel for --plant bus")
+    parser.add_argument("--model", help="plant model TOML overriding the shipped plant parameters (simulator)")
+    parser.add_argument("--speeds", type=_speeds, default=_speeds("2000:5500:500"), metavar="START:STOP:STEP",
+                        help="engine speeds [rpm], inclusive range or comma list (default 2000:5500:500)")
+    parser.add_argument("--lambda", dest="lam", type=_lambda, default=1.3, metavar="SECONDS|auto",
+                        help="IMC design parameter lambda [s] (default 1.3); 'auto' selects it by the lambda study")
+    parser.add_argument("--base", help="calibration whose Ts and protection are kept (default: the shipped one)")
+    parser.add_argument("-o", "--output", required=True, help="calibration TOML to write")
+    parser.add_argument("--report", help="report directory (default: OUTPUT without suffix + '_report')")
+    parser.add_argument("--no-studies", action="store_true",
+                        help="skip the lambda, Kp-schedule and feedforward-error studies")
+    parser.add_argument("--workers", type=int, default=1, help="parallel workers for the verification sweeps")
+    parser.add_argument("--scheduler", help="run the sweeps on Dask: 'local' (a LocalCluster) or a scheduler ADDRESS")
+
+
+def _rig_factory(args):
+    """A function returning a fresh experiment rig for the chosen plant."""
+    if args.plant == "bus":
+        from ecuboost.tuning.busrig import BusRig
+
+        return functools.partial(BusRig, args.interface, args.channel)
+    from ecuboost.tuning.experiments import SimRig
+    from ecuboost.tuning.verify import plant_parameters
+
+    return functools.partial(SimRig, plant_parameters(args.model))
+
+
+def run(args) -> int:
+    """Tune, write the calibration and the report, print the summary table."""
+    from ecuboost.tuning.calfile import write_tuned
+    from ecuboost.tuning.report import write_report
+    from ecuboost.tuning.tune import tune
+
+    start = time.perf_counter()
+    base = load_calibration(args.base)
+    output = Path(args.output)
+    report_dir = Path(args.report) if args.report else output.with_name(output.stem + "_report")
+
+    def progress(text):
+        print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr, flush=True)
+
+    try:
+        outcome = tune(_rig_factory(args), args.speeds, args.lam, base, args.model, not args.no_studies,
+                       args.workers, args.scheduler, progress)
+    except ValueError as exc:
+        raise EcuboostError(f"tune failed: {exc}") from None
+    header = ["ecuboost calibration written by `ecuboost tune` (format: docs/controller.md, method: docs/tuning.md).",
+              f"Gains: IMC-PID of thesis eq. 3.3 at lambda = {outcome.lam_s:g} s, identified from duty steps at "
+              f"{', '.join(f'{r.N_rpm:.0f}' for r in outcome.speeds)} rpm ({args.plant} plant).",
+              "Feedforward: steady-state duty sweeps. Verification and studies: the report next to this file."]
+    write_tuned(outcome.calibration, output, header)
+    report = write_report(outcome, report_dir, output)
+    print(f"{'N rpm':>6} {'K':>7} {'zeta':>6} {'T s':>6} {'delay':>6} {'Kp':>7} {'Ki':>7} {'Kd':>7} "
+          f"{'over kPa':>8} {'rise s':>6}")
+    for r, g, v in zip(outcome.speeds, outcome.gains(), outcome.nominal):
+        m = r.model
+        print(f"{r.N_rpm:6.0f} {m['K']:7.3f} {m['zeta']:6.3f} {m['T']:6.3f} {m['delay_s']:6.3f} {g.Kp:7.3f} "
+              f"{g.Ki:7.3f} {g.Kd:7.4f} {v['overshoot_kPa']:8.2f} {v['rise_s']:6.2f}")
+    print(f"lambda {outcome.lam_s:g} s; calibration {output}; report {report}")
+    return 0

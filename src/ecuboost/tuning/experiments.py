@@ -1,0 +1,80 @@
+"""Open-loop experiments on a plant: settle, duty steps and steady-state duty sweeps at a held engine speed.
+
+A *rig* is anything with ``hold(wg_dc_pct, N_rpm, duration_s)`` (advance without recording) and
+``record(wg_dc_pct, N_rpm, duration_s, rate_hz) -> (t_s, p_ic_kPa)``; :class:`SimRig` drives the
+plant simulator at full throttle, as the thesis' step experiments were run (section 3.2.1).
+"""
+
+import numpy as np
+
+from ecuboost.measured import MeasuredData
+
+LOG_RATE_HZ = 100.0
+"""Sample rate of recorded experiments (Hz)."""
+
+
+class SimRig:
+    """The plant simulator as an experiment rig at a fixed throttle (%) and ambient p (kPa), T (K)."""
+
+    def __init__(self, params, p_amb_kPa=100.0, T_amb_K=298.0, throttle_pct=100.0):
+        """Build a fresh plant from ``params`` (PlantParameters)."""
+        from ecuboost.plant import Plant
+
+        self.plant = Plant(params, p_amb_kPa, T_amb_K)
+        self.throttle_pct = throttle_pct
+        self.time_s = 0.0
+
+    def hold(self, wg_dc_pct, N_rpm, duration_s):
+        """Advance the plant ``duration_s`` (s) at duty ``wg_dc_pct`` (%) and speed ``N_rpm``."""
+        self.plant.advance(duration_s, wg_dc_pct, self.throttle_pct, N_rpm)
+        self.time_s += duration_s
+
+    def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
+        """Advance ``duration_s`` (s), sampling p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays."""
+        n = int(round(duration_s * rate_hz))
+        t, p = np.empty(n), np.empty(n)
+        for k in range(n):
+            self.hold(wg_dc_pct, N_rpm, 1.0 / rate_hz)
+            t[k], p[k] = self.time_s, self.plant.outputs()["p_ic"]
+        return t, p
+
+
+SETTLE_TOL_KPA = 0.05
+"""A level is settled when the mean boost of two consecutive windows differs by less than this (kPa)."""
+
+
+def record_until_settled(rig, wg_dc_pct, N_rpm, min_s, rate_hz=LOG_RATE_HZ, window_s=1.0, max_s=30.0,
+                         tol_kPa=SETTLE_TOL_KPA):
+    """Record at least ``min_s`` s, then more windows until the last two ``window_s`` means agree; (t_s, p_ic_kPa)."""
+    parts = [rig.record(wg_dc_pct, N_rpm, max(min_s, 2.0 * window_s), rate_hz)]
+    n = int(round(window_s * rate_hz))
+    for _ in range(int(max_s / window_s)):
+        p = parts[-1][1] if len(parts) == 1 else np.concatenate([parts[-2][1], parts[-1][1]])
+        if abs(np.mean(p[-n:]) - np.mean(p[-2 * n:-n])) < tol_kPa:
+            break
+        parts.append(rig.record(wg_dc_pct, N_rpm, window_s, rate_hz))
+    return np.concatenate([t for t, _ in parts]), np.concatenate([p for _, p in parts])
+
+
+def steady_boost(rig, wg_dc_pct, N_rpm, window_s=1.0):
+    """Hold duty ``wg_dc_pct`` (%) at ``N_rpm`` until settled; return the mean boost (kPa) of the last window."""
+    p = record_until_settled(rig, wg_dc_pct, N_rpm, 2.0 * window_s, window_s=window_s)[1]
+    return float(np.mean(p[-int(round(window_s * LOG_RATE_HZ)):]))
+
+
+def duty_sweep(rig, N_rpm, duties_pct):
+    """Steady boost (kPa) at each duty of ``duties_pct`` (%), swept in the given order at ``N_rpm``."""
+    return np.array([steady_boost(rig, u, N_rpm) for u in duties_pct])
+
+
+def step_experiment(rig, N_rpm, u0_pct, u1_pct, pre_s=1.0, post_s=6.0, rate_hz=LOG_RATE_HZ):
+    """Settle at ``u0_pct``, log ``pre_s`` s, step to ``u1_pct``, log at least ``post_s`` s until settled; MeasuredData."""
+    steady_boost(rig, u0_pct, N_rpm)
+    t0, p0 = rig.record(u0_pct, N_rpm, pre_s, rate_hz)
+    t1, p1 = record_until_settled(rig, u1_pct, N_rpm, post_s, rate_hz)
+    # the duty logged with a sample is the command applied from that sample on
+    t = np.concatenate([t0, t1]) - t0[0]
+    columns = {"t": t, "N": np.full(len(t), float(N_rpm)),
+               "wg_dc": np.concatenate([np.full(len(t0) - 1, u0_pct), np.full(len(t1) + 1, u1_pct)]),
+               "p_ic": np.concatenate([p0, p1])}
+    return MeasuredData(columns, f"step {u0_pct:.4g} -> {u1_pct:.4g} % at {N_rpm:.0f} rpm")

@@ -1,0 +1,105 @@
+"""The automated tune (thesis section 3.4): per speed sweep, step, identify, design; then the calibration.
+
+Per engine speed on a fresh rig: a steady-state duty sweep (feedforward row and active region),
+a duty step up and back down between the duties that hold the verification references, each
+identified (section 3.2.1 plus the least-squares refinement), the accepted ones averaged, and
+IMC-PID gains from eq. 3.3 become tables over N in the calibration, with the feedforward map.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ecuboost.errors import ExperimentRejected
+from ecuboost.tuning import experiments, feedforward
+from ecuboost.tuning.identify import Limits, identify_measured
+from ecuboost.tuning.imc import design
+
+SWEEP_DUTIES_PCT = tuple(float(u) for u in range(0, 101, 5))
+"""Duty levels (%) of the steady-state sweep."""
+STEP_KPA = 30.0
+"""Size of the verification reference step (kPa); identification steps the duty over the same range."""
+RANGE_FRACTION = 0.6
+"""Largest part of a speed's boost range a reference step may span."""
+MIN_DUTY_STEP_PCT = 3.0
+"""Smallest duty step (%) used for identification."""
+
+
+@dataclass
+class SpeedResult:
+    """Everything measured and derived at one engine speed (kPa, %, s, rpm)."""
+
+    N_rpm: float
+    duties_pct: np.ndarray
+    boost_kPa: np.ndarray
+    active_pct: tuple
+    r0_kPa: float
+    r1_kPa: float
+    steps: list = field(default_factory=list)
+    identified: list = field(default_factory=list)
+    rejected: list = field(default_factory=list)
+    model: dict = field(default_factory=dict)
+
+
+def reference_levels(duties_pct, boost_kPa, N_rpm):
+    """Verification step levels r0 < r1 (kPa): STEP_KPA (or RANGE_FRACTION of the range) around its middle."""
+    lo, hi = feedforward.active_region(duties_pct, boost_kPa, N_rpm)
+    p_lo, p_hi = np.interp([lo, hi], np.sort(duties_pct), np.maximum.accumulate(np.asarray(boost_kPa)))
+    step = min(STEP_KPA, RANGE_FRACTION * (p_hi - p_lo))
+    mid = 0.5 * (p_lo + p_hi)
+    return (lo, hi), round(mid - step / 2, 1), round(mid + step / 2, 1)
+
+
+def combine(identified):
+    """One model from several identifications: mean K, delay and mean denominator coefficients T², 2Tζ of eq. 3.2a."""
+    a2 = float(np.mean([r.T ** 2 for r in identified]))
+    a1 = float(np.mean([2.0 * r.T * r.zeta for r in identified]))
+    T = a2 ** 0.5
+    return {"K": float(np.mean([r.K for r in identified])), "zeta": a1 / (2.0 * T), "T": T,
+            "delay_s": float(np.mean([r.delay_s for r in identified]))}
+
+
+def tune_speed(rig, N_rpm, progress=lambda text: None) -> SpeedResult:
+    """Sweep, step up and down and identify the model at ``N_rpm`` on ``rig``; raise if no step identifies."""
+    progress(f"{N_rpm:.0f} rpm: duty sweep")
+    boost = experiments.duty_sweep(rig, N_rpm, SWEEP_DUTIES_PCT)
+    active, r0, r1 = reference_levels(SWEEP_DUTIES_PCT, boost, N_rpm)
+    u0, u1 = feedforward.duty_for_boost(SWEEP_DUTIES_PCT, boost, [r0, r1], N_rpm)
+    if u1 - u0 < MIN_DUTY_STEP_PCT:
+        mid = 0.5 * (u0 + u1)
+        u0, u1 = mid - MIN_DUTY_STEP_PCT / 2, mid + MIN_DUTY_STEP_PCT / 2
+    result = SpeedResult(N_rpm, np.array(SWEEP_DUTIES_PCT), boost, active, r0, r1)
+    limits = Limits(active_region_pct=active)
+    for a, b in ((u0, u1), (u1, u0)):
+        progress(f"{N_rpm:.0f} rpm: duty step {a:.1f} -> {b:.1f} %")
+        data = experiments.step_experiment(rig, N_rpm, float(a), float(b))
+        result.steps.append(data)
+        try:
+            result.identified.append(identify_measured(data, limits))
+        except ExperimentRejected as exc:
+            result.rejected.append(str(exc))
+            progress(f"{N_rpm:.0f} rpm: rejected: {exc}")
+    if not result.identified:
+        raise ExperimentRejected(f"{N_rpm:.0f} rpm: no step experiment was usable: {'; '.join(result.rejected)}")
+    result.model = combine(result.identified)
+    return result
+
+
+def gain_tables(speeds, models, lam_s, Ts_s):
+    """Calibration [pid] gain tables over N (rpm) from per-speed models at design parameter ``lam_s`` (s)."""
+    gains = [design(m["K"], m["zeta"], m["T"], lam_s, Ts_s, m["delay_s"]) for m in models]
+    axis = [float(N) for N in speeds]
+    return {name: {"N": axis, "value": [float(getattr(g, name)) for g in gains]} for name in ("Kp", "Ki", "Kd", "Tf")}
+
+
+def calibration_dict(base, results, lam_s, schedule, notes):
+    """File-layout calibration from ``base`` (Calibration) with the tuned gains, FF map and Kp ``schedule``."""
+    speeds = [r.N_rpm for r in results]
+    p_ref, N, duty = feedforward.build_map(speeds, [r.duties_pct for r in results], [r.boost_kPa for r in results])
+    d = base.to_dict()
+    d["notes"] = notes
+    d["pid"] = {**d["pid"], **gain_tables(speeds, [r.model for r in results], lam_s, base.Ts)}
+    d["gain_schedule"] = dict(schedule)
+    d["feedforward"] = {"p_ref": [float(p) for p in p_ref], "N": [float(n) for n in N],
+                        "duty": [[round(float(u), 3) for u in row] for row in duty]}
+    return d

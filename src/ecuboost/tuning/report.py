@@ -1,0 +1,168 @@
+"""The tune report: a markdown file with tables and matplotlib PNGs (step and model per speed, closed-loop steps)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ecuboost.tuning import verify
+
+
+def _fmt(value, digits=3):
+    """Format a number for a table cell ('–' for None or NaN)."""
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "–"
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+
+
+def _table(header, rows):
+    """A markdown table from a header list and rows of cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _plot_steps(result, path):
+    """Plot the logged duty steps of one speed with the identified models; save a PNG at ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(result.steps), figsize=(5 * len(result.steps), 3.2), squeeze=False)
+    for ax, data in zip(axes[0], result.steps):
+        ax.plot(data["t"], data["p_ic"], ".", ms=2, label="measured p_ic")
+        match = [r for r in result.identified if r.u0_pct == data["wg_dc"][0] and r.u1_pct == data["wg_dc"][-1]]
+        if match:
+            r = match[0]
+            ax.plot(data["t"], r.response(data["t"]), "-", lw=1.2,
+                    label=f"K={r.K:.3g} ζ={r.zeta:.3g} T={r.T:.3g} s θ={r.delay_s:.3g} s")
+        ax.set_title(data.source, fontsize=9)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("p_ic [kPa]")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _plot_closed_loop(cases, path):
+    """Plot the closed-loop reference steps of ``cases`` (one panel per speed); save a PNG at ``path``."""
+    import matplotlib.pyplot as plt
+
+    cols = 4
+    rows = (len(cases) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
+    for ax in axes.flat[len(cases):]:
+        ax.axis("off")
+    for ax, case in zip(axes.flat, cases):
+        run = verify.simulate(case)
+        ax.plot(run["t"], run["p_ref"], "k--", lw=1, label="p_ref")
+        ax.plot(run["t"], run["p_ic"], lw=1.2, label="p_ic")
+        ax2 = ax.twinx()
+        ax2.plot(run["t"], run["wg_dc"], color="tab:gray", lw=0.8)
+        ax2.set_ylim(0, 100)
+        ax2.set_ylabel("duty [%]", fontsize=7)
+        ax.set_title(f"{case.N_rpm:.0f} rpm", fontsize=9)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("kPa")
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _identification_table(outcome):
+    """Rows N, K, zeta, T, delay, NRMSE, Kp, Ki, Kd, Tf per speed."""
+    rows = []
+    for r, g in zip(outcome.speeds, outcome.gains()):
+        m = r.model
+        nrmse = max(i.nrmse for i in r.identified)
+        rows.append([f"{r.N_rpm:.0f}", m["K"], m["zeta"], m["T"], m["delay_s"], nrmse, g.Kp, g.Ki, g.Kd, g.Tf,
+                     f"{len(r.identified)}/{len(r.steps)}"])
+    return _table(["N [rpm]", "K [kPa/%]", "ζ", "T [s]", "delay [s]", "NRMSE", "Kp [%/kPa]", "Ki [%/(kPa s)]",
+                   "Kd [% s/kPa]", "Tf [s]", "steps used"], rows)
+
+
+def _verification_table(outcome):
+    """Rows of the final verification: step, overshoot, rise, settling, steady error, oscillation per speed."""
+    rows = [[f"{r.N_rpm:.0f}", f"{r.r0_kPa:g} → {r.r1_kPa:g}", v["overshoot_kPa"], v["rise_s"], v["settling_s"],
+             v["steady_error_kPa"], "yes" if v["oscillating"] else "no"]
+            for r, v in zip(outcome.speeds, outcome.nominal)]
+    return _table(["N [rpm]", "p_ref step [kPa]", "overshoot [kPa]", "rise 10–90 % [s]", "settling ±5 % [s]",
+                   "error at end [kPa]", "oscillating"], rows)
+
+
+def _study_sections(outcome):
+    """Markdown sections of the λ, Kp schedule and feedforward-error studies (those that were run)."""
+    s, out = outcome.studies, []
+    speeds = [f"{r.N_rpm:.0f}" for r in outcome.speeds]
+    if "lambda" in s:
+        rows = [[lam] + [row["overshoot_kPa"] for row in rows] + [verify.worst(rows)]
+                for lam, rows in sorted(s["lambda"].items())]
+        choice = s["lambda_choice"]
+        out += ["## λ selection", "",
+                f"Overshoot [kPa] of the reference step per speed and λ (schedule off). Rule: the smallest λ whose "
+                f"largest overshoot is at most {verify.OVERSHOOT_TARGET_KPA:g} − {verify.LAMBDA_MARGIN_KPA:g} kPa "
+                f"with no oscillation. Selected: **{_fmt(choice)} s**; calibration uses λ = {outcome.lam_s:g} s.", "",
+                _table(["λ [s]"] + speeds + ["max"], rows), ""]
+    if "schedule" in s:
+        sc = s["schedule"]
+        rows = [[f"{r.N_rpm:.0f}", a["overshoot_kPa"], b["overshoot_kPa"], a["rise_s"], b["rise_s"]]
+                for r, a, b in zip(outcome.speeds, sc["off"], sc["on"])]
+        c = sc["candidate"]
+        out += ["## Kp schedule (section 4.2.1)", "",
+                f"Candidate e1 = {c['e1']:g} kPa, e2 = {c['e2']:g} kPa, kp_beta = {c['kp_beta']:g}: the P term alone "
+                f"saturates the duty at |e| = e2 at every speed. Adopted: **{'yes' if sc['adopted'] else 'no'}** "
+                f"(only if every overshoot stays within {verify.OVERSHOOT_TARGET_KPA:g} kPa).", "",
+                _table(["N [rpm]", "overshoot off [kPa]", "overshoot on [kPa]", "rise off [s]", "rise on [s]"],
+                       rows), ""]
+    if "ff_error" in s:
+        errors = sorted({row["ff_error"] for row in s["ff_error"]})
+        rows = [[f"{100 * e:+.0f} %"] + [row["overshoot_kPa"] for row in s["ff_error"] if row["ff_error"] == e]
+                + [min(row["rise_s"] for row in s["ff_error"] if row["ff_error"] == e)] for e in errors]
+        out += ["## Feedforward error (section 4.2)", "",
+                "Overshoot [kPa] with the feedforward step scaled by 1 + error at every speed; negative errors "
+                "make the integrator raise its level (slow approach), positive ones lower it (more overshoot).", "",
+                _table(["FF step error"] + speeds + ["fastest rise [s]"], rows), ""]
+    return out
+
+
+def write_report(outcome, directory, calibration_path):
+    """Write report.md, results.json and the PNGs of ``outcome`` into ``directory``; return the report path."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    lines = ["# Boost controller tune", "",
+             f"Calibration: `{Path(calibration_path).name}`; λ = {outcome.lam_s:g} s; Kp schedule "
+             f"e1 = {outcome.schedule['e1']:g} kPa, e2 = {outcome.schedule['e2']:g} kPa, "
+             f"kp_beta = {outcome.schedule['kp_beta']:g}.", "",
+             "## Identified models and IMC-PID gains (eq. 3.2, 3.3)", "",
+             "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
+             _identification_table(outcome), "",
+             "## Verification: closed-loop reference steps", "",
+             f"Target overshoot ≈ {verify.OVERSHOOT_TARGET_KPA:g} kPa, no sustained oscillation.", "",
+             _verification_table(outcome), "", "![closed-loop steps](closed_loop.png)", ""]
+    lines += _study_sections(outcome)
+    lines += ["## Duty steps and identified models", ""]
+    for r in outcome.speeds:
+        name = f"step_{r.N_rpm:.0f}rpm.png"
+        _plot_steps(r, directory / name)
+        lines += [f"### {r.N_rpm:.0f} rpm", "", f"Active region {r.active_pct[0]:.1f}–{r.active_pct[1]:.1f} % duty.",
+                  *[f"- rejected: {reason}" for reason in r.rejected], "", f"![{r.N_rpm:.0f} rpm]({name})", ""]
+    cases = verify.speed_cases(outcome.speeds, outcome.calibration, outcome.plant_file)
+    _plot_closed_loop(cases, directory / "closed_loop.png")
+    path = directory / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    (directory / "results.json").write_text(json.dumps(results_dict(outcome), indent=1, default=float) + "\n")
+    return path
+
+
+def results_dict(outcome):
+    """JSON-ready summary: per speed model, gains, identifications and verification; the studies; timings."""
+    speeds = []
+    for r, g, v in zip(outcome.speeds, outcome.gains(), outcome.nominal):
+        speeds.append({"N_rpm": r.N_rpm, "model": r.model, "gains": vars(g), "verification": v,
+                       "r0_kPa": r.r0_kPa, "r1_kPa": r.r1_kPa, "active_pct": list(r.active_pct),
+                       "identified": [i.to_dict() for i in r.identified], "rejected": r.rejected})
+    studies = dict(outcome.studies)
+    if "lambda" in studies:
+        studies["lambda"] = {str(k): v for k, v in studies["lambda"].items()}
+    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "speeds": speeds, "studies": studies,
+            "timings_s": outcome.timings_s}

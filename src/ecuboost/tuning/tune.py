@@ -1,0 +1,94 @@
+"""The whole tune: experiments at every speed, λ selection, Kp schedule, verification and the calibration.
+
+Order: identify every speed; the λ study (reference steps at every speed for each candidate λ);
+the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the Kp-schedule
+study (schedule off against the saturating schedule of section 4.2.1, adopted only if it meets
+the overshoot target everywhere); the final verification; the feedforward-error study (4.2).
+"""
+
+import time
+from dataclasses import dataclass, field
+
+from ecuboost.errors import ExperimentRejected
+from ecuboost.tuning import pipeline, verify
+from ecuboost.tuning.imc import design
+from ecuboost.tuning.sweep import run_cases
+
+SCHEDULE_OFF = {"e1": verify.SCHEDULE_E1_KPA, "e2": pipeline.STEP_KPA / 2, "kp_beta": 1.0}
+"""Kp schedule switched off (kp_beta = 1); e1, e2 kept at the values the saturating schedule uses."""
+DEFAULT_LAMBDA_S = 1.3
+"""λ used when the λ selection finds no candidate meeting the target (the thesis' simulation value) (s)."""
+
+
+@dataclass
+class TuneOutcome:
+    """Results of a tune: per-speed results, λ (s), Kp schedule, calibration dict, verification and studies."""
+
+    speeds: list
+    lam_s: float
+    schedule: dict
+    calibration: dict
+    nominal: list
+    plant_file: str = None
+    studies: dict = field(default_factory=dict)
+    timings_s: dict = field(default_factory=dict)
+
+    def gains(self):
+        """Per-speed PidGains at the chosen λ, in speed order."""
+        return [design(r.model["K"], r.model["zeta"], r.model["T"], self.lam_s, self.calibration["Ts"],
+                       r.model["delay_s"]) for r in self.speeds]
+
+
+def _notes(lam_s, schedule, speeds):
+    """Provenance text for the calibration's ``notes``."""
+    return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {lam_s:g} s from duty steps at "
+            f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = {schedule['kp_beta']:g}")
+
+
+def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
+         progress=print) -> TuneOutcome:
+    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
+    clock = time.perf_counter()
+    timings = {}
+    results = []
+    for N in speeds_rpm:
+        results.append(pipeline.tune_speed(rig_factory(), float(N), progress))
+    timings["experiments"] = time.perf_counter() - clock
+
+    def cal_for(lam, schedule):
+        return pipeline.calibration_dict(base_cal, results, lam, schedule, _notes(lam, schedule, results))
+
+    def run(cases):
+        return run_cases(verify.run_case, cases, workers, scheduler)
+
+    out = {}
+    if studies or lam_s is None:
+        progress(f"lambda study: {len(verify.LAMBDAS_S)} candidates x {len(results)} speeds")
+        cases = [c for lam in verify.LAMBDAS_S
+                 for c in verify.speed_cases(results, cal_for(lam, SCHEDULE_OFF), plant_file, label={"lam_s": lam})]
+        rows = run(cases)
+        by_lam = {lam: [r for r in rows if r["lam_s"] == lam] for lam in verify.LAMBDAS_S}
+        out["lambda"] = by_lam
+        out["lambda_choice"] = verify.choose_lambda(by_lam)
+        timings["lambda_study"] = time.perf_counter() - clock - sum(timings.values())
+    if lam_s is None:
+        lam_s = out["lambda_choice"] or DEFAULT_LAMBDA_S
+    schedule = SCHEDULE_OFF
+    nominal = run(verify.speed_cases(results, cal_for(lam_s, SCHEDULE_OFF), plant_file, label={"schedule": "off"}))
+    if studies:
+        progress("Kp schedule study")
+        candidate = verify.saturating_schedule(results, cal_for(lam_s, SCHEDULE_OFF), pipeline.STEP_KPA / 2)
+        rows = run(verify.speed_cases(results, cal_for(lam_s, candidate), plant_file, label={"schedule": "on"}))
+        out["schedule"] = {"off": nominal, "on": rows, "candidate": candidate,
+                           "adopted": verify.acceptable(rows)}
+        if out["schedule"]["adopted"]:
+            schedule, nominal = candidate, rows
+        progress("feedforward error study")
+        cal = cal_for(lam_s, schedule)
+        cases = [c for err in verify.FF_ERRORS
+                 for c in verify.speed_cases(results, cal, plant_file, ff_error=err)]
+        out["ff_error"] = run(cases)
+        timings["studies"] = time.perf_counter() - clock - sum(timings.values())
+    if not nominal:
+        raise ExperimentRejected("no speed was verified")
+    return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, plant_file, out, timings)

@@ -1,0 +1,127 @@
+"""Closed-loop verification on the plant simulator (thesis chapter 4): reference steps, feedforward error, Kp schedule, λ.
+
+A :class:`Case` is one closed-loop reference step at one engine speed with one calibration, a
+feedforward error and plant-parameter overrides; :func:`run_case` simulates it and returns its
+metrics. The studies build lists of cases and run them through :func:`ecuboost.tuning.sweep.run_cases`.
+"""
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ecuboost.calibration import Calibration
+from ecuboost.tuning.metrics import step_metrics
+
+WARMUP_S = 5.0
+"""Closed-loop time at the initial reference from a plant at rest, not recorded (s)."""
+PRE_S = 1.0
+"""Recorded closed-loop time at the initial reference before the step (s)."""
+POST_S = 6.0
+"""Recorded closed-loop time after the reference step (s)."""
+RATE_HZ = 100.0
+"""Sample rate of the recorded closed-loop signals (Hz)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One closed-loop reference step r0 → r1 (kPa) at N_rpm with calibration ``cal`` (file-layout dict)."""
+
+    N_rpm: float
+    r0_kPa: float
+    r1_kPa: float
+    cal: dict
+    ff_error: float = 0.0
+    overrides: tuple = ()
+    plant_file: str = None
+    label: dict = field(default_factory=dict)
+    p_amb_kPa: float = 101.3
+    T_amb_K: float = 298.0
+
+
+def scaled_feedforward(cal: dict, r0_kPa, error) -> dict:
+    """Calibration dict whose feedforward step from ``r0_kPa`` is scaled by ``1 + error`` at every speed."""
+    ff = cal["feedforward"]
+    lo, hi = cal["pid"]["u_lo"], cal["pid"]["u_hi"]
+    rows = []
+    for row in ff["duty"]:
+        base = float(np.interp(r0_kPa, ff["p_ref"], row))
+        rows.append([float(np.clip(base + (1.0 + error) * (d - base), lo, hi)) for d in row])
+    return {**cal, "feedforward": {**ff, "duty": rows}}
+
+
+@functools.lru_cache(maxsize=32)
+def plant_parameters(plant_file=None, overrides=()):
+    """Plant parameters from ``plant_file`` (default: the shipped ones) with ('section.key', value) overrides."""
+    from ecuboost.plant import load_plant_parameters
+
+    params = load_plant_parameters(plant_file)
+    return params.with_overrides(dict(overrides), "plant variation") if overrides else params
+
+
+def simulate(case: Case) -> dict:
+    """Simulate ``case`` in compiled code; return measured-data columns (t s, p_ic kPa, wg_dc %, ...), step at PRE_S."""
+    from ecuboost.plant.schedule import Schedule
+    from ecuboost.plant.simulate import simulate_closed_loop
+
+    cal = Calibration.from_dict(scaled_feedforward(case.cal, case.r0_kPa, case.ff_error), "verification case")
+    inputs = [[case.N_rpm, 100.0, np.nan, case.r0_kPa], [case.N_rpm, 100.0, np.nan, case.r1_kPa]]
+    schedule = Schedule(np.array([0.0, PRE_S]), np.array(inputs), np.zeros(2))
+    return simulate_closed_loop(plant_parameters(case.plant_file, case.overrides), cal, schedule, PRE_S + POST_S,
+                                RATE_HZ, case.p_amb_kPa, case.T_amb_K, warmup_s=WARMUP_S)
+
+
+def run_case(case: Case) -> dict:
+    """Run one case; return its label, the step metrics and the simulated seconds."""
+    run = simulate(case)
+    metrics = step_metrics(run["t"], run["p_ic"], PRE_S, case.r0_kPa, case.r1_kPa)
+    return {**case.label, "N_rpm": case.N_rpm, "ff_error": case.ff_error, **metrics.to_dict(),
+            "sim_s": WARMUP_S + PRE_S + POST_S}
+
+
+OVERSHOOT_TARGET_KPA = 5.0
+"""Thesis target overshoot of a reference step (section 4.2) (kPa)."""
+LAMBDA_MARGIN_KPA = 1.0
+"""λ selection margin: the largest overshoot over all speeds must stay this far below the target (kPa)."""
+FF_ERRORS = (-0.20, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15, 0.20)
+"""Feedforward step errors of the section 4.2 study (fractions of the correct step)."""
+LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0)
+"""Candidate λ values (s) of the λ selection."""
+SCHEDULE_E1_KPA = 5.0
+"""Schedule e1: below the overshoot target's error scale the IMC Kp0 acts unchanged (kPa)."""
+
+
+def speed_cases(results, cal, plant_file=None, ff_error=0.0, label=None, overrides=()):
+    """One verification case per speed result (its r0 → r1 step) with calibration dict ``cal``."""
+    return [Case(r.N_rpm, r.r0_kPa, r.r1_kPa, cal, ff_error, tuple(overrides), plant_file, dict(label or {}))
+            for r in results]
+
+
+def saturating_schedule(results, cal, e2_kPa):
+    """Kp schedule (e1, e2 kPa, kp_beta) whose P term alone saturates the duty at |e| = e2 at every speed."""
+    ff, pid = cal["feedforward"], cal["pid"]
+    needed = 1.0
+    for r in results:
+        kp0 = float(np.interp(r.N_rpm, pid["Kp"]["N"], pid["Kp"]["value"]))
+        row = [float(np.interp(r.N_rpm, ff["N"], column)) for column in zip(*ff["duty"])]
+        headroom = pid["u_hi"] - float(np.interp(r.r1_kPa, ff["p_ref"], row))
+        needed = max(needed, headroom / (kp0 * e2_kPa))
+    return {"e1": SCHEDULE_E1_KPA, "e2": float(e2_kPa), "kp_beta": float(np.ceil(2.0 * needed) / 2.0)}
+
+
+def worst(rows, key="overshoot_kPa"):
+    """Largest ``key`` over ``rows`` (metric dicts)."""
+    return max(row[key] for row in rows)
+
+
+def acceptable(rows, limit_kPa=OVERSHOOT_TARGET_KPA):
+    """Tell whether every row overshoots at most ``limit_kPa`` and none oscillates."""
+    return all(row["overshoot_kPa"] <= limit_kPa and not row["oscillating"] for row in rows)
+
+
+def choose_lambda(rows_by_lambda, target_kPa=OVERSHOOT_TARGET_KPA, margin_kPa=LAMBDA_MARGIN_KPA):
+    """Smallest λ (s) whose rows meet ``target_kPa − margin_kPa`` at every speed; None if none does."""
+    for lam in sorted(rows_by_lambda):
+        if acceptable(rows_by_lambda[lam], target_kPa - margin_kPa):
+            return lam
+    return None
