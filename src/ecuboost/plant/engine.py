@@ -24,11 +24,11 @@ from ecuboost.plant.layout import (
 )
 from ecuboost.plant.parameters import (
     P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_AFR, P_ALPHA, P_BIAS, P_BSR_OPT, P_CP_AIR,
-    P_CP_EXH, P_DELAY, P_DYN_LEN, P_DYN_OFF, P_ETA_VOL, P_ETAC_MAX, P_ETAC_MIN, P_ETAC_OPT, P_ETAC_W, P_ETAT_MAX,
+    P_CP_EXH, P_DELAY, P_DYN_LEN, P_DYN_OFF, P_ETA_VOL, P_ETAC_MAX, P_ETAC_MIN, P_ETAC_OPT, P_ETAC_U, P_ETAC_W, P_ETAT_MAX,
     P_ETAT_W, P_EXH_DROP, P_FRIC, P_GAIN_RATIO, P_GAMMA_AIR, P_GAMMA_EXH, P_HYST, P_IC_EFF, P_J, P_LAG, P_LAMBDA,
     P_LIN_UMAX, P_LIN_UMIN, P_PHI_MAX, P_PI_LIN, P_PSI_CRIT_AIR, P_PSI_CRIT_EXH, P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_PSI_MAX, P_PULSE,
     P_QUAD_UMAX, P_QUAD_UMIN, P_R_AIR, P_R_EXH, P_RC, P_RT, P_SHAPE, P_T_SCALE, P_TEM0, P_TEM_K, P_TEM_MAX,
-    P_TOL, P_V_EM, P_V_IC, P_V_IM, P_VD, P_W_MIN,
+    P_TOL, P_U_REF, P_V_EM, P_V_IC, P_V_IM, P_VD, P_W_MIN,
 )
 from ecuboost.plant.restriction import downstream_pressure, upstream_for_psi
 
@@ -51,7 +51,7 @@ def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
 
 @njit(cache=True)
 def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
-    """Compressor flow (kg/s), power (W) and outlet temperature (K, eq. 2.3 as meant) from the ellipse map."""
+    """Compressor flow (kg/s), power (W), outlet temperature (K, eq. 2.3 as meant): ellipse map, efficiency falling past a tip speed."""
     gamma = params[P_GAMMA_AIR]
     cp = params[P_CP_AIR]
     u_tip = params[P_RC] * max(w_rad_s, params[P_W_MIN])
@@ -63,7 +63,8 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     area = math.pi * params[P_RC] * params[P_RC]
     m_c = rho * area * u_tip * params[P_PHI_MAX] * phi_rel
     d = phi_rel - params[P_ETAC_OPT]
-    eta = max(params[P_ETAC_MAX] - params[P_ETAC_W] * d * d, params[P_ETAC_MIN])
+    over = max(u_tip / params[P_U_REF] - 1.0, 0.0)
+    eta = max(params[P_ETAC_MAX] - params[P_ETAC_W] * d * d - params[P_ETAC_U] * over * over, params[P_ETAC_MIN])
     rise = max(head, 0.0) / eta
     return m_c, m_c * cp * T_bc_K * rise, T_bc_K * (1.0 + rise)
 

@@ -30,7 +30,8 @@ SCALARS = (
     "volumes.intercooler_m3", "volumes.intake_manifold_m3", "volumes.exhaust_manifold_m3",
     "turbo.inertia_kg_m2", "turbo.friction_W_s2", "turbo.compressor_radius_m", "turbo.compressor_psi_max",
     "turbo.compressor_phi_max", "turbo.compressor_eta_max", "turbo.compressor_eta_phi_opt",
-    "turbo.compressor_eta_width", "turbo.compressor_eta_min", "turbo.turbine_area_m2", "turbo.turbine_radius_m",
+    "turbo.compressor_eta_width", "turbo.compressor_eta_min", "turbo.compressor_tip_speed_ref_m_s",
+    "turbo.compressor_eta_speed_width", "turbo.turbine_area_m2", "turbo.turbine_radius_m",
     "turbo.turbine_eta_max", "turbo.turbine_bsr_opt", "turbo.turbine_eta_width", "turbo.turbine_power_scale",
     "turbo.wastegate_area_m2", "turbo.w_min_rad_s",
     "sensor.p_ic_bias_kPa", "sensor.p_ic_lag_s", "sensor.pulsation_kPa",
@@ -48,7 +49,7 @@ CHOICES = {"actuator.pressure_shape": SHAPES}
 
 NONNEGATIVE = {"actuator.plateau_pct", "actuator.delay_s", "actuator.hysteresis_pct", "engine.throttle_area_leak_m2",
                "engine.exhaust_drop_kPa_s2_per_kg2", "turbo.friction_W_s2", "sensor.p_ic_lag_s",
-               "sensor.pulsation_kPa", "turbo.wastegate_area_m2"}
+               "sensor.pulsation_kPa", "turbo.wastegate_area_m2", "turbo.compressor_eta_speed_width"}
 """Scalars that may be zero; every other scalar except the sensor bias must be > 0."""
 
 _INDEX = {name: i for i, name in enumerate(SCALARS)}
@@ -94,6 +95,8 @@ P_ETAC_MAX = _INDEX["turbo.compressor_eta_max"]
 P_ETAC_OPT = _INDEX["turbo.compressor_eta_phi_opt"]
 P_ETAC_W = _INDEX["turbo.compressor_eta_width"]
 P_ETAC_MIN = _INDEX["turbo.compressor_eta_min"]
+P_U_REF = _INDEX["turbo.compressor_tip_speed_ref_m_s"]
+P_ETAC_U = _INDEX["turbo.compressor_eta_speed_width"]
 P_A_T = _INDEX["turbo.turbine_area_m2"]
 P_RT = _INDEX["turbo.turbine_radius_m"]
 P_ETAT_MAX = _INDEX["turbo.turbine_eta_max"]

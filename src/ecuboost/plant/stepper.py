@@ -1,6 +1,7 @@
 """A Python-steppable plant for loops driven from Python (bus peer, tuning experiments)."""
 
 import math
+import numbers
 
 from numba import njit
 
@@ -23,7 +24,8 @@ def _check_inputs(wg_dc_pct, throttle_pct, N_rpm):
     """Raise ScenarioError unless duty and throttle are in [0, 100] % and N in (0, 10000] rpm."""
     for name, value, lo, hi in (("wg_dc", wg_dc_pct, 0.0, 100.0), ("throttle", throttle_pct, 0.0, 100.0),
                                 ("N", N_rpm, 1.0, 10000.0)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+        if not (isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+                and lo <= value <= hi):
             raise ScenarioError(f"plant input {name} = {value!r} must be a number in [{lo:g}, {hi:g}]")
 
 
