@@ -8,17 +8,23 @@ from ecuboost.errors import ExperimentRejected
 
 EDGE_FRACTION = 0.03
 """Active region edges: where boost is this fraction of its range from its lowest / highest level."""
+MIN_RISE_KPA = 0.1
+"""Sweep levels whose boost rises less than this over the previous kept level count as flat (kPa)."""
 
 
 def _rising(duties_pct, boost_kPa, N_rpm):
-    """Return (duty %, boost kPa) of the sweep reduced to strictly rising boost; reject a sweep that does not rise."""
+    """(duty %, boost kPa) of the sweep reduced to rising boost, flat start at its last duty; reject if it never rises."""
     order = np.argsort(duties_pct)
     u, p = np.asarray(duties_pct, dtype=np.float64)[order], np.asarray(boost_kPa, dtype=np.float64)[order]
     if not np.all(np.isfinite(p)) or p[-1] - p[0] <= 1.0:
         raise ExperimentRejected(f"duty sweep at {N_rpm:.0f} rpm: boost does not rise with duty "
                                  f"({p[0]:.4g} kPa at {u[0]:.3g} %, {p[-1]:.4g} kPa at {u[-1]:.3g} %)")
     envelope = np.maximum.accumulate(p)
-    keep = np.concatenate([[True], np.diff(envelope) > 1e-6])
+    start = int(np.flatnonzero(envelope <= envelope[0] + MIN_RISE_KPA)[-1])
+    keep = [start]
+    for k in range(start + 1, len(u)):
+        if envelope[k] > envelope[keep[-1]] + MIN_RISE_KPA:
+            keep.append(k)
     return u[keep], envelope[keep]
 
 
