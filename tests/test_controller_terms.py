@@ -1,5 +1,9 @@
 """Each term of the compiled tick against hand-worked values (thesis ch. 3 and 4.2.1)."""
 
+import os
+import subprocess
+import sys
+
 import numba
 import numpy as np
 import pytest
@@ -38,6 +42,42 @@ def test_tick_is_the_compiled_function_and_runs_inside_other_compiled_code():
     total = run(ctl.params, new_state(ctl.params), new_outputs(), np.array([140.0, 142.0, 143.0]))
     assert total == pytest.approx(50.5 + 42.9 + 40.05, rel=1e-12)
     assert tick.nopython_signatures
+
+
+ALLOCATION_PROBE = """
+import numba, numpy as np
+from ecuboost.calibration import load_calibration
+from ecuboost.controller import Controller, tick
+
+@numba.njit
+def run(params, state, out, y):
+    for k in range(y.size):
+        tick(params, state, out, 150.0, y[k], 3000.0)
+
+def allocations(action):
+    before = numba.core.runtime.rtsys.get_allocation_stats()
+    action()
+    after = numba.core.runtime.rtsys.get_allocation_stats()
+    return after.alloc - before.alloc
+
+ctl = Controller(load_calibration())
+short, long = np.linspace(120.0, 180.0, 10), np.linspace(120.0, 180.0, 10000)
+run(ctl.params, ctl.state, ctl.out, short)
+ctl.step(150.0, 140.0, 3000.0)
+loop_short = allocations(lambda: run(ctl.params, ctl.state, ctl.out, short))
+loop_long = allocations(lambda: run(ctl.params, ctl.state, ctl.out, long))
+steps = allocations(lambda: [ctl.step(150.0, y, 3000.0) for y in (140.0, float("nan"), 141.0)])
+print(loop_long - loop_short, steps)
+"""
+
+
+def test_tick_allocates_nothing():
+    # Allocation statistics must be on before numba starts: a fresh interpreter. Unboxing the loop's
+    # arguments allocates a fixed amount per call; 10 or 10 000 ticks inside must not differ.
+    env = {**os.environ, "NUMBA_NRT_STATS": "1"}
+    result = subprocess.run([sys.executable, "-c", ALLOCATION_PROBE], capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["0", "0"]
 
 
 def test_p_i_d_over_three_ticks_by_hand():

@@ -4,10 +4,10 @@ Tables live inside one float64 buffer at an offset (see ``layout``); axes are st
 increasing. Outside an axis the edge value is held — an ECU table never extrapolates.
 """
 
-import numba
+from ecuboost.controller.compiled import kernel
 
 
-@numba.njit(cache=True)
+@kernel
 def locate(buf, axis_off, n, x):
     """Return (i0, i1, frac) so that x sits at axis[i0] + frac*(axis[i1]-axis[i0]), clamped to the axis."""
     if n == 1 or x <= buf[axis_off]:
@@ -26,7 +26,7 @@ def locate(buf, axis_off, n, x):
     return lo, hi, (x - a0) / (buf[axis_off + hi] - a0)
 
 
-@numba.njit(cache=True)
+@kernel
 def interp1(buf, off, n, x):
     """Return the clamped linear interpolation at x of the table (axis at off, n values at off+n)."""
     i0, i1, frac = locate(buf, off, n, x)
@@ -34,7 +34,7 @@ def interp1(buf, off, n, x):
     return v0 + frac * (buf[off + n + i1] - v0)
 
 
-@numba.njit(cache=True)
+@kernel
 def interp2(buf, x_off, nx, y_off, ny, z_off, x, y):
     """Return the clamped bilinear interpolation at (x, y) of z (row-major, one row per y, nx columns)."""
     j0, j1, fx = locate(buf, x_off, nx, x)

@@ -15,8 +15,7 @@ further into that limit are skipped; steps back out of it run at once.
 
 import math
 
-import numba
-
+from ecuboost.controller.compiled import kernel
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
@@ -28,7 +27,7 @@ from ecuboost.controller.layout import (
 from ecuboost.controller.tables import interp1, interp2
 
 
-@numba.njit(cache=True)
+@kernel
 def input_faults(x, lo, hi, bit_nonfinite, bit_range):
     """Return the fault bits of one input: bit_nonfinite if NaN/inf, bit_range if outside [lo, hi]."""
     if not math.isfinite(x):
@@ -38,19 +37,19 @@ def input_faults(x, lo, hi, bit_nonfinite, bit_range):
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def gain_at(params, off_index, len_index, N_rpm):
     """Return the gain table at (params[off_index], params[len_index]) interpolated at N (rpm)."""
     return interp1(params, int(params[off_index]), int(params[len_index]), N_rpm)
 
 
-@numba.njit(cache=True)
+@kernel
 def setpoint(params, r_kPa):
     """Setpoint step: return the fault bits of the boost reference r (kPa)."""
     return input_faults(r_kPa, params[P_R_MIN], params[P_R_MAX], FAULT_R_NONFINITE, FAULT_R_RANGE)
 
 
-@numba.njit(cache=True)
+@kernel
 def observe(params, state, y_kPa, N_rpm):
     """Observe step: return fault bits of y (kPa) and N (rpm); update the overboost latch from a valid y."""
     y_bits = input_faults(y_kPa, params[P_Y_MIN], params[P_Y_MAX], FAULT_Y_NONFINITE, FAULT_Y_RANGE)
@@ -65,7 +64,7 @@ def observe(params, state, y_kPa, N_rpm):
     return bits
 
 
-@numba.njit(cache=True)
+@kernel
 def feedforward(params, r_kPa, N_rpm):
     """Feedforward step: return the duty (%) of the clamped bilinear map FF(p_ref = r kPa, N rpm)."""
     return interp2(params, int(params[P_FF_P_OFF]), int(params[P_FF_P_LEN]),
@@ -73,7 +72,7 @@ def feedforward(params, r_kPa, N_rpm):
                    r_kPa, N_rpm)
 
 
-@numba.njit(cache=True)
+@kernel
 def scheduled_kp(params, e_kPa, N_rpm):
     """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 for |e| <= e1, linear to kp_beta*Kp0 at e2, then flat."""
     kp0 = gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm)
@@ -87,7 +86,7 @@ def scheduled_kp(params, e_kPa, N_rpm):
     return kp0 * (1.0 + (params[P_KP_BETA] - 1.0) * (mag - e1) / (e2 - e1))
 
 
-@numba.njit(cache=True)
+@kernel
 def filtered_derivative(params, state, e_d_kPa, N_rpm):
     """Return d_n (kPa/s) of eq. 3.4 for derivative input e_d = beta_d*r - y (kPa); zero step on restart."""
     tf = gain_at(params, P_TF_OFF, P_TF_LEN, N_rpm)
@@ -95,7 +94,7 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
     return (tf * state[S_D] + step) / (tf + params[P_TS])
 
 
-@numba.njit(cache=True)
+@kernel
 def integrate(params, state, e_kPa, N_rpm, u_rest):
     """Return I_n = I_(n-1) + Ki*Ts*e (%), held at I_(n-1) while u_rest + I_(n-1) (%) is past the limit e pushes to."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
@@ -105,7 +104,7 @@ def integrate(params, state, e_kPa, N_rpm, u_rest):
     return state[S_I] + step
 
 
-@numba.njit(cache=True)
+@kernel
 def fail_safe(params, state, out, faults):
     """Fallback output: write the fail-safe duty (%) and fault bits, hold the PID memory, return the duty."""
     u = params[P_FAILSAFE]
@@ -121,7 +120,7 @@ def fail_safe(params, state, out, faults):
     return u
 
 
-@numba.njit(cache=True)
+@kernel
 def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     """Advance the controller one tick Ts and return the wastegate duty (%) for r, y (kPa), N (rpm)."""
     # setpoint -> observe: any bad input or overboost falls back to the fail-safe duty
@@ -164,7 +163,7 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     return u
 
 
-@numba.njit(cache=True)
+@kernel
 def reset(state):
     """Reset the controller memory in place: zero terms, overboost cleared, bumpless next tick."""
     for k in range(STATE_LEN):

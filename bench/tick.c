@@ -1,0 +1,113 @@
+/* The ecuboost controller tick in C: the gcc -O2 baseline of bench/tick.py.
+ *
+ * Same control law and the same packed parameter layout as ecuboost.controller.tick; the layout
+ * indices (P_*, S_*, OUT_*, FAULT_*) are passed by the benchmark as -D flags from
+ * ecuboost.controller.layout, so the two cannot drift apart.
+ */
+#include <math.h>
+
+typedef struct { int i0, i1; double frac; } loc_t;
+
+static loc_t locate(const double *buf, int off, int n, double x)
+{
+    loc_t r = {0, 0, 0.0};
+    if (n == 1 || x <= buf[off]) return r;
+    if (x >= buf[off + n - 1]) { r.i0 = r.i1 = n - 1; return r; }
+    int lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (buf[off + mid] <= x) lo = mid; else hi = mid;
+    }
+    r.i0 = lo; r.i1 = hi;
+    r.frac = (x - buf[off + lo]) / (buf[off + hi] - buf[off + lo]);
+    return r;
+}
+
+static double interp1(const double *buf, int off, int n, double x)
+{
+    loc_t l = locate(buf, off, n, x);
+    double v0 = buf[off + n + l.i0];
+    return v0 + l.frac * (buf[off + n + l.i1] - v0);
+}
+
+static double interp2(const double *buf, int x_off, int nx, int y_off, int ny, int z_off, double x, double y)
+{
+    loc_t c = locate(buf, x_off, nx, x), r = locate(buf, y_off, ny, y);
+    double z00 = buf[z_off + r.i0 * nx + c.i0], z01 = buf[z_off + r.i0 * nx + c.i1];
+    double z10 = buf[z_off + r.i1 * nx + c.i0], z11 = buf[z_off + r.i1 * nx + c.i1];
+    double low = z00 + c.frac * (z01 - z00), high = z10 + c.frac * (z11 - z10);
+    return low + r.frac * (high - low);
+}
+
+static double gain_at(const double *p, int off_index, int len_index, double N)
+{
+    return interp1(p, (int)p[off_index], (int)p[len_index], N);
+}
+
+static int input_faults(double x, double lo, double hi, int bit_nonfinite, int bit_range)
+{
+    if (!isfinite(x)) return bit_nonfinite;
+    if (x < lo || x > hi) return bit_range;
+    return 0;
+}
+
+static double fail_safe(const double *p, double *s, double *out, int faults)
+{
+    double u = p[P_FAILSAFE];
+    s[S_RESTART] = 1.0;
+    out[OUT_U] = u; out[OUT_U_FF] = 0.0; out[OUT_P] = 0.0; out[OUT_I] = s[S_I];
+    out[OUT_D] = 0.0; out[OUT_KP] = 0.0; out[OUT_SAT] = 0.0; out[OUT_FAULT] = faults;
+    return u;
+}
+
+double tick(const double *p, double *s, double *out, double r, double y, double N)
+{
+    /* setpoint -> observe */
+    int faults = input_faults(r, p[P_R_MIN], p[P_R_MAX], FAULT_R_NONFINITE, FAULT_R_RANGE);
+    int y_bits = input_faults(y, p[P_Y_MIN], p[P_Y_MAX], FAULT_Y_NONFINITE, FAULT_Y_RANGE);
+    if (y_bits == 0) {
+        if (y > p[P_OVERBOOST]) s[S_OVERBOOST] = 1.0;
+        else if (y < p[P_OVERBOOST] - p[P_OB_HYST]) s[S_OVERBOOST] = 0.0;
+    }
+    faults |= y_bits | input_faults(N, p[P_N_MIN], p[P_N_MAX], FAULT_N_NONFINITE, FAULT_N_RANGE);
+    if (s[S_OVERBOOST] != 0.0) faults |= FAULT_OVERBOOST;
+    if (faults) return fail_safe(p, s, out, faults);
+    /* feedforward */
+    double u_ff = interp2(p, (int)p[P_FF_P_OFF], (int)p[P_FF_P_LEN], (int)p[P_FF_N_OFF],
+                          (int)p[P_FF_N_LEN], (int)p[P_FF_DUTY_OFF], r, N);
+    /* feedback */
+    double e = r - y, mag = fabs(e);
+    double kp = gain_at(p, P_KP_OFF, P_KP_LEN, N);
+    if (mag >= p[P_E2]) kp *= p[P_KP_BETA];
+    else if (mag > p[P_E1]) kp *= 1.0 + (p[P_KP_BETA] - 1.0) * (mag - p[P_E1]) / (p[P_E2] - p[P_E1]);
+    double pt = kp * e;
+    double e_d = p[P_BETA_D] * r - y;
+    double tf = gain_at(p, P_TF_OFF, P_TF_LEN, N);
+    double step_d = s[S_RESTART] != 0.0 ? 0.0 : e_d - s[S_ED_PREV];
+    double d_filt = (tf * s[S_D] + step_d) / (tf + p[P_TS]);
+    double d = gain_at(p, P_KD_OFF, P_KD_LEN, N) * d_filt;
+    double step_i = gain_at(p, P_KI_OFF, P_KI_LEN, N) * p[P_TS] * e;
+    double u_rest = u_ff + pt + d, i = s[S_I];
+    if (!((u_rest + i >= p[P_U_HI] && step_i > 0.0) || (u_rest + i <= p[P_U_LO] && step_i < 0.0))) i += step_i;
+    /* output */
+    double u = u_ff + pt + i + d, sat = 0.0;
+    if (!isfinite(u)) return fail_safe(p, s, out, FAULT_NUMERIC);
+    if (u >= p[P_U_HI]) { u = p[P_U_HI]; sat = 1.0; }
+    else if (u <= p[P_U_LO]) { u = p[P_U_LO]; sat = -1.0; }
+    s[S_I] = i; s[S_D] = d_filt; s[S_ED_PREV] = e_d; s[S_RESTART] = 0.0;
+    out[OUT_U] = u; out[OUT_U_FF] = u_ff; out[OUT_P] = pt; out[OUT_I] = i;
+    out[OUT_D] = d; out[OUT_KP] = kp; out[OUT_SAT] = sat; out[OUT_FAULT] = 0.0;
+    return u;
+}
+
+/* Run n ticks over r, y, N; write each duty to u; return their sum. */
+double run_loop(const double *p, double *s, double *out, const double *r, const double *y,
+                const double *N, double *u, long n)
+{
+    double total = 0.0;
+    for (long k = 0; k < n; k++) {
+        u[k] = tick(p, s, out, r[k], y[k], N[k]);
+        total += u[k];
+    }
+    return total;
+}

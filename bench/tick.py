@@ -1,0 +1,143 @@
+"""Benchmark of the controller tick; prints JSON with ratios to baselines measured in the same run.
+
+(a) ns per tick inside a compiled loop of 10^6 ticks, against the same tick in C (bench/tick.c,
+    compiled here with gcc -O2); (b) ns per tick called from Python one tick at a time, as a bus
+    loop pays it, against (c) simple-pid's PID with the same gains on the same inputs.
+Run: python bench/tick.py [--ticks N]
+"""
+
+import argparse
+import ctypes
+import json
+import math
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+from simple_pid import PID
+
+from ecuboost.calibration import load_calibration
+from ecuboost.controller import Controller, layout, new_outputs, new_state, pack, tick
+
+C_SOURCE = Path(__file__).with_name("tick.c")
+PYTHON_TICKS = 200_000
+REPEATS = 7
+
+
+def inputs(n, Ts):
+    """Return reference, boost (kPa) and speed (rpm) arrays of n ticks: steps, a lagging boost, a speed ramp."""
+    rng = np.random.default_rng(0)
+    t = np.arange(n) * Ts
+    r = 130.0 + 40.0 * (np.floor(t / 2.0) % 2)
+    y = r + 8.0 * np.sin(2 * np.pi * 0.7 * t) + rng.normal(0.0, 1.0, n)
+    N = 1500.0 + 4500.0 * (0.5 + 0.5 * np.sin(2 * np.pi * 0.05 * t))
+    return r, y, N
+
+
+@numba.njit  # not cached: numba's cache would keep a stale copy of tick after tick changes
+def compiled_loop(params, state, out, r, y, N, u):
+    """Run the tick over the arrays in compiled code, duty into u; return the sum of duties (%)."""
+    total = 0.0
+    for k in range(r.size):
+        u[k] = tick(params, state, out, r[k], y[k], N[k])
+        total += u[k]
+    return total
+
+
+def best_ns(runs, n):
+    """Return the best of REPEATS timings of each run() (ns per tick of n ticks), the runs interleaved."""
+    best = [math.inf] * len(runs)
+    for _ in range(REPEATS):
+        for j, run in enumerate(runs):
+            start = time.perf_counter_ns()
+            run()
+            best[j] = min(best[j], (time.perf_counter_ns() - start) / n)
+    return best
+
+
+def build_c(workdir):
+    """Compile bench/tick.c with gcc -O2 (layout indices as -D flags); return the loaded library."""
+    names = [n for n in dir(layout) if n.split("_")[0] in ("P", "S", "OUT", "FAULT") and n.isupper()]
+    defines = [f"-D{n}={getattr(layout, n)}" for n in names]
+    lib = Path(workdir) / "tick_c.so"
+    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", *defines, str(C_SOURCE), "-o", str(lib), "-lm"], check=True)
+    c = ctypes.CDLL(str(lib))
+    c.run_loop.restype = ctypes.c_double
+    c.run_loop.argtypes = [np.ctypeslib.ndpointer(np.float64, flags="C")] * 7 + [ctypes.c_long]
+    return c
+
+
+def main():
+    """Measure (a), (b) (bare tick and Controller.step), (c) and the C baseline; print JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ticks", type=int, default=1_000_000, help="ticks of the compiled loops")
+    n = parser.parse_args().ticks
+    cal = load_calibration()
+    params = pack(cal)
+    r, y, N = inputs(n, cal.Ts)
+    u_nb, u_c = np.empty(n), np.empty(n)
+
+    compiled_loop(params, new_state(params), new_outputs(), r, y, N, u_nb)
+    with tempfile.TemporaryDirectory() as tmp:
+        c = build_c(tmp)
+        ns_a, ns_c = best_ns([
+            lambda: compiled_loop(params, new_state(params), new_outputs(), r, y, N, u_nb),
+            lambda: c.run_loop(params, new_state(params), new_outputs(), r, y, N, u_c, n),
+        ], n)
+    gcc = subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+
+    m = min(n, PYTHON_TICKS)
+    rl, yl, Nl = r[:m].tolist(), y[:m].tolist(), N[:m].tolist()
+    state, out = new_state(params), new_outputs()
+
+    def python_ticks():
+        for k in range(m):
+            tick(params, state, out, rl[k], yl[k], Nl[k])
+
+    pid = PID(cal.Kp.value[0], cal.Ki.value[0], cal.Kd.value[0], setpoint=rl[0],
+              sample_time=None, output_limits=(cal.u_lo, cal.u_hi))
+
+    def simple_pid_ticks():
+        for k in range(m):
+            pid.setpoint = rl[k]
+            pid(yl[k], dt=cal.Ts)
+
+    ctl = Controller(cal)
+
+    def controller_steps():
+        for k in range(m):
+            ctl.step(rl[k], yl[k], Nl[k])
+
+    ns_b, ns_step, ns_simple = best_ns([python_ticks, controller_steps, simple_pid_ticks], m)
+
+    report = {
+        "ticks_compiled": n,
+        "ticks_from_python": m,
+        "a_compiled_loop_ns_per_tick": round(ns_a, 2),
+        "c_gcc_O2_ns_per_tick": round(ns_c, 2),
+        "a_over_c": round(ns_a / ns_c, 3),
+        "b_python_call_ns_per_tick": round(ns_b, 1),
+        "b_controller_step_ns_per_tick": round(ns_step, 1),
+        "simple_pid_ns_per_tick": round(ns_simple, 1),
+        "simple_pid_over_b": round(ns_simple / ns_b, 2),
+        "c_matches_numba_max_abs_duty_diff": float(np.max(np.abs(u_c - u_nb))),
+        "targets": {"a_over_c_max": 1.5, "b_ns_max": 1000, "simple_pid_over_b_min": 2.0},
+        "targets_met": {
+            "a_over_c": ns_a / ns_c <= 1.5,
+            "b_ns": ns_b <= 1000,
+            "simple_pid_over_b": ns_simple / ns_b >= 2.0,
+        },
+        "gcc": gcc,
+        "numba": numba.__version__,
+    }
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    if shutil.which("gcc") is None:
+        raise SystemExit("bench/tick.py needs gcc on PATH for the C baseline")
+    main()
