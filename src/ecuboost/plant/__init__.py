@@ -3,7 +3,8 @@
 Submodels: ``actuator`` (eq. 2.1, 2.4, 2.5), ``restriction`` (eq. 2.2, 2.3, section 2.4.1),
 ``dynamics`` (section 2.6), ``parameters`` (the parameter file), ``engine`` (the mean value
 engine model and one plant step), ``stepper`` (the Python-steppable ``Plant``), ``simulate``
-(compiled open- and closed-loop runs on a ``Schedule``).
+(compiled open- and closed-loop runs on a ``Schedule``), ``scenario`` (scenario files),
+``sensors`` (pulsation frequency, aliasing, the 2 Hz low-pass).
 """
 
 from ecuboost.plant.actuator import (
@@ -17,8 +18,10 @@ from ecuboost.plant.restriction import (
     compressor_outlet_temperature, critical_ratio, downstream_pressure, psi, restriction_flow, upstream_for_psi,
     upstream_pressure,
 )
+from ecuboost.plant.scenario import Scenario, load_scenario
 from ecuboost.plant.schedule import Schedule
-from ecuboost.plant.simulate import ROW_NAMES, simulate_closed_loop, simulate_open_loop
+from ecuboost.plant.sensors import apparent_frequency_Hz, lowpass, pulsation_frequency_Hz
+from ecuboost.plant.simulate import ROW_NAMES, simulate_closed_loop, simulate_open_loop, simulate_scenario
 from ecuboost.plant.stepper import Plant
 
 __all__ = [
@@ -29,4 +32,5 @@ __all__ = [
     "compressor_outlet_temperature", "critical_ratio", "downstream_pressure", "psi", "restriction_flow",
     "upstream_for_psi", "upstream_pressure",
     "OUTPUT_NAMES", "ROW_NAMES", "Plant", "Schedule", "simulate_open_loop", "simulate_closed_loop",
+    "simulate_scenario", "Scenario", "load_scenario", "apparent_frequency_Hz", "lowpass", "pulsation_frequency_Hz",
 ]

@@ -16,6 +16,7 @@ from ecuboost.controller import OUT_D, OUT_FAULT, OUT_I, OUT_P, OUT_U_FF, new_ou
 from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
 from ecuboost.controller.layout import P_TS
+from ecuboost.errors import ScenarioError
 from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
 from ecuboost.plant.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
@@ -157,3 +158,16 @@ def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_
     """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} incl. controller terms."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
                      calibration)
+
+
+def simulate_scenario(scenario, params, calibration=None):
+    """Run a loaded Scenario on plant ``params`` (closed loop needs ``calibration``); return {schema name: column}."""
+    if scenario.pulsation_kPa is not None:
+        params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
+    args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, scenario.p_amb_kPa, scenario.T_amb_K,
+            scenario.dt_s, scenario.warmup_s, scenario.noise, scenario.seed)
+    if scenario.mode == "closed_loop":
+        if calibration is None:
+            raise ScenarioError(f"{scenario.source}: mode closed_loop needs a calibration")
+        return simulate_closed_loop(params, calibration, *args)
+    return simulate_open_loop(params, *args)

@@ -1,0 +1,33 @@
+"""``ecuboost sim --scenario SCEN.toml [--cal CAL.toml] [--model MODEL.toml] -o OUT.csv [--plot OUT.png]``."""
+
+import numpy as np
+
+from ecuboost.calibration import load_calibration
+from ecuboost.measured import write_measured
+from ecuboost.plant import load_plant_parameters, load_scenario, simulate_scenario
+
+
+def add_arguments(parser):
+    """Declare the sim options."""
+    parser.add_argument("--scenario", required=True, help="scenario TOML (see docs/plant.md)")
+    parser.add_argument("--cal", help="calibration TOML for closed_loop (default: the shipped default calibration)")
+    parser.add_argument("--model", help="model TOML overriding plant parameters (same sections and keys as plant.toml)")
+    parser.add_argument("-o", "--output", required=True, help="output CSV in the measured-data schema")
+    parser.add_argument("--plot", help="also write a PNG of boost, duty and wastegate position")
+
+
+def run(args) -> int:
+    """Simulate the scenario, write the CSV (and plot), print a one-line summary."""
+    scenario = load_scenario(args.scenario)
+    params = load_plant_parameters(args.model)
+    calibration = load_calibration(args.cal) if scenario.mode == "closed_loop" else None
+    columns = simulate_scenario(scenario, params, calibration)
+    write_measured(args.output, columns)
+    if args.plot:
+        from ecuboost.plant.plot import plot_run
+
+        plot_run(columns, args.plot, title=f"{scenario.mode}: {args.scenario}")
+    p_ic = columns["p_ic"]
+    print(f"simulated {scenario.duration_s:g} s ({scenario.mode}) to {args.output}: {len(p_ic)} rows, "
+          f"p_ic {np.nanmin(p_ic):.1f}..{np.nanmax(p_ic):.1f} kPa")
+    return 0

@@ -1,0 +1,25 @@
+"""Sensor realism for analysis: exhaust-pulsation frequency, its alias when sampled, the 2 Hz low-pass (thesis 2.2.1).
+
+The plant adds the pulsation to p_ic itself (``sensor.pulsation_kPa``) and the simulation samples it
+without an anti-alias filter; the functions here say where it lands and remove it for static analysis.
+"""
+
+import numpy as np
+from scipy import signal
+
+
+def pulsation_frequency_Hz(N_rpm, cylinders=4):
+    """Exhaust-valve pulsation frequency (Hz) of a four-stroke engine: cylinders/2 openings per revolution."""
+    return cylinders / 2.0 * np.asarray(N_rpm, dtype=np.float64) / 60.0
+
+
+def apparent_frequency_Hz(f_Hz, fs_Hz):
+    """Frequency (Hz) at which a tone of f_Hz appears when sampled at fs_Hz without anti-alias filter."""
+    folded = np.mod(np.asarray(f_Hz, dtype=np.float64), fs_Hz)
+    return np.minimum(folded, fs_Hz - folded)
+
+
+def lowpass(x, fs_Hz, cutoff_Hz=2.0, order=2):
+    """Zero-phase Butterworth low-pass (scipy butter + filtfilt) of samples x taken at fs_Hz; the thesis' 2 Hz filter."""
+    sos = signal.butter(order, cutoff_Hz, btype="low", fs=fs_Hz, output="sos")
+    return signal.sosfiltfilt(sos, np.asarray(x, dtype=np.float64))
