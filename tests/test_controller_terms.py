@@ -7,6 +7,9 @@ import sys
 import numba
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.interpolate import RegularGridInterpolator
 
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import (
@@ -166,3 +169,23 @@ def test_output_is_clamped_and_flags_saturation(y, u, sat):
     assert ctl.step(150.0, y, 3000.0) == pytest.approx(u, rel=1e-12)
     assert ctl.out[OUT_SAT] == sat
     assert ctl.out[OUT_U] == pytest.approx(u, rel=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(80.0, 300.0), st.floats(500.0, 8000.0))
+def test_feedforward_matches_scipy_grid_interpolation_on_clamped_inputs(r, N):
+    cal = load_calibration()
+    grid = RegularGridInterpolator((cal.ff_N, cal.ff_p_ref), np.array(cal.ff_duty))
+    point = (np.clip(N, cal.ff_N[0], cal.ff_N[-1]), np.clip(r, cal.ff_p_ref[0], cal.ff_p_ref[-1]))
+    ctl = Controller(cal)
+    ctl.step(r, 150.0, N)   # the feedforward does not depend on y
+    assert ctl.out[OUT_U_FF] == pytest.approx(grid([point])[0], rel=1e-12, abs=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(500.0, 8000.0))
+def test_gain_tables_match_numpy_interp(N):
+    axis, values = [1200.0, 2500.0, 3000.0, 4800.0, 6500.0], [0.9, 1.4, 1.1, 0.6, 0.75]
+    ctl = controller({"pid": {"Kp": {"N": axis, "value": values}, "Ki": 0.0, "Kd": 0.0}})
+    ctl.step(150.0, 149.0, N)
+    assert ctl.out[OUT_KP] == pytest.approx(np.interp(N, axis, values), rel=1e-12)

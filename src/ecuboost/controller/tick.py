@@ -5,12 +5,12 @@ callable from other compiled code. Each tick runs the named steps
 
     setpoint -> observe -> feedforward -> feedback -> output
 
-and falls back to the calibrated fail-safe duty when a step finds bad input (or overboost):
-the PID memory is then left as it was (it is committed only after the output is known to be
-finite), and the first valid tick after the fallback restarts the
-derivative memory, so the loop resumes bumplessly. Anti-windup is conditional integration: while the
-unclamped output (with the previous integral) is at or past a limit, integration steps that push
-further into that limit are skipped; steps back out of it run at once.
+and falls back to the calibrated fail-safe duty when a step finds bad input or overboost. The
+PID memory is committed only after the output is known to be finite, so a fallback leaves it as
+it was; the first valid tick after a fallback restarts the derivative memory, so the loop
+resumes bumplessly. Anti-windup is conditional integration: while the unclamped output (with the
+previous integral) is at or past a limit, integration steps that push further into that limit
+are skipped; steps back out of it run at once. docs/controller.md has the details.
 """
 
 import math
@@ -96,7 +96,7 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
 
 @kernel
 def integrate(params, state, e_kPa, N_rpm, u_rest):
-    """Return I_n = I_(n-1) + Ki*Ts*e (%), held at I_(n-1) while u_rest + I_(n-1) (%) is past the limit e pushes to."""
+    """Return I_n = I_(n-1) + Ki*Ts*e (%); held while u_rest + I_(n-1) (%) is at the limit e pushes to."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
     u = u_rest + state[S_I]
     if (u >= params[P_U_HI] and step > 0.0) or (u <= params[P_U_LO] and step < 0.0):
