@@ -53,11 +53,12 @@ def continuous_error(Ts, Tf=0.02, Kd=0.1, f_hz=2.0, amp=20.0, duration=1.0):
 
 
 def test_approaches_continuous_filtered_derivative_for_small_ts():
-    err_fine, peak = continuous_error(Ts=1e-4)
-    err_coarse, _ = continuous_error(Ts=2e-4)
-    # Backward Euler is first order: the error is about Ts/(2*Tf) = 0.25 % of the peak and halves with Ts.
-    assert err_fine < 0.005 * peak
-    assert 1.7 < err_coarse / err_fine < 2.3
+    Ts, Tf = 1e-4, 0.02
+    err_fine, peak = continuous_error(Ts=Ts, Tf=Tf)
+    err_coarse, _ = continuous_error(Ts=2 * Ts, Tf=Tf)
+    # Backward Euler is first order: the error stays below Ts/(2*Tf) of the peak and halves with Ts.
+    assert err_fine < Ts / (2 * Tf) * peak
+    assert 1.8 < err_coarse / err_fine < 2.2
 
 
 def test_no_kick_on_first_tick_or_reference_step():

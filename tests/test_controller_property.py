@@ -40,3 +40,50 @@ def test_duty_is_finite_and_within_limits_for_any_inputs(ticks, which):
         assert u == ctl.out[OUT_U]
         assert np.all(np.isfinite(ctl.state))
         assert np.all(np.isfinite(ctl.out[:OUT_LEN]))
+
+
+def axis(lo, hi, max_size=6):
+    """Strategy: a strictly increasing list of floats in [lo, hi]."""
+    return st.lists(st.floats(lo, hi), min_size=1, max_size=max_size, unique=True).map(sorted).filter(
+        lambda a: all(b - a_ > 1e-6 for a_, b in zip(a, a[1:])))
+
+
+def gain(hi):
+    """Strategy: a gain in [0, hi], scalar or a table over N (rpm)."""
+    table = axis(500.0, 8000.0).flatmap(
+        lambda n: st.lists(st.floats(0.0, hi), min_size=len(n), max_size=len(n)).map(
+            lambda v: {"N": n, "value": v}))
+    return st.one_of(st.floats(0.0, hi), table)
+
+
+@st.composite
+def calibrations(draw):
+    """Strategy: any valid calibration (other ticks, limits, gains, tables, ranges)."""
+    u_lo = draw(st.floats(-50.0, 50.0))
+    u_hi = u_lo + draw(st.floats(0.5, 200.0))
+    e1 = draw(st.floats(0.0, 50.0))
+    p_ref, N = draw(axis(50.0, 400.0)), draw(axis(0.0, 9000.0))
+    duty = draw(st.lists(st.lists(st.floats(u_lo, u_hi), min_size=len(p_ref), max_size=len(p_ref)),
+                         min_size=len(N), max_size=len(N)))
+    y_lo = draw(st.floats(-100.0, 100.0))
+    return load_calibration().updated({
+        "Ts": draw(st.floats(1e-4, 0.1)),
+        "pid": {"Kp": draw(gain(100.0)), "Ki": draw(gain(100.0)), "Kd": draw(gain(10.0)),
+                "Tf": draw(gain(1.0)), "beta_d": draw(st.floats(0.0, 1.0)), "u_lo": u_lo, "u_hi": u_hi},
+        "gain_schedule": {"e1": e1, "e2": e1 + draw(st.floats(0.01, 50.0)), "kp_beta": draw(st.floats(0.0, 10.0))},
+        "feedforward": {"p_ref": p_ref, "N": N, "duty": duty},
+        "protection": {"failsafe_duty": draw(st.floats(u_lo, u_hi)), "overboost_kPa": draw(st.floats(100.0, 500.0)),
+                       "overboost_hyst_kPa": draw(st.floats(0.0, 50.0)),
+                       "y_valid_kPa": [y_lo, y_lo + draw(st.floats(1.0, 600.0))],
+                       "r_valid_kPa": [0.0, 400.0], "N_valid_rpm": [0.0, 9000.0]},
+    })
+
+
+@settings(max_examples=100, deadline=None)
+@given(calibrations(), TICKS)
+def test_any_valid_calibration_keeps_the_duty_finite_and_within_its_limits(cal, ticks):
+    ctl = Controller(cal)
+    for r, y, N in ticks:
+        u = ctl.step(r, y, N)
+        assert cal.u_lo <= u <= cal.u_hi
+        assert np.all(np.isfinite(ctl.state))
