@@ -11,13 +11,9 @@ from ecuboost.controller.layout import (
 from ecuboost.controller.stepper import Controller
 from ecuboost.controller.tick import reset, tick
 
-FAULT_BAD_INPUT = (FAULT_Y_NONFINITE | FAULT_Y_RANGE | FAULT_R_NONFINITE | FAULT_R_RANGE
-                   | FAULT_N_NONFINITE | FAULT_N_RANGE)
-"""All input-validity fault bits (everything except FAULT_OVERBOOST)."""
-
 __all__ = [
     "Controller", "pack", "new_state", "new_outputs", "tick", "reset",
     "OUT_U", "OUT_U_FF", "OUT_P", "OUT_I", "OUT_D", "OUT_KP", "OUT_SAT", "OUT_FAULT", "OUT_LEN",
     "STATE_LEN", "FAULT_Y_NONFINITE", "FAULT_Y_RANGE", "FAULT_R_NONFINITE", "FAULT_R_RANGE",
-    "FAULT_N_NONFINITE", "FAULT_N_RANGE", "FAULT_OVERBOOST", "FAULT_NUMERIC", "FAULT_BAD_INPUT",
+    "FAULT_N_NONFINITE", "FAULT_N_RANGE", "FAULT_OVERBOOST", "FAULT_NUMERIC",
 ]

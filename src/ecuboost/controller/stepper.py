@@ -12,7 +12,6 @@ class Controller:
     def __init__(self, cal):
         """Pack calibration ``cal`` and start from a bumpless initial state."""
         self.cal = cal
-        self.Ts = cal.Ts
         self.params = pack(cal)
         self.state = new_state(self.params)
         self.out = new_outputs()
