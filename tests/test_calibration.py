@@ -2,6 +2,7 @@
 
 import copy
 
+import numpy as np
 import pytest
 
 from ecuboost.calibration import (
@@ -133,3 +134,12 @@ def test_calibration_is_frozen():
     cal = load_calibration()
     with pytest.raises(AttributeError):
         cal.Ts = 0.02
+
+
+def test_numpy_numbers_and_tuples_are_accepted_and_written_as_plain_toml(tmp_path):
+    d = default_dict()
+    d["pid"]["Kp"] = np.float64(1.25)
+    d["pid"]["Ki"] = {"N": (1500.0, 4000.0), "value": np.array([0.25, 0.5]).tolist()}
+    d["gain_schedule"]["e1"] = np.int64(4)
+    again = load_calibration(write_calibration(d, tmp_path / "np.toml"))
+    assert (again.Kp.value, again.Ki.N, again.e1) == ((1.25,), (1500.0, 4000.0), 4.0)

@@ -30,6 +30,7 @@ One file per calibration. Layout (units in brackets; docs/controller.md has the 
 """
 
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -172,7 +173,7 @@ class _Reader:
 
     def number(self, value, key, minimum=None, maximum=None, above=None):
         """Return ``value`` as a finite float within the given limits."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
             self.fail(key, f"must be a number, got {value!r}")
         value = float(value)
         if not math.isfinite(value):
@@ -187,7 +188,7 @@ class _Reader:
 
     def numbers(self, value, key, minimum=None, maximum=None):
         """Return a non-empty list of finite numbers as a tuple of floats."""
-        if not isinstance(value, list) or not value:
+        if not isinstance(value, (list, tuple)) or not value:
             self.fail(key, f"must be a non-empty list of numbers, got {value!r}")
         return tuple(self.number(v, f"{key}[{i}]", minimum, maximum) for i, v in enumerate(value))
 
@@ -220,8 +221,8 @@ class _Reader:
 
     def duty_table(self, value, key, rows, columns, u_lo, u_hi):
         """Return the feedforward duty table (%): ``rows`` lists of ``columns`` numbers in [u_lo, u_hi]."""
-        if not isinstance(value, list) or len(value) != rows:
-            got = len(value) if isinstance(value, list) else repr(value)
+        if not isinstance(value, (list, tuple)) or len(value) != rows:
+            got = len(value) if isinstance(value, (list, tuple)) else repr(value)
             self.fail(key, f"must have one row per feedforward.N entry ({rows}), got {got}")
         table = []
         for i, row in enumerate(value):
@@ -302,8 +303,8 @@ def write_calibration(cal, path) -> Path:
     """Validate ``cal`` (a Calibration or a mapping in file layout) and write it as TOML to ``path``."""
     path = Path(path)
     data = cal.to_dict() if isinstance(cal, Calibration) else cal
-    Calibration.from_dict(data, str(path))
+    checked = Calibration.from_dict(data, str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as handle:
-        tomli_w.dump(data, handle)
+        tomli_w.dump(checked.to_dict(), handle)
     return path
