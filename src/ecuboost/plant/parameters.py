@@ -49,7 +49,8 @@ CHOICES = {"actuator.pressure_shape": SHAPES}
 
 NONNEGATIVE = {"actuator.plateau_pct", "actuator.delay_s", "actuator.hysteresis_pct", "engine.throttle_area_leak_m2",
                "engine.exhaust_drop_kPa_s2_per_kg2", "turbo.friction_W_s2", "sensor.p_ic_lag_s",
-               "sensor.pulsation_kPa", "turbo.wastegate_area_m2", "turbo.compressor_eta_speed_width"}
+               "sensor.pulsation_kPa", "turbo.wastegate_area_m2", "turbo.compressor_eta_speed_width",
+               "actuator.gain_ratio"}
 """Scalars that may be zero; every other scalar except the sensor bias must be > 0."""
 
 _INDEX = {name: i for i, name in enumerate(SCALARS)}
