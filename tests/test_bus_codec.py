@@ -125,3 +125,19 @@ def test_bad_dbc_files_are_reported(tmp_path):
     garbled.write_text(text.replace("BO_ 128 BoostRequest: 4 DRIVER", "BO_ x BoostRequest 4"))
     with pytest.raises(BusError, match="garbled.dbc"):
         load_database(garbled)
+
+
+def test_fast_e2e_header_is_bit_exact_against_cantools(db):
+    rng = random.Random(99)
+    fast, slow = Codec(db, fast=True), Codec(db, fast=False)
+    for message in db.messages:
+        if not is_e2e_protected(message):
+            continue
+        for _ in range(300):
+            values = _random_values(message, rng)
+            counter = rng.randrange(16)
+            a = fast[message.name].encode_protected(values, counter)
+            assert a == slow[message.name].encode_protected(values, counter)
+            assert a[0] == compute_profile2_crc(a, message)
+            noise = bytes([rng.getrandbits(8) for _ in range(message.length)])
+            assert fast[message.name].crc_ok(noise) == slow[message.name].crc_ok(noise)

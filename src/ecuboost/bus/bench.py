@@ -16,13 +16,12 @@ import sys
 import threading
 import time
 import uuid
-from dataclasses import dataclass
 from pathlib import Path
 
 import can
 
 from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import BOOST_REQUEST, ENGINE_SENSORS, WASTEGATE_CMD, load_database
+from ecuboost.bus.database import ENGINE_SENSORS, WASTEGATE_CMD, load_database
 from ecuboost.bus.driver import DriverPeer
 from ecuboost.bus.ecu import EcuPeer
 from ecuboost.bus.link import BusLink, open_bus
@@ -33,37 +32,30 @@ from ecuboost.bus.plot import plot_run
 from ecuboost.bus.realtime import StopFlag, run_realtime
 from ecuboost.bus.record import decode_log, read_log
 from ecuboost.calibration import load_calibration
+from ecuboost.controller import Controller
 from ecuboost.errors import BusError
 from ecuboost.measured import write_measured
 from ecuboost.plant.stepper import Plant
 
-SETTLE_S = 3.0
-"""Time (s) the plant runs at the scenario's first operating point and fail-safe duty before the run."""
 READY_TIMEOUT_S = 180.0
 """How long (s) the process bench waits for the plant's and ECU's first frames (slow guests)."""
+PREROLL_S = 1.0
+"""How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
 
 
-@dataclass(frozen=True)
-class BenchSetup:
-    """What one bench run needs: the scenario profile and its context, calibration and plant model files."""
-
-    profile: object          # t (s) -> {"p_ref": kPa, "N": rpm, "throttle": %}
-    duration_s: float
-    p_amb_kPa: float
-    T_amb_K: float
-    scenario_path: str
-    cal_path: str = None
-    model_path: str = None
-
-
-def settled_plant(params, p_amb_kPa, T_amb_K, N_rpm, throttle_pct, duty_pct) -> Plant:
-    """Return a Plant run for SETTLE_S at speed (rpm), throttle and duty (%) in ambient p (kPa), T (K)."""
-    plant = Plant(params, p_amb_kPa, T_amb_K)
-    plant.advance(SETTLE_S, duty_pct, throttle_pct, N_rpm)
+def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pct, duty_pct) -> Plant:
+    """Return a Plant (step dt_s) run for warmup_s (s) at speed (rpm), throttle and duty (%) in ambient p, T."""
+    plant = Plant(params, p_amb_kPa, T_amb_K, dt_s)
+    plant.advance(max(warmup_s, dt_s), duty_pct, throttle_pct, N_rpm)
     return plant
 
 
-def run_embedded(setup, params, log_path, channel=None) -> dict:
+def start_duty(cal, point) -> float:
+    """Return the duty (%) the controller holds at the scenario's first point with zero error: its feedforward."""
+    return Controller(cal).step(point["p_ref"], point["p_ref"], point["N"])
+
+
+def run_embedded(setup, log_path, channel=None) -> dict:
     """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats."""
     channel = channel or f"ecuboost-{uuid.uuid4()}"
     codec = Codec(load_database())
@@ -71,28 +63,46 @@ def run_embedded(setup, params, log_path, channel=None) -> dict:
     start = setup.profile(0.0)
     recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), codec, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), codec, setup.profile, sim_clock=True)
-    model = settled_plant(params, setup.p_amb_kPa, setup.T_amb_K, start["N"], start["throttle"], cal.failsafe_duty)
+    duty = start_duty(cal, start)
+    model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
+                          start["N"], start["throttle"], duty)
     plant = PlantPeer(virtual_link(channel), codec, model, setup.p_amb_kPa, setup.T_amb_K,
-                      N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=cal.failsafe_duty, sim_clock=True)
+                      N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), codec, cal, sim_clock=True)
     peers = [recorder, driver, plant, ecu]
     run_lockstep(peers, setup.duration_s)
     close_lockstep(peers, setup.duration_s)
-    return {"ecu": ecu.stats(), "plant": plant.stats()}
+    return {"ecu": ecu.stats(), "plant": plant.stats(), "driver": driver.link.stats()}
 
 
 class _Seen(can.Listener):
-    """Remembers which frame IDs have been on the bus, and the timestamp of the first of each."""
+    """Remembers which frame IDs have been on the bus."""
 
     def __init__(self):
-        self.first = {}
+        self.ids = set()
         self.changed = threading.Event()
 
     def on_message_received(self, msg):
         """Note the frame's ID."""
-        if msg.arbitration_id not in self.first:
-            self.first[msg.arbitration_id] = msg.timestamp
+        if msg.arbitration_id not in self.ids:
+            self.ids.add(msg.arbitration_id)
             self.changed.set()
+
+
+class _HeldProfile:
+    """A scenario profile held at its t = 0 point until ``start(offset_s)``, then shifted by offset_s."""
+
+    def __init__(self, profile):
+        self.profile = profile
+        self.offset_s = None
+
+    def start(self, offset_s) -> None:
+        """Let the scenario run from driver time ``offset_s`` (s) on."""
+        self.offset_s = offset_s
+
+    def __call__(self, t_s):
+        """Return the scenario point for driver time t_s (s)."""
+        return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
 def _peer_command(name, setup, interface, channel, stats_path):
@@ -104,8 +114,9 @@ def _peer_command(name, setup, interface, channel, stats_path):
     if name == "plant":
         start = setup.profile(0.0)
         argv += ["--p-amb", str(setup.p_amb_kPa), "--T-amb", str(setup.T_amb_K), "--N", str(start["N"]),
-                 "--throttle", str(start["throttle"])]
-        argv += ["--cal", str(setup.cal_path)] if setup.cal_path else []
+                 "--throttle", str(start["throttle"]), "--dt", str(setup.dt_s), "--warmup", str(setup.warmup_s)]
+        argv += ["--pulsation", str(setup.pulsation_kPa)] if setup.pulsation_kPa is not None else []
+        argv += ["--duty", str(start_duty(load_calibration(setup.cal_path), start))]
         argv += ["--model", str(setup.model_path)] if setup.model_path else []
     return argv
 
@@ -124,45 +135,69 @@ def _stop(process, name, timeout_s=30.0) -> None:
         raise BusError(f"ecuboost {name} exited with code {process.returncode}")
 
 
+def _wait_ready(seen, wanted, processes, where) -> None:
+    """Wait until frames with all IDs ``wanted`` were seen; raise BusError if a process dies or time runs out."""
+    deadline = time.monotonic() + READY_TIMEOUT_S
+    while not wanted <= seen.ids:
+        for name, process in processes.items():
+            if process.poll() is not None:
+                raise BusError(f"ecuboost {name} exited with code {process.returncode} before it was ready")
+        if time.monotonic() > deadline:
+            raise BusError(f"no frames from plant and ECU on {where} within {READY_TIMEOUT_S:g} s")
+        seen.changed.wait(0.2)
+        seen.changed.clear()
+
+
 def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
-    """Start plant and ECU processes, record the bus, drive the scenario; return (stats, t0 of the run)."""
+    """Start plant and ECU processes, record the bus, drive the scenario; return (stats, t0 of the run).
+
+    The driver holds the scenario's first point while the peers start, and for PREROLL_S after both
+    are on the bus; t0 (the log timestamp, s) is when the scenario clock starts.
+    """
     codec = Codec(load_database())
     recorder_bus = open_bus(interface, channel)
     seen = _Seen()
     logger = can.Logger(str(log_path))
     notifier = can.Notifier(recorder_bus, [logger, seen])
-    stats_paths = {name: Path(out_dir) / f"{name}_stats.json" for name in ("plant", "ecu")}
+    stats_paths = {name: Path(out_dir) / f"{name}_stats.json" for name in ("plant", "ecu", "driver")}
     processes = {}
+    profile = _HeldProfile(setup.profile)
+    driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), codec, profile)
+    stop = StopFlag()
+    driver_thread = threading.Thread(target=run_realtime, args=(driver, stop))
     try:
         for name in ("plant", "ecu"):
             processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name]))
-        wanted = {codec[ENGINE_SENSORS].frame_id, codec[WASTEGATE_CMD].frame_id}
-        deadline = time.monotonic() + READY_TIMEOUT_S
-        while not wanted <= set(seen.first):
-            for name, process in processes.items():
-                if process.poll() is not None:
-                    raise BusError(f"ecuboost {name} exited with code {process.returncode} before it was ready")
-            if time.monotonic() > deadline:
-                raise BusError(f"no frames from plant and ECU on {interface} {channel} within {READY_TIMEOUT_S:g} s")
-            seen.changed.wait(0.2)
-            seen.changed.clear()
-        driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), codec, setup.profile)
-        run_realtime(driver, StopFlag(), duration_s=setup.duration_s)
+        driver_started = time.monotonic()
+        driver_thread.start()
+        _wait_ready(seen, {codec[ENGINE_SENSORS].frame_id, codec[WASTEGATE_CMD].frame_id}, processes,
+                    f"{interface} {channel}")
+        time.sleep(PREROLL_S)
+        t0 = time.time()
+        profile.start(time.monotonic() - driver_started)
+        time.sleep(setup.duration_s)
     finally:
+        stop.set()
+        if driver_thread.is_alive():
+            driver_thread.join()
         for name, process in processes.items():
             _stop(process, name)
         notifier.stop()
+        for msg in iter(lambda: recorder_bus.recv(0.05), None):
+            logger.on_message_received(msg)
         logger.stop()
         recorder_bus.shutdown()
+    stats_paths["driver"].write_text(json.dumps(driver.link.stats(), indent=2) + "\n")
     stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
-    return stats, seen.first.get(codec[BOOST_REQUEST].frame_id)
+    return stats, t0
 
 
 def evaluate(log_path, out_dir, stats, t0=None, meta=None) -> dict:
     """Decode the bus log into run.csv, compute metrics.json and draw run.png in ``out_dir``; return metrics."""
     out_dir = Path(out_dir)
     codec = Codec(load_database())
-    columns, rejected_in_log = decode_log(read_log(log_path), codec, t0)
+    frames = read_log(log_path)
+    columns, rejected_in_log = decode_log(frames, codec, t0)
     if len(columns["t"]) < 2:
         raise BusError(f"{log_path}: fewer than two EngineSensors frames in the log, nothing to evaluate")
     write_measured(out_dir / "run.csv", columns)
@@ -178,17 +213,18 @@ def evaluate(log_path, out_dir, stats, t0=None, meta=None) -> dict:
         "jitter_p50_ms": ecu["jitter_p50_ms"],
         "jitter_p99_ms": ecu["jitter_p99_ms"],
         "failsafe_ticks": ecu["failsafe_ticks"],
-        "frames_logged": len(read_log(log_path)),
+        "frames_sent": ecu["link_sent"] + plant["link_sent"] + stats["driver"]["sent"],
+        "frames_logged": len(frames),
         "frames_rejected_in_log": rejected_in_log,
         **(meta or {}),
     }
     metrics["steps"] = steps
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    plot_run(columns, out_dir / "run.png", title=(meta or {}).get("scenario", ""))
+    plot_run(columns, out_dir / "run.png", title=f"{metrics.get('scenario', '')} on {metrics.get('interface', '')}")
     return metrics
 
 
-def run_bench(setup, params, out_dir, interface="virtual", channel=None, log_format="blf") -> dict:
+def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf") -> dict:
     """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics."""
     if log_format not in ("blf", "asc"):
         raise BusError(f"log format {log_format!r}: use 'blf' or 'asc'")
@@ -197,13 +233,13 @@ def run_bench(setup, params, out_dir, interface="virtual", channel=None, log_for
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
     if interface == "virtual":
-        stats, t0 = run_embedded(setup, params, log_path, channel), 0.0
+        stats, t0 = run_embedded(setup, log_path, channel), 0.0
         for name, peer_stats in stats.items():
             (out_dir / f"{name}_stats.json").write_text(json.dumps(peer_stats, indent=2) + "\n")
     else:
         stats, t0 = run_processes(setup, log_path, out_dir, interface, channel)
     meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
             "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
-            "scenario": str(setup.scenario_path), "duration_s": setup.duration_s,
+            "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
             "wall_time_s": time.monotonic() - started, "log": log_path.name}
     return evaluate(log_path, out_dir, stats, t0, meta)

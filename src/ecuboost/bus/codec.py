@@ -3,16 +3,31 @@
 The fast path handles little-endian integer signals without multiplexing (all of ``ecuboost.dbc``);
 it takes raw values from cantools' own ``conversion.numeric_scaled_to_raw`` and only replaces the
 generic bit packing, so a test checks it bit-exact against ``Message.encode`` / ``Message.decode``.
-E2E profile 2 headers are applied and checked with ``cantools.autosar``.
+E2E profile 2 headers are applied and checked with ``cantools.autosar``, or on the fast path with
+a CRC-8H2F byte table built once with crccheck (the CRC library cantools uses); a test checks
+both against ``cantools.autosar.compute_profile2_crc``.
 """
 
 import math
 
 import can
 from cantools.autosar import apply_profile2_crc, check_profile2_crc
+from crccheck.crc import Crc8Autosar
 
 from ecuboost.bus.database import COUNTER_SIGNAL, CRC_SIGNAL, is_e2e_protected
 from ecuboost.errors import BusError
+
+
+CRC8_TABLE = tuple(Crc8Autosar.calc(bytes([b]), initvalue=0) ^ 0xFF for b in range(256))
+"""CRC-8H2F (the CRC of E2E profile 2) of each byte from a zero register, built with crccheck."""
+
+
+def profile2_crc(payload: bytes, data_ids) -> int:
+    """Return the E2E profile 2 CRC of ``payload``: CRC-8H2F over bytes 1..n-1 and DataIDList[counter]."""
+    crc = 0xFF
+    for byte in payload[1:]:
+        crc = CRC8_TABLE[crc ^ byte]
+    return CRC8_TABLE[crc ^ data_ids[payload[1] & 0xF]] ^ 0xFF
 
 
 def _layout(signal) -> tuple:
@@ -46,6 +61,7 @@ class MessageCodec:
         self.fast = fast and _fast_path_possible(message)
         self._layout = tuple(_layout(s) for s in message.signals)
         self.ranges = {s.name: (s.minimum, s.maximum) for s in message.signals}
+        self._data_ids = tuple(message.autosar.e2e.data_ids) if self.e2e else ()
 
     def saturate(self, values: dict) -> dict:
         """Return ``values`` clipped into each signal's DBC [minimum, maximum] (as a real sensor saturates)."""
@@ -108,11 +124,15 @@ class MessageCodec:
     def encode_protected(self, values: dict, counter: int) -> bytes:
         """Return the payload for ``values`` with E2E profile 2 Counter and CRC filled in (counter 0..15)."""
         payload = self.encode({**values, CRC_SIGNAL: 0, COUNTER_SIGNAL: counter & 0xF})
-        return bytes(apply_profile2_crc(payload, self.message))
+        if not self.fast:
+            return bytes(apply_profile2_crc(payload, self.message))
+        return bytes([profile2_crc(payload, self._data_ids)]) + payload[1:]
 
     def crc_ok(self, data: bytes) -> bool:
         """Tell whether the E2E profile 2 CRC in payload ``data`` is correct."""
-        return bool(check_profile2_crc(bytes(data), self.message))
+        if not self.fast:
+            return bool(check_profile2_crc(bytes(data), self.message))
+        return data[0] == profile2_crc(data, self._data_ids)
 
 
 class Codec:

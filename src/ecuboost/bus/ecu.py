@@ -39,6 +39,7 @@ class EcuPeer(Peer):
         self.cal = cal
         self.period_s = cal.Ts
         self.controller = Controller(cal)
+        self._compile(cal)
         self.validator = FrameValidator(codec, accept=(ENGINE_SENSORS, BOOST_REQUEST))
         db = codec.db
         self.sensor_timeout_s = sensor_timeout_cycles * cycle_time_s(db.get_message_by_name(ENGINE_SENSORS))
@@ -60,6 +61,11 @@ class EcuPeer(Peer):
         self._events = 0
         self._seen_rejected = 0
         self._seen_bus_errors = 0
+
+    @staticmethod
+    def _compile(cal) -> None:
+        """Run one tick on a throw-away controller so compilation happens before the first deadline."""
+        Controller(cal).step(cal.r_valid_kPa[0], cal.y_valid_kPa[0], cal.N_valid_rpm[0])
 
     def on_frame(self, msg, t) -> None:
         """Take a received frame: validate it, keep the newest valid sensors / reference, time echoes."""
@@ -128,8 +134,9 @@ class EcuPeer(Peer):
 
     def _send_command(self, t) -> None:
         """Send the WastegateCmd with the current duty (%) and remember when, for the latency echo."""
+        before = time.perf_counter()
         if self.send(WASTEGATE_CMD, {"wg_dc": self.duty}, t):
-            self._sent_at[self.last_counter(WASTEGATE_CMD)] = time.perf_counter()
+            self._sent_at[self.last_counter(WASTEGATE_CMD)] = before
 
     def _send_status(self, t) -> None:
         """Send EcuStatus: mode, fault bits, saturation, rejected frames and deadline misses."""

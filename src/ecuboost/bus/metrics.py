@@ -66,7 +66,7 @@ def step_response_metrics(t_s, p_ref_kPa, p_ic_kPa) -> dict:
 UNITS = {"overshoot_kPa": "kPa", "rise_time_s": "s", "settling_time_s": "s", "iae_kPa_s": "kPa·s",
          "steady_state_error_kPa": "kPa", "deadline_misses": "", "latency_p50_ms": "ms", "latency_p99_ms": "ms",
          "frames_rejected": "", "jitter_p50_ms": "ms", "jitter_p99_ms": "ms", "failsafe_ticks": "",
-         "frames_logged": ""}
+         "frames_sent": "", "frames_logged": ""}
 
 
 def metrics_table(metrics) -> str:

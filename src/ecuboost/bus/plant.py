@@ -1,8 +1,9 @@
 """The plant simulator as a bus peer: steps ``ecuboost.plant.Plant`` at its internal rate.
 
 The newest valid ``WastegateCmd`` duty is applied from the next plant step. ``EngineSensors`` is
-sent at once on each valid command (so it answers with ``CmdEcho`` = the command's counter) and
-at least every cycle time; ``ActuatorState`` and ``PlantAux`` go out at their cycle times.
+sent at once on each valid command (so it answers with ``CmdEcho`` = the command's counter); when
+no command came for ANSWER_SLACK cycle times it is sent every cycle time on its own.
+``ActuatorState`` and ``PlantAux`` go out at their cycle times.
 Engine speed and throttle come from ``operating_point(t)`` if given, else from the newest valid
 ``OperatingPoint`` frame (holding ``N_rpm`` / ``throttle_pct`` until the first one arrives).
 """
@@ -16,6 +17,8 @@ from ecuboost.bus.validation import FrameValidator
 SENSOR_SIGNALS = ("p_ic", "N", "throttle", "p_amb")
 ACTUATOR_SIGNALS = ("p_wg", "wg_pos", "p_ac", "p_bc")
 AUX_SIGNALS = ("p_im", "m_air", "w_tc", "T_amb")
+ANSWER_SLACK = 1.5
+"""Cycle times (EngineSensors) after a command answer before the plant sends sensors on its own."""
 
 
 class PlantPeer(Peer):
@@ -37,6 +40,7 @@ class PlantPeer(Peer):
         self._last_sent = dict.fromkeys(self._cycle, None)
         self.steps = 0
         self._echo = 0
+        self._answered = False
 
     def on_frame(self, msg, t) -> None:
         """Take a valid WastegateCmd (duty %, answered with EngineSensors) or OperatingPoint (rpm, %)."""
@@ -48,6 +52,7 @@ class PlantPeer(Peer):
             self.duty_pct = values["wg_dc"]
             self._echo = int(values["Counter"])
             self._send_sensors(t)
+            self._answered = True
         else:
             self.N_rpm, self.throttle_pct = values["N_req"], values["throttle_req"]
 
@@ -71,8 +76,10 @@ class PlantPeer(Peer):
         for name, send in ((ENGINE_SENSORS, self._send_sensors), (ACTUATOR_STATE, self._send_actuator),
                            (PLANT_AUX, self._send_aux)):
             last = self._last_sent[name]
-            if last is None or t - last >= self._cycle[name] - 1e-9:
+            slack = ANSWER_SLACK if name == ENGINE_SENSORS and self._answered else 1.0
+            if last is None or t - last >= slack * self._cycle[name] - 1e-9:
                 send(t)
+                self._answered = self._answered and name != ENGINE_SENSORS
 
     def _signals(self, names) -> dict:
         """Return the plant outputs ``names`` in schema units (ambient and inputs included)."""

@@ -1,0 +1,69 @@
+"""Bench inputs from a plant scenario file (``ecuboost.plant.load_scenario``, mode closed_loop).
+
+The scenario's segments give p_ref (kPa), N (rpm) and throttle (%) over time; ``p_amb``, ``T_amb``,
+``dt`` (the plant step), ``warmup`` (the plant settles that long at the first segment before the
+run) and ``[sensors] pulsation_kPa`` apply as in ``ecuboost sim``. ``sample_rate``, ``seed`` and
+``[sensors] noise`` are not used on the bench: the bus frames are the samples.
+"""
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from ecuboost.errors import ScenarioError
+from ecuboost.plant import load_plant_parameters
+from ecuboost.plant.scenario import load_scenario
+from ecuboost.plant.schedule import IN_N, IN_P_REF, IN_THROTTLE, advance_knot, input_at
+
+PROFILE_COLUMNS = {"p_ref": IN_P_REF, "N": IN_N, "throttle": IN_THROTTLE}
+
+
+@dataclass(frozen=True)
+class BenchSetup:
+    """One bench run's inputs: profile t (s) -> {p_ref kPa, N rpm, throttle %}, context, file paths."""
+
+    profile: object
+    duration_s: float
+    p_amb_kPa: float
+    T_amb_K: float
+    dt_s: float
+    warmup_s: float
+    pulsation_kPa: float | None
+    scenario_path: str
+    cal_path: str | None = None
+    model_path: str | None = None
+
+    def plant_parameters(self):
+        """Return the plant parameters: shipped defaults, the model file, the scenario's pulsation."""
+        params = load_plant_parameters(self.model_path)
+        if self.pulsation_kPa is None:
+            return params
+        return params.with_overrides({"sensor.pulsation_kPa": self.pulsation_kPa}, self.scenario_path)
+
+
+def scenario_path(name) -> Path:
+    """Return the path of shipped scenario ``name`` (``demo``, ``bench_short``)."""
+    return Path(str(resources.files("ecuboost") / "data" / "scenarios" / f"{name}.toml"))
+
+
+def vcan0_present() -> bool:
+    """Tell whether this host has a SocketCAN interface vcan0."""
+    return Path("/sys/class/net/vcan0").exists()
+
+
+def schedule_profile(schedule):
+    """Return t (s) -> {"p_ref": kPa, "N": rpm, "throttle": %} following a plant Schedule (held or ramped)."""
+    def at(t_s):
+        k = advance_knot(schedule.t, 0, t_s)
+        return {name: float(input_at(schedule.t, schedule.values, schedule.ramp, k, t_s, col))
+                for name, col in PROFILE_COLUMNS.items()}
+    return at
+
+
+def load_bench_setup(path, cal_path=None, model_path=None) -> BenchSetup:
+    """Read a closed-loop scenario file into a BenchSetup; raise ScenarioError naming the file."""
+    scenario = load_scenario(path)
+    if scenario.mode != "closed_loop":
+        raise ScenarioError(f"{path}: mode = {scenario.mode!r}; the bench needs mode = \"closed_loop\" (p_ref segments)")
+    return BenchSetup(schedule_profile(scenario.schedule), scenario.duration_s, scenario.p_amb_kPa, scenario.T_amb_K,
+                      scenario.dt_s, scenario.warmup_s, scenario.pulsation_kPa, str(path), cal_path, model_path)

@@ -1,0 +1,39 @@
+"""``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/``."""
+
+from ecuboost.bus.bench import run_bench
+from ecuboost.bus.metrics import metrics_table
+from ecuboost.bus.scenario import load_bench_setup
+
+
+def add_run_arguments(parser):
+    """Declare the options bench and demo share: calibration, plant model, log format."""
+    parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
+    parser.add_argument("--model", help="plant model TOML with parameter overrides")
+    parser.add_argument("--log-format", choices=("blf", "asc"), default="blf", help="bus log format (default blf)")
+
+
+def add_arguments(parser):
+    """Declare the bench options."""
+    parser.add_argument("--scenario", required=True, help="scenario TOML (reference steps, speed changes)")
+    add_run_arguments(parser)
+    parser.add_argument("--interface", default="virtual",
+                        help="virtual (default: all peers in this process, deterministic) or socketcan "
+                             "(plant and ECU as separate processes)")
+    parser.add_argument("--channel", help="bus channel (socketcan default vcan0)")
+    parser.add_argument("-o", "--out", required=True, help="output directory RUN/")
+
+
+def print_run(metrics, out) -> None:
+    """Print where the run went and its metrics table."""
+    print(f"bus: {metrics['interface']} ({metrics['channel']}, {metrics['mode']})")
+    print(f"wrote {out}/: {metrics['log']}, run.csv, metrics.json, run.png")
+    print(metrics_table(metrics))
+
+
+def run(args) -> int:
+    """Run the bench and print its metrics."""
+    setup = load_bench_setup(args.scenario, args.cal, args.model)
+    channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)
+    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format)
+    print_run(metrics, args.out)
+    return 0

@@ -1,0 +1,46 @@
+"""``ecuboost plant --interface socketcan --channel vcan0 [--scenario SCEN.toml]``: the plant as a bus peer."""
+
+import json
+
+from ecuboost.bus.bench import settled_plant
+from ecuboost.bus.scenario import load_bench_setup
+from ecuboost.bus.serve import serve_plant
+from ecuboost.cli.ecu import add_bus_arguments
+from ecuboost.plant import load_plant_parameters
+
+
+def add_arguments(parser):
+    """Declare the plant peer options."""
+    add_bus_arguments(parser)
+    parser.add_argument("--scenario", help="take N, throttle and ambient from this scenario (default: N and "
+                                           "throttle from the bus, OperatingPoint frames)")
+    parser.add_argument("--model", help="plant model TOML with parameter overrides")
+    parser.add_argument("--duty", type=float, default=0.0, help="duty until the ECU sends one [%%] (default 0)")
+    parser.add_argument("--p-amb", type=float, default=101.3, help="ambient pressure [kPa] (default 101.3)")
+    parser.add_argument("--T-amb", type=float, default=298.0, help="ambient temperature [K] (default 298)")
+    parser.add_argument("--N", type=float, default=2500.0, help="engine speed until the bus sets one [rpm]")
+    parser.add_argument("--throttle", type=float, default=100.0, help="throttle until the bus sets one [%%]")
+    parser.add_argument("--dt", type=float, default=0.001, help="plant step [s] (default 0.001)")
+    parser.add_argument("--warmup", type=float, default=3.0, help="settle this long before joining the bus [s]")
+    parser.add_argument("--pulsation", type=float, help="exhaust pulsation amplitude on p_ic [kPa]")
+
+
+def run(args) -> int:
+    """Run the plant peer until stopped; print its statistics."""
+    duty = args.duty
+    params = load_plant_parameters(args.model)
+    p_amb, T_amb, dt, warmup, N, throttle, profile = (args.p_amb, args.T_amb, args.dt, args.warmup, args.N,
+                                                      args.throttle, None)
+    if args.pulsation is not None:
+        params = params.with_overrides({"sensor.pulsation_kPa": args.pulsation}, "--pulsation")
+    if args.scenario:
+        setup = load_bench_setup(args.scenario, model_path=args.model)
+        params, profile = setup.plant_parameters(), setup.profile
+        p_amb, T_amb, dt, warmup = setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s
+        N, throttle = profile(0.0)["N"], profile(0.0)["throttle"]
+    plant = settled_plant(params, p_amb, T_amb, dt, warmup, N, throttle, duty)
+    stats = serve_plant(plant, p_amb, T_amb, args.interface, args.channel, operating_point=profile, N_rpm=N,
+                        throttle_pct=throttle, duty_pct=duty, log_path=args.log, stats_path=args.stats,
+                        duration_s=args.duration)
+    print(json.dumps(stats, indent=2))
+    return 0
