@@ -5,6 +5,7 @@ compiled loop; it sees the measured p_ic of the latest plant step (plus p_ic noi
 held until the next tick. Rows are written at ``sample_rate``: signals are interpolated between the
 two plant steps around each row time, the exhaust pulsation is evaluated at the row time itself
 (so it aliases exactly as a sampled sensor signal does, thesis 2.2.1), then per-column noise is added.
+Input columns show the schedule at the row time; in closed loop wg_dc is the duty held at that time.
 """
 
 import math
@@ -100,7 +101,12 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
         while k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
             t_k = k_row * row_dt
             w = min(max((t_k - t) / dt, 0.0), 1.0)
-            _record(rows, k_row, t_k, w, prev, out, state, params, N, th, duty, r, p_amb_kPa, T_amb_K,
+            k_at = advance_knot(t_knots, k_knot, t_k + 1e-12)
+            N_k = input_at(t_knots, values, ramp, k_at, t_k, IN_N)
+            th_k = input_at(t_knots, values, ramp, k_at, t_k, IN_THROTTLE)
+            r_k = input_at(t_knots, values, ramp, k_at, t_k, IN_P_REF) if closed else np.nan
+            duty_k = duty if closed else input_at(t_knots, values, ramp, k_at, t_k, IN_WG_DC)
+            _record(rows, k_row, t_k, w, prev, out, state, params, N_k, th_k, duty_k, r_k, p_amb_kPa, T_amb_K,
                     cout, noise)
             k_row += 1
     return k_row
