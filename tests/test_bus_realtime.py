@@ -8,52 +8,79 @@ import time
 import uuid
 
 import can
+import pytest
 
 from ecuboost.bus.codec import Codec
 from ecuboost.bus.database import load_database
-from ecuboost.bus.lockstep import virtual_link
 from ecuboost.bus.peer import Peer
 from ecuboost.bus.realtime import StopFlag, run_realtime
 from ecuboost.bus.timing import TickStats
 from ecuboost.calibration import load_calibration
 
 
-class Ticker(Peer):
-    """Records its tick times; one tick (number ``slow_at``) takes ``slow_s``."""
+class FakeClock:
+    """Monotonic time that moves only when the peer waits on the bus or works."""
 
-    def __init__(self, period_s, slow_at=None, slow_s=0.0):
-        super().__init__(virtual_link(f"t-{uuid.uuid4()}"), Codec(load_database()))
-        self.period_s, self.slow_at, self.slow_s = period_s, slow_at, slow_s
-        self.times, self.wall = [], []
+    def __init__(self):
+        self.now = 1000.0
+
+    def __call__(self):
+        return self.now
+
+
+class IdleLink:
+    """A bus with no traffic: recv(timeout) lets ``timeout`` pass on the fake clock."""
+
+    def __init__(self, clock):
+        self.clock = clock
+
+    def recv(self, timeout_s):
+        self.clock.now += timeout_s
+        return None
+
+    def close(self):
+        pass
+
+
+class Ticker(Peer):
+    """Records its tick times; each tick takes ``work_s``, tick number ``slow_at`` takes ``slow_s``."""
+
+    def __init__(self, clock, period_s, work_s=0.0002, slow_at=None, slow_s=0.0):
+        super().__init__(IdleLink(clock), None)
+        self.clock, self.period_s, self.work_s, self.slow_at, self.slow_s = clock, period_s, work_s, slow_at, slow_s
+        self.times, self.started = [], []
         self.stats = TickStats(period_s)
 
     def on_tick(self, t, late_s):
         self.times.append(t)
-        self.wall.append(time.monotonic())
+        self.started.append(self.clock())
         self.stats.record(late_s)
-        if len(self.times) == self.slow_at:
-            time.sleep(self.slow_s)
+        self.clock.now += self.slow_s if len(self.times) == self.slow_at else self.work_s
 
 
 def test_deadlines_are_on_the_grid_and_do_not_drift():
-    peer = Ticker(0.005)
-    run_realtime(peer, StopFlag(), duration_s=0.5)
-    assert peer.times == [k * 0.005 for k in range(len(peer.times))]
+    clock = FakeClock()
+    t0 = clock()
+    peer = Ticker(clock, 0.005, work_s=0.004)  # 80 % of every period spent working
+    run_realtime(peer, StopFlag(), duration_s=0.5, clock=clock)
     assert len(peer.times) == 101
-    # wall time of the last tick is t0 + 100·Ts, not 100·(Ts + overhead)
-    elapsed = peer.wall[-1] - peer.wall[0]
-    assert abs(elapsed - 0.5) < 0.004
+    assert peer.times == [k * 0.005 for k in range(101)]
+    # each tick starts at t0 + k·Ts, not after k·(Ts + work): no drift
+    assert peer.started == pytest.approx([t0 + k * 0.005 for k in range(101)], abs=1e-9)
     assert peer.stats.deadline_misses == 0
 
 
-def test_an_overrun_counts_misses_and_skips_to_the_next_slot():
-    peer = Ticker(0.01, slow_at=10, slow_s=0.035)
-    run_realtime(peer, StopFlag(), duration_s=0.3)
+def test_an_overrun_counts_misses_and_stays_on_the_grid():
+    clock = FakeClock()
+    t0 = clock()
+    peer = Ticker(clock, 0.01, slow_at=10, slow_s=0.035)
+    run_realtime(peer, StopFlag(), duration_s=0.3, clock=clock)
     # tick 10 at 0.09 s ran 35 ms, until 0.125 s: slots 0.10 and 0.11 are lost, the next tick is 0.12
     assert peer.stats.deadline_misses == 2
     k = [round(t / 0.01) for t in peer.times]
-    assert k[:10] == list(range(10)) and k[10] == 12
-    assert all(b - a == 1 for a, b in zip(k[10:], k[11:]))
+    assert k[:10] == list(range(10)) and k[10:] == list(range(12, 31))
+    assert peer.started[11] == pytest.approx(t0 + 0.13, abs=1e-9)
+    assert peer.stats.late_s[10] == pytest.approx(0.025)
 
 
 def test_sigterm_sends_failsafe_and_leaves_a_complete_log(tmp_path):

@@ -60,8 +60,16 @@ def schedule_profile(schedule):
     return at
 
 
+def resolve_scenario(path) -> Path:
+    """Return ``path``, or the shipped scenario of that name (``demo``, ``bench_short``) if no such file."""
+    path = Path(path)
+    shipped = scenario_path(str(path))
+    return shipped if not path.exists() and path.suffix == "" and shipped.exists() else path
+
+
 def load_bench_setup(path, cal_path=None, model_path=None) -> BenchSetup:
-    """Read a closed-loop scenario file into a BenchSetup; raise ScenarioError naming the file."""
+    """Read a closed-loop scenario file (or shipped scenario name) into a BenchSetup; raise ScenarioError."""
+    path = resolve_scenario(path)
     scenario = load_scenario(path)
     if scenario.mode != "closed_loop":
         raise ScenarioError(f"{path}: mode = {scenario.mode!r}; the bench needs mode = \"closed_loop\" (p_ref segments)")
