@@ -146,58 +146,72 @@ def pulsation(params, state, N_rpm, phase_rad):
 
 
 @njit(cache=True)
+def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
+    """Intake side at the given states: (m_c kg/s, P_c W, new p_ac, new p_bc kPa, T_ac K, m_th kg/s, dm_th/dp_ic,
+    dm_th/dp_im (kg/s/kPa), m_cyl kg/s, dp_ic/dm, dp_im/dm (kPa/kg)); p_ac, p_bc of the previous step feed the map."""
+    gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
+    # compressor map at the previous feeding pressures, then p_bc and p_ac for this flow (section 2.4.1;
+    # one step of its iteration per call: T_ac from the previous p_ac)
+    m_c, P_c, T_ac = compressor(params, p_bc_kPa, p_ac_kPa, T_amb_K, w_rad_s)
+    p_bc = downstream_pressure(p_amb_kPa, T_amb_K, m_c, params[P_A_AF], R, gamma, params[P_TOL], p_bc_kPa)
+    p_ac = upstream_for_psi(p_ic_kPa, m_c * math.sqrt(R * T_ac) / (1000.0 * params[P_A_IC] * p_ic_kPa), gamma)
+    T_ic = T_ac - params[P_IC_EFF] * (T_ac - T_amb_K)
+    k_th = 1000.0 * throttle_area(params, throttle_pct) / math.sqrt(R * T_ic)
+    pi_th = p_im_kPa / p_ic_kPa
+    psi_th, dpsi_th = psi_linearised(pi_th, gamma, params[P_PI_LIN], params[P_PSI_LIN_AIR], params[P_PSI_CRIT_AIR])
+    m_th = k_th * p_ic_kPa * psi_th
+    g_ic = k_th * (psi_th - pi_th * dpsi_th)
+    g_im = k_th * dpsi_th
+    m_cyl = cylinder_flow(params, p_im_kPa, T_ic, N_rpm)
+    a_ic = R * T_ic / (1000.0 * params[P_V_IC])
+    a_im = R * T_ic / (1000.0 * params[P_V_IM])
+    return m_c, P_c, p_ac, p_bc, T_ac, m_th, g_ic, g_im, m_cyl, a_ic, a_im
+
+
+@njit(cache=True)
+def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
+    """Exhaust side: (m_exh kg/s into the manifold, m_out kg/s through turbine and wastegate, dm_out/dp_em
+    (kg/s/kPa), dp_em/dm (kPa/kg), T_em K, pressure ratio p_at/p_em, turbine share of m_out)."""
+    m_exh = m_cyl_kg_s * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
+    T_em = exhaust_temperature(params, m_cyl_kg_s)
+    p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh
+    k_em = 1000.0 / math.sqrt(params[P_R_EXH] * T_em)
+    a_t = params[P_A_T]
+    a_all = a_t + params[P_A_WG] * wg_pos_pct / 100.0
+    pi_t = p_at / p_em_kPa
+    psi_t, dpsi_t = psi_linearised(pi_t, params[P_GAMMA_EXH], params[P_PI_LIN], params[P_PSI_LIN_EXH],
+                                   params[P_PSI_CRIT_EXH])
+    m_out = k_em * a_all * p_em_kPa * psi_t
+    g_em = k_em * a_all * (psi_t - pi_t * dpsi_t)
+    a_em = params[P_R_EXH] * T_em / (1000.0 * params[P_V_EM])
+    return m_exh, m_out, g_em, a_em, T_em, pi_t, a_t / a_all
+
+
+@njit(cache=True)
+def shaft_acceleration(params, w_rad_s, P_t_W, P_c_W):
+    """Turbo shaft acceleration (rad/s^2): J dw/dt = (P_t - P_c - friction)/w."""
+    return (P_t_W - P_c_W - params[P_FRIC] * w_rad_s * w_rad_s) / (params[P_J] * max(w_rad_s, params[P_W_MIN]))
+
+
+@njit(cache=True)
 def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
     """Advance the plant one internal step with duty (%), throttle (%), speed (rpm), ambient (kPa, K); fill out."""
     dt = state[S_DT]
     p_ic, p_im, p_em, w = state[S_P_IC], state[S_P_IM], state[S_P_EM], state[S_W_TC]
-    gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
     p_wg, wg_pos = actuator_step(params, state, wg_dc_pct, N_rpm, state[S_P_AC], state[S_P_BC])
-
-    # intake: compressor map at the previous feeding pressures, then p_bc, p_ac for this flow (2.4.1)
-    # (one step of the section 2.4.1 iteration per plant step: T_ac from the previous p_ac)
-    m_c, P_c, T_ac = compressor(params, state[S_P_BC], state[S_P_AC], T_amb_K, w)
-    p_bc = downstream_pressure(p_amb_kPa, T_amb_K, m_c, params[P_A_AF], R, gamma, params[P_TOL], state[S_P_BC])
-    g_ac = m_c * math.sqrt(R * T_ac) / (1000.0 * params[P_A_IC] * p_ic)
-    p_ac = upstream_for_psi(p_ic, g_ac, gamma)
-    T_ic = T_ac - params[P_IC_EFF] * (T_ac - T_amb_K)
-
-    # throttle between p_ic and p_im, linearly implicit in both pressures
-    k_th = 1000.0 * throttle_area(params, throttle_pct) / math.sqrt(R * T_ic)
-    psi_th, dpsi_th = psi_linearised(p_im / p_ic, gamma, params[P_PI_LIN], params[P_PSI_LIN_AIR],
-                                     params[P_PSI_CRIT_AIR])
-    m_th = k_th * p_ic * psi_th
-    g_ic = k_th * (psi_th - p_im / p_ic * dpsi_th)
-    g_im = k_th * dpsi_th
-    m_cyl = cylinder_flow(params, p_im, T_ic, N_rpm)
-    a_ic = R * T_ic / (1000.0 * params[P_V_IC])
-    a_im = R * T_ic / (1000.0 * params[P_V_IM])
+    m_c, P_c, p_ac, p_bc, T_ac, m_th, g_ic, g_im, m_cyl, a_ic, a_im = intake_flows(
+        params, p_ic, p_im, w, state[S_P_AC], state[S_P_BC], throttle_pct, N_rpm, p_amb_kPa, T_amb_K)
+    # throttle flow linearly implicit in both pressures
     m_th = (m_th + dt * (g_ic * a_ic * m_c - g_im * a_im * m_cyl)) / (1.0 + dt * (g_ic * a_ic - g_im * a_im))
-
-    # exhaust: manifold outflow through turbine and wastegate, linearly implicit in p_em
-    m_exh = m_cyl * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
-    T_em = exhaust_temperature(params, m_cyl)
-    p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh
-    k_em = 1000.0 / math.sqrt(params[P_R_EXH] * T_em)
-    a_t = params[P_A_T]
-    a_all = a_t + params[P_A_WG] * wg_pos / 100.0
-    pi_t = p_at / p_em
-    psi_t, dpsi_t = psi_linearised(pi_t, params[P_GAMMA_EXH], params[P_PI_LIN], params[P_PSI_LIN_EXH],
-                                   params[P_PSI_CRIT_EXH])
-    m_out = k_em * a_all * p_em * psi_t
-    g_em = k_em * a_all * (psi_t - pi_t * dpsi_t)
-    a_em = params[P_R_EXH] * T_em / (1000.0 * params[P_V_EM])
+    m_exh, m_out, g_em, a_em, T_em, pi_t, share_t = exhaust_flows(params, p_em, wg_pos, m_cyl, p_amb_kPa)
+    # exhaust manifold outflow linearly implicit in p_em
     dp_em = dt * a_em * (m_exh - m_out) / (1.0 + dt * a_em * g_em)
-    m_t = (m_out + g_em * dp_em) * a_t / a_all
-
-    # turbo shaft
-    P_t = turbine_power(params, m_t, T_em, pi_t, w)
-    w_eff = max(w, params[P_W_MIN])
-    dw = dt * (P_t - P_c - params[P_FRIC] * w * w) / (params[P_J] * w_eff)
+    P_t = turbine_power(params, (m_out + g_em * dp_em) * share_t, T_em, pi_t, w)
 
     state[S_P_IC] = p_ic + dt * a_ic * (m_c - m_th)
     state[S_P_IM] = p_im + dt * a_im * (m_th - m_cyl)
     state[S_P_EM] = p_em + dp_em
-    state[S_W_TC] = max(w + dw, 0.0)
+    state[S_W_TC] = max(w + dt * shaft_acceleration(params, w, P_t, P_c), 0.0)
     state[S_P_AC] = p_ac
     state[S_P_BC] = p_bc
     state[S_TIME] += dt
