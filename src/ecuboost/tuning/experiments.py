@@ -14,29 +14,46 @@ LOG_RATE_HZ = 100.0
 
 
 class SimRig:
-    """The plant simulator as an experiment rig at a fixed throttle (%) and ambient p (kPa), T (K)."""
+    """The plant simulator as an experiment rig at a fixed throttle (%) and ambient p (kPa), T (K).
 
-    def __init__(self, params, p_amb_kPa=100.0, T_amb_K=298.0, throttle_pct=100.0):
-        """Build a fresh plant from ``params`` (PlantParameters)."""
-        from ecuboost.plant import Plant
+    Runs the plant's compiled open-loop loop on its own persistent state, so experiments and the
+    closed-loop verification share one compiled function.
+    """
 
-        self.plant = Plant(params, p_amb_kPa, T_amb_K)
-        self.throttle_pct = throttle_pct
+    def __init__(self, params, p_amb_kPa=101.3, T_amb_K=298.0, throttle_pct=100.0, dt_s=0.001):
+        """Start a plant at rest from ``params`` (PlantParameters)."""
+        from ecuboost.plant.engine import new_outputs, new_state
+
+        self.params, self.p_amb_kPa, self.T_amb_K = params, float(p_amb_kPa), float(T_amb_K)
+        self.throttle_pct, self.dt_s = float(throttle_pct), float(dt_s)
+        self.state = new_state(params, self.dt_s, self.p_amb_kPa, self.T_amb_K)
+        self.out = new_outputs()
         self.time_s = 0.0
+
+    def _run(self, wg_dc_pct, N_rpm, duration_s, rate_hz):
+        """Advance ``duration_s`` (s) at constant inputs; return the rows sampled every 1/rate_hz s after the start."""
+        from ecuboost.plant.simulate import ROW_LEN, run_loop
+
+        n_steps = max(int(round(duration_s / self.dt_s)), 1)
+        rows = np.full((int(round(duration_s * rate_hz)) + 1, ROW_LEN), np.nan)
+        inputs = np.array([[float(N_rpm), self.throttle_pct, float(wg_dc_pct), np.nan]])
+        run_loop(self.params.array, self.state, self.out, np.zeros(1), inputs, np.zeros(1), n_steps, 1.0 / rate_hz,
+                 rows, np.zeros(ROW_LEN), -1, False, np.zeros(1), np.zeros(1), np.zeros(8), self.p_amb_kPa,
+                 self.T_amb_K)
+        self.time_s += n_steps * self.dt_s
+        return rows[1:]
 
     def hold(self, wg_dc_pct, N_rpm, duration_s):
         """Advance the plant ``duration_s`` (s) at duty ``wg_dc_pct`` (%) and speed ``N_rpm``."""
-        self.plant.advance(duration_s, wg_dc_pct, self.throttle_pct, N_rpm)
-        self.time_s += duration_s
+        self._run(wg_dc_pct, N_rpm, duration_s, 1.0 / duration_s)
 
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
         """Advance ``duration_s`` (s), sampling p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays."""
-        n = int(round(duration_s * rate_hz))
-        t, p = np.empty(n), np.empty(n)
-        for k in range(n):
-            self.hold(wg_dc_pct, N_rpm, 1.0 / rate_hz)
-            t[k], p[k] = self.time_s, self.plant.outputs()["p_ic"]
-        return t, p
+        from ecuboost.plant.simulate import ROW_NAMES
+
+        start = self.time_s
+        rows = self._run(wg_dc_pct, N_rpm, duration_s, rate_hz)
+        return start + np.arange(1, len(rows) + 1) / rate_hz, rows[:, ROW_NAMES.index("p_ic")].copy()
 
 
 SETTLE_TOL_KPA = 0.05

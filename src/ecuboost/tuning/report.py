@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ecuboost.tuning import verify
+from ecuboost.tuning import feedforward, verify
 
 
 def _fmt(value, digits=3):
@@ -115,13 +115,30 @@ def _study_sections(outcome):
                 _table(["N [rpm]", "overshoot off [kPa]", "overshoot on [kPa]", "rise off [s]", "rise on [s]"],
                        rows), ""]
     if "ff_error" in s:
-        errors = sorted({row["ff_error"] for row in s["ff_error"]})
-        rows = [[f"{100 * e:+.0f} %"] + [row["overshoot_kPa"] for row in s["ff_error"] if row["ff_error"] == e]
-                + [min(row["rise_s"] for row in s["ff_error"] if row["ff_error"] == e)] for e in errors]
+        errors = sorted({row["ff_error"] for row in s["ff_error"]} | {0.0})
+        rows_all = s["ff_error"] + [dict(row, ff_error=0.0) for row in outcome.nominal]
+
+        def grid(key):
+            return [[f"{100 * e:+.0f} %"] + [row[key] for r in outcome.speeds for row in rows_all
+                                              if row["ff_error"] == e and row["N_rpm"] == r.N_rpm] for e in errors]
+
+        limits = verify.ff_error_limits(s["ff_error"], outcome.nominal)
+        limit_rows = []
+        for r in outcome.speeds:
+            u0, u1 = feedforward.duty_for_boost(r.duties_pct, r.boost_kPa, [r.r0_kPa, r.r1_kPa])
+            neg, pos = limits[r.N_rpm]
+            limit_rows.append([f"{r.N_rpm:.0f}", u1 - u0] + [None if e is None else f"{100 * e:+.0f} % ({e * (u1 - u0):+.2g} %)"
+                                                             for e in (neg, pos)])
         out += ["## Feedforward error (section 4.2)", "",
-                "Overshoot [kPa] with the feedforward step scaled by 1 + error at every speed; negative errors "
-                "make the integrator raise its level (slow approach), positive ones lower it (more overshoot).", "",
-                _table(["FF step error"] + speeds + ["fastest rise [s]"], rows), ""]
+                "The feedforward step of the reference step scaled by 1 + error at every speed. Too small a step "
+                "(negative) leaves the integrator to raise its level: slow approach; too large a step (positive) "
+                "makes it lower its level: more overshoot.", "",
+                "Overshoot [kPa]:", "", _table(["FF step error"] + speeds, grid("overshoot_kPa")), "",
+                "Settling time ±5 % [s]:", "", _table(["FF step error"] + speeds, grid("settling_s")), "",
+                f"Where the response degrades (overshoot more than {verify.DEGRADED_OVERSHOOT_KPA:g} kPa above the "
+                f"nominal one, or settling more than {verify.DEGRADED_SETTLING:g} times slower), as a fraction of the "
+                "feedforward step and in duty (the thesis saw 7–8 % duty, ≈ 25 % of the step):", "",
+                _table(["N [rpm]", "FF duty step [%]", "degrades below", "degrades above"], limit_rows), ""]
     return out
 
 
@@ -136,6 +153,7 @@ def write_report(outcome, directory, calibration_path):
              "## Identified models and IMC-PID gains (eq. 3.2, 3.3)", "",
              "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
              _identification_table(outcome), "",
+             *[f"- {N:.0f} rpm not tuned: {reason}" for N, reason in outcome.skipped], "",
              "## Verification: closed-loop reference steps", "",
              f"Target overshoot ≈ {verify.OVERSHOOT_TARGET_KPA:g} kPa, no sustained oscillation.", "",
              _verification_table(outcome), "", "![closed-loop steps](closed_loop.png)", ""]
@@ -164,5 +182,6 @@ def results_dict(outcome):
     studies = dict(outcome.studies)
     if "lambda" in studies:
         studies["lambda"] = {str(k): v for k, v in studies["lambda"].items()}
-    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "speeds": speeds, "studies": studies,
+    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "speeds": speeds,
+            "skipped": [{"N_rpm": N, "reason": reason} for N, reason in outcome.skipped], "studies": studies,
             "timings_s": outcome.timings_s}

@@ -14,27 +14,52 @@ LOCAL = "local"
 """Scheduler value that starts a Dask LocalCluster."""
 
 
-def _dask_map(fn, cases, workers, scheduler):
-    """Map ``fn`` over ``cases`` on a Dask cluster (a new LocalCluster or the scheduler at an address)."""
-    from dask.distributed import Client, LocalCluster
+class Runner:
+    """A pool of workers kept open across several maps: in-process, processes, or a Dask cluster (context manager)."""
 
-    if scheduler == LOCAL:
-        with LocalCluster(n_workers=max(workers, 1), threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
-            return client.gather(client.map(fn, cases, pure=False))
-    with Client(scheduler) as client:
-        return client.gather(client.map(fn, cases, pure=False))
+    def __init__(self, workers=1, scheduler=None):
+        """Choose the executor from ``workers`` and ``scheduler`` (see the module docstring); start it on enter."""
+        self.workers, self.scheduler = workers, scheduler
+        self._pool = self._client = self._cluster = None
+
+    def __enter__(self):
+        if self.scheduler:
+            import logging
+
+            from dask.distributed import Client, LocalCluster
+
+            if self.scheduler == LOCAL:
+                self._cluster = LocalCluster(n_workers=max(self.workers, 1), threads_per_worker=1, processes=True,
+                                             dashboard_address=None, silence_logs=logging.CRITICAL)
+                self._client = Client(self._cluster)
+            else:
+                self._client = Client(self.scheduler)
+        elif self.workers > 1:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        return self
+
+    def map(self, fn, cases):
+        """Return ``[fn(case) for case in cases]`` computed on this runner's workers, in case order."""
+        cases = list(cases)
+        if self._client is not None:
+            return self._client.gather(self._client.map(fn, cases, pure=False))
+        if self._pool is not None:
+            return list(self._pool.map(fn, cases, chunksize=max(len(cases) // (4 * self.workers), 1)))
+        return [fn(case) for case in cases]
+
+    def __exit__(self, *exc):
+        for resource in (self._client, self._cluster):
+            if resource is not None:
+                resource.close()
+        if self._pool is not None:
+            self._pool.shutdown()
+        return False
 
 
 def run_cases(fn, cases, workers=1, scheduler=None):
     """Return ``[fn(case) for case in cases]``, computed in parallel as chosen by ``workers`` and ``scheduler``."""
-    cases = list(cases)
-    if scheduler:
-        return _dask_map(fn, cases, workers, scheduler)
-    if workers <= 1 or len(cases) <= 1:
-        return [fn(case) for case in cases]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(fn, cases, chunksize=max(len(cases) // (4 * workers), 1)))
+    with Runner(workers, scheduler) as runner:
+        return runner.map(fn, cases)
 
 
 def grid(**axes):

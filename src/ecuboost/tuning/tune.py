@@ -29,6 +29,7 @@ class TuneOutcome:
     schedule: dict
     calibration: dict
     nominal: list
+    skipped: list = field(default_factory=list)
     plant_file: str = None
     studies: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
@@ -50,9 +51,15 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
     """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
     clock = time.perf_counter()
     timings = {}
-    results = []
+    results, skipped = [], []
     for N in speeds_rpm:
-        results.append(pipeline.tune_speed(rig_factory(), float(N), progress))
+        try:
+            results.append(pipeline.tune_speed(rig_factory(), float(N), progress))
+        except ExperimentRejected as exc:
+            skipped.append((float(N), str(exc)))
+            progress(f"{N:.0f} rpm skipped: {exc}")
+    if not results:
+        raise ExperimentRejected("no speed could be tuned: " + "; ".join(reason for _, reason in skipped))
     timings["experiments"] = time.perf_counter() - clock
 
     def cal_for(lam, schedule):
@@ -89,6 +96,4 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
                  for c in verify.speed_cases(results, cal, plant_file, ff_error=err)]
         out["ff_error"] = run(cases)
         timings["studies"] = time.perf_counter() - clock - sum(timings.values())
-    if not nominal:
-        raise ExperimentRejected("no speed was verified")
-    return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, plant_file, out, timings)
+    return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, skipped, plant_file, out, timings)

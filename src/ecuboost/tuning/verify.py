@@ -13,8 +13,8 @@ import numpy as np
 from ecuboost.calibration import Calibration
 from ecuboost.tuning.metrics import step_metrics
 
-WARMUP_S = 5.0
-"""Closed-loop time at the initial reference from a plant at rest, not recorded (s)."""
+WARMUP_S = 15.0
+"""Closed-loop time at the initial reference from a plant at rest, not recorded (s); the turbo settles in it."""
 PRE_S = 1.0
 """Recorded closed-loop time at the initial reference before the step (s)."""
 POST_S = 6.0
@@ -85,6 +85,10 @@ LAMBDA_MARGIN_KPA = 1.0
 """λ selection margin: the largest overshoot over all speeds must stay this far below the target (kPa)."""
 FF_ERRORS = (-0.20, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15, 0.20)
 """Feedforward step errors of the section 4.2 study (fractions of the correct step)."""
+DEGRADED_OVERSHOOT_KPA = 2.0
+"""FF study: a response is degraded when its overshoot exceeds the nominal one by this (kPa) ..."""
+DEGRADED_SETTLING = 2.0
+"""... or its settling time exceeds this many times the nominal one (or it does not settle)."""
 LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0)
 """Candidate λ values (s) of the λ selection."""
 SCHEDULE_E1_KPA = 5.0
@@ -117,6 +121,22 @@ def worst(rows, key="overshoot_kPa"):
 def acceptable(rows, limit_kPa=OVERSHOOT_TARGET_KPA):
     """Tell whether every row overshoots at most ``limit_kPa`` and none oscillates."""
     return all(row["overshoot_kPa"] <= limit_kPa and not row["oscillating"] for row in rows)
+
+
+def degraded(row, nominal):
+    """Tell whether FF-study ``row`` responds clearly worse than the ``nominal`` row of its speed."""
+    slow = not np.isfinite(row["settling_s"]) or row["settling_s"] > DEGRADED_SETTLING * max(nominal["settling_s"], 0.1)
+    return slow or row["overshoot_kPa"] > nominal["overshoot_kPa"] + DEGRADED_OVERSHOOT_KPA
+
+
+def ff_error_limits(rows, nominal_rows):
+    """Per speed: the smallest negative and positive FF step error (fractions) at which the response degrades."""
+    limits = {}
+    for nominal in nominal_rows:
+        N = nominal["N_rpm"]
+        bad = [row["ff_error"] for row in rows if row["N_rpm"] == N and degraded(row, nominal)]
+        limits[N] = (max([e for e in bad if e < 0], default=None), min([e for e in bad if e > 0], default=None))
+    return limits
 
 
 def choose_lambda(rows_by_lambda, target_kPa=OVERSHOOT_TARGET_KPA, margin_kPa=LAMBDA_MARGIN_KPA):

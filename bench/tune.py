@@ -1,0 +1,101 @@
+"""Benchmark of the automated tune; prints JSON with ratios to baselines measured in the same run.
+
+(a) Wall time of a full ``ecuboost tune`` at 8 speeds on the simulator, in a fresh interpreter,
+    with an empty numba cache (JIT included) and again with the cache it left (target: < 30 s).
+(b) A verification sweep (speeds × λ × feedforward error × plant variations) in closed-loop simulated seconds per
+    wall second on warmed-up workers: one worker (the baseline) against two worker processes and
+    two Dask LocalCluster workers; the workers' start-up time is reported separately.
+Run: python bench/tune.py [--speeds 2000:5500:500]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from ecuboost.calibration import load_calibration
+from ecuboost.errors import ExperimentRejected
+from ecuboost.tuning import pipeline, verify
+from ecuboost.tuning.experiments import SimRig
+from ecuboost.tuning.sweep import LOCAL, Runner
+from ecuboost.tuning.tune import SCHEDULE_OFF
+
+TARGET_S = 30.0
+SWEEP_LAMBDAS_S = (0.7, 1.3, 2.2, 3.0)
+SWEEP_FF_ERRORS = (-0.1, 0.1)
+SWEEP_VARIATIONS = ((), (("actuator.delay_s", 0.15),), (("actuator.gain_ratio", 0.8),), (("sensor.p_ic_lag_s", 0.05),))
+
+
+def timed_tune(speeds, work, cache_dir):
+    """Wall time (s) of ``ecuboost tune`` in a new interpreter with NUMBA_CACHE_DIR = ``cache_dir``."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    command = [sys.executable, "-m", "ecuboost", "tune", "--speeds", speeds, "--lambda", "1.3",
+               "-o", str(work / "cal.toml")]
+    start = time.perf_counter()
+    subprocess.run(command, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def sweep_cases(speeds):
+    """Verification cases: every speed × SWEEP_LAMBDAS_S × SWEEP_FF_ERRORS × SWEEP_VARIATIONS (plant overrides)."""
+    results = []
+    for N in speeds:
+        try:
+            results.append(pipeline.tune_speed(SimRig(verify.plant_parameters()), N))
+        except ExperimentRejected:
+            pass  # a speed without boost authority is skipped, as ecuboost tune does
+    base = load_calibration()
+    cases = []
+    for lam in SWEEP_LAMBDAS_S:
+        cal = pipeline.calibration_dict(base, results, lam, SCHEDULE_OFF, "bench")
+        for err in SWEEP_FF_ERRORS:
+            for variation in SWEEP_VARIATIONS:
+                cases += verify.speed_cases(results, cal, ff_error=err, label={"lam_s": lam}, overrides=variation)
+    return cases
+
+
+def throughput(cases, workers, scheduler=None):
+    """Run ``cases`` on warmed-up workers; wall time (s), closed-loop simulated s per wall s, and start-up (s)."""
+    start = time.perf_counter()
+    with Runner(workers, scheduler) as runner:
+        runner.map(verify.run_case, cases[:2 * max(workers, 1)])  # start workers, load the compiled code
+        ready = time.perf_counter()
+        rows = runner.map(verify.run_case, cases)
+        wall = time.perf_counter() - ready
+    return {"wall_s": round(wall, 3), "sim_s_per_wall_s": round(sum(r["sim_s"] for r in rows) / wall, 1),
+            "startup_s": round(ready - start, 2)}
+
+
+def main():
+    """Run both benchmarks and print the JSON report."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--speeds", default="2000:5500:500")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        cold = timed_tune(args.speeds, work, work / "numba-cache")
+        warm = timed_tune(args.speeds, work, work / "numba-cache")
+    start, stop, step = (float(v) for v in args.speeds.split(":"))
+    speeds = [start + k * step for k in range(int(round((stop - start) / step)) + 1)]
+    cases = sweep_cases(speeds)
+    one = throughput(cases, 1)
+    two = throughput(cases, 2)
+    dask_two = throughput(cases, 2, LOCAL)
+    report = {
+        "tune": {"speeds": len(speeds), "wall_s_cold_jit": round(cold, 2), "wall_s_cached_jit": round(warm, 2),
+                 "target_s": TARGET_S, "cold_over_target": round(cold / TARGET_S, 3)},
+        "sweep": {"cases": len(cases), "closed_loop_s_per_case": verify.WARMUP_S + verify.PRE_S + verify.POST_S,
+                  "workers_1": one, "workers_2": two, "dask_local_2": dask_two,
+                  "speedup_2_over_1": round(two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),
+                  "speedup_dask_2_over_1": round(dask_two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),
+                  "cpu_count": os.cpu_count()},
+    }
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()
