@@ -1,12 +1,15 @@
 """Hidden-effect tests: synthetic data from a truth plant with 0-2 hidden effects; the analysis must name them.
 
 Each seed draws the effects, their magnitudes, operating points, noise and sample rate. A hidden effect
-counts as detected when it is supported, its parameter is within TOLERANCE and its held-out gain is
-positive. Any supported effect that was not hidden is a false positive.
+counts as detected when it is supported, its parameters are within the tolerance of ``parameter_ok``
+and its held-out gain is positive. Any supported effect that was not hidden is a false positive.
+Position dynamics are judged by their step response (T and beta trade off when the data's bandwidth
+is low): the estimated and the true eq 2.6 step responses may differ by at most 5 % of the step.
 """
 
 import numpy as np
 import pytest
+from scipy.signal import step
 
 from ecuboost.analysis import extend, loading, synth
 from ecuboost.analysis.effects.pulsation import alias_hz
@@ -18,13 +21,21 @@ SLOW_CLEAN_SEEDS = range(2000, 2050)
 MIN_DETECTION = 0.95
 
 
+def step_gap(T_s, beta, T_true, beta_true):
+    """Largest difference of the unit-step responses of two eq 2.6 models (scipy), over 10 true time constants."""
+    t = np.linspace(0.0, 10.0 * T_true, 2000)
+    _, y = step(([beta * T_s, 1.0], [T_s * T_s, 2.0 * T_s, 1.0]), T=t)
+    _, y_true = step(([beta_true * T_true, 1.0], [T_true * T_true, 2.0 * T_true, 1.0]), T=t)
+    return float(np.max(np.abs(y - y_true)))
+
+
 def parameter_ok(name, truth, found, fs_hz):
     """Whether the estimated parameters of ``found`` match the hidden ``truth`` within the stated tolerance."""
     p = found.parameters
     if name == "transport_delay":
         return abs(p["delay_s"] - truth["delay_s"]) <= max(0.01, 1.0 / fs_hz)
     if name == "position_dynamics":
-        return abs(p["T_s"] - truth["T_s"]) <= 0.15 * truth["T_s"] and abs(p["beta"] - truth["beta"]) <= 0.15 * truth["beta"]
+        return step_gap(p["T_s"], p["beta"], truth["T_s"], truth["beta"]) <= 0.05
     if name == "pressure_map_shape":
         if p["shape"] != truth["shape"]:
             return False

@@ -2,16 +2,22 @@
 
 Pressure submodel: inputs wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa); free parameter u_max (%).
 Position submodel: inputs p_wg (kPa), N (rpm) -> wg_pos (%); free parameter dp0_kPa (opening-pressure
-offset). Every other parameter keeps its nominal value unless a supported effect changes it.
+offset). Boost submodel: inputs wg_dc (%), N (rpm), throttle (%), p_amb (kPa), T_amb (K) -> p_ic (kPa),
+the plant simulated open loop with the (extended) actuator model, then the p_ic sensor terms.
+Every other parameter keeps its nominal value unless a supported effect changes it.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.signal import cont2discrete, lfilter, lfilter_zi
 
 from ecuboost.analysis import model
-from ecuboost.plant import SHAPES
+from ecuboost.analysis.nominal import actuator_overrides
+from ecuboost.plant import SHAPES, load_plant_parameters
+from ecuboost.plant.schedule import Schedule
+from ecuboost.plant.simulate import simulate_open_loop
 
 BLOCK_S = 6.0
 """Length (s) of the alternating blocks of the time split: two blocks train, the third is held out."""
@@ -25,16 +31,33 @@ def split(t_s, valid):
 
 
 def pulsation_phase(t_s, N_rpm):
-    """Exhaust-valve phase (rad) integrated from N/30 Hz (4 cylinders, four-stroke, section 2.2.1)."""
-    dt = np.diff(t_s, prepend=t_s[0])
-    return 2.0 * np.pi * np.cumsum(N_rpm / 30.0 * dt)
+    """Exhaust-valve phase (rad) integrated (trapezoids) from N/30 Hz (4 cylinders, four-stroke, section 2.2.1)."""
+    f = N_rpm / 30.0
+    steps = 0.5 * (f[1:] + f[:-1]) * np.diff(t_s)
+    return 2.0 * np.pi * np.concatenate(([0.0], np.cumsum(steps)))
+
+
+def sensor_lag(t_s, x, tau_s):
+    """First-order lag 1/(tau s + 1) (tau_s in s) of the sampled signal x, FOH-discretised, at rest on x[0]."""
+    if tau_s <= 0.0:
+        return x
+    dt = float(t_s[1] - t_s[0])
+    b, a, _ = cont2discrete(([1.0], [tau_s, 1.0]), dt, method="foh")
+    b = np.ravel(b)
+    y, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
+    return y
+
+
+def steady_segments(N_rpm, tol_rpm=20.0):
+    """Segment number of every sample: a new segment starts where speed jumps by more than tol_rpm (rpm)."""
+    return np.concatenate(([0], np.cumsum(np.abs(np.diff(N_rpm)) > tol_rpm)))
 
 
 def pulsation_term(cols, ab):
-    """Pulsation a*sin(phase) + b*cos(phase) (signal units) for coefficients ``ab``; 0 when both are 0."""
-    a, b = ab
-    if a == 0.0 and b == 0.0:
+    """Pulsation a*sin(phase) + b*cos(phase) (signal units), a and b per sample (or None: no pulsation)."""
+    if ab is None:
         return 0.0
+    a, b = ab
     phase = pulsation_phase(cols["t"], cols["N"])
     return a * np.sin(phase) + b * np.cos(phase)
 
@@ -50,7 +73,10 @@ def predict_pressure(params, cols):
 
 
 def predict_position(params, cols, p_wg_kPa, fs_hz):
-    """Wastegate position wg_pos (%) of model ``params`` for actuator pressure p_wg_kPa and speed in ``cols``."""
+    """Wastegate position wg_pos (%) of model ``params`` for actuator pressure p_wg_kPa and speed in ``cols``.
+
+    The dynamics see each sample interval's mean static position (first-order hold, so the sampled
+    input is not delayed by half a sample as a zero-order hold of the samples would)."""
     n = p_wg_kPa.size
     dp0 = np.full(n, params["dp0_kPa"])
     ratio = np.full(n, params["gain_ratio"])
@@ -65,7 +91,8 @@ def predict_position(params, cols, p_wg_kPa, fs_hz):
     static = model.static_position(p_wg_kPa, N, params["pos_N"], params["pos_k"], params["pos_p0"], ratio, dp0)
     T = np.interp(N, params["dyn_N"], params["dyn_T"])
     beta = np.interp(N, params["dyn_N"], params["dyn_beta"])
-    pos = np.clip(model.lead_lag(static, 1.0 / fs_hz, T, beta), 0.0, 100.0)
+    midpoints = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
+    pos = np.clip(model.lead_lag(midpoints, 1.0 / fs_hz, T, beta), 0.0, 100.0)
     return pos + pulsation_term(cols, params["pulsation_ab"])
 
 
@@ -126,11 +153,52 @@ class PositionModel(Submodel):
         return self.fit(params, ("dp0_kPa",), [params["dp0_kPa"]], [-60.0], [60.0])
 
 
+@dataclass
+class BoostModel(Submodel):
+    """Boost p_ic (kPa): the plant simulated on the data's wg_dc, N, throttle and ambient, then bias, lag, pulsation."""
+
+    WARMUP_S = 2.0
+    """Samples of the first seconds are left out of every fit (the simulation starts from steady state)."""
+
+    def __post_init__(self):
+        """Drop the first WARMUP_S seconds from both splits; prepare the simulation cache."""
+        early = self.data["t"] < self.data["t"][0] + self.WARMUP_S
+        self.train = self.train & ~early
+        self.heldout = self.heldout & ~early
+        self._cache = (None, None)
+
+    def simulate(self, params):
+        """Sensor-free p_ic (kPa) of the plant running the actuator model ``params`` on the data's inputs."""
+        overrides = actuator_overrides(params)
+        key = repr(sorted(overrides.items()))
+        if self._cache[0] == key:
+            return self._cache[1]
+        d = self.data
+        plant = load_plant_parameters().with_overrides(overrides, "analysis model")
+        t = d["t"] - d["t"][0]
+        values = np.column_stack([d["N"], d["throttle"], d["wg_dc"], np.full(t.size, np.nan)])
+        cols = simulate_open_loop(plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
+                                  float(np.median(d["p_amb"])), float(np.median(d["T_amb"])))
+        p = np.interp(t, cols["t"], cols["p_ic"])
+        self._cache = (key, p)
+        return p
+
+    def predict(self, params):
+        """Predicted measured p_ic (kPa): simulated boost plus bias, through the sensor lag, plus pulsation."""
+        p = self.simulate(params) + params["p_ic_bias_kPa"]
+        return sensor_lag(self.data["t"], p, params["p_ic_lag_s"]) + pulsation_term(self.data, params["p_ic_pulsation_ab"])
+
+    def fit_free(self, params):
+        """The boost submodel has no free parameter of its own; return ``params``."""
+        return params
+
+
 def build(data):
     """The submodels the data's columns allow, and {name: missing columns} for those it does not."""
     train, heldout = split(data["t"], data.valid)
     specs = (("pressure", PressureModel, "p_wg", ("wg_dc", "p_ac", "p_bc")),
-             ("position", PositionModel, "wg_pos", ("p_wg", "N")))
+             ("position", PositionModel, "wg_pos", ("p_wg", "N")),
+             ("boost", BoostModel, "p_ic", ("wg_dc", "N", "throttle", "p_amb", "T_amb")))
     built, missing = {}, {}
     for name, cls, signal, needed in specs:
         absent = [c for c in (signal,) + needed if c not in data]

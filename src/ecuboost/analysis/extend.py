@@ -1,19 +1,21 @@
 """Greedy model extension: per submodel, apply the best supported effect, refit, repeat until none is left.
 
-Submodels run in data-flow order (pressure, then position) and share one model dict, so an effect
-found on p_wg (e.g. its pulsation) also cleans the position submodel's input.
+Submodels run in data-flow order (pressure, position, boost) and share one model dict, so an effect
+found on p_wg (e.g. its pulsation) also cleans the position submodel's input, and the boost submodel
+simulates the plant with the actuator as extended.
 """
 
 from dataclasses import dataclass
 
 from ecuboost.analysis import compare, nominal
-from ecuboost.analysis.effects import judge, position, pressure, pulsation
+from ecuboost.analysis.effects import boost, judge, position, pressure, pulsation
 
 CATALOGUE = {
     "pressure": (pressure.transport_delay, pressure.actuator_hysteresis, pressure.pressure_map_shape,
                  pulsation.aliased_pulsation),
     "position": (position.position_dynamics, position.gain_error, position.parameter_drift,
                  pulsation.aliased_pulsation),
+    "boost": (boost.sensor_bias, boost.sensor_lag, pulsation.aliased_pulsation),
 }
 """Candidate effect functions tested on each submodel."""
 
@@ -51,7 +53,7 @@ def _extend(sub, params, candidates):
     while remaining:
         results = []
         for effect in remaining:
-            finding = effect(sub, params)
+            finding = _estimate(sub, params, effect, [e for e, _ in accepted])
             if finding is not None:
                 results.append((effect, judge(sub, params, finding)))
         supported = [r for r in results if r[1].supported]
@@ -66,6 +68,20 @@ def _extend(sub, params, candidates):
             params = _backfit(sub, params, accepted)
     rejected = [f for f in last_round if not f.supported]
     return params, [f for _, f in accepted] + rejected
+
+
+def _estimate(sub, params, effect, accepted):
+    """Estimate ``effect`` on top of ``params``, re-estimating the accepted effects once with it in place."""
+    finding = effect(sub, params)
+    if finding is None or not accepted:
+        return finding
+    trial = finding.after
+    for other in accepted:
+        trial = other(sub, trial).after
+    again = effect(sub, trial)
+    finding.parameters, finding.after, finding.evidence = again.parameters, again.after, again.evidence
+    finding.large_enough = again.large_enough
+    return finding
 
 
 def _backfit(sub, params, accepted, passes=2):

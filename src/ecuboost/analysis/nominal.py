@@ -39,8 +39,11 @@ def nominal_model(plant_params=None) -> dict:
         "dyn_T": np.array(values["actuator.dynamics_T_s"], dtype=float),
         "dyn_beta": np.array(values["actuator.dynamics_beta"], dtype=float),
         "drift": None,
-        "pulsation_ab": (0.0, 0.0),
-        "p_wg_pulsation_ab": (0.0, 0.0),
+        "pulsation_ab": None,
+        "p_wg_pulsation_ab": None,
+        "p_ic_bias_kPa": float(values["sensor.p_ic_bias_kPa"]),
+        "p_ic_lag_s": float(values["sensor.p_ic_lag_s"]),
+        "p_ic_pulsation_ab": None,
     }
 
 
@@ -50,7 +53,16 @@ def with_dynamics(params, T_s, beta):
 
 
 def to_plant_overrides(params) -> dict:
-    """Plant-file overrides ('section.key' -> value) that make the plant run the analysis model ``params``."""
+    """Plant-file overrides ('section.key' -> value) of the whole analysis model ``params`` (actuator and sensor)."""
+    return dict(actuator_overrides(params), **{
+        "sensor.p_ic_bias_kPa": float(params["p_ic_bias_kPa"]),
+        "sensor.p_ic_lag_s": float(params["p_ic_lag_s"]),
+        "sensor.pulsation_kPa": float(params.get("p_ic_pulsation_kPa", 0.0)),
+    })
+
+
+def actuator_overrides(params) -> dict:
+    """Plant-file overrides ('section.key' -> value) that make the plant run the actuator of model ``params``."""
     prefix = "linear" if params["shape"] == "linear" else "quadratic"
     dyn_N = params["dyn_N"]
     if dyn_N.size == 1:

@@ -10,8 +10,6 @@ from ecuboost.analysis import residuals
 from ecuboost.analysis.nominal import to_plant_overrides
 
 NOT_TESTED = {
-    "sensor_bias": "boost submodel (p_ic from wg_dc/wg_pos, N, throttle, ambient) not available to the analysis yet",
-    "sensor_lag": "boost submodel not available to the analysis yet",
     "feedforward_error": "closed-loop integrator analysis not implemented yet",
 }
 """Catalogue effects this version cannot test, and why."""
@@ -58,7 +56,6 @@ def build_report(analysis, data):
                 for name, sub in analysis.submodels.items()}
     for name, absent in analysis.missing.items():
         coverage[name] = {"checked": False, "missing_columns": absent}
-    coverage["boost"] = {"checked": False, "reason": NOT_TESTED["sensor_bias"]}
     coverage["not_tested_effects"] = NOT_TESTED
     before_after = {}
     for name, sub in analysis.submodels.items():

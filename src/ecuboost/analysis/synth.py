@@ -1,8 +1,9 @@
-"""Seeded generator of "measured" actuator data from a truth plant: the nominal model plus hidden effects.
+"""Seeded generators of "measured" data from a truth plant: the nominal model plus hidden effects.
 
-The truth plant is the nominal actuator model of :mod:`ecuboost.analysis.model` with one or two
-catalogue effects drawn at random (kind, magnitude), driven by random duty steps and ramps at
-random engine speeds, with sensor noise and a random sample rate. ``generate(seed)`` replays exactly.
+``generate``: the actuator submodels alone (fast), nominal plus one or two catalogue effects drawn at
+random (kind, magnitude), driven by random duty steps and ramps at random engine speeds, with sensor
+noise and a random sample rate. ``generate_plant``: the whole plant simulation (ecuboost.plant) with the
+effects set through its parameter-file knobs. Both replay exactly from their seed.
 """
 
 import numpy as np
@@ -11,9 +12,15 @@ from scipy.signal import lfilter
 from ecuboost.analysis import compare
 from ecuboost.analysis import nominal as nominal_mod
 from ecuboost.plant import load_plant_parameters
+from ecuboost.plant.schedule import Schedule
+from ecuboost.plant.simulate import simulate_open_loop
 
 ACTUATOR_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "actuator_hysteresis",
                     "gain_error", "aliased_pulsation", "parameter_drift")
+"""Effects the actuator-level truth plant can hide (pulsation on p_wg)."""
+PLANT_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "actuator_hysteresis",
+                 "gain_error", "aliased_pulsation", "sensor_bias", "sensor_lag")
+"""Effects the plant simulation can hide through its parameter-file knobs (pulsation on p_ic)."""
 SAMPLE_RATES_HZ = (50.0, 80.0, 100.0, 200.0)
 
 
@@ -23,7 +30,9 @@ def draw_effect(name, rng, nominal):
     if name == "transport_delay":
         return {"delay_s": max(0.0, nominal["delay_s"] + sign * rng.uniform(0.05, 0.2))}
     if name == "position_dynamics":
-        return {"T_s": rng.uniform(0.12, 0.3), "beta": rng.uniform(1.0, 3.5)}
+        T_nom, beta_nom = float(np.median(nominal["dyn_T"])), float(np.median(nominal["dyn_beta"]))
+        factor = rng.uniform(0.4, 0.65) if sign < 0 else rng.uniform(1.6, 2.5)
+        return {"T_s": T_nom * factor, "beta": max(0.8, beta_nom + float(rng.choice((-1.0, 1.0))) * rng.uniform(0.5, 1.2))}
     if name == "pressure_map_shape":
         if rng.random() < 0.5:
             return {"shape": "linear"}
@@ -36,6 +45,10 @@ def draw_effect(name, rng, nominal):
         return {"amplitude_kPa": rng.uniform(2.0, 5.0), "phase": rng.uniform(0.0, 2.0 * np.pi)}
     if name == "parameter_drift":
         return {"parameter": "p0", "signal": "t", "total_kPa": sign * rng.uniform(5.0, 10.0)}
+    if name == "sensor_bias":
+        return {"bias_kPa": sign * rng.uniform(1.5, 6.0)}
+    if name == "sensor_lag":
+        return {"tau_s": rng.uniform(0.05, 0.3)}
     raise ValueError(f"unknown effect {name!r}")
 
 
@@ -62,9 +75,9 @@ def truth_model(effects, cols, nominal):
     return params
 
 
-def draw_truth(rng, n_effects, nominal):
-    """Draw ``n_effects`` distinct effects with their parameters: {name: params}."""
-    names = [str(n) for n in rng.choice(ACTUATOR_EFFECTS, size=n_effects, replace=False)]
+def draw_truth(rng, n_effects, nominal, catalogue=ACTUATOR_EFFECTS):
+    """Draw ``n_effects`` distinct effects of ``catalogue`` with their parameters: {name: params}."""
+    names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
     return {name: draw_effect(name, rng, nominal) for name in names}
 
 
@@ -131,3 +144,66 @@ def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
     cols["p_ac"] = cols["p_ac"] + rng.normal(0.0, 0.2, p_wg.size)
     cols["p_bc"] = cols["p_bc"] + rng.normal(0.0, 0.2, p_wg.size)
     return cols, effects
+
+
+def plant_overrides(effects):
+    """Plant parameter-file overrides ('section.key' -> value) that hide ``effects`` in the plant simulation."""
+    values = load_plant_parameters().values
+    out = {}
+    for name, p in effects.items():
+        if name == "transport_delay":
+            out["actuator.delay_s"] = p["delay_s"]
+        elif name == "position_dynamics":
+            n = len(values["actuator.dynamics_N_rpm"])
+            out["actuator.dynamics_T_s"] = [p["T_s"]] * n
+            out["actuator.dynamics_beta"] = [p["beta"]] * n
+        elif name == "pressure_map_shape":
+            out["actuator.pressure_shape"] = p["shape"]
+            if "plateau_pct" in p:
+                out["actuator.plateau_pct"] = p["plateau_pct"]
+        elif name == "actuator_hysteresis":
+            out["actuator.hysteresis_pct"] = p["width_pct"]
+        elif name == "gain_error":
+            out["actuator.gain_ratio"] = p["ratio"]
+        elif name == "aliased_pulsation":
+            out["sensor.pulsation_kPa"] = p["amplitude_kPa"]
+        elif name == "sensor_bias":
+            out["sensor.p_ic_bias_kPa"] = p["bias_kPa"]
+        elif name == "sensor_lag":
+            out["sensor.p_ic_lag_s"] = p["tau_s"]
+        else:
+            raise ValueError(f"effect {name!r} has no plant knob")
+    return out
+
+
+def plant_schedule(rng, duration_s):
+    """Random open-loop schedule: speed segments 2000-5000 rpm, full throttle, duty steps and ramps (%)."""
+    knots, rows, ramps = [], [], []
+    t, N, seg_end = 0.0, rng.uniform(2000.0, 5000.0), rng.uniform(8.0, 16.0)
+    while t < duration_s:
+        if t >= seg_end:
+            N, seg_end = rng.uniform(2000.0, 5000.0), t + rng.uniform(8.0, 16.0)
+        knots.append(t)
+        rows.append([N, 100.0, rng.uniform(0.0, 100.0), np.nan])
+        ramps.append(float(rng.random() < 0.2))
+        t += rng.uniform(0.8, 3.0)
+    ramps[0] = 0.0
+    return Schedule(np.array(knots), np.array(rows), np.array(ramps))
+
+
+def generate_plant(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
+    """Measured-data columns from the plant simulation with hidden ``effects`` (drawn unless given), and the truth."""
+    rng = np.random.default_rng(seed)
+    nominal = nominal_mod.nominal_model()
+    fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
+    if effects is None:
+        n = n_effects if n_effects is not None else int(rng.integers(1, 3))
+        effects = draw_truth(rng, n, nominal, PLANT_EFFECTS)
+    params = load_plant_parameters().with_overrides(plant_overrides(effects), "hidden effects")
+    noise = {"p_ic": rng.uniform(0.2, 0.6), "p_wg": rng.uniform(0.3, 1.0), "wg_pos": rng.uniform(0.3, 1.0),
+             "p_ac": 0.2, "p_bc": 0.2}
+    cols = simulate_open_loop(params, plant_schedule(rng, duration_s), duration_s, fs_hz,
+                              p_amb_kPa=rng.uniform(95.0, 102.0), T_amb_K=rng.uniform(280.0, 305.0), noise=noise,
+                              seed=int(rng.integers(0, 2**31 - 1)))
+    keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ac", "p_bc", "p_wg", "wg_pos", "m_air")
+    return {name: cols[name] for name in keep}, effects

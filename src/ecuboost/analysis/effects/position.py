@@ -17,13 +17,16 @@ def _median_dynamics(sub, params):
 
 
 def position_dynamics(sub, params):
-    """Speed-independent T_s (s) and beta of eq 2.6 with dp0 refitted, least squares on the training split."""
+    """Speed-independent T_s (s) and beta of eq 2.6 with dp0 refitted: best of a grid, then least squares."""
     T0, beta0 = _median_dynamics(sub, sub.nominal)
 
     def resid(x):
         return sub.residual(dict(with_dynamics(params, x[0], x[1]), dp0_kPa=x[2]))[sub.train]
 
-    fit = least_squares(resid, [T0, beta0, params["dp0_kPa"]], bounds=([0.005, 0.0, -60.0], [2.0, 10.0, 60.0]),
+    starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
+    sse = [float(np.sum(resid([T, b, params["dp0_kPa"]]) ** 2)) for T, b in starts]
+    T_start, beta_start = starts[int(np.argmin(sse))]
+    fit = least_squares(resid, [T_start, beta_start, params["dp0_kPa"]], bounds=([0.005, 0.0, -60.0], [2.0, 10.0, 60.0]),
                         diff_step=1e-3, max_nfev=80)
     T, beta, dp0 = (float(v) for v in fit.x)
     after = dict(with_dynamics(params, T, beta), dp0_kPa=dp0)

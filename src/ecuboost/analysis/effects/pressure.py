@@ -15,7 +15,7 @@ MAX_PLATEAU_PCT = 20.0
 def transport_delay(sub, params):
     """Delay (s) between duty and actuator pressure (section 2.6.1), least squares over a grid of lags."""
     d = sub.data
-    raw = predict_pressure(dict(params, delay_s=0.0, p_wg_pulsation_ab=(0.0, 0.0)), d)
+    raw = predict_pressure(dict(params, delay_s=0.0, p_wg_pulsation_ab=None), d)
     raw_pulse = pulsation_term(d, params["p_wg_pulsation_ab"])
     grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
     sse = [training_sse(sub, model.delayed(d["t"], raw, lag) + raw_pulse) for lag in grid]
@@ -44,11 +44,13 @@ def rising_falling(sub, params):
 
 
 def actuator_hysteresis(sub, params):
-    """Play width (% duty) between ECU duty and solenoid, least squares over a grid of widths."""
+    """Play width (% duty) between ECU duty and solenoid: best of a grid, then least squares with u_max."""
     grid = np.arange(0.0, MAX_WIDTH_PCT + 1e-9, 0.5)
     sse = [training_sse(sub, predict_pressure(dict(params, hysteresis_pct=w), sub.data)) for w in grid]
-    width = max(0.0, refine_minimum(grid, sse))
-    after = sub.fit_free(dict(params, hysteresis_pct=width))
+    start = max(0.0, refine_minimum(grid, sse))
+    after = sub.fit(dict(params, hysteresis_pct=start), ("hysteresis_pct", "u_max"), [start, params["u_max"]],
+                    [0.0, params["u_min"] + params["plateau_pct"] + 5.0], [2.0 * MAX_WIDTH_PCT, 100.0])
+    width = after["hysteresis_pct"]
     evidence = {"rising_minus_falling_kPa": rising_falling(sub, params)}
     large = abs(width - sub.nominal["hysteresis_pct"]) >= 1.0
     return Finding("actuator_hysteresis", sub.signal, {"width_pct": width}, after, evidence, large)

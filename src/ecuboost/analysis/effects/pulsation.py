@@ -3,10 +3,10 @@
 import numpy as np
 from scipy.signal import welch
 
-from ecuboost.analysis.compare import pulsation_phase
+from ecuboost.analysis.compare import pulsation_phase, steady_segments
 from ecuboost.analysis.effects import Finding
 
-KEYS = {"p_wg": "p_wg_pulsation_ab", "wg_pos": "pulsation_ab"}
+KEYS = {"p_wg": "p_wg_pulsation_ab", "wg_pos": "pulsation_ab", "p_ic": "p_ic_pulsation_ab"}
 """Model key holding the pulsation coefficients of each signal."""
 
 
@@ -24,36 +24,32 @@ def spectral_peak_ratio(residual, fs_hz, apparent_hz):
 
 
 def aliased_pulsation(sub, params):
-    """Amplitude (signal units) of a pulsation at N/30 Hz in the residual, by regression on its phase."""
+    """Amplitude (signal units) of a pulsation at N/30 Hz in the residual: regression on its phase per steady segment."""
     d = sub.data
     if "N" not in d or sub.signal not in KEYS:
         return None
     key = KEYS[sub.signal]
-    base = dict(params, **{key: (0.0, 0.0)})
-    r = sub.residual(base)
+    r = sub.residual(dict(params, **{key: None}))
     phase = pulsation_phase(d["t"], d["N"])
-    design = np.column_stack([np.sin(phase), np.cos(phase), np.ones(phase.size)])
-    coef, *_ = np.linalg.lstsq(design[sub.train], r[sub.train], rcond=None)
-    a, b = float(coef[0]), float(coef[1])
+    segment = steady_segments(d["N"])
+    a, b = np.zeros(r.size), np.zeros(r.size)
+    for seg in np.unique(segment):
+        rows = segment == seg
+        fit = rows & sub.train
+        if fit.sum() < 10:
+            continue
+        design = np.column_stack([np.sin(phase[fit]), np.cos(phase[fit]), np.ones(fit.sum())])
+        coef, *_ = np.linalg.lstsq(design, r[fit], rcond=None)
+        a[rows], b[rows] = coef[0], coef[1]
+    amplitude = float(np.median(np.hypot(a, b)[sub.train]))
     after = dict(params, **{key: (a, b)})
     N_med = float(np.median(d["N"]))
     true_hz = N_med / 30.0
-    apparent = alias_hz(true_hz, d.fs_hz)
-    longest = _longest_steady(d["N"])
-    evidence = {"spectral_peak_ratio": spectral_peak_ratio(r[longest], d.fs_hz, alias_hz(np.median(d["N"][longest]) / 30.0, d.fs_hz)),
-                "amplitude": float(np.hypot(a, b))}
-    parameters = {"apparent_hz": apparent, "true_hz": true_hz, "amplitude": float(np.hypot(a, b)),
+    if sub.signal == "p_ic":
+        wt = 2.0 * np.pi * true_hz * params["p_ic_lag_s"]
+        after["p_ic_pulsation_kPa"] = amplitude * float(np.sqrt(1.0 + wt * wt))
+    longest = segment == np.bincount(segment).argmax()
+    peak = spectral_peak_ratio(r[longest], d.fs_hz, alias_hz(float(np.median(d["N"][longest])) / 30.0, d.fs_hz))
+    parameters = {"apparent_hz": alias_hz(true_hz, d.fs_hz), "true_hz": true_hz, "amplitude": amplitude,
                   "at_N_rpm": N_med}
-    return Finding("aliased_pulsation", sub.signal, parameters, after, evidence, np.hypot(a, b) >= 0.3)
-
-
-def _longest_steady(N_rpm, tol_rpm=20.0):
-    """Slice of the longest run of samples whose speed stays within tol_rpm (rpm) of its first sample."""
-    best, start = (0, 1), 0
-    for i in np.flatnonzero(np.abs(np.diff(N_rpm)) > tol_rpm) + 1:
-        if i - start > best[1] - best[0]:
-            best = (start, i)
-        start = i
-    if N_rpm.size - start > best[1] - best[0]:
-        best = (start, N_rpm.size)
-    return slice(*best)
+    return Finding("aliased_pulsation", sub.signal, parameters, after, {"spectral_peak_ratio": peak}, amplitude >= 0.3)
