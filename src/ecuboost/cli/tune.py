@@ -48,9 +48,7 @@ def add_arguments(parser):
 def _rig_factory(args):
     """A function returning a fresh experiment rig for the chosen plant."""
     if args.plant == "bus":
-        from ecuboost.tuning.busrig import BusRig
-
-        return functools.partial(BusRig, args.interface, args.channel)
+        raise EcuboostError("--plant bus: tuning over CAN is not available yet; use --plant sim")
     from ecuboost.tuning.experiments import SimRig
     from ecuboost.tuning.verify import plant_parameters
 

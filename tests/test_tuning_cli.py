@@ -1,0 +1,55 @@
+"""``ecuboost tune`` on the plant simulator: a calibration the controller loads, and the report."""
+
+import json
+
+import pytest
+
+from ecuboost.calibration import load_calibration
+from ecuboost.cli import main
+from ecuboost.controller import Controller
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    """Run one short tune (two speeds, no studies) and return its output paths."""
+    out = tmp_path_factory.mktemp("tune")
+    code = main(["tune", "--plant", "sim", "--speeds", "3500,5000", "--lambda", "1.7", "--no-studies",
+                 "-o", str(out / "cal.toml"), "--report", str(out / "report")])
+    return code, out
+
+
+def test_writes_a_calibration_the_controller_loads(tuned):
+    code, out = tuned
+    assert code == 0
+    cal = load_calibration(out / "cal.toml")
+    assert cal.Kp.N == (3500.0, 5000.0) and cal.ff_N == (3500.0, 5000.0)
+    assert all(v > 0 for v in cal.Kp.value + cal.Ki.value + cal.Kd.value)
+    assert cal.kp_beta == 1.0
+    u = Controller(cal).step(160.0, 160.0, 4000.0)
+    assert 0.0 < u < 100.0
+    assert (out / "cal.toml").read_text().startswith("# ecuboost calibration written by `ecuboost tune`")
+
+
+def test_report_has_the_table_plots_and_results(tuned):
+    _, out = tuned
+    report = (out / "report" / "report.md").read_text()
+    assert "| N [rpm] | K [kPa/%] | ζ | T [s]" in report
+    assert (out / "report" / "step_3500rpm.png").stat().st_size > 1000
+    assert (out / "report" / "closed_loop.png").stat().st_size > 1000
+    results = json.loads((out / "report" / "results.json").read_text())
+    assert results["lambda_s"] == 1.7
+    gains = results["speeds"][0]["gains"]
+    model = results["speeds"][0]["model"]
+    assert gains["Ki"] == pytest.approx(1 / ((1.7 + model["delay_s"]) * model["K"]))
+    assert all(s["verification"]["overshoot_kPa"] >= 0 for s in results["speeds"])
+
+
+def test_bus_plant_without_bus_support_is_a_clear_error(tmp_path, capsys):
+    assert main(["tune", "--plant", "bus", "-o", str(tmp_path / "c.toml")]) == 2
+    assert "--plant bus" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad", [["--speeds", "5000:2000:500"], ["--lambda", "fast"]])
+def test_bad_arguments_are_rejected(bad, tmp_path):
+    with pytest.raises(SystemExit):
+        main(["tune", *bad, "-o", str(tmp_path / "c.toml")])
