@@ -32,6 +32,9 @@ from ecuboost.plant.parameters import (
 )
 from ecuboost.plant.restriction import downstream_pressure, upstream_for_psi
 
+N_CACHE_RPM = 0.5
+"""Engine-speed change (rpm) that triggers re-interpolating the eq. 2.1 and 2.6 coefficients."""
+
 
 @njit(cache=True)
 def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
@@ -116,7 +119,7 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
     idx = int(state[S_DELAY_IDX])
     p_wg, idx = delay_step(state[S_LEN:], idx, p_static)
     state[S_DELAY_IDX] = idx
-    if N_rpm != state[S_N_CACHE]:
+    if abs(N_rpm - state[S_N_CACHE]) >= N_CACHE_RPM:
         off, n = int(params[P_POS_OFF]), int(params[P_POS_LEN])
         axis = params[off:off + n]
         state[S_K] = params[P_GAIN_RATIO] * interp_clamped(N_rpm, axis, params[off + n:off + 2 * n])
