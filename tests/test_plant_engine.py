@@ -207,3 +207,17 @@ def test_pulsation_knob_adds_the_exhaust_tone_at_n_over_30():
     spectrum = np.abs(np.fft.rfft(tone))
     freqs = np.fft.rfftfreq(len(tone), d=0.001)
     assert freqs[np.argmax(spectrum)] == pytest.approx(100.0, abs=5.0)       # 3000/30 Hz
+
+
+@pytest.mark.parametrize("throttle, N, duty, p_amb, T_amb", [
+    (0.0, 600.0, 0.0, 60.0, 230.0), (0.0, 10000.0, 100.0, 110.0, 330.0), (5.0, 1000.0, 50.0, 101.3, 298.0),
+    (100.0, 10000.0, 100.0, 60.0, 330.0), (100.0, 600.0, 100.0, 110.0, 230.0), (30.0, 7000.0, 0.0, 80.0, 300.0),
+])
+def test_extreme_operating_points_stay_finite_and_physical(throttle, N, duty, p_amb, T_amb):
+    plant = Plant(P, p_amb, T_amb)
+    plant.advance(5.0, duty, throttle, N)
+    plant.advance(0.5, 100.0 - duty, 100.0 - throttle, 0.5 * N)         # and an abrupt change of everything
+    o = plant.outputs()
+    assert all(math.isfinite(v) for v in o.values())
+    assert 1.0 < o["p_im"] <= o["p_ic"] + 1.0 < 400.0 and 0.0 <= o["wg_pos"] <= 100.0
+    assert o["p_bc"] <= p_amb and o["m_air"] >= 0.0 and o["w_tc"] >= 0.0
