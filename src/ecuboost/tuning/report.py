@@ -105,15 +105,25 @@ def _study_sections(outcome):
                 _table(["λ [s]"] + speeds + ["max"], rows), ""]
     if "schedule" in s:
         sc = s["schedule"]
-        rows = [[f"{r.N_rpm:.0f}", a["overshoot_kPa"], b["overshoot_kPa"], a["rise_s"], b["rise_s"]]
-                for r, a, b in zip(outcome.speeds, sc["off"], sc["on"])]
-        c = sc["candidate"]
+        header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
+        for c in sc["candidates"]:
+            header += [f"e2 = {c['e2']:g}: overshoot", "rise"]
+        rows = []
+        for k, r in enumerate(outcome.speeds):
+            row = [f"{r.N_rpm:.0f}", sc["off"][k]["overshoot_kPa"], sc["off"][k]["rise_s"]]
+            for on in sc["rows"]:
+                row += [on[k]["overshoot_kPa"], on[k]["rise_s"]]
+            rows.append(row)
+        effect_rows = [[c["e1"], c["e2"], c["kp_beta"], 100 * e["rise_gain"], e["overshoot_cost_kPa"],
+                        e["excess_change_kPa"]] for c, e in zip(sc["candidates"], sc["effects"])]
+        adopted = "none (schedule off)" if sc["adopted"] is None else f"e2 = {sc['candidates'][sc['adopted']]['e2']:g} kPa"
         out += ["## Kp schedule (section 4.2.1)", "",
-                f"Candidate e1 = {c['e1']:g} kPa, e2 = {c['e2']:g} kPa, kp_beta = {c['kp_beta']:g}: the P term alone "
-                f"saturates the duty at |e| = e2 at every speed. Adopted: **{'yes' if sc['adopted'] else 'no'}** "
-                f"(only if every overshoot stays within {verify.OVERSHOOT_TARGET_KPA:g} kPa).", "",
-                _table(["N [rpm]", "overshoot off [kPa]", "overshoot on [kPa]", "rise off [s]", "rise on [s]"],
-                       rows), ""]
+                "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
+                "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds) "
+                f"without lengthening the mean rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} %: "
+                f"**{adopted}**.", "",
+                _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
+                        "change of overshoot beyond target [kPa]"], effect_rows), "", _table(header, rows), ""]
     if "ff_error" in s:
         errors = sorted({row["ff_error"] for row in s["ff_error"]} | {0.0})
         rows_all = s["ff_error"] + [dict(row, ff_error=0.0) for row in outcome.nominal]

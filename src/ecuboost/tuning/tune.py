@@ -2,8 +2,9 @@
 
 Order: identify every speed; the λ study (reference steps at every speed for each candidate λ);
 the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the Kp-schedule
-study (schedule off against the saturating schedule of section 4.2.1, adopted only if it meets
-the overshoot target everywhere); the final verification; the feedforward-error study (4.2).
+study (schedule off against saturating schedules of section 4.2.1 for a few e2; the one with the
+largest rise-time gain is adopted if it does not raise the worst overshoot); the feedforward-error
+study (4.2) with the final calibration.
 """
 
 import time
@@ -84,12 +85,18 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
     nominal = run(verify.speed_cases(results, cal_for(lam_s, SCHEDULE_OFF), plant_file, label={"schedule": "off"}))
     if studies:
         progress("Kp schedule study")
-        candidate = verify.saturating_schedule(results, cal_for(lam_s, SCHEDULE_OFF), pipeline.STEP_KPA / 2)
-        rows = run(verify.speed_cases(results, cal_for(lam_s, candidate), plant_file, label={"schedule": "on"}))
-        out["schedule"] = {"off": nominal, "on": rows, "candidate": candidate,
-                           "adopted": verify.acceptable(rows)}
-        if out["schedule"]["adopted"]:
-            schedule, nominal = candidate, rows
+        off_cal = cal_for(lam_s, SCHEDULE_OFF)
+        candidates = [verify.saturating_schedule(results, off_cal, e2) for e2 in verify.SCHEDULE_E2_KPA]
+        cases = [c for i, sched in enumerate(candidates)
+                 for c in verify.speed_cases(results, cal_for(lam_s, sched), plant_file, label={"candidate": i})]
+        rows = run(cases)
+        on_rows = [[r for r in rows if r["candidate"] == i] for i in range(len(candidates))]
+        effects = [verify.schedule_effect(nominal, on) for on in on_rows]
+        chosen = verify.choose_schedule(effects)
+        out["schedule"] = {"off": nominal, "candidates": candidates, "rows": on_rows, "effects": effects,
+                           "adopted": chosen}
+        if chosen is not None:
+            schedule, nominal = candidates[chosen], on_rows[chosen]
         progress("feedforward error study")
         cal = cal_for(lam_s, schedule)
         cases = [c for err in verify.FF_ERRORS

@@ -89,10 +89,14 @@ DEGRADED_OVERSHOOT_KPA = 2.0
 """FF study: a response is degraded when its overshoot exceeds the nominal one by this (kPa) ..."""
 DEGRADED_SETTLING = 2.0
 """... or its settling time exceeds this many times the nominal one (or it does not settle)."""
-LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0)
+LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0, 4.0, 5.0)
 """Candidate λ values (s) of the λ selection."""
 SCHEDULE_E1_KPA = 5.0
 """Schedule e1: below the overshoot target's error scale the IMC Kp0 acts unchanged (kPa)."""
+SCHEDULE_E2_KPA = (10.0, 15.0, 20.0)
+"""Schedule e2 candidates (kPa): the error beyond which the P term alone saturates the duty."""
+SCHEDULE_MAX_SLOWDOWN = 0.05
+"""A schedule may lengthen the mean rise time by at most this fraction."""
 
 
 def speed_cases(results, cal, plant_file=None, ff_error=0.0, label=None, overrides=()):
@@ -111,6 +115,28 @@ def saturating_schedule(results, cal, e2_kPa):
         headroom = pid["u_hi"] - float(np.interp(r.r1_kPa, ff["p_ref"], row))
         needed = max(needed, headroom / (kp0 * e2_kPa))
     return {"e1": SCHEDULE_E1_KPA, "e2": float(e2_kPa), "kp_beta": float(np.ceil(2.0 * needed) / 2.0)}
+
+
+def excess(rows, target_kPa=OVERSHOOT_TARGET_KPA):
+    """Total overshoot beyond ``target_kPa`` over ``rows`` (kPa)."""
+    return float(sum(max(row["overshoot_kPa"] - target_kPa, 0.0) for row in rows))
+
+
+def schedule_effect(off_rows, on_rows):
+    """Rise-time gain (fraction of the unscheduled mean rise), worst-overshoot cost and excess-over-target change (kPa)."""
+    rise_off = np.nanmean([r["rise_s"] for r in off_rows])
+    rise_on = np.nanmean([r["rise_s"] for r in on_rows])
+    return {"rise_gain": float(1.0 - rise_on / rise_off),
+            "overshoot_cost_kPa": float(worst(on_rows) - worst(off_rows)),
+            "excess_change_kPa": excess(on_rows) - excess(off_rows)}
+
+
+def choose_schedule(effects, max_slowdown=SCHEDULE_MAX_SLOWDOWN):
+    """Index of the candidate that most reduces the overshoot beyond the target without slowing the rise; or None."""
+    fine = [(e["excess_change_kPa"], -e["rise_gain"], i) for i, e in enumerate(effects)
+            if e["rise_gain"] >= -max_slowdown and (e["excess_change_kPa"] < 0 or
+                                                    (e["excess_change_kPa"] == 0 and e["rise_gain"] > 0))]
+    return min(fine)[2] if fine else None
 
 
 def worst(rows, key="overshoot_kPa"):
