@@ -14,10 +14,14 @@ from scipy.signal import step
 from ecuboost.analysis import extend, loading, synth
 from ecuboost.analysis.effects.pulsation import alias_hz
 
-EFFECT_SEEDS = range(100, 130)
-CLEAN_SEEDS = range(500, 512)
+EFFECT_SEEDS = range(100, 120)
+CLEAN_SEEDS = range(500, 508)
+PLANT_EFFECT_SEEDS = range(300, 308)
+PLANT_CLEAN_SEEDS = range(600, 603)
 SLOW_EFFECT_SEEDS = range(1000, 1150)
 SLOW_CLEAN_SEEDS = range(2000, 2050)
+SLOW_PLANT_EFFECT_SEEDS = range(3000, 3060)
+SLOW_PLANT_CLEAN_SEEDS = range(4000, 4020)
 MIN_DETECTION = 0.95
 
 
@@ -45,27 +49,32 @@ def parameter_ok(name, truth, found, fs_hz):
     if name == "gain_error":
         return abs(p["ratio"] - truth["ratio"]) <= 0.03
     if name == "aliased_pulsation":
-        return (abs(p["amplitude"] - truth["amplitude_kPa"]) <= 0.15 * truth["amplitude_kPa"]
+        amplitude = p.get("before_sensor_lag", p["amplitude"])
+        return (abs(amplitude - truth["amplitude_kPa"]) <= 0.15 * truth["amplitude_kPa"]
                 and abs(p["apparent_hz"] - alias_hz(p["true_hz"], fs_hz)) < 1e-9)
+    if name == "sensor_bias":
+        return abs(p["bias_kPa"] - truth["bias_kPa"]) <= 0.3
+    if name == "sensor_lag":
+        return abs(p["tau_s"] - truth["tau_s"]) <= max(0.01, 1.0 / fs_hz)
     if name == "parameter_drift":
         return (p["parameter"] == truth["parameter"] and p["signal"] == truth["signal"]
                 and abs(p["change_over_record"] - truth["total_kPa"]) <= 0.25 * abs(truth["total_kPa"]))
     raise AssertionError(name)
 
 
-def run_seed(seed, n_effects=None):
+def run_seed(seed, n_effects=None, generator=synth.generate):
     """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz)."""
-    cols, truth = synth.generate(seed, n_effects=n_effects)
+    cols, truth = generator(seed, n_effects=n_effects)
     data = loading.prepare(cols, f"seed {seed}")
     analysis = extend.analyse(data)
     return truth, {f.name: f for f in analysis.findings if f.supported}, data.fs_hz
 
 
-def score(seeds, n_effects):
+def score(seeds, n_effects, generator):
     """Per-effect detection counts and false positives over ``seeds``; also the list of failure descriptions."""
     hidden, detected, false_pos, failures = {}, {}, {}, []
     for seed in seeds:
-        truth, found, fs_hz = run_seed(seed, n_effects)
+        truth, found, fs_hz = run_seed(seed, n_effects, generator)
         for name, params in truth.items():
             hidden[name] = hidden.get(name, 0) + 1
             f = found.get(name)
@@ -89,12 +98,12 @@ def report(capsys, title, hidden, detected, false_pos, runs):
             print(f"  {name:22s} detected {rate:14s} false positives {false_pos.get(name, 0)}/{runs}")
 
 
-def check(capsys, effect_seeds, clean_seeds):
+def check(capsys, effect_seeds, clean_seeds, generator):
     """Run effect and clean seeds, print rates, assert detection >= 95 % and no false positive on clean data."""
-    hidden, detected, false_pos, failures = score(effect_seeds, None)
-    report(capsys, "hidden effects", hidden, detected, false_pos, len(effect_seeds))
-    _, _, clean_fp, clean_failures = score(clean_seeds, 0)
-    report(capsys, "clean data", {}, {}, clean_fp, len(clean_seeds))
+    hidden, detected, false_pos, failures = score(effect_seeds, None, generator)
+    report(capsys, f"hidden effects ({generator.__name__})", hidden, detected, false_pos, len(effect_seeds))
+    _, _, clean_fp, clean_failures = score(clean_seeds, 0, generator)
+    report(capsys, f"clean data ({generator.__name__})", {}, {}, clean_fp, len(clean_seeds))
     total = sum(hidden.values())
     rate = sum(detected.values()) / total
     assert not clean_failures, clean_failures
@@ -104,12 +113,21 @@ def check(capsys, effect_seeds, clean_seeds):
 
 
 def test_hidden_effects_are_found_and_clean_data_gives_none(capsys):
-    check(capsys, EFFECT_SEEDS, CLEAN_SEEDS)
+    check(capsys, EFFECT_SEEDS, CLEAN_SEEDS, synth.generate)
+
+
+def test_hidden_effects_in_plant_simulations_are_found(capsys):
+    check(capsys, PLANT_EFFECT_SEEDS, PLANT_CLEAN_SEEDS, synth.generate_plant)
 
 
 @pytest.mark.slow
 def test_hidden_effects_many_seeds(capsys):
-    check(capsys, SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS)
+    check(capsys, SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS, synth.generate)
+
+
+@pytest.mark.slow
+def test_hidden_effects_in_plant_simulations_many_seeds(capsys):
+    check(capsys, SLOW_PLANT_EFFECT_SEEDS, SLOW_PLANT_CLEAN_SEEDS, synth.generate_plant)
 
 
 @pytest.mark.parametrize("name", synth.ACTUATOR_EFFECTS)

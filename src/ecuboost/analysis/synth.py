@@ -75,9 +75,16 @@ def truth_model(effects, cols, nominal):
     return params
 
 
+HIDING_PAIRS = ({"aliased_pulsation", "sensor_lag"},)
+"""Pairs not drawn together: a lagged p_ic sensor filters the pulsation by 1/sqrt(1 + (2 pi f tau)^2), about
+1/60 at 113 Hz and 0.09 s, so the pulsation would be hidden for good."""
+
+
 def draw_truth(rng, n_effects, nominal, catalogue=ACTUATOR_EFFECTS):
-    """Draw ``n_effects`` distinct effects of ``catalogue`` with their parameters: {name: params}."""
+    """Draw ``n_effects`` distinct effects of ``catalogue`` (no HIDING_PAIRS) with their parameters: {name: params}."""
     names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
+    while set(names) in HIDING_PAIRS:
+        names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
     return {name: draw_effect(name, rng, nominal) for name in names}
 
 

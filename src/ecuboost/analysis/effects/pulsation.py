@@ -45,11 +45,11 @@ def aliased_pulsation(sub, params):
     after = dict(params, **{key: (a, b)})
     N_med = float(np.median(d["N"]))
     true_hz = N_med / 30.0
-    if sub.signal == "p_ic":
-        wt = 2.0 * np.pi * true_hz * params["p_ic_lag_s"]
-        after["p_ic_pulsation_kPa"] = amplitude * float(np.sqrt(1.0 + wt * wt))
-    longest = segment == np.bincount(segment).argmax()
-    peak = spectral_peak_ratio(r[longest], d.fs_hz, alias_hz(float(np.median(d["N"][longest])) / 30.0, d.fs_hz))
     parameters = {"apparent_hz": alias_hz(true_hz, d.fs_hz), "true_hz": true_hz, "amplitude": amplitude,
                   "at_N_rpm": N_med}
+    if sub.signal == "p_ic":
+        wt = 2.0 * np.pi * true_hz * params["p_ic_lag_s"]
+        after["p_ic_pulsation_kPa"] = parameters["before_sensor_lag"] = amplitude * float(np.sqrt(1.0 + wt * wt))
+    longest = segment == np.bincount(segment).argmax()
+    peak = spectral_peak_ratio(r[longest], d.fs_hz, alias_hz(float(np.median(d["N"][longest])) / 30.0, d.fs_hz))
     return Finding("aliased_pulsation", sub.signal, parameters, after, {"spectral_peak_ratio": peak}, amplitude >= 0.3)
