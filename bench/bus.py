@@ -14,22 +14,19 @@ import json
 import threading
 import time
 import timeit
-import uuid
 
+import can
 import numpy as np
 
-from ecuboost.bus.bench import settled_plant
 from ecuboost.bus.codec import Codec
 from ecuboost.bus.database import load_database
 from ecuboost.bus.ecu import EcuPeer
 from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.plant import PlantPeer
+from ecuboost.bus.plant import PlantPeer, settled_plant
 from ecuboost.bus.realtime import StopFlag, run_realtime
 from ecuboost.bus.timing import latency_summary
 from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
-
-import can
 
 
 def _link(interface, channel):
@@ -133,7 +130,7 @@ def main():
     parser.add_argument("--channel")
     parser.add_argument("--seconds", type=float, default=5.0)
     args = parser.parse_args()
-    channel = args.channel or f"bench-{uuid.uuid4()}"
+    channel = args.channel or new_virtual_channel()
     bare_100 = bare_ping_pong(args.interface, channel, 0.01, args.seconds)
     loop_100 = closed_loop(args.interface, channel, 0.01, args.seconds)
     bare_1k = bare_ping_pong(args.interface, channel, 0.001, args.seconds)

@@ -13,7 +13,7 @@ import pytest
 from ecuboost.bus.bench import run_bench
 from ecuboost.bus.metrics import METRIC_KEYS, step_response_metrics
 from ecuboost.bus.scenario import load_bench_setup, scenario_path
-from ecuboost.calibration import load_calibration
+from ecuboost.calibration import default_calibration_path, load_calibration
 from ecuboost.errors import ScenarioError
 from ecuboost.measured import read_measured
 from ecuboost.plant import load_plant_parameters
@@ -126,3 +126,22 @@ def test_bench_refuses_udp_multicast(tmp_path):
                              str(scenario_path("bench_short")), "--interface", "udp_multicast", "-o",
                              str(tmp_path / "run")], capture_output=True, text=True)
     assert result.returncode == 2 and "udp_multicast" in result.stderr
+
+
+def test_peer_processes_get_arguments_their_commands_accept(tmp_path):
+    import argparse
+
+    from ecuboost.bus.bench import _peer_command
+    from ecuboost.cli import ecu, plant
+
+    cal = tmp_path / "cal.toml"
+    cal.write_text(default_calibration_path().read_text())
+    setup = load_bench_setup(scenario_path("bench_short"), cal_path=str(cal), model_path="model.toml")
+    for name, module in (("plant", plant), ("ecu", ecu)):
+        argv = _peer_command(name, setup, "socketcan", "vcan0", "stats.json")
+        assert argv[1:4] == ["-m", "ecuboost", name]
+        parser = argparse.ArgumentParser()
+        module.add_arguments(parser)
+        args = parser.parse_args(argv[4:])
+        assert (args.interface, args.channel, args.stats) == ("socketcan", "vcan0", "stats.json")
+    assert args.cal == str(cal)

@@ -1,7 +1,6 @@
 """The ECU peer on the virtual bus: closed loop, fail-safe on missing sensors, rejected frames unused,
 every frame sent in the log, bus errors survived by reconnecting."""
 
-import uuid
 
 import can
 from can.interfaces.virtual import VirtualBus
@@ -12,7 +11,7 @@ from ecuboost.bus.database import load_database
 from ecuboost.bus.driver import DriverPeer
 from ecuboost.bus.ecu import FAULT_SENSOR_TIMEOUT, MODE_CLOSED_LOOP, MODE_FAILSAFE, EcuPeer
 from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.lockstep import Recorder, close_lockstep, run_lockstep, virtual_link
+from ecuboost.bus.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
 from ecuboost.bus.peer import Peer
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
@@ -61,7 +60,7 @@ def _p_ic(t):
 
 
 def _run(tmp_path, duration=1.0, **sensor_kw):
-    channel = f"t-{uuid.uuid4()}"
+    channel = new_virtual_channel()
     db = load_database()
     codec = Codec(db)
     cal = load_calibration()
@@ -161,7 +160,7 @@ class FlakyBus(VirtualBus):
 
 
 def test_bus_error_is_logged_and_the_link_reconnects_with_backoff(caplog):
-    channel = f"t-{uuid.uuid4()}"
+    channel = new_virtual_channel()
     now = [0.0]
     opened = []
 

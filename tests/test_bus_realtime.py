@@ -5,13 +5,13 @@ import signal
 import subprocess
 import sys
 import time
-import uuid
 
 import can
 import pytest
 
 from ecuboost.bus.codec import Codec
 from ecuboost.bus.database import load_database
+from ecuboost.bus.lockstep import new_virtual_channel
 from ecuboost.bus.peer import Peer
 from ecuboost.bus.realtime import StopFlag, run_realtime
 from ecuboost.bus.timing import TickStats
@@ -86,7 +86,7 @@ def test_an_overrun_counts_misses_and_stays_on_the_grid():
 def test_sigterm_sends_failsafe_and_leaves_a_complete_log(tmp_path):
     log_path, stats_path = tmp_path / "ecu.asc", tmp_path / "ecu.json"
     process = subprocess.Popen([sys.executable, "-m", "ecuboost", "ecu", "--interface", "virtual",
-                                "--channel", f"t-{uuid.uuid4()}", "--log", str(log_path), "--stats", str(stats_path)],
+                                "--channel", new_virtual_channel(), "--log", str(log_path), "--stats", str(stats_path)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert b"running on virtual" in process.stderr.readline()
     time.sleep(0.5)
@@ -103,3 +103,15 @@ def test_sigterm_sends_failsafe_and_leaves_a_complete_log(tmp_path):
     assert all(c["wg_dc"] == failsafe for c in commands)  # nobody sent sensors: fail-safe throughout
     assert frames[-1].arbitration_id == 0x130
     assert codec["EcuStatus"].decode(bytes(frames[-1].data))["ecu_mode"] == 3
+
+
+def test_plant_process_runs_in_real_time_and_stops(tmp_path):
+    stats_path = tmp_path / "plant.json"
+    result = subprocess.run([sys.executable, "-m", "ecuboost", "plant", "--interface", "virtual", "--channel",
+                             new_virtual_channel(), "--duration", "0.5", "--warmup", "0.1", "--stats", str(stats_path)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    stats = json.loads(stats_path.read_text())
+    # 1 ms steps caught up in whole steps up to the last tick, never beyond 0.5 s
+    assert 400 < stats["plant_steps"] <= 500
+    assert stats["link_sent"] >= 40 + 20 + 20  # EngineSensors every 10 ms, the others every 20 ms

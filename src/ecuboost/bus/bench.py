@@ -15,7 +15,6 @@ import subprocess
 import sys
 import threading
 import time
-import uuid
 from pathlib import Path
 
 import can
@@ -25,9 +24,9 @@ from ecuboost.bus.database import ENGINE_SENSORS, WASTEGATE_CMD, load_database
 from ecuboost.bus.driver import DriverPeer
 from ecuboost.bus.ecu import EcuPeer
 from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.lockstep import Recorder, close_lockstep, run_lockstep, virtual_link
+from ecuboost.bus.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
 from ecuboost.bus.metrics import step_response_metrics
-from ecuboost.bus.plant import PlantPeer
+from ecuboost.bus.plant import PlantPeer, settled_plant
 from ecuboost.bus.plot import plot_run
 from ecuboost.bus.realtime import StopFlag, run_realtime
 from ecuboost.bus.record import decode_log, read_log
@@ -35,19 +34,11 @@ from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
 from ecuboost.errors import BusError
 from ecuboost.measured import write_measured
-from ecuboost.plant.stepper import Plant
 
 READY_TIMEOUT_S = 180.0
 """How long (s) the process bench waits for the plant's and ECU's first frames (slow guests)."""
 PREROLL_S = 1.0
 """How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
-
-
-def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pct, duty_pct) -> Plant:
-    """Return a Plant (step dt_s) run for warmup_s (s) at speed (rpm), throttle and duty (%) in ambient p, T."""
-    plant = Plant(params, p_amb_kPa, T_amb_K, dt_s)
-    plant.advance(max(warmup_s, dt_s), duty_pct, throttle_pct, N_rpm)
-    return plant
 
 
 def start_duty(cal, point) -> float:
@@ -57,7 +48,7 @@ def start_duty(cal, point) -> float:
 
 def run_embedded(setup, log_path, channel=None) -> dict:
     """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats."""
-    channel = channel or f"ecuboost-{uuid.uuid4()}"
+    channel = channel or new_virtual_channel()
     codec = Codec(load_database())
     cal = load_calibration(setup.cal_path)
     start = setup.profile(0.0)
@@ -121,8 +112,8 @@ def _peer_command(name, setup, interface, channel, stats_path):
     return argv
 
 
-def _stop(process, name, timeout_s=30.0) -> None:
-    """SIGTERM ``process`` and wait; kill it if it does not end within ``timeout_s``; raise if it failed."""
+def _stop(process, name, timeout_s=30.0):
+    """SIGTERM ``process`` and wait (kill it after ``timeout_s``); return a problem description or None."""
     if process.poll() is None:
         process.send_signal(signal.SIGTERM)
     try:
@@ -130,9 +121,8 @@ def _stop(process, name, timeout_s=30.0) -> None:
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait()
-        raise BusError(f"ecuboost {name} did not stop within {timeout_s:g} s of SIGTERM") from None
-    if process.returncode != 0:
-        raise BusError(f"ecuboost {name} exited with code {process.returncode}")
+        return f"ecuboost {name} did not stop within {timeout_s:g} s of SIGTERM"
+    return None if process.returncode == 0 else f"ecuboost {name} exited with code {process.returncode}"
 
 
 def _wait_ready(seen, wanted, processes, where) -> None:
@@ -180,13 +170,14 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
         stop.set()
         if driver_thread.is_alive():
             driver_thread.join()
-        for name, process in processes.items():
-            _stop(process, name)
+        problems = [p for p in (_stop(process, name) for name, process in processes.items()) if p]
         notifier.stop()
         for msg in iter(lambda: recorder_bus.recv(0.05), None):
             logger.on_message_received(msg)
         logger.stop()
         recorder_bus.shutdown()
+    if problems:
+        raise BusError("; ".join(problems))
     stats_paths["driver"].write_text(json.dumps(driver.link.stats(), indent=2) + "\n")
     stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
     return stats, t0

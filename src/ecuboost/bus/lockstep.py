@@ -5,6 +5,8 @@ after each tick all frames on the bus are delivered before anything else happens
 bus delivers synchronously). Frames carry the simulated time as timestamp.
 """
 
+import uuid
+
 from ecuboost.bus.link import BusLink, open_bus
 from ecuboost.bus.peer import Peer
 
@@ -52,6 +54,11 @@ def close_lockstep(peers, t) -> None:
     while still_open:
         still_open.pop().close(t)
         _deliver([(peer, {"t": t}) for peer in still_open])
+
+
+def new_virtual_channel() -> str:
+    """Return a fresh virtual channel name; it ends in letters so log writers keep their own channel number."""
+    return f"ecuboost-{uuid.uuid4().hex}-virtual"
 
 
 def virtual_link(channel, logger=None) -> BusLink:

@@ -13,12 +13,20 @@ from ecuboost.bus.database import (
 )
 from ecuboost.bus.peer import Peer
 from ecuboost.bus.validation import FrameValidator
+from ecuboost.plant import Plant
 
 SENSOR_SIGNALS = ("p_ic", "N", "throttle", "p_amb")
 ACTUATOR_SIGNALS = ("p_wg", "wg_pos", "p_ac", "p_bc")
 AUX_SIGNALS = ("p_im", "m_air", "w_tc", "T_amb")
 ANSWER_SLACK = 1.5
 """Cycle times (EngineSensors) after a command answer before the plant sends sensors on its own."""
+
+
+def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pct, duty_pct) -> Plant:
+    """Return a Plant (step dt_s) run for warmup_s (s) at speed (rpm), throttle and duty (%) in ambient p, T."""
+    plant = Plant(params, p_amb_kPa, T_amb_K, dt_s)
+    plant.advance(max(warmup_s, dt_s), duty_pct, throttle_pct, N_rpm)
+    return plant
 
 
 class PlantPeer(Peer):
@@ -37,10 +45,9 @@ class PlantPeer(Peer):
         self.validator = FrameValidator(codec, accept=(WASTEGATE_CMD, OPERATING_POINT))
         db = codec.db
         self._cycle = {n: cycle_time_s(db.get_message_by_name(n)) for n in (ENGINE_SENSORS, ACTUATOR_STATE, PLANT_AUX)}
-        self._last_sent = dict.fromkeys(self._cycle, None)
+        self._due = dict.fromkeys(self._cycle, 0.0)
         self.steps = 0
         self._echo = 0
-        self._answered = False
 
     def on_frame(self, msg, t) -> None:
         """Take a valid WastegateCmd (duty %, answered with EngineSensors) or OperatingPoint (rpm, %)."""
@@ -52,7 +59,7 @@ class PlantPeer(Peer):
             self.duty_pct = values["wg_dc"]
             self._echo = int(values["Counter"])
             self._send_sensors(t)
-            self._answered = True
+            self._due[ENGINE_SENSORS] = t + ANSWER_SLACK * self._cycle[ENGINE_SENSORS]
         else:
             self.N_rpm, self.throttle_pct = values["N_req"], values["throttle_req"]
 
@@ -75,11 +82,16 @@ class PlantPeer(Peer):
         self.steps = max(self.steps, target)
         for name, send in ((ENGINE_SENSORS, self._send_sensors), (ACTUATOR_STATE, self._send_actuator),
                            (PLANT_AUX, self._send_aux)):
-            last = self._last_sent[name]
-            slack = ANSWER_SLACK if name == ENGINE_SENSORS and self._answered else 1.0
-            if last is None or t - last >= slack * self._cycle[name] - 1e-9:
+            if t >= self._due[name] - 1e-9:
                 send(t)
-                self._answered = self._answered and name != ENGINE_SENSORS
+                self._due[name] = self._next_due(self._due[name], self._cycle[name], t)
+
+    @staticmethod
+    def _next_due(due_s, cycle_s, t_s) -> float:
+        """Return the first slot due_s + k·cycle_s (s) after t_s: cyclic frames stay on their grid."""
+        while due_s <= t_s + 1e-9:
+            due_s += cycle_s
+        return due_s
 
     def _signals(self, names) -> dict:
         """Return the plant outputs ``names`` in schema units (ambient and inputs included)."""
@@ -89,7 +101,6 @@ class PlantPeer(Peer):
     def _emit(self, name, values, t) -> None:
         """Send message ``name`` with ``values`` clipped into the DBC ranges, as a sensor saturates."""
         self.send(name, self.codec[name].saturate(values), t)
-        self._last_sent[name] = t
 
     def _send_sensors(self, t) -> None:
         """Send EngineSensors: p_ic, p_amb (kPa), N (rpm), throttle (%), and the command echo."""

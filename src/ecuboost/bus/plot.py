@@ -1,14 +1,19 @@
-"""The bench run plot: boost and reference, duty and its parts, engine speed and ECU mode."""
+"""The bench run plot: boost and reference, duty and its parts, engine speed and ECU mode.
 
-import matplotlib
+matplotlib is imported when a plot is drawn, not before: its first import can take minutes on a
+slow guest (font cache), and the run itself must not wait for it.
+"""
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
 
 
 def plot_run(columns, path, title="") -> None:
     """Draw p_ref/p_ic (kPa), wg_dc with u_ff/P/I/D (%), N (rpm) and ECU mode over t (s) into PNG ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     t = np.asarray(columns["t"])
     fig, (ax_p, ax_u, ax_n) = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
     ax_p.plot(t, columns["p_ref"], "k--", label="p_ref")

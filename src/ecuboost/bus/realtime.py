@@ -43,10 +43,8 @@ def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on
     t0 = clock()
     k = 0
     try:
-        while not stop.is_set():
+        while not stop.is_set() and (duration_s is None or k * period <= duration_s + 1e-9):
             deadline = t0 + k * period
-            if duration_s is not None and deadline - t0 > duration_s:
-                break
             while True:
                 wait = deadline - clock()
                 if wait <= 0 or stop.is_set():
@@ -58,6 +56,8 @@ def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on
                 break
             late = clock() - deadline
             k += missed_slots(late, period)
+            if duration_s is not None and k * period > duration_s + 1e-9:
+                break
             peer.on_tick(k * period, late)
             if k == 0 and on_started is not None:
                 on_started()

@@ -2,7 +2,7 @@
 
 import json
 
-from ecuboost.bus.bench import settled_plant
+from ecuboost.bus.plant import settled_plant
 from ecuboost.bus.scenario import load_bench_setup
 from ecuboost.bus.serve import serve_plant
 from ecuboost.cli.ecu import add_bus_arguments
