@@ -44,9 +44,11 @@ def test_report_has_the_table_plots_and_results(tuned):
     assert all(s["verification"]["overshoot_kPa"] >= 0 for s in results["speeds"])
 
 
-def test_bus_plant_without_bus_support_is_a_clear_error(tmp_path, capsys):
-    assert main(["tune", "--plant", "bus", "-o", str(tmp_path / "c.toml")]) == 2
-    assert "--plant bus" in capsys.readouterr().err
+def test_bus_plant_without_a_plant_peer_is_a_clear_error(tmp_path, capsys):
+    args = ["tune", "--plant", "bus", "--interface", "virtual", "--channel", "no-plant-here", "--speeds", "3000"]
+    assert main(args + ["-o", str(tmp_path / "c.toml")]) == 2
+    assert "no valid EngineSensors" in capsys.readouterr().err
+    assert not (tmp_path / "c.toml").exists()
 
 
 @pytest.mark.parametrize("bad", [["--speeds", "5000:2000:500"], ["--lambda", "fast"]])

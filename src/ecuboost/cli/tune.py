@@ -28,8 +28,9 @@ def _lambda(text):
 def add_arguments(parser):
     """Declare the options of ``ecuboost tune``."""
     parser.add_argument("--plant", choices=("sim", "bus"), default="sim",
-                        help="run the experiments on the plant simulator or over CAN against the plant peer")
-    parser.add_argument("--interface", default="virtual", help="python-can interface for --plant bus")
+                        help="run the experiments on the plant simulator, or in real time over CAN against the plant peer "
+                             "(start `ecuboost plant` on the same bus first)")
+    parser.add_argument("--interface", default="socketcan", help="python-can interface for --plant bus")
     parser.add_argument("--channel", default="vcan0", help="python-can channel for --plant bus")
     parser.add_argument("--model", help="plant model TOML overriding the shipped plant parameters (simulator)")
     parser.add_argument("--speeds", type=_speeds, default=_speeds("2000:5500:500"), metavar="START:STOP:STEP",
@@ -46,13 +47,16 @@ def add_arguments(parser):
 
 
 def _rig_factory(args):
-    """A function returning a fresh experiment rig for the chosen plant."""
+    """(function returning the experiment rig for each speed, function closing it) for the chosen plant."""
     if args.plant == "bus":
-        raise EcuboostError("--plant bus: tuning over CAN is not available yet; use --plant sim")
+        from ecuboost.tuning.busrig import BusRig
+
+        rig = BusRig(args.interface, args.channel)
+        return (lambda: rig), (lambda: rig.close(rig.time_s))
     from ecuboost.tuning.experiments import SimRig
     from ecuboost.tuning.verify import plant_parameters
 
-    return functools.partial(SimRig, plant_parameters(args.model))
+    return functools.partial(SimRig, plant_parameters(args.model)), (lambda: None)
 
 
 def run(args) -> int:
@@ -69,11 +73,14 @@ def run(args) -> int:
     def progress(text):
         print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr, flush=True)
 
+    factory, close = _rig_factory(args)
     try:
-        outcome = tune(_rig_factory(args), args.speeds, args.lam, base, args.model, not args.no_studies,
+        outcome = tune(factory, args.speeds, args.lam, base, args.model, not args.no_studies,
                        args.workers, args.scheduler, progress)
     except ValueError as exc:
         raise EcuboostError(f"tune failed: {exc}") from None
+    finally:
+        close()
     header = ["ecuboost calibration written by `ecuboost tune` (format: docs/controller.md, method: docs/tuning.md).",
               f"Gains: IMC-PID of thesis eq. 3.3 at lambda = {outcome.lam_s:g} s, identified from duty steps at "
               f"{', '.join(f'{r.N_rpm:.0f}' for r in outcome.speeds)} rpm ({args.plant} plant).",

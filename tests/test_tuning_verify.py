@@ -1,0 +1,56 @@
+"""Selection rules of the verification studies, on hand-made metric rows."""
+
+import math
+
+import pytest
+
+from ecuboost.calibration import load_calibration
+from ecuboost.tuning import verify
+from ecuboost.tuning.pipeline import SpeedResult
+
+
+def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0):
+    """A metrics row as run_case returns it (only the fields the rules read)."""
+    return {"N_rpm": N, "overshoot_kPa": overshoot, "rise_s": rise, "settling_s": settling,
+            "oscillating": oscillating, "ff_error": ff_error}
+
+
+def test_lambda_is_the_smallest_meeting_target_minus_margin():
+    rows = {0.5: [_row(3000, 6.0), _row(5000, 3.0)],
+            1.0: [_row(3000, 4.2), _row(5000, 2.0)],   # 4.2 > 5 - 1: fails the margin
+            1.7: [_row(3000, 3.9), _row(5000, 1.0)],
+            3.0: [_row(3000, 2.0), _row(5000, 0.5)]}
+    assert verify.choose_lambda(rows) == 1.7
+    rows[1.7][1]["oscillating"] = True
+    assert verify.choose_lambda(rows) == 3.0
+    assert verify.choose_lambda({1.0: [_row(3000, 9.0)]}) is None
+
+
+def test_schedule_choice_reduces_excess_without_slowing_the_rise():
+    off = [_row(3000, 8.0, rise=0.40), _row(5000, 4.0, rise=0.30)]
+    faster_but_worse = [_row(3000, 9.0, rise=0.20), _row(5000, 6.0, rise=0.20)]
+    better = [_row(3000, 6.0, rise=0.36), _row(5000, 4.5, rise=0.30)]
+    too_slow = [_row(3000, 5.0, rise=0.60), _row(5000, 3.0, rise=0.40)]
+    effects = [verify.schedule_effect(off, on) for on in (faster_but_worse, better, too_slow)]
+    assert effects[1]["excess_change_kPa"] == pytest.approx((6.0 - 5.0) - (8.0 - 5.0))
+    assert effects[0]["rise_gain"] == pytest.approx(1 - 0.2 / 0.35)
+    assert verify.choose_schedule(effects) == 1
+    assert verify.choose_schedule(effects[:1] + effects[2:]) is None
+
+
+def test_saturating_schedule_makes_P_alone_reach_u_hi_at_e2():
+    cal = load_calibration().to_dict()
+    cal["pid"]["Kp"] = {"N": [2500.0, 4500.0], "value": [0.5, 0.25]}
+    results = [SpeedResult(N, None, None, (0, 100), 130.0, 160.0) for N in (2500.0, 4500.0)]
+    sched = verify.saturating_schedule(results, cal, 15.0)
+    # shipped map: FF(160 kPa) = 55 % at 2500 rpm, 40 % at 4500 rpm; needed kp_beta = 45/(0.5*15), 60/(0.25*15)
+    assert sched == {"e1": verify.SCHEDULE_E1_KPA, "e2": 15.0, "kp_beta": 16.0}
+    assert sched["kp_beta"] * 0.25 * 15.0 >= 100.0 - 40.0
+
+
+def test_ff_error_limits_find_the_first_degraded_error_each_side():
+    nominal = [_row(3000, 5.0, settling=1.0)]
+    rows = [_row(3000, 5.5, ff_error=0.05), _row(3000, 7.5, ff_error=0.10), _row(3000, 9.0, ff_error=0.20),
+            _row(3000, 4.0, settling=1.5, ff_error=-0.05), _row(3000, 3.0, settling=2.5, ff_error=-0.10),
+            _row(3000, 2.0, settling=math.nan, ff_error=-0.20)]
+    assert verify.ff_error_limits(rows, nominal) == {3000: (-0.10, 0.10)}
