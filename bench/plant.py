@@ -1,5 +1,5 @@
 """Benchmark of the compiled plant simulator; prints JSON. Times are CPU seconds of this process (one core),
-so that other load on the machine does not count.
+best of several repeats, so that other load on the machine counts as little as possible.
 
 1. Closed loop (plant + controller tick, 1 ms plant step): simulated seconds per CPU second.
 2. The same plant as a right-hand side for scipy.integrate.solve_ivp (LSODA, integrated tick by tick with the
@@ -29,6 +29,7 @@ from ecuboost.plant.parameters import (
 from ecuboost.plant.simulate import ROW_LEN, ROW_NAMES, run_loop
 
 N_RPM, R0, R1, T_STEP = 3500.0, 150.0, 170.0, 1.0
+REPEATS = 5
 
 
 @njit(cache=True)
@@ -43,8 +44,8 @@ def rhs(params, x, guess, p_wg_kPa, throttle_pct, N_rpm, p_amb_kPa, T_amb_K, T_s
         guess[0], guess[1] = p_ac, p_bc
         if done:
             break
-    m_exh, m_out, g_em, a_em, T_em, pi_t, share_t = exhaust_flows(params, p_em, wg_pos, m_cyl, p_amb_kPa)
-    P_t = turbine_power(params, m_out * share_t, T_em, pi_t, w)
+    m_exh, m_out, g_em, a_em, T_em, x_t, share_t = exhaust_flows(params, p_em, wg_pos, m_cyl, p_amb_kPa)
+    P_t = turbine_power(params, m_out * share_t, T_em, x_t, w)
     dx = np.empty(6)
     dx[0] = a_ic * (m_c - m_th)
     dx[1] = a_im * (m_th - m_cyl)
@@ -118,20 +119,25 @@ def main():
     plant.advance(10.0, 40.0, 100.0, N_RPM)
     compiled_closed_loop(params, cal, plant, 1.0, 1.0)                    # compile outside the timing
 
-    sim_s = 600.0
-    _, cpu = compiled_closed_loop(params, cal, plant, sim_s, 1.0)
-    closed = {"dt_s": plant.dt_s, "controller_Ts_s": cal.Ts, "simulated_s": sim_s, "cpu_s": round(cpu, 3),
-              "x_real_time": round(sim_s / cpu, 1), "target_x_real_time": 2000}
+    sim_s = 120.0
+    cpus = sorted(compiled_closed_loop(params, cal, plant, sim_s, 1.0)[1] for _ in range(REPEATS))
+    cpu = cpus[0]
+    closed = {"dt_s": plant.dt_s, "controller_Ts_s": cal.Ts, "simulated_s": sim_s, "repeats": REPEATS,
+              "cpu_s_best": round(cpu, 4), "cpu_s_median": round(cpus[REPEATS // 2], 4),
+              "x_real_time": round(sim_s / cpu, 1), "x_real_time_median": round(sim_s / cpus[REPEATS // 2], 1),
+              "target_x_real_time": 2000}
 
     ivp_s = 3.0
     rhs(params.array, np.array([150.0, 149.0, 160.0, 12000.0, 10.0, 10.0]), np.array([152.0, 100.0]), 120.0,
         100.0, N_RPM, 101.3, 298.0, 0.15, 2.0, 0.8, 110.0)
-    start = time.process_time()
-    t_ivp, p_ivp = solve_ivp_closed_loop(params, cal, plant, ivp_s)
-    cpu_ivp = time.process_time() - start
+    cpu_ivp = np.inf
+    for _ in range(3):
+        start = time.process_time()
+        t_ivp, p_ivp = solve_ivp_closed_loop(params, cal, plant, ivp_s)
+        cpu_ivp = min(cpu_ivp, time.process_time() - start)
     rows, _ = compiled_closed_loop(params, cal, plant, ivp_s, 1.0 / cal.Ts)
     p_c = rows[: len(t_ivp), ROW_NAMES.index("p_ic_true")]
-    ivp = {"method": "LSODA", "rtol": 1e-5, "atol": 1e-4, "simulated_s": ivp_s, "cpu_s": round(cpu_ivp, 3),
+    ivp = {"method": "LSODA", "rtol": 1e-5, "atol": 1e-4, "simulated_s": ivp_s, "cpu_s_best_of_3": round(cpu_ivp, 3),
            "x_real_time": round(ivp_s / cpu_ivp, 2),
            "compiled_speedup": round((sim_s / cpu) / (ivp_s / cpu_ivp), 1),
            "target_speedup": 50,

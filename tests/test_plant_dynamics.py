@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ecuboost.plant import delay_length, delay_step, first_order_step, position_step, position_zoh
+from ecuboost.plant import delay_length, delay_step, first_order_step, lag_factor, position_step, position_zoh
 
 
 @pytest.mark.parametrize("T, beta, dt", [(0.1, 1.5, 0.001), (0.18, 2.8, 0.001), (0.05, 3.0, 0.0125), (0.3, 0.5, 0.01)])
@@ -71,6 +71,6 @@ def test_zero_delay_passes_through():
 def test_first_order_lag_step_matches_exponential():
     y, dt, tau = 0.0, 0.001, 0.05
     for _ in range(50):
-        y = first_order_step(y, 1.0, dt, tau)
+        y = first_order_step(y, 1.0, lag_factor(dt, tau))
     assert y == pytest.approx(1.0 - math.exp(-0.05 / 0.05), rel=1e-12)
-    assert first_order_step(3.0, 1.0, dt, 0.0) == 1.0
+    assert first_order_step(3.0, 1.0, lag_factor(dt, 0.0)) == 1.0

@@ -11,7 +11,9 @@ from ecuboost.plant.actuator import (
     SHAPES, actuator_pressure, hysteresis, interp_clamped, position_from_pressure, pressure_linear,
     pressure_plateau, pressure_quadratic, quadratic_coefficients,
 )
-from ecuboost.plant.dynamics import delay_length, delay_step, first_order_step, position_step, position_zoh
+from ecuboost.plant.dynamics import (
+    delay_length, delay_step, first_order_step, lag_factor, position_coefficients, position_step, position_zoh,
+)
 from ecuboost.plant.parameters import PlantParameters, default_plant_path, load_plant_parameters
 from ecuboost.plant.layout import OUTPUT_NAMES
 from ecuboost.plant.restriction import (
@@ -27,7 +29,8 @@ from ecuboost.plant.stepper import Plant
 __all__ = [
     "SHAPES", "actuator_pressure", "hysteresis", "interp_clamped", "position_from_pressure", "pressure_linear",
     "pressure_plateau", "pressure_quadratic", "quadratic_coefficients",
-    "delay_length", "delay_step", "first_order_step", "position_step", "position_zoh",
+    "delay_length", "delay_step", "first_order_step", "lag_factor", "position_coefficients", "position_step",
+    "position_zoh",
     "PlantParameters", "default_plant_path", "load_plant_parameters",
     "compressor_outlet_temperature", "critical_ratio", "downstream_pressure", "psi", "restriction_flow",
     "upstream_for_psi", "upstream_pressure",

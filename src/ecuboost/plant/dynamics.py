@@ -12,10 +12,15 @@ from numba import njit
 
 
 @njit(cache=True)
+def position_coefficients(T_s, dt_s):
+    """Return (e, h) = (exp(-dt/T), dt/T) that define the exact ZOH step of eq. 2.6 at step dt_s (s)."""
+    return math.exp(-dt_s / T_s), dt_s / T_s
+
+
+@njit(cache=True)
 def position_zoh(T_s, beta, dt_s):
     """Exact ZOH discretisation of eq. 2.6 at step dt_s (s): returns (phi 2x2, gamma 2, c 2), y = c . x."""
-    e = math.exp(-dt_s / T_s)
-    h = dt_s / T_s
+    e, h = position_coefficients(T_s, dt_s)
     phi = np.empty((2, 2))
     phi[0, 0] = e
     phi[0, 1] = 0.0
@@ -60,9 +65,12 @@ def delay_step(buffer, index, value):
 
 
 @njit(cache=True)
-def first_order_step(y, u, dt_s, tau_s):
-    """Exact ZOH step of the first-order lag 1/(tau s + 1) from output y with input u; tau_s <= 0 passes u."""
-    if tau_s <= 0.0:
-        return u
-    e = math.exp(-dt_s / tau_s)
+def lag_factor(dt_s, tau_s):
+    """exp(-dt/tau) of a first-order lag 1/(tau s + 1) stepped at dt_s (s); 0 when tau_s <= 0 (no lag)."""
+    return math.exp(-dt_s / tau_s) if tau_s > 0.0 else 0.0
+
+
+@njit(cache=True)
+def first_order_step(y, u, e):
+    """Exact ZOH step of a first-order lag from output y with input u; e = lag_factor(dt, tau)."""
     return e * y + (1.0 - e) * u

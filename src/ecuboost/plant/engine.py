@@ -16,7 +16,9 @@ import numpy as np
 from numba import njit
 
 from ecuboost.plant.actuator import SHAPE_LINEAR, actuator_pressure, hysteresis, interp_clamped, position_from_pressure
-from ecuboost.plant.dynamics import delay_length, delay_step, position_step
+from ecuboost.plant.dynamics import (
+    delay_length, delay_step, first_order_step, lag_factor, position_coefficients, position_step,
+)
 from ecuboost.plant.layout import (
     O_LEN, O_M_AIR, O_M_CYL, O_P_AC, O_P_BC, O_P_EM, O_P_IC, O_P_IC_TRUE, O_P_IM, O_P_SENS, O_P_WG, O_T_AC,
     O_W_TC, O_WG_POS, S_BETA, S_DELAY_IDX, S_DT, S_E, S_H, S_K, S_LAG_E, S_LEN, S_N_CACHE, S_P_AC, S_P_BC, S_P_EM,
@@ -37,12 +39,11 @@ N_CACHE_RPM = 0.5
 
 
 @njit(cache=True)
-def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
-    """Psi of eq. 2.2c and dPsi/dpi, linear through (1, 0) above pi_lin (Psi there: psi_lin), psi_crit when choked."""
+def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
+    """Psi of eq. 2.2c and dPsi/dpi given x = pi^((gamma-1)/gamma): linear through (1, 0) above pi_lin, choked below."""
     if pi >= pi_lin:
         slope = -psi_lin / (1.0 - pi_lin)
         return slope * (pi - 1.0), slope
-    x = pi ** ((gamma - 1.0) / gamma)
     if x <= 2.0 / (gamma + 1.0):
         return psi_crit, 0.0
     c2 = 2.0 * gamma / (gamma - 1.0)
@@ -50,6 +51,13 @@ def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
     b = a * x
     value = math.sqrt(c2 * (a - b))
     return value, c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / (2.0 * value * pi)
+
+
+@njit(cache=True)
+def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
+    """Psi of eq. 2.2c and dPsi/dpi, linear through (1, 0) above pi_lin (Psi there: psi_lin), psi_crit when choked."""
+    x = pi ** ((gamma - 1.0) / gamma) if pi < pi_lin else 1.0
+    return psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit)
 
 
 @njit(cache=True)
@@ -68,7 +76,7 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     d = phi_rel - params[P_ETAC_OPT]
     over = max(u_tip / params[P_U_REF] - 1.0, 0.0)
     eta = max(params[P_ETAC_MAX] - params[P_ETAC_W] * d * d - params[P_ETAC_U] * over * over, params[P_ETAC_MIN])
-    rise = max(head, 0.0) / eta
+    rise = max(head, 0.0) / eta                # eq. 2.3 as meant, with the head computed above
     return m_c, m_c * cp * T_bc_K * rise, T_bc_K * (1.0 + rise)
 
 
@@ -92,11 +100,10 @@ def exhaust_temperature(params, m_cyl_kg_s):
 
 
 @njit(cache=True)
-def turbine_power(params, m_t_kg_s, T_em_K, pi_t, w_rad_s):
-    """Turbine power (W) from flow (kg/s), inlet temperature (K), pressure ratio p_at/p_em and shaft speed (rad/s)."""
-    gamma = params[P_GAMMA_EXH]
+def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
+    """Turbine power (W) from flow (kg/s), inlet temperature (K), x_t = (p_at/p_em)^((gamma-1)/gamma), shaft speed (rad/s)."""
     cp = params[P_CP_EXH]
-    drop = 1.0 - min(pi_t, 1.0) ** ((gamma - 1.0) / gamma)
+    drop = 1.0 - x_t
     if drop <= 0.0 or m_t_kg_s <= 0.0:
         return 0.0
     bsr = params[P_RT] * w_rad_s / math.sqrt(2.0 * cp * T_em_K * drop)
@@ -128,8 +135,7 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
         daxis = params[doff:doff + dn]
         T = interp_clamped(N_rpm, daxis, params[doff + dn:doff + 2 * dn])
         state[S_BETA] = interp_clamped(N_rpm, daxis, params[doff + 2 * dn:doff + 3 * dn])
-        state[S_E] = math.exp(-state[S_DT] / T)
-        state[S_H] = state[S_DT] / T
+        state[S_E], state[S_H] = position_coefficients(T, state[S_DT])
         state[S_N_CACHE] = N_rpm
     x_static = position_from_pressure(p_wg, state[S_K], state[S_P0])
     pos = position_step(state[S_X1:S_X2 + 1], state[S_E], state[S_H], state[S_BETA], x_static)
@@ -150,8 +156,7 @@ def pulsation(params, state, N_rpm, phase_rad):
 
 @njit(cache=True)
 def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """Intake side at the given states: (m_c kg/s, P_c W, new p_ac, new p_bc kPa, T_ac K, m_th kg/s, dm_th/dp_ic,
-    dm_th/dp_im (kg/s/kPa), m_cyl kg/s, dp_ic/dm, dp_im/dm (kPa/kg)); p_ac, p_bc of the previous step feed the map."""
+    """Intake flows (kg/s), P_c (W), new p_ac, p_bc (kPa), T_ac (K), throttle slopes, volume gains; see the return."""
     gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
     # compressor map at the previous feeding pressures, then p_bc and p_ac for this flow (section 2.4.1;
     # one step of its iteration per call: T_ac from the previous p_ac)
@@ -168,13 +173,13 @@ def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, thrott
     m_cyl = cylinder_flow(params, p_im_kPa, T_ic, N_rpm)
     a_ic = R * T_ic / (1000.0 * params[P_V_IC])
     a_im = R * T_ic / (1000.0 * params[P_V_IM])
+    # m_c, P_c (W), p_ac, p_bc (kPa), T_ac (K), m_th, dm_th/dp_ic, dm_th/dp_im (kg/s/kPa), m_cyl, dp/dm (kPa/kg)
     return m_c, P_c, p_ac, p_bc, T_ac, m_th, g_ic, g_im, m_cyl, a_ic, a_im
 
 
 @njit(cache=True)
 def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
-    """Exhaust side: (m_exh kg/s into the manifold, m_out kg/s through turbine and wastegate, dm_out/dp_em
-    (kg/s/kPa), dp_em/dm (kPa/kg), T_em K, pressure ratio p_at/p_em, turbine share of m_out)."""
+    """Exhaust flows in and out of the manifold (kg/s), outflow slope, volume gain, T_em (K), expansion term, turbine share."""
     m_exh = m_cyl_kg_s * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
     T_em = exhaust_temperature(params, m_cyl_kg_s)
     p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh
@@ -182,12 +187,14 @@ def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
     a_t = params[P_A_T]
     a_all = a_t + params[P_A_WG] * wg_pos_pct / 100.0
     pi_t = p_at / p_em_kPa
-    psi_t, dpsi_t = psi_linearised(pi_t, params[P_GAMMA_EXH], params[P_PI_LIN], params[P_PSI_LIN_EXH],
-                                   params[P_PSI_CRIT_EXH])
+    gamma = params[P_GAMMA_EXH]
+    x_t = min(pi_t, 1.0) ** ((gamma - 1.0) / gamma)
+    psi_t, dpsi_t = psi_with_power(pi_t, x_t, gamma, params[P_PI_LIN], params[P_PSI_LIN_EXH], params[P_PSI_CRIT_EXH])
     m_out = k_em * a_all * p_em_kPa * psi_t
     g_em = k_em * a_all * (psi_t - pi_t * dpsi_t)
     a_em = params[P_R_EXH] * T_em / (1000.0 * params[P_V_EM])
-    return m_exh, m_out, g_em, a_em, T_em, pi_t, a_t / a_all
+    # m_exh, m_out (kg/s), dm_out/dp_em (kg/s/kPa), dp_em/dm (kPa/kg), T_em (K), (p_at/p_em)^((g-1)/g), share
+    return m_exh, m_out, g_em, a_em, T_em, x_t, a_t / a_all
 
 
 @njit(cache=True)
@@ -206,10 +213,10 @@ def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_
         params, p_ic, p_im, w, state[S_P_AC], state[S_P_BC], throttle_pct, N_rpm, p_amb_kPa, T_amb_K)
     # throttle flow linearly implicit in both pressures
     m_th = (m_th + dt * (g_ic * a_ic * m_c - g_im * a_im * m_cyl)) / (1.0 + dt * (g_ic * a_ic - g_im * a_im))
-    m_exh, m_out, g_em, a_em, T_em, pi_t, share_t = exhaust_flows(params, p_em, wg_pos, m_cyl, p_amb_kPa)
+    m_exh, m_out, g_em, a_em, T_em, x_t, share_t = exhaust_flows(params, p_em, wg_pos, m_cyl, p_amb_kPa)
     # exhaust manifold outflow linearly implicit in p_em
     dp_em = dt * a_em * (m_exh - m_out) / (1.0 + dt * a_em * g_em)
-    P_t = turbine_power(params, (m_out + g_em * dp_em) * share_t, T_em, pi_t, w)
+    P_t = turbine_power(params, (m_out + g_em * dp_em) * share_t, T_em, x_t, w)
 
     state[S_P_IC] = p_ic + dt * a_ic * (m_c - m_th)
     state[S_P_IM] = p_im + dt * a_im * (m_th - m_cyl)
@@ -222,8 +229,7 @@ def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_
     state[S_PHASE] = phase - 2.0 * math.pi if phase >= 2.0 * math.pi else phase
 
     # p_ic sensor: bias and first-order lag, pulsation added on top
-    e = state[S_LAG_E]
-    state[S_P_SENS] = e * state[S_P_SENS] + (1.0 - e) * (state[S_P_IC] + params[P_BIAS])
+    state[S_P_SENS] = first_order_step(state[S_P_SENS], state[S_P_IC] + params[P_BIAS], state[S_LAG_E])
 
     out[O_P_IC_TRUE] = state[S_P_IC]
     out[O_P_SENS] = state[S_P_SENS]
@@ -251,7 +257,7 @@ def new_state(params, dt_s, p_amb_kPa, T_amb_K):
     state[S_W_TC] = 3000.0
     state[S_N_CACHE] = -1.0
     state[S_DT] = dt_s
-    state[S_LAG_E] = math.exp(-dt_s / arr[P_LAG]) if arr[P_LAG] > 0 else 0.0
+    state[S_LAG_E] = lag_factor(dt_s, arr[P_LAG])
     state[S_LEN:] = p_amb_kPa
     return state
 

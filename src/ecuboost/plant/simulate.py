@@ -95,9 +95,10 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
                 _record(rows, k_row, 0.0, 1.0, out, out, state, params, N, th, duty, r, p_amb_kPa, T_amb_K,
                         cout, noise)
                 k_row += 1
-        prev[:] = out
-        plant_step(params, state, out, duty, th, N, p_amb_kPa, T_amb_K)
         t_new = (i + 1) * dt
+        if k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
+            prev[:] = out
+        plant_step(params, state, out, duty, th, N, p_amb_kPa, T_amb_K)
         while k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
             t_k = k_row * row_dt
             w = min(max((t_k - t) / dt, 0.0), 1.0)
