@@ -156,7 +156,8 @@ def main():
         py.step(40.0, 100.0, 3000.0)
     per_step = (time.process_time() - start) / n_py
     python_hour = per_step * 3600.0 / py.dt_s
-    hour_case = {"rows": len(cols["t"]), "sample_rate_Hz": 80.0, "cpu_s": round(cpu_hour, 3), "x_real_time": round(3600.0 / cpu_hour, 1),
+    hour_case = {"rows": len(cols["t"]), "sample_rate_Hz": 80.0, "cpu_s": round(cpu_hour, 3),
+                 "x_real_time": round(3600.0 / cpu_hour, 1),
                  "python_stepped_cpu_s_estimate": round(python_hour, 1),
                  "speedup_vs_python_stepped": round(python_hour / cpu_hour, 1)}
     print(json.dumps({"closed_loop_1ms": closed, "solve_ivp_same_rhs": ivp, "open_loop_hour_80Hz": hour_case},

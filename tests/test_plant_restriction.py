@@ -1,4 +1,4 @@
-"""Tests of the compressible restriction (eq. 2.2), compressor outlet temperature and the p_ac/p_bc inversion (2.4.1)."""
+"""Tests of the compressible restriction (eq. 2.2), compressor outlet temperature, p_ac/p_bc inversion (2.4.1)."""
 
 import math
 

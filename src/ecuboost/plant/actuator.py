@@ -72,7 +72,7 @@ def pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alph
 
 @njit(cache=True)
 def pressure_plateau(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
-    """Actuator pressure (kPa): eq. 2.5 with p_wg held at p_ac up to u_min + plateau (%), the flat top of section 2.4.3."""
+    """Actuator pressure (kPa): eq. 2.5 held at p_ac up to u_min + plateau (%), the flat top noted in 2.4.3."""
     return pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct + plateau_pct, u_max_pct, alpha)
 
 

@@ -21,16 +21,16 @@ from ecuboost.plant.dynamics import (
 )
 from ecuboost.plant.layout import (
     O_LEN, O_M_AIR, O_M_CYL, O_P_AC, O_P_BC, O_P_EM, O_P_IC, O_P_IC_TRUE, O_P_IM, O_P_SENS, O_P_WG, O_T_AC,
-    O_W_TC, O_WG_POS, S_BETA, S_DELAY_IDX, S_DT, S_E, S_H, S_K, S_LAG_E, S_LEN, S_N_CACHE, S_P_AC, S_P_BC, S_P_EM,
-    S_P_IC, S_P_IM, S_P0, S_P_SENS, S_PHASE, S_TIME, S_U_HELD, S_W_TC, S_X1, S_X2,
+    O_WG_POS, O_W_TC, S_BETA, S_DELAY_IDX, S_DT, S_E, S_H, S_K, S_LAG_E, S_LEN, S_N_CACHE, S_P0, S_PHASE, S_P_AC,
+    S_P_BC, S_P_EM, S_P_IC, S_P_IM, S_P_SENS, S_TIME, S_U_HELD, S_W_TC, S_X1, S_X2,
 )
 from ecuboost.plant.parameters import (
-    P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_AFR, P_ALPHA, P_BIAS, P_BSR_OPT, P_CP_AIR,
-    P_CP_EXH, P_DELAY, P_DYN_LEN, P_DYN_OFF, P_ETA_VOL, P_ETAC_MAX, P_ETAC_MIN, P_ETAC_OPT, P_ETAC_U, P_ETAC_W, P_ETAT_MAX,
-    P_ETAT_W, P_EXH_DROP, P_FRIC, P_GAIN_RATIO, P_GAMMA_AIR, P_GAMMA_EXH, P_HYST, P_IC_EFF, P_J, P_LAG, P_LAMBDA,
-    P_LIN_UMAX, P_LIN_UMIN, P_PHI_MAX, P_PI_LIN, P_PSI_CRIT_AIR, P_PSI_CRIT_EXH, P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_PSI_MAX, P_PULSE,
-    P_QUAD_UMAX, P_QUAD_UMIN, P_R_AIR, P_R_EXH, P_RC, P_RT, P_SHAPE, P_T_SCALE, P_TEM0, P_TEM_K, P_TEM_MAX,
-    P_TOL, P_U_REF, P_V_EM, P_V_IC, P_V_IM, P_VD, P_W_MIN,
+    P_AFR, P_ALPHA, P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_BIAS, P_BSR_OPT, P_CP_AIR, P_CP_EXH,
+    P_DELAY, P_DYN_LEN, P_DYN_OFF, P_ETAC_MAX, P_ETAC_MIN, P_ETAC_OPT, P_ETAC_U, P_ETAC_W, P_ETAT_MAX, P_ETAT_W,
+    P_ETA_VOL, P_EXH_DROP, P_FRIC, P_GAIN_RATIO, P_GAMMA_AIR, P_GAMMA_EXH, P_HYST, P_IC_EFF, P_J, P_LAG, P_LAMBDA,
+    P_LIN_UMAX, P_LIN_UMIN, P_PHI_MAX, P_PI_LIN, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_PSI_CRIT_AIR, P_PSI_CRIT_EXH,
+    P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PSI_MAX, P_PULSE, P_QUAD_UMAX, P_QUAD_UMIN, P_RC, P_RT, P_R_AIR, P_R_EXH,
+    P_SHAPE, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC, P_V_IM, P_W_MIN,
 )
 from ecuboost.plant.restriction import downstream_pressure, upstream_for_psi
 
@@ -62,7 +62,7 @@ def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
 
 @njit(cache=True)
 def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
-    """Compressor flow (kg/s), power (W), outlet temperature (K, eq. 2.3 as meant): ellipse map, efficiency falling past a tip speed."""
+    """Compressor flow (kg/s), power (W), outlet temperature (K, eq. 2.3 as meant) from the ellipse map."""
     gamma = params[P_GAMMA_AIR]
     cp = params[P_CP_AIR]
     u_tip = params[P_RC] * max(w_rad_s, params[P_W_MIN])
@@ -101,7 +101,7 @@ def exhaust_temperature(params, m_cyl_kg_s):
 
 @njit(cache=True)
 def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
-    """Turbine power (W) from flow (kg/s), inlet temperature (K), x_t = (p_at/p_em)^((gamma-1)/gamma), shaft speed (rad/s)."""
+    """Turbine power (W) from flow (kg/s), T_em (K), x_t = (p_at/p_em)^((gamma-1)/gamma), shaft speed (rad/s)."""
     cp = params[P_CP_EXH]
     drop = 1.0 - x_t
     if drop <= 0.0 or m_t_kg_s <= 0.0:
@@ -179,7 +179,7 @@ def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, thrott
 
 @njit(cache=True)
 def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
-    """Exhaust flows in and out of the manifold (kg/s), outflow slope, volume gain, T_em (K), expansion term, turbine share."""
+    """Exhaust flows in/out of the manifold (kg/s), outflow slope, volume gain, T_em (K), expansion, turbine share."""
     m_exh = m_cyl_kg_s * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
     T_em = exhaust_temperature(params, m_cyl_kg_s)
     p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh

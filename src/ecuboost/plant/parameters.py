@@ -1,7 +1,8 @@
 """Plant parameter file: load the shipped defaults, apply a model file's overrides, validate, pack for numba.
 
 The packed array ``PlantParameters.array`` holds the scalars at the indices ``P_*`` below, a few
-derived constants, and the two engine-speed tables (eq. 2.1 position table, eq. 2.6 dynamics table) after them, located by
+derived constants, and the two engine-speed tables (eq. 2.1 position table, eq. 2.6 dynamics table)
+after them, located by
 ``P_POS_OFF``/``P_POS_LEN`` and ``P_DYN_OFF``/``P_DYN_LEN``.
 """
 
@@ -220,7 +221,8 @@ def _build(values, sources) -> PlantParameters:
     header = np.empty(P_HEADER_LEN)
     for i, name in enumerate(SCALARS):
         header[i] = _number(values, name, source)
-        if name in NONNEGATIVE and header[i] < 0 or name not in NONNEGATIVE | {"sensor.p_ic_bias_kPa"} and header[i] <= 0:
+        signed = name == "sensor.p_ic_bias_kPa"
+        if (name in NONNEGATIVE and header[i] < 0) or (name not in NONNEGATIVE and not signed and header[i] <= 0):
             bound = ">= 0" if name in NONNEGATIVE else "> 0"
             raise ModelParameterError(f"{source}: {name} = {header[i]!r} must be {bound}")
     for name, codes in CHOICES.items():

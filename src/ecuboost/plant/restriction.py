@@ -40,7 +40,7 @@ def compressor_outlet_temperature(T_bc_K, pi_c, eta_c, gamma):
 
 @njit(cache=True)
 def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, p_guess_kPa):
-    """Pressure after a restriction (kPa) passing m_kg_s from p_bef (kPa): eq. 2.2 inverted by Newton steps from a guess."""
+    """Pressure after a restriction (kPa) passing m_kg_s from p_bef (kPa): eq. 2.2 inverted by Newton steps."""
     if m_kg_s <= 0.0:
         return p_bef_kPa
     c2 = 2.0 * gamma / (gamma - 1.0)
@@ -63,7 +63,7 @@ def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, 
 
 @njit(cache=True)
 def upstream_for_psi(p_aft_kPa, g, gamma):
-    """Upstream pressure p (kPa) with p*Psi(p_aft/p) = g*p_aft, solved exactly (inverse of strictly increasing f, section 2.4.1)."""
+    """Upstream pressure p (kPa) with p*Psi(p_aft/p) = g*p_aft: the inverse of increasing f of 2.4.1, exactly."""
     if g <= 0.0:
         return p_aft_kPa
     c2 = 2.0 * gamma / (gamma - 1.0)

@@ -20,6 +20,6 @@ def apparent_frequency_Hz(f_Hz, fs_Hz):
 
 
 def lowpass(x, fs_Hz, cutoff_Hz=2.0, order=4):
-    """Zero-phase Butterworth low-pass (scipy butter + filtfilt) of samples x taken at fs_Hz; the thesis' 2 Hz filter."""
+    """Zero-phase Butterworth low-pass (scipy) of samples x taken at fs_Hz; by default the thesis' 2 Hz filter."""
     sos = signal.butter(order, cutoff_Hz, btype="low", fs=fs_Hz, output="sos")
     return signal.sosfiltfilt(sos, np.asarray(x, dtype=np.float64))

@@ -155,14 +155,14 @@ def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, 
 
 def simulate_open_loop(params, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3, T_amb_K=298.0,
                        dt_s=0.001, warmup_s=5.0, noise=None, seed=0):
-    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} sampled at sample_rate_Hz."""
+    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} at sample_rate_Hz."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
                      None)
 
 
 def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3,
                          T_amb_K=298.0, dt_s=0.001, warmup_s=5.0, noise=None, seed=0):
-    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} incl. controller terms."""
+    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
                      calibration)
 
