@@ -113,7 +113,8 @@ def test_step_size_convergence():
         t, y = duty_step(4000, 30.0, 40.0, dt_s=dt, after_s=3.0)
         errors.append(np.max(np.abs(y - y_ref)))
     assert errors[0] > errors[1] > errors[2]
-    assert errors[1] < 0.5                                   # kPa at the default 1 ms step
+    assert 1.5 < errors[0] / errors[1] < 3.0                 # first order in the step
+    assert errors[1] < 0.1                                   # kPa at the default 1 ms step
 
 
 def test_plant_step_and_advance_agree_and_keep_time():
