@@ -32,7 +32,7 @@ def test_duty_commands_move_the_boost_over_the_bus(plant_peer):
     rig = BusRig("virtual", plant_peer)
     try:
         t0, low = rig.record(30.0, 4000.0, 0.6)
-        rig.hold(70.0, 4000.0, 1.0)
+        rig.record(70.0, 4000.0, 1.0)
         t1, high = rig.record(70.0, 4000.0, 0.5)
     finally:
         rig.close(rig.time_s)
@@ -45,6 +45,6 @@ def test_no_plant_peer_is_a_bus_error():
     rig = BusRig("virtual", new_virtual_channel())
     try:
         with pytest.raises(BusError, match="no valid EngineSensors"):
-            rig.hold(30.0, 3000.0, 2.0)
+            rig.record(30.0, 3000.0, 2.0)
     finally:
         rig.close(rig.time_s)

@@ -26,10 +26,6 @@ class KnownRig:
         self.x = self.A @ self.x + self.B * v
         return 100.0 + self.K * float(self.C @ self.x + self.D * v)
 
-    def hold(self, duty, N, duration_s):
-        for _ in range(int(round(duration_s / self.dt))):
-            self._step(duty)
-
     def record(self, duty, N, duration_s, rate_hz=100.0):
         assert rate_hz == 1.0 / self.dt
         p = np.array([self._step(duty) for _ in range(int(round(duration_s / self.dt)))])

@@ -40,7 +40,7 @@ class BusRig(Peer):
             self.p_ic_kPa, self.last_rx = float(checked[1]["p_ic"]), t
 
     def _run(self, wg_dc_pct, N_rpm, duration_s, rate_hz):
-        """Command duty (%) and speed (rpm) for ``duration_s`` (s) on drift-free deadlines; p_ic every 1/rate_hz s."""
+        """Command duty (%) and speed (rpm) for ``duration_s`` (s) on drift-free deadlines; p_ic (kPa) every 1/rate_hz s."""
         t0 = self.clock()
         n_cycles = int(round(duration_s / self.period_s))
         n_samples = int(round(duration_s * rate_hz))
@@ -64,10 +64,6 @@ class BusRig(Peer):
                                f"running? (rejected: {self.validator.rejected})")
         self.time_s += duration_s
         return samples
-
-    def hold(self, wg_dc_pct, N_rpm, duration_s):
-        """Hold duty ``wg_dc_pct`` (%) at ``N_rpm`` for ``duration_s`` (s)."""
-        self._run(wg_dc_pct, N_rpm, duration_s, 1.0 / duration_s)
 
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
         """Hold and sample p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays."""

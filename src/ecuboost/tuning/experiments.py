@@ -1,8 +1,9 @@
 """Open-loop experiments on a plant: settle, duty steps and steady-state duty sweeps at a held engine speed.
 
-A *rig* is anything with ``hold(wg_dc_pct, N_rpm, duration_s)`` (advance without recording) and
-``record(wg_dc_pct, N_rpm, duration_s, rate_hz) -> (t_s, p_ic_kPa)``; :class:`SimRig` drives the
-plant simulator at full throttle, as the thesis' step experiments were run (section 3.2.1).
+A *rig* is anything with ``record(wg_dc_pct, N_rpm, duration_s, rate_hz) -> (t_s, p_ic_kPa)``:
+hold duty and speed for a while and sample the boost. :class:`SimRig` drives the plant simulator at
+full throttle, as the thesis' step experiments were run (section 3.2.1); ``busrig.BusRig`` drives
+the plant peer over CAN.
 """
 
 import numpy as np
@@ -30,30 +31,19 @@ class SimRig:
         self.out = new_outputs()
         self.time_s = 0.0
 
-    def _run(self, wg_dc_pct, N_rpm, duration_s, rate_hz):
-        """Advance ``duration_s`` (s) at constant inputs; return the rows sampled every 1/rate_hz s after the start."""
-        from ecuboost.plant.simulate import ROW_LEN, run_loop
+    def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
+        """Advance ``duration_s`` (s) at duty (%) and speed (rpm), sampling p_ic (kPa) at ``rate_hz``; (t_s, p_ic_kPa)."""
+        from ecuboost.controller import OUT_LEN
+        from ecuboost.plant.simulate import ROW_LEN, ROW_NAMES, run_loop
 
         n_steps = max(int(round(duration_s / self.dt_s)), 1)
         rows = np.full((int(round(duration_s * rate_hz)) + 1, ROW_LEN), np.nan)
         inputs = np.array([[float(N_rpm), self.throttle_pct, float(wg_dc_pct), np.nan]])
         run_loop(self.params.array, self.state, self.out, np.zeros(1), inputs, np.zeros(1), n_steps, 1.0 / rate_hz,
-                 rows, np.zeros(ROW_LEN), -1, False, np.zeros(1), np.zeros(1), np.zeros(8), self.p_amb_kPa,
+                 rows, np.zeros(ROW_LEN), -1, False, np.zeros(1), np.zeros(1), np.zeros(OUT_LEN), self.p_amb_kPa,
                  self.T_amb_K)
-        self.time_s += n_steps * self.dt_s
-        return rows[1:]
-
-    def hold(self, wg_dc_pct, N_rpm, duration_s):
-        """Advance the plant ``duration_s`` (s) at duty ``wg_dc_pct`` (%) and speed ``N_rpm``."""
-        self._run(wg_dc_pct, N_rpm, duration_s, 1.0 / duration_s)
-
-    def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
-        """Advance ``duration_s`` (s), sampling p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays."""
-        from ecuboost.plant.simulate import ROW_NAMES
-
-        start = self.time_s
-        rows = self._run(wg_dc_pct, N_rpm, duration_s, rate_hz)
-        return start + np.arange(1, len(rows) + 1) / rate_hz, rows[:, ROW_NAMES.index("p_ic")].copy()
+        start, self.time_s = self.time_s, self.time_s + n_steps * self.dt_s
+        return start + np.arange(1, len(rows)) / rate_hz, rows[1:, ROW_NAMES.index("p_ic")].copy()
 
 
 SETTLE_TOL_KPA = 0.05

@@ -121,7 +121,7 @@ def _split(t_s, u_pct, limits):
 
 
 def thesis_estimate(t_s, y_kPa, t_step_s, y0_kPa, du_pct, noise_kPa):
-    """Section 3.2.1 estimate: K (kPa/%) from the static change, ζ from the overshoot, T (s) from the peak time."""
+    """Section 3.2.1 estimate {K kPa/%, zeta, T s} (ζ from the overshoot, T from the peak), and the fit's start (T, delay s)."""
     post = t_s >= t_step_s
     tp, yp = t_s[post] - t_step_s, (y_kPa[post] - y0_kPa)
     tail = max(len(yp) // 4, 5)
@@ -129,7 +129,7 @@ def thesis_estimate(t_s, y_kPa, t_step_s, y0_kPa, du_pct, noise_kPa):
     window = max(2 * (len(yp) // 200) + 1, 5)
     rel = savgol_filter(yp, window, 2) / dy
     k_peak = int(np.argmax(rel))
-    over = rel[k_peak] - 1.0
+    over = min(rel[k_peak] - 1.0, 0.95)
     t10 = float(tp[np.argmax(rel >= 0.1)])
     if over > max(0.01, 4.0 * noise_kPa / (abs(dy) * math.sqrt(window))):
         zeta = model.zeta_from_overshoot(over)
