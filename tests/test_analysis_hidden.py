@@ -56,6 +56,10 @@ def parameter_ok(name, truth, found, fs_hz):
         return abs(p["bias_kPa"] - truth["bias_kPa"]) <= 0.3
     if name == "sensor_lag":
         return abs(p["tau_s"] - truth["tau_s"]) <= max(0.01, 1.0 / fs_hz)
+    if name == "feedforward_error":
+        offsets = {f"{N:.0f}": offset for N, offset in truth["offset_pct"].items()}
+        return set(p["error_pct"]) == set(offsets) and all(
+            abs(p["error_pct"][N] - offsets[N]) <= 1.0 for N in offsets)
     if name == "parameter_drift":
         return (p["parameter"] == truth["parameter"] and p["signal"] == truth["signal"]
                 and abs(p["change_over_record"] - truth["total_kPa"]) <= 0.25 * abs(truth["total_kPa"]))
@@ -140,3 +144,19 @@ def test_each_effect_alone_is_found_with_its_parameter(name):
     assert set(found) == {name}, {n: f.parameters for n, f in found.items()}
     assert parameter_ok(name, truth[name], found[name], data.fs_hz), found[name].parameters
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
+
+
+def closed_loop_seed(seed, n_effects=None):
+    """Closed-loop record for ``seed``: a feedforward error per speed unless n_effects == 0."""
+    rng = np.random.default_rng(seed)
+    effects = {} if n_effects == 0 else {"feedforward_error": synth.draw_feedforward_error(rng)}
+    return synth.generate_closed_loop(seed, effects)
+
+
+def test_feedforward_error_in_closed_loop_data(capsys):
+    check(capsys, range(700, 703), range(800, 802), closed_loop_seed)
+
+
+@pytest.mark.slow
+def test_feedforward_error_many_seeds(capsys):
+    check(capsys, range(7000, 7015), range(8000, 8008), closed_loop_seed)

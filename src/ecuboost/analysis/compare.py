@@ -4,6 +4,7 @@ Pressure submodel: inputs wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa); free parame
 Position submodel: inputs p_wg (kPa), N (rpm) -> wg_pos (%); free parameter dp0_kPa (opening-pressure
 offset). Boost submodel: inputs wg_dc (%), N (rpm), throttle (%), p_amb (kPa), T_amb (K) -> p_ic (kPa),
 the plant simulated open loop with the (extended) actuator model, then the p_ic sensor terms.
+Feedforward check (closed-loop data): the feedback share wg_dc - u_ff (% duty) at steady state.
 Every other parameter keeps its nominal value unless a supported effect changes it.
 """
 
@@ -193,12 +194,60 @@ class BoostModel(Submodel):
         return params
 
 
+@dataclass
+class FeedforwardModel(Submodel):
+    """Feedback share of the duty u_fb = wg_dc - u_ff (%) of closed-loop data at steady state: 0 if the map were exact."""
+
+    SETTLE_S = 2.5
+    """Samples this long (s) after a change of p_ref or N are not steady."""
+    TOLERANCE_KPA = 3.0
+    """Largest |p_ref - p_ic| (kPa) of a steady sample."""
+    DRIFT_PCT = 0.1
+    """Largest change (% duty) of the 1 s mean feedback share over the last second of a steady sample."""
+
+    def __post_init__(self):
+        """Restrict both splits to steady, unsaturated samples."""
+        steady = self.steady()
+        self.train = self.train & steady
+        self.heldout = self.heldout & steady
+
+    def steady(self):
+        """Samples settled at a constant p_ref and speed, boost on reference, duty not saturated, feedback still."""
+        d = self.data
+        change = np.concatenate(([True], (np.abs(np.diff(d["p_ref"])) > 0.5) | (np.abs(np.diff(d["N"])) > 20.0)))
+        last_change = d["t"][np.maximum.accumulate(np.where(change, np.arange(len(d)), 0))]
+        settled = d["t"] - last_change >= self.SETTLE_S
+        on_ref = np.abs(d["p_ref"] - d["p_ic"]) <= self.TOLERANCE_KPA
+        unsaturated = (d["wg_dc"] > 0.5) & (d["wg_dc"] < 99.5)
+        back = max(1, int(round(d.fs_hz)))
+        smooth = np.convolve(d["u_fb"], np.full(back, 1.0 / back), mode="same")
+        drift = np.full(len(d), np.inf)
+        drift[back:] = np.abs(smooth[back:] - smooth[:-back])
+        return settled & on_ref & unsaturated & (drift <= self.DRIFT_PCT)
+
+    def predict(self, params):
+        """Predicted steady feedback share (% duty): minus the feedforward error interpolated in N."""
+        table = params.get("ff_error")
+        if table is None:
+            return np.zeros(len(self.data))
+        return -np.interp(self.data["N"], table[0], table[1])
+
+    def fit_free(self, params):
+        """The feedforward check has no free parameter; return ``params``."""
+        return params
+
+
 def build(data):
-    """The submodels the data's columns allow, and {name: missing columns} for those it does not."""
+    """The submodels the data's columns allow, and {name: missing columns} for those it does not.
+
+    Closed-loop data (wg_dc and u_ff) gain the derived column u_fb = wg_dc - u_ff (% duty)."""
     train, heldout = split(data["t"], data.valid)
+    if "wg_dc" in data and "u_ff" in data:
+        data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]
     specs = (("pressure", PressureModel, "p_wg", ("wg_dc", "p_ac", "p_bc")),
              ("position", PositionModel, "wg_pos", ("p_wg", "N")),
-             ("boost", BoostModel, "p_ic", ("wg_dc", "N", "throttle", "p_amb", "T_amb")))
+             ("boost", BoostModel, "p_ic", ("wg_dc", "N", "throttle", "p_amb", "T_amb")),
+             ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff")))
     built, missing = {}, {}
     for name, cls, signal, needed in specs:
         absent = [c for c in (signal,) + needed if c not in data]

@@ -8,7 +8,7 @@ simulates the plant with the actuator as extended.
 from dataclasses import dataclass
 
 from ecuboost.analysis import compare, nominal
-from ecuboost.analysis.effects import boost, judge, position, pressure, pulsation
+from ecuboost.analysis.effects import boost, feedforward, judge, position, pressure, pulsation
 
 CATALOGUE = {
     "pressure": (pressure.transport_delay, pressure.actuator_hysteresis, pressure.pressure_map_shape,
@@ -16,6 +16,7 @@ CATALOGUE = {
     "position": (position.position_dynamics, position.gain_error, position.parameter_drift,
                  pulsation.aliased_pulsation),
     "boost": (boost.sensor_bias, boost.sensor_lag, pulsation.aliased_pulsation),
+    "feedforward": (feedforward.feedforward_error,),
 }
 """Candidate effect functions tested on each submodel."""
 

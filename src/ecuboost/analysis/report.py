@@ -9,10 +9,6 @@ import tomli_w
 from ecuboost.analysis import residuals
 from ecuboost.analysis.nominal import to_plant_overrides
 
-NOT_TESTED = {
-    "feedforward_error": "closed-loop integrator analysis not implemented yet",
-}
-"""Catalogue effects this version cannot test, and why."""
 
 
 def _plain(value):
@@ -56,7 +52,6 @@ def build_report(analysis, data):
                 for name, sub in analysis.submodels.items()}
     for name, absent in analysis.missing.items():
         coverage[name] = {"checked": False, "missing_columns": absent}
-    coverage["not_tested_effects"] = NOT_TESTED
     before_after = {}
     for name, sub in analysis.submodels.items():
         before_after[name] = {"before": residuals.summary(sub, analysis.fitted),

@@ -214,3 +214,81 @@ def generate_plant(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=N
                               seed=int(rng.integers(0, 2**31 - 1)))
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ac", "p_bc", "p_wg", "wg_pos", "m_air")
     return {name: cols[name] for name in keep}, effects
+
+
+CLOSED_LOOP_SPEEDS_RPM = (2500.0, 3500.0, 4500.0)
+"""Speeds (rpm, rows of the default feedforward map) of closed-loop data."""
+MARGIN_KPA = 4.0
+"""A reference is used only if the plant reaches it with this margin (kPa) inside the duty range 2..98 %."""
+
+
+def steady_boost(params, N_rpm, duty_pct, settle_s=8.0):
+    """Steady p_ic (kPa) of the plant held at full throttle, speed N_rpm and duty duty_pct (%)."""
+    cols = simulate_open_loop(params, Schedule.constant(N_rpm, 100.0, duty_pct), settle_s, 20.0)
+    return float(np.mean(cols["p_ic"][-20:]))
+
+
+def reachable_references(params, calibration):
+    """Feedforward-map columns p_ref (kPa) the plant holds at each CLOSED_LOOP_SPEEDS_RPM with duty inside 2..98 %."""
+    out = {}
+    for N in CLOSED_LOOP_SPEEDS_RPM:
+        low, high = steady_boost(params, N, 2.0), steady_boost(params, N, 98.0)
+        out[N] = tuple(p for p in calibration.ff_p_ref if low + MARGIN_KPA < p < high - MARGIN_KPA)
+    return out
+
+
+def matched_calibration(params, calibration, references):
+    """``calibration`` with the feedforward duty (%) at the ``references`` {N: p_refs} found by bisection on the plant."""
+    duty = [list(row) for row in calibration.ff_duty]
+    for i, N in enumerate(calibration.ff_N):
+        for j, p_ref in enumerate(calibration.ff_p_ref):
+            if p_ref not in references.get(N, ()):
+                continue
+            lo, hi = 0.0, 100.0
+            for _ in range(14):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if steady_boost(params, N, mid) < p_ref else (lo, mid)
+            duty[i][j] = 0.5 * (lo + hi)
+    return calibration.updated({"feedforward": {"duty": duty}}, "matched to the plant")
+
+
+def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
+    """Closed-loop data (plant + controller) at the speeds with reachable references; feedforward matched or offset."""
+    from ecuboost.calibration import load_calibration
+    from ecuboost.plant.simulate import simulate_closed_loop
+
+    rng = np.random.default_rng(seed)
+    fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
+    params = load_plant_parameters()
+    references = reachable_references(params, load_calibration())
+    cal = matched_calibration(params, load_calibration(), references)
+    used = [N for N in CLOSED_LOOP_SPEEDS_RPM if references[N]]
+    effects = {} if effects is None else effects
+    if "feedforward_error" in effects:
+        offsets = effects["feedforward_error"]["offset_pct"]
+        duty = [[min(max(v + offsets.get(float(N), 0.0), 0.0), 100.0) for v in row] for N, row in zip(cal.ff_N, cal.ff_duty)]
+        cal = cal.updated({"feedforward": {"duty": duty}}, "hidden feedforward error")
+        effects = {"feedforward_error": {"offset_pct": {N: offsets[N] for N in used}}}
+    knots, rows = [], []
+    t = 0.0
+    speeds = []
+    while t < duration_s:
+        if not speeds:
+            speeds = [float(N) for N in rng.permutation(used)]
+        N = speeds.pop()
+        for _ in range(3):
+            knots.append(t)
+            rows.append([N, 100.0, np.nan, float(rng.choice(references[N]))])
+            t += rng.uniform(10.0, 15.0)
+    schedule = Schedule(np.array(knots), np.array(rows), np.zeros(len(knots)))
+    noise = {"p_ic": rng.uniform(0.2, 0.5), "p_wg": 0.5, "wg_pos": 0.5, "p_ac": 0.2, "p_bc": 0.2}
+    cols = simulate_closed_loop(params, cal, schedule, duration_s, fs_hz, noise=noise,
+                                seed=int(rng.integers(0, 2**31 - 1)))
+    keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ref", "p_ac", "p_bc", "p_wg", "wg_pos",
+            "u_ff", "P", "I", "D")
+    return {name: cols[name] for name in keep}, effects
+
+
+def draw_feedforward_error(rng):
+    """Hidden feedforward error: a duty offset (%) per speed row of the closed-loop speeds, 3-8 % either sign."""
+    return {"offset_pct": {N: float(rng.choice((-1.0, 1.0)) * rng.uniform(3.0, 8.0)) for N in CLOSED_LOOP_SPEEDS_RPM}}

@@ -55,7 +55,7 @@ def judge(sub, before, finding):
     else:
         confidence = 0.0
     rel = 1.0 - mse1 / mse0 if mse0 > 0 else 0.0
-    unit = {"p_wg": "kPa^2", "wg_pos": "%^2"}.get(sub.signal, "units^2")
+    unit = {"p_wg": "kPa^2", "wg_pos": "%^2", "p_ic": "kPa^2", "u_fb": "%^2"}[sub.signal]
     finding.gain = {
         "metric": f"mean squared error of {sub.signal} ({unit})",
         "before": float(np.mean(r0[sub.train] ** 2)),
