@@ -222,3 +222,11 @@ def test_extreme_operating_points_stay_finite_and_physical(throttle, N, duty, p_
     assert all(math.isfinite(v) for v in o.values())
     assert 1.0 < o["p_im"] <= o["p_ic"] + 1.0 < 400.0 and 0.0 <= o["wg_pos"] <= 100.0
     assert o["p_bc"] <= p_amb and o["m_air"] >= 0.0 and o["w_tc"] >= 0.0
+
+
+@pytest.mark.parametrize("duration", [math.nan, -1.0, math.inf])
+def test_bad_advance_duration_raises(duration):
+    plant = Plant(P)
+    with pytest.raises(ScenarioError, match="duration_s"):
+        plant.advance(duration, 40.0, 100.0, 3000.0)
+    assert plant.t == 0.0

@@ -9,7 +9,7 @@ from ecuboost.calibration import load_calibration
 from ecuboost.cli import main
 from ecuboost.errors import ScenarioError
 from ecuboost.measured import read_measured
-from ecuboost.plant import load_plant_parameters, load_scenario, simulate_scenario
+from ecuboost.plant import Schedule, load_plant_parameters, load_scenario, simulate_open_loop, simulate_scenario
 
 SCENARIOS = resources.files("ecuboost") / "data" / "scenarios"
 SCHEMA = ("t", "N", "wg_dc", "p_ic", "p_amb", "T_amb", "m_air", "throttle", "p_wg", "wg_pos", "p_ac", "p_bc", "p_im",
@@ -136,3 +136,17 @@ def test_sim_command_runs_a_model_file_and_reports_bad_input(tmp_path, capsys):
     model.write_text("[actuator]\ndelays = 0.25\n")
     assert main(["sim", "--scenario", str(SCENARIOS / "duty_steps.toml"), "--model", str(model), "-o", str(out)]) == 2
     assert "actuator.delays" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("schedule, kwargs, words", [
+    (Schedule.constant(3000.0, 100.0), {}, ["wg_dc", "nan"]),
+    (Schedule.constant(3000.0, 120.0, 40.0), {}, ["throttle", "120"]),
+    (Schedule(np.array([0.0, 0.0]), np.full((2, 4), 50.0), np.zeros(2)), {}, ["increase"]),
+    (Schedule.constant(3000.0, 100.0, 40.0), {"sample_rate_Hz": 0.0}, ["sample_rate"]),
+    (Schedule.constant(3000.0, 100.0, 40.0), {"noise": {"p_x": 1.0}}, ["noise p_x"]),
+])
+def test_direct_simulation_calls_reject_bad_schedules(schedule, kwargs, words):
+    with pytest.raises(ScenarioError) as err:
+        simulate_open_loop(load_plant_parameters(), schedule, 1.0, **kwargs)
+    for word in words:
+        assert word in str(err.value)

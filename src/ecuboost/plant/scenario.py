@@ -17,15 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from ecuboost.errors import ScenarioError
-from ecuboost.plant.schedule import IN_LEN, INPUT_NAMES, Schedule
+from ecuboost.plant.schedule import IN_LEN, INPUT_NAMES, RANGES, Schedule
 from ecuboost.plant.simulate import ROW_NAMES
 
 MODES = ("open_loop", "closed_loop")
 TOP_KEYS = {"duration", "sample_rate", "mode", "p_amb", "T_amb", "dt", "warmup", "seed", "sensors", "segment"}
 SENSOR_KEYS = {"noise", "pulsation_kPa"}
 SEGMENT_KEYS = {"t", "ramp"} | set(INPUT_NAMES)
-RANGES = {"N": (1.0, 10000.0), "throttle": (0.0, 100.0), "wg_dc": (0.0, 100.0), "p_ref": (1.0, 1000.0)}
-"""Allowed value range of every segment input (rpm, %, %, kPa)."""
 
 
 @dataclass(frozen=True)

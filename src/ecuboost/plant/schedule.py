@@ -10,6 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ecuboost.errors import ScenarioError
+
 IN_N = 0          # engine speed [rpm]
 IN_THROTTLE = 1   # throttle [%]
 IN_WG_DC = 2      # wastegate duty [%]
@@ -17,6 +19,8 @@ IN_P_REF = 3      # boost reference [kPa]
 IN_LEN = 4
 INPUT_NAMES = ("N", "throttle", "wg_dc", "p_ref")
 """Schema name of each input column."""
+RANGES = {"N": (1.0, 10000.0), "throttle": (0.0, 100.0), "wg_dc": (0.0, 100.0), "p_ref": (1.0, 1000.0)}
+"""Allowed value range of every input (rpm, %, %, kPa)."""
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,21 @@ class Schedule:
         """Return a schedule holding one set of inputs (rpm, %, %, kPa) for ever."""
         return cls(np.zeros(1), np.array([[N_rpm, throttle_pct, wg_dc_pct, p_ref_kPa]], dtype=np.float64),
                    np.zeros(1))
+
+    def check(self, needed, source="schedule"):
+        """Raise ScenarioError unless knots start at 0 s and increase and the ``needed`` inputs are in RANGES."""
+        t, values, ramp = (np.asarray(a, dtype=np.float64) for a in (self.t, self.values, self.ramp))
+        if t.ndim != 1 or t.size == 0 or values.shape != (t.size, IN_LEN) or ramp.shape != t.shape:
+            raise ScenarioError(f"{source}: needs t (n,), values (n, {IN_LEN}) and ramp (n,) arrays")
+        if t[0] != 0.0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
+            raise ScenarioError(f"{source}: knot times must start at 0 s and increase, got {t.tolist()}")
+        for name in needed:
+            column = values[:, INPUT_NAMES.index(name)]
+            lo, hi = RANGES[name]
+            bad = np.flatnonzero(~((column >= lo) & (column <= hi)))
+            if bad.size:
+                raise ScenarioError(f"{source}: knot {bad[0] + 1} (t = {t[bad[0]]:g} s): {name} = {column[bad[0]]!r} "
+                                    f"must lie in [{lo:g}, {hi:g}]")
 
     def first(self):
         """Return the schedule holding this schedule's values at t = 0."""

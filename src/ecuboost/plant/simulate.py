@@ -117,6 +117,8 @@ def _noise_vector(noise):
     """Per-row-column noise standard deviations from {schema name: std} (units of the column)."""
     vec = np.zeros(ROW_LEN)
     for name, std in (noise or {}).items():
+        if name not in ROW_NAMES or name == "t" or not (math.isfinite(std) and std >= 0.0):
+            raise ScenarioError(f"simulation: noise {name} = {std!r}: needs a signal column and a std >= 0")
         vec[ROW_NAMES.index(name)] = std
     return vec
 
@@ -130,10 +132,14 @@ def _columns(rows, closed):
 def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
               controller):
     """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns."""
+    closed = controller is not None
+    schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
+    for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
+        if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
+            raise ScenarioError(f"simulation: {name} = {value!r} must be a finite number > 0")
     arr = params.array
     state = new_state(params, dt_s, p_amb_kPa, T_amb_K)
     out = new_outputs()
-    closed = controller is not None
     if closed:
         cparams = pack(controller)
         cstate, cout = new_ctrl_state(cparams), new_ctrl_outputs()

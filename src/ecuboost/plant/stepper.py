@@ -53,6 +53,8 @@ class Plant:
     def advance(self, duration_s, wg_dc_pct, throttle_pct, N_rpm) -> float:
         """Advance round(duration_s/dt_s) (at least one) steps in compiled code; return the measured p_ic (kPa)."""
         _check_inputs(wg_dc_pct, throttle_pct, N_rpm)
+        if not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s) and duration_s >= 0.0):
+            raise ScenarioError(f"plant advance: duration_s = {duration_s!r} must be a finite number >= 0")
         n = max(int(round(duration_s / self.dt_s)), 1)
         return advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
                              float(N_rpm), self.p_amb_kPa, self.T_amb_K)
