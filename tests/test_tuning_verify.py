@@ -33,7 +33,7 @@ def test_schedule_choice_reduces_excess_without_slowing_the_rise():
     too_slow = [_row(3000, 5.0, rise=0.60), _row(5000, 3.0, rise=0.40)]
     effects = [verify.schedule_effect(off, on) for on in (faster_but_worse, better, too_slow)]
     assert effects[1]["excess_change_kPa"] == pytest.approx((6.0 - 5.0) - (8.0 - 5.0))
-    assert effects[0]["rise_gain"] == pytest.approx(1 - 0.2 / 0.35)
+    assert effects[0]["rise_gain"] == pytest.approx(1 - (0.2 / 0.4 + 0.2 / 0.3) / 2)
     assert verify.choose_schedule(effects) == 1
     assert verify.choose_schedule(effects[:1] + effects[2:]) is None
 

@@ -120,7 +120,7 @@ def _study_sections(outcome):
         out += ["## Kp schedule (section 4.2.1)", "",
                 "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
                 "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds) "
-                f"without lengthening the mean rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} %: "
+                f"without lengthening the rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} % on average over the speeds: "
                 f"**{adopted}**.", "",
                 _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
                         "change of overshoot beyond target [kPa]"], effect_rows), "", _table(header, rows), ""]

@@ -93,7 +93,7 @@ LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0, 4.0, 5.0)
 """Candidate λ values (s) of the λ selection."""
 SCHEDULE_E1_KPA = 5.0
 """Schedule e1: below the overshoot target's error scale the IMC Kp0 acts unchanged (kPa)."""
-SCHEDULE_E2_KPA = (10.0, 15.0, 20.0)
+SCHEDULE_E2_KPA = (10.0, 15.0, 20.0, 25.0)
 """Schedule e2 candidates (kPa): the error beyond which the P term alone saturates the duty."""
 SCHEDULE_MAX_SLOWDOWN = 0.05
 """A schedule may lengthen the mean rise time by at most this fraction."""
@@ -123,10 +123,9 @@ def excess(rows, target_kPa=OVERSHOOT_TARGET_KPA):
 
 
 def schedule_effect(off_rows, on_rows):
-    """Rise-time gain (fraction of the unscheduled mean rise), worst-overshoot cost and excess-over-target change (kPa)."""
-    rise_off = np.nanmean([r["rise_s"] for r in off_rows])
-    rise_on = np.nanmean([r["rise_s"] for r in on_rows])
-    return {"rise_gain": float(1.0 - rise_on / rise_off),
+    """Rise-time gain (mean over speeds of 1 − rise_on/rise_off), worst-overshoot cost, excess-over-target change (kPa)."""
+    ratios = [on["rise_s"] / off["rise_s"] for on, off in zip(on_rows, off_rows)]
+    return {"rise_gain": float(1.0 - np.nanmean(ratios)),
             "overshoot_cost_kPa": float(worst(on_rows) - worst(off_rows)),
             "excess_change_kPa": excess(on_rows) - excess(off_rows)}
 
