@@ -84,10 +84,11 @@ def _identification_table(outcome):
 def _verification_table(outcome):
     """Rows of the final verification: step, overshoot, rise, settling, steady error, oscillation per speed."""
     rows = [[f"{r.N_rpm:.0f}", f"{r.r0_kPa:g} → {r.r1_kPa:g}", v["overshoot_kPa"], v["rise_s"], v["settling_s"],
-             v["steady_error_kPa"], "yes" if v["oscillating"] else "no"]
+             v["steady_error_kPa"], "yes" if v["oscillating"] else "no",
+             "yes" if verify.acceptable([v]) else "**no**"]
             for r, v in zip(outcome.speeds, outcome.nominal)]
     return _table(["N [rpm]", "p_ref step [kPa]", "overshoot [kPa]", "rise 10–90 % [s]", "settling ±5 % [s]",
-                   "error at end [kPa]", "oscillating"], rows)
+                   "error at end [kPa]", "oscillating", f"≤ {verify.OVERSHOOT_TARGET_KPA:g} kPa"], rows)
 
 
 def _study_sections(outcome):
