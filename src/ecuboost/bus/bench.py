@@ -67,14 +67,22 @@ def run_embedded(setup, log_path, channel=None) -> dict:
 
 
 class _Seen(can.Listener):
-    """Remembers which frame IDs have been on the bus."""
+    """Remembers which frame IDs have been on the bus, and when (time.monotonic) the last frame came."""
 
     def __init__(self):
         self.ids = set()
+        self.last = time.monotonic()
         self.changed = threading.Event()
 
+    def wait_quiet(self, quiet_s=0.3, limit_s=10.0) -> None:
+        """Return once no frame came for ``quiet_s`` (s), or after ``limit_s`` (s)."""
+        end = time.monotonic() + limit_s
+        while time.monotonic() - self.last < quiet_s and time.monotonic() < end:
+            time.sleep(0.05)
+
     def on_message_received(self, msg):
-        """Note the frame's ID."""
+        """Note the frame's arrival and ID."""
+        self.last = time.monotonic()
         if msg.arbitration_id not in self.ids:
             self.ids.add(msg.arbitration_id)
             self.changed.set()
@@ -171,10 +179,8 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
         if driver_thread.is_alive():
             driver_thread.join()
         problems = [p for p in (_stop(process, name) for name, process in processes.items()) if p]
-        notifier.stop()
-        for msg in iter(lambda: recorder_bus.recv(0.05), None):
-            logger.on_message_received(msg)
-        logger.stop()
+        seen.wait_quiet()
+        notifier.stop()  # stops the logger too: the log file is complete and closed
         recorder_bus.shutdown()
     if problems:
         raise BusError("; ".join(problems))

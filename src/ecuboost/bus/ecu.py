@@ -31,6 +31,11 @@ SAT_CODE = {-1: 1, 0: 0, 1: 2}
 """Controller saturation (-1 low, 0, +1 high) -> EcuStatus.sat value."""
 
 
+def compile_controller(cal) -> None:
+    """Run one tick on a throw-away controller so compilation happens before the first deadline."""
+    Controller(cal).step(cal.r_valid_kPa[0], cal.y_valid_kPa[0], cal.N_valid_rpm[0])
+
+
 class EcuPeer(Peer):
     """Controller tick on the bus; ``stats()`` gives timing, latency, rejections and mode counts."""
 
@@ -39,7 +44,7 @@ class EcuPeer(Peer):
         self.cal = cal
         self.period_s = cal.Ts
         self.controller = Controller(cal)
-        self._compile(cal)
+        compile_controller(cal)
         self.validator = FrameValidator(codec, accept=(ENGINE_SENSORS, BOOST_REQUEST))
         db = codec.db
         self.sensor_timeout_s = sensor_timeout_cycles * cycle_time_s(db.get_message_by_name(ENGINE_SENSORS))
@@ -61,11 +66,6 @@ class EcuPeer(Peer):
         self._events = 0
         self._seen_rejected = 0
         self._seen_bus_errors = 0
-
-    @staticmethod
-    def _compile(cal) -> None:
-        """Run one tick on a throw-away controller so compilation happens before the first deadline."""
-        Controller(cal).step(cal.r_valid_kPa[0], cal.y_valid_kPa[0], cal.N_valid_rpm[0])
 
     def on_frame(self, msg, t) -> None:
         """Take a received frame: validate it, keep the newest valid sensors / reference, time echoes."""

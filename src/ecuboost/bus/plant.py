@@ -1,6 +1,8 @@
 """The plant simulator as a bus peer: steps ``ecuboost.plant.Plant`` at its internal rate.
 
-The newest valid ``WastegateCmd`` duty is applied from the next plant step. ``EngineSensors`` is
+The model advances in whole steps of its ``dt_s`` to the current time whenever the peer wakes:
+every WAKE_S and on every frame. The newest valid ``WastegateCmd`` duty applies from the step at
+which it arrived. ``EngineSensors`` is
 sent at once on each valid command (so it answers with ``CmdEcho`` = the command's counter); when
 no command came for ANSWER_SLACK cycle times it is sent every cycle time on its own.
 ``ActuatorState`` and ``PlantAux`` go out at their cycle times.
@@ -18,6 +20,8 @@ from ecuboost.plant import Plant
 SENSOR_SIGNALS = ("p_ic", "N", "throttle", "p_amb")
 ACTUATOR_SIGNALS = ("p_wg", "wg_pos", "p_ac", "p_bc")
 AUX_SIGNALS = ("p_im", "m_air", "w_tc", "T_amb")
+WAKE_S = 0.005
+"""Period (s) of the plant peer's own ticks (cyclic frames); its model still steps at its dt_s."""
 ANSWER_SLACK = 1.5
 """Cycle times (EngineSensors) after a command answer before the plant sends sensors on its own."""
 
@@ -33,10 +37,10 @@ class PlantPeer(Peer):
     """A Plant on the bus; its time advances in whole steps of ``plant.dt_s``."""
 
     def __init__(self, link, codec, plant, p_amb_kPa, T_amb_K, operating_point=None, N_rpm=2500.0,
-                 throttle_pct=100.0, duty_pct=0.0, sim_clock=False):
+                 throttle_pct=100.0, duty_pct=0.0, sim_clock=False, wake_s=WAKE_S):
         super().__init__(link, codec, sim_clock)
         self.plant = plant
-        self.period_s = plant.dt_s
+        self.period_s = max(1, round(wake_s / plant.dt_s)) * plant.dt_s
         self.ambient = {"p_amb": p_amb_kPa, "T_amb": T_amb_K}
         self.operating_point = operating_point
         self.N_rpm = N_rpm
@@ -55,6 +59,7 @@ class PlantPeer(Peer):
         if checked is None:
             return
         name, values = checked
+        self._advance_to(t)
         if name == WASTEGATE_CMD:
             self.duty_pct = values["wg_dc"]
             self._echo = int(values["Counter"])
@@ -70,16 +75,18 @@ class PlantPeer(Peer):
             self.N_rpm, self.throttle_pct = point["N"], point["throttle"]
         return self.throttle_pct, self.N_rpm
 
-    def on_tick(self, t, late_s) -> None:
-        """Advance the plant to t (s) in whole steps, then send the frames whose cycle has come."""
-        target = int(round(t / self.period_s))
-        throttle, N = self._inputs(t)
+    def _advance_to(self, t) -> None:
+        """Advance the plant in whole steps of dt_s to time t (s) with the current inputs."""
+        target = int(round(t / self.plant.dt_s))
         n = target - self.steps
-        if n == 1:
-            self.plant.step(self.duty_pct, throttle, N)
-        elif n > 1:
-            self.plant.advance(n * self.period_s, self.duty_pct, throttle, N)
-        self.steps = max(self.steps, target)
+        if n > 0:
+            throttle, N = self._inputs(t)
+            self.plant.advance(n * self.plant.dt_s, self.duty_pct, throttle, N)
+            self.steps = target
+
+    def on_tick(self, t, late_s) -> None:
+        """Advance the plant to t (s), then send the frames whose cycle has come."""
+        self._advance_to(t)
         for name, send in ((ENGINE_SENSORS, self._send_sensors), (ACTUATOR_STATE, self._send_actuator),
                            (PLANT_AUX, self._send_aux)):
             if t >= self._due[name] - 1e-9:

@@ -1,6 +1,7 @@
 """Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period on time.monotonic.
 
-Between deadlines the runner waits on the bus, so frames are handled as they arrive. A tick that
+Between deadlines the runner waits on the bus, so frames are handled as they arrive; a late peer
+still takes every pending frame before its tick. A tick that
 comes a whole period or more late moves on to the current slot, skipping those it overran (the
 peer counts them as deadline misses from the lateness it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then sends
 what it owes (the ECU: fail-safe duty) and flushes its log.
@@ -45,13 +46,13 @@ def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on
     try:
         while not stop.is_set() and (duration_s is None or k * period <= duration_s + 1e-9):
             deadline = t0 + k * period
-            while True:
+            while not stop.is_set():
                 wait = deadline - clock()
-                if wait <= 0 or stop.is_set():
-                    break
-                msg = peer.link.recv(min(wait, 0.1))
+                msg = peer.link.recv(min(max(wait, 0.0), 0.1))
                 if msg is not None:
                     peer.on_frame(msg, clock() - t0)
+                elif wait <= 0:
+                    break
             if stop.is_set():
                 break
             late = clock() - deadline

@@ -13,7 +13,7 @@ import can
 
 from ecuboost.bus.codec import Codec
 from ecuboost.bus.database import load_database
-from ecuboost.bus.ecu import EcuPeer
+from ecuboost.bus.ecu import EcuPeer, compile_controller
 from ecuboost.bus.link import BusLink, open_bus
 from ecuboost.bus.plant import PlantPeer
 from ecuboost.bus.realtime import StopFlag, install_signal_handlers, run_realtime
@@ -48,6 +48,7 @@ def _finish(stats, stats_path) -> dict:
 
 def serve_ecu(cal, interface, channel, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
     """Run the ECU peer with calibration ``cal`` in real time; return (and write) its stats."""
+    compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
     ecu = EcuPeer(_link(interface, channel, log_path), Codec(load_database()), cal)
     run_realtime(ecu, _stop_flag(stop), duration_s, on_started=_announce("ecu", interface, channel))
     return _finish(ecu.stats(), stats_path)
