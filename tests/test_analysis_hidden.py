@@ -9,10 +9,9 @@ is low): the estimated and the true eq 2.6 step responses may differ by at most 
 
 import numpy as np
 import pytest
-from scipy.signal import step
+from analysis_truth import parameter_ok
 
 from ecuboost.analysis import extend, loading, synth
-from ecuboost.analysis.effects.pulsation import alias_hz
 
 EFFECT_SEEDS = range(100, 120)
 CLEAN_SEEDS = range(500, 508)
@@ -23,47 +22,6 @@ SLOW_CLEAN_SEEDS = range(2000, 2050)
 SLOW_PLANT_EFFECT_SEEDS = range(3000, 3060)
 SLOW_PLANT_CLEAN_SEEDS = range(4000, 4020)
 MIN_DETECTION = 0.95
-
-
-def step_gap(T_s, beta, T_true, beta_true):
-    """Largest difference of the unit-step responses of two eq 2.6 models (scipy), over 10 true time constants."""
-    t = np.linspace(0.0, 10.0 * T_true, 2000)
-    _, y = step(([beta * T_s, 1.0], [T_s * T_s, 2.0 * T_s, 1.0]), T=t)
-    _, y_true = step(([beta_true * T_true, 1.0], [T_true * T_true, 2.0 * T_true, 1.0]), T=t)
-    return float(np.max(np.abs(y - y_true)))
-
-
-def parameter_ok(name, truth, found, fs_hz):
-    """Whether the estimated parameters of ``found`` match the hidden ``truth`` within the stated tolerance."""
-    p = found.parameters
-    if name == "transport_delay":
-        return abs(p["delay_s"] - truth["delay_s"]) <= max(0.01, 1.0 / fs_hz)
-    if name == "position_dynamics":
-        return step_gap(p["T_s"], p["beta"], truth["T_s"], truth["beta"]) <= 0.05
-    if name == "pressure_map_shape":
-        if p["shape"] != truth["shape"]:
-            return False
-        return truth["shape"] != "quadratic_plateau" or abs(p["plateau_pct"] - truth["plateau_pct"]) <= 1.0
-    if name == "actuator_hysteresis":
-        return abs(p["width_pct"] - truth["width_pct"]) <= 1.0
-    if name == "gain_error":
-        return abs(p["ratio"] - truth["ratio"]) <= 0.03
-    if name == "aliased_pulsation":
-        amplitude = p.get("before_sensor_lag", p["amplitude"])
-        return (abs(amplitude - truth["amplitude_kPa"]) <= 0.15 * truth["amplitude_kPa"]
-                and abs(p["apparent_hz"] - alias_hz(p["true_hz"], fs_hz)) < 1e-9)
-    if name == "sensor_bias":
-        return abs(p["bias_kPa"] - truth["bias_kPa"]) <= 0.3
-    if name == "sensor_lag":
-        return abs(p["tau_s"] - truth["tau_s"]) <= max(0.01, 1.0 / fs_hz)
-    if name == "feedforward_error":
-        offsets = {f"{N:.0f}": offset for N, offset in truth["offset_pct"].items()}
-        return set(p["error_pct"]) == set(offsets) and all(
-            abs(p["error_pct"][N] - offsets[N]) <= 1.0 for N in offsets)
-    if name == "parameter_drift":
-        return (p["parameter"] == truth["parameter"] and p["signal"] == truth["signal"]
-                and abs(p["change_over_record"] - truth["total_kPa"]) <= 0.25 * abs(truth["total_kPa"]))
-    raise AssertionError(name)
 
 
 def run_seed(seed, n_effects=None, generator=synth.generate):
@@ -82,7 +40,7 @@ def score(seeds, n_effects, generator):
         for name, params in truth.items():
             hidden[name] = hidden.get(name, 0) + 1
             f = found.get(name)
-            ok = f is not None and parameter_ok(name, params, f, fs_hz) and f.gain["heldout"]["relative_gain"] > 0
+            ok = f is not None and parameter_ok(name, params, f.parameters, fs_hz) and f.gain["heldout"]["relative_gain"] > 0
             detected[name] = detected.get(name, 0) + ok
             if not ok:
                 failures.append(f"seed {seed}: {name} {params} -> {f.parameters if f else 'not supported'}")
@@ -142,7 +100,7 @@ def test_each_effect_alone_is_found_with_its_parameter(name):
     data = loading.prepare(cols, name)
     found = {f.name: f for f in extend.analyse(data).findings if f.supported}
     assert set(found) == {name}, {n: f.parameters for n, f in found.items()}
-    assert parameter_ok(name, truth[name], found[name], data.fs_hz), found[name].parameters
+    assert parameter_ok(name, truth[name], found[name].parameters, data.fs_hz), found[name].parameters
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
 
 
