@@ -4,28 +4,42 @@ import json
 from pathlib import Path
 
 from ecuboost.errors import ExperimentRejected
-from ecuboost.measured import read_measured
+from ecuboost.measured import MeasuredData, read_measured
 from ecuboost.tuning.identify import Limits, identify_measured, rejected_dict
 
 
-def _region(text):
-    """Parse 'LO:HI' (duty %) into a tuple of two floats."""
+def _pair(text):
+    """Parse 'LO:HI' into a tuple of two floats."""
     lo, hi = (float(v) for v in text.split(":"))
     return lo, hi
+
+
+def _window(data, window):
+    """The rows of ``data`` with START <= t < END (s), as MeasuredData; reject an empty window."""
+    t = data["t"]
+    keep = (t >= window[0]) & (t < window[1])
+    if not keep.any():
+        raise ExperimentRejected(f"{data.source}: no rows with {window[0]:g} <= t < {window[1]:g} s")
+    return MeasuredData({name: column[keep] for name, column in data.columns.items()},
+                        f"{data.source} [{window[0]:g}, {window[1]:g}) s")
 
 
 def add_arguments(parser):
     """Declare the options of ``ecuboost identify``."""
     parser.add_argument("step", help="measured-data CSV with columns t, wg_dc, p_ic (and N) around one duty step")
     parser.add_argument("--json", dest="json_out", help="write the result as JSON to this file")
-    parser.add_argument("--active-region", type=_region, default=Limits().active_region_pct, metavar="LO:HI",
+    parser.add_argument("--active-region", type=_pair, default=Limits().active_region_pct, metavar="LO:HI",
                         help="duty range (%%) in which the actuator responds; steps leaving it are rejected")
+    parser.add_argument("--window", type=_pair, metavar="START:END",
+                        help="use only rows with START <= t < END (s), e.g. one step of a longer log")
 
 
 def run(args) -> int:
     """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
     data = read_measured(args.step, required=("t", "wg_dc", "p_ic"))
     try:
+        if args.window:
+            data = _window(data, args.window)
         result = identify_measured(data, Limits(active_region_pct=args.active_region)).to_dict()
     except ExperimentRejected as exc:
         result = rejected_dict(str(exc))

@@ -97,7 +97,7 @@ def _split(t_s, u_pct, limits):
     """Locate the one duty step; return its sample index and the pre/post duty levels (%)."""
     jumps = np.abs(np.diff(u_pct))
     i = int(np.argmax(jumps)) + 1
-    u0, u1 = float(np.median(u_pct[:i])), float(np.median(u_pct[i:]))
+    u0, u1 = float(u_pct[i - 1]), float(u_pct[i])
     if abs(u1 - u0) < limits.min_step_pct:
         raise ExperimentRejected(f"no duty step: largest change {abs(u1 - u0):.3g} % < {limits.min_step_pct} %")
     for part, level, when in ((u_pct[:i], u0, "before"), (u_pct[i:], u1, "after")):
