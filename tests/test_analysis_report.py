@@ -1,0 +1,36 @@
+"""The analysis report: JSON fields, and residual structure no catalogue effect explains is left unnamed."""
+
+import numpy as np
+
+from ecuboost.analysis import extend, loading, report, residuals, synth
+
+
+def test_residual_statistics_against_hand_built_series():
+    rng = np.random.default_rng(0)
+    white = rng.normal(size=4000)
+    assert residuals.ljung_box(white)[1] > 0.01
+    t = np.arange(4000) / 80.0
+    tone = np.sin(2 * np.pi * 3.3 * t)
+    assert residuals.ljung_box(tone + 0.1 * white)[1] < 1e-6
+    assert abs(residuals.dominant_frequency(tone + 0.1 * white, 80.0) - 3.3) < 0.2
+    x = rng.normal(size=4000)
+    lagged = np.roll(x, 8)  # residual follows the input 8 samples (0.1 s) later
+    corr, lag_s = residuals.cross_correlation(lagged, x, 80.0)
+    assert corr > 0.99 and abs(lag_s - 0.1) < 1e-9
+
+
+def test_report_fields_and_an_unexplained_disturbance_is_not_named():
+    cols, _ = synth.generate(31, effects={}, fs_hz=80.0)
+    t = cols["t"]
+    cols["p_wg"] = cols["p_wg"] + 3.0 * np.sin(2 * np.pi * 0.7 * t)  # not in the catalogue, unrelated to N
+    data = loading.prepare(cols, "disturbed")
+    analysis = extend.analyse(data)
+    rep = report.build_report(analysis, data)
+    assert not [e["name"] for e in rep["effects"] if e["supported"]]
+    for e in rep["effects"]:
+        assert set(e) == {"name", "signal", "supported", "confidence", "parameters", "evidence", "gain"}
+        assert set(e["gain"]) == {"metric", "before", "after", "heldout"} and 0.0 <= e["confidence"] <= 1.0
+    hint = {u["signal"]: u for u in rep["unexplained"]}["p_wg"]
+    assert abs(hint["dominant_hz"] - 0.7) < 0.1
+    assert rep["coverage"]["pressure"]["checked"] and rep["coverage"]["position"]["checked"]
+    assert rep["coverage"]["boost"] == {"checked": False, "missing_columns": ["p_ic"]}
