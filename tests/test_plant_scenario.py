@@ -150,3 +150,10 @@ def test_direct_simulation_calls_reject_bad_schedules(schedule, kwargs, words):
         simulate_open_loop(load_plant_parameters(), schedule, 1.0, **kwargs)
     for word in words:
         assert word in str(err.value)
+
+
+def test_sim_command_reports_an_unwritable_output(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    code = main(["sim", "--scenario", str(SCENARIOS / "duty_steps.toml"), "-o", str(blocker / "out.csv")])
+    assert code == 2 and "cannot write" in capsys.readouterr().err

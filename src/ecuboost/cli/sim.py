@@ -3,6 +3,7 @@
 import numpy as np
 
 from ecuboost.calibration import load_calibration
+from ecuboost.errors import DataFormatError
 from ecuboost.measured import write_measured
 from ecuboost.plant import load_plant_parameters, load_scenario, simulate_scenario
 
@@ -22,11 +23,14 @@ def run(args) -> int:
     params = load_plant_parameters(args.model)
     calibration = load_calibration(args.cal) if scenario.mode == "closed_loop" else None
     columns = simulate_scenario(scenario, params, calibration)
-    write_measured(args.output, columns)
-    if args.plot:
-        from ecuboost.plant.plot import plot_run
+    try:
+        write_measured(args.output, columns)
+        if args.plot:
+            from ecuboost.plant.plot import plot_run
 
-        plot_run(columns, args.plot, title=f"{scenario.mode}: {args.scenario}")
+            plot_run(columns, args.plot, title=f"{scenario.mode}: {args.scenario}")
+    except OSError as exc:
+        raise DataFormatError(f"{exc.filename or args.output}: cannot write: {exc.strerror or exc}") from None
     p_ic = columns["p_ic"]
     print(f"simulated {scenario.duration_s:g} s ({scenario.mode}) to {args.output}: {len(p_ic)} rows, "
           f"p_ic {np.nanmin(p_ic):.1f}..{np.nanmax(p_ic):.1f} kPa")
