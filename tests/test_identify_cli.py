@@ -55,7 +55,8 @@ def test_window_selects_one_step_of_a_longer_log(tmp_path, capsys):
     t, u, y = synthetic_step(1.1, 0.55, 0.3, 0.1, 80, 10.0, noise=0.1, post=16.0)
     back = t >= 10.0  # a second step, back down, 8 s after the first
     u = np.where(back, 40.0, u)
-    write_measured(tmp_path / "two.csv", {"t": t, "wg_dc": u, "p_ic": y - np.where(back, 11.0 * (1 - np.exp(-(t - 10.0) / 0.2)), 0.0)})
+    y = y - np.where(back, 11.0 * (1 - np.exp(-(t - 10.0) / 0.2)), 0.0)
+    write_measured(tmp_path / "two.csv", {"t": t, "wg_dc": u, "p_ic": y})
     assert main(["identify", str(tmp_path / "two.csv")]) == 1
     assert "duty not held after the step" in capsys.readouterr().out
     out = tmp_path / "one.json"
