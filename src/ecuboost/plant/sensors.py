@@ -5,7 +5,6 @@ without an anti-alias filter; the functions here say where it lands and remove i
 """
 
 import numpy as np
-from scipy import signal
 
 
 def pulsation_frequency_Hz(N_rpm, cylinders=4):
@@ -21,5 +20,7 @@ def apparent_frequency_Hz(f_Hz, fs_Hz):
 
 def lowpass(x, fs_Hz, cutoff_Hz=2.0, order=4):
     """Zero-phase Butterworth low-pass (scipy) of samples x taken at fs_Hz; by default the thesis' 2 Hz filter."""
+    from scipy import signal  # imported here: loading scipy.signal takes seconds, the plant itself never needs it
+
     sos = signal.butter(order, cutoff_Hz, btype="low", fs=fs_Hz, output="sos")
     return signal.sosfiltfilt(sos, np.asarray(x, dtype=np.float64))
