@@ -24,3 +24,10 @@ def test_process_pool_matches_in_process():
 def test_dask_local_cluster_matches_in_process():
     pytest.importorskip("dask.distributed")
     assert run_cases(_work, CASES, workers=2, scheduler=LOCAL) == [_work(c) for c in CASES]
+
+
+def test_dask_scheduler_address():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        assert run_cases(_work, CASES, scheduler=cluster.scheduler_address) == [_work(c) for c in CASES]
