@@ -81,6 +81,19 @@ def _identification_table(outcome):
                    "Kd [% s/kPa]", "Tf [s]", "steps used"], rows)
 
 
+def _steps_table(outcome):
+    """Rows per identified step: speed, duty step, K, zeta, T, delay with 95 % intervals, NRMSE, thesis estimate."""
+    def ci(r, name):
+        lo, hi = r.ci[name]
+        return f"{getattr(r, name):.3g} [{lo:.3g}, {hi:.3g}]"
+
+    rows = [[f"{s.N_rpm:.0f}", f"{r.u0_pct:.1f} → {r.u1_pct:.1f}", ci(r, "K"), ci(r, "zeta"), ci(r, "T"),
+             ci(r, "delay_s"), r.nrmse, f"{r.thesis['K']:.3g}, {r.thesis['zeta']:.3g}, {r.thesis['T']:.3g}"]
+            for s in outcome.speeds for r in s.identified]
+    return _table(["N [rpm]", "duty [%]", "K [kPa/%] (95 %)", "ζ (95 %)", "T [s] (95 %)", "delay [s] (95 %)",
+                   "NRMSE", "thesis 3.2.1: K, ζ, T"], rows)
+
+
 def _verification_table(outcome):
     """Rows of the final verification: step, overshoot, rise, settling, steady error, oscillation per speed."""
     rows = [[f"{r.N_rpm:.0f}", f"{r.r0_kPa:g} → {r.r1_kPa:g}", v["overshoot_kPa"], v["rise_s"], v["settling_s"],
@@ -165,6 +178,8 @@ def write_report(outcome, directory, calibration_path):
              "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
              _identification_table(outcome), "",
              *[f"- {N:.0f} rpm not tuned: {reason}" for N, reason in outcome.skipped], "",
+             "Each step: least-squares fit with dead time (95 % intervals) and the thesis' hand estimate "
+             "(no dead time, T from the peak time).", "", _steps_table(outcome), "",
              "## Verification: closed-loop reference steps", "",
              f"Target overshoot ≈ {verify.OVERSHOOT_TARGET_KPA:g} kPa, no sustained oscillation.", "",
              _verification_table(outcome), "", "![closed-loop steps](closed_loop.png)", ""]
