@@ -36,6 +36,8 @@ def test_schedule_choice_reduces_excess_without_slowing_the_rise():
     assert effects[0]["rise_gain"] == pytest.approx(1 - (0.2 / 0.4 + 0.2 / 0.3) / 2)
     assert verify.choose_schedule(effects) == 1
     assert verify.choose_schedule(effects[:1] + effects[2:]) is None
+    ringing = [_row(3000, 5.0, rise=0.36, oscillating=True), _row(5000, 4.0, rise=0.30)]
+    assert verify.choose_schedule([verify.schedule_effect(off, ringing)]) is None
 
 
 def test_saturating_schedule_makes_P_alone_reach_u_hi_at_e2():

@@ -127,13 +127,14 @@ def schedule_effect(off_rows, on_rows):
     ratios = [on["rise_s"] / off["rise_s"] for on, off in zip(on_rows, off_rows)]
     return {"rise_gain": float(1.0 - np.nanmean(ratios)),
             "overshoot_cost_kPa": float(worst(on_rows) - worst(off_rows)),
-            "excess_change_kPa": excess(on_rows) - excess(off_rows)}
+            "excess_change_kPa": excess(on_rows) - excess(off_rows),
+            "oscillating": sum(r["oscillating"] for r in on_rows) - sum(r["oscillating"] for r in off_rows)}
 
 
 def choose_schedule(effects, max_slowdown=SCHEDULE_MAX_SLOWDOWN):
-    """Index of the candidate that most reduces the overshoot beyond the target without slowing the rise; or None."""
+    """Index of the candidate that most reduces the overshoot beyond the target, no slower, no new oscillation; or None."""
     fine = [(e["excess_change_kPa"], -e["rise_gain"], i) for i, e in enumerate(effects)
-            if e["rise_gain"] >= -max_slowdown and (e["excess_change_kPa"] < 0 or
+            if e["rise_gain"] >= -max_slowdown and e["oscillating"] <= 0 and (e["excess_change_kPa"] < 0 or
                                                     (e["excess_change_kPa"] == 0 and e["rise_gain"] > 0))]
     return min(fine)[2] if fine else None
 
