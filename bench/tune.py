@@ -3,7 +3,7 @@
 (a) Wall time of a full ``ecuboost tune`` at 8 speeds on the simulator, in a fresh interpreter,
     with an empty numba cache (JIT included) and again with the cache it left (target: < 30 s).
 (b) A verification sweep (speeds × λ × feedforward error × plant variations) in closed-loop simulated seconds per
-    wall second on warmed-up workers: one worker (the baseline) against two worker processes and
+    wall second on warmed-up workers (best of 3): one worker (the baseline) against two worker processes and
     two Dask LocalCluster workers; the workers' start-up time is reported separately.
 Run: python bench/tune.py [--speeds 2000:5500:500]
 """
@@ -25,6 +25,7 @@ from ecuboost.tuning.sweep import LOCAL, Runner
 from ecuboost.tuning.tune import SCHEDULE_OFF
 
 TARGET_S = 30.0
+REPEATS = 3
 SWEEP_LAMBDAS_S = (0.7, 1.3, 2.2, 3.0)
 SWEEP_FF_ERRORS = (-0.1, 0.1)
 SWEEP_VARIATIONS = ((), (("actuator.delay_s", 0.15),), (("actuator.gain_ratio", 0.8),), (("sensor.p_ic_lag_s", 0.05),))
@@ -59,13 +60,17 @@ def sweep_cases(speeds):
 
 
 def throughput(cases, workers, scheduler=None):
-    """Run ``cases`` on warmed-up workers; wall time (s), closed-loop simulated s per wall s, and start-up (s)."""
+    """Best of REPEATS runs of ``cases`` on warmed-up workers: wall (s), simulated s per wall s; start-up (s)."""
     start = time.perf_counter()
+    walls = []
     with Runner(workers, scheduler) as runner:
         runner.map(verify.run_case, cases[:2 * max(workers, 1)])  # start workers, load the compiled code
         ready = time.perf_counter()
-        rows = runner.map(verify.run_case, cases)
-        wall = time.perf_counter() - ready
+        for _ in range(REPEATS):
+            begin = time.perf_counter()
+            rows = runner.map(verify.run_case, cases)
+            walls.append(time.perf_counter() - begin)
+    wall = min(walls)
     return {"wall_s": round(wall, 3), "sim_s_per_wall_s": round(sum(r["sim_s"] for r in rows) / wall, 1),
             "startup_s": round(ready - start, 2)}
 
