@@ -55,3 +55,15 @@ def test_bus_plant_without_a_plant_peer_is_a_clear_error(tmp_path, capsys):
 def test_bad_arguments_are_rejected(bad, tmp_path):
     with pytest.raises(SystemExit):
         main(["tune", *bad, "-o", str(tmp_path / "c.toml")])
+
+
+def test_scheduler_option_defaults_to_a_local_cluster():
+    import argparse
+
+    from ecuboost.cli import tune
+
+    parser = argparse.ArgumentParser()
+    tune.add_arguments(parser)
+    assert parser.parse_args(["-o", "c.toml", "--scheduler"]).scheduler == "local"
+    assert parser.parse_args(["-o", "c.toml", "--scheduler", "tcp://h:8786"]).scheduler == "tcp://h:8786"
+    assert parser.parse_args(["-o", "c.toml"]).scheduler is None

@@ -43,7 +43,9 @@ def add_arguments(parser):
     parser.add_argument("--no-studies", action="store_true",
                         help="skip the lambda, Kp-schedule and feedforward-error studies")
     parser.add_argument("--workers", type=int, default=1, help="parallel workers for the verification sweeps")
-    parser.add_argument("--scheduler", help="run the sweeps on Dask: 'local' (a LocalCluster) or a scheduler ADDRESS")
+    parser.add_argument("--scheduler", nargs="?", const="local", metavar="ADDRESS",
+                        help="run the verification sweeps on Dask: alone, a new LocalCluster of --workers processes; "
+                             "with ADDRESS (tcp://host:port), an existing scheduler")
 
 
 def _rig_factory(args):
