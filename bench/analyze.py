@@ -1,7 +1,8 @@
 """Benchmark: one hour of 80 Hz data (288,000 rows) analysed end to end; prints JSON.
 
-Baseline measured in the same run: a plain numpy pass over the same file (np.loadtxt read plus one
-linear least-squares fit of the position against the actuator pressure).
+The record is a plant simulation (all submodels checkable: pressure, position, boost) with two
+hidden effects. Baseline measured in the same run: a plain numpy pass over the same file
+(np.loadtxt read plus one linear least-squares fit of the position against the actuator pressure).
 """
 
 import json
@@ -17,10 +18,11 @@ from ecuboost.measured import write_measured
 
 
 def main():
-    """Generate the record, time the baseline and the full analysis, print JSON."""
+    """Generate the record, time (wall and CPU) the baseline and the full analysis, print JSON."""
     duration_s, fs_hz = 3600.0, 80.0
-    cols, truth = synth.generate(42, effects={"transport_delay": {"delay_s": 0.18},
-                                              "gain_error": {"ratio": 1.2}}, duration_s=duration_s, fs_hz=fs_hz)
+    cols, truth = synth.generate_plant(42, effects={"transport_delay": {"delay_s": 0.18},
+                                                    "sensor_bias": {"bias_kPa": 3.0}},
+                                       duration_s=duration_s, fs_hz=fs_hz)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "hour.csv"
         write_measured(path, cols)
@@ -28,27 +30,32 @@ def main():
         write_measured(small, {k: v[:2000] for k, v in cols.items()})
         extend.analyse(loading.load(small))  # compile outside the timing
 
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         table = np.loadtxt(path, delimiter=",", skiprows=1)
         header = path.read_text().split("\n", 1)[0].split(",")
         p_wg, pos = table[:, header.index("p_wg")], table[:, header.index("wg_pos")]
         np.linalg.lstsq(np.column_stack([p_wg, np.ones_like(p_wg)]), pos, rcond=None)
         baseline_s = time.perf_counter() - start
+        baseline_cpu_s = time.process_time() - cpu_start
 
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         data = loading.load(path)
         load_s = time.perf_counter() - start
         analysis = extend.analyse(data)
         rep = report.build_report(analysis, data)
         report.write_json(rep, Path(tmp) / "report.json")
         total_s = time.perf_counter() - start
+        cpu_s = time.process_time() - cpu_start
     found = {e["name"]: e["parameters"] for e in rep["effects"] if e["supported"]}
     print(json.dumps({
         "rows": len(data), "sample_rate_hz": fs_hz, "duration_s": duration_s,
         "baseline_numpy_read_fit_s": round(baseline_s, 3),
+        "baseline_cpu_s": round(baseline_cpu_s, 3),
         "analysis_load_s": round(load_s, 3),
         "analysis_end_to_end_s": round(total_s, 3),
+        "analysis_cpu_s": round(cpu_s, 3),
         "ratio_to_baseline": round(total_s / baseline_s, 2),
+        "cpu_ratio_to_baseline": round(cpu_s / baseline_cpu_s, 2),
         "target_s": 60.0, "meets_target": total_s < 60.0,
         "hidden": truth, "found": found,
     }, indent=2))
