@@ -74,10 +74,7 @@ def predict_pressure(params, cols):
 
 
 def predict_position(params, cols, p_wg_kPa, fs_hz):
-    """Wastegate position wg_pos (%) of model ``params`` for actuator pressure p_wg_kPa and speed in ``cols``.
-
-    The dynamics see each sample interval's mean static position (first-order hold, so the sampled
-    input is not delayed by half a sample as a zero-order hold of the samples would)."""
+    """Wastegate position wg_pos (%) of model ``params`` for actuator pressure p_wg_kPa and speed in ``cols``."""
     n = p_wg_kPa.size
     dp0 = np.full(n, params["dp0_kPa"])
     ratio = np.full(n, params["gain_ratio"])
@@ -92,6 +89,8 @@ def predict_position(params, cols, p_wg_kPa, fs_hz):
     static = model.static_position(p_wg_kPa, N, params["pos_N"], params["pos_k"], params["pos_p0"], ratio, dp0)
     T = np.interp(N, params["dyn_N"], params["dyn_T"])
     beta = np.interp(N, params["dyn_N"], params["dyn_beta"])
+    # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
+    # themselves would delay the input by half a sample
     midpoints = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
     pos = np.clip(model.lead_lag(midpoints, 1.0 / fs_hz, T, beta), 0.0, 100.0)
     return pos + pulsation_term(cols, params["pulsation_ab"])
@@ -113,14 +112,10 @@ class Submodel:
         """Measured minus predicted output over the whole record (output units)."""
         return self.data[self.signal] - self.predict(params)
 
-    def mse(self, params, mask):
-        """Mean squared residual over ``mask`` (output units squared)."""
-        r = self.residual(params)[mask]
-        return float(np.mean(r * r))
-
     def fit(self, params, names, x0, lower, upper):
         """Least-squares ``names`` (bounds lower..upper) on the training split, others held; return new params."""
         def resid(x):
+            """Training residual with ``names`` set to x."""
             return self.residual(dict(params, **dict(zip(names, x))))[self.train]
 
         x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
@@ -238,9 +233,7 @@ class FeedforwardModel(Submodel):
 
 
 def build(data):
-    """The submodels the data's columns allow, and {name: missing columns} for those it does not.
-
-    Closed-loop data (wg_dc and u_ff) gain the derived column u_fb = wg_dc - u_ff (% duty)."""
+    """The submodels the data's columns allow (closed-loop data gain u_fb = wg_dc - u_ff, %), and {name: missing}."""
     train, heldout = split(data["t"], data.valid)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]

@@ -21,6 +21,7 @@ def position_dynamics(sub, params):
     T0, beta0 = _median_dynamics(sub, sub.nominal)
 
     def resid(x):
+        """Training residual (%) for T_s, beta, dp0_kPa = x."""
         return sub.residual(dict(with_dynamics(params, x[0], x[1]), dp0_kPa=x[2]))[sub.train]
 
     starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
@@ -55,6 +56,7 @@ def parameter_drift(sub, params):
         center, span = float(np.mean(s)), float(np.ptp(s))
         for parameter, scale in (("p0", 10.0), ("k", 0.2)):
             def trial(x, parameter=parameter, signal=signal, center=center, span=span):
+                """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
                 drift = {"parameter": parameter, "signal": signal, "center": center, "slope": x[0] / span}
                 return dict(params, drift=drift, dp0_kPa=x[1])
 
