@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from ecuboost.errors import ExperimentRejected
 from ecuboost.tuning import pipeline, verify
 from ecuboost.tuning.imc import design
-from ecuboost.tuning.sweep import run_cases
+from ecuboost.tuning.sweep import Runner
 
 SCHEDULE_OFF = {"e1": verify.SCHEDULE_E1_KPA, "e2": pipeline.STEP_KPA / 2, "kp_beta": 1.0}
 """Kp schedule switched off (kp_beta = 1); e1, e2 kept at the values the saturating schedule uses."""
@@ -47,11 +47,8 @@ def _notes(lam_s, schedule, speeds):
             f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = {schedule['kp_beta']:g}")
 
 
-def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
-         progress=print) -> TuneOutcome:
-    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
-    clock = time.perf_counter()
-    timings = {}
+def _experiments(rig_factory, speeds_rpm, progress):
+    """Per-speed results and the skipped (speed rpm, reason) pairs; raise if no speed could be tuned."""
     results, skipped = [], []
     for N in speeds_rpm:
         try:
@@ -61,46 +58,53 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             progress(f"{N:.0f} rpm skipped: {exc}")
     if not results:
         raise ExperimentRejected("no speed could be tuned: " + "; ".join(reason for _, reason in skipped))
-    timings["experiments"] = time.perf_counter() - clock
+    return results, skipped
+
+
+def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
+         progress=print) -> TuneOutcome:
+    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
+    clock = time.perf_counter()
+    results, skipped = _experiments(rig_factory, speeds_rpm, progress)
+    timings = {"experiments": time.perf_counter() - clock}
 
     def cal_for(lam, schedule):
         return pipeline.calibration_dict(base_cal, results, lam, schedule, _notes(lam, schedule, results))
 
-    def run(cases):
-        return run_cases(verify.run_case, cases, workers, scheduler)
+    def cases_for(cal, **kw):
+        return verify.speed_cases(results, cal, plant_file, **kw)
 
     out = {}
-    if studies or lam_s is None:
-        progress(f"lambda study: {len(verify.LAMBDAS_S)} candidates x {len(results)} speeds")
-        cases = [c for lam in verify.LAMBDAS_S
-                 for c in verify.speed_cases(results, cal_for(lam, SCHEDULE_OFF), plant_file, label={"lam_s": lam})]
-        rows = run(cases)
-        by_lam = {lam: [r for r in rows if r["lam_s"] == lam] for lam in verify.LAMBDAS_S}
-        out["lambda"] = by_lam
-        out["lambda_choice"] = verify.choose_lambda(by_lam)
-        timings["lambda_study"] = time.perf_counter() - clock - sum(timings.values())
-    if lam_s is None:
-        lam_s = out["lambda_choice"] or DEFAULT_LAMBDA_S
-    schedule = SCHEDULE_OFF
-    nominal = run(verify.speed_cases(results, cal_for(lam_s, SCHEDULE_OFF), plant_file, label={"schedule": "off"}))
-    if studies:
-        progress("Kp schedule study")
-        off_cal = cal_for(lam_s, SCHEDULE_OFF)
-        candidates = [verify.saturating_schedule(results, off_cal, e2) for e2 in verify.SCHEDULE_E2_KPA]
-        cases = [c for i, sched in enumerate(candidates)
-                 for c in verify.speed_cases(results, cal_for(lam_s, sched), plant_file, label={"candidate": i})]
-        rows = run(cases)
-        on_rows = [[r for r in rows if r["candidate"] == i] for i in range(len(candidates))]
-        effects = [verify.schedule_effect(nominal, on) for on in on_rows]
-        chosen = verify.choose_schedule(effects)
-        out["schedule"] = {"off": nominal, "candidates": candidates, "rows": on_rows, "effects": effects,
-                           "adopted": chosen}
-        if chosen is not None:
-            schedule, nominal = candidates[chosen], on_rows[chosen]
-        progress("feedforward error study")
-        cal = cal_for(lam_s, schedule)
-        cases = [c for err in verify.FF_ERRORS
-                 for c in verify.speed_cases(results, cal, plant_file, ff_error=err)]
-        out["ff_error"] = run(cases)
-        timings["studies"] = time.perf_counter() - clock - sum(timings.values())
+    with Runner(workers, scheduler) as runner:
+        def run(cases):
+            return runner.map(verify.run_case, cases)
+
+        if studies or lam_s is None:
+            progress(f"lambda study: {len(verify.LAMBDAS_S)} candidates x {len(results)} speeds")
+            rows = run([c for lam in verify.LAMBDAS_S for c in cases_for(cal_for(lam, SCHEDULE_OFF),
+                                                                          label={"lam_s": lam})])
+            out["lambda"] = {lam: [r for r in rows if r["lam_s"] == lam] for lam in verify.LAMBDAS_S}
+            out["lambda_choice"] = verify.choose_lambda(out["lambda"])
+            timings["lambda_study"] = time.perf_counter() - clock - sum(timings.values())
+        if lam_s is None:
+            lam_s = out["lambda_choice"] or DEFAULT_LAMBDA_S
+        schedule = SCHEDULE_OFF
+        nominal = run(cases_for(cal_for(lam_s, SCHEDULE_OFF)))
+        if studies:
+            progress("Kp schedule study")
+            off_cal = cal_for(lam_s, SCHEDULE_OFF)
+            candidates = [verify.saturating_schedule(results, off_cal, e2) for e2 in verify.SCHEDULE_E2_KPA]
+            rows = run([c for i, sched in enumerate(candidates)
+                        for c in cases_for(cal_for(lam_s, sched), label={"candidate": i})])
+            on_rows = [[r for r in rows if r["candidate"] == i] for i in range(len(candidates))]
+            effects = [verify.schedule_effect(nominal, on) for on in on_rows]
+            chosen = verify.choose_schedule(effects)
+            out["schedule"] = {"off": nominal, "candidates": candidates, "rows": on_rows, "effects": effects,
+                               "adopted": chosen}
+            if chosen is not None:
+                schedule, nominal = candidates[chosen], on_rows[chosen]
+            progress("feedforward error study")
+            cal = cal_for(lam_s, schedule)
+            out["ff_error"] = run([c for err in verify.FF_ERRORS for c in cases_for(cal, ff_error=err)])
+            timings["studies"] = time.perf_counter() - clock - sum(timings.values())
     return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, skipped, plant_file, out, timings)
