@@ -8,7 +8,8 @@ duty 100 feeds p_bc (wastegate held closed by its spring).
 """
 
 import numpy as np
-from numba import njit
+
+from ecuboost.controller.compiled import kernel
 
 SHAPE_LINEAR = 0
 SHAPE_QUADRATIC = 1
@@ -17,7 +18,7 @@ SHAPES = {"linear": SHAPE_LINEAR, "quadratic": SHAPE_QUADRATIC, "quadratic_plate
 """Pressure-map shapes by name: eq. 2.4, eq. 2.5, and eq. 2.5 held at p_ac a few % above u_min."""
 
 
-@njit(cache=True)
+@kernel
 def interp_clamped(x, xs, ys):
     """Linearly interpolate table (xs ascending, ys) at x, holding the end values outside the table."""
     n = xs.shape[0]
@@ -30,14 +31,14 @@ def interp_clamped(x, xs, ys):
     return ys[i] + w * (ys[i + 1] - ys[i])
 
 
-@njit(cache=True)
+@kernel
 def position_from_pressure(p_wg_kPa, k_pct_per_kPa, p0_kPa):
     """Wastegate position (%) from actuator pressure (kPa), eq. 2.1, saturated to [0, 100]."""
     pos = k_pct_per_kPa * (p_wg_kPa - p0_kPa)
     return min(max(pos, 0.0), 100.0)
 
 
-@njit(cache=True)
+@kernel
 def pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct):
     """Actuator pressure (kPa) from duty (%) by linear interpolation between p_ac and p_bc, eq. 2.4."""
     if wg_dc_pct <= u_min_pct:
@@ -48,7 +49,7 @@ def pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct):
     return p_ac_kPa * (u_max_pct - wg_dc_pct) / span + p_bc_kPa * (wg_dc_pct - u_min_pct) / span
 
 
-@njit(cache=True)
+@kernel
 def quadratic_coefficients(p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
     """Coefficients (a kPa/%^2, b kPa/%, c kPa) of eq. 2.5 meeting the three conditions of section 2.4.3."""
     span = u_max_pct - u_min_pct
@@ -59,7 +60,7 @@ def quadratic_coefficients(p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
     return a, b, c
 
 
-@njit(cache=True)
+@kernel
 def pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
     """Actuator pressure (kPa) from duty (%) by the second degree polynomial model, eq. 2.5."""
     if wg_dc_pct <= u_min_pct:
@@ -70,13 +71,13 @@ def pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alph
     return (a * wg_dc_pct + b) * wg_dc_pct + c
 
 
-@njit(cache=True)
+@kernel
 def pressure_plateau(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
     """Actuator pressure (kPa): eq. 2.5 held at p_ac up to u_min + plateau (%), the flat top noted in 2.4.3."""
     return pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct + plateau_pct, u_max_pct, alpha)
 
 
-@njit(cache=True)
+@kernel
 def actuator_pressure(shape, wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
     """Actuator pressure (kPa) from duty (%) with the map shape code SHAPE_* (eq. 2.4 or 2.5)."""
     if shape == SHAPE_LINEAR:
@@ -86,7 +87,7 @@ def actuator_pressure(shape, wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct
     return pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha)
 
 
-@njit(cache=True)
+@kernel
 def hysteresis(wg_dc_pct, held_pct, width_pct):
     """Duty (%) seen by the solenoid through a play of total width (%) around the held value (%)."""
     half = 0.5 * width_pct

@@ -7,22 +7,23 @@ manifold (p_em), turbine and wastegate as nozzles, turbo shaft J dw/dt = (P_t - 
 Engine speed is an input. One call of ``plant_step`` advances the whole plant by the step in
 ``state[S_DT]``: explicit Euler, with the throttle flow and the exhaust-manifold outflow
 linearly implicit (their time constants are below a millisecond at full throttle).
+All step functions are ``kernel``s (no allocation, no reference counting), callable from other compiled code.
 Units: kPa, K, kg/s, rad/s, %, rpm, s.
 """
 
 import math
 
 import numpy as np
-from numba import njit
 
+from ecuboost.controller.compiled import kernel
 from ecuboost.plant.actuator import SHAPE_LINEAR, actuator_pressure, hysteresis, interp_clamped, position_from_pressure
 from ecuboost.plant.dynamics import (
-    delay_length, delay_step, first_order_step, lag_factor, position_coefficients, position_step,
+    delay_length, delay_step_at, first_order_step, lag_factor, position_coefficients, position_step_at,
 )
 from ecuboost.plant.layout import (
     O_LEN, O_M_AIR, O_M_CYL, O_P_AC, O_P_BC, O_P_EM, O_P_IC, O_P_IC_TRUE, O_P_IM, O_P_SENS, O_P_WG, O_T_AC,
     O_WG_POS, O_W_TC, S_BETA, S_DELAY_IDX, S_DT, S_E, S_H, S_K, S_LAG_E, S_LEN, S_N_CACHE, S_P0, S_PHASE, S_P_AC,
-    S_P_BC, S_P_EM, S_P_IC, S_P_IM, S_P_SENS, S_TIME, S_U_HELD, S_W_TC, S_X1, S_X2,
+    S_P_BC, S_P_EM, S_P_IC, S_P_IM, S_P_SENS, S_TIME, S_U_HELD, S_W_TC, S_X1,
 )
 from ecuboost.plant.parameters import (
     P_AFR, P_ALPHA, P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_BIAS, P_BSR_OPT, P_CP_AIR, P_CP_EXH,
@@ -38,7 +39,7 @@ N_CACHE_RPM = 0.5
 """Engine-speed change (rpm) that triggers re-interpolating the eq. 2.1 and 2.6 coefficients."""
 
 
-@njit(cache=True)
+@kernel
 def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
     """Psi of eq. 2.2c and dPsi/dpi given x = pi^((gamma-1)/gamma): linear through (1, 0) above pi_lin, choked below."""
     if pi >= pi_lin:
@@ -53,14 +54,14 @@ def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
     return value, c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / (2.0 * value * pi)
 
 
-@njit(cache=True)
+@kernel
 def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
     """Psi of eq. 2.2c and dPsi/dpi, linear through (1, 0) above pi_lin (Psi there: psi_lin), psi_crit when choked."""
     x = pi ** ((gamma - 1.0) / gamma) if pi < pi_lin else 1.0
     return psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit)
 
 
-@njit(cache=True)
+@kernel
 def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     """Compressor flow (kg/s), power (W), outlet temperature (K, eq. 2.3 as meant) from the ellipse map."""
     gamma = params[P_GAMMA_AIR]
@@ -80,26 +81,26 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     return m_c, m_c * cp * T_bc_K * rise, T_bc_K * (1.0 + rise)
 
 
-@njit(cache=True)
+@kernel
 def throttle_area(params, throttle_pct):
     """Effective throttle area (m^2) from throttle opening (%)."""
     theta = min(max(throttle_pct, 0.0), 100.0)
     return params[P_A_TH_LEAK] + (params[P_A_TH_MAX] - params[P_A_TH_LEAK]) * (1.0 - math.cos(math.pi * theta / 200.0))
 
 
-@njit(cache=True)
+@kernel
 def cylinder_flow(params, p_im_kPa, T_im_K, N_rpm):
     """Air flow into the cylinders (kg/s) by volumetric efficiency: eta p V_d N/(120 R T)."""
     return params[P_ETA_VOL] * 1000.0 * p_im_kPa * params[P_VD] * N_rpm / (120.0 * params[P_R_AIR] * T_im_K)
 
 
-@njit(cache=True)
+@kernel
 def exhaust_temperature(params, m_cyl_kg_s):
     """Exhaust manifold temperature (K), rising linearly with air flow (kg/s) up to a ceiling."""
     return min(params[P_TEM0] + params[P_TEM_K] * m_cyl_kg_s, params[P_TEM_MAX])
 
 
-@njit(cache=True)
+@kernel
 def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
     """Turbine power (W) from flow (kg/s), T_em (K), x_t = (p_at/p_em)^((gamma-1)/gamma), shaft speed (rad/s)."""
     cp = params[P_CP_EXH]
@@ -112,7 +113,7 @@ def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
     return params[P_T_SCALE] * m_t_kg_s * cp * T_em_K * eta * drop
 
 
-@njit(cache=True)
+@kernel
 def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
     """Advance the actuator one step: return (delayed p_wg kPa, wg_pos %) from duty (%) and feeding pressures."""
     u = hysteresis(wg_dc_pct, state[S_U_HELD], params[P_HYST])
@@ -123,8 +124,7 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
     else:
         u_min, u_max = params[P_QUAD_UMIN], params[P_QUAD_UMAX]
     p_static = actuator_pressure(shape, u, p_ac_kPa, p_bc_kPa, u_min, u_max, params[P_ALPHA], params[P_PLATEAU])
-    idx = int(state[S_DELAY_IDX])
-    p_wg, idx = delay_step(state[S_LEN:], idx, p_static)
+    p_wg, idx = delay_step_at(state, S_LEN, state.shape[0] - S_LEN, int(state[S_DELAY_IDX]), p_static)
     state[S_DELAY_IDX] = idx
     if abs(N_rpm - state[S_N_CACHE]) >= N_CACHE_RPM:
         off, n = int(params[P_POS_OFF]), int(params[P_POS_LEN])
@@ -138,11 +138,11 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
         state[S_E], state[S_H] = position_coefficients(T, state[S_DT])
         state[S_N_CACHE] = N_rpm
     x_static = position_from_pressure(p_wg, state[S_K], state[S_P0])
-    pos = position_step(state[S_X1:S_X2 + 1], state[S_E], state[S_H], state[S_BETA], x_static)
+    pos = position_step_at(state, S_X1, state[S_E], state[S_H], state[S_BETA], x_static)
     return p_wg, min(max(pos, 0.0), 100.0)
 
 
-@njit(cache=True)
+@kernel
 def pulsation(params, state, N_rpm, phase_rad):
     """Exhaust-valve pulsation on p_ic (kPa) at crank phase (rad): N/30 Hz through the sensor lag (thesis 2.2.1)."""
     amp = params[P_PULSE]
@@ -154,7 +154,7 @@ def pulsation(params, state, N_rpm, phase_rad):
     return amp / math.sqrt(1.0 + wt * wt) * math.sin(phase_rad - math.atan(wt))
 
 
-@njit(cache=True)
+@kernel
 def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
     """Intake flows (kg/s), P_c (W), new p_ac, p_bc (kPa), T_ac (K), throttle slopes, volume gains; see the return."""
     gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
@@ -177,7 +177,7 @@ def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, thrott
     return m_c, P_c, p_ac, p_bc, T_ac, m_th, g_ic, g_im, m_cyl, a_ic, a_im
 
 
-@njit(cache=True)
+@kernel
 def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
     """Exhaust flows in/out of the manifold (kg/s), outflow slope, volume gain, T_em (K), expansion, turbine share."""
     m_exh = m_cyl_kg_s * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
@@ -197,13 +197,13 @@ def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
     return m_exh, m_out, g_em, a_em, T_em, x_t, a_t / a_all
 
 
-@njit(cache=True)
+@kernel
 def shaft_acceleration(params, w_rad_s, P_t_W, P_c_W):
     """Turbo shaft acceleration (rad/s^2): J dw/dt = (P_t - P_c - friction)/w."""
     return (P_t_W - P_c_W - params[P_FRIC] * w_rad_s * w_rad_s) / (params[P_J] * max(w_rad_s, params[P_W_MIN]))
 
 
-@njit(cache=True)
+@kernel
 def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
     """Advance the plant one internal step with duty (%), throttle (%), speed (rpm), ambient (kPa, K); fill out."""
     dt = state[S_DT]

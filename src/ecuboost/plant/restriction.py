@@ -7,16 +7,17 @@ intercooler and the intercooler flow, by the iterative procedure of section 2.4.
 
 import math
 
-from numba import njit
+from ecuboost.controller.compiled import kernel
 
 
-@njit(cache=True)
+
+@kernel
 def critical_ratio(gamma):
     """Critical pressure ratio (p_aft/p_bef) below which eq. 2.2c is choked."""
     return (2.0 / (gamma + 1.0)) ** (gamma / (gamma - 1.0))
 
 
-@njit(cache=True)
+@kernel
 def psi(pi, gamma):
     """Flow function Psi of pressure ratio pi = p_aft/p_bef, eq. 2.2c (choked below the critical ratio)."""
     pi = min(max(pi, critical_ratio(gamma)), 1.0)
@@ -24,7 +25,7 @@ def psi(pi, gamma):
     return math.sqrt(max(value, 0.0))
 
 
-@njit(cache=True)
+@kernel
 def restriction_flow(p_bef_kPa, p_aft_kPa, T_bef_K, area_m2, R, gamma):
     """Mass flow (kg/s) through a restriction from p_bef to p_aft (kPa), eq. 2.2a; negative if it flows backwards."""
     if p_aft_kPa > p_bef_kPa:
@@ -32,13 +33,13 @@ def restriction_flow(p_bef_kPa, p_aft_kPa, T_bef_K, area_m2, R, gamma):
     return 1000.0 * p_bef_kPa / math.sqrt(R * T_bef_K) * area_m2 * psi(p_aft_kPa / p_bef_kPa, gamma)
 
 
-@njit(cache=True)
+@kernel
 def compressor_outlet_temperature(T_bc_K, pi_c, eta_c, gamma):
     """Compressor outlet temperature (K), T_ac = T_bc (1 + (pi_c^((gamma-1)/gamma) - 1)/eta_c) (eq. 2.3 as meant)."""
     return T_bc_K * (1.0 + (pi_c ** ((gamma - 1.0) / gamma) - 1.0) / eta_c)
 
 
-@njit(cache=True)
+@kernel
 def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, p_guess_kPa):
     """Pressure after a restriction (kPa) passing m_kg_s from p_bef (kPa): eq. 2.2 inverted by Newton steps."""
     if m_kg_s <= 0.0:
@@ -61,7 +62,7 @@ def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, 
     return p_bef_kPa * pi
 
 
-@njit(cache=True)
+@kernel
 def upstream_for_psi(p_aft_kPa, g, gamma):
     """Upstream pressure p (kPa) with p*Psi(p_aft/p) = g*p_aft: the inverse of increasing f of 2.4.1, exactly."""
     if g <= 0.0:
@@ -74,7 +75,7 @@ def upstream_for_psi(p_aft_kPa, g, gamma):
     return p_aft_kPa * x ** (gamma / (gamma - 1.0))
 
 
-@njit(cache=True)
+@kernel
 def upstream_pressure(p_aft_kPa, m_kg_s, T_bc_K, p_bc_kPa, eta_c, area_m2, R, gamma, tol_kPa, p_guess_kPa):
     """p_ac (kPa) from p_ic (kPa) and flow (kg/s) by the iteration of section 2.4.1; returns (p_ac, iterations)."""
     p_ac = p_guess_kPa

@@ -8,8 +8,8 @@ are held until knot k.
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ecuboost.controller.compiled import kernel
 from ecuboost.errors import ScenarioError
 
 IN_N = 0          # engine speed [rpm]
@@ -57,7 +57,7 @@ class Schedule:
         return Schedule(self.t[:1].copy(), self.values[:1].copy(), np.zeros(1))
 
 
-@njit(cache=True)
+@kernel
 def advance_knot(t_knots, k, t_s):
     """Return the index of the last knot at or before t_s (s), searching forward from knot k."""
     while k + 1 < t_knots.shape[0] and t_knots[k + 1] <= t_s:
@@ -65,7 +65,7 @@ def advance_knot(t_knots, k, t_s):
     return k
 
 
-@njit(cache=True)
+@kernel
 def input_at(t_knots, values, ramp, k, t_s, col):
     """Value of input column col at t_s (s) in knot k's interval: held, or ramped towards knot k+1."""
     if k + 1 < t_knots.shape[0] and ramp[k + 1] > 0.0:

@@ -11,11 +11,13 @@ Input columns show the schedule at the row time; in closed loop wg_dc is the dut
 import math
 
 import numpy as np
+
 from numba import njit
 
 from ecuboost.controller import OUT_D, OUT_FAULT, OUT_I, OUT_P, OUT_U_FF, new_outputs as new_ctrl_outputs
 from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
+from ecuboost.controller.compiled import kernel
 from ecuboost.controller.layout import P_TS
 from ecuboost.errors import ScenarioError
 from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
@@ -34,40 +36,46 @@ ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_N
 """Column name of every row index."""
 
 
-@njit(cache=True)
+@kernel
 def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_amb, cout, noise):
     """Fill row k at t_k (s): inputs, outputs interpolated with weight w, pulsation at t_k, noise."""
-    row = rows[k]
-    row[R_T] = t_k
-    row[R_IN + IN_N] = N
-    row[R_IN + IN_THROTTLE] = th
-    row[R_IN + IN_WG_DC] = duty
-    row[R_IN + IN_P_REF] = r
-    row[R_P_AMB] = p_amb
-    row[R_T_AMB] = T_amb
+    rows[k, R_T] = t_k
+    rows[k, R_IN + IN_N] = N
+    rows[k, R_IN + IN_THROTTLE] = th
+    rows[k, R_IN + IN_WG_DC] = duty
+    rows[k, R_IN + IN_P_REF] = r
+    rows[k, R_P_AMB] = p_amb
+    rows[k, R_T_AMB] = T_amb
     for j in range(O_LEN):
-        row[R_OUT + j] = prev[j] + w * (out[j] - prev[j])
+        rows[k, R_OUT + j] = prev[j] + w * (out[j] - prev[j])
     lag_back = (1.0 - w) * state[S_DT]
     phase = state[S_PHASE] - 2.0 * math.pi * N / 30.0 * lag_back
-    row[R_OUT + O_P_IC] = row[R_OUT + O_P_SENS] + pulsation(params, state, N, phase)
-    row[R_CTRL] = cout[OUT_U_FF]
-    row[R_CTRL + 1] = cout[OUT_P]
-    row[R_CTRL + 2] = cout[OUT_I]
-    row[R_CTRL + 3] = cout[OUT_D]
-    row[R_CTRL + 4] = cout[OUT_FAULT]
+    rows[k, R_OUT + O_P_IC] = rows[k, R_OUT + O_P_SENS] + pulsation(params, state, N, phase)
+    rows[k, R_CTRL] = cout[OUT_U_FF]
+    rows[k, R_CTRL + 1] = cout[OUT_P]
+    rows[k, R_CTRL + 2] = cout[OUT_I]
+    rows[k, R_CTRL + 3] = cout[OUT_D]
+    rows[k, R_CTRL + 4] = cout[OUT_FAULT]
     for j in range(ROW_LEN):
         if noise[j] > 0.0:
-            row[j] += noise[j] * np.random.normal()
+            rows[k, j] += noise[j] * np.random.normal()
 
 
 @njit(cache=True)
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
     """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s)."""
+    return run_steps(params, state, out, out.copy(), t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
+                     closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
+
+
+@kernel
+def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
+              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
+    """The loop of run_loop without allocation; prev (O_LEN) holds the outputs before the step of a recorded row."""
     if seed >= 0:
         np.random.seed(seed)
     dt = state[S_DT]
-    prev = out.copy()
     k_knot = 0
     k_row = 0
     n_rows = rows.shape[0]
@@ -97,7 +105,8 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
                 k_row += 1
         t_new = (i + 1) * dt
         if k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
-            prev[:] = out
+            for j in range(O_LEN):
+                prev[j] = out[j]
         plant_step(params, state, out, duty, th, N, p_amb_kPa, T_amb_K)
         while k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
             t_k = k_row * row_dt

@@ -3,15 +3,15 @@
 import math
 import numbers
 
-from numba import njit
 
+from ecuboost.controller.compiled import kernel
 from ecuboost.errors import ScenarioError
 from ecuboost.plant.engine import new_outputs, new_state, plant_step
 from ecuboost.plant.layout import OUTPUT_NAMES, S_TIME
 from ecuboost.plant.parameters import load_plant_parameters
 
 
-@njit(cache=True)
+@kernel
 def advance_steps(params, state, out, n_steps, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
     """Run n_steps plant steps with constant inputs (%, %, rpm, kPa, K); return the last measured p_ic (kPa)."""
     y = math.nan
