@@ -163,6 +163,14 @@ def _study_sections(outcome):
                 f"nominal one, or settling more than {verify.DEGRADED_SETTLING:g} times slower), as a fraction of the "
                 "feedforward step and in duty (the thesis saw 7–8 % duty, ≈ 25 % of the step):", "",
                 _table(["N [rpm]", "FF duty step [%]", "degrades below", "degrades above"], limit_rows), ""]
+    if "variations" in s:
+        rows = [[name] + [f"{row['overshoot_kPa']:.3g}{' ~' if row['oscillating'] else ''}" for row in rows]
+                for name, rows in s["variations"].items()]
+        nominal = [["nominal plant"] + [f"{row['overshoot_kPa']:.3g}" for row in outcome.nominal]]
+        out += ["## Plant variations", "",
+                "Overshoot [kPa] of the final calibration on plants that differ from the one it was tuned on "
+                "(~ marks a step still oscillating at the end).", "",
+                _table(["plant"] + speeds, nominal + rows), ""]
     return out
 
 

@@ -4,7 +4,7 @@ Order: identify every speed; the λ study (reference steps at every speed for ea
 the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the Kp-schedule
 study (schedule off against saturating schedules of section 4.2.1 for a few e2; the one with the
 largest rise-time gain is adopted if it does not raise the worst overshoot); the feedforward-error
-study (4.2) with the final calibration.
+study (4.2) and a robustness study on plant variations, both with the final calibration.
 """
 
 import time
@@ -106,5 +106,9 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             progress("feedforward error study")
             cal = cal_for(lam_s, schedule)
             out["ff_error"] = run([c for err in verify.FF_ERRORS for c in cases_for(cal, ff_error=err)])
+            progress("plant variation study")
+            rows = run([c for name, overrides in verify.PLANT_VARIATIONS.items()
+                        for c in cases_for(cal, overrides=overrides, label={"variation": name})])
+            out["variations"] = {name: [r for r in rows if r["variation"] == name] for name in verify.PLANT_VARIATIONS}
             timings["studies"] = time.perf_counter() - clock - sum(timings.values())
     return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, skipped, plant_file, out, timings)

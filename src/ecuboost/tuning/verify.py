@@ -89,6 +89,13 @@ DEGRADED_OVERSHOOT_KPA = 2.0
 """FF study: a response is degraded when its overshoot exceeds the nominal one by this (kPa) ..."""
 DEGRADED_SETTLING = 2.0
 """... or its settling time exceeds this many times the nominal one (or it does not settle)."""
+PLANT_VARIATIONS = {
+    "actuator delay 0.15 s": (("actuator.delay_s", 0.15),),
+    "position gain x0.8": (("actuator.gain_ratio", 0.8),),
+    "p_ic sensor lag 50 ms": (("sensor.p_ic_lag_s", 0.05),),
+    "duty hysteresis 2 %": (("actuator.hysteresis_pct", 2.0),),
+}
+"""Plant-parameter overrides of the robustness study: the final calibration on a plant that differs."""
 LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0, 4.0, 5.0)
 """Candidate λ values (s) of the λ selection."""
 SCHEDULE_E1_KPA = 5.0
