@@ -11,6 +11,7 @@ from ecuboost.plant.actuator import (
     SHAPES, actuator_pressure, hysteresis, interp_clamped, position_from_pressure, pressure_linear,
     pressure_plateau, pressure_quadratic, quadratic_coefficients,
 )
+from ecuboost.plant.cache import drop_stale_index
 from ecuboost.plant.dynamics import (
     delay_length, delay_step, first_order_step, lag_factor, position_coefficients, position_step, position_zoh,
 )
@@ -37,3 +38,5 @@ __all__ = [
     "OUTPUT_NAMES", "ROW_NAMES", "Plant", "Schedule", "simulate_open_loop", "simulate_closed_loop",
     "simulate_scenario", "Scenario", "load_scenario", "apparent_frequency_Hz", "lowpass", "pulsation_frequency_Hz",
 ]
+
+drop_stale_index()  # before any compiled function is first called and loaded from the cache
