@@ -133,7 +133,9 @@ def _study_sections(outcome):
         adopted = "none (schedule off)" if sc["adopted"] is None else f"e2 = {sc['candidates'][sc['adopted']]['e2']:g} kPa"
         out += ["## Kp schedule (section 4.2.1)", "",
                 "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
-                "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds) "
+                "Each runs on the nominal plant and on the plant variations below. "
+                "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds "
+                "and plants), makes no step oscillate that did not without the schedule, "
                 f"without lengthening the rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} % on average over the speeds: "
                 f"**{adopted}**.", "",
                 _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",

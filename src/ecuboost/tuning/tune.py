@@ -2,9 +2,10 @@
 
 Order: identify every speed; the λ study (reference steps at every speed for each candidate λ);
 the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the Kp-schedule
-study (schedule off against saturating schedules of section 4.2.1 for a few e2; the one with the
-largest rise-time gain is adopted if it does not raise the worst overshoot); the feedforward-error
-study (4.2) and a robustness study on plant variations, both with the final calibration.
+study (schedule off against saturating schedules of section 4.2.1 for a few e2, each on the
+nominal plant and the plant variations; adopted: the one that most reduces the overshoot beyond
+the target without slowing the rise or adding oscillation); the feedforward-error study (4.2)
+with the final calibration; the final calibration's overshoots on the plant variations.
 """
 
 import time
@@ -92,13 +93,20 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
         nominal = run(cases_for(cal_for(lam_s, SCHEDULE_OFF)))
         if studies:
             progress("Kp schedule study")
+            variations = list(verify.PLANT_VARIATIONS.values())
+
+            def with_variations(cal, **kw):
+                return [c for overrides in [()] + variations for c in cases_for(cal, overrides=overrides, **kw)]
+
             off_cal = cal_for(lam_s, SCHEDULE_OFF)
             candidates = [verify.saturating_schedule(results, off_cal, e2) for e2 in verify.SCHEDULE_E2_KPA]
+            off_all = run(with_variations(off_cal))
             rows = run([c for i, sched in enumerate(candidates)
-                        for c in cases_for(cal_for(lam_s, sched), label={"candidate": i})])
-            on_rows = [[r for r in rows if r["candidate"] == i] for i in range(len(candidates))]
-            effects = [verify.schedule_effect(nominal, on) for on in on_rows]
+                        for c in with_variations(cal_for(lam_s, sched), label={"candidate": i})])
+            on_all = [[r for r in rows if r["candidate"] == i] for i in range(len(candidates))]
+            effects = [verify.schedule_effect(off_all, on) for on in on_all]
             chosen = verify.choose_schedule(effects)
+            on_rows = [on[:len(results)] for on in on_all]
             out["schedule"] = {"off": nominal, "candidates": candidates, "rows": on_rows, "effects": effects,
                                "adopted": chosen}
             if chosen is not None:
@@ -106,9 +114,8 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             progress("feedforward error study")
             cal = cal_for(lam_s, schedule)
             out["ff_error"] = run([c for err in verify.FF_ERRORS for c in cases_for(cal, ff_error=err)])
-            progress("plant variation study")
-            rows = run([c for name, overrides in verify.PLANT_VARIATIONS.items()
-                        for c in cases_for(cal, overrides=overrides, label={"variation": name})])
-            out["variations"] = {name: [r for r in rows if r["variation"] == name] for name in verify.PLANT_VARIATIONS}
+            final_all = on_all[chosen] if chosen is not None else off_all
+            out["variations"] = {name: final_all[(k + 1) * len(results):(k + 2) * len(results)]
+                                 for k, name in enumerate(verify.PLANT_VARIATIONS)}
             timings["studies"] = time.perf_counter() - clock - sum(timings.values())
     return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, skipped, plant_file, out, timings)
