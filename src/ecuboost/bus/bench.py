@@ -35,7 +35,7 @@ from ecuboost.controller import Controller
 from ecuboost.errors import BusError
 from ecuboost.measured import write_measured
 
-READY_TIMEOUT_S = 180.0
+READY_TIMEOUT_S = 600.0
 """How long (s) the process bench waits for the plant's and ECU's first frames (slow guests)."""
 PREROLL_S = 1.0
 """How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""

@@ -2,10 +2,9 @@
 
 The model advances in whole steps of its ``dt_s`` to the current time whenever the peer wakes:
 every WAKE_S and on every frame. The newest valid ``WastegateCmd`` duty applies from the step at
-which it arrived. ``EngineSensors`` is
-sent at once on each valid command (so it answers with ``CmdEcho`` = the command's counter); when
-no command came for ANSWER_SLACK cycle times it is sent every cycle time on its own.
-``ActuatorState`` and ``PlantAux`` go out at their cycle times.
+which it arrived. ``EngineSensors`` is sent at once on each valid command (so it answers with
+``CmdEcho`` = the command's counter); when no command came for ANSWER_SLACK cycle times it is sent
+every cycle time on its own. ``ActuatorState`` and ``PlantAux`` go out at their cycle times.
 Engine speed and throttle come from ``operating_point(t)`` if given, else from the newest valid
 ``OperatingPoint`` frame (holding ``N_rpm`` / ``throttle_pct`` until the first one arrives).
 """
