@@ -37,6 +37,11 @@ def add_arguments(parser):
                         help="engine speeds [rpm], inclusive range or comma list (default 2000:5500:500)")
     parser.add_argument("--lambda", dest="lam", type=_lambda, default=1.3, metavar="SECONDS|auto",
                         help="IMC design parameter lambda [s] (default 1.3); 'auto' selects it by the lambda study")
+    from ecuboost.tuning.pipeline import RANGE_FRACTION, STEP_KPA
+
+    parser.add_argument("--step-kPa", type=float, default=STEP_KPA, dest="step_kPa",
+                        help=f"verification reference step [kPa] (default {STEP_KPA:g}; at most "
+                             f"{100 * RANGE_FRACTION:g} %% of a speed's boost range)")
     parser.add_argument("--base", help="calibration whose Ts and protection are kept (default: the shipped one)")
     parser.add_argument("-o", "--output", required=True, help="calibration TOML to write")
     parser.add_argument("--report", help="report directory (default: OUTPUT without suffix + '_report')")
@@ -78,7 +83,7 @@ def run(args) -> int:
     factory, close = _rig_factory(args)
     try:
         outcome = tune(factory, args.speeds, args.lam, base, args.model, not args.no_studies,
-                       args.workers, args.scheduler, progress)
+                       args.workers, args.scheduler, progress, args.step_kPa)
     except ValueError as exc:
         raise EcuboostError(f"tune failed: {exc}") from None
     finally:

@@ -41,11 +41,11 @@ class SpeedResult:
     model: dict = field(default_factory=dict)
 
 
-def reference_levels(duties_pct, boost_kPa, N_rpm):
-    """Verification step levels r0 < r1 (kPa): STEP_KPA (or RANGE_FRACTION of the range) around its middle."""
+def reference_levels(duties_pct, boost_kPa, N_rpm, step_kPa=STEP_KPA):
+    """Verification step levels r0 < r1 (kPa): ``step_kPa`` (at most RANGE_FRACTION of the range) around its middle."""
     lo, hi = feedforward.active_region(duties_pct, boost_kPa, N_rpm)
     p_lo, p_hi = np.interp([lo, hi], np.sort(duties_pct), np.maximum.accumulate(np.asarray(boost_kPa)))
-    step = min(STEP_KPA, RANGE_FRACTION * (p_hi - p_lo))
+    step = min(step_kPa, RANGE_FRACTION * (p_hi - p_lo))
     mid = 0.5 * (p_lo + p_hi)
     return (lo, hi), round(mid - step / 2, 1), round(mid + step / 2, 1)
 
@@ -59,11 +59,11 @@ def combine(identified):
             "delay_s": float(np.mean([r.delay_s for r in identified]))}
 
 
-def tune_speed(rig, N_rpm, progress=lambda text: None) -> SpeedResult:
-    """Sweep, step up and down and identify the model at ``N_rpm`` on ``rig``; raise if no step identifies."""
+def tune_speed(rig, N_rpm, progress=lambda text: None, step_kPa=STEP_KPA) -> SpeedResult:
+    """Sweep, step up and down and identify the model at ``N_rpm`` on ``rig`` (reference step ``step_kPa``)."""
     progress(f"{N_rpm:.0f} rpm: duty sweep")
     boost = experiments.duty_sweep(rig, N_rpm, SWEEP_DUTIES_PCT)
-    active, r0, r1 = reference_levels(SWEEP_DUTIES_PCT, boost, N_rpm)
+    active, r0, r1 = reference_levels(SWEEP_DUTIES_PCT, boost, N_rpm, step_kPa)
     u0, u1 = feedforward.duty_for_boost(SWEEP_DUTIES_PCT, boost, [r0, r1], N_rpm)
     if u1 - u0 < MIN_DUTY_STEP_PCT:
         mid = 0.5 * (u0 + u1)

@@ -16,8 +16,8 @@ from ecuboost.tuning import pipeline, verify
 from ecuboost.tuning.imc import design
 from ecuboost.tuning.sweep import Runner
 
-SCHEDULE_OFF = {"e1": verify.SCHEDULE_E1_KPA, "e2": pipeline.STEP_KPA / 2, "kp_beta": 1.0}
-"""Kp schedule switched off (kp_beta = 1); e1, e2 kept at the values the saturating schedule uses."""
+SCHEDULE_OFF = {"e1": verify.SCHEDULE_E1_KPA, "e2": verify.SCHEDULE_E2_KPA[1], "kp_beta": 1.0}
+"""Kp schedule switched off (kp_beta = 1; e1, e2 then have no effect)."""
 DEFAULT_LAMBDA_S = 1.3
 """λ used when the λ selection finds no candidate meeting the target (the thesis' simulation value) (s)."""
 
@@ -48,12 +48,12 @@ def _notes(lam_s, schedule, speeds):
             f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = {schedule['kp_beta']:g}")
 
 
-def _experiments(rig_factory, speeds_rpm, progress):
+def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
     """Per-speed results and the skipped (speed rpm, reason) pairs; raise if no speed could be tuned."""
     results, skipped = [], []
     for N in speeds_rpm:
         try:
-            results.append(pipeline.tune_speed(rig_factory(), float(N), progress))
+            results.append(pipeline.tune_speed(rig_factory(), float(N), progress, step_kPa))
         except ExperimentRejected as exc:
             skipped.append((float(N), str(exc)))
             progress(f"{N:.0f} rpm skipped: {exc}")
@@ -63,10 +63,10 @@ def _experiments(rig_factory, speeds_rpm, progress):
 
 
 def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
-         progress=print) -> TuneOutcome:
+         progress=print, step_kPa=pipeline.STEP_KPA) -> TuneOutcome:
     """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
     clock = time.perf_counter()
-    results, skipped = _experiments(rig_factory, speeds_rpm, progress)
+    results, skipped = _experiments(rig_factory, speeds_rpm, step_kPa, progress)
     timings = {"experiments": time.perf_counter() - clock}
 
     def cal_for(lam, schedule):
