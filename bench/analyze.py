@@ -6,15 +6,18 @@ hidden effects. Baseline measured in the same run: a plain numpy pass over the s
 """
 
 import json
+import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as `ecuboost analyze` does
 
-from ecuboost.analysis import extend, loading, report, synth
-from ecuboost.measured import write_measured
+import numpy as np  # noqa: E402
+
+from ecuboost.analysis import extend, loading, report, synth  # noqa: E402
+from ecuboost.measured import write_measured  # noqa: E402
 
 
 def main():

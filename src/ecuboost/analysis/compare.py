@@ -20,6 +20,8 @@ from ecuboost.plant import SHAPES, load_plant_parameters
 from ecuboost.plant.schedule import Schedule
 from ecuboost.plant.simulate import simulate_open_loop
 
+DERIVED = ("u_fb",)
+"""Columns build() derives from others; a missing one is reported through its sources."""
 BLOCK_S = 6.0
 """Length (s) of the alternating blocks of the time split: two blocks train, the third is held out."""
 
@@ -243,7 +245,7 @@ def build(data):
              ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff")))
     built, missing = {}, {}
     for name, cls, signal, needed in specs:
-        absent = [c for c in (signal,) + needed if c not in data]
+        absent = [c for c in (signal,) + needed if c not in data and c not in DERIVED]
         if absent:
             missing[name] = absent
         else:

@@ -36,7 +36,8 @@ def unexplained(analysis):
         xc = stats["cross_correlation"]
         top = max(xc, key=lambda n: abs(xc[n]["corr"])) if xc else None
         out.append({"signal": sub.signal, "submodel": sub.name, "rms": stats["rms"],
-                    "ljung_box_p": stats["whiteness"]["p_value"], "dominant_hz": stats["dominant_hz"],
+                    "ljung_box_p": stats["whiteness"]["p_value"],
+                    "predictable_share": stats["whiteness"]["predictable_share"], "dominant_hz": stats["dominant_hz"],
                     "most_correlated": top, "correlation": xc[top]["corr"] if top else None})
     return out
 
@@ -79,7 +80,7 @@ def write_model(analysis, path):
 
 
 def write_human(analysis, report, directory):
-    """Write report.md with one PNG per submodel (measured, nominal, extended, residuals) into ``directory``."""
+    """Write report.md with one PNG per submodel (measured vs models, residuals, residual vs input) into ``directory``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -104,7 +105,7 @@ def write_human(analysis, report, directory):
     lines += [f"- {name}: {info}" for name, info in report["coverage"].items()]
     for name, sub in analysis.submodels.items():
         t = sub.data["t"]
-        fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+        fig, axes = plt.subplots(3, 1, figsize=(10, 8))
         axes[0].plot(t, sub.data[sub.signal], lw=0.6, label="measured")
         axes[0].plot(t, sub.predict(analysis.fitted), lw=0.8, label="nominal")
         axes[0].plot(t, sub.predict(analysis.extended), lw=0.8, label="extended")
@@ -115,6 +116,13 @@ def write_human(analysis, report, directory):
         axes[1].set_ylabel("residual")
         axes[1].set_xlabel("t (s)")
         axes[1].legend(loc="upper right")
+        first = sub.inputs[0]
+        for label, key in (("nominal", "before"), ("extended", "after")):
+            curve = report["residuals"][name][key]["against_input"][first]
+            axes[2].plot(curve["x"], curve["mean"], marker="o", label=label)
+        axes[2].set_xlabel(f"{first} (decile centres)")
+        axes[2].set_ylabel("mean residual")
+        axes[2].legend(loc="upper right")
         fig.tight_layout()
         fig.savefig(directory / f"{name}.png", dpi=90)
         plt.close(fig)

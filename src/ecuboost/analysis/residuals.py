@@ -5,7 +5,9 @@ from scipy import signal, stats
 
 LJUNG_BOX_LAGS = 20
 WHITE_P = 0.01
-"""Ljung-Box p-value below which residuals are called non-white."""
+"""Ljung-Box p-value below which residuals may be called non-white ..."""
+MIN_SHARE = 0.1
+"""... if also at least this share of their variance is predictable from their own past (AR fit)."""
 DECIMATE_HZ = 20.0
 """Residuals are averaged down to about this rate before the whiteness test (sensor noise is white)."""
 SPEED_BINS_RPM = (0.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0, 1e9)
@@ -30,10 +32,23 @@ def decimated(x, fs_hz):
     return x[:n].reshape(-1, m).mean(axis=1)
 
 
+def predictable_share(x, order=10):
+    """Share of the variance of x explained by an AR(order) least-squares fit on its own past (0 = white)."""
+    x = x - x.mean()
+    if x.size <= 3 * order:
+        return 0.0
+    past = np.column_stack([x[order - k - 1: x.size - k - 1] for k in range(order)])
+    coef, *_ = np.linalg.lstsq(past, x[order:], rcond=None)
+    innovation = x[order:] - past @ coef
+    return float(max(0.0, 1.0 - np.var(innovation) / np.var(x[order:])))
+
+
 def whiteness(r, fs_hz):
-    """Ljung-Box test of the residual r (decimated): {'Q', 'p_value', 'white'}."""
-    q, p = ljung_box(decimated(r, fs_hz))
-    return {"Q": q, "p_value": p, "white": p >= WHITE_P}
+    """Ljung-Box test of the residual r (decimated) and its AR-predictable share: {'Q', 'p_value', 'share', 'white'}."""
+    x = decimated(r, fs_hz)
+    q, p = ljung_box(x)
+    share = predictable_share(x)
+    return {"Q": q, "p_value": p, "predictable_share": share, "white": p >= WHITE_P or share < MIN_SHARE}
 
 
 def dominant_frequency(r, fs_hz):
@@ -55,6 +70,19 @@ def cross_correlation(r, x, fs_hz, max_lag_s=1.0):
     window = full[mid - lags: mid + lags + 1]
     i = int(np.argmax(np.abs(window)))
     return float(window[i]), (i - lags) / fs_hz
+
+
+def binned(r, x, bins=10):
+    """Mean residual r in quantile bins of input x: {'x': bin centres, 'mean': means} (empty bins dropped)."""
+    edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1)))
+    if edges.size < 2:
+        return {"x": [], "mean": []}
+    which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, edges.size - 2)
+    counts = np.bincount(which, minlength=edges.size - 1)
+    sums = np.bincount(which, weights=r, minlength=edges.size - 1)
+    keep = counts > 0
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    return {"x": centres[keep].tolist(), "mean": (sums[keep] / counts[keep]).tolist()}
 
 
 def summary(sub, params):
@@ -87,6 +115,7 @@ def summary(sub, params):
         up, down = mask & (du > 0), mask & (du < 0)
         if up.sum() > 10 and down.sum() > 10:
             out["rising_minus_falling"] = float(r_full[up].mean() - r_full[down].mean())
+    out["against_input"] = {name: binned(r, d[name][mask]) for name in sub.inputs}
     xc = {}
     for name in sub.inputs + tuple(n for n in ("t", "T_amb", "p_amb", "throttle") if n in d and n not in sub.inputs):
         if np.ptp(d[name]) > 0:

@@ -1,6 +1,11 @@
 """``ecuboost analyze DATA.csv|LOG.blf|LOG.asc``: find where the simulation disagrees with data, and why."""
 
-from ecuboost.analysis import extend, loading, report
+import os
+
+# the analysis is vector work on one core; BLAS threads only contend with it (set before numpy loads)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from ecuboost.analysis import extend, loading, report  # noqa: E402
 
 
 def add_arguments(parser):
@@ -17,6 +22,9 @@ def run(args) -> int:
     data = loading.load(args.data, dbc=args.dbc)
     for warning in data.warnings:
         print(f"warning: {warning}")
+    if data.frames:
+        print(f"frames: {data.frames['decoded']} decoded, {data.frames['unknown_id']} with unknown IDs ignored, "
+              f"{data.frames['undecodable']} undecodable")
     analysis = extend.analyse(data)
     rep = report.build_report(analysis, data)
     for name, info in rep["coverage"].items():

@@ -81,4 +81,4 @@ def refine_minimum(grid, sse):
 def training_sse(sub, prediction):
     """Sum of squared residuals of ``prediction`` against the measured signal on the training split."""
     r = (sub.data[sub.signal] - prediction)[sub.train]
-    return float(np.dot(r, r))
+    return float(np.sum(r * r))

@@ -14,8 +14,8 @@ def sensor_bias(sub, params):
     base = dict(params, p_ic_bias_kPa=0.0)
     unbiased = sub.predict(base)
     unit = lag(d["t"], np.ones(len(d)), params["p_ic_lag_s"])
-    r = (d["p_ic"] - unbiased)[sub.train]
-    bias = float(np.dot(r, unit[sub.train]) / np.dot(unit[sub.train], unit[sub.train]))
+    r, u = (d["p_ic"] - unbiased)[sub.train], unit[sub.train]
+    bias = float(np.sum(r * u) / np.sum(u * u))
     after = dict(params, p_ic_bias_kPa=bias)
     large = abs(bias - sub.nominal["p_ic_bias_kPa"]) >= 0.3
     return Finding("sensor_bias", sub.signal, {"bias_kPa": bias}, after, {"nominal_bias_kPa": sub.nominal["p_ic_bias_kPa"]},
