@@ -78,6 +78,7 @@ def run(args) -> int:
     report_dir = Path(args.report) if args.report else output.with_name(output.stem + "_report")
 
     def progress(text):
+        """Print one progress line with the elapsed time to stderr."""
         print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr, flush=True)
 
     factory, close = _rig_factory(args)

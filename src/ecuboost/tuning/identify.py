@@ -150,6 +150,7 @@ def _fit(t_s, y_kPa, t_step_s, du_pct, y0_kPa, guess, start):
     T0, delay0 = start
 
     def residual(p):
+        """Model minus measured p_ic (kPa) for p = (baseline kPa, K, zeta, T s, delay s)."""
         return p[0] + model.step_response(t_s - t_step_s, p[1], p[2], p[3], p[4], du_pct) - y_kPa
 
     span = t_s[-1] - t_step_s

@@ -84,6 +84,7 @@ def _identification_table(outcome):
 def _steps_table(outcome):
     """Rows per identified step: speed, duty step, K, zeta, T, delay with 95 % intervals, NRMSE, thesis estimate."""
     def ci(r, name):
+        """Value and 95 % interval of parameter ``name`` of identification ``r`` as text."""
         lo, hi = r.ci[name]
         return f"{getattr(r, name):.3g} [{lo:.3g}, {hi:.3g}]"
 
@@ -145,6 +146,7 @@ def _study_sections(outcome):
         rows_all = s["ff_error"] + [dict(row, ff_error=0.0) for row in outcome.nominal]
 
         def grid(key):
+            """Table rows of metric ``key``: one per FF error, one column per speed."""
             return [[f"{100 * e:+.0f} %"] + [row[key] for r in outcome.speeds for row in rows_all
                                               if row["ff_error"] == e and row["N_rpm"] == r.N_rpm] for e in errors]
 

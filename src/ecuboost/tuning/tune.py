@@ -70,14 +70,17 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
     timings = {"experiments": time.perf_counter() - clock}
 
     def cal_for(lam, schedule):
+        """Calibration dict at λ = ``lam`` (s) with Kp ``schedule``."""
         return pipeline.calibration_dict(base_cal, results, lam, schedule, _notes(lam, schedule, results))
 
     def cases_for(cal, **kw):
+        """One verification case per tuned speed with calibration dict ``cal``."""
         return verify.speed_cases(results, cal, plant_file, **kw)
 
     out = {}
     with Runner(workers, scheduler) as runner:
         def run(cases):
+            """Metrics rows of ``cases``, in order, on this tune's workers."""
             return runner.map(verify.run_case, cases)
 
         if studies or lam_s is None:
@@ -96,6 +99,7 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             variations = list(verify.PLANT_VARIATIONS.values())
 
             def with_variations(cal, **kw):
+                """Cases on the nominal plant, then on each plant variation, with ``cal``."""
                 return [c for overrides in [()] + variations for c in cases_for(cal, overrides=overrides, **kw)]
 
             off_cal = cal_for(lam_s, SCHEDULE_OFF)
