@@ -1,17 +1,17 @@
-"""`ecuboost analyze` on plant simulations with one catalogue effect added through the plant's knobs."""
+"""`ecuboost analyze` on data from `ecuboost sim` with one catalogue effect added through a model file."""
 
 import json
 
 import numpy as np
 import pytest
+import tomli_w
 from analysis_truth import parameter_ok
 
 from ecuboost.analysis import synth
 from ecuboost.analysis.nominal import nominal_model
 from ecuboost.cli import main
-from ecuboost.measured import write_measured
+from ecuboost.measured import read_measured
 from ecuboost.plant import load_plant_parameters
-from ecuboost.plant.simulate import simulate_open_loop
 
 MODEL_KEYS = {
     "transport_delay": ("actuator.delay_s", "delay_s"),
@@ -23,41 +23,63 @@ MODEL_KEYS = {
 """Effect -> (plant parameter the extended model file must carry, reported parameter it must equal)."""
 
 
+def write_toml(path, flat):
+    """Write 'section.key' -> value as a two-level TOML file; return the path."""
+    doc = {}
+    for key, value in flat.items():
+        section, name = key.split(".")
+        doc.setdefault(section, {})[name] = value
+    path.write_bytes(tomli_w.dumps(doc).encode())
+    return path
+
+
+def write_scenario(path, seed, duration_s=90.0):
+    """Write an open-loop scenario (random speed segments and duty steps, 80 Hz, noise) for ``ecuboost sim``."""
+    schedule = synth.plant_schedule(np.random.default_rng(seed), duration_s)
+    segments = [{"t": float(t), "N": float(v[0]), "throttle": float(v[1]), "wg_dc": float(v[2]), "ramp": bool(r)}
+                for t, v, r in zip(schedule.t, schedule.values, schedule.ramp)]
+    segments[0].pop("ramp")
+    doc = {"duration": duration_s, "sample_rate": 80.0, "mode": "open_loop", "p_amb": 99.0, "T_amb": 290.0,
+           "seed": seed, "sensors": {"noise": {"p_ic": 0.3, "p_wg": 0.6, "wg_pos": 0.5, "p_ac": 0.2, "p_bc": 0.2}},
+           "segment": segments}
+    path.write_bytes(tomli_w.dumps(doc).encode())
+    return path
+
+
 @pytest.mark.parametrize("name", synth.PLANT_EFFECTS)
-def test_analyze_finds_the_effect_added_to_a_plant_simulation(tmp_path, name):
+def test_analyze_finds_the_effect_added_to_ecuboost_sim(tmp_path, name):
     rng = np.random.default_rng(len(name))
     effects = {name: synth.draw_effect(name, rng, nominal_model())}
-    cols, truth = synth.generate_plant(40 + len(name), effects=effects, fs_hz=80.0)
-    csv_path, json_path, model_path = tmp_path / "run.csv", tmp_path / "r.json", tmp_path / "model.toml"
-    write_measured(csv_path, cols)
+    model = write_toml(tmp_path / "hidden.toml", synth.plant_overrides(effects))
+    scenario = write_scenario(tmp_path / "scenario.toml", 40 + len(name))
+    csv_path, json_path, out_model = tmp_path / "run.csv", tmp_path / "r.json", tmp_path / "model.toml"
+    assert main(["sim", "--scenario", str(scenario), "--model", str(model), "-o", str(csv_path)]) == 0
     assert main(["analyze", str(csv_path), "--json", str(json_path), "--report", str(tmp_path / "rep"),
-                 "--model-out", str(model_path)]) == 0
+                 "--model-out", str(out_model)]) == 0
     report = json.loads(json_path.read_text())
     found = {e["name"]: e for e in report["effects"] if e["supported"]}
     assert set(found) == {name}, {n: e["parameters"] for n, e in found.items()}
     effect = found[name]
-    assert parameter_ok(name, truth[name], effect["parameters"], 80.0), effect["parameters"]
+    assert parameter_ok(name, effects[name], effect["parameters"], 80.0), effect["parameters"]
     assert effect["gain"]["heldout"]["after"] < effect["gain"]["heldout"]["before"]
     assert (tmp_path / "rep" / "report.md").is_file() and (tmp_path / "rep" / "boost.png").is_file()
-    model = load_plant_parameters(model_path)
+    extended = load_plant_parameters(out_model)
     if name in MODEL_KEYS:
         key, reported = MODEL_KEYS[name]
-        assert model[key] == pytest.approx(effect["parameters"][reported])
+        assert extended[key] == pytest.approx(effect["parameters"][reported])
 
 
-def test_extended_model_file_reproduces_the_data_better_than_the_nominal_plant(tmp_path):
-    effects = {"sensor_bias": {"bias_kPa": 4.0}, "transport_delay": {"delay_s": 0.22}}
-    rng = np.random.default_rng(5)
-    schedule = synth.plant_schedule(rng, 60.0)
-    truth = load_plant_parameters().with_overrides(synth.plant_overrides(effects))
-    cols = simulate_open_loop(truth, schedule, 60.0, 80.0, noise={"p_ic": 0.3, "p_wg": 0.5, "wg_pos": 0.5})
-    csv_path, model_path = tmp_path / "run.csv", tmp_path / "model.toml"
-    write_measured(csv_path, {k: cols[k] for k in ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic",
-                                                    "p_ac", "p_bc", "p_wg", "wg_pos")})
-    assert main(["analyze", str(csv_path), "--model-out", str(model_path)]) == 0
-    extended = simulate_open_loop(load_plant_parameters(model_path), schedule, 60.0, 80.0)
-    nominal = simulate_open_loop(load_plant_parameters(), schedule, 60.0, 80.0)
+def test_ecuboost_sim_runs_the_extended_model_and_reproduces_the_data(tmp_path):
+    hidden = {"sensor_bias": {"bias_kPa": 4.0}, "transport_delay": {"delay_s": 0.22}}
+    model = write_toml(tmp_path / "hidden.toml", synth.plant_overrides(hidden))
+    scenario = write_scenario(tmp_path / "scenario.toml", 5, duration_s=60.0)
+    data, out_model = tmp_path / "data.csv", tmp_path / "extended.toml"
+    assert main(["sim", "--scenario", str(scenario), "--model", str(model), "-o", str(data)]) == 0
+    assert main(["analyze", str(data), "--model-out", str(out_model)]) == 0
+    assert main(["sim", "--scenario", str(scenario), "--model", str(out_model), "-o", str(tmp_path / "ext.csv")]) == 0
+    assert main(["sim", "--scenario", str(scenario), "-o", str(tmp_path / "nom.csv")]) == 0
+    measured, ext, nom = (read_measured(p) for p in (data, tmp_path / "ext.csv", tmp_path / "nom.csv"))
     for signal in ("p_ic", "p_wg"):
-        err_ext = np.mean((extended[signal] - cols[signal]) ** 2)
-        err_nom = np.mean((nominal[signal] - cols[signal]) ** 2)
+        err_ext = np.mean((ext[signal] - measured[signal]) ** 2)
+        err_nom = np.mean((nom[signal] - measured[signal]) ** 2)
         assert err_ext < 0.2 * err_nom, (signal, err_ext, err_nom)
