@@ -2,9 +2,11 @@
 
 (a) Wall time of a full ``ecuboost tune`` at 8 speeds on the simulator, in a fresh interpreter,
     with an empty numba cache (JIT included) and again with the cache it left (target: < 30 s).
-(b) A verification sweep (speeds × λ × feedforward error × plant variations) in closed-loop simulated seconds per
-    wall second on warmed-up workers (best of 3): one worker (the baseline) against two worker processes and
-    two Dask LocalCluster workers; the workers' start-up time is reported separately.
+(b) A verification sweep (speeds × λ × feedforward error × plant variations) in closed-loop
+    simulated seconds per wall second on warmed-up workers (best of 3): one worker (the baseline)
+    against two worker processes and two Dask LocalCluster workers; the workers' start-up time is
+    reported separately, and so is the speed-up two processes get on pure CPU work at the same
+    time (what the shared machine gives a second worker).
 Run: python bench/tune.py [--speeds 2000:5500:500]
 """
 
@@ -15,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from ecuboost.calibration import load_calibration
@@ -59,6 +62,25 @@ def sweep_cases(speeds):
     return cases
 
 
+def _burn(n):
+    """Pure-Python CPU work: the sum of squares below ``n``."""
+    return sum(i * i for i in range(n))
+
+
+def machine_speedup(tasks=8, n=2_000_000):
+    """Speed-up of two processes over one on pure CPU work now: what this machine can give a 2-worker sweep."""
+    start = time.perf_counter()
+    for _ in range(tasks):
+        _burn(n)
+    one = time.perf_counter() - start
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        list(pool.map(_burn, [n, n]))
+        start = time.perf_counter()
+        list(pool.map(_burn, [n] * tasks))
+        two = time.perf_counter() - start
+    return round(one / two, 2)
+
+
 def throughput(cases, workers, scheduler=None):
     """Best of REPEATS runs of ``cases`` on warmed-up workers: wall (s), simulated s per wall s; start-up (s)."""
     start = time.perf_counter()
@@ -97,7 +119,8 @@ def main():
                   "workers_1": one, "workers_2": two, "dask_local_2": dask_two,
                   "speedup_2_over_1": round(two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),
                   "speedup_dask_2_over_1": round(dask_two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),
-                  "cpu_count": os.cpu_count()},
+                  "cpu_count": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2),
+                  "cpu_burn_speedup_2_over_1": machine_speedup()},
     }
     print(json.dumps(report, indent=2))
 
