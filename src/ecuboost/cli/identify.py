@@ -52,4 +52,6 @@ def run(args) -> int:
         lo, hi = result[f"{name}_ci"]
         print(f"{name:8s} {result[name]:10.4g} {unit:6s} 95% [{lo:.4g}, {hi:.4g}]")
     print(f"nrmse    {result['nrmse']:10.4g}")
+    thesis = result["thesis"]
+    print(f"thesis 3.2.1 (no dead time): K {thesis['K']:.4g} kPa/%, zeta {thesis['zeta']:.4g}, T {thesis['T']:.4g} s")
     return 0
