@@ -37,7 +37,7 @@ def test_duty_commands_move_the_boost_over_the_bus(plant_peer):
     finally:
         rig.close(rig.time_s)
     assert len(low) == 60 and not np.isnan(low).any()
-    assert t0[0] == pytest.approx(0.01) and t1[0] == pytest.approx(1.61)
+    assert t1[0] - t0[0] == pytest.approx(1.6)
     assert np.mean(high) > np.mean(low) + 10.0  # more duty, more boost (K > 0 at 4000 rpm)
 
 

@@ -58,15 +58,28 @@ class BusRig(Peer):
             msg = self.link.recv(max(min(k * self.period_s, (j + 1) / rate_hz) - now, 0.0))
             if msg is not None:
                 self.on_frame(msg, self.clock() - t0 + self.time_s)
-            if self.last_rx is None and now > SENSOR_TIMEOUT_S or (
-                    self.last_rx is not None and self.time_s + now - self.last_rx > SENSOR_TIMEOUT_S):
-                raise BusError(f"no valid {ENGINE_SENSORS} frame for {SENSOR_TIMEOUT_S} s: is the plant peer "
-                               f"running? (rejected: {self.validator.rejected})")
+            if self._sensors_lost(self.clock() - t0):
+                raise self._no_sensors()
+        if self.last_rx is None:
+            raise self._no_sensors()
         self.time_s += duration_s
         return samples
 
+    def _sensors_lost(self, elapsed_s):
+        """Tell whether no valid EngineSensors frame came for SENSOR_TIMEOUT_S, ``elapsed_s`` (s) into a run."""
+        if self.last_rx is None:
+            return elapsed_s > SENSOR_TIMEOUT_S
+        return self.time_s + elapsed_s - self.last_rx > SENSOR_TIMEOUT_S
+
+    def _no_sensors(self):
+        """The BusError for a plant peer that does not answer."""
+        return BusError(f"no valid {ENGINE_SENSORS} frame for {SENSOR_TIMEOUT_S} s: is the plant peer running? "
+                        f"(rejected: {self.validator.rejected})")
+
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
-        """Hold and sample p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays."""
+        """Hold and sample p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays (first waits for the plant)."""
+        if self.last_rx is None:
+            self._run(wg_dc_pct, N_rpm, SENSOR_TIMEOUT_S, rate_hz)
         start = self.time_s
         p = self._run(wg_dc_pct, N_rpm, duration_s, rate_hz)
         return start + np.arange(1, len(p) + 1) / rate_hz, p
