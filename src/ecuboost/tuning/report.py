@@ -112,6 +112,9 @@ def _study_sections(outcome):
     if "lambda" in s:
         rows = [[lam] + [row["overshoot_kPa"] for row in rows] + [verify.worst(rows)]
                 for lam, rows in sorted(s["lambda"].items())]
+        per_speed = [verify.choose_lambda({lam: [rows[k]] for lam, rows in s["lambda"].items()})
+                     for k in range(len(outcome.speeds))]
+        rows.append(["smallest λ here"] + [_fmt(lam) for lam in per_speed] + [""])
         choice = s["lambda_choice"]
         out += ["## λ selection", "",
                 f"Overshoot [kPa] of the reference step per speed and λ (schedule off). Rule: the smallest λ whose "
