@@ -69,7 +69,7 @@ def test_analyze_finds_the_effect_added_to_ecuboost_sim(tmp_path, name):
         assert extended[key] == pytest.approx(effect["parameters"][reported])
 
 
-def test_ecuboost_sim_runs_the_extended_model_and_reproduces_the_data(tmp_path):
+def test_ecuboost_sim_runs_the_extended_model_and_it_leaves_nothing_to_find(tmp_path):
     hidden = {"sensor_bias": {"bias_kPa": 4.0}, "transport_delay": {"delay_s": 0.22}}
     model = write_toml(tmp_path / "hidden.toml", synth.plant_overrides(hidden))
     scenario = write_scenario(tmp_path / "scenario.toml", 5, duration_s=60.0)
@@ -83,3 +83,6 @@ def test_ecuboost_sim_runs_the_extended_model_and_reproduces_the_data(tmp_path):
         err_ext = np.mean((ext[signal] - measured[signal]) ** 2)
         err_nom = np.mean((nom[signal] - measured[signal]) ** 2)
         assert err_ext < 0.2 * err_nom, (signal, err_ext, err_nom)
+    again = tmp_path / "again.json"
+    assert main(["analyze", str(data), "--model", str(out_model), "--json", str(again)]) == 0
+    assert not [e["name"] for e in json.loads(again.read_text())["effects"] if e["supported"]]

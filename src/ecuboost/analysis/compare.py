@@ -158,8 +158,11 @@ class BoostModel(Submodel):
     WARMUP_S = 2.0
     """Samples of the first seconds are left out of every fit (the simulation starts from steady state)."""
 
+    plant: object = None
+
     def __post_init__(self):
         """Drop the first WARMUP_S seconds from both splits; prepare the simulation cache."""
+        self.plant = self.plant or load_plant_parameters()
         early = self.data["t"] < self.data["t"][0] + self.WARMUP_S
         self.train = self.train & ~early
         self.heldout = self.heldout & ~early
@@ -172,7 +175,8 @@ class BoostModel(Submodel):
         if self._cache[0] == key:
             return self._cache[1]
         d = self.data
-        plant = load_plant_parameters().with_overrides(overrides, "analysis model")
+        sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
+        plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
         t = d["t"] - d["t"][0]
         values = np.column_stack([d["N"], d["throttle"], d["wg_dc"], np.full(t.size, np.nan)])
         cols = simulate_open_loop(plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
@@ -234,8 +238,8 @@ class FeedforwardModel(Submodel):
         return params
 
 
-def build(data):
-    """The submodels the data's columns allow (closed-loop data gain u_fb = wg_dc - u_ff, %), and {name: missing}."""
+def build(data, plant_params=None):
+    """Submodels the data allow (boost on ``plant_params``; closed-loop data gain u_fb = wg_dc - u_ff, %), {name: missing}."""
     train, heldout = split(data["t"], data.valid)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]
@@ -248,6 +252,8 @@ def build(data):
         absent = [c for c in (signal,) + needed if c not in data and c not in DERIVED]
         if absent:
             missing[name] = absent
+        elif cls is BoostModel:
+            built[name] = cls(name, signal, needed, data, train, heldout, plant=plant_params)
         else:
             built[name] = cls(name, signal, needed, data, train, heldout)
     return built, missing

@@ -33,8 +33,8 @@ class Analysis:
 
 
 def analyse(data, plant_params=None) -> Analysis:
-    """Fit, test every catalogue effect, extend the model with the supported ones; return an Analysis."""
-    subs, missing = compare.build(data)
+    """Fit, test every catalogue effect, extend the model (from ``plant_params``, default the shipped file); return it."""
+    subs, missing = compare.build(data, plant_params)
     params = nominal.nominal_model(plant_params)
     for sub in subs.values():
         params = sub.fit_free(params)

@@ -6,6 +6,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ecuboost.analysis import extend, loading, report  # noqa: E402
+from ecuboost.plant import load_plant_parameters  # noqa: E402
 
 
 def add_arguments(parser):
@@ -14,6 +15,7 @@ def add_arguments(parser):
     parser.add_argument("--dbc", help="DBC that decodes the log's frames (needed for .blf/.asc)")
     parser.add_argument("--json", help="write the report as JSON here")
     parser.add_argument("--report", help="write report.md and PNG plots into this directory")
+    parser.add_argument("--model", help="model TOML the analysis starts from (plant-file overrides; default: the shipped plant)")
     parser.add_argument("--model-out", help="write the extended model here (TOML for 'ecuboost sim --model')")
 
 
@@ -25,7 +27,7 @@ def run(args) -> int:
     if data.frames:
         print(f"frames: {data.frames['decoded']} decoded, {data.frames['unknown_id']} with unknown IDs ignored, "
               f"{data.frames['undecodable']} undecodable")
-    analysis = extend.analyse(data)
+    analysis = extend.analyse(data, load_plant_parameters(args.model) if args.model else None)
     rep = report.build_report(analysis, data)
     for name, info in rep["coverage"].items():
         if isinstance(info, dict) and info.get("checked") is False:
