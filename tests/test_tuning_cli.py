@@ -41,7 +41,9 @@ def test_report_has_the_table_plots_and_results(tuned):
     gains = results["speeds"][0]["gains"]
     model = results["speeds"][0]["model"]
     assert gains["Ki"] == pytest.approx(1 / ((1.7 + model["delay_s"]) * model["K"]))
-    assert all(s["verification"]["overshoot_kPa"] >= 0 for s in results["speeds"])
+    assert all(s["verification"][d]["overshoot_kPa"] >= 0 for s in results["speeds"] for d in ("up", "down"))
+    down = results["speeds"][0]["verification"]["down"]
+    assert (down["r0_kPa"], down["r1_kPa"]) == (results["speeds"][0]["r1_kPa"], results["speeds"][0]["r0_kPa"])
 
 
 def test_bus_plant_without_a_plant_peer_is_a_clear_error(tmp_path, capsys):

@@ -9,10 +9,10 @@ from ecuboost.tuning import verify
 from ecuboost.tuning.pipeline import SpeedResult
 
 
-def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0):
+def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0, direction="up"):
     """A metrics row as run_case returns it (only the fields the rules read)."""
     return {"N_rpm": N, "overshoot_kPa": overshoot, "rise_s": rise, "settling_s": settling,
-            "oscillating": oscillating, "ff_error": ff_error}
+            "oscillating": oscillating, "ff_error": ff_error, "direction": direction}
 
 
 def test_lambda_is_the_smallest_meeting_target_minus_margin():
@@ -55,4 +55,13 @@ def test_ff_error_limits_find_the_first_degraded_error_each_side():
     rows = [_row(3000, 5.5, ff_error=0.05), _row(3000, 7.5, ff_error=0.10), _row(3000, 9.0, ff_error=0.20),
             _row(3000, 4.0, settling=1.5, ff_error=-0.05), _row(3000, 3.0, settling=2.5, ff_error=-0.10),
             _row(3000, 2.0, settling=math.nan, ff_error=-0.20)]
-    assert verify.ff_error_limits(rows, nominal) == {3000: (-0.10, 0.10)}
+    assert verify.ff_error_limits(rows, nominal) == {(3000, "up"): (-0.10, 0.10)}
+
+
+def test_speed_cases_step_up_and_back_down():
+    result = SpeedResult(3000.0, None, None, (0, 100), 140.0, 170.0)
+    up, down = verify.speed_cases([result], {"x": 1}, label={"lam_s": 1.3})
+    assert (up.r0_kPa, up.r1_kPa, up.label) == (140.0, 170.0, {"lam_s": 1.3, "direction": "up"})
+    assert (down.r0_kPa, down.r1_kPa, down.label["direction"]) == (170.0, 140.0, "down")
+    rows = [_row(3000.0, 1.0), _row(3000.0, 2.0, direction="down")]
+    assert verify.row_for(rows, 3000.0, "down")["overshoot_kPa"] == 2.0

@@ -68,6 +68,7 @@ def _rig_factory(args):
 
 def run(args) -> int:
     """Tune, write the calibration and the report, print the summary table."""
+    from ecuboost.tuning import verify
     from ecuboost.tuning.calfile import write_tuned
     from ecuboost.tuning.report import write_report
     from ecuboost.tuning.tune import tune
@@ -96,10 +97,11 @@ def run(args) -> int:
     write_tuned(outcome.calibration, output, header)
     report = write_report(outcome, report_dir, output)
     print(f"{'N rpm':>6} {'K':>7} {'zeta':>6} {'T s':>6} {'delay':>6} {'Kp':>7} {'Ki':>7} {'Kd':>7} "
-          f"{'over kPa':>8} {'rise s':>6}")
-    for r, g, v in zip(outcome.speeds, outcome.gains(), outcome.nominal):
+          f"{'over up/down kPa':>17}")
+    for r, g in zip(outcome.speeds, outcome.gains()):
         m = r.model
+        up, down = (verify.row_for(outcome.nominal, r.N_rpm, d)["overshoot_kPa"] for d in verify.DIRECTIONS)
         print(f"{r.N_rpm:6.0f} {m['K']:7.3f} {m['zeta']:6.3f} {m['T']:6.3f} {m['delay_s']:6.3f} {g.Kp:7.3f} "
-              f"{g.Ki:7.3f} {g.Kd:7.4f} {v['overshoot_kPa']:8.2f} {v['rise_s']:6.2f}")
+              f"{g.Ki:7.3f} {g.Kd:7.4f} {up:8.2f} /{down:6.2f}")
     print(f"lambda {outcome.lam_s:g} s; calibration {output}; report {report}")
     return 0

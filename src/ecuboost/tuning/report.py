@@ -95,89 +95,120 @@ def _steps_table(outcome):
                    "NRMSE", "thesis 3.2.1: K, ζ, T"], rows)
 
 
+def _pair(rows, N, key="overshoot_kPa", mark_oscillation=False):
+    """Table cell 'up / down' of metric ``key`` at speed ``N`` (~ marks a step still oscillating)."""
+    cells = []
+    for direction in verify.DIRECTIONS:
+        row = verify.row_for(rows, N, direction)
+        cells.append(_fmt(row[key]) + (" ~" if mark_oscillation and row["oscillating"] else ""))
+    return " / ".join(cells)
+
+
 def _verification_table(outcome):
-    """Rows of the final verification: step, overshoot, rise, settling, steady error, oscillation per speed."""
-    rows = [[f"{r.N_rpm:.0f}", f"{r.r0_kPa:g} → {r.r1_kPa:g}", v["overshoot_kPa"], v["rise_s"], v["settling_s"],
-             v["steady_error_kPa"], "yes" if v["oscillating"] else "no",
-             "yes" if verify.acceptable([v]) else "**no**"]
-            for r, v in zip(outcome.speeds, outcome.nominal)]
+    """Rows of the final verification per speed and step direction: overshoot, rise, settling, error, oscillation."""
+    rows = []
+    for r in outcome.speeds:
+        for direction in verify.DIRECTIONS:
+            v = verify.row_for(outcome.nominal, r.N_rpm, direction)
+            step = f"{v['r0_kPa']:g} → {v['r1_kPa']:g}"
+            rows.append([f"{r.N_rpm:.0f}", step, v["overshoot_kPa"], v["rise_s"], v["settling_s"],
+                         v["steady_error_kPa"], "yes" if v["oscillating"] else "no",
+                         "yes" if verify.acceptable([v]) else "**no**"])
     return _table(["N [rpm]", "p_ref step [kPa]", "overshoot [kPa]", "rise 10–90 % [s]", "settling ±5 % [s]",
                    "error at end [kPa]", "oscillating", f"≤ {verify.OVERSHOOT_TARGET_KPA:g} kPa"], rows)
 
 
+def _lambda_section(outcome, s, speeds):
+    """Markdown of the λ study: overshoot up / down per speed and λ, the choice overall and per speed."""
+    rows = [[lam] + [_pair(rows, r.N_rpm) for r in outcome.speeds] + [verify.worst(rows)]
+            for lam, rows in sorted(s["lambda"].items())]
+    per_speed = [verify.choose_lambda({lam: [row for row in rows if row["N_rpm"] == r.N_rpm]
+                                       for lam, rows in s["lambda"].items()}) for r in outcome.speeds]
+    rows.append(["smallest λ here"] + [_fmt(lam) for lam in per_speed] + [""])
+    return ["## λ selection", "",
+            f"Overshoot [kPa] of the reference steps up / down per speed and λ (schedule off). Rule: the smallest "
+            f"λ whose largest overshoot is at most {verify.OVERSHOOT_TARGET_KPA:g} − {verify.LAMBDA_MARGIN_KPA:g} "
+            f"kPa with no oscillation. Selected: **{_fmt(s['lambda_choice'])} s**; calibration uses "
+            f"λ = {outcome.lam_s:g} s.", "", _table(["λ [s]"] + speeds + ["max"], rows), ""]
+
+
+def _schedule_section(outcome, sc):
+    """Markdown of the Kp-schedule study: candidates with their effect, overshoot and rise up / down per speed."""
+    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], 100 * e["rise_gain"], e["overshoot_cost_kPa"],
+                    e["excess_change_kPa"]] for c, e in zip(sc["candidates"], sc["effects"])]
+    header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
+    for c in sc["candidates"]:
+        header += [f"e2 = {c['e2']:g}: overshoot", "rise"]
+    rows = []
+    for r in outcome.speeds:
+        row = [f"{r.N_rpm:.0f}", _pair(sc["off"], r.N_rpm), _pair(sc["off"], r.N_rpm, "rise_s")]
+        for on in sc["rows"]:
+            row += [_pair(on, r.N_rpm), _pair(on, r.N_rpm, "rise_s")]
+        rows.append(row)
+    adopted = "none (schedule off)" if sc["adopted"] is None else f"e2 = {sc['candidates'][sc['adopted']]['e2']:g} kPa"
+    return ["## Kp schedule (section 4.2.1)", "",
+            "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
+            "Each runs both reference steps on the nominal plant and on the plant variations below. "
+            "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds, "
+            "directions and plants), makes no step oscillate that did not without the schedule, "
+            f"without lengthening the rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} % on average: "
+            f"**{adopted}**.", "",
+            _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
+                    "change of overshoot beyond target [kPa]"], effect_rows), "",
+            "Overshoot and rise time, up / down:", "", _table(header, rows), ""]
+
+
+def _ff_section(outcome, rows, speeds):
+    """Markdown of the feedforward-error study (up steps): overshoot and settling tables, degradation limits."""
+    nominal = [row for row in outcome.nominal if row["direction"] == "up"]
+    errors = sorted({row["ff_error"] for row in rows} | {0.0})
+    rows_all = rows + [dict(row, ff_error=0.0) for row in nominal]
+
+    def grid(key):
+        """Table rows of metric ``key``: one per FF error, one column per speed."""
+        return [[f"{100 * e:+.0f} %"] + [row[key] for r in outcome.speeds for row in rows_all
+                                          if row["ff_error"] == e and row["N_rpm"] == r.N_rpm] for e in errors]
+
+    limits = verify.ff_error_limits(rows, nominal)
+    limit_rows = []
+    for r in outcome.speeds:
+        u0, u1 = feedforward.duty_for_boost(r.duties_pct, r.boost_kPa, [r.r0_kPa, r.r1_kPa])
+        limit_rows.append([f"{r.N_rpm:.0f}", u1 - u0] + [None if e is None else f"{100 * e:+.0f} % ({e * (u1 - u0):+.2g} %)"
+                                                         for e in limits[r.N_rpm, "up"]])
+    return ["## Feedforward error (section 4.2)", "",
+            "The feedforward step of the up reference step scaled by 1 + error at every speed. Too small a step "
+            "(negative) leaves the integrator to raise its level: slow approach; too large a step (positive) "
+            "makes it lower its level: more overshoot.", "",
+            "Overshoot [kPa]:", "", _table(["FF step error"] + speeds, grid("overshoot_kPa")), "",
+            "Settling time ±5 % [s]:", "", _table(["FF step error"] + speeds, grid("settling_s")), "",
+            f"Where the response degrades (overshoot more than {verify.DEGRADED_OVERSHOOT_KPA:g} kPa above the "
+            f"nominal one, or settling more than {verify.DEGRADED_SETTLING:g} times slower), as a fraction of the "
+            "feedforward step and in duty (the thesis saw 7–8 % duty, ≈ 25 % of the step):", "",
+            _table(["N [rpm]", "FF duty step [%]", "degrades below", "degrades above"], limit_rows), ""]
+
+
+def _variation_section(outcome, variations, speeds):
+    """Markdown of the plant-variation study: overshoot up / down per speed and plant."""
+    rows = [["nominal plant"] + [_pair(outcome.nominal, r.N_rpm, mark_oscillation=True) for r in outcome.speeds]]
+    rows += [[name] + [_pair(rows_v, r.N_rpm, mark_oscillation=True) for r in outcome.speeds]
+             for name, rows_v in variations.items()]
+    return ["## Plant variations", "",
+            "Overshoot [kPa] up / down of the final calibration on plants that differ from the one it was tuned on "
+            "(~ marks a step still oscillating at the end).", "", _table(["plant"] + speeds, rows), ""]
+
+
 def _study_sections(outcome):
-    """Markdown sections of the λ, Kp schedule and feedforward-error studies (those that were run)."""
+    """Markdown sections of the studies that were run."""
     s, out = outcome.studies, []
     speeds = [f"{r.N_rpm:.0f}" for r in outcome.speeds]
     if "lambda" in s:
-        rows = [[lam] + [row["overshoot_kPa"] for row in rows] + [verify.worst(rows)]
-                for lam, rows in sorted(s["lambda"].items())]
-        per_speed = [verify.choose_lambda({lam: [rows[k]] for lam, rows in s["lambda"].items()})
-                     for k in range(len(outcome.speeds))]
-        rows.append(["smallest λ here"] + [_fmt(lam) for lam in per_speed] + [""])
-        choice = s["lambda_choice"]
-        out += ["## λ selection", "",
-                f"Overshoot [kPa] of the reference step per speed and λ (schedule off). Rule: the smallest λ whose "
-                f"largest overshoot is at most {verify.OVERSHOOT_TARGET_KPA:g} − {verify.LAMBDA_MARGIN_KPA:g} kPa "
-                f"with no oscillation. Selected: **{_fmt(choice)} s**; calibration uses λ = {outcome.lam_s:g} s.", "",
-                _table(["λ [s]"] + speeds + ["max"], rows), ""]
+        out += _lambda_section(outcome, s, speeds)
     if "schedule" in s:
-        sc = s["schedule"]
-        header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
-        for c in sc["candidates"]:
-            header += [f"e2 = {c['e2']:g}: overshoot", "rise"]
-        rows = []
-        for k, r in enumerate(outcome.speeds):
-            row = [f"{r.N_rpm:.0f}", sc["off"][k]["overshoot_kPa"], sc["off"][k]["rise_s"]]
-            for on in sc["rows"]:
-                row += [on[k]["overshoot_kPa"], on[k]["rise_s"]]
-            rows.append(row)
-        effect_rows = [[c["e1"], c["e2"], c["kp_beta"], 100 * e["rise_gain"], e["overshoot_cost_kPa"],
-                        e["excess_change_kPa"]] for c, e in zip(sc["candidates"], sc["effects"])]
-        adopted = "none (schedule off)" if sc["adopted"] is None else f"e2 = {sc['candidates'][sc['adopted']]['e2']:g} kPa"
-        out += ["## Kp schedule (section 4.2.1)", "",
-                "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
-                "Each runs on the nominal plant and on the plant variations below. "
-                "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds "
-                "and plants), makes no step oscillate that did not without the schedule, "
-                f"without lengthening the rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} % on average over the speeds: "
-                f"**{adopted}**.", "",
-                _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
-                        "change of overshoot beyond target [kPa]"], effect_rows), "", _table(header, rows), ""]
+        out += _schedule_section(outcome, s["schedule"])
     if "ff_error" in s:
-        errors = sorted({row["ff_error"] for row in s["ff_error"]} | {0.0})
-        rows_all = s["ff_error"] + [dict(row, ff_error=0.0) for row in outcome.nominal]
-
-        def grid(key):
-            """Table rows of metric ``key``: one per FF error, one column per speed."""
-            return [[f"{100 * e:+.0f} %"] + [row[key] for r in outcome.speeds for row in rows_all
-                                              if row["ff_error"] == e and row["N_rpm"] == r.N_rpm] for e in errors]
-
-        limits = verify.ff_error_limits(s["ff_error"], outcome.nominal)
-        limit_rows = []
-        for r in outcome.speeds:
-            u0, u1 = feedforward.duty_for_boost(r.duties_pct, r.boost_kPa, [r.r0_kPa, r.r1_kPa])
-            neg, pos = limits[r.N_rpm]
-            limit_rows.append([f"{r.N_rpm:.0f}", u1 - u0] + [None if e is None else f"{100 * e:+.0f} % ({e * (u1 - u0):+.2g} %)"
-                                                             for e in (neg, pos)])
-        out += ["## Feedforward error (section 4.2)", "",
-                "The feedforward step of the reference step scaled by 1 + error at every speed. Too small a step "
-                "(negative) leaves the integrator to raise its level: slow approach; too large a step (positive) "
-                "makes it lower its level: more overshoot.", "",
-                "Overshoot [kPa]:", "", _table(["FF step error"] + speeds, grid("overshoot_kPa")), "",
-                "Settling time ±5 % [s]:", "", _table(["FF step error"] + speeds, grid("settling_s")), "",
-                f"Where the response degrades (overshoot more than {verify.DEGRADED_OVERSHOOT_KPA:g} kPa above the "
-                f"nominal one, or settling more than {verify.DEGRADED_SETTLING:g} times slower), as a fraction of the "
-                "feedforward step and in duty (the thesis saw 7–8 % duty, ≈ 25 % of the step):", "",
-                _table(["N [rpm]", "FF duty step [%]", "degrades below", "degrades above"], limit_rows), ""]
+        out += _ff_section(outcome, s["ff_error"], speeds)
     if "variations" in s:
-        rows = [[name] + [f"{row['overshoot_kPa']:.3g}{' ~' if row['oscillating'] else ''}" for row in rows]
-                for name, rows in s["variations"].items()]
-        nominal = [["nominal plant"] + [f"{row['overshoot_kPa']:.3g}" for row in outcome.nominal]]
-        out += ["## Plant variations", "",
-                "Overshoot [kPa] of the final calibration on plants that differ from the one it was tuned on "
-                "(~ marks a step still oscillating at the end).", "",
-                _table(["plant"] + speeds, nominal + rows), ""]
+        out += _variation_section(outcome, s["variations"], speeds)
     return out
 
 
@@ -205,7 +236,7 @@ def write_report(outcome, directory, calibration_path):
         _plot_steps(r, directory / name)
         lines += [f"### {r.N_rpm:.0f} rpm", "", f"Active region {r.active_pct[0]:.1f}–{r.active_pct[1]:.1f} % duty.",
                   *[f"- rejected: {reason}" for reason in r.rejected], "", f"![{r.N_rpm:.0f} rpm]({name})", ""]
-    cases = verify.speed_cases(outcome.speeds, outcome.calibration, outcome.plant_file)
+    cases = verify.speed_cases(outcome.speeds, outcome.calibration, outcome.plant_file, directions=("up",))
     _plot_closed_loop(cases, directory / "closed_loop.png")
     path = directory / "report.md"
     path.write_text("\n".join(lines) + "\n")
@@ -216,7 +247,8 @@ def write_report(outcome, directory, calibration_path):
 def results_dict(outcome):
     """JSON-ready summary: per speed model, gains, identifications and verification; the studies; timings."""
     speeds = []
-    for r, g, v in zip(outcome.speeds, outcome.gains(), outcome.nominal):
+    for r, g in zip(outcome.speeds, outcome.gains()):
+        v = {d: verify.row_for(outcome.nominal, r.N_rpm, d) for d in verify.DIRECTIONS}
         speeds.append({"N_rpm": r.N_rpm, "model": r.model, "gains": vars(g), "verification": v,
                        "r0_kPa": r.r0_kPa, "r1_kPa": r.r1_kPa, "active_pct": list(r.active_pct),
                        "identified": [i.to_dict() for i in r.identified], "rejected": r.rejected})

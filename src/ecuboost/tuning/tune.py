@@ -110,16 +110,18 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             on_all = [[r for r in rows if r["candidate"] == i] for i in range(len(candidates))]
             effects = [verify.schedule_effect(off_all, on) for on in on_all]
             chosen = verify.choose_schedule(effects)
-            on_rows = [on[:len(results)] for on in on_all]
+            per_plant = len(verify.DIRECTIONS) * len(results)
+            on_rows = [on[:per_plant] for on in on_all]
             out["schedule"] = {"off": nominal, "candidates": candidates, "rows": on_rows, "effects": effects,
                                "adopted": chosen}
             if chosen is not None:
                 schedule, nominal = candidates[chosen], on_rows[chosen]
             progress("feedforward error study")
             cal = cal_for(lam_s, schedule)
-            out["ff_error"] = run([c for err in verify.FF_ERRORS for c in cases_for(cal, ff_error=err)])
+            out["ff_error"] = run([c for err in verify.FF_ERRORS
+                                   for c in cases_for(cal, ff_error=err, directions=("up",))])
             final_all = on_all[chosen] if chosen is not None else off_all
-            out["variations"] = {name: final_all[(k + 1) * len(results):(k + 2) * len(results)]
+            out["variations"] = {name: final_all[(k + 1) * per_plant:(k + 2) * per_plant]
                                  for k, name in enumerate(verify.PLANT_VARIATIONS)}
             timings["studies"] = time.perf_counter() - clock - sum(timings.values())
     return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, skipped, plant_file, out, timings)

@@ -75,7 +75,8 @@ def run_case(case: Case) -> dict:
     """Run one case; return its label, the step metrics and the simulated seconds."""
     run = simulate(case)
     metrics = step_metrics(run["t"], run["p_ic"], PRE_S, case.r0_kPa, case.r1_kPa)
-    return {**case.label, "N_rpm": case.N_rpm, "ff_error": case.ff_error, **metrics.to_dict(),
+    return {**case.label, "N_rpm": case.N_rpm, "r0_kPa": case.r0_kPa, "r1_kPa": case.r1_kPa,
+            "ff_error": case.ff_error, **metrics.to_dict(),
             "sim_s": WARMUP_S + PRE_S + POST_S}
 
 
@@ -106,10 +107,24 @@ SCHEDULE_MAX_SLOWDOWN = 0.05
 """A schedule may lengthen the mean rise time by at most this fraction."""
 
 
-def speed_cases(results, cal, plant_file=None, ff_error=0.0, label=None, overrides=()):
-    """One verification case per speed result (its r0 → r1 step) with calibration dict ``cal``."""
-    return [Case(r.N_rpm, r.r0_kPa, r.r1_kPa, cal, ff_error, tuple(overrides), plant_file, dict(label or {}))
-            for r in results]
+DIRECTIONS = ("up", "down")
+"""Reference steps verified at every speed: r0 → r1 and back r1 → r0."""
+
+
+def speed_cases(results, cal, plant_file=None, ff_error=0.0, label=None, overrides=(), directions=DIRECTIONS):
+    """Verification cases per speed result: its r0 → r1 step ("up") and r1 → r0 ("down"), calibration dict ``cal``."""
+    cases = []
+    for r in results:
+        for direction in directions:
+            start, end = (r.r0_kPa, r.r1_kPa) if direction == "up" else (r.r1_kPa, r.r0_kPa)
+            cases.append(Case(r.N_rpm, start, end, cal, ff_error, tuple(overrides), plant_file,
+                              {**(label or {}), "direction": direction}))
+    return cases
+
+
+def row_for(rows, N_rpm, direction):
+    """The metrics row of speed ``N_rpm`` and step ``direction`` in ``rows``."""
+    return next(row for row in rows if row["N_rpm"] == N_rpm and row["direction"] == direction)
 
 
 def saturating_schedule(results, cal, e2_kPa):
@@ -163,12 +178,14 @@ def degraded(row, nominal):
 
 
 def ff_error_limits(rows, nominal_rows):
-    """Per speed: the smallest negative and positive FF step error (fractions) at which the response degrades."""
+    """Per (speed, direction): the smallest negative and positive FF step errors (fractions) that degrade the step."""
     limits = {}
     for nominal in nominal_rows:
-        N = nominal["N_rpm"]
-        bad = [row["ff_error"] for row in rows if row["N_rpm"] == N and degraded(row, nominal)]
-        limits[N] = (max([e for e in bad if e < 0], default=None), min([e for e in bad if e > 0], default=None))
+        N, direction = nominal["N_rpm"], nominal["direction"]
+        bad = [row["ff_error"] for row in rows
+               if row["N_rpm"] == N and row["direction"] == direction and degraded(row, nominal)]
+        limits[N, direction] = (max([e for e in bad if e < 0], default=None),
+                                min([e for e in bad if e > 0], default=None))
     return limits
 
 
