@@ -1,7 +1,7 @@
 """The plant simulator as a bus peer: steps ``ecuboost.plant.Plant`` at its internal rate.
 
 The model advances in whole steps of its ``dt_s`` to the current time whenever the peer wakes:
-every WAKE_S and on every frame. The newest valid ``WastegateCmd`` duty applies from the step at
+every WAKE_S and on every frame it accepts. The newest valid ``WastegateCmd`` duty applies from the step at
 which it arrived. ``EngineSensors`` is sent at once on each valid command (so it answers with
 ``CmdEcho`` = the command's counter); when no command came for ANSWER_SLACK cycle times it is sent
 every cycle time on its own. ``ActuatorState`` and ``PlantAux`` go out at their cycle times.
@@ -16,10 +16,12 @@ from ecuboost.bus.peer import Peer
 from ecuboost.bus.validation import FrameValidator
 from ecuboost.plant import Plant
 
+PLANT_INPUTS = (WASTEGATE_CMD, OPERATING_POINT)
+"""The messages the plant takes from the bus."""
 SENSOR_SIGNALS = ("p_ic", "N", "throttle", "p_amb")
 ACTUATOR_SIGNALS = ("p_wg", "wg_pos", "p_ac", "p_bc")
 AUX_SIGNALS = ("p_im", "m_air", "w_tc", "T_amb")
-WAKE_S = 0.005
+WAKE_S = 0.01
 """Period (s) of the plant peer's own ticks (cyclic frames); its model still steps at its dt_s."""
 ANSWER_SLACK = 1.5
 """Cycle times (EngineSensors) after a command answer before the plant sends sensors on its own."""
@@ -45,7 +47,7 @@ class PlantPeer(Peer):
         self.N_rpm = N_rpm
         self.throttle_pct = throttle_pct
         self.duty_pct = duty_pct
-        self.validator = FrameValidator(codec, accept=(WASTEGATE_CMD, OPERATING_POINT))
+        self.validator = FrameValidator(codec, accept=PLANT_INPUTS)
         db = codec.db
         self._cycle = {n: cycle_time_s(db.get_message_by_name(n)) for n in (ENGINE_SENSORS, ACTUATOR_STATE, PLANT_AUX)}
         self._due = dict.fromkeys(self._cycle, 0.0)

@@ -15,14 +15,18 @@ from ecuboost.bus.codec import Codec
 from ecuboost.bus.database import load_database
 from ecuboost.bus.ecu import EcuPeer, compile_controller
 from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.plant import PlantPeer
+from ecuboost.bus.plant import PLANT_INPUTS, PlantPeer
 from ecuboost.bus.realtime import StopFlag, install_signal_handlers, run_realtime
 
 
-def _link(interface, channel, log_path) -> BusLink:
-    """Open a reconnecting link on ``interface``/``channel``, logging to ``log_path`` if given."""
+def _link(interface, channel, log_path, frame_ids=None) -> BusLink:
+    """Open a reconnecting link on ``interface``/``channel``, logging to ``log_path`` if given.
+
+    ``frame_ids`` (11-bit IDs) become receive filters, so the kernel drops other frames for us.
+    """
     logger = can.Logger(str(log_path)) if log_path else None
-    return BusLink(lambda: open_bus(interface, channel), logger=logger)
+    filters = None if frame_ids is None else [{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in frame_ids]
+    return BusLink(lambda: open_bus(interface, channel, can_filters=filters), logger=logger)
 
 
 def _stop_flag(stop) -> StopFlag:
@@ -57,7 +61,9 @@ def serve_ecu(cal, interface, channel, log_path=None, stats_path=None, duration_
 def serve_plant(plant, p_amb_kPa, T_amb_K, interface, channel, operating_point=None, N_rpm=2500.0,
                 throttle_pct=100.0, duty_pct=0.0, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
     """Run the plant peer around ``plant`` in real time; return (and write) its stats."""
-    peer = PlantPeer(_link(interface, channel, log_path), Codec(load_database()), plant, p_amb_kPa, T_amb_K,
+    codec = Codec(load_database())
+    accepted = [codec[name].frame_id for name in PLANT_INPUTS]
+    peer = PlantPeer(_link(interface, channel, log_path, accepted), codec, plant, p_amb_kPa, T_amb_K,
                      operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct, duty_pct=duty_pct)
     run_realtime(peer, _stop_flag(stop), duration_s, on_started=_announce("plant", interface, channel))
     return _finish(peer.stats(), stats_path)
