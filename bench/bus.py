@@ -18,15 +18,21 @@ import timeit
 import can
 import numpy as np
 
+from ecuboost.bus.bench import start_duty
 from ecuboost.bus.codec import Codec
 from ecuboost.bus.database import load_database
 from ecuboost.bus.ecu import EcuPeer
 from ecuboost.bus.link import BusLink, open_bus
+from ecuboost.bus.lockstep import new_virtual_channel
 from ecuboost.bus.plant import PlantPeer, settled_plant
 from ecuboost.bus.realtime import StopFlag, run_realtime
 from ecuboost.bus.timing import latency_summary
 from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
+
+
+P_REF_KPA = 160.0
+N_RPM = 3500.0
 
 
 def _link(interface, channel):
@@ -69,11 +75,12 @@ def closed_loop(interface, channel, Ts, seconds) -> dict:
     """Run plant and ECU peers in real time (threads) for ``seconds``; return the ECU stats."""
     codec = Codec(load_database())
     cal = load_calibration().updated({"Ts": Ts})
-    plant = PlantPeer(_link(interface, channel), codec,
-                      settled_plant(load_plant_parameters(), 101.3, 298.0, 3000.0, 100.0, cal.failsafe_duty),
-                      101.3, 298.0, N_rpm=3000.0, throttle_pct=100.0)
+    duty = start_duty(cal, {"p_ref": P_REF_KPA, "N": N_RPM})
+    model = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 3.0, N_RPM, 100.0, duty)
+    plant = PlantPeer(_link(interface, channel), codec, model, 101.3, 298.0, N_rpm=N_RPM, throttle_pct=100.0,
+                      duty_pct=duty)
     ecu = EcuPeer(_link(interface, channel), codec, cal, request_timeout_cycles=1e9)
-    ecu.p_ref, ecu.t_ref = 130.0, 0.0  # a standing reference, so the loop is closed without a driver
+    ecu.p_ref, ecu.t_ref = P_REF_KPA, 0.0  # a standing reference, so the loop is closed without a driver
     stop = StopFlag()
     plant_thread = threading.Thread(target=run_realtime, args=(plant, stop))
     plant_thread.start()
