@@ -8,14 +8,15 @@ estimates the effect's parameter on the training split and returns the extended,
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
 
 MIN_GAIN = 0.05
 """Smallest relative reduction of the held-out mean squared error that counts as support."""
 MIN_CONFIDENCE = 0.99
-"""Smallest one-sided confidence that the held-out squared error went down (Wilcoxon signed-rank over blocks)."""
+"""Smallest confidence that the held-out mean squared error went down (block bootstrap of the mean)."""
 BLOCK_S = 1.0
-"""Block length (s) over which squared-error differences are averaged before the signed-rank test."""
+"""Block length (s) over which squared-error differences are averaged before the bootstrap."""
+BOOTSTRAP_RESAMPLES = 2000
+"""Resamples of the block bootstrap."""
 
 
 @dataclass
@@ -42,6 +43,15 @@ def block_means(values, t_s, mask, block_s=BLOCK_S):
     return sums[keep] / counts[keep]
 
 
+def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
+    """Share of block bootstrap resamples (seeded) of the block differences ``d`` whose mean is > 0; 0 if < 6 blocks."""
+    if d.size < 6:
+        return 0.0
+    rng = np.random.default_rng(0)
+    picks = rng.integers(0, d.size, size=(resamples, d.size))
+    return float(np.mean(d[picks].mean(axis=1) > 0.0))
+
+
 def judge(sub, before, finding):
     """Fill finding.gain (MSE before/after, train and held-out), confidence and supported from the held-out split."""
     r0 = sub.residual(before)
@@ -50,10 +60,7 @@ def judge(sub, before, finding):
     d = block_means(r0 * r0 - r1 * r1, t, sub.heldout)
     mse0 = float(np.mean(r0[sub.heldout] ** 2))
     mse1 = float(np.mean(r1[sub.heldout] ** 2))
-    if d.size >= 6 and np.any(d != 0):
-        confidence = 1.0 - float(stats.wilcoxon(d, alternative="greater").pvalue)
-    else:
-        confidence = 0.0
+    confidence = bootstrap_confidence(d)
     rel = 1.0 - mse1 / mse0 if mse0 > 0 else 0.0
     unit = {"p_wg": "kPa^2", "wg_pos": "%^2", "p_ic": "kPa^2", "u_fb": "%^2"}[sub.signal]
     finding.gain = {
