@@ -16,6 +16,7 @@ from scipy.signal import cont2discrete, lfilter, lfilter_zi
 
 from ecuboost.analysis import model
 from ecuboost.analysis.nominal import actuator_overrides
+from ecuboost.errors import DataFormatError
 from ecuboost.plant import SHAPES, load_plant_parameters
 from ecuboost.plant.schedule import Schedule
 from ecuboost.plant.simulate import simulate_open_loop
@@ -240,6 +241,10 @@ class FeedforwardModel(Submodel):
 
 def build(data, plant_params=None):
     """Submodels the data allow (boost on ``plant_params``; closed-loop data gain u_fb = wg_dc - u_ff, %), {name: missing}."""
+    duration = float(data["t"][-1] - data["t"][0])
+    if duration < 3 * BLOCK_S:
+        raise DataFormatError(f"{data.source}: {duration:.3g} s of data; the analysis needs at least "
+                              f"{3 * BLOCK_S:g} s (two training blocks and one held-out block of {BLOCK_S:g} s)")
     train, heldout = split(data["t"], data.valid)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]

@@ -12,13 +12,13 @@ from ecuboost.analysis.nominal import to_plant_overrides
 
 
 def _plain(value):
-    """``value`` with numpy scalars and arrays turned into JSON-ready Python values."""
+    """``value`` with numpy scalars and arrays turned into JSON-ready Python values (non-finite floats -> None)."""
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
         return [_plain(v) for v in value]
     if isinstance(value, (np.floating, float)):
-        return float(value)
+        return float(value) if np.isfinite(value) else None
     if isinstance(value, (np.integer, int)) and not isinstance(value, bool):
         return int(value)
     if isinstance(value, np.bool_):
@@ -65,7 +65,7 @@ def build_report(analysis, data):
 def write_json(report, path):
     """Write the report dict as JSON to ``path``."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(report, indent=2))
+    Path(path).write_text(json.dumps(report, indent=2, allow_nan=False))
 
 
 def write_model(analysis, path):
