@@ -115,4 +115,4 @@ def test_a_record_too_short_for_the_held_out_split_is_refused(tmp_path, record, 
     path = tmp_path / "short.csv"
     write_measured(path, {k: v[:800] for k, v in record.items()})
     assert main(["analyze", str(path)]) == 2
-    assert "short.csv: 10 s of data; the analysis needs at least 18 s" in capsys.readouterr().err
+    assert "short.csv: 9.99 s of data; the analysis needs at least 18 s" in capsys.readouterr().err
