@@ -5,6 +5,7 @@ found on p_wg (e.g. its pulsation) also cleans the position submodel's input, an
 simulates the plant with the actuator as extended.
 """
 
+import copy
 from dataclasses import dataclass
 
 from ecuboost.analysis import compare, nominal
@@ -48,7 +49,7 @@ def analyse(data, plant_params=None) -> Analysis:
 
 
 def _extend(sub, params, candidates):
-    """Greedy forward selection of supported effects on one submodel; return (model, all findings)."""
+    """Greedy forward selection of supported effects (single, else pairs) on one submodel; return (model, findings)."""
     remaining = list(candidates)
     accepted, last_round = [], []
     while remaining:
@@ -60,7 +61,13 @@ def _extend(sub, params, candidates):
         supported = [r for r in results if r[1].supported]
         last_round = [f for _, f in results]
         if not supported:
-            break
+            pair = _supported_pair(sub, params, results, accepted)
+            if pair is None:
+                break
+            params, accepted = pair
+            remaining = [e for e in remaining if e not in [a for a, _ in accepted]]
+            last_round = []
+            continue
         effect, best = max(supported, key=lambda r: r[1].gain["heldout"]["relative_gain"])
         remaining.remove(effect)
         accepted.append((effect, best))
@@ -69,6 +76,30 @@ def _extend(sub, params, candidates):
             params = _backfit(sub, params, accepted)
     rejected = [f for f in last_round if not f.supported]
     return params, [f for _, f in accepted] + rejected
+
+
+def _supported_pair(sub, params, results, accepted):
+    """Two candidates that only together give a supported gain (interacting effects): (model, accepted) or None."""
+    helpful = [(e, f) for e, f in results if f.large_enough and f.gain["heldout"]["relative_gain"] > 0]
+    best = None
+    for i, (e1, _) in enumerate(helpful):
+        for e2, _ in helpful[i + 1:]:
+            trial_accepted = [(e, copy.copy(f)) for e, f in accepted]
+            f1 = _estimate(sub, params, e1, [e for e, _ in accepted])
+            f2 = _estimate(sub, f1.after, e2, [e for e, _ in accepted] + [e1])
+            both = trial_accepted + [(e1, f1), (e2, f2)]
+            f2.after = _backfit(sub, f2.after, both)
+            judge(sub, params, f2)
+            if f2.supported and f1.large_enough and f2.large_enough and (
+                    best is None or f2.gain["heldout"]["relative_gain"] > best[0]):
+                best = (f2.gain["heldout"]["relative_gain"], f2.after, both, f1, f2)
+    if best is None:
+        return None
+    _, model, both, f1, f2 = best
+    f1.gain, f1.confidence, f1.supported = f2.gain, f2.confidence, True
+    f1.evidence = dict(f1.evidence, accepted_with=f2.name)
+    f2.evidence = dict(f2.evidence, accepted_with=f1.name)
+    return model, both
 
 
 def _estimate(sub, params, effect, accepted):

@@ -13,7 +13,7 @@ MIN_GAIN = 0.05
 """Smallest relative reduction of the held-out mean squared error that counts as support."""
 MIN_CONFIDENCE = 0.99
 """Smallest confidence that the held-out mean squared error went down (block bootstrap of the mean)."""
-BLOCK_S = 1.0
+BLOCK_S = 0.5
 """Block length (s) over which squared-error differences are averaged before the bootstrap."""
 BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
@@ -44,7 +44,7 @@ def block_means(values, t_s, mask, block_s=BLOCK_S):
 
 
 def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
-    """Share of block bootstrap resamples (seeded) of the block differences ``d`` whose mean is > 0; 0 if < 6 blocks."""
+    """Share of seeded bootstrap resamples of the block differences ``d`` with a positive mean; 0 if < 6 blocks."""
     if d.size < 6:
         return 0.0
     rng = np.random.default_rng(0)
