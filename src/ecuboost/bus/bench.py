@@ -11,6 +11,7 @@ log through the DBC), ``metrics.json`` and ``run.png``; ``ecu_stats.json`` / ``p
 
 import json
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -37,6 +38,10 @@ from ecuboost.measured import write_measured
 
 READY_TIMEOUT_S = 600.0
 """How long (s) the process bench waits for the plant's and ECU's first frames (slow guests)."""
+RECORDER_QUEUE_BYTES = 32 * 2**20
+"""Receive queue (bytes) asked for the SocketCAN recorder, so a slow moment of this process loses no frame."""
+SO_RCVBUFFORCE = 33
+"""Linux socket option (asm-generic/socket.h) that sets SO_RCVBUF beyond rmem_max, for root; not in Python's socket."""
 PREROLL_S = 1.0
 """How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
 
@@ -133,6 +138,19 @@ def _stop(process, name, timeout_s=30.0):
     return None if process.returncode == 0 else f"ecuboost {name} exited with code {process.returncode}"
 
 
+def _enlarge_receive_queue(bus) -> None:
+    """Give a SocketCAN bus's socket a RECORDER_QUEUE_BYTES receive queue (as large as allowed)."""
+    sock = getattr(bus, "socket", None)
+    if not isinstance(sock, socket.socket):
+        return
+    for option in (SO_RCVBUFFORCE, socket.SO_RCVBUF):
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, option, RECORDER_QUEUE_BYTES)
+            return
+        except OSError:
+            continue
+
+
 def _wait_ready(seen, wanted, processes, where) -> None:
     """Wait until frames with all IDs ``wanted`` were seen; raise BusError if a process dies or time runs out."""
     deadline = time.monotonic() + READY_TIMEOUT_S
@@ -154,6 +172,7 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
     """
     codec = Codec(load_database())
     recorder_bus = open_bus(interface, channel)
+    _enlarge_receive_queue(recorder_bus)
     seen = _Seen()
     logger = can.Logger(str(log_path))
     notifier = can.Notifier(recorder_bus, [logger, seen])
