@@ -12,6 +12,10 @@ import cantools
 import pytest
 from cantools.autosar import compute_profile2_crc
 
+from ecuboost.bus.codec import Codec
+from ecuboost.bus.database import load_database
+from ecuboost.bus.validation import FrameValidator
+
 pytestmark = pytest.mark.vcan
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -146,3 +150,29 @@ def test_cansend_frame_received_by_python_can(db):
     assert got is not None, "no frame from cansend within 10 s"
     assert (got.arbitration_id, bytes(got.data), got.is_extended_id) == (frame_id, bytes.fromhex("5A031027"), False)
     assert db.decode_message(frame_id, got.data)["wg_dc"] == pytest.approx(100.0)
+
+
+def test_ecu_validator_takes_cansend_frames_and_rejects_a_bad_crc(db):
+    # Frames from can-utils, E2E header computed by cantools, received over vcan0 by python-can:
+    # the ECU's receiver accepts the good ones (consecutive counters) and refuses the corrupted one.
+    message = db.get_message_by_name("BoostRequest")
+    data_ids = _data_ids(db, "BoostRequest")
+    validator = FrameValidator(Codec(load_database(DBC)), accept=("BoostRequest",))
+
+    def frame(counter, p_ref_raw, crc_flip=0):
+        body = bytes([counter]) + p_ref_raw.to_bytes(2, "little")
+        crc = compute_profile2_crc(b"\x00" + body, data_ids[counter]) ^ crc_flip
+        return f"{message.frame_id:03X}#{crc:02X}{body.hex().upper()}"
+
+    sent = [frame(14, 16000), frame(15, 16550), frame(0, 17000, crc_flip=0x01), frame(1, 17000)]
+    with can.Bus(interface="socketcan", channel=CHANNEL,
+                 can_filters=[{"can_id": message.frame_id, "can_mask": 0x7FF}]) as bus:
+        for text in sent:
+            _cansend(text)
+        received = [bus.recv(timeout=10.0) for _ in sent]
+    assert all(msg is not None for msg in received), "a cansend frame did not arrive within 10 s"
+    results = [validator.check(msg) for msg in received]
+    assert [r and r[1]["p_ref"] for r in results] == [pytest.approx(160.0), pytest.approx(165.5), None, None]
+    assert validator.rejected["bad_crc"] == 1
+    # The frame after the corrupted one skips counter 0: a jump, refused as well.
+    assert validator.rejected["counter_jump"] == 1
