@@ -64,19 +64,34 @@ def test_embedded_bench_is_deterministic(short_run, tmp_path):
     assert (tmp_path / "run.csv").read_bytes() == (out / "run.csv").read_bytes()
 
 
-def test_bench_follows_the_compiled_closed_loop_simulation(short_run):
-    # Same plant, controller and scenario without a bus: differences come from the bus only (the ECU
-    # uses the sensor frame answering its previous command, one tick old; 0.01 kPa quantisation) and
-    # from the warm-up (the simulation warms up in closed loop), so compare after the first second.
-    out, _ = short_run
-    scenario = load_scenario(scenario_path("bench_short"))
-    sim = simulate_scenario(scenario, load_plant_parameters(), load_calibration())
-    run = read_measured(out / "run.csv")
+LONG_HOLD = """duration = 11.0
+mode = "closed_loop"
+warmup = 3.0
+[[segment]]
+t = 0.0
+N = 3500.0
+throttle = 100.0
+p_ref = 150.0
+[[segment]]
+t = 8.0
+p_ref = 170.0
+"""
+
+
+def test_bench_follows_the_compiled_closed_loop_simulation(tmp_path):
+    # Same plant, controller and scenario without a bus (ecuboost.plant.simulate): the two warm up
+    # differently (feedforward duty open loop here, closed loop there), so hold the first reference
+    # until both have settled, then compare the step; what is left is the bus's 0.01 kPa quantisation.
+    path = tmp_path / "long_hold.toml"
+    path.write_text(LONG_HOLD)
+    run_bench(load_bench_setup(path), tmp_path / "run")
+    sim = simulate_scenario(load_scenario(path), load_plant_parameters(), load_calibration())
+    run = read_measured(tmp_path / "run" / "run.csv")
     t = np.asarray(sim["t"])
-    late = t >= 1.0
+    late = t >= 7.5
     diff = np.interp(t, run["t"], run["p_ic"])[late] - np.asarray(sim["p_ic"])[late]
-    assert np.sqrt(np.mean(diff ** 2)) < 2.0
-    assert np.max(np.abs(diff)) < 4.0
+    assert np.sqrt(np.mean(diff ** 2)) < 0.3
+    assert np.max(np.abs(diff)) < 0.5
 
 
 def test_step_metrics_of_a_first_order_response():
