@@ -22,7 +22,9 @@ DBC = HIL.parent / "dbc" / "ecuboost.dbc"
 
 
 def check_limit(name, value, limit) -> str | None:
-    """Return why ``value`` of metric ``name`` breaks ``limit`` ({min, max, max_abs}), or None if it holds."""
+    """Return why ``value`` of metric ``name`` breaks ``limit`` ({equals, min, max, max_abs}), or None if it holds."""
+    if "equals" in limit:
+        return None if value == limit["equals"] else f"{name} = {value}, not {limit['equals']}"
     if value is None:
         return f"{name} is null"
     if "max_abs" in limit and abs(value) > limit["max_abs"]:
@@ -36,13 +38,20 @@ def check_limit(name, value, limit) -> str | None:
 
 def _describe(limit) -> str:
     """Return a limit table as text, e.g. 'max=15'."""
-    return " ".join(f"{key}={value:g}" for key, value in limit.items())
+    return " ".join(f"{key}={value}" if isinstance(value, bool) else f"{key}={value:g}" for key, value in limit.items())
 
 
 def check_metrics(label, metrics, limits) -> list[tuple[str, str | None]]:
     """Return (check, failure or None) for the metrics.json keys and each of ``limits`` on ``metrics``."""
     results = [(f"{label} metrics.json has {key}", None if key in metrics else "missing") for key in METRIC_KEYS]
     for name, limit in limits.items():
+        if name == "steps":  # [SECTION.steps.KEY]: a limit on KEY of every reference step
+            for key, step_limit in limit.items():
+                for step in metrics.get("steps", []):
+                    what = f"step at {step['t_s']:.3g} s {key}"
+                    results.append((f"{label} {what} {_describe(step_limit)}",
+                                    check_limit(what, step.get(key), step_limit)))
+            continue
         results.append((f"{label} {name} {_describe(limit)}", check_limit(name, metrics.get(name), limit)))
     if "frames_sent" in metrics:
         lost = metrics["frames_sent"] - metrics.get("frames_logged", 0)

@@ -50,6 +50,15 @@ def test_missing_key_and_lost_frames_fail():
     assert sum(f is not None for f in failures.values()) == 2
 
 
+def test_step_limits_apply_to_every_step():
+    body = _metrics(steps=[{"t_s": 1.0, "oscillating": False}, {"t_s": 2.5, "oscillating": True}])
+    results = check_bench.check_metrics("baseline", body, {"steps": {"oscillating": {"equals": False}}})
+    steps = [(check, why) for check, why in results if "step at" in check]
+    assert steps == [("baseline step at 1 s oscillating equals=False", None),
+                     ("baseline step at 2.5 s oscillating equals=False",
+                      "step at 2.5 s oscillating = True, not False")]
+
+
 def test_recordings_agree_when_only_different_ids_interleave_otherwise(tmp_path):
     frames = [(0x100, b"\x01"), (0x110, b"\x02"), (0x100, b"\x03"), (0x110, b"\x04")]
     _write_log(tmp_path / "bus.asc", frames)
