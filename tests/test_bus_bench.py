@@ -79,9 +79,11 @@ p_ref = 170.0
 
 
 def test_bench_follows_the_compiled_closed_loop_simulation(tmp_path):
-    # Same plant, controller and scenario without a bus (ecuboost.plant.simulate): the two warm up
+    # Same plant, controller and scenario without a bus (ecuboost.plant.simulate). The two warm up
     # differently (feedforward duty open loop here, closed loop there), so hold the first reference
-    # until both have settled, then compare the step; what is left is the bus's 0.01 kPa quantisation.
+    # until both have settled, then compare the step. On the bus the ECU's measurement is the frame
+    # answering its previous command, one tick older than the simulation's, so the two may differ
+    # by up to what p_ic changes in one tick; quantisation (0.01 kPa, 0.01 %) is far below that.
     path = tmp_path / "long_hold.toml"
     path.write_text(LONG_HOLD)
     run_bench(load_bench_setup(path), tmp_path / "run")
@@ -90,8 +92,9 @@ def test_bench_follows_the_compiled_closed_loop_simulation(tmp_path):
     t = np.asarray(sim["t"])
     late = t >= 7.5
     diff = np.interp(t, run["t"], run["p_ic"])[late] - np.asarray(sim["p_ic"])[late]
-    assert np.sqrt(np.mean(diff ** 2)) < 0.3
-    assert np.max(np.abs(diff)) < 0.5
+    one_tick = np.max(np.abs(np.diff(run["p_ic"])))  # rows are 10 ms apart
+    assert one_tick > 0.1
+    assert np.max(np.abs(diff)) < one_tick
 
 
 def test_step_metrics_of_a_first_order_response():
