@@ -10,6 +10,7 @@ One file per calibration. Layout (units in brackets; docs/controller.md has the 
     Kd = 0.05                         # [% s/kPa], same forms
     Tf = 0.05                         # derivative filter time constant [s], same forms
     beta_d = 0.0                      # setpoint weight of the derivative, 0..1
+    i_band_kPa = 8.0                  # optional: integrate only while |e| <= i_band_kPa [kPa]; absent = always
     u_lo = 0.0                        # duty limits [%]
     u_hi = 100.0
     [gain_schedule]                   # thesis 4.2.1: Kp0 for |e| <= e1, rising to kp_beta*Kp0 at e2
@@ -78,6 +79,7 @@ class Calibration:
     y_valid_kPa: tuple
     r_valid_kPa: tuple
     N_valid_rpm: tuple
+    i_band_kPa: float = math.inf
     notes: str = ""
     source: str = "<dict>"
 
@@ -103,6 +105,7 @@ class Calibration:
                 "beta_d": self.beta_d,
                 "u_lo": self.u_lo,
                 "u_hi": self.u_hi,
+                **({"i_band_kPa": self.i_band_kPa} if math.isfinite(self.i_band_kPa) else {}),
             },
             "gain_schedule": {"e1": self.e1, "e2": self.e2, "kp_beta": self.kp_beta},
             "feedforward": {
@@ -146,6 +149,7 @@ _SECTIONS = {
     "protection": ("overboost_kPa", "overboost_hyst_kPa", "failsafe_duty",
                    "y_valid_kPa", "r_valid_kPa", "N_valid_rpm"),
 }
+_OPTIONAL_KEYS = {"pid": ("i_band_kPa",)}
 _TOP = ("Ts",)
 _OPTIONAL_TOP = ("notes",)
 
@@ -236,7 +240,7 @@ class _Reader:
         """Return the validated Calibration of mapping ``d``."""
         self.keys(d, "", _TOP + tuple(_SECTIONS), _OPTIONAL_TOP)
         for name, keys in _SECTIONS.items():
-            self.keys(d[name], name + ".", keys)
+            self.keys(d[name], name + ".", keys, _OPTIONAL_KEYS.get(name, ()))
         notes = d.get("notes", "")
         if not isinstance(notes, str):
             self.fail("notes", "must be a string")
@@ -274,6 +278,8 @@ class _Reader:
             y_valid_kPa=self.span(prot["y_valid_kPa"], "protection.y_valid_kPa"),
             r_valid_kPa=self.span(prot["r_valid_kPa"], "protection.r_valid_kPa"),
             N_valid_rpm=self.span(prot["N_valid_rpm"], "protection.N_valid_rpm"),
+            i_band_kPa=(self.number(pid["i_band_kPa"], "pid.i_band_kPa", above=0.0)
+                        if "i_band_kPa" in pid else math.inf),
             notes=notes,
             source=self.source,
         )

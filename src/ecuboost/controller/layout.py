@@ -44,9 +44,10 @@ P_FF_P_LEN = 25
 P_FF_N_OFF = 26
 P_FF_N_LEN = 27
 P_FF_DUTY_OFF = 28
-P_LAYOUT = 29       # layout marker, LAYOUT_ID
-HEADER_LEN = 30
-LAYOUT_ID = 20260001.0
+P_I_BAND = 29       # integrator band: integrate only while |e| <= this [kPa]; inf = always
+P_LAYOUT = 30       # layout marker, LAYOUT_ID
+HEADER_LEN = 31
+LAYOUT_ID = 20260002.0
 
 S_I = 0             # integral term [%]
 S_D = 1             # filtered derivative d_n of eq. 3.4 [kPa/s]
@@ -90,6 +91,7 @@ def pack(cal) -> np.ndarray:
     head[P_E1], head[P_E2], head[P_KP_BETA] = cal.e1, cal.e2, cal.kp_beta
     head[P_OVERBOOST], head[P_OB_HYST] = cal.overboost_kPa, cal.overboost_hyst_kPa
     head[P_FAILSAFE] = cal.failsafe_duty
+    head[P_I_BAND] = cal.i_band_kPa
     head[P_Y_MIN], head[P_Y_MAX] = cal.y_valid_kPa
     head[P_R_MIN], head[P_R_MAX] = cal.r_valid_kPa
     head[P_N_MIN], head[P_N_MAX] = cal.N_valid_rpm
