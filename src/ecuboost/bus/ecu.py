@@ -33,7 +33,7 @@ SAT_CODE = {-1: 1, 0: 0, 1: 2}
 
 def compile_controller(cal) -> None:
     """Run one tick on a throw-away controller so compilation happens before the first deadline."""
-    Controller(cal).step(cal.r_valid_kPa[0], cal.y_valid_kPa[0], cal.N_valid_rpm[0])
+    Controller(cal).step(float(cal.r_valid_kPa[0]), float(cal.y_valid_kPa[0]), float(cal.N_valid_rpm[0]))
 
 
 class EcuPeer(Peer):
@@ -119,7 +119,7 @@ class EcuPeer(Peer):
             controller_faults = 0
         else:
             s = self.sensors
-            self.duty = self.controller.step(self.p_ref, s["p_ic"], s["N"])
+            self.duty = self.controller.step(float(self.p_ref), float(s["p_ic"]), float(s["N"]))  # one compiled signature
             controller_faults = self.controller.terms["fault"]
         self.mode = MODE_FAILSAFE if input_faults or controller_faults else MODE_CLOSED_LOOP
         self.failsafe_ticks += self.mode == MODE_FAILSAFE
