@@ -32,7 +32,6 @@ One file per calibration. Layout (units in brackets; docs/controller.md has the 
 
 import math
 import numbers
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -40,6 +39,7 @@ from pathlib import Path
 import tomli_w
 
 from ecuboost.errors import CalibrationError
+from ecuboost.tomlfile import read_toml
 
 
 @dataclass(frozen=True)
@@ -293,16 +293,7 @@ def default_calibration_path() -> Path:
 def load_calibration(path=None) -> Calibration:
     """Read and validate a calibration TOML file (default: the shipped one); raise CalibrationError."""
     path = Path(path) if path is not None else default_calibration_path()
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except FileNotFoundError:
-        raise CalibrationError(f"{path}: no such calibration file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CalibrationError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise CalibrationError(f"{path}: not a UTF-8 TOML text file") from None
-    return Calibration.from_dict(data, str(path))
+    return Calibration.from_dict(read_toml(path, CalibrationError, "calibration file"), str(path))
 
 
 def write_calibration(cal, path) -> Path:

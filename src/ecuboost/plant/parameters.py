@@ -7,7 +7,6 @@ after them, located by
 """
 
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -15,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ecuboost.errors import ModelParameterError
+from ecuboost.tomlfile import read_toml
 from ecuboost.plant.actuator import SHAPES
 from ecuboost.plant.restriction import critical_ratio, psi
 
@@ -149,17 +149,6 @@ def default_plant_path() -> Path:
     return Path(str(resources.files("ecuboost") / "data" / "plant.toml"))
 
 
-def _read_toml(path):
-    """Read a TOML file as a dict; raise ModelParameterError naming the file on failure."""
-    try:
-        with open(path, "rb") as handle:
-            return tomllib.load(handle)
-    except FileNotFoundError:
-        raise ModelParameterError(f"{path}: no such model file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelParameterError(f"{path}: not valid TOML: {exc}") from None
-
-
 def _flatten(doc, path):
     """Map a two-level TOML document to 'section.key' -> value; raise on values outside sections."""
     flat = {}
@@ -174,10 +163,10 @@ def _flatten(doc, path):
 def load_plant_parameters(path=None) -> PlantParameters:
     """Load the shipped plant parameters, then override them with the model TOML at ``path`` if given."""
     default = default_plant_path()
-    values = _flatten(_read_toml(default), default)
+    values = _flatten(read_toml(default, ModelParameterError, "plant parameter file"), default)
     sources = (str(default),)
     if path is not None:
-        overrides = _flatten(_read_toml(path), path)
+        overrides = _flatten(read_toml(path, ModelParameterError, "model file"), path)
         for name in overrides:
             if name not in values:
                 raise ModelParameterError(f"{path}: unknown parameter {name!r} (known: see docs/plant.md)")

@@ -10,13 +10,13 @@ interpolates linearly from the previous segment instead.
 """
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ecuboost.errors import ScenarioError
+from ecuboost.tomlfile import read_toml
 from ecuboost.plant.schedule import IN_LEN, INPUT_NAMES, RANGES, Schedule
 from ecuboost.plant.simulate import ROW_NAMES
 
@@ -116,13 +116,7 @@ def _sensors(path, table):
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario TOML; raise ScenarioError naming the file, segment and key on bad input."""
     path = Path(path)
-    try:
-        with open(path, "rb") as handle:
-            doc = tomllib.load(handle)
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    doc = read_toml(path, ScenarioError, "scenario file")
     _unknown(str(path), doc, TOP_KEYS)
     for key in ("duration", "mode"):
         if key not in doc:
