@@ -1,32 +1,51 @@
-"""Calibration files: the shipped default loads, round trips, and every kind of mistake names key and file."""
+"""Calibration files: the shipped default is usable, files round trip, and every kind of mistake names key and file."""
 
 import copy
+from importlib import resources
 
 import numpy as np
 import pytest
 
-from ecuboost.calibration import (
-    Calibration, Gain, default_calibration_path, load_calibration, write_calibration,
-)
+from ecuboost.calibration import Calibration, Gain, default_calibration_path, load_calibration, write_calibration
 from ecuboost.errors import CalibrationError
+from ecuboost.plant.scenario import load_scenario
+from ecuboost.plant.schedule import INPUT_NAMES
+
+from calibrations import CONTROLLER_CAL_PATH, controller_calibration
 
 
-def default_dict():
-    """Return the shipped calibration in file layout."""
-    return load_calibration().to_dict()
+def fixture_dict():
+    """Return the controller test calibration in file layout."""
+    return controller_calibration().to_dict()
 
 
-def test_shipped_default_loads_with_documented_values():
+def closed_loop_speeds():
+    """Engine speeds (rpm) of the shipped closed-loop scenarios (they run on the shipped default)."""
+    speeds = set()
+    for path in sorted((resources.files("ecuboost") / "data" / "scenarios").iterdir()):
+        scenario = load_scenario(path)
+        if scenario.mode == "closed_loop":
+            speeds.update(float(N) for N in scenario.schedule.values[:, INPUT_NAMES.index("N")])
+    return speeds
+
+
+def test_shipped_default_is_a_usable_calibration():
+    # Whatever `ecuboost tune` ships: it validates, holds duty in % with the documented 0 % fail-safe,
+    # its feedforward asks more duty for more boost, and its tables cover the speeds it is run at.
     cal = load_calibration(default_calibration_path())
-    assert cal.Ts == 0.01
-    assert cal.Kp == Gain((), (1.0,)) and cal.Kp.is_scalar
+    assert cal.source.endswith("default_cal.toml") and load_calibration().to_dict() == cal.to_dict()
     assert (cal.u_lo, cal.u_hi, cal.failsafe_duty) == (0.0, 100.0, 0.0)
     assert len(cal.ff_duty) == len(cal.ff_N) and all(len(row) == len(cal.ff_p_ref) for row in cal.ff_duty)
-    assert cal.source.endswith("default_cal.toml")
+    for row in cal.ff_duty:
+        assert np.all(np.diff(row) >= 0.0) and row[-1] > row[0]
+    speeds = closed_loop_speeds()
+    assert speeds and all(cal.ff_N[0] <= N <= cal.ff_N[-1] for N in speeds)
+    for gain in (cal.Kp, cal.Ki, cal.Kd, cal.Tf):
+        assert gain.is_scalar or all(gain.N[0] <= N <= gain.N[-1] for N in speeds)
 
 
 def test_round_trip_through_a_file_keeps_every_value(tmp_path):
-    cal = load_calibration().updated({"pid": {"Ki": {"N": [1500.0, 6000.0], "value": [0.4, 0.7]}}})
+    cal = controller_calibration().updated({"pid": {"Ki": {"N": [1500.0, 6000.0], "value": [0.4, 0.7]}}})
     path = write_calibration(cal, tmp_path / "sub" / "tuned.toml")
     again = load_calibration(path)
     assert again.to_dict() == cal.to_dict()
@@ -35,7 +54,7 @@ def test_round_trip_through_a_file_keeps_every_value(tmp_path):
 
 
 def test_writing_an_invalid_mapping_is_refused_and_writes_nothing(tmp_path):
-    d = default_dict()
+    d = fixture_dict()
     d["pid"]["u_lo"] = 100.0
     with pytest.raises(CalibrationError, match="pid.u_lo"):
         write_calibration(d, tmp_path / "bad.toml")
@@ -43,7 +62,7 @@ def test_writing_an_invalid_mapping_is_refused_and_writes_nothing(tmp_path):
 
 
 def test_integers_are_accepted_as_numbers():
-    d = default_dict()
+    d = fixture_dict()
     d["pid"]["Kp"] = 2
     assert Calibration.from_dict(d, "x.toml").Kp == Gain((), (2.0,))
 
@@ -106,7 +125,7 @@ CASES = [
 
 @pytest.mark.parametrize(("change", "key", "words"), CASES, ids=[c[1] + ":" + c[2] for c in CASES])
 def test_each_mistake_is_an_error_naming_the_key_and_the_file(tmp_path, change, key, words):
-    d = copy.deepcopy(default_dict())
+    d = copy.deepcopy(fixture_dict())
     change(d)
     with pytest.raises(CalibrationError) as info:
         Calibration.from_dict(d, "cals/wrong.toml")
@@ -124,20 +143,20 @@ def test_file_errors_name_the_file(tmp_path):
     with pytest.raises(CalibrationError, match="broken.toml: not valid TOML"):
         load_calibration(broken)
     typo = tmp_path / "typo.toml"
-    text = default_calibration_path().read_text().replace("kp_beta", "kp_betta")
+    text = CONTROLLER_CAL_PATH.read_text().replace("kp_beta", "kp_betta")
     typo.write_text(text)
     with pytest.raises(CalibrationError, match=r"typo.toml: gain_schedule.kp_beta: missing"):
         load_calibration(typo)
 
 
 def test_calibration_is_frozen():
-    cal = load_calibration()
+    cal = controller_calibration()
     with pytest.raises(AttributeError):
         cal.Ts = 0.02
 
 
 def test_numpy_numbers_and_tuples_are_accepted_and_written_as_plain_toml(tmp_path):
-    d = default_dict()
+    d = fixture_dict()
     d["pid"]["Kp"] = np.float64(1.25)
     d["pid"]["Ki"] = {"N": (1500.0, 4000.0), "value": np.array([0.25, 0.5]).tolist()}
     d["gain_schedule"]["e1"] = np.int64(4)

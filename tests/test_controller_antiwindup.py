@@ -3,15 +3,16 @@
 import numpy as np
 import pytest
 
-from ecuboost.calibration import load_calibration
 from ecuboost.controller import OUT_I, OUT_SAT, Controller
+
+from calibrations import controller_calibration
 
 TS, KP, KI, FF = 0.01, 2.0, 5.0, 30.0
 
 
 def make():
     """Return a PI controller (Kd = 0) on a flat 30 % feedforward, duty limits 0..100 %."""
-    cal = load_calibration().updated({
+    cal = controller_calibration().updated({
         "Ts": TS,
         "pid": {"Kp": KP, "Ki": KI, "Kd": 0.0, "u_lo": 0.0, "u_hi": 100.0},
         "gain_schedule": {"kp_beta": 1.0},

@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ecuboost.calibration import load_calibration
 from ecuboost.controller import OUT_D, Controller
+
+from calibrations import controller_calibration
 
 
 def derivative_only(Ts, Kd, Tf, beta_d=0.0):
     """Return a Controller whose output carries only the derivative term (Kp = Ki = 0, wide limits)."""
-    cal = load_calibration().updated({
+    cal = controller_calibration().updated({
         "Ts": Ts,
         "pid": {"Kp": 0.0, "Ki": 0.0, "Kd": Kd, "Tf": Tf, "beta_d": beta_d, "u_lo": -1e6, "u_hi": 1e6},
         "feedforward": {"duty": [[0.0] * 5] * 5},
@@ -78,7 +79,7 @@ def test_setpoint_weight_beta_d_weights_the_reference_step():
 
 def test_derivative_uses_speed_dependent_tf_and_kd():
     Ts = 0.01
-    cal = load_calibration().updated({
+    cal = controller_calibration().updated({
         "pid": {"Kp": 0.0, "Ki": 0.0, "Kd": {"N": [2000.0, 4000.0], "value": [0.1, 0.3]},
                 "Tf": {"N": [2000.0, 4000.0], "value": [0.02, 0.06]}},
     })

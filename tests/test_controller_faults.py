@@ -5,19 +5,20 @@ import math
 import numpy as np
 import pytest
 
-from ecuboost.calibration import load_calibration
 from ecuboost.controller import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_P, OUT_U, Controller,
 )
 from ecuboost.controller.layout import S_D, S_ED_PREV, S_I
 
+from calibrations import controller_calibration
+
 TS, KP, KI, KD, TF, FF, FAILSAFE = 0.01, 2.0, 5.0, 0.1, 0.04, 30.0, 7.5
 
 
 def make(changes=None):
-    """Return a controller on a flat 30 % feedforward with fail-safe duty 7.5 % and the shipped ranges."""
-    cal = load_calibration().updated({
+    """Return a controller on a flat 30 % feedforward with fail-safe duty 7.5 % and the fixture's ranges."""
+    cal = controller_calibration().updated({
         "Ts": TS,
         "pid": {"Kp": KP, "Ki": KI, "Kd": KD, "Tf": TF},
         "gain_schedule": {"kp_beta": 1.0},

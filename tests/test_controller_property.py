@@ -6,8 +6,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ecuboost.calibration import load_calibration
 from ecuboost.controller import OUT_LEN, OUT_U, Controller
+
+from calibrations import controller_calibration
 
 ANY = st.floats(allow_nan=True, allow_infinity=True)
 NEAR = st.floats(min_value=-50.0, max_value=9000.0)   # mostly valid values, boost and speed alike
@@ -15,8 +16,8 @@ INPUT = st.one_of(ANY, NEAR)
 TICKS = st.lists(st.tuples(INPUT, INPUT, INPUT), min_size=1, max_size=60)
 
 CALS = [
-    load_calibration(),
-    load_calibration().updated({
+    controller_calibration(),
+    controller_calibration().updated({
         "Ts": 0.001,
         "pid": {"Kp": {"N": [1000.0, 6000.0], "value": [50.0, 0.0]}, "Ki": 200.0, "Kd": 3.0, "Tf": 0.0,
                 "beta_d": 1.0, "u_lo": 12.5, "u_hi": 87.5},
@@ -66,7 +67,7 @@ def calibrations(draw):
     duty = draw(st.lists(st.lists(st.floats(u_lo, u_hi), min_size=len(p_ref), max_size=len(p_ref)),
                          min_size=len(N), max_size=len(N)))
     y_lo = draw(st.floats(-100.0, 100.0))
-    return load_calibration().updated({
+    return controller_calibration().updated({
         "Ts": draw(st.floats(1e-4, 0.1)),
         "pid": {"Kp": draw(gain(100.0)), "Ki": draw(gain(100.0)), "Kd": draw(gain(10.0)),
                 "Tf": draw(gain(1.0)), "beta_d": draw(st.floats(0.0, 1.0)), "u_lo": u_lo, "u_hi": u_hi},

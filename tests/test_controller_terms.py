@@ -11,10 +11,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import RegularGridInterpolator
 
-from ecuboost.calibration import load_calibration
 from ecuboost.controller import (
     OUT_D, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, Controller, new_outputs, new_state, pack, tick,
 )
+
+from calibrations import CONTROLLER_CAL_PATH, controller_calibration
 
 # Flat feedforward of 30 %, Kp0 = 2 %/kPa, Ki = 5 %/(kPa s), Kd = 0.1 % s/kPa, Tf = 0.04 s, Ts = 0.01 s.
 HAND = {
@@ -26,8 +27,8 @@ HAND = {
 
 
 def controller(changes=None):
-    """Return a Controller of the shipped calibration with HAND and ``changes`` merged in."""
-    cal = load_calibration().updated(HAND).updated(changes or {})
+    """Return a Controller of the test calibration with HAND and ``changes`` merged in."""
+    cal = controller_calibration().updated(HAND).updated(changes or {})
     return Controller(cal)
 
 
@@ -48,6 +49,7 @@ def test_tick_is_the_compiled_function_and_runs_inside_other_compiled_code():
 
 
 ALLOCATION_PROBE = """
+import sys
 import numba, numpy as np
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller, tick
@@ -63,7 +65,7 @@ def allocations(action):
     after = numba.core.runtime.rtsys.get_allocation_stats()
     return after.alloc - before.alloc
 
-ctl = Controller(load_calibration())
+ctl = Controller(load_calibration(sys.argv[1]))
 short, long = np.linspace(120.0, 180.0, 10), np.linspace(120.0, 180.0, 10000)
 run(ctl.params, ctl.state, ctl.out, short)
 ctl.step(150.0, 140.0, 3000.0)
@@ -78,7 +80,8 @@ def test_tick_allocates_nothing():
     # Allocation statistics must be on before numba starts: a fresh interpreter. Unboxing the loop's
     # arguments allocates a fixed amount per call; 10 or 10 000 ticks inside must not differ.
     env = {**os.environ, "NUMBA_NRT_STATS": "1"}
-    result = subprocess.run([sys.executable, "-c", ALLOCATION_PROBE], capture_output=True, text=True, env=env)
+    result = subprocess.run([sys.executable, "-c", ALLOCATION_PROBE, str(CONTROLLER_CAL_PATH)],
+                            capture_output=True, text=True, env=env)
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["0", "0"]
 
@@ -137,7 +140,7 @@ def test_gain_table_over_speed_is_interpolated_and_clamped(N, kp):
     (175.0, 7000.0, (36.0 + 52.0) / 2),                      # beyond N only: last row
 ])
 def test_feedforward_is_bilinear_and_clamped_at_the_edges(r, N, duty):
-    cal = load_calibration().updated({"protection": {"N_valid_rpm": [500.0, 8000.0]}})
+    cal = controller_calibration().updated({"protection": {"N_valid_rpm": [500.0, 8000.0]}})
     ctl = Controller(cal)
     assert ctl.step(r, r, N) == pytest.approx(duty, rel=1e-12)
     assert ctl.out[OUT_U_FF] == pytest.approx(duty, rel=1e-12)
@@ -145,7 +148,7 @@ def test_feedforward_is_bilinear_and_clamped_at_the_edges(r, N, duty):
 
 @pytest.mark.parametrize(("r", "y", "N"), [(150.0, 150.0, 3000.0), (205.0, 205.0, 5200.0), (100.0, 100.0, 1500.0)])
 def test_bumpless_start_first_output_equals_feedforward(r, y, N):
-    ctl = Controller(load_calibration())
+    ctl = Controller(controller_calibration())
     u = ctl.step(r, y, N)
     assert u == ctl.out[OUT_U_FF]
     assert (ctl.out[OUT_P], ctl.out[OUT_I], ctl.out[OUT_D]) == (0.0, 0.0, 0.0)
@@ -174,7 +177,7 @@ def test_output_is_clamped_and_flags_saturation(y, u, sat):
 @settings(max_examples=60, deadline=None)
 @given(st.floats(80.0, 300.0), st.floats(500.0, 8000.0))
 def test_feedforward_matches_scipy_grid_interpolation_on_clamped_inputs(r, N):
-    cal = load_calibration()
+    cal = controller_calibration()
     grid = RegularGridInterpolator((cal.ff_N, cal.ff_p_ref), np.array(cal.ff_duty))
     point = (np.clip(N, cal.ff_N[0], cal.ff_N[-1]), np.clip(r, cal.ff_p_ref[0], cal.ff_p_ref[-1]))
     ctl = Controller(cal)

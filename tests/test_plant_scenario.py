@@ -5,11 +5,12 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from ecuboost.calibration import load_calibration
 from ecuboost.cli import main
 from ecuboost.errors import ScenarioError
 from ecuboost.measured import read_measured
 from ecuboost.plant import Schedule, load_plant_parameters, load_scenario, simulate_open_loop, simulate_scenario
+
+from calibrations import controller_calibration
 
 SCENARIOS = resources.files("ecuboost") / "data" / "scenarios"
 SCHEMA = ("t", "N", "wg_dc", "p_ic", "p_amb", "T_amb", "m_air", "throttle", "p_wg", "wg_pos", "p_ac", "p_bc", "p_im",
@@ -65,7 +66,7 @@ def test_noise_is_seeded_and_has_the_given_spread(tmp_path):
 
 
 def test_closed_loop_tracks_the_reference_and_holds_duty_between_ticks(tmp_path):
-    cal = load_calibration().updated({"pid": {"Kp": 0.2, "Ki": 0.6, "Kd": 0.03},
+    cal = controller_calibration().updated({"pid": {"Kp": 0.2, "Ki": 0.6, "Kd": 0.03},
                                       "feedforward": {"duty": [[0.0] * 5] * 5}})
     path = write(tmp_path, 'duration = 10.0\nsample_rate = 1000.0\nmode = "closed_loop"\nwarmup = 10.0\n'
                            '[[segment]]\nt = 0.0\nN = 3500.0\np_ref = 150.0\n[[segment]]\nt = 1.0\np_ref = 170.0\n')

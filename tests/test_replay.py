@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 import tomli_w
 
-from ecuboost.calibration import load_calibration, write_calibration
+from ecuboost.calibration import write_calibration
 from ecuboost.cli import main
 from ecuboost.controller import FAULT_Y_NONFINITE, Controller
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import read_measured
 from ecuboost.replay import replay_file
+
+from calibrations import CONTROLLER_CAL_PATH, controller_calibration
 
 HEADER = "t,p_ref,p_ic,N"
 
@@ -35,12 +37,12 @@ def test_replay_writes_one_row_per_tick_with_all_terms(tmp_path):
     rows = log_rows()
     src = write_csv(tmp_path / "in.csv", rows)
     out = tmp_path / "out.csv"
-    assert main(["replay", str(src), "-o", str(out)]) == 0
+    assert main(["replay", str(src), "--cal", str(CONTROLLER_CAL_PATH), "-o", str(out)]) == 0
     got = read_measured(out)
     assert len(got) == len(rows)
     for name in ("t", "p_ref", "p_ic", "N", "wg_dc", "u_ff", "P", "I", "D", "Kp", "sat", "fault"):
         assert name in got
-    cal = load_calibration()
+    cal = controller_calibration()
     # Row 0 at zero error: the feedforward at 130 kPa, 3000 rpm, midway between the 2500 and 3500 rpm rows.
     row = cal.ff_p_ref.index(130.0)
     ff = (cal.ff_duty[1][row] + cal.ff_duty[2][row]) / 2
@@ -56,7 +58,7 @@ def test_replay_writes_one_row_per_tick_with_all_terms(tmp_path):
 
 
 def test_replay_with_another_calibration_and_tick(tmp_path):
-    cal = load_calibration().updated({"Ts": 0.005, "pid": {"Kp": 0.0, "Kd": 0.0, "Ki": 2.0}})
+    cal = controller_calibration().updated({"Ts": 0.005, "pid": {"Kp": 0.0, "Kd": 0.0, "Ki": 2.0}})
     cal_path = write_calibration(cal, tmp_path / "fast.toml")
     rows = [[k * 0.005, 150.0, 140.0, 3000.0] for k in range(4)]
     out = tmp_path / "out.csv"
@@ -81,7 +83,7 @@ def test_bad_csv_is_an_error_naming_line_and_column_with_exit_code_2(tmp_path, c
     src = write_csv(tmp_path / "in.csv", rows, header)
     out = tmp_path / "out.csv"
     with pytest.raises(DataFormatError, match=message):
-        replay_file(load_calibration(), src, out)
+        replay_file(controller_calibration(), src, out)
     assert main(["replay", str(src), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("ecuboost replay: error: ") and str(src) in err
@@ -91,12 +93,13 @@ def test_bad_csv_is_an_error_naming_line_and_column_with_exit_code_2(tmp_path, c
 def test_step_within_one_percent_of_ts_is_accepted(tmp_path):
     rows = [[0.0, 150.0, 150.0, 3000.0], [0.0100999, 150.0, 150.0, 3000.0], [0.0200, 150.0, 150.0, 3000.0]]
     out = tmp_path / "out.csv"
-    assert main(["replay", str(write_csv(tmp_path / "in.csv", rows)), "-o", str(out)]) == 0
+    src = write_csv(tmp_path / "in.csv", rows)
+    assert main(["replay", str(src), "--cal", str(CONTROLLER_CAL_PATH), "-o", str(out)]) == 0
 
 
 def test_bad_calibration_is_exit_code_2_naming_file_and_key(tmp_path, capsys):
     cal = tmp_path / "cal.toml"
-    d = load_calibration().to_dict()
+    d = controller_calibration().to_dict()
     d["gain_schedule"]["e2"] = 1.0
     cal.write_bytes(tomli_w.dumps(d).encode())
     src = write_csv(tmp_path / "in.csv", log_rows(3))

@@ -7,10 +7,12 @@ import pytest
 from ecuboost.calibration import load_calibration
 from ecuboost.tuning.calfile import render, rounded, write_tuned
 
+from calibrations import controller_calibration
+
 
 def _tuned():
-    """The shipped calibration with per-speed gain tables and awkward numbers, as a dict."""
-    d = load_calibration().to_dict()
+    """The test calibration with per-speed gain tables and awkward numbers, as a dict."""
+    d = controller_calibration().to_dict()
     d["pid"]["Kp"] = {"N": [2000.0, 3500.0, 5000.0], "value": [1.23456789, 0.000123456789, 12.3456789]}
     d["pid"]["Ki"] = 0.3333333333
     d["notes"] = 'tuned "quoted", λ = 1.3 s'
@@ -34,7 +36,7 @@ def test_round_trip_through_the_file(tmp_path):
 def test_duty_rows_are_labelled_with_their_speed():
     text = render(rounded(_tuned()), [])
     rows = [line for line in text.splitlines() if line.strip().startswith("[") and "rpm" in line]
-    N = load_calibration().ff_N
+    N = controller_calibration().ff_N
     assert len(rows) == len(N) and rows[0].endswith(f"# {N[0]:g} rpm")
 
 

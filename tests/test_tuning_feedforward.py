@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
-from ecuboost.calibration import Calibration, load_calibration
+from ecuboost.calibration import Calibration
 from ecuboost.errors import ExperimentRejected
 from ecuboost.tuning import feedforward
 from ecuboost.tuning.verify import scaled_feedforward
+
+from calibrations import controller_calibration
 
 DUTIES = np.arange(0.0, 101.0, 5.0)
 
@@ -57,7 +59,7 @@ def test_build_map_rows_per_speed_on_a_common_axis():
 
 
 def test_scaled_feedforward_scales_the_step_from_r0():
-    cal = load_calibration().to_dict()
+    cal = controller_calibration().to_dict()
     scaled = scaled_feedforward(cal, 130.0, -0.2)
     Calibration.from_dict(scaled, "scaled")
     for row, new in zip(cal["feedforward"]["duty"], scaled["feedforward"]["duty"]):

@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ecuboost.calibration import Calibration, load_calibration
+from ecuboost.calibration import Calibration
 from ecuboost.tuning import pipeline
 from ecuboost.tuning.identify import Identification
+
+from calibrations import controller_calibration
 
 
 class KnownRig:
@@ -66,7 +68,7 @@ def test_combine_averages_denominator_coefficients():
 def test_calibration_dict_loads_and_holds_the_designed_gains():
     results = [pipeline.tune_speed(KnownRig(K, 0.7, 0.3, 0.05), N) for N, K in ((2500.0, 1.0), (4000.0, 2.0))]
     schedule = {"e1": 5.0, "e2": 15.0, "kp_beta": 2.0}
-    d = pipeline.calibration_dict(load_calibration(), results, 1.3, schedule, "test")
+    d = pipeline.calibration_dict(controller_calibration(), results, 1.3, schedule, "test")
     cal = Calibration.from_dict(d, "test")
     assert cal.Kp.N == (2500.0, 4000.0)
     m = results[1].model

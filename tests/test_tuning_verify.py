@@ -4,9 +4,10 @@ import math
 
 import pytest
 
-from ecuboost.calibration import load_calibration
 from ecuboost.tuning import verify
 from ecuboost.tuning.pipeline import SpeedResult
+
+from calibrations import controller_calibration
 
 
 def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0, direction="up"):
@@ -41,11 +42,11 @@ def test_schedule_choice_reduces_excess_without_slowing_the_rise():
 
 
 def test_saturating_schedule_makes_P_alone_reach_u_hi_at_e2():
-    cal = load_calibration().to_dict()
+    cal = controller_calibration().to_dict()
     cal["pid"]["Kp"] = {"N": [2500.0, 4500.0], "value": [0.5, 0.25]}
     results = [SpeedResult(N, None, None, (0, 100), 130.0, 160.0) for N in (2500.0, 4500.0)]
     sched = verify.saturating_schedule(results, cal, 15.0)
-    # shipped map: FF(160 kPa) = 55 % at 2500 rpm, 40 % at 4500 rpm; needed kp_beta = 45/(0.5*15), 60/(0.25*15)
+    # fixture map: FF(160 kPa) = 55 % at 2500 rpm, 40 % at 4500 rpm; needed kp_beta = 45/(0.5*15), 60/(0.25*15)
     assert sched == {"e1": verify.SCHEDULE_E1_KPA, "e2": 15.0, "kp_beta": 16.0}
     assert sched["kp_beta"] * 0.25 * 15.0 >= 100.0 - 40.0
 
