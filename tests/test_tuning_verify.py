@@ -66,3 +66,29 @@ def test_speed_cases_step_up_and_back_down():
     assert (down.r0_kPa, down.r1_kPa, down.label["direction"]) == (170.0, 140.0, "down")
     rows = [_row(3000.0, 1.0), _row(3000.0, 2.0, direction="down")]
     assert verify.row_for(rows, 3000.0, "down")["overshoot_kPa"] == 2.0
+
+
+def _band_row(N, overshoot, rise, direction="up", settling=1.0, iae=10.0, oscillating=False):
+    """A metrics row for the band rules (with IAE)."""
+    return {**_row(N, overshoot, rise=rise, settling=settling, oscillating=oscillating, direction=direction),
+            "iae_kPa_s": iae}
+
+
+def test_band_choice_meets_the_target_first_then_least_excess_and_iae_and_refuses_unsettled_or_slow():
+    off = [_band_row(3000, 8.0, 0.40), _band_row(3000, 6.0, 0.30, "down")]
+    meets = [_band_row(3000, 4.0, 0.41, iae=9.0), _band_row(3000, 3.0, 0.36, "down", iae=8.0)]
+    meets_lower_iae = [_band_row(3000, 4.5, 0.41, iae=7.0), _band_row(3000, 3.0, 0.36, "down", iae=7.0)]
+    misses = [_band_row(3000, 5.5, 0.40), _band_row(3000, 2.0, 0.30, "down")]     # less excess (0.5) but misses
+    unsettled = [_band_row(3000, 1.0, 0.40, settling=math.nan), _band_row(3000, 1.0, 0.30, "down")]
+    slow = [_band_row(3000, 1.0, 0.43), _band_row(3000, 1.0, 0.30, "down")]      # up rise 7.5 % longer
+    effects = [verify.band_effect(off, on, 2) for on in (misses, meets, meets_lower_iae, unsettled, slow)]
+    assert [e["meets_target"] for e in effects] == [False, True, True, True, True]
+    assert effects[0]["excess_kPa"] == pytest.approx(0.5) and effects[1]["excess_change_kPa"] == pytest.approx(-4.0)
+    assert effects[3]["unsettled"] == 1
+    assert effects[4]["up_rise_gain"] == pytest.approx(-0.075)
+    assert effects[1]["rise_gain"] == pytest.approx(1 - (0.41 / 0.40 + 0.36 / 0.30) / 2)
+    assert verify.choose_band(effects) == 2          # both meet, same excess (0), lower IAE
+    assert verify.choose_band(effects[:2]) == 1      # meeting the target beats a smaller excess
+    assert verify.choose_band([effects[0]]) == 0     # nothing meets: the least excess still improves
+    assert verify.choose_band(effects[3:]) is None   # unsettled or too slow: no band
+    assert verify.choose_band([verify.band_effect(off, off, 2)]) is None   # no improvement: no band

@@ -24,6 +24,7 @@ COMMENTS = {
     "pid.Kd": "Kd = T^2/((lambda+delay)*K) [% s/kPa]",
     "pid.Tf": "derivative filter of eq. 3.4: Tf = T/(2*zeta)/10, at least 2*Ts [s]",
     "pid.beta_d": "derivative setpoint weight: e_d = beta_d*r - y (0 = derivative on measurement)",
+    "pid.i_band_kPa": "integrator band: integrate only while |e| <= i_band_kPa [kPa] (tune's band study)",
     "pid.u_lo": "lowest duty [%]",
     "pid.u_hi": "highest duty [%]",
     "gain_schedule": "thesis 4.2.1: Kp0 for |e| <= e1, rising linearly to kp_beta*Kp0 at |e| = e2, constant beyond",

@@ -92,13 +92,15 @@ def gain_tables(speeds, models, lam_s, Ts_s):
     return {name: {"N": axis, "value": [float(getattr(g, name)) for g in gains]} for name in ("Kp", "Ki", "Kd", "Tf")}
 
 
-def calibration_dict(base, results, lam_s, schedule, notes):
-    """File-layout calibration from ``base`` (Calibration) with the tuned gains, FF map and Kp ``schedule``."""
+def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None):
+    """File-layout calibration from ``base`` (Calibration) with the tuned gains, FF map, Kp ``schedule`` and band (kPa)."""
     speeds = [r.N_rpm for r in results]
     p_ref, N, duty = feedforward.build_map(speeds, [r.duties_pct for r in results], [r.boost_kPa for r in results])
     d = base.to_dict()
     d["notes"] = notes
-    d["pid"] = {**d["pid"], **gain_tables(speeds, [r.model for r in results], lam_s, base.Ts)}
+    pid = {key: value for key, value in d["pid"].items() if key != "i_band_kPa"}
+    d["pid"] = {**pid, **gain_tables(speeds, [r.model for r in results], lam_s, base.Ts),
+                **({} if i_band_kPa is None else {"i_band_kPa": float(i_band_kPa)})}
     d["gain_schedule"] = dict(schedule)
     d["feedforward"] = {"p_ref": [float(p) for p in p_ref], "N": [float(n) for n in N],
                         "duty": [[round(float(u), 3) for u in row] for row in duty]}

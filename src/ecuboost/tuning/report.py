@@ -115,7 +115,8 @@ def _verification_table(outcome):
                          v["steady_error_kPa"], "yes" if v["oscillating"] else "no",
                          "yes" if verify.acceptable([v]) else "**no**"])
     return _table(["N [rpm]", "p_ref step [kPa]", "overshoot [kPa]", "rise 10–90 % [s]", "settling ±5 % [s]",
-                   "error at end [kPa]", "oscillating", f"≤ {verify.OVERSHOOT_TARGET_KPA:g} kPa"], rows)
+                   "error at end [kPa]", "oscillating",
+                   f"≤ {verify.OVERSHOOT_TARGET_KPA:g} kPa, not oscillating"], rows)
 
 
 def _lambda_section(outcome, s, speeds):
@@ -156,6 +157,40 @@ def _schedule_section(outcome, sc):
             _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
                     "change of overshoot beyond target [kPa]"], effect_rows), "",
             "Overshoot and rise time, up / down:", "", _table(header, rows), ""]
+
+
+def _band_section(outcome, b):
+    """Markdown of the integrator-band study: candidates with their effect, overshoot and rise up / down per speed."""
+    effect_rows = [[band, 100 * e["up_rise_gain"], 100 * e["rise_gain"], e["worst_kPa"],
+                    "yes" if e["meets_target"] else "no", e["excess_kPa"], e["iae_kPa_s"], e["oscillating"],
+                    e["unsettled"]] for band, e in zip(b["candidates"], b["effects"])]
+    header = ["N [rpm]", "none: overshoot [kPa]", "none: rise [s]"]
+    for band in b["candidates"]:
+        header += [f"{band:g} kPa: overshoot", "rise"]
+    rows = []
+    for r in outcome.speeds:
+        row = [f"{r.N_rpm:.0f}", _pair(b["off"], r.N_rpm, mark_oscillation=True), _pair(b["off"], r.N_rpm, "rise_s")]
+        for on in b["rows"]:
+            row += [_pair(on, r.N_rpm, mark_oscillation=True), _pair(on, r.N_rpm, "rise_s")]
+        rows.append(row)
+    adopted = "none" if b["adopted"] is None else f"i_band_kPa = {b['candidates'][b['adopted']]:g} kPa"
+    return ["## Integrator band", "",
+            "`[pid] i_band_kPa`: the integral runs only while |e| ≤ band. With a right feedforward the integral "
+            "of the error over a step returns to ≈ 0, so the area collected during the plant-limited rise comes "
+            "back as overshoot; holding the integral on large errors removes that area. Each candidate runs both "
+            "reference steps on the nominal plant and on the plant variations. Admissible: less overshoot beyond "
+            "the target than without a band (sum over speeds, directions and plants), the mean rise time of the "
+            f"nominal up steps at most {100 * verify.BAND_MAX_SLOWDOWN:g} % longer, no step oscillating or "
+            "unsettled (never within ±5 %: an error beyond the band, after a feedforward error or an overshoot, "
+            "is never integrated away) that was not "
+            "without the band. Adopted among those: meeting the target on the nominal plant first, then the least "
+            f"overshoot beyond the target over all plants, then the least IAE: **{adopted}**.", "",
+            _table(["band [kPa]", "up-step rise gain [%]", "rise gain, all steps [%]", "worst overshoot [kPa]",
+                    "meets target, none oscillating", "overshoot beyond target, all plants [kPa]",
+                    "IAE, all plants [kPa s]",
+                    "new oscillating", "new unsettled"], effect_rows), "",
+            "Overshoot [kPa] and rise time [s], up / down, nominal plant (~ still oscillating at the end):", "",
+            _table(header, rows), ""]
 
 
 def _ff_section(outcome, rows, speeds):
@@ -205,6 +240,8 @@ def _study_sections(outcome):
         out += _lambda_section(outcome, s, speeds)
     if "schedule" in s:
         out += _schedule_section(outcome, s["schedule"])
+    if "i_band" in s:
+        out += _band_section(outcome, s["i_band"])
     if "ff_error" in s:
         out += _ff_section(outcome, s["ff_error"], speeds)
     if "variations" in s:
@@ -219,7 +256,8 @@ def write_report(outcome, directory, calibration_path):
     lines = ["# Boost controller tune", "",
              f"Calibration: `{Path(calibration_path).name}`; λ = {outcome.lam_s:g} s; Kp schedule "
              f"e1 = {outcome.schedule['e1']:g} kPa, e2 = {outcome.schedule['e2']:g} kPa, "
-             f"kp_beta = {outcome.schedule['kp_beta']:g}.", "",
+             f"kp_beta = {outcome.schedule['kp_beta']:g}; integrator band "
+             f"{'none' if outcome.i_band_kPa is None else format(outcome.i_band_kPa, 'g') + ' kPa'}.", "",
              "## Identified models and IMC-PID gains (eq. 3.2, 3.3)", "",
              "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
              _identification_table(outcome), "",
@@ -255,6 +293,6 @@ def results_dict(outcome):
     studies = dict(outcome.studies)
     if "lambda" in studies:
         studies["lambda"] = {str(k): v for k, v in studies["lambda"].items()}
-    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "speeds": speeds,
+    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "i_band_kPa": outcome.i_band_kPa, "speeds": speeds,
             "skipped": [{"N_rpm": N, "reason": reason} for N, reason in outcome.skipped], "studies": studies,
             "timings_s": outcome.timings_s}

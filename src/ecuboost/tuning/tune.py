@@ -4,8 +4,9 @@ Order: identify every speed; the λ study (reference steps at every speed for ea
 the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the Kp-schedule
 study (schedule off against saturating schedules of section 4.2.1 for a few e2, each on the
 nominal plant and the plant variations; adopted: the one that most reduces the overshoot beyond
-the target without slowing the rise or adding oscillation); the feedforward-error study (4.2)
-with the final calibration; the final calibration's overshoots on the plant variations.
+the target without slowing the rise or adding oscillation); the integrator-band study (candidate
+``pid.i_band_kPa`` against none, same plants; adopted by :func:`verify.choose_band`); the
+feedforward-error study (4.2) with the final calibration; its overshoots on the plant variations.
 """
 
 import time
@@ -35,6 +36,7 @@ class TuneOutcome:
     plant_file: str = None
     studies: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
+    i_band_kPa: float = None
 
     def gains(self):
         """Per-speed PidGains at the chosen λ, in speed order."""
@@ -42,10 +44,12 @@ class TuneOutcome:
                        r.model["delay_s"]) for r in self.speeds]
 
 
-def _notes(lam_s, schedule, speeds):
+def _notes(lam_s, schedule, speeds, i_band_kPa=None):
     """Provenance text for the calibration's ``notes``."""
+    band = "none" if i_band_kPa is None else f"{i_band_kPa:g} kPa"
     return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {lam_s:g} s from duty steps at "
-            f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = {schedule['kp_beta']:g}")
+            f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = {schedule['kp_beta']:g}; "
+            f"integrator band {band}")
 
 
 def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
@@ -69,9 +73,10 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
     results, skipped = _experiments(rig_factory, speeds_rpm, step_kPa, progress)
     timings = {"experiments": time.perf_counter() - clock}
 
-    def cal_for(lam, schedule):
-        """Calibration dict at λ = ``lam`` (s) with Kp ``schedule``."""
-        return pipeline.calibration_dict(base_cal, results, lam, schedule, _notes(lam, schedule, results))
+    def cal_for(lam, schedule, i_band=None):
+        """Calibration dict at λ = ``lam`` (s) with Kp ``schedule`` and integrator band ``i_band`` (kPa, None: off)."""
+        return pipeline.calibration_dict(base_cal, results, lam, schedule, _notes(lam, schedule, results, i_band),
+                                         i_band)
 
     def cases_for(cal, **kw):
         """One verification case per tuned speed with calibration dict ``cal``."""
@@ -92,7 +97,7 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             timings["lambda_study"] = time.perf_counter() - clock - sum(timings.values())
         if lam_s is None:
             lam_s = out["lambda_choice"] or DEFAULT_LAMBDA_S
-        schedule = SCHEDULE_OFF
+        schedule, i_band = SCHEDULE_OFF, None
         nominal = run(cases_for(cal_for(lam_s, SCHEDULE_OFF)))
         if studies:
             progress("Kp schedule study")
@@ -116,12 +121,25 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
                                "adopted": chosen}
             if chosen is not None:
                 schedule, nominal = candidates[chosen], on_rows[chosen]
+            final_all = on_all[chosen] if chosen is not None else off_all
+            progress(f"integrator band study: {len(verify.I_BANDS_KPA)} candidates")
+            rows = run([c for i, band in enumerate(verify.I_BANDS_KPA)
+                        for c in with_variations(cal_for(lam_s, schedule, band), label={"band": i})])
+            band_all = [[r for r in rows if r["band"] == i] for i in range(len(verify.I_BANDS_KPA))]
+            band_effects = [verify.band_effect(final_all, on, per_plant) for on in band_all]
+            band_choice = verify.choose_band(band_effects)
+            out["i_band"] = {"off": final_all[:per_plant], "candidates": list(verify.I_BANDS_KPA),
+                             "rows": [on[:per_plant] for on in band_all], "effects": band_effects,
+                             "adopted": band_choice}
+            if band_choice is not None:
+                i_band, final_all = verify.I_BANDS_KPA[band_choice], band_all[band_choice]
+                nominal = final_all[:per_plant]
             progress("feedforward error study")
-            cal = cal_for(lam_s, schedule)
+            cal = cal_for(lam_s, schedule, i_band)
             out["ff_error"] = run([c for err in verify.FF_ERRORS
                                    for c in cases_for(cal, ff_error=err, directions=("up",))])
-            final_all = on_all[chosen] if chosen is not None else off_all
             out["variations"] = {name: final_all[(k + 1) * per_plant:(k + 2) * per_plant]
                                  for k, name in enumerate(verify.PLANT_VARIATIONS)}
             timings["studies"] = time.perf_counter() - clock - sum(timings.values())
-    return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule), nominal, skipped, plant_file, out, timings)
+    return TuneOutcome(results, lam_s, schedule, cal_for(lam_s, schedule, i_band), nominal, skipped, plant_file, out,
+                       timings, i_band)

@@ -105,6 +105,10 @@ SCHEDULE_E2_KPA = (10.0, 15.0, 20.0, 25.0)
 """Schedule e2 candidates (kPa): the error beyond which the P term alone saturates the duty."""
 SCHEDULE_MAX_SLOWDOWN = 0.05
 """A schedule may lengthen the mean rise time by at most this fraction."""
+I_BANDS_KPA = (3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
+"""Integrator band candidates (kPa): the integral runs only while |e| is at most the band."""
+BAND_MAX_SLOWDOWN = 0.05
+"""A band may lengthen the mean rise time of the up steps on the nominal plant by at most this fraction."""
 
 
 DIRECTIONS = ("up", "down")
@@ -159,6 +163,37 @@ def choose_schedule(effects, max_slowdown=SCHEDULE_MAX_SLOWDOWN):
             if e["rise_gain"] >= -max_slowdown and e["oscillating"] <= 0 and (e["excess_change_kPa"] < 0 or
                                                     (e["excess_change_kPa"] == 0 and e["rise_gain"] > 0))]
     return min(fine)[2] if fine else None
+
+
+def unsettled(row):
+    """Tell whether a step never reaches 90 % of its change or never settles into the band."""
+    return not (np.isfinite(row["rise_s"]) and np.isfinite(row["settling_s"]))
+
+
+def band_effect(off_rows, on_rows, n_nominal):
+    """Effect of an integrator band: rows of nominal plant first (``n_nominal``), then the plant variations."""
+    up = [(on, off) for on, off in zip(on_rows[:n_nominal], off_rows[:n_nominal]) if on["direction"] == "up"]
+    return {"up_rise_gain": float(1.0 - np.nanmean([on["rise_s"] / off["rise_s"] for on, off in up])),
+            "rise_gain": schedule_effect(off_rows[:n_nominal], on_rows[:n_nominal])["rise_gain"],
+            "worst_kPa": worst(on_rows[:n_nominal]),
+            "meets_target": acceptable(on_rows[:n_nominal]),
+            "excess_kPa": excess(on_rows),
+            "excess_change_kPa": excess(on_rows) - excess(off_rows),
+            "iae_kPa_s": float(sum(row["iae_kPa_s"] for row in on_rows)),
+            "oscillating": sum(r["oscillating"] for r in on_rows) - sum(r["oscillating"] for r in off_rows),
+            "unsettled": sum(unsettled(on) and not unsettled(off) for on, off in zip(on_rows, off_rows))}
+
+
+def choose_band(effects, max_slowdown=BAND_MAX_SLOWDOWN):
+    """Index of the band to adopt, or None: reduces the excess, no slower, no new oscillating or unsettled step.
+
+    Among those: first the ones meeting the target on the nominal plant, then the least overshoot
+    beyond the target over all plants, then the least total IAE.
+    """
+    fine = [(not e["meets_target"], e["excess_kPa"], e["iae_kPa_s"], i) for i, e in enumerate(effects)
+            if e["up_rise_gain"] >= -max_slowdown and e["oscillating"] <= 0 and e["unsettled"] == 0
+            and e["excess_change_kPa"] < 0]
+    return min(fine)[3] if fine else None
 
 
 def worst(rows, key="overshoot_kPa"):
