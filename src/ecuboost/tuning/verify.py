@@ -171,7 +171,10 @@ def unsettled(row):
 
 
 def band_effect(off_rows, on_rows, n_nominal):
-    """Effect of an integrator band: rows of nominal plant first (``n_nominal``), then the plant variations."""
+    """Band vs none: rise gains, worst overshoot (kPa), target met, excess (kPa), IAE (kPa s), new oscillating/unsettled.
+
+    Both row lists hold the nominal plant's ``n_nominal`` rows first, then the plant variations'.
+    """
     up = [(on, off) for on, off in zip(on_rows[:n_nominal], off_rows[:n_nominal]) if on["direction"] == "up"]
     return {"up_rise_gain": float(1.0 - np.nanmean([on["rise_s"] / off["rise_s"] for on, off in up])),
             "rise_gain": schedule_effect(off_rows[:n_nominal], on_rows[:n_nominal])["rise_gain"],
