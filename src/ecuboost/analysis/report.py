@@ -1,29 +1,13 @@
 """Analysis report: JSON (effects, unexplained, coverage), a markdown page with PNG plots, the extended model TOML."""
 
-import json
 from pathlib import Path
 
-import numpy as np
 import tomli_w
 
 from ecuboost.analysis import residuals
 from ecuboost.analysis.nominal import to_plant_overrides
+from ecuboost.jsonfile import plain, write_json
 
-
-
-def _plain(value):
-    """``value`` with numpy scalars and arrays turned into JSON-ready Python values (non-finite floats -> None)."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if np.isfinite(value) else None
-    if isinstance(value, (np.integer, int)) and not isinstance(value, bool):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
 
 
 def unexplained(analysis):
@@ -57,15 +41,14 @@ def build_report(analysis, data):
     for name, sub in analysis.submodels.items():
         before_after[name] = {"before": residuals.summary(sub, analysis.fitted),
                               "after": residuals.summary(sub, analysis.extended)}
-    return _plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
+    return plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
                    "warnings": data.warnings, "frames": data.frames, "effects": effects,
                    "unexplained": unexplained(analysis), "coverage": coverage, "residuals": before_after})
 
 
 def write_json(report, path):
     """Write the report dict as JSON to ``path``."""
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(report, indent=2, allow_nan=False))
+    write_json(report, path)
 
 
 def write_model(analysis, path):

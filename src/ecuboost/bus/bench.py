@@ -34,6 +34,7 @@ from ecuboost.bus.record import decode_log, read_log
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
 from ecuboost.errors import BusError
+from ecuboost.jsonfile import write_json
 from ecuboost.measured import write_measured
 
 READY_TIMEOUT_S = 600.0
@@ -203,7 +204,7 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
         recorder_bus.shutdown()
     if problems:
         raise BusError("; ".join(problems))
-    stats_paths["driver"].write_text(json.dumps(driver.link.stats(), indent=2) + "\n")
+    write_json(driver.link.stats(), stats_paths["driver"])
     stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
     return stats, t0
 
@@ -235,7 +236,7 @@ def evaluate(log_path, out_dir, stats, t0=None, meta=None) -> dict:
         **(meta or {}),
     }
     metrics["steps"] = steps
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(metrics, out_dir / "metrics.json")
     plot_run(columns, out_dir / "run.png", title=f"{metrics.get('scenario', '')} on {metrics.get('interface', '')}")
     return metrics
 
@@ -251,7 +252,7 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     if interface == "virtual":
         stats, t0 = run_embedded(setup, log_path, channel), 0.0
         for name, peer_stats in stats.items():
-            (out_dir / f"{name}_stats.json").write_text(json.dumps(peer_stats, indent=2) + "\n")
+            write_json(peer_stats, out_dir / f"{name}_stats.json")
     else:
         stats, t0 = run_processes(setup, log_path, out_dir, interface, channel)
     meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",

@@ -5,9 +5,7 @@ runs until SIGINT / SIGTERM or ``duration_s``, then sends its parting frames, fl
 writes its statistics as JSON.
 """
 
-import json
 import sys
-from pathlib import Path
 
 import can
 
@@ -17,6 +15,7 @@ from ecuboost.bus.ecu import EcuPeer, compile_controller
 from ecuboost.bus.link import BusLink, open_bus
 from ecuboost.bus.plant import PLANT_INPUTS, PlantPeer
 from ecuboost.bus.realtime import StopFlag, install_signal_handlers, run_realtime
+from ecuboost.jsonfile import write_json
 
 
 def _link(interface, channel, log_path, frame_ids=None) -> BusLink:
@@ -46,7 +45,7 @@ def _announce(what, interface, channel):
 def _finish(stats, stats_path) -> dict:
     """Write ``stats`` as JSON to ``stats_path`` (if given) and return them."""
     if stats_path:
-        Path(stats_path).write_text(json.dumps(stats, indent=2) + "\n")
+        write_json(stats, stats_path)
     return stats
 
 

@@ -1,9 +1,7 @@
 """``ecuboost identify STEP.csv [--json OUT.json]``: identify the second-order model from one logged duty step."""
 
-import json
-from pathlib import Path
-
 from ecuboost.errors import ExperimentRejected
+from ecuboost.jsonfile import write_json
 from ecuboost.measured import MeasuredData, read_measured
 from ecuboost.tuning.identify import Limits, identify_measured, rejected_dict
 
@@ -44,7 +42,7 @@ def run(args) -> int:
     except ExperimentRejected as exc:
         result = rejected_dict(str(exc))
     if args.json_out:
-        Path(args.json_out).write_text(json.dumps(result, indent=2) + "\n")
+        write_json(result, args.json_out)
     if not result["accepted"]:
         print(f"rejected: {result['reason']}")
         return 1

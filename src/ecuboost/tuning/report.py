@@ -1,10 +1,10 @@
 """The tune report: a markdown file with tables and matplotlib PNGs (step and model per speed, closed-loop steps)."""
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from ecuboost.jsonfile import write_json
 from ecuboost.tuning import feedforward, verify
 
 
@@ -278,7 +278,7 @@ def write_report(outcome, directory, calibration_path):
     _plot_closed_loop(cases, directory / "closed_loop.png")
     path = directory / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    (directory / "results.json").write_text(json.dumps(results_dict(outcome), indent=1, default=float) + "\n")
+    write_json(results_dict(outcome), directory / "results.json", indent=1)
     return path
 
 

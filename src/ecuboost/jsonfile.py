@@ -1,0 +1,35 @@
+"""Strict JSON output: numpy values become plain numbers, non-finite floats become null."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def plain(value):
+    """Return ``value`` with numpy scalars/arrays as Python values and NaN/inf as None, recursively."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
+def dumps(value, indent=2) -> str:
+    """Return ``value`` as strict JSON text (no NaN or Infinity tokens) with a final newline."""
+    return json.dumps(plain(value), indent=indent, allow_nan=False) + "\n"
+
+
+def write_json(value, path, indent=2) -> Path:
+    """Write ``value`` as strict JSON to ``path`` (parent folders created); return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(dumps(value, indent))
+    return path
