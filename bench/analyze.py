@@ -17,6 +17,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as `ecuboost analyze` does
 import numpy as np  # noqa: E402
 
 from ecuboost.analysis import extend, loading, report, synth  # noqa: E402
+from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.measured import write_measured  # noqa: E402
 
 
@@ -46,7 +47,7 @@ def main():
         load_s = time.perf_counter() - start
         analysis = extend.analyse(data)
         rep = report.build_report(analysis, data)
-        report.write_json(rep, Path(tmp) / "report.json")
+        write_json(rep, Path(tmp) / "report.json")
         total_s = time.perf_counter() - start
         cpu_s = time.process_time() - cpu_start
     found = {e["name"]: e["parameters"] for e in rep["effects"] if e["supported"]}

@@ -6,7 +6,7 @@ import tomli_w
 
 from ecuboost.analysis import residuals
 from ecuboost.analysis.nominal import to_plant_overrides
-from ecuboost.jsonfile import plain, write_json
+from ecuboost.jsonfile import plain
 
 
 
@@ -42,13 +42,8 @@ def build_report(analysis, data):
         before_after[name] = {"before": residuals.summary(sub, analysis.fitted),
                               "after": residuals.summary(sub, analysis.extended)}
     return plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
-                   "warnings": data.warnings, "frames": data.frames, "effects": effects,
-                   "unexplained": unexplained(analysis), "coverage": coverage, "residuals": before_after})
-
-
-def write_json(report, path):
-    """Write the report dict as JSON to ``path``."""
-    write_json(report, path)
+                  "warnings": data.warnings, "frames": data.frames, "effects": effects,
+                  "unexplained": unexplained(analysis), "coverage": coverage, "residuals": before_after})
 
 
 def write_model(analysis, path):

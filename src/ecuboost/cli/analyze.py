@@ -6,6 +6,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ecuboost.analysis import extend, loading, report  # noqa: E402
+from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.plant import load_plant_parameters  # noqa: E402
 
 
@@ -43,7 +44,7 @@ def run(args) -> int:
         print(f"unexplained: {u['signal']} residual not white, dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}")
     if args.json:
-        report.write_json(rep, args.json)
+        write_json(rep, args.json)
     if args.report:
         report.write_human(analysis, rep, args.report)
     if args.model_out:
