@@ -75,6 +75,9 @@ def metrics_table(metrics) -> str:
     width = max(len(key) for key, _ in rows)
     lines = []
     for key, value in rows:
-        text = "n/a" if value is None else f"{value:.4g}" if isinstance(value, float) else str(value)
-        lines.append(f"  {key:<{width}}  {text} {UNITS[key]}".rstrip())
+        if value is None:
+            text = "n/a (a step did not settle in its band)" if key == "settling_time_s" else "n/a"
+        else:
+            text = f"{value:.4g} {UNITS[key]}" if isinstance(value, float) else f"{value} {UNITS[key]}"
+        lines.append(f"  {key:<{width}}  {text}".rstrip())
     return "\n".join(lines)
