@@ -133,6 +133,17 @@ def _lambda_section(outcome, s, speeds):
             f"λ = {outcome.lam_s:g} s.", "", _table(["λ [s]"] + speeds + ["max"], rows), ""]
 
 
+def _speed_rows(outcome, off, candidate_rows, mark_oscillation=False):
+    """Table rows per speed: overshoot [kPa] and rise [s] up / down without, then with each candidate."""
+    rows = []
+    for r in outcome.speeds:
+        row = [f"{r.N_rpm:.0f}"]
+        for rows_of in (off, *candidate_rows):
+            row += [_pair(rows_of, r.N_rpm, mark_oscillation=mark_oscillation), _pair(rows_of, r.N_rpm, "rise_s")]
+        rows.append(row)
+    return rows
+
+
 def _schedule_section(outcome, sc):
     """Markdown of the Kp-schedule study: candidates with their effect, overshoot and rise up / down per speed."""
     effect_rows = [[c["e1"], c["e2"], c["kp_beta"], 100 * e["rise_gain"], e["overshoot_cost_kPa"],
@@ -140,12 +151,7 @@ def _schedule_section(outcome, sc):
     header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
     for c in sc["candidates"]:
         header += [f"e2 = {c['e2']:g}: overshoot", "rise"]
-    rows = []
-    for r in outcome.speeds:
-        row = [f"{r.N_rpm:.0f}", _pair(sc["off"], r.N_rpm), _pair(sc["off"], r.N_rpm, "rise_s")]
-        for on in sc["rows"]:
-            row += [_pair(on, r.N_rpm), _pair(on, r.N_rpm, "rise_s")]
-        rows.append(row)
+    rows = _speed_rows(outcome, sc["off"], sc["rows"])
     adopted = "none (schedule off)" if sc["adopted"] is None else f"e2 = {sc['candidates'][sc['adopted']]['e2']:g} kPa"
     return ["## Kp schedule (section 4.2.1)", "",
             "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
@@ -167,12 +173,7 @@ def _band_section(outcome, b):
     header = ["N [rpm]", "none: overshoot [kPa]", "none: rise [s]"]
     for band in b["candidates"]:
         header += [f"{band:g} kPa: overshoot", "rise"]
-    rows = []
-    for r in outcome.speeds:
-        row = [f"{r.N_rpm:.0f}", _pair(b["off"], r.N_rpm, mark_oscillation=True), _pair(b["off"], r.N_rpm, "rise_s")]
-        for on in b["rows"]:
-            row += [_pair(on, r.N_rpm, mark_oscillation=True), _pair(on, r.N_rpm, "rise_s")]
-        rows.append(row)
+    rows = _speed_rows(outcome, b["off"], b["rows"], mark_oscillation=True)
     adopted = "none" if b["adopted"] is None else f"i_band_kPa = {b['candidates'][b['adopted']]:g} kPa"
     return ["## Integrator band", "",
             "`[pid] i_band_kPa`: the integral runs only while |e| ≤ band. With a right feedforward the integral "
