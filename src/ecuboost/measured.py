@@ -56,12 +56,8 @@ SCHEMA_UNITS = {
 """Every schema column and its unit, in the order columns are written."""
 
 
-@dataclass(frozen=True)
-class MeasuredData:
-    """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS)."""
-
-    columns: dict
-    source: str
+class ColumnAccess:
+    """Mapping-style access to a ``columns`` dict of equal-length float64 arrays with a ``t`` column."""
 
     def __getitem__(self, name):
         """Return column ``name`` as a float64 array."""
@@ -74,6 +70,14 @@ class MeasuredData:
     def __len__(self):
         """Return the number of rows."""
         return len(self.columns["t"])
+
+
+@dataclass(frozen=True)
+class MeasuredData(ColumnAccess):
+    """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS)."""
+
+    columns: dict
+    source: str
 
 
 def _parse_cell(text):

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ecuboost.errors import DataFormatError
-from ecuboost.measured import SCHEMA_UNITS, read_measured
+from ecuboost.measured import SCHEMA_UNITS, ColumnAccess, read_measured
 
 PRESSURES = ("p_ic", "p_amb", "p_ref", "p_wg", "p_ac", "p_bc", "p_im")
 KPA_RANGE = (20.0, 1000.0)
@@ -21,7 +21,7 @@ KPA_RANGE = (20.0, 1000.0)
 
 
 @dataclass
-class Dataset:
+class Dataset(ColumnAccess):
     """Columns (float64 arrays, schema units) on a uniform grid t (s) at fs_hz, with a validity mask."""
 
     columns: dict
@@ -30,18 +30,6 @@ class Dataset:
     valid: np.ndarray
     warnings: list = field(default_factory=list)
     frames: dict = field(default_factory=dict)
-
-    def __getitem__(self, name):
-        """Return column ``name`` as a float64 array."""
-        return self.columns[name]
-
-    def __contains__(self, name):
-        """Tell whether column ``name`` is present with at least one finite value."""
-        return name in self.columns
-
-    def __len__(self):
-        """Return the number of samples."""
-        return len(self.columns["t"])
 
 
 def sniff(path):
