@@ -5,6 +5,7 @@ hidden effects. Baseline measured in the same run: a plain numpy pass over the s
 (np.loadtxt read plus one linear least-squares fit of the position against the actuator pressure).
 """
 
+import argparse
 import json
 import os
 import sys
@@ -23,7 +24,10 @@ from ecuboost.measured import write_measured  # noqa: E402
 
 def main():
     """Generate the record, time (wall and CPU) the baseline and the full analysis, print JSON."""
-    duration_s, fs_hz = 3600.0, 80.0
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one minute of data instead of one hour, no target")
+    quick = parser.parse_args().quick
+    duration_s, fs_hz = (60.0 if quick else 3600.0), 80.0
     cols, truth = synth.generate_plant(42, effects={"transport_delay": {"delay_s": 0.18},
                                                     "sensor_bias": {"bias_kPa": 3.0}},
                                        duration_s=duration_s, fs_hz=fs_hz)
@@ -60,10 +64,10 @@ def main():
         "analysis_cpu_s": round(cpu_s, 3),
         "ratio_to_baseline": round(total_s / baseline_s, 2),
         "cpu_ratio_to_baseline": round(cpu_s / baseline_cpu_s, 2),
-        "target_s": 60.0, "meets_target": total_s < 60.0,
+        "target_s": 60.0, "meets_target": None if quick else total_s < 60.0, "quick": quick,
         "hidden": truth, "found": found,
     }, indent=2))
-    return 0 if total_s < 60.0 else 1
+    return 0 if quick or total_s < 60.0 else 1
 
 
 if __name__ == "__main__":

@@ -18,15 +18,15 @@ import timeit
 import can
 import numpy as np
 
-from ecuboost.bus.bench import start_duty
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.ecu import EcuPeer
-from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.lockstep import new_virtual_channel
-from ecuboost.bus.plant import PlantPeer, settled_plant
-from ecuboost.bus.realtime import StopFlag, run_realtime
-from ecuboost.bus.timing import latency_summary
+from ecuboost.hil.bench import start_duty
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.hil.ecu import EcuPeer
+from ecuboost.can.link import BusLink, open_bus
+from ecuboost.hil.lockstep import new_virtual_channel
+from ecuboost.hil.plant import PlantPeer, settled_plant
+from ecuboost.hil.realtime import StopFlag, run_realtime
+from ecuboost.hil.timing import latency_summary
 from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
 
@@ -136,7 +136,10 @@ def main():
     parser.add_argument("--interface", default="virtual")
     parser.add_argument("--channel")
     parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--quick", action="store_true", help="0.3 s per case: a check that the benchmark runs")
     args = parser.parse_args()
+    if args.quick:
+        args.seconds = 0.3
     channel = args.channel or new_virtual_channel()
     bare_100 = bare_ping_pong(args.interface, channel, 0.01, args.seconds)
     loop_100 = closed_loop(args.interface, channel, 0.01, args.seconds)

@@ -8,6 +8,7 @@ best of several repeats, so that other load on the machine counts as little as p
 3. One hour of 80 Hz open-loop data: CPU time, against the same plant stepped from a Python loop (extrapolated).
 """
 
+import argparse
 import json
 import time
 
@@ -19,14 +20,17 @@ from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller, pack
 from ecuboost.controller import new_outputs as new_ctrl_outputs
 from ecuboost.controller import new_state as new_ctrl_state
-from ecuboost.plant import Plant, Schedule, actuator_pressure, load_plant_parameters, simulate_open_loop
-from ecuboost.plant.actuator import interp_clamped, position_from_pressure
+from ecuboost.plant import Plant, load_plant_parameters
+from ecuboost.sim import Schedule, simulate_open_loop
+from ecuboost.numeric import actuator_pressure
+from ecuboost.numeric.actuator import position_from_pressure
+from ecuboost.numeric.tables import interp_clamped
 from ecuboost.plant.engine import exhaust_flows, intake_flows, shaft_acceleration, turbine_power
 from ecuboost.plant.layout import S_P_AC, S_P_BC, S_P_EM, S_P_IC, S_P_IM, S_W_TC, S_X1, S_X2
 from ecuboost.plant.parameters import (
     P_ALPHA, P_DELAY, P_DYN_LEN, P_DYN_OFF, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_QUAD_UMAX, P_QUAD_UMIN, P_SHAPE, P_TOL,
 )
-from ecuboost.plant.simulate import ROW_LEN, ROW_NAMES, run_loop
+from ecuboost.sim.simulate import ROW_LEN, ROW_NAMES, run_loop
 
 N_RPM, R0, R1, T_STEP = 3500.0, 150.0, 170.0, 1.0
 REPEATS = 5
@@ -112,14 +116,18 @@ def compiled_closed_loop(params, cal, plant, duration_s, sample_rate_Hz):
 
 def main():
     """Time the three cases and print one JSON object."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="short runs: a check that the benchmark runs")
+    quick = parser.parse_args().quick
+    sim_s, ivp_s, hour_s, n_py = (2.0, 0.3, 60.0, 2000) if quick else (120.0, 3.0, 3600.0, 20000)
     params = load_plant_parameters()
-    cal = load_calibration().updated({"pid": {"Kp": 0.2, "Ki": 0.6, "Kd": 0.03},
-                                      "feedforward": {"duty": [[0.0] * 5] * 5}})
+    base = load_calibration()
+    zero_map = [[0.0] * len(base.ff_p_ref)] * len(base.ff_N)
+    cal = base.updated({"pid": {"Kp": 0.2, "Ki": 0.6, "Kd": 0.03}, "feedforward": {"duty": zero_map}})
     plant = Plant(params)
     plant.advance(10.0, 40.0, 100.0, N_RPM)
     compiled_closed_loop(params, cal, plant, 1.0, 1.0)                    # compile outside the timing
 
-    sim_s = 120.0
     cpus = sorted(compiled_closed_loop(params, cal, plant, sim_s, 1.0)[1] for _ in range(REPEATS))
     cpu = cpus[0]
     closed = {"dt_s": plant.dt_s, "controller_Ts_s": cal.Ts, "simulated_s": sim_s, "repeats": REPEATS,
@@ -127,7 +135,6 @@ def main():
               "x_real_time": round(sim_s / cpu, 1), "x_real_time_median": round(sim_s / cpus[REPEATS // 2], 1),
               "target_x_real_time": 2000}
 
-    ivp_s = 3.0
     rhs(params.array, np.array([150.0, 149.0, 160.0, 12000.0, 10.0, 10.0]), np.array([152.0, 100.0]), 120.0,
         100.0, N_RPM, 101.3, 298.0, 0.15, 2.0, 0.8, 110.0)
     cpu_ivp = np.inf
@@ -147,17 +154,16 @@ def main():
                     np.array([[3000.0, 100.0, 30.0, np.nan], [4000.0, 100.0, 50.0, np.nan],
                               [2500.0, 100.0, 10.0, np.nan], [5000.0, 100.0, 80.0, np.nan]]), np.array([0, 1, 1, 1.0]))
     start = time.process_time()
-    cols = simulate_open_loop(params, hour, 3600.0, sample_rate_Hz=80.0, warmup_s=5.0)
+    cols = simulate_open_loop(params, hour, hour_s, sample_rate_Hz=80.0, warmup_s=5.0)
     cpu_hour = time.process_time() - start
     py = Plant(params)
-    n_py = 20000
     start = time.process_time()
     for _ in range(n_py):
         py.step(40.0, 100.0, 3000.0)
     per_step = (time.process_time() - start) / n_py
-    python_hour = per_step * 3600.0 / py.dt_s
+    python_hour = per_step * hour_s / py.dt_s
     hour_case = {"rows": len(cols["t"]), "sample_rate_Hz": 80.0, "cpu_s": round(cpu_hour, 3),
-                 "x_real_time": round(3600.0 / cpu_hour, 1),
+                 "x_real_time": round(hour_s / cpu_hour, 1),
                  "python_stepped_cpu_s_estimate": round(python_hour, 1),
                  "speedup_vs_python_stepped": round(python_hour / cpu_hour, 1)}
     print(json.dumps({"closed_loop_1ms": closed, "solve_ivp_same_rhs": ivp, "open_loop_hour_80Hz": hour_case},

@@ -75,7 +75,9 @@ def main():
     """Measure (a), (b) (bare tick and Controller.step), (c) and the C baseline; print JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=1_000_000, help="ticks of the compiled loops")
-    n = parser.parse_args().ticks
+    parser.add_argument("--quick", action="store_true", help="20,000 ticks: a check that the benchmark runs")
+    args = parser.parse_args()
+    n = 20_000 if args.quick else args.ticks
     cal = load_calibration()
     params = pack(cal)
     r, y, N = inputs(n, cal.Ts)

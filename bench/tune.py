@@ -101,14 +101,17 @@ def main():
     """Run both benchmarks and print the JSON report."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--speeds", default="2000:5500:500")
+    parser.add_argument("--quick", action="store_true", help="two speeds: a check that the benchmark runs")
     args = parser.parse_args()
+    if args.quick:
+        args.speeds = "3500:3500:500"
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         cold = timed_tune(args.speeds, work, work / "numba-cache")
         warm = timed_tune(args.speeds, work, work / "numba-cache")
     start, stop, step = (float(v) for v in args.speeds.split(":"))
     speeds = [start + k * step for k in range(int(round((stop - start) / step)) + 1)]
-    cases = sweep_cases(speeds)
+    cases = sweep_cases(speeds)[:4] if args.quick else sweep_cases(speeds)
     one = throughput(cases, 1)
     two = throughput(cases, 2)
     dask_two = throughput(cases, 2, LOCAL)

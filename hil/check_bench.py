@@ -15,7 +15,7 @@ from pathlib import Path
 
 import can
 
-from ecuboost.bus.metrics import METRIC_KEYS
+from ecuboost.hil.metrics import METRIC_KEYS
 
 HIL = Path(__file__).resolve().parent
 DBC = HIL.parent / "dbc" / "ecuboost.dbc"

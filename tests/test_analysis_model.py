@@ -4,7 +4,7 @@ import numpy as np
 from scipy.signal import cont2discrete, lfilter, lfilter_zi
 
 from ecuboost.analysis import model
-from ecuboost.plant import SHAPES
+from ecuboost.numeric import SHAPES
 
 
 def test_lead_lag_matches_scipy_zoh_discretisation():

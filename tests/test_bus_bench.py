@@ -10,15 +10,15 @@ import can
 import numpy as np
 import pytest
 
-from ecuboost.bus.bench import run_bench
-from ecuboost.bus.metrics import METRIC_KEYS, step_response_metrics
-from ecuboost.bus.scenario import load_bench_setup, scenario_path
+from ecuboost.hil.bench import run_bench
+from ecuboost.hil.metrics import METRIC_KEYS, step_response_metrics
+from ecuboost.hil.scenario import load_bench_setup, scenario_path
 from ecuboost.calibration import default_calibration_path, load_calibration
 from ecuboost.errors import ScenarioError
 from ecuboost.measured import read_measured
 from ecuboost.plant import load_plant_parameters
-from ecuboost.plant.scenario import load_scenario
-from ecuboost.plant.simulate import simulate_scenario
+from ecuboost.sim.scenario import load_scenario
+from ecuboost.sim.simulate import simulate_scenario
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +79,7 @@ p_ref = 170.0
 
 
 def test_bench_follows_the_compiled_closed_loop_simulation(tmp_path):
-    # Same plant, controller and scenario without a bus (ecuboost.plant.simulate). The two warm up
+    # Same plant, controller and scenario without a bus (ecuboost.sim.simulate). The two warm up
     # differently (feedforward duty open loop here, closed loop there), so hold the first reference
     # until both have settled, then compare the step. On the bus the ECU's measurement is the frame
     # answering its previous command, one tick older than the simulation's, so the two may differ
@@ -149,7 +149,7 @@ def test_bench_refuses_udp_multicast(tmp_path):
 def test_peer_processes_get_arguments_their_commands_accept(tmp_path):
     import argparse
 
-    from ecuboost.bus.bench import _peer_command
+    from ecuboost.hil.bench import _peer_command
     from ecuboost.cli import ecu, plant
 
     cal = tmp_path / "cal.toml"

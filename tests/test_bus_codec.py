@@ -7,8 +7,8 @@ import shutil
 import pytest
 from cantools.autosar import compute_profile2_crc
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import default_dbc_path, is_e2e_protected, load_database
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import default_dbc_path, is_e2e_protected, load_database
 from ecuboost.errors import BusError
 
 

@@ -6,13 +6,13 @@ import can
 from can.interfaces.virtual import VirtualBus
 import pytest
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.driver import DriverPeer
-from ecuboost.bus.ecu import FAULT_SENSOR_TIMEOUT, MODE_CLOSED_LOOP, MODE_FAILSAFE, EcuPeer
-from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
-from ecuboost.bus.peer import Peer
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.hil.driver import DriverPeer
+from ecuboost.hil.ecu import FAULT_SENSOR_TIMEOUT, MODE_CLOSED_LOOP, MODE_FAILSAFE, EcuPeer
+from ecuboost.can.link import BusLink, open_bus
+from ecuboost.hil.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
+from ecuboost.hil.peer import Peer
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
 

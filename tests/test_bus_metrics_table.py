@@ -1,6 +1,6 @@
 """The printed metrics table: units on values, a reason where a metric is missing."""
 
-from ecuboost.bus.metrics import metrics_table
+from ecuboost.hil.metrics import metrics_table
 
 
 def test_values_carry_units_and_missing_settling_says_why():

@@ -9,12 +9,12 @@ import time
 import can
 import pytest
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.lockstep import new_virtual_channel
-from ecuboost.bus.peer import Peer
-from ecuboost.bus.realtime import StopFlag, run_realtime
-from ecuboost.bus.timing import TickStats
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.hil.lockstep import new_virtual_channel
+from ecuboost.hil.peer import Peer
+from ecuboost.hil.realtime import StopFlag, run_realtime
+from ecuboost.hil.timing import TickStats
 from ecuboost.calibration import load_calibration
 
 

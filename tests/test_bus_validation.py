@@ -4,9 +4,9 @@ import can
 import pytest
 from cantools.autosar import apply_profile2_crc
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.validation import FrameValidator
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.can.validation import FrameValidator
 
 
 @pytest.fixture()

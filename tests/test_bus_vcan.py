@@ -10,9 +10,9 @@ from pathlib import Path
 import can
 import pytest
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.metrics import METRIC_KEYS
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.hil.metrics import METRIC_KEYS
 from ecuboost.calibration import load_calibration
 
 pytestmark = pytest.mark.vcan

@@ -8,8 +8,8 @@ import pytest
 
 from ecuboost.calibration import Calibration, Gain, default_calibration_path, load_calibration, write_calibration
 from ecuboost.errors import CalibrationError
-from ecuboost.plant.scenario import load_scenario
-from ecuboost.plant.schedule import INPUT_NAMES
+from ecuboost.sim.scenario import load_scenario
+from ecuboost.sim.schedule import INPUT_NAMES
 
 from calibrations import CONTROLLER_CAL_PATH, controller_calibration
 

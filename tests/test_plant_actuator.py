@@ -5,10 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ecuboost.plant import (
-    hysteresis, interp_clamped, load_plant_parameters, position_from_pressure, pressure_linear, pressure_plateau,
-    pressure_quadratic, quadratic_coefficients,
-)
+from ecuboost.plant import load_plant_parameters
+
+from ecuboost.numeric import hysteresis, interp_clamped, position_from_pressure, pressure_linear, pressure_plateau, pressure_quadratic, quadratic_coefficients
 
 TABLE_2_1 = {
     2000: (0.0866, 106.8), 2500: (0.3079, 106.2), 3000: (0.4598, 108.8), 3500: (0.8032, 113.4),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ecuboost.plant import delay_length, delay_step, first_order_step, lag_factor, position_step, position_zoh
+from ecuboost.numeric import delay_length, delay_step, first_order_step, lag_factor, position_step, position_zoh
 
 
 @pytest.mark.parametrize("T, beta, dt", [(0.1, 1.5, 0.001), (0.18, 2.8, 0.001), (0.05, 3.0, 0.0125), (0.3, 0.5, 0.01)])

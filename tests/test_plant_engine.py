@@ -8,7 +8,8 @@ from scipy import signal
 from scipy.optimize import least_squares
 
 from ecuboost.errors import ScenarioError
-from ecuboost.plant import OUTPUT_NAMES, Plant, Schedule, load_plant_parameters, simulate_open_loop
+from ecuboost.plant import OUTPUT_NAMES, Plant, load_plant_parameters
+from ecuboost.sim import Schedule, simulate_open_loop
 
 P = load_plant_parameters()
 TABLE_N = [2000, 2500, 3000, 3500, 4000, 4500, 5000]

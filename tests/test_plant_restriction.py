@@ -5,9 +5,7 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from ecuboost.plant import (
-    compressor_outlet_temperature, critical_ratio, downstream_pressure, psi, restriction_flow, upstream_pressure,
-)
+from ecuboost.numeric import compressor_outlet_temperature, critical_ratio, downstream_pressure, psi, restriction_flow, upstream_pressure
 
 R, GAMMA = 287.0, 1.4
 

@@ -8,7 +8,8 @@ import pytest
 from ecuboost.cli import main
 from ecuboost.errors import ScenarioError
 from ecuboost.measured import read_measured
-from ecuboost.plant import Schedule, load_plant_parameters, load_scenario, simulate_open_loop, simulate_scenario
+from ecuboost.plant import load_plant_parameters
+from ecuboost.sim import Schedule, load_scenario, simulate_open_loop, simulate_scenario
 
 from calibrations import controller_calibration
 

@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
-from ecuboost.plant import (
-    Schedule, apparent_frequency_Hz, load_plant_parameters, lowpass, pulsation_frequency_Hz, simulate_open_loop,
-)
+from ecuboost.plant import load_plant_parameters
+
+from ecuboost.sim import Schedule, simulate_open_loop
+
+from ecuboost.numeric import apparent_frequency_Hz, lowpass, pulsation_frequency_Hz
 
 
 def test_pulsation_frequency_and_its_alias_at_80_hz():

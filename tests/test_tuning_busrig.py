@@ -5,10 +5,10 @@ import threading
 import numpy as np
 import pytest
 
-from ecuboost.bus.lockstep import new_virtual_channel
-from ecuboost.bus.plant import settled_plant
-from ecuboost.bus.realtime import StopFlag
-from ecuboost.bus.serve import serve_plant
+from ecuboost.hil.lockstep import new_virtual_channel
+from ecuboost.hil.plant import settled_plant
+from ecuboost.hil.realtime import StopFlag
+from ecuboost.hil.serve import serve_plant
 from ecuboost.errors import BusError
 from ecuboost.plant import load_plant_parameters
 from ecuboost.tuning.busrig import BusRig

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ecuboost.tuning.metrics import step_metrics
+from ecuboost.metrics import step_metrics
 
 
 def test_first_order_step():

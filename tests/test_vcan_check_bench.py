@@ -7,7 +7,7 @@ from pathlib import Path
 import can
 import pytest
 
-from ecuboost.bus.metrics import METRIC_KEYS
+from ecuboost.hil.metrics import METRIC_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("check_bench", ROOT / "hil" / "check_bench.py")

@@ -12,9 +12,9 @@ import cantools
 import pytest
 from cantools.autosar import compute_profile2_crc
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.validation import FrameValidator
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.can.validation import FrameValidator
 
 pytestmark = pytest.mark.vcan
 

@@ -7,9 +7,9 @@ repeats them and adds ``wg_dc`` (%), ``u_ff``, ``P``, ``I``, ``D`` (%), ``Kp`` (
 see them: fail-safe duty and fault bits.
 """
 
-import numba
 import numpy as np
 
+from ecuboost.numeric.compiled import array_kernel
 from ecuboost.controller import (
     OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, new_state, pack, tick,
 )
@@ -23,7 +23,7 @@ TICK_TOLERANCE = 0.01
 """Largest accepted deviation of a time step from Ts, relative to Ts."""
 
 
-@numba.njit(cache=True)
+@array_kernel
 def run_ticks(params, state, r_kPa, y_kPa, N_rpm, result):
     """Fill result[k] with the outputs (OUT_*) of tick k over r, y (kPa) and N (rpm)."""
     for k in range(r_kPa.size):

@@ -17,9 +17,10 @@ from scipy.signal import cont2discrete, lfilter, lfilter_zi
 from ecuboost.analysis import model
 from ecuboost.analysis.nominal import actuator_overrides
 from ecuboost.errors import DataFormatError
-from ecuboost.plant import SHAPES, load_plant_parameters
-from ecuboost.plant.schedule import Schedule
-from ecuboost.plant.simulate import simulate_open_loop
+from ecuboost.plant import load_plant_parameters
+from ecuboost.numeric import SHAPES
+from ecuboost.sim.schedule import Schedule
+from ecuboost.sim.simulate import simulate_open_loop
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""

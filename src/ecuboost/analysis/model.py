@@ -6,13 +6,14 @@ Position: actuator pressure (kPa) -> eq 2.1 (gain ratio, p0 offset per sample) -
 
 import math
 
-import numba
 import numpy as np
 
-from ecuboost.plant import actuator, dynamics
+from ecuboost.numeric.compiled import array_kernel
+from ecuboost.numeric import actuator, dynamics
+from ecuboost.numeric.tables import interp_clamped
 
 
-@numba.njit(cache=True)
+@array_kernel
 def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plateau_pct):
     """Actuator pressure (kPa) per sample from duty (%) and feeding pressures (kPa), map shape code SHAPE_*."""
     out = np.empty(u_pct.size)
@@ -22,7 +23,7 @@ def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plate
     return out
 
 
-@numba.njit(cache=True)
+@array_kernel
 def play(u_pct, width_pct):
     """Duty (%) seen through the actuator hysteresis of total width width_pct (%) over the series u_pct."""
     out = np.empty(u_pct.size)
@@ -40,18 +41,18 @@ def delayed(t_s, x, delay_s):
     return np.interp(t_s - delay_s, t_s, x)
 
 
-@numba.njit(cache=True)
+@array_kernel
 def static_position(p_wg_kPa, N_rpm, table_N, table_k, table_p0, ratio, dp0_kPa):
     """Static wastegate position (%), eq 2.1 with Table 2.1 in N (rpm); gain ratio and p0 offset (kPa) per sample."""
     out = np.empty(p_wg_kPa.size)
     for i in range(p_wg_kPa.size):
-        k = actuator.interp_clamped(N_rpm[i], table_N, table_k) * ratio[i]
-        p0 = actuator.interp_clamped(N_rpm[i], table_N, table_p0) + dp0_kPa[i]
+        k = interp_clamped(N_rpm[i], table_N, table_k) * ratio[i]
+        p0 = interp_clamped(N_rpm[i], table_N, table_p0) + dp0_kPa[i]
         out[i] = actuator.position_from_pressure(p_wg_kPa[i], k, p0)
     return out
 
 
-@numba.njit(cache=True)
+@array_kernel
 def lead_lag(x, dt_s, T_s, beta):
     """Response of (beta*T*s + 1)/(T*s + 1)^2 (eq 2.6, exact ZOH at dt_s) to x, at rest on x[0]; T_s, beta per sample."""
     out = np.empty(x.size)

@@ -12,8 +12,8 @@ from scipy.signal import lfilter
 from ecuboost.analysis import compare
 from ecuboost.analysis import nominal as nominal_mod
 from ecuboost.plant import load_plant_parameters
-from ecuboost.plant.schedule import Schedule
-from ecuboost.plant.simulate import simulate_open_loop
+from ecuboost.sim.schedule import Schedule
+from ecuboost.sim.simulate import simulate_open_loop
 
 ACTUATOR_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "actuator_hysteresis",
                     "gain_error", "aliased_pulsation", "parameter_drift")
@@ -255,7 +255,7 @@ def matched_calibration(params, calibration, references):
 def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
     """Closed-loop data (plant + controller) at the speeds with reachable references; feedforward matched or offset."""
     from ecuboost.calibration import load_calibration
-    from ecuboost.plant.simulate import simulate_closed_loop
+    from ecuboost.sim.simulate import simulate_closed_loop
 
     rng = np.random.default_rng(seed)
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))

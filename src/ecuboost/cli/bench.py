@@ -1,8 +1,8 @@
 """``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/``."""
 
-from ecuboost.bus.bench import run_bench
-from ecuboost.bus.metrics import metrics_table
-from ecuboost.bus.scenario import load_bench_setup
+from ecuboost.hil.bench import run_bench
+from ecuboost.hil.metrics import metrics_table
+from ecuboost.hil.scenario import load_bench_setup
 
 
 def add_run_arguments(parser):

@@ -3,8 +3,8 @@
 Uses SocketCAN vcan0 (plant and ECU as processes) when the host has it, else the embedded virtual bus.
 """
 
-from ecuboost.bus.bench import run_bench
-from ecuboost.bus.scenario import load_bench_setup, scenario_path, vcan0_present
+from ecuboost.hil.bench import run_bench
+from ecuboost.hil.scenario import load_bench_setup, scenario_path, vcan0_present
 from ecuboost.cli.bench import add_run_arguments, print_run
 
 

@@ -2,7 +2,7 @@
 
 import json
 
-from ecuboost.bus.serve import serve_ecu
+from ecuboost.hil.serve import serve_ecu
 from ecuboost.calibration import load_calibration
 
 

@@ -2,9 +2,9 @@
 
 import json
 
-from ecuboost.bus.plant import settled_plant
-from ecuboost.bus.scenario import load_bench_setup
-from ecuboost.bus.serve import serve_plant
+from ecuboost.hil.plant import settled_plant
+from ecuboost.hil.scenario import load_bench_setup
+from ecuboost.hil.serve import serve_plant
 from ecuboost.cli.ecu import add_bus_arguments
 from ecuboost.plant import load_plant_parameters
 

@@ -5,7 +5,8 @@ import numpy as np
 from ecuboost.calibration import load_calibration
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import write_measured
-from ecuboost.plant import load_plant_parameters, load_scenario, simulate_scenario
+from ecuboost.plant import load_plant_parameters
+from ecuboost.sim import load_scenario, simulate_scenario
 
 
 def add_arguments(parser):

@@ -16,7 +16,7 @@ also holds the integral while |e| is larger than the band. docs/controller.md ha
 
 import math
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
@@ -25,7 +25,7 @@ from ecuboost.controller.layout import (
     P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX, P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO,
     P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I, S_OVERBOOST, S_RESTART, STATE_LEN,
 )
-from ecuboost.controller.tables import interp1, interp2
+from ecuboost.numeric.tables import interp1, interp2
 
 
 @kernel

@@ -15,9 +15,10 @@ import math
 
 import numpy as np
 
-from ecuboost.controller.compiled import kernel
-from ecuboost.plant.actuator import SHAPE_LINEAR, actuator_pressure, hysteresis, interp_clamped, position_from_pressure
-from ecuboost.plant.dynamics import (
+from ecuboost.numeric.compiled import kernel
+from ecuboost.numeric.actuator import SHAPE_LINEAR, actuator_pressure, hysteresis, position_from_pressure
+from ecuboost.numeric.tables import interp_clamped
+from ecuboost.numeric.dynamics import (
     delay_length, delay_step_at, first_order_step, lag_factor, position_coefficients, position_step_at,
 )
 from ecuboost.plant.layout import (
@@ -33,7 +34,7 @@ from ecuboost.plant.parameters import (
     P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PSI_MAX, P_PULSE, P_QUAD_UMAX, P_QUAD_UMIN, P_RC, P_RT, P_R_AIR, P_R_EXH,
     P_SHAPE, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC, P_V_IM, P_W_MIN,
 )
-from ecuboost.plant.restriction import downstream_pressure, upstream_for_psi
+from ecuboost.numeric.restriction import downstream_pressure, upstream_for_psi
 
 N_CACHE_RPM = 0.5
 """Engine-speed change (rpm) that triggers re-interpolating the eq. 2.1 and 2.6 coefficients."""

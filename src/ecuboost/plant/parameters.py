@@ -15,8 +15,8 @@ import numpy as np
 
 from ecuboost.errors import ModelParameterError
 from ecuboost.tomlfile import read_toml
-from ecuboost.plant.actuator import SHAPES
-from ecuboost.plant.restriction import critical_ratio, psi
+from ecuboost.numeric.actuator import SHAPES
+from ecuboost.numeric.restriction import critical_ratio, psi
 
 SCALARS = (
     "gas.R_air", "gas.gamma_air", "gas.cp_air", "gas.R_exh", "gas.gamma_exh", "gas.cp_exh",

@@ -4,7 +4,7 @@ import math
 import numbers
 
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 from ecuboost.errors import ScenarioError
 from ecuboost.plant.engine import new_outputs, new_state, plant_step
 from ecuboost.plant.layout import OUTPUT_NAMES, S_TIME

@@ -10,11 +10,11 @@ import time
 
 import numpy as np
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import ENGINE_SENSORS, OPERATING_POINT, WASTEGATE_CMD, load_database
-from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.peer import Peer
-from ecuboost.bus.validation import FrameValidator
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import ENGINE_SENSORS, OPERATING_POINT, WASTEGATE_CMD, load_database
+from ecuboost.can.link import BusLink, open_bus
+from ecuboost.hil.peer import Peer
+from ecuboost.can.validation import FrameValidator
 from ecuboost.errors import BusError
 from ecuboost.tuning.experiments import LOG_RATE_HZ
 

@@ -34,7 +34,7 @@ class SimRig:
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
         """Advance ``duration_s`` (s) at duty (%) and speed (rpm), sampling p_ic (kPa) at ``rate_hz``; (t_s, p_ic_kPa)."""
         from ecuboost.controller import OUT_LEN
-        from ecuboost.plant.simulate import ROW_LEN, ROW_NAMES, run_loop
+        from ecuboost.sim.simulate import ROW_LEN, ROW_NAMES, run_loop
 
         n_steps = max(int(round(duration_s / self.dt_s)), 1)
         rows = np.full((int(round(duration_s * rate_hz)) + 1, ROW_LEN), np.nan)

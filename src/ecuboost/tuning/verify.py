@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ecuboost.calibration import Calibration
-from ecuboost.tuning.metrics import step_metrics
+from ecuboost.metrics import step_metrics
 
 WARMUP_S = 15.0
 """Closed-loop time at the initial reference from a plant at rest, not recorded (s); the turbo settles in it."""
@@ -61,8 +61,8 @@ def plant_parameters(plant_file=None, overrides=()):
 
 def simulate(case: Case) -> dict:
     """Simulate ``case`` in compiled code; return measured-data columns (t s, p_ic kPa, wg_dc %, ...), step at PRE_S."""
-    from ecuboost.plant.schedule import Schedule
-    from ecuboost.plant.simulate import simulate_closed_loop
+    from ecuboost.sim.schedule import Schedule
+    from ecuboost.sim.simulate import simulate_closed_loop
 
     cal = Calibration.from_dict(scaled_feedforward(case.cal, case.r0_kPa, case.ff_error), "verification case")
     inputs = [[case.N_rpm, 100.0, np.nan, case.r0_kPa], [case.N_rpm, 100.0, np.nan, case.r1_kPa]]

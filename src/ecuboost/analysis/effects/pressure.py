@@ -5,7 +5,7 @@ import numpy as np
 from ecuboost.analysis import model
 from ecuboost.analysis.compare import predict_pressure, pulsation_term
 from ecuboost.analysis.effects import Finding, refine_minimum, training_sse
-from ecuboost.plant import SHAPES
+from ecuboost.numeric import SHAPES
 
 MAX_DELAY_S = 0.5
 MAX_WIDTH_PCT = 16.0

@@ -9,12 +9,12 @@ import sys
 
 import can
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import load_database
-from ecuboost.bus.ecu import EcuPeer, compile_controller
-from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.plant import PLANT_INPUTS, PlantPeer
-from ecuboost.bus.realtime import StopFlag, install_signal_handlers, run_realtime
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
+from ecuboost.hil.ecu import EcuPeer, compile_controller
+from ecuboost.can.link import BusLink, open_bus
+from ecuboost.hil.plant import PLANT_INPUTS, PlantPeer
+from ecuboost.hil.realtime import StopFlag, install_signal_handlers, run_realtime
 from ecuboost.jsonfile import write_json
 
 

@@ -10,12 +10,12 @@ sending that command to receiving the answer is one sample.
 
 import time
 
-from ecuboost.bus.database import (
+from ecuboost.can.database import (
     BOOST_REQUEST, ECU_STATUS, ECU_TERMS, ENGINE_SENSORS, WASTEGATE_CMD, cycle_time_s,
 )
-from ecuboost.bus.peer import Peer
-from ecuboost.bus.timing import TickStats, latency_summary
-from ecuboost.bus.validation import FrameValidator
+from ecuboost.hil.peer import Peer
+from ecuboost.hil.timing import TickStats, latency_summary
+from ecuboost.can.validation import FrameValidator
 from ecuboost.controller import Controller
 
 MODE_INIT, MODE_CLOSED_LOOP, MODE_FAILSAFE, MODE_SHUTDOWN = 0, 1, 2, 3

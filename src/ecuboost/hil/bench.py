@@ -20,17 +20,17 @@ from pathlib import Path
 
 import can
 
-from ecuboost.bus.codec import Codec
-from ecuboost.bus.database import ENGINE_SENSORS, WASTEGATE_CMD, load_database
-from ecuboost.bus.driver import DriverPeer
-from ecuboost.bus.ecu import EcuPeer
-from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
-from ecuboost.bus.metrics import step_response_metrics
-from ecuboost.bus.plant import PlantPeer, settled_plant
-from ecuboost.bus.plot import plot_run
-from ecuboost.bus.realtime import StopFlag, run_realtime
-from ecuboost.bus.record import decode_log, read_log
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import ENGINE_SENSORS, WASTEGATE_CMD, load_database
+from ecuboost.hil.driver import DriverPeer
+from ecuboost.hil.ecu import EcuPeer
+from ecuboost.can.link import BusLink, open_bus
+from ecuboost.hil.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
+from ecuboost.hil.metrics import step_response_metrics
+from ecuboost.hil.plant import PlantPeer, settled_plant
+from ecuboost.hil.plot import plot_run
+from ecuboost.hil.realtime import StopFlag, run_realtime
+from ecuboost.can.log import decode_log, read_log
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
 from ecuboost.errors import BusError

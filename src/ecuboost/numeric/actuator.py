@@ -7,28 +7,14 @@ Convention (thesis 2.4.1): duty 0 feeds p_ac to the actuator (wastegate pushed o
 duty 100 feeds p_bc (wastegate held closed by its spring).
 """
 
-import numpy as np
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 
 SHAPE_LINEAR = 0
 SHAPE_QUADRATIC = 1
 SHAPE_PLATEAU = 2
 SHAPES = {"linear": SHAPE_LINEAR, "quadratic": SHAPE_QUADRATIC, "quadratic_plateau": SHAPE_PLATEAU}
 """Pressure-map shapes by name: eq. 2.4, eq. 2.5, and eq. 2.5 held at p_ac a few % above u_min."""
-
-
-@kernel
-def interp_clamped(x, xs, ys):
-    """Linearly interpolate table (xs ascending, ys) at x, holding the end values outside the table."""
-    n = xs.shape[0]
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[n - 1]:
-        return ys[n - 1]
-    i = np.searchsorted(xs, x) - 1
-    w = (x - xs[i]) / (xs[i + 1] - xs[i])
-    return ys[i] + w * (ys[i + 1] - ys[i])
 
 
 @kernel

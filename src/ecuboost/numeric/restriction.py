@@ -7,7 +7,7 @@ intercooler and the intercooler flow, by the iterative procedure of section 2.4.
 
 import math
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 
 
 

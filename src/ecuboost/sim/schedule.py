@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 from ecuboost.errors import ScenarioError
 
 IN_N = 0          # engine speed [rpm]

@@ -14,7 +14,7 @@ import can
 from cantools.autosar import apply_profile2_crc, check_profile2_crc
 from crccheck.crc import Crc8Autosar
 
-from ecuboost.bus.database import COUNTER_SIGNAL, CRC_SIGNAL, is_e2e_protected
+from ecuboost.can.database import COUNTER_SIGNAL, CRC_SIGNAL, is_e2e_protected
 from ecuboost.errors import BusError
 
 

@@ -12,17 +12,16 @@ import math
 
 import numpy as np
 
-from numba import njit
 
 from ecuboost.controller import OUT_D, OUT_FAULT, OUT_I, OUT_P, OUT_U_FF, new_outputs as new_ctrl_outputs
 from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import array_kernel, kernel
 from ecuboost.controller.layout import P_TS
 from ecuboost.errors import ScenarioError
 from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
-from ecuboost.plant.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
+from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
 
 R_T = 0
 R_IN = 1                       # the IN_LEN inputs follow
@@ -61,7 +60,7 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
             rows[k, j] += noise[j] * np.random.normal()
 
 
-@njit(cache=True)
+@array_kernel
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
     """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s)."""

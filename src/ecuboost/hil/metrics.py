@@ -1,7 +1,7 @@
 """Bench metrics from a decoded run: reference-step response of p_ic, plus bus timing figures.
 
 Steps are the changes of p_ref (more than STEP_MIN_KPA); each is evaluated up to the next one with
-``ecuboost.tuning.metrics.step_metrics``. The summary keys take the worst step: largest overshoot,
+``ecuboost.metrics.step_metrics``. The summary keys take the worst step: largest overshoot,
 rise and settling time, largest |steady-state error|; IAE integrates |p_ref − p_ic| over the run.
 """
 
@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ecuboost.tuning.metrics import step_metrics
+from ecuboost.metrics import step_metrics
 
 STEP_MIN_KPA = 1.0
 """Smallest change of p_ref (kPa) counted as a reference step."""

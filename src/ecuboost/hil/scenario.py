@@ -12,8 +12,8 @@ from pathlib import Path
 
 from ecuboost.errors import ScenarioError
 from ecuboost.plant import load_plant_parameters
-from ecuboost.plant.scenario import load_scenario
-from ecuboost.plant.schedule import IN_N, IN_P_REF, IN_THROTTLE, advance_knot, input_at
+from ecuboost.sim.scenario import load_scenario
+from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, advance_knot, input_at
 
 PROFILE_COLUMNS = {"p_ref": IN_P_REF, "N": IN_N, "throttle": IN_THROTTLE}
 

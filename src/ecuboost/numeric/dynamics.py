@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 
 
 @kernel

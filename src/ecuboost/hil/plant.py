@@ -9,11 +9,11 @@ Engine speed and throttle come from ``operating_point(t)`` if given, else from t
 ``OperatingPoint`` frame (holding ``N_rpm`` / ``throttle_pct`` until the first one arrives).
 """
 
-from ecuboost.bus.database import (
+from ecuboost.can.database import (
     ACTUATOR_STATE, ENGINE_SENSORS, OPERATING_POINT, PLANT_AUX, WASTEGATE_CMD, cycle_time_s,
 )
-from ecuboost.bus.peer import Peer
-from ecuboost.bus.validation import FrameValidator
+from ecuboost.hil.peer import Peer
+from ecuboost.can.validation import FrameValidator
 from ecuboost.plant import Plant
 
 PLANT_INPUTS = (WASTEGATE_CMD, OPERATING_POINT)

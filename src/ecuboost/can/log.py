@@ -10,8 +10,8 @@ import math
 
 import can
 
-from ecuboost.bus.database import ENGINE_SENSORS
-from ecuboost.bus.validation import FrameValidator
+from ecuboost.can.database import ENGINE_SENSORS
+from ecuboost.can.validation import FrameValidator
 from ecuboost.errors import DataFormatError
 
 EXTRA_COLUMNS = ("wg_dc", "p_ref", "p_wg", "wg_pos", "p_ac", "p_bc", "p_im", "m_air", "w_tc", "T_amb",

@@ -7,8 +7,8 @@ bus delivers synchronously). Frames carry the simulated time as timestamp.
 
 import uuid
 
-from ecuboost.bus.link import BusLink, open_bus
-from ecuboost.bus.peer import Peer
+from ecuboost.can.link import BusLink, open_bus
+from ecuboost.hil.peer import Peer
 
 
 def _deliver(peers) -> int:

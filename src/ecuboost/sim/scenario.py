@@ -17,8 +17,8 @@ import numpy as np
 
 from ecuboost.errors import ScenarioError
 from ecuboost.tomlfile import read_toml
-from ecuboost.plant.schedule import IN_LEN, INPUT_NAMES, RANGES, Schedule
-from ecuboost.plant.simulate import ROW_NAMES
+from ecuboost.sim.schedule import IN_LEN, INPUT_NAMES, RANGES, Schedule
+from ecuboost.sim.simulate import ROW_NAMES
 
 MODES = ("open_loop", "closed_loop")
 TOP_KEYS = {"duration", "sample_rate", "mode", "p_amb", "T_amb", "dt", "warmup", "seed", "sensors", "segment"}

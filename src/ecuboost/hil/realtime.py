@@ -11,7 +11,7 @@ import signal
 import threading
 import time
 
-from ecuboost.bus.timing import missed_slots
+from ecuboost.hil.timing import missed_slots
 
 
 class StopFlag:

@@ -1,10 +1,10 @@
-"""ECU table look-up in compiled code: clamped 1-D and bilinear 2-D interpolation on a flat buffer.
+"""Table look-up in compiled code: clamped 1-D and bilinear 2-D interpolation.
 
-Tables live inside one float64 buffer at an offset (see ``layout``); axes are strictly
-increasing. Outside an axis the edge value is held — an ECU table never extrapolates.
+ECU tables live inside one float64 buffer at an offset (see ``controller.layout``); plant tables
+are separate axis and value arrays (``interp_clamped``). Axes are strictly increasing. Outside an axis the edge value is held — an ECU table never extrapolates.
 """
 
-from ecuboost.controller.compiled import kernel
+from ecuboost.numeric.compiled import kernel
 
 
 @kernel
@@ -46,3 +46,10 @@ def interp2(buf, x_off, nx, y_off, ny, z_off, x, y):
     low = z00 + fx * (z01 - z00)
     high = z10 + fx * (z11 - z10)
     return low + fy * (high - low)
+
+
+@kernel
+def interp_clamped(x, xs, ys):
+    """Return the clamped linear interpolation at x of the table with axis xs (ascending) and values ys."""
+    i0, i1, frac = locate(xs, 0, xs.shape[0], x)
+    return ys[i0] + frac * (ys[i1] - ys[i0])

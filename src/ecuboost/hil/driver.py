@@ -4,8 +4,8 @@
 and OperatingPoint go out at their DBC cycle times and at once when their value changes.
 """
 
-from ecuboost.bus.database import BOOST_REQUEST, OPERATING_POINT, cycle_time_s
-from ecuboost.bus.peer import Peer
+from ecuboost.can.database import BOOST_REQUEST, OPERATING_POINT, cycle_time_s
+from ecuboost.hil.peer import Peer
 
 
 class DriverPeer(Peer):

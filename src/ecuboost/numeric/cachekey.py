@@ -1,0 +1,116 @@
+"""A numba cache key that covers every source a compiled function calls, not only its own file.
+
+numba keys a cached function by the hash of its own source file, so an edit in a function of
+another module that it calls (and numba inlines) would load stale machine code. For functions in
+the ecuboost package the key here is the hash of the function's file together with every ecuboost
+module that file imports, directly or through other ecuboost modules (found by parsing their
+``import`` statements). Registered once by :mod:`ecuboost.numeric.compiled`, before any kernel is
+compiled; functions outside the package keep numba's own locators.
+"""
+
+import ast
+import functools
+import hashlib
+from pathlib import Path
+
+from numba.core import caching
+
+CACHE_IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+IN_TREE_LOCATOR = getattr(caching, "InTreeCacheLocator", None) or caching._InTreeCacheLocator
+USER_DIR_LOCATOR = getattr(caching, "UserProvidedCacheLocator", None) or caching._UserProvidedCacheLocator
+"""numba's cache machinery (public names since numba 0.63, underscored before)."""
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+"""The ``ecuboost`` package directory."""
+
+
+def module_file(name):
+    """Return the source file of the ecuboost module ``name`` (dotted), or None if it is not one."""
+    parts = name.split(".")
+    if parts[0] != PACKAGE_ROOT.name:
+        return None
+    base = PACKAGE_ROOT.joinpath(*parts[1:])
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def imported_modules(path):
+    """Return the dotted names of the ecuboost modules the source file ``path`` imports."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return {name for name in names if name.split(".")[0] == PACKAGE_ROOT.name}
+
+
+def source_closure(path):
+    """Return the sorted source files of ``path`` and every ecuboost module it reaches by imports."""
+    seen, todo = set(), [Path(path).resolve()]
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.add(current)
+        for name in imported_modules(current):
+            parts = name.split(".")
+            for depth in range(2, len(parts) + 1):  # the package __init__ files on the way run too
+                found = module_file(".".join(parts[:depth]))
+                if found is not None and found not in seen:
+                    todo.append(found)
+    return sorted(seen)
+
+
+@functools.lru_cache(maxsize=None)
+def closure_digest(path, stamps):
+    """Return the sha256 digest over the sources in the closure of ``path`` (stamps: their (mtime, size))."""
+    digest = hashlib.sha256()
+    for source in source_closure(path):
+        digest.update(str(source.relative_to(PACKAGE_ROOT)).encode())
+        digest.update(source.read_bytes())
+    return digest.digest()
+
+
+def closure_stamp(path):
+    """Return the cache stamp of source file ``path``: the digest over it and all it imports."""
+    sources = source_closure(path)
+    stamps = tuple((source.stat().st_mtime_ns, source.stat().st_size) for source in sources)
+    return closure_digest(Path(path).resolve(), stamps)
+
+
+class ClosureStampMixin:
+    """Locator mixin: take over ecuboost functions only, stamped by their source closure."""
+
+    def get_source_stamp(self):
+        """The digest over the function's file and every ecuboost module it imports."""
+        return closure_stamp(self._py_file)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        """This locator for a function of the ecuboost package, None for any other."""
+        try:
+            Path(py_file).resolve().relative_to(PACKAGE_ROOT)
+        except ValueError:
+            return None
+        return super().from_function(py_func, py_file)
+
+
+class InTreeClosureLocator(ClosureStampMixin, IN_TREE_LOCATOR):
+    """Cache next to the sources (``__pycache__``), keyed by the source closure."""
+
+
+class UserDirClosureLocator(ClosureStampMixin, USER_DIR_LOCATOR):
+    """Cache under ``NUMBA_CACHE_DIR``, keyed by the source closure."""
+
+
+def register():
+    """Put the closure-keyed locators first in numba's locator list (idempotent)."""
+    classes = CACHE_IMPL._locator_classes
+    for locator in (InTreeClosureLocator, UserDirClosureLocator):
+        if locator not in classes:
+            classes.insert(0, locator)

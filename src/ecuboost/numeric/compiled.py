@@ -1,0 +1,21 @@
+"""How ecuboost's compiled functions are built.
+
+``kernel`` is ``numba.njit`` with: on-disk cache; no reference counting (``_nrt=False``), so a
+kernel cannot allocate — compilation fails if it tries — and carries no per-call refcount
+traffic; numpy error model, so divisions are not checked (every divisor is a validated positive
+quantity: axis spacing, ``e2 - e1``, ``Tf + Ts``). ``array_kernel`` is the cached ``numba.njit``
+for functions that return new arrays (whole-record evaluations). Both are cached under a key that
+covers every ecuboost source the function imports (:mod:`ecuboost.numeric.cachekey`).
+"""
+
+import numba
+
+from ecuboost.numeric import cachekey
+
+cachekey.register()
+
+kernel = numba.njit(cache=True, error_model="numpy", _nrt=False)
+"""Decorator for allocation-free scalar and in-place functions."""
+
+array_kernel = numba.njit(cache=True)
+"""Decorator for compiled functions that allocate their result arrays."""

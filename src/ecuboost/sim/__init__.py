@@ -1,0 +1,12 @@
+"""Simulation runs: the plant on an input schedule, open loop or closed with the controller tick.
+
+``schedule`` (piecewise-linear input profiles), ``scenario`` (scenario files), ``simulate``
+(compiled open- and closed-loop runs).
+"""
+
+from ecuboost.sim.scenario import Scenario, load_scenario
+from ecuboost.sim.schedule import Schedule
+from ecuboost.sim.simulate import ROW_NAMES, simulate_closed_loop, simulate_open_loop, simulate_scenario
+
+__all__ = ["ROW_NAMES", "Scenario", "Schedule", "load_scenario", "simulate_closed_loop", "simulate_open_loop",
+           "simulate_scenario"]
