@@ -3,7 +3,6 @@
 import numpy as np
 from scipy.signal import step
 
-from ecuboost.analysis.effects.pulsation import alias_hz
 
 
 def step_gap(T_s, beta, T_true, beta_true):
@@ -31,7 +30,7 @@ def parameter_ok(name, truth, p, fs_hz):
     if name == "aliased_pulsation":
         amplitude = p.get("before_sensor_lag", p["amplitude"])
         return (abs(amplitude - truth["amplitude_kPa"]) <= 0.15 * truth["amplitude_kPa"]
-                and abs(p["apparent_hz"] - alias_hz(p["true_hz"], fs_hz)) < 1e-9)
+                and abs(p["apparent_hz"] - abs(p["true_hz"] - fs_hz * round(p["true_hz"] / fs_hz))) < 1e-9)
     if name == "sensor_bias":
         return abs(p["bias_kPa"] - truth["bias_kPa"]) <= 0.3
     if name == "sensor_lag":

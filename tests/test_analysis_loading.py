@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ecuboost.analysis import loading, synth
+from ecuboost.can.database import default_dbc_path
 from ecuboost.cli import main
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import write_measured
@@ -88,7 +89,7 @@ def test_missing_columns_name_the_unchecked_submodel_and_the_rest_is_analysed(tm
 
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_bus_log_is_decoded_and_unknown_ids_are_counted(tmp_path, record, suffix):
-    db = cantools.database.load_file(loading.default_dbc_path())
+    db = cantools.database.load_file(default_dbc_path())
     actuator = db.get_message_by_name("ActuatorState")
     sensors = db.get_message_by_name("EngineSensors")
     n = 400

@@ -21,6 +21,7 @@ from ecuboost.plant import load_plant_parameters
 from ecuboost.numeric import SHAPES
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
+from ecuboost.numeric.sensors import pulsation_frequency_Hz
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
@@ -37,7 +38,7 @@ def split(t_s, valid):
 
 def pulsation_phase(t_s, N_rpm):
     """Exhaust-valve phase (rad) integrated (trapezoids) from N/30 Hz (4 cylinders, four-stroke, section 2.2.1)."""
-    f = N_rpm / 30.0
+    f = pulsation_frequency_Hz(N_rpm)
     steps = 0.5 * (f[1:] + f[:-1]) * np.diff(t_s)
     return 2.0 * np.pi * np.concatenate(([0.0], np.cumsum(steps)))
 

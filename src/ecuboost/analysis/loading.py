@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ecuboost.can.database import default_dbc_path
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import SCHEMA_UNITS, ColumnAccess, read_measured
 
@@ -110,13 +111,6 @@ def read_log(path, dbc):
         raise DataFormatError(f"{path}: no frame decoded with {dbc} ({counts['unknown_id']} unknown-ID frames)")
     counts["unknown_ids"] = sorted(unknown_ids)
     return _grid_from_series(path, series), counts
-
-
-def default_dbc_path():
-    """Path of the DBC shipped in the package (used when no --dbc is given)."""
-    from importlib import resources
-
-    return str(resources.files("ecuboost") / "data" / "ecuboost.dbc")
 
 
 def _grid_from_series(path, series):

@@ -4,8 +4,6 @@ Pressure: duty (%) -> hysteresis (play) -> map eq 2.4 / 2.5 / plateau -> transpo
 Position: actuator pressure (kPa) -> eq 2.1 (gain ratio, p0 offset per sample) -> dynamics eq 2.6.
 """
 
-import math
-
 import numpy as np
 
 from ecuboost.numeric.compiled import array_kernel
@@ -58,7 +56,7 @@ def lead_lag(x, dt_s, T_s, beta):
     out = np.empty(x.size)
     state = np.full(2, x[0])
     for i in range(x.size):
-        e = math.exp(-dt_s / T_s[i])
+        e, h = dynamics.position_coefficients(T_s[i], dt_s)
         out[i] = beta[i] * state[0] + (1.0 - beta[i]) * state[1]
-        dynamics.position_step(state, e, dt_s / T_s[i], beta[i], x[i])
+        dynamics.position_step(state, e, h, beta[i], x[i])
     return out

@@ -14,6 +14,7 @@ from ecuboost.analysis import nominal as nominal_mod
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
+from ecuboost.numeric.sensors import pulsation_frequency_Hz
 
 ACTUATOR_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "actuator_hysteresis",
                     "gain_error", "aliased_pulsation", "parameter_drift")
@@ -128,7 +129,7 @@ def inputs(rng, duration_s, fs_hz):
 def pulsation(t_s, N_rpm, amplitude_kPa, phase):
     """Exhaust-valve pulsation (kPa) at N/30 Hz sampled at t_s without anti-alias filter (section 2.2.1)."""
     dt = np.diff(t_s, prepend=t_s[0])
-    return amplitude_kPa * np.sin(phase + 2.0 * np.pi * np.cumsum(N_rpm / 30.0 * dt))
+    return amplitude_kPa * np.sin(phase + 2.0 * np.pi * np.cumsum(pulsation_frequency_Hz(N_rpm) * dt))
 
 
 def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):

@@ -10,7 +10,6 @@ import math
 from ecuboost.numeric.compiled import kernel
 
 
-
 @kernel
 def critical_ratio(gamma):
     """Critical pressure ratio (p_aft/p_bef) below which eq. 2.2c is choked."""
@@ -18,10 +17,19 @@ def critical_ratio(gamma):
 
 
 @kernel
+def psi_squared(pi, x, gamma):
+    """Psi^2 of eq. 2.2c and d(Psi^2)/dpi at pressure ratio pi (unchoked), given x = pi^((gamma-1)/gamma)."""
+    c2 = 2.0 * gamma / (gamma - 1.0)
+    a = x ** (2.0 / (gamma - 1.0))  # pi^(2/gamma)
+    b = a * x                        # pi^((gamma+1)/gamma)
+    return c2 * (a - b), c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / pi
+
+
+@kernel
 def psi(pi, gamma):
     """Flow function Psi of pressure ratio pi = p_aft/p_bef, eq. 2.2c (choked below the critical ratio)."""
     pi = min(max(pi, critical_ratio(gamma)), 1.0)
-    value = 2.0 * gamma / (gamma - 1.0) * (pi ** (2.0 / gamma) - pi ** ((gamma + 1.0) / gamma))
+    value, _ = psi_squared(pi, pi ** ((gamma - 1.0) / gamma), gamma)
     return math.sqrt(max(value, 0.0))
 
 
@@ -44,18 +52,15 @@ def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, 
     """Pressure after a restriction (kPa) passing m_kg_s from p_bef (kPa): eq. 2.2 inverted by Newton steps."""
     if m_kg_s <= 0.0:
         return p_bef_kPa
-    c2 = 2.0 * gamma / (gamma - 1.0)
     x_crit = 2.0 / (gamma + 1.0)
     target = (m_kg_s * math.sqrt(R * T_bef_K) / (1000.0 * p_bef_kPa * area_m2)) ** 2
     pi = min(p_guess_kPa / p_bef_kPa, 1.0)
-    # Psi^2 = c2 (a - b) with x = pi^((gamma-1)/gamma), a = pi^(2/gamma) = x^(2/(gamma-1)), b = a x
-    for _ in range(50):
+    for _ in range(50):  # Newton steps on Psi(pi)^2 = target
         x = pi ** ((gamma - 1.0) / gamma) if pi > 0.0 else 0.0
         if x <= x_crit:
             return p_bef_kPa * critical_ratio(gamma)
-        a = x ** (2.0 / (gamma - 1.0))
-        b = a * x
-        step = (c2 * (a - b) - target) / (c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / pi)
+        value, slope = psi_squared(pi, x, gamma)
+        step = (value - target) / slope
         pi = min(pi - step, 1.0)
         if abs(step) * p_bef_kPa < tol_kPa:
             break

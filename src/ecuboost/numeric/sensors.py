@@ -7,9 +7,14 @@ without an anti-alias filter; the functions here say where it lands and remove i
 import numpy as np
 
 
-def pulsation_frequency_Hz(N_rpm, cylinders=4):
-    """Exhaust-valve pulsation frequency (Hz) of a four-stroke engine: cylinders/2 openings per revolution."""
-    return cylinders / 2.0 * np.asarray(N_rpm, dtype=np.float64) / 60.0
+CYLINDERS = 4
+PULSATION_HZ_PER_RPM = CYLINDERS / 2.0 / 60.0
+"""Exhaust-valve openings per second per rpm of the four-stroke engine: cylinders/2 per revolution, f = N/30."""
+
+
+def pulsation_frequency_Hz(N_rpm):
+    """Exhaust-valve pulsation frequency (Hz) at engine speed N_rpm (rpm, scalar or array), thesis 2.2.1."""
+    return PULSATION_HZ_PER_RPM * np.asarray(N_rpm, dtype=np.float64)
 
 
 def apparent_frequency_Hz(f_Hz, fs_Hz):

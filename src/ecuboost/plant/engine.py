@@ -34,7 +34,8 @@ from ecuboost.plant.parameters import (
     P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PSI_MAX, P_PULSE, P_QUAD_UMAX, P_QUAD_UMIN, P_RC, P_RT, P_R_AIR, P_R_EXH,
     P_SHAPE, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC, P_V_IM, P_W_MIN,
 )
-from ecuboost.numeric.restriction import downstream_pressure, upstream_for_psi
+from ecuboost.numeric.restriction import compressor_outlet_temperature, downstream_pressure, psi_squared, upstream_for_psi
+from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
 
 N_CACHE_RPM = 0.5
 """Engine-speed change (rpm) that triggers re-interpolating the eq. 2.1 and 2.6 coefficients."""
@@ -48,11 +49,9 @@ def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
         return slope * (pi - 1.0), slope
     if x <= 2.0 / (gamma + 1.0):
         return psi_crit, 0.0
-    c2 = 2.0 * gamma / (gamma - 1.0)
-    a = x ** (2.0 / (gamma - 1.0))
-    b = a * x
-    value = math.sqrt(c2 * (a - b))
-    return value, c2 * (2.0 / gamma * a - (gamma + 1.0) / gamma * b) / (2.0 * value * pi)
+    square, slope = psi_squared(pi, x, gamma)
+    value = math.sqrt(square)
+    return value, slope / (2.0 * value)
 
 
 @kernel
@@ -68,7 +67,8 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     gamma = params[P_GAMMA_AIR]
     cp = params[P_CP_AIR]
     u_tip = params[P_RC] * max(w_rad_s, params[P_W_MIN])
-    head = max(p_ac_kPa / p_bc_kPa, 1e-3) ** ((gamma - 1.0) / gamma) - 1.0
+    pi_c = max(p_ac_kPa / p_bc_kPa, 1e-3)
+    head = pi_c ** ((gamma - 1.0) / gamma) - 1.0
     psi_c = 2.0 * cp * T_bc_K * head / (u_tip * u_tip)
     ratio = max(psi_c, 0.0) / params[P_PSI_MAX]
     phi_rel = math.sqrt(1.0 - ratio * ratio) if ratio < 1.0 else 0.0
@@ -78,8 +78,8 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     d = phi_rel - params[P_ETAC_OPT]
     over = max(u_tip / params[P_U_REF] - 1.0, 0.0)
     eta = max(params[P_ETAC_MAX] - params[P_ETAC_W] * d * d - params[P_ETAC_U] * over * over, params[P_ETAC_MIN])
-    rise = max(head, 0.0) / eta                # eq. 2.3 as meant, with the head computed above
-    return m_c, m_c * cp * T_bc_K * rise, T_bc_K * (1.0 + rise)
+    T_ac = compressor_outlet_temperature(T_bc_K, max(pi_c, 1.0), eta, gamma)
+    return m_c, m_c * cp * (T_ac - T_bc_K), T_ac
 
 
 @kernel
@@ -151,7 +151,7 @@ def pulsation(params, state, N_rpm, phase_rad):
         return 0.0
     wt = 0.0
     if state[S_LAG_E] > 0.0:
-        wt = 2.0 * math.pi * N_rpm / 30.0 * state[S_DT] / -math.log(state[S_LAG_E])
+        wt = 2.0 * math.pi * PULSATION_HZ_PER_RPM * N_rpm * state[S_DT] / -math.log(state[S_LAG_E])
     return amp / math.sqrt(1.0 + wt * wt) * math.sin(phase_rad - math.atan(wt))
 
 
@@ -226,7 +226,7 @@ def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_
     state[S_P_AC] = p_ac
     state[S_P_BC] = p_bc
     state[S_TIME] += dt
-    phase = state[S_PHASE] + 2.0 * math.pi * N_rpm / 30.0 * dt
+    phase = state[S_PHASE] + 2.0 * math.pi * PULSATION_HZ_PER_RPM * N_rpm * dt
     state[S_PHASE] = phase - 2.0 * math.pi if phase >= 2.0 * math.pi else phase
 
     # p_ic sensor: bias and first-order lag, pulsation added on top

@@ -22,6 +22,7 @@ from ecuboost.errors import ScenarioError
 from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
+from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
 
 R_T = 0
 R_IN = 1                       # the IN_LEN inputs follow
@@ -48,7 +49,7 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
     for j in range(O_LEN):
         rows[k, R_OUT + j] = prev[j] + w * (out[j] - prev[j])
     lag_back = (1.0 - w) * state[S_DT]
-    phase = state[S_PHASE] - 2.0 * math.pi * N / 30.0 * lag_back
+    phase = state[S_PHASE] - 2.0 * math.pi * PULSATION_HZ_PER_RPM * N * lag_back
     rows[k, R_OUT + O_P_IC] = rows[k, R_OUT + O_P_SENS] + pulsation(params, state, N, phase)
     rows[k, R_CTRL] = cout[OUT_U_FF]
     rows[k, R_CTRL + 1] = cout[OUT_P]

@@ -5,14 +5,10 @@ from scipy.signal import welch
 
 from ecuboost.analysis.compare import pulsation_phase, steady_segments
 from ecuboost.analysis.effects import Finding
+from ecuboost.numeric.sensors import apparent_frequency_Hz, pulsation_frequency_Hz
 
 KEYS = {"p_wg": "p_wg_pulsation_ab", "wg_pos": "pulsation_ab", "p_ic": "p_ic_pulsation_ab"}
 """Model key holding the pulsation coefficients of each signal."""
-
-
-def alias_hz(f_hz, fs_hz):
-    """Frequency (Hz) at which f_hz appears when sampled at fs_hz without anti-alias filter."""
-    return float(np.abs(f_hz - fs_hz * np.round(f_hz / fs_hz)))
 
 
 def spectral_peak_ratio(residual, fs_hz, apparent_hz):
@@ -44,12 +40,13 @@ def aliased_pulsation(sub, params):
     amplitude = float(np.median(np.hypot(a, b)[sub.train]))
     after = dict(params, **{key: (a, b)})
     N_med = float(np.median(d["N"]))
-    true_hz = N_med / 30.0
-    parameters = {"apparent_hz": alias_hz(true_hz, d.fs_hz), "true_hz": true_hz, "amplitude": amplitude,
+    true_hz = float(pulsation_frequency_Hz(N_med))
+    parameters = {"apparent_hz": float(apparent_frequency_Hz(true_hz, d.fs_hz)), "true_hz": true_hz, "amplitude": amplitude,
                   "at_N_rpm": N_med}
     if sub.signal == "p_ic":
         wt = 2.0 * np.pi * true_hz * params["p_ic_lag_s"]
         after["p_ic_pulsation_kPa"] = parameters["before_sensor_lag"] = amplitude * float(np.sqrt(1.0 + wt * wt))
     longest = segment == np.bincount(segment).argmax()
-    peak = spectral_peak_ratio(r[longest], d.fs_hz, alias_hz(float(np.median(d["N"][longest])) / 30.0, d.fs_hz))
+    apparent = apparent_frequency_Hz(pulsation_frequency_Hz(np.median(d["N"][longest])), d.fs_hz)
+    peak = spectral_peak_ratio(r[longest], d.fs_hz, float(apparent))
     return Finding("aliased_pulsation", sub.signal, parameters, after, {"spectral_peak_ratio": peak}, amplitude >= 0.3)
