@@ -4,8 +4,8 @@ numba keys a cached function by the hash of its own source file, so an edit in a
 another module that it calls (and numba inlines) would load stale machine code. For functions in
 the ecuboost package the key here is the hash of the function's file together with every ecuboost
 module that file imports, directly or through other ecuboost modules (found by parsing their
-``import`` statements). Registered once by :mod:`ecuboost.numeric.compiled`, before any kernel is
-compiled; functions outside the package keep numba's own locators.
+``import`` statements). :func:`closure_cached` builds dispatchers whose cache uses this key; numba's
+own locator list is left as it is, so nothing changes for any other function.
 """
 
 import ast
@@ -13,9 +13,9 @@ import functools
 import hashlib
 from pathlib import Path
 
+import numba
 from numba.core import caching
 
-CACHE_IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl
 IN_TREE_LOCATOR = getattr(caching, "InTreeCacheLocator", None) or caching._InTreeCacheLocator
 USER_DIR_LOCATOR = getattr(caching, "UserProvidedCacheLocator", None) or caching._UserProvidedCacheLocator
 """numba's cache machinery (public names since numba 0.63, underscored before)."""
@@ -108,9 +108,25 @@ class UserDirClosureLocator(ClosureStampMixin, USER_DIR_LOCATOR):
     """Cache under ``NUMBA_CACHE_DIR``, keyed by the source closure."""
 
 
-def register():
-    """Put the closure-keyed locators first in numba's locator list (idempotent)."""
-    classes = CACHE_IMPL._locator_classes
-    for locator in (InTreeClosureLocator, UserDirClosureLocator):
-        if locator not in classes:
-            classes.insert(0, locator)
+class ClosureCacheImpl(caching.CompileResultCacheImpl):
+    """numba's compile-result cache with the closure-keyed locators tried first."""
+
+    _locator_classes = [UserDirClosureLocator, InTreeClosureLocator, *caching.CompileResultCacheImpl._locator_classes]
+
+
+class ClosureFunctionCache(caching.FunctionCache):
+    """numba's function cache, keyed by the source closure (:class:`ClosureCacheImpl`)."""
+
+    _impl_class = ClosureCacheImpl
+
+
+def closure_cached(**options):
+    """Return a decorator: ``numba.njit(**options)`` with an on-disk cache keyed by the source closure."""
+
+    def decorate(py_func):
+        """Compile-on-call dispatcher of ``py_func`` with the closure-keyed cache."""
+        dispatcher = numba.njit(**options)(py_func)
+        dispatcher._cache = ClosureFunctionCache(py_func)  # what njit(cache=True) sets, with our key
+        return dispatcher
+
+    return decorate

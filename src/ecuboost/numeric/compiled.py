@@ -8,14 +8,10 @@ for functions that return new arrays (whole-record evaluations). Both are cached
 covers every ecuboost source the function imports (:mod:`ecuboost.numeric.cachekey`).
 """
 
-import numba
+from ecuboost.numeric.cachekey import closure_cached
 
-from ecuboost.numeric import cachekey
-
-cachekey.register()
-
-kernel = numba.njit(cache=True, error_model="numpy", _nrt=False)
+kernel = closure_cached(error_model="numpy", _nrt=False)
 """Decorator for allocation-free scalar and in-place functions."""
 
-array_kernel = numba.njit(cache=True)
+array_kernel = closure_cached()
 """Decorator for compiled functions that allocate their result arrays."""
