@@ -78,8 +78,9 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     /* feedback */
     double e = r - y, mag = fabs(e);
     double kp = gain_at(p, P_KP_OFF, P_KP_LEN, N);
-    if (mag >= p[P_E2]) kp *= p[P_KP_BETA];
-    else if (mag > p[P_E1]) kp *= 1.0 + (p[P_KP_BETA] - 1.0) * (mag - p[P_E1]) / (p[P_E2] - p[P_E1]);
+    double beta = e > 0.0 ? p[P_KP_BETA] : p[P_KP_BETA_NEG];
+    if (mag >= p[P_E2]) kp *= beta;
+    else if (mag > p[P_E1]) kp *= 1.0 + (beta - 1.0) * (mag - p[P_E1]) / (p[P_E2] - p[P_E1]);
     double pt = kp * e;
     double e_d = p[P_BETA_D] * r - y;
     double tf = gain_at(p, P_TF_OFF, P_TF_LEN, N);

@@ -2,11 +2,13 @@
 
 import copy
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ecuboost.calibration import Calibration, Gain, default_calibration_path, load_calibration, write_calibration
+from ecuboost.calibration.reference import with_table
 from ecuboost.errors import CalibrationError
 from ecuboost.sim.scenario import load_scenario
 from ecuboost.sim.schedule import INPUT_NAMES
@@ -106,14 +108,16 @@ CASES = [
     (edit("gain_schedule.e2", 5.0), "gain_schedule.e2", "> gain_schedule.e1"),
     (edit("gain_schedule.e1", -1.0), "gain_schedule.e1", ">= 0"),
     (edit("gain_schedule.kp_beta", -2.0), "gain_schedule.kp_beta", ">= 0"),
+    (edit("gain_schedule.kp_beta_neg", -0.5), "gain_schedule.kp_beta_neg", ">= 0"),
+    (edit("gain_schedule.kp_beta_neg", "slow"), "gain_schedule.kp_beta_neg", "number"),
     (edit("feedforward.p_ref", [100.0, 160.0, 130.0, 190.0, 220.0]), "feedforward.p_ref", "unsorted"),
     (edit("feedforward.N", [1500.0, 2500.0, 2500.0, 4500.0, 6000.0]), "feedforward.N", "duplicate"),
     (edit("feedforward.N", []), "feedforward.N", "non-empty"),
     (edit("feedforward.duty", [[0.0] * 5] * 4), "feedforward.duty", "one row per feedforward.N"),
     (edit("feedforward.duty", [[0.0] * 5] * 4 + [[0.0] * 4]), "feedforward.duty[4]", "columns"),
-    (edit("feedforward.duty", [[0.0] * 5] * 4 + [[0.0, 0.0, 120.0, 0.0, 0.0]]), "feedforward.duty[4][2]", "<= 100"),
+    (edit("feedforward.duty", [[0.0] * 5] * 4 + [[0.0, 0.0, 120.0, 0.0, 0.0]]), "feedforward.duty[4][2]", "<= pid.u_hi (100.0)"),
     (edit("feedforward.duty", "flat"), "feedforward.duty", "one row"),
-    (edit("protection.failsafe_duty", -5.0), "protection.failsafe_duty", ">= 0"),
+    (edit("protection.failsafe_duty", -5.0), "protection.failsafe_duty", ">= pid.u_lo (0.0)"),
     (edit("protection.overboost_hyst_kPa", -1.0), "protection.overboost_hyst_kPa", ">= 0"),
     (edit("protection.y_valid_kPa", [400.0, 20.0]), "protection.y_valid_kPa", "lo < hi"),
     (edit("protection.N_valid_rpm", [500.0]), "protection.N_valid_rpm", "lo < hi"),
@@ -162,3 +166,20 @@ def test_numpy_numbers_and_tuples_are_accepted_and_written_as_plain_toml(tmp_pat
     d["gain_schedule"]["e1"] = np.int64(4)
     again = load_calibration(write_calibration(d, tmp_path / "np.toml"))
     assert (again.Kp.value, again.Ki.N, again.e1) == ((1.25,), (1500.0, 4000.0), 4.0)
+
+
+def test_kp_beta_neg_defaults_to_kp_beta_and_is_written_only_when_it_differs(tmp_path):
+    cal = controller_calibration()
+    assert cal.kp_beta_neg == cal.kp_beta == 2.0
+    assert "kp_beta_neg" not in cal.to_dict()["gain_schedule"]
+    assert cal.updated({"gain_schedule": {"kp_beta": 3.0}}).kp_beta_neg == 3.0
+    asym = cal.updated({"gain_schedule": {"kp_beta_neg": 0.5}})
+    again = load_calibration(write_calibration(asym, tmp_path / "asym.toml"))
+    assert (again.kp_beta, again.kp_beta_neg) == (2.0, 0.5)
+    assert again.to_dict()["gain_schedule"]["kp_beta_neg"] == 0.5
+
+
+def test_the_docs_table_is_the_one_generated_from_the_spec():
+    docs = (Path(__file__).resolve().parent.parent / "docs" / "controller.md").read_text()
+    assert with_table(docs) == docs
+    assert "| `[gain_schedule] kp_beta_neg` | — | = `gain_schedule.kp_beta` | ≥ 0 |" in docs

@@ -114,6 +114,21 @@ def test_gain_schedule_at_e1_between_e2_and_beyond(e, kp):
     assert ctl.out[OUT_P] == pytest.approx(kp * e, rel=1e-12, abs=1e-12)
 
 
+@pytest.mark.parametrize(("e", "kp"), [
+    (5.0, 2.0), (-5.0, 2.0),                 # |e| <= e1: Kp0 on both sides
+    (10.0, 4.0), (-10.0, 1.5),               # midway: Kp0*(1 + (3-1)*0.5), Kp0*(1 + (0.5-1)*0.5)
+    (-12.5, 1.25),                           # three quarters below: Kp0*(1 - 0.5*0.75)
+    (15.0, 6.0), (40.0, 6.0),                # e >= e2: kp_beta*Kp0
+    (-15.0, 1.0), (-40.0, 1.0),              # e <= -e2: kp_beta_neg*Kp0
+])
+def test_spool_assist_schedule_has_its_own_factor_below_zero_error(e, kp):
+    ctl = controller({"gain_schedule": {"e1": 5.0, "e2": 15.0, "kp_beta": 3.0, "kp_beta_neg": 0.5},
+                      "pid": {"Ki": 0.0, "u_lo": -1000.0, "u_hi": 1000.0}})
+    ctl.step(150.0, 150.0 - e, 3000.0)
+    assert ctl.out[OUT_KP] == pytest.approx(kp, rel=1e-12)
+    assert ctl.out[OUT_P] == pytest.approx(kp * e, rel=1e-12)
+
+
 def test_kp_beta_one_turns_the_schedule_off():
     ctl = controller({"gain_schedule": {"kp_beta": 1.0}, "pid": {"Ki": 0.0}})
     ctl.step(150.0, 120.0, 3000.0)

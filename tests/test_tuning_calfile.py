@@ -1,11 +1,11 @@
-"""The commented calibration writer: what load_calibration reads back is what was meant."""
+"""The tuned calibration writer: rounded values, the header and the spec's comments, read back as meant."""
 
 import tomllib
 
 import pytest
 
-from ecuboost.calibration import load_calibration
-from ecuboost.tuning.calfile import render, rounded, write_tuned
+from ecuboost.calibration import COMMENTS
+from ecuboost.tuning.calfile import rounded, write_tuned
 
 from calibrations import controller_calibration
 
@@ -29,15 +29,17 @@ def test_round_trip_through_the_file(tmp_path):
     assert loaded.notes == 'tuned "quoted", λ = 1.3 s'
     text = path.read_text()
     assert text.startswith("# header line one\n# header line two\n")
-    assert "# Kp0 = 2*T*zeta/((lambda+delay)*K) [%/kPa]\nKp = { N = [2000.0, 3500.0, 5000.0]" in text
     assert tomllib.loads(text) == rounded(_tuned())
 
 
-def test_duty_rows_are_labelled_with_their_speed():
-    text = render(rounded(_tuned()), [])
-    rows = [line for line in text.splitlines() if line.strip().startswith("[") and "rpm" in line]
-    N = controller_calibration().ff_N
-    assert len(rows) == len(N) and rows[0].endswith(f"# {N[0]:g} rpm")
+def test_every_key_and_section_carries_its_comment(tmp_path):
+    path = tmp_path / "cal.toml"
+    write_tuned(_tuned(), path, [])
+    lines = path.read_text().splitlines()
+    assert f"# {COMMENTS['pid.Kp']}" == lines[lines.index("[pid.Kp]") - 1]
+    assert f"# {COMMENTS['pid.Ki']}" == lines[lines.index("Ki = 0.33333") - 1]
+    assert f"# {COMMENTS['feedforward']}" == lines[lines.index("[feedforward]") - 1]
+    assert "# duty that holds p_ref in steady state [%]" in lines
 
 
 def test_invalid_calibration_is_not_written(tmp_path):

@@ -1,6 +1,20 @@
-"""Reading TOML input files (calibrations, scenarios, model files) with errors that name the file."""
+"""TOML files: reading input files with errors that name the file, and the one TOML writer (tomli_w).
 
+``write_toml`` renders a mapping with tomli_w, places comment lines above the keys and tables it
+is given comments for, checks that the text parses back to the same document, and replaces the
+target file atomically (a temporary file in the same folder, then ``os.replace``).
+"""
+
+import os
+import re
+import tempfile
 import tomllib
+from pathlib import Path
+
+import tomli_w
+
+_TABLE = re.compile(r"^\[([A-Za-z0-9_.-]+)\]$")
+_KEY = re.compile(r"^([A-Za-z0-9_-]+) = ")
 
 
 def read_toml(path, error, what) -> dict:
@@ -16,3 +30,50 @@ def read_toml(path, error, what) -> dict:
         raise error(f"{path}: not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise error(f"{path}: not a UTF-8 TOML text file") from None
+
+
+def commented(text, comments) -> str:
+    """Return tomli_w output ``text`` with ``# comment`` lines above each key or table named in ``comments`` (dotted)."""
+    lines, table = [], ""
+    for line in text.splitlines():
+        match = _TABLE.match(line)
+        if match:
+            table = key = match.group(1)
+        else:
+            match = _KEY.match(line)
+            key = (f"{table}.{match.group(1)}" if table else match.group(1)) if match else None
+        if key in comments:
+            lines.append(f"# {comments[key]}")
+        lines.append(line)
+    return "\n".join(lines) + "\n"
+
+
+def toml_text(doc, comments=None, header=()) -> str:
+    """Return ``doc`` as TOML text (tomli_w) with ``header`` comment lines on top and per-key ``comments``."""
+    plain = tomli_w.dumps(doc)
+    text = commented(plain, comments or {})
+    if tomllib.loads(text) != tomllib.loads(plain):
+        raise ValueError("comments changed the TOML document")
+    top = "".join(f"# {line}".rstrip() + "\n" for line in header)
+    return top + ("\n" if top else "") + text
+
+
+def write_toml(path, doc, comments=None, header=()) -> Path:
+    """Write ``doc`` as commented TOML to ``path`` atomically (parent folders created); return the path."""
+    path = Path(path)
+    write_atomic(path, toml_text(doc, comments, header).encode())
+    return path
+
+
+def write_atomic(path, data: bytes) -> None:
+    """Replace ``path`` with ``data`` in one step: a reader sees the old file or the whole new one, never a part."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise

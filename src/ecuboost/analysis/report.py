@@ -2,11 +2,10 @@
 
 from pathlib import Path
 
-import tomli_w
-
 from ecuboost.analysis import residuals
 from ecuboost.analysis.nominal import to_plant_overrides
 from ecuboost.jsonfile import plain
+from ecuboost.tomlfile import write_toml
 
 
 
@@ -52,9 +51,7 @@ def write_model(analysis, path):
     for key, value in to_plant_overrides(analysis.extended).items():
         section, name = key.split(".")
         doc.setdefault(section, {})[name] = value
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as handle:
-        tomli_w.dump(doc, handle)
+    write_toml(path, doc)
 
 
 def write_human(analysis, report, directory):

@@ -93,6 +93,8 @@ def run(args) -> int:
     header = ["ecuboost calibration written by `ecuboost tune` (format: docs/controller.md, method: docs/tuning.md).",
               f"Gains: IMC-PID of thesis eq. 3.3 at lambda = {outcome.lam_s:g} s, identified from duty steps at "
               f"{', '.join(f'{r.N_rpm:.0f}' for r in outcome.speeds)} rpm ({args.plant} plant).",
+              "IMC-PID: Kp0 = 2*T*zeta/((lambda+delay)*K), Ki = 1/((lambda+delay)*K), Kd = T^2/((lambda+delay)*K), "
+              "Tf = T/(2*zeta)/10 (at least 2*Ts).",
               "Feedforward: steady-state duty sweeps. Verification and studies: the report next to this file."]
     write_tuned(outcome.calibration, output, header)
     report = write_report(outcome, report_dir, output)

@@ -1,70 +1,63 @@
-"""Array layouts of the controller: the packed parameter vector, the state and the outputs.
+"""Array layouts of the controller, derived from specs: the packed parameters, the state and the outputs.
 
-``params`` is one flat float64 array: a header of scalars at fixed indices ``P_*``, then the
-tables at offsets stored in the header (as floats; the tick casts them to int):
+``params`` is one flat float64 array: a header of scalars at the indices ``P_*``, then the tables
+at offsets stored in the header (as floats; the tick casts them to int). The header and the
+tables come from the calibration spec (``ecuboost.calibration.spec.FIELDS``, their ``packed``
+names): a scalar, flag or range field fills header slots ``P_<name>``; a table field (gain, axis,
+grid) is stored after the header, located by ``P_<name>_OFF`` and ``P_<name>_LEN``:
 
-- a gain table (Kp0, Ki, Kd, Tf) of length n at offset o: N axis [rpm] in ``params[o:o+n]``,
-  values in ``params[o+n:o+2n]``; a scalar gain is a table of length 1;
-- the feedforward map: p_ref axis [kPa] (n_p entries) at ``P_FF_P_OFF``, N axis [rpm] (n_N
-  entries) at ``P_FF_N_OFF``, duty [%] row-major, one row per N, at ``P_FF_DUTY_OFF``.
+- a gain table (Kp0, Ki, Kd, Tf) of length n: N axis [rpm] then the n values (a scalar gain is a
+  table of length 1);
+- the feedforward map: p_ref axis [kPa] (``FF_P``), N axis [rpm] (``FF_N``), duty [%] row-major,
+  one row per N (``FF_DUTY``, length n_p*n_N).
 
-``state`` (``S_*``) is the controller memory; ``out`` (``OUT_*``) holds the last tick's terms.
+``state`` is the controller memory (slots ``S_*`` of ``STATE_SLOTS``); ``out`` (``OUT_*`` of
+``OUTPUT_SLOTS``) holds the last tick's terms.
 """
+
+import zlib
 
 import numpy as np
 
+from ecuboost.calibration.spec import FIELDS
 from ecuboost.errors import CalibrationError
 
-P_TS = 0            # tick [s]
-P_BETA_D = 1        # derivative setpoint weight [-]
-P_U_LO = 2          # duty limits [%]
-P_U_HI = 3
-P_E1 = 4            # gain schedule error limits [kPa]
-P_E2 = 5
-P_KP_BETA = 6       # gain schedule factor [-]
-P_OVERBOOST = 7     # overboost ceiling [kPa]
-P_OB_HYST = 8       # overboost hysteresis [kPa]
-P_FAILSAFE = 9      # fail-safe duty [%]
-P_Y_MIN = 10        # valid measured boost [kPa]
-P_Y_MAX = 11
-P_R_MIN = 12        # valid reference [kPa]
-P_R_MAX = 13
-P_N_MIN = 14        # valid engine speed [rpm]
-P_N_MAX = 15
-P_KP_OFF = 16       # gain tables: offset, length
-P_KP_LEN = 17
-P_KI_OFF = 18
-P_KI_LEN = 19
-P_KD_OFF = 20
-P_KD_LEN = 21
-P_TF_OFF = 22
-P_TF_LEN = 23
-P_FF_P_OFF = 24     # feedforward map: axes and duty table
-P_FF_P_LEN = 25
-P_FF_N_OFF = 26
-P_FF_N_LEN = 27
-P_FF_DUTY_OFF = 28
-P_I_BAND = 29       # integrator band: integrate only while |e| <= this [kPa]; inf = always
-P_LAYOUT = 30       # layout marker, LAYOUT_ID
-HEADER_LEN = 31
-LAYOUT_ID = 20260002.0
+STATE_SLOTS = (
+    ("I", "%", "integral term"),
+    ("D", "kPa/s", "filtered derivative d_n of eq. 3.4"),
+    ("ED_PREV", "kPa", "previous derivative input e_d = beta_d*r - y"),
+    ("RESTART", "-", "1: the next valid tick restarts the derivative memory (start, after a fault)"),
+    ("OVERBOOST", "-", "1: overboost latched"),
+)
+"""Controller memory slots S_<name>: name, unit, meaning; the learned table follows them."""
 
-S_I = 0             # integral term [%]
-S_D = 1             # filtered derivative d_n of eq. 3.4 [kPa/s]
-S_ED_PREV = 2       # previous derivative input e_d = beta_d*r - y [kPa]
-S_RESTART = 3       # 1: next valid tick restarts the derivative memory (start, after a fault)
-S_OVERBOOST = 4     # 1: overboost latched
-STATE_LEN = 5
+OUTPUT_SLOTS = (
+    ("U", "u", "%", "duty output"),
+    ("U_FF", "u_ff", "%", "feedforward"),
+    ("P", "P", "%", "proportional term"),
+    ("I", "I", "%", "integral term"),
+    ("D", "D", "%", "derivative term"),
+    ("KP", "Kp", "%/kPa", "scheduled proportional gain Kp(e)"),
+    ("SAT", "sat", "-", "+1 at or above u_hi (clamped), -1 at or below u_lo, 0 inside"),
+    ("FAULT", "fault", "-", "fault bit flags FAULT_*, as a float"),
+)
+"""Output slots OUT_<name>: name, term name (Controller.terms, replay columns), unit, meaning."""
 
-OUT_U = 0           # duty output [%]
-OUT_U_FF = 1        # feedforward [%]
-OUT_P = 2           # proportional term [%]
-OUT_I = 3           # integral term [%]
-OUT_D = 4           # derivative term [%]
-OUT_KP = 5          # scheduled proportional gain Kp(e) [%/kPa]
-OUT_SAT = 6         # +1 at or above u_hi (clamped), -1 at or below u_lo, 0 inside
-OUT_FAULT = 7       # fault bit flags FAULT_*, as a float
-OUT_LEN = 8
+SCALAR_FIELDS = tuple(f for f in FIELDS if f.packed and not f.is_table)
+TABLE_FIELDS = tuple(f for f in FIELDS if f.packed and f.is_table)
+HEADER_NAMES = (tuple(name for f in SCALAR_FIELDS for name in f.packed)
+                + tuple(f"{f.packed[0]}_{part}" for f in TABLE_FIELDS for part in ("OFF", "LEN")) + ("LAYOUT",))
+"""Header slot names in order: P_<name> is the index of each."""
+
+globals().update({f"P_{name}": i for i, name in enumerate(HEADER_NAMES)})
+globals().update({f"S_{name}": i for i, (name, *_) in enumerate(STATE_SLOTS)})
+globals().update({f"OUT_{name}": i for i, (name, *_) in enumerate(OUTPUT_SLOTS)})
+HEADER_LEN = len(HEADER_NAMES)
+STATE_LEN = len(STATE_SLOTS)
+OUT_LEN = len(OUTPUT_SLOTS)
+TERM_NAMES = tuple(term for _, term, *_ in OUTPUT_SLOTS)
+LAYOUT_ID = float(zlib.crc32(" ".join(HEADER_NAMES).encode()))
+"""Marker in params[P_LAYOUT]: changes with the header layout, so a stale vector is refused."""
 
 FAULT_Y_NONFINITE = 1    # measured boost y is NaN or infinite
 FAULT_Y_RANGE = 2        # y outside protection.y_valid_kPa
@@ -76,38 +69,15 @@ FAULT_OVERBOOST = 64     # overboost latched: y went above overboost_kPa, not ye
 FAULT_NUMERIC = 128      # the PID sum overflowed (absurd gains); memory not committed
 
 
-def _gain_table(gain):
-    """Return a gain as its packed table: N axis [rpm] followed by values."""
-    axis = gain.N if gain.N else (0.0,)
-    return list(axis) + list(gain.value)
-
-
 def pack(cal) -> np.ndarray:
     """Pack a Calibration into the flat float64 parameter vector read by ``tick``."""
-    head = np.zeros(HEADER_LEN)
-    head[P_TS] = cal.Ts
-    head[P_BETA_D] = cal.beta_d
-    head[P_U_LO], head[P_U_HI] = cal.u_lo, cal.u_hi
-    head[P_E1], head[P_E2], head[P_KP_BETA] = cal.e1, cal.e2, cal.kp_beta
-    head[P_OVERBOOST], head[P_OB_HYST] = cal.overboost_kPa, cal.overboost_hyst_kPa
-    head[P_FAILSAFE] = cal.failsafe_duty
-    head[P_I_BAND] = cal.i_band_kPa
-    head[P_Y_MIN], head[P_Y_MAX] = cal.y_valid_kPa
-    head[P_R_MIN], head[P_R_MAX] = cal.r_valid_kPa
-    head[P_N_MIN], head[P_N_MAX] = cal.N_valid_rpm
-    head[P_LAYOUT] = LAYOUT_ID
-    body = []
-    for gain, off, length in ((cal.Kp, P_KP_OFF, P_KP_LEN), (cal.Ki, P_KI_OFF, P_KI_LEN),
-                              (cal.Kd, P_KD_OFF, P_KD_LEN), (cal.Tf, P_TF_OFF, P_TF_LEN)):
-        head[off], head[length] = HEADER_LEN + len(body), len(gain.value)
-        body += _gain_table(gain)
-    head[P_FF_P_OFF], head[P_FF_P_LEN] = HEADER_LEN + len(body), len(cal.ff_p_ref)
-    body += cal.ff_p_ref
-    head[P_FF_N_OFF], head[P_FF_N_LEN] = HEADER_LEN + len(body), len(cal.ff_N)
-    body += cal.ff_N
-    head[P_FF_DUTY_OFF] = HEADER_LEN + len(body)
-    body += [duty for row in cal.ff_duty for duty in row]
-    return np.concatenate([head, np.asarray(body, dtype=np.float64)])
+    head = [value for f in SCALAR_FIELDS for value in f.rule.pack(getattr(cal, f.attr))]
+    body, places = [], []
+    for f in TABLE_FIELDS:
+        value = getattr(cal, f.attr)
+        places += [len(HEADER_NAMES) + len(body), f.rule.length(value)]
+        body += f.rule.pack(value)
+    return np.asarray(head + places + [LAYOUT_ID] + body, dtype=np.float64)
 
 
 def check_params(params) -> None:
@@ -115,7 +85,7 @@ def check_params(params) -> None:
     if (not isinstance(params, np.ndarray) or params.dtype != np.float64 or params.ndim != 1
             or params.size < HEADER_LEN or params[P_LAYOUT] != LAYOUT_ID):
         raise CalibrationError("controller parameters must be the float64 vector made by controller.pack(cal)")
-    end = params[P_FF_DUTY_OFF] + params[P_FF_P_LEN] * params[P_FF_N_LEN]
+    end = params[P_FF_DUTY_OFF] + params[P_FF_DUTY_LEN]
     if end != params.size:
         raise CalibrationError(f"controller parameter vector has {params.size} entries, its header says {end:.0f}")
 

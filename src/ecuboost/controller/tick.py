@@ -21,9 +21,9 @@ from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
     OUT_U_FF, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF, P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN,
-    P_FF_P_OFF, P_I_BAND, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF, P_KP_BETA, P_KP_LEN, P_KP_OFF, P_N_MAX,
-    P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX, P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO,
-    P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I, S_OVERBOOST, S_RESTART, STATE_LEN,
+    P_FF_P_OFF, P_I_BAND, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF, P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN,
+    P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX, P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS,
+    P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I, S_OVERBOOST, S_RESTART, STATE_LEN,
 )
 from ecuboost.numeric.tables import interp1, interp2
 
@@ -75,16 +75,17 @@ def feedforward(params, r_kPa, N_rpm):
 
 @kernel
 def scheduled_kp(params, e_kPa, N_rpm):
-    """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 for |e| <= e1, linear to kp_beta*Kp0 at e2, then flat."""
+    """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 for |e| <= e1, linear to beta*Kp0 at e2, then flat; beta = kp_beta for e > 0, kp_beta_neg for e < 0."""
     kp0 = gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm)
     e1 = params[P_E1]
     e2 = params[P_E2]
     mag = abs(e_kPa)
     if mag <= e1:
         return kp0
+    beta = params[P_KP_BETA] if e_kPa > 0.0 else params[P_KP_BETA_NEG]
     if mag >= e2:
-        return params[P_KP_BETA] * kp0
-    return kp0 * (1.0 + (params[P_KP_BETA] - 1.0) * (mag - e1) / (e2 - e1))
+        return beta * kp0
+    return kp0 * (1.0 + (beta - 1.0) * (mag - e1) / (e2 - e1))
 
 
 @kernel

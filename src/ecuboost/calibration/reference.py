@@ -1,0 +1,63 @@
+"""The calibration reference table of docs/controller.md, generated from the spec.
+
+``python -m ecuboost.calibration.reference docs/controller.md`` rewrites the table between the
+``<!-- calibration-table -->`` and ``<!-- /calibration-table -->`` lines; a test checks it is current.
+"""
+
+import math
+import sys
+from pathlib import Path
+
+from ecuboost.calibration.spec import FIELDS, SECTIONS, SameAs
+
+BEGIN = "<!-- calibration-table -->"
+END = "<!-- /calibration-table -->"
+
+
+def _default(field) -> str:
+    """Return the docs text of a field's default."""
+    if field.required:
+        return "required"
+    if isinstance(field.default, SameAs):
+        return f"= `{field.default.key}`"
+    if isinstance(field.default, bool):
+        return str(field.default).lower()
+    if isinstance(field.default, float) and math.isinf(field.default):
+        return "absent: off"
+    if field.default == "":
+        return '`""`'
+    return f"{field.default:g}"
+
+
+def _key(field) -> str:
+    """Return the docs text of a field's key: `[section] name`, or `name` at the top level."""
+    return f"`[{field.section}] {field.name}`" if field.section else f"`{field.name}`"
+
+
+def markdown_table() -> str:
+    """Return the calibration reference as a markdown table: key, unit, default, rule, meaning."""
+    optional = {s.name for s in SECTIONS if s.optional}
+    rows = ["| key | unit | default | rule | meaning |", "|---|---|---|---|---|"]
+    for field in FIELDS:
+        meaning = field.comment + (" (optional section)" if field.section in optional else "")
+        cells = (_key(field), field.unit or "—", _default(field), field.rule.text(), meaning)
+        rows.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
+    return "\n".join(rows)
+
+
+def with_table(text) -> str:
+    """Return markdown ``text`` with the part between BEGIN and END replaced by the current table."""
+    head, _, rest = text.partition(BEGIN + "\n")
+    _, _, tail = rest.partition(END)
+    return f"{head}{BEGIN}\n{markdown_table()}\n{END}{tail}"
+
+
+def main(argv=None) -> int:
+    """Rewrite the calibration table in the markdown file given as the one argument."""
+    path = Path((argv or sys.argv[1:])[0])
+    path.write_text(with_table(path.read_text()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,283 @@
+"""Value rules of calibration fields: how one TOML value is checked and converted, written and described.
+
+Each rule reads a raw value for a dotted key through a reader (``fail(key, text)`` raises the
+calibration error, ``value(key)`` returns another field's checked value), returns it as plain
+floats/tuples, gives it back in file layout (``to_toml``), flattens it for the controller's
+parameter vector (``pack``) and describes itself for the docs (``text``). Bounds are numbers,
+the dotted key of another field, or a :class:`Reciprocal` of one.
+"""
+
+import math
+import numbers
+import operator
+from dataclasses import dataclass
+
+_COMPARE = {">=": operator.ge, "<=": operator.le, ">": operator.gt, "<": operator.lt}
+_DOCS_OP = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}
+
+
+@dataclass(frozen=True)
+class Reciprocal:
+    """A bound of 1/value of another field (e.g. 1/Ts: at most the whole amount per tick)."""
+
+    key: str
+
+    def resolve(self, reader):
+        """Return the bound's value and its label for messages."""
+        value = 1.0 / reader.value(self.key)
+        return value, f"1/{self.key} ({value!r})"
+
+    def __str__(self):
+        return f"1/`{self.key}`"
+
+
+def _resolve(bound, reader):
+    """Return (value, message label) of a bound: a number, a dotted key or a Reciprocal."""
+    if isinstance(bound, str):
+        value = reader.value(bound)
+        return value, f"{bound} ({value!r})"
+    if isinstance(bound, Reciprocal):
+        return bound.resolve(reader)
+    return bound, repr(bound)
+
+
+def _doc_bound(bound):
+    """Return the docs text of a bound."""
+    if isinstance(bound, str):
+        return f"`{bound}`"
+    return f"{bound:g}" if isinstance(bound, float) else str(bound)
+
+
+@dataclass(frozen=True)
+class Number:
+    """A finite real number, optionally bounded (inclusive ``minimum``/``maximum``, strict ``above``/``below``)."""
+
+    minimum: object = None
+    maximum: object = None
+    above: object = None
+    below: object = None
+
+    def limits(self):
+        """Yield (operator, bound) of every bound set."""
+        for op, bound in ((">=", self.minimum), ("<=", self.maximum), (">", self.above), ("<", self.below)):
+            if bound is not None:
+                yield op, bound
+
+    def read(self, raw, key, reader):
+        """Return ``raw`` as a float within the bounds."""
+        if isinstance(raw, bool) or not isinstance(raw, numbers.Real):
+            reader.fail(key, f"must be a number, got {raw!r}")
+        value = float(raw)
+        if not math.isfinite(value):
+            reader.fail(key, f"must be finite, got {value!r}")
+        for op, bound in self.limits():
+            limit, label = _resolve(bound, reader)
+            if not _COMPARE[op](value, limit):
+                reader.fail(key, f"must be {op} {label}, got {value!r}")
+        return value
+
+    def to_toml(self, value):
+        """Return the value as written."""
+        return value
+
+    def pack(self, value):
+        """Return the packed floats."""
+        return [value]
+
+    def text(self):
+        """Return the docs rule text."""
+        limits = dict(self.limits())
+        if not limits:
+            return "any number"
+        if ">=" in limits and "<=" in limits:
+            return f"{_doc_bound(limits.pop('>='))} … {_doc_bound(limits.pop('<='))}"
+        return ", ".join(f"{_DOCS_OP[op]} {_doc_bound(bound)}" for op, bound in limits.items())
+
+
+@dataclass(frozen=True)
+class Numbers:
+    """A non-empty list of numbers with the bounds of ``item``."""
+
+    item: Number = Number()
+
+    def read(self, raw, key, reader):
+        """Return the list as a tuple of floats."""
+        if not isinstance(raw, (list, tuple)) or not raw:
+            reader.fail(key, f"must be a non-empty list of numbers, got {raw!r}")
+        return tuple(self.item.read(v, f"{key}[{i}]", reader) for i, v in enumerate(raw))
+
+
+class _Listed:
+    """Rules whose value, a tuple of floats, is written as a list and packed as it is."""
+
+    def to_toml(self, value):
+        """Return the value as a list."""
+        return list(value)
+
+    def pack(self, value):
+        """Return the packed floats."""
+        return list(value)
+
+
+@dataclass(frozen=True)
+class Axis(_Listed):
+    """A table axis: a non-empty, strictly increasing list of numbers."""
+
+    def read(self, raw, key, reader):
+        """Return the axis as a tuple of floats."""
+        axis = Numbers().read(raw, key, reader)
+        for i in range(1, len(axis)):
+            if axis[i] <= axis[i - 1]:
+                word = "duplicate" if axis[i] == axis[i - 1] else "unsorted"
+                reader.fail(key, f"axis must be strictly increasing ({word} value {axis[i]!r} at index {i})")
+        return axis
+
+    def length(self, value):
+        """Return the packed table length (entries)."""
+        return len(value)
+
+    def text(self):
+        """Return the docs rule text."""
+        return "axis, strictly increasing"
+
+
+@dataclass(frozen=True)
+class Span(_Listed):
+    """A range ``[lo, hi]`` with lo < hi."""
+
+    def read(self, raw, key, reader):
+        """Return (lo, hi) as floats."""
+        pair = Numbers().read(raw, key, reader)
+        if len(pair) != 2 or pair[0] >= pair[1]:
+            reader.fail(key, f"must be [lo, hi] with lo < hi, got {raw!r}")
+        return pair
+
+    def text(self):
+        """Return the docs rule text."""
+        return "`[lo, hi]`, lo < hi"
+
+
+@dataclass(frozen=True)
+class Gain:
+    """A controller gain over engine speed: ``value`` per ``N`` [rpm]; a scalar has ``N == ()``."""
+
+    N: tuple
+    value: tuple
+
+    @property
+    def is_scalar(self) -> bool:
+        """Tell whether the gain is one number independent of N."""
+        return not self.N
+
+
+@dataclass(frozen=True)
+class GainRule:
+    """A gain ≥ 0: a number, or a table ``{N = [...], value = [...]}`` over N [rpm]."""
+
+    def read(self, raw, key, reader):
+        """Return the gain as a Gain."""
+        if isinstance(raw, dict):
+            reader.keys(raw, key + ".", ("N", "value"))
+            axis = Axis().read(raw["N"], key + ".N", reader)
+            values = Numbers(Number(minimum=0.0)).read(raw["value"], key + ".value", reader)
+            if len(values) != len(axis):
+                reader.fail(key + ".value", f"has {len(values)} entries, {key}.N has {len(axis)}")
+            return Gain(axis, values)
+        return Gain((), (Number(minimum=0.0).read(raw, key, reader),))
+
+    def to_toml(self, value):
+        """Return a number, or {N = [...], value = [...]}."""
+        return value.value[0] if value.is_scalar else {"N": list(value.N), "value": list(value.value)}
+
+    def pack(self, value):
+        """Return the packed table: N axis [rpm] (0 for a scalar) followed by the values; its length is len(value)."""
+        return list(value.N or (0.0,)) + list(value.value)
+
+    def length(self, value):
+        """Return the packed table length (entries per axis)."""
+        return len(value.value)
+
+    def text(self):
+        """Return the docs rule text."""
+        return "≥ 0; a number or `{ N = [...], value = [...] }` over N (rpm)"
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A table with one row per entry of axis ``rows`` and one column per entry of axis ``columns``, bounded cells."""
+
+    rows: str
+    columns: str
+    cell: Number
+
+    def read(self, raw, key, reader):
+        """Return the table as a tuple of row tuples."""
+        n_rows, n_columns = len(reader.value(self.rows)), len(reader.value(self.columns))
+        if not isinstance(raw, (list, tuple)) or len(raw) != n_rows:
+            got = len(raw) if isinstance(raw, (list, tuple)) else repr(raw)
+            reader.fail(key, f"must have one row per {self.rows} entry ({n_rows}), got {got}")
+        table = []
+        for i, row in enumerate(raw):
+            row = Numbers(self.cell).read(row, f"{key}[{i}]", reader)
+            if len(row) != n_columns:
+                reader.fail(f"{key}[{i}]", f"has {len(row)} columns, {self.columns} has {n_columns}")
+            table.append(row)
+        return tuple(table)
+
+    def to_toml(self, value):
+        """Return the table as a list of row lists."""
+        return [list(row) for row in value]
+
+    def pack(self, value):
+        """Return the packed cells, row-major."""
+        return [cell for row in value for cell in row]
+
+    def length(self, value):
+        """Return the packed table length (cells)."""
+        return len(value) * len(value[0])
+
+    def text(self):
+        """Return the docs rule text."""
+        return f"one row per `{self.rows}`, one column per `{self.columns}`, each {self.cell.text()}"
+
+
+@dataclass(frozen=True)
+class Flag:
+    """A boolean, packed as 1.0 / 0.0."""
+
+    def read(self, raw, key, reader):
+        """Return the boolean."""
+        if not isinstance(raw, bool):
+            reader.fail(key, f"must be true or false, got {raw!r}")
+        return raw
+
+    def to_toml(self, value):
+        """Return the boolean."""
+        return value
+
+    def pack(self, value):
+        """Return the packed float."""
+        return [1.0 if value else 0.0]
+
+    def text(self):
+        """Return the docs rule text."""
+        return "`true` or `false`"
+
+
+@dataclass(frozen=True)
+class Text:
+    """A free-text string."""
+
+    def read(self, raw, key, reader):
+        """Return the string."""
+        if not isinstance(raw, str):
+            reader.fail(key, "must be a string")
+        return raw
+
+    def to_toml(self, value):
+        """Return the string."""
+        return value
+
+    def text(self):
+        """Return the docs rule text."""
+        return "text"

@@ -1,0 +1,122 @@
+"""The calibration schema, stated once: every section and field with unit, rule, default and comment.
+
+The reader, the writer (comments included), the docs table in docs/controller.md and the
+controller's packed parameter vector (``packed``: header slot names P_*, or a table name) are all
+derived from ``SECTIONS`` and ``FIELDS``.
+"""
+
+import math
+from dataclasses import dataclass
+
+from ecuboost.calibration.rules import Axis, GainRule, Grid, Number, Span, Text
+
+
+class Required:
+    """Default marker of a field that every file must give."""
+
+    def __repr__(self):
+        return "REQUIRED"
+
+
+REQUIRED = Required()
+
+
+@dataclass(frozen=True)
+class SameAs:
+    """Default of a field that takes another field's value when absent."""
+
+    key: str
+
+
+@dataclass(frozen=True)
+class Section:
+    """A TOML table of the calibration; an optional one may be left out entirely."""
+
+    name: str
+    comment: str
+    optional: bool = False
+
+
+@dataclass(frozen=True)
+class Field:
+    """One calibration key: dotted ``key``, ``Calibration`` attribute, unit, rule, comment, default, packing."""
+
+    key: str
+    attr: str
+    unit: str
+    rule: object
+    comment: str
+    default: object = REQUIRED
+    packed: tuple = ()
+    """Header slot names (P_<name>) of a scalar, flag or span; for a table, its one name (P_<name>_OFF/_LEN)."""
+
+    @property
+    def section(self) -> str:
+        """Return the section name ("" at the top level)."""
+        return self.key.rpartition(".")[0]
+
+    @property
+    def name(self) -> str:
+        """Return the key inside its section."""
+        return self.key.rpartition(".")[2]
+
+    @property
+    def required(self) -> bool:
+        """Tell whether a file must give this key (in a present section)."""
+        return self.default is REQUIRED
+
+    @property
+    def is_table(self) -> bool:
+        """Tell whether the field packs as a table (gain, axis, grid) rather than header scalars."""
+        return isinstance(self.rule, (GainRule, Axis, Grid))
+
+
+SECTIONS = (
+    Section("pid", "discrete PID of thesis ch. 3; gains a number or a table over N [rpm], clamped at the ends"),
+    Section("gain_schedule", "thesis 4.2.1: Kp0 for |e| <= e1, linear to kp_beta*Kp0 (e > 0) or "
+                             "kp_beta_neg*Kp0 (e < 0) at |e| = e2, constant beyond"),
+    Section("feedforward", "steady-state duty map FF(p_ref, N), bilinear, clamped at the edges"),
+    Section("protection", "input checks and fail-safe"),
+)
+
+DUTY = Number(minimum="pid.u_lo", maximum="pid.u_hi")
+
+FIELDS = (
+    Field("Ts", "Ts", "s", Number(above=0.0), "controller tick", packed=("TS",)),
+    Field("notes", "notes", "", Text(), "free text (provenance)", default=""),
+    Field("pid.Kp", "Kp", "%/kPa", GainRule(), "proportional gain Kp0", packed=("KP",)),
+    Field("pid.Ki", "Ki", "%/(kPa s)", GainRule(), "integral gain", packed=("KI",)),
+    Field("pid.Kd", "Kd", "% s/kPa", GainRule(), "derivative gain", packed=("KD",)),
+    Field("pid.Tf", "Tf", "s", GainRule(), "derivative filter time constant (the N of eq. 3.4)", packed=("TF",)),
+    Field("pid.beta_d", "beta_d", "", Number(minimum=0.0, maximum=1.0),
+          "derivative setpoint weight: e_d = beta_d*r - y (0: derivative on measurement)", packed=("BETA_D",)),
+    Field("pid.i_band_kPa", "i_band_kPa", "kPa", Number(above=0.0),
+          "integrator band: integrate only while |e| <= i_band_kPa (absent: always)", default=math.inf, packed=("I_BAND",)),
+    Field("pid.u_lo", "u_lo", "%", Number(below="pid.u_hi"), "lowest duty", packed=("U_LO",)),
+    Field("pid.u_hi", "u_hi", "%", Number(), "highest duty", packed=("U_HI",)),
+    Field("gain_schedule.e1", "e1", "kPa", Number(minimum=0.0), "error up to which Kp = Kp0", packed=("E1",)),
+    Field("gain_schedule.e2", "e2", "kPa", Number(above="gain_schedule.e1"),
+          "error from which Kp is the full factor times Kp0", packed=("E2",)),
+    Field("gain_schedule.kp_beta", "kp_beta", "", Number(minimum=0.0),
+          "factor for e > 0 (boost below reference); 1 switches the schedule off", packed=("KP_BETA",)),
+    Field("gain_schedule.kp_beta_neg", "kp_beta_neg", "", Number(minimum=0.0),
+          "factor for e < 0 (boost above reference)", default=SameAs("gain_schedule.kp_beta"),
+          packed=("KP_BETA_NEG",)),
+    Field("feedforward.p_ref", "ff_p_ref", "kPa", Axis(), "boost reference axis", packed=("FF_P",)),
+    Field("feedforward.N", "ff_N", "rpm", Axis(), "engine speed axis", packed=("FF_N",)),
+    Field("feedforward.duty", "ff_duty", "%", Grid("feedforward.N", "feedforward.p_ref", DUTY),
+          "duty that holds p_ref in steady state", packed=("FF_DUTY",)),
+    Field("protection.overboost_kPa", "overboost_kPa", "kPa", Number(),
+          "measured boost above this forces failsafe_duty ...", packed=("OVERBOOST",)),
+    Field("protection.overboost_hyst_kPa", "overboost_hyst_kPa", "kPa", Number(minimum=0.0),
+          "... until it falls below overboost_kPa - overboost_hyst_kPa", packed=("OB_HYST",)),
+    Field("protection.failsafe_duty", "failsafe_duty", "%", DUTY,
+          "output on bad input or overboost (0: wastegate at spring pressure)", packed=("FAILSAFE",)),
+    Field("protection.y_valid_kPa", "y_valid_kPa", "kPa", Span(), "accepted measured boost p_ic",
+          packed=("Y_MIN", "Y_MAX")),
+    Field("protection.r_valid_kPa", "r_valid_kPa", "kPa", Span(), "accepted boost reference",
+          packed=("R_MIN", "R_MAX")),
+    Field("protection.N_valid_rpm", "N_valid_rpm", "rpm", Span(), "accepted engine speed",
+          packed=("N_MIN", "N_MAX")),
+)
+"""Every calibration key, in file order."""
