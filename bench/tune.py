@@ -25,13 +25,13 @@ from ecuboost.errors import ExperimentRejected
 from ecuboost.tuning import pipeline, verify
 from ecuboost.tuning.experiments import SimRig
 from ecuboost.tuning.sweep import LOCAL, Runner
-from ecuboost.tuning.tune import SCHEDULE_OFF
+from ecuboost.tuning.studies import SCHEDULE_OFF
 
 TARGET_S = 30.0
 REPEATS = 3
 SWEEP_LAMBDAS_S = (0.7, 1.3, 2.2, 3.0)
 SWEEP_FF_ERRORS = (-0.1, 0.1)
-SWEEP_VARIATIONS = ((), (("actuator.delay_s", 0.15),), (("actuator.gain_ratio", 0.8),), (("sensor.p_ic_lag_s", 0.05),))
+SWEEP_PLANTS = [verify.NOMINAL, "actuator delay 0.15 s", "position gain x0.8", "p_ic sensor lag 50 ms"]
 
 
 def timed_tune(speeds, work, cache_dir):
@@ -45,7 +45,7 @@ def timed_tune(speeds, work, cache_dir):
 
 
 def sweep_cases(speeds):
-    """Verification cases: every speed × SWEEP_LAMBDAS_S × SWEEP_FF_ERRORS × SWEEP_VARIATIONS (plant overrides)."""
+    """Verification cases: every speed × SWEEP_LAMBDAS_S × SWEEP_FF_ERRORS × SWEEP_PLANTS (verify.PLANTS names)."""
     results = []
     for N in speeds:
         try:
@@ -57,8 +57,8 @@ def sweep_cases(speeds):
     for lam in SWEEP_LAMBDAS_S:
         cal = pipeline.calibration_dict(base, results, lam, SCHEDULE_OFF, "bench")
         for err in SWEEP_FF_ERRORS:
-            for variation in SWEEP_VARIATIONS:
-                cases += verify.speed_cases(results, cal, ff_error=err, label={"lam_s": lam}, overrides=variation)
+            cases += verify.speed_cases(results, cal, ff_error=err,
+                                        plants={name: verify.PLANTS[name] for name in SWEEP_PLANTS})
     return cases
 
 
@@ -90,10 +90,10 @@ def throughput(cases, workers, scheduler=None):
         ready = time.perf_counter()
         for _ in range(REPEATS):
             begin = time.perf_counter()
-            rows = runner.map(verify.run_case, cases)
+            runner.map(verify.run_case, cases)
             walls.append(time.perf_counter() - begin)
     wall = min(walls)
-    return {"wall_s": round(wall, 3), "sim_s_per_wall_s": round(sum(r["sim_s"] for r in rows) / wall, 1),
+    return {"wall_s": round(wall, 3), "sim_s_per_wall_s": round(sum(case.sim_s for case in cases) / wall, 1),
             "startup_s": round(ready - start, 2)}
 
 
@@ -118,7 +118,7 @@ def main():
     report = {
         "tune": {"speeds": len(speeds), "wall_s_cold_jit": round(cold, 2), "wall_s_cached_jit": round(warm, 2),
                  "target_s": TARGET_S, "cold_over_target": round(cold / TARGET_S, 3)},
-        "sweep": {"cases": len(cases), "closed_loop_s_per_case": verify.WARMUP_S + verify.PRE_S + verify.POST_S,
+        "sweep": {"cases": len(cases), "closed_loop_s_per_case": cases[0].sim_s,
                   "workers_1": one, "workers_2": two, "dask_local_2": dask_two,
                   "speedup_2_over_1": round(two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),
                   "speedup_dask_2_over_1": round(dask_two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),

@@ -4,16 +4,18 @@ import math
 
 import pytest
 
-from ecuboost.tuning import verify
+from ecuboost.tuning import rules, studies, verify
 from ecuboost.tuning.pipeline import SpeedResult
+from ecuboost.tuning.study import Rows
 
 from calibrations import controller_calibration
 
 
-def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0, direction="up"):
+def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0, direction="up",
+         plant=verify.NOMINAL):
     """A metrics row as run_case returns it (only the fields the rules read)."""
-    return {"N_rpm": N, "overshoot_kPa": overshoot, "rise_s": rise, "settling_s": settling,
-            "oscillating": oscillating, "ff_error": ff_error, "direction": direction}
+    return {"plant": plant, "N_rpm": N, "direction": direction, "repetition": 1, "overshoot_kPa": overshoot,
+            "rise_s": rise, "settling_s": settling, "oscillating": oscillating, "ff_error": ff_error}
 
 
 def test_lambda_is_the_smallest_meeting_target_minus_margin():
@@ -21,51 +23,57 @@ def test_lambda_is_the_smallest_meeting_target_minus_margin():
             1.0: [_row(3000, 4.2), _row(5000, 2.0)],   # 4.2 > 5 - 1: fails the margin
             1.7: [_row(3000, 3.9), _row(5000, 1.0)],
             3.0: [_row(3000, 2.0), _row(5000, 0.5)]}
-    assert verify.choose_lambda(rows) == 1.7
+    assert rules.choose_lambda(rows) == 1.7
     rows[1.7][1]["oscillating"] = True
-    assert verify.choose_lambda(rows) == 3.0
-    assert verify.choose_lambda({1.0: [_row(3000, 9.0)]}) is None
+    assert rules.choose_lambda(rows) == 3.0
+    assert rules.choose_lambda({1.0: [_row(3000, 9.0)]}) is None
 
 
 def test_schedule_choice_reduces_excess_without_slowing_the_rise():
-    off = [_row(3000, 8.0, rise=0.40), _row(5000, 4.0, rise=0.30)]
-    faster_but_worse = [_row(3000, 9.0, rise=0.20), _row(5000, 6.0, rise=0.20)]
-    better = [_row(3000, 6.0, rise=0.36), _row(5000, 4.5, rise=0.30)]
-    too_slow = [_row(3000, 5.0, rise=0.60), _row(5000, 3.0, rise=0.40)]
-    effects = [verify.schedule_effect(off, on) for on in (faster_but_worse, better, too_slow)]
+    off = Rows([_row(3000, 8.0, rise=0.40), _row(5000, 4.0, rise=0.30)])
+    faster_but_worse = Rows([_row(5000, 6.0, rise=0.20), _row(3000, 9.0, rise=0.20)])   # rows matched by key
+    better = Rows([_row(3000, 6.0, rise=0.36), _row(5000, 4.5, rise=0.30)])
+    too_slow = Rows([_row(3000, 5.0, rise=0.60), _row(5000, 3.0, rise=0.40)])
+    effects = [rules.schedule_effect(off, on) for on in (faster_but_worse, better, too_slow)]
     assert effects[1]["excess_change_kPa"] == pytest.approx((6.0 - 5.0) - (8.0 - 5.0))
     assert effects[0]["rise_gain"] == pytest.approx(1 - (0.2 / 0.4 + 0.2 / 0.3) / 2)
-    assert verify.choose_schedule(effects) == 1
-    assert verify.choose_schedule(effects[:1] + effects[2:]) is None
-    ringing = [_row(3000, 5.0, rise=0.36, oscillating=True), _row(5000, 4.0, rise=0.30)]
-    assert verify.choose_schedule([verify.schedule_effect(off, ringing)]) is None
+    assert rules.choose_schedule(effects) == 1
+    assert rules.choose_schedule(effects[:1] + effects[2:]) is None
+    ringing = Rows([_row(3000, 5.0, rise=0.36, oscillating=True), _row(5000, 4.0, rise=0.30)])
+    assert rules.choose_schedule([rules.schedule_effect(off, ringing)]) is None
 
 
 def test_saturating_schedule_makes_P_alone_reach_u_hi_at_e2():
     cal = controller_calibration().to_dict()
     cal["pid"]["Kp"] = {"N": [2500.0, 4500.0], "value": [0.5, 0.25]}
     results = [SpeedResult(N, None, None, (0, 100), 130.0, 160.0) for N in (2500.0, 4500.0)]
-    sched = verify.saturating_schedule(results, cal, 15.0)
+    sched = studies.saturating_schedule(results, cal, 15.0)
     # fixture map: FF(160 kPa) = 55 % at 2500 rpm, 40 % at 4500 rpm; needed kp_beta = 45/(0.5*15), 60/(0.25*15)
-    assert sched == {"e1": verify.SCHEDULE_E1_KPA, "e2": 15.0, "kp_beta": 16.0}
+    assert sched == {"e1": studies.SCHEDULE_E1_KPA, "e2": 15.0, "kp_beta": 16.0}
     assert sched["kp_beta"] * 0.25 * 15.0 >= 100.0 - 40.0
 
 
 def test_ff_error_limits_find_the_first_degraded_error_each_side():
-    nominal = [_row(3000, 5.0, settling=1.0)]
+    nominal = Rows([_row(3000, 5.0, settling=1.0)])
     rows = [_row(3000, 5.5, ff_error=0.05), _row(3000, 7.5, ff_error=0.10), _row(3000, 9.0, ff_error=0.20),
             _row(3000, 4.0, settling=1.5, ff_error=-0.05), _row(3000, 3.0, settling=2.5, ff_error=-0.10),
             _row(3000, 2.0, settling=math.nan, ff_error=-0.20)]
-    assert verify.ff_error_limits(rows, nominal) == {(3000, "up"): (-0.10, 0.10)}
+    errors = [row["ff_error"] for row in rows]
+    assert rules.ff_error_limits(errors, [Rows([row]) for row in rows], nominal) == {(3000, "up"): (-0.10, 0.10)}
 
 
 def test_speed_cases_step_up_and_back_down():
     result = SpeedResult(3000.0, None, None, (0, 100), 140.0, 170.0)
-    up, down = verify.speed_cases([result], {"x": 1}, label={"lam_s": 1.3})
-    assert (up.r0_kPa, up.r1_kPa, up.label) == (140.0, 170.0, {"lam_s": 1.3, "direction": "up"})
-    assert (down.r0_kPa, down.r1_kPa, down.label["direction"]) == (170.0, 140.0, "down")
-    rows = [_row(3000.0, 1.0), _row(3000.0, 2.0, direction="down")]
-    assert verify.row_for(rows, 3000.0, "down")["overshoot_kPa"] == 2.0
+    up, down = verify.speed_cases([result], {"x": 1})
+    assert (up.r0_kPa, up.r1_kPa, up.plant, up.levels_kPa) == (140.0, 170.0, verify.NOMINAL, [140.0, 170.0])
+    assert (down.r0_kPa, down.r1_kPa) == (170.0, 140.0)
+    repeated = verify.speed_cases([result], {"x": 1}, plants={"slow": (("actuator.delay_s", 0.2),)}, steps=4)
+    assert repeated[0].levels_kPa == [140.0, 170.0, 140.0, 170.0, 140.0] and repeated[0].plant == "slow"
+    assert repeated[0].sim_s == verify.WARMUP_S + verify.PRE_S + 4 * verify.POST_S
+    rows = Rows([_row(3000.0, 1.0), _row(3000.0, 2.0, direction="down"), _row(3000.0, 3.0, plant="slow")])
+    assert rows.at(3000.0, "down")["overshoot_kPa"] == 2.0
+    assert rows.at(3000.0, "up", plant="slow")["overshoot_kPa"] == 3.0
+    assert [r["overshoot_kPa"] for r in rows.select(direction="up")] == [1.0, 3.0]
 
 
 def _band_row(N, overshoot, rise, direction="up", settling=1.0, iae=10.0, oscillating=False):
@@ -75,20 +83,20 @@ def _band_row(N, overshoot, rise, direction="up", settling=1.0, iae=10.0, oscill
 
 
 def test_band_choice_meets_the_target_first_then_least_excess_and_iae_and_refuses_unsettled_or_slow():
-    off = [_band_row(3000, 8.0, 0.40), _band_row(3000, 6.0, 0.30, "down")]
-    meets = [_band_row(3000, 4.0, 0.41, iae=9.0), _band_row(3000, 3.0, 0.36, "down", iae=8.0)]
-    meets_lower_iae = [_band_row(3000, 4.5, 0.41, iae=7.0), _band_row(3000, 3.0, 0.36, "down", iae=7.0)]
-    misses = [_band_row(3000, 5.5, 0.40), _band_row(3000, 2.0, 0.30, "down")]     # less excess (0.5) but misses
-    unsettled = [_band_row(3000, 1.0, 0.40, settling=math.nan), _band_row(3000, 1.0, 0.30, "down")]
-    slow = [_band_row(3000, 1.0, 0.43), _band_row(3000, 1.0, 0.30, "down")]      # up rise 7.5 % longer
-    effects = [verify.band_effect(off, on, 2) for on in (misses, meets, meets_lower_iae, unsettled, slow)]
+    off = Rows([_band_row(3000, 8.0, 0.40), _band_row(3000, 6.0, 0.30, "down")])
+    meets = Rows([_band_row(3000, 4.0, 0.41, iae=9.0), _band_row(3000, 3.0, 0.36, "down", iae=8.0)])
+    meets_lower_iae = Rows([_band_row(3000, 4.5, 0.41, iae=7.0), _band_row(3000, 3.0, 0.36, "down", iae=7.0)])
+    misses = Rows([_band_row(3000, 5.5, 0.40), _band_row(3000, 2.0, 0.30, "down")])   # less excess (0.5) but misses
+    unsettled = Rows([_band_row(3000, 1.0, 0.40, settling=math.nan), _band_row(3000, 1.0, 0.30, "down")])
+    slow = Rows([_band_row(3000, 1.0, 0.43), _band_row(3000, 1.0, 0.30, "down")])    # up rise 7.5 % longer
+    effects = [rules.band_effect(off, on) for on in (misses, meets, meets_lower_iae, unsettled, slow)]
     assert [e["meets_target"] for e in effects] == [False, True, True, True, True]
     assert effects[0]["excess_kPa"] == pytest.approx(0.5) and effects[1]["excess_change_kPa"] == pytest.approx(-4.0)
     assert effects[3]["unsettled"] == 1
     assert effects[4]["up_rise_gain"] == pytest.approx(-0.075)
     assert effects[1]["rise_gain"] == pytest.approx(1 - (0.41 / 0.40 + 0.36 / 0.30) / 2)
-    assert verify.choose_band(effects) == 2          # both meet, same excess (0), lower IAE
-    assert verify.choose_band(effects[:2]) == 1      # meeting the target beats a smaller excess
-    assert verify.choose_band([effects[0]]) == 0     # nothing meets: the least excess still improves
-    assert verify.choose_band(effects[3:]) is None   # unsettled or too slow: no band
-    assert verify.choose_band([verify.band_effect(off, off, 2)]) is None   # no improvement: no band
+    assert rules.choose_band(effects) == 2          # both meet, same excess (0), lower IAE
+    assert rules.choose_band(effects[:2]) == 1      # meeting the target beats a smaller excess
+    assert rules.choose_band([effects[0]]) == 0     # nothing meets: the least excess still improves
+    assert rules.choose_band(effects[3:]) is None   # unsettled or too slow: no band
+    assert rules.choose_band([rules.band_effect(off, off)]) is None   # no improvement: no band

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from ecuboost.jsonfile import write_json
-from ecuboost.tuning import feedforward, verify
+from ecuboost.tuning import feedforward, rules, verify
 
 
 def _fmt(value, digits=3):
@@ -95,11 +95,11 @@ def _steps_table(outcome):
                    "NRMSE", "thesis 3.2.1: K, ζ, T"], rows)
 
 
-def _pair(rows, N, key="overshoot_kPa", mark_oscillation=False):
-    """Table cell 'up / down' of metric ``key`` at speed ``N`` (~ marks a step still oscillating)."""
+def _pair(rows, N, key="overshoot_kPa", mark_oscillation=False, plant=verify.NOMINAL):
+    """Table cell 'up / down' of metric ``key`` at speed ``N`` on ``plant`` (~ marks a step still oscillating)."""
     cells = []
     for direction in verify.DIRECTIONS:
-        row = verify.row_for(rows, N, direction)
+        row = rows.at(N, direction, plant)
         cells.append(_fmt(row[key]) + (" ~" if mark_oscillation and row["oscillating"] else ""))
     return " / ".join(cells)
 
@@ -109,27 +109,28 @@ def _verification_table(outcome):
     rows = []
     for r in outcome.speeds:
         for direction in verify.DIRECTIONS:
-            v = verify.row_for(outcome.nominal, r.N_rpm, direction)
+            v = outcome.nominal.at(r.N_rpm, direction)
             step = f"{v['r0_kPa']:g} → {v['r1_kPa']:g}"
             rows.append([f"{r.N_rpm:.0f}", step, v["overshoot_kPa"], v["rise_s"], v["settling_s"],
                          v["steady_error_kPa"], "yes" if v["oscillating"] else "no",
-                         "yes" if verify.acceptable([v]) else "**no**"])
+                         "yes" if rules.acceptable([v]) else "**no**"])
     return _table(["N [rpm]", "p_ref step [kPa]", "overshoot [kPa]", "rise 10–90 % [s]", "settling ±5 % [s]",
                    "error at end [kPa]", "oscillating",
-                   f"≤ {verify.OVERSHOOT_TARGET_KPA:g} kPa, not oscillating"], rows)
+                   f"≤ {rules.OVERSHOOT_TARGET_KPA:g} kPa, not oscillating"], rows)
 
 
-def _lambda_section(outcome, s, speeds):
+def _lambda_section(outcome, study, speeds):
     """Markdown of the λ study: overshoot up / down per speed and λ, the choice overall and per speed."""
-    rows = [[lam] + [_pair(rows, r.N_rpm) for r in outcome.speeds] + [verify.worst(rows)]
-            for lam, rows in sorted(s["lambda"].items())]
-    per_speed = [verify.choose_lambda({lam: [row for row in rows if row["N_rpm"] == r.N_rpm]
-                                       for lam, rows in s["lambda"].items()}) for r in outcome.speeds]
+    by_lambda = dict(zip(study.candidates, study.rows))
+    rows = [[lam] + [_pair(rows, r.N_rpm) for r in outcome.speeds] + [rules.worst(rows)]
+            for lam, rows in sorted(by_lambda.items())]
+    per_speed = [rules.choose_lambda({lam: rows.select(N_rpm=r.N_rpm) for lam, rows in by_lambda.items()})
+                 for r in outcome.speeds]
     rows.append(["smallest λ here"] + [_fmt(lam) for lam in per_speed] + [""])
     return ["## λ selection", "",
             f"Overshoot [kPa] of the reference steps up / down per speed and λ (schedule off). Rule: the smallest "
-            f"λ whose largest overshoot is at most {verify.OVERSHOOT_TARGET_KPA:g} − {verify.LAMBDA_MARGIN_KPA:g} "
-            f"kPa with no oscillation. Selected: **{_fmt(s['lambda_choice'])} s**; calibration uses "
+            f"λ whose largest overshoot is at most {rules.OVERSHOOT_TARGET_KPA:g} − {rules.LAMBDA_MARGIN_KPA:g} "
+            f"kPa with no oscillation. Selected: **{_fmt(study.chosen)} s**; calibration uses "
             f"λ = {outcome.lam_s:g} s.", "", _table(["λ [s]"] + speeds + ["max"], rows), ""]
 
 
@@ -147,18 +148,18 @@ def _speed_rows(outcome, off, candidate_rows, mark_oscillation=False):
 def _schedule_section(outcome, sc):
     """Markdown of the Kp-schedule study: candidates with their effect, overshoot and rise up / down per speed."""
     effect_rows = [[c["e1"], c["e2"], c["kp_beta"], 100 * e["rise_gain"], e["overshoot_cost_kPa"],
-                    e["excess_change_kPa"]] for c, e in zip(sc["candidates"], sc["effects"])]
+                    e["excess_change_kPa"]] for c, e in zip(sc.candidates, sc.effects)]
     header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
-    for c in sc["candidates"]:
+    for c in sc.candidates:
         header += [f"e2 = {c['e2']:g}: overshoot", "rise"]
-    rows = _speed_rows(outcome, sc["off"], sc["rows"])
-    adopted = "none (schedule off)" if sc["adopted"] is None else f"e2 = {sc['candidates'][sc['adopted']]['e2']:g} kPa"
+    rows = _speed_rows(outcome, sc.baseline, sc.rows)
+    adopted = "none (schedule off)" if sc.chosen is None else f"e2 = {sc.chosen['e2']:g} kPa"
     return ["## Kp schedule (section 4.2.1)", "",
             "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
             "Each runs both reference steps on the nominal plant and on the plant variations below. "
             "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds, "
             "directions and plants), makes no step oscillate that did not without the schedule, "
-            f"without lengthening the rise time by more than {100 * verify.SCHEDULE_MAX_SLOWDOWN:g} % on average: "
+            f"without lengthening the rise time by more than {100 * rules.SCHEDULE_MAX_SLOWDOWN:g} % on average: "
             f"**{adopted}**.", "",
             _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
                     "change of overshoot beyond target [kPa]"], effect_rows), "",
@@ -169,19 +170,19 @@ def _band_section(outcome, b):
     """Markdown of the integrator-band study: candidates with their effect, overshoot and rise up / down per speed."""
     effect_rows = [[band, 100 * e["up_rise_gain"], 100 * e["rise_gain"], e["worst_kPa"],
                     "yes" if e["meets_target"] else "no", e["excess_kPa"], e["iae_kPa_s"], e["oscillating"],
-                    e["unsettled"]] for band, e in zip(b["candidates"], b["effects"])]
+                    e["unsettled"]] for band, e in zip(b.candidates, b.effects)]
     header = ["N [rpm]", "none: overshoot [kPa]", "none: rise [s]"]
-    for band in b["candidates"]:
+    for band in b.candidates:
         header += [f"{band:g} kPa: overshoot", "rise"]
-    rows = _speed_rows(outcome, b["off"], b["rows"], mark_oscillation=True)
-    adopted = "none" if b["adopted"] is None else f"i_band_kPa = {b['candidates'][b['adopted']]:g} kPa"
+    rows = _speed_rows(outcome, b.baseline, b.rows, mark_oscillation=True)
+    adopted = "none" if b.chosen is None else f"i_band_kPa = {b.chosen:g} kPa"
     return ["## Integrator band", "",
             "`[pid] i_band_kPa`: the integral runs only while |e| ≤ band. With a right feedforward the integral "
             "of the error over a step returns to ≈ 0, so the area collected during the plant-limited rise comes "
             "back as overshoot; holding the integral on large errors removes that area. Each candidate runs both "
             "reference steps on the nominal plant and on the plant variations. Admissible: less overshoot beyond "
             "the target than without a band (sum over speeds, directions and plants), the mean rise time of the "
-            f"nominal up steps at most {100 * verify.BAND_MAX_SLOWDOWN:g} % longer, no step oscillating or "
+            f"nominal up steps at most {100 * rules.BAND_MAX_SLOWDOWN:g} % longer, no step oscillating or "
             "unsettled (never within ±5 %: an error beyond the band, after a feedforward error or an overshoot, "
             "is never integrated away) that was not "
             "without the band. Adopted among those: meeting the target on the nominal plant first, then the least "
@@ -194,18 +195,16 @@ def _band_section(outcome, b):
             _table(header, rows), ""]
 
 
-def _ff_section(outcome, rows, speeds):
+def _ff_section(outcome, study, speeds):
     """Markdown of the feedforward-error study (up steps): overshoot and settling tables, degradation limits."""
-    nominal = [row for row in outcome.nominal if row["direction"] == "up"]
-    errors = sorted({row["ff_error"] for row in rows} | {0.0})
-    rows_all = rows + [dict(row, ff_error=0.0) for row in nominal]
+    nominal = outcome.nominal.select(direction="up")
+    by_error = sorted(zip(study.candidates + [0.0], study.rows + [nominal]), key=lambda pair: pair[0])
 
     def grid(key):
         """Table rows of metric ``key``: one per FF error, one column per speed."""
-        return [[f"{100 * e:+.0f} %"] + [row[key] for r in outcome.speeds for row in rows_all
-                                          if row["ff_error"] == e and row["N_rpm"] == r.N_rpm] for e in errors]
+        return [[f"{100 * e:+.0f} %"] + [rows.at(r.N_rpm, "up")[key] for r in outcome.speeds] for e, rows in by_error]
 
-    limits = verify.ff_error_limits(rows, nominal)
+    limits = rules.ff_error_limits(study.candidates, study.rows, nominal)
     limit_rows = []
     for r in outcome.speeds:
         u0, u1 = feedforward.duty_for_boost(r.duties_pct, r.boost_kPa, [r.r0_kPa, r.r1_kPa])
@@ -217,17 +216,16 @@ def _ff_section(outcome, rows, speeds):
             "makes it lower its level: more overshoot.", "",
             "Overshoot [kPa]:", "", _table(["FF step error"] + speeds, grid("overshoot_kPa")), "",
             "Settling time ±5 % [s]:", "", _table(["FF step error"] + speeds, grid("settling_s")), "",
-            f"Where the response degrades (overshoot more than {verify.DEGRADED_OVERSHOOT_KPA:g} kPa above the "
-            f"nominal one, or settling more than {verify.DEGRADED_SETTLING:g} times slower), as a fraction of the "
+            f"Where the response degrades (overshoot more than {rules.DEGRADED_OVERSHOOT_KPA:g} kPa above the "
+            f"nominal one, or settling more than {rules.DEGRADED_SETTLING:g} times slower), as a fraction of the "
             "feedforward step and in duty (the thesis saw 7–8 % duty, ≈ 25 % of the step):", "",
             _table(["N [rpm]", "FF duty step [%]", "degrades below", "degrades above"], limit_rows), ""]
 
 
-def _variation_section(outcome, variations, speeds):
+def _variation_section(outcome, speeds):
     """Markdown of the plant-variation study: overshoot up / down per speed and plant."""
-    rows = [["nominal plant"] + [_pair(outcome.nominal, r.N_rpm, mark_oscillation=True) for r in outcome.speeds]]
-    rows += [[name] + [_pair(rows_v, r.N_rpm, mark_oscillation=True) for r in outcome.speeds]
-             for name, rows_v in variations.items()]
+    rows = [[name] + [_pair(outcome.final, r.N_rpm, mark_oscillation=True, plant=name) for r in outcome.speeds]
+            for name in verify.PLANTS]
     return ["## Plant variations", "",
             "Overshoot [kPa] up / down of the final calibration on plants that differ from the one it was tuned on "
             "(~ marks a step still oscillating at the end).", "", _table(["plant"] + speeds, rows), ""]
@@ -238,15 +236,15 @@ def _study_sections(outcome):
     s, out = outcome.studies, []
     speeds = [f"{r.N_rpm:.0f}" for r in outcome.speeds]
     if "lambda" in s:
-        out += _lambda_section(outcome, s, speeds)
+        out += _lambda_section(outcome, s["lambda"], speeds)
     if "schedule" in s:
         out += _schedule_section(outcome, s["schedule"])
     if "i_band" in s:
         out += _band_section(outcome, s["i_band"])
     if "ff_error" in s:
         out += _ff_section(outcome, s["ff_error"], speeds)
-    if "variations" in s:
-        out += _variation_section(outcome, s["variations"], speeds)
+    if len(outcome.final.select(plant=verify.NOMINAL)) < len(outcome.final):
+        out += _variation_section(outcome, speeds)
     return out
 
 
@@ -266,7 +264,7 @@ def write_report(outcome, directory, calibration_path):
              "Each step: least-squares fit with dead time (95 % intervals) and the thesis' hand estimate "
              "(no dead time, T from the peak time).", "", _steps_table(outcome), "",
              "## Verification: closed-loop reference steps", "",
-             f"Target overshoot ≈ {verify.OVERSHOOT_TARGET_KPA:g} kPa, no sustained oscillation.", "",
+             f"Target overshoot ≈ {rules.OVERSHOOT_TARGET_KPA:g} kPa, no sustained oscillation.", "",
              _verification_table(outcome), "", "![closed-loop steps](closed_loop.png)", ""]
     lines += _study_sections(outcome)
     lines += ["## Duty steps and identified models", ""]
@@ -287,13 +285,11 @@ def results_dict(outcome):
     """JSON-ready summary: per speed model, gains, identifications and verification; the studies; timings."""
     speeds = []
     for r, g in zip(outcome.speeds, outcome.gains()):
-        v = {d: verify.row_for(outcome.nominal, r.N_rpm, d) for d in verify.DIRECTIONS}
+        v = {d: outcome.nominal.at(r.N_rpm, d) for d in verify.DIRECTIONS}
         speeds.append({"N_rpm": r.N_rpm, "model": r.model, "gains": vars(g), "verification": v,
                        "r0_kPa": r.r0_kPa, "r1_kPa": r.r1_kPa, "active_pct": list(r.active_pct),
                        "identified": [i.to_dict() for i in r.identified], "rejected": r.rejected})
-    studies = dict(outcome.studies)
-    if "lambda" in studies:
-        studies["lambda"] = {str(k): v for k, v in studies["lambda"].items()}
+    studies = {name: study.to_dict() for name, study in outcome.studies.items()}
     return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "i_band_kPa": outcome.i_band_kPa, "speeds": speeds,
             "skipped": [{"N_rpm": N, "reason": reason} for N, reason in outcome.skipped], "studies": studies,
-            "timings_s": outcome.timings_s}
+            "final": outcome.final.to_list(), "timings_s": outcome.timings_s}
