@@ -8,6 +8,7 @@ two plant steps around each row time, the exhaust pulsation is evaluated at the 
 Input columns show the schedule at the row time; in closed loop wg_dc is the duty held at that time.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -138,6 +139,61 @@ def _columns(rows, closed):
     return {name: np.ascontiguousarray(rows[:, ROW_NAMES.index(name)]) for name in names}
 
 
+class Loop:
+    """The compiled loop's arrays by name: plant parameters and state, and with a calibration the controller's.
+
+    Each :meth:`run` continues from where the previous one ended, so a caller can warm up, record,
+    switch between closed and open loop, or copy the loop and probe ahead.
+    """
+
+    def __init__(self, params, calibration=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001):
+        """A plant at rest from ``params`` (PlantParameters) at ambient p (kPa), T (K), step dt_s (s); a controller
+        from ``calibration`` (Calibration) if given."""
+        self.params, self.p_amb_kPa, self.T_amb_K = params, float(p_amb_kPa), float(T_amb_K)
+        self.state = new_state(params, dt_s, self.p_amb_kPa, self.T_amb_K)
+        self.out = new_outputs()
+        self.closed = calibration is not None
+        self.cparams = pack(calibration) if self.closed else np.zeros(1)
+        self.cstate = new_ctrl_state(self.cparams) if self.closed else np.zeros(1)
+        self.cout = new_ctrl_outputs()
+
+    @property
+    def dt_s(self):
+        """Plant step (s)."""
+        return float(self.state[S_DT])
+
+    @property
+    def p_ic_kPa(self):
+        """Boost pressure the ECU measures after the last plant step (kPa)."""
+        return float(self.out[O_P_IC])
+
+    def copy(self) -> "Loop":
+        """An independent loop in the same state."""
+        twin = copy.copy(self)
+        for name in ("state", "out", "cparams", "cstate", "cout"):
+            setattr(twin, name, getattr(self, name).copy())
+        return twin
+
+    def steps_for(self, duration_s):
+        """Whole plant steps covering ``duration_s`` (s), at least one."""
+        return max(int(math.ceil(duration_s / self.dt_s - 1e-9)), 1)
+
+    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, noise=None, seed=-1, closed=None):
+        """Advance ``n_steps`` plant steps on ``schedule`` (times from this run's start, s); fill ``rows`` (n, ROW_LEN)
+        every ``row_dt_s`` (s) from the start, with ``noise`` (ROW_LEN std) from ``seed`` (-1: as is); closed loop
+        by default when there is a controller."""
+        run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
+                 row_dt_s, np.zeros((0, ROW_LEN)) if rows is None else rows,
+                 np.zeros(ROW_LEN) if noise is None else noise, seed, self.closed if closed is None else closed,
+                 self.cparams, self.cstate, self.cout, self.p_amb_kPa, self.T_amb_K)
+
+    def record(self, schedule, duration_s, rate_Hz, noise=None, seed=-1, closed=None):
+        """Run ``duration_s`` (s) on ``schedule`` and return the rows every 1/rate_Hz s, the start's included."""
+        rows = np.full((int(math.floor(duration_s * rate_Hz + 1e-9)) + 1, ROW_LEN), np.nan)
+        self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise, seed, closed)
+        return rows
+
+
 def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
               controller):
     """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns."""
@@ -146,25 +202,10 @@ def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, 
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
         if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
             raise ScenarioError(f"simulation: {name} = {value!r} must be a finite number > 0")
-    arr = params.array
-    state = new_state(params, dt_s, p_amb_kPa, T_amb_K)
-    out = new_outputs()
-    if closed:
-        cparams = pack(controller)
-        cstate, cout = new_ctrl_state(cparams), new_ctrl_outputs()
-    else:
-        cparams, cstate, cout = np.zeros(1), np.zeros(1), np.zeros(8)
-    first = schedule.first()
-    nothing = np.zeros((0, ROW_LEN))
-    zero_noise = np.zeros(ROW_LEN)
-    run_loop(arr, state, out, first.t, first.values, first.ramp, max(int(round(warmup_s / dt_s)), 1), 1.0,
-             nothing, zero_noise, -1, closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
-    state[S_TIME] = 0.0
-    n_rows = int(math.floor(duration_s * sample_rate_Hz + 1e-9)) + 1
-    rows = np.full((n_rows, ROW_LEN), np.nan)
-    n_steps = int(math.ceil(duration_s / dt_s - 1e-9))
-    run_loop(arr, state, out, schedule.t, schedule.values, schedule.ramp, n_steps, 1.0 / sample_rate_Hz, rows,
-             _noise_vector(noise), seed, closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
+    loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s)
+    loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1))
+    loop.state[S_TIME] = 0.0
+    rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
     return _columns(rows, closed)
 
 

@@ -23,26 +23,22 @@ class SimRig:
 
     def __init__(self, params, p_amb_kPa=101.3, T_amb_K=298.0, throttle_pct=100.0, dt_s=0.001):
         """Start a plant at rest from ``params`` (PlantParameters)."""
-        from ecuboost.plant.engine import new_outputs, new_state
+        from ecuboost.sim.simulate import Loop
 
-        self.params, self.p_amb_kPa, self.T_amb_K = params, float(p_amb_kPa), float(T_amb_K)
-        self.throttle_pct, self.dt_s = float(throttle_pct), float(dt_s)
-        self.state = new_state(params, self.dt_s, self.p_amb_kPa, self.T_amb_K)
-        self.out = new_outputs()
+        self.loop = Loop(params, None, p_amb_kPa, T_amb_K, dt_s)
+        self.throttle_pct = float(throttle_pct)
         self.time_s = 0.0
 
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
         """Advance ``duration_s`` (s) at duty (%) and speed (rpm), sampling p_ic (kPa) at ``rate_hz``; (t_s, p_ic_kPa)."""
-        from ecuboost.controller import OUT_LEN
-        from ecuboost.sim.simulate import ROW_LEN, ROW_NAMES, run_loop
+        from ecuboost.sim.schedule import Schedule
+        from ecuboost.sim.simulate import ROW_NAMES
 
-        n_steps = max(int(round(duration_s / self.dt_s)), 1)
-        rows = np.full((int(round(duration_s * rate_hz)) + 1, ROW_LEN), np.nan)
-        inputs = np.array([[float(N_rpm), self.throttle_pct, float(wg_dc_pct), np.nan]])
-        run_loop(self.params.array, self.state, self.out, np.zeros(1), inputs, np.zeros(1), n_steps, 1.0 / rate_hz,
-                 rows, np.zeros(ROW_LEN), -1, False, np.zeros(1), np.zeros(1), np.zeros(OUT_LEN), self.p_amb_kPa,
-                 self.T_amb_K)
-        start, self.time_s = self.time_s, self.time_s + n_steps * self.dt_s
+        n_steps = self.loop.steps_for(duration_s)
+        rows = np.full((int(round(duration_s * rate_hz)) + 1, len(ROW_NAMES)), np.nan)
+        self.loop.run(Schedule.constant(float(N_rpm), self.throttle_pct, float(wg_dc_pct)), n_steps, rows,
+                      1.0 / rate_hz)
+        start, self.time_s = self.time_s, self.time_s + n_steps * self.loop.dt_s
         return start + np.arange(1, len(rows)) / rate_hz, rows[1:, ROW_NAMES.index("p_ic")].copy()
 
 
