@@ -20,12 +20,12 @@ import numpy as np
 
 from ecuboost.hil.bench import start_duty
 from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
 from ecuboost.hil.ecu import EcuPeer
 from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.lockstep import new_virtual_channel
 from ecuboost.hil.plant import PlantPeer, settled_plant
 from ecuboost.hil.realtime import StopFlag, run_realtime
+from ecuboost.hil.signals import bus_map
 from ecuboost.hil.timing import latency_summary
 from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
@@ -73,14 +73,14 @@ def bare_ping_pong(interface, channel, period_s, seconds) -> dict:
 
 def closed_loop(interface, channel, Ts, seconds) -> dict:
     """Run plant and ECU peers in real time (threads) for ``seconds``; return the ECU stats."""
-    codec = Codec(load_database())
+    signal_map = bus_map()
     cal = load_calibration().updated({"Ts": Ts})
     duty = start_duty(cal, {"p_ref": P_REF_KPA, "N": N_RPM})
     model = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 3.0, N_RPM, 100.0, duty)
-    plant = PlantPeer(_link(interface, channel), codec, model, 101.3, 298.0, N_rpm=N_RPM, throttle_pct=100.0,
+    plant = PlantPeer(_link(interface, channel), signal_map, model, 101.3, 298.0, N_rpm=N_RPM, throttle_pct=100.0,
                       duty_pct=duty)
-    ecu = EcuPeer(_link(interface, channel), codec, cal, request_timeout_cycles=1e9)
-    ecu.p_ref, ecu.t_ref = P_REF_KPA, 0.0  # a standing reference, so the loop is closed without a driver
+    ecu = EcuPeer(_link(interface, channel), signal_map, cal, request_timeout_cycles=1e9)
+    ecu.inputs["p_ref"], ecu.received_at["p_ref"] = P_REF_KPA, 0.0  # a standing reference, so the loop is closed without a driver
     stop = StopFlag()
     plant_thread = threading.Thread(target=run_realtime, args=(plant, stop))
     plant_thread.start()
@@ -93,7 +93,7 @@ def closed_loop(interface, channel, Ts, seconds) -> dict:
 
 def codec_speed(number=3000) -> dict:
     """Microseconds per frame, encode+decode with E2E where present, fast path vs cantools."""
-    db = load_database()
+    db = bus_map().db
     fast = Codec(db, fast=True)
     slow = Codec(db, fast=False)
     out = {}

@@ -10,11 +10,12 @@ from cantools.autosar import compute_profile2_crc
 from ecuboost.can.codec import Codec
 from ecuboost.can.database import default_dbc_path, is_e2e_protected, load_database
 from ecuboost.errors import BusError
+from ecuboost.hil.signals import bus_map, native_map_path
 
 
 @pytest.fixture(scope="module")
 def db():
-    return load_database()
+    return bus_map().db
 
 
 def _crc8_h2f(data: bytes) -> int:
@@ -36,6 +37,10 @@ def test_packaged_dbc_is_the_repository_dbc():
     path = default_dbc_path()
     assert path.name == "ecuboost.dbc" and path.is_file()
     assert load_database().get_message_by_name("WastegateCmd").frame_id == 0x100
+
+
+def test_e2e_only_where_the_map_names_a_profile():
+    assert not any(is_e2e_protected(m) for m in load_database().messages)
 
 
 def test_cycle_times_and_e2e_attributes(db):
@@ -118,8 +123,8 @@ def test_bad_dbc_files_are_reported(tmp_path):
     text = default_dbc_path().read_text()
     bad = tmp_path / "short_ids.dbc"
     bad.write_text(text.replace('"0x80 0x81 0x82 0x83 ', '"0x80 '))
-    with pytest.raises(BusError, match="short_ids.dbc.*BoostRequest.*16 data IDs"):
-        load_database(bad)
+    with pytest.raises(BusError, match="e2e.BoostRequest.*16 data IDs"):
+        bus_map(bad, native_map_path())
     garbled = tmp_path / "garbled.dbc"
     shutil.copy(default_dbc_path(), garbled)
     garbled.write_text(text.replace("BO_ 128 BoostRequest: 4 DRIVER", "BO_ x BoostRequest 4"))

@@ -6,13 +6,12 @@ import can
 from can.interfaces.virtual import VirtualBus
 import pytest
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
 from ecuboost.hil.driver import DriverPeer
 from ecuboost.hil.ecu import FAULT_SENSOR_TIMEOUT, MODE_CLOSED_LOOP, MODE_FAILSAFE, EcuPeer
 from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
 from ecuboost.hil.peer import Peer
+from ecuboost.hil.signals import bus_map
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
 
@@ -23,8 +22,8 @@ class Sensors(Peer):
 
     period_s = 0.01
 
-    def __init__(self, link, codec, p_ic, gap=(), bad_every=0):
-        super().__init__(link, codec, sim_clock=True)
+    def __init__(self, link, signal_map, p_ic, gap=(), bad_every=0):
+        super().__init__(link, signal_map, sim_clock=True)
         self.p_ic, self.gap, self.bad_every, self.k = p_ic, gap, bad_every, 0
 
     def values(self, t):
@@ -61,16 +60,16 @@ def _p_ic(t):
 
 def _run(tmp_path, duration=1.0, **sensor_kw):
     channel = new_virtual_channel()
-    db = load_database()
-    codec = Codec(db)
+    signal_map = bus_map()
+    codec = signal_map.codec
     cal = load_calibration()
     tmp_path.mkdir(parents=True, exist_ok=True)
     log_path = tmp_path / "bus.asc"
-    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), codec, sim_clock=True)
-    driver = DriverPeer(virtual_link(channel), codec, lambda t: {"p_ref": 150.0, "N": 3000, "throttle": 100.0},
+    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
+    driver = DriverPeer(virtual_link(channel), signal_map, lambda t: {"p_ref": 150.0, "N": 3000, "throttle": 100.0},
                         sim_clock=True)
-    sensors = Sensors(virtual_link(channel), codec, _p_ic, **sensor_kw)
-    ecu = EcuPeer(virtual_link(channel), codec, cal, sim_clock=True)
+    sensors = Sensors(virtual_link(channel), signal_map, _p_ic, **sensor_kw)
+    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True)
     duties = []
     peers = [recorder, driver, sensors, ecu]
     run_lockstep(peers, duration, after_step=lambda: duties.append((ecu.ticks, ecu.duty, ecu.mode)))
@@ -104,7 +103,7 @@ def test_sensor_gap_gives_failsafe_flags_it_and_recovers(tmp_path):
     cmd = [(m.timestamp, codec["WastegateCmd"].decode(bytes(m.data))["wg_dc"]) for m in frames
            if m.arbitration_id == 0x100]
     status = [(m.timestamp, codec["EcuStatus"].decode(bytes(m.data))) for m in frames if m.arbitration_id == 0x130]
-    timeout = ecu.sensor_timeout_s
+    timeout = ecu.timeouts_s["p_ic"]
     # last sensors at 0.39 s: fail-safe from the first tick more than the timeout later until frames return
     failsafe = [t for t, d in cmd if 0.39 + timeout < t - 1e-9 and t < 0.50 - 1e-9]
     assert failsafe and all(d == cal.failsafe_duty for t, d in cmd if t in failsafe)
@@ -126,11 +125,12 @@ def test_bad_frames_are_counted_and_never_used(tmp_path):
         return [bytes(m.data)[2:] for m in can.LogReader(str(path)) if m.arbitration_id == 0x100]
     assert duties(dirty) == duties(clean)
     injected = 100 // 7
-    assert ecu.validator.rejected == {"unknown_id": injected, "wrong_dlc": injected, "bad_crc": injected,
+    assert ecu.validator.rejected == {"unknown_id": 0, "wrong_dlc": injected, "bad_crc": injected,
                                       "counter_repeat": injected, "counter_jump": 0, "out_of_range": 0}
+    assert ecu.validator.ignored == injected  # 0x555 is no message of the contract: other traffic, not a fault
     status = [codec["EcuStatus"].decode(bytes(m.data)) for m in can.LogReader(str(dirty))
               if m.arbitration_id == 0x130]
-    assert status[-1]["frames_rejected"] == 4 * injected
+    assert status[-1]["frames_rejected"] == 3 * injected
 
 
 def test_every_frame_sent_is_in_the_log(tmp_path):

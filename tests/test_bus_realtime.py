@@ -9,8 +9,7 @@ import time
 import can
 import pytest
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
+from ecuboost.hil.signals import bus_map
 from ecuboost.hil.lockstep import new_virtual_channel
 from ecuboost.hil.peer import Peer
 from ecuboost.hil.realtime import StopFlag, run_realtime
@@ -96,7 +95,7 @@ def test_sigterm_sends_failsafe_and_leaves_a_complete_log(tmp_path):
     stats = json.loads(stats_path.read_text())
     frames = list(can.LogReader(str(log_path)))
     assert len(frames) == stats["link_sent"] > 20
-    codec = Codec(load_database())
+    codec = bus_map().codec
     commands = [codec["WastegateCmd"].decode(bytes(m.data)) for m in frames if m.arbitration_id == 0x100]
     failsafe = load_calibration().failsafe_duty
     assert len(commands) == stats["ticks"] + 1

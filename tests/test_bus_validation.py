@@ -4,14 +4,13 @@ import can
 import pytest
 from cantools.autosar import apply_profile2_crc
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
 from ecuboost.can.validation import FrameValidator
+from ecuboost.hil.signals import bus_map
 
 
 @pytest.fixture()
 def codec():
-    return Codec(load_database())
+    return bus_map().codec
 
 
 def _sensors(codec, counter, **over):
@@ -36,7 +35,6 @@ def test_each_bad_frame_is_rejected_under_its_reason(codec):
     cases = [
         ("bad_crc", can.Message(arbitration_id=0x110, is_extended_id=False, data=bytes(bad_crc))),
         ("wrong_dlc", can.Message(arbitration_id=0x110, is_extended_id=False, data=bytes(good.data[:7]))),
-        ("unknown_id", can.Message(arbitration_id=0x7FF, is_extended_id=False, data=bytes(8))),
         ("unknown_id", can.Message(arbitration_id=0x110, is_extended_id=True, data=bytes(good.data))),
         ("counter_repeat", _sensors(codec, 0)),
     ]

@@ -10,8 +10,7 @@ from pathlib import Path
 import can
 import pytest
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
+from ecuboost.hil.signals import bus_map
 from ecuboost.hil.metrics import METRIC_KEYS
 from ecuboost.calibration import load_calibration
 
@@ -43,7 +42,7 @@ def test_two_process_bench_on_vcan0(tmp_path):
 
 
 def test_ecu_process_on_vcan0_sends_failsafe_on_sigterm(tmp_path):
-    codec = Codec(load_database())
+    codec = bus_map().codec
     with can.Bus(interface="socketcan", channel=CHANNEL) as listener:
         process = subprocess.Popen([sys.executable, "-m", "ecuboost", "ecu", "--interface", "socketcan",
                                     "--channel", CHANNEL, "--stats", str(tmp_path / "ecu.json")],

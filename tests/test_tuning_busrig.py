@@ -9,6 +9,7 @@ from ecuboost.hil.lockstep import new_virtual_channel
 from ecuboost.hil.plant import settled_plant
 from ecuboost.hil.realtime import StopFlag
 from ecuboost.hil.serve import serve_plant
+from ecuboost.hil.signals import bus_map
 from ecuboost.errors import BusError
 from ecuboost.plant import load_plant_parameters
 from ecuboost.tuning.busrig import BusRig
@@ -20,7 +21,7 @@ def plant_peer():
     channel = new_virtual_channel()
     plant = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 3.0, 4000.0, 100.0, 30.0)
     stop = StopFlag()
-    thread = threading.Thread(target=serve_plant, args=(plant, 101.3, 298.0, "virtual", channel),
+    thread = threading.Thread(target=serve_plant, args=(plant, bus_map(), 101.3, 298.0, "virtual", channel),
                               kwargs={"N_rpm": 4000.0, "duty_pct": 30.0, "stop": stop}, daemon=True)
     thread.start()
     yield channel

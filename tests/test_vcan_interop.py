@@ -12,8 +12,7 @@ import cantools
 import pytest
 from cantools.autosar import compute_profile2_crc
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
+from ecuboost.hil.signals import bus_map, native_map_path
 from ecuboost.can.validation import FrameValidator
 
 pytestmark = pytest.mark.vcan
@@ -157,7 +156,7 @@ def test_ecu_validator_takes_cansend_frames_and_rejects_a_bad_crc(db):
     # the ECU's receiver accepts the good ones (consecutive counters) and refuses the corrupted one.
     message = db.get_message_by_name("BoostRequest")
     data_ids = _data_ids(db, "BoostRequest")
-    validator = FrameValidator(Codec(load_database(DBC)), accept=("BoostRequest",))
+    validator = FrameValidator(bus_map(DBC, native_map_path()).codec, accept=("BoostRequest",))
 
     def frame(counter, p_ref_raw, crc_flip=0):
         body = bytes([counter]) + p_ref_raw.to_bytes(2, "little")

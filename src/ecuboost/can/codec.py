@@ -14,7 +14,7 @@ import can
 from cantools.autosar import apply_profile2_crc, check_profile2_crc
 from crccheck.crc import Crc8Autosar
 
-from ecuboost.can.database import COUNTER_SIGNAL, CRC_SIGNAL, is_e2e_protected
+from ecuboost.can.database import e2e_signals, is_e2e_protected
 from ecuboost.errors import BusError
 
 
@@ -30,15 +30,25 @@ def profile2_crc(payload: bytes, data_ids) -> int:
     return CRC8_TABLE[crc ^ data_ids[payload[1] & 0xF]] ^ 0xFF
 
 
+def limits(signal) -> tuple:
+    """Return the (low, high) physical values a cantools signal can carry: its DBC range within its raw range."""
+    low = -math.inf if signal.minimum is None else signal.minimum
+    high = math.inf if signal.maximum is None else signal.maximum
+    if signal.conversion.is_float:
+        return low, high
+    raw = (-(1 << (signal.length - 1)), (1 << (signal.length - 1)) - 1) if signal.is_signed else (0, (1 << signal.length) - 1)
+    ends = sorted(r * signal.conversion.scale + signal.conversion.offset for r in raw)
+    return max(low, ends[0]), min(high, ends[1])
+
+
 def _layout(signal) -> tuple:
     """Return (name, shift, mask, sign bit, scale, offset, to_raw, minimum, maximum) of a cantools signal."""
     tolerance = abs(signal.conversion.scale) * 1e-6
-    minimum = -math.inf if signal.minimum is None else signal.minimum - tolerance
-    maximum = math.inf if signal.maximum is None else signal.maximum + tolerance
+    low, high = limits(signal)
     return (signal.name, signal.start, (1 << signal.length) - 1,
             1 << (signal.length - 1) if signal.is_signed else 0,
             signal.conversion.scale, signal.conversion.offset, signal.conversion.numeric_scaled_to_raw,
-            minimum, maximum)
+            low - tolerance, high + tolerance)
 
 
 def _fast_path_possible(message) -> bool:
@@ -60,11 +70,13 @@ class MessageCodec:
         self.signal_names = tuple(s.name for s in message.signals)
         self.fast = fast and _fast_path_possible(message)
         self._layout = tuple(_layout(s) for s in message.signals)
-        self.ranges = {s.name: (s.minimum, s.maximum) for s in message.signals}
+        self.ranges = {s.name: limits(s) for s in message.signals}
+        self.multiplexed = message.is_multiplexed()
         self._data_ids = tuple(message.autosar.e2e.data_ids) if self.e2e else ()
+        self._e2e_names = e2e_signals(message) if self.e2e else ()
 
     def saturate(self, values: dict) -> dict:
-        """Return ``values`` clipped into each signal's DBC [minimum, maximum] (as a real sensor saturates)."""
+        """Return ``values`` clipped into what each signal can carry (DBC range, raw range), as a sensor saturates."""
         out = dict(values)
         for name, (low, high) in self.ranges.items():
             if name in out:
@@ -72,8 +84,13 @@ class MessageCodec:
         return out
 
     def out_of_range(self, values: dict):
-        """Return the name of the first signal of ``values`` missing or outside its DBC range, else None."""
+        """Return the name of the first signal of ``values`` missing or outside its DBC range, else None.
+
+        In a multiplexed message only the signals present count (a frame carries one multiplexer group).
+        """
         for name, *_, low, high in self._layout:
+            if self.multiplexed and name not in values:
+                continue
             value = values.get(name)
             if not (isinstance(value, (int, float)) and low <= value <= high):
                 return name
@@ -123,7 +140,8 @@ class MessageCodec:
 
     def encode_protected(self, values: dict, counter: int) -> bytes:
         """Return the payload for ``values`` with E2E profile 2 Counter and CRC filled in (counter 0..15)."""
-        payload = self.encode({**values, CRC_SIGNAL: 0, COUNTER_SIGNAL: counter & 0xF})
+        crc, count = self._e2e_names
+        payload = self.encode({**values, crc: 0, count: counter & 0xF})
         if not self.fast:
             return bytes(apply_profile2_crc(payload, self.message))
         return bytes([profile2_crc(payload, self._data_ids)]) + payload[1:]

@@ -1,9 +1,9 @@
-"""The bus contract: ``ecuboost.dbc`` loaded with cantools, with its E2E profile 2 settings attached.
+"""DBC files loaded with cantools, with AUTOSAR E2E profile 2 settings attached where a signal map asks.
 
-Safety-relevant messages carry the DBC attributes ``E2EProfile "P02"`` and ``E2EDataIDList``
-(16 data IDs, one per counter value). :func:`load_database` copies them into each cantools
-``Message.autosar.e2e`` so that ``cantools.autosar.apply_profile2_crc`` / ``check_profile2_crc``
-protect and check those messages exactly as cantools implements AUTOSAR E2E profile 2.
+:func:`load_database` copies the data IDs of each protected message into its cantools
+``Message.autosar.e2e``, so that ``cantools.autosar.apply_profile2_crc`` / ``check_profile2_crc``
+protect and check those messages exactly as cantools implements AUTOSAR E2E profile 2. The shipped
+``ecuboost.dbc`` lists its data IDs in the attribute ``E2EDataIDList`` (16 IDs, one per counter value).
 """
 
 import functools
@@ -16,18 +16,8 @@ from cantools.database.can.formats.arxml.message_specifics import AutosarMessage
 
 from ecuboost.errors import BusError
 
-BOOST_REQUEST = "BoostRequest"
-OPERATING_POINT = "OperatingPoint"
-WASTEGATE_CMD = "WastegateCmd"
-ENGINE_SENSORS = "EngineSensors"
-ACTUATOR_STATE = "ActuatorState"
-PLANT_AUX = "PlantAux"
-ECU_STATUS = "EcuStatus"
-ECU_TERMS = "EcuTerms"
-
-CRC_SIGNAL = "CRC"
-COUNTER_SIGNAL = "Counter"
-E2E_SIGNALS = (CRC_SIGNAL, COUNTER_SIGNAL)
+E2E_LAYOUT = ((0, 8), (8, 4))
+"""(start bit, length) of the profile 2 CRC (byte 0) and Counter (low nibble of byte 1), little endian."""
 
 
 def default_dbc_path() -> Path:
@@ -35,60 +25,53 @@ def default_dbc_path() -> Path:
     return Path(str(resources.files("ecuboost") / "data" / "ecuboost.dbc"))
 
 
-def _attribute(message, name, default=None):
-    """Return the value of DBC attribute ``name`` of ``message`` or ``default``."""
-    attribute = message.dbc.attributes.get(name) if message.dbc is not None else None
-    return default if attribute is None else attribute.value
+def e2e_signals(message):
+    """Return the names of the (CRC, Counter) signals of cantools ``message`` at the profile 2 positions, or None."""
+    found = {(s.start, s.length): s.name for s in message.signals
+             if s.byte_order == "little_endian" and not s.is_signed and s.multiplexer_ids is None}
+    names = tuple(found.get(place) for place in E2E_LAYOUT)
+    return None if None in names else names
 
 
-def _attach_e2e(message, path) -> None:
-    """Fill ``message.autosar.e2e`` from its E2EProfile / E2EDataIDList attributes (profile 2 only)."""
-    profile = _attribute(message, "E2EProfile", "")
-    if not profile:
-        return
-    if profile != "P02":
-        raise BusError(f"{path}: message {message.name}: E2EProfile {profile!r} is not supported, only 'P02'")
-    try:
-        data_ids = [int(text, 0) for text in _attribute(message, "E2EDataIDList", "").split()]
-    except ValueError:
-        raise BusError(f"{path}: message {message.name}: E2EDataIDList is not a list of integers") from None
-    if len(data_ids) != 16 or not all(0 <= d <= 255 for d in data_ids):
-        raise BusError(f"{path}: message {message.name}: E2EDataIDList needs 16 data IDs in 0..255")
-    names = [s.name for s in message.signals]
-    crc, counter = (message.get_signal_by_name(n) if n in names else None for n in E2E_SIGNALS)
-    if crc is None or counter is None or (crc.start, crc.length, counter.start, counter.length) != (0, 8, 8, 4):
-        raise BusError(f"{path}: message {message.name}: profile 2 needs CRC at bits 0..7 and Counter at 8..11")
+def _attach_e2e(message, data_ids, path) -> None:
+    """Fill ``message.autosar.e2e`` with profile 2 and ``data_ids`` (16 IDs, one per counter value)."""
+    if e2e_signals(message) is None:
+        raise BusError(f"{path}: message {message.name}: E2E profile 2 needs a CRC signal at bits 0..7 and a "
+                       f"counter at bits 8..11 (unsigned, little endian)")
     e2e = AutosarEnd2EndProperties()
     e2e.category = "PROFILE_02"
-    e2e.data_ids = data_ids
+    e2e.data_ids = list(data_ids)
     e2e.payload_length = message.length
     specifics = AutosarMessageSpecifics()
     specifics._e2e = e2e
     message.autosar = specifics
 
 
-@functools.lru_cache(maxsize=4)
-def load_database(path=None):
-    """Load the bus DBC (default: the packaged one) with cantools and attach its E2E settings."""
+def e2e_data_ids_attribute(message):
+    """Return the 16 data IDs of the DBC attribute E2EDataIDList of cantools ``message`` (None if absent or malformed)."""
+    attribute = message.dbc.attributes.get("E2EDataIDList") if message.dbc is not None else None
+    try:
+        ids = [int(text, 0) for text in (attribute.value if attribute is not None else "").split()]
+    except ValueError:
+        return None
+    return ids if len(ids) == 16 and all(0 <= i <= 255 for i in ids) else None
+
+
+@functools.lru_cache(maxsize=8)
+def load_database(path=None, e2e=()):
+    """Load a DBC (default: the packaged one) with cantools; ``e2e``: ((message, 16 data IDs), ...) to protect."""
     path = Path(path) if path is not None else default_dbc_path()
     try:
         db = cantools.database.load_file(str(path), database_format="dbc")
     except FileNotFoundError:
         raise BusError(f"{path}: no such DBC file") from None
-    except (cantools.database.UnsupportedDatabaseFormatError, ValueError) as exc:
+    except (cantools.database.UnsupportedDatabaseFormatError, ValueError, OSError) as exc:
         raise BusError(f"{path}: cannot load DBC: {exc}") from exc
-    for message in db.messages:
-        _attach_e2e(message, path)
+    for name, data_ids in e2e:
+        _attach_e2e(db.get_message_by_name(name), data_ids, path)
     return db
 
 
 def is_e2e_protected(message) -> bool:
     """Tell whether cantools ``message`` carries an E2E profile 2 header."""
     return message.autosar is not None and message.autosar.e2e is not None
-
-
-def cycle_time_s(message) -> float:
-    """Return the GenMsgCycleTime of cantools ``message`` in s."""
-    if not message.cycle_time:
-        raise BusError(f"DBC message {message.name} has no GenMsgCycleTime")
-    return message.cycle_time / 1000.0

@@ -1,25 +1,18 @@
-"""A bus log (python-can ``.asc`` / ``.blf``) decoded through the DBC into measured-data columns.
+"""A bus log (python-can ``.asc`` / ``.blf`` / ``.mf4``) decoded through a signal map into measured-data columns.
 
-One row per ``EngineSensors`` frame (the ECU's sampling of the plant); every other signal is the
-value of its newest frame at that moment (NaN before the first). Time t (s) counts from
-``t0`` (a log timestamp, default the first frame). Frames that fail the DBC checks are skipped and
-counted, never decoded into the table.
+One row per frame carrying the row quantity (default ``p_ic``: the ECU's sampling of the plant);
+every other mapped quantity is the value of its newest frame at that moment (NaN before the first).
+Time t (s) counts from ``t0`` (a log timestamp, default the first frame). Frames that fail the DBC
+checks are skipped and counted, never decoded into the table; frames the map does not name are
+ignored (counted as ``ignored``).
 """
 
 import math
 
 import can
 
-from ecuboost.can.database import ENGINE_SENSORS
 from ecuboost.can.validation import FrameValidator
 from ecuboost.errors import DataFormatError
-
-EXTRA_COLUMNS = ("wg_dc", "p_ref", "p_wg", "wg_pos", "p_ac", "p_bc", "p_im", "m_air", "w_tc", "T_amb",
-                 "u_ff", "P", "I", "D", "ecu_mode", "ecu_faults", "sat", "frames_rejected", "deadline_misses",
-                 "N_req", "throttle_req")
-"""Signals carried into each row from the newest frame of their message."""
-
-SENSOR_COLUMNS = ("p_ic", "N", "throttle", "p_amb")
 
 
 def read_log(path):
@@ -30,32 +23,30 @@ def read_log(path):
         raise DataFormatError(f"{path}: cannot read CAN log: {exc}") from exc
 
 
-def decode_log(frames, codec, t0=None):
-    """Return (columns dict of lists, rejected counts) for log ``frames`` decoded with ``codec``."""
-    names = [m.name for m in codec.db.messages]
-    validator = FrameValidator(codec, accept=names)
+def decode_log(frames, signal_map, t0=None, row_quantity="p_ic"):
+    """Return (columns dict of lists, rejected and ignored counts) for log ``frames`` decoded with ``signal_map``."""
+    validator = FrameValidator(signal_map.codec, accept=signal_map.messages, known=signal_map.frame_ids)
     if t0 is None:
         t0 = frames[0].timestamp if frames else 0.0
-    newest = dict.fromkeys(EXTRA_COLUMNS, math.nan)
-    columns = {name: [] for name in ("t", *SENSOR_COLUMNS, *EXTRA_COLUMNS)}
+    quantities = [q for q in signal_map.bindings if q != row_quantity]
+    newest = dict.fromkeys(quantities, math.nan)
+    columns = {name: [] for name in ("t", row_quantity, *quantities)}
     for msg in frames:
         if msg.timestamp < t0:
             continue
         checked = validator.check(msg)
         if checked is None:
             continue
-        name, values = checked
-        if name != ENGINE_SENSORS:
-            newest.update({k: v for k, v in values.items() if k in newest})
+        values = signal_map.decode(*checked)
+        newest.update({k: v for k, v in values.items() if k != row_quantity})
+        if row_quantity not in values:
             continue
         t = msg.timestamp - t0
         if columns["t"] and t <= columns["t"][-1]:
             for column in columns.values():
                 column.pop()
         columns["t"].append(t)
-        for signal in SENSOR_COLUMNS:
-            columns[signal].append(values[signal])
-        for signal in EXTRA_COLUMNS:
-            columns[signal].append(newest[signal])
-    return columns, dict(validator.rejected)
-
+        columns[row_quantity].append(values[row_quantity])
+        for quantity in quantities:
+            columns[quantity].append(newest[quantity])
+    return columns, {**validator.rejected, "ignored": validator.ignored}

@@ -1,6 +1,8 @@
 """Receiver-side frame checks: ID, DLC, E2E profile 2 CRC and counter, DBC signal ranges.
 
-A rejected frame is counted under its reason and never handed on. Counter rule (profile 2 with
+Frames whose ID is not one of the bus contract's messages (``known``: those a signal map names)
+are other traffic: ignored and counted in ``ignored``, never rejected. A 29-bit or remote frame
+with a contract ID is rejected (``unknown_id``): it only looks like a contract frame. A rejected frame is counted under its reason and never handed on. Counter rule (profile 2 with
 MaxDeltaCounter = 1): the first frame is accepted; the same counter again is a repeat, a step of
 more than one is a jump; after a jump the counter is taken as the new reference, so the next
 consecutive frame is accepted again.
@@ -12,11 +14,13 @@ REASONS = ("unknown_id", "wrong_dlc", "bad_crc", "counter_repeat", "counter_jump
 class FrameValidator:
     """Check frames addressed to one peer; ``rejected[reason]`` counts what was refused."""
 
-    def __init__(self, codec, accept):
-        """Accept the DBC messages named in ``accept``; other DBC messages are ignored, not counted."""
+    def __init__(self, codec, accept, known=None):
+        """Accept the DBC messages named in ``accept``; other ``known`` frame IDs (default: the DBC's) pass silently."""
         self.codec = codec
         self.accept = {codec[name].frame_id for name in accept}
+        self.known = frozenset(codec.by_id if known is None else known) | self.accept
         self.rejected = dict.fromkeys(REASONS, 0)
+        self.ignored = 0
         self.last_reason = None
         self._counters = {}
 
@@ -34,11 +38,15 @@ class FrameValidator:
         """Return (message name, decoded values) for a valid accepted frame, else None."""
         if msg.is_error_frame:
             return None
-        codec = self.codec.by_id.get(msg.arbitration_id)
-        if codec is None or msg.is_extended_id or msg.is_remote_frame:
+        known = msg.arbitration_id in self.known
+        if known and (msg.is_extended_id or msg.is_remote_frame):
             return self._reject("unknown_id")
+        if not known:
+            self.ignored += 1
+            return None
         if msg.arbitration_id not in self.accept:
             return None
+        codec = self.codec.by_id[msg.arbitration_id]
         if msg.dlc != codec.length or len(msg.data) != codec.length:
             return self._reject("wrong_dlc")
         data = bytes(msg.data)

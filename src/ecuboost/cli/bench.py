@@ -1,5 +1,6 @@
 """``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/``."""
 
+from ecuboost.cli.ecu import add_dbc_arguments
 from ecuboost.hil.bench import run_bench
 from ecuboost.hil.metrics import metrics_table
 from ecuboost.hil.scenario import load_bench_setup
@@ -21,6 +22,7 @@ def add_arguments(parser):
                              "(plant and ECU as separate processes)")
     parser.add_argument("--channel", help="bus channel (socketcan default vcan0)")
     parser.add_argument("-o", "--out", required=True, help="output directory RUN/")
+    add_dbc_arguments(parser)
 
 
 def print_run(metrics, out) -> None:
@@ -32,7 +34,8 @@ def print_run(metrics, out) -> None:
 
 def run(args) -> int:
     """Run the bench and print its metrics."""
-    setup = load_bench_setup(args.scenario, args.cal, args.model)
+    setup = load_bench_setup(args.scenario, args.cal, args.model, args.dbc, args.signals)
+    setup.signal_map()  # a bad DBC or map stops here, before any peer starts
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)
     metrics = run_bench(setup, args.out, args.interface, channel, args.log_format)
     print_run(metrics, args.out)

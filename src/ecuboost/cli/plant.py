@@ -5,6 +5,7 @@ import json
 from ecuboost.hil.plant import settled_plant
 from ecuboost.hil.scenario import load_bench_setup
 from ecuboost.hil.serve import serve_plant
+from ecuboost.hil.signals import bus_map
 from ecuboost.cli.ecu import add_bus_arguments
 from ecuboost.plant import load_plant_parameters
 
@@ -39,7 +40,7 @@ def run(args) -> int:
         p_amb, T_amb, dt, warmup = setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s
         N, throttle = profile(0.0)["N"], profile(0.0)["throttle"]
     plant = settled_plant(params, p_amb, T_amb, dt, warmup, N, throttle, duty)
-    stats = serve_plant(plant, p_amb, T_amb, args.interface, args.channel, operating_point=profile, N_rpm=N,
+    stats = serve_plant(plant, bus_map(args.dbc, args.signals), p_amb, T_amb, args.interface, args.channel, operating_point=profile, N_rpm=N,
                         throttle_pct=throttle, duty_pct=duty, log_path=args.log, stats_path=args.stats,
                         duration_s=args.duration)
     print(json.dumps(stats, indent=2))

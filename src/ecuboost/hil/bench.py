@@ -20,8 +20,6 @@ from pathlib import Path
 
 import can
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import ENGINE_SENSORS, WASTEGATE_CMD, load_database
 from ecuboost.hil.driver import DriverPeer
 from ecuboost.hil.ecu import EcuPeer
 from ecuboost.can.link import BusLink, open_bus
@@ -43,6 +41,8 @@ RECORDER_QUEUE_BYTES = 32 * 2**20
 """Receive queue (bytes) asked for the SocketCAN recorder, so a slow moment of this process loses no frame."""
 SO_RCVBUFFORCE = 33
 """Linux socket option (asm-generic/socket.h) that sets SO_RCVBUF beyond rmem_max, for root; not in Python's socket."""
+OPERATING_POINT = ("N_req", "throttle_req")
+"""Driver quantities that carry the operating point; unmapped, the embedded plant follows the scenario itself."""
 PREROLL_S = 1.0
 """How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
 
@@ -55,17 +55,19 @@ def start_duty(cal, point) -> float:
 def run_embedded(setup, log_path, channel=None) -> dict:
     """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats."""
     channel = channel or new_virtual_channel()
-    codec = Codec(load_database())
+    signal_map = setup.signal_map()
     cal = load_calibration(setup.cal_path)
     start = setup.profile(0.0)
-    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), codec, sim_clock=True)
-    driver = DriverPeer(virtual_link(channel), codec, setup.profile, sim_clock=True)
+    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
+    driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     duty = start_duty(cal, start)
     model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
                           start["N"], start["throttle"], duty)
-    plant = PlantPeer(virtual_link(channel), codec, model, setup.p_amb_kPa, setup.T_amb_K,
+    on_bus = all(q in signal_map for q in OPERATING_POINT)
+    plant = PlantPeer(virtual_link(channel), signal_map, model, setup.p_amb_kPa, setup.T_amb_K,
+                      operating_point=None if on_bus else setup.profile,
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
-    ecu = EcuPeer(virtual_link(channel), codec, cal, sim_clock=True)
+    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True)
     peers = [recorder, driver, plant, ecu]
     run_lockstep(peers, setup.duration_s)
     close_lockstep(peers, setup.duration_s)
@@ -114,6 +116,8 @@ def _peer_command(name, setup, interface, channel, stats_path):
     """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench."""
     argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
             "--stats", str(stats_path)]
+    if setup.dbc_path:
+        argv += ["--dbc", str(setup.dbc_path), "--signals", str(setup.signals_path)]
     if name == "ecu" and setup.cal_path:
         argv += ["--cal", str(setup.cal_path)]
     if name == "plant":
@@ -171,7 +175,11 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
     The driver holds the scenario's first point while the peers start, and for PREROLL_S after both
     are on the bus; t0 (the log timestamp, s) is when the scenario clock starts.
     """
-    codec = Codec(load_database())
+    signal_map = setup.signal_map()
+    missing = [q for q in OPERATING_POINT if q not in signal_map]
+    if missing:
+        raise BusError(f"{signal_map.source}: the two-process bench drives the plant's operating point over the "
+                       f"bus: map {', '.join(missing)}")
     recorder_bus = open_bus(interface, channel)
     _enlarge_receive_queue(recorder_bus)
     seen = _Seen()
@@ -180,7 +188,7 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
     stats_paths = {name: Path(out_dir) / f"{name}_stats.json" for name in ("plant", "ecu", "driver")}
     processes = {}
     profile = _HeldProfile(setup.profile)
-    driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), codec, profile)
+    driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), signal_map, profile)
     stop = StopFlag()
     driver_thread = threading.Thread(target=run_realtime, args=(driver, stop))
     try:
@@ -188,8 +196,8 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
             processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name]))
         driver_started = time.monotonic()
         driver_thread.start()
-        _wait_ready(seen, {codec[ENGINE_SENSORS].frame_id, codec[WASTEGATE_CMD].frame_id}, processes,
-                    f"{interface} {channel}")
+        wanted = {signal_map.codec[signal_map.bindings[q].message].frame_id for q in ("p_ic", "wg_dc")}
+        _wait_ready(seen, wanted, processes, f"{interface} {channel}")
         time.sleep(PREROLL_S)
         t0 = time.time()
         profile.start(time.monotonic() - driver_started)
@@ -209,14 +217,15 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
     return stats, t0
 
 
-def evaluate(log_path, out_dir, stats, t0=None, meta=None) -> dict:
+def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     """Decode the bus log into run.csv, compute metrics.json and draw run.png in ``out_dir``; return metrics."""
     out_dir = Path(out_dir)
-    codec = Codec(load_database())
     frames = read_log(log_path)
-    columns, rejected_in_log = decode_log(frames, codec, t0)
+    signal_map = setup.signal_map()
+    columns, counts = decode_log(frames, signal_map, t0)
+    ignored_in_log = counts.pop("ignored")
     if len(columns["t"]) < 2:
-        raise BusError(f"{log_path}: fewer than two EngineSensors frames in the log, nothing to evaluate")
+        raise BusError(f"{log_path}: fewer than two frames carrying p_ic in the log, nothing to evaluate")
     write_measured(out_dir / "run.csv", columns)
     ecu, plant = stats["ecu"], stats["plant"]
     response = step_response_metrics(columns["t"], columns["p_ref"], columns["p_ic"])
@@ -232,7 +241,9 @@ def evaluate(log_path, out_dir, stats, t0=None, meta=None) -> dict:
         "failsafe_ticks": ecu["failsafe_ticks"],
         "frames_sent": ecu["link_sent"] + plant["link_sent"] + stats["driver"]["sent"],
         "frames_logged": len(frames),
-        "frames_rejected_in_log": rejected_in_log,
+        "frames_rejected_in_log": counts,
+        "frames_ignored": ecu["frames_ignored"] + plant["frames_ignored"],
+        "frames_ignored_in_log": ignored_in_log,
         **(meta or {}),
     }
     metrics["steps"] = steps
@@ -259,4 +270,4 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
             "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
             "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
             "wall_time_s": time.monotonic() - started, "log": log_path.name}
-    return evaluate(log_path, out_dir, stats, t0, meta)
+    return evaluate(setup, log_path, out_dir, stats, t0, meta)

@@ -1,11 +1,15 @@
 """The test driver as a bus peer: boost requests and engine operating points from a scenario.
 
-``profile(t)`` returns ``{"p_ref": kPa, "N": rpm, "throttle": %}`` for time t (s). BoostRequest
-and OperatingPoint go out at their DBC cycle times and at once when their value changes.
+``profile(t)`` returns ``{"p_ref": kPa, "N": rpm, "throttle": %}`` for time t (s). Each message
+carrying p_ref, N_req or throttle_req (those the map names) goes out at its cycle time and at
+once when its values change.
 """
 
-from ecuboost.can.database import BOOST_REQUEST, OPERATING_POINT, cycle_time_s
 from ecuboost.hil.peer import Peer
+from ecuboost.hil.signals import DRIVER, sent_by
+
+PROFILE_KEYS = {"p_ref": "p_ref", "N_req": "N", "throttle_req": "throttle"}
+"""Driver quantity -> the scenario profile's key."""
 
 
 class DriverPeer(Peer):
@@ -13,11 +17,11 @@ class DriverPeer(Peer):
 
     period_s = 0.01
 
-    def __init__(self, link, codec, profile, sim_clock=False):
-        super().__init__(link, codec, sim_clock)
+    def __init__(self, link, signal_map, profile, sim_clock=False):
+        super().__init__(link, signal_map, sim_clock)
         self.profile = profile
-        self._cycle = {name: cycle_time_s(codec.db.get_message_by_name(name))
-                       for name in (BOOST_REQUEST, OPERATING_POINT)}
+        self._cycle = {name: signal_map.cycle_time_s(name)
+                       for name in signal_map.messages_of(sent_by(signal_map, DRIVER))}
         self._last = {}
 
     def _due(self, name, values, t) -> bool:
@@ -25,14 +29,11 @@ class DriverPeer(Peer):
         last = self._last.get(name)
         return last is None or last[1] != values or t - last[0] >= self._cycle[name] - 1e-9
 
-    def _offer(self, name, values, t) -> None:
-        """Send message ``name`` with ``values`` at t (s) if it is due."""
-        if self._due(name, values, t):
-            self.send(name, self.codec[name].saturate(values), t)
-            self._last[name] = (t, values)
-
     def on_tick(self, t, late_s) -> None:
         """Send the reference (kPa) and operating point (rpm, %) of the scenario at t (s) when due."""
         point = self.profile(t)
-        self._offer(BOOST_REQUEST, {"p_ref": point["p_ref"]}, t)
-        self._offer(OPERATING_POINT, {"N_req": point["N"], "throttle_req": point["throttle"]}, t)
+        for name in self._cycle:
+            values = {q: point[PROFILE_KEYS[q]] for q in self.signal_map.quantities_in(name)}
+            if self._due(name, values, t):
+                self.send_quantities(name, values, t)
+                self._last[name] = (t, values)

@@ -1,4 +1,4 @@
-"""What every bus peer shares: its link, the codec, one E2E counter per message it sends."""
+"""What every bus peer shares: its link, the signal map (codec inside), one E2E counter per message it sends."""
 
 import time
 
@@ -8,10 +8,11 @@ class Peer:
 
     period_s = 0.01
 
-    def __init__(self, link, codec, sim_clock=False):
-        """Frames get time.time() stamps, or the simulated time t (s) when ``sim_clock`` is set."""
+    def __init__(self, link, signal_map, sim_clock=False):
+        """Frames get time.time() stamps, or the simulated time t (s) when ``sim_clock`` is set; no map: sends nothing."""
         self.link = link
-        self.codec = codec
+        self.signal_map = signal_map
+        self.codec = signal_map.codec if signal_map is not None else None
         self.sim_clock = sim_clock
         self._counters = {}
 
@@ -26,6 +27,13 @@ class Peer:
             payload = codec.encode(values)
         msg = self.codec.frame(name, payload, t if self.sim_clock else time.time())
         return self.link.send(msg)
+
+    def send_quantities(self, name, quantities, t) -> bool:
+        """Send message ``name`` carrying the mapped ``quantities`` (their own units) at t (s); True if all went."""
+        sent = True
+        for values in self.signal_map.encode_groups(name, quantities):
+            sent = self.send(name, values, t) and sent
+        return sent
 
     def last_counter(self, name) -> int:
         """Return the E2E counter of the last ``name`` frame this peer sent (-1 before the first)."""

@@ -1,30 +1,26 @@
 """The plant simulator as a bus peer: steps ``ecuboost.plant.Plant`` at its internal rate.
 
 The model advances in whole steps of its ``dt_s`` to the current time whenever the peer wakes:
-every WAKE_S and on every frame it accepts. The newest valid ``WastegateCmd`` duty applies from the step at
-which it arrived. ``EngineSensors`` is sent at once on each valid command (so it answers with
-``CmdEcho`` = the command's counter); when no command came for ANSWER_SLACK cycle times it is sent
-every cycle time on its own. ``ActuatorState`` and ``PlantAux`` go out at their cycle times.
-Engine speed and throttle come from ``operating_point(t)`` if given, else from the newest valid
-``OperatingPoint`` frame (holding ``N_rpm`` / ``throttle_pct`` until the first one arrives).
+every WAKE_S and on every frame it accepts. The newest valid wg_dc applies from the step at which
+it arrived. The message carrying p_ic (the sensor message) is sent at once on each valid command
+(with cmd_echo = the command's E2E counter, where both are mapped); when no command came for
+ANSWER_SLACK cycle times it is sent every cycle time on its own. The other messages with plant
+outputs go out at their cycle times. Engine speed and throttle come from ``operating_point(t)``
+if given, else from the newest valid N_req / throttle_req (holding ``N_rpm`` / ``throttle_pct``
+until the first one arrives).
 """
 
-from ecuboost.can.database import (
-    ACTUATOR_STATE, ENGINE_SENSORS, OPERATING_POINT, PLANT_AUX, WASTEGATE_CMD, cycle_time_s,
-)
-from ecuboost.hil.peer import Peer
 from ecuboost.can.validation import FrameValidator
+from ecuboost.hil.peer import Peer
+from ecuboost.hil.signals import PLANT, sent_by
 from ecuboost.plant import Plant
 
-PLANT_INPUTS = (WASTEGATE_CMD, OPERATING_POINT)
-"""The messages the plant takes from the bus."""
-SENSOR_SIGNALS = ("p_ic", "N", "throttle", "p_amb")
-ACTUATOR_SIGNALS = ("p_wg", "wg_pos", "p_ac", "p_bc")
-AUX_SIGNALS = ("p_im", "m_air", "w_tc", "T_amb")
+PLANT_INPUTS = ("wg_dc", "N_req", "throttle_req")
+"""The quantities the plant takes from the bus."""
 WAKE_S = 0.01
 """Period (s) of the plant peer's own ticks (cyclic frames); its model still steps at its dt_s."""
 ANSWER_SLACK = 1.5
-"""Cycle times (EngineSensors) after a command answer before the plant sends sensors on its own."""
+"""Cycle times (sensor message) after a command answer before the plant sends sensors on its own."""
 
 
 def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pct, duty_pct) -> Plant:
@@ -37,9 +33,9 @@ def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pc
 class PlantPeer(Peer):
     """A Plant on the bus; its time advances in whole steps of ``plant.dt_s``."""
 
-    def __init__(self, link, codec, plant, p_amb_kPa, T_amb_K, operating_point=None, N_rpm=2500.0,
+    def __init__(self, link, signal_map, plant, p_amb_kPa, T_amb_K, operating_point=None, N_rpm=2500.0,
                  throttle_pct=100.0, duty_pct=0.0, sim_clock=False, wake_s=WAKE_S):
-        super().__init__(link, codec, sim_clock)
+        super().__init__(link, signal_map, sim_clock)
         self.plant = plant
         self.period_s = max(1, round(wake_s / plant.dt_s)) * plant.dt_s
         self.ambient = {"p_amb": p_amb_kPa, "T_amb": T_amb_K}
@@ -47,30 +43,35 @@ class PlantPeer(Peer):
         self.N_rpm = N_rpm
         self.throttle_pct = throttle_pct
         self.duty_pct = duty_pct
-        self.validator = FrameValidator(codec, accept=PLANT_INPUTS)
-        db = codec.db
-        self._cycle = {n: cycle_time_s(db.get_message_by_name(n)) for n in (ENGINE_SENSORS, ACTUATOR_STATE, PLANT_AUX)}
+        self.validator = FrameValidator(self.codec, accept=signal_map.messages_of(PLANT_INPUTS),
+                                        known=signal_map.frame_ids)
+        self.outputs = sent_by(signal_map, PLANT)
+        self.sensor_message = signal_map.bindings["p_ic"].message
+        self.command_message = signal_map.bindings["wg_dc"].message
+        self._cycle = {n: signal_map.cycle_time_s(n) for n in signal_map.messages_of(self.outputs)}
         self._due = dict.fromkeys(self._cycle, 0.0)
         self.steps = 0
         self._echo = 0
 
     def on_frame(self, msg, t) -> None:
-        """Take a valid WastegateCmd (duty %, answered with EngineSensors) or OperatingPoint (rpm, %)."""
+        """Take a valid command (wg_dc %, answered with the sensor message) or operating point (rpm, %)."""
         checked = self.validator.check(msg)
         if checked is None:
             return
         name, values = checked
+        inputs = self.signal_map.decode(name, values)
         self._advance_to(t)
-        if name == WASTEGATE_CMD:
-            self.duty_pct = values["wg_dc"]
-            self._echo = int(values["Counter"])
-            self._send_sensors(t)
-            self._due[ENGINE_SENSORS] = t + ANSWER_SLACK * self._cycle[ENGINE_SENSORS]
-        else:
-            self.N_rpm, self.throttle_pct = values["N_req"], values["throttle_req"]
+        self.N_rpm = inputs.get("N_req", self.N_rpm)
+        self.throttle_pct = inputs.get("throttle_req", self.throttle_pct)
+        if "wg_dc" in inputs:
+            self.duty_pct = inputs["wg_dc"]
+            if self.codec[name].e2e:
+                self._echo = msg.data[1] & 0xF  # the profile 2 counter
+            self._send(self.sensor_message, t)
+            self._due[self.sensor_message] = t + ANSWER_SLACK * self._cycle[self.sensor_message]
 
     def _inputs(self, t):
-        """Return (throttle %, N rpm) at t (s): from the scenario or the newest OperatingPoint."""
+        """Return (throttle %, N rpm) at t (s): from the scenario or the newest operating point."""
         if self.operating_point is not None:
             point = self.operating_point(t)
             self.N_rpm, self.throttle_pct = point["N"], point["throttle"]
@@ -86,13 +87,12 @@ class PlantPeer(Peer):
             self.steps = target
 
     def on_tick(self, t, late_s) -> None:
-        """Advance the plant to t (s), then send the frames whose cycle has come."""
+        """Advance the plant to t (s), then send the messages whose cycle has come."""
         self._advance_to(t)
-        for name, send in ((ENGINE_SENSORS, self._send_sensors), (ACTUATOR_STATE, self._send_actuator),
-                           (PLANT_AUX, self._send_aux)):
+        for name, cycle in self._cycle.items():
             if t >= self._due[name] - 1e-9:
-                send(t)
-                self._due[name] = self._next_due(self._due[name], self._cycle[name], t)
+                self._send(name, t)
+                self._due[name] = self._next_due(self._due[name], cycle, t)
 
     @staticmethod
     def _next_due(due_s, cycle_s, t_s) -> float:
@@ -101,28 +101,14 @@ class PlantPeer(Peer):
             due_s += cycle_s
         return due_s
 
-    def _signals(self, names) -> dict:
-        """Return the plant outputs ``names`` in schema units (ambient and inputs included)."""
-        out = {**self.plant.outputs(), **self.ambient, "N": self.N_rpm, "throttle": self.throttle_pct}
-        return {n: float(out[n]) for n in names}
-
-    def _emit(self, name, values, t) -> None:
-        """Send message ``name`` with ``values`` clipped into the DBC ranges, as a sensor saturates."""
-        self.send(name, self.codec[name].saturate(values), t)
-
-    def _send_sensors(self, t) -> None:
-        """Send EngineSensors: p_ic, p_amb (kPa), N (rpm), throttle (%), and the command echo."""
-        self._emit(ENGINE_SENSORS, {**self._signals(SENSOR_SIGNALS), "CmdEcho": self._echo}, t)
-
-    def _send_actuator(self, t) -> None:
-        """Send ActuatorState: p_wg, p_ac, p_bc (kPa), wg_pos (%)."""
-        self._emit(ACTUATOR_STATE, self._signals(ACTUATOR_SIGNALS), t)
-
-    def _send_aux(self, t) -> None:
-        """Send PlantAux: p_im (kPa), m_air (kg/s), w_tc (rad/s), T_amb (K)."""
-        self._emit(PLANT_AUX, self._signals(AUX_SIGNALS), t)
+    def _send(self, name, t) -> None:
+        """Send message ``name`` with the plant outputs it carries (schema units), clipped as a sensor saturates."""
+        out = {**self.plant.outputs(), **self.ambient, "N": self.N_rpm, "throttle": self.throttle_pct,
+               "cmd_echo": self._echo}
+        self.send_quantities(name, {q: float(out[q]) for q in self.signal_map.quantities_in(name)}, t)
 
     def stats(self) -> dict:
-        """Return plant steps, rejected frames and link counters."""
+        """Return plant steps, rejected and ignored frames, and link counters."""
         return {"plant_steps": self.steps, "frames_rejected": self.validator.total_rejected,
-                "rejected": dict(self.validator.rejected), **{f"link_{k}": v for k, v in self.link.stats().items()}}
+                "rejected": dict(self.validator.rejected), "frames_ignored": self.validator.ignored,
+                **{f"link_{k}": v for k, v in self.link.stats().items()}}

@@ -11,6 +11,7 @@ from importlib import resources
 from pathlib import Path
 
 from ecuboost.errors import ScenarioError
+from ecuboost.hil.signals import bus_map
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.scenario import load_scenario
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, advance_knot, input_at
@@ -32,6 +33,12 @@ class BenchSetup:
     scenario_path: str
     cal_path: str | None = None
     model_path: str | None = None
+    dbc_path: str | None = None
+    signals_path: str | None = None
+
+    def signal_map(self):
+        """Return the bus's SignalMap: the given DBC and map, or the shipped ecuboost.dbc contract."""
+        return bus_map(self.dbc_path, self.signals_path)
 
     def plant_parameters(self):
         """Return the plant parameters: shipped defaults, the model file, the scenario's pulsation."""
@@ -67,11 +74,12 @@ def resolve_scenario(path) -> Path:
     return shipped if not path.exists() and path.suffix == "" and shipped.exists() else path
 
 
-def load_bench_setup(path, cal_path=None, model_path=None) -> BenchSetup:
+def load_bench_setup(path, cal_path=None, model_path=None, dbc_path=None, signals_path=None) -> BenchSetup:
     """Read a closed-loop scenario file (or shipped scenario name) into a BenchSetup; raise ScenarioError."""
     path = resolve_scenario(path)
     scenario = load_scenario(path)
     if scenario.mode != "closed_loop":
         raise ScenarioError(f"{path}: mode = {scenario.mode!r}; the bench needs mode = \"closed_loop\" (p_ref segments)")
     return BenchSetup(schedule_profile(scenario.schedule), scenario.duration_s, scenario.p_amb_kPa, scenario.T_amb_K,
-                      scenario.dt_s, scenario.warmup_s, scenario.pulsation_kPa, str(path), cal_path, model_path)
+                      scenario.dt_s, scenario.warmup_s, scenario.pulsation_kPa, str(path), cal_path, model_path,
+                      dbc_path, signals_path)

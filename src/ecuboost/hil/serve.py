@@ -9,8 +9,6 @@ import sys
 
 import can
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
 from ecuboost.hil.ecu import EcuPeer, compile_controller
 from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.plant import PLANT_INPUTS, PlantPeer
@@ -49,20 +47,20 @@ def _finish(stats, stats_path) -> dict:
     return stats
 
 
-def serve_ecu(cal, interface, channel, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
-    """Run the ECU peer with calibration ``cal`` in real time; return (and write) its stats."""
+def serve_ecu(cal, signal_map, interface, channel, log_path=None, stats_path=None, duration_s=None,
+              stop=None) -> dict:
+    """Run the ECU peer with calibration ``cal`` on ``signal_map``'s bus in real time; return (and write) its stats."""
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
-    ecu = EcuPeer(_link(interface, channel, log_path), Codec(load_database()), cal)
+    ecu = EcuPeer(_link(interface, channel, log_path), signal_map, cal)
     run_realtime(ecu, _stop_flag(stop), duration_s, on_started=_announce("ecu", interface, channel))
     return _finish(ecu.stats(), stats_path)
 
 
-def serve_plant(plant, p_amb_kPa, T_amb_K, interface, channel, operating_point=None, N_rpm=2500.0,
+def serve_plant(plant, signal_map, p_amb_kPa, T_amb_K, interface, channel, operating_point=None, N_rpm=2500.0,
                 throttle_pct=100.0, duty_pct=0.0, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
-    """Run the plant peer around ``plant`` in real time; return (and write) its stats."""
-    codec = Codec(load_database())
-    accepted = [codec[name].frame_id for name in PLANT_INPUTS]
-    peer = PlantPeer(_link(interface, channel, log_path, accepted), codec, plant, p_amb_kPa, T_amb_K,
+    """Run the plant peer around ``plant`` on ``signal_map``'s bus in real time; return (and write) its stats."""
+    accepted = [signal_map.codec[name].frame_id for name in signal_map.messages_of(PLANT_INPUTS)]
+    peer = PlantPeer(_link(interface, channel, log_path, accepted), signal_map, plant, p_amb_kPa, T_amb_K,
                      operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct, duty_pct=duty_pct)
     run_realtime(peer, _stop_flag(stop), duration_s, on_started=_announce("plant", interface, channel))
     return _finish(peer.stats(), stats_path)

@@ -1,43 +1,44 @@
 """The plant peer over CAN as an experiment rig (``ecuboost tune --plant bus``), in real time.
 
 The rig takes the ECU's and the test driver's place on the bus: every cycle it sends the
-``WastegateCmd`` duty and the ``OperatingPoint`` speed and throttle (E2E protected, through the
-bus package's codec and peer), and it keeps the newest valid ``EngineSensors`` p_ic, checked by
-the bus package's validator. Run the plant peer first: ``ecuboost plant --interface … --channel …``.
+wg_dc duty and the N_req / throttle_req operating point (through the bus peer and the signal map,
+E2E protected where the map says), and it keeps the newest valid p_ic, checked by the bus
+validator. Run the plant peer first: ``ecuboost plant --interface … --channel …``.
 """
 
 import time
 
 import numpy as np
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import ENGINE_SENSORS, OPERATING_POINT, WASTEGATE_CMD, load_database
 from ecuboost.can.link import BusLink, open_bus
-from ecuboost.hil.peer import Peer
 from ecuboost.can.validation import FrameValidator
+from ecuboost.hil.peer import Peer
+from ecuboost.hil.signals import bus_map
 from ecuboost.errors import BusError
 from ecuboost.tuning.experiments import LOG_RATE_HZ
 
 SENSOR_TIMEOUT_S = 0.5
-"""No valid EngineSensors frame for this long (s) stops the experiment."""
+"""No valid frame carrying p_ic for this long (s) stops the experiment."""
 
 
 class BusRig(Peer):
     """Drive the plant peer on ``interface``/``channel``: duty and operating point out, p_ic (kPa) in."""
 
-    def __init__(self, interface, channel, throttle_pct=100.0, period_s=0.01, clock=time.monotonic):
-        """Open the bus; frames go out every ``period_s`` (s) while holding or recording."""
-        codec = Codec(load_database())
-        super().__init__(BusLink(lambda: open_bus(interface, channel)), codec)
-        self.validator = FrameValidator(codec, accept=(ENGINE_SENSORS,))
+    def __init__(self, interface, channel, throttle_pct=100.0, period_s=0.01, clock=time.monotonic, signal_map=None):
+        """Open the bus (default contract: ecuboost.dbc); frames go out every ``period_s`` (s) while holding or recording."""
+        signal_map = signal_map or bus_map()
+        super().__init__(BusLink(lambda: open_bus(interface, channel)), signal_map)
+        self.sensor_message = signal_map.bindings["p_ic"].message
+        self.validator = FrameValidator(self.codec, accept=(self.sensor_message,), known=signal_map.frame_ids)
         self.throttle_pct, self.period_s, self.clock = float(throttle_pct), float(period_s), clock
         self.p_ic_kPa, self.last_rx, self.time_s = float("nan"), None, 0.0
 
     def on_frame(self, msg, t) -> None:
-        """Keep the p_ic (kPa) of a valid EngineSensors frame."""
+        """Keep the p_ic (kPa) of a valid frame carrying it."""
         checked = self.validator.check(msg)
-        if checked is not None:
-            self.p_ic_kPa, self.last_rx = float(checked[1]["p_ic"]), t
+        values = self.signal_map.decode(*checked) if checked is not None else {}
+        if "p_ic" in values:
+            self.p_ic_kPa, self.last_rx = float(values["p_ic"]), t
 
     def _run(self, wg_dc_pct, N_rpm, duration_s, rate_hz):
         """Command duty (%) and speed (rpm) for ``duration_s`` (s) on drift-free deadlines; p_ic (kPa) every 1/rate_hz s."""
@@ -49,8 +50,9 @@ class BusRig(Peer):
         while k < n_cycles or j < n_samples:
             now = self.clock() - t0
             if now >= k * self.period_s and k < n_cycles:
-                self.send(WASTEGATE_CMD, {"wg_dc": float(wg_dc_pct)}, now)
-                self.send(OPERATING_POINT, {"N_req": float(N_rpm), "throttle_req": self.throttle_pct}, now)
+                commands = {"wg_dc": float(wg_dc_pct), "N_req": float(N_rpm), "throttle_req": self.throttle_pct}
+                for name in self.signal_map.messages_of(commands):
+                    self.send_quantities(name, {q: commands[q] for q in self.signal_map.quantities_in(name) if q in commands}, now)
                 k += 1
             while j < n_samples and now >= (j + 1) / rate_hz:
                 samples[j] = self.p_ic_kPa
@@ -66,14 +68,14 @@ class BusRig(Peer):
         return samples
 
     def _sensors_lost(self, elapsed_s):
-        """Tell whether no valid EngineSensors frame came for SENSOR_TIMEOUT_S, ``elapsed_s`` (s) into a run."""
+        """Tell whether no valid p_ic frame came for SENSOR_TIMEOUT_S, ``elapsed_s`` (s) into a run."""
         if self.last_rx is None:
             return elapsed_s > SENSOR_TIMEOUT_S
         return self.time_s + elapsed_s - self.last_rx > SENSOR_TIMEOUT_S
 
     def _no_sensors(self):
         """The BusError for a plant peer that does not answer."""
-        return BusError(f"no valid {ENGINE_SENSORS} frame for {SENSOR_TIMEOUT_S} s: is the plant peer running? "
+        return BusError(f"no valid {self.sensor_message} frame for {SENSOR_TIMEOUT_S} s: is the plant peer running? "
                         f"(rejected: {self.validator.rejected})")
 
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):

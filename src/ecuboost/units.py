@@ -1,0 +1,54 @@
+"""The one unit table: physical units by name, and conversion of values between units of one dimension.
+
+Each unit is ``value_in_base = value * scale + offset`` in its dimension's base unit (kPa, K, rpm,
+%, kg/s, s). Names are matched exactly first, then case-insensitively.
+"""
+
+import math
+
+from ecuboost.errors import EcuboostError
+
+RPM_PER_RAD_S = 30.0 / math.pi
+LB_KG = 0.45359237
+PSI_KPA = 6.894757293168361
+
+UNITS = {
+    # pressure, base kPa
+    "kPa": ("pressure", 1.0, 0.0), "Pa": ("pressure", 1e-3, 0.0), "hPa": ("pressure", 0.1, 0.0),
+    "mbar": ("pressure", 0.1, 0.0), "bar": ("pressure", 100.0, 0.0), "psi": ("pressure", PSI_KPA, 0.0),
+    # temperature, base K
+    "K": ("temperature", 1.0, 0.0), "degC": ("temperature", 1.0, 273.15), "°C": ("temperature", 1.0, 273.15),
+    "degF": ("temperature", 5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0), "°F": ("temperature", 5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0),
+    # rotational speed, base rpm
+    "rpm": ("speed", 1.0, 0.0), "1/min": ("speed", 1.0, 0.0), "rad/s": ("speed", RPM_PER_RAD_S, 0.0),
+    # ratio, base %
+    "%": ("ratio", 1.0, 0.0),
+    # mass flow, base kg/s
+    "kg/s": ("mass flow", 1.0, 0.0), "g/s": ("mass flow", 1e-3, 0.0), "kg/h": ("mass flow", 1.0 / 3600.0, 0.0),
+    "lb/min": ("mass flow", LB_KG / 60.0, 0.0),
+    # time, base s
+    "s": ("time", 1.0, 0.0), "ms": ("time", 1e-3, 0.0),
+}
+
+
+class UnitError(EcuboostError, ValueError):
+    """A unit is unknown or cannot be converted into the one asked for."""
+
+
+def lookup(name):
+    """Return (dimension, scale, offset) of unit ``name``; raise UnitError listing the known units."""
+    if name in UNITS:
+        return UNITS[name]
+    folded = {key.lower(): value for key, value in UNITS.items()}
+    if str(name).lower() in folded:
+        return folded[str(name).lower()]
+    raise UnitError(f"unknown unit {name!r} (known: {', '.join(UNITS)})")
+
+
+def conversion(source, target):
+    """Return (scale, offset) with value_target = value_source * scale + offset; UnitError if incompatible."""
+    dim_s, scale_s, offset_s = lookup(source)
+    dim_t, scale_t, offset_t = lookup(target)
+    if dim_s != dim_t:
+        raise UnitError(f"unit {source!r} ({dim_s}) cannot be converted to {target!r} ({dim_t})")
+    return scale_s / scale_t, (offset_s - offset_t) / scale_t
