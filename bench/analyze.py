@@ -17,7 +17,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as `ecuboost analyze` does
 
 import numpy as np  # noqa: E402
 
-from ecuboost.analysis import extend, loading, report, synth  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the seeded generators live with the tests
+import synthetic  # noqa: E402
+
+from ecuboost.analysis import extend, loading, report  # noqa: E402
 from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.measured import write_measured  # noqa: E402
 
@@ -28,8 +31,8 @@ def main():
     parser.add_argument("--quick", action="store_true", help="one minute of data instead of one hour, no target")
     quick = parser.parse_args().quick
     duration_s, fs_hz = (60.0 if quick else 3600.0), 80.0
-    cols, truth = synth.generate_plant(42, effects={"transport_delay": {"delay_s": 0.18},
-                                                    "sensor_bias": {"bias_kPa": 3.0}},
+    cols, truth = synthetic.generate_plant(42, effects={"transport_delay": {"delay_s": 0.18},
+                                                        "sensor_bias": {"bias": 3.0}},
                                        duration_s=duration_s, fs_hz=fs_hz)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "hour.csv"

@@ -4,24 +4,14 @@ import json
 
 import numpy as np
 import pytest
+import synthetic
 import tomli_w
-from analysis_truth import parameter_ok
 
-from ecuboost.analysis import synth
-from ecuboost.analysis.nominal import nominal_model
+from ecuboost.analysis.effects import EFFECTS
+from ecuboost.analysis.model import nominal_model
 from ecuboost.cli import main
 from ecuboost.measured import read_measured
 from ecuboost.plant import load_plant_parameters
-
-MODEL_KEYS = {
-    "transport_delay": ("actuator.delay_s", "delay_s"),
-    "actuator_hysteresis": ("actuator.hysteresis_pct", "width_pct"),
-    "gain_error": ("actuator.gain_ratio", "ratio"),
-    "sensor_bias": ("sensor.p_ic_bias_kPa", "bias_kPa"),
-    "sensor_lag": ("sensor.p_ic_lag_s", "tau_s"),
-}
-"""Effect -> (plant parameter the extended model file must carry, reported parameter it must equal)."""
-
 
 def write_toml(path, flat):
     """Write 'section.key' -> value as a two-level TOML file; return the path."""
@@ -35,7 +25,7 @@ def write_toml(path, flat):
 
 def write_scenario(path, seed, duration_s=90.0):
     """Write an open-loop scenario (random speed segments and duty steps, 80 Hz, noise) for ``ecuboost sim``."""
-    schedule = synth.plant_schedule(np.random.default_rng(seed), duration_s)
+    schedule = synthetic.plant_schedule(np.random.default_rng(seed), duration_s)
     segments = [{"t": float(t), "N": float(v[0]), "throttle": float(v[1]), "wg_dc": float(v[2]), "ramp": bool(r)}
                 for t, v, r in zip(schedule.t, schedule.values, schedule.ramp)]
     segments[0].pop("ramp")
@@ -46,11 +36,11 @@ def write_scenario(path, seed, duration_s=90.0):
     return path
 
 
-@pytest.mark.parametrize("name", synth.PLANT_EFFECTS)
+@pytest.mark.parametrize("name", synthetic.PLANT_EFFECTS)
 def test_analyze_finds_the_effect_added_to_ecuboost_sim(tmp_path, name):
     rng = np.random.default_rng(len(name))
-    effects = {name: synth.draw_effect(name, rng, nominal_model())}
-    model = write_toml(tmp_path / "hidden.toml", synth.plant_overrides(effects))
+    effects = {name: EFFECTS[name].draw(rng, nominal_model())}
+    model = write_toml(tmp_path / "hidden.toml", synthetic.plant_overrides(effects))
     scenario = write_scenario(tmp_path / "scenario.toml", 40 + len(name))
     csv_path, json_path, out_model = tmp_path / "run.csv", tmp_path / "r.json", tmp_path / "model.toml"
     assert main(["sim", "--scenario", str(scenario), "--model", str(model), "-o", str(csv_path)]) == 0
@@ -60,18 +50,20 @@ def test_analyze_finds_the_effect_added_to_ecuboost_sim(tmp_path, name):
     found = {e["name"]: e for e in report["effects"] if e["supported"]}
     assert set(found) == {name}, {n: e["parameters"] for n, e in found.items()}
     effect = found[name]
-    assert parameter_ok(name, effects[name], effect["parameters"], 80.0), effect["parameters"]
+    assert EFFECTS[name].matches(effects[name], effect["parameters"], 80.0), effect["parameters"]
     assert effect["gain"]["heldout"]["after"] < effect["gain"]["heldout"]["before"]
     assert (tmp_path / "rep" / "report.md").is_file() and (tmp_path / "rep" / "boost.png").is_file()
     extended = load_plant_parameters(out_model)
-    if name in MODEL_KEYS:
-        key, reported = MODEL_KEYS[name]
-        assert extended[key] == pytest.approx(effect["parameters"][reported])
+    knob = EFFECTS[name].knob(effect["signal"])
+    if knob is not None:
+        key, reported = knob
+        value = effect["parameters"][reported]
+        assert extended[key] == (value if isinstance(value, str) else pytest.approx(value))
 
 
 def test_ecuboost_sim_runs_the_extended_model_and_it_leaves_nothing_to_find(tmp_path):
-    hidden = {"sensor_bias": {"bias_kPa": 4.0}, "transport_delay": {"delay_s": 0.22}}
-    model = write_toml(tmp_path / "hidden.toml", synth.plant_overrides(hidden))
+    hidden = {"sensor_bias": {"bias": 4.0}, "transport_delay": {"delay_s": 0.22}}
+    model = write_toml(tmp_path / "hidden.toml", synthetic.plant_overrides(hidden))
     scenario = write_scenario(tmp_path / "scenario.toml", 5, duration_s=60.0)
     data, out_model = tmp_path / "data.csv", tmp_path / "extended.toml"
     assert main(["sim", "--scenario", str(scenario), "--model", str(model), "-o", str(data)]) == 0

@@ -1,17 +1,21 @@
 """Hidden-effect tests: synthetic data from a truth plant with 0-2 hidden effects; the analysis must name them.
 
 Each seed draws the effects, their magnitudes, operating points, noise and sample rate. A hidden effect
-counts as detected when it is supported, its parameters are within the tolerance of ``parameter_ok``
-and its held-out gain is positive. Any supported effect that was not hidden is a false positive.
+counts as detected when it is supported, its parameters are within the tolerance of its effect's
+``matches`` and its held-out gain is positive. Any supported effect that was not hidden is a false positive.
 Position dynamics are judged by their step response (T and beta trade off when the data's bandwidth
 is low): the estimated and the true eq 2.6 step responses may differ by at most 5 % of the step.
 """
 
+import zlib
+
 import numpy as np
 import pytest
-from analysis_truth import parameter_ok
+import synthetic
 
-from ecuboost.analysis import extend, loading, synth
+from ecuboost.analysis import extend, loading
+from ecuboost.analysis.effects import EFFECTS
+from ecuboost.analysis.model import nominal_model
 
 EFFECT_SEEDS = range(100, 120)
 CLEAN_SEEDS = range(500, 508)
@@ -24,7 +28,7 @@ SLOW_PLANT_CLEAN_SEEDS = range(4000, 4020)
 MIN_DETECTION = 0.95
 
 
-def run_seed(seed, n_effects=None, generator=synth.generate):
+def run_seed(seed, n_effects=None, generator=synthetic.generate):
     """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz)."""
     cols, truth = generator(seed, n_effects=n_effects)
     data = loading.prepare(cols, f"seed {seed}")
@@ -40,7 +44,8 @@ def score(seeds, n_effects, generator):
         for name, params in truth.items():
             hidden[name] = hidden.get(name, 0) + 1
             f = found.get(name)
-            ok = f is not None and parameter_ok(name, params, f.parameters, fs_hz) and f.gain["heldout"]["relative_gain"] > 0
+            ok = (f is not None and EFFECTS[name].matches(params, f.parameters, fs_hz)
+                  and f.gain["heldout"]["relative_gain"] > 0)
             detected[name] = detected.get(name, 0) + ok
             if not ok:
                 failures.append(f"seed {seed}: {name} {params} -> {f.parameters if f else 'not supported'}")
@@ -75,40 +80,40 @@ def check(capsys, effect_seeds, clean_seeds, generator):
 
 
 def test_hidden_effects_are_found_and_clean_data_gives_none(capsys):
-    check(capsys, EFFECT_SEEDS, CLEAN_SEEDS, synth.generate)
+    check(capsys, EFFECT_SEEDS, CLEAN_SEEDS, synthetic.generate)
 
 
 def test_hidden_effects_in_plant_simulations_are_found(capsys):
-    check(capsys, PLANT_EFFECT_SEEDS, PLANT_CLEAN_SEEDS, synth.generate_plant)
+    check(capsys, PLANT_EFFECT_SEEDS, PLANT_CLEAN_SEEDS, synthetic.generate_plant)
 
 
 @pytest.mark.slow
 def test_hidden_effects_many_seeds(capsys):
-    check(capsys, SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS, synth.generate)
+    check(capsys, SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS, synthetic.generate)
 
 
 @pytest.mark.slow
 def test_hidden_effects_in_plant_simulations_many_seeds(capsys):
-    check(capsys, SLOW_PLANT_EFFECT_SEEDS, SLOW_PLANT_CLEAN_SEEDS, synth.generate_plant)
+    check(capsys, SLOW_PLANT_EFFECT_SEEDS, SLOW_PLANT_CLEAN_SEEDS, synthetic.generate_plant)
 
 
-@pytest.mark.parametrize("name", synth.ACTUATOR_EFFECTS)
+@pytest.mark.parametrize("name", synthetic.ACTUATOR_EFFECTS)
 def test_each_effect_alone_is_found_with_its_parameter(name):
-    rng = np.random.default_rng(hash(name) % 1000)
-    effect = {name: synth.draw_effect(name, rng, synth.nominal_mod.nominal_model())}
-    cols, truth = synth.generate(7, effects=effect)
+    rng = np.random.default_rng(zlib.crc32(name.encode()) % 1000)
+    effect = {name: EFFECTS[name].draw(rng, nominal_model())}
+    cols, truth = synthetic.generate(7, effects=effect)
     data = loading.prepare(cols, name)
     found = {f.name: f for f in extend.analyse(data).findings if f.supported}
     assert set(found) == {name}, {n: f.parameters for n, f in found.items()}
-    assert parameter_ok(name, truth[name], found[name].parameters, data.fs_hz), found[name].parameters
+    assert EFFECTS[name].matches(truth[name], found[name].parameters, data.fs_hz), found[name].parameters
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
 
 
 def closed_loop_seed(seed, n_effects=None):
     """Closed-loop record for ``seed``: a feedforward error per speed unless n_effects == 0."""
     rng = np.random.default_rng(seed)
-    effects = {} if n_effects == 0 else {"feedforward_error": synth.draw_feedforward_error(rng)}
-    return synth.generate_closed_loop(seed, effects)
+    effects = {} if n_effects == 0 else {"feedforward_error": EFFECTS["feedforward_error"].draw(rng, None)}
+    return synthetic.generate_closed_loop(seed, effects)
 
 
 def test_feedforward_error_in_closed_loop_data(capsys):

@@ -7,7 +7,9 @@ import cantools
 import numpy as np
 import pytest
 
-from ecuboost.analysis import loading, synth
+import synthetic
+
+from ecuboost.analysis import loading
 from ecuboost.can.database import default_dbc_path
 from ecuboost.cli import main
 from ecuboost.errors import DataFormatError
@@ -17,7 +19,7 @@ from ecuboost.measured import write_measured
 @pytest.fixture(scope="module")
 def record():
     """A short synthetic record with a hidden transport delay."""
-    cols, _ = synth.generate(11, effects={"transport_delay": {"delay_s": 0.25}}, duration_s=60.0, fs_hz=80.0)
+    cols, _ = synthetic.generate(11, effects={"transport_delay": {"delay_s": 0.25}}, duration_s=60.0, fs_hz=80.0)
     return cols
 
 

@@ -2,7 +2,9 @@
 
 import numpy as np
 
-from ecuboost.analysis import extend, loading, report, residuals, synth
+import synthetic
+
+from ecuboost.analysis import extend, loading, report, residuals
 
 
 def test_residual_statistics_against_hand_built_series():
@@ -20,7 +22,7 @@ def test_residual_statistics_against_hand_built_series():
 
 
 def test_report_fields_and_an_unexplained_disturbance_is_not_named():
-    cols, _ = synth.generate(31, effects={}, fs_hz=80.0)
+    cols, _ = synthetic.generate(31, effects={}, fs_hz=80.0)
     t = cols["t"]
     cols["p_wg"] = cols["p_wg"] + 3.0 * np.sin(2 * np.pi * 0.7 * t)  # not in the catalogue, unrelated to N
     data = loading.prepare(cols, "disturbed")

@@ -1,62 +1,149 @@
-"""Actuator submodels of :mod:`ecuboost.plant` evaluated over whole records (thesis chapter 2).
+"""The analysis model: the actuator and sensor values the submodels run with, as one frozen dataclass.
 
-Pressure: duty (%) -> hysteresis (play) -> map eq 2.4 / 2.5 / plateau -> transport delay (s).
-Position: actuator pressure (kPa) -> eq 2.1 (gain ratio, p0 offset per sample) -> dynamics eq 2.6.
+It starts from the plant parameter file (:func:`nominal_model`); supported effects return changed
+copies (:meth:`Model.replace`). :func:`plant_overrides` maps it back onto plant-file keys for
+``ecuboost sim --model``.
 """
+
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 import numpy as np
 
-from ecuboost.numeric.compiled import array_kernel
-from ecuboost.numeric import actuator, dynamics
-from ecuboost.numeric.tables import interp_clamped
+from ecuboost.plant import load_plant_parameters
 
 
-@array_kernel
-def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plateau_pct):
-    """Actuator pressure (kPa) per sample from duty (%) and feeding pressures (kPa), map shape code SHAPE_*."""
-    out = np.empty(u_pct.size)
-    for i in range(u_pct.size):
-        out[i] = actuator.actuator_pressure(shape, u_pct[i], p_ac_kPa[i], p_bc_kPa[i], u_min, u_max, alpha,
-                                            plateau_pct)
-    return out
+@dataclass(frozen=True, eq=False)
+class Sensor:
+    """Measurement terms of one signal: bias and pulsation in signal units, first-order lag (s)."""
+
+    bias: float = 0.0
+    lag_s: float = 0.0
+    pulsation: tuple = None
+    """(a, b) per sample: a*sin(phase) + b*cos(phase) at the crank phase of N/30 Hz, or None."""
+    pulsation_amplitude: float = 0.0
+    """Amplitude of the pulsation before the sensor lag (signal units): what the plant's knob takes."""
 
 
-@array_kernel
-def play(u_pct, width_pct):
-    """Duty (%) seen through the actuator hysteresis of total width width_pct (%) over the series u_pct."""
-    out = np.empty(u_pct.size)
-    held = u_pct[0]
-    for i in range(u_pct.size):
-        held = actuator.hysteresis(u_pct[i], held, width_pct)
-        out[i] = held
-    return out
+@dataclass(frozen=True)
+class Drift:
+    """Linear dependence of a position parameter ('p0' in kPa or 'k' as a ratio) on a slow signal."""
+
+    parameter: str
+    signal: str
+    center: float
+    slope: float
+    """Change per unit of the signal (kPa or ratio)."""
 
 
-def delayed(t_s, x, delay_s):
-    """Series x delayed by delay_s (s) on the time grid t_s (s), linearly interpolated, held at the start."""
-    if delay_s <= 0.0:
-        return x
-    return np.interp(t_s - delay_s, t_s, x)
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Actuator map (%), delay (s), hysteresis (% duty), position tables (Table 2.1, eq 2.6), drift, sensors, feedforward."""
+
+    shape: str
+    u_min: float
+    u_max: float
+    alpha: float
+    plateau_pct: float
+    delay_s: float
+    hysteresis_pct: float
+    gain_ratio: float
+    dp0_kPa: float
+    pos_N: np.ndarray
+    pos_k: np.ndarray
+    pos_p0: np.ndarray
+    dyn_N: np.ndarray
+    dyn_T: np.ndarray
+    dyn_beta: np.ndarray
+    drift: Drift = None
+    sensors: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    """signal -> Sensor; a signal without an entry is measured as it is."""
+    ff_error: tuple = None
+    """(N rpm, error % duty) of the feedforward map, or None."""
+
+    def replace(self, **changes) -> "Model":
+        """Copy with the given fields changed."""
+        return replace(self, **changes)
+
+    def sensor(self, signal) -> Sensor:
+        """Measurement terms of ``signal``."""
+        return self.sensors.get(signal, Sensor())
+
+    def with_sensor(self, signal, **changes) -> "Model":
+        """Copy with the measurement terms of ``signal`` changed."""
+        sensors = dict(self.sensors)
+        sensors[signal] = replace(self.sensor(signal), **changes)
+        return replace(self, sensors=MappingProxyType(sensors))
+
+    def with_dynamics(self, T_s, beta) -> "Model":
+        """Copy with speed-independent position dynamics T_s (s), beta."""
+        return replace(self, dyn_N=np.array([0.0]), dyn_T=np.array([float(T_s)]), dyn_beta=np.array([float(beta)]))
+
+    def with_shape(self, shape, plateau_pct=0.0, plant_params=None) -> "Model":
+        """Copy with map ``shape`` and its u_min, u_max (%) from the plant file, plateau plateau_pct (%)."""
+        u_min, u_max = shape_limits((plant_params or load_plant_parameters()).values, shape)
+        return replace(self, shape=shape, u_min=u_min, u_max=u_max, plateau_pct=float(plateau_pct))
 
 
-@array_kernel
-def static_position(p_wg_kPa, N_rpm, table_N, table_k, table_p0, ratio, dp0_kPa):
-    """Static wastegate position (%), eq 2.1 with Table 2.1 in N (rpm); gain ratio and p0 offset (kPa) per sample."""
-    out = np.empty(p_wg_kPa.size)
-    for i in range(p_wg_kPa.size):
-        k = interp_clamped(N_rpm[i], table_N, table_k) * ratio[i]
-        p0 = interp_clamped(N_rpm[i], table_N, table_p0) + dp0_kPa[i]
-        out[i] = actuator.position_from_pressure(p_wg_kPa[i], k, p0)
-    return out
+def shape_limits(values, shape):
+    """(u_min, u_max) in % of the map ``shape`` from plant parameter values ('section.key' -> value)."""
+    prefix = "linear" if shape == "linear" else "quadratic"
+    return float(values[f"actuator.{prefix}_u_min_pct"]), float(values[f"actuator.{prefix}_u_max_pct"])
 
 
-@array_kernel
-def lead_lag(x, dt_s, T_s, beta):
-    """Response of (beta*T*s + 1)/(T*s + 1)^2 (eq 2.6, exact ZOH at dt_s) to x, at rest on x[0]; T_s, beta per sample."""
-    out = np.empty(x.size)
-    state = np.full(2, x[0])
-    for i in range(x.size):
-        e, h = dynamics.position_coefficients(T_s[i], dt_s)
-        out[i] = beta[i] * state[0] + (1.0 - beta[i]) * state[1]
-        dynamics.position_step(state, e, h, beta[i], x[i])
+def nominal_model(plant_params=None) -> Model:
+    """The analysis model holding the actuator and p_ic sensor values of ``plant_params`` (default: the shipped file)."""
+    values = (plant_params or load_plant_parameters()).values
+    shape = values["actuator.pressure_shape"]
+    u_min, u_max = shape_limits(values, shape)
+    p_ic = Sensor(bias=float(values["sensor.p_ic_bias_kPa"]), lag_s=float(values["sensor.p_ic_lag_s"]))
+    return Model(
+        shape=shape, u_min=u_min, u_max=u_max, alpha=float(values["actuator.quadratic_alpha"]),
+        plateau_pct=float(values["actuator.plateau_pct"]) if shape == "quadratic_plateau" else 0.0,
+        delay_s=float(values["actuator.delay_s"]), hysteresis_pct=float(values["actuator.hysteresis_pct"]),
+        gain_ratio=float(values["actuator.gain_ratio"]), dp0_kPa=0.0,
+        pos_N=np.array(values["actuator.position_N_rpm"], dtype=float),
+        pos_k=np.array(values["actuator.position_k_pct_per_kPa"], dtype=float),
+        pos_p0=np.array(values["actuator.position_p0_kPa"], dtype=float),
+        dyn_N=np.array(values["actuator.dynamics_N_rpm"], dtype=float),
+        dyn_T=np.array(values["actuator.dynamics_T_s"], dtype=float),
+        dyn_beta=np.array(values["actuator.dynamics_beta"], dtype=float),
+        sensors=MappingProxyType({"p_ic": p_ic}),
+    )
+
+
+def plant_overrides(model) -> dict:
+    """Plant-file overrides ('section.key' -> value) of the whole model (actuator and p_ic sensor)."""
+    p_ic = model.sensor("p_ic")
+    return dict(actuator_overrides(model), **{
+        "sensor.p_ic_bias_kPa": float(p_ic.bias),
+        "sensor.p_ic_lag_s": float(p_ic.lag_s),
+        "sensor.pulsation_kPa": float(p_ic.pulsation_amplitude),
+    })
+
+
+def actuator_overrides(model) -> dict:
+    """Plant-file overrides ('section.key' -> value) that make the plant run the actuator of ``model``."""
+    prefix = "linear" if model.shape == "linear" else "quadratic"
+    dyn_N = model.dyn_N
+    if dyn_N.size == 1:
+        dyn_N = np.array([1000.0, 7000.0])
+        T = [float(model.dyn_T[0])] * 2
+        beta = [float(model.dyn_beta[0])] * 2
+    else:
+        T, beta = [float(v) for v in model.dyn_T], [float(v) for v in model.dyn_beta]
+    out = {
+        "actuator.pressure_shape": model.shape,
+        f"actuator.{prefix}_u_min_pct": float(model.u_min),
+        f"actuator.{prefix}_u_max_pct": float(model.u_max),
+        "actuator.delay_s": float(model.delay_s),
+        "actuator.hysteresis_pct": float(model.hysteresis_pct),
+        "actuator.gain_ratio": float(model.gain_ratio),
+        "actuator.position_p0_kPa": [float(v) for v in model.pos_p0 + model.dp0_kPa],
+        "actuator.dynamics_N_rpm": [float(v) for v in dyn_N],
+        "actuator.dynamics_T_s": T,
+        "actuator.dynamics_beta": beta,
+    }
+    if model.shape == "quadratic_plateau":
+        out["actuator.plateau_pct"] = float(model.plateau_pct)
     return out

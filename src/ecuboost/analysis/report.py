@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from ecuboost.analysis import residuals
-from ecuboost.analysis.nominal import to_plant_overrides
+from ecuboost.analysis.model import plant_overrides
 from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
 
@@ -48,7 +48,7 @@ def build_report(analysis, data):
 def write_model(analysis, path):
     """Write the extended model as a plant model TOML (sections/keys of the plant file) for ``ecuboost sim --model``."""
     doc = {}
-    for key, value in to_plant_overrides(analysis.extended).items():
+    for key, value in plant_overrides(analysis.extended).items():
         section, name = key.split(".")
         doc.setdefault(section, {})[name] = value
     write_toml(path, doc)

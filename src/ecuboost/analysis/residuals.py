@@ -85,10 +85,10 @@ def binned(r, x, bins=10):
     return {"x": centres[keep].tolist(), "mean": (sums[keep] / counts[keep]).tolist()}
 
 
-def summary(sub, params):
-    """Residual statistics of submodel ``sub`` under model ``params`` over its valid samples."""
+def summary(sub, model):
+    """Residual statistics of submodel ``sub`` under ``model`` over its valid samples."""
     d = sub.data
-    r_full = sub.residual(params)
+    r_full = sub.residual(model)
     mask = d.valid
     r = r_full[mask]
     out = {"signal": sub.signal, "mean": float(r.mean()), "rms": float(np.sqrt(np.mean(r * r))),
@@ -104,8 +104,8 @@ def summary(sub, params):
     if "wg_dc" in d:
         u = d["wg_dc"]
         duty = {}
-        for label, sel in (("below u_min", u <= params["u_min"]), ("active", (u > params["u_min"]) & (u < params["u_max"])),
-                           ("above u_max", u >= params["u_max"])):
+        for label, sel in (("below u_min", u <= model.u_min), ("active", (u > model.u_min) & (u < model.u_max)),
+                           ("above u_max", u >= model.u_max)):
             sel = sel & mask
             if sel.sum() > 10:
                 duty[label] = {"n": int(sel.sum()), "mean": float(r_full[sel].mean()),

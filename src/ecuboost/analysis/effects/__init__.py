@@ -1,11 +1,14 @@
-"""Catalogue of candidate effects: each estimates its parameter, extends the model, and is judged on held-out data.
+"""Catalogue of candidate effects: one class per effect, registered once in :data:`EFFECTS`.
 
-An effect function ``f(sub, params) -> Finding | None`` takes a submodel and the current model dict,
-estimates the effect's parameter on the training split and returns the extended, refitted model.
-:func:`judge` then decides from the held-out split whether the data support it.
+An effect says which measured signals it can affect, estimates its parameters on a submodel's
+training split and returns the extended, refitted model (``estimate``), changes a model by given
+parameters (``change``), names the plant-file knob that carries it in the extended model file
+(``knob``), and, for the tests that hide it, draws a magnitude the analysis must detect (``draw``),
+its plant-file overrides (``plant_knobs``) and the tolerance an estimate must meet (``matches``).
+:func:`judge` then decides from the held-out split whether the data support an estimate.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -17,21 +20,83 @@ BLOCK_S = 0.5
 """Block length (s) over which squared-error differences are averaged before the bootstrap."""
 BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
+UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "p_ac": "kPa", "p_bc": "kPa"}
+"""Unit of each signal a submodel predicts."""
 
 
-@dataclass
+@dataclass(frozen=True)
 class Finding:
-    """An effect's estimate: name, affected signal, parameters (reported), the extended model, evidence."""
+    """An effect's estimate: name, affected signal, parameters (reported), the extended model, evidence, judgement."""
 
     name: str
     signal: str
     parameters: dict
-    after: dict
+    after: object
     evidence: dict = field(default_factory=dict)
     large_enough: bool = True
     gain: dict = field(default_factory=dict)
     confidence: float = 0.0
     supported: bool = False
+
+    def replace(self, **changes) -> "Finding":
+        """Copy with the given fields changed."""
+        return replace(self, **changes)
+
+
+class Effect:
+    """One catalogue effect; subclasses set the class attributes and implement the methods."""
+
+    name = ""
+    signals = ()
+    """Measured signals (submodel outputs) the effect is tried on."""
+    def knob(self, signal):
+        """(plant-file key, reported parameter) that carries the effect on ``signal`` in the model file, or None."""
+        return None
+
+    def applies(self, sub) -> bool:
+        """Whether the effect is tried on submodel ``sub``."""
+        return sub.signal in self.signals
+
+    def estimate(self, sub, model):
+        """Finding with the parameters estimated on the training split and the extended model, or None."""
+        raise NotImplementedError
+
+    def change(self, model, parameters, cols):
+        """``model`` changed by the effect with the reported ``parameters`` (over the columns ``cols``)."""
+        raise NotImplementedError
+
+    def draw(self, rng, nominal):
+        """Hidden parameters at a magnitude the analysis must detect (for the tests): a sign, then draw_signed."""
+        return self.draw_signed(rng, float(rng.choice((-1.0, 1.0))), nominal)
+
+    def draw_signed(self, rng, sign, nominal):
+        """Hidden parameters drawn from the seeded ``rng``, changing the nominal model in direction ``sign``."""
+        raise NotImplementedError
+
+    def plant_knobs(self, parameters) -> dict:
+        """Plant-file overrides ('section.key' -> value) that hide the effect in the plant simulation."""
+        raise ValueError(f"effect {self.name!r} has no plant knob")
+
+    def matches(self, truth, parameters, fs_hz) -> bool:
+        """Whether estimated ``parameters`` match the hidden ``truth`` within the tests' tolerance."""
+        raise NotImplementedError
+
+
+EFFECTS = {}
+"""Effect name -> the registered effect, in registration order."""
+
+
+def register(cls):
+    """Class decorator: register one instance of the effect class under its name."""
+    if cls.name in EFFECTS:
+        raise ValueError(f"effect {cls.name!r} registered twice")
+    EFFECTS[cls.name] = cls()
+    return cls
+
+
+def candidates(sub):
+    """The registered effects tried on submodel ``sub``, in registration order."""
+    return [e for e in EFFECTS.values() if e.applies(sub)]
 
 
 def block_means(values, t_s, mask, block_s=BLOCK_S):
@@ -52,8 +117,8 @@ def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
     return float(np.mean(d[picks].mean(axis=1) > 0.0))
 
 
-def judge(sub, before, finding):
-    """Fill finding.gain (MSE before/after, train and held-out), confidence and supported from the held-out split."""
+def judge(sub, before, finding) -> Finding:
+    """``finding`` with gain (MSE before/after, train and held-out), confidence and supported from the held-out split."""
     r0 = sub.residual(before)
     r1 = sub.residual(finding.after)
     t = sub.data["t"]
@@ -62,16 +127,14 @@ def judge(sub, before, finding):
     mse1 = float(np.mean(r1[sub.heldout] ** 2))
     confidence = bootstrap_confidence(d)
     rel = 1.0 - mse1 / mse0 if mse0 > 0 else 0.0
-    unit = {"p_wg": "kPa^2", "wg_pos": "%^2", "p_ic": "kPa^2", "u_fb": "%^2"}[sub.signal]
-    finding.gain = {
-        "metric": f"mean squared error of {sub.signal} ({unit})",
+    gain = {
+        "metric": f"mean squared error of {sub.signal} ({UNITS[sub.signal]}^2)",
         "before": float(np.mean(r0[sub.train] ** 2)),
         "after": float(np.mean(r1[sub.train] ** 2)),
         "heldout": {"before": mse0, "after": mse1, "relative_gain": rel},
     }
-    finding.confidence = confidence
-    finding.supported = bool(finding.large_enough and rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE)
-    return finding
+    supported = bool(finding.large_enough and rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE)
+    return finding.replace(gain=gain, confidence=confidence, supported=supported)
 
 
 def refine_minimum(grid, sse):
@@ -89,3 +152,14 @@ def training_sse(sub, prediction):
     """Sum of squared residuals of ``prediction`` against the measured signal on the training split."""
     r = (sub.data[sub.signal] - prediction)[sub.train]
     return float(np.sum(r * r))
+
+
+def load_catalogue():
+    """Import the effect modules so that every effect is registered; return EFFECTS."""
+    from ecuboost.analysis.effects import pressure  # noqa: F401  (the order is the order candidates are tried in)
+    from ecuboost.analysis.effects import position  # noqa: F401
+    from ecuboost.analysis.effects import sensor  # noqa: F401
+    from ecuboost.analysis.effects import pulsation  # noqa: F401
+    from ecuboost.analysis.effects import feedforward  # noqa: F401
+
+    return EFFECTS

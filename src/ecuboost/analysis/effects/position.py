@@ -2,74 +2,167 @@
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.signal import step
 
-from ecuboost.analysis.effects import Finding, training_sse
-from ecuboost.analysis.nominal import with_dynamics
+from ecuboost.analysis.effects import Effect, Finding, register, training_sse
+from ecuboost.analysis.model import Drift
+from ecuboost.plant import load_plant_parameters
 
 DRIFT_SIGNALS = ("t", "T_amb", "p_amb")
 """Slow signals a position parameter may drift with."""
+DRIFT_SCALES = {"p0": 10.0, "k": 0.2}
+"""Typical change over a record of each drifting parameter (kPa, ratio): the least-squares scale."""
+DRIFT_LARGE = {"p0": 1.0, "k": 0.03}
+"""Smallest change over the record that counts (kPa, ratio)."""
 
 
-def _median_dynamics(sub, params):
-    """Nominal (T_s s, beta) of eq 2.6 at the record's median engine speed."""
+def median_dynamics(sub, model):
+    """(T_s s, beta) of eq 2.6 in ``model`` at the record's median engine speed."""
     N = float(np.median(sub.data["N"]))
-    return float(np.interp(N, params["dyn_N"], params["dyn_T"])), float(np.interp(N, params["dyn_N"], params["dyn_beta"]))
+    return float(np.interp(N, model.dyn_N, model.dyn_T)), float(np.interp(N, model.dyn_N, model.dyn_beta))
 
 
-def position_dynamics(sub, params):
-    """Speed-independent T_s (s) and beta of eq 2.6 with dp0 refitted: best of a grid, then least squares."""
-    T0, beta0 = _median_dynamics(sub, sub.nominal)
-
-    def resid(x):
-        """Training residual (%) for T_s, beta, dp0_kPa = x."""
-        return sub.residual(dict(with_dynamics(params, x[0], x[1]), dp0_kPa=x[2]))[sub.train]
-
-    starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
-    sse = [float(np.sum(resid([T, b, params["dp0_kPa"]]) ** 2)) for T, b in starts]
-    T_start, beta_start = starts[int(np.argmin(sse))]
-    fit = least_squares(resid, [T_start, beta_start, params["dp0_kPa"]], bounds=([0.005, 0.0, -60.0], [2.0, 10.0, 60.0]),
-                        diff_step=1e-3, max_nfev=80)
-    T, beta, dp0 = (float(v) for v in fit.x)
-    after = dict(with_dynamics(params, T, beta), dp0_kPa=dp0)
-    large = abs(T - T0) >= 0.2 * T0 or abs(beta - beta0) >= 0.3
-    evidence = {"nominal_T_s": T0, "nominal_beta": beta0}
-    return Finding("position_dynamics", sub.signal, {"T_s": T, "beta": beta}, after, evidence, large)
+def step_gap(T_s, beta, T_true, beta_true):
+    """Largest difference of the unit-step responses of two eq 2.6 models (scipy), over 10 true time constants."""
+    t = np.linspace(0.0, 10.0 * T_true, 2000)
+    _, y = step(([beta * T_s, 1.0], [T_s * T_s, 2.0 * T_s, 1.0]), T=t)
+    _, y_true = step(([beta_true * T_true, 1.0], [T_true * T_true, 2.0 * T_true, 1.0]), T=t)
+    return float(np.max(np.abs(y - y_true)))
 
 
-def gain_error(sub, params):
-    """Ratio of the true to the nominal position gain k of eq 2.1, dp0 refitted, least squares."""
-    after = sub.fit(params, ("gain_ratio", "dp0_kPa"), [params["gain_ratio"], params["dp0_kPa"]], [0.2, -60.0],
-                    [5.0, 60.0])
-    ratio = after["gain_ratio"] / sub.nominal["gain_ratio"]
-    evidence = {"nominal_gain_ratio": sub.nominal["gain_ratio"]}
-    return Finding("gain_error", sub.signal, {"ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
+@register
+class PositionDynamics(Effect):
+    """Speed-independent time constant T_s (s) and lead beta of the position dynamics eq 2.6."""
+
+    name = "position_dynamics"
+    signals = ("wg_pos",)
+
+    def estimate(self, sub, model):
+        """T_s, beta with dp0 refitted: best of a grid around nominal, then least squares."""
+        T0, beta0 = median_dynamics(sub, sub.nominal)
+
+        def resid(x):
+            """Training residual (%) for T_s, beta, dp0_kPa = x."""
+            return sub.residual(model.with_dynamics(x[0], x[1]).replace(dp0_kPa=x[2]))[sub.train]
+
+        starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
+        sse = [float(np.sum(resid([T, b, model.dp0_kPa]) ** 2)) for T, b in starts]
+        T_start, beta_start = starts[int(np.argmin(sse))]
+        fit = least_squares(resid, [T_start, beta_start, model.dp0_kPa], bounds=([0.005, 0.0, -60.0], [2.0, 10.0, 60.0]),
+                            diff_step=1e-3, max_nfev=80)
+        T, beta, dp0 = (float(v) for v in fit.x)
+        after = model.with_dynamics(T, beta).replace(dp0_kPa=dp0)
+        large = abs(T - T0) >= 0.2 * T0 or abs(beta - beta0) >= 0.3
+        evidence = {"nominal_T_s": T0, "nominal_beta": beta0}
+        return Finding(self.name, sub.signal, {"T_s": T, "beta": beta}, after, evidence, large)
+
+    def change(self, model, parameters, cols):
+        """Model with speed-independent dynamics T_s (s), beta."""
+        return model.with_dynamics(parameters["T_s"], parameters["beta"])
+
+    def draw_signed(self, rng, sign, nominal):
+        """T_s 0.4-0.65 or 1.6-2.5 times nominal, beta 0.5-1.2 away from nominal (at least 0.8)."""
+        T_nom, beta_nom = float(np.median(nominal.dyn_T)), float(np.median(nominal.dyn_beta))
+        factor = rng.uniform(0.4, 0.65) if sign < 0 else rng.uniform(1.6, 2.5)
+        return {"T_s": T_nom * factor,
+                "beta": max(0.8, beta_nom + float(rng.choice((-1.0, 1.0))) * rng.uniform(0.5, 1.2))}
+
+    def plant_knobs(self, parameters):
+        """actuator.dynamics_T_s and actuator.dynamics_beta, the same at every speed of the shipped plant file."""
+        n = len(load_plant_parameters().values["actuator.dynamics_N_rpm"])
+        return {"actuator.dynamics_T_s": [parameters["T_s"]] * n, "actuator.dynamics_beta": [parameters["beta"]] * n}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Unit-step responses of the estimated and true eq 2.6 within 5 % of the step (T and beta trade off)."""
+        return step_gap(parameters["T_s"], parameters["beta"], truth["T_s"], truth["beta"]) <= 0.05
 
 
-def parameter_drift(sub, params):
-    """Linear drift of p0 (kPa) or of the gain k with a slow signal (t, T_amb, p_amb); best of all pairs."""
-    d = sub.data
-    best = None
-    for signal in DRIFT_SIGNALS:
-        if signal not in d or np.ptp(d[signal]) <= 1e-9:
-            continue
-        s = d[signal]
-        center, span = float(np.mean(s)), float(np.ptp(s))
-        for parameter, scale in (("p0", 10.0), ("k", 0.2)):
-            def trial(x, parameter=parameter, signal=signal, center=center, span=span):
-                """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
-                drift = {"parameter": parameter, "signal": signal, "center": center, "slope": x[0] / span}
-                return dict(params, drift=drift, dp0_kPa=x[1])
+@register
+class GainError(Effect):
+    """Ratio gain_ratio of the true to the nominal position gain k of eq 2.1."""
 
-            fit = least_squares(lambda x: sub.residual(trial(x))[sub.train], [0.0, params["dp0_kPa"]],
-                                x_scale=[scale, 2.0], diff_step=1e-3, max_nfev=40)
-            fitted = trial(fit.x)
-            sse = training_sse(sub, sub.predict(fitted))
-            if best is None or sse < best[0]:
-                best = (sse, parameter, signal, float(fit.x[0]), fitted)
-    if best is None:
-        return None
-    _, parameter, signal, total, after = best
-    large = abs(total) >= (1.0 if parameter == "p0" else 0.03)
-    unit = "kPa" if parameter == "p0" else "ratio"
-    parameters = {"parameter": parameter, "signal": signal, "change_over_record": total, "unit": unit}
-    return Finding("parameter_drift", sub.signal, parameters, after, {"signal_range": float(np.ptp(d[signal]))}, large)
+    name = "gain_error"
+    signals = ("wg_pos",)
+
+    def knob(self, signal):
+        """The plant's actuator.gain_ratio carries gain_ratio."""
+        return "actuator.gain_ratio", "gain_ratio"
+
+    def estimate(self, sub, model):
+        """Gain ratio with dp0 refitted, least squares; reported relative to the nominal ratio."""
+        after = sub.fit(model, ("gain_ratio", "dp0_kPa"), [model.gain_ratio, model.dp0_kPa], [0.2, -60.0], [5.0, 60.0])
+        ratio = after.gain_ratio / sub.nominal.gain_ratio
+        evidence = {"nominal_gain_ratio": sub.nominal.gain_ratio}
+        return Finding(self.name, sub.signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
+
+    def change(self, model, parameters, cols):
+        """Model with position gain ratio gain_ratio."""
+        return model.replace(gain_ratio=parameters["gain_ratio"])
+
+    def draw_signed(self, rng, sign, nominal):
+        """A gain 15-35 % off either way."""
+        return {"gain_ratio": 1.0 + sign * rng.uniform(0.15, 0.35)}
+
+    def plant_knobs(self, parameters):
+        """actuator.gain_ratio."""
+        return {"actuator.gain_ratio": parameters["gain_ratio"]}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Ratio within 0.03."""
+        return abs(parameters["gain_ratio"] - truth["gain_ratio"]) <= 0.03
+
+
+def drifted(model, parameter, signal, cols, change_over_record, dp0_kPa):
+    """``model`` whose ``parameter`` (p0 or k) changes by change_over_record over the range of ``signal``."""
+    s = cols[signal]
+    drift = Drift(parameter, signal, float(np.mean(s)), change_over_record / float(np.ptp(s)))
+    return model.replace(drift=drift, dp0_kPa=dp0_kPa)
+
+
+@register
+class ParameterDrift(Effect):
+    """Linear dependence of the opening pressure p0 (kPa) or of the gain k on a slow signal."""
+
+    name = "parameter_drift"
+    signals = ("wg_pos",)
+
+    def estimate(self, sub, model):
+        """Drift of every parameter with every slow signal fitted (dp0 refitted); the pair of least error kept."""
+        d = sub.data
+        best = None
+        for signal in DRIFT_SIGNALS:
+            if signal not in d or np.ptp(d[signal]) <= 1e-9:
+                continue
+            for parameter, scale in DRIFT_SCALES.items():
+                def trial(x, parameter=parameter, signal=signal):
+                    """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
+                    return drifted(model, parameter, signal, d, x[0], x[1])
+
+                fit = least_squares(lambda x: sub.residual(trial(x))[sub.train], [0.0, model.dp0_kPa],
+                                    x_scale=[scale, 2.0], diff_step=1e-3, max_nfev=40)
+                fitted = trial(fit.x)
+                sse = training_sse(sub, sub.predict(fitted))
+                if best is None or sse < best[0]:
+                    best = (sse, parameter, signal, float(fit.x[0]), fitted)
+        if best is None:
+            return None
+        _, parameter, signal, total, after = best
+        unit = "kPa" if parameter == "p0" else "ratio"
+        parameters = {"parameter": parameter, "signal": signal, "change_over_record": total, "unit": unit}
+        return Finding(self.name, sub.signal, parameters, after, {"signal_range": float(np.ptp(d[signal]))},
+                       abs(total) >= DRIFT_LARGE[parameter])
+
+    def change(self, model, parameters, cols):
+        """Model with the drift of ``parameter`` over the record's range of ``signal``."""
+        return drifted(model, parameters["parameter"], parameters["signal"], cols, parameters["change_over_record"],
+                       model.dp0_kPa)
+
+    def draw_signed(self, rng, sign, nominal):
+        """p0 drifting by 5-10 kPa either way over the record's time."""
+        return {"parameter": "p0", "signal": "t", "change_over_record": sign * rng.uniform(5.0, 10.0)}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Parameter and signal right, change within 25 %."""
+        return (parameters["parameter"] == truth["parameter"] and parameters["signal"] == truth["signal"]
+                and abs(parameters["change_over_record"] - truth["change_over_record"])
+                <= 0.25 * abs(truth["change_over_record"]))

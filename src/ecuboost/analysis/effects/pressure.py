@@ -2,85 +2,171 @@
 
 import numpy as np
 
-from ecuboost.analysis import model
-from ecuboost.analysis.compare import predict_pressure, pulsation_term
-from ecuboost.analysis.effects import Finding, refine_minimum, training_sse
+from ecuboost.analysis import series
+from ecuboost.analysis.effects import Effect, Finding, refine_minimum, register, training_sse
+from ecuboost.analysis.submodels import actuator_pressure, measured, predict_pressure
 from ecuboost.numeric import SHAPES
 
 MAX_DELAY_S = 0.5
-MAX_WIDTH_PCT = 16.0
+MAX_HYSTERESIS_PCT = 16.0
 MAX_PLATEAU_PCT = 20.0
 
 
-def transport_delay(sub, params):
-    """Delay (s) between duty and actuator pressure (section 2.6.1), least squares over a grid of lags."""
-    d = sub.data
-    raw = predict_pressure(dict(params, delay_s=0.0, p_wg_pulsation_ab=None), d)
-    raw_pulse = pulsation_term(d, params["p_wg_pulsation_ab"])
-    grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
-    sse = [training_sse(sub, model.delayed(d["t"], raw, lag) + raw_pulse) for lag in grid]
-    delay_s = max(0.0, refine_minimum(grid, sse))
-    after = sub.fit_free(dict(params, delay_s=delay_s))
-    at_nominal = training_sse(sub, model.delayed(d["t"], raw, params["delay_s"]) + raw_pulse)
-    nominal = sub.nominal["delay_s"]
-    evidence = {"nominal_delay_s": nominal, "sse_current_over_best": at_nominal / max(min(sse), 1e-12)}
-    large = abs(delay_s - nominal) >= max(0.5 / d.fs_hz, 0.01)
-    return Finding("transport_delay", sub.signal, {"delay_s": delay_s}, after, evidence, large)
+@register
+class TransportDelay(Effect):
+    """Delay (s) between duty and actuator pressure (section 2.6.1): least squares over a grid of lags."""
+
+    name = "transport_delay"
+    signals = ("p_wg",)
+
+    def knob(self, signal):
+        """The plant's actuator.delay_s carries delay_s."""
+        return "actuator.delay_s", "delay_s"
+
+    def estimate(self, sub, model):
+        """Delay (s) of least training error on a grid of one sample, refined by a parabola; u_max refitted."""
+        d = sub.data
+        raw = actuator_pressure(model.replace(delay_s=0.0), d)
+        grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
+        sse = [training_sse(sub, measured(model, "p_wg", d, series.delayed(d["t"], raw, lag))) for lag in grid]
+        delay_s = max(0.0, refine_minimum(grid, sse))
+        after = sub.fit_free(model.replace(delay_s=delay_s))
+        at_current = training_sse(sub, measured(model, "p_wg", d, series.delayed(d["t"], raw, model.delay_s)))
+        nominal = sub.nominal.delay_s
+        evidence = {"nominal_delay_s": nominal, "sse_current_over_best": at_current / max(min(sse), 1e-12)}
+        large = abs(delay_s - nominal) >= max(0.5 / d.fs_hz, 0.01)
+        return Finding(self.name, sub.signal, {"delay_s": delay_s}, after, evidence, large)
+
+    def change(self, model, parameters, cols):
+        """Model with transport delay delay_s (s)."""
+        return model.replace(delay_s=parameters["delay_s"])
+
+    def draw_signed(self, rng, sign, nominal):
+        """Nominal delay changed by 0.05-0.2 s either way (not below 0)."""
+        return {"delay_s": max(0.0, nominal.delay_s + sign * rng.uniform(0.05, 0.2))}
+
+    def plant_knobs(self, parameters):
+        """actuator.delay_s."""
+        return {"actuator.delay_s": parameters["delay_s"]}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Delay within max(0.01 s, one sample)."""
+        return abs(parameters["delay_s"] - truth["delay_s"]) <= max(0.01, 1.0 / fs_hz)
 
 
-def rising_falling(sub, params):
+def rising_falling(sub, model):
     """Mean residual (kPa) of p_wg while duty last moved up minus while it last moved down."""
     u = sub.data["wg_dc"]
     step = np.diff(u, prepend=u[0])
     direction = np.sign(step)
     idx = np.where(direction != 0, np.arange(u.size), 0)
     direction = direction[np.maximum.accumulate(idx)]
-    r = sub.residual(params)
-    active = sub.train & (u > params["u_min"]) & (u < params["u_max"])
+    r = sub.residual(model)
+    active = sub.train & (u > model.u_min) & (u < model.u_max)
     up, down = active & (direction > 0), active & (direction < 0)
     if not up.any() or not down.any():
         return 0.0
     return float(r[up].mean() - r[down].mean())
 
 
-def actuator_hysteresis(sub, params):
-    """Play width (% duty) between ECU duty and solenoid: best of a grid, then least squares with u_max."""
-    grid = np.arange(0.0, MAX_WIDTH_PCT + 1e-9, 0.5)
-    sse = [training_sse(sub, predict_pressure(dict(params, hysteresis_pct=w), sub.data)) for w in grid]
-    start = max(0.0, refine_minimum(grid, sse))
-    after = sub.fit(dict(params, hysteresis_pct=start), ("hysteresis_pct", "u_max"), [start, params["u_max"]],
-                    [0.0, params["u_min"] + params["plateau_pct"] + 5.0], [2.0 * MAX_WIDTH_PCT, 100.0])
-    width = after["hysteresis_pct"]
-    evidence = {"rising_minus_falling_kPa": rising_falling(sub, params)}
-    large = abs(width - sub.nominal["hysteresis_pct"]) >= 1.0
-    return Finding("actuator_hysteresis", sub.signal, {"width_pct": width}, after, evidence, large)
+@register
+class ActuatorHysteresis(Effect):
+    """Play of total width hysteresis_pct (% duty) between the ECU's duty and the solenoid."""
+
+    name = "actuator_hysteresis"
+    signals = ("p_wg",)
+
+    def knob(self, signal):
+        """The plant's actuator.hysteresis_pct carries hysteresis_pct."""
+        return "actuator.hysteresis_pct", "hysteresis_pct"
+
+    def estimate(self, sub, model):
+        """Width (% duty) of least training error on a grid, then least squares together with u_max."""
+        grid = np.arange(0.0, MAX_HYSTERESIS_PCT + 1e-9, 0.5)
+        sse = [training_sse(sub, predict_pressure(model.replace(hysteresis_pct=w), sub.data)) for w in grid]
+        start = max(0.0, refine_minimum(grid, sse))
+        after = sub.fit(model.replace(hysteresis_pct=start), ("hysteresis_pct", "u_max"), [start, model.u_max],
+                        [0.0, model.u_min + model.plateau_pct + 5.0], [2.0 * MAX_HYSTERESIS_PCT, 100.0])
+        width = after.hysteresis_pct
+        evidence = {"rising_minus_falling_kPa": rising_falling(sub, model)}
+        large = abs(width - sub.nominal.hysteresis_pct) >= 1.0
+        return Finding(self.name, sub.signal, {"hysteresis_pct": width}, after, evidence, large)
+
+    def change(self, model, parameters, cols):
+        """Model with play width hysteresis_pct (% duty)."""
+        return model.replace(hysteresis_pct=parameters["hysteresis_pct"])
+
+    def draw_signed(self, rng, sign, nominal):
+        """A play of 4-12 % duty."""
+        return {"hysteresis_pct": rng.uniform(4.0, 12.0)}
+
+    def plant_knobs(self, parameters):
+        """actuator.hysteresis_pct."""
+        return {"actuator.hysteresis_pct": parameters["hysteresis_pct"]}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Width within 1 % duty."""
+        return abs(parameters["hysteresis_pct"] - truth["hysteresis_pct"]) <= 1.0
 
 
-def pressure_map_shape(sub, params):
-    """Best other map shape (linear eq 2.4, quadratic eq 2.5, quadratic_plateau) refitted on the training split."""
-    best = None
-    for shape in SHAPES:
-        trial = dict(params, shape=shape, plateau_pct=0.0)
-        if shape == "linear":
-            fitted = sub.fit(trial, ("u_min", "u_max"), [params["u_min"], params["u_max"]], [0.0, 40.0],
-                             [40.0, 100.0])
-        elif shape == "quadratic_plateau":
-            grid = np.arange(0.0, MAX_PLATEAU_PCT + 1e-9, 0.5)
-            sse = [training_sse(sub, predict_pressure(dict(trial, plateau_pct=w), sub.data)) for w in grid]
-            start = dict(trial, plateau_pct=float(grid[int(np.argmin(sse))]))
-            fitted = sub.fit(start, ("plateau_pct", "u_max"), [start["plateau_pct"], params["u_max"]], [0.0, 50.0],
-                             [40.0, 100.0])
-        else:
-            fitted = sub.fit(trial, ("u_max",), [params["u_max"]], [40.0], [100.0])
-        sse = training_sse(sub, predict_pressure(fitted, sub.data))
-        if best is None or sse < best[0]:
-            best = (sse, shape, fitted)
-    _, shape, after = best
-    nominal = sub.nominal
-    parameters = {"shape": shape}
-    large = shape != nominal["shape"]
-    if shape == "quadratic_plateau":
-        parameters["plateau_pct"] = after["plateau_pct"]
-        large = abs(after["plateau_pct"] - (nominal["plateau_pct"] if nominal["shape"] == shape else 0.0)) >= 1.0
-    evidence = {"nominal_shape": nominal["shape"], "u_min_pct": after["u_min"], "u_max_pct": after["u_max"]}
-    return Finding("pressure_map_shape", sub.signal, parameters, after, evidence, large)
+@register
+class PressureMapShape(Effect):
+    """Another duty -> pressure map: linear eq 2.4, quadratic eq 2.5 or quadratic with a plateau."""
+
+    name = "pressure_map_shape"
+    signals = ("p_wg",)
+
+    def knob(self, signal):
+        """The plant's actuator.pressure_shape carries the shape."""
+        return "actuator.pressure_shape", "shape"
+
+    def estimate(self, sub, model):
+        """Every shape refitted on the training split (u_min/u_max, plateau); the best kept."""
+        best = None
+        for shape in SHAPES:
+            trial = model.replace(shape=shape, plateau_pct=0.0)
+            if shape == "linear":
+                fitted = sub.fit(trial, ("u_min", "u_max"), [model.u_min, model.u_max], [0.0, 40.0], [40.0, 100.0])
+            elif shape == "quadratic_plateau":
+                grid = np.arange(0.0, MAX_PLATEAU_PCT + 1e-9, 0.5)
+                sse = [training_sse(sub, predict_pressure(trial.replace(plateau_pct=w), sub.data)) for w in grid]
+                start = trial.replace(plateau_pct=float(grid[int(np.argmin(sse))]))
+                fitted = sub.fit(start, ("plateau_pct", "u_max"), [start.plateau_pct, model.u_max], [0.0, 50.0],
+                                 [40.0, 100.0])
+            else:
+                fitted = sub.fit(trial, ("u_max",), [model.u_max], [40.0], [100.0])
+            sse = training_sse(sub, predict_pressure(fitted, sub.data))
+            if best is None or sse < best[0]:
+                best = (sse, shape, fitted)
+        _, shape, after = best
+        nominal = sub.nominal
+        parameters = {"shape": shape}
+        large = shape != nominal.shape
+        if shape == "quadratic_plateau":
+            parameters["plateau_pct"] = after.plateau_pct
+            large = abs(after.plateau_pct - (nominal.plateau_pct if nominal.shape == shape else 0.0)) >= 1.0
+        evidence = {"nominal_shape": nominal.shape, "u_min_pct": after.u_min, "u_max_pct": after.u_max}
+        return Finding(self.name, sub.signal, parameters, after, evidence, large)
+
+    def change(self, model, parameters, cols):
+        """Model with map ``shape`` (u_min, u_max of the plant file) and plateau_pct (%)."""
+        return model.with_shape(parameters["shape"], parameters.get("plateau_pct", 0.0))
+
+    def draw_signed(self, rng, sign, nominal):
+        """Linear, or quadratic with a plateau of 4-10 % duty, in equal shares."""
+        if rng.random() < 0.5:
+            return {"shape": "linear"}
+        return {"shape": "quadratic_plateau", "plateau_pct": rng.uniform(4.0, 10.0)}
+
+    def plant_knobs(self, parameters):
+        """actuator.pressure_shape (and actuator.plateau_pct)."""
+        out = {"actuator.pressure_shape": parameters["shape"]}
+        if "plateau_pct" in parameters:
+            out["actuator.plateau_pct"] = parameters["plateau_pct"]
+        return out
+
+    def matches(self, truth, parameters, fs_hz):
+        """Same shape; a plateau within 1 % duty."""
+        if parameters["shape"] != truth["shape"]:
+            return False
+        return truth["shape"] != "quadratic_plateau" or abs(parameters["plateau_pct"] - truth["plateau_pct"]) <= 1.0

@@ -3,12 +3,9 @@
 import numpy as np
 from scipy.signal import welch
 
-from ecuboost.analysis.compare import pulsation_phase, steady_segments
-from ecuboost.analysis.effects import Finding
+from ecuboost.analysis.effects import Effect, Finding, register
+from ecuboost.analysis.submodels import pulsation_phase, steady_segments
 from ecuboost.numeric.sensors import apparent_frequency_Hz, pulsation_frequency_Hz
-
-KEYS = {"p_wg": "p_wg_pulsation_ab", "wg_pos": "pulsation_ab", "p_ic": "p_ic_pulsation_ab"}
-"""Model key holding the pulsation coefficients of each signal."""
 
 
 def spectral_peak_ratio(residual, fs_hz, apparent_hz):
@@ -19,34 +16,64 @@ def spectral_peak_ratio(residual, fs_hz, apparent_hz):
     return float(p[max(i - 1, 0): i + 2].max() / np.median(p))
 
 
-def aliased_pulsation(sub, params):
-    """Amplitude (signal units) of a pulsation at N/30 Hz in the residual: regression on its phase per steady segment."""
-    d = sub.data
-    if "N" not in d or sub.signal not in KEYS:
-        return None
-    key = KEYS[sub.signal]
-    r = sub.residual(dict(params, **{key: None}))
-    phase = pulsation_phase(d["t"], d["N"])
-    segment = steady_segments(d["N"])
-    a, b = np.zeros(r.size), np.zeros(r.size)
-    for seg in np.unique(segment):
-        rows = segment == seg
-        fit = rows & sub.train
-        if fit.sum() < 10:
-            continue
-        design = np.column_stack([np.sin(phase[fit]), np.cos(phase[fit]), np.ones(fit.sum())])
-        coef, *_ = np.linalg.lstsq(design, r[fit], rcond=None)
-        a[rows], b[rows] = coef[0], coef[1]
-    amplitude = float(np.median(np.hypot(a, b)[sub.train]))
-    after = dict(params, **{key: (a, b)})
-    N_med = float(np.median(d["N"]))
-    true_hz = float(pulsation_frequency_Hz(N_med))
-    parameters = {"apparent_hz": float(apparent_frequency_Hz(true_hz, d.fs_hz)), "true_hz": true_hz, "amplitude": amplitude,
-                  "at_N_rpm": N_med}
-    if sub.signal == "p_ic":
-        wt = 2.0 * np.pi * true_hz * params["p_ic_lag_s"]
-        after["p_ic_pulsation_kPa"] = parameters["before_sensor_lag"] = amplitude * float(np.sqrt(1.0 + wt * wt))
-    longest = segment == np.bincount(segment).argmax()
-    apparent = apparent_frequency_Hz(pulsation_frequency_Hz(np.median(d["N"][longest])), d.fs_hz)
-    peak = spectral_peak_ratio(r[longest], d.fs_hz, float(apparent))
-    return Finding("aliased_pulsation", sub.signal, parameters, after, {"spectral_peak_ratio": peak}, amplitude >= 0.3)
+@register
+class AliasedPulsation(Effect):
+    """Pulsation of amplitude ``amplitude`` (signal units) at N/30 Hz on a sampled signal, seen at its alias."""
+
+    name = "aliased_pulsation"
+    signals = ("p_wg", "wg_pos", "p_ic")
+
+    def knob(self, signal):
+        """The plant's sensor.pulsation_kPa carries the p_ic pulsation before the sensor lag."""
+        return ("sensor.pulsation_kPa", "amplitude_before_lag") if signal == "p_ic" else None
+
+    def estimate(self, sub, model):
+        """Regression of the residual on sin/cos of the crank phase per constant-speed segment (training split)."""
+        d = sub.data
+        if "N" not in d:
+            return None
+        r = sub.residual(model.with_sensor(sub.signal, pulsation=None))
+        phase = pulsation_phase(d["t"], d["N"])
+        segment = steady_segments(d["N"])
+        a, b = np.zeros(r.size), np.zeros(r.size)
+        for seg in np.unique(segment):
+            rows = segment == seg
+            fit = rows & sub.train
+            if fit.sum() < 10:
+                continue
+            design = np.column_stack([np.sin(phase[fit]), np.cos(phase[fit]), np.ones(fit.sum())])
+            coef, *_ = np.linalg.lstsq(design, r[fit], rcond=None)
+            a[rows], b[rows] = coef[0], coef[1]
+        amplitude = float(np.median(np.hypot(a, b)[sub.train]))
+        N_med = float(np.median(d["N"]))
+        true_hz = float(pulsation_frequency_Hz(N_med))
+        wt = 2.0 * np.pi * true_hz * model.sensor(sub.signal).lag_s
+        before_lag = amplitude * float(np.sqrt(1.0 + wt * wt))
+        after = model.with_sensor(sub.signal, pulsation=(a, b), pulsation_amplitude=before_lag)
+        parameters = {"apparent_hz": float(apparent_frequency_Hz(true_hz, d.fs_hz)), "true_hz": true_hz, "amplitude": amplitude,
+                      "amplitude_before_lag": before_lag, "at_N_rpm": N_med}
+        longest = segment == np.bincount(segment).argmax()
+        apparent = apparent_frequency_Hz(pulsation_frequency_Hz(np.median(d["N"][longest])), d.fs_hz)
+        peak = spectral_peak_ratio(r[longest], d.fs_hz, float(apparent))
+        return Finding(self.name, sub.signal, parameters, after, {"spectral_peak_ratio": peak}, amplitude >= 0.3)
+
+    def change(self, model, parameters, cols):
+        """Model with amplitude * sin(phase + crank phase) on parameters['signal'] (default p_wg)."""
+        amplitude, phase = parameters["amplitude"], parameters["phase"]
+        ones = np.ones(len(cols["t"]))
+        return model.with_sensor(parameters.get("signal", "p_wg"), pulsation_amplitude=amplitude,
+                                 pulsation=(amplitude * np.cos(phase) * ones, amplitude * np.sin(phase) * ones))
+
+    def draw_signed(self, rng, sign, nominal):
+        """Amplitude 2-5 signal units at a random phase."""
+        return {"amplitude": rng.uniform(2.0, 5.0), "phase": rng.uniform(0.0, 2.0 * np.pi)}
+
+    def plant_knobs(self, parameters):
+        """sensor.pulsation_kPa (the plant's pulsation is on p_ic)."""
+        return {"sensor.pulsation_kPa": parameters["amplitude"]}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Amplitude before the sensor lag within 15 %; apparent frequency N/30 folded into 0..fs/2."""
+        folded = parameters["true_hz"] % fs_hz
+        return (abs(parameters["amplitude_before_lag"] - truth["amplitude"]) <= 0.15 * truth["amplitude"]
+                and abs(parameters["apparent_hz"] - min(folded, fs_hz - folded)) < 1e-9)

@@ -14,8 +14,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import cont2discrete, lfilter, lfilter_zi
 
-from ecuboost.analysis import model
-from ecuboost.analysis.nominal import actuator_overrides
+from ecuboost.analysis import series
+from ecuboost.analysis.model import actuator_overrides
 from ecuboost.errors import DataFormatError
 from ecuboost.plant import load_plant_parameters
 from ecuboost.numeric import SHAPES
@@ -68,37 +68,58 @@ def pulsation_term(cols, ab):
     return a * np.sin(phase) + b * np.cos(phase)
 
 
-def predict_pressure(params, cols):
-    """Actuator pressure p_wg (kPa) of model ``params`` for the duty and feeding pressures in ``cols``."""
+def measured(model, signal, cols, x):
+    """What the sensor of ``signal`` reads for the true series x: bias, first-order lag, then pulsation."""
+    sensor = model.sensor(signal)
+    return sensor_lag(cols["t"], x + sensor.bias, sensor.lag_s) + pulsation_term(cols, sensor.pulsation)
+
+
+def unmeasured(model, signal, cols):
+    """The measured ``signal`` with its sensor's pulsation and bias taken off (the lag is not inverted)."""
+    sensor = model.sensor(signal)
+    return cols[signal] - pulsation_term(cols, sensor.pulsation) - sensor.bias
+
+
+def actuator_pressure(model, cols):
+    """True actuator pressure p_wg (kPa) of ``model`` for the duty and feeding pressures in ``cols``."""
     u = cols["wg_dc"]
-    if params["hysteresis_pct"] > 0.0:
-        u = model.play(u, params["hysteresis_pct"])
-    p = model.pressure_series(SHAPES[params["shape"]], u, cols["p_ac"], cols["p_bc"], params["u_min"],
-                              params["u_max"], params["alpha"], params["plateau_pct"])
-    return model.delayed(cols["t"], p, params["delay_s"]) + pulsation_term(cols, params["p_wg_pulsation_ab"])
+    if model.hysteresis_pct > 0.0:
+        u = series.play(u, model.hysteresis_pct)
+    p = series.pressure_series(SHAPES[model.shape], u, cols["p_ac"], cols["p_bc"], model.u_min, model.u_max,
+                               model.alpha, model.plateau_pct)
+    return series.delayed(cols["t"], p, model.delay_s)
 
 
-def predict_position(params, cols, p_wg_kPa, fs_hz):
-    """Wastegate position wg_pos (%) of model ``params`` for actuator pressure p_wg_kPa and speed in ``cols``."""
+def predict_pressure(model, cols):
+    """Measured actuator pressure p_wg (kPa) of ``model`` for the duty and feeding pressures in ``cols``."""
+    return measured(model, "p_wg", cols, actuator_pressure(model, cols))
+
+
+def actuator_position(model, cols, p_wg_kPa, fs_hz):
+    """True wastegate position (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
     n = p_wg_kPa.size
-    dp0 = np.full(n, params["dp0_kPa"])
-    ratio = np.full(n, params["gain_ratio"])
-    drift = params["drift"]
+    dp0 = np.full(n, model.dp0_kPa)
+    ratio = np.full(n, model.gain_ratio)
+    drift = model.drift
     if drift is not None:
-        shift = drift["slope"] * (cols[drift["signal"]] - drift["center"])
-        if drift["parameter"] == "p0":
+        shift = drift.slope * (cols[drift.signal] - drift.center)
+        if drift.parameter == "p0":
             dp0 += shift
         else:
             ratio *= 1.0 + shift
     N = cols["N"]
-    static = model.static_position(p_wg_kPa, N, params["pos_N"], params["pos_k"], params["pos_p0"], ratio, dp0)
-    T = np.interp(N, params["dyn_N"], params["dyn_T"])
-    beta = np.interp(N, params["dyn_N"], params["dyn_beta"])
+    static = series.static_position(p_wg_kPa, N, model.pos_N, model.pos_k, model.pos_p0, ratio, dp0)
+    T = np.interp(N, model.dyn_N, model.dyn_T)
+    beta = np.interp(N, model.dyn_N, model.dyn_beta)
     # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
     # themselves would delay the input by half a sample
     midpoints = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
-    pos = np.clip(model.lead_lag(midpoints, 1.0 / fs_hz, T, beta), 0.0, 100.0)
-    return pos + pulsation_term(cols, params["pulsation_ab"])
+    return np.clip(series.lead_lag(midpoints, 1.0 / fs_hz, T, beta), 0.0, 100.0)
+
+
+def predict_position(model, cols, p_wg_kPa, fs_hz):
+    """Measured wastegate position wg_pos (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
+    return measured(model, "wg_pos", cols, actuator_position(model, cols, p_wg_kPa, fs_hz))
 
 
 @dataclass
@@ -111,47 +132,54 @@ class Submodel:
     data: object
     train: np.ndarray
     heldout: np.ndarray
-    nominal: dict = None
+    nominal: object = None
+    """The model with the free parameters fitted, against which an effect's size is judged."""
 
-    def residual(self, params):
+    def residual(self, model):
         """Measured minus predicted output over the whole record (output units)."""
-        return self.data[self.signal] - self.predict(params)
+        return self.data[self.signal] - self.predict(model)
 
-    def fit(self, params, names, x0, lower, upper):
-        """Least-squares ``names`` (bounds lower..upper) on the training split, others held; return new params."""
+    def fit(self, model, names, x0, lower, upper):
+        """Least-squares model fields ``names`` (bounds lower..upper) on the training split, others held; return the model."""
         def resid(x):
             """Training residual with ``names`` set to x."""
-            return self.residual(dict(params, **dict(zip(names, x))))[self.train]
+            return self.residual(model.replace(**dict(zip(names, x))))[self.train]
 
         x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
         result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60)
-        return dict(params, **{n: float(v) for n, v in zip(names, result.x)})
+        return model.replace(**{n: float(v) for n, v in zip(names, result.x)})
 
 
 class PressureModel(Submodel):
     """Actuator pressure p_wg (kPa) from duty and feeding pressures: hysteresis, map eq 2.4/2.5, delay."""
 
-    def predict(self, params):
-        """Predicted p_wg (kPa) over the whole record."""
-        return predict_pressure(params, self.data)
+    def unsensed(self, model):
+        """True p_wg (kPa) of ``model`` over the whole record, before its sensor."""
+        return actuator_pressure(model, self.data)
 
-    def fit_free(self, params):
-        """Refit u_max (%) on the training split; return new params."""
-        return self.fit(params, ("u_max",), [params["u_max"]], [params["u_min"] + params["plateau_pct"] + 5.0],
-                        [100.0])
+    def predict(self, model):
+        """Predicted measured p_wg (kPa) over the whole record."""
+        return measured(model, "p_wg", self.data, self.unsensed(model))
+
+    def fit_free(self, model):
+        """Refit u_max (%) on the training split; return the model."""
+        return self.fit(model, ("u_max",), [model.u_max], [model.u_min + model.plateau_pct + 5.0], [100.0])
 
 
 class PositionModel(Submodel):
     """Wastegate position wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, dynamics eq 2.6."""
 
-    def predict(self, params):
-        """Predicted wg_pos (%) over the whole record."""
-        p_wg = self.data["p_wg"] - pulsation_term(self.data, params["p_wg_pulsation_ab"])
-        return predict_position(params, self.data, p_wg, self.data.fs_hz)
+    def unsensed(self, model):
+        """True wg_pos (%) of ``model`` over the whole record (from the measured p_wg), before its sensor."""
+        return actuator_position(model, self.data, unmeasured(model, "p_wg", self.data), self.data.fs_hz)
 
-    def fit_free(self, params):
-        """Refit the opening-pressure offset dp0_kPa on the training split; return new params."""
-        return self.fit(params, ("dp0_kPa",), [params["dp0_kPa"]], [-60.0], [60.0])
+    def predict(self, model):
+        """Predicted measured wg_pos (%) over the whole record."""
+        return measured(model, "wg_pos", self.data, self.unsensed(model))
+
+    def fit_free(self, model):
+        """Refit the opening-pressure offset dp0_kPa on the training split; return the model."""
+        return self.fit(model, ("dp0_kPa",), [model.dp0_kPa], [-60.0], [60.0])
 
 
 @dataclass
@@ -171,9 +199,13 @@ class BoostModel(Submodel):
         self.heldout = self.heldout & ~early
         self._cache = (None, None)
 
-    def simulate(self, params):
-        """Sensor-free p_ic (kPa) of the plant running the actuator model ``params`` on the data's inputs."""
-        overrides = actuator_overrides(params)
+    def unsensed(self, model):
+        """True p_ic (kPa) of the plant running the actuator of ``model``, before its sensor."""
+        return self.simulate(model)
+
+    def simulate(self, model):
+        """Sensor-free p_ic (kPa) of the plant running the actuator of ``model`` on the data's inputs."""
+        overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
         if self._cache[0] == key:
             return self._cache[1]
@@ -188,14 +220,13 @@ class BoostModel(Submodel):
         self._cache = (key, p)
         return p
 
-    def predict(self, params):
+    def predict(self, model):
         """Predicted measured p_ic (kPa): simulated boost plus bias, through the sensor lag, plus pulsation."""
-        p = self.simulate(params) + params["p_ic_bias_kPa"]
-        return sensor_lag(self.data["t"], p, params["p_ic_lag_s"]) + pulsation_term(self.data, params["p_ic_pulsation_ab"])
+        return measured(model, "p_ic", self.data, self.unsensed(model))
 
-    def fit_free(self, params):
-        """The boost submodel has no free parameter of its own; return ``params``."""
-        return params
+    def fit_free(self, model):
+        """The boost submodel has no free parameter of its own; return ``model``."""
+        return model
 
 
 @dataclass
@@ -229,16 +260,19 @@ class FeedforwardModel(Submodel):
         drift[back:] = np.abs(smooth[back:] - smooth[:-back])
         return settled & on_ref & unsaturated & (drift <= self.DRIFT_PCT)
 
-    def predict(self, params):
+    def unsensed(self, model):
         """Predicted steady feedback share (% duty): minus the feedforward error interpolated in N."""
-        table = params.get("ff_error")
-        if table is None:
+        if model.ff_error is None:
             return np.zeros(len(self.data))
-        return -np.interp(self.data["N"], table[0], table[1])
+        return -np.interp(self.data["N"], model.ff_error[0], model.ff_error[1])
 
-    def fit_free(self, params):
-        """The feedforward check has no free parameter; return ``params``."""
-        return params
+    def predict(self, model):
+        """Predicted steady feedback share (% duty); it has no sensor of its own."""
+        return self.unsensed(model)
+
+    def fit_free(self, model):
+        """The feedforward check has no free parameter; return ``model``."""
+        return model
 
 
 def build(data, plant_params=None):

@@ -1,7 +1,7 @@
-"""Seeded generators of "measured" data from a truth plant: the nominal model plus hidden effects.
+"""Seeded generators of "measured" data from a truth plant: the nominal model plus hidden effects (for the tests).
 
 ``generate``: the actuator submodels alone (fast), nominal plus one or two catalogue effects drawn at
-random (kind, magnitude), driven by random duty steps and ramps at random engine speeds, with sensor
+random (kind; magnitude and model change from the effect's class), driven by random duty steps and ramps at random engine speeds, with sensor
 noise and a random sample rate. ``generate_plant``: the whole plant simulation (ecuboost.plant) with the
 effects set through its parameter-file knobs. Both replay exactly from their seed.
 """
@@ -9,12 +9,14 @@ effects set through its parameter-file knobs. Both replay exactly from their see
 import numpy as np
 from scipy.signal import lfilter
 
-from ecuboost.analysis import compare
-from ecuboost.analysis import nominal as nominal_mod
+from ecuboost.analysis import submodels
+from ecuboost.analysis.effects import EFFECTS, load_catalogue
+from ecuboost.analysis.model import nominal_model
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
-from ecuboost.numeric.sensors import pulsation_frequency_Hz
+
+load_catalogue()
 
 ACTUATOR_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "actuator_hysteresis",
                     "gain_error", "aliased_pulsation", "parameter_drift")
@@ -25,55 +27,12 @@ PLANT_EFFECTS = ("transport_delay", "position_dynamics", "pressure_map_shape", "
 SAMPLE_RATES_HZ = (50.0, 80.0, 100.0, 200.0)
 
 
-def draw_effect(name, rng, nominal):
-    """Draw the hidden parameters of effect ``name`` at a magnitude the analysis must detect."""
-    sign = float(rng.choice((-1.0, 1.0)))
-    if name == "transport_delay":
-        return {"delay_s": max(0.0, nominal["delay_s"] + sign * rng.uniform(0.05, 0.2))}
-    if name == "position_dynamics":
-        T_nom, beta_nom = float(np.median(nominal["dyn_T"])), float(np.median(nominal["dyn_beta"]))
-        factor = rng.uniform(0.4, 0.65) if sign < 0 else rng.uniform(1.6, 2.5)
-        return {"T_s": T_nom * factor, "beta": max(0.8, beta_nom + float(rng.choice((-1.0, 1.0))) * rng.uniform(0.5, 1.2))}
-    if name == "pressure_map_shape":
-        if rng.random() < 0.5:
-            return {"shape": "linear"}
-        return {"shape": "quadratic_plateau", "plateau_pct": rng.uniform(4.0, 10.0)}
-    if name == "actuator_hysteresis":
-        return {"width_pct": rng.uniform(4.0, 12.0)}
-    if name == "gain_error":
-        return {"ratio": 1.0 + sign * rng.uniform(0.15, 0.35)}
-    if name == "aliased_pulsation":
-        return {"amplitude_kPa": rng.uniform(2.0, 5.0), "phase": rng.uniform(0.0, 2.0 * np.pi)}
-    if name == "parameter_drift":
-        return {"parameter": "p0", "signal": "t", "total_kPa": sign * rng.uniform(5.0, 10.0)}
-    if name == "sensor_bias":
-        return {"bias_kPa": sign * rng.uniform(1.5, 6.0)}
-    if name == "sensor_lag":
-        return {"tau_s": rng.uniform(0.05, 0.3)}
-    raise ValueError(f"unknown effect {name!r}")
-
-
 def truth_model(effects, cols, nominal):
-    """Analysis model dict of the truth plant: the nominal model changed by the hidden ``effects``."""
-    params = dict(nominal)
-    for name, p in effects.items():
-        if name == "transport_delay":
-            params["delay_s"] = p["delay_s"]
-        elif name == "position_dynamics":
-            params = nominal_mod.with_dynamics(params, p["T_s"], p["beta"])
-        elif name == "pressure_map_shape":
-            params["shape"] = p["shape"]
-            params["u_min"], params["u_max"] = nominal_mod.shape_limits(load_plant_parameters().values, p["shape"])
-            params["plateau_pct"] = p.get("plateau_pct", 0.0)
-        elif name == "actuator_hysteresis":
-            params["hysteresis_pct"] = p["width_pct"]
-        elif name == "gain_error":
-            params["gain_ratio"] = p["ratio"]
-        elif name == "parameter_drift":
-            t = cols["t"]
-            params["drift"] = {"parameter": "p0", "signal": "t", "center": float(t.mean()),
-                               "slope": p["total_kPa"] / float(t[-1] - t[0])}
-    return params
+    """The analysis model of the truth: ``nominal`` changed by each hidden effect {name: parameters}."""
+    model = nominal
+    for name, parameters in effects.items():
+        model = EFFECTS[name].change(model, parameters, cols)
+    return model
 
 
 HIDING_PAIRS = ({"aliased_pulsation", "sensor_lag"},)
@@ -86,7 +45,7 @@ def draw_truth(rng, n_effects, nominal, catalogue=ACTUATOR_EFFECTS):
     names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
     while set(names) in HIDING_PAIRS:
         names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
-    return {name: draw_effect(name, rng, nominal) for name in names}
+    return {name: EFFECTS[name].draw(rng, nominal) for name in names}
 
 
 def inputs(rng, duration_s, fs_hz):
@@ -126,28 +85,19 @@ def inputs(rng, duration_s, fs_hz):
             "p_ac": p_ac, "p_bc": p_bc}
 
 
-def pulsation(t_s, N_rpm, amplitude_kPa, phase):
-    """Exhaust-valve pulsation (kPa) at N/30 Hz sampled at t_s without anti-alias filter (section 2.2.1)."""
-    dt = np.diff(t_s, prepend=t_s[0])
-    return amplitude_kPa * np.sin(phase + 2.0 * np.pi * np.cumsum(pulsation_frequency_Hz(N_rpm) * dt))
-
-
 def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
     """Measured-data columns and the hidden truth {name: params} for ``seed`` (effects drawn unless given)."""
     rng = np.random.default_rng(seed)
-    nominal = nominal_mod.nominal_model()
+    nominal = nominal_model()
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
     if effects is None:
         effects = draw_truth(rng, n_effects if n_effects is not None else int(rng.integers(1, 3)), nominal)
     cols = inputs(rng, duration_s, fs_hz)
     truth = truth_model(effects, cols, nominal)
-    p_wg = compare.predict_pressure(truth, cols)
-    pos = compare.predict_position(truth, cols, p_wg, fs_hz)
+    p_wg = submodels.actuator_pressure(truth, cols)
+    pos = submodels.predict_position(truth, cols, p_wg, fs_hz)
     noise_p, noise_pos = rng.uniform(0.3, 1.0), rng.uniform(0.3, 1.0)
-    cols["p_wg"] = p_wg + rng.normal(0.0, noise_p, p_wg.size)
-    if "aliased_pulsation" in effects:
-        e = effects["aliased_pulsation"]
-        cols["p_wg"] += e["amplitude_kPa"] * np.sin(e["phase"] + compare.pulsation_phase(cols["t"], cols["N"]))
+    cols["p_wg"] = submodels.measured(truth, "p_wg", cols, p_wg) + rng.normal(0.0, noise_p, p_wg.size)
     cols["wg_pos"] = pos + rng.normal(0.0, noise_pos, pos.size)
     cols["p_ac"] = cols["p_ac"] + rng.normal(0.0, 0.2, p_wg.size)
     cols["p_bc"] = cols["p_bc"] + rng.normal(0.0, 0.2, p_wg.size)
@@ -156,31 +106,9 @@ def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
 
 def plant_overrides(effects):
     """Plant parameter-file overrides ('section.key' -> value) that hide ``effects`` in the plant simulation."""
-    values = load_plant_parameters().values
     out = {}
-    for name, p in effects.items():
-        if name == "transport_delay":
-            out["actuator.delay_s"] = p["delay_s"]
-        elif name == "position_dynamics":
-            n = len(values["actuator.dynamics_N_rpm"])
-            out["actuator.dynamics_T_s"] = [p["T_s"]] * n
-            out["actuator.dynamics_beta"] = [p["beta"]] * n
-        elif name == "pressure_map_shape":
-            out["actuator.pressure_shape"] = p["shape"]
-            if "plateau_pct" in p:
-                out["actuator.plateau_pct"] = p["plateau_pct"]
-        elif name == "actuator_hysteresis":
-            out["actuator.hysteresis_pct"] = p["width_pct"]
-        elif name == "gain_error":
-            out["actuator.gain_ratio"] = p["ratio"]
-        elif name == "aliased_pulsation":
-            out["sensor.pulsation_kPa"] = p["amplitude_kPa"]
-        elif name == "sensor_bias":
-            out["sensor.p_ic_bias_kPa"] = p["bias_kPa"]
-        elif name == "sensor_lag":
-            out["sensor.p_ic_lag_s"] = p["tau_s"]
-        else:
-            raise ValueError(f"effect {name!r} has no plant knob")
+    for name, parameters in effects.items():
+        out.update(EFFECTS[name].plant_knobs(parameters))
     return out
 
 
@@ -202,7 +130,7 @@ def plant_schedule(rng, duration_s):
 def generate_plant(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
     """Measured-data columns from the plant simulation with hidden ``effects`` (drawn unless given), and the truth."""
     rng = np.random.default_rng(seed)
-    nominal = nominal_mod.nominal_model()
+    nominal = nominal_model()
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
     if effects is None:
         n = n_effects if n_effects is not None else int(rng.integers(1, 3))
@@ -266,10 +194,10 @@ def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
     used = [N for N in CLOSED_LOOP_SPEEDS_RPM if references[N]]
     effects = {} if effects is None else effects
     if "feedforward_error" in effects:
-        offsets = effects["feedforward_error"]["offset_pct"]
+        offsets = effects["feedforward_error"]["error_pct"]
         duty = [[min(max(v + offsets.get(float(N), 0.0), 0.0), 100.0) for v in row] for N, row in zip(cal.ff_N, cal.ff_duty)]
         cal = cal.updated({"feedforward": {"duty": duty}}, "hidden feedforward error")
-        effects = {"feedforward_error": {"offset_pct": {N: offsets[N] for N in used}}}
+        effects = {"feedforward_error": {"error_pct": {N: offsets[N] for N in used}}}
     knots, rows = [], []
     t = 0.0
     speeds = []
@@ -288,8 +216,3 @@ def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ref", "p_ac", "p_bc", "p_wg", "wg_pos",
             "u_ff", "P", "I", "D")
     return {name: cols[name] for name in keep}, effects
-
-
-def draw_feedforward_error(rng):
-    """Hidden feedforward error: a duty offset (%) per speed row of the closed-loop speeds, 3-8 % either sign."""
-    return {"offset_pct": {N: float(rng.choice((-1.0, 1.0)) * rng.uniform(3.0, 8.0)) for N in CLOSED_LOOP_SPEEDS_RPM}}

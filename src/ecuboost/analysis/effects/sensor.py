@@ -1,0 +1,86 @@
+"""Sensor effects on a measured signal: sensor_bias and sensor_lag (the plant's knobs for p_ic)."""
+
+import numpy as np
+
+from ecuboost.analysis.effects import Effect, Finding, refine_minimum, register, training_sse
+from ecuboost.analysis.submodels import measured, sensor_lag
+
+MAX_LAG_S = 0.6
+PLANT_KNOBS = {"sensor_bias": ("sensor.p_ic_bias_kPa", "bias"), "sensor_lag": ("sensor.p_ic_lag_s", "lag_s")}
+"""Plant-file key and reported parameter of each sensor effect on p_ic (the plant has sensor knobs only there)."""
+
+
+class SensorEffect(Effect):
+    """An effect of the sensor of one measured signal; the plant file carries it for p_ic only."""
+
+    signals = ("p_ic",)
+
+    def knob(self, signal):
+        """Plant-file key and reported parameter on p_ic; None on other signals."""
+        return PLANT_KNOBS[self.name] if signal == "p_ic" else None
+
+    def plant_knobs(self, parameters):
+        """The p_ic sensor knob set to the hidden parameter."""
+        key, reported = PLANT_KNOBS[self.name]
+        return {key: parameters[reported]}
+
+    def change(self, model, parameters, cols):
+        """Model whose sensor of parameters['signal'] (default p_ic) has the hidden parameter."""
+        _, reported = PLANT_KNOBS[self.name]
+        return model.with_sensor(parameters.get("signal", "p_ic"), **{reported: parameters[reported]})
+
+
+@register
+class SensorBias(SensorEffect):
+    """Constant offset (signal units) of the sensor."""
+
+    name = "sensor_bias"
+
+    def estimate(self, sub, model):
+        """Least-squares offset: the training residual without bias projected on the sensor's step response."""
+        d = sub.data
+        sensor = model.sensor(sub.signal)
+        unbiased = sub.predict(model.with_sensor(sub.signal, bias=0.0))
+        unit = sensor_lag(d["t"], np.ones(len(d)), sensor.lag_s)
+        r, u = (d[sub.signal] - unbiased)[sub.train], unit[sub.train]
+        bias = float(np.sum(r * u) / np.sum(u * u))
+        after = model.with_sensor(sub.signal, bias=bias)
+        nominal = sub.nominal.sensor(sub.signal).bias
+        return Finding(self.name, sub.signal, {"bias": bias}, after, {"nominal_bias": nominal},
+                       abs(bias - nominal) >= 0.3)
+
+    def draw_signed(self, rng, sign, nominal):
+        """An offset of 1.5-6 signal units either way."""
+        return {"bias": sign * rng.uniform(1.5, 6.0)}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Offset within 0.3 signal units."""
+        return abs(parameters["bias"] - truth["bias"]) <= 0.3
+
+
+@register
+class SensorLag(SensorEffect):
+    """First-order lag (time constant lag_s, s) of the sensor."""
+
+    name = "sensor_lag"
+
+    def estimate(self, sub, model):
+        """Time constant (s) of least training error on a 0.01 s grid, refined by a parabola."""
+        d = sub.data
+        raw = sub.unsensed(model)
+        grid = np.arange(0.0, MAX_LAG_S + 1e-9, 0.01)
+        sse = [training_sse(sub, measured(model.with_sensor(sub.signal, lag_s=tau), sub.signal, d, raw))
+               for tau in grid]
+        tau = max(0.0, refine_minimum(grid, sse))
+        after = model.with_sensor(sub.signal, lag_s=tau)
+        nominal = sub.nominal.sensor(sub.signal).lag_s
+        large = abs(tau - nominal) >= max(0.5 / d.fs_hz, 0.01)
+        return Finding(self.name, sub.signal, {"lag_s": tau}, after, {"nominal_lag_s": nominal}, large)
+
+    def draw_signed(self, rng, sign, nominal):
+        """A time constant of 0.05-0.3 s."""
+        return {"lag_s": rng.uniform(0.05, 0.3)}
+
+    def matches(self, truth, parameters, fs_hz):
+        """Time constant within max(0.01 s, one sample)."""
+        return abs(parameters["lag_s"] - truth["lag_s"]) <= max(0.01, 1.0 / fs_hz)
