@@ -30,13 +30,33 @@ static double interp1(const double *buf, int off, int n, double x)
     return v0 + l.frac * (buf[off + n + l.i1] - v0);
 }
 
-static double interp2(const double *buf, int x_off, int nx, int y_off, int ny, int z_off, double x, double y)
+static double bilinear(const double *buf, int z_off, int nx, loc_t c, loc_t r)
 {
-    loc_t c = locate(buf, x_off, nx, x), r = locate(buf, y_off, ny, y);
     double z00 = buf[z_off + r.i0 * nx + c.i0], z01 = buf[z_off + r.i0 * nx + c.i1];
     double z10 = buf[z_off + r.i1 * nx + c.i0], z11 = buf[z_off + r.i1 * nx + c.i1];
     double low = z00 + c.frac * (z01 - z00), high = z10 + c.frac * (z11 - z10);
     return low + r.frac * (high - low);
+}
+
+/* Add delta to learned cell k within +-limit; return the change made. */
+static double nudge(double *s, int k, double delta, double limit)
+{
+    double old = s[k], v = old + delta;
+    v = v < -limit ? -limit : (v > limit ? limit : v);
+    s[k] = v;
+    return v - old;
+}
+
+/* Move amount into the learned cells of map cell (r, c) with normalised bilinear weights; return the growth there. */
+static double learn(const double *p, double *s, double amount, loc_t c, loc_t r)
+{
+    int n_p = (int)p[P_FF_P_LEN];
+    double w00 = (1.0 - c.frac) * (1.0 - r.frac), w01 = c.frac * (1.0 - r.frac);
+    double w10 = (1.0 - c.frac) * r.frac, w11 = c.frac * r.frac;
+    double step = amount / (w00 * w00 + w01 * w01 + w10 * w10 + w11 * w11), limit = p[P_ADAPT_LIMIT];
+    int row0 = S_LEARNED + r.i0 * n_p, row1 = S_LEARNED + r.i1 * n_p;
+    return w00 * nudge(s, row0 + c.i0, w00 * step, limit) + w01 * nudge(s, row0 + c.i1, w01 * step, limit)
+         + w10 * nudge(s, row1 + c.i0, w10 * step, limit) + w11 * nudge(s, row1 + c.i1, w11 * step, limit);
 }
 
 static double gain_at(const double *p, int off_index, int len_index, double N)
@@ -56,7 +76,7 @@ static double fail_safe(const double *p, double *s, double *out, int faults)
     double u = p[P_FAILSAFE];
     s[S_RESTART] = 1.0;
     out[OUT_U] = u; out[OUT_U_FF] = 0.0; out[OUT_P] = 0.0; out[OUT_I] = s[S_I];
-    out[OUT_D] = 0.0; out[OUT_KP] = 0.0; out[OUT_SAT] = 0.0; out[OUT_FAULT] = faults;
+    out[OUT_D] = 0.0; out[OUT_KP] = 0.0; out[OUT_SAT] = 0.0; out[OUT_FAULT] = faults; out[OUT_FF_LEARN] = 0.0;
     return u;
 }
 
@@ -72,9 +92,11 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     faults |= y_bits | input_faults(N, p[P_N_MIN], p[P_N_MAX], FAULT_N_NONFINITE, FAULT_N_RANGE);
     if (s[S_OVERBOOST] != 0.0) faults |= FAULT_OVERBOOST;
     if (faults) return fail_safe(p, s, out, faults);
-    /* feedforward */
-    double u_ff = interp2(p, (int)p[P_FF_P_OFF], (int)p[P_FF_P_LEN], (int)p[P_FF_N_OFF],
-                          (int)p[P_FF_N_LEN], (int)p[P_FF_DUTY_OFF], r, N);
+    /* feedforward: map plus learned correction */
+    int n_p = (int)p[P_FF_P_LEN], adapt = p[P_ADAPT_ON] != 0.0;
+    loc_t col = locate(p, (int)p[P_FF_P_OFF], n_p, r), row = locate(p, (int)p[P_FF_N_OFF], (int)p[P_FF_N_LEN], N);
+    double u_ff = bilinear(p, (int)p[P_FF_DUTY_OFF], n_p, col, row), learned = 0.0;
+    if (adapt) { learned = bilinear(s, S_LEARNED, n_p, col, row); u_ff += learned; }
     /* feedback */
     double e = r - y, mag = fabs(e);
     double kp = gain_at(p, P_KP_OFF, P_KP_LEN, N);
@@ -96,9 +118,14 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     if (!isfinite(u)) return fail_safe(p, s, out, FAULT_NUMERIC);
     if (u >= p[P_U_HI]) { u = p[P_U_HI]; sat = 1.0; }
     else if (u <= p[P_U_LO]) { u = p[P_U_LO]; sat = -1.0; }
+    /* adaptation */
+    if (adapt && sat == 0.0 && mag <= p[P_ADAPT_BAND]) {
+        double moved = learn(p, s, i * p[P_ADAPT_RATE] * p[P_TS], col, row);
+        i -= moved; u_ff += moved; learned += moved;
+    }
     s[S_I] = i; s[S_D] = d_filt; s[S_ED_PREV] = e_d; s[S_RESTART] = 0.0;
     out[OUT_U] = u; out[OUT_U_FF] = u_ff; out[OUT_P] = pt; out[OUT_I] = i;
-    out[OUT_D] = d; out[OUT_KP] = kp; out[OUT_SAT] = sat; out[OUT_FAULT] = 0.0;
+    out[OUT_D] = d; out[OUT_KP] = kp; out[OUT_SAT] = sat; out[OUT_FAULT] = 0.0; out[OUT_FF_LEARN] = learned;
     return u;
 }
 

@@ -2,7 +2,9 @@
 
 (a) ns per tick inside a compiled loop of 10^6 ticks, against the same tick in C (bench/tick.c,
     compiled here with gcc -O2); (b) ns per tick called from Python one tick at a time, as a bus
-    loop pays it, against (c) simple-pid's PID with the same gains on the same inputs.
+    loop pays it, against (c) simple-pid's PID with the same gains on the same inputs. (a) and (b)
+    run with feedforward adaptation off (the shipped calibration) and on ("adaptation_on"); the
+    duties and final states of the compiled and the C tick are compared in both.
 Run: python bench/tick.py [--ticks N]
 """
 
@@ -21,7 +23,7 @@ import numpy as np
 from simple_pid import PID
 
 from ecuboost.calibration import load_calibration
-from ecuboost.controller import Controller, layout, new_outputs, new_state, pack, tick
+from ecuboost.controller import S_LEARNED, Controller, layout, new_outputs, new_state, pack, tick
 
 C_SOURCE = Path(__file__).with_name("tick.c")
 PYTHON_TICKS = 200_000
@@ -71,35 +73,73 @@ def build_c(workdir):
     return c
 
 
+def adapting(cal):
+    """Return ``cal`` with feedforward adaptation on, its band wide enough that the inputs learn often."""
+    return cal.updated({"feedforward_adaptation": {"enabled": True, "rate_per_s": 0.5, "band_kPa": 10.0,
+                                                   "limit_pct": 5.0}})
+
+
+def compiled_against_c(c, cal, r, y, N):
+    """Time (a) and the C tick on the same inputs for ``cal``; return ns per tick and how far the two disagree."""
+    params, n = pack(cal), r.size
+    u_nb, u_c = np.empty(n), np.empty(n)
+    s_nb, s_c = new_state(params), new_state(params)
+    compiled_loop(params, new_state(params), new_outputs(), r, y, N, u_nb)
+
+    def numba_run():
+        s_nb[:] = new_state(params)
+        compiled_loop(params, s_nb, new_outputs(), r, y, N, u_nb)
+
+    def c_run():
+        s_c[:] = new_state(params)
+        c.run_loop(params, s_c, new_outputs(), r, y, N, u_c, n)
+
+    ns_a, ns_c = best_ns([numba_run, c_run], n)
+    return {
+        "a_compiled_loop_ns_per_tick": round(ns_a, 2),
+        "c_gcc_O2_ns_per_tick": round(ns_c, 2),
+        "a_over_c": round(ns_a / ns_c, 3),
+        "c_matches_numba_max_abs_duty_diff": float(np.max(np.abs(u_c - u_nb))),
+        "c_matches_numba_max_abs_state_diff": float(np.max(np.abs(s_c - s_nb))),
+        "learned_cells_nonzero": int(np.count_nonzero(s_nb[S_LEARNED:])),
+    }
+
+
+def python_calls(cal, r, y, N):
+    """Time (b) for ``cal``: the bare tick and Controller.step called from Python one tick at a time (ns per tick)."""
+    params = pack(cal)
+    rl, yl, Nl = r.tolist(), y.tolist(), N.tolist()
+    state, out = new_state(params), new_outputs()
+    ctl = Controller(cal)
+
+    def python_ticks():
+        for k in range(len(rl)):
+            tick(params, state, out, rl[k], yl[k], Nl[k])
+
+    def controller_steps():
+        for k in range(len(rl)):
+            ctl.step(rl[k], yl[k], Nl[k])
+
+    return best_ns([python_ticks, controller_steps], len(rl))
+
+
 def main():
-    """Measure (a), (b) (bare tick and Controller.step), (c) and the C baseline; print JSON."""
+    """Measure (a) against C and (b) with adaptation off and on, and (c); print JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=1_000_000, help="ticks of the compiled loops")
     parser.add_argument("--quick", action="store_true", help="20,000 ticks: a check that the benchmark runs")
     args = parser.parse_args()
     n = 20_000 if args.quick else args.ticks
     cal = load_calibration()
-    params = pack(cal)
     r, y, N = inputs(n, cal.Ts)
-    u_nb, u_c = np.empty(n), np.empty(n)
-
-    compiled_loop(params, new_state(params), new_outputs(), r, y, N, u_nb)
+    m = min(n, PYTHON_TICKS)
     with tempfile.TemporaryDirectory() as tmp:
         c = build_c(tmp)
-        ns_a, ns_c = best_ns([
-            lambda: compiled_loop(params, new_state(params), new_outputs(), r, y, N, u_nb),
-            lambda: c.run_loop(params, new_state(params), new_outputs(), r, y, N, u_c, n),
-        ], n)
+        loops = {name: compiled_against_c(c, variant, r, y, N) for name, variant in (("off", cal), ("on", adapting(cal)))}
     gcc = subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    calls = {name: python_calls(variant, r[:m], y[:m], N[:m]) for name, variant in (("off", cal), ("on", adapting(cal)))}
 
-    m = min(n, PYTHON_TICKS)
-    rl, yl, Nl = r[:m].tolist(), y[:m].tolist(), N[:m].tolist()
-    state, out = new_state(params), new_outputs()
-
-    def python_ticks():
-        for k in range(m):
-            tick(params, state, out, rl[k], yl[k], Nl[k])
-
+    rl, yl = r[:m].tolist(), y[:m].tolist()
     pid = PID(cal.Kp.value[0], cal.Ki.value[0], cal.Kd.value[0], setpoint=rl[0],
               sample_time=None, output_limits=(cal.u_lo, cal.u_hi))
 
@@ -108,29 +148,24 @@ def main():
             pid.setpoint = rl[k]
             pid(yl[k], dt=cal.Ts)
 
-    ctl = Controller(cal)
-
-    def controller_steps():
-        for k in range(m):
-            ctl.step(rl[k], yl[k], Nl[k])
-
-    ns_b, ns_step, ns_simple = best_ns([python_ticks, controller_steps, simple_pid_ticks], m)
-
+    (ns_simple,) = best_ns([simple_pid_ticks], m)
+    ns_b = calls["off"][0]
     report = {
         "ticks_compiled": n,
         "ticks_from_python": m,
-        "a_compiled_loop_ns_per_tick": round(ns_a, 2),
-        "c_gcc_O2_ns_per_tick": round(ns_c, 2),
-        "a_over_c": round(ns_a / ns_c, 3),
+        **loops["off"],
         "b_python_call_ns_per_tick": round(ns_b, 1),
-        "b_controller_step_ns_per_tick": round(ns_step, 1),
+        "b_controller_step_ns_per_tick": round(calls["off"][1], 1),
         "simple_pid_ns_per_tick": round(ns_simple, 1),
         "simple_pid_over_b": round(ns_simple / ns_b, 2),
-        "c_matches_numba_max_abs_duty_diff": float(np.max(np.abs(u_c - u_nb))),
+        "adaptation_on": {**loops["on"], "b_python_call_ns_per_tick": round(calls["on"][0], 1),
+                          "b_controller_step_ns_per_tick": round(calls["on"][1], 1)},
         "targets": {"a_over_c_max": 1.5, "b_ns_max": 1000, "simple_pid_over_b_min": 2.0},
         "targets_met": {
-            "a_over_c": ns_a / ns_c <= 1.5,
+            "a_over_c": loops["off"]["a_over_c"] <= 1.5,
+            "a_over_c_adaptation_on": loops["on"]["a_over_c"] <= 1.5,
             "b_ns": ns_b <= 1000,
+            "b_ns_adaptation_on": calls["on"][0] <= 1000,
             "simple_pid_over_b": ns_simple / ns_b >= 2.0,
         },
         "gcc": gcc,

@@ -110,6 +110,14 @@ CASES = [
     (edit("gain_schedule.kp_beta", -2.0), "gain_schedule.kp_beta", ">= 0"),
     (edit("gain_schedule.kp_beta_neg", -0.5), "gain_schedule.kp_beta_neg", ">= 0"),
     (edit("gain_schedule.kp_beta_neg", "slow"), "gain_schedule.kp_beta_neg", "number"),
+    (edit("feedforward_adaptation", {"enabled": 1}), "feedforward_adaptation.enabled", "true or false"),
+    (edit("feedforward_adaptation", {"rate_per_s": 101.0}), "feedforward_adaptation.rate_per_s", "<= 1/Ts (100.0)"),
+    (edit("feedforward_adaptation", {"rate_per_s": -0.1}), "feedforward_adaptation.rate_per_s", ">= 0"),
+    (edit("feedforward_adaptation", {"band_kPa": 0.0}), "feedforward_adaptation.band_kPa", "> 0"),
+    (edit("feedforward_adaptation", {"limit_pct": -1.0}), "feedforward_adaptation.limit_pct", ">= 0"),
+    (edit("feedforward_adaptation", {"limit_pct": float("inf")}), "feedforward_adaptation.limit_pct", "finite"),
+    (edit("feedforward_adaptation", {"rate": 1.0}), "feedforward_adaptation.rate", "unknown"),
+    (edit("feedforward_adaptation", True), "feedforward_adaptation", "table"),
     (edit("feedforward.p_ref", [100.0, 160.0, 130.0, 190.0, 220.0]), "feedforward.p_ref", "unsorted"),
     (edit("feedforward.N", [1500.0, 2500.0, 2500.0, 4500.0, 6000.0]), "feedforward.N", "duplicate"),
     (edit("feedforward.N", []), "feedforward.N", "non-empty"),
@@ -183,3 +191,13 @@ def test_the_docs_table_is_the_one_generated_from_the_spec():
     docs = (Path(__file__).resolve().parent.parent / "docs" / "controller.md").read_text()
     assert with_table(docs) == docs
     assert "| `[gain_schedule] kp_beta_neg` | — | = `gain_schedule.kp_beta` | ≥ 0 |" in docs
+
+
+def test_adaptation_section_is_optional_off_by_default_and_written_only_when_set(tmp_path):
+    cal = controller_calibration()
+    assert (cal.adapt_enabled, cal.adapt_rate_per_s, cal.adapt_band_kPa, cal.adapt_limit_pct) == (False, 0.2, 3.0, 10.0)
+    assert "feedforward_adaptation" not in cal.to_dict()
+    on = cal.updated({"feedforward_adaptation": {"enabled": True, "limit_pct": 6.0}})
+    again = load_calibration(write_calibration(on, tmp_path / "adapt.toml"))
+    assert again.to_dict()["feedforward_adaptation"] == {"enabled": True, "limit_pct": 6.0}
+    assert (again.adapt_enabled, again.adapt_limit_pct, again.adapt_band_kPa) == (True, 6.0, 3.0)

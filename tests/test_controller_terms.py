@@ -15,7 +15,9 @@ from ecuboost.controller import (
     OUT_D, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, Controller, new_outputs, new_state, pack, tick,
 )
 
-from calibrations import CONTROLLER_CAL_PATH, controller_calibration
+from ecuboost.calibration import write_calibration
+
+from calibrations import controller_calibration
 
 # Flat feedforward of 30 %, Kp0 = 2 %/kPa, Ki = 5 %/(kPa s), Kd = 0.1 % s/kPa, Tf = 0.04 s, Ts = 0.01 s.
 HAND = {
@@ -72,18 +74,21 @@ ctl.step(150.0, 140.0, 3000.0)
 loop_short = allocations(lambda: run(ctl.params, ctl.state, ctl.out, short))
 loop_long = allocations(lambda: run(ctl.params, ctl.state, ctl.out, long))
 steps = allocations(lambda: [ctl.step(150.0, y, 3000.0) for y in (140.0, float("nan"), 141.0)])
-print(loop_long - loop_short, steps)
+print(loop_long - loop_short, steps, bool(ctl.learned.any()))
 """
 
 
-def test_tick_allocates_nothing():
+@pytest.mark.parametrize("adaptation", [False, True])
+def test_tick_allocates_nothing(tmp_path, adaptation):
     # Allocation statistics must be on before numba starts: a fresh interpreter. Unboxing the loop's
     # arguments allocates a fixed amount per call; 10 or 10 000 ticks inside must not differ.
+    cal = controller_calibration().updated({"feedforward_adaptation": {"enabled": adaptation, "band_kPa": 20.0}})
+    path = write_calibration(cal, tmp_path / "cal.toml")
     env = {**os.environ, "NUMBA_NRT_STATS": "1"}
-    result = subprocess.run([sys.executable, "-c", ALLOCATION_PROBE, str(CONTROLLER_CAL_PATH)],
-                            capture_output=True, text=True, env=env)
+    result = subprocess.run([sys.executable, "-c", ALLOCATION_PROBE, str(path)], capture_output=True, text=True,
+                            env=env)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.split() == ["0", "0"]
+    assert result.stdout.split() == ["0", "0", str(adaptation)]
 
 
 def test_p_i_d_over_three_ticks_by_hand():

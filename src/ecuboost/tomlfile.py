@@ -52,7 +52,7 @@ def toml_text(doc, comments=None, header=()) -> str:
     """Return ``doc`` as TOML text (tomli_w) with ``header`` comment lines on top and per-key ``comments``."""
     plain = tomli_w.dumps(doc)
     text = commented(plain, comments or {})
-    if tomllib.loads(text) != tomllib.loads(plain):
+    if tomli_w.dumps(tomllib.loads(text)) != plain:
         raise ValueError("comments changed the TOML document")
     top = "".join(f"# {line}".rstrip() + "\n" for line in header)
     return top + ("\n" if top else "") + text

@@ -11,7 +11,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from ecuboost.calibration.rules import Gain
+from ecuboost.calibration.rules import Gain, Reader
 from ecuboost.calibration.spec import FIELDS, SECTIONS, SameAs
 from ecuboost.errors import CalibrationError
 from ecuboost.tomlfile import read_toml, toml_text, write_atomic
@@ -77,28 +77,13 @@ def _merged(base, changes):
     return merged
 
 
-class _Reader:
+class _Reader(Reader):
     """Checks one calibration mapping against the spec; every error names the file and the dotted key."""
 
     def __init__(self, source, d):
-        self.source = str(source)
+        super().__init__(source)
         self.d = d
         self.values = {}
-
-    def fail(self, key, text):
-        """Raise CalibrationError for ``key`` in this file."""
-        raise CalibrationError(f"{self.source}: {key}: {text}")
-
-    def keys(self, table, prefix, required, optional=()):
-        """Check that ``table`` has exactly the ``required`` keys (plus any ``optional``)."""
-        if not isinstance(table, dict):
-            self.fail(prefix.rstrip("."), "must be a table")
-        for key in required:
-            if key not in table:
-                self.fail(prefix + key, "missing key")
-        for key in table:
-            if key not in required and key not in optional:
-                self.fail(prefix + key, f"unknown key (allowed: {', '.join(required + optional)})")
 
     def structure(self):
         """Check the sections and key names of the mapping (values are checked by ``value``)."""

@@ -1,7 +1,7 @@
 """Value rules of calibration fields: how one TOML value is checked and converted, written and described.
 
-Each rule reads a raw value for a dotted key through a reader (``fail(key, text)`` raises the
-calibration error, ``value(key)`` returns another field's checked value), returns it as plain
+Each rule reads a raw value for a dotted key through a :class:`Reader` (``fail(key, text)`` raises
+the calibration error, ``value(key)`` returns another field's checked value), returns it as plain
 floats/tuples, gives it back in file layout (``to_toml``), flattens it for the controller's
 parameter vector (``pack``) and describes itself for the docs (``text``). Bounds are numbers,
 the dotted key of another field, or a :class:`Reciprocal` of one.
@@ -11,6 +11,30 @@ import math
 import numbers
 import operator
 from dataclasses import dataclass
+
+from ecuboost.errors import CalibrationError
+
+class Reader:
+    """Base of the readers the rules report to: ``fail`` raises CalibrationError naming the file and the dotted key."""
+
+    def __init__(self, source):
+        self.source = str(source)
+
+    def fail(self, key, text):
+        """Raise CalibrationError for ``key`` in this file."""
+        raise CalibrationError(f"{self.source}: {key}: {text}")
+
+    def keys(self, table, prefix, required, optional=()):
+        """Check that ``table`` has exactly the ``required`` keys (plus any ``optional``)."""
+        if not isinstance(table, dict):
+            self.fail(prefix.rstrip("."), "must be a table")
+        for key in required:
+            if key not in table:
+                self.fail(prefix + key, "missing key")
+        for key in table:
+            if key not in required and key not in optional:
+                self.fail(prefix + key, f"unknown key (allowed: {', '.join(required + optional)})")
+
 
 _COMPARE = {">=": operator.ge, "<=": operator.le, ">": operator.gt, "<": operator.lt}
 _DOCS_OP = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}

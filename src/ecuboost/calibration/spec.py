@@ -8,7 +8,7 @@ derived from ``SECTIONS`` and ``FIELDS``.
 import math
 from dataclasses import dataclass
 
-from ecuboost.calibration.rules import Axis, GainRule, Grid, Number, Span, Text
+from ecuboost.calibration.rules import Axis, Flag, GainRule, Grid, Number, Reciprocal, Span, Text
 
 
 class Required:
@@ -76,6 +76,8 @@ SECTIONS = (
     Section("gain_schedule", "thesis 4.2.1: Kp0 for |e| <= e1, linear to kp_beta*Kp0 (e > 0) or "
                              "kp_beta_neg*Kp0 (e < 0) at |e| = e2, constant beyond"),
     Section("feedforward", "steady-state duty map FF(p_ref, N), bilinear, clamped at the edges"),
+    Section("feedforward_adaptation", "learned correction of the feedforward map, fed from the integral "
+                                      "while on target", optional=True),
     Section("protection", "input checks and fail-safe"),
 )
 
@@ -106,6 +108,18 @@ FIELDS = (
     Field("feedforward.N", "ff_N", "rpm", Axis(), "engine speed axis", packed=("FF_N",)),
     Field("feedforward.duty", "ff_duty", "%", Grid("feedforward.N", "feedforward.p_ref", DUTY),
           "duty that holds p_ref in steady state", packed=("FF_DUTY",)),
+    Field("feedforward_adaptation.enabled", "adapt_enabled", "", Flag(),
+          "learn a correction of the feedforward map (false: the tick without adaptation)", default=False,
+          packed=("ADAPT_ON",)),
+    Field("feedforward_adaptation.rate_per_s", "adapt_rate_per_s", "1/s",
+          Number(minimum=0.0, maximum=Reciprocal("Ts")),
+          "share of the integral moved into the learned table per second while learning", default=0.2,
+          packed=("ADAPT_RATE",)),
+    Field("feedforward_adaptation.band_kPa", "adapt_band_kPa", "kPa", Number(above=0.0),
+          "learn only while |e| <= band_kPa, the duty is not saturated and there is no fault", default=3.0,
+          packed=("ADAPT_BAND",)),
+    Field("feedforward_adaptation.limit_pct", "adapt_limit_pct", "%", Number(minimum=0.0),
+          "bound of each learned cell: -limit_pct ... +limit_pct", default=10.0, packed=("ADAPT_LIMIT",)),
     Field("protection.overboost_kPa", "overboost_kPa", "kPa", Number(),
           "measured boost above this forces failsafe_duty ...", packed=("OVERBOOST",)),
     Field("protection.overboost_hyst_kPa", "overboost_hyst_kPa", "kPa", Number(minimum=0.0),

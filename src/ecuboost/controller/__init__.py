@@ -1,19 +1,22 @@
 """The boost controller core: packed parameters, the compiled ECU tick, and a Python handle.
 
-See ``layout`` for the array layouts and fault bits, ``tick`` for the control law.
+See ``layout`` for the array layouts and fault bits, ``tick`` for the control law, ``adaptation``
+for the learned feedforward correction and ``learned`` for its file.
 """
 
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
-    FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U,
-    OUT_U_FF, STATE_LEN, new_outputs, new_state, pack,
+    FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT,
+    OUT_U, OUT_U_FF, S_LEARNED, STATE_LEN, new_outputs, new_state, pack,
 )
+from ecuboost.controller.learned import folded, read_learned, write_learned, zero_table
 from ecuboost.controller.stepper import Controller
 from ecuboost.controller.tick import reset, tick
 
 __all__ = [
     "Controller", "pack", "new_state", "new_outputs", "tick", "reset",
-    "OUT_U", "OUT_U_FF", "OUT_P", "OUT_I", "OUT_D", "OUT_KP", "OUT_SAT", "OUT_FAULT", "OUT_LEN",
-    "STATE_LEN", "FAULT_Y_NONFINITE", "FAULT_Y_RANGE", "FAULT_R_NONFINITE", "FAULT_R_RANGE",
+    "read_learned", "write_learned", "folded", "zero_table",
+    "OUT_U", "OUT_U_FF", "OUT_P", "OUT_I", "OUT_D", "OUT_KP", "OUT_SAT", "OUT_FAULT", "OUT_FF_LEARN", "OUT_LEN",
+    "STATE_LEN", "S_LEARNED", "FAULT_Y_NONFINITE", "FAULT_Y_RANGE", "FAULT_R_NONFINITE", "FAULT_R_RANGE",
     "FAULT_N_NONFINITE", "FAULT_N_RANGE", "FAULT_OVERBOOST", "FAULT_NUMERIC",
 ]

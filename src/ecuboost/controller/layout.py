@@ -11,8 +11,9 @@ grid) is stored after the header, located by ``P_<name>_OFF`` and ``P_<name>_LEN
 - the feedforward map: p_ref axis [kPa] (``FF_P``), N axis [rpm] (``FF_N``), duty [%] row-major,
   one row per N (``FF_DUTY``, length n_p*n_N).
 
-``state`` is the controller memory (slots ``S_*`` of ``STATE_SLOTS``); ``out`` (``OUT_*`` of
-``OUTPUT_SLOTS``) holds the last tick's terms.
+``state`` is the controller memory: the slots ``S_*`` of ``STATE_SLOTS``, then (from
+``S_LEARNED``) the learned feedforward correction [%], laid out as the duty table. ``out``
+(``OUT_*`` of ``OUTPUT_SLOTS``) holds the last tick's terms.
 """
 
 import zlib
@@ -33,13 +34,14 @@ STATE_SLOTS = (
 
 OUTPUT_SLOTS = (
     ("U", "u", "%", "duty output"),
-    ("U_FF", "u_ff", "%", "feedforward"),
+    ("U_FF", "u_ff", "%", "feedforward: map plus learned correction"),
     ("P", "P", "%", "proportional term"),
     ("I", "I", "%", "integral term"),
     ("D", "D", "%", "derivative term"),
     ("KP", "Kp", "%/kPa", "scheduled proportional gain Kp(e)"),
     ("SAT", "sat", "-", "+1 at or above u_hi (clamped), -1 at or below u_lo, 0 inside"),
     ("FAULT", "fault", "-", "fault bit flags FAULT_*, as a float"),
+    ("FF_LEARN", "ff_learn", "%", "learned feedforward correction at the operating point (part of u_ff)"),
 )
 """Output slots OUT_<name>: name, term name (Controller.terms, replay columns), unit, meaning."""
 
@@ -54,6 +56,8 @@ globals().update({f"S_{name}": i for i, (name, *_) in enumerate(STATE_SLOTS)})
 globals().update({f"OUT_{name}": i for i, (name, *_) in enumerate(OUTPUT_SLOTS)})
 HEADER_LEN = len(HEADER_NAMES)
 STATE_LEN = len(STATE_SLOTS)
+S_LEARNED = STATE_LEN
+"""Index of the first learned-correction cell in ``state``."""
 OUT_LEN = len(OUTPUT_SLOTS)
 TERM_NAMES = tuple(term for _, term, *_ in OUTPUT_SLOTS)
 LAYOUT_ID = float(zlib.crc32(" ".join(HEADER_NAMES).encode()))
@@ -91,9 +95,9 @@ def check_params(params) -> None:
 
 
 def new_state(params) -> np.ndarray:
-    """Return a fresh controller state for ``params``: zero terms, bumpless first tick."""
+    """Return a fresh controller state for ``params``: zero terms and learned table, bumpless first tick."""
     check_params(params)
-    state = np.zeros(STATE_LEN)
+    state = np.zeros(STATE_LEN + int(params[P_FF_DUTY_LEN]))
     state[S_RESTART] = 1.0
     return state
 

@@ -11,7 +11,10 @@ it was; the first valid tick after a fallback restarts the derivative memory, so
 resumes bumplessly. Anti-windup is conditional integration: while the unclamped output (with the
 previous integral) is at or past a limit, integration steps that push further into that limit
 are skipped; steps back out of it run at once. An optional integrator band (``pid.i_band_kPa``)
-also holds the integral while |e| is larger than the band. docs/controller.md has the details.
+also holds the integral while |e| is larger than the band. With feedforward adaptation on, the
+feedforward includes the learned correction at (r, N), and on target, unsaturated and fault-free
+a share of the integral moves into that table (``adaptation.learn``) with u_ff + I unchanged.
+docs/controller.md has the details.
 """
 
 import math
@@ -19,13 +22,15 @@ import math
 from ecuboost.numeric.compiled import kernel
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
-    FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
-    OUT_U_FF, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF, P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN,
-    P_FF_P_OFF, P_I_BAND, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF, P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN,
-    P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX, P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS,
-    P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I, S_OVERBOOST, S_RESTART, STATE_LEN,
+    FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
+    OUT_U_FF, P_ADAPT_BAND, P_ADAPT_ON, P_ADAPT_RATE, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
+    P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN, P_FF_P_OFF, P_I_BAND, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF,
+    P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN, P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX,
+    P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I,
+    S_LEARNED, S_OVERBOOST, S_RESTART, STATE_LEN,
 )
-from ecuboost.numeric.tables import interp1, interp2
+from ecuboost.controller.adaptation import learn
+from ecuboost.numeric.tables import bilinear, interp1, locate
 
 
 @kernel
@@ -66,11 +71,22 @@ def observe(params, state, y_kPa, N_rpm):
 
 
 @kernel
-def feedforward(params, r_kPa, N_rpm):
-    """Feedforward step: return the duty (%) of the clamped bilinear map FF(p_ref = r kPa, N rpm)."""
-    return interp2(params, int(params[P_FF_P_OFF]), int(params[P_FF_P_LEN]),
-                   int(params[P_FF_N_OFF]), int(params[P_FF_N_LEN]), int(params[P_FF_DUTY_OFF]),
-                   r_kPa, N_rpm)
+def map_cell(params, r_kPa, N_rpm):
+    """Return the feedforward map cell of (r kPa, N rpm), clamped to the axes: (j0, j1, fx) along p_ref, (i0, i1, fy) along N."""
+    j0, j1, fx = locate(params, int(params[P_FF_P_OFF]), int(params[P_FF_P_LEN]), r_kPa)
+    i0, i1, fy = locate(params, int(params[P_FF_N_OFF]), int(params[P_FF_N_LEN]), N_rpm)
+    return j0, j1, fx, i0, i1, fy
+
+
+@kernel
+def feedforward(params, state, j0, j1, fx, i0, i1, fy):
+    """Feedforward step: return (map duty + learned correction, learned correction) (%) at the map cell; no correction with adaptation off."""
+    n_p = int(params[P_FF_P_LEN])
+    u_map = bilinear(params, int(params[P_FF_DUTY_OFF]), n_p, j0, j1, fx, i0, i1, fy)
+    if params[P_ADAPT_ON] == 0.0:
+        return u_map, 0.0
+    learned = bilinear(state, S_LEARNED, n_p, j0, j1, fx, i0, i1, fy)
+    return u_map + learned, learned
 
 
 @kernel
@@ -120,6 +136,7 @@ def fail_safe(params, state, out, faults):
     out[OUT_KP] = 0.0
     out[OUT_SAT] = 0.0
     out[OUT_FAULT] = faults
+    out[OUT_FF_LEARN] = 0.0
     return u
 
 
@@ -130,8 +147,9 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     faults = setpoint(params, r_kPa) | observe(params, state, y_kPa, N_rpm)
     if faults != 0:
         return fail_safe(params, state, out, faults)
-    # feedforward
-    u_ff = feedforward(params, r_kPa, N_rpm)
+    # feedforward: the map at (r, N), plus the learned correction there
+    j0, j1, fx, i0, i1, fy = map_cell(params, r_kPa, N_rpm)
+    u_ff, learned = feedforward(params, state, j0, j1, fx, i0, i1, fy)
     # feedback: scheduled P, filtered D on e_d (eq. 3.4), I with conditional integration
     e = r_kPa - y_kPa
     kp = scheduled_kp(params, e, N_rpm)
@@ -151,6 +169,12 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     elif u <= params[P_U_LO]:
         u = params[P_U_LO]
         sat = -1.0
+    # adaptation: on target, unsaturated and fault-free, a share of the integral moves into the table
+    if params[P_ADAPT_ON] != 0.0 and sat == 0.0 and abs(e) <= params[P_ADAPT_BAND]:
+        moved = learn(params, state, i * params[P_ADAPT_RATE] * params[P_TS], j0, j1, fx, i0, i1, fy)
+        i -= moved
+        u_ff += moved
+        learned += moved
     state[S_I] = i
     state[S_D] = d_filt
     state[S_ED_PREV] = e_d
@@ -163,12 +187,13 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     out[OUT_KP] = kp
     out[OUT_SAT] = sat
     out[OUT_FAULT] = 0.0
+    out[OUT_FF_LEARN] = learned
     return u
 
 
 @kernel
 def reset(state):
-    """Reset the controller memory in place: zero terms, overboost cleared, bumpless next tick."""
+    """Reset the PID memory in place: zero terms, overboost cleared, bumpless next tick; the learned table stays."""
     for k in range(STATE_LEN):
         state[k] = 0.0
     state[S_RESTART] = 1.0

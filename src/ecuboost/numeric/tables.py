@@ -39,6 +39,12 @@ def interp2(buf, x_off, nx, y_off, ny, z_off, x, y):
     """Return the clamped bilinear interpolation at (x, y) of z (row-major, one row per y, nx columns)."""
     j0, j1, fx = locate(buf, x_off, nx, x)
     i0, i1, fy = locate(buf, y_off, ny, y)
+    return bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy)
+
+
+@kernel
+def bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy):
+    """Return z (row-major, nx columns, at z_off in buf) blended over rows i0..i1 and columns j0..j1 at fractions fy, fx."""
     z00 = buf[z_off + i0 * nx + j0]
     z01 = buf[z_off + i0 * nx + j1]
     z10 = buf[z_off + i1 * nx + j0]
