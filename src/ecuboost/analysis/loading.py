@@ -34,11 +34,13 @@ class Dataset(ColumnAccess):
 
 
 def sniff(path):
-    """Return 'blf', 'asc' or 'csv' from the first bytes of ``path``, or None if it is none of them."""
+    """Return 'blf', 'asc', 'mf4' or 'csv' from the first bytes of ``path``, or None if it is none of them."""
     with open(path, "rb") as handle:
         head = handle.read(4096)
     if head.startswith(b"LOGG"):
         return "blf"
+    if head.startswith(b"MDF     4."):
+        return "mf4"
     try:
         text = head.decode("ascii")
     except UnicodeDecodeError:
@@ -53,13 +55,13 @@ def sniff(path):
 
 
 def load(path, dbc=None) -> Dataset:
-    """Load a measured-data CSV or a .blf/.asc log (decoded with ``dbc``) into a Dataset; raise DataFormatError."""
+    """Load a measured-data CSV or a .blf/.asc/.mf4 bus log (decoded with ``dbc``) into a Dataset; raise DataFormatError."""
     path = Path(path)
     if not path.is_file():
         raise DataFormatError(f"{path}: no such file")
     kind = path.suffix.lower().lstrip(".")
-    if kind not in ("csv", "blf", "asc"):
-        raise DataFormatError(f"{path}: unknown extension {path.suffix!r}, expected .csv, .blf or .asc")
+    if kind not in ("csv", "blf", "asc", "mf4"):
+        raise DataFormatError(f"{path}: unknown extension {path.suffix!r}, expected .csv, .blf, .asc or .mf4")
     content = sniff(path)
     if content != kind:
         found = f"a {content} file" if content else "neither CSV nor a CAN log"
@@ -73,7 +75,7 @@ def load(path, dbc=None) -> Dataset:
 
 
 def read_log(path, dbc):
-    """Decode a .blf/.asc log with ``dbc`` (default: the shipped DBC) into schema columns; return (columns, frame counts)."""
+    """Decode a .blf/.asc/.mf4 bus log with ``dbc`` (default: the shipped DBC) into schema columns; return (columns, frame counts)."""
     import can
     import cantools
 

@@ -1,4 +1,4 @@
-"""``ecuboost analyze DATA.csv|LOG.blf|LOG.asc``: find where the simulation disagrees with data, and why."""
+"""``ecuboost analyze DATA.csv|LOG.blf|LOG.asc|LOG.mf4``: find where the simulation disagrees with data, and why."""
 
 import os
 
@@ -12,8 +12,8 @@ from ecuboost.plant import load_plant_parameters  # noqa: E402
 
 def add_arguments(parser):
     """Register the analyze options."""
-    parser.add_argument("data", help="measured data: CSV (schema of ecuboost.measured) or a .blf/.asc CAN log")
-    parser.add_argument("--dbc", help="DBC that decodes the log's frames (needed for .blf/.asc)")
+    parser.add_argument("data", help="measured data: CSV (schema of ecuboost.measured) or a .blf/.asc/.mf4 CAN bus log")
+    parser.add_argument("--dbc", help="DBC that decodes the log's frames (default: the shipped ecuboost.dbc)")
     parser.add_argument("--json", help="write the report as JSON here")
     parser.add_argument("--report", help="write report.md and PNG plots into this directory")
     parser.add_argument("--model", help="model TOML the analysis starts from (plant-file overrides; default: the shipped plant)")

@@ -1,7 +1,7 @@
 """``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/``."""
 
 from ecuboost.cli.ecu import add_dbc_arguments
-from ecuboost.hil.bench import run_bench
+from ecuboost.hil.bench import LOG_FORMATS, run_bench
 from ecuboost.hil.metrics import metrics_table
 from ecuboost.hil.scenario import load_bench_setup
 
@@ -10,7 +10,8 @@ def add_run_arguments(parser):
     """Declare the options bench and demo share: calibration, plant model, log format."""
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
     parser.add_argument("--model", help="plant model TOML with parameter overrides")
-    parser.add_argument("--log-format", choices=("blf", "asc"), default="blf", help="bus log format (default blf)")
+    parser.add_argument("--log-format", choices=LOG_FORMATS, default="blf",
+                        help="bus log format (default blf; mf4: MDF4 bus log plus the decoded signals)")
 
 
 def add_arguments(parser):

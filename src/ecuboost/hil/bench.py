@@ -5,7 +5,8 @@ simulated time (deterministic). Any other interface (``socketcan`` on vcan0): th
 ECU run as separate ``ecuboost plant`` / ``ecuboost ecu`` processes on their own clocks; this
 process records the bus and drives the scenario in real time, then stops both with SIGTERM.
 
-RUN/ receives: ``bus.blf`` (or ``bus.asc``), ``run.csv`` (measured-data schema, decoded from the
+RUN/ receives: ``bus.blf`` (or ``bus.asc``, or ``bus.mf4``: the frames as an MDF4 bus log plus the
+signals decoded through the DBC, with its names and units), ``run.csv`` (measured-data schema, decoded from the
 log through the DBC), ``metrics.json`` and ``run.png``; ``ecu_stats.json`` / ``plant_stats.json``.
 """
 
@@ -29,6 +30,7 @@ from ecuboost.hil.plant import PlantPeer, settled_plant
 from ecuboost.hil.plot import plot_run
 from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.can.log import decode_log, read_log
+from ecuboost.can.mdf import add_decoded_signals
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller
 from ecuboost.errors import BusError
@@ -41,6 +43,8 @@ RECORDER_QUEUE_BYTES = 32 * 2**20
 """Receive queue (bytes) asked for the SocketCAN recorder, so a slow moment of this process loses no frame."""
 SO_RCVBUFFORCE = 33
 """Linux socket option (asm-generic/socket.h) that sets SO_RCVBUF beyond rmem_max, for root; not in Python's socket."""
+LOG_FORMATS = ("blf", "asc", "mf4")
+"""Bus log formats: python-can's BLF and ASC writers, and its MF4 writer (asammdf)."""
 OPERATING_POINT = ("N_req", "throttle_req")
 """Driver quantities that carry the operating point; unmapped, the embedded plant follows the scenario itself."""
 PREROLL_S = 1.0
@@ -254,8 +258,8 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
 
 def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf") -> dict:
     """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics."""
-    if log_format not in ("blf", "asc"):
-        raise BusError(f"log format {log_format!r}: use 'blf' or 'asc'")
+    if log_format not in LOG_FORMATS:
+        raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / f"bus.{log_format}"
@@ -270,4 +274,7 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
             "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
             "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
             "wall_time_s": time.monotonic() - started, "log": log_path.name}
-    return evaluate(setup, log_path, out_dir, stats, t0, meta)
+    metrics = evaluate(setup, log_path, out_dir, stats, t0, meta)
+    if log_format == "mf4":
+        add_decoded_signals(log_path, setup.signal_map().dbc_path)
+    return metrics
