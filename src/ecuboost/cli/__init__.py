@@ -22,6 +22,7 @@ COMMANDS = {
     "identify": "identify a second-order process model from one logged duty step",
     "tune": "run step experiments, identify, compute IMC-PID gains, write a calibration",
     "analyze": "find where the simulation disagrees with measured data, and why",
+    "a2l": "write the A2L of the ECU peer's XCP slave for a calibration",
 }
 
 

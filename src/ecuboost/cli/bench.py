@@ -1,6 +1,6 @@
 """``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/``."""
 
-from ecuboost.cli.ecu import add_dbc_arguments
+from ecuboost.cli.ecu import add_dbc_arguments, add_xcp_arguments, xcp_ids
 from ecuboost.hil.bench import LOG_FORMATS, run_bench
 from ecuboost.hil.metrics import metrics_table
 from ecuboost.hil.scenario import load_bench_setup
@@ -24,6 +24,7 @@ def add_arguments(parser):
     parser.add_argument("--channel", help="bus channel (socketcan default vcan0)")
     parser.add_argument("-o", "--out", required=True, help="output directory RUN/")
     add_dbc_arguments(parser)
+    add_xcp_arguments(parser)
 
 
 def print_run(metrics, out) -> None:
@@ -38,6 +39,6 @@ def run(args) -> int:
     setup = load_bench_setup(args.scenario, args.cal, args.model, args.dbc, args.signals)
     setup.signal_map()  # a bad DBC or map stops here, before any peer starts
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)
-    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format)
+    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format, xcp_ids(args), args.xcp_cal_out)
     print_run(metrics, args.out)
     return 0

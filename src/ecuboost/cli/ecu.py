@@ -4,6 +4,7 @@ import json
 
 from ecuboost.hil.serve import serve_ecu
 from ecuboost.hil.signals import bus_map
+from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
 from ecuboost.calibration import load_calibration
 
 
@@ -24,15 +25,37 @@ def add_dbc_arguments(parser):
     parser.add_argument("--signals", help="signal map TOML placing each quantity in a Message.Signal of --dbc")
 
 
+def add_xcp_ids(parser):
+    """Declare the XCP-on-CAN identifiers (default 0x700 master -> slave, 0x701 slave -> master)."""
+    parser.add_argument("--xcp-master-id", type=lambda text: int(text, 0), default=MASTER_ID,
+                        help=f"CAN ID of XCP commands to the ECU (default 0x{MASTER_ID:X})")
+    parser.add_argument("--xcp-slave-id", type=lambda text: int(text, 0), default=SLAVE_ID,
+                        help=f"CAN ID of the ECU's XCP answers and DAQ (default 0x{SLAVE_ID:X})")
+
+
+def add_xcp_arguments(parser):
+    """Declare --xcp, its CAN IDs and --xcp-cal-out."""
+    parser.add_argument("--xcp", action="store_true", help="run an XCP-on-CAN slave in the ECU (calibration, DAQ)")
+    add_xcp_ids(parser)
+    parser.add_argument("--xcp-cal-out", help="write the calibration as the ECU holds it at the end (after XCP writes)")
+
+
+def xcp_ids(args):
+    """Return (master, slave) CAN IDs when --xcp is given, else None."""
+    return (args.xcp_master_id, args.xcp_slave_id) if args.xcp else None
+
+
 def add_arguments(parser):
     """Declare the ECU options."""
     add_bus_arguments(parser)
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
+    add_xcp_arguments(parser)
 
 
 def run(args) -> int:
     """Run the ECU until stopped; print its statistics."""
     cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
-    stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration)
+    stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration,
+                      xcp_ids=xcp_ids(args), cal_out=args.xcp_cal_out)
     print(json.dumps(stats, indent=2))
     return 0

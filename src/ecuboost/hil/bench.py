@@ -31,7 +31,7 @@ from ecuboost.hil.plot import plot_run
 from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.can.log import decode_log, read_log
 from ecuboost.can.mdf import add_decoded_signals
-from ecuboost.calibration import load_calibration
+from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.controller import Controller
 from ecuboost.errors import BusError
 from ecuboost.jsonfile import write_json
@@ -56,7 +56,7 @@ def start_duty(cal, point) -> float:
     return Controller(cal).step(point["p_ref"], point["p_ref"], point["N"])
 
 
-def run_embedded(setup, log_path, channel=None) -> dict:
+def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None) -> dict:
     """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats."""
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
@@ -71,10 +71,12 @@ def run_embedded(setup, log_path, channel=None) -> dict:
     plant = PlantPeer(virtual_link(channel), signal_map, model, setup.p_amb_kPa, setup.T_amb_K,
                       operating_point=None if on_bus else setup.profile,
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
-    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True)
+    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids)
     peers = [recorder, driver, plant, ecu]
     run_lockstep(peers, setup.duration_s)
     close_lockstep(peers, setup.duration_s)
+    if cal_out:
+        write_calibration(ecu.cal, cal_out)
     return {"ecu": ecu.stats(), "plant": plant.stats(), "driver": driver.link.stats()}
 
 
@@ -116,7 +118,7 @@ class _HeldProfile:
         return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
-def _peer_command(name, setup, interface, channel, stats_path):
+def _peer_command(name, setup, interface, channel, stats_path, xcp_ids=None, cal_out=None):
     """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench."""
     argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
             "--stats", str(stats_path)]
@@ -124,6 +126,9 @@ def _peer_command(name, setup, interface, channel, stats_path):
         argv += ["--dbc", str(setup.dbc_path), "--signals", str(setup.signals_path)]
     if name == "ecu" and setup.cal_path:
         argv += ["--cal", str(setup.cal_path)]
+    if name == "ecu" and xcp_ids is not None:
+        argv += ["--xcp", "--xcp-master-id", hex(xcp_ids[0]), "--xcp-slave-id", hex(xcp_ids[1])]
+        argv += ["--xcp-cal-out", str(cal_out)] if cal_out else []
     if name == "plant":
         start = setup.profile(0.0)
         argv += ["--p-amb", str(setup.p_amb_kPa), "--T-amb", str(setup.T_amb_K), "--N", str(start["N"]),
@@ -173,7 +178,7 @@ def _wait_ready(seen, wanted, processes, where) -> None:
         seen.changed.clear()
 
 
-def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
+def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, cal_out=None) -> tuple:
     """Start plant and ECU processes, record the bus, drive the scenario; return (stats, t0 of the run).
 
     The driver holds the scenario's first point while the peers start, and for PREROLL_S after both
@@ -197,7 +202,8 @@ def run_processes(setup, log_path, out_dir, interface, channel) -> tuple:
     driver_thread = threading.Thread(target=run_realtime, args=(driver, stop))
     try:
         for name in ("plant", "ecu"):
-            processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name]))
+            processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name],
+                                                             xcp_ids, cal_out))
         driver_started = time.monotonic()
         driver_thread.start()
         wanted = {signal_map.codec[signal_map.bindings[q].message].frame_id for q in ("p_ic", "wg_dc")}
@@ -256,8 +262,11 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     return metrics
 
 
-def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf") -> dict:
-    """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics."""
+def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None) -> dict:
+    """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics.
+
+    ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration.
+    """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
     out_dir = Path(out_dir)
@@ -265,11 +274,11 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
     if interface == "virtual":
-        stats, t0 = run_embedded(setup, log_path, channel), 0.0
+        stats, t0 = run_embedded(setup, log_path, channel, xcp_ids, cal_out), 0.0
         for name, peer_stats in stats.items():
             write_json(peer_stats, out_dir / f"{name}_stats.json")
     else:
-        stats, t0 = run_processes(setup, log_path, out_dir, interface, channel)
+        stats, t0 = run_processes(setup, log_path, out_dir, interface, channel, xcp_ids, cal_out)
     meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
             "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
             "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,

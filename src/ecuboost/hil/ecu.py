@@ -14,6 +14,7 @@ import time
 from ecuboost.hil.peer import Peer
 from ecuboost.hil.signals import ECU, sent_by
 from ecuboost.hil.timing import TickStats, latency_summary
+from ecuboost.hil.xcpecu import XcpEndpoint
 from ecuboost.can.validation import FrameValidator
 from ecuboost.controller import Controller
 
@@ -41,12 +42,16 @@ def compile_controller(cal) -> None:
 class EcuPeer(Peer):
     """Controller tick on the bus; ``stats()`` gives timing, latency, rejections and mode counts."""
 
-    def __init__(self, link, signal_map, cal, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3):
+    def __init__(self, link, signal_map, cal, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3,
+                 xcp_ids=None):
+        """``xcp_ids``: (master, slave) CAN IDs of an XCP slave on the controller's memory, or None for none."""
         super().__init__(link, signal_map, sim_clock)
         self.cal = cal
         self.period_s = cal.Ts
         self.controller = Controller(cal)
         compile_controller(cal)
+        self.xcp = None if xcp_ids is None else XcpEndpoint(self.controller, *xcp_ids, on_change=self._recalibrated,
+                                                            sim_clock=sim_clock)
         self.validator = FrameValidator(self.codec, accept=signal_map.messages_of(ECU_INPUTS),
                                         known=signal_map.frame_ids)
         self.timeouts_s = {q: (sensor_timeout_cycles if q in SENSORS else request_timeout_cycles)
@@ -74,6 +79,10 @@ class EcuPeer(Peer):
     def on_frame(self, msg, t) -> None:
         """Take a received frame: validate it, keep the newest valid p_ic, N, p_ref, time command echoes."""
         received_at = time.perf_counter()
+        if self.xcp is not None and self.xcp.handles(msg):
+            for frame in self.xcp.command(msg, t):
+                self.link.send(frame)
+            return
         checked = self.validator.check(msg)
         if checked is None:
             return
@@ -131,11 +140,18 @@ class EcuPeer(Peer):
         self._events |= self._event_faults(late_s)
         self.faults = self._input_faults | controller_faults | self._events
         self._send_command(t)
+        if self.xcp is not None:
+            for frame in self.xcp.tick(t):
+                self.link.send(frame)
         for name, every in self._every.items():
             if self.ticks % every == 0:
                 self._send_message(name, t)
         if self.status_message is None:
             self._events = 0
+
+    def _recalibrated(self, cal) -> None:
+        """Take ``cal`` (written over XCP, validated, already in the controller) as the ECU's calibration."""
+        self.cal = cal
 
     def _outputs(self) -> dict:
         """Return every ECU quantity: duty, mode, fault bits, saturation, counters, terms (zeros in fail-safe)."""
@@ -180,5 +196,6 @@ class EcuPeer(Peer):
             "frames_ignored": self.validator.ignored,
             "failsafe_ticks": self.failsafe_ticks,
             "Ts_s": self.period_s,
+            **({f"xcp_{k}": v for k, v in self.xcp.slave.stats.items()} if self.xcp is not None else {}),
             **{f"link_{k}": v for k, v in self.link.stats().items()},
         }

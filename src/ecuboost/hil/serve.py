@@ -13,6 +13,7 @@ from ecuboost.hil.ecu import EcuPeer, compile_controller
 from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.plant import PLANT_INPUTS, PlantPeer
 from ecuboost.hil.realtime import StopFlag, install_signal_handlers, run_realtime
+from ecuboost.calibration import write_calibration
 from ecuboost.jsonfile import write_json
 
 
@@ -48,11 +49,16 @@ def _finish(stats, stats_path) -> dict:
 
 
 def serve_ecu(cal, signal_map, interface, channel, log_path=None, stats_path=None, duration_s=None,
-              stop=None) -> dict:
-    """Run the ECU peer with calibration ``cal`` on ``signal_map``'s bus in real time; return (and write) its stats."""
+              stop=None, xcp_ids=None, cal_out=None) -> dict:
+    """Run the ECU peer with calibration ``cal`` on ``signal_map``'s bus in real time; return (and write) its stats.
+
+    ``xcp_ids``: (master, slave) CAN IDs of its XCP slave; ``cal_out``: where the final calibration is written.
+    """
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
-    ecu = EcuPeer(_link(interface, channel, log_path), signal_map, cal)
+    ecu = EcuPeer(_link(interface, channel, log_path), signal_map, cal, xcp_ids=xcp_ids)
     run_realtime(ecu, _stop_flag(stop), duration_s, on_started=_announce("ecu", interface, channel))
+    if cal_out:
+        write_calibration(ecu.cal, cal_out)
     return _finish(ecu.stats(), stats_path)
 
 

@@ -1,0 +1,23 @@
+"""``ecuboost a2l --cal CAL.toml -o ECU.a2l``: the A2L of the ECU peer's XCP slave for a calibration."""
+
+from ecuboost.calibration import load_calibration
+from ecuboost.cli.ecu import add_xcp_ids
+from ecuboost.hil.a2l import a2l_text
+from ecuboost.tomlfile import write_atomic
+
+
+def add_arguments(parser):
+    """Declare the a2l options."""
+    parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
+    parser.add_argument("-o", "--out", required=True, help="A2L file to write")
+    add_xcp_ids(parser)
+
+
+def run(args) -> int:
+    """Write the A2L and say how many characteristics and measurements it holds."""
+    text = a2l_text(load_calibration(args.cal), args.xcp_master_id, args.xcp_slave_id)
+    write_atomic(args.out, text.encode("latin-1"))
+    print(f"wrote {args.out}: {text.count('/begin CHARACTERISTIC')} characteristics, "
+          f"{text.count('/begin AXIS_PTS')} axes, {text.count('/begin MEASUREMENT')} measurements, "
+          f"XCP on CAN 0x{args.xcp_master_id:X}/0x{args.xcp_slave_id:X}")
+    return 0

@@ -1,0 +1,406 @@
+"""An XCP slave (ASAM MCD-1 XCP 1.x) over CAN for the ECU peer: calibration memory and synchronous DAQ.
+
+Bus-agnostic core: :meth:`XcpSlave.command` takes one CTO payload from the master and returns the
+response payloads (several for an UPLOAD in slave block mode); :meth:`XcpSlave.event`
+returns the DTO payloads of the DAQ lists running on an event channel. Byte order Intel, address
+granularity byte, MAX_CTO = MAX_DTO = 8 (classic CAN), dynamic DAQ with absolute ODT numbers, no
+time stamps, no seed & key. Memory is an :class:`XcpMemory`: readable regions, and one writable
+region whose writes are staged and only committed, through ``commit(image)``, when no element is
+left half written; a refused commit is an ERR_OUT_OF_RANGE and leaves the memory as it was.
+"""
+
+import struct
+
+PID_RES, PID_ERR = 0xFF, 0xFE
+
+CONNECT, DISCONNECT, GET_STATUS, SYNCH, GET_COMM_MODE_INFO, GET_ID = 0xFF, 0xFE, 0xFD, 0xFC, 0xFB, 0xFA
+SET_MTA, UPLOAD, SHORT_UPLOAD, DOWNLOAD = 0xF6, 0xF5, 0xF4, 0xF0
+SET_DAQ_PTR, WRITE_DAQ, SET_DAQ_LIST_MODE, GET_DAQ_LIST_MODE = 0xE2, 0xE1, 0xE0, 0xDF
+START_STOP_DAQ_LIST, START_STOP_SYNCH, GET_DAQ_CLOCK = 0xDE, 0xDD, 0xDC
+GET_DAQ_PROCESSOR_INFO, GET_DAQ_RESOLUTION_INFO, GET_DAQ_EVENT_INFO = 0xDA, 0xD9, 0xD7
+FREE_DAQ, ALLOC_DAQ, ALLOC_ODT, ALLOC_ODT_ENTRY = 0xD6, 0xD5, 0xD4, 0xD3
+
+ERR_CMD_SYNCH = 0x00
+ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX, ERR_OUT_OF_RANGE, ERR_WRITE_PROTECTED = 0x20, 0x21, 0x22, 0x23
+ERR_ACCESS_DENIED, ERR_SEQUENCE, ERR_DAQ_CONFIG, ERR_MEMORY_OVERFLOW = 0x24, 0x29, 0x2A, 0x30
+
+MAX_CTO = 8
+MAX_DTO = 8
+RESOURCE_CAL_PAG, RESOURCE_DAQ = 0x01, 0x04
+PROTOCOL_LAYER_VERSION, TRANSPORT_LAYER_VERSION = 1, 1
+MAX_ODT_ENTRY_SIZE = MAX_DTO - 1
+
+
+class XcpRefused(Exception):
+    """A command the slave answers with an XCP error packet; ``code`` is the XCP error code."""
+
+    def __init__(self, code, text=""):
+        super().__init__(text or f"XCP error 0x{code:02X}")
+        self.code = code
+
+
+class Region:
+    """``size`` bytes at ``base`` read by ``read(offset, n)``; writable when ``element`` (bytes) is set."""
+
+    def __init__(self, name, base, size, read, element=None):
+        self.name, self.base, self.size, self.read, self.element = name, base, size, read, element
+
+    def holds(self, address, n) -> bool:
+        """Tell whether [address, address + n) lies inside this region."""
+        return self.base <= address and address + n <= self.base + self.size
+
+
+class XcpMemory:
+    """The slave's address space: read-only regions and one staged writable region."""
+
+    def __init__(self, regions, writable, commit):
+        """``writable`` is a Region with ``element`` set; ``commit(image bytes)`` raises XcpRefused to refuse."""
+        self.regions = list(regions) + [writable]
+        self.writable = writable
+        self.commit = commit
+        self._staged = None
+        self._touched = set()
+
+    def region(self, address, n) -> Region:
+        """Return the region holding [address, address + n); raise ERR_ACCESS_DENIED if none does."""
+        for region in self.regions:
+            if region.holds(address, n):
+                return region
+        raise XcpRefused(ERR_ACCESS_DENIED, f"no memory at 0x{address:08X}+{n}")
+
+    def read(self, address, n) -> bytes:
+        """Return ``n`` bytes at ``address`` (staged bytes where a write is pending)."""
+        region = self.region(address, n)
+        offset = address - region.base
+        if region is self.writable and self._staged is not None:
+            return bytes(self._staged[offset:offset + n])
+        return region.read(offset, n)
+
+    def write(self, address, data) -> None:
+        """Stage ``data`` at ``address``; commit once every element touched is fully written."""
+        region = self.region(address, len(data))
+        if region is not self.writable:
+            raise XcpRefused(ERR_WRITE_PROTECTED, f"0x{address:08X} is not calibration memory")
+        if self._staged is None:
+            self._staged = bytearray(region.read(0, region.size))
+        offset = address - region.base
+        self._staged[offset:offset + len(data)] = data
+        self._touched.update(range(offset, offset + len(data)))
+        size = region.element
+        elements = {i // size for i in self._touched}
+        if all(all(e * size + k in self._touched for k in range(size)) for e in elements):
+            staged, self._staged, self._touched = bytes(self._staged), None, set()
+            self.commit(staged)
+
+    @property
+    def pending(self) -> bool:
+        """Tell whether a write is staged with an element still half written."""
+        return self._staged is not None
+
+
+class _DaqList:
+    """One dynamic DAQ list: ODTs of (address, size) entries, mode, event channel, prescaler."""
+
+    def __init__(self):
+        self.odts = []
+        self.event = None
+        self.prescaler = 1
+        self.mode = 0
+        self.selected = False
+        self.running = False
+        self.first_pid = 0
+        self.count = 0
+
+
+class XcpSlave:
+    """The XCP protocol layer of one slave: command handling, DAQ configuration and sampling."""
+
+    def __init__(self, memory, identification, events):
+        """``identification``: (address, length) of the GET_ID text in ``memory``;
+        ``events``: [(name address, name length, cycle, XCP time unit code)] per event channel."""
+        self.memory = memory
+        self.identification = identification
+        self.events = list(events)
+        self.connected = False
+        self.mta = 0
+        self.daq = []
+        self._ptr = None
+        self._odt_total = 0
+        self.stats = {"commands": 0, "errors": 0, "dto_sent": 0, "cal_commits": 0, "cal_refused": 0}
+
+    # -- dispatch -------------------------------------------------------------------------------
+
+    def command(self, data: bytes) -> list:
+        """Handle one command packet; return the response packets (bytes) to send to the master."""
+        self.stats["commands"] += 1
+        if not data:
+            return []
+        pid = data[0]
+        if not self.connected and pid != CONNECT:
+            return []
+        try:
+            handler = self._handlers().get(pid)
+            if handler is None:
+                raise XcpRefused(ERR_CMD_UNKNOWN)
+            return handler(data)
+        except XcpRefused as exc:
+            self.stats["errors"] += 1
+            return [bytes([PID_ERR, exc.code])]
+        except (IndexError, struct.error):
+            self.stats["errors"] += 1
+            return [bytes([PID_ERR, ERR_CMD_SYNTAX])]
+
+    def _handlers(self) -> dict:
+        """Return PID -> handler for every command this slave implements."""
+        return {
+            CONNECT: self._connect, DISCONNECT: self._disconnect, GET_STATUS: self._get_status,
+            SYNCH: self._synch, GET_COMM_MODE_INFO: self._get_comm_mode_info, GET_ID: self._get_id,
+            SET_MTA: self._set_mta, UPLOAD: self._upload, SHORT_UPLOAD: self._short_upload,
+            DOWNLOAD: self._download,
+            GET_DAQ_PROCESSOR_INFO: self._get_daq_processor_info,
+            GET_DAQ_RESOLUTION_INFO: self._get_daq_resolution_info, GET_DAQ_EVENT_INFO: self._get_daq_event_info,
+            FREE_DAQ: self._free_daq, ALLOC_DAQ: self._alloc_daq, ALLOC_ODT: self._alloc_odt,
+            ALLOC_ODT_ENTRY: self._alloc_odt_entry, SET_DAQ_PTR: self._set_daq_ptr, WRITE_DAQ: self._write_daq,
+            SET_DAQ_LIST_MODE: self._set_daq_list_mode, GET_DAQ_LIST_MODE: self._get_daq_list_mode,
+            START_STOP_DAQ_LIST: self._start_stop_daq_list, START_STOP_SYNCH: self._start_stop_synch,
+            GET_DAQ_CLOCK: self._get_daq_clock,
+        }
+
+    @staticmethod
+    def _ok(*fields) -> list:
+        """Return one positive response with ``fields`` (bytes) after the 0xFF."""
+        return [bytes([PID_RES]) + b"".join(fields)]
+
+    # -- standard commands ----------------------------------------------------------------------
+
+    def _connect(self, data):
+        """CONNECT: resources CAL/PAG and DAQ, Intel byte order, byte granularity, slave block mode."""
+        self.connected = True
+        comm_mode_basic = 0x80 | 0x40  # OPTIONAL (GET_COMM_MODE_INFO), SLAVE_BLOCK_MODE; Intel, byte granularity
+        return self._ok(bytes([RESOURCE_CAL_PAG | RESOURCE_DAQ, comm_mode_basic, MAX_CTO]),
+                        struct.pack("<HBB", MAX_DTO, PROTOCOL_LAYER_VERSION, TRANSPORT_LAYER_VERSION))
+
+    def _disconnect(self, data):
+        """DISCONNECT: stop DAQ, end the session."""
+        self._stop_all()
+        self.connected = False
+        return self._ok()
+
+    def _get_status(self, data):
+        """GET_STATUS: session status (DAQ running), no resource protected."""
+        session = 0x40 if any(d.running for d in self.daq) else 0x00
+        return self._ok(bytes([session, 0x00, 0x00]), struct.pack("<H", 0))
+
+    def _synch(self, data):
+        """SYNCH: answered with ERR_CMD_SYNCH, as the standard asks."""
+        raise XcpRefused(ERR_CMD_SYNCH)
+
+    def _get_comm_mode_info(self, data):
+        """GET_COMM_MODE_INFO: no master block mode, no interleaving, no queue; driver version 1.0."""
+        return self._ok(bytes([0x00, 0x00, 0x00, 0, 0, 0, 0x10]))
+
+    def _get_id(self, data):
+        """GET_ID: the identification text, to be uploaded from the MTA (mode 0)."""
+        self.mta, length = self.identification
+        return self._ok(bytes([0x00, 0x00, 0x00]), struct.pack("<I", length))
+
+    def _set_mta(self, data):
+        """SET_MTA: memory transfer address for UPLOAD / DOWNLOAD."""
+        self.mta = struct.unpack_from("<I", data, 4)[0]
+        return self._ok()
+
+    def _read(self, address, n) -> bytes:
+        """Return ``n`` bytes at ``address``."""
+        return self.memory.read(address, n)
+
+    def _upload(self, data):
+        """UPLOAD n bytes from the MTA, in ceil(n / 7) responses (slave block mode)."""
+        n = data[1]
+        if n == 0:
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        payload = self._read(self.mta, n)
+        self.mta += n
+        step = MAX_CTO - 1
+        return [bytes([PID_RES]) + payload[i:i + step] for i in range(0, n, step)]
+
+    def _short_upload(self, data):
+        """SHORT_UPLOAD up to 7 bytes from the address in the command."""
+        n = data[1]
+        if not 0 < n <= MAX_CTO - 1:
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        address = struct.unpack_from("<I", data, 4)[0]
+        payload = self._read(address, n)
+        self.mta = address + n
+        return self._ok(payload)
+
+    def _download(self, data):
+        """DOWNLOAD up to 6 bytes at the MTA (no master block mode: a longer write is several DOWNLOADs)."""
+        n = data[1]
+        if not 0 < n <= MAX_CTO - 2:
+            raise XcpRefused(ERR_OUT_OF_RANGE, "DOWNLOAD carries 1 to 6 bytes")
+        return self._write(bytes(data[2:2 + n]))
+
+    def _write(self, payload):
+        """Write ``payload`` at the MTA through the staged memory; advance the MTA."""
+        address = self.mta
+        self.mta += len(payload)
+        try:
+            self.memory.write(address, payload)
+        except XcpRefused as exc:
+            if exc.code == ERR_OUT_OF_RANGE:
+                self.stats["cal_refused"] += 1
+            raise
+        return self._ok()
+
+    # -- DAQ ------------------------------------------------------------------------------------
+
+    def _get_daq_processor_info(self, data):
+        """GET_DAQ_PROCESSOR_INFO: dynamic config with prescaler, absolute ODT numbers."""
+        properties = 0x01 | 0x02  # DAQ_CONFIG_TYPE dynamic, PRESCALER_SUPPORTED
+        return self._ok(bytes([properties]), struct.pack("<HHB", 0xFFFF, len(self.events), 0), bytes([0x00]))
+
+    def _get_daq_resolution_info(self, data):
+        """GET_DAQ_RESOLUTION_INFO: byte granularity, entries up to 7 bytes, no time stamps."""
+        return self._ok(bytes([1, MAX_ODT_ENTRY_SIZE, 1, 0, 0x00]), struct.pack("<H", 0))
+
+    def _get_daq_event_info(self, data):
+        """GET_DAQ_EVENT_INFO: DAQ event, one list, name at the MTA, cycle and unit."""
+        number = struct.unpack_from("<H", data, 2)[0]
+        if number >= len(self.events):
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        address, length, cycle, unit = self.events[number]
+        self.mta = address
+        return self._ok(bytes([0x04, 0xFF, length, cycle, unit, 0]))
+
+    def _free_daq(self, data):
+        """FREE_DAQ: drop every DAQ list."""
+        self._stop_all()
+        self.daq = []
+        self._ptr = None
+        self._odt_total = 0
+        return self._ok()
+
+    def _daq_list(self, number) -> _DaqList:
+        """Return DAQ list ``number`` or raise ERR_OUT_OF_RANGE."""
+        if number >= len(self.daq):
+            raise XcpRefused(ERR_OUT_OF_RANGE, f"no DAQ list {number}")
+        return self.daq[number]
+
+    def _alloc_daq(self, data):
+        """ALLOC_DAQ: allocate n empty DAQ lists (after FREE_DAQ)."""
+        if self.daq:
+            raise XcpRefused(ERR_SEQUENCE, "ALLOC_DAQ after ALLOC_DAQ without FREE_DAQ")
+        self.daq = [_DaqList() for _ in range(struct.unpack_from("<H", data, 2)[0])]
+        return self._ok()
+
+    def _alloc_odt(self, data):
+        """ALLOC_ODT: n ODTs for one DAQ list."""
+        daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
+        count = data[4]
+        if daq.odts:
+            raise XcpRefused(ERR_SEQUENCE, "ALLOC_ODT twice for one DAQ list")
+        if self._odt_total + count > 0xFC:
+            raise XcpRefused(ERR_MEMORY_OVERFLOW, "more ODTs than absolute ODT numbers")
+        daq.odts = [[] for _ in range(count)]
+        daq.first_pid = self._odt_total
+        self._odt_total += count
+        return self._ok()
+
+    def _alloc_odt_entry(self, data):
+        """ALLOC_ODT_ENTRY: n entries for one ODT."""
+        daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
+        odt = data[4]
+        if odt >= len(daq.odts):
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        daq.odts[odt] = [None] * data[5]
+        return self._ok()
+
+    def _set_daq_ptr(self, data):
+        """SET_DAQ_PTR: the ODT entry WRITE_DAQ fills next."""
+        number, odt, entry = struct.unpack_from("<H", data, 2)[0], data[4], data[5]
+        daq = self._daq_list(number)
+        if odt >= len(daq.odts) or entry >= len(daq.odts[odt]):
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        self._ptr = [daq, odt, entry]
+        return self._ok()
+
+    def _write_daq(self, data):
+        """WRITE_DAQ: one ODT entry (size bytes at address); the pointer moves to the next entry."""
+        if self._ptr is None:
+            raise XcpRefused(ERR_SEQUENCE, "WRITE_DAQ without SET_DAQ_PTR")
+        daq, odt, entry = self._ptr
+        size, address = data[2], struct.unpack_from("<I", data, 4)[0]
+        if entry >= len(daq.odts[odt]):
+            raise XcpRefused(ERR_OUT_OF_RANGE, "ODT full")
+        used = sum(e[1] for e in daq.odts[odt] if e is not None)
+        if not 0 < size <= MAX_ODT_ENTRY_SIZE or used + size > MAX_DTO - 1:
+            raise XcpRefused(ERR_OUT_OF_RANGE, "ODT entry too large")
+        self._read(address, size)  # refuses addresses with no memory now, not at the first event
+        daq.odts[odt][entry] = (address, size)
+        self._ptr[2] += 1
+        return self._ok()
+
+    def _set_daq_list_mode(self, data):
+        """SET_DAQ_LIST_MODE: event channel and prescaler of one list (time stamps not supported)."""
+        mode = data[1]
+        number, event = struct.unpack_from("<HH", data, 2)
+        daq = self._daq_list(number)
+        if event >= len(self.events) or mode & 0x10 or mode & 0x02 or data[6] == 0:
+            raise XcpRefused(ERR_OUT_OF_RANGE, "event, time stamp, STIM or prescaler not supported")
+        daq.mode, daq.event, daq.prescaler = mode, event, data[6]
+        return self._ok()
+
+    def _get_daq_list_mode(self, data):
+        """GET_DAQ_LIST_MODE: current mode, event channel, prescaler of one list."""
+        daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
+        status = (0x01 if daq.selected else 0) | (0x40 if daq.running else 0)
+        return self._ok(bytes([status, 0, 0]), struct.pack("<H", daq.event or 0), bytes([daq.prescaler, 0]))
+
+    def _start_stop_daq_list(self, data):
+        """START_STOP_DAQ_LIST: stop (0), start (1) or select (2) one list; answers its first PID."""
+        mode, number = data[1], struct.unpack_from("<H", data, 2)[0]
+        daq = self._daq_list(number)
+        if mode > 2:
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        if mode != 0 and (daq.event is None or any(e is None for odt in daq.odts for e in odt)):
+            raise XcpRefused(ERR_DAQ_CONFIG, "DAQ list not fully configured")
+        daq.running = mode == 1
+        daq.selected = mode == 2
+        daq.count = 0
+        return self._ok(bytes([daq.first_pid]))
+
+    def _start_stop_synch(self, data):
+        """START_STOP_SYNCH: stop all (0), start selected (1), stop selected (2)."""
+        mode = data[1]
+        if mode == 0:
+            self._stop_all()
+        elif mode in (1, 2):
+            for daq in self.daq:
+                if daq.selected:
+                    daq.running, daq.selected, daq.count = mode == 1, False, 0
+        else:
+            raise XcpRefused(ERR_OUT_OF_RANGE)
+        return self._ok()
+
+    def _get_daq_clock(self, data):
+        """GET_DAQ_CLOCK: no DAQ clock (time stamps unsupported): zero."""
+        return self._ok(bytes([0, 0, 0]), struct.pack("<I", 0))
+
+    def _stop_all(self) -> None:
+        """Stop and unselect every DAQ list."""
+        for daq in self.daq:
+            daq.running = daq.selected = False
+
+    def event(self, number) -> list:
+        """Sample the DAQ lists running on event channel ``number``; return their DTO packets."""
+        packets = []
+        for daq in self.daq:
+            if not daq.running or daq.event != number:
+                continue
+            daq.count += 1
+            if daq.count % daq.prescaler:
+                continue
+            for k, odt in enumerate(daq.odts):
+                packets.append(bytes([daq.first_pid + k]) + b"".join(self._read(a, n) for a, n in odt))
+        self.stats["dto_sent"] += len(packets)
+        return packets
