@@ -217,6 +217,8 @@ def test_an_invalid_value_is_refused_and_never_reaches_the_tick(bench, a2l, tmp_
         assert _doubles(x, e1.address, 1) == [4.0]
         x.disconnect()
     assert (ecu.controller.params == params).sum() == params.size - 1 and ecu.cal.e1 == 4.0
+    stats = ecu.stats()
+    assert stats["xcp_cal_refused"] == 1 and stats["xcp_cal_commits"] >= 1
     write_calibration(ecu.cal, tmp_path / "after_xcp.toml")
     assert load_calibration(tmp_path / "after_xcp.toml").e1 == 4.0
 

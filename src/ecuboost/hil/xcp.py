@@ -76,8 +76,8 @@ class XcpMemory:
             return bytes(self._staged[offset:offset + n])
         return region.read(offset, n)
 
-    def write(self, address, data) -> None:
-        """Stage ``data`` at ``address``; commit once every element touched is fully written."""
+    def write(self, address, data) -> bool:
+        """Stage ``data`` at ``address``; commit once every element touched is whole; True if it committed."""
         region = self.region(address, len(data))
         if region is not self.writable:
             raise XcpRefused(ERR_WRITE_PROTECTED, f"0x{address:08X} is not calibration memory")
@@ -88,14 +88,11 @@ class XcpMemory:
         self._touched.update(range(offset, offset + len(data)))
         size = region.element
         elements = {i // size for i in self._touched}
-        if all(all(e * size + k in self._touched for k in range(size)) for e in elements):
-            staged, self._staged, self._touched = bytes(self._staged), None, set()
-            self.commit(staged)
-
-    @property
-    def pending(self) -> bool:
-        """Tell whether a write is staged with an element still half written."""
-        return self._staged is not None
+        if not all(all(e * size + k in self._touched for k in range(size)) for e in elements):
+            return False
+        staged, self._staged, self._touched = bytes(self._staged), None, set()
+        self.commit(staged)
+        return True
 
 
 class _DaqList:
@@ -245,7 +242,7 @@ class XcpSlave:
         address = self.mta
         self.mta += len(payload)
         try:
-            self.memory.write(address, payload)
+            self.stats["cal_commits"] += self.memory.write(address, payload)
         except XcpRefused as exc:
             if exc.code == ERR_OUT_OF_RANGE:
                 self.stats["cal_refused"] += 1
