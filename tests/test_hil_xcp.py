@@ -8,12 +8,14 @@ import time
 import tomllib
 
 import pytest
+import tomli_w
 from pyxcp.config import create_application_from_config
 from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
 from pyxcp.master import Master
 from pyxcp.types import XcpResponseError
 
-from ecuboost.calibration import default_calibration_path, load_calibration, write_calibration
+from ecuboost.calibration import load_calibration, write_calibration
+from ecuboost.calibration.spec import FIELDS
 from ecuboost.can.link import BusLink, open_bus
 from ecuboost.cli import main
 from ecuboost.hil.a2l import a2l_text
@@ -54,11 +56,15 @@ def _link(channel):
 
 @pytest.fixture(scope="module")
 def cal_path(tmp_path_factory):
-    """The shipped calibration with every key written out (kp_beta_neg too), so each has a value to compare."""
-    text = default_calibration_path().read_text()
-    assert "kp_beta_neg" not in text
+    """The shipped calibration with every key of the spec written out, so each has a value to compare."""
+    cal = load_calibration()
+    doc = {}
+    for field in FIELDS:
+        (doc.setdefault(field.section, {}) if field.section else doc)[field.name] = field.rule.to_toml(
+            getattr(cal, field.attr))
     path = tmp_path_factory.mktemp("cal") / "cal.toml"
-    path.write_text(text.replace("kp_beta = 1.0\n", "kp_beta = 1.0\nkp_beta_neg = 1.0\n"))
+    path.write_text(tomli_w.dumps(doc))
+    assert load_calibration(path).to_dict() == cal.to_dict()
     return path
 
 
@@ -152,7 +158,7 @@ def test_a2l_addresses_hold_the_calibration_values(bench, a2l, cal_path):
                 key, index = name[:-1].split("[")
                 expected = [value(key)[int(index)]]
             elif c.type == "VALUE":
-                expected = [value(name)]
+                expected = [float(value(name))]  # a flag is stored as 1.0 / 0.0
             elif c.type == "CURVE":
                 expected = value(name)["value"]
             else:  # MAP: one row per N, p_ref fastest
