@@ -12,9 +12,10 @@ from scipy.signal import lfilter
 from ecuboost.analysis import submodels
 from ecuboost.analysis.effects import EFFECTS, load_catalogue
 from ecuboost.analysis.model import nominal_model
+from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
-from ecuboost.sim.simulate import simulate_open_loop
+from ecuboost.sim.simulate import simulate_closed_loop, simulate_open_loop
 
 load_catalogue()
 
@@ -181,11 +182,18 @@ def matched_calibration(params, calibration, references):
     return calibration.updated({"feedforward": {"duty": duty}}, "matched to the plant")
 
 
-def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
-    """Closed-loop data (plant + controller) at the speeds with reachable references; feedforward matched or offset."""
-    from ecuboost.calibration import load_calibration
-    from ecuboost.sim.simulate import simulate_closed_loop
+def with_correction(cal, corrections, source="hidden feedforward error"):
+    """``cal`` whose feedforward rows {N rpm: correction %} are off by minus the correction (clamped to 0..100 %)."""
+    duty = [[min(max(v - corrections.get(float(N), 0.0), 0.0), 100.0) for v in row]
+            for N, row in zip(cal.ff_N, cal.ff_duty)]
+    return cal.updated({"feedforward": {"duty": duty}}, source)
 
+
+def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
+    """Closed-loop data (plant + controller) at the speeds with reachable references, the calibration the ECU ran.
+
+    The feedforward map is matched to the plant, or off by a hidden correction per speed row.
+    """
     rng = np.random.default_rng(seed)
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
     params = load_plant_parameters()
@@ -194,10 +202,9 @@ def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
     used = [N for N in CLOSED_LOOP_SPEEDS_RPM if references[N]]
     effects = {} if effects is None else effects
     if "feedforward_error" in effects:
-        offsets = effects["feedforward_error"]["error_pct"]
-        duty = [[min(max(v + offsets.get(float(N), 0.0), 0.0), 100.0) for v in row] for N, row in zip(cal.ff_N, cal.ff_duty)]
-        cal = cal.updated({"feedforward": {"duty": duty}}, "hidden feedforward error")
-        effects = {"feedforward_error": {"error_pct": {N: offsets[N] for N in used}}}
+        corrections = effects["feedforward_error"]["correction_pct"]
+        cal = with_correction(cal, corrections)
+        effects = {"feedforward_error": {"correction_pct": {N: corrections[N] for N in used}}}
     knots, rows = [], []
     t = 0.0
     speeds = []
@@ -215,4 +222,84 @@ def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
                                 seed=int(rng.integers(0, 2**31 - 1)))
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ref", "p_ac", "p_bc", "p_wg", "wg_pos",
             "u_ff", "P", "I", "D")
-    return {name: cols[name] for name in keep}, effects
+    if "feedforward_error" in effects:
+        effects["feedforward_error"]["covered_rpm"] = on_target_speeds(cols, used)
+    return {name: cols[name] for name in keep}, effects, cal
+
+
+def on_target_speeds(cols, speeds, seconds=2.0, tolerance_kPa=2.0, within_rpm=250.0):
+    """The ``speeds`` (rpm) near which (within_rpm) the record holds boost within tolerance_kPa of p_ref for ``seconds``."""
+    on = np.abs(cols["p_ref"] - cols["p_ic"]) <= tolerance_kPa
+    dt = float(np.median(np.diff(cols["t"])))
+    return [N for N in speeds if np.sum(on & (np.abs(cols["N"] - N) <= within_rpm)) * dt >= seconds]
+
+
+ECU_COLUMNS = ("t", "N", "wg_dc", "p_ic", "p_ref", "p_amb", "T_amb", "throttle", "u_ff")
+"""The columns a real ECU log has."""
+PULL_RATES_HZ = (5.0, 10.0, 12.5, 20.0)
+"""Sample rates of the pulls (before jitter)."""
+
+
+def jittered(cols, rng, fs_hz, jitter=0.3):
+    """``cols`` sampled at fs_hz (Hz) with timestamps jittered by up to ``jitter`` of a step, linearly interpolated."""
+    t = cols["t"]
+    n = int((t[-1] - t[0]) * fs_hz)
+    times = t[0] + (np.arange(n) + 0.5 + rng.uniform(-jitter, jitter, n)) / fs_hz
+    return {name: times if name == "t" else np.interp(times, t, col) for name, col in cols.items()}
+
+
+def matched_column(params, calibration, p_ref_kPa):
+    """``calibration`` with the feedforward column at p_ref_kPa matched to the plant at every speed row it reaches."""
+    return matched_calibration(params, calibration, {float(N): (p_ref_kPa,) for N in calibration.ff_N})
+
+
+def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_COLUMNS):
+    """A full-throttle closed-loop pull: speed ramp, one p_ref column, sparse jittered samples of ``columns``.
+
+    Returns (columns, hidden effects, the calibration the ECU ran). Duration 5-15 s and rate 5-20 Hz are
+    drawn unless given; boost below target at the start is a spool phase with the duty at its limit.
+    """
+    rng = np.random.default_rng(seed)
+    duration_s = duration_s or float(rng.uniform(5.0, 15.0))
+    fs_hz = fs_hz or float(rng.choice(PULL_RATES_HZ))
+    params = load_plant_parameters()
+    base = load_calibration()
+    p_ref = float(rng.choice([p for p in base.ff_p_ref if 150.0 <= p <= 180.0]))
+    cal = matched_column(params, base, p_ref)
+    effects = {} if effects is None else effects
+    exact = cal
+    if "feedforward_error" in effects:
+        cal = with_correction(cal, effects["feedforward_error"]["correction_pct"])
+    N0 = float(rng.uniform(2800.0, 3600.0))
+    N1 = min(5500.0, N0 + float(rng.uniform(250.0, 200.0 * duration_s)))
+    span_s = duration_s + 1.0  # the sparse samples then cover duration_s
+    schedule = Schedule(np.array([0.0, span_s]), np.array([[N0, 100.0, np.nan, p_ref], [N1, 100.0, np.nan, p_ref]]),
+                        np.array([0.0, 1.0]))
+    noise = {"p_ic": rng.uniform(0.2, 0.5)}
+    noise_seed = int(rng.integers(0, 2**31 - 1))
+    cols = simulate_closed_loop(params, cal, schedule, span_s, 100.0, noise=noise, seed=noise_seed)
+    sampled = jittered({name: cols[name] for name in columns}, rng, fs_hz)
+    if "feedforward_error" in effects:
+        speeds = [float(N) for N in cal.ff_N]
+        twin = simulate_closed_loop(params, exact, schedule, span_s, 100.0, noise=noise, seed=noise_seed)
+        hidden = effects["feedforward_error"]["correction_pct"]
+        transient = pull_feedback(twin, speeds)
+        effects = {"feedforward_error": {
+            "correction_pct": {N: hidden[N] + transient.get(N, 0.0) for N in hidden},
+            "static_correction_pct": hidden, "covered_rpm": on_target_speeds(cols, speeds)}}
+    return sampled, effects, cal
+
+
+def pull_feedback(cols, speeds, tolerance_kPa=2.0, within_rpm=250.0):
+    """Mean feedback share wg_dc - u_ff (%) on target near each of ``speeds`` (rpm) of a pull: {N: %} where any.
+
+    With an exact map this is the extra duty the pull itself needs (the turbo speeding up), which the
+    correction found in a pull includes.
+    """
+    on = np.abs(cols["p_ref"] - cols["p_ic"]) <= tolerance_kPa
+    out = {}
+    for N in speeds:
+        near = on & (np.abs(cols["N"] - N) <= within_rpm)
+        if near.any():
+            out[N] = float(np.mean((cols["wg_dc"] - cols["u_ff"])[near]))
+    return out

@@ -29,10 +29,13 @@ MIN_DETECTION = 0.95
 
 
 def run_seed(seed, n_effects=None, generator=synthetic.generate):
-    """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz)."""
-    cols, truth = generator(seed, n_effects=n_effects)
+    """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz).
+
+    A closed-loop generator also returns the calibration the ECU ran; the analysis is given it.
+    """
+    cols, truth, *calibration = generator(seed, n_effects=n_effects)
     data = loading.prepare(cols, f"seed {seed}")
-    analysis = extend.analyse(data)
+    analysis = extend.analyse(data, calibration=calibration[0] if calibration else None)
     return truth, {f.name: f for f in analysis.findings if f.supported}, data.fs_hz
 
 
@@ -116,6 +119,19 @@ def closed_loop_seed(seed, n_effects=None):
     return synthetic.generate_closed_loop(seed, effects)
 
 
+def pull_seed(seed, n_effects=None):
+    """Closed-loop pull for ``seed`` (5-15 s, 5-20 Hz jittered, ECU-log columns): a smooth correction over speed.
+
+    Corrections of 2.5-4 % keep boost inside the shipped calibration's integrator band, so the pull reaches
+    its target (larger ones leave boost below target for good: nothing on target to learn from).
+    """
+    rng = np.random.default_rng(seed)
+    speeds = synthetic.load_calibration().ff_N
+    effects = {} if n_effects == 0 else {
+        "feedforward_error": EFFECTS["feedforward_error"].draw(rng, None, speeds, magnitude_pct=(2.5, 4.0), smooth=True)}
+    return synthetic.generate_pull(seed, effects)
+
+
 def test_feedforward_error_in_closed_loop_data(capsys):
     check(capsys, range(700, 703), range(800, 802), closed_loop_seed)
 
@@ -123,3 +139,12 @@ def test_feedforward_error_in_closed_loop_data(capsys):
 @pytest.mark.slow
 def test_feedforward_error_many_seeds(capsys):
     check(capsys, range(7000, 7015), range(8000, 8008), closed_loop_seed)
+
+
+def test_feedforward_error_in_short_sparse_pulls(capsys):
+    check(capsys, range(900, 904), range(950, 952), pull_seed)
+
+
+@pytest.mark.slow
+def test_feedforward_error_in_pulls_many_seeds(capsys):
+    check(capsys, range(9000, 9030), range(9500, 9510), pull_seed)

@@ -112,10 +112,3 @@ def test_bus_log_is_decoded_and_unknown_ids_are_counted(tmp_path, record, suffix
     assert len(data) == n
     np.testing.assert_allclose(data["p_wg"], record["p_wg"][:n], atol=0.006)
     assert "N" in data and "wg_dc" not in data
-
-
-def test_a_record_too_short_for_the_held_out_split_is_refused(tmp_path, record, capsys):
-    path = tmp_path / "short.csv"
-    write_measured(path, {k: v[:800] for k, v in record.items()})
-    assert main(["analyze", str(path)]) == 2
-    assert "short.csv: 9.99 s of data; the analysis needs at least 18 s" in capsys.readouterr().err

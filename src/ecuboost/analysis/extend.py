@@ -6,16 +6,18 @@ simulates the plant with the actuator as extended.
 """
 
 from dataclasses import dataclass
+from functools import partial
 
-from ecuboost.analysis import submodels
+from ecuboost.analysis import submodels, validation
 from ecuboost.analysis.effects import candidates, judge, load_catalogue
 from ecuboost.analysis.model import nominal_model
 
 
 @dataclass(frozen=True)
 class Analysis:
-    """Outcome: submodels, nominal (free parameters fitted) and extended models, findings, missing columns."""
+    """Outcome: validation scheme, submodels, nominal (free parameters fitted) and extended models, findings, missing."""
 
+    scheme: object
     submodels: dict
     fitted: object
     extended: object
@@ -23,10 +25,15 @@ class Analysis:
     missing: dict
 
 
-def analyse(data, plant_params=None) -> Analysis:
-    """Fit, test every catalogue effect, extend the model (from ``plant_params``, default the shipped file); return it."""
+def analyse(data, plant_params=None, calibration=None) -> Analysis:
+    """Fit, test every catalogue effect, extend the model; return it.
+
+    ``plant_params``: the plant the model starts from (default the shipped file); ``calibration``: the
+    one the logged ECU ran (its feedforward axes and Kp), if known.
+    """
     load_catalogue()
-    subs, missing = submodels.build(data, plant_params)
+    scheme = validation.choose(data)
+    subs, missing = submodels.build(data, scheme, plant_params, calibration)
     model = nominal_model(plant_params)
     for sub in subs.values():
         model = sub.fit_free(model)
@@ -36,7 +43,7 @@ def analyse(data, plant_params=None) -> Analysis:
         sub.nominal = fitted
         model, found = extend_submodel(sub, model, candidates(sub))
         findings.extend(found)
-    return Analysis(subs, fitted, model, findings, missing)
+    return Analysis(scheme, subs, fitted, model, findings, missing)
 
 
 def extend_submodel(sub, model, effects):
@@ -46,9 +53,10 @@ def extend_submodel(sub, model, effects):
     while remaining:
         results = []
         for effect in remaining:
-            finding = estimate_with(sub, model, effect, [e for e, _ in accepted])
+            others = [e for e, _ in accepted]
+            finding = estimate_with(sub, model, effect, others)
             if finding is not None:
-                results.append((effect, judge(sub, model, finding)))
+                results.append((effect, judge(sub, model, finding, partial(refit_one, model, effect, others))))
         supported = [r for r in results if r[1].supported]
         last_round = [f for _, f in results]
         if not supported:
@@ -75,10 +83,8 @@ def supported_pair(sub, model, results, accepted):
     best = None
     for i, (e1, _) in enumerate(helpful):
         for e2, _ in helpful[i + 1:]:
-            f1 = estimate_with(sub, model, e1, [e for e, _ in accepted])
-            f2 = estimate_with(sub, f1.after, e2, [e for e, _ in accepted] + [e1])
-            after, both = backfit(sub, f2.after, accepted + [(e1, f1), (e2, f2)])
-            f2 = judge(sub, model, both[-1][1].replace(after=after))
+            _, _, after, both = estimate_pair(sub, model, e1, e2, accepted)
+            f2 = judge(sub, model, both[-1][1].replace(after=after), partial(refit_pair, model, e1, e2, accepted))
             f1 = both[-2][1]
             if f2.supported and f1.large_enough and f2.large_enough and (
                     best is None or f2.gain["heldout"]["relative_gain"] > best[0]):
@@ -90,6 +96,24 @@ def supported_pair(sub, model, results, accepted):
                     evidence=dict(f1.evidence, accepted_with=f2.name))
     f2 = f2.replace(evidence=dict(f2.evidence, accepted_with=f1.name))
     return after, before + [(e1, f1), (e2, f2)]
+
+
+def refit_one(model, effect, accepted, view):
+    """The model extended by ``effect`` (with the accepted effects re-estimated) on the fold ``view``."""
+    return estimate_with(view, model, effect, accepted).after
+
+
+def refit_pair(model, e1, e2, accepted, view):
+    """The model extended by the pair e1, e2 (with the accepted findings) on the fold ``view``."""
+    return estimate_pair(view, model, e1, e2, accepted)[2]
+
+
+def estimate_pair(sub, model, e1, e2, accepted):
+    """Effects e1 then e2 estimated on top of ``model`` and backfitted with the accepted ones: f1, f2, model, all."""
+    f1 = estimate_with(sub, model, e1, [e for e, _ in accepted])
+    f2 = estimate_with(sub, f1.after, e2, [e for e, _ in accepted] + [e1])
+    after, both = backfit(sub, f2.after, accepted + [(e1, f1), (e2, f2)])
+    return f1, f2, after, both
 
 
 def estimate_with(sub, model, effect, accepted):

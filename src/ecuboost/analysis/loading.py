@@ -21,9 +21,19 @@ KPA_RANGE = (20.0, 1000.0)
 """Median magnitudes (kPa) accepted as kPa; bar and Pa are recognised by factors of 100 and 1000."""
 
 
+@dataclass(frozen=True)
+class Part:
+    """One record inside a Dataset: its source, sample range start..stop and whether it is held out."""
+
+    source: str
+    start: int
+    stop: int
+    heldout: bool = False
+
+
 @dataclass
 class Dataset(ColumnAccess):
-    """Columns (float64 arrays, schema units) on a uniform grid t (s) at fs_hz, with a validity mask."""
+    """Columns (float64 arrays, schema units) on a uniform grid t (s) at fs_hz, with a validity mask; records end to end."""
 
     columns: dict
     fs_hz: float
@@ -31,6 +41,59 @@ class Dataset(ColumnAccess):
     valid: np.ndarray
     warnings: list = field(default_factory=list)
     frames: dict = field(default_factory=dict)
+    parts: tuple = ()
+    """The records end to end (Part); empty: one record."""
+
+    def records(self):
+        """The records as Parts (one covering everything when the dataset is one record)."""
+        return self.parts or (Part(self.source, 0, len(self)),)
+
+    def heldout_mask(self) -> np.ndarray:
+        """Samples of records given as held-out data."""
+        mask = np.zeros(len(self), dtype=bool)
+        for part in self.records():
+            mask[part.start:part.stop] = part.heldout
+        return mask
+
+    def since_record_start(self) -> np.ndarray:
+        """Time (s) of every sample since the start of its record."""
+        out = np.empty(len(self))
+        for part in self.records():
+            out[part.start:part.stop] = self["t"][part.start:part.stop] - self["t"][part.start]
+        return out
+
+
+def combine(training, heldout=()) -> Dataset:
+    """One Dataset of the ``training`` then the ``heldout`` Datasets end to end on the first one's time step.
+
+    Only the columns every record has are kept (a warning names the others); a record at another rate
+    is interpolated onto the grid, samples with no own sample within half its step masked.
+    """
+    records = list(training) + list(heldout)
+    if len(records) == 1:
+        return records[0]
+    dt = 1.0 / records[0].fs_hz
+    names = [n for n in records[0].columns if all(n in r for r in records)]
+    warnings = [w for r in records for w in r.warnings]
+    dropped = sorted({n for r in records for n in r.columns} - set(names))
+    if dropped:
+        warnings.append(f"columns {dropped} are not in every record; left out")
+    columns = {n: [] for n in names}
+    valid, parts, start, t_next = [], [], 0, 0.0
+    for i, r in enumerate(records):
+        t = r["t"] - r["t"][0]
+        grid = np.arange(int(math.floor(t[-1] / dt + 1e-9)) + 1) * dt
+        for n in names:
+            columns[n].append(t_next + grid if n == "t" else np.interp(grid, t, r[n]))
+        j = np.clip(np.searchsorted(t, grid), 1, t.size - 1)
+        near = np.minimum(np.abs(t[j] - grid), np.abs(t[j - 1] - grid)) <= 0.5 / r.fs_hz + 1e-9
+        valid.append(near & (np.interp(grid, t, r.valid.astype(float)) > 0.999))
+        parts.append(Part(r.source, start, start + grid.size, i >= len(training)))
+        start += grid.size
+        t_next += grid[-1] + dt
+    source = " + ".join(r.source for r in training)
+    return Dataset({n: np.concatenate(c) for n, c in columns.items()}, 1.0 / dt, source, np.concatenate(valid),
+                   warnings, {}, tuple(parts))
 
 
 def sniff(path):

@@ -58,8 +58,10 @@ class Model:
     drift: Drift = None
     sensors: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     """signal -> Sensor; a signal without an entry is measured as it is."""
-    ff_error: tuple = None
-    """(N rpm, error % duty) of the feedforward map, or None."""
+    ff_correction: np.ndarray = None
+    """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
+    fb_per_kPa: float = 0.0
+    """Feedback share (% duty) per kPa of boost error p_ref - p_ic in closed-loop data (about -1/plant gain)."""
 
     def replace(self, **changes) -> "Model":
         """Copy with the given fields changed."""

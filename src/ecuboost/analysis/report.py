@@ -2,8 +2,11 @@
 
 from pathlib import Path
 
+import numpy as np
+
 from ecuboost.analysis import residuals
 from ecuboost.analysis.model import plant_overrides
+from ecuboost.errors import DataFormatError
 from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
 
@@ -26,7 +29,7 @@ def unexplained(analysis):
 
 
 def build_report(analysis, data):
-    """The JSON-ready report dict: effects (ranked), unexplained, coverage, residuals before/after, warnings."""
+    """The JSON-ready report dict: records, validation, effects (ranked), unexplained, coverage, residuals, warnings."""
     effects = []
     for f in sorted(analysis.findings, key=lambda f: (not f.supported, -f.gain["heldout"]["relative_gain"])):
         effects.append({"name": f.name, "signal": f.signal, "supported": f.supported,
@@ -40,9 +43,35 @@ def build_report(analysis, data):
     for name, sub in analysis.submodels.items():
         before_after[name] = {"before": residuals.summary(sub, analysis.fitted),
                               "after": residuals.summary(sub, analysis.extended)}
+    records = [{"source": p.source, "samples": p.stop - p.start, "role": "held out" if p.heldout else "training"}
+               for p in data.records()]
     return plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
-                  "warnings": data.warnings, "frames": data.frames, "effects": effects,
+                  "records": records, "validation": analysis.scheme.describe(), "warnings": data.warnings, "frames": data.frames, "effects": effects,
                   "unexplained": unexplained(analysis), "coverage": coverage, "residuals": before_after})
+
+
+def feedforward_table(report):
+    """Rows of the supported-or-not feedforward bins of the report: (N, p_ref, correction, ci, seconds, note)."""
+    for e in report["effects"]:
+        if e["name"] == "feedforward_error":
+            return [(b["N_rpm"], b["p_ref_kPa"], b["correction_pct"], b["ci95_pct"], b["samples_s"],
+                     b["note"] if e["supported"] else f"{b['note']}; effect not supported on held-out data")
+                    for b in e["parameters"]["bins"]]
+    return []
+
+
+def corrected_calibration(analysis, data):
+    """The ECU's calibration with the supported feedforward corrections added (unsupported nodes unchanged)."""
+    sub = analysis.submodels.get("feedforward")
+    if sub is None:
+        raise DataFormatError(f"{data.source}: no feedforward check (missing columns "
+                              f"{analysis.missing.get('feedforward')}), nothing to correct")
+    cal = sub.calibration
+    duty = np.asarray(cal.ff_duty, dtype=float)
+    if analysis.extended.ff_correction is not None:
+        duty = np.clip(duty + analysis.extended.ff_correction, cal.u_lo, cal.u_hi)
+    return cal.updated({"feedforward": {"duty": np.round(duty, 2).tolist()}},
+                       f"{cal.source} with the feedforward corrected from {data.source}")
 
 
 def write_model(analysis, path):
@@ -64,7 +93,9 @@ def write_human(analysis, report, directory):
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     lines = [f"# Model discrepancy analysis: {report['source']}", "",
-             f"{report['samples']} samples at {report['sample_rate_hz']:.4g} Hz.", ""]
+             f"{report['samples']} samples at {report['sample_rate_hz']:.4g} Hz; held-out figures by "
+             f"{report['validation']}.", ""]
+    lines += [f"- {r['role']} record: {r['source']} ({r['samples']} samples)" for r in report["records"]]
     lines += [f"- warning: {w}" for w in report["warnings"]]
     lines += ["", "## Effects", "", "| effect | signal | supported | confidence | parameters | held-out MSE before -> after |",
               "|---|---|---|---|---|---|"]
@@ -76,6 +107,24 @@ def write_human(analysis, report, directory):
     lines += ["", "## Unexplained", ""]
     lines += [f"- {u['signal']}: residual not white (Ljung-Box p={u['ljung_box_p']:.2g}), dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}" for u in report["unexplained"]] or ["- nothing: residuals are white"]
+    table = feedforward_table(report)
+    if table:
+        lines += ["", "## Feedforward corrections", "", "![feedforward](feedforward.png)", "",
+                  "| N (rpm) | p_ref (kPa) | correction (% duty) | 95 % interval (±) | samples (s) | status |",
+                  "|---|---|---|---|---|---|"]
+        lines += [f"| {N:.0f} | {p:.0f} | {c:+.2f} | {ci:.2f} | {n:.1f} | {note} |" for N, p, c, ci, n, note in table]
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for p_ref in sorted({row[1] for row in table}):
+            rows = [r for r in table if r[1] == p_ref]
+            ax.errorbar([r[0] for r in rows], [r[2] for r in rows], yerr=[r[3] for r in rows], marker="o", capsize=3,
+                        label=f"p_ref {p_ref:.0f} kPa")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_xlabel("N (rpm)")
+        ax.set_ylabel("feedforward correction (% duty)")
+        ax.legend(loc="best")
+        fig.tight_layout()
+        fig.savefig(directory / "feedforward.png", dpi=90)
+        plt.close(fig)
     lines += ["", "## Coverage", ""]
     lines += [f"- {name}: {info}" for name, info in report["coverage"].items()]
     for name, sub in analysis.submodels.items():

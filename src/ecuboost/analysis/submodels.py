@@ -1,4 +1,4 @@
-"""Run each actuator submodel on the data's own inputs and fit its free parameters on a training split.
+"""Run each actuator submodel on the data's own inputs and fit its free parameters on the training samples.
 
 Pressure submodel: inputs wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa); free parameter u_max (%).
 Position submodel: inputs p_wg (kPa), N (rpm) -> wg_pos (%); free parameter dp0_kPa (opening-pressure
@@ -8,6 +8,7 @@ Feedforward check (closed-loop data): the feedback share wg_dc - u_ff (% duty) a
 Every other parameter keeps its nominal value unless a supported effect changes it.
 """
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,24 +17,14 @@ from scipy.signal import cont2discrete, lfilter, lfilter_zi
 
 from ecuboost.analysis import series
 from ecuboost.analysis.model import actuator_overrides
-from ecuboost.errors import DataFormatError
-from ecuboost.plant import load_plant_parameters
 from ecuboost.numeric import SHAPES
+from ecuboost.numeric.sensors import pulsation_frequency_Hz
+from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
-from ecuboost.numeric.sensors import pulsation_frequency_Hz
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
-BLOCK_S = 6.0
-"""Length (s) of the alternating blocks of the time split: two blocks train, the third is held out."""
-
-
-def split(t_s, valid):
-    """Training and held-out masks over t_s (s): 6 s blocks, two of every three train, the third held out."""
-    block = np.floor((t_s - t_s[0]) / BLOCK_S).astype(np.int64)
-    heldout = (block % 3) == 2
-    return valid & ~heldout, valid & heldout
 
 
 def pulsation_phase(t_s, N_rpm):
@@ -124,16 +115,44 @@ def predict_position(model, cols, p_wg_kPa, fs_hz):
 
 @dataclass
 class Submodel:
-    """One submodel: name, measured output column, input columns, the data, training and held-out masks."""
+    """One submodel: name, measured output column, input columns, the data and its validation scheme.
+
+    ``usable`` are the valid samples the submodel can be judged on; ``train`` the usable samples its
+    estimates are fitted on and ``heldout`` the usable samples some fold of the scheme holds out.
+    """
+
+    SETTLE_S = 1.0
+    """Seconds after the start of every record but the first left out (filters settle after the joint)."""
 
     name: str
     signal: str
     inputs: tuple
     data: object
-    train: np.ndarray
-    heldout: np.ndarray
+    scheme: object
     nominal: object = None
     """The model with the free parameters fitted, against which an effect's size is judged."""
+
+    def __post_init__(self):
+        """Usable, training and held-out masks from the data's validity, the restriction and the scheme."""
+        self.usable = self.data.valid & self.restriction()
+        self.train = self.scheme.fit & self.usable
+        self.heldout = self.scheme.heldout & self.usable
+
+    def restriction(self):
+        """Samples the submodel can use: all but the first SETTLE_S of every record after the first."""
+        joint = self.data.since_record_start() < self.SETTLE_S
+        joint[: self.data.records()[0].stop] = False
+        return ~joint
+
+    def view(self, train, heldout):
+        """The same submodel fitted on ``train`` and judged on ``heldout`` (both restricted to usable samples)."""
+        out = copy.copy(self)
+        out.train, out.heldout = train & self.usable, heldout & self.usable
+        return out
+
+    def folds(self):
+        """The scheme's folds as views of this submodel."""
+        return [self.view(train, heldout) for train, heldout in self.scheme.folds]
 
     def residual(self, model):
         """Measured minus predicted output over the whole record (output units)."""
@@ -187,17 +206,19 @@ class BoostModel(Submodel):
     """Boost p_ic (kPa): the plant simulated on the data's wg_dc, N, throttle and ambient, then bias, lag, pulsation."""
 
     WARMUP_S = 2.0
-    """Samples of the first seconds are left out of every fit (the simulation starts from steady state)."""
+    """Samples of the first seconds of every record are left out (the simulation starts from steady state)."""
 
     plant: object = None
 
     def __post_init__(self):
-        """Drop the first WARMUP_S seconds from both splits; prepare the simulation cache."""
+        """Masks without the first WARMUP_S seconds of every record; the plant; the simulation cache."""
+        super().__post_init__()
         self.plant = self.plant or load_plant_parameters()
-        early = self.data["t"] < self.data["t"][0] + self.WARMUP_S
-        self.train = self.train & ~early
-        self.heldout = self.heldout & ~early
-        self._cache = (None, None)
+        self._cache = {}
+
+    def restriction(self):
+        """All but the first WARMUP_S seconds of every record."""
+        return self.data.since_record_start() >= self.WARMUP_S
 
     def unsensed(self, model):
         """True p_ic (kPa) of the plant running the actuator of ``model``, before its sensor."""
@@ -207,17 +228,20 @@ class BoostModel(Submodel):
         """Sensor-free p_ic (kPa) of the plant running the actuator of ``model`` on the data's inputs."""
         overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
-        if self._cache[0] == key:
-            return self._cache[1]
+        if key in self._cache:
+            return self._cache[key]
         d = self.data
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
-        t = d["t"] - d["t"][0]
-        values = np.column_stack([d["N"], d["throttle"], d["wg_dc"], np.full(t.size, np.nan)])
-        cols = simulate_open_loop(plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
-                                  float(np.median(d["p_amb"])), float(np.median(d["T_amb"])))
-        p = np.interp(t, cols["t"], cols["p_ic"])
-        self._cache = (key, p)
+        p = np.empty(len(d))
+        for part in d.records():
+            rows = slice(part.start, part.stop)
+            t = d["t"][rows] - d["t"][part.start]
+            values = np.column_stack([d["N"][rows], d["throttle"][rows], d["wg_dc"][rows], np.full(t.size, np.nan)])
+            cols = simulate_open_loop(plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
+                                      float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])))
+            p[rows] = np.interp(t, cols["t"], cols["p_ic"])
+        self._cache = {key: p}
         return p
 
     def predict(self, model):
@@ -231,57 +255,124 @@ class BoostModel(Submodel):
 
 @dataclass
 class FeedforwardModel(Submodel):
-    """Feedback share of the duty u_fb = wg_dc - u_ff (%) of closed-loop data at steady state: 0 if the map were exact."""
+    """Feedback share u_fb (% duty) of closed-loop data on target: 0 where the feedforward map is exact.
 
-    SETTLE_S = 2.5
-    """Samples this long (s) after a change of p_ref or N are not steady."""
+    u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
+    the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
+    is the correction, bilinear over the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
+    cells), plus fb_per_kPa times the boost error p_ref - p_ic: with a quasi-static plant of gain K
+    (kPa per % duty) the duty falls short of the needed one by (p_ref - p_ic)/K while boost is off
+    target, as in a speed ramp (fb_per_kPa about -1/K, the free parameter of this submodel).
+    """
+
     TOLERANCE_KPA = 3.0
-    """Largest |p_ref - p_ic| (kPa) of a steady sample."""
-    DRIFT_PCT = 0.1
-    """Largest change (% duty) of the 1 s mean feedback share over the last second of a steady sample."""
+    """Largest |p_ref - p_ic| (kPa) of an on-target sample."""
+    ON_TARGET_S = 1.0
+    """Boost must have been on target this long (s) before a sample counts."""
+    EDGE_PCT = 0.5
+    """Samples within this much (% duty) of a duty limit or cap are saturated."""
+    N_STEP_RPM = 250.0
+    P_REF_STEP_KPA = 10.0
+    """Cells of the feedforward grid without a calibration."""
+
+    calibration: object = None
 
     def __post_init__(self):
-        """Restrict both splits to steady, unsaturated samples."""
-        steady = self.steady()
-        self.train = self.train & steady
-        self.heldout = self.heldout & steady
-
-    def steady(self):
-        """Samples settled at a constant p_ref and speed, boost on reference, duty not saturated, feedback still."""
+        """Masks, the duty cap, the feedforward grid and every sample's bilinear weights on it."""
         d = self.data
-        change = np.concatenate(([True], (np.abs(np.diff(d["p_ref"])) > 0.5) | (np.abs(np.diff(d["N"])) > 20.0)))
-        last_change = d["t"][np.maximum.accumulate(np.where(change, np.arange(len(d)), 0))]
-        settled = d["t"] - last_change >= self.SETTLE_S
-        on_ref = np.abs(d["p_ref"] - d["p_ic"]) <= self.TOLERANCE_KPA
-        unsaturated = (d["wg_dc"] > 0.5) & (d["wg_dc"] < 99.5)
-        back = max(1, int(round(d.fs_hz)))
-        smooth = np.convolve(d["u_fb"], np.full(back, 1.0 / back), mode="same")
-        drift = np.full(len(d), np.inf)
-        drift[back:] = np.abs(smooth[back:] - smooth[:-back])
-        return settled & on_ref & unsaturated & (drift <= self.DRIFT_PCT)
+        self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
+                                                                             self.calibration.u_hi)
+        self.cap = duty_cap(d["wg_dc"], self.u_hi)
+        self.N_axis, self.p_ref_axis = self.grid()
+        self.nodes, self.weights = grid_weights(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
+        super().__post_init__()
+
+    def grid(self):
+        """(N axis rpm, p_ref axis kPa) of the feedforward corrections."""
+        if self.calibration is not None:
+            return np.asarray(self.calibration.ff_N, float), np.asarray(self.calibration.ff_p_ref, float)
+        d = self.data
+
+        def axis(x, step):
+            """Multiples of step (its unit) covering x."""
+            return np.arange(np.floor(x.min() / step), np.ceil(x.max() / step) + 1.0) * step
+
+        return axis(d["N"], self.N_STEP_RPM), axis(d["p_ref"], self.P_REF_STEP_KPA)
+
+    def on_target(self):
+        """Samples with boost within TOLERANCE_KPA of p_ref for the last ON_TARGET_S seconds."""
+        d = self.data
+        near = np.abs(d["p_ref"] - d["p_ic"]) <= self.TOLERANCE_KPA
+        start = np.where(near & ~np.r_[False, near[:-1]], np.arange(len(d)), 0)
+        since = d["t"] - d["t"][np.maximum.accumulate(start)]
+        return near & (since >= self.ON_TARGET_S)
+
+    def spooling(self):
+        """Samples with the duty at its cap and boost below target: the turbo still spooling up."""
+        d = self.data
+        return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
+
+    def restriction(self):
+        """On-target samples off the duty limits and cap, without a logged fault."""
+        d = self.data
+        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
+        ok = (d["fault"] == 0) if "fault" in d else True
+        return super().restriction() & self.on_target() & inside & ok
+
+    def boost_error(self):
+        """p_ref - p_ic (kPa)."""
+        return self.data["p_ref"] - self.data["p_ic"]
 
     def unsensed(self, model):
-        """Predicted steady feedback share (% duty): minus the feedforward error interpolated in N."""
-        if model.ff_error is None:
-            return np.zeros(len(self.data))
-        return -np.interp(self.data["N"], model.ff_error[0], model.ff_error[1])
+        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid, plus the error term."""
+        share = model.fb_per_kPa * self.boost_error()
+        if model.ff_correction is None:
+            return share
+        return share + np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
 
     def predict(self, model):
-        """Predicted steady feedback share (% duty); it has no sensor of its own."""
+        """Predicted feedback share (% duty); it has no sensor of its own."""
         return self.unsensed(model)
 
     def fit_free(self, model):
-        """The feedforward check has no free parameter; return ``model``."""
-        return model
+        """Least-squares fb_per_kPa (% duty per kPa) on the training samples, the correction held; return the model."""
+        e = self.boost_error()[self.train]
+        r = self.residual(model.replace(fb_per_kPa=0.0))[self.train]
+        denom = float(np.dot(e, e))
+        return model.replace(fb_per_kPa=float(np.dot(e, r) / denom) if denom > 0 else 0.0)
 
 
-def build(data, plant_params=None):
-    """Submodels the data allow (boost on ``plant_params``; closed-loop data gain u_fb = wg_dc - u_ff, %), {name: missing}."""
-    duration = float(data["t"][-1] - data["t"][0])
-    if duration < 3 * BLOCK_S:
-        raise DataFormatError(f"{data.source}: {duration:.3g} s of data; the analysis needs at least "
-                              f"{3 * BLOCK_S:g} s (two training blocks and one held-out block of {BLOCK_S:g} s)")
-    train, heldout = split(data["t"], data.valid)
+def duty_cap(wg_dc, u_hi, share=0.02):
+    """Highest duty (%) the data sit at for at least ``share`` of the samples (a cap below u_hi), else u_hi."""
+    top = float(np.max(wg_dc))
+    if top < u_hi - 0.5 and np.mean(wg_dc >= top - 0.1) >= share:
+        return top
+    return u_hi
+
+
+def grid_weights(x, y, x_axis, y_axis):
+    """Flat node indices (n, 4) and bilinear weights (n, 4) of the points (x, y) on the grid x_axis by y_axis, clamped."""
+    def cell(v, axis):
+        """Lower node index and fraction towards the upper one of v on ``axis`` (clamped; one node: 0)."""
+        if axis.size == 1:
+            return np.zeros(v.size, dtype=np.int64), np.zeros(v.size)
+        i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, axis.size - 2)
+        return i, np.clip((v - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
+
+    i, fx = cell(x, x_axis)
+    j, fy = cell(y, y_axis)
+    i1, j1 = np.minimum(i + 1, x_axis.size - 1), np.minimum(j + 1, y_axis.size - 1)
+    ny = y_axis.size
+    nodes = np.column_stack([i * ny + j, i * ny + j1, i1 * ny + j, i1 * ny + j1])
+    weights = np.column_stack([(1 - fx) * (1 - fy), (1 - fx) * fy, fx * (1 - fy), fx * fy])
+    return nodes, weights
+
+
+def build(data, scheme, plant_params=None, calibration=None):
+    """Submodels the data allow, judged by ``scheme`` (boost on ``plant_params``, feedback share with ``calibration``).
+
+    Returns ({name: submodel}, {name: missing columns}).
+    """
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]
     specs = (("pressure", PressureModel, "p_wg", ("wg_dc", "p_ac", "p_bc")),
@@ -294,7 +385,9 @@ def build(data, plant_params=None):
         if absent:
             missing[name] = absent
         elif cls is BoostModel:
-            built[name] = cls(name, signal, needed, data, train, heldout, plant=plant_params)
+            built[name] = cls(name, signal, needed, data, scheme, plant=plant_params)
+        elif cls is FeedforwardModel:
+            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration)
         else:
-            built[name] = cls(name, signal, needed, data, train, heldout)
+            built[name] = cls(name, signal, needed, data, scheme)
     return built, missing

@@ -1,4 +1,4 @@
-"""``ecuboost analyze DATA.csv|LOG.blf|LOG.asc|LOG.mf4``: find where the simulation disagrees with data, and why."""
+"""``ecuboost analyze DATA... [--heldout DATA...]`` (CSV, .blf, .asc, .mf4): find where the simulation disagrees with data, and why."""
 
 import os
 
@@ -6,40 +6,57 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ecuboost.analysis import extend, loading, report  # noqa: E402
+from ecuboost.calibration import load_calibration, write_calibration  # noqa: E402
+from ecuboost.errors import DataFormatError  # noqa: E402
 from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.plant import load_plant_parameters  # noqa: E402
 
 
 def add_arguments(parser):
     """Register the analyze options."""
-    parser.add_argument("data", help="measured data: CSV (schema of ecuboost.measured) or a .blf/.asc/.mf4 CAN bus log")
+    parser.add_argument("data", nargs="+",
+                        help="training records: CSV (schema of ecuboost.measured) or .blf/.asc/.mf4 CAN bus logs")
+    parser.add_argument("--heldout", nargs="+", default=[], metavar="DATA",
+                        help="records the model is judged on instead of held-out parts of the training records")
     parser.add_argument("--dbc", help="DBC that decodes the log's frames (default: the shipped ecuboost.dbc)")
     parser.add_argument("--json", help="write the report as JSON here")
     parser.add_argument("--report", help="write report.md and PNG plots into this directory")
     parser.add_argument("--model", help="model TOML the analysis starts from (plant-file overrides; default: the shipped plant)")
     parser.add_argument("--model-out", help="write the extended model here (TOML for 'ecuboost sim --model')")
+    parser.add_argument("--cal", help="the calibration the logged ECU ran (feedforward axes, Kp); default: 250 rpm x "
+                                      "10 kPa bins and the raw feedback share")
+    parser.add_argument("--cal-out", help="write --cal with the supported feedforward corrections here")
 
 
 def run(args) -> int:
     """Load, analyse, print the supported effects, write the requested outputs."""
-    data = loading.load(args.data, dbc=args.dbc)
+    if args.cal_out and not args.cal:
+        raise DataFormatError("--cal-out: needs --cal, the calibration the logged ECU ran")
+    calibration = load_calibration(args.cal) if args.cal else None
+    data = loading.combine([loading.load(path, dbc=args.dbc) for path in args.data],
+                           [loading.load(path, dbc=args.dbc) for path in args.heldout])
     for warning in data.warnings:
         print(f"warning: {warning}")
     if data.frames:
         print(f"frames: {data.frames['decoded']} decoded, {data.frames['unknown_id']} with unknown IDs ignored, "
               f"{data.frames['undecodable']} undecodable")
-    analysis = extend.analyse(data, load_plant_parameters(args.model) if args.model else None)
+    analysis = extend.analyse(data, load_plant_parameters(args.model) if args.model else None, calibration)
+    corrected = report.corrected_calibration(analysis, data) if args.cal_out else None
     rep = report.build_report(analysis, data)
+    print(f"validation: {rep['validation']}")
     for name, info in rep["coverage"].items():
         if isinstance(info, dict) and info.get("checked") is False:
             print(f"not checked: {name}: {info.get('missing_columns') or info.get('reason')}")
     supported = [e for e in rep["effects"] if e["supported"]]
     for e in supported:
         h = e["gain"]["heldout"]
-        print(f"{e['name']} on {e['signal']}: {e['parameters']} (confidence {e['confidence']:.3f}, "
+        shown = "bins below" if e["name"] == "feedforward_error" else e["parameters"]
+        print(f"{e['name']} on {e['signal']}: {shown} (confidence {e['confidence']:.3f}, "
               f"held-out MSE {h['before']:.4g} -> {h['after']:.4g})")
     if not supported:
         print("no effect supported: the nominal model explains the data")
+    for N, p_ref, c, ci, seconds, note in report.feedforward_table(rep):
+        print(f"feedforward at {N:.0f} rpm, {p_ref:.0f} kPa: {c:+.2f} ± {ci:.2f} % duty ({seconds:.1f} s): {note}")
     for u in rep["unexplained"]:
         print(f"unexplained: {u['signal']} residual not white, dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}")
@@ -49,4 +66,6 @@ def run(args) -> int:
         report.write_human(analysis, rep, args.report)
     if args.model_out:
         report.write_model(analysis, args.model_out)
+    if args.cal_out:
+        write_calibration(corrected, args.cal_out)
     return 0

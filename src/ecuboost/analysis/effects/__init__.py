@@ -117,10 +117,25 @@ def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
     return float(np.mean(d[picks].mean(axis=1) > 0.0))
 
 
-def judge(sub, before, finding) -> Finding:
-    """``finding`` with gain (MSE before/after, train and held-out), confidence and supported from the held-out split."""
+def heldout_residual(sub, finding, refit):
+    """Residual of the extended model on the held-out samples: of ``finding.after``, or per fold of ``refit(view)``."""
+    if not sub.scheme.refit:
+        return sub.residual(finding.after)
+    r = np.zeros(len(sub.data))
+    for view in sub.folds():
+        r[view.heldout] = view.residual(refit(view))[view.heldout]
+    return r
+
+
+def judge(sub, before, finding, refit) -> Finding:
+    """``finding`` with gain (MSE before/after, train and held-out), confidence and supported from held-out samples.
+
+    ``refit(view)`` re-estimates the extended model on a fold's training samples (cross-validation);
+    the gain names the validation scheme that produced the held-out figures.
+    """
     r0 = sub.residual(before)
-    r1 = sub.residual(finding.after)
+    r1_train = sub.residual(finding.after)
+    r1 = heldout_residual(sub, finding, refit)
     t = sub.data["t"]
     d = block_means(r0 * r0 - r1 * r1, t, sub.heldout)
     mse0 = float(np.mean(r0[sub.heldout] ** 2))
@@ -130,8 +145,9 @@ def judge(sub, before, finding) -> Finding:
     gain = {
         "metric": f"mean squared error of {sub.signal} ({UNITS[sub.signal]}^2)",
         "before": float(np.mean(r0[sub.train] ** 2)),
-        "after": float(np.mean(r1[sub.train] ** 2)),
-        "heldout": {"before": mse0, "after": mse1, "relative_gain": rel},
+        "after": float(np.mean(r1_train[sub.train] ** 2)),
+        "heldout": {"before": mse0, "after": mse1, "relative_gain": rel, "scheme": sub.scheme.describe(),
+                    "samples": int(sub.heldout.sum())},
     }
     supported = bool(finding.large_enough and rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE)
     return finding.replace(gain=gain, confidence=confidence, supported=supported)
