@@ -3,22 +3,23 @@
 Input columns (measured-data schema): ``t`` (s), ``p_ref`` (kPa), ``p_ic`` (kPa, the measured
 boost), ``N`` (rpm). The rows must be ticks at the calibration's ``Ts`` (within 1 %). Output
 repeats them and adds ``wg_dc`` (%), ``u_ff``, ``P``, ``I``, ``D`` (%), ``Kp`` (%/kPa), ``sat``
-(-1/0/1) and ``fault`` (FAULT_* bits). NaN or out-of-range inputs are replayed as the ECU would
-see them: fail-safe duty and fault bits.
+(-1/0/1), ``fault`` (FAULT_* bits) and ``ff_learn`` (%, the learned feedforward correction).
+NaN or out-of-range inputs are replayed as the ECU would see them: fail-safe duty and fault bits.
 """
 
 import numpy as np
 
 from ecuboost.numeric.compiled import array_kernel
 from ecuboost.controller import (
-    OUT_D, OUT_FAULT, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, new_state, pack, tick,
+    OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, check_learned,
+    learned_view, new_state, pack, tick,
 )
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import read_measured, write_measured
 
 INPUTS = ("t", "p_ref", "p_ic", "N")
 TERMS = {"wg_dc": OUT_U, "u_ff": OUT_U_FF, "P": OUT_P, "I": OUT_I, "D": OUT_D, "Kp": OUT_KP,
-         "sat": OUT_SAT, "fault": OUT_FAULT}
+         "sat": OUT_SAT, "fault": OUT_FAULT, "ff_learn": OUT_FF_LEARN}
 TICK_TOLERANCE = 0.01
 """Largest accepted deviation of a time step from Ts, relative to Ts."""
 
@@ -41,22 +42,29 @@ def check_tick_spacing(t, Ts, source):
         )
 
 
-def replay(cal, data) -> dict:
-    """Run the tick of calibration ``cal`` over MeasuredData ``data``; return the output columns."""
+def replay(cal, data, learned=None) -> dict:
+    """Run the tick of calibration ``cal`` over MeasuredData ``data``; return the output columns (``learned``: the
+    learned feedforward table (%) to start from, overwritten with the final one)."""
     missing = [name for name in INPUTS if name not in data]
     if missing:
         raise DataFormatError(f"{data.source}: line 1: missing required columns {missing}")
     check_tick_spacing(data["t"], cal.Ts, data.source)
     params = pack(cal)
     result = np.empty((len(data), OUT_LEN))
-    run_ticks(params, new_state(params), data["p_ref"], data["p_ic"], data["N"], result)
+    state = new_state(params)
+    if learned is not None:
+        learned_view(cal, state)[...] = check_learned(cal, learned)
+    run_ticks(params, state, data["p_ref"], data["p_ic"], data["N"], result)
+    if learned is not None:
+        learned[...] = learned_view(cal, state)
     columns = {name: data[name] for name in INPUTS}
     columns.update({name: result[:, index] for name, index in TERMS.items()})
     return columns
 
 
-def replay_file(cal, in_path, out_path) -> dict:
-    """Replay CSV ``in_path`` with calibration ``cal``, write CSV ``out_path``; return the output columns."""
-    columns = replay(cal, read_measured(in_path, required=INPUTS))
+def replay_file(cal, in_path, out_path, learned=None) -> dict:
+    """Replay CSV ``in_path`` with calibration ``cal`` (and ``learned``, as in ``replay``), write CSV ``out_path``;
+    return the output columns."""
+    columns = replay(cal, read_measured(in_path, required=INPUTS), learned)
     write_measured(out_path, columns)
     return columns

@@ -1,5 +1,8 @@
-"""``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/``."""
+"""``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/ [--learned FILE]
+[--cal-out CAL.toml]``."""
 
+from ecuboost.calibration import load_calibration
+from ecuboost.cli import learning
 from ecuboost.cli.ecu import add_dbc_arguments, add_xcp_arguments, xcp_ids
 from ecuboost.hil.bench import LOG_FORMATS, run_bench
 from ecuboost.hil.metrics import metrics_table
@@ -25,6 +28,7 @@ def add_arguments(parser):
     parser.add_argument("-o", "--out", required=True, help="output directory RUN/")
     add_dbc_arguments(parser)
     add_xcp_arguments(parser)
+    learning.add_arguments(parser)
 
 
 def print_run(metrics, out) -> None:
@@ -39,6 +43,11 @@ def run(args) -> int:
     setup = load_bench_setup(args.scenario, args.cal, args.model, args.dbc, args.signals)
     setup.signal_map()  # a bad DBC or map stops here, before any peer starts
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)
-    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format, xcp_ids(args), args.xcp_cal_out)
+    cal = load_calibration(setup.cal_path)
+    learned = learning.start(args, cal)
+    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format, xcp_ids(args), args.xcp_cal_out,
+                        learned)
     print_run(metrics, args.out)
+    if learned is not None:
+        print(learning.finish(args, cal, learned))
     return 0

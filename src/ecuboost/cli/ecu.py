@@ -6,6 +6,7 @@ from ecuboost.hil.serve import serve_ecu
 from ecuboost.hil.signals import bus_map
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
 from ecuboost.calibration import load_calibration
+from ecuboost.cli import learning
 
 
 def add_bus_arguments(parser, default_interface="socketcan"):
@@ -50,12 +51,16 @@ def add_arguments(parser):
     add_bus_arguments(parser)
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
     add_xcp_arguments(parser)
+    learning.add_arguments(parser)
 
 
 def run(args) -> int:
-    """Run the ECU until stopped; print its statistics."""
+    """Run the ECU until stopped; print its statistics (and write its learned table)."""
     cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
+    learned = learning.start(args, cal)
     stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration,
-                      xcp_ids=xcp_ids(args), cal_out=args.xcp_cal_out)
+                      xcp_ids=xcp_ids(args), cal_out=args.xcp_cal_out, learned=learned)
     print(json.dumps(stats, indent=2))
+    if learned is not None:
+        print(learning.finish(args, cal, learned))
     return 0

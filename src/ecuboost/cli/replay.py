@@ -1,8 +1,9 @@
-"""``ecuboost replay IN.csv --cal CAL.toml -o OUT.csv``: run the controller tick over logged inputs."""
+"""``ecuboost replay IN.csv --cal CAL.toml -o OUT.csv [--learned FILE] [--cal-out CAL.toml]``: the tick over logged inputs."""
 
 import numpy as np
 
 from ecuboost.calibration import load_calibration
+from ecuboost.cli import learning
 from ecuboost.replay import replay_file
 
 
@@ -11,13 +12,18 @@ def add_arguments(parser):
     parser.add_argument("input", help="CSV with columns t (s), p_ref (kPa), p_ic (kPa), N (rpm)")
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
     parser.add_argument("-o", "--output", required=True, help="output CSV: inputs plus wg_dc and the terms")
+    learning.add_arguments(parser)
 
 
 def run(args) -> int:
     """Replay the input file and print a one-line summary."""
-    columns = replay_file(load_calibration(args.cal), args.input, args.output)
+    cal = load_calibration(args.cal)
+    learned = learning.start(args, cal)
+    columns = replay_file(cal, args.input, args.output, learned)
     n = len(columns["t"])
     faults = int(np.count_nonzero(columns["fault"]))
     saturated = int(np.count_nonzero(columns["sat"]))
     print(f"replayed {n} ticks to {args.output}: {faults} in fail-safe, {saturated} saturated")
+    if learned is not None:
+        print(learning.finish(args, cal, learned))
     return 0

@@ -12,9 +12,12 @@ Reading checks every key against the calibration it is used with; a mismatch is 
 CalibrationError naming the file and the key.
 """
 
+from pathlib import Path
+
 import numpy as np
 
 from ecuboost.calibration.rules import Axis, Grid, Number, Reader
+from ecuboost.controller.layout import S_LEARNED
 from ecuboost.errors import CalibrationError
 from ecuboost.tomlfile import read_toml, write_toml
 
@@ -24,6 +27,16 @@ KEYS = ("format", "version", "p_ref", "N", "correction")
 COMMENTS = {"p_ref": "boost reference axis [kPa] (the calibration's feedforward.p_ref)",
             "N": "engine speed axis [rpm] (the calibration's feedforward.N)",
             "correction": "learned duty correction [%]: one row per N, one column per p_ref"}
+
+
+def learned_view(cal, state) -> np.ndarray:
+    """Return the learned table (%) inside controller ``state`` as an (n_N, n_p) view: writes reach the state."""
+    return state[S_LEARNED:].reshape(len(cal.ff_N), len(cal.ff_p_ref))
+
+
+def start_table(path, cal) -> np.ndarray:
+    """Return the learned table (%) saved in ``path`` for ``cal``, or an empty one when ``path`` does not exist yet."""
+    return read_learned(path, cal) if Path(path).exists() else zero_table(cal)
 
 
 def zero_table(cal) -> np.ndarray:

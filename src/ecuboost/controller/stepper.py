@@ -1,7 +1,7 @@
 """A thin Python handle on the compiled tick, for loops driven from Python (bus ECU, experiments)."""
 
-from ecuboost.controller.layout import OUT_FAULT, OUT_SAT, S_LEARNED, TERM_NAMES, new_outputs, new_state, pack
-from ecuboost.controller.learned import check_learned
+from ecuboost.controller.layout import OUT_FAULT, OUT_SAT, TERM_NAMES, new_outputs, new_state, pack
+from ecuboost.controller.learned import check_learned, learned_view
 from ecuboost.controller.tick import reset, tick
 
 
@@ -28,7 +28,7 @@ class Controller:
     @property
     def learned(self):
         """The learned feedforward correction (%), one row per feedforward N, one column per p_ref (a view of the state)."""
-        return self.state[S_LEARNED:].reshape(len(self.cal.ff_N), len(self.cal.ff_p_ref))
+        return learned_view(self.cal, self.state)
 
     @learned.setter
     def learned(self, table):

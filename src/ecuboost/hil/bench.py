@@ -32,7 +32,7 @@ from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.can.log import decode_log, read_log
 from ecuboost.can.mdf import add_decoded_signals
 from ecuboost.calibration import load_calibration, write_calibration
-from ecuboost.controller import Controller
+from ecuboost.controller import Controller, read_learned, write_learned
 from ecuboost.errors import BusError
 from ecuboost.jsonfile import write_json
 from ecuboost.measured import write_measured
@@ -51,32 +51,36 @@ PREROLL_S = 1.0
 """How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
 
 
-def start_duty(cal, point) -> float:
-    """Return the duty (%) the controller holds at the scenario's first point with zero error: its feedforward."""
-    return Controller(cal).step(point["p_ref"], point["p_ref"], point["N"])
+def start_duty(cal, point, learned=None) -> float:
+    """Return the duty (%) the controller (with the ``learned`` table) holds at the scenario's first point with zero
+    error: its feedforward."""
+    return Controller(cal, learned).step(point["p_ref"], point["p_ref"], point["N"])
 
 
-def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None) -> dict:
-    """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats."""
+def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
+    """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats (``learned``: the
+    ECU's learned feedforward table (%) to start from, overwritten with its final one)."""
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
     cal = load_calibration(setup.cal_path)
     start = setup.profile(0.0)
     recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
-    duty = start_duty(cal, start)
+    duty = start_duty(cal, start, learned)
     model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
                           start["N"], start["throttle"], duty)
     on_bus = all(q in signal_map for q in OPERATING_POINT)
     plant = PlantPeer(virtual_link(channel), signal_map, model, setup.p_amb_kPa, setup.T_amb_K,
                       operating_point=None if on_bus else setup.profile,
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
-    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids)
+    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids, learned=learned)
     peers = [recorder, driver, plant, ecu]
     run_lockstep(peers, setup.duration_s)
     close_lockstep(peers, setup.duration_s)
     if cal_out:
         write_calibration(ecu.cal, cal_out)
+    if learned is not None:
+        learned[...] = ecu.controller.learned
     return {"ecu": ecu.stats(), "plant": plant.stats(), "driver": driver.link.stats()}
 
 
@@ -118,8 +122,9 @@ class _HeldProfile:
         return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
-def _peer_command(name, setup, interface, channel, stats_path, xcp_ids=None, cal_out=None):
-    """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench."""
+def _peer_command(name, setup, interface, channel, stats_path, xcp_ids=None, cal_out=None, learned_path=None):
+    """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench (the ECU with its learned
+    table in ``learned_path``, if given)."""
     argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
             "--stats", str(stats_path)]
     if setup.dbc_path:
@@ -129,12 +134,16 @@ def _peer_command(name, setup, interface, channel, stats_path, xcp_ids=None, cal
     if name == "ecu" and xcp_ids is not None:
         argv += ["--xcp", "--xcp-master-id", hex(xcp_ids[0]), "--xcp-slave-id", hex(xcp_ids[1])]
         argv += ["--xcp-cal-out", str(cal_out)] if cal_out else []
+    if name == "ecu" and learned_path:
+        argv += ["--learned", str(learned_path)]
     if name == "plant":
         start = setup.profile(0.0)
         argv += ["--p-amb", str(setup.p_amb_kPa), "--T-amb", str(setup.T_amb_K), "--N", str(start["N"]),
                  "--throttle", str(start["throttle"]), "--dt", str(setup.dt_s), "--warmup", str(setup.warmup_s)]
         argv += ["--pulsation", str(setup.pulsation_kPa)] if setup.pulsation_kPa is not None else []
-        argv += ["--duty", str(start_duty(load_calibration(setup.cal_path), start))]
+        cal = load_calibration(setup.cal_path)
+        learned = read_learned(learned_path, cal) if learned_path else None
+        argv += ["--duty", str(start_duty(cal, start, learned))]
         argv += ["--model", str(setup.model_path)] if setup.model_path else []
     return argv
 
@@ -178,8 +187,11 @@ def _wait_ready(seen, wanted, processes, where) -> None:
         seen.changed.clear()
 
 
-def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, cal_out=None) -> tuple:
+def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, cal_out=None, learned=None) -> tuple:
     """Start plant and ECU processes, record the bus, drive the scenario; return (stats, t0 of the run).
+
+    With a ``learned`` table (%) the ECU process starts from it (through ``ecu_learned.toml`` in ``out_dir``,
+    which it writes back when it stops) and ``learned`` is overwritten with its final table.
 
     The driver holds the scenario's first point while the peers start, and for PREROLL_S after both
     are on the bus; t0 (the log timestamp, s) is when the scenario clock starts.
@@ -195,6 +207,10 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     logger = can.Logger(str(log_path))
     notifier = can.Notifier(recorder_bus, [logger, seen])
     stats_paths = {name: Path(out_dir) / f"{name}_stats.json" for name in ("plant", "ecu", "driver")}
+    learned_path = None
+    if learned is not None:
+        cal = load_calibration(setup.cal_path)
+        learned_path = write_learned(Path(out_dir) / "ecu_learned.toml", cal, learned)
     processes = {}
     profile = _HeldProfile(setup.profile)
     driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), signal_map, profile)
@@ -203,7 +219,7 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     try:
         for name in ("plant", "ecu"):
             processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name],
-                                                             xcp_ids, cal_out))
+                                                             xcp_ids, cal_out, learned_path))
         driver_started = time.monotonic()
         driver_thread.start()
         wanted = {signal_map.codec[signal_map.bindings[q].message].frame_id for q in ("p_ic", "wg_dc")}
@@ -223,6 +239,8 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     if problems:
         raise BusError("; ".join(problems))
     write_json(driver.link.stats(), stats_paths["driver"])
+    if learned is not None:
+        learned[...] = read_learned(learned_path, cal)
     stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
     return stats, t0
 
@@ -262,10 +280,12 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     return metrics
 
 
-def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None) -> dict:
+def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
+              learned=None) -> dict:
     """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics.
 
-    ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration.
+    ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
+    ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
@@ -274,11 +294,11 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
     if interface == "virtual":
-        stats, t0 = run_embedded(setup, log_path, channel, xcp_ids, cal_out), 0.0
+        stats, t0 = run_embedded(setup, log_path, channel, xcp_ids, cal_out, learned), 0.0
         for name, peer_stats in stats.items():
             write_json(peer_stats, out_dir / f"{name}_stats.json")
     else:
-        stats, t0 = run_processes(setup, log_path, out_dir, interface, channel, xcp_ids, cal_out)
+        stats, t0 = run_processes(setup, log_path, out_dir, interface, channel, xcp_ids, cal_out, learned)
     meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
             "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
             "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,

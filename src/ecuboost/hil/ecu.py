@@ -4,7 +4,9 @@ Each tick sends the message carrying wg_dc; the other messages with ECU quantiti
 terms) go out at their cycle times. Fail-safe duty (calibration ``protection.failsafe_duty``) is
 sent, and the controller memory reset, while p_ic or N came in no valid frame for
 ``sensor_timeout_cycles`` cycle times of their message, or p_ref for ``request_timeout_cycles``;
-closed loop resumes bumplessly when valid frames return. Round-trip latency, where the command
+closed loop resumes bumplessly when valid frames return; the learned feedforward correction
+(``controller.learned``, started from ``learned``) survives those resets, as an ECU's
+non-volatile memory does. Round-trip latency, where the command
 is E2E protected and cmd_echo mapped: the echo names the command the plant answered; the time
 from sending that command to receiving the answer is one sample.
 """
@@ -43,12 +45,13 @@ class EcuPeer(Peer):
     """Controller tick on the bus; ``stats()`` gives timing, latency, rejections and mode counts."""
 
     def __init__(self, link, signal_map, cal, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3,
-                 xcp_ids=None):
-        """``xcp_ids``: (master, slave) CAN IDs of an XCP slave on the controller's memory, or None for none."""
+                 xcp_ids=None, learned=None):
+        """``xcp_ids``: (master, slave) CAN IDs of an XCP slave on the controller's memory, or None for none;
+        ``learned``: the learned feedforward table (%) to start from."""
         super().__init__(link, signal_map, sim_clock)
         self.cal = cal
         self.period_s = cal.Ts
-        self.controller = Controller(cal)
+        self.controller = Controller(cal, learned)
         compile_controller(cal)
         self.xcp = None if xcp_ids is None else XcpEndpoint(self.controller, *xcp_ids, on_change=self._recalibrated,
                                                             sim_clock=sim_clock)
@@ -160,7 +163,7 @@ class EcuPeer(Peer):
             "wg_dc": self.duty, "ecu_mode": self.mode, "ecu_faults": self.faults & 0xFFFF,
             "sat": SAT_CODE[terms["sat"]] if self.mode == MODE_CLOSED_LOOP else 0,
             "frames_rejected": self.validator.total_rejected, "deadline_misses": self.timing.deadline_misses,
-            **{n: 0.0 if self._input_faults else terms[n] for n in ("u_ff", "P", "I", "D")},
+            **{n: 0.0 if self._input_faults else terms[n] for n in ("u_ff", "P", "I", "D", "ff_learn")},
         }
 
     def _send_message(self, name, t) -> bool:

@@ -49,16 +49,19 @@ def _finish(stats, stats_path) -> dict:
 
 
 def serve_ecu(cal, signal_map, interface, channel, log_path=None, stats_path=None, duration_s=None,
-              stop=None, xcp_ids=None, cal_out=None) -> dict:
+              stop=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
     """Run the ECU peer with calibration ``cal`` on ``signal_map``'s bus in real time; return (and write) its stats.
 
-    ``xcp_ids``: (master, slave) CAN IDs of its XCP slave; ``cal_out``: where the final calibration is written.
+    ``xcp_ids``: (master, slave) CAN IDs of its XCP slave; ``cal_out``: where the final calibration is written;
+    ``learned``: the learned feedforward table (%) the ECU starts from, overwritten with its final one.
     """
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
-    ecu = EcuPeer(_link(interface, channel, log_path), signal_map, cal, xcp_ids=xcp_ids)
+    ecu = EcuPeer(_link(interface, channel, log_path), signal_map, cal, xcp_ids=xcp_ids, learned=learned)
     run_realtime(ecu, _stop_flag(stop), duration_s, on_started=_announce("ecu", interface, channel))
     if cal_out:
         write_calibration(ecu.cal, cal_out)
+    if learned is not None:
+        learned[...] = ecu.controller.learned
     return _finish(ecu.stats(), stats_path)
 
 

@@ -24,6 +24,7 @@ QUANTITIES = {
     "p_im": ("kPa", PLANT), "m_air": ("kg/s", PLANT), "w_tc": ("rad/s", PLANT), "T_amb": ("K", PLANT),
     "ecu_mode": ("", ECU), "ecu_faults": ("", ECU), "sat": ("", ECU), "frames_rejected": ("", ECU),
     "deadline_misses": ("", ECU), "u_ff": ("%", ECU), "P": ("%", ECU), "I": ("%", ECU), "D": ("%", ECU),
+    "ff_learn": ("%", ECU),
 }
 """quantity -> (unit, sender). cmd_echo: the E2E counter of the newest command the plant applied."""
 

@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 
-from ecuboost.controller import OUT_D, OUT_FAULT, OUT_I, OUT_P, OUT_U_FF, new_outputs as new_ctrl_outputs
+from ecuboost.controller import OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_P, OUT_U_FF, check_learned, learned_view
+from ecuboost.controller import new_outputs as new_ctrl_outputs
 from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
 from ecuboost.numeric.compiled import array_kernel, kernel
@@ -30,9 +31,9 @@ R_IN = 1                       # the IN_LEN inputs follow
 R_P_AMB = R_IN + len(INPUT_NAMES)
 R_T_AMB = R_P_AMB + 1
 R_OUT = R_T_AMB + 1            # the O_LEN plant outputs follow
-R_CTRL = R_OUT + O_LEN         # controller terms u_ff, P, I, D, fault
-ROW_LEN = R_CTRL + 5
-CONTROL_NAMES = ("u_ff", "P", "I", "D", "fault")
+R_CTRL = R_OUT + O_LEN         # controller terms u_ff, P, I, D, fault, ff_learn
+ROW_LEN = R_CTRL + 6
+CONTROL_NAMES = ("u_ff", "P", "I", "D", "fault", "ff_learn")
 ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_NAMES
 """Column name of every row index."""
 
@@ -57,6 +58,7 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
     rows[k, R_CTRL + 2] = cout[OUT_I]
     rows[k, R_CTRL + 3] = cout[OUT_D]
     rows[k, R_CTRL + 4] = cout[OUT_FAULT]
+    rows[k, R_CTRL + 5] = cout[OUT_FF_LEARN]
     for j in range(ROW_LEN):
         if noise[j] > 0.0:
             rows[k, j] += noise[j] * np.random.normal()
@@ -146,16 +148,24 @@ class Loop:
     switch between closed and open loop, or copy the loop and probe ahead.
     """
 
-    def __init__(self, params, calibration=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001):
+    def __init__(self, params, calibration=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001, learned=None):
         """A plant at rest from ``params`` (PlantParameters) at ambient p (kPa), T (K), step dt_s (s); a controller
-        from ``calibration`` (Calibration) if given."""
+        from ``calibration`` (Calibration) if given, its learned feedforward correction from ``learned`` (%)."""
         self.params, self.p_amb_kPa, self.T_amb_K = params, float(p_amb_kPa), float(T_amb_K)
         self.state = new_state(params, dt_s, self.p_amb_kPa, self.T_amb_K)
         self.out = new_outputs()
+        self.calibration = calibration
         self.closed = calibration is not None
         self.cparams = pack(calibration) if self.closed else np.zeros(1)
         self.cstate = new_ctrl_state(self.cparams) if self.closed else np.zeros(1)
         self.cout = new_ctrl_outputs()
+        if learned is not None:
+            self.learned[...] = check_learned(calibration, learned)
+
+    @property
+    def learned(self):
+        """The controller's learned feedforward correction (%), one row per feedforward N (a view of its state)."""
+        return learned_view(self.calibration, self.cstate)
 
     @property
     def dt_s(self):
@@ -195,17 +205,20 @@ class Loop:
 
 
 def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-              controller):
-    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns."""
+              controller, learned=None):
+    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (``learned``: the
+    controller's learned table (%) to start from, overwritten with the final one)."""
     closed = controller is not None
     schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
         if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
             raise ScenarioError(f"simulation: {name} = {value!r} must be a finite number > 0")
-    loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s)
+    loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s, learned)
     loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1))
     loop.state[S_TIME] = 0.0
     rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
+    if learned is not None:
+        learned[...] = loop.learned
     return _columns(rows, closed)
 
 
@@ -217,14 +230,16 @@ def simulate_open_loop(params, schedule, duration_s, sample_rate_Hz=80.0, p_amb_
 
 
 def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3,
-                         T_amb_K=298.0, dt_s=0.001, warmup_s=5.0, noise=None, seed=0):
-    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms."""
+                         T_amb_K=298.0, dt_s=0.001, warmup_s=5.0, noise=None, seed=0, learned=None):
+    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms
+    (``learned``: the learned feedforward table (%) to start from, overwritten with the final one)."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-                     calibration)
+                     calibration, learned)
 
 
-def simulate_scenario(scenario, params, calibration=None):
-    """Run a loaded Scenario on plant ``params`` (closed loop needs ``calibration``); return {schema name: column}."""
+def simulate_scenario(scenario, params, calibration=None, learned=None):
+    """Run a loaded Scenario on plant ``params`` (closed loop needs ``calibration``, may start from the ``learned``
+    table, overwritten with the final one); return {schema name: column}."""
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
     args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, scenario.p_amb_kPa, scenario.T_amb_K,
@@ -232,5 +247,5 @@ def simulate_scenario(scenario, params, calibration=None):
     if scenario.mode == "closed_loop":
         if calibration is None:
             raise ScenarioError(f"{scenario.source}: mode closed_loop needs a calibration")
-        return simulate_closed_loop(params, calibration, *args)
+        return simulate_closed_loop(params, calibration, *args, learned=learned)
     return simulate_open_loop(params, *args)
