@@ -143,3 +143,12 @@ def test_the_process_bench_hands_the_table_to_its_ecu_and_starts_the_plant_at_th
     plant = _peer_command("plant", setup, "socketcan", "vcan0", tmp_path / "s.json", nvm)
     start = setup.profile(0.0)
     assert float(plant[plant.index("--duty") + 1]) == pytest.approx(start_duty(cal, start) + 1.25, rel=1e-12)
+
+
+def test_a_bad_adaptation_key_in_the_calibration_is_one_line(tmp_path, capsys):
+    text = (tmp_path / "c.toml")
+    write_calibration(controller_calibration(), text)
+    text.write_text(text.read_text() + "\n[feedforward_adaptation]\nenabled = true\nrate_per_s = 250.0\n")
+    assert main(["replay", str(ramp_log(tmp_path / "in.csv")), "--cal", str(text), "-o", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "c.toml: feedforward_adaptation.rate_per_s: must be <= 1/Ts (100.0)" in err

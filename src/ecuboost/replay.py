@@ -10,16 +10,14 @@ NaN or out-of-range inputs are replayed as the ECU would see them: fail-safe dut
 import numpy as np
 
 from ecuboost.numeric.compiled import array_kernel
-from ecuboost.controller import (
-    OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_LEN, OUT_P, OUT_SAT, OUT_U, OUT_U_FF, check_learned,
-    learned_view, new_state, pack, tick,
-)
+from ecuboost.controller import OUT_LEN, OUT_U, check_learned, learned_view, new_state, pack, tick
+from ecuboost.controller.layout import TERM_NAMES
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import read_measured, write_measured
 
 INPUTS = ("t", "p_ref", "p_ic", "N")
-TERMS = {"wg_dc": OUT_U, "u_ff": OUT_U_FF, "P": OUT_P, "I": OUT_I, "D": OUT_D, "Kp": OUT_KP,
-         "sat": OUT_SAT, "fault": OUT_FAULT, "ff_learn": OUT_FF_LEARN}
+TERMS = {("wg_dc" if index == OUT_U else name): index for index, name in enumerate(TERM_NAMES)}
+"""Output column -> OUT_* index: every controller term, the duty as wg_dc."""
 TICK_TOLERANCE = 0.01
 """Largest accepted deviation of a time step from Ts, relative to Ts."""
 
