@@ -5,6 +5,7 @@ All of them derive from :class:`EcuboostError`, so a caller can catch one type::
     EcuboostError
      ├── CalibrationError   (also ValueError)  bad calibration file: names file and key
      ├── DataFormatError    (also ValueError)  bad CSV / log file: names file, line, column or frame
+ ├── ChannelMapError    (also ValueError)  bad channel map or a channel it names that the log lacks
      ├── ScenarioError      (also ValueError)  bad scenario file: names file and key
      ├── ModelParameterError(also ValueError)  bad plant/model parameter file: names file and key
      ├── ExperimentRejected                     an identification experiment is unusable: says why
@@ -22,6 +23,10 @@ class CalibrationError(EcuboostError, ValueError):
 
 class DataFormatError(EcuboostError, ValueError):
     """A measured-data CSV or bus log cannot be used as it is."""
+
+
+class ChannelMapError(EcuboostError, ValueError):
+    """A channel map is malformed, or names a channel, unit or column the log cannot give."""
 
 
 class ScenarioError(EcuboostError, ValueError):

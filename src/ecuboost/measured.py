@@ -29,7 +29,7 @@ Empty cells and ``nan`` read as NaN except in ``t``, which must be finite.
 import csv
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -74,10 +74,17 @@ class ColumnAccess:
 
 @dataclass(frozen=True)
 class MeasuredData(ColumnAccess):
-    """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS)."""
+    """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS).
+
+    ``origin[name]`` says which log channel (and unit) a column came from, ``records`` are the
+    (start, stop) row ranges between pauses, ``warnings`` what reading the file noticed.
+    """
 
     columns: dict
     source: str
+    origin: dict = field(default_factory=dict)
+    records: tuple = ()
+    warnings: tuple = ()
 
 
 def _parse_cell(text):

@@ -1,0 +1,167 @@
+"""Channel maps: the TOML files that say how a log's channels become schema columns.
+
+::
+
+    [columns]
+    t = "Time"                                                  # source channel (s)
+    N = "RPM"                                                   # unit from the file, else the schema's
+    p_ic = { channel = "Boost (Bar)", unit = "bar", gauge = true }   # gauge: + p_amb
+    p_ref = { channel = "Boost target", gauge = true, missing = 0 }  # raw 0 means "no value"
+    wg_dc = { channel = "WGDC", scale = 0.5, offset = 0.0 }     # raw*scale+offset, then the unit
+    throttle = { channel = ["Throttle", "TPS"], optional = true }    # first present; skip if none
+    [constants]
+    N = 2500.0                                                  # a column the log lacks (schema unit)
+    p_amb = { value = 1.013, unit = "bar" }
+
+Built-in maps (package data ``ecuboost/data/maps/*.toml``) add a ``[match]`` table, ``kinds``
+(the log formats it is for) and ``channels`` (names that must all be present, each a name or a
+list of alternatives); the first built-in map that matches a log is used unless a map is given.
+"""
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from ecuboost.errors import ChannelMapError
+from ecuboost.logs import units
+from ecuboost.measured import SCHEMA_UNITS
+from ecuboost.tomlfile import read_toml
+
+COLUMN_KEYS = {"channel", "unit", "gauge", "scale", "offset", "missing", "optional"}
+CONSTANT_KEYS = {"value", "unit"}
+TABLES = {"columns", "constants", "match"}
+
+
+@dataclass(frozen=True)
+class ColumnSpec:
+    """How one schema column comes from a channel: candidates, unit (None = the file's), gauge, raw*scale+offset."""
+
+    column: str
+    channels: tuple
+    unit: str = None
+    gauge: bool = False
+    scale: float = 1.0
+    offset: float = 0.0
+    missing: float = None
+    optional: bool = False
+
+
+@dataclass(frozen=True)
+class ChannelMap:
+    """A parsed channel map: column specs in file order, constant columns (schema units), built-in match rule."""
+
+    source: str
+    columns: dict
+    constants: dict = field(default_factory=dict)
+    kinds: tuple = ()
+    match: tuple = ()
+
+
+def _number(value, where):
+    """Return ``value`` as a float; raise ChannelMapError naming ``where`` if it is not a number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ChannelMapError(f"{where}: {value!r} is not a number")
+    return float(value)
+
+
+def _names(value, where):
+    """Return a channel entry (a name or a list of names) as a tuple of names."""
+    names = (value,) if isinstance(value, str) else tuple(value) if isinstance(value, list) else ()
+    if not names or not all(isinstance(n, str) and n for n in names):
+        raise ChannelMapError(f"{where}: expected a channel name or a list of channel names, got {value!r}")
+    return names
+
+
+def _column(source, column, entry):
+    """Parse one ``[columns]`` entry into a ColumnSpec."""
+    where = f"{source}: columns.{column}"
+    if not isinstance(entry, dict):
+        return ColumnSpec(column, _names(entry, where))
+    unknown = sorted(set(entry) - COLUMN_KEYS)
+    if unknown:
+        raise ChannelMapError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(COLUMN_KEYS))})")
+    if "channel" not in entry:
+        raise ChannelMapError(f"{where}: missing key 'channel'")
+    unit = entry.get("unit")
+    if unit is not None:
+        if not isinstance(unit, str):
+            raise ChannelMapError(f"{where}.unit: {unit!r} is not a unit name")
+        unit = units.resolve(unit, f"{where}.unit", ChannelMapError)
+    for flag in ("gauge", "optional"):
+        if not isinstance(entry.get(flag, False), bool):
+            raise ChannelMapError(f"{where}.{flag}: expected true or false, got {entry[flag]!r}")
+    spec = ColumnSpec(column, _names(entry["channel"], f"{where}.channel"), unit, entry.get("gauge", False),
+                      _number(entry.get("scale", 1.0), f"{where}.scale"),
+                      _number(entry.get("offset", 0.0), f"{where}.offset"),
+                      None if "missing" not in entry else _number(entry["missing"], f"{where}.missing"),
+                      entry.get("optional", False))
+    if spec.gauge and SCHEMA_UNITS.get(column) != "kPa":
+        raise ChannelMapError(f"{where}.gauge: only pressure columns (kPa) can be gauge, not {column!r}")
+    if spec.gauge and column == "p_amb":
+        raise ChannelMapError(f"{where}.gauge: p_amb is the ambient pressure itself, it cannot be gauge")
+    return spec
+
+
+def _constant(source, column, entry):
+    """Parse one ``[constants]`` entry into a value in the column's schema unit."""
+    where = f"{source}: constants.{column}"
+    if not isinstance(entry, dict):
+        return _number(entry, where)
+    unknown = sorted(set(entry) - CONSTANT_KEYS)
+    if unknown:
+        raise ChannelMapError(f"{where}: unknown key {unknown[0]!r} (known: value, unit)")
+    if "value" not in entry:
+        raise ChannelMapError(f"{where}: missing key 'value'")
+    value = _number(entry["value"], f"{where}.value")
+    if "unit" not in entry:
+        return value
+    if column not in SCHEMA_UNITS:
+        raise ChannelMapError(f"{where}.unit: {column!r} is not a schema column, it has no unit to convert to")
+    unit = units.resolve(str(entry["unit"]), f"{where}.unit", ChannelMapError)
+    return float(units.convert(value, unit, SCHEMA_UNITS[column], f"{where}.unit", ChannelMapError))
+
+
+def parse(document, source):
+    """Return the ChannelMap of a parsed TOML ``document`` read from ``source`` (a path or a built-in's name)."""
+    unknown = sorted(set(document) - TABLES)
+    if unknown:
+        raise ChannelMapError(f"{source}: unknown table [{unknown[0]}] (known: [columns], [constants])")
+    columns, constants = document.get("columns", {}), document.get("constants", {})
+    if not isinstance(columns, dict) or not isinstance(constants, dict):
+        raise ChannelMapError(f"{source}: [columns] and [constants] must be tables")
+    if not columns and not constants:
+        raise ChannelMapError(f"{source}: no [columns] and no [constants]: the map maps nothing")
+    both = sorted(set(columns) & set(constants))
+    if both:
+        raise ChannelMapError(f"{source}: column {both[0]!r} is both in [columns] and in [constants]")
+    if "t" in constants:
+        raise ChannelMapError(f"{source}: constants.t: time cannot be a constant")
+    match = document.get("match", {})
+    return ChannelMap(
+        str(source),
+        {name: _column(source, name, entry) for name, entry in columns.items()},
+        {name: _constant(source, name, entry) for name, entry in constants.items()},
+        tuple(match.get("kinds", ())),
+        tuple(_names(entry, f"{source}: match.channels") for entry in match.get("channels", ())),
+    )
+
+
+def load(path):
+    """Read the channel map TOML at ``path``; raise ChannelMapError naming the file and key on bad input."""
+    return parse(read_toml(path, ChannelMapError, "channel map"), path)
+
+
+def builtin_maps():
+    """Every built-in channel map shipped as package data, in file-name order."""
+    folder = resources.files("ecuboost") / "data" / "maps"
+    maps = []
+    for entry in sorted(folder.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            with resources.as_file(entry) as path:
+                maps.append(parse(read_toml(path, ChannelMapError, "channel map"), f"built-in map {Path(entry.name).stem}"))
+    return maps
+
+
+def identity(names, source):
+    """A map that takes every schema column in ``names`` from the channel of the same name."""
+    return ChannelMap(source, {name: ColumnSpec(name, (name,)) for name in names if name in SCHEMA_UNITS})

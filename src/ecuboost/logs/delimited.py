@@ -1,0 +1,169 @@
+"""Delimited text logs: ``,`` ``;`` or tab separated, optional decimal comma, units in a row or in the names.
+
+The layout is found from the content: lines before the names row (``#`` preamble lines, quoted
+title lines) are skipped, the separator is the one that splits the data lines into the most
+equal columns, a row right below the names that is not numeric is the units row, otherwise a
+unit in parentheses or brackets at the end of a name (``Boost (Bar)``, ``Time [s]``) is the
+channel's unit and the bare name (``Boost``) an alias. Columns with no number at all (a file
+name repeated on every row) are left out with a note; a cell that is not a number in a numeric
+column is an error naming its line and column.
+"""
+
+import io
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecuboost.errors import DataFormatError
+from ecuboost.logs.rawlog import Channel, RawLog, constant
+
+SEPARATORS = ("\t", ";", ",")
+SAMPLE_LINES = 60
+UNIT_IN_NAME = re.compile(r"^(?P<bare>.*?)\s*[(\[](?P<unit>[^()\[\]]*)[)\]]\s*$")
+NUMBER = re.compile(r"^\s*[-+]?(\d+([.,]\d*)?|[.,]\d+)([eE][-+]?\d+)?\s*$")
+TIME_NAMES = ("time", "t", "timestamp", "zeit", "time (s)", "time [s]")
+DECIMAL_COMMA = re.compile(r"^\s*[-+]?\d*,\d+\s*$")
+
+
+@dataclass
+class Layout:
+    """Where the table of a text log starts and how it is written."""
+
+    separator: str
+    names_line: int
+    units: list
+    first_data_line: int
+    decimal: str
+    width: int
+
+
+def decode_text(path, data):
+    """Return the text of ``data`` (bytes of ``path``): UTF-8 (with or without BOM), else Windows-1252."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        try:
+            return data.decode("cp1252")
+        except UnicodeDecodeError:
+            raise DataFormatError(f"{path}: not a text file") from None
+
+
+def split(line, separator):
+    """Return the cells of one text line, stripped of blanks and double quotes."""
+    return [cell.strip().strip('"').strip() for cell in line.split(separator)]
+
+
+def is_number(cell):
+    """Tell whether a cell reads as a number (decimal point or comma)."""
+    return bool(NUMBER.match(cell))
+
+
+def numeric_share(cells):
+    """Fraction of non-empty cells that are numbers (0 when all are empty)."""
+    filled = [c for c in cells if c]
+    return sum(map(is_number, filled)) / len(filled) if filled else 0.0
+
+
+def find_layout(path, lines, skip=0):
+    """Find separator, names row, units row and decimal mark of the table in ``lines`` from line index ``skip``."""
+    body = [i for i in range(skip, len(lines)) if lines[i].strip() and not lines[i].lstrip().startswith("#")]
+    if not body:
+        raise DataFormatError(f"{path}: no table found (only empty or '#' lines)")
+    sample = body[:SAMPLE_LINES]
+    tail = sample[len(sample) // 2:]
+    candidates = []
+    for rank, separator in enumerate(SEPARATORS):
+        counts = [len(lines[i].split(separator)) for i in tail]
+        width = max(set(counts), key=counts.count)
+        names_at = next((i for i in sample if abs(len(lines[i].split(separator)) - width) <= 1
+                         and numeric_share(split(lines[i], separator)) < 0.5), None)
+        if width >= 2 and names_at is not None and names_at < tail[0] + 1:
+            candidates.append((width, -rank, separator, names_at))
+    if not candidates:
+        raise DataFormatError(f"{path}: no delimited table with a names row found (tried tab, ';' and ',')")
+    width, _, separator, names_at = max(candidates)
+    rest = [i for i in body if i > names_at]
+    if not rest:
+        raise DataFormatError(f"{path}: line {names_at + 1}: a names row but no data rows")
+    units = []
+    first = split(lines[rest[0]], separator)
+    if numeric_share(first) < 0.5:
+        units, rest = first, rest[1:]
+        if not rest:
+            raise DataFormatError(f"{path}: line {names_at + 2}: a units row but no data rows")
+    probe = [c for i in rest[:SAMPLE_LINES] for c in split(lines[i], separator)]
+    decimal = "," if separator != "," and any(DECIMAL_COMMA.match(c) for c in probe) else "."
+    return Layout(separator, names_at, units, rest[0], decimal, width)
+
+
+def read_table(path, lines, layout, kind, fmt, skip_line=None):
+    """Read the table of ``lines`` laid out as ``layout`` into a RawLog of kind ``kind`` (format name ``fmt``)."""
+    import pandas as pd
+
+    names = split(lines[layout.names_line], layout.separator)
+    keep = [i for i in range(layout.first_data_line, len(lines))
+            if lines[i].strip() and not (skip_line and skip_line(lines[i]))]
+    if not keep:
+        raise DataFormatError(f"{path}: no data rows")
+    text = "\n".join(lines[i] for i in keep)
+    line_numbers = np.asarray(keep) + 1
+    try:
+        table = pd.read_csv(io.StringIO(text), sep=layout.separator, header=None, names=range(max(len(names), layout.width)),
+                            decimal=layout.decimal, skip_blank_lines=False, engine="c", quotechar='"',
+                            index_col=False)
+    except pd.errors.ParserError as exc:
+        found = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
+        if found:
+            expected, row, seen = (int(g) for g in found.groups())
+            raise DataFormatError(f"{path}: line {line_numbers[row - 1]}: {seen} cells, the names row has "
+                                  f"{expected}") from None
+        raise DataFormatError(f"{path}: unreadable table: {exc}") from None
+    raw = RawLog(str(path), kind, fmt, {}, row_name=lambda i: f"line {line_numbers[i]}")
+    names += [""] * (table.shape[1] - len(names))
+    for j, name in enumerate(names):
+        column = table[j]
+        values = _numeric(path, column, name or f"column {j + 1}", line_numbers, layout.decimal)
+        if values is None or (not name and np.isnan(values).all()):
+            if name:
+                raw.notes.append(f"{path}: column {name!r} holds no numbers; left out")
+            continue
+        unit = layout.units[j] if j < len(layout.units) else ""
+        if not layout.units:
+            found = UNIT_IN_NAME.match(name)
+            if found and found["bare"]:
+                unit = found["unit"].strip()
+                raw.aliases.setdefault(found["bare"], name)
+        if not name:
+            name = f"column {j + 1}"
+        if name in raw.channels:
+            raise DataFormatError(f"{path}: line {layout.names_line + 1}: channel {name!r} appears twice")
+        raw.add(Channel(name, unit, constant(values)))
+    raw.time_channel = next((n for n in raw.names() if n.lower() in TIME_NAMES), "")
+    return raw
+
+
+def _numeric(path, column, name, line_numbers, decimal):
+    """Return a text-table column as float64, None if no cell is a number; raise naming the first bad cell."""
+    import pandas as pd
+
+    if pd.api.types.is_numeric_dtype(column.dtype):
+        return column.to_numpy(dtype=np.float64, na_value=np.nan)
+    cells = column.astype("string").str.strip()
+    if decimal == ",":
+        cells = cells.str.replace(",", ".", regex=False)
+    values = pd.to_numeric(cells, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
+    filled = cells.notna().to_numpy() & (cells.fillna("") != "").to_numpy()
+    bad = filled & np.isnan(values) & ~cells.str.lower().isin(["nan", "-nan", "na"]).fillna(False).to_numpy()
+    if not bad.any():
+        return values
+    if np.isfinite(values).sum() == 0:
+        return None
+    i = int(np.flatnonzero(bad)[0])
+    raise DataFormatError(f"{path}: line {line_numbers[i]}, column {name!r}: {column.iloc[i]!r} is not a number")
+
+
+def read_delimited(path, data, kind="delimited", fmt="delimited text"):
+    """Read a delimited text log from its bytes ``data`` into a RawLog."""
+    lines = decode_text(path, data).splitlines()
+    return read_table(path, lines, find_layout(path, lines), kind, fmt)

@@ -1,0 +1,144 @@
+"""Apply a channel map to a log: channels -> schema columns in schema units, on one time base, split into records.
+
+Each mapped channel becomes raw × scale + offset (a raw value equal to ``missing`` becomes
+empty), converted from its unit (the map's, else the file's, else the column's schema unit) to
+the schema unit; gauge pressures get ``p_amb`` added. The time base is the ``t`` channel, or,
+where the format has time stamps per raster (MDF, CAN logs, the MLVLG block time) and ``t``
+is not mapped, the raster of the first mapped column. Channels on another raster are
+interpolated linearly onto it, empty outside their own span.
+"""
+
+import difflib
+
+import numpy as np
+
+from ecuboost.errors import ChannelMapError, DataFormatError
+from ecuboost.logs import timebase, units
+from ecuboost.measured import SCHEMA_UNITS, MeasuredData
+
+
+def nearest(raw, name, count=5):
+    """The names of ``raw``'s channels closest to ``name`` (difflib), for error messages."""
+    names = raw.names()
+    close = difflib.get_close_matches(name, names, n=count, cutoff=0.4)
+    if not close:
+        lowered = {n.lower(): n for n in names}
+        close = [lowered[n] for n in difflib.get_close_matches(name.lower(), list(lowered), n=count, cutoff=0.3)]
+    return ", ".join(repr(n) for n in close) if close else f"none close; it has {', '.join(map(repr, names[:8]))}"
+
+
+def resolve(raw, cmap):
+    """Return [(ColumnSpec, Channel)] for the map's columns; raise naming a channel the log lacks."""
+    found = []
+    for spec in cmap.columns.values():
+        channel = next((raw.find(name) for name in spec.channels if raw.find(name) is not None), None)
+        if channel is not None:
+            found.append((spec, channel))
+        elif not spec.optional:
+            wanted = " or ".join(repr(n) for n in spec.channels)
+            raise ChannelMapError(f"{cmap.source}: columns.{spec.column}: no channel {wanted} in {raw.path} "
+                                  f"(nearest: {nearest(raw, spec.channels[0])})")
+    return found
+
+
+def _unit(spec, channel, raw):
+    """The canonical unit of a mapped channel (map, then file, then the schema unit), and where it came from."""
+    if spec.unit:
+        return spec.unit, "map"
+    if channel.unit:
+        return units.resolve(channel.unit, f"{raw.path}: channel {channel.name!r} (column {spec.column})"), "file"
+    return SCHEMA_UNITS.get(spec.column), "assumed"
+
+
+def _values(spec, channel, raw):
+    """The channel's samples as the column: missing -> NaN, raw*scale+offset, converted to the schema unit."""
+    values = channel.values
+    if spec.missing is not None:
+        values = np.where(values == spec.missing, np.nan, values)
+    if spec.scale != 1.0 or spec.offset != 0.0:
+        values = values * spec.scale + spec.offset
+    unit, origin = _unit(spec, channel, raw)
+    target = SCHEMA_UNITS.get(spec.column)
+    if target:
+        values = units.convert(values, unit, target, f"{raw.path}: channel {channel.name!r} (column {spec.column})")
+    label = f"{channel.name} [{unit or '-'}]" + (" (unit assumed)" if origin == "assumed" else "")
+    return np.asarray(values, dtype=np.float64), label
+
+
+def _time_base(raw, cmap, found):
+    """Return (t in s, raster name, t's origin label) for the mapped log."""
+    by_column = {spec.column: (spec, channel) for spec, channel in found}
+    if "t" in by_column:
+        spec, channel = by_column["t"]
+        t, label = _values(spec, channel, raw)
+        return t, channel.raster, label
+    data = [channel for spec, channel in found]
+    if not data:
+        raise ChannelMapError(f"{cmap.source}: maps no channel of {raw.path}, only constants")
+    raster = data[0].raster
+    t = raw.raster_time(raster)
+    if t is None:
+        guess = raw.time_channel or "Time"
+        raise ChannelMapError(f"{cmap.source}: no column 't', and {raw.path} ({raw.format}) has no time stamps of "
+                              f"its own: map t to its time channel (nearest to {guess!r}: {nearest(raw, guess)})")
+    return t, raster, f"{raster or 'row'} time stamps [s]"
+
+
+def apply(raw, cmap, record=None, required=("t",)):
+    """Return the MeasuredData (schema units) that channel map ``cmap`` makes of RawLog ``raw``; record K (1-based) only if given."""
+    found = resolve(raw, cmap)
+    if raw.prefetch is not None:
+        raw.prefetch([channel for _, channel in found])
+    t, raster, t_label = _time_base(raw, cmap, found)
+    notes = list(raw.notes)
+    timebase.check(t, lambda i: raw.row(i, raster), raw.path, notes)
+    columns, origin, spread = {"t": t}, {"t": t_label}, []
+    for spec, channel in found:
+        if spec.column == "t":
+            continue
+        values, label = _values(spec, channel, raw)
+        if channel.raster != raster:
+            stamps = raw.raster_time(channel.raster)
+            if stamps is None:
+                raise DataFormatError(f"{raw.path}: channel {channel.name!r} has no time stamps to place it on t")
+            timebase.check(stamps, lambda i, r=channel.raster: raw.row(i, r), raw.path, [])
+            values = timebase.onto(t, stamps, values)
+            spread.append(spec.column)
+        elif values.size != t.size:
+            raise DataFormatError(f"{raw.path}: channel {channel.name!r} has {values.size} samples, t has {t.size}")
+        columns[spec.column] = values
+        origin[spec.column] = label
+    for name, value in cmap.constants.items():
+        columns[name] = np.full(t.size, value)
+        origin[name] = f"constant {value:g}"
+    _add_ambient(raw, cmap, found, columns)
+    if spread:
+        notes.append(f"{raw.path}: {', '.join(spread)} on other rasters than t ({raster or 'rows'}): interpolated "
+                     f"linearly onto t, empty outside each channel's span")
+    missing = [name for name in required if name not in columns]
+    if missing:
+        raise DataFormatError(f"{raw.path}: no column {', '.join(missing)} (map it with --channels MAP.toml, "
+                              f"channel map {cmap.source})")
+    records = timebase.records(t)
+    source = raw.path
+    if record is not None:
+        if not 1 <= record <= len(records):
+            raise DataFormatError(f"{raw.path}: --record {record}: the log has {len(records)} record(s) "
+                                  f"(pauses over {timebase.PAUSE_S:g} s split it), choose 1..{len(records)}")
+        start, stop = records[record - 1]
+        columns = {name: values[start:stop] for name, values in columns.items()}
+        source = f"{raw.path} record {record}"
+        records = ((0, stop - start),)
+    return MeasuredData(columns, source, origin=origin, records=tuple(records), warnings=tuple(notes))
+
+
+def _add_ambient(raw, cmap, found, columns):
+    """Turn the gauge columns absolute: add p_amb (the mapped column or the constant, kPa)."""
+    gauge = [spec.column for spec, _ in found if spec.gauge]
+    if not gauge:
+        return
+    if "p_amb" not in columns:
+        raise ChannelMapError(f"{cmap.source}: columns.{gauge[0]} is gauge = true, but there is no p_amb: map a "
+                              f"p_amb channel or set [constants] p_amb (kPa)")
+    for name in gauge:
+        columns[name] = columns[name] + columns["p_amb"]

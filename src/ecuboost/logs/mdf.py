@@ -1,0 +1,63 @@
+"""MDF 3 and 4 measurement files (INCA, CANape, …) through asammdf: channels by name, units from the file.
+
+Each channel group is a raster with its own master time (s); a channel's name is the file's,
+and a name found in several groups is listed once per group after the first as
+``NAME (group G)``. Channels are read on demand, all channels a map needs in one pass.
+"""
+
+import numpy as np
+
+from ecuboost.errors import DataFormatError
+from ecuboost.logs.rawlog import Channel, RawLog
+
+
+def read_mdf(path, data=None):
+    """Read an MDF file at ``path`` into a RawLog: one raster per channel group ('group G')."""
+    from asammdf import MDF
+
+    try:
+        mdf = MDF(str(path))
+    except Exception as exc:  # asammdf raises many types for damaged files
+        raise DataFormatError(f"{path}: not a readable MDF file: {exc}") from None
+    cache = {}
+    raw = RawLog(str(path), "mdf", f"MDF {mdf.version}", {})
+
+    def fetch(keys):
+        """Read the (name, group, index) ``keys`` not yet cached in one asammdf pass."""
+        todo = [key for key in keys if key not in cache]
+        if not todo:
+            return
+        try:
+            signals = mdf.select(todo, ignore_value2text_conversions=True)
+        except Exception as exc:  # asammdf raises many types for damaged data blocks
+            raise DataFormatError(f"{path}: cannot read channels {[k[0] for k in todo]}: {exc}") from None
+        for key, signal in zip(todo, signals):
+            samples = np.asarray(signal.samples)
+            if samples.ndim != 1 or not np.issubdtype(samples.dtype, np.number):
+                raise DataFormatError(f"{path}: channel {key[0]!r} (group {key[1]}) is not a numeric signal")
+            cache[key] = samples.astype(np.float64)
+            raster = f"group {key[1]}"
+            if raster not in cache:
+                cache[raster] = np.asarray(signal.timestamps, dtype=np.float64)
+
+    keys = {}
+
+    def loader(key):
+        return lambda: (fetch([key]), cache[key])[1]
+
+    def master(group, key):
+        return lambda: (fetch([key]), cache[f"group {group}"])[1]
+
+    for group_index, group in enumerate(mdf.groups):
+        master_index = mdf.masters_db.get(group_index)
+        for index, channel in enumerate(group.channels):
+            if index == master_index:
+                continue
+            name = channel.name if channel.name not in raw.channels else f"{channel.name} (group {group_index})"
+            keys[name] = (channel.name, group_index, index)
+            raw.add(Channel(name, (channel.unit or "").strip(), loader(keys[name]), f"group {group_index}"))
+            raw.rasters.setdefault(f"group {group_index}", master(group_index, keys[name]))
+    raw.prefetch = lambda channels: fetch([keys[c.name] for c in channels])
+    if not raw.channels:
+        raise DataFormatError(f"{path}: the MDF file has no channels besides its time masters")
+    return raw

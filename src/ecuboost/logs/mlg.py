@@ -1,0 +1,169 @@
+"""MegaLogViewer binary logs (``.mlg``, format MLVLG versions 1 and 2, big-endian), decoded with numpy.
+
+Layout: the magic ``MLVLG\\0``, int16 version, uint32 time stamp, the data-info offset (uint16
+in v1, uint32 in v2), uint32 offset of the first data block, uint16 record length, uint16 field
+count; then one 55-byte (v1) or 89-byte (v2: plus a 34-byte category) descriptor per field:
+type, name (34 bytes), units (10), display style, float32 scale, float32 transform, digits.
+A field's physical value is (raw + transform) × scale; bit fields (types 10-12) are their
+unsigned integer value. Data blocks follow: type (0 record, 1 marker), a rolling counter, a
+uint16 time stamp in 10 µs that wraps, then the record and a checksum byte (sum of the record's
+bytes mod 256) — or, for a marker, a 50-byte message. Records are decoded field by field as
+strided views of the file (numpy structured dtypes), only for the channels asked for.
+"""
+
+import struct
+
+import numpy as np
+
+from ecuboost.errors import DataFormatError
+from ecuboost.logs.rawlog import Channel, RawLog
+
+MAGIC = b"MLVLG\0"
+HEADERS = {1: struct.Struct(">6shIHIHH"), 2: struct.Struct(">6shIIIHH")}
+DESCRIPTOR = struct.Struct(">B34s10sBffb")
+CATEGORY_BYTES = 34
+FIELD_TYPES = {0: "u1", 1: "i1", 2: ">u2", 3: ">i2", 4: ">u4", 5: ">i4", 6: ">i8", 7: ">f4",
+               10: "u1", 11: ">u2", 12: ">u4"}
+"""Field type code -> numpy type of its raw value (10, 11, 12: 8, 16 and 32-bit bit fields)."""
+BIT_FIELDS = (10, 11, 12)
+BLOCK_HEADER = 4
+MARKER_BYTES = BLOCK_HEADER + 50
+STAMP_S = 1e-5
+"""Seconds per count of a block's uint16 time stamp."""
+TIME_FIELD = "Time"
+
+
+def _text(raw):
+    """Return a NUL-padded byte string as text."""
+    return raw.split(b"\0", 1)[0].decode("latin-1").strip()
+
+
+def _descriptors(path, data, version, count, start):
+    """Return [(name, units, numpy type, scale, transform)] of the ``count`` field descriptors at byte ``start``."""
+    size = DESCRIPTOR.size + (CATEGORY_BYTES if version == 2 else 0)
+    if start + count * size > len(data):
+        raise DataFormatError(f"{path}: byte offset {start}: {count} field descriptors of {size} bytes "
+                              f"run past the end of the file ({len(data)} bytes)")
+    fields = []
+    for index in range(count):
+        at = start + index * size
+        kind, name, units, _style, scale, transform, _digits = DESCRIPTOR.unpack_from(data, at)
+        if kind not in FIELD_TYPES:
+            raise DataFormatError(f"{path}: byte offset {at}: field {index + 1} has unknown type {kind} "
+                                  f"(known: {sorted(FIELD_TYPES)})")
+        if kind in BIT_FIELDS:
+            scale, transform = 1.0, 0.0
+        elif not (np.isfinite(scale) and np.isfinite(transform)):
+            raise DataFormatError(f"{path}: byte offset {at}: field {_text(name)!r} has scale {scale} and "
+                                  f"transform {transform}")
+        fields.append((_text(name) or f"field {index + 1}", _text(units), FIELD_TYPES[kind], scale, transform))
+    return fields, start + count * size
+
+
+def _block_dtype(fields):
+    """The numpy structured dtype of one record block: header, one entry per field, checksum."""
+    names, formats, offsets, at = ["type", "counter", "stamp"], ["u1", "u1", ">u2"], [0, 1, 2], BLOCK_HEADER
+    for index, (_, _, kind, _, _) in enumerate(fields):
+        names.append(f"f{index}")
+        formats.append(kind)
+        offsets.append(at)
+        at += np.dtype(kind).itemsize
+    names.append("crc")
+    formats.append("u1")
+    offsets.append(at)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": at + 1}), at - BLOCK_HEADER
+
+
+def _runs(path, data, begin, stride, notes):
+    """Return the (byte offset, count) runs of record blocks from ``begin`` and the markers between them."""
+    raw = np.frombuffer(data, dtype=np.uint8)
+    runs, markers, rows, at = [], [], 0, begin
+    while at < len(data):
+        kind = data[at]
+        if kind == 0:
+            most = (len(data) - at) // stride
+            if most == 0:
+                break
+            others = np.flatnonzero(raw[at:at + most * stride:stride])
+            count = int(others[0]) if others.size else most
+            runs.append((at, count))
+            rows += count
+            at += count * stride
+        elif kind == 1:
+            if at + MARKER_BYTES > len(data):
+                break
+            markers.append((rows, _text(data[at + BLOCK_HEADER:at + MARKER_BYTES])))
+            at += MARKER_BYTES
+        else:
+            raise DataFormatError(f"{path}: byte offset {at}: block type {kind}, expected 0 (record) or 1 (marker)")
+    if at < len(data):
+        notes.append(f"{path}: byte offset {at}: {len(data) - at} bytes of an incomplete last block ignored")
+    if rows == 0:
+        raise DataFormatError(f"{path}: byte offset {begin}: no data record")
+    return runs, markers
+
+
+def _check_blocks(path, data, runs, blocks, record_bytes, notes):
+    """Raise DataFormatError at the first record whose checksum fails; note gaps in the rolling counter."""
+    for (at, count), block in zip(runs, blocks):
+        stride = block.dtype.itemsize
+        raw = np.frombuffer(data, dtype=np.uint8, count=count * stride, offset=at).reshape(count, stride)
+        sums = np.add.reduce(raw[:, BLOCK_HEADER:BLOCK_HEADER + record_bytes], axis=1, dtype=np.uint8)
+        bad = np.flatnonzero(sums != block["crc"])
+        if bad.size:
+            i = int(bad[0])
+            raise DataFormatError(f"{path}: byte offset {at + i * stride}: record checksum {block['crc'][i]}, "
+                                  f"but its bytes sum to {sums[i]} (mod 256)")
+    counters = np.concatenate([block["counter"] for block in blocks]).astype(np.int16)
+    skipped = int(np.count_nonzero(np.diff(counters) % 256 != 1))
+    if skipped:
+        notes.append(f"{path}: the block counter skips {skipped} times (blocks lost while logging)")
+
+
+def read_mlg(path, data):
+    """Read an MLVLG log from its bytes ``data`` into a RawLog (one channel per field, raster '' = the block time)."""
+    if len(data) < HEADERS[1].size or not data.startswith(MAGIC):
+        raise DataFormatError(f"{path}: byte offset 0: not an MLVLG log")
+    version = struct.unpack_from(">h", data, 6)[0]
+    if version not in HEADERS:
+        raise DataFormatError(f"{path}: byte offset 6: MLVLG version {version}, expected 1 or 2")
+    header = HEADERS[version]
+    if len(data) < header.size:
+        raise DataFormatError(f"{path}: byte offset 0: {len(data)} bytes, shorter than the v{version} header")
+    _, _, _, _info, begin, record_len, count = header.unpack_from(data, 0)
+    fields, end = _descriptors(path, data, version, count, header.size)
+    dtype, record_bytes = _block_dtype(fields)
+    if record_bytes != record_len:
+        raise DataFormatError(f"{path}: byte offset {header.size - 4}: record length {record_len} bytes, "
+                              f"but the {count} fields take {record_bytes}")
+    if not end <= begin <= len(data):
+        raise DataFormatError(f"{path}: byte offset {header.size - 8}: first data block at {begin}, "
+                              f"outside {end}..{len(data)}")
+    notes = []
+    runs, markers = _runs(path, data, begin, dtype.itemsize, notes)
+    blocks = [np.frombuffer(data, dtype=dtype, count=n, offset=at) for at, n in runs]
+    _check_blocks(path, data, runs, blocks, record_bytes, notes)
+    starts = np.concatenate([at + dtype.itemsize * np.arange(n) for at, n in runs])
+
+    def field(key):
+        return np.concatenate([b[key] for b in blocks]) if len(blocks) > 1 else blocks[0][key]
+
+    def loader(index, scale, transform):
+        return lambda: (field(f"f{index}").astype(np.float64) + transform) * scale
+
+    def block_time():
+        steps = np.diff(field("stamp").astype(np.int64)) % 65536
+        return np.concatenate([[0.0], np.cumsum(steps) * STAMP_S])
+
+    raw = RawLog(str(path), "mlg", f"MLVLG v{version} (.mlg)", {}, rasters={"": block_time}, notes=notes,
+                 markers=markers, row_name=lambda i: f"record {i + 1} (byte offset {starts[i]})")
+    for index, (name, units, _, scale, transform) in enumerate(fields):
+        unique, copy = name, 1
+        while unique in raw.channels:
+            copy += 1
+            unique = f"{name} #{copy}"
+        if copy > 1:
+            notes.append(f"{path}: field {index + 1} repeats the name {name!r}; listed as {unique!r}")
+        raw.add(Channel(unique, units, loader(index, scale, transform)))
+    raw.time_channel = TIME_FIELD if TIME_FIELD in raw.channels else ""
+    return raw

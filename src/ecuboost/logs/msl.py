@@ -1,0 +1,24 @@
+"""MegaLogViewer text logs (``.msl``): title lines, a tab-separated names row, a units row, data rows.
+
+``MARK`` lines (markers set while logging) between the data rows are kept as markers.
+"""
+
+from ecuboost.logs.delimited import decode_text, find_layout, read_table
+
+MARKER = "MARK"
+
+
+def read_msl(path, data):
+    """Read a MegaLogViewer text log from its bytes ``data`` into a RawLog."""
+    lines = decode_text(path, data).splitlines()
+    layout = find_layout(path, lines)
+    raw = read_table(path, lines, layout, "msl", "MegaLogViewer text (.msl)",
+                     skip_line=lambda line: line.startswith(MARKER))
+    rows = 0
+    for line in lines[layout.first_data_line:]:
+        if line.startswith(MARKER):
+            raw.markers.append((rows, line.strip()))
+        elif line.strip():
+            rows += 1
+    raw.info = {"title": " / ".join(line.strip().strip('"') for line in lines[:layout.names_line] if line.strip())}
+    return raw

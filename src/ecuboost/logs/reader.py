@@ -1,0 +1,74 @@
+"""The one entry point that reads measured data: any supported log, a channel map, schema columns out."""
+
+import importlib
+from pathlib import Path
+
+from ecuboost.errors import ChannelMapError, DataFormatError
+from ecuboost.logs import channelmap, mapping
+from ecuboost.logs.detect import EXTENSIONS, HEAD_BYTES, detect
+from ecuboost.measured import SCHEMA_UNITS
+
+READERS = {
+    "schema": ("ecuboost.logs.schema", "read_schema"),
+    "mhd": ("ecuboost.logs.mhd", "read_mhd"),
+    "delimited": ("ecuboost.logs.delimited", "read_delimited"),
+    "msl": ("ecuboost.logs.msl", "read_msl"),
+    "mlg": ("ecuboost.logs.mlg", "read_mlg"),
+    "mdf": ("ecuboost.logs.mdf", "read_mdf"),
+    "mat5": ("ecuboost.logs.matfile", "read_mat5"),
+    "mat73": ("ecuboost.logs.matfile", "read_mat73"),
+    "blf": ("ecuboost.logs.canlog", "read_canlog"),
+    "asc": ("ecuboost.logs.canlog", "read_canlog"),
+}
+"""Log kind -> (module, function) of its reader; modules load only when their format is read."""
+TEXT_KINDS = ("schema", "mhd", "delimited", "msl")
+
+
+def read_raw(path, dbc=None):
+    """Read any supported log at ``path`` into a RawLog (format from the content); ``dbc`` decodes CAN logs."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    except FileNotFoundError:
+        raise DataFormatError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise DataFormatError(f"{path}: is a directory, expected a log file") from None
+    kind = detect(path, data[:HEAD_BYTES])
+    module, function = READERS[kind]
+    reader = getattr(importlib.import_module(module), function)
+    raw = reader(path, data, dbc) if kind in ("blf", "asc") else reader(path, data)
+    expected = EXTENSIONS.get(path.suffix.lower())
+    family = "text" if kind in TEXT_KINDS else "mat" if kind.startswith("mat") else kind
+    if expected and expected != family:
+        raw.notes.append(f"{path}: the extension says {path.suffix} but the content is {raw.format}; read as such")
+    return raw
+
+
+def choose_map(raw):
+    """The built-in channel map for ``raw`` (first whose [match] fits), else one for schema-named channels."""
+    for cmap in sorted(channelmap.builtin_maps(), key=lambda m: -len(m.match)):
+        if raw.kind in cmap.kinds and all(any(raw.find(n) for n in names) for names in cmap.match):
+            return cmap
+    named = [name for name in raw.channels if name in SCHEMA_UNITS]
+    if raw.kind == "schema" or len([n for n in named if n != "t"]) >= 2:
+        return channelmap.identity(named, f"schema-named channels of {raw.path}")
+    raise ChannelMapError(f"{raw.path}: no built-in channel map fits this {raw.format} log: write one and pass "
+                          f"--channels MAP.toml ('ecuboost channels {raw.path}' lists the channels and a starter map)")
+
+
+def read_log(path, channels=None, record=None, required=("t",), dbc=None):
+    """Read the log at ``path`` into MeasuredData in schema units.
+
+    ``channels``: a channel-map TOML path (or a parsed ChannelMap), default the built-in map
+    chosen from the content; ``record``: K (1-based) to keep only the K-th record between
+    pauses; ``required``: columns the caller needs; ``dbc``: the DBC that decodes a CAN log.
+    """
+    raw = read_raw(path, dbc)
+    if channels is None:
+        cmap = choose_map(raw)
+    elif isinstance(channels, channelmap.ChannelMap):
+        cmap = channels
+    else:
+        cmap = channelmap.load(channels)
+    return mapping.apply(raw, cmap, record, required)
