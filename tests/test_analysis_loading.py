@@ -3,14 +3,14 @@
 import json
 
 import can
-import cantools
 import numpy as np
 import pytest
 
 import synthetic
 
 from ecuboost.analysis import loading
-from ecuboost.can.database import default_dbc_path
+from ecuboost.can.codec import Codec
+from ecuboost.can.database import load_database
 from ecuboost.cli import main
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import write_measured
@@ -23,17 +23,15 @@ def record():
     return cols
 
 
-@pytest.mark.parametrize("factor, unit", [(0.01, "bar"), (1000.0, "Pa")])
-def test_pressures_in_bar_or_pa_are_converted_with_a_warning(record, factor, unit):
-    cols = dict(record, p_wg=record["p_wg"] * factor)
-    data = loading.prepare(cols, "x.csv")
-    np.testing.assert_allclose(data["p_wg"], record["p_wg"])
-    assert any("'p_wg'" in w and unit in w for w in data.warnings)
-
-
-def test_pressure_magnitude_fitting_no_unit_is_refused(record):
-    with pytest.raises(DataFormatError, match="'p_ac'.*fits none"):
-        loading.prepare(dict(record, p_ac=record["p_ac"] * 20.0), "x.csv")
+@pytest.mark.parametrize("factor, unit", [(0.01, "bar"), (1000.0, "Pa"), (1.0 / 6.894757293168361, "psi")])
+def test_pressures_in_another_unit_are_converted_by_the_channel_map(tmp_path, record, factor, unit):
+    path = tmp_path / "units.csv"
+    write_measured(path, dict(record, p_wg=record["p_wg"] * factor))
+    cmap = tmp_path / "map.toml"
+    cmap.write_text("[columns]\n" + "".join(f'{n} = "{n}"\n' for n in record if n != "p_wg")
+                    + f'p_wg = {{ channel = "p_wg", unit = "{unit}" }}\n')
+    data = loading.load(path, channels=cmap)
+    np.testing.assert_allclose(data["p_wg"], record["p_wg"], rtol=1e-6)
 
 
 def test_nan_samples_are_interpolated_masked_and_reported(record):
@@ -62,16 +60,17 @@ def test_duplicate_time_in_a_csv_names_the_line(tmp_path, record):
         loading.load(path)
 
 
-def test_extension_that_does_not_match_the_content_is_refused(tmp_path, record):
+def test_content_decides_the_format_and_an_extension_that_disagrees_is_noted(tmp_path, record):
     csv_path = tmp_path / "data.csv"
     write_measured(csv_path, {k: v[:50] for k, v in record.items()})
     fake_blf = tmp_path / "data.blf"
     fake_blf.write_bytes(csv_path.read_bytes())
-    with pytest.raises(DataFormatError, match="extension says blf but the content is a csv file"):
-        loading.load(fake_blf)
+    data = loading.load(fake_blf)
+    np.testing.assert_allclose(data["p_wg"], record["p_wg"][:50], rtol=1e-6)
+    assert any("extension says .blf" in w for w in data.warnings)
     garbage = tmp_path / "garbage.csv"
     garbage.write_bytes(bytes(range(256)) * 4)
-    with pytest.raises(DataFormatError, match="extension says csv"):
+    with pytest.raises(DataFormatError, match="garbage.csv: byte offset 0: binary content"):
         loading.load(garbage)
 
 
@@ -91,24 +90,24 @@ def test_missing_columns_name_the_unchecked_submodel_and_the_rest_is_analysed(tm
 
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_bus_log_is_decoded_and_unknown_ids_are_counted(tmp_path, record, suffix):
-    db = cantools.database.load_file(default_dbc_path())
-    actuator = db.get_message_by_name("ActuatorState")
-    sensors = db.get_message_by_name("EngineSensors")
+    codec = Codec(load_database())
+    actuator, sensors = codec["ActuatorState"], codec["EngineSensors"]
     n = 400
     path = tmp_path / f"log{suffix}"
     with can.Logger(str(path)) as log:
         for i in range(n):
             ts = 1000.0 + record["t"][i]
-            data = actuator.encode({"p_wg": record["p_wg"][i], "wg_pos": float(np.clip(record["wg_pos"][i], 0, 100)),
-                                    "p_ac": record["p_ac"][i], "p_bc": record["p_bc"][i]})
+            data = actuator.encode({"p_wg": record["p_wg"][i], "p_ac": record["p_ac"][i],
+                                    "wg_pos": float(np.clip(record["wg_pos"][i], 0, 100)), "p_bc": record["p_bc"][i]})
             log(can.Message(timestamp=ts, arbitration_id=actuator.frame_id, data=data, is_extended_id=False))
             log(can.Message(timestamp=ts + 1e-4, arbitration_id=0x7AB, data=b"\x01\x02", is_extended_id=False))
             if i % 2 == 0:
-                enc = sensors.encode({"CRC": 0, "Counter": i % 16, "CmdEcho": 0, "p_ic": 150.0,
-                                      "N": float(record["N"][i]), "throttle": 100.0, "p_amb": 100.0})
+                enc = sensors.encode_protected({"CmdEcho": 0, "p_ic": 150.0, "N": float(record["N"][i]),
+                                                "throttle": 100.0, "p_amb": 100.0}, i // 2)
                 log(can.Message(timestamp=ts + 2e-4, arbitration_id=sensors.frame_id, data=enc, is_extended_id=False))
     data = loading.load(path)
-    assert data.frames["unknown_id"] == n and data.frames["unknown_ids"] == [0x7AB]
-    assert len(data) == n
-    np.testing.assert_allclose(data["p_wg"], record["p_wg"][:n], atol=0.006)
+    assert data.frames["unknown_id"] == n and data.frames["decoded"] == n + n // 2
+    assert len(data) == n // 2  # one row per EngineSensors frame, the raster of N
+    expected = np.interp(record["t"][:n:2] + 2e-4, record["t"][:n], record["p_wg"][:n])
+    np.testing.assert_allclose(data["p_wg"], expected, atol=0.02)
     assert "N" in data and "wg_dc" not in data

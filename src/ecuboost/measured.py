@@ -27,7 +27,9 @@ Empty cells and ``nan`` read as NaN except in ``t``, which must be finite.
 """
 
 import csv
+import io
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +58,10 @@ SCHEMA_UNITS = {
 """Every schema column and its unit, in the order columns are written."""
 
 
+EMPTY_NAN = re.compile(r"(?<![^,\n])nan(?=[,\n])")
+"""A written 'nan' cell, to be left empty."""
+
+
 class ColumnAccess:
     """Mapping-style access to a ``columns`` dict of equal-length float64 arrays with a ``t`` column."""
 
@@ -77,7 +83,8 @@ class MeasuredData(ColumnAccess):
     """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS).
 
     ``origin[name]`` says which log channel (and unit) a column came from, ``records`` are the
-    (start, stop) row ranges between pauses, ``warnings`` what reading the file noticed.
+    (start, stop) row ranges between pauses, ``warnings`` what reading the file noticed, ``info``
+    what the file says about itself (preamble lines, CAN frame counts).
     """
 
     columns: dict
@@ -85,6 +92,7 @@ class MeasuredData(ColumnAccess):
     origin: dict = field(default_factory=dict)
     records: tuple = ()
     warnings: tuple = ()
+    info: dict = field(default_factory=dict)
 
 
 def _parse_cell(text):
@@ -160,11 +168,16 @@ def _check_time(t, path):
 
 
 def write_measured(path, columns: dict) -> None:
-    """Write ``columns`` (name -> 1-D array, schema units) to a CSV; schema columns first, in schema order."""
+    """Write ``columns`` (name -> 1-D array, schema units) to a CSV; schema columns first, in schema order, NaN as an empty cell."""
     names = [n for n in SCHEMA_UNITS if n in columns] + [n for n in columns if n not in SCHEMA_UNITS]
     lengths = {len(np.asarray(columns[n])) for n in names}
     if len(lengths) != 1:
         raise ValueError(f"columns differ in length: { {n: len(columns[n]) for n in names} }")
     table = np.column_stack([np.asarray(columns[n], dtype=np.float64) for n in names])
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+    if not np.isnan(table).any():
+        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+        return
+    text = io.StringIO()
+    np.savetxt(text, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+    Path(path).write_text(EMPTY_NAN.sub("", text.getvalue()))

@@ -13,7 +13,8 @@ from ecuboost.numeric.compiled import array_kernel
 from ecuboost.controller import OUT_LEN, OUT_U, check_learned, learned_view, new_state, pack, tick
 from ecuboost.controller.layout import TERM_NAMES
 from ecuboost.errors import DataFormatError
-from ecuboost.measured import read_measured, write_measured
+from ecuboost.logs import read_log
+from ecuboost.measured import write_measured
 
 INPUTS = ("t", "p_ref", "p_ic", "N")
 TERMS = {("wg_dc" if index == OUT_U else name): index for index, name in enumerate(TERM_NAMES)}
@@ -60,9 +61,8 @@ def replay(cal, data, learned=None) -> dict:
     return columns
 
 
-def replay_file(cal, in_path, out_path, learned=None) -> dict:
-    """Replay CSV ``in_path`` with calibration ``cal`` (and ``learned``, as in ``replay``), write CSV ``out_path``;
-    return the output columns."""
-    columns = replay(cal, read_measured(in_path, required=INPUTS), learned)
+def replay_file(cal, in_path, out_path, learned=None, channels=None, record=None, dbc=None) -> dict:
+    """Replay log ``in_path`` (read per channel map ``channels``) with ``cal`` (and ``learned``, as in ``replay``), write CSV ``out_path``; return the columns."""
+    columns = replay(cal, read_log(in_path, channels=channels, record=record, required=INPUTS, dbc=dbc), learned)
     write_measured(out_path, columns)
     return columns

@@ -14,7 +14,7 @@ from ecuboost.errors import EcuboostError
 
 COMMANDS = {
     "demo": "run the HIL bench on the default scenario and calibration, print metrics",
-    "replay": "run the controller tick over logged inputs (CSV)",
+    "replay": "run the controller tick over logged inputs (any log ecuboost reads)",
     "sim": "simulate the plant (open or closed loop) from a scenario file",
     "plant": "run the plant simulator as a CAN bus peer",
     "ecu": "run the controller as a CAN bus peer on its own clock",
@@ -23,7 +23,11 @@ COMMANDS = {
     "tune": "run step experiments, identify, compute IMC-PID gains, write a calibration",
     "analyze": "find where the simulation disagrees with measured data, and why",
     "a2l": "write the A2L of the ECU peer's XCP slave for a calibration",
+    "channels": "list a log's channels (unit, rate, range), its records and a starter channel map",
+    "import": "read any supported log through a channel map and write the measured-data CSV",
 }
+MODULES = {"import": "importlog"}
+"""Subcommands whose module name differs from the command (``import`` is a Python keyword)."""
 
 
 def _overview() -> str:
@@ -43,7 +47,7 @@ def main(argv=None) -> int:
     if name not in COMMANDS:
         print(f"ecuboost: unknown command {name!r}\n\n{_overview()}", file=sys.stderr)
         return 2
-    module = importlib.import_module(f"ecuboost.cli.{name}")
+    module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
     parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
     module.add_arguments(parser)
     args = parser.parse_args(argv[1:])

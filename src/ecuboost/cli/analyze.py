@@ -1,4 +1,4 @@
-"""``ecuboost analyze DATA... [--heldout DATA...]`` (CSV, .blf, .asc, .mf4): find where the simulation disagrees with data, and why."""
+"""``ecuboost analyze LOG... [--heldout LOG...] [--channels MAP.toml] [--record K]``: find where the simulation disagrees with data, and why."""
 
 import os
 
@@ -7,6 +7,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ecuboost.analysis import extend, loading, report  # noqa: E402
 from ecuboost.calibration import load_calibration, write_calibration  # noqa: E402
+from ecuboost.cli.logargs import add_log_arguments  # noqa: E402
 from ecuboost.errors import DataFormatError  # noqa: E402
 from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.plant import load_plant_parameters  # noqa: E402
@@ -14,11 +15,9 @@ from ecuboost.plant import load_plant_parameters  # noqa: E402
 
 def add_arguments(parser):
     """Register the analyze options."""
-    parser.add_argument("data", nargs="+",
-                        help="training records: CSV (schema of ecuboost.measured) or .blf/.asc/.mf4 CAN bus logs")
-    parser.add_argument("--heldout", nargs="+", default=[], metavar="DATA",
+    add_log_arguments(parser, "data", many=True)
+    parser.add_argument("--heldout", nargs="+", default=[], metavar="LOG",
                         help="records the model is judged on instead of held-out parts of the training records")
-    parser.add_argument("--dbc", help="DBC that decodes the log's frames (default: the shipped ecuboost.dbc)")
     parser.add_argument("--json", help="write the report as JSON here")
     parser.add_argument("--report", help="write report.md and PNG plots into this directory")
     parser.add_argument("--model", help="model TOML the analysis starts from (plant-file overrides; default: the shipped plant)")
@@ -33,13 +32,16 @@ def run(args) -> int:
     if args.cal_out and not args.cal:
         raise DataFormatError("--cal-out: needs --cal, the calibration the logged ECU ran")
     calibration = load_calibration(args.cal) if args.cal else None
-    data = loading.combine([loading.load(path, dbc=args.dbc) for path in args.data],
-                           [loading.load(path, dbc=args.dbc) for path in args.heldout])
+
+    def load(path):
+        """One record, read as the options say."""
+        return loading.load(path, dbc=args.dbc, channels=args.channels, record=args.record, signals=args.signals)
+
+    data = loading.combine([load(path) for path in args.data], [load(path) for path in args.heldout])
     for warning in data.warnings:
         print(f"warning: {warning}")
     if data.frames:
-        print(f"frames: {data.frames['decoded']} decoded, {data.frames['unknown_id']} with unknown IDs ignored, "
-              f"{data.frames['undecodable']} undecodable")
+        print("frames: " + ", ".join(f"{count} {what}" for what, count in data.frames.items()))
     analysis = extend.analyse(data, load_plant_parameters(args.model) if args.model else None, calibration)
     corrected = report.corrected_calibration(analysis, data) if args.cal_out else None
     rep = report.build_report(analysis, data)

@@ -2,7 +2,9 @@
 
 from ecuboost.errors import ExperimentRejected
 from ecuboost.jsonfile import write_json
-from ecuboost.measured import MeasuredData, read_measured
+from ecuboost.cli.logargs import add_log_arguments
+from ecuboost.logs import read_log
+from ecuboost.measured import MeasuredData
 from ecuboost.tuning.identify import Limits, identify_measured, rejected_dict
 
 
@@ -24,7 +26,7 @@ def _window(data, window):
 
 def add_arguments(parser):
     """Declare the options of ``ecuboost identify``."""
-    parser.add_argument("step", help="measured-data CSV with columns t, wg_dc, p_ic (and N) around one duty step")
+    add_log_arguments(parser, "step")
     parser.add_argument("--json", dest="json_out", help="write the result as JSON to this file")
     parser.add_argument("--active-region", type=_pair, default=Limits().active_region_pct, metavar="LO:HI",
                         help="duty range (%%) in which the actuator responds; steps leaving it are rejected")
@@ -34,7 +36,10 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
-    data = read_measured(args.step, required=("t", "wg_dc", "p_ic"))
+    data = read_log(args.step, channels=args.channels, record=args.record, required=("t", "wg_dc", "p_ic"),
+                    dbc=args.dbc)
+    for warning in data.warnings:
+        print(f"warning: {warning}")
     try:
         if args.window:
             data = _window(data, args.window)

@@ -1,15 +1,16 @@
-"""``ecuboost replay IN.csv --cal CAL.toml -o OUT.csv [--learned FILE] [--cal-out CAL.toml]``: the tick over logged inputs."""
+"""``ecuboost replay LOG [--channels MAP.toml] --cal CAL.toml -o OUT.csv [--learned FILE] [--cal-out CAL.toml]``: the tick over logged inputs."""
 
 import numpy as np
 
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
+from ecuboost.cli.logargs import add_log_arguments
 from ecuboost.replay import replay_file
 
 
 def add_arguments(parser):
     """Declare the replay options."""
-    parser.add_argument("input", help="CSV with columns t (s), p_ref (kPa), p_ic (kPa), N (rpm)")
+    add_log_arguments(parser, "input")
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
     parser.add_argument("-o", "--output", required=True, help="output CSV: inputs plus wg_dc and the terms")
     learning.add_arguments(parser)
@@ -19,7 +20,8 @@ def run(args) -> int:
     """Replay the input file and print a one-line summary."""
     cal = load_calibration(args.cal)
     learned = learning.start(args, cal)
-    columns = replay_file(cal, args.input, args.output, learned)
+    columns = replay_file(cal, args.input, args.output, learned, channels=args.channels, record=args.record,
+                          dbc=args.dbc)
     n = len(columns["t"])
     faults = int(np.count_nonzero(columns["fault"]))
     saturated = int(np.count_nonzero(columns["sat"]))

@@ -49,7 +49,7 @@ def read_canlog(path, data=None, dbc=None):
             raw.aliases[f"{message}.{signal}"] = name
     decoded = sum(len(times) for times in stamps.values())
     rejected_text = ", ".join(f"{k} {v}" for k, v in rejected.items() if v)
-    raw.info = {"frames": len(frames), "decoded": decoded, **{k: v for k, v in rejected.items() if v}}
+    raw.info = {"frames": {"logged": len(frames), "decoded": decoded, **{k: v for k, v in rejected.items() if v}}}
     if rejected_text:
         raw.notes.append(f"{path}: {decoded} of {len(frames)} frames decoded; rejected by the DBC checks: "
                          f"{rejected_text}")

@@ -163,5 +163,6 @@ def builtin_maps():
 
 
 def identity(names, source):
-    """A map that takes every schema column in ``names`` from the channel of the same name."""
-    return ChannelMap(source, {name: ColumnSpec(name, (name,)) for name in names if name in SCHEMA_UNITS})
+    """A map that takes each column in ``names`` from the channel of the same name, schema columns first."""
+    ordered = [n for n in SCHEMA_UNITS if n in names] + [n for n in names if n not in SCHEMA_UNITS]
+    return ChannelMap(source, {name: ColumnSpec(name, (name,)) for name in ordered})

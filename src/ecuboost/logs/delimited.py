@@ -119,7 +119,8 @@ def read_table(path, lines, layout, kind, fmt, skip_line=None):
             raise DataFormatError(f"{path}: line {line_numbers[row - 1]}: {seen} cells, the names row has "
                                   f"{expected}") from None
         raise DataFormatError(f"{path}: unreadable table: {exc}") from None
-    raw = RawLog(str(path), kind, fmt, {}, row_name=lambda i: f"line {line_numbers[i]}")
+    raw = RawLog(str(path), kind, fmt, {}, header=f"line {layout.names_line + 1}",
+                 row_name=lambda i: f"line {line_numbers[i]}")
     names += [""] * (table.shape[1] - len(names))
     for j, name in enumerate(names):
         column = table[j]

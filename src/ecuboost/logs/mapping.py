@@ -117,8 +117,9 @@ def apply(raw, cmap, record=None, required=("t",)):
                      f"linearly onto t, empty outside each channel's span")
     missing = [name for name in required if name not in columns]
     if missing:
-        raise DataFormatError(f"{raw.path}: no column {', '.join(missing)} (map it with --channels MAP.toml, "
-                              f"channel map {cmap.source})")
+        where = f"{raw.header}: " if raw.header else ""
+        raise DataFormatError(f"{raw.path}: {where}missing required columns {missing} (have {list(columns)}; "
+                              f"channel map: {cmap.source}; --channels MAP.toml maps others)")
     records = timebase.records(t)
     source = raw.path
     if record is not None:
@@ -129,7 +130,8 @@ def apply(raw, cmap, record=None, required=("t",)):
         columns = {name: values[start:stop] for name, values in columns.items()}
         source = f"{raw.path} record {record}"
         records = ((0, stop - start),)
-    return MeasuredData(columns, source, origin=origin, records=tuple(records), warnings=tuple(notes))
+    return MeasuredData(columns, source, origin=origin, records=tuple(records), warnings=tuple(notes),
+                        info=dict(raw.info))
 
 
 def _add_ambient(raw, cmap, found, columns):

@@ -46,6 +46,7 @@ class RawLog:
     notes: list = field(default_factory=list)
     markers: list = field(default_factory=list)
     info: dict = field(default_factory=dict)
+    header: str = ""
     row_name: object = None
     prefetch: object = None
 

@@ -50,9 +50,11 @@ def choose_map(raw):
     for cmap in sorted(channelmap.builtin_maps(), key=lambda m: -len(m.match)):
         if raw.kind in cmap.kinds and all(any(raw.find(n) for n in names) for names in cmap.match):
             return cmap
+    if raw.kind == "schema":
+        return channelmap.identity(list(raw.channels), f"the schema columns of {raw.path}")
     named = [name for name in raw.channels if name in SCHEMA_UNITS]
-    if raw.kind == "schema" or len([n for n in named if n != "t"]) >= 2:
-        return channelmap.identity(named, f"schema-named channels of {raw.path}")
+    if len([n for n in named if n != "t"]) >= 2:
+        return channelmap.identity(named, f"the schema-named channels of {raw.path}")
     raise ChannelMapError(f"{raw.path}: no built-in channel map fits this {raw.format} log: write one and pass "
                           f"--channels MAP.toml ('ecuboost channels {raw.path}' lists the channels and a starter map)")
 

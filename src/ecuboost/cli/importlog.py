@@ -1,0 +1,24 @@
+"""``ecuboost import LOG [--channels MAP.toml] [--record K] -o OUT.csv``: any log to the measured-data CSV schema."""
+
+from ecuboost.cli.logargs import add_log_arguments
+from ecuboost.logs import read_log
+from ecuboost.measured import write_measured
+
+
+def add_arguments(parser):
+    """Declare the import options."""
+    add_log_arguments(parser, "log")
+    parser.add_argument("-o", "--output", required=True, help="schema CSV to write (ecuboost.measured)")
+
+
+def run(args) -> int:
+    """Read the log through its channel map, write the schema CSV, say what came from where."""
+    data = read_log(args.log, channels=args.channels, record=args.record, dbc=args.dbc)
+    for warning in data.warnings:
+        print(f"warning: {warning}")
+    write_measured(args.output, data.columns)
+    print(f"wrote {len(data)} rows of {data.source} to {args.output}"
+          + (f" ({len(data.records)} records)" if len(data.records) > 1 else ""))
+    for name, origin in data.origin.items():
+        print(f"  {name:<9} <- {origin}")
+    return 0
