@@ -39,7 +39,8 @@ class Layout:
 
 
 def decode_text(path, data):
-    """Return the text of ``data`` (bytes of ``path``): UTF-8 (with or without BOM), else Windows-1252."""
+    """Return the text of ``data`` (the bytes of ``path``): UTF-8 (with or without BOM), else Windows-1252."""
+    data = bytes(data)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:

@@ -18,12 +18,12 @@ from ecuboost.measured import SCHEMA_UNITS, MeasuredData
 
 
 def nearest(raw, name, count=5):
-    """The names of ``raw``'s channels closest to ``name`` (difflib), for error messages."""
+    """The names of ``raw``'s channels closest to ``name`` (same last path part, then difflib), for messages."""
     names = raw.names()
-    close = difflib.get_close_matches(name, names, n=count, cutoff=0.4)
-    if not close:
-        lowered = {n.lower(): n for n in names}
-        close = [lowered[n] for n in difflib.get_close_matches(name.lower(), list(lowered), n=count, cutoff=0.3)]
+    lowered = {n.lower(): n for n in names}
+    close = [n for n in names if n.lower().rsplit(".", 1)[-1] == name.lower() and n != name]
+    close += [lowered[n] for n in difflib.get_close_matches(name.lower(), list(lowered), n=count, cutoff=0.4)]
+    close = list(dict.fromkeys(close))[:count]
     return ", ".join(repr(n) for n in close) if close else f"none close; it has {', '.join(map(repr, names[:8]))}"
 
 

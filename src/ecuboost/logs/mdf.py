@@ -11,6 +11,14 @@ from ecuboost.errors import DataFormatError
 from ecuboost.logs.rawlog import Channel, RawLog
 
 
+def _unit(channel):
+    """The unit of an asammdf channel: its own (MDF 4), else its conversion's (MDF 3)."""
+    unit = getattr(channel, "unit", "") or ""
+    if not unit and channel.conversion is not None:
+        unit = getattr(channel.conversion, "unit", "") or ""
+    return unit.strip()
+
+
 def read_mdf(path, data=None):
     """Read an MDF file at ``path`` into a RawLog: one raster per channel group ('group G')."""
     from asammdf import MDF
@@ -43,9 +51,11 @@ def read_mdf(path, data=None):
     keys = {}
 
     def loader(key):
+        """The loader of channel ``key``'s samples."""
         return lambda: (fetch([key]), cache[key])[1]
 
     def master(group, key):
+        """The loader of ``group``'s time stamps (s), read along with channel ``key``."""
         return lambda: (fetch([key]), cache[f"group {group}"])[1]
 
     for group_index, group in enumerate(mdf.groups):
@@ -55,7 +65,7 @@ def read_mdf(path, data=None):
                 continue
             name = channel.name if channel.name not in raw.channels else f"{channel.name} (group {group_index})"
             keys[name] = (channel.name, group_index, index)
-            raw.add(Channel(name, (channel.unit or "").strip(), loader(keys[name]), f"group {group_index}"))
+            raw.add(Channel(name, _unit(channel), loader(keys[name]), f"group {group_index}"))
             raw.rasters.setdefault(f"group {group_index}", master(group_index, keys[name]))
     raw.prefetch = lambda channels: fetch([keys[c.name] for c in channels])
     if not raw.channels:

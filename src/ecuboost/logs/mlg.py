@@ -28,6 +28,8 @@ FIELD_TYPES = {0: "u1", 1: "i1", 2: ">u2", 3: ">i2", 4: ">u4", 5: ">i4", 6: ">i8
 BIT_FIELDS = (10, 11, 12)
 BLOCK_HEADER = 4
 MARKER_BYTES = BLOCK_HEADER + 50
+SCAN_BLOCKS = 65536
+"""Blocks whose type bytes are checked at once when looking for the end of a run of records."""
 STAMP_S = 1e-5
 """Seconds per count of a block's uint16 time stamp."""
 TIME_FIELD = "Time"
@@ -74,56 +76,94 @@ def _block_dtype(fields):
     return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": at + 1}), at - BLOCK_HEADER
 
 
+def _run_length(raw, at, stride):
+    """Number of consecutive record blocks (type byte 0) from byte ``at``, scanning SCAN_BLOCKS blocks at a time."""
+    most = (raw.size - at) // stride
+    count = 0
+    while count < most:
+        chunk = raw[at + count * stride:at + min(most, count + SCAN_BLOCKS) * stride:stride]
+        others = np.flatnonzero(chunk)
+        if others.size:
+            return count + int(others[0])
+        count += chunk.size
+    return most
+
+
 def _runs(path, data, begin, stride, notes):
     """Return the (byte offset, count) runs of record blocks from ``begin`` and the markers between them."""
     raw = np.frombuffer(data, dtype=np.uint8)
     runs, markers, rows, at = [], [], 0, begin
-    while at < len(data):
-        kind = data[at]
+    while at < raw.size:
+        kind = raw[at]
         if kind == 0:
-            most = (len(data) - at) // stride
-            if most == 0:
+            count = _run_length(raw, at, stride)
+            if count == 0:
                 break
-            others = np.flatnonzero(raw[at:at + most * stride:stride])
-            count = int(others[0]) if others.size else most
             runs.append((at, count))
             rows += count
             at += count * stride
         elif kind == 1:
-            if at + MARKER_BYTES > len(data):
+            if at + MARKER_BYTES > raw.size:
                 break
-            markers.append((rows, _text(data[at + BLOCK_HEADER:at + MARKER_BYTES])))
+            markers.append((rows, _text(bytes(raw[at + BLOCK_HEADER:at + MARKER_BYTES]))))
             at += MARKER_BYTES
         else:
             raise DataFormatError(f"{path}: byte offset {at}: block type {kind}, expected 0 (record) or 1 (marker)")
-    if at < len(data):
-        notes.append(f"{path}: byte offset {at}: {len(data) - at} bytes of an incomplete last block ignored")
+    if at < raw.size:
+        notes.append(f"{path}: byte offset {at}: {raw.size - at} bytes of an incomplete last block ignored")
     if rows == 0:
         raise DataFormatError(f"{path}: byte offset {begin}: no data record")
     return runs, markers
 
 
-def _check_blocks(path, data, runs, blocks, record_bytes, notes):
-    """Raise DataFormatError at the first record whose checksum fails; note gaps in the rolling counter."""
-    for (at, count), block in zip(runs, blocks):
-        stride = block.dtype.itemsize
-        raw = np.frombuffer(data, dtype=np.uint8, count=count * stride, offset=at).reshape(count, stride)
-        sums = np.add.reduce(raw[:, BLOCK_HEADER:BLOCK_HEADER + record_bytes], axis=1, dtype=np.uint8)
-        bad = np.flatnonzero(sums != block["crc"])
-        if bad.size:
-            i = int(bad[0])
-            raise DataFormatError(f"{path}: byte offset {at + i * stride}: record checksum {block['crc'][i]}, "
-                                  f"but its bytes sum to {sums[i]} (mod 256)")
-    counters = np.concatenate([block["counter"] for block in blocks]).astype(np.int16)
-    skipped = int(np.count_nonzero(np.diff(counters) % 256 != 1))
-    if skipped:
-        notes.append(f"{path}: the block counter skips {skipped} times (blocks lost while logging)")
+class _Records:
+    """The record blocks of an MLVLG file as uint8 rows; fields decoded in one pass over the bytes they span."""
+
+    def __init__(self, data, runs, dtype):
+        """View the (byte offset, count) ``runs`` of ``data`` as rows of block ``dtype``."""
+        self.rows = [np.frombuffer(data, dtype=np.uint8, count=n * dtype.itemsize, offset=at).reshape(n, -1)
+                     for at, n in runs]
+        self.fields = dtype.fields
+        self.cache = {}
+
+    def gather(self, keys):
+        """Decode the block fields ``keys`` not decoded yet (one copy of the byte span they cover) to float64."""
+        todo = [key for key in dict.fromkeys(keys) if key not in self.cache]
+        if not todo:
+            return
+        low = min(self.fields[key][1] for key in todo)
+        high = max(self.fields[key][1] + self.fields[key][0].itemsize for key in todo)
+        span = np.concatenate([np.ascontiguousarray(rows[:, low:high]) for rows in self.rows])
+        packed = span.view(np.dtype({"names": todo, "formats": [self.fields[key][0] for key in todo],
+                                     "offsets": [self.fields[key][1] - low for key in todo],
+                                     "itemsize": high - low})).reshape(-1)
+        for key in todo:
+            self.cache[key] = packed[key].astype(np.float64)
+
+    def values(self, key):
+        """Block field ``key`` of every record as a float64 array."""
+        self.gather([key])
+        return self.cache[key]
+
+    def check(self, path, runs, record_bytes, notes):
+        """Raise DataFormatError at the first record whose checksum fails; note gaps in the rolling counter."""
+        for (at, _), rows in zip(runs, self.rows):
+            sums = np.add.reduce(rows[:, BLOCK_HEADER:BLOCK_HEADER + record_bytes], axis=1, dtype=np.uint8)
+            bad = np.flatnonzero(sums != rows[:, -1])
+            if bad.size:
+                i = int(bad[0])
+                raise DataFormatError(f"{path}: byte offset {at + i * rows.shape[1]}: record checksum "
+                                      f"{rows[i, -1]}, but its bytes sum to {sums[i]} (mod 256)")
+        counters = np.concatenate([rows[:, 1] for rows in self.rows]).astype(np.int16)
+        skipped = int(np.count_nonzero(np.diff(counters) % 256 != 1))
+        if skipped:
+            notes.append(f"{path}: the block counter skips {skipped} times (blocks lost while logging)")
 
 
 def read_mlg(path, data):
     """Read an MLVLG log from its bytes ``data`` into a RawLog (one channel per field, raster '' = the block time)."""
-    if len(data) < HEADERS[1].size or not data.startswith(MAGIC):
-        raise DataFormatError(f"{path}: byte offset 0: not an MLVLG log")
+    if bytes(data[:len(MAGIC)]) != MAGIC or len(data) < len(MAGIC) + 2:
+        raise DataFormatError(f"{path}: byte offset 0: not an MLVLG log (magic 'MLVLG\\0' and a version)")
     version = struct.unpack_from(">h", data, 6)[0]
     if version not in HEADERS:
         raise DataFormatError(f"{path}: byte offset 6: MLVLG version {version}, expected 1 or 2")
@@ -141,22 +181,22 @@ def read_mlg(path, data):
                               f"outside {end}..{len(data)}")
     notes = []
     runs, markers = _runs(path, data, begin, dtype.itemsize, notes)
-    blocks = [np.frombuffer(data, dtype=dtype, count=n, offset=at) for at, n in runs]
-    _check_blocks(path, data, runs, blocks, record_bytes, notes)
+    records = _Records(data, runs, dtype)
+    records.check(path, runs, record_bytes, notes)
     starts = np.concatenate([at + dtype.itemsize * np.arange(n) for at, n in runs])
 
-    def field(key):
-        return np.concatenate([b[key] for b in blocks]) if len(blocks) > 1 else blocks[0][key]
-
     def loader(index, scale, transform):
-        return lambda: (field(f"f{index}").astype(np.float64) + transform) * scale
+        """The loader of field ``index``'s physical values, (raw + transform) * scale."""
+        return lambda: (records.values(f"f{index}") + transform) * scale
 
     def block_time():
-        steps = np.diff(field("stamp").astype(np.int64)) % 65536
+        """The blocks' 10 µs time stamps unwrapped, in s from the first block."""
+        steps = np.diff(records.values("stamp")) % 65536
         return np.concatenate([[0.0], np.cumsum(steps) * STAMP_S])
 
     raw = RawLog(str(path), "mlg", f"MLVLG v{version} (.mlg)", {}, rasters={"": block_time}, notes=notes,
                  markers=markers, row_name=lambda i: f"record {i + 1} (byte offset {starts[i]})")
+    keys = {}
     for index, (name, units, _, scale, transform) in enumerate(fields):
         unique, copy = name, 1
         while unique in raw.channels:
@@ -165,5 +205,7 @@ def read_mlg(path, data):
         if copy > 1:
             notes.append(f"{path}: field {index + 1} repeats the name {name!r}; listed as {unique!r}")
         raw.add(Channel(unique, units, loader(index, scale, transform)))
+        keys[unique] = f"f{index}"
     raw.time_channel = TIME_FIELD if TIME_FIELD in raw.channels else ""
+    raw.prefetch = lambda channels: records.gather(["stamp"] + [keys[c.name] for c in channels])
     return raw

@@ -1,6 +1,8 @@
 """The one entry point that reads measured data: any supported log, a channel map, schema columns out."""
 
 import importlib
+import mmap
+import os
 from pathlib import Path
 
 from ecuboost.errors import ChannelMapError, DataFormatError
@@ -25,11 +27,12 @@ TEXT_KINDS = ("schema", "mhd", "delimited", "msl")
 
 
 def read_raw(path, dbc=None):
-    """Read any supported log at ``path`` into a RawLog (format from the content); ``dbc`` decodes CAN logs."""
+    """Read any supported log at ``path`` (mapped into memory) into a RawLog, format from the content; ``dbc`` decodes CAN logs."""
     path = Path(path)
     try:
         with open(path, "rb") as handle:
-            data = handle.read()
+            size = os.fstat(handle.fileno()).st_size
+            data = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ) if size else b""
     except FileNotFoundError:
         raise DataFormatError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -60,12 +63,7 @@ def choose_map(raw):
 
 
 def read_log(path, channels=None, record=None, required=("t",), dbc=None):
-    """Read the log at ``path`` into MeasuredData in schema units.
-
-    ``channels``: a channel-map TOML path (or a parsed ChannelMap), default the built-in map
-    chosen from the content; ``record``: K (1-based) to keep only the K-th record between
-    pauses; ``required``: columns the caller needs; ``dbc``: the DBC that decodes a CAN log.
-    """
+    """Read the log at ``path`` into MeasuredData (schema units) through map ``channels`` (TOML path, ChannelMap or None: built-in), record K only."""
     raw = read_raw(path, dbc)
     if channels is None:
         cmap = choose_map(raw)

@@ -74,10 +74,7 @@ def lookup(spelling):
 
 
 def convert(values, source, target, where, error=DataFormatError):
-    """Return ``values`` (float64) converted from unit ``source`` to unit ``target`` (canonical names).
-
-    Raise ``error`` naming ``where`` when the two units measure different quantities.
-    """
+    """Return ``values`` (float64) converted from unit ``source`` to ``target``; raise ``error`` naming ``where`` across quantities."""
     a, b = UNITS[source], UNITS[target]
     if a.quantity != b.quantity:
         raise error(f"{where}: unit {source} is a {a.quantity}, the column needs a {b.quantity} ({target})")
