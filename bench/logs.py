@@ -22,7 +22,7 @@ import numpy as np
 from ecuboost.logs import read_log
 
 FIELD_TYPES = {0: "u1", 1: "i1", 2: ">u2", 3: ">i2", 4: ">u4", 5: ">i4", 6: ">i8", 7: ">f4", 10: "u1", 11: ">u2"}
-STRUCT_CODES = {0: "B", 1: "b", 2: "H", 3: "h", 4: "I", 5: "i", 6: "q", 7: "f", 10: "B", 11: "H"}
+STRUCT_CODES = {0: "B", 1: "b", 2: "H", 3: "h", 4: "I", 5: "i", 6: "q", 7: "f", 10: "B", 11: "H", 12: "I"}
 MAPPED = [(4, "Time", "sec", 0.001), (2, "RPM", "RPM", 1.0), (2, "MAP", "kPa", 1.0 / 30),
           (2, "Boost: Target", "kPa", 1.0 / 30), (3, "Boost: Output", "%", 0.01), (0, "Boost: Open loop", "%", 0.5),
           (3, "Wastegate position sensor", "%", 0.01), (2, "Baro pressure", "kPa", 1.0 / 30),
@@ -72,13 +72,16 @@ def write_mlg(path, fields, records, seed=1):
 
 
 def struct_loop(path, wanted):
-    """Pure-Python reference: decode ``path`` record by record with struct; return {field name: list of values}."""
+    """Pure-Python reference: decode ``path`` (v1 or v2) record by record with struct; return {field name: values}."""
     data = Path(path).read_bytes()
-    _, _, _, _, first, record_len, count = struct.unpack_from(">6shIIIHH", data, 0)
-    fields = [struct.unpack_from(">B34s10sBffb", data, 24 + 89 * i) for i in range(count)]
+    version = struct.unpack_from(">h", data, 6)[0]
+    head, size = (">6shIHIHH", 55) if version == 1 else (">6shIIIHH", 89)
+    _, _, _, _, first, record_len, count = struct.unpack_from(head, data, 0)
+    fields = [struct.unpack_from(">B34s10sBffb", data, struct.calcsize(head) + size * i) for i in range(count)]
     record = struct.Struct(">" + "".join(STRUCT_CODES[f[0]] for f in fields))
     names = [f[1].split(b"\0", 1)[0].decode() for f in fields]
-    picks = [(names.index(n), fields[names.index(n)][4], fields[names.index(n)][5]) for n in wanted]
+    picks = [(names.index(n), *((1.0, 0.0) if fields[names.index(n)][0] >= 10 else fields[names.index(n)][4:6]))
+             for n in wanted]
     out = {n: [] for n in wanted}
     columns = [out[n] for n in wanted]
     at, end = first, len(data)

@@ -78,15 +78,13 @@ def test_jittered_time_is_kept_and_repeated_stamps_warn_naming_lines(tmp_path):
     assert any("1 repeated time stamps, kept in order: line 5" in w for w in data.warnings)
 
 
-def test_time_going_back_is_an_error_naming_the_line(tmp_path):
-    log = write(tmp_path, "back.csv", "time,rpm\n0.0,1\n0.1,2\n0.05,3\n")
-    with pytest.raises(DataFormatError, match=r"back.csv: line 4: time goes back from 0.1 s to 0.05 s"):
-        read_log(log, channels=write(tmp_path, "m.toml", '[columns]\nt = "time"\nN = "rpm"\n'))
-
-
-def test_empty_time_is_an_error_naming_the_line(tmp_path):
-    log = write(tmp_path, "nan.csv", "time,rpm\n0.0,1\n,2\n")
-    with pytest.raises(DataFormatError, match=r"nan.csv: line 3: time stamp is nan"):
+@pytest.mark.parametrize("rows, fragment", [
+    ("0.0,1\n0.1,2\n0.05,3\n", "line 4: time goes back from 0.1 s to 0.05 s"),
+    ("0.0,1\n,2\n", "line 3: time stamp is nan"),
+])
+def test_bad_time_is_an_error_naming_the_line(tmp_path, rows, fragment):
+    log = write(tmp_path, "bad_time.csv", "time,rpm\n" + rows)
+    with pytest.raises(DataFormatError, match=f"bad_time.csv: {fragment}"):
         read_log(log, channels=write(tmp_path, "m.toml", '[columns]\nt = "time"\nN = "rpm"\n'))
 
 

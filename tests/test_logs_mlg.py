@@ -1,6 +1,9 @@
 """MegaLogViewer binary logs: the test writer's files (v1, v2, every field type, a bit field, a marker, a wrapped
 time stamp) read back against the values written, the built-in rusEFI and Speeduino maps, and every bad input."""
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -8,6 +11,10 @@ from ecuboost.cli import main
 from ecuboost.errors import DataFormatError
 from ecuboost.logs import read_log, read_raw
 from mlgwriter import mlg_bytes
+
+_BENCH = importlib.util.spec_from_file_location("bench_logs", Path(__file__).parent.parent / "bench" / "logs.py")
+bench_logs = importlib.util.module_from_spec(_BENCH)
+_BENCH.loader.exec_module(bench_logs)
 
 ALL_TYPES = [  # kind, name, units, scale, transform
     (0, "duty", "%", 0.5, 0.0),
@@ -67,8 +74,10 @@ def test_every_field_type_a_bit_field_a_marker_and_a_wrapped_stamp_read_back(tmp
     raw = read_raw(path)
     assert raw.format == f"MLVLG v{version} (.mlg)" and raw.markers == [(5, "pull 1 starts")]
     expected = physical(ALL_TYPES, rows)
+    independent = bench_logs.struct_loop(path, list(expected))  # record by record with struct
     for name, values in expected.items():
         np.testing.assert_array_equal(raw.channels[name].values, values, err_msg=name)
+        np.testing.assert_array_equal(independent[name], values, err_msg=name)
     assert raw.channels["MAP"].unit == "kPa" and raw.channels["coolant"].unit == "degC"
     cmap = tmp_path / "m.toml"
     cmap.write_text('[columns]\nN = "RPM"\np_ic = "MAP"\n')  # no t: the blocks' own time stamps

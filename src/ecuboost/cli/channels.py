@@ -42,7 +42,7 @@ def run(args) -> int:
         print(f"\nno built-in channel map: {exc}")
     records = survey.records(raw, cmap) if cmap is not None else ()
     if records:
-        print(f"\nrecords (pauses over 1 s split the log; choose one with --record K):")
+        print("\nrecords (pauses over 1 s split the log; choose one with --record K):")
         for k, (start, stop, t_start, t_end) in enumerate(records, start=1):
             print(f"  {k}: rows {start + 1}-{stop}, t {t_start:.6g} .. {t_end:.6g} s ({t_end - t_start:.4g} s)")
     if cmap is not None:

@@ -12,6 +12,15 @@ IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
+def _is_number(cell):
+    """Tell whether a CSV cell is a number, nan or empty (what a schema CSV holds)."""
+    try:
+        float(cell.strip() or "nan")
+    except ValueError:
+        return False
+    return True
+
+
 def _text_kind(text, suffix):
     """The kind of a text log: 'asc', 'schema', 'mhd', 'msl' or 'delimited'."""
     lowered = text[:4096].lower()
@@ -23,7 +32,9 @@ def _text_kind(text, suffix):
     if lines[0].startswith("#"):
         return "mhd"
     cells = [cell.strip() for cell in lines[0].split(",")]
-    if "t" in cells and all(IDENTIFIER.match(c) for c in cells) and len(set(cells) & set(SCHEMA_UNITS)) >= 2:
+    numeric_below = len(lines) < 2 or all(_is_number(cell) for cell in lines[1].split(","))
+    if ("t" in cells and all(IDENTIFIER.match(c) for c in cells) and len(set(cells) & set(SCHEMA_UNITS)) >= 2
+            and numeric_below):
         return "schema"
     if "\t" in lines[0] or (len(lines) > 1 and lines[0].startswith('"') and "\t" in lines[-1]):
         return "msl" if suffix == ".msl" or lines[0].startswith('"') else "delimited"

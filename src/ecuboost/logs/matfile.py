@@ -12,7 +12,6 @@ import numpy as np
 from ecuboost.errors import DataFormatError
 from ecuboost.logs.rawlog import Channel, RawLog, constant
 
-HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def _vector(value):

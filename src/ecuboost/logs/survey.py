@@ -61,6 +61,8 @@ def channels(raw):
     """Return a ChannelSummary per channel of RawLog ``raw``, in file order."""
     row_time = None
     out = []
+    if raw.prefetch is not None:
+        raw.prefetch(list(raw.channels.values()))
     for channel in raw.channels.values():
         values = channel.values
         if channel.raster:
