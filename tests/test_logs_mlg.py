@@ -173,3 +173,13 @@ def test_a_file_that_is_no_log_at_all_is_refused(tmp_path):
     path.write_bytes(b"MLVLG\0\0")
     with pytest.raises(DataFormatError, match="byte offset 0"):
         read_raw(path)
+
+
+def test_a_rusefi_log_without_a_time_field_uses_the_block_time(tmp_path):
+    fields = [f for f in RUSEFI if f[1] != "Time"]
+    rows = [(3000, 4500, 6000, 4000, 60, -200, 1500, 3030, 2550, 9000)] * 5
+    path = tmp_path / "no_time.mlg"
+    path.write_bytes(mlg_bytes(2, fields, rows, [65000, 536, 2072, 3608, 5144]))
+    data = read_log(path)
+    np.testing.assert_allclose(data["t"], np.array([0, 1072, 2608, 4144, 5680]) * 1e-5)
+    assert data.origin["t"] == "row time stamps [s]"

@@ -116,3 +116,14 @@ def test_bad_text_names_the_line_and_column(tmp_path, text, fragment):
     with pytest.raises(DataFormatError) as info:
         read_raw(path)
     assert fragment in str(info.value) and str(path) in str(info.value)
+
+
+def test_bootmod3_style_names_in_another_case_and_psi_find_the_builtin_map(tmp_path):
+    path = tmp_path / "bm3.csv"
+    path.write_text("Time,RPM,Boost (psi),Boost Target (psi),Amb Pressure (psi),IAT (F),WGDC (%)\n"
+                    "0.0,3000,10.0,12.0,14.5,86,55\n0.1,3100,11.0,12.0,14.5,86,60\n")
+    data = read_log(path)
+    np.testing.assert_allclose(data["p_ic"], np.array([24.5, 25.5]) * 6.894757293168361)
+    np.testing.assert_allclose(data["p_ref"], 26.5 * 6.894757293168361)
+    np.testing.assert_allclose(data["T_amb"], 303.15)
+    np.testing.assert_allclose(data["wg_dc"], [55, 60])

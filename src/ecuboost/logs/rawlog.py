@@ -55,11 +55,13 @@ class RawLog:
         self.channels[channel.name] = channel
 
     def find(self, name):
-        """Return the Channel called ``name`` (or one of its aliases), or None."""
+        """Return the Channel called ``name`` or one of its aliases (exactly, else in any case if that is unique), or None."""
         if name in self.channels:
             return self.channels[name]
-        target = self.aliases.get(name)
-        return self.channels.get(target) if target else None
+        if name in self.aliases:
+            return self.channels[self.aliases[name]]
+        folded = {self.aliases.get(n, n) for n in self.names() if n.lower() == name.lower()}
+        return self.channels[folded.pop()] if len(folded) == 1 else None
 
     def names(self):
         """Every name a channel answers to: the file's names, then the aliases."""
