@@ -9,8 +9,7 @@ import pytest
 import synthetic
 
 from ecuboost.analysis import loading
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import load_database
+from ecuboost.hil.signals import bus_map
 from ecuboost.cli import main
 from ecuboost.errors import DataFormatError
 from ecuboost.measured import write_measured
@@ -90,7 +89,7 @@ def test_missing_columns_name_the_unchecked_submodel_and_the_rest_is_analysed(tm
 
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_bus_log_is_decoded_and_unknown_ids_are_counted(tmp_path, record, suffix):
-    codec = Codec(load_database())
+    codec = bus_map().codec
     actuator, sensors = codec["ActuatorState"], codec["EngineSensors"]
     n = 400
     path = tmp_path / f"log{suffix}"
@@ -106,8 +105,7 @@ def test_bus_log_is_decoded_and_unknown_ids_are_counted(tmp_path, record, suffix
                                                 "throttle": 100.0, "p_amb": 100.0}, i // 2)
                 log(can.Message(timestamp=ts + 2e-4, arbitration_id=sensors.frame_id, data=enc, is_extended_id=False))
     data = loading.load(path)
-    assert data.frames["unknown_id"] == n and data.frames["decoded"] == n + n // 2
-    assert len(data) == n // 2  # one row per EngineSensors frame, the raster of N
-    expected = np.interp(record["t"][:n:2] + 2e-4, record["t"][:n], record["p_wg"][:n])
-    np.testing.assert_allclose(data["p_wg"], expected, atol=0.02)
+    assert data.frames["ignored"] == n and data.frames["logged"] == 2 * n + n // 2
+    assert len(data) == n // 2  # one row per EngineSensors frame (the p_ic frames), newest values held
+    np.testing.assert_allclose(data["p_wg"], record["p_wg"][:n:2], atol=0.006)
     assert "N" in data and "wg_dc" not in data

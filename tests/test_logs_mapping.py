@@ -30,7 +30,7 @@ def test_a_map_with_units_from_the_file(tmp_path):
     ('[columns]\nt = "zeit"\np_ic = { channel = "ladedruck", unit = "furlong" }\n',
      "columns.p_ic.unit: unknown unit 'furlong'"),
     ('[columns]\nt = "zeit"\np_ic = { channel = "ladedruck", unit = "rpm" }\n',
-     "unit rpm is a rotational speed, the column needs a pressure"),
+     "unit 'rpm' (speed) cannot be converted to 'kPa' (pressure)"),
     ('[columns]\nt = "zeit"\np_ic = { channel = "ladedruck", gain = 2 }\n', "columns.p_ic: unknown key 'gain'"),
     ('[columns]\nt = "zeit"\nN = { channel = "drehzahl", gauge = true }\n', "only pressure columns (kPa) can be gauge"),
     ('[columns]\nt = "zeit"\np_ic = { channel = "ladedruck", gauge = true }\n', "there is no p_amb"),

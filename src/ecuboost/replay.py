@@ -61,8 +61,9 @@ def replay(cal, data, learned=None) -> dict:
     return columns
 
 
-def replay_file(cal, in_path, out_path, learned=None, channels=None, record=None, dbc=None) -> dict:
+def replay_file(cal, in_path, out_path, learned=None, channels=None, record=None, dbc=None, signals=None) -> dict:
     """Replay log ``in_path`` (read per channel map ``channels``) with ``cal`` (and ``learned``, as in ``replay``), write CSV ``out_path``; return the columns."""
-    columns = replay(cal, read_log(in_path, channels=channels, record=record, required=INPUTS, dbc=dbc), learned)
+    data = read_log(in_path, channels=channels, record=record, required=INPUTS, dbc=dbc, signals=signals)
+    columns = replay(cal, data, learned)
     write_measured(out_path, columns)
     return columns

@@ -1,7 +1,8 @@
 """The one unit table: physical units by name, and conversion of values between units of one dimension.
 
 Each unit is ``value_in_base = value * scale + offset`` in its dimension's base unit (kPa, K, rpm,
-%, kg/s, s). Names are matched exactly first, then case-insensitively.
+%, kg/s, s). Names are matched exactly first, then case-insensitively, then as one of the other
+spellings logs use (``*C``, ``sec``, ``msec``, ``lbs/min``, …).
 """
 
 import math
@@ -17,10 +18,10 @@ UNITS = {
     "kPa": ("pressure", 1.0, 0.0), "Pa": ("pressure", 1e-3, 0.0), "hPa": ("pressure", 0.1, 0.0),
     "mbar": ("pressure", 0.1, 0.0), "bar": ("pressure", 100.0, 0.0), "psi": ("pressure", PSI_KPA, 0.0),
     # temperature, base K
-    "K": ("temperature", 1.0, 0.0), "degC": ("temperature", 1.0, 273.15), "°C": ("temperature", 1.0, 273.15),
-    "degF": ("temperature", 5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0), "°F": ("temperature", 5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0),
+    "K": ("temperature", 1.0, 0.0), "degC": ("temperature", 1.0, 273.15),
+    "degF": ("temperature", 5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0),
     # rotational speed, base rpm
-    "rpm": ("speed", 1.0, 0.0), "1/min": ("speed", 1.0, 0.0), "rad/s": ("speed", RPM_PER_RAD_S, 0.0),
+    "rpm": ("speed", 1.0, 0.0), "rad/s": ("speed", RPM_PER_RAD_S, 0.0),
     # ratio, base %
     "%": ("ratio", 1.0, 0.0),
     # mass flow, base kg/s
@@ -31,18 +32,38 @@ UNITS = {
 }
 
 
+ALIASES = {
+    "°c": "degC", "*c": "degC", "c": "degC", "deg c": "degC", "celsius": "degC", "ºc": "degC",
+    "°f": "degF", "*f": "degF", "f": "degF", "deg f": "degF", "fahrenheit": "degF", "ºf": "degF", "kelvin": "K",
+    "psia": "psi", "psig": "psi",
+    "rad/sec": "rad/s", "1/min": "rpm", "u/min": "rpm", "r/min": "rpm", "min-1": "rpm",
+    "pct": "%", "percent": "%",
+    "g/sec": "g/s", "kg/hr": "kg/h", "lbs/min": "lb/min", "lbm/min": "lb/min",
+    "sec": "s", "secs": "s", "second": "s", "seconds": "s", "msec": "ms", "millisecond": "ms", "milliseconds": "ms",
+}
+"""Other spellings logs use (lower case) -> the unit's name in UNITS."""
+
+
 class UnitError(EcuboostError, ValueError):
     """A unit is unknown or cannot be converted into the one asked for."""
 
 
+def canonical(name):
+    """Return the UNITS name of unit ``name`` (exact, any case, or an alias); raise UnitError listing the known units."""
+    if name in UNITS:
+        return name
+    folded = {key.lower(): key for key in UNITS}
+    spelling = str(name).strip().lower()
+    if spelling in folded:
+        return folded[spelling]
+    if spelling in ALIASES:
+        return ALIASES[spelling]
+    raise UnitError(f"unknown unit {name!r} (known: {', '.join(UNITS)})")
+
+
 def lookup(name):
     """Return (dimension, scale, offset) of unit ``name``; raise UnitError listing the known units."""
-    if name in UNITS:
-        return UNITS[name]
-    folded = {key.lower(): value for key, value in UNITS.items()}
-    if str(name).lower() in folded:
-        return folded[str(name).lower()]
-    raise UnitError(f"unknown unit {name!r} (known: {', '.join(UNITS)})")
+    return UNITS[canonical(name)]
 
 
 def conversion(source, target):
@@ -52,3 +73,9 @@ def conversion(source, target):
     if dim_s != dim_t:
         raise UnitError(f"unit {source!r} ({dim_s}) cannot be converted to {target!r} ({dim_t})")
     return scale_s / scale_t, (offset_s - offset_t) / scale_t
+
+
+def convert(values, source, target):
+    """Return ``values`` (a number or array) in unit ``source`` converted to unit ``target``; UnitError if incompatible."""
+    scale, offset = conversion(source, target)
+    return values * scale + offset

@@ -90,9 +90,9 @@ def combine(training, heldout=()) -> Dataset:
                    warnings, {}, tuple(parts))
 
 
-def load(path, dbc=None, channels=None, record=None) -> Dataset:
-    """Read a log (``channels``: channel-map TOML, ``record``: K-th record, ``dbc``: for CAN logs) into a Dataset."""
-    measured = read_log(path, channels=channels, record=record, dbc=dbc)
+def load(path, dbc=None, channels=None, record=None, signals=None) -> Dataset:
+    """Read a log (``channels``: channel-map TOML, ``record``: K-th record, ``dbc``/``signals``: for bus logs) into a Dataset."""
+    measured = read_log(path, channels=channels, record=record, dbc=dbc, signals=signals)
     data = prepare(measured.columns, measured.source)
     data.warnings[:0] = measured.warnings
     data.frames = measured.info.get("frames", {})

@@ -25,6 +25,11 @@ def default_dbc_path() -> Path:
     return Path(str(resources.files("ecuboost") / "data" / "ecuboost.dbc"))
 
 
+def native_map_path() -> Path:
+    """Return the path of the built-in signal map of ``ecuboost.dbc``."""
+    return Path(str(resources.files("ecuboost") / "data" / "ecuboost_signals.toml"))
+
+
 def e2e_signals(message):
     """Return the names of the (CRC, Counter) signals of cantools ``message`` at the profile 2 positions, or None."""
     found = {(s.start, s.length): s.name for s in message.signals

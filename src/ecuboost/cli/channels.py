@@ -11,7 +11,8 @@ def add_arguments(parser):
     parser.add_argument("log", help="any log ecuboost reads; format from the content")
     parser.add_argument("--channels", metavar="MAP.toml", help="channel map to check against the log "
                                                               "(default: the built-in map chosen from the content)")
-    parser.add_argument("--dbc", help="DBC that decodes a .blf/.asc log's frames (default: the shipped DBC)")
+    parser.add_argument("--dbc", help="DBC of a bus log's frames (.blf/.asc/.mf4; default: the shipped ecuboost.dbc)")
+    parser.add_argument("--signals", metavar="MAP.toml", help="signal map of --dbc's messages (goes with --dbc)")
 
 
 def _number(value):
@@ -21,7 +22,7 @@ def _number(value):
 
 def run(args) -> int:
     """Print the channel table, the records and a starter channel map."""
-    raw = read_raw(args.log, args.dbc)
+    raw = read_raw(args.log, args.dbc, args.signals)
     summaries = survey.channels(raw)
     print(f"{raw.path}: {raw.format}, {len(summaries)} channels")
     for key, value in raw.info.items():

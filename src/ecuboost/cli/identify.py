@@ -37,7 +37,7 @@ def add_arguments(parser):
 def run(args) -> int:
     """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
     data = read_log(args.step, channels=args.channels, record=args.record, required=("t", "wg_dc", "p_ic"),
-                    dbc=args.dbc)
+                    dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:
         print(f"warning: {warning}")
     try:

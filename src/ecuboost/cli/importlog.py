@@ -13,7 +13,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Read the log through its channel map, write the schema CSV, say what came from where."""
-    data = read_log(args.log, channels=args.channels, record=args.record, dbc=args.dbc)
+    data = read_log(args.log, channels=args.channels, record=args.record, dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:
         print(f"warning: {warning}")
     write_measured(args.output, data.columns)

@@ -21,7 +21,7 @@ def run(args) -> int:
     cal = load_calibration(args.cal)
     learned = learning.start(args, cal)
     columns = replay_file(cal, args.input, args.output, learned, channels=args.channels, record=args.record,
-                          dbc=args.dbc)
+                          dbc=args.dbc, signals=args.signals)
     n = len(columns["t"])
     faults = int(np.count_nonzero(columns["fault"]))
     saturated = int(np.count_nonzero(columns["sat"]))

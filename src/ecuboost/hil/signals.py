@@ -6,10 +6,9 @@ DBC another (``--dbc THEIRS.dbc --signals MAP.toml``). wg_dc, p_ic, N and p_ref 
 """
 
 import functools
-from importlib import resources
 from pathlib import Path
 
-from ecuboost.can.database import default_dbc_path
+from ecuboost.can.database import default_dbc_path, native_map_path
 from ecuboost.can.signalmap import load_signal_map
 from ecuboost.errors import BusError
 
@@ -29,11 +28,6 @@ QUANTITIES = {
 """quantity -> (unit, sender). cmd_echo: the E2E counter of the newest command the plant applied."""
 
 REQUIRED = ("wg_dc", "p_ic", "N", "p_ref")
-
-
-def native_map_path() -> Path:
-    """Return the path of the built-in signal map of ``ecuboost.dbc``."""
-    return Path(str(resources.files("ecuboost") / "data" / "ecuboost_signals.toml"))
 
 
 def sent_by(signal_map, sender) -> tuple:

@@ -1,56 +1,58 @@
-"""python-can bus logs (``.blf``, ``.asc``) decoded with a DBC: one raster per message, one channel per signal.
+"""python-can bus logs (``.blf``, ``.asc``, ``.mf4``) decoded through a signal map: one channel per quantity.
 
-Frames go through the CAN layer's one log decoder (``ecuboost.can.log``), which checks each
-frame against the DBC (ID, length, E2E, ranges) and counts the rejected ones; a signal's unit
-is the DBC's. Time stamps count from the first frame of the log (s). A signal name found in
-several messages is also listed as ``MESSAGE.SIGNAL``.
+Frames go through the CAN layer's one log decoder (``ecuboost.can.log.decode_log``), which checks
+each frame against the DBC (ID, length, E2E, ranges), counts the rejected ones and holds each
+quantity's newest value on the rows of the row quantity's frames (``p_ic`` where mapped). The
+signal map (``ecuboost.can.signalmap``; default: the shipped ``ecuboost.dbc`` contract, else
+``--dbc THEIRS.dbc --signals MAP.toml``) names the quantities and converts them into their schema
+units. Time stamps count from the first frame of the log (s).
 """
 
 import numpy as np
 
-from ecuboost.can.codec import Codec
-from ecuboost.can.database import E2E_SIGNALS, load_database
-from ecuboost.can.log import decode_frames, read_log
-from ecuboost.errors import DataFormatError
+from ecuboost.can.database import default_dbc_path, native_map_path
+from ecuboost.can.log import decode_log, read_log
+from ecuboost.can.signalmap import load_signal_map
+from ecuboost.errors import BusError, DataFormatError
 from ecuboost.logs.progress import bar
 from ecuboost.logs.rawlog import Channel, RawLog, constant
+from ecuboost.measured import SCHEMA_UNITS
+from ecuboost.tomlfile import read_toml
+
+ROW_QUANTITY = "p_ic"
 
 
-def read_canlog(path, data=None, dbc=None):
-    """Read a BLF/ASC log at ``path`` decoded with ``dbc`` (default: the shipped DBC) into a RawLog."""
-    codec = Codec(load_database(dbc))
+def signal_map(dbc=None, signals=None):
+    """The SignalMap of DBC ``dbc`` with map ``signals`` (both None: the shipped contract), quantities in schema units."""
+    if (dbc is None) != (signals is None):
+        raise BusError("--dbc and --signals go together: a foreign DBC needs its signal map, and a map its DBC")
+    dbc, signals = (default_dbc_path(), native_map_path()) if dbc is None else (dbc, signals)
+    table = read_toml(signals, BusError, "signal map").get("signals", {})
+    quantities = {q: SCHEMA_UNITS.get(q, "") for q in table} if isinstance(table, dict) else {}
+    return load_signal_map(signals, dbc, quantities)
+
+
+def read_canlog(path, data=None, dbc=None, signals=None):
+    """Read a CAN bus log at ``path`` through signal map (``dbc``, ``signals``) into a RawLog of rows."""
+    bus = signal_map(dbc, signals)
     frames = read_log(path)
     if not frames:
         raise DataFormatError(f"{path}: the CAN log holds no frame")
-    t0 = frames[0].timestamp
-    valid, rejected = decode_frames(frames, codec, t0)
-    stamps, values = {}, {}
-    with bar(len(frames), f"decoding {path.name}", "frame") as progress:
-        for count, (timestamp, name, signals) in enumerate(valid):
-            stamps.setdefault(name, []).append(timestamp - t0)
-            for signal, value in signals.items():
-                values.setdefault(name, {}).setdefault(signal, []).append(value)
-            if count % 4096 == 0:
-                progress.n = count
-                progress.refresh()
-    if not stamps:
-        counts = ", ".join(f"{k} {v}" for k, v in rejected.items() if v)
-        raise DataFormatError(f"{path}: no frame of {len(frames)} passed the checks of the DBC ({counts})")
-    kind = "BLF" if path.suffix.lower() == ".blf" else "ASC"
-    raw = RawLog(str(path), "canlog", f"python-can {kind} log", {})
-    for message, times in stamps.items():
-        raw.rasters[message] = np.asarray(times)
-        units = {s.name: s.unit or "" for s in codec[message].message.signals}
-        for signal, series in values[message].items():
-            if signal in E2E_SIGNALS:
-                continue
-            name = signal if signal not in raw.channels else f"{message}.{signal}"
-            raw.add(Channel(name, units[signal], constant(np.asarray(series, dtype=np.float64)), message))
-            raw.aliases[f"{message}.{signal}"] = name
-    decoded = sum(len(times) for times in stamps.values())
-    rejected_text = ", ".join(f"{k} {v}" for k, v in rejected.items() if v)
-    raw.info = {"frames": {"logged": len(frames), "decoded": decoded, **{k: v for k, v in rejected.items() if v}}}
-    if rejected_text:
-        raw.notes.append(f"{path}: {decoded} of {len(frames)} frames decoded; rejected by the DBC checks: "
-                         f"{rejected_text}")
+    row = ROW_QUANTITY if ROW_QUANTITY in bus else next(iter(bus.bindings))
+    with bar(frames, f"decoding {path.name}", "frame") as progress:
+        columns, counts = decode_log(progress, bus, frames[0].timestamp, row)
+    if not columns["t"]:
+        found = ", ".join(f"{k} {v}" for k, v in counts.items() if v) or "none rejected"
+        raise DataFormatError(f"{path}: no valid frame carrying {row} ({bus.codec[bus.bindings[row].message].name}) "
+                              f"among {len(frames)} frames ({found})")
+    raw = RawLog(str(path), "canlog", f"python-can {path.suffix.lstrip('.').upper()} bus log", {},
+                 time_channel="t", row_name=lambda i: f"{bus.bindings[row].message} frame {i + 1}")
+    for name, values in columns.items():
+        unit = "s" if name == "t" else SCHEMA_UNITS.get(name, "")
+        raw.add(Channel(name, unit, constant(np.asarray(values, dtype=np.float64))))
+    raw.info = {"frames": {"logged": len(frames), "rows": len(columns["t"]), **{k: v for k, v in counts.items() if v}}}
+    rejected = {k: v for k, v in counts.items() if v and k != "ignored"}
+    if rejected:
+        raw.notes.append(f"{path}: frames rejected by the DBC checks: "
+                         + ", ".join(f"{k} {v}" for k, v in rejected.items()))
     return raw

@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from ecuboost import units
 from ecuboost.errors import ChannelMapError
-from ecuboost.logs import units
 from ecuboost.measured import SCHEMA_UNITS
 from ecuboost.tomlfile import read_toml
 
@@ -57,6 +57,22 @@ class ChannelMap:
     match: tuple = ()
 
 
+def unit_name(spelling, where, error=ChannelMapError):
+    """Return the unit table's name of ``spelling``; raise ``error`` naming ``where`` if the unit is unknown."""
+    try:
+        return units.canonical(spelling)
+    except units.UnitError as exc:
+        raise error(f"{where}: {exc}") from None
+
+
+def in_unit(values, source, target, where, error=ChannelMapError):
+    """Return ``values`` converted from unit ``source`` to ``target``; raise ``error`` naming ``where`` if they differ in kind."""
+    try:
+        return units.convert(values, source, target)
+    except units.UnitError as exc:
+        raise error(f"{where}: {exc}") from None
+
+
 def _number(value, where):
     """Return ``value`` as a float; raise ChannelMapError naming ``where`` if it is not a number."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -86,7 +102,7 @@ def _column(source, column, entry):
     if unit is not None:
         if not isinstance(unit, str):
             raise ChannelMapError(f"{where}.unit: {unit!r} is not a unit name")
-        unit = units.resolve(unit, f"{where}.unit", ChannelMapError)
+        unit = unit_name(unit, f"{where}.unit")
     for flag in ("gauge", "optional"):
         if not isinstance(entry.get(flag, False), bool):
             raise ChannelMapError(f"{where}.{flag}: expected true or false, got {entry[flag]!r}")
@@ -117,8 +133,7 @@ def _constant(source, column, entry):
         return value
     if column not in SCHEMA_UNITS:
         raise ChannelMapError(f"{where}.unit: {column!r} is not a schema column, it has no unit to convert to")
-    unit = units.resolve(str(entry["unit"]), f"{where}.unit", ChannelMapError)
-    return float(units.convert(value, unit, SCHEMA_UNITS[column], f"{where}.unit", ChannelMapError))
+    return float(in_unit(value, unit_name(str(entry["unit"]), f"{where}.unit"), SCHEMA_UNITS[column], f"{where}.unit"))
 
 
 def parse(document, source):

@@ -13,7 +13,8 @@ import difflib
 import numpy as np
 
 from ecuboost.errors import ChannelMapError, DataFormatError
-from ecuboost.logs import timebase, units
+from ecuboost.logs import timebase
+from ecuboost.logs.channelmap import in_unit, unit_name
 from ecuboost.measured import SCHEMA_UNITS, MeasuredData
 
 
@@ -46,7 +47,8 @@ def _unit(spec, channel, raw):
     if spec.unit:
         return spec.unit, "map"
     if channel.unit:
-        return units.resolve(channel.unit, f"{raw.path}: channel {channel.name!r} (column {spec.column})"), "file"
+        return unit_name(channel.unit, f"{raw.path}: channel {channel.name!r} (column {spec.column})",
+                         DataFormatError), "file"
     return SCHEMA_UNITS.get(spec.column), "assumed"
 
 
@@ -60,7 +62,8 @@ def _values(spec, channel, raw):
     unit, origin = _unit(spec, channel, raw)
     target = SCHEMA_UNITS.get(spec.column)
     if target:
-        values = units.convert(values, unit, target, f"{raw.path}: channel {channel.name!r} (column {spec.column})")
+        values = np.asarray(in_unit(np.asarray(values, dtype=np.float64), unit, target,
+                                    f"{raw.path}: channel {channel.name!r} (column {spec.column})", DataFormatError))
     label = f"{channel.name} [{unit or '-'}]" + (" (unit assumed)" if origin == "assumed" else "")
     return np.asarray(values, dtype=np.float64), label
 

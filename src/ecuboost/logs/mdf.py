@@ -19,6 +19,17 @@ def _unit(channel):
     return unit.strip()
 
 
+def is_bus_log(path):
+    """Tell whether the MDF file at ``path`` holds CAN bus frames (ASAM bus logging) rather than signals."""
+    from asammdf import MDF
+
+    try:
+        with MDF(str(path)) as mdf:
+            return any(name.startswith("CAN_DataFrame") for name in mdf.channels_db)
+    except Exception:  # asammdf raises many types for damaged files; read_mdf reports them
+        return False
+
+
 def read_mdf(path, data=None):
     """Read an MDF file at ``path`` into a RawLog: one raster per channel group ('group G')."""
     from asammdf import MDF

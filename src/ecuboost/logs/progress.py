@@ -3,9 +3,9 @@
 import sys
 
 
-def bar(total, description, unit="it"):
-    """Return a tqdm bar over ``total`` units, disabled unless stderr is a terminal."""
+def bar(items, description, unit="it"):
+    """Return ``items`` (a sized iterable) wrapped in a tqdm bar, shown only when stderr is a terminal."""
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=description, unit=unit, unit_scale=True, leave=False,
+    return tqdm(items, total=len(items), desc=description, unit=unit, unit_scale=True, leave=False,
                 disable=not sys.stderr.isatty())

@@ -8,6 +8,7 @@ from pathlib import Path
 from ecuboost.errors import ChannelMapError, DataFormatError
 from ecuboost.logs import channelmap, mapping
 from ecuboost.logs.detect import EXTENSIONS, HEAD_BYTES, detect
+from ecuboost.logs.mdf import is_bus_log
 from ecuboost.measured import SCHEMA_UNITS
 
 READERS = {
@@ -21,13 +22,16 @@ READERS = {
     "mat73": ("ecuboost.logs.matfile", "read_mat73"),
     "blf": ("ecuboost.logs.canlog", "read_canlog"),
     "asc": ("ecuboost.logs.canlog", "read_canlog"),
+    "mf4": ("ecuboost.logs.canlog", "read_canlog"),
 }
 """Log kind -> (module, function) of its reader; modules load only when their format is read."""
 TEXT_KINDS = ("schema", "mhd", "delimited", "msl")
+BUS_KINDS = ("blf", "asc", "mf4")
+"""Kinds read as CAN bus logs (frames decoded through a signal map); mf4: an MDF 4 file of CAN frames."""
 
 
-def read_raw(path, dbc=None):
-    """Read any supported log at ``path`` (mapped into memory) into a RawLog, format from the content; ``dbc`` decodes CAN logs."""
+def read_raw(path, dbc=None, signals=None):
+    """Read any supported log at ``path`` (mapped into memory) into a RawLog, format from the content; ``dbc``/``signals`` decode bus logs."""
     path = Path(path)
     try:
         with open(path, "rb") as handle:
@@ -38,11 +42,13 @@ def read_raw(path, dbc=None):
     except IsADirectoryError:
         raise DataFormatError(f"{path}: is a directory, expected a log file") from None
     kind = detect(path, data[:HEAD_BYTES])
+    if kind == "mdf" and is_bus_log(path):
+        kind = "mf4"
     module, function = READERS[kind]
     reader = getattr(importlib.import_module(module), function)
-    raw = reader(path, data, dbc) if kind in ("blf", "asc") else reader(path, data)
+    raw = reader(path, data, dbc, signals) if kind in BUS_KINDS else reader(path, data)
     expected = EXTENSIONS.get(path.suffix.lower())
-    family = "text" if kind in TEXT_KINDS else "mat" if kind.startswith("mat") else kind
+    family = "text" if kind in TEXT_KINDS else "mat" if kind.startswith("mat") else "mdf" if kind == "mf4" else kind
     if expected and expected != family:
         raw.notes.append(f"{path}: the extension says {path.suffix} but the content is {raw.format}; read as such")
     return raw
@@ -62,9 +68,9 @@ def choose_map(raw):
                           f"--channels MAP.toml ('ecuboost channels {raw.path}' lists the channels and a starter map)")
 
 
-def read_log(path, channels=None, record=None, required=("t",), dbc=None):
+def read_log(path, channels=None, record=None, required=("t",), dbc=None, signals=None):
     """Read the log at ``path`` into MeasuredData (schema units) through map ``channels`` (TOML path, ChannelMap or None: built-in), record K only."""
-    raw = read_raw(path, dbc)
+    raw = read_raw(path, dbc, signals)
     if channels is None:
         cmap = choose_map(raw)
     elif isinstance(channels, channelmap.ChannelMap):

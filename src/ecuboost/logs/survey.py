@@ -6,7 +6,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecuboost.errors import EcuboostError
-from ecuboost.logs import mapping, units
+from ecuboost import units
+from ecuboost.logs import mapping
 from ecuboost.measured import SCHEMA_UNITS
 
 GUESSES = {
@@ -37,6 +38,14 @@ class ChannelSummary:
     high: float
 
 
+def _known(spelling):
+    """The unit table's name of ``spelling``, or None if it is not a known unit."""
+    try:
+        return units.canonical(spelling)
+    except units.UnitError:
+        return None
+
+
 def _rate(stamps):
     """Median sample rate (Hz) of time stamps ``stamps`` (s), NaN if it cannot be told."""
     if stamps is None or stamps.size < 2:
@@ -51,10 +60,10 @@ def _row_time(raw):
     channel = raw.find(raw.time_channel) if raw.time_channel else None
     if channel is None:
         return raw.raster_time("")
-    unit = units.lookup(channel.unit or "s")
-    if unit is None or unit.quantity != "time":
+    unit = _known(channel.unit or "s")
+    if unit is None or units.UNITS[unit][0] != "time":
         return channel.values
-    return units.convert(channel.values, unit.name, "s", raw.path)
+    return units.convert(channel.values, unit, "s")
 
 
 def channels(raw):
@@ -89,8 +98,7 @@ def guess_map(raw):
         if hits:
             channel = raw.find(hits[0])
             used.add(channel.name)
-            unit = units.lookup(channel.unit) if channel.unit else None
-            guessed[column] = (hits[0], unit.name if unit else None)
+            guessed[column] = (hits[0], _known(channel.unit) if channel.unit else None)
     return guessed
 
 

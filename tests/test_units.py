@@ -1,10 +1,10 @@
-"""The unit table against hand-worked conversions, and its use through a channel map."""
+"""The one unit table (ecuboost.units) against hand-worked conversions, log spellings, and its use through a channel map."""
 
 import numpy as np
 import pytest
 
-from ecuboost.errors import DataFormatError
-from ecuboost.logs import read_log, units
+from ecuboost import units
+from ecuboost.logs import read_log
 
 # (value, unit as a log spells it, schema unit, hand-worked result)
 HAND_WORKED = [
@@ -37,24 +37,29 @@ HAND_WORKED = [
 
 @pytest.mark.parametrize("value, spelling, target, expected", HAND_WORKED)
 def test_conversion_matches_the_hand_worked_value(value, spelling, target, expected):
-    unit = units.resolve(spelling, "test")
-    assert units.convert(np.array([value]), unit, target, "test")[0] == pytest.approx(expected, rel=1e-9)
+    assert units.convert(np.array([value]), units.canonical(spelling), target)[0] == pytest.approx(expected, rel=1e-9)
 
 
 def test_required_units_are_all_known():
     for name in ("kPa", "Pa", "hPa", "mbar", "bar", "psi", "degC", "degF", "K", "rpm", "rad/s", "%", "g/s",
                  "kg/s", "lb/min", "s", "ms"):
-        assert units.lookup(name).name == name
+        assert units.canonical(name) == name
+
+
+def test_log_spellings_name_their_unit():
+    spellings = {"Bar": "bar", "*C": "degC", "deg C": "degC", "°F": "degF", "F": "degF", "RPM": "rpm",
+                 "1/min": "rpm", "PSI": "psi", "sec": "s", "msec": "ms", "lbs/min": "lb/min", "KPA": "kPa"}
+    assert {s: units.canonical(s) for s in spellings} == spellings
 
 
 def test_a_unit_of_another_quantity_is_refused_naming_both():
-    with pytest.raises(DataFormatError, match="unit rpm is a rotational speed, the column needs a pressure"):
-        units.convert(np.ones(2), "rpm", "kPa", "x.csv: channel 'RPM'")
+    with pytest.raises(units.UnitError, match=r"unit 'rpm' \(speed\) cannot be converted to 'kPa' \(pressure\)"):
+        units.convert(np.ones(2), "rpm", "kPa")
 
 
 def test_an_unknown_unit_is_refused_naming_it():
-    with pytest.raises(DataFormatError, match="x.csv: channel 'AFR': unknown unit 'lambda'"):
-        units.resolve("lambda", "x.csv: channel 'AFR'")
+    with pytest.raises(units.UnitError, match="unknown unit 'lambda'"):
+        units.canonical("lambda")
 
 
 def test_map_units_convert_each_column_to_the_schema(tmp_path):
