@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from asammdf import MDF
 
-from ecuboost.analysis.loading import read_log, sniff
+from ecuboost.logs import read_log, read_raw
 from ecuboost.cli import main
 from ecuboost.hil.bench import run_bench
 from ecuboost.hil.scenario import load_bench_setup, scenario_path
@@ -47,16 +47,17 @@ def test_decoded_signals_carry_the_dbc_names_and_units(mf4_run):
 
 
 def test_analyze_loader_decodes_the_mdf4_bus_log(mf4_run):
-    # analyze's loader knows the file by content and decodes every frame through the DBC (turning the
-    # bench's equal time stamps into rows is issue 13's part of the loader)
+    # the one log reader knows the file by content (an MDF4 file of CAN frames) and decodes every frame
+    # through the signal map, one row per EngineSensors frame
     out, _ = mf4_run
     path = out / "bus.mf4"
-    assert sniff(path) == "mf4"
-    columns, counts = read_log(path, None)
+    assert read_raw(path).kind == "canlog"
+    data = read_log(path)
     frames = list(can.LogReader(str(path)))
-    assert counts["decoded"] == len(frames) and counts["unknown_id"] == 0
+    assert data.info["frames"]["logged"] == len(frames) and "ignored" not in data.info["frames"]
     sensors = [int.from_bytes(bytes(m.data)[2:4], "little") * 0.01 for m in frames if m.arbitration_id == 0x110]
-    assert np.nanmax(columns["p_ic"]) == pytest.approx(max(sensors), abs=1e-6)
+    assert set(np.round(data["p_ic"], 6)) <= set(np.round(sensors, 6))
+    assert data["p_ic"][-1] == pytest.approx(sensors[-1], abs=1e-6)
 
 
 def test_foreign_bench_writes_mdf4_with_its_own_names_and_units(tmp_path):
