@@ -1,10 +1,11 @@
 """The options every command that reads measured data shares: the log, --channels, --record, --dbc, --signals."""
 
 
-def add_log_arguments(parser, name):
-    """Declare the log argument ``name`` and the --channels, --record, --dbc and --signals options that say how to read it."""
-    parser.add_argument(name, help="measured data: any log ecuboost reads (schema CSV, MHD/bootmod3 CSV, delimited "
-                                   "text, .mlg, .msl, MDF 3/4, .mat, .blf/.asc); format from the content")
+def add_log_arguments(parser, name, many=False):
+    """Declare the log argument ``name`` (one or, ``many``, several) and the --channels, --record, --dbc, --signals options."""
+    parser.add_argument(name, nargs="+" if many else None,
+                        help="measured data: any log ecuboost reads (schema CSV, MHD/bootmod3 CSV, delimited text, "
+                             ".mlg, .msl, MDF 3/4, .mat, .blf/.asc/.mf4); format from the content")
     parser.add_argument("--channels", metavar="MAP.toml",
                         help="channel map: which log channel is which schema column, in which unit "
                              "(default: the built-in map chosen from the content)")
