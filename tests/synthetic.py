@@ -105,6 +105,21 @@ def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
     return cols, effects
 
 
+SENSOR_SIGNALS = {"sensor_bias": ("p_wg", "wg_pos"), "sensor_lag": ("wg_pos",)}
+"""Actuator signals ``generate_sensor`` hides each sensor effect on (a lag on p_wg would also reshape the position
+path's input, which the position submodel takes as measured)."""
+
+
+def generate_sensor(seed, n_effects=None, duration_s=60.0, fs_hz=None):
+    """``generate`` with one sensor effect on an actuator signal (none if n_effects == 0), drawn from ``seed``."""
+    if n_effects == 0:
+        return generate(seed, effects={}, duration_s=duration_s, fs_hz=fs_hz)
+    rng = np.random.default_rng(seed + 10_000)
+    name = str(rng.choice(sorted(SENSOR_SIGNALS)))
+    effect = dict(EFFECTS[name].draw(rng, nominal_model()), sensor=str(rng.choice(SENSOR_SIGNALS[name])))
+    return generate(seed, effects={name: effect}, duration_s=duration_s, fs_hz=fs_hz)
+
+
 def plant_overrides(effects):
     """Plant parameter-file overrides ('section.key' -> value) that hide ``effects`` in the plant simulation."""
     out = {}

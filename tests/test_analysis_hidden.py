@@ -25,6 +25,8 @@ SLOW_EFFECT_SEEDS = range(1000, 1150)
 SLOW_CLEAN_SEEDS = range(2000, 2050)
 SLOW_PLANT_EFFECT_SEEDS = range(3000, 3060)
 SLOW_PLANT_CLEAN_SEEDS = range(4000, 4020)
+SENSOR_SEEDS = range(150, 156)
+SLOW_SENSOR_SEEDS = range(5000, 5040)
 MIN_DETECTION = 0.95
 
 
@@ -36,7 +38,15 @@ def run_seed(seed, n_effects=None, generator=synthetic.generate):
     cols, truth, *calibration = generator(seed, n_effects=n_effects)
     data = loading.prepare(cols, f"seed {seed}")
     analysis = extend.analyse(data, calibration=calibration[0] if calibration else None)
-    return truth, {f.name: f for f in analysis.findings if f.supported}, data.fs_hz
+    supported = [f for f in analysis.findings if f.supported]
+    if len({f.name for f in supported}) < len(supported):
+        raise AssertionError(f"seed {seed}: one effect supported on two signals: {[(f.name, f.signal) for f in supported]}")
+    return truth, {f.name: f for f in supported}, data.fs_hz
+
+
+def hidden_on(params, finding):
+    """Whether ``finding`` is on the sensor the hidden effect ``params`` names (any, if it names none)."""
+    return finding.signal == params.get("sensor", finding.signal)
 
 
 def score(seeds, n_effects, generator):
@@ -47,11 +57,11 @@ def score(seeds, n_effects, generator):
         for name, params in truth.items():
             hidden[name] = hidden.get(name, 0) + 1
             f = found.get(name)
-            ok = (f is not None and EFFECTS[name].matches(params, f.parameters, fs_hz)
+            ok = (f is not None and hidden_on(params, f) and EFFECTS[name].matches(params, f.parameters, fs_hz)
                   and f.gain["heldout"]["relative_gain"] > 0)
             detected[name] = detected.get(name, 0) + ok
             if not ok:
-                failures.append(f"seed {seed}: {name} {params} -> {f.parameters if f else 'not supported'}")
+                failures.append(f"seed {seed}: {name} {params} -> {(f.signal, f.parameters) if f else 'not supported'}")
         for name in set(found) - set(truth):
             false_pos[name] = false_pos.get(name, 0) + 1
             failures.append(f"seed {seed}: false positive {name} {found[name].parameters} (hidden {truth})")
@@ -84,6 +94,15 @@ def check(capsys, effect_seeds, clean_seeds, generator):
 
 def test_hidden_effects_are_found_and_clean_data_gives_none(capsys):
     check(capsys, EFFECT_SEEDS, CLEAN_SEEDS, synthetic.generate)
+
+
+def test_sensor_effects_on_the_actuator_signals_are_found(capsys):
+    check(capsys, SENSOR_SEEDS, CLEAN_SEEDS[:2], synthetic.generate_sensor)
+
+
+@pytest.mark.slow
+def test_sensor_effects_on_the_actuator_signals_many_seeds(capsys):
+    check(capsys, SLOW_SENSOR_SEEDS, SLOW_CLEAN_SEEDS[:10], synthetic.generate_sensor)
 
 
 def test_hidden_effects_in_plant_simulations_are_found(capsys):

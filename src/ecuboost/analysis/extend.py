@@ -8,14 +8,22 @@ simulates the plant with the actuator as extended.
 from dataclasses import dataclass
 from functools import partial
 
+import numpy as np
+
 from ecuboost.analysis import submodels, validation
 from ecuboost.analysis.effects import candidates, judge, load_catalogue
 from ecuboost.analysis.model import nominal_model
 
+MIN_EXPLAINED = 0.5
+"""A submodel whose extended model explains less of its output's variance than this has the wrong structure:
+reported as model_structure, its catalogue findings withheld (the feedforward check, which predicts a
+correction rather than its output, is exempt)."""
+
 
 @dataclass(frozen=True)
 class Analysis:
-    """Outcome: validation scheme, submodels, nominal (free parameters fitted) and extended models, findings, missing."""
+    """Outcome: validation scheme, submodels, nominal (free parameters fitted) and extended models, findings,
+    missing columns per unchecked submodel, estimated columns."""
 
     scheme: object
     submodels: dict
@@ -23,6 +31,9 @@ class Analysis:
     extended: object
     findings: list
     missing: dict
+    estimated: dict
+    structure: list
+    """Submodels whose structure cannot reproduce the data (``model_structure``), with the evidence."""
 
 
 def analyse(data, plant_params=None, calibration=None) -> Analysis:
@@ -33,17 +44,34 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
     """
     load_catalogue()
     scheme = validation.choose(data)
-    subs, missing = submodels.build(data, scheme, plant_params, calibration)
+    subs, missing, estimated = submodels.build(data, scheme, plant_params, calibration)
     model = nominal_model(plant_params)
     for sub in subs.values():
         model = sub.fit_free(model)
     fitted = model
     findings = []
+    structure = []
     for sub in subs.values():
         sub.nominal = fitted
-        model, found = extend_submodel(sub, model, candidates(sub))
+        start = sub.fit_free(model)
+        model, found = extend_submodel(sub, start, candidates(sub))
+        share = explained_share(sub, model)
+        if sub.signal != "u_fb" and share < MIN_EXPLAINED:
+            # the catalogue cannot name what this structure does not describe: keep the fitted model, withhold names
+            structure.append({"submodel": sub.name, "signal": sub.signal, "inputs": list(sub.inputs),
+                              "explained_share_nominal": explained_share(sub, start),
+                              "explained_share_extended": share, "threshold": MIN_EXPLAINED})
+            model = start
+            found = [f.replace(supported=False, evidence=dict(f.evidence, withheld="model_structure")) for f in found]
         findings.extend(found)
-    return Analysis(scheme, subs, fitted, model, findings, missing)
+    return Analysis(scheme, subs, fitted, model, findings, missing, estimated, structure)
+
+
+def explained_share(sub, model):
+    """Share of the variance of the submodel's measured output (usable samples) that ``model`` explains."""
+    y = sub.data[sub.signal][sub.usable]
+    total = float(np.var(y)) if y.size else 0.0
+    return 1.0 - float(np.var(sub.residual(model)[sub.usable])) / total if total > 0 else 1.0
 
 
 def extend_submodel(sub, model, effects):

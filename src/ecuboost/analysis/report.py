@@ -35,7 +35,8 @@ def build_report(analysis, data):
         effects.append({"name": f.name, "signal": f.signal, "supported": f.supported,
                         "confidence": f.confidence, "parameters": f.parameters, "evidence": f.evidence,
                         "gain": f.gain})
-    coverage = {name: {"checked": True, "signal": sub.signal, "inputs": list(sub.inputs)}
+    coverage = {name: {"checked": True, "signal": sub.signal, "inputs": list(sub.inputs),
+                       "estimated": {c: how for c, how in analysis.estimated.items() if c in sub.inputs}}
                 for name, sub in analysis.submodels.items()}
     for name, absent in analysis.missing.items():
         coverage[name] = {"checked": False, "missing_columns": absent}
@@ -47,7 +48,8 @@ def build_report(analysis, data):
                for p in data.records()]
     return plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
                   "records": records, "validation": analysis.scheme.describe(), "warnings": data.warnings, "frames": data.frames, "effects": effects,
-                  "unexplained": unexplained(analysis), "coverage": coverage, "residuals": before_after})
+                  "model_structure": analysis.structure, "unexplained": unexplained(analysis),
+                  "coverage": coverage, "residuals": before_after})
 
 
 def feedforward_table(report):
@@ -104,6 +106,10 @@ def write_human(analysis, report, directory):
         params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in e["parameters"].items())
         lines.append(f"| {e['name']} | {e['signal']} | {'yes' if e['supported'] else 'no'} | {e['confidence']:.3f} | "
                      f"{params} | {h['before']:.4g} -> {h['after']:.4g} |")
+    lines += ["", "## Model structure", ""]
+    lines += [f"- {m['submodel']} ({m['signal']}): the model explains {m['explained_share_extended']:.0%} of its variance "
+              f"(nominal {m['explained_share_nominal']:.0%}): its structure does not describe these data"
+              for m in report["model_structure"]] or ["- every checked submodel explains at least half of its output"]
     lines += ["", "## Unexplained", ""]
     lines += [f"- {u['signal']}: residual not white (Ljung-Box p={u['ljung_box_p']:.2g}), dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}" for u in report["unexplained"]] or ["- nothing: residuals are white"]

@@ -25,6 +25,11 @@ from ecuboost.sim.simulate import simulate_open_loop
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
+PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc")
+"""Measured signals the plant simulation predicts from the logged inputs."""
+ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressure drop, thesis 2.4)"),
+                   ("p_bc", "p_amb", -1.0, "p_amb - 1 kPa (the air filter's pressure drop)"))
+"""(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
 
 
 def pulsation_phase(t_s, N_rpm):
@@ -144,6 +149,11 @@ class Submodel:
         joint[: self.data.records()[0].stop] = False
         return ~joint
 
+    @property
+    def through(self):
+        """Signals of the model the path passes (an effect on any of them can show in this submodel's output)."""
+        return (self.signal,)
+
     def view(self, train, heldout):
         """The same submodel fitted on ``train`` and judged on ``heldout`` (both restricted to usable samples)."""
         out = copy.copy(self)
@@ -157,6 +167,15 @@ class Submodel:
     def residual(self, model):
         """Measured minus predicted output over the whole record (output units)."""
         return self.data[self.signal] - self.predict(model)
+
+    def free_parameters(self, model):
+        """(names, start, lower, upper) of the model fields fitted with every estimate (none here)."""
+        return (), [], [], []
+
+    def fit_free(self, model):
+        """Refit the free parameters on the training samples; return the model."""
+        names, x0, lower, upper = self.free_parameters(model)
+        return self.fit(model, names, x0, lower, upper) if names else model
 
     def fit(self, model, names, x0, lower, upper):
         """Least-squares model fields ``names`` (bounds lower..upper) on the training split, others held; return the model."""
@@ -180,9 +199,9 @@ class PressureModel(Submodel):
         """Predicted measured p_wg (kPa) over the whole record."""
         return measured(model, "p_wg", self.data, self.unsensed(model))
 
-    def fit_free(self, model):
-        """Refit u_max (%) on the training split; return the model."""
-        return self.fit(model, ("u_max",), [model.u_max], [model.u_min + model.plateau_pct + 5.0], [100.0])
+    def free_parameters(self, model):
+        """(names, start, lower, upper) of the free parameters: u_max (%)."""
+        return ("u_max",), [model.u_max], [model.u_min + model.plateau_pct + 5.0], [100.0]
 
 
 class PositionModel(Submodel):
@@ -196,61 +215,81 @@ class PositionModel(Submodel):
         """Predicted measured wg_pos (%) over the whole record."""
         return measured(model, "wg_pos", self.data, self.unsensed(model))
 
-    def fit_free(self, model):
-        """Refit the opening-pressure offset dp0_kPa on the training split; return the model."""
-        return self.fit(model, ("dp0_kPa",), [model.dp0_kPa], [-60.0], [60.0])
+    def free_parameters(self, model):
+        """(names, start, lower, upper) of the free parameters: the opening-pressure offset dp0_kPa."""
+        return ("dp0_kPa",), [model.dp0_kPa], [-60.0], [60.0]
+
+
+class DutyPositionModel(PositionModel):
+    """Wastegate position wg_pos (%) from the duty when p_wg is not measured: pressure and position in one path."""
+
+    through = ("p_wg", "wg_pos")
+
+    def unsensed(self, model):
+        """True wg_pos (%) of ``model`` over the whole record from the modelled (true) actuator pressure."""
+        return actuator_position(model, self.data, actuator_pressure(model, self.data), self.data.fs_hz)
+
+    def free_parameters(self, model):
+        """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa."""
+        return (("u_max", "dp0_kPa"), [model.u_max, model.dp0_kPa], [model.u_min + model.plateau_pct + 5.0, -60.0],
+                [100.0, 60.0])
 
 
 @dataclass
 class BoostModel(Submodel):
-    """Boost p_ic (kPa): the plant simulated on the data's wg_dc, N, throttle and ambient, then bias, lag, pulsation."""
+    """A plant output (p_ic, p_im kPa, m_air kg/s, w_tc rad/s): the plant simulated on the data's wg_dc, N, throttle
+    and ambient with the actuator as extended, then the signal's sensor terms (bias, lag, pulsation)."""
 
     WARMUP_S = 2.0
     """Samples of the first seconds of every record are left out (the simulation starts from steady state)."""
 
     plant: object = None
+    cache: dict = None
+    """Simulations shared by the submodels of one dataset: {model key: {output: series}}."""
 
     def __post_init__(self):
         """Masks without the first WARMUP_S seconds of every record; the plant; the simulation cache."""
         super().__post_init__()
         self.plant = self.plant or load_plant_parameters()
-        self._cache = {}
+        self.cache = {} if self.cache is None else self.cache
 
     def restriction(self):
         """All but the first WARMUP_S seconds of every record."""
-        return self.data.since_record_start() >= self.WARMUP_S
+        return super().restriction() & (self.data.since_record_start() >= self.WARMUP_S)
 
     def unsensed(self, model):
-        """True p_ic (kPa) of the plant running the actuator of ``model``, before its sensor."""
-        return self.simulate(model)
+        """The true output of the plant running the actuator of ``model``, before its sensor."""
+        return self.simulate(model)[self.signal]
 
     def simulate(self, model):
-        """Sensor-free p_ic (kPa) of the plant running the actuator of ``model`` on the data's inputs."""
+        """Sensor-free plant outputs {PLANT_OUTPUTS name: series} of the actuator of ``model`` on the data's inputs."""
         overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
-        if key in self._cache:
-            return self._cache[key]
+        if key in self.cache:
+            return self.cache[key]
         d = self.data
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
-        p = np.empty(len(d))
+        out = {name: np.empty(len(d)) for name in PLANT_OUTPUTS}
         for part in d.records():
             rows = slice(part.start, part.stop)
             t = d["t"][rows] - d["t"][part.start]
             values = np.column_stack([d["N"][rows], d["throttle"][rows], d["wg_dc"][rows], np.full(t.size, np.nan)])
             cols = simulate_open_loop(plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
                                       float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])))
-            p[rows] = np.interp(t, cols["t"], cols["p_ic"])
-        self._cache = {key: p}
-        return p
+            for name in PLANT_OUTPUTS:
+                out[name][rows] = np.interp(t, cols["t"], cols[name])
+        self.cache.clear()
+        self.cache[key] = out
+        return out
 
     def predict(self, model):
-        """Predicted measured p_ic (kPa): simulated boost plus bias, through the sensor lag, plus pulsation."""
-        return measured(model, "p_ic", self.data, self.unsensed(model))
+        """Predicted measured output: the simulated one through its sensor (bias, lag, pulsation)."""
+        return measured(model, self.signal, self.data, self.unsensed(model))
 
-    def fit_free(self, model):
-        """The boost submodel has no free parameter of its own; return ``model``."""
-        return model
+    def free_parameters(self, model):
+        """The plant outputs have no free parameter of their own."""
+        return (), [], [], []
 
 
 @dataclass
@@ -368,26 +407,47 @@ def grid_weights(x, y, x_axis, y_axis):
     return nodes, weights
 
 
-def build(data, scheme, plant_params=None, calibration=None):
-    """Submodels the data allow, judged by ``scheme`` (boost on ``plant_params``, feedback share with ``calibration``).
+def estimate_feeds(data):
+    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning); return {column: how}."""
+    estimated = {}
+    for name, source, offset_kPa, how in ESTIMATED_FEEDS:
+        if name not in data and source in data:
+            data.columns[name] = data[source] + offset_kPa
+            estimated[name] = how
+            data.warnings.append(f"{data.source}: no column {name!r}: estimated as {how}")
+    return estimated
 
-    Returns ({name: submodel}, {name: missing columns}).
+
+def build(data, scheme, plant_params=None, calibration=None):
+    """Submodels the data allow, judged by ``scheme`` (plant outputs on ``plant_params``, feedforward with ``calibration``).
+
+    Returns ({name: submodel}, {name: missing columns}, {column: how it was estimated}).
     """
+    estimated = estimate_feeds(data)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]
-    specs = (("pressure", PressureModel, "p_wg", ("wg_dc", "p_ac", "p_bc")),
-             ("position", PositionModel, "wg_pos", ("p_wg", "N")),
-             ("boost", BoostModel, "p_ic", ("wg_dc", "N", "throttle", "p_amb", "T_amb")),
-             ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff")))
-    built, missing = {}, {}
+    plant_inputs = ("wg_dc", "N", "throttle", "p_amb", "T_amb")
+    specs = [("pressure", PressureModel, "p_wg", ("wg_dc", "p_ac", "p_bc")),
+             ("position", PositionModel, "wg_pos", ("p_wg", "N"))]
+    if "p_wg" not in data:
+        specs.append(("duty_position", DutyPositionModel, "wg_pos", ("wg_dc", "p_ac", "p_bc", "N")))
+    specs += [("boost", BoostModel, "p_ic", plant_inputs), ("manifold", BoostModel, "p_im", plant_inputs),
+              ("air_mass", BoostModel, "m_air", plant_inputs), ("shaft_speed", BoostModel, "w_tc", plant_inputs),
+              ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff"))]
+    built, missing, cache = {}, {}, {}
     for name, cls, signal, needed in specs:
         absent = [c for c in (signal,) + needed if c not in data and c not in DERIVED]
         if absent:
+            if cls is BoostModel and signal != "p_ic":
+                continue  # an optional plant output: compared when measured
             missing[name] = absent
         elif cls is BoostModel:
-            built[name] = cls(name, signal, needed, data, scheme, plant=plant_params)
+            built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache)
         elif cls is FeedforwardModel:
             built[name] = cls(name, signal, needed, data, scheme, calibration=calibration)
         else:
             built[name] = cls(name, signal, needed, data, scheme)
-    return built, missing
+    if "duty_position" in built:
+        missing.pop("pressure", None)
+        missing.pop("position", None)
+    return built, missing, estimated

@@ -20,7 +20,7 @@ BLOCK_S = 0.5
 """Block length (s) over which squared-error differences are averaged before the bootstrap."""
 BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
-UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "p_ac": "kPa", "p_bc": "kPa"}
+UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "m_air": "kg/s", "w_tc": "rad/s"}
 """Unit of each signal a submodel predicts."""
 
 
@@ -54,8 +54,8 @@ class Effect:
         return None
 
     def applies(self, sub) -> bool:
-        """Whether the effect is tried on submodel ``sub``."""
-        return sub.signal in self.signals
+        """Whether the effect is tried on submodel ``sub``: its path passes one of the effect's signals."""
+        return any(signal in self.signals for signal in sub.through)
 
     def estimate(self, sub, model):
         """Finding with the parameters estimated on the training split and the extended model, or None."""

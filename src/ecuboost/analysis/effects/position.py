@@ -8,6 +8,8 @@ from ecuboost.analysis.effects import Effect, Finding, register, training_sse
 from ecuboost.analysis.model import Drift
 from ecuboost.plant import load_plant_parameters
 
+ALTERNATIONS = 3
+"""Rounds of gain and free-parameter fits of gain_error."""
 DRIFT_SIGNALS = ("t", "T_amb", "p_amb")
 """Slow signals a position parameter may drift with."""
 DRIFT_SCALES = {"p0": 10.0, "k": 0.2}
@@ -89,8 +91,13 @@ class GainError(Effect):
         return "actuator.gain_ratio", "gain_ratio"
 
     def estimate(self, sub, model):
-        """Gain ratio with dp0 refitted, least squares; reported relative to the nominal ratio."""
-        after = sub.fit(model, ("gain_ratio", "dp0_kPa"), [model.gain_ratio, model.dp0_kPa], [0.2, -60.0], [5.0, 60.0])
+        """Gain ratio with dp0 by least squares, alternating with the submodel's free parameters (u_max too on the
+        duty -> position path); reported relative to the nominal ratio."""
+        after = model
+        for _ in range(ALTERNATIONS):
+            after = sub.fit(after, ("gain_ratio", "dp0_kPa"), [after.gain_ratio, after.dp0_kPa], [0.2, -60.0],
+                            [5.0, 60.0])
+            after = sub.fit_free(after)
         ratio = after.gain_ratio / sub.nominal.gain_ratio
         evidence = {"nominal_gain_ratio": sub.nominal.gain_ratio}
         return Finding(self.name, sub.signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)

@@ -21,7 +21,11 @@ class AliasedPulsation(Effect):
     """Pulsation of amplitude ``amplitude`` (signal units) at N/30 Hz on a sampled signal, seen at its alias."""
 
     name = "aliased_pulsation"
-    signals = ("p_wg", "wg_pos", "p_ic")
+    signals = ("p_wg", "wg_pos", "p_ic", "p_im")
+
+    def applies(self, sub):
+        """Tried on the submodel's own measured output."""
+        return sub.signal in self.signals
 
     def knob(self, signal):
         """The plant's sensor.pulsation_kPa carries the p_ic pulsation before the sensor lag."""
@@ -58,10 +62,10 @@ class AliasedPulsation(Effect):
         return Finding(self.name, sub.signal, parameters, after, {"spectral_peak_ratio": peak}, amplitude >= 0.3)
 
     def change(self, model, parameters, cols):
-        """Model with amplitude * sin(phase + crank phase) on parameters['signal'] (default p_wg)."""
+        """Model with amplitude * sin(phase + crank phase) on parameters['sensor'] (default p_wg)."""
         amplitude, phase = parameters["amplitude"], parameters["phase"]
         ones = np.ones(len(cols["t"]))
-        return model.with_sensor(parameters.get("signal", "p_wg"), pulsation_amplitude=amplitude,
+        return model.with_sensor(parameters.get("sensor", "p_wg"), pulsation_amplitude=amplitude,
                                  pulsation=(amplitude * np.cos(phase) * ones, amplitude * np.sin(phase) * ones))
 
     def draw_signed(self, rng, sign, nominal):

@@ -1,6 +1,7 @@
 """Sensor effects on a measured signal: sensor_bias and sensor_lag (the plant's knobs for p_ic)."""
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from ecuboost.analysis.effects import Effect, Finding, refine_minimum, register, training_sse
 from ecuboost.analysis.submodels import measured, sensor_lag
@@ -13,7 +14,11 @@ PLANT_KNOBS = {"sensor_bias": ("sensor.p_ic_bias_kPa", "bias"), "sensor_lag": ("
 class SensorEffect(Effect):
     """An effect of the sensor of one measured signal; the plant file carries it for p_ic only."""
 
-    signals = ("p_ic",)
+    signals = ("p_ic", "p_wg", "wg_pos", "p_im")
+
+    def applies(self, sub):
+        """Tried on the sensor of the submodel's own measured output."""
+        return sub.signal in self.signals
 
     def knob(self, signal):
         """Plant-file key and reported parameter on p_ic; None on other signals."""
@@ -25,9 +30,9 @@ class SensorEffect(Effect):
         return {key: parameters[reported]}
 
     def change(self, model, parameters, cols):
-        """Model whose sensor of parameters['signal'] (default p_ic) has the hidden parameter."""
+        """Model whose sensor of parameters["sensor"] (default p_ic) has the hidden parameter."""
         _, reported = PLANT_KNOBS[self.name]
-        return model.with_sensor(parameters.get("signal", "p_ic"), **{reported: parameters[reported]})
+        return model.with_sensor(parameters.get("sensor", "p_ic"), **{reported: parameters[reported]})
 
 
 @register
@@ -36,15 +41,31 @@ class SensorBias(SensorEffect):
 
     name = "sensor_bias"
 
-    def estimate(self, sub, model):
-        """Least-squares offset: the training residual without bias projected on the sensor's step response."""
+    @staticmethod
+    def offset(sub, model):
+        """Least-squares offset (signal units) of the training residual of ``model`` without bias, through the lag."""
         d = sub.data
-        sensor = model.sensor(sub.signal)
         unbiased = sub.predict(model.with_sensor(sub.signal, bias=0.0))
-        unit = sensor_lag(d["t"], np.ones(len(d)), sensor.lag_s)
+        unit = sensor_lag(d["t"], np.ones(len(d)), model.sensor(sub.signal).lag_s)
         r, u = (d[sub.signal] - unbiased)[sub.train], unit[sub.train]
-        bias = float(np.sum(r * u) / np.sum(u * u))
+        return float(np.sum(r * u) / np.sum(u * u))
+
+    def estimate(self, sub, model):
+        """Least-squares offset (the training residual without bias projected on the sensor's step response),
+        then least squares of the offset together with the submodel's free parameters."""
+        bias = self.offset(sub, model)
+        names, x0, lower, upper = sub.free_parameters(model)
         after = model.with_sensor(sub.signal, bias=bias)
+        if names:
+            def trial(x):
+                """``model`` with offset x[0] and the free parameters x[1:]."""
+                return model.with_sensor(sub.signal, bias=float(x[0])).replace(**dict(zip(names, map(float, x[1:]))))
+
+            start = np.clip([bias] + list(x0), [-np.inf] + list(lower), [np.inf] + list(upper))
+            fit = least_squares(lambda x: sub.residual(trial(x))[sub.train], start, diff_step=1e-3, max_nfev=80,
+                                bounds=([-np.inf] + list(lower), [np.inf] + list(upper)))
+            after = trial(fit.x)
+            bias = after.sensor(sub.signal).bias
         nominal = sub.nominal.sensor(sub.signal).bias
         return Finding(self.name, sub.signal, {"bias": bias}, after, {"nominal_bias": nominal},
                        abs(bias - nominal) >= 0.3)
@@ -72,9 +93,9 @@ class SensorLag(SensorEffect):
         sse = [training_sse(sub, measured(model.with_sensor(sub.signal, lag_s=tau), sub.signal, d, raw))
                for tau in grid]
         tau = max(0.0, refine_minimum(grid, sse))
-        after = model.with_sensor(sub.signal, lag_s=tau)
+        after = sub.fit_free(model.with_sensor(sub.signal, lag_s=tau))
         nominal = sub.nominal.sensor(sub.signal).lag_s
-        large = abs(tau - nominal) >= max(0.5 / d.fs_hz, 0.01)
+        large = abs(tau - nominal) >= max(1.0 / d.fs_hz, 0.01)  # a lag under one sample is not resolved
         return Finding(self.name, sub.signal, {"lag_s": tau}, after, {"nominal_lag_s": nominal}, large)
 
     def draw_signed(self, rng, sign, nominal):
