@@ -22,8 +22,8 @@ def add_arguments(parser):
     parser.add_argument("--report", help="write report.md and PNG plots into this directory")
     parser.add_argument("--model", help="model TOML the analysis starts from (plant-file overrides; default: the shipped plant)")
     parser.add_argument("--model-out", help="write the extended model here (TOML for 'ecuboost sim --model')")
-    parser.add_argument("--cal", help="the calibration the logged ECU ran (feedforward axes, Kp); default: 250 rpm x "
-                                      "10 kPa bins and the raw feedback share")
+    parser.add_argument("--cal", help="the calibration the logged ECU ran (feedforward axes, duty limits); default: 250 rpm x "
+                                      "10 kPa cells, 0..100 %% duty")
     parser.add_argument("--cal-out", help="write --cal with the supported feedforward corrections here")
 
 
