@@ -69,3 +69,36 @@ def test_scheduler_option_defaults_to_a_local_cluster():
     assert parser.parse_args(["-o", "c.toml", "--scheduler"]).scheduler == "local"
     assert parser.parse_args(["-o", "c.toml", "--scheduler", "tcp://h:8786"]).scheduler == "tcp://h:8786"
     assert parser.parse_args(["-o", "c.toml"]).scheduler is None
+
+
+@pytest.fixture(scope="module")
+def studied(tmp_path_factory):
+    """Run the tune with every study at one speed; return the output directory."""
+    out = tmp_path_factory.mktemp("tune_studies")
+    assert main(["tune", "--plant", "sim", "--speeds", "3000", "--lambda", "1.3",
+                 "-o", str(out / "cal.toml"), "--report", str(out / "report")]) == 0
+    return out
+
+
+def test_the_studies_are_reported_with_their_rows(studied):
+    from ecuboost.tuning import studies
+
+    report = (studied / "report" / "report.md").read_text()
+    for title in ("## Physical limit of the up step", "## Integrator band", "## Kp schedule", "ratio to the physical",
+                  "## Feedforward error", "## Feedforward adaptation", "## Plant variations"):
+        assert title in report
+    results = json.loads((studied / "report" / "results.json").read_text())
+    found = results["studies"]
+    assert set(found) == {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation"}
+    limit = dict(zip(found["limit"]["rows"][0]["columns"], found["limit"]["rows"][0]["rows"][0]))
+    up = results["speeds"][0]["verification"]["up"]
+    assert limit["u_hi_s"] > 0 and up["rise_s"] >= limit["rise_s"] - 0.01
+    assert {c["kp_beta_neg"] == c["kp_beta"] for c in found["schedule"]["candidates"]} == {True, False}
+    tried, band = found["adaptation"]["candidates"], found["i_band"]
+    assert len(tried) % len(studies.ADAPTATIONS) == 0
+    assert tried[0]["i_band_kPa"] == (None if band["adopted"] is None else band["candidates"][band["adopted"]])
+    per_error = found["ff_error"]["rows"][0]
+    assert len(per_error["rows"]) == 2 * studies.REPETITIONS       # one speed, up and down each repetition
+    cal = load_calibration(studied / "cal.toml")
+    assert cal.kp_beta_neg == results["schedule"].get("kp_beta_neg", results["schedule"]["kp_beta"])
+    assert bool(cal.adapt_enabled) == (results["feedforward_adaptation"] is not None)

@@ -29,18 +29,63 @@ def test_lambda_is_the_smallest_meeting_target_minus_margin():
     assert rules.choose_lambda({1.0: [_row(3000, 9.0)]}) is None
 
 
-def test_schedule_choice_reduces_excess_without_slowing_the_rise():
-    off = Rows([_row(3000, 8.0, rise=0.40), _row(5000, 4.0, rise=0.30)])
-    faster_but_worse = Rows([_row(5000, 6.0, rise=0.20), _row(3000, 9.0, rise=0.20)])   # rows matched by key
-    better = Rows([_row(3000, 6.0, rise=0.36), _row(5000, 4.5, rise=0.30)])
-    too_slow = Rows([_row(3000, 5.0, rise=0.60), _row(5000, 3.0, rise=0.40)])
-    effects = [rules.schedule_effect(off, on) for on in (faster_but_worse, better, too_slow)]
-    assert effects[1]["excess_change_kPa"] == pytest.approx((6.0 - 5.0) - (8.0 - 5.0))
-    assert effects[0]["rise_gain"] == pytest.approx(1 - (0.2 / 0.4 + 0.2 / 0.3) / 2)
-    assert rules.choose_schedule(effects) == 1
-    assert rules.choose_schedule(effects[:1] + effects[2:]) is None
-    ringing = Rows([_row(3000, 5.0, rise=0.36, oscillating=True), _row(5000, 4.0, rise=0.30)])
+def test_schedule_choice_cuts_the_up_rise_without_more_overshoot():
+    off = Rows([_row(3000, 4.0, rise=0.40), _row(3000, 3.0, rise=0.30, direction="down"),
+                _row(3000, 8.0, rise=0.50, plant="slow")])
+    up_faster = Rows([_row(3000, 4.0, rise=0.30), _row(3000, 3.0, rise=0.30, direction="down"),
+                      _row(3000, 8.0, rise=0.50, plant="slow")])
+    faster_still = Rows([_row(3000, 4.0, rise=0.20), _row(3000, 2.5, rise=0.30, direction="down"),
+                         _row(3000, 8.0, rise=0.45, plant="slow")])
+    faster_but_higher = Rows([_row(3000, 4.5, rise=0.10), _row(3000, 3.0, rise=0.30, direction="down"),
+                              _row(3000, 8.0, rise=0.50, plant="slow")])   # below the target, but more than 4
+    worse_on_varied_plant = Rows([_row(3000, 4.0, rise=0.20), _row(3000, 3.0, rise=0.30, direction="down"),
+                                  _row(3000, 8.5, rise=0.40, plant="slow")])
+    only_down_faster = Rows([_row(3000, 4.0, rise=0.40), _row(3000, 2.0, rise=0.10, direction="down"),
+                             _row(3000, 8.0, rise=0.50, plant="slow")])
+    effects = [rules.schedule_effect(off, on)
+               for on in (up_faster, faster_still, worse_on_varied_plant, only_down_faster, faster_but_higher)]
+    assert effects[0]["up_rise_gain"] == pytest.approx(0.25)                  # nominal up steps only
+    assert effects[0]["rise_gain"] == pytest.approx(0.25 / 3)                 # every step on every plant
+    assert effects[1]["excess_change_kPa"] == 0.0 and effects[1]["overshoot_cost_kPa"] == 0.0
+    assert effects[2]["overshoot_cost_kPa"] == pytest.approx(0.5)             # the slow plant's worst step
+    assert effects[4]["overshoot_cost_kPa"] == pytest.approx(0.5) and effects[4]["excess_change_kPa"] == 0.0
+    assert rules.choose_schedule(effects) == 1                                # the largest up-step gain
+    assert rules.choose_schedule([effects[0], effects[2], effects[3]]) == 0
+    assert rules.choose_schedule(effects[2:]) is None                         # more overshoot; no up-step gain
+    ringing = Rows([_row(3000, 4.0, rise=0.30, oscillating=True), _row(3000, 3.0, rise=0.30, direction="down"),
+                    _row(3000, 8.0, rise=0.50, plant="slow")])
     assert rules.choose_schedule([rules.schedule_effect(off, ringing)]) is None
+
+
+def _adapt_row(N, error, repetition, overshoot, settling, direction="up", oscillating=False):
+    """A metrics row of the FF-error / adaptation studies."""
+    return {**_row(N, overshoot, settling=settling, ff_error=error, direction=direction, oscillating=oscillating),
+            "repetition": repetition, "iae_kPa_s": overshoot}
+
+
+def test_adaptation_target_and_choice():
+    # without adaptation: exact FF settles in 1.0 s; +20 % overshoots 9 kPa every time
+    off = Rows([_adapt_row(3000, e, rep, 2.0 if e == 0 else 9.0, 1.0 if e == 0 else 3.0)
+                for e in (0.0, 0.2) for rep in (1, 2)])
+    learns = Rows([_adapt_row(3000, 0.0, 1, 2.0, 1.0), _adapt_row(3000, 0.0, 2, 2.5, 1.2),
+                   _adapt_row(3000, 0.2, 1, 9.0, 3.0), _adapt_row(3000, 0.2, 2, 5.5, 1.5)])
+    too_slow = Rows([_adapt_row(3000, 0.0, 1, 2.0, 1.0), _adapt_row(3000, 0.0, 2, 2.0, 1.0),
+                     _adapt_row(3000, 0.2, 1, 9.0, 3.0), _adapt_row(3000, 0.2, 2, 5.5, 1.6)])   # 1.6 > 1.5 x 1.0
+    spoils_exact = Rows([_adapt_row(3000, 0.0, 1, 4.5, 1.0), _adapt_row(3000, 0.0, 2, 2.0, 1.0),
+                         _adapt_row(3000, 0.2, 1, 9.0, 3.0), _adapt_row(3000, 0.2, 2, 5.0, 1.0)])  # 4.5 > 2 + 2
+    effects = [rules.adaptation_effect(off, on, 2, (0.2,)) for on in (learns, too_slow, spoils_exact)]
+    assert [(e["met"], e["met_off"], e["met_all"], e["met_all_off"]) for e in effects[:2]] == [(1, 0, 2, 1),
+                                                                                              (0, 0, 1, 1)]
+    assert effects[2]["exact_degraded"] == 1 and effects[0]["exact_degraded"] == 0
+    assert effects[0]["worst_kPa"] == 5.5 and effects[0]["worst_off_kPa"] == 9.0
+    assert rules.choose_adaptation(effects) == 0
+    assert rules.choose_adaptation(effects[1:]) is None
+    creeping = Rows([{**row, "oscillating": row["ff_error"] == 0.0 and row["repetition"] == 2} for row in off])
+    assert not rules.reachable(creeping, learns.at(3000, "up", repetition=2, ff_error=0.2))
+    unreachable = rules.adaptation_effect(creeping, learns, 2, (0.2,))
+    assert (unreachable["met"], unreachable["steps"], unreachable["oscillating"]) == (0, 0, 0)
+    assert not rules.adapted_ok(_adapt_row(3000, 0.2, 2, 6.5, 1.0), off.at(3000, "up", repetition=2))
+    assert not rules.adapted_ok(_adapt_row(3000, 0.2, 2, 1.0, math.nan), off.at(3000, "up", repetition=2))
 
 
 def test_saturating_schedule_makes_P_alone_reach_u_hi_at_e2():
@@ -59,7 +104,7 @@ def test_ff_error_limits_find_the_first_degraded_error_each_side():
             _row(3000, 4.0, settling=1.5, ff_error=-0.05), _row(3000, 3.0, settling=2.5, ff_error=-0.10),
             _row(3000, 2.0, settling=math.nan, ff_error=-0.20)]
     errors = [row["ff_error"] for row in rows]
-    assert rules.ff_error_limits(errors, [Rows([row]) for row in rows], nominal) == {(3000, "up"): (-0.10, 0.10)}
+    assert rules.ff_error_limits(errors, Rows(rows), nominal) == {(3000, "up"): (-0.10, 0.10)}
 
 
 def test_speed_cases_step_up_and_back_down():

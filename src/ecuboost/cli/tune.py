@@ -46,7 +46,8 @@ def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, help="calibration TOML to write")
     parser.add_argument("--report", help="report directory (default: OUTPUT without suffix + '_report')")
     parser.add_argument("--no-studies", action="store_true",
-                        help="skip the lambda, Kp-schedule and feedforward-error studies")
+                        help="skip the studies (lambda, physical limit, integrator band, Kp schedule, "
+                             "feedforward error, feedforward adaptation)")
     parser.add_argument("--workers", type=int, default=1, help="parallel workers for the verification sweeps")
     parser.add_argument("--scheduler", nargs="?", const="local", metavar="ADDRESS",
                         help="run the verification sweeps on Dask: alone, a new LocalCluster of --workers processes; "
@@ -106,5 +107,8 @@ def run(args) -> int:
         print(f"{r.N_rpm:6.0f} {m['K']:7.3f} {m['zeta']:6.3f} {m['T']:6.3f} {m['delay_s']:6.3f} {g.Kp:7.3f} "
               f"{g.Ki:7.3f} {g.Kd:7.4f} {up:8.2f} /{down:6.2f}")
     band = "none" if outcome.i_band_kPa is None else f"{outcome.i_band_kPa:g} kPa"
-    print(f"lambda {outcome.lam_s:g} s; integrator band {band}; calibration {output}; report {report}")
+    beta_neg = outcome.schedule.get("kp_beta_neg", outcome.schedule["kp_beta"])
+    adaptation = "off" if outcome.adaptation is None else f"rate {outcome.adaptation['rate_per_s']:g}/s"
+    print(f"lambda {outcome.lam_s:g} s; integrator band {band}; kp_beta {outcome.schedule['kp_beta']:g} / "
+          f"{beta_neg:g}; feedforward adaptation {adaptation}; calibration {output}; report {report}")
     return 0

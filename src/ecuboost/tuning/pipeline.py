@@ -41,6 +41,10 @@ class SpeedResult:
     model: dict = field(default_factory=dict)
 
 
+ADAPTATION_SECTION = "feedforward_adaptation"
+"""Calibration section of the feedforward adaptation."""
+
+
 def reference_levels(duties_pct, boost_kPa, N_rpm, step_kPa=STEP_KPA):
     """Verification step levels r0 < r1 (kPa): ``step_kPa`` (at most RANGE_FRACTION of the range) around its middle."""
     lo, hi = feedforward.active_region(duties_pct, boost_kPa, N_rpm)
@@ -92,8 +96,12 @@ def gain_tables(speeds, models, lam_s, Ts_s):
     return {name: {"N": axis, "value": [float(getattr(g, name)) for g in gains]} for name in ("Kp", "Ki", "Kd", "Tf")}
 
 
-def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None):
-    """File-layout calibration from ``base`` (Calibration) with the tuned gains, FF map, Kp ``schedule`` and band (kPa)."""
+def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, adaptation=None):
+    """File-layout calibration from ``base`` (Calibration): tuned gains, FF map, Kp ``schedule``, band (kPa), adaptation.
+
+    A band or a feedforward adaptation of the base is dropped; ``i_band_kPa`` and ``adaptation``
+    (the ``[feedforward_adaptation]`` table) set them.
+    """
     speeds = [r.N_rpm for r in results]
     p_ref, N, duty = feedforward.build_map(speeds, [r.duties_pct for r in results], [r.boost_kPa for r in results])
     d = base.to_dict()
@@ -102,6 +110,9 @@ def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None):
     d["pid"] = {**pid, **gain_tables(speeds, [r.model for r in results], lam_s, base.Ts),
                 **({} if i_band_kPa is None else {"i_band_kPa": float(i_band_kPa)})}
     d["gain_schedule"] = dict(schedule)
+    d.pop(ADAPTATION_SECTION, None)
+    if adaptation is not None:
+        d[ADAPTATION_SECTION] = dict(adaptation)
     d["feedforward"] = {"p_ref": [float(p) for p in p_ref], "N": [float(n) for n in N],
                         "duty": [[round(float(u), 3) for u in row] for row in duty]}
     return d

@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 
 from ecuboost.jsonfile import write_json
-from ecuboost.tuning import feedforward, rules, verify
+from ecuboost.tuning import feedforward, limit as limit_mod, rules, studies as plans, verify
+from ecuboost.tuning.verify import NOMINAL
 
 
 def _fmt(value, digits=3):
@@ -145,25 +146,61 @@ def _speed_rows(outcome, off, candidate_rows, mark_oscillation=False):
     return rows
 
 
-def _schedule_section(outcome, sc):
-    """Markdown of the Kp-schedule study: candidates with their effect, overshoot and rise up / down per speed."""
-    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], 100 * e["rise_gain"], e["overshoot_cost_kPa"],
-                    e["excess_change_kPa"]] for c, e in zip(sc.candidates, sc.effects)]
+def _schedule_name(c):
+    """Short name of schedule candidate ``c``: e2 and whether it is symmetric or up-only."""
+    return f"e2 = {c['e2']:g}, {'symmetric' if c.get('kp_beta_neg', c['kp_beta']) == c['kp_beta'] else 'up only'}"
+
+
+def _schedule_section(outcome, sc, speeds):
+    """Markdown of the Kp-schedule study: effects, rise ratios to the physical limit, overshoot and rise per speed."""
+    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e["up_rise_gain"], 100 * e["rise_gain"],
+                    e["overshoot_cost_kPa"], e["excess_change_kPa"], e["oscillating"], e["unsettled"]]
+                   for c, e in zip(sc.candidates, sc.effects)]
     header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
     for c in sc.candidates:
-        header += [f"e2 = {c['e2']:g}: overshoot", "rise"]
-    rows = _speed_rows(outcome, sc.baseline, sc.rows)
-    adopted = "none (schedule off)" if sc.chosen is None else f"e2 = {sc.chosen['e2']:g} kPa"
-    return ["## Kp schedule (section 4.2.1)", "",
-            "Each candidate's kp_beta makes the P term alone saturate the duty at |e| = e2 at every speed. "
-            "Each runs both reference steps on the nominal plant and on the plant variations below. "
-            "Adopted: the candidate that most reduces the total overshoot beyond the target (sum over speeds, "
-            "directions and plants), makes no step oscillate that did not without the schedule, "
-            f"without lengthening the rise time by more than {100 * rules.SCHEDULE_MAX_SLOWDOWN:g} % on average: "
-            f"**{adopted}**.", "",
-            _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "rise-time gain [%]", "worst-overshoot cost [kPa]",
-                    "change of overshoot beyond target [kPa]"], effect_rows), "",
-            "Overshoot and rise time, up / down:", "", _table(header, rows), ""]
+        header += [f"{_schedule_name(c)}: overshoot", "rise"]
+    rows = _speed_rows(outcome, sc.baseline, sc.rows, mark_oscillation=True)
+    adopted = "none (schedule off)" if sc.chosen is None else _schedule_name(sc.chosen)
+    out = ["## Kp schedule (section 4.2.1)", "",
+           "Each candidate's kp_beta makes the P term alone saturate the duty at e = +e2 at every speed (boost "
+           "below the reference: the spool-up); kp_beta_neg, the factor for negative errors, is the same "
+           "(symmetric) or 1 (up only: the down steps keep Kp0). Each runs both reference steps on the nominal "
+           "plant and on the plant variations, with the integrator band chosen above. Admissible: the mean rise "
+           "time of the nominal up steps shorter, the worst overshoot over all plants no larger, the overshoot "
+           "beyond the target (sum over speeds, directions and plants) no larger, no step oscillating or "
+           "unsettled that was not without the schedule. Adopted among those: the largest up-step rise-time gain: "
+           f"**{adopted}**.", "",
+           _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "kp_beta_neg", "up-step rise gain [%]",
+                   "rise gain, all steps [%]", "worst-overshoot cost [kPa]",
+                   "change of overshoot beyond target [kPa]", "new oscillating", "new unsettled"], effect_rows), ""]
+    if "limit" in outcome.studies:
+        limit = outcome.studies["limit"].rows[0]
+        ratio_rows = []
+        for rows_of in (sc.baseline, *sc.rows):
+            ratios = limit_mod.rise_ratios(limit, rows_of, NOMINAL)
+            ratio_rows.append([ratios[r.N_rpm] for r in outcome.speeds])
+        names = ["off"] + [_schedule_name(c) for c in sc.candidates]
+        out += ["Up-step rise time (10–90 %) as a ratio to the physical limit, nominal plant:", "",
+                _table(["schedule"] + speeds, [[name] + row for name, row in zip(names, ratio_rows)]), ""]
+    return out + ["Overshoot [kPa] and rise time [s], up / down, nominal plant (~ still oscillating at the end):",
+                  "", _table(header, rows), ""]
+
+
+def _limit_section(outcome, study):
+    """Markdown of the physical limit of the up steps and the final calibration's rise time as a ratio to it."""
+    limit = study.rows[0]
+    ratios = limit_mod.rise_ratios(limit, outcome.nominal)
+    rows = [[f"{row['N_rpm']:.0f}", f"{row['r0_kPa']:g} → {row['r1_kPa']:g}", row["u_hi_s"], row["u_ff_pct"],
+             row["rise_s"], row["overshoot_kPa"], outcome.nominal.at(row["N_rpm"], "up")["rise_s"],
+             ratios[row["N_rpm"]]] for row in limit]
+    return ["## Physical limit of the up step", "",
+            "The fastest up step the actuator allows: from the same closed-loop start as the verification, duty "
+            f"held at u_hi = {outcome.calibration['pid']['u_hi']:g} % from the step until the measured p_ic reaches "
+            "the new reference (checked every controller tick), then the feedforward duty of the new reference. "
+            "Where the feedforward duty of r1 already shuts the wastegate (at or beyond the top of the active "
+            "region), u_hi adds nothing and the limit is the plant's own spool-up.", "",
+            _table(["N [rpm]", "p_ref step [kPa]", "time at u_hi [s]", "then FF duty [%]", "limit rise 10–90 % [s]",
+                    "limit overshoot [kPa]", "final calibration rise [s]", "ratio to the limit"], rows), ""]
 
 
 def _band_section(outcome, b):
@@ -195,31 +232,128 @@ def _band_section(outcome, b):
             _table(header, rows), ""]
 
 
+def _error_grid(rows, errors, speeds_rpm, cell):
+    """Table rows, one per FF error, one column per speed, of ``cell(rows, N, error)``."""
+    return [[f"{100 * e:+.0f} %"] + [cell(rows, N, e) for N in speeds_rpm] for e in errors]
+
+
 def _ff_section(outcome, study, speeds):
-    """Markdown of the feedforward-error study (up steps): overshoot and settling tables, degradation limits."""
-    nominal = outcome.nominal.select(direction="up")
-    by_error = sorted(zip(study.candidates + [0.0], study.rows + [nominal]), key=lambda pair: pair[0])
+    """Markdown of the feedforward-error study (first up steps): overshoot and settling tables, degradation limits."""
+    rows, errors = study.all_rows(), sorted(study.candidates)
+    speeds_rpm = [r.N_rpm for r in outcome.speeds]
+    exact = rows.select(ff_error=0.0, repetition=1, direction="up")
 
-    def grid(key):
-        """Table rows of metric ``key``: one per FF error, one column per speed."""
-        return [[f"{100 * e:+.0f} %"] + [rows.at(r.N_rpm, "up")[key] for r in outcome.speeds] for e, rows in by_error]
+    def metric(key):
+        """Cell function: metric ``key`` of the first up step."""
+        return lambda rows_of, N, e: rows_of.at(N, "up", ff_error=e)[key]
 
-    limits = rules.ff_error_limits(study.candidates, study.rows, nominal)
+    limits = rules.ff_error_limits([e for e in errors if e != 0.0], rows, exact)
     limit_rows = []
     for r in outcome.speeds:
         u0, u1 = feedforward.duty_for_boost(r.duties_pct, r.boost_kPa, [r.r0_kPa, r.r1_kPa])
         limit_rows.append([f"{r.N_rpm:.0f}", u1 - u0] + [None if e is None else f"{100 * e:+.0f} % ({e * (u1 - u0):+.2g} %)"
                                                          for e in limits[r.N_rpm, "up"]])
     return ["## Feedforward error (section 4.2)", "",
-            "The feedforward step of the up reference step scaled by 1 + error at every speed. Too small a step "
-            "(negative) leaves the integrator to raise its level: slow approach; too large a step (positive) "
-            "makes it lower its level: more overshoot.", "",
-            "Overshoot [kPa]:", "", _table(["FF step error"] + speeds, grid("overshoot_kPa")), "",
-            "Settling time ±5 % [s]:", "", _table(["FF step error"] + speeds, grid("settling_s")), "",
+            "The feedforward step from the lower reference scaled by 1 + error at every speed, final calibration "
+            "without adaptation; here the first up step of each case. Too small a step (negative) leaves the "
+            "integrator to raise its level: slow approach; too large a step (positive) makes it lower its level: "
+            "more overshoot.", "",
+            "Overshoot [kPa]:", "", _table(["FF step error"] + speeds, _error_grid(rows, errors, speeds_rpm,
+                                                                                  metric("overshoot_kPa"))), "",
+            "Settling time ±5 % [s]:", "", _table(["FF step error"] + speeds, _error_grid(rows, errors, speeds_rpm,
+                                                                                        metric("settling_s"))), "",
             f"Where the response degrades (overshoot more than {rules.DEGRADED_OVERSHOOT_KPA:g} kPa above the "
             f"nominal one, or settling more than {rules.DEGRADED_SETTLING:g} times slower), as a fraction of the "
             "feedforward step and in duty (the thesis saw 7–8 % duty, ≈ 25 % of the step):", "",
             _table(["N [rpm]", "FF duty step [%]", "degrades below", "degrades above"], limit_rows), ""]
+
+
+def _adaptation_name(a):
+    """Short name of a [feedforward_adaptation] table ``a``."""
+    return f"rate {a['rate_per_s']:g}/s, band {a['band_kPa']:g} kPa, limit {a['limit_pct']:g} %"
+
+
+def _candidate_name(c):
+    """Short name of adaptation-study candidate ``c``: the adaptation and the integrator band."""
+    band = "none" if c["i_band_kPa"] is None else f"{c['i_band_kPa']:g} kPa"
+    return f"{_adaptation_name(c['feedforward_adaptation'])}; integrator band {band}"
+
+
+def _adaptation_section(outcome, study, speeds):
+    """Markdown of the feedforward-adaptation study: effects, per-repetition and last-repetition tables, the target."""
+    off, reps = study.baseline, plans.REPETITIONS
+    errors = sorted({row["ff_error"] for row in off})
+    target = plans.TARGET_FF_ERRORS
+    target_text = " and ".join(f"{100 * e:+.0f} %" for e in target)
+    speeds_rpm = [r.N_rpm for r in outcome.speeds]
+    effect_rows = [[_candidate_name(c), f"{e['met']} / {e['steps']} ({e['met_off']})",
+                    f"{e['met_all']} / {e['steps_all']} ({e['met_all_off']})", e["worst_kPa"], e["worst_off_kPa"],
+                    e["iae_kPa_s"], e["iae_off_kPa_s"], e["oscillating"], e["exact_degraded"]]
+                   for c, e in zip(study.candidates, study.effects)]
+    shown = study.adopted if study.adopted is not None else min(
+        range(len(study.effects)), key=lambda i: (-study.effects[i]["met"], study.effects[i]["worst_kPa"]))
+    on = study.rows[shown]
+    adopted = "none (adaptation off)" if study.chosen is None else _candidate_name(study.chosen)
+
+    def pair(rows_of, N, e, key="overshoot_kPa", rep=reps):
+        """'up / down' cell of ``key`` at repetition ``rep`` (~ still oscillating)."""
+        return " / ".join(_fmt(rows_of.at(N, d, repetition=rep, ff_error=e)[key]) +
+                          (" ~" if rows_of.at(N, d, repetition=rep, ff_error=e)["oscillating"] else "")
+                          for d in verify.DIRECTIONS)
+
+    per_rep = []
+    for rep in range(1, reps + 1):
+        row = [rep]
+        for rows_of in (off, on):
+            chosen = [r for r in rows_of.select(repetition=rep) if r["ff_error"] in target]
+            row += [rules.worst(chosen), max(r["settling_s"] / rules.exact_row(rows_of, r, rep)["settling_s"]
+                                             for r in chosen), sum(r["iae_kPa_s"] for r in chosen)]
+        per_rep.append(row)
+    goal = []
+    for r in outcome.speeds:
+        for e in target:
+            for d in verify.DIRECTIONS:
+                row = on.at(r.N_rpm, d, repetition=reps, ff_error=e)
+                met = rules.adapted_ok(row, rules.exact_row(on, row, reps))
+                goal.append([f"{r.N_rpm:.0f}", f"{100 * e:+.0f} %", d, row["overshoot_kPa"],
+                             "yes" if row["oscillating"] else "no", row["settling_s"],
+                             rules.exact_row(on, row, reps)["settling_s"], rules.exact_row(off, row, reps)["settling_s"],
+                             ("yes" if met else "**no**") + ("" if rules.reachable(off, row) else
+                                                             " (exact FF without adaptation misses it too)")])
+    return ["## Feedforward adaptation", "",
+            "`[feedforward_adaptation]`: the tick moves a share of the integral into a learned correction of the "
+            f"feedforward map while on target. Cases: every FF error above at every speed, {reps} repetitions of "
+            "the up and the down reference step in one run, so the adaptation learns across them. Each adaptation "
+            "candidate runs with the adopted integrator band and with the next wider admissible one: a feedforward "
+            "step too large leaves, with the P term alone, a steady error that a band narrower than it never "
+            "integrates away, and then the adaptation never learns. Target after the last repetition: overshoot ≤ "
+            f"{rules.ADAPTED_OVERSHOOT_KPA:g} kPa, not oscillating, settling within {rules.ADAPTED_SETTLING:g}× "
+            "the settling time of the same step with the exact feedforward and the same controller. Judged on the "
+            "steps whose exact-feedforward response without adaptation meets the target itself (the others no "
+            "feedforward adaptation can fix; marked below). Admissible: more steps meeting the target (all "
+            "errors) than without adaptation, none newly oscillating, no exact-feedforward step degraded against "
+            "the calibration without adaptation (overshoot more than "
+            f"{rules.DEGRADED_OVERSHOOT_KPA:g} kPa or settling more than {rules.DEGRADED_SETTLING:g}× worse) at "
+            f"any repetition. Adopted among those: the most steps meeting the target at {target_text}, then at all "
+            f"errors, then the least worst overshoot there, then the least IAE: **{adopted}**.", "",
+            _table(["candidate", f"target met at {target_text} (without)", "target met, all errors (without)",
+                    f"worst overshoot at {target_text} [kPa]", "without [kPa]", "IAE, all errors [kPa s]",
+                    "without [kPa s]", "new oscillating", "exact FF degraded"], effect_rows), "",
+            f"Per repetition at {target_text}, over speeds and directions, without adaptation and with "
+            f"{_candidate_name(study.candidates[shown])}: worst overshoot, worst settling time over the same "
+            "controller's exact-feedforward one, total IAE:", "",
+            _table(["repetition", "without: worst overshoot [kPa]", "settling ratio", "IAE [kPa s]",
+                    "with: worst overshoot [kPa]", "settling ratio", "IAE [kPa s]"], per_rep), "",
+            f"Overshoot [kPa] up / down at repetition {reps}, without adaptation (~ still oscillating):", "",
+            _table(["FF step error"] + speeds, _error_grid(off, errors, speeds_rpm, pair)), "",
+            "With adaptation:", "", _table(["FF step error"] + speeds, _error_grid(on, errors, speeds_rpm, pair)), "",
+            f"Settling time ±5 % [s] up / down at repetition {reps}, with adaptation:", "",
+            _table(["FF step error"] + speeds, _error_grid(on, errors, speeds_rpm,
+                                                           lambda rows_of, N, e: pair(rows_of, N, e, "settling_s"))),
+            "", f"The target at repetition {reps}, with adaptation:", "",
+            _table(["N [rpm]", "FF step error", "step", "overshoot [kPa]", "oscillating", "settling [s]",
+                    "exact FF settling, same controller [s]", "exact FF settling, no adaptation [s]", "met"], goal),
+            ""]
 
 
 def _variation_section(outcome, speeds):
@@ -237,12 +371,16 @@ def _study_sections(outcome):
     speeds = [f"{r.N_rpm:.0f}" for r in outcome.speeds]
     if "lambda" in s:
         out += _lambda_section(outcome, s["lambda"], speeds)
-    if "schedule" in s:
-        out += _schedule_section(outcome, s["schedule"])
+    if "limit" in s:
+        out += _limit_section(outcome, s["limit"])
     if "i_band" in s:
         out += _band_section(outcome, s["i_band"])
+    if "schedule" in s:
+        out += _schedule_section(outcome, s["schedule"], speeds)
     if "ff_error" in s:
         out += _ff_section(outcome, s["ff_error"], speeds)
+    if "adaptation" in s:
+        out += _adaptation_section(outcome, s["adaptation"], speeds)
     if len(outcome.final.select(plant=verify.NOMINAL)) < len(outcome.final):
         out += _variation_section(outcome, speeds)
     return out
@@ -255,8 +393,10 @@ def write_report(outcome, directory, calibration_path):
     lines = ["# Boost controller tune", "",
              f"Calibration: `{Path(calibration_path).name}`; λ = {outcome.lam_s:g} s; Kp schedule "
              f"e1 = {outcome.schedule['e1']:g} kPa, e2 = {outcome.schedule['e2']:g} kPa, "
-             f"kp_beta = {outcome.schedule['kp_beta']:g}; integrator band "
-             f"{'none' if outcome.i_band_kPa is None else format(outcome.i_band_kPa, 'g') + ' kPa'}.", "",
+             f"kp_beta = {outcome.schedule['kp_beta']:g}, "
+             f"kp_beta_neg = {outcome.schedule.get('kp_beta_neg', outcome.schedule['kp_beta']):g}; integrator band "
+             f"{'none' if outcome.i_band_kPa is None else format(outcome.i_band_kPa, 'g') + ' kPa'}; feedforward "
+             f"adaptation {'off' if outcome.adaptation is None else _adaptation_name(outcome.adaptation)}.", "",
              "## Identified models and IMC-PID gains (eq. 3.2, 3.3)", "",
              "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
              _identification_table(outcome), "",
@@ -277,7 +417,7 @@ def write_report(outcome, directory, calibration_path):
     _plot_closed_loop(cases, directory / "closed_loop.png")
     path = directory / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    write_json(results_dict(outcome), directory / "results.json", indent=1)
+    write_json(results_dict(outcome), directory / "results.json", indent=None)
     return path
 
 
@@ -290,6 +430,7 @@ def results_dict(outcome):
                        "r0_kPa": r.r0_kPa, "r1_kPa": r.r1_kPa, "active_pct": list(r.active_pct),
                        "identified": [i.to_dict() for i in r.identified], "rejected": r.rejected})
     studies = {name: study.to_dict() for name, study in outcome.studies.items()}
-    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "i_band_kPa": outcome.i_band_kPa, "speeds": speeds,
+    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "i_band_kPa": outcome.i_band_kPa,
+            "feedforward_adaptation": outcome.adaptation, "speeds": speeds,
             "skipped": [{"N_rpm": N, "reason": reason} for N, reason in outcome.skipped], "studies": studies,
-            "final": outcome.final.to_list(), "timings_s": outcome.timings_s}
+            "final": outcome.final.to_table(), "timings_s": outcome.timings_s}

@@ -16,10 +16,12 @@ DEGRADED_OVERSHOOT_KPA = 2.0
 """FF study: a response is degraded when its overshoot exceeds the nominal one by this (kPa) ..."""
 DEGRADED_SETTLING = 2.0
 """... or its settling time exceeds this many times the nominal one (or it does not settle)."""
-SCHEDULE_MAX_SLOWDOWN = 0.05
-"""A schedule may lengthen the mean rise time by at most this fraction."""
 BAND_MAX_SLOWDOWN = 0.05
 """A band may lengthen the mean rise time of the up steps on the nominal plant by at most this fraction."""
+ADAPTED_OVERSHOOT_KPA = 6.0
+"""Adaptation target: after the repetitions a step overshoots at most this (kPa), does not oscillate ..."""
+ADAPTED_SETTLING = 1.5
+"""... and settles within this many times the settling time of its step with the exact feedforward (same controller)."""
 
 
 def worst(rows, key="overshoot_kPa"):
@@ -52,6 +54,11 @@ def new_oscillating(off, on):
     return sum(r["oscillating"] for r in on) - sum(r["oscillating"] for r in off)
 
 
+def new_unsettled(off, on):
+    """Rows of ``on`` that are unsettled where the matching row of ``off`` is not."""
+    return sum(unsettled(b) and not unsettled(a) for a, b in on.matching(off))
+
+
 def choose_lambda(rows_by_lambda, target_kPa=OVERSHOOT_TARGET_KPA, margin_kPa=LAMBDA_MARGIN_KPA):
     """Smallest λ (s) whose rows meet ``target_kPa − margin_kPa`` at every speed; None if none does."""
     for lam in sorted(rows_by_lambda):
@@ -61,18 +68,23 @@ def choose_lambda(rows_by_lambda, target_kPa=OVERSHOOT_TARGET_KPA, margin_kPa=LA
 
 
 def schedule_effect(off, on):
-    """Over all rows: rise-time gain (mean of 1 − rise_on/rise_off), worst-overshoot cost, excess change (kPa)."""
-    return {"rise_gain": rise_gain(off, on),
-            "overshoot_cost_kPa": float(worst(on) - worst(off)),
+    """Schedule vs off: rise gains (nominal up steps, all steps), the largest rise of a plant's worst overshoot (kPa),
+    the excess change over all plants (kPa), new oscillating and unsettled steps."""
+    up_on, up_off = (rows.select(plant=NOMINAL, direction="up") for rows in (on, off))
+    plants = {row["plant"] for row in on}
+    return {"up_rise_gain": rise_gain(up_off, up_on),
+            "rise_gain": rise_gain(off, on),
+            "overshoot_cost_kPa": max(worst(on.select(plant=p)) - worst(off.select(plant=p)) for p in plants),
             "excess_change_kPa": excess(on) - excess(off),
-            "oscillating": new_oscillating(off, on)}
+            "oscillating": new_oscillating(off, on),
+            "unsettled": new_unsettled(off, on)}
 
 
-def choose_schedule(effects, max_slowdown=SCHEDULE_MAX_SLOWDOWN):
-    """Index of the candidate that most reduces the overshoot beyond the target, no slower, no new oscillation; or None."""
-    fine = [(e["excess_change_kPa"], -e["rise_gain"], i) for i, e in enumerate(effects)
-            if e["rise_gain"] >= -max_slowdown and e["oscillating"] <= 0 and (e["excess_change_kPa"] < 0 or
-                                                    (e["excess_change_kPa"] == 0 and e["rise_gain"] > 0))]
+def choose_schedule(effects):
+    """Index of the schedule cutting the nominal up-step rise most with no more overshoot, oscillation or unsettling."""
+    fine = [(-e["up_rise_gain"], e["excess_change_kPa"], i) for i, e in enumerate(effects)
+            if e["up_rise_gain"] > 0 and e["overshoot_cost_kPa"] <= 0 and e["excess_change_kPa"] <= 0
+            and e["oscillating"] <= 0 and e["unsettled"] == 0]
     return min(fine)[2] if fine else None
 
 
@@ -87,7 +99,7 @@ def band_effect(off, on):
             "excess_change_kPa": excess(on) - excess(off),
             "iae_kPa_s": float(sum(row["iae_kPa_s"] for row in on)),
             "oscillating": new_oscillating(off, on),
-            "unsettled": sum(unsettled(b) and not unsettled(a) for a, b in on.matching(off))}
+            "unsettled": new_unsettled(off, on)}
 
 
 def choose_band(effects, max_slowdown=BAND_MAX_SLOWDOWN):
@@ -97,9 +109,14 @@ def choose_band(effects, max_slowdown=BAND_MAX_SLOWDOWN):
     beyond the target over all plants, then the least total IAE.
     """
     fine = [(not e["meets_target"], e["excess_kPa"], e["iae_kPa_s"], i) for i, e in enumerate(effects)
-            if e["up_rise_gain"] >= -max_slowdown and e["oscillating"] <= 0 and e["unsettled"] == 0
-            and e["excess_change_kPa"] < 0]
+            if band_admissible(e, max_slowdown)]
     return min(fine)[3] if fine else None
+
+
+def band_admissible(effect, max_slowdown=BAND_MAX_SLOWDOWN):
+    """Tell whether a band's effect reduces the excess without slowing the up steps or new oscillating/unsettled steps."""
+    return (effect["up_rise_gain"] >= -max_slowdown and effect["oscillating"] <= 0 and effect["unsettled"] == 0
+            and effect["excess_change_kPa"] < 0)
 
 
 def degraded(row, nominal):
@@ -108,12 +125,65 @@ def degraded(row, nominal):
     return slow or row["overshoot_kPa"] > nominal["overshoot_kPa"] + DEGRADED_OVERSHOOT_KPA
 
 
-def ff_error_limits(errors, rows_by_error, nominal):
+def ff_error_limits(errors, rows, nominal, repetition=1):
     """Per (speed, direction) of ``nominal``: the smallest negative and positive FF step errors that degrade the step."""
     limits = {}
     for row0 in nominal:
         key = (row0["N_rpm"], row0["direction"])
-        bad = [error for error, rows in zip(errors, rows_by_error)
-               if degraded(rows.at(*key, plant=row0["plant"]), row0)]
+        bad = [error for error in errors if degraded(rows.at(*key, row0["plant"], repetition, error), row0)]
         limits[key] = (max([e for e in bad if e < 0], default=None), min([e for e in bad if e > 0], default=None))
     return limits
+
+
+def adapted_ok(row, exact):
+    """Tell whether ``row`` meets the adaptation target against the exact-feedforward ``exact`` row of its step."""
+    settles = np.isfinite(row["settling_s"]) and row["settling_s"] <= ADAPTED_SETTLING * exact["settling_s"]
+    return bool(row["overshoot_kPa"] <= ADAPTED_OVERSHOOT_KPA and not row["oscillating"] and settles)
+
+
+def exact_row(rows, row, repetition):
+    """The row of ``rows`` for ``row``'s step with the exact feedforward, at ``repetition``."""
+    return rows.at(row["N_rpm"], row["direction"], row["plant"], repetition, 0.0)
+
+
+def reachable(off, row):
+    """Tell whether ``row``'s step meets the target with the exact feedforward and no adaptation (``off`` rows, same
+    repetition): where it does not, no adaptation of the feedforward can be asked to."""
+    exact = exact_row(off, row, row["repetition"])
+    return adapted_ok(exact, exact)
+
+
+def met(rows, off, repetition, errors):
+    """Reachable steps of ``rows`` at ``repetition`` and FF ``errors`` meeting the target against ``rows``' own
+    exact-feedforward steps."""
+    return sum(adapted_ok(r, exact_row(rows, r, repetition)) for r in rows.select(repetition=repetition)
+               if r["ff_error"] in errors and reachable(off, r))
+
+
+def adaptation_effect(off, on, repetition, errors):
+    """Adaptation vs none at ``repetition``, over the steps the exact feedforward can reach: steps meeting the target
+    (at ``errors``; at all), worst overshoot at ``errors`` (kPa), IAE (kPa s), new oscillating, and exact-feedforward
+    steps degraded against ``off`` at any repetition."""
+    last_on, last_off = on.select(repetition=repetition), off.select(repetition=repetition)
+    every = sorted({r["ff_error"] for r in on})
+    exact = [(a, b) for a, b in on.matching(off) if b["ff_error"] == 0.0 and reachable(off, a)]
+    return {"met": met(on, off, repetition, errors), "met_off": met(off, off, repetition, errors),
+            "met_all": met(on, off, repetition, every), "met_all_off": met(off, off, repetition, every),
+            "steps": sum(r["ff_error"] in errors and reachable(off, r) for r in last_on),
+            "steps_all": sum(reachable(off, r) for r in last_on),
+            "worst_kPa": worst(r for r in last_on if r["ff_error"] in errors),
+            "worst_off_kPa": worst(r for r in last_off if r["ff_error"] in errors),
+            "iae_kPa_s": float(sum(r["iae_kPa_s"] for r in last_on)),
+            "iae_off_kPa_s": float(sum(r["iae_kPa_s"] for r in last_off)),
+            "oscillating": sum(b["oscillating"] and not a["oscillating"] for a, b in last_on.matching(last_off)
+                               if reachable(off, a)),
+            "exact_degraded": sum(degraded(b, a) for a, b in exact)}
+
+
+def choose_adaptation(effects):
+    """Index of the adaptation to adopt, or None: more steps meet the target than without, none newly oscillating,
+    no exact-feedforward step degraded; among those the most steps met (target errors, then all), then the least
+    worst overshoot at the target errors, then the least IAE."""
+    fine = [(-e["met"], -e["met_all"], e["worst_kPa"], e["iae_kPa_s"], i) for i, e in enumerate(effects)
+            if e["met_all"] > e["met_all_off"] and e["oscillating"] <= 0 and e["exact_degraded"] == 0]
+    return min(fine)[4] if fine else None

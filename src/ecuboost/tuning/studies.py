@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ecuboost.tuning import pipeline, rules
+from ecuboost.tuning.limit import limit_case
 from ecuboost.tuning.study import Study
 from ecuboost.tuning.verify import PLANTS, speed_cases
 
@@ -23,8 +24,15 @@ LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0, 4.0, 5.0)
 """Candidate λ values (s) of the λ selection."""
 I_BANDS_KPA = (3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
 """Integrator band candidates (kPa): the integral runs only while |e| is at most the band."""
-FF_ERRORS = (-0.20, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15, 0.20)
-"""Feedforward step errors of the section 4.2 study (fractions of the correct step)."""
+FF_ERRORS = (-0.20, -0.15, -0.10, -0.05, 0.0, 0.05, 0.10, 0.15, 0.20)
+"""Feedforward step errors of the section 4.2 and adaptation studies (fractions of the correct step)."""
+TARGET_FF_ERRORS = (-0.20, 0.20)
+"""The feedforward errors the adaptation must cope with (fractions of the step)."""
+REPETITIONS = 5
+"""Up/down reference step pairs per feedforward-error case; the adaptation learns across them."""
+ADAPTATIONS = tuple({"enabled": True, "rate_per_s": rate, "band_kPa": band, "limit_pct": 15.0}
+                    for band in (2.0, 4.0) for rate in (0.25, 0.5, 1.0, 2.0))
+"""Feedforward-adaptation candidates ([feedforward_adaptation] tables)."""
 
 
 @dataclass(frozen=True)
@@ -34,6 +42,7 @@ class Settings:
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
     i_band_kPa: float = None
+    adaptation: dict = None
 
     def but(self, **changes) -> "Settings":
         """These settings with ``changes`` (field = value)."""
@@ -42,9 +51,14 @@ class Settings:
     def notes(self, speeds):
         """Provenance text for the calibration's ``notes``."""
         band = "none" if self.i_band_kPa is None else f"{self.i_band_kPa:g} kPa"
+        beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
+        adapt = "off" if self.adaptation is None else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
+                                                      f"{self.adaptation['band_kPa']:g} kPa, limit "
+                                                      f"{self.adaptation['limit_pct']:g} %")
         return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {self.lam_s:g} s from duty steps at "
                 f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = "
-                f"{self.schedule['kp_beta']:g}; integrator band {band}")
+                f"{self.schedule['kp_beta']:g}, kp_beta_neg = {beta_neg:g}; integrator band {band}; "
+                f"feedforward adaptation {adapt}")
 
 
 @dataclass(frozen=True)
@@ -58,7 +72,7 @@ class Design:
     def calibration(self, settings: Settings) -> dict:
         """The calibration dict (file layout) of ``settings`` for the tuned speeds."""
         return pipeline.calibration_dict(self.base, self.speeds, settings.lam_s, settings.schedule,
-                                         settings.notes(self.speeds), settings.i_band_kPa)
+                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
         """Verification cases of ``settings`` on ``plants`` (name → overrides; default nominal), verify.speed_cases options."""
@@ -95,17 +109,15 @@ def _band_rule(baseline, rows):
     return effects, rules.choose_band(effects)
 
 
+def _adaptation_rule(baseline, rows):
+    """Effects of each adaptation against none after the last repetition, and the one rules.choose_adaptation adopts."""
+    effects = [rules.adaptation_effect(baseline, on, REPETITIONS, TARGET_FF_ERRORS) for on in rows]
+    return effects, rules.choose_adaptation(effects)
+
+
 def lambda_study(design: Design) -> Study:
     """Both reference steps at every speed for every candidate λ, schedule off; adopts the smallest meeting the target."""
     return Study("lambda", list(LAMBDAS_S), [design.cases(Settings(lam)) for lam in LAMBDAS_S], _lambda_rule)
-
-
-def schedule_study(design: Design, settings: Settings, baseline) -> Study:
-    """Saturating Kp schedules (one per e2) on the nominal and varied plants, judged against ``baseline`` rows."""
-    off_cal = design.calibration(settings.but(schedule=dict(SCHEDULE_OFF)))
-    candidates = [saturating_schedule(design.speeds, off_cal, e2) for e2 in SCHEDULE_E2_KPA]
-    cases = [design.cases(settings.but(schedule=s), PLANTS) for s in candidates]
-    return Study("schedule", candidates, cases, _schedule_rule, baseline)
 
 
 def band_study(design: Design, settings: Settings, baseline) -> Study:
@@ -114,7 +126,54 @@ def band_study(design: Design, settings: Settings, baseline) -> Study:
     return Study("i_band", list(I_BANDS_KPA), cases, _band_rule, baseline)
 
 
+def schedule_candidates(design: Design, settings: Settings) -> list:
+    """Per e2 candidate: the symmetric saturating schedule (kp_beta_neg = kp_beta) and the up-only one (kp_beta_neg = 1)."""
+    off_cal = design.calibration(settings.but(schedule=dict(SCHEDULE_OFF)))
+    candidates = []
+    for e2 in SCHEDULE_E2_KPA:
+        up = saturating_schedule(design.speeds, off_cal, e2)
+        candidates += [{**up, "kp_beta_neg": up["kp_beta"]}, {**up, "kp_beta_neg": 1.0}]
+    return candidates
+
+
+def schedule_study(design: Design, settings: Settings, baseline) -> Study:
+    """Saturating Kp schedules, symmetric and up-only, on the nominal and varied plants, against ``baseline`` rows."""
+    candidates = schedule_candidates(design, settings)
+    cases = [design.cases(settings.but(schedule=s), PLANTS) for s in candidates]
+    return Study("schedule", candidates, cases, _schedule_rule, baseline)
+
+
+def limit_study(design: Design, settings: Settings) -> Study:
+    """The up step at every speed at the physical limit (duty u_hi until p_ic reaches r1, then the feedforward)."""
+    return Study("limit", ["u_hi until p_ic reaches r1"], [design.cases(settings, directions=("up",))],
+                 simulate=limit_case)
+
+
+def _error_cases(design, settings, errors=FF_ERRORS):
+    """REPETITIONS up/down step pairs at every speed and FF error (a fraction or a list) with ``settings``."""
+    return [case for err in np.atleast_1d(errors)
+            for case in design.cases(settings, ff_error=float(err), directions=("up",), steps=2 * REPETITIONS)]
+
+
 def ff_error_study(design: Design, settings: Settings) -> Study:
-    """The up step at every speed with the feedforward step scaled by 1 + error, one candidate per error."""
-    cases = [design.cases(settings, ff_error=err, directions=("up",)) for err in FF_ERRORS]
-    return Study("ff_error", list(FF_ERRORS), cases)
+    """Every FF error at every speed, REPETITIONS up/down step pairs, without adaptation (thesis 4.2)."""
+    return Study("ff_error", list(FF_ERRORS), [_error_cases(design, settings.but(adaptation=None), err)
+                                               for err in FF_ERRORS])
+
+
+def adaptation_bands(band_result) -> list:
+    """Integrator bands to try with the adaptation: the adopted one and the next wider admissible one (None: no band)."""
+    if band_result is None or band_result.adopted is None:
+        return [None]
+    wider = [band for band, effect in zip(band_result.candidates, band_result.effects)
+             if band > band_result.chosen and rules.band_admissible(effect)]
+    return [band_result.chosen] + wider[:1]
+
+
+def adaptation_study(design: Design, settings: Settings, baseline, bands) -> Study:
+    """The FF-error cases with each adaptation candidate at each of ``bands`` (kPa or None), against ``baseline``
+    (the same cases without adaptation); a candidate is {"feedforward_adaptation": table, "i_band_kPa": band}."""
+    candidates = [{"feedforward_adaptation": dict(a), "i_band_kPa": band} for band in bands for a in ADAPTATIONS]
+    cases = [_error_cases(design, settings.but(adaptation=c["feedforward_adaptation"], i_band_kPa=c["i_band_kPa"]))
+             for c in candidates]
+    return Study("adaptation", candidates, cases, _adaptation_rule, baseline)

@@ -15,17 +15,18 @@ from ecuboost.tuning.verify import NOMINAL, run_case
 
 @dataclass(frozen=True)
 class Key:
-    """Where a metrics row belongs: plant name, engine speed (rpm), step direction ("up"/"down"), repetition (1, 2 …)."""
+    """Where a metrics row belongs: plant name, speed (rpm), direction ("up"/"down"), repetition (1, 2 …), FF error."""
 
     plant: str
     N_rpm: float
     direction: str
     repetition: int = 1
+    ff_error: float = 0.0
 
     @classmethod
     def of(cls, row) -> "Key":
         """The key of metrics row ``row`` (a dict as run_case returns it)."""
-        return cls(row["plant"], row["N_rpm"], row["direction"], row["repetition"])
+        return cls(row["plant"], row["N_rpm"], row["direction"], row["repetition"], row["ff_error"])
 
 
 class Rows:
@@ -45,9 +46,9 @@ class Rows:
     def __getitem__(self, key: Key) -> dict:
         return self._index[key]
 
-    def at(self, N_rpm, direction, plant=NOMINAL, repetition=1) -> dict:
-        """The row of speed ``N_rpm`` (rpm), step ``direction``, ``plant`` and ``repetition``."""
-        return self._index[Key(plant, N_rpm, direction, repetition)]
+    def at(self, N_rpm, direction, plant=NOMINAL, repetition=1, ff_error=0.0) -> dict:
+        """The row of speed ``N_rpm`` (rpm), step ``direction``, ``plant``, ``repetition`` and feedforward error."""
+        return self._index[Key(plant, N_rpm, direction, repetition, ff_error)]
 
     def select(self, **fields) -> "Rows":
         """The rows whose fields equal ``fields`` (e.g. plant=NOMINAL, direction="up"), in order."""
@@ -57,9 +58,10 @@ class Rows:
         """(row of ``other``, row here) pairs for every row here, in this order, by key."""
         return [(other[Key.of(row)], row) for row in self.rows]
 
-    def to_list(self) -> list:
-        """The rows as a list of dicts (JSON-ready)."""
-        return list(self.rows)
+    def to_table(self) -> dict:
+        """The rows as one table, JSON-ready: {"columns": [field names], "rows": [[values per row], ...]}."""
+        columns = list(dict.fromkeys(name for row in self.rows for name in row))
+        return {"columns": columns, "rows": [[row.get(name) for name in columns] for row in self.rows]}
 
 
 @dataclass
@@ -73,6 +75,10 @@ class StudyResult:
     effects: list = field(default_factory=list)
     adopted: int = None
 
+    def all_rows(self) -> Rows:
+        """Every candidate's rows in one Rows (for studies whose candidates differ in a key field)."""
+        return Rows(row for rows in self.rows for row in rows)
+
     @property
     def chosen(self):
         """The adopted candidate, or None."""
@@ -84,25 +90,27 @@ class StudyResult:
 
     def to_dict(self) -> dict:
         """The result as a JSON-ready dict."""
-        return {"candidates": self.candidates, "rows": [rows.to_list() for rows in self.rows],
-                "baseline": None if self.baseline is None else self.baseline.to_list(),
+        return {"candidates": self.candidates, "rows": [rows.to_table() for rows in self.rows],
+                "baseline": None if self.baseline is None else self.baseline.to_table(),
                 "effects": self.effects, "adopted": self.adopted}
 
 
 @dataclass
 class Study:
-    """Candidates (report values), per candidate its cases, and ``rule(baseline, rows list) -> (effects, adopted)``."""
+    """Candidates (report values), per candidate its cases, ``rule(baseline, rows list) -> (effects, adopted)``, and
+    ``simulate(case) -> rows`` (module-level, so workers can run it)."""
 
     name: str
     candidates: list
     cases: list
     rule: Callable = None
     baseline: Rows = None
+    simulate: Callable = run_case
 
     def run(self, runner) -> StudyResult:
         """Run every candidate's cases on ``runner`` (a sweep.Runner) in one map; judge them by the rule."""
         flat = [case for cases in self.cases for case in cases]
-        results = runner.map(run_case, flat)
+        results = runner.map(self.simulate, flat)
         rows, start = [], 0
         for cases in self.cases:
             rows.append(Rows(row for result in results[start:start + len(cases)] for row in result))

@@ -1,12 +1,14 @@
 """The whole tune: experiments at every speed, the studies in order, and the result the report renders.
 
 Order: identify every speed; the λ study (reference steps at every speed for each candidate λ);
-the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the Kp-schedule
-study (schedule off against saturating schedules of section 4.2.1 for a few e2, each on the
-nominal plant and the plant variations; adopted: the one that most reduces the overshoot beyond
-the target without slowing the rise or adding oscillation); the integrator-band study (candidate
-``pid.i_band_kPa`` against none, same plants; adopted by :func:`rules.choose_band`); the
-feedforward-error study (4.2) with the final calibration; its rows on the plant variations.
+the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the physical
+limit of the up steps (:mod:`limit`); the integrator-band study (candidate ``pid.i_band_kPa``
+against none, on the nominal plant and the plant variations; :func:`rules.choose_band`); the
+Kp-schedule study (symmetric and up-only saturating schedules of section 4.2.1 against none, same
+plants; :func:`rules.choose_schedule`); the feedforward-error study (4.2: every error, repeated
+up/down steps) and the feedforward-adaptation study on the same cases, each candidate also with
+the next wider admissible band (:func:`rules.choose_adaptation`); the final calibration's rows on
+every plant.
 """
 
 import time
@@ -52,6 +54,11 @@ class TuneOutcome:
         return self.settings.i_band_kPa
 
     @property
+    def adaptation(self):
+        """The calibration's [feedforward_adaptation] table, None when off."""
+        return self.settings.adaptation
+
+    @property
     def nominal(self) -> Rows:
         """The final calibration's rows on the nominal plant."""
         return self.final.select(plant=NOMINAL)
@@ -74,6 +81,11 @@ def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
     if not results:
         raise ExperimentRejected("no speed could be tuned: " + "; ".join(reason for _, reason in skipped))
     return results, skipped
+
+
+def _final(tuning, settings, plants, runner) -> Rows:
+    """The verification rows of ``settings`` on ``plants`` (None: the nominal plant)."""
+    return Study("final", [settings], [tuning.cases(settings, plants)]).run(runner).rows[0]
 
 
 class _Timer:
@@ -103,18 +115,28 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             timer.lap("lambda_study")
         settings = plans.Settings(lam_s if lam_s is not None else done["lambda"].chosen or DEFAULT_LAMBDA_S)
         plants = PLANTS if studies else None
-        final = Study("final", [settings], [tuning.cases(settings, plants)]).run(runner).rows[0]
+        final = _final(tuning, settings, plants, runner)
         if studies:
-            progress("Kp schedule study")
-            done["schedule"] = plans.schedule_study(tuning, settings, final).run(runner)
-            if done["schedule"].adopted is not None:
-                settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
+            progress("physical limit of the up steps")
+            done["limit"] = plans.limit_study(tuning, settings).run(runner)
             progress(f"integrator band study: {len(plans.I_BANDS_KPA)} candidates")
             done["i_band"] = plans.band_study(tuning, settings, final).run(runner)
             if done["i_band"].adopted is not None:
                 settings, final = settings.but(i_band_kPa=done["i_band"].chosen), done["i_band"].chosen_rows()
-            progress("feedforward error study")
+            progress("Kp schedule study")
+            done["schedule"] = plans.schedule_study(tuning, settings, final).run(runner)
+            if done["schedule"].adopted is not None:
+                settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
+            progress(f"feedforward error study: {len(plans.FF_ERRORS)} errors x {plans.REPETITIONS} repetitions")
             done["ff_error"] = plans.ff_error_study(tuning, settings).run(runner)
+            bands = plans.adaptation_bands(done["i_band"])
+            progress(f"feedforward adaptation study: {len(plans.ADAPTATIONS)} candidates x {len(bands)} bands")
+            done["adaptation"] = plans.adaptation_study(tuning, settings, done["ff_error"].all_rows(),
+                                                        bands).run(runner)
+            chosen = done["adaptation"].chosen
+            if chosen is not None:
+                settings = settings.but(adaptation=chosen["feedforward_adaptation"], i_band_kPa=chosen["i_band_kPa"])
+                final = _final(tuning, settings, plants, runner)
             timer.lap("studies")
     return TuneOutcome(results, settings, tuning.calibration(settings), final, skipped, plant_file, done,
                        timer.timings)

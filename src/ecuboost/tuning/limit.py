@@ -1,0 +1,67 @@
+"""The physical limit of an up step: duty at u_hi from the step until p_ic reaches the new reference, then the feedforward.
+
+No controller raises the boost faster than the wastegate held shut as far as the duty allows
+(thesis 4.2.1: saturating the duty speeds the spool-up). :func:`limit_case` runs that open-loop
+step from the same closed-loop start as a verification case, switching to the feedforward duty of
+the new reference at the first controller tick that measures p_ic at or above it; the tune
+reports every controller's up-step rise time as a ratio to this one.
+"""
+
+import numpy as np
+
+from ecuboost.calibration import Calibration
+from ecuboost.metrics import step_metrics
+from ecuboost.tuning.verify import POST_S, PRE_S, RATE_HZ, WARMUP_S, Case, plant_parameters
+
+THROTTLE_PCT = 100.0
+"""Throttle of the limit step, as in the verification cases (%)."""
+
+
+def feedforward_duty(cal: Calibration, p_ref_kPa, N_rpm):
+    """The calibration's feedforward duty (%) at p_ref (kPa) and N (rpm): a fresh controller's u_ff on target."""
+    from ecuboost.controller import OUT_U_FF, Controller
+
+    controller = Controller(cal)
+    controller.step(float(p_ref_kPa), float(p_ref_kPa), float(N_rpm))
+    return float(controller.out[OUT_U_FF])
+
+
+def limit_run(case: Case):
+    """Simulate the up step of ``case`` at the physical limit from the step on: (columns at RATE_HZ from t = 0 at the
+    step, time at u_hi s, the feedforward duty after it %)."""
+    from ecuboost.sim.schedule import Schedule
+    from ecuboost.sim.simulate import ROW_NAMES, Loop
+
+    cal = Calibration.from_dict(case.cal, "physical-limit case")
+    N, r1 = case.N_rpm, case.r1_kPa
+    loop = Loop(plant_parameters(case.plant_file, case.overrides), cal, case.p_amb_kPa, case.T_amb_K)
+    loop.run(Schedule.constant(N, THROTTLE_PCT, p_ref_kPa=case.r0_kPa), loop.steps_for(WARMUP_S + PRE_S))
+    probe, ticks = loop.copy(), 0
+    full = Schedule.constant(N, THROTTLE_PCT, cal.u_hi)
+    while probe.p_ic_kPa < r1 and ticks * cal.Ts < POST_S:
+        probe.run(full, probe.steps_for(cal.Ts), closed=False)
+        ticks += 1
+    u_hi_s, u_ff = ticks * cal.Ts, feedforward_duty(cal, r1, N)
+    inputs = ([[N, THROTTLE_PCT, cal.u_hi, np.nan]] if ticks else []) + [[N, THROTTLE_PCT, u_ff, np.nan]]
+    schedule = Schedule(np.array([0.0, u_hi_s][:len(inputs)]), np.array(inputs), np.zeros(len(inputs)))
+    rows = loop.record(schedule, POST_S, RATE_HZ, closed=False)
+    columns = {name: rows[:, ROW_NAMES.index(name)] for name in ("wg_dc", "p_ic")}
+    return {"t": np.arange(len(rows)) / RATE_HZ, **columns}, u_hi_s, u_ff
+
+
+def limit_case(case: Case) -> list:
+    """Run the up step of ``case`` at the physical limit; one metrics row, with ``u_hi_s`` the time at u_hi (s)."""
+    run, u_hi_s, u_ff = limit_run(case)
+    metrics = step_metrics(run["t"], run["p_ic"], 0.0, case.r0_kPa, case.r1_kPa)
+    return [{**case.label, "plant": case.plant, "N_rpm": case.N_rpm, "r0_kPa": case.r0_kPa, "r1_kPa": case.r1_kPa,
+             "ff_error": 0.0, "direction": "up", "repetition": 1, "u_hi_s": u_hi_s, "u_ff_pct": u_ff,
+             **metrics.to_dict()}]
+
+
+def rise_ratios(limit, rows, plant=None):
+    """Per speed of ``limit`` (Rows): the up-step rise time of ``rows`` (Rows) over the limit's (NaN if either is)."""
+    ratios = {}
+    for row in limit:
+        own = rows.at(row["N_rpm"], "up", plant or row["plant"])["rise_s"]
+        ratios[row["N_rpm"]] = float(own / row["rise_s"]) if row["rise_s"] > 0 else float("nan")
+    return ratios
