@@ -204,6 +204,12 @@ def with_correction(cal, corrections, source="hidden feedforward error"):
     return cal.updated({"feedforward": {"duty": duty}}, source)
 
 
+def static_calibration():
+    """The shipped calibration with a static map (adaptation off), as the hidden feedforward errors assume: an
+    adapting ECU would learn the error away."""
+    return load_calibration().updated({"feedforward_adaptation": {"enabled": False}}, "static map")
+
+
 def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
     """Closed-loop data (plant + controller) at the speeds with reachable references, the calibration the ECU ran.
 
@@ -212,8 +218,8 @@ def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
     rng = np.random.default_rng(seed)
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
     params = load_plant_parameters()
-    references = reachable_references(params, load_calibration())
-    cal = matched_calibration(params, load_calibration(), references)
+    references = reachable_references(params, static_calibration())
+    cal = matched_calibration(params, static_calibration(), references)
     used = [N for N in CLOSED_LOOP_SPEEDS_RPM if references[N]]
     effects = {} if effects is None else effects
     if "feedforward_error" in effects:
@@ -278,7 +284,7 @@ def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_C
     duration_s = duration_s or float(rng.uniform(5.0, 15.0))
     fs_hz = fs_hz or float(rng.choice(PULL_RATES_HZ))
     params = load_plant_parameters()
-    base = load_calibration()
+    base = static_calibration()
     p_ref = float(rng.choice([p for p in base.ff_p_ref if 150.0 <= p <= 180.0]))
     cal = matched_column(params, base, p_ref)
     effects = {} if effects is None else effects
