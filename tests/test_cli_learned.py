@@ -10,7 +10,7 @@ from ecuboost.cli import main
 from ecuboost.controller import read_learned, write_learned, zero_table
 from ecuboost.measured import read_measured, write_measured
 
-from calibrations import controller_calibration
+from calibrations import CONTROLLER_CAL_PATH, controller_calibration
 
 SCENARIOS = resources.files("ecuboost") / "data" / "scenarios"
 
@@ -119,7 +119,8 @@ def test_a_table_for_another_map_is_refused(tmp_path, adapting, capsys):
 def test_without_adaptation_or_controller_the_options_are_refused(tmp_path, capsys, command):
     nvm = tmp_path / "nvm.toml"
     if command == "replay":
-        args = ["replay", str(ramp_log(tmp_path / "in.csv")), "-o", str(tmp_path / "o.csv"), "--learned", str(nvm)]
+        args = ["replay", str(ramp_log(tmp_path / "in.csv")), "--cal", str(CONTROLLER_CAL_PATH), "-o",
+                str(tmp_path / "o.csv"), "--learned", str(nvm)]                # the fixture does not adapt
         words = "feedforward_adaptation.enabled: must be true"
     else:
         args = ["sim", "--scenario", str(SCENARIOS / "duty_steps.toml"), "-o", str(tmp_path / "o.csv"),
