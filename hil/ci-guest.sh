@@ -9,7 +9,7 @@ REPO="$(dirname "$HIL")"
 PY="$REPO/.venv/bin/python"
 OUT="${1:-$HIL/.cache/ci}"
 SCENARIO=bench_short
-GUEST_TIMEOUT_S=1200
+GUEST_TIMEOUT_S=2400
 
 start=$(date +%s)
 [ -x "$PY" ] || { echo "ci-guest: no virtual environment at $PY (install the package first)" >&2; exit 1; }

@@ -33,7 +33,7 @@ bench_on_vcan0() {  # the bench on vcan0, with candump -L recording the same bus
 }
 
 step vcan-tests "$PY" -m pytest -p no:cacheprovider -p no:hypothesispytest --color=no -s -m vcan \
-    --junitxml="$OUT/vcan-tests.xml" tests/test_vcan_interop.py tests/test_vcan_socketcan.py
+    --junitxml="$OUT/vcan-tests.xml" tests/test_vcan_interop.py tests/test_vcan_socketcan.py tests/test_vcan_hil.py
 if step bench bench_on_vcan0; then
     step check "$PY" "$HIL/check_bench.py" "$OUT/bench" --baseline "$OUT/baseline" \
         --candump "$OUT/bench/candump.log"
