@@ -125,8 +125,9 @@ def test_bad_frames_are_counted_and_never_used(tmp_path):
         return [bytes(m.data)[2:] for m in can.LogReader(str(path)) if m.arbitration_id == 0x100]
     assert duties(dirty) == duties(clean)
     injected = 100 // 7
-    assert ecu.validator.rejected == {"unknown_id": 0, "wrong_dlc": injected, "bad_crc": injected,
-                                      "counter_repeat": injected, "counter_jump": 0, "out_of_range": 0}
+    assert ecu.validator.rejected == {"remote_frame": 0, "extended_id": 0, "wrong_dlc": injected,
+                                      "bad_crc": injected, "counter_repeat": injected, "counter_jump": 0,
+                                      "out_of_range": 0}
     assert ecu.validator.ignored == injected  # 0x555 is no message of the contract: other traffic, not a fault
     status = [codec["EcuStatus"].decode(bytes(m.data)) for m in can.LogReader(str(dirty))
               if m.arbitration_id == 0x130]

@@ -91,7 +91,8 @@ def test_sigterm_sends_failsafe_and_leaves_a_complete_log(tmp_path):
     time.sleep(0.5)
     process.send_signal(signal.SIGTERM)
     out, err = process.communicate(timeout=30)
-    assert process.returncode == 0, err.decode()
+    assert process.returncode == 128 + signal.SIGTERM, err.decode()
+    assert err.decode().splitlines()[-1].startswith("ecuboost ecu: interrupted by SIGTERM")
     stats = json.loads(stats_path.read_text())
     frames = list(can.LogReader(str(log_path)))
     assert len(frames) == stats["link_sent"] > 20

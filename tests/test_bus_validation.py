@@ -35,7 +35,8 @@ def test_each_bad_frame_is_rejected_under_its_reason(codec):
     cases = [
         ("bad_crc", can.Message(arbitration_id=0x110, is_extended_id=False, data=bytes(bad_crc))),
         ("wrong_dlc", can.Message(arbitration_id=0x110, is_extended_id=False, data=bytes(good.data[:7]))),
-        ("unknown_id", can.Message(arbitration_id=0x110, is_extended_id=True, data=bytes(good.data))),
+        ("extended_id", can.Message(arbitration_id=0x110, is_extended_id=True, data=bytes(good.data))),
+        ("remote_frame", can.Message(arbitration_id=0x110, is_extended_id=False, is_remote_frame=True, dlc=8)),
         ("counter_repeat", _sensors(codec, 0)),
     ]
     for reason, msg in cases:

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ecuboost.atomicfile import write_text
+
 
 def plain(value):
     """Return ``value`` with numpy scalars/arrays as Python values and NaN/inf as None, recursively."""
@@ -28,8 +30,5 @@ def dumps(value, indent=2) -> str:
 
 
 def write_json(value, path, indent=2) -> Path:
-    """Write ``value`` as strict JSON to ``path`` (parent folders created); return the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(dumps(value, indent))
-    return path
+    """Write ``value`` as strict JSON to ``path`` atomically (parent folders created); return the path."""
+    return write_text(Path(path), dumps(value, indent))

@@ -36,7 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ecuboost.errors import DataFormatError
+from ecuboost.atomicfile import atomic_path
+from ecuboost.errors import DataFormatError, shown
 
 SCHEMA_UNITS = {
     "t": "s",
@@ -101,8 +102,8 @@ def _parse_cell(text):
     return math.nan if text == "" else float(text)
 
 
-def _locate_bad_cell(path, header):
-    """Scan ``path`` row by row and raise DataFormatError naming the first unreadable line and column."""
+def _locate_bad_cell(path, header, problem):
+    """Scan ``path`` row by row and raise DataFormatError naming the first unreadable line and column (else ``problem``)."""
     with open(path, newline="") as handle:
         reader = csv.reader(handle)
         next(reader)
@@ -116,21 +117,32 @@ def _locate_bad_cell(path, header):
                     raise DataFormatError(
                         f"{path}: line {line_no}, column {name!r}: {cell!r} is not a number"
                     ) from None
-    raise DataFormatError(f"{path}: unreadable numeric data")
+    raise DataFormatError(f"{path}: unreadable numeric data ({problem})")
 
 
 def read_measured(path, required=("t",)) -> MeasuredData:
     """Read a measured-data CSV; raise DataFormatError naming file, line and column on bad input."""
     path = Path(path)
     try:
-        with open(path, newline="") as handle:
-            header = [name.strip() for name in next(csv.reader(handle))]
+        return _read_table(path, required)
     except FileNotFoundError:
         raise DataFormatError(f"{path}: no such file") from None
-    except StopIteration:
-        raise DataFormatError(f"{path}: empty file, expected a header line") from None
+    except IsADirectoryError:
+        raise DataFormatError(f"{path}: is a directory, expected a CSV file") from None
+    except OSError as exc:
+        raise DataFormatError(f"{path}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
-        raise DataFormatError(f"{path}: not a text CSV file") from None
+        raise DataFormatError(f"{path}: not a text CSV file (not UTF-8)") from None
+    except csv.Error as exc:
+        raise DataFormatError(f"{path}: not a CSV file: {exc}") from None
+
+
+def _read_table(path, required) -> MeasuredData:
+    """Read the CSV at ``path`` (see read_measured); OSError, UnicodeDecodeError and csv.Error pass through."""
+    with open(path, newline="") as handle:
+        header = [name.strip() for name in next(csv.reader(handle), [])]
+    if not header:
+        raise DataFormatError(f"{path}: empty file, expected a header line")
     duplicates = sorted({name for name in header if header.count(name) > 1})
     if duplicates:
         raise DataFormatError(f"{path}: line 1: duplicate columns {duplicates}")
@@ -140,14 +152,16 @@ def read_measured(path, required=("t",)) -> MeasuredData:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # an empty body is reported below
-            table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64,
+            table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64, quotechar='"',
                                converters=_parse_cell)
-    except ValueError:
-        _locate_bad_cell(path, header)
+    except UnicodeDecodeError:
+        raise
+    except ValueError as exc:
+        _locate_bad_cell(path, header, exc)
     if table.size == 0:
         raise DataFormatError(f"{path}: no data rows")
     if table.shape[1] != len(header):
-        _locate_bad_cell(path, header)
+        _locate_bad_cell(path, header, "column count")
     columns = {name: np.ascontiguousarray(table[:, j]) for j, name in enumerate(header)}
     if "t" in columns:
         _check_time(columns["t"], path)
@@ -163,7 +177,7 @@ def _check_time(t, path):
     if back.size:
         i = back[0] + 1
         raise DataFormatError(
-            f"{path}: line {i + 2}, column 't': time {t[i]!r} s does not increase (previous {t[i - 1]!r} s)"
+            f"{path}: line {i + 2}, column 't': time {shown(t[i])} s does not increase (previous {shown(t[i - 1])} s)"
         )
 
 
@@ -174,10 +188,10 @@ def write_measured(path, columns: dict) -> None:
     if len(lengths) != 1:
         raise ValueError(f"columns differ in length: { {n: len(columns[n]) for n in names} }")
     table = np.column_stack([np.asarray(columns[n], dtype=np.float64) for n in names])
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    if not np.isnan(table).any():
-        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
-        return
-    text = io.StringIO()
-    np.savetxt(text, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
-    Path(path).write_text(EMPTY_NAN.sub("", text.getvalue()))
+    with atomic_path(path) as temporary:
+        if not np.isnan(table).any():
+            np.savetxt(temporary, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+            return
+        text = io.StringIO()
+        np.savetxt(text, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+        temporary.write_text(EMPTY_NAN.sub("", text.getvalue()))

@@ -2,16 +2,16 @@
 
 ``write_toml`` renders a mapping with tomli_w, places comment lines above the keys and tables it
 is given comments for, checks that the text parses back to the same document, and replaces the
-target file atomically (a temporary file in the same folder, then ``os.replace``).
+target file atomically (``ecuboost.atomicfile``: a temporary file in the same folder, then ``os.replace``).
 """
 
-import os
 import re
-import tempfile
 import tomllib
 from pathlib import Path
 
 import tomli_w
+
+from ecuboost.atomicfile import write_bytes
 
 _TABLE = re.compile(r"^\[([A-Za-z0-9_.-]+)\]$")
 _KEY = re.compile(r"^([A-Za-z0-9_-]+) = ")
@@ -61,19 +61,4 @@ def toml_text(doc, comments=None, header=()) -> str:
 def write_toml(path, doc, comments=None, header=()) -> Path:
     """Write ``doc`` as commented TOML to ``path`` atomically (parent folders created); return the path."""
     path = Path(path)
-    write_atomic(path, toml_text(doc, comments, header).encode())
-    return path
-
-
-def write_atomic(path, data: bytes) -> None:
-    """Replace ``path`` with ``data`` in one step: a reader sees the old file or the whole new one, never a part."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    return write_bytes(path, toml_text(doc, comments, header).encode())

@@ -1,11 +1,10 @@
 """Analysis report: JSON (effects, unexplained, coverage), a markdown page with PNG plots, the extended model TOML."""
 
-from pathlib import Path
-
 import numpy as np
 
 from ecuboost.analysis import residuals
 from ecuboost.analysis.model import plant_overrides
+from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.errors import DataFormatError
 from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
@@ -92,8 +91,7 @@ def write_human(analysis, report, directory):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = output_dir(directory)
     lines = [f"# Model discrepancy analysis: {report['source']}", "",
              f"{report['samples']} samples at {report['sample_rate_hz']:.4g} Hz; held-out figures by "
              f"{report['validation']}.", ""]
@@ -129,7 +127,7 @@ def write_human(analysis, report, directory):
         ax.set_ylabel("feedforward correction (% duty)")
         ax.legend(loc="best")
         fig.tight_layout()
-        fig.savefig(directory / "feedforward.png", dpi=90)
+        save_figure(fig, directory / "feedforward.png", dpi=90)
         plt.close(fig)
     lines += ["", "## Coverage", ""]
     lines += [f"- {name}: {info}" for name, info in report["coverage"].items()]
@@ -154,7 +152,7 @@ def write_human(analysis, report, directory):
         axes[2].set_ylabel("mean residual")
         axes[2].legend(loc="upper right")
         fig.tight_layout()
-        fig.savefig(directory / f"{name}.png", dpi=90)
+        save_figure(fig, directory / f"{name}.png", dpi=90)
         plt.close(fig)
         lines += ["", f"## Submodel {name} ({sub.signal})", "", f"![{name}]({name}.png)"]
-    (directory / "report.md").write_text("\n".join(lines) + "\n")
+    write_text(directory / "report.md", "\n".join(lines) + "\n")

@@ -14,7 +14,8 @@ from pathlib import Path
 from ecuboost.calibration.rules import Gain, Reader
 from ecuboost.calibration.spec import FIELDS, SECTIONS, SameAs
 from ecuboost.errors import CalibrationError
-from ecuboost.tomlfile import read_toml, toml_text, write_atomic
+from ecuboost.atomicfile import write_bytes
+from ecuboost.tomlfile import read_toml, toml_text
 
 __all__ = ["COMMENTS", "Calibration", "Gain", "load_calibration", "write_calibration", "default_calibration_path"]
 
@@ -135,5 +136,4 @@ def write_calibration(cal, path, header=()) -> Path:
     text = toml_text(doc, COMMENTS, header)
     if Calibration.from_dict(tomllib.loads(text), str(path)).to_dict() != doc:
         raise CalibrationError(f"{path}: the calibration would not read back as written")
-    write_atomic(path, text.encode())
-    return path
+    return write_bytes(path, text.encode())

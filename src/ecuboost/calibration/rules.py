@@ -12,7 +12,7 @@ import numbers
 import operator
 from dataclasses import dataclass
 
-from ecuboost.errors import CalibrationError
+from ecuboost.errors import CalibrationError, shown
 
 class Reader:
     """Base of the readers the rules report to: ``fail`` raises CalibrationError naming the file and the dotted key."""
@@ -49,7 +49,7 @@ class Reciprocal:
     def resolve(self, reader):
         """Return the bound's value and its label for messages."""
         value = 1.0 / reader.value(self.key)
-        return value, f"1/{self.key} ({value!r})"
+        return value, f"1/{self.key} ({shown(value)})"
 
     def __str__(self):
         return f"1/`{self.key}`"
@@ -59,7 +59,7 @@ def _resolve(bound, reader):
     """Return (value, message label) of a bound: a number, a dotted key or a Reciprocal."""
     if isinstance(bound, str):
         value = reader.value(bound)
-        return value, f"{bound} ({value!r})"
+        return value, f"{bound} ({shown(value)})"
     if isinstance(bound, Reciprocal):
         return bound.resolve(reader)
     return bound, repr(bound)
@@ -90,14 +90,14 @@ class Number:
     def read(self, raw, key, reader):
         """Return ``raw`` as a float within the bounds."""
         if isinstance(raw, bool) or not isinstance(raw, numbers.Real):
-            reader.fail(key, f"must be a number, got {raw!r}")
+            reader.fail(key, f"must be a number, got {shown(raw)}")
         value = float(raw)
         if not math.isfinite(value):
-            reader.fail(key, f"must be finite, got {value!r}")
+            reader.fail(key, f"must be finite, got {shown(value)}")
         for op, bound in self.limits():
             limit, label = _resolve(bound, reader)
             if not _COMPARE[op](value, limit):
-                reader.fail(key, f"must be {op} {label}, got {value!r}")
+                reader.fail(key, f"must be {op} {label}, got {shown(value)}")
         return value
 
     def to_toml(self, value):
@@ -127,7 +127,7 @@ class Numbers:
     def read(self, raw, key, reader):
         """Return the list as a tuple of floats."""
         if not isinstance(raw, (list, tuple)) or not raw:
-            reader.fail(key, f"must be a non-empty list of numbers, got {raw!r}")
+            reader.fail(key, f"must be a non-empty list of numbers, got {shown(raw)}")
         return tuple(self.item.read(v, f"{key}[{i}]", reader) for i, v in enumerate(raw))
 
 
@@ -153,7 +153,7 @@ class Axis(_Listed):
         for i in range(1, len(axis)):
             if axis[i] <= axis[i - 1]:
                 word = "duplicate" if axis[i] == axis[i - 1] else "unsorted"
-                reader.fail(key, f"axis must be strictly increasing ({word} value {axis[i]!r} at index {i})")
+                reader.fail(key, f"axis must be strictly increasing ({word} value {shown(axis[i])} at index {i})")
         return axis
 
     def length(self, value):
@@ -173,7 +173,7 @@ class Span(_Listed):
         """Return (lo, hi) as floats."""
         pair = Numbers().read(raw, key, reader)
         if len(pair) != 2 or pair[0] >= pair[1]:
-            reader.fail(key, f"must be [lo, hi] with lo < hi, got {raw!r}")
+            reader.fail(key, f"must be [lo, hi] with lo < hi, got {shown(raw)}")
         return pair
 
     def text(self):
@@ -272,7 +272,7 @@ class Flag:
     def read(self, raw, key, reader):
         """Return the boolean."""
         if not isinstance(raw, bool):
-            reader.fail(key, f"must be true or false, got {raw!r}")
+            reader.fail(key, f"must be true or false, got {shown(raw)}")
         return raw
 
     def to_toml(self, value):

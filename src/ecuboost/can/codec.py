@@ -15,7 +15,7 @@ from cantools.autosar import apply_profile2_crc, check_profile2_crc
 from crccheck.crc import Crc8Autosar
 
 from ecuboost.can.database import e2e_signals, is_e2e_protected
-from ecuboost.errors import BusError
+from ecuboost.errors import BusError, shown
 
 
 CRC8_TABLE = tuple(Crc8Autosar.calc(bytes([b]), initvalue=0) ^ 0xFF for b in range(256))
@@ -67,6 +67,7 @@ class MessageCodec:
         self.frame_id = message.frame_id
         self.length = message.length
         self.e2e = is_e2e_protected(message)
+        self.multiplexed = message.is_multiplexed()
         self.signal_names = tuple(s.name for s in message.signals)
         self.fast = fast and _fast_path_possible(message)
         self._layout = tuple(_layout(s) for s in message.signals)
@@ -92,6 +93,8 @@ class MessageCodec:
             if self.multiplexed and name not in values:
                 continue
             value = values.get(name)
+            if value is None and self.multiplexed:
+                continue  # a multiplexed frame carries only the signals of its multiplexer value
             if not (isinstance(value, (int, float)) and low <= value <= high):
                 return name
         return None
@@ -102,7 +105,7 @@ class MessageCodec:
         if name is not None and name not in values:
             raise BusError(f"{self.name}: signal {name!r} missing (need {list(self.signal_names)})")
         if name is not None:
-            raise BusError(f"{self.name}: signal {name} = {values[name]!r} outside {list(self.ranges[name])}")
+            raise BusError(f"{self.name}: signal {name} = {shown(values[name])} outside {list(self.ranges[name])}")
 
     def encode(self, values: dict) -> bytes:
         """Return the payload for ``values`` (signal name -> physical value); E2E fields as given."""

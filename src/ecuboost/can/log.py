@@ -1,26 +1,123 @@
-"""A bus log (python-can ``.asc`` / ``.blf`` / ``.mf4``) decoded through a signal map into measured-data columns.
+"""A bus log (python-can ``.asc`` / ``.blf`` / ``.mf4``) read with its integrity checked, decoded through the DBC.
 
-One row per frame carrying the row quantity (default ``p_ic``: the ECU's sampling of the plant);
-every other mapped quantity is the value of its newest frame at that moment (NaN before the first).
-Time t (s) counts from ``t0`` (a log timestamp, default the first frame). Frames that fail the DBC
+:func:`read_log` refuses truncated or corrupt BLF and ASC logs, naming the byte or line and how
+much was read. Every frame passes the receiver's checks (``FrameValidator``: ID format, DLC, E2E
+CRC and counter, DBC ranges) before it is decoded; rejections are counted per reason.
+:func:`decode_log` gives the table through a signal map: one row per frame carrying the row
+quantity (default ``p_ic``: the ECU's sampling of the plant); every other mapped quantity is the
+value of its newest frame at that moment (NaN before the first). Time t (s) counts from ``t0`` (a log timestamp, default the first frame). Frames that fail the DBC
 checks are skipped and counted, never decoded into the table; frames the map does not name are
 ignored (counted as ``ignored``).
 """
 
 import math
+import struct
+import zlib
+from pathlib import Path
 
 import can
+from can.io.blf import BLFParseError
 
 from ecuboost.can.validation import FrameValidator
 from ecuboost.errors import DataFormatError
 
+BLF_HEADER_BYTES = 144
+"""Size of a BLF file header; a writer that closed its file wrote the whole file size into it."""
+
+
+class _CountedLines:
+    """A text file's lines with the number of the last one handed out (for error positions)."""
+
+    def __init__(self, handle):
+        self.handle = handle
+        self.line = 0
+        self.last = ""
+
+    def __iter__(self):
+        """Return this iterator (readers loop over it more than once; the count goes on)."""
+        return self
+
+    def __next__(self) -> str:
+        """Return the next line, counting it."""
+        self.last = next(self.handle)
+        self.line += 1
+        return self.last
+
+    def close(self) -> None:
+        """Close the file."""
+        self.handle.close()
+
+
+def _span(frames) -> str:
+    """Return 'N frames up to t = X s' for the frames read so far (t from the first frame)."""
+    if not frames:
+        return "0 frames"
+    return f"{len(frames)} frames up to t = {frames[-1].timestamp - frames[0].timestamp:.6g} s"
+
+
+def _read_blf(path, size):
+    """Return the frames of BLF ``path`` (``size`` bytes); raise DataFormatError if corrupt or truncated."""
+    frames = []
+    with open(path, "rb") as handle:
+        try:
+            reader = can.BLFReader(handle)
+        except (BLFParseError, struct.error) as exc:
+            raise DataFormatError(f"{path}: not a BLF file (bad file header: {exc or 'no LOGG signature'})") from None
+        try:
+            frames.extend(reader)
+        except (BLFParseError, struct.error, zlib.error, ValueError) as exc:
+            raise DataFormatError(f"{path}: corrupt BLF in the object ending at byte {handle.tell()} of {size}: "
+                                  f"{exc or 'bad object signature'}; read {_span(frames)}") from None
+    if reader.file_size <= BLF_HEADER_BYTES and size > BLF_HEADER_BYTES:
+        raise DataFormatError(f"{path}: incomplete BLF: its writer never closed it (no size in the header); "
+                              f"{size} bytes, read {_span(frames)}")
+    if reader.file_size > size:
+        raise DataFormatError(f"{path}: truncated BLF: {size} of {reader.file_size} bytes "
+                              f"({100 * size / reader.file_size:.3g} %), read {_span(frames)}")
+    return frames
+
+
+def _read_asc(path, size):
+    """Return the frames of ASC ``path`` (``size`` bytes); raise DataFormatError naming the line if corrupt or truncated."""
+    frames = []
+    with open(path, encoding="utf-8", errors="strict") as handle:
+        lines = _CountedLines(handle)
+        try:
+            frames.extend(can.ASCReader(lines))
+        except (ValueError, IndexError) as exc:  # UnicodeDecodeError is a ValueError
+            raise DataFormatError(f"{path}: line {lines.line}: not an ASC frame or event ({exc}); "
+                                  f"read {_span(frames)}") from None
+    if lines.last.strip().lower() != "end triggerblock":
+        raise DataFormatError(f"{path}: truncated ASC: no 'End TriggerBlock' after line {lines.line} "
+                              f"({size} bytes), read {_span(frames)}")
+    return frames
+
 
 def read_log(path):
-    """Return the frames of a python-can log file; raise DataFormatError naming the file if unreadable."""
+    """Return the frames of a python-can log file (.blf, .asc, ...); raise DataFormatError naming the file and position if unreadable.
+
+    BLF and ASC logs must be complete: a BLF shorter than its header's file size, or an ASC without
+    its closing 'End TriggerBlock', is refused with how much was read.
+    """
+    path = Path(path)
     try:
+        size = path.stat().st_size
+        if path.is_dir():
+            raise DataFormatError(f"{path}: is a directory, expected a CAN log file")
+        suffix = path.suffix.lower()
+        if suffix == ".blf":
+            return _read_blf(path, size)
+        if suffix == ".asc":
+            return _read_asc(path, size)
         return list(can.LogReader(str(path)))
-    except (OSError, ValueError, can.CanError) as exc:
-        raise DataFormatError(f"{path}: cannot read CAN log: {exc}") from exc
+    except DataFormatError:
+        raise
+    except FileNotFoundError:
+        raise DataFormatError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise DataFormatError(f"{path}: cannot read CAN log: {exc.strerror or exc}") from None
+    except (ValueError, can.CanError) as exc:
+        raise DataFormatError(f"{path}: cannot read CAN log: {exc}") from None
 
 
 def decode_log(frames, signal_map, t0=None, row_quantity="p_ic"):

@@ -1,14 +1,16 @@
 """Receiver-side frame checks: ID, DLC, E2E profile 2 CRC and counter, DBC signal ranges.
 
 Frames whose ID is not one of the bus contract's messages (``known``: those a signal map names)
-are other traffic: ignored and counted in ``ignored``, never rejected. A 29-bit or remote frame
-with a contract ID is rejected (``unknown_id``): it only looks like a contract frame. A rejected frame is counted under its reason and never handed on. Counter rule (profile 2 with
+are other traffic: ignored and counted in ``ignored``, never rejected. A frame with a contract ID
+that only looks like a contract frame is rejected: ``remote_frame``, or ``extended_id`` (a 29-bit
+frame for an 11-bit DBC message, or the reverse). Error frames are bus events, counted in
+``error_frames``. A rejected frame is counted under its reason and never handed on. Counter rule (profile 2 with
 MaxDeltaCounter = 1): the first frame is accepted; the same counter again is a repeat, a step of
 more than one is a jump; after a jump the counter is taken as the new reference, so the next
 consecutive frame is accepted again.
 """
 
-REASONS = ("unknown_id", "wrong_dlc", "bad_crc", "counter_repeat", "counter_jump", "out_of_range")
+REASONS = ("remote_frame", "extended_id", "wrong_dlc", "bad_crc", "counter_repeat", "counter_jump", "out_of_range")
 
 
 class FrameValidator:
@@ -21,6 +23,7 @@ class FrameValidator:
         self.known = frozenset(codec.by_id if known is None else known) | self.accept
         self.rejected = dict.fromkeys(REASONS, 0)
         self.ignored = 0
+        self.error_frames = 0
         self.last_reason = None
         self._counters = {}
 
@@ -37,16 +40,18 @@ class FrameValidator:
     def check(self, msg):
         """Return (message name, decoded values) for a valid accepted frame, else None."""
         if msg.is_error_frame:
+            self.error_frames += 1
             return None
-        known = msg.arbitration_id in self.known
-        if known and (msg.is_extended_id or msg.is_remote_frame):
-            return self._reject("unknown_id")
-        if not known:
+        if msg.arbitration_id not in self.known:
             self.ignored += 1
             return None
+        if msg.is_remote_frame:
+            return self._reject("remote_frame")
+        codec = self.codec.by_id.get(msg.arbitration_id)
+        if codec is not None and bool(msg.is_extended_id) != bool(codec.message.is_extended_frame):
+            return self._reject("extended_id")
         if msg.arbitration_id not in self.accept:
             return None
-        codec = self.codec.by_id[msg.arbitration_id]
         if msg.dlc != codec.length or len(msg.data) != codec.length:
             return self._reject("wrong_dlc")
         data = bytes(msg.data)

@@ -2,15 +2,18 @@
 
 Each subcommand module ``ecuboost.cli.<name>`` has ``add_arguments(parser)`` and
 ``run(args) -> int``. A broken optional dependency therefore breaks one command only.
-Errors derived from :class:`ecuboost.errors.EcuboostError` are printed as one line
-naming what was wrong, with exit code 2.
+Errors derived from :class:`ecuboost.errors.EcuboostError`, and any OSError on a file, are
+printed as one line naming what was wrong, with exit code 2. SIGINT and SIGTERM raise
+:class:`ecuboost.errors.Interrupted` (commands that stop gracefully catch the signal themselves):
+one line, exit code 130 / 143.
 """
 
 import argparse
 import importlib
+import signal
 import sys
 
-from ecuboost.errors import EcuboostError
+from ecuboost.errors import EcuboostError, Interrupted
 
 COMMANDS = {
     "demo": "run the HIL bench on the default scenario and calibration, print metrics",
@@ -37,6 +40,41 @@ def _overview() -> str:
     return f"usage: ecuboost COMMAND [options]\n\ncommands:\n{rows}\n\n'ecuboost COMMAND --help' shows a command's options."
 
 
+def _interrupt(signum, frame):
+    """Signal handler: ignore further SIGINT / SIGTERM (cleanup runs undisturbed) and raise Interrupted."""
+    for other in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(other, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+def _os_error_line(exc) -> str:
+    """Return one line for an OSError: the file(s) it names and the reason."""
+    names = [str(n) for n in (exc.filename, exc.filename2) if n is not None]
+    return f"{' -> '.join(names) or 'file'}: {exc.strerror or exc}"
+
+
+def _run(name, argv) -> int:
+    """Import, parse and run command ``name`` with SIGINT / SIGTERM raising Interrupted; turn failures into one line."""
+    previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
+        parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
+        module.add_arguments(parser)
+        return int(module.run(parser.parse_args(argv)) or 0)
+    except EcuboostError as exc:
+        print(f"ecuboost {name}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"ecuboost {name}: error: {_os_error_line(exc)}", file=sys.stderr)
+        return 2
+    except Interrupted as exc:
+        print(f"ecuboost {name}: {exc}", file=sys.stderr)
+        return exc.exit_code
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def main(argv=None) -> int:
     """Parse ``argv`` (default: sys.argv[1:]), run one subcommand, return its exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -47,15 +85,7 @@ def main(argv=None) -> int:
     if name not in COMMANDS:
         print(f"ecuboost: unknown command {name!r}\n\n{_overview()}", file=sys.stderr)
         return 2
-    module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
-    parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
-    module.add_arguments(parser)
-    args = parser.parse_args(argv[1:])
-    try:
-        return int(module.run(args) or 0)
-    except EcuboostError as exc:
-        print(f"ecuboost {name}: error: {exc}", file=sys.stderr)
-        return 2
+    return _run(name, argv[1:])
 
 
 if __name__ == "__main__":

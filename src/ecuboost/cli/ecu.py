@@ -7,6 +7,7 @@ from ecuboost.hil.signals import bus_map
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
+from ecuboost.errors import Interrupted
 
 
 def add_bus_arguments(parser, default_interface="socketcan"):
@@ -54,13 +55,22 @@ def add_arguments(parser):
     learning.add_arguments(parser)
 
 
+def _finish_learning(args, cal, learned) -> None:
+    """Write the learned table and print where, if the ECU learned."""
+    if learned is not None:
+        print(learning.finish(args, cal, learned))
+
+
 def run(args) -> int:
     """Run the ECU until stopped; print its statistics (and write its learned table)."""
     cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
     learned = learning.start(args, cal)
-    stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration,
-                      xcp_ids=xcp_ids(args), cal_out=args.xcp_cal_out, learned=learned)
+    try:
+        stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration,
+                          xcp_ids=xcp_ids(args), cal_out=args.xcp_cal_out, learned=learned)
+    except Interrupted:
+        _finish_learning(args, cal, learned)  # a signal is the ECU's normal end: its learned table is still written
+        raise
     print(json.dumps(stats, indent=2))
-    if learned is not None:
-        print(learning.finish(args, cal, learned))
+    _finish_learning(args, cal, learned)
     return 0

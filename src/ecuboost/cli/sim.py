@@ -5,7 +5,7 @@ import numpy as np
 
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
-from ecuboost.errors import DataFormatError, ScenarioError
+from ecuboost.errors import ScenarioError
 from ecuboost.measured import write_measured
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim import load_scenario, simulate_scenario
@@ -31,14 +31,11 @@ def run(args) -> int:
     calibration = load_calibration(args.cal) if scenario.mode == "closed_loop" else None
     learned = learning.start(args, calibration) if calibration is not None else None
     columns = simulate_scenario(scenario, params, calibration, learned)
-    try:
-        write_measured(args.output, columns)
-        if args.plot:
-            from ecuboost.plant.plot import plot_run
+    write_measured(args.output, columns)
+    if args.plot:
+        from ecuboost.plant.plot import plot_run
 
-            plot_run(columns, args.plot, title=f"{scenario.mode}: {args.scenario}")
-    except OSError as exc:
-        raise DataFormatError(f"{exc.filename or args.output}: cannot write: {exc.strerror or exc}") from None
+        plot_run(columns, args.plot, title=f"{scenario.mode}: {args.scenario}")
     p_ic = columns["p_ic"]
     print(f"simulated {scenario.duration_s:g} s ({scenario.mode}) to {args.output}: {len(p_ic)} rows, "
           f"p_ic {np.nanmin(p_ic):.1f}..{np.nanmax(p_ic):.1f} kPa")

@@ -28,12 +28,13 @@ from ecuboost.hil.lockstep import Recorder, close_lockstep, new_virtual_channel,
 from ecuboost.hil.metrics import step_response_metrics
 from ecuboost.hil.plant import PlantPeer, settled_plant
 from ecuboost.hil.plot import plot_run
-from ecuboost.hil.realtime import StopFlag, run_realtime
+from ecuboost.hil.realtime import StopFlag, run_realtime, stopping_on_signals
 from ecuboost.can.log import decode_log, read_log
 from ecuboost.can.mdf import add_decoded_signals
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.controller import Controller, read_learned, write_learned
-from ecuboost.errors import BusError
+from ecuboost.atomicfile import atomic_path, output_dir
+from ecuboost.errors import BusError, Interrupted, OutputError
 from ecuboost.jsonfile import write_json
 from ecuboost.measured import write_measured
 
@@ -47,6 +48,8 @@ LOG_FORMATS = ("blf", "asc", "mf4")
 """Bus log formats: python-can's BLF and ASC writers, and its MF4 writer (asammdf)."""
 OPERATING_POINT = ("N_req", "throttle_req")
 """Driver quantities that carry the operating point; unmapped, the embedded plant follows the scenario itself."""
+RUN_OUTPUTS = ("bus.*", "run.csv", "run.png", "metrics.json", "*_stats.json", "ecu_learned.toml")
+"""The files a bench run writes into RUN/ (glob patterns); an earlier run's are removed first."""
 PREROLL_S = 1.0
 """How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
 
@@ -57,9 +60,12 @@ def start_duty(cal, point, learned=None) -> float:
     return Controller(cal, learned).step(point["p_ref"], point["p_ref"], point["N"])
 
 
-def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
-    """Run plant, ECU, driver and recorder in lockstep on a virtual bus; return the peers' stats (``learned``: the
-    ECU's learned feedforward table (%) to start from, overwritten with its final one)."""
+def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
+    """Run plant, ECU, driver and recorder in lockstep on a virtual bus until the end or ``stop``; return (stats, s run).
+
+    ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one. The
+    peers are closed, and the log flushed, whatever ends the run.
+    """
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
     cal = load_calibration(setup.cal_path)
@@ -75,13 +81,16 @@ def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None, lear
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids, learned=learned)
     peers = [recorder, driver, plant, ecu]
-    run_lockstep(peers, setup.duration_s)
-    close_lockstep(peers, setup.duration_s)
+    ran_s = 0.0
+    try:
+        ran_s = run_lockstep(peers, setup.duration_s, stop=stop)
+    finally:
+        close_lockstep(peers, ran_s)
     if cal_out:
         write_calibration(ecu.cal, cal_out)
     if learned is not None:
         learned[...] = ecu.controller.learned
-    return {"ecu": ecu.stats(), "plant": plant.stats(), "driver": driver.link.stats()}
+    return {"ecu": ecu.stats(), "plant": plant.stats(), "driver": driver.link.stats()}, ran_s
 
 
 class _Seen(can.Listener):
@@ -158,7 +167,8 @@ def _stop(process, name, timeout_s=30.0):
         process.kill()
         process.wait()
         return f"ecuboost {name} did not stop within {timeout_s:g} s of SIGTERM"
-    return None if process.returncode == 0 else f"ecuboost {name} exited with code {process.returncode}"
+    stopped = (0, 128 + signal.SIGINT, 128 + signal.SIGTERM)  # a peer ended by a signal exits 130 / 143
+    return None if process.returncode in stopped else f"ecuboost {name} exited with code {process.returncode}"
 
 
 def _enlarge_receive_queue(bus) -> None:
@@ -174,10 +184,10 @@ def _enlarge_receive_queue(bus) -> None:
             continue
 
 
-def _wait_ready(seen, wanted, processes, where) -> None:
-    """Wait until frames with all IDs ``wanted`` were seen; raise BusError if a process dies or time runs out."""
+def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
+    """Wait until frames with all IDs ``wanted`` were seen or ``interrupt`` is set; raise BusError if a process dies or time runs out."""
     deadline = time.monotonic() + READY_TIMEOUT_S
-    while not wanted <= seen.ids:
+    while not wanted <= seen.ids and not interrupt.is_set():
         for name, process in processes.items():
             if process.poll() is not None:
                 raise BusError(f"ecuboost {name} exited with code {process.returncode} before it was ready")
@@ -187,8 +197,9 @@ def _wait_ready(seen, wanted, processes, where) -> None:
         seen.changed.clear()
 
 
-def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, cal_out=None, learned=None) -> tuple:
-    """Start plant and ECU processes, record the bus, drive the scenario; return (stats, t0 of the run).
+def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, cal_out=None, learned=None,
+                  interrupt=None) -> tuple:
+    """Start plant and ECU processes, record the bus, drive the scenario until its end or ``interrupt``; return (stats, t0, s run).
 
     With a ``learned`` table (%) the ECU process starts from it (through ``ecu_learned.toml`` in ``out_dir``,
     which it writes back when it stops) and ``learned`` is overwritten with its final table.
@@ -211,6 +222,7 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     if learned is not None:
         cal = load_calibration(setup.cal_path)
         learned_path = write_learned(Path(out_dir) / "ecu_learned.toml", cal, learned)
+    interrupt = interrupt or StopFlag()
     processes = {}
     profile = _HeldProfile(setup.profile)
     driver = DriverPeer(BusLink(lambda: open_bus(interface, channel)), signal_map, profile)
@@ -223,11 +235,12 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
         driver_started = time.monotonic()
         driver_thread.start()
         wanted = {signal_map.codec[signal_map.bindings[q].message].frame_id for q in ("p_ic", "wg_dc")}
-        _wait_ready(seen, wanted, processes, f"{interface} {channel}")
-        time.sleep(PREROLL_S)
+        _wait_ready(seen, wanted, processes, f"{interface} {channel}", interrupt)
+        interrupt.wait(PREROLL_S)
         t0 = time.time()
         profile.start(time.monotonic() - driver_started)
-        time.sleep(setup.duration_s)
+        interrupt.wait(setup.duration_s)
+        ran_s = min(time.time() - t0, setup.duration_s)
     finally:
         stop.set()
         if driver_thread.is_alive():
@@ -242,7 +255,7 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     if learned is not None:
         learned[...] = read_learned(learned_path, cal)
     stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
-    return stats, t0
+    return stats, t0, ran_s
 
 
 def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
@@ -280,29 +293,53 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     return metrics
 
 
+def fresh_run_dir(out_dir) -> Path:
+    """Create ``out_dir`` and remove the files an earlier bench run left there (RUN_OUTPUTS), so runs never mix."""
+    out_dir = output_dir(out_dir)
+    for pattern in RUN_OUTPUTS:
+        for old in out_dir.glob(pattern):
+            try:
+                old.unlink()
+            except OSError as exc:
+                raise OutputError(f"{old}: cannot remove this file of an earlier run: {exc.strerror}") from None
+    return out_dir
+
+
 def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
               learned=None) -> dict:
     """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics.
 
     ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
     ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one.
+    SIGINT / SIGTERM end the run early: the log is closed with every frame, the part that ran is
+    evaluated into metrics marked ``partial``, then Interrupted is raised naming the signal.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = fresh_run_dir(out_dir)
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
+    interrupt = StopFlag()
+    with stopping_on_signals(interrupt), atomic_path(log_path) as temporary:
+        if interface == "virtual":
+            (stats, ran_s), t0 = run_embedded(setup, temporary, channel, xcp_ids, cal_out, learned, interrupt), 0.0
+        else:
+            stats, t0, ran_s = run_processes(setup, temporary, out_dir, interface, channel, xcp_ids, cal_out, learned,
+                                             interrupt)
     if interface == "virtual":
-        stats, t0 = run_embedded(setup, log_path, channel, xcp_ids, cal_out, learned), 0.0
         for name, peer_stats in stats.items():
             write_json(peer_stats, out_dir / f"{name}_stats.json")
-    else:
-        stats, t0 = run_processes(setup, log_path, out_dir, interface, channel, xcp_ids, cal_out, learned)
     meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
             "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
             "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
-            "wall_time_s": time.monotonic() - started, "log": log_path.name}
+            "wall_time_s": time.monotonic() - started, "log": log_path.name,
+            "partial": interrupt.signum is not None, "ran_s": ran_s}
+    if interrupt.signum is not None:
+        try:
+            evaluate(setup, log_path, out_dir, stats, t0, meta)
+        except BusError as exc:
+            raise Interrupted(interrupt.signum, f"after {ran_s:.3g} s, log {log_path} written; {exc}") from None
+        raise Interrupted(interrupt.signum, f"partial run ({ran_s:.3g} of {setup.duration_s:g} s) written to {out_dir}/")
     metrics = evaluate(setup, log_path, out_dir, stats, t0, meta)
     if log_format == "mf4":
         add_decoded_signals(log_path, setup.signal_map().dbc_path)

@@ -26,8 +26,8 @@ def _deliver(peers) -> int:
     return delivered
 
 
-def run_lockstep(peers, duration_s, after_step=None) -> float:
-    """Tick ``peers`` (in list order at equal times) up to ``duration_s`` (s); return the end time (s).
+def run_lockstep(peers, duration_s, after_step=None, stop=None) -> float:
+    """Tick ``peers`` (in list order at equal times) up to ``duration_s`` (s) or until ``stop`` is set; return the end time (s).
 
     ``after_step()`` is called whenever all frames of one instant have been delivered.
     """
@@ -35,6 +35,8 @@ def run_lockstep(peers, duration_s, after_step=None) -> float:
     end_us = int(round(duration_s * 1e6))
     now_us = 0
     while now_us <= end_us:
+        if stop is not None and stop.is_set():
+            return table[0][1]["t"]
         for peer, state in table:
             state["t"] = now_us / 1e6
         for peer, state in table:

@@ -6,6 +6,8 @@ slow guest (font cache), and the run itself must not wait for it.
 
 import numpy as np
 
+from ecuboost.atomicfile import save_figure
+
 
 def plot_run(columns, path, title="") -> None:
     """Draw p_ref/p_ic (kPa), wg_dc with u_ff/P/I/D (%), N (rpm) and ECU mode over t (s) into PNG ``path``."""
@@ -33,5 +35,5 @@ def plot_run(columns, path, title="") -> None:
     ax_n.set_xlabel("t [s]")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)

@@ -7,6 +7,7 @@ peer counts them as deadline misses from the lateness it is given); the schedule
 what it owes (the ECU: fail-safe duty) and flushes its log.
 """
 
+import contextlib
 import signal
 import threading
 import time
@@ -15,24 +16,42 @@ from ecuboost.hil.timing import missed_slots
 
 
 class StopFlag:
-    """Set by a signal handler or another thread to end a real-time loop."""
+    """Set by a signal handler or another thread to end a real-time loop; ``signum`` names the signal, if one."""
 
     def __init__(self):
         self.event = threading.Event()
+        self.signum = None
 
-    def set(self, *_):
-        """Ask the loop to stop (usable as a signal handler)."""
+    def set(self, signum=None, _frame=None):
+        """Ask the loop to stop (usable as a signal handler: the first signal is remembered)."""
+        if signum is not None and self.signum is None:
+            self.signum = signum
         self.event.set()
 
     def is_set(self) -> bool:
         """Tell whether the loop should stop."""
         return self.event.is_set()
 
+    def wait(self, timeout_s) -> bool:
+        """Wait up to ``timeout_s`` (s) for the flag; return whether it is set."""
+        return self.event.wait(timeout_s)
 
-def install_signal_handlers(stop: StopFlag) -> None:
-    """Make SIGINT and SIGTERM set ``stop`` instead of killing the process (main thread only)."""
-    signal.signal(signal.SIGINT, stop.set)
-    signal.signal(signal.SIGTERM, stop.set)
+
+@contextlib.contextmanager
+def stopping_on_signals(stop: StopFlag):
+    """Within the block, SIGINT and SIGTERM set ``stop`` instead of interrupting; the previous handlers return after.
+
+    Outside the main thread (where Python takes no signals) the block runs unchanged.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    previous = {s: signal.signal(s, stop.set) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on_started=None) -> float:

@@ -5,35 +5,29 @@ runs until SIGINT / SIGTERM or ``duration_s``, then sends its parting frames, fl
 writes its statistics as JSON.
 """
 
+import contextlib
 import sys
 
 import can
 
+from ecuboost.atomicfile import atomic_path
+
 from ecuboost.hil.ecu import EcuPeer, compile_controller
 from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.plant import PLANT_INPUTS, PlantPeer
-from ecuboost.hil.realtime import StopFlag, install_signal_handlers, run_realtime
+from ecuboost.hil.realtime import StopFlag, run_realtime, stopping_on_signals
 from ecuboost.calibration import write_calibration
+from ecuboost.errors import Interrupted
 from ecuboost.jsonfile import write_json
 
 
-def _link(interface, channel, log_path, frame_ids=None) -> BusLink:
-    """Open a reconnecting link on ``interface``/``channel``, logging to ``log_path`` if given.
+def _link(interface, channel, logger, frame_ids=None) -> BusLink:
+    """Open a reconnecting link on ``interface``/``channel``, logging to ``logger`` (a can.Listener) if given.
 
     ``frame_ids`` (11-bit IDs) become receive filters, so the kernel drops other frames for us.
     """
-    logger = can.Logger(str(log_path)) if log_path else None
     filters = None if frame_ids is None else [{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in frame_ids]
     return BusLink(lambda: open_bus(interface, channel, can_filters=filters), logger=logger)
-
-
-def _stop_flag(stop) -> StopFlag:
-    """Return ``stop``, or a new StopFlag set by SIGINT / SIGTERM when none is given (main thread)."""
-    if stop is not None:
-        return stop
-    stop = StopFlag()
-    install_signal_handlers(stop)
-    return stop
 
 
 def _announce(what, interface, channel):
@@ -48,6 +42,29 @@ def _finish(stats, stats_path) -> dict:
     return stats
 
 
+def _serve(make_peer, what, interface, channel, log_path, stats_path, duration_s, stop, finish=None) -> dict:
+    """Run the peer ``make_peer(logger)`` until ``stop`` or ``duration_s``; close its log, ``finish(peer)``, write its stats.
+
+    Without a given ``stop``, SIGINT / SIGTERM end the run; the log, ``finish`` and the stats still
+    happen, then Interrupted is raised naming the signal. Returns the stats.
+    """
+    own_stop = stop is None
+    stop = StopFlag() if own_stop else stop
+    with contextlib.ExitStack() as stack:
+        if own_stop:
+            stack.enter_context(stopping_on_signals(stop))
+        temporary = stack.enter_context(atomic_path(log_path)) if log_path else None
+        peer = make_peer(can.Logger(str(temporary)) if temporary else None)
+        run_realtime(peer, stop, duration_s, on_started=_announce(what, interface, channel))
+    if finish is not None:
+        finish(peer)
+    stats = _finish(peer.stats(), stats_path)
+    if own_stop and stop.signum is not None:
+        raise Interrupted(stop.signum, f"{what} stopped; " + ", ".join(
+            f"{name} written" for name, path in (("log", log_path), ("stats", stats_path)) if path))
+    return stats
+
+
 def serve_ecu(cal, signal_map, interface, channel, log_path=None, stats_path=None, duration_s=None,
               stop=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
     """Run the ECU peer with calibration ``cal`` on ``signal_map``'s bus in real time; return (and write) its stats.
@@ -56,20 +73,29 @@ def serve_ecu(cal, signal_map, interface, channel, log_path=None, stats_path=Non
     ``learned``: the learned feedforward table (%) the ECU starts from, overwritten with its final one.
     """
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
-    ecu = EcuPeer(_link(interface, channel, log_path), signal_map, cal, xcp_ids=xcp_ids, learned=learned)
-    run_realtime(ecu, _stop_flag(stop), duration_s, on_started=_announce("ecu", interface, channel))
-    if cal_out:
-        write_calibration(ecu.cal, cal_out)
-    if learned is not None:
-        learned[...] = ecu.controller.learned
-    return _finish(ecu.stats(), stats_path)
+
+    def make_peer(logger):
+        """Return the ECU peer on a link that logs to ``logger``."""
+        return EcuPeer(_link(interface, channel, logger), signal_map, cal, xcp_ids=xcp_ids, learned=learned)
+
+    def finish(ecu):
+        """Write the ECU's final calibration to ``cal_out`` and its learned table into ``learned``, if asked."""
+        if cal_out:
+            write_calibration(ecu.cal, cal_out)
+        if learned is not None:
+            learned[...] = ecu.controller.learned
+
+    return _serve(make_peer, "ecu", interface, channel, log_path, stats_path, duration_s, stop, finish)
 
 
 def serve_plant(plant, signal_map, p_amb_kPa, T_amb_K, interface, channel, operating_point=None, N_rpm=2500.0,
                 throttle_pct=100.0, duty_pct=0.0, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
     """Run the plant peer around ``plant`` on ``signal_map``'s bus in real time; return (and write) its stats."""
     accepted = [signal_map.codec[name].frame_id for name in signal_map.messages_of(PLANT_INPUTS)]
-    peer = PlantPeer(_link(interface, channel, log_path, accepted), signal_map, plant, p_amb_kPa, T_amb_K,
-                     operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct, duty_pct=duty_pct)
-    run_realtime(peer, _stop_flag(stop), duration_s, on_started=_announce("plant", interface, channel))
-    return _finish(peer.stats(), stats_path)
+
+    def make_peer(logger):
+        """Return the plant peer on a link that logs to ``logger``."""
+        return PlantPeer(_link(interface, channel, logger, accepted), signal_map, plant, p_amb_kPa, T_amb_K,
+                         operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct, duty_pct=duty_pct)
+
+    return _serve(make_peer, "plant", interface, channel, log_path, stats_path, duration_s, stop)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ecuboost.errors import ModelParameterError
+from ecuboost.errors import ModelParameterError, shown
 from ecuboost.tomlfile import read_toml
 from ecuboost.numeric.actuator import SHAPES
 from ecuboost.numeric.restriction import critical_ratio, psi
@@ -179,7 +179,7 @@ def _number(values, name, source):
     """Return parameter ``name`` as a finite float or raise ModelParameterError naming it."""
     value = values[name]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ModelParameterError(f"{source}: {name} = {value!r} must be a finite number")
+        raise ModelParameterError(f"{source}: {name} = {shown(value)} must be a finite number")
     return float(value)
 
 
@@ -194,7 +194,7 @@ def _table(values, name, source):
         try:
             arrays.append(np.array([_number({key: v}, key, source) for v in value]))
         except ModelParameterError:
-            raise ModelParameterError(f"{source}: {key} = {value!r} must hold finite numbers only") from None
+            raise ModelParameterError(f"{source}: {key} = {shown(value)} must hold finite numbers only") from None
     axis = arrays[0]
     for key, arr in zip(keys[1:], arrays[1:]):
         if arr.shape != axis.shape:
@@ -213,10 +213,10 @@ def _build(values, sources) -> PlantParameters:
         signed = name == "sensor.p_ic_bias_kPa"
         if (name in NONNEGATIVE and header[i] < 0) or (name not in NONNEGATIVE and not signed and header[i] <= 0):
             bound = ">= 0" if name in NONNEGATIVE else "> 0"
-            raise ModelParameterError(f"{source}: {name} = {header[i]!r} must be {bound}")
+            raise ModelParameterError(f"{source}: {name} = {shown(header[i])} must be {bound}")
     for name, codes in CHOICES.items():
         if values[name] not in codes:
-            raise ModelParameterError(f"{source}: {name} = {values[name]!r} must be one of {sorted(codes)}")
+            raise ModelParameterError(f"{source}: {name} = {shown(values[name])} must be one of {sorted(codes)}")
         header[P_SHAPE] = codes[values[name]]
     checks = (
         (P_LIN_UMIN, P_LIN_UMAX, "actuator.linear_u_min_pct < actuator.linear_u_max_pct"),

@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from ecuboost.atomicfile import save_figure
+
 
 def plot_run(columns, path, title=""):
     """Write a PNG at path with p_ic/p_ref (kPa), wg_dc and wg_pos (%) against t (s)."""
@@ -24,5 +26,5 @@ def plot_run(columns, path, title=""):
     ax_u.set_xlabel("t [s]")
     ax_u.legend(loc="best")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)

@@ -5,7 +5,7 @@ import numbers
 
 
 from ecuboost.numeric.compiled import kernel
-from ecuboost.errors import ScenarioError
+from ecuboost.errors import ScenarioError, shown
 from ecuboost.plant.engine import new_outputs, new_state, plant_step
 from ecuboost.plant.layout import OUTPUT_NAMES, S_TIME
 from ecuboost.plant.parameters import load_plant_parameters
@@ -26,7 +26,7 @@ def _check_inputs(wg_dc_pct, throttle_pct, N_rpm):
                                 ("N", N_rpm, 1.0, 10000.0)):
         if not (isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
                 and lo <= value <= hi):
-            raise ScenarioError(f"plant input {name} = {value!r} must be a number in [{lo:g}, {hi:g}]")
+            raise ScenarioError(f"plant input {name} = {shown(value)} must be a number in [{lo:g}, {hi:g}]")
 
 
 class Plant:
@@ -54,7 +54,7 @@ class Plant:
         """Advance round(duration_s/dt_s) (at least one) steps in compiled code; return the measured p_ic (kPa)."""
         _check_inputs(wg_dc_pct, throttle_pct, N_rpm)
         if not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s) and duration_s >= 0.0):
-            raise ScenarioError(f"plant advance: duration_s = {duration_s!r} must be a finite number >= 0")
+            raise ScenarioError(f"plant advance: duration_s = {shown(duration_s)} must be a finite number >= 0")
         n = max(int(round(duration_s / self.dt_s)), 1)
         return advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
                              float(N_rpm), self.p_amb_kPa, self.T_amb_K)

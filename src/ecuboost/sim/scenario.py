@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ecuboost.errors import ScenarioError
+from ecuboost.errors import ScenarioError, shown
 from ecuboost.tomlfile import read_toml
 from ecuboost.sim.schedule import IN_LEN, INPUT_NAMES, RANGES, Schedule
 from ecuboost.sim.simulate import ROW_NAMES
@@ -75,9 +75,9 @@ def _segments(path, segments, mode):
             raise ScenarioError(f"{where}: missing key 't'")
         t = _number(where, "t", seg["t"], 0.0, 1e7)
         if i == 1 and t != 0.0:
-            raise ScenarioError(f"{where}: the first segment must start at t = 0, not {t!r}")
+            raise ScenarioError(f"{where}: the first segment must start at t = 0, not {shown(t)}")
         if times and t <= times[-1]:
-            raise ScenarioError(f"{where}: t = {t!r} s must be later than the previous segment's {times[-1]!r} s")
+            raise ScenarioError(f"{where}: t = {shown(t)} s must be later than the previous segment's {shown(times[-1])} s")
         ramp = seg.get("ramp", False)
         if not isinstance(ramp, bool):
             raise ScenarioError(f"{where}: ramp = {ramp!r} must be true or false")

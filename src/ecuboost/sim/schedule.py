@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecuboost.numeric.compiled import kernel
-from ecuboost.errors import ScenarioError
+from ecuboost.errors import ScenarioError, shown
 
 IN_N = 0          # engine speed [rpm]
 IN_THROTTLE = 1   # throttle [%]
@@ -49,7 +49,7 @@ class Schedule:
             lo, hi = RANGES[name]
             bad = np.flatnonzero(~((column >= lo) & (column <= hi)))
             if bad.size:
-                raise ScenarioError(f"{source}: knot {bad[0] + 1} (t = {t[bad[0]]:g} s): {name} = {column[bad[0]]!r} "
+                raise ScenarioError(f"{source}: knot {bad[0] + 1} (t = {t[bad[0]]:g} s): {name} = {shown(column[bad[0]])} "
                                     f"must lie in [{lo:g}, {hi:g}]")
 
     def first(self):

@@ -20,7 +20,7 @@ from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
 from ecuboost.numeric.compiled import array_kernel, kernel
 from ecuboost.controller.layout import P_TS
-from ecuboost.errors import ScenarioError
+from ecuboost.errors import ScenarioError, shown
 from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
@@ -130,7 +130,7 @@ def _noise_vector(noise):
     vec = np.zeros(ROW_LEN)
     for name, std in (noise or {}).items():
         if name not in ROW_NAMES or name == "t" or not (math.isfinite(std) and std >= 0.0):
-            raise ScenarioError(f"simulation: noise {name} = {std!r}: needs a signal column and a std >= 0")
+            raise ScenarioError(f"simulation: noise {name} = {shown(std)}: needs a signal column and a std >= 0")
         vec[ROW_NAMES.index(name)] = std
     return vec
 
@@ -212,7 +212,7 @@ def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, 
     schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
         if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
-            raise ScenarioError(f"simulation: {name} = {value!r} must be a finite number > 0")
+            raise ScenarioError(f"simulation: {name} = {shown(value)} must be a finite number > 0")
     loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s, learned)
     loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1))
     loop.state[S_TIME] = 0.0

@@ -174,6 +174,8 @@ def identify_step(t_s, u_pct, y_kPa, N_rpm=None, limits=Limits()) -> Identificat
     bad = ~(np.isfinite(u_pct) & np.isfinite(y_kPa))
     if bad.any():
         raise ExperimentRejected(f"non-finite wg_dc or p_ic at t = {t_s[np.argmax(bad)]:.6g} s")
+    if t_s.size < 3:
+        raise ExperimentRejected(f"{t_s.size} sample(s): a duty step needs samples before and after it")
     i, u0, u1 = _split(t_s, u_pct, limits)
     if N_rpm is not None:
         N_rpm = np.asarray(N_rpm, dtype=np.float64)

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.jsonfile import write_json
 from ecuboost.tuning import feedforward, limit as limit_mod, rules, studies as plans, verify
 from ecuboost.tuning.verify import NOMINAL
@@ -40,7 +41,7 @@ def _plot_steps(result, path):
         ax.set_ylabel("p_ic [kPa]")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    save_figure(fig, path, dpi=90)
     plt.close(fig)
 
 
@@ -66,7 +67,7 @@ def _plot_closed_loop(cases, path):
         ax.set_ylabel("kPa")
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    save_figure(fig, path, dpi=90)
     plt.close(fig)
 
 
@@ -388,8 +389,7 @@ def _study_sections(outcome):
 
 def write_report(outcome, directory, calibration_path):
     """Write report.md, results.json and the PNGs of ``outcome`` into ``directory``; return the report path."""
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = output_dir(directory)
     lines = ["# Boost controller tune", "",
              f"Calibration: `{Path(calibration_path).name}`; λ = {outcome.lam_s:g} s; Kp schedule "
              f"e1 = {outcome.schedule['e1']:g} kPa, e2 = {outcome.schedule['e2']:g} kPa, "
@@ -416,7 +416,7 @@ def write_report(outcome, directory, calibration_path):
     cases = verify.speed_cases(outcome.speeds, outcome.calibration, outcome.plant_file, directions=("up",))
     _plot_closed_loop(cases, directory / "closed_loop.png")
     path = directory / "report.md"
-    path.write_text("\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
     write_json(results_dict(outcome), directory / "results.json", indent=None)
     return path
 

@@ -7,11 +7,25 @@ processes, any other scheduler string is the address of a running Dask scheduler
 in case order. ``fn`` and the cases must be picklable (module-level function, plain data).
 """
 
+import ctypes
 import itertools
+import signal
 from concurrent.futures import ProcessPoolExecutor
 
 LOCAL = "local"
 """Scheduler value that starts a Dask LocalCluster."""
+PR_SET_PDEATHSIG = 1
+"""Linux prctl option (linux/prctl.h): the signal a process gets when its parent dies."""
+
+
+def _worker_start() -> None:
+    """Set up a pool worker: SIGINT and SIGTERM are the parent's to handle; die with the parent (Linux)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass  # not Linux: the parent's exit still terminates the pool (Runner.__exit__)
 
 
 class Runner:
@@ -35,7 +49,7 @@ class Runner:
             else:
                 self._client = Client(self.scheduler)
         elif self.workers > 1:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_start)
         return self
 
     def map(self, fn, cases):
@@ -47,12 +61,16 @@ class Runner:
             return list(self._pool.map(fn, cases, chunksize=max(len(cases) // (4 * self.workers), 1)))
         return [fn(case) for case in cases]
 
-    def __exit__(self, *exc):
+    def __exit__(self, kind, *_):
+        """Close the cluster or pool; after an exception (an interrupt) terminate the workers at once."""
         for resource in (self._client, self._cluster):
             if resource is not None:
                 resource.close()
         if self._pool is not None:
-            self._pool.shutdown()
+            if kind is not None:
+                for process in list(self._pool._processes.values()):  # no public terminate before Python 3.14
+                    process.terminate()
+            self._pool.shutdown(wait=kind is None, cancel_futures=kind is not None)
         return False
 
 

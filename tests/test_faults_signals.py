@@ -1,0 +1,118 @@
+"""Real SIGINT / SIGTERM sent to running commands: a clean end, every sent frame logged, partial metrics, exit 130 / 143."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ecuboost.can.log import read_log
+
+from faults import SCENARIOS, files_under, run_process
+
+
+def _start(argv, cwd=None) -> subprocess.Popen:
+    """Start ``python -m ecuboost argv``."""
+    return subprocess.Popen([sys.executable, "-m", "ecuboost", *map(str, argv)], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(condition, process, timeout_s=120.0) -> None:
+    """Poll ``condition()`` until true; fail if ``process`` ends first or time runs out."""
+    end = time.monotonic() + timeout_s
+    while not condition():
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.05)
+
+
+def _long_scenario(tmp_path) -> Path:
+    """Return the demo scenario stretched to 600 s, so a signal always lands while it runs."""
+    text = (SCENARIOS / "demo.toml").read_text().replace("duration = 12.0", "duration = 600.0")
+    path = tmp_path / "long.toml"
+    path.write_text(text)
+    return path
+
+
+def _growing_log(run) -> bool:
+    """Tell whether the bench's log, still under its temporary name, holds some frames (ASC, 40 kB)."""
+    return any(p.stat().st_size > 40_000 for p in Path(run).glob(".bus.*.asc")) if Path(run).is_dir() else False
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_bench_on_a_signal_logs_every_sent_frame_and_writes_partial_metrics(signum, tmp_path):
+    run = tmp_path / "RUN"
+    run.mkdir()
+    (run / "metrics.json").write_text('{"from": "an earlier run"}\n')
+    (run / "bus.blf").write_bytes(b"an earlier run's log")
+    process = _start(["bench", "--scenario", _long_scenario(tmp_path), "--log-format", "asc", "-o", run])
+    _wait_for(lambda: _growing_log(run), process)
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=120)
+    name = signal.Signals(signum).name
+    assert process.returncode == 128 + signum, err
+    assert err.strip().splitlines() == [err.strip()] and err.startswith(f"ecuboost bench: interrupted by {name}: "
+                                                                         "partial run ("), err
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["partial"] is True and 0.0 < metrics["ran_s"] < 600.0
+    frames = read_log(run / "bus.asc")  # complete: closed with its End TriggerBlock
+    assert metrics["frames_sent"] == metrics["frames_logged"] == len(frames) > 500
+    assert sorted(p.name for p in files_under(run)) == sorted(
+        ["bus.asc", "run.csv", "run.png", "metrics.json", "ecu_stats.json", "plant_stats.json", "driver_stats.json"])
+    print(f"{name}: frames sent {metrics['frames_sent']}, logged {len(frames)}, ran {metrics['ran_s']:g} s")
+
+
+def test_ecu_peer_on_sigint_closes_its_log_and_exits_130(tmp_path):
+    log, stats = tmp_path / "ecu.blf", tmp_path / "ecu.json"
+    process = _start(["ecu", "--interface", "virtual", "--channel", "faults-sigint-virtual", "--log", log,
+                      "--stats", stats])
+    assert "running on virtual" in process.stderr.readline()
+    time.sleep(0.3)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert err.strip() == "ecuboost ecu: interrupted by SIGINT: ecu stopped; log written, stats written"
+    assert len(read_log(log)) == json.loads(stats.read_text())["link_sent"] > 10
+
+
+def _children(pid) -> set:
+    """Return the ids of the live child processes of ``pid`` (Linux /proc)."""
+    kids = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            kids.add(int(stat.parent.name))
+    return kids
+
+
+def test_tune_on_sigterm_takes_its_sweep_workers_with_it(tmp_path):
+    process = _start(["tune", "--speeds", "3000,4000", "--workers", "2", "-o", tmp_path / "cal.toml"])
+    _wait_for(lambda: len(_children(process.pid)) >= 2, process, timeout_s=300)
+    workers = _children(process.pid)
+    process.send_signal(signal.SIGTERM)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "ecuboost tune: interrupted by SIGTERM"
+    time.sleep(0.5)
+    assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()
+                and Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert files_under(tmp_path) == set()  # no calibration, no report: the tune did not finish
+
+
+def test_analyze_on_sigint_writes_nothing(tmp_path):
+    data = tmp_path / "run.csv"
+    sim = run_process(["sim", "--scenario", _long_scenario(tmp_path), "-o", data])
+    assert sim.returncode == 0, sim.stderr
+    process = _start(["analyze", data, "--json", tmp_path / "report.json", "--report", tmp_path / "report"])
+    time.sleep(3.0)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "ecuboost analyze: interrupted by SIGINT"
+    assert sorted(p.name for p in files_under(tmp_path)) == ["long.toml", "run.csv"]
