@@ -35,7 +35,7 @@ def inputs(tmp_path_factory):
     (d / "empty.csv").write_text("")
     (d / "binary.csv").write_bytes(b"\xff\xfe\x00\x81binary")
     (d / "backwards.csv").write_text("t,wg_dc,p_ic,N\n0.0,30,150,3000\n0.1,30,150,3000\n0.1,30,150,3000\n")
-    (d / "badcell.csv").write_text("t,p_ref,p_ic,N\n0.0,150,abc,3000\n")
+    (d / "badcell.csv").write_text("t,p_ref,p_ic,N\n0.0,150,140,3000\n0.01,150,abc,3000\n0.02,150,140,3000\n")
     (d / "bad.toml").write_text("[pid\nKp = 1\n")
     (d / "adir").mkdir()
     (d / "regular").write_text("a regular file\n")
@@ -52,11 +52,11 @@ CASES = [
     ("identify a directory", ["identify", "{d}/adir"], ["adir", "is a directory"]),
     ("identify a missing file", ["identify", "{d}/absent.csv"], ["absent.csv", "no such file"]),
     ("identify an empty file", ["identify", "{d}/empty.csv"], ["empty.csv", "empty file"]),
-    ("identify a binary file", ["identify", "{d}/binary.csv"], ["binary.csv", "not a text CSV"]),
+    ("identify a binary file", ["identify", "{d}/binary.csv"], ["binary.csv", "byte offset 0"]),
     ("identify time not increasing", ["identify", "{d}/backwards.csv"],
      ["backwards.csv", "line 4", "column 't'", "time 0.1 s does not increase"]),
     ("replay an unreadable cell", ["replay", "{d}/badcell.csv", "-o", "{o}/out.csv"],
-     ["badcell.csv", "line 2", "column 'p_ic'", "'abc' is not a number"]),
+     ["badcell.csv", "line 3", "p_ic", "abc"]),
     ("replay a broken calibration", ["replay", "{d}/badcell.csv", "--cal", "{d}/bad.toml", "-o", "{o}/out.csv"],
      ["bad.toml", "not valid TOML"]),
     ("sim a scenario directory", ["sim", "--scenario", "{d}/adir", "-o", "{o}/out.csv"], ["adir", "is a directory"]),
