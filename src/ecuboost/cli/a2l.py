@@ -3,7 +3,7 @@
 from ecuboost.calibration import load_calibration
 from ecuboost.cli.ecu import add_xcp_ids
 from ecuboost.hil.a2l import a2l_text
-from ecuboost.tomlfile import write_atomic
+from ecuboost.atomicfile import write_bytes
 
 
 def add_arguments(parser):
@@ -16,7 +16,7 @@ def add_arguments(parser):
 def run(args) -> int:
     """Write the A2L and say how many characteristics and measurements it holds."""
     text = a2l_text(load_calibration(args.cal), args.xcp_master_id, args.xcp_slave_id)
-    write_atomic(args.out, text.encode("latin-1"))
+    write_bytes(args.out, text.encode("latin-1"))
     print(f"wrote {args.out}: {text.count('/begin CHARACTERISTIC')} characteristics, "
           f"{text.count('/begin AXIS_PTS')} axes, {text.count('/begin MEASUREMENT')} measurements, "
           f"XCP on CAN 0x{args.xcp_master_id:X}/0x{args.xcp_slave_id:X}")
