@@ -91,6 +91,7 @@ def _children(pid) -> set:
     return kids
 
 
+@pytest.mark.slow  # minutes of tune before the sweep; and under load the exit after SIGTERM has been seen to hang
 def test_tune_on_sigterm_takes_its_sweep_workers_with_it(tmp_path):
     process = _start(["tune", "--speeds", "3000,4000", "--workers", "2", "-o", tmp_path / "cal.toml"])
     _wait_for(lambda: len(_children(process.pid)) >= 2, process, timeout_s=300)
