@@ -63,6 +63,34 @@ EMPTY_NAN = re.compile(r"(?<![^,\n])nan(?=[,\n])")
 """A written 'nan' cell, to be left empty."""
 
 
+PRESSURE_COLUMNS = ("p_ic", "p_amb", "p_ref", "p_wg", "p_ac", "p_bc", "p_im")
+"""The schema's pressure columns (kPa)."""
+READABLE = {
+    "N": (0.0, 20000.0), "wg_dc": (0.0, 100.0), "T_amb": (200.0, 350.0), "m_air": (0.0, 5.0),
+    "throttle": (0.0, 100.0), "wg_pos": (-5.0, 105.0), "w_tc": (0.0, 50000.0),
+    **{name: (1.0, 1000.0) for name in PRESSURE_COLUMNS},
+}
+"""What a sensor can read, per schema column (units of SCHEMA_UNITS): absolute pressures 1..1000 kPa,
+duty and throttle 0..100 %, wastegate position -5..105 % (a little past its ends), speeds, flow and
+temperature far beyond any engine's. A sample outside is a sensor or logging fault, not a measurement."""
+
+
+def mask_unreadable(columns, source) -> list:
+    """Set samples outside what the sensor can read (READABLE) to NaN in place; return one warning per column affected."""
+    warnings = []
+    for name, (low, high) in READABLE.items():
+        if name not in columns:
+            continue
+        column = np.asarray(columns[name], dtype=np.float64)
+        beyond = np.isfinite(column) & ((column < low) | (column > high))
+        if beyond.any():
+            first = int(np.flatnonzero(beyond)[0])
+            columns[name] = np.where(beyond, np.nan, column)
+            warnings.append(f"{source}: column {name!r}: {int(beyond.sum())} samples beyond what the sensor can read "
+                            f"[{low:g}, {high:g}] masked (first: sample {first + 1}, {shown(column[first])})")
+    return warnings
+
+
 class ColumnAccess:
     """Mapping-style access to a ``columns`` dict of equal-length float64 arrays with a ``t`` column."""
 

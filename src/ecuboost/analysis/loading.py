@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ecuboost.errors import DataFormatError
+from ecuboost.errors import DataFormatError, shown
 from ecuboost.logs import read_log
-from ecuboost.measured import ColumnAccess
+from ecuboost.measured import ColumnAccess, mask_unreadable
 
 
 @dataclass(frozen=True)
@@ -101,15 +101,15 @@ def load(path, dbc=None, channels=None, record=None, signals=None) -> Dataset:
 
 def prepare(raw, source) -> Dataset:
     """Resample columns (schema units) onto a uniform grid and mask NaNs/gaps; return a Dataset with warnings."""
-    warnings = []
     columns = {name: np.asarray(col, dtype=np.float64) for name, col in raw.items()}
+    warnings = mask_unreadable(columns, source)  # one impossible sample must not decide the analysis
     t = columns["t"]
     if t.size < 10:
         raise DataFormatError(f"{source}: only {t.size} samples, need at least 10")
     steps = np.diff(t)
     if np.any(steps <= 0):
         i = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise DataFormatError(f"{source}: sample {i}: time {t[i]!r} s does not increase (previous {t[i - 1]!r} s)")
+        raise DataFormatError(f"{source}: sample {i}: time {shown(t[i])} s does not increase (previous {shown(t[i - 1])} s)")
     dt = float(np.median(steps))
     valid = np.ones(t.size, dtype=bool)
     if np.any(np.abs(steps - dt) > 0.1 * dt):

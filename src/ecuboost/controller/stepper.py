@@ -1,6 +1,6 @@
 """A thin Python handle on the compiled tick, for loops driven from Python (bus ECU, experiments)."""
 
-from ecuboost.controller.layout import OUT_FAULT, OUT_SAT, TERM_NAMES, new_outputs, new_state, pack
+from ecuboost.controller.layout import OUT_FAULT, OUT_SAT, S_RESTART, TERM_NAMES, new_outputs, new_state, pack
 from ecuboost.controller.learned import check_learned, learned_view
 from ecuboost.controller.tick import reset, tick
 
@@ -20,6 +20,10 @@ class Controller:
     def step(self, r_kPa, y_kPa, N_rpm) -> float:
         """Advance one tick Ts with reference r, measured boost y (kPa) and speed N (rpm); return duty (%)."""
         return tick(self.params, self.state, self.out, r_kPa, y_kPa, N_rpm)
+
+    def hold(self) -> None:
+        """Keep the PID memory through an input outage; the next tick restarts only the derivative (as the fail-safe)."""
+        self.state[S_RESTART] = 1.0
 
     def reset(self) -> None:
         """Forget the PID memory; the next tick starts bumplessly; the learned table stays."""

@@ -2,11 +2,11 @@
 
 Each tick sends the message carrying wg_dc; the other messages with ECU quantities (status,
 terms) go out at their cycle times. Fail-safe duty (calibration ``protection.failsafe_duty``) is
-sent, and the controller memory reset, while p_ic or N came in no valid frame for
-``sensor_timeout_cycles`` cycle times of their message, or p_ref for ``request_timeout_cycles``;
-closed loop resumes bumplessly when valid frames return; the learned feedforward correction
-(``controller.learned``, started from ``learned``) survives those resets, as an ECU's
-non-volatile memory does. Round-trip latency, where the command
+sent while p_ic or N came in no valid frame for ``sensor_timeout_cycles`` cycle times of their
+message, or p_ref for ``request_timeout_cycles``; the PID memory is held meanwhile, as the tick's
+own fail-safe holds it, and closed loop resumes bumplessly when valid frames return (only the
+derivative restarts); the learned feedforward correction (``controller.learned``, started from
+``learned``) is kept too, as an ECU's non-volatile memory is. Round-trip latency, where the command
 is E2E protected and cmd_echo mapped: the echo names the command the plant answered; the time
 from sending that command to receiving the answer is one sample.
 """
@@ -130,7 +130,7 @@ class EcuPeer(Peer):
         self.ticks += 1
         self._input_faults = self._timeouts(t)
         if self._input_faults:
-            self.controller.reset()
+            self.controller.hold()
             self.duty = self.cal.failsafe_duty
             controller_faults = 0
         else:

@@ -6,17 +6,22 @@ run) and ``[sensors] pulsation_kPa`` apply as in ``ecuboost sim``. ``sample_rate
 ``[sensors] noise`` are not used on the bench: the bus frames are the samples.
 """
 
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+
+import numpy as np
 
 from ecuboost.errors import ScenarioError
 from ecuboost.hil.signals import bus_map
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.scenario import load_scenario
-from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, advance_knot, input_at
+from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, INPUT_NAMES, advance_knot, input_at
 
 PROFILE_COLUMNS = {"p_ref": IN_P_REF, "N": IN_N, "throttle": IN_THROTTLE}
+BUS_QUANTITIES = {"p_ref": "p_ref", "N": "N_req", "throttle": "throttle_req"}
+"""Scenario input -> the driver quantity that carries it over the bus (its DBC range bounds the scenario)."""
 
 
 @dataclass(frozen=True)
@@ -74,12 +79,35 @@ def resolve_scenario(path) -> Path:
     return shipped if not path.exists() and path.suffix == "" and shipped.exists() else path
 
 
+def check_bus_ranges(scenario, signal_map) -> None:
+    """Raise ScenarioError naming the segment if a scenario value lies outside the DBC range of the signal carrying it.
+
+    The bench would otherwise send it clipped, and run a scenario other than the one written.
+    """
+    for name, quantity in BUS_QUANTITIES.items():
+        binding = signal_map.bindings.get(quantity)
+        if binding is None:
+            continue
+        low, high = signal_map.codec[binding.message].ranges[binding.signal]
+        ends = sorted(binding.to_quantity(v) for v in (-math.inf if low is None else low,
+                                                       math.inf if high is None else high))
+        column = scenario.schedule.values[:, INPUT_NAMES.index(name)]
+        outside = np.flatnonzero((column < ends[0] - 1e-9) | (column > ends[1] + 1e-9))
+        if outside.size:
+            k = int(outside[0])
+            raise ScenarioError(f"{scenario.source}: segment {k + 1}: {name} = {column[k]:g} is outside the bus's range "
+                                f"[{ends[0]:g}, {ends[1]:g}] of {binding.message}.{binding.signal} "
+                                f"({signal_map.dbc_path}); the bench would send it clipped")
+
+
 def load_bench_setup(path, cal_path=None, model_path=None, dbc_path=None, signals_path=None) -> BenchSetup:
     """Read a closed-loop scenario file (or shipped scenario name) into a BenchSetup; raise ScenarioError."""
     path = resolve_scenario(path)
     scenario = load_scenario(path)
     if scenario.mode != "closed_loop":
         raise ScenarioError(f"{path}: mode = {scenario.mode!r}; the bench needs mode = \"closed_loop\" (p_ref segments)")
-    return BenchSetup(schedule_profile(scenario.schedule), scenario.duration_s, scenario.p_amb_kPa, scenario.T_amb_K,
-                      scenario.dt_s, scenario.warmup_s, scenario.pulsation_kPa, str(path), cal_path, model_path,
-                      dbc_path, signals_path)
+    setup = BenchSetup(schedule_profile(scenario.schedule), scenario.duration_s, scenario.p_amb_kPa, scenario.T_amb_K,
+                       scenario.dt_s, scenario.warmup_s, scenario.pulsation_kPa, str(path), cal_path, model_path,
+                       dbc_path, signals_path)
+    check_bus_ranges(scenario, setup.signal_map())
+    return setup

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from ecuboost.budget import check_memory
 from ecuboost.numeric.compiled import kernel
 from ecuboost.numeric.actuator import SHAPE_LINEAR, actuator_pressure, hysteresis, position_from_pressure
 from ecuboost.numeric.tables import interp_clamped
@@ -252,6 +253,7 @@ def new_state(params, dt_s, p_amb_kPa, T_amb_K):
     """Return a plant state at rest (all pressures ambient, slow shaft) for step dt_s (s)."""
     arr = params.array if hasattr(params, "array") else params
     n_delay = delay_length(arr[P_DELAY], dt_s)
+    check_memory(8 * n_delay, f"the actuator delay line ({arr[P_DELAY]:g} s at dt = {dt_s:g} s)", "plant")
     state = np.zeros(S_LEN + n_delay)
     state[[S_P_IC, S_P_IM, S_P_AC, S_P_BC, S_P_SENS]] = p_amb_kPa
     state[S_P_EM] = p_amb_kPa + 2.0

@@ -3,9 +3,10 @@
 import math
 import numbers
 
+import numpy as np
 
 from ecuboost.numeric.compiled import kernel
-from ecuboost.errors import ScenarioError, shown
+from ecuboost.errors import ScenarioError, SimulationDiverged, shown
 from ecuboost.plant.engine import new_outputs, new_state, plant_step
 from ecuboost.plant.layout import OUTPUT_NAMES, S_TIME
 from ecuboost.plant.parameters import load_plant_parameters
@@ -56,8 +57,13 @@ class Plant:
         if not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s) and duration_s >= 0.0):
             raise ScenarioError(f"plant advance: duration_s = {shown(duration_s)} must be a finite number >= 0")
         n = max(int(round(duration_s / self.dt_s)), 1)
-        return advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
-                             float(N_rpm), self.p_amb_kPa, self.T_amb_K)
+        y = advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
+                          float(N_rpm), self.p_amb_kPa, self.T_amb_K)
+        if not np.isfinite(self.out).all():
+            name = OUTPUT_NAMES[int(np.flatnonzero(~np.isfinite(self.out))[0])]
+            raise SimulationDiverged(f"plant ({self.params.sources[-1]}): the state is not finite after "
+                                     f"t = {self.state[S_TIME]:.6g} s ({name}); the model cannot be simulated as given")
+        return y
 
     def outputs(self) -> dict:
         """Return the last step's signals in schema names (kPa, %, kg/s, rad/s) plus p_em, p_ic_true, m_cyl, T_ac."""

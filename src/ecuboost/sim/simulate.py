@@ -20,7 +20,8 @@ from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
 from ecuboost.numeric.compiled import array_kernel, kernel
 from ecuboost.controller.layout import P_TS
-from ecuboost.errors import ScenarioError, shown
+from ecuboost.budget import check_memory, check_steps
+from ecuboost.errors import ScenarioError, SimulationDiverged, shown
 from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
@@ -204,6 +205,25 @@ class Loop:
         return rows
 
 
+def check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s, where="simulation") -> None:
+    """Refuse (BudgetExceeded, naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
+    n_rows = math.floor(duration_s * sample_rate_Hz + 1e-9) + 1
+    check_memory(2 * n_rows * ROW_LEN * 8, f"{n_rows:.4g} rows ({duration_s:g} s at {sample_rate_Hz:g} Hz)", where)
+    check_steps((warmup_s + duration_s) / dt_s, f"{warmup_s:g} s of warm-up and {duration_s:g} s at dt = {dt_s:g} s",
+                where)
+
+
+def check_finite(rows, where="simulation") -> None:
+    """Raise SimulationDiverged naming the time and the plant output of the first row with a non-finite output."""
+    outputs = rows[:, R_OUT:R_OUT + O_LEN]
+    bad = ~np.isfinite(outputs)
+    if bad.any():
+        k = int(np.flatnonzero(bad.any(axis=1))[0])
+        j = int(np.flatnonzero(bad[k])[0])
+        raise SimulationDiverged(f"{where}: the plant state is not finite at t = {rows[k, R_T]:.6g} s "
+                                 f"({OUTPUT_NAMES[j]} = {outputs[k, j]}); the model cannot be simulated as given")
+
+
 def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
               controller, learned=None):
     """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (``learned``: the
@@ -213,10 +233,15 @@ def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, 
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
         if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
             raise ScenarioError(f"simulation: {name} = {shown(value)} must be a finite number > 0")
+    check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s)
     loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s, learned)
     loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1))
+    if not np.isfinite(loop.out).all():
+        raise SimulationDiverged(f"simulation: the plant state is not finite after the {warmup_s:g} s warm-up; "
+                                 "the model cannot be simulated as given")
     loop.state[S_TIME] = 0.0
     rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
+    check_finite(rows)
     if learned is not None:
         learned[...] = loop.learned
     return _columns(rows, closed)
@@ -242,6 +267,7 @@ def simulate_scenario(scenario, params, calibration=None, learned=None):
     table, overwritten with the final one); return {schema name: column}."""
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
+    check_budget(scenario.duration_s, scenario.sample_rate_Hz, scenario.dt_s, scenario.warmup_s, scenario.source)
     args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, scenario.p_amb_kPa, scenario.T_amb_K,
             scenario.dt_s, scenario.warmup_s, scenario.noise, scenario.seed)
     if scenario.mode == "closed_loop":
