@@ -10,8 +10,8 @@ import sys
 import grimp
 
 ROOT = "ecuboost"
-LEAVES = ("errors", "tomlfile", "jsonfile", "atomicfile")
-"""Leaf modules every layer may use (exceptions, TOML files, JSON writing, atomic output files), left out of the drawing."""
+LEAVES = ("errors", "tomlfile", "jsonfile", "atomicfile", "budget")
+"""Leaf modules every layer may use (exceptions, TOML files, JSON writing, atomic output files, run budgets), left out of the drawing."""
 
 
 def top_level(module):
