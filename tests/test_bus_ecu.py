@@ -185,3 +185,15 @@ def test_bus_error_is_logged_and_the_link_reconnects_with_backoff(caplog):
     link.close()
     link.close()
     listener.shutdown()
+
+
+def test_link_as_a_context_manager_closes_bus_and_log_even_on_an_exception(tmp_path):
+    log_path = tmp_path / "frames.asc"
+    channel = "link-context-test"
+    with pytest.raises(RuntimeError):
+        with BusLink(lambda: can.Bus(interface="virtual", channel=channel), logger=can.Logger(str(log_path))) as link:
+            link.send(can.Message(arbitration_id=0x123, data=b"\x01\x02", is_extended_id=False))
+            raise RuntimeError("stop")
+    assert link.bus is None and link.logger is None
+    frames = list(can.LogReader(str(log_path)))
+    assert [(f.arbitration_id, bytes(f.data)) for f in frames] == [(0x123, b"\x01\x02")]

@@ -117,6 +117,14 @@ class BusLink:
             self.logger.on_message_received(msg)
         return msg
 
+    def __enter__(self):
+        """Use the link in a ``with`` block; it is closed (log flushed) when the block ends, however."""
+        return self
+
+    def __exit__(self, *exc_info):
+        """Close the link; exceptions propagate."""
+        self.close()
+
     def close(self) -> None:
         """Close the bus and stop the logger (flushes the log file); safe to call twice."""
         if self.bus is not None:
