@@ -42,6 +42,8 @@ def step_response_metrics(t_s, p_ref_kPa, p_ic_kPa) -> dict:
     steps = []
     for t_step, r0, r1, t_end in reference_steps(t, r):
         inside = (t < t_end) & valid
+        if np.count_nonzero(inside & (t >= t_step)) < 2:
+            continue  # the run ended at the step (an interrupted run): nothing of the response to judge
         m = step_metrics(t[inside], y[inside], t_step, r0, r1, tail_s=min(1.0, 0.25 * (t_end - t_step)))
         steps.append({"t_s": t_step, "from_kPa": r0, "to_kPa": r1, **{k: _finite_or_none(v) if isinstance(
             v, float) else v for k, v in m.to_dict().items()}})
