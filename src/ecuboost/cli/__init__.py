@@ -40,11 +40,16 @@ def _overview() -> str:
     return f"usage: ecuboost COMMAND [options]\n\ncommands:\n{rows}\n\n'ecuboost COMMAND --help' shows a command's options."
 
 
+RECEIVED = []
+"""The Interrupted raised by the signal handler during the current command, if any."""
+
+
 def _interrupt(signum, frame):
     """Signal handler: ignore further SIGINT / SIGTERM (cleanup runs undisturbed) and raise Interrupted."""
     for other in (signal.SIGINT, signal.SIGTERM):
         signal.signal(other, signal.SIG_IGN)
-    raise Interrupted(signum)
+    RECEIVED.append(Interrupted(signum))
+    raise RECEIVED[-1]
 
 
 def _os_error_line(exc) -> str:
@@ -55,17 +60,19 @@ def _os_error_line(exc) -> str:
 
 def _run(name, argv) -> int:
     """Import, parse and run command ``name`` with SIGINT / SIGTERM raising Interrupted; turn failures into one line."""
+    RECEIVED.clear()
     previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
         parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
         module.add_arguments(parser)
         return int(module.run(parser.parse_args(argv)) or 0)
-    except EcuboostError as exc:
-        print(f"ecuboost {name}: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"ecuboost {name}: error: {_os_error_line(exc)}", file=sys.stderr)
+    except (EcuboostError, OSError) as exc:
+        if RECEIVED:  # the signal landed inside a parser that turned it into a data or I/O error
+            print(f"ecuboost {name}: {RECEIVED[0]}", file=sys.stderr)
+            return RECEIVED[0].exit_code
+        line = _os_error_line(exc) if isinstance(exc, OSError) and not isinstance(exc, EcuboostError) else exc
+        print(f"ecuboost {name}: error: {line}", file=sys.stderr)
         return 2
     except Interrupted as exc:
         print(f"ecuboost {name}: {exc}", file=sys.stderr)
