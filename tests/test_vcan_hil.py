@@ -84,8 +84,8 @@ def test_pyxcp_calibrates_an_ecu_process_over_socketcan(tmp_path):
             x.disconnect()
     finally:
         process.send_signal(signal.SIGTERM)
-        process.communicate(timeout=60)
-    assert process.returncode == 0
+        _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM, err  # a peer ended by SIGTERM exits 143, log and stats written
     saved = load_calibration(cal_out)
     assert saved.e1 == 3.5 and saved.e2 == load_calibration().e2
     stats = json.loads((tmp_path / "ecu.json").read_text())
