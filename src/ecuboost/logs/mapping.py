@@ -15,6 +15,7 @@ import numpy as np
 from ecuboost.errors import ChannelMapError, DataFormatError
 from ecuboost.logs import timebase
 from ecuboost.logs.channelmap import in_unit, unit_name
+from ecuboost.logs.magnitude import check_pressure
 from ecuboost.measured import SCHEMA_UNITS, MeasuredData
 
 
@@ -42,13 +43,22 @@ def resolve(raw, cmap):
     return found
 
 
+STATED = ("map", "file")
+"""Where a unit counts as stated; otherwise ('format': implied by the format, 'assumed': the schema's) magnitudes are checked."""
+
+
+def _where(spec, channel, raw):
+    """The file, channel and column of a mapped channel, for messages."""
+    return f"{raw.path}: channel {channel.name!r} (column {spec.column})"
+
+
 def _unit(spec, channel, raw):
-    """The canonical unit of a mapped channel (map, then file, then the schema unit), and where it came from."""
+    """The canonical unit of a mapped channel (map, then file or format, then the schema unit), and where it came from."""
     if spec.unit:
         return spec.unit, "map"
     if channel.unit:
-        return unit_name(channel.unit, f"{raw.path}: channel {channel.name!r} (column {spec.column})",
-                         DataFormatError), "file"
+        return unit_name(channel.unit, _where(spec, channel, raw), DataFormatError), \
+            "format" if channel.unit_implied else "file"
     return SCHEMA_UNITS.get(spec.column), "assumed"
 
 
@@ -62,8 +72,8 @@ def _values(spec, channel, raw):
     unit, origin = _unit(spec, channel, raw)
     target = SCHEMA_UNITS.get(spec.column)
     if target:
-        values = np.asarray(in_unit(np.asarray(values, dtype=np.float64), unit, target,
-                                    f"{raw.path}: channel {channel.name!r} (column {spec.column})", DataFormatError))
+        values = np.asarray(in_unit(np.asarray(values, dtype=np.float64), unit, target, _where(spec, channel, raw),
+                                    DataFormatError))
     label = f"{channel.name} [{unit or '-'}]" + (" (unit assumed)" if origin == "assumed" else "")
     return np.asarray(values, dtype=np.float64), label
 
@@ -115,6 +125,7 @@ def apply(raw, cmap, record=None, required=("t",)):
         columns[name] = np.full(t.size, value)
         origin[name] = f"constant {value:g}"
     _add_ambient(raw, cmap, found, columns)
+    _check_magnitudes(raw, found, columns)
     if spread:
         notes.append(f"{raw.path}: {', '.join(spread)} on other rasters than t ({raster or 'rows'}): interpolated "
                      f"linearly onto t, empty outside each channel's span")
@@ -135,6 +146,13 @@ def apply(raw, cmap, record=None, required=("t",)):
         records = ((0, stop - start),)
     return MeasuredData(columns, source, origin=origin, records=tuple(records), warnings=tuple(notes),
                         info=dict(raw.info))
+
+
+def _check_magnitudes(raw, found, columns):
+    """Refuse pressure columns without a stated unit whose magnitudes fit another unit than kPa (see logs.magnitude)."""
+    for spec, channel in found:
+        if SCHEMA_UNITS.get(spec.column) == "kPa" and _unit(spec, channel, raw)[1] not in STATED:
+            check_pressure(columns[spec.column], spec.column, channel.name, _where(spec, channel, raw))
 
 
 def _add_ambient(raw, cmap, found, columns):

@@ -14,12 +14,13 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Channel:
-    """One channel: name and unit as in the file ('' if none), a loader of its samples, its raster name."""
+    """One channel: name and unit as in the file ('' if none), a loader of its samples, its raster name, unit implied by the format."""
 
     name: str
     unit: str
     load: object
     raster: str = ""
+    unit_implied: bool = False
 
     @cached_property
     def values(self):
