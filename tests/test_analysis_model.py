@@ -45,3 +45,55 @@ def test_static_position_saturates_and_scales_with_ratio():
     pos = series.static_position(p, N, np.array([4000.0]), np.array([0.8829]), np.array([112.5]),
                                 np.full(3, 1.2), np.zeros(3))
     np.testing.assert_allclose(pos, [0.0, 1.2 * 0.8829 * 37.5, 100.0])
+
+
+def test_delayed_on_a_jittered_grid_equals_numpy_interp():
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.9, 1.1, 5000)) / 80.0
+    x = rng.normal(size=t.size).cumsum()
+    for delay_s in (0.004, 1 / 80, 0.18, 0.5):
+        np.testing.assert_array_equal(series.delayed(t, x, delay_s), np.interp(t - delay_s, t, x))
+
+
+def test_first_order_lag_matches_scipy_foh_discretisation():
+    x = np.r_[np.full(40, 5.0), np.full(300, 80.0), np.linspace(80.0, 10.0, 400)]
+    for tau_s, dt in ((0.05, 1 / 80), (0.3, 1 / 80), (0.02, 0.2)):
+        b, a, _ = cont2discrete(([1.0], [tau_s, 1.0]), dt, method="foh")
+        b = np.ravel(b)
+        expected, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
+        np.testing.assert_allclose(series.first_order_lag(x, dt, tau_s), expected, rtol=0, atol=1e-9)
+
+
+def test_table_series_and_masked_sse_hand_worked():
+    np.testing.assert_allclose(series.table_series(np.array([500.0, 1500.0, 1500.0, 2500.0, 9000.0]),
+                                                   np.array([1000.0, 2000.0, 3000.0]), np.array([1.0, 3.0, 4.0])),
+                               [1.0, 2.0, 2.0, 3.5, 4.0])
+    y, p = np.array([1.0, 2.0, 4.0, 7.0]), np.array([0.0, 2.0, 1.0, 9.0])
+    assert series.masked_sse(y, p, np.array([True, False, True, True])) == 1.0 + 9.0 + 4.0
+
+
+def test_grid_search_coarse_to_fine_finds_the_grid_minimum_and_its_neighbours():
+    from ecuboost.analysis.effects import grid_sse, refine_minimum
+
+    grid = np.arange(0.0, 0.5 + 1e-9, 1 / 80)
+    for best in (0.0, 0.0375, 0.18, 0.2437, 0.5):
+        calls = []
+
+        def sse(x):
+            calls.append(x)
+            return abs(x - best) + (x - best) ** 2
+
+        coarse = grid_sse(sse, grid)
+        full = np.array([sse(x) for x in grid])
+        i = int(np.argmin(full))
+        assert int(np.argmin(coarse)) == i
+        assert refine_minimum(grid, coarse) == refine_minimum(grid, full)
+        assert len(calls) - grid.size < grid.size / 2  # the coarse pass took well under the full grid's evaluations
+
+
+def test_bootstrap_share_equals_numpy_resampling():
+    from ecuboost.analysis.effects import BOOTSTRAP_RESAMPLES, bootstrap_confidence
+
+    d = np.random.default_rng(5).normal(0.05, 1.0, 700)
+    picks = np.random.default_rng(0).integers(0, d.size, size=(BOOTSTRAP_RESAMPLES, d.size))
+    assert bootstrap_confidence(d) == np.mean(d[picks].mean(axis=1) > 0.0)

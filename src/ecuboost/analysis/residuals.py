@@ -2,6 +2,7 @@
 
 import numpy as np
 from scipy import signal, stats
+from scipy.fft import irfft, next_fast_len, rfft
 
 LJUNG_BOX_LAGS = 20
 WHITE_P = 0.01
@@ -59,22 +60,36 @@ def dominant_frequency(r, fs_hz):
 
 def cross_correlation(r, x, fs_hz, max_lag_s=1.0):
     """Largest |normalised cross-correlation| of residual r with input x over lags up to max_lag_s, and its lag (s)."""
+    return cross_correlations(r, {"x": x}, fs_hz, max_lag_s)["x"]
+
+
+def cross_correlations(r, inputs, fs_hz, max_lag_s=1.0):
+    """{name: (corr, lag s)} of residual r with every input {name: series}, one FFT of r shared by all.
+
+    Positive lags: the residual follows the input. Zero-padded to at least the record plus the largest lag, so
+    the circular correlation equals the linear one over the lags looked at.
+    """
     r = r - r.mean()
-    x = x - x.mean()
-    scale = np.sqrt(np.dot(r, r) * np.dot(x, x))
-    if scale == 0:
-        return 0.0, 0.0
     lags = int(max_lag_s * fs_hz)
-    full = signal.correlate(r, x, mode="full", method="fft") / scale
-    mid = x.size - 1
-    window = full[mid - lags: mid + lags + 1]
-    i = int(np.argmax(np.abs(window)))
-    return float(window[i]), (i - lags) / fs_hz
+    n = next_fast_len(r.size + lags + 1, real=True)
+    spectrum = rfft(r, n)
+    out = {}
+    for name, x in inputs.items():
+        x = x - x.mean()
+        scale = np.sqrt(np.dot(r, r) * np.dot(x, x))
+        if scale == 0:
+            out[name] = (0.0, 0.0)
+            continue
+        full = irfft(spectrum * np.conj(rfft(x, n)), n)
+        window = np.concatenate((full[n - lags:], full[: lags + 1])) / scale
+        i = int(np.argmax(np.abs(window)))
+        out[name] = (float(window[i]), (i - lags) / fs_hz)
+    return out
 
 
 def binned(r, x, bins=10):
     """Mean residual r in quantile bins of input x: {'x': bin centres, 'mean': means} (empty bins dropped)."""
-    edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1)))
+    edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1))) if x.size else x
     if edges.size < 2:
         return {"x": [], "mean": []}
     which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, edges.size - 2)
@@ -86,12 +101,13 @@ def binned(r, x, bins=10):
 
 
 def summary(sub, model):
-    """Residual statistics of submodel ``sub`` under ``model`` over its valid samples."""
+    """Residual statistics of submodel ``sub`` under ``model``: levels over its usable samples, spectra over the record."""
     d = sub.data
     r_full = sub.residual(model)
-    mask = d.valid
+    mask = sub.usable
     r = r_full[mask]
-    out = {"signal": sub.signal, "mean": float(r.mean()), "rms": float(np.sqrt(np.mean(r * r))),
+    out = {"signal": sub.signal, "samples": int(r.size), "mean": float(r.mean()) if r.size else None,
+           "rms": float(np.sqrt(np.mean(r * r))) if r.size else None,
            "whiteness": whiteness(r_full, d.fs_hz), "dominant_hz": dominant_frequency(r_full, d.fs_hz)}
     if "N" in d:
         regions = {}
@@ -116,10 +132,7 @@ def summary(sub, model):
         if up.sum() > 10 and down.sum() > 10:
             out["rising_minus_falling"] = float(r_full[up].mean() - r_full[down].mean())
     out["against_input"] = {name: binned(r, d[name][mask]) for name in sub.inputs}
-    xc = {}
-    for name in sub.inputs + tuple(n for n in ("t", "T_amb", "p_amb", "throttle") if n in d and n not in sub.inputs):
-        if np.ptp(d[name]) > 0:
-            c, lag = cross_correlation(r_full, d[name], d.fs_hz)
-            xc[name] = {"corr": c, "lag_s": lag}
-    out["cross_correlation"] = xc
+    names = sub.inputs + tuple(n for n in ("t", "T_amb", "p_amb", "throttle") if n in d and n not in sub.inputs)
+    xc = cross_correlations(r_full, {name: d[name] for name in names if np.ptp(d[name]) > 0}, d.fs_hz)
+    out["cross_correlation"] = {name: {"corr": c, "lag_s": lag} for name, (c, lag) in xc.items()}
     return out

@@ -1,8 +1,10 @@
-"""Actuator submodels of :mod:`ecuboost.plant` evaluated over whole records (thesis chapter 2).
+"""Actuator submodels of :mod:`ecuboost.plant` evaluated over whole records (thesis chapter 2), and the sums over them.
 
 Pressure: duty (%) -> hysteresis (play) -> map eq 2.4 / 2.5 / plateau -> transport delay (s).
 Position: actuator pressure (kPa) -> eq 2.1 (gain ratio, p0 offset per sample) -> dynamics eq 2.6.
 """
+
+import math
 
 import numpy as np
 
@@ -36,17 +38,50 @@ def delayed(t_s, x, delay_s):
     """Series x delayed by delay_s (s) on the time grid t_s (s), linearly interpolated, held at the start."""
     if delay_s <= 0.0:
         return x
-    return np.interp(t_s - delay_s, t_s, x)
+    return shifted(t_s, x, float(delay_s))
+
+
+@array_kernel
+def shifted(t_s, x, delay_s):
+    """x at t_s - delay_s (delay_s > 0 s) on the increasing grid t_s: np.interp's arithmetic, one forward walk."""
+    out = np.empty(x.size)
+    j = 0
+    for i in range(x.size):
+        q = t_s[i] - delay_s
+        if q < t_s[0]:
+            out[i] = x[0]
+            continue
+        while t_s[j + 1] <= q:  # q < t_s[i] <= t_s[-1]: j stays below the last index
+            j += 1
+        if t_s[j] == q:
+            out[i] = x[j]
+        else:
+            out[i] = (x[j + 1] - x[j]) / (t_s[j + 1] - t_s[j]) * (q - t_s[j]) + x[j]
+    return out
 
 
 @array_kernel
 def static_position(p_wg_kPa, N_rpm, table_N, table_k, table_p0, ratio, dp0_kPa):
-    """Static wastegate position (%), eq 2.1 with Table 2.1 in N (rpm); gain ratio and p0 offset (kPa) per sample."""
+    """Static wastegate position (%), eq 2.1 with Table 2.1 in N (rpm); gain ratio and p0 offset (kPa) per sample,
+    or one value for all."""
     out = np.empty(p_wg_kPa.size)
+    k_N = p0_N = 0.0
+    each_ratio, each_dp0 = ratio.size > 1, dp0_kPa.size > 1
     for i in range(p_wg_kPa.size):
-        k = interp_clamped(N_rpm[i], table_N, table_k) * ratio[i]
-        p0 = interp_clamped(N_rpm[i], table_N, table_p0) + dp0_kPa[i]
-        out[i] = actuator.position_from_pressure(p_wg_kPa[i], k, p0)
+        if i == 0 or N_rpm[i] != N_rpm[i - 1]:  # the table is looked up again only when the speed moves
+            k_N = interp_clamped(N_rpm[i], table_N, table_k)
+            p0_N = interp_clamped(N_rpm[i], table_N, table_p0)
+        k = k_N * ratio[i if each_ratio else 0]
+        out[i] = actuator.position_from_pressure(p_wg_kPa[i], k, p0_N + dp0_kPa[i if each_dp0 else 0])
+    return out
+
+
+@array_kernel
+def table_series(x, table_x, table_y):
+    """The table (axis table_x ascending, values table_y) interpolated, clamped, at every sample of x."""
+    out = np.empty(x.size)
+    for i in range(x.size):
+        out[i] = out[i - 1] if i > 0 and x[i] == x[i - 1] else interp_clamped(x[i], table_x, table_y)
     return out
 
 
@@ -55,8 +90,40 @@ def lead_lag(x, dt_s, T_s, beta):
     """Response of (beta*T*s + 1)/(T*s + 1)^2 (eq 2.6, exact ZOH at dt_s) to x, at rest on x[0]; T_s, beta per sample."""
     out = np.empty(x.size)
     state = np.full(2, x[0])
+    e = h = 0.0
     for i in range(x.size):
-        e, h = dynamics.position_coefficients(T_s[i], dt_s)
+        if i == 0 or T_s[i] != T_s[i - 1]:  # exp only when the time constant moves
+            e, h = dynamics.position_coefficients(T_s[i], dt_s)
         out[i] = beta[i] * state[0] + (1.0 - beta[i]) * state[1]
         dynamics.position_step(state, e, h, beta[i], x[i])
     return out
+
+
+@array_kernel
+def first_order_lag(x, dt_s, tau_s):
+    """Response of 1/(tau_s s + 1) (tau_s > 0 s), first-order-hold exact at step dt_s (s), to x, at rest on x[0].
+
+    With e = exp(-dt/tau) and r = tau/dt the FOH equivalent is (b0 z + b1)/(z - e), b0 = 1 - r(1 - e),
+    b1 = r(1 - e) - e (unit gain at z = 1), run in direct form II transposed.
+    """
+    e = math.exp(-dt_s / tau_s)
+    r = tau_s / dt_s
+    b0 = 1.0 - r * (1.0 - e)
+    b1 = r * (1.0 - e) - e
+    out = np.empty(x.size)
+    z = (1.0 - b0) * x[0]
+    for i in range(x.size):
+        out[i] = b0 * x[i] + z
+        z = b1 * x[i] + e * out[i]
+    return out
+
+
+@array_kernel
+def masked_sse(y, prediction, mask):
+    """Sum of (y - prediction)^2 over the samples where mask is true."""
+    total = 0.0
+    for i in range(y.size):
+        if mask[i]:
+            r = y[i] - prediction[i]
+            total += r * r
+    return total

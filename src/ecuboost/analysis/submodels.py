@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.signal import cont2discrete, lfilter, lfilter_zi
 
 from ecuboost.analysis import series
 from ecuboost.analysis.model import actuator_overrides
@@ -43,11 +42,7 @@ def sensor_lag(t_s, x, tau_s):
     """First-order lag 1/(tau s + 1) (tau_s in s) of the sampled signal x, FOH-discretised, at rest on x[0]."""
     if tau_s <= 0.0:
         return x
-    dt = float(t_s[1] - t_s[0])
-    b, a, _ = cont2discrete(([1.0], [tau_s, 1.0]), dt, method="foh")
-    b = np.ravel(b)
-    y, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
-    return y
+    return series.first_order_lag(x, float(t_s[1] - t_s[0]), float(tau_s))
 
 
 def steady_segments(N_rpm, tol_rpm=20.0):
@@ -60,14 +55,27 @@ def pulsation_term(cols, ab):
     if ab is None:
         return 0.0
     a, b = ab
-    phase = pulsation_phase(cols["t"], cols["N"])
-    return a * np.sin(phase) + b * np.cos(phase)
+    sin, cos = crank_sin_cos(cols["t"], cols["N"])
+    return a * sin + b * cos
+
+
+_CRANK = []
+"""(t, N, sin, cos) of the latest record: every pulsation on it shares them (its arrays are held, so ``is`` holds)."""
+
+
+def crank_sin_cos(t_s, N_rpm):
+    """sin and cos of the exhaust-valve phase over t_s (s) at N_rpm (rpm), kept for the latest pair of arrays."""
+    if not (_CRANK and _CRANK[0] is t_s and _CRANK[1] is N_rpm):
+        phase = pulsation_phase(t_s, N_rpm)
+        _CRANK[:] = (t_s, N_rpm, np.sin(phase), np.cos(phase))
+    return _CRANK[2], _CRANK[3]
 
 
 def measured(model, signal, cols, x):
     """What the sensor of ``signal`` reads for the true series x: bias, first-order lag, then pulsation."""
     sensor = model.sensor(signal)
-    return sensor_lag(cols["t"], x + sensor.bias, sensor.lag_s) + pulsation_term(cols, sensor.pulsation)
+    out = sensor_lag(cols["t"], x + sensor.bias, sensor.lag_s)
+    return out if sensor.pulsation is None else out + pulsation_term(cols, sensor.pulsation)
 
 
 def unmeasured(model, signal, cols):
@@ -93,20 +101,19 @@ def predict_pressure(model, cols):
 
 def actuator_position(model, cols, p_wg_kPa, fs_hz):
     """True wastegate position (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
-    n = p_wg_kPa.size
-    dp0 = np.full(n, model.dp0_kPa)
-    ratio = np.full(n, model.gain_ratio)
+    dp0 = np.array([model.dp0_kPa])
+    ratio = np.array([model.gain_ratio])
     drift = model.drift
     if drift is not None:
         shift = drift.slope * (cols[drift.signal] - drift.center)
         if drift.parameter == "p0":
-            dp0 += shift
+            dp0 = dp0 + shift
         else:
-            ratio *= 1.0 + shift
+            ratio = ratio * (1.0 + shift)
     N = cols["N"]
     static = series.static_position(p_wg_kPa, N, model.pos_N, model.pos_k, model.pos_p0, ratio, dp0)
-    T = np.interp(N, model.dyn_N, model.dyn_T)
-    beta = np.interp(N, model.dyn_N, model.dyn_beta)
+    T = series.table_series(N, model.dyn_N, model.dyn_T)
+    beta = series.table_series(N, model.dyn_N, model.dyn_beta)
     # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
     # themselves would delay the input by half a sample
     midpoints = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
@@ -245,7 +252,10 @@ class BoostModel(Submodel):
 
     plant: object = None
     cache: dict = None
-    """Simulations shared by the submodels of one dataset: {model key: {output: series}}."""
+    """Simulations shared by the submodels of one dataset: {model key: {output: series}}, the CACHED latest."""
+    CACHED = 4
+    """Simulations kept: the nominal and the extended actuator, and the candidates between (one hour at 80 Hz
+    is 9 MB each)."""
 
     def __post_init__(self):
         """Masks without the first WARMUP_S seconds of every record; the plant; the simulation cache."""
@@ -266,6 +276,7 @@ class BoostModel(Submodel):
         overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
         if key in self.cache:
+            self.cache[key] = self.cache.pop(key)  # the latest used last
             return self.cache[key]
         d = self.data
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
@@ -279,7 +290,8 @@ class BoostModel(Submodel):
                                       float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])))
             for name in PLANT_OUTPUTS:
                 out[name][rows] = np.interp(t, cols["t"], cols[name])
-        self.cache.clear()
+        while len(self.cache) >= self.CACHED:
+            del self.cache[next(iter(self.cache))]
         self.cache[key] = out
         return out
 

@@ -9,8 +9,12 @@ its plant-file overrides (``plant_knobs``) and the tolerance an estimate must me
 """
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
+
+from ecuboost.analysis import series
+from ecuboost.numeric.compiled import array_kernel
 
 MIN_GAIN = 0.05
 """Smallest relative reduction of the held-out mean squared error that counts as support."""
@@ -20,6 +24,8 @@ BLOCK_S = 0.5
 """Block length (s) over which squared-error differences are averaged before the bootstrap."""
 BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
+GRID_STRIDE = 4
+"""Spacing (grid points) of the coarse pass of a grid search."""
 UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "m_air": "kg/s", "w_tc": "rad/s"}
 """Unit of each signal a submodel predicts."""
 
@@ -108,13 +114,31 @@ def block_means(values, t_s, mask, block_s=BLOCK_S):
     return sums[keep] / counts[keep]
 
 
+@lru_cache(maxsize=1)
+def bootstrap_picks(n, resamples):
+    """Seeded resample indices (resamples, n) of n blocks, shared by every judgement of one submodel."""
+    picks = np.random.default_rng(0).integers(0, n, size=(resamples, n)).astype(np.int32)
+    picks.flags.writeable = False
+    return picks
+
+
 def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
     """Share of seeded bootstrap resamples of the block differences ``d`` with a positive mean; 0 if < 6 blocks."""
     if d.size < 6:
         return 0.0
-    rng = np.random.default_rng(0)
-    picks = rng.integers(0, d.size, size=(resamples, d.size))
-    return float(np.mean(d[picks].mean(axis=1) > 0.0))
+    return positive_share(d, bootstrap_picks(d.size, resamples))
+
+
+@array_kernel
+def positive_share(d, picks):
+    """Share of the rows of ``picks`` (indices into d) whose picked values of d sum to more than 0."""
+    positive = 0
+    for row in range(picks.shape[0]):
+        total = 0.0
+        for i in range(picks.shape[1]):
+            total += d[picks[row, i]]
+        positive += total > 0.0
+    return positive / picks.shape[0]
 
 
 def heldout_residual(sub, finding, refit):
@@ -164,10 +188,27 @@ def refine_minimum(grid, sse):
     return float(grid[i])
 
 
+def grid_sse(evaluate, grid, stride=GRID_STRIDE):
+    """Training sse ``evaluate(value)`` over ``grid`` searched coarse to fine: every stride-th point (and the last),
+    then every point within one stride of the best of those. Points not evaluated hold +inf.
+
+    On an sse with one minimum over the grid this finds the grid's own minimum and its neighbours
+    (what refine_minimum needs) with about n/stride + 2 stride evaluations instead of n.
+    """
+    sse = np.full(len(grid), np.inf)
+    coarse = sorted(set(range(0, len(grid), stride)) | {len(grid) - 1})
+    for i in coarse:
+        sse[i] = evaluate(grid[i])
+    best = int(np.argmin(sse))
+    for i in range(max(best - stride + 1, 0), min(best + stride, len(grid))):
+        if not np.isfinite(sse[i]):
+            sse[i] = evaluate(grid[i])
+    return sse
+
+
 def training_sse(sub, prediction):
     """Sum of squared residuals of ``prediction`` against the measured signal on the training split."""
-    r = (sub.data[sub.signal] - prediction)[sub.train]
-    return float(np.sum(r * r))
+    return series.masked_sse(sub.data[sub.signal], prediction, sub.train)
 
 
 def load_catalogue():

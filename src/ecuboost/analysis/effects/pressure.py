@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ecuboost.analysis.effects import Effect, Finding, refine_minimum, register, training_sse
+from ecuboost.analysis.effects import Effect, Finding, grid_sse, refine_minimum, register, training_sse
 from ecuboost.numeric import SHAPES
 
 MAX_DELAY_S = 0.5
@@ -25,7 +25,7 @@ class TransportDelay(Effect):
         """Delay (s) of least training error on a grid of one sample, refined by a parabola; u_max refitted."""
         d = sub.data
         grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
-        sse = [training_sse(sub, sub.predict(model.replace(delay_s=lag))) for lag in grid]
+        sse = grid_sse(lambda lag: training_sse(sub, sub.predict(model.replace(delay_s=lag))), grid)
         delay_s = max(0.0, refine_minimum(grid, sse))
         after = sub.fit_free(model.replace(delay_s=delay_s))
         at_current = training_sse(sub, sub.predict(model))
@@ -80,7 +80,7 @@ class ActuatorHysteresis(Effect):
     def estimate(self, sub, model):
         """Width (% duty) of least training error on a grid, then least squares together with u_max."""
         grid = np.arange(0.0, MAX_HYSTERESIS_PCT + 1e-9, 0.5)
-        sse = [training_sse(sub, sub.predict(model.replace(hysteresis_pct=w))) for w in grid]
+        sse = grid_sse(lambda w: training_sse(sub, sub.predict(model.replace(hysteresis_pct=w))), grid)
         start = max(0.0, refine_minimum(grid, sse))
         after = sub.fit(model.replace(hysteresis_pct=start), ("hysteresis_pct", "u_max"), [start, model.u_max],
                         [0.0, model.u_min + model.plateau_pct + 5.0], [2.0 * MAX_HYSTERESIS_PCT, 100.0])
@@ -126,7 +126,7 @@ class PressureMapShape(Effect):
                 fitted = sub.fit(trial, ("u_min", "u_max"), [model.u_min, model.u_max], [0.0, 40.0], [40.0, 100.0])
             elif shape == "quadratic_plateau":
                 grid = np.arange(0.0, MAX_PLATEAU_PCT + 1e-9, 0.5)
-                sse = [training_sse(sub, sub.predict(trial.replace(plateau_pct=w))) for w in grid]
+                sse = grid_sse(lambda w: training_sse(sub, sub.predict(trial.replace(plateau_pct=w))), grid)
                 start = trial.replace(plateau_pct=float(grid[int(np.argmin(sse))]))
                 fitted = sub.fit(start, ("plateau_pct", "u_max"), [start.plateau_pct, model.u_max], [0.0, 50.0],
                                  [40.0, 100.0])

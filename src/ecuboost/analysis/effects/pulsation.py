@@ -40,14 +40,15 @@ class AliasedPulsation(Effect):
         phase = pulsation_phase(d["t"], d["N"])
         segment = steady_segments(d["N"])
         a, b = np.zeros(r.size), np.zeros(r.size)
-        for seg in np.unique(segment):
-            rows = segment == seg
-            fit = rows & sub.train
+        edges = np.r_[0, np.flatnonzero(np.diff(segment)) + 1, r.size]  # segments are contiguous runs
+        for start, stop in zip(edges[:-1], edges[1:]):
+            fit = sub.train[start:stop]
             if fit.sum() < 10:
                 continue
-            design = np.column_stack([np.sin(phase[fit]), np.cos(phase[fit]), np.ones(fit.sum())])
-            coef, *_ = np.linalg.lstsq(design, r[fit], rcond=None)
-            a[rows], b[rows] = coef[0], coef[1]
+            p, y = phase[start:stop][fit], r[start:stop][fit]
+            design = np.column_stack([np.sin(p), np.cos(p), np.ones(p.size)])
+            coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+            a[start:stop], b[start:stop] = coef[0], coef[1]
         amplitude = float(np.median(np.hypot(a, b)[sub.train]))
         N_med = float(np.median(d["N"]))
         true_hz = float(pulsation_frequency_Hz(N_med))

@@ -3,7 +3,7 @@
 import numpy as np
 from scipy.optimize import least_squares
 
-from ecuboost.analysis.effects import Effect, Finding, refine_minimum, register, training_sse
+from ecuboost.analysis.effects import Effect, Finding, grid_sse, refine_minimum, register, training_sse
 from ecuboost.analysis.submodels import measured, sensor_lag
 
 MAX_LAG_S = 0.6
@@ -90,8 +90,8 @@ class SensorLag(SensorEffect):
         d = sub.data
         raw = sub.unsensed(model)
         grid = np.arange(0.0, MAX_LAG_S + 1e-9, 0.01)
-        sse = [training_sse(sub, measured(model.with_sensor(sub.signal, lag_s=tau), sub.signal, d, raw))
-               for tau in grid]
+        sse = grid_sse(lambda tau: training_sse(sub, measured(model.with_sensor(sub.signal, lag_s=tau), sub.signal, d,
+                                                                raw)), grid)
         tau = max(0.0, refine_minimum(grid, sse))
         after = sub.fit_free(model.with_sensor(sub.signal, lag_s=tau))
         nominal = sub.nominal.sensor(sub.signal).lag_s
