@@ -3,6 +3,7 @@
 import numpy as np
 
 from ecuboost.analysis import residuals
+from ecuboost.analysis.effects import UNITS
 from ecuboost.analysis.model import plant_overrides
 from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.errors import DataFormatError
@@ -10,45 +11,64 @@ from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
 
 
-
-def unexplained(analysis):
+def unexplained(analysis, stats):
     """Residual structure left after the extension: per non-white signal, dominant frequency and top correlate."""
     out = []
-    for sub in analysis.submodels.values():
-        stats = residuals.summary(sub, analysis.extended)
-        if stats["whiteness"]["white"]:
+    for name, sub in analysis.submodels.items():
+        after = stats[name]["after"]
+        if after["whiteness"]["white"]:
             continue
-        xc = stats["cross_correlation"]
+        xc = after["cross_correlation"]
         top = max(xc, key=lambda n: abs(xc[n]["corr"])) if xc else None
-        out.append({"signal": sub.signal, "submodel": sub.name, "rms": stats["rms"],
-                    "ljung_box_p": stats["whiteness"]["p_value"],
-                    "predictable_share": stats["whiteness"]["predictable_share"], "dominant_hz": stats["dominant_hz"],
+        out.append({"signal": sub.signal, "submodel": name, "rms": after["rms"],
+                    "ljung_box_p": after["whiteness"]["p_value"],
+                    "predictable_share": after["whiteness"]["predictable_share"], "dominant_hz": after["dominant_hz"],
                     "most_correlated": top, "correlation": xc[top]["corr"] if top else None})
     return out
 
 
+def nominal_errors(analysis, stats):
+    """What the nominal model (free parameters fitted) gets wrong per checked path: bias, RMS, worst speed region."""
+    out = []
+    for name, sub in analysis.submodels.items():
+        before, after = stats[name]["before"], stats[name]["after"]
+        regions = before.get("speed_regions", {})
+        worst = max(regions, key=lambda k: regions[k]["rms"]) if regions else None
+        names, *_ = sub.free_parameters(analysis.fitted)
+        out.append({"path": name, "signal": sub.signal, "unit": UNITS[sub.signal], "samples": before["samples"],
+                    "bias": before["mean"], "rms": before["rms"], "rms_extended": after["rms"],
+                    "worst_speed_region": dict(regions[worst], region=worst) if worst else None,
+                    "free_parameters": {n: getattr(analysis.fitted, n) for n in names}})
+    return out
+
+
+def coverage(analysis):
+    """Per submodel: checked with its signal, inputs and estimated inputs, or not checked with the missing columns."""
+    out = {name: {"checked": True, "signal": sub.signal, "inputs": list(sub.inputs),
+                  "estimated": {c: how for c, how in analysis.estimated.items() if c in sub.inputs}}
+           for name, sub in analysis.submodels.items()}
+    for name, absent in analysis.missing.items():
+        out[name] = {"checked": False, "missing_columns": absent}
+    return out
+
+
 def build_report(analysis, data):
-    """The JSON-ready report dict: records, validation, effects (ranked), unexplained, coverage, residuals, warnings."""
+    """The JSON-ready report dict: records, validation, nominal errors, effects (ranked), unexplained, coverage,
+    residuals, warnings."""
     effects = []
     for f in sorted(analysis.findings, key=lambda f: (not f.supported, -f.gain["heldout"]["relative_gain"])):
         effects.append({"name": f.name, "signal": f.signal, "supported": f.supported,
                         "confidence": f.confidence, "parameters": f.parameters, "evidence": f.evidence,
                         "gain": f.gain})
-    coverage = {name: {"checked": True, "signal": sub.signal, "inputs": list(sub.inputs),
-                       "estimated": {c: how for c, how in analysis.estimated.items() if c in sub.inputs}}
-                for name, sub in analysis.submodels.items()}
-    for name, absent in analysis.missing.items():
-        coverage[name] = {"checked": False, "missing_columns": absent}
-    before_after = {}
-    for name, sub in analysis.submodels.items():
-        before_after[name] = {"before": residuals.summary(sub, analysis.fitted),
-                              "after": residuals.summary(sub, analysis.extended)}
+    stats = {name: {"before": residuals.summary(sub, analysis.fitted), "after": residuals.summary(sub, analysis.extended)}
+             for name, sub in analysis.submodels.items()}
     records = [{"source": p.source, "samples": p.stop - p.start, "role": "held out" if p.heldout else "training"}
                for p in data.records()]
     return plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
-                  "records": records, "validation": analysis.scheme.describe(), "warnings": data.warnings, "frames": data.frames, "effects": effects,
-                  "model_structure": analysis.structure, "unexplained": unexplained(analysis),
-                  "coverage": coverage, "residuals": before_after})
+                  "records": records, "validation": analysis.scheme.describe(), "warnings": data.warnings,
+                  "frames": data.frames, "coverage": coverage(analysis), "nominal_errors": nominal_errors(analysis, stats),
+                  "effects": effects, "model_structure": analysis.structure, "unexplained": unexplained(analysis, stats),
+                  "residuals": stats})
 
 
 def feedforward_table(report):
