@@ -111,7 +111,7 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     double d = gain_at(p, P_KD_OFF, P_KD_LEN, N) * d_filt;
     double step_i = gain_at(p, P_KI_OFF, P_KI_LEN, N) * p[P_TS] * e;
     double u_rest = u_ff + pt + d, i = s[S_I];
-    if (!(mag > p[P_I_BAND] || (u_rest + i >= p[P_U_HI] && step_i > 0.0)
+    if (!(mag > gain_at(p, P_I_BAND_OFF, P_I_BAND_LEN, N) || (u_rest + i >= p[P_U_HI] && step_i > 0.0)
           || (u_rest + i <= p[P_U_LO] && step_i < 0.0))) i += step_i;
     /* output */
     double u = u_ff + pt + i + d, sat = 0.0;

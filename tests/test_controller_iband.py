@@ -1,13 +1,13 @@
-"""The optional integrator band pid.i_band_kPa: integrate only while |e| <= band."""
+"""The optional integrator band pid.i_band_kPa (a number or a table over N): integrate only while |e| <= band."""
 
 import math
 
 import numpy as np
 import pytest
 
-from ecuboost.calibration import Calibration
+from ecuboost.calibration import Calibration, Gain
 from ecuboost.controller import OUT_I, Controller, pack
-from ecuboost.controller.layout import P_I_BAND
+from ecuboost.controller.layout import P_I_BAND_LEN, P_I_BAND_OFF
 from ecuboost.errors import CalibrationError
 
 KI = 0.8     # %/(kPa s)
@@ -29,17 +29,24 @@ def calibration_dict(**pid_extra):
 
 def test_absent_band_means_always_integrate_and_is_not_written_back():
     cal = Calibration.from_dict(calibration_dict(), "cal.toml")
-    assert cal.i_band_kPa == math.inf and pack(cal)[P_I_BAND] == math.inf
+    params = pack(cal)
+    assert cal.i_band_kPa == Gain((), (math.inf,))
+    assert params[P_I_BAND_LEN] == 1 and params[int(params[P_I_BAND_OFF]) + 1] == math.inf
     assert "i_band_kPa" not in cal.to_dict()["pid"]
 
 
 def test_band_round_trips_through_the_file_layout():
     cal = Calibration.from_dict(calibration_dict(i_band_kPa=6.5), "cal.toml")
     assert cal.to_dict()["pid"]["i_band_kPa"] == 6.5
-    assert Calibration.from_dict(cal.to_dict()).i_band_kPa == 6.5
+    assert Calibration.from_dict(cal.to_dict()).i_band_kPa == Gain((), (6.5,))
+    table = {"N": [2500.0, 4000.0], "value": [4.0, 10.0]}
+    cal = Calibration.from_dict(calibration_dict(i_band_kPa=table), "cal.toml")
+    assert cal.to_dict()["pid"]["i_band_kPa"] == table
+    assert Calibration.from_dict(cal.to_dict()).i_band_kPa == Gain((2500.0, 4000.0), (4.0, 10.0))
 
 
-@pytest.mark.parametrize("bad", [0.0, -3.0, "wide", float("nan")])
+@pytest.mark.parametrize("bad", [0.0, -3.0, "wide", float("nan"), {"N": [2500.0, 4000.0], "value": [4.0, 0.0]},
+                                 {"N": [4000.0, 2500.0], "value": [4.0, 6.0]}, {"N": [2500.0], "value": [4.0, 6.0]}])
 def test_bad_band_is_named(bad):
     with pytest.raises(CalibrationError, match=r"cal\.toml: pid\.i_band_kPa"):
         Calibration.from_dict(calibration_dict(i_band_kPa=bad), "cal.toml")
@@ -54,6 +61,16 @@ def test_integral_holds_outside_the_band_and_sums_ki_ts_e_inside():
     assert ctl.out[OUT_I] == pytest.approx(KI * TS * 5.0, rel=1e-12)
     ctl.step(150.0, 152.0, 3000.0)   # e = -2 kPa
     assert ctl.out[OUT_I] == pytest.approx(KI * TS * 3.0, rel=1e-12)
+
+
+def test_band_over_n_is_interpolated_and_clamped_at_the_ends():
+    table = {"N": [2000.0, 4000.0], "value": [2.0, 10.0]}     # 6 kPa at 3000 rpm, 2 below 2000, 10 above 4000
+    for N, e_in, e_out in ((3000.0, 6.0, 6.5), (1500.0, 2.0, 2.5), (5000.0, 10.0, 10.5)):
+        ctl = Controller(Calibration.from_dict(calibration_dict(i_band_kPa=table)))
+        ctl.step(150.0, 150.0 - e_out, N)          # just outside the band at N: held
+        assert ctl.out[OUT_I] == 0.0
+        ctl.step(150.0, 150.0 - e_in, N)           # on the band edge at N: integrates
+        assert ctl.out[OUT_I] == pytest.approx(KI * TS * e_in, rel=1e-12)
 
 
 def overshoot_kPa(cal, tau_s=0.6, gain_kPa_per_pct=1.0, seconds=12.0):

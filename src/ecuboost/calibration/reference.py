@@ -8,6 +8,7 @@ import math
 import sys
 from pathlib import Path
 
+from ecuboost.calibration.rules import Gain
 from ecuboost.calibration.spec import FIELDS, SECTIONS, SameAs
 
 BEGIN = "<!-- calibration-table -->"
@@ -22,7 +23,8 @@ def _default(field) -> str:
         return f"= `{field.default.key}`"
     if isinstance(field.default, bool):
         return str(field.default).lower()
-    if isinstance(field.default, float) and math.isinf(field.default):
+    default = field.default.value[0] if isinstance(field.default, Gain) else field.default
+    if isinstance(default, float) and math.isinf(default):
         return "absent: off"
     if field.default == "":
         return '`""`'

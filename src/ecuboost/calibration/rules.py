@@ -196,18 +196,20 @@ class Gain:
 
 @dataclass(frozen=True)
 class GainRule:
-    """A gain ≥ 0: a number, or a table ``{N = [...], value = [...]}`` over N [rpm]."""
+    """A value over engine speed, each within ``item`` (default ≥ 0): a number, or a table ``{N = [...], value = [...]}`` over N [rpm]."""
+
+    item: Number = Number(minimum=0.0)
 
     def read(self, raw, key, reader):
-        """Return the gain as a Gain."""
+        """Return the value as a Gain."""
         if isinstance(raw, dict):
             reader.keys(raw, key + ".", ("N", "value"))
             axis = Axis().read(raw["N"], key + ".N", reader)
-            values = Numbers(Number(minimum=0.0)).read(raw["value"], key + ".value", reader)
+            values = Numbers(self.item).read(raw["value"], key + ".value", reader)
             if len(values) != len(axis):
                 reader.fail(key + ".value", f"has {len(values)} entries, {key}.N has {len(axis)}")
             return Gain(axis, values)
-        return Gain((), (Number(minimum=0.0).read(raw, key, reader),))
+        return Gain((), (self.item.read(raw, key, reader),))
 
     def to_toml(self, value):
         """Return a number, or {N = [...], value = [...]}."""
@@ -223,7 +225,7 @@ class GainRule:
 
     def text(self):
         """Return the docs rule text."""
-        return "≥ 0; a number or `{ N = [...], value = [...] }` over N (rpm)"
+        return f"{self.item.text()}; a number or `{{ N = [...], value = [...] }}` over N (rpm)"
 
 
 @dataclass(frozen=True)

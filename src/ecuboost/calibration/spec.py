@@ -8,7 +8,7 @@ derived from ``SECTIONS`` and ``FIELDS``.
 import math
 from dataclasses import dataclass
 
-from ecuboost.calibration.rules import Axis, Flag, GainRule, Grid, Number, Reciprocal, Span, Text
+from ecuboost.calibration.rules import Axis, Flag, Gain, GainRule, Grid, Number, Reciprocal, Span, Text
 
 
 class Required:
@@ -92,8 +92,9 @@ FIELDS = (
     Field("pid.Tf", "Tf", "s", GainRule(), "derivative filter time constant (the N of eq. 3.4)", packed=("TF",)),
     Field("pid.beta_d", "beta_d", "", Number(minimum=0.0, maximum=1.0),
           "derivative setpoint weight: e_d = beta_d*r - y (0: derivative on measurement)", packed=("BETA_D",)),
-    Field("pid.i_band_kPa", "i_band_kPa", "kPa", Number(above=0.0),
-          "integrator band: integrate only while |e| <= i_band_kPa (absent: always)", default=math.inf, packed=("I_BAND",)),
+    Field("pid.i_band_kPa", "i_band_kPa", "kPa", GainRule(Number(above=0.0)),
+          "integrator band: integrate only while |e| <= i_band_kPa at N (absent: always)",
+          default=Gain((), (math.inf,)), packed=("I_BAND",)),
     Field("pid.u_lo", "u_lo", "%", Number(below="pid.u_hi"), "lowest duty", packed=("U_LO",)),
     Field("pid.u_hi", "u_hi", "%", Number(), "highest duty", packed=("U_HI",)),
     Field("gain_schedule.e1", "e1", "kPa", Number(minimum=0.0), "error up to which Kp = Kp0", packed=("E1",)),

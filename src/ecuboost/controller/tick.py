@@ -10,7 +10,7 @@ PID memory is committed only after the output is known to be finite, so a fallba
 it was; the first valid tick after a fallback restarts the derivative memory, so the loop
 resumes bumplessly. Anti-windup is conditional integration: while the unclamped output (with the
 previous integral) is at or past a limit, integration steps that push further into that limit
-are skipped; steps back out of it run at once. An optional integrator band (``pid.i_band_kPa``)
+are skipped; steps back out of it run at once. An optional integrator band (``pid.i_band_kPa``, over N)
 also holds the integral while |e| is larger than the band. With feedforward adaptation on, the
 feedforward includes the learned correction at (r, N), and on target, unsaturated and fault-free
 a share of the integral moves into that table (``adaptation.learn``) with u_ff + I unchanged.
@@ -24,7 +24,7 @@ from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
     OUT_U_FF, P_ADAPT_BAND, P_ADAPT_ON, P_ADAPT_RATE, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
-    P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN, P_FF_P_OFF, P_I_BAND, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF,
+    P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN, P_FF_P_OFF, P_I_BAND_LEN, P_I_BAND_OFF, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF,
     P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN, P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX,
     P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I,
     S_LEARNED, S_OVERBOOST, S_RESTART, STATE_LEN,
@@ -114,10 +114,10 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
 
 @kernel
 def integrate(params, state, e_kPa, N_rpm, u_rest):
-    """Return I_n = I_(n-1) + Ki*Ts*e (%); held while |e| (kPa) exceeds the band or u_rest + I_(n-1) (%) is at the limit e pushes to."""
+    """Return I_n = I_(n-1) + Ki*Ts*e (%); held while |e| (kPa) exceeds the band at N or u_rest + I_(n-1) (%) is at the limit e pushes to."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
     u = u_rest + state[S_I]
-    if (abs(e_kPa) > params[P_I_BAND] or (u >= params[P_U_HI] and step > 0.0)
+    if (abs(e_kPa) > gain_at(params, P_I_BAND_OFF, P_I_BAND_LEN, N_rpm) or (u >= params[P_U_HI] and step > 0.0)
             or (u <= params[P_U_LO] and step < 0.0)):
         return state[S_I]
     return state[S_I] + step
