@@ -6,7 +6,7 @@ import pytest
 
 from ecuboost.tuning import rules, studies, verify
 from ecuboost.tuning.pipeline import SpeedResult
-from ecuboost.tuning.study import Rows
+from ecuboost.tuning.study import Rows, StudyResult
 
 from calibrations import controller_calibration
 
@@ -86,6 +86,39 @@ def test_adaptation_target_and_choice():
     assert (unreachable["met"], unreachable["steps"], unreachable["oscillating"]) == (0, 0, 0)
     assert not rules.adapted_ok(_adapt_row(3000, 0.2, 2, 6.5, 1.0), off.at(3000, "up", repetition=2))
     assert not rules.adapted_ok(_adapt_row(3000, 0.2, 2, 1.0, math.nan), off.at(3000, "up", repetition=2))
+
+
+def _speed_rows(N, settling_up, creeping=False, errors=(-0.2, 0.0, 0.2)):
+    """Rows of one speed at the first and the last repetition: up steps settle in ``settling_up`` (s) (exact FF: 1 s), down in 1 s;
+    ``creeping``: the exact-FF up step still moving at the end (flagged oscillating)."""
+    return [_adapt_row(N, e, rep, 1.0, (1.0 if e == 0.0 else settling_up) if d == "up" else 1.0, d,
+                       oscillating=creeping and e == 0.0 and d == "up")
+            for e in errors for rep in (1, studies.REPETITIONS) for d in ("up", "down")]
+
+
+def test_speed_band_rule_adopts_per_speed_the_widest_band_meeting_the_target():
+    # candidates in pairs (with adaptation, without) from the narrowest band to the widest, two speeds
+    narrow_on = Rows(_speed_rows(2500, 1.2) + _speed_rows(3000, 1.2))
+    middle_on = Rows(_speed_rows(2500, 1.4) + _speed_rows(3000, 1.9))       # 1.9 > 1.5 x 1.0 at 3000
+    wide_on = Rows(_speed_rows(2500, 1.3, creeping=True) + _speed_rows(3000, 1.9))
+    off = Rows(_speed_rows(2500, 3.0) + _speed_rows(3000, 3.0))
+    wide_off = Rows(_speed_rows(2500, 3.0, creeping=True) + _speed_rows(3000, 3.0))
+    effects, adopted = studies._speed_band_rule(None, [narrow_on, off, middle_on, off, wide_on, wide_off])
+    assert adopted == {2500: 2, 3000: 0}
+    assert effects[1] is None and effects[2][3000]["met"] == 4 and effects[2][3000]["steps"] == 6
+    assert not effects[4][2500]["reachable"]          # the exact step misses the target without adaptation too
+    assert studies.missing_speeds(studies.Design(None, [SpeedResult(N, None, None, (), 0, 0) for N in (2500, 3000)]),
+                                  wide_on, wide_off) == [2500, 3000]
+    result = StudyResult("speed_band", [{"i_band_kPa": b} for b in (3.0, 3.0, 6.0, 6.0, 10.0, 10.0)],
+                                 [narrow_on, off, middle_on, off, wide_on, wide_off], effects=effects, adopted=adopted)
+    speeds = [SpeedResult(N, None, None, (), 0, 0) for N in (2500, 3000, 3500)]
+    assert studies.per_speed_band(studies.Design(None, speeds), 10.0, result) == {2500: 6.0, 3000: 3.0, 3500: 10.0}
+    merged = studies.with_speeds(Rows(_speed_rows(2500, 5.0) + _speed_rows(3500, 5.0)), result, lambda k: k)
+    last = studies.REPETITIONS
+    assert merged.at(2500, "up", repetition=last, ff_error=0.2)["settling_s"] == 1.4
+    assert merged.at(3500, "up", repetition=last, ff_error=0.2)["settling_s"] == 5.0
+    assert studies.band_text({2500: 4.0, 3000: 10.0, 3500: 10.0}) == "10 kPa (4 kPa at 2500 rpm)"
+    assert studies.band_text(8.0) == "8 kPa" and studies.band_text(None) == "none"
 
 
 def test_saturating_schedule_makes_P_alone_reach_u_hi_at_e2():

@@ -96,8 +96,17 @@ def gain_tables(speeds, models, lam_s, Ts_s):
     return {name: {"N": axis, "value": [float(getattr(g, name)) for g in gains]} for name in ("Kp", "Ki", "Kd", "Tf")}
 
 
+def band_entry(i_band_kPa):
+    """The ``pid.i_band_kPa`` file entry of a band: a number (kPa), or {N rpm: kPa} as {N = [...], value = [...]}."""
+    if not isinstance(i_band_kPa, dict):
+        return float(i_band_kPa)
+    axis = sorted(i_band_kPa)
+    return {"N": [float(N) for N in axis], "value": [float(i_band_kPa[N]) for N in axis]}
+
+
 def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, adaptation=None):
-    """File-layout calibration from ``base`` (Calibration): tuned gains, FF map, Kp ``schedule``, band (kPa), adaptation.
+    """File-layout calibration from ``base`` (Calibration): tuned gains, FF map, Kp ``schedule``, band (kPa or
+    {N rpm: kPa}), adaptation.
 
     A band or a feedforward adaptation of the base is dropped; ``i_band_kPa`` and ``adaptation``
     (the ``[feedforward_adaptation]`` table) set them.
@@ -108,7 +117,7 @@ def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, ada
     d["notes"] = notes
     pid = {key: value for key, value in d["pid"].items() if key != "i_band_kPa"}
     d["pid"] = {**pid, **gain_tables(speeds, [r.model for r in results], lam_s, base.Ts),
-                **({} if i_band_kPa is None else {"i_band_kPa": float(i_band_kPa)})}
+                **({} if i_band_kPa is None else {"i_band_kPa": band_entry(i_band_kPa)})}
     d["gain_schedule"] = dict(schedule)
     d.pop(ADAPTATION_SECTION, None)
     if adaptation is not None:

@@ -6,7 +6,7 @@ import numpy as np
 
 from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.jsonfile import write_json
-from ecuboost.tuning import feedforward, limit as limit_mod, rules, studies as plans, verify
+from ecuboost.tuning import feedforward, limit as limit_mod, pipeline, rules, studies as plans, verify
 from ecuboost.tuning.verify import NOMINAL
 
 
@@ -166,7 +166,8 @@ def _schedule_section(outcome, sc, speeds):
            "Each candidate's kp_beta makes the P term alone saturate the duty at e = +e2 at every speed (boost "
            "below the reference: the spool-up); kp_beta_neg, the factor for negative errors, is the same "
            "(symmetric) or 1 (up only: the down steps keep Kp0). Each runs both reference steps on the nominal "
-           "plant and on the plant variations, with the integrator band chosen above. Admissible: the mean rise "
+           "plant and on the plant variations, on the final calibration above (its integrator band and "
+           "feedforward adaptation), against that calibration without the schedule. Admissible: the mean rise "
            "time of the nominal up steps shorter, the worst overshoot over all plants no larger, the overshoot "
            "beyond the target (sum over speeds, directions and plants) no larger, no step oscillating or "
            "unsettled that was not without the schedule. Adopted among those: the largest up-step rise-time gain: "
@@ -276,8 +277,8 @@ def _adaptation_name(a):
 
 def _candidate_name(c):
     """Short name of adaptation-study candidate ``c``: the adaptation and the integrator band."""
-    band = "none" if c["i_band_kPa"] is None else f"{c['i_band_kPa']:g} kPa"
-    return f"{_adaptation_name(c['feedforward_adaptation'])}; integrator band {band}"
+    adaptation = "no adaptation" if c["feedforward_adaptation"] is None else _adaptation_name(c["feedforward_adaptation"])
+    return f"{adaptation}; integrator band {plans.band_text(c['i_band_kPa'])}"
 
 
 def _adaptation_section(outcome, study, speeds):
@@ -295,6 +296,11 @@ def _adaptation_section(outcome, study, speeds):
         range(len(study.effects)), key=lambda i: (-study.effects[i]["met"], study.effects[i]["worst_kPa"]))
     on = study.rows[shown]
     adopted = "none (adaptation off)" if study.chosen is None else _candidate_name(study.chosen)
+    with_text = _candidate_name(study.candidates[shown])
+    if study.adopted is not None and outcome.adapted is not None:
+        off, on = outcome.adapted
+        with_text = (f"the final calibration ({_adaptation_name(outcome.adaptation)}; integrator band "
+                     f"{plans.band_text(outcome.i_band_kPa)})")
 
     def pair(rows_of, N, e, key="overshoot_kPa", rep=reps):
         """'up / down' cell of ``key`` at repetition ``rep`` (~ still oscillating)."""
@@ -341,7 +347,7 @@ def _adaptation_section(outcome, study, speeds):
                     f"worst overshoot at {target_text} [kPa]", "without [kPa]", "IAE, all errors [kPa s]",
                     "without [kPa s]", "new oscillating", "exact FF degraded"], effect_rows), "",
             f"Per repetition at {target_text}, over speeds and directions, without adaptation and with "
-            f"{_candidate_name(study.candidates[shown])}: worst overshoot, worst settling time over the same "
+            f"{with_text}: worst overshoot, worst settling time over the same "
             "controller's exact-feedforward one, total IAE:", "",
             _table(["repetition", "without: worst overshoot [kPa]", "settling ratio", "IAE [kPa s]",
                     "with: worst overshoot [kPa]", "settling ratio", "IAE [kPa s]"], per_rep), "",
@@ -355,6 +361,28 @@ def _adaptation_section(outcome, study, speeds):
             _table(["N [rpm]", "FF step error", "step", "overshoot [kPa]", "oscillating", "settling [s]",
                     "exact FF settling, same controller [s]", "exact FF settling, no adaptation [s]", "met"], goal),
             ""]
+
+
+def _speed_band_section(outcome, study):
+    """Markdown of the per-speed integrator band: each narrower band's effect at the speeds that missed the target."""
+    rows = []
+    for k, (c, effect) in enumerate(zip(study.candidates, study.effects)):
+        for N, e in (effect or {}).items():
+            rows.append([f"{N:.0f}", plans.band_text(c["i_band_kPa"]), f"{e['met']} / {e['steps']}", e["worst_kPa"],
+                         "yes" if e["reachable"] else "no", e["exact_degraded"],
+                         "**adopted**" if study.adopted.get(N) == k else ""])
+    return ["## Integrator band per speed", "",
+            "Where the adopted adaptation still misses its target at a speed (any step at "
+            f"{' and '.join(f'{100 * e:+.0f} %' for e in plans.TARGET_FF_ERRORS)} or with the exact feedforward "
+            f"after repetition {plans.REPETITIONS}, an exact-feedforward step that misses it without adaptation, "
+            "or one the adaptation degrades), each narrower band runs there, with the adaptation and without it. "
+            "Where a speed's boost range is only a few kPa the reference step is smaller than the band: the "
+            "band never holds the integral, which collects the area of the rise while the wastegate is already "
+            "shut, and the adaptation learns that transient. Adopted per speed: the widest band meeting the "
+            "target there (the wider the band, the larger a feedforward error the integral and the adaptation "
+            f"still correct); `[pid] i_band_kPa` becomes a table over N: **{plans.band_text(outcome.i_band_kPa)}**.",
+            "", _table(["N [rpm]", "band", "steps meeting the target", "worst overshoot [kPa]",
+                        "exact FF meets it without adaptation", "exact FF degraded", ""], rows), ""]
 
 
 def _variation_section(outcome, speeds):
@@ -376,12 +404,14 @@ def _study_sections(outcome):
         out += _limit_section(outcome, s["limit"])
     if "i_band" in s:
         out += _band_section(outcome, s["i_band"])
-    if "schedule" in s:
-        out += _schedule_section(outcome, s["schedule"], speeds)
     if "ff_error" in s:
         out += _ff_section(outcome, s["ff_error"], speeds)
     if "adaptation" in s:
         out += _adaptation_section(outcome, s["adaptation"], speeds)
+    if "speed_band" in s:
+        out += _speed_band_section(outcome, s["speed_band"])
+    if "schedule" in s:
+        out += _schedule_section(outcome, s["schedule"], speeds)
     if len(outcome.final.select(plant=verify.NOMINAL)) < len(outcome.final):
         out += _variation_section(outcome, speeds)
     return out
@@ -395,7 +425,7 @@ def write_report(outcome, directory, calibration_path):
              f"e1 = {outcome.schedule['e1']:g} kPa, e2 = {outcome.schedule['e2']:g} kPa, "
              f"kp_beta = {outcome.schedule['kp_beta']:g}, "
              f"kp_beta_neg = {outcome.schedule.get('kp_beta_neg', outcome.schedule['kp_beta']):g}; integrator band "
-             f"{'none' if outcome.i_band_kPa is None else format(outcome.i_band_kPa, 'g') + ' kPa'}; feedforward "
+             f"{plans.band_text(outcome.i_band_kPa)}; feedforward "
              f"adaptation {'off' if outcome.adaptation is None else _adaptation_name(outcome.adaptation)}.", "",
              "## Identified models and IMC-PID gains (eq. 3.2, 3.3)", "",
              "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
@@ -430,7 +460,8 @@ def results_dict(outcome):
                        "r0_kPa": r.r0_kPa, "r1_kPa": r.r1_kPa, "active_pct": list(r.active_pct),
                        "identified": [i.to_dict() for i in r.identified], "rejected": r.rejected})
     studies = {name: study.to_dict() for name, study in outcome.studies.items()}
-    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "i_band_kPa": outcome.i_band_kPa,
+    band = None if outcome.i_band_kPa is None else pipeline.band_entry(outcome.i_band_kPa)
+    return {"lambda_s": outcome.lam_s, "schedule": outcome.schedule, "i_band_kPa": band,
             "feedforward_adaptation": outcome.adaptation, "speeds": speeds,
             "skipped": [{"N_rpm": N, "reason": reason} for N, reason in outcome.skipped], "studies": studies,
             "final": outcome.final.to_table(), "timings_s": outcome.timings_s}

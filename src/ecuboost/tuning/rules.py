@@ -180,6 +180,24 @@ def adaptation_effect(off, on, repetition, errors):
             "exact_degraded": sum(degraded(b, a) for a, b in exact)}
 
 
+def speed_effect(on, off, N_rpm, repetition, errors):
+    """At speed ``N_rpm``: steps of ``on`` at FF ``errors`` and exact meeting the adaptation target at ``repetition``
+    (of how many), whether the exact-feedforward steps of ``off`` (no adaptation) meet it too, how many exact steps
+    the adaptation degrades against ``off`` at any repetition, the worst overshoot (kPa)."""
+    at_speed = on.select(N_rpm=N_rpm)
+    judged = [r for r in at_speed.select(repetition=repetition) if r["ff_error"] in errors or r["ff_error"] == 0.0]
+    exact = [r for r in at_speed if r["ff_error"] == 0.0]
+    return {"met": sum(adapted_ok(r, exact_row(on, r, repetition)) for r in judged), "steps": len(judged),
+            "reachable": all(reachable(off, r) for r in judged if r["ff_error"] == 0.0),
+            "exact_degraded": sum(degraded(r, exact_row(off, r, r["repetition"])) for r in exact),
+            "worst_kPa": worst(judged)}
+
+
+def speed_ok(effect):
+    """Tell whether a speed_effect meets the adaptation target everywhere: all steps met, exact FF reachable, none degraded."""
+    return effect["met"] == effect["steps"] and effect["reachable"] and effect["exact_degraded"] == 0
+
+
 def choose_adaptation(effects):
     """Index of the adaptation to adopt, or None: more steps meet the target than without, none newly oscillating,
     no exact-feedforward step degraded; among those the most steps met (target errors, then all), then the least

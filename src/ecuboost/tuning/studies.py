@@ -11,7 +11,7 @@ import numpy as np
 
 from ecuboost.tuning import pipeline, rules
 from ecuboost.tuning.limit import limit_case
-from ecuboost.tuning.study import Study
+from ecuboost.tuning.study import Rows, Study
 from ecuboost.tuning.verify import PLANTS, speed_cases
 
 SCHEDULE_E1_KPA = 5.0
@@ -35,9 +35,22 @@ ADAPTATIONS = tuple({"enabled": True, "rate_per_s": rate, "band_kPa": band, "lim
 """Feedforward-adaptation candidates ([feedforward_adaptation] tables)."""
 
 
+def band_text(band) -> str:
+    """Text of an integrator band: None, a number (kPa) or {N rpm: band kPa}, e.g. "10 kPa (4 kPa at 2500 rpm)"."""
+    if band is None:
+        return "none"
+    if not isinstance(band, dict):
+        return f"{band:g} kPa"
+    values = list(band.values())
+    common = max(values, key=values.count)
+    others = [f"{b:g} kPa at {N:.0f} rpm" for N, b in band.items() if b != common]
+    return f"{common:g} kPa" + (f" ({', '.join(others)})" if others else "")
+
+
 @dataclass(frozen=True)
 class Settings:
-    """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa or None)."""
+    """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa, a
+    {N rpm: kPa} table or None), feedforward adaptation ([feedforward_adaptation] table or None)."""
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
@@ -50,7 +63,7 @@ class Settings:
 
     def notes(self, speeds):
         """Provenance text for the calibration's ``notes``."""
-        band = "none" if self.i_band_kPa is None else f"{self.i_band_kPa:g} kPa"
+        band = band_text(self.i_band_kPa)
         beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
         adapt = "off" if self.adaptation is None else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
                                                       f"{self.adaptation['band_kPa']:g} kPa, limit "
@@ -149,10 +162,12 @@ def limit_study(design: Design, settings: Settings) -> Study:
                  simulate=limit_case)
 
 
-def _error_cases(design, settings, errors=FF_ERRORS):
-    """REPETITIONS up/down step pairs at every speed and FF error (a fraction or a list) with ``settings``."""
+def _error_cases(design, settings, errors=FF_ERRORS, speeds_rpm=None):
+    """REPETITIONS up/down step pairs at every speed (or those of ``speeds_rpm``) and FF error (a fraction or a list)
+    with ``settings``."""
     return [case for err in np.atleast_1d(errors)
-            for case in design.cases(settings, ff_error=float(err), directions=("up",), steps=2 * REPETITIONS)]
+            for case in design.cases(settings, ff_error=float(err), directions=("up",), steps=2 * REPETITIONS)
+            if speeds_rpm is None or case.N_rpm in speeds_rpm]
 
 
 def ff_error_study(design: Design, settings: Settings) -> Study:
@@ -177,3 +192,51 @@ def adaptation_study(design: Design, settings: Settings, baseline, bands) -> Stu
     cases = [_error_cases(design, settings.but(adaptation=c["feedforward_adaptation"], i_band_kPa=c["i_band_kPa"]))
              for c in candidates]
     return Study("adaptation", candidates, cases, _adaptation_rule, baseline)
+
+
+def _speed_band_rule(baseline, rows):
+    """Per candidate with adaptation its effect at each speed (rules.speed_effect against the same band without it);
+    adopted: {N rpm: index of the widest band meeting rules.speed_ok there} (speeds where none does left out)."""
+    effects, adopted = [], {}
+    for k in range(0, len(rows), 2):
+        on, off = rows[k], rows[k + 1]
+        effect = {N: rules.speed_effect(on, off, N, REPETITIONS, TARGET_FF_ERRORS)
+                  for N in sorted({row["N_rpm"] for row in on})}
+        effects += [effect, None]
+        for N, e in effect.items():
+            if rules.speed_ok(e):
+                adopted[N] = k      # candidates run from the narrowest band to the widest
+    return effects, adopted
+
+
+def missing_speeds(design: Design, adapted, off) -> list:
+    """Speeds (rpm) where the adopted adaptation's rows ``adapted`` miss the target (rules.speed_ok) against the rows
+    ``off`` of the same cases without adaptation."""
+    return [r.N_rpm for r in design.speeds
+            if not rules.speed_ok(rules.speed_effect(adapted, off, r.N_rpm, REPETITIONS, TARGET_FF_ERRORS))]
+
+
+def speed_band_study(design: Design, settings: Settings, speeds_rpm) -> Study:
+    """At ``speeds_rpm``: every integrator band narrower than the adopted one, with the adopted adaptation and
+    without it (candidates in pairs), on the FF-error cases; adopts per speed the widest band meeting the target."""
+    bands = [band for band in I_BANDS_KPA if settings.i_band_kPa is None or band < settings.i_band_kPa]
+    candidates = [{"feedforward_adaptation": adaptation, "i_band_kPa": band}
+                  for band in bands for adaptation in (settings.adaptation, None)]
+    cases = [_error_cases(design, settings.but(adaptation=c["feedforward_adaptation"], i_band_kPa=c["i_band_kPa"]),
+                          speeds_rpm=speeds_rpm) for c in candidates]
+    return Study("speed_band", candidates, cases, _speed_band_rule)
+
+
+def per_speed_band(design: Design, band, result) -> dict:
+    """The integrator band table {N rpm: kPa} over the tuned speeds: ``band`` (kPa) where ``result`` (the speed-band
+    study) adopted none, its adopted band elsewhere."""
+    return {r.N_rpm: float(result.candidates[result.adopted[r.N_rpm]]["i_band_kPa"]) if r.N_rpm in result.adopted
+            else float(band) for r in design.speeds}
+
+
+def with_speeds(rows, result, index_of) -> Rows:
+    """``rows`` with the rows of each speed adopted in ``result`` replaced by those of candidate ``index_of(k)``
+    (k: the adopted candidate) of that speed."""
+    replaced = {N: result.rows[index_of(k)].select(N_rpm=N) for N, k in result.adopted.items()}
+    return Rows([row for row in rows if row["N_rpm"] not in replaced]
+                + [row for part in replaced.values() for row in part])

@@ -4,11 +4,13 @@ Order: identify every speed; the λ study (reference steps at every speed for ea
 the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the physical
 limit of the up steps (:mod:`limit`); the integrator-band study (candidate ``pid.i_band_kPa``
 against none, on the nominal plant and the plant variations; :func:`rules.choose_band`); the
-Kp-schedule study (symmetric and up-only saturating schedules of section 4.2.1 against none, same
-plants; :func:`rules.choose_schedule`); the feedforward-error study (4.2: every error, repeated
-up/down steps) and the feedforward-adaptation study on the same cases, each candidate also with
-the next wider admissible band (:func:`rules.choose_adaptation`); the final calibration's rows on
-every plant.
+feedforward-error study (4.2: every error, repeated up/down steps) and the feedforward-adaptation
+study on the same cases, each candidate also with the next wider admissible band
+(:func:`rules.choose_adaptation`); at the speeds where the adopted adaptation still misses its
+target, narrower integrator bands there (:func:`studies.speed_band_study`: the band becomes a
+table over N); the final calibration's rows on every plant; then the Kp-schedule study
+(symmetric and up-only saturating schedules of section 4.2.1) against that final calibration on
+the same plants (:func:`rules.choose_schedule`).
 """
 
 import time
@@ -37,6 +39,8 @@ class TuneOutcome:
     plant_file: str = None
     studies: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
+    adapted: tuple = None
+    """(without, with) adaptation: Rows of the final calibration on the FF-error cases (None without studies)."""
 
     @property
     def lam_s(self):
@@ -50,7 +54,7 @@ class TuneOutcome:
 
     @property
     def i_band_kPa(self):
-        """The calibration's integrator band (kPa), None without one."""
+        """The calibration's integrator band (kPa or {N rpm: kPa}), None without one."""
         return self.settings.i_band_kPa
 
     @property
@@ -100,6 +104,28 @@ class _Timer:
         self.timings[name], self.last = now - self.last, now
 
 
+def _adaptation(tuning, settings, done, runner, progress):
+    """The adaptation study, then narrower integrator bands at the speeds where the adopted adaptation misses the
+    target; the settings and the (without, with) adaptation rows of the result on the FF-error cases."""
+    bands = plans.adaptation_bands(done["i_band"])
+    progress(f"feedforward adaptation study: {len(plans.ADAPTATIONS)} candidates x {len(bands)} bands")
+    study = done["adaptation"] = plans.adaptation_study(tuning, settings, done["ff_error"].all_rows(),
+                                                        bands).run(runner)
+    off, on = study.baseline, study.chosen_rows()
+    if study.chosen is None:
+        return settings, (off, on)
+    settings = settings.but(adaptation=study.chosen["feedforward_adaptation"], i_band_kPa=study.chosen["i_band_kPa"])
+    missing = plans.missing_speeds(tuning, on, off)
+    if missing and settings.i_band_kPa is not None and settings.i_band_kPa > min(plans.I_BANDS_KPA):
+        progress(f"integrator band per speed at {', '.join(f'{N:.0f}' for N in missing)} rpm")
+        per_speed = done["speed_band"] = plans.speed_band_study(tuning, settings, missing).run(runner)
+        if per_speed.adopted:
+            settings = settings.but(i_band_kPa=plans.per_speed_band(tuning, settings.i_band_kPa, per_speed))
+            off = plans.with_speeds(off, per_speed, lambda k: k + 1)
+            on = plans.with_speeds(on, per_speed, lambda k: k)
+    return settings, (off, on)
+
+
 def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
          progress=print, step_kPa=pipeline.STEP_KPA) -> TuneOutcome:
     """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
@@ -123,20 +149,14 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             done["i_band"] = plans.band_study(tuning, settings, final).run(runner)
             if done["i_band"].adopted is not None:
                 settings, final = settings.but(i_band_kPa=done["i_band"].chosen), done["i_band"].chosen_rows()
+            progress(f"feedforward error study: {len(plans.FF_ERRORS)} errors x {plans.REPETITIONS} repetitions")
+            done["ff_error"] = plans.ff_error_study(tuning, settings).run(runner)
+            settings, adapted = _adaptation(tuning, settings, done, runner, progress)
+            final = _final(tuning, settings, plants, runner)
             progress("Kp schedule study")
             done["schedule"] = plans.schedule_study(tuning, settings, final).run(runner)
             if done["schedule"].adopted is not None:
                 settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
-            progress(f"feedforward error study: {len(plans.FF_ERRORS)} errors x {plans.REPETITIONS} repetitions")
-            done["ff_error"] = plans.ff_error_study(tuning, settings).run(runner)
-            bands = plans.adaptation_bands(done["i_band"])
-            progress(f"feedforward adaptation study: {len(plans.ADAPTATIONS)} candidates x {len(bands)} bands")
-            done["adaptation"] = plans.adaptation_study(tuning, settings, done["ff_error"].all_rows(),
-                                                        bands).run(runner)
-            chosen = done["adaptation"].chosen
-            if chosen is not None:
-                settings = settings.but(adaptation=chosen["feedforward_adaptation"], i_band_kPa=chosen["i_band_kPa"])
-                final = _final(tuning, settings, plants, runner)
             timer.lap("studies")
     return TuneOutcome(results, settings, tuning.calibration(settings), final, skipped, plant_file, done,
-                       timer.timings)
+                       timer.timings, adapted if studies else None)
