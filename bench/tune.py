@@ -1,7 +1,8 @@
 """Benchmark of the automated tune; prints JSON with ratios to baselines measured in the same run.
 
 (a) Wall time of a full ``ecuboost tune`` at 8 speeds on the simulator, in a fresh interpreter,
-    with an empty numba cache (JIT included) and again with the cache it left (target: < 30 s).
+    with an empty numba cache (JIT included) and again with the cache it left (target: < 30 s);
+    also its CPU time, which other load on the shared machine does not lengthen.
 (b) A verification sweep (speeds × λ × feedforward error × plant variations) in closed-loop
     simulated seconds per wall second on warmed-up workers (best of 3): one worker (the baseline)
     against two worker processes and two Dask LocalCluster workers; the workers' start-up time is
@@ -13,6 +14,7 @@ Run: python bench/tune.py [--speeds 2000:5500:500]
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -34,14 +36,20 @@ SWEEP_FF_ERRORS = (-0.1, 0.1)
 SWEEP_PLANTS = [verify.NOMINAL, "actuator delay 0.15 s", "position gain x0.8", "p_ic sensor lag 50 ms"]
 
 
+def _children_cpu_s():
+    """CPU seconds (user + system) used so far by this process' finished children."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def timed_tune(speeds, work, cache_dir):
-    """Wall time (s) of ``ecuboost tune`` in a new interpreter with NUMBA_CACHE_DIR = ``cache_dir``."""
+    """Wall and CPU time (s) of ``ecuboost tune`` in a new interpreter with NUMBA_CACHE_DIR = ``cache_dir``."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     command = [sys.executable, "-m", "ecuboost", "tune", "--speeds", speeds, "--lambda", "1.3",
                "-o", str(work / "cal.toml")]
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _children_cpu_s()
     subprocess.run(command, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, _children_cpu_s() - cpu
 
 
 def sweep_cases(speeds):
@@ -105,10 +113,11 @@ def main():
     args = parser.parse_args()
     if args.quick:
         args.speeds = "3500:3500:500"
+    load_before = round(os.getloadavg()[0], 2)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        cold = timed_tune(args.speeds, work, work / "numba-cache")
-        warm = timed_tune(args.speeds, work, work / "numba-cache")
+        cold, cold_cpu = timed_tune(args.speeds, work, work / "numba-cache")
+        warm, warm_cpu = timed_tune(args.speeds, work, work / "numba-cache")
     start, stop, step = (float(v) for v in args.speeds.split(":"))
     speeds = [start + k * step for k in range(int(round((stop - start) / step)) + 1)]
     cases = sweep_cases(speeds)[:4] if args.quick else sweep_cases(speeds)
@@ -117,7 +126,9 @@ def main():
     dask_two = throughput(cases, 2, LOCAL)
     report = {
         "tune": {"speeds": len(speeds), "wall_s_cold_jit": round(cold, 2), "wall_s_cached_jit": round(warm, 2),
-                 "target_s": TARGET_S, "cold_over_target": round(cold / TARGET_S, 3)},
+                 "cpu_s_cold_jit": round(cold_cpu, 2), "cpu_s_cached_jit": round(warm_cpu, 2),
+                 "target_s": TARGET_S, "cold_over_target": round(cold / TARGET_S, 3),
+                 "load_average_1min_before": load_before},
         "sweep": {"cases": len(cases), "closed_loop_s_per_case": cases[0].sim_s,
                   "workers_1": one, "workers_2": two, "dask_local_2": dask_two,
                   "speedup_2_over_1": round(two["sim_s_per_wall_s"] / one["sim_s_per_wall_s"], 2),

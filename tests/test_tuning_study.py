@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ecuboost.tuning import limit, pipeline, verify
+from ecuboost.tuning import limit, pipeline, rules, verify
 from ecuboost.tuning.experiments import SimRig
 from ecuboost.tuning.studies import SCHEDULE_OFF
 from ecuboost.tuning.study import Key, Rows, Study
@@ -87,3 +87,97 @@ def test_no_controller_rises_faster_than_the_physical_limit(tuned):
         assert own["rise_s"] >= limit_row["rise_s"] - 1.0 / verify.RATE_HZ
     ratios = limit.rise_ratios(Rows([limit_row]), Rows([own]))
     assert ratios == {3500.0: pytest.approx(own["rise_s"] / limit_row["rise_s"])}
+
+
+class _CountingRunner:
+    """A runner that simulates every case with ``fake`` in this process and counts the cases."""
+
+    def __init__(self, fake):
+        self.fake, self.cases = fake, 0
+
+    def map(self, fn, cases):
+        """``fake`` of every case (``fn`` ignored)."""
+        self.cases += len(cases)
+        return [self.fake(case) for case in cases]
+
+
+def _fake_adaptation(case):
+    """Rows of repeated steps whose response depends on the case's adaptation, band and FF error: rate 0.25/s spoils
+    the exact feedforward, settling over the exact one shrinks with the rate, band 4 kPa at rate 2/s rings at +5 %."""
+    adaptation = case.cal.get("feedforward_adaptation")
+    rows = []
+    for k in range(case.steps):
+        e, rep = case.ff_error, k // 2 + 1
+        if adaptation is None:
+            overshoot, settling, ringing = 1.0 + 20.0 * abs(e), 1.0 if e == 0.0 else 3.0, False
+        else:
+            rate, band = adaptation["rate_per_s"], adaptation["band_kPa"]
+            exact = 2.5 if rate == 0.25 else 1.0
+            overshoot = 1.0 + 10.0 * abs(e) / rate + 0.1 * (case.cal["pid"].get("i_band_kPa") == 10.0)
+            settling = exact if e == 0.0 else exact + 2.5 * abs(e) / rate
+            ringing = band == 4.0 and rate == 2.0 and e == 0.05
+        rows.append({"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if k % 2 == 0 else "down",
+                     "repetition": rep, "ff_error": case.ff_error, "overshoot_kPa": overshoot, "rise_s": 0.3,
+                     "settling_s": settling, "oscillating": ringing, "iae_kPa_s": overshoot})
+    return rows
+
+
+def test_the_adaptation_study_skips_only_runs_that_cannot_change_its_choice(tuned):
+    from ecuboost.tuning import studies
+
+    speed, _ = tuned
+    design = studies.Design(controller_calibration(), [speed])
+    settings = studies.Settings(1.3, i_band_kPa=8.0)
+    off = Study("ff_error", [0], [studies._error_cases(design, settings)], simulate=_fake_adaptation).run(
+        _CountingRunner(_fake_adaptation)).all_rows()
+    full_runner, lazy_runner = _CountingRunner(_fake_adaptation), _CountingRunner(_fake_adaptation)
+    full = studies.adaptation_study(design, settings, off, [8.0, 10.0]).run(full_runner)
+    lazy = studies.run_adaptation_study(design, settings, off, [8.0, 10.0], lazy_runner)
+    assert full.adopted is not None and lazy.adopted == full.adopted
+    assert lazy.chosen == {"feedforward_adaptation": {"enabled": True, "rate_per_s": 2.0, "band_kPa": 2.0,
+                                                      "limit_pct": 15.0}, "i_band_kPa": 8.0}
+    run_in_full = [i for i, e in enumerate(lazy.effects) if e["met_all"] is not None]
+    assert lazy.adopted in run_in_full and len(run_in_full) < len(full.candidates)
+    for i, (a, b) in enumerate(zip(full.effects, lazy.effects)):
+        not_run = () if i in run_in_full else rules.ALL_ERRORS_EFFECTS + (rules.TARGET_EFFECTS if a["exact_degraded"]
+                                                                           else ())
+        assert b == {**a, **dict.fromkeys(not_run)}
+    assert sum(e["met"] is None for e in lazy.effects) == 4         # rate 0.25/s spoils the exact feedforward
+    assert lazy.rows[lazy.adopted].rows == full.rows[full.adopted].rows
+    assert lazy_runner.cases < full_runner.cases
+
+
+def _fake_schedule(case):
+    """One row per case: a schedule's kp_beta shortens the rise; on a varied plant the symmetric ones overshoot more,
+    kp_beta 28 up only rings on the slow-sensor plant."""
+    beta, neg = case.cal["gain_schedule"]["kp_beta"], case.cal["gain_schedule"].get("kp_beta_neg", 1.0)
+    symmetric = beta == neg and beta > 1.0
+    overshoot = 2.0 + (3.0 if symmetric and case.plant == verify.NOMINAL and beta > 20.0 else 0.0)
+    overshoot += 1.0 if symmetric and case.plant != verify.NOMINAL else 0.0
+    return [{"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if case.r1_kPa > case.r0_kPa else "down",
+             "repetition": 1, "ff_error": 0.0, "overshoot_kPa": overshoot, "rise_s": 0.5 / max(beta, 1.0) ** 0.1,
+             "settling_s": 1.0, "oscillating": beta == 28.0 and not symmetric and case.plant == "p_ic sensor lag 50 ms"}]
+
+
+def test_the_schedule_study_skips_only_runs_that_cannot_change_its_choice(tuned):
+    from ecuboost.tuning import studies
+
+    speed, _ = tuned
+    design = studies.Design(controller_calibration(), [speed])
+    settings = studies.Settings(1.3, i_band_kPa=8.0)
+    off = Study("off", [0], [design.cases(settings, verify.PLANTS)]).run(_CountingRunner(_fake_schedule)).rows[0]
+    full_runner, lazy_runner = _CountingRunner(_fake_schedule), _CountingRunner(_fake_schedule)
+    full = studies.schedule_study(design, settings, off).run(full_runner)
+    lazy = studies.run_schedule_study(design, settings, off, lazy_runner)
+    assert full.adopted is not None and lazy.adopted == full.adopted
+    assert not lazy.chosen["kp_beta"] == lazy.chosen["kp_beta_neg"] and lazy.chosen["kp_beta"] != 28.0
+    nominal_only = [b["rise_gain"] is None for b in lazy.effects]
+    assert any(nominal_only) and not all(nominal_only)
+    for a, b, skipped in zip(full.effects, lazy.effects, nominal_only):
+        if skipped:      # the nominal plant rules it out: its cost there bounds the one over every plant
+            assert rules.schedule_ruled_out(b) and b["overshoot_cost_kPa"] <= a["overshoot_cost_kPa"]
+            assert b == {**a, **dict.fromkeys(rules.ALL_PLANTS_EFFECTS), "overshoot_cost_kPa": b["overshoot_cost_kPa"]}
+        else:
+            assert b == a
+    assert lazy.rows[lazy.adopted].rows == full.rows[full.adopted].rows
+    assert lazy_runner.cases < full_runner.cases

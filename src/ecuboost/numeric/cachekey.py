@@ -38,6 +38,13 @@ def module_file(name):
 
 def imported_modules(path):
     """Return the dotted names of the ecuboost modules the source file ``path`` imports."""
+    status = Path(path).stat()
+    return _imports_at(Path(path), (status.st_mtime_ns, status.st_size))
+
+
+@functools.lru_cache(maxsize=None)
+def _imports_at(path, stamp):
+    """imported_modules of ``path`` as its source is at ``stamp`` ((mtime, size): parsed once per version)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     names = set()
     for node in ast.walk(tree):
@@ -46,7 +53,7 @@ def imported_modules(path):
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names.add(node.module)
             names.update(f"{node.module}.{alias.name}" for alias in node.names)
-    return {name for name in names if name.split(".")[0] == PACKAGE_ROOT.name}
+    return frozenset(name for name in names if name.split(".")[0] == PACKAGE_ROOT.name)
 
 
 def source_closure(path):

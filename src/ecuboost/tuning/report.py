@@ -154,8 +154,9 @@ def _schedule_name(c):
 
 def _schedule_section(outcome, sc, speeds):
     """Markdown of the Kp-schedule study: effects, rise ratios to the physical limit, overshoot and rise per speed."""
-    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e["up_rise_gain"], 100 * e["rise_gain"],
-                    e["overshoot_cost_kPa"], e["excess_change_kPa"], e["oscillating"], e["unsettled"]]
+    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e["up_rise_gain"],
+                    None if e["rise_gain"] is None else 100 * e["rise_gain"], e["overshoot_cost_kPa"],
+                    e["excess_change_kPa"], e["oscillating"], e["unsettled"]]
                    for c, e in zip(sc.candidates, sc.effects)]
     header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
     for c in sc.candidates:
@@ -171,7 +172,9 @@ def _schedule_section(outcome, sc, speeds):
            "time of the nominal up steps shorter, the worst overshoot over all plants no larger, the overshoot "
            "beyond the target (sum over speeds, directions and plants) no larger, no step oscillating or "
            "unsettled that was not without the schedule. Adopted among those: the largest up-step rise-time gain: "
-           f"**{adopted}**.", "",
+           f"**{adopted}**. A candidate the nominal plant already rules out (no up-step gain, more overshoot or a "
+           "new unsettled step there) does not run on the variations: its cost and unsettled steps are the nominal "
+           "plant's, – marks the columns over all plants.", "",
            _table(["e1 [kPa]", "e2 [kPa]", "kp_beta", "kp_beta_neg", "up-step rise gain [%]",
                    "rise gain, all steps [%]", "worst-overshoot cost [kPa]",
                    "change of overshoot beyond target [kPa]", "new oscillating", "new unsettled"], effect_rows), ""]
@@ -288,12 +291,12 @@ def _adaptation_section(outcome, study, speeds):
     target = plans.TARGET_FF_ERRORS
     target_text = " and ".join(f"{100 * e:+.0f} %" for e in target)
     speeds_rpm = [r.N_rpm for r in outcome.speeds]
-    effect_rows = [[_candidate_name(c), f"{e['met']} / {e['steps']} ({e['met_off']})",
-                    f"{e['met_all']} / {e['steps_all']} ({e['met_all_off']})", e["worst_kPa"], e["worst_off_kPa"],
-                    e["iae_kPa_s"], e["iae_off_kPa_s"], e["oscillating"], e["exact_degraded"]]
+    effect_rows = [[_candidate_name(c), "not run" if e["met"] is None else f"{e['met']} / {e['steps']} ({e['met_off']})",
+                    "not run" if e["met_all"] is None else f"{e['met_all']} / {e['steps_all']} ({e['met_all_off']})",
+                    e["worst_kPa"], e["worst_off_kPa"], e["iae_kPa_s"], e["iae_off_kPa_s"], e["oscillating"],
+                    e["exact_degraded"]]
                    for c, e in zip(study.candidates, study.effects)]
-    shown = study.adopted if study.adopted is not None else min(
-        range(len(study.effects)), key=lambda i: (-study.effects[i]["met"], study.effects[i]["worst_kPa"]))
+    shown = study.adopted if study.adopted is not None else rules.shown_adaptation(study.effects)
     on = study.rows[shown]
     adopted = "none (adaptation off)" if study.chosen is None else _candidate_name(study.chosen)
     with_text = _candidate_name(study.candidates[shown])
@@ -342,7 +345,10 @@ def _adaptation_section(outcome, study, speeds):
             "the calibration without adaptation (overshoot more than "
             f"{rules.DEGRADED_OVERSHOOT_KPA:g} kPa or settling more than {rules.DEGRADED_SETTLING:g}× worse) at "
             f"any repetition. Adopted among those: the most steps meeting the target at {target_text}, then at all "
-            f"errors, then the least worst overshoot there, then the least IAE: **{adopted}**.", "",
+            f"errors, then the least worst overshoot there, then the least IAE: **{adopted}**. Every candidate runs "
+            f"with the exact feedforward; {target_text} only for those that degrade none of its steps, the other "
+            "errors only for the candidates that could still be adopted (with the most steps met at "
+            f"{target_text} so far): “not run” and – mark what was not needed.", "",
             _table(["candidate", f"target met at {target_text} (without)", "target met, all errors (without)",
                     f"worst overshoot at {target_text} [kPa]", "without [kPa]", "IAE, all errors [kPa s]",
                     "without [kPa s]", "new oscillating", "exact FF degraded"], effect_rows), "",

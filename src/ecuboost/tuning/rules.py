@@ -80,6 +80,22 @@ def schedule_effect(off, on):
             "unsettled": new_unsettled(off, on)}
 
 
+ALL_PLANTS_EFFECTS = ("rise_gain", "excess_change_kPa", "oscillating")
+"""Fields of schedule_effect that need the rows of every plant."""
+
+
+def nominal_schedule_effect(off, on):
+    """schedule_effect of rows ``on`` of the nominal plant only: the nominal plant's overshoot cost and new unsettled
+    steps (lower bounds of those over every plant), the fields of every plant (ALL_PLANTS_EFFECTS) None."""
+    return {**schedule_effect(off, on), **dict.fromkeys(ALL_PLANTS_EFFECTS)}
+
+
+def schedule_ruled_out(effect):
+    """Tell whether a (nominal) schedule effect already fails choose_schedule: no up-step gain, more overshoot on a
+    plant or a new unsettled step."""
+    return effect["up_rise_gain"] <= 0 or effect["overshoot_cost_kPa"] > 0 or effect["unsettled"] > 0
+
+
 def choose_schedule(effects):
     """Index of the schedule cutting the nominal up-step rise most with no more overshoot, oscillation or unsettling."""
     fine = [(-e["up_rise_gain"], e["excess_change_kPa"], i) for i, e in enumerate(effects)
@@ -166,7 +182,6 @@ def adaptation_effect(off, on, repetition, errors):
     steps degraded against ``off`` at any repetition."""
     last_on, last_off = on.select(repetition=repetition), off.select(repetition=repetition)
     every = sorted({r["ff_error"] for r in on})
-    exact = [(a, b) for a, b in on.matching(off) if b["ff_error"] == 0.0 and reachable(off, a)]
     return {"met": met(on, off, repetition, errors), "met_off": met(off, off, repetition, errors),
             "met_all": met(on, off, repetition, every), "met_all_off": met(off, off, repetition, every),
             "steps": sum(r["ff_error"] in errors and reachable(off, r) for r in last_on),
@@ -177,7 +192,37 @@ def adaptation_effect(off, on, repetition, errors):
             "iae_off_kPa_s": float(sum(r["iae_kPa_s"] for r in last_off)),
             "oscillating": sum(b["oscillating"] and not a["oscillating"] for a, b in last_on.matching(last_off)
                                if reachable(off, a)),
-            "exact_degraded": sum(degraded(b, a) for a, b in exact)}
+            "exact_degraded": exact_degraded(off, on)}
+
+
+def exact_degraded(off, on):
+    """Exact-feedforward steps of ``on`` that the exact-feedforward response of ``off`` meets the target with and
+    ``on`` responds clearly worse than (rules.degraded), at any repetition."""
+    return sum(degraded(b, a) for a, b in on.matching(off) if b["ff_error"] == 0.0 and reachable(off, a))
+
+
+TARGET_EFFECTS = ("met", "met_off", "steps", "worst_kPa", "worst_off_kPa")
+"""Fields of adaptation_effect that need the rows of the target errors."""
+ALL_ERRORS_EFFECTS = ("met_all", "steps_all", "met_all_off", "iae_kPa_s", "iae_off_kPa_s", "oscillating")
+"""Fields of adaptation_effect that need the rows of every FF error."""
+
+
+def target_effect(off, on, repetition, errors):
+    """adaptation_effect of rows ``on`` that hold the target ``errors`` and the exact feedforward only: the fields
+    that need every error (ALL_ERRORS_EFFECTS) are None, the others as with every error."""
+    return {**adaptation_effect(off, on, repetition, errors), **dict.fromkeys(ALL_ERRORS_EFFECTS)}
+
+
+def exact_effect(off, on):
+    """adaptation_effect of rows ``on`` that hold the exact feedforward only: exact_degraded, the others None."""
+    return {**dict.fromkeys(TARGET_EFFECTS + ALL_ERRORS_EFFECTS), "exact_degraded": exact_degraded(off, on)}
+
+
+def shown_adaptation(effects):
+    """Index of the adaptation candidate a report shows when none is adopted: most steps met, least worst overshoot
+    (among those with their target errors run; the first when none has)."""
+    judged = [i for i, e in enumerate(effects) if e["met"] is not None]
+    return min(judged, key=lambda i: (-effects[i]["met"], effects[i]["worst_kPa"]), default=0)
 
 
 def speed_effect(on, off, N_rpm, repetition, errors):

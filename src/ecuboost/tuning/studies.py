@@ -11,8 +11,8 @@ import numpy as np
 
 from ecuboost.tuning import pipeline, rules
 from ecuboost.tuning.limit import limit_case
-from ecuboost.tuning.study import Rows, Study
-from ecuboost.tuning.verify import PLANTS, speed_cases
+from ecuboost.tuning.study import Rows, Study, StudyResult
+from ecuboost.tuning.verify import NOMINAL, PLANTS, speed_cases
 
 SCHEDULE_E1_KPA = 5.0
 """Schedule e1: below the overshoot target's error scale the IMC Kp0 acts unchanged (kPa)."""
@@ -156,6 +156,28 @@ def schedule_study(design: Design, settings: Settings, baseline) -> Study:
     return Study("schedule", candidates, cases, _schedule_rule, baseline)
 
 
+def run_schedule_study(design: Design, settings: Settings, baseline, runner) -> StudyResult:
+    """:func:`schedule_study` run on ``runner`` without the simulations that cannot change its outcome: every
+    candidate on the nominal plant first; the plant variations only for those the nominal plant does not already
+    rule out (rules.schedule_ruled_out). Same adopted schedule, same effects for the candidates run on every plant;
+    the others get rules.nominal_schedule_effect."""
+    study = schedule_study(design, settings, baseline)
+    nominal = {NOMINAL: PLANTS[NOMINAL]}
+    first = Study("schedule", study.candidates, [design.cases(settings.but(schedule=s), nominal)
+                                                 for s in study.candidates]).run(runner)
+    off_nominal = baseline.select(plant=NOMINAL)
+    effects = [rules.nominal_schedule_effect(off_nominal, rows) for rows in first.rows]
+    open_ = [i for i, e in enumerate(effects) if not rules.schedule_ruled_out(e)]
+    varied = {name: overrides for name, overrides in PLANTS.items() if name != NOMINAL}
+    more = Study("schedule", [study.candidates[i] for i in open_],
+                 [design.cases(settings.but(schedule=study.candidates[i]), varied) for i in open_]).run(runner)
+    rows = list(first.rows)
+    for i, extra in zip(open_, more.rows):
+        rows[i] = Rows([*rows[i], *extra])
+        effects[i] = rules.schedule_effect(baseline, rows[i])
+    return StudyResult("schedule", list(study.candidates), rows, baseline, effects, rules.choose_schedule(effects))
+
+
 def limit_study(design: Design, settings: Settings) -> Study:
     """The up step at every speed at the physical limit (duty u_hi until p_ic reaches r1, then the feedforward)."""
     return Study("limit", ["u_hi until p_ic reaches r1"], [design.cases(settings, directions=("up",))],
@@ -185,13 +207,67 @@ def adaptation_bands(band_result) -> list:
     return [band_result.chosen] + wider[:1]
 
 
+def adaptation_candidates(bands) -> list:
+    """Each adaptation candidate at each of ``bands`` (kPa or None): {"feedforward_adaptation": table, "i_band_kPa": band}."""
+    return [{"feedforward_adaptation": dict(a), "i_band_kPa": band} for band in bands for a in ADAPTATIONS]
+
+
+def _adapted(settings: Settings, candidate) -> Settings:
+    """``settings`` with the adaptation and the integrator band of adaptation-study ``candidate``."""
+    return settings.but(adaptation=candidate["feedforward_adaptation"], i_band_kPa=candidate["i_band_kPa"])
+
+
 def adaptation_study(design: Design, settings: Settings, baseline, bands) -> Study:
     """The FF-error cases with each adaptation candidate at each of ``bands`` (kPa or None), against ``baseline``
-    (the same cases without adaptation); a candidate is {"feedforward_adaptation": table, "i_band_kPa": band}."""
-    candidates = [{"feedforward_adaptation": dict(a), "i_band_kPa": band} for band in bands for a in ADAPTATIONS]
-    cases = [_error_cases(design, settings.but(adaptation=c["feedforward_adaptation"], i_band_kPa=c["i_band_kPa"]))
-             for c in candidates]
+    (the same cases without adaptation), every error for every candidate."""
+    candidates = adaptation_candidates(bands)
+    cases = [_error_cases(design, _adapted(settings, c)) for c in candidates]
     return Study("adaptation", candidates, cases, _adaptation_rule, baseline)
+
+
+def run_adaptation_study(design: Design, settings: Settings, baseline, bands, runner) -> StudyResult:
+    """:func:`adaptation_study` run on ``runner`` without the simulations that cannot change its outcome: every
+    candidate with the exact feedforward first (its exact-FF degradation), then the target errors for those that
+    degrade none (their steps met there), then the other errors only for the candidates rules.choose_adaptation
+    could adopt, group by group from the most steps met down, until a group has an admissible one. Same adopted
+    candidate, same effects for the candidates run in full; the others keep the rows they have and None for the
+    effects those rows cannot give."""
+    candidates = adaptation_candidates(bands)
+    result = StudyResult("adaptation", candidates, [Rows() for _ in candidates], baseline)
+
+    def extend(indices, errors, effect):
+        """Run ``errors`` for candidates ``indices``; their rows in error order and ``effect(off, rows)``."""
+        more = Study("adaptation", [candidates[i] for i in indices],
+                     [_error_cases(design, _adapted(settings, candidates[i]), errors) for i in indices]).run(runner)
+        for i, extra in zip(indices, more.rows):
+            result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row["ff_error"]))
+            result.effects[i] = effect(baseline, result.rows[i])
+
+    def target(off, rows):
+        """The effects of rows at the target errors and the exact feedforward."""
+        return rules.target_effect(off, rows, REPETITIONS, TARGET_FF_ERRORS)
+
+    def full(off, rows):
+        """The effects of rows at every error."""
+        return rules.adaptation_effect(off, rows, REPETITIONS, TARGET_FF_ERRORS)
+
+    result.effects = [None] * len(candidates)
+    extend(range(len(candidates)), [0.0], rules.exact_effect)
+    extend([i for i, e in enumerate(result.effects) if e["exact_degraded"] == 0], TARGET_FF_ERRORS, target)
+    rest = [err for err in FF_ERRORS if err != 0.0 and err not in TARGET_FF_ERRORS]
+    for met in sorted({e["met"] for e in result.effects if e["met"] is not None}, reverse=True):
+        group = [i for i, e in enumerate(result.effects) if e["met"] == met]
+        extend(group, rest, full)
+        chosen = rules.choose_adaptation([result.effects[i] for i in group])
+        if chosen is not None:
+            result.adopted = group[chosen]
+            return result
+    shown = rules.shown_adaptation(result.effects)
+    if result.effects[shown]["met"] is None:
+        extend([shown], TARGET_FF_ERRORS, target)
+    if result.effects[shown]["met_all"] is None:
+        extend([shown], rest, full)
+    return result
 
 
 def _speed_band_rule(baseline, rows):
@@ -216,15 +292,23 @@ def missing_speeds(design: Design, adapted, off) -> list:
             if not rules.speed_ok(rules.speed_effect(adapted, off, r.N_rpm, REPETITIONS, TARGET_FF_ERRORS))]
 
 
-def speed_band_study(design: Design, settings: Settings, speeds_rpm) -> Study:
-    """At ``speeds_rpm``: every integrator band narrower than the adopted one, with the adopted adaptation and
-    without it (candidates in pairs), on the FF-error cases; adopts per speed the widest band meeting the target."""
+def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner) -> StudyResult:
+    """At ``speeds_rpm``: every integrator band narrower than the adopted one, with the adopted adaptation and without
+    it (candidates in pairs), at the target FF errors and the exact feedforward; adopts per speed the widest band
+    meeting the target; then the other errors for the adopted pair of each speed (the rows the report shows)."""
     bands = [band for band in I_BANDS_KPA if settings.i_band_kPa is None or band < settings.i_band_kPa]
     candidates = [{"feedforward_adaptation": adaptation, "i_band_kPa": band}
                   for band in bands for adaptation in (settings.adaptation, None)]
-    cases = [_error_cases(design, settings.but(adaptation=c["feedforward_adaptation"], i_band_kPa=c["i_band_kPa"]),
-                          speeds_rpm=speeds_rpm) for c in candidates]
-    return Study("speed_band", candidates, cases, _speed_band_rule)
+    judged = sorted(set(TARGET_FF_ERRORS) | {0.0})
+    result = Study("speed_band", candidates, [_error_cases(design, _adapted(settings, c), judged, speeds_rpm)
+                                              for c in candidates], _speed_band_rule).run(runner)
+    pairs = [(N, i) for N, k in result.adopted.items() for i in (k, k + 1)]
+    rest = [err for err in FF_ERRORS if err not in judged]
+    more = Study("speed_band", [candidates[i] for _, i in pairs],
+                 [_error_cases(design, _adapted(settings, candidates[i]), rest, [N]) for N, i in pairs]).run(runner)
+    for (N, i), extra in zip(pairs, more.rows):
+        result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row["ff_error"]))
+    return result
 
 
 def per_speed_band(design: Design, band, result) -> dict:

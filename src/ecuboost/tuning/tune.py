@@ -7,7 +7,7 @@ against none, on the nominal plant and the plant variations; :func:`rules.choose
 feedforward-error study (4.2: every error, repeated up/down steps) and the feedforward-adaptation
 study on the same cases, each candidate also with the next wider admissible band
 (:func:`rules.choose_adaptation`); at the speeds where the adopted adaptation still misses its
-target, narrower integrator bands there (:func:`studies.speed_band_study`: the band becomes a
+target, narrower integrator bands there (:func:`studies.run_speed_band_study`: the band becomes a
 table over N); the final calibration's rows on every plant; then the Kp-schedule study
 (symmetric and up-only saturating schedules of section 4.2.1) against that final calibration on
 the same plants (:func:`rules.choose_schedule`).
@@ -109,8 +109,8 @@ def _adaptation(tuning, settings, done, runner, progress):
     target; the settings and the (without, with) adaptation rows of the result on the FF-error cases."""
     bands = plans.adaptation_bands(done["i_band"])
     progress(f"feedforward adaptation study: {len(plans.ADAPTATIONS)} candidates x {len(bands)} bands")
-    study = done["adaptation"] = plans.adaptation_study(tuning, settings, done["ff_error"].all_rows(),
-                                                        bands).run(runner)
+    study = done["adaptation"] = plans.run_adaptation_study(tuning, settings, done["ff_error"].all_rows(), bands,
+                                                            runner)
     off, on = study.baseline, study.chosen_rows()
     if study.chosen is None:
         return settings, (off, on)
@@ -118,7 +118,7 @@ def _adaptation(tuning, settings, done, runner, progress):
     missing = plans.missing_speeds(tuning, on, off)
     if missing and settings.i_band_kPa is not None and settings.i_band_kPa > min(plans.I_BANDS_KPA):
         progress(f"integrator band per speed at {', '.join(f'{N:.0f}' for N in missing)} rpm")
-        per_speed = done["speed_band"] = plans.speed_band_study(tuning, settings, missing).run(runner)
+        per_speed = done["speed_band"] = plans.run_speed_band_study(tuning, settings, missing, runner)
         if per_speed.adopted:
             settings = settings.but(i_band_kPa=plans.per_speed_band(tuning, settings.i_band_kPa, per_speed))
             off = plans.with_speeds(off, per_speed, lambda k: k + 1)
@@ -154,7 +154,7 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             settings, adapted = _adaptation(tuning, settings, done, runner, progress)
             final = _final(tuning, settings, plants, runner)
             progress("Kp schedule study")
-            done["schedule"] = plans.schedule_study(tuning, settings, final).run(runner)
+            done["schedule"] = plans.run_schedule_study(tuning, settings, final, runner)
             if done["schedule"].adopted is not None:
                 settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
             timer.lap("studies")
