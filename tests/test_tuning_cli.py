@@ -89,7 +89,8 @@ def test_the_studies_are_reported_with_their_rows(studied):
         assert title in report
     results = json.loads((studied / "report" / "results.json").read_text())
     found = results["studies"]
-    assert set(found) == {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation"}
+    always = {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation"}
+    assert always <= set(found) <= always | {"speed_band"}     # speed_band: where the adaptation misses its target
     limit = dict(zip(found["limit"]["rows"][0]["columns"], found["limit"]["rows"][0]["rows"][0]))
     up = results["speeds"][0]["verification"]["up"]
     assert limit["u_hi_s"] > 0 and up["rise_s"] >= limit["rise_s"] - 0.01
