@@ -196,7 +196,7 @@ class Gain:
 
 @dataclass(frozen=True)
 class GainRule:
-    """A value over engine speed, each within ``item`` (default ≥ 0): a number, or a table ``{N = [...], value = [...]}`` over N [rpm]."""
+    """A value over N [rpm] within ``item`` (default ≥ 0): a number or a table ``{N = [...], value = [...]}``."""
 
     item: Number = Number(minimum=0.0)
 

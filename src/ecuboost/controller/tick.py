@@ -114,7 +114,8 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
 
 @kernel
 def integrate(params, state, e_kPa, N_rpm, u_rest):
-    """Return I_n = I_(n-1) + Ki*Ts*e (%); held while |e| (kPa) exceeds the band at N or u_rest + I_(n-1) (%) is at the limit e pushes to."""
+    """Return I_n = I_(n-1) + Ki*Ts*e (%); held while |e| (kPa) exceeds the band at N or u_rest + I_(n-1) (%) is at
+    the limit e pushes to."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
     u = u_rest + state[S_I]
     if (abs(e_kPa) > gain_at(params, P_I_BAND_OFF, P_I_BAND_LEN, N_rpm) or (u >= params[P_U_HI] and step > 0.0)

@@ -85,14 +85,12 @@ ALL_PLANTS_EFFECTS = ("rise_gain", "excess_change_kPa", "oscillating")
 
 
 def nominal_schedule_effect(off, on):
-    """schedule_effect of rows ``on`` of the nominal plant only: the nominal plant's overshoot cost and new unsettled
-    steps (lower bounds of those over every plant), the fields of every plant (ALL_PLANTS_EFFECTS) None."""
+    """schedule_effect of nominal-plant rows ``on`` (cost and unsettled: lower bounds); ALL_PLANTS_EFFECTS None."""
     return {**schedule_effect(off, on), **dict.fromkeys(ALL_PLANTS_EFFECTS)}
 
 
 def schedule_ruled_out(effect):
-    """Tell whether a (nominal) schedule effect already fails choose_schedule: no up-step gain, more overshoot on a
-    plant or a new unsettled step."""
+    """Tell whether a schedule effect fails choose_schedule already: no up gain, more overshoot, new unsettled."""
     return effect["up_rise_gain"] <= 0 or effect["overshoot_cost_kPa"] > 0 or effect["unsettled"] > 0
 
 
@@ -196,8 +194,7 @@ def adaptation_effect(off, on, repetition, errors):
 
 
 def exact_degraded(off, on):
-    """Exact-feedforward steps of ``on`` that the exact-feedforward response of ``off`` meets the target with and
-    ``on`` responds clearly worse than (rules.degraded), at any repetition."""
+    """Exact-FF steps of ``on``, reachable in ``off``, that respond clearly worse than in ``off`` (degraded)."""
     return sum(degraded(b, a) for a, b in on.matching(off) if b["ff_error"] == 0.0 and reachable(off, a))
 
 
@@ -208,8 +205,7 @@ ALL_ERRORS_EFFECTS = ("met_all", "steps_all", "met_all_off", "iae_kPa_s", "iae_o
 
 
 def target_effect(off, on, repetition, errors):
-    """adaptation_effect of rows ``on`` that hold the target ``errors`` and the exact feedforward only: the fields
-    that need every error (ALL_ERRORS_EFFECTS) are None, the others as with every error."""
+    """adaptation_effect of rows ``on`` at the target ``errors`` and exact FF only: ALL_ERRORS_EFFECTS None."""
     return {**adaptation_effect(off, on, repetition, errors), **dict.fromkeys(ALL_ERRORS_EFFECTS)}
 
 
@@ -219,16 +215,14 @@ def exact_effect(off, on):
 
 
 def shown_adaptation(effects):
-    """Index of the adaptation candidate a report shows when none is adopted: most steps met, least worst overshoot
-    (among those with their target errors run; the first when none has)."""
+    """Index of the candidate shown when none is adopted: most steps met, least worst overshoot (0 if none judged)."""
     judged = [i for i, e in enumerate(effects) if e["met"] is not None]
     return min(judged, key=lambda i: (-effects[i]["met"], effects[i]["worst_kPa"]), default=0)
 
 
 def speed_effect(on, off, N_rpm, repetition, errors):
-    """At speed ``N_rpm``: steps of ``on`` at FF ``errors`` and exact meeting the adaptation target at ``repetition``
-    (of how many), whether the exact-feedforward steps of ``off`` (no adaptation) meet it too, how many exact steps
-    the adaptation degrades against ``off`` at any repetition, the worst overshoot (kPa)."""
+    """At ``N_rpm``: steps of ``on`` at ``errors`` and exact FF meeting the target at ``repetition`` (of how many),
+    exact FF reachable in ``off``, exact steps degraded against ``off``, worst overshoot (kPa)."""
     at_speed = on.select(N_rpm=N_rpm)
     judged = [r for r in at_speed.select(repetition=repetition) if r["ff_error"] in errors or r["ff_error"] == 0.0]
     exact = [r for r in at_speed if r["ff_error"] == 0.0]
@@ -239,7 +233,7 @@ def speed_effect(on, off, N_rpm, repetition, errors):
 
 
 def speed_ok(effect):
-    """Tell whether a speed_effect meets the adaptation target everywhere: all steps met, exact FF reachable, none degraded."""
+    """Tell whether a speed_effect meets the target: every step met, exact FF reachable, none degraded."""
     return effect["met"] == effect["steps"] and effect["reachable"] and effect["exact_degraded"] == 0
 
 

@@ -157,10 +157,8 @@ def schedule_study(design: Design, settings: Settings, baseline) -> Study:
 
 
 def run_schedule_study(design: Design, settings: Settings, baseline, runner) -> StudyResult:
-    """:func:`schedule_study` run on ``runner`` without the simulations that cannot change its outcome: every
-    candidate on the nominal plant first; the plant variations only for those the nominal plant does not already
-    rule out (rules.schedule_ruled_out). Same adopted schedule, same effects for the candidates run on every plant;
-    the others get rules.nominal_schedule_effect."""
+    """:func:`schedule_study`'s result on ``runner``: the variations only for candidates the nominal plant does not
+    rule out (rules.schedule_ruled_out); the others get rules.nominal_schedule_effect."""
     study = schedule_study(design, settings, baseline)
     nominal = {NOMINAL: PLANTS[NOMINAL]}
     first = Study("schedule", study.candidates, [design.cases(settings.but(schedule=s), nominal)
@@ -208,7 +206,7 @@ def adaptation_bands(band_result) -> list:
 
 
 def adaptation_candidates(bands) -> list:
-    """Each adaptation candidate at each of ``bands`` (kPa or None): {"feedforward_adaptation": table, "i_band_kPa": band}."""
+    """Each adaptation candidate at each of ``bands`` (kPa or None): {"feedforward_adaptation": …, "i_band_kPa": …}."""
     return [{"feedforward_adaptation": dict(a), "i_band_kPa": band} for band in bands for a in ADAPTATIONS]
 
 
@@ -226,12 +224,8 @@ def adaptation_study(design: Design, settings: Settings, baseline, bands) -> Stu
 
 
 def run_adaptation_study(design: Design, settings: Settings, baseline, bands, runner) -> StudyResult:
-    """:func:`adaptation_study` run on ``runner`` without the simulations that cannot change its outcome: every
-    candidate with the exact feedforward first (its exact-FF degradation), then the target errors for those that
-    degrade none (their steps met there), then the other errors only for the candidates rules.choose_adaptation
-    could adopt, group by group from the most steps met down, until a group has an admissible one. Same adopted
-    candidate, same effects for the candidates run in full; the others keep the rows they have and None for the
-    effects those rows cannot give."""
+    """:func:`adaptation_study`'s result on ``runner``, skipping runs that cannot change the choice (exact FF, then
+    ±20 % if not degraded, then the rest group by group of steps met); unknown effects None."""
     candidates = adaptation_candidates(bands)
     result = StudyResult("adaptation", candidates, [Rows() for _ in candidates], baseline)
 
@@ -271,8 +265,8 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
 
 
 def _speed_band_rule(baseline, rows):
-    """Per candidate with adaptation its effect at each speed (rules.speed_effect against the same band without it);
-    adopted: {N rpm: index of the widest band meeting rules.speed_ok there} (speeds where none does left out)."""
+    """Effects {N rpm: rules.speed_effect} per pair (with, without adaptation); adopted {N rpm: index of the widest
+    band meeting rules.speed_ok there}."""
     effects, adopted = [], {}
     for k in range(0, len(rows), 2):
         on, off = rows[k], rows[k + 1]
@@ -286,16 +280,14 @@ def _speed_band_rule(baseline, rows):
 
 
 def missing_speeds(design: Design, adapted, off) -> list:
-    """Speeds (rpm) where the adopted adaptation's rows ``adapted`` miss the target (rules.speed_ok) against the rows
-    ``off`` of the same cases without adaptation."""
+    """Speeds (rpm) where rows ``adapted`` miss the target (rules.speed_ok) against rows ``off`` without adaptation."""
     return [r.N_rpm for r in design.speeds
             if not rules.speed_ok(rules.speed_effect(adapted, off, r.N_rpm, REPETITIONS, TARGET_FF_ERRORS))]
 
 
 def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner) -> StudyResult:
-    """At ``speeds_rpm``: every integrator band narrower than the adopted one, with the adopted adaptation and without
-    it (candidates in pairs), at the target FF errors and the exact feedforward; adopts per speed the widest band
-    meeting the target; then the other errors for the adopted pair of each speed (the rows the report shows)."""
+    """Each narrower band at ``speeds_rpm`` (rpm), with and without the adaptation (pairs), at ±20 % and exact FF;
+    per speed the widest meeting the target adopted, and run at the other errors too."""
     bands = [band for band in I_BANDS_KPA if settings.i_band_kPa is None or band < settings.i_band_kPa]
     candidates = [{"feedforward_adaptation": adaptation, "i_band_kPa": band}
                   for band in bands for adaptation in (settings.adaptation, None)]
@@ -312,15 +304,13 @@ def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner)
 
 
 def per_speed_band(design: Design, band, result) -> dict:
-    """The integrator band table {N rpm: kPa} over the tuned speeds: ``band`` (kPa) where ``result`` (the speed-band
-    study) adopted none, its adopted band elsewhere."""
+    """Band table {N rpm: kPa} over the tuned speeds: the speed-band ``result``'s adopted band, else ``band`` (kPa)."""
     return {r.N_rpm: float(result.candidates[result.adopted[r.N_rpm]]["i_band_kPa"]) if r.N_rpm in result.adopted
             else float(band) for r in design.speeds}
 
 
 def with_speeds(rows, result, index_of) -> Rows:
-    """``rows`` with the rows of each speed adopted in ``result`` replaced by those of candidate ``index_of(k)``
-    (k: the adopted candidate) of that speed."""
+    """``rows`` with each speed adopted in ``result`` taken from its candidate ``index_of(k)`` (k: the adopted one)."""
     replaced = {N: result.rows[index_of(k)].select(N_rpm=N) for N, k in result.adopted.items()}
     return Rows([row for row in rows if row["N_rpm"] not in replaced]
                 + [row for part in replaced.values() for row in part])

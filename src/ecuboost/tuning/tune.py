@@ -105,8 +105,7 @@ class _Timer:
 
 
 def _adaptation(tuning, settings, done, runner, progress):
-    """The adaptation study, then narrower integrator bands at the speeds where the adopted adaptation misses the
-    target; the settings and the (without, with) adaptation rows of the result on the FF-error cases."""
+    """Adaptation study, then per-speed bands where it misses the target: settings, (without, with) adaptation rows."""
     bands = plans.adaptation_bands(done["i_band"])
     progress(f"feedforward adaptation study: {len(plans.ADAPTATIONS)} candidates x {len(bands)} bands")
     study = done["adaptation"] = plans.run_adaptation_study(tuning, settings, done["ff_error"].all_rows(), bands,
