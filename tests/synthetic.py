@@ -49,8 +49,9 @@ def draw_truth(rng, n_effects, nominal, catalogue=ACTUATOR_EFFECTS):
     return {name: EFFECTS[name].draw(rng, nominal) for name in names}
 
 
-def inputs(rng, duration_s, fs_hz):
-    """Random operating points: engine speed segments (rpm), duty steps and ramps (%), feeding pressures (kPa)."""
+def inputs(rng, duration_s, fs_hz, duty_pct=None):
+    """Random operating points: engine speed segments (rpm), duty steps and ramps (%) unless ``duty_pct`` (one value
+    per sample) is given, feeding pressures (kPa)."""
     n = int(round(duration_s * fs_hz))
     t = np.arange(n) / fs_hz
     N = np.empty(n)
@@ -71,6 +72,8 @@ def inputs(rng, duration_s, fs_hz):
             wg_dc[i:i + length] = target
         level = target
         i += length
+    if duty_pct is not None:
+        wg_dc = np.asarray(duty_pct, dtype=float)
     p_amb = np.full(n, rng.uniform(95.0, 102.0))
     T_amb = np.full(n, rng.uniform(280.0, 305.0))
     boost = np.interp(N, [2000.0, 3500.0, 5000.0], [70.0, 120.0, 130.0])
@@ -86,14 +89,15 @@ def inputs(rng, duration_s, fs_hz):
             "p_ac": p_ac, "p_bc": p_bc}
 
 
-def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None):
-    """Measured-data columns and the hidden truth {name: params} for ``seed`` (effects drawn unless given)."""
+def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None, duty_pct=None):
+    """Measured-data columns and the hidden truth {name: params} for ``seed`` (effects drawn unless given; the duty
+    drawn unless ``duty_pct`` gives it per sample)."""
     rng = np.random.default_rng(seed)
     nominal = nominal_model()
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
     if effects is None:
         effects = draw_truth(rng, n_effects if n_effects is not None else int(rng.integers(1, 3)), nominal)
-    cols = inputs(rng, duration_s, fs_hz)
+    cols = inputs(rng, duration_s, fs_hz, duty_pct)
     truth = truth_model(effects, cols, nominal)
     p_wg = submodels.actuator_pressure(truth, cols)
     pos = submodels.predict_position(truth, cols, p_wg, fs_hz)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import synthetic
 
-from ecuboost.analysis import extend, loading, validation
+from ecuboost.analysis import extend, loading, submodels, validation
+from ecuboost.analysis.effects import EFFECTS
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
 
@@ -32,6 +33,71 @@ def test_a_record_shorter_than_the_time_split_is_cross_validated_and_the_effect_
     assert set(found) == {"transport_delay"}, {n: f.parameters for n, f in found.items()}
     assert abs(found["transport_delay"].parameters["delay_s"] - 0.25) <= 0.02
     assert found["transport_delay"].gain["heldout"]["scheme"].startswith("blocked cross-validation")
+
+
+STEP_TIMES_S = (2.0, 3.5, 5.0, 7.2)
+"""Duty steps of the stepped record; a ramp follows from 8.5 s (not a step)."""
+
+
+def stepped_duty(t):
+    """Holds at 30, 70, 15, 55, 85 % with steps at STEP_TIMES_S, then a ramp down to 40 % from 8.5 s."""
+    duty = np.select([t < s for s in STEP_TIMES_S], [30.0, 70.0, 15.0, 55.0], 85.0)
+    return np.where(t >= 8.5, 85.0 - 45.0 * (t - 8.5) / (t[-1] - 8.5), duty)
+
+
+def test_a_short_record_with_steps_is_validated_leave_one_step_out_with_folds_at_the_steps():
+    t = np.arange(500) / 50.0
+    data = loading.prepare({"t": t, "wg_dc": stepped_duty(t), "p_wg": np.zeros(t.size)}, "steps")
+    scheme = validation.choose(data)
+    assert scheme.name == "leave-one-step-out" and scheme.refit
+    bounds = [0.0, *STEP_TIMES_S, np.inf]  # the stretch before the first step is a fold of its own
+    assert len(scheme.folds) == len(STEP_TIMES_S) + 1
+    for (train, heldout), start, end in zip(scheme.folds, bounds[:-1], bounds[1:]):
+        expected = (t >= start - 1e-9) & (t < end - 1e-9)
+        np.testing.assert_array_equal(heldout, expected)
+        np.testing.assert_array_equal(train, ~expected)
+    assert scheme.heldout.all()
+
+
+def test_a_short_stepped_record_reports_leave_one_step_out_figures_and_finds_the_effect():
+    t = np.arange(500) / 50.0
+    cols, _ = synthetic.generate(24, effects=DELAY, duration_s=10.0, fs_hz=50.0, duty_pct=stepped_duty(t))
+    data = loading.prepare(cols, "stepped")
+    analysis = extend.analyse(data)
+    assert analysis.scheme.name == "leave-one-step-out"
+    found = {f.name: f for f in analysis.findings if f.supported}
+    assert set(found) == {"transport_delay"}, {n: f.parameters for n, f in found.items()}
+    assert abs(found["transport_delay"].parameters["delay_s"] - 0.25) <= 0.02
+    heldout = found["transport_delay"].gain["heldout"]
+    assert heldout["scheme"].startswith("leave-one-step-out (5 folds")
+    assert heldout["samples"] == cols["t"].size  # every sample is held out once
+    pressure = analysis.submodels["pressure"]
+    start = pressure.fit_free(analysis.fitted)  # the model the first effect is judged against
+    r = cols["p_wg"] - submodels.predict_pressure(start, cols)
+    assert heldout["before"] == pytest.approx(float(np.mean(r ** 2)), rel=1e-9)
+    # after: each step's response predicted by the delay re-estimated without it, the folds pooled
+    t, bounds = cols["t"], [0.0, *STEP_TIMES_S, np.inf]
+    r1 = np.empty(t.size)
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        held = (t >= lo - 1e-9) & (t < hi - 1e-9)
+        refit = EFFECTS["transport_delay"].estimate(pressure.view(~held, held), start).after
+        r1[held] = (cols["p_wg"] - submodels.predict_pressure(refit, cols))[held]
+    assert heldout["after"] == pytest.approx(float(np.mean(r1 ** 2)), rel=1e-9)
+
+
+def test_ramps_and_small_moves_are_not_steps():
+    t = np.arange(400) / 40.0
+    ramp = 20.0 + 6.0 * t  # 0.15 % per sample: one long creep, no hold-to-hold step
+    assert validation.steps(t, ramp, 5.0, 0.5) == []
+    small = np.where(t < 5.0, 40.0, 43.0)  # 3 %: under the smallest step
+    assert validation.steps(t, small, 5.0, 0.5) == []
+    assert validation.steps(t, np.where(t < 5.0, 40.0, 60.0), 5.0, 0.5) == [200]
+    # three steps, but ramps take half of the record: not a step test, so blocked folds
+    t = np.arange(500) / 50.0
+    duty = np.select([t < 1.0, t < 2.0, t < 3.0, t < 4.5], [30.0, 70.0, 15.0, 55.0], 55.0 - 9.0 * (t - 4.5))
+    data = loading.prepare({"t": t, "wg_dc": duty, "p_wg": np.zeros(t.size)}, "ramps")
+    assert len(validation.record_steps(data)[1]) == 3
+    assert validation.choose(data).name == "blocked cross-validation"
 
 
 def test_a_five_second_clean_record_gives_no_effect():
