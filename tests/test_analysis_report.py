@@ -1,10 +1,11 @@
 """The analysis report: JSON fields, and residual structure no catalogue effect explains is left unnamed."""
 
 import numpy as np
+import pytest
 
 import synthetic
 
-from ecuboost.analysis import extend, loading, report, residuals
+from ecuboost.analysis import extend, loading, report, residuals, submodels
 
 
 def test_residual_statistics_against_hand_built_series():
@@ -36,3 +37,29 @@ def test_report_fields_and_an_unexplained_disturbance_is_not_named():
     assert abs(hint["dominant_hz"] - 0.7) < 0.1
     assert rep["coverage"]["pressure"]["checked"] and rep["coverage"]["position"]["checked"]
     assert rep["coverage"]["boost"] == {"checked": False, "missing_columns": ["p_ic"]}
+
+
+def test_report_says_what_the_nominal_model_gets_wrong_per_path(tmp_path):
+    cols, _ = synthetic.generate(41, effects={"sensor_bias": {"bias": 4.0, "sensor": "p_wg"}}, duration_s=60.0,
+                                 fs_hz=80.0)
+    data = loading.prepare(cols, "biased")
+    analysis = extend.analyse(data)
+    rep = report.build_report(analysis, data)
+    errors = {n["path"]: n for n in rep["nominal_errors"]}
+    assert set(errors) == {"pressure", "position"}
+    r = cols["p_wg"] - submodels.predict_pressure(analysis.fitted, cols)  # every sample of one record is usable
+    pressure = errors["pressure"]
+    assert pressure["unit"] == "kPa" and pressure["samples"] == r.size
+    assert pressure["bias"] == pytest.approx(float(np.mean(r)), rel=1e-9)
+    assert pressure["rms"] == pytest.approx(float(np.sqrt(np.mean(r * r))), rel=1e-9)
+    assert pressure["rms_extended"] < 0.5 * pressure["rms"]  # the bias found explains most of it
+    fast = cols["N"] >= 4500.0
+    if fast.sum() > 10:
+        assert pressure["worst_speed_region"]["rms"] >= float(np.sqrt(np.mean(r[fast] ** 2))) - 1e-9
+    # the position takes the measured (biased) p_wg: its nominal error shows as the fitted opening-pressure offset
+    assert errors["position"]["free_parameters"]["dp0_kPa"] == pytest.approx(4.0, abs=0.5)
+    report.write_human(analysis, rep, tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert "## What the nominal model gets wrong" in text and "## Paths checked" in text
+    assert f"| pressure | p_wg | {r.size} | {np.mean(r):+.3g} kPa | {np.sqrt(np.mean(r * r)):.3g} kPa |" in text
+    assert "- boost: not checked, missing p_ic" in text

@@ -95,6 +95,39 @@ def corrected_calibration(analysis, data):
                        f"{cal.source} with the feedforward corrected from {data.source}")
 
 
+def coverage_lines(report):
+    """One line per path: checked (signal from inputs, estimated inputs) or not (missing columns)."""
+    out = []
+    for name, info in report["coverage"].items():
+        if not info["checked"]:
+            out.append(f"- {name}: not checked, missing {', '.join(info['missing_columns'])}")
+            continue
+        estimated = "".join(f"; {c} estimated as {how}" for c, how in info["estimated"].items())
+        out.append(f"- {name}: {info['signal']} from {', '.join(info['inputs'])}{estimated}")
+    return out
+
+
+def nominal_line(n):
+    """One line: what the nominal model gets wrong on one path (bias, RMS, worst speed band) in the signal's unit."""
+    if n["rms"] is None:
+        return f"{n['path']} ({n['signal']}): no sample to judge it on"
+    unit, worst = n["unit"], n["worst_speed_region"]
+    band = f", worst {worst['region']} (RMS {worst['rms']:.3g} {unit})" if worst else ""
+    return (f"{n['path']} ({n['signal']}): bias {n['bias']:+.3g} {unit}, RMS {n['rms']:.3g} {unit} over "
+            f"{n['samples']} samples{band}; {n['rms_extended']:.3g} {unit} after the named causes")
+
+
+def nominal_row(n):
+    """Markdown table row of nominal_errors entry ``n``."""
+    unit, worst = n["unit"], n["worst_speed_region"]
+    free = ", ".join(f"{k}={v:.4g}" for k, v in n["free_parameters"].items()) or "-"
+    if n["rms"] is None:
+        return f"| {n['path']} | {n['signal']} | 0 | - | - | - | - | {free} |"
+    band = f"{worst['region']} ({worst['rms']:.3g} {unit})" if worst else "-"
+    return (f"| {n['path']} | {n['signal']} | {n['samples']} | {n['bias']:+.3g} {unit} | {n['rms']:.3g} {unit} | {band} | "
+            f"{n['rms_extended']:.3g} {unit} | {free} |")
+
+
 def write_model(analysis, path):
     """Write the extended model as a plant model TOML (sections/keys of the plant file) for ``ecuboost sim --model``."""
     doc = {}
@@ -117,13 +150,22 @@ def write_human(analysis, report, directory):
              f"{report['validation']}.", ""]
     lines += [f"- {r['role']} record: {r['source']} ({r['samples']} samples)" for r in report["records"]]
     lines += [f"- warning: {w}" for w in report["warnings"]]
-    lines += ["", "## Effects", "", "| effect | signal | supported | confidence | parameters | held-out MSE before -> after |",
-              "|---|---|---|---|---|---|"]
+    lines += ["", "## Paths checked", ""] + coverage_lines(report)
+    lines += ["", "## What the nominal model gets wrong", "",
+              "Residual (measured - nominal model, its free parameters fitted) over the samples each path is judged on.",
+              "", "| path | signal | samples | bias | RMS | worst speed band (RMS) | RMS after the named causes | "
+              "free parameters fitted |", "|---|---|---|---|---|---|---|---|"]
+    lines += [nominal_row(n) for n in report["nominal_errors"]]
+    lines += ["", "## Named causes", "", f"Held-out figures by {report['validation']}.", "",
+              "| effect | signal | supported | confidence | parameters | held-out MSE before -> after | held-out gain |",
+              "|---|---|---|---|---|---|---|"]
     for e in report["effects"]:
         h = e["gain"]["heldout"]
-        params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in e["parameters"].items())
+        params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else
+                           f"{k}: {len(v)} bins, below" if isinstance(v, list) else f"{k}={v}"
+                           for k, v in e["parameters"].items())
         lines.append(f"| {e['name']} | {e['signal']} | {'yes' if e['supported'] else 'no'} | {e['confidence']:.3f} | "
-                     f"{params} | {h['before']:.4g} -> {h['after']:.4g} |")
+                     f"{params} | {h['before']:.4g} -> {h['after']:.4g} | {h['relative_gain']:.1%} |")
     lines += ["", "## Model structure", ""]
     lines += [f"- {m['submodel']} ({m['signal']}): the model explains {m['explained_share_extended']:.0%} of its variance "
               f"(nominal {m['explained_share_nominal']:.0%}): its structure does not describe these data"
@@ -149,8 +191,6 @@ def write_human(analysis, report, directory):
         fig.tight_layout()
         save_figure(fig, directory / "feedforward.png", dpi=90)
         plt.close(fig)
-    lines += ["", "## Coverage", ""]
-    lines += [f"- {name}: {info}" for name, info in report["coverage"].items()]
     for name, sub in analysis.submodels.items():
         t = sub.data["t"]
         fig, axes = plt.subplots(3, 1, figsize=(10, 8))

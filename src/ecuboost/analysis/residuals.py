@@ -114,8 +114,9 @@ def summary(sub, model):
         for lo, hi in zip(SPEED_BINS_RPM[:-1], SPEED_BINS_RPM[1:]):
             sel = mask & (d["N"] >= lo) & (d["N"] < hi)
             if sel.sum() > 10:
-                regions[f"N {lo:.0f}-{min(hi, 9999):.0f} rpm"] = {"n": int(sel.sum()), "mean": float(r_full[sel].mean()),
-                                                                  "rms": float(np.sqrt(np.mean(r_full[sel] ** 2)))}
+                label = f"N {lo:.0f}-{hi:.0f} rpm" if hi < SPEED_BINS_RPM[-1] else f"N >= {lo:.0f} rpm"
+                regions[label] = {"n": int(sel.sum()), "mean": float(r_full[sel].mean()),
+                                  "rms": float(np.sqrt(np.mean(r_full[sel] ** 2)))}
         out["speed_regions"] = regions
     if "wg_dc" in d:
         u = d["wg_dc"]

@@ -48,7 +48,9 @@ def run(args) -> int:
     print(f"validation: {rep['validation']}")
     for name, info in rep["coverage"].items():
         if isinstance(info, dict) and info.get("checked") is False:
-            print(f"not checked: {name}: {info.get('missing_columns') or info.get('reason')}")
+            print(f"not checked: {name}: missing {', '.join(info['missing_columns'])}")
+    for n in rep["nominal_errors"]:
+        print(f"nominal model on {report.nominal_line(n)}")
     supported = [e for e in rep["effects"] if e["supported"]]
     for e in supported:
         h = e["gain"]["heldout"]
