@@ -11,6 +11,7 @@ import zlib
 
 import numpy as np
 import pytest
+import rates
 import synthetic
 
 from ecuboost.analysis import extend, loading
@@ -31,7 +32,7 @@ MIN_DETECTION = 0.95
 
 
 def run_seed(seed, n_effects=None, generator=synthetic.generate):
-    """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz).
+    """Analyse one synthetic record; return (hidden effects, {name: finding} supported, fs_hz, duration s).
 
     A closed-loop generator also returns the calibration the ECU ran; the analysis is given it.
     """
@@ -41,7 +42,7 @@ def run_seed(seed, n_effects=None, generator=synthetic.generate):
     supported = [f for f in analysis.findings if f.supported]
     if len({f.name for f in supported}) < len(supported):
         raise AssertionError(f"seed {seed}: one effect supported on two signals: {[(f.name, f.signal) for f in supported]}")
-    return truth, {f.name: f for f in supported}, data.fs_hz
+    return truth, {f.name: f for f in supported}, data.fs_hz, len(data) / data.fs_hz
 
 
 def hidden_on(params, finding):
@@ -53,18 +54,22 @@ def score(seeds, n_effects, generator):
     """Per-effect detection counts and false positives over ``seeds``; also the list of failure descriptions."""
     hidden, detected, false_pos, failures = {}, {}, {}, []
     for seed in seeds:
-        truth, found, fs_hz = run_seed(seed, n_effects, generator)
+        truth, found, fs_hz, duration_s = run_seed(seed, n_effects, generator)
+        hits = set()
         for name, params in truth.items():
             hidden[name] = hidden.get(name, 0) + 1
             f = found.get(name)
             ok = (f is not None and hidden_on(params, f) and EFFECTS[name].matches(params, f.parameters, fs_hz)
                   and f.gain["heldout"]["relative_gain"] > 0)
             detected[name] = detected.get(name, 0) + ok
-            if not ok:
+            if ok:
+                hits.add(name)
+            else:
                 failures.append(f"seed {seed}: {name} {params} -> {(f.signal, f.parameters) if f else 'not supported'}")
         for name in set(found) - set(truth):
             false_pos[name] = false_pos.get(name, 0) + 1
             failures.append(f"seed {seed}: false positive {name} {found[name].parameters} (hidden {truth})")
+        rates.add(generator.__name__, duration_s, set(truth), hits, set(found) - set(truth))
     return hidden, detected, false_pos, failures
 
 

@@ -1,0 +1,55 @@
+"""Detection and false-positive rates of the analysis on hidden-effect records of any length: prints the rates table.
+
+Runs the hidden-effect tests' scoring (tests/test_analysis_hidden.py) on the open-loop generators of
+tests/synthetic.py with record lengths drawn per seed from --length (default 5-15 s, shorter than the
+suite's records), and prints the table per generator, length band and effect (tests/rates.py).
+``--quick``: two seeds with effects and one clean seed per generator (run by the test suite).
+"""
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the generators and scoring live there
+import numpy as np  # noqa: E402
+import rates  # noqa: E402
+import synthetic  # noqa: E402
+import test_analysis_hidden as hidden  # noqa: E402
+
+GENERATORS = {"generate": synthetic.generate, "generate_plant": synthetic.generate_plant,
+              "generate_sensor": synthetic.generate_sensor}
+
+
+def with_length(generator, lo_s, hi_s):
+    """``generator`` whose record length (s) is drawn per seed from lo_s..hi_s."""
+    def draw(seed, n_effects=None):
+        """One record of ``generator`` for ``seed`` with its own length."""
+        return generator(seed, n_effects=n_effects, duration_s=float(np.random.default_rng(seed + 77).uniform(lo_s, hi_s)))
+
+    draw.__name__ = generator.__name__
+    return draw
+
+
+def main():
+    """Score the chosen generators over the seeds, print the rates table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--generator", nargs="+", choices=sorted(GENERATORS), default=["generate", "generate_plant"])
+    parser.add_argument("--length", nargs=2, type=float, default=(5.0, 15.0), metavar=("MIN_S", "MAX_S"))
+    parser.add_argument("--seeds", type=int, default=40, help="records with hidden effects per generator")
+    parser.add_argument("--clean", type=int, default=10, help="clean records per generator")
+    parser.add_argument("--quick", action="store_true", help="two records with effects and one clean per generator")
+    args = parser.parse_args()
+    seeds, clean = (2, 1) if args.quick else (args.seeds, args.clean)
+    for name in args.generator:
+        generator = with_length(GENERATORS[name], *args.length)
+        hidden.score(range(20_000, 20_000 + seeds), None, generator)
+        hidden.score(range(30_000, 30_000 + clean), 0, generator)
+    print("\n".join(rates.table()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
