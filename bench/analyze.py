@@ -1,9 +1,11 @@
-"""Benchmark: one hour of 80 Hz data (288,000 rows) and a 10 s closed-loop pull analysed end to end; prints JSON.
+"""Benchmark: one hour of 80 Hz data (288,000 rows), a 10 s closed-loop pull and a 10 s step record analysed end to
+end; prints JSON.
 
 The hour is a plant simulation (all submodels checkable: pressure, position, boost) with two hidden
 effects; the pull is a full-throttle closed-loop pull at 20 Hz with only an ECU log's columns and a
-hidden feedforward correction. Baseline measured in the same run: a plain numpy pass over the same
-file (np.loadtxt read plus one linear least-squares fit of the position against the actuator pressure).
+hidden feedforward correction; the step record is 10 s of the plant at 80 Hz with duty steps and a
+hidden delay (validated leave-one-step-out). Baseline, measured in the same run on every file: a plain
+numpy pass (np.loadtxt read plus a linear least-squares trend of every column over time).
 """
 
 import argparse
@@ -26,9 +28,10 @@ from ecuboost.calibration import load_calibration  # noqa: E402
 from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.measured import write_measured  # noqa: E402
 
-
 TARGET_HOUR_S = 10.0
 TARGET_PULL_S = 2.0
+STEP_SEED = 5
+"""Seed of the 10 s step record (its duty steps three times between holds)."""
 
 
 def timed_analysis(path, calibration=None):
@@ -42,51 +45,56 @@ def timed_analysis(path, calibration=None):
     return time.perf_counter() - start, time.process_time() - cpu_start, load_s, rep
 
 
+def timed_baseline(path):
+    """np.loadtxt of ``path`` and a least-squares linear trend of every column over time: (wall s, CPU s)."""
+    start, cpu_start = time.perf_counter(), time.process_time()
+    table = np.loadtxt(path, delimiter=",", skiprows=1)
+    design = np.column_stack([table[:, 0], np.ones(table.shape[0])])
+    np.linalg.lstsq(design, table[:, 1:], rcond=None)
+    return time.perf_counter() - start, time.process_time() - cpu_start
+
+
+def measure(name, path, calibration=None):
+    """Baseline and analysis of one file: the JSON figures (prefixed ``name``) and the report."""
+    base_s, base_cpu_s = timed_baseline(path)
+    total_s, cpu_s, load_s, rep = timed_analysis(path, calibration)
+    return {f"{name}_baseline_s": round(base_s, 3), f"{name}_baseline_cpu_s": round(base_cpu_s, 3),
+            f"{name}_load_s": round(load_s, 3), f"{name}_s": round(total_s, 3), f"{name}_cpu_s": round(cpu_s, 3),
+            f"{name}_ratio_to_baseline": round(total_s / base_s, 2),
+            f"{name}_cpu_ratio_to_baseline": round(cpu_s / base_cpu_s, 2),
+            f"{name}_validation": rep["validation"],
+            f"{name}_found": {e["name"]: e["parameters"] for e in rep["effects"] if e["supported"]
+                              and e["name"] != "feedforward_error"} | {
+                e["name"]: f"{sum(b['supported'] for b in e['parameters']['bins'])} supported bins"
+                for e in rep["effects"] if e["supported"] and e["name"] == "feedforward_error"}}, rep
+
+
 def main():
-    """Generate the record, time (wall and CPU) the baseline and the full analysis, print JSON."""
+    """Generate the records, time (wall and CPU) the baselines and the full analyses, print JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one minute of data instead of one hour, no target")
     quick = parser.parse_args().quick
     duration_s, fs_hz = (60.0 if quick else 3600.0), 80.0
-    cols, truth = synthetic.generate_plant(42, effects={"transport_delay": {"delay_s": 0.18},
-                                                        "sensor_bias": {"bias": 3.0}},
-                                       duration_s=duration_s, fs_hz=fs_hz)
+    hidden = {"transport_delay": {"delay_s": 0.18}, "sensor_bias": {"bias": 3.0}}
+    cols, truth = synthetic.generate_plant(42, effects=hidden, duration_s=duration_s, fs_hz=fs_hz)
+    pull_cols, _, cal = synthetic.generate_pull(7, {"feedforward_error": {"correction_pct": {
+        float(N): 3.0 for N in load_calibration().ff_N}}}, duration_s=10.0, fs_hz=20.0)
+    step_hidden = {"transport_delay": {"delay_s": 0.25}}
+    step_cols, _ = synthetic.generate_plant(STEP_SEED, effects=step_hidden, duration_s=10.0, fs_hz=80.0)
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "hour.csv"
-        write_measured(path, cols)
-        small = Path(tmp) / "small.csv"
-        write_measured(small, {k: v[:2000] for k, v in cols.items()})
-        extend.analyse(loading.load(small))  # compile outside the timing
-
-        start, cpu_start = time.perf_counter(), time.process_time()
-        table = np.loadtxt(path, delimiter=",", skiprows=1)
-        header = path.read_text().split("\n", 1)[0].split(",")
-        p_wg, pos = table[:, header.index("p_wg")], table[:, header.index("wg_pos")]
-        np.linalg.lstsq(np.column_stack([p_wg, np.ones_like(p_wg)]), pos, rcond=None)
-        baseline_s = time.perf_counter() - start
-        baseline_cpu_s = time.process_time() - cpu_start
-
-        total_s, cpu_s, load_s, rep = timed_analysis(path)
-        pull_cols, pull_truth, cal = synthetic.generate_pull(7, {"feedforward_error": {"correction_pct": {
-            float(N): 3.0 for N in load_calibration().ff_N}}}, duration_s=10.0, fs_hz=20.0)
-        pull = Path(tmp) / "pull.csv"
-        write_measured(pull, pull_cols)
-        pull_s, pull_cpu_s, _, pull_rep = timed_analysis(pull, cal)
-    found = {e["name"]: e["parameters"] for e in rep["effects"] if e["supported"]}
-    pull_found = [e["name"] for e in pull_rep["effects"] if e["supported"]]
-    meets = None if quick else total_s < TARGET_HOUR_S and pull_s < TARGET_PULL_S
+        paths = {name: Path(tmp) / f"{name}.csv" for name in ("hour", "small", "pull", "steps")}
+        write_measured(paths["hour"], cols)
+        write_measured(paths["small"], {k: v[:2000] for k, v in cols.items()})
+        write_measured(paths["pull"], pull_cols)
+        write_measured(paths["steps"], step_cols)
+        extend.analyse(loading.load(paths["small"]))  # compile outside the timing
+        hour, _ = measure("hour", paths["hour"])
+        pull, _ = measure("pull_10s_20Hz", paths["pull"], cal)
+        steps, _ = measure("steps_10s_80Hz", paths["steps"])
+    meets = None if quick else hour["hour_s"] < TARGET_HOUR_S and pull["pull_10s_20Hz_s"] < TARGET_PULL_S
     print(json.dumps({
-        "rows": len(cols["t"]), "sample_rate_hz": fs_hz, "duration_s": duration_s,
-        "baseline_numpy_read_fit_s": round(baseline_s, 3),
-        "baseline_cpu_s": round(baseline_cpu_s, 3),
-        "analysis_load_s": round(load_s, 3),
-        "analysis_end_to_end_s": round(total_s, 3),
-        "analysis_cpu_s": round(cpu_s, 3),
-        "ratio_to_baseline": round(total_s / baseline_s, 2),
-        "cpu_ratio_to_baseline": round(cpu_s / baseline_cpu_s, 2),
-        "target_s": TARGET_HOUR_S, "hidden": truth, "found": found,
-        "pull_10s_20Hz_s": round(pull_s, 3), "pull_cpu_s": round(pull_cpu_s, 3), "pull_target_s": TARGET_PULL_S,
-        "pull_found": pull_found, "pull_validation": pull_rep["validation"],
+        "rows": len(cols["t"]), "sample_rate_hz": fs_hz, "duration_s": duration_s, "hidden": truth, **hour,
+        "target_s": TARGET_HOUR_S, **pull, "pull_target_s": TARGET_PULL_S, "steps_hidden": step_hidden, **steps,
         "meets_target": meets, "quick": quick,
     }, indent=2))
     return 0 if quick or meets else 1

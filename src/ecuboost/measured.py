@@ -180,8 +180,11 @@ def _read_table(path, required) -> MeasuredData:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # an empty body is reported below
-            table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64, quotechar='"',
-                               converters=_parse_cell)
+            try:  # numpy's own parser; empty cells (NaN) need the per-cell converter
+                table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64, quotechar='"')
+            except ValueError:
+                table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64, quotechar='"',
+                                   converters=_parse_cell)
     except UnicodeDecodeError:
         raise
     except ValueError as exc:
