@@ -42,7 +42,7 @@ def run_seed(seed, n_effects=None, generator=synthetic.generate):
     supported = [f for f in analysis.findings if f.supported]
     if len({f.name for f in supported}) < len(supported):
         raise AssertionError(f"seed {seed}: one effect supported on two signals: {[(f.name, f.signal) for f in supported]}")
-    return truth, {f.name: f for f in supported}, data.fs_hz, len(data) / data.fs_hz
+    return truth, {f.name: f for f in supported}, data.fs_hz, round(len(data) / data.fs_hz, 3)
 
 
 def hidden_on(params, finding):

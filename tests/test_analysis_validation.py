@@ -128,3 +128,16 @@ def test_a_record_under_five_seconds_is_refused(tmp_path, capsys):
     write_measured(path, cols)
     assert main(["analyze", str(path)]) == 2
     assert "short.csv: 4 s of data; the analysis needs at least 5 s" in capsys.readouterr().err
+
+
+def test_a_fold_too_small_to_estimate_the_feedforward_keeps_the_model_it_started_from():
+    from test_analysis_hidden import pull_seed
+
+    cols, truth, cal = pull_seed(9013)  # one of its blocked folds trains on under 10 on-target samples
+    data = loading.prepare(cols, "pull 9013")
+    analysis = extend.analyse(data, calibration=cal)
+    assert analysis.scheme.name == "blocked cross-validation"
+    sub = analysis.submodels["feedforward"]
+    assert min(int(view.train.sum()) for view in sub.folds()) < 10
+    finding = {f.name: f for f in analysis.findings}["feedforward_error"]
+    assert np.isfinite(finding.gain["heldout"]["after"])

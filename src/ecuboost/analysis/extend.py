@@ -127,8 +127,10 @@ def supported_pair(sub, model, results, accepted):
 
 
 def refit_one(model, effect, accepted, view):
-    """The model extended by ``effect`` (with the accepted effects re-estimated) on the fold ``view``."""
-    return estimate_with(view, model, effect, accepted).after
+    """The model extended by ``effect`` (with the accepted effects re-estimated) on the fold ``view`` (``model`` itself
+    when the fold's training samples cannot estimate it)."""
+    finding = estimate_with(view, model, effect, accepted)
+    return model if finding is None else finding.after
 
 
 def refit_pair(model, e1, e2, accepted, view):
@@ -137,9 +139,12 @@ def refit_pair(model, e1, e2, accepted, view):
 
 
 def estimate_pair(sub, model, e1, e2, accepted):
-    """Effects e1 then e2 estimated on top of ``model`` and backfitted with the accepted ones: f1, f2, model, all."""
+    """Effects e1 then e2 estimated on top of ``model`` and backfitted with the accepted ones: f1, f2, model, all
+    (``model`` and no findings when the samples cannot estimate one of them)."""
     f1 = estimate_with(sub, model, e1, [e for e, _ in accepted])
-    f2 = estimate_with(sub, f1.after, e2, [e for e, _ in accepted] + [e1])
+    f2 = None if f1 is None else estimate_with(sub, f1.after, e2, [e for e, _ in accepted] + [e1])
+    if f2 is None:
+        return f1, f2, model, []
     after, both = backfit(sub, f2.after, accepted + [(e1, f1), (e2, f2)])
     return f1, f2, after, both
 
@@ -151,8 +156,11 @@ def estimate_with(sub, model, effect, accepted):
         return finding
     trial = finding.after
     for other in accepted:
-        trial = other.estimate(sub, trial).after
+        again = other.estimate(sub, trial)
+        trial = trial if again is None else again.after
     again = effect.estimate(sub, trial)
+    if again is None:
+        return finding
     return finding.replace(parameters=again.parameters, after=again.after, evidence=again.evidence,
                            large_enough=again.large_enough)
 
@@ -163,6 +171,8 @@ def backfit(sub, model, accepted, passes=2):
     for _ in range(passes):
         for i, (effect, finding) in enumerate(accepted):
             again = effect.estimate(sub, model)
+            if again is None:  # these samples cannot estimate it: it keeps its estimate
+                continue
             accepted[i] = (effect, finding.replace(parameters=again.parameters, after=again.after,
                                                    evidence=again.evidence))
             model = again.after
