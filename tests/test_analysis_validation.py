@@ -133,11 +133,14 @@ def test_a_record_under_five_seconds_is_refused(tmp_path, capsys):
 def test_a_fold_too_small_to_estimate_the_feedforward_keeps_the_model_it_started_from():
     from test_analysis_hidden import pull_seed
 
-    cols, truth, cal = pull_seed(9013)  # one of its blocked folds trains on under 10 on-target samples
-    data = loading.prepare(cols, "pull 9013")
-    analysis = extend.analyse(data, calibration=cal)
-    assert analysis.scheme.name == "blocked cross-validation"
+    cols, _, cal = pull_seed(900)
+    analysis = extend.analyse(loading.prepare(cols, "pull 900"), calibration=cal)
     sub = analysis.submodels["feedforward"]
-    assert min(int(view.train.sum()) for view in sub.folds()) < 10
-    finding = {f.name: f for f in analysis.findings}["feedforward_error"]
-    assert np.isfinite(finding.gain["heldout"]["after"])
+    usable = np.flatnonzero(sub.usable)
+    train = np.zeros(sub.usable.size, dtype=bool)
+    train[usable[:5]] = True  # a fold training on five on-target samples
+    fold = sub.view(train, sub.usable & ~train)
+    effect = EFFECTS["feedforward_error"]
+    assert effect.estimate(fold, analysis.fitted) is None
+    assert extend.refit_one(analysis.fitted, effect, [], fold) is analysis.fitted
+    assert extend.refit_pair(analysis.fitted, effect, effect, [], fold) is analysis.fitted
