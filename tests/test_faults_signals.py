@@ -4,6 +4,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -91,18 +92,37 @@ def _children(pid) -> set:
     return kids
 
 
-@pytest.mark.slow  # minutes of tune before the sweep; and under load the exit after SIGTERM has been seen to hang
+class _Lines:
+    """The lines a process writes to stderr, collected by a thread as they come (for readiness signals)."""
+
+    def __init__(self, process):
+        """Start reading ``process.stderr``."""
+        self.lines = []
+        self.thread = threading.Thread(target=lambda: self.lines.extend(iter(process.stderr.readline, "")),
+                                       daemon=True)
+        self.thread.start()
+
+    def seen(self, text) -> bool:
+        """Tell whether a line containing ``text`` has come."""
+        return any(text in line for line in list(self.lines))
+
+    def rest(self) -> list:
+        """Every line, once the process has closed stderr."""
+        self.thread.join(timeout=120)
+        return [line.rstrip("\n") for line in self.lines]
+
+
 def test_tune_on_sigterm_takes_its_sweep_workers_with_it(tmp_path):
     process = _start(["tune", "--speeds", "3000,4000", "--workers", "2", "-o", tmp_path / "cal.toml"])
-    _wait_for(lambda: len(_children(process.pid)) >= 2, process, timeout_s=300)
-    workers = _children(process.pid)
+    lines = _Lines(process)
+    _wait_for(lambda: lines.seen("lambda study:") and len(_children(process.pid)) >= 2, process, timeout_s=600)
+    workers = _children(process.pid)  # the sweep's workers, computing the lambda study now
     process.send_signal(signal.SIGTERM)
-    out, err = process.communicate(timeout=60)
-    assert process.returncode == 143, err
-    assert err.strip().splitlines()[-1] == "ecuboost tune: interrupted by SIGTERM"
-    time.sleep(0.5)
+    process.wait(timeout=120)
+    assert process.returncode == 143, lines.rest()
+    assert lines.rest()[-1] == "ecuboost tune: interrupted by SIGTERM"
     assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()
-                and Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+                and Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]  # gone with it
     assert files_under(tmp_path) == set()  # no calibration, no report: the tune did not finish
 
 

@@ -1,31 +1,18 @@
 """Run many independent cases in parallel: in-process, a process pool, or a Dask cluster.
 
 ``run_cases(fn, cases, workers, scheduler)``: ``workers <= 1`` and no scheduler runs in this
-process; ``workers > 1`` uses a :class:`concurrent.futures.ProcessPoolExecutor`; ``scheduler =
-"local"`` starts a ``dask.distributed.LocalCluster`` with ``workers`` single-threaded worker
+process; ``workers > 1`` uses a :class:`ecuboost.tuning.workers.WorkerPool` (its workers end with
+their parent, at once on an interrupt); ``scheduler = "local"`` starts a ``dask.distributed.LocalCluster`` with ``workers`` single-threaded worker
 processes, any other scheduler string is the address of a running Dask scheduler. Results come back
 in case order. ``fn`` and the cases must be picklable (module-level function, plain data).
 """
 
-import ctypes
 import itertools
-import signal
-from concurrent.futures import ProcessPoolExecutor
+
+from ecuboost.tuning.workers import WorkerPool
 
 LOCAL = "local"
 """Scheduler value that starts a Dask LocalCluster."""
-PR_SET_PDEATHSIG = 1
-"""Linux prctl option (linux/prctl.h): the signal a process gets when its parent dies."""
-
-
-def _worker_start() -> None:
-    """Set up a pool worker: SIGINT and SIGTERM are the parent's to handle; die with the parent (Linux)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass  # not Linux: the parent's exit still terminates the pool (Runner.__exit__)
 
 
 class Runner:
@@ -49,7 +36,7 @@ class Runner:
             else:
                 self._client = Client(self.scheduler)
         elif self.workers > 1:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_start)
+            self._pool = WorkerPool(self.workers)
         return self
 
     def map(self, fn, cases):
@@ -58,19 +45,19 @@ class Runner:
         if self._client is not None:
             return self._client.gather(self._client.map(fn, cases, pure=False))
         if self._pool is not None:
-            return list(self._pool.map(fn, cases, chunksize=max(len(cases) // (4 * self.workers), 1)))
+            return self._pool.map(fn, cases, chunksize=max(len(cases) // (4 * self.workers), 1))
         return [fn(case) for case in cases]
 
     def __exit__(self, kind, *_):
-        """Close the cluster or pool; after an exception (an interrupt) terminate the workers at once."""
+        """Close the cluster or pool; after an exception (an interrupt) terminate the workers and wait until they are gone."""
         for resource in (self._client, self._cluster):
             if resource is not None:
                 resource.close()
         if self._pool is not None:
-            if kind is not None:
-                for process in list(self._pool._processes.values()):  # no public terminate before Python 3.14
-                    process.terminate()
-            self._pool.shutdown(wait=kind is None, cancel_futures=kind is not None)
+            if kind is None:
+                self._pool.close()
+            else:
+                self._pool.terminate()
         return False
 
 

@@ -1,0 +1,157 @@
+"""A pool of worker processes that end with their parent: one pipe per worker, nothing shared, no helper threads.
+
+Each worker reads ``(fn, chunk)`` from its own pipe and answers ``[fn(case) for case in chunk]``
+(or the exception it raised). The parent hands a chunk to each idle worker and waits on the pipes
+and the workers' sentinels together (``multiprocessing.connection.wait``), so a signal reaches its
+handler at once, and a worker that dies is noticed. :meth:`WorkerPool.terminate` ends every
+worker (SIGTERM, then SIGKILL after TERMINATE_WAIT_S) and waits until each is gone; there are no
+queues, locks or feeder threads a dead worker could leave blocked, so an interrupted parent exits
+promptly. Workers ignore SIGINT (the parent's to handle) and get SIGTERM when the parent dies
+(Linux prctl PR_SET_PDEATHSIG), even if it is killed.
+"""
+
+import ctypes
+import multiprocessing
+import signal
+from multiprocessing.connection import wait
+
+from ecuboost.errors import EcuboostError
+
+PR_SET_PDEATHSIG = 1
+"""Linux prctl option (linux/prctl.h): the signal a process gets when its parent dies."""
+SIGNALS = {signal.SIGINT, signal.SIGTERM}
+"""The signals that end a sweep: the parent's to handle, held back while a worker starts."""
+TERMINATE_WAIT_S = 5.0
+"""How long a worker is given to end after SIGTERM before it is killed (s)."""
+
+
+class WorkerDied(EcuboostError):
+    """A worker process ended while it had work."""
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to send this process SIGTERM when its parent ends (nothing elsewhere)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass  # not Linux: the parent's terminate() still ends the workers
+
+
+def _serve(connection) -> None:
+    """Worker loop: answer each (fn, chunk) on ``connection`` with ("ok", results) or ("error", exception) until None."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent()
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+    while True:
+        try:
+            job = connection.recv()
+        except EOFError:
+            return
+        if job is None:
+            return
+        fn, chunk = job
+        try:
+            answer = ("ok", [fn(case) for case in chunk])
+        except Exception as exc:  # handed to the parent, which raises it
+            answer = ("error", exc)
+        try:
+            connection.send(answer)
+        except Exception as exc:  # an unpicklable result or exception
+            connection.send(("error", RuntimeError(f"a worker's answer could not be sent back: {exc!r}")))
+
+
+class WorkerPool:
+    """``workers`` processes running chunks of cases; :meth:`map` keeps case order; :meth:`terminate` ends them."""
+
+    def __init__(self, workers):
+        """Start ``workers`` worker processes, each with its own pipe (SIGINT/SIGTERM held back while they start)."""
+        self.processes, self.connections = [], []
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+        try:
+            for _ in range(workers):
+                parent_end, child_end = multiprocessing.Pipe()
+                process = multiprocessing.Process(target=_serve, args=(child_end,), daemon=True)
+                process.start()
+                child_end.close()
+                self.processes.append(process)
+                self.connections.append(parent_end)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+    def map(self, fn, cases, chunksize=1):
+        """Return ``[fn(case) for case in cases]`` computed on the workers in chunks of ``chunksize``, in case order.
+
+        Any exception (a case's, a dead worker, an interrupt) terminates the workers before it propagates."""
+        try:
+            return self._map(fn, list(cases), chunksize)
+        except BaseException:
+            self.terminate()
+            raise
+
+    def _map(self, fn, cases, chunksize):
+        """The work of :meth:`map`, without the cleanup on an exception."""
+        chunks = [cases[i:i + chunksize] for i in range(0, len(cases), chunksize)]
+        results, pending, busy = [None] * len(chunks), list(range(len(chunks)))[::-1], {}
+        idle = list(range(len(self.processes)))
+        while pending or busy:
+            while pending and idle:
+                worker, chunk = idle.pop(), pending.pop()
+                self.connections[worker].send((fn, chunks[chunk]))
+                busy[worker] = chunk
+            ready = wait([self.connections[w] for w in busy] + [self.processes[w].sentinel for w in busy])
+            for worker in list(busy):
+                if self.connections[worker] in ready or self.processes[worker].sentinel in ready:
+                    kind, value = self._answer(worker, len(chunks[busy[worker]]))
+                    if kind == "error":
+                        raise value
+                    results[busy.pop(worker)] = value
+                    idle.append(worker)
+        return [value for chunk in results for value in chunk]
+
+    def _answer(self, worker, cases):
+        """Receive worker ``worker``'s answer to its ``cases`` cases; raise WorkerDied if it ended instead."""
+        try:
+            if self.connections[worker].poll():
+                return self.connections[worker].recv()
+        except EOFError:
+            pass
+        process = self.processes[worker]
+        process.join(TERMINATE_WAIT_S)
+        raise WorkerDied(f"sweep worker {process.pid} ended (exit code {process.exitcode}) with {cases} case(s) "
+                         f"to compute")
+
+    def close(self):
+        """End the workers after their current work: a stop message each, then wait for them."""
+        for connection in self.connections:
+            try:
+                connection.send(None)
+            except OSError:
+                pass  # that worker is gone already
+        for process in self.processes:
+            process.join()
+        self._release()
+
+    def terminate(self):
+        """End every worker now (SIGTERM, SIGKILL after TERMINATE_WAIT_S) and wait until each is gone."""
+        for process in self.processes:
+            if process.is_alive():
+                process.terminate()
+        for process in self.processes:
+            process.join(TERMINATE_WAIT_S)
+            if process.is_alive():
+                process.kill()
+                process.join()
+        self._release()
+
+    def alive(self):
+        """The process ids of the workers still running."""
+        return [process.pid for process in self.processes if process.is_alive()]
+
+    def _release(self):
+        """Close the pipes and the process handles."""
+        for connection in self.connections:
+            connection.close()
+        for process in self.processes:
+            process.close()
+        self.processes, self.connections = [], []
