@@ -1,6 +1,7 @@
 """Real SIGINT / SIGTERM sent to running commands: a clean end, every sent frame logged, partial metrics, exit 130 / 143."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -137,3 +138,31 @@ def test_analyze_on_sigint_writes_nothing(tmp_path):
     assert process.returncode == 130, err
     assert err.strip().splitlines()[-1] == "ecuboost analyze: interrupted by SIGINT"
     assert sorted(p.name for p in files_under(tmp_path)) == ["long.toml", "run.csv"]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_bench_on_a_signal_during_its_evaluation_finishes_it_and_marks_the_run_partial(signum, tmp_path, capsys,
+                                                                                      monkeypatch):
+    """The signal is sent from inside the evaluation (as the plot is drawn), so it lands there every time."""
+    from ecuboost.cli import main
+    from ecuboost.hil import bench
+
+    drawn = bench.plot_run
+
+    def signalled_plot(*args, **kwargs):
+        os.kill(os.getpid(), signum)
+        return drawn(*args, **kwargs)
+
+    monkeypatch.setattr(bench, "plot_run", signalled_plot)
+    run = tmp_path / "RUN"
+    code = main(["bench", "--scenario", "bench_short", "-o", str(run)])
+    err = capsys.readouterr().err
+    name = signal.Signals(signum).name
+    assert code == 128 + signum, err
+    assert err.strip() == (f"ecuboost bench: interrupted by {name}: partial run (4 of 4 s; the signal came during "
+                           f"the evaluation) written to {run}/"), err
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["partial"] is True and metrics["ran_s"] == 4.0
+    assert metrics["frames_sent"] == metrics["frames_logged"] == len(read_log(run / "bus.blf"))
+    assert sorted(p.name for p in files_under(run)) == sorted(
+        ["bus.blf", "run.csv", "run.png", "metrics.json", "ecu_stats.json", "plant_stats.json", "driver_stats.json"])

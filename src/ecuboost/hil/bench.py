@@ -259,7 +259,7 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
 
 
 def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
-    """Decode the bus log into run.csv, compute metrics.json and draw run.png in ``out_dir``; return metrics."""
+    """Decode the bus log into run.csv and draw run.png in ``out_dir``; return the metrics (run_bench writes metrics.json)."""
     out_dir = Path(out_dir)
     frames = read_log(log_path)
     signal_map = setup.signal_map()
@@ -288,7 +288,6 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
         **(meta or {}),
     }
     metrics["steps"] = steps
-    write_json(metrics, out_dir / "metrics.json")
     plot_run(columns, out_dir / "run.png", title=f"{metrics.get('scenario', '')} on {metrics.get('interface', '')}")
     return metrics
 
@@ -312,7 +311,9 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
     ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one.
     SIGINT / SIGTERM end the run early: the log is closed with every frame, the part that ran is
-    evaluated into metrics marked ``partial``, then Interrupted is raised naming the signal.
+    evaluated into metrics marked ``partial``, then Interrupted is raised naming the signal. A signal
+    during the evaluation lets it finish (run.csv, run.png) and marks the metrics partial too;
+    metrics.json is written last.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
@@ -320,27 +321,33 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
     interrupt = StopFlag()
-    with stopping_on_signals(interrupt), atomic_path(log_path) as temporary:
+    with stopping_on_signals(interrupt):
+        with atomic_path(log_path) as temporary:
+            if interface == "virtual":
+                (stats, ran_s), t0 = run_embedded(setup, temporary, channel, xcp_ids, cal_out, learned, interrupt), 0.0
+            else:
+                stats, t0, ran_s = run_processes(setup, temporary, out_dir, interface, channel, xcp_ids, cal_out,
+                                                 learned, interrupt)
+        ran_to_end = interrupt.signum is None
         if interface == "virtual":
-            (stats, ran_s), t0 = run_embedded(setup, temporary, channel, xcp_ids, cal_out, learned, interrupt), 0.0
-        else:
-            stats, t0, ran_s = run_processes(setup, temporary, out_dir, interface, channel, xcp_ids, cal_out, learned,
-                                             interrupt)
-    if interface == "virtual":
-        for name, peer_stats in stats.items():
-            write_json(peer_stats, out_dir / f"{name}_stats.json")
-    meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
-            "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
-            "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
-            "wall_time_s": time.monotonic() - started, "log": log_path.name,
-            "partial": interrupt.signum is not None, "ran_s": ran_s}
-    if interrupt.signum is not None:
+            for name, peer_stats in stats.items():
+                write_json(peer_stats, out_dir / f"{name}_stats.json")
+        meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
+                "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
+                "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
+                "wall_time_s": time.monotonic() - started, "log": log_path.name, "ran_s": ran_s}
         try:
-            evaluate(setup, log_path, out_dir, stats, t0, meta)
+            metrics = evaluate(setup, log_path, out_dir, stats, t0, meta)
+            if log_format == "mf4" and interrupt.signum is None:
+                add_decoded_signals(log_path, setup.signal_map().dbc_path)
         except BusError as exc:
+            if interrupt.signum is None:
+                raise
             raise Interrupted(interrupt.signum, f"after {ran_s:.3g} s, log {log_path} written; {exc}") from None
-        raise Interrupted(interrupt.signum, f"partial run ({ran_s:.3g} of {setup.duration_s:g} s) written to {out_dir}/")
-    metrics = evaluate(setup, log_path, out_dir, stats, t0, meta)
-    if log_format == "mf4":
-        add_decoded_signals(log_path, setup.signal_map().dbc_path)
+        metrics["partial"] = interrupt.signum is not None  # a signal during the evaluation counts too
+        write_json(metrics, out_dir / "metrics.json")  # last: metrics.json present means every other file is
+    if interrupt.signum is not None:
+        what = "partial run" if metrics["partial"] else "complete run (the signal came after its last file)"
+        ran = f"{ran_s:.3g} of {setup.duration_s:g} s" + ("; the signal came during the evaluation" if ran_to_end else "")
+        raise Interrupted(interrupt.signum, f"{what} ({ran}) written to {out_dir}/")
     return metrics
