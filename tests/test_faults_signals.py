@@ -45,18 +45,19 @@ def _growing_log(run) -> bool:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_bench_on_a_signal_logs_every_sent_frame_and_writes_partial_metrics(signum, tmp_path):
+@pytest.mark.parametrize("command", ["bench", "demo"])
+def test_bench_or_demo_on_a_signal_logs_every_sent_frame_and_writes_partial_metrics(command, signum, tmp_path):
     run = tmp_path / "RUN"
     run.mkdir()
     (run / "metrics.json").write_text('{"from": "an earlier run"}\n')
     (run / "bus.blf").write_bytes(b"an earlier run's log")
-    process = _start(["bench", "--scenario", _long_scenario(tmp_path), "--log-format", "asc", "-o", run])
+    process = _start([command, "--scenario", _long_scenario(tmp_path), "--log-format", "asc", "-o", run])
     _wait_for(lambda: _growing_log(run), process)
     process.send_signal(signum)
     out, err = process.communicate(timeout=120)
     name = signal.Signals(signum).name
     assert process.returncode == 128 + signum, err
-    assert err.strip().splitlines() == [err.strip()] and err.startswith(f"ecuboost bench: interrupted by {name}: "
+    assert err.strip().splitlines() == [err.strip()] and err.startswith(f"ecuboost {command}: interrupted by {name}: "
                                                                          "partial run ("), err
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["partial"] is True and 0.0 < metrics["ran_s"] < 600.0
@@ -64,20 +65,28 @@ def test_bench_on_a_signal_logs_every_sent_frame_and_writes_partial_metrics(sign
     assert metrics["frames_sent"] == metrics["frames_logged"] == len(frames) > 500
     assert sorted(p.name for p in files_under(run)) == sorted(
         ["bus.asc", "run.csv", "run.png", "metrics.json", "ecu_stats.json", "plant_stats.json", "driver_stats.json"])
-    print(f"{name}: frames sent {metrics['frames_sent']}, logged {len(frames)}, ran {metrics['ran_s']:g} s")
+    print(f"{command} {name}: frames sent {metrics['frames_sent']}, logged {len(frames)}, ran {metrics['ran_s']:g} s")
 
 
-def test_ecu_peer_on_sigint_closes_its_log_and_exits_130(tmp_path):
-    log, stats = tmp_path / "ecu.blf", tmp_path / "ecu.json"
-    process = _start(["ecu", "--interface", "virtual", "--channel", "faults-sigint-virtual", "--log", log,
-                      "--stats", stats])
-    assert "running on virtual" in process.stderr.readline()
-    time.sleep(0.3)
-    process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=60)
-    assert process.returncode == 130, err
-    assert err.strip() == "ecuboost ecu: interrupted by SIGINT: ecu stopped; log written, stats written"
-    assert len(read_log(log)) == json.loads(stats.read_text())["link_sent"] > 10
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("peer", ["plant", "ecu"])
+def test_a_peer_on_a_signal_closes_its_log_with_every_sent_frame_and_marks_its_stats_partial(peer, signum, tmp_path):
+    log, stats = tmp_path / f"{peer}.asc", tmp_path / f"{peer}.json"
+    channel = f"faults-{peer}-{signal.Signals(signum).name}"
+    process = _start([peer, "--interface", "virtual", "--channel", channel, "--log", log, "--stats", stats,
+                      "--duration", "600"])
+    _wait_for(lambda: any(p.stat().st_size > 20_000 for p in tmp_path.glob(f".{peer}.*.asc")), process)
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=120)
+    name = signal.Signals(signum).name
+    assert process.returncode == 128 + signum, err
+    assert err.strip().splitlines()[-1] == f"ecuboost {peer}: interrupted by {name}: {peer} stopped; log written, " \
+                                           "stats written", err
+    counters = json.loads(stats.read_text())
+    assert counters["partial"] is True and 0.0 < counters["ran_s"] < 600.0
+    assert len(read_log(log)) == counters["link_sent"] > 100  # alone on its bus: the log holds what it sent
+    assert sorted(p.name for p in files_under(tmp_path)) == sorted([log.name, stats.name])
+    print(f"{peer} {name}: frames sent {counters['link_sent']}, logged {len(read_log(log))}")
 
 
 def _children(pid) -> set:

@@ -46,7 +46,8 @@ def _serve(make_peer, what, interface, channel, log_path, stats_path, duration_s
     """Run the peer ``make_peer(logger)`` until ``stop`` or ``duration_s``; close its log, ``finish(peer)``, write its stats.
 
     Without a given ``stop``, SIGINT / SIGTERM end the run; the log, ``finish`` and the stats still
-    happen, then Interrupted is raised naming the signal. Returns the stats.
+    happen, then Interrupted is raised naming the signal. Returns the stats, with ``ran_s`` (s) and
+    ``partial`` (a signal ended it before ``duration_s``; without a duration a signal is its end).
     """
     own_stop = stop is None
     stop = StopFlag() if own_stop else stop
@@ -55,10 +56,11 @@ def _serve(make_peer, what, interface, channel, log_path, stats_path, duration_s
             stack.enter_context(stopping_on_signals(stop))
         temporary = stack.enter_context(atomic_path(log_path)) if log_path else None
         peer = make_peer(can.Logger(str(temporary)) if temporary else None)
-        run_realtime(peer, stop, duration_s, on_started=_announce(what, interface, channel))
+        ran_s = run_realtime(peer, stop, duration_s, on_started=_announce(what, interface, channel))
     if finish is not None:
         finish(peer)
-    stats = _finish(peer.stats(), stats_path)
+    ended = {"ran_s": ran_s, "partial": stop.signum is not None and duration_s is not None}
+    stats = _finish({**peer.stats(), **ended}, stats_path)
     if own_stop and stop.signum is not None:
         raise Interrupted(stop.signum, f"{what} stopped; " + ", ".join(
             f"{name} written" for name, path in (("log", log_path), ("stats", stats_path)) if path))
