@@ -7,7 +7,13 @@ import json
 import numpy as np
 import pytest
 
+from ecuboost.errors import SimulationDiverged
 from ecuboost.measured import mask_unreadable, write_measured
+from ecuboost.plant import Plant, load_plant_parameters
+from ecuboost.plant.engine import new_outputs, new_state, plant_step
+from ecuboost.plant.layout import S_TIME
+from ecuboost.sim import Schedule
+from ecuboost.sim.simulate import ROW_LEN, Loop
 
 import synthetic
 
@@ -57,6 +63,44 @@ def test_a_model_that_diverges_stops_naming_time_and_state(tmp_path, capsys):
     line = one_line_error("sim", err)
     assert "not finite" in line and ("t = " in line or "warm-up" in line), line
     assert files_under(tmp_path) == {model}
+
+
+def _first_non_finite_step(params, duty=40.0, throttle=100.0, N=3000.0, limit=100_000):
+    """Index of the first plant step with a non-finite output, stepping from Python and checking with numpy."""
+    state, out = new_state(params, 0.001, 101.3, 298.0), new_outputs()
+    for i in range(limit):
+        plant_step(params.array, state, out, duty, throttle, N, 101.3, 298.0)
+        if not np.isfinite(out).all():
+            return i
+    raise AssertionError("the plant did not diverge")
+
+
+DIVERGING = {"turbo.inertia_kg_m2": 1e-12}
+"""A shaft so light that the explicit step diverges within a few dozen steps."""
+
+
+def test_the_compiled_plant_stops_at_the_first_non_finite_step_and_names_it():
+    params = load_plant_parameters().with_overrides(DIVERGING, "test")
+    first = _first_non_finite_step(params)
+    plant = Plant(params)
+    with pytest.raises(SimulationDiverged, match=rf"the plant state is not finite at t = {(first + 1) * 0.001:.6g} s "
+                                                 r"\((p_ic|p_im|p_ac|p_bc|p_wg|wg_pos|m_air|w_tc|p_em) = "):
+        plant.advance(10.0, 40.0, 100.0, 3000.0)
+    assert plant.t == pytest.approx((first + 1) * 0.001)  # stopped there, not after the 10 s asked
+
+
+def test_the_compiled_simulation_loop_stops_at_the_first_non_finite_step():
+    params = load_plant_parameters().with_overrides(DIVERGING, "test")
+    first = _first_non_finite_step(params)
+    loop = Loop(params)
+    schedule = Schedule(np.array([0.0]), np.array([[3000.0, 100.0, 40.0, np.nan]]), np.array([0.0]))
+    rows = np.full((1001, ROW_LEN), np.nan)
+    with pytest.raises(SimulationDiverged, match=rf"^probe: the plant state is not finite at t = "
+                                                 rf"{(first + 1) * 0.001:.6g} s"):
+        loop.run(schedule, 10_000, rows, 0.01, where="probe")
+    assert loop.state[S_TIME] == pytest.approx((first + 1) * 0.001)
+    recorded = rows[:, 0]
+    assert np.isfinite(recorded).sum() == first // 10 + 1  # rows up to the last finite step only
 
 
 @pytest.mark.parametrize("replace, words", [

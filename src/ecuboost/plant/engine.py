@@ -249,6 +249,15 @@ def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_
     return out[O_P_IC]
 
 
+@kernel
+def outputs_finite(out):
+    """Tell whether every plant output is finite (one pass, no allocation: x * 0 is 0 only for finite x)."""
+    total = 0.0
+    for j in range(out.shape[0]):
+        total += out[j] * 0.0
+    return total == 0.0
+
+
 def new_state(params, dt_s, p_amb_kPa, T_amb_K):
     """Return a plant state at rest (all pressures ambient, slow shaft) for step dt_s (s)."""
     arr = params.array if hasattr(params, "array") else params

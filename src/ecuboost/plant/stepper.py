@@ -7,18 +7,27 @@ import numpy as np
 
 from ecuboost.numeric.compiled import kernel
 from ecuboost.errors import ScenarioError, SimulationDiverged, shown
-from ecuboost.plant.engine import new_outputs, new_state, plant_step
-from ecuboost.plant.layout import OUTPUT_NAMES, S_TIME
+from ecuboost.plant.engine import new_outputs, new_state, outputs_finite, plant_step
+from ecuboost.plant.layout import O_P_IC, OUTPUT_NAMES, S_TIME
 from ecuboost.plant.parameters import load_plant_parameters
 
 
 @kernel
 def advance_steps(params, state, out, n_steps, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """Run n_steps plant steps with constant inputs (%, %, rpm, kPa, K); return the last measured p_ic (kPa)."""
-    y = math.nan
-    for _ in range(n_steps):
-        y = plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K)
-    return y
+    """Run n_steps plant steps with constant inputs (%, %, rpm, kPa, K); stop at the first whose outputs are not
+    finite and return its index, else -1."""
+    for i in range(n_steps):
+        plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K)
+        if not outputs_finite(out):
+            return i
+    return -1
+
+
+def diverged(out, t_s, where) -> SimulationDiverged:
+    """The error for plant outputs ``out`` that are not finite at plant time ``t_s`` (s): names the first such output."""
+    j = int(np.flatnonzero(~np.isfinite(out))[0])
+    return SimulationDiverged(f"{where}: the plant state is not finite at t = {t_s:.6g} s ({OUTPUT_NAMES[j]} = "
+                              f"{out[j]}); the model cannot be simulated as given")
 
 
 def _check_inputs(wg_dc_pct, throttle_pct, N_rpm):
@@ -57,13 +66,11 @@ class Plant:
         if not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s) and duration_s >= 0.0):
             raise ScenarioError(f"plant advance: duration_s = {shown(duration_s)} must be a finite number >= 0")
         n = max(int(round(duration_s / self.dt_s)), 1)
-        y = advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
-                          float(N_rpm), self.p_amb_kPa, self.T_amb_K)
-        if not np.isfinite(self.out).all():
-            name = OUTPUT_NAMES[int(np.flatnonzero(~np.isfinite(self.out))[0])]
-            raise SimulationDiverged(f"plant ({self.params.sources[-1]}): the state is not finite after "
-                                     f"t = {self.state[S_TIME]:.6g} s ({name}); the model cannot be simulated as given")
-        return y
+        bad = advance_steps(self.params.array, self.state, self.out, n, float(wg_dc_pct), float(throttle_pct),
+                            float(N_rpm), self.p_amb_kPa, self.T_amb_K)
+        if bad >= 0:
+            raise diverged(self.out, self.state[S_TIME], f"plant ({self.params.sources[-1]})")
+        return float(self.out[O_P_IC])
 
     def outputs(self) -> dict:
         """Return the last step's signals in schema names (kPa, %, kg/s, rad/s) plus p_em, p_ic_true, m_cyl, T_ac."""

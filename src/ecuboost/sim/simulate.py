@@ -21,8 +21,9 @@ from ecuboost.controller import pack, tick
 from ecuboost.numeric.compiled import array_kernel, kernel
 from ecuboost.controller.layout import P_TS
 from ecuboost.budget import check_memory, check_steps
-from ecuboost.errors import ScenarioError, SimulationDiverged, shown
-from ecuboost.plant.engine import new_outputs, new_state, plant_step, pulsation
+from ecuboost.errors import ScenarioError, shown
+from ecuboost.plant.engine import new_outputs, new_state, outputs_finite, plant_step, pulsation
+from ecuboost.plant.stepper import diverged
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
 from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
@@ -68,7 +69,8 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
 @array_kernel
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s)."""
+    """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s);
+    return the index of the first step whose plant outputs are not finite (the run stops there), else -1."""
     return run_steps(params, state, out, out.copy(), t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
                      closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
 
@@ -76,7 +78,9 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
 @kernel
 def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
               closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """The loop of run_loop without allocation; prev (O_LEN) holds the outputs before the step of a recorded row."""
+    """The loop of run_loop without allocation; prev (O_LEN) holds the outputs before the step of a recorded row.
+
+    Stops at the first step whose plant outputs are not finite and returns its index (-1: none)."""
     if seed >= 0:
         np.random.seed(seed)
     dt = state[S_DT]
@@ -112,6 +116,8 @@ def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, 
             for j in range(O_LEN):
                 prev[j] = out[j]
         plant_step(params, state, out, duty, th, N, p_amb_kPa, T_amb_K)
+        if not outputs_finite(out):
+            return i
         while k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
             t_k = k_row * row_dt
             w = min(max((t_k - t) / dt, 0.0), 1.0)
@@ -123,7 +129,7 @@ def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, 
             _record(rows, k_row, t_k, w, prev, out, state, params, N_k, th_k, duty_k, r_k, p_amb_kPa, T_amb_K,
                     cout, noise)
             k_row += 1
-    return k_row
+    return -1
 
 
 def _noise_vector(noise):
@@ -189,14 +195,17 @@ class Loop:
         """Whole plant steps covering ``duration_s`` (s), at least one."""
         return max(int(math.ceil(duration_s / self.dt_s - 1e-9)), 1)
 
-    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, noise=None, seed=-1, closed=None):
+    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, noise=None, seed=-1, closed=None, where="simulation"):
         """Advance ``n_steps`` plant steps on ``schedule`` (times from this run's start, s); fill ``rows`` (n, ROW_LEN)
         every ``row_dt_s`` (s) from the start, with ``noise`` (ROW_LEN std) from ``seed`` (-1: as is); closed loop
-        by default when there is a controller."""
-        run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
+        by default when there is a controller. A non-finite plant state stops the run: SimulationDiverged naming
+        ``where``, the plant time (s) and the output."""
+        bad = run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
                  row_dt_s, np.zeros((0, ROW_LEN)) if rows is None else rows,
                  np.zeros(ROW_LEN) if noise is None else noise, seed, self.closed if closed is None else closed,
                  self.cparams, self.cstate, self.cout, self.p_amb_kPa, self.T_amb_K)
+        if bad >= 0:
+            raise diverged(self.out, self.state[S_TIME], where)
 
     def record(self, schedule, duration_s, rate_Hz, noise=None, seed=-1, closed=None):
         """Run ``duration_s`` (s) on ``schedule`` and return the rows every 1/rate_Hz s, the start's included."""
@@ -213,17 +222,6 @@ def check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s, where="simulation")
                 where)
 
 
-def check_finite(rows, where="simulation") -> None:
-    """Raise SimulationDiverged naming the time and the plant output of the first row with a non-finite output."""
-    outputs = rows[:, R_OUT:R_OUT + O_LEN]
-    bad = ~np.isfinite(outputs)
-    if bad.any():
-        k = int(np.flatnonzero(bad.any(axis=1))[0])
-        j = int(np.flatnonzero(bad[k])[0])
-        raise SimulationDiverged(f"{where}: the plant state is not finite at t = {rows[k, R_T]:.6g} s "
-                                 f"({OUTPUT_NAMES[j]} = {outputs[k, j]}); the model cannot be simulated as given")
-
-
 def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
               controller, learned=None):
     """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (``learned``: the
@@ -235,13 +233,9 @@ def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, 
             raise ScenarioError(f"simulation: {name} = {shown(value)} must be a finite number > 0")
     check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s)
     loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s, learned)
-    loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1))
-    if not np.isfinite(loop.out).all():
-        raise SimulationDiverged(f"simulation: the plant state is not finite after the {warmup_s:g} s warm-up; "
-                                 "the model cannot be simulated as given")
+    loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1), where=f"simulation, {warmup_s:g} s warm-up")
     loop.state[S_TIME] = 0.0
     rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
-    check_finite(rows)
     if learned is not None:
         learned[...] = loop.learned
     return _columns(rows, closed)
