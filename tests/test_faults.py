@@ -1,12 +1,12 @@
 """Fault injection: every bad input or failing output is one line naming the file and position, exit 2, nothing partial.
 
 The table below runs each command in this process (an uncaught exception fails the test); the
-full-disk case runs a process with RLIMIT_FSIZE. ``tests/test_faults_sweep.py`` (marker ``slow``)
+full-disk case runs a process with RLIMIT_FSIZE; ``tests/test_faults_outputs.py`` points every writer of every
+command where nothing may be written. ``tests/test_faults_sweep.py`` (marker ``slow``)
 throws a seeded sweep of malformed files at every file-reading command.
 """
 
-import os
-from pathlib import Path
+import shutil
 
 import pytest
 
@@ -38,13 +38,7 @@ def inputs(tmp_path_factory):
     (d / "badcell.csv").write_text("t,p_ref,p_ic,N\n0.0,150,140,3000\n0.01,150,abc,3000\n0.02,150,140,3000\n")
     (d / "bad.toml").write_text("[pid\nKp = 1\n")
     (d / "adir").mkdir()
-    (d / "regular").write_text("a regular file\n")
     return d
-
-
-def _read_only_target():
-    """Return a directory where even root cannot create files (sysfs), or None."""
-    return Path("/sys") if os.path.isdir("/sys/class") else None
 
 
 CASES = [
@@ -67,21 +61,7 @@ CASES = [
     ("analyze a truncated ASC", ["analyze", "{d}/truncated.asc"],
      ["truncated.asc", "truncated ASC", "End TriggerBlock", "read", "frames"]),
     ("analyze an ASC with a bad frame", ["analyze", "{d}/badline.asc"], ["badline.asc", "line 41", "read 3"]),
-    ("replay output under a regular file", ["replay", "{d}/ticks.csv", "-o", "{d}/regular/out.csv"],
-     ["regular", "not a directory"]),
     ("replay output is a directory", ["replay", "{d}/ticks.csv", "-o", "{d}/adir"], ["adir"]),
-    ("sim output under a regular file", ["sim", "--scenario", f"{SCENARIOS}/duty_steps.toml",
-                                         "-o", "{d}/regular/x/out.csv"], ["regular", "not a directory"]),
-    ("identify --json under a regular file", ["identify", "{d}/step.csv", "--json", "{d}/regular/r.json"],
-     ["regular", "not a directory"]),
-    ("bench output under a regular file", ["bench", "--scenario", "bench_short", "-o", "{d}/regular/run"],
-     ["regular", "not a directory"]),
-    ("ecu --stats under a regular file", ["ecu", "--interface", "virtual", "--channel", "faults-ecu-virtual",
-                                          "--duration", "0.05", "--stats", "{d}/regular/s.json"],
-     ["regular", "not a directory"]),
-    ("ecu --log under a regular file", ["ecu", "--interface", "virtual", "--channel", "faults-ecu-virtual",
-                                        "--duration", "0.05", "--log", "{d}/regular/ecu.blf"],
-     ["regular", "not a directory"]),
 ]
 
 
@@ -107,21 +87,11 @@ def test_good_inputs_of_the_table_are_accepted(inputs, tmp_path, capsys):
     assert code == 0 and (tmp_path / "id.json").is_file(), err
 
 
-@pytest.mark.skipif(_read_only_target() is None, reason="no sysfs here")
-@pytest.mark.parametrize("argv", [
-    ["sim", "--scenario", f"{SCENARIOS}/duty_steps.toml", "-o", "/sys/ecuboost-out.csv"],
-    ["identify", "STEP", "--json", "/sys/ecuboost-id.json"],
-], ids=["sim -o in /sys", "identify --json in /sys"])
-def test_an_output_where_nothing_may_be_written_is_one_line(argv, inputs, capsys):
-    args = [str(inputs / "step.csv") if a == "STEP" else a for a in argv]
-    code, _, err = run_main(capsys, args)
-    assert code == 2
-    assert "/sys/ecuboost-" in one_line_error(args[0], err)
-    assert not list(Path("/sys").glob("*ecuboost*"))
-
-
 def test_a_full_disk_leaves_no_partial_file(tmp_path):
     """RLIMIT_FSIZE (``ulimit -f``) makes a write fail with EFBIG, as a full disk does."""
+    warm = run_process(["sim", "--scenario", SCENARIOS / "duty_steps.toml", "-o", tmp_path / "warm" / "out.csv"])
+    assert warm.returncode == 0, warm.stderr  # the compiled code is cached: the limit then hits the output only
+    shutil.rmtree(tmp_path / "warm")
     result = run_process(["sim", "--scenario", SCENARIOS / "duty_steps.toml", "-o", tmp_path / "out.csv"],
                          limit_file_bytes=16384)
     assert result.returncode == 2, result.stderr

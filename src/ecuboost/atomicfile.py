@@ -30,6 +30,48 @@ def output_dir(path) -> Path:
     return path
 
 
+def _existing_ancestor(path) -> Path:
+    """The nearest of ``path``'s ancestors (``path`` itself excluded) that exists."""
+    for ancestor in Path(path).absolute().parents:
+        if ancestor.exists():
+            return ancestor
+    return Path("/")
+
+
+def _probe(path, directory):
+    """Raise OutputError if file (or, with ``directory``, directory) ``path`` could not be created; leave nothing."""
+    path = Path(path)
+    if path.is_dir() and not directory:
+        raise OutputError(f"{path}: cannot write: is a directory")
+    if path.exists() and not path.is_dir() and directory:
+        raise OutputError(f"{path}: cannot write into it: exists and is not a directory")
+    where = path if directory and path.is_dir() else path.parent
+    ancestor = where if where.exists() else _existing_ancestor(where)
+    if not ancestor.is_dir():
+        raise OutputError(f"{path}: cannot write: {ancestor} is not a directory")
+    try:
+        if ancestor == where:
+            handle, trial = tempfile.mkstemp(prefix=".ecuboost-probe.", dir=where)
+            os.close(handle)
+            os.unlink(trial)
+        else:
+            os.rmdir(tempfile.mkdtemp(prefix=".ecuboost-probe.", dir=ancestor))
+    except OSError as exc:
+        action = "cannot write" if ancestor == where else "cannot create directory"
+        raise OutputError(f"{path if ancestor == where and not directory else where}: {action}: {_reason(exc)}") from None
+
+
+def check_writable(*files, directories=()) -> None:
+    """Before any work: raise OutputError naming the first of ``files`` or ``directories`` (None skipped) that could
+    not be written (the directory missing, read-only, under a regular file, ...); create nothing."""
+    for path in files:
+        if path is not None:
+            _probe(path, directory=False)
+    for path in directories:
+        if path is not None:
+            _probe(path, directory=True)
+
+
 def _umask() -> int:
     """Return the process umask (read by setting and restoring it)."""
     mask = os.umask(0o022)

@@ -1,6 +1,7 @@
 """``ecuboost bench --scenario SCEN.toml [--cal CAL.toml] --interface … --channel … -o RUN/ [--learned FILE]
 [--cal-out CAL.toml]``."""
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
 from ecuboost.cli.ecu import add_dbc_arguments, add_xcp_arguments, xcp_ids
@@ -40,6 +41,7 @@ def print_run(metrics, out) -> None:
 
 def run(args) -> int:
     """Run the bench and print its metrics."""
+    check_writable(args.learned, args.cal_out, args.xcp_cal_out, directories=[args.out])
     setup = load_bench_setup(args.scenario, args.cal, args.model, args.dbc, args.signals)
     setup.signal_map()  # a bad DBC or map stops here, before any peer starts
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)

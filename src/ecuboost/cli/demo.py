@@ -3,6 +3,7 @@
 Uses SocketCAN vcan0 (plant and ECU as processes) when the host has it, else the embedded virtual bus.
 """
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.hil.bench import run_bench
 from ecuboost.hil.scenario import load_bench_setup, scenario_path, vcan0_present
 from ecuboost.cli.bench import add_run_arguments, print_run
@@ -17,6 +18,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Run the demo bench on vcan0 if present, else on the virtual bus; print the metrics table."""
+    check_writable(directories=[args.out])
     setup = load_bench_setup(args.scenario or scenario_path("demo"), args.cal, args.model)
     interface, channel = ("socketcan", "vcan0") if vcan0_present() else ("virtual", None)
     if interface == "virtual":

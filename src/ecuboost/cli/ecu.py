@@ -2,6 +2,7 @@
 
 import json
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.hil.serve import serve_ecu
 from ecuboost.hil.signals import bus_map
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
@@ -63,6 +64,7 @@ def _finish_learning(args, cal, learned) -> None:
 
 def run(args) -> int:
     """Run the ECU until stopped; print its statistics (and write its learned table)."""
+    check_writable(args.log, args.stats, args.xcp_cal_out, args.learned, args.cal_out)
     cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
     learned = learning.start(args, cal)
     try:

@@ -1,5 +1,6 @@
 """``ecuboost identify STEP.csv [--json OUT.json]``: identify the second-order model from one logged duty step."""
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.errors import ExperimentRejected
 from ecuboost.jsonfile import write_json
 from ecuboost.cli.logargs import add_log_arguments
@@ -36,6 +37,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
+    check_writable(args.json_out)
     data = read_log(args.step, channels=args.channels, record=args.record, required=("t", "wg_dc", "p_ic"),
                     dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:

@@ -1,5 +1,6 @@
 """``ecuboost import LOG [--channels MAP.toml] [--record K] -o OUT.csv``: any log to the measured-data CSV schema."""
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.cli.logargs import add_log_arguments
 from ecuboost.logs import read_log
 from ecuboost.measured import write_measured
@@ -13,6 +14,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Read the log through its channel map, write the schema CSV, say what came from where."""
+    check_writable(args.output)
     data = read_log(args.log, channels=args.channels, record=args.record, dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:
         print(f"warning: {warning}")

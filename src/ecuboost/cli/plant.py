@@ -2,6 +2,7 @@
 
 import json
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.hil.plant import settled_plant
 from ecuboost.hil.scenario import load_bench_setup
 from ecuboost.hil.serve import serve_plant
@@ -28,6 +29,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Run the plant peer until stopped; print its statistics."""
+    check_writable(args.log, args.stats)
     duty = args.duty
     params = load_plant_parameters(args.model)
     p_amb, T_amb, dt, warmup, N, throttle, profile = (args.p_amb, args.T_amb, args.dt, args.warmup, args.N,

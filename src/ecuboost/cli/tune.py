@@ -5,6 +5,7 @@ import sys
 import time
 from pathlib import Path
 
+from ecuboost.atomicfile import check_writable
 from ecuboost.calibration import load_calibration
 from ecuboost.errors import EcuboostError
 
@@ -79,6 +80,7 @@ def run(args) -> int:
     base = load_calibration(args.base)
     output = Path(args.output)
     report_dir = Path(args.report) if args.report else output.with_name(output.stem + "_report")
+    check_writable(output, directories=[report_dir])
 
     def progress(text):
         """Print one progress line with the elapsed time to stderr."""
