@@ -1,9 +1,13 @@
 """Seeded sweep of malformed files through every file-reading command (marker ``slow``).
 
 Each case mutates one good input (truncation, flipped or inserted bytes, a dropped or doubled line,
-a number replaced by junk) and runs the command as a process. Required: no traceback; an exit code
+a number replaced by junk) and runs the command as a process: every input of every command that
+reads a file (logs in each format through identify, analyze, replay, import and channels; scenarios,
+models, calibrations, learned tables, DBCs and signal and channel maps through sim, analyze, bench,
+ecu, plant, tune and a2l). The unmutated file of each target must be accepted first. Required: no traceback; an exit code
 of 0, 1 (a documented rejection) or 2 with exactly one error line; after a failure no output file
-and no temporary file. The summary line gives cases / clear errors / tracebacks.
+and no temporary file. The summary gives cases / clear errors / rejections / accepted / tracebacks,
+per target and in all.
 """
 
 import random
@@ -12,11 +16,19 @@ import shutil
 
 import pytest
 
+import numpy as np
+from asammdf import MDF, Signal
+from scipy.io import savemat
+
+from ecuboost.calibration import load_calibration
 from ecuboost.can.database import default_dbc_path
+from ecuboost.controller import write_learned, zero_table
 
 from faults import SCENARIOS, ROOT, bus_log, files_under, one_line_error, run_process, step_csv
+from mlgwriter import mlg_bytes
 
 DATA = ROOT / "src" / "ecuboost" / "data"
+FOREIGN = ROOT / "tests" / "data" / "foreign"
 SEEDS = range(12)
 JUNK = ["nan", "inf", "-1e308", "1e999", '"x"', "", "0x1F", "--", "[]", "{", "é", "\x00"]
 
@@ -47,28 +59,108 @@ def _mutate(data: bytes, rng) -> bytes:
     return data[: m.start()] + rng.choice(JUNK).encode() + data[m.end():]
 
 
+def _step_rows(n=800, Ts=0.01):
+    """(t s, duty %, p_ic kPa) of a duty step 30 -> 50 % at 1 s with a first-order response, ``n`` rows."""
+    t = np.arange(n) * Ts
+    u = np.where(t < 1.0, 30.0, 50.0)
+    y = 150.0 - np.where(t < 1.0, 0.0, 20.0 * (1.0 - np.exp(-(t - 1.0) / 0.3)))
+    return t, u, y
+
+
+def _log_files(d):
+    """Write the same step in every log format ecuboost reads (besides the schema CSV and bus logs); return the paths."""
+    t, u, y = _step_rows()
+    mhd = d / "step_mhd.csv"
+    mhd.write_text("#Ecu PRGID: TEST\nTime,RPM (RPM),Boost (Bar),Boost target (Bar),Amb pressure (Bar),"
+                   "WGDC After PID (%)\n" + "".join(f"{ti:.4f},3500,{(yi - 100.0) / 100:.5f},0,1.00000,{ui:.2f}\n"
+                                                     for ti, ui, yi in zip(t, u, y)))
+    delimited = d / "step_semicolon.csv"
+    delimited.write_text("Time [s];Engine speed [rpm];Boost [bar];Duty [%]\n" + "".join(
+        f"{ti:.3f};3500;{yi / 100:.5f};{ui:.1f}\n".replace(".", ",") for ti, ui, yi in zip(t, u, y)))
+    msl = d / "step.msl"
+    msl.write_text('"MS3 Format 0566.06P"\n"Capture Date: Mon Apr 01 10:00:00 2024"\n'
+                   "Time\tRPM\tMAP\tBaro\tBoost Duty\ns\tRPM\tkPa\tkPa\t%\n" + "".join(
+                       f"{ti:.3f}\t3500\t{yi:.2f}\t100.0\t{ui:.1f}\n" for ti, ui, yi in zip(t, u, y)), encoding="cp1252")
+    fields = [(4, "Time", "sec", 0.001, 0.0), (2, "RPM", "RPM", 1.0, 0.0), (2, "MAP", "kPa", 0.01, 0.0),
+              (3, "Boost: Output", "%", 0.01, 0.0)]
+    rows = [(int(round(ti * 1000)), 3500, int(round(yi / 0.01)), int(round(ui / 0.01))) for ti, ui, yi in zip(t, u, y)]
+    mlg = d / "step.mlg"
+    mlg.write_bytes(mlg_bytes(2, fields, rows, [int(ti * 1e5) % 65536 for ti in t]))
+    mdf = MDF(version="4.10")
+    mdf.append([Signal(np.full(t.size, 3500.0), t, name="nmot", unit="1/min"),
+                Signal(y * 10.0, t, name="pvdk", unit="hPa"), Signal(u, t, name="ldtvm", unit="%")], comment="100 Hz")
+    mf4 = d / "step.mf4"
+    mdf.save(mf4, overwrite=True)
+    mat = d / "step.mat"
+    savemat(mat, {"run": {"t": t, "N": np.full(t.size, 3500.0), "p_ic": y, "wg_dc": u}})
+    (d / "mdf_map.toml").write_text('[columns]\nN = "nmot"\np_ic = "pvdk"\nwg_dc = "ldtvm"\n[constants]\np_amb = 101.3\n')
+    (d / "delimited_map.toml").write_text('[columns]\nt = "Time"\nN = "Engine speed"\np_ic = "Boost"\nwg_dc = "Duty"\n')
+    (d / "mat_map.toml").write_text('[columns]\nt = "t"\nN = "N"\np_ic = { channel = "p_ic", unit = "kPa" }\n'
+                                    'wg_dc = "wg_dc"\n')
+    return {"MHD CSV": (mhd, None), "delimited ; text": (delimited, d / "delimited_map.toml"), "MegaLogViewer .msl": (msl, None),
+            "MegaLogViewer .mlg": (mlg, None), "MDF4": (mf4, d / "mdf_map.toml"), "MATLAB .mat": (mat, d / "mat_map.toml")}
+
+
 def _targets(d):
     """Return (name, good file, argv builder(input, out dir)) for every file-reading command input."""
     scenario, model, cal = SCENARIOS / "duty_steps.toml", DATA / "plant.toml", DATA / "default_cal.toml"
+    closed, short = SCENARIOS / "ref_steps.toml", SCENARIOS / "bench_short.toml"
+    signals = DATA / "ecuboost_signals.toml"
+    foreign_dbc, foreign_map = FOREIGN / "student_ecu.dbc", FOREIGN / "student_ecu_signals.toml"
     (d / "ticks.csv").write_text("t,p_ref,p_ic,N\n" + "".join(f"{0.01 * k:.2f},150,{140 + k % 5},3000\n"
                                                              for k in range(200)))
     step_csv(d / "step.csv")
-    bus_log(d / "log.blf")
-    bus_log(d / "log.asc")
-    return [
+    step_csv(d / "long.csv", n=800)
+    bus_log(d / "log.blf", n=600)
+    bus_log(d / "log.asc", n=600)
+    (d / "map.toml").write_text('[columns]\nt = "t"\nwg_dc = "wg_dc"\nN = "N"\np_ic = { channel = "p_ic", unit = "kPa" }\n')
+    learned = d / "learned.toml"
+    write_learned(learned, load_calibration(cal), zero_table(load_calibration(cal)) + 0.5)
+    virtual = ["--interface", "virtual", "--duration", "0.05"]
+    targets = [
         ("identify CSV", d / "step.csv", lambda f, o: ["identify", f, "--json", o / "id.json"]),
+        ("identify --channels", d / "map.toml", lambda f, o: ["identify", d / "step.csv", "--channels", f, "--json",
+                                                              o / "id.json"]),
         ("replay CSV", d / "ticks.csv", lambda f, o: ["replay", f, "-o", o / "out.csv"]),
         ("replay --cal", cal, lambda f, o: ["replay", d / "ticks.csv", "--cal", f, "-o", o / "out.csv"]),
+        ("replay --learned", learned, lambda f, o: ["replay", d / "ticks.csv", "--learned", f, "-o", o / "out.csv"]),
         ("sim --scenario", scenario, lambda f, o: ["sim", "--scenario", f, "-o", o / "out.csv"]),
         ("sim --model", model, lambda f, o: ["sim", "--scenario", scenario, "--model", f, "-o", o / "out.csv"]),
+        ("sim --cal", cal, lambda f, o: ["sim", "--scenario", closed, "--cal", f, "-o", o / "out.csv"]),
+        ("analyze CSV", d / "long.csv", lambda f, o: ["analyze", f, "--json", o / "r.json"]),
+        ("analyze --model", model, lambda f, o: ["analyze", d / "long.csv", "--model", f, "--json", o / "r.json"]),
+        ("analyze --cal", cal, lambda f, o: ["analyze", d / "long.csv", "--cal", f, "--json", o / "r.json"]),
         ("analyze BLF", d / "log.blf", lambda f, o: ["analyze", f, "--json", o / "r.json"]),
         ("analyze ASC", d / "log.asc", lambda f, o: ["analyze", f, "--json", o / "r.json"]),
-        ("analyze --dbc", default_dbc_path(), lambda f, o: ["analyze", d / "log.blf", "--dbc", f, "--json",
-                                                            o / "r.json"]),
-        ("bench --scenario", SCENARIOS / "bench_short.toml", lambda f, o: ["bench", "--scenario", f, "-o", o / "run"]),
-        ("ecu --cal", cal, lambda f, o: ["ecu", "--interface", "virtual", "--channel", "sweep-virtual",
-                                         "--duration", "0.05", "--cal", f, "--stats", o / "s.json"]),
+        ("analyze --dbc", default_dbc_path(), lambda f, o: ["analyze", d / "log.blf", "--dbc", f, "--signals", signals,
+                                                            "--json", o / "r.json"]),
+        ("analyze --signals", signals, lambda f, o: ["analyze", d / "log.blf", "--dbc", default_dbc_path(),
+                                                     "--signals", f, "--json", o / "r.json"]),
+        ("bench --scenario", short, lambda f, o: ["bench", "--scenario", f, "-o", o / "run"]),
+        ("bench --cal", cal, lambda f, o: ["bench", "--scenario", short, "--cal", f, "-o", o / "run"]),
+        ("bench --model", model, lambda f, o: ["bench", "--scenario", short, "--model", f, "-o", o / "run"]),
+        ("bench --signals", foreign_map, lambda f, o: ["bench", "--scenario", short, "--dbc", foreign_dbc,
+                                                       "--signals", f, "-o", o / "run"]),
+        ("bench --dbc", foreign_dbc, lambda f, o: ["bench", "--scenario", short, "--dbc", f, "--signals", foreign_map,
+                                                   "-o", o / "run"]),
+        ("ecu --cal", cal, lambda f, o: ["ecu", *virtual, "--channel", "sweep-virtual", "--cal", f,
+                                         "--stats", o / "s.json"]),
+        ("ecu --learned", learned, lambda f, o: ["ecu", *virtual, "--channel", "sweep-virtual", "--learned", f,
+                                                 "--stats", o / "s.json"]),
+        ("plant --scenario", short, lambda f, o: ["plant", *virtual, "--channel", "sweep-plant", "--scenario", f,
+                                                  "--stats", o / "s.json"]),
+        ("plant --model", model, lambda f, o: ["plant", *virtual, "--channel", "sweep-plant", "--warmup", "0.1",
+                                               "--model", f, "--stats", o / "s.json"]),
+        ("tune --base", cal, lambda f, o: ["tune", "--speeds", "3000", "--no-studies", "--base", f,
+                                           "-o", o / "cal.toml"]),
+        ("a2l --cal", cal, lambda f, o: ["a2l", "--cal", f, "-o", o / "ecu.a2l"]),
     ]
+    for name, (path, cmap) in _log_files(d).items():
+        mapped = ["--channels", cmap] if cmap else []
+        targets.append((f"import {name}", path, lambda f, o, m=mapped: ["import", f, *m, "-o", o / "out.csv"]))
+        targets.append((f"channels {name}", path, lambda f, o: ["channels", f]))
+    targets.append(("channels BLF", d / "log.blf", lambda f, o: ["channels", f]))
+    return targets
 
 
 @pytest.mark.slow
@@ -76,8 +168,14 @@ def test_malformed_files_give_no_traceback_and_no_partial_output(tmp_path):
     d = tmp_path / "good"
     d.mkdir()
     counts = {"cases": 0, "clear errors": 0, "rejected": 0, "accepted": 0, "tracebacks": 0}
-    failures = []
+    failures, per_target = [], {}
     for name, good, argv in _targets(d):
+        baseline = tmp_path / "baseline"
+        baseline.mkdir()
+        result = run_process(argv(good, baseline), timeout=600)
+        assert result.returncode == 0, (name, "the unmutated file must be accepted", result.stderr)
+        shutil.rmtree(baseline)
+        mine = per_target[name] = {"clear errors": 0, "rejected": 0, "accepted": 0, "tracebacks": 0}
         for seed in SEEDS:
             rng = random.Random(f"{name}/{seed}")
             case = tmp_path / f"case-{counts['cases']}"
@@ -88,18 +186,22 @@ def test_malformed_files_give_no_traceback_and_no_partial_output(tmp_path):
             result = run_process(argv(bad, out), timeout=600)
             counts["cases"] += 1
             if "Traceback" in result.stderr:
-                counts["tracebacks"] += 1
+                kind = "tracebacks"
                 failures.append(f"{name} seed {seed}: {result.stderr.strip().splitlines()[-1]}")
             elif result.returncode == 2:
+                kind = "clear errors"
                 one_line_error(argv(bad, out)[0], result.stderr)
-                counts["clear errors"] += 1
                 assert files_under(out) == set(), (name, seed, result.stderr)
             elif result.returncode == 1:
-                counts["rejected"] += 1
+                kind = "rejected"
             else:
                 assert result.returncode == 0, (name, seed, result.returncode, result.stderr)
-                counts["accepted"] += 1
+                kind = "accepted"
                 assert not [p for p in files_under(out) if p.name.startswith(".")], (name, seed)
+            counts[kind] += 1
+            mine[kind] += 1
             shutil.rmtree(case)
+    for name, mine in per_target.items():
+        print(f"  {name:<28} " + ", ".join(f"{k} {v}" for k, v in mine.items()))
     print("fault sweep: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
     assert not failures, failures
