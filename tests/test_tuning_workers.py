@@ -126,7 +126,13 @@ def test_sigterm_while_workers_compute_ends_them_before_the_parent_exits():
 
 
 def test_workers_end_when_their_parent_is_killed():
-    process, workers = _start("kill")
-    process.kill()
-    process.communicate(timeout=120)
-    _wait_until(lambda: all(_gone(pid) for pid in workers))  # PR_SET_PDEATHSIG: the kernel sends them SIGTERM
+    process, workers = _start("kill")  # the pool reports its workers once each is ready, so armed to die with it
+    try:
+        process.kill()
+        process.wait(timeout=120)
+        _wait_until(lambda: all(_gone(pid) for pid in workers))  # PR_SET_PDEATHSIG: the kernel sends them SIGTERM
+    finally:
+        for pid in workers:
+            if not _gone(pid):
+                os.kill(pid, signal.SIGKILL)  # leave no orphan behind when the test fails
+        process.communicate(timeout=120)

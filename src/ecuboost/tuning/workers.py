@@ -12,6 +12,7 @@ promptly. Workers ignore SIGINT (the parent's to handle) and get SIGTERM when th
 
 import ctypes
 import multiprocessing
+import os
 import signal
 from multiprocessing.connection import wait
 
@@ -29,20 +30,24 @@ class WorkerDied(EcuboostError):
     """A worker process ended while it had work."""
 
 
-def _die_with_parent() -> None:
-    """Ask Linux to send this process SIGTERM when its parent ends (nothing elsewhere)."""
+def _die_with_parent(parent_pid) -> None:
+    """Ask Linux to send this process SIGTERM when its parent ends; end now if the parent ended before that."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
     except (OSError, AttributeError):
         pass  # not Linux: the parent's terminate() still ends the workers
+    if os.getppid() != parent_pid:  # the parent died before the request took effect
+        os._exit(0)
 
 
-def _serve(connection) -> None:
-    """Worker loop: answer each (fn, chunk) on ``connection`` with ("ok", results) or ("error", exception) until None."""
+def _serve(connection, parent_pid) -> None:
+    """Worker loop: say "ready", then answer each (fn, chunk) on ``connection`` with ("ok", results) or ("error",
+    exception) until None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _die_with_parent()
+    _die_with_parent(parent_pid)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+    connection.send("ready")
     while True:
         try:
             job = connection.recv()
@@ -65,19 +70,26 @@ class WorkerPool:
     """``workers`` processes running chunks of cases; :meth:`map` keeps case order; :meth:`terminate` ends them."""
 
     def __init__(self, workers):
-        """Start ``workers`` worker processes, each with its own pipe (SIGINT/SIGTERM held back while they start)."""
+        """Start ``workers`` worker processes, each with its own pipe (SIGINT/SIGTERM held back while they start);
+        return once each has said it is ready (and so dies with this process)."""
         self.processes, self.connections = [], []
         held = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
         try:
             for _ in range(workers):
                 parent_end, child_end = multiprocessing.Pipe()
-                process = multiprocessing.Process(target=_serve, args=(child_end,), daemon=True)
+                process = multiprocessing.Process(target=_serve, args=(child_end, os.getpid()), daemon=True)
                 process.start()
                 child_end.close()
                 self.processes.append(process)
                 self.connections.append(parent_end)
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        try:
+            for worker in range(workers):
+                self._answer(worker, "while starting", block=True)
+        except BaseException:
+            self.terminate()
+            raise
 
     def map(self, fn, cases, chunksize=1):
         """Return ``[fn(case) for case in cases]`` computed on the workers in chunks of ``chunksize``, in case order.
@@ -102,24 +114,24 @@ class WorkerPool:
             ready = wait([self.connections[w] for w in busy] + [self.processes[w].sentinel for w in busy])
             for worker in list(busy):
                 if self.connections[worker] in ready or self.processes[worker].sentinel in ready:
-                    kind, value = self._answer(worker, len(chunks[busy[worker]]))
+                    kind, value = self._answer(worker, f"with {len(chunks[busy[worker]])} case(s) to compute")
                     if kind == "error":
                         raise value
                     results[busy.pop(worker)] = value
                     idle.append(worker)
         return [value for chunk in results for value in chunk]
 
-    def _answer(self, worker, cases):
-        """Receive worker ``worker``'s answer to its ``cases`` cases; raise WorkerDied if it ended instead."""
+    def _answer(self, worker, doing, block=False):
+        """Receive worker ``worker``'s next message (waiting for it if ``block``); raise WorkerDied naming what it was
+        ``doing`` if it ended instead."""
         try:
-            if self.connections[worker].poll():
+            if self.connections[worker].poll(None if block else 0):
                 return self.connections[worker].recv()
         except EOFError:
             pass
         process = self.processes[worker]
         process.join(TERMINATE_WAIT_S)
-        raise WorkerDied(f"sweep worker {process.pid} ended (exit code {process.exitcode}) with {cases} case(s) "
-                         f"to compute")
+        raise WorkerDied(f"sweep worker {process.pid} ended (exit code {process.exitcode}) {doing}")
 
     def close(self):
         """End the workers after their current work: a stop message each, then wait for them."""
