@@ -7,7 +7,8 @@ effects set through its parameter-file knobs. Both replay exactly from their see
 """
 
 import numpy as np
-from scipy.signal import lfilter
+from scipy.integrate import cumulative_trapezoid
+from scipy.signal import lfilter, lsim
 
 from ecuboost.analysis import submodels
 from ecuboost.analysis.effects import EFFECTS, load_catalogue
@@ -89,15 +90,20 @@ def inputs(rng, duration_s, fs_hz, duty_pct=None):
             "p_ac": p_ac, "p_bc": p_bc}
 
 
-def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None, duty_pct=None):
+def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None, duty_pct=None, slow=None):
     """Measured-data columns and the hidden truth {name: params} for ``seed`` (effects drawn unless given; the duty
-    drawn unless ``duty_pct`` gives it per sample)."""
+    drawn unless ``duty_pct`` gives it per sample).
+
+    ``slow(t)``: extra recorded columns {name: series} (replacing the constant ones) the truth may depend on.
+    """
     rng = np.random.default_rng(seed)
     nominal = nominal_model()
     fs_hz = fs_hz or float(rng.choice(SAMPLE_RATES_HZ))
     if effects is None:
         effects = draw_truth(rng, n_effects if n_effects is not None else int(rng.integers(1, 3)), nominal)
     cols = inputs(rng, duration_s, fs_hz, duty_pct)
+    if slow is not None:
+        cols.update(slow(cols["t"]))
     truth = truth_model(effects, cols, nominal)
     p_wg = submodels.actuator_pressure(truth, cols)
     pos = submodels.predict_position(truth, cols, p_wg, fs_hz)
@@ -328,3 +334,100 @@ def pull_feedback(cols, speeds, tolerance_kPa=2.0, within_rpm=250.0):
         if near.any():
             out[N] = float(np.mean((cols["wg_dc"] - cols["u_ff"])[near]))
     return out
+
+
+SLOW_RANGES = {"T_amb": (280.0, 315.0), "p_amb": (85.0, 102.0), "m_air": (0.03, 0.15), "w_tc": (8000.0, 15000.0),
+               "p_im": (100.0, 200.0)}
+"""Range (schema units) of each slowly varying signal ``generate_drift`` records: a parameter may follow any."""
+MAX_SLOW_CORRELATION = 0.8
+"""Slow profiles are redrawn until no two of them (nor one and time) correlate more than this: each is identifiable."""
+
+
+def slow_profiles(rng, t_s, names):
+    """Smooth random profiles {name: series} over t_s (s): three cosines of periods 1/3-2 record lengths, in SLOW_RANGES."""
+    span = float(t_s[-1] - t_s[0])
+    while True:
+        out = {}
+        for name in names:
+            periods = rng.uniform(span / 3.0, 2.0 * span, 3)
+            x = sum(rng.uniform(0.3, 1.0) * np.cos(2 * np.pi * t_s / p + rng.uniform(0, 2 * np.pi)) for p in periods)
+            lo, hi = SLOW_RANGES[name]
+            width = rng.uniform(0.4, 1.0) * (hi - lo)
+            start = lo + rng.uniform(0.0, hi - lo - width)
+            out[name] = start + width * (x - x.min()) / np.ptp(x)
+        series = [t_s] + list(out.values())
+        corr = np.abs(np.corrcoef(series)) - np.eye(len(series))
+        if corr.max() <= MAX_SLOW_CORRELATION:
+            return out
+
+
+def generate_drift(seed, n_effects=None, duration_s=None, fs_hz=None):
+    """``generate`` with slow T_amb, p_amb, m_air, w_tc, p_im columns and a parameter drifting with one slow signal
+    or time (none if n_effects == 0); 40-90 s unless given."""
+    rng = np.random.default_rng(seed + 20_000)
+    duration_s = duration_s or float(rng.uniform(40.0, 90.0))
+    signals = ("t",) + tuple(SLOW_RANGES)
+    effects = {} if n_effects == 0 else {"parameter_drift": EFFECTS["parameter_drift"].draw(rng, nominal_model(),
+                                                                                          signals)}
+    return generate(seed, effects=effects, duration_s=duration_s, fs_hz=fs_hz,
+                    slow=lambda t: slow_profiles(rng, t, SLOW_RANGES))
+
+
+SIGNAL_EFFECTS = {"sensor_bias": ("p_ic", "p_im", "p_wg", "wg_pos"), "sensor_lag": ("p_ic", "p_im", "p_wg", "wg_pos"),
+                  "aliased_pulsation": ("p_ic", "p_im", "p_wg", "wg_pos"), "gain_error": ("p_ic", "p_im")}
+"""Effects ``generate_signals`` hides on the measured signals of a plant simulation, and the signals each goes on."""
+SPARSE_SIGNAL_EFFECTS = {"sensor_bias": ("p_ic", "p_im", "wg_pos")}
+"""The ones identifiable in a short record sampled at 10-20 Hz with jittered stamps: a lag under a sample step is not
+resolved, the phase of an aliased pulsation is lost when the stamps jitter, and in 5-15 s a bias of p_wg trades with
+the map's u_max and a boost gain with a bias."""
+SPARSE_RATES_HZ = (10.0, 12.5, 20.0)
+"""Rates of the short sparse records (at 5 Hz the simulated boost of a 5-15 s record is off by up to 8 kPa)."""
+SIGNAL_NOISE = {"p_ic": (0.2, 0.6), "p_im": (0.2, 0.6), "p_wg": (0.3, 1.0), "wg_pos": (0.3, 1.0)}
+"""Range of the noise standard deviation (signal units) of each measured signal."""
+
+
+def sensed(name, parameters, cols, x):
+    """The series x of a signal as read through the hidden effect ``name`` (bias, gain about p_amb, lag, pulsation)."""
+    if name == "sensor_bias":
+        return x + parameters["bias"]
+    if name == "gain_error":
+        return cols["p_amb"] + parameters["gain_ratio"] * (x - cols["p_amb"])
+    if name == "sensor_lag":
+        tau = parameters["lag_s"]
+        _, y, _ = lsim(([[-1.0 / tau]], [[1.0 / tau]], [[1.0]], [[0.0]]), x, cols["t"], X0=[x[0]])
+        return y
+    phase = 2.0 * np.pi * cumulative_trapezoid(cols["N"] / 30.0, cols["t"], initial=0.0)
+    return x + parameters["amplitude"] * np.sin(phase + parameters["phase"])
+
+
+def generate_signals(seed, n_effects=None, duration_s=None, fs_hz=None, sparse=False, effects=None):
+    """Plant-simulation record (with p_im) and one sensor or boost-gain effect on one measured signal, applied here.
+
+    Drawn unless ``effects`` {name: parameters with 'sensor'} are given; none if n_effects == 0. Long: 40-90 s at
+    50-200 Hz; ``sparse``: 5-15 s sampled at 10-20 Hz with jittered stamps (SPARSE_SIGNAL_EFFECTS only).
+    Returns (columns, {name: parameters with 'sensor'}).
+    """
+    rng = np.random.default_rng(seed + 30_000)
+    catalogue = SPARSE_SIGNAL_EFFECTS if sparse else SIGNAL_EFFECTS
+    duration_s = duration_s or float(rng.uniform(5.0, 15.0) if sparse else rng.uniform(40.0, 90.0))
+    fs_hz = fs_hz or float(rng.choice(SPARSE_RATES_HZ if sparse else SAMPLE_RATES_HZ))
+    if effects is None and n_effects == 0:
+        effects = {}
+    if effects is None:
+        name = str(rng.choice(sorted(catalogue)))
+        signal = str(rng.choice(catalogue[name]))
+        effect = EFFECTS[name]
+        parameters = effect.draw(rng, nominal_model(), signal) if name == "gain_error" else effect.draw(rng, None)
+        effects = {name: dict(parameters, sensor=signal)}
+    noise = {s: float(rng.uniform(*r)) for s, r in SIGNAL_NOISE.items()}
+    span_s = duration_s + (1.0 if sparse else 0.0)
+    cols = simulate_open_loop(load_plant_parameters(), plant_schedule(rng, span_s), span_s, 100.0 if sparse else fs_hz,
+                              p_amb_kPa=rng.uniform(95.0, 102.0), T_amb_K=rng.uniform(280.0, 305.0),
+                              noise={"p_ac": 0.2, "p_bc": 0.2}, seed=int(rng.integers(0, 2**31 - 1)))
+    for name, parameters in effects.items():
+        cols[parameters["sensor"]] = sensed(name, parameters, cols, cols[parameters["sensor"]])
+    for signal, std in noise.items():
+        cols[signal] = cols[signal] + rng.normal(0.0, std, cols[signal].size)
+    keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_im", "p_ac", "p_bc", "p_wg", "wg_pos")
+    cols = {name: cols[name] for name in keep}
+    return (jittered(cols, rng, fs_hz) if sparse else cols), effects

@@ -15,8 +15,10 @@ from ecuboost.plant import load_plant_parameters
 
 @dataclass(frozen=True, eq=False)
 class Sensor:
-    """Measurement terms of one signal: bias and pulsation in signal units, first-order lag (s)."""
+    """Measurement terms of one signal: gain (ratio), bias and pulsation in signal units, first-order lag (s)."""
 
+    gain: float = 1.0
+    """Measured over modelled rise of the signal above its reference (ambient pressure for a boost pressure)."""
     bias: float = 0.0
     lag_s: float = 0.0
     pulsation: tuple = None

@@ -26,6 +26,8 @@ DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
 PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc")
 """Measured signals the plant simulation predicts from the logged inputs."""
+GAIN_REFERENCES = ("p_ic", "p_im")
+"""Boost pressures whose gain error scales the rise above ambient pressure p_amb."""
 ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressure drop, thesis 2.4)"),
                    ("p_bc", "p_amb", -1.0, "p_amb - 1 kPa (the air filter's pressure drop)"))
 """(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
@@ -71,17 +73,30 @@ def crank_sin_cos(t_s, N_rpm):
     return _CRANK[2], _CRANK[3]
 
 
+def gain_reference(signal, cols):
+    """What the gain of ``signal`` scales the rise above: ambient pressure p_amb (kPa) for a boost pressure, else 0."""
+    return cols["p_amb"] if signal in GAIN_REFERENCES else 0.0
+
+
 def measured(model, signal, cols, x):
-    """What the sensor of ``signal`` reads for the true series x: bias, first-order lag, then pulsation."""
+    """What the sensor of ``signal`` reads for the true series x: gain about its reference, bias, first-order lag,
+    then pulsation."""
     sensor = model.sensor(signal)
+    if sensor.gain != 1.0:
+        ref = gain_reference(signal, cols)
+        x = ref + sensor.gain * (x - ref)
     out = sensor_lag(cols["t"], x + sensor.bias, sensor.lag_s)
     return out if sensor.pulsation is None else out + pulsation_term(cols, sensor.pulsation)
 
 
 def unmeasured(model, signal, cols):
-    """The measured ``signal`` with its sensor's pulsation and bias taken off (the lag is not inverted)."""
+    """The measured ``signal`` with its sensor's pulsation, bias and gain taken off (the lag is not inverted)."""
     sensor = model.sensor(signal)
-    return cols[signal] - pulsation_term(cols, sensor.pulsation) - sensor.bias
+    x = cols[signal] - pulsation_term(cols, sensor.pulsation) - sensor.bias
+    if sensor.gain != 1.0:
+        ref = gain_reference(signal, cols)
+        x = ref + (x - ref) / sensor.gain
+    return x
 
 
 def actuator_pressure(model, cols):
@@ -179,6 +194,11 @@ class Submodel:
         """(names, start, lower, upper) of the model fields fitted with every estimate (none here)."""
         return (), [], [], []
 
+    def input_resolution(self):
+        """Offset (signal units) the reconstruction of the inputs between samples may produce: none, the inputs are
+        the logged samples themselves."""
+        return 0.0
+
     def fit_free(self, model):
         """Refit the free parameters on the training samples; return the model."""
         names, x0, lower, upper = self.free_parameters(model)
@@ -256,12 +276,15 @@ class BoostModel(Submodel):
     CACHED = 4
     """Simulations kept: the nominal and the extended actuator, and the candidates between (one hour at 80 Hz
     is 9 MB each)."""
+    resolution: dict = None
+    """Input resolutions shared by the submodels of one dataset: {output: signal units}."""
 
     def __post_init__(self):
-        """Masks without the first WARMUP_S seconds of every record; the plant; the simulation cache."""
+        """Masks without the first WARMUP_S seconds of every record; the plant; the shared caches."""
         super().__post_init__()
         self.plant = self.plant or load_plant_parameters()
         self.cache = {} if self.cache is None else self.cache
+        self.resolution = {} if self.resolution is None else self.resolution
 
     def restriction(self):
         """All but the first WARMUP_S seconds of every record."""
@@ -278,6 +301,15 @@ class BoostModel(Submodel):
         if key in self.cache:
             self.cache[key] = self.cache.pop(key)  # the latest used last
             return self.cache[key]
+        out = self.run_plant(overrides, ramped=True)
+        while len(self.cache) >= self.CACHED:
+            del self.cache[next(iter(self.cache))]
+        self.cache[key] = out
+        return out
+
+    def run_plant(self, overrides, ramped):
+        """Sensor-free plant outputs of the plant with actuator ``overrides``; the logged inputs linear between
+        samples (``ramped``) or held from one sample to the next."""
         d = self.data
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
@@ -286,14 +318,20 @@ class BoostModel(Submodel):
             rows = slice(part.start, part.stop)
             t = d["t"][rows] - d["t"][part.start]
             values = np.column_stack([d["N"][rows], d["throttle"][rows], d["wg_dc"][rows], np.full(t.size, np.nan)])
-            cols = simulate_open_loop(plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
-                                      float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])))
+            cols = simulate_open_loop(plant, Schedule(t, values, np.full(t.size, float(ramped))), float(t[-1]),
+                                      d.fs_hz, float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])))
             for name in PLANT_OUTPUTS:
                 out[name][rows] = np.interp(t, cols["t"], cols[name])
-        while len(self.cache) >= self.CACHED:
-            del self.cache[next(iter(self.cache))]
-        self.cache[key] = out
         return out
+
+    def input_resolution(self):
+        """Mean change (signal units) of the nominal output when the inputs are held instead of linear between samples:
+        an offset this large may come from how the inputs moved between samples (sparse logs)."""
+        if not self.resolution:
+            ramped, held = self.simulate(self.nominal), self.run_plant(actuator_overrides(self.nominal), ramped=False)
+            self.resolution.update({name: abs(float(np.mean((ramped[name] - held[name])[self.usable])))
+                                    for name in PLANT_OUTPUTS})
+        return self.resolution[self.signal]
 
     def predict(self, model):
         """Predicted measured output: the simulated one through its sensor (bias, lag, pulsation)."""
@@ -446,7 +484,7 @@ def build(data, scheme, plant_params=None, calibration=None):
     specs += [("boost", BoostModel, "p_ic", plant_inputs), ("manifold", BoostModel, "p_im", plant_inputs),
               ("air_mass", BoostModel, "m_air", plant_inputs), ("shaft_speed", BoostModel, "w_tc", plant_inputs),
               ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff"))]
-    built, missing, cache = {}, {}, {}
+    built, missing, cache, resolution = {}, {}, {}, {}
     for name, cls, signal, needed in specs:
         absent = [c for c in (signal,) + needed if c not in data and c not in DERIVED]
         if absent:
@@ -454,7 +492,8 @@ def build(data, scheme, plant_params=None, calibration=None):
                 continue  # an optional plant output: compared when measured
             missing[name] = absent
         elif cls is BoostModel:
-            built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache)
+            built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache,
+                             resolution=resolution)
         elif cls is FeedforwardModel:
             built[name] = cls(name, signal, needed, data, scheme, calibration=calibration)
         else:

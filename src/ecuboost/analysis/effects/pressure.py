@@ -31,7 +31,7 @@ class TransportDelay(Effect):
         at_current = training_sse(sub, sub.predict(model))
         nominal = sub.nominal.delay_s
         evidence = {"nominal_delay_s": nominal, "sse_current_over_best": at_current / max(min(sse), 1e-12)}
-        large = abs(delay_s - nominal) >= max(0.5 / d.fs_hz, 0.01)
+        large = abs(delay_s - nominal) >= max(1.0 / d.fs_hz, 0.01)  # a change under one sample is not resolved
         return Finding(self.name, sub.signal, {"delay_s": delay_s}, after, evidence, large)
 
     def change(self, model, parameters, cols):

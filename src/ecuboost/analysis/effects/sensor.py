@@ -7,6 +7,8 @@ from ecuboost.analysis.effects import Effect, Finding, grid_sse, refine_minimum,
 from ecuboost.analysis.submodels import measured, sensor_lag
 
 MAX_LAG_S = 0.6
+MIN_BIAS = 0.3
+"""Smallest offset (signal units) that counts, beyond what the reconstruction of sparse inputs can produce."""
 PLANT_KNOBS = {"sensor_bias": ("sensor.p_ic_bias_kPa", "bias"), "sensor_lag": ("sensor.p_ic_lag_s", "lag_s")}
 """Plant-file key and reported parameter of each sensor effect on p_ic (the plant has sensor knobs only there)."""
 
@@ -67,8 +69,9 @@ class SensorBias(SensorEffect):
             after = trial(fit.x)
             bias = after.sensor(sub.signal).bias
         nominal = sub.nominal.sensor(sub.signal).bias
-        return Finding(self.name, sub.signal, {"bias": bias}, after, {"nominal_bias": nominal},
-                       abs(bias - nominal) >= 0.3)
+        resolution = sub.input_resolution()
+        evidence = {"nominal_bias": nominal, "input_resolution": resolution}
+        return Finding(self.name, sub.signal, {"bias": bias}, after, evidence, abs(bias - nominal) >= MIN_BIAS + resolution)
 
     def draw_signed(self, rng, sign, nominal):
         """An offset of 1.5-6 signal units either way."""
