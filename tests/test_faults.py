@@ -10,9 +10,12 @@ import shutil
 
 import pytest
 
+from ecuboost.can.database import default_dbc_path
 from ecuboost.can.log import read_log
 
 from faults import SCENARIOS, bus_log, files_under, one_line_error, run_main, run_process, step_csv
+
+SIGNALS = default_dbc_path().parent / "ecuboost_signals.toml"
 
 
 @pytest.fixture(scope="module")
@@ -115,3 +118,15 @@ def test_a_one_row_file_is_rejected_with_the_reason(tmp_path, capsys):
     code, out, err = run_main(capsys, ["identify", path])
     assert code == 1 and not err
     assert out.strip() == f"rejected: {path}: 1 sample(s): a duty step needs samples before and after it"
+
+
+def test_a_library_message_quoting_damaged_bytes_stays_one_line(inputs, tmp_path, capsys):
+    """A DBC damaged with bytes that are line breaks once decoded (FS): cantools quotes them, the line escapes them."""
+    dbc = default_dbc_path().read_bytes()
+    at = dbc.index(b'BA_ "GenMsgCycleTime" BO_') + 22
+    bad = tmp_path / "damaged.dbc"
+    bad.write_bytes(dbc[:at] + b"\xb4\xeb&\x85w\x1c\xaa\x07" + dbc[at:])
+    code, _, err = run_main(capsys, ["analyze", inputs / "good.blf", "--dbc", bad, "--signals", SIGNALS])
+    assert code == 2, err
+    line = one_line_error("analyze", err)
+    assert "damaged.dbc" in line and "cannot load DBC" in line and "\\x1c" in line, line

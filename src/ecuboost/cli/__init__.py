@@ -58,6 +58,12 @@ def _os_error_line(exc) -> str:
     return f"{' -> '.join(names) or 'file'}: {exc.strerror or exc}"
 
 
+def _one_line(text) -> str:
+    """Return ``text`` on one line: line breaks and other unprintable characters (a damaged file's bytes quoted by a
+    library's message) shown as escapes."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
 def _run(name, argv) -> int:
     """Import, parse and run command ``name`` with SIGINT / SIGTERM raising Interrupted; turn failures into one line."""
     RECEIVED.clear()
@@ -72,7 +78,7 @@ def _run(name, argv) -> int:
             print(f"ecuboost {name}: {RECEIVED[0]}", file=sys.stderr)
             return RECEIVED[0].exit_code
         line = _os_error_line(exc) if isinstance(exc, OSError) and not isinstance(exc, EcuboostError) else exc
-        print(f"ecuboost {name}: error: {line}", file=sys.stderr)
+        print(f"ecuboost {name}: error: {_one_line(line)}", file=sys.stderr)
         return 2
     except Interrupted as exc:
         print(f"ecuboost {name}: {exc}", file=sys.stderr)
