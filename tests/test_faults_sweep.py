@@ -167,7 +167,8 @@ def _targets(d):
 def test_malformed_files_give_no_traceback_and_no_partial_output(tmp_path):
     d = tmp_path / "good"
     d.mkdir()
-    counts = {"cases": 0, "clear errors": 0, "rejected": 0, "accepted": 0, "tracebacks": 0}
+    counts = {"cases": 0, "clear errors": 0, "rejected": 0, "accepted": 0, "tracebacks": 0, "unclear errors": 0,
+              "other exits": 0}
     failures, per_target = [], {}
     for name, good, argv in _targets(d):
         baseline = tmp_path / "baseline"
@@ -175,7 +176,7 @@ def test_malformed_files_give_no_traceback_and_no_partial_output(tmp_path):
         result = run_process(argv(good, baseline), timeout=600)
         assert result.returncode == 0, (name, "the unmutated file must be accepted", result.stderr)
         shutil.rmtree(baseline)
-        mine = per_target[name] = {"clear errors": 0, "rejected": 0, "accepted": 0, "tracebacks": 0}
+        mine = per_target[name] = dict.fromkeys(list(counts)[1:], 0)
         for seed in SEEDS:
             rng = random.Random(f"{name}/{seed}")
             case = tmp_path / f"case-{counts['cases']}"
@@ -190,18 +191,28 @@ def test_malformed_files_give_no_traceback_and_no_partial_output(tmp_path):
                 failures.append(f"{name} seed {seed}: {result.stderr.strip().splitlines()[-1]}")
             elif result.returncode == 2:
                 kind = "clear errors"
-                one_line_error(argv(bad, out)[0], result.stderr)
-                assert files_under(out) == set(), (name, seed, result.stderr)
+                try:
+                    one_line_error(argv(bad, out)[0], result.stderr)
+                except AssertionError:
+                    kind = "unclear errors"
+                    failures.append(f"{name} seed {seed}: not one line: {result.stderr!r}")
+                if files_under(out):
+                    failures.append(f"{name} seed {seed}: left {sorted(p.name for p in files_under(out))}")
             elif result.returncode == 1:
                 kind = "rejected"
             else:
-                assert result.returncode == 0, (name, seed, result.returncode, result.stderr)
                 kind = "accepted"
-                assert not [p for p in files_under(out) if p.name.startswith(".")], (name, seed)
+                if result.returncode != 0:
+                    kind = "other exits"
+                    failures.append(f"{name} seed {seed}: exit {result.returncode}: {result.stderr!r}")
+                if [p for p in files_under(out) if p.name.startswith(".")]:
+                    failures.append(f"{name} seed {seed}: temporary files left")
             counts[kind] += 1
             mine[kind] += 1
             shutil.rmtree(case)
     for name, mine in per_target.items():
         print(f"  {name:<28} " + ", ".join(f"{k} {v}" for k, v in mine.items()))
     print("fault sweep: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    for failure in failures:
+        print("  FAILED " + failure)
     assert not failures, failures
