@@ -63,3 +63,13 @@ def test_report_says_what_the_nominal_model_gets_wrong_per_path(tmp_path):
     assert "## What the nominal model gets wrong" in text and "## Paths checked" in text
     assert f"| pressure | p_wg | {r.size} | {np.mean(r):+.3g} kPa | {np.sqrt(np.mean(r * r)):.3g} kPa |" in text
     assert "- boost: not checked, missing p_ic" in text
+
+
+def test_long_series_are_plotted_as_their_envelope():
+    t = np.arange(100_000) * 0.0125
+    y = np.sin(t) + (np.arange(t.size) == 54_321) * 9.0  # one spike must survive
+    te, ye = report.envelope(t, y, bins=1000)
+    assert te.size == ye.size == 2000 and np.all(np.diff(te) >= 0)
+    assert ye.max() == y.max() and ye.min() == y.min()
+    short = y[:1500]
+    assert report.envelope(t[:1500], short, bins=1000)[1] is short  # up to twice the bins: drawn as it is

@@ -10,6 +10,10 @@ from ecuboost.errors import DataFormatError
 from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
 
+PLOT_BINS = 4000
+"""A series longer than twice this is drawn as the minimum and maximum of each of this many bins (what a plot
+can show; a one-hour record at 80 Hz has 288,000 samples)."""
+
 
 def unexplained(analysis, stats):
     """Residual structure left after the extension: per non-white signal, dominant frequency and top correlate."""
@@ -128,6 +132,16 @@ def nominal_row(n):
             f"{n['rms_extended']:.3g} {unit} | {free} |")
 
 
+def envelope(t_s, y, bins=PLOT_BINS):
+    """(t, y) to plot: the series itself, or for longer ones the minimum and maximum of each of ``bins`` bins."""
+    if y.size <= 2 * bins:
+        return t_s, y
+    k = y.size // bins
+    rows = y[: bins * k].reshape(bins, k)
+    t_mid = t_s[: bins * k].reshape(bins, k).mean(axis=1)
+    return np.repeat(t_mid, 2), np.column_stack([rows.min(axis=1), rows.max(axis=1)]).ravel()
+
+
 def write_model(analysis, path):
     """Write the extended model as a plant model TOML (sections/keys of the plant file) for ``ecuboost sim --model``."""
     doc = {}
@@ -194,13 +208,14 @@ def write_human(analysis, report, directory):
     for name, sub in analysis.submodels.items():
         t = sub.data["t"]
         fig, axes = plt.subplots(3, 1, figsize=(10, 8))
-        axes[0].plot(t, sub.data[sub.signal], lw=0.6, label="measured")
-        axes[0].plot(t, sub.predict(analysis.fitted), lw=0.8, label="nominal")
-        axes[0].plot(t, sub.predict(analysis.extended), lw=0.8, label="extended")
+        nominal, extended = sub.predict(analysis.fitted), sub.predict(analysis.extended)
+        axes[0].plot(*envelope(t, sub.data[sub.signal]), lw=0.6, label="measured")
+        axes[0].plot(*envelope(t, nominal), lw=0.8, label="nominal")
+        axes[0].plot(*envelope(t, extended), lw=0.8, label="extended")
         axes[0].set_ylabel(sub.signal)
         axes[0].legend(loc="upper right")
-        axes[1].plot(t, sub.residual(analysis.fitted), lw=0.5, label="nominal")
-        axes[1].plot(t, sub.residual(analysis.extended), lw=0.5, label="extended")
+        axes[1].plot(*envelope(t, sub.data[sub.signal] - nominal), lw=0.5, label="nominal")
+        axes[1].plot(*envelope(t, sub.data[sub.signal] - extended), lw=0.5, label="extended")
         axes[1].set_ylabel("residual")
         axes[1].set_xlabel("t (s)")
         axes[1].legend(loc="upper right")
