@@ -431,3 +431,38 @@ def generate_signals(seed, n_effects=None, duration_s=None, fs_hz=None, sparse=F
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_im", "p_ac", "p_bc", "p_wg", "wg_pos")
     cols = {name: cols[name] for name in keep}
     return (jittered(cols, rng, fs_hz) if sparse else cols), effects
+
+
+def generate_dynamics(seed, n_effects=None, duration_s=None, fs_hz=None):
+    """``generate`` with asymmetric (opening/closing) or two-mode position dynamics hidden (none if n_effects == 0);
+    40-90 s unless given."""
+    rng = np.random.default_rng(seed + 40_000)
+    duration_s = duration_s or float(rng.uniform(40.0, 90.0))
+    kind = str(rng.choice(("asymmetric", "slow_mode")))
+    effects = {} if n_effects == 0 else {"position_dynamics": EFFECTS["position_dynamics"].draw(rng, nominal_model(),
+                                                                                              kind)}
+    return generate(seed, effects=effects, duration_s=duration_s, fs_hz=fs_hz)
+
+
+RISING_LAG_S = 0.05
+"""Time constant (s) of the actuator pressure of ``generate_rising``."""
+
+
+def generate_rising(seed, n_effects=None, duration_s=60.0, fs_hz=None):
+    """``generate`` whose actuator pressure rises with the duty (a valve of the other sense, which the nominal map,
+    falling with the duty, cannot describe), computed here: p_bc + (p_ac - p_bc) clip((u - 10)/85, 0, 1)^1.5 of the duty u delayed by
+    the nominal 0.1 s or a hidden transport_delay (none if n_effects == 0), lagged FALLING_LAG_S (scipy lsim); the
+    position from it through the nominal position path."""
+    rng = np.random.default_rng(seed + 50_000)
+    nominal = nominal_model()
+    effects = {} if n_effects == 0 else {"transport_delay": EFFECTS["transport_delay"].draw(rng, nominal)}
+    cols, _ = generate(seed, effects={}, duration_s=duration_s, fs_hz=fs_hz)
+    t = cols["t"]
+    u = np.interp(t - effects.get("transport_delay", {"delay_s": nominal.delay_s})["delay_s"], t, cols["wg_dc"])
+    p = cols["p_bc"] + (cols["p_ac"] - cols["p_bc"]) * np.clip((u - 10.0) / 85.0, 0.0, 1.0) ** 1.5
+    tau = RISING_LAG_S
+    _, p, _ = lsim(([[-1.0 / tau]], [[1.0 / tau]], [[1.0]], [[0.0]]), p, t, X0=[p[0]])
+    fs = 1.0 / float(t[1] - t[0])
+    cols["p_wg"] = p + rng.normal(0.0, rng.uniform(0.3, 1.0), t.size)
+    cols["wg_pos"] = submodels.predict_position(nominal, cols, p, fs) + rng.normal(0.0, rng.uniform(0.3, 1.0), t.size)
+    return cols, effects

@@ -8,7 +8,9 @@ import pytest
 import synthetic
 from test_analysis_hidden import check
 
-from ecuboost.analysis import extend, loading
+from scipy.signal import step
+
+from ecuboost.analysis import extend, loading, report, series
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.effects.position import is_slow
 
@@ -23,8 +25,44 @@ def test_a_slow_signal_is_one_its_moving_average_follows():
     assert not is_slow(np.full(t.size, 101.3), 50.0)
 
 
+def test_opening_and_closing_time_constants_give_the_step_responses_of_eq_2_6():
+    dt, T_open, T_close, beta = 0.005, 0.08, 0.25, 1.6
+    x = np.r_[np.zeros(10), np.full(800, 50.0), np.zeros(800)]
+    n = x.size
+    y = series.directional_lead_lag(x, dt, np.full(n, T_open), T_close / T_open, np.full(n, beta))
+    t = np.arange(800) * dt
+    for T, start, sign in ((T_open, 10, 1.0), (T_close, 810, -1.0)):
+        _, unit = step(([beta * T, 1.0], [T * T, 2.0 * T, 1.0]), T=t)
+        expected = (50.0 if sign < 0 else 0.0) + sign * 50.0 * unit
+        # the output k samples after the step has seen the step for k sample steps (exact ZOH)
+        assert np.max(np.abs(y[start: start + 800] - expected)) < 1e-9 * 50.0
+
+
 def test_a_parameter_drifting_with_any_slow_signal_is_found_with_the_signal_named(capsys):
     check(capsys, range(120, 126), range(520, 523), synthetic.generate_drift)
+
+
+def test_opening_closing_and_slow_mode_position_dynamics_are_found(capsys):
+    check(capsys, range(130, 136), range(530, 532), synthetic.generate_dynamics)
+
+
+def test_a_path_of_another_structure_falls_back_to_an_empirical_map_with_its_lag():
+    cols, _ = synthetic.generate_rising(11, n_effects=0, fs_hz=80.0)
+    data = loading.prepare(cols, "rising valve")
+    analysis = extend.analyse(data)
+    rep = report.build_report(analysis, data)
+    structure = {m["submodel"]: m for m in rep["model_structure"]}
+    assert set(structure) == {"pressure"}
+    fallback = structure["pressure"]["fallback"]
+    assert structure["pressure"]["explained_share_extended"] < 0.5 and fallback["explained_share"] > 0.95
+    assert fallback["driver"] == "wg_dc" and abs(fallback["tau_s"] - synthetic.RISING_LAG_S) <= 0.01
+    assert np.all(np.diff(fallback["map"]) > -1.0)  # the map rises with the duty, as the record's valve
+    assert fallback["map"][-1] - fallback["map"][0] > 20.0
+    assert not [e for e in rep["effects"] if e["supported"]]
+
+
+def test_effects_are_tested_on_the_fallback(capsys):
+    check(capsys, range(140, 144), range(540, 542), synthetic.generate_rising)
 
 
 def test_sensor_effects_and_boost_gain_on_every_measured_signal_are_found(capsys):
@@ -56,3 +94,13 @@ def test_drift_many_seeds(capsys):
 @pytest.mark.slow
 def test_sensor_effects_and_boost_gain_many_seeds(capsys):
     check(capsys, range(1300, 1360), range(2300, 2315), synthetic.generate_signals)
+
+
+@pytest.mark.slow
+def test_position_dynamics_many_seeds(capsys):
+    check(capsys, range(1500, 1530), range(2500, 2510), synthetic.generate_dynamics)
+
+
+@pytest.mark.slow
+def test_effects_on_the_fallback_many_seeds(capsys):
+    check(capsys, range(1600, 1620), range(2600, 2606), synthetic.generate_rising)

@@ -5,19 +5,21 @@ found on p_wg (e.g. its pulsation) also cleans the position submodel's input, an
 simulates the plant with the actuator as extended.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
 
 from ecuboost.analysis import submodels, validation
+from ecuboost.analysis.fallback import fallback_of
 from ecuboost.analysis.effects import candidates, judge, load_catalogue
 from ecuboost.analysis.model import nominal_model
 
 MIN_EXPLAINED = 0.5
 """A submodel whose extended model explains less of its output's variance than this has the wrong structure:
 reported as model_structure, its catalogue findings withheld (the feedforward check, which predicts a
-correction rather than its output, is exempt)."""
+correction rather than its output, is exempt); an empirical fallback of the path (analysis.fallback) takes
+its place and the effects it can carry are tested on it (withheld too if it explains less than this)."""
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,9 @@ class Analysis:
     missing: dict
     estimated: dict
     structure: list
-    """Submodels whose structure cannot reproduce the data (``model_structure``), with the evidence."""
+    """Submodels whose structure cannot reproduce the data (``model_structure``), with the evidence and fallback."""
+    fallbacks: dict = field(default_factory=dict)
+    """Submodel name -> the empirical fallback that replaced it (model_structure)."""
 
 
 def analyse(data, plant_params=None, calibration=None) -> Analysis:
@@ -49,22 +53,35 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
     for sub in subs.values():
         model = sub.fit_free(model)
     fitted = model
-    findings = []
-    structure = []
-    for sub in subs.values():
+    findings, structure, fallbacks = [], [], {}
+    for name, sub in subs.items():
         sub.nominal = fitted
         start = sub.fit_free(model)
         model, found = extend_submodel(sub, start, candidates(sub))
         share = explained_share(sub, model)
         if sub.signal != "u_fb" and share < MIN_EXPLAINED:
-            # the catalogue cannot name what this structure does not describe: keep the fitted model, withhold names
-            structure.append({"submodel": sub.name, "signal": sub.signal, "inputs": list(sub.inputs),
+            # the catalogue cannot name what this structure does not describe: withhold its names, go on on a fallback
+            found = withheld(found, "model_structure")
+            fallback = fallback_of(sub)
+            fallback.nominal = start
+            model, on_fallback = extend_submodel(fallback, start, candidates(fallback))
+            fallback_share = explained_share(fallback, model)
+            on_fallback = [f.replace(evidence=dict(f.evidence, path="empirical fallback")) for f in on_fallback]
+            if fallback_share < MIN_EXPLAINED:
+                on_fallback, model = withheld(on_fallback, "model_structure of the fallback"), start
+            structure.append({"submodel": name, "signal": sub.signal, "inputs": list(sub.inputs),
                               "explained_share_nominal": explained_share(sub, start),
-                              "explained_share_extended": share, "threshold": MIN_EXPLAINED})
-            model = start
-            found = [f.replace(supported=False, evidence=dict(f.evidence, withheld="model_structure")) for f in found]
+                              "explained_share_extended": share, "threshold": MIN_EXPLAINED,
+                              "fallback": dict(fallback.describe(model), explained_share=fallback_share)})
+            fallbacks[name] = fallback
+            found += on_fallback
         findings.extend(found)
-    return Analysis(scheme, subs, fitted, model, findings, missing, estimated, structure)
+    return Analysis(scheme, subs, fitted, model, findings, missing, estimated, structure, fallbacks)
+
+
+def withheld(findings, reason):
+    """``findings`` not supported, their evidence naming the ``reason``."""
+    return [f.replace(supported=False, evidence=dict(f.evidence, withheld=reason)) for f in findings]
 
 
 def explained_share(sub, model):

@@ -58,6 +58,11 @@ class Model:
     dyn_T: np.ndarray
     dyn_beta: np.ndarray
     drift: Drift = None
+    close_ratio: float = 1.0
+    """Time constant of the position dynamics while closing over the one while opening (dyn_T)."""
+    slow_share: float = 0.0
+    """Share of the position following a second, slow first-order mode of time constant slow_T_s (s); 0 = none."""
+    slow_T_s: float = 1.0
     sensors: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     """signal -> Sensor; a signal without an entry is measured as it is."""
     ff_correction: np.ndarray = None

@@ -64,7 +64,8 @@ def build_report(analysis, data):
         effects.append({"name": f.name, "signal": f.signal, "supported": f.supported,
                         "confidence": f.confidence, "parameters": f.parameters, "evidence": f.evidence,
                         "gain": f.gain})
-    stats = {name: {"before": residuals.summary(sub, analysis.fitted), "after": residuals.summary(sub, analysis.extended)}
+    stats = {name: {"before": residuals.summary(sub, analysis.fitted),
+                    "after": residuals.summary(analysis.fallbacks.get(name, sub), analysis.extended)}
              for name, sub in analysis.submodels.items()}
     records = [{"source": p.source, "samples": p.stop - p.start, "role": "held out" if p.heldout else "training"}
                for p in data.records()]
@@ -182,7 +183,9 @@ def write_human(analysis, report, directory):
                      f"{params} | {h['before']:.4g} -> {h['after']:.4g} | {h['relative_gain']:.1%} |")
     lines += ["", "## Model structure", ""]
     lines += [f"- {m['submodel']} ({m['signal']}): the model explains {m['explained_share_extended']:.0%} of its variance "
-              f"(nominal {m['explained_share_nominal']:.0%}): its structure does not describe these data"
+              f"(nominal {m['explained_share_nominal']:.0%}): its structure does not describe these data; an empirical "
+              f"map of {m['fallback']['driver']} with a {m['fallback']['tau_s']:g} s lag explains "
+              f"{m['fallback']['explained_share']:.0%}"
               for m in report["model_structure"]] or ["- every checked submodel explains at least half of its output"]
     lines += ["", "## Unexplained", ""]
     lines += [f"- {u['signal']}: residual not white (Ljung-Box p={u['ljung_box_p']:.2g}), dominant {u['dominant_hz']:.3g} Hz, "

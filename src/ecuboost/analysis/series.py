@@ -100,6 +100,20 @@ def lead_lag(x, dt_s, T_s, beta):
 
 
 @array_kernel
+def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
+    """eq 2.6 as lead_lag, with the time constant T_s while the first lag rises towards x (opening) and
+    close_ratio * T_s while it falls (closing); T_s (s), beta per sample."""
+    out = np.empty(x.size)
+    state = np.full(2, x[0])
+    for i in range(x.size):
+        T = T_s[i] if x[i] >= state[0] else close_ratio * T_s[i]
+        e, h = dynamics.position_coefficients(T, dt_s)
+        out[i] = beta[i] * state[0] + (1.0 - beta[i]) * state[1]
+        dynamics.position_step(state, e, h, beta[i], x[i])
+    return out
+
+
+@array_kernel
 def first_order_lag(x, dt_s, tau_s):
     """Response of 1/(tau_s s + 1) (tau_s > 0 s), first-order-hold exact at step dt_s (s), to x, at rest on x[0].
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.signal import lfilter, lfilter_zi
 
 from ecuboost.analysis import series
 from ecuboost.analysis.model import actuator_overrides
@@ -132,7 +133,23 @@ def actuator_position(model, cols, p_wg_kPa, fs_hz):
     # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
     # themselves would delay the input by half a sample
     midpoints = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
-    return np.clip(series.lead_lag(midpoints, 1.0 / fs_hz, T, beta), 0.0, 100.0)
+    dt = 1.0 / fs_hz
+    if model.close_ratio == 1.0:
+        fast = series.lead_lag(midpoints, dt, T, beta)
+    else:
+        fast = series.directional_lead_lag(midpoints, dt, T, model.close_ratio, beta)
+    if model.slow_share > 0.0:
+        fast = (1.0 - model.slow_share) * fast + model.slow_share * slow_mode(midpoints, dt, model.slow_T_s)
+    return np.clip(fast, 0.0, 100.0)
+
+
+def slow_mode(x, dt_s, tau_s):
+    """Response of 1/(tau_s s + 1) (s) to the zero-order-held x at step dt_s (s), at rest on x[0] (as lead_lag's
+    output, it sees x up to the previous sample)."""
+    e = np.exp(-dt_s / tau_s)
+    b, a = [0.0, 1.0 - e], [1.0, -e]
+    y, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
+    return y
 
 
 def predict_position(model, cols, p_wg_kPa, fs_hz):
@@ -150,6 +167,8 @@ class Submodel:
 
     SETTLE_S = 1.0
     """Seconds after the start of every record but the first left out (filters settle after the joint)."""
+    empirical = False
+    """True for an empirical fallback (analysis.fallback): only the effects it can carry are tried on it."""
 
     name: str
     signal: str

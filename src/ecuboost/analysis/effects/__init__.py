@@ -55,6 +55,8 @@ class Effect:
     name = ""
     signals = ()
     """Measured signals (submodel outputs) the effect is tried on."""
+    on_fallback = False
+    """Whether the effect is also tried on an empirical fallback (its map would absorb the others)."""
     def knob(self, signal):
         """(plant-file key, reported parameter) that carries the effect on ``signal`` in the model file, or None."""
         return None
@@ -101,8 +103,8 @@ def register(cls):
 
 
 def candidates(sub):
-    """The registered effects tried on submodel ``sub``, in registration order."""
-    return [e for e in EFFECTS.values() if e.applies(sub)]
+    """The registered effects tried on submodel ``sub`` (on a fallback only those it can carry), in registration order."""
+    return [e for e in EFFECTS.values() if e.applies(sub) and (e.on_fallback or not sub.empirical)]
 
 
 def block_means(values, t_s, mask, block_s=BLOCK_S):

@@ -4,7 +4,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import step
 
-from ecuboost.analysis.effects import Effect, Finding, register, training_sse
+from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding, block_means, bootstrap_confidence,
+                                       register, training_sse)
 from ecuboost.analysis.model import Drift
 from ecuboost.analysis.submodels import gain_reference, pulsation_term, sensor_lag
 from ecuboost.plant import load_plant_parameters
@@ -27,59 +28,161 @@ def median_dynamics(sub, model):
     return float(np.interp(N, model.dyn_N, model.dyn_T)), float(np.interp(N, model.dyn_N, model.dyn_beta))
 
 
-def step_gap(T_s, beta, T_true, beta_true):
-    """Largest difference of the unit-step responses of two eq 2.6 models (scipy), over 10 true time constants."""
-    t = np.linspace(0.0, 10.0 * T_true, 2000)
-    _, y = step(([beta * T_s, 1.0], [T_s * T_s, 2.0 * T_s, 1.0]), T=t)
-    _, y_true = step(([beta_true * T_true, 1.0], [T_true * T_true, 2.0 * T_true, 1.0]), T=t)
-    return float(np.max(np.abs(y - y_true)))
+def step_response(t_s, T_s, beta, slow_share, slow_T_s):
+    """Unit-step response (scipy) of (1 - w)(beta T s + 1)/(T s + 1)^2 + w/(T_slow s + 1) over t_s (s)."""
+    fast_den = [T_s * T_s, 2.0 * T_s, 1.0]
+    num = np.polyadd((1.0 - slow_share) * np.polymul([beta * T_s, 1.0], [slow_T_s, 1.0]),
+                     slow_share * np.asarray(fast_den))
+    return step((num, np.polymul(fast_den, [slow_T_s, 1.0])), T=t_s)[1]
+
+
+def step_gap(estimate, truth):
+    """Largest difference of the opening and of the closing unit-step responses of two position dynamics
+    {T_open_s, T_close_s, beta, slow_share, slow_T_s}, over 10 of the truth's slowest time constants."""
+    gaps = []
+    for key in ("T_open_s", "T_close_s"):
+        horizon = 10.0 * max(truth[key], truth["slow_T_s"] if truth["slow_share"] > 0 else 0.0)
+        t = np.linspace(0.0, horizon, 4000)
+        y = step_response(t, estimate[key], estimate["beta"], estimate["slow_share"], estimate["slow_T_s"])
+        y_true = step_response(t, truth[key], truth["beta"], truth["slow_share"], truth["slow_T_s"])
+        gaps.append(float(np.max(np.abs(y - y_true))))
+    return max(gaps)
+
+
+def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slow_T_s=1.0):
+    """``model`` with speed-independent opening/closing time constants (s), lead beta and slow mode (share, s)."""
+    return model.with_dynamics(T_open_s, beta).replace(close_ratio=float(T_close_s / T_open_s),
+                                                       slow_share=float(slow_share), slow_T_s=float(slow_T_s))
+
+
+FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
+"""Bounds of T_open (s), T_close (s), beta, dp0 (kPa)."""
+SLOW_BOUNDS = ([0.0, 0.3], [0.8, 20.0])
+"""Bounds of the slow mode's share and time constant (s)."""
+ORDER_BLOCKS = 12
+"""Contiguous blocks (at least 2 s each) of the training samples dealt alternately into the two halves that select
+the order of the position dynamics."""
+
+
+def dynamics_fit(sub, model, mask, start, slow):
+    """Least squares of the position dynamics (x = T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask``."""
+    def trial(x):
+        """The model for parameters x."""
+        return with_position_dynamics(model, *x[:3], *(x[4:] if slow else ())).replace(dp0_kPa=float(x[3]))
+
+    lower, upper = FAST_BOUNDS
+    if slow:
+        lower, upper = lower + SLOW_BOUNDS[0], upper + SLOW_BOUNDS[1]
+    start = np.clip(start, np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
+    fit = least_squares(lambda x: sub.residual(trial(x))[mask], start, bounds=(lower, upper), diff_step=1e-3,
+                        max_nfev=60)
+    return fit.x, trial(fit.x)
+
+
+def order_halves(sub):
+    """Two masks of alternating contiguous blocks of the training samples (for the order selection)."""
+    t = sub.data["t"]
+    span = float(t[-1] - t[0])
+    block = np.floor((t - t[0]) / max(2.0, span / ORDER_BLOCKS)).astype(np.int64)
+    first = (block % 2) == 0
+    return sub.train & first, sub.train & ~first
+
+
+def slow_mode_supported(sub, model, x_fast, x_slow):
+    """Whether the slow mode lowers the error on the half of the training samples each fit did not see (blocks of
+    BLOCK_S, seeded bootstrap): (supported, evidence)."""
+    r_fast, r_slow = np.zeros(len(sub.data)), np.zeros(len(sub.data))
+    halves = order_halves(sub)
+    for fit_on, judge_on in (halves, halves[::-1]):
+        if fit_on.sum() < 20 or judge_on.sum() < 20:
+            return False, {}
+        r_fast[judge_on] = sub.residual(dynamics_fit(sub, model, fit_on, x_fast, False)[1])[judge_on]
+        r_slow[judge_on] = sub.residual(dynamics_fit(sub, model, fit_on, x_slow, True)[1])[judge_on]
+    mse_fast, mse_slow = float(np.mean(r_fast[sub.train] ** 2)), float(np.mean(r_slow[sub.train] ** 2))
+    confidence = bootstrap_confidence(block_means(r_fast ** 2 - r_slow ** 2, sub.data["t"], sub.train))
+    gain = 1.0 - mse_slow / mse_fast if mse_fast > 0 else 0.0
+    evidence = {"one_mode_mse": mse_fast, "two_mode_mse": mse_slow, "relative_gain": gain, "confidence": confidence}
+    return gain >= MIN_GAIN and confidence >= MIN_CONFIDENCE, evidence
 
 
 @register
 class PositionDynamics(Effect):
-    """Speed-independent time constant T_s (s) and lead beta of the position dynamics eq 2.6."""
+    """Speed-independent opening and closing time constants (s) and lead beta of the position dynamics eq 2.6, and a
+    second, slow first-order mode (share of the position, time constant) when the data support it."""
 
     name = "position_dynamics"
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """T_s, beta with dp0 refitted: best of a grid around nominal, then least squares."""
+        """T_open, T_close, beta with dp0: best of a grid around nominal, then least squares; a slow mode fitted
+        after, kept when it lowers the training error by MIN_GAIN and, fitted on one half of the training
+        blocks, the error on the other half (model order chosen on data the fit did not see)."""
         T0, beta0 = median_dynamics(sub, sub.nominal)
-
-        def resid(x):
-            """Training residual (%) for T_s, beta, dp0_kPa = x."""
-            return sub.residual(model.with_dynamics(x[0], x[1]).replace(dp0_kPa=x[2]))[sub.train]
-
         starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
-        sse = [float(np.sum(resid([T, b, model.dp0_kPa]) ** 2)) for T, b in starts]
+        sse = [training_sse(sub, sub.predict(with_position_dynamics(model, T, T, b))) for T, b in starts]
         T_start, beta_start = starts[int(np.argmin(sse))]
-        fit = least_squares(resid, [T_start, beta_start, model.dp0_kPa], bounds=([0.005, 0.0, -60.0], [2.0, 10.0, 60.0]),
-                            diff_step=1e-3, max_nfev=80)
-        T, beta, dp0 = (float(v) for v in fit.x)
-        after = model.with_dynamics(T, beta).replace(dp0_kPa=dp0)
-        large = abs(T - T0) >= 0.2 * T0 or abs(beta - beta0) >= 0.3
-        evidence = {"nominal_T_s": T0, "nominal_beta": beta0}
-        return Finding(self.name, sub.signal, {"T_s": T, "beta": beta}, after, evidence, large)
+        x_fast, after = dynamics_fit(sub, model, sub.train, [T_start, T_start, beta_start, model.dp0_kPa], False)
+        sse_fast = training_sse(sub, sub.predict(after))
+        slow_starts = [(w, tau) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
+        sse = [training_sse(sub, sub.predict(with_position_dynamics(after, *x_fast[:3], w, tau)))
+               for w, tau in slow_starts]
+        x_slow, two = dynamics_fit(sub, model, sub.train, list(x_fast) + list(slow_starts[int(np.argmin(sse))]), True)
+        order = {"training_sse_one_mode": sse_fast, "training_sse_two_modes": training_sse(sub, sub.predict(two))}
+        slow = False
+        if order["training_sse_two_modes"] <= (1.0 - MIN_GAIN) * sse_fast:
+            slow, selection = slow_mode_supported(sub, model, x_fast, x_slow)
+            order.update(selection)
+        x = x_slow if slow else np.append(x_fast, [0.0, 1.0])
+        after = two if slow else after
+        parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
+                      "slow_share": float(x[4]), "slow_T_s": float(x[5])}
+        large = (slow or abs(x[0] - T0) >= 0.2 * T0 or abs(x[1] - T0) >= 0.2 * T0 or abs(x[2] - beta0) >= 0.3)
+        evidence = {"nominal_T_s": T0, "nominal_beta": beta0, "modes": 2 if slow else 1, "order_selection": order}
+        return Finding(self.name, sub.signal, parameters, after, evidence, bool(large))
 
     def change(self, model, parameters, cols):
-        """Model with speed-independent dynamics T_s (s), beta."""
-        return model.with_dynamics(parameters["T_s"], parameters["beta"])
+        """Model with the speed-independent dynamics of ``parameters``."""
+        return with_position_dynamics(model, parameters["T_open_s"], parameters["T_close_s"], parameters["beta"],
+                                      parameters["slow_share"], parameters["slow_T_s"])
+
+    def draw(self, rng, nominal, kind="symmetric"):
+        """Hidden dynamics of ``kind``: symmetric (draw_signed), asymmetric (closing 2-3.5 times slower or faster
+        than opening, opening 0.6-1.4 times nominal) or slow_mode (nominal fast dynamics, 15-35 % of the position
+        following a mode of 0.8-3 s)."""
+        if kind == "symmetric":
+            return super().draw(rng, nominal)
+        T_nom, beta_nom = float(np.median(nominal.dyn_T)), float(np.median(nominal.dyn_beta))
+        if kind == "asymmetric":
+            T_open = T_nom * rng.uniform(0.6, 1.4)
+            ratio = rng.uniform(2.0, 3.5)
+            T_close = T_open * (ratio if rng.random() < 0.5 else 1.0 / ratio)
+            return {"T_open_s": T_open, "T_close_s": T_close, "beta": beta_nom, "slow_share": 0.0, "slow_T_s": 1.0}
+        return {"T_open_s": T_nom, "T_close_s": T_nom, "beta": beta_nom, "slow_share": rng.uniform(0.15, 0.35),
+                "slow_T_s": rng.uniform(0.8, 3.0)}
 
     def draw_signed(self, rng, sign, nominal):
-        """T_s 0.4-0.65 or 1.6-2.5 times nominal, beta 0.5-1.2 away from nominal (at least 0.8)."""
+        """Symmetric: T_s 0.4-0.65 or 1.6-2.5 times nominal, beta 0.5-1.2 away from nominal (at least 0.8)."""
         T_nom, beta_nom = float(np.median(nominal.dyn_T)), float(np.median(nominal.dyn_beta))
         factor = rng.uniform(0.4, 0.65) if sign < 0 else rng.uniform(1.6, 2.5)
-        return {"T_s": T_nom * factor,
-                "beta": max(0.8, beta_nom + float(rng.choice((-1.0, 1.0))) * rng.uniform(0.5, 1.2))}
+        beta = max(0.8, beta_nom + float(rng.choice((-1.0, 1.0))) * rng.uniform(0.5, 1.2))
+        return {"T_open_s": T_nom * factor, "T_close_s": T_nom * factor, "beta": beta, "slow_share": 0.0,
+                "slow_T_s": 1.0}
 
     def plant_knobs(self, parameters):
-        """actuator.dynamics_T_s and actuator.dynamics_beta, the same at every speed of the shipped plant file."""
+        """actuator.dynamics_T_s and actuator.dynamics_beta, the same at every speed of the shipped plant file
+        (symmetric dynamics without a slow mode only: the plant has no knob for the others)."""
+        if parameters["T_close_s"] != parameters["T_open_s"] or parameters["slow_share"] > 0:
+            raise ValueError("the plant file has no knob for asymmetric or two-mode position dynamics")
         n = len(load_plant_parameters().values["actuator.dynamics_N_rpm"])
-        return {"actuator.dynamics_T_s": [parameters["T_s"]] * n, "actuator.dynamics_beta": [parameters["beta"]] * n}
+        return {"actuator.dynamics_T_s": [parameters["T_open_s"]] * n,
+                "actuator.dynamics_beta": [parameters["beta"]] * n}
 
     def matches(self, truth, parameters, fs_hz):
-        """Unit-step responses of the estimated and true eq 2.6 within 5 % of the step (T and beta trade off)."""
-        return step_gap(parameters["T_s"], parameters["beta"], truth["T_s"], truth["beta"]) <= 0.05
+        """Slow mode found exactly when hidden; opening and closing unit-step responses (scipy) of the estimated and
+        true dynamics within 5 % of the step (T and beta trade off)."""
+        if (parameters["slow_share"] > 0) != (truth["slow_share"] > 0):
+            return False
+        return step_gap(parameters, truth) <= 0.05
 
 
 @register

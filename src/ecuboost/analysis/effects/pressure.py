@@ -15,6 +15,7 @@ class TransportDelay(Effect):
     """Delay (s) between duty and actuator pressure (section 2.6.1): least squares over a grid of lags."""
 
     name = "transport_delay"
+    on_fallback = True
     signals = ("p_wg",)
 
     def knob(self, signal):
@@ -71,6 +72,7 @@ class ActuatorHysteresis(Effect):
     """Play of total width hysteresis_pct (% duty) between the ECU's duty and the solenoid."""
 
     name = "actuator_hysteresis"
+    on_fallback = True
     signals = ("p_wg",)
 
     def knob(self, signal):

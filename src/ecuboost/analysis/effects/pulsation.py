@@ -21,6 +21,7 @@ class AliasedPulsation(Effect):
     """Pulsation of amplitude ``amplitude`` (signal units) at N/30 Hz on a sampled signal, seen at its alias."""
 
     name = "aliased_pulsation"
+    on_fallback = True
     signals = ("p_wg", "wg_pos", "p_ic", "p_im")
 
     def applies(self, sub):
