@@ -105,11 +105,16 @@ def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
     close_ratio * T_s while it falls (closing); T_s (s), beta per sample."""
     out = np.empty(x.size)
     state = np.full(2, x[0])
+    e_open = h_open = e_close = h_close = 0.0
     for i in range(x.size):
-        T = T_s[i] if x[i] >= state[0] else close_ratio * T_s[i]
-        e, h = dynamics.position_coefficients(T, dt_s)
+        if i == 0 or T_s[i] != T_s[i - 1]:  # exp only when the time constant moves
+            e_open, h_open = dynamics.position_coefficients(T_s[i], dt_s)
+            e_close, h_close = dynamics.position_coefficients(close_ratio * T_s[i], dt_s)
         out[i] = beta[i] * state[0] + (1.0 - beta[i]) * state[1]
-        dynamics.position_step(state, e, h, beta[i], x[i])
+        if x[i] >= state[0]:
+            dynamics.position_step(state, e_open, h_open, beta[i], x[i])
+        else:
+            dynamics.position_step(state, e_close, h_close, beta[i], x[i])
     return out
 
 

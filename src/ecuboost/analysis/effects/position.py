@@ -115,8 +115,9 @@ class PositionDynamics(Effect):
 
     def estimate(self, sub, model):
         """T_open, T_close, beta with dp0: best of a grid around nominal, then least squares; a slow mode fitted
-        after, kept when it lowers the training error by MIN_GAIN and, fitted on one half of the training
-        blocks, the error on the other half (model order chosen on data the fit did not see)."""
+        after when one of its starts lowers the training error by MIN_GAIN, kept when the fit does too and,
+        fitted on one half of the training blocks, the error on the other half (model order chosen on data the
+        fit did not see)."""
         T0, beta0 = median_dynamics(sub, sub.nominal)
         starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
         sse = [training_sse(sub, sub.predict(with_position_dynamics(model, T, T, b))) for T, b in starts]
@@ -126,12 +127,15 @@ class PositionDynamics(Effect):
         slow_starts = [(w, tau) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
         sse = [training_sse(sub, sub.predict(with_position_dynamics(after, *x_fast[:3], w, tau)))
                for w, tau in slow_starts]
-        x_slow, two = dynamics_fit(sub, model, sub.train, list(x_fast) + list(slow_starts[int(np.argmin(sse))]), True)
-        order = {"training_sse_one_mode": sse_fast, "training_sse_two_modes": training_sse(sub, sub.predict(two))}
-        slow = False
-        if order["training_sse_two_modes"] <= (1.0 - MIN_GAIN) * sse_fast:
-            slow, selection = slow_mode_supported(sub, model, x_fast, x_slow)
-            order.update(selection)
+        order = {"training_sse_one_mode": sse_fast, "training_sse_best_slow_start": min(sse)}
+        slow, x_slow, two = False, None, None
+        if min(sse) <= (1.0 - MIN_GAIN) * sse_fast:  # a slow mode must help from one of its starts already
+            start = list(x_fast) + list(slow_starts[int(np.argmin(sse))])
+            x_slow, two = dynamics_fit(sub, model, sub.train, start, True)
+            order["training_sse_two_modes"] = training_sse(sub, sub.predict(two))
+            if order["training_sse_two_modes"] <= (1.0 - MIN_GAIN) * sse_fast:
+                slow, selection = slow_mode_supported(sub, model, x_fast, x_slow)
+                order.update(selection)
         x = x_slow if slow else np.append(x_fast, [0.0, 1.0])
         after = two if slow else after
         parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
