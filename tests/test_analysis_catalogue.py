@@ -8,7 +8,7 @@ import pytest
 import synthetic
 from test_analysis_hidden import check
 
-from scipy.signal import step
+from scipy.signal import lsim, step
 
 from ecuboost.analysis import extend, loading, report, series
 from ecuboost.analysis.effects import EFFECTS
@@ -59,6 +59,20 @@ def test_a_path_of_another_structure_falls_back_to_an_empirical_map_with_its_lag
     assert np.all(np.diff(fallback["map"]) > -1.0)  # the map rises with the duty, as the record's valve
     assert fallback["map"][-1] - fallback["map"][0] > 20.0
     assert not [e for e in rep["effects"] if e["supported"]]
+
+
+def test_boost_that_falls_with_the_duty_falls_back_to_an_empirical_map():
+    cols, _ = synthetic.generate_signals(3, n_effects=0, duration_s=40.0, fs_hz=50.0)
+    t = cols["t"]
+    boost = cols["p_amb"] + 20.0 + 80.0 * (1.0 - cols["wg_dc"] / 100.0)  # the plant's boost rises with the duty
+    _, boost, _ = lsim(([[-2.0]], [[2.0]], [[1.0]], [[0.0]]), boost, t, X0=[boost[0]])
+    cols["p_ic"] = boost + np.random.default_rng(1).normal(0.0, 0.4, t.size)
+    data = loading.prepare(cols, "falling boost")
+    rep = report.build_report(extend.analyse(data), data)
+    structure = {m["submodel"]: m for m in rep["model_structure"]}
+    assert "boost" in structure and structure["boost"]["fallback"]["explained_share"] > 0.95
+    assert structure["boost"]["fallback"]["map"][0] - structure["boost"]["fallback"]["map"][-1] > 60.0
+    assert not [e for e in rep["effects"] if e["supported"] and e["signal"] == "p_ic"]
 
 
 def test_effects_are_tested_on_the_fallback(capsys):

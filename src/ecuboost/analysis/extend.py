@@ -62,7 +62,7 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
         if sub.signal != "u_fb" and share < MIN_EXPLAINED:
             # the catalogue cannot name what this structure does not describe: withhold its names, go on on a fallback
             found = withheld(found, "model_structure")
-            fallback = fallback_of(sub)
+            fallback = fallback_of(sub, start)
             fallback.nominal = start
             model, on_fallback = extend_submodel(fallback, start, candidates(fallback))
             fallback_share = explained_share(fallback, model)

@@ -1,8 +1,9 @@
 """Empirical fallback of a path whose nominal structure cannot describe the data (``model_structure``).
 
 The path's output is a static piecewise-linear map of its driving input (hat functions at KNOTS quantiles of
-the input over the usable samples) whose slope in each other varying input changes along the same hats (so
-p_bc + (p_ac - p_bc) s(u) is one such map), seen through a first-order lag of time constant tau_s. The map and
+the input over the usable samples) with a slope in each other varying input that is constant, linear in the
+driving input or changes along the same hats (p_bc + (p_ac - p_bc) s(u) is one such map): the form of least
+error on held-out halves of the training blocks, seen through a first-order lag of time constant tau_s. The map and
 tau_s are refitted on the training samples for every model the fallback predicts with (linear least squares,
 tau_s by a bounded scalar search: both profiled out), so the effects a fallback can carry (transport delay and
 play on the duty, an aliased pulsation on the output) are estimated and judged on it as on a nominal path.
@@ -20,8 +21,27 @@ KNOTS = 8
 """Knots of the static map (quantiles of the driving input)."""
 MAX_TAU_S = 3.0
 """Longest time constant (s) of the fallback's first-order dynamics."""
-ALTERNATIONS = 3
+ALTERNATIONS = 4
 """Rounds of map and lag fits."""
+HALF_BLOCKS = 12
+"""Alternating blocks (at least 2 s) of the training samples that choose whether slopes change along the map."""
+
+
+RIDGE = 1e-4
+"""Weight of the ridge term of the map's least squares, relative to the mean diagonal of its normal matrix (keeps
+hats the training samples barely reach finite)."""
+
+
+def varies(x):
+    """Whether x changes by more than its rounding (a constant logged column does not enter the map)."""
+    return float(np.ptp(x)) > 1e-6 * max(1.0, float(np.max(np.abs(x))))
+
+
+def ridge_solve(G, y):
+    """Least-squares coefficients of y on the columns of G with a RIDGE term."""
+    A = G.T @ G
+    A[np.diag_indices_from(A)] += RIDGE * max(float(np.mean(np.diag(A))), 1e-12)
+    return np.linalg.solve(A, G.T @ y)
 
 
 @dataclass
@@ -32,13 +52,16 @@ class EmpiricalModel(Submodel):
     path: object = None
     tau_s: float = 0.0
     """Time constant (s) found last: where the next search starts."""
+    slopes: str = "per_knot"
+    """How the slopes in the other inputs change along the map: "none", "linear" (in the driving input) or
+    "per_knot" (chosen by fallback_of)."""
 
     def __post_init__(self):
         """Masks as the path's; the knots of the map from the driving input."""
         super().__post_init__()
         u = self.data[self.inputs[0]][self.usable]
         self.knots = np.unique(np.quantile(u, np.linspace(0.0, 1.0, KNOTS)))
-        self.others = [n for n in self.inputs[1:] if np.std(self.data[n][self.usable]) > 0.0]
+        self.others = [n for n in self.inputs[1:] if varies(self.data[n][self.usable])]
 
     def restriction(self):
         """The path's usable samples."""
@@ -59,7 +82,8 @@ class EmpiricalModel(Submodel):
         return unmeasured(model, name, d)
 
     def features(self, model):
-        """Columns of the map: hats on the driving input, and each hat times each other input (standardised)."""
+        """Columns of the map: hats on the driving input, then each other input (standardised) alone, also times the
+        driving input scaled to 0..1 (slopes "linear") or times each hat instead ("per_knot")."""
         u = self.drive(model)
         eye = np.eye(self.knots.size)
         hats = [np.interp(u, self.knots, eye[j]) for j in range(self.knots.size)] if self.knots.size > 1 else [
@@ -68,23 +92,26 @@ class EmpiricalModel(Submodel):
         for name in self.others:
             x = self.data[name]
             z = (x - x[self.usable].mean()) / x[self.usable].std()
-            columns += [h * z for h in hats]
+            if self.slopes == "per_knot":
+                columns += [h * z for h in hats]
+            else:
+                columns += [z] if self.slopes == "none" else [z, z * (u - self.knots[0]) / np.ptp(self.knots)]
         return np.column_stack(columns)
 
     def target(self, model):
         """The measured output less the model's pulsation on it (signal units)."""
         return self.data[self.signal] - pulsation_term(self.data, model.sensor(self.signal).pulsation)
 
-    def fitted(self, model):
+    def fitted(self, model, rows=None):
         """(lagged features, coefficients, tau_s s) of least training error for ``model``: the map by linear least
         squares and the lag by a bounded search on the map's output, alternated ALTERNATIONS times from the last
         time constant found."""
         F, y = self.features(model), self.target(model)
-        t, rows = self.data["t"], self.train
+        t, rows = self.data["t"], self.train if rows is None else rows
         tau = self.tau_s
         for _ in range(ALTERNATIONS):
             G = np.column_stack([sensor_lag(t, c, tau) for c in F.T])
-            coef, *_ = np.linalg.lstsq(G[rows], y[rows], rcond=None)
+            coef = ridge_solve(G[rows], y[rows])
             static = F @ coef
 
             def sse(tau_s):
@@ -95,7 +122,7 @@ class EmpiricalModel(Submodel):
             best = minimize_scalar(sse, bounds=(0.0, MAX_TAU_S), method="bounded", options={"xatol": 1e-3})
             tau = float(best.x) if best.fun <= sse(0.0) else 0.0
         G = np.column_stack([sensor_lag(t, c, tau) for c in F.T])
-        coef, *_ = np.linalg.lstsq(G[rows], y[rows], rcond=None)
+        coef = ridge_solve(G[rows], y[rows])
         self.tau_s = tau
         return G, coef, tau
 
@@ -113,11 +140,28 @@ class EmpiricalModel(Submodel):
         deviation) at each knot, tau_s (s)."""
         _, coef, tau = self.fitted(model)
         k = self.knots.size if self.knots.size > 1 else 1
-        slopes = {name: coef[k * (i + 1): k * (i + 2)].tolist() for i, name in enumerate(self.others)}
+        width = {"none": 1, "linear": 2, "per_knot": k}[self.slopes]
+        slopes = {name: coef[k + width * i: k + width * (i + 1)].tolist() for i, name in enumerate(self.others)}
         return {"driver": self.inputs[0], "knots": self.knots.tolist(), "map": coef[:k].tolist(),
-                "slope_per_std": slopes, "tau_s": tau}
+                "slope_per_std": slopes, "slopes": self.slopes, "tau_s": tau}
 
 
-def fallback_of(sub):
-    """The empirical fallback of submodel ``sub`` (same data, scheme and usable samples)."""
-    return EmpiricalModel(sub.name, sub.signal, sub.inputs, sub.data, sub.scheme, path=sub)
+def fallback_of(sub, model):
+    """The empirical fallback of submodel ``sub`` (same data, scheme and usable samples), its slopes in the other
+    inputs of least error on each half of alternating training blocks when fitted on the other (under ``model``)."""
+    fallback = EmpiricalModel(sub.name, sub.signal, sub.inputs, sub.data, sub.scheme, path=sub)
+    if not fallback.others:
+        return fallback
+    t = sub.data["t"]
+    block = np.floor((t - t[0]) / max(2.0, float(t[-1] - t[0]) / HALF_BLOCKS)).astype(np.int64)
+    halves = (fallback.train & (block % 2 == 0), fallback.train & (block % 2 == 1))
+    errors = {}
+    for slopes in ("none", "linear", "per_knot"):
+        fallback.slopes, sse = slopes, 0.0
+        for fit_on, judge_on in (halves, halves[::-1]):
+            G, coef, _ = fallback.fitted(model, fit_on)
+            r = (fallback.target(model) - G @ coef)[judge_on]
+            sse += float(np.dot(r, r))
+        errors[slopes] = sse
+    fallback.slopes = min(errors, key=errors.get)
+    return fallback
