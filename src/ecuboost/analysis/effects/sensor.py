@@ -69,9 +69,12 @@ class SensorBias(SensorEffect):
             after = trial(fit.x)
             bias = after.sensor(sub.signal).bias
         nominal = sub.nominal.sensor(sub.signal).bias
-        resolution = sub.input_resolution()
-        evidence = {"nominal_bias": nominal, "input_resolution": resolution}
-        return Finding(self.name, sub.signal, {"bias": bias}, after, evidence, abs(bias - nominal) >= MIN_BIAS + resolution)
+        evidence = {"nominal_bias": nominal}
+        large = abs(bias - nominal) >= MIN_BIAS
+        if large:  # the resolution costs a simulation: only asked for when it can decide
+            evidence["input_resolution"] = sub.input_resolution()
+            large = abs(bias - nominal) >= MIN_BIAS + evidence["input_resolution"]
+        return Finding(self.name, sub.signal, {"bias": bias}, after, evidence, large)
 
     def draw_signed(self, rng, sign, nominal):
         """An offset of 1.5-6 signal units either way."""
