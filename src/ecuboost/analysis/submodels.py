@@ -9,7 +9,7 @@ Every other parameter keeps its nominal value unless a supported effect changes 
 """
 
 import copy
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -27,6 +27,8 @@ DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
 PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc")
 """Measured signals the plant simulation predicts from the logged inputs."""
+RESOLUTION_S = 60.0
+"""Seconds of the first record over which the input resolution of a plant output is measured."""
 GAIN_REFERENCES = ("p_ic", "p_im")
 """Boost pressures whose gain error scales the rise above ambient pressure p_amb."""
 ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressure drop, thesis 2.4)"),
@@ -326,14 +328,14 @@ class BoostModel(Submodel):
         self.cache[key] = out
         return out
 
-    def run_plant(self, overrides, ramped):
-        """Sensor-free plant outputs of the plant with actuator ``overrides``; the logged inputs linear between
-        samples (``ramped``) or held from one sample to the next."""
+    def run_plant(self, overrides, ramped, parts=None):
+        """Sensor-free plant outputs of the plant with actuator ``overrides`` over the records ``parts`` (default
+        all; NaN elsewhere); the logged inputs linear between samples (``ramped``) or held from one to the next."""
         d = self.data
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
-        out = {name: np.empty(len(d)) for name in PLANT_OUTPUTS}
-        for part in d.records():
+        out = {name: np.full(len(d), np.nan) for name in PLANT_OUTPUTS}
+        for part in d.records() if parts is None else parts:
             rows = slice(part.start, part.stop)
             t = d["t"][rows] - d["t"][part.start]
             values = np.column_stack([d["N"][rows], d["throttle"][rows], d["wg_dc"][rows], np.full(t.size, np.nan)])
@@ -344,12 +346,19 @@ class BoostModel(Submodel):
         return out
 
     def input_resolution(self):
-        """Mean change (signal units) of the nominal output when the inputs are held instead of linear between samples:
-        an offset this large may come from how the inputs moved between samples (sparse logs)."""
+        """Mean change (signal units) of the nominal output when the inputs are held instead of linear between samples,
+        over the first RESOLUTION_S of the first record: an offset this large may come from how the inputs moved
+        between samples (sparse logs)."""
         if not self.resolution:
-            ramped, held = self.simulate(self.nominal), self.run_plant(actuator_overrides(self.nominal), ramped=False)
-            self.resolution.update({name: abs(float(np.mean((ramped[name] - held[name])[self.usable])))
-                                    for name in PLANT_OUTPUTS})
+            first = self.data.records()[0]
+            part = replace(first, stop=min(first.stop, first.start + int(RESOLUTION_S * self.data.fs_hz)))
+            overrides = actuator_overrides(self.nominal)
+            ramped, held = (self.run_plant(overrides, r, (part,)) for r in (True, False))
+            rows = np.zeros(len(self.data), dtype=bool)
+            rows[part.start:part.stop] = True
+            rows &= self.usable
+            self.resolution.update({name: abs(float(np.mean((ramped[name] - held[name])[rows]))) if rows.any()
+                                    else 0.0 for name in PLANT_OUTPUTS})
         return self.resolution[self.signal]
 
     def predict(self, model):
