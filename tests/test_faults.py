@@ -8,7 +8,9 @@ throws a seeded sweep of malformed files at every file-reading command.
 
 import shutil
 
+import numpy as np
 import pytest
+from asammdf import MDF, Signal
 
 from ecuboost.can.database import default_dbc_path
 from ecuboost.can.log import read_log
@@ -40,6 +42,11 @@ def inputs(tmp_path_factory):
     (d / "backwards.csv").write_text("t,wg_dc,p_ic,N\n0.0,30,150,3000\n0.1,30,150,3000\n0.1,30,150,3000\n")
     (d / "badcell.csv").write_text("t,p_ref,p_ic,N\n0.0,150,140,3000\n0.01,150,abc,3000\n0.02,150,140,3000\n")
     (d / "bad.toml").write_text("[pid\nKp = 1\n")
+    mdf = MDF(version="4.10")
+    t = np.arange(0.0, 4.0, 0.01)
+    mdf.append([Signal(150.0 + t, t, name="pvdk", unit="kPa")])
+    mdf.save(d / "good.mf4", overwrite=True)
+    (d / "truncated.mf4").write_bytes((d / "good.mf4").read_bytes()[: int(0.5 * (d / "good.mf4").stat().st_size)])
     (d / "adir").mkdir()
     return d
 
@@ -58,6 +65,8 @@ CASES = [
      ["bad.toml", "not valid TOML"]),
     ("sim a scenario directory", ["sim", "--scenario", "{d}/adir", "-o", "{o}/out.csv"], ["adir", "is a directory"]),
     ("analyze a directory", ["analyze", "{d}/adir"], ["adir", "is a directory"]),
+    ("bench a broken model", ["bench", "--scenario", "bench_short", "--model", "{d}/bad.toml", "-o", "{o}/run"],
+     ["bad.toml", "not valid TOML"]),
     ("analyze a truncated BLF", ["analyze", "{d}/truncated.blf"],
      ["truncated.blf", "truncated BLF", "bytes", "read", "frames"]),
     ("analyze a corrupt BLF", ["analyze", "{d}/corrupt.blf"], ["corrupt.blf", "corrupt BLF", "byte", "read"]),
@@ -130,3 +139,11 @@ def test_a_library_message_quoting_damaged_bytes_stays_one_line(inputs, tmp_path
     assert code == 2, err
     line = one_line_error("analyze", err)
     assert "damaged.dbc" in line and "cannot load DBC" in line and "\\x1c" in line, line
+
+
+def test_a_damaged_mdf_is_one_line_without_asammdf_noise(inputs, tmp_path):
+    """asammdf's half-built object fails in its __del__; as a process (where that would print a traceback) one line."""
+    result = run_process(["import", inputs / "truncated.mf4", "-o", tmp_path / "out.csv"])
+    assert result.returncode == 2, result.stderr
+    assert "truncated.mf4: not a readable MDF file" in one_line_error("import", result.stderr)
+    assert files_under(tmp_path) == set()

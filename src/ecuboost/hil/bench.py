@@ -70,11 +70,11 @@ def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None, lear
     signal_map = setup.signal_map()
     cal = load_calibration(setup.cal_path)
     start = setup.profile(0.0)
-    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
-    driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     duty = start_duty(cal, start, learned)
     model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
-                          start["N"], start["throttle"], duty)
+                          start["N"], start["throttle"], duty)  # a bad model stops here, before any bus opens
+    recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
+    driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     on_bus = all(q in signal_map for q in OPERATING_POINT)
     plant = PlantPeer(virtual_link(channel), signal_map, model, setup.p_amb_kPa, setup.T_amb_K,
                       operating_point=None if on_bus else setup.profile,

@@ -5,6 +5,9 @@ and a name found in several groups is listed once per group after the first as
 ``NAME (group G)``. Channels are read on demand, all channels a map needs in one pass.
 """
 
+import gc
+import sys
+
 import numpy as np
 
 from ecuboost.errors import DataFormatError
@@ -19,25 +22,46 @@ def _unit(channel):
     return unit.strip()
 
 
-def is_bus_log(path):
-    """Tell whether the MDF file at ``path`` holds CAN bus frames (ASAM bus logging) rather than signals."""
+def _from_asammdf(unraisable) -> bool:
+    """Tell whether an exception Python could not raise (a ``__del__``'s) comes from asammdf's own code."""
+    return getattr(unraisable.object, "__module__", "").startswith("asammdf")
+
+
+def _open(path):
+    """Open ``path`` with asammdf; return (MDF, None), or (None, the reason) for a file it cannot open.
+
+    The half-built object asammdf leaves behind then fails in its ``__del__`` (a traceback on stderr
+    after the one-line error); it is collected here, with that noise silenced.
+    """
     from asammdf import MDF
 
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None if _from_asammdf(unraisable) else hook(unraisable)
     try:
-        with MDF(str(path)) as mdf:
-            return any(name.startswith("CAN_DataFrame") for name in mdf.channels_db)
-    except Exception:  # asammdf raises many types for damaged files; read_mdf reports them
-        return False
+        try:
+            return MDF(str(path)), None
+        except Exception as exc:  # asammdf raises many types for damaged files
+            reason = str(exc) or type(exc).__name__
+        gc.collect()
+        return None, reason
+    finally:
+        sys.unraisablehook = hook
+
+
+def is_bus_log(path):
+    """Tell whether the MDF file at ``path`` holds CAN bus frames (ASAM bus logging) rather than signals."""
+    mdf, _ = _open(path)
+    if mdf is None:
+        return False  # read_mdf reports why
+    with mdf:
+        return any(name.startswith("CAN_DataFrame") for name in mdf.channels_db)
 
 
 def read_mdf(path, data=None):
     """Read an MDF file at ``path`` into a RawLog: one raster per channel group ('group G')."""
-    from asammdf import MDF
-
-    try:
-        mdf = MDF(str(path))
-    except Exception as exc:  # asammdf raises many types for damaged files
-        raise DataFormatError(f"{path}: not a readable MDF file: {exc}") from None
+    mdf, reason = _open(path)
+    if mdf is None:
+        raise DataFormatError(f"{path}: not a readable MDF file: {reason}")
     cache = {}
     raw = RawLog(str(path), "mdf", f"MDF {mdf.version}", {})
 
