@@ -95,6 +95,14 @@ def test_each_sensor_effect_on_each_signal_is_found_with_its_parameter(name, sig
     assert EFFECTS[name].matches(effects[name], found[name, signal].parameters, data.fs_hz), found[name, signal].parameters
 
 
+def test_a_lag_of_the_p_wg_sensor_is_not_taken_for_position_dynamics():
+    cols, truth = synthetic.generate_signals(1303)  # a 0.23 s lag on p_wg, 100 Hz, 88 s
+    assert set(truth) == {"sensor_lag"} and truth["sensor_lag"]["sensor"] == "p_wg"
+    data = loading.prepare(cols, "lagged p_wg")
+    found = {(f.name, f.signal): f for f in extend.analyse(data).findings if f.supported}
+    assert set(found) == {("sensor_lag", "p_wg")}, {k: f.parameters for k, f in found.items()}
+
+
 def generate_with(effects, seed, duration_s=40.0, fs_hz=80.0):
     """``synthetic.generate_signals`` with the given hidden ``effects`` instead of drawn ones."""
     return synthetic.generate_signals(seed, duration_s=duration_s, fs_hz=fs_hz, effects=effects)

@@ -117,6 +117,18 @@ def predict_pressure(model, cols):
     return measured(model, "p_wg", cols, actuator_pressure(model, cols))
 
 
+def true_actuator_pressure(model, cols):
+    """The actuator pressure (kPa) the position sees: the measured p_wg less its sensor's pulsation, bias and gain,
+    and, when that sensor lags and the duty and feeding pressures are logged, plus what the lag takes off the
+    modelled pressure (the lag is not inverted on the noisy samples)."""
+    p = unmeasured(model, "p_wg", cols)
+    lag_s = model.sensor("p_wg").lag_s
+    if lag_s > 0.0 and all(name in cols for name in ("wg_dc", "p_ac", "p_bc")):
+        modelled = actuator_pressure(model, cols)
+        p = p + modelled - sensor_lag(cols["t"], modelled, lag_s)
+    return p
+
+
 def actuator_position(model, cols, p_wg_kPa, fs_hz):
     """True wastegate position (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
     dp0 = np.array([model.dp0_kPa])
@@ -257,7 +269,7 @@ class PositionModel(Submodel):
 
     def unsensed(self, model):
         """True wg_pos (%) of ``model`` over the whole record (from the measured p_wg), before its sensor."""
-        return actuator_position(model, self.data, unmeasured(model, "p_wg", self.data), self.data.fs_hz)
+        return actuator_position(model, self.data, true_actuator_pressure(model, self.data), self.data.fs_hz)
 
     def predict(self, model):
         """Predicted measured wg_pos (%) over the whole record."""
