@@ -57,3 +57,15 @@ def test_a_record_the_model_cannot_describe_is_reported_as_model_structure_not_a
     assert "pressure" in [m["submodel"] for m in rep["model_structure"]]
     assert not [e for e in rep["effects"] if e["supported"] and e["signal"] == "p_wg"]
     assert "p_wg" in {u["signal"] for u in rep["unexplained"]}
+
+
+@pytest.mark.parametrize("seed, fs_hz", [(1, 50.0), (2, 50.0), (5, 20.0), (6, 80.0)])
+def test_a_steady_clean_record_is_neither_model_structure_nor_an_effect(seed, fs_hz):
+    # one duty, mostly one speed: the outputs are sensor noise around a point the nominal model predicts
+    n = int(10.0 * fs_hz)
+    cols, _ = synthetic.generate(seed, effects={}, duration_s=10.0, fs_hz=fs_hz, duty_pct=np.full(n, 40.0))
+    data = loading.prepare(cols, "steady")
+    rep = report.build_report(extend.analyse(data), data)
+    assert rep["model_structure"] == []
+    assert [(e["name"], e["signal"]) for e in rep["effects"] if e["supported"]] == []
+

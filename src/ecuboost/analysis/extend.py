@@ -14,12 +14,15 @@ from ecuboost.analysis import submodels, validation
 from ecuboost.analysis.fallback import fallback_of
 from ecuboost.analysis.effects import candidates, judge, load_catalogue
 from ecuboost.analysis.model import nominal_model
+from ecuboost.analysis.residuals import whiteness
 
 MIN_EXPLAINED = 0.5
 """A submodel whose extended model explains less of its output's variance than this has the wrong structure:
 reported as model_structure, its catalogue findings withheld (the feedforward check, which predicts a
 correction rather than its output, is exempt); an empirical fallback of the path (analysis.fallback) takes
-its place and the effects it can carry are tested on it (withheld too if it explains less than this)."""
+its place and the effects it can carry are tested on it (withheld too if it explains less than this). A model
+whose residual is white describes its output whatever the share: an output that barely moves beyond its sensor
+noise (a steady record) leaves nothing for a structure to explain."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +62,7 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
         start = sub.fit_free(model)
         model, found = extend_submodel(sub, start, candidates(sub))
         share = explained_share(sub, model)
-        if sub.signal != "u_fb" and share < MIN_EXPLAINED:
+        if sub.signal != "u_fb" and not describes(sub, model):
             # the catalogue cannot name what this structure does not describe: withhold its names, go on on a fallback
             found = withheld(found, "model_structure")
             fallback = fallback_of(sub, start)
@@ -67,7 +70,7 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
             model, on_fallback = extend_submodel(fallback, start, candidates(fallback))
             fallback_share = explained_share(fallback, model)
             on_fallback = [f.replace(evidence=dict(f.evidence, path="empirical fallback")) for f in on_fallback]
-            if fallback_share < MIN_EXPLAINED:
+            if not describes(fallback, model):
                 on_fallback, model = withheld(on_fallback, "model_structure of the fallback"), start
             structure.append({"submodel": name, "signal": sub.signal, "inputs": list(sub.inputs),
                               "explained_share_nominal": explained_share(sub, start),
@@ -89,6 +92,13 @@ def explained_share(sub, model):
     y = sub.data[sub.signal][sub.usable]
     total = float(np.var(y)) if y.size else 0.0
     return 1.0 - float(np.var(sub.residual(model)[sub.usable])) / total if total > 0 else 1.0
+
+
+def describes(sub, model):
+    """Tell whether ``model`` describes the submodel's output: MIN_EXPLAINED of its variance, or a white residual."""
+    if explained_share(sub, model) >= MIN_EXPLAINED:
+        return True
+    return whiteness(sub.residual(model)[sub.usable], sub.data.fs_hz)["white"]
 
 
 def extend_submodel(sub, model, effects):

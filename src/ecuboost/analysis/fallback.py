@@ -95,7 +95,8 @@ class EmpiricalModel(Submodel):
             if self.slopes == "per_knot":
                 columns += [h * z for h in hats]
             else:
-                columns += [z] if self.slopes == "none" else [z, z * (u - self.knots[0]) / np.ptp(self.knots)]
+                columns += [z] if self.slopes == "none" or self.knots.size < 2 else [
+                    z, z * (u - self.knots[0]) / np.ptp(self.knots)]
         return np.column_stack(columns)
 
     def target(self, model):

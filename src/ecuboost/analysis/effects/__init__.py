@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 
 from ecuboost.analysis import series
+from ecuboost.analysis.residuals import whiteness
 from ecuboost.numeric.compiled import array_kernel
 
 MIN_GAIN = 0.05
@@ -57,6 +58,9 @@ class Effect:
     """Measured signals (submodel outputs) the effect is tried on."""
     on_fallback = False
     """Whether the effect is also tried on an empirical fallback (its map would absorb the others)."""
+    needs_motion = True
+    """Whether the effect shows only where the output moves beyond white noise (dynamics, gains, delays); a level
+    effect (an offset) shows on a steady record too."""
     def knob(self, signal):
         """(plant-file key, reported parameter) that carries the effect on ``signal`` in the model file, or None."""
         return None
@@ -103,8 +107,16 @@ def register(cls):
 
 
 def candidates(sub):
-    """The registered effects tried on submodel ``sub`` (on a fallback only those it can carry), in registration order."""
-    return [e for e in EFFECTS.values() if e.applies(sub) and (e.on_fallback or not sub.empirical)]
+    """The registered effects tried on submodel ``sub`` (on a fallback only those it can carry; on an output that does
+    not move beyond white noise only level effects), in registration order."""
+    tried = [e for e in EFFECTS.values() if e.applies(sub) and (e.on_fallback or not sub.empirical)]
+    return tried if moves(sub) else [e for e in tried if not e.needs_motion]
+
+
+def moves(sub):
+    """Whether the submodel's measured output (usable samples) is more than white noise about its mean."""
+    y = sub.data[sub.signal][sub.usable]
+    return y.size > 0 and not whiteness(y - y.mean(), sub.data.fs_hz)["white"]
 
 
 def block_means(values, t_s, mask, block_s=BLOCK_S):

@@ -78,6 +78,7 @@ class FeedforwardError(Effect):
     """Duty correction correction_pct (% duty) per node of the feedforward map that on-target data support."""
 
     name = "feedforward_error"
+    needs_motion = False
     signals = ("u_fb",)
     DRAW_SPEEDS_RPM = (2500.0, 3500.0, 4500.0)
     """Rows of the default feedforward map (rpm) the tests hide an error at."""

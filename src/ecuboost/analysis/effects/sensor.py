@@ -42,6 +42,7 @@ class SensorBias(SensorEffect):
     """Constant offset (signal units) of the sensor."""
 
     name = "sensor_bias"
+    needs_motion = False
 
     @staticmethod
     def offset(sub, model):
