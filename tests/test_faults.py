@@ -46,7 +46,10 @@ def inputs(tmp_path_factory):
     t = np.arange(0.0, 4.0, 0.01)
     mdf.append([Signal(150.0 + t, t, name="pvdk", unit="kPa")])
     mdf.save(d / "good.mf4", overwrite=True)
-    (d / "truncated.mf4").write_bytes((d / "good.mf4").read_bytes()[: int(0.5 * (d / "good.mf4").stat().st_size)])
+    mf4 = (d / "good.mf4").read_bytes()
+    (d / "truncated.mf4").write_bytes(mf4[: len(mf4) // 2])
+    at = mf4.index(b"##FH")
+    (d / "zeroed.mf4").write_bytes(mf4[:at] + bytes(4) + mf4[at + 4:])  # asammdf logs an ERROR line of its own
     (d / "adir").mkdir()
     return d
 
@@ -141,9 +144,10 @@ def test_a_library_message_quoting_damaged_bytes_stays_one_line(inputs, tmp_path
     assert "damaged.dbc" in line and "cannot load DBC" in line and "\\x1c" in line, line
 
 
-def test_a_damaged_mdf_is_one_line_without_asammdf_noise(inputs, tmp_path):
-    """asammdf's half-built object fails in its __del__; as a process (where that would print a traceback) one line."""
-    result = run_process(["import", inputs / "truncated.mf4", "-o", tmp_path / "out.csv"])
+@pytest.mark.parametrize("name", ["truncated.mf4", "zeroed.mf4"])
+def test_a_damaged_mdf_is_one_line_without_asammdf_noise(name, inputs, tmp_path):
+    """asammdf's half-built object fails in its __del__, and it logs to stderr; as a process, still one line."""
+    result = run_process(["import", inputs / name, "-o", tmp_path / "out.csv"])
     assert result.returncode == 2, result.stderr
-    assert "truncated.mf4: not a readable MDF file" in one_line_error("import", result.stderr)
+    assert f"{name}: not a readable MDF file" in one_line_error("import", result.stderr)
     assert files_under(tmp_path) == set()

@@ -6,6 +6,7 @@ and a name found in several groups is listed once per group after the first as
 """
 
 import gc
+import logging
 import sys
 
 import numpy as np
@@ -31,12 +32,13 @@ def _open(path):
     """Open ``path`` with asammdf; return (MDF, None), or (None, the reason) for a file it cannot open.
 
     The half-built object asammdf leaves behind then fails in its ``__del__`` (a traceback on stderr
-    after the one-line error); it is collected here, with that noise silenced.
+    after the one-line error); it is collected here, with that noise and asammdf's own log lines silenced.
     """
     from asammdf import MDF
 
-    hook = sys.unraisablehook
+    hook, logger = sys.unraisablehook, logging.getLogger("asammdf")
     sys.unraisablehook = lambda unraisable: None if _from_asammdf(unraisable) else hook(unraisable)
+    logger.disabled = True  # its own ERROR lines on stderr: the one-line error says it
     try:
         try:
             return MDF(str(path)), None
@@ -45,7 +47,7 @@ def _open(path):
         gc.collect()
         return None, reason
     finally:
-        sys.unraisablehook = hook
+        sys.unraisablehook, logger.disabled = hook, False
 
 
 def is_bus_log(path):
