@@ -115,6 +115,16 @@ def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None, d
     return cols, effects
 
 
+def with_length(generator, lo_s, hi_s):
+    """``generator`` whose record length (s) is drawn per seed from lo_s..hi_s."""
+    def draw(seed, n_effects=None):
+        """One record of ``generator`` for ``seed`` with its own length."""
+        return generator(seed, n_effects=n_effects, duration_s=float(np.random.default_rng(seed + 77).uniform(lo_s, hi_s)))
+
+    draw.__name__ = generator.__name__
+    return draw
+
+
 SENSOR_SIGNALS = {"sensor_bias": ("p_wg", "wg_pos"), "sensor_lag": ("wg_pos",)}
 """Actuator signals ``generate_sensor`` hides each sensor effect on (a lag on p_wg would also reshape the position
 path's input, which the position submodel takes as measured)."""

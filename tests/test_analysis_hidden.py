@@ -28,6 +28,10 @@ SLOW_PLANT_EFFECT_SEEDS = range(3000, 3060)
 SLOW_PLANT_CLEAN_SEEDS = range(4000, 4020)
 SENSOR_SEEDS = range(150, 156)
 SLOW_SENSOR_SEEDS = range(5000, 5040)
+SHORT_EFFECT_SEEDS = range(20_000, 20_040)
+SHORT_CLEAN_SEEDS = range(30_000, 30_010)
+SHORT_LENGTH_S = (5.0, 15.0)
+"""Short records: length (s) drawn per seed, validated by blocked or leave-one-step-out cross-validation."""
 MIN_DETECTION = 0.95
 
 
@@ -134,6 +138,12 @@ def test_each_effect_alone_is_found_with_its_parameter(name):
     assert set(found) == {name}, {n: f.parameters for n, f in found.items()}
     assert EFFECTS[name].matches(truth[name], found[name].parameters, data.fs_hz), found[name].parameters
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("generator", (synthetic.generate, synthetic.generate_plant), ids=lambda g: g.__name__)
+def test_hidden_effects_in_short_records_many_seeds(capsys, generator):
+    check(capsys, SHORT_EFFECT_SEEDS, SHORT_CLEAN_SEEDS, synthetic.with_length(generator, *SHORT_LENGTH_S))
 
 
 def closed_loop_seed(seed, n_effects=None):

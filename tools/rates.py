@@ -23,16 +23,6 @@ GENERATORS = {"generate": synthetic.generate, "generate_plant": synthetic.genera
               "generate_sensor": synthetic.generate_sensor}
 
 
-def with_length(generator, lo_s, hi_s):
-    """``generator`` whose record length (s) is drawn per seed from lo_s..hi_s."""
-    def draw(seed, n_effects=None):
-        """One record of ``generator`` for ``seed`` with its own length."""
-        return generator(seed, n_effects=n_effects, duration_s=float(np.random.default_rng(seed + 77).uniform(lo_s, hi_s)))
-
-    draw.__name__ = generator.__name__
-    return draw
-
-
 def main():
     """Score the chosen generators over the seeds, print the rates table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -44,7 +34,7 @@ def main():
     args = parser.parse_args()
     seeds, clean = (2, 1) if args.quick else (args.seeds, args.clean)
     for name in args.generator:
-        generator = with_length(GENERATORS[name], *args.length)
+        generator = synthetic.with_length(GENERATORS[name], *args.length)
         hidden.score(range(20_000, 20_000 + seeds), None, generator)
         hidden.score(range(30_000, 30_000 + clean), 0, generator)
     print("\n".join(rates.table()))
