@@ -30,13 +30,16 @@ def main():
     parser.add_argument("--length", nargs=2, type=float, default=(5.0, 15.0), metavar=("MIN_S", "MAX_S"))
     parser.add_argument("--seeds", type=int, default=40, help="records with hidden effects per generator")
     parser.add_argument("--clean", type=int, default=10, help="clean records per generator")
+    parser.add_argument("--first-seed", type=int, default=40_000,
+                        help="first seed with effects (clean seeds from first + 10000); the suite's short-record "
+                             "sweep uses 20000, so the default scores records the suite never saw")
     parser.add_argument("--quick", action="store_true", help="two records with effects and one clean per generator")
     args = parser.parse_args()
     seeds, clean = (2, 1) if args.quick else (args.seeds, args.clean)
     for name in args.generator:
         generator = synthetic.with_length(GENERATORS[name], *args.length)
-        hidden.score(range(20_000, 20_000 + seeds), None, generator)
-        hidden.score(range(30_000, 30_000 + clean), 0, generator)
+        hidden.score(range(args.first_seed, args.first_seed + seeds), None, generator)
+        hidden.score(range(args.first_seed + 10_000, args.first_seed + 10_000 + clean), 0, generator)
     print("\n".join(rates.table()))
     return 0
 
