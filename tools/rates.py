@@ -33,13 +33,16 @@ def main():
     parser.add_argument("--first-seed", type=int, default=40_000,
                         help="first seed with effects (clean seeds from first + 10000); the suite's short-record "
                              "sweep uses 20000, so the default scores records the suite never saw")
+    parser.add_argument("--failures", action="store_true", help="also print each missed effect and false positive")
     parser.add_argument("--quick", action="store_true", help="two records with effects and one clean per generator")
     args = parser.parse_args()
     seeds, clean = (2, 1) if args.quick else (args.seeds, args.clean)
     for name in args.generator:
         generator = synthetic.with_length(GENERATORS[name], *args.length)
-        hidden.score(range(args.first_seed, args.first_seed + seeds), None, generator)
-        hidden.score(range(args.first_seed + 10_000, args.first_seed + 10_000 + clean), 0, generator)
+        for first, n, n_effects in ((args.first_seed, seeds, None), (args.first_seed + 10_000, clean, 0)):
+            failures = hidden.score(range(first, first + n), n_effects, generator)[3]
+            if args.failures:
+                print("\n".join(f"{name} {line}" for line in failures))
     print("\n".join(rates.table()))
     return 0
 
