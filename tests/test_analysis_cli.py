@@ -10,7 +10,7 @@ import tomli_w
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
 from ecuboost.cli import main
-from ecuboost.measured import read_measured
+from ecuboost.measured import read_measured, write_measured
 from ecuboost.plant import load_plant_parameters
 
 def write_toml(path, flat):
@@ -78,3 +78,23 @@ def test_ecuboost_sim_runs_the_extended_model_and_it_leaves_nothing_to_find(tmp_
     again = tmp_path / "again.json"
     assert main(["analyze", str(data), "--model", str(out_model), "--json", str(again)]) == 0
     assert not [e["name"] for e in json.loads(again.read_text())["effects"] if e["supported"]]
+
+
+def test_analyze_says_which_fallback_replaced_a_path_and_what_was_tested_on_it(tmp_path, capsys):
+    cols, truth = synthetic.generate_rising(1609)  # actuator pressure rising with the duty, a 0.25 s delay, 80 Hz
+    csv_path, json_path = tmp_path / "rising.csv", tmp_path / "r.json"
+    write_measured(csv_path, cols)
+    assert main(["analyze", str(csv_path), "--json", str(json_path), "--report", str(tmp_path / "rep")]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("model_structure:")]
+    structure = json.loads(json_path.read_text())["model_structure"]
+    assert [m["submodel"] for m in structure] == ["pressure"] and len(lines) == 1
+    fallback = structure[0]["fallback"]
+    assert fallback["describes"] and fallback["supported"] == ["transport_delay"]
+    assert {"transport_delay", "actuator_hysteresis"} <= set(fallback["tested"])
+    line = lines[0]
+    assert "empirical fallback: map of wg_dc (8 knots" in line
+    assert f"with a {fallback['tau_s']:.3g} s lag explains {fallback['explained_share']:.0%}" in line
+    assert f"tested on it: {', '.join(fallback['tested'])}" in line
+    delay = float(line.split("supported: transport_delay delay_s=")[1])
+    assert EFFECTS["transport_delay"].matches(truth["transport_delay"], {"delay_s": delay}, 80.0), delay
+    assert line.split("model_structure: ")[1] in (tmp_path / "rep" / "report.md").read_text()

@@ -67,15 +67,20 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
             found = withheld(found, "model_structure")
             fallback = fallback_of(sub, start)
             fallback.nominal = start
-            model, on_fallback = extend_submodel(fallback, start, candidates(fallback))
+            tried = candidates(fallback)
+            model, on_fallback = extend_submodel(fallback, start, tried)
             fallback_share = explained_share(fallback, model)
             on_fallback = [f.replace(evidence=dict(f.evidence, path="empirical fallback")) for f in on_fallback]
-            if not describes(fallback, model):
+            fallback_describes = describes(fallback, model)
+            if not fallback_describes:
                 on_fallback, model = withheld(on_fallback, "model_structure of the fallback"), start
             structure.append({"submodel": name, "signal": sub.signal, "inputs": list(sub.inputs),
                               "explained_share_nominal": explained_share(sub, start),
                               "explained_share_extended": share, "threshold": MIN_EXPLAINED,
-                              "fallback": dict(fallback.describe(model), explained_share=fallback_share)})
+                              "fallback": dict(fallback.describe(model), explained_share=fallback_share,
+                                               describes=fallback_describes,
+                                               tested=[e.name for e in tried],
+                                               supported=[f.name for f in on_fallback if f.supported])})
             fallbacks[name] = fallback
             found += on_fallback
         findings.extend(found)

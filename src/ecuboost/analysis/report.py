@@ -112,6 +112,25 @@ def coverage_lines(report):
     return out
 
 
+def structure_line(m, effects):
+    """One line: a path its structure cannot describe, its empirical fallback (map, lag, explained share) and the
+    effects tested on the fallback, the supported ones with their parameters."""
+    f = m["fallback"]
+    unit = UNITS[m["signal"]]
+    line = (f"{m['submodel']} explains {m['explained_share_extended']:.0%} of {m['signal']} (nominal "
+            f"{m['explained_share_nominal']:.0%}): its structure does not describe these data; empirical fallback: "
+            f"map of {f['driver']} ({len(f['knots'])} knots, {f['map'][0]:.4g} to {f['map'][-1]:.4g} {unit}) with a "
+            f"{f['tau_s']:.3g} s lag explains {f['explained_share']:.0%}")
+    if not f["describes"]:
+        line += ", under half: its findings are withheld too"
+    line += f"; tested on it: {', '.join(f['tested']) or 'nothing'}"
+    supported = [e for e in effects if e["supported"] and e["signal"] == m["signal"]
+                 and e["evidence"].get("path") == "empirical fallback"]
+    shown = "; ".join(f"{e['name']} " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                                                  for k, v in e["parameters"].items()) for e in supported)
+    return line + f"; supported: {shown or 'none'}"
+
+
 def nominal_line(n):
     """One line: what the nominal model gets wrong on one path (bias, RMS, worst speed band) in the signal's unit."""
     if n["rms"] is None:
@@ -182,10 +201,7 @@ def write_human(analysis, report, directory):
         lines.append(f"| {e['name']} | {e['signal']} | {'yes' if e['supported'] else 'no'} | {e['confidence']:.3f} | "
                      f"{params} | {h['before']:.4g} -> {h['after']:.4g} | {h['relative_gain']:.1%} |")
     lines += ["", "## Model structure", ""]
-    lines += [f"- {m['submodel']} ({m['signal']}): the model explains {m['explained_share_extended']:.0%} of its variance "
-              f"(nominal {m['explained_share_nominal']:.0%}): its structure does not describe these data; an empirical "
-              f"map of {m['fallback']['driver']} with a {m['fallback']['tau_s']:g} s lag explains "
-              f"{m['fallback']['explained_share']:.0%}"
+    lines += [f"- {structure_line(m, report['effects'])}"
               for m in report["model_structure"]] or ["- every checked submodel explains at least half of its output"]
     lines += ["", "## Unexplained", ""]
     lines += [f"- {u['signal']}: residual not white (Ljung-Box p={u['ljung_box_p']:.2g}), dominant {u['dominant_hz']:.3g} Hz, "

@@ -64,8 +64,7 @@ def run(args) -> int:
     for N, p_ref, c, ci, seconds, note in report.feedforward_table(rep):
         print(f"feedforward at {N:.0f} rpm, {p_ref:.0f} kPa: {c:+.2f} ± {ci:.2f} % duty ({seconds:.1f} s): {note}")
     for m in rep["model_structure"]:
-        print(f"model_structure: {m['submodel']} explains {m['explained_share_extended']:.0%} of {m['signal']}: "
-              "its structure does not describe these data")
+        print(f"model_structure: {report.structure_line(m, rep['effects'])}")
     for u in rep["unexplained"]:
         print(f"unexplained: {u['signal']} residual not white, dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}")
