@@ -386,6 +386,10 @@ def generate_drift(seed, n_effects=None, duration_s=None, fs_hz=None):
 SIGNAL_EFFECTS = {"sensor_bias": ("p_ic", "p_im", "p_wg", "wg_pos"), "sensor_lag": ("p_ic", "p_im", "p_wg", "wg_pos"),
                   "aliased_pulsation": ("p_ic", "p_im", "p_wg", "wg_pos"), "gain_error": ("p_ic", "p_im")}
 """Effects ``generate_signals`` hides on the measured signals of a plant simulation, and the signals each goes on."""
+FEED_EFFECTS = {"sensor_bias": submodels.FEEDS, "sensor_lag": ("p_ac",), "aliased_pulsation": submodels.FEEDS}
+"""Sensor effects ``generate_feeds`` hides on the logged feeding pressures (p_ac, p_bc) of the solenoid. Not a lag
+on p_bc: before the compressor the pressure moves 2-3 kPa in these records, slowly, so a 0.05-0.3 s lag changes it
+by less than its 0.2 kPa noise."""
 SPARSE_SIGNAL_EFFECTS = {"sensor_bias": ("p_ic", "p_im", "wg_pos")}
 """The ones identifiable in a short record sampled at 10-20 Hz with jittered stamps: a lag under a sample step is not
 resolved, the phase of an aliased pulsation is lost when the stamps jitter, and in 5-15 s a bias of p_wg trades with
@@ -441,6 +445,16 @@ def generate_signals(seed, n_effects=None, duration_s=None, fs_hz=None, sparse=F
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_im", "p_ac", "p_bc", "p_wg", "wg_pos")
     cols = {name: cols[name] for name in keep}
     return (jittered(cols, rng, fs_hz) if sparse else cols), effects
+
+
+def generate_feeds(seed, n_effects=None, duration_s=None, fs_hz=None):
+    """``generate_signals`` with one FEED_EFFECTS effect on p_ac or p_bc (none if n_effects == 0), drawn from ``seed``."""
+    rng = np.random.default_rng(seed + 50_000)
+    effects = {}
+    if n_effects != 0:
+        name = str(rng.choice(sorted(FEED_EFFECTS)))
+        effects = {name: dict(EFFECTS[name].draw(rng, None), sensor=str(rng.choice(FEED_EFFECTS[name])))}
+    return generate_signals(seed, duration_s=duration_s, fs_hz=fs_hz, effects=effects)
 
 
 def generate_dynamics(seed, n_effects=None, duration_s=None, fs_hz=None):

@@ -83,7 +83,12 @@ def test_sensor_effects_and_boost_gain_on_every_measured_signal_are_found(capsys
     check(capsys, range(160, 170), range(560, 563), synthetic.generate_signals)
 
 
-@pytest.mark.parametrize("name, signal", [(n, s) for n, signals in synthetic.SIGNAL_EFFECTS.items() for s in signals])
+def test_sensor_effects_on_the_feeding_pressures_are_found_and_not_blamed_on_the_actuator(capsys):
+    check(capsys, range(170, 176), range(570, 572), synthetic.generate_feeds)
+
+
+@pytest.mark.parametrize("name, signal", [(n, s) for table in (synthetic.SIGNAL_EFFECTS, synthetic.FEED_EFFECTS)
+                                          for n, signals in table.items() for s in signals])
 def test_each_sensor_effect_on_each_signal_is_found_with_its_parameter(name, signal):
     rng = np.random.default_rng(len(name) * 31 + len(signal))
     parameters = EFFECTS[name].draw(rng, None, signal) if name == "gain_error" else EFFECTS[name].draw(rng, None)
@@ -116,6 +121,11 @@ def test_drift_many_seeds(capsys):
 @pytest.mark.slow
 def test_sensor_effects_and_boost_gain_many_seeds(capsys):
     check(capsys, range(1300, 1360), range(2300, 2315), synthetic.generate_signals)
+
+
+@pytest.mark.slow
+def test_sensor_effects_on_the_feeding_pressures_many_seeds(capsys):
+    check(capsys, range(1700, 1740), range(2700, 2710), synthetic.generate_feeds)
 
 
 @pytest.mark.slow

@@ -34,6 +34,30 @@ def test_without_feeding_pressures_they_are_estimated_with_a_warning_and_listed_
     assert any("no column 'p_ac'" in w for w in rep["warnings"])
 
 
+def test_an_offset_of_a_logged_feeding_pressure_is_named_on_its_own_path_and_taken_off_the_actuator_input():
+    cols, _ = synthetic.generate_signals(64, effects={"sensor_bias": {"bias": -4.0, "sensor": "p_bc"}}, duration_s=40.0,
+                                         fs_hz=80.0)
+    data = loading.prepare(cols, "offset p_bc")
+    analysis = extend.analyse(data)
+    found = {(f.name, f.signal): f for f in analysis.findings if f.supported}
+    assert set(found) == {("sensor_bias", "p_bc")}, {k: f.parameters for k, f in found.items()}
+    assert abs(found["sensor_bias", "p_bc"].parameters["bias"] + 4.0) <= 0.3
+    rep = report.build_report(analysis, data)
+    assert rep["coverage"]["compressor_inlet"]["signal"] == "p_bc"
+    assert abs(rep["coverage"]["pressure"]["corrected"]["p_bc"]["bias_kPa"] + 4.0) <= 0.3
+    assert any("p_bc corrected for its sensor (offset -4.0" in line for line in report.coverage_lines(rep))
+
+
+def test_feeding_pressures_are_compared_only_where_logged_beside_the_boost():
+    cols, _ = synthetic.generate_signals(65, effects={}, duration_s=20.0, fs_hz=50.0)
+    del cols["p_bc"]
+    analysis = extend.analyse(loading.prepare(cols, "no p_bc"))
+    assert "compressor_outlet" in analysis.submodels and "compressor_inlet" not in analysis.submodels
+    del cols["p_ic"]
+    analysis = extend.analyse(loading.prepare(cols, "no p_ic"))
+    assert not {"compressor_outlet", "compressor_inlet"} & set(analysis.submodels)
+
+
 @pytest.mark.parametrize("name, parameters, signal", [
     ("sensor_bias", {"bias": 3.0}, "p_wg"), ("sensor_bias", {"bias": 3.0}, "wg_pos"),
     ("sensor_lag", {"lag_s": 0.15}, "wg_pos")])

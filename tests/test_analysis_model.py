@@ -97,3 +97,22 @@ def test_bootstrap_share_equals_numpy_resampling():
     d = np.random.default_rng(5).normal(0.05, 1.0, 700)
     picks = np.random.default_rng(0).integers(0, d.size, size=(BOOTSTRAP_RESAMPLES, d.size))
     assert bootstrap_confidence(d) == np.mean(d[picks].mean(axis=1) > 0.0)
+
+
+def test_a_feeding_pressure_has_its_sensor_offset_and_lag_taken_off():
+    from scipy.signal import lsim
+
+    from ecuboost.analysis.model import Sensor, nominal_model
+    from ecuboost.analysis.submodels import feeding_pressure
+
+    t = np.arange(0.0, 20.0, 0.0125)
+    x = 180.0 + 40.0 * np.sin(2 * np.pi * 0.3 * t) + 15.0 * np.sin(2 * np.pi * 1.1 * t)  # true p_ac (kPa)
+    tau_s, bias_kPa = 0.2, 3.0
+    _, y, _ = lsim(([[-1.0 / tau_s]], [[1.0 / tau_s]], [[1.0]], [[0.0]]), x, t, X0=[x[0]])
+    cols = {"t": t, "p_ac": y + bias_kPa}
+    model = nominal_model()
+    assert np.array_equal(feeding_pressure(model, "p_ac", cols), cols["p_ac"])  # nothing found: as logged
+    found = model.replace(feeds={"p_ac": Sensor(bias=bias_kPa, lag_s=tau_s)})
+    inner = slice(int(1.0 / 0.0125), -int(1.0 / 0.0125))
+    assert np.max(np.abs(feeding_pressure(found, "p_ac", cols) - x)[inner]) < 0.05
+    assert np.max(np.abs(y - x)[inner]) > 5.0  # what the lag alone would leave

@@ -2,11 +2,14 @@
 
 Submodels run in data-flow order (pressure, position, boost) and share one model, so an effect
 found on p_wg (e.g. its pulsation) also cleans the position submodel's input, and the boost submodel
-simulates the plant with the actuator as extended.
+simulates the plant with the actuator as extended. The feeding pressures p_ac, p_bc are judged last,
+against the plant; a sensor error found there is taken off the logged pressure and the analysis runs
+again (FEED_PASSES), so the actuator paths they feed are not blamed for it.
 """
 
 from dataclasses import dataclass, field
 from functools import partial
+from types import MappingProxyType
 
 import numpy as np
 
@@ -23,6 +26,11 @@ correction rather than its output, is exempt); an empirical fallback of the path
 its place and the effects it can carry are tested on it (withheld too if it explains less than this). A model
 whose residual is white describes its output whatever the share: an output that barely moves beyond its sensor
 noise (a steady record) leaves nothing for a structure to explain."""
+FEED_PASSES = 3
+"""Passes at most: each takes off the feeding pressures the sensor errors the pass before found on them."""
+FEED_SETTLED_KPA = 0.1
+FEED_SETTLED_S = 0.01
+"""Feeding-pressure offsets (kPa) and lags (s) that change less than these from one pass to the next are settled."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +49,9 @@ class Analysis:
     """Submodels whose structure cannot reproduce the data (``model_structure``), with the evidence and fallback."""
     fallbacks: dict = field(default_factory=dict)
     """Submodel name -> the empirical fallback that replaced it (model_structure)."""
+    feeds: dict = field(default_factory=dict)
+    """Feeding pressure -> its sensor terms found on its own path (offset kPa, gain, lag s, pulsation), taken off the
+    logged pressure before it fed the actuator map."""
 
 
 def analyse(data, plant_params=None, calibration=None) -> Analysis:
@@ -51,8 +62,27 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
     """
     load_catalogue()
     scheme = validation.choose(data)
+    feeds = {}
+    for _ in range(FEED_PASSES):
+        analysis = analyse_pass(data, scheme, plant_params, calibration, feeds)
+        found = feed_sensors(analysis)
+        if found.keys() == feeds.keys() and all(abs(found[s].bias - feeds[s].bias) < FEED_SETTLED_KPA
+                                                and abs(found[s].lag_s - feeds[s].lag_s) < FEED_SETTLED_S for s in found):
+            break
+        feeds = found
+    return analysis
+
+
+def feed_sensors(analysis):
+    """Sensor terms of the extended model on every feeding pressure with a supported finding."""
+    signals = {f.signal for f in analysis.findings if f.supported and f.signal in submodels.FEEDS}
+    return {s: analysis.extended.sensor(s) for s in sorted(signals)}
+
+
+def analyse_pass(data, scheme, plant_params, calibration, feeds) -> Analysis:
+    """One pass of ``analyse`` with the sensor terms ``feeds`` {signal: Sensor} taken off the feeding pressures."""
     subs, missing, estimated = submodels.build(data, scheme, plant_params, calibration)
-    model = nominal_model(plant_params)
+    model = nominal_model(plant_params).replace(feeds=MappingProxyType(feeds))
     for sub in subs.values():
         model = sub.fit_free(model)
     fitted = model
@@ -84,7 +114,9 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
             fallbacks[name] = fallback
             found += on_fallback
         findings.extend(found)
-    return Analysis(scheme, subs, fitted, model, findings, missing, estimated, structure, fallbacks)
+    return Analysis(scheme, subs, fitted, model, findings, missing, estimated, structure, fallbacks,
+                    {s: {"bias_kPa": v.bias, "gain": v.gain, "lag_s": v.lag_s, "pulsation": v.pulsation is not None}
+                     for s, v in feeds.items()})
 
 
 def withheld(findings, reason):

@@ -37,6 +37,8 @@ class Dataset(ColumnAccess):
     frames: dict = field(default_factory=dict)
     parts: tuple = ()
     """The records end to end (Part); empty: one record."""
+    estimated: dict = field(default_factory=dict)
+    """Columns the analysis estimated from others: column -> how."""
 
     def records(self):
         """The records as Parts (one covering everything when the dataset is one record)."""

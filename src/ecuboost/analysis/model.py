@@ -65,6 +65,9 @@ class Model:
     slow_T_s: float = 1.0
     sensors: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     """signal -> Sensor; a signal without an entry is measured as it is."""
+    feeds: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    """Feeding pressure (p_ac, p_bc) -> Sensor found on its own path, taken off the logged one before it feeds the
+    actuator map."""
     ff_correction: np.ndarray = None
     """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
     fb_per_kPa: float = 0.0

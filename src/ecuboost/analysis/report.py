@@ -47,9 +47,11 @@ def nominal_errors(analysis, stats):
 
 
 def coverage(analysis):
-    """Per submodel: checked with its signal, inputs and estimated inputs, or not checked with the missing columns."""
+    """Per submodel: checked with its signal, inputs, estimated inputs and inputs corrected for their sensor, or not
+    checked with the missing columns."""
     out = {name: {"checked": True, "signal": sub.signal, "inputs": list(sub.inputs),
-                  "estimated": {c: how for c, how in analysis.estimated.items() if c in sub.inputs}}
+                  "estimated": {c: how for c, how in analysis.estimated.items() if c in sub.inputs},
+                  "corrected": {c: terms for c, terms in analysis.feeds.items() if c in sub.inputs}}
            for name, sub in analysis.submodels.items()}
     for name, absent in analysis.missing.items():
         out[name] = {"checked": False, "missing_columns": absent}
@@ -108,7 +110,9 @@ def coverage_lines(report):
             out.append(f"- {name}: not checked, missing {', '.join(info['missing_columns'])}")
             continue
         estimated = "".join(f"; {c} estimated as {how}" for c, how in info["estimated"].items())
-        out.append(f"- {name}: {info['signal']} from {', '.join(info['inputs'])}{estimated}")
+        corrected = "".join(f"; {c} corrected for its sensor (offset {t['bias_kPa']:.2f} kPa, lag {t['lag_s']:.3f} s"
+                            f"{', pulsation' if t['pulsation'] else ''})" for c, t in info["corrected"].items())
+        out.append(f"- {name}: {info['signal']} from {', '.join(info['inputs'])}{estimated}{corrected}")
     return out
 
 

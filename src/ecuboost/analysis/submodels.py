@@ -12,6 +12,7 @@ import copy
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.signal import savgol_filter
 from scipy.optimize import least_squares
 from scipy.signal import lfilter, lfilter_zi
 
@@ -25,12 +26,14 @@ from ecuboost.sim.simulate import simulate_open_loop
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
-PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc")
+PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc", "p_ac", "p_bc")
 """Measured signals the plant simulation predicts from the logged inputs."""
 RESOLUTION_S = 60.0
 """Seconds of the first record over which the input resolution of a plant output is measured."""
 GAIN_REFERENCES = ("p_ic", "p_im")
 """Boost pressures whose gain error scales the rise above ambient pressure p_amb."""
+FEEDS = ("p_ac", "p_bc")
+"""Pressures before and after the compressor (kPa): they feed the solenoid, and the plant predicts them."""
 ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressure drop, thesis 2.4)"),
                    ("p_bc", "p_amb", -1.0, "p_amb - 1 kPa (the air filter's pressure drop)"))
 """(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
@@ -94,7 +97,25 @@ def measured(model, signal, cols, x):
 
 def unmeasured(model, signal, cols):
     """The measured ``signal`` with its sensor's pulsation, bias and gain taken off (the lag is not inverted)."""
-    sensor = model.sensor(signal)
+    return unsensed(model.sensor(signal), signal, cols)
+
+
+def feeding_pressure(model, signal, cols):
+    """The logged feeding pressure ``signal`` (p_ac or p_bc, kPa) with the sensor terms its own path found taken off,
+    the lag too (x = y + lag * dy/dt, the slope of a cubic fitted over one lag)."""
+    sensor = model.feeds.get(signal)
+    if sensor is None:
+        return cols[signal]
+    x = unsensed(sensor, signal, cols)
+    if sensor.lag_s > 0.0 and x.size >= 5:
+        dt_s = float(cols["t"][1] - cols["t"][0])
+        window = min(2 * max(2, int(round(sensor.lag_s / dt_s / 2.0))) + 1, x.size - (x.size % 2 == 0))
+        x = x + sensor.lag_s * savgol_filter(x, window, 3, deriv=1, delta=dt_s, mode="interp")
+    return x
+
+
+def unsensed(sensor, signal, cols):
+    """The measured ``signal`` with the pulsation, bias and gain of ``sensor`` taken off (the lag is not inverted)."""
     x = cols[signal] - pulsation_term(cols, sensor.pulsation) - sensor.bias
     if sensor.gain != 1.0:
         ref = gain_reference(signal, cols)
@@ -107,7 +128,8 @@ def actuator_pressure(model, cols):
     u = cols["wg_dc"]
     if model.hysteresis_pct > 0.0:
         u = series.play(u, model.hysteresis_pct)
-    p = series.pressure_series(SHAPES[model.shape], u, cols["p_ac"], cols["p_bc"], model.u_min, model.u_max,
+    p = series.pressure_series(SHAPES[model.shape], u, feeding_pressure(model, "p_ac", cols),
+                               feeding_pressure(model, "p_bc", cols), model.u_min, model.u_max,
                                model.alpha, model.plateau_pct)
     return series.delayed(cols["t"], p, model.delay_s)
 
@@ -498,14 +520,14 @@ def grid_weights(x, y, x_axis, y_axis):
 
 
 def estimate_feeds(data):
-    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning); return {column: how}."""
-    estimated = {}
+    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); return
+    {column: how} of every estimated column."""
     for name, source, offset_kPa, how in ESTIMATED_FEEDS:
         if name not in data and source in data:
             data.columns[name] = data[source] + offset_kPa
-            estimated[name] = how
+            data.estimated[name] = how
             data.warnings.append(f"{data.source}: no column {name!r}: estimated as {how}")
-    return estimated
+    return dict(data.estimated)
 
 
 def build(data, scheme, plant_params=None, calibration=None):
@@ -523,10 +545,13 @@ def build(data, scheme, plant_params=None, calibration=None):
         specs.append(("duty_position", DutyPositionModel, "wg_pos", ("wg_dc", "p_ac", "p_bc", "N")))
     specs += [("boost", BoostModel, "p_ic", plant_inputs), ("manifold", BoostModel, "p_im", plant_inputs),
               ("air_mass", BoostModel, "m_air", plant_inputs), ("shaft_speed", BoostModel, "w_tc", plant_inputs),
+              ("compressor_outlet", BoostModel, "p_ac", plant_inputs), ("compressor_inlet", BoostModel, "p_bc", plant_inputs),
               ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff"))]
     built, missing, cache, resolution = {}, {}, {}, {}
     for name, cls, signal, needed in specs:
         absent = [c for c in (signal,) + needed if c not in data and c not in DERIVED]
+        if cls is BoostModel and signal in FEEDS and (signal in estimated or "p_ic" not in data):
+            continue  # a feeding pressure is compared where it is logged and the boost it follows is too
         if absent:
             if cls is BoostModel and signal != "p_ic":
                 continue  # an optional plant output: compared when measured

@@ -27,7 +27,7 @@ BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
 GRID_STRIDE = 4
 """Spacing (grid points) of the coarse pass of a grid search."""
-UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "m_air": "kg/s", "w_tc": "rad/s"}
+UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "m_air": "kg/s", "w_tc": "rad/s", "p_ac": "kPa", "p_bc": "kPa"}
 """Unit of each signal a submodel predicts."""
 
 

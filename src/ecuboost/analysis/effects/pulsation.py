@@ -22,7 +22,7 @@ class AliasedPulsation(Effect):
 
     name = "aliased_pulsation"
     on_fallback = True
-    signals = ("p_wg", "wg_pos", "p_ic", "p_im")
+    signals = ("p_wg", "wg_pos", "p_ic", "p_im", "p_ac", "p_bc")
 
     def applies(self, sub):
         """Tried on the submodel's own measured output."""

@@ -16,7 +16,7 @@ PLANT_KNOBS = {"sensor_bias": ("sensor.p_ic_bias_kPa", "bias"), "sensor_lag": ("
 class SensorEffect(Effect):
     """An effect of the sensor of one measured signal; the plant file carries it for p_ic only."""
 
-    signals = ("p_ic", "p_wg", "wg_pos", "p_im")
+    signals = ("p_ic", "p_wg", "wg_pos", "p_im", "p_ac", "p_bc")
 
     def applies(self, sub):
         """Tried on the sensor of the submodel's own measured output."""
