@@ -26,10 +26,17 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 
 def module_file(name):
     """Return the source file of the ecuboost module ``name`` (dotted), or None if it is not one."""
+    return _module_file_under(PACKAGE_ROOT, name)
+
+
+@functools.lru_cache(maxsize=None)
+def _module_file_under(root, name):
+    """module_file of ``name`` in the package directory ``root`` (looked up once per process: every kernel's
+    closure walk asks for the same modules)."""
     parts = name.split(".")
-    if parts[0] != PACKAGE_ROOT.name:
+    if parts[0] != root.name:
         return None
-    base = PACKAGE_ROOT.joinpath(*parts[1:])
+    base = root.joinpath(*parts[1:])
     for candidate in (base.with_suffix(".py"), base / "__init__.py"):
         if candidate.is_file():
             return candidate
@@ -86,7 +93,7 @@ def closure_digest(path, stamps):
 def closure_stamp(path):
     """Return the cache stamp of source file ``path``: the digest over it and all it imports."""
     sources = source_closure(path)
-    stamps = tuple((source.stat().st_mtime_ns, source.stat().st_size) for source in sources)
+    stamps = tuple((status.st_mtime_ns, status.st_size) for status in map(Path.stat, sources))
     return closure_digest(Path(path).resolve(), stamps)
 
 
