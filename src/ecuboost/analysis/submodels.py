@@ -12,11 +12,11 @@ import copy
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.signal import savgol_filter
 from scipy.optimize import least_squares
 from scipy.signal import lfilter, lfilter_zi
 
 from ecuboost.analysis import series
+from ecuboost.analysis.memo import Memo, table_key
 from ecuboost.analysis.model import actuator_overrides
 from ecuboost.numeric import SHAPES
 from ecuboost.numeric.sensors import pulsation_frequency_Hz
@@ -100,38 +100,74 @@ def unmeasured(model, signal, cols):
     return unsensed(model.sensor(signal), signal, cols)
 
 
+FEEDING_PRESSURES = Memo(4)
+"""The latest feeding pressures with their sensor terms taken off."""
+
+
 def feeding_pressure(model, signal, cols):
     """The logged feeding pressure ``signal`` (p_ac or p_bc, kPa) with the sensor terms its own path found taken off,
     the lag too (x = y + lag * dy/dt, the slope of a cubic fitted over one lag)."""
     sensor = model.feeds.get(signal)
     if sensor is None:
         return cols[signal]
-    x = unsensed(sensor, signal, cols)
-    if sensor.lag_s > 0.0 and x.size >= 5:
-        dt_s = float(cols["t"][1] - cols["t"][0])
-        window = min(2 * max(2, int(round(sensor.lag_s / dt_s / 2.0))) + 1, x.size - (x.size % 2 == 0))
-        x = x + sensor.lag_s * savgol_filter(x, window, 3, deriv=1, delta=dt_s, mode="interp")
-    return x
+
+    def evaluate():
+        """The logged series less the sensor's terms."""
+        x = unsensed(sensor, signal, cols)
+        if sensor.lag_s > 0.0 and x.size >= 5:
+            from scipy.signal import savgol_filter  # imported here: scipy.signal takes long to load
+
+            dt_s = float(cols["t"][1] - cols["t"][0])
+            window = min(2 * max(2, int(round(sensor.lag_s / dt_s / 2.0))) + 1, x.size - (x.size % 2 == 0))
+            x = x + sensor.lag_s * savgol_filter(x, window, 3, deriv=1, delta=dt_s, mode="interp")
+        return x
+
+    crank = () if sensor.pulsation is None else (cols["N"],)
+    return FEEDING_PRESSURES.get(evaluate, (cols[signal], cols["t"], sensor) + crank, signal)
 
 
 def unsensed(sensor, signal, cols):
     """The measured ``signal`` with the pulsation, bias and gain of ``sensor`` taken off (the lag is not inverted)."""
-    x = cols[signal] - pulsation_term(cols, sensor.pulsation) - sensor.bias
+    x = cols[signal]
+    if sensor.pulsation is not None:
+        x = x - pulsation_term(cols, sensor.pulsation)
+    if sensor.bias != 0.0:
+        x = x - sensor.bias
     if sensor.gain != 1.0:
         ref = gain_reference(signal, cols)
         x = ref + (x - ref) / sensor.gain
     return x
 
 
+MAP_PRESSURES = Memo(8)
+DELAYED_PRESSURES = Memo(8)
+"""The latest map pressures (per duty, feeding pressures, hysteresis and map) and their delayed series: a search
+over the delay or a sensor term reuses them."""
+
+
+def map_pressure(model, cols):
+    """Actuator pressure p_wg (kPa) of ``model`` before the transport delay, for the duty and feeding pressures in
+    ``cols``."""
+    def evaluate():
+        """The series through the play and the map."""
+        u = cols["wg_dc"]
+        if model.hysteresis_pct > 0.0:
+            u = series.play(u, model.hysteresis_pct)
+        return series.pressure_series(SHAPES[model.shape], u, p_ac, p_bc, model.u_min, model.u_max, model.alpha,
+                                      model.plateau_pct)
+
+    p_ac, p_bc = feeding_pressure(model, "p_ac", cols), feeding_pressure(model, "p_bc", cols)
+    return MAP_PRESSURES.get(evaluate, (cols["wg_dc"], p_ac, p_bc), (
+        model.shape, model.u_min, model.u_max, model.alpha, model.plateau_pct, model.hysteresis_pct))
+
+
 def actuator_pressure(model, cols):
     """True actuator pressure p_wg (kPa) of ``model`` for the duty and feeding pressures in ``cols``."""
-    u = cols["wg_dc"]
-    if model.hysteresis_pct > 0.0:
-        u = series.play(u, model.hysteresis_pct)
-    p = series.pressure_series(SHAPES[model.shape], u, feeding_pressure(model, "p_ac", cols),
-                               feeding_pressure(model, "p_bc", cols), model.u_min, model.u_max,
-                               model.alpha, model.plateau_pct)
-    return series.delayed(cols["t"], p, model.delay_s)
+    p = map_pressure(model, cols)
+    if model.delay_s <= 0.0:
+        return p
+    return DELAYED_PRESSURES.get(lambda: series.delayed(cols["t"], p, model.delay_s), (cols["t"], p),
+                                 float(model.delay_s))
 
 
 def predict_pressure(model, cols):
@@ -151,21 +187,54 @@ def true_actuator_pressure(model, cols):
     return p
 
 
+STATIC_POSITIONS = Memo(8)
+POSITIONS = Memo(8)
+TABLES = Memo(8)
+"""The latest static positions (per actuator pressure, speed, Table 2.1, gain and offset), positions through the
+dynamics, and speed-scheduled dynamics tables: a search over the dynamics or a sensor term reuses them."""
+
+
 def actuator_position(model, cols, p_wg_kPa, fs_hz):
     """True wastegate position (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
-    dp0 = np.array([model.dp0_kPa])
-    ratio = np.array([model.gain_ratio])
-    drift = model.drift
-    if drift is not None:
-        shift = drift.slope * (cols[drift.signal] - drift.center)
-        if drift.parameter == "p0":
-            dp0 = dp0 + shift
-        else:
-            ratio = ratio * (1.0 + shift)
+    static = static_position(model, cols, p_wg_kPa)
     N = cols["N"]
-    static = series.static_position(p_wg_kPa, N, model.pos_N, model.pos_k, model.pos_p0, ratio, dp0)
-    T = series.table_series(N, model.dyn_N, model.dyn_T)
-    beta = series.table_series(N, model.dyn_N, model.dyn_beta)
+    return POSITIONS.get(lambda: position_dynamics(model, N, static, fs_hz), (static, N), (
+        table_key(model.dyn_N, model.dyn_T, model.dyn_beta), model.close_ratio, model.slow_share, model.slow_T_s,
+        float(fs_hz)))
+
+
+def static_position(model, cols, p_wg_kPa):
+    """Static wastegate position (%) of ``model``, eq 2.1 with its gain ratio, offset and drift, for actuator pressure
+    p_wg_kPa and speed in ``cols``."""
+    drift = model.drift
+
+    def evaluate():
+        """eq 2.1 per sample."""
+        dp0 = np.array([model.dp0_kPa])
+        ratio = np.array([model.gain_ratio])
+        if drift is not None:
+            shift = drift.slope * (cols[drift.signal] - drift.center)
+            if drift.parameter == "p0":
+                dp0 = dp0 + shift
+            else:
+                ratio = ratio * (1.0 + shift)
+        return series.static_position(p_wg_kPa, cols["N"], model.pos_N, model.pos_k, model.pos_p0, ratio, dp0)
+
+    arrays = (p_wg_kPa, cols["N"]) + (() if drift is None else (cols[drift.signal],))
+    return STATIC_POSITIONS.get(evaluate, arrays, (table_key(model.pos_N, model.pos_k, model.pos_p0),
+                                                   model.gain_ratio, model.dp0_kPa, drift))
+
+
+def scheduled(N_rpm, axis, values):
+    """The speed-scheduled table (axis rpm, values) at every sample of N_rpm."""
+    return TABLES.get(lambda: series.table_series(N_rpm, axis, values), (N_rpm,), table_key(axis, values))
+
+
+def position_dynamics(model, N_rpm, static, fs_hz):
+    """Wastegate position (%): the static position through the dynamics eq 2.6 of ``model`` (and its slow mode) at
+    the sample rate fs_hz (Hz), clipped to 0..100."""
+    T = scheduled(N_rpm, model.dyn_N, model.dyn_T)
+    beta = scheduled(N_rpm, model.dyn_N, model.dyn_beta)
     # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
     # themselves would delay the input by half a sample
     midpoints = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
