@@ -73,3 +73,24 @@ def test_long_series_are_plotted_as_their_envelope():
     assert ye.max() == y.max() and ye.min() == y.min()
     short = y[:1500]
     assert report.envelope(t[:1500], short, bins=1000)[1] is short  # up to twice the bins: drawn as it is
+
+
+@pytest.mark.parametrize("n, nperseg, fs_hz", [(288001, 640, 80.0), (1000, 320, 80.0), (401, 401, 20.0),
+                                               (1234, 77, 13.0)])
+def test_welch_equals_scipy(n, nperseg, fs_hz):
+    from scipy.signal import welch
+
+    x = np.random.default_rng(n).normal(size=n) + np.sin(0.3 * np.arange(n))
+    f_ref, p_ref = welch(x, fs=fs_hz, nperseg=nperseg)
+    f, p = residuals.welch(x, fs_hz, nperseg)
+    np.testing.assert_array_equal(f, f_ref)
+    np.testing.assert_allclose(p, p_ref, rtol=1e-12, atol=1e-14 * p_ref.max())
+
+
+def test_ljung_box_p_value_is_scipys_chi2_survival():
+    from scipy.stats import chi2
+
+    x = np.random.default_rng(3).normal(size=500)
+    x[1:] += 0.2 * x[:-1]
+    q, p = residuals.ljung_box(x)
+    assert q > 0 and p == pytest.approx(chi2.sf(q, residuals.LJUNG_BOX_LAGS), rel=1e-12)

@@ -1,8 +1,10 @@
 """Residual statistics of one submodel: per region, whiteness (Ljung-Box), spectrum, cross-correlation, direction."""
 
 import numpy as np
-from scipy import signal, stats
-from scipy.fft import irfft, next_fast_len, rfft
+from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
+from scipy.special import chdtrc
+
+from ecuboost.analysis.memo import Memo
 
 LJUNG_BOX_LAGS = 20
 WHITE_P = 0.01
@@ -23,7 +25,7 @@ def ljung_box(x, lags=LJUNG_BOX_LAGS):
         return 0.0, 1.0
     rho = np.array([np.dot(x[:-k], x[k:]) / denom for k in range(1, lags + 1)])
     q = n * (n + 2) * np.sum(rho * rho / (n - np.arange(1, lags + 1)))
-    return float(q), float(stats.chi2.sf(q, lags))
+    return float(q), float(chdtrc(lags, q))  # the chi-squared survival function
 
 
 def decimated(x, fs_hz):
@@ -52,9 +54,22 @@ def whiteness(r, fs_hz):
     return {"Q": q, "p_value": p, "predictable_share": share, "white": p >= WHITE_P or share < MIN_SHARE}
 
 
+def welch(x, fs_hz, nperseg):
+    """Welch's power spectral density of x (units^2/Hz, one-sided) over periodic-Hann segments of nperseg samples
+    overlapping by half, each less its mean: (frequencies Hz, densities). scipy.signal.welch's defaults, the
+    segments transformed in one batch."""
+    step = nperseg - nperseg // 2
+    segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step]
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    spectra = rfft((segments - segments.mean(axis=1, keepdims=True)) * window, axis=1)
+    power = np.mean(spectra.real ** 2 + spectra.imag ** 2, axis=0) / (fs_hz * np.dot(window, window))
+    power[1: (nperseg + 1) // 2] *= 2.0  # the negative frequencies folded in (not DC, not an even Nyquist)
+    return rfftfreq(nperseg, 1.0 / fs_hz), power
+
+
 def dominant_frequency(r, fs_hz):
     """Frequency (Hz) of the largest Welch power of residual r, excluding DC."""
-    f, p = signal.welch(r - r.mean(), fs=fs_hz, nperseg=int(min(r.size, 8 * fs_hz)))
+    f, p = welch(r - r.mean(), fs_hz, int(min(r.size, 8 * fs_hz)))
     return float(f[1:][np.argmax(p[1:])])
 
 
@@ -75,24 +90,43 @@ def cross_correlations(r, inputs, fs_hz, max_lag_s=1.0):
     spectrum = rfft(r, n)
     out = {}
     for name, x in inputs.items():
-        x = x - x.mean()
-        scale = np.sqrt(np.dot(r, r) * np.dot(x, x))
+        x_spectrum, xx = SPECTRA.get(lambda x=x: centred_spectrum(x, n), (x,), n)
+        scale = np.sqrt(np.dot(r, r) * xx)
         if scale == 0:
             out[name] = (0.0, 0.0)
             continue
-        full = irfft(spectrum * np.conj(rfft(x, n)), n)
+        full = irfft(spectrum * np.conj(x_spectrum), n)
         window = np.concatenate((full[n - lags:], full[: lags + 1])) / scale
         i = int(np.argmax(np.abs(window)))
         out[name] = (float(window[i]), (i - lags) / fs_hz)
     return out
 
 
-def binned(r, x, bins=10):
-    """Mean residual r in quantile bins of input x: {'x': bin centres, 'mean': means} (empty bins dropped)."""
+def centred_spectrum(x, n):
+    """rfft of x less its mean, zero-padded to n, and the sum of squares of x less its mean."""
+    x = x - x.mean()
+    return rfft(x, n), float(np.dot(x, x))
+
+
+SPECTRA = Memo(16)
+BINS = Memo(16)
+"""Spectra and quantile bins of the latest inputs: the summaries before and after the extension share them."""
+
+
+def quantile_bins(x, bins):
+    """(edges, bin of every sample) of ``bins`` quantile bins of x (ties merged)."""
     edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1))) if x.size else x
     if edges.size < 2:
+        return edges, None
+    return edges, np.clip(np.searchsorted(edges, x, side="right") - 1, 0, edges.size - 2)
+
+
+def binned(r, column, mask, bins=10):
+    """Mean residual r (samples of ``mask``) in quantile bins of the input ``column`` over ``mask``: {'x': bin
+    centres, 'mean': means} (empty bins dropped)."""
+    edges, which = BINS.get(lambda: quantile_bins(column[mask], bins), (column, mask), bins)
+    if which is None:
         return {"x": [], "mean": []}
-    which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, edges.size - 2)
     counts = np.bincount(which, minlength=edges.size - 1)
     sums = np.bincount(which, weights=r, minlength=edges.size - 1)
     keep = counts > 0
@@ -132,7 +166,7 @@ def summary(sub, model):
         up, down = mask & (du > 0), mask & (du < 0)
         if up.sum() > 10 and down.sum() > 10:
             out["rising_minus_falling"] = float(r_full[up].mean() - r_full[down].mean())
-    out["against_input"] = {name: binned(r, d[name][mask]) for name in sub.inputs}
+    out["against_input"] = {name: binned(r, d[name], mask) for name in sub.inputs}
     names = sub.inputs + tuple(n for n in ("t", "T_amb", "p_amb", "throttle") if n in d and n not in sub.inputs)
     xc = cross_correlations(r_full, {name: d[name] for name in names if np.ptp(d[name]) > 0}, d.fs_hz)
     out["cross_correlation"] = {name: {"corr": c, "lag_s": lag} for name, (c, lag) in xc.items()}

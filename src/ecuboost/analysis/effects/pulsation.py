@@ -1,9 +1,8 @@
 """The aliased_pulsation effect: exhaust-valve pulsation at N/30 Hz seen at its alias (section 2.2.1)."""
 
 import numpy as np
-from scipy.signal import welch
-
 from ecuboost.analysis.effects import Effect, Finding, register
+from ecuboost.analysis.residuals import welch
 from ecuboost.analysis.submodels import pulsation_phase, steady_segments
 from ecuboost.numeric.sensors import apparent_frequency_Hz, pulsation_frequency_Hz
 
@@ -11,7 +10,7 @@ from ecuboost.numeric.sensors import apparent_frequency_Hz, pulsation_frequency_
 def spectral_peak_ratio(residual, fs_hz, apparent_hz):
     """Welch power of ``residual`` at apparent_hz over the median power of the spectrum (1 = no peak)."""
     nper = int(min(residual.size, 4 * fs_hz))
-    f, p = welch(residual - residual.mean(), fs=fs_hz, nperseg=nper)
+    f, p = welch(residual - residual.mean(), fs_hz, nper)
     i = int(np.argmin(np.abs(f - apparent_hz)))
     return float(p[max(i - 1, 0): i + 2].max() / np.median(p))
 
