@@ -116,3 +116,12 @@ def test_a_feeding_pressure_has_its_sensor_offset_and_lag_taken_off():
     inner = slice(int(1.0 / 0.0125), -int(1.0 / 0.0125))
     assert np.max(np.abs(feeding_pressure(found, "p_ac", cols) - x)[inner]) < 0.05
     assert np.max(np.abs(y - x)[inner]) > 5.0  # what the lag alone would leave
+
+
+def test_held_lag_matches_scipy_lfilter_of_the_zoh_discretisation():
+    x = np.cumsum(np.random.default_rng(4).normal(size=3000)) + 40.0
+    for dt, tau in ((0.0125, 1.5), (0.05, 0.3), (0.1, 20.0)):
+        e = np.exp(-dt / tau)
+        b, a = [0.0, 1.0 - e], [1.0, -e]
+        expected, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
+        np.testing.assert_allclose(series.held_lag(x, dt, tau), expected, rtol=1e-13)

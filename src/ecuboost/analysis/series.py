@@ -138,6 +138,19 @@ def first_order_lag(x, dt_s, tau_s):
 
 
 @array_kernel
+def held_lag(x, dt_s, tau_s):
+    """Response of 1/(tau_s s + 1) (tau_s > 0 s) to x zero-order held at step dt_s (s), exact at the samples, at rest
+    on x[0]: y[k+1] = e y[k] + (1 - e) x[k] with e = exp(-dt/tau) (it sees x up to the previous sample)."""
+    e = math.exp(-dt_s / tau_s)
+    out = np.empty(x.size)
+    y = x[0]
+    for i in range(x.size):
+        out[i] = y
+        y = (1.0 - e) * x[i] + e * y
+    return out
+
+
+@array_kernel
 def masked_sse(y, prediction, mask):
     """Sum of (y - prediction)^2 over the samples where mask is true."""
     total = 0.0

@@ -2,7 +2,6 @@
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.signal import step
 
 from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding, block_means, bootstrap_confidence,
                                        register, training_sse)
@@ -30,6 +29,8 @@ def median_dynamics(sub, model):
 
 def step_response(t_s, T_s, beta, slow_share, slow_T_s):
     """Unit-step response (scipy) of (1 - w)(beta T s + 1)/(T s + 1)^2 + w/(T_slow s + 1) over t_s (s)."""
+    from scipy.signal import step  # imported here: scipy.signal takes long to load and only the tests compare steps
+
     fast_den = [T_s * T_s, 2.0 * T_s, 1.0]
     num = np.polyadd((1.0 - slow_share) * np.polymul([beta * T_s, 1.0], [slow_T_s, 1.0]),
                      slow_share * np.asarray(fast_den))
