@@ -13,7 +13,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.signal import lfilter, lfilter_zi
 
 from ecuboost.analysis import series
 from ecuboost.analysis.memo import Memo, table_key
@@ -91,7 +90,7 @@ def measured(model, signal, cols, x):
     if sensor.gain != 1.0:
         ref = gain_reference(signal, cols)
         x = ref + sensor.gain * (x - ref)
-    out = sensor_lag(cols["t"], x + sensor.bias, sensor.lag_s)
+    out = sensor_lag(cols["t"], x + sensor.bias if sensor.bias != 0.0 else x, sensor.lag_s)
     return out if sensor.pulsation is None else out + pulsation_term(cols, sensor.pulsation)
 
 
@@ -251,10 +250,7 @@ def position_dynamics(model, N_rpm, static, fs_hz):
 def slow_mode(x, dt_s, tau_s):
     """Response of 1/(tau_s s + 1) (s) to the zero-order-held x at step dt_s (s), at rest on x[0] (as lead_lag's
     output, it sees x up to the previous sample)."""
-    e = np.exp(-dt_s / tau_s)
-    b, a = [0.0, 1.0 - e], [1.0, -e]
-    y, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
-    return y
+    return series.held_lag(x, float(dt_s), float(tau_s))
 
 
 def predict_position(model, cols, p_wg_kPa, fs_hz):
