@@ -5,12 +5,16 @@ The hour is a plant simulation (all submodels checkable: pressure, position, boo
 effects; the pull is a full-throttle closed-loop pull at 20 Hz with only an ECU log's columns and a
 hidden feedforward correction; the step record is 10 s of the plant at 80 Hz with duty steps and a
 hidden delay (validated leave-one-step-out). Baseline, measured in the same run on every file: a plain
-numpy pass (np.loadtxt read plus a linear least-squares trend of every column over time).
+numpy pass (np.loadtxt read plus a linear least-squares trend of every column over time). The hour is also
+analysed as a user runs it, `ecuboost analyze HOUR.csv --json` in a new process, imports included, beside the bare
+import of the command's module.
 """
 
 import argparse
 import json
 import os
+import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -54,6 +58,25 @@ def timed_baseline(path):
     return time.perf_counter() - start, time.process_time() - cpu_start
 
 
+def timed_child(args):
+    """Run ``args`` in a new process: (wall s, CPU s of the process)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    subprocess.run(args, check=True, capture_output=True)
+    wall_s = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall_s, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+
+
+def measure_command(name, path):
+    """``ecuboost analyze`` of ``path`` in a new process and the bare import of its module: the JSON figures."""
+    import_s, import_cpu_s = timed_child([sys.executable, "-c", "import ecuboost.cli.analyze"])
+    command_s, command_cpu_s = timed_child([sys.executable, "-m", "ecuboost", "analyze", str(path), "--json",
+                                            str(path.with_suffix(".command.json"))])
+    return {"import_s": round(import_s, 3), "import_cpu_s": round(import_cpu_s, 3),
+            f"{name}_command_s": round(command_s, 3), f"{name}_command_cpu_s": round(command_cpu_s, 3)}
+
+
 def measure(name, path, calibration=None):
     """Baseline and analysis of one file: the JSON figures (prefixed ``name``) and the report."""
     base_s, base_cpu_s = timed_baseline(path)
@@ -91,10 +114,13 @@ def main():
         hour, _ = measure("hour", paths["hour"])
         pull, _ = measure("pull_10s_20Hz", paths["pull"], cal)
         steps, _ = measure("steps_10s_80Hz", paths["steps"])
+        command = measure_command("hour", paths["hour"])
     meets = None if quick else hour["hour_s"] < TARGET_HOUR_S and pull["pull_10s_20Hz_s"] < TARGET_PULL_S
+    command_meets = None if quick else command["hour_command_s"] < TARGET_HOUR_S
     print(json.dumps({
         "rows": len(cols["t"]), "sample_rate_hz": fs_hz, "duration_s": duration_s, "hidden": truth, **hour,
-        "target_s": TARGET_HOUR_S, **pull, "pull_target_s": TARGET_PULL_S, "steps_hidden": step_hidden, **steps,
+        "target_s": TARGET_HOUR_S, **command, "command_meets_target": command_meets, **pull,
+        "pull_target_s": TARGET_PULL_S, "steps_hidden": step_hidden, **steps,
         "meets_target": meets, "quick": quick,
     }, indent=2))
     return 0 if quick or meets else 1
