@@ -93,3 +93,18 @@ def test_a_steady_clean_record_is_neither_model_structure_nor_an_effect(seed, fs
     assert rep["model_structure"] == []
     assert [(e["name"], e["signal"]) for e in rep["effects"] if e["supported"]] == []
 
+
+
+def test_the_same_offset_on_two_boost_pressures_is_taken_for_the_boost_level_not_their_sensors():
+    cols, _ = synthetic.generate_signals(66, effects={}, duration_s=40.0, fs_hz=80.0)
+    cols["p_ic"] = cols["p_ic"] + 1.5
+    cols["p_im"] = cols["p_im"] + 1.5  # two sensors 1.5 kPa above the model: one cause upstream of both
+    analysis, found = supported(cols, "boost level")
+    assert not found, {k: f.parameters for k, f in found.items()}
+    offsets = {f.signal: f for f in analysis.findings if f.name == "sensor_bias" and f.signal in ("p_ic", "p_im")}
+    assert set(offsets) == {"p_ic", "p_im"}
+    assert all("the plant's boost level is off" in f.evidence["withheld"] for f in offsets.values())
+    cols["p_im"] = cols["p_im"] - 1.5  # now only the p_ic sensor reads 1.5 kPa high
+    _, found = supported(cols, "p_ic offset")
+    assert set(found) == {("sensor_bias", "p_ic")}, {k: f.parameters for k, f in found.items()}
+    assert abs(found["sensor_bias", "p_ic"].parameters["bias"] - 1.5) <= 0.3

@@ -31,6 +31,10 @@ FEED_PASSES = 3
 FEED_SETTLED_KPA = 0.1
 FEED_SETTLED_S = 0.01
 """Feeding-pressure offsets (kPa) and lags (s) that change less than these from one pass to the next are settled."""
+BOOST_PRESSURES = ("p_ic", "p_im", "p_ac")
+"""Pressures the plant's boost level sets, each read by its own sensor."""
+SAME_OFFSET_KPA = 0.3
+"""Offsets (kPa) of two boost pressures this close are one offset."""
 
 
 @dataclass(frozen=True)
@@ -114,9 +118,23 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds) -> Analysis:
             fallbacks[name] = fallback
             found += on_fallback
         findings.extend(found)
+    findings = common_offsets(findings)
     return Analysis(scheme, subs, fitted, model, findings, missing, estimated, structure, fallbacks,
                     {s: {"bias_kPa": v.bias, "gain": v.gain, "lag_s": v.lag_s, "pulsation": v.pulsation is not None}
                      for s, v in feeds.items()})
+
+
+def common_offsets(findings):
+    """``findings`` with supported sensor offsets on two or more boost pressures (BOOST_PRESSURES) that agree within
+    SAME_OFFSET_KPA withheld: separate sensors that read the same offset say the plant's boost level is off."""
+    offsets = [f for f in findings if f.supported and f.name == "sensor_bias" and f.signal in BOOST_PRESSURES]
+    same = [f for f in offsets if any(g is not f and abs(g.parameters["bias"] - f.parameters["bias"]) <= SAME_OFFSET_KPA
+                                      for g in offsets)]
+    if not same:
+        return findings
+    reason = ("the same offset on " + ", ".join(f"{f.signal} ({f.parameters['bias']:+.2f} kPa)" for f in same)
+              + ": the plant's boost level is off, not these sensors")
+    return [withheld([f], reason)[0] if any(f is g for g in same) else f for f in findings]
 
 
 def withheld(findings, reason):
