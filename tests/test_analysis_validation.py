@@ -73,15 +73,17 @@ def test_a_short_stepped_record_reports_leave_one_step_out_figures_and_finds_the
     assert heldout["samples"] == cols["t"].size  # every sample is held out once
     pressure = analysis.submodels["pressure"]
     start = pressure.fit_free(analysis.fitted)  # the model the first effect is judged against
-    r = cols["p_wg"] - submodels.predict_pressure(start, cols)
-    assert heldout["before"] == pytest.approx(float(np.mean(r ** 2)), rel=1e-9)
-    # after: each step's response predicted by the delay re-estimated without it, the folds pooled
+    # each step's response predicted, before and after, by models fitted without it (the folds pooled): the
+    # nominal with its free parameter u_max refitted, and the delay re-estimated
     t, bounds = cols["t"], [0.0, *STEP_TIMES_S, np.inf]
-    r1 = np.empty(t.size)
+    r0, r1 = np.empty(t.size), np.empty(t.size)
     for lo, hi in zip(bounds[:-1], bounds[1:]):
         held = (t >= lo - 1e-9) & (t < hi - 1e-9)
-        refit = EFFECTS["transport_delay"].estimate(pressure.view(~held, held), start).after
+        fold = pressure.view(~held, held)
+        r0[held] = (cols["p_wg"] - submodels.predict_pressure(fold.fit_free(start), cols))[held]
+        refit = EFFECTS["transport_delay"].estimate(fold, start).after
         r1[held] = (cols["p_wg"] - submodels.predict_pressure(refit, cols))[held]
+    assert heldout["before"] == pytest.approx(float(np.mean(r0 ** 2)), rel=1e-9)
     assert heldout["after"] == pytest.approx(float(np.mean(r1 ** 2)), rel=1e-9)
 
 

@@ -155,25 +155,27 @@ def positive_share(d, picks):
     return positive / picks.shape[0]
 
 
-def heldout_residual(sub, finding, refit):
-    """Residual of the extended model on the held-out samples: of ``finding.after``, or per fold of ``refit(view)``."""
+def heldout_residual(sub, model, refit):
+    """Residual of a model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
     if not sub.scheme.refit:
-        return sub.residual(finding.after)
+        return sub.residual(model)
     r = np.zeros(len(sub.data))
     for view in sub.folds():
         r[view.heldout] = view.residual(refit(view))[view.heldout]
     return r
 
 
-def judge(sub, before, finding, refit) -> Finding:
+def judge(sub, before, finding, refit, baseline=None) -> Finding:
     """``finding`` with gain (MSE before/after, train and held-out), confidence and supported from held-out samples.
 
-    ``refit(view)`` re-estimates the extended model on a fold's training samples (cross-validation);
-    the gain names the validation scheme that produced the held-out figures.
+    ``refit(view)`` re-estimates the extended model on a fold's training samples (cross-validation), and
+    ``baseline(view)`` the model without the effect (default: ``before`` with its free parameters refitted), so
+    that both are judged on samples neither was fitted on; the gain names the validation scheme that produced
+    the held-out figures.
     """
-    r0 = sub.residual(before)
+    r0 = heldout_residual(sub, before, baseline or before_refitted(before))
     r1_train = sub.residual(finding.after)
-    r1 = heldout_residual(sub, finding, refit)
+    r1 = heldout_residual(sub, finding.after, refit)
     t = sub.data["t"]
     d = block_means(r0 * r0 - r1 * r1, t, sub.heldout)
     mse0 = float(np.mean(r0[sub.heldout] ** 2))
@@ -182,13 +184,18 @@ def judge(sub, before, finding, refit) -> Finding:
     rel = 1.0 - mse1 / mse0 if mse0 > 0 else 0.0
     gain = {
         "metric": f"mean squared error of {sub.signal} ({UNITS[sub.signal]}^2)",
-        "before": float(np.mean(r0[sub.train] ** 2)),
+        "before": float(np.mean(sub.residual(before)[sub.train] ** 2)),
         "after": float(np.mean(r1_train[sub.train] ** 2)),
         "heldout": {"before": mse0, "after": mse1, "relative_gain": rel, "scheme": sub.scheme.describe(),
                     "samples": int(sub.heldout.sum())},
     }
     supported = bool(finding.large_enough and rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE)
     return finding.replace(gain=gain, confidence=confidence, supported=supported)
+
+
+def before_refitted(before):
+    """``view -> before`` with its free parameters fitted on the view's training samples."""
+    return lambda view: view.fit_free(before)
 
 
 def refine_minimum(grid, sse):

@@ -61,12 +61,15 @@ FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
 SLOW_BOUNDS = ([0.0, 0.3], [0.8, 20.0])
 """Bounds of the slow mode's share and time constant (s)."""
 ORDER_BLOCKS = 12
-"""Contiguous blocks (at least 2 s each) of the training samples dealt alternately into the two halves that select
-the order of the position dynamics."""
+"""Contiguous blocks (at least ORDER_BLOCK_S each) of the training samples dealt alternately into the two halves that
+select the order of the position dynamics."""
+ORDER_BLOCK_S = 1.0
+"""Shortest order block (s): a short record still deals parts of most of its transients into both halves."""
 
 
-def dynamics_fit(sub, model, mask, start, slow):
-    """Least squares of the position dynamics (x = T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask``."""
+def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
+    """Least squares of the position dynamics (x = T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask`` from
+    ``start``; with ``symmetric`` T_close is tied to T_open, with ``hold_dp0`` dp0 keeps its start. Returns (x, model)."""
     def trial(x):
         """The model for parameters x."""
         return with_position_dynamics(model, *x[:3], *(x[4:] if slow else ())).replace(dp0_kPa=float(x[3]))
@@ -74,75 +77,136 @@ def dynamics_fit(sub, model, mask, start, slow):
     lower, upper = FAST_BOUNDS
     if slow:
         lower, upper = lower + SLOW_BOUNDS[0], upper + SLOW_BOUNDS[1]
-    start = np.clip(start, np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
-    fit = least_squares(lambda x: sub.residual(trial(x))[mask], start, bounds=(lower, upper), diff_step=1e-3,
-                        max_nfev=60)
-    return fit.x, trial(fit.x)
+    x = np.clip(np.asarray(start, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
+    free = [i for i in range(len(lower)) if not (symmetric and i == 1) and not (hold_dp0 and i == 3)]
+
+    def full(y):
+        """All parameters from the fitted ones y."""
+        out = x.copy()
+        out[free] = y
+        if symmetric:
+            out[1] = out[0]
+        return out
+
+    fit = least_squares(lambda y: sub.residual(trial(full(y)))[mask], x[free],
+                        bounds=(np.asarray(lower)[free], np.asarray(upper)[free]), diff_step=1e-3, max_nfev=60)
+    return full(fit.x), trial(full(fit.x))
 
 
 def order_halves(sub):
     """Two masks of alternating contiguous blocks of the training samples (for the order selection)."""
     t = sub.data["t"]
     span = float(t[-1] - t[0])
-    block = np.floor((t - t[0]) / max(2.0, span / ORDER_BLOCKS)).astype(np.int64)
+    block = np.floor((t - t[0]) / max(ORDER_BLOCK_S, span / ORDER_BLOCKS)).astype(np.int64)
     first = (block % 2) == 0
     return sub.train & first, sub.train & ~first
 
 
-def slow_mode_supported(sub, model, x_fast, x_slow):
-    """Whether the slow mode lowers the error on the half of the training samples each fit did not see (blocks of
-    BLOCK_S, seeded bootstrap): (supported, evidence)."""
-    r_fast, r_slow = np.zeros(len(sub.data)), np.zeros(len(sub.data))
+def unseen_half_residual(sub, model, start, slow, symmetric):
+    """Residual on each order half of the dynamics fitted (from ``start``, dp0 held) on the other half, or None if a
+    half is too small (the opening-pressure offset of a short half would wander where the position rests)."""
+    r = np.zeros(len(sub.data))
     halves = order_halves(sub)
     for fit_on, judge_on in (halves, halves[::-1]):
         if fit_on.sum() < 20 or judge_on.sum() < 20:
-            return False, {}
-        r_fast[judge_on] = sub.residual(dynamics_fit(sub, model, fit_on, x_fast, False)[1])[judge_on]
-        r_slow[judge_on] = sub.residual(dynamics_fit(sub, model, fit_on, x_slow, True)[1])[judge_on]
-    mse_fast, mse_slow = float(np.mean(r_fast[sub.train] ** 2)), float(np.mean(r_slow[sub.train] ** 2))
-    confidence = bootstrap_confidence(block_means(r_fast ** 2 - r_slow ** 2, sub.data["t"], sub.train))
-    gain = 1.0 - mse_slow / mse_fast if mse_fast > 0 else 0.0
-    evidence = {"one_mode_mse": mse_fast, "two_mode_mse": mse_slow, "relative_gain": gain, "confidence": confidence}
+            return None
+        r[judge_on] = sub.residual(dynamics_fit(sub, model, fit_on, start, slow, symmetric, True)[1])[judge_on]
+    return r
+
+
+def richer_supported(sub, r_simple, r_rich):
+    """Whether the richer dynamics lower the error on the order halves their fits did not see (blocks of BLOCK_S,
+    seeded bootstrap) by MIN_GAIN with MIN_CONFIDENCE: (supported, evidence)."""
+    if r_simple is None or r_rich is None:
+        return False, {}
+    mse_simple, mse_rich = float(np.mean(r_simple[sub.train] ** 2)), float(np.mean(r_rich[sub.train] ** 2))
+    confidence = bootstrap_confidence(block_means(r_simple ** 2 - r_rich ** 2, sub.data["t"], sub.train))
+    gain = 1.0 - mse_rich / mse_simple if mse_simple > 0 else 0.0
+    evidence = {"simpler_mse": mse_simple, "richer_mse": mse_rich, "relative_gain": gain, "confidence": confidence}
     return gain >= MIN_GAIN and confidence >= MIN_CONFIDENCE, evidence
+
+
+def record_view(sub):
+    """For a fold of a cross-validation (training samples other than the scheme's fitting samples): the submodel
+    fitted on the scheme's fitting samples, on which a structure (model order, which parameter drifts with which
+    signal) is chosen before the fold refits it; else None."""
+    chosen_on = sub.scheme.fit & sub.usable
+    return sub.view(sub.scheme.fit, sub.scheme.heldout) if np.any(chosen_on != sub.train) else None
+
+
+def better_by_min_gain(sse_rich, sse_simple):
+    """Whether a richer fit lowers the training sse by MIN_GAIN (else it cannot do so on unseen data either)."""
+    return sse_rich <= (1.0 - MIN_GAIN) * sse_simple
 
 
 @register
 class PositionDynamics(Effect):
-    """Speed-independent opening and closing time constants (s) and lead beta of the position dynamics eq 2.6, and a
-    second, slow first-order mode (share of the position, time constant) when the data support it."""
+    """Speed-independent time constant (s) and lead beta of the position dynamics eq 2.6 -- one for opening and one
+    for closing, and a second, slow first-order mode (share of the position, time constant), when the data support
+    them."""
 
     name = "position_dynamics"
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """T_open, T_close, beta with dp0: best of a grid around nominal, then least squares; a slow mode fitted
-        after when one of its starts lowers the training error by MIN_GAIN, kept when the fit does too and,
-        fitted on one half of the training blocks, the error on the other half (model order chosen on data the
-        fit did not see)."""
+        """T, beta with dp0: best of a grid around nominal (nominal first), then least squares with one time constant;
+        separate opening and closing time constants, then a slow mode, each fitted after and kept when it lowers
+        the training error by MIN_GAIN and, fitted on one half of the training blocks, the error on the other half
+        (model order chosen on data the fit did not see). A fold of a cross-validation refits the order chosen on
+        the record's fitting samples."""
+        whole = record_view(sub)
+        if whole is not None:
+            found = self.estimate(whole, model)
+            p = found.parameters
+            slow, symmetric = found.evidence["modes"] == 2, not found.evidence["opening_closing"]
+            x, after = dynamics_fit(sub, model, sub.train, [p["T_open_s"], p["T_close_s"], p["beta"],
+                                                            found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]][
+                                        :6 if slow else 4], slow, symmetric)
+            return self.found(sub, np.append(x, [0.0, 1.0]) if not slow else x, after, found.evidence)
         T0, beta0 = median_dynamics(sub, sub.nominal)
-        starts = [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8) for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
+        starts = [(T0, beta0)] + [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8)
+                                  for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
         sse = [training_sse(sub, sub.predict(with_position_dynamics(model, T, T, b))) for T, b in starts]
         T_start, beta_start = starts[int(np.argmin(sse))]
-        x_fast, after = dynamics_fit(sub, model, sub.train, [T_start, T_start, beta_start, model.dp0_kPa], False)
+        x_fast, after = dynamics_fit(sub, model, sub.train, [T_start, T_start, beta_start, model.dp0_kPa], False,
+                                     True)
         sse_fast = training_sse(sub, sub.predict(after))
+        order = {"training_sse_one_time_constant": sse_fast}
+        symmetric, r_fast = True, None
+        x_two, two = dynamics_fit(sub, model, sub.train, x_fast, False)
+        order["training_sse_opening_closing"] = training_sse(sub, sub.predict(two))
+        if better_by_min_gain(order["training_sse_opening_closing"], sse_fast):
+            r_fast = unseen_half_residual(sub, model, x_fast, False, True)
+            asymmetric, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_two, False, False))
+            order["opening_closing"] = selection
+            if asymmetric:
+                symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
         slow_starts = [(w, tau) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
         sse = [training_sse(sub, sub.predict(with_position_dynamics(after, *x_fast[:3], w, tau)))
                for w, tau in slow_starts]
-        order = {"training_sse_one_mode": sse_fast, "training_sse_best_slow_start": min(sse)}
+        order["training_sse_best_slow_start"] = min(sse)
         slow, x_slow, two = False, None, None
-        if min(sse) <= (1.0 - MIN_GAIN) * sse_fast:  # a slow mode must help from one of its starts already
+        if better_by_min_gain(min(sse), sse_fast):  # a slow mode must help from one of its starts already
             start = list(x_fast) + list(slow_starts[int(np.argmin(sse))])
-            x_slow, two = dynamics_fit(sub, model, sub.train, start, True)
+            x_slow, two = dynamics_fit(sub, model, sub.train, start, True, symmetric)
             order["training_sse_two_modes"] = training_sse(sub, sub.predict(two))
-            if order["training_sse_two_modes"] <= (1.0 - MIN_GAIN) * sse_fast:
-                slow, selection = slow_mode_supported(sub, model, x_fast, x_slow)
-                order.update(selection)
-        x = x_slow if slow else np.append(x_fast, [0.0, 1.0])
-        after = two if slow else after
+            if better_by_min_gain(order["training_sse_two_modes"], sse_fast):
+                if r_fast is None:
+                    r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
+                slow, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_slow, True,
+                                                                                       symmetric))
+                order["slow_mode"] = selection
+        evidence = {"nominal_T_s": T0, "nominal_beta": beta0, "modes": 2 if slow else 1,
+                    "opening_closing": not symmetric, "order_selection": order}
+        return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
+
+    def found(self, sub, x, after, evidence):
+        """Finding of the dynamics x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
+        T0, beta0 = evidence["nominal_T_s"], evidence["nominal_beta"]
         parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
                       "slow_share": float(x[4]), "slow_T_s": float(x[5])}
-        large = (slow or abs(x[0] - T0) >= 0.2 * T0 or abs(x[1] - T0) >= 0.2 * T0 or abs(x[2] - beta0) >= 0.3)
-        evidence = {"nominal_T_s": T0, "nominal_beta": beta0, "modes": 2 if slow else 1, "order_selection": order}
+        large = (parameters["slow_share"] > 0 or abs(x[0] - T0) >= 0.2 * T0 or abs(x[1] - T0) >= 0.2 * T0
+                 or abs(x[2] - beta0) >= 0.3)
         return Finding(self.name, sub.signal, parameters, after, evidence, bool(large))
 
     def change(self, model, parameters, cols):
@@ -293,28 +357,43 @@ class ParameterDrift(Effect):
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """Drift of every parameter with every slow signal fitted (dp0 refitted); the pair of least error kept."""
+        """Drift of every parameter with every slow signal fitted (dp0 refitted); the pair of least error kept. A fold
+        of a cross-validation re-estimates the change of the pair chosen on the record's fitting samples."""
         d = sub.data
-        fits = []
-        for signal in slow_signals(sub):
-            for parameter, scale in DRIFT_SCALES.items():
-                def trial(x, parameter=parameter, signal=signal):
-                    """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
-                    return drifted(model, parameter, signal, d, x[0], x[1])
-
-                fit = least_squares(lambda x: sub.residual(trial(x))[sub.train], [0.0, model.dp0_kPa],
-                                    x_scale=[scale, 2.0], diff_step=1e-3, max_nfev=40)
-                fitted = trial(fit.x)
-                fits.append((training_sse(sub, sub.predict(fitted)), parameter, signal, float(fit.x[0]), fitted))
+        whole = record_view(sub)
+        if whole is not None:
+            found = self.estimate(whole, model)
+            if found is None:
+                return None
+            parameter, signal = found.parameters["parameter"], found.parameters["signal"]
+            _, total, after = self.fit(sub, model, parameter, signal)
+            return self.found(sub, parameter, signal, total, after, found.evidence)
+        fits = [(*self.fit(sub, model, parameter, signal), parameter, signal) for signal in slow_signals(sub)
+                for parameter in DRIFT_SCALES]
         if not fits:
             return None
         fits.sort(key=lambda f: f[0])
-        best, parameter, signal, total, after = fits[0]
+        best, total, after, parameter, signal = fits[0]
+        others = {f"{p} with {s}": sse / max(best, 1e-12) for sse, _, _, p, s in fits[1:]}
+        evidence = {"signal_range": float(np.ptp(d[signal])), "tried": sorted({f[4] for f in fits}),
+                    "training_sse_over_best": others}
+        return self.found(sub, parameter, signal, total, after, evidence)
+
+    def fit(self, sub, model, parameter, signal):
+        """(training sse, change over the record, model) of a drift of ``parameter`` with ``signal`` (dp0 refitted)."""
+        def trial(x):
+            """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
+            return drifted(model, parameter, signal, sub.data, x[0], x[1])
+
+        x = least_squares(lambda x: sub.residual(trial(x))[sub.train], [0.0, model.dp0_kPa],
+                          x_scale=[DRIFT_SCALES[parameter], 2.0], diff_step=1e-3, max_nfev=40).x
+        fitted = trial(x)
+        return training_sse(sub, sub.predict(fitted)), float(x[0]), fitted
+
+    def found(self, sub, parameter, signal, total, after, evidence):
+        """Finding of a drift of ``parameter`` with ``signal`` by ``total`` over the record."""
         unit = "kPa" if parameter == "p0" else "ratio"
         parameters = {"parameter": parameter, "signal": signal, "change_over_record": total, "unit": unit}
-        others = {f"{p} with {s}": sse / max(best, 1e-12) for sse, p, s, _, _ in fits[1:]}
-        evidence = {"signal_range": float(np.ptp(d[signal])), "tried": sorted({f[2] for f in fits}),
-                    "training_sse_over_best": others}
         return Finding(self.name, sub.signal, parameters, after, evidence, abs(total) >= DRIFT_LARGE[parameter])
 
     def change(self, model, parameters, cols):
