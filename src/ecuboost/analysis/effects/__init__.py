@@ -130,8 +130,10 @@ def block_means(values, t_s, mask, block_s=BLOCK_S):
 
 @lru_cache(maxsize=1)
 def bootstrap_picks(n, resamples):
-    """Seeded resample indices (resamples, n) of n blocks, shared by every judgement of one submodel."""
-    picks = np.random.default_rng(0).integers(0, n, size=(resamples, n)).astype(np.int32)
+    """Seeded resample indices (resamples, n) of n blocks, shared by every judgement of one submodel (16-bit while
+    they fit: the compiled sum reads them all for every judgement)."""
+    index = np.uint16 if n <= np.iinfo(np.uint16).max + 1 else np.int32
+    picks = np.random.default_rng(0).integers(0, n, size=(resamples, n)).astype(index)
     picks.flags.writeable = False
     return picks
 
