@@ -162,15 +162,17 @@ def extend_submodel(sub, model, effects):
     accepted, last_round = [], []
     while remaining:
         results = []
+        others = [e for e, _ in accepted]
+        baseline = partial(refit_accepted, model, others) if others else None
         for effect in remaining:
-            others = [e for e, _ in accepted]
             finding = estimate_with(sub, model, effect, others)
             if finding is not None:
-                results.append((effect, judge(sub, model, finding, partial(refit_one, model, effect, others))))
+                results.append((effect, judge(sub, model, finding, partial(refit_one, model, effect, others),
+                                              baseline)))
         supported = [r for r in results if r[1].supported]
         last_round = [f for _, f in results]
         if not supported:
-            pair = supported_pair(sub, model, results, accepted)
+            pair = supported_pair(sub, model, results, accepted, baseline)
             if pair is None:
                 break
             model, accepted = pair
@@ -187,14 +189,16 @@ def extend_submodel(sub, model, effects):
     return model, [f for _, f in accepted] + rejected
 
 
-def supported_pair(sub, model, results, accepted):
-    """Two candidates that only together give a supported gain (interacting effects): (model, accepted) or None."""
+def supported_pair(sub, model, results, accepted, baseline):
+    """Two candidates that only together give a supported gain over ``baseline`` (``view -> model`` without them, as
+    judge takes it) (interacting effects): (model, accepted) or None."""
     helpful = [(e, f) for e, f in results if f.large_enough and f.gain["heldout"]["relative_gain"] > 0]
     best = None
     for i, (e1, _) in enumerate(helpful):
         for e2, _ in helpful[i + 1:]:
             _, _, after, both = estimate_pair(sub, model, e1, e2, accepted)
-            f2 = judge(sub, model, both[-1][1].replace(after=after), partial(refit_pair, model, e1, e2, accepted))
+            f2 = judge(sub, model, both[-1][1].replace(after=after), partial(refit_pair, model, e1, e2, accepted),
+                       baseline)
             f1 = both[-2][1]
             if f2.supported and f1.large_enough and f2.large_enough and (
                     best is None or f2.gain["heldout"]["relative_gain"] > best[0]):
@@ -206,6 +210,16 @@ def supported_pair(sub, model, results, accepted):
                     evidence=dict(f1.evidence, accepted_with=f2.name))
     f2 = f2.replace(evidence=dict(f2.evidence, accepted_with=f1.name))
     return after, before + [(e1, f1), (e2, f2)]
+
+
+def refit_accepted(model, accepted, view):
+    """``model`` with its free parameters and the accepted effects re-estimated on the fold ``view``: the baseline a
+    candidate is judged against under cross-validation, refitted as the candidate's own fold model is."""
+    model = view.fit_free(model)
+    for effect in accepted:
+        again = effect.estimate(view, model)
+        model = model if again is None else again.after
+    return model
 
 
 def refit_one(model, effect, accepted, view):
