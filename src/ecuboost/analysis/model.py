@@ -58,6 +58,10 @@ class Model:
     dyn_T: np.ndarray
     dyn_beta: np.ndarray
     drift: Drift = None
+    play_start: float = 0.0
+    """Where the hysteresis play sits at the first sample, from -1 (the duty had fallen to its first value) to +1 (it
+    had risen): the held duty starts at u[0] - play_start * hysteresis_pct / 2. A record does not show the duty before
+    it, so this is estimated with the width."""
     close_ratio: float = 1.0
     """Time constant of the position dynamics while closing over the one while opening (dyn_T)."""
     slow_share: float = 0.0

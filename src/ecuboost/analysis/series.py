@@ -24,10 +24,11 @@ def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plate
 
 
 @array_kernel
-def play(u_pct, width_pct):
-    """Duty (%) seen through the actuator hysteresis of total width width_pct (%) over the series u_pct."""
+def play(u_pct, width_pct, start=0.0):
+    """Duty (%) seen through the actuator hysteresis of total width width_pct (%) over the series u_pct, held at first
+    at u_pct[0] - start * width_pct / 2 (start +1: the duty had risen to its first value, -1: it had fallen)."""
     out = np.empty(u_pct.size)
-    held = u_pct[0]
+    held = u_pct[0] - start * 0.5 * width_pct
     for i in range(u_pct.size):
         held = actuator.hysteresis(u_pct[i], held, width_pct)
         out[i] = held

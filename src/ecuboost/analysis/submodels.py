@@ -151,13 +151,14 @@ def map_pressure(model, cols):
         """The series through the play and the map."""
         u = cols["wg_dc"]
         if model.hysteresis_pct > 0.0:
-            u = series.play(u, model.hysteresis_pct)
+            u = series.play(u, model.hysteresis_pct, model.play_start)
         return series.pressure_series(SHAPES[model.shape], u, p_ac, p_bc, model.u_min, model.u_max, model.alpha,
                                       model.plateau_pct)
 
     p_ac, p_bc = feeding_pressure(model, "p_ac", cols), feeding_pressure(model, "p_bc", cols)
-    return MAP_PRESSURES.get(evaluate, (cols["wg_dc"], p_ac, p_bc), (
-        model.shape, model.u_min, model.u_max, model.alpha, model.plateau_pct, model.hysteresis_pct))
+    return MAP_PRESSURES.get(evaluate, (cols["wg_dc"], p_ac, p_bc), (model.shape, model.u_min, model.u_max, model.alpha,
+                                                                      model.plateau_pct, model.hysteresis_pct,
+                                                                      model.play_start))
 
 
 def actuator_pressure(model, cols):

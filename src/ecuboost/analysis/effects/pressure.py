@@ -8,6 +8,9 @@ from ecuboost.numeric import SHAPES
 MAX_DELAY_S = 0.5
 MAX_HYSTERESIS_PCT = 16.0
 MAX_PLATEAU_PCT = 20.0
+PLAY_STARTS = (-1.0, 0.0, 1.0)
+"""Starts of the hysteresis play tried on the grid (Model.play_start): the duty had fallen to its first value, the
+middle, it had risen."""
 
 
 @register
@@ -80,14 +83,25 @@ class ActuatorHysteresis(Effect):
         return "actuator.hysteresis_pct", "hysteresis_pct"
 
     def estimate(self, sub, model):
-        """Width (% duty) of least training error on a grid, then least squares together with u_max."""
+        """Width (% duty) of least training error on a grid (each width with the play starting at either edge or in
+        the middle, PLAY_STARTS), then least squares of width, start and u_max."""
         grid = np.arange(0.0, MAX_HYSTERESIS_PCT + 1e-9, 0.5)
-        sse = grid_sse(lambda w: training_sse(sub, sub.predict(model.replace(hysteresis_pct=w))), grid)
-        start = max(0.0, refine_minimum(grid, sse))
-        after = sub.fit(model.replace(hysteresis_pct=start), ("hysteresis_pct", "u_max"), [start, model.u_max],
-                        [0.0, model.u_min + model.plateau_pct + 5.0], [2.0 * MAX_HYSTERESIS_PCT, 100.0])
+        starts = {}
+
+        def best_start(w):
+            """Training sse of width w (% duty) at its best start of PLAY_STARTS (kept in ``starts``)."""
+            sse = [training_sse(sub, sub.predict(model.replace(hysteresis_pct=w, play_start=s))) for s in PLAY_STARTS]
+            starts[w] = PLAY_STARTS[int(np.argmin(sse))]
+            return min(sse)
+
+        sse = grid_sse(best_start, grid)
+        width0 = max(0.0, refine_minimum(grid, sse))
+        start0 = starts[float(grid[int(np.argmin(sse))])]
+        after = sub.fit(model.replace(hysteresis_pct=width0, play_start=start0), ("hysteresis_pct", "play_start", "u_max"),
+                        [width0, start0, model.u_max], [0.0, -1.0, model.u_min + model.plateau_pct + 5.0],
+                        [2.0 * MAX_HYSTERESIS_PCT, 1.0, 100.0])
         width = after.hysteresis_pct
-        evidence = {"rising_minus_falling_kPa": rising_falling(sub, model)}
+        evidence = {"rising_minus_falling_kPa": rising_falling(sub, model), "play_start": after.play_start}
         large = abs(width - sub.nominal.hysteresis_pct) >= 1.0
         return Finding(self.name, sub.signal, {"hysteresis_pct": width}, after, evidence, large)
 
