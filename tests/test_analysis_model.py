@@ -24,6 +24,13 @@ def test_play_operator_hand_worked():
     np.testing.assert_allclose(series.play(u, 4.0), [50.0, 50.0, 54.0, 54.0, 52.0, 49.0])
 
 
+def test_play_starts_at_the_edge_the_duty_came_from():
+    u = np.array([50.0, 51.0, 53.0, 49.0, 47.0])
+    # start +1: the duty had risen to 50, the play holds 2 below it; -1: it had fallen, 2 above
+    np.testing.assert_allclose(series.play(u, 4.0, 1.0), [48.0, 49.0, 51.0, 51.0, 49.0])
+    np.testing.assert_allclose(series.play(u, 4.0, -1.0), [52.0, 52.0, 52.0, 51.0, 49.0])
+
+
 def test_delayed_shifts_by_fractional_samples():
     t = np.arange(10) * 0.1
     x = t * 10.0

@@ -7,7 +7,8 @@ import pytest
 import synthetic
 
 from ecuboost.analysis import extend, loading, submodels, validation
-from ecuboost.analysis.effects import EFFECTS
+from ecuboost.analysis.effects import EFFECTS, Finding, heldout_residual, judge
+from ecuboost.analysis.model import nominal_model
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
 
@@ -146,3 +147,33 @@ def test_a_fold_too_small_to_estimate_the_feedforward_keeps_the_model_it_started
     assert effect.estimate(fold, analysis.fitted) is None
     assert extend.refit_one(analysis.fitted, effect, [], fold) is analysis.fitted
     assert extend.refit_pair(analysis.fitted, effect, effect, [], fold) is analysis.fitted
+
+
+def test_under_cross_validation_a_change_of_nothing_gains_nothing():
+    # the baseline is refitted per fold as the candidate is: neither has seen the samples that judge it
+    cols, _ = synthetic.generate(23, effects={}, duration_s=8.0, fs_hz=50.0)
+    data = loading.prepare(cols, "short")
+    scheme = validation.choose(data)
+    sub = submodels.build(data, scheme)[0]["pressure"]
+    model = sub.fit_free(nominal_model())
+    refitted = heldout_residual(sub, model, lambda view: extend.refit_accepted(model, [], view))
+    in_sample = sub.residual(model)
+    assert scheme.refit and np.mean(refitted[sub.heldout] ** 2) > np.mean(in_sample[sub.heldout] ** 2)
+    nothing = judge(sub, model, Finding("nothing", "p_wg", {}, model), lambda view: view.fit_free(model),
+                    lambda view: extend.refit_accepted(model, [], view))
+    assert nothing.gain["heldout"]["relative_gain"] == 0.0 and not nothing.supported
+
+
+@pytest.mark.parametrize("start", [-1.0, 1.0])
+def test_the_hysteresis_play_state_at_the_start_of_a_short_record_is_estimated_with_its_width(start):
+    cols, _ = synthetic.generate(24, effects={}, duration_s=8.0, fs_hz=50.0)
+    truth = nominal_model().replace(hysteresis_pct=8.0, play_start=start)
+    noise = np.random.default_rng(24).normal(0.0, 0.5, (2, cols["t"].size))
+    p_wg = submodels.actuator_pressure(truth, cols)
+    cols["p_wg"] = p_wg + noise[0]
+    cols["wg_pos"] = submodels.predict_position(truth, cols, p_wg, 50.0) + noise[1]
+    analysis = extend.analyse(loading.prepare(cols, "short"))
+    found = {f.name: f for f in analysis.findings if f.supported}
+    assert set(found) == {"actuator_hysteresis"}, {n: f.parameters for n, f in found.items()}
+    assert abs(found["actuator_hysteresis"].parameters["hysteresis_pct"] - 8.0) <= 1.0
+    assert found["actuator_hysteresis"].evidence["play_start"] * start >= 0.5

@@ -7,6 +7,9 @@ from ecuboost.analysis.effects import Effect, Finding, grid_sse, refine_minimum,
 from ecuboost.analysis.submodels import measured, sensor_lag
 
 MAX_LAG_S = 0.6
+MIN_LAG_SAMPLES = 2.0
+"""Smallest lag (sample intervals) that counts: a shorter one changes about one sample after each step of the input,
+as much as where the step fell within its sample interval does (the log does not say)."""
 MIN_BIAS = 0.3
 """Smallest offset (signal units) that counts, beyond what the reconstruction of sparse inputs can produce."""
 PLANT_KNOBS = {"sensor_bias": ("sensor.p_ic_bias_kPa", "bias"), "sensor_lag": ("sensor.p_ic_lag_s", "lag_s")}
@@ -102,7 +105,7 @@ class SensorLag(SensorEffect):
         tau = max(0.0, refine_minimum(grid, sse))
         after = sub.fit_free(model.with_sensor(sub.signal, lag_s=tau))
         nominal = sub.nominal.sensor(sub.signal).lag_s
-        large = abs(tau - nominal) >= max(1.0 / d.fs_hz, 0.01)  # a lag under one sample is not resolved
+        large = abs(tau - nominal) >= max(MIN_LAG_SAMPLES / d.fs_hz, 0.01)
         return Finding(self.name, sub.signal, {"lag_s": tau}, after, {"nominal_lag_s": nominal}, large)
 
     def draw_signed(self, rng, sign, nominal):
