@@ -108,6 +108,17 @@ def test_a_lag_of_the_p_wg_sensor_is_not_taken_for_position_dynamics():
     assert set(found) == {("sensor_lag", "p_wg")}, {k: f.parameters for k, f in found.items()}
 
 
+def test_a_position_sensor_bias_is_told_from_the_opening_pressure_by_the_closed_valve_and_boost_stays_clean():
+    cols, truth = synthetic.generate_signals(1355)  # wg_pos read 5.09 % low: the closed valve reads about -5 %
+    assert set(truth) == {"sensor_bias"} and truth["sensor_bias"]["sensor"] == "wg_pos"
+    data = loading.prepare(cols, "offset position")
+    analysis = extend.analyse(data)
+    found = {(f.name, f.signal): f for f in analysis.findings if f.supported}
+    assert set(found) == {("sensor_bias", "wg_pos")}, {k: f.parameters for k, f in found.items()}
+    assert EFFECTS["sensor_bias"].matches(truth["sensor_bias"], found["sensor_bias", "wg_pos"].parameters, data.fs_hz)
+    assert abs(analysis.extended.dp0_kPa) < 0.2  # the bias is not traded for an opening-pressure offset
+
+
 def generate_with(effects, seed, duration_s=40.0, fs_hz=80.0):
     """``synthetic.generate_signals`` with the given hidden ``effects`` instead of drawn ones."""
     return synthetic.generate_signals(seed, duration_s=duration_s, fs_hz=fs_hz, effects=effects)

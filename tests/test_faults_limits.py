@@ -126,6 +126,13 @@ def test_unreadable_samples_are_masked_counted_and_named():
     assert np.isfinite(columns["wg_dc"]).all()
 
 
+def test_a_closed_wastegate_read_through_an_offset_position_sensor_is_kept():
+    columns = {"t": np.arange(4.0), "wg_pos": np.array([-6.0, 50.0, 106.0, -30.0])}
+    warnings = mask_unreadable(columns, "x.csv")
+    assert np.isfinite(columns["wg_pos"][:3]).all() and np.isnan(columns["wg_pos"][3])
+    assert len(warnings) == 1
+
+
 def _supported(report_path):
     """Return {effect name: parameters} of the supported effects in an analyze JSON report."""
     report = json.loads(report_path.read_text())

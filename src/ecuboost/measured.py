@@ -67,12 +67,14 @@ PRESSURE_COLUMNS = ("p_ic", "p_amb", "p_ref", "p_wg", "p_ac", "p_bc", "p_im")
 """The schema's pressure columns (kPa)."""
 READABLE = {
     "N": (0.0, 20000.0), "wg_dc": (0.0, 100.0), "T_amb": (200.0, 350.0), "m_air": (0.0, 5.0),
-    "throttle": (0.0, 100.0), "wg_pos": (-5.0, 105.0), "w_tc": (0.0, 50000.0),
+    "throttle": (0.0, 100.0), "wg_pos": (-20.0, 120.0), "w_tc": (0.0, 50000.0),
     **{name: (1.0, 1000.0) for name in PRESSURE_COLUMNS},
 }
 """What a sensor can read, per schema column (units of SCHEMA_UNITS): absolute pressures 1..1000 kPa,
-duty and throttle 0..100 %, wastegate position -5..105 % (a little past its ends), speeds, flow and
-temperature far beyond any engine's. A sample outside is a sensor or logging fault, not a measurement."""
+duty and throttle 0..100 %, wastegate position -20..120 % (past its ends by what an offset or
+miscalibrated position sensor reads: a closed valve read at -6 % is a measurement, and its samples
+are the ones that tell the sensor's bias from the opening pressure), speeds, flow and temperature far
+beyond any engine's. A sample outside is a sensor or logging fault, not a measurement."""
 
 
 def mask_unreadable(columns, source) -> list:
