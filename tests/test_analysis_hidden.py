@@ -140,6 +140,11 @@ def test_each_effect_alone_is_found_with_its_parameter(name):
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
 
 
+@pytest.mark.parametrize("generator", (synthetic.generate, synthetic.generate_plant), ids=lambda g: g.__name__)
+def test_hidden_effects_in_short_records_are_found(capsys, generator):
+    check(capsys, SHORT_EFFECT_SEEDS[:4], SHORT_CLEAN_SEEDS[:2], synthetic.with_length(generator, *SHORT_LENGTH_S))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("generator", (synthetic.generate, synthetic.generate_plant), ids=lambda g: g.__name__)
 def test_hidden_effects_in_short_records_many_seeds(capsys, generator):
