@@ -59,7 +59,17 @@ def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slo
 FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
 """Bounds of T_open (s), T_close (s), beta, dp0 (kPa)."""
 SLOW_BOUNDS = ([0.0, 0.3], [0.8, 20.0])
-"""Bounds of the slow mode's share and time constant (s)."""
+"""Bounds of the slow mode's share and time constant (s) ..."""
+SLOW_SETTLES = 3.0
+"""... whose time constant is also at most the record's span over this: a mode that does not settle within the record
+is a gain or a drift, not a mode."""
+
+
+def slow_bounds(sub):
+    """(lower, upper) bounds of the slow mode's share and time constant (s) on the record of ``sub``."""
+    t = sub.data["t"]
+    return SLOW_BOUNDS[0], [SLOW_BOUNDS[1][0], max(SLOW_BOUNDS[0][1] * 2.0,
+                                                   min(SLOW_BOUNDS[1][1], float(t[-1] - t[0]) / SLOW_SETTLES))]
 ORDER_BLOCKS = 12
 """Contiguous blocks (at least ORDER_BLOCK_S each) of the training samples dealt alternately into the two halves that
 select the order of the position dynamics."""
@@ -76,7 +86,7 @@ def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False)
 
     lower, upper = FAST_BOUNDS
     if slow:
-        lower, upper = lower + SLOW_BOUNDS[0], upper + SLOW_BOUNDS[1]
+        lower, upper = lower + slow_bounds(sub)[0], upper + slow_bounds(sub)[1]
     x = np.clip(np.asarray(start, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
     free = [i for i in range(len(lower)) if not (symmetric and i == 1) and not (hold_dp0 and i == 3)]
 
@@ -181,7 +191,7 @@ class PositionDynamics(Effect):
             order["opening_closing"] = selection
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
-        slow_starts = [(w, tau) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
+        slow_starts = [(w, min(tau, slow_bounds(sub)[1][1])) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
         sse = [training_sse(sub, sub.predict(with_position_dynamics(after, *x_fast[:3], w, tau)))
                for w, tau in slow_starts]
         order["training_sse_best_slow_start"] = min(sse)
