@@ -8,7 +8,7 @@ import synthetic
 
 from ecuboost.analysis import extend, loading
 from ecuboost.analysis.effects import EFFECTS
-from ecuboost.analysis.submodels import grid_weights
+from ecuboost.analysis.submodels import grid_weights, nearest_nodes
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
@@ -21,6 +21,39 @@ def test_grid_weights_are_bilinear_hand_worked():
     assert nodes[0].tolist() == [1, 2, 4, 5] and np.allclose(weights[0], 0.25)
     # below the axis: clamped onto the first row and column
     assert np.isclose(np.sum(weights[1][nodes[1] == 0]), 1.0)
+
+
+def test_nearest_nodes_hand_worked():
+    nodes = nearest_nodes(np.array([3240.0, 3260.0, 2000.0]), np.array([174.0, 176.0, 300.0]),
+                          np.array([3000.0, 3500.0]), np.array([170.0, 180.0, 190.0]))
+    # 3240 rpm is nearer the 3000 row, 3260 the 3500 row; 174 kPa nearer 170, 176 nearer 180; beyond: the edge
+    assert nodes.tolist() == [0 * 3 + 0, 1 * 3 + 1, 0 * 3 + 2]
+
+
+def test_a_node_the_pull_stops_short_of_is_its_own_bin_not_an_extrapolation():
+    # 8 s at 20 Hz from 3000 to 3360 rpm on target; the feedback share steps from 0 to -1.3 % at 3150 rpm
+    rng = np.random.default_rng(2)
+    t = np.arange(0.0, 8.0, 0.05)
+    N = 3000.0 + 45.0 * t
+    u_ff = 52.0 - 0.02 * (N - 3000.0)
+    u_fb = np.where(N < 3150.0, 0.0, -1.3) + rng.normal(0.0, 0.3, t.size)
+    cols = {"t": t, "N": N, "wg_dc": u_ff + u_fb, "u_ff": u_ff, "p_ref": np.full(t.size, 170.0),
+            "p_ic": 170.0 + rng.normal(0.0, 0.3, t.size), "p_amb": np.full(t.size, 100.0),
+            "T_amb": np.full(t.size, 293.0), "throttle": np.full(t.size, 100.0)}
+    cal = load_calibration()
+    analysis = extend.analyse(loading.prepare(cols, "short pull"), calibration=cal)
+    sub = analysis.submodels["feedforward"]
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    bins = {b["N_rpm"]: b for b in f.parameters["bins"]}
+    assert set(bins) == {3000.0, 3500.0}
+    on = sub.train
+    for node, nearest in ((3000.0, N < 3250.0), (3500.0, N >= 3250.0)):
+        expected = float(np.mean(sub.data["u_fb"][on & nearest]))
+        assert bins[node]["correction_pct"] == pytest.approx(expected, abs=1e-9)
+        assert bins[node]["samples_s"] == pytest.approx(np.sum(on & nearest) / 20.0)
+    # the 3500 rpm bin holds what its samples show (-1.3 %), not the line through 3000..3360 rpm carried to 3500
+    assert abs(bins[3500.0]["correction_pct"] + 1.3) < 0.3
+    assert not f.supported
 
 
 @pytest.fixture(scope="module")

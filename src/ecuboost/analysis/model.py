@@ -74,8 +74,6 @@ class Model:
     actuator map."""
     ff_correction: np.ndarray = None
     """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
-    fb_per_kPa: float = 0.0
-    """Feedback share (% duty) per kPa of boost error p_ref - p_ic in closed-loop data (about -1/plant gain)."""
 
     def replace(self, **changes) -> "Model":
         """Copy with the given fields changed."""

@@ -476,10 +476,8 @@ class FeedforwardModel(Submodel):
 
     u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
     the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
-    is the correction, bilinear over the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
-    cells), plus fb_per_kPa times the boost error p_ref - p_ic: with a quasi-static plant of gain K
-    (kPa per % duty) the duty falls short of the needed one by (p_ref - p_ic)/K while boost is off
-    target, as in a speed ramp (fb_per_kPa about -1/K, the free parameter of this submodel).
+    is the correction per node of the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
+    cells), bilinear as the ECU interpolates its map; every sample also belongs to the bin of its nearest node.
     """
 
     TOLERANCE_KPA = 3.0
@@ -495,13 +493,14 @@ class FeedforwardModel(Submodel):
     calibration: object = None
 
     def __post_init__(self):
-        """Masks, the duty cap, the feedforward grid and every sample's bilinear weights on it."""
+        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node."""
         d = self.data
         self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
                                                                              self.calibration.u_hi)
         self.cap = duty_cap(d["wg_dc"], self.u_hi)
         self.N_axis, self.p_ref_axis = self.grid()
         self.nodes, self.weights = grid_weights(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
+        self.bins = nearest_nodes(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
         super().__post_init__()
 
     def grid(self):
@@ -536,27 +535,15 @@ class FeedforwardModel(Submodel):
         ok = (d["fault"] == 0) if "fault" in d else True
         return super().restriction() & self.on_target() & inside & ok
 
-    def boost_error(self):
-        """p_ref - p_ic (kPa)."""
-        return self.data["p_ref"] - self.data["p_ic"]
-
     def unsensed(self, model):
-        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid, plus the error term."""
-        share = model.fb_per_kPa * self.boost_error()
+        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid (0 without one)."""
         if model.ff_correction is None:
-            return share
-        return share + np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
+            return np.zeros(len(self.data))
+        return np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
 
     def predict(self, model):
         """Predicted feedback share (% duty); it has no sensor of its own."""
         return self.unsensed(model)
-
-    def fit_free(self, model):
-        """Least-squares fb_per_kPa (% duty per kPa) on the training samples, the correction held; return the model."""
-        e = self.boost_error()[self.train]
-        r = self.residual(model.replace(fb_per_kPa=0.0))[self.train]
-        denom = float(np.dot(e, e))
-        return model.replace(fb_per_kPa=float(np.dot(e, r) / denom) if denom > 0 else 0.0)
 
 
 def duty_cap(wg_dc, u_hi, share=0.02):
@@ -565,6 +552,13 @@ def duty_cap(wg_dc, u_hi, share=0.02):
     if top < u_hi - 0.5 and np.mean(wg_dc >= top - 0.1) >= share:
         return top
     return u_hi
+
+
+def nearest_nodes(x, y, x_axis, y_axis):
+    """Flat index of the node of the grid x_axis by y_axis nearest to each point (x, y), per axis."""
+    i = np.abs(np.asarray(x)[:, None] - x_axis[None, :]).argmin(axis=1)
+    j = np.abs(np.asarray(y)[:, None] - y_axis[None, :]).argmin(axis=1)
+    return i * y_axis.size + j
 
 
 def grid_weights(x, y, x_axis, y_axis):

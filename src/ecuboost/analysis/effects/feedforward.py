@@ -1,13 +1,13 @@
 """The feedforward_error effect: in closed-loop data the feedback share stays away from zero where the map is off.
 
-Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is the
-least-squares fit of the on-target feedback share u_fb by the map's own bilinear interpolation and the
-boost error (see FeedforwardModel), with a light coupling of neighbouring nodes that both have data, so
-that data between two columns move both and a node at the edge of the data does not trade off against
-its neighbour. A node is
-supported when it carries at least MIN_NODE_S seconds of samples and its 95 % confidence interval
-(sample covariance, inflated by the samples per BLOCK_S block: the samples are correlated) is
-narrower than MAX_CI_PCT either side. Unsupported nodes keep the map's duty (no extrapolation).
+Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is the mean
+on-target feedback share u_fb of the samples nearest to that node (its bin: half a cell either side), as a
+tuner averages the logged feedback per speed bin. A node is estimated from its own bin only: a node the data
+do not reach is not extrapolated from its neighbour's data, and a transient the feedback share goes through
+in one bin (the turbo speeding up, the integrator settling) moves that bin alone. A node is supported when
+its bin carries at least MIN_NODE_S seconds of samples and its 95 % confidence interval (residual variance
+about the bin means, inflated by the samples per BLOCK_S block: the samples are correlated) is narrower than
+MAX_CI_PCT either side. Unsupported nodes keep the map's duty.
 """
 
 import numpy as np
@@ -17,51 +17,24 @@ from ecuboost.analysis.effects import BLOCK_S, Effect, Finding, register
 MIN_CORRECTION_PCT = 2.0
 """Smallest supported correction (% duty) that counts."""
 MIN_NODE_S = 1.0
-"""Least sample weight (s of samples) of a supported node."""
+"""Least samples (s) in a supported node's bin."""
 MAX_CI_PCT = 1.5
 """Widest half confidence interval (% duty) of a supported node."""
-COUPLING = 1e-2
-"""Weight of the equal-neighbours term (along N and p_ref), relative to the largest node weight."""
 Z_95 = 1.96
 
 
-def neighbour_differences(n_N, n_p, width, weight):
-    """Rows e_a - e_b (``width`` columns) for every pair of neighbouring nodes of an n_N x n_p grid both with data."""
-    pairs = [(i * n_p + j, i * n_p + j + 1) for i in range(n_N) for j in range(n_p - 1)]
-    pairs += [(i * n_p + j, (i + 1) * n_p + j) for i in range(n_N - 1) for j in range(n_p)]
-    pairs = [(a, b) for a, b in pairs if weight[a] > 0 and weight[b] > 0]
-    D = np.zeros((len(pairs), width))
-    for row, (a, b) in enumerate(pairs):
-        D[row, a], D[row, b] = 1.0, -1.0
-    return D
-
-
-def node_fit(sub, rows):
-    """Corrections (% duty), half 95 % intervals (% duty), sample weights (s) per grid node and fb_per_kPa.
-
-    Least squares of u_fb on the bilinear node weights and the boost error, from the samples ``rows``.
-    """
-    n_N, n_p = sub.N_axis.size, sub.p_ref_axis.size
-    k = n_N * n_p
-    idx, w, y, e = sub.nodes[rows], sub.weights[rows], sub.data["u_fb"][rows], sub.boost_error()[rows]
-    pairs = (idx[:, :, None] * k + idx[:, None, :]).ravel()
-    A = np.zeros((k + 1, k + 1))
-    A[:k, :k] = np.bincount(pairs, weights=(w[:, :, None] * w[:, None, :]).ravel(), minlength=k * k).reshape(k, k)
-    A[:k, k] = A[k, :k] = np.bincount(idx.ravel(), weights=(w * e[:, None]).ravel(), minlength=k)
-    A[k, k] = float(np.dot(e, e))
-    b = np.append(np.bincount(idx.ravel(), weights=(w * y[:, None]).ravel(), minlength=k), float(np.dot(e, y)))
-    weight = np.bincount(idx.ravel(), weights=w.ravel(), minlength=k)
-    scale = max(float(np.max(np.diag(A))), 1.0)
-    D = neighbour_differences(n_N, n_p, k + 1, weight)
-    H = A + COUPLING * scale * (D.T @ D) + 1e-9 * scale * np.eye(k + 1)
-    H_inv = np.linalg.inv(H)
-    x = H_inv @ b
-    r = y - np.sum(x[idx] * w, axis=1) - x[k] * e
+def bin_fit(sub, rows):
+    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``:
+    the mean feedback share of the samples in each node's bin."""
+    k = sub.N_axis.size * sub.p_ref_axis.size
+    node, y = sub.bins[rows], sub.data["u_fb"][rows]
+    count = np.bincount(node, minlength=k)
+    correction = np.bincount(node, weights=y, minlength=k) / np.maximum(count, 1)
+    r = y - correction[node]
+    sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
-    sigma2 = float(np.sum(r * r)) / max(r.size - 1, 1)
-    cov = sigma2 * per_block * (H_inv @ A @ H_inv)
-    ci = Z_95 * np.sqrt(np.maximum(np.diag(cov), 0.0))
-    return x[:k], ci[:k], weight / sub.data.fs_hz, float(x[k])
+    ci = Z_95 * np.sqrt(sigma2 * per_block / np.maximum(count, 1))
+    return correction, ci, count / sub.data.fs_hz
 
 
 def spool_phases(sub):
@@ -87,10 +60,10 @@ class FeedforwardError(Effect):
         """Corrections per node fitted on the training samples; only supported nodes enter the model."""
         if sub.train.sum() < 10:
             return None
-        c, ci, weight, fb_per_kPa = node_fit(sub, sub.train)
+        c, ci, weight = bin_fit(sub, sub.train)
         supported = (weight >= MIN_NODE_S) & (ci <= MAX_CI_PCT)
         correction = np.where(supported, c, 0.0).reshape(sub.N_axis.size, sub.p_ref_axis.size)
-        after = sub.fit_free(model.replace(ff_correction=correction, fb_per_kPa=fb_per_kPa))
+        after = model.replace(ff_correction=correction)
         bins = []
         for node in np.flatnonzero(weight > 0):
             i, j = divmod(int(node), sub.p_ref_axis.size)
@@ -101,7 +74,6 @@ class FeedforwardError(Effect):
                          "samples_s": float(weight[node]), "supported": bool(supported[node]), "note": note})
         spool = spool_phases(sub)
         evidence = {"on_target_samples": int(sub.train.sum()), "duty_cap_pct": sub.cap,
-                    "feedback_per_kPa_of_boost_error": after.fb_per_kPa,
                     "spool_phases_at_cap": spool, "spool_s": float(np.sum(sub.spooling())) / sub.data.fs_hz}
         large = bool(supported.any()) and float(np.max(np.abs(c[supported]))) >= MIN_CORRECTION_PCT
         return Finding(self.name, sub.signal, {"bins": bins}, after, evidence, large)
