@@ -6,7 +6,8 @@ driving input or changes along the same hats (p_bc + (p_ac - p_bc) s(u) is one s
 error on held-out halves of the training blocks, seen through a first-order lag of time constant tau_s. The map and
 tau_s are refitted on the training samples for every model the fallback predicts with (linear least squares,
 tau_s by a bounded scalar search: both profiled out), so the effects a fallback can carry (transport delay and
-play on the duty, an aliased pulsation on the output) are estimated and judged on it as on a nominal path.
+play on the duty, an aliased pulsation on the output) are estimated and judged on it as on a nominal path, on the
+held-out samples whose inputs stay within their training range (the map is not judged where it extrapolates).
 """
 
 from dataclasses import dataclass
@@ -62,6 +63,24 @@ class EmpiricalModel(Submodel):
         u = self.data[self.inputs[0]][self.usable]
         self.knots = np.unique(np.quantile(u, np.linspace(0.0, 1.0, KNOTS)))
         self.others = [n for n in self.inputs[1:] if varies(self.data[n][self.usable])]
+        self.heldout = self.heldout & self.within(self.train)
+
+    def within(self, train):
+        """Samples whose driving and other varying inputs lie within their range over the samples ``train``: an
+        empirical map fitted there says nothing outside it (held-out samples beyond it judge no effect)."""
+        inside = np.full(len(self.data), bool(train.any()))
+        if not train.any():
+            return inside
+        for name in (self.inputs[0], *self.others):
+            x = self.data[name]
+            inside &= (x >= x[train].min()) & (x <= x[train].max())
+        return inside
+
+    def view(self, train, heldout):
+        """The fallback fitted on ``train`` and judged on the samples of ``heldout`` within its inputs' range there."""
+        out = super().view(train, heldout)
+        out.heldout = out.heldout & self.within(out.train)
+        return out
 
     def restriction(self):
         """The path's usable samples."""

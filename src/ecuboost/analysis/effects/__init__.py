@@ -119,13 +119,14 @@ def moves(sub):
     return y.size > 0 and not whiteness(y - y.mean(), sub.data.fs_hz)["white"]
 
 
-def block_means(values, t_s, mask, block_s=BLOCK_S):
-    """Means of ``values`` over consecutive blocks of block_s (s) restricted to ``mask`` (empty blocks dropped)."""
+def block_means(values, t_s, mask, block_s=BLOCK_S, weighted=False):
+    """Means of ``values`` over consecutive blocks of block_s (s) restricted to ``mask`` (empty blocks dropped);
+    ``weighted``: each times its sample count over the mean count, so a block the mask cuts short weighs less."""
     block = np.floor((t_s[mask] - t_s[0]) / block_s).astype(np.int64)
     counts = np.bincount(block)
     sums = np.bincount(block, weights=values[mask])
     keep = counts > 0
-    return sums[keep] / counts[keep]
+    return sums[keep] / (counts[keep].mean() if weighted else counts[keep])
 
 
 @lru_cache(maxsize=1)
@@ -179,7 +180,7 @@ def judge(sub, before, finding, refit, baseline=None) -> Finding:
     r1_train = sub.residual(finding.after)
     r1 = heldout_residual(sub, finding.after, refit)
     t = sub.data["t"]
-    d = block_means(r0 * r0 - r1 * r1, t, sub.heldout)
+    d = block_means(r0 * r0 - r1 * r1, t, sub.heldout, weighted=True)
     mse0 = float(np.mean(r0[sub.heldout] ** 2))
     mse1 = float(np.mean(r1[sub.heldout] ** 2))
     confidence = bootstrap_confidence(d)
