@@ -34,7 +34,13 @@ def bin_fit(sub, rows):
     sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
     ci = Z_95 * np.sqrt(sigma2 * per_block / np.maximum(count, 1))
-    return correction, ci, count / sub.data.fs_hz
+    return correction, ci, count * seconds_per_sample(sub.data)
+
+
+def seconds_per_sample(data):
+    """Seconds (s) of record one valid sample stands for: the grid step over the share of valid samples (a jittered
+    log leaves grid points far from any logged sample invalid; the log covered them all the same)."""
+    return 1.0 / (data.fs_hz * max(float(np.mean(data.valid)), 1e-9))
 
 
 def spool_phases(sub):
