@@ -31,9 +31,9 @@ def _wait_for(condition, process, timeout_s=120.0) -> None:
         time.sleep(0.05)
 
 
-def _long_scenario(tmp_path) -> Path:
-    """Return the demo scenario stretched to 600 s, so a signal always lands while it runs."""
-    text = (SCENARIOS / "demo.toml").read_text().replace("duration = 12.0", "duration = 600.0")
+def _long_scenario(tmp_path, duration_s=600.0) -> Path:
+    """Return the demo scenario stretched to duration_s (s), so a signal always lands while it runs."""
+    text = (SCENARIOS / "demo.toml").read_text().replace("duration = 12.0", f"duration = {duration_s}")
     path = tmp_path / "long.toml"
     path.write_text(text)
     return path
@@ -138,7 +138,7 @@ def test_tune_on_sigterm_takes_its_sweep_workers_with_it(tmp_path):
 
 def test_analyze_on_sigint_writes_nothing(tmp_path):
     data = tmp_path / "run.csv"
-    sim = run_process(["sim", "--scenario", _long_scenario(tmp_path), "-o", data])
+    sim = run_process(["sim", "--scenario", _long_scenario(tmp_path, 3600.0), "-o", data])  # analysed in > 3 s
     assert sim.returncode == 0, sim.stderr
     process = _start(["analyze", data, "--json", tmp_path / "report.json", "--report", tmp_path / "report"])
     time.sleep(3.0)
