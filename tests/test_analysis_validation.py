@@ -177,3 +177,14 @@ def test_the_hysteresis_play_state_at_the_start_of_a_short_record_is_estimated_w
     assert set(found) == {"actuator_hysteresis"}, {n: f.parameters for n, f in found.items()}
     assert abs(found["actuator_hysteresis"].parameters["hysteresis_pct"] - 8.0) <= 1.0
     assert found["actuator_hysteresis"].evidence["play_start"] * start >= 0.5
+
+
+def test_an_accepted_effect_that_only_stood_in_for_the_others_is_dropped():
+    # 5.35 s of ramps with the map linear and no delay: an offset of p_wg helps while the map and the delay are
+    # estimated around it, and no longer once they are estimated without it
+    cols, truth = synthetic.with_length(synthetic.generate, 5.0, 15.0)(40023)
+    assert set(truth) == {"transport_delay", "pressure_map_shape"}
+    findings = extend.analyse(loading.prepare(cols, "ramps")).findings
+    bias = [f for f in findings if f.name == "sensor_bias" and f.signal == "p_wg"]
+    assert bias and not bias[0].supported and "dropped" in bias[0].evidence
+    assert any(f.name == "pressure_map_shape" and f.supported for f in findings)

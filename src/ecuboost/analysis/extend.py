@@ -166,7 +166,7 @@ def describes(sub, model):
 def extend_submodel(sub, model, effects):
     """Greedy forward selection of supported effects (single, else pairs) on one submodel; return (model, findings)."""
     remaining = list(effects)
-    accepted, last_round = [], []
+    accepted, last_round, start = [], [], model
     while remaining:
         results = []
         others = [e for e, _ in accepted]
@@ -193,7 +193,47 @@ def extend_submodel(sub, model, effects):
         if len(accepted) > 1:
             model, accepted = backfit(sub, model, accepted)
     rejected = [f for f in last_round if not f.supported]
-    return model, [f for _, f in accepted] + rejected
+    dropped = []
+    if sub.scheme.refit:  # a short, cross-validated record, where effects trade with each other most
+        model, accepted, dropped = backward(sub, start, model, accepted)
+    return model, [f for _, f in accepted] + dropped + rejected
+
+
+def backward(sub, start, model, accepted):
+    """Backward elimination: drop an accepted effect (not one of a pair) that the held-out data do not support once the
+    others are estimated without it (it stood in for them); return (model, accepted, dropped findings)."""
+    dropped = []
+    while len(accepted) > 1:
+        for i, (effect, finding) in enumerate(accepted):
+            if "accepted_with" in finding.evidence:
+                continue
+            without, others = estimated_from(sub, start, accepted[:i] + accepted[i + 1:])
+            kinds = [e for e, _ in others]
+            again = estimate_with(sub, without, effect, kinds)
+            judged = None if again is None else judge(sub, without, again, partial(refit_one, without, effect, kinds),
+                                                      partial(refit_accepted, without, kinds))
+            if judged is None or not judged.supported:
+                last = judged or finding
+                dropped.append(last.replace(supported=False, evidence=dict(
+                    last.evidence, dropped="not supported once the other accepted effects are estimated without it")))
+                model, accepted = without, others
+                break
+        else:
+            break
+    return model, accepted, dropped
+
+
+def estimated_from(sub, start, accepted):
+    """The ``accepted`` (effect, finding) pairs estimated one after another from ``start``, then backfitted: (model,
+    accepted)."""
+    model, out = start, []
+    for effect, finding in accepted:
+        again = effect.estimate(sub, model)
+        if again is not None:
+            model = again.after
+            finding = finding.replace(parameters=again.parameters, after=again.after, evidence=again.evidence)
+        out.append((effect, finding))
+    return backfit(sub, model, out) if len(out) > 1 else (model, out)
 
 
 def supported_pair(sub, model, results, accepted, baseline):
