@@ -149,6 +149,30 @@ def test_analyze_on_sigint_writes_nothing(tmp_path):
     assert sorted(p.name for p in files_under(tmp_path)) == ["long.toml", "run.csv"]
 
 
+def test_a_signal_whose_exception_a_callback_dropped_still_ends_the_command_with_nothing_written(tmp_path, capsys,
+                                                                                                  monkeypatch):
+    """As a C callback (numba's cache) does: the handler's exception is raised inside it and dropped there."""
+    from ecuboost.analysis import extend
+    from ecuboost.cli import main
+
+    data = tmp_path / "run.csv"
+    assert main(["sim", "--scenario", str(SCENARIOS / "duty_steps.toml"), "-o", str(data)]) == 0
+    analyse = extend.analyse
+
+    def dropping(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+        except BaseException:  # noqa: B036 - the callback drops whatever is raised in it
+            pass
+        return analyse(*args, **kwargs)
+
+    monkeypatch.setattr(extend, "analyse", dropping)
+    code = main(["analyze", str(data), "--json", str(tmp_path / "report.json"), "--report", str(tmp_path / "report")])
+    assert code == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "ecuboost analyze: interrupted by SIGINT"
+    assert sorted(p.name for p in files_under(tmp_path)) == ["run.csv"]
+
+
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_bench_on_a_signal_during_its_evaluation_finishes_it_and_marks_the_run_partial(signum, tmp_path, capsys,
                                                                                       monkeypatch):

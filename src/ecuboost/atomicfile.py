@@ -10,7 +10,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ecuboost.errors import OutputError
+from ecuboost.errors import OutputError, raise_if_received
 
 
 def _reason(exc) -> str:
@@ -81,7 +81,8 @@ def _umask() -> int:
 
 @contextlib.contextmanager
 def atomic_path(path):
-    """Yield a temporary path beside ``path`` (same suffix); rename it to ``path`` if the block succeeds, else remove it."""
+    """Yield a temporary path beside ``path`` (same suffix); rename it to ``path`` if the block succeeds and no signal
+    ended the command meanwhile, else remove it."""
     path = Path(path)
     output_dir(path.parent)
     try:
@@ -93,6 +94,7 @@ def atomic_path(path):
     temporary = Path(temporary)
     try:
         yield temporary
+        raise_if_received()
         os.replace(temporary, path)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write: {_reason(exc)}") from None

@@ -88,3 +88,14 @@ class Interrupted(BaseException):
     def exit_code(self) -> int:
         """Return the shell's exit code for this signal (130 for SIGINT, 143 for SIGTERM)."""
         return 128 + self.signum
+
+
+RECEIVED = []
+"""Interrupted raised by the command line's signal handler during the current command. A library that runs Python
+inside a C callback (numba's cache, ctypes) drops an exception raised there, so the list keeps it."""
+
+
+def raise_if_received() -> None:
+    """Raise the Interrupted the command line's handler raised, if any (it may have been dropped on its way)."""
+    if RECEIVED:
+        raise RECEIVED[0]

@@ -13,7 +13,7 @@ import importlib
 import signal
 import sys
 
-from ecuboost.errors import EcuboostError, Interrupted
+from ecuboost.errors import RECEIVED, EcuboostError, Interrupted, raise_if_received
 
 COMMANDS = {
     "demo": "run the HIL bench on the default scenario and calibration, print metrics",
@@ -38,10 +38,6 @@ def _overview() -> str:
     width = max(map(len, COMMANDS))
     rows = "\n".join(f"  {name:<{width}}  {text}" for name, text in COMMANDS.items())
     return f"usage: ecuboost COMMAND [options]\n\ncommands:\n{rows}\n\n'ecuboost COMMAND --help' shows a command's options."
-
-
-RECEIVED = []
-"""The Interrupted raised by the signal handler during the current command, if any."""
 
 
 def _interrupt(signum, frame):
@@ -72,7 +68,9 @@ def _run(name, argv) -> int:
         module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
         parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
         module.add_arguments(parser)
-        return int(module.run(parser.parse_args(argv)) or 0)
+        code = int(module.run(parser.parse_args(argv)) or 0)
+        raise_if_received()  # a signal whose exception a C callback dropped still ends the command
+        return code
     except (EcuboostError, OSError) as exc:
         if RECEIVED:  # the signal landed inside a parser that turned it into a data or I/O error
             print(f"ecuboost {name}: {RECEIVED[0]}", file=sys.stderr)
