@@ -15,7 +15,7 @@ import numpy as np
 
 from ecuboost.analysis import submodels, validation
 from ecuboost.analysis.fallback import fallback_of
-from ecuboost.analysis.effects import candidates, judge, load_catalogue
+from ecuboost.analysis.effects import candidates, judge, load_catalogue, training_sse
 from ecuboost.analysis.model import nominal_model
 from ecuboost.analysis.residuals import whiteness
 
@@ -32,9 +32,12 @@ FEED_SETTLED_KPA = 0.1
 FEED_SETTLED_S = 0.01
 """Feeding-pressure offsets (kPa) and lags (s) that change less than these from one pass to the next are settled."""
 BACKFIT_PASSES = 2
-"""Passes of the coordinate descent over the accepted effects. More passes let slowly converging pairs (a position
-gain and the lead of the dynamics) settle, but also let a pair drift to where neither is plausible any more (a boost
-gain of -0.5 beside a 74 kPa offset on a signal no plant made)."""
+"""Passes of the coordinate descent over the accepted effects always made ..."""
+BACKFIT_TOLERANCE = 1e-3
+"""... and more while one lowers the training error by this share (coupled parameters, e.g. a gain and the lead of the
+dynamics, converge slowly) ..."""
+BACKFIT_MAX_PASSES = 8
+"""... up to this many."""
 BOOST_PRESSURES = ("p_ic", "p_im", "p_ac")
 """Pressures the plant's boost level sets, each read by its own sensor."""
 SAME_OFFSET_KPA = 0.3
@@ -306,10 +309,11 @@ def estimate_with(sub, model, effect, accepted):
 
 
 def backfit(sub, model, accepted):
-    """Re-estimate each accepted effect with the others in place (coordinate descent, BACKFIT_PASSES passes); return
-    (model, accepted)."""
+    """Re-estimate each accepted effect with the others in place (coordinate descent): BACKFIT_PASSES passes, then more
+    while a pass lowers the training error by BACKFIT_TOLERANCE, at most BACKFIT_MAX_PASSES; return (model, accepted)."""
     accepted = list(accepted)
-    for _ in range(BACKFIT_PASSES):
+    sse = training_sse(sub, sub.predict(model))
+    for done in range(1, BACKFIT_MAX_PASSES + 1):
         for i, (effect, finding) in enumerate(accepted):
             again = effect.estimate(sub, model)
             if again is None:  # these samples cannot estimate it: it keeps its estimate
@@ -317,4 +321,7 @@ def backfit(sub, model, accepted):
             accepted[i] = (effect, finding.replace(parameters=again.parameters, after=again.after,
                                                    evidence=again.evidence))
             model = again.after
+        before, sse = sse, training_sse(sub, sub.predict(model))
+        if done >= BACKFIT_PASSES and sse > (1.0 - BACKFIT_TOLERANCE) * before:
+            break
     return model, accepted

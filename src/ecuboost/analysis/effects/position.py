@@ -264,6 +264,11 @@ class PositionDynamics(Effect):
         return step_gap(parameters, truth) <= 0.05
 
 
+GAIN_RANGE = (0.2, 5.0)
+"""Gain ratios a gain error can have (bounds of both fits): a rise read inverted, or shrunk or grown beyond them, is
+not a sensor of another range but a path the model does not describe."""
+
+
 @register
 class GainError(Effect):
     """Gain off by gain_ratio: of the position (k of eq 2.1) or of boost (the rise of p_ic or p_im above p_amb)."""
@@ -283,15 +288,16 @@ class GainError(Effect):
             return self.boost_gain(sub, model)
         after = model
         for _ in range(ALTERNATIONS):
-            after = sub.fit(after, ("gain_ratio", "dp0_kPa"), [after.gain_ratio, after.dp0_kPa], [0.2, -60.0],
-                            [5.0, 60.0])
+            after = sub.fit(after, ("gain_ratio", "dp0_kPa"), [after.gain_ratio, after.dp0_kPa],
+                            [GAIN_RANGE[0], -60.0], [GAIN_RANGE[1], 60.0])
             after = sub.fit_free(after)
         ratio = after.gain_ratio / sub.nominal.gain_ratio
         evidence = {"nominal_gain_ratio": sub.nominal.gain_ratio}
         return Finding(self.name, sub.signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
 
     def boost_gain(self, sub, model):
-        """Finding of the boost gain on the plant output ``sub.signal`` (linear least squares on the training split)."""
+        """Finding of the boost gain on the plant output ``sub.signal`` (linear least squares on the training split,
+        bounded to GAIN_RANGE times the nominal gain)."""
         d, signal = sub.data, sub.signal
         sensor = model.sensor(signal)
         ref = gain_reference(signal, d) * np.ones(len(d))
@@ -299,8 +305,10 @@ class GainError(Effect):
         offset = sensor_lag(d["t"], ref + sensor.bias, sensor.lag_s) + pulsation_term(d, sensor.pulsation)
         a, b = rise[sub.train], (d[signal] - offset)[sub.train]
         gain = float(np.dot(a, b) / np.dot(a, a)) if np.dot(a, a) > 0 else 1.0
+        nominal = sub.nominal.sensor(signal).gain
+        gain = float(np.clip(gain, GAIN_RANGE[0] * nominal, GAIN_RANGE[1] * nominal))
         after = model.with_sensor(signal, gain=gain)
-        ratio = gain / sub.nominal.sensor(signal).gain
+        ratio = gain / nominal
         evidence = {"reference": "p_amb", "mean_rise_kPa": float(np.mean(a))}
         return Finding(self.name, signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
 
