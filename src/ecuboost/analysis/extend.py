@@ -77,11 +77,18 @@ def analyse(data, plant_params=None, calibration=None) -> Analysis:
     for _ in range(FEED_PASSES):
         analysis = analyse_pass(data, scheme, plant_params, calibration, feeds)
         found = feed_sensors(analysis)
-        if found.keys() == feeds.keys() and all(abs(found[s].bias - feeds[s].bias) < FEED_SETTLED_KPA
-                                                and abs(found[s].lag_s - feeds[s].lag_s) < FEED_SETTLED_S for s in found):
+        if settled(found, feeds):
             break
         feeds = found
     return analysis
+
+
+def settled(found, taken_off):
+    """Whether the feed sensors ``found`` in a pass are those ``taken_off`` before it (same signals, offsets within
+    FEED_SETTLED_KPA, lags within FEED_SETTLED_S)."""
+    return found.keys() == taken_off.keys() and all(
+        abs(found[s].bias - taken_off[s].bias) < FEED_SETTLED_KPA and abs(found[s].lag_s - taken_off[s].lag_s)
+        < FEED_SETTLED_S for s in found)
 
 
 def feed_sensors(analysis):
