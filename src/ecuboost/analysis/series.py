@@ -17,9 +17,14 @@ from ecuboost.numeric.tables import interp_clamped
 def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plateau_pct):
     """Actuator pressure (kPa) per sample from duty (%) and feeding pressures (kPa), map shape code SHAPE_*."""
     out = np.empty(u_pct.size)
+    if shape == actuator.SHAPE_LINEAR:
+        for i in range(u_pct.size):
+            out[i] = actuator.pressure_linear(u_pct[i], p_ac_kPa[i], p_bc_kPa[i], u_min, u_max)
+        return out
+    # the shape is chosen once, outside the loop (a choice per sample keeps the loop from being vectorised)
+    quadratic_from = u_min + plateau_pct if shape == actuator.SHAPE_PLATEAU else u_min
     for i in range(u_pct.size):
-        out[i] = actuator.actuator_pressure(shape, u_pct[i], p_ac_kPa[i], p_bc_kPa[i], u_min, u_max, alpha,
-                                            plateau_pct)
+        out[i] = actuator.pressure_quadratic(u_pct[i], p_ac_kPa[i], p_bc_kPa[i], quadratic_from, u_max, alpha)
     return out
 
 
