@@ -44,7 +44,13 @@ def restriction_flow(p_bef_kPa, p_aft_kPa, T_bef_K, area_m2, R, gamma):
 @kernel
 def compressor_outlet_temperature(T_bc_K, pi_c, eta_c, gamma):
     """Compressor outlet temperature (K), T_ac = T_bc (1 + (pi_c^((gamma-1)/gamma) - 1)/eta_c) (eq. 2.3 as meant)."""
-    return T_bc_K * (1.0 + (pi_c ** ((gamma - 1.0) / gamma) - 1.0) / eta_c)
+    return outlet_temperature_from_head(T_bc_K, pi_c ** ((gamma - 1.0) / gamma) - 1.0, eta_c)
+
+
+@kernel
+def outlet_temperature_from_head(T_bc_K, head, eta_c):
+    """Compressor outlet temperature (K) of eq. 2.3 from its isentropic head = pi_c^((gamma-1)/gamma) - 1 (pi_c >= 1)."""
+    return T_bc_K * (1.0 + head / eta_c)
 
 
 @kernel

@@ -35,7 +35,7 @@ from ecuboost.plant.parameters import (
     P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PSI_MAX, P_PULSE, P_QUAD_UMAX, P_QUAD_UMIN, P_RC, P_RT, P_R_AIR, P_R_EXH,
     P_SHAPE, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC, P_V_IM, P_W_MIN,
 )
-from ecuboost.numeric.restriction import compressor_outlet_temperature, downstream_pressure, psi_squared, upstream_for_psi
+from ecuboost.numeric.restriction import downstream_pressure, outlet_temperature_from_head, psi_squared, upstream_for_psi
 from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
 
 N_CACHE_RPM = 0.5
@@ -79,7 +79,8 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
     d = phi_rel - params[P_ETAC_OPT]
     over = max(u_tip / params[P_U_REF] - 1.0, 0.0)
     eta = max(params[P_ETAC_MAX] - params[P_ETAC_W] * d * d - params[P_ETAC_U] * over * over, params[P_ETAC_MIN])
-    T_ac = compressor_outlet_temperature(T_bc_K, max(pi_c, 1.0), eta, gamma)
+    # eq. 2.3 at max(pi_c, 1): the head computed above, none below a ratio of 1 (1^x is exactly 1)
+    T_ac = outlet_temperature_from_head(T_bc_K, head if pi_c >= 1.0 else 0.0, eta)
     return m_c, m_c * cp * (T_ac - T_bc_K), T_ac
 
 
