@@ -440,7 +440,8 @@ class BoostModel(Submodel):
             t = d["t"][rows] - d["t"][part.start]
             values = np.column_stack([d["N"][rows], d["throttle"][rows], d["wg_dc"][rows], np.full(t.size, np.nan)])
             cols = simulate_open_loop(plant, Schedule(t, values, np.full(t.size, float(ramped))), float(t[-1]),
-                                      d.fs_hz, float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])))
+                                      d.fs_hz, float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])),
+                                      outputs=("t",) + PLANT_OUTPUTS)
             for name in PLANT_OUTPUTS:
                 out[name][rows] = np.interp(t, cols["t"], cols[name])
         return out

@@ -142,9 +142,12 @@ def _noise_vector(noise):
     return vec
 
 
-def _columns(rows, closed):
-    """Map the row matrix to {schema name: column}; open loop drops p_ref and controller terms."""
+def _columns(rows, closed, outputs=None):
+    """Map the row matrix to {schema name: column}; open loop drops p_ref and controller terms; ``outputs`` (names)
+    keeps only those (each column is a copy out of the row matrix)."""
     names = ROW_NAMES if closed else tuple(n for n in ROW_NAMES if n not in ("p_ref",) + CONTROL_NAMES)
+    if outputs is not None:
+        names = tuple(n for n in names if n in outputs)
     return {name: np.ascontiguousarray(rows[:, ROW_NAMES.index(name)]) for name in names}
 
 
@@ -223,9 +226,9 @@ def check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s, where="simulation")
 
 
 def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-              controller, learned=None):
-    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (``learned``: the
-    controller's learned table (%) to start from, overwritten with the final one)."""
+              controller, learned=None, outputs=None):
+    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (only ``outputs``
+    if given; ``learned``: the controller's learned table (%) to start from, overwritten with the final one)."""
     closed = controller is not None
     schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
@@ -238,14 +241,15 @@ def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, 
     rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
     if learned is not None:
         learned[...] = loop.learned
-    return _columns(rows, closed)
+    return _columns(rows, closed, outputs)
 
 
 def simulate_open_loop(params, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3, T_amb_K=298.0,
-                       dt_s=0.001, warmup_s=5.0, noise=None, seed=0):
-    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} at sample_rate_Hz."""
+                       dt_s=0.001, warmup_s=5.0, noise=None, seed=0, outputs=None):
+    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} at sample_rate_Hz
+    (only the columns named in ``outputs``, if given)."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-                     None)
+                     None, outputs=outputs)
 
 
 def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3,
