@@ -51,9 +51,61 @@ HEADER_NAMES = (tuple(name for f in SCALAR_FIELDS for name in f.packed)
                 + tuple(f"{f.packed[0]}_{part}" for f in TABLE_FIELDS for part in ("OFF", "LEN")) + ("LAYOUT",))
 """Header slot names in order: P_<name> is the index of each."""
 
-globals().update({f"P_{name}": i for i, name in enumerate(HEADER_NAMES)})
-globals().update({f"S_{name}": i for i, (name, *_) in enumerate(STATE_SLOTS)})
-globals().update({f"OUT_{name}": i for i, (name, *_) in enumerate(OUTPUT_SLOTS)})
+# header slots P_<name> in HEADER_NAMES order (tests/test_controller_layout.py checks them against the spec)
+P_TS = 0
+P_BETA_D = 1
+P_U_LO = 2
+P_U_HI = 3
+P_E1 = 4
+P_E2 = 5
+P_KP_BETA = 6
+P_KP_BETA_NEG = 7
+P_ADAPT_ON = 8
+P_ADAPT_RATE = 9
+P_ADAPT_BAND = 10
+P_ADAPT_LIMIT = 11
+P_OVERBOOST = 12
+P_OB_HYST = 13
+P_FAILSAFE = 14
+P_Y_MIN = 15
+P_Y_MAX = 16
+P_R_MIN = 17
+P_R_MAX = 18
+P_N_MIN = 19
+P_N_MAX = 20
+P_KP_OFF = 21
+P_KP_LEN = 22
+P_KI_OFF = 23
+P_KI_LEN = 24
+P_KD_OFF = 25
+P_KD_LEN = 26
+P_TF_OFF = 27
+P_TF_LEN = 28
+P_I_BAND_OFF = 29
+P_I_BAND_LEN = 30
+P_FF_P_OFF = 31
+P_FF_P_LEN = 32
+P_FF_N_OFF = 33
+P_FF_N_LEN = 34
+P_FF_DUTY_OFF = 35
+P_FF_DUTY_LEN = 36
+P_LAYOUT = 37
+# state slots S_<name> of STATE_SLOTS
+S_I = 0
+S_D = 1
+S_ED_PREV = 2
+S_RESTART = 3
+S_OVERBOOST = 4
+# output slots OUT_<name> of OUTPUT_SLOTS
+OUT_U = 0
+OUT_U_FF = 1
+OUT_P = 2
+OUT_I = 3
+OUT_D = 4
+OUT_KP = 5
+OUT_SAT = 6
+OUT_FAULT = 7
+OUT_FF_LEARN = 8
 HEADER_LEN = len(HEADER_NAMES)
 STATE_LEN = len(STATE_SLOTS)
 S_LEARNED = STATE_LEN
