@@ -4,7 +4,8 @@
 kernel cannot allocate — compilation fails if it tries — and carries no per-call refcount
 traffic; numpy error model, so divisions are not checked (every divisor is a validated positive
 quantity: axis spacing, ``e2 - e1``, ``Tf + Ts``). ``array_kernel`` is the cached ``numba.njit``
-for functions that return new arrays (whole-record evaluations). Both are cached under a key that
+for functions that return new arrays (whole-record evaluations), ``released_kernel`` one that releases the
+GIL while it runs. Both are cached under a key that
 covers every ecuboost source the function imports (:mod:`ecuboost.numeric.cachekey`).
 """
 
@@ -15,3 +16,6 @@ kernel = closure_cached(error_model="numpy", _nrt=False)
 
 array_kernel = closure_cached()
 """Decorator for compiled functions that allocate their result arrays."""
+
+released_kernel = closure_cached(nogil=True)
+"""``array_kernel`` that releases the GIL while it runs (a long simulation in a second thread)."""

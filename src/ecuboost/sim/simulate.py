@@ -18,7 +18,7 @@ from ecuboost.controller import OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_P, OU
 from ecuboost.controller import new_outputs as new_ctrl_outputs
 from ecuboost.controller import new_state as new_ctrl_state
 from ecuboost.controller import pack, tick
-from ecuboost.numeric.compiled import array_kernel, kernel
+from ecuboost.numeric.compiled import kernel, released_kernel
 from ecuboost.controller.layout import P_TS
 from ecuboost.budget import check_memory, check_steps
 from ecuboost.errors import ScenarioError, shown
@@ -66,7 +66,7 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
             rows[k, j] += noise[j] * np.random.normal()
 
 
-@array_kernel
+@released_kernel  # the analysis simulates the nominal plant in a second thread
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
     """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s);
