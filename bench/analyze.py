@@ -43,7 +43,7 @@ def timed_analysis(path, calibration=None):
     start, cpu_start = time.perf_counter(), time.process_time()
     data = loading.load(path)
     load_s = time.perf_counter() - start
-    analysis = extend.analyse(data, calibration=calibration)
+    analysis = extend.analyse(data, calibration=calibration, for_report=True)
     rep = report.build_report(analysis, data)
     write_json(rep, path.with_suffix(".json"))
     return time.perf_counter() - start, time.process_time() - cpu_start, load_s, rep

@@ -2,10 +2,12 @@
 
 import numpy as np
 import pytest
+import synthetic
 
-from ecuboost.analysis import submodels
+from ecuboost.analysis import loading, submodels, validation
 from ecuboost.analysis.memo import Memo
 from ecuboost.analysis.model import Drift, nominal_model
+from ecuboost.errors import SimulationDiverged
 
 
 def test_memo_keys_on_identity_and_scalars_and_keeps_the_latest():
@@ -73,3 +75,34 @@ def test_a_new_record_is_evaluated_anew():
     p_other = submodels.actuator_pressure(nominal, other)
     assert not np.array_equal(p_one, p_other)
     np.testing.assert_array_equal(p_other, fresh(submodels.actuator_pressure, nominal, other))
+
+
+def plant_path():
+    """The boost submodel of a 12 s plant record."""
+    cols, _ = synthetic.generate_plant(7, n_effects=0, duration_s=12.0, fs_hz=40.0)
+    data = loading.prepare(cols, "plant record")
+    subs, _, _ = submodels.build(data, validation.choose(data))
+    return subs["boost"]
+
+
+def test_a_simulation_started_in_a_second_thread_is_the_one_simulate_returns():
+    boost, model = plant_path(), nominal_model().replace(delay_s=0.2)
+    direct = boost.run_plant(submodels.actuator_overrides(model), ramped=True)
+    boost.prefetch(model)
+    out = boost.simulate(model)
+    assert out.keys() == direct.keys()
+    for name in direct:
+        np.testing.assert_array_equal(out[name], direct[name])
+    assert boost.simulate(model) is out  # kept, not simulated again
+
+
+def test_an_error_in_the_second_thread_reaches_the_caller_of_simulate():
+    boost = plant_path()
+
+    def diverge(overrides, ramped, parts=None):
+        raise SimulationDiverged("plant: p_ic not finite at 3 s")
+
+    boost.run_plant = diverge
+    boost.prefetch(nominal_model())
+    with pytest.raises(SimulationDiverged, match="not finite at 3 s"):
+        boost.simulate(nominal_model())

@@ -65,17 +65,19 @@ class Analysis:
     logged pressure before it fed the actuator map."""
 
 
-def analyse(data, plant_params=None, calibration=None) -> Analysis:
+def analyse(data, plant_params=None, calibration=None, for_report=False) -> Analysis:
     """Fit, test every catalogue effect, extend the model; return it.
 
     ``plant_params``: the plant the model starts from (default the shipped file); ``calibration``: the
-    one the logged ECU ran (its feedforward axes and Kp), if known.
+    one the logged ECU ran (its feedforward axes and Kp), if known; ``for_report``: a report follows, so the
+    plant with the fitted nominal actuator (what the report's residuals before the extension need) is simulated
+    in a second thread while the model is extended.
     """
     load_catalogue()
     scheme = validation.choose(data)
     feeds = {}
     for _ in range(FEED_PASSES):
-        analysis = analyse_pass(data, scheme, plant_params, calibration, feeds)
+        analysis = analyse_pass(data, scheme, plant_params, calibration, feeds, for_report)
         found = feed_sensors(analysis)
         if settled(found, feeds):
             break
@@ -97,13 +99,17 @@ def feed_sensors(analysis):
     return {s: analysis.extended.sensor(s) for s in sorted(signals)}
 
 
-def analyse_pass(data, scheme, plant_params, calibration, feeds) -> Analysis:
-    """One pass of ``analyse`` with the sensor terms ``feeds`` {signal: Sensor} taken off the feeding pressures."""
+def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=False) -> Analysis:
+    """One pass of ``analyse`` with the sensor terms ``feeds`` {signal: Sensor} taken off the feeding pressures
+    (``for_report``: see analyse)."""
     subs, missing, estimated = submodels.build(data, scheme, plant_params, calibration)
     model = nominal_model(plant_params).replace(feeds=MappingProxyType(feeds))
     for sub in subs.values():
         model = sub.fit_free(model)
     fitted = model
+    plant_paths = [sub for sub in subs.values() if isinstance(sub, submodels.BoostModel)]
+    if for_report and plant_paths:
+        plant_paths[0].prefetch(fitted)  # the plant paths share their simulations
     findings, structure, fallbacks = [], [], {}
     for name, sub in subs.items():
         sub.nominal = fitted

@@ -9,6 +9,8 @@ Every other parameter keeps its nominal value unless a supported effect changes 
 """
 
 import copy
+import threading
+from concurrent.futures import Future
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -420,13 +422,37 @@ class BoostModel(Submodel):
         overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
         if key in self.cache:
-            self.cache[key] = self.cache.pop(key)  # the latest used last
+            held = self.cache.pop(key)
+            self.cache[key] = held.result() if isinstance(held, Future) else held  # the latest used last
             return self.cache[key]
         out = self.run_plant(overrides, ramped=True)
+        self.keep(key, out)
+        return out
+
+    def prefetch(self, model):
+        """Start simulate(model) in a second thread; the first call of simulate(model) takes its result (or its
+        exception)."""
+        overrides = actuator_overrides(model)
+        key = repr(sorted(overrides.items()))
+        if key in self.cache:
+            return
+        future = Future()
+
+        def run():
+            """The simulation, its outcome set on the future."""
+            try:
+                future.set_result(self.run_plant(overrides, ramped=True))
+            except BaseException as error:  # handed to the caller of simulate
+                future.set_exception(error)
+
+        threading.Thread(target=run, name="plant simulation", daemon=True).start()
+        self.keep(key, future)
+
+    def keep(self, key, outputs):
+        """Hold the simulation ``outputs`` (or the future of them) under ``key``, the oldest dropped beyond CACHED."""
         while len(self.cache) >= self.CACHED:
             del self.cache[next(iter(self.cache))]
-        self.cache[key] = out
-        return out
+        self.cache[key] = outputs
 
     def run_plant(self, overrides, ramped, parts=None):
         """Sensor-free plant outputs of the plant with actuator ``overrides`` over the records ``parts`` (default

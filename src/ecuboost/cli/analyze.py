@@ -44,7 +44,8 @@ def run(args) -> int:
         print(f"warning: {warning}")
     if data.frames:
         print("frames: " + ", ".join(f"{count} {what}" for what, count in data.frames.items()))
-    analysis = extend.analyse(data, load_plant_parameters(args.model) if args.model else None, calibration)
+    analysis = extend.analyse(data, load_plant_parameters(args.model) if args.model else None, calibration,
+                              for_report=True)
     corrected = report.corrected_calibration(analysis, data) if args.cal_out else None
     rep = report.build_report(analysis, data)
     print(f"validation: {rep['validation']}")
