@@ -46,6 +46,17 @@ def test_pressure_series_quadratic_meets_the_three_conditions():
     np.testing.assert_allclose(p, [200.0, 200.0, alpha * 200 + (1 - alpha) * 100, 100.0, 100.0], atol=1e-9)
 
 
+def test_pressure_series_linear_and_plateau_hand_worked():
+    u_min, u_max, plateau = 10.0, 90.0, 8.0
+    u = np.array([0.0, 10.0, 18.0, 50.0, 90.0, 100.0])
+    p_ac, p_bc = np.full(6, 200.0), np.full(6, 100.0)
+    linear = series.pressure_series(SHAPES["linear"], u, p_ac, p_bc, u_min, u_max, 0.25, plateau)
+    np.testing.assert_allclose(linear, [200.0, 200.0, 190.0, 150.0, 100.0, 100.0], atol=1e-12)
+    flat = series.pressure_series(SHAPES["quadratic_plateau"], u, p_ac, p_bc, u_min, u_max, 0.5, plateau)
+    # held at p_ac up to u_min + plateau = 18 %, then eq 2.5 with alpha 0.5 (a straight line) from 18 to 90 %
+    np.testing.assert_allclose(flat, [200.0, 200.0, 200.0, 200.0 - 100.0 * 32.0 / 72.0, 100.0, 100.0], atol=1e-9)
+
+
 def test_static_position_saturates_and_scales_with_ratio():
     N = np.full(3, 4000.0)
     p = np.array([100.0, 150.0, 400.0])
