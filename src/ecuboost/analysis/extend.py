@@ -191,15 +191,21 @@ def extend_submodel(sub, model, effects):
                                               baseline)))
         supported = [r for r in results if r[1].supported]
         last_round = [f for _, f in results]
-        if not supported:
+        single = max(supported, key=lambda r: r[1].gain["heldout"]["relative_gain"]) if supported else None
+        if single is None:
             pair = supported_pair(sub, model, results, accepted, baseline)
-            if pair is None:
-                break
+        elif sub.scheme.refit:  # a short, cross-validated record: two weak effects may explain what one stands in for
+            pair = rival_pair(sub, model, results, accepted, baseline, single)
+        else:
+            pair = None
+        if pair is not None:
             model, accepted = pair
             remaining = [e for e in remaining if e not in [a for a, _ in accepted]]
             last_round = []
             continue
-        effect, best = max(supported, key=lambda r: r[1].gain["heldout"]["relative_gain"])
+        if single is None:
+            break
+        effect, best = single
         remaining.remove(effect)
         accepted.append((effect, best))
         model = best.after
@@ -266,10 +272,53 @@ def supported_pair(sub, model, results, accepted, baseline):
     if best is None:
         return None
     _, after, before, (e1, f1), (e2, f2) = best
+    return accepted_pair(after, before, e1, f1, e2, f2)
+
+
+def accepted_pair(after, before, e1, f1, e2, f2):
+    """(model, accepted) with the pair e1, e2 accepted after the ``before`` (effect, finding) pairs; f2 carries the pair's
+    judgement, which f1 shares, and each names its partner."""
     f1 = f1.replace(gain=f2.gain, confidence=f2.confidence, supported=True,
                     evidence=dict(f1.evidence, accepted_with=f2.name))
     f2 = f2.replace(evidence=dict(f2.evidence, accepted_with=f1.name))
     return after, before + [(e1, f1), (e2, f2)]
+
+
+PAIR_TRAINING_GAIN = 0.01
+"""Share of the training error a candidate must take off alone to enter a rival pair."""
+
+
+def rival_pair(sub, model, results, accepted, baseline, single):
+    """Two other candidates that together explain more than the best supported ``single`` (effect, finding) does (e.g. a
+    map's plateau and a play, which an offset stands in for while either is estimated alone): the pair of candidates,
+    each taking PAIR_TRAINING_GAIN of the training error off alone, whose joint estimate fits the training samples
+    best, accepted as (model, accepted) when it fits them better than the single and the held-out data support it
+    over the single (refitted on the same folds), else None."""
+    effect, finding = single
+    lowering = [(e, f) for e, f in results if e is not effect
+                and f.gain["after"] < (1.0 - PAIR_TRAINING_GAIN) * f.gain["before"]]
+    best = None
+    for i, (e1, _) in enumerate(lowering):
+        for e2, _ in lowering[i + 1:]:
+            f1, f2, after, both = estimate_pair(sub, model, e1, e2, accepted)
+            sse = training_sse(sub, sub.predict(after)) if f2 is not None else np.inf
+            if best is None or sse < best[0]:
+                best = (sse, e1, e2, after, both)
+    if best is None or best[0] >= training_sse(sub, sub.predict(finding.after)):
+        return None
+    _, e1, e2, after, both = best
+    f1, f2 = both[-2][1], both[-1][1]
+    if not (f1.large_enough and f2.large_enough):
+        return None
+    others = [e for e, _ in accepted]
+    over_single = judge(sub, finding.after, f2.replace(after=after), partial(refit_pair, model, e1, e2, accepted),
+                        partial(refit_one, model, effect, others))
+    if not over_single.supported:
+        return None
+    f2 = judge(sub, model, f2.replace(after=after), partial(refit_pair, model, e1, e2, accepted), baseline)
+    return accepted_pair(after, both[:-2], e1, f1, e2, f2.replace(evidence=dict(
+        f2.evidence, over_single={"effect": effect.name, "relative_gain": over_single.gain["heldout"]["relative_gain"],
+                                  "confidence": over_single.confidence})))
 
 
 def refit_accepted(model, accepted, view):

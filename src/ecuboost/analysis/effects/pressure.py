@@ -1,5 +1,7 @@
 """Effects on the actuator pressure p_wg: transport_delay, actuator_hysteresis, pressure_map_shape."""
 
+from functools import partial
+
 import numpy as np
 
 from ecuboost.analysis.effects import Effect, Finding, grid_sse, refine_minimum, register, training_sse
@@ -26,12 +28,16 @@ class TransportDelay(Effect):
         return "actuator.delay_s", "delay_s"
 
     def estimate(self, sub, model):
-        """Delay (s) of least training error on a grid of one sample, refined by a parabola; u_max refitted."""
+        """Delay (s) of least training error on a grid of one sample, refined by a parabola; u_max refitted. On a
+        cross-validated (short) record the map's limits are refitted at every delay tried (fit_limits): there the
+        limits, fitted on a few duty levels under the delay the model had, would hold the delay near it (a ramp
+        delayed looks like a shifted map)."""
         d = sub.data
         grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
-        sse = grid_sse(lambda lag: training_sse(sub, sub.predict(model.replace(delay_s=lag))), grid)
+        profile = partial(fit_limits, sub) if sub.scheme.refit else None
+        sse = grid_sse(lambda lag: training_sse(sub, sub.predict((profile or held)(model.replace(delay_s=lag)))), grid)
         delay_s = max(0.0, refine_minimum(grid, sse))
-        after = sub.fit_free(model.replace(delay_s=delay_s))
+        after = (profile or sub.fit_free)(model.replace(delay_s=delay_s))
         at_current = training_sse(sub, sub.predict(model))
         nominal = sub.nominal.delay_s
         evidence = {"nominal_delay_s": nominal, "sse_current_over_best": at_current / max(min(sse), 1e-12)}
@@ -84,7 +90,8 @@ class ActuatorHysteresis(Effect):
 
     def estimate(self, sub, model):
         """Width (% duty) of least training error on a grid (each width with the play starting at either edge or in
-        the middle, PLAY_STARTS), then least squares of width, start and u_max."""
+        the middle, PLAY_STARTS), then least squares of width, start and the map's fitted limits (u_max; u_min of a
+        linear map, the plateau of one with a plateau: the play and the map act on the same duty axis)."""
         grid = np.arange(0.0, MAX_HYSTERESIS_PCT + 1e-9, 0.5)
         starts = {}
 
@@ -97,9 +104,9 @@ class ActuatorHysteresis(Effect):
         sse = grid_sse(best_start, grid)
         width0 = max(0.0, refine_minimum(grid, sse))
         start0 = starts[float(grid[int(np.argmin(sse))])]
-        after = sub.fit(model.replace(hysteresis_pct=width0, play_start=start0), ("hysteresis_pct", "play_start", "u_max"),
-                        [width0, start0, model.u_max], [0.0, -1.0, model.u_min + model.plateau_pct + 5.0],
-                        [2.0 * MAX_HYSTERESIS_PCT, 1.0, 100.0])
+        names, x0, lower, upper = map_fields(model)
+        after = sub.fit(model.replace(hysteresis_pct=width0, play_start=start0), ("hysteresis_pct", "play_start") + names,
+                        [width0, start0] + x0, [0.0, -1.0] + lower, [2.0 * MAX_HYSTERESIS_PCT, 1.0] + upper)
         width = after.hysteresis_pct
         evidence = {"rising_minus_falling_kPa": rising_falling(sub, model), "play_start": after.play_start}
         large = abs(width - sub.nominal.hysteresis_pct) >= 1.0
@@ -122,6 +129,40 @@ class ActuatorHysteresis(Effect):
         return abs(parameters["hysteresis_pct"] - truth["hysteresis_pct"]) <= 1.0
 
 
+def map_fields(model):
+    """(names, start, lower, upper) of the fitted limits of the duty -> pressure map of ``model``: u_max (%), with u_min
+    (%) for the linear map (its own fit sets it) or the plateau (%) for the map with one."""
+    u_max = (("u_max",), [model.u_max], [model.u_min + model.plateau_pct + 5.0], [100.0])
+    if model.shape == "linear":
+        return ("u_min",) + u_max[0], [model.u_min] + u_max[1], [0.0] + u_max[2], [40.0] + u_max[3]
+    if model.shape == "quadratic_plateau":
+        return ("plateau_pct",) + u_max[0], [model.plateau_pct] + u_max[1], [0.0] + u_max[2], [50.0] + u_max[3]
+    return u_max
+
+
+def held(model):
+    """``model`` as it is (nothing refitted)."""
+    return model
+
+
+def fit_limits(sub, model):
+    """``model`` with the submodel's free parameters and the map's fitted limits (map_fields) refitted together."""
+    names, x0, lower, upper = (list(v) for v in map_fields(model))
+    for name, start, lo, hi in zip(*sub.free_parameters(model)):
+        if name not in names:
+            names.append(name), x0.append(start), lower.append(lo), upper.append(hi)
+    return sub.fit(model, tuple(names), x0, lower, upper)
+
+
+def play_fields(model):
+    """(names, start, lower, upper) of the hysteresis play's width (% duty) and start when ``model`` has a play, else
+    empty: what a fit of the duty -> pressure map refits with it."""
+    if model.hysteresis_pct <= 0.0:
+        return (), [], [], []
+    return (("hysteresis_pct", "play_start"), [model.hysteresis_pct, model.play_start], [0.0, -1.0],
+            [2.0 * MAX_HYSTERESIS_PCT, 1.0])
+
+
 @register
 class PressureMapShape(Effect):
     """Another duty -> pressure map: linear eq 2.4, quadratic eq 2.5 or quadratic with a plateau."""
@@ -134,20 +175,24 @@ class PressureMapShape(Effect):
         return "actuator.pressure_shape", "shape"
 
     def estimate(self, sub, model):
-        """Every shape refitted on the training split (u_min/u_max, plateau); the best kept."""
+        """Every shape refitted on the training split (u_min/u_max, plateau, and the play's width and start when the
+        model has a play: both act on the duty axis, and a play estimated under another shape is off); the best kept."""
+        play = play_fields(model)
         best = None
         for shape in SHAPES:
             trial = model.replace(shape=shape, plateau_pct=0.0)
             if shape == "linear":
-                fitted = sub.fit(trial, ("u_min", "u_max"), [model.u_min, model.u_max], [0.0, 40.0], [40.0, 100.0])
+                fitted = sub.fit(trial, ("u_min", "u_max") + play[0], [model.u_min, model.u_max] + play[1],
+                                 [0.0, 40.0] + play[2], [40.0, 100.0] + play[3])
             elif shape == "quadratic_plateau":
                 grid = np.arange(0.0, MAX_PLATEAU_PCT + 1e-9, 0.5)
                 sse = grid_sse(lambda w: training_sse(sub, sub.predict(trial.replace(plateau_pct=w))), grid)
                 start = trial.replace(plateau_pct=float(grid[int(np.argmin(sse))]))
-                fitted = sub.fit(start, ("plateau_pct", "u_max"), [start.plateau_pct, model.u_max], [0.0, 50.0],
-                                 [40.0, 100.0])
+                fitted = sub.fit(start, ("plateau_pct", "u_max") + play[0], [start.plateau_pct, model.u_max] + play[1],
+                                 [0.0, 50.0] + play[2], [40.0, 100.0] + play[3])
             else:
-                fitted = sub.fit(trial, ("u_max",), [model.u_max], [40.0], [100.0])
+                fitted = sub.fit(trial, ("u_max",) + play[0], [model.u_max] + play[1], [40.0] + play[2],
+                                 [100.0] + play[3])
             sse = training_sse(sub, sub.predict(fitted))
             if best is None or sse < best[0]:
                 best = (sse, shape, fitted)
