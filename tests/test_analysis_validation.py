@@ -180,11 +180,62 @@ def test_the_hysteresis_play_state_at_the_start_of_a_short_record_is_estimated_w
 
 
 def test_an_accepted_effect_that_only_stood_in_for_the_others_is_dropped():
-    # 5.35 s of ramps with the map linear and no delay: an offset of p_wg helps while the map and the delay are
-    # estimated around it, and no longer once they are estimated without it
+    # 5.35 s of ramps with the map linear and no delay: an offset of p_wg accepted first (it helps while the map and
+    # the delay are nominal) and the map and the delay estimated around it; once those are estimated without it, the
+    # offset no longer helps
     cols, truth = synthetic.with_length(synthetic.generate, 5.0, 15.0)(40023)
     assert set(truth) == {"transport_delay", "pressure_map_shape"}
-    findings = extend.analyse(loading.prepare(cols, "ramps")).findings
-    bias = [f for f in findings if f.name == "sensor_bias" and f.signal == "p_wg"]
-    assert bias and not bias[0].supported and "dropped" in bias[0].evidence
+    data = loading.prepare(cols, "ramps")
+    sub = submodels.build(data, validation.choose(data))[0]["pressure"]
+    start = sub.nominal = sub.fit_free(nominal_model())
+    bias, shape, delay = (EFFECTS[n] for n in ("sensor_bias", "pressure_map_shape", "transport_delay"))
+    accepted = [(bias, bias.estimate(sub, start))]
+    for effect in (shape, delay):
+        accepted.append((effect, extend.estimate_with(sub, accepted[-1][1].after, effect, [e for e, _ in accepted])))
+    assert abs(accepted[0][1].parameters["bias"]) >= 0.5
+    _, kept, dropped = extend.backward(sub, start, accepted[-1][1].after, accepted)
+    assert [e for e, _ in kept] == [shape, delay]
+    assert [f.name for f in dropped] == ["sensor_bias"] and "dropped" in dropped[0].evidence
+    findings = extend.analyse(data).findings
+    assert not any(f.name == "sensor_bias" and f.supported for f in findings)
     assert any(f.name == "pressure_map_shape" and f.supported for f in findings)
+
+
+def test_a_pair_of_weak_effects_replaces_the_offset_that_stood_in_for_them():
+    # 7.25 s: a map plateau of 5.8 % and a play of 5.1 %; estimated alone, each is off around the other (plateau
+    # 0.8 %, play 1.3 %) and an offset of p_wg of 6.8 kPa helps most; estimated together they explain far more
+    cols, truth = synthetic.with_length(synthetic.generate, 5.0, 15.0)(40008)
+    assert set(truth) == {"pressure_map_shape", "actuator_hysteresis"}
+    data = loading.prepare(cols, "plateau and play")
+    found = {f.name: f for f in extend.analyse(data).findings if f.supported}
+    assert set(found) == set(truth), {n: f.parameters for n, f in found.items()}
+    for name, params in truth.items():
+        assert EFFECTS[name].matches(params, found[name].parameters, data.fs_hz), found[name].parameters
+    assert found["pressure_map_shape"].evidence["over_single"]["effect"] == "sensor_bias"
+
+
+def test_a_map_shape_is_fitted_with_the_play_it_is_estimated_beside():
+    # 12.3 s step test, linear map and a 10.5 % play: the play, estimated first under the quadratic map, is 9.1 %;
+    # the linear map fitted with the play's width free is supported, and the play moves to the truth
+    cols, truth = synthetic.with_length(synthetic.generate, 5.0, 15.0)(50002)
+    assert truth["pressure_map_shape"] == {"shape": "linear"} and set(truth) == {"pressure_map_shape",
+                                                                                 "actuator_hysteresis"}
+    data = loading.prepare(cols, "linear map and play")
+    found = {f.name: f for f in extend.analyse(data).findings if f.supported}
+    assert set(found) == set(truth), {n: f.parameters for n, f in found.items()}
+    for name, params in truth.items():
+        assert EFFECTS[name].matches(params, found[name].parameters, data.fs_hz), found[name].parameters
+
+
+def test_a_delay_is_not_held_near_the_one_the_map_limits_were_fitted_under():
+    # 5.35 s of ramps, linear map, no delay: the linear map's limits fitted under the nominal 0.1 s delay absorb most
+    # of it (a ramp delayed looks like a shifted map); the short record's delay refits them at every lag tried
+    cols, truth = synthetic.with_length(synthetic.generate, 5.0, 15.0)(40023)
+    assert truth["transport_delay"] == {"delay_s": 0.0}
+    data = loading.prepare(cols, "ramps")
+    sub = submodels.build(data, validation.choose(data))[0]["pressure"]
+    start = sub.nominal = sub.fit_free(nominal_model())
+    linear = EFFECTS["pressure_map_shape"].estimate(sub, start)
+    assert linear.parameters == {"shape": "linear"} and start.delay_s == pytest.approx(0.1)
+    delay = EFFECTS["transport_delay"].estimate(sub, linear.after).parameters["delay_s"]
+    assert delay <= 1.5 / data.fs_hz, delay
