@@ -308,7 +308,6 @@ def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_C
     p_ref = float(rng.choice([p for p in base.ff_p_ref if 150.0 <= p <= 180.0]))
     cal = matched_column(params, base, p_ref)
     effects = {} if effects is None else effects
-    exact = cal
     if "feedforward_error" in effects:
         cal = with_correction(cal, effects["feedforward_error"]["correction_pct"])
     N0 = float(rng.uniform(2800.0, 3600.0))
@@ -321,29 +320,10 @@ def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_C
     cols = simulate_closed_loop(params, cal, schedule, span_s, 100.0, noise=noise, seed=noise_seed)
     sampled = jittered({name: cols[name] for name in columns}, rng, fs_hz)
     if "feedforward_error" in effects:
-        speeds = [float(N) for N in cal.ff_N]
-        twin = simulate_closed_loop(params, exact, schedule, span_s, 100.0, noise=noise, seed=noise_seed)
         hidden = effects["feedforward_error"]["correction_pct"]
-        transient = pull_feedback(twin, speeds)
-        effects = {"feedforward_error": {
-            "correction_pct": {N: hidden[N] + transient.get(N, 0.0) for N in hidden},
-            "static_correction_pct": hidden, "covered_rpm": on_target_speeds(cols, speeds)}}
+        effects = {"feedforward_error": {"correction_pct": hidden,
+                                         "covered_rpm": on_target_speeds(cols, [float(N) for N in cal.ff_N])}}
     return sampled, effects, cal
-
-
-def pull_feedback(cols, speeds, tolerance_kPa=2.0, within_rpm=250.0):
-    """Mean feedback share wg_dc - u_ff (%) on target near each of ``speeds`` (rpm) of a pull: {N: %} where any.
-
-    With an exact map this is the extra duty the pull itself needs (the turbo speeding up), which the
-    correction found in a pull includes.
-    """
-    on = np.abs(cols["p_ref"] - cols["p_ic"]) <= tolerance_kPa
-    out = {}
-    for N in speeds:
-        near = on & (np.abs(cols["N"] - N) <= within_rpm)
-        if near.any():
-            out[N] = float(np.mean((cols["wg_dc"] - cols["u_ff"])[near]))
-    return out
 
 
 SLOW_RANGES = {"T_amb": (280.0, 315.0), "p_amb": (85.0, 102.0), "m_air": (0.03, 0.15), "w_tc": (8000.0, 15000.0),

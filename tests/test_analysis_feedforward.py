@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import synthetic
 
-from ecuboost.analysis import extend, loading
+from ecuboost.analysis import closed_loop, extend, loading, report
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.submodels import grid_weights, nearest_nodes
 from ecuboost.calibration import load_calibration, write_calibration
@@ -40,20 +40,60 @@ def test_a_node_the_pull_stops_short_of_is_its_own_bin_not_an_extrapolation():
     cols = {"t": t, "N": N, "wg_dc": u_ff + u_fb, "u_ff": u_ff, "p_ref": np.full(t.size, 170.0),
             "p_ic": 170.0 + rng.normal(0.0, 0.3, t.size), "p_amb": np.full(t.size, 100.0),
             "T_amb": np.full(t.size, 293.0), "throttle": np.full(t.size, 100.0)}
-    cal = load_calibration()
+    cal = synthetic.static_calibration()
     analysis = extend.analyse(loading.prepare(cols, "short pull"), calibration=cal)
     sub = analysis.submodels["feedforward"]
     (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
     bins = {b["N_rpm"]: b for b in f.parameters["bins"]}
     assert set(bins) == {3000.0, 3500.0}
     on = sub.train
+    shown = sub.response(f.evidence["needed_share"]["response_shift_pct"])
+    y = sub.data["u_fb"] - sub.needed
     for node, nearest in ((3000.0, N < 3250.0), (3500.0, N >= 3250.0)):
-        expected = float(np.mean(sub.data["u_fb"][on & nearest]))
+        # each bin from its own samples alone: the feedback share less the share the model's loop needs along the
+        # ramp, fitted on the share of a map error the loop shows (least squares through 0)
+        own = on & nearest
+        expected = float(np.sum(shown[own] * y[own]) / np.sum(shown[own] ** 2))
         assert bins[node]["correction_pct"] == pytest.approx(expected, abs=1e-9)
-        assert bins[node]["samples_s"] == pytest.approx(np.sum(on & nearest) / 20.0)
+        assert bins[node]["samples_s"] == pytest.approx(np.sum(own) / 20.0)
     # the 3500 rpm bin holds what its samples show (-1.3 %), not the line through 3000..3360 rpm carried to 3500
-    assert abs(bins[3500.0]["correction_pct"] + 1.3) < 0.3
+    assert abs(float(np.mean(sub.data["u_fb"][on & (N >= 3250.0)])) + 1.3) < 0.3
     assert not f.supported
+
+
+@pytest.mark.parametrize("N_rpm, p_ref_kPa", [(3000.0, 170.0), (4500.0, 150.0), (5500.0, 180.0)])
+def test_the_duty_the_model_s_closed_loop_holds_is_the_one_bisection_finds_open_loop(N_rpm, p_ref_kPa):
+    params, cal = synthetic.load_plant_parameters(), synthetic.static_calibration()
+    held, holds = closed_loop.node_duty(params, cal, N_rpm, p_ref_kPa, 100.0, 101.3, 298.0)
+    bisected = synthetic.matched_calibration(params, cal, {N_rpm: (p_ref_kPa,)})
+    i, j = list(cal.ff_N).index(N_rpm), list(cal.ff_p_ref).index(p_ref_kPa)
+    assert holds and held == pytest.approx(bisected.ff_duty[i][j], abs=0.05)
+
+
+def test_a_node_the_model_cannot_hold_takes_the_duty_limit():
+    # 2500 rpm cannot reach 180 kPa with the duty at its top; 5500 rpm overshoots 110 kPa with the duty at its bottom
+    params, cal = synthetic.load_plant_parameters(), synthetic.static_calibration()
+    assert closed_loop.node_duty(params, cal, 2500.0, 180.0, 100.0, 101.3, 298.0) == (cal.u_hi, False)
+    assert closed_loop.node_duty(params, cal, 5500.0, 110.0, 100.0, 101.3, 298.0) == (cal.u_lo, False)
+    ny = len(cal.ff_p_ref)
+    nodes = [list(cal.ff_N).index(2500.0) * ny + list(cal.ff_p_ref).index(p) for p in (150.0, 180.0)]
+    matched, held = closed_loop.matched_map(params, cal, nodes, {n: 100.0 for n in nodes}, 101.3, 298.0)
+    assert held == 0 and matched.ff_duty[list(cal.ff_N).index(2500.0)][list(cal.ff_p_ref).index(180.0)] == cal.u_hi
+
+
+def test_a_clean_pull_names_no_correction_and_reports_no_bin_supported():
+    cols, truth, cal = synthetic.generate_pull(9513, {}, duration_s=10.0, fs_hz=5.0)
+    data = loading.prepare(cols, "clean pull")
+    analysis = extend.analyse(data, calibration=cal)
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert not f.supported
+    assert any(b["supported"] for b in f.parameters["bins"])  # bins whose own interval and samples suffice
+    bins = [b for e in report.build_report(analysis, data)["effects"] if e["name"] == "feedforward_error"
+            for b in e["parameters"]["bins"]]
+    assert bins and not any(b["supported"] for b in bins)
+    assert all(b["note"].startswith("no correction named") or b["note"] in (
+        "not enough samples", "confidence interval too wide") for b in bins)
+    assert all(abs(b["correction_pct"]) < 1.0 for b in bins)
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 import numpy as np
 
 from ecuboost.analysis import residuals
-from ecuboost.analysis.effects import UNITS
+from ecuboost.analysis.effects import EFFECTS, UNITS
 from ecuboost.analysis.model import plant_overrides
 from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.errors import DataFormatError
@@ -64,7 +64,7 @@ def build_report(analysis, data):
     effects = []
     for f in sorted(analysis.findings, key=lambda f: (not f.supported, -f.gain["heldout"]["relative_gain"])):
         effects.append({"name": f.name, "signal": f.signal, "supported": f.supported,
-                        "confidence": f.confidence, "parameters": f.parameters, "evidence": f.evidence,
+                        "confidence": f.confidence, "parameters": EFFECTS[f.name].reported(f), "evidence": f.evidence,
                         "gain": f.gain})
     stats = {name: {"before": residuals.summary(sub, analysis.fitted),
                     "after": residuals.summary(analysis.fallbacks.get(name, sub), analysis.extended)}
@@ -82,8 +82,7 @@ def feedforward_table(report):
     """Rows of the supported-or-not feedforward bins of the report: (N, p_ref, correction, ci, seconds, note)."""
     for e in report["effects"]:
         if e["name"] == "feedforward_error":
-            return [(b["N_rpm"], b["p_ref_kPa"], b["correction_pct"], b["ci95_pct"], b["samples_s"],
-                     b["note"] if e["supported"] else f"{b['note']}; effect not supported on held-out data")
+            return [(b["N_rpm"], b["p_ref_kPa"], b["correction_pct"], b["ci95_pct"], b["samples_s"], b["note"])
                     for b in e["parameters"]["bins"]]
     return []
 

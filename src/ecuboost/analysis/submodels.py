@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import least_squares
 
-from ecuboost.analysis import series
+from ecuboost.analysis import closed_loop, series, validation
 from ecuboost.analysis.memo import Memo, table_key
 from ecuboost.analysis.model import actuator_overrides
 from ecuboost.numeric import SHAPES
@@ -499,12 +499,15 @@ class BoostModel(Submodel):
 
 @dataclass
 class FeedforwardModel(Submodel):
-    """Feedback share u_fb (% duty) of closed-loop data on target: 0 where the feedforward map is exact.
+    """Feedback share u_fb (% duty) of closed-loop data on target: what the record needs where the map is exact.
 
     u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
     the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
     is the correction per node of the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
-    cells), bilinear as the ECU interpolates its map; every sample also belongs to the bin of its nearest node.
+    cells), bilinear as the ECU interpolates its map and times the share of a map error the loop shows by then,
+    plus the share the record itself needs with an exact map (analysis.closed_loop: the model's closed loop on the
+    record; 0 and in full without a calibration to run it on); every sample also belongs to the bin of its nearest
+    node.
     """
 
     TOLERANCE_KPA = 3.0
@@ -518,9 +521,11 @@ class FeedforwardModel(Submodel):
     """Cells of the feedforward grid without a calibration."""
 
     calibration: object = None
+    plant: object = None
 
     def __post_init__(self):
-        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node."""
+        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node, and
+        the feedback share the record needs with an exact map."""
         d = self.data
         self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
                                                                              self.calibration.u_hi)
@@ -528,7 +533,48 @@ class FeedforwardModel(Submodel):
         self.N_axis, self.p_ref_axis = self.grid()
         self.nodes, self.weights = grid_weights(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
         self.bins = nearest_nodes(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
+        self.scheme = validation.per_operating_point(self.scheme, d)
         super().__post_init__()
+        self.responses = {}
+        self.exact, self.used_nodes, self.held_nodes = None, (), 0
+        self.needed = self.needed_share()
+
+    def needed_share(self):
+        """Feedback share (% duty) the record needs with a map matched to the model at the nodes it uses (setting the
+        exact map, the nodes used and the number held); zeros without a calibration (no controller to run) or a
+        throttle column."""
+        d = self.data
+        if self.calibration is None or "throttle" not in d:
+            return np.zeros(len(d))
+        self.plant = self.plant or load_plant_parameters()
+        used = self.nodes[d.valid][self.weights[d.valid] > 0.0]
+        nodes = np.unique(used)
+        throttle = {int(n): float(np.median(d["throttle"][d.valid & (self.bins == n)]))
+                    if np.any(d.valid & (self.bins == n)) else float(np.median(d["throttle"][d.valid])) for n in nodes}
+        p_amb, T_amb = float(np.median(d["p_amb"][d.valid])), float(np.median(d["T_amb"][d.valid]))
+        self.exact, held = closed_loop.matched_map(self.plant, self.calibration, nodes, throttle, p_amb, T_amb)
+        self.used_nodes, self.held_nodes = nodes, held
+        return closed_loop.needed_share(self.plant, self.exact, d, d.records())
+
+    def describe_needed(self):
+        """How the share the record needs with an exact map was found: {'source', 'nodes_held', 'nodes_at_limit',
+        'rms_pct'} (rms over the usable samples, % duty)."""
+        if self.exact is None:
+            return {"source": "none: no calibration (--cal) to run the ECU's controller on the model", "nodes_held": 0,
+                    "nodes_at_limit": 0, "rms_pct": 0.0}
+        rms = float(np.sqrt(np.mean(self.needed[self.usable] ** 2))) if self.usable.any() else 0.0
+        return {"source": "the model's closed loop on the calibration's controller", "nodes_held": self.held_nodes,
+                "nodes_at_limit": len(self.used_nodes) - self.held_nodes, "rms_pct": rms}
+
+    def response(self, shift_pct):
+        """Share (0..1) of a map error of shift_pct (%) the record's feedback share shows at each sample, the model's
+        closed loop run on the shifted map (memoised); ones without a loop to run."""
+        if self.exact is None:
+            return np.ones(len(self.data))
+        if shift_pct not in self.responses:
+            self.responses[shift_pct] = closed_loop.response(self.plant, self.exact, self.used_nodes, self.data,
+                                                             self.data.records(), self.needed, shift_pct)
+        return self.responses[shift_pct]
 
     def grid(self):
         """(N axis rpm, p_ref axis kPa) of the feedforward corrections."""
@@ -565,8 +611,9 @@ class FeedforwardModel(Submodel):
     def unsensed(self, model):
         """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid (0 without one)."""
         if model.ff_correction is None:
-            return np.zeros(len(self.data))
-        return np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
+            return self.needed
+        shown = self.response(closed_loop.shift_for(model.ff_correction))
+        return self.needed + shown * np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
 
     def predict(self, model):
         """Predicted feedback share (% duty); it has no sensor of its own."""
@@ -647,7 +694,7 @@ def build(data, scheme, plant_params=None, calibration=None):
             built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache,
                              resolution=resolution)
         elif cls is FeedforwardModel:
-            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration)
+            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration, plant=plant_params)
         else:
             built[name] = cls(name, signal, needed, data, scheme)
     if "duty_position" in built:

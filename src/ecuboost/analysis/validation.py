@@ -1,7 +1,8 @@
 """Which samples fit an effect and which judge it: the validation scheme fitted to the record.
 
 - ``held-out records``: records given with ``--heldout`` judge; the training records fit.
-- ``time split``: records of at least TIME_SPLIT_MIN_S: 6 s blocks, two of every three fit, the third judges.
+- ``time split``: records of at least TIME_SPLIT_MIN_S: 6 s blocks, two of every three fit, the third judges
+  (not for estimates per operating point, see ``per_operating_point``).
 - ``leave-one-step-out``: shorter records (down to MIN_DURATION_S) whose input steps (p_ref when
   logged, else the duty) MIN_STEPS to MAX_STEPS times from one hold to another, the holds covering
   MIN_HOLD_SHARE of the record (a step test): one fold per step,
@@ -21,6 +22,7 @@ from ecuboost.errors import DataFormatError
 
 SPLIT_BLOCK_S = 6.0
 """Length (s) of the alternating blocks of the time split: two blocks train, the third is held out."""
+TIME_SPLIT = "time split"
 TIME_SPLIT_MIN_S = 3 * SPLIT_BLOCK_S
 """Shortest record (s) judged by the time split."""
 MIN_DURATION_S = 5.0
@@ -66,8 +68,15 @@ def time_split(t_s, valid) -> Scheme:
     block = np.floor((t_s - t_s[0]) / SPLIT_BLOCK_S).astype(np.int64)
     heldout = (block % 3) == 2
     train = valid & ~heldout
-    return Scheme("time split", f"{SPLIT_BLOCK_S:g} s blocks, two of every three train, the third is held out",
+    return Scheme(TIME_SPLIT, f"{SPLIT_BLOCK_S:g} s blocks, two of every three train, the third is held out",
                   train, ((train, valid & heldout),), False)
+
+
+def per_operating_point(scheme, data) -> Scheme:
+    """``scheme`` for estimates made per operating point (a feedforward node): blocked cross-validation in place of the
+    time split, whose held-out block holds the speeds a pull passes then and its training blocks never saw; other
+    schemes as they are."""
+    return blocked_folds(data["t"], data.valid) if scheme.name == TIME_SPLIT else scheme
 
 
 def blocked_folds(t_s, valid) -> Scheme:

@@ -93,6 +93,10 @@ class Effect:
         """Whether estimated ``parameters`` match the hidden ``truth`` within the tests' tolerance."""
         raise NotImplementedError
 
+    def reported(self, finding) -> dict:
+        """The parameters of ``finding`` as the report states them under its verdict (default: as estimated)."""
+        return finding.parameters
+
 
 EFFECTS = {}
 """Effect name -> the registered effect, in registration order."""
@@ -166,6 +170,14 @@ def heldout_residual(sub, model, refit):
     for view in sub.folds():
         r[view.heldout] = view.residual(refit(view))[view.heldout]
     return r
+
+
+def record_view(sub):
+    """For a fold of a cross-validation (training samples other than the scheme's fitting samples): the submodel
+    fitted on the scheme's fitting samples, on which a structure (model order, which parameter drifts with which
+    signal, which feedforward nodes are corrected) is chosen before the fold refits it; else None."""
+    chosen_on = sub.scheme.fit & sub.usable
+    return sub.view(sub.scheme.fit, sub.scheme.heldout) if np.any(chosen_on != sub.train) else None
 
 
 def judge(sub, before, finding, refit, baseline=None) -> Finding:

@@ -1,18 +1,22 @@
 """The feedforward_error effect: in closed-loop data the feedback share stays away from zero where the map is off.
 
-Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is the mean
-on-target feedback share u_fb of the samples nearest to that node (its bin: half a cell either side), as a
-tuner averages the logged feedback per speed bin. A node is estimated from its own bin only: a node the data
-do not reach is not extrapolated from its neighbour's data, and a transient the feedback share goes through
-in one bin (the turbo speeding up, the integrator settling) moves that bin alone. A node is supported when
-its bin carries at least MIN_NODE_S seconds of samples and its 95 % confidence interval (residual variance
-about the bin means, inflated by the samples per BLOCK_S block: the samples are correlated) is narrower than
-MAX_CI_PCT either side. Unsupported nodes keep the map's duty.
+Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is the mean, over
+the on-target samples nearest to that node (its bin: half a cell either side), of the feedback share u_fb
+less the share the record needs with an exact map (the model's closed loop on the record, analysis.closed_loop:
+the integrator settling after the spool, the turbo speeding up, the map's interpolation between nodes where the
+plant's need is curved), as a tuner averages the logged feedback per speed bin. A node is estimated from its own
+bin only: a node the data do not reach is not extrapolated from its neighbour's data. A map error shows in the
+feedback share only as the loop takes it (after the spool the integrator needs seconds): each sample weighs by
+the share of a map error the model's loop shows there. A node is supported when its bin carries at least
+MIN_NODE_S seconds of samples and its 95 % confidence interval (residual variance about the bin fits, inflated
+by the samples per BLOCK_S block: the samples are correlated) is narrower than MAX_CI_PCT either side.
+Unsupported nodes keep the map's duty.
 """
 
 import numpy as np
 
-from ecuboost.analysis.effects import BLOCK_S, Effect, Finding, register
+from ecuboost.analysis import closed_loop
+from ecuboost.analysis.effects import BLOCK_S, Effect, Finding, record_view, register
 
 MIN_CORRECTION_PCT = 2.0
 """Smallest supported correction (% duty) that counts."""
@@ -23,17 +27,19 @@ MAX_CI_PCT = 1.5
 Z_95 = 1.96
 
 
-def bin_fit(sub, rows):
-    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``:
-    the mean feedback share of the samples in each node's bin."""
+def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
+    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``: the
+    feedback share less the share the record needs with an exact map, fitted per node's bin as the correction times
+    the share of a map error of shift_pct (%) the loop shows at each sample (least squares)."""
     k = sub.N_axis.size * sub.p_ref_axis.size
-    node, y = sub.bins[rows], sub.data["u_fb"][rows]
+    node, y, g = sub.bins[rows], (sub.data["u_fb"] - sub.needed)[rows], sub.response(shift_pct)[rows]
     count = np.bincount(node, minlength=k)
-    correction = np.bincount(node, weights=y, minlength=k) / np.maximum(count, 1)
-    r = y - correction[node]
+    gg = np.bincount(node, weights=g * g, minlength=k)
+    correction = np.bincount(node, weights=g * y, minlength=k) / np.maximum(gg, 1e-12)
+    r = y - g * correction[node]
     sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
-    ci = Z_95 * np.sqrt(sigma2 * per_block / np.maximum(count, 1))
+    ci = Z_95 * np.sqrt(sigma2 * per_block / np.maximum(gg, 1e-12))
     return correction, ci, count * seconds_per_sample(sub.data)
 
 
@@ -63,10 +69,23 @@ class FeedforwardError(Effect):
     """Rows of the default feedforward map (rpm) the tests hide an error at."""
 
     def estimate(self, sub, model):
-        """Corrections per node fitted on the training samples; only supported nodes enter the model."""
+        """Corrections per node fitted on the training samples; only supported nodes enter the model. A fold of a
+        cross-validation refits the nodes supported on the record's fitting samples (those its own samples reach)."""
+        whole = record_view(sub)
+        if whole is not None:
+            found = self.estimate(whole, model)
+            if found is None:
+                return None
+            chosen = np.ravel(found.after.ff_correction) != 0.0
+            c, _, weight = bin_fit(sub, sub.train, closed_loop.shift_for(found.after.ff_correction))
+            correction = np.where(chosen & (weight > 0), c, 0.0).reshape(sub.N_axis.size, sub.p_ref_axis.size)
+            return found.replace(after=model.replace(ff_correction=correction))
         if sub.train.sum() < 10:
             return None
         c, ci, weight = bin_fit(sub, sub.train)
+        supported = (weight >= MIN_NODE_S) & (ci <= MAX_CI_PCT)
+        shift = closed_loop.shift_for(c[supported])
+        c, ci, weight = bin_fit(sub, sub.train, shift)  # the loop's response to an error of their size
         supported = (weight >= MIN_NODE_S) & (ci <= MAX_CI_PCT)
         correction = np.where(supported, c, 0.0).reshape(sub.N_axis.size, sub.p_ref_axis.size)
         after = model.replace(ff_correction=correction)
@@ -80,9 +99,20 @@ class FeedforwardError(Effect):
                          "samples_s": float(weight[node]), "supported": bool(supported[node]), "note": note})
         spool = spool_phases(sub)
         evidence = {"on_target_samples": int(sub.train.sum()), "duty_cap_pct": sub.cap,
-                    "spool_phases_at_cap": spool, "spool_s": float(np.sum(sub.spooling())) / sub.data.fs_hz}
+                    "spool_phases_at_cap": spool, "spool_s": float(np.sum(sub.spooling())) / sub.data.fs_hz,
+                    "needed_share": dict(sub.describe_needed(), response_shift_pct=shift)}
         large = bool(supported.any()) and float(np.max(np.abs(c[supported]))) >= MIN_CORRECTION_PCT
         return Finding(self.name, sub.signal, {"bins": bins}, after, evidence, large)
+
+    def reported(self, finding):
+        """Bins under the effect's verdict: a bin is supported only when the effect is; a bin whose own interval and
+        samples sufficed then says why no correction is named."""
+        if finding.supported:
+            return finding.parameters
+        why = (f"no correction named: none reaches {MIN_CORRECTION_PCT:g} % duty" if not finding.large_enough
+               else "no correction named: the effect is not supported on held-out data")
+        return dict(finding.parameters, bins=[dict(b, supported=False, note=why if b["supported"] else b["note"])
+                                              for b in finding.parameters["bins"]])
 
     def draw(self, rng, nominal, speeds=DRAW_SPEEDS_RPM, magnitude_pct=(3.0, 8.0), smooth=False):
         """A duty correction of magnitude_pct (%) at each of ``speeds`` (rpm), the same at every p_ref.

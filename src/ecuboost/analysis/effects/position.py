@@ -4,7 +4,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding, block_means, bootstrap_confidence,
-                                       register, training_sse)
+                                       record_view, register, training_sse)
 from ecuboost.analysis.model import Drift
 from ecuboost.analysis.submodels import gain_reference, pulsation_term, sensor_lag
 from ecuboost.plant import load_plant_parameters
@@ -134,14 +134,6 @@ def richer_supported(sub, r_simple, r_rich):
     gain = 1.0 - mse_rich / mse_simple if mse_simple > 0 else 0.0
     evidence = {"simpler_mse": mse_simple, "richer_mse": mse_rich, "relative_gain": gain, "confidence": confidence}
     return gain >= MIN_GAIN and confidence >= MIN_CONFIDENCE, evidence
-
-
-def record_view(sub):
-    """For a fold of a cross-validation (training samples other than the scheme's fitting samples): the submodel
-    fitted on the scheme's fitting samples, on which a structure (model order, which parameter drifts with which
-    signal) is chosen before the fold refits it; else None."""
-    chosen_on = sub.scheme.fit & sub.usable
-    return sub.view(sub.scheme.fit, sub.scheme.heldout) if np.any(chosen_on != sub.train) else None
 
 
 def better_by_min_gain(sse_rich, sse_simple):
