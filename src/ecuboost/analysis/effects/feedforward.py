@@ -71,6 +71,8 @@ class FeedforwardError(Effect):
     def estimate(self, sub, model):
         """Corrections per node fitted on the training samples; only supported nodes enter the model. A fold of a
         cross-validation refits the nodes supported on the record's fitting samples (those its own samples reach)."""
+        if sub.train.sum() < 10:
+            return None
         whole = record_view(sub)
         if whole is not None:
             found = self.estimate(whole, model)
@@ -80,8 +82,6 @@ class FeedforwardError(Effect):
             c, _, weight = bin_fit(sub, sub.train, closed_loop.shift_for(found.after.ff_correction))
             correction = np.where(chosen & (weight > 0), c, 0.0).reshape(sub.N_axis.size, sub.p_ref_axis.size)
             return found.replace(after=model.replace(ff_correction=correction))
-        if sub.train.sum() < 10:
-            return None
         c, ci, weight = bin_fit(sub, sub.train)
         supported = (weight >= MIN_NODE_S) & (ci <= MAX_CI_PCT)
         shift = closed_loop.shift_for(c[supported])
