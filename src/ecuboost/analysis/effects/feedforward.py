@@ -1,7 +1,7 @@
 """The feedforward_error effect: in closed-loop data the feedback share stays away from zero where the map is off.
 
-Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is the mean, over
-the on-target samples nearest to that node (its bin: half a cell either side), of the feedback share u_fb
+Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is fitted, over
+the on-target samples nearest to that node (its bin: half a cell either side), to the feedback share u_fb
 less the share the record needs with an exact map (the model's closed loop on the record, analysis.closed_loop:
 the integrator settling after the spool, the turbo speeding up, the map's interpolation between nodes where the
 plant's need is curved), as a tuner averages the logged feedback per speed bin. A node is estimated from its own
