@@ -327,14 +327,16 @@ class Submodel:
         names, x0, lower, upper = self.free_parameters(model)
         return self.fit(model, names, x0, lower, upper) if names else model
 
-    def fit(self, model, names, x0, lower, upper):
-        """Least-squares model fields ``names`` (bounds lower..upper) on the training split, others held; return the model."""
+    def fit(self, model, names, x0, lower, upper, tolerance=1e-8):
+        """Least-squares model fields ``names`` (bounds lower..upper) on the training split, others held, to the relative
+        ``tolerance`` (of the error and of the fields); return the model."""
         def resid(x):
             """Training residual with ``names`` set to x."""
             return self.residual(model.replace(**dict(zip(names, x))))[self.train]
 
         x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
-        result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60)
+        result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60, ftol=tolerance,
+                               xtol=tolerance, gtol=tolerance)
         return model.replace(**{n: float(v) for n, v in zip(names, result.x)})
 
 

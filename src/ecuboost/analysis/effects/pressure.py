@@ -10,6 +10,11 @@ from ecuboost.numeric import SHAPES
 MAX_DELAY_S = 0.5
 MAX_HYSTERESIS_PCT = 16.0
 MAX_PLATEAU_PCT = 20.0
+PROFILE_STEP_S = 0.04
+"""Delays (s) apart at which a short record's delay refits the map's limits before its grid search."""
+PROFILE_TOLERANCE = 1e-4
+"""Relative tolerance of the map's limits refitted at every delay tried: the delay's grid compares training errors,
+which this leaves within about 1e-4 of their least value."""
 PLAY_STARTS = (-1.0, 0.0, 1.0)
 """Starts of the hysteresis play tried on the grid (Model.play_start): the duty had fallen to its first value, the
 middle, it had risen."""
@@ -29,15 +34,19 @@ class TransportDelay(Effect):
 
     def estimate(self, sub, model):
         """Delay (s) of least training error on a grid of one sample, refined by a parabola; u_max refitted. On a
-        cross-validated (short) record the map's limits are refitted at every delay tried (fit_limits): there the
-        limits, fitted on a few duty levels under the delay the model had, would hold the delay near it (a ramp
-        delayed looks like a shifted map)."""
+        cross-validated (short) record the map's limits are first refitted at every PROFILE_STEP_S of delay (fit_limits)
+        and the grid searched with those of the best: there the limits, fitted on a few duty levels under the delay the
+        model had, would hold the delay near it (a ramp delayed looks like a shifted map)."""
         d = sub.data
         grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
-        profile = partial(fit_limits, sub) if sub.scheme.refit else None
-        sse = grid_sse(lambda lag: training_sse(sub, sub.predict((profile or held)(model.replace(delay_s=lag)))), grid)
+        start, fit = model, sub.fit_free
+        if sub.scheme.refit:
+            fit = partial(fit_limits, sub)
+            profiled = [fit(model.replace(delay_s=lag)) for lag in np.arange(0.0, MAX_DELAY_S + 1e-9, PROFILE_STEP_S)]
+            start = min(profiled, key=lambda m: training_sse(sub, sub.predict(m)))
+        sse = grid_sse(lambda lag: training_sse(sub, sub.predict(start.replace(delay_s=lag))), grid)
         delay_s = max(0.0, refine_minimum(grid, sse))
-        after = (profile or sub.fit_free)(model.replace(delay_s=delay_s))
+        after = fit(start.replace(delay_s=delay_s))
         at_current = training_sse(sub, sub.predict(model))
         nominal = sub.nominal.delay_s
         evidence = {"nominal_delay_s": nominal, "sse_current_over_best": at_current / max(min(sse), 1e-12)}
@@ -140,18 +149,13 @@ def map_fields(model):
     return u_max
 
 
-def held(model):
-    """``model`` as it is (nothing refitted)."""
-    return model
-
-
 def fit_limits(sub, model):
     """``model`` with the submodel's free parameters and the map's fitted limits (map_fields) refitted together."""
     names, x0, lower, upper = (list(v) for v in map_fields(model))
     for name, start, lo, hi in zip(*sub.free_parameters(model)):
         if name not in names:
             names.append(name), x0.append(start), lower.append(lo), upper.append(hi)
-    return sub.fit(model, tuple(names), x0, lower, upper)
+    return sub.fit(model, tuple(names), x0, lower, upper, PROFILE_TOLERANCE)
 
 
 def play_fields(model):
