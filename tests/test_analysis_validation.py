@@ -229,7 +229,7 @@ def test_a_map_shape_is_fitted_with_the_play_it_is_estimated_beside():
 
 def test_a_delay_is_not_held_near_the_one_the_map_limits_were_fitted_under():
     # 5.35 s of ramps, linear map, no delay: the linear map's limits fitted under the nominal 0.1 s delay absorb most
-    # of it (a ramp delayed looks like a shifted map); the short record's delay refits them at every lag tried
+    # of it (a ramp delayed looks like a shifted map); the short record's delay refits them before its grid search
     cols, truth = synthetic.with_length(synthetic.generate, 5.0, 15.0)(40023)
     assert truth["transport_delay"] == {"delay_s": 0.0}
     data = loading.prepare(cols, "ramps")
