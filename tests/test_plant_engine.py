@@ -156,6 +156,23 @@ def test_delay_knob_moves_the_actuator_response():
     assert first_move(0.3) == pytest.approx(0.3, abs=0.0015)
 
 
+@pytest.mark.parametrize("step_s, applied_s", [(0.5, 0.5), (0.5003, 0.501), (0.4999, 0.5)])
+@pytest.mark.parametrize("rate_Hz", [80.0, 200.0])
+def test_recorded_actuator_pressure_follows_the_duty_by_exactly_the_delay(step_s, applied_s, rate_Hz):
+    # the plant holds the duty over each 1 ms step, so a step scheduled at step_s acts from applied_s; a row at t
+    # logs the duty held at t and p_wg = map(duty held at t - delay): the step first shows on wg_dc at the first row
+    # at or after applied_s and on p_wg at the first row at or after applied_s + delay
+    sch = Schedule(np.array([0.0, step_s]), np.array([[3000.0, 100.0, 20.0, np.nan], [3000.0, 100.0, 80.0, np.nan]]),
+                   np.zeros(2))
+    for delay in (0.1, 0.1234):
+        cols = simulate_open_loop(P.with_overrides({"actuator.delay_s": delay}), sch, 1.0, rate_Hz)
+        t = cols["t"]
+        first_row = lambda at: t[np.flatnonzero(t >= at - 1e-9)[0]]  # noqa: E731
+        assert t[np.flatnonzero(cols["wg_dc"] > 50.0)[0]] == pytest.approx(first_row(applied_s))
+        moved = np.abs(cols["p_wg"] - cols["p_wg"][0]) > 1.0
+        assert t[np.flatnonzero(moved)[0]] == pytest.approx(first_row(applied_s + round(delay, 3)))
+
+
 def test_gain_ratio_zero_keeps_the_wastegate_shut():
     o = settled(0, 4000, P.with_overrides({"actuator.gain_ratio": 0.0}))
     assert o["wg_pos"] == 0.0

@@ -2,10 +2,13 @@
 
 In closed loop the controller core's ``tick`` runs every Ts (from the calibration) inside the same
 compiled loop; it sees the measured p_ic of the latest plant step (plus p_ic noise) and its duty is
-held until the next tick. Rows are written at ``sample_rate``: signals are interpolated between the
-two plant steps around each row time, the exhaust pulsation is evaluated at the row time itself
-(so it aliases exactly as a sampled sensor signal does, thesis 2.2.1), then per-column noise is added.
-Input columns show the schedule at the row time; in closed loop wg_dc is the duty held at that time.
+held until the next tick. Rows are written at ``sample_rate``; a row at time t belongs to the plant
+step that runs from t0 <= t to t0 + dt. Its inputs are the ones that step holds (the plant sees them
+zero-order held at dt); the plant's states are interpolated between the step's start and end; the
+actuator pressure p_wg, held over the step (the transport delay's output), is that step's value, so
+a duty step shows on p_wg exactly the delay later; the exhaust pulsation is evaluated at the row time
+itself (so it aliases exactly as a sampled sensor signal does, thesis 2.2.1), then per-column noise
+is added. A row at the run's very end, after its last step, takes that step's values.
 """
 
 import copy
@@ -24,7 +27,7 @@ from ecuboost.budget import check_memory, check_steps
 from ecuboost.errors import ScenarioError, shown
 from ecuboost.plant.engine import new_outputs, new_state, outputs_finite, plant_step, pulsation
 from ecuboost.plant.stepper import diverged
-from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
+from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, O_P_WG, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, IN_WG_DC, INPUT_NAMES, advance_knot, input_at
 from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
 
@@ -42,7 +45,8 @@ ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_N
 
 @kernel
 def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_amb, cout, noise):
-    """Fill row k at t_k (s): inputs, outputs interpolated with weight w, pulsation at t_k, noise."""
+    """Fill row k at t_k (s) of the step from prev to out: its inputs, the outputs interpolated with weight w (p_wg
+    the step's own), pulsation at t_k, noise."""
     rows[k, R_T] = t_k
     rows[k, R_IN + IN_N] = N
     rows[k, R_IN + IN_THROTTLE] = th
@@ -52,6 +56,7 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
     rows[k, R_T_AMB] = T_amb
     for j in range(O_LEN):
         rows[k, R_OUT + j] = prev[j] + w * (out[j] - prev[j])
+    rows[k, R_OUT + O_P_WG] = out[O_P_WG]
     lag_back = (1.0 - w) * state[S_DT]
     phase = state[S_PHASE] - 2.0 * math.pi * PULSATION_HZ_PER_RPM * N * lag_back
     rows[k, R_OUT + O_P_IC] = rows[k, R_OUT + O_P_SENS] + pulsation(params, state, N, phase)
@@ -106,29 +111,22 @@ def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, 
                 n_tick += 1
         else:
             duty = input_at(t_knots, values, ramp, k_knot, t, IN_WG_DC)
-        if i == 0:
-            while k_row < n_rows and k_row * row_dt <= 1e-12:
-                _record(rows, k_row, 0.0, 1.0, out, out, state, params, N, th, duty, r, p_amb_kPa, T_amb_K,
-                        cout, noise)
-                k_row += 1
         t_new = (i + 1) * dt
-        if k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
+        if k_row < n_rows and k_row * row_dt < t_new - 1e-9:
             for j in range(O_LEN):
                 prev[j] = out[j]
         plant_step(params, state, out, duty, th, N, p_amb_kPa, T_amb_K)
         if not outputs_finite(out):
             return i
-        while k_row < n_rows and k_row * row_dt <= t_new + 1e-9:
+        while k_row < n_rows and k_row * row_dt < t_new - 1e-9:
             t_k = k_row * row_dt
-            w = min(max((t_k - t) / dt, 0.0), 1.0)
-            k_at = advance_knot(t_knots, k_knot, t_k + 1e-12)
-            N_k = input_at(t_knots, values, ramp, k_at, t_k, IN_N)
-            th_k = input_at(t_knots, values, ramp, k_at, t_k, IN_THROTTLE)
-            r_k = input_at(t_knots, values, ramp, k_at, t_k, IN_P_REF) if closed else np.nan
-            duty_k = duty if closed else input_at(t_knots, values, ramp, k_at, t_k, IN_WG_DC)
-            _record(rows, k_row, t_k, w, prev, out, state, params, N_k, th_k, duty_k, r_k, p_amb_kPa, T_amb_K,
-                    cout, noise)
+            _record(rows, k_row, t_k, max((t_k - t) / dt, 0.0), prev, out, state, params, N, th, duty, r,
+                    p_amb_kPa, T_amb_K, cout, noise)
             k_row += 1
+    while k_row < n_rows and k_row * row_dt <= n_steps * dt + 1e-9:  # rows at the end of the last step
+        _record(rows, k_row, k_row * row_dt, 1.0, out, out, state, params, N, th, duty, r, p_amb_kPa, T_amb_K,
+                cout, noise)
+        k_row += 1
     return -1
 
 
