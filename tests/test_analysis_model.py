@@ -143,3 +143,40 @@ def test_held_lag_matches_scipy_lfilter_of_the_zoh_discretisation():
         b, a = [0.0, 1.0 - e], [1.0, -e]
         expected, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
         np.testing.assert_allclose(series.held_lag(x, dt, tau), expected, rtol=1e-13)
+
+
+def test_a_jump_between_samples_is_timed_against_scipy_lsim():
+    # a static step of 60 % at 0.3 of the interval after sample 40 (20 ms samples), the position through eq 2.6 by
+    # scipy's lsim at 0.1 ms; the interval mean that assumes the jump halfway misses the first samples after it
+    # by over 5 %, the fitted timing meets them within 0.3 %
+    from scipy.signal import lsim
+
+    dt, T, beta, j, share_old = 0.02, 0.07, 2.5, 40, 0.3
+    t = np.arange(120) * dt
+    fine = np.arange(0.0, t[-1] + 1e-9, 1e-4)
+    step_at = t[j] + share_old * dt
+    position = 10.0 + lsim(([beta * T, 1.0], [T * T, 2 * T, 1.0]), np.where(fine >= step_at, 60.0, 0.0), fine)[1]
+    y = np.interp(t, fine, position)
+    static = np.where(t > step_at, 70.0, 10.0)
+    mid = np.append(0.5 * (static[1:] + static[:-1]), static[-1])
+    halfway = series.lead_lag(mid, dt, np.full(t.size, T), np.full(t.size, beta))
+    change = series.jump_timing(y - halfway, np.ones(t.size, bool), np.array([j]), np.array([60.0]), dt,
+                                np.full(t.size, T), np.full(t.size, beta), 1.0, 0.0, 1.0, np.ones(t.size, bool), 1.0,
+                                0.0, 200, 0.0)
+    assert np.abs(y - halfway).max() > 5.0
+    assert np.abs(y - halfway - change).max() < 0.3
+
+
+def test_noise_gain_equals_the_variance_of_scipy_filtered_white_noise():
+    # unit white noise on the static position, through the interval means and the ZOH discretisation of eq 2.6
+    # (scipy), then a sensor of gain 1.3 and FOH lag 0.03 s: its variance is what noise_gain gives
+    dt, T, beta, gain, lag = 1 / 80, 0.09, 2.2, 1.3, 0.03
+    w = np.random.default_rng(5).normal(size=400_000)
+    mid = 0.5 * (w[1:] + w[:-1])
+    b, a, _ = cont2discrete(([beta * T, 1.0], [T * T, 2 * T, 1.0]), dt, method="zoh")
+    e = np.exp(-dt / lag)
+    r = lag / dt
+    sensed = lfilter([1 - r * (1 - e), r * (1 - e) - e], [1.0, -e], gain * lfilter(np.ravel(b), a, mid))
+    expected = np.var(sensed[1000:])
+    got = series.noise_gain(dt, np.full(3, T), np.full(3, beta), 1.0, 0.0, 1.0, gain, lag, 200)
+    np.testing.assert_allclose(got, expected, rtol=0.02)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ecuboost.numeric.compiled import array_kernel
+from ecuboost.numeric.compiled import array_kernel, kernel
 from ecuboost.numeric import actuator, dynamics
 from ecuboost.numeric.tables import interp_clamped
 
@@ -165,3 +165,90 @@ def masked_sse(y, prediction, mask):
             r = y[i] - prediction[i]
             total += r * r
     return total
+
+
+@kernel
+def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
+    """Fill g[:m] with the response (%) of the position (eq 2.6, T_s, beta, the slow mode's share and slow_T_s) to a
+    unit mean static position over the first sample interval, and q[:m] with it as its sensor reads it (gain, first-order
+    lag lag_s s, as first_order_lag)."""
+    e, h = dynamics.position_coefficients(T_s, dt_s)
+    e_slow = math.exp(-dt_s / slow_T_s)
+    e_lag = math.exp(-dt_s / lag_s) if lag_s > 0.0 else 0.0
+    b0 = 1.0 - lag_s / dt_s * (1.0 - e_lag) if lag_s > 0.0 else 1.0
+    b1 = lag_s / dt_s * (1.0 - e_lag) - e_lag if lag_s > 0.0 else 0.0
+    x1 = x2 = slow = z = 0.0
+    for i in range(m):
+        u = 1.0 if i == 0 else 0.0
+        g[i] = (1.0 - slow_share) * (beta * x1 + (1.0 - beta) * x2) + slow_share * slow
+        x1, x2 = e * x1 + (1.0 - e) * u, h * e * x1 + e * x2 + (1.0 - e - h * e) * u
+        slow = (1.0 - e_slow) * u + e_slow * slow
+        q[i] = b0 * gain * g[i] + z
+        z = b1 * gain * g[i] + e_lag * q[i]
+
+
+@array_kernel
+def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, window):
+    """Per sample: the variance of the measured position (%^2) that unit white noise on each sample of the static
+    position adds through the interval means, eq 2.6 (T_s, beta per sample; the mean of opening and closing,
+    close_ratio * T_s) and the sensor (gain, lag_s s), over ``window`` samples of its pulse response."""
+    n = T_s.size
+    out = np.empty(n)
+    g = np.empty(window + 1)
+    q = np.empty(window + 1)
+    for i in range(n):
+        if i > 0 and T_s[i] == T_s[i - 1] and beta[i] == beta[i - 1]:
+            out[i] = out[i - 1]
+            continue
+        total = 0.0
+        for T in (T_s[i], close_ratio * T_s[i]):
+            pulse_response(g, q, window + 1, dt_s, T, beta[i], slow_share, slow_T_s, gain, lag_s)
+            for k in range(window):
+                c = 0.5 * (q[k] + q[k + 1])
+                total += c * c
+        out[i] = 0.5 * total
+    return out
+
+
+@array_kernel
+def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, free, gain, lag_s, window,
+                resolved):
+    """Position change (%) per sample that places each input jump at its least-squares time within its interval.
+
+    The dynamics see each sample interval's mean static position (position_dynamics): the mean of the two samples
+    around a jump assumes it halfway. Jump k lies in the interval after sample jumps[k], its static step delta[k] (%);
+    held at its new value for a share f of the interval, that interval's mean moves by (f - 1/2) delta[k], f in 0..1.
+    Each share is fitted to the residual r (measured minus predicted, %) on the samples ``fit`` by linear least squares
+    over ``window`` samples of the pulse response of eq 2.6 (T_s, beta at the jump, close_ratio * T_s when it closes,
+    the slow mode's share and slow_T_s), zero where the position is not ``free`` (clipped), through the sensor's gain
+    and lag_s (s); two passes, each jump's fit taking the others' off r. A jump whose timing can move the measured
+    position by less than ``resolved`` (%) stays halfway. Returns the change of the true position (%).
+    """
+    n = r.size
+    r = r.copy()
+    out = np.zeros(n)
+    shift = np.zeros(jumps.size)
+    g = np.empty(window)
+    q = np.empty(window)
+    for _ in range(2):
+        for k in range(jumps.size):
+            j = jumps[k]
+            m = min(window, n - j)
+            pulse_response(g, q, m, dt_s, T_s[j] * (close_ratio if delta[k] < 0.0 else 1.0), beta[j], slow_share,
+                           slow_T_s, gain, lag_s)
+            num = den = reach = 0.0
+            for i in range(m):
+                if not free[j + i]:
+                    g[i] = 0.0
+                    q[i] = 0.0
+                if fit[j + i]:
+                    num += (r[j + i] + shift[k] * q[i]) * q[i]
+                    den += q[i] * q[i]
+                reach = max(reach, abs(q[i]))
+            half = 0.5 * abs(delta[k])
+            new = min(max(num / den, -half), half) if den > 0.0 and half * reach >= resolved else 0.0
+            for i in range(m):
+                r[j + i] -= (new - shift[k]) * q[i]
+                out[j + i] += (new - shift[k]) * g[i]
+            shift[k] = new
+    return out

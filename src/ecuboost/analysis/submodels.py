@@ -256,6 +256,72 @@ def slow_mode(x, dt_s, tau_s):
     return series.held_lag(x, float(dt_s), float(tau_s))
 
 
+JUMP_KPA = 5.0
+JUMP_NOISE = 6.0
+"""An actuator pressure jump: a change from one sample to the next of at least JUMP_KPA (kPa) and JUMP_NOISE times
+the noise of such a change; its timing is fitted where it can move the measured position by JUMP_NOISE times the
+position's noise."""
+RESPONSE_WINDOW_T = 12.0
+"""Time constants (the slowest of the dynamics, slow mode, sensor lag) of the position's pulse response followed."""
+JUMPS = Memo(4)
+NOISES = Memo(4)
+"""The latest jump indices and noise estimates per actuator pressure series."""
+MIN_FIT_SHARE = 0.05
+"""Least share of a position fit's sse kept when the input noise's expected share is taken off."""
+
+
+def pressure_jumps(p_wg_kPa):
+    """Indices j of the actuator pressure jumps (JUMP_KPA, JUMP_NOISE): between samples j and j + 1."""
+    def evaluate():
+        """The jumps of the series."""
+        step = max(JUMP_KPA, JUMP_NOISE * np.sqrt(2.0) * series_noise(p_wg_kPa))
+        return np.flatnonzero(np.abs(np.diff(p_wg_kPa)) >= step).astype(np.int64)
+
+    return JUMPS.get(evaluate, (p_wg_kPa,), ())
+
+
+def series_noise(x):
+    """Standard deviation (signal units) of the white noise on the sampled series x: robust, from its second
+    differences."""
+    def evaluate():
+        """The noise of the series."""
+        d2 = np.diff(x, 2)
+        return 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / np.sqrt(6.0) if d2.size else 0.0
+
+    return NOISES.get(evaluate, (x,), ())
+
+
+def response_window(model, T_s, dt_s):
+    """Samples (>= 2) over which the position's pulse response is followed: RESPONSE_WINDOW_T of its slowest time
+    constant (dynamics T_s, the slow mode, the sensor's lag) at step dt_s (s)."""
+    slowest = max(float(T_s.max()) * max(model.close_ratio, 1.0), model.slow_T_s if model.slow_share > 0 else 0.0,
+                  model.sensor("wg_pos").lag_s)
+    return int(np.ceil(RESPONSE_WINDOW_T * slowest / dt_s)) + 2
+
+
+def timed_jumps(sub, model, p_wg_kPa, position):
+    """``position`` (%, clipped to 0..100) of ``model`` with each jump of p_wg_kPa (kPa) placed at the time within its
+    sample interval that fits the measured wg_pos on the submodel's training samples best (series.jump_timing),
+    where that timing can move the position by JUMP_NOISE times its noise: a logged step does not say where between
+    two samples it came, and eq 2.6 moves fast enough to show it."""
+    jumps = pressure_jumps(p_wg_kPa)
+    if jumps.size == 0 or not sub.train.any():
+        return position
+    cols, dt_s = sub.data, 1.0 / sub.data.fs_hz
+    static = static_position(model, cols, p_wg_kPa)
+    T = scheduled(cols["N"], model.dyn_N, model.dyn_T)
+    beta = scheduled(cols["N"], model.dyn_N, model.dyn_beta)
+    sensor = model.sensor("wg_pos")
+    window = response_window(model, T, dt_s)
+    residual = cols["wg_pos"] - measured(model, "wg_pos", cols, position)
+    free = (position > 0.0) & (position < 100.0)
+    change = series.jump_timing(residual, sub.train, jumps, static[jumps + 1] - static[jumps], dt_s, T, beta,
+                                float(model.close_ratio), float(model.slow_share), float(model.slow_T_s), free,
+                                float(sensor.gain), float(sensor.lag_s), window,
+                                JUMP_NOISE * series_noise(cols["wg_pos"]))
+    return np.clip(position + change, 0.0, 100.0)
+
+
 def predict_position(model, cols, p_wg_kPa, fs_hz):
     """Measured wastegate position wg_pos (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
     return measured(model, "wg_pos", cols, actuator_position(model, cols, p_wg_kPa, fs_hz))
@@ -317,6 +383,15 @@ class Submodel:
         """(names, start, lower, upper) of the model fields fitted with every estimate (none here)."""
         return (), [], [], []
 
+    def fit_residual(self, model, mask):
+        """The residual least squares fits on ``mask``: measured minus predicted output (output units)."""
+        return self.residual(model)[mask]
+
+    def fit_error(self, model):
+        """Sum of squares of the fitted residual on the training samples (output units squared)."""
+        r = self.fit_residual(model, self.train)
+        return float(np.dot(r, r))
+
     def input_resolution(self):
         """Offset (signal units) the reconstruction of the inputs between samples may produce: none, the inputs are
         the logged samples themselves."""
@@ -332,7 +407,7 @@ class Submodel:
         ``tolerance`` (of the error and of the fields); return the model."""
         def resid(x):
             """Training residual with ``names`` set to x."""
-            return self.residual(model.replace(**dict(zip(names, x))))[self.train]
+            return self.fit_residual(model.replace(**dict(zip(names, x))), self.train)
 
         x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
         result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60, ftol=tolerance,
@@ -357,11 +432,53 @@ class PressureModel(Submodel):
 
 
 class PositionModel(Submodel):
-    """Wastegate position wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, dynamics eq 2.6."""
+    """Wastegate position wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, dynamics eq 2.6; each jump of
+    p_wg placed at its least-squares time within its sample interval (fitted on the training samples)."""
+
+    def position_input(self, model):
+        """The actuator pressure (kPa) the position follows: the measured p_wg less its sensor terms."""
+        return true_actuator_pressure(model, self.data)
 
     def unsensed(self, model):
-        """True wg_pos (%) of ``model`` over the whole record (from the measured p_wg), before its sensor."""
-        return actuator_position(model, self.data, true_actuator_pressure(model, self.data), self.data.fs_hz)
+        """True wg_pos (%) of ``model`` over the whole record, before its sensor."""
+        p_wg = self.position_input(model)
+        return timed_jumps(self, model, p_wg, actuator_position(model, self.data, p_wg, self.data.fs_hz))
+
+    def fit_residual(self, model, mask):
+        """The residual on ``mask`` scaled so that its sum of squares is the sse less what the noise of the measured p_wg
+        adds to it through eq 2.1 and 2.6 (input_noise_sse): uncorrected, that share would pull the fit towards
+        dynamics and gains that pass less of the noise (errors in variables)."""
+        r = self.residual(model)[mask]
+        sse = float(np.dot(r, r))
+        if sse <= 0.0:
+            return r
+        return r * np.sqrt(max(1.0 - self.input_noise_sse(model, mask) / sse, MIN_FIT_SHARE))
+
+    def static_shifted(self, model, p_wg_kPa, shift_kPa):
+        """Static position (%) of ``model`` (eq 2.1, its gain and offset, without a drift) at p_wg_kPa + shift_kPa."""
+        return series.static_position(p_wg_kPa + shift_kPa, self.data["N"], model.pos_N, model.pos_k, model.pos_p0,
+                                      np.array([model.gain_ratio]), np.array([model.dp0_kPa]))
+
+    def input_noise_sse(self, model, mask):
+        """Expected share (%^2) of the sse on ``mask`` that the white noise of the measured p_wg (series_noise)
+        adds: per sample its variance through the slope of eq 2.1 over the noise's range (the secant over one standard
+        deviation each way: none where the position is saturated, less at the edge), the interval means, eq 2.6 and the
+        sensor (series.noise_gain)."""
+        p_wg = self.position_input(model)
+        sigma = series_noise(p_wg)
+        if sigma <= 0.0:
+            return 0.0
+        cols, dt_s = self.data, 1.0 / self.data.fs_hz
+        slope = (self.static_shifted(model, p_wg, sigma) - self.static_shifted(model, p_wg, -sigma)) / (2.0 * sigma)
+        position = actuator_position(model, cols, p_wg, self.data.fs_hz)
+        slope[(position <= 0.0) | (position >= 100.0)] = 0.0
+        T = scheduled(cols["N"], model.dyn_N, model.dyn_T)
+        beta = scheduled(cols["N"], model.dyn_N, model.dyn_beta)
+        sensor = model.sensor("wg_pos")
+        gain = series.noise_gain(dt_s, T, beta, float(model.close_ratio), float(model.slow_share),
+                                 float(model.slow_T_s), float(sensor.gain), float(sensor.lag_s),
+                                 response_window(model, T, dt_s))
+        return sigma * sigma * float(np.sum((slope * slope * gain)[mask]))
 
     def predict(self, model):
         """Predicted measured wg_pos (%) over the whole record."""
@@ -377,9 +494,13 @@ class DutyPositionModel(PositionModel):
 
     through = ("p_wg", "wg_pos")
 
-    def unsensed(self, model):
-        """True wg_pos (%) of ``model`` over the whole record from the modelled (true) actuator pressure."""
-        return actuator_position(model, self.data, actuator_pressure(model, self.data), self.data.fs_hz)
+    def position_input(self, model):
+        """The actuator pressure (kPa) the position follows: the modelled (true) one."""
+        return actuator_pressure(model, self.data)
+
+    def input_noise_sse(self, model, mask):
+        """None: the modelled actuator pressure carries no sensor noise."""
+        return 0.0
 
     def free_parameters(self, model):
         """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa."""

@@ -4,7 +4,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding, block_means, bootstrap_confidence,
-                                       record_view, register, training_sse)
+                                       record_view, register)
 from ecuboost.analysis.model import Drift
 from ecuboost.analysis.submodels import gain_reference, pulsation_term, sensor_lag
 from ecuboost.plant import load_plant_parameters
@@ -98,7 +98,7 @@ def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False)
             out[1] = out[0]
         return out
 
-    fit = least_squares(lambda y: sub.residual(trial(full(y)))[mask], x[free],
+    fit = least_squares(lambda y: sub.fit_residual(trial(full(y)), mask), x[free],
                         bounds=(np.asarray(lower)[free], np.asarray(upper)[free]), diff_step=1e-3, max_nfev=60)
     return full(fit.x), trial(full(fit.x))
 
@@ -168,15 +168,15 @@ class PositionDynamics(Effect):
         T0, beta0 = median_dynamics(sub, sub.nominal)
         starts = [(T0, beta0)] + [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8)
                                   for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
-        sse = [training_sse(sub, sub.predict(with_position_dynamics(model, T, T, b))) for T, b in starts]
+        sse = [sub.fit_error(with_position_dynamics(model, T, T, b)) for T, b in starts]
         T_start, beta_start = starts[int(np.argmin(sse))]
         x_fast, after = dynamics_fit(sub, model, sub.train, [T_start, T_start, beta_start, model.dp0_kPa], False,
                                      True)
-        sse_fast = training_sse(sub, sub.predict(after))
+        sse_fast = sub.fit_error(after)
         order = {"training_sse_one_time_constant": sse_fast}
         symmetric, r_fast = True, None
         x_two, two = dynamics_fit(sub, model, sub.train, x_fast, False)
-        order["training_sse_opening_closing"] = training_sse(sub, sub.predict(two))
+        order["training_sse_opening_closing"] = sub.fit_error(two)
         if better_by_min_gain(order["training_sse_opening_closing"], sse_fast):
             r_fast = unseen_half_residual(sub, model, x_fast, False, True)
             asymmetric, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_two, False, False))
@@ -184,14 +184,14 @@ class PositionDynamics(Effect):
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
         slow_starts = [(w, min(tau, slow_bounds(sub)[1][1])) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
-        sse = [training_sse(sub, sub.predict(with_position_dynamics(after, *x_fast[:3], w, tau)))
+        sse = [sub.fit_error(with_position_dynamics(after, *x_fast[:3], w, tau))
                for w, tau in slow_starts]
         order["training_sse_best_slow_start"] = min(sse)
         slow, x_slow, two = False, None, None
         if better_by_min_gain(min(sse), sse_fast):  # a slow mode must help from one of its starts already
             start = list(x_fast) + list(slow_starts[int(np.argmin(sse))])
             x_slow, two = dynamics_fit(sub, model, sub.train, start, True, symmetric)
-            order["training_sse_two_modes"] = training_sse(sub, sub.predict(two))
+            order["training_sse_two_modes"] = sub.fit_error(two)
             if better_by_min_gain(order["training_sse_two_modes"], sse_fast):
                 if r_fast is None:
                     r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
@@ -395,10 +395,10 @@ class ParameterDrift(Effect):
             """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
             return drifted(model, parameter, signal, sub.data, x[0], x[1])
 
-        x = least_squares(lambda x: sub.residual(trial(x))[sub.train], [0.0, model.dp0_kPa],
+        x = least_squares(lambda x: sub.fit_residual(trial(x), sub.train), [0.0, model.dp0_kPa],
                           x_scale=[DRIFT_SCALES[parameter], 2.0], diff_step=1e-3, max_nfev=40).x
         fitted = trial(x)
-        return training_sse(sub, sub.predict(fitted)), float(x[0]), fitted
+        return sub.fit_error(fitted), float(x[0]), fitted
 
     def found(self, sub, parameter, signal, total, after, evidence):
         """Finding of a drift of ``parameter`` with ``signal`` by ``total`` over the record."""
