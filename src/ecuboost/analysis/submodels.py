@@ -261,7 +261,7 @@ JUMP_NOISE = 6.0
 """An actuator pressure jump: a change from one sample to the next of at least JUMP_KPA (kPa) and JUMP_NOISE times
 the noise of such a change; its timing is fitted where it can move the measured position by JUMP_NOISE times the
 position's noise."""
-RESPONSE_WINDOW_T = 12.0
+RESPONSE_WINDOW_T = 8.0
 """Time constants (the slowest of the dynamics, slow mode, sensor lag) of the position's pulse response followed."""
 JUMPS = Memo(4)
 NOISES = Memo(4)
@@ -291,6 +291,36 @@ def series_noise(x):
     return NOISES.get(evaluate, (x,), ())
 
 
+NOISE_GAINS = Memo(4)
+"""The latest noise gains of the position per speed series and dynamics."""
+NOISE_GAIN_STEP = 0.01
+"""Resolution of the dynamics (relative for T, absolute for beta) the noise gain is computed at."""
+
+
+def noise_gains(model, N_rpm, dt_s):
+    """series.noise_gain of ``model``'s position dynamics and wg_pos sensor at every sample of N_rpm (rpm), step dt_s
+    (s): computed once per distinct (T, beta) at NOISE_GAIN_STEP."""
+    sensor = model.sensor("wg_pos")
+
+    def evaluate():
+        """The gains per sample."""
+        T = scheduled(N_rpm, model.dyn_N, model.dyn_T)
+        beta = scheduled(N_rpm, model.dyn_N, model.dyn_beta)
+        level_T = np.round(np.log(T) / NOISE_GAIN_STEP).astype(np.int64)
+        level_beta = np.round(beta / NOISE_GAIN_STEP).astype(np.int64)
+        key = level_T * 1_000_003 + level_beta
+        starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])  # runs of one level (speed holds)
+        _, first, back = np.unique(key[starts], return_index=True, return_inverse=True)
+        T_u = np.exp(level_T[starts[first]] * NOISE_GAIN_STEP)
+        gains = series.noise_gain(dt_s, T_u, level_beta[starts[first]] * NOISE_GAIN_STEP, float(model.close_ratio),
+                                  float(model.slow_share), float(model.slow_T_s), float(sensor.gain),
+                                  float(sensor.lag_s), response_window(model, T_u, dt_s))
+        return np.repeat(gains[back], np.diff(np.r_[starts, key.size]))
+
+    return NOISE_GAINS.get(evaluate, (N_rpm,), (table_key(model.dyn_N, model.dyn_T, model.dyn_beta), model.close_ratio,
+                                               model.slow_share, model.slow_T_s, sensor.gain, sensor.lag_s, dt_s))
+
+
 def response_window(model, T_s, dt_s):
     """Samples (>= 2) over which the position's pulse response is followed: RESPONSE_WINDOW_T of its slowest time
     constant (dynamics T_s, the slow mode, the sensor's lag) at step dt_s (s)."""
@@ -303,7 +333,11 @@ def timed_jumps(sub, model, p_wg_kPa, position):
     """``position`` (%, clipped to 0..100) of ``model`` with each jump of p_wg_kPa (kPa) placed at the time within its
     sample interval that fits the measured wg_pos on the submodel's training samples best (series.jump_timing),
     where that timing can move the position by JUMP_NOISE times its noise: a logged step does not say where between
-    two samples it came, and eq 2.6 moves fast enough to show it."""
+    two samples it came, and eq 2.6 moves fast enough to show it. Only on a cross-validated (short) record, whose
+    estimate rests on a few steps: on a time-split record the timings average out over its many steps, and its
+    whole-record fits stay within the time budget."""
+    if not sub.scheme.refit:
+        return position
     jumps = pressure_jumps(p_wg_kPa)
     if jumps.size == 0 or not sub.train.any():
         return position
@@ -447,10 +481,11 @@ class PositionModel(Submodel):
     def fit_residual(self, model, mask):
         """The residual on ``mask`` scaled so that its sum of squares is the sse less what the noise of the measured p_wg
         adds to it through eq 2.1 and 2.6 (input_noise_sse): uncorrected, that share would pull the fit towards
-        dynamics and gains that pass less of the noise (errors in variables)."""
+        dynamics and gains that pass less of the noise (errors in variables). Only on a cross-validated record, as
+        timed_jumps."""
         r = self.residual(model)[mask]
         sse = float(np.dot(r, r))
-        if sse <= 0.0:
+        if sse <= 0.0 or not self.scheme.refit:
             return r
         return r * np.sqrt(max(1.0 - self.input_noise_sse(model, mask) / sse, MIN_FIT_SHARE))
 
@@ -472,12 +507,7 @@ class PositionModel(Submodel):
         slope = (self.static_shifted(model, p_wg, sigma) - self.static_shifted(model, p_wg, -sigma)) / (2.0 * sigma)
         position = actuator_position(model, cols, p_wg, self.data.fs_hz)
         slope[(position <= 0.0) | (position >= 100.0)] = 0.0
-        T = scheduled(cols["N"], model.dyn_N, model.dyn_T)
-        beta = scheduled(cols["N"], model.dyn_N, model.dyn_beta)
-        sensor = model.sensor("wg_pos")
-        gain = series.noise_gain(dt_s, T, beta, float(model.close_ratio), float(model.slow_share),
-                                 float(model.slow_T_s), float(sensor.gain), float(sensor.lag_s),
-                                 response_window(model, T, dt_s))
+        gain = noise_gains(model, cols["N"], dt_s)
         return sigma * sigma * float(np.sum((slope * slope * gain)[mask]))
 
     def predict(self, model):
