@@ -124,17 +124,22 @@ def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
     return out
 
 
-@array_kernel
-def first_order_lag(x, dt_s, tau_s):
-    """Response of 1/(tau_s s + 1) (tau_s > 0 s), first-order-hold exact at step dt_s (s), to x, at rest on x[0].
-
-    With e = exp(-dt/tau) and r = tau/dt the FOH equivalent is (b0 z + b1)/(z - e), b0 = 1 - r(1 - e),
-    b1 = r(1 - e) - e (unit gain at z = 1), run in direct form II transposed.
-    """
+@kernel
+def lag_coefficients(dt_s, tau_s):
+    """(e, b0, b1) of 1/(tau_s s + 1) first-order-hold exact at step dt_s (s): (b0 z + b1)/(z - e) with e = exp(-dt/tau),
+    r = tau/dt, b0 = 1 - r(1 - e), b1 = r(1 - e) - e (unit gain at z = 1); (0, 1, 0), no lag, when tau_s <= 0."""
+    if tau_s <= 0.0:
+        return 0.0, 1.0, 0.0
     e = math.exp(-dt_s / tau_s)
     r = tau_s / dt_s
-    b0 = 1.0 - r * (1.0 - e)
-    b1 = r * (1.0 - e) - e
+    return e, 1.0 - r * (1.0 - e), r * (1.0 - e) - e
+
+
+@array_kernel
+def first_order_lag(x, dt_s, tau_s):
+    """Response of 1/(tau_s s + 1) (tau_s > 0 s), first-order-hold exact at step dt_s (s), to x, at rest on x[0]
+    (lag_coefficients, run in direct form II transposed)."""
+    e, b0, b1 = lag_coefficients(dt_s, tau_s)
     out = np.empty(x.size)
     z = (1.0 - b0) * x[0]
     for i in range(x.size):
@@ -174,9 +179,7 @@ def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
     lag lag_s s, as first_order_lag)."""
     e, h = dynamics.position_coefficients(T_s, dt_s)
     e_slow = math.exp(-dt_s / slow_T_s)
-    e_lag = math.exp(-dt_s / lag_s) if lag_s > 0.0 else 0.0
-    b0 = 1.0 - lag_s / dt_s * (1.0 - e_lag) if lag_s > 0.0 else 1.0
-    b1 = lag_s / dt_s * (1.0 - e_lag) - e_lag if lag_s > 0.0 else 0.0
+    e_lag, b0, b1 = lag_coefficients(dt_s, lag_s)
     x1 = x2 = slow = z = 0.0
     for i in range(m):
         u = 1.0 if i == 0 else 0.0

@@ -86,7 +86,8 @@ def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False)
 
     lower, upper = FAST_BOUNDS
     if slow:
-        lower, upper = lower + slow_bounds(sub)[0], upper + slow_bounds(sub)[1]
+        slow_lower, slow_upper = slow_bounds(sub)
+        lower, upper = lower + slow_lower, upper + slow_upper
     x = np.clip(np.asarray(start, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
     free = [i for i in range(len(lower)) if not (symmetric and i == 1) and not (hold_dp0 and i == 3)]
 
