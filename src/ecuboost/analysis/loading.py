@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ecuboost.analysis.noise import moving_noise
 from ecuboost.errors import DataFormatError, shown
 from ecuboost.logs import read_log
 from ecuboost.measured import ColumnAccess, mask_unreadable
@@ -39,6 +40,13 @@ class Dataset(ColumnAccess):
     """The records end to end (Part); empty: one record."""
     estimated: dict = field(default_factory=dict)
     """Columns the analysis estimated from others: column -> how."""
+    sample_noise: dict = field(default_factory=dict)
+    """White noise (signal units) of each column on its logged samples, before any resampling (noise.moving_noise):
+    column -> standard deviation. Interpolating a jittered log onto the grid smooths the noise the samples carry."""
+
+    def noise(self, name):
+        """White noise (signal units) of column ``name`` on its logged samples; on the grid for a column without."""
+        return self.sample_noise[name] if name in self.sample_noise else moving_noise(self[name])
 
     def records(self):
         """The records as Parts (one covering everything when the dataset is one record)."""
@@ -88,8 +96,11 @@ def combine(training, heldout=()) -> Dataset:
         start += grid.size
         t_next += grid[-1] + dt
     source = " + ".join(r.source for r in training)
+    sizes = np.array([len(r) for r in records], dtype=float)
+    noise = {n: float(np.sqrt(np.average([r.noise(n) ** 2 for r in records], weights=sizes)))
+             for n in names if n != "t"}
     return Dataset({n: np.concatenate(c) for n, c in columns.items()}, 1.0 / dt, source, np.concatenate(valid),
-                   warnings, {}, tuple(parts))
+                   warnings, {}, tuple(parts), sample_noise=noise)
 
 
 def load(path, dbc=None, channels=None, record=None, signals=None) -> Dataset:
@@ -114,6 +125,7 @@ def prepare(raw, source) -> Dataset:
         raise DataFormatError(f"{source}: sample {i}: time {shown(t[i])} s does not increase (previous {shown(t[i - 1])} s)")
     dt = float(np.median(steps))
     valid = np.ones(t.size, dtype=bool)
+    noise = {name: moving_noise(col[np.isfinite(col)]) for name, col in columns.items() if name != "t"}
     if np.any(np.abs(steps - dt) > 0.1 * dt):
         gaps = int(np.sum(steps > 1.5 * dt))
         grid = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
@@ -137,4 +149,5 @@ def prepare(raw, source) -> Dataset:
             columns[name] = np.interp(columns["t"], columns["t"][good], col[good])
             valid &= ~bad
             warnings.append(f"{source}: column {name!r}: {int(bad.sum())} NaN samples interpolated and masked")
-    return Dataset(columns, 1.0 / dt, source, valid, warnings)
+    return Dataset(columns, 1.0 / dt, source, valid, warnings,
+                   sample_noise={name: noise[name] for name in columns if name != "t"})

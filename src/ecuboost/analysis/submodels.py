@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ecuboost.analysis import closed_loop, series, validation
+from ecuboost.analysis.noise import moving_samples, series_noise
 from ecuboost.analysis.memo import Memo, table_key
 from ecuboost.analysis.model import actuator_overrides
 from ecuboost.numeric import SHAPES
@@ -31,6 +32,10 @@ PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc", "p_ac", "p_bc")
 """Measured signals the plant simulation predicts from the logged inputs."""
 RESOLUTION_S = 60.0
 """Seconds of the first record over which the input resolution of a plant output is measured."""
+NOISE_SIMULATIONS = 8
+NOISE_SPACING_S = 2.0
+"""The duty noise's share of a plant output's error: simulations, each with the noise put back at every
+NOISE_SPACING_S (s), interleaved (the plant's answer to one sample of duty has all but died out by then)."""
 GAIN_REFERENCES = ("p_ic", "p_im")
 """Boost pressures whose gain error scales the rise above ambient pressure p_amb."""
 FEEDS = ("p_ac", "p_bc")
@@ -264,8 +269,7 @@ position's noise."""
 RESPONSE_WINDOW_T = 8.0
 """Time constants (the slowest of the dynamics, slow mode, sensor lag) of the position's pulse response followed."""
 JUMPS = Memo(4)
-NOISES = Memo(4)
-"""The latest jump indices and noise estimates per actuator pressure series."""
+"""The latest jump indices per actuator pressure series."""
 MIN_FIT_SHARE = 0.05
 """Least share of a position fit's sse kept when the input noise's expected share is taken off."""
 
@@ -278,17 +282,6 @@ def pressure_jumps(p_wg_kPa):
         return np.flatnonzero(np.abs(np.diff(p_wg_kPa)) >= step).astype(np.int64)
 
     return JUMPS.get(evaluate, (p_wg_kPa,), ())
-
-
-def series_noise(x):
-    """Standard deviation (signal units) of the white noise on the sampled series x: robust, from its second
-    differences."""
-    def evaluate():
-        """The noise of the series."""
-        d2 = np.diff(x, 2)
-        return 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / np.sqrt(6.0) if d2.size else 0.0
-
-    return NOISES.get(evaluate, (x,), ())
 
 
 NOISE_GAINS = Memo(4)
@@ -418,8 +411,31 @@ class Submodel:
         return (), [], [], []
 
     def fit_residual(self, model, mask):
-        """The residual least squares fits on ``mask``: measured minus predicted output (output units)."""
-        return self.residual(model)[mask]
+        """The residual least squares fits on ``mask``: measured minus predicted output (output units), scaled so that
+        its sum of squares is net_sse."""
+        r = self.residual(model)[mask]
+        sse = float(np.dot(r, r))
+        net = self.net_sse(model, sse, mask)
+        return r if net == sse else r * np.sqrt(net / sse)
+
+    def net_sse(self, model, sse, mask):
+        """The sse (output units squared) of ``model`` on ``mask`` less the share the noise of the logged inputs adds
+        to it (input_noise_sse), at least MIN_FIT_SHARE of it: uncorrected, that share would pull a fit towards
+        models that pass less of the noise (errors in variables)."""
+        if sse <= 0.0:
+            return sse
+        noise = self.input_noise_sse(model, mask)
+        return sse if noise <= 0.0 else sse * max(1.0 - noise / sse, MIN_FIT_SHARE)
+
+    def input_noise_sse(self, model, mask):
+        """Expected share (output units squared) of the sse on ``mask`` that the noise of the logged inputs adds."""
+        noise = self.input_noise(model)
+        return 0.0 if noise is None else float(np.sum(noise[mask]))
+
+    def input_noise(self, model):
+        """Expected share (output units squared) of every sample's squared error that the noise of the logged inputs
+        adds, or None: none here."""
+        return None
 
     def fit_error(self, model):
         """Sum of squares of the fitted residual on the training samples (output units squared)."""
@@ -478,37 +494,27 @@ class PositionModel(Submodel):
         p_wg = self.position_input(model)
         return timed_jumps(self, model, p_wg, actuator_position(model, self.data, p_wg, self.data.fs_hz))
 
-    def fit_residual(self, model, mask):
-        """The residual on ``mask`` scaled so that its sum of squares is the sse less what the noise of the measured p_wg
-        adds to it through eq 2.1 and 2.6 (input_noise_sse): uncorrected, that share would pull the fit towards
-        dynamics and gains that pass less of the noise (errors in variables). Only on a cross-validated record, as
-        timed_jumps."""
-        r = self.residual(model)[mask]
-        sse = float(np.dot(r, r))
-        if sse <= 0.0 or not self.scheme.refit:
-            return r
-        return r * np.sqrt(max(1.0 - self.input_noise_sse(model, mask) / sse, MIN_FIT_SHARE))
-
     def static_shifted(self, model, p_wg_kPa, shift_kPa):
         """Static position (%) of ``model`` (eq 2.1, its gain and offset, without a drift) at p_wg_kPa + shift_kPa."""
         return series.static_position(p_wg_kPa + shift_kPa, self.data["N"], model.pos_N, model.pos_k, model.pos_p0,
                                       np.array([model.gain_ratio]), np.array([model.dp0_kPa]))
 
-    def input_noise_sse(self, model, mask):
-        """Expected share (%^2) of the sse on ``mask`` that the white noise of the measured p_wg (series_noise)
-        adds: per sample its variance through the slope of eq 2.1 over the noise's range (the secant over one standard
-        deviation each way: none where the position is saturated, less at the edge), the interval means, eq 2.6 and the
-        sensor (series.noise_gain)."""
+    def input_noise(self, model):
+        """Expected share (%^2) of every sample's squared error that the white noise of the measured p_wg
+        (series_noise) adds: its variance through the slope of eq 2.1 over the noise's range (the secant over one
+        standard deviation each way: none where the position is saturated, less at the edge), the interval means,
+        eq 2.6 and the sensor (series.noise_gain). Only on a cross-validated record, as timed_jumps."""
+        if not self.scheme.refit:
+            return None
         p_wg = self.position_input(model)
         sigma = series_noise(p_wg)
         if sigma <= 0.0:
-            return 0.0
+            return None
         cols, dt_s = self.data, 1.0 / self.data.fs_hz
         slope = (self.static_shifted(model, p_wg, sigma) - self.static_shifted(model, p_wg, -sigma)) / (2.0 * sigma)
         position = actuator_position(model, cols, p_wg, self.data.fs_hz)
         slope[(position <= 0.0) | (position >= 100.0)] = 0.0
-        gain = noise_gains(model, cols["N"], dt_s)
-        return sigma * sigma * float(np.sum((slope * slope * gain)[mask]))
+        return sigma * sigma * slope * slope * noise_gains(model, cols["N"], dt_s)
 
     def predict(self, model):
         """Predicted measured wg_pos (%) over the whole record."""
@@ -528,9 +534,9 @@ class DutyPositionModel(PositionModel):
         """The actuator pressure (kPa) the position follows: the modelled (true) one."""
         return actuator_pressure(model, self.data)
 
-    def input_noise_sse(self, model, mask):
+    def input_noise(self, model):
         """None: the modelled actuator pressure carries no sensor noise."""
-        return 0.0
+        return None
 
     def free_parameters(self, model):
         """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa."""
@@ -554,6 +560,8 @@ class BoostModel(Submodel):
     is 9 MB each)."""
     resolution: dict = None
     """Input resolutions shared by the submodels of one dataset: {output: signal units}."""
+    duty_noise: dict = None
+    """The duty noise's responses shared by the submodels of one dataset (duty_noise_responses)."""
 
     def __post_init__(self):
         """Masks without the first WARMUP_S seconds of every record; the plant; the shared caches."""
@@ -561,6 +569,7 @@ class BoostModel(Submodel):
         self.plant = self.plant or load_plant_parameters()
         self.cache = {} if self.cache is None else self.cache
         self.resolution = {} if self.resolution is None else self.resolution
+        self.duty_noise = {} if self.duty_noise is None else self.duty_noise
 
     def restriction(self):
         """All but the first WARMUP_S seconds of every record."""
@@ -607,17 +616,19 @@ class BoostModel(Submodel):
             del self.cache[next(iter(self.cache))]
         self.cache[key] = outputs
 
-    def run_plant(self, overrides, ramped, parts=None):
+    def run_plant(self, overrides, ramped, parts=None, duty_pct=None):
         """Sensor-free plant outputs of the plant with actuator ``overrides`` over the records ``parts`` (default
-        all; NaN elsewhere); the logged inputs linear between samples (``ramped``) or held from one to the next."""
+        all; NaN elsewhere); the logged inputs linear between samples (``ramped``) or held from one to the next;
+        the duty ``duty_pct`` (%, default the logged wg_dc)."""
         d = self.data
+        duty_pct = d["wg_dc"] if duty_pct is None else duty_pct
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
         out = {name: np.full(len(d), np.nan) for name in PLANT_OUTPUTS}
         for part in d.records() if parts is None else parts:
             rows = slice(part.start, part.stop)
             t = d["t"][rows] - d["t"][part.start]
-            values = np.column_stack([d["N"][rows], d["throttle"][rows], d["wg_dc"][rows], np.full(t.size, np.nan)])
+            values = np.column_stack([d["N"][rows], d["throttle"][rows], duty_pct[rows], np.full(t.size, np.nan)])
             cols = simulate_open_loop(plant, Schedule(t, values, np.full(t.size, float(ramped))), float(t[-1]),
                                       d.fs_hz, float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])),
                                       outputs=("t",) + PLANT_OUTPUTS)
@@ -644,6 +655,43 @@ class BoostModel(Submodel):
     def predict(self, model):
         """Predicted measured output: the simulated one through its sensor (bias, lag, pulsation)."""
         return measured(model, self.signal, self.data, self.unsensed(model))
+
+    def input_noise(self, model):
+        """Expected share (signal units squared) of every sample's squared error that the white noise of the logged
+        duty adds: a log too slow to resolve the ECU's duty noise holds each noisy sample for a whole interval, and
+        the simulated plant answers what the real one averaged away. The plant's answers (duty_noise_responses)
+        through the sensor's gain and lag of ``model``, squared and averaged over the combs' spacing."""
+        responses, spacing = self.duty_noise_responses()
+        if not responses:
+            return None
+        sensor = model.sensor(self.signal)
+        total = sum(sensor_lag(self.data["t"], r[self.signal], sensor.lag_s) ** 2 for r in responses)
+        window = np.ones(spacing)
+        spread = np.convolve(total, window, "same") / np.convolve(np.ones(total.size), window, "same")
+        return sensor.gain * sensor.gain * spacing / len(responses) * spread
+
+    def duty_noise_responses(self):
+        """([{output: change of the plant's output}], comb spacing in samples): the nominal plant's answers to the
+        logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at every moving sample
+        (noise.moving_samples) of NOISE_SIMULATIONS interleaved combs NOISE_SPACING_S apart (the answers to one comb
+        hardly overlap: their sum of squares is the sum of each one's). No answers without such noise."""
+        if "responses" not in self.duty_noise:
+            d = self.data
+            sigma = d.noise("wg_dc")
+            moving = moving_samples(d["wg_dc"])
+            spacing = max(NOISE_SIMULATIONS, int(np.ceil(NOISE_SPACING_S * d.fs_hz)))
+            responses = []
+            if sigma > 0.0 and moving.any():
+                base = self.simulate(self.nominal)
+                index = np.arange(len(d))
+                signs = np.random.default_rng(0).choice([-1.0, 1.0], len(d))
+                for comb in range(NOISE_SIMULATIONS):
+                    hit = moving & (index % spacing == comb * spacing // NOISE_SIMULATIONS)
+                    out = self.run_plant(actuator_overrides(self.nominal), True,
+                                         duty_pct=d["wg_dc"] + sigma * signs * hit)
+                    responses.append({name: np.nan_to_num(out[name] - base[name]) for name in PLANT_OUTPUTS})
+            self.duty_noise.update(responses=responses, spacing=spacing)
+        return self.duty_noise["responses"], self.duty_noise["spacing"]
 
     def free_parameters(self, model):
         """The plant outputs have no free parameter of their own."""
@@ -834,7 +882,7 @@ def build(data, scheme, plant_params=None, calibration=None):
               ("air_mass", BoostModel, "m_air", plant_inputs), ("shaft_speed", BoostModel, "w_tc", plant_inputs),
               ("compressor_outlet", BoostModel, "p_ac", plant_inputs), ("compressor_inlet", BoostModel, "p_bc", plant_inputs),
               ("feedforward", FeedforwardModel, "u_fb", ("p_ref", "p_ic", "N", "wg_dc", "u_ff"))]
-    built, missing, cache, resolution = {}, {}, {}, {}
+    built, missing, cache, resolution, duty_noise = {}, {}, {}, {}, {}
     for name, cls, signal, needed in specs:
         absent = [c for c in (signal,) + needed if c not in data and c not in DERIVED]
         if cls is BoostModel and signal in FEEDS and (signal in estimated or "p_ic" not in data):
@@ -845,7 +893,7 @@ def build(data, scheme, plant_params=None, calibration=None):
             missing[name] = absent
         elif cls is BoostModel:
             built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache,
-                             resolution=resolution)
+                             resolution=resolution, duty_noise=duty_noise)
         elif cls is FeedforwardModel:
             built[name] = cls(name, signal, needed, data, scheme, calibration=calibration, plant=plant_params)
         else:

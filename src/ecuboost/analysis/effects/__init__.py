@@ -164,12 +164,25 @@ def positive_share(d, picks):
 
 def heldout_residual(sub, model, refit):
     """Residual of a model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
+    return heldout_errors(sub, model, refit)[0]
+
+
+def heldout_errors(sub, model, refit):
+    """(residual, expected share of each squared residual the logged inputs' noise adds, Submodel.input_noise) of a
+    model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
+    def share(view, fitted):
+        """The input noise's share per sample of ``fitted`` on ``view`` (zeros without)."""
+        noise = view.input_noise(fitted)
+        return np.zeros(len(sub.data)) if noise is None else noise
+
     if not sub.scheme.refit:
-        return sub.residual(model)
-    r = np.zeros(len(sub.data))
+        return sub.residual(model), share(sub, model)
+    r, v = np.zeros(len(sub.data)), np.zeros(len(sub.data))
     for view in sub.folds():
-        r[view.heldout] = view.residual(refit(view))[view.heldout]
-    return r
+        fitted = refit(view)
+        r[view.heldout] = view.residual(fitted)[view.heldout]
+        v[view.heldout] = share(view, fitted)[view.heldout]
+    return r, v
 
 
 def record_view(sub):
@@ -188,13 +201,14 @@ def judge(sub, before, finding, refit, baseline=None) -> Finding:
     that both are judged on samples neither was fitted on; the gain names the validation scheme that produced
     the held-out figures.
     """
-    r0 = heldout_residual(sub, before, baseline or before_refitted(before))
+    r0, v0 = heldout_errors(sub, before, baseline or before_refitted(before))
     r1_train = sub.residual(finding.after)
-    r1 = heldout_residual(sub, finding.after, refit)
+    r1, v1 = heldout_errors(sub, finding.after, refit)
     t = sub.data["t"]
-    d = block_means(r0 * r0 - r1 * r1, t, sub.heldout, weighted=True)
-    mse0 = float(np.mean(r0[sub.heldout] ** 2))
-    mse1 = float(np.mean(r1[sub.heldout] ** 2))
+    e0, e1 = r0 * r0 - v0, r1 * r1 - v1  # net of the inputs' noise, as every fit is (Submodel.net_sse)
+    d = block_means(e0 - e1, t, sub.heldout, weighted=True)
+    mse0 = float(np.mean(e0[sub.heldout]))
+    mse1 = float(np.mean(e1[sub.heldout]))
     confidence = bootstrap_confidence(d)
     rel = 1.0 - mse1 / mse0 if mse0 > 0 else 0.0
     gain = {
@@ -204,6 +218,9 @@ def judge(sub, before, finding, refit, baseline=None) -> Finding:
         "heldout": {"before": mse0, "after": mse1, "relative_gain": rel, "scheme": sub.scheme.describe(),
                     "samples": int(sub.heldout.sum())},
     }
+    if v0[sub.heldout].any() or v1[sub.heldout].any():
+        gain["heldout"]["input_noise_share"] = {"before": float(np.mean(v0[sub.heldout])),
+                                                "after": float(np.mean(v1[sub.heldout]))}
     supported = bool(finding.large_enough and rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE)
     return finding.replace(gain=gain, confidence=confidence, supported=supported)
 

@@ -96,12 +96,18 @@ class SensorLag(SensorEffect):
     name = "sensor_lag"
 
     def estimate(self, sub, model):
-        """Time constant (s) of least training error on a 0.01 s grid, refined by a parabola."""
+        """Time constant (s) of least training error (less the logged inputs' noise share, Submodel.net_sse) on a
+        0.01 s grid, refined by a parabola."""
         d = sub.data
         raw = sub.unsensed(model)
         grid = np.arange(0.0, MAX_LAG_S + 1e-9, 0.01)
-        sse = grid_sse(lambda tau: training_sse(sub, measured(model.with_sensor(sub.signal, lag_s=tau), sub.signal, d,
-                                                                raw)), grid)
+
+        def error(tau):
+            """Net training sse with the sensor lag tau (s)."""
+            lagged = model.with_sensor(sub.signal, lag_s=tau)
+            return sub.net_sse(lagged, training_sse(sub, measured(lagged, sub.signal, d, raw)), sub.train)
+
+        sse = grid_sse(error, grid)
         tau = max(0.0, refine_minimum(grid, sse))
         after = sub.fit_free(model.with_sensor(sub.signal, lag_s=tau))
         nominal = sub.nominal.sensor(sub.signal).lag_s
