@@ -294,20 +294,23 @@ def matched_column(params, calibration, p_ref_kPa):
     return matched_calibration(params, calibration, {float(N): (p_ref_kPa,) for N in calibration.ff_N})
 
 
-def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_COLUMNS):
+def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_COLUMNS, noise_kPa=None):
     """A full-throttle closed-loop pull: speed ramp, one p_ref column, sparse jittered samples of ``columns``.
 
     Returns (columns, hidden effects, the calibration the ECU ran). Duration 5-15 s and rate 5-20 Hz are
-    drawn unless given; boost below target at the start is a spool phase with the duty at its limit.
+    drawn unless given; boost below target at the start is a spool phase with the duty at its limit. A
+    feedforward_error is hidden in the calibration's map, any other effect in the plant (its knobs). The p_ic noise
+    (kPa, what the ECU reads and, drawn separately, what the log holds) is drawn unless given.
     """
     rng = np.random.default_rng(seed)
     duration_s = duration_s or float(rng.uniform(5.0, 15.0))
     fs_hz = fs_hz or float(rng.choice(PULL_RATES_HZ))
-    params = load_plant_parameters()
+    effects = {} if effects is None else effects
+    in_plant = {name: parameters for name, parameters in effects.items() if name != "feedforward_error"}
+    params = load_plant_parameters().with_overrides(plant_overrides(in_plant), "hidden effects")
     base = static_calibration()
     p_ref = float(rng.choice([p for p in base.ff_p_ref if 150.0 <= p <= 180.0]))
     cal = matched_column(params, base, p_ref)
-    effects = {} if effects is None else effects
     if "feedforward_error" in effects:
         cal = with_correction(cal, effects["feedforward_error"]["correction_pct"])
     N0 = float(rng.uniform(2800.0, 3600.0))
@@ -316,13 +319,15 @@ def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_C
     schedule = Schedule(np.array([0.0, span_s]), np.array([[N0, 100.0, np.nan, p_ref], [N1, 100.0, np.nan, p_ref]]),
                         np.array([0.0, 1.0]))
     noise = {"p_ic": rng.uniform(0.2, 0.5)}
+    if noise_kPa is not None:
+        noise["p_ic"] = noise_kPa
     noise_seed = int(rng.integers(0, 2**31 - 1))
     cols = simulate_closed_loop(params, cal, schedule, span_s, 100.0, noise=noise, seed=noise_seed)
     sampled = jittered({name: cols[name] for name in columns}, rng, fs_hz)
     if "feedforward_error" in effects:
         hidden = effects["feedforward_error"]["correction_pct"]
-        effects = {"feedforward_error": {"correction_pct": hidden,
-                                         "covered_rpm": on_target_speeds(cols, [float(N) for N in cal.ff_N])}}
+        effects = dict(effects, feedforward_error={
+            "correction_pct": hidden, "covered_rpm": on_target_speeds(cols, [float(N) for N in cal.ff_N])})
     return sampled, effects, cal
 
 

@@ -673,12 +673,13 @@ class BoostModel(Submodel):
     def duty_noise_responses(self):
         """([{output: change of the plant's output}], comb spacing in samples): the nominal plant's answers to the
         logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at every moving sample
-        (noise.moving_samples) of NOISE_SIMULATIONS interleaved combs NOISE_SPACING_S apart (the answers to one comb
+        (noise.moving_samples) but a record's first of NOISE_SIMULATIONS interleaved combs NOISE_SPACING_S apart (the answers to one comb
         hardly overlap: their sum of squares is the sum of each one's). No answers without such noise."""
         if "responses" not in self.duty_noise:
             d = self.data
             sigma = d.noise("wg_dc")
             moving = moving_samples(d["wg_dc"])
+            moving[[part.start for part in d.records()]] = False  # the plant starts at rest on a record's first duty
             spacing = max(NOISE_SIMULATIONS, int(np.ceil(NOISE_SPACING_S * d.fs_hz)))
             responses = []
             if sigma > 0.0 and moving.any():
