@@ -3,6 +3,8 @@
 Rates are printed per effect for each generator; detection must reach 95 % with no false positive on clean seeds.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 import synthetic
@@ -147,3 +149,13 @@ def test_position_dynamics_many_seeds(capsys):
 @pytest.mark.slow
 def test_effects_on_the_fallback_many_seeds(capsys):
     check(capsys, range(1600, 1620), range(2600, 2606), synthetic.generate_rising)
+
+
+def test_a_ramp_logged_at_5_hz_has_no_constant_speed_spectrum_to_show_a_pulsation_peak():
+    # speed changes by more than 20 rpm every sample: each constant-speed segment is one sample long
+    cols, _, cal = synthetic.generate_pull(9308, {}, fs_hz=5.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        analysis = extend.analyse(loading.prepare(cols, "pull at 5 Hz"), calibration=cal)
+    pulsation = next(f for f in analysis.findings if f.name == "aliased_pulsation" and f.signal == "p_ic")
+    assert pulsation.evidence["spectral_peak_ratio"] is None

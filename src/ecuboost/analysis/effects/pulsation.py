@@ -7,9 +7,16 @@ from ecuboost.analysis.submodels import pulsation_phase, steady_segments
 from ecuboost.numeric.sensors import apparent_frequency_Hz, pulsation_frequency_Hz
 
 
+MIN_SPECTRUM_SAMPLES = 8
+"""Fewest samples of one constant speed a spectrum is taken over (a ramp at a low rate changes speed every sample)."""
+
+
 def spectral_peak_ratio(residual, fs_hz, apparent_hz):
-    """Welch power of ``residual`` at apparent_hz over the median power of the spectrum (1 = no peak)."""
+    """Welch power of ``residual`` at apparent_hz over the median power of the spectrum (1 = no peak); None over
+    fewer than MIN_SPECTRUM_SAMPLES."""
     nper = int(min(residual.size, 4 * fs_hz))
+    if nper < MIN_SPECTRUM_SAMPLES:
+        return None
     f, p = welch(residual - residual.mean(), fs_hz, nper)
     i = int(np.argmin(np.abs(f - apparent_hz)))
     return float(p[max(i - 1, 0): i + 2].max() / np.median(p))
