@@ -13,6 +13,8 @@ from ecuboost.tomlfile import write_toml
 PLOT_BINS = 4000
 """A series longer than twice this is drawn as the minimum and maximum of each of this many bins (what a plot
 can show; a one-hour record at 80 Hz has 288,000 samples)."""
+NET = " (net)"
+"""Mark of held-out figures net of the logged inputs' noise share."""
 
 
 def unexplained(analysis, stats):
@@ -193,8 +195,12 @@ def write_human(analysis, report, directory):
               "", "| path | signal | samples | bias | RMS | worst speed band (RMS) | RMS after the named causes | "
               "free parameters fitted |", "|---|---|---|---|---|---|---|---|"]
     lines += [nominal_row(n) for n in report["nominal_errors"]]
-    lines += ["", "## Named causes", "", f"Held-out figures by {report['validation']}.", "",
-              "| effect | signal | supported | confidence | parameters | held-out MSE before -> after | held-out gain |",
+    lines += ["", "## Named causes", "", f"Held-out figures by {report['validation']}.", ""]
+    if any("input_noise_share" in e["gain"]["heldout"] for e in report["effects"]):
+        lines += [f"{NET.strip()}: less the share that the logged inputs' white noise adds to each model's error (a log "
+                  "too slow for the ECU's noisy duty holds each noisy sample for a whole interval); the JSON report "
+                  "gives the share.", ""]
+    lines += ["| effect | signal | supported | confidence | parameters | held-out MSE before -> after | held-out gain |",
               "|---|---|---|---|---|---|---|"]
     for e in report["effects"]:
         h = e["gain"]["heldout"]
@@ -202,7 +208,8 @@ def write_human(analysis, report, directory):
                            f"{k}: {len(v)} bins, below" if isinstance(v, list) else f"{k}={v}"
                            for k, v in e["parameters"].items())
         lines.append(f"| {e['name']} | {e['signal']} | {'yes' if e['supported'] else 'no'} | {e['confidence']:.3f} | "
-                     f"{params} | {h['before']:.4g} -> {h['after']:.4g} | {h['relative_gain']:.1%} |")
+                     f"{params} | {h['before']:.4g} -> {h['after']:.4g}{NET if 'input_noise_share' in h else ''} | "
+                     f"{h['relative_gain']:.1%} |")
     lines += ["", "## Model structure", ""]
     lines += [f"- {structure_line(m, report['effects'])}"
               for m in report["model_structure"]] or ["- every checked submodel explains at least half of its output"]
