@@ -36,6 +36,8 @@ NOISE_SIMULATIONS = 8
 NOISE_SPACING_S = 2.0
 """The duty noise's share of a plant output's error: simulations, each with the noise put back at every
 NOISE_SPACING_S (s), interleaved (the plant's answer to one sample of duty has all but died out by then)."""
+MIN_DUTY_NOISE_PCT = 0.05
+"""Logged duty noise (% duty) below which its share is not simulated: half the step of a duty logged to 0.1 %."""
 GAIN_REFERENCES = ("p_ic", "p_im")
 """Boost pressures whose gain error scales the rise above ambient pressure p_amb."""
 FEEDS = ("p_ac", "p_bc")
@@ -674,7 +676,7 @@ class BoostModel(Submodel):
         """([{output: change of the plant's output}], comb spacing in samples): the nominal plant's answers to the
         logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at every moving sample
         (noise.moving_samples) but a record's first of NOISE_SIMULATIONS interleaved combs NOISE_SPACING_S apart (the answers to one comb
-        hardly overlap: their sum of squares is the sum of each one's). No answers without such noise."""
+        hardly overlap: their sum of squares is the sum of each one's). No answers below MIN_DUTY_NOISE_PCT."""
         if "responses" not in self.duty_noise:
             d = self.data
             sigma = d.noise("wg_dc")
@@ -682,7 +684,7 @@ class BoostModel(Submodel):
             moving[[part.start for part in d.records()]] = False  # the plant starts at rest on a record's first duty
             spacing = max(NOISE_SIMULATIONS, int(np.ceil(NOISE_SPACING_S * d.fs_hz)))
             responses = []
-            if sigma > 0.0 and moving.any():
+            if sigma >= MIN_DUTY_NOISE_PCT and moving.any():
                 base = self.simulate(self.nominal)
                 index = np.arange(len(d))
                 signs = np.random.default_rng(0).choice([-1.0, 1.0], len(d))
