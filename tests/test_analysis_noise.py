@@ -78,10 +78,9 @@ def test_a_slow_log_of_a_noisy_duty_is_no_sensor_lag():
     analysis = extend.analyse(loading.prepare(cols, "pull 9509"), calibration=cal)
     lag = next(f for f in analysis.findings if f.name == "sensor_lag" and f.signal == "p_ic")
     held_out = lag.gain["heldout"]
-    share = held_out["input_noise_share"]
-    raw_gain = 1.0 - (held_out["after"] + share["after"]) / (held_out["before"] + share["before"])
-    assert raw_gain > MIN_GAIN and share["before"] > share["after"]
-    assert not lag.supported
+    net = held_out["net_of_input_noise"]
+    assert held_out["relative_gain"] > MIN_GAIN and net["input_noise_before"] > net["input_noise_after"]
+    assert net["relative_gain"] < MIN_GAIN and not lag.supported
 
 
 def test_a_sensor_lag_in_a_closed_loop_pull_is_still_found():

@@ -13,8 +13,6 @@ from ecuboost.tomlfile import write_toml
 PLOT_BINS = 4000
 """A series longer than twice this is drawn as the minimum and maximum of each of this many bins (what a plot
 can show; a one-hour record at 80 Hz has 288,000 samples)."""
-NET = " (net)"
-"""Mark of held-out figures net of the logged inputs' noise share."""
 
 
 def unexplained(analysis, stats):
@@ -146,6 +144,12 @@ def nominal_line(n):
             f"{n['samples']} samples{band}; {n['rms_extended']:.3g} {unit} after the named causes")
 
 
+def net_gain(heldout):
+    """The held-out gain net of the logged inputs' noise, as text after the raw one ('' without such noise)."""
+    net = heldout.get("net_of_input_noise")
+    return "" if net is None else f" (net {net['relative_gain']:.1%})"
+
+
 def nominal_row(n):
     """Markdown table row of nominal_errors entry ``n``."""
     unit, worst = n["unit"], n["worst_speed_region"]
@@ -196,10 +200,10 @@ def write_human(analysis, report, directory):
               "free parameters fitted |", "|---|---|---|---|---|---|---|---|"]
     lines += [nominal_row(n) for n in report["nominal_errors"]]
     lines += ["", "## Named causes", "", f"Held-out figures by {report['validation']}.", ""]
-    if any("input_noise_share" in e["gain"]["heldout"] for e in report["effects"]):
-        lines += [f"{NET.strip()}: less the share that the logged inputs' white noise adds to each model's error (a log "
-                  "too slow for the ECU's noisy duty holds each noisy sample for a whole interval); the JSON report "
-                  "gives the share.", ""]
+    if any("net_of_input_noise" in e["gain"]["heldout"] for e in report["effects"]):
+        lines += ["Net: the held-out gain less the share that the logged inputs' white noise adds to each model's "
+                  "error (a log too slow for the ECU's noisy duty holds each noisy sample for a whole interval, and a "
+                  "smoother prediction passes less of it); an effect is supported only if it gains both ways.", ""]
     lines += ["| effect | signal | supported | confidence | parameters | held-out MSE before -> after | held-out gain |",
               "|---|---|---|---|---|---|---|"]
     for e in report["effects"]:
@@ -208,8 +212,7 @@ def write_human(analysis, report, directory):
                            f"{k}: {len(v)} bins, below" if isinstance(v, list) else f"{k}={v}"
                            for k, v in e["parameters"].items())
         lines.append(f"| {e['name']} | {e['signal']} | {'yes' if e['supported'] else 'no'} | {e['confidence']:.3f} | "
-                     f"{params} | {h['before']:.4g} -> {h['after']:.4g}{NET if 'input_noise_share' in h else ''} | "
-                     f"{h['relative_gain']:.1%} |")
+                     f"{params} | {h['before']:.4g} -> {h['after']:.4g} | {h['relative_gain']:.1%}{net_gain(h)} |")
     lines += ["", "## Model structure", ""]
     lines += [f"- {structure_line(m, report['effects'])}"
               for m in report["model_structure"]] or ["- every checked submodel explains at least half of its output"]

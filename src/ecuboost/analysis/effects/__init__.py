@@ -204,13 +204,7 @@ def judge(sub, before, finding, refit, baseline=None) -> Finding:
     r0, v0 = heldout_errors(sub, before, baseline or before_refitted(before))
     r1_train = sub.residual(finding.after)
     r1, v1 = heldout_errors(sub, finding.after, refit)
-    t = sub.data["t"]
-    e0, e1 = r0 * r0 - v0, r1 * r1 - v1  # net of the inputs' noise, as every fit is (Submodel.net_sse)
-    d = block_means(e0 - e1, t, sub.heldout, weighted=True)
-    mse0 = float(np.mean(e0[sub.heldout]))
-    mse1 = float(np.mean(e1[sub.heldout]))
-    confidence = bootstrap_confidence(d)
-    rel = 1.0 - mse1 / mse0 if mse0 > 0 else 0.0
+    mse0, mse1, rel, confidence = heldout_gain(sub, r0 * r0, r1 * r1)
     gain = {
         "metric": f"mean squared error of {sub.signal} ({UNITS[sub.signal]}^2)",
         "before": float(np.mean(sub.residual(before)[sub.train] ** 2)),
@@ -218,11 +212,27 @@ def judge(sub, before, finding, refit, baseline=None) -> Finding:
         "heldout": {"before": mse0, "after": mse1, "relative_gain": rel, "scheme": sub.scheme.describe(),
                     "samples": int(sub.heldout.sum())},
     }
+    supported = rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE
     if v0[sub.heldout].any() or v1[sub.heldout].any():
-        gain["heldout"]["input_noise_share"] = {"before": float(np.mean(v0[sub.heldout])),
-                                                "after": float(np.mean(v1[sub.heldout]))}
-    supported = bool(finding.large_enough and rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE)
-    return finding.replace(gain=gain, confidence=confidence, supported=supported)
+        # the noise of the logged inputs favours a model that passes less of it (a smoother prediction) in the raw
+        # errors: the effect counts only where it also gains net of each model's expected share of that noise
+        net0, net1, net_rel, net_confidence = heldout_gain(sub, r0 * r0 - v0, r1 * r1 - v1)
+        gain["heldout"]["net_of_input_noise"] = {
+            "before": net0, "after": net1, "relative_gain": net_rel, "confidence": net_confidence,
+            "input_noise_before": float(np.mean(v0[sub.heldout])), "input_noise_after": float(np.mean(v1[sub.heldout]))}
+        supported = supported and net_rel >= MIN_GAIN and net_confidence >= MIN_CONFIDENCE
+        confidence = min(confidence, net_confidence)
+    return finding.replace(gain=gain, confidence=confidence, supported=bool(finding.large_enough and supported))
+
+
+def heldout_gain(sub, e0, e1):
+    """(mean before, mean after, relative gain, bootstrap confidence) of the squared errors e0, e1 (output units
+    squared) of two models on the held-out samples: the confidence that their difference's mean over blocks of
+    BLOCK_S is positive."""
+    mse0 = float(np.mean(e0[sub.heldout]))
+    mse1 = float(np.mean(e1[sub.heldout]))
+    confidence = bootstrap_confidence(block_means(e0 - e1, sub.data["t"], sub.heldout, weighted=True))
+    return mse0, mse1, (1.0 - mse1 / mse0 if mse0 > 0 else 0.0), confidence
 
 
 def before_refitted(before):
