@@ -273,7 +273,7 @@ RESPONSE_WINDOW_T = 8.0
 JUMPS = Memo(4)
 """The latest jump indices per actuator pressure series."""
 MIN_FIT_SHARE = 0.05
-"""Least share of a position fit's sse kept when the input noise's expected share is taken off."""
+"""Least share of a fit's sse kept when the logged inputs' expected noise share is taken off."""
 
 
 def pressure_jumps(p_wg_kPa):
