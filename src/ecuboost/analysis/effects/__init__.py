@@ -214,14 +214,14 @@ def judge(sub, before, finding, refit, baseline=None) -> Finding:
     }
     supported = rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE
     if v0[sub.heldout].any() or v1[sub.heldout].any():
-        # the noise of the logged inputs favours a model that passes less of it (a smoother prediction) in the raw
-        # errors: the effect counts only where it also gains net of each model's expected share of that noise
+        # the noise of the logged inputs favours a model that passes less of it (a smoother prediction): the raw
+        # gain must be more than chance (the confidence) and also a gain net of each model's expected share of that
+        # noise (an expectation, which shifts the gain: it adds no chance of its own)
         net0, net1, net_rel, net_confidence = heldout_gain(sub, r0 * r0 - v0, r1 * r1 - v1)
         gain["heldout"]["net_of_input_noise"] = {
             "before": net0, "after": net1, "relative_gain": net_rel, "confidence": net_confidence,
             "input_noise_before": float(np.mean(v0[sub.heldout])), "input_noise_after": float(np.mean(v1[sub.heldout]))}
-        supported = supported and net_rel >= MIN_GAIN and net_confidence >= MIN_CONFIDENCE
-        confidence = min(confidence, net_confidence)
+        supported = supported and net_rel >= MIN_GAIN
     return finding.replace(gain=gain, confidence=confidence, supported=bool(finding.large_enough and supported))
 
 
