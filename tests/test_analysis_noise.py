@@ -96,3 +96,10 @@ def test_a_sensor_lag_in_a_closed_loop_pull_is_still_found():
             assert EFFECTS["sensor_lag"].matches(truth["sensor_lag"], lag.parameters, data.fs_hz)
         else:
             assert abs(lag.parameters["lag_s"] - 0.29) < 3.0 / data.fs_hz
+
+
+def test_the_centred_mean_equals_numpy_convolution_inside_and_keeps_its_window_whole_at_the_ends():
+    x = np.random.default_rng(5).normal(size=40)
+    got = submodels.centred_mean(x, 6)
+    inside = np.convolve(x, np.ones(6) / 6.0, "valid")  # samples j..j+5 are the window of sample j + 3
+    assert np.allclose(got[3:38], inside) and np.allclose(got[:3], inside[0]) and np.allclose(got[38:], inside[-1])

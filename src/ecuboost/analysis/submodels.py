@@ -61,6 +61,16 @@ def sensor_lag(t_s, x, tau_s):
     return series.first_order_lag(x, float(t_s[1] - t_s[0]), float(tau_s))
 
 
+def centred_mean(x, window):
+    """Mean of x over ``window`` samples centred on each sample (near the ends the whole window, shifted inside), from
+    cumulative sums."""
+    sums = np.concatenate(([0.0], np.cumsum(x)))
+    lo = np.maximum(np.arange(x.size) - window // 2, 0)
+    hi = np.minimum(lo + window, x.size)
+    lo = np.maximum(hi - window, 0)
+    return (sums[hi] - sums[lo]) / (hi - lo)
+
+
 def steady_segments(N_rpm, tol_rpm=20.0):
     """Segment number of every sample: a new segment starts where speed jumps by more than tol_rpm (rpm)."""
     return np.concatenate(([0], np.cumsum(np.abs(np.diff(N_rpm)) > tol_rpm)))
@@ -668,15 +678,14 @@ class BoostModel(Submodel):
             return None
         sensor = model.sensor(self.signal)
         total = sum(sensor_lag(self.data["t"], r[self.signal], sensor.lag_s) ** 2 for r in responses)
-        window = np.ones(spacing)
-        spread = np.convolve(total, window, "same") / np.convolve(np.ones(total.size), window, "same")
-        return sensor.gain * sensor.gain * spacing / len(responses) * spread
+        return sensor.gain * sensor.gain * spacing / len(responses) * centred_mean(total, spacing)
 
     def duty_noise_responses(self):
         """([{output: change of the plant's output}], comb spacing in samples): the nominal plant's answers to the
-        logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at every moving sample
-        (noise.moving_samples) but a record's first of NOISE_SIMULATIONS interleaved combs NOISE_SPACING_S apart (the answers to one comb
-        hardly overlap: their sum of squares is the sum of each one's). No answers below MIN_DUTY_NOISE_PCT."""
+        logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at the moving samples
+        (noise.moving_samples; not a record's first) of interleaved combs NOISE_SPACING_S apart (NOISE_IMPULSES: the
+        answers to one comb hardly overlap, their sum of squares is the sum of each one's). No answers below
+        MIN_DUTY_NOISE_PCT."""
         if "responses" not in self.duty_noise:
             d = self.data
             sigma = d.noise("wg_dc")
