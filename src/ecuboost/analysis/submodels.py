@@ -34,8 +34,12 @@ RESOLUTION_S = 60.0
 """Seconds of the first record over which the input resolution of a plant output is measured."""
 NOISE_SIMULATIONS = 8
 NOISE_SPACING_S = 2.0
+NOISE_IMPULSES = 200
+NOISE_BUDGET_S = 600.0
 """The duty noise's share of a plant output's error: simulations, each with the noise put back at every
-NOISE_SPACING_S (s), interleaved (the plant's answer to one sample of duty has all but died out by then)."""
+NOISE_SPACING_S (s), interleaved (the plant's answer to one sample of duty has all but died out by then); as many
+as put it back on NOISE_IMPULSES samples, at most NOISE_SIMULATIONS and NOISE_BUDGET_S (s) of simulated time, at
+least one: a short pull takes eight, an hour one."""
 MIN_DUTY_NOISE_PCT = 0.05
 """Logged duty noise (% duty) below which its share is not simulated: half the step of a duty logged to 0.1 %."""
 GAIN_REFERENCES = ("p_ic", "p_im")
@@ -697,8 +701,10 @@ class BoostModel(Submodel):
                 base = self.simulate(self.nominal)
                 index = np.arange(len(d))
                 signs = np.random.default_rng(0).choice([-1.0, 1.0], len(d))
-                for comb in range(NOISE_SIMULATIONS):
-                    hit = moving & (index % spacing == comb * spacing // NOISE_SIMULATIONS)
+                most = min(NOISE_SIMULATIONS, int(NOISE_BUDGET_S * d.fs_hz / len(d)))
+                combs = max(1, min(most, int(np.ceil(NOISE_IMPULSES * spacing / moving.sum()))))
+                for comb in range(combs):
+                    hit = moving & (index % spacing == comb * spacing // combs)
                     out = self.run_plant(actuator_overrides(self.nominal), True,
                                          duty_pct=d["wg_dc"] + sigma * signs * hit)
                     responses.append({name: np.nan_to_num(out[name] - base[name]) for name in PLANT_OUTPUTS})
