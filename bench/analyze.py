@@ -1,13 +1,14 @@
-"""Benchmark: one hour of 80 Hz data (288,000 rows), a 10 s closed-loop pull and a 10 s step record analysed end to
-end; prints JSON.
+"""Benchmark: one hour of 80 Hz data (288,000 rows) open and closed loop, a 10 s closed-loop pull and a 10 s step
+record analysed end to end; prints JSON.
 
 The hour is a plant simulation (all submodels checkable: pressure, position, boost) with two hidden
-effects; the pull is a full-throttle closed-loop pull at 20 Hz with only an ECU log's columns and a
-hidden feedforward correction; the step record is 10 s of the plant at 80 Hz with duty steps and a
-hidden delay (validated leave-one-step-out). Baseline, measured in the same run on every file: a plain
-numpy pass (np.loadtxt read plus a linear least-squares trend of every column over time). The hour is also
-analysed as a user runs it, `ecuboost analyze HOUR.csv --json` in a new process, imports included, beside the bare
-import of the command's module.
+effects; the closed-loop hour is the plant under its ECU at held references, the logged duty carrying the
+controller's reaction to sensor noise (whose share of the error is simulated: docs/analysis.md); the pull is a
+full-throttle closed-loop pull at 20 Hz with only an ECU log's columns and a hidden feedforward correction; the
+step record is 10 s of the plant at 80 Hz with duty steps and a hidden delay (validated leave-one-step-out).
+Baseline, measured in the same run on every file: a plain numpy pass (np.loadtxt read plus a linear
+least-squares trend of every column over time). The hour is also analysed as a user runs it, `ecuboost analyze
+HOUR.csv --json` in a new process, imports included, beside the bare import of the command's module.
 """
 
 import argparse
@@ -36,6 +37,8 @@ TARGET_HOUR_S = 10.0
 TARGET_PULL_S = 2.0
 STEP_SEED = 5
 """Seed of the 10 s step record (its duty steps three times between holds)."""
+CLOSED_LOOP_SEED = 3
+"""Seed of the closed-loop hour (held references at every speed, the ECU's noisy duty logged)."""
 
 
 def timed_analysis(path, calibration=None):
@@ -102,25 +105,31 @@ def main():
     cols, truth = synthetic.generate_plant(42, effects=hidden, duration_s=duration_s, fs_hz=fs_hz)
     pull_cols, _, cal = synthetic.generate_pull(7, {"feedforward_error": {"correction_pct": {
         float(N): 3.0 for N in load_calibration().ff_N}}}, duration_s=10.0, fs_hz=20.0)
+    closed_cols, _, closed_cal = synthetic.generate_closed_loop(CLOSED_LOOP_SEED, {}, duration_s=duration_s,
+                                                                fs_hz=fs_hz)
     step_hidden = {"transport_delay": {"delay_s": 0.25}}
     step_cols, _ = synthetic.generate_plant(STEP_SEED, effects=step_hidden, duration_s=10.0, fs_hz=80.0)
     with tempfile.TemporaryDirectory() as tmp:
-        paths = {name: Path(tmp) / f"{name}.csv" for name in ("hour", "small", "pull", "steps")}
+        paths = {name: Path(tmp) / f"{name}.csv" for name in ("hour", "small", "pull", "steps", "closed")}
         write_measured(paths["hour"], cols)
         write_measured(paths["small"], {k: v[:2000] for k, v in cols.items()})
         write_measured(paths["pull"], pull_cols)
         write_measured(paths["steps"], step_cols)
+        write_measured(paths["closed"], closed_cols)
         extend.analyse(loading.load(paths["small"]))  # compile outside the timing
         hour, _ = measure("hour", paths["hour"])
         pull, _ = measure("pull_10s_20Hz", paths["pull"], cal)
         steps, _ = measure("steps_10s_80Hz", paths["steps"])
+        closed, _ = measure("hour_closed_loop", paths["closed"], closed_cal)
         command = measure_command("hour", paths["hour"])
     meets = None if quick else hour["hour_s"] < TARGET_HOUR_S and pull["pull_10s_20Hz_s"] < TARGET_PULL_S
     command_meets = None if quick else command["hour_command_s"] < TARGET_HOUR_S
+    closed_meets = None if quick else closed["hour_closed_loop_s"] < TARGET_HOUR_S
     print(json.dumps({
         "rows": len(cols["t"]), "sample_rate_hz": fs_hz, "duration_s": duration_s, "hidden": truth, **hour,
         "target_s": TARGET_HOUR_S, **command, "command_meets_target": command_meets, **pull,
-        "pull_target_s": TARGET_PULL_S, "steps_hidden": step_hidden, **steps,
+        "pull_target_s": TARGET_PULL_S, "steps_hidden": step_hidden, **steps, **closed,
+        "hour_closed_loop_meets_target": closed_meets,
         "meets_target": meets, "quick": quick,
     }, indent=2))
     return 0 if quick or meets else 1
