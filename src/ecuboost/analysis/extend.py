@@ -135,7 +135,8 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
                                                describes=fallback_describes,
                                                tested=[e.name for e in tried],
                                                supported=[f.name for f in on_fallback if f.supported])})
-            fallbacks[name] = fallback
+            if fallback_describes:
+                fallbacks[name] = fallback
             found += on_fallback
         findings.extend(found)
     findings = common_offsets(findings)
