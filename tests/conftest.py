@@ -1,8 +1,79 @@
-"""Test-session set-up: one BLAS thread per process (the suite's numpy work is small; threads only contend)."""
+"""Test-session set-up: the test tiers, one BLAS thread per process, the numba cache warmed once per session."""
 
 import os
+from fnmatch import fnmatch
+
+import pytest
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+# The tier of each test module (first matching pattern wins; docs/architecture.md, "Tests"). A test
+# marked `statistical` (or `slow`) or `vcan` in its module keeps that mark whatever its module's tier.
+MODULE_TIERS = (
+    ("test_units.py", "unit"), ("test_tomlfile.py", "unit"), ("test_jsonfile.py", "unit"),
+    ("test_measured.py", "unit"), ("test_plant_*.py", "unit"), ("test_controller_*.py", "unit"),
+    ("test_calibration.py", "unit"), ("test_identify_model.py", "unit"), ("test_tuning_imc.py", "unit"),
+    ("test_tuning_metrics.py", "unit"), ("test_bus_codec.py", "unit"), ("test_numeric_*.py", "unit"),
+    ("test_architecture.py", "unit"),
+    ("test_analysis_hidden.py", "statistical"), ("test_faults_sweep.py", "statistical"),
+    ("test_faults_signals.py", "e2e"), ("test_benchmarks.py", "e2e"), ("test_tools_rates.py", "e2e"),
+    ("test_bus_realtime.py", "e2e"), ("test_tuning_workers.py", "e2e"), ("test_cli.py", "e2e"),
+)
+# End-to-end tests that also run in the default command: one of each kind of process-level run.
+SMOKE = (
+    "test_cli.py::*",
+    "test_benchmarks.py::test_every_benchmark_is_covered",
+    "test_benchmarks.py::test_quick_mode_runs_and_prints_json[[]tick.py[]]",
+    "test_faults_signals.py::test_analyze_on_sigint_writes_nothing",
+    "test_faults_signals.py::test_bench_or_demo_on_a_signal_logs_every_sent_frame_and_writes_partial_metrics[[]demo-SIGINT[]]",
+    "test_bus_realtime.py::test_deadlines_are_on_the_grid_and_do_not_drift",
+    "test_bus_realtime.py::test_an_overrun_counts_misses_and_stays_on_the_grid",
+    "test_tuning_workers.py::test_results_come_back_in_case_order_over_several_maps",
+)
+
+
+def module_tier(filename: str) -> str:
+    """The tier of a test module by its file name: the first pattern of MODULE_TIERS it matches, else component."""
+    return next((tier for pattern, tier in MODULE_TIERS if fnmatch(filename, pattern)), "component")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """Give every test its tier mark (and `smoke` to the end-to-end runs of the default command) before selection."""
+    for item in items:
+        own = {mark.name for mark in item.iter_markers()}
+        if "vcan" in own:
+            continue
+        filename = os.path.basename(str(item.fspath))
+        tier = "statistical" if own & {"statistical", "slow"} else module_tier(filename)
+        item.add_marker(getattr(pytest.mark, tier))
+        if tier == "e2e" and any(fnmatch(f"{filename}::{item.name}", pattern) for pattern in SMOKE):
+            item.add_marker(pytest.mark.smoke)
+
+
+def pytest_sessionstart(session):
+    """Compile the plant, controller and run kernels once, before any worker starts, so workers load the cache."""
+    if hasattr(session.config, "workerinput") or os.environ.get("ECUBOOST_NO_WARMUP"):
+        return
+    import warmup
+
+    warmup.compile_kernels()
+
+
+def pytest_sessionfinish(session):
+    """In a test worker: hand the hidden-effect counts to the controlling process."""
+    if hasattr(session.config, "workeroutput"):
+        import rates
+
+        session.config.workeroutput["rates"] = rates.export()
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    """In the controlling process: add a finished worker's hidden-effect counts."""
+    import rates
+
+    rates.merge(getattr(node, "workeroutput", {}).get("rates", []))
 
 
 def pytest_terminal_summary(terminalreporter):

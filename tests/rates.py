@@ -47,3 +47,19 @@ def table():
     lines.append(f"all: {records} records, detected {detected}/{hidden}"
                  + (f" = {detected / hidden:.1%}" if hidden else "") + f", {false_pos} false positives")
     return lines
+
+
+def export():
+    """COUNTS as [generator, band, entry] rows a test worker hands to the controlling process."""
+    return [[generator, length, entry] for (generator, length), entry in COUNTS.items()]
+
+
+def merge(rows):
+    """Add a worker's exported rows to COUNTS."""
+    for generator, length, entry in rows:
+        mine = COUNTS.setdefault((generator, length), {"records": 0, "clean": 0, "effects": {}})
+        mine["records"] += entry["records"]
+        mine["clean"] += entry["clean"]
+        for name, counts in entry["effects"].items():
+            row = mine["effects"].setdefault(name, [0, 0, 0])
+            row[:] = [a + b for a, b in zip(row, counts)]
