@@ -6,10 +6,20 @@ returns the DTO payloads of the DAQ lists running on an event channel. Byte orde
 granularity byte, MAX_CTO = MAX_DTO = 8 (classic CAN), dynamic DAQ with absolute ODT numbers, no
 time stamps, no seed & key. Memory is an :class:`XcpMemory`: readable regions, and one writable
 region whose writes are staged and only committed, through ``commit(image)``, when no element is
-left half written; a refused commit is an ERR_OUT_OF_RANGE and leaves the memory as it was.
+left half written (:mod:`ecuboost.hil.xcpaddress`).
+
+The slave is a boundary: every command is answered (an exception inside a handler becomes
+ERR_GENERIC, counted in ``stats["handler_faults"]``), every count is checked before anything is
+allocated, DAQ lists are not reconfigured while one runs (ERR_DAQ_ACTIVE), and a half-written
+element left for ``STAGE_TIMEOUT_S`` (the A2L's T1), or abandoned by a write elsewhere, is
+dropped (``stats["cal_discarded"]``).
 """
 
 import struct
+
+from ecuboost.hil.xcpaddress import (
+    ERR_ACCESS_DENIED, ERR_CMD_SYNCH, ERR_CMD_SYNTAX, ERR_CMD_UNKNOWN, ERR_DAQ_ACTIVE, ERR_DAQ_CONFIG, ERR_GENERIC,
+    ERR_MEMORY_OVERFLOW, ERR_OUT_OF_RANGE, ERR_SEQUENCE, XcpRefused)
 
 PID_RES, PID_ERR = 0xFF, 0xFE
 
@@ -20,79 +30,15 @@ START_STOP_DAQ_LIST, START_STOP_SYNCH, GET_DAQ_CLOCK = 0xDE, 0xDD, 0xDC
 GET_DAQ_PROCESSOR_INFO, GET_DAQ_RESOLUTION_INFO, GET_DAQ_EVENT_INFO = 0xDA, 0xD9, 0xD7
 FREE_DAQ, ALLOC_DAQ, ALLOC_ODT, ALLOC_ODT_ENTRY = 0xD6, 0xD5, 0xD4, 0xD3
 
-ERR_CMD_SYNCH = 0x00
-ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX, ERR_OUT_OF_RANGE, ERR_WRITE_PROTECTED = 0x20, 0x21, 0x22, 0x23
-ERR_ACCESS_DENIED, ERR_SEQUENCE, ERR_DAQ_CONFIG, ERR_MEMORY_OVERFLOW = 0x24, 0x29, 0x2A, 0x30
-
 MAX_CTO = 8
 MAX_DTO = 8
 RESOURCE_CAL_PAG, RESOURCE_DAQ = 0x01, 0x04
 PROTOCOL_LAYER_VERSION, TRANSPORT_LAYER_VERSION = 1, 1
 MAX_ODT_ENTRY_SIZE = MAX_DTO - 1
-
-
-class XcpRefused(Exception):
-    """A command the slave answers with an XCP error packet; ``code`` is the XCP error code."""
-
-    def __init__(self, code, text=""):
-        super().__init__(text or f"XCP error 0x{code:02X}")
-        self.code = code
-
-
-class Region:
-    """``size`` bytes at ``base`` read by ``read(offset, n)``; writable when ``element`` (bytes) is set."""
-
-    def __init__(self, name, base, size, read, element=None):
-        self.name, self.base, self.size, self.read, self.element = name, base, size, read, element
-
-    def holds(self, address, n) -> bool:
-        """Tell whether [address, address + n) lies inside this region."""
-        return self.base <= address and address + n <= self.base + self.size
-
-
-class XcpMemory:
-    """The slave's address space: read-only regions and one staged writable region."""
-
-    def __init__(self, regions, writable, commit):
-        """``writable`` is a Region with ``element`` set; ``commit(image bytes)`` raises XcpRefused to refuse."""
-        self.regions = list(regions) + [writable]
-        self.writable = writable
-        self.commit = commit
-        self._staged = None
-        self._touched = set()
-
-    def region(self, address, n) -> Region:
-        """Return the region holding [address, address + n); raise ERR_ACCESS_DENIED if none does."""
-        for region in self.regions:
-            if region.holds(address, n):
-                return region
-        raise XcpRefused(ERR_ACCESS_DENIED, f"no memory at 0x{address:08X}+{n}")
-
-    def read(self, address, n) -> bytes:
-        """Return ``n`` bytes at ``address`` (staged bytes where a write is pending)."""
-        region = self.region(address, n)
-        offset = address - region.base
-        if region is self.writable and self._staged is not None:
-            return bytes(self._staged[offset:offset + n])
-        return region.read(offset, n)
-
-    def write(self, address, data) -> bool:
-        """Stage ``data`` at ``address``; commit once every element touched is whole; True if it committed."""
-        region = self.region(address, len(data))
-        if region is not self.writable:
-            raise XcpRefused(ERR_WRITE_PROTECTED, f"0x{address:08X} is not calibration memory")
-        if self._staged is None:
-            self._staged = bytearray(region.read(0, region.size))
-        offset = address - region.base
-        self._staged[offset:offset + len(data)] = data
-        self._touched.update(range(offset, offset + len(data)))
-        size = region.element
-        elements = {i // size for i in self._touched}
-        if not all(all(e * size + k in self._touched for k in range(size)) for e in elements):
-            return False
-        staged, self._staged, self._touched = bytes(self._staged), None, set()
-        self.commit(staged)
-        return True
+MAX_DAQ = 16
+"""DAQ lists one ALLOC_DAQ may ask for (GET_DAQ_PROCESSOR_INFO says so)."""
+MAX_ODT_TOTAL = 0xFC
+"""Absolute ODT numbers (PIDs 0x00 ... 0xFB) over all DAQ lists."""
 
 
 class _DaqList:
@@ -123,29 +69,41 @@ class XcpSlave:
         self.daq = []
         self._ptr = None
         self._odt_total = 0
-        self.stats = {"commands": 0, "errors": 0, "dto_sent": 0, "cal_commits": 0, "cal_refused": 0}
+        self.stats = {"commands": 0, "errors": 0, "handler_faults": 0, "dto_sent": 0, "daq_faults": 0,
+                      "cal_commits": 0, "cal_refused": 0, "cal_discarded": 0}
+        self._by_pid = self._handlers()
+        self._now = 0.0
 
     # -- dispatch -------------------------------------------------------------------------------
 
-    def command(self, data: bytes) -> list:
-        """Handle one command packet; return the response packets (bytes) to send to the master."""
+    def command(self, data: bytes, now=0.0) -> list:
+        """Handle one command packet received at ``now`` (s); return the response packets (bytes) to send."""
         self.stats["commands"] += 1
+        self.expire(now)
         if not data:
             return []
         pid = data[0]
         if not self.connected and pid != CONNECT:
             return []
+        self._now = now
         try:
-            handler = self._handlers().get(pid)
+            handler = self._by_pid.get(pid)
             if handler is None:
                 raise XcpRefused(ERR_CMD_UNKNOWN)
             return handler(data)
         except XcpRefused as exc:
-            self.stats["errors"] += 1
-            return [bytes([PID_ERR, exc.code])]
+            code = exc.code
         except (IndexError, struct.error):
-            self.stats["errors"] += 1
-            return [bytes([PID_ERR, ERR_CMD_SYNTAX])]
+            code = ERR_CMD_SYNTAX
+        except Exception:  # noqa: BLE001 - the bus must never reach the ECU's tick through a command
+            self.stats["handler_faults"] += 1
+            code = ERR_GENERIC
+        self.stats["errors"] += 1
+        return [bytes([PID_ERR, code])]
+
+    def expire(self, now) -> None:
+        """Drop a half-written calibration element older than STAGE_TIMEOUT_S at ``now`` (s), counted."""
+        self.stats["cal_discarded"] += self.memory.expire(now)
 
     def _handlers(self) -> dict:
         """Return PID -> handler for every command this slave implements."""
@@ -235,6 +193,8 @@ class XcpSlave:
         n = data[1]
         if not 0 < n <= MAX_CTO - 2:
             raise XcpRefused(ERR_OUT_OF_RANGE, "DOWNLOAD carries 1 to 6 bytes")
+        if len(data) < 2 + n:
+            raise XcpRefused(ERR_CMD_SYNTAX, f"DOWNLOAD of {n} bytes in a frame carrying {len(data) - 2}")
         return self._write(bytes(data[2:2 + n]))
 
     def _write(self, payload):
@@ -242,11 +202,13 @@ class XcpSlave:
         address = self.mta
         self.mta += len(payload)
         try:
-            self.stats["cal_commits"] += self.memory.write(address, payload)
+            committed, dropped = self.memory.write(address, payload, self._now)
         except XcpRefused as exc:
             if exc.code == ERR_OUT_OF_RANGE:
                 self.stats["cal_refused"] += 1
             raise
+        self.stats["cal_commits"] += committed
+        self.stats["cal_discarded"] += dropped
         return self._ok()
 
     # -- DAQ ------------------------------------------------------------------------------------
@@ -254,7 +216,7 @@ class XcpSlave:
     def _get_daq_processor_info(self, data):
         """GET_DAQ_PROCESSOR_INFO: dynamic config with prescaler, absolute ODT numbers."""
         properties = 0x01 | 0x02  # DAQ_CONFIG_TYPE dynamic, PRESCALER_SUPPORTED
-        return self._ok(bytes([properties]), struct.pack("<HHB", 0xFFFF, len(self.events), 0), bytes([0x00]))
+        return self._ok(bytes([properties]), struct.pack("<HHB", MAX_DAQ, len(self.events), 0), bytes([0x00]))
 
     def _get_daq_resolution_info(self, data):
         """GET_DAQ_RESOLUTION_INFO: byte granularity, entries up to 7 bytes, no time stamps."""
@@ -268,6 +230,11 @@ class XcpSlave:
         address, length, cycle, unit = self.events[number]
         self.mta = address
         return self._ok(bytes([0x04, 0xFF, length, cycle, unit, 0]))
+
+    def _configurable(self, daq=None) -> None:
+        """Raise ERR_DAQ_ACTIVE while ``daq`` (any list when None) runs: no reconfiguration under sampling."""
+        if any(d.running for d in ([daq] if daq is not None else self.daq)):
+            raise XcpRefused(ERR_DAQ_ACTIVE, "DAQ list running")
 
     def _free_daq(self, data):
         """FREE_DAQ: drop every DAQ list."""
@@ -285,18 +252,23 @@ class XcpSlave:
 
     def _alloc_daq(self, data):
         """ALLOC_DAQ: allocate n empty DAQ lists (after FREE_DAQ)."""
+        self._configurable()
         if self.daq:
             raise XcpRefused(ERR_SEQUENCE, "ALLOC_DAQ after ALLOC_DAQ without FREE_DAQ")
-        self.daq = [_DaqList() for _ in range(struct.unpack_from("<H", data, 2)[0])]
+        count = struct.unpack_from("<H", data, 2)[0]
+        if count > MAX_DAQ:
+            raise XcpRefused(ERR_MEMORY_OVERFLOW, f"at most {MAX_DAQ} DAQ lists")
+        self.daq = [_DaqList() for _ in range(count)]
         return self._ok()
 
     def _alloc_odt(self, data):
         """ALLOC_ODT: n ODTs for one DAQ list."""
         daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
         count = data[4]
+        self._configurable()
         if daq.odts:
             raise XcpRefused(ERR_SEQUENCE, "ALLOC_ODT twice for one DAQ list")
-        if self._odt_total + count > 0xFC:
+        if self._odt_total + count > MAX_ODT_TOTAL:
             raise XcpRefused(ERR_MEMORY_OVERFLOW, "more ODTs than absolute ODT numbers")
         daq.odts = [[] for _ in range(count)]
         daq.first_pid = self._odt_total
@@ -306,16 +278,20 @@ class XcpSlave:
     def _alloc_odt_entry(self, data):
         """ALLOC_ODT_ENTRY: n entries for one ODT."""
         daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
-        odt = data[4]
+        odt, count = data[4], data[5]
+        self._configurable()
         if odt >= len(daq.odts):
             raise XcpRefused(ERR_OUT_OF_RANGE)
-        daq.odts[odt] = [None] * data[5]
+        if count > MAX_ODT_ENTRY_SIZE:
+            raise XcpRefused(ERR_MEMORY_OVERFLOW, f"an ODT holds at most {MAX_ODT_ENTRY_SIZE} one-byte entries")
+        daq.odts[odt] = [None] * count
         return self._ok()
 
     def _set_daq_ptr(self, data):
         """SET_DAQ_PTR: the ODT entry WRITE_DAQ fills next."""
         number, odt, entry = struct.unpack_from("<H", data, 2)[0], data[4], data[5]
         daq = self._daq_list(number)
+        self._configurable(daq)
         if odt >= len(daq.odts) or entry >= len(daq.odts[odt]):
             raise XcpRefused(ERR_OUT_OF_RANGE)
         self._ptr = [daq, odt, entry]
@@ -326,6 +302,7 @@ class XcpSlave:
         if self._ptr is None:
             raise XcpRefused(ERR_SEQUENCE, "WRITE_DAQ without SET_DAQ_PTR")
         daq, odt, entry = self._ptr
+        self._configurable(daq)
         size, address = data[2], struct.unpack_from("<I", data, 4)[0]
         if entry >= len(daq.odts[odt]):
             raise XcpRefused(ERR_OUT_OF_RANGE, "ODT full")
@@ -342,6 +319,7 @@ class XcpSlave:
         mode = data[1]
         number, event = struct.unpack_from("<HH", data, 2)
         daq = self._daq_list(number)
+        self._configurable(daq)
         if event >= len(self.events) or mode & 0x10 or mode & 0x02 or data[6] == 0:
             raise XcpRefused(ERR_OUT_OF_RANGE, "event, time stamp, STIM or prescaler not supported")
         daq.mode, daq.event, daq.prescaler = mode, event, data[6]
@@ -389,7 +367,9 @@ class XcpSlave:
             daq.running = daq.selected = False
 
     def event(self, number) -> list:
-        """Sample the DAQ lists running on event channel ``number``; return their DTO packets."""
+        """Sample the DAQ lists running on event channel ``number``; return their DTO packets.
+
+        A list whose sampling fails is stopped and counted (``stats["daq_faults"]``); the others run on."""
         packets = []
         for daq in self.daq:
             if not daq.running or daq.event != number:
@@ -397,7 +377,13 @@ class XcpSlave:
             daq.count += 1
             if daq.count % daq.prescaler:
                 continue
-            for k, odt in enumerate(daq.odts):
-                packets.append(bytes([daq.first_pid + k]) + b"".join(self._read(a, n) for a, n in odt))
+            try:
+                sampled = [bytes([daq.first_pid + k]) + b"".join(self._read(a, n) for a, n in odt)
+                           for k, odt in enumerate(daq.odts)]
+            except Exception:  # noqa: BLE001 - a DAQ list must never stop the tick
+                daq.running = False
+                self.stats["daq_faults"] += 1
+                continue
+            packets.extend(sampled)
         self.stats["dto_sent"] += len(packets)
         return packets

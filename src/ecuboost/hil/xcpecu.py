@@ -44,9 +44,10 @@ class XcpEndpoint:
 
     def command(self, msg, t) -> list:
         """Return the response frames to command frame ``msg`` received at t (s)."""
-        return self._frames(self.slave.command(bytes(msg.data)), t)
+        return self._frames(self.slave.command(bytes(msg.data), t), t)
 
     def tick(self, t) -> list:
         """Sample the terms of the tick just run at t (s); return the DTO frames of the running DAQ lists."""
         self.memory.sample()
+        self.slave.expire(t)
         return self._frames(self.slave.event(0), t)

@@ -6,6 +6,9 @@ packing puts it. The terms of the last tick (``OUTPUT_SLOTS``) are float32 at ME
 most 7 bytes on CAN); texts (GET_ID, event names) from TEXT_BASE.
 :func:`unpack` turns a written vector back into a Calibration through the spec (each rule's packed
 form read back), validated like a file; a vector that does not re-pack to itself is refused.
+Only the elements the A2L declares as characteristics (:func:`characteristic_elements`) are
+writable: the header's table offsets, lengths and layout marker are not, and :func:`unpack`
+refuses a vector whose header differs from the present one before reading any table through it.
 """
 
 import numpy as np
@@ -15,7 +18,7 @@ from ecuboost.calibration.rules import Flag, GainRule, Grid
 from ecuboost.calibration.spec import FIELDS
 from ecuboost.controller import layout
 from ecuboost.errors import CalibrationError
-from ecuboost.hil.xcp import ERR_OUT_OF_RANGE, Region, XcpMemory, XcpRefused
+from ecuboost.hil.xcpaddress import ERR_OUT_OF_RANGE, Region, XcpMemory, XcpRefused
 
 CAL_BASE = 0x0001_0000
 MEAS_BASE = 0x0002_0000
@@ -33,6 +36,27 @@ def table_place(params, field) -> tuple:
     """Return (offset, length) of table ``field`` in the packed vector ``params``."""
     name = field.packed[0]
     return int(params[header_index(f"{name}_OFF")]), int(params[header_index(f"{name}_LEN")])
+
+
+def characteristic_elements(params) -> frozenset:
+    """Return the packed indices of ``params`` the A2L declares as characteristics (values, axes, tables)."""
+    indices = {header_index(name) for f in layout.SCALAR_FIELDS for name in f.packed}
+    for field in layout.TABLE_FIELDS:
+        offset, length = table_place(params, field)
+        if isinstance(field.rule, GainRule):
+            indices.update([offset + 1] if length == 1 else range(offset, offset + 2 * length))
+        else:
+            indices.update(range(offset, offset + length))
+    return frozenset(indices)
+
+
+SCALAR_SLOTS = sum(len(f.packed) for f in layout.SCALAR_FIELDS)
+"""Header slots holding scalar values; the table offsets, lengths and the layout marker follow them."""
+
+
+def _table_header(params) -> np.ndarray:
+    """Return the header slots of ``params`` that locate the tables, and the layout marker."""
+    return np.asarray(params[SCALAR_SLOTS:len(layout.HEADER_NAMES)])
 
 
 def _read_field(params, field, current):
@@ -55,6 +79,8 @@ def _read_field(params, field, current):
 
 def unpack(params, like, source="XCP") -> "Calibration":
     """Return the Calibration whose packed vector is ``params`` (same shape as ``like``'s); CalibrationError if none."""
+    if not np.array_equal(_table_header(params), _table_header(layout.pack(like))):
+        raise CalibrationError(f"{source}: the table offsets, lengths and layout marker are not writable")
     doc = like.to_dict()
     for field in FIELDS:
         if not field.packed:
@@ -95,7 +121,7 @@ class EcuMemory:
             [Region("terms", MEAS_BASE, self.terms.nbytes, lambda o, n: _bytes(self.terms, o, n)),
              Region("texts", TEXT_BASE, len(blob), lambda o, n: blob[o:o + n])],
             Region("calibration", CAL_BASE, params.nbytes, lambda o, n: _bytes(self.controller.params, o, n),
-                   element=CAL_ELEMENT),
+                   element=CAL_ELEMENT, writable=characteristic_elements(params)),
             self._commit)
 
     def sample(self) -> None:
