@@ -14,12 +14,14 @@ A map file (TOML)::
 Scaling, ranges, byte order, signedness and multiplexing are cantools'; the map adds the unit
 conversion into the quantity's own unit (``ecuboost.units``), send cycles and E2E. Signals of a
 message that no quantity names are sent at their DBC initial value (or the in-range value nearest 0).
+Mapped messages and signals are checked when the map loads (``ecuboost.can.busconfig``).
 """
 
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from ecuboost.can.busconfig import check_message, check_range
 from ecuboost.can.codec import Codec
 from ecuboost.can.database import e2e_data_ids_attribute, load_database
 from ecuboost.errors import BusError
@@ -149,8 +151,12 @@ class SignalMap:
         self.dbc_path = str(dbc_path)
         self.source = str(source)
         self.db = load_database(dbc_path, e2e=tuple(sorted(e2e.items())))
-        self.codec = Codec(self.db)
         self.bindings = dict(bindings)
+        for binding in self.bindings.values():  # before the codec: it divides by each scale
+            message = self.db.get_message_by_name(binding.message)
+            check_message(message, self.dbc_path)
+            check_range(message, message.get_signal_by_name(binding.signal), self.dbc_path)
+        self.codec = Codec(self.db)
         self._cycles = dict(cycles)
         self._by_message = {}
         for binding in self.bindings.values():

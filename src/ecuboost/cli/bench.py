@@ -43,11 +43,11 @@ def run(args) -> int:
     """Run the bench and print its metrics."""
     check_writable(args.learned, args.cal_out, args.xcp_cal_out, directories=[args.out])
     setup = load_bench_setup(args.scenario, args.cal, args.model, args.dbc, args.signals)
-    setup.signal_map()  # a bad DBC or map stops here, before any peer starts
+    ids = xcp_ids(args, setup.signal_map())  # a bad DBC, map or XCP ID stops here, before any peer starts
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)
     cal = load_calibration(setup.cal_path)
     learned = learning.start(args, cal)
-    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format, xcp_ids(args), args.xcp_cal_out,
+    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format, ids, args.xcp_cal_out,
                         learned)
     print_run(metrics, args.out)
     if learned is not None:

@@ -3,6 +3,7 @@
 import json
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.can.busconfig import check_free_ids
 from ecuboost.hil.serve import serve_ecu
 from ecuboost.hil.signals import bus_map
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
@@ -43,9 +44,12 @@ def add_xcp_arguments(parser):
     parser.add_argument("--xcp-cal-out", help="write the calibration as the ECU holds it at the end (after XCP writes)")
 
 
-def xcp_ids(args):
-    """Return (master, slave) CAN IDs when --xcp is given, else None."""
-    return (args.xcp_master_id, args.xcp_slave_id) if args.xcp else None
+def xcp_ids(args, signal_map=None):
+    """Return (master, slave) CAN IDs when --xcp is given, else None; refuse IDs ``signal_map``'s DBC uses."""
+    ids = (args.xcp_master_id, args.xcp_slave_id) if args.xcp else None
+    if signal_map is not None:
+        check_free_ids(signal_map.db, ids, signal_map.dbc_path)
+    return ids
 
 
 def add_arguments(parser):
@@ -66,10 +70,11 @@ def run(args) -> int:
     """Run the ECU until stopped; print its statistics (and write its learned table)."""
     check_writable(args.log, args.stats, args.xcp_cal_out, args.learned, args.cal_out)
     cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
+    ids = xcp_ids(args, signal_map)
     learned = learning.start(args, cal)
     try:
         stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration,
-                          xcp_ids=xcp_ids(args), cal_out=args.xcp_cal_out, learned=learned)
+                          xcp_ids=ids, cal_out=args.xcp_cal_out, learned=learned)
     except Interrupted:
         _finish_learning(args, cal, learned)  # a signal is the ECU's normal end: its learned table is still written
         raise

@@ -1,5 +1,8 @@
 """The bench run plot: boost and reference, duty and its parts, engine speed and ECU mode.
 
+Only p_ref, p_ic, wg_dc and N are needed: a controller term or the ECU mode the bus does not
+carry (a real ECU's DBC) is simply absent from the plot.
+
 matplotlib is imported when a plot is drawn, not before: its first import can take minutes on a
 slow guest (font cache), and the run itself must not wait for it.
 """
@@ -10,7 +13,7 @@ from ecuboost.atomicfile import save_figure
 
 
 def plot_run(columns, path, title="") -> None:
-    """Draw p_ref/p_ic (kPa), wg_dc with u_ff/P/I/D (%), N (rpm) and ECU mode over t (s) into PNG ``path``."""
+    """Draw p_ref/p_ic (kPa), wg_dc with u_ff/P/I/D (%), N (rpm) and ECU mode (where logged) over t (s) into PNG ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -24,14 +27,16 @@ def plot_run(columns, path, title="") -> None:
     ax_p.legend(loc="best")
     ax_u.plot(t, columns["wg_dc"], label="wg_dc")
     for name in ("u_ff", "P", "I", "D"):
-        ax_u.plot(t, columns[name], lw=0.8, label=name)
+        if name in columns:
+            ax_u.plot(t, columns[name], lw=0.8, label=name)
     ax_u.set_ylabel("duty [%]")
     ax_u.legend(loc="best", ncol=5)
     ax_n.plot(t, columns["N"], label="N")
     ax_n.set_ylabel("engine speed [rpm]")
-    ax_m = ax_n.twinx()
-    ax_m.step(t, columns["ecu_mode"], "r", where="post", lw=0.8, label="ECU mode")
-    ax_m.set_yticks([0, 1, 2, 3], ["init", "closed", "fail-safe", "stop"])
+    if "ecu_mode" in columns:
+        ax_m = ax_n.twinx()
+        ax_m.step(t, columns["ecu_mode"], "r", where="post", lw=0.8, label="ECU mode")
+        ax_m.set_yticks([0, 1, 2, 3], ["init", "closed", "fail-safe", "stop"])
     ax_n.set_xlabel("t [s]")
     fig.suptitle(title)
     fig.tight_layout()

@@ -20,8 +20,10 @@ from ecuboost.sim.scenario import load_scenario
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, INPUT_NAMES, advance_knot, input_at
 
 PROFILE_COLUMNS = {"p_ref": IN_P_REF, "N": IN_N, "throttle": IN_THROTTLE}
-BUS_QUANTITIES = {"p_ref": "p_ref", "N": "N_req", "throttle": "throttle_req"}
-"""Scenario input -> the driver quantity that carries it over the bus (its DBC range bounds the scenario)."""
+BUS_QUANTITIES = (("p_ref", "p_ref"), ("N", "N_req"), ("throttle", "throttle_req"),
+                  ("p_ref", "p_ic"), ("N", "N"), ("throttle", "throttle"))
+"""(scenario input, quantity) pairs whose DBC range bounds the scenario: the driver's requests carry
+the input, and the plant's sensor values reach it (boost follows p_ref, speed and throttle their requests)."""
 
 
 @dataclass(frozen=True)
@@ -80,11 +82,12 @@ def resolve_scenario(path) -> Path:
 
 
 def check_bus_ranges(scenario, signal_map) -> None:
-    """Raise ScenarioError naming the segment if a scenario value lies outside the DBC range of the signal carrying it.
+    """Raise ScenarioError naming the segment if a scenario value lies outside the DBC range of a signal carrying it.
 
-    The bench would otherwise send it clipped, and run a scenario other than the one written.
+    The bench would otherwise send it clipped (or pin the boost that follows it), and run a scenario
+    other than the one written.
     """
-    for name, quantity in BUS_QUANTITIES.items():
+    for name, quantity in BUS_QUANTITIES:
         binding = signal_map.bindings.get(quantity)
         if binding is None:
             continue
