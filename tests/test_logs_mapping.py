@@ -71,11 +71,12 @@ def test_scale_offset_then_unit_and_constants(tmp_path):
     np.testing.assert_allclose(data["T_amb"], [293.15, 293.15])
 
 
-def test_jittered_time_is_kept_and_repeated_stamps_warn_naming_lines(tmp_path):
+def test_jittered_time_is_kept_and_repeated_stamps_are_merged_naming_lines(tmp_path):
     log = write(tmp_path, "jitter.csv", "time,rpm\n0.000,1\n0.048,2\n0.103,3\n0.103,4\n0.151,5\n")
     data = read_log(log, channels=write(tmp_path, "m.toml", '[columns]\nt = "time"\nN = "rpm"\n'))
-    np.testing.assert_array_equal(data["t"], [0.0, 0.048, 0.103, 0.103, 0.151])
-    assert any("1 repeated time stamps, kept in order: line 5" in w for w in data.warnings)
+    np.testing.assert_array_equal(data["t"], [0.0, 0.048, 0.103, 0.151])
+    np.testing.assert_array_equal(data["N"], [1.0, 2.0, 3.5, 5.0])
+    assert any("1 rows repeat the time stamp of the row before; merged" in w and "line 5" in w for w in data.warnings)
 
 
 @pytest.mark.parametrize("rows, fragment", [

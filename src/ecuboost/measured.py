@@ -77,10 +77,19 @@ are the ones that tell the sensor's bias from the opening pressure), speeds, flo
 beyond any engine's. A sample outside is a sensor or logging fault, not a measurement."""
 
 
-def mask_unreadable(columns, source) -> list:
-    """Set samples outside what the sensor can read (READABLE) to NaN in place; return one warning per column affected."""
+PHYSICAL = {"N": (0.0, math.inf), "T_amb": (0.0, math.inf), "w_tc": (0.0, math.inf), "wg_dc": (0.0, 100.0),
+            **{name: (0.0, math.inf) for name in PRESSURE_COLUMNS}}
+"""What a column's quantity can physically be (units of SCHEMA_UNITS): absolute pressures, temperatures and
+speeds are not negative, a duty cycle lies within 0..100 %. A sample outside is no measurement at all."""
+
+
+def mask_unreadable(columns, source, row=None, limits=None, what="beyond what the sensor can read") -> list:
+    """Set samples outside ``limits`` (default READABLE) to NaN in place; return one warning per column affected.
+
+    ``row(i)`` names sample i where it sits in the file ('line 12'); default 'sample i + 1'."""
+    row = row or (lambda i: f"sample {i + 1}")
     warnings = []
-    for name, (low, high) in READABLE.items():
+    for name, (low, high) in (READABLE if limits is None else limits).items():
         if name not in columns:
             continue
         column = np.asarray(columns[name], dtype=np.float64)
@@ -88,8 +97,8 @@ def mask_unreadable(columns, source) -> list:
         if beyond.any():
             first = int(np.flatnonzero(beyond)[0])
             columns[name] = np.where(beyond, np.nan, column)
-            warnings.append(f"{source}: column {name!r}: {int(beyond.sum())} samples beyond what the sensor can read "
-                            f"[{low:g}, {high:g}] masked (first: sample {first + 1}, {shown(column[first])})")
+            warnings.append(f"{source}: column {name!r}: {int(beyond.sum())} samples {what} "
+                            f"[{low:g}, {high:g}] masked (first: {row(first)}, {shown(column[first])})")
     return warnings
 
 

@@ -18,6 +18,7 @@ Built-in maps (package data ``ecuboost/data/maps/*.toml``) add a ``[match]`` tab
 list of alternatives); the first built-in map that matches a log is used unless a map is given.
 """
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -27,6 +28,8 @@ from ecuboost.errors import ChannelMapError
 from ecuboost.measured import SCHEMA_UNITS
 from ecuboost.tomlfile import read_toml
 
+MAX_FACTOR = 1e12
+"""Largest scale or offset a map may give: beyond it no logged unit is meant, only overflow."""
 COLUMN_KEYS = {"channel", "unit", "gauge", "scale", "offset", "missing", "optional"}
 CONSTANT_KEYS = {"value", "unit"}
 TABLES = {"columns", "constants", "match"}
@@ -80,6 +83,15 @@ def _number(value, where):
     return float(value)
 
 
+def _finite(value, where, nonzero=False):
+    """Return ``value`` as a finite float (non-zero if asked); raise ChannelMapError naming ``where`` otherwise."""
+    number = _number(value, where)
+    if not math.isfinite(number) or (nonzero and number == 0.0) or abs(number) > MAX_FACTOR:
+        raise ChannelMapError(f"{where}: {value!r}: must be a finite number{', not 0,' if nonzero else ''} "
+                              f"within ±{MAX_FACTOR:g}")
+    return number
+
+
 def _names(value, where):
     """Return a channel entry (a name or a list of names) as a tuple of names."""
     names = (value,) if isinstance(value, str) else tuple(value) if isinstance(value, list) else ()
@@ -107,8 +119,8 @@ def _column(source, column, entry):
         if not isinstance(entry.get(flag, False), bool):
             raise ChannelMapError(f"{where}.{flag}: expected true or false, got {entry[flag]!r}")
     spec = ColumnSpec(column, _names(entry["channel"], f"{where}.channel"), unit, entry.get("gauge", False),
-                      _number(entry.get("scale", 1.0), f"{where}.scale"),
-                      _number(entry.get("offset", 0.0), f"{where}.offset"),
+                      _finite(entry.get("scale", 1.0), f"{where}.scale", nonzero=True),
+                      _finite(entry.get("offset", 0.0), f"{where}.offset"),
                       None if "missing" not in entry else _number(entry["missing"], f"{where}.missing"),
                       entry.get("optional", False))
     if spec.gauge and SCHEMA_UNITS.get(column) != "kPa":

@@ -6,16 +6,22 @@ equal columns, a row right below the names that is not numeric is the units row,
 unit in parentheses or brackets at the end of a name (``Boost (Bar)``, ``Time [s]``) is the
 channel's unit and the bare name (``Boost``) an alias. Columns with no number at all (a file
 name repeated on every row) are left out with a note; a cell that is not a number in a numeric
-column is an error naming its line and column.
+column is an error naming its line and column. A row with fewer cells than the names row (its
+later cells would shift left) or more is an error naming its line, except the last row of a file
+that ends without a line end: a log cut inside its last row loses that row, with a note. The
+decimal mark and thousands separators are read as ``ecuboost.logs.numbers`` decides.
 """
 
+import csv
 import io
 import re
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
 from ecuboost.errors import DataFormatError
+from ecuboost.logs.numbers import decimal_mark, ungroup
 from ecuboost.logs.rawlog import Channel, RawLog, constant
 
 SEPARATORS = ("\t", ";", ",")
@@ -23,7 +29,6 @@ SAMPLE_LINES = 60
 UNIT_IN_NAME = re.compile(r"^(?P<bare>.*?)\s*[(\[](?P<unit>[^()\[\]]*)[)\]]\s*$")
 NUMBER = re.compile(r"^\s*[-+]?(\d+([.,]\d*)?|[.,]\d+)([eE][-+]?\d+)?\s*$")
 TIME_NAMES = ("time", "t", "timestamp", "zeit", "time (s)", "time [s]")
-DECIMAL_COMMA = re.compile(r"^\s*[-+]?\d*,\d+\s*$")
 
 
 @dataclass
@@ -36,6 +41,12 @@ class Layout:
     first_data_line: int
     decimal: str
     width: int
+
+
+def text_lines(path, data) -> tuple:
+    """Return (lines, whether the text ends with a line end) of ``data``, the bytes of ``path``."""
+    text = decode_text(path, data)
+    return text.splitlines(), text.endswith(("\n", "\r"))
 
 
 def decode_text(path, data):
@@ -93,13 +104,45 @@ def find_layout(path, lines, skip=0):
         units, rest = first, rest[1:]
         if not rest:
             raise DataFormatError(f"{path}: line {names_at + 2}: a units row but no data rows")
-    probe = [c for i in rest[:SAMPLE_LINES] for c in split(lines[i], separator)]
-    decimal = "," if separator != "," and any(DECIMAL_COMMA.match(c) for c in probe) else "."
+    decimal = "."
+    if separator != ",":
+        probe = [(i + 1, c) for i in rest[:SAMPLE_LINES] for c in split(lines[i], separator)]
+        try:
+            decimal = decimal_mark(path, probe)
+        except DataFormatError:  # undecided on the first rows: every row decides
+            decimal = decimal_mark(path, [(i + 1, c) for i in rest for c in split(lines[i], separator)])
     return Layout(separator, names_at, units, rest[0], decimal, width)
 
 
-def read_table(path, lines, layout, kind, fmt, skip_line=None):
-    """Read the table of ``lines`` laid out as ``layout`` into a RawLog of kind ``kind`` (format name ``fmt``)."""
+def _cells(line, separator) -> int:
+    """Return how many cells a text line holds (quoted separators counted as text)."""
+    return line.count(separator) + 1 if '"' not in line else len(next(csv.reader([line], delimiter=separator)))
+
+
+def _check_rows(path, lines, keep, names, layout, open_end, notes) -> list:
+    """Return the rows ``keep`` with a last row cut by the end of the file left out (noted); raise at a short row.
+
+    A row is short with fewer cells than the names row and than most rows (the file's own layout)."""
+    counts = [_cells(lines[i], layout.separator) for i in keep]
+    named = min(len(names) - next((k for k, n in enumerate(reversed(names)) if n), len(names)),
+                Counter(counts).most_common(1)[0][0])  # rows that all stop early leave trailing names empty
+    if open_end and len(keep) > 1:
+        last, before = split(lines[keep[-1]], layout.separator), split(lines[keep[-2]], layout.separator)
+        if counts[-1] < named or (len(last) == len(before) and len(last[-1]) < len(before[-1])):
+            notes.append(f"{path}: line {keep[-1] + 1}: the file ends inside this row (no line end, "
+                         f"{'a cell short' if counts[-1] < named else 'its last cell shorter than the one above'}); "
+                         f"left out")
+            keep, counts = keep[:-1], counts[:-1]
+    short = next((k for k, n in enumerate(counts) if n < named), None)
+    if short is not None:
+        raise DataFormatError(f"{path}: line {keep[short] + 1}: {counts[short]} cells, the rows around it have "
+                              f"{named}; which cell is missing cannot be told")
+    return keep
+
+
+def read_table(path, lines, layout, kind, fmt, skip_line=None, open_end=False):
+    """Read the table of ``lines`` laid out as ``layout`` into a RawLog of kind ``kind`` (format name ``fmt``);
+    ``open_end``: the text ends without a line end (its last row may be cut)."""
     import pandas as pd
 
     names = split(lines[layout.names_line], layout.separator)
@@ -107,6 +150,8 @@ def read_table(path, lines, layout, kind, fmt, skip_line=None):
             if lines[i].strip() and not (skip_line and skip_line(lines[i]))]
     if not keep:
         raise DataFormatError(f"{path}: no data rows")
+    notes = []
+    keep = _check_rows(path, lines, keep, names, layout, open_end, notes)
     text = "\n".join(lines[i] for i in keep)
     line_numbers = np.asarray(keep) + 1
     try:
@@ -121,7 +166,7 @@ def read_table(path, lines, layout, kind, fmt, skip_line=None):
                                   f"{expected}") from None
         raise DataFormatError(f"{path}: unreadable table: {exc}") from None
     raw = RawLog(str(path), kind, fmt, {}, header=f"line {layout.names_line + 1}",
-                 row_name=lambda i: f"line {line_numbers[i]}")
+                 row_name=lambda i: f"line {line_numbers[i]}", notes=notes)
     names += [""] * (table.shape[1] - len(names))
     for j, name in enumerate(names):
         column = table[j]
@@ -151,12 +196,12 @@ def _numeric(path, column, name, line_numbers, decimal):
 
     if pd.api.types.is_numeric_dtype(column.dtype):
         return column.to_numpy(dtype=np.float64, na_value=np.nan)
-    cells = column.astype("string").str.strip()
-    if decimal == ",":
-        cells = cells.str.replace(",", ".", regex=False)
+    cells, foreign = ungroup(column.astype("string").str.strip(), decimal)
     values = pd.to_numeric(cells, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     filled = cells.notna().to_numpy() & (cells.fillna("") != "").to_numpy()
     bad = filled & np.isnan(values) & ~cells.str.lower().isin(["nan", "-nan", "na"]).fillna(False).to_numpy()
+    bad |= foreign
+    values[foreign] = np.nan
     if not bad.any():
         return values
     if np.isfinite(values).sum() == 0:
@@ -167,5 +212,5 @@ def _numeric(path, column, name, line_numbers, decimal):
 
 def read_delimited(path, data, kind="delimited", fmt="delimited text"):
     """Read a delimited text log from its bytes ``data`` into a RawLog."""
-    lines = decode_text(path, data).splitlines()
-    return read_table(path, lines, find_layout(path, lines), kind, fmt)
+    lines, ends = text_lines(path, data)
+    return read_table(path, lines, find_layout(path, lines), kind, fmt, open_end=not ends)

@@ -2,7 +2,12 @@
 
 Each mapped channel becomes raw × scale + offset (a raw value equal to ``missing`` becomes
 empty), converted from its unit (the map's, else the file's, else the column's schema unit) to
-the schema unit; gauge pressures get ``p_amb`` added. The time base is the ``t`` channel, or,
+the schema unit (a column outside the schema keeps its channel's unit, as it is: carried through,
+not converted); gauge pressures get ``p_amb`` added. Samples that are not finite (``inf`` cells)
+and samples no quantity of the column can physically be (``ecuboost.measured.PHYSICAL``: a
+negative absolute pressure, temperature or speed, a duty beyond 0..100 %) are masked, counted and named in a warning; a finite sample that scale, offset or unit conversion
+turn infinite is an error. Rows repeating a time stamp are merged (``timebase.merge_repeated``).
+The time base is the ``t`` channel, or,
 where the format has time stamps per raster (MDF, CAN logs, the MLVLG block time) and ``t``
 is not mapped, the raster of the first mapped column. Channels on another raster are
 interpolated linearly onto it, empty outside their own span.
@@ -16,7 +21,7 @@ from ecuboost.errors import ChannelMapError, DataFormatError
 from ecuboost.logs import timebase
 from ecuboost.logs.channelmap import in_unit, unit_name
 from ecuboost.logs.magnitude import check_pressure
-from ecuboost.measured import SCHEMA_UNITS, MeasuredData
+from ecuboost.measured import PHYSICAL, SCHEMA_UNITS, MeasuredData, mask_unreadable
 
 
 def nearest(raw, name, count=5):
@@ -68,14 +73,33 @@ def _values(spec, channel, raw):
     if spec.missing is not None:
         values = np.where(values == spec.missing, np.nan, values)
     if spec.scale != 1.0 or spec.offset != 0.0:
-        values = values * spec.scale + spec.offset
-    unit, origin = _unit(spec, channel, raw)
+        with np.errstate(over="ignore", invalid="ignore"):
+            values = values * spec.scale + spec.offset
     target = SCHEMA_UNITS.get(spec.column)
-    if target:
+    if not target:  # carried through: its unit is the file's, whatever the unit table knows
+        return np.asarray(values, dtype=np.float64), f"{channel.name} [{spec.unit or channel.unit or '-'}]"
+    unit, origin = _unit(spec, channel, raw)
+    with np.errstate(over="ignore", invalid="ignore"):
         values = np.asarray(in_unit(np.asarray(values, dtype=np.float64), unit, target, _where(spec, channel, raw),
                                     DataFormatError))
     label = f"{channel.name} [{unit or '-'}]" + (" (unit assumed)" if origin == "assumed" else "")
     return np.asarray(values, dtype=np.float64), label
+
+
+def _masked_infinite(values, spec, channel, raw, notes):
+    """Return ``values`` with samples the file holds as infinite masked (noted); raise where the map made one."""
+    infinite = np.isinf(values)
+    if not infinite.any():
+        return values
+    logged = np.isinf(channel.values)
+    made = np.flatnonzero(infinite & ~logged)
+    if made.size:
+        i = int(made[0])
+        raise DataFormatError(f"{_where(spec, channel, raw)}: {raw.row(i, channel.raster)}: "
+                              f"{channel.values[i]:.9g} becomes {values[i]} through the map's scale, offset or unit")
+    notes.append(f"{_where(spec, channel, raw)}: {int(infinite.sum())} infinite samples masked: "
+                 f"{timebase.rows_text(np.flatnonzero(infinite), lambda i: raw.row(int(i), channel.raster))}")
+    return np.where(infinite, np.nan, values)
 
 
 def _time_base(raw, cmap, found):
@@ -104,17 +128,18 @@ def apply(raw, cmap, record=None, required=("t",)):
         raw.prefetch([channel for _, channel in found])
     t, raster, t_label = _time_base(raw, cmap, found)
     notes = list(raw.notes)
-    timebase.check(t, lambda i: raw.row(i, raster), raw.path, notes)
+    timebase.check(t, lambda i: raw.row(i, raster), raw.path)
     columns, origin, spread = {"t": t}, {"t": t_label}, []
     for spec, channel in found:
         if spec.column == "t":
             continue
         values, label = _values(spec, channel, raw)
+        values = _masked_infinite(values, spec, channel, raw, notes)
         if channel.raster != raster:
             stamps = raw.raster_time(channel.raster)
             if stamps is None:
                 raise DataFormatError(f"{raw.path}: channel {channel.name!r} has no time stamps to place it on t")
-            timebase.check(stamps, lambda i, r=channel.raster: raw.row(i, r), raw.path, [])
+            timebase.check(stamps, lambda i, r=channel.raster: raw.row(i, r), raw.path)
             values = timebase.onto(t, stamps, values)
             spread.append(spec.column)
         elif values.size != t.size:
@@ -126,6 +151,9 @@ def apply(raw, cmap, record=None, required=("t",)):
         origin[name] = f"constant {value:g}"
     _add_ambient(raw, cmap, found, columns)
     _check_magnitudes(raw, found, columns)
+    notes += mask_unreadable(columns, raw.path, lambda i: raw.row(i, raster), PHYSICAL, "physically impossible")
+    columns, _ = timebase.merge_repeated(columns, lambda i: raw.row(i, raster), raw.path, notes)
+    t = columns["t"]
     if spread:
         notes.append(f"{raw.path}: {', '.join(spread)} on other rasters than t ({raster or 'rows'}): interpolated "
                      f"linearly onto t, empty outside each channel's span")

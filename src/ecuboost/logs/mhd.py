@@ -6,7 +6,7 @@ with unit ``Bar``, also found as ``Boost``. Boost and its target are gauge press
 target of 0 means "no target"; the built-in map ``mhd`` says so.
 """
 
-from ecuboost.logs.delimited import decode_text, find_layout, read_table
+from ecuboost.logs.delimited import find_layout, read_table, text_lines
 
 PREAMBLE = "#"
 
@@ -25,7 +25,7 @@ def preamble(lines):
 
 def read_mhd(path, data):
     """Read an MHD/bootmod3 CSV log from its bytes ``data`` into a RawLog."""
-    lines = decode_text(path, data).splitlines()
-    raw = read_table(path, lines, find_layout(path, lines), "mhd", "MHD/bootmod3 CSV")
+    lines, ends = text_lines(path, data)
+    raw = read_table(path, lines, find_layout(path, lines), "mhd", "MHD/bootmod3 CSV", open_end=not ends)
     raw.info = preamble(lines)
     return raw

@@ -3,17 +3,17 @@
 ``MARK`` lines (markers set while logging) between the data rows are kept as markers.
 """
 
-from ecuboost.logs.delimited import decode_text, find_layout, read_table
+from ecuboost.logs.delimited import find_layout, read_table, text_lines
 
 MARKER = "MARK"
 
 
 def read_msl(path, data):
     """Read a MegaLogViewer text log from its bytes ``data`` into a RawLog."""
-    lines = decode_text(path, data).splitlines()
+    lines, ends = text_lines(path, data)
     layout = find_layout(path, lines)
     raw = read_table(path, lines, layout, "msl", "MegaLogViewer text (.msl)",
-                     skip_line=lambda line: line.startswith(MARKER))
+                     skip_line=lambda line: line.startswith(MARKER), open_end=not ends)
     rows = 0
     for line in lines[layout.first_data_line:]:
         if line.startswith(MARKER):
