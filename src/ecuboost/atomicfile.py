@@ -3,14 +3,85 @@
 Every writer (CSV, JSON, TOML, bus logs, plots, reports) goes through :func:`atomic_path`, so a
 failure (full disk, read-only or missing directory, an interrupt) leaves the previous file or
 nothing, never a partial one; an OSError becomes one OutputError naming the file.
+
+Inside :func:`output_set` (the command line opens one around every command) the files of one
+command are one set: each is in place as soon as it is written (later steps may read it), but if
+the command then fails or is interrupted, every file of the set is taken back (the previous
+version restored, a new file removed, directories it created and left empty removed), so a
+command leaves all of its outputs or none.
 """
 
 import contextlib
 import os
+import shutil
+import stat
 import tempfile
 from pathlib import Path
 
-from ecuboost.errors import OutputError, raise_if_received
+from ecuboost.errors import Interrupted, OutputError, raise_if_received
+
+_SETS = []
+"""The open output sets, innermost last."""
+
+
+class _OutputSet:
+    """The files one command placed: (path, the previous version's backup or None), and directories it created."""
+
+    def __init__(self):
+        self.placed = {}
+        self.created = []
+
+    def place(self, temporary, path) -> None:
+        """Move ``temporary`` to ``path``, keeping a backup of the file it replaces the first time."""
+        if path not in self.placed:
+            backup = None
+            if path.is_file():
+                backup = path.with_name(f".{path.name}.ecuboost-previous")
+                backup.unlink(missing_ok=True)
+                try:
+                    os.link(path, backup)
+                except OSError:  # no hard links here: a copy
+                    shutil.copy2(path, backup)
+            self.placed[path] = backup
+        os.replace(temporary, path)
+
+    def keep(self) -> None:
+        """Keep every file: drop the backups."""
+        for backup in self.placed.values():
+            if backup is not None:
+                backup.unlink(missing_ok=True)
+
+    def take_back(self) -> None:
+        """Restore every replaced file, remove every new one and the directories created empty."""
+        for path, backup in reversed(list(self.placed.items())):
+            with contextlib.suppress(OSError):
+                if backup is not None:
+                    os.replace(backup, path)
+                else:
+                    path.unlink(missing_ok=True)
+        for directory in reversed(self.created):
+            with contextlib.suppress(OSError):
+                directory.rmdir()
+
+
+@contextlib.contextmanager
+def output_set(keep_on_interrupt=False):
+    """Make the files written inside one set: all kept if the block ends normally (or, ``keep_on_interrupt``, by a
+    signal: the bench and the peers write what ran), else all taken back."""
+    current = _OutputSet()
+    _SETS.append(current)
+    try:
+        yield current
+    except Interrupted:
+        current.keep() if keep_on_interrupt else current.take_back()
+        raise
+    except BaseException:
+        current.take_back()
+        raise
+    else:
+        current.keep()
+    finally:
+        _SETS.remove(current)
 
 
 def _reason(exc) -> str:
@@ -21,12 +92,16 @@ def _reason(exc) -> str:
 def output_dir(path) -> Path:
     """Create directory ``path`` with its parents if needed and return it; raise OutputError naming it."""
     path = Path(path)
+    absolute = path.absolute()
+    missing = [p for p in (absolute, *absolute.parents) if not p.exists()]
     try:
         path.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
         raise OutputError(f"{path}: cannot write into it: exists and is not a directory") from None
     except OSError as exc:
         raise OutputError(f"{path}: cannot create directory: {_reason(exc)}") from None
+    if _SETS:
+        _SETS[-1].created.extend(reversed(missing))
     return path
 
 
@@ -61,11 +136,34 @@ def _probe(path, directory):
         raise OutputError(f"{path if ancestor == where and not directory else where}: {action}: {_reason(exc)}") from None
 
 
-def check_writable(*files, directories=()) -> None:
+def _same_file(a, b) -> bool:
+    """Tell whether paths ``a`` and ``b`` name one file (both existing: the same inode; else the same absolute path)."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return Path(a).absolute() == Path(b).absolute()
+
+
+def _check_target(path, inputs) -> None:
+    """Raise OutputError if output file ``path`` is a special file (FIFO, device, socket) or one of ``inputs``."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        mode = None
+    if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise OutputError(f"{path}: cannot write: not a regular file (a FIFO, device or socket)")
+    for source in inputs:
+        if source is not None and _same_file(path, source):
+            raise OutputError(f"{path}: is also an input of this command; write the output elsewhere")
+
+
+def check_writable(*files, directories=(), inputs=()) -> None:
     """Before any work: raise OutputError naming the first of ``files`` or ``directories`` (None skipped) that could
-    not be written (the directory missing, read-only, under a regular file, ...); create nothing."""
+    not be written (the directory missing, read-only, under a regular file, a FIFO, one of the command's
+    ``inputs``, ...); create nothing."""
     for path in files:
         if path is not None:
+            _check_target(path, inputs)
             _probe(path, directory=False)
     for path in directories:
         if path is not None:
@@ -95,7 +193,10 @@ def atomic_path(path):
     try:
         yield temporary
         raise_if_received()
-        os.replace(temporary, path)
+        if _SETS:
+            _SETS[-1].place(temporary, path)
+        else:
+            os.replace(temporary, path)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write: {_reason(exc)}") from None
     finally:

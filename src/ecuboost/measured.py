@@ -38,6 +38,7 @@ import numpy as np
 
 from ecuboost.atomicfile import atomic_path
 from ecuboost.errors import DataFormatError, shown
+from ecuboost.inputfile import check_regular
 
 SCHEMA_UNITS = {
     "t": "s",
@@ -162,6 +163,7 @@ def _locate_bad_cell(path, header, problem):
 def read_measured(path, required=("t",)) -> MeasuredData:
     """Read a measured-data CSV; raise DataFormatError naming file, line and column on bad input."""
     path = Path(path)
+    check_regular(path, DataFormatError)
     try:
         return _read_table(path, required)
     except FileNotFoundError:

@@ -12,6 +12,7 @@ from pathlib import Path
 import tomli_w
 
 from ecuboost.atomicfile import write_bytes
+from ecuboost.inputfile import check_regular
 
 _TABLE = re.compile(r"^\[([A-Za-z0-9_.-]+)\]$")
 _KEY = re.compile(r"^([A-Za-z0-9_-]+) = ")
@@ -19,6 +20,7 @@ _KEY = re.compile(r"^([A-Za-z0-9_-]+) = ")
 
 def read_toml(path, error, what) -> dict:
     """Return the TOML document at ``path``; raise ``error`` (an EcuboostError class) naming the file and ``what`` it should be."""
+    check_regular(path, error)
     try:
         with open(path, "rb") as handle:
             return tomllib.load(handle)

@@ -20,6 +20,7 @@ from can.io.blf import BLFParseError
 
 from ecuboost.can.validation import FrameValidator
 from ecuboost.errors import DataFormatError
+from ecuboost.inputfile import check_regular
 
 BLF_HEADER_BYTES = 144
 """Size of a BLF file header; a writer that closed its file wrote the whole file size into it."""
@@ -93,22 +94,27 @@ def _read_asc(path, size):
     return frames
 
 
-def read_log(path):
+def read_log(path, kind=None):
     """Return the frames of a python-can log file (.blf, .asc, ...); raise DataFormatError naming the file and position if unreadable.
 
-    BLF and ASC logs must be complete: a BLF shorter than its header's file size, or an ASC without
-    its closing 'End TriggerBlock', is refused with how much was read.
+    ``kind`` ('blf', 'asc', 'mf4'; found from the content by the caller) wins over the extension, so a
+    BLF named ``.log`` or an ASC named ``.txt`` reads as what it is. BLF and ASC logs must be
+    complete: a BLF shorter than its header's file size, or an ASC without its closing 'End
+    TriggerBlock', is refused with how much was read.
     """
     path = Path(path)
+    check_regular(path, DataFormatError)
     try:
         size = path.stat().st_size
         if path.is_dir():
             raise DataFormatError(f"{path}: is a directory, expected a CAN log file")
-        suffix = path.suffix.lower()
-        if suffix == ".blf":
+        kind = kind or path.suffix.lower().lstrip(".")
+        if kind == "blf":
             return _read_blf(path, size)
-        if suffix == ".asc":
+        if kind == "asc":
             return _read_asc(path, size)
+        if kind == "mf4" and path.suffix.lower() != ".mf4":
+            return list(can.io.MF4Reader(str(path)))
         return list(can.LogReader(str(path)))
     except DataFormatError:
         raise
@@ -121,13 +127,18 @@ def read_log(path):
 
 
 def decode_log(frames, signal_map, t0=None, row_quantity="p_ic"):
-    """Return (columns dict of lists, rejected and ignored counts) for log ``frames`` decoded with ``signal_map``."""
+    """Return (columns dict of lists, rejected and ignored counts, row counts) for log ``frames`` decoded with ``signal_map``.
+
+    Row counts: ``merged``, rows whose frame repeats the time stamp of the row before (the newer
+    frame's row stands for both), and ``out_of_order``, rows of frames stamped before the row before
+    (left out: t only increases). Every other frame carrying the row quantity is a row."""
     validator = FrameValidator(signal_map.codec, accept=signal_map.messages, known=signal_map.frame_ids)
     if t0 is None:
         t0 = frames[0].timestamp if frames else 0.0
     quantities = [q for q in signal_map.bindings if q != row_quantity]
     newest = dict.fromkeys(quantities, math.nan)
     columns = {name: [] for name in ("t", row_quantity, *quantities)}
+    order = {"merged": 0, "out_of_order": 0}
     for msg in frames:
         if msg.timestamp < t0:
             continue
@@ -139,11 +150,15 @@ def decode_log(frames, signal_map, t0=None, row_quantity="p_ic"):
         if row_quantity not in values:
             continue
         t = msg.timestamp - t0
-        if columns["t"] and t <= columns["t"][-1]:
+        if columns["t"] and t < columns["t"][-1]:
+            order["out_of_order"] += 1  # its row would send t backwards: left out, counted
+            continue
+        if columns["t"] and t == columns["t"][-1]:
+            order["merged"] += 1  # the same instant twice: the newer frame's row stands for both
             for column in columns.values():
                 column.pop()
         columns["t"].append(t)
         columns[row_quantity].append(values[row_quantity])
         for quantity in quantities:
             columns[quantity].append(newest[quantity])
-    return columns, {**validator.rejected, "ignored": validator.ignored}
+    return columns, {**validator.rejected, "ignored": validator.ignored}, order

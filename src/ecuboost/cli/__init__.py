@@ -3,7 +3,8 @@
 Each subcommand module ``ecuboost.cli.<name>`` has ``add_arguments(parser)`` and
 ``run(args) -> int``. A broken optional dependency therefore breaks one command only.
 Errors derived from :class:`ecuboost.errors.EcuboostError`, and any OSError on a file, are
-printed as one line naming what was wrong, with exit code 2. SIGINT and SIGTERM raise
+printed as one line naming what was wrong, with exit code 2; the outputs the command wrote
+before it failed are taken back (one output set per command). SIGINT and SIGTERM raise
 :class:`ecuboost.errors.Interrupted` (commands that stop gracefully catch the signal themselves):
 one line, exit code 130 / 143.
 """
@@ -13,6 +14,7 @@ import importlib
 import signal
 import sys
 
+from ecuboost.atomicfile import output_set
 from ecuboost.errors import RECEIVED, EcuboostError, Interrupted, raise_if_received
 
 COMMANDS = {
@@ -30,6 +32,9 @@ COMMANDS = {
     "import": "read any supported log through a channel map and write the measured-data CSV",
 }
 MODULES = {"import": "importlog"}
+WRITES_WHAT_RAN = ("demo", "bench", "ecu", "plant")
+"""Commands that, ended by a signal, keep what they wrote of the run (marked partial); every other command's
+outputs are all taken back when it fails or is interrupted (``ecuboost.atomicfile.output_set``)."""
 """Subcommands whose module name differs from the command (``import`` is a Python keyword)."""
 
 
@@ -68,8 +73,10 @@ def _run(name, argv) -> int:
         module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
         parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
         module.add_arguments(parser)
-        code = int(module.run(parser.parse_args(argv)) or 0)
-        raise_if_received()  # a signal whose exception a C callback dropped still ends the command
+        args = parser.parse_args(argv)
+        with output_set(keep_on_interrupt=name in WRITES_WHAT_RAN):
+            code = int(module.run(args) or 0)
+            raise_if_received()  # a signal whose exception a C callback dropped still ends the command
         return code
     except (EcuboostError, OSError) as exc:
         if RECEIVED:  # the signal landed inside a parser that turned it into a data or I/O error

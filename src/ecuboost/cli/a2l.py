@@ -1,6 +1,7 @@
 """``ecuboost a2l --cal CAL.toml -o ECU.a2l``: the A2L of the ECU peer's XCP slave for a calibration."""
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.cli.logargs import input_paths
 from ecuboost.calibration import load_calibration
 from ecuboost.cli.ecu import add_xcp_ids
 from ecuboost.hil.a2l import a2l_text
@@ -16,7 +17,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Write the A2L and say how many characteristics and measurements it holds."""
-    check_writable(args.out)
+    check_writable(args.out, inputs=input_paths(args))
     text = a2l_text(load_calibration(args.cal), args.xcp_master_id, args.xcp_slave_id)
     write_bytes(args.out, text.encode("latin-1"))
     print(f"wrote {args.out}: {text.count('/begin CHARACTERISTIC')} characteristics, "

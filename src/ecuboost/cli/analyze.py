@@ -8,7 +8,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from ecuboost.atomicfile import check_writable  # noqa: E402
 from ecuboost.analysis import extend, loading, report  # noqa: E402
 from ecuboost.calibration import load_calibration, write_calibration  # noqa: E402
-from ecuboost.cli.logargs import add_log_arguments  # noqa: E402
+from ecuboost.cli.logargs import add_log_arguments, input_paths  # noqa: E402
 from ecuboost.errors import DataFormatError  # noqa: E402
 from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.plant import load_plant_parameters  # noqa: E402
@@ -30,7 +30,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Load, analyse, print the supported effects, write the requested outputs."""
-    check_writable(args.json, args.model_out, args.cal_out, directories=[args.report])
+    check_writable(args.json, args.model_out, args.cal_out, directories=[args.report], inputs=input_paths(args))
     if args.cal_out and not args.cal:
         raise DataFormatError("--cal-out: needs --cal, the calibration the logged ECU ran")
     calibration = load_calibration(args.cal) if args.cal else None

@@ -2,6 +2,7 @@
 [--cal-out CAL.toml]``."""
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.cli.logargs import input_paths
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
 from ecuboost.cli.ecu import add_dbc_arguments, add_xcp_arguments, xcp_ids
@@ -41,7 +42,7 @@ def print_run(metrics, out) -> None:
 
 def run(args) -> int:
     """Run the bench and print its metrics."""
-    check_writable(args.learned, args.cal_out, args.xcp_cal_out, directories=[args.out])
+    check_writable(args.learned, args.cal_out, args.xcp_cal_out, directories=[args.out], inputs=input_paths(args))
     setup = load_bench_setup(args.scenario, args.cal, args.model, args.dbc, args.signals)
     ids = xcp_ids(args, setup.signal_map())  # a bad DBC, map or XCP ID stops here, before any peer starts
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)

@@ -1,8 +1,10 @@
 """``ecuboost ecu --interface socketcan --channel vcan0 --cal CAL.toml``: the controller as a bus peer."""
 
+import argparse
 import json
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.cli.logargs import input_paths
 from ecuboost.can.busconfig import check_free_ids
 from ecuboost.hil.serve import serve_ecu
 from ecuboost.hil.signals import bus_map
@@ -29,11 +31,22 @@ def add_dbc_arguments(parser):
     parser.add_argument("--signals", help="signal map TOML placing each quantity in a Message.Signal of --dbc")
 
 
+def can_id(text) -> int:
+    """Parse an 11-bit CAN ID ('0x700', '1792')."""
+    try:
+        value = int(text, 0)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 0x7FF:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an 11-bit CAN ID, 0 ... 0x7FF")
+    return value
+
+
 def add_xcp_ids(parser):
     """Declare the XCP-on-CAN identifiers (default 0x700 master -> slave, 0x701 slave -> master)."""
-    parser.add_argument("--xcp-master-id", type=lambda text: int(text, 0), default=MASTER_ID,
+    parser.add_argument("--xcp-master-id", type=can_id, default=MASTER_ID,
                         help=f"CAN ID of XCP commands to the ECU (default 0x{MASTER_ID:X})")
-    parser.add_argument("--xcp-slave-id", type=lambda text: int(text, 0), default=SLAVE_ID,
+    parser.add_argument("--xcp-slave-id", type=can_id, default=SLAVE_ID,
                         help=f"CAN ID of the ECU's XCP answers and DAQ (default 0x{SLAVE_ID:X})")
 
 
@@ -68,7 +81,7 @@ def _finish_learning(args, cal, learned) -> None:
 
 def run(args) -> int:
     """Run the ECU until stopped; print its statistics (and write its learned table)."""
-    check_writable(args.log, args.stats, args.xcp_cal_out, args.learned, args.cal_out)
+    check_writable(args.log, args.stats, args.xcp_cal_out, args.learned, args.cal_out, inputs=input_paths(args, exclude=("log",)))
     cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
     ids = xcp_ids(args, signal_map)
     learned = learning.start(args, cal)

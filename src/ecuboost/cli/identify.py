@@ -1,17 +1,25 @@
 """``ecuboost identify STEP.csv [--json OUT.json]``: identify the second-order model from one logged duty step."""
 
+import argparse
+import math
+
 from ecuboost.atomicfile import check_writable
 from ecuboost.errors import ExperimentRejected
 from ecuboost.jsonfile import write_json
-from ecuboost.cli.logargs import add_log_arguments
+from ecuboost.cli.logargs import add_log_arguments, input_paths
 from ecuboost.logs import read_log
 from ecuboost.measured import MeasuredData
 from ecuboost.tuning.identify import Limits, identify_measured, rejected_dict
 
 
 def _pair(text):
-    """Parse 'LO:HI' into a tuple of two floats."""
-    lo, hi = (float(v) for v in text.split(":"))
+    """Parse 'LO:HI' into a tuple of two finite floats, LO < HI."""
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        lo = hi = math.nan
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected LO:HI, two numbers with LO < HI")
     return lo, hi
 
 
@@ -37,7 +45,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
-    check_writable(args.json_out)
+    check_writable(args.json_out, inputs=input_paths(args))
     data = read_log(args.step, channels=args.channels, record=args.record, required=("t", "wg_dc", "p_ic"),
                     dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:

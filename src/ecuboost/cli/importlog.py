@@ -1,7 +1,7 @@
 """``ecuboost import LOG [--channels MAP.toml] [--record K] -o OUT.csv``: any log to the measured-data CSV schema."""
 
 from ecuboost.atomicfile import check_writable
-from ecuboost.cli.logargs import add_log_arguments
+from ecuboost.cli.logargs import add_log_arguments, input_paths
 from ecuboost.logs import read_log
 from ecuboost.measured import write_measured
 
@@ -14,7 +14,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Read the log through its channel map, write the schema CSV, say what came from where."""
-    check_writable(args.output)
+    check_writable(args.output, inputs=input_paths(args))
     data = read_log(args.log, channels=args.channels, record=args.record, dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:
         print(f"warning: {warning}")

@@ -1,4 +1,20 @@
-"""The options every command that reads measured data shares: the log, --channels, --record, --dbc, --signals."""
+"""The options every command that reads measured data shares: the log, --channels, --record, --dbc, --signals;
+and the input files of a command's arguments (outputs are refused where they name one)."""
+
+INPUT_OPTIONS = ("log", "input", "step", "data", "heldout", "channels", "dbc", "signals", "cal", "scenario", "model",
+                 "base")
+"""Argument names that hold input files (one path or a list); ``learned`` is read and written, so not among them."""
+
+
+def input_paths(args, exclude=()) -> list:
+    """Return every input file path of parsed ``args`` (INPUT_OPTIONS present and set, but ``exclude``: a peer's
+    ``--log`` is its output)."""
+    paths = []
+    for name in (n for n in INPUT_OPTIONS if n not in exclude):
+        value = getattr(args, name, None)
+        paths += value if isinstance(value, list) else [value] if isinstance(value, str) else []
+    return paths
+
 
 
 def add_log_arguments(parser, name, many=False):

@@ -3,6 +3,7 @@
 import json
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.cli.logargs import input_paths
 from ecuboost.hil.plant import settled_plant
 from ecuboost.hil.scenario import load_bench_setup
 from ecuboost.hil.serve import serve_plant
@@ -29,7 +30,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Run the plant peer until stopped; print its statistics."""
-    check_writable(args.log, args.stats)
+    check_writable(args.log, args.stats, inputs=input_paths(args, exclude=("log",)))
     duty = args.duty
     params = load_plant_parameters(args.model)
     p_amb, T_amb, dt, warmup, N, throttle, profile = (args.p_amb, args.T_amb, args.dt, args.warmup, args.N,

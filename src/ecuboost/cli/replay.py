@@ -5,7 +5,7 @@ import numpy as np
 from ecuboost.atomicfile import check_writable
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
-from ecuboost.cli.logargs import add_log_arguments
+from ecuboost.cli.logargs import add_log_arguments, input_paths
 from ecuboost.replay import replay_file
 
 
@@ -19,7 +19,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Replay the input file and print a one-line summary."""
-    check_writable(args.output, args.learned, args.cal_out)
+    check_writable(args.output, args.learned, args.cal_out, inputs=input_paths(args))
     cal = load_calibration(args.cal)
     learned = learning.start(args, cal)
     columns = replay_file(cal, args.input, args.output, learned, channels=args.channels, record=args.record,

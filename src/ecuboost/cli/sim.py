@@ -4,6 +4,7 @@
 import numpy as np
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.cli.logargs import input_paths
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
 from ecuboost.errors import ScenarioError
@@ -24,7 +25,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     """Simulate the scenario, write the CSV (and plot), print a one-line summary."""
-    check_writable(args.output, args.plot, args.learned, args.cal_out)
+    check_writable(args.output, args.plot, args.learned, args.cal_out, inputs=input_paths(args))
     scenario = load_scenario(args.scenario)
     params = load_plant_parameters(args.model)
     if scenario.mode != "closed_loop" and (args.learned or args.cal_out):

@@ -1,29 +1,47 @@
 """``ecuboost tune``: step experiments per speed, identification, IMC-PID gains, verification, calibration + report."""
 
+import argparse
 import functools
+import math
 import sys
 import time
 from pathlib import Path
 
 from ecuboost.atomicfile import check_writable
+from ecuboost.cli.logargs import input_paths
 from ecuboost.calibration import load_calibration
 from ecuboost.errors import EcuboostError
 
 
 def _speeds(text):
     """Parse 'START:STOP:STEP' (inclusive, rpm) or a comma list into a list of speeds (rpm)."""
-    if ":" in text:
-        start, stop, step = (float(v) for v in text.split(":"))
-        if step <= 0 or stop < start:
+    try:
+        if ":" in text:
+            start, stop, step = (float(v) for v in text.split(":"))
+            if not 0 < step < math.inf or not 0 < start <= stop < math.inf:
+                raise ValueError(text)
+            count = int(round((stop - start) / step)) + 1
+            return [start + k * step for k in range(count)]
+        speeds = [float(v) for v in text.split(",")]
+        if not all(0 < v < math.inf for v in speeds):
             raise ValueError(text)
-        count = int(round((stop - start) / step)) + 1
-        return [start + k * step for k in range(count)]
-    return [float(v) for v in text.split(",")]
+        return speeds
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP:STEP or a comma list of positive "
+                                         f"speeds (rpm)") from None
 
 
 def _lambda(text):
-    """Parse λ (s) or 'auto' (None: select it by the λ study)."""
-    return None if text == "auto" else float(text)
+    """Parse λ (s, positive) or 'auto' (None: select it by the λ study)."""
+    if text == "auto":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value < math.inf:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a positive closed-loop time constant in s, or 'auto'")
+    return value
 
 
 def add_arguments(parser):
@@ -80,7 +98,7 @@ def run(args) -> int:
     base = load_calibration(args.base)
     output = Path(args.output)
     report_dir = Path(args.report) if args.report else output.with_name(output.stem + "_report")
-    check_writable(output, directories=[report_dir])
+    check_writable(output, directories=[report_dir], inputs=input_paths(args))
 
     def progress(text):
         """Print one progress line with the elapsed time to stderr."""

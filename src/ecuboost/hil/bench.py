@@ -263,7 +263,7 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     out_dir = Path(out_dir)
     frames = read_log(log_path)
     signal_map = setup.signal_map()
-    columns, counts = decode_log(frames, signal_map, t0)
+    columns, counts, order = decode_log(frames, signal_map, t0)
     ignored_in_log = counts.pop("ignored")
     if len(columns["t"]) < 2:
         raise BusError(f"{log_path}: fewer than two frames carrying p_ic in the log, nothing to evaluate")
@@ -285,6 +285,8 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
         "frames_rejected_in_log": counts,
         "frames_ignored": ecu["frames_ignored"] + plant["frames_ignored"],
         "frames_ignored_in_log": ignored_in_log,
+        "rows_merged_in_log": order["merged"],
+        "rows_out_of_order_in_log": order["out_of_order"],
         **(meta or {}),
     }
     metrics["steps"] = steps

@@ -32,15 +32,16 @@ def signal_map(dbc=None, signals=None):
     return load_signal_map(signals, dbc, quantities)
 
 
-def read_canlog(path, data=None, dbc=None, signals=None):
-    """Read a CAN bus log at ``path`` through signal map (``dbc``, ``signals``) into a RawLog of rows."""
+def read_canlog(path, data=None, dbc=None, signals=None, kind=None):
+    """Read a CAN bus log at ``path`` (``kind`` 'blf', 'asc' or 'mf4' from its content, else from its extension)
+    through signal map (``dbc``, ``signals``) into a RawLog of rows."""
     bus = signal_map(dbc, signals)
-    frames = read_log(path)
+    frames = read_log(path, kind)
     if not frames:
         raise DataFormatError(f"{path}: the CAN log holds no frame")
     row = ROW_QUANTITY if ROW_QUANTITY in bus else next(iter(bus.bindings))
     with bar(frames, f"decoding {path.name}", "frame") as progress:
-        columns, counts = decode_log(progress, bus, frames[0].timestamp, row)
+        columns, counts, order = decode_log(progress, bus, frames[0].timestamp, row)
     if not columns["t"]:
         found = ", ".join(f"{k} {v}" for k, v in counts.items() if v) or "none rejected"
         raise DataFormatError(f"{path}: no valid frame carrying {row} ({bus.codec[bus.bindings[row].message].name}) "
@@ -51,6 +52,11 @@ def read_canlog(path, data=None, dbc=None, signals=None):
         unit = "s" if name == "t" else SCHEMA_UNITS.get(name, "")
         raw.add(Channel(name, unit, constant(np.asarray(values, dtype=np.float64))))
     raw.info = {"frames": {"logged": len(frames), "rows": len(columns["t"]), **{k: v for k, v in counts.items() if v}}}
+    if any(order.values()):
+        raw.info["frames"].update({f"rows_{k}": v for k, v in order.items() if v})
+        raw.notes.append(f"{path}: {order['merged']} frames of {bus.bindings[row].message} repeat the time stamp of "
+                         f"the one before (the newer one's row kept), {order['out_of_order']} are stamped before it "
+                         f"(their rows left out)")
     rejected = {k: v for k, v in counts.items() if v and k != "ignored"}
     if rejected:
         raw.notes.append(f"{path}: frames rejected by the DBC checks: "

@@ -1,4 +1,8 @@
-"""Which log format a file holds, from its first bytes (the extension only breaks ties and earns a note)."""
+"""Which log format a file holds, from its first bytes (the extension only breaks ties and earns a note).
+
+EXTENSIONS gives the format family an extension promises (text for every text kind, ``.msl``
+included); a file whose content is another family is read as its content says, with a note.
+"""
 
 import re
 
@@ -6,7 +10,7 @@ from ecuboost.errors import DataFormatError
 from ecuboost.measured import SCHEMA_UNITS
 
 HEAD_BYTES = 65536
-EXTENSIONS = {".mlg": "mlg", ".msl": "msl", ".mf4": "mdf", ".mdf": "mdf", ".dat": "mdf", ".mat": "mat",
+EXTENSIONS = {".mlg": "mlg", ".msl": "text", ".mf4": "mdf", ".mdf": "mdf", ".dat": "mdf", ".mat": "mat",
               ".blf": "blf", ".asc": "asc", ".csv": "text", ".txt": "text", ".tsv": "text", ".log": "text"}
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"

@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 from ecuboost.errors import ChannelMapError, DataFormatError
+from ecuboost.inputfile import check_regular
 from ecuboost.logs import channelmap, mapping
 from ecuboost.logs.detect import EXTENSIONS, HEAD_BYTES, detect
 from ecuboost.logs.mdf import is_bus_log
@@ -30,9 +31,28 @@ BUS_KINDS = ("blf", "asc", "mf4")
 """Kinds read as CAN bus logs (frames decoded through a signal map); mf4: an MDF 4 file of CAN frames."""
 
 
+NUL_SCAN_BYTES = 1 << 20
+
+
+def _without_trailing_nuls(data) -> tuple:
+    """Return (the bytes of ``data`` up to its trailing NULs, how many there were); ``data`` itself when none."""
+    if not data or data[-1:] != b"\0":
+        return data, 0
+    end = len(data)
+    while end > 0:
+        start = max(0, end - NUL_SCAN_BYTES)
+        chunk = bytes(data[start:end]).rstrip(b"\0")
+        if chunk:
+            end = start + len(chunk)
+            break
+        end = start
+    return data[:end], len(data) - end
+
+
 def read_raw(path, dbc=None, signals=None):
     """Read any supported log at ``path`` (mapped into memory) into a RawLog, format from the content; ``dbc``/``signals`` decode bus logs."""
     path = Path(path)
+    check_regular(path, DataFormatError)
     try:
         with open(path, "rb") as handle:
             size = os.fstat(handle.fileno()).st_size
@@ -41,12 +61,18 @@ def read_raw(path, dbc=None, signals=None):
         raise DataFormatError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise DataFormatError(f"{path}: is a directory, expected a log file") from None
-    kind = detect(path, data[:HEAD_BYTES])
+    text, padding = _without_trailing_nuls(data)
+    kind = detect(path, text[:HEAD_BYTES])
     if kind == "mdf" and is_bus_log(path):
         kind = "mf4"
+    if kind in TEXT_KINDS:
+        data = text
+    padding = padding if kind in TEXT_KINDS else 0  # binary formats read their bytes as they are
     module, function = READERS[kind]
     reader = getattr(importlib.import_module(module), function)
-    raw = reader(path, data, dbc, signals) if kind in BUS_KINDS else reader(path, data)
+    raw = reader(path, data, dbc, signals, kind=kind) if kind in BUS_KINDS else reader(path, data)
+    if padding and kind in TEXT_KINDS:
+        raw.notes.append(f"{path}: {padding} NUL bytes after the last text (a logger's preallocated file); ignored")
     expected = EXTENSIONS.get(path.suffix.lower())
     family = "text" if kind in TEXT_KINDS else "mat" if kind.startswith("mat") else "mdf" if kind == "mf4" else kind
     if expected and expected != family:
