@@ -34,7 +34,8 @@ from ecuboost.can.mdf import add_decoded_signals
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.controller import Controller, read_learned, write_learned
 from ecuboost.atomicfile import atomic_path, output_dir
-from ecuboost.errors import BusError, Interrupted, OutputError
+from ecuboost.budget import check_steps
+from ecuboost.errors import BusError, CalibrationError, Interrupted, OutputError
 from ecuboost.jsonfile import write_json
 from ecuboost.measured import write_measured
 
@@ -48,6 +49,8 @@ LOG_FORMATS = ("blf", "asc", "mf4")
 """Bus log formats: python-can's BLF and ASC writers, and its MF4 writer (asammdf)."""
 OPERATING_POINT = ("N_req", "throttle_req")
 """Driver quantities that carry the operating point; unmapped, the embedded plant follows the scenario itself."""
+TICK_RESOLUTION_S = 1e-6
+"""The bench's time resolution (s): lockstep deadlines are whole microseconds."""
 RUN_OUTPUTS = ("bus.*", "run.csv", "run.png", "metrics.json", "*_stats.json", "ecu_learned.toml")
 """The files a bench run writes into RUN/ (glob patterns); an earlier run's are removed first."""
 PREROLL_S = 1.0
@@ -294,6 +297,15 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     return metrics
 
 
+def check_period(cal, duration_s) -> None:
+    """Raise CalibrationError if the ECU's tick ``cal.Ts`` (s) is below the bench's 1 µs resolution, or its ticks over
+    ``duration_s`` (s) beyond the step budget: a period that rounds to 0 µs would never advance the bench's time."""
+    if not cal.Ts >= TICK_RESOLUTION_S:
+        raise CalibrationError(f"{cal.source}: Ts = {cal.Ts:g} s is below the bench's tick resolution of "
+                               f"{TICK_RESOLUTION_S:g} s")
+    check_steps(duration_s / cal.Ts, "the ECU's ticks", cal.source)
+
+
 def fresh_run_dir(out_dir) -> Path:
     """Create ``out_dir`` and remove the files an earlier bench run left there (RUN_OUTPUTS), so runs never mix."""
     out_dir = output_dir(out_dir)
@@ -319,6 +331,7 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
+    check_period(load_calibration(setup.cal_path), setup.duration_s)
     out_dir = fresh_run_dir(out_dir)
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()

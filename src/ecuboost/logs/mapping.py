@@ -17,6 +17,7 @@ import difflib
 
 import numpy as np
 
+from ecuboost.budget import check_memory
 from ecuboost.errors import ChannelMapError, DataFormatError
 from ecuboost.logs import timebase
 from ecuboost.logs.channelmap import in_unit, unit_name
@@ -32,6 +33,11 @@ def nearest(raw, name, count=5):
     close += [lowered[n] for n in difflib.get_close_matches(name.lower(), list(lowered), n=count, cutoff=0.4)]
     close = list(dict.fromkeys(close))[:count]
     return ", ".join(repr(n) for n in close) if close else f"none close; it has {', '.join(map(repr, names[:8]))}"
+
+
+def decoded_bytes(channels) -> int:
+    """Return the bytes ``channels`` take decoded (float64), counting those whose size the format told before decoding."""
+    return sum(8 * channel.size for channel in channels if channel.size is not None)
 
 
 def resolve(raw, cmap):
@@ -124,6 +130,7 @@ def _time_base(raw, cmap, found):
 def apply(raw, cmap, record=None, required=("t",)):
     """Return the MeasuredData (schema units) that channel map ``cmap`` makes of RawLog ``raw``; record K (1-based) only if given."""
     found = resolve(raw, cmap)
+    check_memory(decoded_bytes([channel for _, channel in found]), "decoding the mapped channels", raw.path)
     if raw.prefetch is not None:
         raw.prefetch([channel for _, channel in found])
     t, raster, t_label = _time_base(raw, cmap, found)

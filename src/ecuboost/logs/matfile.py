@@ -1,17 +1,29 @@
-"""MATLAB ``.mat`` files: v5 through scipy.io, v7.3 (HDF5) through h5py.
+"""MATLAB ``.mat`` files: v5 through scipy.io, v7.3 (HDF5) through h5py, bounded before anything is decoded.
 
 Every numeric vector becomes a channel named by its path: a top-level variable ``p_ic``, a
 struct field ``run1.wg_pos`` (dotted, nested structs too). In a file whose only variable is one
 struct, the fields also answer to their names without the struct's (``wg_pos``), so one channel
 map serves several such files. Integer and logical vectors become floats; matrices, text, cells
 and scalars are left out with a note. The file gives no units: the channel map does.
+
+Bounded: a v5 file's elements are measured from their tags (a compressed element's first bytes
+give its size) and refused beyond the memory budget before scipy decodes any; a v7.3 file is
+listed from its datasets' shapes and a vector is read only when a map (or ``channels``) asks for
+it. Whatever a damaged file makes the libraries raise becomes one line naming the file.
 """
+
+import struct
+import zlib
 
 import numpy as np
 
+from ecuboost.budget import check_memory
 from ecuboost.errors import DataFormatError
 from ecuboost.logs.rawlog import Channel, RawLog, constant
 
+V5_HEADER_BYTES = 128
+MI_COMPRESSED = 15
+TAG_BYTES = 8
 
 
 def _vector(value):
@@ -34,34 +46,35 @@ def _walk_v5(prefix, value, found, skipped):
     if vector is None or vector.size < 2:
         skipped.append(prefix)
     else:
-        found[prefix] = vector
+        found[prefix] = constant(vector)
 
 
-def _walk_v73(prefix, node, found, skipped):
-    """Collect the numeric vectors under an h5py group (MATLAB structs are groups) as path -> array."""
-    import h5py
-
-    for key, item in node.items():
-        path = f"{prefix}.{key}" if prefix else key
-        if isinstance(item, h5py.Group):
-            _walk_v73(path, item, found, skipped)
-            continue
-        kind = item.attrs.get("MATLAB_class", b"")
-        kind = kind.decode() if isinstance(kind, bytes) else str(kind)
-        vector = None if kind in ("char", "cell") or item.dtype.kind not in "biuf" else _vector(item[()])
-        if vector is None or vector.size < 2:
-            skipped.append(path)
+def v5_stored_bytes(path, data) -> int:
+    """Return the bytes the data elements of v5 MAT-file ``data`` hold once decompressed (from their tags only)."""
+    order = "<" if bytes(data[126:128]) == b"IM" else ">"
+    total, at = 0, V5_HEADER_BYTES
+    while at + TAG_BYTES <= len(data):
+        kind, size = struct.unpack_from(order + "II", data, at)
+        body = at + TAG_BYTES
+        if kind == MI_COMPRESSED:
+            inner = zlib.decompressobj().decompress(bytes(data[body:body + min(size, 4096)]), TAG_BYTES)
+            if len(inner) < TAG_BYTES:
+                raise DataFormatError(f"{path}: byte offset {body}: a compressed element too short to hold its tag")
+            size_inner = struct.unpack_from(order + "I", inner, 4)[0]
+            total += size_inner
         else:
-            found[path] = vector
+            total += size
+        at = body + size + (-size % 8 if kind != MI_COMPRESSED else 0)
+    return total
 
 
-def _raw(path, version, found, skipped, structs):
-    """Build the RawLog of a .mat file from its vectors; alias the fields of a lone struct."""
+def _raw(path, version, found, skipped, structs, sizes=None):
+    """Build the RawLog of a .mat file from its vectors (path -> loader); alias the fields of a lone struct."""
     if not found:
         raise DataFormatError(f"{path}: no numeric vector in this MAT-file (left out: {', '.join(skipped) or 'none'})")
     raw = RawLog(str(path), "mat", f"MATLAB {version} MAT-file", {}, row_name=lambda i: f"sample {i + 1}")
-    for name, vector in found.items():
-        raw.add(Channel(name, "", constant(vector)))
+    for name, load in found.items():
+        raw.add(Channel(name, "", load, size=(sizes or {}).get(name)))
     tops = {name.split(".")[0] for name in found}
     if len(tops) == 1 and tops <= structs:
         top = tops.pop()
@@ -72,33 +85,80 @@ def _raw(path, version, found, skipped, structs):
 
 
 def read_mat5(path, data=None):
-    """Read a MATLAB v5 MAT-file through scipy.io into a RawLog."""
+    """Read a MATLAB v5 MAT-file through scipy.io into a RawLog (refused beyond the memory budget before decoding)."""
     from scipy.io import loadmat
 
     try:
+        if data is not None:
+            check_memory(v5_stored_bytes(path, data), "decoding its variables", path)
         content = loadmat(str(path), simplify_cells=True)
-    except (ValueError, TypeError, OSError, NotImplementedError) as exc:
-        raise DataFormatError(f"{path}: not a readable MATLAB v5 MAT-file: {exc}") from None
+    except (DataFormatError, MemoryError) as exc:
+        raise DataFormatError(str(exc) if isinstance(exc, DataFormatError) else f"{path}: out of memory") from None
+    except Exception as exc:  # noqa: BLE001 - scipy raises many types (zlib.error, IndexError, MatReadError) for damage
+        raise DataFormatError(f"{path}: not a readable MATLAB v5 MAT-file: {type(exc).__name__}: {exc}") from None
     variables = {k: v for k, v in content.items() if not k.startswith("__")}
     found, skipped = {}, []
     _walk_v5("", variables, found, skipped)
     return _raw(path, "v5", found, skipped, {k for k, v in variables.items() if isinstance(v, dict)})
 
 
-def read_mat73(path, data=None):
-    """Read a MATLAB v7.3 (HDF5) MAT-file through h5py into a RawLog."""
+def _dataset_loader(path, name, key):
+    """Return the loader of dataset ``key`` (HDF5 path) of ``path``, channel ``name``: read when first used."""
+    def load():
+        import h5py
+
+        try:
+            with h5py.File(str(path), "r") as handle:
+                return _vector(handle[key][()])
+        except Exception as exc:  # noqa: BLE001 - h5py raises many types for damaged chunks and heaps
+            raise DataFormatError(f"{path}: channel {name!r}: unreadable data: {type(exc).__name__}: {exc}") from None
+    return load
+
+
+def _walk_v73(path, prefix, node, listing):
+    """List the numeric vectors under an h5py group (MATLAB structs are groups) from their shapes, reading nothing.
+
+    ``listing``: (found: name -> loader, sizes: name -> samples, skipped names)."""
     import h5py
 
+    found, sizes, skipped = listing
+    for key in node.keys():
+        if not prefix and key.startswith("#"):
+            continue  # MATLAB's own references (#refs#, #subsystem#)
+        name = f"{prefix}.{key}" if prefix else key
+        try:
+            item = node[key]
+            if isinstance(item, h5py.Group):
+                _walk_v73(path, name, item, listing)
+                continue
+            kind = item.attrs.get("MATLAB_class", b"")
+            shape, dtype = item.shape, item.dtype
+        except Exception:  # noqa: BLE001 - a dangling link or a damaged header: this one is left out
+            skipped.append(f"{name} (unreadable)")
+            continue
+        kind = kind.decode() if isinstance(kind, bytes) else str(kind)
+        vector = (kind not in ("char", "cell") and dtype.kind in "biuf" and 1 <= len(shape) <= 2
+                  and (len(shape) == 1 or min(shape) == 1) and int(np.prod(shape)) >= 2)
+        if not vector:
+            skipped.append(name)
+            continue
+        found[name] = _dataset_loader(path, name, item.name)
+        sizes[name] = int(np.prod(shape))
+
+
+def read_mat73(path, data=None):
+    """Read a MATLAB v7.3 (HDF5) MAT-file through h5py into a RawLog; vectors are read when used."""
+    import h5py
+
+    found, sizes, skipped = {}, {}, []
     try:
         with h5py.File(str(path), "r") as handle:
-            found, skipped = {}, []
-            tops = {k: v for k, v in handle.items() if not k.startswith("#")}
-            for key, item in tops.items():
-                if isinstance(item, h5py.Group):
-                    _walk_v73(key, item, found, skipped)
-                else:
-                    _walk_v73("", {key: item}, found, skipped)
-            structs = {k for k, v in tops.items() if isinstance(v, h5py.Group)}
-    except OSError as exc:
-        raise DataFormatError(f"{path}: not a readable MATLAB v7.3 (HDF5) MAT-file: {exc}") from None
-    return _raw(path, "v7.3", found, skipped, structs)
+            _walk_v73(path, "", handle, (found, sizes, skipped))
+            structs = {name.split(".")[0] for name in found if "." in name}
+            structs = {k for k in structs if isinstance(handle.get(k), h5py.Group)}
+    except DataFormatError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - h5py raises OSError, RuntimeError, KeyError ... for damaged files
+        raise DataFormatError(f"{path}: not a readable MATLAB v7.3 (HDF5) MAT-file: {type(exc).__name__}: {exc}") \
+            from None
+    return _raw(path, "v7.3", found, skipped, structs, sizes)

@@ -50,6 +50,12 @@ def _open(path):
         sys.unraisablehook, logger.disabled = hook, False
 
 
+def _cycles(group):
+    """Return the records of an asammdf channel group (samples of each of its channels), None if it does not say."""
+    cycles = getattr(getattr(group, "channel_group", None), "cycles_nr", None)
+    return int(cycles) if isinstance(cycles, int) else None
+
+
 def is_bus_log(path):
     """Tell whether the MDF file at ``path`` holds CAN bus frames (ASAM bus logging) rather than signals."""
     mdf, _ = _open(path)
@@ -102,7 +108,8 @@ def read_mdf(path, data=None):
                 continue
             name = channel.name if channel.name not in raw.channels else f"{channel.name} (group {group_index})"
             keys[name] = (channel.name, group_index, index)
-            raw.add(Channel(name, _unit(channel), loader(keys[name]), f"group {group_index}"))
+            raw.add(Channel(name, _unit(channel), loader(keys[name]), f"group {group_index}",
+                            size=_cycles(group)))
             raw.rasters.setdefault(f"group {group_index}", master(group_index, keys[name]))
     raw.prefetch = lambda channels: fetch([keys[c.name] for c in channels])
     if not raw.channels:

@@ -14,13 +14,15 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Channel:
-    """One channel: name and unit as in the file ('' if none), a loader of its samples, its raster name, unit implied by the format."""
+    """One channel: name and unit as in the file ('' if none), a loader of its samples, its raster name, unit implied
+    by the format, and its number of samples where the format tells it before decoding (None: unknown)."""
 
     name: str
     unit: str
     load: object
     raster: str = ""
     unit_implied: bool = False
+    size: int = None
 
     @cached_property
     def values(self):

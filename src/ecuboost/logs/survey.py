@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ecuboost.budget import MEMORY_BYTES
 from ecuboost.errors import EcuboostError
 from ecuboost import units
 from ecuboost.logs import mapping
@@ -67,12 +68,20 @@ def _row_time(raw):
 
 
 def channels(raw):
-    """Return a ChannelSummary per channel of RawLog ``raw``, in file order."""
+    """Return a ChannelSummary per channel of RawLog ``raw``, in file order.
+
+    A channel that alone would take more than the memory budget decoded is listed with its size and
+    no range, undecoded."""
     row_time = None
     out = []
+    fitting = [c for c in raw.channels.values() if mapping.decoded_bytes([c]) <= MEMORY_BYTES]
     if raw.prefetch is not None:
-        raw.prefetch(list(raw.channels.values()))
+        raw.prefetch(fitting)
+    decodable = {c.name for c in fitting}
     for channel in raw.channels.values():
+        if channel.name not in decodable:
+            out.append(ChannelSummary(channel.name, channel.unit, channel.size, float("nan"), *(float("nan"),) * 2))
+            continue
         values = channel.values
         if channel.raster:
             rate = _rate(raw.raster_time(channel.raster))
