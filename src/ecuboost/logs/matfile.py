@@ -18,7 +18,7 @@ import zlib
 import numpy as np
 
 from ecuboost.budget import check_memory
-from ecuboost.errors import DataFormatError
+from ecuboost.errors import DataFormatError, EcuboostError
 from ecuboost.logs.rawlog import Channel, RawLog, constant
 
 V5_HEADER_BYTES = 128
@@ -92,8 +92,8 @@ def read_mat5(path, data=None):
         if data is not None:
             check_memory(v5_stored_bytes(path, data), "decoding its variables", path)
         content = loadmat(str(path), simplify_cells=True)
-    except (DataFormatError, MemoryError) as exc:
-        raise DataFormatError(str(exc) if isinstance(exc, DataFormatError) else f"{path}: out of memory") from None
+    except EcuboostError:
+        raise
     except Exception as exc:  # noqa: BLE001 - scipy raises many types (zlib.error, IndexError, MatReadError) for damage
         raise DataFormatError(f"{path}: not a readable MATLAB v5 MAT-file: {type(exc).__name__}: {exc}") from None
     variables = {k: v for k, v in content.items() if not k.startswith("__")}
@@ -156,7 +156,7 @@ def read_mat73(path, data=None):
             _walk_v73(path, "", handle, (found, sizes, skipped))
             structs = {name.split(".")[0] for name in found if "." in name}
             structs = {k for k in structs if isinstance(handle.get(k), h5py.Group)}
-    except DataFormatError:
+    except EcuboostError:
         raise
     except Exception as exc:  # noqa: BLE001 - h5py raises OSError, RuntimeError, KeyError ... for damaged files
         raise DataFormatError(f"{path}: not a readable MATLAB v7.3 (HDF5) MAT-file: {type(exc).__name__}: {exc}") \
