@@ -244,3 +244,67 @@ def test_a_seeded_hostile_campaign_is_answered_and_leaves_a_runnable_controller(
 @pytest.mark.parametrize("seed", range(10))
 def test_a_long_hostile_campaign_is_answered_and_leaves_a_runnable_controller(ecu, seed):
     _campaign(ecu, seed=seed, commands=60_000)
+
+
+class _HostileMaster:
+    """A bus peer sending ``per_tick`` hostile XCP commands every 10 ms, and counting the ECU's duty frames."""
+
+    period_s = 0.01
+
+    def __init__(self, link, seed, per_tick, command_id):
+        self.link, self.per_tick, self.command_id = link, per_tick, command_id
+        self.rng = np.random.default_rng(seed)
+        self.duty_frames = []
+        self.answers = 0
+
+    def on_tick(self, t, late_s):
+        import can
+
+        for _ in range(self.per_tick):
+            sequence = _random_write(self.rng) if self.rng.random() < 0.3 else [_random_command(self.rng)]
+            for data in sequence:
+                self.link.send(can.Message(arbitration_id=0x700, is_extended_id=False, data=data, timestamp=t))
+
+    def on_frame(self, msg, t):
+        if msg.arbitration_id == self.command_id:
+            self.duty_frames.append(t)
+        elif msg.arbitration_id == 0x701:
+            self.answers += 1
+
+    def close(self, t):
+        self.link.close()
+
+
+def test_the_ecu_peer_under_a_hostile_xcp_master_sends_its_duty_every_tick(tmp_path):
+    from ecuboost.hil.bench import start_duty
+    from ecuboost.hil.driver import DriverPeer
+    from ecuboost.hil.ecu import EcuPeer
+    from ecuboost.hil.lockstep import close_lockstep, new_virtual_channel, run_lockstep, virtual_link
+    from ecuboost.hil.plant import PlantPeer, settled_plant
+    from ecuboost.hil.scenario import load_bench_setup, scenario_path
+
+    setup = load_bench_setup(scenario_path("bench_short"))
+    signal_map, cal = setup.signal_map(), load_calibration()
+    start = setup.profile(0.0)
+    duty = start_duty(cal, start)
+    channel = new_virtual_channel()
+    model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
+                          start["N"], start["throttle"], duty)
+    plant = PlantPeer(virtual_link(channel), signal_map, model, setup.p_amb_kPa, setup.T_amb_K,
+                      operating_point=setup.profile, N_rpm=start["N"], throttle_pct=start["throttle"],
+                      duty_pct=duty, sim_clock=True)
+    driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
+    ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=(0x700, 0x701))
+    command_id = signal_map.codec[signal_map.bindings["wg_dc"].message].frame_id
+    master = _HostileMaster(virtual_link(channel), seed=5, per_tick=20, command_id=command_id)
+    peers = [driver, plant, ecu, master]
+    try:
+        end = run_lockstep(peers, 2.0)
+    finally:
+        close_lockstep(peers, 2.0)
+    stats = ecu.stats()
+    assert end == 2.0 and ecu.ticks == 201
+    assert len(master.duty_frames) >= 201  # one duty command per tick (and the parting one)
+    assert np.allclose(np.diff(master.duty_frames[:201]), 0.01)
+    assert stats["xcp_commands"] >= 201 * 20 and stats["xcp_handler_faults"] == 0 and master.answers > 0
+    assert stats["xcp_cal_commits"] > 0  # valid hostile values do reach the controller (fail-safe ticks may follow)

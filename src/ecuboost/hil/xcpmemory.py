@@ -126,7 +126,8 @@ class EcuMemory:
 
     def sample(self) -> None:
         """Copy the last tick's terms into the measurement area (call after each tick)."""
-        self.terms[:] = self.controller.out
+        with np.errstate(over="ignore"):  # a term beyond float32 is inf in the mirror, as it would be in the ECU
+            self.terms[:] = self.controller.out
 
     def _commit(self, image) -> None:
         """Validate a written calibration image like a file; apply it to the controller, or refuse it."""
