@@ -191,6 +191,22 @@ PIDS = sorted(xcp.XcpSlave(None, (0, 0), [])._by_pid)
 HOSTILE_VALUES = (math.nan, math.inf, -math.inf, 1e308, 1e9, -5.0, 0.0, 2.0, 50.0, 150.0)
 
 
+def test_a_flood_of_writes_gets_busy_within_a_tick_and_the_repeated_command_commits_after_it(ecu):
+    controller, slave = ecu
+    slave.commit_budget_s = 1e-9  # any commit uses the tick's budget up: one per tick
+    values = [4.0 + 0.01 * k for k in range(200)]
+    answers = [_codes(_write_double(slave, header_index("E1"), v)) for v in values]
+    assert answers[0] == [None, None, None] and controller.cal.e1 == 4.0
+    assert all(a == [None, None, codes.ERR_CMD_BUSY] for a in answers[1:])
+    assert slave.stats["cal_commits"] == 1 and slave.stats["cal_busy"] == 199
+    _set_mta(slave, _address(header_index("E1")))
+    _download(slave, struct.pack("<d", 9.5)[:6])
+    assert _codes(_download(slave, struct.pack("<d", 9.5)[6:])) == [codes.ERR_CMD_BUSY]
+    slave.tick_started(0.01)
+    assert _codes(_download(slave, struct.pack("<d", 9.5)[6:])) == [None]  # the repeat: the MTA did not move
+    assert controller.cal.e1 == 9.5
+
+
 def _random_command(rng) -> bytes:
     """Return a hostile command: a known PID most often, fields random, lengths 0 to 8 bytes."""
     pid = int(rng.choice(PIDS)) if rng.random() < 0.9 else int(rng.integers(0, 256))
@@ -225,7 +241,7 @@ def _campaign(ecu, seed, commands) -> None:
             assert all(1 <= len(a) <= xcp.MAX_CTO and a[0] in (OK, ERR) for a in answers)
         for packet in slave.event(0):
             assert 1 <= len(packet) <= xcp.MAX_DTO
-        slave.expire(now)
+        slave.tick_started(now)
         if not slave.connected:
             slave.command(bytes([xcp.CONNECT, 0]), now)
     assert slave.stats["handler_faults"] == 0, slave.stats

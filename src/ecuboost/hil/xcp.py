@@ -10,15 +10,18 @@ left half written (:mod:`ecuboost.hil.xcpaddress`).
 
 The slave is a boundary: every command is answered (an exception inside a handler becomes
 ERR_GENERIC, counted in ``stats["handler_faults"]``), every count is checked before anything is
-allocated, DAQ lists are not reconfigured while one runs (ERR_DAQ_ACTIVE), and a half-written
+allocated, DAQ lists are not reconfigured while one runs (ERR_DAQ_ACTIVE), a half-written
 element left for ``STAGE_TIMEOUT_S`` (the A2L's T1), or abandoned by a write elsewhere, is
-dropped (``stats["cal_discarded"]``).
+dropped (``stats["cal_discarded"]``), and DOWNLOADs that would commit beyond their time budget
+per tick are ERR_CMD_BUSY (``stats["cal_busy"]``): the master repeats them after the tick.
 """
 
+import math
 import struct
+import time
 
 from ecuboost.hil.xcpaddress import (
-    ERR_ACCESS_DENIED, ERR_CMD_SYNCH, ERR_CMD_SYNTAX, ERR_CMD_UNKNOWN, ERR_DAQ_ACTIVE, ERR_DAQ_CONFIG, ERR_GENERIC,
+    ERR_CMD_BUSY, ERR_CMD_SYNCH, ERR_CMD_SYNTAX, ERR_CMD_UNKNOWN, ERR_DAQ_ACTIVE, ERR_DAQ_CONFIG, ERR_GENERIC,
     ERR_MEMORY_OVERFLOW, ERR_OUT_OF_RANGE, ERR_SEQUENCE, XcpRefused)
 
 PID_RES, PID_ERR = 0xFF, 0xFE
@@ -58,9 +61,11 @@ class _DaqList:
 class XcpSlave:
     """The XCP protocol layer of one slave: command handling, DAQ configuration and sampling."""
 
-    def __init__(self, memory, identification, events):
+    def __init__(self, memory, identification, events, commit_budget_s=math.inf):
         """``identification``: (address, length) of the GET_ID text in ``memory``;
-        ``events``: [(name address, name length, cycle, XCP time unit code)] per event channel."""
+        ``events``: [(name address, name length, cycle, XCP time unit code)] per event channel;
+        ``commit_budget_s``: the time (s) DOWNLOADs may take between two ticks (:meth:`tick_started`);
+        beyond it a DOWNLOAD that would commit is ERR_CMD_BUSY: a flood of writes cannot take the tick's time."""
         self.memory = memory
         self.identification = identification
         self.events = list(events)
@@ -70,9 +75,10 @@ class XcpSlave:
         self._ptr = None
         self._odt_total = 0
         self.stats = {"commands": 0, "errors": 0, "handler_faults": 0, "dto_sent": 0, "daq_faults": 0,
-                      "cal_commits": 0, "cal_refused": 0, "cal_discarded": 0}
+                      "cal_commits": 0, "cal_refused": 0, "cal_discarded": 0, "cal_busy": 0}
         self._by_pid = self._handlers()
         self._now = 0.0
+        self.commit_budget_s, self._spent_s = commit_budget_s, 0.0
 
     # -- dispatch -------------------------------------------------------------------------------
 
@@ -104,6 +110,11 @@ class XcpSlave:
     def expire(self, now) -> None:
         """Drop a half-written calibration element older than STAGE_TIMEOUT_S at ``now`` (s), counted."""
         self.stats["cal_discarded"] += self.memory.expire(now)
+
+    def tick_started(self, now) -> None:
+        """Start a new tick at ``now`` (s): the DOWNLOAD time budget is whole again; stale half writes go."""
+        self._spent_s = 0.0
+        self.expire(now)
 
     def _handlers(self) -> dict:
         """Return PID -> handler for every command this slave implements."""
@@ -200,13 +211,20 @@ class XcpSlave:
     def _write(self, payload):
         """Write ``payload`` at the MTA through the staged memory; advance the MTA."""
         address = self.mta
-        self.mta += len(payload)
+        started = time.perf_counter()
         try:
-            committed, dropped = self.memory.write(address, payload, self._now)
+            committed, dropped = self.memory.write(address, payload, self._now, self._spent_s < self.commit_budget_s)
         except XcpRefused as exc:
-            if exc.code == ERR_OUT_OF_RANGE:
-                self.stats["cal_refused"] += 1
+            self.stats["cal_refused"] += exc.code == ERR_OUT_OF_RANGE
+            self.stats["cal_busy"] += exc.code == ERR_CMD_BUSY
+            if exc.code == ERR_OUT_OF_RANGE:  # validated, and refused: its time counts
+                self._spent_s += time.perf_counter() - started
+            if exc.code != ERR_CMD_BUSY:
+                self.mta += len(payload)
             raise
+        if committed:
+            self._spent_s += time.perf_counter() - started
+        self.mta += len(payload)
         self.stats["cal_commits"] += committed
         self.stats["cal_discarded"] += dropped
         return self._ok()

@@ -3,10 +3,11 @@
 A write is staged and only committed, through ``commit(image)``, when no element it touched is
 left half written; a refused commit is an ERR_OUT_OF_RANGE and leaves the memory as it was. Only
 the elements a region declares writable (the A2L's characteristics) take writes. A half-written
-element is dropped when the next write does not continue it, or after STAGE_TIMEOUT_S.
+element is dropped when the next write does not continue it, or after STAGE_TIMEOUT_S. A commit
+validates the whole image; whoever writes says whether one may happen now (ERR_CMD_BUSY if not).
 """
 
-ERR_CMD_SYNCH, ERR_DAQ_ACTIVE, ERR_GENERIC = 0x00, 0x11, 0x31
+ERR_CMD_SYNCH, ERR_CMD_BUSY, ERR_DAQ_ACTIVE, ERR_GENERIC = 0x00, 0x10, 0x11, 0x31
 ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX, ERR_OUT_OF_RANGE, ERR_WRITE_PROTECTED = 0x20, 0x21, 0x22, 0x23
 ERR_ACCESS_DENIED, ERR_SEQUENCE, ERR_DAQ_CONFIG, ERR_MEMORY_OVERFLOW = 0x24, 0x29, 0x2A, 0x30
 
@@ -78,27 +79,32 @@ class XcpMemory:
                 e in region.writable for e in range(offset // size, (offset + n - 1) // size + 1))):
             raise XcpRefused(ERR_WRITE_PROTECTED, f"0x{address:08X}+{n} is no calibration characteristic")
 
-    def write(self, address, data, now=0.0) -> tuple:
+    def write(self, address, data, now=0.0, may_commit=True) -> tuple:
         """Stage ``data`` at ``address`` at time ``now`` (s); commit once every element touched is whole.
 
         Return (committed, dropped): whether this write committed, whether it dropped an unfinished
-        earlier one (a write that does not continue it starts afresh)."""
+        earlier one (a write that does not continue it starts afresh). A write that would commit
+        while ``may_commit`` is false is ERR_CMD_BUSY and stages nothing (the master repeats it);
+        one that leaves the memory as it is commits without asking ``commit``."""
         region = self.region(address, len(data))
         self._check_writable(region, address, len(data))
         dropped = self._staged is not None and address != self._end
+        offset = address - region.base
+        touched = (set() if dropped else self._touched) | set(range(offset, offset + len(data)))
+        size = region.element
+        whole = all(all(e * size + k in touched for k in range(size)) for e in {i // size for i in touched})
+        if whole and not may_commit:
+            raise XcpRefused(ERR_CMD_BUSY, "calibration commits of this tick used up; repeat the command")
         if dropped:
             self._drop()
         if self._staged is None:
             self._staged = bytearray(region.read(0, region.size))
-        offset = address - region.base
         self._staged[offset:offset + len(data)] = data
-        self._touched.update(range(offset, offset + len(data)))
-        self._staged_at, self._end = now, address + len(data)
-        size = region.element
-        elements = {i // size for i in self._touched}
-        if not all(all(e * size + k in self._touched for k in range(size)) for e in elements):
+        self._touched, self._staged_at, self._end = touched, now, address + len(data)
+        if not whole:
             return False, dropped
         staged = bytes(self._staged)
         self._drop()
-        self.commit(staged)
+        if staged != region.read(0, region.size):
+            self.commit(staged)
         return True, dropped

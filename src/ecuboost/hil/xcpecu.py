@@ -3,7 +3,10 @@
 Commands come in on ``master_id`` and are answered on ``slave_id``; DAQ lists run on event channel
 0, the tick: :meth:`XcpEndpoint.tick` samples the terms and returns the DTO frames right after the
 tick that computed them. A calibration write is applied to the controller's parameters between
-ticks, so it takes effect from the next tick; a refused one never reaches the tick.
+ticks, so it takes effect from the next tick; a refused one never reaches the tick. Validating a
+write takes the whole calibration's checks: between two ticks they may take COMMIT_SHARE of the
+period, further writes are answered ERR_CMD_BUSY (the master repeats them), so a flood of writes
+cannot delay the tick.
 """
 
 import time
@@ -19,6 +22,8 @@ IDENTIFICATION = "ecuboost boost ECU"
 EVENT_NAME = "tick"
 TIME_UNIT_1MS = 6
 """XCP event channel time unit code of 1 ms."""
+COMMIT_SHARE = 0.2
+"""Share of the tick period that validating calibration writes may take between two ticks."""
 
 
 class XcpEndpoint:
@@ -30,7 +35,8 @@ class XcpEndpoint:
         self.memory = EcuMemory(controller, on_change, (IDENTIFICATION, EVENT_NAME))
         identification, event_name = self.memory.text_places
         cycle_ms = max(1, min(255, round(controller.cal.Ts * 1000)))
-        self.slave = XcpSlave(self.memory.memory, identification, [(*event_name, cycle_ms, TIME_UNIT_1MS)])
+        self.slave = XcpSlave(self.memory.memory, identification, [(*event_name, cycle_ms, TIME_UNIT_1MS)],
+                              commit_budget_s=COMMIT_SHARE * controller.cal.Ts)
 
     def handles(self, msg) -> bool:
         """Tell whether ``msg`` is an XCP command to this slave."""
@@ -49,5 +55,5 @@ class XcpEndpoint:
     def tick(self, t) -> list:
         """Sample the terms of the tick just run at t (s); return the DTO frames of the running DAQ lists."""
         self.memory.sample()
-        self.slave.expire(t)
+        self.slave.tick_started(t)
         return self._frames(self.slave.event(0), t)
