@@ -374,3 +374,73 @@ def test_a_v73_file_with_a_dangling_link_lists_the_rest(tmp_path):
         handle.write(b"MATLAB 7.3 MAT-file, Platform: GLNXA64".ljust(116, b" "))
     data = read_log(path)
     assert len(data) == 50 and any("gone (unreadable)" in w for w in data.warnings)
+
+
+# -- a seeded campaign: damaged text rows are refused or masked, never shifted into other values ------
+
+def _campaign_rows(n=60):
+    """Rows whose every value tells its row: t = 0.1 i s, N = 3000 + i rpm, boost 0.5 + 0.001 i bar, WGDC 40 + 0.01 i %."""
+    return [[f"{0.1 * i:.3f}", f"{3000 + i}", f"{0.5 + 0.001 * i:.4f}", f"{40 + 0.01 * i:.3f}"] for i in range(n)]
+
+
+def _damage(rows, rng) -> bytes:
+    """Return the log text of ``rows`` with one to three seeded damages, as bytes."""
+    rows = [list(r) for r in rows]
+    tail = b""
+    for _ in range(int(rng.integers(1, 4))):
+        i, j = int(rng.integers(0, len(rows))), int(rng.integers(0, 4))
+        kind = int(rng.integers(0, 6))  # (a cell cut inside the file is another number: no reader can tell)
+        if kind == 0:
+            del rows[i][j]  # a cell lost
+        elif kind == 1:
+            rows[i].insert(j, "")  # a cell too many
+        elif kind == 2:
+            rows[i][j] = str(rng.choice(["inf", "-inf", "1e999"]))
+        elif kind == 3:
+            rows.insert(i, list(rows[i]))  # a row logged twice
+        elif kind == 4:
+            rows[i][1] = "-" + rows[i][1].lstrip("-")  # an impossible speed
+        else:
+            tail = b"\0" * int(rng.integers(1, 2000))
+    text = "Time,RPM (RPM),Boost (Bar),WGDC (%)\n" + "\n".join(",".join(r) for r in rows) + "\n"
+    data = text.encode()
+    if rng.random() < 0.4:
+        data = data[:int(rng.integers(len(data) // 2, len(data)))]  # cut by the end of the file
+    return data + tail
+
+
+CAMPAIGN_MAP = ('[columns]\nt = "Time"\nN = "RPM"\np_ic = { channel = "Boost", gauge = true }\nwg_dc = "WGDC"\n'
+                '[constants]\np_amb = 100.0\n')
+
+
+def _check_campaign(tmp_path, seed, files):
+    rng = np.random.default_rng(seed)
+    cmap = tmp_path / "m.toml"
+    cmap.write_text(CAMPAIGN_MAP)
+    outcomes = {"refused": 0, "read": 0}
+    for k in range(files):
+        path = tmp_path / f"damaged{k}.csv"
+        path.write_bytes(_damage(_campaign_rows(), rng))
+        try:
+            data = read_log(path, channels=cmap)
+        except (DataFormatError, ChannelMapError) as exc:
+            assert str(exc).startswith(f"{path}: ") and "\n" not in str(exc)
+            outcomes["refused"] += 1
+            continue
+        outcomes["read"] += 1
+        i = np.round(data["t"] / 0.1)
+        assert np.all(np.diff(data["t"]) > 0) and np.allclose(data["t"], 0.1 * i, atol=1e-9)
+        for column, expected in (("N", 3000 + i), ("p_ic", 150.0 + 0.1 * i), ("wg_dc", 40 + 0.01 * i)):
+            got = data[column]
+            shown = np.isfinite(got)
+            assert np.allclose(got[shown], expected[shown], atol=1e-6), (path, column)  # never another row's value
+    assert outcomes["refused"] and outcomes["read"]
+
+
+def test_a_seeded_campaign_of_damaged_text_rows_never_yields_a_shifted_value(tmp_path):
+    _check_campaign(tmp_path, seed=24, files=60)
+
+
+@pytest.mark.slow
+def test_a_long_campaign_of_damaged_text_rows_never_yields_a_shifted_value(tmp_path):
+    _check_campaign(tmp_path, seed=2024, files=3000)

@@ -7,8 +7,9 @@ unit in parentheses or brackets at the end of a name (``Boost (Bar)``, ``Time [s
 channel's unit and the bare name (``Boost``) an alias. Columns with no number at all (a file
 name repeated on every row) are left out with a note; a cell that is not a number in a numeric
 column is an error naming its line and column. A row with fewer cells than the names row (its
-later cells would shift left) or more is an error naming its line, except the last row of a file
-that ends without a line end: a log cut inside its last row loses that row, with a note. The
+later cells would shift left) or more is an error naming its line. The last row of a file that
+ends without a line end is left out with a note: a log cut inside it cannot be told from one
+that is whole. The
 decimal mark and thousands separators are read as ``ecuboost.logs.numbers`` decides.
 """
 
@@ -120,23 +121,24 @@ def _cells(line, separator) -> int:
 
 
 def _check_rows(path, lines, keep, names, layout, open_end, notes) -> list:
-    """Return the rows ``keep`` with a last row cut by the end of the file left out (noted); raise at a short row.
-
-    A row is short with fewer cells than the names row and than most rows (the file's own layout)."""
+    """Return the rows ``keep`` with a last row cut by the end of the file left out (noted); raise at a short or
+    long row: fewer cells than the names row and than most rows (the file's own layout), or more than both."""
     counts = [_cells(lines[i], layout.separator) for i in keep]
     named = min(len(names) - next((k for k, n in enumerate(reversed(names)) if n), len(names)),
                 Counter(counts).most_common(1)[0][0])  # rows that all stop early leave trailing names empty
-    if open_end and len(keep) > 1:
-        last, before = split(lines[keep[-1]], layout.separator), split(lines[keep[-2]], layout.separator)
-        if counts[-1] < named or (len(last) == len(before) and len(last[-1]) < len(before[-1])):
-            notes.append(f"{path}: line {keep[-1] + 1}: the file ends inside this row (no line end, "
-                         f"{'a cell short' if counts[-1] < named else 'its last cell shorter than the one above'}); "
-                         f"left out")
-            keep, counts = keep[:-1], counts[:-1]
+    ends_file = open_end and keep[-1] == max(i for i, line in enumerate(lines) if line.strip())
+    if ends_file and len(keep) > 1:  # its last cell may be cut short ('6456' rpm written as '64'): not data
+        notes.append(f"{path}: line {keep[-1] + 1}: the file ends inside this row (no line end after it); left out")
+        keep, counts = keep[:-1], counts[:-1]
     short = next((k for k, n in enumerate(counts) if n < named), None)
     if short is not None:
         raise DataFormatError(f"{path}: line {keep[short] + 1}: {counts[short]} cells, the rows around it have "
                               f"{named}; which cell is missing cannot be told")
+    wide = max(len(names), Counter(counts).most_common(1)[0][0]) if counts else len(names)
+    long = next((k for k, n in enumerate(counts) if n > wide), None)
+    if long is not None:
+        raise DataFormatError(f"{path}: line {keep[long] + 1}: {counts[long]} cells, the names row has {len(names)}; "
+                              f"which cell is extra cannot be told")
     return keep
 
 
