@@ -444,3 +444,40 @@ def test_a_seeded_campaign_of_damaged_text_rows_never_yields_a_shifted_value(tmp
 @pytest.mark.slow
 def test_a_long_campaign_of_damaged_text_rows_never_yields_a_shifted_value(tmp_path):
     _check_campaign(tmp_path, seed=2024, files=3000)
+
+
+def test_any_damage_to_a_mat_v73_file_is_one_line_naming_the_file(tmp_path):
+    import h5py
+
+    path = tmp_path / "good.mat"
+    with h5py.File(path, "w", userblock_size=512) as handle:
+        run = handle.create_group("run1")
+        run["t"] = (np.arange(300) * 0.01).reshape(1, -1)
+        run["N"] = np.full((1, 300), 3000.0)
+        run.create_dataset("p_ic", data=np.full((1, 300), 150.0), compression="gzip", chunks=(1, 50))
+    with open(path, "r+b") as handle:
+        handle.write(b"MATLAB 7.3 MAT-file, Platform: GLNXA64".ljust(116, b" "))
+    good = path.read_bytes()
+    cmap = tmp_path / "m.toml"
+    cmap.write_text('[columns]\nt = "t"\nN = "N"\np_ic = "p_ic"\n')  # the lone struct's fields by their names
+    assert len(read_log(path, channels=cmap)) == 300
+    rng = np.random.default_rng(73)
+    outcomes = []
+    for k in range(30):
+        damaged = bytearray(good)
+        if k % 2:
+            damaged = damaged[:int(rng.integers(520, len(good)))]
+        else:
+            for _ in range(3):
+                damaged[int(rng.integers(512, len(good)))] ^= 1 << int(rng.integers(0, 8))
+        bad = tmp_path / f"bad{k}.mat"
+        bad.write_bytes(bytes(damaged))
+        try:
+            data = read_log(bad, channels=cmap)
+        except (DataFormatError, ChannelMapError) as exc:
+            assert str(bad) in str(exc) and "\n" not in str(exc)
+            outcomes.append(type(exc).__name__)
+        else:
+            assert len(data) == 300 and np.all(np.diff(data["t"]) > 0)
+            outcomes.append("read")
+    assert "DataFormatError" in outcomes, outcomes
