@@ -85,3 +85,16 @@ def test_bad_option_values_are_refused_in_the_users_words_before_any_work(tmp_pa
     line = err.strip().splitlines()[-1]
     assert all(w in line for w in words) and "_pair" not in err and "lambda>" not in err, err
     assert files_under(tmp_path) == set()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number", [1, 3])
+def test_analyze_stopped_in_its_output_phase_leaves_no_json_and_no_report(tmp_path, capsys, monkeypatch, number):
+    data = tmp_path / "in" / "run.csv"
+    assert run_main(capsys, ["sim", "--scenario", SCENARIOS / "duty_steps.toml", "-o", data])[0] == 0
+    placed = _fail_on_placement(monkeypatch, number, Interrupted(signal.SIGTERM))
+    code, _, err = run_main(capsys, ["analyze", data, "--json", tmp_path / "out" / "report.json",
+                                     "--report", tmp_path / "out" / "report"])
+    assert code == 143, err
+    assert len(placed) == number
+    assert files_under(tmp_path) == {data} and not (tmp_path / "out").exists()
