@@ -8,7 +8,9 @@ value). XCP identifiers must be free in the DBC, or the ECU would take those fra
 """
 
 import math
+from types import SimpleNamespace
 
+from ecuboost.can.codec import limits
 from ecuboost.errors import BusError
 
 CLASSIC_CAN_BYTES = 8
@@ -30,26 +32,28 @@ def check_message(message, dbc_path) -> None:
 
 
 def carried_range(signal) -> tuple:
-    """Return (low, high), the physical values the bits of cantools ``signal`` can hold (its unit)."""
-    if signal.conversion.is_float:
-        return -math.inf, math.inf
-    n = signal.length
-    raw = (-(1 << (n - 1)), (1 << (n - 1)) - 1) if signal.is_signed else (0, (1 << n) - 1)
-    ends = sorted(r * signal.conversion.scale + signal.conversion.offset for r in raw)
-    return ends[0], ends[1]
+    """Return (low, high), the physical values the bits of cantools ``signal`` can hold (its unit), whatever its range."""
+    unbounded = SimpleNamespace(minimum=None, maximum=None, conversion=signal.conversion, length=signal.length,
+                                is_signed=signal.is_signed)
+    return limits(unbounded)  # the codec's own limits of the raw range, no DBC range to clip them
+
+
+def _shown(value) -> str:
+    """Return a range end for messages ('-' where the DBC gives none)."""
+    return "-" if value is None else f"{value:g}"
 
 
 def check_range(message, signal, dbc_path) -> None:
     """Raise BusError if the DBC range of mapped ``signal`` lies beyond what its bits and scale can hold."""
-    low, high = carried_range(signal)
-    given = [v for v in (signal.minimum, signal.maximum) if v is not None]
     if signal.minimum == signal.maximum == 0:
         return  # [0|0]: the DBC gives no range
+    low, high = carried_range(signal)
     slack = abs(signal.conversion.scale) * 0.5
-    if any(v < low - slack or v > high + slack for v in given):
+    if any(v is not None and (v < low - slack or v > high + slack) for v in (signal.minimum, signal.maximum)):
+        unit = f" {signal.unit}" if signal.unit else ""
         raise BusError(f"{dbc_path}: message {message.name} signal {signal.name}: {signal.length} bits at scale "
-                       f"{signal.conversion.scale:g} hold {low:g} ... {high:g} {signal.unit or ''}, but its range is "
-                       f"[{signal.minimum:g}, {signal.maximum:g}]; values beyond would be pinned".replace("  ", " "))
+                       f"{signal.conversion.scale:g} hold {low:g} ... {high:g}{unit}, but its range is "
+                       f"[{_shown(signal.minimum)}, {_shown(signal.maximum)}]; values beyond would be pinned")
 
 
 def check_free_ids(db, ids, dbc_path, what="XCP") -> None:
