@@ -38,7 +38,8 @@ def mlg_fields(count):
 
 
 def write_mlg(path, fields, records, seed=1):
-    """Write an MLVLG v2 file of ``records`` 100 Hz records of ``fields`` with random raw values; return its size."""
+    """Write an MLVLG v2 file of ``records`` 100 Hz records of ``fields`` with random raw values (the mapped fields'
+    within what their quantities can physically be, read_log masks the rest); return its size."""
     rng = np.random.default_rng(seed)
     names = ["type", "counter", "stamp"] + [f"f{i}" for i in range(len(fields))] + ["crc"]
     formats = ["u1", "u1", ">u2"] + [FIELD_TYPES[kind] for kind, *_ in fields] + ["u1"]
@@ -50,6 +51,8 @@ def write_mlg(path, fields, records, seed=1):
         kind_dtype = np.dtype(FIELD_TYPES[kind])
         if kind == 7:
             blocks[f"f{i}"] = rng.normal(100.0, 10.0, records)
+        elif i < len(MAPPED):  # what the mapped quantities can physically be (duty 0..100 %, no negative K)
+            blocks[f"f{i}"] = rng.integers(0, 10000, records)
         else:
             info = np.iinfo(kind_dtype)
             blocks[f"f{i}"] = rng.integers(max(info.min, -2**31), min(info.max, 2**31 - 1), records)
