@@ -87,3 +87,18 @@ def test_the_ecu_peer_refuses_an_xcp_id_of_its_dbc_before_opening_the_bus(tmp_pa
                                      "--xcp", "--xcp-master-id", "0x3A0", "--duration", "0.1"])
     assert code == 2
     assert "XCP ID 0x3A0 is message Request" in one_line_error("ecu", err)
+
+
+@pytest.mark.parametrize("which", ["dbc", "signals", "scenario"])
+def test_a_fifo_for_a_bus_input_is_refused_without_opening_it(tmp_path, capsys, which):
+    import os
+
+    dbc, signals = _bus(tmp_path)
+    paths = {"dbc": dbc, "signals": signals, "scenario": tmp_path / "scenario.toml"}
+    paths["scenario"].write_text((SCENARIOS / "bench_short.toml").read_text())
+    paths[which].unlink()
+    os.mkfifo(paths[which])
+    code, _, err = run_main(capsys, ["bench", "--scenario", paths["scenario"], "--dbc", paths["dbc"],
+                                     "--signals", paths["signals"], "-o", tmp_path / "run"])
+    assert code == 2
+    assert f"{paths[which]}: is a FIFO" in one_line_error("bench", err)

@@ -15,6 +15,7 @@ from cantools.database.can.formats.arxml.end_to_end_properties import AutosarEnd
 from cantools.database.can.formats.arxml.message_specifics import AutosarMessageSpecifics
 
 from ecuboost.errors import BusError
+from ecuboost.inputfile import check_regular
 
 E2E_LAYOUT = ((0, 8), (8, 4))
 """(start bit, length) of the profile 2 CRC (byte 0) and Counter (low nibble of byte 1), little endian."""
@@ -66,6 +67,7 @@ def e2e_data_ids_attribute(message):
 def load_database(path=None, e2e=()):
     """Load a DBC (default: the packaged one) with cantools; ``e2e``: ((message, 16 data IDs), ...) to protect."""
     path = Path(path) if path is not None else default_dbc_path()
+    check_regular(path, BusError)
     try:
         db = cantools.database.load_file(str(path), database_format="dbc")
     except FileNotFoundError:
