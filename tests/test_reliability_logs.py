@@ -189,6 +189,16 @@ def test_import_merges_repeated_stamps_so_its_csv_reads_back(tmp_path, capsys):
     assert "merged" in stdout
 
 
+@pytest.mark.parametrize("name", ["a,b", 'say "x"', " padded"])
+def test_a_map_column_name_the_csv_cannot_carry_is_refused_at_the_map(tmp_path, name):
+    log = tmp_path / "log.csv"
+    log.write_text("t,N,X\n0,3000,1\n0.1,3000,2\n")
+    cmap = tmp_path / "m.toml"
+    cmap.write_text('[columns]\nt = "t"\nN = "N"\n' + f"'{name}' = \"X\"\n")
+    with pytest.raises(ChannelMapError, match="a column name holds no comma"):
+        read_log(log, channels=cmap)
+
+
 @pytest.mark.parametrize("argv, words", [
     (["-o", "{log}"], ["is also an input"]),
     (["-o", "{fifo}"], ["not a regular file"]),

@@ -19,6 +19,7 @@ list of alternatives); the first built-in map that matches a log is used unless 
 """
 
 import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -28,6 +29,8 @@ from ecuboost.errors import ChannelMapError
 from ecuboost.measured import SCHEMA_UNITS
 from ecuboost.tomlfile import read_toml
 
+COLUMN_NAME = re.compile(r'^[^,"\r\n\s](?:[^,"\r\n]*[^,"\r\n\s])?$')
+"""What a column name may be: the measured-data CSV writes it as a header cell, unquoted."""
 MAX_FACTOR = 1e12
 """Largest scale or offset a map may give: beyond it no logged unit is meant, only overflow."""
 COLUMN_KEYS = {"channel", "unit", "gauge", "scale", "offset", "missing", "optional"}
@@ -163,6 +166,10 @@ def parse(document, source):
         raise ChannelMapError(f"{source}: column {both[0]!r} is both in [columns] and in [constants]")
     if "t" in constants:
         raise ChannelMapError(f"{source}: constants.t: time cannot be a constant")
+    for name in (*columns, *constants):
+        if not COLUMN_NAME.match(name):
+            raise ChannelMapError(f"{source}: column {name!r}: a column name holds no comma, quote, line break "
+                                  f"or surrounding blank (it heads a CSV column)")
     match = document.get("match", {})
     return ChannelMap(
         str(source),
