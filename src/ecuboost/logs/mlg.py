@@ -204,7 +204,7 @@ def read_mlg(path, data):
             unique = f"{name} #{copy}"
         if copy > 1:
             notes.append(f"{path}: field {index + 1} repeats the name {name!r}; listed as {unique!r}")
-        raw.add(Channel(unique, units, loader(index, scale, transform)))
+        raw.add(Channel(unique, units, loader(index, scale, transform), size=len(starts)))
         keys[unique] = f"f{index}"
     raw.time_channel = TIME_FIELD if TIME_FIELD in raw.channels else ""
     raw.prefetch = lambda channels: records.gather(["stamp"] + [keys[c.name] for c in channels])
