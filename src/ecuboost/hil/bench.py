@@ -34,7 +34,8 @@ from ecuboost.can.mdf import add_decoded_signals
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.controller import Controller, read_learned, write_learned
 from ecuboost.atomicfile import atomic_path, output_dir
-from ecuboost.errors import BusError, Interrupted, OutputError
+from ecuboost.budget import check_steps
+from ecuboost.errors import BusError, CalibrationError, Interrupted, OutputError
 from ecuboost.jsonfile import write_json
 from ecuboost.measured import write_measured
 
@@ -48,6 +49,8 @@ LOG_FORMATS = ("blf", "asc", "mf4")
 """Bus log formats: python-can's BLF and ASC writers, and its MF4 writer (asammdf)."""
 OPERATING_POINT = ("N_req", "throttle_req")
 """Driver quantities that carry the operating point; unmapped, the embedded plant follows the scenario itself."""
+TICK_RESOLUTION_S = 1e-6
+"""The bench's time resolution (s): lockstep deadlines are whole microseconds."""
 RUN_OUTPUTS = ("bus.*", "run.csv", "run.png", "metrics.json", "*_stats.json", "ecu_learned.toml")
 """The files a bench run writes into RUN/ (glob patterns); an earlier run's are removed first."""
 PREROLL_S = 1.0
@@ -263,7 +266,7 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
     out_dir = Path(out_dir)
     frames = read_log(log_path)
     signal_map = setup.signal_map()
-    columns, counts = decode_log(frames, signal_map, t0)
+    columns, counts, order = decode_log(frames, signal_map, t0)
     ignored_in_log = counts.pop("ignored")
     if len(columns["t"]) < 2:
         raise BusError(f"{log_path}: fewer than two frames carrying p_ic in the log, nothing to evaluate")
@@ -285,11 +288,22 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
         "frames_rejected_in_log": counts,
         "frames_ignored": ecu["frames_ignored"] + plant["frames_ignored"],
         "frames_ignored_in_log": ignored_in_log,
+        "rows_merged_in_log": order["merged"],
+        "rows_out_of_order_in_log": order["out_of_order"],
         **(meta or {}),
     }
     metrics["steps"] = steps
     plot_run(columns, out_dir / "run.png", title=f"{metrics.get('scenario', '')} on {metrics.get('interface', '')}")
     return metrics
+
+
+def check_period(cal, duration_s) -> None:
+    """Raise CalibrationError if the ECU's tick ``cal.Ts`` (s) is below the bench's 1 µs resolution, or its ticks over
+    ``duration_s`` (s) beyond the step budget: a period that rounds to 0 µs would never advance the bench's time."""
+    if not cal.Ts >= TICK_RESOLUTION_S:
+        raise CalibrationError(f"{cal.source}: Ts = {cal.Ts:g} s is below the bench's tick resolution of "
+                               f"{TICK_RESOLUTION_S:g} s")
+    check_steps(duration_s / cal.Ts, "the ECU's ticks", cal.source)
 
 
 def fresh_run_dir(out_dir) -> Path:
@@ -317,6 +331,7 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
+    check_period(load_calibration(setup.cal_path), setup.duration_s)
     out_dir = fresh_run_dir(out_dir)
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
