@@ -64,6 +64,46 @@ static double gain_at(const double *p, int off_index, int len_index, double N)
     return interp1(p, (int)p[off_index], (int)p[len_index], N);
 }
 
+/* Gain factor of thesis 4.2.1 at error magnitude mag: 1 up to e1, linear to beta at e2, then flat. */
+static double schedule_factor(double mag, double e1, double e2, double beta)
+{
+    if (mag <= e1) return 1.0;
+    if (mag >= e2) return beta;
+    return 1.0 + (beta - 1.0) * (mag - e1) / (e2 - e1);
+}
+
+static int pushes_into_limit(const double *p, double u, double step)
+{
+    return (u >= p[P_U_HI] && step > 0.0) || (u <= p[P_U_LO] && step < 0.0);
+}
+
+/* The integral term: bounded (integral.enabled) or banded (pid.i_band_kPa), both with conditional integration. */
+static double integrate(const double *p, const double *s, double e, double N, double u_rest, double u_ff)
+{
+    double mag = fabs(e), i = s[S_I];
+    if (p[P_INT_ON] != 0.0) {
+        double step = gain_at(p, P_KI_OFF, P_KI_LEN, N) * schedule_factor(mag, p[P_KI_E1], p[P_KI_E2], p[P_KI_BETA])
+                      * p[P_TS] * e;
+        if (!pushes_into_limit(p, u_rest + i, step)) i += step;
+        double bound = p[P_I_LIM_REL] * (u_ff > 0.0 ? u_ff : 0.0) + p[P_I_LIM_PCT];
+        double lo = -bound > p[P_U_LO] - u_ff ? -bound : p[P_U_LO] - u_ff;
+        double hi = bound < p[P_U_HI] - u_ff ? bound : p[P_U_HI] - u_ff;
+        i = i > lo ? i : lo;
+        return i < hi ? i : hi;
+    }
+    double step = gain_at(p, P_KI_OFF, P_KI_LEN, N) * p[P_TS] * e;
+    if (mag > gain_at(p, P_I_BAND_OFF, P_I_BAND_LEN, N) || pushes_into_limit(p, u_rest + i, step)) return i;
+    return i + step;
+}
+
+/* Advance the adaptation's settle timer; tell whether r has stayed within band_kPa for settle_s. */
+static int reference_settled(const double *p, double *s, double r)
+{
+    if (fabs(r - s[S_R_HELD]) > p[P_ADAPT_BAND]) { s[S_R_HELD] = r; s[S_R_TIME] = 0.0; }
+    else s[S_R_TIME] += p[P_TS];
+    return s[S_R_TIME] >= p[P_ADAPT_SETTLE];
+}
+
 static int input_faults(double x, double lo, double hi, int bit_nonfinite, int bit_range)
 {
     if (!isfinite(x)) return bit_nonfinite;
@@ -99,27 +139,22 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     if (adapt) { learned = bilinear(s, S_LEARNED, n_p, col, row); u_ff += learned; }
     /* feedback */
     double e = r - y, mag = fabs(e);
-    double kp = gain_at(p, P_KP_OFF, P_KP_LEN, N);
     double beta = e > 0.0 ? p[P_KP_BETA] : p[P_KP_BETA_NEG];
-    if (mag >= p[P_E2]) kp *= beta;
-    else if (mag > p[P_E1]) kp *= 1.0 + (beta - 1.0) * (mag - p[P_E1]) / (p[P_E2] - p[P_E1]);
+    double kp = gain_at(p, P_KP_OFF, P_KP_LEN, N) * schedule_factor(mag, p[P_E1], p[P_E2], beta);
     double pt = kp * e;
     double e_d = p[P_BETA_D] * r - y;
     double tf = gain_at(p, P_TF_OFF, P_TF_LEN, N);
     double step_d = s[S_RESTART] != 0.0 ? 0.0 : e_d - s[S_ED_PREV];
     double d_filt = (tf * s[S_D] + step_d) / (tf + p[P_TS]);
     double d = gain_at(p, P_KD_OFF, P_KD_LEN, N) * d_filt;
-    double step_i = gain_at(p, P_KI_OFF, P_KI_LEN, N) * p[P_TS] * e;
-    double u_rest = u_ff + pt + d, i = s[S_I];
-    if (!(mag > gain_at(p, P_I_BAND_OFF, P_I_BAND_LEN, N) || (u_rest + i >= p[P_U_HI] && step_i > 0.0)
-          || (u_rest + i <= p[P_U_LO] && step_i < 0.0))) i += step_i;
+    double i = integrate(p, s, e, N, u_ff + pt + d, u_ff);
     /* output */
     double u = u_ff + pt + i + d, sat = 0.0;
     if (!isfinite(u)) return fail_safe(p, s, out, FAULT_NUMERIC);
     if (u >= p[P_U_HI]) { u = p[P_U_HI]; sat = 1.0; }
     else if (u <= p[P_U_LO]) { u = p[P_U_LO]; sat = -1.0; }
     /* adaptation */
-    if (adapt && sat == 0.0 && mag <= p[P_ADAPT_BAND]) {
+    if (adapt && reference_settled(p, s, r) && sat == 0.0 && mag <= p[P_ADAPT_BAND]) {
         double moved = learn(p, s, i * p[P_ADAPT_RATE] * p[P_TS], col, row);
         i -= moved; u_ff += moved; learned += moved;
     }

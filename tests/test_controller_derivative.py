@@ -10,10 +10,10 @@ from calibrations import controller_calibration
 
 
 def derivative_only(Ts, Kd, Tf, beta_d=0.0):
-    """Return a Controller whose output carries only the derivative term (Kp = Ki = 0, wide limits)."""
+    """Return a Controller whose output carries only the derivative term (Kp = Ki = 0; the term is read before the clamp)."""
     cal = controller_calibration().updated({
         "Ts": Ts,
-        "pid": {"Kp": 0.0, "Ki": 0.0, "Kd": Kd, "Tf": Tf, "beta_d": beta_d, "u_lo": -1e6, "u_hi": 1e6},
+        "pid": {"Kp": 0.0, "Ki": 0.0, "Kd": Kd, "Tf": Tf, "beta_d": beta_d, "u_lo": 0.0, "u_hi": 100.0},
         "feedforward": {"duty": [[0.0] * 5] * 5},
     })
     return Controller(cal)

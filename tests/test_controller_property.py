@@ -60,8 +60,8 @@ def gain(hi):
 @st.composite
 def calibrations(draw):
     """Strategy: any valid calibration (other ticks, limits, gains, tables, ranges)."""
-    u_lo = draw(st.floats(-50.0, 50.0))
-    u_hi = u_lo + draw(st.floats(0.5, 200.0))
+    u_lo = draw(st.floats(0.0, 50.0))
+    u_hi = u_lo + draw(st.floats(0.5, 100.0 - u_lo))
     e1 = draw(st.floats(0.0, 50.0))
     p_ref, N = draw(axis(50.0, 400.0)), draw(axis(0.0, 9000.0))
     duty = draw(st.lists(st.lists(st.floats(u_lo, u_hi), min_size=len(p_ref), max_size=len(p_ref)),
@@ -73,6 +73,8 @@ def calibrations(draw):
                 "Tf": draw(gain(1.0)), "beta_d": draw(st.floats(0.0, 1.0)), "u_lo": u_lo, "u_hi": u_hi},
         "gain_schedule": {"e1": e1, "e2": e1 + draw(st.floats(0.01, 50.0)), "kp_beta": draw(st.floats(0.0, 10.0))},
         "feedforward": {"p_ref": p_ref, "N": N, "duty": duty},
+        "integral": {"enabled": draw(st.booleans()), "ki_beta": draw(st.floats(0.0, 300.0)),
+                     "limit_rel": draw(st.floats(0.0, 2.0)), "limit_pct": draw(st.floats(0.0, 100.0))},
         "protection": {"failsafe_duty": draw(st.floats(u_lo, u_hi)), "overboost_kPa": draw(st.floats(100.0, 500.0)),
                        "overboost_hyst_kPa": draw(st.floats(0.0, 50.0)),
                        "y_valid_kPa": [y_lo, y_lo + draw(st.floats(1.0, 600.0))],

@@ -113,7 +113,7 @@ def test_p_i_d_over_three_ticks_by_hand():
 ])
 def test_gain_schedule_at_e1_between_e2_and_beyond(e, kp):
     ctl = controller({"gain_schedule": {"e1": 5.0, "e2": 15.0, "kp_beta": 3.0},
-                      "pid": {"Ki": 0.0, "u_lo": -1000.0, "u_hi": 1000.0}})
+                      "pid": {"Ki": 0.0, "u_lo": 0.0, "u_hi": 100.0}})
     ctl.step(150.0, 150.0 - e, 3000.0)
     assert ctl.out[OUT_KP] == pytest.approx(kp, rel=1e-12)
     assert ctl.out[OUT_P] == pytest.approx(kp * e, rel=1e-12, abs=1e-12)
@@ -128,7 +128,7 @@ def test_gain_schedule_at_e1_between_e2_and_beyond(e, kp):
 ])
 def test_spool_assist_schedule_has_its_own_factor_below_zero_error(e, kp):
     ctl = controller({"gain_schedule": {"e1": 5.0, "e2": 15.0, "kp_beta": 3.0, "kp_beta_neg": 0.5},
-                      "pid": {"Ki": 0.0, "u_lo": -1000.0, "u_hi": 1000.0}})
+                      "pid": {"Ki": 0.0, "u_lo": 0.0, "u_hi": 100.0}})
     ctl.step(150.0, 150.0 - e, 3000.0)
     assert ctl.out[OUT_KP] == pytest.approx(kp, rel=1e-12)
     assert ctl.out[OUT_P] == pytest.approx(kp * e, rel=1e-12)

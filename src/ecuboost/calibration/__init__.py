@@ -114,6 +114,8 @@ class _Reader(Reader):
     def calibration(self):
         """Return the validated Calibration of the mapping."""
         self.structure()
+        if self.value("integral.enabled") and "i_band_kPa" in self.d.get("pid", {}):
+            self.fail("pid.i_band_kPa", "must be absent with integral.enabled = true (the integral has no band)")
         return Calibration(**{f.attr: self.value(f.key) for f in FIELDS}, source=self.source)
 
 

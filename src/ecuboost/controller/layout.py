@@ -29,6 +29,8 @@ STATE_SLOTS = (
     ("ED_PREV", "kPa", "previous derivative input e_d = beta_d*r - y"),
     ("RESTART", "-", "1: the next valid tick restarts the derivative memory (start, after a fault)"),
     ("OVERBOOST", "-", "1: overboost latched"),
+    ("R_HELD", "kPa", "reference the adaptation's settle timer started from"),
+    ("R_TIME", "s", "time the reference has stayed within feedforward_adaptation.band_kPa of R_HELD"),
 )
 """Controller memory slots S_<name>: name, unit, meaning; the learned table follows them."""
 
@@ -60,42 +62,51 @@ P_E1 = 4
 P_E2 = 5
 P_KP_BETA = 6
 P_KP_BETA_NEG = 7
-P_ADAPT_ON = 8
-P_ADAPT_RATE = 9
-P_ADAPT_BAND = 10
-P_ADAPT_LIMIT = 11
-P_OVERBOOST = 12
-P_OB_HYST = 13
-P_FAILSAFE = 14
-P_Y_MIN = 15
-P_Y_MAX = 16
-P_R_MIN = 17
-P_R_MAX = 18
-P_N_MIN = 19
-P_N_MAX = 20
-P_KP_OFF = 21
-P_KP_LEN = 22
-P_KI_OFF = 23
-P_KI_LEN = 24
-P_KD_OFF = 25
-P_KD_LEN = 26
-P_TF_OFF = 27
-P_TF_LEN = 28
-P_I_BAND_OFF = 29
-P_I_BAND_LEN = 30
-P_FF_P_OFF = 31
-P_FF_P_LEN = 32
-P_FF_N_OFF = 33
-P_FF_N_LEN = 34
-P_FF_DUTY_OFF = 35
-P_FF_DUTY_LEN = 36
-P_LAYOUT = 37
+P_INT_ON = 8
+P_KI_E1 = 9
+P_KI_E2 = 10
+P_KI_BETA = 11
+P_I_LIM_REL = 12
+P_I_LIM_PCT = 13
+P_ADAPT_ON = 14
+P_ADAPT_RATE = 15
+P_ADAPT_BAND = 16
+P_ADAPT_LIMIT = 17
+P_ADAPT_SETTLE = 18
+P_OVERBOOST = 19
+P_OB_HYST = 20
+P_FAILSAFE = 21
+P_Y_MIN = 22
+P_Y_MAX = 23
+P_R_MIN = 24
+P_R_MAX = 25
+P_N_MIN = 26
+P_N_MAX = 27
+P_KP_OFF = 28
+P_KP_LEN = 29
+P_KI_OFF = 30
+P_KI_LEN = 31
+P_KD_OFF = 32
+P_KD_LEN = 33
+P_TF_OFF = 34
+P_TF_LEN = 35
+P_I_BAND_OFF = 36
+P_I_BAND_LEN = 37
+P_FF_P_OFF = 38
+P_FF_P_LEN = 39
+P_FF_N_OFF = 40
+P_FF_N_LEN = 41
+P_FF_DUTY_OFF = 42
+P_FF_DUTY_LEN = 43
+P_LAYOUT = 44
 # state slots S_<name> of STATE_SLOTS
 S_I = 0
 S_D = 1
 S_ED_PREV = 2
 S_RESTART = 3
 S_OVERBOOST = 4
+S_R_HELD = 5
+S_R_TIME = 6
 # output slots OUT_<name> of OUTPUT_SLOTS
 OUT_U = 0
 OUT_U_FF = 1

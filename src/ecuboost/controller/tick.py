@@ -10,10 +10,13 @@ PID memory is committed only after the output is known to be finite, so a fallba
 it was; the first valid tick after a fallback restarts the derivative memory, so the loop
 resumes bumplessly. Anti-windup is conditional integration: while the unclamped output (with the
 previous integral) is at or past a limit, integration steps that push further into that limit
-are skipped; steps back out of it run at once. An optional integrator band (``pid.i_band_kPa``, over N)
-also holds the integral while |e| is larger than the band. With feedforward adaptation on, the
-feedforward includes the learned correction at (r, N), and on target, unsaturated and fault-free
-a share of the integral moves into that table (``adaptation.learn``) with u_ff + I unchanged.
+are skipped; steps back out of it run at once. With ``[integral] enabled`` the integral runs at
+every error with its gain scheduled on |e| and is bounded per operating point around the
+feedforward and by the authority left to u_lo/u_hi (``bounded_integral``); otherwise an optional
+integrator band (``pid.i_band_kPa``, over N) holds it while |e| is larger than the band
+(``banded_integral``, the tick as it was). With feedforward adaptation on, the feedforward
+includes the learned correction at (r, N), and settled on target, unsaturated and fault-free a
+share of the integral moves into that table (``adaptation.learn``) with u_ff + I unchanged.
 docs/controller.md has the details.
 """
 
@@ -23,11 +26,12 @@ from ecuboost.numeric.compiled import kernel
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
-    OUT_U_FF, P_ADAPT_BAND, P_ADAPT_ON, P_ADAPT_RATE, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
+    OUT_U_FF, P_ADAPT_BAND, P_ADAPT_ON, P_ADAPT_RATE, P_ADAPT_SETTLE, P_I_LIM_PCT, P_I_LIM_REL, P_INT_ON,
+    P_KI_BETA, P_KI_E1, P_KI_E2, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
     P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN, P_FF_P_OFF, P_I_BAND_LEN, P_I_BAND_OFF, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF,
     P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN, P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX,
     P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I,
-    S_LEARNED, S_OVERBOOST, S_RESTART, STATE_LEN,
+    S_LEARNED, S_OVERBOOST, S_R_HELD, S_R_TIME, S_RESTART, STATE_LEN,
 )
 from ecuboost.controller.adaptation import learn
 from ecuboost.numeric.tables import bilinear, interp1, locate
@@ -90,18 +94,21 @@ def feedforward(params, state, j0, j1, fx, i0, i1, fy):
 
 
 @kernel
+def schedule_factor(mag_kPa, e1_kPa, e2_kPa, beta):
+    """Return the gain factor of thesis 4.2.1 at error magnitude |e| (kPa): 1 up to e1, linear to beta at e2, then flat."""
+    if mag_kPa <= e1_kPa:
+        return 1.0
+    if mag_kPa >= e2_kPa:
+        return beta
+    return 1.0 + (beta - 1.0) * (mag_kPa - e1_kPa) / (e2_kPa - e1_kPa)
+
+
+@kernel
 def scheduled_kp(params, e_kPa, N_rpm):
-    """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 for |e| <= e1, linear to beta*Kp0 at e2, then flat; beta = kp_beta for e > 0, kp_beta_neg for e < 0."""
-    kp0 = gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm)
-    e1 = params[P_E1]
-    e2 = params[P_E2]
-    mag = abs(e_kPa)
-    if mag <= e1:
-        return kp0
+    """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 times schedule_factor(|e|, e1, e2, beta); beta = kp_beta for e > 0,
+    kp_beta_neg for e < 0."""
     beta = params[P_KP_BETA] if e_kPa > 0.0 else params[P_KP_BETA_NEG]
-    if mag >= e2:
-        return beta * kp0
-    return kp0 * (1.0 + (beta - 1.0) * (mag - e1) / (e2 - e1))
+    return gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm) * schedule_factor(abs(e_kPa), params[P_E1], params[P_E2], beta)
 
 
 @kernel
@@ -113,15 +120,54 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
 
 
 @kernel
-def integrate(params, state, e_kPa, N_rpm, u_rest):
+def pushes_into_limit(params, u_pct, step_pct):
+    """Tell whether an integration step (%) pushes the output u (%) further into the limit it is at or past."""
+    return (u_pct >= params[P_U_HI] and step_pct > 0.0) or (u_pct <= params[P_U_LO] and step_pct < 0.0)
+
+
+@kernel
+def banded_integral(params, state, e_kPa, N_rpm, u_rest):
     """Return I_n = I_(n-1) + Ki*Ts*e (%); held while |e| (kPa) exceeds the band at N or u_rest + I_(n-1) (%) is at
     the limit e pushes to."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
-    u = u_rest + state[S_I]
-    if (abs(e_kPa) > gain_at(params, P_I_BAND_OFF, P_I_BAND_LEN, N_rpm) or (u >= params[P_U_HI] and step > 0.0)
-            or (u <= params[P_U_LO] and step < 0.0)):
+    if abs(e_kPa) > gain_at(params, P_I_BAND_OFF, P_I_BAND_LEN, N_rpm) or pushes_into_limit(
+            params, u_rest + state[S_I], step):
         return state[S_I]
     return state[S_I] + step
+
+
+@kernel
+def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff):
+    """Return I_n = I_(n-1) + Ki*f(|e|)*Ts*e (%) at every error, held while u_rest + I_(n-1) (%) is at the limit e
+    pushes to, then bounded to |I| <= limit_rel*u_ff + limit_pct and u_lo - u_ff <= I <= u_hi - u_ff (u_ff %)."""
+    factor = schedule_factor(abs(e_kPa), params[P_KI_E1], params[P_KI_E2], params[P_KI_BETA])
+    step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * factor * params[P_TS] * e_kPa
+    i = state[S_I]
+    if not pushes_into_limit(params, u_rest + i, step):
+        i += step
+    bound = params[P_I_LIM_REL] * max(u_ff, 0.0) + params[P_I_LIM_PCT]
+    i = max(i, max(-bound, params[P_U_LO] - u_ff))
+    return min(i, min(bound, params[P_U_HI] - u_ff))
+
+
+@kernel
+def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff):
+    """Return the integral term I_n (%): ``bounded_integral`` with [integral] enabled, else ``banded_integral``."""
+    if params[P_INT_ON] != 0.0:
+        return bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff)
+    return banded_integral(params, state, e_kPa, N_rpm, u_rest)
+
+
+@kernel
+def reference_settled(params, state, r_kPa):
+    """Advance the adaptation's settle timer on reference r (kPa); tell whether r has stayed within band_kPa of
+    where the timer started for at least settle_s."""
+    if abs(r_kPa - state[S_R_HELD]) > params[P_ADAPT_BAND]:
+        state[S_R_HELD] = r_kPa
+        state[S_R_TIME] = 0.0
+    else:
+        state[S_R_TIME] += params[P_TS]
+    return state[S_R_TIME] >= params[P_ADAPT_SETTLE]
 
 
 @kernel
@@ -158,7 +204,7 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     e_d = params[P_BETA_D] * r_kPa - y_kPa
     d_filt = filtered_derivative(params, state, e_d, N_rpm)
     d = gain_at(params, P_KD_OFF, P_KD_LEN, N_rpm) * d_filt
-    i = integrate(params, state, e, N_rpm, u_ff + p + d)
+    i = integrate(params, state, e, N_rpm, u_ff + p + d, u_ff)
     # output: clamp to [u_lo, u_hi] (at a limit counts as saturated), then commit the memory
     u = u_ff + p + i + d
     if not math.isfinite(u):
@@ -170,8 +216,9 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     elif u <= params[P_U_LO]:
         u = params[P_U_LO]
         sat = -1.0
-    # adaptation: on target, unsaturated and fault-free, a share of the integral moves into the table
-    if params[P_ADAPT_ON] != 0.0 and sat == 0.0 and abs(e) <= params[P_ADAPT_BAND]:
+    # adaptation: settled on target, unsaturated and fault-free, a share of the integral moves into the table
+    if params[P_ADAPT_ON] != 0.0 and reference_settled(params, state, r_kPa) and sat == 0.0 and abs(
+            e) <= params[P_ADAPT_BAND]:
         moved = learn(params, state, i * params[P_ADAPT_RATE] * params[P_TS], j0, j1, fx, i0, i1, fy)
         i -= moved
         u_ff += moved
