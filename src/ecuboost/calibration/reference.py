@@ -28,7 +28,7 @@ def _default(field) -> str:
         return "absent: off"
     if field.default == "":
         return '`""`'
-    return f"{field.default:g}"
+    return f"{default:g}"
 
 
 def _key(field) -> str:

@@ -1,0 +1,186 @@
+"""The standing-error study: reference levels the plant reaches, the whole feedforward map off by ±20 %, repeated.
+
+A :class:`LevelCase` is one closed loop at one engine speed, full throttle, the reference
+alternating between two levels (``HOLD_S`` per level, ``repetitions`` up/down pairs), with the
+whole feedforward map scaled by ``map_scale`` and the feedforward adaptation on or off. Per level
+:func:`run_level_case` measures the worst overshoot past the new reference, the standing error
+(mean |e| over the last ``TAIL_S``), the settling time into ±``SETTLE_KPA``, whether the tail
+oscillates and the rise time (10–90 %). A :class:`PullCase` holds the reference and ramps the
+speed (``PULL_FROM_RPM`` → ``PULL_TO_RPM`` in ``PULL_S``), repeated with the learned table
+carried from pull to pull: per pull the largest |e| after the boost first reached the reference.
+Cases are plain data run by :class:`ecuboost.tuning.sweep.Runner`; :mod:`standing_targets` judges them.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecuboost.calibration import Calibration
+
+HOLD_S = 4.0
+"""Time at each reference level (s)."""
+TAIL_S = 1.0
+"""Last part of each level over which the standing error is the mean |e| (s)."""
+SETTLE_KPA = 2.0
+"""Settling band around the reference (kPa)."""
+WARMUP_S = 15.0
+"""Closed-loop time at the first level from a plant at rest, not recorded (s)."""
+RATE_HZ = 100.0
+"""Sample rate of the recorded signals (Hz)."""
+THROTTLE_PCT = 100.0
+"""Throttle of every case (%)."""
+MAP_SCALES = (0.8, 0.9, 1.0, 1.1, 1.2)
+"""Factors on the whole feedforward map (duties clipped to u_lo..u_hi)."""
+REPETITIONS = 5
+"""Up/down pairs per level case, and pulls per pull case; the adaptation learns across them."""
+PULL_KPA = 170.0
+"""Reference of the pull (kPa)."""
+PULL_FROM_RPM, PULL_TO_RPM, PULL_S = 2500.0, 5500.0, 10.0
+"""The pull's speed ramp: from, to (rpm) and its duration (s)."""
+MARGIN_FRACTION = 0.15
+"""Share of a speed's boost range kept free below its lowest and above its highest level."""
+
+
+@dataclass(frozen=True)
+class LevelCase:
+    """Closed loop at N_rpm between levels (kPa, the first held first), map scaled, ``cal`` a file-layout dict."""
+
+    N_rpm: float
+    levels_kPa: tuple
+    cal: dict
+    map_scale: float = 1.0
+    adaptation: bool = True
+    repetitions: int = REPETITIONS
+    plant_file: str = None
+
+    @property
+    def sequence_kPa(self):
+        """The reference of each level in order: the first level, then alternating (kPa)."""
+        return [self.levels_kPa[k % 2] for k in range(2 * self.repetitions + 1)]
+
+
+@dataclass(frozen=True)
+class PullCase:
+    """Reference ``p_ref_kPa`` held while the speed ramps, ``repetitions`` pulls, map scaled, adaptation on/off."""
+
+    cal: dict
+    map_scale: float = 1.0
+    adaptation: bool = True
+    p_ref_kPa: float = PULL_KPA
+    repetitions: int = REPETITIONS
+    plant_file: str = None
+
+
+def scaled_map(cal: dict, scale, adaptation) -> Calibration:
+    """The Calibration of ``cal`` with every feedforward duty times ``scale`` (clipped to u_lo..u_hi), adaptation
+    switched on or off (off: the section dropped)."""
+    lo, hi = cal["pid"]["u_lo"], cal["pid"]["u_hi"]
+    ff = cal["feedforward"]
+    duty = np.clip(np.asarray(ff["duty"], dtype=np.float64) * scale, lo, hi).tolist()
+    doc = {**cal, "feedforward": {**ff, "duty": duty}}
+    if not adaptation:
+        doc.pop("feedforward_adaptation", None)
+    return Calibration.from_dict(doc, "standing-error case")
+
+
+def _closed_loop(case, cal, schedule, duration_s, learned=None):
+    """Simulate ``schedule`` for ``duration_s`` (s) on the case's plant after the warm-up; the recorded columns."""
+    from ecuboost.sim.simulate import simulate_closed_loop
+    from ecuboost.tuning.verify import plant_parameters
+
+    return simulate_closed_loop(plant_parameters(case.plant_file), cal, schedule, duration_s, RATE_HZ,
+                                warmup_s=WARMUP_S, learned=learned)
+
+
+def level_metrics(t_s, y_kPa, r0_kPa, r1_kPa) -> dict:
+    """Metrics of one level held from t = 0 after the reference r0 → r1 (kPa): overshoot, standing error, settling,
+    oscillation, rise (kPa, s)."""
+    e = y_kPa - r1_kPa
+    sign = 1.0 if r1_kPa >= r0_kPa else -1.0
+    tail = t_s >= t_s[-1] - TAIL_S
+    outside = np.flatnonzero(np.abs(e) > SETTLE_KPA)
+    if not outside.size:
+        settling = 0.0
+    else:
+        settling = float(t_s[outside[-1] + 1]) if outside[-1] + 1 < len(t_s) else float("nan")
+    last = t_s >= t_s[-1] - 2.0 * TAIL_S
+    crossings = int(np.count_nonzero(np.diff(np.sign(e[last])) != 0))
+    progress = (y_kPa - r0_kPa) / (r1_kPa - r0_kPa)
+    hit10, hit90 = (np.flatnonzero(progress >= level) for level in (0.1, 0.9))
+    rise = float(t_s[hit90[0]] - t_s[hit10[0]]) if hit10.size and hit90.size else float("nan")
+    return {"overshoot_kPa": max(float(np.max(sign * e)), 0.0),
+            "standing_kPa": float(np.mean(np.abs(e[tail]))),
+            "settling_s": settling,
+            "oscillating": bool(np.ptp(y_kPa[last]) > SETTLE_KPA and crossings >= 2),
+            "rise_s": rise}
+
+
+def run_level_case(case: LevelCase) -> list:
+    """Run one level case; one row per level: speed, levels, map scale, adaptation, repetition and level_metrics."""
+    from ecuboost.sim.schedule import Schedule
+
+    levels = case.sequence_kPa
+    knots = np.arange(len(levels)) * HOLD_S
+    inputs = np.array([[case.N_rpm, THROTTLE_PCT, np.nan, r] for r in levels], dtype=np.float64)
+    cal = scaled_map(case.cal, case.map_scale, case.adaptation)
+    run = _closed_loop(case, cal, Schedule(knots, inputs, np.zeros(len(levels))), len(levels) * HOLD_S)
+    t, y = run["t"], run["p_ic"]
+    per_level = round(HOLD_S * RATE_HZ)
+    rows = []
+    for k in range(1, len(levels)):
+        part = slice(k * per_level, (k + 1) * per_level)
+        rows.append({"N_rpm": case.N_rpm, "r0_kPa": levels[k - 1], "r1_kPa": levels[k], "map_scale": case.map_scale,
+                     "adaptation": case.adaptation, "direction": "up" if levels[k] > levels[k - 1] else "down",
+                     "start": "low" if case.levels_kPa[0] < case.levels_kPa[1] else "high",
+                     "repetition": (k + 1) // 2,
+                     **level_metrics(t[part] - t[part][0], y[part], levels[k - 1], levels[k])})
+    return rows
+
+
+def run_pull_case(case: PullCase) -> list:
+    """Run the pulls of ``case`` with the learned table carried between them; per pull the largest |e| (kPa) after
+    the boost first reached the reference (NaN if it never did)."""
+    from ecuboost.sim.schedule import Schedule
+
+    cal = scaled_map(case.cal, case.map_scale, case.adaptation)
+    learned = np.zeros((len(cal.ff_N), len(cal.ff_p_ref)))
+    inputs = np.array([[PULL_FROM_RPM, THROTTLE_PCT, np.nan, case.p_ref_kPa],
+                       [PULL_TO_RPM, THROTTLE_PCT, np.nan, case.p_ref_kPa]], dtype=np.float64)
+    schedule = Schedule(np.array([0.0, PULL_S]), inputs, np.array([0.0, 1.0]))
+    rows = []
+    for k in range(case.repetitions):
+        run = _closed_loop(case, cal, schedule, PULL_S, learned if cal.adapt_enabled else None)
+        e = run["p_ic"] - case.p_ref_kPa
+        reached = np.flatnonzero(e >= 0.0)
+        worst = float(np.max(np.abs(e[reached[0]:]))) if reached.size else float("nan")
+        rows.append({"p_ref_kPa": case.p_ref_kPa, "map_scale": case.map_scale, "adaptation": case.adaptation,
+                     "repetition": k + 1, "pull_abs_e_kPa": worst,
+                     "reached_rpm": float(run["N"][reached[0]]) if reached.size else float("nan")})
+    return rows
+
+
+def level_pairs(result, step_kPa=30.0) -> list:
+    """Level pairs (low, high kPa) the plant reaches at one speed (a pipeline.SpeedResult): the tune's verification
+    pair and, where the boost range leaves room, one pair near each end of the range."""
+    boost = np.maximum.accumulate(np.asarray(result.boost_kPa, dtype=np.float64))
+    p_lo, p_hi = float(boost[0]), float(boost[-1])
+    margin = MARGIN_FRACTION * (p_hi - p_lo)
+    step = result.r1_kPa - result.r0_kPa
+    pairs = {(result.r0_kPa, result.r1_kPa)}
+    if p_hi - p_lo - 2.0 * margin >= step + 10.0:
+        low = round(p_lo + margin, 1)
+        high = round(p_hi - margin, 1)
+        pairs |= {(low, round(low + step, 1)), (round(high - step, 1), high)}
+    return sorted(pairs)
+
+
+def level_cases(speeds, cal, scales=MAP_SCALES, adaptation=(False, True), plant_file=None) -> list:
+    """Every speed result × level pair × start (low, high) × map scale × adaptation, as LevelCases."""
+    return [LevelCase(r.N_rpm, pair if start == "low" else pair[::-1], cal, scale, adapt, plant_file=plant_file)
+            for r in speeds for pair in level_pairs(r) for start in ("low", "high") for scale in scales
+            for adapt in adaptation]
+
+
+def pull_cases(cal, scales=MAP_SCALES, adaptation=(False, True), plant_file=None) -> list:
+    """The pull at every map scale with the adaptation off and on."""
+    return [PullCase(cal, scale, adapt, plant_file=plant_file) for scale in scales for adapt in adaptation]
