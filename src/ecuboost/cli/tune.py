@@ -49,6 +49,8 @@ def add_arguments(parser):
     parser.add_argument("--no-studies", action="store_true",
                         help="skip the studies (lambda, physical limit, integrator band, Kp schedule, "
                              "feedforward error, feedforward adaptation)")
+    parser.add_argument("--exhaustive", action="store_true",
+                        help="the standing-error study at every map scale 0.8 ... 1.2 (default: 0.8, 1.0, 1.2)")
     parser.add_argument("--workers", type=int, default=1, help="parallel workers for the verification sweeps")
     parser.add_argument("--scheduler", nargs="?", const="local", metavar="ADDRESS",
                         help="run the verification sweeps on Dask: alone, a new LocalCluster of --workers processes; "
@@ -89,7 +91,7 @@ def run(args) -> int:
     factory, close = _rig_factory(args)
     try:
         outcome = tune(factory, args.speeds, args.lam, base, args.model, not args.no_studies,
-                       args.workers, args.scheduler, progress, args.step_kPa)
+                       args.workers, args.scheduler, progress, args.step_kPa, args.exhaustive)
     except ValueError as exc:
         raise EcuboostError(f"tune failed: {exc}") from None
     finally:

@@ -43,6 +43,8 @@ class SpeedResult:
 
 ADAPTATION_SECTION = "feedforward_adaptation"
 """Calibration section of the feedforward adaptation."""
+INTEGRAL_SECTION = "integral"
+"""Calibration section of the integral structure without a band."""
 
 
 def reference_levels(duties_pct, boost_kPa, N_rpm, step_kPa=STEP_KPA):
@@ -104,12 +106,13 @@ def band_entry(i_band_kPa):
     return {"N": [float(N) for N in axis], "value": [float(i_band_kPa[N]) for N in axis]}
 
 
-def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, adaptation=None):
+def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, adaptation=None, integral=None):
     """File-layout calibration from ``base`` (Calibration): tuned gains, FF map, Kp ``schedule``, band (kPa or
-    {N rpm: kPa}), adaptation.
+    {N rpm: kPa}), adaptation, integral structure.
 
-    A band or a feedforward adaptation of the base is dropped; ``i_band_kPa`` and ``adaptation``
-    (the ``[feedforward_adaptation]`` table) set them.
+    A band, a feedforward adaptation or an ``[integral]`` section of the base is dropped;
+    ``i_band_kPa``, ``adaptation`` (the ``[feedforward_adaptation]`` table) and ``integral`` (the
+    ``[integral]`` table, which excludes a band) set them.
     """
     speeds = [r.N_rpm for r in results]
     p_ref, N, duty = feedforward.build_map(speeds, [r.duties_pct for r in results], [r.boost_kPa for r in results])
@@ -122,6 +125,10 @@ def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, ada
     d.pop(ADAPTATION_SECTION, None)
     if adaptation is not None:
         d[ADAPTATION_SECTION] = dict(adaptation)
+    d.pop(INTEGRAL_SECTION, None)
+    if integral is not None:
+        d[INTEGRAL_SECTION] = dict(integral)
+        d["pid"].pop("i_band_kPa", None)
     d["feedforward"] = {"p_ref": [float(p) for p in p_ref], "N": [float(n) for n in N],
                         "duty": [[round(float(u), 3) for u in row] for row in duty]}
     return d

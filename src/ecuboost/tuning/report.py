@@ -418,6 +418,8 @@ def _study_sections(outcome):
         out += _speed_band_section(outcome, s["speed_band"])
     if "schedule" in s:
         out += _schedule_section(outcome, s["schedule"], speeds)
+    if "standing" in s:
+        out += s["standing"].markdown()
     if len(outcome.final.select(plant=verify.NOMINAL)) < len(outcome.final):
         out += _variation_section(outcome, speeds)
     return out

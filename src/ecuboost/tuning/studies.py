@@ -50,12 +50,14 @@ def band_text(band) -> str:
 @dataclass(frozen=True)
 class Settings:
     """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa, a
-    {N rpm: kPa} table or None), feedforward adaptation ([feedforward_adaptation] table or None)."""
+    {N rpm: kPa} table or None), feedforward adaptation ([feedforward_adaptation] table or None), integral
+    structure ([integral] table or None: the band's integrator)."""
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
     i_band_kPa: float = None
     adaptation: dict = None
+    integral: dict = None
 
     def but(self, **changes) -> "Settings":
         """These settings with ``changes`` (field = value)."""
@@ -63,7 +65,7 @@ class Settings:
 
     def notes(self, speeds):
         """Provenance text for the calibration's ``notes``."""
-        band = band_text(self.i_band_kPa)
+        band = band_text(self.i_band_kPa) if self.integral is None else "none ([integral] on the predicted error)"
         beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
         adapt = "off" if self.adaptation is None else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
                                                       f"{self.adaptation['band_kPa']:g} kPa, limit "
@@ -85,7 +87,8 @@ class Design:
     def calibration(self, settings: Settings) -> dict:
         """The calibration dict (file layout) of ``settings`` for the tuned speeds."""
         return pipeline.calibration_dict(self.base, self.speeds, settings.lam_s, settings.schedule,
-                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation)
+                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation,
+                                         settings.integral)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
         """Verification cases of ``settings`` on ``plants`` (name → overrides; default nominal), verify.speed_cases options."""

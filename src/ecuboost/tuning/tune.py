@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass, field
 
 from ecuboost.errors import ExperimentRejected
-from ecuboost.tuning import pipeline, studies as plans
+from ecuboost.tuning import pipeline, standing_study, studies as plans
 from ecuboost.tuning.imc import design
 from ecuboost.tuning.study import Rows, Study
 from ecuboost.tuning.sweep import Runner
@@ -125,9 +125,21 @@ def _adaptation(tuning, settings, done, runner, progress):
     return settings, (off, on)
 
 
+def _standing(tuning, settings, done, runner, progress, exhaustive):
+    """Standing-error study of ``settings`` against the same with the [integral] structure; the adopted settings."""
+    adaptation = settings.adaptation and {**settings.adaptation, "settle_s": standing_study.SETTLE_S}
+    candidates = [settings, settings.but(integral=standing_study.integral_section(tuning.speeds), i_band_kPa=None,
+                                         adaptation=adaptation)]
+    progress(f"standing-error study: {len(candidates)} candidates" + (" (exhaustive)" if exhaustive else ""))
+    study = done["standing"] = standing_study.StandingResult(
+        ["integrator band", "[integral]"], [standing_study.run(tuning, c, runner, exhaustive) for c in candidates])
+    return candidates[study.adopted]
+
+
 def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
-         progress=print, step_kPa=pipeline.STEP_KPA) -> TuneOutcome:
-    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator."""
+         progress=print, step_kPa=pipeline.STEP_KPA, exhaustive=False) -> TuneOutcome:
+    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator;
+    ``exhaustive``: the standing-error study at every map scale."""
     timer = _Timer()
     results, skipped = _experiments(rig_factory, speeds_rpm, step_kPa, progress)
     timer.lap("experiments")
@@ -156,6 +168,9 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             done["schedule"] = plans.run_schedule_study(tuning, settings, final, runner)
             if done["schedule"].adopted is not None:
                 settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
+            adopted = _standing(tuning, settings, done, runner, progress, exhaustive)
+            if adopted is not settings:
+                settings, final = adopted, _final(tuning, adopted, plants, runner)
             timer.lap("studies")
     return TuneOutcome(results, settings, tuning.calibration(settings), final, skipped, plant_file, done,
                        timer.timings, adapted if studies else None)

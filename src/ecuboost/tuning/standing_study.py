@@ -1,0 +1,163 @@
+"""The standing-error study in the tune: the tuned integrator band against the [integral] structure, judged by the targets.
+
+Candidates: the calibration the earlier studies chose (its integrator band) and the same with
+``[integral] enabled`` (no band; the integral on the error predicted ``lead_s`` ahead, ``lead_s``
+per speed the identified model's mean response time 2·T·ζ + θ, so that a clean approach to the
+reference leaves the integral where it was). Each runs :mod:`standing`'s level and pull cases;
+:func:`summary` gives per speed the worst overshoot, standing error, settling, oscillation and
+rise ratio after the last repetition, and the pull's largest |e|; :func:`misses` counts the
+cases outside the targets. The candidate with fewer misses is adopted (ties: the worst standing
+error).
+"""
+
+import math
+
+import numpy as np
+
+from ecuboost.tuning import standing
+from ecuboost.tuning.limit import limit_case
+from ecuboost.tuning.verify import Case
+
+TARGETS = {"overshoot_kPa": 5.0, "standing_kPa": 0.5, "rise_ratio": 1.2, "pull_abs_e_kPa": 3.0}
+"""After the last repetition: overshoot, standing error (kPa), up-step rise over the physical limit; pull |e| (kPa)."""
+QUICK_SCALES = (0.8, 1.0, 1.2)
+"""Map scales of the default study; ``exhaustive`` runs standing.MAP_SCALES."""
+INTEGRAL = {"enabled": True, "ki_e1_kPa": 5.0, "ki_e2_kPa": 15.0, "ki_beta": 1.0, "limit_rel": 0.4,
+            "limit_pct": 5.0}
+"""The [integral] candidate (lead_s added per speed)."""
+SETTLE_S = 0.5
+"""feedforward_adaptation.settle_s of the [integral] candidate (s)."""
+
+
+def integral_section(speeds) -> dict:
+    """The [integral] table for the tuned ``speeds`` (pipeline.SpeedResult): INTEGRAL with lead_s = 2·T·ζ + θ (s)."""
+    lead = [round(2.0 * r.model["T"] * r.model["zeta"] + r.model["delay_s"], 3) for r in speeds]
+    return {**INTEGRAL, "lead_s": {"N": [float(r.N_rpm) for r in speeds], "value": lead}}
+
+
+def physical_limits(speeds, cal) -> dict:
+    """Rise time (s, 10–90 %) at the physical limit of every level pair's up step: {(N rpm, low, high): s}."""
+    return {(r.N_rpm, *pair): limit_case(Case(r.N_rpm, pair[0], pair[1], cal))[0]["rise_s"]
+            for r in speeds for pair in standing.level_pairs(r)}
+
+
+def run(design, settings, runner, exhaustive=False) -> dict:
+    """Level and pull rows of ``settings`` (studies.Settings) on ``runner``: {"levels": [...], "pulls": [...]}."""
+    cal = design.calibration(settings)
+    scales = standing.MAP_SCALES if exhaustive else QUICK_SCALES
+    levels = runner.map(standing.run_level_case, standing.level_cases(design.speeds, cal, scales,
+                                                                     plant_file=design.plant_file))
+    pulls = runner.map(standing.run_pull_case, standing.pull_cases(cal, scales, plant_file=design.plant_file))
+    limits = physical_limits(design.speeds, cal)
+    rows = [row for part in levels for row in part]
+    for row in rows:
+        if row["direction"] == "up":
+            limit = limits[(row["N_rpm"], row["r0_kPa"], row["r1_kPa"])]
+            row["rise_ratio"] = row["rise_s"] / limit if limit > 0 else math.nan
+    return {"levels": rows, "pulls": [row for part in pulls for row in part]}
+
+
+def _missed(row) -> bool:
+    """Tell whether a level row misses a target (overshoot, standing error, oscillation, rise ratio)."""
+    return (not row["overshoot_kPa"] <= TARGETS["overshoot_kPa"] or not row["standing_kPa"] <= TARGETS["standing_kPa"]
+            or row["oscillating"] or (row["direction"] == "up" and not row["rise_ratio"] <= TARGETS["rise_ratio"]))
+
+
+def last(result, adaptation=None) -> list:
+    """The level rows of the last repetition (only adaptation on or off if given)."""
+    return [row for row in result["levels"] if row["repetition"] == standing.REPETITIONS
+            and (adaptation is None or row["adaptation"] == adaptation)]
+
+
+def misses(result) -> int:
+    """Level rows of the last repetition missing a target, plus last pulls with |e| above the target (or unknown)."""
+    pulls = [row for row in result["pulls"] if row["repetition"] == standing.REPETITIONS
+             and not math.isnan(row["pull_abs_e_kPa"]) and row["pull_abs_e_kPa"] > TARGETS["pull_abs_e_kPa"]]
+    return sum(map(_missed, last(result))) + len(pulls)
+
+
+def _worst(values):
+    """Largest finite value of ``values`` (NaN when there is none)."""
+    finite = [v for v in values if not math.isnan(v)]
+    return max(finite) if finite else math.nan
+
+
+def summary(result) -> list:
+    """Per speed and adaptation (off, on) after the last repetition: worst overshoot, standing error, settling (s;
+    NaN when a level never settled), oscillating levels, worst rise ratio, misses / levels."""
+    table = []
+    for N in sorted({row["N_rpm"] for row in result["levels"]}):
+        for adaptation in (False, True):
+            rows = [row for row in last(result, adaptation) if row["N_rpm"] == N]
+            settling = [row["settling_s"] for row in rows]
+            table.append({"N_rpm": N, "adaptation": adaptation,
+                          "overshoot_kPa": max(row["overshoot_kPa"] for row in rows),
+                          "standing_kPa": max(row["standing_kPa"] for row in rows),
+                          "settling_s": math.nan if any(map(math.isnan, settling)) else max(settling),
+                          "oscillating": sum(row["oscillating"] for row in rows),
+                          "rise_ratio": _worst([row["rise_ratio"] for row in rows if row["direction"] == "up"]),
+                          "missed": sum(map(_missed, rows)), "levels": len(rows)})
+    return table
+
+
+def pull_summary(result) -> list:
+    """Per map scale and adaptation: the pull's largest |e| after reaching the reference, first and last pull (kPa)."""
+    rows = result["pulls"]
+    return [{"map_scale": scale, "adaptation": adaptation,
+             **{f"pull{k}_abs_e_kPa": next(r["pull_abs_e_kPa"] for r in rows if r["map_scale"] == scale
+                                           and r["adaptation"] == adaptation and r["repetition"] == k)
+                for k in (1, standing.REPETITIONS)}}
+            for scale in sorted({r["map_scale"] for r in rows}) for adaptation in (False, True)]
+
+
+def choose(results) -> int:
+    """Index of the adopted candidate: fewest misses, then the smallest worst standing error."""
+    return min(range(len(results)), key=lambda i: (misses(results[i]),
+                                                  float(np.max([r["standing_kPa"] for r in last(results[i])]))))
+
+
+def _cell(value, digits=2):
+    """Table text of a number (n/a for NaN)."""
+    return "n/a" if isinstance(value, float) and math.isnan(value) else f"{value:.{digits}f}"
+
+
+class StandingResult:
+    """The study's outcome: candidate names, their results (:func:`run`), the adopted index; report and JSON forms."""
+
+    def __init__(self, candidates, results):
+        self.candidates, self.results = candidates, results
+        self.adopted = choose(results)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: per candidate the summary, the pull summary, the misses and every row; the adopted index."""
+        return {"candidates": self.candidates, "adopted": self.adopted, "targets": TARGETS,
+                "results": [{"summary": summary(r), "pulls": pull_summary(r), "misses": misses(r),
+                             "levels": [{k: (v if isinstance(v, (bool, str)) else float(v)) for k, v in row.items()}
+                                        for row in r["levels"]],
+                             "pull_rows": r["pulls"]} for r in self.results]}
+
+    def markdown(self) -> list:
+        """Report lines: per candidate the per-speed table and the pull table, the adopted one named."""
+        lines = ["## Standing-error study", "",
+                 f"Every tuned speed × reachable level pairs (both starts) × whole-map scale × adaptation off/on, "
+                 f"{standing.REPETITIONS} up/down repetitions of {standing.HOLD_S:g} s per level; the pull holds "
+                 f"{standing.PULL_KPA:g} kPa from {standing.PULL_FROM_RPM:.0f} to {standing.PULL_TO_RPM:.0f} rpm in "
+                 f"{standing.PULL_S:g} s. Targets after the last repetition: overshoot ≤ "
+                 f"{TARGETS['overshoot_kPa']:g} kPa, standing error (mean |e|, last {standing.TAIL_S:g} s) ≤ "
+                 f"{TARGETS['standing_kPa']:g} kPa, no oscillation, up-step rise ≤ {TARGETS['rise_ratio']:g}× the "
+                 f"physical limit; pull |e| ≤ {TARGETS['pull_abs_e_kPa']:g} kPa once reached. Adopted: "
+                 f"**{self.candidates[self.adopted]}**.", ""]
+        for name, result in zip(self.candidates, self.results):
+            rows = [[f"{s['N_rpm']:.0f}", "on" if s["adaptation"] else "off", _cell(s["overshoot_kPa"]),
+                     _cell(s["standing_kPa"]), _cell(s["settling_s"]), str(s["oscillating"]), _cell(s["rise_ratio"]),
+                     f"{s['missed']}/{s['levels']}"] for s in summary(result)]
+            pulls = [[f"{p['map_scale']:g}", "on" if p["adaptation"] else "off",
+                      _cell(p["pull1_abs_e_kPa"]), _cell(p[f"pull{standing.REPETITIONS}_abs_e_kPa"])]
+                     for p in pull_summary(result)]
+            lines += [f"### {name}: {misses(result)} cases miss a target", "",
+                      "| N rpm | adaptation | worst overshoot kPa | worst standing kPa | worst settling s | "
+                      "oscillating | worst rise ratio | missed |", "|---|---|---|---|---|---|---|---|",
+                      *["| " + " | ".join(r) + " |" for r in rows], "",
+                      "| map scale | adaptation | pull 1 max abs(e) kPa | last pull max abs(e) kPa |",
+                      "|---|---|---|---|", *["| " + " | ".join(r) + " |" for r in pulls], ""]
+        return lines
