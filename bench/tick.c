@@ -79,13 +79,13 @@ static int pushes_into_limit(const double *p, double u, double step)
 
 /* The integral term: bounded, on the predicted error e + lead*d_filt (integral.enabled), or banded (pid.i_band_kPa), both with conditional integration. */
 static double integrate(const double *p, const double *s, double e, double N, double u_rest, double u_ff,
-                        double d_filt)
+                        double d_filt, double held_s)
 {
     double mag = fabs(e), i = s[S_I];
     if (p[P_INT_ON] != 0.0) {
         double predicted = e + gain_at(p, P_I_LEAD_OFF, P_I_LEAD_LEN, N) * d_filt;
-        double step = gain_at(p, P_KI_OFF, P_KI_LEN, N) * schedule_factor(mag, p[P_KI_E1], p[P_KI_E2], p[P_KI_BETA])
-                      * p[P_TS] * predicted;
+        double factor = held_s >= p[P_KI_AFTER] ? schedule_factor(mag, p[P_KI_E1], p[P_KI_E2], p[P_KI_BETA]) : 1.0;
+        double step = gain_at(p, P_KI_OFF, P_KI_LEN, N) * factor * p[P_TS] * predicted;
         if (!pushes_into_limit(p, u_rest + i, step)) i += step;
         double bound = p[P_I_LIM_REL] * (u_ff > 0.0 ? u_ff : 0.0) + p[P_I_LIM_PCT];
         double lo = -bound > p[P_U_LO] - u_ff ? -bound : p[P_U_LO] - u_ff;
@@ -98,13 +98,11 @@ static double integrate(const double *p, const double *s, double e, double N, do
     return i + step;
 }
 
-/* Advance the adaptation's settle timer; tell whether |e| and the reference's move stayed within band_kPa for settle_s. */
-static int settled_on_target(const double *p, double *s, double r, double e)
+/* Time r has stayed within feedforward_adaptation.band_kPa of where it last moved to (0 when it moves now). */
+static double reference_held_s(const double *p, const double *s, double r)
 {
-    double band = p[P_ADAPT_BAND];
-    if (fabs(r - s[S_R_HELD]) > band || fabs(e) > band) { s[S_R_HELD] = r; s[S_R_TIME] = 0.0; }
-    else s[S_R_TIME] += p[P_TS];
-    return s[S_R_TIME] >= p[P_ADAPT_SETTLE];
+    if (fabs(r - s[S_R_HELD]) > p[P_ADAPT_BAND]) return 0.0;
+    return s[S_R_TIME] + p[P_TS];
 }
 
 static int input_faults(double x, double lo, double hi, int bit_nonfinite, int bit_range)
@@ -150,18 +148,21 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     double step_d = s[S_RESTART] != 0.0 ? 0.0 : e_d - s[S_ED_PREV];
     double d_filt = (tf * s[S_D] + step_d) / (tf + p[P_TS]);
     double d = gain_at(p, P_KD_OFF, P_KD_LEN, N) * d_filt;
-    double i = integrate(p, s, e, N, u_ff + pt + d, u_ff, d_filt);
+    double held_s = reference_held_s(p, s, r);
+    double i = integrate(p, s, e, N, u_ff + pt + d, u_ff, d_filt, held_s);
     /* output */
     double u = u_ff + pt + i + d, sat = 0.0;
     if (!isfinite(u)) return fail_safe(p, s, out, FAULT_NUMERIC);
     if (u >= p[P_U_HI]) { u = p[P_U_HI]; sat = 1.0; }
     else if (u <= p[P_U_LO]) { u = p[P_U_LO]; sat = -1.0; }
     /* adaptation */
-    if (adapt && settled_on_target(p, s, r, e) && sat == 0.0) {
+    if (adapt && held_s >= p[P_ADAPT_SETTLE] && sat == 0.0 && mag <= p[P_ADAPT_BAND]) {
         double moved = learn(p, s, i * p[P_ADAPT_RATE] * p[P_TS], col, row);
         i -= moved; u_ff += moved; learned += moved;
     }
     s[S_I] = i; s[S_D] = d_filt; s[S_ED_PREV] = e_d; s[S_RESTART] = 0.0;
+    if (held_s == 0.0) s[S_R_HELD] = r;
+    s[S_R_TIME] = held_s;
     out[OUT_U] = u; out[OUT_U_FF] = u_ff; out[OUT_P] = pt; out[OUT_I] = i;
     out[OUT_D] = d; out[OUT_KP] = kp; out[OUT_SAT] = sat; out[OUT_FAULT] = 0.0; out[OUT_FF_LEARN] = learned;
     return u;

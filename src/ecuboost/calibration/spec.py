@@ -117,6 +117,9 @@ FIELDS = (
     Field("integral.ki_beta", "ki_beta", "", Number(minimum=0.0),
           "integral gain factor at large errors (MED17-style: > 1 integrates faster far from target)", default=1.0,
           packed=("KI_BETA",)),
+    Field("integral.ki_after_s", "ki_after_s", "s", Number(minimum=0.0),
+          "the |e| schedule of Ki acts once the reference has stayed within feedforward_adaptation.band_kPa for "
+          "ki_after_s (before: Ki)", default=0.0, packed=("KI_AFTER",)),
     Field("integral.lead_s", "i_lead_s", "s", GainRule(),
           "integrate the error predicted lead_s ahead, e + lead_s*d_n (d_n of eq. 3.4): a clean approach to the "
           "reference leaves the integral where it was (0: integrate e)", default=Gain((), (0.0,)), packed=("I_LEAD",)),
@@ -143,7 +146,7 @@ FIELDS = (
     Field("feedforward_adaptation.limit_pct", "adapt_limit_pct", "%", Number(minimum=0.0, maximum=100.0),
           "bound of each learned cell: -limit_pct ... +limit_pct", default=10.0, packed=("ADAPT_LIMIT",)),
     Field("feedforward_adaptation.settle_s", "adapt_settle_s", "s", Number(minimum=0.0),
-          "learn only once |e| and the reference's move have stayed within band_kPa for settle_s (no learning in transients)",
+          "learn only once the reference has stayed within band_kPa for settle_s (no learning in reference transients)",
           default=0.0, packed=("ADAPT_SETTLE",)),
     Field("protection.overboost_kPa", "overboost_kPa", "kPa", Number(),
           "measured boost above this forces failsafe_duty ...", packed=("OVERBOOST",)),

@@ -29,7 +29,7 @@ STATE_SLOTS = (
     ("ED_PREV", "kPa", "previous derivative input e_d = beta_d*r - y"),
     ("RESTART", "-", "1: the next valid tick restarts the derivative memory (start, after a fault)"),
     ("OVERBOOST", "-", "1: overboost latched"),
-    ("R_HELD", "kPa", "reference the adaptation's settle timer started from"),
+    ("R_HELD", "kPa", "reference where it last moved by more than feedforward_adaptation.band_kPa"),
     ("R_TIME", "s", "time the reference has stayed within feedforward_adaptation.band_kPa of R_HELD"),
 )
 """Controller memory slots S_<name>: name, unit, meaning; the learned table follows them."""
@@ -66,41 +66,42 @@ P_INT_ON = 8
 P_KI_E1 = 9
 P_KI_E2 = 10
 P_KI_BETA = 11
-P_I_LIM_REL = 12
-P_I_LIM_PCT = 13
-P_ADAPT_ON = 14
-P_ADAPT_RATE = 15
-P_ADAPT_BAND = 16
-P_ADAPT_LIMIT = 17
-P_ADAPT_SETTLE = 18
-P_OVERBOOST = 19
-P_OB_HYST = 20
-P_FAILSAFE = 21
-P_Y_MIN = 22
-P_Y_MAX = 23
-P_R_MIN = 24
-P_R_MAX = 25
-P_N_MIN = 26
-P_N_MAX = 27
-P_KP_OFF = 28
-P_KP_LEN = 29
-P_KI_OFF = 30
-P_KI_LEN = 31
-P_KD_OFF = 32
-P_KD_LEN = 33
-P_TF_OFF = 34
-P_TF_LEN = 35
-P_I_BAND_OFF = 36
-P_I_BAND_LEN = 37
-P_I_LEAD_OFF = 38
-P_I_LEAD_LEN = 39
-P_FF_P_OFF = 40
-P_FF_P_LEN = 41
-P_FF_N_OFF = 42
-P_FF_N_LEN = 43
-P_FF_DUTY_OFF = 44
-P_FF_DUTY_LEN = 45
-P_LAYOUT = 46
+P_KI_AFTER = 12
+P_I_LIM_REL = 13
+P_I_LIM_PCT = 14
+P_ADAPT_ON = 15
+P_ADAPT_RATE = 16
+P_ADAPT_BAND = 17
+P_ADAPT_LIMIT = 18
+P_ADAPT_SETTLE = 19
+P_OVERBOOST = 20
+P_OB_HYST = 21
+P_FAILSAFE = 22
+P_Y_MIN = 23
+P_Y_MAX = 24
+P_R_MIN = 25
+P_R_MAX = 26
+P_N_MIN = 27
+P_N_MAX = 28
+P_KP_OFF = 29
+P_KP_LEN = 30
+P_KI_OFF = 31
+P_KI_LEN = 32
+P_KD_OFF = 33
+P_KD_LEN = 34
+P_TF_OFF = 35
+P_TF_LEN = 36
+P_I_BAND_OFF = 37
+P_I_BAND_LEN = 38
+P_I_LEAD_OFF = 39
+P_I_LEAD_LEN = 40
+P_FF_P_OFF = 41
+P_FF_P_LEN = 42
+P_FF_N_OFF = 43
+P_FF_N_LEN = 44
+P_FF_DUTY_OFF = 45
+P_FF_DUTY_LEN = 46
+P_LAYOUT = 47
 # state slots S_<name> of STATE_SLOTS
 S_I = 0
 S_D = 1

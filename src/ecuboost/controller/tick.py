@@ -27,7 +27,7 @@ from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
     OUT_U_FF, P_ADAPT_BAND, P_ADAPT_ON, P_ADAPT_RATE, P_ADAPT_SETTLE, P_I_LIM_PCT, P_I_LIM_REL, P_INT_ON,
-    P_I_LEAD_LEN, P_I_LEAD_OFF, P_KI_BETA, P_KI_E1, P_KI_E2, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
+    P_I_LEAD_LEN, P_I_LEAD_OFF, P_KI_AFTER, P_KI_BETA, P_KI_E1, P_KI_E2, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
     P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN, P_FF_P_OFF, P_I_BAND_LEN, P_I_BAND_OFF, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF,
     P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN, P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX,
     P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I,
@@ -137,11 +137,13 @@ def banded_integral(params, state, e_kPa, N_rpm, u_rest):
 
 
 @kernel
-def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s):
+def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
     """Return I_n = I_(n-1) + Ki*f(|e|)*Ts*(e + lead*d_n) (%) at every error (d_n kPa/s of eq. 3.4), held while
     u_rest + I_(n-1) (%) is at the limit the step pushes to, then bounded to |I| <= limit_rel*u_ff + limit_pct and
-    u_lo - u_ff <= I <= u_hi - u_ff (u_ff %)."""
-    factor = schedule_factor(abs(e_kPa), params[P_KI_E1], params[P_KI_E2], params[P_KI_BETA])
+    u_lo - u_ff <= I <= u_hi - u_ff (u_ff %); f = 1 until the reference has been held ki_after_s (held_s s)."""
+    factor = 1.0
+    if held_s >= params[P_KI_AFTER]:
+        factor = schedule_factor(abs(e_kPa), params[P_KI_E1], params[P_KI_E2], params[P_KI_BETA])
     predicted = e_kPa + gain_at(params, P_I_LEAD_OFF, P_I_LEAD_LEN, N_rpm) * d_kPa_s
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * factor * params[P_TS] * predicted
     i = state[S_I]
@@ -153,24 +155,20 @@ def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s):
 
 
 @kernel
-def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s):
+def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
     """Return the integral term I_n (%): ``bounded_integral`` with [integral] enabled, else ``banded_integral``."""
     if params[P_INT_ON] != 0.0:
-        return bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s)
+        return bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s)
     return banded_integral(params, state, e_kPa, N_rpm, u_rest)
 
 
 @kernel
-def settled_on_target(params, state, r_kPa, e_kPa):
-    """Advance the adaptation's settle timer on reference r and error e (kPa); tell whether |e| and the reference's
-    move have stayed within band_kPa for at least settle_s (s)."""
-    band = params[P_ADAPT_BAND]
-    if abs(r_kPa - state[S_R_HELD]) > band or abs(e_kPa) > band:
-        state[S_R_HELD] = r_kPa
-        state[S_R_TIME] = 0.0
-    else:
-        state[S_R_TIME] += params[P_TS]
-    return state[S_R_TIME] >= params[P_ADAPT_SETTLE]
+def reference_held_s(params, state, r_kPa):
+    """Return the time (s) reference r (kPa) has stayed within feedforward_adaptation.band_kPa of where it last moved
+    to, this tick included; 0 when it moves now."""
+    if abs(r_kPa - state[S_R_HELD]) > params[P_ADAPT_BAND]:
+        return 0.0
+    return state[S_R_TIME] + params[P_TS]
 
 
 @kernel
@@ -207,7 +205,8 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     e_d = params[P_BETA_D] * r_kPa - y_kPa
     d_filt = filtered_derivative(params, state, e_d, N_rpm)
     d = gain_at(params, P_KD_OFF, P_KD_LEN, N_rpm) * d_filt
-    i = integrate(params, state, e, N_rpm, u_ff + p + d, u_ff, d_filt)
+    held_s = reference_held_s(params, state, r_kPa)
+    i = integrate(params, state, e, N_rpm, u_ff + p + d, u_ff, d_filt, held_s)
     # output: clamp to [u_lo, u_hi] (at a limit counts as saturated), then commit the memory
     u = u_ff + p + i + d
     if not math.isfinite(u):
@@ -220,7 +219,8 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
         u = params[P_U_LO]
         sat = -1.0
     # adaptation: settled on target, unsaturated and fault-free, a share of the integral moves into the table
-    if params[P_ADAPT_ON] != 0.0 and settled_on_target(params, state, r_kPa, e) and sat == 0.0:
+    if params[P_ADAPT_ON] != 0.0 and held_s >= params[P_ADAPT_SETTLE] and sat == 0.0 and abs(
+            e) <= params[P_ADAPT_BAND]:
         moved = learn(params, state, i * params[P_ADAPT_RATE] * params[P_TS], j0, j1, fx, i0, i1, fy)
         i -= moved
         u_ff += moved
@@ -229,6 +229,9 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     state[S_D] = d_filt
     state[S_ED_PREV] = e_d
     state[S_RESTART] = 0.0
+    if held_s == 0.0:
+        state[S_R_HELD] = r_kPa
+    state[S_R_TIME] = held_s
     out[OUT_U] = u
     out[OUT_U_FF] = u_ff
     out[OUT_P] = p
