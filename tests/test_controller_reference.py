@@ -20,10 +20,11 @@ def test_the_recorded_inputs_are_the_generators():
 @pytest.mark.parametrize("extra", [{}, "explicit_defaults"], ids=["as_recorded", "new_keys_at_their_defaults"])
 def test_outputs_and_final_state_are_identical(variant, extra):
     cal = controller_calibration().updated(VARIANTS[variant])
-    if extra:   # the keys added since, given explicitly: kp_beta_neg = kp_beta, adaptation off (other keys any)
+    if extra:   # the keys added since, given explicitly: kp_beta_neg = kp_beta, adaptation and integral off (others any)
         cal = cal.updated({"gain_schedule": {"kp_beta_neg": cal.kp_beta},
                            "feedforward_adaptation": {"enabled": False, "rate_per_s": 5.0, "band_kPa": 50.0,
-                                                      "limit_pct": 30.0}})
+                                                      "limit_pct": 30.0, "settle_s": 2.0},
+                           "integral": {"enabled": False, "ki_beta": 4.0, "lead_s": 0.3, "limit_pct": 3.0}})
     outs, state = record(cal)
     expected_out, expected_state = RECORDED[variant + "_out"], RECORDED[variant + "_state"]
     width = expected_out.shape[1]

@@ -22,11 +22,12 @@ TARGETS = {"overshoot_kPa": 5.0, "standing_kPa": 0.5, "rise_ratio": 1.2, "pull_a
 """After the last repetition: overshoot, standing error (kPa), up-step rise over the physical limit; pull |e| (kPa)."""
 QUICK_SCALES = (0.8, 1.0, 1.2)
 """Map scales of the default study; ``exhaustive`` runs standing.MAP_SCALES."""
-INTEGRAL = {"enabled": True, "ki_e1_kPa": 5.0, "ki_e2_kPa": 15.0, "ki_beta": 1.0, "limit_rel": 0.4,
-            "limit_pct": 5.0}
-"""The [integral] candidate (lead_s added per speed)."""
-SETTLE_S = 0.5
-"""feedforward_adaptation.settle_s of the [integral] candidate (s)."""
+INTEGRAL = {"enabled": True, "ki_e1_kPa": 2.0, "ki_e2_kPa": 8.0, "ki_beta": 3.0, "ki_after_s": 1.0,
+            "limit_rel": 0.4, "limit_pct": 5.0}
+"""The [integral] candidate (lead_s added per speed): Ki tripled from 8 kPa of error once the reference has been
+held 1 s (MED17-style), |I| <= 40 % of the feedforward + 5 %."""
+ADAPTATION = {"settle_s": 1.0, "band_kPa": 5.0}
+"""[feedforward_adaptation] keys of the [integral] candidate: learn 1 s after a reference move, within 5 kPa."""
 
 
 def integral_section(speeds) -> dict:
