@@ -98,10 +98,10 @@ static double integrate(const double *p, const double *s, double e, double N, do
     return i + step;
 }
 
-/* Time r has stayed within feedforward_adaptation.band_kPa of where it last moved to (0 when it moves now). */
-static double reference_held_s(const double *p, const double *s, double r)
+/* Time r and N have stayed within the adaptation's band_kPa, band_rpm of where they last moved to (0 on a move). */
+static double reference_held_s(const double *p, const double *s, double r, double N)
 {
-    if (fabs(r - s[S_R_HELD]) > p[P_ADAPT_BAND]) return 0.0;
+    if (fabs(r - s[S_R_HELD]) > p[P_ADAPT_BAND] || fabs(N - s[S_N_HELD]) > p[P_ADAPT_BAND_N]) return 0.0;
     return s[S_R_TIME] + p[P_TS];
 }
 
@@ -148,7 +148,7 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
     double step_d = s[S_RESTART] != 0.0 ? 0.0 : e_d - s[S_ED_PREV];
     double d_filt = (tf * s[S_D] + step_d) / (tf + p[P_TS]);
     double d = gain_at(p, P_KD_OFF, P_KD_LEN, N) * d_filt;
-    double held_s = reference_held_s(p, s, r);
+    double held_s = reference_held_s(p, s, r, N);
     double i = integrate(p, s, e, N, u_ff + pt + d, u_ff, d_filt, held_s);
     /* output */
     double u = u_ff + pt + i + d, sat = 0.0;
@@ -161,7 +161,7 @@ double tick(const double *p, double *s, double *out, double r, double y, double 
         i -= moved; u_ff += moved; learned += moved;
     }
     s[S_I] = i; s[S_D] = d_filt; s[S_ED_PREV] = e_d; s[S_RESTART] = 0.0;
-    if (held_s == 0.0) s[S_R_HELD] = r;
+    if (held_s == 0.0) { s[S_R_HELD] = r; s[S_N_HELD] = N; }
     s[S_R_TIME] = held_s;
     out[OUT_U] = u; out[OUT_U_FF] = u_ff; out[OUT_P] = pt; out[OUT_I] = i;
     out[OUT_D] = d; out[OUT_KP] = kp; out[OUT_SAT] = sat; out[OUT_FAULT] = 0.0; out[OUT_FF_LEARN] = learned;

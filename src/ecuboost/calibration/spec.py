@@ -145,6 +145,9 @@ FIELDS = (
           packed=("ADAPT_BAND",)),
     Field("feedforward_adaptation.limit_pct", "adapt_limit_pct", "%", Number(minimum=0.0, maximum=100.0),
           "bound of each learned cell: -limit_pct ... +limit_pct", default=10.0, packed=("ADAPT_LIMIT",)),
+    Field("feedforward_adaptation.band_rpm", "adapt_band_rpm", "rpm", Number(above=0.0),
+          "a speed move beyond band_rpm restarts the hold of settle_s (and of integral.ki_after_s) like a "
+          "reference move beyond band_kPa (absent: only the reference)", default=math.inf, packed=("ADAPT_BAND_N",)),
     Field("feedforward_adaptation.settle_s", "adapt_settle_s", "s", Number(minimum=0.0),
           "learn only once the reference has stayed within band_kPa for settle_s (no learning in reference transients)",
           default=0.0, packed=("ADAPT_SETTLE",)),

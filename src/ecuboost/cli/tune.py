@@ -113,7 +113,8 @@ def run(args) -> int:
               f"{g.Ki:7.3f} {g.Kd:7.4f} {up:8.2f} /{down:6.2f}")
     band = band_text(outcome.i_band_kPa)
     beta_neg = outcome.schedule.get("kp_beta_neg", outcome.schedule["kp_beta"])
-    adaptation = "off" if outcome.adaptation is None else f"rate {outcome.adaptation['rate_per_s']:g}/s"
+    adaptation = ("off" if not (outcome.adaptation or {}).get("enabled")
+                  else f"rate {outcome.adaptation['rate_per_s']:g}/s")
     print(f"lambda {outcome.lam_s:g} s; integrator band {band}; kp_beta {outcome.schedule['kp_beta']:g} / "
           f"{beta_neg:g}; feedforward adaptation {adaptation}; calibration {output}; report {report}")
     return 0

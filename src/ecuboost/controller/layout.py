@@ -30,7 +30,8 @@ STATE_SLOTS = (
     ("RESTART", "-", "1: the next valid tick restarts the derivative memory (start, after a fault)"),
     ("OVERBOOST", "-", "1: overboost latched"),
     ("R_HELD", "kPa", "reference where it last moved by more than feedforward_adaptation.band_kPa"),
-    ("R_TIME", "s", "time the reference has stayed within feedforward_adaptation.band_kPa of R_HELD"),
+    ("R_TIME", "s", "time the reference (and speed) have stayed within the adaptation's bands of R_HELD, N_HELD"),
+    ("N_HELD", "rpm", "speed where the reference or the speed last moved beyond the adaptation's bands"),
 )
 """Controller memory slots S_<name>: name, unit, meaning; the learned table follows them."""
 
@@ -73,35 +74,36 @@ P_ADAPT_ON = 15
 P_ADAPT_RATE = 16
 P_ADAPT_BAND = 17
 P_ADAPT_LIMIT = 18
-P_ADAPT_SETTLE = 19
-P_OVERBOOST = 20
-P_OB_HYST = 21
-P_FAILSAFE = 22
-P_Y_MIN = 23
-P_Y_MAX = 24
-P_R_MIN = 25
-P_R_MAX = 26
-P_N_MIN = 27
-P_N_MAX = 28
-P_KP_OFF = 29
-P_KP_LEN = 30
-P_KI_OFF = 31
-P_KI_LEN = 32
-P_KD_OFF = 33
-P_KD_LEN = 34
-P_TF_OFF = 35
-P_TF_LEN = 36
-P_I_BAND_OFF = 37
-P_I_BAND_LEN = 38
-P_I_LEAD_OFF = 39
-P_I_LEAD_LEN = 40
-P_FF_P_OFF = 41
-P_FF_P_LEN = 42
-P_FF_N_OFF = 43
-P_FF_N_LEN = 44
-P_FF_DUTY_OFF = 45
-P_FF_DUTY_LEN = 46
-P_LAYOUT = 47
+P_ADAPT_BAND_N = 19
+P_ADAPT_SETTLE = 20
+P_OVERBOOST = 21
+P_OB_HYST = 22
+P_FAILSAFE = 23
+P_Y_MIN = 24
+P_Y_MAX = 25
+P_R_MIN = 26
+P_R_MAX = 27
+P_N_MIN = 28
+P_N_MAX = 29
+P_KP_OFF = 30
+P_KP_LEN = 31
+P_KI_OFF = 32
+P_KI_LEN = 33
+P_KD_OFF = 34
+P_KD_LEN = 35
+P_TF_OFF = 36
+P_TF_LEN = 37
+P_I_BAND_OFF = 38
+P_I_BAND_LEN = 39
+P_I_LEAD_OFF = 40
+P_I_LEAD_LEN = 41
+P_FF_P_OFF = 42
+P_FF_P_LEN = 43
+P_FF_N_OFF = 44
+P_FF_N_LEN = 45
+P_FF_DUTY_OFF = 46
+P_FF_DUTY_LEN = 47
+P_LAYOUT = 48
 # state slots S_<name> of STATE_SLOTS
 S_I = 0
 S_D = 1
@@ -110,6 +112,7 @@ S_RESTART = 3
 S_OVERBOOST = 4
 S_R_HELD = 5
 S_R_TIME = 6
+S_N_HELD = 7
 # output slots OUT_<name> of OUTPUT_SLOTS
 OUT_U = 0
 OUT_U_FF = 1

@@ -26,12 +26,12 @@ from ecuboost.numeric.compiled import kernel
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,
     FAULT_Y_NONFINITE, FAULT_Y_RANGE, OUT_D, OUT_FAULT, OUT_FF_LEARN, OUT_I, OUT_KP, OUT_P, OUT_SAT, OUT_U,
-    OUT_U_FF, P_ADAPT_BAND, P_ADAPT_ON, P_ADAPT_RATE, P_ADAPT_SETTLE, P_I_LIM_PCT, P_I_LIM_REL, P_INT_ON,
+    OUT_U_FF, P_ADAPT_BAND, P_ADAPT_BAND_N, P_ADAPT_ON, P_ADAPT_RATE, P_ADAPT_SETTLE, P_I_LIM_PCT, P_I_LIM_REL, P_INT_ON,
     P_I_LEAD_LEN, P_I_LEAD_OFF, P_KI_AFTER, P_KI_BETA, P_KI_E1, P_KI_E2, P_BETA_D, P_E1, P_E2, P_FAILSAFE, P_FF_DUTY_OFF,
     P_FF_N_LEN, P_FF_N_OFF, P_FF_P_LEN, P_FF_P_OFF, P_I_BAND_LEN, P_I_BAND_OFF, P_KD_LEN, P_KD_OFF, P_KI_LEN, P_KI_OFF,
     P_KP_BETA, P_KP_BETA_NEG, P_KP_LEN, P_KP_OFF, P_N_MAX, P_N_MIN, P_OB_HYST, P_OVERBOOST, P_R_MAX,
     P_R_MIN, P_TF_LEN, P_TF_OFF, P_TS, P_U_HI, P_U_LO, P_Y_MAX, P_Y_MIN, S_D, S_ED_PREV, S_I,
-    S_LEARNED, S_OVERBOOST, S_R_HELD, S_R_TIME, S_RESTART, STATE_LEN,
+    S_LEARNED, S_N_HELD, S_OVERBOOST, S_R_HELD, S_R_TIME, S_RESTART, STATE_LEN,
 )
 from ecuboost.controller.adaptation import learn
 from ecuboost.numeric.tables import bilinear, interp1, locate
@@ -163,10 +163,10 @@ def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
 
 
 @kernel
-def reference_held_s(params, state, r_kPa):
-    """Return the time (s) reference r (kPa) has stayed within feedforward_adaptation.band_kPa of where it last moved
-    to, this tick included; 0 when it moves now."""
-    if abs(r_kPa - state[S_R_HELD]) > params[P_ADAPT_BAND]:
+def reference_held_s(params, state, r_kPa, N_rpm):
+    """Return the time (s) reference r (kPa) and speed N (rpm) have stayed within feedforward_adaptation.band_kPa and
+    band_rpm of where they last moved to, this tick included; 0 when one moves now."""
+    if abs(r_kPa - state[S_R_HELD]) > params[P_ADAPT_BAND] or abs(N_rpm - state[S_N_HELD]) > params[P_ADAPT_BAND_N]:
         return 0.0
     return state[S_R_TIME] + params[P_TS]
 
@@ -205,7 +205,7 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     e_d = params[P_BETA_D] * r_kPa - y_kPa
     d_filt = filtered_derivative(params, state, e_d, N_rpm)
     d = gain_at(params, P_KD_OFF, P_KD_LEN, N_rpm) * d_filt
-    held_s = reference_held_s(params, state, r_kPa)
+    held_s = reference_held_s(params, state, r_kPa, N_rpm)
     i = integrate(params, state, e, N_rpm, u_ff + p + d, u_ff, d_filt, held_s)
     # output: clamp to [u_lo, u_hi] (at a limit counts as saturated), then commit the memory
     u = u_ff + p + i + d
@@ -231,6 +231,7 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
     state[S_RESTART] = 0.0
     if held_s == 0.0:
         state[S_R_HELD] = r_kPa
+        state[S_N_HELD] = N_rpm
     state[S_R_TIME] = held_s
     out[OUT_U] = u
     out[OUT_U_FF] = u_ff

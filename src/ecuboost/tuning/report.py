@@ -274,7 +274,9 @@ def _ff_section(outcome, study, speeds):
 
 
 def _adaptation_name(a):
-    """Short name of a [feedforward_adaptation] table ``a``."""
+    """Short name of a [feedforward_adaptation] table ``a`` ("off" for None or enabled = false)."""
+    if not (a or {}).get("enabled"):
+        return "off"
     return f"rate {a['rate_per_s']:g}/s, band {a['band_kPa']:g} kPa, limit {a['limit_pct']:g} %"
 
 
@@ -434,7 +436,7 @@ def write_report(outcome, directory, calibration_path):
              f"kp_beta = {outcome.schedule['kp_beta']:g}, "
              f"kp_beta_neg = {outcome.schedule.get('kp_beta_neg', outcome.schedule['kp_beta']):g}; integrator band "
              f"{plans.band_text(outcome.i_band_kPa)}; feedforward "
-             f"adaptation {'off' if outcome.adaptation is None else _adaptation_name(outcome.adaptation)}.", "",
+             f"adaptation {_adaptation_name(outcome.adaptation)}.", "",
              "## Identified models and IMC-PID gains (eq. 3.2, 3.3)", "",
              "Mean of the accepted up and down duty steps (denominator coefficients T², 2Tζ averaged).", "",
              _identification_table(outcome), "",

@@ -73,13 +73,13 @@ class PullCase:
 
 def scaled_map(cal: dict, scale, adaptation) -> Calibration:
     """The Calibration of ``cal`` with every feedforward duty times ``scale`` (clipped to u_lo..u_hi), adaptation
-    switched on or off (off: the section dropped)."""
+    switched on or off (off: ``enabled = false``, its hold bands kept: they also time integral.ki_after_s)."""
     lo, hi = cal["pid"]["u_lo"], cal["pid"]["u_hi"]
     ff = cal["feedforward"]
     duty = np.clip(np.asarray(ff["duty"], dtype=np.float64) * scale, lo, hi).tolist()
     doc = {**cal, "feedforward": {**ff, "duty": duty}}
-    if not adaptation:
-        doc.pop("feedforward_adaptation", None)
+    if "feedforward_adaptation" in doc:
+        doc["feedforward_adaptation"] = {**doc["feedforward_adaptation"], "enabled": bool(adaptation)}
     return Calibration.from_dict(doc, "standing-error case")
 
 

@@ -26,8 +26,9 @@ INTEGRAL = {"enabled": True, "ki_e1_kPa": 2.0, "ki_e2_kPa": 8.0, "ki_beta": 3.0,
             "limit_rel": 0.4, "limit_pct": 5.0}
 """The [integral] candidate (lead_s added per speed): Ki tripled from 8 kPa of error once the reference has been
 held 1 s (MED17-style), |I| <= 40 % of the feedforward + 5 %."""
-ADAPTATION = {"settle_s": 1.0, "band_kPa": 5.0}
-"""[feedforward_adaptation] keys of the [integral] candidate: learn 1 s after a reference move, within 5 kPa."""
+ADAPTATION = {"settle_s": 1.0, "band_kPa": 5.0, "band_rpm": 100.0}
+"""[feedforward_adaptation] keys of the [integral] candidate: learn 1 s after the reference moved (> 5 kPa) or the
+speed (> 100 rpm: not on a pull), within 5 kPa of it."""
 
 
 def integral_section(speeds) -> dict:

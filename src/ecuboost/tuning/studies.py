@@ -67,13 +67,16 @@ class Settings:
         """Provenance text for the calibration's ``notes``."""
         band = band_text(self.i_band_kPa) if self.integral is None else "none ([integral] on the predicted error)"
         beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
-        adapt = "off" if self.adaptation is None else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
+        adapt = "off" if not (self.adaptation or {}).get("enabled") else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
                                                       f"{self.adaptation['band_kPa']:g} kPa, limit "
                                                       f"{self.adaptation['limit_pct']:g} %")
+        integral = "" if self.integral is None else (f"; [integral] Ki x{self.integral['ki_beta']:g} beyond "
+                                                     f"{self.integral['ki_e2_kPa']:g} kPa, bound "
+                                                     f"{self.integral['limit_rel']:g} u_ff + {self.integral['limit_pct']:g} %")
         return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {self.lam_s:g} s from duty steps at "
                 f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = "
                 f"{self.schedule['kp_beta']:g}, kp_beta_neg = {beta_neg:g}; integrator band {band}; "
-                f"feedforward adaptation {adapt}")
+                f"feedforward adaptation {adapt}{integral}")
 
 
 @dataclass(frozen=True)

@@ -127,7 +127,7 @@ def _adaptation(tuning, settings, done, runner, progress):
 
 def _standing(tuning, settings, done, runner, progress, exhaustive):
     """Standing-error study of ``settings`` against the same with the [integral] structure; the adopted settings."""
-    adaptation = settings.adaptation and {**settings.adaptation, **standing_study.ADAPTATION}
+    adaptation = {**(settings.adaptation or {"enabled": False}), **standing_study.ADAPTATION}
     candidates = [settings, settings.but(integral=standing_study.integral_section(tuning.speeds), i_band_kPa=None,
                                          adaptation=adaptation)]
     progress(f"standing-error study: {len(candidates)} candidates" + (" (exhaustive)" if exhaustive else ""))
