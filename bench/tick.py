@@ -3,8 +3,9 @@
 (a) ns per tick inside a compiled loop of 10^6 ticks, against the same tick in C (bench/tick.c,
     compiled here with gcc -O2); (b) ns per tick called from Python one tick at a time, as a bus
     loop pays it, against (c) simple-pid's PID with the same gains on the same inputs. (a) and (b)
-    run with feedforward adaptation off (the shipped calibration) and on ("adaptation_on"); the
-    duties and final states of the compiled and the C tick are compared in both.
+    run with the shipped calibration's feedforward adaptation off, on ("adaptation_on"), and with the
+    banded integrator instead of [integral] ("banded_integrator"); the duties and final states of the
+    compiled and the C tick are compared in each.
 Run: python bench/tick.py [--ticks N]
 """
 
@@ -27,6 +28,7 @@ from ecuboost.controller import S_LEARNED, Controller, layout, new_outputs, new_
 
 C_SOURCE = Path(__file__).with_name("tick.c")
 PYTHON_TICKS = 200_000
+A_OVER_C_MAX = 1.1
 REPEATS = 7
 
 
@@ -77,6 +79,16 @@ def adapting(cal):
     """Return ``cal`` with feedforward adaptation on, its band wide enough that the inputs learn often."""
     return cal.updated({"feedforward_adaptation": {"enabled": True, "rate_per_s": 0.5, "band_kPa": 10.0,
                                                    "limit_pct": 5.0}})
+
+
+def variants(cal):
+    """The calibrations timed: name → Calibration (the shipped one without adaptation, with it, and the banded
+    integrator instead of [integral])."""
+    plain = cal.updated({"feedforward_adaptation": {"enabled": False}})
+    banded = plain.to_dict()
+    banded.pop("integral", None)
+    banded["pid"]["i_band_kPa"] = 8.0
+    return {"off": plain, "on": adapting(cal), "band": type(cal).from_dict(banded, "banded integrator")}
 
 
 def compiled_against_c(c, cal, r, y, N):
@@ -135,9 +147,9 @@ def main():
     m = min(n, PYTHON_TICKS)
     with tempfile.TemporaryDirectory() as tmp:
         c = build_c(tmp)
-        loops = {name: compiled_against_c(c, variant, r, y, N) for name, variant in (("off", cal), ("on", adapting(cal)))}
+        loops = {name: compiled_against_c(c, variant, r, y, N) for name, variant in variants(cal).items()}
     gcc = subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    calls = {name: python_calls(variant, r[:m], y[:m], N[:m]) for name, variant in (("off", cal), ("on", adapting(cal)))}
+    calls = {name: python_calls(variant, r[:m], y[:m], N[:m]) for name, variant in variants(cal).items()}
 
     rl, yl = r[:m].tolist(), y[:m].tolist()
     pid = PID(cal.Kp.value[0], cal.Ki.value[0], cal.Kd.value[0], setpoint=rl[0],
@@ -158,12 +170,14 @@ def main():
         "b_controller_step_ns_per_tick": round(calls["off"][1], 1),
         "simple_pid_ns_per_tick": round(ns_simple, 1),
         "simple_pid_over_b": round(ns_simple / ns_b, 2),
-        "adaptation_on": {**loops["on"], "b_python_call_ns_per_tick": round(calls["on"][0], 1),
-                          "b_controller_step_ns_per_tick": round(calls["on"][1], 1)},
-        "targets": {"a_over_c_max": 1.5, "b_ns_max": 1000, "simple_pid_over_b_min": 2.0},
+        **{key: {**loops[name], "b_python_call_ns_per_tick": round(calls[name][0], 1),
+                 "b_controller_step_ns_per_tick": round(calls[name][1], 1)}
+           for name, key in (("on", "adaptation_on"), ("band", "banded_integrator"))},
+        "targets": {"a_over_c_max": A_OVER_C_MAX, "b_ns_max": 1000, "simple_pid_over_b_min": 2.0},
         "targets_met": {
-            "a_over_c": loops["off"]["a_over_c"] <= 1.5,
-            "a_over_c_adaptation_on": loops["on"]["a_over_c"] <= 1.5,
+            "a_over_c": loops["off"]["a_over_c"] <= A_OVER_C_MAX,
+            "a_over_c_adaptation_on": loops["on"]["a_over_c"] <= A_OVER_C_MAX,
+            "a_over_c_banded_integrator": loops["band"]["a_over_c"] <= A_OVER_C_MAX,
             "b_ns": ns_b <= 1000,
             "b_ns_adaptation_on": calls["on"][0] <= 1000,
             "simple_pid_over_b": ns_simple / ns_b >= 2.0,

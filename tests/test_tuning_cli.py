@@ -85,11 +85,12 @@ def test_the_studies_are_reported_with_their_rows(studied):
 
     report = (studied / "report" / "report.md").read_text()
     for title in ("## Physical limit of the up step", "## Integrator band", "## Kp schedule", "ratio to the physical",
-                  "## Feedforward error", "## Feedforward adaptation", "## Plant variations"):
+                  "## Feedforward error", "## Feedforward adaptation", "## Plant variations",
+                  "## Standing-error study"):
         assert title in report
     results = json.loads((studied / "report" / "results.json").read_text())
     found = results["studies"]
-    always = {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation"}
+    always = {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation", "standing"}
     assert always <= set(found) <= always | {"speed_band"}     # speed_band: where the adaptation misses its target
     limit = dict(zip(found["limit"]["rows"][0]["columns"], found["limit"]["rows"][0]["rows"][0]))
     up = results["speeds"][0]["verification"]["up"]
@@ -102,4 +103,9 @@ def test_the_studies_are_reported_with_their_rows(studied):
     assert len(per_error["rows"]) == 2 * studies.REPETITIONS       # one speed, up and down each repetition
     cal = load_calibration(studied / "cal.toml")
     assert cal.kp_beta_neg == results["schedule"].get("kp_beta_neg", results["schedule"]["kp_beta"])
-    assert bool(cal.adapt_enabled) == (results["feedforward_adaptation"] is not None)
+    assert bool(cal.adapt_enabled) == bool((results["feedforward_adaptation"] or {}).get("enabled"))
+    standing = found["standing"]
+    assert standing["candidates"] == ["integrator band", "[integral]"]
+    assert bool(cal.int_enabled) == (standing["adopted"] == 1)
+    misses = [result["misses"] for result in standing["results"]]
+    assert misses[standing["adopted"]] == min(misses)

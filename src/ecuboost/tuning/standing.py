@@ -4,7 +4,8 @@ A :class:`LevelCase` is one closed loop at one engine speed, full throttle, the 
 alternating between two levels (``HOLD_S`` per level, ``repetitions`` up/down pairs), with the
 whole feedforward map scaled by ``map_scale`` and the feedforward adaptation on or off. Per level
 :func:`run_level_case` measures the worst overshoot past the new reference, the standing error
-(mean |e| over the last ``TAIL_S``), the settling time into ±``SETTLE_KPA``, whether the tail
+(mean |e| over the last ``TAIL_S``), the settling time into ±``SETTLE_KPA`` (NaN unless the level
+ends with ``SETTLE_HOLD_S`` inside), whether the tail
 oscillates and the rise time (10–90 %). A :class:`PullCase` holds the reference and ramps the
 speed (``PULL_FROM_RPM`` → ``PULL_TO_RPM`` in ``PULL_S``), repeated with the learned table
 carried from pull to pull: per pull the largest |e| after the boost first reached the reference.
@@ -23,6 +24,8 @@ TAIL_S = 1.0
 """Last part of each level over which the standing error is the mean |e| (s)."""
 SETTLE_KPA = 2.0
 """Settling band around the reference (kPa)."""
+SETTLE_HOLD_S = 0.5
+"""A level counts as settled only if it ends with at least this long inside the settling band (s)."""
 WARMUP_S = 15.0
 """Closed-loop time at the first level from a plant at rest, not recorded (s)."""
 RATE_HZ = 100.0
@@ -99,10 +102,9 @@ def level_metrics(t_s, y_kPa, r0_kPa, r1_kPa) -> dict:
     sign = 1.0 if r1_kPa >= r0_kPa else -1.0
     tail = t_s >= t_s[-1] - TAIL_S
     outside = np.flatnonzero(np.abs(e) > SETTLE_KPA)
-    if not outside.size:
-        settling = 0.0
-    else:
-        settling = float(t_s[outside[-1] + 1]) if outside[-1] + 1 < len(t_s) else float("nan")
+    settling = 0.0 if not outside.size else float(t_s[min(outside[-1] + 1, len(t_s) - 1)])
+    if settling > t_s[-1] - SETTLE_HOLD_S:
+        settling = float("nan")
     last = t_s >= t_s[-1] - 2.0 * TAIL_S
     crossings = int(np.count_nonzero(np.diff(np.sign(e[last])) != 0))
     progress = (y_kPa - r0_kPa) / (r1_kPa - r0_kPa)
