@@ -73,11 +73,28 @@ def test_scheduler_option_defaults_to_a_local_cluster():
 
 @pytest.fixture(scope="module")
 def studied(tmp_path_factory):
-    """Run the tune with every study at one speed; return the output directory."""
+    """Run the tune with every study (--exhaustive) at one speed; return the output directory."""
     out = tmp_path_factory.mktemp("tune_studies")
-    assert main(["tune", "--plant", "sim", "--speeds", "3000", "--lambda", "1.3",
+    assert main(["tune", "--plant", "sim", "--speeds", "3000", "--lambda", "1.3", "--exhaustive",
                  "-o", str(out / "cal.toml"), "--report", str(out / "report")]) == 0
     return out
+
+
+def test_the_default_tune_ships_the_integral_structure_and_its_standing_error_study(tmp_path):
+    assert main(["tune", "--plant", "sim", "--speeds", "4000", "--lambda", "1.3",
+                 "-o", str(tmp_path / "cal.toml"), "--report", str(tmp_path / "report")]) == 0
+    cal = load_calibration(tmp_path / "cal.toml")
+    assert cal.int_enabled and "i_band_kPa" not in cal.to_dict()["pid"]
+    assert cal.adapt_enabled and cal.adapt_settle_s == 1.0 and cal.adapt_band_rpm == 100.0
+    assert cal.i_lead_s.value[0] > 0.0
+    results = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert set(results["studies"]) == {"limit", "standing"}
+    standing = results["studies"]["standing"]
+    assert standing["candidates"] == ["[integral]"] and standing["adopted"] == 0
+    summary = standing["results"][0]["summary"]
+    assert {row["N_rpm"] for row in summary} == {4000.0} and {row["adaptation"] for row in summary} == {False, True}
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "## Standing-error study" in report and "## Plant variations" in report
 
 
 def test_the_studies_are_reported_with_their_rows(studied):

@@ -47,10 +47,13 @@ def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, help="calibration TOML to write")
     parser.add_argument("--report", help="report directory (default: OUTPUT without suffix + '_report')")
     parser.add_argument("--no-studies", action="store_true",
-                        help="skip the studies (lambda, physical limit, integrator band, Kp schedule, "
-                             "feedforward error, feedforward adaptation)")
+                        help="skip the studies (physical limit, standing error, plant variations; with "
+                             "--exhaustive also lambda, integrator band, Kp schedule, feedforward error and adaptation)")
     parser.add_argument("--exhaustive", action="store_true",
-                        help="the standing-error study at every map scale 0.8 ... 1.2 (default: 0.8, 1.0, 1.2)")
+                        help="also the lambda, integrator band, feedforward error, feedforward adaptation and Kp "
+                             "schedule studies, and the standing-error study of the band calibration they choose "
+                             "against the [integral] one at every map scale 0.8 ... 1.2 (default: [integral] at "
+                             "0.8, 1.0, 1.2)")
     parser.add_argument("--workers", type=int, default=1, help="parallel workers for the verification sweeps")
     parser.add_argument("--scheduler", nargs="?", const="local", metavar="ADDRESS",
                         help="run the verification sweeps on Dask: alone, a new LocalCluster of --workers processes; "

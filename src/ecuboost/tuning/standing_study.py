@@ -29,6 +29,9 @@ held 1 s (MED17-style), |I| <= 40 % of the feedforward + 5 %."""
 ADAPTATION = {"settle_s": 1.0, "band_kPa": 5.0, "band_rpm": 100.0}
 """[feedforward_adaptation] keys of the [integral] candidate: learn 1 s after the reference moved (> 5 kPa) or the
 speed (> 100 rpm: not on a pull), within 5 kPa of it."""
+DEFAULT_ADAPTATION = {"enabled": True, "rate_per_s": 2.0, "limit_pct": 15.0, **ADAPTATION}
+"""The adaptation of a tune without the adaptation study (the rate and bound that study adopts on the shipped
+engine)."""
 
 
 def integral_section(speeds) -> dict:

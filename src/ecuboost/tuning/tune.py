@@ -1,16 +1,20 @@
 """The whole tune: experiments at every speed, the studies in order, and the result the report renders.
 
-Order: identify every speed; the λ study (reference steps at every speed for each candidate λ);
-the calibration at the requested λ (or, with ``lam_s=None``, the selected one); the physical
-limit of the up steps (:mod:`limit`); the integrator-band study (candidate ``pid.i_band_kPa``
-against none, on the nominal plant and the plant variations; :func:`rules.choose_band`); the
-feedforward-error study (4.2: every error, repeated up/down steps) and the feedforward-adaptation
-study on the same cases, each candidate also with the next wider admissible band
-(:func:`rules.choose_adaptation`); at the speeds where the adopted adaptation still misses its
-target, narrower integrator bands there (:func:`studies.run_speed_band_study`: the band becomes a
-table over N); the final calibration's rows on every plant; then the Kp-schedule study
-(symmetric and up-only saturating schedules of section 4.2.1) against that final calibration on
-the same plants (:func:`rules.choose_schedule`).
+Default: identify every speed; the calibration at the requested λ (``lam_s=None``: the λ study
+selects it) with the ``[integral]`` structure and the feedforward adaptation; its rows on the
+nominal plant and the plant variations; the physical limit of the up steps (:mod:`limit`); the
+standing-error study (:mod:`standing_study`: level pairs × map scales 0.8, 1.0, 1.2 × adaptation
+off/on, and the pull).
+
+Exhaustive (``exhaustive=True``): the λ study; the integrator-band study (candidate
+``pid.i_band_kPa`` against none, on the nominal plant and the plant variations;
+:func:`rules.choose_band`); the feedforward-error study (4.2: every error, repeated up/down steps)
+and the feedforward-adaptation study on the same cases, each candidate also with the next wider
+admissible band (:func:`rules.choose_adaptation`); at the speeds where the adopted adaptation still
+misses its target, narrower integrator bands there (:func:`studies.run_speed_band_study`); the
+Kp-schedule study (:func:`rules.choose_schedule`); then the standing-error study at every map scale
+of that band calibration against the same with the ``[integral]`` structure, the one with fewer
+misses adopted.
 """
 
 import time
@@ -125,52 +129,74 @@ def _adaptation(tuning, settings, done, runner, progress):
     return settings, (off, on)
 
 
-def _standing(tuning, settings, done, runner, progress, exhaustive):
-    """Standing-error study of ``settings`` against the same with the [integral] structure; the adopted settings."""
-    adaptation = {**(settings.adaptation or {"enabled": False}), **standing_study.ADAPTATION}
-    candidates = [settings, settings.but(integral=standing_study.integral_section(tuning.speeds), i_band_kPa=None,
-                                         adaptation=adaptation)]
-    progress(f"standing-error study: {len(candidates)} candidates" + (" (exhaustive)" if exhaustive else ""))
+def _standing(tuning, candidates, names, done, runner, progress, exhaustive):
+    """Run the standing-error study on ``candidates`` (Settings, report ``names``); return the adopted settings."""
+    progress(f"standing-error study: {', '.join(names)}" + (" (every map scale)" if exhaustive else ""))
     study = done["standing"] = standing_study.StandingResult(
-        ["integrator band", "[integral]"], [standing_study.run(tuning, c, runner, exhaustive) for c in candidates])
+        names, [standing_study.run(tuning, c, runner, exhaustive) for c in candidates])
     return candidates[study.adopted]
+
+
+def _integral(settings, speeds):
+    """``settings`` with the [integral] structure for ``speeds`` (no band) and the adaptation's hold keys."""
+    adaptation = {**(settings.adaptation or standing_study.DEFAULT_ADAPTATION), **standing_study.ADAPTATION}
+    return settings.but(integral=standing_study.integral_section(speeds), i_band_kPa=None, adaptation=adaptation)
+
+
+def _exhaustive(tuning, settings, final, done, runner, progress):
+    """The band, feedforward-error, adaptation and schedule studies, then the standing-error study of the band
+    calibration they chose against the [integral] one at every map scale: (settings, final rows, adapted rows)."""
+    progress(f"integrator band study: {len(plans.I_BANDS_KPA)} candidates")
+    done["i_band"] = plans.band_study(tuning, settings, final).run(runner)
+    if done["i_band"].adopted is not None:
+        settings, final = settings.but(i_band_kPa=done["i_band"].chosen), done["i_band"].chosen_rows()
+    progress(f"feedforward error study: {len(plans.FF_ERRORS)} errors x {plans.REPETITIONS} repetitions")
+    done["ff_error"] = plans.ff_error_study(tuning, settings).run(runner)
+    settings, adapted = _adaptation(tuning, settings, done, runner, progress)
+    final = _final(tuning, settings, PLANTS, runner)
+    progress("Kp schedule study")
+    done["schedule"] = plans.run_schedule_study(tuning, settings, final, runner)
+    if done["schedule"].adopted is not None:
+        settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
+    adopted = _standing(tuning, [settings, _integral(settings, tuning.speeds)], ["integrator band", "[integral]"],
+                        done, runner, progress, True)
+    if adopted is not settings:
+        settings, final = adopted, _final(tuning, adopted, PLANTS, runner)
+    return settings, final, adapted
 
 
 def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
          progress=print, step_kPa=pipeline.STEP_KPA, exhaustive=False) -> TuneOutcome:
-    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator;
-    ``exhaustive``: the standing-error study at every map scale."""
+    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator.
+
+    The calibration has the [integral] structure and the feedforward adaptation; ``studies``: the physical limit,
+    the standing-error study and the plant variations; ``exhaustive``: also the λ, band, feedforward-error,
+    adaptation and Kp-schedule studies, and the standing-error study of the band calibration they choose against
+    the [integral] one at every map scale (the better one is adopted).
+    """
     timer = _Timer()
     results, skipped = _experiments(rig_factory, speeds_rpm, step_kPa, progress)
     timer.lap("experiments")
     tuning = plans.Design(base_cal, results, plant_file)
-    done = {}
+    done, adapted = {}, None
     with Runner(workers, scheduler) as runner:
-        if studies or lam_s is None:
+        if (studies and exhaustive) or lam_s is None:
             progress(f"lambda study: {len(plans.LAMBDAS_S)} candidates x {len(results)} speeds")
             done["lambda"] = plans.lambda_study(tuning).run(runner)
             timer.lap("lambda_study")
         settings = plans.Settings(lam_s if lam_s is not None else done["lambda"].chosen or DEFAULT_LAMBDA_S)
-        plants = PLANTS if studies else None
-        final = _final(tuning, settings, plants, runner)
-        if studies:
+        if studies and exhaustive:
+            final = _final(tuning, settings, PLANTS, runner)
             progress("physical limit of the up steps")
             done["limit"] = plans.limit_study(tuning, settings).run(runner)
-            progress(f"integrator band study: {len(plans.I_BANDS_KPA)} candidates")
-            done["i_band"] = plans.band_study(tuning, settings, final).run(runner)
-            if done["i_band"].adopted is not None:
-                settings, final = settings.but(i_band_kPa=done["i_band"].chosen), done["i_band"].chosen_rows()
-            progress(f"feedforward error study: {len(plans.FF_ERRORS)} errors x {plans.REPETITIONS} repetitions")
-            done["ff_error"] = plans.ff_error_study(tuning, settings).run(runner)
-            settings, adapted = _adaptation(tuning, settings, done, runner, progress)
-            final = _final(tuning, settings, plants, runner)
-            progress("Kp schedule study")
-            done["schedule"] = plans.run_schedule_study(tuning, settings, final, runner)
-            if done["schedule"].adopted is not None:
-                settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
-            adopted = _standing(tuning, settings, done, runner, progress, exhaustive)
-            if adopted is not settings:
-                settings, final = adopted, _final(tuning, adopted, plants, runner)
-            timer.lap("studies")
+            settings, final, adapted = _exhaustive(tuning, settings, final, done, runner, progress)
+        else:
+            settings = _integral(settings, results)
+            final = _final(tuning, settings, PLANTS if studies else None, runner)
+            if studies:
+                progress("physical limit of the up steps")
+                done["limit"] = plans.limit_study(tuning, settings).run(runner)
+                _standing(tuning, [settings], ["[integral]"], done, runner, progress, False)
+        timer.lap("studies")
     return TuneOutcome(results, settings, tuning.calibration(settings), final, skipped, plant_file, done,
-                       timer.timings, adapted if studies else None)
+                       timer.timings, adapted)
