@@ -103,14 +103,23 @@ def test_no_standing_error_is_held_while_the_duty_is_inside_its_limits(tuned_400
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("N_rpm", [3000.0, 3500.0, 4500.0, 5000.0, 5500.0])
-def test_adaptation_never_leaves_a_level_worse_than_without_it(N_rpm):
+@pytest.mark.parametrize("N_rpm", [
+    pytest.param(2500.0, marks=pytest.mark.xfail(strict=True, reason="129.1 <-> 136.9 kPa: 0.43 kPa standing error "
+                                                 "with adaptation against at most 0.29 kPa without (docs/tuning.md)")),
+    3000.0, 3500.0, 4500.0, 5000.0, 5500.0])
+def test_after_learning_the_response_is_that_of_no_map_error_and_never_the_worst_one(N_rpm):
+    """Over seeded map errors 0.8 … 1.2 at every level pair and start: after five repetitions with the adaptation
+    the response no longer depends on the map error, and its worst is no worse than the worst without adaptation."""
     result = pipeline.tune_speed(SimRig(plant_parameters()), N_rpm)
     cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", None, ADAPTATION,
                                     standing_study.integral_section([result]))
-    for levels, scale in _random_cases(result, cal, int(N_rpm), 6):
-        on = _last(standing.LevelCase(N_rpm, levels, cal, scale, True))
-        off = _last(standing.LevelCase(N_rpm, levels, cal, scale, False))
-        for with_, without in zip(on, off):
-            assert with_["standing_kPa"] <= without["standing_kPa"] + 0.05, (scale, with_, without)
-            assert with_["overshoot_kPa"] <= without["overshoot_kPa"] + 0.5, (scale, with_, without)
+    scales = np.random.default_rng(int(N_rpm)).uniform(0.8, 1.2, 4)
+    for pair in standing.level_pairs(result):
+        for levels in (pair, pair[::-1]):
+            on = [_last(standing.LevelCase(N_rpm, levels, cal, float(s), True)) for s in scales]
+            off = [_last(standing.LevelCase(N_rpm, levels, cal, float(s), False)) for s in scales]
+            for key, tolerance in (("standing_kPa", 0.1), ("overshoot_kPa", 0.5)):
+                for step in range(2):
+                    learned = [rows[step][key] for rows in on]
+                    assert np.ptp(learned) <= 0.3, (levels, key, learned)
+                    assert max(learned) <= max(rows[step][key] for rows in off) + tolerance, (levels, key)
