@@ -77,7 +77,8 @@ static int pushes_into_limit(const double *p, double u, double step)
     return (u >= p[P_U_HI] && step > 0.0) || (u <= p[P_U_LO] && step < 0.0);
 }
 
-/* The integral term: bounded, on the predicted error e + lead*d_filt (integral.enabled), or banded (pid.i_band_kPa), both with conditional integration. */
+/* The integral term: bounded, on the predicted error e + lead*d_filt (integral.enabled), or banded
+ * (pid.i_band_kPa); both with conditional integration. */
 static double integrate(const double *p, const double *s, double e, double N, double u_rest, double u_ff,
                         double d_filt, double held_s)
 {

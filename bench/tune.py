@@ -1,7 +1,8 @@
 """Benchmark of the automated tune; prints JSON with ratios to baselines measured in the same run.
 
 (a) Wall time of a full ``ecuboost tune`` at 8 speeds on the simulator, in a fresh interpreter,
-    with an empty numba cache (JIT included) and again with the cache it left (target: < 30 s);
+    with an empty numba cache (JIT included) and again with the cache it left (targets: 15 s cold, 10 s cached,
+    default studies);
     also its CPU time, which other load on the shared machine does not lengthen.
 (b) A verification sweep (speeds × λ × feedforward error × plant variations) in closed-loop
     simulated seconds per wall second on warmed-up workers (best of 3): one worker (the baseline)
@@ -29,7 +30,8 @@ from ecuboost.tuning.experiments import SimRig
 from ecuboost.tuning.sweep import LOCAL, Runner
 from ecuboost.tuning.studies import SCHEDULE_OFF
 
-TARGET_S = 30.0
+TARGET_COLD_S = 15.0
+TARGET_WARM_S = 10.0
 REPEATS = 3
 SWEEP_LAMBDAS_S = (0.7, 1.3, 2.2, 3.0)
 SWEEP_FF_ERRORS = (-0.1, 0.1)
@@ -127,7 +129,11 @@ def main():
     report = {
         "tune": {"speeds": len(speeds), "wall_s_cold_jit": round(cold, 2), "wall_s_cached_jit": round(warm, 2),
                  "cpu_s_cold_jit": round(cold_cpu, 2), "cpu_s_cached_jit": round(warm_cpu, 2),
-                 "target_s": TARGET_S, "cold_over_target": round(cold / TARGET_S, 3),
+                 "target_cold_s": TARGET_COLD_S, "target_cached_s": TARGET_WARM_S,
+                 "cold_over_target": round(cold / TARGET_COLD_S, 3),
+                 "cached_over_target": round(warm / TARGET_WARM_S, 3),
+                 "cpu_cold_over_target": round(cold_cpu / TARGET_COLD_S, 3),
+                 "cpu_cached_over_target": round(warm_cpu / TARGET_WARM_S, 3),
                  "load_average_1min_before": load_before},
         "sweep": {"cases": len(cases), "closed_loop_s_per_case": cases[0].sim_s,
                   "workers_1": one, "workers_2": two, "dask_local_2": dask_two,
