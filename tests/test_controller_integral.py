@@ -122,3 +122,10 @@ def test_no_learning_until_the_reference_was_held_settle_s():
     for _ in range(20):
         ctl.step(180.0, 178.0, N)
     assert not np.array_equal(ctl.learned, table)
+
+
+def test_a_band_written_as_inf_is_no_band_and_goes_with_the_integral():
+    cal = calibration({}, i_band_kPa=math.inf)
+    assert cal.i_band_kPa == calibration({}).i_band_kPa and "i_band_kPa" not in cal.to_dict()["pid"]
+    with pytest.raises(CalibrationError, match=r"pid\.i_band_kPa: must be finite"):
+        calibration(None, i_band_kPa=-math.inf)

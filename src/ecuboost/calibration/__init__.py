@@ -7,6 +7,7 @@ writer and the controller's packing all follow that one spec.
 """
 
 import dataclasses
+import math
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -114,7 +115,7 @@ class _Reader(Reader):
     def calibration(self):
         """Return the validated Calibration of the mapping."""
         self.structure()
-        if self.value("integral.enabled") and "i_band_kPa" in self.d.get("pid", {}):
+        if self.value("integral.enabled") and any(map(math.isfinite, self.value("pid.i_band_kPa").value)):
             self.fail("pid.i_band_kPa", "must be absent with integral.enabled = true (the integral has no band)")
         return Calibration(**{f.attr: self.value(f.key) for f in FIELDS}, source=self.source)
 

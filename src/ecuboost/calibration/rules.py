@@ -74,12 +74,14 @@ def _doc_bound(bound):
 
 @dataclass(frozen=True)
 class Number:
-    """A finite real number, optionally bounded (inclusive ``minimum``/``maximum``, strict ``above``/``below``)."""
+    """A finite real number, optionally bounded (inclusive ``minimum``/``maximum``, strict ``above``/``below``);
+    ``off_at_inf``: +inf is also accepted (a limit switched off, as when the key is left out)."""
 
     minimum: object = None
     maximum: object = None
     above: object = None
     below: object = None
+    off_at_inf: bool = False
 
     def limits(self):
         """Yield (operator, bound) of every bound set."""
@@ -92,6 +94,8 @@ class Number:
         if isinstance(raw, bool) or not isinstance(raw, numbers.Real):
             reader.fail(key, f"must be a number, got {shown(raw)}")
         value = float(raw)
+        if self.off_at_inf and value == math.inf:
+            return value
         if not math.isfinite(value):
             reader.fail(key, f"must be finite, got {shown(value)}")
         for op, bound in self.limits():
@@ -111,6 +115,8 @@ class Number:
     def text(self):
         """Return the docs rule text."""
         limits = dict(self.limits())
+        if self.off_at_inf:
+            return Number(self.minimum, self.maximum, self.above, self.below).text() + " or `inf` (off)"
         if not limits:
             return "any number"
         if ">=" in limits and "<=" in limits:

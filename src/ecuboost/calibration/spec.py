@@ -94,7 +94,7 @@ FIELDS = (
     Field("pid.Tf", "Tf", "s", GainRule(), "derivative filter time constant (the N of eq. 3.4)", packed=("TF",)),
     Field("pid.beta_d", "beta_d", "", Number(minimum=0.0, maximum=1.0),
           "derivative setpoint weight: e_d = beta_d*r - y (0: derivative on measurement)", packed=("BETA_D",)),
-    Field("pid.i_band_kPa", "i_band_kPa", "kPa", GainRule(Number(above=0.0)),
+    Field("pid.i_band_kPa", "i_band_kPa", "kPa", GainRule(Number(above=0.0, off_at_inf=True)),
           "integrator band: integrate only while |e| <= i_band_kPa at N (absent: always)",
           default=Gain((), (math.inf,)), packed=("I_BAND",)),
     Field("pid.u_lo", "u_lo", "%", Number(minimum=0.0, below="pid.u_hi"), "lowest duty", packed=("U_LO",)),
@@ -145,7 +145,7 @@ FIELDS = (
           packed=("ADAPT_BAND",)),
     Field("feedforward_adaptation.limit_pct", "adapt_limit_pct", "%", Number(minimum=0.0, maximum=100.0),
           "bound of each learned cell: -limit_pct ... +limit_pct", default=10.0, packed=("ADAPT_LIMIT",)),
-    Field("feedforward_adaptation.band_rpm", "adapt_band_rpm", "rpm", Number(above=0.0),
+    Field("feedforward_adaptation.band_rpm", "adapt_band_rpm", "rpm", Number(above=0.0, off_at_inf=True),
           "a speed move beyond band_rpm restarts the hold of settle_s (and of integral.ki_after_s) like a "
           "reference move beyond band_kPa (absent: only the reference)", default=math.inf, packed=("ADAPT_BAND_N",)),
     Field("feedforward_adaptation.settle_s", "adapt_settle_s", "s", Number(minimum=0.0),
