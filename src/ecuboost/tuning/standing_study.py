@@ -40,9 +40,10 @@ def integral_section(speeds) -> dict:
     return {**INTEGRAL, "lead_s": {"N": [float(r.N_rpm) for r in speeds], "value": lead}}
 
 
-def physical_limits(speeds, cal) -> dict:
-    """Rise time (s, 10–90 %) at the physical limit of every level pair's up step: {(N rpm, low, high): s}."""
-    return {(r.N_rpm, *pair): limit_case(Case(r.N_rpm, pair[0], pair[1], cal))[0]["rise_s"]
+def physical_limits(speeds, cal, plant_file=None) -> dict:
+    """Rise time (s, 10–90 %) at the physical limit of every level pair's up step on the plant of ``plant_file``
+    (default: the shipped one): {(N rpm, low, high): s}."""
+    return {(r.N_rpm, *pair): limit_case(Case(r.N_rpm, pair[0], pair[1], cal, plant_file=plant_file))[0]["rise_s"]
             for r in speeds for pair in standing.level_pairs(r)}
 
 
@@ -53,7 +54,7 @@ def run(design, settings, runner, exhaustive=False) -> dict:
     levels = runner.map(standing.run_level_case, standing.level_cases(design.speeds, cal, scales,
                                                                      plant_file=design.plant_file))
     pulls = runner.map(standing.run_pull_case, standing.pull_cases(cal, scales, plant_file=design.plant_file))
-    limits = physical_limits(design.speeds, cal)
+    limits = physical_limits(design.speeds, cal, design.plant_file)
     rows = [row for part in levels for row in part]
     for row in rows:
         if row["direction"] == "up":
