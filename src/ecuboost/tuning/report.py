@@ -4,9 +4,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ecuboost.atomicfile import output_dir, save_figure, write_text
+from ecuboost.atomicfile import output_dir, write_text
 from ecuboost.jsonfile import write_json
 from ecuboost.tuning import feedforward, limit as limit_mod, pipeline, rules, studies as plans, verify
+from ecuboost.tuning.plots import plot_closed_loop, plot_steps
 from ecuboost.tuning.verify import NOMINAL
 
 
@@ -22,53 +23,6 @@ def _table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
-
-
-def _plot_steps(result, path):
-    """Plot the logged duty steps of one speed with the identified models; save a PNG at ``path``."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(result.steps), figsize=(5 * len(result.steps), 3.2), squeeze=False)
-    for ax, data in zip(axes[0], result.steps):
-        ax.plot(data["t"], data["p_ic"], ".", ms=2, label="measured p_ic")
-        match = [r for r in result.identified if r.u0_pct == data["wg_dc"][0] and r.u1_pct == data["wg_dc"][-1]]
-        if match:
-            r = match[0]
-            ax.plot(data["t"], r.response(data["t"]), "-", lw=1.2,
-                    label=f"K={r.K:.3g} ζ={r.zeta:.3g} T={r.T:.3g} s θ={r.delay_s:.3g} s")
-        ax.set_title(data.source, fontsize=9)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("p_ic [kPa]")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=90)
-    plt.close(fig)
-
-
-def _plot_closed_loop(cases, path):
-    """Plot the closed-loop reference steps of ``cases`` (one panel per speed); save a PNG at ``path``."""
-    import matplotlib.pyplot as plt
-
-    cols = 4
-    rows = (len(cases) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
-    for ax in axes.flat[len(cases):]:
-        ax.axis("off")
-    for ax, case in zip(axes.flat, cases):
-        run = verify.simulate(case)
-        ax.plot(run["t"], run["p_ref"], "k--", lw=1, label="p_ref")
-        ax.plot(run["t"], run["p_ic"], lw=1.2, label="p_ic")
-        ax2 = ax.twinx()
-        ax2.plot(run["t"], run["wg_dc"], color="tab:gray", lw=0.8)
-        ax2.set_ylim(0, 100)
-        ax2.set_ylabel("duty [%]", fontsize=7)
-        ax.set_title(f"{case.N_rpm:.0f} rpm", fontsize=9)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("kPa")
-    axes.flat[0].legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=90)
-    plt.close(fig)
 
 
 def _identification_table(outcome):
@@ -450,11 +404,11 @@ def write_report(outcome, directory, calibration_path):
     lines += ["## Duty steps and identified models", ""]
     for r in outcome.speeds:
         name = f"step_{r.N_rpm:.0f}rpm.png"
-        _plot_steps(r, directory / name)
+        plot_steps(r, directory / name)
         lines += [f"### {r.N_rpm:.0f} rpm", "", f"Active region {r.active_pct[0]:.1f}–{r.active_pct[1]:.1f} % duty.",
                   *[f"- rejected: {reason}" for reason in r.rejected], "", f"![{r.N_rpm:.0f} rpm]({name})", ""]
     cases = verify.speed_cases(outcome.speeds, outcome.calibration, outcome.plant_file, directions=("up",))
-    _plot_closed_loop(cases, directory / "closed_loop.png")
+    plot_closed_loop(cases, directory / "closed_loop.png")
     path = directory / "report.md"
     write_text(path, "\n".join(lines) + "\n")
     write_json(results_dict(outcome), directory / "results.json", indent=None)
