@@ -10,6 +10,7 @@ import pytest
 from ecuboost.calibration import Calibration, Gain, default_calibration_path, load_calibration, write_calibration
 from ecuboost.calibration.reference import with_table
 from ecuboost.errors import CalibrationError
+from ecuboost.tomlfile import toml_text
 from ecuboost.sim.scenario import load_scenario
 from ecuboost.sim.schedule import INPUT_NAMES
 
@@ -213,3 +214,29 @@ def test_adaptation_section_is_optional_off_by_default_and_written_only_when_set
     again = load_calibration(write_calibration(on, tmp_path / "adapt.toml"))
     assert again.to_dict()["feedforward_adaptation"] == {"enabled": True, "limit_pct": 6.0}
     assert (again.adapt_enabled, again.adapt_limit_pct, again.adapt_band_kPa) == (True, 6.0, 3.0)
+
+
+@pytest.mark.parametrize(("slot", "value", "key"), [("U_HI", 120.0, "pid.u_hi"), ("U_LO", -5.0, "pid.u_lo"),
+                                                    ("FAILSAFE", 101.0, "protection.failsafe_duty")])
+def test_a_duty_outside_0_to_100_is_refused_over_xcp_too(slot, value, key):
+    from ecuboost.controller.layout import HEADER_NAMES, pack
+    from ecuboost.hil.xcpmemory import unpack
+
+    cal = controller_calibration()
+    params = pack(cal)
+    params[HEADER_NAMES.index(slot)] = value
+    with pytest.raises(CalibrationError, match=rf"^XCP: {key}: "):
+        unpack(params, cal)
+
+
+def test_a_file_with_a_duty_beyond_100_stops_the_command_with_one_line(tmp_path, capsys):
+    from ecuboost.cli import main
+
+    doc = controller_calibration().to_dict()
+    doc["pid"]["u_hi"] = 120.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(toml_text(doc, {}, []))
+    assert main(["a2l", "--cal", str(bad), "-o", str(tmp_path / "ecu.a2l")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{bad}: pid.u_hi: must be <= 100" in err[0]
+    assert not (tmp_path / "ecu.a2l").exists()
