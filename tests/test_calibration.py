@@ -10,6 +10,7 @@ import pytest
 from ecuboost.calibration import Calibration, Gain, default_calibration_path, load_calibration, write_calibration
 from ecuboost.calibration.reference import with_table
 from ecuboost.errors import CalibrationError
+from ecuboost.tomlfile import toml_text
 from ecuboost.sim.scenario import load_scenario
 from ecuboost.sim.schedule import INPUT_NAMES
 
@@ -104,6 +105,18 @@ CASES = [
     (edit("pid.Kd", {"value": [0.1]}), "pid.Kd.N", "missing"),
     (edit("pid.beta_d", 1.5), "pid.beta_d", "<= 1"),
     (edit("pid.u_lo", 100.0), "pid.u_lo", "< pid.u_hi"),
+    (edit("pid.u_lo", -5.0), "pid.u_lo", ">= 0"),
+    (edit("pid.u_hi", 120.0), "pid.u_hi", "<= 100"),
+    (edit("feedforward_adaptation", {"limit_pct": 150.0}), "feedforward_adaptation.limit_pct", "<= 100"),
+    (edit("feedforward_adaptation", {"settle_s": -1.0}), "feedforward_adaptation.settle_s", ">= 0"),
+    (edit("integral", {"enabled": "yes"}), "integral.enabled", "true or false"),
+    (edit("integral", {"ki_e2_kPa": 4.0}), "integral.ki_e2_kPa", "> integral.ki_e1_kPa"),
+    (edit("integral", {"ki_beta": -1.0}), "integral.ki_beta", ">= 0"),
+    (edit("integral", {"limit_pct": 101.0}), "integral.limit_pct", "<= 100"),
+    (edit("integral", {"limit_rel": -0.1}), "integral.limit_rel", ">= 0"),
+    (edit("integral", {"lead_s": -0.1}), "integral.lead_s", ">= 0"),
+    (edit("integral", {"ki_after_s": -0.1}), "integral.ki_after_s", ">= 0"),
+    (edit("integral", {"band": 1.0}), "integral.band", "unknown"),
     (edit("gain_schedule.e2", 10.0), "gain_schedule.e2", "> gain_schedule.e1"),
     (edit("gain_schedule.e2", 5.0), "gain_schedule.e2", "> gain_schedule.e1"),
     (edit("gain_schedule.e1", -1.0), "gain_schedule.e1", ">= 0"),
@@ -201,3 +214,29 @@ def test_adaptation_section_is_optional_off_by_default_and_written_only_when_set
     again = load_calibration(write_calibration(on, tmp_path / "adapt.toml"))
     assert again.to_dict()["feedforward_adaptation"] == {"enabled": True, "limit_pct": 6.0}
     assert (again.adapt_enabled, again.adapt_limit_pct, again.adapt_band_kPa) == (True, 6.0, 3.0)
+
+
+@pytest.mark.parametrize(("slot", "value", "key"), [("U_HI", 120.0, "pid.u_hi"), ("U_LO", -5.0, "pid.u_lo"),
+                                                    ("FAILSAFE", 101.0, "protection.failsafe_duty")])
+def test_a_duty_outside_0_to_100_is_refused_over_xcp_too(slot, value, key):
+    from ecuboost.controller.layout import HEADER_NAMES, pack
+    from ecuboost.hil.xcpmemory import unpack
+
+    cal = controller_calibration()
+    params = pack(cal)
+    params[HEADER_NAMES.index(slot)] = value
+    with pytest.raises(CalibrationError, match=rf"^XCP: {key}: "):
+        unpack(params, cal)
+
+
+def test_a_file_with_a_duty_beyond_100_stops_the_command_with_one_line(tmp_path, capsys):
+    from ecuboost.cli import main
+
+    doc = controller_calibration().to_dict()
+    doc["pid"]["u_hi"] = 120.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(toml_text(doc, {}, []))
+    assert main(["a2l", "--cal", str(bad), "-o", str(tmp_path / "ecu.a2l")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{bad}: pid.u_hi: must be <= 100" in err[0]
+    assert not (tmp_path / "ecu.a2l").exists()

@@ -73,11 +73,28 @@ def test_scheduler_option_defaults_to_a_local_cluster():
 
 @pytest.fixture(scope="module")
 def studied(tmp_path_factory):
-    """Run the tune with every study at one speed; return the output directory."""
+    """Run the tune with every study (--exhaustive) at one speed; return the output directory."""
     out = tmp_path_factory.mktemp("tune_studies")
-    assert main(["tune", "--plant", "sim", "--speeds", "3000", "--lambda", "1.3",
+    assert main(["tune", "--plant", "sim", "--speeds", "3000", "--lambda", "1.3", "--exhaustive",
                  "-o", str(out / "cal.toml"), "--report", str(out / "report")]) == 0
     return out
+
+
+def test_the_default_tune_ships_the_integral_structure_and_its_standing_error_study(tmp_path):
+    assert main(["tune", "--plant", "sim", "--speeds", "4000", "--lambda", "1.3",
+                 "-o", str(tmp_path / "cal.toml"), "--report", str(tmp_path / "report")]) == 0
+    cal = load_calibration(tmp_path / "cal.toml")
+    assert cal.int_enabled and "i_band_kPa" not in cal.to_dict()["pid"]
+    assert cal.adapt_enabled and cal.adapt_settle_s == 1.0 and cal.adapt_band_rpm == 100.0
+    assert cal.i_lead_s.value[0] > 0.0
+    results = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert set(results["studies"]) == {"limit", "standing"}
+    standing = results["studies"]["standing"]
+    assert standing["candidates"] == ["[integral]"] and standing["adopted"] == 0
+    summary = standing["results"][0]["summary"]
+    assert {row["N_rpm"] for row in summary} == {4000.0} and {row["adaptation"] for row in summary} == {False, True}
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "## Standing-error study" in report and "## Plant variations" in report
 
 
 def test_the_studies_are_reported_with_their_rows(studied):
@@ -85,11 +102,12 @@ def test_the_studies_are_reported_with_their_rows(studied):
 
     report = (studied / "report" / "report.md").read_text()
     for title in ("## Physical limit of the up step", "## Integrator band", "## Kp schedule", "ratio to the physical",
-                  "## Feedforward error", "## Feedforward adaptation", "## Plant variations"):
+                  "## Feedforward error", "## Feedforward adaptation", "## Plant variations",
+                  "## Standing-error study"):
         assert title in report
     results = json.loads((studied / "report" / "results.json").read_text())
     found = results["studies"]
-    always = {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation"}
+    always = {"lambda", "limit", "i_band", "schedule", "ff_error", "adaptation", "standing"}
     assert always <= set(found) <= always | {"speed_band"}     # speed_band: where the adaptation misses its target
     limit = dict(zip(found["limit"]["rows"][0]["columns"], found["limit"]["rows"][0]["rows"][0]))
     up = results["speeds"][0]["verification"]["up"]
@@ -102,4 +120,9 @@ def test_the_studies_are_reported_with_their_rows(studied):
     assert len(per_error["rows"]) == 2 * studies.REPETITIONS       # one speed, up and down each repetition
     cal = load_calibration(studied / "cal.toml")
     assert cal.kp_beta_neg == results["schedule"].get("kp_beta_neg", results["schedule"]["kp_beta"])
-    assert bool(cal.adapt_enabled) == (results["feedforward_adaptation"] is not None)
+    assert bool(cal.adapt_enabled) == bool((results["feedforward_adaptation"] or {}).get("enabled"))
+    standing = found["standing"]
+    assert standing["candidates"] == ["integrator band", "[integral]"]
+    assert bool(cal.int_enabled) == (standing["adopted"] == 1)
+    misses = [result["misses"] for result in standing["results"]]
+    assert misses[standing["adopted"]] == min(misses)

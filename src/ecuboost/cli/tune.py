@@ -65,8 +65,13 @@ def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, help="calibration TOML to write")
     parser.add_argument("--report", help="report directory (default: OUTPUT without suffix + '_report')")
     parser.add_argument("--no-studies", action="store_true",
-                        help="skip the studies (lambda, physical limit, integrator band, Kp schedule, "
-                             "feedforward error, feedforward adaptation)")
+                        help="skip the studies (physical limit, standing error, plant variations; with "
+                             "--exhaustive also lambda, integrator band, Kp schedule, feedforward error and adaptation)")
+    parser.add_argument("--exhaustive", action="store_true",
+                        help="also the lambda, integrator band, feedforward error, feedforward adaptation and Kp "
+                             "schedule studies, and the standing-error study of the band calibration they choose "
+                             "against the [integral] one at every map scale 0.8 ... 1.2 (default: [integral] at "
+                             "0.8, 1.0, 1.2)")
     parser.add_argument("--workers", type=int, default=1, help="parallel workers for the verification sweeps")
     parser.add_argument("--scheduler", nargs="?", const="local", metavar="ADDRESS",
                         help="run the verification sweeps on Dask: alone, a new LocalCluster of --workers processes; "
@@ -107,7 +112,7 @@ def run(args) -> int:
     factory, close = _rig_factory(args)
     try:
         outcome = tune(factory, args.speeds, args.lam, base, args.model, not args.no_studies,
-                       args.workers, args.scheduler, progress, args.step_kPa)
+                       args.workers, args.scheduler, progress, args.step_kPa, args.exhaustive)
     except ValueError as exc:
         raise EcuboostError(f"tune failed: {exc}") from None
     finally:
@@ -129,7 +134,8 @@ def run(args) -> int:
               f"{g.Ki:7.3f} {g.Kd:7.4f} {up:8.2f} /{down:6.2f}")
     band = band_text(outcome.i_band_kPa)
     beta_neg = outcome.schedule.get("kp_beta_neg", outcome.schedule["kp_beta"])
-    adaptation = "off" if outcome.adaptation is None else f"rate {outcome.adaptation['rate_per_s']:g}/s"
+    adaptation = ("off" if not (outcome.adaptation or {}).get("enabled")
+                  else f"rate {outcome.adaptation['rate_per_s']:g}/s")
     print(f"lambda {outcome.lam_s:g} s; integrator band {band}; kp_beta {outcome.schedule['kp_beta']:g} / "
           f"{beta_neg:g}; feedforward adaptation {adaptation}; calibration {output}; report {report}")
     return 0

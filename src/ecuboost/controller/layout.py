@@ -29,6 +29,9 @@ STATE_SLOTS = (
     ("ED_PREV", "kPa", "previous derivative input e_d = beta_d*r - y"),
     ("RESTART", "-", "1: the next valid tick restarts the derivative memory (start, after a fault)"),
     ("OVERBOOST", "-", "1: overboost latched"),
+    ("R_HELD", "kPa", "reference where it last moved by more than feedforward_adaptation.band_kPa"),
+    ("R_TIME", "s", "time the reference (and speed) have stayed within the adaptation's bands of R_HELD, N_HELD"),
+    ("N_HELD", "rpm", "speed where the reference or the speed last moved beyond the adaptation's bands"),
 )
 """Controller memory slots S_<name>: name, unit, meaning; the learned table follows them."""
 
@@ -60,42 +63,56 @@ P_E1 = 4
 P_E2 = 5
 P_KP_BETA = 6
 P_KP_BETA_NEG = 7
-P_ADAPT_ON = 8
-P_ADAPT_RATE = 9
-P_ADAPT_BAND = 10
-P_ADAPT_LIMIT = 11
-P_OVERBOOST = 12
-P_OB_HYST = 13
-P_FAILSAFE = 14
-P_Y_MIN = 15
-P_Y_MAX = 16
-P_R_MIN = 17
-P_R_MAX = 18
-P_N_MIN = 19
-P_N_MAX = 20
-P_KP_OFF = 21
-P_KP_LEN = 22
-P_KI_OFF = 23
-P_KI_LEN = 24
-P_KD_OFF = 25
-P_KD_LEN = 26
-P_TF_OFF = 27
-P_TF_LEN = 28
-P_I_BAND_OFF = 29
-P_I_BAND_LEN = 30
-P_FF_P_OFF = 31
-P_FF_P_LEN = 32
-P_FF_N_OFF = 33
-P_FF_N_LEN = 34
-P_FF_DUTY_OFF = 35
-P_FF_DUTY_LEN = 36
-P_LAYOUT = 37
+P_INT_ON = 8
+P_KI_E1 = 9
+P_KI_E2 = 10
+P_KI_BETA = 11
+P_KI_AFTER = 12
+P_I_LIM_REL = 13
+P_I_LIM_PCT = 14
+P_ADAPT_ON = 15
+P_ADAPT_RATE = 16
+P_ADAPT_BAND = 17
+P_ADAPT_LIMIT = 18
+P_ADAPT_BAND_N = 19
+P_ADAPT_SETTLE = 20
+P_OVERBOOST = 21
+P_OB_HYST = 22
+P_FAILSAFE = 23
+P_Y_MIN = 24
+P_Y_MAX = 25
+P_R_MIN = 26
+P_R_MAX = 27
+P_N_MIN = 28
+P_N_MAX = 29
+P_KP_OFF = 30
+P_KP_LEN = 31
+P_KI_OFF = 32
+P_KI_LEN = 33
+P_KD_OFF = 34
+P_KD_LEN = 35
+P_TF_OFF = 36
+P_TF_LEN = 37
+P_I_BAND_OFF = 38
+P_I_BAND_LEN = 39
+P_I_LEAD_OFF = 40
+P_I_LEAD_LEN = 41
+P_FF_P_OFF = 42
+P_FF_P_LEN = 43
+P_FF_N_OFF = 44
+P_FF_N_LEN = 45
+P_FF_DUTY_OFF = 46
+P_FF_DUTY_LEN = 47
+P_LAYOUT = 48
 # state slots S_<name> of STATE_SLOTS
 S_I = 0
 S_D = 1
 S_ED_PREV = 2
 S_RESTART = 3
 S_OVERBOOST = 4
+S_R_HELD = 5
+S_R_TIME = 6
+S_N_HELD = 7
 # output slots OUT_<name> of OUTPUT_SLOTS
 OUT_U = 0
 OUT_U_FF = 1

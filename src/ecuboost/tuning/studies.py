@@ -50,12 +50,14 @@ def band_text(band) -> str:
 @dataclass(frozen=True)
 class Settings:
     """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa, a
-    {N rpm: kPa} table or None), feedforward adaptation ([feedforward_adaptation] table or None)."""
+    {N rpm: kPa} table or None), feedforward adaptation ([feedforward_adaptation] table or None), integral
+    structure ([integral] table or None: the band's integrator)."""
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
     i_band_kPa: float = None
     adaptation: dict = None
+    integral: dict = None
 
     def but(self, **changes) -> "Settings":
         """These settings with ``changes`` (field = value)."""
@@ -63,15 +65,18 @@ class Settings:
 
     def notes(self, speeds):
         """Provenance text for the calibration's ``notes``."""
-        band = band_text(self.i_band_kPa)
+        band = band_text(self.i_band_kPa) if self.integral is None else "none ([integral] on the predicted error)"
         beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
-        adapt = "off" if self.adaptation is None else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
+        adapt = "off" if not (self.adaptation or {}).get("enabled") else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
                                                       f"{self.adaptation['band_kPa']:g} kPa, limit "
                                                       f"{self.adaptation['limit_pct']:g} %")
+        integral = "" if self.integral is None else (f"; [integral] Ki x{self.integral['ki_beta']:g} beyond "
+                                                     f"{self.integral['ki_e2_kPa']:g} kPa, bound "
+                                                     f"{self.integral['limit_rel']:g} u_ff + {self.integral['limit_pct']:g} %")
         return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {self.lam_s:g} s from duty steps at "
                 f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = "
                 f"{self.schedule['kp_beta']:g}, kp_beta_neg = {beta_neg:g}; integrator band {band}; "
-                f"feedforward adaptation {adapt}")
+                f"feedforward adaptation {adapt}{integral}")
 
 
 @dataclass(frozen=True)
@@ -85,7 +90,8 @@ class Design:
     def calibration(self, settings: Settings) -> dict:
         """The calibration dict (file layout) of ``settings`` for the tuned speeds."""
         return pipeline.calibration_dict(self.base, self.speeds, settings.lam_s, settings.schedule,
-                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation)
+                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation,
+                                         settings.integral)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
         """Verification cases of ``settings`` on ``plants`` (name → overrides; default nominal), verify.speed_cases options."""
