@@ -8,7 +8,7 @@ import synthetic
 
 from ecuboost.analysis import closed_loop, extend, loading, report
 from ecuboost.analysis.effects import EFFECTS
-from ecuboost.analysis.submodels import grid_weights, nearest_nodes
+from ecuboost.analysis.feedforward import grid_weights, nearest_nodes
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
@@ -47,7 +47,7 @@ def test_a_node_the_pull_stops_short_of_is_its_own_bin_not_an_extrapolation():
     bins = {b["N_rpm"]: b for b in f.parameters["bins"]}
     assert set(bins) == {3000.0, 3500.0}
     on = sub.train
-    shown = sub.response(f.evidence["needed_share"]["response_shift_pct"])
+    shown = sub.response(f.evidence["response_shift_pct"])
     y = sub.data["u_fb"] - sub.needed
     for node, nearest in ((3000.0, N < 3250.0), (3500.0, N >= 3250.0)):
         # each bin from its own samples alone: the feedback share less the share the model's loop needs along the

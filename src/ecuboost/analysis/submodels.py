@@ -8,18 +8,18 @@ Feedforward check (closed-loop data): the feedback share wg_dc - u_ff (% duty) a
 Every other parameter keeps its nominal value unless a supported effect changes it.
 """
 
-import copy
 import threading
 from concurrent.futures import Future
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import least_squares
 
-from ecuboost.analysis import closed_loop, series, validation
+from ecuboost.analysis import series
+from ecuboost.analysis.feedforward import FeedforwardModel
 from ecuboost.analysis.noise import moving_samples, series_noise
 from ecuboost.analysis.memo import Memo, table_key
 from ecuboost.analysis.model import actuator_overrides
+from ecuboost.analysis.submodel import Submodel
 from ecuboost.numeric import SHAPES
 from ecuboost.numeric.sensors import pulsation_frequency_Hz
 from ecuboost.plant import load_plant_parameters
@@ -286,8 +286,6 @@ RESPONSE_WINDOW_T = 8.0
 """Time constants (the slowest of the dynamics, slow mode, sensor lag) of the position's pulse response followed."""
 JUMPS = Memo(4)
 """The latest jump indices per actuator pressure series."""
-MIN_FIT_SHARE = 0.05
-"""Least share of a fit's sse kept when the logged inputs' expected noise share is taken off."""
 
 
 def pressure_jumps(p_wg_kPa):
@@ -369,116 +367,6 @@ def predict_position(model, cols, p_wg_kPa, fs_hz):
     """Measured wastegate position wg_pos (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
     return measured(model, "wg_pos", cols, actuator_position(model, cols, p_wg_kPa, fs_hz))
 
-
-@dataclass
-class Submodel:
-    """One submodel: name, measured output column, input columns, the data and its validation scheme.
-
-    ``usable`` are the valid samples the submodel can be judged on; ``train`` the usable samples its
-    estimates are fitted on and ``heldout`` the usable samples some fold of the scheme holds out.
-    """
-
-    SETTLE_S = 1.0
-    """Seconds after the start of every record but the first left out (filters settle after the joint)."""
-    empirical = False
-    """True for an empirical fallback (analysis.fallback): only the effects it can carry are tried on it."""
-
-    name: str
-    signal: str
-    inputs: tuple
-    data: object
-    scheme: object
-    nominal: object = None
-    """The model with the free parameters fitted, against which an effect's size is judged."""
-
-    def __post_init__(self):
-        """Usable, training and held-out masks from the data's validity, the restriction and the scheme."""
-        self.usable = self.data.valid & self.restriction()
-        self.train = self.scheme.fit & self.usable
-        self.heldout = self.scheme.heldout & self.usable
-
-    def restriction(self):
-        """Samples the submodel can use: all but the first SETTLE_S of every record after the first."""
-        joint = self.data.since_record_start() < self.SETTLE_S
-        joint[: self.data.records()[0].stop] = False
-        return ~joint
-
-    @property
-    def through(self):
-        """Signals of the model the path passes (an effect on any of them can show in this submodel's output)."""
-        return (self.signal,)
-
-    def view(self, train, heldout):
-        """The same submodel fitted on ``train`` and judged on ``heldout`` (both restricted to usable samples)."""
-        out = copy.copy(self)
-        out.train, out.heldout = train & self.usable, heldout & self.usable
-        return out
-
-    def folds(self):
-        """The scheme's folds as views of this submodel."""
-        return [self.view(train, heldout) for train, heldout in self.scheme.folds]
-
-    def residual(self, model):
-        """Measured minus predicted output over the whole record (output units)."""
-        return self.data[self.signal] - self.predict(model)
-
-    def free_parameters(self, model):
-        """(names, start, lower, upper) of the model fields fitted with every estimate (none here)."""
-        return (), [], [], []
-
-    def fit_residual(self, model, mask):
-        """The residual least squares fits on ``mask``: measured minus predicted output (output units), scaled so that
-        its sum of squares is net_sse."""
-        r = self.residual(model)[mask]
-        sse = float(np.dot(r, r))
-        net = self.net_sse(model, sse, mask)
-        return r if net == sse else r * np.sqrt(net / sse)
-
-    def net_sse(self, model, sse, mask):
-        """The sse (output units squared) of ``model`` on ``mask`` less the share the noise of the logged inputs adds
-        to it (input_noise_sse), at least MIN_FIT_SHARE of it: uncorrected, that share would pull a fit towards
-        models that pass less of the noise (errors in variables)."""
-        if sse <= 0.0:
-            return sse
-        noise = self.input_noise_sse(model, mask)
-        return sse if noise <= 0.0 else sse * max(1.0 - noise / sse, MIN_FIT_SHARE)
-
-    def input_noise_sse(self, model, mask):
-        """Expected share (output units squared) of the sse on ``mask`` that the noise of the logged inputs adds."""
-        noise = self.input_noise(model)
-        return 0.0 if noise is None else float(np.sum(noise[mask]))
-
-    def input_noise(self, model):
-        """Expected share (output units squared) of every sample's squared error that the noise of the logged inputs
-        adds, or None: none here."""
-        return None
-
-    def fit_error(self, model):
-        """Sum of squares of the fitted residual on the training samples (output units squared)."""
-        r = self.fit_residual(model, self.train)
-        return float(np.dot(r, r))
-
-    def input_resolution(self):
-        """Offset (signal units) the reconstruction of the inputs between samples may produce: none, the inputs are
-        the logged samples themselves."""
-        return 0.0
-
-    def fit_free(self, model):
-        """Refit the free parameters on the training samples; return the model."""
-        names, x0, lower, upper = self.free_parameters(model)
-        return self.fit(model, names, x0, lower, upper) if names else model
-
-    def fit(self, model, names, x0, lower, upper, tolerance=1e-8):
-        """Least-squares model fields ``names`` (bounds lower..upper) on the training split, others held, to the relative
-        ``tolerance`` (of the error and of the fields); return the model."""
-        def resid(x):
-            """Training residual with ``names`` set to x."""
-            return self.fit_residual(model.replace(**dict(zip(names, x))), self.train)
-
-        x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
-        result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60, ftol=tolerance,
-                               xtol=tolerance, gtol=tolerance)
-        return model.replace(**{n: float(v) for n, v in zip(names, result.x)})
 
 
 class PressureModel(Submodel):
@@ -716,162 +604,6 @@ class BoostModel(Submodel):
         return (), [], [], []
 
 
-@dataclass
-class FeedforwardModel(Submodel):
-    """Feedback share u_fb (% duty) of closed-loop data on target: what the record needs where the map is exact.
-
-    u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
-    the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
-    is the correction per node of the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
-    cells), bilinear as the ECU interpolates its map and times the share of a map error the loop shows by then,
-    plus the share the record itself needs with an exact map (analysis.closed_loop: the model's closed loop on the
-    record; 0 and in full without a calibration to run it on); every sample also belongs to the bin of its nearest
-    node.
-    """
-
-    TOLERANCE_KPA = 3.0
-    """Largest |p_ref - p_ic| (kPa) of an on-target sample."""
-    ON_TARGET_S = 1.0
-    """Boost must have been on target this long (s) before a sample counts."""
-    EDGE_PCT = 0.5
-    """Samples within this much (% duty) of a duty limit or cap are saturated."""
-    N_STEP_RPM = 250.0
-    P_REF_STEP_KPA = 10.0
-    """Cells of the feedforward grid without a calibration."""
-
-    calibration: object = None
-    plant: object = None
-
-    def __post_init__(self):
-        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node, and
-        the feedback share the record needs with an exact map."""
-        d = self.data
-        self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
-                                                                             self.calibration.u_hi)
-        self.cap = duty_cap(d["wg_dc"], self.u_hi)
-        self.N_axis, self.p_ref_axis = self.grid()
-        self.nodes, self.weights = grid_weights(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
-        self.bins = nearest_nodes(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
-        self.scheme = validation.per_operating_point(self.scheme, d)
-        super().__post_init__()
-        self.responses = {}
-        self.exact, self.used_nodes, self.held_nodes = None, (), 0
-        self.needed = self.needed_share()
-
-    def needed_share(self):
-        """Feedback share (% duty) the record needs with a map matched to the model at the nodes it uses (setting the
-        exact map, the nodes used and the number held); zeros without a calibration (no controller to run) or a
-        throttle column."""
-        d = self.data
-        if self.calibration is None or "throttle" not in d:
-            return np.zeros(len(d))
-        self.plant = self.plant or load_plant_parameters()
-        used = self.nodes[d.valid][self.weights[d.valid] > 0.0]
-        nodes = np.unique(used)
-        throttle = {int(n): float(np.median(d["throttle"][d.valid & (self.bins == n)]))
-                    if np.any(d.valid & (self.bins == n)) else float(np.median(d["throttle"][d.valid])) for n in nodes}
-        p_amb, T_amb = float(np.median(d["p_amb"][d.valid])), float(np.median(d["T_amb"][d.valid]))
-        self.exact, held = closed_loop.matched_map(self.plant, self.calibration, nodes, throttle, p_amb, T_amb)
-        self.used_nodes, self.held_nodes = nodes, held
-        return closed_loop.needed_share(self.plant, self.exact, d, d.records())
-
-    def describe_needed(self):
-        """How the share the record needs with an exact map was found: {'source', 'nodes_held', 'nodes_at_limit',
-        'rms_pct'} (rms over the usable samples, % duty)."""
-        if self.exact is None:
-            return {"source": "none: no calibration (--cal) to run the ECU's controller on the model", "nodes_held": 0,
-                    "nodes_at_limit": 0, "rms_pct": 0.0}
-        rms = float(np.sqrt(np.mean(self.needed[self.usable] ** 2))) if self.usable.any() else 0.0
-        return {"source": "the model's closed loop on the calibration's controller", "nodes_held": self.held_nodes,
-                "nodes_at_limit": len(self.used_nodes) - self.held_nodes, "rms_pct": rms}
-
-    def response(self, shift_pct):
-        """Share (0..1) of a map error of shift_pct (%) the record's feedback share shows at each sample, the model's
-        closed loop run on the shifted map (memoised); ones without a loop to run."""
-        if self.exact is None:
-            return np.ones(len(self.data))
-        if shift_pct not in self.responses:
-            self.responses[shift_pct] = closed_loop.response(self.plant, self.exact, self.used_nodes, self.data,
-                                                             self.data.records(), self.needed, shift_pct)
-        return self.responses[shift_pct]
-
-    def grid(self):
-        """(N axis rpm, p_ref axis kPa) of the feedforward corrections."""
-        if self.calibration is not None:
-            return np.asarray(self.calibration.ff_N, float), np.asarray(self.calibration.ff_p_ref, float)
-        d = self.data
-
-        def axis(x, step):
-            """Multiples of step (its unit) covering x."""
-            return np.arange(np.floor(x.min() / step), np.ceil(x.max() / step) + 1.0) * step
-
-        return axis(d["N"], self.N_STEP_RPM), axis(d["p_ref"], self.P_REF_STEP_KPA)
-
-    def on_target(self):
-        """Samples with boost within TOLERANCE_KPA of p_ref for the last ON_TARGET_S seconds."""
-        d = self.data
-        near = np.abs(d["p_ref"] - d["p_ic"]) <= self.TOLERANCE_KPA
-        start = np.where(near & ~np.r_[False, near[:-1]], np.arange(len(d)), 0)
-        since = d["t"] - d["t"][np.maximum.accumulate(start)]
-        return near & (since >= self.ON_TARGET_S)
-
-    def spooling(self):
-        """Samples with the duty at its cap and boost below target: the turbo still spooling up."""
-        d = self.data
-        return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
-
-    def restriction(self):
-        """On-target samples off the duty limits and cap, without a logged fault."""
-        d = self.data
-        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
-        ok = (d["fault"] == 0) if "fault" in d else True
-        return super().restriction() & self.on_target() & inside & ok
-
-    def unsensed(self, model):
-        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid (0 without one)."""
-        if model.ff_correction is None:
-            return self.needed
-        shown = self.response(closed_loop.shift_for(model.ff_correction))
-        return self.needed + shown * np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
-
-    def predict(self, model):
-        """Predicted feedback share (% duty); it has no sensor of its own."""
-        return self.unsensed(model)
-
-
-def duty_cap(wg_dc, u_hi, share=0.02):
-    """Highest duty (%) the data sit at for at least ``share`` of the samples (a cap below u_hi), else u_hi."""
-    top = float(np.max(wg_dc))
-    if top < u_hi - 0.5 and np.mean(wg_dc >= top - 0.1) >= share:
-        return top
-    return u_hi
-
-
-def nearest_nodes(x, y, x_axis, y_axis):
-    """Flat index of the node of the grid x_axis by y_axis nearest to each point (x, y), per axis."""
-    i = np.abs(np.asarray(x)[:, None] - x_axis[None, :]).argmin(axis=1)
-    j = np.abs(np.asarray(y)[:, None] - y_axis[None, :]).argmin(axis=1)
-    return i * y_axis.size + j
-
-
-def grid_weights(x, y, x_axis, y_axis):
-    """Flat node indices (n, 4) and bilinear weights (n, 4) of the points (x, y) on the grid x_axis by y_axis, clamped."""
-    def cell(v, axis):
-        """Lower node index and fraction towards the upper one of v on ``axis`` (clamped; one node: 0)."""
-        if axis.size == 1:
-            return np.zeros(v.size, dtype=np.int64), np.zeros(v.size)
-        i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, axis.size - 2)
-        return i, np.clip((v - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
-
-    i, fx = cell(x, x_axis)
-    j, fy = cell(y, y_axis)
-    i1, j1 = np.minimum(i + 1, x_axis.size - 1), np.minimum(j + 1, y_axis.size - 1)
-    ny = y_axis.size
-    nodes = np.column_stack([i * ny + j, i * ny + j1, i1 * ny + j, i1 * ny + j1])
-    weights = np.column_stack([(1 - fx) * (1 - fy), (1 - fx) * fy, fx * (1 - fy), fx * fy])
-    return nodes, weights
-
-
 def estimate_feeds(data):
     """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); return
     {column: how} of every estimated column."""
@@ -913,7 +645,8 @@ def build(data, scheme, plant_params=None, calibration=None):
             built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache,
                              resolution=resolution, duty_noise=duty_noise)
         elif cls is FeedforwardModel:
-            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration, plant=plant_params)
+            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration, plant=plant_params,
+                              plant_given=plant_params is not None)
         else:
             built[name] = cls(name, signal, needed, data, scheme)
     if "duty_position" in built:

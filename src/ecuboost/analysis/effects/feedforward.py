@@ -39,7 +39,7 @@ def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
     r = y - g * correction[node]
     sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
-    ci = Z_95 * np.sqrt(sigma2 * per_block / np.maximum(gg, 1e-12))
+    ci = np.hypot(Z_95 * np.sqrt(sigma2 * per_block / np.maximum(gg, 1e-12)), sub.gain_interval(rows))
     return correction, ci, count * seconds_per_sample(sub.data)
 
 
@@ -98,9 +98,9 @@ class FeedforwardError(Effect):
                          "correction_pct": float(c[node]), "ci95_pct": float(ci[node]),
                          "samples_s": float(weight[node]), "supported": bool(supported[node]), "note": note})
         spool = spool_phases(sub)
-        evidence = {"on_target_samples": int(sub.train.sum()), "duty_cap_pct": sub.cap,
-                    "spool_phases_at_cap": spool, "spool_s": float(np.sum(sub.spooling())) / sub.data.fs_hz,
-                    "needed_share": dict(sub.describe_needed(), response_shift_pct=shift)}
+        evidence = dict(sub.describe_path(), samples=int(sub.train.sum()), duty_cap_pct=sub.cap,
+                        spool_phases_at_cap=spool, spool_s=float(np.sum(sub.spooling())) / sub.data.fs_hz,
+                        response_shift_pct=shift)
         large = bool(supported.any()) and float(np.max(np.abs(c[supported]))) >= MIN_CORRECTION_PCT
         return Finding(self.name, sub.signal, {"bins": bins}, after, evidence, large)
 
@@ -126,9 +126,10 @@ class FeedforwardError(Effect):
         return {"correction_pct": {float(N): sign * (level + float(rng.uniform(-0.5, 0.5))) for N in speeds}}
 
     def matches(self, truth, parameters, fs_hz):
-        """The speeds the data cover (truth 'covered_rpm', default all hidden) have supported bins; each within 1 %."""
-        hidden = truth["correction_pct"]
+        """The speeds the data cover (truth 'covered_rpm', default all hidden) have supported bins; each within the truth's
+        'tolerance_pct' (default 1 % duty)."""
+        hidden, tolerance = truth["correction_pct"], truth.get("tolerance_pct", 1.0)
         supported = [b for b in parameters["bins"] if b["supported"]]
         covered = {b["N_rpm"] for b in supported}
         return bool(supported) and set(truth.get("covered_rpm", hidden)) <= covered and all(
-            abs(b["correction_pct"] - hidden.get(b["N_rpm"], 0.0)) <= 1.0 for b in supported)
+            abs(b["correction_pct"] - hidden.get(b["N_rpm"], 0.0)) <= tolerance for b in supported)

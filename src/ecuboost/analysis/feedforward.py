@@ -1,0 +1,330 @@
+"""The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) and what it says of the map.
+
+Two paths, chosen by the record:
+- ``on target`` (an ECU that holds its target): the samples with boost on target; the share the record needs with
+  an exact map comes from the model's closed loop on the record (analysis.closed_loop);
+- ``off target`` (an ECU that does not: a bounded, frozen or weak integrator leaves boost several kPa off p_ref
+  for seconds): at every steady sample the duty the record needed is the logged duty plus the remaining error
+  p_ref - p_ic converted to duty through the plant model's local gain there (analysis.steady), less what the map's
+  linear interpolation between its nodes misses of the model's own need (its curvature).
+Either way the correction per node of the feedforward grid is fitted on the samples of that node's bin.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecuboost.analysis import closed_loop, steady, validation
+from ecuboost.analysis.submodel import Submodel
+from ecuboost.plant import load_plant_parameters
+from ecuboost.sim.schedule import Schedule
+from ecuboost.sim.simulate import simulate_open_loop
+
+ON_TARGET = "on target"
+OFF_TARGET = "off target"
+
+
+@dataclass
+class FeedforwardModel(Submodel):
+    """Feedback share u_fb (% duty) of closed-loop data on target: what the record needs where the map is exact.
+
+    u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
+    the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
+    is the correction per node of the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
+    cells), bilinear as the ECU interpolates its map and times the share of a map error the loop shows by then,
+    plus the share the record itself needs with an exact map (analysis.closed_loop: the model's closed loop on the
+    record; 0 and in full without a calibration to run it on); every sample also belongs to the bin of its nearest
+    node.
+    """
+
+    TOLERANCE_KPA = 3.0
+    """Largest |p_ref - p_ic| (kPa) of an on-target sample."""
+    ON_TARGET_S = 1.0
+    """Boost must have been on target this long (s) before a sample counts."""
+    EDGE_PCT = 0.5
+    """Samples within this much (% duty) of a duty limit or cap are saturated."""
+    N_STEP_RPM = 250.0
+    P_REF_STEP_KPA = 10.0
+    """Cells of the feedforward grid without a calibration."""
+
+    ON_TARGET_SHARE = 0.5
+    HELD_KPA = 1.0
+    """The on-target path is taken when at least ON_TARGET_SHARE of the steady samples is on target and the median
+    |p_ref - p_ic| over them is at most HELD_KPA (kPa): an ECU that holds its target (one sitting 2 kPa off within
+    the on-target tolerance has not taken its error)."""
+    START_S = 2.0
+    """The first seconds (s) of every record are not steady on the off-target path (the pull's start, and the model's
+    run on the record starts from a warm-up on its first inputs)."""
+    BEHIND_KPA = 5.0
+    """Samples whose model boost is more than this (kPa) behind or ahead of its steady value are in a transient."""
+    AFTER_SPOOL_S = 1.0
+    """Samples this long (s) after a spool phase are not steady (the loop leaves the cap)."""
+    STEP_WINDOW_S = 0.3
+    REF_STEP_KPA = 3.0
+    THROTTLE_STEP_PCT = 5.0
+    """A reference or throttle transient: p_ref moving by REF_STEP_KPA (kPa), or the throttle by THROTTLE_STEP_PCT
+    (%), within STEP_WINDOW_S (s)."""
+    TRANSIENT_S = 1.0
+    """Samples this long (s) after a transient are not steady."""
+    MAX_ERROR_KPA = 15.0
+    """Largest |p_ref - p_ic| (kPa) converted to duty on the off-target path."""
+    GAIN_CI_SHARE = 0.15
+    """Half-width of the 95 % interval of the plant model's local gain dp_ic/dduty, relative to the gain: the duty
+    moved by the remaining error is uncertain by that share (the analysis' own gain check, boost path, names a boost
+    gain error beyond it; a plant far beyond it is a different engine)."""
+
+    calibration: object = None
+    plant: object = None
+    plant_given: bool = False
+    """Whether ``plant`` is the analysed --model (else the shipped plant)."""
+
+    def __post_init__(self):
+        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node, and
+        the feedback share the record needs with an exact map."""
+        d = self.data
+        self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
+                                                                             self.calibration.u_hi)
+        self.cap = duty_cap(d["wg_dc"], self.u_hi)
+        self.N_axis, self.p_ref_axis = self.grid()
+        self.nodes, self.weights = grid_weights(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
+        self.bins = nearest_nodes(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
+        self.scheme = validation.per_operating_point(self.scheme, d)
+        self.steady_samples = self.steady_mask()
+        steady_rows = self.steady_samples & d.valid
+        on = self.on_target()[steady_rows]
+        held = on.size and np.median(np.abs(d["p_ref"] - d["p_ic"])[steady_rows]) <= self.HELD_KPA
+        self.path = ON_TARGET if held and np.mean(on) >= self.ON_TARGET_SHARE else OFF_TARGET
+        self.moved = self.curvature = self.gain = self.behind = None
+        if self.path == OFF_TARGET:
+            self.moved, self.gain, self.curvature = self.needed_duty()
+        super().__post_init__()
+        self.responses = {}
+        self.exact, self.used_nodes, self.held_nodes = None, (), 0
+        if self.path == ON_TARGET:
+            self.needed = self.needed_share()
+        else:
+            self.needed = np.where(self.usable, self.curvature - self.moved, 0.0)
+
+    def needed_share(self):
+        """Feedback share (% duty) the record needs with a map matched to the model at the nodes it uses (setting the
+        exact map, the nodes used and the number held); zeros without a calibration (no controller to run) or a
+        throttle column."""
+        d = self.data
+        if self.calibration is None or "throttle" not in d:
+            return np.zeros(len(d))
+        self.plant = self.plant or load_plant_parameters()
+        used = self.nodes[d.valid][self.weights[d.valid] > 0.0]
+        nodes = np.unique(used)
+        throttle = {int(n): float(np.median(d["throttle"][d.valid & (self.bins == n)]))
+                    if np.any(d.valid & (self.bins == n)) else float(np.median(d["throttle"][d.valid])) for n in nodes}
+        p_amb, T_amb = float(np.median(d["p_amb"][d.valid])), float(np.median(d["T_amb"][d.valid]))
+        self.exact, held = closed_loop.matched_map(self.plant, self.calibration, nodes, throttle, p_amb, T_amb)
+        self.used_nodes, self.held_nodes = nodes, held
+        return closed_loop.needed_share(self.plant, self.exact, d, d.records())
+
+    def describe_needed(self):
+        """How the share the record needs with an exact map was found: {'source', 'nodes_held', 'nodes_at_limit',
+        'rms_pct'} (rms over the usable samples, % duty)."""
+        if self.exact is None:
+            return {"source": "none: no calibration (--cal) to run the ECU's controller on the model", "nodes_held": 0,
+                    "nodes_at_limit": 0, "rms_pct": 0.0}
+        rms = float(np.sqrt(np.mean(self.needed[self.usable] ** 2))) if self.usable.any() else 0.0
+        return {"source": "the model's closed loop on the calibration's controller", "nodes_held": self.held_nodes,
+                "nodes_at_limit": len(self.used_nodes) - self.held_nodes, "rms_pct": rms}
+
+    def response(self, shift_pct):
+        """Share (0..1) of a map error of shift_pct (%) the record's feedback share shows at each sample, the model's
+        closed loop run on the shifted map (memoised); ones without a loop to run."""
+        if self.exact is None:
+            return np.ones(len(self.data))
+        if shift_pct not in self.responses:
+            self.responses[shift_pct] = closed_loop.response(self.plant, self.exact, self.used_nodes, self.data,
+                                                             self.data.records(), self.needed, shift_pct)
+        return self.responses[shift_pct]
+
+    def grid(self):
+        """(N axis rpm, p_ref axis kPa) of the feedforward corrections."""
+        if self.calibration is not None:
+            return np.asarray(self.calibration.ff_N, float), np.asarray(self.calibration.ff_p_ref, float)
+        d = self.data
+
+        def axis(x, step):
+            """Multiples of step (its unit) covering x."""
+            return np.arange(np.floor(x.min() / step), np.ceil(x.max() / step) + 1.0) * step
+
+        return axis(d["N"], self.N_STEP_RPM), axis(d["p_ref"], self.P_REF_STEP_KPA)
+
+    def on_target(self):
+        """Samples with boost within TOLERANCE_KPA of p_ref for the last ON_TARGET_S seconds."""
+        d = self.data
+        near = np.abs(d["p_ref"] - d["p_ic"]) <= self.TOLERANCE_KPA
+        start = np.where(near & ~np.r_[False, near[:-1]], np.arange(len(d)), 0)
+        since = d["t"] - d["t"][np.maximum.accumulate(start)]
+        return near & (since >= self.ON_TARGET_S)
+
+    def spooling(self):
+        """Samples with the duty at its cap and boost below target: the turbo still spooling up."""
+        d = self.data
+        return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
+
+    def restriction(self):
+        """On target: on-target samples off the duty limits and cap, without a logged fault. Off target: the steady
+        samples whose remaining error (at most MAX_ERROR_KPA) the wastegate still has the authority to correct."""
+        d = self.data
+        if self.path == OFF_TARGET:
+            error = np.abs(d["p_ref"] - d["p_ic"]) <= self.MAX_ERROR_KPA
+            settled = (d.since_record_start() >= self.START_S) & (np.abs(self.behind) <= self.BEHIND_KPA)
+            return super().restriction() & self.steady_samples & np.isfinite(self.moved) & error & settled
+        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
+        ok = (d["fault"] == 0) if "fault" in d else True
+        return super().restriction() & self.on_target() & inside & ok
+
+    def steady_mask(self):
+        """Samples off the duty limits and cap, without a logged fault, not in a spool phase nor AFTER_SPOOL_S after
+        one, not in a reference or throttle transient nor TRANSIENT_S after one."""
+        d = self.data
+        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
+        ok = (d["fault"] == 0) if "fault" in d else np.ones(len(d), bool)
+        window = max(int(round(self.STEP_WINDOW_S * d.fs_hz)), 1)
+        moving = moved_by(d["p_ref"], window) > self.REF_STEP_KPA
+        if "throttle" in d:
+            moving |= moved_by(d["throttle"], window) > self.THROTTLE_STEP_PCT
+        return (inside & ok & ~within_after(d["t"], self.spooling(), self.AFTER_SPOOL_S)
+                & ~within_after(d["t"], moving, self.TRANSIENT_S))
+
+    def needed_duty(self):
+        """Per sample (off-target path): the duty (%) the remaining error p_ref - p_ic needs on top of the logged duty
+        (the error less how far the model's boost on the logged inputs is behind its steady value, self.behind kPa),
+        the plant model's local gain (kPa/%) it was converted with (both NaN where the wastegate has no authority left),
+        and the curvature (%): the model's own need at the sample less its bilinear interpolation from the nodes."""
+        d = self.data
+        use = self.steady_samples & d.valid
+        rows = np.flatnonzero(use) if use.any() else np.arange(len(d))
+        median = (lambda name, default: float(np.median(d[name][rows])) if name in d else default)
+        N = d["N"][rows]
+        speeds = np.union1d(np.arange(np.floor(N.min() / self.N_STEP_RPM), np.ceil(N.max() / self.N_STEP_RPM) + 1)
+                            * self.N_STEP_RPM, self.N_axis[np.unique(self.nodes[rows] // self.p_ref_axis.size)])
+        self.plant = self.plant or load_plant_parameters()
+        self.steady_boost = steady.steady_map(self.plant, speeds[speeds > 0.0], self.u_lo, self.u_hi,
+                                              median("throttle", 100.0), median("p_amb", 101.3), median("T_amb", 298.0))
+        moved, gain = (np.full(len(d), np.nan) for _ in range(2))
+        self.behind = np.zeros(len(d))
+        self.behind[rows] = self.steady_boost.boost(N, d["wg_dc"][rows]) - self.model_boost()[rows]
+        duty, gain[rows] = steady.needed_duty(self.steady_boost, N, d["wg_dc"][rows],
+                                              d["p_ref"][rows] - d["p_ic"][rows] - self.behind[rows])
+        moved[rows] = duty - d["wg_dc"][rows]
+        return moved, gain, self.model_curvature(rows)
+
+    def model_boost(self):
+        """p_ic (kPa) of the plant model run open loop on the record's logged duty, speed and throttle: with the steady
+        boost at the logged duty it gives how far the boost is behind its steady value while the pull moves."""
+        d = self.data
+        out = np.zeros(len(d))
+        for part in d.records():
+            rows = slice(part.start, part.stop)
+            t = d["t"][rows] - d["t"][part.start]
+            throttle = d["throttle"][rows] if "throttle" in d else np.full(t.size, 100.0)
+            values = np.column_stack([d["N"][rows], throttle, d["wg_dc"][rows], np.full(t.size, np.nan)])
+            cols = simulate_open_loop(self.plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
+                                      float(np.median(d["p_amb"][rows])) if "p_amb" in d else 101.3,
+                                      float(np.median(d["T_amb"][rows])) if "T_amb" in d else 298.0)
+            out[rows] = np.interp(t, cols["t"], cols["p_ic_true"])
+        return out
+
+    def model_curvature(self, rows):
+        """The plant model's steady duty (%) holding p_ref at each sample of ``rows`` less its bilinear interpolation from
+        the grid nodes around it (0 elsewhere and where the model holds one of them with no duty)."""
+        d, ny = self.data, self.p_ref_axis.size
+        out = np.zeros(len(d))
+        at_sample = self.steady_boost.duty_for(d["N"][rows], d["p_ref"][rows])
+        nodes = np.unique(self.nodes[rows])
+        at_node = np.full(self.N_axis.size * ny, np.nan)
+        at_node[nodes] = self.steady_boost.duty_for(self.N_axis[nodes // ny], self.p_ref_axis[nodes % ny])
+        interpolated = np.sum(at_node[self.nodes[rows]] * self.weights[rows], axis=1)
+        kappa = at_sample - interpolated
+        out[rows] = np.where(np.isfinite(kappa), kappa, 0.0)
+        return out
+
+    def gain_interval(self, rows):
+        """Half 95 % interval (% duty) per grid node that the uncertainty of the model's local gain puts on a correction
+        fitted on ``rows``: GAIN_CI_SHARE of the mean duty its bin's remaining error was converted to (0 on target)."""
+        k = self.N_axis.size * self.p_ref_axis.size
+        if self.path == ON_TARGET:
+            return np.zeros(k)
+        node = self.bins[rows]
+        count = np.bincount(node, minlength=k)
+        mean = np.bincount(node, weights=self.moved[rows], minlength=k) / np.maximum(count, 1)
+        return self.GAIN_CI_SHARE * np.abs(mean)
+
+    def describe_path(self):
+        """How the duty the record needed was found: {'path', ...} with the gain's source and per-node median on the
+        off-target path."""
+        if self.path == ON_TARGET:
+            return {"path": ON_TARGET, "needed_share": self.describe_needed()}
+        rows = self.usable
+        ny = self.p_ref_axis.size
+        gains = {f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa": float(np.median(self.gain[rows & (self.bins == n)]))
+                 for n in np.unique(self.bins[rows])}
+        return {"path": OFF_TARGET, "gain_source": "the model given (--model)" if self.plant_given else
+                "the shipped plant", "gain_kPa_per_pct": gains, "gain_ci95_share": self.GAIN_CI_SHARE,
+                "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))
+                if rows.any() else 0.0}
+
+    def unsensed(self, model):
+        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid (0 without one)."""
+        if model.ff_correction is None:
+            return self.needed
+        shown = self.response(closed_loop.shift_for(model.ff_correction))
+        return self.needed + shown * np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
+
+    def predict(self, model):
+        """Predicted feedback share (% duty); it has no sensor of its own."""
+        return self.unsensed(model)
+
+
+def duty_cap(wg_dc, u_hi, share=0.02):
+    """Highest duty (%) the data sit at for at least ``share`` of the samples (a cap below u_hi), else u_hi."""
+    top = float(np.max(wg_dc))
+    if top < u_hi - 0.5 and np.mean(wg_dc >= top - 0.1) >= share:
+        return top
+    return u_hi
+
+
+def nearest_nodes(x, y, x_axis, y_axis):
+    """Flat index of the node of the grid x_axis by y_axis nearest to each point (x, y), per axis."""
+    i = np.abs(np.asarray(x)[:, None] - x_axis[None, :]).argmin(axis=1)
+    j = np.abs(np.asarray(y)[:, None] - y_axis[None, :]).argmin(axis=1)
+    return i * y_axis.size + j
+
+
+def grid_weights(x, y, x_axis, y_axis):
+    """Flat node indices (n, 4) and bilinear weights (n, 4) of the points (x, y) on the grid x_axis by y_axis, clamped."""
+    def cell(v, axis):
+        """Lower node index and fraction towards the upper one of v on ``axis`` (clamped; one node: 0)."""
+        if axis.size == 1:
+            return np.zeros(v.size, dtype=np.int64), np.zeros(v.size)
+        i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, axis.size - 2)
+        return i, np.clip((v - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
+
+    i, fx = cell(x, x_axis)
+    j, fy = cell(y, y_axis)
+    i1, j1 = np.minimum(i + 1, x_axis.size - 1), np.minimum(j + 1, y_axis.size - 1)
+    ny = y_axis.size
+    nodes = np.column_stack([i * ny + j, i * ny + j1, i1 * ny + j, i1 * ny + j1])
+    weights = np.column_stack([(1 - fx) * (1 - fy), (1 - fx) * fy, fx * (1 - fy), fx * fy])
+    return nodes, weights
+
+
+def moved_by(x, window):
+    """|x[i] - x[i - window]| (units of x) per sample, 0 for the first ``window`` samples."""
+    out = np.zeros(x.size)
+    if x.size > window:
+        out[window:] = np.abs(x[window:] - x[:-window])
+    return out
+
+
+def within_after(t_s, mask, seconds):
+    """Samples at or up to ``seconds`` (s) after a sample of ``mask``."""
+    index = np.where(mask, np.arange(mask.size), -1)
+    last = np.maximum.accumulate(index)
+    return (last >= 0) & (t_s - t_s[np.maximum(last, 0)] <= seconds)

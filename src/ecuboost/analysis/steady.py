@@ -1,0 +1,102 @@
+"""The plant's steady boost per engine speed and duty, and the duty that moves it by a given error.
+
+A closed-loop record whose ECU does not hold its target still says which duty it needed: the logged duty plus
+the remaining error p_ref - p_ic (kPa) converted to duty through the plant's local gain dp_ic/dduty (kPa/%) at
+that operating point. The gain comes from a plant model (the analysed --model, else the shipped plant): its steady
+p_ic on a grid of speeds and duties, each speed one open-loop staircase of duties (the plant settles from one
+step to the next within HOLD_S), read as p_ic_true (no sensor noise or pulsation).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecuboost.sim.schedule import Schedule
+from ecuboost.sim.simulate import simulate_open_loop
+
+DUTY_STEP_PCT = 5.0
+"""Spacing (% duty) of the duty grid of the steady map."""
+WARMUP_S = 6.0
+"""The staircase's first duty is held this long (s): the plant starts at rest."""
+HOLD_S = 1.5
+"""Every further duty is held this long (s); its steady p_ic is the mean of the last READ_S (s)."""
+READ_S = 0.3
+RATE_HZ = 20.0
+"""Rate (Hz) the staircase is recorded at."""
+MIN_GAIN_KPA_PER_PCT = 0.1
+"""Local gain (kPa per % duty) below which the wastegate has no authority left (closed or fully open)."""
+
+
+@dataclass(frozen=True)
+class SteadyMap:
+    """Steady boost p_kPa[i, j] (kPa) of the plant at speed N_rpm[i] and duty duty_pct[j], at one throttle."""
+
+    N_rpm: np.ndarray
+    duty_pct: np.ndarray
+    p_kPa: np.ndarray
+
+    def rows_at(self, N_rpm):
+        """Steady boost (kPa) over the duty grid at each speed N_rpm (n,), linear between the map's speeds: (n, m)."""
+        N = np.clip(np.asarray(N_rpm, float), self.N_rpm[0], self.N_rpm[-1])
+        i = np.clip(np.searchsorted(self.N_rpm, N, side="right") - 1, 0, max(self.N_rpm.size - 2, 0))
+        if self.N_rpm.size == 1:
+            return np.repeat(self.p_kPa[:1], N.size, axis=0)
+        f = ((N - self.N_rpm[i]) / (self.N_rpm[i + 1] - self.N_rpm[i]))[:, None]
+        return (1.0 - f) * self.p_kPa[i] + f * self.p_kPa[i + 1]
+
+    def boost(self, N_rpm, duty_pct):
+        """Steady boost (kPa) at each (N_rpm, duty_pct), linear in both (clamped to the grids)."""
+        rows = self.rows_at(N_rpm)
+        d = np.clip(np.asarray(duty_pct, float), self.duty_pct[0], self.duty_pct[-1])
+        j = np.clip(np.searchsorted(self.duty_pct, d, side="right") - 1, 0, self.duty_pct.size - 2)
+        f = (d - self.duty_pct[j]) / (self.duty_pct[j + 1] - self.duty_pct[j])
+        k = np.arange(d.size)
+        return (1.0 - f) * rows[k, j] + f * rows[k, j + 1]
+
+    def duty_for(self, N_rpm, p_kPa):
+        """Duty (%) whose steady boost at N_rpm is p_kPa, along the rising part of each row (NaN beyond the duties'
+        reach)."""
+        rows = np.maximum.accumulate(self.rows_at(N_rpm), axis=1)
+        p = np.asarray(p_kPa, float)
+        j = np.sum(rows < p[:, None], axis=1)
+        inside = (j > 0) & (j < self.duty_pct.size)
+        k, jj = np.flatnonzero(inside), j[inside]
+        lo, hi = rows[k, jj - 1], rows[k, jj]
+        out = np.full(p.size, np.nan)
+        out[k] = self.duty_pct[jj - 1] + (p[k] - lo) / (hi - lo) * (self.duty_pct[jj] - self.duty_pct[jj - 1])
+        out[(j == 0) & (p == rows[:, 0])] = self.duty_pct[0]
+        return out
+
+
+def steady_map(plant, N_rpm, duty_lo_pct, duty_hi_pct, throttle_pct, p_amb_kPa, T_amb_K):
+    """SteadyMap of ``plant`` at the speeds N_rpm (sorted, rpm) over duties duty_lo_pct..duty_hi_pct (%) on the
+    DUTY_STEP_PCT grid, at throttle_pct (%), p_amb_kPa, T_amb_K."""
+    duty = np.arange(np.floor(duty_lo_pct / DUTY_STEP_PCT), np.ceil(duty_hi_pct / DUTY_STEP_PCT) + 1) * DUTY_STEP_PCT
+    duty = np.clip(duty, duty_lo_pct, duty_hi_pct)
+    duty = np.unique(duty)
+    knots = np.r_[0.0, WARMUP_S + HOLD_S * np.arange(duty.size - 1)]
+    ends = np.r_[knots[1:], knots[-1] + HOLD_S]
+    p = np.empty((len(N_rpm), duty.size))
+    for i, N in enumerate(N_rpm):
+        values = np.column_stack([np.full(duty.size, N), np.full(duty.size, throttle_pct), duty,
+                                  np.full(duty.size, np.nan)])
+        cols = simulate_open_loop(plant, Schedule(knots, values, np.zeros(duty.size)), float(ends[-1]), RATE_HZ,
+                                  p_amb_kPa, T_amb_K)
+        t, y = cols["t"], cols["p_ic_true"]
+        p[i] = [float(np.mean(y[(t > end - READ_S) & (t <= end)])) for end in ends]
+    return SteadyMap(np.asarray(N_rpm, float), duty, p)
+
+
+def needed_duty(steady, N_rpm, duty_pct, error_kPa):
+    """Duty (%) that moves the steady boost at (N_rpm, duty_pct) by error_kPa (kPa), and the local gain (kPa/%) it
+    implies: error over the duty change, or the slope at duty_pct where the error is nil. NaN where the wastegate has
+    no authority left (the move is beyond the plant's reach or the gain below MIN_GAIN_KPA_PER_PCT)."""
+    now = steady.boost(N_rpm, duty_pct)
+    target = now + np.asarray(error_kPa, float)
+    duty = steady.duty_for(N_rpm, target)
+    step = 0.5 * DUTY_STEP_PCT
+    slope = (steady.boost(N_rpm, duty_pct + step) - steady.boost(N_rpm, duty_pct - step)) / (2.0 * step)
+    moved = duty - duty_pct
+    gain = np.where(np.abs(moved) > 1e-3, np.asarray(error_kPa, float) / np.where(moved == 0, 1.0, moved), slope)
+    bad = ~np.isfinite(duty) | (gain < MIN_GAIN_KPA_PER_PCT)
+    return np.where(bad, np.nan, duty), np.where(bad, np.nan, gain)

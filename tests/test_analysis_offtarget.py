@@ -1,0 +1,86 @@
+"""Feedforward corrections from pulls whose ECU does not hold its target: the needed duty through the plant's gain."""
+
+import numpy as np
+import offtarget
+import pytest
+import synthetic
+from test_analysis_hidden import check
+
+from ecuboost.analysis import extend, loading, steady
+from ecuboost.analysis.effects import EFFECTS
+from ecuboost.plant import load_plant_parameters
+
+
+def test_steady_map_inverse_and_needed_duty_hand_worked():
+    # two speeds; boost rises 1 kPa per % at 3000 rpm and 2 kPa per % at 4000 rpm, flat above 20 % (wastegate shut)
+    m = steady.SteadyMap(np.array([3000.0, 4000.0]), np.array([0.0, 10.0, 20.0, 30.0]),
+                         np.array([[100.0, 110.0, 120.0, 120.0], [100.0, 120.0, 140.0, 140.0]]))
+    # at 3500 rpm the rows average: 0, 15, 30, 30 kPa above 100
+    assert m.boost([3500.0], [5.0])[0] == pytest.approx(107.5)
+    assert m.duty_for([3500.0], [122.5])[0] == pytest.approx(15.0)
+    assert np.isnan(m.duty_for([3500.0], [131.0])[0])  # beyond the wastegate's reach
+    duty, gain = steady.needed_duty(m, np.array([4000.0, 4000.0, 3000.0]), np.array([5.0, 5.0, 15.0]),
+                                    np.array([6.0, 0.0, 10.0]))
+    # 4000 rpm: 6 kPa at 2 kPa/% is 3 % more duty; no error: the slope; 3000 rpm, 115 + 10 kPa: beyond the reach
+    assert duty[0] == pytest.approx(8.0) and gain[0] == pytest.approx(2.0)
+    assert duty[1] == pytest.approx(5.0) and gain[1] == pytest.approx(2.0)
+    assert np.isnan(duty[2]) and np.isnan(gain[2])
+
+
+def test_the_needed_duty_moves_the_plant_s_steady_boost_by_the_error():
+    params = load_plant_parameters()
+    m = steady.steady_map(params, np.array([3500.0, 4000.0, 4500.0]), 0.0, 100.0, 100.0, 101.3, 298.0)
+    N, duty, error = np.array([4000.0, 4250.0]), np.array([35.0, 30.0]), np.array([5.0, -4.0])
+    needed, _ = steady.needed_duty(m, N, duty, error)
+    for k in range(2):
+        # the plant held at each duty for 8 s (an own simulation, not the map's staircase)
+        held = [synthetic.steady_boost(params, float(N[k]), float(d)) for d in (duty[k], needed[k])]
+        assert held[1] - held[0] == pytest.approx(error[k], abs=0.4)
+
+
+@pytest.mark.parametrize("seed, kind", [(0, "limited"), (1, "weak"), (11, "frozen")])
+def test_an_ecu_sitting_off_target_gives_the_correction_per_speed(seed, kind):
+    cols, truth, cal = offtarget.generate_offtarget(seed, kind=kind)
+    assert set(cols) == set(synthetic.ECU_COLUMNS)
+    error = cols["p_ref"] - cols["p_ic"]
+    assert np.median(np.abs(error[cols["t"] > 3.0])) >= 2.5  # the ECU does not hold its target
+    analysis = extend.analyse(loading.prepare(cols, f"{kind} pull"), calibration=cal)
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert f.supported and f.evidence["path"] == "off target"
+    assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
+    hidden = truth["feedforward_error"]["correction_pct"]
+    for b in f.parameters["bins"]:
+        if b["supported"]:  # the interval holds the gain's uncertainty: never narrower than its share of the move
+            assert abs(b["correction_pct"] - hidden[b["N_rpm"]]) <= b["ci95_pct"] + 0.5
+    assert all(g > 0.1 for g in f.evidence["gain_kPa_per_pct"].values())
+
+
+def test_nothing_is_claimed_in_the_spool():
+    cols, truth, cal = offtarget.generate_offtarget(0, kind="limited")
+    analysis = extend.analyse(loading.prepare(cols, "pull"), calibration=cal)
+    sub = analysis.submodels["feedforward"]
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert not np.any(sub.usable & sub.spooling())
+    spool_end = max((p["t_end_s"] for p in f.evidence["spool_phases_at_cap"]), default=-np.inf)
+    assert not np.any(sub.usable & (sub.data["t"] <= spool_end + sub.AFTER_SPOOL_S))
+
+
+def offtarget_limited(seed, n_effects=None):
+    """Pull under an ECU whose integrator is bounded (ME7's KFLDIMX)."""
+    return offtarget.generate_offtarget(seed, kind="limited", n_effects=n_effects)
+
+
+def offtarget_frozen(seed, n_effects=None):
+    """Pull under an ECU whose integrator is frozen over part of the pull."""
+    return offtarget.generate_offtarget(seed, kind="frozen", n_effects=n_effects)
+
+
+def offtarget_weak(seed, n_effects=None):
+    """Pull under an ECU whose integrator is too weak to catch up."""
+    return offtarget.generate_offtarget(seed, kind="weak", n_effects=n_effects)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("generator", [offtarget_limited, offtarget_frozen, offtarget_weak])
+def test_off_target_pulls_many_seeds(capsys, generator):
+    check(capsys, range(200, 220), range(300, 307), generator)
