@@ -13,7 +13,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ecuboost.analysis import submodels, validation
+from ecuboost.analysis import engine, submodels, validation
 from ecuboost.analysis.fallback import fallback_of
 from ecuboost.analysis.effects import candidates, judge, load_catalogue, training_sse
 from ecuboost.analysis.model import nominal_model
@@ -116,7 +116,11 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
         start = sub.fit_free(model)
         model, found = extend_submodel(sub, start, candidates(sub))
         share = explained_share(sub, model)
-        if sub.signal != "u_fb" and not describes(sub, model):
+        other_engine, found = engine.check(sub, start, found, data.source, plant_params is not None)
+        if other_engine is not None:
+            structure.append(other_engine)  # fit the engine first: nothing is named against another one
+            model = start
+        elif sub.signal != "u_fb" and not describes(sub, model):
             # the catalogue cannot name what this structure does not describe: withhold its names, go on on a fallback
             found = withheld(found, "model_structure")
             fallback = fallback_of(sub, start)

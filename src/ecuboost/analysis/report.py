@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ecuboost.analysis import residuals
+from ecuboost.analysis import engine, residuals
 from ecuboost.analysis.effects import EFFECTS, UNITS
 from ecuboost.analysis.model import plant_overrides
 from ecuboost.atomicfile import output_dir, save_figure, write_text
@@ -117,7 +117,9 @@ def coverage_lines(report):
 
 def structure_line(m, effects):
     """One line: a path its structure cannot describe, its empirical fallback (map, lag, explained share) and the
-    effects tested on the fallback, the supported ones with their parameters."""
+    effects tested on the fallback, the supported ones with their parameters; or a path whose engine is another."""
+    if m.get("kind") == "different engine":
+        return engine.line(m)
     f = m["fallback"]
     unit = UNITS[m["signal"]]
     line = (f"{m['submodel']} explains {m['explained_share_extended']:.0%} of {m['signal']} (nominal "

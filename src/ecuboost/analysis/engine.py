@@ -1,0 +1,72 @@
+"""Whether a path's data come from another engine than the model's: then the catalogue's level and scale effects are
+not causes, and the analysis points to fitting the engine (``ecuboost fit``) instead.
+
+A catalogue effect is a plausible difference between one engine and its model: a sensor's offset of a few kPa, a
+gain off by some tens of per cent. When the model (its free parameters fitted) explains under MIN_EXPLAINED of the
+variance of a path's output about zero error (its bias counted) with an error of MIN_RELATIVE_RMS of the output's
+level, or a boost gain beyond MAX_GAIN_RATIO (or its
+inverse) is what explains it, the simulated engine is simply another one: the record is reported as
+``different engine`` with the figures and the commands that fit it, and what the catalogue named on that path (the
+gain, an offset standing for the engine's boost level) is withheld, the path's model left as fitted. Analysed against a fitted model (``--model``), the same check says whether that fit is still far off.
+"""
+
+import numpy as np
+
+from ecuboost.analysis.effects import UNITS
+
+MIN_EXPLAINED = 0.5
+"""Least share of a path's output variance (bias counted) the model explains on the same engine."""
+MAX_GAIN_RATIO = 1.5
+"""Largest boost gain ratio (or its inverse) a catalogue gain_error stands for on the same engine."""
+PLANT_SIGNALS = ("p_ic", "p_im", "m_air", "w_tc")
+"""Plant outputs whose nominal error can say that the engine is another."""
+PRESSURES = ("p_ic", "p_im")
+MIN_RELATIVE_RMS = 0.2
+"""The error's RMS must also reach this share of the output's mean level (a pressure's rise above p_amb): a sensor
+offset of a few kPa on a record whose boost barely moves explains little of a small variance and is no other engine."""
+
+
+def nominal_share(sub, model):
+    """Share of the variance of the submodel's output (usable samples) that ``model`` explains, its bias counted:
+    1 - mean squared error / variance."""
+    y = sub.data[sub.signal][sub.usable]
+    if y.size == 0 or float(np.var(y)) <= 0.0:
+        return 1.0
+    r = sub.residual(model)[sub.usable]
+    return 1.0 - float(np.mean(r * r)) / float(np.var(y))
+
+
+def check(sub, start, found, source, model_given):
+    """(entry for the report's model_structure or None, ``found`` withheld when the path's engine is another):
+    ``start`` is the model with the free parameters fitted, ``found`` the path's findings."""
+    if sub.signal not in PLANT_SIGNALS:
+        return None, found
+    share = nominal_share(sub, start)
+    gains = [f.parameters["gain_ratio"] for f in found if f.supported and f.name == "gain_error"]
+    far_gain = [g for g in gains if max(g, 1.0 / g) > MAX_GAIN_RATIO]
+    r = sub.residual(start)[sub.usable]
+    y = sub.data[sub.signal][sub.usable]
+    level = float(np.mean(np.abs(y - sub.data["p_amb"][sub.usable] if sub.signal in PRESSURES else y))) if y.size else 0.0
+    large = bool(r.size) and float(np.sqrt(np.mean(r * r))) >= MIN_RELATIVE_RMS * level
+    if not far_gain and (share >= MIN_EXPLAINED or not large):
+        return None, found
+    figures = {"bias": float(np.mean(r)), "rms": float(np.sqrt(np.mean(r * r))), "unit": UNITS[sub.signal],
+               "explained_share_nominal": share, "threshold": MIN_EXPLAINED,
+               "gain_ratio": far_gain[0] if far_gain else None, "max_gain_ratio": MAX_GAIN_RATIO}
+    model = "MODEL.toml"
+    entry = {"submodel": sub.name, "signal": sub.signal, "kind": "different engine", **figures,
+             "against": "the model given (--model)" if model_given else "the shipped plant",
+             "commands": [f"ecuboost fit {source} -o {model}", f"ecuboost analyze {source} --model {model}"]}
+    reason = "different engine: the model is another engine on this path, fit it (ecuboost fit) first"
+    kept = [f.replace(supported=False, evidence=dict(f.evidence, withheld=reason)) if f.supported else f
+            for f in found]
+    return entry, kept
+
+
+def line(m):
+    """One line for the report: the path, its figures and the commands to fit the engine."""
+    gain = f", a boost gain of x{m['gain_ratio']:.2f} would be needed" if m["gain_ratio"] is not None else ""
+    return (f"{m['submodel']} ({m['signal']}): different engine: against {m['against']} the bias is "
+            f"{m['bias']:+.3g} {m['unit']}, RMS {m['rms']:.3g} {m['unit']}, the model explains "
+            f"{m['explained_share_nominal']:.0%} of its variance (bias counted){gain}; beyond what a catalogue effect "
+            f"can be: fit the engine, then analyse against the fit: " + "; then ".join(m["commands"]))
