@@ -122,7 +122,8 @@ def nominal_model(plant_params=None) -> Model:
         dyn_N=np.array(values["actuator.dynamics_N_rpm"], dtype=float),
         dyn_T=np.array(values["actuator.dynamics_T_s"], dtype=float),
         dyn_beta=np.array(values["actuator.dynamics_beta"], dtype=float),
-        sensors=MappingProxyType({"p_ic": p_ic}),
+        close_ratio=float(values["actuator.dynamics_close_ratio"]), slow_share=float(values["actuator.slow_share"]),
+        slow_T_s=float(values["actuator.slow_T_s"]), sensors=MappingProxyType({"p_ic": p_ic}),
     )
 
 
@@ -157,6 +158,9 @@ def actuator_overrides(model) -> dict:
         "actuator.dynamics_N_rpm": [float(v) for v in dyn_N],
         "actuator.dynamics_T_s": T,
         "actuator.dynamics_beta": beta,
+        "actuator.dynamics_close_ratio": float(model.close_ratio),
+        "actuator.slow_share": float(model.slow_share),
+        "actuator.slow_T_s": float(model.slow_T_s),
     }
     if model.shape == "quadratic_plateau":
         out["actuator.plateau_pct"] = float(model.plateau_pct)

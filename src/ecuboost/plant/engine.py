@@ -24,16 +24,18 @@ from ecuboost.numeric.dynamics import (
 )
 from ecuboost.plant.layout import (
     O_LEN, O_M_AIR, O_M_CYL, O_P_AC, O_P_BC, O_P_EM, O_P_IC, O_P_IC_TRUE, O_P_IM, O_P_SENS, O_P_WG, O_T_AC,
-    O_WG_POS, O_W_TC, S_BETA, S_DELAY_IDX, S_DT, S_E, S_H, S_K, S_LAG_E, S_LEN, S_N_CACHE, S_P0, S_PHASE, S_P_AC,
-    S_P_BC, S_P_EM, S_P_IC, S_P_IM, S_P_SENS, S_TIME, S_U_HELD, S_W_TC, S_X1,
+    O_WG_POS, O_W_TC, S_BETA, S_DELAY_IDX, S_DT, S_E, S_E_CLOSE, S_H, S_H_CLOSE, S_K, S_LAG_E, S_LEN, S_N_CACHE,
+    S_P0, S_PHASE, S_P_AC, S_P_BC, S_P_EM, S_P_IC, S_P_IM, S_P_SENS, S_SLOW, S_SLOW_E, S_TIME, S_U_HELD, S_W_TC, S_X1,
 )
 from ecuboost.plant.parameters import (
-    P_AFR, P_ALPHA, P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_BIAS, P_BSR_OPT, P_CP_AIR, P_CP_EXH,
+    P_AFR, P_ALPHA, P_A_AF, P_A_IC, P_A_T, P_A_TH_LEAK, P_A_TH_MAX, P_A_WG, P_BIAS, P_BSR_OPT, P_CLOSE_RATIO, P_CP_AIR,
+    P_CP_EXH,
     P_DELAY, P_DYN_LEN, P_DYN_OFF, P_ETAC_MAX, P_ETAC_MIN, P_ETAC_OPT, P_ETAC_U, P_ETAC_W, P_ETAT_MAX, P_ETAT_W,
     P_ETA_VOL, P_EXH_DROP, P_FRIC, P_GAIN_RATIO, P_GAMMA_AIR, P_GAMMA_EXH, P_HYST, P_IC_EFF, P_J, P_LAG, P_LAMBDA,
     P_LIN_UMAX, P_LIN_UMIN, P_PHI_MAX, P_PI_LIN, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_PSI_CRIT_AIR, P_PSI_CRIT_EXH,
     P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PSI_MAX, P_PULSE, P_QUAD_UMAX, P_QUAD_UMIN, P_RC, P_RT, P_R_AIR, P_R_EXH,
-    P_SHAPE, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC, P_V_IM, P_W_MIN,
+    P_SHAPE, P_SLOW_SHARE, P_SLOW_T, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC,
+    P_V_IM, P_W_MIN,
 )
 from ecuboost.numeric.restriction import downstream_pressure, outlet_temperature_from_head, psi_squared, upstream_for_psi
 from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
@@ -139,9 +141,17 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
         T = interp_clamped(N_rpm, daxis, params[doff + dn:doff + 2 * dn])
         state[S_BETA] = interp_clamped(N_rpm, daxis, params[doff + 2 * dn:doff + 3 * dn])
         state[S_E], state[S_H] = position_coefficients(T, state[S_DT])
+        state[S_E_CLOSE], state[S_H_CLOSE] = position_coefficients(T * params[P_CLOSE_RATIO], state[S_DT])
         state[S_N_CACHE] = N_rpm
     x_static = position_from_pressure(p_wg, state[S_K], state[S_P0])
-    pos = position_step_at(state, S_X1, state[S_E], state[S_H], state[S_BETA], x_static)
+    if x_static >= state[S_X1]:  # the first lag rises: the wastegate opens
+        pos = position_step_at(state, S_X1, state[S_E], state[S_H], state[S_BETA], x_static)
+    else:
+        pos = position_step_at(state, S_X1, state[S_E_CLOSE], state[S_H_CLOSE], state[S_BETA], x_static)
+    share = params[P_SLOW_SHARE]
+    if share > 0.0:  # a second, slow first-order mode carries that share of the position
+        state[S_SLOW] = state[S_SLOW_E] * state[S_SLOW] + (1.0 - state[S_SLOW_E]) * x_static
+        pos = (1.0 - share) * pos + share * state[S_SLOW]
     return p_wg, min(max(pos, 0.0), 100.0)
 
 
@@ -271,6 +281,7 @@ def new_state(params, dt_s, p_amb_kPa, T_amb_K):
     state[S_N_CACHE] = -1.0
     state[S_DT] = dt_s
     state[S_LAG_E] = lag_factor(dt_s, arr[P_LAG])
+    state[S_SLOW_E] = math.exp(-dt_s / arr[P_SLOW_T])
     state[S_LEN:] = p_amb_kPa
     return state
 

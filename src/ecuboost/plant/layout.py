@@ -26,7 +26,11 @@ S_DT = 17         # internal step [s]
 S_TIME = 18       # plant time [s]
 S_K = 19          # cached k(N) of eq. 2.1 times the gain ratio [%/kPa]
 S_P0 = 20         # cached p0(N) of eq. 2.1 [kPa]
-S_LEN = 21
+S_E_CLOSE = 21    # exp(-dt/T) of eq. 2.6 while closing (T times actuator.dynamics_close_ratio)
+S_H_CLOSE = 22    # dt/T of eq. 2.6 while closing
+S_SLOW = 23       # state of the slow position mode [%]
+S_SLOW_E = 24     # exp(-dt/T_slow) of the slow mode
+S_LEN = 25
 
 O_P_IC = 0        # measured p_ic: true + bias, lagged, plus pulsation [kPa]
 O_P_IM = 1

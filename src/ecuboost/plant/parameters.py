@@ -36,6 +36,7 @@ SCALARS = (
     "turbo.turbine_eta_max", "turbo.turbine_bsr_opt", "turbo.turbine_eta_width", "turbo.turbine_power_scale",
     "turbo.wastegate_area_m2", "turbo.w_min_rad_s",
     "sensor.p_ic_bias_kPa", "sensor.p_ic_lag_s", "sensor.pulsation_kPa",
+    "actuator.dynamics_close_ratio", "actuator.slow_share", "actuator.slow_T_s",
 )
 """Every scalar parameter as 'section.key', in packed-array order."""
 
@@ -51,7 +52,7 @@ CHOICES = {"actuator.pressure_shape": SHAPES}
 NONNEGATIVE = {"actuator.plateau_pct", "actuator.delay_s", "actuator.hysteresis_pct", "engine.throttle_area_leak_m2",
                "engine.exhaust_drop_kPa_s2_per_kg2", "turbo.friction_W_s2", "sensor.p_ic_lag_s",
                "sensor.pulsation_kPa", "turbo.wastegate_area_m2", "turbo.compressor_eta_speed_width",
-               "actuator.gain_ratio"}
+               "actuator.gain_ratio", "actuator.slow_share"}
 """Scalars that may be zero; every other scalar except the sensor bias must be > 0."""
 
 _INDEX = {name: i for i, name in enumerate(SCALARS)}
@@ -110,6 +111,9 @@ P_W_MIN = _INDEX["turbo.w_min_rad_s"]
 P_BIAS = _INDEX["sensor.p_ic_bias_kPa"]
 P_LAG = _INDEX["sensor.p_ic_lag_s"]
 P_PULSE = _INDEX["sensor.pulsation_kPa"]
+P_CLOSE_RATIO = _INDEX["actuator.dynamics_close_ratio"]
+P_SLOW_SHARE = _INDEX["actuator.slow_share"]
+P_SLOW_T = _INDEX["actuator.slow_T_s"]
 P_SHAPE = len(SCALARS)
 P_POS_OFF = P_SHAPE + 1
 P_POS_LEN = P_SHAPE + 2
@@ -227,6 +231,8 @@ def _build(values, sources) -> PlantParameters:
             raise ModelParameterError(f"{source}: needs {rule}")
     if header[P_QUAD_UMIN] + header[P_PLATEAU] >= header[P_QUAD_UMAX]:
         raise ModelParameterError(f"{source}: actuator.plateau_pct leaves no active region")
+    if not header[P_SLOW_SHARE] < 1.0:
+        raise ModelParameterError(f"{source}: actuator.slow_share = {header[P_SLOW_SHARE]} must lie in [0, 1)")
     if not 0.0 < header[P_ALPHA] < 1.0:
         raise ModelParameterError(f"{source}: actuator.quadratic_alpha = {header[P_ALPHA]} must lie in (0, 1)")
     if not 0.0 < header[P_PI_LIN] < 1.0 or not 0.0 < header[P_IC_EFF] <= 1.0:

@@ -241,13 +241,14 @@ class PositionDynamics(Effect):
                 "slow_T_s": 1.0}
 
     def plant_knobs(self, parameters):
-        """actuator.dynamics_T_s and actuator.dynamics_beta, the same at every speed of the shipped plant file
-        (symmetric dynamics without a slow mode only: the plant has no knob for the others)."""
-        if parameters["T_close_s"] != parameters["T_open_s"] or parameters["slow_share"] > 0:
-            raise ValueError("the plant file has no knob for asymmetric or two-mode position dynamics")
+        """actuator.dynamics_T_s (opening) and actuator.dynamics_beta, the same at every speed of the shipped plant
+        file, actuator.dynamics_close_ratio (closing over opening) and the slow mode's actuator.slow_share and
+        actuator.slow_T_s."""
         n = len(load_plant_parameters().values["actuator.dynamics_N_rpm"])
         return {"actuator.dynamics_T_s": [parameters["T_open_s"]] * n,
-                "actuator.dynamics_beta": [parameters["beta"]] * n}
+                "actuator.dynamics_beta": [parameters["beta"]] * n,
+                "actuator.dynamics_close_ratio": parameters["T_close_s"] / parameters["T_open_s"],
+                "actuator.slow_share": parameters["slow_share"], "actuator.slow_T_s": parameters["slow_T_s"]}
 
     def matches(self, truth, parameters, fs_hz):
         """Slow mode found exactly when hidden; opening and closing unit-step responses (scipy) of the estimated and
