@@ -15,10 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecuboost.analysis import closed_loop, steady, validation
+from ecuboost.analysis.replay import plant_on_record
 from ecuboost.analysis.submodel import Submodel
 from ecuboost.plant import load_plant_parameters
-from ecuboost.sim.schedule import Schedule
-from ecuboost.sim.simulate import simulate_open_loop
 
 ON_TARGET = "on target"
 OFF_TARGET = "off target"
@@ -218,18 +217,7 @@ class FeedforwardModel(Submodel):
     def model_boost(self):
         """p_ic (kPa) of the plant model run open loop on the record's logged duty, speed and throttle: with the steady
         boost at the logged duty it gives how far the boost is behind its steady value while the pull moves."""
-        d = self.data
-        out = np.zeros(len(d))
-        for part in d.records():
-            rows = slice(part.start, part.stop)
-            t = d["t"][rows] - d["t"][part.start]
-            throttle = d["throttle"][rows] if "throttle" in d else np.full(t.size, 100.0)
-            values = np.column_stack([d["N"][rows], throttle, d["wg_dc"][rows], np.full(t.size, np.nan)])
-            cols = simulate_open_loop(self.plant, Schedule(t, values, np.ones(t.size)), float(t[-1]), d.fs_hz,
-                                      float(np.median(d["p_amb"][rows])) if "p_amb" in d else 101.3,
-                                      float(np.median(d["T_amb"][rows])) if "T_amb" in d else 298.0)
-            out[rows] = np.interp(t, cols["t"], cols["p_ic_true"])
-        return out
+        return plant_on_record(self.plant, self.data, ("p_ic_true",))["p_ic_true"]
 
     def model_curvature(self, rows):
         """The plant model's steady duty (%) holding p_ref at each sample of ``rows`` less its bilinear interpolation from

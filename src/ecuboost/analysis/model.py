@@ -72,6 +72,9 @@ class Model:
     feeds: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     """Feeding pressure (p_ac, p_bc) -> Sensor found on its own path, taken off the logged one before it feeds the
     actuator map."""
+    supply_scale: float = None
+    """Where the record logs neither p_ac nor the boost it follows, p_ac is the plant model's on the record's inputs
+    with its rise above p_amb times this factor (a free parameter of the duty -> position path); None: as it is."""
     ff_correction: np.ndarray = None
     """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
 

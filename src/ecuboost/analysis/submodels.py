@@ -19,12 +19,11 @@ from ecuboost.analysis.feedforward import FeedforwardModel
 from ecuboost.analysis.noise import moving_samples, series_noise
 from ecuboost.analysis.memo import Memo, table_key
 from ecuboost.analysis.model import actuator_overrides
+from ecuboost.analysis.replay import plant_on_record
 from ecuboost.analysis.submodel import Submodel
 from ecuboost.numeric import SHAPES
 from ecuboost.numeric.sensors import pulsation_frequency_Hz
 from ecuboost.plant import load_plant_parameters
-from ecuboost.sim.schedule import Schedule
-from ecuboost.sim.simulate import simulate_open_loop
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
@@ -49,6 +48,10 @@ FEEDS = ("p_ac", "p_bc")
 ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressure drop, thesis 2.4)"),
                    ("p_bc", "p_amb", -1.0, "p_amb - 1 kPa (the air filter's pressure drop)"))
 """(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
+FREE_SUPPLY = ("the plant model's p_ac on the record's inputs, its rise above p_amb times a factor fitted on the "
+               "duty -> position path (supply_scale, a free parameter)")
+SUPPLY_SCALE_RANGE = (0.2, 5.0)
+"""Bounds of the free factor on the simulated supply pressure's rise."""
 
 
 def pulsation_phase(t_s, N_rpm):
@@ -126,9 +129,18 @@ FEEDING_PRESSURES = Memo(4)
 """The latest feeding pressures with their sensor terms taken off."""
 
 
+SUPPLIES = Memo(4)
+"""The latest supply pressure series (the simulated p_ac scaled by model.supply_scale)."""
+
+
 def feeding_pressure(model, signal, cols):
     """The logged feeding pressure ``signal`` (p_ac or p_bc, kPa) with the sensor terms its own path found taken off,
-    the lag too (x = y + lag * dy/dt, the slope of a cubic fitted over one lag)."""
+    the lag too (x = y + lag * dy/dt, the slope of a cubic fitted over one lag); p_ac with its rise above p_amb
+    scaled where the model has a supply_scale."""
+    if signal == "p_ac" and model.supply_scale is not None:
+        scale = float(model.supply_scale)
+        return SUPPLIES.get(lambda: cols["p_amb"] + scale * (cols["p_ac"] - cols["p_amb"]), (cols["p_ac"], cols["p_amb"]),
+                            scale)
     sensor = model.feeds.get(signal)
     if sensor is None:
         return cols[signal]
@@ -443,9 +455,16 @@ class DutyPositionModel(PositionModel):
         return None
 
     def free_parameters(self, model):
-        """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa."""
-        return (("u_max", "dp0_kPa"), [model.u_max, model.dp0_kPa], [model.u_min + model.plateau_pct + 5.0, -60.0],
-                [100.0, 60.0])
+        """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa, and the factor supply_scale on the
+        simulated supply pressure's rise where the record logs no p_ac to feed the map."""
+        names, x0, lower, upper = (["u_max", "dp0_kPa"], [model.u_max, model.dp0_kPa],
+                                   [model.u_min + model.plateau_pct + 5.0, -60.0], [100.0, 60.0])
+        if self.data.estimated.get("p_ac") == FREE_SUPPLY:
+            names.append("supply_scale")
+            x0.append(1.0 if model.supply_scale is None else model.supply_scale)
+            lower.append(SUPPLY_SCALE_RANGE[0])
+            upper.append(SUPPLY_SCALE_RANGE[1])
+        return tuple(names), x0, lower, upper
 
 
 @dataclass
@@ -524,21 +543,9 @@ class BoostModel(Submodel):
         """Sensor-free plant outputs of the plant with actuator ``overrides`` over the records ``parts`` (default
         all; NaN elsewhere); the logged inputs linear between samples (``ramped``) or held from one to the next;
         the duty ``duty_pct`` (%, default the logged wg_dc)."""
-        d = self.data
-        duty_pct = d["wg_dc"] if duty_pct is None else duty_pct
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
-        out = {name: np.full(len(d), np.nan) for name in PLANT_OUTPUTS}
-        for part in d.records() if parts is None else parts:
-            rows = slice(part.start, part.stop)
-            t = d["t"][rows] - d["t"][part.start]
-            values = np.column_stack([d["N"][rows], d["throttle"][rows], duty_pct[rows], np.full(t.size, np.nan)])
-            cols = simulate_open_loop(plant, Schedule(t, values, np.full(t.size, float(ramped))), float(t[-1]),
-                                      d.fs_hz, float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])),
-                                      outputs=("t",) + PLANT_OUTPUTS)
-            for name in PLANT_OUTPUTS:
-                out[name][rows] = np.interp(t, cols["t"], cols[name])
-        return out
+        return plant_on_record(plant, self.data, PLANT_OUTPUTS, duty_pct, ramped, parts)
 
     def input_resolution(self):
         """Mean change (signal units) of the nominal output when the inputs are held instead of linear between samples,
@@ -604,14 +611,20 @@ class BoostModel(Submodel):
         return (), [], [], []
 
 
-def estimate_feeds(data):
-    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); return
-    {column: how} of every estimated column."""
+def estimate_feeds(data, plant_params=None):
+    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); where p_ac has
+    nothing to be estimated from and the record has duty and position without p_wg, the plant model's p_ac on the
+    record's inputs, scaled by a free factor (FREE_SUPPLY); return {column: how} of every estimated column."""
     for name, source, offset_kPa, how in ESTIMATED_FEEDS:
         if name not in data and source in data:
             data.columns[name] = data[source] + offset_kPa
             data.estimated[name] = how
             data.warnings.append(f"{data.source}: no column {name!r}: estimated as {how}")
+    if "p_ac" not in data and all(c in data for c in ("wg_dc", "wg_pos", "N")) and "p_wg" not in data:
+        plant = plant_params or load_plant_parameters()
+        data.columns["p_ac"] = plant_on_record(plant, data, ("p_ac",))["p_ac"]
+        data.estimated["p_ac"] = FREE_SUPPLY
+        data.warnings.append(f"{data.source}: no column 'p_ac' nor 'p_ic': p_ac is {FREE_SUPPLY}")
     return dict(data.estimated)
 
 
@@ -620,7 +633,7 @@ def build(data, scheme, plant_params=None, calibration=None):
 
     Returns ({name: submodel}, {name: missing columns}, {column: how it was estimated}).
     """
-    estimated = estimate_feeds(data)
+    estimated = estimate_feeds(data, plant_params)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]
     plant_inputs = ("wg_dc", "N", "throttle", "p_amb", "T_amb")
