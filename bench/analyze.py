@@ -1,11 +1,13 @@
 """Benchmark: one hour of 80 Hz data (288,000 rows) open and closed loop, a 10 s closed-loop pull and a 10 s step
-record analysed end to end; prints JSON.
+record analysed end to end, and a 10 s pull whose ECU does not hold its target; prints JSON.
 
 The hour is a plant simulation (all submodels checkable: pressure, position, boost) with two hidden
 effects; the closed-loop hour is the plant under its ECU at held references, the logged duty carrying the
 controller's reaction to sensor noise (whose share of the error is simulated: docs/analysis.md); the pull is a
 full-throttle closed-loop pull at 20 Hz with only an ECU log's columns and a hidden feedforward correction; the
-step record is 10 s of the plant at 80 Hz with duty steps and a hidden delay (validated leave-one-step-out).
+step record is 10 s of the plant at 80 Hz with duty steps and a hidden delay (validated leave-one-step-out); the
+off-target pull is 10 s at 10 Hz under an ECU whose integrator is bounded, boost several kPa below target, its
+map off by a hidden correction (tests/offtarget.py).
 Baseline, measured in the same run on every file: a plain numpy pass (np.loadtxt read plus a linear
 least-squares trend of every column over time). The hour is also analysed as a user runs it, `ecuboost analyze
 HOUR.csv --json` in a new process, imports included, beside the bare import of the command's module.
@@ -26,6 +28,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as `ecuboost analyze` does
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the seeded generators live with the tests
+import offtarget  # noqa: E402
 import synthetic  # noqa: E402
 
 from ecuboost.analysis import extend, loading, report  # noqa: E402
@@ -34,7 +37,10 @@ from ecuboost.jsonfile import write_json  # noqa: E402
 from ecuboost.measured import write_measured  # noqa: E402
 
 TARGET_HOUR_S = 10.0
-TARGET_PULL_S = 2.0
+TARGET_PULL_S = 1.0
+TARGET_STEPS_S = 2.0
+OFF_TARGET_SEED = 0
+"""Seed of the off-target pull."""
 STEP_SEED = 5
 """Seed of the 10 s step record (its duty steps three times between holds)."""
 CLOSED_LOOP_SEED = 3
@@ -107,28 +113,35 @@ def main():
         float(N): 3.0 for N in load_calibration().ff_N}}}, duration_s=10.0, fs_hz=20.0)
     closed_cols, _, closed_cal = synthetic.generate_closed_loop(CLOSED_LOOP_SEED, {}, duration_s=duration_s,
                                                                 fs_hz=fs_hz)
+    off_cols, off_truth, off_cal = offtarget.generate_offtarget(OFF_TARGET_SEED, kind="limited", duration_s=10.0,
+                                                                fs_hz=10.0)
     step_hidden = {"transport_delay": {"delay_s": 0.25}}
     step_cols, _ = synthetic.generate_plant(STEP_SEED, effects=step_hidden, duration_s=10.0, fs_hz=80.0)
     with tempfile.TemporaryDirectory() as tmp:
-        paths = {name: Path(tmp) / f"{name}.csv" for name in ("hour", "small", "pull", "steps", "closed")}
+        paths = {name: Path(tmp) / f"{name}.csv" for name in ("hour", "small", "pull", "steps", "closed", "off")}
         write_measured(paths["hour"], cols)
         write_measured(paths["small"], {k: v[:2000] for k, v in cols.items()})
         write_measured(paths["pull"], pull_cols)
         write_measured(paths["steps"], step_cols)
         write_measured(paths["closed"], closed_cols)
+        write_measured(paths["off"], off_cols)
         extend.analyse(loading.load(paths["small"]))  # compile outside the timing
         hour, _ = measure("hour", paths["hour"])
         pull, _ = measure("pull_10s_20Hz", paths["pull"], cal)
+        off, _ = measure("pull_off_target_10s_10Hz", paths["off"], off_cal)
         steps, _ = measure("steps_10s_80Hz", paths["steps"])
         closed, _ = measure("hour_closed_loop", paths["closed"], closed_cal)
         command = measure_command("hour", paths["hour"])
-    meets = None if quick else hour["hour_s"] < TARGET_HOUR_S and pull["pull_10s_20Hz_s"] < TARGET_PULL_S
+    meets = None if quick else (hour["hour_s"] < TARGET_HOUR_S and pull["pull_10s_20Hz_s"] < TARGET_PULL_S
+                                and off["pull_off_target_10s_10Hz_s"] < TARGET_PULL_S
+                                and steps["steps_10s_80Hz_s"] < TARGET_STEPS_S)
     command_meets = None if quick else command["hour_command_s"] < TARGET_HOUR_S
     closed_meets = None if quick else closed["hour_closed_loop_s"] < TARGET_HOUR_S
     print(json.dumps({
         "rows": len(cols["t"]), "sample_rate_hz": fs_hz, "duration_s": duration_s, "hidden": truth, **hour,
         "target_s": TARGET_HOUR_S, **command, "command_meets_target": command_meets, **pull,
-        "pull_target_s": TARGET_PULL_S, "steps_hidden": step_hidden, **steps, **closed,
+        "pull_target_s": TARGET_PULL_S, "off_target_hidden": off_truth, **off, "steps_hidden": step_hidden, **steps,
+        "steps_target_s": TARGET_STEPS_S, **closed,
         "hour_closed_loop_meets_target": closed_meets,
         "meets_target": meets, "quick": quick,
     }, indent=2))

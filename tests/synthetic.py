@@ -10,7 +10,7 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 from scipy.signal import lfilter, lsim
 
-from ecuboost.analysis import submodels
+from ecuboost.analysis import sensing, submodels
 from ecuboost.analysis.effects import EFFECTS, load_catalogue
 from ecuboost.analysis.model import nominal_model
 from ecuboost.calibration import load_calibration
@@ -108,7 +108,7 @@ def generate(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=None, d
     p_wg = submodels.actuator_pressure(truth, cols)
     pos = submodels.predict_position(truth, cols, p_wg, fs_hz)
     noise_p, noise_pos = rng.uniform(0.3, 1.0), rng.uniform(0.3, 1.0)
-    cols["p_wg"] = submodels.measured(truth, "p_wg", cols, p_wg) + rng.normal(0.0, noise_p, p_wg.size)
+    cols["p_wg"] = sensing.measured(truth, "p_wg", cols, p_wg) + rng.normal(0.0, noise_p, p_wg.size)
     cols["wg_pos"] = pos + rng.normal(0.0, noise_pos, pos.size)
     cols["p_ac"] = cols["p_ac"] + rng.normal(0.0, 0.2, p_wg.size)
     cols["p_bc"] = cols["p_bc"] + rng.normal(0.0, 0.2, p_wg.size)

@@ -10,8 +10,8 @@ from ecuboost.measured import write_measured
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.simulate import simulate_open_loop
 
-OTHER_ENGINE = {"turbo.turbine_power_scale": 0.8, "engine.displacement_m3": 2.6e-3}
-"""A bigger engine with a weaker turbine than the shipped plant: boost tens of kPa higher."""
+OTHER_ENGINE = {"engine.displacement_m3": 2.6e-3}
+"""A 2.6-litre engine on the shipped plant's turbo: boost some 25 kPa higher on average."""
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +28,7 @@ def test_another_engine_is_named_with_the_fit_commands_and_no_gain_as_cause(othe
     data = loading.prepare(dict(cols), "other.csv")
     rep = report.build_report(extend.analyse(data), data)
     (m,) = [m for m in rep["model_structure"] if m.get("kind") == "different engine"]
+    assert rep["model_structure"][0] is m  # its empirical fallback, if any, follows
     assert m["submodel"] == "boost" and m["against"] == "the shipped plant"
     assert m["bias"] > 10.0 and m["explained_share_nominal"] < engine.MIN_EXPLAINED
     assert m["commands"] == ["ecuboost fit other.csv -o MODEL.toml", "ecuboost analyze other.csv --model MODEL.toml"]

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import synthetic
 
-from ecuboost.analysis import loading, submodels, validation
+from ecuboost.analysis import loading, sensing, submodels, validation
 from ecuboost.analysis.memo import Memo
-from ecuboost.analysis.model import Drift, nominal_model
+from ecuboost.analysis.model import Drift, actuator_overrides, nominal_model
 from ecuboost.errors import SimulationDiverged
 
 
@@ -45,8 +45,8 @@ def record(n=4000, fs_hz=80.0, seed=1):
 
 def fresh(evaluate, *args):
     """``evaluate(*args)`` with every memo of the submodels emptied first."""
-    for memo in (submodels.FEEDING_PRESSURES, submodels.MAP_PRESSURES, submodels.DELAYED_PRESSURES,
-                 submodels.STATIC_POSITIONS, submodels.POSITIONS, submodels.TABLES):
+    for memo in (sensing.FEEDING_PRESSURES, sensing.SUPPLIES, submodels.MAP_PRESSURES,
+                 submodels.DELAYED_PRESSURES, submodels.STATIC_POSITIONS, submodels.POSITIONS, submodels.TABLES):
         memo.clear()
     return evaluate(*args)
 
@@ -87,7 +87,7 @@ def plant_path():
 
 def test_a_simulation_started_in_a_second_thread_is_the_one_simulate_returns():
     boost, model = plant_path(), nominal_model().replace(delay_s=0.2)
-    direct = boost.run_plant(submodels.actuator_overrides(model), ramped=True)
+    direct = boost.run_plant(actuator_overrides(model), ramped=True)
     boost.prefetch(model)
     out = boost.simulate(model)
     assert out.keys() == direct.keys()

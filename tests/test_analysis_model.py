@@ -121,7 +121,7 @@ def test_a_feeding_pressure_has_its_sensor_offset_and_lag_taken_off():
     from scipy.signal import lsim
 
     from ecuboost.analysis.model import Sensor, nominal_model
-    from ecuboost.analysis.submodels import feeding_pressure
+    from ecuboost.analysis.sensing import feeding_pressure
 
     t = np.arange(0.0, 20.0, 0.0125)
     x = 180.0 + 40.0 * np.sin(2 * np.pi * 0.3 * t) + 15.0 * np.sin(2 * np.pi * 1.1 * t)  # true p_ac (kPa)

@@ -3,7 +3,7 @@
 import numpy as np
 
 import synthetic
-from ecuboost.analysis import extend, loading, noise, submodels, validation
+from ecuboost.analysis import extend, loading, noise, sensing, submodels, validation
 from ecuboost.analysis.effects import EFFECTS, MIN_GAIN
 from ecuboost.analysis.model import actuator_overrides, nominal_model
 
@@ -65,7 +65,7 @@ def test_the_duty_noise_share_equals_the_mean_over_white_noise_draws_of_the_repl
         draws.append(out["p_ic"] - base)
     for lag_s, gain in ((0.0, 1.0), (0.3, 1.1)):
         sensed = model.with_sensor("p_ic", lag_s=lag_s, gain=gain)
-        expected = np.mean([np.sum((gain * submodels.sensor_lag(d["t"], x, lag_s))[sub.usable] ** 2) for x in draws])
+        expected = np.mean([np.sum((gain * sensing.sensor_lag(d["t"], x, lag_s))[sub.usable] ** 2) for x in draws])
         got = sub.input_noise_sse(sensed, sub.usable)
         assert abs(got / expected - 1.0) < 0.2, (lag_s, got, expected)
 
@@ -100,6 +100,6 @@ def test_a_sensor_lag_in_a_closed_loop_pull_is_still_found():
 
 def test_the_centred_mean_equals_numpy_convolution_inside_and_keeps_its_window_whole_at_the_ends():
     x = np.random.default_rng(5).normal(size=40)
-    got = submodels.centred_mean(x, 6)
+    got = sensing.centred_mean(x, 6)
     inside = np.convolve(x, np.ones(6) / 6.0, "valid")  # samples j..j+5 are the window of sample j + 3
     assert np.allclose(got[3:38], inside) and np.allclose(got[:3], inside[0]) and np.allclose(got[38:], inside[-1])

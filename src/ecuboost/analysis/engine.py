@@ -2,22 +2,27 @@
 not causes, and the analysis points to fitting the engine (``ecuboost fit``) instead.
 
 A catalogue effect is a plausible difference between one engine and its model: a sensor's offset of a few kPa, a
-gain off by some tens of per cent. When the model (its free parameters fitted) explains under MIN_EXPLAINED of the
-variance of a path's output about zero error (its bias counted) with an error of MIN_RELATIVE_RMS of the output's
-level, or a boost gain beyond MAX_GAIN_RATIO (or its
-inverse) is what explains it, the simulated engine is simply another one: the record is reported as
+gain off by some tens of per cent. When a boost gain beyond MAX_GAIN_RATIO (or its inverse) or an offset of a boost
+pressure beyond MAX_BIAS_KPA is what explains a path, or the model (its free parameters fitted) explains under
+MIN_EXPLAINED of the variance of the output with its bias counted, with an error of MIN_RELATIVE_RMS of the output's
+level, and no extension describes it either, the simulated engine is simply another one: the record is reported as
 ``different engine`` with the figures and the commands that fit it, and what the catalogue named on that path (the
-gain, an offset standing for the engine's boost level) is withheld, the path's model left as fitted. Analysed against a fitted model (``--model``), the same check says whether that fit is still far off.
+gain, an offset standing for the engine's boost level) is withheld, the path's model left as fitted. Analysed
+against a fitted model (``--model``), the same check says whether that fit is still far off.
 """
 
 import numpy as np
 
 from ecuboost.analysis.effects import UNITS
+from ecuboost.analysis.effects.position import GainError
+from ecuboost.analysis.effects.sensor import SensorBias
 
 MIN_EXPLAINED = 0.5
 """Least share of a path's output variance (bias counted) the model explains on the same engine."""
 MAX_GAIN_RATIO = 1.5
 """Largest boost gain ratio (or its inverse) a catalogue gain_error stands for on the same engine."""
+MAX_BIAS_KPA = 10.0
+"""Largest offset (kPa) of a boost pressure a catalogue sensor_bias stands for on the same engine."""
 PLANT_SIGNALS = ("p_ic", "p_im", "m_air", "w_tc")
 """Plant outputs whose nominal error can say that the engine is another."""
 PRESSURES = ("p_ic", "p_im")
@@ -36,23 +41,28 @@ def nominal_share(sub, model):
     return 1.0 - float(np.mean(r * r)) / float(np.var(y))
 
 
-def check(sub, start, found, source, model_given):
+def check(sub, start, found, described, source, model_given):
     """(entry for the report's model_structure or None, ``found`` withheld when the path's engine is another):
-    ``start`` is the model with the free parameters fitted, ``found`` the path's findings."""
+    ``start`` is the model with the free parameters fitted, ``found`` the path's findings, ``described`` whether its
+    extended model describes the output."""
     if sub.signal not in PLANT_SIGNALS:
         return None, found
     share = nominal_share(sub, start)
-    gains = [f.parameters["gain_ratio"] for f in found if f.supported and f.name == "gain_error"]
-    far_gain = [g for g in gains if max(g, 1.0 / g) > MAX_GAIN_RATIO]
+    supported = {f.name: f.parameters for f in found if f.supported}
+    gain = supported.get(GainError.name, {}).get("gain_ratio")
+    far_gain = gain is not None and max(gain, 1.0 / gain) > MAX_GAIN_RATIO
+    bias = supported.get(SensorBias.name, {}).get("bias")
+    far_bias = bias is not None and sub.signal in PRESSURES and abs(bias) > MAX_BIAS_KPA
     r = sub.residual(start)[sub.usable]
     y = sub.data[sub.signal][sub.usable]
     level = float(np.mean(np.abs(y - sub.data["p_amb"][sub.usable] if sub.signal in PRESSURES else y))) if y.size else 0.0
     large = bool(r.size) and float(np.sqrt(np.mean(r * r))) >= MIN_RELATIVE_RMS * level
-    if not far_gain and (share >= MIN_EXPLAINED or not large):
+    if not (far_gain or far_bias or (share < MIN_EXPLAINED and large and not described)):
         return None, found
     figures = {"bias": float(np.mean(r)), "rms": float(np.sqrt(np.mean(r * r))), "unit": UNITS[sub.signal],
                "explained_share_nominal": share, "threshold": MIN_EXPLAINED,
-               "gain_ratio": far_gain[0] if far_gain else None, "max_gain_ratio": MAX_GAIN_RATIO}
+               "gain_ratio": gain if far_gain else None, "max_gain_ratio": MAX_GAIN_RATIO,
+               "sensor_bias": bias if far_bias else None, "max_bias_kPa": MAX_BIAS_KPA}
     model = "MODEL.toml"
     entry = {"submodel": sub.name, "signal": sub.signal, "kind": "different engine", **figures,
              "against": "the model given (--model)" if model_given else "the shipped plant",
@@ -66,6 +76,8 @@ def check(sub, start, found, source, model_given):
 def line(m):
     """One line for the report: the path, its figures and the commands to fit the engine."""
     gain = f", a boost gain of x{m['gain_ratio']:.2f} would be needed" if m["gain_ratio"] is not None else ""
+    if m["sensor_bias"] is not None:
+        gain += f", an offset of {m['sensor_bias']:+.3g} {m['unit']} would be needed"
     return (f"{m['submodel']} ({m['signal']}): different engine: against {m['against']} the bias is "
             f"{m['bias']:+.3g} {m['unit']}, RMS {m['rms']:.3g} {m['unit']}, the model explains "
             f"{m['explained_share_nominal']:.0%} of its variance (bias counted){gain}; beyond what a catalogue effect "

@@ -14,6 +14,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ecuboost.analysis import engine, submodels, validation
+from ecuboost.analysis.boost import BoostModel
 from ecuboost.analysis.fallback import fallback_of
 from ecuboost.analysis.effects import candidates, judge, load_catalogue, training_sse
 from ecuboost.analysis.model import nominal_model
@@ -107,7 +108,7 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
     for sub in subs.values():
         model = sub.fit_free(model)
     fitted = model
-    plant_paths = [sub for sub in subs.values() if isinstance(sub, submodels.BoostModel)]
+    plant_paths = [sub for sub in subs.values() if isinstance(sub, BoostModel)]
     if for_report and plant_paths:
         plant_paths[0].prefetch(fitted)  # the plant paths share their simulations
     findings, structure, fallbacks = [], [], {}
@@ -116,11 +117,12 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
         start = sub.fit_free(model)
         model, found = extend_submodel(sub, start, candidates(sub))
         share = explained_share(sub, model)
-        other_engine, found = engine.check(sub, start, found, data.source, plant_params is not None)
+        described = sub.signal == "u_fb" or describes(sub, model)
+        other_engine, found = engine.check(sub, start, found, described, data.source, plant_params is not None)
         if other_engine is not None:
             structure.append(other_engine)  # fit the engine first: nothing is named against another one
             model = start
-        elif sub.signal != "u_fb" and not describes(sub, model):
+        if not described:
             # the catalogue cannot name what this structure does not describe: withhold its names, go on on a fallback
             found = withheld(found, "model_structure")
             fallback = fallback_of(sub, start)

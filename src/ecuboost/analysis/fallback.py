@@ -17,7 +17,7 @@ from scipy.optimize import minimize_scalar
 
 from ecuboost.analysis import series
 from ecuboost.analysis.submodel import Submodel
-from ecuboost.analysis.submodels import pulsation_term, sensor_lag, unmeasured
+from ecuboost.analysis.sensing import pulsation_term, sensor_lag, unmeasured
 
 KNOTS = 8
 """Knots of the static map (quantiles of the driving input)."""

@@ -251,8 +251,8 @@ class FeedforwardModel(Submodel):
             return {"path": ON_TARGET, "needed_share": self.describe_needed()}
         rows = self.usable
         ny = self.p_ref_axis.size
-        gains = {f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa": float(np.median(self.gain[rows & (self.bins == n)]))
-                 for n in np.unique(self.bins[rows])}
+        gains = {f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa":
+                 float(np.median(self.gain[rows & (self.bins == n)])) for n in np.unique(self.bins[rows])}
         return {"path": OFF_TARGET, "gain_source": "the model given (--model)" if self.plant_given else
                 "the shipped plant", "gain_kPa_per_pct": gains, "gain_ci95_share": self.GAIN_CI_SHARE,
                 "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))

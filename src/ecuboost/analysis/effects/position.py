@@ -6,7 +6,7 @@ from scipy.optimize import least_squares
 from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding, block_means, bootstrap_confidence,
                                        record_view, register)
 from ecuboost.analysis.model import Drift
-from ecuboost.analysis.submodels import gain_reference, pulsation_term, sensor_lag
+from ecuboost.analysis.sensing import gain_reference, pulsation_term, sensor_lag
 from ecuboost.plant import load_plant_parameters
 
 ALTERNATIONS = 3

@@ -3,7 +3,7 @@
 import numpy as np
 from ecuboost.analysis.effects import Effect, Finding, register
 from ecuboost.analysis.residuals import welch
-from ecuboost.analysis.submodels import pulsation_phase, steady_segments
+from ecuboost.analysis.sensing import pulsation_phase, steady_segments
 from ecuboost.numeric.sensors import apparent_frequency_Hz, pulsation_frequency_Hz
 
 

@@ -4,7 +4,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ecuboost.analysis.effects import Effect, Finding, grid_sse, refine_minimum, register, training_sse
-from ecuboost.analysis.submodels import measured, sensor_lag
+from ecuboost.analysis.sensing import measured, sensor_lag
 
 MAX_LAG_S = 0.6
 MIN_LAG_SAMPLES = 2.0
