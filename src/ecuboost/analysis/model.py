@@ -5,7 +5,8 @@ copies (:meth:`Model.replace`). :func:`plant_overrides` maps it back onto plant-
 ``ecuboost sim --model``.
 """
 
-from dataclasses import dataclass, field, replace
+import copy
+from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 
 import numpy as np
@@ -79,8 +80,15 @@ class Model:
     """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
 
     def replace(self, **changes) -> "Model":
-        """Copy with the given fields changed."""
-        return replace(self, **changes)
+        """Copy with the given fields changed (a shallow copy: the searches make tens of thousands of them, and
+        dataclasses.replace runs the whole constructor)."""
+        unknown = set(changes) - MODEL_FIELDS
+        if unknown:
+            raise TypeError(f"Model has no field {', '.join(sorted(unknown))}")
+        out = copy.copy(self)
+        for name, value in changes.items():
+            object.__setattr__(out, name, value)
+        return out
 
     def sensor(self, signal) -> Sensor:
         """Measurement terms of ``signal``."""
@@ -100,6 +108,10 @@ class Model:
         """Copy with map ``shape`` and its u_min, u_max (%) from the plant file, plateau plateau_pct (%)."""
         u_min, u_max = shape_limits((plant_params or load_plant_parameters()).values, shape)
         return replace(self, shape=shape, u_min=u_min, u_max=u_max, plateau_pct=float(plateau_pct))
+
+
+MODEL_FIELDS = frozenset(f.name for f in fields(Model))
+"""The fields Model.replace may change."""
 
 
 def shape_limits(values, shape):

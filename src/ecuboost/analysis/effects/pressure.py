@@ -42,7 +42,10 @@ class TransportDelay(Effect):
         start, fit = model, sub.fit_free
         if sub.scheme.refit:
             fit = partial(fit_limits, sub)
-            profiled = [fit(model.replace(delay_s=lag)) for lag in np.arange(0.0, MAX_DELAY_S + 1e-9, PROFILE_STEP_S)]
+            profiled = [model]
+            for lag in np.arange(0.0, MAX_DELAY_S + 1e-9, PROFILE_STEP_S):  # each from its neighbour's limits
+                profiled.append(fit(profiled[-1].replace(delay_s=lag)))
+            profiled = profiled[1:]
             start = min(profiled, key=lambda m: training_sse(sub, sub.predict(m)))
         sse = grid_sse(lambda lag: training_sse(sub, sub.predict(start.replace(delay_s=lag))), grid)
         delay_s = max(0.0, refine_minimum(grid, sse))
