@@ -8,6 +8,7 @@ import synthetic
 
 from ecuboost.analysis import closed_loop, extend, loading, report
 from ecuboost.analysis.effects import EFFECTS
+from ecuboost.analysis.effects.feedforward import NO_STEADY_SAMPLE
 from ecuboost.analysis.feedforward import grid_weights, nearest_nodes
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
@@ -92,7 +93,7 @@ def test_a_clean_pull_names_no_correction_and_reports_no_bin_supported():
             for b in e["parameters"]["bins"]]
     assert bins and not any(b["supported"] for b in bins)
     assert all(b["note"].startswith("no correction named") or b["note"] in (
-        "not enough samples", "confidence interval too wide") for b in bins)
+        "not enough samples", "confidence interval too wide", NO_STEADY_SAMPLE) for b in bins)
     assert all(abs(b["correction_pct"]) < 1.0 for b in bins)
 
 

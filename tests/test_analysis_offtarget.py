@@ -8,6 +8,10 @@ from test_analysis_hidden import check
 
 from ecuboost.analysis import extend, loading, steady
 from ecuboost.analysis.effects import EFFECTS
+from ecuboost.analysis.effects.feedforward import NO_STEADY_SAMPLE
+from ecuboost.calibration import load_calibration, write_calibration
+from ecuboost.cli import main
+from ecuboost.measured import write_measured
 from ecuboost.plant import load_plant_parameters
 
 
@@ -63,6 +67,12 @@ def test_nothing_is_claimed_in_the_spool():
     assert not np.any(sub.usable & sub.spooling())
     spool_end = max((p["t_end_s"] for p in f.evidence["spool_phases_at_cap"]), default=-np.inf)
     assert not np.any(sub.usable & (sub.data["t"] <= spool_end + sub.AFTER_SPOOL_S))
+    spool_nodes = set(sub.bins[sub.data.valid & sub.spooling()]) - set(sub.bins[sub.usable])
+    shown = {(b["N_rpm"], b["p_ref_kPa"]): b for b in f.parameters["bins"]}
+    for node in spool_nodes:  # a node the pull reached only while spooling says so
+        i, j = divmod(int(node), sub.p_ref_axis.size)
+        b = shown[(float(sub.N_axis[i]), float(sub.p_ref_axis[j]))]
+        assert not b["supported"] and b["note"] == NO_STEADY_SAMPLE
 
 
 def offtarget_limited(seed, n_effects=None):
@@ -84,3 +94,19 @@ def offtarget_weak(seed, n_effects=None):
 @pytest.mark.parametrize("generator", [offtarget_limited, offtarget_frozen, offtarget_weak])
 def test_off_target_pulls_many_seeds(capsys, generator):
     check(capsys, range(200, 220), range(300, 307), generator)
+
+
+def test_the_command_says_off_target_and_writes_the_corrections(tmp_path, capsys):
+    cols, truth, cal = offtarget.generate_offtarget(1, kind="weak")
+    data, cal_in, cal_out = tmp_path / "pull.csv", tmp_path / "ecu.toml", tmp_path / "corrected.toml"
+    write_measured(data, cols)
+    write_calibration(cal, cal_in)
+    assert main(["analyze", str(data), "--cal", str(cal_in), "--cal-out", str(cal_out)]) == 0
+    out = capsys.readouterr().out
+    assert "feedforward: off target" in out and "the shipped plant" in out
+    added = np.array(load_calibration(cal_out).ff_duty) - np.array(cal.ff_duty)
+    hidden = truth["feedforward_error"]["correction_pct"]
+    for N in truth["feedforward_error"]["covered_rpm"]:
+        i = list(cal.ff_N).index(N)
+        changed = added[i][np.abs(added[i]) > 0.01]
+        assert changed.size == 1 and abs(changed[0] - hidden[N]) <= offtarget.TOLERANCE_PCT

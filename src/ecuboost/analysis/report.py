@@ -4,6 +4,8 @@ import numpy as np
 
 from ecuboost.analysis import engine, residuals
 from ecuboost.analysis.effects import EFFECTS, UNITS
+from ecuboost.analysis.effects.feedforward import FeedforwardError
+from ecuboost.analysis.feedforward import OFF_TARGET
 from ecuboost.analysis.model import plant_overrides
 from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.errors import DataFormatError
@@ -13,7 +15,8 @@ from ecuboost.tomlfile import write_toml
 PLOT_BINS = 4000
 """A series longer than twice this is drawn as the minimum and maximum of each of this many bins (what a plot
 can show; a one-hour record at 80 Hz has 288,000 samples)."""
-
+FEEDFORWARD = FeedforwardError.name
+"""The feedforward check's effect, reported per node."""
 
 def unexplained(analysis, stats):
     """Residual structure left after the extension: per non-white signal, dominant frequency and top correlate."""
@@ -81,10 +84,23 @@ def build_report(analysis, data):
 def feedforward_table(report):
     """Rows of the supported-or-not feedforward bins of the report: (N, p_ref, correction, ci, seconds, note)."""
     for e in report["effects"]:
-        if e["name"] == "feedforward_error":
+        if e["name"] == FEEDFORWARD:
             return [(b["N_rpm"], b["p_ref_kPa"], b["correction_pct"], b["ci95_pct"], b["samples_s"], b["note"])
                     for b in e["parameters"]["bins"]]
     return []
+
+
+def feedforward_path_lines(report):
+    """One line per feedforward check saying how the duty the record needed was found (on or off target)."""
+    out = []
+    for e in report["effects"]:
+        if e["name"] == FEEDFORWARD and e["evidence"].get("path") == OFF_TARGET:
+            out.append(f"feedforward: off target (p_ref - p_ic RMS {e['evidence']['error_kPa_rms']:.2g} kPa on "
+                       f"{e['evidence']['samples']} steady samples): the needed duty is the logged one plus the error "
+                       f"through the local gain of {e['evidence']['gain_source']} (+-{e['evidence']['gain_ci95_share']:.0%})")
+        elif e["name"] == FEEDFORWARD:
+            out.append(f"feedforward: on target ({e['evidence']['samples']} samples)")
+    return out
 
 
 def corrected_calibration(analysis, data):

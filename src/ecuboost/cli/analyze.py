@@ -57,11 +57,13 @@ def run(args) -> int:
     supported = [e for e in rep["effects"] if e["supported"]]
     for e in supported:
         h = e["gain"]["heldout"]
-        shown = "bins below" if e["name"] == "feedforward_error" else e["parameters"]
+        shown = "bins below" if e["name"] == report.FEEDFORWARD else e["parameters"]
         print(f"{e['name']} on {e['signal']}: {shown} (confidence {e['confidence']:.3f}, "
               f"held-out MSE {h['before']:.4g} -> {h['after']:.4g})")
     if not supported:
         print("no effect supported: the nominal model explains the data")
+    for line in report.feedforward_path_lines(rep):
+        print(line)
     for N, p_ref, c, ci, seconds, note in report.feedforward_table(rep):
         print(f"feedforward at {N:.0f} rpm, {p_ref:.0f} kPa: {c:+.2f} ± {ci:.2f} % duty ({seconds:.1f} s): {note}")
     for m in rep["model_structure"]:

@@ -25,6 +25,8 @@ MIN_NODE_S = 1.0
 MAX_CI_PCT = 1.5
 """Widest half confidence interval (% duty) of a supported node."""
 Z_95 = 1.96
+NO_STEADY_SAMPLE = "no sample to learn from: spool, transient, duty at a limit or cap, or off the path's samples"
+"""Note of a node the record reaches without a sample the check uses."""
 
 
 def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
@@ -90,9 +92,11 @@ class FeedforwardError(Effect):
         correction = np.where(supported, c, 0.0).reshape(sub.N_axis.size, sub.p_ref_axis.size)
         after = model.replace(ff_correction=correction)
         bins = []
-        for node in np.flatnonzero(weight > 0):
+        reached = np.zeros(weight.size, bool)
+        reached[sub.bins[sub.data.valid]] = True
+        for node in np.flatnonzero((weight > 0) | reached):
             i, j = divmod(int(node), sub.p_ref_axis.size)
-            note = "supported" if supported[node] else (
+            note = "supported" if supported[node] else NO_STEADY_SAMPLE if weight[node] == 0 else (
                 "not enough samples" if weight[node] < MIN_NODE_S else "confidence interval too wide")
             bins.append({"N_rpm": float(sub.N_axis[i]), "p_ref_kPa": float(sub.p_ref_axis[j]),
                          "correction_pct": float(c[node]), "ci95_pct": float(ci[node]),
