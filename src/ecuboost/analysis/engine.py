@@ -62,7 +62,7 @@ def check(sub, start, found, described, source, model_given):
     figures = {"bias": float(np.mean(r)), "rms": float(np.sqrt(np.mean(r * r))), "unit": UNITS[sub.signal],
                "explained_share_nominal": share, "threshold": MIN_EXPLAINED,
                "gain_ratio": gain if far_gain else None, "max_gain_ratio": MAX_GAIN_RATIO,
-               "sensor_bias": bias if far_bias else None, "max_bias_kPa": MAX_BIAS_KPA}
+               "offset": bias if far_bias else None, "max_offset_kPa": MAX_BIAS_KPA}
     model = "MODEL.toml"
     entry = {"submodel": sub.name, "signal": sub.signal, "kind": "different engine", **figures,
              "against": "the model given (--model)" if model_given else "the shipped plant",
@@ -76,8 +76,8 @@ def check(sub, start, found, described, source, model_given):
 def line(m):
     """One line for the report: the path, its figures and the commands to fit the engine."""
     gain = f", a boost gain of x{m['gain_ratio']:.2f} would be needed" if m["gain_ratio"] is not None else ""
-    if m["sensor_bias"] is not None:
-        gain += f", an offset of {m['sensor_bias']:+.3g} {m['unit']} would be needed"
+    if m["offset"] is not None:
+        gain += f", an offset of {m['offset']:+.3g} {m['unit']} would be needed"
     return (f"{m['submodel']} ({m['signal']}): different engine: against {m['against']} the bias is "
             f"{m['bias']:+.3g} {m['unit']}, RMS {m['rms']:.3g} {m['unit']}, the model explains "
             f"{m['explained_share_nominal']:.0%} of its variance (bias counted){gain}; beyond what a catalogue effect "

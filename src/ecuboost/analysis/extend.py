@@ -15,6 +15,7 @@ import numpy as np
 
 from ecuboost.analysis import engine, submodels, validation
 from ecuboost.analysis.boost import BoostModel
+from ecuboost.analysis.effects.sensor import SensorBias
 from ecuboost.analysis.fallback import fallback_of
 from ecuboost.analysis.effects import candidates, judge, load_catalogue, training_sse
 from ecuboost.analysis.model import nominal_model
@@ -154,7 +155,7 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
 def common_offsets(findings):
     """``findings`` with supported sensor offsets on two or more boost pressures (BOOST_PRESSURES) that agree within
     SAME_OFFSET_KPA withheld: separate sensors that read the same offset say the plant's boost level is off."""
-    offsets = [f for f in findings if f.supported and f.name == "sensor_bias" and f.signal in BOOST_PRESSURES]
+    offsets = [f for f in findings if f.supported and f.name == SensorBias.name and f.signal in BOOST_PRESSURES]
     same = [f for f in offsets if any(g is not f and abs(g.parameters["bias"] - f.parameters["bias"]) <= SAME_OFFSET_KPA
                                       for g in offsets)]
     if not same:
