@@ -25,15 +25,16 @@ OFF_TARGET = "off target"
 
 @dataclass
 class FeedforwardModel(Submodel):
-    """Feedback share u_fb (% duty) of closed-loop data on target: what the record needs where the map is exact.
+    """Feedback share u_fb (% duty) of closed-loop data: what the record needs where the map is exact.
 
-    u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
-    the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
-    is the correction per node of the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
-    cells), bilinear as the ECU interpolates its map and times the share of a map error the loop shows by then,
-    plus the share the record itself needs with an exact map (analysis.closed_loop: the model's closed loop on the
-    record; 0 and in full without a calibration to run it on); every sample also belongs to the bin of its nearest
-    node.
+    u_fb = wg_dc - u_ff. The prediction is the correction per node of the feedforward grid (the calibration's
+    axes, else 250 rpm x 10 kPa cells), bilinear as the ECU interpolates its map, plus a share the record needs
+    with an exact map; every sample also belongs to the bin of its nearest node. On target (an ECU that holds its
+    target): samples with boost within TOLERANCE_KPA of p_ref for ON_TARGET_S, off the duty limits and cap, no
+    fault; the correction times the share of a map error the loop shows by then, the needed share from the model's
+    closed loop on the record (analysis.closed_loop; 0 and in full without a calibration to run it on). Off target:
+    the steady samples (steady_mask); the needed share is minus the duty the remaining error needs through the
+    plant model's local gain, plus the model's curvature between the nodes; the correction shows in full.
     """
 
     TOLERANCE_KPA = 3.0
@@ -69,8 +70,8 @@ class FeedforwardModel(Submodel):
     """Largest |p_ref - p_ic| (kPa) converted to duty on the off-target path."""
     GAIN_CI_SHARE = 0.15
     """Half-width of the 95 % interval of the plant model's local gain dp_ic/dduty, relative to the gain: the duty
-    moved by the remaining error is uncertain by that share (the analysis' own gain check, boost path, names a boost
-    gain error beyond it; a plant far beyond it is a different engine)."""
+    moved by the remaining error is uncertain by that share (the boost path names a boost gain error of 8-20 % where
+    a record shows it; a plant off by more than x1.5 is a different engine)."""
 
     calibration: object = None
     plant: object = None
