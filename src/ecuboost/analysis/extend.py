@@ -13,7 +13,9 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ecuboost.analysis import submodels, validation
+from ecuboost.analysis import engine, submodels, validation
+from ecuboost.analysis.boost import BoostModel
+from ecuboost.analysis.effects.sensor import SensorBias
 from ecuboost.analysis.fallback import fallback_of
 from ecuboost.analysis.effects import candidates, judge, load_catalogue, training_sse
 from ecuboost.analysis.model import nominal_model
@@ -107,7 +109,7 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
     for sub in subs.values():
         model = sub.fit_free(model)
     fitted = model
-    plant_paths = [sub for sub in subs.values() if isinstance(sub, submodels.BoostModel)]
+    plant_paths = [sub for sub in subs.values() if isinstance(sub, BoostModel)]
     if for_report and plant_paths:
         plant_paths[0].prefetch(fitted)  # the plant paths share their simulations
     findings, structure, fallbacks = [], [], {}
@@ -116,7 +118,12 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
         start = sub.fit_free(model)
         model, found = extend_submodel(sub, start, candidates(sub))
         share = explained_share(sub, model)
-        if sub.signal != "u_fb" and not describes(sub, model):
+        described = sub.signal == "u_fb" or describes(sub, model)
+        other_engine, found = engine.check(sub, start, found, described, data.source, plant_params is not None)
+        if other_engine is not None:
+            structure.append(other_engine)  # fit the engine first: nothing is named against another one
+            model = start
+        if not described:
             # the catalogue cannot name what this structure does not describe: withhold its names, go on on a fallback
             found = withheld(found, "model_structure")
             fallback = fallback_of(sub, start)
@@ -148,7 +155,7 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
 def common_offsets(findings):
     """``findings`` with supported sensor offsets on two or more boost pressures (BOOST_PRESSURES) that agree within
     SAME_OFFSET_KPA withheld: separate sensors that read the same offset say the plant's boost level is off."""
-    offsets = [f for f in findings if f.supported and f.name == "sensor_bias" and f.signal in BOOST_PRESSURES]
+    offsets = [f for f in findings if f.supported and f.name == SensorBias.name and f.signal in BOOST_PRESSURES]
     same = [f for f in offsets if any(g is not f and abs(g.parameters["bias"] - f.parameters["bias"]) <= SAME_OFFSET_KPA
                                       for g in offsets)]
     if not same:

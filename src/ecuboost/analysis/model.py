@@ -5,7 +5,8 @@ copies (:meth:`Model.replace`). :func:`plant_overrides` maps it back onto plant-
 ``ecuboost sim --model``.
 """
 
-from dataclasses import dataclass, field, replace
+import copy
+from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 
 import numpy as np
@@ -72,12 +73,22 @@ class Model:
     feeds: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     """Feeding pressure (p_ac, p_bc) -> Sensor found on its own path, taken off the logged one before it feeds the
     actuator map."""
+    supply_scale: float = None
+    """Where the record logs neither p_ac nor the boost it follows, p_ac is the plant model's on the record's inputs
+    with its rise above p_amb times this factor (a free parameter of the duty -> position path); None: as it is."""
     ff_correction: np.ndarray = None
     """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
 
     def replace(self, **changes) -> "Model":
-        """Copy with the given fields changed."""
-        return replace(self, **changes)
+        """Copy with the given fields changed (a shallow copy: the searches make tens of thousands of them, and
+        dataclasses.replace runs the whole constructor)."""
+        unknown = set(changes) - MODEL_FIELDS
+        if unknown:
+            raise TypeError(f"Model has no field {', '.join(sorted(unknown))}")
+        out = copy.copy(self)
+        for name, value in changes.items():
+            object.__setattr__(out, name, value)
+        return out
 
     def sensor(self, signal) -> Sensor:
         """Measurement terms of ``signal``."""
@@ -97,6 +108,10 @@ class Model:
         """Copy with map ``shape`` and its u_min, u_max (%) from the plant file, plateau plateau_pct (%)."""
         u_min, u_max = shape_limits((plant_params or load_plant_parameters()).values, shape)
         return replace(self, shape=shape, u_min=u_min, u_max=u_max, plateau_pct=float(plateau_pct))
+
+
+MODEL_FIELDS = frozenset(f.name for f in fields(Model))
+"""The fields Model.replace may change."""
 
 
 def shape_limits(values, shape):
@@ -122,7 +137,8 @@ def nominal_model(plant_params=None) -> Model:
         dyn_N=np.array(values["actuator.dynamics_N_rpm"], dtype=float),
         dyn_T=np.array(values["actuator.dynamics_T_s"], dtype=float),
         dyn_beta=np.array(values["actuator.dynamics_beta"], dtype=float),
-        sensors=MappingProxyType({"p_ic": p_ic}),
+        close_ratio=float(values["actuator.dynamics_close_ratio"]), slow_share=float(values["actuator.slow_share"]),
+        slow_T_s=float(values["actuator.slow_T_s"]), sensors=MappingProxyType({"p_ic": p_ic}),
     )
 
 
@@ -157,6 +173,9 @@ def actuator_overrides(model) -> dict:
         "actuator.dynamics_N_rpm": [float(v) for v in dyn_N],
         "actuator.dynamics_T_s": T,
         "actuator.dynamics_beta": beta,
+        "actuator.dynamics_close_ratio": float(model.close_ratio),
+        "actuator.slow_share": float(model.slow_share),
+        "actuator.slow_T_s": float(model.slow_T_s),
     }
     if model.shape == "quadratic_plateau":
         out["actuator.plateau_pct"] = float(model.plateau_pct)

@@ -1,4 +1,5 @@
-"""Run each actuator submodel on the data's own inputs and fit its free parameters on the training samples.
+"""Run each actuator submodel on the data's own inputs and fit its free parameters on the training samples; build
+every submodel a record allows (the plant outputs: analysis.boost; the feedforward check: analysis.feedforward).
 
 Pressure submodel: inputs wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa); free parameter u_max (%).
 Position submodel: inputs p_wg (kPa), N (rpm) -> wg_pos (%); free parameter dp0_kPa (opening-pressure
@@ -8,157 +9,31 @@ Feedforward check (closed-loop data): the feedback share wg_dc - u_ff (% duty) a
 Every other parameter keeps its nominal value unless a supported effect changes it.
 """
 
-import copy
-import threading
-from concurrent.futures import Future
-from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import least_squares
 
-from ecuboost.analysis import closed_loop, series, validation
-from ecuboost.analysis.noise import moving_samples, series_noise
+from ecuboost.analysis import series
+from ecuboost.analysis.boost import BoostModel
+from ecuboost.analysis.feedforward import FeedforwardModel
+from ecuboost.analysis.noise import series_noise
 from ecuboost.analysis.memo import Memo, table_key
-from ecuboost.analysis.model import actuator_overrides
+from ecuboost.analysis.replay import plant_on_record
+from ecuboost.analysis.sensing import feeding_pressure, measured, sensor_lag, unmeasured
+from ecuboost.analysis.submodel import Submodel
 from ecuboost.numeric import SHAPES
-from ecuboost.numeric.sensors import pulsation_frequency_Hz
 from ecuboost.plant import load_plant_parameters
-from ecuboost.sim.schedule import Schedule
-from ecuboost.sim.simulate import simulate_open_loop
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
-PLANT_OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc", "p_ac", "p_bc")
-"""Measured signals the plant simulation predicts from the logged inputs."""
-RESOLUTION_S = 60.0
-"""Seconds of the first record over which the input resolution of a plant output is measured."""
-NOISE_SIMULATIONS = 8
-NOISE_SPACING_S = 2.0
-NOISE_IMPULSES = 200
-NOISE_BUDGET_S = 600.0
-"""The duty noise's share of a plant output's error: simulations, each with the noise put back at every
-NOISE_SPACING_S (s), interleaved (the plant's answer to one sample of duty has all but died out by then); as many
-as put it back on NOISE_IMPULSES samples, at most NOISE_SIMULATIONS and NOISE_BUDGET_S (s) of simulated time, at
-least one: a short pull takes eight, an hour one."""
-MIN_DUTY_NOISE_PCT = 0.05
-"""Logged duty noise (% duty) below which its share is not simulated: half the step of a duty logged to 0.1 %."""
-GAIN_REFERENCES = ("p_ic", "p_im")
-"""Boost pressures whose gain error scales the rise above ambient pressure p_amb."""
 FEEDS = ("p_ac", "p_bc")
 """Pressures before and after the compressor (kPa): they feed the solenoid, and the plant predicts them."""
 ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressure drop, thesis 2.4)"),
                    ("p_bc", "p_amb", -1.0, "p_amb - 1 kPa (the air filter's pressure drop)"))
 """(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
-
-
-def pulsation_phase(t_s, N_rpm):
-    """Exhaust-valve phase (rad) integrated (trapezoids) from N/30 Hz (4 cylinders, four-stroke, section 2.2.1)."""
-    f = pulsation_frequency_Hz(N_rpm)
-    steps = 0.5 * (f[1:] + f[:-1]) * np.diff(t_s)
-    return 2.0 * np.pi * np.concatenate(([0.0], np.cumsum(steps)))
-
-
-def sensor_lag(t_s, x, tau_s):
-    """First-order lag 1/(tau s + 1) (tau_s in s) of the sampled signal x, FOH-discretised, at rest on x[0]."""
-    if tau_s <= 0.0:
-        return x
-    return series.first_order_lag(x, float(t_s[1] - t_s[0]), float(tau_s))
-
-
-def centred_mean(x, window):
-    """Mean of x over ``window`` samples centred on each sample (near the ends the whole window, shifted inside), from
-    cumulative sums."""
-    sums = np.concatenate(([0.0], np.cumsum(x)))
-    lo = np.maximum(np.arange(x.size) - window // 2, 0)
-    hi = np.minimum(lo + window, x.size)
-    lo = np.maximum(hi - window, 0)
-    return (sums[hi] - sums[lo]) / (hi - lo)
-
-
-def steady_segments(N_rpm, tol_rpm=20.0):
-    """Segment number of every sample: a new segment starts where speed jumps by more than tol_rpm (rpm)."""
-    return np.concatenate(([0], np.cumsum(np.abs(np.diff(N_rpm)) > tol_rpm)))
-
-
-def pulsation_term(cols, ab):
-    """Pulsation a*sin(phase) + b*cos(phase) (signal units), a and b per sample (or None: no pulsation)."""
-    if ab is None:
-        return 0.0
-    a, b = ab
-    sin, cos = crank_sin_cos(cols["t"], cols["N"])
-    return a * sin + b * cos
-
-
-_CRANK = []
-"""(t, N, sin, cos) of the latest record: every pulsation on it shares them (its arrays are held, so ``is`` holds)."""
-
-
-def crank_sin_cos(t_s, N_rpm):
-    """sin and cos of the exhaust-valve phase over t_s (s) at N_rpm (rpm), kept for the latest pair of arrays."""
-    if not (_CRANK and _CRANK[0] is t_s and _CRANK[1] is N_rpm):
-        phase = pulsation_phase(t_s, N_rpm)
-        _CRANK[:] = (t_s, N_rpm, np.sin(phase), np.cos(phase))
-    return _CRANK[2], _CRANK[3]
-
-
-def gain_reference(signal, cols):
-    """What the gain of ``signal`` scales the rise above: ambient pressure p_amb (kPa) for a boost pressure, else 0."""
-    return cols["p_amb"] if signal in GAIN_REFERENCES else 0.0
-
-
-def measured(model, signal, cols, x):
-    """What the sensor of ``signal`` reads for the true series x: gain about its reference, bias, first-order lag,
-    then pulsation."""
-    sensor = model.sensor(signal)
-    if sensor.gain != 1.0:
-        ref = gain_reference(signal, cols)
-        x = ref + sensor.gain * (x - ref)
-    out = sensor_lag(cols["t"], x + sensor.bias if sensor.bias != 0.0 else x, sensor.lag_s)
-    return out if sensor.pulsation is None else out + pulsation_term(cols, sensor.pulsation)
-
-
-def unmeasured(model, signal, cols):
-    """The measured ``signal`` with its sensor's pulsation, bias and gain taken off (the lag is not inverted)."""
-    return unsensed(model.sensor(signal), signal, cols)
-
-
-FEEDING_PRESSURES = Memo(4)
-"""The latest feeding pressures with their sensor terms taken off."""
-
-
-def feeding_pressure(model, signal, cols):
-    """The logged feeding pressure ``signal`` (p_ac or p_bc, kPa) with the sensor terms its own path found taken off,
-    the lag too (x = y + lag * dy/dt, the slope of a cubic fitted over one lag)."""
-    sensor = model.feeds.get(signal)
-    if sensor is None:
-        return cols[signal]
-
-    def evaluate():
-        """The logged series less the sensor's terms."""
-        x = unsensed(sensor, signal, cols)
-        if sensor.lag_s > 0.0 and x.size >= 5:
-            from scipy.signal import savgol_filter  # imported here: scipy.signal takes long to load
-
-            dt_s = float(cols["t"][1] - cols["t"][0])
-            window = min(2 * max(2, int(round(sensor.lag_s / dt_s / 2.0))) + 1, x.size - (x.size % 2 == 0))
-            x = x + sensor.lag_s * savgol_filter(x, window, 3, deriv=1, delta=dt_s, mode="interp")
-        return x
-
-    crank = () if sensor.pulsation is None else (cols["N"],)
-    return FEEDING_PRESSURES.get(evaluate, (cols[signal], cols["t"], sensor) + crank, signal)
-
-
-def unsensed(sensor, signal, cols):
-    """The measured ``signal`` with the pulsation, bias and gain of ``sensor`` taken off (the lag is not inverted)."""
-    x = cols[signal]
-    if sensor.pulsation is not None:
-        x = x - pulsation_term(cols, sensor.pulsation)
-    if sensor.bias != 0.0:
-        x = x - sensor.bias
-    if sensor.gain != 1.0:
-        ref = gain_reference(signal, cols)
-        x = ref + (x - ref) / sensor.gain
-    return x
+FREE_SUPPLY = ("the plant model's p_ac on the record's inputs, its rise above p_amb times a factor fitted on the "
+               "duty -> position path (supply_scale, a free parameter)")
+SUPPLY_SCALE_RANGE = (0.2, 5.0)
+"""Bounds of the free factor on the simulated supply pressure's rise."""
 
 
 MAP_PRESSURES = Memo(8)
@@ -286,8 +161,6 @@ RESPONSE_WINDOW_T = 8.0
 """Time constants (the slowest of the dynamics, slow mode, sensor lag) of the position's pulse response followed."""
 JUMPS = Memo(4)
 """The latest jump indices per actuator pressure series."""
-MIN_FIT_SHARE = 0.05
-"""Least share of a fit's sse kept when the logged inputs' expected noise share is taken off."""
 
 
 def pressure_jumps(p_wg_kPa):
@@ -370,116 +243,6 @@ def predict_position(model, cols, p_wg_kPa, fs_hz):
     return measured(model, "wg_pos", cols, actuator_position(model, cols, p_wg_kPa, fs_hz))
 
 
-@dataclass
-class Submodel:
-    """One submodel: name, measured output column, input columns, the data and its validation scheme.
-
-    ``usable`` are the valid samples the submodel can be judged on; ``train`` the usable samples its
-    estimates are fitted on and ``heldout`` the usable samples some fold of the scheme holds out.
-    """
-
-    SETTLE_S = 1.0
-    """Seconds after the start of every record but the first left out (filters settle after the joint)."""
-    empirical = False
-    """True for an empirical fallback (analysis.fallback): only the effects it can carry are tried on it."""
-
-    name: str
-    signal: str
-    inputs: tuple
-    data: object
-    scheme: object
-    nominal: object = None
-    """The model with the free parameters fitted, against which an effect's size is judged."""
-
-    def __post_init__(self):
-        """Usable, training and held-out masks from the data's validity, the restriction and the scheme."""
-        self.usable = self.data.valid & self.restriction()
-        self.train = self.scheme.fit & self.usable
-        self.heldout = self.scheme.heldout & self.usable
-
-    def restriction(self):
-        """Samples the submodel can use: all but the first SETTLE_S of every record after the first."""
-        joint = self.data.since_record_start() < self.SETTLE_S
-        joint[: self.data.records()[0].stop] = False
-        return ~joint
-
-    @property
-    def through(self):
-        """Signals of the model the path passes (an effect on any of them can show in this submodel's output)."""
-        return (self.signal,)
-
-    def view(self, train, heldout):
-        """The same submodel fitted on ``train`` and judged on ``heldout`` (both restricted to usable samples)."""
-        out = copy.copy(self)
-        out.train, out.heldout = train & self.usable, heldout & self.usable
-        return out
-
-    def folds(self):
-        """The scheme's folds as views of this submodel."""
-        return [self.view(train, heldout) for train, heldout in self.scheme.folds]
-
-    def residual(self, model):
-        """Measured minus predicted output over the whole record (output units)."""
-        return self.data[self.signal] - self.predict(model)
-
-    def free_parameters(self, model):
-        """(names, start, lower, upper) of the model fields fitted with every estimate (none here)."""
-        return (), [], [], []
-
-    def fit_residual(self, model, mask):
-        """The residual least squares fits on ``mask``: measured minus predicted output (output units), scaled so that
-        its sum of squares is net_sse."""
-        r = self.residual(model)[mask]
-        sse = float(np.dot(r, r))
-        net = self.net_sse(model, sse, mask)
-        return r if net == sse else r * np.sqrt(net / sse)
-
-    def net_sse(self, model, sse, mask):
-        """The sse (output units squared) of ``model`` on ``mask`` less the share the noise of the logged inputs adds
-        to it (input_noise_sse), at least MIN_FIT_SHARE of it: uncorrected, that share would pull a fit towards
-        models that pass less of the noise (errors in variables)."""
-        if sse <= 0.0:
-            return sse
-        noise = self.input_noise_sse(model, mask)
-        return sse if noise <= 0.0 else sse * max(1.0 - noise / sse, MIN_FIT_SHARE)
-
-    def input_noise_sse(self, model, mask):
-        """Expected share (output units squared) of the sse on ``mask`` that the noise of the logged inputs adds."""
-        noise = self.input_noise(model)
-        return 0.0 if noise is None else float(np.sum(noise[mask]))
-
-    def input_noise(self, model):
-        """Expected share (output units squared) of every sample's squared error that the noise of the logged inputs
-        adds, or None: none here."""
-        return None
-
-    def fit_error(self, model):
-        """Sum of squares of the fitted residual on the training samples (output units squared)."""
-        r = self.fit_residual(model, self.train)
-        return float(np.dot(r, r))
-
-    def input_resolution(self):
-        """Offset (signal units) the reconstruction of the inputs between samples may produce: none, the inputs are
-        the logged samples themselves."""
-        return 0.0
-
-    def fit_free(self, model):
-        """Refit the free parameters on the training samples; return the model."""
-        names, x0, lower, upper = self.free_parameters(model)
-        return self.fit(model, names, x0, lower, upper) if names else model
-
-    def fit(self, model, names, x0, lower, upper, tolerance=1e-8):
-        """Least-squares model fields ``names`` (bounds lower..upper) on the training split, others held, to the relative
-        ``tolerance`` (of the error and of the fields); return the model."""
-        def resid(x):
-            """Training residual with ``names`` set to x."""
-            return self.fit_residual(model.replace(**dict(zip(names, x))), self.train)
-
-        x0 = np.clip(np.asarray(x0, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
-        result = least_squares(resid, x0, bounds=(lower, upper), diff_step=1e-3, max_nfev=60, ftol=tolerance,
-                               xtol=tolerance, gtol=tolerance)
-        return model.replace(**{n: float(v) for n, v in zip(names, result.x)})
-
 
 class PressureModel(Submodel):
     """Actuator pressure p_wg (kPa) from duty and feeding pressures: hysteresis, map eq 2.4/2.5, delay."""
@@ -555,331 +318,32 @@ class DutyPositionModel(PositionModel):
         return None
 
     def free_parameters(self, model):
-        """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa."""
-        return (("u_max", "dp0_kPa"), [model.u_max, model.dp0_kPa], [model.u_min + model.plateau_pct + 5.0, -60.0],
-                [100.0, 60.0])
+        """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa, and the factor supply_scale on the
+        simulated supply pressure's rise where the record logs no p_ac to feed the map."""
+        names, x0, lower, upper = (["u_max", "dp0_kPa"], [model.u_max, model.dp0_kPa],
+                                   [model.u_min + model.plateau_pct + 5.0, -60.0], [100.0, 60.0])
+        if self.data.estimated.get("p_ac") == FREE_SUPPLY:
+            names.append("supply_scale")
+            x0.append(1.0 if model.supply_scale is None else model.supply_scale)
+            lower.append(SUPPLY_SCALE_RANGE[0])
+            upper.append(SUPPLY_SCALE_RANGE[1])
+        return tuple(names), x0, lower, upper
 
 
-@dataclass
-class BoostModel(Submodel):
-    """A plant output (p_ic, p_im kPa, m_air kg/s, w_tc rad/s): the plant simulated on the data's wg_dc, N, throttle
-    and ambient with the actuator as extended, then the signal's sensor terms (bias, lag, pulsation)."""
-
-    WARMUP_S = 2.0
-    """Samples of the first seconds of every record are left out (the simulation starts from steady state)."""
-
-    plant: object = None
-    cache: dict = None
-    """Simulations shared by the submodels of one dataset: {model key: {output: series}}, the CACHED latest."""
-    CACHED = 4
-    """Simulations kept: the nominal and the extended actuator, and the candidates between (one hour at 80 Hz
-    is 9 MB each)."""
-    resolution: dict = None
-    """Input resolutions shared by the submodels of one dataset: {output: signal units}."""
-    duty_noise: dict = None
-    """The duty noise's responses shared by the submodels of one dataset (duty_noise_responses)."""
-
-    def __post_init__(self):
-        """Masks without the first WARMUP_S seconds of every record; the plant; the shared caches."""
-        super().__post_init__()
-        self.plant = self.plant or load_plant_parameters()
-        self.cache = {} if self.cache is None else self.cache
-        self.resolution = {} if self.resolution is None else self.resolution
-        self.duty_noise = {} if self.duty_noise is None else self.duty_noise
-
-    def restriction(self):
-        """All but the first WARMUP_S seconds of every record."""
-        return super().restriction() & (self.data.since_record_start() >= self.WARMUP_S)
-
-    def unsensed(self, model):
-        """The true output of the plant running the actuator of ``model``, before its sensor."""
-        return self.simulate(model)[self.signal]
-
-    def simulate(self, model):
-        """Sensor-free plant outputs {PLANT_OUTPUTS name: series} of the actuator of ``model`` on the data's inputs."""
-        overrides = actuator_overrides(model)
-        key = repr(sorted(overrides.items()))
-        if key in self.cache:
-            held = self.cache.pop(key)
-            self.cache[key] = held.result() if isinstance(held, Future) else held  # the latest used last
-            return self.cache[key]
-        out = self.run_plant(overrides, ramped=True)
-        self.keep(key, out)
-        return out
-
-    def prefetch(self, model):
-        """Start simulate(model) in a second thread; the first call of simulate(model) takes its result (or its
-        exception)."""
-        overrides = actuator_overrides(model)
-        key = repr(sorted(overrides.items()))
-        if key in self.cache:
-            return
-        future = Future()
-
-        def run():
-            """The simulation, its outcome set on the future."""
-            try:
-                future.set_result(self.run_plant(overrides, ramped=True))
-            except BaseException as error:  # handed to the caller of simulate
-                future.set_exception(error)
-
-        threading.Thread(target=run, name="plant simulation", daemon=True).start()
-        self.keep(key, future)
-
-    def keep(self, key, outputs):
-        """Hold the simulation ``outputs`` (or the future of them) under ``key``, the oldest dropped beyond CACHED."""
-        while len(self.cache) >= self.CACHED:
-            del self.cache[next(iter(self.cache))]
-        self.cache[key] = outputs
-
-    def run_plant(self, overrides, ramped, parts=None, duty_pct=None):
-        """Sensor-free plant outputs of the plant with actuator ``overrides`` over the records ``parts`` (default
-        all; NaN elsewhere); the logged inputs linear between samples (``ramped``) or held from one to the next;
-        the duty ``duty_pct`` (%, default the logged wg_dc)."""
-        d = self.data
-        duty_pct = d["wg_dc"] if duty_pct is None else duty_pct
-        sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
-        plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
-        out = {name: np.full(len(d), np.nan) for name in PLANT_OUTPUTS}
-        for part in d.records() if parts is None else parts:
-            rows = slice(part.start, part.stop)
-            t = d["t"][rows] - d["t"][part.start]
-            values = np.column_stack([d["N"][rows], d["throttle"][rows], duty_pct[rows], np.full(t.size, np.nan)])
-            cols = simulate_open_loop(plant, Schedule(t, values, np.full(t.size, float(ramped))), float(t[-1]),
-                                      d.fs_hz, float(np.median(d["p_amb"][rows])), float(np.median(d["T_amb"][rows])),
-                                      outputs=("t",) + PLANT_OUTPUTS)
-            for name in PLANT_OUTPUTS:
-                out[name][rows] = np.interp(t, cols["t"], cols[name])
-        return out
-
-    def input_resolution(self):
-        """Mean change (signal units) of the nominal output when the inputs are held instead of linear between samples,
-        over the first RESOLUTION_S of the first record: an offset this large may come from how the inputs moved
-        between samples (sparse logs)."""
-        if not self.resolution:
-            first = self.data.records()[0]
-            part = replace(first, stop=min(first.stop, first.start + int(RESOLUTION_S * self.data.fs_hz)))
-            overrides = actuator_overrides(self.nominal)
-            ramped, held = (self.run_plant(overrides, r, (part,)) for r in (True, False))
-            rows = np.zeros(len(self.data), dtype=bool)
-            rows[part.start:part.stop] = True
-            rows &= self.usable
-            self.resolution.update({name: abs(float(np.mean((ramped[name] - held[name])[rows]))) if rows.any()
-                                    else 0.0 for name in PLANT_OUTPUTS})
-        return self.resolution[self.signal]
-
-    def predict(self, model):
-        """Predicted measured output: the simulated one through its sensor (bias, lag, pulsation)."""
-        return measured(model, self.signal, self.data, self.unsensed(model))
-
-    def input_noise(self, model):
-        """Expected share (signal units squared) of every sample's squared error that the white noise of the logged
-        duty adds: a log too slow to resolve the ECU's duty noise holds each noisy sample for a whole interval, and
-        the simulated plant answers what the real one averaged away. The plant's answers (duty_noise_responses)
-        through the sensor's gain and lag of ``model``, squared and averaged over the combs' spacing."""
-        responses, spacing = self.duty_noise_responses()
-        if not responses:
-            return None
-        sensor = model.sensor(self.signal)
-        total = sum(sensor_lag(self.data["t"], r[self.signal], sensor.lag_s) ** 2 for r in responses)
-        return sensor.gain * sensor.gain * spacing / len(responses) * centred_mean(total, spacing)
-
-    def duty_noise_responses(self):
-        """([{output: change of the plant's output}], comb spacing in samples): the nominal plant's answers to the
-        logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at the moving samples
-        (noise.moving_samples; not a record's first) of interleaved combs NOISE_SPACING_S apart (NOISE_IMPULSES: the
-        answers to one comb hardly overlap, their sum of squares is the sum of each one's). No answers below
-        MIN_DUTY_NOISE_PCT."""
-        if "responses" not in self.duty_noise:
-            d = self.data
-            sigma = d.noise("wg_dc")
-            moving = moving_samples(d["wg_dc"])
-            moving[[part.start for part in d.records()]] = False  # the plant starts at rest on a record's first duty
-            spacing = max(NOISE_SIMULATIONS, int(np.ceil(NOISE_SPACING_S * d.fs_hz)))
-            responses = []
-            if sigma >= MIN_DUTY_NOISE_PCT and moving.any():
-                base = self.simulate(self.nominal)
-                index = np.arange(len(d))
-                signs = np.random.default_rng(0).choice([-1.0, 1.0], len(d))
-                most = min(NOISE_SIMULATIONS, int(NOISE_BUDGET_S * d.fs_hz / len(d)))
-                combs = max(1, min(most, int(np.ceil(NOISE_IMPULSES * spacing / moving.sum()))))
-                for comb in range(combs):
-                    hit = moving & (index % spacing == comb * spacing // combs)
-                    out = self.run_plant(actuator_overrides(self.nominal), True,
-                                         duty_pct=d["wg_dc"] + sigma * signs * hit)
-                    responses.append({name: np.nan_to_num(out[name] - base[name]) for name in PLANT_OUTPUTS})
-            self.duty_noise.update(responses=responses, spacing=spacing)
-        return self.duty_noise["responses"], self.duty_noise["spacing"]
-
-    def free_parameters(self, model):
-        """The plant outputs have no free parameter of their own."""
-        return (), [], [], []
-
-
-@dataclass
-class FeedforwardModel(Submodel):
-    """Feedback share u_fb (% duty) of closed-loop data on target: what the record needs where the map is exact.
-
-    u_fb = wg_dc - u_ff. Samples count when boost has been within TOLERANCE_KPA of p_ref for ON_TARGET_S,
-    the duty is off its limits and off a duty cap seen in the data, and no fault is logged. The prediction
-    is the correction per node of the feedforward grid (the calibration's axes, else 250 rpm x 10 kPa
-    cells), bilinear as the ECU interpolates its map and times the share of a map error the loop shows by then,
-    plus the share the record itself needs with an exact map (analysis.closed_loop: the model's closed loop on the
-    record; 0 and in full without a calibration to run it on); every sample also belongs to the bin of its nearest
-    node.
-    """
-
-    TOLERANCE_KPA = 3.0
-    """Largest |p_ref - p_ic| (kPa) of an on-target sample."""
-    ON_TARGET_S = 1.0
-    """Boost must have been on target this long (s) before a sample counts."""
-    EDGE_PCT = 0.5
-    """Samples within this much (% duty) of a duty limit or cap are saturated."""
-    N_STEP_RPM = 250.0
-    P_REF_STEP_KPA = 10.0
-    """Cells of the feedforward grid without a calibration."""
-
-    calibration: object = None
-    plant: object = None
-
-    def __post_init__(self):
-        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node, and
-        the feedback share the record needs with an exact map."""
-        d = self.data
-        self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
-                                                                             self.calibration.u_hi)
-        self.cap = duty_cap(d["wg_dc"], self.u_hi)
-        self.N_axis, self.p_ref_axis = self.grid()
-        self.nodes, self.weights = grid_weights(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
-        self.bins = nearest_nodes(d["N"], d["p_ref"], self.N_axis, self.p_ref_axis)
-        self.scheme = validation.per_operating_point(self.scheme, d)
-        super().__post_init__()
-        self.responses = {}
-        self.exact, self.used_nodes, self.held_nodes = None, (), 0
-        self.needed = self.needed_share()
-
-    def needed_share(self):
-        """Feedback share (% duty) the record needs with a map matched to the model at the nodes it uses (setting the
-        exact map, the nodes used and the number held); zeros without a calibration (no controller to run) or a
-        throttle column."""
-        d = self.data
-        if self.calibration is None or "throttle" not in d:
-            return np.zeros(len(d))
-        self.plant = self.plant or load_plant_parameters()
-        used = self.nodes[d.valid][self.weights[d.valid] > 0.0]
-        nodes = np.unique(used)
-        throttle = {int(n): float(np.median(d["throttle"][d.valid & (self.bins == n)]))
-                    if np.any(d.valid & (self.bins == n)) else float(np.median(d["throttle"][d.valid])) for n in nodes}
-        p_amb, T_amb = float(np.median(d["p_amb"][d.valid])), float(np.median(d["T_amb"][d.valid]))
-        self.exact, held = closed_loop.matched_map(self.plant, self.calibration, nodes, throttle, p_amb, T_amb)
-        self.used_nodes, self.held_nodes = nodes, held
-        return closed_loop.needed_share(self.plant, self.exact, d, d.records())
-
-    def describe_needed(self):
-        """How the share the record needs with an exact map was found: {'source', 'nodes_held', 'nodes_at_limit',
-        'rms_pct'} (rms over the usable samples, % duty)."""
-        if self.exact is None:
-            return {"source": "none: no calibration (--cal) to run the ECU's controller on the model", "nodes_held": 0,
-                    "nodes_at_limit": 0, "rms_pct": 0.0}
-        rms = float(np.sqrt(np.mean(self.needed[self.usable] ** 2))) if self.usable.any() else 0.0
-        return {"source": "the model's closed loop on the calibration's controller", "nodes_held": self.held_nodes,
-                "nodes_at_limit": len(self.used_nodes) - self.held_nodes, "rms_pct": rms}
-
-    def response(self, shift_pct):
-        """Share (0..1) of a map error of shift_pct (%) the record's feedback share shows at each sample, the model's
-        closed loop run on the shifted map (memoised); ones without a loop to run."""
-        if self.exact is None:
-            return np.ones(len(self.data))
-        if shift_pct not in self.responses:
-            self.responses[shift_pct] = closed_loop.response(self.plant, self.exact, self.used_nodes, self.data,
-                                                             self.data.records(), self.needed, shift_pct)
-        return self.responses[shift_pct]
-
-    def grid(self):
-        """(N axis rpm, p_ref axis kPa) of the feedforward corrections."""
-        if self.calibration is not None:
-            return np.asarray(self.calibration.ff_N, float), np.asarray(self.calibration.ff_p_ref, float)
-        d = self.data
-
-        def axis(x, step):
-            """Multiples of step (its unit) covering x."""
-            return np.arange(np.floor(x.min() / step), np.ceil(x.max() / step) + 1.0) * step
-
-        return axis(d["N"], self.N_STEP_RPM), axis(d["p_ref"], self.P_REF_STEP_KPA)
-
-    def on_target(self):
-        """Samples with boost within TOLERANCE_KPA of p_ref for the last ON_TARGET_S seconds."""
-        d = self.data
-        near = np.abs(d["p_ref"] - d["p_ic"]) <= self.TOLERANCE_KPA
-        start = np.where(near & ~np.r_[False, near[:-1]], np.arange(len(d)), 0)
-        since = d["t"] - d["t"][np.maximum.accumulate(start)]
-        return near & (since >= self.ON_TARGET_S)
-
-    def spooling(self):
-        """Samples with the duty at its cap and boost below target: the turbo still spooling up."""
-        d = self.data
-        return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
-
-    def restriction(self):
-        """On-target samples off the duty limits and cap, without a logged fault."""
-        d = self.data
-        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
-        ok = (d["fault"] == 0) if "fault" in d else True
-        return super().restriction() & self.on_target() & inside & ok
-
-    def unsensed(self, model):
-        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid (0 without one)."""
-        if model.ff_correction is None:
-            return self.needed
-        shown = self.response(closed_loop.shift_for(model.ff_correction))
-        return self.needed + shown * np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
-
-    def predict(self, model):
-        """Predicted feedback share (% duty); it has no sensor of its own."""
-        return self.unsensed(model)
-
-
-def duty_cap(wg_dc, u_hi, share=0.02):
-    """Highest duty (%) the data sit at for at least ``share`` of the samples (a cap below u_hi), else u_hi."""
-    top = float(np.max(wg_dc))
-    if top < u_hi - 0.5 and np.mean(wg_dc >= top - 0.1) >= share:
-        return top
-    return u_hi
-
-
-def nearest_nodes(x, y, x_axis, y_axis):
-    """Flat index of the node of the grid x_axis by y_axis nearest to each point (x, y), per axis."""
-    i = np.abs(np.asarray(x)[:, None] - x_axis[None, :]).argmin(axis=1)
-    j = np.abs(np.asarray(y)[:, None] - y_axis[None, :]).argmin(axis=1)
-    return i * y_axis.size + j
-
-
-def grid_weights(x, y, x_axis, y_axis):
-    """Flat node indices (n, 4) and bilinear weights (n, 4) of the points (x, y) on the grid x_axis by y_axis, clamped."""
-    def cell(v, axis):
-        """Lower node index and fraction towards the upper one of v on ``axis`` (clamped; one node: 0)."""
-        if axis.size == 1:
-            return np.zeros(v.size, dtype=np.int64), np.zeros(v.size)
-        i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, axis.size - 2)
-        return i, np.clip((v - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
-
-    i, fx = cell(x, x_axis)
-    j, fy = cell(y, y_axis)
-    i1, j1 = np.minimum(i + 1, x_axis.size - 1), np.minimum(j + 1, y_axis.size - 1)
-    ny = y_axis.size
-    nodes = np.column_stack([i * ny + j, i * ny + j1, i1 * ny + j, i1 * ny + j1])
-    weights = np.column_stack([(1 - fx) * (1 - fy), (1 - fx) * fy, fx * (1 - fy), fx * fy])
-    return nodes, weights
-
-
-def estimate_feeds(data):
-    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); return
-    {column: how} of every estimated column."""
+def estimate_feeds(data, plant_params=None):
+    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); where p_ac has
+    nothing to be estimated from and the record has duty and position without p_wg, the plant model's p_ac on the
+    record's inputs, scaled by a free factor (FREE_SUPPLY); return {column: how} of every estimated column."""
     for name, source, offset_kPa, how in ESTIMATED_FEEDS:
         if name not in data and source in data:
             data.columns[name] = data[source] + offset_kPa
             data.estimated[name] = how
             data.warnings.append(f"{data.source}: no column {name!r}: estimated as {how}")
+    if "p_ac" not in data and all(c in data for c in ("wg_dc", "wg_pos", "N")) and "p_wg" not in data:
+        plant = plant_params or load_plant_parameters()
+        data.columns["p_ac"] = plant_on_record(plant, data, ("p_ac",))["p_ac"]
+        data.estimated["p_ac"] = FREE_SUPPLY
+        data.warnings.append(f"{data.source}: no column 'p_ac' nor 'p_ic': p_ac is {FREE_SUPPLY}")
     return dict(data.estimated)
 
 
@@ -888,7 +352,7 @@ def build(data, scheme, plant_params=None, calibration=None):
 
     Returns ({name: submodel}, {name: missing columns}, {column: how it was estimated}).
     """
-    estimated = estimate_feeds(data)
+    estimated = estimate_feeds(data, plant_params)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]
     plant_inputs = ("wg_dc", "N", "throttle", "p_amb", "T_amb")
@@ -913,7 +377,8 @@ def build(data, scheme, plant_params=None, calibration=None):
             built[name] = cls(name, signal, needed, data, scheme, plant=plant_params, cache=cache,
                              resolution=resolution, duty_noise=duty_noise)
         elif cls is FeedforwardModel:
-            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration, plant=plant_params)
+            built[name] = cls(name, signal, needed, data, scheme, calibration=calibration, plant=plant_params,
+                              plant_given=plant_params is not None)
         else:
             built[name] = cls(name, signal, needed, data, scheme)
     if "duty_position" in built:

@@ -25,6 +25,8 @@ MIN_NODE_S = 1.0
 MAX_CI_PCT = 1.5
 """Widest half confidence interval (% duty) of a supported node."""
 Z_95 = 1.96
+NO_STEADY_SAMPLE = "no sample to learn from: spool, transient, duty at a limit or cap, or off the path's samples"
+"""Note of a node the record reaches without a sample the check uses."""
 
 
 def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
@@ -39,7 +41,7 @@ def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
     r = y - g * correction[node]
     sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
-    ci = Z_95 * np.sqrt(sigma2 * per_block / np.maximum(gg, 1e-12))
+    ci = np.hypot(Z_95 * np.sqrt(sigma2 * per_block / np.maximum(gg, 1e-12)), sub.gain_interval(rows))
     return correction, ci, count * seconds_per_sample(sub.data)
 
 
@@ -90,17 +92,19 @@ class FeedforwardError(Effect):
         correction = np.where(supported, c, 0.0).reshape(sub.N_axis.size, sub.p_ref_axis.size)
         after = model.replace(ff_correction=correction)
         bins = []
-        for node in np.flatnonzero(weight > 0):
+        reached = np.zeros(weight.size, bool)
+        reached[sub.bins[sub.data.valid]] = True
+        for node in np.flatnonzero((weight > 0) | reached):
             i, j = divmod(int(node), sub.p_ref_axis.size)
-            note = "supported" if supported[node] else (
+            note = "supported" if supported[node] else NO_STEADY_SAMPLE if weight[node] == 0 else (
                 "not enough samples" if weight[node] < MIN_NODE_S else "confidence interval too wide")
             bins.append({"N_rpm": float(sub.N_axis[i]), "p_ref_kPa": float(sub.p_ref_axis[j]),
                          "correction_pct": float(c[node]), "ci95_pct": float(ci[node]),
                          "samples_s": float(weight[node]), "supported": bool(supported[node]), "note": note})
         spool = spool_phases(sub)
-        evidence = {"on_target_samples": int(sub.train.sum()), "duty_cap_pct": sub.cap,
-                    "spool_phases_at_cap": spool, "spool_s": float(np.sum(sub.spooling())) / sub.data.fs_hz,
-                    "needed_share": dict(sub.describe_needed(), response_shift_pct=shift)}
+        evidence = dict(sub.describe_path(), samples=int(sub.train.sum()), duty_cap_pct=sub.cap,
+                        spool_phases_at_cap=spool, spool_s=float(np.sum(sub.spooling())) / sub.data.fs_hz,
+                        response_shift_pct=shift)
         large = bool(supported.any()) and float(np.max(np.abs(c[supported]))) >= MIN_CORRECTION_PCT
         return Finding(self.name, sub.signal, {"bins": bins}, after, evidence, large)
 
@@ -126,9 +130,10 @@ class FeedforwardError(Effect):
         return {"correction_pct": {float(N): sign * (level + float(rng.uniform(-0.5, 0.5))) for N in speeds}}
 
     def matches(self, truth, parameters, fs_hz):
-        """The speeds the data cover (truth 'covered_rpm', default all hidden) have supported bins; each within 1 %."""
-        hidden = truth["correction_pct"]
+        """The speeds the data cover (truth 'covered_rpm', default all hidden) have supported bins; each within the truth's
+        'tolerance_pct' (default 1 % duty)."""
+        hidden, tolerance = truth["correction_pct"], truth.get("tolerance_pct", 1.0)
         supported = [b for b in parameters["bins"] if b["supported"]]
         covered = {b["N_rpm"] for b in supported}
         return bool(supported) and set(truth.get("covered_rpm", hidden)) <= covered and all(
-            abs(b["correction_pct"] - hidden.get(b["N_rpm"], 0.0)) <= 1.0 for b in supported)
+            abs(b["correction_pct"] - hidden.get(b["N_rpm"], 0.0)) <= tolerance for b in supported)
