@@ -99,8 +99,8 @@ def test_ljung_box_p_value_is_scipys_chi2_survival():
 def test_a_fallback_that_does_not_describe_the_data_either_does_not_stand_for_the_path_after_the_named_causes():
     # a 12 s pull at 10 Hz without the calibration: boost on target, little for the plant to explain (under half),
     # and the empirical fallback explains less still; the path's error after the named causes is its own, not the
-    # failed fallback's
-    cols, _, _ = synthetic.generate_pull(9321, {}, fs_hz=10.0, duration_s=12.0)
+    # failed fallback's (seed 9325: such a pull under the shipped [integral] controller)
+    cols, _, _ = synthetic.generate_pull(9325, {}, fs_hz=10.0, duration_s=12.0)
     data = loading.prepare(cols, "pull at 10 Hz")
     analysis = extend.analyse(data)
     rep = report.build_report(analysis, data)
