@@ -14,6 +14,8 @@ from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
 from pyxcp.master import Master
 from pyxcp.types import XcpResponseError
 
+import xcprepeat
+
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.calibration.spec import FIELDS
 from ecuboost.can.link import BusLink, open_bus
@@ -124,7 +126,7 @@ def _write(x, address, data):
     """DOWNLOAD ``data`` at ``address`` in 6-byte commands, each answered (pyxcp's push() does not wait)."""
     x.setMta(address)
     for i in range(0, len(data), 6):
-        x.download(data[i:i + 6])
+        xcprepeat.download(x, data[i:i + 6])
 
 
 def test_connect_identifies_the_ecu_and_its_resources(bench):

@@ -16,6 +16,8 @@ import pytest
 from ecuboost.calibration import load_calibration
 from ecuboost.controller import layout
 
+import xcprepeat
+
 pytestmark = pytest.mark.vcan
 
 CHANNEL = "vcan0"
@@ -72,11 +74,11 @@ def test_pyxcp_calibrates_an_ecu_process_over_socketcan(tmp_path):
             assert struct.unpack("<d", x.upload(8))[0] == load_calibration().e1
             x.setMta(e1)
             for chunk in (struct.pack("<d", 3.5)[:6], struct.pack("<d", 3.5)[6:]):
-                x.download(chunk)
+                xcprepeat.download(x, chunk)
             with pytest.raises(XcpResponseError, match="OUT_OF_RANGE"):
                 x.setMta(e2)
-                x.download(struct.pack("<d", 1.0)[:6])
-                x.download(struct.pack("<d", 1.0)[6:])
+                xcprepeat.download(x, struct.pack("<d", 1.0)[:6])
+                xcprepeat.download(x, struct.pack("<d", 1.0)[6:])
             started = time.perf_counter()
             for _ in range(100):
                 x.shortUpload(4, MEAS_BASE)
