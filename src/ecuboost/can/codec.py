@@ -156,6 +156,72 @@ class MessageCodec:
         return data[0] == profile2_crc(data, self._data_ids)
 
 
+class PayloadPacker:
+    """Payloads of one message from the values (DBC units) of chosen signals, given in a fixed order.
+
+    The message's other signals are fixed at construction and packed once. Each value is clipped into
+    what its signal carries and packed as ``saturate`` then ``encode`` / ``encode_protected`` would
+    (bit-exact, a test checks); a value that is not a finite number raises the same BusError. Codecs
+    without the fast path (multiplexed, big-endian or float signals) pack through ``encode``.
+    """
+
+    def __init__(self, codec: MessageCodec, names, fixed: dict):
+        """Pack signals ``names`` (in that order) of ``codec``'s message; ``fixed``: the others' values (DBC units)."""
+        self.codec = codec
+        self.names = tuple(names)
+        self.fixed = dict(fixed)
+        if codec.e2e:
+            self.fixed.update(dict.fromkeys(codec._e2e_names, 0))
+        layout = {entry[0]: entry for entry in codec._layout}
+        self._fields = tuple(self._field(layout[name]) for name in self.names)
+        self._counter_field = self._field(layout[codec._e2e_names[1]]) if codec.e2e else None
+        self._base = 0
+        if codec.fast:
+            for name, value in codec.saturate(self.fixed).items():
+                self._base |= self._raw(self._field(layout[name]), value)
+
+    def _field(self, entry) -> tuple:
+        """Return (shift, mask, to_raw, low, high) of one layout entry; low/high: the clipping limits (DBC units)."""
+        name, shift, mask, _, _, _, to_raw, _, _ = entry
+        low, high = self.codec.ranges[name]
+        return shift, mask, to_raw, low, high
+
+    @staticmethod
+    def _raw(field, value):
+        """Return the bits of ``value`` (DBC units) clipped into ``field``, in place in the payload word; None if NaN."""
+        shift, mask, to_raw, low, high = field
+        if value < low:
+            value = low
+        elif value > high:
+            value = high
+        elif not low <= value <= high:
+            return None
+        return (to_raw(value) & mask) << shift
+
+    def _general(self, values, counter) -> bytes:
+        """Return the payload of ``values`` (``names`` order) through saturate and encode, which refuse what is bad."""
+        codec = self.codec
+        signals = codec.saturate({**self.fixed, **dict(zip(self.names, values))})
+        return codec.encode_protected(signals, counter) if codec.e2e else codec.encode(signals)
+
+    def pack(self, values, counter=0) -> bytes:
+        """Return the payload carrying ``values`` (DBC units, in ``names`` order); E2E counter 0..15 if protected."""
+        codec = self.codec
+        if not codec.fast:
+            return self._general(values, counter)
+        word = self._base
+        for field, value in zip(self._fields, values):
+            bits = self._raw(field, value)
+            if bits is None:
+                return self._general(values, counter)
+            word |= bits
+        if self._counter_field is None:
+            return word.to_bytes(codec.length, "little")
+        word |= self._raw(self._counter_field, counter & 0xF)
+        payload = word.to_bytes(codec.length, "little")
+        return bytes((profile2_crc(payload, codec._data_ids),)) + payload[1:]
+
+
 class Codec:
     """All message codecs of a cantools database, by name and by frame ID."""
 

@@ -13,12 +13,12 @@ from sending that command to receiving the answer is one sample.
 
 import time
 
-from ecuboost.hil.peer import Peer
+from ecuboost.hil.peer import FramePlan, Peer
 from ecuboost.hil.signals import ECU, sent_by
 from ecuboost.hil.timing import TickStats, latency_summary
 from ecuboost.hil.xcpecu import XcpEndpoint
 from ecuboost.can.validation import FrameValidator
-from ecuboost.controller import Controller
+from ecuboost.controller import OUT_FAULT, Controller
 
 MODE_INIT, MODE_CLOSED_LOOP, MODE_FAILSAFE, MODE_SHUTDOWN = 0, 1, 2, 3
 
@@ -34,6 +34,10 @@ SAT_CODE = {-1: 1, 0: 0, 1: 2}
 SENSORS = ("p_ic", "N")
 ECU_INPUTS = ("p_ic", "N", "p_ref", "cmd_echo")
 """The quantities the ECU takes from the bus."""
+DUTY_ONLY = ("wg_dc",)
+"""A command message that carries the duty alone (the built-in DBC's): sent without building the outputs."""
+TICK_SPIN_S = 0.0002
+"""How long (s) before each tick deadline the real-time ECU polls the bus instead of sleeping."""
 
 
 def compile_controller(cal) -> None:
@@ -43,6 +47,8 @@ def compile_controller(cal) -> None:
 
 class EcuPeer(Peer):
     """Controller tick on the bus; ``stats()`` gives timing, latency, rejections and mode counts."""
+
+    spin_s = TICK_SPIN_S
 
     def __init__(self, link, signal_map, cal, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3,
                  xcp_ids=None, learned=None):
@@ -63,6 +69,7 @@ class EcuPeer(Peer):
         self._every = {name: max(1, round(signal_map.cycle_time_s(name) / cal.Ts))
                        for name in signal_map.messages_of(sent_by(signal_map, ECU)) if name != self.command_message}
         self._echo = "cmd_echo" in signal_map and self.codec[self.command_message].e2e
+        self._plans = {name: FramePlan(signal_map, name) for name in (self.command_message, *self._every)}
         self.status_message = signal_map.bindings["ecu_faults"].message if "ecu_faults" in signal_map else None
         self.timing = TickStats(cal.Ts)
         self.inputs = {}
@@ -136,7 +143,7 @@ class EcuPeer(Peer):
         else:
             i = self.inputs
             self.duty = self.controller.step(float(i["p_ref"]), float(i["p_ic"]), float(i["N"]))  # one compiled signature
-            controller_faults = self.controller.terms["fault"]
+            controller_faults = int(self.controller.out[OUT_FAULT])
         self.mode = MODE_FAILSAFE if self._input_faults or controller_faults else MODE_CLOSED_LOOP
         self.failsafe_ticks += self.mode == MODE_FAILSAFE
         # event bits stay set until the next status frame has reported them
@@ -168,8 +175,13 @@ class EcuPeer(Peer):
 
     def _send_message(self, name, t) -> bool:
         """Send message ``name`` with the ECU quantities it carries; the status message clears the event bits."""
-        outputs = self._outputs()
-        sent = self.send_quantities(name, {q: outputs[q] for q in self.signal_map.quantities_in(name)}, t)
+        plan = self._plans[name]
+        if plan.quantities == DUTY_ONLY:
+            values = (self.duty,)
+        else:
+            outputs = self._outputs()
+            values = [outputs[q] for q in plan.quantities]
+        sent = self.send_planned(plan, values, t)
         if name == self.status_message:
             self._events = 0
         return sent
@@ -194,6 +206,7 @@ class EcuPeer(Peer):
         return {
             **self.timing.summary(),
             **latency_summary(self.latency_s),
+            **self.input.summary(),
             "frames_rejected": self.validator.total_rejected,
             "rejected": dict(self.validator.rejected),
             "frames_ignored": self.validator.ignored,

@@ -2,11 +2,49 @@
 
 import time
 
+from ecuboost.can.codec import PayloadPacker
+from ecuboost.hil.timing import InputCounts
+
+
+class FramePlan:
+    """One message a peer sends on every cycle, laid out once: its quantities in a fixed order -> one frame.
+
+    The unmapped signals' values and the unit conversion are the signal map's own (taken from
+    ``encode_groups`` once), so a frame carries the bytes ``Peer.send_quantities`` would send (a test
+    checks); the frame object is reused. A message with multiplexed quantities goes through
+    ``send_quantities``.
+    """
+
+    def __init__(self, signal_map, name):
+        """Lay out message ``name`` of ``signal_map``: its quantities are ``self.quantities``, in that order."""
+        self.name = name
+        self.quantities = signal_map.quantities_in(name)
+        bindings = [signal_map.bindings[q] for q in self.quantities]
+        signals = [b.signal for b in bindings]
+        codec = signal_map.codec[name]
+        self.e2e = codec.e2e
+        self.general = any(b.mux for b in bindings) or len(set(signals)) != len(signals)
+        self._units = tuple((b.offset, b.scale) for b in bindings)
+        self.packer = None
+        if not self.general:
+            every = signal_map.encode_groups(name, dict.fromkeys(self.quantities, 0.0))[0]
+            self.packer = PayloadPacker(codec, signals, {s: v for s, v in every.items() if s not in signals})
+        self.frame = signal_map.codec.frame(name, bytes(codec.length))
+
+    def payload(self, quantities, counter) -> bytes:
+        """Return the payload carrying ``quantities`` (their own units, in ``self.quantities`` order), E2E ``counter``."""
+        return self.packer.pack([(q - offset) / scale for q, (offset, scale) in zip(quantities, self._units)], counter)
+
 
 class Peer:
-    """Send DBC messages by name; subclasses implement ``on_frame(msg, t)`` and ``on_tick(t, late_s)``."""
+    """Send DBC messages by name; subclasses implement ``on_frame(msg, t)`` and ``on_tick(t, late_s)``.
+
+    ``spin_s``: how long (s) before each deadline the real-time runner polls the bus instead of
+    sleeping (0: a peer whose ticks may start a scheduler's wake-up late); ``input``: its bus input counts.
+    """
 
     period_s = 0.01
+    spin_s = 0.0
 
     def __init__(self, link, signal_map, sim_clock=False):
         """Frames get time.time() stamps, or the simulated time t (s) when ``sim_clock`` is set; no map: sends nothing."""
@@ -14,15 +52,20 @@ class Peer:
         self.signal_map = signal_map
         self.codec = signal_map.codec if signal_map is not None else None
         self.sim_clock = sim_clock
+        self.input = InputCounts()
         self._counters = {}
+
+    def _next_counter(self, name) -> int:
+        """Return the E2E counter (0..15) of the next ``name`` frame and remember it as the last one sent."""
+        counter = (self._counters.get(name, -1) + 1) & 0xF
+        self._counters[name] = counter
+        return counter
 
     def send(self, name, values, t) -> bool:
         """Encode DBC message ``name`` from ``values`` (E2E header added if protected) and send it at t (s)."""
         codec = self.codec[name]
         if codec.e2e:
-            counter = (self._counters.get(name, -1) + 1) & 0xF
-            self._counters[name] = counter
-            payload = codec.encode_protected(values, counter)
+            payload = codec.encode_protected(values, self._next_counter(name))
         else:
             payload = codec.encode(values)
         msg = self.codec.frame(name, payload, t if self.sim_clock else time.time())
@@ -34,6 +77,15 @@ class Peer:
         for values in self.signal_map.encode_groups(name, quantities):
             sent = self.send(name, values, t) and sent
         return sent
+
+    def send_planned(self, plan, quantities, t) -> bool:
+        """Send ``plan``'s message carrying ``quantities`` (own units, in ``plan.quantities`` order) at t (s)."""
+        if plan.general:
+            return self.send_quantities(plan.name, dict(zip(plan.quantities, quantities)), t)
+        frame = plan.frame
+        frame.data[:] = plan.payload(quantities, self._next_counter(plan.name) if plan.e2e else 0)
+        frame.timestamp = t if self.sim_clock else time.time()
+        return self.link.send(frame)
 
     def last_counter(self, name) -> int:
         """Return the E2E counter of the last ``name`` frame this peer sent (-1 before the first)."""
@@ -48,4 +100,3 @@ class Peer:
     def close(self, t) -> None:
         """Send whatever the peer owes the bus when it stops at time t (s), then close the link."""
         self.link.close()
-

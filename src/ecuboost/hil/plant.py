@@ -11,9 +11,9 @@ until the first one arrives).
 """
 
 from ecuboost.can.validation import FrameValidator
-from ecuboost.hil.peer import Peer
+from ecuboost.hil.peer import FramePlan, Peer
 from ecuboost.hil.signals import PLANT, sent_by
-from ecuboost.plant import Plant
+from ecuboost.plant import OUTPUT_NAMES, Plant
 
 PLANT_INPUTS = ("wg_dc", "N_req", "throttle_req")
 """The quantities the plant takes from the bus."""
@@ -21,6 +21,8 @@ WAKE_S = 0.01
 """Period (s) of the plant peer's own ticks (cyclic frames); its model still steps at its dt_s."""
 ANSWER_SLACK = 1.5
 """Cycle times (sensor message) after a command answer before the plant sends sensors on its own."""
+PEER_QUANTITIES = ("p_amb", "T_amb", "N", "throttle", "cmd_echo")
+"""What the plant peer sends besides the model's outputs, in the order ``_known`` appends them."""
 
 
 def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pct, duty_pct) -> Plant:
@@ -50,6 +52,9 @@ class PlantPeer(Peer):
         self.command_message = signal_map.bindings["wg_dc"].message
         self._cycle = {n: signal_map.cycle_time_s(n) for n in signal_map.messages_of(self.outputs)}
         self._due = dict.fromkeys(self._cycle, 0.0)
+        self._plans = {name: FramePlan(signal_map, name) for name in self._cycle}
+        known = (*OUTPUT_NAMES, *PEER_QUANTITIES)
+        self._places = {name: tuple(known.index(q) for q in plan.quantities) for name, plan in self._plans.items()}
         self.steps = 0
         self._echo = 0
 
@@ -101,14 +106,19 @@ class PlantPeer(Peer):
             due_s += cycle_s
         return due_s
 
+    def _known(self) -> tuple:
+        """Return every quantity the plant can send, OUTPUT_NAMES then PEER_QUANTITIES (schema units)."""
+        return (*self.plant.out.tolist(), float(self.ambient["p_amb"]), float(self.ambient["T_amb"]),
+                float(self.N_rpm), float(self.throttle_pct), float(self._echo))
+
     def _send(self, name, t) -> None:
         """Send message ``name`` with the plant outputs it carries (schema units), clipped as a sensor saturates."""
-        out = {**self.plant.outputs(), **self.ambient, "N": self.N_rpm, "throttle": self.throttle_pct,
-               "cmd_echo": self._echo}
-        self.send_quantities(name, {q: float(out[q]) for q in self.signal_map.quantities_in(name)}, t)
+        known = self._known()
+        self.send_planned(self._plans[name], [known[i] for i in self._places[name]], t)
 
     def stats(self) -> dict:
         """Return plant steps, rejected and ignored frames, and link counters."""
         return {"plant_steps": self.steps, "frames_rejected": self.validator.total_rejected,
                 "rejected": dict(self.validator.rejected), "frames_ignored": self.validator.ignored,
+                **self.input.summary(),
                 **{f"link_{k}": v for k, v in self.link.stats().items()}}

@@ -1,10 +1,14 @@
 """Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period on time.monotonic.
 
-Between deadlines the runner waits on the bus, so frames are handled as they arrive; a late peer
-still takes every pending frame before its tick. A tick that
-comes a whole period or more late moves on to the current slot, skipping those it overran (the
-peer counts them as deadline misses from the lateness it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then sends
-what it owes (the ECU: fail-safe duty) and flushes its log.
+Between deadlines the runner waits on the bus, so frames are handled as they arrive; the last
+``peer.spin_s`` before a deadline it polls the bus instead of sleeping, so the tick starts on time.
+Bus input is bounded: at most ``frame_budget(period)`` frames per slot (a late peer takes pending
+frames up to that budget, then ticks). A slot whose budget ran out sleeps to its deadline without
+reading; it is counted in ``peer.input`` (a flood is counted, not obeyed: the tick keeps its
+deadline whatever the bus carries). A tick that comes a whole period or more late moves on to the
+current slot, skipping those it overran (the peer counts them as deadline misses from the lateness
+it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then
+sends what it owes (the ECU: fail-safe duty) and flushes its log.
 """
 
 import contextlib
@@ -12,7 +16,18 @@ import signal
 import threading
 import time
 
+from ecuboost.hil.rtsched import realtime_thread
 from ecuboost.hil.timing import missed_slots
+
+FRAMES_PER_S_MAX = 20000
+"""Bus input a peer handles at most (frames/s): more than a fully loaded 1 Mbit/s CAN bus carries."""
+LONGEST_WAIT_S = 0.1
+"""Longest single wait (s) on the bus, so a stop request is seen within it."""
+
+
+def frame_budget(period_s) -> int:
+    """Return how many received frames a peer handles at most per slot of ``period_s`` (s)."""
+    return max(1, int(period_s * FRAMES_PER_S_MAX))
 
 
 class StopFlag:
@@ -54,34 +69,58 @@ def stopping_on_signals(stop: StopFlag):
             signal.signal(s, handler)
 
 
-def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on_started=None) -> float:
+def take_input(peer, t0, deadline, budget, stop, clock, sleep) -> int:
+    """Handle the frames that come before ``deadline`` (s, on ``clock``; t relative to ``t0``), at most ``budget``.
+
+    Returns how many were handled. Pending frames are still taken once the deadline has passed (a
+    late peer), up to the budget; a spent budget ``sleep``s (s) to the deadline, counted in ``peer.input``.
+    """
+    link, spin_s = peer.link, peer.spin_s
+    handled = 0
+    while handled < budget:
+        if stop.is_set():
+            return handled
+        wait = deadline - clock()
+        msg = link.recv(min(wait - spin_s, LONGEST_WAIT_S) if wait > spin_s else 0.0)
+        if msg is not None:
+            peer.on_frame(msg, clock() - t0)
+            handled += 1
+        elif wait <= 0:
+            return handled
+    peer.input.record_limited()
+    sleep(max(0.0, deadline - clock()))
+    return handled
+
+
+def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on_started=None,
+                 realtime=False, sleep=None) -> float:
     """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return run time (s).
 
-    ``on_started()`` is called once, after the first tick.
+    ``on_started()`` is called once, after the first tick. ``realtime``: ask for SCHED_FIFO and locked
+    memory (``rtsched``); what was granted, or why not, goes into ``peer.input``. ``sleep(s)`` waits
+    without reading the bus (default: on ``stop``, so a stop ends it); give one with a ``clock``.
     """
+    sleep = stop.wait if sleep is None else sleep
     period = peer.period_s
-    t0 = clock()
-    k = 0
-    try:
-        while not stop.is_set() and (duration_s is None or k * period <= duration_s + 1e-9):
-            deadline = t0 + k * period
-            while not stop.is_set():
-                wait = deadline - clock()
-                msg = peer.link.recv(min(max(wait, 0.0), 0.1))
-                if msg is not None:
-                    peer.on_frame(msg, clock() - t0)
-                elif wait <= 0:
+    budget = frame_budget(period)
+    with realtime_thread(realtime) as granted:
+        peer.input.realtime = granted
+        t0 = clock()
+        k = 0
+        try:
+            while not stop.is_set() and (duration_s is None or k * period <= duration_s + 1e-9):
+                deadline = t0 + k * period
+                peer.input.record_slot(take_input(peer, t0, deadline, budget, stop, clock, sleep))
+                if stop.is_set():
                     break
-            if stop.is_set():
-                break
-            late = clock() - deadline
-            k += missed_slots(late, period)
-            if duration_s is not None and k * period > duration_s + 1e-9:
-                break
-            peer.on_tick(k * period, late)
-            if k == 0 and on_started is not None:
-                on_started()
-            k += 1
-    finally:
-        peer.close(clock() - t0)
-    return clock() - t0
+                late = clock() - deadline
+                k += missed_slots(late, period)
+                if duration_s is not None and k * period > duration_s + 1e-9:
+                    break
+                peer.on_tick(k * period, late)
+                if k == 0 and on_started is not None:
+                    on_started()
+                k += 1
+        finally:
+            peer.close(clock() - t0)
+        return clock() - t0

@@ -56,7 +56,7 @@ def _serve(make_peer, what, interface, channel, log_path, stats_path, duration_s
             stack.enter_context(stopping_on_signals(stop))
         temporary = stack.enter_context(atomic_path(log_path)) if log_path else None
         peer = make_peer(can.Logger(str(temporary)) if temporary else None)
-        ran_s = run_realtime(peer, stop, duration_s, on_started=_announce(what, interface, channel))
+        ran_s = run_realtime(peer, stop, duration_s, on_started=_announce(what, interface, channel), realtime=True)
     if finish is not None:
         finish(peer)
     ended = {"ran_s": ran_s, "partial": stop.signum is not None and duration_s is not None}

@@ -1,11 +1,24 @@
-"""Tick timing statistics: lateness of each periodic call against its deadline t0 + k·Ts."""
+"""Tick timing statistics: lateness of each periodic call against its deadline t0 + k·Ts, bus input per slot."""
 
 import numpy as np
+
+PERCENTILES = (50, 99, 99.9)
+"""Percentiles reported of jitter and latency samples; keys say them as p50, p99, p99.9."""
 
 
 def missed_slots(late_s, period_s) -> int:
     """Return how many whole periods (s) a call ``late_s`` (s) after its deadline has overrun."""
     return int(late_s // period_s) if late_s >= period_s else 0
+
+
+def distribution(samples_s, prefix) -> dict:
+    """Return ``{prefix}_p50_ms``, ``_p99_ms``, ``_p99.9_ms`` and ``_max_ms`` of samples (s); None for none."""
+    values = np.asarray(samples_s, dtype=np.float64) * 1e3
+    keys = [f"{prefix}_p{p:g}_ms" for p in PERCENTILES] + [f"{prefix}_max_ms"]
+    if values.size == 0:
+        return dict.fromkeys(keys)
+    figures = [*np.percentile(values, PERCENTILES), values.max()]
+    return {key: float(value) for key, value in zip(keys, figures)}
 
 
 class TickStats:
@@ -22,20 +35,37 @@ class TickStats:
         self.deadline_misses += missed_slots(late_s, self.period_s)
 
     def summary(self) -> dict:
-        """Return tick count, jitter p50/p99/max (ms) and deadline misses."""
-        late = np.asarray(self.late_s) * 1e3
-        if late.size == 0:
-            return {"ticks": 0, "jitter_p50_ms": None, "jitter_p99_ms": None, "jitter_max_ms": None,
-                    "deadline_misses": self.deadline_misses}
-        p50, p99 = np.percentile(late, [50, 99])
-        return {"ticks": int(late.size), "jitter_p50_ms": float(p50), "jitter_p99_ms": float(p99),
-                "jitter_max_ms": float(late.max()), "deadline_misses": self.deadline_misses}
+        """Return tick count, jitter p50/p99/p99.9/max (ms) and deadline misses."""
+        return {"ticks": len(self.late_s), **distribution(self.late_s, "jitter"),
+                "deadline_misses": self.deadline_misses}
 
 
 def latency_summary(samples_s) -> dict:
-    """Return count and p50/p99 (ms) of round-trip latency samples (s)."""
-    lat = np.asarray(samples_s) * 1e3
-    if lat.size == 0:
-        return {"latency_samples": 0, "latency_p50_ms": None, "latency_p99_ms": None}
-    p50, p99 = np.percentile(lat, [50, 99])
-    return {"latency_samples": int(lat.size), "latency_p50_ms": float(p50), "latency_p99_ms": float(p99)}
+    """Return count and p50/p99/p99.9/max (ms) of round-trip latency samples (s)."""
+    return {"latency_samples": len(samples_s), **distribution(samples_s, "latency")}
+
+
+class InputCounts:
+    """Bus input of a real-time peer: frames handled per slot, slots whose frame budget ran out (a flood)."""
+
+    def __init__(self):
+        self.frames = 0
+        self.slots = 0
+        self.limited_slots = 0
+        self.most_in_a_slot = 0
+        self.realtime = {}
+
+    def record_slot(self, frames) -> None:
+        """Record one slot in which ``frames`` frames were handled before its tick."""
+        self.frames += frames
+        self.slots += 1
+        self.most_in_a_slot = max(self.most_in_a_slot, frames)
+
+    def record_limited(self) -> None:
+        """Record that a slot's frame budget ran out: the frames beyond it waited for the next slot."""
+        self.limited_slots += 1
+
+    def summary(self) -> dict:
+        """Return the input counters and what real-time scheduling the peer's thread was granted."""
+        return {"input_frames": self.frames, "input_limited_slots": self.limited_slots,
+                "input_most_per_slot": self.most_in_a_slot, **self.realtime}
