@@ -1,6 +1,9 @@
 """Real-time runner: drift-free deadlines t0 + k·Ts, deadline misses, SIGTERM of an ECU process."""
 
+import ctypes
+import errno
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -12,6 +15,7 @@ import pytest
 from ecuboost.hil.signals import bus_map
 from ecuboost.hil.lockstep import new_virtual_channel
 from ecuboost.hil.peer import Peer
+from ecuboost.hil import rtsched
 from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.hil.timing import TickStats
 from ecuboost.calibration import load_calibration
@@ -80,6 +84,52 @@ def test_an_overrun_counts_misses_and_stays_on_the_grid():
     assert k[:10] == list(range(10)) and k[10:] == list(range(12, 31))
     assert peer.started[11] == pytest.approx(t0 + 0.13, abs=1e-9)
     assert peer.stats.late_s[10] == pytest.approx(0.025)
+
+
+class RefusingLibc:
+    """A C library whose mlockall and prctl fail with EPERM, as for a process without the rights."""
+
+    @staticmethod
+    def _refuse(*_args):
+        ctypes.set_errno(errno.EPERM)
+        return -1
+
+    mlockall = prctl = _refuse
+
+
+def test_realtime_refused_falls_back_to_the_normal_scheduler_and_says_why(monkeypatch):
+    def no_fifo(*_args):
+        raise PermissionError(errno.EPERM, os.strerror(errno.EPERM))
+
+    monkeypatch.setattr(rtsched.os, "sched_setscheduler", no_fifo)
+    monkeypatch.setattr(rtsched, "_libc", RefusingLibc)
+    clock = FakeClock()
+    peer = Ticker(clock, 0.01)
+    run_realtime(peer, StopFlag(), duration_s=0.1, clock=clock, realtime=True)
+    granted = peer.input.summary()
+    assert len(peer.times) == 11 and peer.stats.deadline_misses == 0
+    assert granted["rt_scheduler"] == "SCHED_OTHER" and granted["rt_memory_locked"] is False
+    strerror = os.strerror(errno.EPERM)
+    assert granted["rt_refused"] == f"SCHED_FIFO: {strerror}; mlockall: {strerror}; timer slack: {strerror}"
+
+
+def test_realtime_granted_is_in_force_inside_and_undone_after():
+    before = os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+    with rtsched.realtime_thread(True) as granted:
+        inside = os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+    after = os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+    expected = (os.SCHED_FIFO, rtsched.FIFO_PRIORITY) if granted["rt_scheduler"] == "SCHED_FIFO" else before
+    assert inside == expected and after == before
+    assert granted["rt_refused"] is None or granted["rt_refused"].split(":")[0] in {"SCHED_FIFO", "mlockall",
+                                                                                    "timer slack"}
+
+
+def test_realtime_not_asked_changes_nothing():
+    before = os.sched_getscheduler(0)
+    with rtsched.realtime_thread(False) as granted:
+        assert os.sched_getscheduler(0) == before
+    assert granted == {"rt_scheduler": "SCHED_OTHER", "rt_priority": 0, "rt_memory_locked": False,
+                       "rt_timer_slack_ns": None, "rt_refused": "not asked"}
 
 
 def test_sigterm_sends_failsafe_and_leaves_a_complete_log(tmp_path):

@@ -2,10 +2,10 @@
 
 Between deadlines the runner waits on the bus, so frames are handled as they arrive; the last
 ``peer.spin_s`` before a deadline it polls the bus instead of sleeping, so the tick starts on time.
-Bus input is bounded: at most ``frame_budget(period)`` frames per slot (a late peer takes pending
-frames up to that budget, then ticks). A slot whose budget ran out sleeps to its deadline without
-reading; it is counted in ``peer.input`` (a flood is counted, not obeyed: the tick keeps its
-deadline whatever the bus carries). A tick that comes a whole period or more late moves on to the
+Bus input is bounded, so the tick keeps its deadline whatever the bus carries: once the deadline
+has come, at most LATE_FRAMES_MAX pending frames are taken, then the peer ticks; and at most
+``frame_budget(period)`` frames are handled per slot, after which the slot sleeps to its deadline
+without reading. Both are counted in ``peer.input``: a flood is counted, not obeyed. A tick that comes a whole period or more late moves on to the
 current slot, skipping those it overran (the peer counts them as deadline misses from the lateness
 it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then
 sends what it owes (the ECU: fail-safe duty) and flushes its log.
@@ -21,6 +21,8 @@ from ecuboost.hil.timing import missed_slots
 
 FRAMES_PER_S_MAX = 20000
 """Bus input a peer handles at most (frames/s): more than a fully loaded 1 Mbit/s CAN bus carries."""
+LATE_FRAMES_MAX = 4
+"""Pending frames a peer still takes once a deadline has come, before its tick (a late peer's newest inputs)."""
 LONGEST_WAIT_S = 0.1
 """Longest single wait (s) on the bus, so a stop request is seen within it."""
 
@@ -72,15 +74,21 @@ def stopping_on_signals(stop: StopFlag):
 def take_input(peer, t0, deadline, budget, stop, clock, sleep) -> int:
     """Handle the frames that come before ``deadline`` (s, on ``clock``; t relative to ``t0``), at most ``budget``.
 
-    Returns how many were handled. Pending frames are still taken once the deadline has passed (a
-    late peer), up to the budget; a spent budget ``sleep``s (s) to the deadline, counted in ``peer.input``.
+    Returns how many were handled. Once the deadline has passed, at most LATE_FRAMES_MAX pending
+    frames are taken (a late peer); a spent ``budget`` ``sleep``s (s) to the deadline. Both limits are
+    counted in ``peer.input``.
     """
     link, spin_s = peer.link, peer.spin_s
-    handled = 0
+    handled = late = 0
     while handled < budget:
         if stop.is_set():
             return handled
         wait = deadline - clock()
+        if wait <= 0:
+            if late == LATE_FRAMES_MAX:
+                peer.input.record_late_limited()
+                return handled
+            late += 1
         msg = link.recv(min(wait - spin_s, LONGEST_WAIT_S) if wait > spin_s else 0.0)
         if msg is not None:
             peer.on_frame(msg, clock() - t0)

@@ -46,12 +46,17 @@ def latency_summary(samples_s) -> dict:
 
 
 class InputCounts:
-    """Bus input of a real-time peer: frames handled per slot, slots whose frame budget ran out (a flood)."""
+    """Bus input of a real-time peer: frames handled per slot, and the slots a flood reached.
+
+    ``limited_slots``: the slot's frame budget ran out; ``late_limited_slots``: the tick, already
+    due, took its turn after the LATE_FRAMES_MAX frames a late slot may take (more may have waited).
+    """
 
     def __init__(self):
         self.frames = 0
         self.slots = 0
         self.limited_slots = 0
+        self.late_limited_slots = 0
         self.most_in_a_slot = 0
         self.realtime = {}
 
@@ -65,7 +70,12 @@ class InputCounts:
         """Record that a slot's frame budget ran out: the frames beyond it waited for the next slot."""
         self.limited_slots += 1
 
+    def record_late_limited(self) -> None:
+        """Record that a due tick went ahead after the late frames it may take (any others wait for the next slot)."""
+        self.late_limited_slots += 1
+
     def summary(self) -> dict:
         """Return the input counters and what real-time scheduling the peer's thread was granted."""
         return {"input_frames": self.frames, "input_limited_slots": self.limited_slots,
+                "input_late_limited_slots": self.late_limited_slots,
                 "input_most_per_slot": self.most_in_a_slot, **self.realtime}
