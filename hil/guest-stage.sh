@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs inside the vcan0 guest (see ci-guest.sh): the vcan tests, then the two-process bench
-# on vcan0 recorded by candump as well, then hil/check_bench.py. Each step is timed and
-# recorded in OUT/steps.txt. Usage: guest-stage.sh PYTHON OUT SCENARIO
+# on vcan0 recorded by candump as well, then hil/check_bench.py, then the bus timing benchmark
+# on vcan0 (bench/bus.py; its figures are printed, a missed target does not fail the stage).
+# Each step is timed and recorded in OUT/steps.txt. Usage: guest-stage.sh PYTHON OUT SCENARIO
 set -uo pipefail
 HIL="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PY="$1"
@@ -32,10 +33,30 @@ bench_on_vcan0() {  # the bench on vcan0, with candump -L recording the same bus
     return "$rc"
 }
 
+bus_bench_on_vcan0() {  # bench/bus.py on vcan0 into OUT/bus-bench.json, its headline figures printed
+    "$PY" bench/bus.py --interface socketcan --channel vcan0 > "$OUT/bus-bench.json" || return
+    "$PY" - "$OUT/bus-bench.json" <<'SUMMARY'
+import json, sys
+result = json.load(open(sys.argv[1]))
+for rate in ("100Hz", "1kHz"):
+    trip, tick = result[f"round_trip_{rate}"], result[f"tick_{rate}"]
+    loop, bare = trip["ecu_plant_ecu"], trip["bare_ping_pong"]
+    print(f"{rate}: round trip p50/p99/p99.9/max " + "/".join(f"{loop[f'latency_{p}_ms']:.3f}" for p in
+          ("p50", "p99", "p99.9", "max")) + " ms, bare " + "/".join(f"{bare[f'latency_{p}_ms']:.3f}" for p in
+          ("p50", "p99", "p99.9", "max")) + f" ms; jitter p50/p99/p99.9/max " + "/".join(
+          f"{tick[f'jitter_{p}_ms']:.3f}" for p in ("p50", "p99", "p99.9", "max")) +
+          f" ms; {tick['deadline_misses']} misses in {tick['ticks'] + tick['deadline_misses']} slots; "
+          f"{tick['realtime']['rt_scheduler']}")
+for name, target in result["targets"].items():
+    print(f"  {name:32s} {target['value']:.4g} (target {target['limit']}): {'met' if target['met'] else 'MISSED'}")
+SUMMARY
+}
+
 step vcan-tests "$PY" -m pytest -p no:cacheprovider -p no:hypothesispytest --color=no -s -m vcan \
     --junitxml="$OUT/vcan-tests.xml" tests/test_vcan_interop.py tests/test_vcan_socketcan.py tests/test_vcan_hil.py
 if step bench bench_on_vcan0; then
     step check "$PY" "$HIL/check_bench.py" "$OUT/bench" --baseline "$OUT/baseline" \
         --candump "$OUT/bench/candump.log"
 fi
+step bus-bench bus_bench_on_vcan0
 exit "$status"

@@ -3,9 +3,11 @@
 import math
 import random
 import shutil
+from pathlib import Path
 
 import pytest
 from cantools.autosar import compute_profile2_crc
+from cantools.database.conversion import IdentityConversion, LinearConversion, LinearIntegerConversion
 
 from ecuboost.can.codec import Codec
 from ecuboost.can.database import default_dbc_path, is_e2e_protected, load_database
@@ -74,6 +76,24 @@ def test_fast_codec_is_bit_exact_against_cantools(db):
             payload = mc.encode(values)
             assert payload == bytes(message.encode(values, strict=True)), (message.name, values)
             assert mc.decode(payload) == message.decode(payload, decode_choices=False)
+            raw = bytes(rng.getrandbits(8) for _ in range(message.length))
+            assert mc.decode(raw) == message.decode(raw, decode_choices=False)
+
+
+def test_compiled_codec_is_bit_exact_on_the_foreign_dbcs_conversions():
+    folder = Path(__file__).parent / "data" / "foreign"
+    db = bus_map(str(folder / "student_ecu.dbc"), str(folder / "student_ecu_signals.toml")).db
+    codec = Codec(db, fast=True)
+    fast = [m for m in db.messages if codec[m.name].fast]
+    kinds = {type(s.conversion) for m in fast for s in m.signals}
+    assert {IdentityConversion, LinearConversion, LinearIntegerConversion} <= kinds
+    rng = random.Random(26)
+    for message in fast:
+        mc = codec[message.name]
+        for _ in range(500):
+            values = _random_values(message, rng)
+            payload = mc.encode(values)
+            assert payload == bytes(message.encode(values, strict=True)), (message.name, values)
             raw = bytes(rng.getrandbits(8) for _ in range(message.length))
             assert mc.decode(raw) == message.decode(raw, decode_choices=False)
 

@@ -1,8 +1,9 @@
 """Encode and decode DBC messages: cantools, or a layout precomputed once from cantools' signals.
 
 The fast path handles little-endian integer signals without multiplexing (all of ``ecuboost.dbc``);
-it takes raw values from cantools' own ``conversion.numeric_scaled_to_raw`` and only replaces the
-generic bit packing, so a test checks it bit-exact against ``Message.encode`` / ``Message.decode``.
+each message's layout is compiled once into a pack and a decode function (``ecuboost.can.compiled``:
+cantools' raw conversions, only the generic bit packing replaced), so a test checks it bit-exact
+against ``Message.encode`` / ``Message.decode``.
 E2E profile 2 headers are applied and checked with ``cantools.autosar``, or on the fast path with
 a CRC-8H2F byte table built once with crccheck (the CRC library cantools uses); a test checks
 both against ``cantools.autosar.compute_profile2_crc``.
@@ -14,6 +15,7 @@ import can
 from cantools.autosar import apply_profile2_crc, check_profile2_crc
 from crccheck.crc import Crc8Autosar
 
+from ecuboost.can.compiled import OutOfRange, compile_decoder, compile_packer
 from ecuboost.can.database import e2e_signals, is_e2e_protected
 from ecuboost.errors import BusError, shown
 
@@ -42,13 +44,12 @@ def limits(signal) -> tuple:
 
 
 def _layout(signal) -> tuple:
-    """Return (name, shift, mask, sign bit, scale, offset, to_raw, minimum, maximum) of a cantools signal."""
+    """Return (name, shift, mask, sign bit, conversion, minimum, maximum) of a cantools signal (limits with tolerance)."""
     tolerance = abs(signal.conversion.scale) * 1e-6
     low, high = limits(signal)
     return (signal.name, signal.start, (1 << signal.length) - 1,
             1 << (signal.length - 1) if signal.is_signed else 0,
-            signal.conversion.scale, signal.conversion.offset, signal.conversion.numeric_scaled_to_raw,
-            low - tolerance, high + tolerance)
+            signal.conversion, low - tolerance, high + tolerance)
 
 
 def _fast_path_possible(message) -> bool:
@@ -72,6 +73,12 @@ class MessageCodec:
         self.fast = fast and _fast_path_possible(message)
         self._layout = tuple(_layout(s) for s in message.signals)
         self.ranges = {s.name: limits(s) for s in message.signals}
+        if self.fast:
+            self._pack = compile_packer([(n, shift, mask, conversion, low, high)
+                                         for n, shift, mask, _, conversion, low, high in self._layout],
+                                        self.length, by_name=True)
+            self._decode = compile_decoder([(n, shift, mask, sign, conversion.scale, conversion.offset)
+                                            for n, shift, mask, sign, conversion, _, _ in self._layout])
         self.multiplexed = message.is_multiplexed()
         self._data_ids = tuple(message.autosar.e2e.data_ids) if self.e2e else ()
         self._e2e_names = e2e_signals(message) if self.e2e else ()
@@ -112,16 +119,9 @@ class MessageCodec:
         if not self.fast:
             self._reject(values)
             return bytes(self.message.encode(values, strict=True))
-        word = 0
         try:
-            for name, shift, mask, _, _, _, to_raw, low, high in self._layout:
-                value = values[name]
-                if not low <= value <= high:
-                    break
-                word |= (to_raw(value) & mask) << shift
-            else:
-                return word.to_bytes(self.length, "little")
-        except (KeyError, TypeError):
+            return self._pack(values)
+        except (KeyError, TypeError, OutOfRange):
             pass
         self._reject(values)
         raise BusError(f"{self.name}: cannot encode {values!r}")
@@ -132,14 +132,7 @@ class MessageCodec:
             raise BusError(f"{self.name}: payload has {len(data)} bytes, DBC says {self.length}")
         if not self.fast:
             return self.message.decode(bytes(data), decode_choices=False)
-        word = int.from_bytes(data, "little")
-        out = {}
-        for name, shift, mask, sign_bit, scale, offset, _, _, _ in self._layout:
-            raw = (word >> shift) & mask
-            if raw & sign_bit:
-                raw -= mask + 1
-            out[name] = raw * scale + offset
-        return out
+        return self._decode(data)
 
     def encode_protected(self, values: dict, counter: int) -> bytes:
         """Return the payload for ``values`` with E2E profile 2 Counter and CRC filled in (counter 0..15)."""
@@ -161,7 +154,7 @@ class PayloadPacker:
 
     The message's other signals are fixed at construction and packed once. Each value is clipped into
     what its signal carries and packed as ``saturate`` then ``encode`` / ``encode_protected`` would
-    (bit-exact, a test checks); a value that is not a finite number raises the same BusError. Codecs
+    (bit-exact, a test checks); a value that is not a number raises the same BusError. Codecs
     without the fast path (multiplexed, big-endian or float signals) pack through ``encode``.
     """
 
@@ -172,31 +165,16 @@ class PayloadPacker:
         self.fixed = dict(fixed)
         if codec.e2e:
             self.fixed.update(dict.fromkeys(codec._e2e_names, 0))
-        layout = {entry[0]: entry for entry in codec._layout}
-        self._fields = tuple(self._field(layout[name]) for name in self.names)
-        self._counter_field = self._field(layout[codec._e2e_names[1]]) if codec.e2e else None
-        self._base = 0
-        if codec.fast:
-            for name, value in codec.saturate(self.fixed).items():
-                self._base |= self._raw(self._field(layout[name]), value)
-
-    def _field(self, entry) -> tuple:
-        """Return (shift, mask, to_raw, low, high) of one layout entry; low/high: the clipping limits (DBC units)."""
-        name, shift, mask, _, _, _, to_raw, _, _ = entry
-        low, high = self.codec.ranges[name]
-        return shift, mask, to_raw, low, high
-
-    @staticmethod
-    def _raw(field, value):
-        """Return the bits of ``value`` (DBC units) clipped into ``field``, in place in the payload word; None if NaN."""
-        shift, mask, to_raw, low, high = field
-        if value < low:
-            value = low
-        elif value > high:
-            value = high
-        elif not low <= value <= high:
-            return None
-        return (to_raw(value) & mask) << shift
+        if not codec.fast:
+            return
+        fields = {n: (n, shift, mask, conversion, *codec.ranges[n]) for n, shift, mask, _, conversion, _, _ in
+                  codec._layout}
+        fixed_names = tuple(self.fixed)
+        base = compile_packer([fields[n] for n in fixed_names], codec.length, clip=True)(
+            *codec.saturate(self.fixed).values())
+        taken = self.names + ((codec._e2e_names[1],) if codec.e2e else ())
+        self._pack = compile_packer([fields[n] for n in taken], codec.length, int.from_bytes(base, "little"),
+                                    clip=True)
 
     def _general(self, values, counter) -> bytes:
         """Return the payload of ``values`` (``names`` order) through saturate and encode, which refuse what is bad."""
@@ -209,16 +187,12 @@ class PayloadPacker:
         codec = self.codec
         if not codec.fast:
             return self._general(values, counter)
-        word = self._base
-        for field, value in zip(self._fields, values):
-            bits = self._raw(field, value)
-            if bits is None:
-                return self._general(values, counter)
-            word |= bits
-        if self._counter_field is None:
-            return word.to_bytes(codec.length, "little")
-        word |= self._raw(self._counter_field, counter & 0xF)
-        payload = word.to_bytes(codec.length, "little")
+        try:
+            if not codec.e2e:
+                return self._pack(*values)
+            payload = self._pack(*values, counter & 0xF)
+        except (OutOfRange, TypeError):
+            return self._general(values, counter)
         return bytes((profile2_crc(payload, codec._data_ids),)) + payload[1:]
 
 

@@ -1,0 +1,82 @@
+"""A message layout compiled into two plain Python functions, its constants inlined: pack and decode.
+
+The codec's fast path spends its time walking the layout (one tuple per signal, one call of
+cantools' ``numeric_scaled_to_raw`` each); compiled once per message, a frame costs only its own
+arithmetic. Raw values are computed with the same operations as cantools' conversion classes
+(``IdentityConversion``, ``LinearConversion``, ``LinearIntegerConversion``; any other calls the
+conversion's own ``numeric_scaled_to_raw``), and the codec's tests check every message bit-exact
+against cantools' ``Message.encode`` / ``decode``.
+"""
+
+from cantools.database.conversion import IdentityConversion, LinearConversion, LinearIntegerConversion
+
+
+class OutOfRange(Exception):
+    """A value a compiled packer cannot pack: outside the signal's limits (checked packers), or NaN."""
+
+
+def _raw_lines(i, conversion) -> list:
+    """Return source lines turning ``v{i}`` (DBC units) into its raw integer ``r{i}`` as ``conversion`` does."""
+    kind = type(conversion)
+    if kind is IdentityConversion:
+        return [f"r{i} = round(v{i})"]
+    if kind is LinearConversion:
+        return [f"r{i} = round((v{i} - offset_{i}) / scale_{i})"]
+    if kind is LinearIntegerConversion:
+        return [f"r{i} = v{i} - offset_{i}", f"q, m = divmod(r{i}, scale_{i})",
+                f"r{i} = round(q if m == 0 else r{i} / scale_{i})"]
+    return [f"r{i} = to_raw_{i}(v{i})"]
+
+
+def _limit_lines(i, clip) -> list:
+    """Return source lines that clip ``v{i}`` into [low_i, high_i] (``clip``) or refuse it outside; NaN is refused."""
+    if not clip:
+        return [f"if not low_{i} <= v{i} <= high_{i}:", "    raise OutOfRange"]
+    return [f"if v{i} < low_{i}:", f"    v{i} = low_{i}", f"elif v{i} > high_{i}:", f"    v{i} = high_{i}",
+            f"elif not low_{i} <= v{i} <= high_{i}:", "    raise OutOfRange"]
+
+
+def _build(name, lines, namespace):
+    """Compile the function ``name`` from source ``lines`` with ``namespace`` as its globals; return it."""
+    namespace = {**namespace, "OutOfRange": OutOfRange, "__builtins__": {"round": round, "divmod": divmod, "int": int}}
+    exec(compile("\n".join(lines) + "\n", f"<compiled {name}>", "exec"), namespace)  # noqa: S102 - our own source
+    return namespace[name]
+
+
+def compile_packer(fields, length, base=0, clip=False, by_name=False):
+    """Return a function packing signal values (DBC units) into a ``length``-byte little-endian payload.
+
+    ``fields``: one (name, shift, mask, conversion, low, high) per signal packed. The function takes
+    the values positionally in that order, or (``by_name``) one dict of signal name -> value;
+    ``base``: the bits of the signals it does not take. ``clip``: values beyond [low, high] are
+    clipped into it, else refused; OutOfRange is raised for a refused or NaN value.
+    """
+    namespace = {}
+    lines = ["def pack(values):" if by_name else f"def pack({', '.join(f'v{i}' for i in range(len(fields)))}):"]
+    word = [str(int(base))]
+    for i, (name, shift, mask, conversion, low, high) in enumerate(fields):
+        namespace.update({f"low_{i}": low, f"high_{i}": high, f"scale_{i}": conversion.scale,
+                          f"offset_{i}": conversion.offset, f"to_raw_{i}": conversion.numeric_scaled_to_raw})
+        body = ([f"v{i} = values[{name!r}]"] if by_name else []) + _limit_lines(i, clip) + _raw_lines(i, conversion)
+        lines += ["    " + line for line in body]
+        word.append(f"((r{i} & {mask}) << {shift})")
+    lines.append(f"    return ({' | '.join(word)}).to_bytes({length}, 'little')")
+    return _build("pack", lines, namespace)
+
+
+def compile_decoder(fields):
+    """Return a function decoding a little-endian payload into signal name -> physical value.
+
+    ``fields``: one (name, shift, mask, sign bit (0: unsigned), scale, offset) per signal.
+    """
+    namespace = {}
+    lines = ["def decode(data):", "    word = int.from_bytes(data, 'little')"]
+    values = []
+    for i, (name, shift, mask, sign_bit, scale, offset) in enumerate(fields):
+        namespace.update({f"scale_{i}": scale, f"offset_{i}": offset})
+        lines.append(f"    r{i} = (word >> {shift}) & {mask}")
+        if sign_bit:
+            lines += [f"    if r{i} & {sign_bit}:", f"        r{i} -= {mask + 1}"]
+        values.append(f"{name!r}: r{i} * scale_{i} + offset_{i}")
+    lines.append("    return {" + ", ".join(values) + "}")
+    return _build("decode", lines, namespace)
