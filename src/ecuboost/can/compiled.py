@@ -10,30 +10,53 @@ against cantools' ``Message.encode`` / ``decode``.
 
 from cantools.database.conversion import IdentityConversion, LinearConversion, LinearIntegerConversion
 
+INF = float("inf")
+
 
 class OutOfRange(Exception):
     """A value a compiled packer cannot pack: outside the signal's limits (checked packers), or NaN."""
 
 
-def _raw_lines(i, conversion) -> list:
-    """Return source lines turning ``v{i}`` (DBC units) into its raw integer ``r{i}`` as ``conversion`` does."""
+def constant(value) -> str:
+    """Return ``value`` (an int or a finite float) as source text that evaluates to exactly it, else None."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value in (INF, -INF):
+        return None
+    return repr(value)
+
+
+def _inline(namespace, name, value) -> str:
+    """Return source text for ``value``: a literal where one is exact, else ``name`` bound in ``namespace``."""
+    text = constant(value)
+    if text is None:
+        namespace[name] = value
+        return name
+    return f"({text})"
+
+
+def _raw_lines(i, conversion, offset, scale) -> list:
+    """Return source lines turning ``v{i}`` (DBC units) into its raw integer ``r{i}`` as ``conversion`` does.
+
+    ``offset``, ``scale``: the source text of the conversion's offset and scale.
+    """
     kind = type(conversion)
     if kind is IdentityConversion:
         return [f"r{i} = round(v{i})"]
     if kind is LinearConversion:
-        return [f"r{i} = round((v{i} - offset_{i}) / scale_{i})"]
+        return [f"r{i} = round((v{i} - {offset}) / {scale})"]
     if kind is LinearIntegerConversion:
-        return [f"r{i} = v{i} - offset_{i}", f"q, m = divmod(r{i}, scale_{i})",
-                f"r{i} = round(q if m == 0 else r{i} / scale_{i})"]
+        return [f"r{i} = v{i} - {offset}", f"q, m = divmod(r{i}, {scale})", f"r{i} = round(q if m == 0 else r{i} / {scale})"]
     return [f"r{i} = to_raw_{i}(v{i})"]
 
 
-def _limit_lines(i, clip) -> list:
-    """Return source lines that clip ``v{i}`` into [low_i, high_i] (``clip``) or refuse it outside; NaN is refused."""
+def _limit_lines(i, clip, low, high) -> list:
+    """Return source lines that clip ``v{i}`` into [low, high] (``clip``) or refuse it outside; NaN is refused.
+
+    ``low``, ``high``: the source text of the limits.
+    """
     if not clip:
-        return [f"if not low_{i} <= v{i} <= high_{i}:", "    raise OutOfRange"]
-    return [f"if v{i} < low_{i}:", f"    v{i} = low_{i}", f"elif v{i} > high_{i}:", f"    v{i} = high_{i}",
-            f"elif not low_{i} <= v{i} <= high_{i}:", "    raise OutOfRange"]
+        return [f"if not {low} <= v{i} <= {high}:", "    raise OutOfRange"]
+    return [f"if v{i} < {low}:", f"    v{i} = {low}", f"elif v{i} > {high}:", f"    v{i} = {high}",
+            f"elif not {low} <= v{i} <= {high}:", "    raise OutOfRange"]
 
 
 def _build(name, lines, namespace):
@@ -55,9 +78,12 @@ def compile_packer(fields, length, base=0, clip=False, by_name=False):
     lines = ["def pack(values):" if by_name else f"def pack({', '.join(f'v{i}' for i in range(len(fields)))}):"]
     word = [str(int(base))]
     for i, (name, shift, mask, conversion, low, high) in enumerate(fields):
-        namespace.update({f"low_{i}": low, f"high_{i}": high, f"scale_{i}": conversion.scale,
-                          f"offset_{i}": conversion.offset, f"to_raw_{i}": conversion.numeric_scaled_to_raw})
-        body = ([f"v{i} = values[{name!r}]"] if by_name else []) + _limit_lines(i, clip) + _raw_lines(i, conversion)
+        namespace[f"to_raw_{i}"] = conversion.numeric_scaled_to_raw
+        low, high = _inline(namespace, f"low_{i}", low), _inline(namespace, f"high_{i}", high)
+        offset = _inline(namespace, f"offset_{i}", conversion.offset)
+        scale = _inline(namespace, f"scale_{i}", conversion.scale)
+        body = ([f"v{i} = values[{name!r}]"] if by_name else []) + _limit_lines(i, clip, low, high) + _raw_lines(
+            i, conversion, offset, scale)
         lines += ["    " + line for line in body]
         word.append(f"((r{i} & {mask}) << {shift})")
     lines.append(f"    return ({' | '.join(word)}).to_bytes({length}, 'little')")
@@ -73,10 +99,10 @@ def compile_decoder(fields):
     lines = ["def decode(data):", "    word = int.from_bytes(data, 'little')"]
     values = []
     for i, (name, shift, mask, sign_bit, scale, offset) in enumerate(fields):
-        namespace.update({f"scale_{i}": scale, f"offset_{i}": offset})
+        scale, offset = _inline(namespace, f"scale_{i}", scale), _inline(namespace, f"offset_{i}", offset)
         lines.append(f"    r{i} = (word >> {shift}) & {mask}")
         if sign_bit:
             lines += [f"    if r{i} & {sign_bit}:", f"        r{i} -= {mask + 1}"]
-        values.append(f"{name!r}: r{i} * scale_{i} + offset_{i}")
+        values.append(f"{name!r}: r{i} * {scale} + {offset}")
     lines.append("    return {" + ", ".join(values) + "}")
     return _build("decode", lines, namespace)
