@@ -105,6 +105,10 @@ def flooder(interface, channel, kind, stop) -> threading.Thread:
     per_batch = int(round(FLOOD_PER_S * FLOOD_BATCH_S))
 
     def run():
+        with realtime_thread(True):  # a thread holding the GIL must not wait for a CPU behind the host's other tasks
+            flood()
+
+    def flood():
         if frame_id == MASTER_ID:
             bus.send(can.Message(arbitration_id=MASTER_ID, is_extended_id=False, data=bytes([0xFF, 0x00])))
         frame = can.Message(arbitration_id=frame_id, is_extended_id=False, data=payload)

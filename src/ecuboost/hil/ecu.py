@@ -191,6 +191,7 @@ class EcuPeer(Peer):
         before = time.perf_counter()
         if self._send_message(self.command_message, t) and self._echo:
             self._sent_at[self.last_counter(self.command_message)] = before
+        self.hand_over()
 
     def close(self, t) -> None:
         """Send the fail-safe duty and a SHUTDOWN status, then close the link (flushing its log)."""

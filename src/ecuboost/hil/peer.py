@@ -1,5 +1,6 @@
 """What every bus peer shares: its link, the signal map (codec inside), one E2E counter per message it sends."""
 
+import threading
 import time
 
 from ecuboost.can.codec import PayloadPacker
@@ -86,6 +87,17 @@ class Peer:
         frame.data[:] = plan.payload(quantities, self._next_counter(plan.name) if plan.e2e else 0)
         frame.timestamp = t if self.sim_clock else time.time()
         return self.link.send(frame)
+
+    def hand_over(self) -> None:
+        """Let a peer thread of this interpreter that the frame just sent woke run at once (it answers it).
+
+        Without it the woken thread waits for the interpreter lock until this one blocks on the bus,
+        then needs a second wake-up: tens of µs per hop where peers are threads of one process. Only
+        under SCHED_FIFO, where a zero sleep returns at once; on the normal scheduler it could give
+        the processor away for a whole time slice.
+        """
+        if self.input.realtime.get("rt_scheduler") == "SCHED_FIFO" and threading.active_count() > 1:
+            time.sleep(0)
 
     def last_counter(self, name) -> int:
         """Return the E2E counter of the last ``name`` frame this peer sent (-1 before the first)."""

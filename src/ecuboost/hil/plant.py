@@ -73,6 +73,7 @@ class PlantPeer(Peer):
             if self.codec[name].e2e:
                 self._echo = msg.data[1] & 0xF  # the profile 2 counter
             self._send(self.sensor_message, t)
+            self.hand_over()
             self._due[self.sensor_message] = t + ANSWER_SLACK * self._cycle[self.sensor_message]
 
     def _inputs(self, t):

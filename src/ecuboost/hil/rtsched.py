@@ -3,12 +3,15 @@
 Each is asked for and, if the process may not have it (no root, CAP_SYS_NICE, CAP_IPC_LOCK or
 RLIMIT_RTPRIO; not Linux), refused cleanly: the peer then runs on the normal scheduler and the
 report says what was refused and why. Everything is undone when the block ends (memory stays
-locked until the last real-time thread of the process ends).
+locked until the last real-time thread of the process ends). Before the loop starts, every object
+alive is moved out of the garbage collector's reach (``gc.freeze``), so collections stay short: a
+full one over the interpreter's objects takes milliseconds, more than a 1 kHz tick has.
 """
 
 import contextlib
 import ctypes
 import ctypes.util
+import gc
 import os
 import threading
 
@@ -86,6 +89,7 @@ def realtime_thread(wanted=True):
     if not wanted:
         yield granted
         return
+    gc.freeze()
     libc = _libc()
     undos, refused = [], []
     for part, grant in ((lambda: _fifo(FIFO_PRIORITY), {"rt_scheduler": "SCHED_FIFO", "rt_priority": FIFO_PRIORITY}),
