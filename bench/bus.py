@@ -38,7 +38,7 @@ from ecuboost.hil.plant import PlantPeer, settled_plant
 from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.hil.rtsched import realtime_thread
 from ecuboost.hil.signals import bus_map
-from ecuboost.hil.timing import latency_summary
+from ecuboost.hil.timing import TickStats, latency_summary
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
 from ecuboost.plant import load_plant_parameters
 
@@ -65,7 +65,11 @@ def _channel(interface, channel):
 
 def bare_ping_pong(interface, channel, period_s, seconds) -> dict:
     """Round trip (s) of one frame echoed at once by a second thread on its own bus (python-can only),
-    one ping per slot of ``period_s`` (s, absolute deadlines) for ``seconds``, as the ECU sends its commands."""
+    one ping per slot of ``period_s`` (s, absolute deadlines) for ``seconds``, as the ECU sends its commands.
+
+    Its wake-up lateness (a plain sleep to each deadline) and the slots it overran are reported as
+    jitter and deadline misses: what the host itself does to a real-time thread in the same run.
+    """
     ping, pong = open_bus(interface, channel), open_bus(interface, channel)
     done = threading.Event()
 
@@ -78,12 +82,14 @@ def bare_ping_pong(interface, channel, period_s, seconds) -> dict:
 
     thread = threading.Thread(target=echo, daemon=True)
     thread.start()
-    samples = []
+    samples, wake = [], TickStats(period_s)
     frame = can.Message(arbitration_id=PING_ID, is_extended_id=False, data=bytes(4))
     with realtime_thread(True) as granted:
         start = time.monotonic()
         for k in range(int(seconds / period_s)):
-            time.sleep(max(0.0, start + k * period_s - time.monotonic()))
+            deadline = start + k * period_s
+            time.sleep(max(0.0, deadline - time.monotonic()))
+            wake.record(time.monotonic() - deadline)
             t0 = time.perf_counter()
             ping.send(frame)
             while True:
@@ -95,7 +101,7 @@ def bare_ping_pong(interface, channel, period_s, seconds) -> dict:
     thread.join()
     ping.shutdown()
     pong.shutdown()
-    return {**latency_summary(samples), "realtime": granted}
+    return {**latency_summary(samples), **wake.summary(), "realtime": granted}
 
 
 def flooder(interface, channel, kind, stop) -> threading.Thread:
