@@ -5,9 +5,9 @@ Between deadlines the runner waits on the bus, so frames are handled as they arr
 Bus input is bounded, so the tick keeps its deadline whatever the bus carries: once the deadline
 has come, at most LATE_FRAMES_MAX pending frames are taken, then the peer ticks; and at most
 ``frame_budget(period)`` frames are handled per slot, after which the slot sleeps to its deadline
-without reading. Both are counted in ``peer.input``: a flood is counted, not obeyed. A tick that comes a whole period or more late moves on to the
-current slot, skipping those it overran (the peer counts them as deadline misses from the lateness
-it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then
+without reading. Both are counted in ``peer.input``: a flood is counted, not obeyed. A tick that
+comes a whole period or more late moves on to the current slot, skipping those it overran (the
+peer counts them as deadline misses from the lateness it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then
 sends what it owes (the ECU: fail-safe duty) and flushes its log.
 """
 
