@@ -20,8 +20,11 @@ FIFO_PRIORITY = 40
 TIMER_SLACK_NS = 1
 """Timer slack (ns) of a peer thread: its sleeps end at their deadline, not up to 50 µs after it."""
 PR_SET_TIMERSLACK, PR_GET_TIMERSLACK = 29, 30
-MCL_CURRENT, MCL_FUTURE = 1, 2
+MCL_CURRENT, MCL_FUTURE, MCL_ONFAULT = 1, 2, 4
 """Linux prctl(2) and mlockall(2) constants (not in Python's os module)."""
+LOCK_FLAGS = MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT
+"""Lock every page once it is touched, never page it out; without ONFAULT, mlockall would read in
+every mapped library whole (about 550 MB for a peer process, against 200 MB it uses)."""
 
 _lock = threading.Lock()
 _locked_threads = 0
@@ -48,10 +51,10 @@ def _fifo(priority):
 
 
 def _memory_locked(libc):
-    """Lock the process's memory (current and future pages); return (undo, None) or (None, why not)."""
+    """Lock the process's memory (current and future pages, as touched); return (undo, None) or (None, why not)."""
     global _locked_threads
     with _lock:
-        if _locked_threads == 0 and (libc is None or libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0):
+        if _locked_threads == 0 and (libc is None or libc.mlockall(LOCK_FLAGS) != 0):
             return None, "mlockall: " + (os.strerror(ctypes.get_errno()) if libc is not None else "no C library")
         _locked_threads += 1
 
