@@ -4,8 +4,9 @@ Each is asked for and, if the process may not have it (no root, CAP_SYS_NICE, CA
 RLIMIT_RTPRIO; not Linux), refused cleanly: the peer then runs on the normal scheduler and the
 report says what was refused and why. Everything is undone when the block ends (memory stays
 locked until the last real-time thread of the process ends). Before the loop starts, every object
-alive is moved out of the garbage collector's reach (``gc.freeze``), so collections stay short: a
-full one over the interpreter's objects takes milliseconds, more than a 1 kHz tick has.
+alive is moved out of the garbage collector's reach (``gc.freeze``, which stays: those objects
+live on anyway), so collections stay short: a full one over the interpreter's objects takes
+milliseconds, more than a 1 kHz tick has.
 """
 
 import contextlib
