@@ -33,8 +33,16 @@ bench_on_vcan0() {  # the bench on vcan0, with candump -L recording the same bus
     return "$rc"
 }
 
+BUS_BENCH_TIMEOUT_S=1200  # the stage's other steps and this one stay within ci-guest.sh's GUEST_TIMEOUT_S
+
 bus_bench_on_vcan0() {  # bench/bus.py on vcan0 into OUT/bus-bench.json, its headline figures printed
-    "$PY" bench/bus.py --interface socketcan --channel vcan0 > "$OUT/bus-bench.json" || return
+    local rc=0
+    timeout "$BUS_BENCH_TIMEOUT_S" "$PY" bench/bus.py --interface socketcan --channel vcan0 > "$OUT/bus-bench.json" || rc=$?
+    if [ "$rc" -eq 124 ]; then  # a benchmark, not a check: too slow a guest gives no figures, not a failure
+        echo "bus-bench: no figures, bench/bus.py took more than $BUS_BENCH_TIMEOUT_S s (guest too slow)"
+        return 0
+    fi
+    [ "$rc" -eq 0 ] || return "$rc"
     "$PY" - "$OUT/bus-bench.json" <<'SUMMARY'
 import json, sys
 result = json.load(open(sys.argv[1]))
