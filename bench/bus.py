@@ -38,7 +38,7 @@ from ecuboost.hil.plant import PlantPeer, settled_plant
 from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.hil.rtsched import realtime_thread
 from ecuboost.hil.signals import bus_map
-from ecuboost.hil.timing import TickStats, latency_summary
+from ecuboost.hil.timing import TickStats, latency_summary, missed_slots
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
 from ecuboost.plant import load_plant_parameters
 
@@ -85,11 +85,13 @@ def bare_ping_pong(interface, channel, period_s, seconds) -> dict:
     samples, wake = [], TickStats(period_s)
     frame = can.Message(arbitration_id=PING_ID, is_extended_id=False, data=bytes(4))
     with realtime_thread(True) as granted:
-        start = time.monotonic()
-        for k in range(int(seconds / period_s)):
+        start, k = time.monotonic(), 0
+        while k * period_s < seconds:
             deadline = start + k * period_s
             time.sleep(max(0.0, deadline - time.monotonic()))
-            wake.record(time.monotonic() - deadline)
+            late = time.monotonic() - deadline
+            wake.record(late)
+            k += missed_slots(late, period_s) + 1  # an overrun skips the slots it lost, as the peers' runner does
             t0 = time.perf_counter()
             ping.send(frame)
             while True:
