@@ -1,0 +1,131 @@
+"""The compiled plant driven by a record's logged inputs: simulated outputs and their sensitivities per fit coordinate.
+
+Every segment of the record (a record, or a window of a long one) is simulated on its own: the plant warms
+up on the segment's first inputs, then follows the logged duty, speed and throttle (linear between
+samples) at the segment's median ambient pressure and temperature. The first BURN_IN_S of a segment
+judge nothing: the real engine was not at rest on those first inputs.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecuboost.fit import parameters
+from ecuboost.sim.schedule import RANGES, Schedule
+from ecuboost.sim.simulate import simulate_open_loop
+
+OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc", "wg_pos", "p_wg")
+"""Plant outputs the fit compares with the record wherever it logs them."""
+NOISE_FLOOR = {"p_ic": 0.1, "p_im": 0.1, "m_air": 0.0005, "w_tc": 50.0, "wg_pos": 0.2, "p_wg": 0.1}
+"""Smallest noise (signal units: kPa, kg/s, rad/s, %) an output is weighted with: a log's resolution."""
+BURN_IN_S = 1.0
+"""Start of each segment (s) left out of every residual."""
+DEFAULTS = {"throttle": 100.0, "p_amb": 101.3, "T_amb": 298.0}
+"""Inputs (%, kPa, K) taken as constant when a record does not log them; the fit says so."""
+FIT_BUDGET_S = 600.0
+"""Simulated time (s) per evaluation: longer records are fitted on windows of WINDOW_S spread over them."""
+WINDOW_S = 60.0
+WARMUP_S = 3.0
+"""Warm-up (s) of every segment on its first inputs (the turbo settles within it)."""
+FD_SHARE = 0.1
+"""Finite-difference step of each coordinate, as a share of its prior standard deviation."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Samples start..stop of the dataset simulated as one run."""
+
+    start: int
+    stop: int
+
+
+def record_segments(data):
+    """One segment per record of ``data``."""
+    return tuple(Segment(p.start, p.stop) for p in data.records())
+
+
+def fit_segments(data, mask):
+    """Segments to fit on: the records, or for more than FIT_BUDGET_S of them windows of WINDOW_S spread evenly
+    over the samples in ``mask``."""
+    if np.sum(mask) / data.fs_hz <= FIT_BUDGET_S:
+        return record_segments(data)
+    width = int(WINDOW_S * data.fs_hz)
+    tiles = [Segment(a, min(a + width, p.stop)) for p in data.records() for a in range(p.start, p.stop, width)
+             if np.any(mask[a:a + width])]
+    n = int(FIT_BUDGET_S // WINDOW_S)
+    return tuple(tiles[int(i)] for i in np.unique(np.linspace(0, len(tiles) - 1, n).round()))
+
+
+def missing_inputs(data):
+    """Inputs of DEFAULTS the record does not log (they are held at their default)."""
+    return [name for name in DEFAULTS if name not in data]
+
+
+class Drive:
+    """The plant on ``base`` (PlantParameters) driven by ``data`` over ``segments``, compared on ``outputs``."""
+
+    def __init__(self, data, base, segments, outputs, tick=None):
+        """Prepare the schedules of every segment (s, rpm, %, kPa, K) of ``data``; ``tick``: called per simulation."""
+        self.tick = tick or (lambda: None)
+        self.data, self.base, self.segments, self.outputs = data, base, segments, tuple(outputs)
+        self.runs = []
+        for seg in segments:
+            rows = slice(seg.start, seg.stop)
+            t = data["t"][rows] - data["t"][seg.start]
+            inputs = {n: (data[n][rows] if n in data else np.full(t.size, DEFAULTS[n])) for n in DEFAULTS}
+            N = np.clip(data["N"][rows], *RANGES["N"])
+            duty = np.clip(data["wg_dc"][rows], *RANGES["wg_dc"])
+            throttle = np.clip(inputs["throttle"], *RANGES["throttle"])
+            values = np.column_stack([N, throttle, duty, np.full(t.size, np.nan)])
+            self.runs.append((rows, t, Schedule(t, values, np.ones(t.size)), float(np.median(inputs["p_amb"])),
+                              float(np.median(inputs["T_amb"]))))
+
+    def judged(self):
+        """Samples a residual may use: valid, inside a segment, after its burn-in."""
+        mask = np.zeros(len(self.data), dtype=bool)
+        burn = int(math.ceil(BURN_IN_S * self.data.fs_hz))
+        for seg in self.segments:
+            mask[seg.start + burn:seg.stop] = True
+        return mask & self.data.valid
+
+    def simulate(self, z):
+        """{output: simulated values over the dataset (NaN outside the segments)} at fit coordinates ``z``."""
+        plant = self.base.with_overrides(parameters.overrides(self.base, z), "fit")
+        out = {name: np.full(len(self.data), np.nan) for name in self.outputs}
+        for rows, t, schedule, p_amb, T_amb in self.runs:
+            cols = simulate_open_loop(plant, schedule, float(t[-1]), self.data.fs_hz, p_amb, T_amb,
+                                      warmup_s=WARMUP_S, outputs=("t",) + self.outputs)
+            for name in self.outputs:
+                out[name][rows] = np.interp(t, cols["t"], cols[name])
+        self.tick()
+        return out
+
+    def residual(self, z, mask, sigma):
+        """Whitened residual (simulated - logged) / sigma[output] on ``mask``, every output end to end."""
+        sim = self.simulate(z)
+        return np.concatenate([(sim[n][mask] - self.data[n][mask]) / sigma[n] for n in self.outputs])
+
+    def jacobian(self, z, mask, sigma, columns, at=None):
+        """Forward-difference sensitivities of residual() to the coordinates ``columns`` (indices) at ``z``;
+        ``at``: residual() at z if known. Returns (residual at z, matrix residual x columns)."""
+        r0 = self.residual(z, mask, sigma) if at is None else at
+        step = FD_SHARE * parameters.prior_std()
+        lower, upper = parameters.bounds(self.base)
+        J = np.empty((r0.size, len(columns)))
+        for j, i in enumerate(columns):
+            h = step[i] if z[i] + step[i] <= upper[i] else -step[i]
+            moved = np.array(z, dtype=float)
+            moved[i] += h
+            J[:, j] = (self.residual(moved, mask, sigma) - r0) / h
+        return r0, J
+
+
+def noise_levels(data, outputs):
+    """White noise of each output on its logged samples (signal units), at least NOISE_FLOOR."""
+    return {name: max(float(data.noise(name)), NOISE_FLOOR[name]) for name in outputs}
+
+
+def logged_outputs(data):
+    """The OUTPUTS ``data`` logs."""
+    return tuple(name for name in OUTPUTS if name in data)

@@ -1,0 +1,169 @@
+"""Which coordinates a record identifies, their regularised least-squares fit from several starts, and their intervals.
+
+Linearised around a point, the whitened residual is r(z) ~ r0 + J z with unit-variance noise and the prior
+z ~ N(0, diag(prior_std^2)). A coordinate counts as identified when the posterior standard deviation of
+all coordinates together, (J'J + P)^-1 with P = diag(1/prior_std^2), is at most IDENTIFIED_SHARE of its
+prior one: the record shrinks what engines plausibly differ by to a third. Only those are fitted; the
+others stay at the start model's values. Their possible error still moves the fitted ones, so the
+interval of the fitted coordinates is the error covariance of the estimator with the others as
+nuisance drawn from their prior ("consider" covariance):
+    C = M^-1 (P_s + c A'A + A'B S_u B'A) M^-1,   M = A'A + P_s,
+with A and B the sensitivities to the fitted and the kept coordinates, S_u their prior covariance and c
+the residual's variance factor (reduced chi-square, times the lag-1 autocorrelation inflation), at least 1.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ecuboost.fit import parameters
+
+IDENTIFIED_SHARE = 1.0 / 3.0
+"""Posterior over prior standard deviation below which a coordinate counts as identified."""
+STARTS = 3
+"""Least-squares starts: the start model, then points half a prior standard deviation off it."""
+MAX_EVALUATIONS = 50
+"""Residual evaluations per start (each a simulation; a Jacobian costs one per fitted coordinate besides)."""
+STAGED = 3
+"""Best-identified coordinates fitted alone first, from the start model (``staged_start``)."""
+Z95 = 1.959964
+
+
+@dataclass
+class Estimate:
+    """Fitted coordinates ``z`` (all, the kept ones 0), the fitted indices, their covariance and the fit's state."""
+
+    z: np.ndarray
+    selected: tuple
+    cov: np.ndarray
+    converged: bool
+    message: str
+    cost: float
+    starts: list
+
+    def std(self):
+        """Standard deviation (z units) of each fitted coordinate."""
+        return np.sqrt(np.maximum(np.diag(self.cov), 0.0))
+
+    def correlation(self):
+        """Correlation matrix of the fitted coordinates."""
+        s = self.std()
+        return self.cov / np.outer(np.where(s > 0, s, 1.0), np.where(s > 0, s, 1.0))
+
+
+def posterior_share(J):
+    """Posterior over prior standard deviation of every coordinate from whitened sensitivities J (all coordinates)."""
+    prior = parameters.prior_std()
+    H = J.T @ J + np.diag(1.0 / prior ** 2)
+    return np.sqrt(np.diag(np.linalg.inv(H))) / prior
+
+
+def identified(J):
+    """Indices of the coordinates the record identifies (posterior_share at most IDENTIFIED_SHARE), best first."""
+    share = posterior_share(J)
+    return tuple(int(i) for i in np.argsort(share, kind="stable") if share[i] <= IDENTIFIED_SHARE)
+
+
+def variance_factor(r, n_fitted):
+    """Residual variance factor c >= 1: reduced chi-square of whitened residual r times (1+rho)/(1-rho) of its lag-1
+    autocorrelation rho (neighbouring samples that err together count less than independent ones)."""
+    dof = max(r.size - n_fitted, 1)
+    chi2 = float(r @ r) / dof
+    centred = r - r.mean()
+    rho = float(centred[1:] @ centred[:-1] / max(centred @ centred, 1e-300)) if r.size > 2 else 0.0
+    rho = min(max(rho, 0.0), 0.95)
+    return max(chi2, 1.0) * (1.0 + rho) / (1.0 - rho)
+
+
+def consider_covariance(J, selected, c):
+    """Error covariance (z units) of the fitted coordinates ``selected`` from whitened sensitivities J (all
+    coordinates), the others as nuisance at their prior spread, residual variance factor c."""
+    prior = parameters.prior_std()
+    kept = [i for i in range(J.shape[1]) if i not in selected]
+    A, B = J[:, list(selected)], J[:, kept]
+    P_s = np.diag(1.0 / prior[list(selected)] ** 2)
+    M_inv = np.linalg.inv(A.T @ A + P_s)
+    AB = A.T @ B
+    inner = P_s + c * (A.T @ A) + AB @ np.diag(prior[kept] ** 2) @ AB.T
+    return M_inv @ inner @ M_inv
+
+
+class Problem:
+    """The regularised least-squares problem of the coordinates ``selected`` on ``drive`` over ``mask``."""
+
+    def __init__(self, drive, selected, mask, sigma):
+        """``sigma``: noise per output (signal units)."""
+        self.drive, self.selected, self.mask, self.sigma = drive, tuple(selected), mask, sigma
+        self.prior = parameters.prior_std()[list(selected)]
+        self.last = (None, None)
+
+    def full(self, x):
+        """All coordinates with the fitted ones at x."""
+        z = np.zeros(len(parameters.CANDIDATES))
+        z[list(self.selected)] = x
+        return z
+
+    def residual(self, x):
+        """Whitened data residual, then the prior's pull toward the start (x / prior_std)."""
+        r = self.drive.residual(self.full(x), self.mask, self.sigma)
+        self.last = (np.array(x), r)
+        return np.concatenate([r, x / self.prior])
+
+    def jacobian(self, x):
+        """Finite-difference Jacobian of residual() at x (the data part by drive.jacobian)."""
+        at = self.last[1] if self.last[0] is not None and np.array_equal(self.last[0], x) else None
+        _, J = self.drive.jacobian(self.full(x), self.mask, self.sigma, self.selected, at)
+        return np.vstack([J, np.diag(1.0 / self.prior)])
+
+    def solve(self, x0, evaluations=MAX_EVALUATIONS):
+        """One bounded trust-region least-squares run from x0 of at most ``evaluations`` residuals; scipy's result."""
+        lower, upper = (b[list(self.selected)] for b in parameters.bounds(self.drive.base))
+        x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
+        return least_squares(self.residual, x0, jac=self.jacobian, bounds=(lower, upper), x_scale=self.prior,
+                             max_nfev=evaluations, xtol=1e-4, ftol=1e-6, gtol=1e-8)
+
+
+def starts(selected, count, seed=0):
+    """Offsets of the start points of the fitted coordinates: none, then seeded ones of 0.5 prior std."""
+    prior = parameters.prior_std()[list(selected)]
+    rng = np.random.default_rng(seed)
+    return [np.zeros(len(selected))] + [0.5 * prior * rng.choice([-1.0, 1.0], len(selected))
+                                        for _ in range(count - 1)]
+
+
+def staged_start(drive, selected, mask, sigma, evaluations):
+    """All coordinates after fitting the STAGED best identified of ``selected`` alone (best first) from
+    the start model: the level of boost first, so that the full fit starts near its basin."""
+    if len(selected) <= STAGED:
+        return np.zeros(len(parameters.CANDIDATES))
+    problem = Problem(drive, selected[:STAGED], mask, sigma)
+    return problem.full(problem.solve(np.zeros(STAGED), evaluations).x)
+
+
+def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=MAX_EVALUATIONS) -> Estimate:
+    """Fit the coordinates ``selected`` from ``count`` starts (the first at ``first``, all coordinates, if given) of at
+    most ``evaluations`` residuals each; keep the lowest cost; the covariance is left to with_intervals."""
+    if not selected:
+        return Estimate(np.zeros(len(parameters.CANDIDATES)), (), np.zeros((0, 0)), True, "nothing to fit", 0.0, [])
+    problem = Problem(drive, selected, mask, sigma)
+    if first is None:
+        first = staged_start(drive, selected, mask, sigma, evaluations)
+    points = [np.asarray(first)[list(selected)] + dx for dx in starts(selected, count)]
+    runs = []
+    for x0 in points:
+        sol = problem.solve(x0, evaluations)
+        runs.append((problem.full(sol.x), float(sol.cost), bool(sol.status > 0), str(sol.message)))
+    best = min(runs, key=lambda run: run[1])
+    return Estimate(best[0], tuple(selected), np.zeros((len(selected),) * 2), best[2], best[3], best[1],
+                    [{"z": run[0][list(selected)].tolist(), "cost": run[1], "converged": run[2]} for run in runs])
+
+
+def with_intervals(estimate, drive, mask, sigma):
+    """``estimate`` with its consider covariance at the fitted point; also returns the whitened sensitivities J
+    (all coordinates) there."""
+    columns = tuple(range(len(parameters.CANDIDATES)))
+    r, J = drive.jacobian(estimate.z, mask, sigma, columns)
+    if estimate.selected:
+        estimate.cov = consider_covariance(J, estimate.selected, variance_factor(r, len(estimate.selected)))
+    return estimate, J

@@ -1,0 +1,127 @@
+"""Fit the plant to records: check them, rank the candidates, fit the identified ones, judge the fit held out."""
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ecuboost.analysis import validation
+from ecuboost.errors import DataFormatError
+from ecuboost.fit import drive as driving
+from ecuboost.fit import estimate, figures, parameters
+from ecuboost.fit.baseline import Baseline
+
+REQUIRED = ("N", "wg_dc", "p_ic")
+"""Columns every fitted record needs (rpm, %, kPa)."""
+PROGRESS_AFTER_S = 2.0
+"""A fit shows a progress bar on a terminal once it has run this long (s)."""
+
+
+@dataclass
+class FitResult:
+    """A fitted plant: base parameters, estimate, posterior shares before and after, figures, scheme and notes."""
+
+    data: object
+    base: object
+    estimate: object
+    shares_nominal: np.ndarray
+    shares_fit: np.ndarray
+    figures: dict
+    scheme: object
+    verdicts: list
+    baseline: list
+    warnings: list = field(default_factory=list)
+    seconds: float = 0.0
+    simulations: int = 0
+
+    @property
+    def plant(self):
+        """The fitted PlantParameters."""
+        return self.base.with_overrides(parameters.overrides(self.base, self.estimate.z), "fit")
+
+
+def check_record(data):
+    """Raise DataFormatError naming the record and what it lacks: a column, length, or any excitation."""
+    for name in REQUIRED:
+        if name not in data:
+            raise DataFormatError(f"{data.source}: no {name!r} column: a fit needs {', '.join(REQUIRED)}")
+    seconds = float(np.sum(~data.heldout_mask())) / data.fs_hz
+    if seconds < validation.MIN_DURATION_S:
+        raise DataFormatError(f"{data.source}: {seconds:.3g} s of data; a fit needs at least "
+                              f"{validation.MIN_DURATION_S:g} s")
+
+
+def no_excitation(data):
+    """The DataFormatError of a record that identifies nothing, with the spread of its inputs and boost."""
+    spread = {n: float(np.ptp(data[n][data.valid])) for n in REQUIRED}
+    return DataFormatError(f"{data.source}: no parameter identified: the record does not excite the plant (duty "
+                           f"spread {spread['wg_dc']:.3g} %, speed spread {spread['N']:.4g} rpm, p_ic spread "
+                           f"{spread['p_ic']:.3g} kPa)")
+
+
+class Ticker:
+    """Counts simulations; a tqdm bar on a terminal once the fit has run PROGRESS_AFTER_S."""
+
+    def __init__(self):
+        """Start the clock."""
+        from tqdm import tqdm
+
+        self.count = 0
+        self.bar = tqdm(desc="fit", unit="simulation", delay=PROGRESS_AFTER_S, leave=False,
+                        disable=not sys.stderr.isatty())
+
+    def __call__(self):
+        """One more simulation."""
+        self.count += 1
+        self.bar.update(1)
+
+    def close(self):
+        """Remove the bar."""
+        self.bar.close()
+
+
+def select_and_fit(drive, mask, sigma):
+    """(estimate with intervals, posterior shares at the start model, at the fit): identified coordinates fitted; if
+    the fit identifies another set, that set is fitted once more."""
+    columns = tuple(range(len(parameters.CANDIDATES)))
+    _, J0 = drive.jacobian(np.zeros(len(columns)), mask, sigma, columns)
+    shares0 = estimate.posterior_share(J0)
+    selected = estimate.identified(J0)
+    if not selected:
+        return None, shares0, shares0
+    result, J = estimate.with_intervals(estimate.fit(drive, selected, mask, sigma), drive, mask, sigma)
+    again = estimate.identified(J)
+    if again and again != selected:
+        result, J = estimate.with_intervals(estimate.fit(drive, again, mask, sigma), drive, mask, sigma)
+    return result, shares0, estimate.posterior_share(J)
+
+
+def fit_records(data, base) -> FitResult:
+    """Fit ``base`` (PlantParameters) to ``data`` (analysis Dataset, held-out records marked); raise DataFormatError
+    for a record that is too short, lacks a column or identifies nothing."""
+    start = time.perf_counter()
+    check_record(data)
+    warnings = [f"{data.source}: no {n!r} logged: held at {v:g}" for n, v in driving.DEFAULTS.items()
+                if n in driving.missing_inputs(data)]
+    outputs = driving.logged_outputs(data)
+    sigma = driving.noise_levels(data, outputs)
+    scheme = validation.choose(data)
+    tick = Ticker()
+    try:
+        drive = driving.Drive(data, base, driving.fit_segments(data, scheme.fit), outputs, tick)
+        mask = drive.judged() & scheme.fit
+        result, shares0, shares = select_and_fit(drive, mask, sigma)
+        if result is None:
+            raise no_excitation(data)
+        whole = driving.Drive(data, base, driving.record_segments(data), outputs, tick)
+        nominal, fitted = whole.simulate(np.zeros(len(parameters.CANDIDATES))), whole.simulate(result.z)
+        black = Baseline(data, scheme.fit)
+        black_fit = black.predict()
+        held, black_held = figures.heldout_predictions(data, base, scheme, result, sigma, outputs, fitted,
+                                                       black_fit, tick)
+        table = figures.output_figures(data, scheme, whole.judged(), nominal, fitted, held, black_fit, black_held)
+    finally:
+        tick.close()
+    return FitResult(data, base, result, shares0, shares, table, scheme, figures.verdicts(table, sigma["p_ic"]),
+                     black.describe(), warnings, time.perf_counter() - start, tick.count)
