@@ -25,6 +25,7 @@ COMMANDS = {
     "identify": "identify a second-order process model from one logged duty step",
     "tune": "run step experiments, identify, compute IMC-PID gains, write a calibration",
     "analyze": "find where the simulation disagrees with measured data, and why",
+    "fit": "fit the plant's physical parameters to logged records of your engine, write a model file",
     "a2l": "write the A2L of the ECU peer's XCP slave for a calibration",
     "channels": "list a log's channels (unit, rate, range), its records and a starter channel map",
     "import": "read any supported log through a channel map and write the measured-data CSV",
