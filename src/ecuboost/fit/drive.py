@@ -29,7 +29,10 @@ WINDOW_S = 60.0
 WARMUP_S = 3.0
 """Warm-up (s) of every segment on its first inputs (the turbo settles within it)."""
 FD_SHARE = 0.1
-"""Finite-difference step of each coordinate, as a share of its prior standard deviation."""
+"""Finite-difference step of each coordinate, as a share of its standard deviation (prior, or posterior once known:
+a secant over the prior's spread of a well-determined coordinate stalls the fit near its optimum)."""
+FD_FLOOR = 0.002
+"""Smallest finite-difference step, as a share of the prior standard deviation."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,7 @@ class Drive:
     def __init__(self, data, base, segments, outputs, tick=None):
         """Prepare the schedules of every segment (s, rpm, %, kPa, K) of ``data``; ``tick``: called per simulation."""
         self.tick = tick or (lambda: None)
+        self.fd_step = FD_SHARE * parameters.prior_std()
         self.data, self.base, self.segments, self.outputs = data, base, segments, tuple(outputs)
         self.runs = []
         for seg in segments:
@@ -80,6 +84,11 @@ class Drive:
             values = np.column_stack([N, throttle, duty, np.full(t.size, np.nan)])
             self.runs.append((rows, t, Schedule(t, values, np.ones(t.size)), float(np.median(inputs["p_amb"])),
                               float(np.median(inputs["T_amb"]))))
+
+    def set_fd_steps(self, posterior_share):
+        """Finite-difference steps FD_SHARE of each coordinate's posterior standard deviation (as a share of the
+        prior's), at least FD_FLOOR of the prior's."""
+        self.fd_step = parameters.prior_std() * np.maximum(FD_SHARE * np.asarray(posterior_share), FD_FLOOR)
 
     def judged(self):
         """Samples a residual may use: valid, inside a segment, after its burn-in."""
@@ -110,7 +119,7 @@ class Drive:
         """Forward-difference sensitivities of residual() to the coordinates ``columns`` (indices) at ``z``;
         ``at``: residual() at z if known. Returns (residual at z, matrix residual x columns)."""
         r0 = self.residual(z, mask, sigma) if at is None else at
-        step = FD_SHARE * parameters.prior_std()
+        step = self.fd_step
         lower, upper = parameters.bounds(self.base)
         J = np.empty((r0.size, len(columns)))
         for j, i in enumerate(columns):

@@ -22,11 +22,13 @@ from ecuboost.fit import parameters
 IDENTIFIED_SHARE = 1.0 / 3.0
 """Posterior over prior standard deviation below which a coordinate counts as identified."""
 STARTS = 3
-"""Least-squares starts: the start model, then points half a prior standard deviation off it."""
-MAX_EVALUATIONS = 50
-"""Residual evaluations per start (each a simulation; a Jacobian costs one per fitted coordinate besides)."""
-STAGED = 3
-"""Best-identified coordinates fitted alone first, from the start model (``staged_start``)."""
+"""Least-squares starts: the lowest-cost screened points."""
+START_EVALUATIONS = 15
+"""Residual evaluations of each start's local fit (each a simulation; a Jacobian costs one per fitted coordinate)."""
+MAX_EVALUATIONS = 80
+"""Residual evaluations the best start's fit continues with until it converges."""
+SCREENED = 32
+"""Points (one simulation each) the starts are chosen from (``screened``)."""
 Z95 = 1.959964
 
 
@@ -124,37 +126,35 @@ class Problem:
                              max_nfev=evaluations, xtol=1e-4, ftol=1e-6, gtol=1e-8)
 
 
-def starts(selected, count, seed=0):
-    """Offsets of the start points of the fitted coordinates: none, then seeded ones of 0.5 prior std."""
-    prior = parameters.prior_std()[list(selected)]
+def screened(problem, count, seed=0):
+    """The ``count`` lowest-cost of SCREENED points: the start model, then seeded draws from the prior of the fitted
+    coordinates (within their bounds); the local fits start there, away from the flat regions of a far start."""
+    lower, upper = (b[list(problem.selected)] for b in parameters.bounds(problem.drive.base))
     rng = np.random.default_rng(seed)
-    return [np.zeros(len(selected))] + [0.5 * prior * rng.choice([-1.0, 1.0], len(selected))
-                                        for _ in range(count - 1)]
+    points = [np.zeros(len(problem.selected))]
+    points += [np.clip(problem.prior * rng.standard_normal(len(problem.selected)), lower, upper)
+               for _ in range(SCREENED - 1)]
+    costs = [float(np.sum(problem.residual(x) ** 2)) for x in points]
+    return [points[k] for k in np.argsort(costs)[:count]]
 
 
-def staged_start(drive, selected, mask, sigma, evaluations):
-    """All coordinates after fitting the STAGED best identified of ``selected`` alone (best first) from
-    the start model: the level of boost first, so that the full fit starts near its basin."""
-    if len(selected) <= STAGED:
-        return np.zeros(len(parameters.CANDIDATES))
-    problem = Problem(drive, selected[:STAGED], mask, sigma)
-    return problem.full(problem.solve(np.zeros(STAGED), evaluations).x)
-
-
-def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=MAX_EVALUATIONS) -> Estimate:
-    """Fit the coordinates ``selected`` from ``count`` starts (the first at ``first``, all coordinates, if given) of at
-    most ``evaluations`` residuals each; keep the lowest cost; the covariance is left to with_intervals."""
+def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=START_EVALUATIONS) -> Estimate:
+    """Fit the coordinates ``selected`` from ``count`` screened starts (or from ``first``, all coordinates, alone) of at
+    most ``evaluations`` residuals each, the lowest-cost one continued for MAX_EVALUATIONS unless it converged; the
+    covariance is left to with_intervals."""
     if not selected:
         return Estimate(np.zeros(len(parameters.CANDIDATES)), (), np.zeros((0, 0)), True, "nothing to fit", 0.0, [])
     problem = Problem(drive, selected, mask, sigma)
-    if first is None:
-        first = staged_start(drive, selected, mask, sigma, evaluations)
-    points = [np.asarray(first)[list(selected)] + dx for dx in starts(selected, count)]
+    points = [np.asarray(first)[list(selected)]] if first is not None else screened(problem, count)
     runs = []
     for x0 in points:
         sol = problem.solve(x0, evaluations)
         runs.append((problem.full(sol.x), float(sol.cost), bool(sol.status > 0), str(sol.message)))
     best = min(runs, key=lambda run: run[1])
+    if not best[2]:
+        sol = problem.solve(best[0][list(selected)], MAX_EVALUATIONS)
+        best = (problem.full(sol.x), float(sol.cost), bool(sol.status > 0), str(sol.message))
+        runs.append(best)
     return Estimate(best[0], tuple(selected), np.zeros((len(selected),) * 2), best[2], best[3], best[1],
                     [{"z": run[0][list(selected)].tolist(), "cost": run[1], "converged": run[2]} for run in runs])
 

@@ -21,14 +21,14 @@ def error_stats(predicted, measured, rows):
     return {"rms": float(np.sqrt(np.mean(e * e))), "bias": float(np.mean(e)), "samples": int(np.sum(rows))}
 
 
-FOLD_EVALUATIONS = 12
+FOLD_EVALUATIONS = 8
 """Residual evaluations of a fold's re-fit (it starts from the whole record's fit)."""
 
 
-def heldout_predictions(data, base, scheme, result, sigma, outputs, fitted, black_fitted, tick=None):
+def heldout_predictions(data, base, scheme, result, sigma, outputs, fitted, black_fitted, steps, tick=None):
     """(plant predictions {output: array}, baseline p_ic prediction) of the held-out samples of ``scheme``: the fitted
     plant's own ``fitted`` outputs and the baseline's ``black_fitted`` when the scheme does not refit, else each
-    fold's re-fit of the coordinates of ``result`` (an Estimate), started from it."""
+    fold's re-fit of the coordinates of ``result`` (an Estimate), started from it, with finite-difference ``steps``."""
     if not scheme.refit:
         return fitted, black_fitted
     plant = {name: np.full(len(data), np.nan) for name in outputs}
@@ -36,6 +36,7 @@ def heldout_predictions(data, base, scheme, result, sigma, outputs, fitted, blac
     whole = driving.Drive(data, base, driving.record_segments(data), outputs, tick)
     for train, held in scheme.folds:
         part = driving.Drive(data, base, driving.fit_segments(data, train), outputs, tick)
+        part.fd_step = steps
         refit = estimate.fit(part, result.selected, part.judged() & train, sigma, count=1, first=result.z,
                              evaluations=FOLD_EVALUATIONS)
         sim = whole.simulate(refit.z)

@@ -82,18 +82,22 @@ class Ticker:
 
 
 def select_and_fit(drive, mask, sigma):
-    """(estimate with intervals, posterior shares at the start model, at the fit): identified coordinates fitted; if
-    the fit identifies another set, that set is fitted once more."""
+    """(estimate with intervals, posterior shares at the start model, at the fit): the coordinates identified at the
+    start model fitted; those the fitted point identifies besides (the record seen from nearer the engine) join
+    them in a fit continued from there."""
     columns = tuple(range(len(parameters.CANDIDATES)))
     _, J0 = drive.jacobian(np.zeros(len(columns)), mask, sigma, columns)
     shares0 = estimate.posterior_share(J0)
+    drive.set_fd_steps(shares0)
     selected = estimate.identified(J0)
     if not selected:
         return None, shares0, shares0
     result, J = estimate.with_intervals(estimate.fit(drive, selected, mask, sigma), drive, mask, sigma)
-    again = estimate.identified(J)
-    if again and again != selected:
-        result, J = estimate.with_intervals(estimate.fit(drive, again, mask, sigma), drive, mask, sigma)
+    more = tuple(i for i in estimate.identified(J) if i not in selected)
+    if more:
+        wider = estimate.fit(drive, selected + more, mask, sigma, count=1, first=result.z,
+                             evaluations=estimate.MAX_EVALUATIONS)
+        result, J = estimate.with_intervals(wider, drive, mask, sigma)
     return result, shares0, estimate.posterior_share(J)
 
 
@@ -119,7 +123,7 @@ def fit_records(data, base) -> FitResult:
         black = Baseline(data, scheme.fit)
         black_fit = black.predict()
         held, black_held = figures.heldout_predictions(data, base, scheme, result, sigma, outputs, fitted,
-                                                       black_fit, tick)
+                                                       black_fit, drive.fd_step, tick)
         table = figures.output_figures(data, scheme, whole.judged(), nominal, fitted, held, black_fit, black_held)
     finally:
         tick.close()
