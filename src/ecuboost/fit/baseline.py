@@ -46,7 +46,8 @@ def unit_response(data, zeta, T_s, delay_s):
 def band_edges(N_rpm, fs_hz):
     """Edges (rpm) of the speed bands over the training speeds N_rpm, each holding at least MIN_BAND_S of them."""
     lo, hi = float(np.min(N_rpm)), float(np.max(N_rpm))
-    edges = list(np.arange(np.floor(lo / BAND_RPM) * BAND_RPM, hi + BAND_RPM, BAND_RPM))
+    first, last = np.floor(lo / BAND_RPM), np.floor(hi / BAND_RPM) + 1.0
+    edges = list(BAND_RPM * np.arange(first, last + 0.5))
     while len(edges) > 2:
         counts = np.histogram(N_rpm, bins=edges)[0]
         thin = int(np.argmin(counts))
