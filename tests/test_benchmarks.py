@@ -12,7 +12,7 @@ SCRIPTS = sorted(path.name for path in BENCH.glob("*.py"))
 
 
 def test_every_benchmark_is_covered():
-    assert {"analyze.py", "bus.py", "plant.py", "tick.py", "tune.py"} <= set(SCRIPTS)
+    assert {"analyze.py", "bus.py", "fit.py", "plant.py", "tick.py", "tune.py"} <= set(SCRIPTS)
 
 
 @pytest.mark.parametrize("script", SCRIPTS)

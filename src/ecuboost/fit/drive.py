@@ -7,6 +7,7 @@ judge nothing: the real engine was not at rest on those first inputs.
 """
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,13 +27,15 @@ DEFAULTS = {"throttle": 100.0, "p_amb": 101.3, "T_amb": 298.0}
 FIT_BUDGET_S = 600.0
 """Simulated time (s) per evaluation: longer records are fitted on windows of WINDOW_S spread over them."""
 WINDOW_S = 60.0
-WARMUP_S = 3.0
+WARMUP_S = 4.0
 """Warm-up (s) of every segment on its first inputs (the turbo settles within it)."""
 FD_SHARE = 0.1
 """Finite-difference step of each coordinate, as a share of its standard deviation (prior, or posterior once known:
 a secant over the prior's spread of a well-determined coordinate stalls the fit near its optimum)."""
 FD_FLOOR = 0.002
 """Smallest finite-difference step, as a share of the prior standard deviation."""
+THREADS = 2
+"""Simulations of a Jacobian run side by side (the compiled loop releases the GIL)."""
 
 
 @dataclass(frozen=True)
@@ -121,12 +124,17 @@ class Drive:
         r0 = self.residual(z, mask, sigma) if at is None else at
         step = self.fd_step
         lower, upper = parameters.bounds(self.base)
-        J = np.empty((r0.size, len(columns)))
-        for j, i in enumerate(columns):
+        moves = []
+        for i in columns:
             h = step[i] if z[i] + step[i] <= upper[i] else -step[i]
             moved = np.array(z, dtype=float)
             moved[i] += h
-            J[:, j] = (self.residual(moved, mask, sigma) - r0) / h
+            moves.append((moved, h))
+        with ThreadPoolExecutor(THREADS) as pool:
+            residuals = list(pool.map(lambda move: self.residual(move[0], mask, sigma), moves))
+        J = np.empty((r0.size, len(columns)))
+        for j, (r, (_, h)) in enumerate(zip(residuals, moves)):
+            J[:, j] = (r - r0) / h
         return r0, J
 
 

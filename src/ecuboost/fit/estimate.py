@@ -27,7 +27,7 @@ START_EVALUATIONS = 15
 """Residual evaluations of each start's local fit (each a simulation; a Jacobian costs one per fitted coordinate)."""
 MAX_EVALUATIONS = 80
 """Residual evaluations the best start's fit continues with until it converges."""
-SCREENED = 32
+SCREENED = 24
 """Points (one simulation each) the starts are chosen from (``screened``)."""
 Z95 = 1.959964
 
@@ -118,7 +118,7 @@ class Problem:
         _, J = self.drive.jacobian(self.full(x), self.mask, self.sigma, self.selected, at)
         return np.vstack([J, np.diag(1.0 / self.prior)])
 
-    def solve(self, x0, evaluations=MAX_EVALUATIONS):
+    def solve(self, x0, evaluations):
         """One bounded trust-region least-squares run from x0 of at most ``evaluations`` residuals; scipy's result."""
         lower, upper = (b[list(self.selected)] for b in parameters.bounds(self.drive.base))
         x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
@@ -138,17 +138,17 @@ def screened(problem, count, seed=0):
     return [points[k] for k in np.argsort(costs)[:count]]
 
 
-def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=START_EVALUATIONS) -> Estimate:
+def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=None) -> Estimate:
     """Fit the coordinates ``selected`` from ``count`` screened starts (or from ``first``, all coordinates, alone) of at
-    most ``evaluations`` residuals each, the lowest-cost one continued for MAX_EVALUATIONS unless it converged; the
-    covariance is left to with_intervals."""
+    most ``evaluations`` (default START_EVALUATIONS) residuals each, the lowest-cost one continued for MAX_EVALUATIONS
+    unless it converged; the covariance is left to with_intervals."""
     if not selected:
         return Estimate(np.zeros(len(parameters.CANDIDATES)), (), np.zeros((0, 0)), True, "nothing to fit", 0.0, [])
     problem = Problem(drive, selected, mask, sigma)
     points = [np.asarray(first)[list(selected)]] if first is not None else screened(problem, count)
     runs = []
     for x0 in points:
-        sol = problem.solve(x0, evaluations)
+        sol = problem.solve(x0, evaluations or START_EVALUATIONS)
         runs.append((problem.full(sol.x), float(sol.cost), bool(sol.status > 0), str(sol.message)))
     best = min(runs, key=lambda run: run[1])
     if not best[2]:

@@ -21,7 +21,7 @@ def error_stats(predicted, measured, rows):
     return {"rms": float(np.sqrt(np.mean(e * e))), "bias": float(np.mean(e)), "samples": int(np.sum(rows))}
 
 
-FOLD_EVALUATIONS = 8
+FOLD_EVALUATIONS = 5
 """Residual evaluations of a fold's re-fit (it starts from the whole record's fit)."""
 
 

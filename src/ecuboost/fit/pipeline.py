@@ -14,6 +14,10 @@ from ecuboost.fit.baseline import Baseline
 
 REQUIRED = ("N", "wg_dc", "p_ic")
 """Columns every fitted record needs (rpm, %, kPa)."""
+MIN_SPREAD = {"wg_dc": 3.0, "N": 300.0, "throttle": 5.0}
+"""Smallest 5..95 % range of an input (%, rpm, %) that counts as exciting the plant."""
+MIN_RESPONSE = 10.0
+"""Smallest 5..95 % range of p_ic, in multiples of its noise, that counts as a response."""
 PROGRESS_AFTER_S = 2.0
 """A fit shows a progress bar on a terminal once it has run this long (s)."""
 
@@ -52,12 +56,27 @@ def check_record(data):
                               f"{validation.MIN_DURATION_S:g} s")
 
 
-def no_excitation(data):
-    """The DataFormatError of a record that identifies nothing, with the spread of its inputs and boost."""
-    spread = {n: float(np.ptp(data[n][data.valid])) for n in REQUIRED}
-    return DataFormatError(f"{data.source}: no parameter identified: the record does not excite the plant (duty "
-                           f"spread {spread['wg_dc']:.3g} %, speed spread {spread['N']:.4g} rpm, p_ic spread "
-                           f"{spread['p_ic']:.3g} kPa)")
+def spreads(data):
+    """5..95 % range of the duty (%), speed (rpm), throttle (%, where logged) and p_ic (kPa) on valid samples."""
+    return {n: float(np.diff(np.percentile(data[n][data.valid], [5.0, 95.0]))[0])
+            for n in ("wg_dc", "N", "throttle", "p_ic") if n in data}
+
+
+def no_excitation(data, why="the record does not excite the plant"):
+    """The DataFormatError of a record that identifies nothing: ``why``, with the spread of its inputs and boost."""
+    s = spreads(data)
+    throttle = f", throttle {s['throttle']:.3g} %" if "throttle" in s else ""
+    return DataFormatError(f"{data.source}: no parameter identified: {why} (5..95 % range of duty {s['wg_dc']:.3g} %, "
+                           f"speed {s['N']:.4g} rpm{throttle}, p_ic {s['p_ic']:.3g} kPa)")
+
+
+def check_excitation(data, noise_kPa):
+    """Raise no_excitation when no input moves by MIN_SPREAD or p_ic does not answer by MIN_RESPONSE noise."""
+    s = spreads(data)
+    if not any(s.get(name, 0.0) >= least for name, least in MIN_SPREAD.items()):
+        raise no_excitation(data, "neither duty, speed nor throttle moves")
+    if s["p_ic"] < MIN_RESPONSE * noise_kPa:
+        raise no_excitation(data, f"p_ic moves less than {MIN_RESPONSE:g} times its noise ({noise_kPa:.3g} kPa)")
 
 
 class Ticker:
@@ -103,13 +122,14 @@ def select_and_fit(drive, mask, sigma):
 
 def fit_records(data, base) -> FitResult:
     """Fit ``base`` (PlantParameters) to ``data`` (analysis Dataset, held-out records marked); raise DataFormatError
-    for a record that is too short, lacks a column or identifies nothing."""
+    for a record that is too short, lacks a column, has no excitation or identifies nothing."""
     start = time.perf_counter()
     check_record(data)
     warnings = [f"{data.source}: no {n!r} logged: held at {v:g}" for n, v in driving.DEFAULTS.items()
                 if n in driving.missing_inputs(data)]
     outputs = driving.logged_outputs(data)
     sigma = driving.noise_levels(data, outputs)
+    check_excitation(data, sigma["p_ic"])
     scheme = validation.choose(data)
     tick = Ticker()
     try:

@@ -1,0 +1,50 @@
+"""Recovery rates of the hidden-engine fits: per parameter, generator and record length (printed by the slow sweep)."""
+
+import numpy as np
+
+from ecuboost.analysis.loading import prepare
+from ecuboost.fit import parameters
+from ecuboost.fit.pipeline import fit_records
+from ecuboost.plant import load_plant_parameters
+
+import hidden_engine
+
+
+def fit_hidden(seed, kind, duration_s):
+    """(FitResult, hidden {coordinate: z}, logged noise kPa) of one seeded hidden-engine record."""
+    cols, z, noise = hidden_engine.record(seed, kind, duration_s=duration_s)
+    return fit_records(prepare(cols, f"{kind} {seed}"), load_plant_parameters()), z, noise
+
+
+def outcomes(result, hidden):
+    """{coordinate: covered} of every fitted coordinate: the hidden value (0 when not hidden) inside its 95 % interval."""
+    e = result.estimate
+    half = 1.959964 * e.std()
+    return {parameters.NAMES[i]: bool(abs(e.z[i] - hidden.get(parameters.NAMES[i], 0.0)) <= h)
+            for i, h in zip(e.selected, half)}
+
+
+def table(rows):
+    """Lines 'generator length parameter: covered/fitted (rate)' and held-out p_ic over noise per generator/length."""
+    lines = []
+    for key in sorted({(r["kind"], r["duration_s"]) for r in rows}):
+        group = [r for r in rows if (r["kind"], r["duration_s"]) == key]
+        for name in parameters.NAMES:
+            hits = [r["covered"][name] for r in group if name in r["covered"]]
+            if hits:
+                lines.append(f"{key[0]} {key[1]:g} s {name}: {sum(hits)}/{len(hits)} covered "
+                             f"({100 * np.mean(hits):.0f} %), fitted in {len(hits)}/{len(group)}")
+        ratio = [r["heldout_over_noise"] for r in group]
+        lines.append(f"{key[0]} {key[1]:g} s: held-out p_ic RMS / noise median {np.median(ratio):.2f}, "
+                     f"worst {np.max(ratio):.2f}; fit seconds median {np.median([r['seconds'] for r in group]):.1f}")
+    return lines
+
+
+def row(seed, kind, duration_s):
+    """One sweep row: coverage per fitted coordinate, held-out p_ic over the noise, seconds, convergence."""
+    result, hidden, noise = fit_hidden(seed, kind, duration_s)
+    held = result.figures["p_ic"]["fit_heldout"]["rms"]
+    return {"seed": seed, "kind": kind, "duration_s": duration_s, "covered": outcomes(result, hidden),
+            "heldout_over_noise": held / noise, "seconds": result.seconds, "converged": result.estimate.converged,
+            "baseline_heldout": result.figures["p_ic"]["baseline_heldout"]["rms"], "heldout": held,
+            "nominal_heldout": result.figures["p_ic"]["nominal_heldout"]["rms"]}
