@@ -18,9 +18,10 @@ BAND_RPM = 1000.0
 """Width of a speed band (rpm)."""
 MIN_BAND_S = 1.0
 """Training samples (s) a band needs; thinner bands join their neighbour."""
-LOWER = np.array([-np.inf, -np.inf, -np.inf, 0.1, 0.02, 0.0])
-UPPER = np.array([np.inf, np.inf, np.inf, 3.0, 5.0, 1.0])
-"""Bounds of (y0 kPa, slope kPa/rpm, K kPa/%, zeta, T s, delay s)."""
+LOWER = np.array([-np.inf, -0.05, -5.0, 0.1, 0.02, 0.0])
+UPPER = np.array([np.inf, 0.05, 5.0, 3.0, 5.0, 1.0])
+"""Bounds of (y0 kPa, slope kPa/rpm, K kPa/%, zeta, T s, delay s): a band's slope and gain stay physical, so that
+a band fitted on few samples does not extrapolate far."""
 
 
 def tustin(zeta, T_s, dt_s):

@@ -3,7 +3,7 @@
 Linearised around a point, the whitened residual is r(z) ~ r0 + J z with unit-variance noise and the prior
 z ~ N(0, diag(prior_std^2)). A coordinate counts as identified when the posterior standard deviation of
 all coordinates together, (J'J + P)^-1 with P = diag(1/prior_std^2), is at most IDENTIFIED_SHARE of its
-prior one: the record shrinks what engines plausibly differ by to a third. Only those are fitted; the
+prior one: the record shrinks what engines plausibly differ by to a fifth. Only those are fitted; the
 others stay at the start model's values. Their possible error still moves the fitted ones, so the
 interval of the fitted coordinates is the error covariance of the estimator with the others as
 nuisance drawn from their prior ("consider" covariance):
@@ -19,7 +19,7 @@ from scipy.optimize import least_squares
 
 from ecuboost.fit import parameters
 
-IDENTIFIED_SHARE = 1.0 / 3.0
+IDENTIFIED_SHARE = 0.2
 """Posterior over prior standard deviation below which a coordinate counts as identified."""
 STARTS = 3
 """Least-squares starts: the lowest-cost screened points."""
