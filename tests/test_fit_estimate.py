@@ -54,3 +54,14 @@ def test_variance_factor_of_white_and_correlated_residuals():
     for k in range(1, e.size):
         e[k] = rho * e[k - 1] + np.sqrt(1 - rho * rho) * rng.standard_normal()
     assert estimate.variance_factor(2.0 * e, 2) == pytest.approx(4.0 * (1 + rho) / (1 - rho), rel=0.1)
+
+
+def test_starts_inside_the_likelihood_region_widen_the_interval():
+    cov = np.diag([0.01, 0.04])  # std 0.1, 0.2
+    z = np.zeros(N_COORD)
+    z[[0, 4]] = [1.0, 2.0]
+    runs = [{"z": [1.0, 2.0], "cost": 10.0},
+            {"z": [1.5, 2.1], "cost": 11.0},   # 2 x 1.0 below chi2(0.95, 2) = 5.99: inside
+            {"z": [3.0, 9.0], "cost": 14.0}]   # 2 x 4.0 beyond it: outside
+    out = estimate.widened(cov, z, runs, (0, 4))
+    assert np.sqrt(np.diag(out)) == pytest.approx([0.5 / estimate.Z95, 0.2])

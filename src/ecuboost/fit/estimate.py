@@ -3,23 +3,27 @@
 Linearised around a point, the whitened residual is r(z) ~ r0 + J z with unit-variance noise and the prior
 z ~ N(0, diag(prior_std^2)). A coordinate counts as identified when the posterior standard deviation of
 all coordinates together, (J'J + P)^-1 with P = diag(1/prior_std^2), is at most IDENTIFIED_SHARE of its
-prior one: the record shrinks what engines plausibly differ by to a fifth. Only those are fitted; the
+prior one: the record shrinks what engines plausibly differ by to a third. Only those are fitted; the
 others stay at the start model's values. Their possible error still moves the fitted ones, so the
 interval of the fitted coordinates is the error covariance of the estimator with the others as
 nuisance drawn from their prior ("consider" covariance):
     C = M^-1 (P_s + c A'A + A'B S_u B'A) M^-1,   M = A'A + P_s,
 with A and B the sensitivities to the fitted and the kept coordinates, S_u their prior covariance and c
 the residual's variance factor (reduced chi-square, times the lag-1 autocorrelation inflation), at least 1.
+Where the linearisation does not hold (a curved valley of compensating coordinates), the starts tell: every start
+that ends within the 95 % likelihood-ratio region of the best (twice its cost difference below the chi-square
+quantile of the fitted count) widens the interval of each coordinate to reach it (``widened``).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import chi2
 
 from ecuboost.fit import parameters
 
-IDENTIFIED_SHARE = 0.2
+IDENTIFIED_SHARE = 1.0 / 3.0
 """Posterior over prior standard deviation below which a coordinate counts as identified."""
 STARTS = 3
 """Least-squares starts: the lowest-cost screened points."""
@@ -159,11 +163,26 @@ def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=None
                     [{"z": run[0][list(selected)].tolist(), "cost": run[1], "converged": run[2]} for run in runs])
 
 
+def widened(cov, z, runs, selected):
+    """``cov`` (fitted coordinates) with each standard deviation raised so that the 95 % interval around ``z`` reaches
+    every run {z, cost} inside the 95 % likelihood-ratio region of the lowest cost; correlations kept."""
+    best = min(run["cost"] for run in runs)
+    limit = 0.5 * chi2.ppf(0.95, len(selected))
+    reach = np.zeros(len(selected))
+    for run in runs:
+        if run["cost"] - best <= limit:
+            reach = np.maximum(reach, np.abs(np.asarray(run["z"]) - np.asarray(z)[list(selected)]))
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    scale = np.where(std > 0, np.maximum(std, reach / Z95) / np.where(std > 0, std, 1.0), 1.0)
+    return cov * np.outer(scale, scale)
+
+
 def with_intervals(estimate, drive, mask, sigma):
     """``estimate`` with its consider covariance at the fitted point; also returns the whitened sensitivities J
     (all coordinates) there."""
     columns = tuple(range(len(parameters.CANDIDATES)))
     r, J = drive.jacobian(estimate.z, mask, sigma, columns)
     if estimate.selected:
-        estimate.cov = consider_covariance(J, estimate.selected, variance_factor(r, len(estimate.selected)))
+        cov = consider_covariance(J, estimate.selected, variance_factor(r, len(estimate.selected)))
+        estimate.cov = widened(cov, estimate.z, estimate.starts, estimate.selected)
     return estimate, J

@@ -1,0 +1,42 @@
+"""Hidden engines recorded as an ECU logs them: the fit recovers what the record identifies, within its intervals,
+and predicts held-out boost near the noise floor (the hidden engine's own prediction error on the log)."""
+
+import pytest
+
+import fit_rates
+
+DEFAULT_CASES = (("pull", 10.0, 3), ("pull", 12.0, 0), ("steps", 12.0, 3))
+"""(generator, length s, seed) fitted in the default run."""
+SWEEP_SEEDS = range(10)
+SWEEP_LENGTHS_S = (10.0, 30.0)
+
+
+@pytest.fixture(scope="module")
+def default_rows():
+    return [fit_rates.row(seed, kind, duration) for kind, duration, seed in DEFAULT_CASES]
+
+
+def test_identified_parameters_are_recovered_within_their_intervals(default_rows):
+    hits = [covered for r in default_rows for covered in r["covered"].values()]
+    assert len(hits) >= 10
+    assert sum(hits) / len(hits) >= 0.9, fit_rates.table(default_rows)
+
+
+def test_held_out_boost_is_predicted_near_the_noise_floor(default_rows):
+    for r in default_rows:
+        assert r["heldout_over_floor"] <= 1.2, r
+        assert r["heldout"] < 0.2 * r["nominal_heldout"], r
+        assert r["heldout"] <= r["baseline_heldout"], r
+
+
+def test_a_pull_does_not_claim_the_intake_volume(default_rows):
+    assert not any("intake_volume" in r["covered"] for r in default_rows if r["kind"] == "pull")
+
+
+@pytest.mark.slow
+def test_coverage_over_seeds_per_generator_and_length():
+    rows = [fit_rates.row(seed, kind, duration) for duration in SWEEP_LENGTHS_S for kind in ("pull", "steps")
+            for seed in SWEEP_SEEDS]
+    print("\n".join(fit_rates.table(rows)))
+    hits = [covered for r in rows for covered in r["covered"].values()]
+    assert sum(hits) / len(hits) >= 0.9
