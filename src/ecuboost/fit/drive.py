@@ -24,9 +24,9 @@ BURN_IN_S = 1.0
 """Start of each segment (s) left out of every residual."""
 DEFAULTS = {"throttle": 100.0, "p_amb": 101.3, "T_amb": 298.0}
 """Inputs (%, kPa, K) taken as constant when a record does not log them; the fit says so."""
-FIT_BUDGET_S = 600.0
+FIT_BUDGET_S = 120.0
 """Simulated time (s) per evaluation: longer records are fitted on windows of WINDOW_S spread over them."""
-WINDOW_S = 60.0
+WINDOW_S = 30.0
 WARMUP_S = 4.0
 """Warm-up (s) of every segment on its first inputs (the turbo settles within it)."""
 FD_SHARE = 0.1
