@@ -23,6 +23,10 @@ HIDDEN = {"turbine_power": ("scale", 0.7, 1.3), "inertia": ("scale", 0.5, 2.0), 
 """How the hidden engines differ: coordinate -> (kind, low, high) of the ratio or offset (kPa), drawn uniformly
 (the inertia log-uniformly)."""
 ECU_COLUMNS = ("t", "N", "wg_dc", "p_ic", "p_ref", "p_amb", "T_amb", "throttle")
+LAB_COLUMNS = ECU_COLUMNS + ("wg_pos", "w_tc")
+"""A test bench's log: the ECU columns, the wastegate position and the shaft speed."""
+LAB_NOISE = {"wg_pos": 0.5, "w_tc": 100.0}
+"""Noise (%, rad/s) on the lab signals."""
 RATES_HZ = (5.0, 10.0, 12.5, 20.0)
 ROW_HZ = 200.0
 """Rate (Hz) of the simulated rows the log's stamps are interpolated from."""
@@ -47,19 +51,23 @@ def engine_parameters(z):
     return base.with_overrides(parameters.overrides(base, vector), "hidden engine")
 
 
-def ecu_log(cols, rng, fs_hz, noise_kPa, jitter=0.3):
-    """The ECU columns of simulated ``cols`` at jittered stamps around fs_hz (Hz), noise_kPa on the logged p_ic."""
+def ecu_log(cols, rng, fs_hz, noise_kPa, jitter=0.3, columns=ECU_COLUMNS):
+    """The ``columns`` of simulated ``cols`` at jittered stamps around fs_hz (Hz), noise_kPa on the logged p_ic (and
+    LAB_NOISE on the lab signals)."""
     t = cols["t"]
     n = int((t[-1] - t[0]) * fs_hz)
     stamps = t[0] + (np.arange(n) + 0.5 + rng.uniform(-jitter, jitter, n)) / fs_hz
     out = {}
-    for name in ECU_COLUMNS:
+    for name in columns:
         if name not in cols:
             continue
         column = cols[name]
         # a logger reads the latest value at its stamp (the duty the ECU holds), the rows at ROW_HZ are dense
         out[name] = stamps if name == "t" else column[np.searchsorted(t, stamps, side="right") - 1]
     out["p_ic"] = out["p_ic"] + noise_kPa * rng.standard_normal(n)
+    for name, std in LAB_NOISE.items():
+        if name in out:
+            out[name] = out[name] + std * rng.standard_normal(n)
     return out
 
 
@@ -78,9 +86,10 @@ def pull_schedule(rng, duration_s):
     return Schedule(np.array(knots), np.array(rows), np.array([0.0] + [1.0] * (len(knots) - 1)))
 
 
-def step_schedule(rng, duration_s):
-    """Open-loop schedule: duty steps every 1.5-3 s between 20 and 80 %, speed held or ramping slowly (rpm)."""
-    knots, rows, t, N = [], [], 0.0, float(rng.uniform(2500.0, 4500.0))
+def step_schedule(rng, duration_s, speeds_rpm=(2500.0, 4500.0)):
+    """Open-loop schedule: duty steps every 1.5-3 s between 20 and 80 %, the speed starting in ``speeds_rpm`` and
+    moving up to 400 rpm at each step (rpm)."""
+    knots, rows, t, N = [], [], 0.0, float(rng.uniform(*speeds_rpm))
     while t < duration_s:
         knots.append(t)
         rows.append([N, 100.0, float(rng.uniform(20.0, 80.0)), np.nan])
@@ -89,8 +98,10 @@ def step_schedule(rng, duration_s):
     return Schedule(np.array(knots), np.array(rows), np.zeros(len(knots)))
 
 
-def record(seed, kind="pull", duration_s=None, fs_hz=None, noise_kPa=None, engine=None):
-    """(ECU log columns, hidden engine {coordinate: z}, noise kPa) of one seeded record of ``kind`` (pull, steps)."""
+def record(seed, kind="pull", duration_s=None, fs_hz=None, noise_kPa=None, engine=None, columns=ECU_COLUMNS,
+           speeds_rpm=(2500.0, 4500.0)):
+    """(log ``columns``, hidden engine {coordinate: z}, noise kPa) of one seeded record of ``kind`` (pull, steps; its
+    speed starting in ``speeds_rpm``)."""
     rng = np.random.default_rng(seed)
     z = draw_engine(rng) if engine is None else engine
     duration_s = duration_s or float(rng.uniform(10.0, 30.0))
@@ -102,5 +113,5 @@ def record(seed, kind="pull", duration_s=None, fs_hz=None, noise_kPa=None, engin
         cal = load_calibration().updated({"feedforward_adaptation": {"enabled": False}}, "static map")
         cols = simulate_closed_loop(plant, cal, pull_schedule(rng, span_s), span_s, ROW_HZ, seed=-1)
     else:
-        cols = simulate_open_loop(plant, step_schedule(rng, span_s), span_s, ROW_HZ, seed=-1)
-    return ecu_log(cols, rng, fs_hz, noise_kPa), z, noise_kPa
+        cols = simulate_open_loop(plant, step_schedule(rng, span_s, speeds_rpm), span_s, ROW_HZ, seed=-1)
+    return ecu_log(cols, rng, fs_hz, noise_kPa, columns=columns), z, noise_kPa
