@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ecuboost.errors import SimulationDiverged
 from ecuboost.fit import parameters
 from ecuboost.sim.schedule import RANGES, Schedule
 from ecuboost.sim.simulate import simulate_open_loop
@@ -34,6 +35,8 @@ FD_SHARE = 0.1
 a secant over the prior's spread of a well-determined coordinate stalls the fit near its optimum)."""
 FD_FLOOR = 0.002
 """Smallest finite-difference step, as a share of the prior standard deviation."""
+DIVERGED = 1e4
+"""Whitened residual of every sample where the plant diverges at the coordinates tried."""
 THREADS = 2
 """Simulations of a Jacobian run side by side (the compiled loop releases the GIL)."""
 
@@ -114,8 +117,12 @@ class Drive:
         return out
 
     def residual(self, z, mask, sigma):
-        """Whitened residual (simulated - logged) / sigma[output] on ``mask``, every output end to end."""
-        sim = self.simulate(z)
+        """Whitened residual (simulated - logged) / sigma[output] on ``mask``, every output end to end; DIVERGED
+        everywhere where the plant at ``z`` diverges (a wall the fit turns back from)."""
+        try:
+            sim = self.simulate(z)
+        except SimulationDiverged:
+            return np.full(int(np.sum(mask)) * len(self.outputs), DIVERGED)
         return np.concatenate([(sim[n][mask] - self.data[n][mask]) / sigma[n] for n in self.outputs])
 
     def jacobian(self, z, mask, sigma, columns, at=None):
