@@ -5,7 +5,7 @@ import pytest
 
 import fit_rates
 
-DEFAULT_CASES = (("pull", 10.0, 3), ("pull", 12.0, 0), ("steps", 12.0, 3))
+DEFAULT_CASES = (("pull", 10.0, 3), ("pull", 10.0, 8), ("steps", 10.0, 8))
 """(generator, length s, seed) fitted in the default run."""
 SWEEP_SEEDS = range(10)
 SWEEP_LENGTHS_S = (10.0, 30.0)
