@@ -28,7 +28,7 @@ def noise_floor(result, hidden):
 
 
 def outcomes(result, hidden):
-    """{coordinate: covered} of every fitted coordinate: the hidden value (0 when not hidden) inside its 95 % interval."""
+    """{coordinate: covered} of every fitted coordinate: the hidden value (0 if not hidden) inside its 95 % interval."""
     e = result.estimate
     half = 1.959964 * e.std()
     return {parameters.NAMES[i]: bool(abs(e.z[i] - hidden.get(parameters.NAMES[i], 0.0)) <= h)

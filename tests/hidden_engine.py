@@ -18,7 +18,8 @@ from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_closed_loop, simulate_open_loop
 
-HIDDEN = {"turbine_power": ("scale", 0.7, 1.3), "inertia": ("scale", 0.5, 2.0), "spring_pressure": ("offset", -15.0, 15.0),
+HIDDEN = {"turbine_power": ("scale", 0.7, 1.3), "inertia": ("scale", 0.5, 2.0),
+          "spring_pressure": ("offset", -15.0, 15.0),
           "compressor_efficiency": ("scale", 0.9, 1.1), "wastegate_gain": ("scale", 0.7, 1.3)}
 """How the hidden engines differ: coordinate -> (kind, low, high) of the ratio or offset (kPa), drawn uniformly
 (the inertia log-uniformly)."""

@@ -1,4 +1,4 @@
-"""``ecuboost fit LOG... [--heldout LOG...] -o MODEL.toml``: fit the plant's physical parameters to the user's engine."""
+"""``ecuboost fit LOG... [--heldout LOG...] -o MODEL.toml``: fit the plant's physical parameters to your engine."""
 
 import os
 

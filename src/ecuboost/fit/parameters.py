@@ -81,7 +81,7 @@ def bounds(base) -> tuple:
 
 
 def overrides(base, z) -> dict:
-    """Plant-file overrides ('section.key' -> value or list) of coordinates ``z`` applied to ``base`` (PlantParameters)."""
+    """Plant-file overrides ('section.key' -> value or list) of coordinates ``z`` on ``base`` (PlantParameters)."""
     out = {}
     for candidate, zi in zip(CANDIDATES, z):
         if zi == 0.0:
