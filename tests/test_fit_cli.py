@@ -115,3 +115,20 @@ def test_fit_that_does_not_converge_writes_nothing_unless_forced(pull_log, tmp_p
     assert "did not converge" in line and "best point reached" in line and not (tmp_path / "m.toml").exists()
     assert main(["fit", str(pull_log), "-o", str(tmp_path / "m.toml"), "--force"]) == 0
     load_plant_parameters(tmp_path / "m.toml")
+
+
+def test_an_mhd_log_is_fitted_through_its_builtin_map(tmp_path):
+    """The pull as a BMW MHD logger writes it (gauge bar, degC, its header and preamble), read by the built-in map."""
+    cols, _, _ = hidden_engine.record(3, "pull", duration_s=12.0, fs_hz=10.0)
+    header = ("Time,RPM (RPM),Boost (Bar),Boost target (Bar),Amb pressure (Bar),IAT (*C),WGDC After PID (%),"
+              "WGDC Base Value (%),Throttle Position,Accel Ped. Pos. (%)")
+    rows = [f"{t:.3f},{N:.0f},{(p - a) / 100:.4f},{(r - a) / 100:.4f},{a / 100:.4f},{T - 273.15:.1f},{u:.2f},"
+            f"{u:.1f},{th:.1f},100"
+            for t, N, p, r, a, T, u, th in zip(cols["t"], cols["N"], cols["p_ic"], cols["p_ref"], cols["p_amb"],
+                                                cols["T_amb"], cols["wg_dc"], cols["throttle"])]
+    log = tmp_path / "mhd.csv"
+    log.write_text("#Ecu PRGID: TEST\n#Logger: MHD\n" + header + "\n" + "\n".join(rows) + "\n")
+    assert main(["fit", str(log), "-o", str(tmp_path / "m.toml"), "--json", str(tmp_path / "f.json")]) == 0
+    report = json.loads((tmp_path / "f.json").read_text())
+    assert report["outputs"]["p_ic"]["fit_heldout"]["rms"] < 0.2 * report["outputs"]["p_ic"]["nominal_heldout"]["rms"]
+    load_plant_parameters(tmp_path / "m.toml")
