@@ -1,6 +1,7 @@
 """Fit the plant to records: check them, rank the candidates, fit the identified ones, judge the fit held out."""
 
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -87,13 +88,15 @@ class Ticker:
         from tqdm import tqdm
 
         self.count = 0
+        self.lock = threading.Lock()  # simulations of a Jacobian tick from two threads
         self.bar = tqdm(desc="fit", unit="simulation", delay=PROGRESS_AFTER_S, leave=False,
                         disable=not sys.stderr.isatty())
 
     def __call__(self):
         """One more simulation."""
-        self.count += 1
-        self.bar.update(1)
+        with self.lock:
+            self.count += 1
+            self.bar.update(1)
 
     def close(self):
         """Remove the bar."""
