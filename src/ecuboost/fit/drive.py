@@ -2,8 +2,8 @@
 
 Every segment of the record (a record, or a window of a long one) is simulated on its own: the plant warms
 up on the segment's first inputs, then follows the logged duty, speed and throttle (linear between
-samples) at the segment's median ambient pressure and temperature. The first BURN_IN_S of a segment
-judge nothing: the real engine was not at rest on those first inputs.
+samples) at the segment's median ambient pressure and temperature. The first BURN_IN_S of a segment (at
+most BURN_IN_SHARE of it) judge nothing: the real engine was not at rest on those first inputs.
 """
 
 import math
@@ -21,8 +21,10 @@ OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc", "wg_pos", "p_wg")
 """Plant outputs the fit compares with the record wherever it logs them."""
 NOISE_FLOOR = {"p_ic": 0.1, "p_im": 0.1, "m_air": 0.0005, "w_tc": 50.0, "wg_pos": 0.2, "p_wg": 0.1}
 """Smallest noise (signal units: kPa, kg/s, rad/s, %) an output is weighted with: a log's resolution."""
-BURN_IN_S = 1.0
-"""Start of each segment (s) left out of every residual."""
+BURN_IN_S = 3.0
+BURN_IN_SHARE = 0.2
+"""Start of each segment left out of every residual: BURN_IN_S (s), at most BURN_IN_SHARE of the segment (a slow
+turbo takes seconds to forget the state the plant guessed for the first sample)."""
 DEFAULTS = {"throttle": 100.0, "p_amb": 101.3, "T_amb": 298.0}
 """Inputs (%, kPa, K) taken as constant when a record does not log them; the fit says so."""
 FIT_BUDGET_S = 120.0
@@ -99,8 +101,8 @@ class Drive:
     def judged(self):
         """Samples a residual may use: valid, inside a segment, after its burn-in."""
         mask = np.zeros(len(self.data), dtype=bool)
-        burn = int(math.ceil(BURN_IN_S * self.data.fs_hz))
         for seg in self.segments:
+            burn = int(math.ceil(min(BURN_IN_S * self.data.fs_hz, BURN_IN_SHARE * (seg.stop - seg.start))))
             mask[seg.start + burn:seg.stop] = True
         return mask & self.data.valid
 
