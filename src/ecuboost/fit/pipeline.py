@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.stats import chi2
 
 from ecuboost.analysis import validation
 from ecuboost.errors import DataFormatError
@@ -106,7 +107,8 @@ class Ticker:
 def select_and_fit(drive, mask, sigma):
     """(estimate with intervals, posterior shares at the start model, at the fit): the coordinates identified at the
     start model fitted; those the fitted point identifies besides (the record seen from nearer the engine) join
-    them in a fit continued from there."""
+    them in a fit continued from there; while the fit leaves more than MISFIT times the noise, the next-ranked
+    coordinate joins as long as the likelihood-ratio test at 95 % accepts it (``grown``)."""
     columns = tuple(range(len(parameters.CANDIDATES)))
     _, J0 = drive.jacobian(np.zeros(len(columns)), mask, sigma, columns)
     shares0 = estimate.posterior_share(J0)
@@ -120,7 +122,31 @@ def select_and_fit(drive, mask, sigma):
         wider = estimate.fit(drive, selected + more, mask, sigma, count=1, first=result.z,
                              evaluations=estimate.MAX_EVALUATIONS)
         result, J = estimate.with_intervals(wider, drive, mask, sigma)
+    result, J = grown(drive, mask, sigma, result, J, shares0)
     return result, shares0, estimate.posterior_share(J)
+
+
+MISFIT = 2.0
+"""Reduced chi-square of the fit above which the next-ranked coordinate is tried."""
+MAX_GROWN = 3
+"""Coordinates ``grown`` adds at most."""
+
+
+def grown(drive, mask, sigma, result, J, shares0):
+    """(estimate, J): ``result`` with the best-ranked kept coordinates (smallest posterior share at the start model)
+    added one at a time while its reduced chi-square exceeds MISFIT, each kept only if twice the cost it saves
+    passes the 95 % chi-square quantile of one degree of freedom."""
+    for _ in range(MAX_GROWN):
+        r = drive.residual(result.z, mask, sigma)
+        kept = [i for i in np.argsort(shares0, kind="stable") if i not in result.selected and shares0[i] < 0.9]
+        if float(r @ r) / max(r.size - len(result.selected), 1) <= MISFIT or not kept:
+            break
+        trial = estimate.fit(drive, result.selected + (int(kept[0]),), mask, sigma, count=1, first=result.z,
+                             evaluations=estimate.MAX_EVALUATIONS)
+        if 2.0 * (result.cost - trial.cost) <= chi2.ppf(0.95, 1):
+            break
+        result, J = estimate.with_intervals(trial, drive, mask, sigma)
+    return result, J
 
 
 def fit_records(data, base) -> FitResult:
