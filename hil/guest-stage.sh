@@ -33,11 +33,13 @@ bench_on_vcan0() {  # the bench on vcan0, with candump -L recording the same bus
     return "$rc"
 }
 
-BUS_BENCH_TIMEOUT_S=1200  # the stage's other steps and this one stay within ci-guest.sh's GUEST_TIMEOUT_S
+BUS_BENCH_SECONDS=10      # run time (s) per rate in the guest (60 s on a host): emulation makes a minute cost many
+BUS_BENCH_TIMEOUT_S=600   # the stage's other steps and this one stay within ci-guest.sh's GUEST_TIMEOUT_S
 
 bus_bench_on_vcan0() {  # bench/bus.py on vcan0 into OUT/bus-bench.json, its headline figures printed
     local rc=0
-    timeout "$BUS_BENCH_TIMEOUT_S" "$PY" bench/bus.py --interface socketcan --channel vcan0 > "$OUT/bus-bench.json" || rc=$?
+    timeout "$BUS_BENCH_TIMEOUT_S" "$PY" bench/bus.py --interface socketcan --channel vcan0 \
+        --seconds "$BUS_BENCH_SECONDS" --flood-seconds 3 > "$OUT/bus-bench.json" || rc=$?
     if [ "$rc" -eq 124 ]; then  # a benchmark, not a check: too slow a guest gives no figures, not a failure
         echo "bus-bench: no figures, bench/bus.py took more than $BUS_BENCH_TIMEOUT_S s (guest too slow)"
         return 0
@@ -60,7 +62,7 @@ for name, target in result["targets"].items():
 SUMMARY
 }
 
-step vcan-tests "$PY" -m pytest -p no:cacheprovider -p no:hypothesispytest --color=no -s -m vcan \
+step vcan-tests env ECUBOOST_NO_WARMUP=1 "$PY" -m pytest -n 0 -p no:cacheprovider -p no:hypothesispytest --color=no -s -m vcan \
     --junitxml="$OUT/vcan-tests.xml" tests/test_vcan_interop.py tests/test_vcan_socketcan.py tests/test_vcan_hil.py
 if step bench bench_on_vcan0; then
     step check "$PY" "$HIL/check_bench.py" "$OUT/bench" --baseline "$OUT/baseline" \
