@@ -1,6 +1,7 @@
 """White noise of logged series and the logged duty's noise on the boost path (errors in variables)."""
 
 import numpy as np
+import pytest
 
 import synthetic
 from ecuboost.analysis import extend, loading, noise, sensing, submodels, validation
@@ -103,3 +104,11 @@ def test_the_centred_mean_equals_numpy_convolution_inside_and_keeps_its_window_w
     got = sensing.centred_mean(x, 6)
     inside = np.convolve(x, np.ones(6) / 6.0, "valid")  # samples j..j+5 are the window of sample j + 3
     assert np.allclose(got[3:38], inside) and np.allclose(got[:3], inside[0]) and np.allclose(got[38:], inside[-1])
+
+
+def test_a_duty_noise_kick_that_would_leave_the_duty_range_is_turned_the_other_way():
+    from ecuboost.analysis.boost import kicked_duty
+
+    duty = np.array([50.0, 99.99, 0.01, 100.0])
+    kick = np.array([0.5, 0.5, -0.5, 0.0])
+    assert kicked_duty(duty, kick) == pytest.approx([50.5, 99.49, 0.51, 100.0])

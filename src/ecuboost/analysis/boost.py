@@ -164,7 +164,7 @@ class BoostModel(Submodel):
                 for comb in range(combs):
                     hit = moving & (index % spacing == comb * spacing // combs)
                     out = self.run_plant(actuator_overrides(self.nominal), True,
-                                         duty_pct=d["wg_dc"] + sigma * signs * hit)
+                                         duty_pct=kicked_duty(d["wg_dc"], sigma * signs * hit))
                     responses.append({name: np.nan_to_num(out[name] - base[name]) for name in PLANT_OUTPUTS})
             self.duty_noise.update(responses=responses, spacing=spacing)
         return self.duty_noise["responses"], self.duty_noise["spacing"]
@@ -172,3 +172,11 @@ class BoostModel(Submodel):
     def free_parameters(self, model):
         """The plant outputs have no free parameter of their own."""
         return (), [], [], []
+
+
+def kicked_duty(duty_pct, kick_pct):
+    """Duty (%) with kicks (%) added, each kick that would leave 0..100 % turned the other way (then clipped)."""
+    kicked = duty_pct + kick_pct
+    outside = (kicked < 0.0) | (kicked > 100.0)
+    kicked[outside] = duty_pct[outside] - kick_pct[outside]
+    return np.clip(kicked, 0.0, 100.0)
