@@ -27,12 +27,12 @@ def steps():
 
 def test_band_reduces_overshoot_on_a_slow_plant_without_slowing_the_rise(steps):
     for off, on in zip(steps[None], steps[8.0]):
-        assert off["overshoot_kPa"] > rules.OVERSHOOT_TARGET_KPA        # the integrator's overshoot is there ...
-        assert on["overshoot_kPa"] < 0.6 * off["overshoot_kPa"]          # ... and the band takes most of it away
-        assert on["rise_s"] <= (1.0 + rules.BAND_MAX_SLOWDOWN) * off["rise_s"] + 0.01   # one 10 ms row
-        assert on["settling_s"] < off["settling_s"] and on["iae_kPa_s"] < off["iae_kPa_s"]
-        assert not on["oscillating"]
-    assert steps[8.0].at(4500.0, "up")["overshoot_kPa"] <= rules.OVERSHOOT_TARGET_KPA
+        assert off.overshoot_kPa > rules.OVERSHOOT_TARGET_KPA        # the integrator's overshoot is there ...
+        assert on.overshoot_kPa < 0.6 * off.overshoot_kPa          # ... and the band takes most of it away
+        assert on.rise_s <= (1.0 + rules.BAND_MAX_SLOWDOWN) * off.rise_s + 0.01   # one 10 ms row
+        assert on.settling_s < off.settling_s and on.iae_kPa_s < off.iae_kPa_s
+        assert not on.oscillating
+    assert steps[8.0].at(4500.0, "up").overshoot_kPa <= rules.OVERSHOOT_TARGET_KPA
 
 
 def test_the_band_study_adopts_the_band_here(steps):

@@ -10,12 +10,13 @@ from ecuboost.tuning.study import Key, Rows, Study
 from ecuboost.tuning.sweep import Runner
 
 from calibrations import controller_calibration
+from steprows import step_row
 
 
 def _fake_simulation(case):
     """A picklable stand-in for run_case: one row per step, overshoot from the case's calibration."""
-    return [{"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if k % 2 == 0 else "down",
-             "repetition": k // 2 + 1, "ff_error": case.ff_error, "overshoot_kPa": case.cal["x"] + k}
+    return [step_row(plant=case.plant, N_rpm=case.N_rpm, direction="up" if k % 2 == 0 else "down",
+             repetition=k // 2 + 1, ff_error=case.ff_error, overshoot_kPa=case.cal["x"] + k)
             for k in range(case.steps)]
 
 
@@ -29,7 +30,7 @@ def test_a_study_groups_rows_per_candidate_and_passes_the_baseline_to_its_rule()
 
     def rule(base, rows):
         """Effects: the overshoot change of one key; adopt the candidate with the least."""
-        change = [on.at(4000.0, "down", "slow")["overshoot_kPa"] - base.at(4000.0, "down", "slow")["overshoot_kPa"]
+        change = [on.at(4000.0, "down", "slow").overshoot_kPa - base.at(4000.0, "down", "slow").overshoot_kPa
                   for on in rows]
         return change, int(np.argmin(change))
 
@@ -38,8 +39,8 @@ def test_a_study_groups_rows_per_candidate_and_passes_the_baseline_to_its_rule()
                        simulate=_fake_simulation).run(runner)
     assert [len(rows) for rows in result.rows] == [8, 8, 8]
     assert result.effects == [-2.0, -4.0, -3.0] and result.adopted == 1 and result.chosen == 1.0
-    assert result.chosen_rows().at(3000.0, "down", "slow")["overshoot_kPa"] == 2.0
-    assert result.rows[2][Key("slow", 3000.0, "up")]["overshoot_kPa"] == 2.0
+    assert result.chosen_rows().at(3000.0, "down", "slow").overshoot_kPa == 2.0
+    assert result.rows[2][Key("slow", 3000.0, "up")].overshoot_kPa == 2.0
     assert len(result.all_rows()) == 24 and len(result.rows[0].select(plant="slow", direction="up")) == 2
 
 
@@ -55,9 +56,9 @@ def test_repeated_steps_give_one_row_per_step_and_the_first_is_the_single_step(t
     single, = verify.run_case(verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal))
     up, down = verify.run_case(verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal, steps=2))
     assert up == single
-    assert (down["direction"], down["repetition"], down["r0_kPa"], down["r1_kPa"]) == (
+    assert (down.direction, down.repetition, down.r0_kPa, down.r1_kPa) == (
         "down", 1, speed.r1_kPa, speed.r0_kPa)
-    assert np.isfinite(down["rise_s"]) and down["iae_kPa_s"] > 0
+    assert np.isfinite(down.rise_s) and down.iae_kPa_s > 0
 
 
 def test_the_physical_limit_holds_u_hi_until_the_reference_then_the_feedforward(tuned):
@@ -84,9 +85,9 @@ def test_no_controller_rises_faster_than_the_physical_limit(tuned):
         case = verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal)
         limit_row = limit_row or limit.limit_case(case)[0]
         own, = verify.run_case(case)
-        assert own["rise_s"] >= limit_row["rise_s"] - 1.0 / verify.RATE_HZ
+        assert own.rise_s >= limit_row.rise_s - 1.0 / verify.RATE_HZ
     ratios = limit.rise_ratios(Rows([limit_row]), Rows([own]))
-    assert ratios == {3500.0: pytest.approx(own["rise_s"] / limit_row["rise_s"])}
+    assert ratios == {3500.0: pytest.approx(own.rise_s / limit_row.rise_s)}
 
 
 class _CountingRunner:
@@ -116,9 +117,9 @@ def _fake_adaptation(case):
             overshoot = 1.0 + 10.0 * abs(e) / rate + 0.1 * (case.cal["pid"].get("i_band_kPa") == 10.0)
             settling = exact if e == 0.0 else exact + 2.5 * abs(e) / rate
             ringing = band == 4.0 and rate == 2.0 and e == 0.05
-        rows.append({"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if k % 2 == 0 else "down",
-                     "repetition": rep, "ff_error": case.ff_error, "overshoot_kPa": overshoot, "rise_s": 0.3,
-                     "settling_s": settling, "oscillating": ringing, "iae_kPa_s": overshoot})
+        rows.append(step_row(plant=case.plant, N_rpm=case.N_rpm, direction="up" if k % 2 == 0 else "down",
+                     repetition=rep, ff_error=case.ff_error, overshoot_kPa=overshoot, rise_s=0.3,
+                     settling_s=settling, oscillating=ringing, iae_kPa_s=overshoot))
     return rows
 
 
@@ -154,9 +155,9 @@ def _fake_schedule(case):
     symmetric = beta == neg and beta > 1.0
     overshoot = 2.0 + (3.0 if symmetric and case.plant == verify.NOMINAL and beta > 20.0 else 0.0)
     overshoot += 1.0 if symmetric and case.plant != verify.NOMINAL else 0.0
-    return [{"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if case.r1_kPa > case.r0_kPa else "down",
-             "repetition": 1, "ff_error": 0.0, "overshoot_kPa": overshoot, "rise_s": 0.5 / max(beta, 1.0) ** 0.1,
-             "settling_s": 1.0, "oscillating": beta == 28.0 and not symmetric and case.plant == "p_ic sensor lag 50 ms"}]
+    return [step_row(plant=case.plant, N_rpm=case.N_rpm, direction="up" if case.r1_kPa > case.r0_kPa else "down",
+             repetition=1, ff_error=0.0, overshoot_kPa=overshoot, rise_s=0.5 / max(beta, 1.0) ** 0.1,
+             settling_s=1.0, oscillating=beta == 28.0 and not symmetric and case.plant == "p_ic sensor lag 50 ms")]
 
 
 def test_the_schedule_study_skips_only_runs_that_cannot_change_its_choice(tuned):

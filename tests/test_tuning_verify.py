@@ -1,6 +1,7 @@
 """Selection rules of the verification studies, on hand-made metric rows."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -9,13 +10,14 @@ from ecuboost.tuning.pipeline import SpeedResult
 from ecuboost.tuning.study import Rows, StudyResult
 
 from calibrations import controller_calibration
+from steprows import step_row
 
 
 def _row(N, overshoot, rise=0.3, settling=2.0, oscillating=False, ff_error=0.0, direction="up",
          plant=verify.NOMINAL):
-    """A metrics row as run_case returns it (only the fields the rules read)."""
-    return {"plant": plant, "N_rpm": N, "direction": direction, "repetition": 1, "overshoot_kPa": overshoot,
-            "rise_s": rise, "settling_s": settling, "oscillating": oscillating, "ff_error": ff_error}
+    """A StepRow as run_case returns it, of the fields the rules read."""
+    return step_row(plant=plant, N_rpm=N, direction=direction, repetition=1, overshoot_kPa=overshoot,
+            rise_s=rise, settling_s=settling, oscillating=oscillating, ff_error=ff_error)
 
 
 def test_lambda_is_the_smallest_meeting_target_minus_margin():
@@ -24,7 +26,7 @@ def test_lambda_is_the_smallest_meeting_target_minus_margin():
             1.7: [_row(3000, 3.9), _row(5000, 1.0)],
             3.0: [_row(3000, 2.0), _row(5000, 0.5)]}
     assert rules.choose_lambda(rows) == 1.7
-    rows[1.7][1]["oscillating"] = True
+    rows[1.7][1] = replace(rows[1.7][1], oscillating=True)
     assert rules.choose_lambda(rows) == 3.0
     assert rules.choose_lambda({1.0: [_row(3000, 9.0)]}) is None
 
@@ -59,8 +61,8 @@ def test_schedule_choice_cuts_the_up_rise_without_more_overshoot():
 
 def _adapt_row(N, error, repetition, overshoot, settling, direction="up", oscillating=False):
     """A metrics row of the FF-error / adaptation studies."""
-    return {**_row(N, overshoot, settling=settling, ff_error=error, direction=direction, oscillating=oscillating),
-            "repetition": repetition, "iae_kPa_s": overshoot}
+    return replace(_row(N, overshoot, settling=settling, ff_error=error, direction=direction, oscillating=oscillating),
+                   repetition=repetition, iae_kPa_s=overshoot)
 
 
 def test_adaptation_target_and_choice():
@@ -80,7 +82,7 @@ def test_adaptation_target_and_choice():
     assert effects[0]["worst_kPa"] == 5.5 and effects[0]["worst_off_kPa"] == 9.0
     assert rules.choose_adaptation(effects) == 0
     assert rules.choose_adaptation(effects[1:]) is None
-    creeping = Rows([{**row, "oscillating": row["ff_error"] == 0.0 and row["repetition"] == 2} for row in off])
+    creeping = Rows([replace(row, oscillating=row.ff_error == 0.0 and row.repetition == 2) for row in off])
     assert not rules.reachable(creeping, learns.at(3000, "up", repetition=2, ff_error=0.2))
     unreachable = rules.adaptation_effect(creeping, learns, 2, (0.2,))
     assert (unreachable["met"], unreachable["steps"], unreachable["oscillating"]) == (0, 0, 0)
@@ -115,8 +117,8 @@ def test_speed_band_rule_adopts_per_speed_the_widest_band_meeting_the_target():
     assert studies.per_speed_band(studies.Design(None, speeds), 10.0, result) == {2500: 6.0, 3000: 3.0, 3500: 10.0}
     merged = studies.with_speeds(Rows(_speed_rows(2500, 5.0) + _speed_rows(3500, 5.0)), result, lambda k: k)
     last = studies.REPETITIONS
-    assert merged.at(2500, "up", repetition=last, ff_error=0.2)["settling_s"] == 1.4
-    assert merged.at(3500, "up", repetition=last, ff_error=0.2)["settling_s"] == 5.0
+    assert merged.at(2500, "up", repetition=last, ff_error=0.2).settling_s == 1.4
+    assert merged.at(3500, "up", repetition=last, ff_error=0.2).settling_s == 5.0
     assert studies.band_text({2500: 4.0, 3000: 10.0, 3500: 10.0}) == "10 kPa (4 kPa at 2500 rpm)"
     assert studies.band_text(8.0) == "8 kPa" and studies.band_text(None) == "none"
 
@@ -136,7 +138,7 @@ def test_ff_error_limits_find_the_first_degraded_error_each_side():
     rows = [_row(3000, 5.5, ff_error=0.05), _row(3000, 7.5, ff_error=0.10), _row(3000, 9.0, ff_error=0.20),
             _row(3000, 4.0, settling=1.5, ff_error=-0.05), _row(3000, 3.0, settling=2.5, ff_error=-0.10),
             _row(3000, 2.0, settling=math.nan, ff_error=-0.20)]
-    errors = [row["ff_error"] for row in rows]
+    errors = [row.ff_error for row in rows]
     assert rules.ff_error_limits(errors, Rows(rows), nominal) == {(3000, "up"): (-0.10, 0.10)}
 
 
@@ -149,15 +151,15 @@ def test_speed_cases_step_up_and_back_down():
     assert repeated[0].levels_kPa == [140.0, 170.0, 140.0, 170.0, 140.0] and repeated[0].plant == "slow"
     assert repeated[0].sim_s == verify.WARMUP_S + verify.PRE_S + 4 * verify.POST_S
     rows = Rows([_row(3000.0, 1.0), _row(3000.0, 2.0, direction="down"), _row(3000.0, 3.0, plant="slow")])
-    assert rows.at(3000.0, "down")["overshoot_kPa"] == 2.0
-    assert rows.at(3000.0, "up", plant="slow")["overshoot_kPa"] == 3.0
-    assert [r["overshoot_kPa"] for r in rows.select(direction="up")] == [1.0, 3.0]
+    assert rows.at(3000.0, "down").overshoot_kPa == 2.0
+    assert rows.at(3000.0, "up", plant="slow").overshoot_kPa == 3.0
+    assert [r.overshoot_kPa for r in rows.select(direction="up")] == [1.0, 3.0]
 
 
 def _band_row(N, overshoot, rise, direction="up", settling=1.0, iae=10.0, oscillating=False):
     """A metrics row for the band rules (with IAE)."""
-    return {**_row(N, overshoot, rise=rise, settling=settling, oscillating=oscillating, direction=direction),
-            "iae_kPa_s": iae}
+    return replace(_row(N, overshoot, rise=rise, settling=settling, oscillating=oscillating, direction=direction),
+                   iae_kPa_s=iae)
 
 
 def test_band_choice_meets_the_target_first_then_least_excess_and_iae_and_refuses_unsettled_or_slow():

@@ -129,7 +129,7 @@ def run(args) -> int:
           f"{'over up/down kPa':>17}")
     for r, g in zip(outcome.speeds, outcome.gains()):
         m = r.model
-        up, down = (outcome.nominal.at(r.N_rpm, d)["overshoot_kPa"] for d in verify.DIRECTIONS)
+        up, down = (outcome.nominal.at(r.N_rpm, d).overshoot_kPa for d in verify.DIRECTIONS)
         print(f"{r.N_rpm:6.0f} {m['K']:7.3f} {m['zeta']:6.3f} {m['T']:6.3f} {m['delay_s']:6.3f} {g.Kp:7.3f} "
               f"{g.Ki:7.3f} {g.Kd:7.4f} {up:8.2f} /{down:6.2f}")
     band = band_text(outcome.i_band_kPa)

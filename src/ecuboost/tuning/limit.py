@@ -7,11 +7,13 @@ the new reference at the first controller tick that measures p_ic at or above it
 reports every controller's up-step rise time as a ratio to this one.
 """
 
+from dataclasses import dataclass, fields
+
 import numpy as np
 
 from ecuboost.calibration import Calibration
 from ecuboost.metrics import step_metrics
-from ecuboost.tuning.verify import POST_S, PRE_S, RATE_HZ, WARMUP_S, Case, plant_parameters
+from ecuboost.tuning.verify import POST_S, PRE_S, RATE_HZ, WARMUP_S, Case, StepRow, plant_parameters
 
 THROTTLE_PCT = 100.0
 """Throttle of the limit step, as in the verification cases (%)."""
@@ -49,19 +51,31 @@ def limit_run(case: Case):
     return {"t": np.arange(len(rows)) / RATE_HZ, **columns}, u_hi_s, u_ff
 
 
+@dataclass(frozen=True)
+class LimitRow(StepRow):
+    """The up step at the physical limit: a StepRow with the time at u_hi (s) and the feedforward duty after it (%)."""
+
+    u_hi_s: float
+    u_ff_pct: float
+
+    def to_dict(self) -> dict:
+        """The row as a plain dict: where the step ran, u_hi_s and u_ff_pct, then the metrics."""
+        row = super().to_dict()
+        where = [f.name for f in fields(StepRow)][:7]
+        return {**{name: row[name] for name in where}, "u_hi_s": self.u_hi_s, "u_ff_pct": self.u_ff_pct, **row}
+
+
 def limit_case(case: Case) -> list:
-    """Run the up step of ``case`` at the physical limit; one metrics row, with ``u_hi_s`` the time at u_hi (s)."""
+    """Run the up step of ``case`` at the physical limit; its one LimitRow."""
     run, u_hi_s, u_ff = limit_run(case)
     metrics = step_metrics(run["t"], run["p_ic"], 0.0, case.r0_kPa, case.r1_kPa)
-    return [{**case.label, "plant": case.plant, "N_rpm": case.N_rpm, "r0_kPa": case.r0_kPa, "r1_kPa": case.r1_kPa,
-             "ff_error": 0.0, "direction": "up", "repetition": 1, "u_hi_s": u_hi_s, "u_ff_pct": u_ff,
-             **metrics.to_dict()}]
+    return [LimitRow.of(case, case.r0_kPa, case.r1_kPa, 1, metrics, u_hi_s=u_hi_s, u_ff_pct=u_ff)]
 
 
 def rise_ratios(limit, rows, plant=None):
     """Per speed of ``limit`` (Rows): the up-step rise time of ``rows`` (Rows) over the limit's (NaN if either is)."""
     ratios = {}
     for row in limit:
-        own = rows.at(row["N_rpm"], "up", plant or row["plant"])["rise_s"]
-        ratios[row["N_rpm"]] = float(own / row["rise_s"]) if row["rise_s"] > 0 else float("nan")
+        own = rows.at(row.N_rpm, "up", plant or row.plant).rise_s
+        ratios[row.N_rpm] = float(own / row.rise_s) if row.rise_s > 0 else float("nan")
     return ratios

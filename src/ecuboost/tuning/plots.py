@@ -1,7 +1,6 @@
 """The tune report's figures: the logged duty steps with the identified models per speed, the closed-loop steps."""
 
 from ecuboost.atomicfile import save_figure
-from ecuboost.tuning import verify
 
 
 def plot_steps(result, path):
@@ -25,24 +24,24 @@ def plot_steps(result, path):
     plt.close(fig)
 
 
-def plot_closed_loop(cases, path):
-    """Plot the closed-loop reference steps of ``cases`` (one panel per speed); save a PNG at ``path``."""
+def plot_closed_loop(traces, path):
+    """Plot closed-loop reference steps, {N rpm: run columns t s, p_ref, p_ic kPa, wg_dc %} (one panel per speed);
+    save a PNG at ``path``."""
     import matplotlib.pyplot as plt
 
     cols = 4
-    rows = (len(cases) + cols - 1) // cols
+    rows = (len(traces) + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
-    for ax in axes.flat[len(cases):]:
+    for ax in axes.flat[len(traces):]:
         ax.axis("off")
-    for ax, case in zip(axes.flat, cases):
-        run = verify.simulate(case)
+    for ax, (N_rpm, run) in zip(axes.flat, traces.items()):
         ax.plot(run["t"], run["p_ref"], "k--", lw=1, label="p_ref")
         ax.plot(run["t"], run["p_ic"], lw=1.2, label="p_ic")
         ax2 = ax.twinx()
         ax2.plot(run["t"], run["wg_dc"], color="tab:gray", lw=0.8)
         ax2.set_ylim(0, 100)
         ax2.set_ylabel("duty [%]", fontsize=7)
-        ax.set_title(f"{case.N_rpm:.0f} rpm", fontsize=9)
+        ax.set_title(f"{N_rpm:.0f} rpm", fontsize=9)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("kPa")
     axes.flat[0].legend(fontsize=7)

@@ -56,7 +56,7 @@ def _pair(rows, N, key="overshoot_kPa", mark_oscillation=False, plant=verify.NOM
     cells = []
     for direction in verify.DIRECTIONS:
         row = rows.at(N, direction, plant)
-        cells.append(_fmt(row[key]) + (" ~" if mark_oscillation and row["oscillating"] else ""))
+        cells.append(_fmt(getattr(row, key)) + (" ~" if mark_oscillation and row.oscillating else ""))
     return " / ".join(cells)
 
 
@@ -66,9 +66,9 @@ def _verification_table(outcome):
     for r in outcome.speeds:
         for direction in verify.DIRECTIONS:
             v = outcome.nominal.at(r.N_rpm, direction)
-            step = f"{v['r0_kPa']:g} → {v['r1_kPa']:g}"
-            rows.append([f"{r.N_rpm:.0f}", step, v["overshoot_kPa"], v["rise_s"], v["settling_s"],
-                         v["steady_error_kPa"], "yes" if v["oscillating"] else "no",
+            step = f"{v.r0_kPa:g} → {v.r1_kPa:g}"
+            rows.append([f"{r.N_rpm:.0f}", step, v.overshoot_kPa, v.rise_s, v.settling_s,
+                         v.steady_error_kPa, "yes" if v.oscillating else "no",
                          "yes" if rules.acceptable([v]) else "**no**"])
     return _table(["N [rpm]", "p_ref step [kPa]", "overshoot [kPa]", "rise 10–90 % [s]", "settling ±5 % [s]",
                    "error at end [kPa]", "oscillating",
@@ -149,9 +149,9 @@ def _limit_section(outcome, study):
     """Markdown of the physical limit of the up steps and the final calibration's rise time as a ratio to it."""
     limit = study.rows[0]
     ratios = limit_mod.rise_ratios(limit, outcome.nominal)
-    rows = [[f"{row['N_rpm']:.0f}", f"{row['r0_kPa']:g} → {row['r1_kPa']:g}", row["u_hi_s"], row["u_ff_pct"],
-             row["rise_s"], row["overshoot_kPa"], outcome.nominal.at(row["N_rpm"], "up")["rise_s"],
-             ratios[row["N_rpm"]]] for row in limit]
+    rows = [[f"{row.N_rpm:.0f}", f"{row.r0_kPa:g} → {row.r1_kPa:g}", row.u_hi_s, row.u_ff_pct,
+             row.rise_s, row.overshoot_kPa, outcome.nominal.at(row.N_rpm, "up").rise_s,
+             ratios[row.N_rpm]] for row in limit]
     return ["## Physical limit of the up step", "",
             "The fastest up step the actuator allows: from the same closed-loop start as the verification, duty "
             f"held at u_hi = {outcome.calibration['pid']['u_hi']:g} % from the step until the measured p_ic reaches "
@@ -204,7 +204,7 @@ def _ff_section(outcome, study, speeds):
 
     def metric(key):
         """Cell function: metric ``key`` of the first up step."""
-        return lambda rows_of, N, e: rows_of.at(N, "up", ff_error=e)[key]
+        return lambda rows_of, N, e: getattr(rows_of.at(N, "up", ff_error=e), key)
 
     limits = rules.ff_error_limits([e for e in errors if e != 0.0], rows, exact)
     limit_rows = []
@@ -243,7 +243,7 @@ def _candidate_name(c):
 def _adaptation_section(outcome, study, speeds):
     """Markdown of the feedforward-adaptation study: effects, per-repetition and last-repetition tables, the target."""
     off, reps = study.baseline, plans.REPETITIONS
-    errors = sorted({row["ff_error"] for row in off})
+    errors = sorted({row.ff_error for row in off})
     target = plans.TARGET_FF_ERRORS
     target_text = " and ".join(f"{100 * e:+.0f} %" for e in target)
     speeds_rpm = [r.N_rpm for r in outcome.speeds]
@@ -263,17 +263,17 @@ def _adaptation_section(outcome, study, speeds):
 
     def pair(rows_of, N, e, key="overshoot_kPa", rep=reps):
         """'up / down' cell of ``key`` at repetition ``rep`` (~ still oscillating)."""
-        return " / ".join(_fmt(rows_of.at(N, d, repetition=rep, ff_error=e)[key]) +
-                          (" ~" if rows_of.at(N, d, repetition=rep, ff_error=e)["oscillating"] else "")
+        return " / ".join(_fmt(getattr(rows_of.at(N, d, repetition=rep, ff_error=e), key)) +
+                          (" ~" if rows_of.at(N, d, repetition=rep, ff_error=e).oscillating else "")
                           for d in verify.DIRECTIONS)
 
     per_rep = []
     for rep in range(1, reps + 1):
         row = [rep]
         for rows_of in (off, on):
-            chosen = [r for r in rows_of.select(repetition=rep) if r["ff_error"] in target]
-            row += [rules.worst(chosen), max(r["settling_s"] / rules.exact_row(rows_of, r, rep)["settling_s"]
-                                             for r in chosen), sum(r["iae_kPa_s"] for r in chosen)]
+            chosen = [r for r in rows_of.select(repetition=rep) if r.ff_error in target]
+            row += [rules.worst(chosen), max(r.settling_s / rules.exact_row(rows_of, r, rep).settling_s
+                                             for r in chosen), sum(r.iae_kPa_s for r in chosen)]
         per_rep.append(row)
     goal = []
     for r in outcome.speeds:
@@ -281,9 +281,9 @@ def _adaptation_section(outcome, study, speeds):
             for d in verify.DIRECTIONS:
                 row = on.at(r.N_rpm, d, repetition=reps, ff_error=e)
                 met = rules.adapted_ok(row, rules.exact_row(on, row, reps))
-                goal.append([f"{r.N_rpm:.0f}", f"{100 * e:+.0f} %", d, row["overshoot_kPa"],
-                             "yes" if row["oscillating"] else "no", row["settling_s"],
-                             rules.exact_row(on, row, reps)["settling_s"], rules.exact_row(off, row, reps)["settling_s"],
+                goal.append([f"{r.N_rpm:.0f}", f"{100 * e:+.0f} %", d, row.overshoot_kPa,
+                             "yes" if row.oscillating else "no", row.settling_s,
+                             rules.exact_row(on, row, reps).settling_s, rules.exact_row(off, row, reps).settling_s,
                              ("yes" if met else "**no**") + ("" if rules.reachable(off, row) else
                                                              " (exact FF without adaptation misses it too)")])
     return ["## Feedforward adaptation", "",
@@ -407,8 +407,7 @@ def write_report(outcome, directory, calibration_path):
         plot_steps(r, directory / name)
         lines += [f"### {r.N_rpm:.0f} rpm", "", f"Active region {r.active_pct[0]:.1f}–{r.active_pct[1]:.1f} % duty.",
                   *[f"- rejected: {reason}" for reason in r.rejected], "", f"![{r.N_rpm:.0f} rpm]({name})", ""]
-    cases = verify.speed_cases(outcome.speeds, outcome.calibration, outcome.plant_file, directions=("up",))
-    plot_closed_loop(cases, directory / "closed_loop.png")
+    plot_closed_loop(outcome.traces, directory / "closed_loop.png")
     path = directory / "report.md"
     write_text(path, "\n".join(lines) + "\n")
     write_json(results_dict(outcome), directory / "results.json", indent=None)
@@ -419,7 +418,7 @@ def results_dict(outcome):
     """JSON-ready summary: per speed model, gains, identifications and verification; the studies; timings."""
     speeds = []
     for r, g in zip(outcome.speeds, outcome.gains()):
-        v = {d: outcome.nominal.at(r.N_rpm, d) for d in verify.DIRECTIONS}
+        v = {d: outcome.nominal.at(r.N_rpm, d).to_dict() for d in verify.DIRECTIONS}
         speeds.append({"N_rpm": r.N_rpm, "model": r.model, "gains": vars(g), "verification": v,
                        "r0_kPa": r.r0_kPa, "r1_kPa": r.r1_kPa, "active_pct": list(r.active_pct),
                        "identified": [i.to_dict() for i in r.identified], "rejected": r.rejected})

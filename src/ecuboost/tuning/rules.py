@@ -26,32 +26,32 @@ ADAPTED_SETTLING = 1.5
 
 def worst(rows, key="overshoot_kPa"):
     """Largest ``key`` over ``rows`` (metric dicts)."""
-    return max(row[key] for row in rows)
+    return max(getattr(row, key) for row in rows)
 
 
 def acceptable(rows, limit_kPa=OVERSHOOT_TARGET_KPA):
     """Tell whether every row overshoots at most ``limit_kPa`` and none oscillates."""
-    return all(row["overshoot_kPa"] <= limit_kPa and not row["oscillating"] for row in rows)
+    return all(row.overshoot_kPa <= limit_kPa and not row.oscillating for row in rows)
 
 
 def excess(rows, target_kPa=OVERSHOOT_TARGET_KPA):
     """Total overshoot beyond ``target_kPa`` over ``rows`` (kPa)."""
-    return float(sum(max(row["overshoot_kPa"] - target_kPa, 0.0) for row in rows))
+    return float(sum(max(row.overshoot_kPa - target_kPa, 0.0) for row in rows))
 
 
 def unsettled(row):
     """Tell whether a step never reaches 90 % of its change or never settles into the band."""
-    return not (np.isfinite(row["rise_s"]) and np.isfinite(row["settling_s"]))
+    return not (np.isfinite(row.rise_s) and np.isfinite(row.settling_s))
 
 
 def rise_gain(off, on):
     """Mean over matching rows of 1 − rise_on/rise_off (NaN ratios left out)."""
-    return float(1.0 - np.nanmean([b["rise_s"] / a["rise_s"] for a, b in on.matching(off)]))
+    return float(1.0 - np.nanmean([b.rise_s / a.rise_s for a, b in on.matching(off)]))
 
 
 def new_oscillating(off, on):
     """Oscillating rows of ``on`` minus those of ``off`` (a negative count: fewer)."""
-    return sum(r["oscillating"] for r in on) - sum(r["oscillating"] for r in off)
+    return sum(r.oscillating for r in on) - sum(r.oscillating for r in off)
 
 
 def new_unsettled(off, on):
@@ -71,7 +71,7 @@ def schedule_effect(off, on):
     """Schedule vs off: rise gains (nominal up steps, all steps), the largest rise of a plant's worst overshoot (kPa),
     the excess change over all plants (kPa), new oscillating and unsettled steps."""
     up_on, up_off = (rows.select(plant=NOMINAL, direction="up") for rows in (on, off))
-    plants = {row["plant"] for row in on}
+    plants = {row.plant for row in on}
     return {"up_rise_gain": rise_gain(up_off, up_on),
             "rise_gain": rise_gain(off, on),
             "overshoot_cost_kPa": max(worst(on.select(plant=p)) - worst(off.select(plant=p)) for p in plants),
@@ -111,7 +111,7 @@ def band_effect(off, on):
             "meets_target": acceptable(on_nominal),
             "excess_kPa": excess(on),
             "excess_change_kPa": excess(on) - excess(off),
-            "iae_kPa_s": float(sum(row["iae_kPa_s"] for row in on)),
+            "iae_kPa_s": float(sum(row.iae_kPa_s for row in on)),
             "oscillating": new_oscillating(off, on),
             "unsettled": new_unsettled(off, on)}
 
@@ -135,35 +135,35 @@ def band_admissible(effect, max_slowdown=BAND_MAX_SLOWDOWN):
 
 def degraded(row, nominal):
     """Tell whether FF-study ``row`` responds clearly worse than the ``nominal`` row of its speed."""
-    slow = not np.isfinite(row["settling_s"]) or row["settling_s"] > DEGRADED_SETTLING * max(nominal["settling_s"], 0.1)
-    return slow or row["overshoot_kPa"] > nominal["overshoot_kPa"] + DEGRADED_OVERSHOOT_KPA
+    slow = not np.isfinite(row.settling_s) or row.settling_s > DEGRADED_SETTLING * max(nominal.settling_s, 0.1)
+    return slow or row.overshoot_kPa > nominal.overshoot_kPa + DEGRADED_OVERSHOOT_KPA
 
 
 def ff_error_limits(errors, rows, nominal, repetition=1):
     """Per (speed, direction) of ``nominal``: the smallest negative and positive FF step errors that degrade the step."""
     limits = {}
     for row0 in nominal:
-        key = (row0["N_rpm"], row0["direction"])
-        bad = [error for error in errors if degraded(rows.at(*key, row0["plant"], repetition, error), row0)]
+        key = (row0.N_rpm, row0.direction)
+        bad = [error for error in errors if degraded(rows.at(*key, row0.plant, repetition, error), row0)]
         limits[key] = (max([e for e in bad if e < 0], default=None), min([e for e in bad if e > 0], default=None))
     return limits
 
 
 def adapted_ok(row, exact):
     """Tell whether ``row`` meets the adaptation target against the exact-feedforward ``exact`` row of its step."""
-    settles = np.isfinite(row["settling_s"]) and row["settling_s"] <= ADAPTED_SETTLING * exact["settling_s"]
-    return bool(row["overshoot_kPa"] <= ADAPTED_OVERSHOOT_KPA and not row["oscillating"] and settles)
+    settles = np.isfinite(row.settling_s) and row.settling_s <= ADAPTED_SETTLING * exact.settling_s
+    return bool(row.overshoot_kPa <= ADAPTED_OVERSHOOT_KPA and not row.oscillating and settles)
 
 
 def exact_row(rows, row, repetition):
     """The row of ``rows`` for ``row``'s step with the exact feedforward, at ``repetition``."""
-    return rows.at(row["N_rpm"], row["direction"], row["plant"], repetition, 0.0)
+    return rows.at(row.N_rpm, row.direction, row.plant, repetition, 0.0)
 
 
 def reachable(off, row):
     """Tell whether ``row``'s step meets the target with the exact feedforward and no adaptation (``off`` rows, same
     repetition): where it does not, no adaptation of the feedforward can be asked to."""
-    exact = exact_row(off, row, row["repetition"])
+    exact = exact_row(off, row, row.repetition)
     return adapted_ok(exact, exact)
 
 
@@ -171,7 +171,7 @@ def met(rows, off, repetition, errors):
     """Reachable steps of ``rows`` at ``repetition`` and FF ``errors`` meeting the target against ``rows``' own
     exact-feedforward steps."""
     return sum(adapted_ok(r, exact_row(rows, r, repetition)) for r in rows.select(repetition=repetition)
-               if r["ff_error"] in errors and reachable(off, r))
+               if r.ff_error in errors and reachable(off, r))
 
 
 def adaptation_effect(off, on, repetition, errors):
@@ -179,23 +179,23 @@ def adaptation_effect(off, on, repetition, errors):
     (at ``errors``; at all), worst overshoot at ``errors`` (kPa), IAE (kPa s), new oscillating, and exact-feedforward
     steps degraded against ``off`` at any repetition."""
     last_on, last_off = on.select(repetition=repetition), off.select(repetition=repetition)
-    every = sorted({r["ff_error"] for r in on})
+    every = sorted({r.ff_error for r in on})
     return {"met": met(on, off, repetition, errors), "met_off": met(off, off, repetition, errors),
             "met_all": met(on, off, repetition, every), "met_all_off": met(off, off, repetition, every),
-            "steps": sum(r["ff_error"] in errors and reachable(off, r) for r in last_on),
+            "steps": sum(r.ff_error in errors and reachable(off, r) for r in last_on),
             "steps_all": sum(reachable(off, r) for r in last_on),
-            "worst_kPa": worst(r for r in last_on if r["ff_error"] in errors),
-            "worst_off_kPa": worst(r for r in last_off if r["ff_error"] in errors),
-            "iae_kPa_s": float(sum(r["iae_kPa_s"] for r in last_on)),
-            "iae_off_kPa_s": float(sum(r["iae_kPa_s"] for r in last_off)),
-            "oscillating": sum(b["oscillating"] and not a["oscillating"] for a, b in last_on.matching(last_off)
+            "worst_kPa": worst(r for r in last_on if r.ff_error in errors),
+            "worst_off_kPa": worst(r for r in last_off if r.ff_error in errors),
+            "iae_kPa_s": float(sum(r.iae_kPa_s for r in last_on)),
+            "iae_off_kPa_s": float(sum(r.iae_kPa_s for r in last_off)),
+            "oscillating": sum(b.oscillating and not a.oscillating for a, b in last_on.matching(last_off)
                                if reachable(off, a)),
             "exact_degraded": exact_degraded(off, on)}
 
 
 def exact_degraded(off, on):
     """Exact-FF steps of ``on``, reachable in ``off``, that respond clearly worse than in ``off`` (degraded)."""
-    return sum(degraded(b, a) for a, b in on.matching(off) if b["ff_error"] == 0.0 and reachable(off, a))
+    return sum(degraded(b, a) for a, b in on.matching(off) if b.ff_error == 0.0 and reachable(off, a))
 
 
 TARGET_EFFECTS = ("met", "met_off", "steps", "worst_kPa", "worst_off_kPa")
@@ -224,11 +224,11 @@ def speed_effect(on, off, N_rpm, repetition, errors):
     """At ``N_rpm``: steps of ``on`` at ``errors`` and exact FF meeting the target at ``repetition`` (of how many),
     exact FF reachable in ``off``, exact steps degraded against ``off``, worst overshoot (kPa)."""
     at_speed = on.select(N_rpm=N_rpm)
-    judged = [r for r in at_speed.select(repetition=repetition) if r["ff_error"] in errors or r["ff_error"] == 0.0]
-    exact = [r for r in at_speed if r["ff_error"] == 0.0]
+    judged = [r for r in at_speed.select(repetition=repetition) if r.ff_error in errors or r.ff_error == 0.0]
+    exact = [r for r in at_speed if r.ff_error == 0.0]
     return {"met": sum(adapted_ok(r, exact_row(on, r, repetition)) for r in judged), "steps": len(judged),
-            "reachable": all(reachable(off, r) for r in judged if r["ff_error"] == 0.0),
-            "exact_degraded": sum(degraded(r, exact_row(off, r, r["repetition"])) for r in exact),
+            "reachable": all(reachable(off, r) for r in judged if r.ff_error == 0.0),
+            "exact_degraded": sum(degraded(r, exact_row(off, r, r.repetition)) for r in exact),
             "worst_kPa": worst(judged)}
 
 

@@ -43,7 +43,7 @@ def integral_section(speeds) -> dict:
 def physical_limits(speeds, cal, plant_file=None) -> dict:
     """Rise time (s, 10–90 %) at the physical limit of every level pair's up step on the plant of ``plant_file``
     (default: the shipped one): {(N rpm, low, high): s}."""
-    return {(r.N_rpm, *pair): limit_case(Case(r.N_rpm, pair[0], pair[1], cal, plant_file=plant_file))[0]["rise_s"]
+    return {(r.N_rpm, *pair): limit_case(Case(r.N_rpm, pair[0], pair[1], cal, plant_file=plant_file))[0].rise_s
             for r in speeds for pair in standing.level_pairs(r)}
 
 

@@ -240,7 +240,7 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
         more = Study("adaptation", [candidates[i] for i in indices],
                      [_error_cases(design, _adapted(settings, candidates[i]), errors) for i in indices]).run(runner)
         for i, extra in zip(indices, more.rows):
-            result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row["ff_error"]))
+            result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row.ff_error))
             result.effects[i] = effect(baseline, result.rows[i])
 
     def target(off, rows):
@@ -277,7 +277,7 @@ def _speed_band_rule(baseline, rows):
     for k in range(0, len(rows), 2):
         on, off = rows[k], rows[k + 1]
         effect = {N: rules.speed_effect(on, off, N, REPETITIONS, TARGET_FF_ERRORS)
-                  for N in sorted({row["N_rpm"] for row in on})}
+                  for N in sorted({row.N_rpm for row in on})}
         effects += [effect, None]
         for N, e in effect.items():
             if rules.speed_ok(e):
@@ -305,7 +305,7 @@ def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner)
     more = Study("speed_band", [candidates[i] for _, i in pairs],
                  [_error_cases(design, _adapted(settings, candidates[i]), rest, [N]) for N, i in pairs]).run(runner)
     for (N, i), extra in zip(pairs, more.rows):
-        result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row["ff_error"]))
+        result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row.ff_error))
     return result
 
 
@@ -318,5 +318,5 @@ def per_speed_band(design: Design, band, result) -> dict:
 def with_speeds(rows, result, index_of) -> Rows:
     """``rows`` with each speed adopted in ``result`` taken from its candidate ``index_of(k)`` (k: the adopted one)."""
     replaced = {N: result.rows[index_of(k)].select(N_rpm=N) for N, k in result.adopted.items()}
-    return Rows([row for row in rows if row["N_rpm"] not in replaced]
+    return Rows([row for row in rows if row.N_rpm not in replaced]
                 + [row for part in replaced.values() for row in part])

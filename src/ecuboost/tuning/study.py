@@ -10,7 +10,7 @@ repetition, so a study's rules look rows up instead of counting positions.
 from dataclasses import dataclass, field
 from typing import Callable
 
-from ecuboost.tuning.verify import NOMINAL, run_case
+from ecuboost.tuning.verify import NOMINAL, StepRow, run_case
 
 
 @dataclass(frozen=True)
@@ -25,15 +25,15 @@ class Key:
 
     @classmethod
     def of(cls, row) -> "Key":
-        """The key of metrics row ``row`` (a dict as run_case returns it)."""
-        return cls(row["plant"], row["N_rpm"], row["direction"], row["repetition"], row["ff_error"])
+        """The key of ``row`` (a verify.StepRow)."""
+        return cls(row.plant, row.N_rpm, row.direction, row.repetition, row.ff_error)
 
 
 class Rows:
     """Metrics rows in run order, looked up by :class:`Key`; ``select`` narrows them by key or row fields."""
 
     def __init__(self, rows=()):
-        """Keep ``rows`` (metrics dicts) in order and index them by key."""
+        """Keep ``rows`` (verify.StepRow) in order and index them by key."""
         self.rows = list(rows)
         self._index = {Key.of(row): row for row in self.rows}
 
@@ -43,16 +43,16 @@ class Rows:
     def __len__(self):
         return len(self.rows)
 
-    def __getitem__(self, key: Key) -> dict:
+    def __getitem__(self, key: Key) -> StepRow:
         return self._index[key]
 
-    def at(self, N_rpm, direction, plant=NOMINAL, repetition=1, ff_error=0.0) -> dict:
+    def at(self, N_rpm, direction, plant=NOMINAL, repetition=1, ff_error=0.0) -> StepRow:
         """The row of speed ``N_rpm`` (rpm), step ``direction``, ``plant``, ``repetition`` and feedforward error."""
         return self._index[Key(plant, N_rpm, direction, repetition, ff_error)]
 
     def select(self, **fields) -> "Rows":
         """The rows whose fields equal ``fields`` (e.g. plant=NOMINAL, direction="up"), in order."""
-        return Rows(row for row in self.rows if all(row[name] == value for name, value in fields.items()))
+        return Rows(row for row in self.rows if all(getattr(row, name) == value for name, value in fields.items()))
 
     def matching(self, other: "Rows") -> list:
         """(row of ``other``, row here) pairs for every row here, in this order, by key."""
@@ -60,8 +60,9 @@ class Rows:
 
     def to_table(self) -> dict:
         """The rows as one table, JSON-ready: {"columns": [field names], "rows": [[values per row], ...]}."""
-        columns = list(dict.fromkeys(name for row in self.rows for name in row))
-        return {"columns": columns, "rows": [[row.get(name) for name in columns] for row in self.rows]}
+        dicts = [row.to_dict() for row in self.rows]
+        columns = list(dict.fromkeys(name for row in dicts for name in row))
+        return {"columns": columns, "rows": [[row.get(name) for name in columns] for row in dicts]}
 
 
 @dataclass

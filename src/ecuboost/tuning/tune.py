@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 from ecuboost.errors import ExperimentRejected
 from ecuboost.tuning import pipeline, standing_study, studies as plans
 from ecuboost.tuning.imc import design
-from ecuboost.tuning.study import Rows, Study
+from ecuboost.tuning.study import Rows
 from ecuboost.tuning.sweep import Runner
-from ecuboost.tuning.verify import NOMINAL, PLANTS
+from ecuboost.tuning.verify import NOMINAL, PLANTS, run_traced
 
 DEFAULT_LAMBDA_S = 1.3
 """λ used when the λ selection finds no candidate meeting the target (the thesis' simulation value) (s)."""
@@ -45,6 +45,8 @@ class TuneOutcome:
     timings_s: dict = field(default_factory=dict)
     adapted: tuple = None
     """(without, with) adaptation: Rows of the final calibration on the FF-error cases (None without studies)."""
+    traces: dict = field(default_factory=dict)
+    """{N rpm: verify.TRACE_COLUMNS of the final calibration's up step on the nominal plant}, for the figures."""
 
     @property
     def lam_s(self):
@@ -91,9 +93,27 @@ def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
     return results, skipped
 
 
-def _final(tuning, settings, plants, runner) -> Rows:
-    """The verification rows of ``settings`` on ``plants`` (None: the nominal plant)."""
-    return Study("final", [settings], [tuning.cases(settings, plants)]).run(runner).rows[0]
+class _Final:
+    """The final verification runs: rows of the latest settings verified, and their up-step traces for the figures."""
+
+    def __init__(self):
+        self.settings, self.traces = None, {}
+
+    def rows(self, tuning, settings, plants, runner) -> Rows:
+        """The verification rows of ``settings`` on ``plants`` (None: the nominal plant); keeps the nominal up traces."""
+        cases = tuning.cases(settings, plants)
+        results = runner.map(run_traced, cases)
+        self.settings = settings
+        self.traces = {case.N_rpm: trace for case, (_, trace) in zip(cases, results)
+                       if case.plant == NOMINAL and case.r1_kPa > case.r0_kPa}
+        return Rows(row for rows, _ in results for row in rows)
+
+    def traces_of(self, tuning, settings, runner) -> dict:
+        """{N rpm: verify.TRACE_COLUMNS} of the nominal up steps of ``settings``: the kept ones, or run now when a
+        study's rows became the final ones."""
+        if self.settings != settings:
+            self.rows(tuning, settings, None, runner)
+        return self.traces
 
 
 class _Timer:
@@ -143,7 +163,7 @@ def _integral(settings, speeds):
     return settings.but(integral=standing_study.integral_section(speeds), i_band_kPa=None, adaptation=adaptation)
 
 
-def _exhaustive(tuning, settings, final, done, runner, progress):
+def _exhaustive(tuning, settings, final, done, runner, progress, verified):
     """The band, feedforward-error, adaptation and schedule studies, then the standing-error study of the band
     calibration they chose against the [integral] one at every map scale: (settings, final rows, adapted rows)."""
     progress(f"integrator band study: {len(plans.I_BANDS_KPA)} candidates")
@@ -153,7 +173,7 @@ def _exhaustive(tuning, settings, final, done, runner, progress):
     progress(f"feedforward error study: {len(plans.FF_ERRORS)} errors x {plans.REPETITIONS} repetitions")
     done["ff_error"] = plans.ff_error_study(tuning, settings).run(runner)
     settings, adapted = _adaptation(tuning, settings, done, runner, progress)
-    final = _final(tuning, settings, PLANTS, runner)
+    final = verified.rows(tuning, settings, PLANTS, runner)
     progress("Kp schedule study")
     done["schedule"] = plans.run_schedule_study(tuning, settings, final, runner)
     if done["schedule"].adopted is not None:
@@ -161,7 +181,7 @@ def _exhaustive(tuning, settings, final, done, runner, progress):
     adopted = _standing(tuning, [settings, _integral(settings, tuning.speeds)], ["integrator band", "[integral]"],
                         done, runner, progress, True)
     if adopted is not settings:
-        settings, final = adopted, _final(tuning, adopted, PLANTS, runner)
+        settings, final = adopted, verified.rows(tuning, adopted, PLANTS, runner)
     return settings, final, adapted
 
 
@@ -178,7 +198,7 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
     results, skipped = _experiments(rig_factory, speeds_rpm, step_kPa, progress)
     timer.lap("experiments")
     tuning = plans.Design(base_cal, results, plant_file)
-    done, adapted = {}, None
+    done, adapted, verified = {}, None, _Final()
     with Runner(workers, scheduler) as runner:
         if (studies and exhaustive) or lam_s is None:
             progress(f"lambda study: {len(plans.LAMBDAS_S)} candidates x {len(results)} speeds")
@@ -186,17 +206,18 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             timer.lap("lambda_study")
         settings = plans.Settings(lam_s if lam_s is not None else done["lambda"].chosen or DEFAULT_LAMBDA_S)
         if studies and exhaustive:
-            final = _final(tuning, settings, PLANTS, runner)
+            final = verified.rows(tuning, settings, PLANTS, runner)
             progress("physical limit of the up steps")
             done["limit"] = plans.limit_study(tuning, settings).run(runner)
-            settings, final, adapted = _exhaustive(tuning, settings, final, done, runner, progress)
+            settings, final, adapted = _exhaustive(tuning, settings, final, done, runner, progress, verified)
         else:
             settings = _integral(settings, results)
-            final = _final(tuning, settings, PLANTS if studies else None, runner)
+            final = verified.rows(tuning, settings, PLANTS if studies else None, runner)
             if studies:
                 progress("physical limit of the up steps")
                 done["limit"] = plans.limit_study(tuning, settings).run(runner)
                 _standing(tuning, [settings], ["[integral]"], done, runner, progress, False)
         timer.lap("studies")
+        traces = verified.traces_of(tuning, settings, runner)
     return TuneOutcome(results, settings, tuning.calibration(settings), final, skipped, plant_file, done,
-                       timer.timings, adapted)
+                       timer.timings, adapted, traces)

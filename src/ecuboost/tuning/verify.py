@@ -8,12 +8,12 @@ row per step. Studies (:mod:`ecuboost.tuning.study`) build lists of cases and ru
 """
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ecuboost.calibration import Calibration
-from ecuboost.metrics import step_metrics
+from ecuboost.metrics import StepMetrics, step_metrics
 
 WARMUP_S = 15.0
 """Closed-loop time at the initial reference from a plant at rest, not recorded (s); the turbo settles in it."""
@@ -49,7 +49,6 @@ class Case:
     ff_error: float = 0.0
     overrides: tuple = ()
     plant_file: str = None
-    label: dict = field(default_factory=dict)
     p_amb_kPa: float = 101.3
     T_amb_K: float = 298.0
     plant: str = NOMINAL
@@ -64,6 +63,36 @@ class Case:
     def sim_s(self):
         """Closed-loop seconds this case simulates (warm-up included) (s)."""
         return WARMUP_S + PRE_S + self.steps * POST_S
+
+
+@dataclass(frozen=True)
+class StepRow:
+    """One reference step of a case: plant, speed (rpm), levels (kPa), FF error, direction, repetition, its metrics."""
+
+    plant: str
+    N_rpm: float
+    r0_kPa: float
+    r1_kPa: float
+    ff_error: float
+    direction: str
+    repetition: int
+    overshoot_kPa: float
+    rise_s: float
+    settling_s: float
+    steady_error_kPa: float
+    tail_ptp_kPa: float
+    iae_kPa_s: float
+    oscillating: bool
+
+    @classmethod
+    def of(cls, case: "Case", r0_kPa, r1_kPa, repetition, metrics: StepMetrics, **extra) -> "StepRow":
+        """The row of the step ``r0_kPa`` → ``r1_kPa`` (kPa) of ``case`` with ``metrics`` (``extra``: subclass fields)."""
+        return cls(case.plant, case.N_rpm, r0_kPa, r1_kPa, case.ff_error, "up" if r1_kPa > r0_kPa else "down",
+                   repetition, **asdict(metrics), **extra)
+
+    def to_dict(self) -> dict:
+        """The row as a plain dict (field order)."""
+        return asdict(self)
 
 
 def scaled_feedforward(cal: dict, r0_kPa, error) -> dict:
@@ -100,20 +129,31 @@ def simulate(case: Case) -> dict:
                                 warmup_s=WARMUP_S)
 
 
-def run_case(case: Case) -> list:
-    """Run one case; return per reference step its label, plant, speed, step, direction, repetition and metrics."""
-    run = simulate(case)
+TRACE_COLUMNS = ("t", "p_ref", "p_ic", "wg_dc")
+"""Columns of a closed-loop run the report plots (s, kPa, kPa, %)."""
+
+
+def step_rows(case: Case, run) -> list:
+    """Per reference step of ``case`` its StepRow, from the closed-loop ``run`` (simulate's columns)."""
     levels = case.levels_kPa
     rows = []
     for k in range(case.steps):
         start, end = round((PRE_S + k * POST_S) * RATE_HZ), round((PRE_S + (k + 1) * POST_S) * RATE_HZ)
         t_step = PRE_S if k == 0 else float(run["t"][start])
         metrics = step_metrics(run["t"][:end + 1], run["p_ic"][:end + 1], t_step, levels[k], levels[k + 1])
-        rows.append({**case.label, "plant": case.plant, "N_rpm": case.N_rpm, "r0_kPa": levels[k],
-                     "r1_kPa": levels[k + 1], "ff_error": case.ff_error,
-                     "direction": "up" if levels[k + 1] > levels[k] else "down", "repetition": k // 2 + 1,
-                     **metrics.to_dict()})
+        rows.append(StepRow.of(case, levels[k], levels[k + 1], k // 2 + 1, metrics))
     return rows
+
+
+def run_case(case: Case) -> list:
+    """Run one case; return its StepRow per reference step."""
+    return step_rows(case, simulate(case))
+
+
+def run_traced(case: Case) -> tuple:
+    """Run one case; return its StepRows and the TRACE_COLUMNS of the run (for the report's figures)."""
+    run = simulate(case)
+    return step_rows(case, run), {name: run[name] for name in TRACE_COLUMNS}
 
 
 def speed_cases(results, cal, plant_file=None, ff_error=0.0, plants=None, directions=DIRECTIONS, steps=1):
