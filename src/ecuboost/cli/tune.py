@@ -96,7 +96,6 @@ def run(args) -> int:
     from ecuboost.tuning import verify
     from ecuboost.tuning.calfile import write_tuned
     from ecuboost.tuning.report import write_report
-    from ecuboost.tuning.studies import band_text
     from ecuboost.tuning.tune import tune
 
     start = time.perf_counter()
@@ -132,10 +131,5 @@ def run(args) -> int:
         up, down = (outcome.nominal.at(r.N_rpm, d).overshoot_kPa for d in verify.DIRECTIONS)
         print(f"{r.N_rpm:6.0f} {m['K']:7.3f} {m['zeta']:6.3f} {m['T']:6.3f} {m['delay_s']:6.3f} {g.Kp:7.3f} "
               f"{g.Ki:7.3f} {g.Kd:7.4f} {up:8.2f} /{down:6.2f}")
-    band = band_text(outcome.i_band_kPa)
-    beta_neg = outcome.schedule.get("kp_beta_neg", outcome.schedule["kp_beta"])
-    adaptation = ("off" if not (outcome.adaptation or {}).get("enabled")
-                  else f"rate {outcome.adaptation['rate_per_s']:g}/s")
-    print(f"lambda {outcome.lam_s:g} s; integrator band {band}; kp_beta {outcome.schedule['kp_beta']:g} / "
-          f"{beta_neg:g}; feedforward adaptation {adaptation}; calibration {output}; report {report}")
+    print(f"{outcome.settings.brief()}; calibration {output}; report {report}")
     return 0

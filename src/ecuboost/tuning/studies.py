@@ -47,6 +47,14 @@ def band_text(band) -> str:
     return f"{common:g} kPa" + (f" ({', '.join(others)})" if others else "")
 
 
+def adaptation_text(adaptation, short=False) -> str:
+    """Text of a [feedforward_adaptation] table: "off" (None or disabled), else its rate (1/s), band (kPa), limit (%)."""
+    if not (adaptation or {}).get("enabled"):
+        return "off"
+    rate = f"rate {adaptation['rate_per_s']:g}/s"
+    return rate if short else f"{rate}, band {adaptation['band_kPa']:g} kPa, limit {adaptation['limit_pct']:g} %"
+
+
 @dataclass(frozen=True)
 class Settings:
     """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa, a
@@ -63,20 +71,34 @@ class Settings:
         """These settings with ``changes`` (field = value)."""
         return replace(self, **changes)
 
+    @property
+    def kp_beta_neg(self) -> float:
+        """The Kp schedule's factor for negative errors (kp_beta when the schedule has none)."""
+        return self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
+
+    def summary(self) -> str:
+        """The settings in one line, as the report states them: λ (s), Kp schedule, integrator band, adaptation."""
+        s = self.schedule
+        return (f"λ = {self.lam_s:g} s; Kp schedule e1 = {s['e1']:g} kPa, e2 = {s['e2']:g} kPa, "
+                f"kp_beta = {s['kp_beta']:g}, kp_beta_neg = {self.kp_beta_neg:g}; integrator band "
+                f"{band_text(self.i_band_kPa)}; feedforward adaptation {adaptation_text(self.adaptation)}")
+
+    def brief(self) -> str:
+        """The settings in the tune's closing line: λ (s), integrator band, kp_beta up / down, adaptation rate."""
+        return (f"lambda {self.lam_s:g} s; integrator band {band_text(self.i_band_kPa)}; kp_beta "
+                f"{self.schedule['kp_beta']:g} / {self.kp_beta_neg:g}; feedforward adaptation "
+                f"{adaptation_text(self.adaptation, short=True)}")
+
     def notes(self, speeds):
         """Provenance text for the calibration's ``notes``."""
         band = band_text(self.i_band_kPa) if self.integral is None else "none ([integral] on the predicted error)"
-        beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
-        adapt = "off" if not (self.adaptation or {}).get("enabled") else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
-                                                      f"{self.adaptation['band_kPa']:g} kPa, limit "
-                                                      f"{self.adaptation['limit_pct']:g} %")
         integral = "" if self.integral is None else (f"; [integral] Ki x{self.integral['ki_beta']:g} beyond "
                                                      f"{self.integral['ki_e2_kPa']:g} kPa, bound "
                                                      f"{self.integral['limit_rel']:g} u_ff + {self.integral['limit_pct']:g} %")
         return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {self.lam_s:g} s from duty steps at "
                 f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = "
-                f"{self.schedule['kp_beta']:g}, kp_beta_neg = {beta_neg:g}; integrator band {band}; "
-                f"feedforward adaptation {adapt}{integral}")
+                f"{self.schedule['kp_beta']:g}, kp_beta_neg = {self.kp_beta_neg:g}; integrator band {band}; "
+                f"feedforward adaptation {adaptation_text(self.adaptation)}{integral}")
 
 
 @dataclass(frozen=True)
