@@ -7,7 +7,7 @@ the new reference at the first controller tick that measures p_ic at or above it
 reports every controller's up-step rise time as a ratio to this one.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,9 +60,7 @@ class LimitRow(StepRow):
 
     def to_dict(self) -> dict:
         """The row as a plain dict: where the step ran, u_hi_s and u_ff_pct, then the metrics."""
-        row = super().to_dict()
-        where = [f.name for f in fields(StepRow)][:7]
-        return {**{name: row[name] for name in where}, "u_hi_s": self.u_hi_s, "u_ff_pct": self.u_ff_pct, **row}
+        return super().to_dict("u_hi_s", "u_ff_pct")
 
 
 def limit_case(case: Case) -> list:

@@ -66,8 +66,9 @@ class Case:
 
 
 @dataclass(frozen=True)
-class StepRow:
-    """One reference step of a case: plant, speed (rpm), levels (kPa), FF error, direction, repetition, its metrics."""
+class StepRow(StepMetrics):
+    """One reference step of a case: its metrics, and where it ran: plant, speed (rpm), levels (kPa), FF error,
+    direction, repetition."""
 
     plant: str
     N_rpm: float
@@ -76,23 +77,21 @@ class StepRow:
     ff_error: float
     direction: str
     repetition: int
-    overshoot_kPa: float
-    rise_s: float
-    settling_s: float
-    steady_error_kPa: float
-    tail_ptp_kPa: float
-    iae_kPa_s: float
-    oscillating: bool
+
+    WHERE = ("plant", "N_rpm", "r0_kPa", "r1_kPa", "ff_error", "direction", "repetition")
+    """The fields that say where the step ran, first in a table."""
 
     @classmethod
     def of(cls, case: "Case", r0_kPa, r1_kPa, repetition, metrics: StepMetrics, **extra) -> "StepRow":
         """The row of the step ``r0_kPa`` → ``r1_kPa`` (kPa) of ``case`` with ``metrics`` (``extra``: subclass fields)."""
-        return cls(case.plant, case.N_rpm, r0_kPa, r1_kPa, case.ff_error, "up" if r1_kPa > r0_kPa else "down",
-                   repetition, **asdict(metrics), **extra)
+        return cls(**asdict(metrics), plant=case.plant, N_rpm=case.N_rpm, r0_kPa=r0_kPa, r1_kPa=r1_kPa,
+                   ff_error=case.ff_error, direction="up" if r1_kPa > r0_kPa else "down", repetition=repetition,
+                   **extra)
 
-    def to_dict(self) -> dict:
-        """The row as a plain dict (field order)."""
-        return asdict(self)
+    def to_dict(self, *middle) -> dict:
+        """The row as a plain dict: the WHERE fields, the ``middle`` ones, then the metrics."""
+        row = asdict(self)
+        return {**{name: row[name] for name in (*self.WHERE, *middle)}, **row}
 
 
 def scaled_feedforward(cal: dict, r0_kPa, error) -> dict:
