@@ -18,7 +18,7 @@ def steps():
     result = pipeline.tune_speed(SimRig(verify.plant_parameters(None, SLOW)), 4500.0)
     rows = {}
     for band in (None, 8.0):
-        cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", band)
+        cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", i_band_kPa=band)
         assert cal["pid"].get("i_band_kPa") == band
         cases = verify.speed_cases([result], cal, plants={verify.NOMINAL: SLOW})   # the slow plant as nominal
         rows[band] = Rows(row for case in cases for row in verify.run_case(case))

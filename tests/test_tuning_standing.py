@@ -61,8 +61,8 @@ def test_level_pairs_lie_inside_the_boost_range_with_its_margins():
 def tuned_4000():
     """The tune at 4000 rpm on the simulator: its speed result and the [integral] calibration with adaptation."""
     result = pipeline.tune_speed(SimRig(plant_parameters()), 4000.0)
-    cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", None, ADAPTATION,
-                                    standing_study.integral_section([result]))
+    cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", adaptation=ADAPTATION,
+                                    integral=standing_study.integral_section([result]))
     return result, cal
 
 
@@ -111,8 +111,8 @@ def test_after_learning_the_response_is_that_of_no_map_error_and_never_the_worst
     """Over seeded map errors 0.8 … 1.2 at every level pair and start: after five repetitions with the adaptation
     the response no longer depends on the map error, and its worst is no worse than the worst without adaptation."""
     result = pipeline.tune_speed(SimRig(plant_parameters()), N_rpm)
-    cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", None, ADAPTATION,
-                                    standing_study.integral_section([result]))
+    cal = pipeline.calibration_dict(controller_calibration(), [result], 1.3, SCHEDULE_OFF, "test", adaptation=ADAPTATION,
+                                    integral=standing_study.integral_section([result]))
     scales = np.random.default_rng(int(N_rpm)).uniform(0.8, 1.2, 4)
     for pair in standing.level_pairs(result):
         for levels in (pair, pair[::-1]):

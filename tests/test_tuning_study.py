@@ -48,7 +48,7 @@ def test_a_study_groups_rows_per_candidate_and_passes_the_baseline_to_its_rule()
 def tuned():
     """One tuned speed (3500 rpm) on the shipped plant and its calibration dict at λ = 1.3 s."""
     speed = pipeline.tune_speed(SimRig(verify.plant_parameters()), 3500.0)
-    return speed, pipeline.calibration_dict(controller_calibration(), [speed], 1.3, SCHEDULE_OFF, "test", 8.0)
+    return speed, pipeline.calibration_dict(controller_calibration(), [speed], 1.3, SCHEDULE_OFF, "test", i_band_kPa=8.0)
 
 
 def test_repeated_steps_give_one_row_per_step_and_the_first_is_the_single_step(tuned):
@@ -81,7 +81,7 @@ def test_no_controller_rises_faster_than_the_physical_limit(tuned):
     base = controller_calibration()
     limit_row = None
     for lam_s, band in ((0.5, None), (1.3, 8.0), (3.0, None)):
-        cal = pipeline.calibration_dict(base, [speed], lam_s, SCHEDULE_OFF, "test", band)
+        cal = pipeline.calibration_dict(base, [speed], lam_s, SCHEDULE_OFF, "test", i_band_kPa=band)
         case = verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal)
         limit_row = limit_row or limit.limit_case(case)[0]
         own, = verify.run_case(case)

@@ -110,8 +110,9 @@ def run(args) -> int:
 
     factory, close = _rig_factory(args)
     try:
-        outcome = tune(factory, args.speeds, args.lam, base, args.model, not args.no_studies,
-                       args.workers, args.scheduler, progress, args.step_kPa, args.exhaustive)
+        outcome = tune(factory, speeds_rpm=args.speeds, lam_s=args.lam, base_cal=base, plant_file=args.model,
+                       studies=not args.no_studies, workers=args.workers, scheduler=args.scheduler,
+                       progress=progress, step_kPa=args.step_kPa, exhaustive=args.exhaustive)
     except ValueError as exc:
         raise EcuboostError(f"tune failed: {exc}") from None
     finally:

@@ -24,7 +24,7 @@ SENSOR_TIMEOUT_S = 0.5
 class BusRig(Peer):
     """Drive the plant peer on ``interface``/``channel``: duty and operating point out, p_ic (kPa) in."""
 
-    def __init__(self, interface, channel, throttle_pct=100.0, period_s=0.01, clock=time.monotonic, signal_map=None):
+    def __init__(self, interface, channel, *, throttle_pct=100.0, period_s=0.01, clock=time.monotonic, signal_map=None):
         """Open the bus (default contract: ecuboost.dbc); frames go out every ``period_s`` (s) while holding or recording."""
         signal_map = signal_map or bus_map()
         super().__init__(BusLink(lambda: open_bus(interface, channel)), signal_map)

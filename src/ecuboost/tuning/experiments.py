@@ -46,7 +46,7 @@ SETTLE_TOL_KPA = 0.05
 """A level is settled when the mean boost of two consecutive windows differs by less than this (kPa)."""
 
 
-def record_until_settled(rig, wg_dc_pct, N_rpm, min_s, rate_hz=LOG_RATE_HZ, window_s=1.0, max_s=30.0,
+def record_until_settled(rig, wg_dc_pct, N_rpm, min_s, rate_hz=LOG_RATE_HZ, *, window_s=1.0, max_s=30.0,
                          tol_kPa=SETTLE_TOL_KPA):
     """Record at least ``min_s`` s, then more windows until the last two ``window_s`` means agree; (t_s, p_ic_kPa)."""
     parts = [rig.record(wg_dc_pct, N_rpm, max(min_s, 2.0 * window_s), rate_hz)]
@@ -70,7 +70,7 @@ def duty_sweep(rig, N_rpm, duties_pct):
     return np.array([steady_boost(rig, u, N_rpm) for u in duties_pct])
 
 
-def step_experiment(rig, N_rpm, u0_pct, u1_pct, pre_s=1.0, post_s=6.0, rate_hz=LOG_RATE_HZ):
+def step_experiment(rig, N_rpm, u0_pct, u1_pct, *, pre_s=1.0, post_s=6.0, rate_hz=LOG_RATE_HZ):
     """Settle at ``u0_pct``, log ``pre_s`` s, step to ``u1_pct``, log at least ``post_s`` s until settled; MeasuredData."""
     steady_boost(rig, u0_pct, N_rpm)
     t0, p0 = rig.record(u0_pct, N_rpm, pre_s, rate_hz)

@@ -71,7 +71,7 @@ class Identification:
     def response(self, t_s):
         """Identified model output (kPa) at times ``t_s`` (s) of the logged step."""
         return self.y0_kPa + model.step_response(np.asarray(t_s) - self.t_step_s, self.K, self.zeta, self.T,
-                                                 self.delay_s, self.u1_pct - self.u0_pct)
+                                                 delay_s=self.delay_s, du=self.u1_pct - self.u0_pct)
 
 
 def rejected_dict(reason):
@@ -120,7 +120,7 @@ def _split(t_s, u_pct, limits):
     return i, u0, u1
 
 
-def thesis_estimate(t_s, y_kPa, t_step_s, y0_kPa, du_pct, noise_kPa):
+def thesis_estimate(t_s, y_kPa, *, t_step_s, y0_kPa, du_pct, noise_kPa):
     """Section 3.2.1 estimate {K kPa/%, zeta, T s} (ζ from the overshoot, T from the peak), and the fit's start (T, delay s)."""
     post = t_s >= t_step_s
     tp, yp = t_s[post] - t_step_s, (y_kPa[post] - y0_kPa)
@@ -145,13 +145,13 @@ def thesis_estimate(t_s, y_kPa, t_step_s, y0_kPa, du_pct, noise_kPa):
     return {"K": dy / du_pct, "zeta": zeta, "T": T}, (T_from_rise, delay)
 
 
-def _fit(t_s, y_kPa, t_step_s, du_pct, y0_kPa, guess, start):
+def _fit(t_s, y_kPa, *, t_step_s, du_pct, y0_kPa, guess, start):
     """Least-squares fit of baseline (kPa), K, ζ, T (s), dead time (s); return values, 95 % intervals, residual."""
     T0, delay0 = start
 
     def residual(p):
         """Model minus measured p_ic (kPa) for p = (baseline kPa, K, zeta, T s, delay s)."""
-        return p[0] + model.step_response(t_s - t_step_s, p[1], p[2], p[3], p[4], du_pct) - y_kPa
+        return p[0] + model.step_response(t_s - t_step_s, p[1], p[2], p[3], delay_s=p[4], du=du_pct) - y_kPa
 
     span = t_s[-1] - t_step_s
     x0 = np.array([y0_kPa, guess["K"], min(max(guess["zeta"], 0.05), 4.0), max(T0, 1e-3), min(delay0, span / 4)])
@@ -198,8 +198,8 @@ def identify_step(t_s, u_pct, y_kPa, N_rpm=None, limits=Limits()) -> Identificat
                                  f"{abs(dy):.3g} kPa response (allowed {100 * limits.max_noise_frac:.3g} %)")
     _drift(pre_t, pre_y, limits.settle_frac * abs(dy), "before the step")
     _drift(t_s[tail], y_kPa[tail], limits.settle_frac * abs(dy), "after the step")
-    guess, start = thesis_estimate(t_s, y_kPa, t_step, y0, du, noise)
-    values, half, res = _fit(t_s, y_kPa, t_step, du, y0, guess, start)
+    guess, start = thesis_estimate(t_s, y_kPa, t_step_s=t_step, y0_kPa=y0, du_pct=du, noise_kPa=noise)
+    values, half, res = _fit(t_s, y_kPa, t_step_s=t_step, du_pct=du, y0_kPa=y0, guess=guess, start=start)
     base, K, zeta, T, delay = (float(v) for v in values)
     needed = delay + model.settling_time(zeta, T)
     if t_s[-1] - t_step < needed:

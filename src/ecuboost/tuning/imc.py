@@ -41,7 +41,7 @@ def derivative_filter(zeta, T_s, Ts_s):
     return max(T_s / (2.0 * zeta) / DERIVATIVE_RATIO, 2.0 * Ts_s)
 
 
-def design(K, zeta, T_s, lam_s, Ts_s, delay_s=0.0) -> PidGains:
+def design(K, zeta, T_s, lam_s, Ts_s, *, delay_s=0.0) -> PidGains:
     """IMC-PID gains and derivative filter for one identified model (K kPa/%, T and delays in s)."""
     Kp, Ki, Kd = imc_gains(K, zeta, T_s, lam_s, delay_s)
     return PidGains(Kp, Ki, Kd, derivative_filter(zeta, T_s, Ts_s))

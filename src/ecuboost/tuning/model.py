@@ -26,7 +26,7 @@ def unit_step(x, zeta):
     return 1.0 - decay
 
 
-def step_response(t_s, K, zeta, T_s, delay_s=0.0, du=1.0):
+def step_response(t_s, K, zeta, T_s, *, delay_s=0.0, du=1.0):
     """Response (output units) of ``K·e^{-delay·s}/(T²s²+2Tζs+1)`` to a step of ``du`` at t = 0 s."""
     return K * du * unit_step((np.asarray(t_s, dtype=np.float64) - delay_s) / T_s, zeta)
 

@@ -93,7 +93,7 @@ def tune_speed(rig, N_rpm, progress=lambda text: None, step_kPa=STEP_KPA) -> Spe
 
 def gain_tables(speeds, models, lam_s, Ts_s):
     """Calibration [pid] gain tables over N (rpm) from per-speed models at design parameter ``lam_s`` (s)."""
-    gains = [design(m["K"], m["zeta"], m["T"], lam_s, Ts_s, m["delay_s"]) for m in models]
+    gains = [design(m["K"], m["zeta"], m["T"], lam_s, Ts_s, delay_s=m["delay_s"]) for m in models]
     axis = [float(N) for N in speeds]
     return {name: {"N": axis, "value": [float(getattr(g, name)) for g in gains]} for name in ("Kp", "Ki", "Kd", "Tf")}
 
@@ -106,7 +106,7 @@ def band_entry(i_band_kPa):
     return {"N": [float(N) for N in axis], "value": [float(i_band_kPa[N]) for N in axis]}
 
 
-def calibration_dict(base, results, lam_s, schedule, notes, i_band_kPa=None, adaptation=None, integral=None):
+def calibration_dict(base, results, lam_s, schedule, notes, *, i_band_kPa=None, adaptation=None, integral=None):
     """File-layout calibration from ``base`` (Calibration): tuned gains, FF map, Kp ``schedule``, band (kPa or
     {N rpm: kPa}), adaptation, integral structure.
 

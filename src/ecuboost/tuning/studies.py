@@ -112,8 +112,8 @@ class Design:
     def calibration(self, settings: Settings) -> dict:
         """The calibration dict (file layout) of ``settings`` for the tuned speeds."""
         return pipeline.calibration_dict(self.base, self.speeds, settings.lam_s, settings.schedule,
-                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation,
-                                         settings.integral)
+                                         settings.notes(self.speeds), i_band_kPa=settings.i_band_kPa,
+                                         adaptation=settings.adaptation, integral=settings.integral)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
         """Verification cases of ``settings`` on ``plants`` (name → overrides; default nominal), verify.speed_cases options."""

@@ -76,7 +76,7 @@ class TuneOutcome:
     def gains(self):
         """Per-speed PidGains at the chosen λ, in speed order."""
         return [design(r.model["K"], r.model["zeta"], r.model["T"], self.lam_s, self.calibration["Ts"],
-                       r.model["delay_s"]) for r in self.speeds]
+                       delay_s=r.model["delay_s"]) for r in self.speeds]
 
 
 def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
@@ -149,7 +149,7 @@ def _adaptation(tuning, settings, done, runner, progress):
     return settings, (off, on)
 
 
-def _standing(tuning, candidates, names, done, runner, progress, exhaustive):
+def _standing(tuning, candidates, names, *, done, runner, progress, exhaustive):
     """Run the standing-error study on ``candidates`` (Settings, report ``names``); return the adopted settings."""
     progress(f"standing-error study: {', '.join(names)}" + (" (every map scale)" if exhaustive else ""))
     study = done["standing"] = standing_study.StandingResult(
@@ -163,7 +163,7 @@ def _integral(settings, speeds):
     return settings.but(integral=standing_study.integral_section(speeds), i_band_kPa=None, adaptation=adaptation)
 
 
-def _exhaustive(tuning, settings, final, done, runner, progress, verified):
+def _exhaustive(tuning, settings, final, *, done, runner, progress, verified):
     """The band, feedforward-error, adaptation and schedule studies, then the standing-error study of the band
     calibration they chose against the [integral] one at every map scale: (settings, final rows, adapted rows)."""
     progress(f"integrator band study: {len(plans.I_BANDS_KPA)} candidates")
@@ -179,13 +179,13 @@ def _exhaustive(tuning, settings, final, done, runner, progress, verified):
     if done["schedule"].adopted is not None:
         settings, final = settings.but(schedule=done["schedule"].chosen), done["schedule"].chosen_rows()
     adopted = _standing(tuning, [settings, _integral(settings, tuning.speeds)], ["integrator band", "[integral]"],
-                        done, runner, progress, True)
+                        done=done, runner=runner, progress=progress, exhaustive=True)
     if adopted is not settings:
         settings, final = adopted, verified.rows(tuning, adopted, PLANTS, runner)
     return settings, final, adapted
 
 
-def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
+def tune(rig_factory, *, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
          progress=print, step_kPa=pipeline.STEP_KPA, exhaustive=False) -> TuneOutcome:
     """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator.
 
@@ -209,14 +209,16 @@ def tune(rig_factory, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True
             final = verified.rows(tuning, settings, PLANTS, runner)
             progress("physical limit of the up steps")
             done["limit"] = plans.limit_study(tuning, settings).run(runner)
-            settings, final, adapted = _exhaustive(tuning, settings, final, done, runner, progress, verified)
+            settings, final, adapted = _exhaustive(tuning, settings, final, done=done, runner=runner,
+                                                     progress=progress, verified=verified)
         else:
             settings = _integral(settings, results)
             final = verified.rows(tuning, settings, PLANTS if studies else None, runner)
             if studies:
                 progress("physical limit of the up steps")
                 done["limit"] = plans.limit_study(tuning, settings).run(runner)
-                _standing(tuning, [settings], ["[integral]"], done, runner, progress, False)
+                _standing(tuning, [settings], ["[integral]"], done=done, runner=runner, progress=progress,
+                          exhaustive=False)
         timer.lap("studies")
         traces = verified.traces_of(tuning, settings, runner)
     return TuneOutcome(results, settings, tuning.calibration(settings), final, skipped, plant_file, done,

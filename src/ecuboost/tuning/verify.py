@@ -155,7 +155,7 @@ def run_traced(case: Case) -> tuple:
     return step_rows(case, run), {name: run[name] for name in TRACE_COLUMNS}
 
 
-def speed_cases(results, cal, plant_file=None, ff_error=0.0, plants=None, directions=DIRECTIONS, steps=1):
+def speed_cases(results, cal, plant_file=None, *, ff_error=0.0, plants=None, directions=DIRECTIONS, steps=1):
     """Cases per plant (name → overrides; default nominal) and speed result: the step up ("up") and down ("down")."""
     cases = []
     for plant, overrides in (plants or {NOMINAL: ()}).items():
