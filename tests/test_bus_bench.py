@@ -156,7 +156,7 @@ def test_peer_processes_get_arguments_their_commands_accept(tmp_path):
     cal.write_text(default_calibration_path().read_text())
     setup = load_bench_setup(scenario_path("bench_short"), cal_path=str(cal), model_path="model.toml")
     for name, module in (("plant", plant), ("ecu", ecu)):
-        argv = _peer_command(name, setup, "socketcan", "vcan0", "stats.json")
+        argv = _peer_command(name, setup, load_calibration(setup.cal_path), "socketcan", "vcan0", "stats.json")
         assert argv[1:4] == ["-m", "ecuboost", name]
         parser = argparse.ArgumentParser()
         module.add_arguments(parser)

@@ -139,9 +139,9 @@ def test_the_process_bench_hands_the_table_to_its_ecu_and_starts_the_plant_at_th
     setup = load_bench_setup(str(SCENARIOS / "bench_short.toml"), str(cal_path))
     table = zero_table(cal) + 1.25
     nvm = write_learned(tmp_path / "ecu_learned.toml", cal, table)
-    ecu = _peer_command("ecu", setup, "socketcan", "vcan0", tmp_path / "s.json", learned_path=nvm)
+    ecu = _peer_command("ecu", setup, cal, "socketcan", "vcan0", tmp_path / "s.json", learned_path=nvm)
     assert ecu[ecu.index("--learned") + 1] == str(nvm)
-    plant = _peer_command("plant", setup, "socketcan", "vcan0", tmp_path / "s.json", learned_path=nvm)
+    plant = _peer_command("plant", setup, cal, "socketcan", "vcan0", tmp_path / "s.json", learned_path=nvm)
     start = setup.profile(0.0)
     assert float(plant[plant.index("--duty") + 1]) == pytest.approx(start_duty(cal, start) + 1.25, rel=1e-12)
 

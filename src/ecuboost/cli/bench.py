@@ -48,8 +48,8 @@ def run(args) -> int:
     channel = args.channel or ("vcan0" if args.interface == "socketcan" else None)
     cal = load_calibration(setup.cal_path)
     learned = learning.start(args, cal)
-    metrics = run_bench(setup, args.out, args.interface, channel, args.log_format, ids, args.xcp_cal_out,
-                        learned)
+    metrics = run_bench(setup, args.out, interface=args.interface, channel=channel, log_format=args.log_format,
+                        xcp_ids=ids, cal_out=args.xcp_cal_out, learned=learned, cal=cal)
     print_run(metrics, args.out)
     if learned is not None:
         print(learning.finish(args, cal, learned))

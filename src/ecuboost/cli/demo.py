@@ -23,6 +23,6 @@ def run(args) -> int:
     interface, channel = ("socketcan", "vcan0") if vcan0_present() else ("virtual", None)
     if interface == "virtual":
         print("no vcan0 on this host: running the embedded default (both peers in one process, virtual bus)")
-    metrics = run_bench(setup, args.out, interface, channel, args.log_format)
+    metrics = run_bench(setup, args.out, interface=interface, channel=channel, log_format=args.log_format)
     print_run(metrics, args.out)
     return 0

@@ -1,9 +1,11 @@
 """The HIL bench: plant, ECU and test driver on one bus, the whole bus recorded, the run evaluated.
 
-``interface="virtual"``: the embedded default; all peers run in this process in lockstep on
-simulated time (deterministic). Any other interface (``socketcan`` on vcan0): the plant and the
-ECU run as separate ``ecuboost plant`` / ``ecuboost ecu`` processes on their own clocks; this
-process records the bus and drives the scenario in real time, then stops both with SIGTERM.
+How the peers run is an object (:func:`bench_run` picks it from the interface): an
+:class:`EmbeddedRun` (``interface="virtual"``, the default) runs all peers in this process in
+lockstep on simulated time (deterministic); a :class:`ProcessRun` (any other interface, e.g.
+``socketcan`` on vcan0) starts the plant and the ECU as separate ``ecuboost plant`` / ``ecuboost
+ecu`` processes on their own clocks, records the bus and drives the scenario in real time from this
+process, then stops both with SIGTERM. The calibration is loaded once per run and handed to both.
 
 RUN/ receives: ``bus.blf`` (or ``bus.asc``, or ``bus.mf4``: the frames as an MDF4 bus log plus the
 signals decoded through the DBC, with its names and units), ``run.csv`` (measured-data schema, decoded from the
@@ -63,15 +65,15 @@ def start_duty(cal, point, learned=None) -> float:
     return Controller(cal, learned).step(point["p_ref"], point["p_ref"], point["N"])
 
 
-def run_embedded(setup, log_path, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
-    """Run plant, ECU, driver and recorder in lockstep on a virtual bus until the end or ``stop``; return (stats, s run).
+def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
+    """Run plant, ECU (calibration ``cal``), driver and recorder in lockstep on a virtual bus until the end or ``stop``;
+    return (stats, s run).
 
     ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one. The
     peers are closed, and the log flushed, whatever ends the run.
     """
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
-    cal = load_calibration(setup.cal_path)
     start = setup.profile(0.0)
     duty = start_duty(cal, start, learned)
     model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
@@ -134,9 +136,9 @@ class _HeldProfile:
         return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
-def _peer_command(name, setup, interface, channel, stats_path, xcp_ids=None, cal_out=None, learned_path=None):
+def _peer_command(name, setup, cal, interface, channel, stats_path, *, xcp_ids=None, cal_out=None, learned_path=None):
     """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench (the ECU with its learned
-    table in ``learned_path``, if given)."""
+    table in ``learned_path``, if given; the plant at the start duty of calibration ``cal``)."""
     argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
             "--stats", str(stats_path)]
     if setup.dbc_path:
@@ -153,7 +155,6 @@ def _peer_command(name, setup, interface, channel, stats_path, xcp_ids=None, cal
         argv += ["--p-amb", str(setup.p_amb_kPa), "--T-amb", str(setup.T_amb_K), "--N", str(start["N"]),
                  "--throttle", str(start["throttle"]), "--dt", str(setup.dt_s), "--warmup", str(setup.warmup_s)]
         argv += ["--pulsation", str(setup.pulsation_kPa)] if setup.pulsation_kPa is not None else []
-        cal = load_calibration(setup.cal_path)
         learned = read_learned(learned_path, cal) if learned_path else None
         argv += ["--duty", str(start_duty(cal, start, learned))]
         argv += ["--model", str(setup.model_path)] if setup.model_path else []
@@ -200,9 +201,10 @@ def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
         seen.changed.clear()
 
 
-def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, cal_out=None, learned=None,
+def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=None, cal_out=None, learned=None,
                   interrupt=None) -> tuple:
-    """Start plant and ECU processes, record the bus, drive the scenario until its end or ``interrupt``; return (stats, t0, s run).
+    """Start plant and ECU (calibration ``cal``) processes, record the bus, drive the scenario until its end or
+    ``interrupt``; return (stats, t0, s run).
 
     With a ``learned`` table (%) the ECU process starts from it (through ``ecu_learned.toml`` in ``out_dir``,
     which it writes back when it stops) and ``learned`` is overwritten with its final table.
@@ -223,7 +225,6 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     stats_paths = {name: Path(out_dir) / f"{name}_stats.json" for name in ("plant", "ecu", "driver")}
     learned_path = None
     if learned is not None:
-        cal = load_calibration(setup.cal_path)
         learned_path = write_learned(Path(out_dir) / "ecu_learned.toml", cal, learned)
     interrupt = interrupt or StopFlag()
     processes = {}
@@ -233,8 +234,9 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
     driver_thread = threading.Thread(target=run_realtime, args=(driver, stop))
     try:
         for name in ("plant", "ecu"):
-            processes[name] = subprocess.Popen(_peer_command(name, setup, interface, channel, stats_paths[name],
-                                                             xcp_ids, cal_out, learned_path))
+            processes[name] = subprocess.Popen(_peer_command(name, setup, cal, interface, channel, stats_paths[name],
+                                                             xcp_ids=xcp_ids, cal_out=cal_out,
+                                                             learned_path=learned_path))
         driver_started = time.monotonic()
         driver_thread.start()
         wanted = {signal_map.codec[signal_map.bindings[q].message].frame_id for q in ("p_ic", "wg_dc")}
@@ -259,6 +261,49 @@ def run_processes(setup, log_path, out_dir, interface, channel, xcp_ids=None, ca
         learned[...] = read_learned(learned_path, cal)
     stats = {name: json.loads(path.read_text()) for name, path in stats_paths.items()}
     return stats, t0, ran_s
+
+
+class EmbeddedRun:
+    """Every peer in this process, in lockstep on a virtual bus (simulated time, deterministic)."""
+
+    interface, where, mode = "virtual", "in-process", "lockstep, one process"
+
+    def __init__(self, channel=None):
+        """Run on virtual ``channel`` (default: a new one)."""
+        self.channel = channel
+
+    def run(self, setup, cal, log_path, out_dir, **options) -> tuple:
+        """:func:`run_embedded` (``options``: its keywords), the peers' statistics written to ``out_dir``;
+        return (stats, t0 = 0 s, s run)."""
+        stats, ran_s = run_embedded(setup, cal, log_path, channel=self.channel, **options)
+        for name, peer_stats in stats.items():
+            write_json(peer_stats, Path(out_dir) / f"{name}_stats.json")
+        return stats, 0.0, ran_s
+
+
+class ProcessRun:
+    """Plant and ECU as processes on ``interface``/``channel`` on their own clocks, driven in real time from here."""
+
+    mode = "plant and ECU processes"
+
+    def __init__(self, interface, channel):
+        """Run on python-can ``interface`` and ``channel``."""
+        self.interface, self.channel = interface, channel
+
+    @property
+    def where(self):
+        """The bus channel, as the metrics name it."""
+        return self.channel
+
+    def run(self, setup, cal, log_path, out_dir, stop=None, **options) -> tuple:
+        """:func:`run_processes` (``options``: its keywords, ``stop`` its interrupt); return (stats, t0, s run)."""
+        return run_processes(setup, cal, log_path, out_dir, interface=self.interface, channel=self.channel,
+                             interrupt=stop, **options)
+
+
+def bench_run(interface="virtual", channel=None):
+    """The run of the peers on ``interface``: EmbeddedRun for "virtual", else ProcessRun."""
+    return EmbeddedRun(channel) if interface == "virtual" else ProcessRun(interface, channel)
 
 
 def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
@@ -318,11 +363,11 @@ def fresh_run_dir(out_dir) -> Path:
     return out_dir
 
 
-def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
-              learned=None) -> dict:
+def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
+              learned=None, cal=None) -> dict:
     """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics.
 
-    ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
+    ``cal``: the loaded calibration of ``setup.cal_path`` (loaded here when None). ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
     ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one.
     SIGINT / SIGTERM end the run early: the log is closed with every frame, the part that ran is
     evaluated into metrics marked ``partial``, then Interrupted is raised naming the signal. A signal
@@ -331,24 +376,19 @@ def run_bench(setup, out_dir, interface="virtual", channel=None, log_format="blf
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
-    check_period(load_calibration(setup.cal_path), setup.duration_s)
+    cal = cal or load_calibration(setup.cal_path)
+    check_period(cal, setup.duration_s)
+    runner = bench_run(interface, channel)
     out_dir = fresh_run_dir(out_dir)
     log_path = out_dir / f"bus.{log_format}"
     started = time.monotonic()
     interrupt = StopFlag()
     with stopping_on_signals(interrupt):
         with atomic_path(log_path) as temporary:
-            if interface == "virtual":
-                (stats, ran_s), t0 = run_embedded(setup, temporary, channel, xcp_ids, cal_out, learned, interrupt), 0.0
-            else:
-                stats, t0, ran_s = run_processes(setup, temporary, out_dir, interface, channel, xcp_ids, cal_out,
-                                                 learned, interrupt)
+            stats, t0, ran_s = runner.run(setup, cal, temporary, out_dir, xcp_ids=xcp_ids, cal_out=cal_out,
+                                          learned=learned, stop=interrupt)
         ran_to_end = interrupt.signum is None
-        if interface == "virtual":
-            for name, peer_stats in stats.items():
-                write_json(peer_stats, out_dir / f"{name}_stats.json")
-        meta = {"interface": interface, "channel": channel if interface != "virtual" else "in-process",
-                "mode": "lockstep, one process" if interface == "virtual" else "plant and ECU processes",
+        meta = {"interface": interface, "channel": runner.where, "mode": runner.mode,
                 "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
                 "wall_time_s": time.monotonic() - started, "log": log_path.name, "ran_s": ran_s}
         try:
