@@ -9,7 +9,7 @@ from ecuboost.hil.scenario import load_bench_setup
 from ecuboost.hil.serve import serve_plant
 from ecuboost.hil.signals import bus_map
 from ecuboost.cli.ecu import add_bus_arguments
-from ecuboost.plant import load_plant_parameters
+from ecuboost.plant import Conditions, load_plant_parameters
 
 
 def add_arguments(parser):
@@ -33,17 +33,17 @@ def run(args) -> int:
     check_writable(args.log, args.stats, inputs=input_paths(args, exclude=("log",)))
     duty = args.duty
     params = load_plant_parameters(args.model)
-    p_amb, T_amb, dt, warmup, N, throttle, profile = (args.p_amb, args.T_amb, args.dt, args.warmup, args.N,
-                                                      args.throttle, None)
+    c = Conditions(args.p_amb, args.T_amb, args.dt, args.warmup)  # ambient kPa, K; step, warm-up s
+    N, throttle, profile = args.N, args.throttle, None
     if args.pulsation is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": args.pulsation}, "--pulsation")
     if args.scenario:
         setup = load_bench_setup(args.scenario, model_path=args.model)
         params, profile = setup.plant_parameters(), setup.profile
-        p_amb, T_amb, dt, warmup = setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s
+        c = setup.conditions
         N, throttle = profile(0.0)["N"], profile(0.0)["throttle"]
-    plant = settled_plant(params, p_amb, T_amb, dt, warmup, N, throttle, duty)
-    stats = serve_plant(plant, bus_map(args.dbc, args.signals), p_amb, T_amb, args.interface, args.channel, operating_point=profile, N_rpm=N,
+    plant = settled_plant(params, c.p_amb_kPa, c.T_amb_K, c.dt_s, c.warmup_s, N, throttle, duty)
+    stats = serve_plant(plant, bus_map(args.dbc, args.signals), c.p_amb_kPa, c.T_amb_K, args.interface, args.channel, operating_point=profile, N_rpm=N,
                         throttle_pct=throttle, duty_pct=duty, log_path=args.log, stats_path=args.stats,
                         duration_s=args.duration)
     print(json.dumps(stats, indent=2))

@@ -76,12 +76,13 @@ def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=No
     signal_map = setup.signal_map()
     start = setup.profile(0.0)
     duty = start_duty(cal, start, learned)
-    model = settled_plant(setup.plant_parameters(), setup.p_amb_kPa, setup.T_amb_K, setup.dt_s, setup.warmup_s,
+    c = setup.conditions
+    model = settled_plant(setup.plant_parameters(), c.p_amb_kPa, c.T_amb_K, c.dt_s, c.warmup_s,
                           start["N"], start["throttle"], duty)  # a bad model stops here, before any bus opens
     recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     on_bus = all(q in signal_map for q in OPERATING_POINT)
-    plant = PlantPeer(virtual_link(channel), signal_map, model, setup.p_amb_kPa, setup.T_amb_K,
+    plant = PlantPeer(virtual_link(channel), signal_map, model, c.p_amb_kPa, c.T_amb_K,
                       operating_point=None if on_bus else setup.profile,
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids, learned=learned)
@@ -152,8 +153,9 @@ def _peer_command(name, setup, cal, interface, channel, stats_path, *, xcp_ids=N
         argv += ["--learned", str(learned_path)]
     if name == "plant":
         start = setup.profile(0.0)
-        argv += ["--p-amb", str(setup.p_amb_kPa), "--T-amb", str(setup.T_amb_K), "--N", str(start["N"]),
-                 "--throttle", str(start["throttle"]), "--dt", str(setup.dt_s), "--warmup", str(setup.warmup_s)]
+        c = setup.conditions
+        argv += ["--p-amb", str(c.p_amb_kPa), "--T-amb", str(c.T_amb_K), "--N", str(start["N"]),
+                 "--throttle", str(start["throttle"]), "--dt", str(c.dt_s), "--warmup", str(c.warmup_s)]
         argv += ["--pulsation", str(setup.pulsation_kPa)] if setup.pulsation_kPa is not None else []
         learned = read_learned(learned_path, cal) if learned_path else None
         argv += ["--duty", str(start_duty(cal, start, learned))]

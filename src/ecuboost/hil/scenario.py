@@ -15,7 +15,7 @@ import numpy as np
 
 from ecuboost.errors import ScenarioError
 from ecuboost.hil.signals import bus_map
-from ecuboost.plant import load_plant_parameters
+from ecuboost.plant import Conditions, load_plant_parameters
 from ecuboost.sim.scenario import load_scenario
 from ecuboost.sim.schedule import IN_N, IN_P_REF, IN_THROTTLE, INPUT_NAMES, advance_knot, input_at
 
@@ -28,14 +28,12 @@ the input, and the plant's sensor values reach it (boost follows p_ref, speed an
 
 @dataclass(frozen=True)
 class BenchSetup:
-    """One bench run's inputs: profile t (s) -> {p_ref kPa, N rpm, throttle %}, context, file paths."""
+    """One bench run's inputs: profile t (s) -> {p_ref kPa, N rpm, throttle %}, the plant's conditions (ambient,
+    step, warm-up), file paths."""
 
     profile: object
     duration_s: float
-    p_amb_kPa: float
-    T_amb_K: float
-    dt_s: float
-    warmup_s: float
+    conditions: Conditions
     pulsation_kPa: float | None
     scenario_path: str
     cal_path: str | None = None
@@ -109,8 +107,7 @@ def load_bench_setup(path, cal_path=None, model_path=None, dbc_path=None, signal
     scenario = load_scenario(path)
     if scenario.mode != "closed_loop":
         raise ScenarioError(f"{path}: mode = {scenario.mode!r}; the bench needs mode = \"closed_loop\" (p_ref segments)")
-    setup = BenchSetup(schedule_profile(scenario.schedule), scenario.duration_s, scenario.p_amb_kPa, scenario.T_amb_K,
-                       scenario.dt_s, scenario.warmup_s, scenario.pulsation_kPa, str(path), cal_path, model_path,
-                       dbc_path, signals_path)
+    setup = BenchSetup(schedule_profile(scenario.schedule), scenario.duration_s, scenario.conditions,
+                       scenario.pulsation_kPa, str(path), cal_path, model_path, dbc_path, signals_path)
     check_bus_ranges(scenario, setup.signal_map())
     return setup

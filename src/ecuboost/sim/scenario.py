@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ecuboost.errors import ScenarioError, shown
+from ecuboost.plant.conditions import Conditions
 from ecuboost.tomlfile import read_toml
 from ecuboost.sim.schedule import IN_LEN, INPUT_NAMES, RANGES, Schedule
 from ecuboost.sim.simulate import ROW_NAMES
@@ -28,16 +29,14 @@ SEGMENT_KEYS = {"t", "ramp"} | set(INPUT_NAMES)
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario: settings in s, Hz, kPa, K; ``schedule`` of the inputs; ``noise`` {column: std}."""
+    """A validated scenario: settings in s, Hz; ambient, step and warm-up ``conditions``; ``schedule`` of the inputs;
+    ``noise`` {column: std}."""
 
     source: str
     duration_s: float
     sample_rate_Hz: float
     mode: str
-    p_amb_kPa: float
-    T_amb_K: float
-    dt_s: float
-    warmup_s: float
+    conditions: Conditions
     seed: int
     noise: dict
     pulsation_kPa: float | None
@@ -134,10 +133,9 @@ def load_scenario(path) -> Scenario:
         duration_s=_number(path, "duration", doc["duration"], 0.0, 1e7, lo_open=True),
         sample_rate_Hz=_number(path, "sample_rate", doc.get("sample_rate", 80.0), 0.0, 1.0 / dt, lo_open=True),
         mode=mode,
-        p_amb_kPa=_number(path, "p_amb", doc.get("p_amb", 101.3), 50.0, 120.0),
-        T_amb_K=_number(path, "T_amb", doc.get("T_amb", 298.0), 220.0, 330.0),
-        dt_s=dt,
-        warmup_s=_number(path, "warmup", doc.get("warmup", 5.0), 0.0, 1e4),
+        conditions=Conditions(p_amb_kPa=_number(path, "p_amb", doc.get("p_amb", 101.3), 50.0, 120.0),
+                              T_amb_K=_number(path, "T_amb", doc.get("T_amb", 298.0), 220.0, 330.0),
+                              dt_s=dt, warmup_s=_number(path, "warmup", doc.get("warmup", 5.0), 0.0, 1e4)),
         seed=seed,
         noise=noise,
         pulsation_kPa=pulsation,

@@ -263,9 +263,10 @@ def simulate_scenario(scenario, params, calibration=None, learned=None):
     table, overwritten with the final one); return {schema name: column}."""
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
-    check_budget(scenario.duration_s, scenario.sample_rate_Hz, scenario.dt_s, scenario.warmup_s, scenario.source)
-    args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, scenario.p_amb_kPa, scenario.T_amb_K,
-            scenario.dt_s, scenario.warmup_s, scenario.noise, scenario.seed)
+    c = scenario.conditions
+    check_budget(scenario.duration_s, scenario.sample_rate_Hz, c.dt_s, c.warmup_s, scenario.source)
+    args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, c.p_amb_kPa, c.T_amb_K, c.dt_s,
+            c.warmup_s, scenario.noise, scenario.seed)
     if scenario.mode == "closed_loop":
         if calibration is None:
             raise ScenarioError(f"{scenario.source}: mode closed_loop needs a calibration")
