@@ -8,9 +8,9 @@ import pytest
 from cantools.autosar import compute_profile2_crc
 
 from ecuboost.can.codec import Codec
-from ecuboost.can.database import default_dbc_path, is_e2e_protected, load_database
+from ecuboost.can.database import default_dbc_path, is_e2e_protected, load_database, native_map_path
 from ecuboost.errors import BusError
-from ecuboost.hil.signals import bus_map, native_map_path
+from ecuboost.hil.signals import bus_map
 
 
 @pytest.fixture(scope="module")

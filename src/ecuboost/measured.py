@@ -39,25 +39,13 @@ import numpy as np
 from ecuboost.atomicfile import atomic_path
 from ecuboost.errors import DataFormatError, shown
 from ecuboost.inputfile import check_regular
+from ecuboost.units import QUANTITY_UNITS
 
-SCHEMA_UNITS = {
-    "t": "s",
-    "N": "rpm",
-    "wg_dc": "%",
-    "p_ic": "kPa",
-    "p_amb": "kPa",
-    "T_amb": "K",
-    "m_air": "kg/s",
-    "throttle": "%",
-    "p_ref": "kPa",
-    "p_wg": "kPa",
-    "wg_pos": "%",
-    "p_ac": "kPa",
-    "p_bc": "kPa",
-    "p_im": "kPa",
-    "w_tc": "rad/s",
-}
-"""Every schema column and its unit, in the order columns are written."""
+SCHEMA_COLUMNS = ("t", "N", "wg_dc", "p_ic", "p_amb", "T_amb", "m_air", "throttle", "p_ref", "p_wg", "wg_pos", "p_ac",
+                  "p_bc", "p_im", "w_tc")
+"""Every schema column, in the order columns are written."""
+SCHEMA_UNITS = {column: QUANTITY_UNITS[column] for column in SCHEMA_COLUMNS}
+"""Every schema column and its unit (ecuboost.units.QUANTITY_UNITS), in the order columns are written."""
 
 
 EMPTY_NAN = re.compile(r"(?<![^,\n])nan(?=[,\n])")

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ecuboost.can.busconfig import check_message, check_range
 from ecuboost.can.codec import Codec
-from ecuboost.can.database import e2e_data_ids_attribute, load_database
+from ecuboost.can.database import default_dbc_path, e2e_data_ids_attribute, load_database, native_map_path
 from ecuboost.errors import BusError
 from ecuboost.tomlfile import read_toml
 from ecuboost.units import UnitError, conversion
@@ -239,3 +239,18 @@ def load_signal_map(path, dbc_path, units, required=()) -> SignalMap:
     bindings = {q: _binding(db, q, entry, units[q], path) for q, entry in signals.items()}
     return SignalMap(dbc_path, bindings, _cycles(db, cycles, path),
                      dict(_e2e_spec(db, name, entry, path) for name, entry in e2e.items()), path)
+
+
+def open_signal_map(dbc=None, signals=None, units=None, required=()) -> SignalMap:
+    """The SignalMap of DBC ``dbc`` with map ``signals`` (both None: the shipped ecuboost.dbc contract).
+
+    ``units``: quantity -> unit, or a function of the quantity names the map holds returning that dict;
+    ``required``: quantities the map must place. BusError when only one of ``dbc``, ``signals`` is given.
+    """
+    if (dbc is None) != (signals is None):
+        raise BusError("--dbc and --signals go together: a foreign DBC needs its signal map, and a map its DBC")
+    dbc, signals = (str(default_dbc_path()), str(native_map_path())) if dbc is None else (dbc, signals)
+    if callable(units):
+        table = read_toml(signals, BusError, "signal map").get("signals", {})
+        units = units(list(table) if isinstance(table, dict) else [])
+    return load_signal_map(signals, dbc, units, required)

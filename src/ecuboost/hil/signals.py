@@ -8,37 +8,35 @@ DBC another (``--dbc THEIRS.dbc --signals MAP.toml``). wg_dc, p_ic, N and p_ref 
 import functools
 from pathlib import Path
 
-from ecuboost.can.database import default_dbc_path, native_map_path
-from ecuboost.can.signalmap import load_signal_map
+from ecuboost.can.signalmap import open_signal_map
 from ecuboost.errors import BusError
+from ecuboost.units import QUANTITY_UNITS
 
 DRIVER, PLANT, ECU = "driver", "plant", "ECU"
 
-QUANTITIES = {
-    "p_ref": ("kPa", DRIVER), "N_req": ("rpm", DRIVER), "throttle_req": ("%", DRIVER),
-    "wg_dc": ("%", ECU),
-    "p_ic": ("kPa", PLANT), "N": ("rpm", PLANT), "throttle": ("%", PLANT), "p_amb": ("kPa", PLANT),
-    "cmd_echo": ("", PLANT),
-    "p_wg": ("kPa", PLANT), "wg_pos": ("%", PLANT), "p_ac": ("kPa", PLANT), "p_bc": ("kPa", PLANT),
-    "p_im": ("kPa", PLANT), "m_air": ("kg/s", PLANT), "w_tc": ("rad/s", PLANT), "T_amb": ("K", PLANT),
-    "ecu_mode": ("", ECU), "ecu_faults": ("", ECU), "sat": ("", ECU), "frames_rejected": ("", ECU),
-    "deadline_misses": ("", ECU), "u_ff": ("%", ECU), "P": ("%", ECU), "I": ("%", ECU), "D": ("%", ECU),
-    "ff_learn": ("%", ECU),
+SENDERS = {
+    "p_ref": DRIVER, "N_req": DRIVER, "throttle_req": DRIVER,
+    "wg_dc": ECU,
+    "p_ic": PLANT, "N": PLANT, "throttle": PLANT, "p_amb": PLANT, "cmd_echo": PLANT, "p_wg": PLANT, "wg_pos": PLANT,
+    "p_ac": PLANT, "p_bc": PLANT, "p_im": PLANT, "m_air": PLANT, "w_tc": PLANT, "T_amb": PLANT,
+    "ecu_mode": ECU, "ecu_faults": ECU, "sat": ECU, "frames_rejected": ECU, "deadline_misses": ECU, "u_ff": ECU,
+    "P": ECU, "I": ECU, "D": ECU, "ff_learn": ECU,
 }
-"""quantity -> (unit, sender). cmd_echo: the E2E counter of the newest command the plant applied."""
+"""quantity -> its sender on the bus (units: ecuboost.units.QUANTITY_UNITS). cmd_echo: the E2E counter of the
+newest command the plant applied."""
 
 REQUIRED = ("wg_dc", "p_ic", "N", "p_ref")
 
 
 def sent_by(signal_map, sender) -> tuple:
     """Return the mapped quantities that ``sender`` (DRIVER, PLANT, ECU) puts on the bus."""
-    return tuple(q for q in signal_map.bindings if QUANTITIES[q][1] == sender)
+    return tuple(q for q in signal_map.bindings if SENDERS[q] == sender)
 
 
 def _check_senders(signal_map) -> None:
     """Raise BusError if one message carries quantities of two senders."""
     for message in signal_map.messages:
-        senders = {QUANTITIES[q][1]: q for q in signal_map.quantities_in(message)}
+        senders = {SENDERS[q]: q for q in signal_map.quantities_in(message)}
         if len(senders) > 1:
             text = ", ".join(f"{q} ({who})" for who, q in senders.items())
             raise BusError(f"{signal_map.source}: message {message} carries quantities of several senders: {text}")
@@ -46,16 +44,12 @@ def _check_senders(signal_map) -> None:
 
 @functools.lru_cache(maxsize=8)
 def _load(dbc, signals):
-    """Load and check one (DBC, map) pair; both paths as strings."""
-    signal_map = load_signal_map(signals, dbc, {q: unit for q, (unit, _) in QUANTITIES.items()}, REQUIRED)
+    """Load and check one (DBC, map) pair; both paths as strings (both None: the shipped contract)."""
+    signal_map = open_signal_map(dbc, signals, {q: QUANTITY_UNITS[q] for q in SENDERS}, REQUIRED)
     _check_senders(signal_map)
     return signal_map
 
 
 def bus_map(dbc=None, signals=None):
     """Return the SignalMap of DBC ``dbc`` with map ``signals``; both None: the shipped ecuboost.dbc contract."""
-    if (dbc is None) != (signals is None):
-        raise BusError("--dbc and --signals go together: a foreign DBC needs its signal map, and a map its DBC")
-    if dbc is None:
-        return _load(str(default_dbc_path()), str(native_map_path()))
-    return _load(str(Path(dbc)), str(Path(signals)))
+    return _load(*(None if path is None else str(Path(path)) for path in (dbc, signals)))

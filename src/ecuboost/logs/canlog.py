@@ -10,32 +10,25 @@ units. Time stamps count from the first frame of the log (s).
 
 import numpy as np
 
-from ecuboost.can.database import default_dbc_path, native_map_path
 from ecuboost.can.log import decode_log, read_log
-from ecuboost.can.signalmap import load_signal_map
-from ecuboost.errors import BusError, DataFormatError
+from ecuboost.can.signalmap import open_signal_map
+from ecuboost.errors import DataFormatError
 from ecuboost.logs.progress import bar
 from ecuboost.logs.rawlog import Channel, RawLog, constant
 from ecuboost.measured import SCHEMA_UNITS
-from ecuboost.tomlfile import read_toml
 
 ROW_QUANTITY = "p_ic"
 
 
-def signal_map(dbc=None, signals=None):
-    """The SignalMap of DBC ``dbc`` with map ``signals`` (both None: the shipped contract), quantities in schema units."""
-    if (dbc is None) != (signals is None):
-        raise BusError("--dbc and --signals go together: a foreign DBC needs its signal map, and a map its DBC")
-    dbc, signals = (default_dbc_path(), native_map_path()) if dbc is None else (dbc, signals)
-    table = read_toml(signals, BusError, "signal map").get("signals", {})
-    quantities = {q: SCHEMA_UNITS.get(q, "") for q in table} if isinstance(table, dict) else {}
-    return load_signal_map(signals, dbc, quantities)
+def _schema_units(quantities) -> dict:
+    """Every quantity a log's map names, in its schema unit ("" outside the schema: read as logged)."""
+    return {q: SCHEMA_UNITS.get(q, "") for q in quantities}
 
 
 def read_canlog(path, data=None, dbc=None, signals=None, kind=None):
     """Read a CAN bus log at ``path`` (``kind`` 'blf', 'asc' or 'mf4' from its content, else from its extension)
     through signal map (``dbc``, ``signals``) into a RawLog of rows."""
-    bus = signal_map(dbc, signals)
+    bus = open_signal_map(dbc, signals, _schema_units)
     frames = read_log(path, kind)
     if not frames:
         raise DataFormatError(f"{path}: the CAN log holds no frame")
