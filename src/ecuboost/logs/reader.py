@@ -1,34 +1,18 @@
 """The one entry point that reads measured data: any supported log, a channel map, schema columns out."""
 
-import importlib
 import mmap
 import os
 from pathlib import Path
 
 from ecuboost.errors import ChannelMapError, DataFormatError
 from ecuboost.inputfile import check_regular
-from ecuboost.logs import channelmap, mapping
+from ecuboost.logs import channelmap, mapping, readers
 from ecuboost.logs.detect import EXTENSIONS, HEAD_BYTES, detect
 from ecuboost.logs.mdf import is_bus_log
 from ecuboost.measured import SCHEMA_UNITS
 
-READERS = {
-    "schema": ("ecuboost.logs.schema", "read_schema"),
-    "mhd": ("ecuboost.logs.mhd", "read_mhd"),
-    "delimited": ("ecuboost.logs.delimited", "read_delimited"),
-    "msl": ("ecuboost.logs.msl", "read_msl"),
-    "mlg": ("ecuboost.logs.mlg", "read_mlg"),
-    "mdf": ("ecuboost.logs.mdf", "read_mdf"),
-    "mat5": ("ecuboost.logs.matfile", "read_mat5"),
-    "mat73": ("ecuboost.logs.matfile", "read_mat73"),
-    "blf": ("ecuboost.logs.canlog", "read_canlog"),
-    "asc": ("ecuboost.logs.canlog", "read_canlog"),
-    "mf4": ("ecuboost.logs.canlog", "read_canlog"),
-}
-"""Log kind -> (module, function) of its reader; modules load only when their format is read."""
 TEXT_KINDS = ("schema", "mhd", "delimited", "msl")
-BUS_KINDS = ("blf", "asc", "mf4")
-"""Kinds read as CAN bus logs (frames decoded through a signal map); mf4: an MDF 4 file of CAN frames."""
+"""Kinds read as text: their trailing NUL padding is cut off before reading."""
 
 
 NUL_SCAN_BYTES = 1 << 20
@@ -68,9 +52,7 @@ def read_raw(path, dbc=None, signals=None):
     if kind in TEXT_KINDS:
         data = text
     padding = padding if kind in TEXT_KINDS else 0  # binary formats read their bytes as they are
-    module, function = READERS[kind]
-    reader = getattr(importlib.import_module(module), function)
-    raw = reader(path, data, dbc, signals, kind=kind) if kind in BUS_KINDS else reader(path, data)
+    raw = readers.read(kind, path, data, dbc=dbc, signals=signals)
     if padding and kind in TEXT_KINDS:
         raw.notes.append(f"{path}: {padding} NUL bytes after the last text (a logger's preallocated file); ignored")
     expected = EXTENSIONS.get(path.suffix.lower())
