@@ -37,5 +37,5 @@ def test_band_reduces_overshoot_on_a_slow_plant_without_slowing_the_rise(steps):
 
 def test_the_band_study_adopts_the_band_here(steps):
     effect = rules.band_effect(steps[None], steps[8.0])
-    assert effect["excess_change_kPa"] < 0 and effect["unsettled"] == 0 and effect["oscillating"] <= 0
+    assert effect.excess_change_kPa < 0 and effect.unsettled == 0 and effect.oscillating <= 0
     assert rules.choose_band([effect]) == 0

@@ -1,5 +1,7 @@
 """Tune studies as data: a Study groups its rows per candidate by key; repeated steps; the physical limit."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -137,13 +139,13 @@ def test_the_adaptation_study_skips_only_runs_that_cannot_change_its_choice(tune
     assert full.adopted is not None and lazy.adopted == full.adopted
     assert lazy.chosen == {"feedforward_adaptation": {"enabled": True, "rate_per_s": 2.0, "band_kPa": 2.0,
                                                       "limit_pct": 15.0}, "i_band_kPa": 8.0}
-    run_in_full = [i for i, e in enumerate(lazy.effects) if e["met_all"] is not None]
+    run_in_full = [i for i, e in enumerate(lazy.effects) if e.met_all is not None]
     assert lazy.adopted in run_in_full and len(run_in_full) < len(full.candidates)
     for i, (a, b) in enumerate(zip(full.effects, lazy.effects)):
-        not_run = () if i in run_in_full else rules.ALL_ERRORS_EFFECTS + (rules.TARGET_EFFECTS if a["exact_degraded"]
+        not_run = () if i in run_in_full else rules.ALL_ERRORS_EFFECTS + (rules.TARGET_EFFECTS if a.exact_degraded
                                                                            else ())
-        assert b == {**a, **dict.fromkeys(not_run)}
-    assert sum(e["met"] is None for e in lazy.effects) == 4         # rate 0.25/s spoils the exact feedforward
+        assert b == replace(a, **dict.fromkeys(not_run))
+    assert sum(e.met is None for e in lazy.effects) == 4         # rate 0.25/s spoils the exact feedforward
     assert lazy.rows[lazy.adopted].rows == full.rows[full.adopted].rows
     assert lazy_runner.cases < full_runner.cases
 
@@ -172,12 +174,12 @@ def test_the_schedule_study_skips_only_runs_that_cannot_change_its_choice(tuned)
     lazy = studies.run_schedule_study(design, settings, off, lazy_runner)
     assert full.adopted is not None and lazy.adopted == full.adopted
     assert not lazy.chosen["kp_beta"] == lazy.chosen["kp_beta_neg"] and lazy.chosen["kp_beta"] != 28.0
-    nominal_only = [b["rise_gain"] is None for b in lazy.effects]
+    nominal_only = [b.rise_gain is None for b in lazy.effects]
     assert any(nominal_only) and not all(nominal_only)
     for a, b, skipped in zip(full.effects, lazy.effects, nominal_only):
         if skipped:      # the nominal plant rules it out: its cost there bounds the one over every plant
-            assert rules.schedule_ruled_out(b) and b["overshoot_cost_kPa"] <= a["overshoot_cost_kPa"]
-            assert b == {**a, **dict.fromkeys(rules.ALL_PLANTS_EFFECTS), "overshoot_cost_kPa": b["overshoot_cost_kPa"]}
+            assert rules.schedule_ruled_out(b) and b.overshoot_cost_kPa <= a.overshoot_cost_kPa
+            assert b == replace(a, **dict.fromkeys(rules.ALL_PLANTS_EFFECTS), overshoot_cost_kPa=b.overshoot_cost_kPa)
         else:
             assert b == a
     assert lazy.rows[lazy.adopted].rows == full.rows[full.adopted].rows

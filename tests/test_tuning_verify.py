@@ -46,11 +46,11 @@ def test_schedule_choice_cuts_the_up_rise_without_more_overshoot():
                              _row(3000, 8.0, rise=0.50, plant="slow")])
     effects = [rules.schedule_effect(off, on)
                for on in (up_faster, faster_still, worse_on_varied_plant, only_down_faster, faster_but_higher)]
-    assert effects[0]["up_rise_gain"] == pytest.approx(0.25)                  # nominal up steps only
-    assert effects[0]["rise_gain"] == pytest.approx(0.25 / 3)                 # every step on every plant
-    assert effects[1]["excess_change_kPa"] == 0.0 and effects[1]["overshoot_cost_kPa"] == 0.0
-    assert effects[2]["overshoot_cost_kPa"] == pytest.approx(0.5)             # the slow plant's worst step
-    assert effects[4]["overshoot_cost_kPa"] == pytest.approx(0.5) and effects[4]["excess_change_kPa"] == 0.0
+    assert effects[0].up_rise_gain == pytest.approx(0.25)                  # nominal up steps only
+    assert effects[0].rise_gain == pytest.approx(0.25 / 3)                 # every step on every plant
+    assert effects[1].excess_change_kPa == 0.0 and effects[1].overshoot_cost_kPa == 0.0
+    assert effects[2].overshoot_cost_kPa == pytest.approx(0.5)             # the slow plant's worst step
+    assert effects[4].overshoot_cost_kPa == pytest.approx(0.5) and effects[4].excess_change_kPa == 0.0
     assert rules.choose_schedule(effects) == 1                                # the largest up-step gain
     assert rules.choose_schedule([effects[0], effects[2], effects[3]]) == 0
     assert rules.choose_schedule(effects[2:]) is None                         # more overshoot; no up-step gain
@@ -76,16 +76,16 @@ def test_adaptation_target_and_choice():
     spoils_exact = Rows([_adapt_row(3000, 0.0, 1, 4.5, 1.0), _adapt_row(3000, 0.0, 2, 2.0, 1.0),
                          _adapt_row(3000, 0.2, 1, 9.0, 3.0), _adapt_row(3000, 0.2, 2, 5.0, 1.0)])  # 4.5 > 2 + 2
     effects = [rules.adaptation_effect(off, on, 2, (0.2,)) for on in (learns, too_slow, spoils_exact)]
-    assert [(e["met"], e["met_off"], e["met_all"], e["met_all_off"]) for e in effects[:2]] == [(1, 0, 2, 1),
+    assert [(e.met, e.met_off, e.met_all, e.met_all_off) for e in effects[:2]] == [(1, 0, 2, 1),
                                                                                               (0, 0, 1, 1)]
-    assert effects[2]["exact_degraded"] == 1 and effects[0]["exact_degraded"] == 0
-    assert effects[0]["worst_kPa"] == 5.5 and effects[0]["worst_off_kPa"] == 9.0
+    assert effects[2].exact_degraded == 1 and effects[0].exact_degraded == 0
+    assert effects[0].worst_kPa == 5.5 and effects[0].worst_off_kPa == 9.0
     assert rules.choose_adaptation(effects) == 0
     assert rules.choose_adaptation(effects[1:]) is None
     creeping = Rows([replace(row, oscillating=row.ff_error == 0.0 and row.repetition == 2) for row in off])
     assert not rules.reachable(creeping, learns.at(3000, "up", repetition=2, ff_error=0.2))
     unreachable = rules.adaptation_effect(creeping, learns, 2, (0.2,))
-    assert (unreachable["met"], unreachable["steps"], unreachable["oscillating"]) == (0, 0, 0)
+    assert (unreachable.met, unreachable.steps, unreachable.oscillating) == (0, 0, 0)
     assert not rules.adapted_ok(_adapt_row(3000, 0.2, 2, 6.5, 1.0), off.at(3000, "up", repetition=2))
     assert not rules.adapted_ok(_adapt_row(3000, 0.2, 2, 1.0, math.nan), off.at(3000, "up", repetition=2))
 
@@ -107,8 +107,8 @@ def test_speed_band_rule_adopts_per_speed_the_widest_band_meeting_the_target():
     wide_off = Rows(_speed_rows(2500, 3.0, creeping=True) + _speed_rows(3000, 3.0))
     effects, adopted = studies._speed_band_rule(None, [narrow_on, off, middle_on, off, wide_on, wide_off])
     assert adopted == {2500: 2, 3000: 0}
-    assert effects[1] is None and effects[2][3000]["met"] == 4 and effects[2][3000]["steps"] == 6
-    assert not effects[4][2500]["reachable"]          # the exact step misses the target without adaptation too
+    assert effects[1] is None and effects[2][3000].met == 4 and effects[2][3000].steps == 6
+    assert not effects[4][2500].reachable          # the exact step misses the target without adaptation too
     assert studies.missing_speeds(studies.Design(None, [SpeedResult(N, None, None, (), 0, 0) for N in (2500, 3000)]),
                                   wide_on, wide_off) == [2500, 3000]
     result = StudyResult("speed_band", [{"i_band_kPa": b} for b in (3.0, 3.0, 6.0, 6.0, 10.0, 10.0)],
@@ -170,11 +170,11 @@ def test_band_choice_meets_the_target_first_then_least_excess_and_iae_and_refuse
     unsettled = Rows([_band_row(3000, 1.0, 0.40, settling=math.nan), _band_row(3000, 1.0, 0.30, "down")])
     slow = Rows([_band_row(3000, 1.0, 0.43), _band_row(3000, 1.0, 0.30, "down")])    # up rise 7.5 % longer
     effects = [rules.band_effect(off, on) for on in (misses, meets, meets_lower_iae, unsettled, slow)]
-    assert [e["meets_target"] for e in effects] == [False, True, True, True, True]
-    assert effects[0]["excess_kPa"] == pytest.approx(0.5) and effects[1]["excess_change_kPa"] == pytest.approx(-4.0)
-    assert effects[3]["unsettled"] == 1
-    assert effects[4]["up_rise_gain"] == pytest.approx(-0.075)
-    assert effects[1]["rise_gain"] == pytest.approx(1 - (0.41 / 0.40 + 0.36 / 0.30) / 2)
+    assert [e.meets_target for e in effects] == [False, True, True, True, True]
+    assert effects[0].excess_kPa == pytest.approx(0.5) and effects[1].excess_change_kPa == pytest.approx(-4.0)
+    assert effects[3].unsettled == 1
+    assert effects[4].up_rise_gain == pytest.approx(-0.075)
+    assert effects[1].rise_gain == pytest.approx(1 - (0.41 / 0.40 + 0.36 / 0.30) / 2)
     assert rules.choose_band(effects) == 2          # both meet, same excess (0), lower IAE
     assert rules.choose_band(effects[:2]) == 1      # meeting the target beats a smaller excess
     assert rules.choose_band([effects[0]]) == 0     # nothing meets: the least excess still improves

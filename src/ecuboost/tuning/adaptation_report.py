@@ -13,10 +13,10 @@ def candidate_name(c) -> str:
 
 def _effect_rows(study) -> list:
     """Table rows per candidate: steps meeting the target (at the target errors, at all), overshoot, IAE, the rest."""
-    return [[candidate_name(c), "not run" if e["met"] is None else f"{e['met']} / {e['steps']} ({e['met_off']})",
-             "not run" if e["met_all"] is None else f"{e['met_all']} / {e['steps_all']} ({e['met_all_off']})",
-             e["worst_kPa"], e["worst_off_kPa"], e["iae_kPa_s"], e["iae_off_kPa_s"], e["oscillating"],
-             e["exact_degraded"]]
+    return [[candidate_name(c), "not run" if e.met is None else f"{e.met} / {e.steps} ({e.met_off})",
+             "not run" if e.met_all is None else f"{e.met_all} / {e.steps_all} ({e.met_all_off})",
+             e.worst_kPa, e.worst_off_kPa, e.iae_kPa_s, e.iae_off_kPa_s, e.oscillating,
+             e.exact_degraded]
             for c, e in zip(study.candidates, study.effects)]
 
 

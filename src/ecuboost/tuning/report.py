@@ -93,9 +93,9 @@ def _schedule_name(c):
 
 def _schedule_section(outcome, sc, speeds):
     """Markdown of the Kp-schedule study: effects, rise ratios to the physical limit, overshoot and rise per speed."""
-    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e["up_rise_gain"],
-                    None if e["rise_gain"] is None else 100 * e["rise_gain"], e["overshoot_cost_kPa"],
-                    e["excess_change_kPa"], e["oscillating"], e["unsettled"]]
+    effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e.up_rise_gain,
+                    None if e.rise_gain is None else 100 * e.rise_gain, e.overshoot_cost_kPa,
+                    e.excess_change_kPa, e.oscillating, e.unsettled]
                    for c, e in zip(sc.candidates, sc.effects)]
     header = ["N [rpm]", "off: overshoot [kPa]", "off: rise [s]"]
     for c in sc.candidates:
@@ -146,9 +146,9 @@ def _limit_section(outcome, study):
 
 def _band_section(outcome, b):
     """Markdown of the integrator-band study: candidates with their effect, overshoot and rise up / down per speed."""
-    effect_rows = [[band, 100 * e["up_rise_gain"], 100 * e["rise_gain"], e["worst_kPa"],
-                    "yes" if e["meets_target"] else "no", e["excess_kPa"], e["iae_kPa_s"], e["oscillating"],
-                    e["unsettled"]] for band, e in zip(b.candidates, b.effects)]
+    effect_rows = [[band, 100 * e.up_rise_gain, 100 * e.rise_gain, e.worst_kPa,
+                    "yes" if e.meets_target else "no", e.excess_kPa, e.iae_kPa_s, e.oscillating,
+                    e.unsettled] for band, e in zip(b.candidates, b.effects)]
     header = ["N [rpm]", "none: overshoot [kPa]", "none: rise [s]"]
     for band in b.candidates:
         header += [f"{band:g} kPa: overshoot", "rise"]
@@ -202,8 +202,8 @@ def _speed_band_section(outcome, study):
     rows = []
     for k, (c, effect) in enumerate(zip(study.candidates, study.effects)):
         for N, e in (effect or {}).items():
-            rows.append([f"{N:.0f}", plans.band_text(c["i_band_kPa"]), f"{e['met']} / {e['steps']}", e["worst_kPa"],
-                         "yes" if e["reachable"] else "no", e["exact_degraded"],
+            rows.append([f"{N:.0f}", plans.band_text(c["i_band_kPa"]), f"{e.met} / {e.steps}", e.worst_kPa,
+                         "yes" if e.reachable else "no", e.exact_degraded,
                          "**adopted**" if study.adopted.get(N) == k else ""])
     return ["## Integrator band per speed", "",
             "Where the adopted adaptation still misses its target at a speed (any step at "

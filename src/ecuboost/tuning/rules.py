@@ -4,6 +4,8 @@ Rows are :class:`ecuboost.tuning.study.Rows`: metrics rows keyed by plant, speed
 repetition; a candidate's rows are compared with the baseline's row of the same key.
 """
 
+from dataclasses import dataclass, fields, replace
+
 import numpy as np
 
 from ecuboost.tuning.verify import NOMINAL
@@ -22,6 +24,74 @@ ADAPTED_OVERSHOOT_KPA = 6.0
 """Adaptation target: after the repetitions a step overshoots at most this (kPa), does not oscillate ..."""
 ADAPTED_SETTLING = 1.5
 """... and settles within this many times the settling time of its step with the exact feedforward (same controller)."""
+
+
+@dataclass(frozen=True)
+class ScheduleEffect:
+    """A Kp schedule against none: rise gains (fractions; nominal up steps, all steps), the largest rise of a plant's
+    worst overshoot (kPa), the change of the excess beyond the target (kPa), new oscillating and unsettled steps."""
+
+    up_rise_gain: float
+    rise_gain: float | None
+    overshoot_cost_kPa: float
+    excess_change_kPa: float | None
+    oscillating: int | None
+    unsettled: int
+
+
+@dataclass(frozen=True)
+class BandEffect:
+    """An integrator band against none: rise gains (fractions), worst nominal overshoot (kPa), target met, excess beyond
+    the target and its change (kPa), IAE (kPa s), new oscillating and unsettled steps."""
+
+    up_rise_gain: float
+    rise_gain: float
+    worst_kPa: float
+    meets_target: bool
+    excess_kPa: float
+    excess_change_kPa: float
+    iae_kPa_s: float
+    oscillating: int
+    unsettled: int
+
+
+@dataclass(frozen=True)
+class AdaptationEffect:
+    """A feedforward adaptation against none (None: not run): steps meeting the target at the target errors and at all
+    (with and without, of how many), worst overshoot at the target errors (kPa), IAE (kPa s), new oscillating steps,
+    exact-feedforward steps degraded."""
+
+    met: int | None
+    met_off: int | None
+    met_all: int | None
+    met_all_off: int | None
+    steps: int | None
+    steps_all: int | None
+    worst_kPa: float | None
+    worst_off_kPa: float | None
+    iae_kPa_s: float | None
+    iae_off_kPa_s: float | None
+    oscillating: int | None
+    exact_degraded: int
+
+
+@dataclass(frozen=True)
+class SpeedEffect:
+    """At one speed: steps meeting the adaptation target (of how many), exact FF reachable without adaptation, exact
+    steps degraded, worst overshoot (kPa)."""
+
+    met: int
+    steps: int
+    reachable: bool
+    exact_degraded: int
+    worst_kPa: float
+
+
+def as_dict(effect):
+    """An effect (or {N rpm: effect}, or None) as JSON-ready dicts."""
+    if isinstance(effect, dict):
+        return {key: as_dict(value) for key, value in effect.items()}
+    return None if effect is None else {f.name: getattr(effect, f.name) for f in fields(effect)}
 
 
 def worst(rows, key="overshoot_kPa"):
@@ -72,12 +142,10 @@ def schedule_effect(off, on):
     the excess change over all plants (kPa), new oscillating and unsettled steps."""
     up_on, up_off = (rows.select(plant=NOMINAL, direction="up") for rows in (on, off))
     plants = {row.plant for row in on}
-    return {"up_rise_gain": rise_gain(up_off, up_on),
-            "rise_gain": rise_gain(off, on),
-            "overshoot_cost_kPa": max(worst(on.select(plant=p)) - worst(off.select(plant=p)) for p in plants),
-            "excess_change_kPa": excess(on) - excess(off),
-            "oscillating": new_oscillating(off, on),
-            "unsettled": new_unsettled(off, on)}
+    return ScheduleEffect(up_rise_gain=rise_gain(up_off, up_on), rise_gain=rise_gain(off, on),
+                          overshoot_cost_kPa=max(worst(on.select(plant=p)) - worst(off.select(plant=p)) for p in plants),
+                          excess_change_kPa=excess(on) - excess(off), oscillating=new_oscillating(off, on),
+                          unsettled=new_unsettled(off, on))
 
 
 ALL_PLANTS_EFFECTS = ("rise_gain", "excess_change_kPa", "oscillating")
@@ -86,34 +154,30 @@ ALL_PLANTS_EFFECTS = ("rise_gain", "excess_change_kPa", "oscillating")
 
 def nominal_schedule_effect(off, on):
     """schedule_effect of nominal-plant rows ``on`` (cost and unsettled: lower bounds); ALL_PLANTS_EFFECTS None."""
-    return {**schedule_effect(off, on), **dict.fromkeys(ALL_PLANTS_EFFECTS)}
+    return replace(schedule_effect(off, on), **dict.fromkeys(ALL_PLANTS_EFFECTS))
 
 
 def schedule_ruled_out(effect):
     """Tell whether a schedule effect fails choose_schedule already: no up gain, more overshoot, new unsettled."""
-    return effect["up_rise_gain"] <= 0 or effect["overshoot_cost_kPa"] > 0 or effect["unsettled"] > 0
+    return effect.up_rise_gain <= 0 or effect.overshoot_cost_kPa > 0 or effect.unsettled > 0
 
 
 def choose_schedule(effects):
     """Index of the schedule cutting the nominal up-step rise most with no more overshoot, oscillation or unsettling."""
-    fine = [(-e["up_rise_gain"], e["excess_change_kPa"], i) for i, e in enumerate(effects)
-            if e["up_rise_gain"] > 0 and e["overshoot_cost_kPa"] <= 0 and e["excess_change_kPa"] <= 0
-            and e["oscillating"] <= 0 and e["unsettled"] == 0]
+    fine = [(-e.up_rise_gain, e.excess_change_kPa, i) for i, e in enumerate(effects)
+            if e.up_rise_gain > 0 and e.overshoot_cost_kPa <= 0 and e.excess_change_kPa <= 0
+            and e.oscillating <= 0 and e.unsettled == 0]
     return min(fine)[2] if fine else None
 
 
 def band_effect(off, on):
     """Band vs none: rise gains, worst overshoot (kPa), target met, excess (kPa), IAE (kPa s), new oscillating/unsettled."""
     on_nominal, off_nominal = on.select(plant=NOMINAL), off.select(plant=NOMINAL)
-    return {"up_rise_gain": rise_gain(off_nominal.select(direction="up"), on_nominal.select(direction="up")),
-            "rise_gain": rise_gain(off_nominal, on_nominal),
-            "worst_kPa": worst(on_nominal),
-            "meets_target": acceptable(on_nominal),
-            "excess_kPa": excess(on),
-            "excess_change_kPa": excess(on) - excess(off),
-            "iae_kPa_s": float(sum(row.iae_kPa_s for row in on)),
-            "oscillating": new_oscillating(off, on),
-            "unsettled": new_unsettled(off, on)}
+    return BandEffect(up_rise_gain=rise_gain(off_nominal.select(direction="up"), on_nominal.select(direction="up")),
+                      rise_gain=rise_gain(off_nominal, on_nominal), worst_kPa=worst(on_nominal),
+                      meets_target=acceptable(on_nominal), excess_kPa=excess(on),
+                      excess_change_kPa=excess(on) - excess(off), iae_kPa_s=float(sum(row.iae_kPa_s for row in on)),
+                      oscillating=new_oscillating(off, on), unsettled=new_unsettled(off, on))
 
 
 def choose_band(effects, max_slowdown=BAND_MAX_SLOWDOWN):
@@ -122,15 +186,15 @@ def choose_band(effects, max_slowdown=BAND_MAX_SLOWDOWN):
     Among those: first the ones meeting the target on the nominal plant, then the least overshoot
     beyond the target over all plants, then the least total IAE.
     """
-    fine = [(not e["meets_target"], e["excess_kPa"], e["iae_kPa_s"], i) for i, e in enumerate(effects)
+    fine = [(not e.meets_target, e.excess_kPa, e.iae_kPa_s, i) for i, e in enumerate(effects)
             if band_admissible(e, max_slowdown)]
     return min(fine)[3] if fine else None
 
 
 def band_admissible(effect, max_slowdown=BAND_MAX_SLOWDOWN):
     """Tell whether a band's effect reduces the excess without slowing the up steps or new oscillating/unsettled steps."""
-    return (effect["up_rise_gain"] >= -max_slowdown and effect["oscillating"] <= 0 and effect["unsettled"] == 0
-            and effect["excess_change_kPa"] < 0)
+    return (effect.up_rise_gain >= -max_slowdown and effect.oscillating <= 0 and effect.unsettled == 0
+            and effect.excess_change_kPa < 0)
 
 
 def degraded(row, nominal):
@@ -180,17 +244,16 @@ def adaptation_effect(off, on, repetition, errors):
     steps degraded against ``off`` at any repetition."""
     last_on, last_off = on.select(repetition=repetition), off.select(repetition=repetition)
     every = sorted({r.ff_error for r in on})
-    return {"met": met(on, off, repetition, errors), "met_off": met(off, off, repetition, errors),
-            "met_all": met(on, off, repetition, every), "met_all_off": met(off, off, repetition, every),
-            "steps": sum(r.ff_error in errors and reachable(off, r) for r in last_on),
-            "steps_all": sum(reachable(off, r) for r in last_on),
-            "worst_kPa": worst(r for r in last_on if r.ff_error in errors),
-            "worst_off_kPa": worst(r for r in last_off if r.ff_error in errors),
-            "iae_kPa_s": float(sum(r.iae_kPa_s for r in last_on)),
-            "iae_off_kPa_s": float(sum(r.iae_kPa_s for r in last_off)),
-            "oscillating": sum(b.oscillating and not a.oscillating for a, b in last_on.matching(last_off)
-                               if reachable(off, a)),
-            "exact_degraded": exact_degraded(off, on)}
+    return AdaptationEffect(
+        met=met(on, off, repetition, errors), met_off=met(off, off, repetition, errors),
+        met_all=met(on, off, repetition, every), met_all_off=met(off, off, repetition, every),
+        steps=sum(r.ff_error in errors and reachable(off, r) for r in last_on),
+        steps_all=sum(reachable(off, r) for r in last_on),
+        worst_kPa=worst(r for r in last_on if r.ff_error in errors),
+        worst_off_kPa=worst(r for r in last_off if r.ff_error in errors),
+        iae_kPa_s=float(sum(r.iae_kPa_s for r in last_on)), iae_off_kPa_s=float(sum(r.iae_kPa_s for r in last_off)),
+        oscillating=sum(b.oscillating and not a.oscillating for a, b in last_on.matching(last_off) if reachable(off, a)),
+        exact_degraded=exact_degraded(off, on))
 
 
 def exact_degraded(off, on):
@@ -206,18 +269,18 @@ ALL_ERRORS_EFFECTS = ("met_all", "steps_all", "met_all_off", "iae_kPa_s", "iae_o
 
 def target_effect(off, on, repetition, errors):
     """adaptation_effect of rows ``on`` at the target ``errors`` and exact FF only: ALL_ERRORS_EFFECTS None."""
-    return {**adaptation_effect(off, on, repetition, errors), **dict.fromkeys(ALL_ERRORS_EFFECTS)}
+    return replace(adaptation_effect(off, on, repetition, errors), **dict.fromkeys(ALL_ERRORS_EFFECTS))
 
 
 def exact_effect(off, on):
     """adaptation_effect of rows ``on`` that hold the exact feedforward only: exact_degraded, the others None."""
-    return {**dict.fromkeys(TARGET_EFFECTS + ALL_ERRORS_EFFECTS), "exact_degraded": exact_degraded(off, on)}
+    return AdaptationEffect(**dict.fromkeys(TARGET_EFFECTS + ALL_ERRORS_EFFECTS), exact_degraded=exact_degraded(off, on))
 
 
 def shown_adaptation(effects):
     """Index of the candidate shown when none is adopted: most steps met, least worst overshoot (0 if none judged)."""
-    judged = [i for i, e in enumerate(effects) if e["met"] is not None]
-    return min(judged, key=lambda i: (-effects[i]["met"], effects[i]["worst_kPa"]), default=0)
+    judged = [i for i, e in enumerate(effects) if e.met is not None]
+    return min(judged, key=lambda i: (-effects[i].met, effects[i].worst_kPa), default=0)
 
 
 def speed_effect(on, off, N_rpm, repetition, errors):
@@ -226,21 +289,21 @@ def speed_effect(on, off, N_rpm, repetition, errors):
     at_speed = on.select(N_rpm=N_rpm)
     judged = [r for r in at_speed.select(repetition=repetition) if r.ff_error in errors or r.ff_error == 0.0]
     exact = [r for r in at_speed if r.ff_error == 0.0]
-    return {"met": sum(adapted_ok(r, exact_row(on, r, repetition)) for r in judged), "steps": len(judged),
-            "reachable": all(reachable(off, r) for r in judged if r.ff_error == 0.0),
-            "exact_degraded": sum(degraded(r, exact_row(off, r, r.repetition)) for r in exact),
-            "worst_kPa": worst(judged)}
+    return SpeedEffect(met=sum(adapted_ok(r, exact_row(on, r, repetition)) for r in judged), steps=len(judged),
+                       reachable=all(reachable(off, r) for r in judged if r.ff_error == 0.0),
+                       exact_degraded=sum(degraded(r, exact_row(off, r, r.repetition)) for r in exact),
+                       worst_kPa=worst(judged))
 
 
 def speed_ok(effect):
     """Tell whether a speed_effect meets the target: every step met, exact FF reachable, none degraded."""
-    return effect["met"] == effect["steps"] and effect["reachable"] and effect["exact_degraded"] == 0
+    return effect.met == effect.steps and effect.reachable and effect.exact_degraded == 0
 
 
 def choose_adaptation(effects):
     """Index of the adaptation to adopt, or None: more steps meet the target than without, none newly oscillating,
     no exact-feedforward step degraded; among those the most steps met (target errors, then all), then the least
     worst overshoot at the target errors, then the least IAE."""
-    fine = [(-e["met"], -e["met_all"], e["worst_kPa"], e["iae_kPa_s"], i) for i, e in enumerate(effects)
-            if e["met_all"] > e["met_all_off"] and e["oscillating"] <= 0 and e["exact_degraded"] == 0]
+    fine = [(-e.met, -e.met_all, e.worst_kPa, e.iae_kPa_s, i) for i, e in enumerate(effects)
+            if e.met_all > e.met_all_off and e.oscillating <= 0 and e.exact_degraded == 0]
     return min(fine)[4] if fine else None

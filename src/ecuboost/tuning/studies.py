@@ -275,19 +275,19 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
 
     result.effects = [None] * len(candidates)
     extend(range(len(candidates)), [0.0], rules.exact_effect)
-    extend([i for i, e in enumerate(result.effects) if e["exact_degraded"] == 0], TARGET_FF_ERRORS, target)
+    extend([i for i, e in enumerate(result.effects) if e.exact_degraded == 0], TARGET_FF_ERRORS, target)
     rest = [err for err in FF_ERRORS if err != 0.0 and err not in TARGET_FF_ERRORS]
-    for met in sorted({e["met"] for e in result.effects if e["met"] is not None}, reverse=True):
-        group = [i for i, e in enumerate(result.effects) if e["met"] == met]
+    for met in sorted({e.met for e in result.effects if e.met is not None}, reverse=True):
+        group = [i for i, e in enumerate(result.effects) if e.met == met]
         extend(group, rest, full)
         chosen = rules.choose_adaptation([result.effects[i] for i in group])
         if chosen is not None:
             result.adopted = group[chosen]
             return result
     shown = rules.shown_adaptation(result.effects)
-    if result.effects[shown]["met"] is None:
+    if result.effects[shown].met is None:
         extend([shown], TARGET_FF_ERRORS, target)
-    if result.effects[shown]["met_all"] is None:
+    if result.effects[shown].met_all is None:
         extend([shown], rest, full)
     return result
 

@@ -10,6 +10,7 @@ repetition, so a study's rules look rows up instead of counting positions.
 from dataclasses import dataclass, field
 from typing import Callable
 
+from ecuboost.tuning.rules import as_dict
 from ecuboost.tuning.verify import NOMINAL, StepRow, run_case
 
 
@@ -93,7 +94,7 @@ class StudyResult:
         """The result as a JSON-ready dict."""
         return {"candidates": self.candidates, "rows": [rows.to_table() for rows in self.rows],
                 "baseline": None if self.baseline is None else self.baseline.to_table(),
-                "effects": self.effects, "adopted": self.adopted}
+                "effects": [as_dict(effect) for effect in self.effects], "adopted": self.adopted}
 
 
 @dataclass
