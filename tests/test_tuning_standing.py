@@ -68,7 +68,7 @@ def tuned_4000():
 
 def _last(case):
     """Rows of the last repetition of a level case."""
-    return [row for row in standing.run_level_case(case) if row["repetition"] == case.repetitions]
+    return [row for row in standing.run_level_case(case) if row.repetition == case.repetitions]
 
 
 def _random_cases(result, cal, seed, count):
@@ -87,10 +87,10 @@ def test_after_learning_the_targets_hold_at_4000_rpm_and_adaptation_does_not_hur
         on = _last(standing.LevelCase(result.N_rpm, levels, cal, scale, True))
         off = _last(standing.LevelCase(result.N_rpm, levels, cal, scale, False))
         for with_, without in zip(on, off):
-            assert with_["overshoot_kPa"] <= standing_study.TARGETS["overshoot_kPa"], (scale, with_)
-            assert with_["standing_kPa"] <= standing_study.TARGETS["standing_kPa"], (scale, with_)
-            assert not with_["oscillating"]
-            assert with_["standing_kPa"] <= without["standing_kPa"] + 0.05, (scale, with_, without)
+            assert with_.overshoot_kPa <= standing_study.TARGETS["overshoot_kPa"], (scale, with_)
+            assert with_.standing_kPa <= standing_study.TARGETS["standing_kPa"], (scale, with_)
+            assert not with_.oscillating
+            assert with_.standing_kPa <= without.standing_kPa + 0.05, (scale, with_, without)
 
 
 def test_no_standing_error_is_held_while_the_duty_is_inside_its_limits(tuned_4000):
@@ -99,7 +99,7 @@ def test_no_standing_error_is_held_while_the_duty_is_inside_its_limits(tuned_400
     for levels, scale in _random_cases(result, cal, 7, 2):
         case = standing.LevelCase(result.N_rpm, levels, cal, scale, False, repetitions=1)
         rows = standing.run_level_case(case)
-        assert all(row["standing_kPa"] <= 1.5 for row in rows), (scale, rows)
+        assert all(row.standing_kPa <= 1.5 for row in rows), (scale, rows)
 
 
 @pytest.mark.slow
@@ -120,6 +120,6 @@ def test_after_learning_the_response_is_that_of_no_map_error_and_never_the_worst
             off = [_last(standing.LevelCase(N_rpm, levels, cal, float(s), False)) for s in scales]
             for key, tolerance in (("standing_kPa", 0.1), ("overshoot_kPa", 0.5)):
                 for step in range(2):
-                    learned = [rows[step][key] for rows in on]
+                    learned = [getattr(rows[step], key) for rows in on]
                     assert np.ptp(learned) <= 0.3, (levels, key, learned)
-                    assert max(learned) <= max(rows[step][key] for rows in off) + tolerance, (levels, key)
+                    assert max(learned) <= max(getattr(rows[step], key) for rows in off) + tolerance, (levels, key)

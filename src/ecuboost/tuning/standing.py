@@ -12,7 +12,7 @@ carried from pull to pull: per pull the largest |e| after the boost first reache
 Cases are plain data run by :class:`ecuboost.tuning.sweep.Runner`; :mod:`standing_targets` judges them.
 """
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -117,8 +117,48 @@ def level_metrics(t_s, y_kPa, r0_kPa, r1_kPa) -> dict:
             "rise_s": rise}
 
 
+@dataclass(frozen=True)
+class LevelRow:
+    """One held level of a level case: speed (rpm), levels (kPa), map scale, adaptation, direction, start ("low" /
+    "high"), repetition, and its metrics: overshoot, standing error (kPa), settling, rise (s), oscillating; for up
+    steps the rise over the physical limit's (``rise_ratio``, set by the study)."""
+
+    N_rpm: float
+    r0_kPa: float
+    r1_kPa: float
+    map_scale: float
+    adaptation: bool
+    direction: str
+    start: str
+    repetition: int
+    overshoot_kPa: float
+    standing_kPa: float
+    settling_s: float
+    oscillating: bool
+    rise_s: float
+    rise_ratio: float = None
+
+    def to_dict(self) -> dict:
+        """The row as a plain dict; ``rise_ratio`` only where it is set (up steps)."""
+        row = asdict(self)
+        return row if self.rise_ratio is not None else {k: v for k, v in row.items() if k != "rise_ratio"}
+
+
+@dataclass(frozen=True)
+class PullRow:
+    """One pull: held reference (kPa), map scale, adaptation, repetition, the largest |e| after the boost first
+    reached the reference (kPa, NaN if never) and the speed where it did (rpm)."""
+
+    p_ref_kPa: float
+    map_scale: float
+    adaptation: bool
+    repetition: int
+    pull_abs_e_kPa: float
+    reached_rpm: float
+
+
 def run_level_case(case: LevelCase) -> list:
-    """Run one level case; one row per level: speed, levels, map scale, adaptation, repetition and level_metrics."""
+    """Run one level case; its LevelRow per level."""
     from ecuboost.sim.schedule import Schedule
 
     levels = case.sequence_kPa
@@ -131,17 +171,16 @@ def run_level_case(case: LevelCase) -> list:
     rows = []
     for k in range(1, len(levels)):
         part = slice(k * per_level, (k + 1) * per_level)
-        rows.append({"N_rpm": case.N_rpm, "r0_kPa": levels[k - 1], "r1_kPa": levels[k], "map_scale": case.map_scale,
-                     "adaptation": case.adaptation, "direction": "up" if levels[k] > levels[k - 1] else "down",
-                     "start": "low" if case.levels_kPa[0] < case.levels_kPa[1] else "high",
-                     "repetition": (k + 1) // 2,
-                     **level_metrics(t[part] - t[part][0], y[part], levels[k - 1], levels[k])})
+        rows.append(LevelRow(N_rpm=case.N_rpm, r0_kPa=levels[k - 1], r1_kPa=levels[k], map_scale=case.map_scale,
+                             adaptation=case.adaptation, direction="up" if levels[k] > levels[k - 1] else "down",
+                             start="low" if case.levels_kPa[0] < case.levels_kPa[1] else "high",
+                             repetition=(k + 1) // 2,
+                             **level_metrics(t[part] - t[part][0], y[part], levels[k - 1], levels[k])))
     return rows
 
 
 def run_pull_case(case: PullCase) -> list:
-    """Run the pulls of ``case`` with the learned table carried between them; per pull the largest |e| (kPa) after
-    the boost first reached the reference (NaN if it never did)."""
+    """Run the pulls of ``case`` with the learned table carried between them; its PullRow per pull."""
     from ecuboost.sim.schedule import Schedule
 
     cal = scaled_map(case.cal, case.map_scale, case.adaptation)
@@ -155,9 +194,9 @@ def run_pull_case(case: PullCase) -> list:
         e = run["p_ic"] - case.p_ref_kPa
         reached = np.flatnonzero(e >= 0.0)
         worst = float(np.max(np.abs(e[reached[0]:]))) if reached.size else float("nan")
-        rows.append({"p_ref_kPa": case.p_ref_kPa, "map_scale": case.map_scale, "adaptation": case.adaptation,
-                     "repetition": k + 1, "pull_abs_e_kPa": worst,
-                     "reached_rpm": float(run["N"][reached[0]]) if reached.size else float("nan")})
+        rows.append(PullRow(p_ref_kPa=case.p_ref_kPa, map_scale=case.map_scale, adaptation=case.adaptation,
+                            repetition=k + 1, pull_abs_e_kPa=worst,
+                            reached_rpm=float(run["N"][reached[0]]) if reached.size else float("nan")))
     return rows
 
 

@@ -11,6 +11,7 @@ error).
 """
 
 import math
+from dataclasses import asdict, replace
 
 import numpy as np
 
@@ -55,30 +56,34 @@ def run(design, settings, runner, exhaustive=False) -> dict:
                                                                      plant_file=design.plant_file))
     pulls = runner.map(standing.run_pull_case, standing.pull_cases(cal, scales, plant_file=design.plant_file))
     limits = physical_limits(design.speeds, cal, design.plant_file)
-    rows = [row for part in levels for row in part]
-    for row in rows:
-        if row["direction"] == "up":
-            limit = limits[(row["N_rpm"], row["r0_kPa"], row["r1_kPa"])]
-            row["rise_ratio"] = row["rise_s"] / limit if limit > 0 else math.nan
+    rows = [_with_ratio(row, limits) for part in levels for row in part]
     return {"levels": rows, "pulls": [row for part in pulls for row in part]}
+
+
+def _with_ratio(row, limits):
+    """Level ``row`` with, for an up step, its rise over the physical limit's (``limits``: physical_limits)."""
+    if row.direction != "up":
+        return row
+    limit = limits[(row.N_rpm, row.r0_kPa, row.r1_kPa)]
+    return replace(row, rise_ratio=row.rise_s / limit if limit > 0 else math.nan)
 
 
 def _missed(row) -> bool:
     """Tell whether a level row misses a target (overshoot, standing error, oscillation, rise ratio)."""
-    return (not row["overshoot_kPa"] <= TARGETS["overshoot_kPa"] or not row["standing_kPa"] <= TARGETS["standing_kPa"]
-            or row["oscillating"] or (row["direction"] == "up" and not row["rise_ratio"] <= TARGETS["rise_ratio"]))
+    return (not row.overshoot_kPa <= TARGETS["overshoot_kPa"] or not row.standing_kPa <= TARGETS["standing_kPa"]
+            or row.oscillating or (row.direction == "up" and not row.rise_ratio <= TARGETS["rise_ratio"]))
 
 
 def last(result, adaptation=None) -> list:
     """The level rows of the last repetition (only adaptation on or off if given)."""
-    return [row for row in result["levels"] if row["repetition"] == standing.REPETITIONS
-            and (adaptation is None or row["adaptation"] == adaptation)]
+    return [row for row in result["levels"] if row.repetition == standing.REPETITIONS
+            and (adaptation is None or row.adaptation == adaptation)]
 
 
 def misses(result) -> int:
     """Level rows of the last repetition missing a target, plus last pulls with |e| above the target (or unknown)."""
-    pulls = [row for row in result["pulls"] if row["repetition"] == standing.REPETITIONS
-             and not math.isnan(row["pull_abs_e_kPa"]) and row["pull_abs_e_kPa"] > TARGETS["pull_abs_e_kPa"]]
+    pulls = [row for row in result["pulls"] if row.repetition == standing.REPETITIONS
+             and not math.isnan(row.pull_abs_e_kPa) and row.pull_abs_e_kPa > TARGETS["pull_abs_e_kPa"]]
     return sum(map(_missed, last(result))) + len(pulls)
 
 
@@ -92,16 +97,16 @@ def summary(result) -> list:
     """Per speed and adaptation (off, on) after the last repetition: worst overshoot, standing error, settling (s;
     NaN when a level never settled), oscillating levels, worst rise ratio, misses / levels."""
     table = []
-    for N in sorted({row["N_rpm"] for row in result["levels"]}):
+    for N in sorted({row.N_rpm for row in result["levels"]}):
         for adaptation in (False, True):
-            rows = [row for row in last(result, adaptation) if row["N_rpm"] == N]
-            settling = [row["settling_s"] for row in rows]
+            rows = [row for row in last(result, adaptation) if row.N_rpm == N]
+            settling = [row.settling_s for row in rows]
             table.append({"N_rpm": N, "adaptation": adaptation,
-                          "overshoot_kPa": max(row["overshoot_kPa"] for row in rows),
-                          "standing_kPa": max(row["standing_kPa"] for row in rows),
+                          "overshoot_kPa": max(row.overshoot_kPa for row in rows),
+                          "standing_kPa": max(row.standing_kPa for row in rows),
                           "settling_s": math.nan if any(map(math.isnan, settling)) else max(settling),
-                          "oscillating": sum(row["oscillating"] for row in rows),
-                          "rise_ratio": _worst([row["rise_ratio"] for row in rows if row["direction"] == "up"]),
+                          "oscillating": sum(row.oscillating for row in rows),
+                          "rise_ratio": _worst([row.rise_ratio for row in rows if row.direction == "up"]),
                           "missed": sum(map(_missed, rows)), "levels": len(rows)})
     return table
 
@@ -110,16 +115,16 @@ def pull_summary(result) -> list:
     """Per map scale and adaptation: the pull's largest |e| after reaching the reference, first and last pull (kPa)."""
     rows = result["pulls"]
     return [{"map_scale": scale, "adaptation": adaptation,
-             **{f"pull{k}_abs_e_kPa": next(r["pull_abs_e_kPa"] for r in rows if r["map_scale"] == scale
-                                           and r["adaptation"] == adaptation and r["repetition"] == k)
+             **{f"pull{k}_abs_e_kPa": next(r.pull_abs_e_kPa for r in rows if r.map_scale == scale
+                                           and r.adaptation == adaptation and r.repetition == k)
                 for k in (1, standing.REPETITIONS)}}
-            for scale in sorted({r["map_scale"] for r in rows}) for adaptation in (False, True)]
+            for scale in sorted({r.map_scale for r in rows}) for adaptation in (False, True)]
 
 
 def choose(results) -> int:
     """Index of the adopted candidate: fewest misses, then the smallest worst standing error."""
     return min(range(len(results)), key=lambda i: (misses(results[i]),
-                                                  float(np.max([r["standing_kPa"] for r in last(results[i])]))))
+                                                  float(np.max([r.standing_kPa for r in last(results[i])]))))
 
 
 def _cell(value, digits=2):
@@ -138,9 +143,9 @@ class StandingResult:
         """JSON-ready: per candidate the summary, the pull summary, the misses and every row; the adopted index."""
         return {"candidates": self.candidates, "adopted": self.adopted, "targets": TARGETS,
                 "results": [{"summary": summary(r), "pulls": pull_summary(r), "misses": misses(r),
-                             "levels": [{k: (v if isinstance(v, (bool, str)) else float(v)) for k, v in row.items()}
-                                        for row in r["levels"]],
-                             "pull_rows": r["pulls"]} for r in self.results]}
+                             "levels": [{k: (v if isinstance(v, (bool, str)) else float(v))
+                                         for k, v in row.to_dict().items()} for row in r["levels"]],
+                             "pull_rows": [asdict(row) for row in r["pulls"]]} for r in self.results]}
 
     def markdown(self) -> list:
         """Report lines: per candidate the per-speed table and the pull table, the adopted one named."""
