@@ -13,7 +13,7 @@ import numpy as np
 
 from ecuboost.calibration import Calibration
 from ecuboost.metrics import step_metrics
-from ecuboost.tuning.verify import POST_S, PRE_S, RATE_HZ, WARMUP_S, Case, StepRow, plant_parameters
+from ecuboost.tuning.verify import POST_S, PRE_S, RATE_HZ, Case, StepRow, plant_parameters
 
 THROTTLE_PCT = 100.0
 """Throttle of the limit step, as in the verification cases (%)."""
@@ -36,8 +36,9 @@ def limit_run(case: Case):
 
     cal = Calibration.from_dict(case.cal, "physical-limit case")
     N, r1 = case.N_rpm, case.r1_kPa
-    loop = Loop(plant_parameters(case.plant_file, case.overrides), cal, case.p_amb_kPa, case.T_amb_K)
-    loop.run(Schedule.constant(N, THROTTLE_PCT, p_ref_kPa=case.r0_kPa), loop.steps_for(WARMUP_S + PRE_S))
+    c = case.conditions
+    loop = Loop(plant_parameters(case.plant_file, case.overrides), cal, c.p_amb_kPa, c.T_amb_K, c.dt_s)
+    loop.run(Schedule.constant(N, THROTTLE_PCT, p_ref_kPa=case.r0_kPa), loop.steps_for(c.warmup_s + PRE_S))
     probe, ticks = loop.copy(), 0
     full = Schedule.constant(N, THROTTLE_PCT, cal.u_hi)
     while probe.p_ic_kPa < r1 and ticks * cal.Ts < POST_S:

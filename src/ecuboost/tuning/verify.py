@@ -14,9 +14,12 @@ import numpy as np
 
 from ecuboost.calibration import Calibration
 from ecuboost.metrics import StepMetrics, step_metrics
+from ecuboost.plant.conditions import Conditions
 
 WARMUP_S = 15.0
 """Closed-loop time at the initial reference from a plant at rest, not recorded (s); the turbo settles in it."""
+CONDITIONS = Conditions(warmup_s=WARMUP_S)
+"""Ambient, plant step and warm-up of every verification case (standard ambient, 1 ms, WARMUP_S)."""
 PRE_S = 1.0
 """Recorded closed-loop time at the initial reference before the first step (s)."""
 POST_S = 6.0
@@ -49,8 +52,7 @@ class Case:
     ff_error: float = 0.0
     overrides: tuple = ()
     plant_file: str = None
-    p_amb_kPa: float = 101.3
-    T_amb_K: float = 298.0
+    conditions: Conditions = CONDITIONS
     plant: str = NOMINAL
     steps: int = 1
 
@@ -62,7 +64,7 @@ class Case:
     @property
     def sim_s(self):
         """Closed-loop seconds this case simulates (warm-up included) (s)."""
-        return WARMUP_S + PRE_S + self.steps * POST_S
+        return self.conditions.warmup_s + PRE_S + self.steps * POST_S
 
 
 @dataclass(frozen=True)
@@ -124,8 +126,8 @@ def simulate(case: Case) -> dict:
     knots = np.array([0.0] + [PRE_S + k * POST_S for k in range(case.steps)])
     schedule = Schedule(knots, np.array(inputs), np.zeros(len(knots)))
     return simulate_closed_loop(plant_parameters(case.plant_file, case.overrides), cal, schedule,
-                                PRE_S + case.steps * POST_S, RATE_HZ, case.p_amb_kPa, case.T_amb_K,
-                                warmup_s=WARMUP_S)
+                                PRE_S + case.steps * POST_S, RATE_HZ, case.conditions.p_amb_kPa,
+                                case.conditions.T_amb_K, case.conditions.dt_s, case.conditions.warmup_s)
 
 
 TRACE_COLUMNS = ("t", "p_ref", "p_ic", "wg_dc")
