@@ -12,7 +12,8 @@ import cantools
 import pytest
 from cantools.autosar import compute_profile2_crc
 
-from ecuboost.hil.signals import bus_map, native_map_path
+from ecuboost.can.database import native_map_path
+from ecuboost.hil.signals import bus_map
 from ecuboost.can.validation import FrameValidator
 
 pytestmark = pytest.mark.vcan
