@@ -1,5 +1,7 @@
 """Tune studies as data: a Study groups its rows per candidate by key; repeated steps; the physical limit."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -10,12 +12,13 @@ from ecuboost.tuning.study import Key, Rows, Study
 from ecuboost.tuning.sweep import Runner
 
 from calibrations import controller_calibration
+from steprows import step_row
 
 
 def _fake_simulation(case):
     """A picklable stand-in for run_case: one row per step, overshoot from the case's calibration."""
-    return [{"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if k % 2 == 0 else "down",
-             "repetition": k // 2 + 1, "ff_error": case.ff_error, "overshoot_kPa": case.cal["x"] + k}
+    return [step_row(plant=case.plant, N_rpm=case.N_rpm, direction="up" if k % 2 == 0 else "down",
+             repetition=k // 2 + 1, ff_error=case.ff_error, overshoot_kPa=case.cal["x"] + k)
             for k in range(case.steps)]
 
 
@@ -29,7 +32,7 @@ def test_a_study_groups_rows_per_candidate_and_passes_the_baseline_to_its_rule()
 
     def rule(base, rows):
         """Effects: the overshoot change of one key; adopt the candidate with the least."""
-        change = [on.at(4000.0, "down", "slow")["overshoot_kPa"] - base.at(4000.0, "down", "slow")["overshoot_kPa"]
+        change = [on.at(4000.0, "down", "slow").overshoot_kPa - base.at(4000.0, "down", "slow").overshoot_kPa
                   for on in rows]
         return change, int(np.argmin(change))
 
@@ -38,8 +41,8 @@ def test_a_study_groups_rows_per_candidate_and_passes_the_baseline_to_its_rule()
                        simulate=_fake_simulation).run(runner)
     assert [len(rows) for rows in result.rows] == [8, 8, 8]
     assert result.effects == [-2.0, -4.0, -3.0] and result.adopted == 1 and result.chosen == 1.0
-    assert result.chosen_rows().at(3000.0, "down", "slow")["overshoot_kPa"] == 2.0
-    assert result.rows[2][Key("slow", 3000.0, "up")]["overshoot_kPa"] == 2.0
+    assert result.chosen_rows().at(3000.0, "down", "slow").overshoot_kPa == 2.0
+    assert result.rows[2][Key("slow", 3000.0, "up")].overshoot_kPa == 2.0
     assert len(result.all_rows()) == 24 and len(result.rows[0].select(plant="slow", direction="up")) == 2
 
 
@@ -47,7 +50,7 @@ def test_a_study_groups_rows_per_candidate_and_passes_the_baseline_to_its_rule()
 def tuned():
     """One tuned speed (3500 rpm) on the shipped plant and its calibration dict at λ = 1.3 s."""
     speed = pipeline.tune_speed(SimRig(verify.plant_parameters()), 3500.0)
-    return speed, pipeline.calibration_dict(controller_calibration(), [speed], 1.3, SCHEDULE_OFF, "test", 8.0)
+    return speed, pipeline.calibration_dict(controller_calibration(), [speed], 1.3, SCHEDULE_OFF, "test", i_band_kPa=8.0)
 
 
 def test_repeated_steps_give_one_row_per_step_and_the_first_is_the_single_step(tuned):
@@ -55,9 +58,9 @@ def test_repeated_steps_give_one_row_per_step_and_the_first_is_the_single_step(t
     single, = verify.run_case(verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal))
     up, down = verify.run_case(verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal, steps=2))
     assert up == single
-    assert (down["direction"], down["repetition"], down["r0_kPa"], down["r1_kPa"]) == (
+    assert (down.direction, down.repetition, down.r0_kPa, down.r1_kPa) == (
         "down", 1, speed.r1_kPa, speed.r0_kPa)
-    assert np.isfinite(down["rise_s"]) and down["iae_kPa_s"] > 0
+    assert np.isfinite(down.rise_s) and down.iae_kPa_s > 0
 
 
 def test_the_physical_limit_holds_u_hi_until_the_reference_then_the_feedforward(tuned):
@@ -80,13 +83,13 @@ def test_no_controller_rises_faster_than_the_physical_limit(tuned):
     base = controller_calibration()
     limit_row = None
     for lam_s, band in ((0.5, None), (1.3, 8.0), (3.0, None)):
-        cal = pipeline.calibration_dict(base, [speed], lam_s, SCHEDULE_OFF, "test", band)
+        cal = pipeline.calibration_dict(base, [speed], lam_s, SCHEDULE_OFF, "test", i_band_kPa=band)
         case = verify.Case(3500.0, speed.r0_kPa, speed.r1_kPa, cal)
         limit_row = limit_row or limit.limit_case(case)[0]
         own, = verify.run_case(case)
-        assert own["rise_s"] >= limit_row["rise_s"] - 1.0 / verify.RATE_HZ
+        assert own.rise_s >= limit_row.rise_s - 1.0 / verify.RATE_HZ
     ratios = limit.rise_ratios(Rows([limit_row]), Rows([own]))
-    assert ratios == {3500.0: pytest.approx(own["rise_s"] / limit_row["rise_s"])}
+    assert ratios == {3500.0: pytest.approx(own.rise_s / limit_row.rise_s)}
 
 
 class _CountingRunner:
@@ -116,9 +119,9 @@ def _fake_adaptation(case):
             overshoot = 1.0 + 10.0 * abs(e) / rate + 0.1 * (case.cal["pid"].get("i_band_kPa") == 10.0)
             settling = exact if e == 0.0 else exact + 2.5 * abs(e) / rate
             ringing = band == 4.0 and rate == 2.0 and e == 0.05
-        rows.append({"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if k % 2 == 0 else "down",
-                     "repetition": rep, "ff_error": case.ff_error, "overshoot_kPa": overshoot, "rise_s": 0.3,
-                     "settling_s": settling, "oscillating": ringing, "iae_kPa_s": overshoot})
+        rows.append(step_row(plant=case.plant, N_rpm=case.N_rpm, direction="up" if k % 2 == 0 else "down",
+                     repetition=rep, ff_error=case.ff_error, overshoot_kPa=overshoot, rise_s=0.3,
+                     settling_s=settling, oscillating=ringing, iae_kPa_s=overshoot))
     return rows
 
 
@@ -136,13 +139,13 @@ def test_the_adaptation_study_skips_only_runs_that_cannot_change_its_choice(tune
     assert full.adopted is not None and lazy.adopted == full.adopted
     assert lazy.chosen == {"feedforward_adaptation": {"enabled": True, "rate_per_s": 2.0, "band_kPa": 2.0,
                                                       "limit_pct": 15.0}, "i_band_kPa": 8.0}
-    run_in_full = [i for i, e in enumerate(lazy.effects) if e["met_all"] is not None]
+    run_in_full = [i for i, e in enumerate(lazy.effects) if e.met_all is not None]
     assert lazy.adopted in run_in_full and len(run_in_full) < len(full.candidates)
     for i, (a, b) in enumerate(zip(full.effects, lazy.effects)):
-        not_run = () if i in run_in_full else rules.ALL_ERRORS_EFFECTS + (rules.TARGET_EFFECTS if a["exact_degraded"]
+        not_run = () if i in run_in_full else rules.ALL_ERRORS_EFFECTS + (rules.TARGET_EFFECTS if a.exact_degraded
                                                                            else ())
-        assert b == {**a, **dict.fromkeys(not_run)}
-    assert sum(e["met"] is None for e in lazy.effects) == 4         # rate 0.25/s spoils the exact feedforward
+        assert b == replace(a, **dict.fromkeys(not_run))
+    assert sum(e.met is None for e in lazy.effects) == 4         # rate 0.25/s spoils the exact feedforward
     assert lazy.rows[lazy.adopted].rows == full.rows[full.adopted].rows
     assert lazy_runner.cases < full_runner.cases
 
@@ -154,9 +157,9 @@ def _fake_schedule(case):
     symmetric = beta == neg and beta > 1.0
     overshoot = 2.0 + (3.0 if symmetric and case.plant == verify.NOMINAL and beta > 20.0 else 0.0)
     overshoot += 1.0 if symmetric and case.plant != verify.NOMINAL else 0.0
-    return [{"plant": case.plant, "N_rpm": case.N_rpm, "direction": "up" if case.r1_kPa > case.r0_kPa else "down",
-             "repetition": 1, "ff_error": 0.0, "overshoot_kPa": overshoot, "rise_s": 0.5 / max(beta, 1.0) ** 0.1,
-             "settling_s": 1.0, "oscillating": beta == 28.0 and not symmetric and case.plant == "p_ic sensor lag 50 ms"}]
+    return [step_row(plant=case.plant, N_rpm=case.N_rpm, direction="up" if case.r1_kPa > case.r0_kPa else "down",
+             repetition=1, ff_error=0.0, overshoot_kPa=overshoot, rise_s=0.5 / max(beta, 1.0) ** 0.1,
+             settling_s=1.0, oscillating=beta == 28.0 and not symmetric and case.plant == "p_ic sensor lag 50 ms")]
 
 
 def test_the_schedule_study_skips_only_runs_that_cannot_change_its_choice(tuned):
@@ -171,12 +174,12 @@ def test_the_schedule_study_skips_only_runs_that_cannot_change_its_choice(tuned)
     lazy = studies.run_schedule_study(design, settings, off, lazy_runner)
     assert full.adopted is not None and lazy.adopted == full.adopted
     assert not lazy.chosen["kp_beta"] == lazy.chosen["kp_beta_neg"] and lazy.chosen["kp_beta"] != 28.0
-    nominal_only = [b["rise_gain"] is None for b in lazy.effects]
+    nominal_only = [b.rise_gain is None for b in lazy.effects]
     assert any(nominal_only) and not all(nominal_only)
     for a, b, skipped in zip(full.effects, lazy.effects, nominal_only):
         if skipped:      # the nominal plant rules it out: its cost there bounds the one over every plant
-            assert rules.schedule_ruled_out(b) and b["overshoot_cost_kPa"] <= a["overshoot_cost_kPa"]
-            assert b == {**a, **dict.fromkeys(rules.ALL_PLANTS_EFFECTS), "overshoot_cost_kPa": b["overshoot_cost_kPa"]}
+            assert rules.schedule_ruled_out(b) and b.overshoot_cost_kPa <= a.overshoot_cost_kPa
+            assert b == replace(a, **dict.fromkeys(rules.ALL_PLANTS_EFFECTS), overshoot_cost_kPa=b.overshoot_cost_kPa)
         else:
             assert b == a
     assert lazy.rows[lazy.adopted].rows == full.rows[full.adopted].rows

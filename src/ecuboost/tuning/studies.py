@@ -47,6 +47,14 @@ def band_text(band) -> str:
     return f"{common:g} kPa" + (f" ({', '.join(others)})" if others else "")
 
 
+def adaptation_text(adaptation, short=False) -> str:
+    """Text of a [feedforward_adaptation] table: "off" (None or disabled), else its rate (1/s), band (kPa), limit (%)."""
+    if not (adaptation or {}).get("enabled"):
+        return "off"
+    rate = f"rate {adaptation['rate_per_s']:g}/s"
+    return rate if short else f"{rate}, band {adaptation['band_kPa']:g} kPa, limit {adaptation['limit_pct']:g} %"
+
+
 @dataclass(frozen=True)
 class Settings:
     """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa, a
@@ -63,20 +71,34 @@ class Settings:
         """These settings with ``changes`` (field = value)."""
         return replace(self, **changes)
 
+    @property
+    def kp_beta_neg(self) -> float:
+        """The Kp schedule's factor for negative errors (kp_beta when the schedule has none)."""
+        return self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
+
+    def summary(self) -> str:
+        """The settings in one line, as the report states them: λ (s), Kp schedule, integrator band, adaptation."""
+        s = self.schedule
+        return (f"λ = {self.lam_s:g} s; Kp schedule e1 = {s['e1']:g} kPa, e2 = {s['e2']:g} kPa, "
+                f"kp_beta = {s['kp_beta']:g}, kp_beta_neg = {self.kp_beta_neg:g}; integrator band "
+                f"{band_text(self.i_band_kPa)}; feedforward adaptation {adaptation_text(self.adaptation)}")
+
+    def brief(self) -> str:
+        """The settings in the tune's closing line: λ (s), integrator band, kp_beta up / down, adaptation rate."""
+        return (f"lambda {self.lam_s:g} s; integrator band {band_text(self.i_band_kPa)}; kp_beta "
+                f"{self.schedule['kp_beta']:g} / {self.kp_beta_neg:g}; feedforward adaptation "
+                f"{adaptation_text(self.adaptation, short=True)}")
+
     def notes(self, speeds):
         """Provenance text for the calibration's ``notes``."""
         band = band_text(self.i_band_kPa) if self.integral is None else "none ([integral] on the predicted error)"
-        beta_neg = self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
-        adapt = "off" if not (self.adaptation or {}).get("enabled") else (f"rate {self.adaptation['rate_per_s']:g}/s, band "
-                                                      f"{self.adaptation['band_kPa']:g} kPa, limit "
-                                                      f"{self.adaptation['limit_pct']:g} %")
         integral = "" if self.integral is None else (f"; [integral] Ki x{self.integral['ki_beta']:g} beyond "
                                                      f"{self.integral['ki_e2_kPa']:g} kPa, bound "
                                                      f"{self.integral['limit_rel']:g} u_ff + {self.integral['limit_pct']:g} %")
         return (f"ecuboost tune: IMC-PID (eq. 3.3) at lambda = {self.lam_s:g} s from duty steps at "
                 f"{', '.join(f'{r.N_rpm:.0f}' for r in speeds)} rpm; Kp schedule kp_beta = "
-                f"{self.schedule['kp_beta']:g}, kp_beta_neg = {beta_neg:g}; integrator band {band}; "
-                f"feedforward adaptation {adapt}{integral}")
+                f"{self.schedule['kp_beta']:g}, kp_beta_neg = {self.kp_beta_neg:g}; integrator band {band}; "
+                f"feedforward adaptation {adaptation_text(self.adaptation)}{integral}")
 
 
 @dataclass(frozen=True)
@@ -90,8 +112,8 @@ class Design:
     def calibration(self, settings: Settings) -> dict:
         """The calibration dict (file layout) of ``settings`` for the tuned speeds."""
         return pipeline.calibration_dict(self.base, self.speeds, settings.lam_s, settings.schedule,
-                                         settings.notes(self.speeds), settings.i_band_kPa, settings.adaptation,
-                                         settings.integral)
+                                         settings.notes(self.speeds), i_band_kPa=settings.i_band_kPa,
+                                         adaptation=settings.adaptation, integral=settings.integral)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
         """Verification cases of ``settings`` on ``plants`` (name → overrides; default nominal), verify.speed_cases options."""
@@ -240,7 +262,7 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
         more = Study("adaptation", [candidates[i] for i in indices],
                      [_error_cases(design, _adapted(settings, candidates[i]), errors) for i in indices]).run(runner)
         for i, extra in zip(indices, more.rows):
-            result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row["ff_error"]))
+            result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row.ff_error))
             result.effects[i] = effect(baseline, result.rows[i])
 
     def target(off, rows):
@@ -253,19 +275,19 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
 
     result.effects = [None] * len(candidates)
     extend(range(len(candidates)), [0.0], rules.exact_effect)
-    extend([i for i, e in enumerate(result.effects) if e["exact_degraded"] == 0], TARGET_FF_ERRORS, target)
+    extend([i for i, e in enumerate(result.effects) if e.exact_degraded == 0], TARGET_FF_ERRORS, target)
     rest = [err for err in FF_ERRORS if err != 0.0 and err not in TARGET_FF_ERRORS]
-    for met in sorted({e["met"] for e in result.effects if e["met"] is not None}, reverse=True):
-        group = [i for i, e in enumerate(result.effects) if e["met"] == met]
+    for met in sorted({e.met for e in result.effects if e.met is not None}, reverse=True):
+        group = [i for i, e in enumerate(result.effects) if e.met == met]
         extend(group, rest, full)
         chosen = rules.choose_adaptation([result.effects[i] for i in group])
         if chosen is not None:
             result.adopted = group[chosen]
             return result
     shown = rules.shown_adaptation(result.effects)
-    if result.effects[shown]["met"] is None:
+    if result.effects[shown].met is None:
         extend([shown], TARGET_FF_ERRORS, target)
-    if result.effects[shown]["met_all"] is None:
+    if result.effects[shown].met_all is None:
         extend([shown], rest, full)
     return result
 
@@ -277,7 +299,7 @@ def _speed_band_rule(baseline, rows):
     for k in range(0, len(rows), 2):
         on, off = rows[k], rows[k + 1]
         effect = {N: rules.speed_effect(on, off, N, REPETITIONS, TARGET_FF_ERRORS)
-                  for N in sorted({row["N_rpm"] for row in on})}
+                  for N in sorted({row.N_rpm for row in on})}
         effects += [effect, None]
         for N, e in effect.items():
             if rules.speed_ok(e):
@@ -305,7 +327,7 @@ def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner)
     more = Study("speed_band", [candidates[i] for _, i in pairs],
                  [_error_cases(design, _adapted(settings, candidates[i]), rest, [N]) for N, i in pairs]).run(runner)
     for (N, i), extra in zip(pairs, more.rows):
-        result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row["ff_error"]))
+        result.rows[i] = Rows(sorted([*result.rows[i], *extra], key=lambda row: row.ff_error))
     return result
 
 
@@ -318,5 +340,5 @@ def per_speed_band(design: Design, band, result) -> dict:
 def with_speeds(rows, result, index_of) -> Rows:
     """``rows`` with each speed adopted in ``result`` taken from its candidate ``index_of(k)`` (k: the adopted one)."""
     replaced = {N: result.rows[index_of(k)].select(N_rpm=N) for N, k in result.adopted.items()}
-    return Rows([row for row in rows if row["N_rpm"] not in replaced]
+    return Rows([row for row in rows if row.N_rpm not in replaced]
                 + [row for part in replaced.values() for row in part])

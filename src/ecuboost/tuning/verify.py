@@ -8,15 +8,18 @@ row per step. Studies (:mod:`ecuboost.tuning.study`) build lists of cases and ru
 """
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ecuboost.calibration import Calibration
-from ecuboost.metrics import step_metrics
+from ecuboost.metrics import StepMetrics, step_metrics
+from ecuboost.plant.conditions import Conditions
 
 WARMUP_S = 15.0
 """Closed-loop time at the initial reference from a plant at rest, not recorded (s); the turbo settles in it."""
+CONDITIONS = Conditions(warmup_s=WARMUP_S)
+"""Ambient, plant step and warm-up of every verification case (standard ambient, 1 ms, WARMUP_S)."""
 PRE_S = 1.0
 """Recorded closed-loop time at the initial reference before the first step (s)."""
 POST_S = 6.0
@@ -49,9 +52,7 @@ class Case:
     ff_error: float = 0.0
     overrides: tuple = ()
     plant_file: str = None
-    label: dict = field(default_factory=dict)
-    p_amb_kPa: float = 101.3
-    T_amb_K: float = 298.0
+    conditions: Conditions = CONDITIONS
     plant: str = NOMINAL
     steps: int = 1
 
@@ -63,7 +64,36 @@ class Case:
     @property
     def sim_s(self):
         """Closed-loop seconds this case simulates (warm-up included) (s)."""
-        return WARMUP_S + PRE_S + self.steps * POST_S
+        return self.conditions.warmup_s + PRE_S + self.steps * POST_S
+
+
+@dataclass(frozen=True)
+class StepRow(StepMetrics):
+    """One reference step of a case: its metrics, and where it ran: plant, speed (rpm), levels (kPa), FF error,
+    direction, repetition."""
+
+    plant: str
+    N_rpm: float
+    r0_kPa: float
+    r1_kPa: float
+    ff_error: float
+    direction: str
+    repetition: int
+
+    WHERE = ("plant", "N_rpm", "r0_kPa", "r1_kPa", "ff_error", "direction", "repetition")
+    """The fields that say where the step ran, first in a table."""
+
+    @classmethod
+    def of(cls, case: "Case", r0_kPa, r1_kPa, repetition, metrics: StepMetrics, **extra) -> "StepRow":
+        """The row of the step ``r0_kPa`` → ``r1_kPa`` (kPa) of ``case`` with ``metrics`` (``extra``: subclass fields)."""
+        return cls(**asdict(metrics), plant=case.plant, N_rpm=case.N_rpm, r0_kPa=r0_kPa, r1_kPa=r1_kPa,
+                   ff_error=case.ff_error, direction="up" if r1_kPa > r0_kPa else "down", repetition=repetition,
+                   **extra)
+
+    def to_dict(self, *middle) -> dict:
+        """The row as a plain dict: the WHERE fields, the ``middle`` ones, then the metrics."""
+        row = asdict(self)
+        return {**{name: row[name] for name in (*self.WHERE, *middle)}, **row}
 
 
 def scaled_feedforward(cal: dict, r0_kPa, error) -> dict:
@@ -96,27 +126,38 @@ def simulate(case: Case) -> dict:
     knots = np.array([0.0] + [PRE_S + k * POST_S for k in range(case.steps)])
     schedule = Schedule(knots, np.array(inputs), np.zeros(len(knots)))
     return simulate_closed_loop(plant_parameters(case.plant_file, case.overrides), cal, schedule,
-                                PRE_S + case.steps * POST_S, RATE_HZ, case.p_amb_kPa, case.T_amb_K,
-                                warmup_s=WARMUP_S)
+                                PRE_S + case.steps * POST_S, RATE_HZ, case.conditions.p_amb_kPa,
+                                case.conditions.T_amb_K, case.conditions.dt_s, case.conditions.warmup_s)
 
 
-def run_case(case: Case) -> list:
-    """Run one case; return per reference step its label, plant, speed, step, direction, repetition and metrics."""
-    run = simulate(case)
+TRACE_COLUMNS = ("t", "p_ref", "p_ic", "wg_dc")
+"""Columns of a closed-loop run the report plots (s, kPa, kPa, %)."""
+
+
+def step_rows(case: Case, run) -> list:
+    """Per reference step of ``case`` its StepRow, from the closed-loop ``run`` (simulate's columns)."""
     levels = case.levels_kPa
     rows = []
     for k in range(case.steps):
         start, end = round((PRE_S + k * POST_S) * RATE_HZ), round((PRE_S + (k + 1) * POST_S) * RATE_HZ)
         t_step = PRE_S if k == 0 else float(run["t"][start])
         metrics = step_metrics(run["t"][:end + 1], run["p_ic"][:end + 1], t_step, levels[k], levels[k + 1])
-        rows.append({**case.label, "plant": case.plant, "N_rpm": case.N_rpm, "r0_kPa": levels[k],
-                     "r1_kPa": levels[k + 1], "ff_error": case.ff_error,
-                     "direction": "up" if levels[k + 1] > levels[k] else "down", "repetition": k // 2 + 1,
-                     **metrics.to_dict()})
+        rows.append(StepRow.of(case, levels[k], levels[k + 1], k // 2 + 1, metrics))
     return rows
 
 
-def speed_cases(results, cal, plant_file=None, ff_error=0.0, plants=None, directions=DIRECTIONS, steps=1):
+def run_case(case: Case) -> list:
+    """Run one case; return its StepRow per reference step."""
+    return step_rows(case, simulate(case))
+
+
+def run_traced(case: Case) -> tuple:
+    """Run one case; return its StepRows and the TRACE_COLUMNS of the run (for the report's figures)."""
+    run = simulate(case)
+    return step_rows(case, run), {name: run[name] for name in TRACE_COLUMNS}
+
+
+def speed_cases(results, cal, plant_file=None, *, ff_error=0.0, plants=None, directions=DIRECTIONS, steps=1):
     """Cases per plant (name → overrides; default nominal) and speed result: the step up ("up") and down ("down")."""
     cases = []
     for plant, overrides in (plants or {NOMINAL: ()}).items():
