@@ -123,7 +123,7 @@ class _Lines:
 
 
 def test_tune_on_sigterm_takes_its_sweep_workers_with_it(tmp_path):
-    process = _start(["tune", "--speeds", "3000,4000", "--workers", "2", "-o", tmp_path / "cal.toml"])
+    process = _start(["tune", "--speeds", "3000,4000", "--exhaustive", "--workers", "2", "-o", tmp_path / "cal.toml"])
     lines = _Lines(process)
     _wait_for(lambda: lines.seen("lambda study:") and len(_children(process.pid)) >= 2, process, timeout_s=600)
     workers = _children(process.pid)  # the sweep's workers, computing the lambda study now
