@@ -30,7 +30,7 @@ def test_baseline_recovers_a_second_order_process_with_dead_time():
     u = 40.0 + 20.0 * (np.floor(t / 2.5) % 2)
     K, zeta, T, delay = 0.8, 0.7, 0.3, 0.1
     du = np.diff(np.concatenate([[u[0]], u]))
-    y = 150.0 + sum(model.step_response(t - t[k], K, zeta, T, delay, du[k]) for k in np.flatnonzero(du))
+    y = 150.0 + sum(model.step_response(t - t[k], K, zeta, T, delay_s=delay, du=du[k]) for k in np.flatnonzero(du))
     data = prepare({"t": t, "N": np.full(t.size, 3000.0), "wg_dc": u, "p_ic": y + 0.1 * rng.standard_normal(t.size)},
                    "process")
     fitted = Baseline(data, data.valid).describe()[0]
