@@ -206,6 +206,15 @@ def write_human(analysis, report, directory):
     import matplotlib.pyplot as plt
 
     directory = output_dir(directory)
+    lines = summary_lines(report) + feedforward_section(feedforward_table(report), directory, plt)
+    for name, sub in analysis.submodels.items():
+        plot_submodel(plt, analysis, report, name, sub, directory / f"{name}.png")
+        lines += ["", f"## Submodel {name} ({sub.signal})", "", f"![{name}]({name}.png)"]
+    write_text(directory / "report.md", "\n".join(lines) + "\n")
+
+
+def summary_lines(report) -> list:
+    """The report's markdown lines from its title to the unexplained residuals (figures in kPa, %, as reported)."""
     lines = [f"# Model discrepancy analysis: {report['source']}", "",
              f"{report['samples']} samples at {report['sample_rate_hz']:.4g} Hz; held-out figures by "
              f"{report['validation']}.", ""]
@@ -237,47 +246,55 @@ def write_human(analysis, report, directory):
     lines += ["", "## Unexplained", ""]
     lines += [f"- {u['signal']}: residual not white (Ljung-Box p={u['ljung_box_p']:.2g}), dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}" for u in report["unexplained"]] or ["- nothing: residuals are white"]
-    table = feedforward_table(report)
-    if table:
-        lines += ["", "## Feedforward corrections", "", "![feedforward](feedforward.png)", "",
-                  "| N (rpm) | p_ref (kPa) | correction (% duty) | 95 % interval (±) | samples (s) | status |",
-                  "|---|---|---|---|---|---|"]
-        lines += [f"| {N:.0f} | {p:.0f} | {c:+.2f} | {ci:.2f} | {n:.1f} | {note} |" for N, p, c, ci, n, note in table]
-        fig, ax = plt.subplots(figsize=(8, 4))
-        for p_ref in sorted({row[1] for row in table}):
-            rows = [r for r in table if r[1] == p_ref]
-            ax.errorbar([r[0] for r in rows], [r[2] for r in rows], yerr=[r[3] for r in rows], marker="o", capsize=3,
-                        label=f"p_ref {p_ref:.0f} kPa")
-        ax.axhline(0.0, color="k", lw=0.5)
-        ax.set_xlabel("N (rpm)")
-        ax.set_ylabel("feedforward correction (% duty)")
-        ax.legend(loc="best")
-        fig.tight_layout()
-        save_figure(fig, directory / "feedforward.png", dpi=90)
-        plt.close(fig)
-    for name, sub in analysis.submodels.items():
-        t = sub.data["t"]
-        fig, axes = plt.subplots(3, 1, figsize=(10, 8))
-        nominal, extended = sub.predict(analysis.fitted), sub.predict(analysis.extended)
-        axes[0].plot(*envelope(t, sub.data[sub.signal]), lw=0.6, label="measured")
-        axes[0].plot(*envelope(t, nominal), lw=0.8, label="nominal")
-        axes[0].plot(*envelope(t, extended), lw=0.8, label="extended")
-        axes[0].set_ylabel(sub.signal)
-        axes[0].legend(loc="upper right")
-        axes[1].plot(*envelope(t, sub.data[sub.signal] - nominal), lw=0.5, label="nominal")
-        axes[1].plot(*envelope(t, sub.data[sub.signal] - extended), lw=0.5, label="extended")
-        axes[1].set_ylabel("residual")
-        axes[1].set_xlabel("t (s)")
-        axes[1].legend(loc="upper right")
-        first = sub.inputs[0]
-        for label, key in (("nominal", "before"), ("extended", "after")):
-            curve = report["residuals"][name][key]["against_input"][first]
-            axes[2].plot(curve["x"], curve["mean"], marker="o", label=label)
-        axes[2].set_xlabel(f"{first} (decile centres)")
-        axes[2].set_ylabel("mean residual")
-        axes[2].legend(loc="upper right")
-        fig.tight_layout()
-        save_figure(fig, directory / f"{name}.png", dpi=90)
-        plt.close(fig)
-        lines += ["", f"## Submodel {name} ({sub.signal})", "", f"![{name}]({name}.png)"]
-    write_text(directory / "report.md", "\n".join(lines) + "\n")
+    return lines
+
+
+def feedforward_section(table, directory, plt) -> list:
+    """The feedforward corrections' markdown lines (% duty per node) and their plot feedforward.png; none without."""
+    if not table:
+        return []
+    lines = ["", "## Feedforward corrections", "", "![feedforward](feedforward.png)", "",
+              "| N (rpm) | p_ref (kPa) | correction (% duty) | 95 % interval (±) | samples (s) | status |",
+              "|---|---|---|---|---|---|"]
+    lines += [f"| {N:.0f} | {p:.0f} | {c:+.2f} | {ci:.2f} | {n:.1f} | {note} |" for N, p, c, ci, n, note in table]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for p_ref in sorted({row[1] for row in table}):
+        rows = [r for r in table if r[1] == p_ref]
+        ax.errorbar([r[0] for r in rows], [r[2] for r in rows], yerr=[r[3] for r in rows], marker="o", capsize=3,
+                    label=f"p_ref {p_ref:.0f} kPa")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("N (rpm)")
+    ax.set_ylabel("feedforward correction (% duty)")
+    ax.legend(loc="best")
+    fig.tight_layout()
+    save_figure(fig, directory / "feedforward.png", dpi=90)
+    plt.close(fig)
+    return lines
+
+
+def plot_submodel(plt, analysis, report, name, sub, path):
+    """Plot one submodel's output, measured against the nominal and extended models, its residuals, and the mean
+    residual over its first input's deciles, to PNG ``path``."""
+    t = sub.data["t"]
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8))
+    nominal, extended = sub.predict(analysis.fitted), sub.predict(analysis.extended)
+    axes[0].plot(*envelope(t, sub.data[sub.signal]), lw=0.6, label="measured")
+    axes[0].plot(*envelope(t, nominal), lw=0.8, label="nominal")
+    axes[0].plot(*envelope(t, extended), lw=0.8, label="extended")
+    axes[0].set_ylabel(sub.signal)
+    axes[0].legend(loc="upper right")
+    axes[1].plot(*envelope(t, sub.data[sub.signal] - nominal), lw=0.5, label="nominal")
+    axes[1].plot(*envelope(t, sub.data[sub.signal] - extended), lw=0.5, label="extended")
+    axes[1].set_ylabel("residual")
+    axes[1].set_xlabel("t (s)")
+    axes[1].legend(loc="upper right")
+    first = sub.inputs[0]
+    for label, key in (("nominal", "before"), ("extended", "after")):
+        curve = report["residuals"][name][key]["against_input"][first]
+        axes[2].plot(curve["x"], curve["mean"], marker="o", label=label)
+    axes[2].set_xlabel(f"{first} (decile centres)")
+    axes[2].set_ylabel("mean residual")
+    axes[2].legend(loc="upper right")
+    fig.tight_layout()
+    save_figure(fig, path, dpi=90)
+    plt.close(fig)
