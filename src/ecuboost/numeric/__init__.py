@@ -1,11 +1,6 @@
-"""The numeric core: the compile decorator, table interpolation and one kernel per thesis equation.
+"""Numeric core: one compiled kernel per thesis equation, plus table look-up; numpy/numba/scipy only.
 
-``compiled`` (the ``kernel`` decorator and its cache key), ``tables`` (clamped 1-D/2-D look-up),
-``actuator`` (eq. 2.1, 2.4, 2.5, hysteresis), ``restriction`` (eq. 2.2, 2.3, section 2.4.1),
-``dynamics`` (section 2.6: first-order lag, position dynamics, transport delay), ``sensors``
-(pulsation frequency, aliasing, the 2 Hz low-pass). Units: kPa, %, rpm, K, kg/s, s.
-Everything here imports only numpy, numba and scipy; the plant, the controller, the analysis and
-the tests all call these functions, so each equation exists once (docs/architecture.md).
+Units: kPa, %, rpm, K, kg/s, s.
 """
 
 from ecuboost.numeric.actuator import (

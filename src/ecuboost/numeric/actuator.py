@@ -1,10 +1,6 @@
-"""Wastegate actuator submodels of thesis chapter 2: duty cycle -> actuator pressure -> wastegate position.
+"""Duty (%) -> actuator pressure (kPa) -> wastegate position (%), thesis chapter 2.
 
-Every function is a scalar ``numba.njit`` function usable from Python and from compiled code.
-Units: pressures kPa, duty cycle and position %, engine speed rpm.
-
-Convention (thesis 2.4.1): duty 0 feeds p_ac to the actuator (wastegate pushed open),
-duty 100 feeds p_bc (wastegate held closed by its spring).
+Duty 0 feeds p_ac (open), 100 feeds p_bc (closed), section 2.4.1.
 """
 
 
@@ -19,14 +15,14 @@ SHAPES = {"linear": SHAPE_LINEAR, "quadratic": SHAPE_QUADRATIC, "quadratic_plate
 
 @kernel
 def position_from_pressure(p_wg_kPa, k_pct_per_kPa, p0_kPa):
-    """Wastegate position (%) from actuator pressure (kPa), eq. 2.1, saturated to [0, 100]."""
+    """Position (%) from actuator pressure (kPa), eq. 2.1, in [0, 100]."""
     pos = k_pct_per_kPa * (p_wg_kPa - p0_kPa)
     return min(max(pos, 0.0), 100.0)
 
 
 @kernel
 def pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct):
-    """Actuator pressure (kPa) from duty (%) by linear interpolation between p_ac and p_bc, eq. 2.4."""
+    """Actuator pressure (kPa) from duty (%), linear, eq. 2.4."""
     if wg_dc_pct <= u_min_pct:
         return p_ac_kPa
     if wg_dc_pct >= u_max_pct:
@@ -37,7 +33,7 @@ def pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct):
 
 @kernel
 def quadratic_coefficients(p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
-    """Coefficients (a kPa/%^2, b kPa/%, c kPa) of eq. 2.5 meeting the three conditions of section 2.4.3."""
+    """(a kPa/%^2, b kPa/%, c kPa) of eq. 2.5, section 2.4.3."""
     span = u_max_pct - u_min_pct
     dp = p_ac_kPa - p_bc_kPa
     a = 2.0 * (1.0 - 2.0 * alpha) * dp / (span * span)
@@ -48,7 +44,7 @@ def quadratic_coefficients(p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
 
 @kernel
 def pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha):
-    """Actuator pressure (kPa) from duty (%) by the second degree polynomial model, eq. 2.5."""
+    """Actuator pressure (kPa) from duty (%), eq. 2.5."""
     if wg_dc_pct <= u_min_pct:
         return p_ac_kPa
     if wg_dc_pct >= u_max_pct:
@@ -59,13 +55,13 @@ def pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alph
 
 @kernel
 def pressure_plateau(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
-    """Actuator pressure (kPa): eq. 2.5 held at p_ac up to u_min + plateau (%), the flat top noted in 2.4.3."""
+    """Eq. 2.5 held at p_ac to u_min + plateau (%), 2.4.3."""
     return pressure_quadratic(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct + plateau_pct, u_max_pct, alpha)
 
 
 @kernel
 def actuator_pressure(shape, wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct, alpha, plateau_pct):
-    """Actuator pressure (kPa) from duty (%) with the map shape code SHAPE_* (eq. 2.4 or 2.5)."""
+    """Actuator pressure (kPa) from duty (%), shape SHAPE_*."""
     if shape == SHAPE_LINEAR:
         return pressure_linear(wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct)
     if shape == SHAPE_PLATEAU:
@@ -75,7 +71,7 @@ def actuator_pressure(shape, wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct
 
 @kernel
 def hysteresis(wg_dc_pct, held_pct, width_pct):
-    """Duty (%) seen by the solenoid through a play of total width (%) around the held value (%)."""
+    """Duty (%) through a play of width (%) around held (%)."""
     half = 0.5 * width_pct
     if wg_dc_pct > held_pct + half:
         return wg_dc_pct - half

@@ -1,11 +1,6 @@
-"""A numba cache key that covers every source a compiled function calls, not only its own file.
+"""numba cache keyed by a function's file and every ecuboost module it imports.
 
-numba keys a cached function by the hash of its own source file, so an edit in a function of
-another module that it calls (and numba inlines) would load stale machine code. For functions in
-the ecuboost package the key here is the hash of the function's file together with every ecuboost
-module that file imports, directly or through other ecuboost modules (found by parsing their
-``import`` statements). :func:`closure_cached` builds dispatchers whose cache uses this key; numba's
-own locator list is left as it is, so nothing changes for any other function.
+numba hashes only the function's own file: an edited inlined callee would load stale code.
 """
 
 import ast
@@ -25,14 +20,13 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 
 
 def module_file(name):
-    """Return the source file of the ecuboost module ``name`` (dotted), or None if it is not one."""
+    """Source file of dotted ecuboost module ``name``, or None."""
     return _module_file_under(PACKAGE_ROOT, name)
 
 
 @functools.lru_cache(maxsize=None)
 def _module_file_under(root, name):
-    """module_file of ``name`` in the package directory ``root`` (looked up once per process: every kernel's
-    closure walk asks for the same modules)."""
+    """module_file under package directory ``root``, cached."""
     parts = name.split(".")
     if parts[0] != root.name:
         return None
@@ -44,14 +38,14 @@ def _module_file_under(root, name):
 
 
 def imported_modules(path):
-    """Return the dotted names of the ecuboost modules the source file ``path`` imports."""
+    """Dotted ecuboost modules that ``path`` imports."""
     status = Path(path).stat()
     return _imports_at(Path(path), (status.st_mtime_ns, status.st_size))
 
 
 @functools.lru_cache(maxsize=None)
 def _imports_at(path, stamp):
-    """imported_modules of ``path`` as its source is at ``stamp`` ((mtime, size): parsed once per version)."""
+    """imported_modules of ``path`` at stamp (mtime, size)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     names = set()
     for node in ast.walk(tree):
@@ -64,7 +58,7 @@ def _imports_at(path, stamp):
 
 
 def source_closure(path):
-    """Return the sorted source files of ``path`` and every ecuboost module it reaches by imports."""
+    """Sorted files of ``path`` and all ecuboost modules it reaches."""
     seen, todo = set(), [Path(path).resolve()]
     while todo:
         current = todo.pop()
@@ -82,7 +76,7 @@ def source_closure(path):
 
 @functools.lru_cache(maxsize=None)
 def closure_digest(path, stamps):
-    """Return the sha256 digest over the sources in the closure of ``path`` (stamps: their (mtime, size))."""
+    """sha256 over the closure of ``path``; ``stamps`` key the lru cache."""
     digest = hashlib.sha256()
     for source in source_closure(path):
         digest.update(str(source.relative_to(PACKAGE_ROOT)).encode())
@@ -91,22 +85,22 @@ def closure_digest(path, stamps):
 
 
 def closure_stamp(path):
-    """Return the cache stamp of source file ``path``: the digest over it and all it imports."""
+    """Cache stamp of ``path``: digest of its import closure."""
     sources = source_closure(path)
     stamps = tuple((status.st_mtime_ns, status.st_size) for status in map(Path.stat, sources))
     return closure_digest(Path(path).resolve(), stamps)
 
 
 class ClosureStampMixin:
-    """Locator mixin: take over ecuboost functions only, stamped by their source closure."""
+    """Locator mixin for ecuboost functions, stamped by source closure."""
 
     def get_source_stamp(self):
-        """The digest over the function's file and every ecuboost module it imports."""
+        """Digest of the function's import closure."""
         return closure_stamp(self._py_file)
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        """This locator for a function of the ecuboost package, None for any other."""
+        """This locator for ecuboost functions, else None."""
         try:
             Path(py_file).resolve().relative_to(PACKAGE_ROOT)
         except ValueError:
@@ -115,30 +109,30 @@ class ClosureStampMixin:
 
 
 class InTreeClosureLocator(ClosureStampMixin, IN_TREE_LOCATOR):
-    """Cache next to the sources (``__pycache__``), keyed by the source closure."""
+    """Cache in ``__pycache__``."""
 
 
 class UserDirClosureLocator(ClosureStampMixin, USER_DIR_LOCATOR):
-    """Cache under ``NUMBA_CACHE_DIR``, keyed by the source closure."""
+    """Cache under ``NUMBA_CACHE_DIR``."""
 
 
 class ClosureCacheImpl(caching.CompileResultCacheImpl):
-    """numba's compile-result cache with the closure-keyed locators tried first."""
+    """Compile-result cache trying closure locators first."""
 
     _locator_classes = [UserDirClosureLocator, InTreeClosureLocator, *caching.CompileResultCacheImpl._locator_classes]
 
 
 class ClosureFunctionCache(caching.FunctionCache):
-    """numba's function cache, keyed by the source closure (:class:`ClosureCacheImpl`)."""
+    """Function cache keyed by source closure."""
 
     _impl_class = ClosureCacheImpl
 
 
 def closure_cached(**options):
-    """Return a decorator: ``numba.njit(**options)`` with an on-disk cache keyed by the source closure."""
+    """``numba.njit(**options)`` with the closure-keyed disk cache."""
 
     def decorate(py_func):
-        """Compile-on-call dispatcher of ``py_func`` with the closure-keyed cache."""
+        """Dispatcher of ``py_func`` with that cache."""
         dispatcher = numba.njit(**options)(py_func)
         dispatcher._cache = ClosureFunctionCache(py_func)  # what njit(cache=True) sets, with our key
         return dispatcher

@@ -1,12 +1,7 @@
-"""How ecuboost's compiled functions are built.
+"""The decorators of ecuboost's compiled functions, cached by source closure (``cachekey``).
 
-``kernel`` is ``numba.njit`` with: on-disk cache; no reference counting (``_nrt=False``), so a
-kernel cannot allocate — compilation fails if it tries — and carries no per-call refcount
-traffic; numpy error model, so divisions are not checked (every divisor is a validated positive
-quantity: axis spacing, ``e2 - e1``, ``Tf + Ts``). ``array_kernel`` is the cached ``numba.njit``
-for functions that return new arrays (whole-record evaluations), ``released_kernel`` one that releases the
-GIL while it runs. Both are cached under a key that
-covers every ecuboost source the function imports (:mod:`ecuboost.numeric.cachekey`).
+``kernel`` cannot allocate (``_nrt=False``) and does not check divisions (numpy error model):
+every divisor is a validated positive quantity.
 """
 
 from ecuboost.numeric.cachekey import closure_cached

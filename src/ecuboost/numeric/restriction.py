@@ -1,8 +1,6 @@
-"""Compressible-flow restriction of thesis eq. 2.2 and the feeding pressures of section 2.4.1.
+"""Compressible-flow restriction (thesis eq. 2.2, 2.3), p_bc and p_ac of section 2.4.1.
 
-Pressures kPa, temperatures K, mass flows kg/s, areas m^2, R in J/(kg K).
-p_bc follows from ambient pressure and the air-filter flow; p_ac from the pressure after the
-intercooler and the intercooler flow, by the iterative procedure of section 2.4.1.
+kPa, K, kg/s, m^2, R in J/(kg K).
 """
 
 import math
@@ -12,13 +10,13 @@ from ecuboost.numeric.compiled import kernel
 
 @kernel
 def critical_ratio(gamma):
-    """Critical pressure ratio (p_aft/p_bef) below which eq. 2.2c is choked."""
+    """Pressure ratio below which eq. 2.2c chokes."""
     return (2.0 / (gamma + 1.0)) ** (gamma / (gamma - 1.0))
 
 
 @kernel
 def psi_squared(pi, x, gamma):
-    """Psi^2 of eq. 2.2c and d(Psi^2)/dpi at pressure ratio pi (unchoked), given x = pi^((gamma-1)/gamma)."""
+    """(Psi^2, dPsi^2/dpi), eq. 2.2c unchoked; x = pi^((gamma-1)/gamma)."""
     c2 = 2.0 * gamma / (gamma - 1.0)
     a = x ** (2.0 / (gamma - 1.0))  # pi^(2/gamma)
     b = a * x                        # pi^((gamma+1)/gamma)
@@ -27,7 +25,7 @@ def psi_squared(pi, x, gamma):
 
 @kernel
 def psi(pi, gamma):
-    """Flow function Psi of pressure ratio pi = p_aft/p_bef, eq. 2.2c (choked below the critical ratio)."""
+    """Psi(pi = p_aft/p_bef), eq. 2.2c, choked below the critical ratio."""
     pi = min(max(pi, critical_ratio(gamma)), 1.0)
     value, _ = psi_squared(pi, pi ** ((gamma - 1.0) / gamma), gamma)
     return math.sqrt(max(value, 0.0))
@@ -35,7 +33,7 @@ def psi(pi, gamma):
 
 @kernel
 def restriction_flow(p_bef_kPa, p_aft_kPa, T_bef_K, area_m2, R, gamma):
-    """Mass flow (kg/s) through a restriction from p_bef to p_aft (kPa), eq. 2.2a; negative if it flows backwards."""
+    """Mass flow (kg/s) p_bef -> p_aft (kPa), eq. 2.2a; negative when reversed."""
     if p_aft_kPa > p_bef_kPa:
         return -restriction_flow(p_aft_kPa, p_bef_kPa, T_bef_K, area_m2, R, gamma)
     return 1000.0 * p_bef_kPa / math.sqrt(R * T_bef_K) * area_m2 * psi(p_aft_kPa / p_bef_kPa, gamma)
@@ -43,19 +41,19 @@ def restriction_flow(p_bef_kPa, p_aft_kPa, T_bef_K, area_m2, R, gamma):
 
 @kernel
 def compressor_outlet_temperature(T_bc_K, pi_c, eta_c, gamma):
-    """Compressor outlet temperature (K), T_ac = T_bc (1 + (pi_c^((gamma-1)/gamma) - 1)/eta_c) (eq. 2.3 as meant)."""
+    """T_ac (K) = T_bc (1 + (pi_c^((gamma-1)/gamma) - 1)/eta_c), eq. 2.3 as meant."""
     return outlet_temperature_from_head(T_bc_K, pi_c ** ((gamma - 1.0) / gamma) - 1.0, eta_c)
 
 
 @kernel
 def outlet_temperature_from_head(T_bc_K, head, eta_c):
-    """Compressor outlet temperature (K) of eq. 2.3 from its isentropic head = pi_c^((gamma-1)/gamma) - 1 (pi_c >= 1)."""
+    """Eq. 2.3 T_ac (K) from head pi_c^((gamma-1)/gamma) - 1."""
     return T_bc_K * (1.0 + head / eta_c)
 
 
 @kernel
 def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, p_guess_kPa):
-    """Pressure after a restriction (kPa) passing m_kg_s from p_bef (kPa): eq. 2.2 inverted by Newton steps."""
+    """Pressure (kPa) after a restriction passing m_kg_s: eq. 2.2 by Newton."""
     if m_kg_s <= 0.0:
         return p_bef_kPa
     x_crit = 2.0 / (gamma + 1.0)
@@ -75,7 +73,7 @@ def downstream_pressure(p_bef_kPa, T_bef_K, m_kg_s, area_m2, R, gamma, tol_kPa, 
 
 @kernel
 def upstream_for_psi(p_aft_kPa, g, gamma):
-    """Upstream pressure p (kPa) with p*Psi(p_aft/p) = g*p_aft: the inverse of increasing f of 2.4.1, exactly."""
+    """p (kPa) with p Psi(p_aft/p) = g p_aft, exact (2.4.1)."""
     if g <= 0.0:
         return p_aft_kPa
     c2 = 2.0 * gamma / (gamma - 1.0)
@@ -88,7 +86,7 @@ def upstream_for_psi(p_aft_kPa, g, gamma):
 
 @kernel
 def upstream_pressure(p_aft_kPa, m_kg_s, T_bc_K, p_bc_kPa, eta_c, area_m2, R, gamma, tol_kPa, p_guess_kPa):
-    """p_ac (kPa) from p_ic (kPa) and flow (kg/s) by the iteration of section 2.4.1; returns (p_ac, iterations)."""
+    """(p_ac kPa, iterations) from p_ic and flow, section 2.4.1."""
     p_ac = p_guess_kPa
     for it in range(1, 51):
         T_ac = compressor_outlet_temperature(T_bc_K, max(p_ac / p_bc_kPa, 1.0), eta_c, gamma)

@@ -1,15 +1,11 @@
-"""Table look-up in compiled code: clamped 1-D and bilinear 2-D interpolation.
-
-ECU tables live inside one float64 buffer at an offset (see ``controller.layout``); plant tables
-are separate axis and value arrays (``interp_clamped``). Axes are strictly increasing. Outside an axis the edge value is held — an ECU table never extrapolates.
-"""
+"""Clamped 1-D/2-D look-up, compiled; edges held, never extrapolated; axes increasing."""
 
 from ecuboost.numeric.compiled import kernel
 
 
 @kernel
 def locate(buf, axis_off, n, x):
-    """Return (i0, i1, frac) so that x sits at axis[i0] + frac*(axis[i1]-axis[i0]), clamped to the axis."""
+    """(i0, i1, frac) of x on the axis at axis_off, clamped."""
     if n == 1 or x <= buf[axis_off]:
         return 0, 0, 0.0
     if x >= buf[axis_off + n - 1]:
@@ -28,7 +24,7 @@ def locate(buf, axis_off, n, x):
 
 @kernel
 def interp1(buf, off, n, x):
-    """Return the clamped linear interpolation at x of the table (axis at off, n values at off+n)."""
+    """Look-up at x; axis at off, n values at off+n."""
     i0, i1, frac = locate(buf, off, n, x)
     v0 = buf[off + n + i0]
     return v0 + frac * (buf[off + n + i1] - v0)
@@ -36,7 +32,7 @@ def interp1(buf, off, n, x):
 
 @kernel
 def interp2(buf, x_off, nx, y_off, ny, z_off, x, y):
-    """Return the clamped bilinear interpolation at (x, y) of z (row-major, one row per y, nx columns)."""
+    """Bilinear look-up at (x, y); z one row per y."""
     j0, j1, fx = locate(buf, x_off, nx, x)
     i0, i1, fy = locate(buf, y_off, ny, y)
     return bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy)
@@ -44,7 +40,7 @@ def interp2(buf, x_off, nx, y_off, ny, z_off, x, y):
 
 @kernel
 def bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy):
-    """Return z (row-major, nx columns, at z_off in buf) blended over rows i0..i1 and columns j0..j1 at fractions fy, fx."""
+    """z (nx columns) blended over i0..i1, j0..j1 at fy, fx."""
     z00 = buf[z_off + i0 * nx + j0]
     z01 = buf[z_off + i0 * nx + j1]
     z10 = buf[z_off + i1 * nx + j0]
@@ -56,6 +52,6 @@ def bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy):
 
 @kernel
 def interp_clamped(x, xs, ys):
-    """Return the clamped linear interpolation at x of the table with axis xs (ascending) and values ys."""
+    """Look-up at x of axis xs, values ys."""
     i0, i1, frac = locate(xs, 0, xs.shape[0], x)
     return ys[i0] + frac * (ys[i1] - ys[i0])
