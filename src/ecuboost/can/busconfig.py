@@ -1,11 +1,4 @@
-"""A bus configuration checked before anything runs: frames the interface can carry, signals that hold their range.
-
-The bench and the peers send classic CAN frames (11-bit IDs, at most 8 bytes): a mapped message
-with an extended ID, more bytes or CAN FD is refused here, not after the run. Every signal of a
-mapped message needs a finite non-zero scale (raw = (value - offset) / scale), and every mapped
-signal's bits must hold the range its DBC gives it (else the value is pinned at the largest raw
-value). XCP identifiers must be free in the DBC, or the ECU would take those frames as commands.
-"""
+"""Bus configuration checks before a run: classic CAN frames, signals that hold their range, free XCP IDs."""
 
 import math
 from types import SimpleNamespace
@@ -18,7 +11,7 @@ STANDARD_ID_MAX = 0x7FF
 
 
 def check_message(message, dbc_path) -> None:
-    """Raise BusError naming ``message`` (cantools) if a classic-CAN interface cannot carry it."""
+    """BusError naming ``message`` if classic CAN (11-bit, <= 8 bytes) cannot carry it."""
     where = f"{dbc_path}: message {message.name} (0x{message.frame_id:X})"
     if message.is_extended_frame:
         raise BusError(f"{where}: extended (29-bit) ID; the bench sends classic 11-bit frames")
@@ -32,19 +25,19 @@ def check_message(message, dbc_path) -> None:
 
 
 def carried_range(signal) -> tuple:
-    """Return (low, high), the physical values the bits of cantools ``signal`` can hold (its unit), whatever its range."""
+    """(low, high) physical values the bits of ``signal`` hold (its unit)."""
     unbounded = SimpleNamespace(minimum=None, maximum=None, conversion=signal.conversion, length=signal.length,
                                 is_signed=signal.is_signed)
     return limits(unbounded)  # the codec's own limits of the raw range, no DBC range to clip them
 
 
 def _shown(value) -> str:
-    """Return a range end for messages ('-' where the DBC gives none)."""
+    """A range end for messages, '-' where none."""
     return "-" if value is None else f"{value:g}"
 
 
 def check_range(message, signal, dbc_path) -> None:
-    """Raise BusError if the DBC range of mapped ``signal`` lies beyond what its bits and scale can hold."""
+    """BusError if the DBC range of ``signal`` exceeds what its bits and scale hold."""
     if signal.minimum == signal.maximum == 0:
         return  # [0|0]: the DBC gives no range
     low, high = carried_range(signal)
@@ -57,7 +50,7 @@ def check_range(message, signal, dbc_path) -> None:
 
 
 def check_free_ids(db, ids, dbc_path, what="XCP") -> None:
-    """Raise BusError if CAN IDs ``ids`` (master, slave) collide with each other or with a message of ``db``."""
+    """BusError if IDs ``ids`` (master, slave) collide with each other or ``db``."""
     if ids is None:
         return
     if len(set(ids)) != len(ids):

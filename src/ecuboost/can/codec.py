@@ -1,12 +1,6 @@
-"""Encode and decode DBC messages: cantools, or a layout precomputed once from cantools' signals.
+"""DBC message encode/decode: cantools, or a layout compiled once per message (fast path).
 
-The fast path handles little-endian integer signals without multiplexing (all of ``ecuboost.dbc``);
-each message's layout is compiled once into a pack and a decode function (``ecuboost.can.compiled``:
-cantools' raw conversions, only the generic bit packing replaced), so a test checks it bit-exact
-against ``Message.encode`` / ``Message.decode``.
-E2E profile 2 headers are applied and checked with ``cantools.autosar``, or on the fast path with
-a CRC-8H2F byte table built once with crccheck (the CRC library cantools uses); a test checks
-both against ``cantools.autosar.compute_profile2_crc``.
+Fast path: little-endian integer signals, no multiplexing; tests check it bit-exact against cantools.
 """
 
 import math
@@ -25,7 +19,7 @@ CRC8_TABLE = tuple(Crc8Autosar.calc(bytes([b]), initvalue=0) ^ 0xFF for b in ran
 
 
 def profile2_crc(payload: bytes, data_ids) -> int:
-    """Return the E2E profile 2 CRC of ``payload``: CRC-8H2F over bytes 1..n-1 and DataIDList[counter]."""
+    """E2E profile 2 CRC of ``payload``: CRC-8H2F over bytes 1..n-1 and DataIDList[counter]."""
     crc = 0xFF
     for byte in payload[1:]:
         crc = CRC8_TABLE[crc ^ byte]
@@ -33,7 +27,7 @@ def profile2_crc(payload: bytes, data_ids) -> int:
 
 
 def limits(signal) -> tuple:
-    """Return the (low, high) physical values a cantools signal can carry: its DBC range within its raw range."""
+    """(low, high) physical values a cantools signal carries: DBC range within raw range."""
     low = -math.inf if signal.minimum is None else signal.minimum
     high = math.inf if signal.maximum is None else signal.maximum
     if signal.conversion.is_float:
@@ -44,7 +38,7 @@ def limits(signal) -> tuple:
 
 
 def _layout(signal) -> tuple:
-    """Return (name, shift, mask, sign bit, conversion, minimum, maximum) of a cantools signal (limits with tolerance)."""
+    """(name, shift, mask, sign bit, conversion, low, high) of a signal."""
     tolerance = abs(signal.conversion.scale) * 1e-6
     low, high = limits(signal)
     return (signal.name, signal.start, (1 << signal.length) - 1,
@@ -53,14 +47,14 @@ def _layout(signal) -> tuple:
 
 
 def _fast_path_possible(message) -> bool:
-    """Tell whether every signal of cantools ``message`` fits the precomputed little-endian layout."""
+    """Whether every signal of ``message`` fits the little-endian integer layout."""
     return not message.is_multiplexed() and all(
         s.byte_order == "little_endian" and not s.conversion.is_float for s in message.signals
     )
 
 
 class MessageCodec:
-    """Encode/decode the payload of one DBC message (physical units as in the DBC)."""
+    """Encode/decode one DBC message's payload (physical values in DBC units)."""
 
     def __init__(self, message, fast=True):
         self.message = message
@@ -84,7 +78,7 @@ class MessageCodec:
         self._e2e_names = e2e_signals(message) if self.e2e else ()
 
     def saturate(self, values: dict) -> dict:
-        """Return ``values`` clipped into what each signal can carry (DBC range, raw range), as a sensor saturates."""
+        """``values`` clipped into each signal's carried range, as a sensor saturates."""
         out = dict(values)
         for name, (low, high) in self.ranges.items():
             if name in out:
@@ -92,10 +86,7 @@ class MessageCodec:
         return out
 
     def out_of_range(self, values: dict):
-        """Return the name of the first signal of ``values`` missing or outside its DBC range, else None.
-
-        In a multiplexed message only the signals present count (a frame carries one multiplexer group).
-        """
+        """First signal missing or outside its DBC range, else None; multiplexed: present ones only."""
         for name, *_, low, high in self._layout:
             if self.multiplexed and name not in values:
                 continue
@@ -107,7 +98,7 @@ class MessageCodec:
         return None
 
     def _reject(self, values):
-        """Raise BusError naming the message and the first signal of ``values`` missing or out of range."""
+        """Raise BusError naming the first missing or out-of-range signal."""
         name = self.out_of_range(values)
         if name is not None and name not in values:
             raise BusError(f"{self.name}: signal {name!r} missing (need {list(self.signal_names)})")
@@ -115,7 +106,7 @@ class MessageCodec:
             raise BusError(f"{self.name}: signal {name} = {shown(values[name])} outside {list(self.ranges[name])}")
 
     def encode(self, values: dict) -> bytes:
-        """Return the payload for ``values`` (signal name -> physical value); E2E fields as given."""
+        """Payload of ``values`` (signal -> DBC units); E2E fields as given."""
         if not self.fast:
             self._reject(values)
             return bytes(self.message.encode(values, strict=True))
@@ -127,7 +118,7 @@ class MessageCodec:
         raise BusError(f"{self.name}: cannot encode {values!r}")
 
     def decode(self, data: bytes) -> dict:
-        """Return signal name -> physical value (numbers, no choice names) of payload ``data``."""
+        """Signal -> physical value of payload ``data``; no choice names."""
         if len(data) != self.length:
             raise BusError(f"{self.name}: payload has {len(data)} bytes, DBC says {self.length}")
         if not self.fast:
@@ -135,7 +126,7 @@ class MessageCodec:
         return self._decode(data)
 
     def encode_protected(self, values: dict, counter: int) -> bytes:
-        """Return the payload for ``values`` with E2E profile 2 Counter and CRC filled in (counter 0..15)."""
+        """Payload with E2E profile 2 Counter (0..15) and CRC filled in."""
         crc, count = self._e2e_names
         payload = self.encode({**values, crc: 0, count: counter & 0xF})
         if not self.fast:
@@ -143,23 +134,17 @@ class MessageCodec:
         return bytes([profile2_crc(payload, self._data_ids)]) + payload[1:]
 
     def crc_ok(self, data: bytes) -> bool:
-        """Tell whether the E2E profile 2 CRC in payload ``data`` is correct."""
+        """Whether the E2E profile 2 CRC of ``data`` is correct."""
         if not self.fast:
             return bool(check_profile2_crc(bytes(data), self.message))
         return data[0] == profile2_crc(data, self._data_ids)
 
 
 class PayloadPacker:
-    """Payloads of one message from the values (DBC units) of chosen signals, given in a fixed order.
-
-    The message's other signals are fixed at construction and packed once. Each value is clipped into
-    what its signal carries and packed as ``saturate`` then ``encode`` / ``encode_protected`` would
-    (bit-exact, a test checks); a value that is not a number raises the same BusError. Codecs
-    without the fast path (multiplexed, big-endian or float signals) pack through ``encode``.
-    """
+    """Payloads of one message from chosen signals (DBC units), saturated; bit-exact with ``encode``."""
 
     def __init__(self, codec: MessageCodec, names, fixed: dict):
-        """Pack signals ``names`` (in that order) of ``codec``'s message; ``fixed``: the others' values (DBC units)."""
+        """Pack ``names`` in order; ``fixed``: the other signals' values (DBC units)."""
         self.codec = codec
         self.names = tuple(names)
         self.fixed = dict(fixed)
@@ -177,13 +162,13 @@ class PayloadPacker:
                                     clip=True)
 
     def _general(self, values, counter) -> bytes:
-        """Return the payload of ``values`` (``names`` order) through saturate and encode, which refuse what is bad."""
+        """Payload through saturate and encode, which refuse bad values."""
         codec = self.codec
         signals = codec.saturate({**self.fixed, **dict(zip(self.names, values))})
         return codec.encode_protected(signals, counter) if codec.e2e else codec.encode(signals)
 
     def pack(self, values, counter=0) -> bytes:
-        """Return the payload carrying ``values`` (DBC units, in ``names`` order); E2E counter 0..15 if protected."""
+        """Payload of ``values`` (DBC units, ``names`` order); E2E counter 0..15."""
         codec = self.codec
         if not codec.fast:
             return self._general(values, counter)
@@ -197,7 +182,7 @@ class PayloadPacker:
 
 
 class Codec:
-    """All message codecs of a cantools database, by name and by frame ID."""
+    """All message codecs of a cantools database, by name and frame ID."""
 
     def __init__(self, db, fast=True):
         self.db = db
@@ -205,14 +190,14 @@ class Codec:
         self.by_id = {c.frame_id: c for c in self.by_name.values()}
 
     def __getitem__(self, name) -> MessageCodec:
-        """Return the codec of message ``name``."""
+        """Codec of message ``name``; BusError if absent."""
         try:
             return self.by_name[name]
         except KeyError:
             raise BusError(f"message {name!r} is not in the DBC (have {sorted(self.by_name)})") from None
 
     def frame(self, name, payload: bytes, timestamp=0.0) -> can.Message:
-        """Return a python-can Message of DBC message ``name`` carrying ``payload``; ``timestamp`` in s."""
+        """python-can Message of ``name`` carrying ``payload`` at ``timestamp`` (s)."""
         codec = self[name]
         return can.Message(arbitration_id=codec.frame_id, is_extended_id=False, data=payload,
                            timestamp=timestamp)

@@ -1,12 +1,4 @@
-"""A message layout compiled into two plain Python functions, its constants inlined: pack and decode.
-
-The codec's fast path spends its time walking the layout (one tuple per signal, one call of
-cantools' ``numeric_scaled_to_raw`` each); compiled once per message, a frame costs only its own
-arithmetic. Raw values are computed with the same operations as cantools' conversion classes
-(``IdentityConversion``, ``LinearConversion``, ``LinearIntegerConversion``; any other calls the
-conversion's own ``numeric_scaled_to_raw``), and the codec's tests check every message bit-exact
-against cantools' ``Message.encode`` / ``decode``.
-"""
+"""A message layout compiled into Python pack/decode functions, cantools' arithmetic inlined."""
 
 from cantools.database.conversion import IdentityConversion, LinearConversion, LinearIntegerConversion
 
@@ -14,18 +6,18 @@ INF = float("inf")
 
 
 class OutOfRange(Exception):
-    """A value a compiled packer cannot pack: outside the signal's limits (checked packers), or NaN."""
+    """A value a compiled packer refuses: beyond limits (checked packers) or NaN."""
 
 
 def constant(value) -> str:
-    """Return ``value`` (an int or a finite float) as source text that evaluates to exactly it, else None."""
+    """Exact source text of an int or finite float ``value``, else None."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value in (INF, -INF):
         return None
     return repr(value)
 
 
 def _inline(namespace, name, value) -> str:
-    """Return source text for ``value``: a literal where one is exact, else ``name`` bound in ``namespace``."""
+    """Literal of ``value`` if exact, else ``name`` bound in ``namespace``."""
     text = constant(value)
     if text is None:
         namespace[name] = value
@@ -34,10 +26,7 @@ def _inline(namespace, name, value) -> str:
 
 
 def _raw_lines(i, conversion, offset, scale) -> list:
-    """Return source lines turning ``v{i}`` (DBC units) into its raw integer ``r{i}`` as ``conversion`` does.
-
-    ``offset``, ``scale``: the source text of the conversion's offset and scale.
-    """
+    """Source turning ``v{i}`` (DBC units) into raw ``r{i}`` as ``conversion`` does."""
     kind = type(conversion)
     if kind is IdentityConversion:
         return [f"r{i} = round(v{i})"]
@@ -49,10 +38,7 @@ def _raw_lines(i, conversion, offset, scale) -> list:
 
 
 def _limit_lines(i, clip, low, high) -> list:
-    """Return source lines that clip ``v{i}`` into [low, high] (``clip``) or refuse it outside; NaN is refused.
-
-    ``low``, ``high``: the source text of the limits.
-    """
+    """Source clipping (``clip``) or refusing ``v{i}`` beyond [low, high]; NaN refused."""
     if not clip:
         return [f"if not {low} <= v{i} <= {high}:", "    raise OutOfRange"]
     return [f"if v{i} < {low}:", f"    v{i} = {low}", f"elif v{i} > {high}:", f"    v{i} = {high}",
@@ -60,19 +46,16 @@ def _limit_lines(i, clip, low, high) -> list:
 
 
 def _build(name, lines, namespace):
-    """Compile the function ``name`` from source ``lines`` with ``namespace`` as its globals; return it."""
+    """Function ``name`` compiled from ``lines`` with ``namespace`` as globals."""
     namespace = {**namespace, "OutOfRange": OutOfRange, "__builtins__": {"round": round, "divmod": divmod, "int": int}}
     exec(compile("\n".join(lines) + "\n", f"<compiled {name}>", "exec"), namespace)  # noqa: S102 - our own source
     return namespace[name]
 
 
 def compile_packer(fields, length, base=0, clip=False, by_name=False):
-    """Return a function packing signal values (DBC units) into a ``length``-byte little-endian payload.
+    """Packer of values (DBC units) into a ``length``-byte payload.
 
-    ``fields``: one (name, shift, mask, conversion, low, high) per signal packed. The function takes
-    the values positionally in that order, or (``by_name``) one dict of signal name -> value;
-    ``base``: the bits of the signals it does not take. ``clip``: values beyond [low, high] are
-    clipped into it, else refused; OutOfRange is raised for a refused or NaN value.
+    ``fields``: (name, shift, mask, conversion, low, high); ``base``: other signals' bits.
     """
     namespace = {}
     lines = ["def pack(values):" if by_name else f"def pack({', '.join(f'v{i}' for i in range(len(fields)))}):"]
@@ -91,10 +74,7 @@ def compile_packer(fields, length, base=0, clip=False, by_name=False):
 
 
 def compile_decoder(fields):
-    """Return a function decoding a little-endian payload into signal name -> physical value.
-
-    ``fields``: one (name, shift, mask, sign bit (0: unsigned), scale, offset) per signal.
-    """
+    """Decoder of a payload into signal -> value; ``fields``: (name, shift, mask, sign bit, scale, offset)."""
     namespace = {}
     lines = ["def decode(data):", "    word = int.from_bytes(data, 'little')"]
     values = []

@@ -1,9 +1,7 @@
-"""DBC files loaded with cantools, with AUTOSAR E2E profile 2 settings attached where a signal map asks.
+"""DBC files loaded with cantools, E2E profile 2 data IDs attached where a signal map asks.
 
-:func:`load_database` copies the data IDs of each protected message into its cantools
-``Message.autosar.e2e``, so that ``cantools.autosar.apply_profile2_crc`` / ``check_profile2_crc``
-protect and check those messages exactly as cantools implements AUTOSAR E2E profile 2. The shipped
-``ecuboost.dbc`` lists its data IDs in the attribute ``E2EDataIDList`` (16 IDs, one per counter value).
+IDs go to ``Message.autosar.e2e`` so cantools' profile 2 functions apply; ``ecuboost.dbc`` lists
+them in attribute ``E2EDataIDList`` (16, one per counter value).
 """
 
 import functools
@@ -22,17 +20,17 @@ E2E_LAYOUT = ((0, 8), (8, 4))
 
 
 def default_dbc_path() -> Path:
-    """Return the path of the DBC shipped with the package."""
+    """Path of the shipped DBC."""
     return Path(str(resources.files("ecuboost") / "data" / "ecuboost.dbc"))
 
 
 def native_map_path() -> Path:
-    """Return the path of the built-in signal map of ``ecuboost.dbc``."""
+    """Path of the shipped DBC's signal map."""
     return Path(str(resources.files("ecuboost") / "data" / "ecuboost_signals.toml"))
 
 
 def e2e_signals(message):
-    """Return the names of the (CRC, Counter) signals of cantools ``message`` at the profile 2 positions, or None."""
+    """(CRC, Counter) signal names at the profile 2 positions of ``message``, or None."""
     found = {(s.start, s.length): s.name for s in message.signals
              if s.byte_order == "little_endian" and not s.is_signed and s.multiplexer_ids is None}
     names = tuple(found.get(place) for place in E2E_LAYOUT)
@@ -40,7 +38,7 @@ def e2e_signals(message):
 
 
 def _attach_e2e(message, data_ids, path) -> None:
-    """Fill ``message.autosar.e2e`` with profile 2 and ``data_ids`` (16 IDs, one per counter value)."""
+    """Set ``message.autosar.e2e`` to profile 2 with 16 ``data_ids``."""
     if e2e_signals(message) is None:
         raise BusError(f"{path}: message {message.name}: E2E profile 2 needs a CRC signal at bits 0..7 and a "
                        f"counter at bits 8..11 (unsigned, little endian)")
@@ -54,7 +52,7 @@ def _attach_e2e(message, data_ids, path) -> None:
 
 
 def e2e_data_ids_attribute(message):
-    """Return the 16 data IDs of the DBC attribute E2EDataIDList of cantools ``message`` (None if absent or malformed)."""
+    """The 16 data IDs of attribute E2EDataIDList, None if absent or malformed."""
     attribute = message.dbc.attributes.get("E2EDataIDList") if message.dbc is not None else None
     try:
         ids = [int(text, 0) for text in (attribute.value if attribute is not None else "").split()]
@@ -65,7 +63,7 @@ def e2e_data_ids_attribute(message):
 
 @functools.lru_cache(maxsize=8)
 def load_database(path=None, e2e=()):
-    """Load a DBC (default: the packaged one) with cantools; ``e2e``: ((message, 16 data IDs), ...) to protect."""
+    """cantools database of ``path`` (default shipped); ``e2e``: ((message, 16 IDs), ...)."""
     path = Path(path) if path is not None else default_dbc_path()
     check_regular(path, BusError)
     try:
@@ -80,5 +78,5 @@ def load_database(path=None, e2e=()):
 
 
 def is_e2e_protected(message) -> bool:
-    """Tell whether cantools ``message`` carries an E2E profile 2 header."""
+    """Whether ``message`` has an E2E profile 2 header."""
     return message.autosar is not None and message.autosar.e2e is not None

@@ -1,8 +1,4 @@
-"""One peer's connection to the bus: a python-can Bus that is reopened with back-off after bus errors.
-
-Frames the peer sends and receives can also go to a python-can Logger (``.asc`` / ``.blf``), so
-every frame a peer put on the bus is in its own log. A send that fails is counted, never logged.
-"""
+"""A peer's python-can bus, reopened with back-off after bus errors; frames optionally logged."""
 
 import logging
 import time
@@ -18,7 +14,7 @@ BACKOFF_MAX_S = 2.0
 
 
 def open_bus(interface, channel, **kwargs) -> can.BusABC:
-    """Open a python-can bus; raise BusError naming interface and channel if that fails."""
+    """Open a python-can bus; BusError naming interface and channel on failure."""
     if interface == "udp_multicast":
         raise BusError("interface udp_multicast is refused: it sends to the LAN; use socketcan or virtual")
     try:
@@ -28,10 +24,10 @@ def open_bus(interface, channel, **kwargs) -> can.BusABC:
 
 
 class BusLink:
-    """A bus opened by ``factory()``, with send/recv that survive bus errors by reconnecting."""
+    """Bus from ``factory()`` whose send/recv survive bus errors by reconnecting."""
 
     def __init__(self, factory, logger=None, clock=time.monotonic):
-        """Open the bus now; ``logger`` (a can.Listener) gets every frame sent or received."""
+        """Open now; ``logger`` (can.Listener) gets every frame sent or received."""
         self.factory = factory
         self.logger = logger
         self.clock = clock
@@ -47,17 +43,17 @@ class BusLink:
 
     @property
     def up(self) -> bool:
-        """Tell whether the bus is open."""
+        """Whether the bus is open."""
         return self.bus is not None
 
     def _schedule_retry(self, what, exc) -> None:
-        """Log ``what`` happened and set the next reopen attempt one back-off from now (doubling it)."""
+        """Log ``what`` and schedule the reopen one (doubling) back-off ahead."""
         log.warning("%s (%s); reopening in %.2f s", what, exc, self._backoff_s)
         self._retry_at = self.clock() + self._backoff_s
         self._backoff_s = min(2 * self._backoff_s, BACKOFF_MAX_S)
 
     def _fail(self, exc) -> None:
-        """Record a bus error, close the bus and schedule a reconnect."""
+        """Record a bus error, close, schedule a reconnect."""
         self.bus_errors += 1
         try:
             self.bus.shutdown()
@@ -67,7 +63,7 @@ class BusLink:
         self._schedule_retry("CAN bus error", exc)
 
     def _try_reconnect(self) -> None:
-        """Reopen the bus if it is down and its back-off has passed."""
+        """Reopen if down and the back-off passed."""
         if self.bus is not None or self.clock() < self._retry_at:
             return
         try:
@@ -80,7 +76,7 @@ class BusLink:
         log.warning("CAN bus reconnected")
 
     def send(self, msg: can.Message) -> bool:
-        """Send ``msg``; return False (and count it) if the bus is down or the send failed."""
+        """Send ``msg``; False (counted) if down or failed."""
         self._try_reconnect()
         if self.bus is None:
             self.send_failures += 1
@@ -97,7 +93,7 @@ class BusLink:
         return True
 
     def recv(self, timeout_s):
-        """Return the next frame within ``timeout_s`` (s) or None; error frames are counted and returned."""
+        """Next frame within ``timeout_s`` (s) or None; error frames counted and returned."""
         self._try_reconnect()
         if self.bus is None:
             time.sleep(max(0.0, min(timeout_s, self._retry_at - self.clock())))
@@ -118,15 +114,15 @@ class BusLink:
         return msg
 
     def __enter__(self):
-        """Use the link in a ``with`` block; it is closed (log flushed) when the block ends, however."""
+        """Context manager; closed (log flushed) on exit."""
         return self
 
     def __exit__(self, *exc_info):
-        """Close the link; exceptions propagate."""
+        """Close; exceptions propagate."""
         self.close()
 
     def close(self) -> None:
-        """Close the bus and stop the logger (flushes the log file); safe to call twice."""
+        """Close the bus and stop the logger; safe twice."""
         if self.bus is not None:
             self.bus.shutdown()
             self.bus = None
@@ -135,6 +131,6 @@ class BusLink:
             self.logger = None
 
     def stats(self) -> dict:
-        """Return the link counters (frames sent/received, failures, bus errors, reconnects)."""
+        """Counters: sent, received, failures, bus errors, reconnects."""
         return {"sent": self.sent, "received": self.received, "send_failures": self.send_failures,
                 "bus_errors": self.bus_errors, "error_frames": self.error_frames, "reconnects": self.reconnects}

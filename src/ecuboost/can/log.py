@@ -1,13 +1,6 @@
-"""A bus log (python-can ``.asc`` / ``.blf`` / ``.mf4``) read with its integrity checked, decoded through the DBC.
+"""Bus logs (python-can .asc/.blf/.mf4) read with integrity checked and decoded through the DBC.
 
-:func:`read_log` refuses truncated or corrupt BLF and ASC logs, naming the byte or line and how
-much was read. Every frame passes the receiver's checks (``FrameValidator``: ID format, DLC, E2E
-CRC and counter, DBC ranges) before it is decoded; rejections are counted per reason.
-:func:`decode_log` gives the table through a signal map: one row per frame carrying the row
-quantity (default ``p_ic``: the ECU's sampling of the plant); every other mapped quantity is the
-value of its newest frame at that moment (NaN before the first). Time t (s) counts from ``t0`` (a log timestamp, default the first frame). Frames that fail the DBC
-checks are skipped and counted, never decoded into the table; frames the map does not name are
-ignored (counted as ``ignored``).
+Truncated or corrupt BLF/ASC are refused naming byte or line; bad frames are counted, not decoded.
 """
 
 import math
@@ -27,7 +20,7 @@ BLF_HEADER_BYTES = 144
 
 
 class _CountedLines:
-    """A text file's lines with the number of the last one handed out (for error positions)."""
+    """A text file's lines, counting them for error positions."""
 
     def __init__(self, handle):
         self.handle = handle
@@ -35,11 +28,11 @@ class _CountedLines:
         self.last = ""
 
     def __iter__(self):
-        """Return this iterator (readers loop over it more than once; the count goes on)."""
+        """Self; readers loop more than once, the count goes on."""
         return self
 
     def __next__(self) -> str:
-        """Return the next line, counting it."""
+        """Next line, counted."""
         self.last = next(self.handle)
         self.line += 1
         return self.last
@@ -50,14 +43,14 @@ class _CountedLines:
 
 
 def _span(frames) -> str:
-    """Return 'N frames up to t = X s' for the frames read so far (t from the first frame)."""
+    """'N frames up to t = X s' of the frames read so far."""
     if not frames:
         return "0 frames"
     return f"{len(frames)} frames up to t = {frames[-1].timestamp - frames[0].timestamp:.6g} s"
 
 
 def _read_blf(path, size):
-    """Return the frames of BLF ``path`` (``size`` bytes); raise DataFormatError if corrupt or truncated."""
+    """Frames of BLF ``path`` (``size`` bytes); DataFormatError if corrupt or truncated."""
     frames = []
     with open(path, "rb") as handle:
         try:
@@ -79,7 +72,7 @@ def _read_blf(path, size):
 
 
 def _read_asc(path, size):
-    """Return the frames of ASC ``path`` (``size`` bytes); raise DataFormatError naming the line if corrupt or truncated."""
+    """Frames of ASC ``path``; DataFormatError naming the line if corrupt or truncated."""
     frames = []
     with open(path, encoding="utf-8", errors="strict") as handle:
         lines = _CountedLines(handle)
@@ -95,12 +88,9 @@ def _read_asc(path, size):
 
 
 def read_log(path, kind=None):
-    """Return the frames of a python-can log file (.blf, .asc, ...); raise DataFormatError naming the file and position if unreadable.
+    """Frames of a python-can log; DataFormatError naming file and position if unreadable.
 
-    ``kind`` ('blf', 'asc', 'mf4'; found from the content by the caller) wins over the extension, so a
-    BLF named ``.log`` or an ASC named ``.txt`` reads as what it is. BLF and ASC logs must be
-    complete: a BLF shorter than its header's file size, or an ASC without its closing 'End
-    TriggerBlock', is refused with how much was read.
+    ``kind`` ('blf', 'asc', 'mf4', from content) wins over the extension.
     """
     path = Path(path)
     check_regular(path, DataFormatError)
@@ -127,11 +117,11 @@ def read_log(path, kind=None):
 
 
 def decode_log(frames, signal_map, t0=None, row_quantity="p_ic"):
-    """Return (columns dict of lists, rejected and ignored counts, row counts) for log ``frames`` decoded with ``signal_map``.
+    """(columns, rejection counts, row counts) of ``frames`` through ``signal_map``.
 
-    Row counts: ``merged``, rows whose frame repeats the time stamp of the row before (the newer
-    frame's row stands for both), and ``out_of_order``, rows of frames stamped before the row before
-    (left out: t only increases). Every other frame carrying the row quantity is a row."""
+    A row per ``row_quantity`` frame, others at their newest value (NaN before); t (s) from ``t0``.
+    Row counts: ``merged`` (same stamp, newer kept), ``out_of_order`` (left out).
+    """
     validator = FrameValidator(signal_map.codec, accept=signal_map.messages, known=signal_map.frame_ids)
     if t0 is None:
         t0 = frames[0].timestamp if frames else 0.0

@@ -1,10 +1,4 @@
-"""MDF4 bus logs (asammdf): the raw frames as python-can's MF4Writer stores them, plus the decoded signals.
-
-:func:`add_decoded_signals` decodes a bus log's CAN_DataFrame groups through a DBC with asammdf's
-``extract_bus_logging`` (signal names and units from the DBC) and stores those channel groups in the
-same file, after the raw ones: python-can's ``can.LogReader`` still reads every frame, and an MDF
-tool shows the signals by name.
-"""
+"""MDF4 bus logs: the raw frames plus asammdf-decoded signals in the same file."""
 
 import os
 from pathlib import Path
@@ -13,7 +7,7 @@ from ecuboost.errors import DataFormatError
 
 
 def add_decoded_signals(path, dbc_path) -> int:
-    """Append the signals of MDF4 bus log ``path`` decoded with ``dbc_path`` to the file; return their count."""
+    """Append the signals of MDF4 log ``path`` decoded with ``dbc_path``; their count."""
     from asammdf import MDF
 
     path = Path(path)

@@ -1,20 +1,6 @@
-"""Signal maps: which ``Message.Signal`` of a DBC carries each quantity, in which unit, how often, protected how.
+"""Signal maps (TOML): which DBC ``Message.Signal`` carries each quantity, its unit, send cycle, E2E.
 
-A map file (TOML)::
-
-    [signals]                                   # quantity = "Message.Signal"
-    wg_dc = "EcuCmd.WastegateDuty"
-    p_ic = { signal = "EngineData.MAP", unit = "hPa" }   # unit of the signal, when the DBC has none or another
-    [cycle_ms]
-    EngineData = 10                             # send cycle of messages the DBC gives no GenMsgCycleTime
-    [e2e]
-    EcuCmd = "P02"                              # AUTOSAR E2E profile 2 (data IDs from the DBC's E2EDataIDList)
-    Request = { profile = "P02", data_ids = [16 numbers] }
-
-Scaling, ranges, byte order, signedness and multiplexing are cantools'; the map adds the unit
-conversion into the quantity's own unit (``ecuboost.units``), send cycles and E2E. Signals of a
-message that no quantity names are sent at their DBC initial value (or the in-range value nearest 0).
-Mapped messages and signals are checked when the map loads (``ecuboost.can.busconfig``).
+Format: docs/your-ecu.md.
 """
 
 import math
@@ -33,7 +19,7 @@ E2E_PROFILES = ("P02",)
 
 @dataclass(frozen=True)
 class Binding:
-    """Quantity ``quantity`` travels in ``message``.``signal``: quantity = signal value · scale + offset."""
+    """``quantity`` in ``message``.``signal``: quantity = signal · scale + offset."""
 
     quantity: str
     message: str
@@ -44,21 +30,21 @@ class Binding:
     mux: tuple  # (multiplexer signal, multiplexer id) or ()
 
     def to_quantity(self, value) -> float:
-        """Return the signal value (DBC unit) as the quantity (its own unit)."""
+        """Signal value (DBC unit) as the quantity (its unit)."""
         return value * self.scale + self.offset
 
     def to_signal(self, value) -> float:
-        """Return the quantity (its own unit) as the signal value (DBC unit)."""
+        """Quantity (its unit) as the signal value (DBC unit)."""
         return (value - self.offset) / self.scale
 
 
 def _fail(source, key, text):
-    """Raise BusError naming the map file and key."""
+    """Raise BusError naming map file and key."""
     raise BusError(f"{source}: {key}: {text}")
 
 
 def _signal_of(db, text, source, key):
-    """Return (cantools message, signal) named by "Message.Signal" ``text``; BusError naming it if absent."""
+    """(message, signal) of "Message.Signal" ``text``; BusError if absent."""
     if not isinstance(text, str) or text.count(".") != 1:
         _fail(source, key, f"must be \"Message.Signal\", got {text!r}")
     message_name, signal_name = text.split(".")
@@ -73,7 +59,7 @@ def _signal_of(db, text, source, key):
 
 
 def _mux_of(message, signal, source, key) -> tuple:
-    """Return (multiplexer signal name, id) of a multiplexed ``signal``, () if it is not multiplexed."""
+    """(multiplexer signal, id) of ``signal``, () if not multiplexed."""
     if signal.multiplexer_ids is None:
         return ()
     if len(signal.multiplexer_ids) != 1:
@@ -82,7 +68,7 @@ def _mux_of(message, signal, source, key) -> tuple:
 
 
 def _binding(db, quantity, entry, unit, source) -> Binding:
-    """Return the Binding of one [signals] entry; ``unit`` is the quantity's own unit ("" = none)."""
+    """Binding of one [signals] entry; ``unit``: the quantity's unit ("" = none)."""
     key = f"signals.{quantity}"
     explicit = None
     if isinstance(entry, dict):
@@ -105,7 +91,7 @@ def _binding(db, quantity, entry, unit, source) -> Binding:
 
 
 def _e2e_spec(db, name, entry, source) -> tuple:
-    """Return (message, data IDs) of one [e2e] entry (profile 2, IDs from the map or the DBC attribute)."""
+    """(message, data IDs) of one [e2e] entry; IDs from the map or the DBC."""
     key = f"e2e.{name}"
     try:
         message = db.get_message_by_name(name)
@@ -122,7 +108,7 @@ def _e2e_spec(db, name, entry, source) -> tuple:
 
 
 def _cycles(db, table, source) -> dict:
-    """Return message -> cycle time (s) from the [cycle_ms] table."""
+    """Message -> cycle time (s) from [cycle_ms]."""
     cycles = {}
     for name, value in table.items():
         try:
@@ -136,7 +122,7 @@ def _cycles(db, table, source) -> dict:
 
 
 def _default(signal) -> float:
-    """Return what an unnamed signal carries: its DBC initial value, else the in-range value nearest 0."""
+    """Value of an unnamed signal: DBC initial, else in-range value nearest 0."""
     if signal.initial is not None:
         return signal.initial
     low = -math.inf if signal.minimum is None else signal.minimum
@@ -145,7 +131,7 @@ def _default(signal) -> float:
 
 
 class SignalMap:
-    """A DBC with a map: bindings by quantity, the codec (E2E as the map asks), cycle times."""
+    """A DBC with a map: bindings by quantity, codec (E2E as mapped), cycle times."""
 
     def __init__(self, dbc_path, bindings, cycles, e2e, source):
         self.dbc_path = str(dbc_path)
@@ -166,25 +152,25 @@ class SignalMap:
             self.cycle_time_s(name)  # every mapped message has a send cycle, or the map is refused now
 
     def __contains__(self, quantity) -> bool:
-        """Tell whether the map names ``quantity``."""
+        """Whether the map names ``quantity``."""
         return quantity in self.bindings
 
     @property
     def messages(self) -> tuple:
-        """Return the names of the messages that carry a mapped quantity, in map order."""
+        """Messages carrying a mapped quantity, map order."""
         return tuple(self._by_message)
 
     def messages_of(self, quantities) -> tuple:
-        """Return the messages carrying any of ``quantities``, in map order."""
+        """Messages carrying any of ``quantities``, map order."""
         wanted = set(quantities)
         return tuple(name for name, bound in self._by_message.items() if any(b.quantity in wanted for b in bound))
 
     def quantities_in(self, message) -> tuple:
-        """Return the quantities message ``message`` carries."""
+        """Quantities ``message`` carries."""
         return tuple(b.quantity for b in self._by_message.get(message, ()))
 
     def cycle_time_s(self, message) -> float:
-        """Return the send cycle (s) of ``message``: the map's [cycle_ms], else the DBC's GenMsgCycleTime."""
+        """Send cycle (s): the map's [cycle_ms], else DBC GenMsgCycleTime."""
         if message in self._cycles:
             return self._cycles[message]
         cycle = self.db.get_message_by_name(message).cycle_time
@@ -194,7 +180,7 @@ class SignalMap:
         return cycle / 1000.0
 
     def encode_groups(self, message, quantities) -> list:
-        """Return the DBC signal dicts for ``message`` carrying ``quantities`` (one per multiplexer group sent)."""
+        """Signal dicts for ``message`` carrying ``quantities``, one per multiplexer group."""
         cantools_message = self.db.get_message_by_name(message)
         groups = {}
         for binding in self._by_message[message]:
@@ -213,13 +199,13 @@ class SignalMap:
         return out
 
     def decode(self, message, values) -> dict:
-        """Return quantity -> value (its own unit) for the mapped signals present in decoded ``values``."""
+        """Quantity -> value (its unit) of the mapped signals in ``values``."""
         return {b.quantity: b.to_quantity(values[b.signal]) for b in self._by_message.get(message, ())
                 if b.signal in values}
 
 
 def load_signal_map(path, dbc_path, units, required=()) -> SignalMap:
-    """Read map ``path`` over DBC ``dbc_path``; ``units``: quantity -> its unit; BusError naming what is wrong."""
+    """Map ``path`` over DBC ``dbc_path``; ``units``: quantity -> unit; BusError naming the fault."""
     path = Path(path)
     data = read_toml(path, BusError, "signal map")
     unknown = set(data) - {"signals", "cycle_ms", "e2e"}
@@ -242,11 +228,7 @@ def load_signal_map(path, dbc_path, units, required=()) -> SignalMap:
 
 
 def open_signal_map(dbc=None, signals=None, units=None, required=()) -> SignalMap:
-    """The SignalMap of DBC ``dbc`` with map ``signals`` (both None: the shipped ecuboost.dbc contract).
-
-    ``units``: quantity -> unit, or a function of the quantity names the map holds returning that dict;
-    ``required``: quantities the map must place. BusError when only one of ``dbc``, ``signals`` is given.
-    """
+    """SignalMap of ``dbc`` and ``signals`` (None: shipped); ``units`` a dict or a function of the quantities."""
     if (dbc is None) != (signals is None):
         raise BusError("--dbc and --signals go together: a foreign DBC needs its signal map, and a map its DBC")
     dbc, signals = (str(default_dbc_path()), str(native_map_path())) if dbc is None else (dbc, signals)

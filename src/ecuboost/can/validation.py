@@ -1,23 +1,18 @@
-"""Receiver-side frame checks: ID, DLC, E2E profile 2 CRC and counter, DBC signal ranges.
+"""Receiver-side frame checks: ID, DLC, E2E profile 2 CRC and counter, DBC ranges.
 
-Frames whose ID is not one of the bus contract's messages (``known``: those a signal map names)
-are other traffic: ignored and counted in ``ignored``, never rejected. A frame with a contract ID
-that only looks like a contract frame is rejected: ``remote_frame``, or ``extended_id`` (a 29-bit
-frame for an 11-bit DBC message, or the reverse). Error frames are bus events, counted in
-``error_frames``. A rejected frame is counted under its reason and never handed on. Counter rule (profile 2 with
-MaxDeltaCounter = 1): the first frame is accepted; the same counter again is a repeat, a step of
-more than one is a jump; after a jump the counter is taken as the new reference, so the next
-consecutive frame is accepted again.
+IDs outside ``known`` are ignored (counted), not rejected; remote or wrong-ID-format frames with a
+contract ID are rejected. Counter (MaxDeltaCounter = 1): a repeat or a jump is rejected, and after
+a jump the counter is the new reference.
 """
 
 REASONS = ("remote_frame", "extended_id", "wrong_dlc", "bad_crc", "counter_repeat", "counter_jump", "out_of_range")
 
 
 class FrameValidator:
-    """Check frames addressed to one peer; ``rejected[reason]`` counts what was refused."""
+    """Check frames for one peer; ``rejected[reason]`` counts refusals."""
 
     def __init__(self, codec, accept, known=None):
-        """Accept the DBC messages named in ``accept``; other ``known`` frame IDs (default: the DBC's) pass silently."""
+        """Accept messages ``accept``; other ``known`` IDs (default: the DBC's) pass silently."""
         self.codec = codec
         self.accept = {codec[name].frame_id for name in accept}
         self.known = frozenset(codec.by_id if known is None else known) | self.accept
@@ -29,16 +24,16 @@ class FrameValidator:
 
     @property
     def total_rejected(self) -> int:
-        """Return the number of frames rejected so far."""
+        """Frames rejected so far."""
         return sum(self.rejected.values())
 
     def _reject(self, reason):
-        """Count one rejection under ``reason`` and return None."""
+        """Count a rejection under ``reason``; None."""
         self.rejected[reason] += 1
         self.last_reason = reason
 
     def check(self, msg):
-        """Return (message name, decoded values) for a valid accepted frame, else None."""
+        """(message name, decoded values) of a valid accepted frame, else None."""
         if msg.is_error_frame:
             self.error_frames += 1
             return None
