@@ -1,10 +1,4 @@
-"""Controller calibration files: TOML in, validated frozen :class:`Calibration` out, and back.
-
-One file per calibration, laid out as ``ecuboost.calibration.spec`` states it (sections
-``[pid]``, ``[gain_schedule]``, ``[feedforward]``, optional ``[feedforward_adaptation]``,
-``[protection]``; units, rules and defaults per key there and in docs/controller.md). Reader,
-writer and the controller's packing all follow that one spec.
-"""
+"""Calibration TOML files to a frozen validated :class:`Calibration` and back, per ``spec``."""
 
 import dataclasses
 import math
@@ -28,19 +22,19 @@ COMMENTS = {**{s.name: s.comment for s in SECTIONS},
 
 
 class _Calibration:
-    """Methods of :class:`Calibration` (its attributes are the spec's fields plus ``source``)."""
+    """Methods of :class:`Calibration`."""
 
     @classmethod
     def from_dict(cls, d, source="<dict>"):
-        """Validate a parsed calibration mapping; raise CalibrationError naming ``source`` and the key."""
+        """Validated Calibration of mapping ``d``; CalibrationError names ``source``."""
         return _Reader(source, d).calibration()
 
     def updated(self, changes, source=None):
-        """Return a validated copy with ``changes`` (file layout, e.g. {"pid": {"Kp": 2.0}}) merged in."""
+        """Validated copy with ``changes`` (file layout) merged in."""
         return Calibration.from_dict(_merged(self.to_dict(), changes), self.source if source is None else source)
 
     def default_of(self, field):
-        """Return the value ``field`` takes when a file leaves it out (None for a required field)."""
+        """Value of ``field`` when left out (None if required)."""
         if field.required:
             return None
         if isinstance(field.default, SameAs):
@@ -48,7 +42,7 @@ class _Calibration:
         return field.default
 
     def to_dict(self) -> dict:
-        """Return the calibration as a TOML-ready mapping (the file layout; keys at their default left out)."""
+        """TOML-ready mapping, keys at default left out."""
         doc = {}
         for field in FIELDS:
             value = getattr(self, field.attr)
@@ -69,7 +63,7 @@ Calibration.__doc__ = "A validated controller calibration: one attribute per spe
 
 
 def _merged(base, changes):
-    """Return ``base`` with ``changes`` merged in: sections ([pid], ...) key by key, other values replaced."""
+    """``base`` with ``changes``: sections merged key by key, others replaced."""
     merged = dict(base)
     for key, value in changes.items():
         if key in _SECTION_NAMES and isinstance(value, dict) and isinstance(merged.get(key), dict):
@@ -80,7 +74,7 @@ def _merged(base, changes):
 
 
 class _Reader(Reader):
-    """Checks one calibration mapping against the spec; every error names the file and the dotted key."""
+    """Checks one mapping against the spec."""
 
     def __init__(self, source, d):
         super().__init__(source)
@@ -88,7 +82,7 @@ class _Reader(Reader):
         self.values = {}
 
     def structure(self):
-        """Check the sections and key names of the mapping (values are checked by ``value``)."""
+        """Check section and key names."""
         top = [f for f in FIELDS if not f.section]
         self.keys(self.d, "",
                   tuple(f.name for f in top if f.required) + tuple(s.name for s in SECTIONS if not s.optional),
@@ -100,7 +94,7 @@ class _Reader(Reader):
                           tuple(f.name for f in fields if not f.required))
 
     def value(self, key):
-        """Return the checked value of field ``key`` (its default if absent), reading the fields it refers to first."""
+        """Checked value of ``key`` (default if absent), referenced fields first."""
         if key not in self.values:
             field = _BY_KEY[key]
             table = self.d.get(field.section, {}) if field.section else self.d
@@ -113,7 +107,7 @@ class _Reader(Reader):
         return self.values[key]
 
     def calibration(self):
-        """Return the validated Calibration of the mapping."""
+        """Validated Calibration of the mapping."""
         self.structure()
         if self.value("integral.enabled") and any(map(math.isfinite, self.value("pid.i_band_kPa").value)):
             self.fail("pid.i_band_kPa", "must be absent with integral.enabled = true (the integral has no band)")
@@ -121,18 +115,18 @@ class _Reader(Reader):
 
 
 def default_calibration_path() -> Path:
-    """Return the path of the calibration file shipped with the package."""
+    """Path of the shipped calibration."""
     return Path(str(resources.files("ecuboost") / "data" / "default_cal.toml"))
 
 
 def load_calibration(path=None) -> Calibration:
-    """Read and validate a calibration TOML file (default: the shipped one); raise CalibrationError."""
+    """Validated calibration of a TOML file (default shipped); CalibrationError."""
     path = Path(path) if path is not None else default_calibration_path()
     return Calibration.from_dict(read_toml(path, CalibrationError, "calibration file"), str(path))
 
 
 def write_calibration(cal, path, header=()) -> Path:
-    """Validate ``cal`` (a Calibration or a mapping in file layout), write it as commented TOML to ``path``."""
+    """Validate ``cal`` and write it as commented TOML to ``path``."""
     path = Path(path)
     data = cal.to_dict() if isinstance(cal, _Calibration) else cal
     doc = Calibration.from_dict(data, str(path)).to_dict()

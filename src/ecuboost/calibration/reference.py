@@ -1,8 +1,4 @@
-"""The calibration reference table of docs/controller.md, generated from the spec.
-
-``python -m ecuboost.calibration.reference docs/controller.md`` rewrites the table between the
-``<!-- calibration-table -->`` and ``<!-- /calibration-table -->`` lines; a test checks it is current.
-"""
+"""docs/controller.md's calibration table from the spec: ``python -m ecuboost.calibration.reference FILE``."""
 
 import math
 import sys
@@ -16,7 +12,7 @@ END = "<!-- /calibration-table -->"
 
 
 def _default(field) -> str:
-    """Return the docs text of a field's default."""
+    """Docs text of a field's default."""
     if field.required:
         return "required"
     if isinstance(field.default, SameAs):
@@ -32,12 +28,12 @@ def _default(field) -> str:
 
 
 def _key(field) -> str:
-    """Return the docs text of a field's key: `[section] name`, or `name` at the top level."""
+    """Docs text of a field's key."""
     return f"`[{field.section}] {field.name}`" if field.section else f"`{field.name}`"
 
 
 def markdown_table() -> str:
-    """Return the calibration reference as a markdown table: key, unit, default, rule, meaning."""
+    """Markdown table: key, unit, default, rule, meaning."""
     optional = {s.name for s in SECTIONS if s.optional}
     rows = ["| key | unit | default | rule | meaning |", "|---|---|---|---|---|"]
     for field in FIELDS:
@@ -48,14 +44,14 @@ def markdown_table() -> str:
 
 
 def with_table(text) -> str:
-    """Return markdown ``text`` with the part between BEGIN and END replaced by the current table."""
+    """``text`` with the table between BEGIN and END renewed."""
     head, _, rest = text.partition(BEGIN + "\n")
     _, _, tail = rest.partition(END)
     return f"{head}{BEGIN}\n{markdown_table()}\n{END}{tail}"
 
 
 def main(argv=None) -> int:
-    """Rewrite the calibration table in the markdown file given as the one argument."""
+    """Rewrite the table in the markdown file given."""
     path = Path((argv or sys.argv[1:])[0])
     path.write_text(with_table(path.read_text()))
     return 0

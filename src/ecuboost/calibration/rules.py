@@ -1,11 +1,4 @@
-"""Value rules of calibration fields: how one TOML value is checked and converted, written and described.
-
-Each rule reads a raw value for a dotted key through a :class:`Reader` (``fail(key, text)`` raises
-the calibration error, ``value(key)`` returns another field's checked value), returns it as plain
-floats/tuples, gives it back in file layout (``to_toml``), flattens it for the controller's
-parameter vector (``pack``) and describes itself for the docs (``text``). Bounds are numbers,
-the dotted key of another field, or a :class:`Reciprocal` of one.
-"""
+"""Calibration value rules: ``read`` (checked), ``to_toml``, ``pack``, ``text`` (docs)."""
 
 import math
 import numbers
@@ -15,17 +8,17 @@ from dataclasses import dataclass
 from ecuboost.errors import CalibrationError, shown
 
 class Reader:
-    """Base of the readers the rules report to: ``fail`` raises CalibrationError naming the file and the dotted key."""
+    """Base reader: ``fail`` raises CalibrationError naming file and dotted key."""
 
     def __init__(self, source):
         self.source = str(source)
 
     def fail(self, key, text):
-        """Raise CalibrationError for ``key`` in this file."""
+        """Raise CalibrationError for ``key``."""
         raise CalibrationError(f"{self.source}: {key}: {text}")
 
     def keys(self, table, prefix, required, optional=()):
-        """Check that ``table`` has exactly the ``required`` keys (plus any ``optional``)."""
+        """Check ``table`` holds ``required`` keys, else only ``optional``."""
         if not isinstance(table, dict):
             self.fail(prefix.rstrip("."), "must be a table")
         for key in required:
@@ -42,12 +35,12 @@ _DOCS_OP = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}
 
 @dataclass(frozen=True)
 class Reciprocal:
-    """A bound of 1/value of another field (e.g. 1/Ts: at most the whole amount per tick)."""
+    """Bound 1/value of another field (e.g. 1/Ts)."""
 
     key: str
 
     def resolve(self, reader):
-        """Return the bound's value and its label for messages."""
+        """(value, label) of the bound."""
         value = 1.0 / reader.value(self.key)
         return value, f"1/{self.key} ({shown(value)})"
 
@@ -56,7 +49,7 @@ class Reciprocal:
 
 
 def _resolve(bound, reader):
-    """Return (value, message label) of a bound: a number, a dotted key or a Reciprocal."""
+    """(value, label) of a bound."""
     if isinstance(bound, str):
         value = reader.value(bound)
         return value, f"{bound} ({shown(value)})"
@@ -66,7 +59,7 @@ def _resolve(bound, reader):
 
 
 def _doc_bound(bound):
-    """Return the docs text of a bound."""
+    """Docs text of a bound."""
     if isinstance(bound, str):
         return f"`{bound}`"
     return f"{bound:g}" if isinstance(bound, float) else str(bound)
@@ -74,8 +67,7 @@ def _doc_bound(bound):
 
 @dataclass(frozen=True)
 class Number:
-    """A finite real number, optionally bounded (inclusive ``minimum``/``maximum``, strict ``above``/``below``);
-    ``off_at_inf``: +inf is also accepted (a limit switched off, as when the key is left out)."""
+    """Finite number, bounds a number, dotted key or Reciprocal; ``off_at_inf``: +inf = off."""
 
     minimum: object = None
     maximum: object = None
@@ -84,13 +76,13 @@ class Number:
     off_at_inf: bool = False
 
     def limits(self):
-        """Yield (operator, bound) of every bound set."""
+        """(operator, bound) of each bound set."""
         for op, bound in ((">=", self.minimum), ("<=", self.maximum), (">", self.above), ("<", self.below)):
             if bound is not None:
                 yield op, bound
 
     def read(self, raw, key, reader):
-        """Return ``raw`` as a float within the bounds."""
+        """``raw`` as a float within bounds."""
         if isinstance(raw, bool) or not isinstance(raw, numbers.Real):
             reader.fail(key, f"must be a number, got {shown(raw)}")
         value = float(raw)
@@ -105,15 +97,15 @@ class Number:
         return value
 
     def to_toml(self, value):
-        """Return the value as written."""
+        """Value as written."""
         return value
 
     def pack(self, value):
-        """Return the packed floats."""
+        """Packed floats."""
         return [value]
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         limits = dict(self.limits())
         if self.off_at_inf:
             return Number(self.minimum, self.maximum, self.above, self.below).text() + " or `inf` (off)"
@@ -126,35 +118,35 @@ class Number:
 
 @dataclass(frozen=True)
 class Numbers:
-    """A non-empty list of numbers with the bounds of ``item``."""
+    """Non-empty list of numbers bounded as ``item``."""
 
     item: Number = Number()
 
     def read(self, raw, key, reader):
-        """Return the list as a tuple of floats."""
+        """Tuple of floats."""
         if not isinstance(raw, (list, tuple)) or not raw:
             reader.fail(key, f"must be a non-empty list of numbers, got {shown(raw)}")
         return tuple(self.item.read(v, f"{key}[{i}]", reader) for i, v in enumerate(raw))
 
 
 class _Listed:
-    """Rules whose value, a tuple of floats, is written as a list and packed as it is."""
+    """Tuple-valued rules, written as a list, packed as is."""
 
     def to_toml(self, value):
-        """Return the value as a list."""
+        """Value as a list."""
         return list(value)
 
     def pack(self, value):
-        """Return the packed floats."""
+        """Packed floats."""
         return list(value)
 
 
 @dataclass(frozen=True)
 class Axis(_Listed):
-    """A table axis: a non-empty, strictly increasing list of numbers."""
+    """Table axis: strictly increasing numbers."""
 
     def read(self, raw, key, reader):
-        """Return the axis as a tuple of floats."""
+        """Tuple of floats."""
         axis = Numbers().read(raw, key, reader)
         for i in range(1, len(axis)):
             if axis[i] <= axis[i - 1]:
@@ -163,51 +155,51 @@ class Axis(_Listed):
         return axis
 
     def length(self, value):
-        """Return the packed table length (entries)."""
+        """Packed table length."""
         return len(value)
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         return "axis, strictly increasing"
 
 
 @dataclass(frozen=True)
 class Span(_Listed):
-    """A range ``[lo, hi]`` with lo < hi."""
+    """Range ``[lo, hi]``, lo < hi."""
 
     def read(self, raw, key, reader):
-        """Return (lo, hi) as floats."""
+        """(lo, hi)."""
         pair = Numbers().read(raw, key, reader)
         if len(pair) != 2 or pair[0] >= pair[1]:
             reader.fail(key, f"must be [lo, hi] with lo < hi, got {shown(raw)}")
         return pair
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         return "`[lo, hi]`, lo < hi"
 
 
 @dataclass(frozen=True)
 class Gain:
-    """A controller gain over engine speed: ``value`` per ``N`` [rpm]; a scalar has ``N == ()``."""
+    """Gain ``value`` per ``N`` (rpm); scalar: ``N == ()``."""
 
     N: tuple
     value: tuple
 
     @property
     def is_scalar(self) -> bool:
-        """Tell whether the gain is one number independent of N."""
+        """Whether independent of N."""
         return not self.N
 
 
 @dataclass(frozen=True)
 class GainRule:
-    """A value over N [rpm] within ``item`` (default ≥ 0): a number or a table ``{N = [...], value = [...]}``."""
+    """Number or ``{N = [...], value = [...]}`` over N (rpm)."""
 
     item: Number = Number(minimum=0.0)
 
     def read(self, raw, key, reader):
-        """Return the value as a Gain."""
+        """Value as a Gain."""
         if isinstance(raw, dict):
             reader.keys(raw, key + ".", ("N", "value"))
             axis = Axis().read(raw["N"], key + ".N", reader)
@@ -218,32 +210,32 @@ class GainRule:
         return Gain((), (self.item.read(raw, key, reader),))
 
     def to_toml(self, value):
-        """Return a number, or {N = [...], value = [...]}."""
+        """Number or {N, value} table."""
         return value.value[0] if value.is_scalar else {"N": list(value.N), "value": list(value.value)}
 
     def pack(self, value):
-        """Return the packed table: N axis [rpm] (0 for a scalar) followed by the values; its length is len(value)."""
+        """N axis (rpm; 0 for a scalar) then values."""
         return list(value.N or (0.0,)) + list(value.value)
 
     def length(self, value):
-        """Return the packed table length (entries per axis)."""
+        """Entries per axis."""
         return len(value.value)
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         return f"{self.item.text()}; a number or `{{ N = [...], value = [...] }}` over N (rpm)"
 
 
 @dataclass(frozen=True)
 class Grid:
-    """A table with one row per entry of axis ``rows`` and one column per entry of axis ``columns``, bounded cells."""
+    """Table: rows per axis ``rows``, columns per axis ``columns``."""
 
     rows: str
     columns: str
     cell: Number
 
     def read(self, raw, key, reader):
-        """Return the table as a tuple of row tuples."""
+        """Tuple of row tuples."""
         n_rows, n_columns = len(reader.value(self.rows)), len(reader.value(self.columns))
         if not isinstance(raw, (list, tuple)) or len(raw) != n_rows:
             got = len(raw) if isinstance(raw, (list, tuple)) else repr(raw)
@@ -257,59 +249,59 @@ class Grid:
         return tuple(table)
 
     def to_toml(self, value):
-        """Return the table as a list of row lists."""
+        """List of row lists."""
         return [list(row) for row in value]
 
     def pack(self, value):
-        """Return the packed cells, row-major."""
+        """Cells row-major."""
         return [cell for row in value for cell in row]
 
     def length(self, value):
-        """Return the packed table length (cells)."""
+        """Cell count."""
         return len(value) * len(value[0])
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         return f"one row per `{self.rows}`, one column per `{self.columns}`, each {self.cell.text()}"
 
 
 @dataclass(frozen=True)
 class Flag:
-    """A boolean, packed as 1.0 / 0.0."""
+    """Boolean, packed 1.0 / 0.0."""
 
     def read(self, raw, key, reader):
-        """Return the boolean."""
+        """The boolean."""
         if not isinstance(raw, bool):
             reader.fail(key, f"must be true or false, got {shown(raw)}")
         return raw
 
     def to_toml(self, value):
-        """Return the boolean."""
+        """The boolean."""
         return value
 
     def pack(self, value):
-        """Return the packed float."""
+        """Packed float."""
         return [1.0 if value else 0.0]
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         return "`true` or `false`"
 
 
 @dataclass(frozen=True)
 class Text:
-    """A free-text string."""
+    """Free text."""
 
     def read(self, raw, key, reader):
-        """Return the string."""
+        """The string."""
         if not isinstance(raw, str):
             reader.fail(key, "must be a string")
         return raw
 
     def to_toml(self, value):
-        """Return the string."""
+        """The string."""
         return value
 
     def text(self):
-        """Return the docs rule text."""
+        """Docs rule text."""
         return "text"

@@ -1,9 +1,4 @@
-"""The calibration schema, stated once: every section and field with unit, rule, default and comment.
-
-The reader, the writer (comments included), the docs table in docs/controller.md and the
-controller's packed parameter vector (``packed``: header slot names P_*, or a table name) are all
-derived from ``SECTIONS`` and ``FIELDS``.
-"""
+"""The calibration schema, once: reader, writer, docs table and packed vector derive from it."""
 
 import math
 from dataclasses import dataclass
@@ -12,7 +7,7 @@ from ecuboost.calibration.rules import Axis, Flag, Gain, GainRule, Grid, Number,
 
 
 class Required:
-    """Default marker of a field that every file must give."""
+    """Default marker of a key every file must give."""
 
     def __repr__(self):
         return "REQUIRED"
@@ -23,14 +18,14 @@ REQUIRED = Required()
 
 @dataclass(frozen=True)
 class SameAs:
-    """Default of a field that takes another field's value when absent."""
+    """Default: another field's value."""
 
     key: str
 
 
 @dataclass(frozen=True)
 class Section:
-    """A TOML table of the calibration; an optional one may be left out entirely."""
+    """A TOML table; an optional one may be left out."""
 
     name: str
     comment: str
@@ -39,7 +34,7 @@ class Section:
 
 @dataclass(frozen=True)
 class Field:
-    """One calibration key: dotted ``key``, ``Calibration`` attribute, unit, rule, comment, default, packing."""
+    """One key: dotted ``key``, attribute, unit, rule, comment, default, packing."""
 
     key: str
     attr: str
@@ -52,22 +47,22 @@ class Field:
 
     @property
     def section(self) -> str:
-        """Return the section name ("" at the top level)."""
+        """Section name ("" at top level)."""
         return self.key.rpartition(".")[0]
 
     @property
     def name(self) -> str:
-        """Return the key inside its section."""
+        """Key within its section."""
         return self.key.rpartition(".")[2]
 
     @property
     def required(self) -> bool:
-        """Tell whether a file must give this key (in a present section)."""
+        """Whether a file must give it (in a present section)."""
         return self.default is REQUIRED
 
     @property
     def is_table(self) -> bool:
-        """Tell whether the field packs as a table (gain, axis, grid) rather than header scalars."""
+        """Whether it packs as a table (gain, axis, grid)."""
         return isinstance(self.rule, (GainRule, Axis, Grid))
 
 
