@@ -1,8 +1,4 @@
-"""The boost controller core: packed parameters, the compiled ECU tick, and a Python handle.
-
-See ``layout`` for the array layouts and fault bits, ``tick`` for the control law, ``adaptation``
-for the learned feedforward correction and ``learned`` for its file.
-"""
+"""Boost controller core: packed parameters (``layout``), compiled tick, Python handle, learned table."""
 
 from ecuboost.controller.layout import (
     FAULT_N_NONFINITE, FAULT_N_RANGE, FAULT_NUMERIC, FAULT_OVERBOOST, FAULT_R_NONFINITE, FAULT_R_RANGE,

@@ -1,11 +1,7 @@
-"""Feedforward adaptation in compiled code: the integral's share moved into the learned correction table.
+"""Feedforward adaptation, compiled: the integral's share moved into the learned table.
 
-The learned table lies in the controller state from ``S_LEARNED`` on, on the feedforward map's
-axes (one row per N, one column per p_ref, % duty). ``learn`` moves an amount of duty into the
-cells around the operating point in proportion to their bilinear weights, normalised so that the
-correction interpolated at that point grows by exactly the amount (less whatever the per-cell
-bound ``±limit_pct`` clips); the tick takes the same amount out of the integral, so
-``u_ff + I`` does not jump.
+Bilinear-weighted, normalised so the correction at the point grows by the amount (less clipping at
+±limit_pct); the tick takes it out of I, so u_ff + I does not jump (docs/controller.md).
 """
 
 from ecuboost.controller.layout import P_ADAPT_LIMIT, P_FF_P_LEN, S_LEARNED
@@ -14,7 +10,7 @@ from ecuboost.numeric.compiled import kernel
 
 @kernel
 def nudge(state, k, delta, limit):
-    """Add ``delta`` (%) to state cell k, held within ±limit (%); return the change made (%)."""
+    """Add ``delta`` (%) to state[k] within ±limit (%); the change made (%)."""
     old = state[k]
     new = min(max(old + delta, -limit), limit)
     state[k] = new
@@ -23,7 +19,7 @@ def nudge(state, k, delta, limit):
 
 @kernel
 def learn(params, state, amount, j0, j1, fx, i0, i1, fy):
-    """Move ``amount`` (%) into the learned cells of map cell (i0..i1, j0..j1) at fractions fx, fy; return the growth (%) of the correction there."""
+    """Move ``amount`` (%) into map cell (i0..i1, j0..j1) at fx, fy; the growth there (%)."""
     n_p = int(params[P_FF_P_LEN])
     w00 = (1.0 - fx) * (1.0 - fy)
     w01 = fx * (1.0 - fy)

@@ -1,19 +1,8 @@
-"""Array layouts of the controller, derived from specs: the packed parameters, the state and the outputs.
+"""Controller array layouts from the specs: packed parameters, state and outputs (docs/controller.md).
 
-``params`` is one flat float64 array: a header of scalars at the indices ``P_*``, then the tables
-at offsets stored in the header (as floats; the tick casts them to int). The header and the
-tables come from the calibration spec (``ecuboost.calibration.spec.FIELDS``, their ``packed``
-names): a scalar, flag or range field fills header slots ``P_<name>``; a table field (gain, axis,
-grid) is stored after the header, located by ``P_<name>_OFF`` and ``P_<name>_LEN``:
-
-- a gain table (Kp0, Ki, Kd, Tf) of length n: N axis [rpm] then the n values (a scalar gain is a
-  table of length 1);
-- the feedforward map: p_ref axis [kPa] (``FF_P``), N axis [rpm] (``FF_N``), duty [%] row-major,
-  one row per N (``FF_DUTY``, length n_p*n_N).
-
-``state`` is the controller memory: the slots ``S_*`` of ``STATE_SLOTS``, then (from
-``S_LEARNED``) the learned feedforward correction [%], laid out as the duty table. ``out``
-(``OUT_*`` of ``OUTPUT_SLOTS``) holds the last tick's terms.
+``params``: header scalars at ``P_*``, then tables at ``P_<name>_OFF``/``_LEN`` (gain: N axis rpm
+then values; feedforward: p_ref kPa, N rpm, duty % row-major per N). ``state``: ``S_*``, then the
+learned table (%) from ``S_LEARNED``. ``out``: ``OUT_*``.
 """
 
 import zlib
@@ -143,7 +132,7 @@ FAULT_NUMERIC = 128      # the PID sum overflowed (absurd gains); memory not com
 
 
 def pack(cal) -> np.ndarray:
-    """Pack a Calibration into the flat float64 parameter vector read by ``tick``."""
+    """Calibration packed into the float64 vector ``tick`` reads."""
     head = [value for f in SCALAR_FIELDS for value in f.rule.pack(getattr(cal, f.attr))]
     body, places = [], []
     for f in TABLE_FIELDS:
@@ -154,7 +143,7 @@ def pack(cal) -> np.ndarray:
 
 
 def check_params(params) -> None:
-    """Raise CalibrationError unless ``params`` is a parameter vector made by ``pack``."""
+    """CalibrationError unless ``params`` came from ``pack``."""
     if (not isinstance(params, np.ndarray) or params.dtype != np.float64 or params.ndim != 1
             or params.size < HEADER_LEN or params[P_LAYOUT] != LAYOUT_ID):
         raise CalibrationError("controller parameters must be the float64 vector made by controller.pack(cal)")
@@ -164,7 +153,7 @@ def check_params(params) -> None:
 
 
 def new_state(params) -> np.ndarray:
-    """Return a fresh controller state for ``params``: zero terms and learned table, bumpless first tick."""
+    """Fresh state for ``params``: zeros, bumpless first tick."""
     check_params(params)
     state = np.zeros(STATE_LEN + int(params[P_FF_DUTY_LEN]))
     state[S_RESTART] = 1.0
@@ -172,5 +161,5 @@ def new_state(params) -> np.ndarray:
 
 
 def new_outputs() -> np.ndarray:
-    """Return a zeroed output vector (indices OUT_*)."""
+    """Zeroed output vector (OUT_*)."""
     return np.zeros(OUT_LEN)

@@ -1,15 +1,6 @@
-"""The learned feedforward correction outside the tick: checks, its file (the ECU's non-volatile memory), folding.
+"""The learned feedforward correction's checks, TOML file (the ECU's non-volatile memory), folding.
 
-File format (TOML, written atomically by the one TOML writer)::
-
-    format = "ecuboost learned feedforward correction"
-    version = 1
-    p_ref = [...]            # [kPa] the calibration's feedforward.p_ref axis, exactly
-    N = [...]                # [rpm] the calibration's feedforward.N axis, exactly
-    correction = [[...]]     # [%] one row per N, one column per p_ref, each within ±limit_pct
-
-Reading checks every key against the calibration it is used with; a mismatch is a
-CalibrationError naming the file and the key.
+Format in docs/controller.md; a file not matching its calibration is a CalibrationError naming the key.
 """
 
 from pathlib import Path
@@ -30,22 +21,22 @@ COMMENTS = {"p_ref": "boost reference axis [kPa] (the calibration's feedforward.
 
 
 def learned_view(cal, state) -> np.ndarray:
-    """Return the learned table (%) inside controller ``state`` as an (n_N, n_p) view: writes reach the state."""
+    """Learned table (%) of ``state`` as an (n_N, n_p) view."""
     return state[S_LEARNED:].reshape(len(cal.ff_N), len(cal.ff_p_ref))
 
 
 def start_table(path, cal) -> np.ndarray:
-    """Return the learned table (%) saved in ``path`` for ``cal``, or an empty one when ``path`` does not exist yet."""
+    """Learned table (%) saved in ``path``, zeros if none yet."""
     return read_learned(path, cal) if Path(path).exists() else zero_table(cal)
 
 
 def zero_table(cal) -> np.ndarray:
-    """Return an empty learned table (%) for calibration ``cal``: zeros, one row per N, one column per p_ref."""
+    """Zero learned table (%), one row per N, one column per p_ref."""
     return np.zeros((len(cal.ff_N), len(cal.ff_p_ref)))
 
 
 def check_learned(cal, table, source="learned table") -> np.ndarray:
-    """Return ``table`` as a float64 (n_N, n_p) array; raise CalibrationError unless it fits ``cal`` (shape, finite, ±limit_pct)."""
+    """``table`` as float64 (n_N, n_p); CalibrationError unless it fits ``cal`` (±limit_pct)."""
     array = np.asarray(table, dtype=np.float64)
     shape = (len(cal.ff_N), len(cal.ff_p_ref))
     if array.shape != shape:
@@ -59,19 +50,19 @@ def check_learned(cal, table, source="learned table") -> np.ndarray:
 
 
 class _LearnedReader(Reader):
-    """Checks one learned-correction file against the calibration it is used with."""
+    """Checks a learned file against its calibration."""
 
     def __init__(self, source, doc):
         super().__init__(source)
         self.doc = doc
 
     def value(self, key):
-        """Return the checked axis ``key`` ("p_ref" or "N") of the file."""
+        """Checked axis ``key`` ("p_ref" or "N")."""
         return Axis().read(self.doc[key], key, self)
 
 
 def read_learned(path, cal) -> np.ndarray:
-    """Read learned-correction file ``path`` for calibration ``cal``; return the table (%); raise CalibrationError."""
+    """Learned table (%) of ``path`` for ``cal``; CalibrationError."""
     doc = read_toml(path, CalibrationError, "learned feedforward correction file")
     reader = _LearnedReader(str(path), doc)
     reader.keys(doc, "", KEYS)
@@ -88,7 +79,7 @@ def read_learned(path, cal) -> np.ndarray:
 
 
 def write_learned(path, cal, table):
-    """Write the learned table (%) of calibration ``cal`` to ``path`` atomically; return the path."""
+    """Write learned table (%) of ``cal`` to ``path`` atomically; the path."""
     table = check_learned(cal, table)
     doc = {"format": FORMAT, "version": VERSION, "p_ref": list(cal.ff_p_ref), "N": list(cal.ff_N),
            "correction": table.tolist()}
@@ -96,7 +87,7 @@ def write_learned(path, cal, table):
 
 
 def folded(cal, table):
-    """Return ``cal`` with the learned table (%) added to its feedforward duties, each clipped to u_lo..u_hi."""
+    """``cal`` with the learned table (%) added to its duties, clipped to u_lo..u_hi."""
     duty = np.clip(np.asarray(cal.ff_duty) + check_learned(cal, table), cal.u_lo, cal.u_hi)
     notes = (cal.notes + "; " if cal.notes else "") + "learned feedforward correction folded into the map"
     return cal.updated({"feedforward": {"duty": duty.tolist()}, "notes": notes})

@@ -1,23 +1,8 @@
-"""The ECU tick: feedforward map plus discrete PID, one fixed step Ts (thesis ch. 3, fig. 3.1).
+"""The ECU tick: feedforward map plus discrete PID at fixed step Ts (thesis ch. 3, fig. 3.1).
 
-``tick(params, state, out, r_kPa, y_kPa, N_rpm) -> duty %`` is nopython, allocation-free and
-callable from other compiled code. Each tick runs the named steps
-
-    setpoint -> observe -> feedforward -> feedback -> output
-
-and falls back to the calibrated fail-safe duty when a step finds bad input or overboost. The
-PID memory is committed only after the output is known to be finite, so a fallback leaves it as
-it was; the first valid tick after a fallback restarts the derivative memory, so the loop
-resumes bumplessly. Anti-windup is conditional integration: while the unclamped output (with the
-previous integral) is at or past a limit, integration steps that push further into that limit
-are skipped; steps back out of it run at once. With ``[integral] enabled`` the integral runs at
-every error with its gain scheduled on |e| and is bounded per operating point around the
-feedforward and by the authority left to u_lo/u_hi (``bounded_integral``); otherwise an optional
-integrator band (``pid.i_band_kPa``, over N) holds it while |e| is larger than the band
-(``banded_integral``, the tick as it was). With feedforward adaptation on, the feedforward
-includes the learned correction at (r, N), and settled on target, unsaturated and fault-free a
-share of the integral moves into that table (``adaptation.learn``) with u_ff + I unchanged.
-docs/controller.md has the details.
+Steps setpoint -> observe -> feedforward -> feedback -> output; bad input or overboost gives the
+fail-safe duty. Memory is committed only after a finite output, so a fallback leaves it as it was.
+Anti-windup, integral modes and adaptation: docs/controller.md.
 """
 
 import math
@@ -39,7 +24,7 @@ from ecuboost.numeric.tables import bilinear, interp1, locate
 
 @kernel
 def input_faults(x, lo, hi, bit_nonfinite, bit_range):
-    """Return the fault bits of one input: bit_nonfinite if NaN/inf, bit_range if outside [lo, hi]."""
+    """Fault bits of one input: bit_nonfinite if NaN/inf, bit_range outside [lo, hi]."""
     if not math.isfinite(x):
         return bit_nonfinite
     if x < lo or x > hi:
@@ -49,19 +34,19 @@ def input_faults(x, lo, hi, bit_nonfinite, bit_range):
 
 @kernel
 def gain_at(params, off_index, len_index, N_rpm):
-    """Return the gain table at (params[off_index], params[len_index]) interpolated at N (rpm)."""
+    """Gain table at (params[off_index], params[len_index]) at N (rpm)."""
     return interp1(params, int(params[off_index]), int(params[len_index]), N_rpm)
 
 
 @kernel
 def setpoint(params, r_kPa):
-    """Setpoint step: return the fault bits of the boost reference r (kPa)."""
+    """Setpoint step: fault bits of reference r (kPa)."""
     return input_faults(r_kPa, params[P_R_MIN], params[P_R_MAX], FAULT_R_NONFINITE, FAULT_R_RANGE)
 
 
 @kernel
 def observe(params, state, y_kPa, N_rpm):
-    """Observe step: return fault bits of y (kPa) and N (rpm); update the overboost latch from a valid y."""
+    """Observe step: fault bits of y (kPa), N (rpm); overboost latch from a valid y."""
     y_bits = input_faults(y_kPa, params[P_Y_MIN], params[P_Y_MAX], FAULT_Y_NONFINITE, FAULT_Y_RANGE)
     if y_bits == 0:
         if y_kPa > params[P_OVERBOOST]:
@@ -76,7 +61,7 @@ def observe(params, state, y_kPa, N_rpm):
 
 @kernel
 def map_cell(params, r_kPa, N_rpm):
-    """Return the feedforward map cell of (r kPa, N rpm), clamped to the axes: (j0, j1, fx) along p_ref, (i0, i1, fy) along N."""
+    """Feedforward cell of (r kPa, N rpm): (j0, j1, fx) on p_ref, (i0, i1, fy) on N, clamped."""
     j0, j1, fx = locate(params, int(params[P_FF_P_OFF]), int(params[P_FF_P_LEN]), r_kPa)
     i0, i1, fy = locate(params, int(params[P_FF_N_OFF]), int(params[P_FF_N_LEN]), N_rpm)
     return j0, j1, fx, i0, i1, fy
@@ -84,7 +69,7 @@ def map_cell(params, r_kPa, N_rpm):
 
 @kernel
 def feedforward(params, state, j0, j1, fx, i0, i1, fy):
-    """Feedforward step: return (map duty + learned correction, learned correction) (%) at the map cell; no correction with adaptation off."""
+    """Feedforward step: (map + learned duty, learned duty) (%); learned 0 with adaptation off."""
     n_p = int(params[P_FF_P_LEN])
     u_map = bilinear(params, int(params[P_FF_DUTY_OFF]), n_p, j0, j1, fx, i0, i1, fy)
     if params[P_ADAPT_ON] == 0.0:
@@ -95,7 +80,7 @@ def feedforward(params, state, j0, j1, fx, i0, i1, fy):
 
 @kernel
 def schedule_factor(mag_kPa, e1_kPa, e2_kPa, beta):
-    """Return the gain factor of thesis 4.2.1 at error magnitude |e| (kPa): 1 up to e1, linear to beta at e2, then flat."""
+    """Gain factor of thesis 4.2.1 at |e| (kPa): 1 to e1, linear to beta at e2, then beta."""
     if mag_kPa <= e1_kPa:
         return 1.0
     if mag_kPa >= e2_kPa:
@@ -105,15 +90,14 @@ def schedule_factor(mag_kPa, e1_kPa, e2_kPa, beta):
 
 @kernel
 def scheduled_kp(params, e_kPa, N_rpm):
-    """Return Kp(e) (%/kPa) of thesis 4.2.1: Kp0 times schedule_factor(|e|, e1, e2, beta); beta = kp_beta for e > 0,
-    kp_beta_neg for e < 0."""
+    """Kp(e) (%/kPa), thesis 4.2.1: Kp0 schedule_factor; beta = kp_beta (e > 0), kp_beta_neg (e < 0)."""
     beta = params[P_KP_BETA] if e_kPa > 0.0 else params[P_KP_BETA_NEG]
     return gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm) * schedule_factor(abs(e_kPa), params[P_E1], params[P_E2], beta)
 
 
 @kernel
 def filtered_derivative(params, state, e_d_kPa, N_rpm):
-    """Return d_n (kPa/s) of eq. 3.4 for derivative input e_d = beta_d*r - y (kPa); zero step on restart."""
+    """d_n (kPa/s) of eq. 3.4 for e_d = beta_d r - y (kPa); zero step on restart."""
     tf = gain_at(params, P_TF_OFF, P_TF_LEN, N_rpm)
     step = 0.0 if state[S_RESTART] != 0.0 else e_d_kPa - state[S_ED_PREV]
     return (tf * state[S_D] + step) / (tf + params[P_TS])
@@ -121,14 +105,13 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
 
 @kernel
 def pushes_into_limit(params, u_pct, step_pct):
-    """Tell whether an integration step (%) pushes the output u (%) further into the limit it is at or past."""
+    """Whether step (%) pushes u (%) further into the limit it is at."""
     return (u_pct >= params[P_U_HI] and step_pct > 0.0) or (u_pct <= params[P_U_LO] and step_pct < 0.0)
 
 
 @kernel
 def banded_integral(params, state, e_kPa, N_rpm, u_rest):
-    """Return I_n = I_(n-1) + Ki*Ts*e (%); held while |e| (kPa) exceeds the band at N or u_rest + I_(n-1) (%) is at
-    the limit e pushes to."""
+    """I_n = I_(n-1) + Ki Ts e (%); held for |e| (kPa) beyond the band at N or at a limit."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
     if abs(e_kPa) > gain_at(params, P_I_BAND_OFF, P_I_BAND_LEN, N_rpm) or pushes_into_limit(
             params, u_rest + state[S_I], step):
@@ -138,9 +121,11 @@ def banded_integral(params, state, e_kPa, N_rpm, u_rest):
 
 @kernel
 def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
-    """Return I_n = I_(n-1) + Ki*f(|e|)*Ts*(e + lead*d_n) (%) at every error (d_n kPa/s of eq. 3.4), held while
-    u_rest + I_(n-1) (%) is at the limit the step pushes to, then bounded to |I| <= limit_rel*u_ff + limit_pct and
-    u_lo - u_ff <= I <= u_hi - u_ff (u_ff %); f = 1 until the reference has been held ki_after_s (held_s s)."""
+    """I_n = I_(n-1) + Ki f(|e|) Ts (e + lead d_n) (%), at every error.
+
+    Held at a limit it pushes into; |I| <= limit_rel u_ff + limit_pct and u_lo - u_ff <= I <= u_hi - u_ff
+    (%); f = 1 until r has been held ki_after_s (s).
+    """
     factor = 1.0
     if held_s >= params[P_KI_AFTER]:
         factor = schedule_factor(abs(e_kPa), params[P_KI_E1], params[P_KI_E2], params[P_KI_BETA])
@@ -156,7 +141,7 @@ def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s)
 
 @kernel
 def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
-    """Return the integral term I_n (%): ``bounded_integral`` with [integral] enabled, else ``banded_integral``."""
+    """I_n (%): ``bounded_integral`` with [integral] enabled, else ``banded_integral``."""
     if params[P_INT_ON] != 0.0:
         return bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s)
     return banded_integral(params, state, e_kPa, N_rpm, u_rest)
@@ -164,8 +149,7 @@ def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
 
 @kernel
 def reference_held_s(params, state, r_kPa, N_rpm):
-    """Return the time (s) reference r (kPa) and speed N (rpm) have stayed within feedforward_adaptation.band_kPa and
-    band_rpm of where they last moved to, this tick included; 0 when one moves now."""
+    """Time (s) r (kPa) and N (rpm) have stayed within the adaptation bands; 0 on a move."""
     if abs(r_kPa - state[S_R_HELD]) > params[P_ADAPT_BAND] or abs(N_rpm - state[S_N_HELD]) > params[P_ADAPT_BAND_N]:
         return 0.0
     return state[S_R_TIME] + params[P_TS]
@@ -173,7 +157,7 @@ def reference_held_s(params, state, r_kPa, N_rpm):
 
 @kernel
 def fail_safe(params, state, out, faults):
-    """Fallback output: write the fail-safe duty (%) and fault bits, hold the PID memory, return the duty."""
+    """Fallback: fail-safe duty (%) and fault bits out, PID memory held; returns the duty."""
     u = params[P_FAILSAFE]
     state[S_RESTART] = 1.0
     out[OUT_U] = u
@@ -190,7 +174,7 @@ def fail_safe(params, state, out, faults):
 
 @kernel
 def tick(params, state, out, r_kPa, y_kPa, N_rpm):
-    """Advance the controller one tick Ts and return the wastegate duty (%) for r, y (kPa), N (rpm)."""
+    """One tick Ts: wastegate duty (%) for r, y (kPa), N (rpm)."""
     # setpoint -> observe: any bad input or overboost falls back to the fail-safe duty
     faults = setpoint(params, r_kPa) | observe(params, state, y_kPa, N_rpm)
     if faults != 0:
@@ -247,7 +231,7 @@ def tick(params, state, out, r_kPa, y_kPa, N_rpm):
 
 @kernel
 def reset(state):
-    """Reset the PID memory in place: zero terms, overboost cleared, bumpless next tick; the learned table stays."""
+    """Reset PID memory in place, bumpless next tick; the learned table stays."""
     for k in range(STATE_LEN):
         state[k] = 0.0
     state[S_RESTART] = 1.0
