@@ -1,11 +1,6 @@
-"""python-can bus logs (``.blf``, ``.asc``, ``.mf4``) decoded through a signal map: one channel per quantity.
+"""python-can bus logs (.blf, .asc, .mf4) through a signal map: a channel per quantity.
 
-Frames go through the CAN layer's one log decoder (``ecuboost.can.log.decode_log``), which checks
-each frame against the DBC (ID, length, E2E, ranges), counts the rejected ones and holds each
-quantity's newest value on the rows of the row quantity's frames (``p_ic`` where mapped). The
-signal map (``ecuboost.can.signalmap``; default: the shipped ``ecuboost.dbc`` contract, else
-``--dbc THEIRS.dbc --signals MAP.toml``) names the quantities and converts them into their schema
-units. Time stamps count from the first frame of the log (s).
+Decoded by ``ecuboost.can.log.decode_log``, rows at the row quantity's frames; t (s) from the first frame.
 """
 
 import numpy as np
@@ -21,13 +16,12 @@ ROW_QUANTITY = "p_ic"
 
 
 def _schema_units(quantities) -> dict:
-    """Every quantity a log's map names, in its schema unit ("" outside the schema: read as logged)."""
+    """Each mapped quantity's schema unit ("" outside the schema)."""
     return {q: SCHEMA_UNITS.get(q, "") for q in quantities}
 
 
 def read_canlog(path, data=None, dbc=None, signals=None, kind=None):
-    """Read a CAN bus log at ``path`` (``kind`` 'blf', 'asc' or 'mf4' from its content, else from its extension)
-    through signal map (``dbc``, ``signals``) into a RawLog of rows."""
+    """RawLog of bus log ``path`` via signal map (``dbc``, ``signals``); ``kind`` from content."""
     bus = open_signal_map(dbc, signals, _schema_units)
     frames = read_log(path, kind)
     if not frames:

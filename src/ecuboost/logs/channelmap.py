@@ -1,21 +1,6 @@
-"""Channel maps: the TOML files that say how a log's channels become schema columns.
+"""Channel maps: TOML saying how a log's channels become schema columns (format: docs/logs.md).
 
-::
-
-    [columns]
-    t = "Time"                                                  # source channel (s)
-    N = "RPM"                                                   # unit from the file, else the schema's
-    p_ic = { channel = "Boost (Bar)", unit = "bar", gauge = true }   # gauge: + p_amb
-    p_ref = { channel = "Boost target", gauge = true, missing = 0 }  # raw 0 means "no value"
-    wg_dc = { channel = "WGDC", scale = 0.5, offset = 0.0 }     # raw*scale+offset, then the unit
-    throttle = { channel = ["Throttle", "TPS"], optional = true }    # first present; skip if none
-    [constants]
-    N = 2500.0                                                  # a column the log lacks (schema unit)
-    p_amb = { value = 1.013, unit = "bar" }
-
-Built-in maps (package data ``ecuboost/data/maps/*.toml``) add a ``[match]`` table, ``kinds``
-(the log formats it is for) and ``channels`` (names that must all be present, each a name or a
-list of alternatives); the first built-in map that matches a log is used unless a map is given.
+Built-in maps (``ecuboost/data/maps``) carry a ``[match]`` table; the first matching one is used.
 """
 
 import math
@@ -40,7 +25,7 @@ TABLES = {"columns", "constants", "match"}
 
 @dataclass(frozen=True)
 class ColumnSpec:
-    """How one schema column comes from a channel: candidates, unit (None = the file's), gauge, raw*scale+offset."""
+    """One column from a channel: candidates, unit (None = the file's), gauge, raw*scale+offset."""
 
     column: str
     channels: tuple
@@ -54,7 +39,7 @@ class ColumnSpec:
 
 @dataclass(frozen=True)
 class ChannelMap:
-    """A parsed channel map: column specs in file order, constant columns (schema units), built-in match rule."""
+    """Parsed map: column specs in file order, constants (schema units), built-in match rule."""
 
     source: str
     columns: dict
@@ -64,7 +49,7 @@ class ChannelMap:
 
 
 def unit_name(spelling, where, error=ChannelMapError):
-    """Return the unit table's name of ``spelling``; raise ``error`` naming ``where`` if the unit is unknown."""
+    """Unit-table name of ``spelling``; ``error`` naming ``where`` if unknown."""
     try:
         return units.canonical(spelling)
     except units.UnitError as exc:
@@ -72,7 +57,7 @@ def unit_name(spelling, where, error=ChannelMapError):
 
 
 def in_unit(values, source, target, where, error=ChannelMapError):
-    """Return ``values`` converted from unit ``source`` to ``target``; raise ``error`` naming ``where`` if they differ in kind."""
+    """``values`` from unit ``source`` to ``target``; ``error`` naming ``where`` if unlike."""
     try:
         return units.convert(values, source, target)
     except units.UnitError as exc:
@@ -80,14 +65,14 @@ def in_unit(values, source, target, where, error=ChannelMapError):
 
 
 def _number(value, where):
-    """Return ``value`` as a float; raise ChannelMapError naming ``where`` if it is not a number."""
+    """``value`` as float; ChannelMapError naming ``where`` otherwise."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ChannelMapError(f"{where}: {value!r} is not a number")
     return float(value)
 
 
 def _finite(value, where, nonzero=False):
-    """Return ``value`` as a finite float (non-zero if asked); raise ChannelMapError naming ``where`` otherwise."""
+    """``value`` as finite float (non-zero if asked); ChannelMapError otherwise."""
     number = _number(value, where)
     if not math.isfinite(number) or (nonzero and number == 0.0) or abs(number) > MAX_FACTOR:
         raise ChannelMapError(f"{where}: {value!r}: must be a finite number{', not 0,' if nonzero else ''} "
@@ -96,7 +81,7 @@ def _finite(value, where, nonzero=False):
 
 
 def _names(value, where):
-    """Return a channel entry (a name or a list of names) as a tuple of names."""
+    """Channel entry (name or list) as a tuple."""
     names = (value,) if isinstance(value, str) else tuple(value) if isinstance(value, list) else ()
     if not names or not all(isinstance(n, str) and n for n in names):
         raise ChannelMapError(f"{where}: expected a channel name or a list of channel names, got {value!r}")
@@ -104,7 +89,7 @@ def _names(value, where):
 
 
 def _column(source, column, entry):
-    """Parse one ``[columns]`` entry into a ColumnSpec."""
+    """One ``[columns]`` entry as a ColumnSpec."""
     where = f"{source}: columns.{column}"
     if not isinstance(entry, dict):
         return ColumnSpec(column, _names(entry, where))
@@ -134,7 +119,7 @@ def _column(source, column, entry):
 
 
 def _constant(source, column, entry):
-    """Parse one ``[constants]`` entry into a value in the column's schema unit."""
+    """One ``[constants]`` entry in the column's schema unit."""
     where = f"{source}: constants.{column}"
     if not isinstance(entry, dict):
         return _number(entry, where)
@@ -152,7 +137,7 @@ def _constant(source, column, entry):
 
 
 def parse(document, source):
-    """Return the ChannelMap of a parsed TOML ``document`` read from ``source`` (a path or a built-in's name)."""
+    """ChannelMap of TOML ``document`` from ``source`` (path or built-in name)."""
     unknown = sorted(set(document) - TABLES)
     if unknown:
         raise ChannelMapError(f"{source}: unknown table [{unknown[0]}] (known: [columns], [constants])")
@@ -181,12 +166,12 @@ def parse(document, source):
 
 
 def load(path):
-    """Read the channel map TOML at ``path``; raise ChannelMapError naming the file and key on bad input."""
+    """ChannelMap of the TOML at ``path``; ChannelMapError naming file and key."""
     return parse(read_toml(path, ChannelMapError, "channel map"), path)
 
 
 def builtin_maps():
-    """Every built-in channel map shipped as package data, in file-name order."""
+    """The built-in maps, file-name order."""
     folder = resources.files("ecuboost") / "data" / "maps"
     maps = []
     for entry in sorted(folder.iterdir(), key=lambda e: e.name):
@@ -197,6 +182,6 @@ def builtin_maps():
 
 
 def identity(names, source):
-    """A map that takes each column in ``names`` from the channel of the same name, schema columns first."""
+    """Map taking each of ``names`` from the channel of that name, schema columns first."""
     ordered = [n for n in SCHEMA_UNITS if n in names] + [n for n in names if n not in SCHEMA_UNITS]
     return ChannelMap(source, {name: ColumnSpec(name, (name,)) for name in ordered})

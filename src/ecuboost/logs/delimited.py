@@ -1,16 +1,7 @@
-"""Delimited text logs: ``,`` ``;`` or tab separated, optional decimal comma, units in a row or in the names.
+"""Delimited text logs: ``,`` ``;`` or tab, decimal comma, units in a row or in the names.
 
-The layout is found from the content: lines before the names row (``#`` preamble lines, quoted
-title lines) are skipped, the separator is the one that splits the data lines into the most
-equal columns, a row right below the names that is not numeric is the units row, otherwise a
-unit in parentheses or brackets at the end of a name (``Boost (Bar)``, ``Time [s]``) is the
-channel's unit and the bare name (``Boost``) an alias. Columns with no number at all (a file
-name repeated on every row) are left out with a note; a cell that is not a number in a numeric
-column is an error naming its line and column. A row with fewer cells than the names row (its
-later cells would shift left) or more is an error naming its line. The last row of a file that
-ends without a line end is left out with a note: a log cut inside it cannot be told from one
-that is whole. The
-decimal mark and thousands separators are read as ``ecuboost.logs.numbers`` decides.
+Layout found from the content (docs/logs.md). A last row without line end is left out with a
+note: a cut row cannot be told from a whole one.
 """
 
 import csv
@@ -34,7 +25,7 @@ TIME_NAMES = ("time", "t", "timestamp", "zeit", "time (s)", "time [s]")
 
 @dataclass
 class Layout:
-    """Where the table of a text log starts and how it is written."""
+    """Where a text log's table starts and how it is written."""
 
     separator: str
     names_line: int
@@ -45,13 +36,13 @@ class Layout:
 
 
 def text_lines(path, data) -> tuple:
-    """Return (lines, whether the text ends with a line end) of ``data``, the bytes of ``path``."""
+    """(lines, ends with a line end) of ``data``."""
     text = decode_text(path, data)
     return text.splitlines(), text.endswith(("\n", "\r"))
 
 
 def decode_text(path, data):
-    """Return the text of ``data`` (the bytes of ``path``): UTF-8 (with or without BOM), else Windows-1252."""
+    """Text of ``data``: UTF-8 (BOM or not), else Windows-1252."""
     data = bytes(data)
     try:
         return data.decode("utf-8-sig")
@@ -63,23 +54,23 @@ def decode_text(path, data):
 
 
 def split(line, separator):
-    """Return the cells of one text line, stripped of blanks and double quotes."""
+    """Cells of a line, blanks and double quotes stripped."""
     return [cell.strip().strip('"').strip() for cell in line.split(separator)]
 
 
 def is_number(cell):
-    """Tell whether a cell reads as a number (decimal point or comma)."""
+    """Whether a cell reads as a number (point or comma)."""
     return bool(NUMBER.match(cell))
 
 
 def numeric_share(cells):
-    """Fraction of non-empty cells that are numbers (0 when all are empty)."""
+    """Share of non-empty cells that are numbers (0 if none)."""
     filled = [c for c in cells if c]
     return sum(map(is_number, filled)) / len(filled) if filled else 0.0
 
 
 def find_layout(path, lines, skip=0):
-    """Find separator, names row, units row and decimal mark of the table in ``lines`` from line index ``skip``."""
+    """Separator, names row, units row and decimal mark of ``lines`` from index ``skip``."""
     body = [i for i in range(skip, len(lines)) if lines[i].strip() and not lines[i].lstrip().startswith("#")]
     if not body:
         raise DataFormatError(f"{path}: no table found (only empty or '#' lines)")
@@ -116,13 +107,15 @@ def find_layout(path, lines, skip=0):
 
 
 def _cells(line, separator) -> int:
-    """Return how many cells a text line holds (quoted separators counted as text)."""
+    """Cells in a line, quoted separators as text."""
     return line.count(separator) + 1 if '"' not in line else len(next(csv.reader([line], delimiter=separator)))
 
 
 def _check_rows(path, lines, keep, names, layout, open_end, notes) -> list:
-    """Return the rows ``keep`` with a last row cut by the end of the file left out (noted); raise at a short or
-    long row: fewer cells than the names row and than most rows (the file's own layout), or more than both."""
+    """Rows ``keep``, a last row cut by the end of file left out (noted).
+
+    Raises at a row shorter than the names row and most rows, or longer than both.
+    """
     counts = [_cells(lines[i], layout.separator) for i in keep]
     named = min(len(names) - next((k for k, n in enumerate(reversed(names)) if n), len(names)),
                 Counter(counts).most_common(1)[0][0])  # rows that all stop early leave trailing names empty
@@ -143,8 +136,10 @@ def _check_rows(path, lines, keep, names, layout, open_end, notes) -> list:
 
 
 def read_table(path, lines, layout, kind, fmt, skip_line=None, open_end=False):
-    """Read the table of ``lines`` laid out as ``layout`` into a RawLog of kind ``kind`` (format name ``fmt``);
-    ``open_end``: the text ends without a line end (its last row may be cut)."""
+    """RawLog of kind ``kind`` from ``lines`` laid out as ``layout``.
+
+    ``open_end``: no final line end (last row may be cut).
+    """
     import pandas as pd
 
     names = split(lines[layout.names_line], layout.separator)
@@ -193,7 +188,7 @@ def read_table(path, lines, layout, kind, fmt, skip_line=None, open_end=False):
 
 
 def _numeric(path, column, name, line_numbers, decimal):
-    """Return a text-table column as float64, None if no cell is a number; raise naming the first bad cell."""
+    """Column as float64, None if no number; raise naming the first bad cell."""
     import pandas as pd
 
     if pd.api.types.is_numeric_dtype(column.dtype):
@@ -213,6 +208,6 @@ def _numeric(path, column, name, line_numbers, decimal):
 
 
 def read_delimited(path, data, kind="delimited", fmt="delimited text"):
-    """Read a delimited text log from its bytes ``data`` into a RawLog."""
+    """RawLog of a delimited text log's bytes ``data``."""
     lines, ends = text_lines(path, data)
     return read_table(path, lines, find_layout(path, lines), kind, fmt, open_end=not ends)

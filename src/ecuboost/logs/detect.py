@@ -1,8 +1,4 @@
-"""Which log format a file holds, from its first bytes (the extension only breaks ties and earns a note).
-
-EXTENSIONS gives the format family an extension promises (text for every text kind, ``.msl``
-included); a file whose content is another family is read as its content says, with a note.
-"""
+"""A file's log format from its first bytes; the extension only breaks ties (noted if it disagrees)."""
 
 import re
 
@@ -17,7 +13,7 @@ HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def _is_number(cell):
-    """Tell whether a CSV cell is a number, nan or empty (what a schema CSV holds)."""
+    """Whether a CSV cell is a number, nan or empty."""
     try:
         float(cell.strip() or "nan")
     except ValueError:
@@ -26,7 +22,7 @@ def _is_number(cell):
 
 
 def _text_kind(text, suffix):
-    """The kind of a text log: 'asc', 'schema', 'mhd', 'msl' or 'delimited'."""
+    """Kind of a text log: 'asc', 'schema', 'mhd', 'msl' or 'delimited'."""
     lowered = text[:4096].lower()
     if "base hex" in lowered or lowered.startswith("date "):
         return "asc"
@@ -46,7 +42,7 @@ def _text_kind(text, suffix):
 
 
 def detect(path, head):
-    """Return the log kind of a file from its first bytes ``head``; raise DataFormatError if it is none we read."""
+    """Log kind from first bytes ``head``; DataFormatError if unsupported."""
     suffix = path.suffix.lower()
     if head.startswith(b"MLVLG"):
         return "mlg"

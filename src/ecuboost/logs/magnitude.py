@@ -1,12 +1,4 @@
-"""Plausibility of pressure magnitudes whose unit no one stated: bar or Pa read as kPa is refused, not used.
-
-A pressure column read without a unit from the channel map or the file is taken in kPa. An
-engine's absolute pressures lie in PLAUSIBLE_KPA (altitude ambient and manifold vacuum up to high
-boost); if the bulk of a column (its BULK_PERCENTILES, so single outliers do not decide) lies
-outside that range but inside it once read in another pressure unit, the unit is almost surely
-that one, and the column is refused with the range and the likely unit instead of being used
-100× or 1000× off.
-"""
+"""Pressures without a stated unit are kPa; bulk magnitudes that fit bar or Pa instead are refused."""
 
 import numpy as np
 
@@ -22,12 +14,12 @@ OTHER_UNITS = ("bar", "psi", "hPa", "Pa")
 
 
 def _fits(low, high):
-    """Tell whether the range ``low`` … ``high`` (kPa) lies within PLAUSIBLE_KPA."""
+    """Whether ``low`` to ``high`` (kPa) lies within PLAUSIBLE_KPA."""
     return PLAUSIBLE_KPA[0] <= low and high <= PLAUSIBLE_KPA[1]
 
 
 def likely_units(values):
-    """Return (bulk low, bulk high, units it fits) of pressure samples taken as kPa; no units if kPa fits or none does."""
+    """(bulk low, bulk high, units it fits) taken as kPa; no units if kPa or none fits."""
     finite = np.asarray(values, dtype=np.float64)
     finite = finite[np.isfinite(finite)]
     if finite.size == 0:
@@ -39,7 +31,7 @@ def likely_units(values):
 
 
 def check_pressure(values, column, channel, where):
-    """Raise DataFormatError naming ``where`` if pressure ``column`` from ``channel`` (taken as kPa, unit unstated) fits another unit."""
+    """DataFormatError naming ``where`` if unit-less ``column`` fits a unit other than kPa."""
     low, high, fitting = likely_units(values)
     if not fitting:
         return

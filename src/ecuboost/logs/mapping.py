@@ -1,16 +1,6 @@
-"""Apply a channel map to a log: channels -> schema columns in schema units, on one time base, split into records.
+"""A channel map applied to a log: schema columns in schema units, one time base, records.
 
-Each mapped channel becomes raw × scale + offset (a raw value equal to ``missing`` becomes
-empty), converted from its unit (the map's, else the file's, else the column's schema unit) to
-the schema unit (a column outside the schema keeps its channel's unit, as it is: carried through,
-not converted); gauge pressures get ``p_amb`` added. Samples that are not finite (``inf`` cells)
-and samples no quantity of the column can physically be (``ecuboost.measured.PHYSICAL``: a
-negative absolute pressure, temperature or speed, a duty beyond 0..100 %) are masked, counted and named in a warning; a finite sample that scale, offset or unit conversion
-turn infinite is an error. Rows repeating a time stamp are merged (``timebase.merge_repeated``).
-The time base is the ``t`` channel, or,
-where the format has time stamps per raster (MDF, CAN logs, the MLVLG block time) and ``t``
-is not mapped, the raster of the first mapped column. Channels on another raster are
-interpolated linearly onto it, empty outside their own span.
+Units, gauge, masking of non-physical samples and the time base: docs/logs.md.
 """
 
 import difflib
@@ -26,7 +16,7 @@ from ecuboost.measured import PHYSICAL, SCHEMA_UNITS, MeasuredData, mask_unreada
 
 
 def nearest(raw, name, count=5):
-    """The names of ``raw``'s channels closest to ``name`` (same last path part, then difflib), for messages."""
+    """Channel names of ``raw`` closest to ``name``, for messages."""
     names = raw.names()
     lowered = {n.lower(): n for n in names}
     close = [n for n in names if n.lower().rsplit(".", 1)[-1] == name.lower() and n != name]
@@ -36,12 +26,12 @@ def nearest(raw, name, count=5):
 
 
 def decoded_bytes(channels) -> int:
-    """Return the bytes ``channels`` take decoded (float64), counting those whose size the format told before decoding."""
+    """Bytes ``channels`` take as float64, where the format told sizes."""
     return sum(8 * channel.size for channel in channels if channel.size is not None)
 
 
 def resolve(raw, cmap):
-    """Return [(ColumnSpec, Channel)] for the map's columns; raise naming a channel the log lacks."""
+    """[(ColumnSpec, Channel)] of the map; raise naming a missing channel."""
     found = []
     for spec in cmap.columns.values():
         channel = next((raw.find(name) for name in spec.channels if raw.find(name) is not None), None)
@@ -59,12 +49,12 @@ STATED = ("map", "file")
 
 
 def _where(spec, channel, raw):
-    """The file, channel and column of a mapped channel, for messages."""
+    """File, channel and column, for messages."""
     return f"{raw.path}: channel {channel.name!r} (column {spec.column})"
 
 
 def _unit(spec, channel, raw):
-    """The canonical unit of a mapped channel (map, then file or format, then the schema unit), and where it came from."""
+    """(canonical unit, its origin): map, else file or format, else schema."""
     if spec.unit:
         return spec.unit, "map"
     if channel.unit:
@@ -74,7 +64,7 @@ def _unit(spec, channel, raw):
 
 
 def _values(spec, channel, raw):
-    """The channel's samples as the column: missing -> NaN, raw*scale+offset, converted to the schema unit."""
+    """Channel samples as the column: missing -> NaN, raw*scale+offset, schema unit."""
     values = channel.values
     if spec.missing is not None:
         values = np.where(values == spec.missing, np.nan, values)
@@ -93,7 +83,7 @@ def _values(spec, channel, raw):
 
 
 def _masked_infinite(values, spec, channel, raw, notes):
-    """Return ``values`` with samples the file holds as infinite masked (noted); raise where the map made one."""
+    """``values`` with the file's infinite samples masked (noted); raise where the map made one."""
     infinite = np.isinf(values)
     if not infinite.any():
         return values
@@ -109,7 +99,7 @@ def _masked_infinite(values, spec, channel, raw, notes):
 
 
 def _time_base(raw, cmap, found):
-    """Return (t in s, raster name, t's origin label) for the mapped log."""
+    """(t s, raster name, t's origin) of the mapped log."""
     by_column = {spec.column: (spec, channel) for spec, channel in found}
     if "t" in by_column:
         spec, channel = by_column["t"]
@@ -128,7 +118,7 @@ def _time_base(raw, cmap, found):
 
 
 def apply(raw, cmap, record=None, required=("t",)):
-    """Return the MeasuredData (schema units) that channel map ``cmap`` makes of RawLog ``raw``; record K (1-based) only if given."""
+    """MeasuredData (schema units) of ``raw`` through ``cmap``; only record K (1-based) if given."""
     found = resolve(raw, cmap)
     check_memory(decoded_bytes([channel for _, channel in found]), "decoding the mapped channels", raw.path)
     if raw.prefetch is not None:
@@ -184,14 +174,14 @@ def apply(raw, cmap, record=None, required=("t",)):
 
 
 def _check_magnitudes(raw, found, columns):
-    """Refuse pressure columns without a stated unit whose magnitudes fit another unit than kPa (see logs.magnitude)."""
+    """Refuse unit-less pressure columns whose magnitudes fit a unit other than kPa."""
     for spec, channel in found:
         if SCHEMA_UNITS.get(spec.column) == "kPa" and _unit(spec, channel, raw)[1] not in STATED:
             check_pressure(columns[spec.column], spec.column, channel.name, _where(spec, channel, raw))
 
 
 def _add_ambient(raw, cmap, found, columns):
-    """Turn the gauge columns absolute: add p_amb (the mapped column or the constant, kPa)."""
+    """Gauge columns made absolute: + p_amb (kPa)."""
     gauge = [spec.column for spec, _ in found if spec.gauge]
     if not gauge:
         return

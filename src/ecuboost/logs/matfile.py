@@ -1,15 +1,7 @@
-"""MATLAB ``.mat`` files: v5 through scipy.io, v7.3 (HDF5) through h5py, bounded before anything is decoded.
+"""MATLAB ``.mat`` logs: v5 via scipy.io, v7.3 (HDF5) via h5py, sized before decoding.
 
-Every numeric vector becomes a channel named by its path: a top-level variable ``p_ic``, a
-struct field ``run1.wg_pos`` (dotted, nested structs too). In a file whose only variable is one
-struct, the fields also answer to their names without the struct's (``wg_pos``), so one channel
-map serves several such files. Integer and logical vectors become floats; matrices, text, cells
-and scalars are left out with a note. The file gives no units: the channel map does.
-
-Bounded: a v5 file's elements are measured from their tags (a compressed element's first bytes
-give its size) and refused beyond the memory budget before scipy decodes any; a v7.3 file is
-listed from its datasets' shapes and a vector is read only when a map (or ``channels``) asks for
-it. Whatever a damaged file makes the libraries raise becomes one line naming the file.
+Channels are numeric vectors by path (``run1.wg_pos``); a lone struct's fields also answer to bare
+names. The file has no units: the map gives them. Details: docs/logs.md.
 """
 
 import struct
@@ -27,7 +19,7 @@ TAG_BYTES = 8
 
 
 def _vector(value):
-    """Return ``value`` as a float64 vector if it is a numeric vector (any orientation), else None."""
+    """``value`` as a float64 vector if it is a numeric vector, else None."""
     array = np.asarray(value)
     if array.dtype.kind not in "biuf" or array.ndim == 0:
         return None
@@ -37,7 +29,7 @@ def _vector(value):
 
 
 def _walk_v5(prefix, value, found, skipped):
-    """Collect the numeric vectors under a loadmat value (dicts are structs) as path -> array."""
+    """Numeric vectors under a loadmat value as path -> array."""
     if isinstance(value, dict):
         for key, item in value.items():
             _walk_v5(f"{prefix}.{key}" if prefix else key, item, found, skipped)
@@ -50,7 +42,7 @@ def _walk_v5(prefix, value, found, skipped):
 
 
 def v5_stored_bytes(path, data) -> int:
-    """Return the bytes the data elements of v5 MAT-file ``data`` hold once decompressed (from their tags only)."""
+    """Decompressed bytes of the v5 data elements, from their tags only."""
     order = "<" if bytes(data[126:128]) == b"IM" else ">"
     total, at = 0, V5_HEADER_BYTES
     while at + TAG_BYTES <= len(data):
@@ -69,7 +61,7 @@ def v5_stored_bytes(path, data) -> int:
 
 
 def _raw(path, version, found, skipped, structs, sizes=None):
-    """Build the RawLog of a .mat file from its vectors (path -> loader); alias the fields of a lone struct."""
+    """RawLog of a .mat's vectors (path -> loader); a lone struct's fields aliased."""
     if not found:
         raise DataFormatError(f"{path}: no numeric vector in this MAT-file (left out: {', '.join(skipped) or 'none'})")
     raw = RawLog(str(path), "mat", f"MATLAB {version} MAT-file", {}, row_name=lambda i: f"sample {i + 1}")
@@ -85,7 +77,7 @@ def _raw(path, version, found, skipped, structs, sizes=None):
 
 
 def read_mat5(path, data=None):
-    """Read a MATLAB v5 MAT-file through scipy.io into a RawLog (refused beyond the memory budget before decoding)."""
+    """RawLog of a v5 MAT-file via scipy.io; refused beyond the memory budget first."""
     from scipy.io import loadmat
 
     try:
@@ -103,7 +95,7 @@ def read_mat5(path, data=None):
 
 
 def _dataset_loader(path, name, key):
-    """Return the loader of dataset ``key`` (HDF5 path) of ``path``, channel ``name``: read when first used."""
+    """Loader of HDF5 dataset ``key`` of ``path`` as channel ``name``, read on use."""
     def load():
         import h5py
 
@@ -116,9 +108,10 @@ def _dataset_loader(path, name, key):
 
 
 def _walk_v73(path, prefix, node, listing):
-    """List the numeric vectors under an h5py group (MATLAB structs are groups) from their shapes, reading nothing.
+    """List numeric vectors under an h5py group from their shapes, reading nothing.
 
-    ``listing``: (found: name -> loader, sizes: name -> samples, skipped names)."""
+    ``listing``: (name -> loader, name -> samples, skipped names).
+    """
     import h5py
 
     found, sizes, skipped = listing
@@ -147,7 +140,7 @@ def _walk_v73(path, prefix, node, listing):
 
 
 def read_mat73(path, data=None):
-    """Read a MATLAB v7.3 (HDF5) MAT-file through h5py into a RawLog; vectors are read when used."""
+    """RawLog of a v7.3 (HDF5) MAT-file via h5py; vectors read when used."""
     import h5py
 
     found, sizes, skipped = {}, {}, []

@@ -1,8 +1,6 @@
-"""MDF 3 and 4 measurement files (INCA, CANape, …) through asammdf: channels by name, units from the file.
+"""MDF 3/4 files via asammdf: channels by name, units from the file, a raster per channel group.
 
-Each channel group is a raster with its own master time (s); a channel's name is the file's,
-and a name found in several groups is listed once per group after the first as
-``NAME (group G)``. Channels are read on demand, all channels a map needs in one pass.
+A name in several groups is listed again as ``NAME (group G)``.
 """
 
 import gc
@@ -16,7 +14,7 @@ from ecuboost.logs.rawlog import Channel, RawLog
 
 
 def _unit(channel):
-    """The unit of an asammdf channel: its own (MDF 4), else its conversion's (MDF 3)."""
+    """Unit of an asammdf channel: its own (MDF 4), else its conversion's (MDF 3)."""
     unit = getattr(channel, "unit", "") or ""
     if not unit and channel.conversion is not None:
         unit = getattr(channel.conversion, "unit", "") or ""
@@ -24,15 +22,14 @@ def _unit(channel):
 
 
 def _from_asammdf(unraisable) -> bool:
-    """Tell whether an exception Python could not raise (a ``__del__``'s) comes from asammdf's own code."""
+    """Whether an unraisable exception comes from asammdf's code."""
     return getattr(unraisable.object, "__module__", "").startswith("asammdf")
 
 
 def _open(path):
-    """Open ``path`` with asammdf; return (MDF, None), or (None, the reason) for a file it cannot open.
+    """(MDF, None) of ``path``, or (None, reason).
 
-    The half-built object asammdf leaves behind then fails in its ``__del__`` (a traceback on stderr
-    after the one-line error); it is collected here, with that noise and asammdf's own log lines silenced.
+    The half-built object of a failed open is collected here, its ``__del__`` noise silenced.
     """
     from asammdf import MDF
 
@@ -51,13 +48,13 @@ def _open(path):
 
 
 def _cycles(group):
-    """Return the records of an asammdf channel group (samples of each of its channels), None if it does not say."""
+    """Records of an asammdf channel group, None if unknown."""
     cycles = getattr(getattr(group, "channel_group", None), "cycles_nr", None)
     return int(cycles) if isinstance(cycles, int) else None
 
 
 def is_bus_log(path):
-    """Tell whether the MDF file at ``path`` holds CAN bus frames (ASAM bus logging) rather than signals."""
+    """Whether the MDF at ``path`` holds CAN frames (ASAM bus logging)."""
     mdf, _ = _open(path)
     if mdf is None:
         return False  # read_mdf reports why
@@ -66,7 +63,7 @@ def is_bus_log(path):
 
 
 def read_mdf(path, data=None):
-    """Read an MDF file at ``path`` into a RawLog: one raster per channel group ('group G')."""
+    """RawLog of MDF ``path``: a raster per channel group ('group G')."""
     mdf, reason = _open(path)
     if mdf is None:
         raise DataFormatError(f"{path}: not a readable MDF file: {reason}")
@@ -74,7 +71,7 @@ def read_mdf(path, data=None):
     raw = RawLog(str(path), "mdf", f"MDF {mdf.version}", {})
 
     def fetch(keys):
-        """Read the (name, group, index) ``keys`` not yet cached in one asammdf pass."""
+        """Read uncached (name, group, index) ``keys`` in one pass."""
         todo = [key for key in keys if key not in cache]
         if not todo:
             return
@@ -94,11 +91,11 @@ def read_mdf(path, data=None):
     keys = {}
 
     def loader(key):
-        """The loader of channel ``key``'s samples."""
+        """Loader of channel ``key``."""
         return lambda: (fetch([key]), cache[key])[1]
 
     def master(group, key):
-        """The loader of ``group``'s time stamps (s), read along with channel ``key``."""
+        """Loader of ``group``'s time stamps (s), read with ``key``."""
         return lambda: (fetch([key]), cache[f"group {group}"])[1]
 
     for group_index, group in enumerate(mdf.groups):

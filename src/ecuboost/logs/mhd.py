@@ -1,10 +1,4 @@
-"""MHD and bootmod3 CSV logs (BMW ECUs): a ``#`` preamble, then a names row with units in parentheses.
-
-The preamble (``#Encoding``, ``#Ecu PRGID``, ``#VIN``, …) is kept as the log's info. The table is
-a delimited text table (``ecuboost.logs.delimited``): ``Boost (Bar)`` is channel ``Boost (Bar)``
-with unit ``Bar``, also found as ``Boost``. Boost and its target are gauge pressures in bar and a
-target of 0 means "no target"; the built-in map ``mhd`` says so.
-"""
+"""MHD and bootmod3 CSV logs (BMW): ``#`` preamble kept as info, then a delimited table."""
 
 from ecuboost.logs.delimited import find_layout, read_table, text_lines
 
@@ -12,7 +6,7 @@ PREAMBLE = "#"
 
 
 def preamble(lines):
-    """Return the ``#key: value`` (or ``#key,value``) lines at the top of ``lines`` as a dict."""
+    """The ``#key: value`` (or ``#key,value``) lines at the top as a dict."""
     info = {}
     for line in lines:
         if not line.startswith(PREAMBLE):
@@ -24,7 +18,7 @@ def preamble(lines):
 
 
 def read_mhd(path, data):
-    """Read an MHD/bootmod3 CSV log from its bytes ``data`` into a RawLog."""
+    """RawLog of MHD/bootmod3 CSV bytes ``data``."""
     lines, ends = text_lines(path, data)
     raw = read_table(path, lines, find_layout(path, lines), "mhd", "MHD/bootmod3 CSV", open_end=not ends)
     raw.info = preamble(lines)

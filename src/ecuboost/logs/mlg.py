@@ -1,14 +1,7 @@
-"""MegaLogViewer binary logs (``.mlg``, format MLVLG versions 1 and 2, big-endian), decoded with numpy.
+"""MegaLogViewer binary logs (``.mlg``, MLVLG v1 and v2, big-endian), decoded with numpy.
 
-Layout: the magic ``MLVLG\\0``, int16 version, uint32 time stamp, the data-info offset (uint16
-in v1, uint32 in v2), uint32 offset of the first data block, uint16 record length, uint16 field
-count; then one 55-byte (v1) or 89-byte (v2: plus a 34-byte category) descriptor per field:
-type, name (34 bytes), units (10), display style, float32 scale, float32 transform, digits.
-A field's physical value is (raw + transform) × scale; bit fields (types 10-12) are their
-unsigned integer value. Data blocks follow: type (0 record, 1 marker), a rolling counter, a
-uint16 time stamp in 10 µs that wraps, then the record and a checksum byte (sum of the record's
-bytes mod 256) — or, for a marker, a 50-byte message. Records are decoded field by field as
-strided views of the file (numpy structured dtypes), only for the channels asked for.
+Physical value = (raw + transform) × scale; bit fields (types 10-12) as unsigned integers.
+Record checksum = sum of its bytes mod 256. Layout: docs/logs.md.
 """
 
 import struct
@@ -36,12 +29,12 @@ TIME_FIELD = "Time"
 
 
 def _text(raw):
-    """Return a NUL-padded byte string as text."""
+    """NUL-padded bytes as text."""
     return raw.split(b"\0", 1)[0].decode("latin-1").strip()
 
 
 def _descriptors(path, data, version, count, start):
-    """Return [(name, units, numpy type, scale, transform)] of the ``count`` field descriptors at byte ``start``."""
+    """[(name, units, numpy type, scale, transform)] of ``count`` descriptors at ``start``."""
     size = DESCRIPTOR.size + (CATEGORY_BYTES if version == 2 else 0)
     if start + count * size > len(data):
         raise DataFormatError(f"{path}: byte offset {start}: {count} field descriptors of {size} bytes "
@@ -63,7 +56,7 @@ def _descriptors(path, data, version, count, start):
 
 
 def _block_dtype(fields):
-    """The numpy structured dtype of one record block: header, one entry per field, checksum."""
+    """Structured dtype of a record block: header, fields, checksum."""
     names, formats, offsets, at = ["type", "counter", "stamp"], ["u1", "u1", ">u2"], [0, 1, 2], BLOCK_HEADER
     for index, (_, _, kind, _, _) in enumerate(fields):
         names.append(f"f{index}")
@@ -77,7 +70,7 @@ def _block_dtype(fields):
 
 
 def _run_length(raw, at, stride):
-    """Number of consecutive record blocks (type byte 0) from byte ``at``, scanning SCAN_BLOCKS blocks at a time."""
+    """Consecutive record blocks from byte ``at``, scanned SCAN_BLOCKS at a time."""
     most = (raw.size - at) // stride
     count = 0
     while count < most:
@@ -90,7 +83,7 @@ def _run_length(raw, at, stride):
 
 
 def _runs(path, data, begin, stride, notes):
-    """Return the (byte offset, count) runs of record blocks from ``begin`` and the markers between them."""
+    """(byte offset, count) runs of record blocks from ``begin``, and the markers between."""
     raw = np.frombuffer(data, dtype=np.uint8)
     runs, markers, rows, at = [], [], 0, begin
     while at < raw.size:
@@ -117,17 +110,17 @@ def _runs(path, data, begin, stride, notes):
 
 
 class _Records:
-    """The record blocks of an MLVLG file as uint8 rows; fields decoded in one pass over the bytes they span."""
+    """Record blocks as uint8 rows; fields decoded in one pass over their bytes."""
 
     def __init__(self, data, runs, dtype):
-        """View the (byte offset, count) ``runs`` of ``data`` as rows of block ``dtype``."""
+        """View ``runs`` of ``data`` as rows of ``dtype``."""
         self.rows = [np.frombuffer(data, dtype=np.uint8, count=n * dtype.itemsize, offset=at).reshape(n, -1)
                      for at, n in runs]
         self.fields = dtype.fields
         self.cache = {}
 
     def gather(self, keys):
-        """Decode the block fields ``keys`` not decoded yet (one copy of the byte span they cover) to float64."""
+        """Decode fields ``keys`` not decoded yet to float64."""
         todo = [key for key in dict.fromkeys(keys) if key not in self.cache]
         if not todo:
             return
@@ -141,12 +134,12 @@ class _Records:
             self.cache[key] = packed[key].astype(np.float64)
 
     def values(self, key):
-        """Block field ``key`` of every record as a float64 array."""
+        """Field ``key`` of every record, float64."""
         self.gather([key])
         return self.cache[key]
 
     def check(self, path, runs, record_bytes, notes):
-        """Raise DataFormatError at the first record whose checksum fails; note gaps in the rolling counter."""
+        """DataFormatError at the first bad checksum; note rolling-counter gaps."""
         for (at, _), rows in zip(runs, self.rows):
             sums = np.add.reduce(rows[:, BLOCK_HEADER:BLOCK_HEADER + record_bytes], axis=1, dtype=np.uint8)
             bad = np.flatnonzero(sums != rows[:, -1])
@@ -161,7 +154,7 @@ class _Records:
 
 
 def read_mlg(path, data):
-    """Read an MLVLG log from its bytes ``data`` into a RawLog (one channel per field, raster '' = the block time)."""
+    """RawLog of MLVLG bytes ``data``: a channel per field, raster '' = block time."""
     if bytes(data[:len(MAGIC)]) != MAGIC or len(data) < len(MAGIC) + 2:
         raise DataFormatError(f"{path}: byte offset 0: not an MLVLG log (magic 'MLVLG\\0' and a version)")
     version = struct.unpack_from(">h", data, 6)[0]
@@ -186,11 +179,11 @@ def read_mlg(path, data):
     starts = np.concatenate([at + dtype.itemsize * np.arange(n) for at, n in runs])
 
     def loader(index, scale, transform):
-        """The loader of field ``index``'s physical values, (raw + transform) * scale."""
+        """Loader of field ``index``: (raw + transform) * scale."""
         return lambda: (records.values(f"f{index}") + transform) * scale
 
     def block_time():
-        """The blocks' 10 µs time stamps unwrapped, in s from the first block."""
+        """Block 10 µs stamps unwrapped, s from the first."""
         steps = np.diff(records.values("stamp")) % 65536
         return np.concatenate([[0.0], np.cumsum(steps) * STAMP_S])
 

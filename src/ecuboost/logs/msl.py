@@ -1,7 +1,4 @@
-"""MegaLogViewer text logs (``.msl``): title lines, a tab-separated names row, a units row, data rows.
-
-``MARK`` lines (markers set while logging) between the data rows are kept as markers.
-"""
+"""MegaLogViewer text logs (``.msl``): titles, names row, units row, data; ``MARK`` lines kept."""
 
 from ecuboost.logs.delimited import find_layout, read_table, text_lines
 
@@ -9,7 +6,7 @@ MARKER = "MARK"
 
 
 def read_msl(path, data):
-    """Read a MegaLogViewer text log from its bytes ``data`` into a RawLog."""
+    """RawLog of ``.msl`` bytes ``data``."""
     lines, ends = text_lines(path, data)
     layout = find_layout(path, lines)
     raw = read_table(path, lines, layout, "msl", "MegaLogViewer text (.msl)",

@@ -1,11 +1,7 @@
-"""Numbers in text logs: which decimal mark a file uses, and thousands separators read or refused.
+"""Decimal mark and thousands separators of text logs.
 
-A log written with a decimal comma may group thousands with points (``1.428`` is 1428 rpm), one
-written with a decimal point may group them with commas (``1,428``). A cell like those, with one
-to three digits before the mark and exactly three after, reads either way, so the file's mark is
-decided by the cells that do not: ``0,5`` or ``14,75`` (comma), ``0.5`` or ``14.75`` (point).
-A file whose cells show both marks, or none while some cell is ambiguous, is refused naming the
-cell: read either way, its numbers could be a thousand times off.
+``1.428`` or ``1,428`` reads either way, so unambiguous cells decide; a file showing both marks,
+or none while some cell is ambiguous, is refused: its numbers could be 1000 times off.
 """
 
 import re
@@ -20,7 +16,7 @@ OTHER = {",": ".", ".": ","}
 
 
 def _first(cells, pattern, exclude=None):
-    """Return the first (line, cell) of ``cells`` matching ``pattern`` (and not ``exclude``), or None."""
+    """First (line, cell) matching ``pattern`` and not ``exclude``, or None."""
     for line, cell in cells:
         if pattern.match(cell) and not (exclude is not None and exclude.match(cell)):
             return line, cell
@@ -28,9 +24,7 @@ def _first(cells, pattern, exclude=None):
 
 
 def decimal_mark(path, cells) -> str:
-    """Return ',' or '.', the decimal mark of a non-comma-separated log from its (line number, cell) pairs.
-
-    Raise DataFormatError naming the line if the cells show both marks, or none and one is ambiguous."""
+    """',' or '.' of a non-comma-separated log's (line, cell) pairs; DataFormatError if undecided."""
     shown = {mark: _first(cells, DECIMAL[mark], AMBIGUOUS[mark]) for mark in DECIMAL}
     if shown[","] and shown["."]:
         (lc, comma), (lp, point) = shown[","], shown["."]
@@ -49,8 +43,7 @@ def decimal_mark(path, cells) -> str:
 
 
 def ungroup(cells, decimal) -> tuple:
-    """Return (string cells (pandas) with thousands grouped by the other mark taken out and '.' as the mark,
-    mask of the cells holding the other mark otherwise: not numbers of this file)."""
+    """(cells with thousands separators removed, '.' as mark; mask of cells with the other mark)."""
     other = OTHER[decimal]
     holds_other = cells.str.contains(other, regex=False, na=False).to_numpy()
     grouped = cells.str.match(GROUPED[decimal].pattern, na=False)

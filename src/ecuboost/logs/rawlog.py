@@ -1,9 +1,6 @@
-"""A log file's channels as the file names them: samples, the file's units, time stamps, notes.
+"""A log's channels as the file names them: samples, units, rasters' time stamps, notes.
 
-Every format reader returns a :class:`RawLog`; the channel map (``ecuboost.logs.mapping``) turns
-it into schema columns. Row formats (CSV, ``.msl``, ``.mlg``, ``.mat``) keep all channels on the
-file's rows, raster ``""``; formats with a master time per raster (MDF, CAN logs) put each
-channel on a named raster whose time stamps (s) are in ``rasters``.
+Row formats keep every channel on raster ``""``; MDF and CAN logs name each raster (``rasters``, s).
 """
 
 from dataclasses import dataclass, field
@@ -14,8 +11,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Channel:
-    """One channel: name and unit as in the file ('' if none), a loader of its samples, its raster name, unit implied
-    by the format, and its number of samples where the format tells it before decoding (None: unknown)."""
+    """One channel: file name and unit ('' if none), loader, raster, format unit, samples if known."""
 
     name: str
     unit: str
@@ -26,18 +22,18 @@ class Channel:
 
     @cached_property
     def values(self):
-        """The channel's samples as a float64 array (decoded on first use)."""
+        """Samples as float64, decoded on first use."""
         return np.asarray(self.load(), dtype=np.float64)
 
 
 def constant(values):
-    """Return a loader that gives the already decoded array ``values``."""
+    """Loader of the decoded array ``values``."""
     return lambda: values
 
 
 @dataclass
 class RawLog:
-    """The channels of one log file, with the format's own time stamps and what reading it noticed."""
+    """The channels of one log file, its time stamps and notes."""
 
     path: str
     kind: str
@@ -54,11 +50,11 @@ class RawLog:
     prefetch: object = None
 
     def add(self, channel):
-        """Add ``channel`` (a Channel) under its name."""
+        """Add ``channel`` under its name."""
         self.channels[channel.name] = channel
 
     def find(self, name):
-        """Return the Channel called ``name`` or one of its aliases (exactly, else in any case if that is unique), or None."""
+        """Channel named ``name`` or alias (exact, else unique case-insensitive), or None."""
         if name in self.channels:
             return self.channels[name]
         if name in self.aliases:
@@ -67,11 +63,11 @@ class RawLog:
         return self.channels[folded.pop()] if len(folded) == 1 else None
 
     def names(self):
-        """Every name a channel answers to: the file's names, then the aliases."""
+        """Every name: file names, then aliases."""
         return list(self.channels) + [a for a in self.aliases if a not in self.channels]
 
     def raster_time(self, raster):
-        """Time stamps (s) of ``raster`` as a float64 array, or None if the raster has none."""
+        """Time stamps (s) of ``raster``, or None."""
         stamps = self.rasters.get(raster)
         if stamps is None:
             return None
@@ -80,7 +76,7 @@ class RawLog:
         return stamps
 
     def row(self, index, raster=""):
-        """Where sample ``index`` of ``raster`` sits in the file, for messages ('line 12', 'record 7 at byte 4100')."""
+        """Where sample ``index`` of ``raster`` sits, for messages ('line 12')."""
         if self.row_name is not None and raster == "":
             return self.row_name(index)
         return f"sample {index + 1}" + (f" of {raster}" if raster else "")

@@ -1,4 +1,4 @@
-"""The one entry point that reads measured data: any supported log, a channel map, schema columns out."""
+"""The entry point for measured data: any supported log through a channel map to schema columns."""
 
 import mmap
 import os
@@ -19,7 +19,7 @@ NUL_SCAN_BYTES = 1 << 20
 
 
 def _without_trailing_nuls(data) -> tuple:
-    """Return (the bytes of ``data`` up to its trailing NULs, how many there were); ``data`` itself when none."""
+    """(``data`` without trailing NULs, their count)."""
     if not data or data[-1:] != b"\0":
         return data, 0
     end = len(data)
@@ -34,7 +34,7 @@ def _without_trailing_nuls(data) -> tuple:
 
 
 def read_raw(path, dbc=None, signals=None):
-    """Read any supported log at ``path`` (mapped into memory) into a RawLog, format from the content; ``dbc``/``signals`` decode bus logs."""
+    """RawLog of any supported log at ``path``, format from content; ``dbc``/``signals`` for bus logs."""
     path = Path(path)
     check_regular(path, DataFormatError)
     try:
@@ -63,7 +63,7 @@ def read_raw(path, dbc=None, signals=None):
 
 
 def choose_map(raw):
-    """The built-in channel map for ``raw`` (first whose [match] fits), else one for schema-named channels."""
+    """First built-in map whose [match] fits ``raw``, else one for schema-named channels."""
     for cmap in sorted(channelmap.builtin_maps(), key=lambda m: -len(m.match)):
         if raw.kind in cmap.kinds and all(any(raw.find(n) for n in names) for names in cmap.match):
             return cmap
@@ -77,7 +77,7 @@ def choose_map(raw):
 
 
 def read_log(path, channels=None, record=None, required=("t",), dbc=None, signals=None):
-    """Read the log at ``path`` into MeasuredData (schema units) through map ``channels`` (TOML path, ChannelMap or None: built-in), record K only."""
+    """MeasuredData (schema units) of ``path`` through ``channels`` (path, ChannelMap, None: built-in)."""
     raw = read_raw(path, dbc, signals)
     if channels is None:
         cmap = choose_map(raw)

@@ -1,9 +1,6 @@
-"""The log readers by kind, registered by name as in python-can: each a ``module:function`` imported only when its
-format is read, all called the one way, :func:`read`.
+"""Log readers registered by kind, imported on use, all called through :func:`read`.
 
-A reader takes ``(path, data)`` (the file's path and bytes) and returns a RawLog; the keywords it
-also wants of the read (``dbc``, ``signals``: a bus log's signal map; ``kind``: the detected kind)
-are named when it is registered.
+A reader takes ``(path, data)`` and returns a RawLog; extra keywords are named at registration.
 """
 
 import importlib
@@ -14,13 +11,13 @@ from ecuboost.errors import DataFormatError
 
 @dataclass(frozen=True)
 class Reader:
-    """The reader of one log kind: ``target`` "module:function", and the read's keywords it takes (``options``)."""
+    """Reader of one kind: ``target`` "module:function" and its keywords ``options``."""
 
     target: str
     options: tuple = ()
 
     def function(self):
-        """The reader function, its module imported now."""
+        """The reader function, imported now."""
         module, name = self.target.split(":")
         return getattr(importlib.import_module(module), name)
 
@@ -30,12 +27,12 @@ READERS = {}
 
 
 def register(kind, target, options=()) -> None:
-    """Register ``target`` ("module:function") as the reader of log ``kind``, taking the keywords ``options``."""
+    """Register ``target`` as the reader of ``kind`` taking ``options``."""
     READERS[kind] = Reader(target, tuple(options))
 
 
 def read(kind, path, data, **context):
-    """Read ``data`` of the log at ``path`` with the reader of ``kind``; ``context``: dbc, signals (bus logs)."""
+    """Read ``data`` of ``path`` with the reader of ``kind``; ``context``: dbc, signals."""
     if kind not in READERS:
         raise DataFormatError(f"{path}: no reader for logs of kind {kind!r} (known: {', '.join(READERS)})")
     reader = READERS[kind]

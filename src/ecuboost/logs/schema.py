@@ -1,11 +1,11 @@
-"""The project's own measured-data CSV (``ecuboost.measured``) as a log: channels named and unitted like the schema."""
+"""The project's measured-data CSV (``ecuboost.measured``) as a log."""
 
 from ecuboost.logs.rawlog import Channel, RawLog, constant
 from ecuboost.measured import SCHEMA_UNITS, read_measured
 
 
 def read_schema(path, data):
-    """Read a schema CSV into a RawLog whose channels are its columns (schema units, implied, not written; extras without)."""
+    """RawLog of a schema CSV: its columns, schema units implied."""
     measured = read_measured(path)
     raw = RawLog(str(path), "schema", "ecuboost schema CSV", {}, time_channel="t", header="line 1",
                  row_name=lambda i: f"line {i + 2}")

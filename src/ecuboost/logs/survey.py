@@ -1,4 +1,4 @@
-"""What a log holds: each channel's unit, rate and range, the records, and a starter channel map."""
+"""What a log holds: channel units, rates and ranges, records, a starter channel map."""
 
 import difflib
 from dataclasses import dataclass
@@ -29,7 +29,7 @@ GUESSES = {
 
 @dataclass(frozen=True)
 class ChannelSummary:
-    """One channel of a log: name, unit, samples, median rate (Hz, NaN if unknown), min and max."""
+    """One channel: name, unit, samples, median rate (Hz, NaN if unknown), min, max."""
 
     name: str
     unit: str
@@ -40,7 +40,7 @@ class ChannelSummary:
 
 
 def _known(spelling):
-    """The unit table's name of ``spelling``, or None if it is not a known unit."""
+    """Unit-table name of ``spelling``, or None."""
     try:
         return units.canonical(spelling)
     except units.UnitError:
@@ -48,7 +48,7 @@ def _known(spelling):
 
 
 def _rate(stamps):
-    """Median sample rate (Hz) of time stamps ``stamps`` (s), NaN if it cannot be told."""
+    """Median rate (Hz) of ``stamps`` (s), NaN if unknown."""
     if stamps is None or stamps.size < 2:
         return float("nan")
     steps = np.diff(stamps)
@@ -57,7 +57,7 @@ def _rate(stamps):
 
 
 def _row_time(raw):
-    """The time stamps (s) of the rows of a row-format log: its time channel, else its own row stamps."""
+    """Row time stamps (s): the time channel, else the row stamps."""
     channel = raw.find(raw.time_channel) if raw.time_channel else None
     if channel is None:
         return raw.raster_time("")
@@ -68,10 +68,7 @@ def _row_time(raw):
 
 
 def channels(raw):
-    """Return a ChannelSummary per channel of RawLog ``raw``, in file order.
-
-    A channel that alone would take more than the memory budget decoded is listed with its size and
-    no range, undecoded."""
+    """ChannelSummary per channel, file order; one over the memory budget left undecoded."""
     row_time = None
     out = []
     fitting = [c for c in raw.channels.values() if mapping.decoded_bytes([c]) <= MEMORY_BYTES]
@@ -95,7 +92,7 @@ def channels(raw):
 
 
 def guess_map(raw):
-    """Return {column: (channel name, canonical unit or None)} for the schema columns a channel name suggests."""
+    """{column: (channel, canonical unit or None)} suggested by channel names."""
     lowered = {}
     for name in raw.names():
         lowered.setdefault(name.lower(), name)
@@ -112,7 +109,7 @@ def guess_map(raw):
 
 
 def starter_map(raw, cmap=None):
-    """A channel-map TOML text for ``raw``: the resolved ``cmap`` if it applies, else the guessed columns."""
+    """Channel-map TOML for ``raw``: ``cmap`` if it applies, else guessed columns."""
     lines = ["[columns]"]
     if cmap is not None:
         for spec, channel in mapping.resolve(raw, cmap):
@@ -140,7 +137,7 @@ def starter_map(raw, cmap=None):
 
 
 def records(raw, cmap):
-    """The records (start, stop, t start s, t end s) of ``raw`` read with ``cmap``, or () if it cannot be read so."""
+    """Records (start, stop, t start s, t end s) of ``raw`` via ``cmap``, or ()."""
     try:
         data = mapping.apply(raw, cmap)
     except EcuboostError:

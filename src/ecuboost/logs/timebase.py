@@ -1,10 +1,7 @@
-"""Time stamps of a log: checks, records split at pauses, linear interpolation onto another time base.
+"""Log time stamps: checks, merging of repeats, records split at pauses, interpolation.
 
-Jittered and irregular steps are kept as they are. A non-finite or backwards time stamp is an
-error naming its row; rows that repeat a time stamp are merged into one (each column the mean of
-its finite values there) with a warning naming the rows, so that every reader, ``import`` and
-the analysis see the same strictly increasing t. A pause longer than PAUSE_S splits the log into
-records.
+A non-finite or backwards stamp is an error; repeats are merged so every reader gives strictly
+increasing t; a pause over PAUSE_S starts a record.
 """
 
 import numpy as np
@@ -18,13 +15,13 @@ LISTED = 5
 
 
 def rows_text(indices, row):
-    """Text naming the first LISTED of ``indices`` with ``row`` and counting the rest."""
+    """Text naming the first LISTED of ``indices`` and counting the rest."""
     named = ", ".join(row(int(i)) for i in indices[:LISTED])
     return named + (f" and {len(indices) - LISTED} more" if len(indices) > LISTED else "")
 
 
 def check(t, row, path):
-    """Raise DataFormatError at the first non-finite or backwards time stamp of ``t`` (s)."""
+    """DataFormatError at the first non-finite or backwards stamp of ``t`` (s)."""
     if t.size == 0:
         raise DataFormatError(f"{path}: no samples")
     bad = np.flatnonzero(~np.isfinite(t))
@@ -38,10 +35,10 @@ def check(t, row, path):
 
 
 def merge_repeated(columns, row, path, notes) -> tuple:
-    """Return (columns, kept row indices) with rows repeating the time stamp before them merged into one.
+    """(columns, kept rows) with rows repeating the stamp before merged (noted).
 
-    Each column of a merged row is the mean of its finite values on those rows (NaN if none);
-    ``columns`` (name -> array, "t" among them, non-decreasing) is left as it is; a note names the rows."""
+    A merged cell is the mean of the finite values (NaN if none); ``columns`` is not modified.
+    """
     t = columns["t"]
     same = np.flatnonzero(np.diff(t) == 0) + 1
     if not same.size:
@@ -61,13 +58,13 @@ def merge_repeated(columns, row, path, notes) -> tuple:
 
 
 def records(t):
-    """Return the (start, stop) row ranges of ``t`` (s) between pauses longer than PAUSE_S."""
+    """(start, stop) rows of ``t`` (s) between pauses over PAUSE_S."""
     cuts = (np.flatnonzero(np.diff(t) > PAUSE_S) + 1).tolist()
     return tuple(zip([0, *cuts], [*cuts, t.size]))
 
 
 def onto(t, stamps, values):
-    """Interpolate ``values`` sampled at ``stamps`` (s) linearly onto ``t`` (s); NaN outside the stamps' span."""
+    """``values`` at ``stamps`` (s) interpolated onto ``t`` (s); NaN outside."""
     if stamps.size == 0:
         return np.full(t.size, np.nan)
     out = np.interp(t, stamps, values)
