@@ -1,9 +1,6 @@
-"""Plant simulator: the turbocharged-engine mean value model carrying the thesis' wastegate actuator.
+"""Plant simulator: a turbocharged-engine mean value model with the thesis' wastegate actuator.
 
-``parameters`` (the parameter file), ``conditions`` (ambient, step, warm-up), ``layout`` (state and output indices), ``engine`` (the mean
-value engine model and one plant step), ``stepper`` (the Python-steppable ``Plant``), ``plot``.
-The thesis equations it is built from live in :mod:`ecuboost.numeric`; closed-loop and scheduled
-runs in :mod:`ecuboost.sim`.
+Its thesis equations live in :mod:`ecuboost.numeric`; closed-loop runs in :mod:`ecuboost.sim`.
 """
 
 from ecuboost.plant.conditions import Conditions

@@ -1,13 +1,6 @@
-"""Mean value model of a 2-litre 4-cylinder turbocharged SI engine with the thesis' wastegate actuator.
+"""Mean value model of a turbocharged SI engine with the thesis' wastegate (Eriksson, thesis [2], [4]).
 
-After Eriksson et al. (thesis refs [2], [4]): air filter and intercooler as restrictions (eq. 2.2,
-p_bc and p_ac algebraic, section 2.4.1), ellipse compressor map with efficiency, intercooler
-volume (p_ic), throttle, intake manifold (p_im), volumetric-efficiency cylinder flow, exhaust
-manifold (p_em), turbine and wastegate as nozzles, turbo shaft J dw/dt = (P_t - P_c)/w - friction.
-Engine speed is an input. One call of ``plant_step`` advances the whole plant by the step in
-``state[S_DT]``: explicit Euler, with the throttle flow and the exhaust-manifold outflow
-linearly implicit (their time constants are below a millisecond at full throttle).
-All step functions are ``kernel``s (no allocation, no reference counting), callable from other compiled code.
+Explicit Euler, throttle and exhaust outflow linearly implicit (time constants < 1 ms).
 Units: kPa, K, kg/s, rad/s, %, rpm, s.
 """
 
@@ -46,7 +39,7 @@ N_CACHE_RPM = 0.5
 
 @kernel
 def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
-    """Psi of eq. 2.2c and dPsi/dpi given x = pi^((gamma-1)/gamma): linear through (1, 0) above pi_lin, choked below."""
+    """(Psi, dPsi/dpi), eq. 2.2c, given x; linear to (1, 0) above pi_lin."""
     if pi >= pi_lin:
         slope = -psi_lin / (1.0 - pi_lin)
         return slope * (pi - 1.0), slope
@@ -59,14 +52,14 @@ def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
 
 @kernel
 def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
-    """Psi of eq. 2.2c and dPsi/dpi, linear through (1, 0) above pi_lin (Psi there: psi_lin), psi_crit when choked."""
+    """(Psi, dPsi/dpi), eq. 2.2c; linear above pi_lin, choked below."""
     x = pi ** ((gamma - 1.0) / gamma) if pi < pi_lin else 1.0
     return psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit)
 
 
 @kernel
 def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
-    """Compressor flow (kg/s), power (W), outlet temperature (K, eq. 2.3 as meant) from the ellipse map."""
+    """Compressor flow (kg/s), power (W), T_ac (K, eq. 2.3) from the ellipse map."""
     gamma = params[P_GAMMA_AIR]
     cp = params[P_CP_AIR]
     u_tip = params[P_RC] * max(w_rad_s, params[P_W_MIN])
@@ -88,26 +81,26 @@ def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
 
 @kernel
 def throttle_area(params, throttle_pct):
-    """Effective throttle area (m^2) from throttle opening (%)."""
+    """Throttle area (m^2) at opening (%)."""
     theta = min(max(throttle_pct, 0.0), 100.0)
     return params[P_A_TH_LEAK] + (params[P_A_TH_MAX] - params[P_A_TH_LEAK]) * (1.0 - math.cos(math.pi * theta / 200.0))
 
 
 @kernel
 def cylinder_flow(params, p_im_kPa, T_im_K, N_rpm):
-    """Air flow into the cylinders (kg/s) by volumetric efficiency: eta p V_d N/(120 R T)."""
+    """Cylinder air flow (kg/s): eta p V_d N/(120 R T)."""
     return params[P_ETA_VOL] * 1000.0 * p_im_kPa * params[P_VD] * N_rpm / (120.0 * params[P_R_AIR] * T_im_K)
 
 
 @kernel
 def exhaust_temperature(params, m_cyl_kg_s):
-    """Exhaust manifold temperature (K), rising linearly with air flow (kg/s) up to a ceiling."""
+    """T_em (K), linear in air flow (kg/s), capped."""
     return min(params[P_TEM0] + params[P_TEM_K] * m_cyl_kg_s, params[P_TEM_MAX])
 
 
 @kernel
 def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
-    """Turbine power (W) from flow (kg/s), T_em (K), x_t = (p_at/p_em)^((gamma-1)/gamma), shaft speed (rad/s)."""
+    """Turbine power (W); x_t = (p_at/p_em)^((gamma-1)/gamma)."""
     cp = params[P_CP_EXH]
     drop = 1.0 - x_t
     if drop <= 0.0 or m_t_kg_s <= 0.0:
@@ -169,7 +162,7 @@ def pulsation(params, state, N_rpm, phase_rad):
 
 @kernel
 def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """Intake flows (kg/s), P_c (W), new p_ac, p_bc (kPa), T_ac (K), throttle slopes, volume gains; see the return."""
+    """Intake flows (kg/s), P_c (W), p_ac, p_bc (kPa), T_ac (K), slopes, gains."""
     gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
     # compressor map at the previous feeding pressures, then p_bc and p_ac for this flow (section 2.4.1;
     # one step of its iteration per call: T_ac from the previous p_ac)
@@ -192,7 +185,7 @@ def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, thrott
 
 @kernel
 def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
-    """Exhaust flows in/out of the manifold (kg/s), outflow slope, volume gain, T_em (K), expansion, turbine share."""
+    """Exhaust flows (kg/s), slope, gain, T_em (K), expansion, turbine share."""
     m_exh = m_cyl_kg_s * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
     T_em = exhaust_temperature(params, m_cyl_kg_s)
     p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh
@@ -212,13 +205,13 @@ def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
 
 @kernel
 def shaft_acceleration(params, w_rad_s, P_t_W, P_c_W):
-    """Turbo shaft acceleration (rad/s^2): J dw/dt = (P_t - P_c - friction)/w."""
+    """dw/dt (rad/s^2) = (P_t - P_c - friction)/(J w)."""
     return (P_t_W - P_c_W - params[P_FRIC] * w_rad_s * w_rad_s) / (params[P_J] * max(w_rad_s, params[P_W_MIN]))
 
 
 @kernel
 def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """Advance the plant one internal step with duty (%), throttle (%), speed (rpm), ambient (kPa, K); fill out."""
+    """One step at duty, throttle (%), N (rpm), ambient (kPa, K); fills ``out``."""
     dt = state[S_DT]
     p_ic, p_im, p_em, w = state[S_P_IC], state[S_P_IM], state[S_P_EM], state[S_W_TC]
     p_wg, wg_pos = actuator_step(params, state, wg_dc_pct, N_rpm, state[S_P_AC], state[S_P_BC])
@@ -262,7 +255,7 @@ def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_
 
 @kernel
 def outputs_finite(out):
-    """Tell whether every plant output is finite (one pass, no allocation: x * 0 is 0 only for finite x)."""
+    """Whether all outputs are finite, allocation-free."""
     total = 0.0
     for j in range(out.shape[0]):
         total += out[j] * 0.0
@@ -270,7 +263,7 @@ def outputs_finite(out):
 
 
 def new_state(params, dt_s, p_amb_kPa, T_amb_K):
-    """Return a plant state at rest (all pressures ambient, slow shaft) for step dt_s (s)."""
+    """State at rest (ambient, slow shaft) for step dt_s (s)."""
     arr = params.array if hasattr(params, "array") else params
     n_delay = delay_length(arr[P_DELAY], dt_s)
     check_memory(8 * n_delay, f"the actuator delay line ({arr[P_DELAY]:g} s at dt = {dt_s:g} s)", "plant")
@@ -287,5 +280,5 @@ def new_state(params, dt_s, p_amb_kPa, T_amb_K):
 
 
 def new_outputs():
-    """Return a zeroed plant output vector (indices O_*)."""
+    """Zeroed outputs (O_*)."""
     return np.zeros(O_LEN)

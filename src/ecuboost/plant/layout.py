@@ -1,9 +1,4 @@
-"""Array layouts of the plant: the state vector and the output vector (parameters: see ``parameters``).
-
-``state`` holds the integrated states, the algebraic values carried from the previous step, cached
-eq. 2.1 and 2.6 coefficients and, after ``S_LEN``, the ring buffer of the actuator-pressure transport delay.
-``out`` (``O_*``) holds the last step's signals; ``OUTPUT_NAMES`` maps them to schema names.
-"""
+"""Plant state (``S_*``, then the transport-delay ring buffer after ``S_LEN``) and outputs (``O_*``)."""
 
 S_P_IC = 0        # pressure after intercooler, true [kPa]
 S_P_IM = 1        # intake manifold pressure [kPa]

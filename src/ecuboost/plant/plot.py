@@ -1,4 +1,4 @@
-"""Plot a simulated run: boost (and reference), duty and wastegate position over time."""
+"""Plot of a simulated run: boost, reference, duty and wastegate position over time."""
 
 import numpy as np
 
@@ -6,7 +6,7 @@ from ecuboost.atomicfile import save_figure
 
 
 def plot_run(columns, path, title=""):
-    """Write a PNG at path with p_ic/p_ref (kPa), wg_dc and wg_pos (%) against t (s)."""
+    """PNG at ``path``: p_ic/p_ref (kPa), wg_dc and wg_pos (%) over t (s)."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -1,4 +1,4 @@
-"""A Python-steppable plant for loops driven from Python (bus peer, tuning experiments)."""
+"""A plant stepped from Python (bus peer, tuning experiments)."""
 
 import math
 import numbers
@@ -14,8 +14,7 @@ from ecuboost.plant.parameters import load_plant_parameters
 
 @kernel
 def advance_steps(params, state, out, n_steps, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """Run n_steps plant steps with constant inputs (%, %, rpm, kPa, K); stop at the first whose outputs are not
-    finite and return its index, else -1."""
+    """n_steps at constant inputs (%, %, rpm, kPa, K); first non-finite step, else -1."""
     for i in range(n_steps):
         plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K)
         if not outputs_finite(out):
@@ -24,14 +23,14 @@ def advance_steps(params, state, out, n_steps, wg_dc_pct, throttle_pct, N_rpm, p
 
 
 def diverged(out, t_s, where) -> SimulationDiverged:
-    """The error for plant outputs ``out`` that are not finite at plant time ``t_s`` (s): names the first such output."""
+    """SimulationDiverged naming the first non-finite output at t_s (s)."""
     j = int(np.flatnonzero(~np.isfinite(out))[0])
     return SimulationDiverged(f"{where}: the plant state is not finite at t = {t_s:.6g} s ({OUTPUT_NAMES[j]} = "
                               f"{out[j]}); the model cannot be simulated as given")
 
 
 def _check_inputs(wg_dc_pct, throttle_pct, N_rpm):
-    """Raise ScenarioError unless duty and throttle are in [0, 100] % and N in (0, 10000] rpm."""
+    """ScenarioError unless duty, throttle in [0, 100] %, N in [1, 10000] rpm."""
     for name, value, lo, hi in (("wg_dc", wg_dc_pct, 0.0, 100.0), ("throttle", throttle_pct, 0.0, 100.0),
                                 ("N", N_rpm, 1.0, 10000.0)):
         if not (isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
@@ -40,10 +39,10 @@ def _check_inputs(wg_dc_pct, throttle_pct, N_rpm):
 
 
 class Plant:
-    """One plant instance: ``params`` (PlantParameters), ambient p (kPa) and T (K), internal step ``dt_s`` (s)."""
+    """One plant: ``params``, ambient (kPa, K), step ``dt_s`` (s)."""
 
     def __init__(self, params=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001):
-        """Start the plant at rest: pressures ambient, shaft slow (call ``advance`` to settle it)."""
+        """Plant at rest; ``advance`` settles it."""
         self.params = params if params is not None else load_plant_parameters()
         self.p_amb_kPa = float(p_amb_kPa)
         self.T_amb_K = float(T_amb_K)
@@ -53,15 +52,15 @@ class Plant:
 
     @property
     def t(self) -> float:
-        """Plant time (s) since construction."""
+        """Plant time (s)."""
         return float(self.state[S_TIME])
 
     def step(self, wg_dc_pct, throttle_pct, N_rpm) -> float:
-        """Advance one internal step with duty (%), throttle (%), speed (rpm); return the measured p_ic (kPa)."""
+        """One step at duty, throttle (%), N (rpm); measured p_ic (kPa)."""
         return self.advance(self.dt_s, wg_dc_pct, throttle_pct, N_rpm)
 
     def advance(self, duration_s, wg_dc_pct, throttle_pct, N_rpm) -> float:
-        """Advance round(duration_s/dt_s) (at least one) steps in compiled code; return the measured p_ic (kPa)."""
+        """round(duration_s/dt_s) >= 1 steps; measured p_ic (kPa)."""
         _check_inputs(wg_dc_pct, throttle_pct, N_rpm)
         if not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s) and duration_s >= 0.0):
             raise ScenarioError(f"plant advance: duration_s = {shown(duration_s)} must be a finite number >= 0")
@@ -73,5 +72,5 @@ class Plant:
         return float(self.out[O_P_IC])
 
     def outputs(self) -> dict:
-        """Return the last step's signals in schema names (kPa, %, kg/s, rad/s) plus p_em, p_ic_true, m_cyl, T_ac."""
+        """Last signals by name (kPa, %, kg/s, rad/s, K)."""
         return {name: float(value) for name, value in zip(OUTPUT_NAMES, self.out)}
