@@ -1,14 +1,6 @@
-"""Atomic output files: written under a temporary name beside the target, renamed into place when complete.
+"""Atomic output files: temporary name beside the target, renamed when complete.
 
-Every writer (CSV, JSON, TOML, bus logs, plots, reports) goes through :func:`atomic_path`, so a
-failure (full disk, read-only or missing directory, an interrupt) leaves the previous file or
-nothing, never a partial one; an OSError becomes one OutputError naming the file.
-
-Inside :func:`output_set` (the command line opens one around every command) the files of one
-command are one set: each is in place as soon as it is written (later steps may read it), but if
-the command then fails or is interrupted, every file of the set is taken back (the previous
-version restored, a new file removed, directories it created and left empty removed), so a
-command leaves all of its outputs or none.
+Inside :func:`output_set` (one per command) a failing command takes back all it wrote.
 """
 
 import contextlib
@@ -25,14 +17,14 @@ _SETS = []
 
 
 class _OutputSet:
-    """The files one command placed: (path, the previous version's backup or None), and directories it created."""
+    """Files one command placed (path -> backup or None) and directories it created."""
 
     def __init__(self):
         self.placed = {}
         self.created = []
 
     def place(self, temporary, path) -> None:
-        """Move ``temporary`` to ``path``, keeping a backup of the file it replaces the first time."""
+        """Move ``temporary`` to ``path``, backing up the replaced file the first time."""
         if path not in self.placed:
             backup = None
             if path.is_file():
@@ -46,13 +38,13 @@ class _OutputSet:
         os.replace(temporary, path)
 
     def keep(self) -> None:
-        """Keep every file: drop the backups."""
+        """Keep every file; drop the backups."""
         for backup in self.placed.values():
             if backup is not None:
                 backup.unlink(missing_ok=True)
 
     def take_back(self) -> None:
-        """Restore every replaced file, remove every new one and the directories created empty."""
+        """Restore replaced files, remove new ones and created empty directories."""
         for path, backup in reversed(list(self.placed.items())):
             with contextlib.suppress(OSError):
                 if backup is not None:
@@ -66,8 +58,7 @@ class _OutputSet:
 
 @contextlib.contextmanager
 def output_set(keep_on_interrupt=False):
-    """Make the files written inside one set: all kept if the block ends normally (or, ``keep_on_interrupt``, by a
-    signal: the bench and the peers write what ran), else all taken back."""
+    """Files written inside kept if the block ends normally (or by a signal, ``keep_on_interrupt``), else taken back."""
     current = _OutputSet()
     _SETS.append(current)
     try:
@@ -85,12 +76,12 @@ def output_set(keep_on_interrupt=False):
 
 
 def _reason(exc) -> str:
-    """Return the plain reason of an OSError ('Permission denied', 'File too large', ...)."""
+    """Plain reason of an OSError."""
     return exc.strerror or str(exc)
 
 
 def output_dir(path) -> Path:
-    """Create directory ``path`` with its parents if needed and return it; raise OutputError naming it."""
+    """Create directory ``path`` with parents; OutputError naming it."""
     path = Path(path)
     absolute = path.absolute()
     missing = [p for p in (absolute, *absolute.parents) if not p.exists()]
@@ -106,7 +97,7 @@ def output_dir(path) -> Path:
 
 
 def _existing_ancestor(path) -> Path:
-    """The nearest of ``path``'s ancestors (``path`` itself excluded) that exists."""
+    """Nearest existing ancestor of ``path``."""
     for ancestor in Path(path).absolute().parents:
         if ancestor.exists():
             return ancestor
@@ -114,7 +105,7 @@ def _existing_ancestor(path) -> Path:
 
 
 def _probe(path, directory):
-    """Raise OutputError if file (or, with ``directory``, directory) ``path`` could not be created; leave nothing."""
+    """OutputError if ``path`` (file or ``directory``) could not be created."""
     path = Path(path)
     if path.is_dir() and not directory:
         raise OutputError(f"{path}: cannot write: is a directory")
@@ -137,7 +128,7 @@ def _probe(path, directory):
 
 
 def _same_file(a, b) -> bool:
-    """Tell whether paths ``a`` and ``b`` name one file (both existing: the same inode; else the same absolute path)."""
+    """Whether ``a`` and ``b`` name one file."""
     try:
         return os.path.samefile(a, b)
     except OSError:
@@ -145,7 +136,7 @@ def _same_file(a, b) -> bool:
 
 
 def _check_target(path, inputs) -> None:
-    """Raise OutputError if output file ``path`` is a special file (FIFO, device, socket) or one of ``inputs``."""
+    """OutputError if ``path`` is a special file or one of ``inputs``."""
     try:
         mode = os.stat(path).st_mode
     except OSError:
@@ -158,9 +149,7 @@ def _check_target(path, inputs) -> None:
 
 
 def check_writable(*files, directories=(), inputs=()) -> None:
-    """Before any work: raise OutputError naming the first of ``files`` or ``directories`` (None skipped) that could
-    not be written (the directory missing, read-only, under a regular file, a FIFO, one of the command's
-    ``inputs``, ...); create nothing."""
+    """Before any work: OutputError naming the first unwritable of ``files``, ``directories``; creates nothing."""
     for path in files:
         if path is not None:
             _check_target(path, inputs)
@@ -171,7 +160,7 @@ def check_writable(*files, directories=(), inputs=()) -> None:
 
 
 def _umask() -> int:
-    """Return the process umask (read by setting and restoring it)."""
+    """The process umask."""
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
@@ -179,8 +168,7 @@ def _umask() -> int:
 
 @contextlib.contextmanager
 def atomic_path(path):
-    """Yield a temporary path beside ``path`` (same suffix); rename it to ``path`` if the block succeeds and no signal
-    ended the command meanwhile, else remove it."""
+    """Temporary path beside ``path``, renamed onto it if the block succeeds unsignalled."""
     path = Path(path)
     output_dir(path.parent)
     try:
@@ -204,19 +192,19 @@ def atomic_path(path):
 
 
 def write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; return the path."""
+    """Write ``data`` to ``path`` atomically; the path."""
     with atomic_path(path) as temporary:
         temporary.write_bytes(data)
     return Path(path)
 
 
 def write_text(path, text: str) -> Path:
-    """Write UTF-8 ``text`` to ``path`` atomically; return the path."""
+    """Write UTF-8 ``text`` to ``path`` atomically; the path."""
     return write_bytes(path, text.encode("utf-8"))
 
 
 def save_figure(figure, path, dpi=100) -> Path:
-    """Save a matplotlib ``figure`` as an image at ``path`` (format from the suffix) atomically; return the path."""
+    """Save matplotlib ``figure`` at ``path`` atomically (format from suffix); the path."""
     with atomic_path(path) as temporary:
         figure.savefig(temporary, dpi=dpi)
     return Path(path)

@@ -1,8 +1,4 @@
-"""Resource budgets a run must fit before it starts: memory for its arrays, and plant steps (its time).
-
-A scenario or model that would need more is refused with the number, before anything is allocated,
-instead of failing deep inside numpy (MemoryError) or running for days.
-"""
+"""Memory and plant-step budgets a run must fit, checked before anything is allocated."""
 
 from ecuboost.errors import BudgetExceeded
 
@@ -13,19 +9,19 @@ PLANT_STEPS = 5e8
 
 
 def _gib(nbytes) -> str:
-    """Return ``nbytes`` in GiB as text."""
+    """``nbytes`` in GiB, as text."""
     return f"{nbytes / 2**30:.3g} GiB"
 
 
 def check_memory(nbytes, what, where) -> None:
-    """Raise BudgetExceeded naming ``where`` and ``what`` if ``nbytes`` exceed MEMORY_BYTES."""
+    """BudgetExceeded naming ``where``, ``what`` if ``nbytes`` exceed MEMORY_BYTES."""
     if not nbytes <= MEMORY_BYTES:
         raise BudgetExceeded(f"{where}: {what} would need {_gib(nbytes)}, more than the {_gib(MEMORY_BYTES)} "
                              "a run may use")
 
 
 def check_steps(steps, what, where) -> None:
-    """Raise BudgetExceeded naming ``where`` and ``what`` if ``steps`` plant steps exceed PLANT_STEPS."""
+    """BudgetExceeded naming ``where``, ``what`` if ``steps`` exceed PLANT_STEPS."""
     if not steps <= PLANT_STEPS:
         raise BudgetExceeded(f"{where}: {what} would take {steps:.3g} plant steps, more than the {PLANT_STEPS:.3g} "
                              "a run may take")

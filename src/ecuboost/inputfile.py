@@ -1,8 +1,4 @@
-"""Input paths checked before they are opened: a FIFO, device or socket is refused, never read.
-
-Opening a FIFO blocks until something writes to it, and a device can read forever; every reader
-of input files (logs, bus logs, TOML, the schema CSV) asks :func:`check_regular` first.
-"""
+"""Input paths checked before opening: a FIFO, device or socket would block or never end."""
 
 import os
 import stat
@@ -12,7 +8,7 @@ KINDS = ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character dev
 
 
 def check_regular(path, error) -> None:
-    """Raise ``error`` (an EcuboostError class) naming ``path`` if it exists and is neither a regular file nor a directory."""
+    """``error`` naming ``path`` if it exists and is neither a regular file nor a directory."""
     try:
         mode = os.stat(path).st_mode
     except OSError:

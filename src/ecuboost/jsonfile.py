@@ -1,4 +1,4 @@
-"""Strict JSON output: numpy values become plain numbers, non-finite floats become null."""
+"""Strict JSON output: numpy values as plain numbers, non-finite floats as null."""
 
 import json
 import math
@@ -10,7 +10,7 @@ from ecuboost.atomicfile import write_text
 
 
 def plain(value):
-    """Return ``value`` with numpy scalars/arrays as Python values and NaN/inf as None, recursively."""
+    """``value`` with numpy values as Python ones and NaN/inf as None, recursively."""
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
@@ -25,10 +25,10 @@ def plain(value):
 
 
 def dumps(value, indent=2) -> str:
-    """Return ``value`` as strict JSON text (no NaN or Infinity tokens) with a final newline."""
+    """Strict JSON text of ``value`` with a final newline."""
     return json.dumps(plain(value), indent=indent, allow_nan=False) + "\n"
 
 
 def write_json(value, path, indent=2) -> Path:
-    """Write ``value`` as strict JSON to ``path`` atomically (parent folders created); return the path."""
+    """Write ``value`` as strict JSON to ``path`` atomically; the path."""
     return write_text(Path(path), dumps(value, indent))

@@ -1,29 +1,6 @@
-"""The measured-data CSV schema shared by sim output, replay, bench runs, identification and analysis.
+"""The measured-data CSV schema shared by simulation, replay, bench, identification and analysis.
 
-One row per sample, comma separated, a header line of column names. Units are fixed:
-
-======== ====== =====================================================
-column   unit   meaning
-======== ====== =====================================================
-t        s      time, strictly increasing
-N        rpm    engine speed
-wg_dc    %      wastegate solenoid duty cycle (0..100)
-p_ic     kPa    boost pressure after the intercooler (what the ECU measures)
-p_amb    kPa    ambient pressure
-T_amb    K      ambient temperature
-m_air    kg/s   air mass flow
-throttle %      throttle opening (0..100)
-p_ref    kPa    boost pressure reference
-p_wg     kPa    wastegate actuator pressure
-wg_pos   %      wastegate position (0 closed .. 100 open)
-p_ac     kPa    pressure after compressor
-p_bc     kPa    pressure before compressor
-p_im     kPa    intake manifold pressure
-w_tc     rad/s  turbocharger shaft speed
-======== ====== =====================================================
-
-Extra columns (controller terms such as ``u_ff``, ``P``, ``I``, ``D``) are carried through.
-Empty cells and ``nan`` read as NaN except in ``t``, which must be finite.
+Columns and units: README. Extras pass through; empty or ``nan`` cells are NaN (not in ``t``).
 """
 
 import csv
@@ -59,23 +36,17 @@ READABLE = {
     "throttle": (0.0, 100.0), "wg_pos": (-20.0, 120.0), "w_tc": (0.0, 50000.0),
     **{name: (1.0, 1000.0) for name in PRESSURE_COLUMNS},
 }
-"""What a sensor can read, per schema column (units of SCHEMA_UNITS): absolute pressures 1..1000 kPa,
-duty and throttle 0..100 %, wastegate position -20..120 % (past its ends by what an offset or
-miscalibrated position sensor reads: a closed valve read at -6 % is a measurement, and its samples
-are the ones that tell the sensor's bias from the opening pressure), speeds, flow and temperature far
-beyond any engine's. A sample outside is a sensor or logging fault, not a measurement."""
+"""Sensor read range per column (SCHEMA_UNITS); outside is a fault. wg_pos spans -20..120 %: a biased
+position sensor reads past the ends, and those samples tell its bias from the opening pressure."""
 
 
 PHYSICAL = {"N": (0.0, math.inf), "T_amb": (0.0, math.inf), "w_tc": (0.0, math.inf), "wg_dc": (0.0, 100.0),
             **{name: (0.0, math.inf) for name in PRESSURE_COLUMNS}}
-"""What a column's quantity can physically be (units of SCHEMA_UNITS): absolute pressures, temperatures and
-speeds are not negative, a duty cycle lies within 0..100 %. A sample outside is no measurement at all."""
+"""Physically possible range per column (SCHEMA_UNITS); outside is no measurement at all."""
 
 
 def mask_unreadable(columns, source, row=None, limits=None, what="beyond what the sensor can read") -> list:
-    """Set samples outside ``limits`` (default READABLE) to NaN in place; return one warning per column affected.
-
-    ``row(i)`` names sample i where it sits in the file ('line 12'); default 'sample i + 1'."""
+    """Samples outside ``limits`` (READABLE) set to NaN in place; a warning per column."""
     row = row or (lambda i: f"sample {i + 1}")
     warnings = []
     for name, (low, high) in (READABLE if limits is None else limits).items():
@@ -92,29 +63,24 @@ def mask_unreadable(columns, source, row=None, limits=None, what="beyond what th
 
 
 class ColumnAccess:
-    """Mapping-style access to a ``columns`` dict of equal-length float64 arrays with a ``t`` column."""
+    """Mapping-style access to ``columns`` (equal-length float64 arrays, ``t`` among them)."""
 
     def __getitem__(self, name):
-        """Return column ``name`` as a float64 array."""
+        """Column ``name``."""
         return self.columns[name]
 
     def __contains__(self, name):
-        """Tell whether column ``name`` is present."""
+        """Whether column ``name`` is present."""
         return name in self.columns
 
     def __len__(self):
-        """Return the number of rows."""
+        """Row count."""
         return len(self.columns["t"])
 
 
 @dataclass(frozen=True)
 class MeasuredData(ColumnAccess):
-    """Columns of one measured-data file: ``columns[name]`` is a float64 array (units per SCHEMA_UNITS).
-
-    ``origin[name]`` says which log channel (and unit) a column came from, ``records`` are the
-    (start, stop) row ranges between pauses, ``warnings`` what reading the file noticed, ``info``
-    what the file says about itself (preamble lines, CAN frame counts).
-    """
+    """Columns of one measured-data file (float64, SCHEMA_UNITS), their origin, records, notes."""
 
     columns: dict
     source: str
@@ -125,13 +91,13 @@ class MeasuredData(ColumnAccess):
 
 
 def _parse_cell(text):
-    """Return the float value of one CSV cell; empty and 'nan' give NaN; raise ValueError otherwise."""
+    """Float of a CSV cell; empty or 'nan' is NaN; ValueError otherwise."""
     text = text.strip()
     return math.nan if text == "" else float(text)
 
 
 def _locate_bad_cell(path, header, problem):
-    """Scan ``path`` row by row and raise DataFormatError naming the first unreadable line and column (else ``problem``)."""
+    """DataFormatError naming the first unreadable line and column (else ``problem``)."""
     with open(path, newline="") as handle:
         reader = csv.reader(handle)
         next(reader)
@@ -149,7 +115,7 @@ def _locate_bad_cell(path, header, problem):
 
 
 def read_measured(path, required=("t",)) -> MeasuredData:
-    """Read a measured-data CSV; raise DataFormatError naming file, line and column on bad input."""
+    """Read a measured-data CSV; DataFormatError naming file, line and column."""
     path = Path(path)
     check_regular(path, DataFormatError)
     try:
@@ -167,7 +133,7 @@ def read_measured(path, required=("t",)) -> MeasuredData:
 
 
 def _read_table(path, required) -> MeasuredData:
-    """Read the CSV at ``path`` (see read_measured); OSError, UnicodeDecodeError and csv.Error pass through."""
+    """read_measured's parse; OSError, UnicodeDecodeError, csv.Error pass through."""
     with open(path, newline="") as handle:
         header = [name.strip() for name in next(csv.reader(handle), [])]
     if not header:
@@ -201,7 +167,7 @@ def _read_table(path, required) -> MeasuredData:
 
 
 def _check_time(t, path):
-    """Raise DataFormatError naming the line where ``t`` (s) is non-finite or not increasing."""
+    """DataFormatError naming the line where ``t`` (s) is non-finite or not increasing."""
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
         raise DataFormatError(f"{path}: line {bad[0] + 2}, column 't': time is {t[bad[0]]}, must be finite")
@@ -214,7 +180,7 @@ def _check_time(t, path):
 
 
 def write_measured(path, columns: dict) -> None:
-    """Write ``columns`` (name -> 1-D array, schema units) to a CSV; schema columns first, in schema order, NaN as an empty cell."""
+    """Write ``columns`` (schema units) to CSV, schema columns first, NaN as empty."""
     names = [n for n in SCHEMA_UNITS if n in columns] + [n for n in columns if n not in SCHEMA_UNITS]
     lengths = {len(np.asarray(columns[n])) for n in names}
     if len(lengths) != 1:

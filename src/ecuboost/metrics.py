@@ -1,4 +1,4 @@
-"""Closed-loop reference-step metrics: overshoot (kPa), rise and settling time (s), residual oscillation."""
+"""Reference-step metrics: overshoot (kPa), rise and settling time (s), residual oscillation."""
 
 from dataclasses import asdict, dataclass
 
@@ -11,7 +11,7 @@ MIN_BAND_KPA = 1.0
 
 @dataclass(frozen=True)
 class StepMetrics:
-    """One reference step: overshoot_kPa beyond the new reference, rise_s (10–90 %), settling_s, and more."""
+    """One reference step's metrics (kPa, s; rise 10–90 %)."""
 
     overshoot_kPa: float
     rise_s: float
@@ -22,18 +22,18 @@ class StepMetrics:
     oscillating: bool
 
     def to_dict(self):
-        """Return the metrics as a plain dict."""
+        """Metrics as a dict."""
         return asdict(self)
 
 
 def _first_crossing(t_s, progress, level):
-    """First time (s) at which ``progress`` (0 → 1 over the step) reaches ``level``; NaN if never."""
+    """First time (s) ``progress`` (0 → 1) reaches ``level``; NaN if never."""
     hit = np.flatnonzero(progress >= level)
     return float(t_s[hit[0]]) if hit.size else float("nan")
 
 
 def step_metrics(t_s, y_kPa, t_step_s, r0_kPa, r1_kPa, tail_s=2.0) -> StepMetrics:
-    """Metrics of boost ``y_kPa`` after a reference step r0 → r1 (kPa) at ``t_step_s``; the record ends settled."""
+    """Metrics of ``y_kPa`` after step r0 → r1 (kPa) at ``t_step_s``; the record ends settled."""
     t_s, y_kPa = np.asarray(t_s, dtype=np.float64), np.asarray(y_kPa, dtype=np.float64)
     after = t_s >= t_step_s
     t, y = t_s[after] - t_step_s, y_kPa[after]

@@ -1,10 +1,6 @@
-"""Replay logged controller inputs through the compiled tick, one CSV row per tick.
+"""Logged inputs t (s), p_ref, p_ic (kPa), N (rpm) replayed through the tick, a row per Ts.
 
-Input columns (measured-data schema): ``t`` (s), ``p_ref`` (kPa), ``p_ic`` (kPa, the measured
-boost), ``N`` (rpm). The rows must be ticks at the calibration's ``Ts`` (within 1 %). Output
-repeats them and adds ``wg_dc`` (%), ``u_ff``, ``P``, ``I``, ``D`` (%), ``Kp`` (%/kPa), ``sat``
-(-1/0/1), ``fault`` (FAULT_* bits) and ``ff_learn`` (%, the learned feedforward correction).
-NaN or out-of-range inputs are replayed as the ECU would see them: fail-safe duty and fault bits.
+Outputs add wg_dc and every controller term; bad inputs give fail-safe duty and fault bits.
 """
 
 import numpy as np
@@ -25,13 +21,13 @@ TICK_TOLERANCE = 0.01
 
 @array_kernel
 def run_ticks(params, state, r_kPa, y_kPa, N_rpm, result):
-    """Fill result[k] with the outputs (OUT_*) of tick k over r, y (kPa) and N (rpm)."""
+    """result[k] = outputs (OUT_*) of tick k over r, y (kPa), N (rpm)."""
     for k in range(r_kPa.size):
         tick(params, state, result[k], r_kPa[k], y_kPa[k], N_rpm[k])
 
 
 def check_tick_spacing(t, Ts, source):
-    """Raise DataFormatError naming the first line whose time step (s) is not Ts within 1 %."""
+    """DataFormatError naming the first line whose step (s) is not Ts within 1 %."""
     off = np.flatnonzero(np.abs(np.diff(t) - Ts) > TICK_TOLERANCE * Ts)
     if off.size:
         i = off[0] + 1
@@ -42,8 +38,7 @@ def check_tick_spacing(t, Ts, source):
 
 
 def replay(cal, data, learned=None) -> dict:
-    """Run the tick of calibration ``cal`` over MeasuredData ``data``; return the output columns (``learned``: the
-    learned feedforward table (%) to start from, overwritten with the final one)."""
+    """Output columns of ``cal``'s tick over ``data``; ``learned`` (%) in and out."""
     missing = [name for name in INPUTS if name not in data]
     if missing:
         raise DataFormatError(f"{data.source}: line 1: missing required columns {missing}")
@@ -62,7 +57,7 @@ def replay(cal, data, learned=None) -> dict:
 
 
 def replay_file(cal, in_path, out_path, learned=None, channels=None, record=None, dbc=None, signals=None) -> dict:
-    """Replay log ``in_path`` (read per channel map ``channels``) with ``cal`` (and ``learned``, as in ``replay``), write CSV ``out_path``; return the columns."""
+    """Replay log ``in_path`` (map ``channels``) with ``cal`` into CSV ``out_path``; the columns."""
     data = read_log(in_path, channels=channels, record=record, required=INPUTS, dbc=dbc, signals=signals)
     columns = replay(cal, data, learned)
     write_measured(out_path, columns)

@@ -1,9 +1,4 @@
-"""TOML files: reading input files with errors that name the file, and the one TOML writer (tomli_w).
-
-``write_toml`` renders a mapping with tomli_w, places comment lines above the keys and tables it
-is given comments for, checks that the text parses back to the same document, and replaces the
-target file atomically (``ecuboost.atomicfile``: a temporary file in the same folder, then ``os.replace``).
-"""
+"""TOML input with errors naming the file, and the one TOML writer (tomli_w, commented, atomic)."""
 
 import re
 import tomllib
@@ -19,7 +14,7 @@ _KEY = re.compile(r"^([A-Za-z0-9_-]+) = ")
 
 
 def read_toml(path, error, what) -> dict:
-    """Return the TOML document at ``path``; raise ``error`` (an EcuboostError class) naming the file and ``what`` it should be."""
+    """TOML document at ``path``; ``error`` naming the file and ``what`` it should be."""
     check_regular(path, error)
     try:
         with open(path, "rb") as handle:
@@ -35,7 +30,7 @@ def read_toml(path, error, what) -> dict:
 
 
 def commented(text, comments) -> str:
-    """Return tomli_w output ``text`` with ``# comment`` lines above each key or table named in ``comments`` (dotted)."""
+    """tomli_w ``text`` with ``# comment`` lines above the dotted keys in ``comments``."""
     lines, table = [], ""
     for line in text.splitlines():
         match = _TABLE.match(line)
@@ -51,7 +46,7 @@ def commented(text, comments) -> str:
 
 
 def toml_text(doc, comments=None, header=()) -> str:
-    """Return ``doc`` as TOML text (tomli_w) with ``header`` comment lines on top and per-key ``comments``."""
+    """``doc`` as TOML with ``header`` lines and per-key ``comments``, checked to parse back unchanged."""
     plain = tomli_w.dumps(doc)
     text = commented(plain, comments or {})
     if tomli_w.dumps(tomllib.loads(text)) != plain:
@@ -61,6 +56,6 @@ def toml_text(doc, comments=None, header=()) -> str:
 
 
 def write_toml(path, doc, comments=None, header=()) -> Path:
-    """Write ``doc`` as commented TOML to ``path`` atomically (parent folders created); return the path."""
+    """Write ``doc`` as commented TOML to ``path`` atomically; the path."""
     path = Path(path)
     return write_bytes(path, toml_text(doc, comments, header).encode())

@@ -1,9 +1,4 @@
-"""The one unit table: physical units by name, and conversion of values between units of one dimension.
-
-Each unit is ``value_in_base = value * scale + offset`` in its dimension's base unit (kPa, K, rpm,
-%, kg/s, s). Names are matched exactly first, then case-insensitively, then as one of the other
-spellings logs use (``*C``, ``sec``, ``msec``, ``lbs/min``, …).
-"""
+"""The one unit table: base value = value * scale + offset, bases kPa, K, rpm, %, kg/s, s."""
 
 import math
 
@@ -53,11 +48,11 @@ QUANTITY_UNITS = {
 
 
 class UnitError(EcuboostError, ValueError):
-    """A unit is unknown or cannot be converted into the one asked for."""
+    """Unit unknown or not convertible to the one asked for."""
 
 
 def canonical(name):
-    """Return the UNITS name of unit ``name`` (exact, any case, or an alias); raise UnitError listing the known units."""
+    """UNITS name of ``name`` (exact, any case, alias); UnitError listing known units."""
     if name in UNITS:
         return name
     folded = {key.lower(): key for key in UNITS}
@@ -70,12 +65,12 @@ def canonical(name):
 
 
 def lookup(name):
-    """Return (dimension, scale, offset) of unit ``name``; raise UnitError listing the known units."""
+    """(dimension, scale, offset) of unit ``name``; UnitError."""
     return UNITS[canonical(name)]
 
 
 def conversion(source, target):
-    """Return (scale, offset) with value_target = value_source * scale + offset; UnitError if incompatible."""
+    """(scale, offset): target = source * scale + offset; UnitError if unlike."""
     dim_s, scale_s, offset_s = lookup(source)
     dim_t, scale_t, offset_t = lookup(target)
     if dim_s != dim_t:
@@ -84,6 +79,6 @@ def conversion(source, target):
 
 
 def convert(values, source, target):
-    """Return ``values`` (a number or array) in unit ``source`` converted to unit ``target``; UnitError if incompatible."""
+    """``values`` from unit ``source`` to ``target``; UnitError if unlike."""
     scale, offset = conversion(source, target)
     return values * scale + offset
