@@ -71,7 +71,7 @@ def actuator_pressure(shape, wg_dc_pct, p_ac_kPa, p_bc_kPa, u_min_pct, u_max_pct
 
 @kernel
 def hysteresis(wg_dc_pct, held_pct, width_pct):
-    """Duty (%) through a play of width (%) around held (%)."""
+    """Duty (%) the solenoid sees through a play of total width (%) around the held duty (%)."""
     half = 0.5 * width_pct
     if wg_dc_pct > held_pct + half:
         return wg_dc_pct - half

@@ -129,7 +129,7 @@ class ClosureFunctionCache(caching.FunctionCache):
 
 
 def closure_cached(**options):
-    """``numba.njit(**options)`` with the closure-keyed disk cache."""
+    """Decorator: ``numba.njit(**options)`` with the closure-keyed disk cache."""
 
     def decorate(py_func):
         """Dispatcher of ``py_func`` with that cache."""

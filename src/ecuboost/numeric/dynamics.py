@@ -50,13 +50,13 @@ def position_step(x, e, h, beta, u):
 
 @kernel
 def delay_length(delay_s, dt_s):
-    """Steps (>= 0) of delay_s at dt_s (s)."""
+    """Whole steps (>= 0) of a delay_s transport delay at dt_s (s)."""
     return int(round(delay_s / dt_s))
 
 
 @kernel
 def delay_step_at(buffer, start, n, index, value):
-    """Ring buffer at start, length n: (value n steps ago, next index)."""
+    """Push value into ring buffer[start:start+n] at index: (value n steps ago, next index)."""
     if n == 0:
         return value, 0
     out = buffer[start + index]
@@ -69,7 +69,7 @@ def delay_step_at(buffer, start, n, index, value):
 
 @kernel
 def delay_step(buffer, index, value):
-    """Ring buffer: (value len(buffer) steps ago, next index)."""
+    """Push value into the ring buffer at index: (value len(buffer) steps ago, next index)."""
     return delay_step_at(buffer, 0, buffer.shape[0], index, value)
 
 
@@ -81,5 +81,5 @@ def lag_factor(dt_s, tau_s):
 
 @kernel
 def first_order_step(y, u, e):
-    """ZOH lag step from y by u; e = lag_factor."""
+    """ZOH first-order lag step from y toward input u; e = lag_factor."""
     return e * y + (1.0 - e) * u

@@ -24,7 +24,7 @@ def locate(buf, axis_off, n, x):
 
 @kernel
 def interp1(buf, off, n, x):
-    """Look-up at x; axis at off, n values at off+n."""
+    """Clamped look-up at x; axis at off, n values at off+n."""
     i0, i1, frac = locate(buf, off, n, x)
     v0 = buf[off + n + i0]
     return v0 + frac * (buf[off + n + i1] - v0)
@@ -32,7 +32,7 @@ def interp1(buf, off, n, x):
 
 @kernel
 def interp2(buf, x_off, nx, y_off, ny, z_off, x, y):
-    """Bilinear look-up at (x, y); z one row per y."""
+    """Clamped bilinear look-up at (x, y); z row-major, one row per y."""
     j0, j1, fx = locate(buf, x_off, nx, x)
     i0, i1, fy = locate(buf, y_off, ny, y)
     return bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy)
@@ -52,6 +52,6 @@ def bilinear(buf, z_off, nx, j0, j1, fx, i0, i1, fy):
 
 @kernel
 def interp_clamped(x, xs, ys):
-    """Look-up at x of axis xs, values ys."""
+    """Clamped look-up at x of ascending axis xs, values ys."""
     i0, i1, frac = locate(xs, 0, xs.shape[0], x)
     return ys[i0] + frac * (ys[i1] - ys[i0])
