@@ -162,7 +162,7 @@ class PayloadPacker:
                                     clip=True)
 
     def _general(self, values, counter) -> bytes:
-        """Payload through saturate and encode, which refuse bad values."""
+        """Payload of ``values`` through saturate and encode, which refuse bad values."""
         codec = self.codec
         signals = codec.saturate({**self.fixed, **dict(zip(self.names, values))})
         return codec.encode_protected(signals, counter) if codec.e2e else codec.encode(signals)

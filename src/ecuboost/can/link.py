@@ -47,7 +47,7 @@ class BusLink:
         return self.bus is not None
 
     def _schedule_retry(self, what, exc) -> None:
-        """Log ``what`` and schedule the reopen one (doubling) back-off ahead."""
+        """Log ``what``; next reopen one back-off ahead, the back-off doubled."""
         log.warning("%s (%s); reopening in %.2f s", what, exc, self._backoff_s)
         self._retry_at = self.clock() + self._backoff_s
         self._backoff_s = min(2 * self._backoff_s, BACKOFF_MAX_S)
@@ -122,7 +122,7 @@ class BusLink:
         self.close()
 
     def close(self) -> None:
-        """Close the bus and stop the logger; safe twice."""
+        """Close the bus and stop the logger (log flushed); safe to call twice."""
         if self.bus is not None:
             self.bus.shutdown()
             self.bus = None
