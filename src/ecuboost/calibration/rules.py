@@ -1,4 +1,7 @@
-"""Calibration value rules: ``read`` (checked), ``to_toml``, ``pack``, ``text`` (docs)."""
+"""Calibration value rules: ``read`` (checked), ``to_toml``, ``pack``, ``text`` (docs).
+
+Bounds are numbers, another field's dotted key, or a :class:`Reciprocal` of one.
+"""
 
 import math
 import numbers
@@ -18,7 +21,7 @@ class Reader:
         raise CalibrationError(f"{self.source}: {key}: {text}")
 
     def keys(self, table, prefix, required, optional=()):
-        """Check ``table`` holds ``required`` keys, else only ``optional``."""
+        """Check ``table`` has every ``required`` key and none beyond ``optional``."""
         if not isinstance(table, dict):
             self.fail(prefix.rstrip("."), "must be a table")
         for key in required:
@@ -67,7 +70,7 @@ def _doc_bound(bound):
 
 @dataclass(frozen=True)
 class Number:
-    """Finite number, bounds a number, dotted key or Reciprocal; ``off_at_inf``: +inf = off."""
+    """Finite number, optionally bounded; ``off_at_inf``: +inf accepted (limit off)."""
 
     minimum: object = None
     maximum: object = None
@@ -228,7 +231,7 @@ class GainRule:
 
 @dataclass(frozen=True)
 class Grid:
-    """Table: rows per axis ``rows``, columns per axis ``columns``."""
+    """Table with a row per entry of axis ``rows``, a column per entry of ``columns``."""
 
     rows: str
     columns: str
