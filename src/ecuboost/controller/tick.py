@@ -34,7 +34,7 @@ def input_faults(x, lo, hi, bit_nonfinite, bit_range):
 
 @kernel
 def gain_at(params, off_index, len_index, N_rpm):
-    """Gain table at (params[off_index], params[len_index]) at N (rpm)."""
+    """Gain table located by params[off_index], params[len_index], at N (rpm)."""
     return interp1(params, int(params[off_index]), int(params[len_index]), N_rpm)
 
 
