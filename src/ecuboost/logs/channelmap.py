@@ -57,7 +57,7 @@ def unit_name(spelling, where, error=ChannelMapError):
 
 
 def in_unit(values, source, target, where, error=ChannelMapError):
-    """``values`` from unit ``source`` to ``target``; ``error`` naming ``where`` if unlike."""
+    """``values`` from unit ``source`` to ``target``; ``error`` naming ``where`` if incompatible."""
     try:
         return units.convert(values, source, target)
     except units.UnitError as exc:
