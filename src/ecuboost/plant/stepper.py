@@ -60,7 +60,7 @@ class Plant:
         return self.advance(self.dt_s, wg_dc_pct, throttle_pct, N_rpm)
 
     def advance(self, duration_s, wg_dc_pct, throttle_pct, N_rpm) -> float:
-        """round(duration_s/dt_s) >= 1 steps; measured p_ic (kPa)."""
+        """Advance max(1, round(duration_s/dt_s)) steps; measured p_ic (kPa)."""
         _check_inputs(wg_dc_pct, throttle_pct, N_rpm)
         if not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s) and duration_s >= 0.0):
             raise ScenarioError(f"plant advance: duration_s = {shown(duration_s)} must be a finite number >= 0")
