@@ -70,7 +70,7 @@ def lookup(name):
 
 
 def conversion(source, target):
-    """(scale, offset): target = source * scale + offset; UnitError if unlike."""
+    """(scale, offset): target = source * scale + offset; UnitError if incompatible."""
     dim_s, scale_s, offset_s = lookup(source)
     dim_t, scale_t, offset_t = lookup(target)
     if dim_s != dim_t:
@@ -79,6 +79,6 @@ def conversion(source, target):
 
 
 def convert(values, source, target):
-    """``values`` from unit ``source`` to ``target``; UnitError if unlike."""
+    """``values`` from unit ``source`` to ``target``; UnitError if incompatible."""
     scale, offset = conversion(source, target)
     return values * scale + offset
