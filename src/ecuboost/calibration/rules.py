@@ -1,6 +1,6 @@
 """Calibration value rules: ``read`` (checked), ``to_toml``, ``pack``, ``text`` (docs).
 
-Bounds are numbers, another field's dotted key, or a :class:`Reciprocal` of one.
+Bounds: numbers, other fields' dotted keys, or :class:`Reciprocal`.
 """
 
 import math
@@ -38,7 +38,7 @@ _DOCS_OP = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}
 
 @dataclass(frozen=True)
 class Reciprocal:
-    """Bound 1/value of another field (e.g. 1/Ts)."""
+    """Bound 1/value of another field (1/Ts)."""
 
     key: str
 
