@@ -1,11 +1,6 @@
-"""The black-box baseline a fit must beat: the second-order model with dead time of ``identify`` per speed band.
+"""The black-box baseline a fit must beat: thesis eq. 3.2's second-order model with dead time per speed band.
 
-``identify`` fits K/(T^2 s^2 + 2 T zeta s + 1) with a dead time (thesis eq. 3.2) to one duty step. Here the
-same structure is driven by the whole logged duty, one model per speed band of BAND_RPM, each with its
-operating level: p_ic = y0 + slope (N - N_band) + K x, x the model's unit response to the duty (its exact
-bilinear (Tustin) discretisation at the record's rate, starting settled on the record's first duty). Each band
-is fitted by least squares on the training samples whose speed it holds; a sample is predicted by the
-band of its speed (the nearest band outside them).
+Per band p_ic = y0 + slope (N - N_band) + K x (kPa), x the unit response to the duty.
 """
 
 import numpy as np
@@ -20,19 +15,18 @@ MIN_BAND_S = 1.0
 """Training samples (s) a band needs; thinner bands join their neighbour."""
 LOWER = np.array([-np.inf, -0.05, -5.0, 0.1, 0.02, 0.0])
 UPPER = np.array([np.inf, 0.05, 5.0, 3.0, 5.0, 1.0])
-"""Bounds of (y0 kPa, slope kPa/rpm, K kPa/%, zeta, T s, delay s): a band's slope and gain stay physical, so that
-a band fitted on few samples does not extrapolate far."""
+"""Bounds of (y0 kPa, slope kPa/rpm, K kPa/%, zeta, T s, delay s): a band fitted on few samples stays physical."""
 
 
 def tustin(zeta, T_s, dt_s):
-    """(b, a) of 1/(T^2 s^2 + 2 T zeta s + 1) discretised by s = (2/dt)(1 - 1/z)/(1 + 1/z), dt_s (s)."""
+    """(b, a) of 1/(T^2 s^2 + 2 T zeta s + 1) by Tustin at dt_s (s)."""
     c = 2.0 * T_s / dt_s
     a = np.array([c * c + 2.0 * zeta * c + 1.0, 2.0 - 2.0 * c * c, c * c - 2.0 * zeta * c + 1.0])
     return np.array([1.0, 2.0, 1.0]) / a[0], a / a[0]
 
 
 def unit_response(data, zeta, T_s, delay_s):
-    """The unit-gain second-order response with dead time (s) to the logged duty minus its mean (%), per record."""
+    """Unit-gain response with dead time (s) to the duty minus its mean (%), per record."""
     b, a = tustin(zeta, T_s, 1.0 / data.fs_hz)
     u = data["wg_dc"] - float(np.mean(data["wg_dc"]))
     x = np.empty(len(data))
@@ -45,7 +39,7 @@ def unit_response(data, zeta, T_s, delay_s):
 
 
 def band_edges(N_rpm, fs_hz):
-    """Edges (rpm) of the speed bands over the training speeds N_rpm, each holding at least MIN_BAND_S of them."""
+    """Speed band edges (rpm), each band holding MIN_BAND_S of training."""
     lo, hi = float(np.min(N_rpm)), float(np.max(N_rpm))
     first, last = np.floor(lo / BAND_RPM), np.floor(hi / BAND_RPM) + 1.0
     edges = list(BAND_RPM * np.arange(first, last + 0.5))
@@ -59,10 +53,10 @@ def band_edges(N_rpm, fs_hz):
 
 
 class Baseline:
-    """Per-band second-order models with dead time of p_ic (kPa) on the duty (%), fitted on ``train`` samples."""
+    """Per-band models of p_ic (kPa) on the duty (%)."""
 
     def __init__(self, data, train):
-        """Fit every band of the training samples of ``data``."""
+        """Fit every band."""
         self.data = data
         N = data["N"]
         self.edges = band_edges(N[train], data.fs_hz)
@@ -71,15 +65,15 @@ class Baseline:
         self.models = [self._fit_band(train & (band == k), self.centres[k]) for k in range(self.centres.size)]
 
     def band_of(self, N_rpm):
-        """Band index of each speed (rpm); speeds outside take the nearest band."""
+        """Band of each speed (rpm), the nearest outside them."""
         return np.clip(np.searchsorted(self.edges, N_rpm, side="right") - 1, 0, self.centres.size - 1)
 
     def _band_output(self, p, centre):
-        """p_ic (kPa) of one band's model p = (y0, slope, K, zeta, T, delay) over every sample."""
+        """p_ic (kPa) of one band's model p."""
         return p[0] + p[1] * (self.data["N"] - centre) + p[2] * unit_response(self.data, p[3], p[4], p[5])
 
     def _fit_band(self, rows, centre):
-        """Least-squares parameters of one band on its training ``rows``."""
+        """Least squares of one band."""
         y = self.data["p_ic"]
         if not rows.any():
             return np.array([float(np.mean(y)), 0.0, 0.0, 1.0, 0.2, 0.0])
@@ -89,7 +83,7 @@ class Baseline:
         return sol.x
 
     def predict(self):
-        """Predicted p_ic (kPa) at every sample."""
+        """Predicted p_ic (kPa)."""
         band = self.band_of(self.data["N"])
         out = np.empty(len(self.data))
         for k, (p, centre) in enumerate(zip(self.models, self.centres)):
@@ -99,7 +93,7 @@ class Baseline:
         return out
 
     def describe(self):
-        """[{band rpm, y0 kPa, slope kPa/rpm, K kPa/%, zeta, T s, delay_s s}] of the fitted bands."""
+        """The fitted bands (rpm, kPa, kPa/rpm, kPa/%, s)."""
         return [dict(band_rpm=[float(self.edges[k]), float(self.edges[k + 1])], y0_kPa=float(p[0]),
                      slope_kPa_per_rpm=float(p[1]), **{name: float(v) for name, v in zip(PARAMETERS, p[2:])})
                 for k, p in enumerate(self.models)]

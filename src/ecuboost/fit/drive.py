@@ -1,9 +1,6 @@
-"""The compiled plant driven by a record's logged inputs: simulated outputs and their sensitivities per fit coordinate.
+"""The compiled plant driven by a record's logged inputs: simulated outputs and their sensitivities.
 
-Every segment of the record (a record, or a window of a long one) is simulated on its own: the plant warms
-up on the segment's first inputs, then follows the logged duty, speed and throttle (linear between
-samples) at the segment's median ambient pressure and temperature. The first BURN_IN_S of a segment (at
-most BURN_IN_SHARE of it) judge nothing: the real engine was not at rest on those first inputs.
+A segment warms up on its first inputs; its first BURN_IN_S judge nothing (the engine was not at rest there).
 """
 
 import math
@@ -23,8 +20,7 @@ NOISE_FLOOR = {"p_ic": 0.1, "p_im": 0.1, "m_air": 0.0005, "w_tc": 50.0, "wg_pos"
 """Smallest noise (signal units: kPa, kg/s, rad/s, %) an output is weighted with: a log's resolution."""
 BURN_IN_S = 3.0
 BURN_IN_SHARE = 0.2
-"""Start of each segment left out of every residual: BURN_IN_S (s), at most BURN_IN_SHARE of the segment (a slow
-turbo takes seconds to forget the state the plant guessed for the first sample)."""
+"""Burn-in BURN_IN_S (s) of a segment left out of every residual, at most this share of it."""
 DEFAULTS = {"throttle": 100.0, "p_amb": 101.3, "T_amb": 298.0}
 """Inputs (%, kPa, K) taken as constant when a record does not log them; the fit says so."""
 FIT_BUDGET_S = 120.0
@@ -33,8 +29,7 @@ WINDOW_S = 30.0
 WARMUP_S = 4.0
 """Warm-up (s) of every segment on its first inputs (the turbo settles within it)."""
 FD_SHARE = 0.1
-"""Finite-difference step of each coordinate, as a share of its standard deviation (prior, or posterior once known:
-a secant over the prior's spread of a well-determined coordinate stalls the fit near its optimum)."""
+"""Finite-difference step as a share of a coordinate's (posterior) std: a step of the prior's spread stalls near the optimum."""
 FD_FLOOR = 0.002
 """Smallest finite-difference step, as a share of the prior standard deviation."""
 DIVERGED = 1e4
@@ -45,20 +40,19 @@ THREADS = 2
 
 @dataclass(frozen=True)
 class Segment:
-    """Samples start..stop of the dataset simulated as one run."""
+    """Samples start..stop simulated as one run."""
 
     start: int
     stop: int
 
 
 def record_segments(data):
-    """One segment per record of ``data``."""
+    """One segment per record."""
     return tuple(Segment(p.start, p.stop) for p in data.records())
 
 
 def fit_segments(data, mask):
-    """Segments to fit on: the records, or for more than FIT_BUDGET_S of them windows of WINDOW_S spread evenly
-    over the samples in ``mask``."""
+    """The records, or windows of WINDOW_S over ``mask`` beyond FIT_BUDGET_S."""
     if np.sum(mask) / data.fs_hz <= FIT_BUDGET_S:
         return record_segments(data)
     width = int(WINDOW_S * data.fs_hz)
@@ -69,15 +63,15 @@ def fit_segments(data, mask):
 
 
 def missing_inputs(data):
-    """Inputs of DEFAULTS the record does not log (they are held at their default)."""
+    """Inputs of DEFAULTS the record does not log."""
     return [name for name in DEFAULTS if name not in data]
 
 
 class Drive:
-    """The plant on ``base`` (PlantParameters) driven by ``data`` over ``segments``, compared on ``outputs``."""
+    """The plant on ``base`` driven by ``data`` over ``segments``."""
 
     def __init__(self, data, base, segments, outputs, tick=None):
-        """Prepare the schedules of every segment (s, rpm, %, kPa, K) of ``data``; ``tick``: called per simulation."""
+        """Prepare the segments' schedules (s, rpm, %, kPa, K); ``tick`` is called per simulation."""
         self.tick = tick or (lambda: None)
         self.fd_step = FD_SHARE * parameters.prior_std()
         self.data, self.base, self.segments, self.outputs = data, base, segments, tuple(outputs)
@@ -94,12 +88,11 @@ class Drive:
                               float(np.median(inputs["T_amb"]))))
 
     def set_fd_steps(self, posterior_share):
-        """Finite-difference steps FD_SHARE of each coordinate's posterior standard deviation (as a share of the
-        prior's), at least FD_FLOOR of the prior's."""
+        """Steps FD_SHARE of each posterior std, at least FD_FLOOR of the prior's."""
         self.fd_step = parameters.prior_std() * np.maximum(FD_SHARE * np.asarray(posterior_share), FD_FLOOR)
 
     def judged(self):
-        """Samples a residual may use: valid, inside a segment, after its burn-in."""
+        """Valid samples in a segment after its burn-in."""
         mask = np.zeros(len(self.data), dtype=bool)
         for seg in self.segments:
             burn = int(math.ceil(min(BURN_IN_S * self.data.fs_hz, BURN_IN_SHARE * (seg.stop - seg.start))))
@@ -107,7 +100,7 @@ class Drive:
         return mask & self.data.valid
 
     def simulate(self, z):
-        """{output: simulated values over the dataset (NaN outside the segments)} at fit coordinates ``z``."""
+        """{output: simulated values, NaN outside the segments} at ``z``."""
         plant = self.base.with_overrides(parameters.overrides(self.base, z), "fit")
         out = {name: np.full(len(self.data), np.nan) for name in self.outputs}
         for rows, t, schedule, p_amb, T_amb in self.runs:
@@ -119,8 +112,7 @@ class Drive:
         return out
 
     def residual(self, z, mask, sigma):
-        """Whitened residual (simulated - logged) / sigma[output] on ``mask``, every output end to end; DIVERGED
-        everywhere where the plant at ``z`` diverges (a wall the fit turns back from)."""
+        """(simulated - logged) / sigma on ``mask``; DIVERGED where the plant diverges."""
         try:
             sim = self.simulate(z)
         except SimulationDiverged:
@@ -128,8 +120,7 @@ class Drive:
         return np.concatenate([(sim[n][mask] - self.data[n][mask]) / sigma[n] for n in self.outputs])
 
     def jacobian(self, z, mask, sigma, columns, at=None):
-        """Forward-difference sensitivities of residual() to the coordinates ``columns`` (indices) at ``z``;
-        ``at``: residual() at z if known. Returns (residual at z, matrix residual x columns)."""
+        """(residual at z, forward differences on ``columns``); ``at``: residual at z if known."""
         r0 = self.residual(z, mask, sigma) if at is None else at
         step = self.fd_step
         lower, upper = parameters.bounds(self.base)
@@ -148,7 +139,7 @@ class Drive:
 
 
 def noise_levels(data, outputs):
-    """White noise of each output on its logged samples (signal units), at least NOISE_FLOOR."""
+    """White noise per output (signal units), at least NOISE_FLOOR."""
     return {name: max(float(data.noise(name)), NOISE_FLOOR[name]) for name in outputs}
 
 

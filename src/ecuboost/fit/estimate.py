@@ -1,18 +1,9 @@
-"""Which coordinates a record identifies, their regularised least-squares fit from several starts, and their intervals.
+"""Which coordinates a record identifies, their regularised least-squares fit, and their intervals.
 
-Linearised around a point, the whitened residual is r(z) ~ r0 + J z with unit-variance noise and the prior
-z ~ N(0, diag(prior_std^2)). A coordinate counts as identified when the posterior standard deviation of
-all coordinates together, (J'J + P)^-1 with P = diag(1/prior_std^2), is at most IDENTIFIED_SHARE of its
-prior one: the record shrinks what engines plausibly differ by to a third. Only those are fitted; the
-others stay at the start model's values. Their possible error still moves the fitted ones, so the
-interval of the fitted coordinates is the error covariance of the estimator with the others as
-nuisance drawn from their prior ("consider" covariance):
-    C = M^-1 (P_s + c A'A + A'B S_u B'A) M^-1,   M = A'A + P_s,
-with A and B the sensitivities to the fitted and the kept coordinates, S_u their prior covariance and c
-the residual's variance factor (reduced chi-square, times the lag-1 autocorrelation inflation), at least 1.
-Where the linearisation does not hold (a curved valley of compensating coordinates), the starts tell: every start
-that ends within the 95 % likelihood-ratio region of the best (twice its cost difference below the chi-square
-quantile of the fitted count) widens the interval of each coordinate to reach it (``widened``).
+With whitened sensitivities J and prior z ~ N(0, diag(prior_std^2)), a coordinate is identified when its
+posterior std is at most IDENTIFIED_SHARE of its prior one. The kept coordinates are nuisance in the
+fitted ones' "consider" covariance C = M^-1 (P_s + c A'A + A'B S_u B'A) M^-1, M = A'A + P_s
+(A, B: sensitivities to fitted and kept coordinates; S_u: kept prior covariance; c: variance factor).
 """
 
 from dataclasses import dataclass
@@ -28,7 +19,7 @@ IDENTIFIED_SHARE = 1.0 / 3.0
 STARTS = 3
 """Least-squares starts: the lowest-cost screened points."""
 START_EVALUATIONS = 15
-"""Residual evaluations of each start's local fit (each a simulation; a Jacobian costs one per fitted coordinate)."""
+"""Residual evaluations of each start's local fit (each a simulation)."""
 MAX_EVALUATIONS = 80
 """Residual evaluations the best start's fit continues with until it converges."""
 SCREENED = 24
@@ -38,7 +29,7 @@ Z95 = 1.959964
 
 @dataclass
 class Estimate:
-    """Fitted coordinates ``z`` (all, the kept ones 0), the fitted indices, their covariance and the fit's state."""
+    """Fitted coordinates ``z`` (kept ones 0), fitted indices, covariance and the fit's state."""
 
     z: np.ndarray
     selected: tuple
@@ -49,7 +40,7 @@ class Estimate:
     starts: list
 
     def std(self):
-        """Standard deviation (z units) of each fitted coordinate."""
+        """Std (z units) of each fitted coordinate."""
         return np.sqrt(np.maximum(np.diag(self.cov), 0.0))
 
     def correlation(self):
@@ -59,21 +50,20 @@ class Estimate:
 
 
 def posterior_share(J):
-    """Posterior over prior standard deviation of every coordinate from whitened sensitivities J (all coordinates)."""
+    """Posterior over prior std of every coordinate."""
     prior = parameters.prior_std()
     H = J.T @ J + np.diag(1.0 / prior ** 2)
     return np.sqrt(np.diag(np.linalg.inv(H))) / prior
 
 
 def identified(J):
-    """Indices of the coordinates the record identifies (posterior_share at most IDENTIFIED_SHARE), best first."""
+    """Identified coordinates (posterior_share <= IDENTIFIED_SHARE), best first."""
     share = posterior_share(J)
     return tuple(int(i) for i in np.argsort(share, kind="stable") if share[i] <= IDENTIFIED_SHARE)
 
 
 def variance_factor(r, n_fitted):
-    """Residual variance factor c >= 1: reduced chi-square of whitened residual r times (1+rho)/(1-rho) of its lag-1
-    autocorrelation rho (neighbouring samples that err together count less than independent ones)."""
+    """Variance factor c >= 1: reduced chi-square times (1+rho)/(1-rho), rho the lag-1 autocorrelation."""
     dof = max(r.size - n_fitted, 1)
     chi2 = float(r @ r) / dof
     centred = r - r.mean()
@@ -83,8 +73,7 @@ def variance_factor(r, n_fitted):
 
 
 def consider_covariance(J, selected, c):
-    """Error covariance (z units) of the fitted coordinates ``selected`` from whitened sensitivities J (all
-    coordinates), the others as nuisance at their prior spread, residual variance factor c."""
+    """Consider covariance (z units) of the coordinates ``selected``."""
     prior = parameters.prior_std()
     kept = [i for i in range(J.shape[1]) if i not in selected]
     A, B = J[:, list(selected)], J[:, kept]
@@ -96,7 +85,7 @@ def consider_covariance(J, selected, c):
 
 
 class Problem:
-    """The regularised least-squares problem of the coordinates ``selected`` on ``drive`` over ``mask``."""
+    """Regularised least squares of the coordinates ``selected``."""
 
     def __init__(self, drive, selected, mask, sigma):
         """``sigma``: noise per output (signal units)."""
@@ -105,25 +94,25 @@ class Problem:
         self.last = (None, None)
 
     def full(self, x):
-        """All coordinates with the fitted ones at x."""
+        """All coordinates, the fitted ones at x."""
         z = np.zeros(len(parameters.CANDIDATES))
         z[list(self.selected)] = x
         return z
 
     def residual(self, x):
-        """Whitened data residual, then the prior's pull toward the start (x / prior_std)."""
+        """Whitened data residual, then the prior's pull x / prior_std."""
         r = self.drive.residual(self.full(x), self.mask, self.sigma)
         self.last = (np.array(x), r)
         return np.concatenate([r, x / self.prior])
 
     def jacobian(self, x):
-        """Finite-difference Jacobian of residual() at x (the data part by drive.jacobian)."""
+        """Finite-difference Jacobian at x."""
         at = self.last[1] if self.last[0] is not None and np.array_equal(self.last[0], x) else None
         _, J = self.drive.jacobian(self.full(x), self.mask, self.sigma, self.selected, at)
         return np.vstack([J, np.diag(1.0 / self.prior)])
 
     def solve(self, x0, evaluations):
-        """One bounded trust-region least-squares run from x0 of at most ``evaluations`` residuals; scipy's result."""
+        """One bounded trust-region run from x0."""
         lower, upper = (b[list(self.selected)] for b in parameters.bounds(self.drive.base))
         x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
         return least_squares(self.residual, x0, jac=self.jacobian, bounds=(lower, upper), x_scale=self.prior,
@@ -131,8 +120,7 @@ class Problem:
 
 
 def screened(problem, count, seed=0):
-    """The ``count`` lowest-cost of SCREENED points: the start model, then seeded draws from the prior of the fitted
-    coordinates (within their bounds); the local fits start there, away from the flat regions of a far start."""
+    """The ``count`` lowest-cost of SCREENED points: the start model, then seeded prior draws."""
     lower, upper = (b[list(problem.selected)] for b in parameters.bounds(problem.drive.base))
     rng = np.random.default_rng(seed)
     points = [np.zeros(len(problem.selected))]
@@ -143,9 +131,7 @@ def screened(problem, count, seed=0):
 
 
 def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=None) -> Estimate:
-    """Fit the coordinates ``selected`` from ``count`` screened starts (or from ``first``, all coordinates, alone) of at
-    most ``evaluations`` (default START_EVALUATIONS) residuals each, the lowest-cost one continued for MAX_EVALUATIONS
-    unless it converged; the covariance is left to with_intervals."""
+    """Fit ``selected`` from ``count`` screened starts (or ``first``), the best continued to MAX_EVALUATIONS."""
     if not selected:
         return Estimate(np.zeros(len(parameters.CANDIDATES)), (), np.zeros((0, 0)), True, "nothing to fit", 0.0, [])
     problem = Problem(drive, selected, mask, sigma)
@@ -164,8 +150,7 @@ def fit(drive, selected, mask, sigma, count=STARTS, first=None, evaluations=None
 
 
 def widened(cov, z, runs, selected):
-    """``cov`` (fitted coordinates) with each standard deviation raised so that the 95 % interval around ``z`` reaches
-    every run {z, cost} inside the 95 % likelihood-ratio region of the lowest cost; correlations kept."""
+    """``cov`` widened to reach every run inside the best one's 95 % likelihood-ratio region."""
     best = min(run["cost"] for run in runs)
     limit = 0.5 * chi2.ppf(0.95, len(selected))
     reach = np.zeros(len(selected))
@@ -178,8 +163,7 @@ def widened(cov, z, runs, selected):
 
 
 def with_intervals(estimate, drive, mask, sigma):
-    """``estimate`` with its consider covariance at the fitted point; also returns the whitened sensitivities J
-    (all coordinates) there."""
+    """(``estimate`` with its consider covariance, J at the fitted point)."""
     columns = tuple(range(len(parameters.CANDIDATES)))
     r, J = drive.jacobian(estimate.z, mask, sigma, columns)
     if estimate.selected:

@@ -1,9 +1,6 @@
-"""The fit's honest figures: per output RMS and bias of the nominal model, of the fit on its training samples and
-held out, beside the black-box baseline, under the validation scheme ``analyze`` fits to the records.
+"""The fit's figures: RMS and bias per output of nominal and fit, training and held out, beside the baseline.
 
-Held out means: the records given with ``--heldout``, the third 6 s block of the time split, or in a
-cross-validation (leave-one-step-out, blocked folds) every fold's samples predicted by the plant re-fitted
-on the other folds (one start, the coordinates the whole record identifies).
+Held out: the ``--heldout`` records, the time split's third block, or each fold re-fitted on the others.
 """
 
 import numpy as np
@@ -14,7 +11,7 @@ from ecuboost.fit.baseline import Baseline
 
 
 def error_stats(predicted, measured, rows):
-    """{rms, bias, samples} of predicted - measured (signal units) on ``rows``; None values without samples."""
+    """{rms, bias, samples} of predicted - measured (signal units) on ``rows``."""
     if not np.any(rows):
         return {"rms": None, "bias": None, "samples": 0}
     e = predicted[rows] - measured[rows]
@@ -26,9 +23,7 @@ FOLD_EVALUATIONS = 5
 
 
 def heldout_predictions(data, base, scheme, result, sigma, outputs, fitted, black_fitted, steps, tick=None):
-    """(plant predictions {output: array}, baseline p_ic prediction) of the held-out samples of ``scheme``: the fitted
-    plant's own ``fitted`` outputs and the baseline's ``black_fitted`` when the scheme does not refit, else each
-    fold's re-fit of the coordinates of ``result`` (an Estimate), started from it, with finite-difference ``steps``."""
+    """(plant outputs, baseline p_ic) held out; each fold re-fitted from ``result`` if ``scheme`` refits."""
     if not scheme.refit:
         return fitted, black_fitted
     plant = {name: np.full(len(data), np.nan) for name in outputs}
@@ -47,8 +42,7 @@ def heldout_predictions(data, base, scheme, result, sigma, outputs, fitted, blac
 
 
 def output_figures(data, scheme, judged, nominal, fitted, heldout, black_fitted, black_heldout):
-    """{output: {nominal, fit_training, fit_heldout, nominal_heldout, baseline_training, baseline_heldout}} stats;
-    the baseline models p_ic only."""
+    """{output: {nominal, fit_training, fit_heldout, nominal_heldout, baseline_training, baseline_heldout}} stats."""
     train = judged & scheme.fit
     held = judged & scheme.heldout
     out = {}
@@ -66,7 +60,7 @@ def output_figures(data, scheme, judged, nominal, fitted, heldout, black_fitted,
 
 
 def verdicts(figures, noise_kPa):
-    """Sentences on p_ic held out: the fit against the nominal model, the baseline and the noise floor (kPa)."""
+    """Sentences on p_ic held out: the fit against nominal, baseline and noise floor (kPa)."""
     p = figures.get("p_ic", {})
     fit, nominal, black = (p.get(k, {}).get("rms") for k in ("fit_heldout", "nominal_heldout", "baseline_heldout"))
     if fit is None:

@@ -1,9 +1,4 @@
-"""The fitted plant as a model file: plant-file overrides with each fitted value's interval and record as comments.
-
-The file is what ``sim``, ``analyze``, ``plant``, ``bench`` and ``tune`` take with ``--model``: the start
-model's own overrides (``fit --model``), then the fitted keys. Only comments carry the metadata, so the
-file stays a plain plant file.
-"""
+"""The fitted plant as a plain plant file (``--model``): overrides with each value's interval and record as comments."""
 
 from ecuboost.errors import ModelParameterError
 from ecuboost.fit import parameters
@@ -21,7 +16,7 @@ def start_overrides(path):
 
 
 def model_document(result, start_path=None):
-    """({section: {key: value}}, {'section.key': comment}) of the fitted plant over the start model."""
+    """({section: {key: value}}, {'section.key': comment}) of the fitted plant."""
     flat = start_overrides(start_path)
     flat.update(parameters.overrides(result.base, result.estimate.z))
     comments = {}
@@ -43,7 +38,7 @@ def model_document(result, start_path=None):
 
 
 def write_model(result, path, sources, start_path=None):
-    """Write the fitted plant to ``path`` (TOML, atomically) with a header naming the records and what was kept."""
+    """Write the fitted plant to ``path`` (TOML, atomically) with a header naming the records."""
     doc, comments = model_document(result, start_path)
     header = [f"ecuboost plant model fitted by `ecuboost fit` (method: docs/fit.md) to {', '.join(sources)}",
               f"validation: {result.scheme.describe()}; start model: {start_path or 'the shipped plant.toml'}"]

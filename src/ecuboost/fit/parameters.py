@@ -1,10 +1,7 @@
-"""The physical parameters that make one engine's boost system differ from another's, as fit coordinates.
+"""What makes one engine's boost system differ from another's, as fit coordinates.
 
-Each candidate is one coordinate ``z`` of the fit: a scale (z = ln(value / nominal), applied to every
-plant-file key it names, tables included) or an offset (z = value - nominal, in the key's unit, added to
-every entry). ``prior_std`` is how far engines plausibly differ from the shipped one in that coordinate:
-the fit is regularised toward nominal by it, and a parameter counts as identified only when the record
-shrinks that spread (``ecuboost.fit.identify``).
+A coordinate z is a scale (z = ln(value / nominal)) or an offset (z = value - nominal, key's unit); ``prior_std``
+is how far engines plausibly differ from the shipped one, the fit's regularisation.
 """
 
 import math
@@ -15,7 +12,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Candidate:
-    """One fit coordinate: name, plant-file keys it moves, 'scale' or 'offset', prior std and bounds in z, unit."""
+    """One fit coordinate: plant-file keys, 'scale' or 'offset', prior std and bounds in z, unit."""
 
     name: str
     keys: tuple
@@ -29,7 +26,7 @@ class Candidate:
     """Smallest physical value of an offset candidate (its z bounds move with the start model's value)."""
 
     def value(self, nominal, z):
-        """The physical value (unit of the first key) at coordinate z, from the first key's nominal value."""
+        """The physical value (first key's unit) at coordinate z."""
         return nominal * math.exp(z) if self.kind == "scale" else nominal + z
 
 
@@ -70,7 +67,7 @@ def prior_std() -> np.ndarray:
 
 
 def bounds(base) -> tuple:
-    """(lower, upper) arrays of every coordinate (z units) around ``base`` (PlantParameters)."""
+    """(lower, upper) coordinate bounds (z units) around ``base``."""
     lower = np.array([c.lower for c in CANDIDATES])
     upper = np.array([c.upper for c in CANDIDATES])
     for i, c in enumerate(CANDIDATES):
@@ -81,7 +78,7 @@ def bounds(base) -> tuple:
 
 
 def overrides(base, z) -> dict:
-    """Plant-file overrides ('section.key' -> value or list) of coordinates ``z`` on ``base`` (PlantParameters)."""
+    """Plant-file overrides ('section.key' -> value) of coordinates ``z`` on ``base``."""
     out = {}
     for candidate, zi in zip(CANDIDATES, z):
         if zi == 0.0:
@@ -96,6 +93,6 @@ def overrides(base, z) -> dict:
 
 
 def nominal_value(base, candidate) -> float:
-    """The value (unit of the candidate) ``base`` holds: the first key's scalar, or the mean of its table."""
+    """The candidate's value in ``base``: the first key's scalar or its table's mean."""
     value = base[candidate.keys[0]]
     return float(np.mean(value)) if isinstance(value, list) else float(value)

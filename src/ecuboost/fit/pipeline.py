@@ -1,4 +1,4 @@
-"""Fit the plant to records: check them, rank the candidates, fit the identified ones, judge the fit held out."""
+"""Fit the plant to records: check them, rank the candidates, fit the identified ones, judge held out."""
 
 import sys
 import threading
@@ -26,7 +26,7 @@ PROGRESS_AFTER_S = 2.0
 
 @dataclass
 class FitResult:
-    """A fitted plant: base parameters, estimate, posterior shares before and after, figures, scheme and notes."""
+    """A fitted plant: estimate, posterior shares, figures, scheme and notes."""
 
     data: object
     base: object
@@ -48,7 +48,7 @@ class FitResult:
 
 
 def check_record(data):
-    """Raise DataFormatError naming the record and what it lacks: a column, length, or any excitation."""
+    """Raise DataFormatError naming the record and what it lacks."""
     for name in REQUIRED:
         if name not in data:
             raise DataFormatError(f"{data.source}: no {name!r} column: a fit needs {', '.join(REQUIRED)}")
@@ -59,13 +59,13 @@ def check_record(data):
 
 
 def spreads(data):
-    """5..95 % range of the duty (%), speed (rpm), throttle (%, where logged) and p_ic (kPa) on valid samples."""
+    """5..95 % ranges of duty (%), speed (rpm), throttle (%), p_ic (kPa)."""
     return {n: float(np.diff(np.percentile(data[n][data.valid], [5.0, 95.0]))[0])
             for n in ("wg_dc", "N", "throttle", "p_ic") if n in data}
 
 
 def no_excitation(data, why="the record does not excite the plant"):
-    """The DataFormatError of a record that identifies nothing: ``why``, with the spread of its inputs and boost."""
+    """DataFormatError of a record that identifies nothing."""
     s = spreads(data)
     throttle = f", throttle {s['throttle']:.3g} %" if "throttle" in s else ""
     return DataFormatError(f"{data.source}: no parameter identified: {why} (5..95 % range of duty {s['wg_dc']:.3g} %, "
@@ -73,7 +73,7 @@ def no_excitation(data, why="the record does not excite the plant"):
 
 
 def check_excitation(data, noise_kPa):
-    """Raise no_excitation when no input moves by MIN_SPREAD or p_ic does not answer by MIN_RESPONSE noise."""
+    """Raise unless an input moves by MIN_SPREAD and p_ic by MIN_RESPONSE noise."""
     s = spreads(data)
     if not any(s.get(name, 0.0) >= least for name, least in MIN_SPREAD.items()):
         raise no_excitation(data, "neither duty, speed nor throttle moves")
@@ -82,7 +82,7 @@ def check_excitation(data, noise_kPa):
 
 
 class Ticker:
-    """Counts simulations; a tqdm bar on a terminal once the fit has run PROGRESS_AFTER_S."""
+    """Counts simulations; a tqdm bar on a terminal after PROGRESS_AFTER_S."""
 
     def __init__(self):
         """Start the clock."""
@@ -105,10 +105,7 @@ class Ticker:
 
 
 def select_and_fit(drive, mask, sigma):
-    """(estimate with intervals, posterior shares at the start model, at the fit): the coordinates identified at the
-    start model fitted; those the fitted point identifies besides (the record seen from nearer the engine) join
-    them in a fit continued from there; while the fit leaves more than MISFIT times the noise, the next-ranked
-    coordinate joins as long as the likelihood-ratio test at 95 % accepts it (``grown``)."""
+    """(estimate, posterior shares at start and fit): the identified coordinates, those the fit adds, ``grown``."""
     columns = tuple(range(len(parameters.CANDIDATES)))
     _, J0 = drive.jacobian(np.zeros(len(columns)), mask, sigma, columns)
     shares0 = estimate.posterior_share(J0)
@@ -133,9 +130,7 @@ MAX_GROWN = 3
 
 
 def grown(drive, mask, sigma, result, J, shares0):
-    """(estimate, J): ``result`` with the best-ranked kept coordinates (smallest posterior share at the start model)
-    added one at a time while its reduced chi-square exceeds MISFIT, each kept only if twice the cost it saves
-    passes the 95 % chi-square quantile of one degree of freedom."""
+    """(estimate, J) with kept coordinates added by rank while chi-square > MISFIT, each passing a 95 % LR test."""
     for _ in range(MAX_GROWN):
         r = drive.residual(result.z, mask, sigma)
         kept = [i for i in np.argsort(shares0, kind="stable") if i not in result.selected and shares0[i] < 0.9]
@@ -150,8 +145,7 @@ def grown(drive, mask, sigma, result, J, shares0):
 
 
 def fit_records(data, base) -> FitResult:
-    """Fit ``base`` (PlantParameters) to ``data`` (analysis Dataset, held-out records marked); raise DataFormatError
-    for a record that is too short, lacks a column, has no excitation or identifies nothing."""
+    """Fit ``base`` to ``data`` (held-out records marked); DataFormatError for a record that identifies nothing."""
     start = time.perf_counter()
     check_record(data)
     warnings = [f"{data.source}: no {n!r} logged: held at {v:g}" for n, v in driving.DEFAULTS.items()

@@ -1,4 +1,4 @@
-"""The fit's human report: report.md with the parameters and figures, and fit.png of p_ic logged, nominal and fitted."""
+"""The fit's human report: report.md and fit.png of p_ic logged, nominal and fitted."""
 
 from pathlib import Path
 
@@ -10,7 +10,7 @@ from ecuboost.fit import summary
 
 
 def plot_p_ic(result, path):
-    """Write a PNG of p_ic (kPa) over time (s): logged, the nominal model and the fitted plant."""
+    """Write a PNG of p_ic (kPa) over time (s): logged, nominal and fitted."""
     import matplotlib
 
     matplotlib.use("Agg")

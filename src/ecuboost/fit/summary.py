@@ -1,4 +1,4 @@
-"""A fit's parameters in physical units with their 95 % intervals, its JSON report and its printed lines."""
+"""A fit's parameters with 95 % intervals, its JSON report and its printed lines."""
 
 import math
 
@@ -9,8 +9,7 @@ from ecuboost.fit.estimate import Z95
 
 
 def parameter_rows(result):
-    """One dict per candidate: name, meaning, unit, identified, value, nominal, 95 % interval (unit of the candidate),
-    z and its std, posterior share at the start model and at the fit."""
+    """One dict per candidate: value, nominal, 95 % interval (candidate's unit), z, std, posterior shares."""
     e = result.estimate
     std = dict(zip(e.selected, e.std()))
     rows = []
@@ -32,7 +31,7 @@ def parameter_rows(result):
 
 
 def report(result, sources):
-    """The JSON report of a fit of the records ``sources``."""
+    """The fit's JSON report."""
     e = result.estimate
     names = [parameters.NAMES[i] for i in e.selected]
     return {
@@ -46,12 +45,12 @@ def report(result, sources):
 
 
 def _shown(value, unit):
-    """A value with 4 significant digits and its unit."""
+    """Value to 4 digits with unit."""
     return f"{value:.4g}{' ' + unit if unit else ''}"
 
 
 def parameter_line(row):
-    """One printed line of a parameter row: fitted with its interval, or not identified and kept."""
+    """Printed line of a parameter row."""
     if not row["identified"]:
         return (f"{row['name']}: not identified by this record, kept at {_shown(row['nominal'], row['unit'])} "
                 f"(posterior/prior spread {row['posterior_share_nominal']:.2f})")
@@ -62,7 +61,7 @@ def parameter_line(row):
 
 
 def output_line(name, figures):
-    """One printed line per output: RMS (bias) of nominal, fit on training and held out, and the baseline."""
+    """Printed line per output: RMS (bias) of each figure."""
     def part(key):
         """'RMS (bias)' of one figure, or '-'."""
         stats = figures.get(key)
@@ -75,7 +74,7 @@ def output_line(name, figures):
 
 
 def correlation_lines(result, threshold=0.8):
-    """Pairs of fitted parameters whose estimates correlate beyond ``threshold``."""
+    """Fitted pairs correlating beyond ``threshold``."""
     e = result.estimate
     corr = e.correlation()
     names = [parameters.NAMES[i] for i in e.selected]
