@@ -1,18 +1,18 @@
-"""The tune report's feedforward-adaptation section: the candidates' effects, per repetition, per error, the target."""
+"""The tune report's feedforward-adaptation section."""
 
 from ecuboost.tuning import rules, ruletext, studies as plans, verify
 from ecuboost.tuning.markdown import error_grid, fmt, table
 
 
 def candidate_name(c) -> str:
-    """Short name of adaptation-study candidate ``c``: the adaptation and the integrator band (kPa)."""
+    """Short name of an adaptation candidate: adaptation and band (kPa)."""
     adaptation = ("no adaptation" if c["feedforward_adaptation"] is None
                   else plans.adaptation_text(c["feedforward_adaptation"]))
     return f"{adaptation}; integrator band {plans.band_text(c['i_band_kPa'])}"
 
 
 def _effect_rows(study) -> list:
-    """Table rows per candidate: steps meeting the target (at the target errors, at all), overshoot, IAE, the rest."""
+    """Rows per candidate: steps meeting the target, overshoot, IAE, the rest."""
     return [[candidate_name(c), "not run" if e.met is None else f"{e.met} / {e.steps} ({e.met_off})",
              "not run" if e.met_all is None else f"{e.met_all} / {e.steps_all} ({e.met_all_off})",
              e.worst_kPa, e.worst_off_kPa, e.iae_kPa_s, e.iae_off_kPa_s, e.oscillating,
@@ -21,8 +21,7 @@ def _effect_rows(study) -> list:
 
 
 def _compared(outcome, study) -> tuple:
-    """(rows without, rows with adaptation, text naming the "with"): the final calibration's when one is adopted,
-    else the study's shown candidate against its baseline."""
+    """(rows without, rows with, name of "with"): the final calibration's if adopted, else the shown candidate's."""
     shown = study.adopted if study.adopted is not None else rules.shown_adaptation(study.effects)
     if study.adopted is not None and outcome.adapted is not None:
         off, on = outcome.adapted
@@ -32,7 +31,7 @@ def _compared(outcome, study) -> tuple:
 
 
 def _per_repetition(off, on) -> list:
-    """Rows per repetition at the target errors, without then with: worst overshoot (kPa), settling ratio, IAE (kPa s)."""
+    """Rows per repetition at the target errors: worst overshoot (kPa), settling ratio, IAE (kPa s)."""
     target, out = plans.TARGET_FF_ERRORS, []
     for rep in range(1, plans.REPETITIONS + 1):
         row = [rep]
@@ -45,7 +44,7 @@ def _per_repetition(off, on) -> list:
 
 
 def _target_rows(speeds, off, on) -> list:
-    """Rows per speed, target error and direction at the last repetition: the step's figures and whether it meets it."""
+    """Rows per speed, target error and direction at the last repetition."""
     reps, out = plans.REPETITIONS, []
     for r in speeds:
         for e in plans.TARGET_FF_ERRORS:
@@ -61,7 +60,7 @@ def _target_rows(speeds, off, on) -> list:
 
 
 def _pair(rows_of, N, e, key="overshoot_kPa"):
-    """'up / down' cell of ``key`` at speed ``N`` (rpm), FF error ``e``, the last repetition (~ still oscillating)."""
+    """'up / down' cell of ``key`` at ``N`` (rpm), FF error ``e``, last repetition (~: oscillating)."""
     cells = (rows_of.at(N, d, repetition=plans.REPETITIONS, ff_error=e) for d in verify.DIRECTIONS)
     return " / ".join(fmt(getattr(row, key)) + (" ~" if row.oscillating else "") for row in cells)
 
@@ -72,7 +71,7 @@ def _settling_pair(rows_of, N, e):
 
 
 def _intro(adopted) -> str:
-    """The section's opening paragraph: what runs, the rule (ruletext), the adopted candidate, what was skipped."""
+    """The section's opening paragraph."""
     target_text = ruletext.target_errors_text()
     return ("`[feedforward_adaptation]`: the tick moves a share of the integral into a learned correction of the "
             f"feedforward map while on target. Cases: every FF error above at every speed, {plans.REPETITIONS} "
@@ -88,7 +87,7 @@ def _intro(adopted) -> str:
 
 
 def adaptation_section(outcome, study, speeds) -> list:
-    """Markdown lines of the feedforward-adaptation study; ``speeds`` the column heads (rpm as text)."""
+    """Markdown lines of the adaptation study; ``speeds``: column heads (rpm)."""
     reps, target_text = plans.REPETITIONS, ruletext.target_errors_text()
     errors = sorted({row.ff_error for row in study.baseline})
     speeds_rpm = [r.N_rpm for r in outcome.speeds]

@@ -1,9 +1,6 @@
-"""The plant peer over CAN as an experiment rig (``ecuboost tune --plant bus``), in real time.
+"""The plant peer over CAN as a real-time experiment rig (``ecuboost tune --plant bus``).
 
-The rig takes the ECU's and the test driver's place on the bus: every cycle it sends the
-wg_dc duty and the N_req / throttle_req operating point (through the bus peer and the signal map,
-E2E protected where the map says), and it keeps the newest valid p_ic, checked by the bus
-validator. Run the plant peer first: ``ecuboost plant --interface … --channel …``.
+Sends wg_dc and N_req / throttle_req, keeps the newest valid p_ic; start ``ecuboost plant`` first.
 """
 
 import time
@@ -22,10 +19,10 @@ SENSOR_TIMEOUT_S = 0.5
 
 
 class BusRig(Peer):
-    """Drive the plant peer on ``interface``/``channel``: duty and operating point out, p_ic (kPa) in."""
+    """Drive the plant peer: duty and operating point out, p_ic (kPa) in."""
 
     def __init__(self, interface, channel, *, throttle_pct=100.0, period_s=0.01, clock=time.monotonic, signal_map=None):
-        """Open the bus (default contract: ecuboost.dbc); frames go out every ``period_s`` (s) while holding or recording."""
+        """Open the bus (default ecuboost.dbc); frames go out every ``period_s`` (s)."""
         signal_map = signal_map or bus_map()
         super().__init__(BusLink(lambda: open_bus(interface, channel)), signal_map)
         self.sensor_message = signal_map.bindings["p_ic"].message
@@ -34,14 +31,14 @@ class BusRig(Peer):
         self.p_ic_kPa, self.last_rx, self.time_s = float("nan"), None, 0.0
 
     def on_frame(self, msg, t) -> None:
-        """Keep the p_ic (kPa) of a valid frame carrying it."""
+        """Keep the p_ic (kPa) of a valid frame."""
         checked = self.validator.check(msg)
         values = self.signal_map.decode(*checked) if checked is not None else {}
         if "p_ic" in values:
             self.p_ic_kPa, self.last_rx = float(values["p_ic"]), t
 
     def _run(self, wg_dc_pct, N_rpm, duration_s, rate_hz):
-        """Command duty (%) and speed (rpm) for ``duration_s`` (s) on drift-free deadlines; p_ic (kPa) every 1/rate_hz s."""
+        """Command duty (%) and speed (rpm) for ``duration_s`` (s) on drift-free deadlines."""
         t0 = self.clock()
         n_cycles = int(round(duration_s / self.period_s))
         n_samples = int(round(duration_s * rate_hz))
@@ -68,18 +65,18 @@ class BusRig(Peer):
         return samples
 
     def _sensors_lost(self, elapsed_s):
-        """Tell whether no valid p_ic frame came for SENSOR_TIMEOUT_S, ``elapsed_s`` (s) into a run."""
+        """No valid p_ic for SENSOR_TIMEOUT_S."""
         if self.last_rx is None:
             return elapsed_s > SENSOR_TIMEOUT_S
         return self.time_s + elapsed_s - self.last_rx > SENSOR_TIMEOUT_S
 
     def _no_sensors(self):
-        """The BusError for a plant peer that does not answer."""
+        """BusError of a silent plant peer."""
         return BusError(f"no valid {self.sensor_message} frame for {SENSOR_TIMEOUT_S} s: is the plant peer running? "
                         f"(rejected: {self.validator.rejected})")
 
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
-        """Hold and sample p_ic (kPa) at ``rate_hz``; return (t_s, p_ic_kPa) arrays (first waits for the plant)."""
+        """(t_s, p_ic_kPa) sampled at ``rate_hz`` while holding duty and speed."""
         if self.last_rx is None:
             self._run(wg_dc_pct, N_rpm, SENSOR_TIMEOUT_S, rate_hz)
         start = self.time_s

@@ -1,8 +1,4 @@
-"""Write a tuned calibration: gains and duties rounded, then the commented calibration writer, read back.
-
-``write_calibration`` (ecuboost.calibration) renders the file with tomli_w and the spec's comments
-and refuses a calibration that would not read back as written.
-"""
+"""Write a tuned calibration: gains and duties rounded, written commented, read back."""
 
 import math
 
@@ -15,12 +11,12 @@ DUTY_DECIMALS = 2
 
 
 def _significant(x, digits=GAIN_DIGITS):
-    """Round ``x`` to ``digits`` significant digits."""
+    """``x`` to ``digits`` significant digits."""
     return 0.0 if x == 0 else round(x, digits - 1 - int(math.floor(math.log10(abs(x)))))
 
 
 def rounded(d):
-    """Calibration dict with gains to GAIN_DIGITS significant digits and duties to DUTY_DECIMALS decimals."""
+    """Calibration dict with gains to GAIN_DIGITS digits, duties to DUTY_DECIMALS."""
     pid = dict(d["pid"])
     for name in ("Kp", "Ki", "Kd", "Tf"):
         gain = pid[name]
@@ -32,5 +28,5 @@ def rounded(d):
 
 
 def write_tuned(d, path, header_lines) -> Calibration:
-    """Write calibration dict ``d`` (rounded, commented) to ``path``; return it as loaded back from the file."""
+    """Write ``d`` rounded to ``path``; return it as read back."""
     return load_calibration(write_calibration(rounded(d), path, header_lines))

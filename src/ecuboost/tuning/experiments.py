@@ -1,9 +1,6 @@
-"""Open-loop experiments on a plant: settle, duty steps and steady-state duty sweeps at a held engine speed.
+"""Open-loop experiments at a held speed: settle, duty steps, duty sweeps (thesis 3.2.1).
 
-A *rig* is anything with ``record(wg_dc_pct, N_rpm, duration_s, rate_hz) -> (t_s, p_ic_kPa)``:
-hold duty and speed for a while and sample the boost. :class:`SimRig` drives the plant simulator at
-full throttle, as the thesis' step experiments were run (section 3.2.1); ``busrig.BusRig`` drives
-the plant peer over CAN.
+A rig has ``record(wg_dc_pct, N_rpm, duration_s, rate_hz) -> (t_s, p_ic_kPa)``.
 """
 
 import numpy as np
@@ -15,14 +12,10 @@ LOG_RATE_HZ = 100.0
 
 
 class SimRig:
-    """The plant simulator as an experiment rig at a fixed throttle (%) and ambient p (kPa), T (K).
-
-    Runs the plant's compiled open-loop loop on its own persistent state, so experiments and the
-    closed-loop verification share one compiled function.
-    """
+    """The plant simulator as a rig at fixed throttle (%) and ambient (kPa, K), on the verification's compiled loop."""
 
     def __init__(self, params, p_amb_kPa=101.3, T_amb_K=298.0, throttle_pct=100.0, dt_s=0.001):
-        """Start a plant at rest from ``params`` (PlantParameters)."""
+        """A plant at rest."""
         from ecuboost.sim.simulate import Loop
 
         self.loop = Loop(params, None, p_amb_kPa, T_amb_K, dt_s)
@@ -30,7 +23,7 @@ class SimRig:
         self.time_s = 0.0
 
     def record(self, wg_dc_pct, N_rpm, duration_s, rate_hz=LOG_RATE_HZ):
-        """Advance ``duration_s`` (s) at duty (%) and speed (rpm), sampling p_ic (kPa) at ``rate_hz``; (t_s, p_ic_kPa)."""
+        """Advance ``duration_s`` (s) at duty (%) and speed (rpm): (t_s, p_ic_kPa)."""
         from ecuboost.sim.schedule import Schedule
         from ecuboost.sim.simulate import ROW_NAMES
 
@@ -43,12 +36,12 @@ class SimRig:
 
 
 SETTLE_TOL_KPA = 0.05
-"""A level is settled when the mean boost of two consecutive windows differs by less than this (kPa)."""
+"""Settled when the means of two consecutive windows differ by less (kPa)."""
 
 
 def record_until_settled(rig, wg_dc_pct, N_rpm, min_s, rate_hz=LOG_RATE_HZ, *, window_s=1.0, max_s=30.0,
                          tol_kPa=SETTLE_TOL_KPA):
-    """Record at least ``min_s`` s, then more windows until the last two ``window_s`` means agree; (t_s, p_ic_kPa)."""
+    """(t_s, p_ic_kPa) of at least ``min_s`` s, then until two ``window_s`` means agree."""
     parts = [rig.record(wg_dc_pct, N_rpm, max(min_s, 2.0 * window_s), rate_hz)]
     n = int(round(window_s * rate_hz))
     for _ in range(int(max_s / window_s)):
@@ -60,18 +53,18 @@ def record_until_settled(rig, wg_dc_pct, N_rpm, min_s, rate_hz=LOG_RATE_HZ, *, w
 
 
 def steady_boost(rig, wg_dc_pct, N_rpm, window_s=1.0):
-    """Hold duty ``wg_dc_pct`` (%) at ``N_rpm`` until settled; return the mean boost (kPa) of the last window."""
+    """Settled mean boost (kPa) at ``wg_dc_pct`` (%) and ``N_rpm``."""
     p = record_until_settled(rig, wg_dc_pct, N_rpm, 2.0 * window_s, window_s=window_s)[1]
     return float(np.mean(p[-int(round(window_s * LOG_RATE_HZ)):]))
 
 
 def duty_sweep(rig, N_rpm, duties_pct):
-    """Steady boost (kPa) at each duty of ``duties_pct`` (%), swept in the given order at ``N_rpm``."""
+    """Steady boost (kPa) per duty (%), swept in order."""
     return np.array([steady_boost(rig, u, N_rpm) for u in duties_pct])
 
 
 def step_experiment(rig, N_rpm, u0_pct, u1_pct, *, pre_s=1.0, post_s=6.0, rate_hz=LOG_RATE_HZ):
-    """Settle at ``u0_pct``, log ``pre_s`` s, step to ``u1_pct``, log at least ``post_s`` s until settled; MeasuredData."""
+    """MeasuredData of a settled step ``u0_pct`` -> ``u1_pct`` (%), ``pre_s`` before, ``post_s`` after."""
     steady_boost(rig, u0_pct, N_rpm)
     t0, p0 = rig.record(u0_pct, N_rpm, pre_s, rate_hz)
     t1, p1 = record_until_settled(rig, u1_pct, N_rpm, post_s, rate_hz)

@@ -1,4 +1,4 @@
-"""The static feedforward map (thesis section 3.1) from steady-state duty sweeps: the duty that holds each p_ref at each N."""
+"""The static feedforward map (thesis 3.1) from steady duty sweeps: the duty holding each p_ref at each N."""
 
 import math
 
@@ -13,7 +13,7 @@ MIN_RISE_KPA = 0.1
 
 
 def _rising(duties_pct, boost_kPa, N_rpm):
-    """(duty %, boost kPa) of the sweep reduced to rising boost, flat start at its last duty; reject if it never rises."""
+    """(duty %, boost kPa) of the rising part of a sweep; reject one that never rises."""
     order = np.argsort(duties_pct)
     u, p = np.asarray(duties_pct, dtype=np.float64)[order], np.asarray(boost_kPa, dtype=np.float64)[order]
     if not np.all(np.isfinite(p)) or p[-1] - p[0] <= 1.0:
@@ -29,7 +29,7 @@ def _rising(duties_pct, boost_kPa, N_rpm):
 
 
 def active_region(duties_pct, boost_kPa, N_rpm=float("nan")):
-    """Duty range (%) over which the steady boost rises from its lowest to its highest level."""
+    """Duty range (%) over which the steady boost rises."""
     u, p = _rising(duties_pct, boost_kPa, N_rpm)
     span = p[-1] - p[0]
     lo = float(np.interp(p[0] + EDGE_FRACTION * span, p, u))
@@ -38,20 +38,20 @@ def active_region(duties_pct, boost_kPa, N_rpm=float("nan")):
 
 
 def duty_for_boost(duties_pct, boost_kPa, p_ref_kPa, N_rpm=float("nan")):
-    """Duty (%) that holds each ``p_ref_kPa`` in steady state, by inverting one sweep; clamped at its ends."""
+    """Steady duty (%) holding each ``p_ref_kPa``, clamped at the sweep's ends."""
     u, p = _rising(duties_pct, boost_kPa, N_rpm)
     return np.interp(p_ref_kPa, p, u)
 
 
 def pressure_axis(boosts_kPa, step_kPa=10.0):
-    """A p_ref axis (kPa) on a ``step_kPa`` grid spanning the lowest to the highest steady boost of all sweeps."""
+    """p_ref axis (kPa) on a ``step_kPa`` grid over all sweeps' boost."""
     lo = math.floor(min(float(np.min(b)) for b in boosts_kPa) / step_kPa) * step_kPa
     hi = math.ceil(max(float(np.max(b)) for b in boosts_kPa) / step_kPa) * step_kPa
     return np.arange(lo, hi + 0.5 * step_kPa, step_kPa)
 
 
 def build_map(speeds_rpm, duties_pct, boosts_kPa, step_kPa=10.0):
-    """Feedforward map from one sweep (duties %, boosts kPa) per speed: (p_ref axis kPa, N axis rpm, duty rows %)."""
+    """(p_ref axis kPa, N axis rpm, duty rows %) from one sweep per speed."""
     p_ref = pressure_axis(boosts_kPa, step_kPa)
     rows = [duty_for_boost(u, p, p_ref, N) for N, u, p in zip(speeds_rpm, duties_pct, boosts_kPa)]
     return p_ref, np.asarray(speeds_rpm, dtype=np.float64), np.array(rows)

@@ -1,14 +1,7 @@
-"""Identify the second-order model of eq. 3.2 from one logged duty step (thesis section 3.2.1).
+"""Identify eq. 3.2's second-order model with dead time from one logged duty step (thesis 3.2.1).
 
-Two stages. First the thesis' hand procedure: zero levels at the pre-step values, ``K`` = static
-change / step size, ``ζ`` from the overshoot, ``T`` from the time of the peak (or, without
-overshoot, ζ = 1 and ``T`` from the 10–90 % rise). Then a least-squares fit of the whole record
-(baseline, K, ζ, T and a dead time) with scipy.optimize, 95 % confidence intervals from the
-Jacobian, and the fit quality as NRMSE = RMS(residual) / |K·Δu|.
-
-Unusable experiments raise :class:`ExperimentRejected` with the reason: too short, step too small
-or not held, saturating / outside the active region, speed not held, no response or too noisy,
-not settled before or after the step, or a model that does not fit.
+The thesis' hand estimate (K, ζ from the overshoot, T from the peak) starts a least-squares fit with 95 %
+intervals and NRMSE = RMS(residual) / |K·Δu|; unusable steps raise :class:`ExperimentRejected`.
 """
 
 import math
@@ -27,7 +20,7 @@ PARAMETERS = ("K", "zeta", "T", "delay_s")
 
 @dataclass(frozen=True)
 class Limits:
-    """Acceptance limits of a step experiment (duty in %, speed as a fraction, times in s)."""
+    """Acceptance limits of a step (duty %, speed fraction, times s)."""
 
     min_step_pct: float = 1.0
     duty_hold_pct: float = 0.25
@@ -44,7 +37,7 @@ class Limits:
 
 @dataclass(frozen=True)
 class Identification:
-    """An identified step: K (kPa/%), zeta, T (s), delay_s (s), 95 % intervals, NRMSE and the thesis estimate."""
+    """An identified step: K (kPa/%), zeta, T (s), delay_s (s), 95 % intervals, NRMSE, thesis estimate."""
 
     K: float
     zeta: float
@@ -62,20 +55,20 @@ class Identification:
     reason: str = ""
 
     def to_dict(self):
-        """Return a JSON-ready dict: K, zeta, T, delay_s, nrmse, accepted, reason, *_ci intervals, levels."""
+        """JSON-ready dict with *_ci intervals."""
         d = asdict(self)
         for name, interval in d.pop("ci").items():
             d[f"{name}_ci"] = list(interval)
         return d
 
     def response(self, t_s):
-        """Identified model output (kPa) at times ``t_s`` (s) of the logged step."""
+        """Model output (kPa) at ``t_s`` (s)."""
         return self.y0_kPa + model.step_response(np.asarray(t_s) - self.t_step_s, self.K, self.zeta, self.T,
                                                  delay_s=self.delay_s, du=self.u1_pct - self.u0_pct)
 
 
 def rejected_dict(reason):
-    """Return the JSON dict of a rejected experiment: the keys of Identification.to_dict, values null."""
+    """to_dict's keys, null, for a rejected step."""
     d = {name: None for name in (*PARAMETERS, "nrmse", "y0_kPa", "u0_pct", "u1_pct", "t_step_s", "noise_kPa")}
     d.update({f"{name}_ci": None for name in PARAMETERS})
     d.update(thesis=None, accepted=False, reason=reason)
@@ -83,7 +76,7 @@ def rejected_dict(reason):
 
 
 def _drift(t_s, y, level_kPa, what):
-    """Raise ExperimentRejected if ``y`` (kPa) drifts significantly by more than ``level_kPa`` over ``t_s``."""
+    """Reject ``y`` (kPa) drifting significantly by more than ``level_kPa``."""
     fit = stats.linregress(t_s, y)
     duration = t_s[-1] - t_s[0]
     drift = abs(fit.slope) * duration
@@ -94,7 +87,7 @@ def _drift(t_s, y, level_kPa, what):
 
 
 def _split(t_s, u_pct, limits):
-    """Locate the one duty step; return its sample index and the pre/post duty levels (%)."""
+    """(index, pre duty %, post duty %) of the one duty step."""
     jumps = np.abs(np.diff(u_pct))
     i = int(np.argmax(jumps)) + 1
     u0, u1 = float(u_pct[i - 1]), float(u_pct[i])
@@ -121,7 +114,7 @@ def _split(t_s, u_pct, limits):
 
 
 def thesis_estimate(t_s, y_kPa, *, t_step_s, y0_kPa, du_pct, noise_kPa):
-    """Section 3.2.1 estimate {K kPa/%, zeta, T s} (ζ from the overshoot, T from the peak), and the fit's start (T, delay s)."""
+    """Section 3.2.1 estimate {K kPa/%, zeta, T s} and the fit's start (T, delay s)."""
     post = t_s >= t_step_s
     tp, yp = t_s[post] - t_step_s, (y_kPa[post] - y0_kPa)
     tail = max(len(yp) // 4, 5)
@@ -146,11 +139,11 @@ def thesis_estimate(t_s, y_kPa, *, t_step_s, y0_kPa, du_pct, noise_kPa):
 
 
 def _fit(t_s, y_kPa, *, t_step_s, du_pct, y0_kPa, guess, start):
-    """Least-squares fit of baseline (kPa), K, ζ, T (s), dead time (s); return values, 95 % intervals, residual."""
+    """Least squares of (baseline kPa, K, ζ, T s, delay s): values, 95 % intervals, residual."""
     T0, delay0 = start
 
     def residual(p):
-        """Model minus measured p_ic (kPa) for p = (baseline kPa, K, zeta, T s, delay s)."""
+        """Model minus measured p_ic (kPa)."""
         return p[0] + model.step_response(t_s - t_step_s, p[1], p[2], p[3], delay_s=p[4], du=du_pct) - y_kPa
 
     span = t_s[-1] - t_step_s
@@ -169,7 +162,7 @@ def _fit(t_s, y_kPa, *, t_step_s, du_pct, y0_kPa, guess, start):
 
 
 def identify_step(t_s, u_pct, y_kPa, N_rpm=None, limits=Limits()) -> Identification:
-    """Identify K (kPa/%), ζ, T (s) and the dead time (s) from one duty step; raise ExperimentRejected if unusable."""
+    """Identify K (kPa/%), ζ, T (s), dead time (s) from one duty step."""
     t_s, u_pct, y_kPa = (np.asarray(a, dtype=np.float64) for a in (t_s, u_pct, y_kPa))
     bad = ~(np.isfinite(u_pct) & np.isfinite(y_kPa))
     if bad.any():
@@ -214,7 +207,7 @@ def identify_step(t_s, u_pct, y_kPa, N_rpm=None, limits=Limits()) -> Identificat
 
 
 def identify_measured(data, limits=Limits()) -> Identification:
-    """Identify one duty step from measured data (columns t s, wg_dc %, p_ic kPa, N rpm if present)."""
+    """identify_step on MeasuredData (t s, wg_dc %, p_ic kPa, N rpm)."""
     try:
         return identify_step(data["t"], data["wg_dc"], data["p_ic"], data["N"] if "N" in data else None, limits)
     except ExperimentRejected as exc:

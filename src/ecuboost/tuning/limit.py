@@ -1,10 +1,6 @@
-"""The physical limit of an up step: duty at u_hi from the step until p_ic reaches the new reference, then the feedforward.
+"""The physical limit of an up step: duty u_hi until p_ic reaches the new reference, then the feedforward.
 
-No controller raises the boost faster than the wastegate held shut as far as the duty allows
-(thesis 4.2.1: saturating the duty speeds the spool-up). :func:`limit_case` runs that open-loop
-step from the same closed-loop start as a verification case, switching to the feedforward duty of
-the new reference at the first controller tick that measures p_ic at or above it; the tune
-reports every controller's up-step rise time as a ratio to this one.
+No controller spools faster (thesis 4.2.1); the report gives every up-step rise time as a ratio to it.
 """
 
 from dataclasses import dataclass
@@ -20,7 +16,7 @@ THROTTLE_PCT = 100.0
 
 
 def feedforward_duty(cal: Calibration, p_ref_kPa, N_rpm):
-    """The calibration's feedforward duty (%) at p_ref (kPa) and N (rpm): a fresh controller's u_ff on target."""
+    """The calibration's u_ff (%) at p_ref (kPa) and N (rpm)."""
     from ecuboost.controller import OUT_U_FF, Controller
 
     controller = Controller(cal)
@@ -29,8 +25,7 @@ def feedforward_duty(cal: Calibration, p_ref_kPa, N_rpm):
 
 
 def limit_run(case: Case):
-    """Simulate the up step of ``case`` at the physical limit from the step on: (columns at RATE_HZ from t = 0 at the
-    step, time at u_hi s, the feedforward duty after it %)."""
+    """(columns at RATE_HZ from the step, time at u_hi s, feedforward duty %) of ``case``'s limit step."""
     from ecuboost.sim.schedule import Schedule
     from ecuboost.sim.simulate import ROW_NAMES, Loop
 
@@ -54,25 +49,25 @@ def limit_run(case: Case):
 
 @dataclass(frozen=True)
 class LimitRow(StepRow):
-    """The up step at the physical limit: a StepRow with the time at u_hi (s) and the feedforward duty after it (%)."""
+    """A limit StepRow with time at u_hi (s) and the following feedforward duty (%)."""
 
     u_hi_s: float
     u_ff_pct: float
 
     def to_dict(self) -> dict:
-        """The row as a plain dict: where the step ran, u_hi_s and u_ff_pct, then the metrics."""
+        """Plain dict: where, u_hi_s, u_ff_pct, metrics."""
         return super().to_dict("u_hi_s", "u_ff_pct")
 
 
 def limit_case(case: Case) -> list:
-    """Run the up step of ``case`` at the physical limit; its one LimitRow."""
+    """The LimitRow of ``case``."""
     run, u_hi_s, u_ff = limit_run(case)
     metrics = step_metrics(run["t"], run["p_ic"], 0.0, case.r0_kPa, case.r1_kPa)
     return [LimitRow.of(case, case.r0_kPa, case.r1_kPa, 1, metrics, u_hi_s=u_hi_s, u_ff_pct=u_ff)]
 
 
 def rise_ratios(limit, rows, plant=None):
-    """Per speed of ``limit`` (Rows): the up-step rise time of ``rows`` (Rows) over the limit's (NaN if either is)."""
+    """Per speed: up-step rise of ``rows`` over the limit's."""
     ratios = {}
     for row in limit:
         own = rows.at(row.N_rpm, "up", plant or row.plant).rise_s

@@ -1,8 +1,6 @@
-"""The second-order process model of thesis eq. 3.2, ``G(s) = K / (T²s² + 2Tζs + 1)``, with a dead time.
+"""Thesis eq. 3.2's model ``G(s) = K / (T²s² + 2Tζs + 1)`` with a dead time, in normalised time x = t / T.
 
-The printed step response, eq. 3.2b, has ``exp(-ζ t)``; the correct exponent is ``-ζ t / T``
-(the poles are at ``(-ζ ± i√(1-ζ²)) / T``). Everything here works in the normalised time
-``x = t / T`` and covers ζ < 1, ζ = 1 and ζ > 1 with one numerically stable expression.
+The printed eq. 3.2b has ``exp(-ζ t)``; correct is ``-ζ t / T`` (poles ``(-ζ ± i√(1-ζ²)) / T``).
 """
 
 import math
@@ -12,7 +10,7 @@ from scipy.optimize import brentq
 
 
 def unit_step(x, zeta):
-    """Unit-gain step response of eq. 3.2a (corrected eq. 3.2b) at normalised times ``x = t/T`` (x < 0 gives 0)."""
+    """Unit step response of eq. 3.2a at ``x = t/T`` (0 for x < 0), stable for any ζ."""
     x = np.maximum(np.asarray(x, dtype=np.float64), 0.0)
     if zeta < 1.0:
         w = math.sqrt(1.0 - zeta * zeta)
@@ -27,30 +25,30 @@ def unit_step(x, zeta):
 
 
 def step_response(t_s, K, zeta, T_s, *, delay_s=0.0, du=1.0):
-    """Response (output units) of ``K·e^{-delay·s}/(T²s²+2Tζs+1)`` to a step of ``du`` at t = 0 s."""
+    """Response to a step ``du`` at t = 0 s."""
     return K * du * unit_step((np.asarray(t_s, dtype=np.float64) - delay_s) / T_s, zeta)
 
 
 def overshoot(zeta):
-    """Relative overshoot (fraction of the final value) of the step response for damping ``zeta``."""
+    """Relative step overshoot at damping ``zeta``."""
     if zeta >= 1.0:
         return 0.0
     return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
 
 
 def zeta_from_overshoot(fraction):
-    """Damping ζ giving a relative step overshoot ``fraction`` (0 < fraction < 1); inverse of overshoot()."""
+    """ζ of a relative overshoot ``fraction`` in (0, 1)."""
     log_m = math.log(fraction)
     return -log_m / math.sqrt(math.pi ** 2 + log_m ** 2)
 
 
 def peak_time(zeta, T_s):
-    """Time (s) of the first step-response peak, ``π T / √(1-ζ²)``, for ζ < 1."""
+    """First peak time (s) ``π T / √(1-ζ²)``, ζ < 1."""
     return math.pi * T_s / math.sqrt(1.0 - zeta * zeta)
 
 
 def crossing_time(level, zeta, T_s):
-    """First time (s) at which the unit step response reaches ``level`` (0 < level < 1)."""
+    """First time (s) the unit response reaches ``level``."""
     upper = peak_time(zeta, 1.0) if zeta < 1.0 else 1.0
     while unit_step(upper, zeta) < level:
         upper *= 2.0
@@ -58,7 +56,7 @@ def crossing_time(level, zeta, T_s):
 
 
 def settling_time(zeta, T_s, band=0.02):
-    """Time (s) after which the unit step response stays within ±``band`` of its final value."""
+    """Time (s) after which the unit response stays within ±``band``."""
     horizon = 10.0 / min(zeta, 1.0) + 10.0 * zeta
     x = np.linspace(0.0, horizon, 20001)
     outside = np.flatnonzero(np.abs(unit_step(x, zeta) - 1.0) > band)

@@ -1,10 +1,4 @@
-"""The automated tune (thesis section 3.4): per speed sweep, step, identify, design; then the calibration.
-
-Per engine speed on a fresh rig: a steady-state duty sweep (feedforward row and active region),
-a duty step up and back down between the duties that hold the verification references, each
-identified (section 3.2.1 plus the least-squares refinement), the accepted ones averaged, and
-IMC-PID gains from eq. 3.3 become tables over N in the calibration, with the feedforward map.
-"""
+"""The automated tune (thesis 3.4): per speed sweep, step, identify, design; then the calibration."""
 
 from dataclasses import dataclass, field
 
@@ -27,7 +21,7 @@ MIN_DUTY_STEP_PCT = 3.0
 
 @dataclass
 class SpeedResult:
-    """Everything measured and derived at one engine speed (kPa, %, s, rpm)."""
+    """Everything measured and derived at one speed (kPa, %, s, rpm)."""
 
     N_rpm: float
     duties_pct: np.ndarray
@@ -48,7 +42,7 @@ INTEGRAL_SECTION = "integral"
 
 
 def reference_levels(duties_pct, boost_kPa, N_rpm, step_kPa=STEP_KPA):
-    """Verification step levels r0 < r1 (kPa): ``step_kPa`` (at most RANGE_FRACTION of the range) around its middle."""
+    """Step levels r0 < r1 (kPa) around the middle of the range."""
     lo, hi = feedforward.active_region(duties_pct, boost_kPa, N_rpm)
     p_lo, p_hi = np.interp([lo, hi], np.sort(duties_pct), np.maximum.accumulate(np.asarray(boost_kPa)))
     step = min(step_kPa, RANGE_FRACTION * (p_hi - p_lo))
@@ -57,7 +51,7 @@ def reference_levels(duties_pct, boost_kPa, N_rpm, step_kPa=STEP_KPA):
 
 
 def combine(identified):
-    """One model from several identifications: mean K, delay and mean denominator coefficients T², 2Tζ of eq. 3.2a."""
+    """One model from several: mean K, delay and mean eq. 3.2a coefficients T², 2Tζ."""
     a2 = float(np.mean([r.T ** 2 for r in identified]))
     a1 = float(np.mean([2.0 * r.T * r.zeta for r in identified]))
     T = a2 ** 0.5
@@ -66,7 +60,7 @@ def combine(identified):
 
 
 def tune_speed(rig, N_rpm, progress=lambda text: None, step_kPa=STEP_KPA) -> SpeedResult:
-    """Sweep, step up and down and identify the model at ``N_rpm`` on ``rig`` (reference step ``step_kPa``)."""
+    """Sweep, step and identify at ``N_rpm``."""
     progress(f"{N_rpm:.0f} rpm: duty sweep")
     boost = experiments.duty_sweep(rig, N_rpm, SWEEP_DUTIES_PCT)
     active, r0, r1 = reference_levels(SWEEP_DUTIES_PCT, boost, N_rpm, step_kPa)
@@ -92,14 +86,14 @@ def tune_speed(rig, N_rpm, progress=lambda text: None, step_kPa=STEP_KPA) -> Spe
 
 
 def gain_tables(speeds, models, lam_s, Ts_s):
-    """Calibration [pid] gain tables over N (rpm) from per-speed models at design parameter ``lam_s`` (s)."""
+    """[pid] gain tables over N (rpm) at ``lam_s`` (s)."""
     gains = [design(m["K"], m["zeta"], m["T"], lam_s, Ts_s, delay_s=m["delay_s"]) for m in models]
     axis = [float(N) for N in speeds]
     return {name: {"N": axis, "value": [float(getattr(g, name)) for g in gains]} for name in ("Kp", "Ki", "Kd", "Tf")}
 
 
 def band_entry(i_band_kPa):
-    """The ``pid.i_band_kPa`` file entry of a band: a number (kPa), or {N rpm: kPa} as {N = [...], value = [...]}."""
+    """``pid.i_band_kPa`` entry: kPa, or {N = [...], value = [...]}."""
     if not isinstance(i_band_kPa, dict):
         return float(i_band_kPa)
     axis = sorted(i_band_kPa)
@@ -107,13 +101,7 @@ def band_entry(i_band_kPa):
 
 
 def calibration_dict(base, results, lam_s, schedule, notes, *, i_band_kPa=None, adaptation=None, integral=None):
-    """File-layout calibration from ``base`` (Calibration): tuned gains, FF map, Kp ``schedule``, band (kPa or
-    {N rpm: kPa}), adaptation, integral structure.
-
-    A band, a feedforward adaptation or an ``[integral]`` section of the base is dropped;
-    ``i_band_kPa``, ``adaptation`` (the ``[feedforward_adaptation]`` table) and ``integral`` (the
-    ``[integral]`` table, which excludes a band) set them.
-    """
+    """File-layout calibration of ``base`` with the tuned values; the base's band, adaptation and [integral] dropped."""
     speeds = [r.N_rpm for r in results]
     p_ref, N, duty = feedforward.build_map(speeds, [r.duties_pct for r in results], [r.boost_kPa for r in results])
     d = base.to_dict()

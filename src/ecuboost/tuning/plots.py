@@ -1,10 +1,10 @@
-"""The tune report's figures: the logged duty steps with the identified models per speed, the closed-loop steps."""
+"""The tune report's figures: duty steps with their models, closed-loop steps."""
 
 from ecuboost.atomicfile import save_figure
 
 
 def plot_steps(result, path):
-    """Plot the logged duty steps of one speed with the identified models; save a PNG at ``path``."""
+    """PNG of one speed's duty steps with their models."""
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(result.steps), figsize=(5 * len(result.steps), 3.2), squeeze=False)
@@ -25,8 +25,7 @@ def plot_steps(result, path):
 
 
 def plot_closed_loop(traces, path):
-    """Plot closed-loop reference steps, {N rpm: run columns t s, p_ref, p_ic kPa, wg_dc %} (one panel per speed);
-    save a PNG at ``path``."""
+    """PNG of closed-loop steps {N rpm: columns t s, p_ref, p_ic kPa, wg_dc %}, a panel per speed."""
     import matplotlib.pyplot as plt
 
     cols = 4

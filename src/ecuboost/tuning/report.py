@@ -1,4 +1,4 @@
-"""The tune report: a markdown file with tables and matplotlib PNGs (step and model per speed, closed-loop steps)."""
+"""The tune report: markdown with tables and PNGs."""
 
 from pathlib import Path
 
@@ -12,7 +12,7 @@ from ecuboost.tuning.verify import NOMINAL
 
 
 def _identification_table(outcome):
-    """Rows N, K, zeta, T, delay, NRMSE, Kp, Ki, Kd, Tf per speed."""
+    """Rows per speed: model and gains."""
     rows = []
     for r, g in zip(outcome.speeds, outcome.gains()):
         m = r.model
@@ -24,9 +24,9 @@ def _identification_table(outcome):
 
 
 def _steps_table(outcome):
-    """Rows per identified step: speed, duty step, K, zeta, T, delay with 95 % intervals, NRMSE, thesis estimate."""
+    """Rows per identified step with 95 % intervals and the thesis estimate."""
     def ci(r, name):
-        """Value and 95 % interval of parameter ``name`` of identification ``r`` as text."""
+        """Value and 95 % interval as text."""
         lo, hi = r.ci[name]
         return f"{getattr(r, name):.3g} [{lo:.3g}, {hi:.3g}]"
 
@@ -38,7 +38,7 @@ def _steps_table(outcome):
 
 
 def _pair(rows, N, key="overshoot_kPa", mark_oscillation=False, plant=verify.NOMINAL):
-    """Table cell 'up / down' of metric ``key`` at speed ``N`` on ``plant`` (~ marks a step still oscillating)."""
+    """'up / down' cell of ``key`` at ``N`` (~: oscillating)."""
     cells = []
     for direction in verify.DIRECTIONS:
         row = rows.at(N, direction, plant)
@@ -47,7 +47,7 @@ def _pair(rows, N, key="overshoot_kPa", mark_oscillation=False, plant=verify.NOM
 
 
 def _verification_table(outcome):
-    """Rows of the final verification per speed and step direction: overshoot, rise, settling, error, oscillation."""
+    """Final verification rows per speed and direction."""
     rows = []
     for r in outcome.speeds:
         for direction in verify.DIRECTIONS:
@@ -62,7 +62,7 @@ def _verification_table(outcome):
 
 
 def _lambda_section(outcome, study, speeds):
-    """Markdown of the λ study: overshoot up / down per speed and λ, the choice overall and per speed."""
+    """The λ study."""
     by_lambda = dict(zip(study.candidates, study.rows))
     rows = [[lam] + [_pair(rows, r.N_rpm) for r in outcome.speeds] + [rules.worst(rows)]
             for lam, rows in sorted(by_lambda.items())]
@@ -76,7 +76,7 @@ def _lambda_section(outcome, study, speeds):
 
 
 def _speed_rows(outcome, off, candidate_rows, mark_oscillation=False):
-    """Table rows per speed: overshoot [kPa] and rise [s] up / down without, then with each candidate."""
+    """Per speed: overshoot (kPa) and rise (s) without, then per candidate."""
     rows = []
     for r in outcome.speeds:
         row = [f"{r.N_rpm:.0f}"]
@@ -87,12 +87,12 @@ def _speed_rows(outcome, off, candidate_rows, mark_oscillation=False):
 
 
 def _schedule_name(c):
-    """Short name of schedule candidate ``c``: e2 and whether it is symmetric or up-only."""
+    """Short name of a schedule candidate."""
     return f"e2 = {c['e2']:g}, {'symmetric' if c.get('kp_beta_neg', c['kp_beta']) == c['kp_beta'] else 'up only'}"
 
 
 def _schedule_section(outcome, sc, speeds):
-    """Markdown of the Kp-schedule study: effects, rise ratios to the physical limit, overshoot and rise per speed."""
+    """The Kp-schedule study."""
     effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e.up_rise_gain,
                     None if e.rise_gain is None else 100 * e.rise_gain, e.overshoot_cost_kPa,
                     e.excess_change_kPa, e.oscillating, e.unsettled]
@@ -128,7 +128,7 @@ def _schedule_section(outcome, sc, speeds):
 
 
 def _limit_section(outcome, study):
-    """Markdown of the physical limit of the up steps and the final calibration's rise time as a ratio to it."""
+    """The physical limit and the final rise time's ratio to it."""
     limit = study.rows[0]
     ratios = limit_mod.rise_ratios(limit, outcome.nominal)
     rows = [[f"{row.N_rpm:.0f}", f"{row.r0_kPa:g} → {row.r1_kPa:g}", row.u_hi_s, row.u_ff_pct,
@@ -145,7 +145,7 @@ def _limit_section(outcome, study):
 
 
 def _band_section(outcome, b):
-    """Markdown of the integrator-band study: candidates with their effect, overshoot and rise up / down per speed."""
+    """The integrator-band study."""
     effect_rows = [[band, 100 * e.up_rise_gain, 100 * e.rise_gain, e.worst_kPa,
                     "yes" if e.meets_target else "no", e.excess_kPa, e.iae_kPa_s, e.oscillating,
                     e.unsettled] for band, e in zip(b.candidates, b.effects)]
@@ -168,13 +168,13 @@ def _band_section(outcome, b):
 
 
 def _ff_section(outcome, study, speeds):
-    """Markdown of the feedforward-error study (first up steps): overshoot and settling tables, degradation limits."""
+    """The feedforward-error study (first up steps)."""
     rows, errors = study.all_rows(), sorted(study.candidates)
     speeds_rpm = [r.N_rpm for r in outcome.speeds]
     exact = rows.select(ff_error=0.0, repetition=1, direction="up")
 
     def metric(key):
-        """Cell function: metric ``key`` of the first up step."""
+        """``key`` of the first up step."""
         return lambda rows_of, N, e: getattr(rows_of.at(N, "up", ff_error=e), key)
 
     limits = rules.ff_error_limits([e for e in errors if e != 0.0], rows, exact)
@@ -198,7 +198,7 @@ def _ff_section(outcome, study, speeds):
 
 
 def _speed_band_section(outcome, study):
-    """Markdown of the per-speed integrator band: each narrower band's effect at the speeds that missed the target."""
+    """The per-speed band study."""
     rows = []
     for k, (c, effect) in enumerate(zip(study.candidates, study.effects)):
         for N, e in (effect or {}).items():
@@ -220,7 +220,7 @@ def _speed_band_section(outcome, study):
 
 
 def _variation_section(outcome, speeds):
-    """Markdown of the plant-variation study: overshoot up / down per speed and plant."""
+    """The plant-variation study."""
     rows = [[name] + [_pair(outcome.final, r.N_rpm, mark_oscillation=True, plant=name) for r in outcome.speeds]
             for name in verify.PLANTS]
     return ["## Plant variations", "",
@@ -229,7 +229,7 @@ def _variation_section(outcome, speeds):
 
 
 def _study_sections(outcome):
-    """Markdown sections of the studies that were run."""
+    """Sections of the studies run."""
     s, out = outcome.studies, []
     speeds = [f"{r.N_rpm:.0f}" for r in outcome.speeds]
     if "lambda" in s:
@@ -254,7 +254,7 @@ def _study_sections(outcome):
 
 
 def write_report(outcome, directory, calibration_path):
-    """Write report.md, results.json and the PNGs of ``outcome`` into ``directory``; return the report path."""
+    """Write report.md, results.json and PNGs into ``directory``; the report path."""
     directory = output_dir(directory)
     lines = ["# Boost controller tune", "",
              f"Calibration: `{Path(calibration_path).name}`; {outcome.settings.summary()}.", "",
@@ -282,7 +282,7 @@ def write_report(outcome, directory, calibration_path):
 
 
 def results_dict(outcome):
-    """JSON-ready summary: per speed model, gains, identifications and verification; the studies; timings."""
+    """JSON-ready summary of the tune."""
     speeds = []
     for r, g in zip(outcome.speeds, outcome.gains()):
         v = {d: outcome.nominal.at(r.N_rpm, d).to_dict() for d in verify.DIRECTIONS}

@@ -1,7 +1,6 @@
-"""The tune studies' rules: targets, the effect of a candidate against a baseline, and which candidate to adopt.
+"""The tune studies' rules: targets, a candidate's effect against a baseline, and which candidate to adopt.
 
-Rows are :class:`ecuboost.tuning.study.Rows`: metrics rows keyed by plant, speed, direction and
-repetition; a candidate's rows are compared with the baseline's row of the same key.
+Rows (:class:`ecuboost.tuning.study.Rows`) are compared by key: plant, speed, direction, repetition.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -15,21 +14,20 @@ OVERSHOOT_TARGET_KPA = 5.0
 LAMBDA_MARGIN_KPA = 1.0
 """λ selection margin: the largest overshoot over all speeds must stay this far below the target (kPa)."""
 DEGRADED_OVERSHOOT_KPA = 2.0
-"""FF study: a response is degraded when its overshoot exceeds the nominal one by this (kPa) ..."""
+"""FF study: a response is degraded when its overshoot exceeds the nominal one by this (kPa)."""
 DEGRADED_SETTLING = 2.0
-"""... or its settling time exceeds this many times the nominal one (or it does not settle)."""
+"""FF study: degraded, too, when its settling time exceeds the nominal one this many times (or it never settles)."""
 BAND_MAX_SLOWDOWN = 0.05
 """A band may lengthen the mean rise time of the up steps on the nominal plant by at most this fraction."""
 ADAPTED_OVERSHOOT_KPA = 6.0
-"""Adaptation target: after the repetitions a step overshoots at most this (kPa), does not oscillate ..."""
+"""Adaptation target: after the repetitions a step overshoots at most this (kPa) and does not oscillate."""
 ADAPTED_SETTLING = 1.5
-"""... and settles within this many times the settling time of its step with the exact feedforward (same controller)."""
+"""Adaptation target: a step settles within this many times its settling with the exact feedforward."""
 
 
 @dataclass(frozen=True)
 class ScheduleEffect:
-    """A Kp schedule against none: rise gains (fractions; nominal up steps, all steps), the largest rise of a plant's
-    worst overshoot (kPa), the change of the excess beyond the target (kPa), new oscillating and unsettled steps."""
+    """A Kp schedule against none: rise gains (fractions), overshoot cost and excess change (kPa), new bad steps."""
 
     up_rise_gain: float
     rise_gain: float | None
@@ -41,8 +39,7 @@ class ScheduleEffect:
 
 @dataclass(frozen=True)
 class BandEffect:
-    """An integrator band against none: rise gains (fractions), worst nominal overshoot (kPa), target met, excess beyond
-    the target and its change (kPa), IAE (kPa s), new oscillating and unsettled steps."""
+    """An integrator band against none: rise gains, overshoot and excess (kPa), IAE (kPa s), new bad steps."""
 
     up_rise_gain: float
     rise_gain: float
@@ -57,9 +54,7 @@ class BandEffect:
 
 @dataclass(frozen=True)
 class AdaptationEffect:
-    """A feedforward adaptation against none (None: not run): steps meeting the target at the target errors and at all
-    (with and without, of how many), worst overshoot at the target errors (kPa), IAE (kPa s), new oscillating steps,
-    exact-feedforward steps degraded."""
+    """A feedforward adaptation against none (None: not run): steps met, overshoot (kPa), IAE (kPa s), bad steps."""
 
     met: int | None
     met_off: int | None
@@ -77,8 +72,7 @@ class AdaptationEffect:
 
 @dataclass(frozen=True)
 class SpeedEffect:
-    """At one speed: steps meeting the adaptation target (of how many), exact FF reachable without adaptation, exact
-    steps degraded, worst overshoot (kPa)."""
+    """At one speed: steps meeting the adaptation target, exact FF reachable and degraded, worst overshoot (kPa)."""
 
     met: int
     steps: int
@@ -88,49 +82,49 @@ class SpeedEffect:
 
 
 def as_dict(effect):
-    """An effect (or {N rpm: effect}, or None) as JSON-ready dicts."""
+    """An effect (or {N rpm: effect}, or None) as JSON."""
     if isinstance(effect, dict):
         return {key: as_dict(value) for key, value in effect.items()}
     return None if effect is None else {f.name: getattr(effect, f.name) for f in fields(effect)}
 
 
 def worst(rows, key="overshoot_kPa"):
-    """Largest ``key`` over ``rows`` (metric dicts)."""
+    """Largest ``key`` over ``rows``."""
     return max(getattr(row, key) for row in rows)
 
 
 def acceptable(rows, limit_kPa=OVERSHOOT_TARGET_KPA):
-    """Tell whether every row overshoots at most ``limit_kPa`` and none oscillates."""
+    """Every row overshoots at most ``limit_kPa`` and none oscillates."""
     return all(row.overshoot_kPa <= limit_kPa and not row.oscillating for row in rows)
 
 
 def excess(rows, target_kPa=OVERSHOOT_TARGET_KPA):
-    """Total overshoot beyond ``target_kPa`` over ``rows`` (kPa)."""
+    """Total overshoot beyond ``target_kPa`` (kPa)."""
     return float(sum(max(row.overshoot_kPa - target_kPa, 0.0) for row in rows))
 
 
 def unsettled(row):
-    """Tell whether a step never reaches 90 % of its change or never settles into the band."""
+    """The step never reaches 90 % of its change or never settles."""
     return not (np.isfinite(row.rise_s) and np.isfinite(row.settling_s))
 
 
 def rise_gain(off, on):
-    """Mean over matching rows of 1 − rise_on/rise_off (NaN ratios left out)."""
+    """Mean of 1 − rise_on/rise_off over matching rows."""
     return float(1.0 - np.nanmean([b.rise_s / a.rise_s for a, b in on.matching(off)]))
 
 
 def new_oscillating(off, on):
-    """Oscillating rows of ``on`` minus those of ``off`` (a negative count: fewer)."""
+    """Oscillating rows of ``on`` minus those of ``off``."""
     return sum(r.oscillating for r in on) - sum(r.oscillating for r in off)
 
 
 def new_unsettled(off, on):
-    """Rows of ``on`` that are unsettled where the matching row of ``off`` is not."""
+    """Rows unsettled in ``on`` but not in ``off``."""
     return sum(unsettled(b) and not unsettled(a) for a, b in on.matching(off))
 
 
 def choose_lambda(rows_by_lambda, target_kPa=OVERSHOOT_TARGET_KPA, margin_kPa=LAMBDA_MARGIN_KPA):
-    """Smallest λ (s) whose rows meet ``target_kPa − margin_kPa`` at every speed; None if none does."""
+    """Smallest λ (s) meeting ``target_kPa − margin_kPa`` at every speed, or None."""
     for lam in sorted(rows_by_lambda):
         if acceptable(rows_by_lambda[lam], target_kPa - margin_kPa):
             return lam
@@ -138,8 +132,7 @@ def choose_lambda(rows_by_lambda, target_kPa=OVERSHOOT_TARGET_KPA, margin_kPa=LA
 
 
 def schedule_effect(off, on):
-    """Schedule vs off: rise gains (nominal up steps, all steps), the largest rise of a plant's worst overshoot (kPa),
-    the excess change over all plants (kPa), new oscillating and unsettled steps."""
+    """Schedule vs off (ScheduleEffect)."""
     up_on, up_off = (rows.select(plant=NOMINAL, direction="up") for rows in (on, off))
     plants = {row.plant for row in on}
     return ScheduleEffect(up_rise_gain=rise_gain(up_off, up_on), rise_gain=rise_gain(off, on),
@@ -153,17 +146,17 @@ ALL_PLANTS_EFFECTS = ("rise_gain", "excess_change_kPa", "oscillating")
 
 
 def nominal_schedule_effect(off, on):
-    """schedule_effect of nominal-plant rows ``on`` (cost and unsettled: lower bounds); ALL_PLANTS_EFFECTS None."""
+    """schedule_effect on nominal rows only (cost, unsettled: lower bounds; ALL_PLANTS_EFFECTS None)."""
     return replace(schedule_effect(off, on), **dict.fromkeys(ALL_PLANTS_EFFECTS))
 
 
 def schedule_ruled_out(effect):
-    """Tell whether a schedule effect fails choose_schedule already: no up gain, more overshoot, new unsettled."""
+    """The schedule already fails choose_schedule on the nominal plant."""
     return effect.up_rise_gain <= 0 or effect.overshoot_cost_kPa > 0 or effect.unsettled > 0
 
 
 def choose_schedule(effects):
-    """Index of the schedule cutting the nominal up-step rise most with no more overshoot, oscillation or unsettling."""
+    """Schedule cutting the nominal up-step rise most with no more overshoot, oscillation or unsettling."""
     fine = [(-e.up_rise_gain, e.excess_change_kPa, i) for i, e in enumerate(effects)
             if e.up_rise_gain > 0 and e.overshoot_cost_kPa <= 0 and e.excess_change_kPa <= 0
             and e.oscillating <= 0 and e.unsettled == 0]
@@ -171,7 +164,7 @@ def choose_schedule(effects):
 
 
 def band_effect(off, on):
-    """Band vs none: rise gains, worst overshoot (kPa), target met, excess (kPa), IAE (kPa s), new oscillating/unsettled."""
+    """Band vs none (BandEffect)."""
     on_nominal, off_nominal = on.select(plant=NOMINAL), off.select(plant=NOMINAL)
     return BandEffect(up_rise_gain=rise_gain(off_nominal.select(direction="up"), on_nominal.select(direction="up")),
                       rise_gain=rise_gain(off_nominal, on_nominal), worst_kPa=worst(on_nominal),
@@ -181,30 +174,26 @@ def band_effect(off, on):
 
 
 def choose_band(effects, max_slowdown=BAND_MAX_SLOWDOWN):
-    """Index of the band to adopt, or None: reduces the excess, no slower, no new oscillating or unsettled step.
-
-    Among those: first the ones meeting the target on the nominal plant, then the least overshoot
-    beyond the target over all plants, then the least total IAE.
-    """
+    """Admissible band meeting the nominal target, then least excess, then least IAE; or None."""
     fine = [(not e.meets_target, e.excess_kPa, e.iae_kPa_s, i) for i, e in enumerate(effects)
             if band_admissible(e, max_slowdown)]
     return min(fine)[3] if fine else None
 
 
 def band_admissible(effect, max_slowdown=BAND_MAX_SLOWDOWN):
-    """Tell whether a band's effect reduces the excess without slowing the up steps or new oscillating/unsettled steps."""
+    """Less excess, no slower up steps, no new oscillating or unsettled step."""
     return (effect.up_rise_gain >= -max_slowdown and effect.oscillating <= 0 and effect.unsettled == 0
             and effect.excess_change_kPa < 0)
 
 
 def degraded(row, nominal):
-    """Tell whether FF-study ``row`` responds clearly worse than the ``nominal`` row of its speed."""
+    """FF-study ``row`` clearly worse than its speed's ``nominal`` row."""
     slow = not np.isfinite(row.settling_s) or row.settling_s > DEGRADED_SETTLING * max(nominal.settling_s, 0.1)
     return slow or row.overshoot_kPa > nominal.overshoot_kPa + DEGRADED_OVERSHOOT_KPA
 
 
 def ff_error_limits(errors, rows, nominal, repetition=1):
-    """Per (speed, direction) of ``nominal``: the smallest negative and positive FF step errors that degrade the step."""
+    """Per (speed, direction): smallest negative and positive FF errors that degrade the step."""
     limits = {}
     for row0 in nominal:
         key = (row0.N_rpm, row0.direction)
@@ -214,34 +203,30 @@ def ff_error_limits(errors, rows, nominal, repetition=1):
 
 
 def adapted_ok(row, exact):
-    """Tell whether ``row`` meets the adaptation target against the exact-feedforward ``exact`` row of its step."""
+    """``row`` meets the adaptation target against its ``exact`` row."""
     settles = np.isfinite(row.settling_s) and row.settling_s <= ADAPTED_SETTLING * exact.settling_s
     return bool(row.overshoot_kPa <= ADAPTED_OVERSHOOT_KPA and not row.oscillating and settles)
 
 
 def exact_row(rows, row, repetition):
-    """The row of ``rows`` for ``row``'s step with the exact feedforward, at ``repetition``."""
+    """``row``'s step with the exact feedforward at ``repetition``."""
     return rows.at(row.N_rpm, row.direction, row.plant, repetition, 0.0)
 
 
 def reachable(off, row):
-    """Tell whether ``row``'s step meets the target with the exact feedforward and no adaptation (``off`` rows, same
-    repetition): where it does not, no adaptation of the feedforward can be asked to."""
+    """The exact feedforward meets the target without adaptation; else no adaptation can be asked to."""
     exact = exact_row(off, row, row.repetition)
     return adapted_ok(exact, exact)
 
 
 def met(rows, off, repetition, errors):
-    """Reachable steps of ``rows`` at ``repetition`` and FF ``errors`` meeting the target against ``rows``' own
-    exact-feedforward steps."""
+    """Reachable steps at ``repetition`` and ``errors`` meeting the target."""
     return sum(adapted_ok(r, exact_row(rows, r, repetition)) for r in rows.select(repetition=repetition)
                if r.ff_error in errors and reachable(off, r))
 
 
 def adaptation_effect(off, on, repetition, errors):
-    """Adaptation vs none at ``repetition``, over the steps the exact feedforward can reach: steps meeting the target
-    (at ``errors``; at all), worst overshoot at ``errors`` (kPa), IAE (kPa s), new oscillating, and exact-feedforward
-    steps degraded against ``off`` at any repetition."""
+    """Adaptation vs none at ``repetition`` over reachable steps (AdaptationEffect)."""
     last_on, last_off = on.select(repetition=repetition), off.select(repetition=repetition)
     every = sorted({r.ff_error for r in on})
     return AdaptationEffect(
@@ -257,7 +242,7 @@ def adaptation_effect(off, on, repetition, errors):
 
 
 def exact_degraded(off, on):
-    """Exact-FF steps of ``on``, reachable in ``off``, that respond clearly worse than in ``off`` (degraded)."""
+    """Exact-FF steps of ``on`` degraded against ``off``."""
     return sum(degraded(b, a) for a, b in on.matching(off) if b.ff_error == 0.0 and reachable(off, a))
 
 
@@ -268,24 +253,23 @@ ALL_ERRORS_EFFECTS = ("met_all", "steps_all", "met_all_off", "iae_kPa_s", "iae_o
 
 
 def target_effect(off, on, repetition, errors):
-    """adaptation_effect of rows ``on`` at the target ``errors`` and exact FF only: ALL_ERRORS_EFFECTS None."""
+    """adaptation_effect at the target errors and exact FF only."""
     return replace(adaptation_effect(off, on, repetition, errors), **dict.fromkeys(ALL_ERRORS_EFFECTS))
 
 
 def exact_effect(off, on):
-    """adaptation_effect of rows ``on`` that hold the exact feedforward only: exact_degraded, the others None."""
+    """adaptation_effect of exact-FF rows only."""
     return AdaptationEffect(**dict.fromkeys(TARGET_EFFECTS + ALL_ERRORS_EFFECTS), exact_degraded=exact_degraded(off, on))
 
 
 def shown_adaptation(effects):
-    """Index of the candidate shown when none is adopted: most steps met, least worst overshoot (0 if none judged)."""
+    """Candidate shown when none is adopted: most steps met, least overshoot."""
     judged = [i for i, e in enumerate(effects) if e.met is not None]
     return min(judged, key=lambda i: (-effects[i].met, effects[i].worst_kPa), default=0)
 
 
 def speed_effect(on, off, N_rpm, repetition, errors):
-    """At ``N_rpm``: steps of ``on`` at ``errors`` and exact FF meeting the target at ``repetition`` (of how many),
-    exact FF reachable in ``off``, exact steps degraded against ``off``, worst overshoot (kPa)."""
+    """SpeedEffect of ``on`` at ``N_rpm`` against ``off``."""
     at_speed = on.select(N_rpm=N_rpm)
     judged = [r for r in at_speed.select(repetition=repetition) if r.ff_error in errors or r.ff_error == 0.0]
     exact = [r for r in at_speed if r.ff_error == 0.0]
@@ -296,14 +280,12 @@ def speed_effect(on, off, N_rpm, repetition, errors):
 
 
 def speed_ok(effect):
-    """Tell whether a speed_effect meets the target: every step met, exact FF reachable, none degraded."""
+    """Every step met, exact FF reachable, none degraded."""
     return effect.met == effect.steps and effect.reachable and effect.exact_degraded == 0
 
 
 def choose_adaptation(effects):
-    """Index of the adaptation to adopt, or None: more steps meet the target than without, none newly oscillating,
-    no exact-feedforward step degraded; among those the most steps met (target errors, then all), then the least
-    worst overshoot at the target errors, then the least IAE."""
+    """Adaptation meeting more steps, none newly oscillating or degraded; most met, least overshoot, least IAE."""
     fine = [(-e.met, -e.met_all, e.worst_kPa, e.iae_kPa_s, i) for i, e in enumerate(effects)
             if e.met_all > e.met_all_off and e.oscillating <= 0 and e.exact_degraded == 0]
     return min(fine)[4] if fine else None

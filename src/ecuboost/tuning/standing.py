@@ -1,15 +1,7 @@
-"""The standing-error study: reference levels the plant reaches, the whole feedforward map off by ±20 %, repeated.
+"""The standing-error study: reachable levels with the whole feedforward map off by ±20 %, repeated.
 
-A :class:`LevelCase` is one closed loop at one engine speed, full throttle, the reference
-alternating between two levels (``HOLD_S`` per level, ``repetitions`` up/down pairs), with the
-whole feedforward map scaled by ``map_scale`` and the feedforward adaptation on or off. Per level
-:func:`run_level_case` measures the worst overshoot past the new reference, the standing error
-(mean |e| over the last ``TAIL_S``), the settling time into ±``SETTLE_KPA`` (NaN unless the level
-ends with ``SETTLE_HOLD_S`` inside), whether the tail
-oscillates and the rise time (10–90 %). A :class:`PullCase` holds the reference and ramps the
-speed (``PULL_FROM_RPM`` → ``PULL_TO_RPM`` in ``PULL_S``), repeated with the learned table
-carried from pull to pull: per pull the largest |e| after the boost first reached the reference.
-Cases are plain data run by :class:`ecuboost.tuning.sweep.Runner`; :mod:`standing_targets` judges them.
+A :class:`LevelCase` alternates the reference between two levels (standing error: mean |e| over TAIL_S);
+a :class:`PullCase` holds it while the speed ramps (the largest |e| after first reaching it).
 """
 
 from dataclasses import asdict, dataclass
@@ -25,7 +17,7 @@ TAIL_S = 1.0
 SETTLE_KPA = 2.0
 """Settling band around the reference (kPa)."""
 SETTLE_HOLD_S = 0.5
-"""A level counts as settled only if it ends with at least this long inside the settling band (s)."""
+"""Time inside the settling band a level must end with (s)."""
 WARMUP_S = 15.0
 """Closed-loop time at the first level from a plant at rest, not recorded (s)."""
 RATE_HZ = 100.0
@@ -46,7 +38,7 @@ MARGIN_FRACTION = 0.15
 
 @dataclass(frozen=True)
 class LevelCase:
-    """Closed loop at N_rpm between levels (kPa, the first held first), map scaled, ``cal`` a file-layout dict."""
+    """Closed loop at N_rpm between levels (kPa), map scaled; ``cal`` a file-layout dict."""
 
     N_rpm: float
     levels_kPa: tuple
@@ -58,13 +50,13 @@ class LevelCase:
 
     @property
     def sequence_kPa(self):
-        """The reference of each level in order: the first level, then alternating (kPa)."""
+        """Reference of each level (kPa)."""
         return [self.levels_kPa[k % 2] for k in range(2 * self.repetitions + 1)]
 
 
 @dataclass(frozen=True)
 class PullCase:
-    """Reference ``p_ref_kPa`` held while the speed ramps, ``repetitions`` pulls, map scaled, adaptation on/off."""
+    """``p_ref_kPa`` held while the speed ramps, map scaled."""
 
     cal: dict
     map_scale: float = 1.0
@@ -75,8 +67,7 @@ class PullCase:
 
 
 def scaled_map(cal: dict, scale, adaptation) -> Calibration:
-    """The Calibration of ``cal`` with every feedforward duty times ``scale`` (clipped to u_lo..u_hi), adaptation
-    switched on or off (off: ``enabled = false``, its hold bands kept: they also time integral.ki_after_s)."""
+    """Calibration with feedforward duties times ``scale``; adaptation off keeps its hold bands (for ki_after_s)."""
     lo, hi = cal["pid"]["u_lo"], cal["pid"]["u_hi"]
     ff = cal["feedforward"]
     duty = np.clip(np.asarray(ff["duty"], dtype=np.float64) * scale, lo, hi).tolist()
@@ -87,7 +78,7 @@ def scaled_map(cal: dict, scale, adaptation) -> Calibration:
 
 
 def _closed_loop(case, cal, schedule, duration_s, learned=None):
-    """Simulate ``schedule`` for ``duration_s`` (s) on the case's plant after the warm-up; the recorded columns."""
+    """Recorded columns of ``schedule`` over ``duration_s`` (s) after the warm-up."""
     from ecuboost.sim.simulate import simulate_closed_loop
     from ecuboost.tuning.verify import plant_parameters
 
@@ -96,8 +87,7 @@ def _closed_loop(case, cal, schedule, duration_s, learned=None):
 
 
 def level_metrics(t_s, y_kPa, r0_kPa, r1_kPa) -> dict:
-    """Metrics of one level held from t = 0 after the reference r0 → r1 (kPa): overshoot, standing error, settling,
-    oscillation, rise (kPa, s)."""
+    """Overshoot, standing error (kPa), settling, rise (s), oscillation of a level r0 → r1 (kPa)."""
     e = y_kPa - r1_kPa
     sign = 1.0 if r1_kPa >= r0_kPa else -1.0
     tail = t_s >= t_s[-1] - TAIL_S
@@ -119,9 +109,7 @@ def level_metrics(t_s, y_kPa, r0_kPa, r1_kPa) -> dict:
 
 @dataclass(frozen=True)
 class LevelRow:
-    """One held level of a level case: speed (rpm), levels (kPa), map scale, adaptation, direction, start ("low" /
-    "high"), repetition, and its metrics: overshoot, standing error (kPa), settling, rise (s), oscillating; for up
-    steps the rise over the physical limit's (``rise_ratio``, set by the study)."""
+    """One held level: where it ran and its metrics (kPa, s); ``rise_ratio`` over the physical limit for up steps."""
 
     N_rpm: float
     r0_kPa: float
@@ -139,15 +127,14 @@ class LevelRow:
     rise_ratio: float = None
 
     def to_dict(self) -> dict:
-        """The row as a plain dict; ``rise_ratio`` only where it is set (up steps)."""
+        """Plain dict; ``rise_ratio`` only where set."""
         row = asdict(self)
         return row if self.rise_ratio is not None else {k: v for k, v in row.items() if k != "rise_ratio"}
 
 
 @dataclass(frozen=True)
 class PullRow:
-    """One pull: held reference (kPa), map scale, adaptation, repetition, the largest |e| after the boost first
-    reached the reference (kPa, NaN if never) and the speed where it did (rpm)."""
+    """One pull: largest |e| after reaching the reference (kPa, NaN if never) and the speed there (rpm)."""
 
     p_ref_kPa: float
     map_scale: float
@@ -158,7 +145,7 @@ class PullRow:
 
 
 def run_level_case(case: LevelCase) -> list:
-    """Run one level case; its LevelRow per level."""
+    """A LevelRow per level."""
     from ecuboost.sim.schedule import Schedule
 
     levels = case.sequence_kPa
@@ -180,7 +167,7 @@ def run_level_case(case: LevelCase) -> list:
 
 
 def run_pull_case(case: PullCase) -> list:
-    """Run the pulls of ``case`` with the learned table carried between them; its PullRow per pull."""
+    """A PullRow per pull, the learned table carried over."""
     from ecuboost.sim.schedule import Schedule
 
     cal = scaled_map(case.cal, case.map_scale, case.adaptation)
@@ -201,8 +188,7 @@ def run_pull_case(case: PullCase) -> list:
 
 
 def level_pairs(result, step_kPa=30.0) -> list:
-    """Level pairs (low, high kPa) the plant reaches at one speed (a pipeline.SpeedResult): the tune's verification
-    pair and, where the boost range leaves room, one pair near each end of the range."""
+    """(low, high kPa) pairs at one speed: the verification pair and one near each end where room allows."""
     boost = np.maximum.accumulate(np.asarray(result.boost_kPa, dtype=np.float64))
     p_lo, p_hi = float(boost[0]), float(boost[-1])
     margin = MARGIN_FRACTION * (p_hi - p_lo)
@@ -216,12 +202,12 @@ def level_pairs(result, step_kPa=30.0) -> list:
 
 
 def level_cases(speeds, cal, scales=MAP_SCALES, adaptation=(False, True), plant_file=None) -> list:
-    """Every speed result × level pair × start (low, high) × map scale × adaptation, as LevelCases."""
+    """LevelCases: speed × pair × start × map scale × adaptation."""
     return [LevelCase(r.N_rpm, pair if start == "low" else pair[::-1], cal, scale, adapt, plant_file=plant_file)
             for r in speeds for pair in level_pairs(r) for start in ("low", "high") for scale in scales
             for adapt in adaptation]
 
 
 def pull_cases(cal, scales=MAP_SCALES, adaptation=(False, True), plant_file=None) -> list:
-    """The pull at every map scale with the adaptation off and on."""
+    """The pull at every map scale, adaptation off and on."""
     return [PullCase(cal, scale, adapt, plant_file=plant_file) for scale in scales for adapt in adaptation]

@@ -1,13 +1,6 @@
-"""The standing-error study in the tune: the tuned integrator band against the [integral] structure, judged by the targets.
+"""The standing-error study: the tuned integrator band against [integral], judged by TARGETS.
 
-Candidates: the calibration the earlier studies chose (its integrator band) and the same with
-``[integral] enabled`` (no band; the integral on the error predicted ``lead_s`` ahead, ``lead_s``
-per speed the identified model's mean response time 2·T·ζ + θ, so that a clean approach to the
-reference leaves the integral where it was). Each runs :mod:`standing`'s level and pull cases;
-:func:`summary` gives per speed the worst overshoot, standing error, settling, oscillation and
-rise ratio after the last repetition, and the pull's largest |e|; :func:`misses` counts the
-cases outside the targets. The candidate with fewer misses is adopted (ties: the worst standing
-error).
+[integral] integrates the error predicted ``lead_s`` = 2·T·ζ + θ (s) ahead; fewer misses wins.
 """
 
 import math
@@ -31,25 +24,23 @@ ADAPTATION = {"settle_s": 1.0, "band_kPa": 5.0, "band_rpm": 100.0}
 """[feedforward_adaptation] keys of the [integral] candidate: learn 1 s after the reference moved (> 5 kPa) or the
 speed (> 100 rpm: not on a pull), within 5 kPa of it."""
 DEFAULT_ADAPTATION = {"enabled": True, "rate_per_s": 2.0, "limit_pct": 15.0, **ADAPTATION}
-"""The adaptation of a tune without the adaptation study (the rate and bound that study adopts on the shipped
-engine)."""
+"""Adaptation of a tune without the adaptation study (what it adopts on the shipped engine)."""
 
 
 def integral_section(speeds) -> dict:
-    """The [integral] table for the tuned ``speeds`` (pipeline.SpeedResult): INTEGRAL with lead_s = 2·T·ζ + θ (s)."""
+    """[integral] table for ``speeds`` with lead_s = 2·T·ζ + θ (s)."""
     lead = [round(2.0 * r.model["T"] * r.model["zeta"] + r.model["delay_s"], 3) for r in speeds]
     return {**INTEGRAL, "lead_s": {"N": [float(r.N_rpm) for r in speeds], "value": lead}}
 
 
 def physical_limits(speeds, cal, plant_file=None) -> dict:
-    """Rise time (s, 10–90 %) at the physical limit of every level pair's up step on the plant of ``plant_file``
-    (default: the shipped one): {(N rpm, low, high): s}."""
+    """{(N rpm, low, high): rise time s} of each up step at the physical limit."""
     return {(r.N_rpm, *pair): limit_case(Case(r.N_rpm, pair[0], pair[1], cal, plant_file=plant_file))[0].rise_s
             for r in speeds for pair in standing.level_pairs(r)}
 
 
 def run(design, settings, runner, exhaustive=False) -> dict:
-    """Level and pull rows of ``settings`` (studies.Settings) on ``runner``: {"levels": [...], "pulls": [...]}."""
+    """{"levels": [...], "pulls": [...]} of ``settings`` on ``runner``."""
     cal = design.calibration(settings)
     scales = standing.MAP_SCALES if exhaustive else QUICK_SCALES
     levels = runner.map(standing.run_level_case, standing.level_cases(design.speeds, cal, scales,
@@ -61,7 +52,7 @@ def run(design, settings, runner, exhaustive=False) -> dict:
 
 
 def _with_ratio(row, limits):
-    """Level ``row`` with, for an up step, its rise over the physical limit's (``limits``: physical_limits)."""
+    """``row`` with its rise ratio over ``limits`` (up steps)."""
     if row.direction != "up":
         return row
     limit = limits[(row.N_rpm, row.r0_kPa, row.r1_kPa)]
@@ -69,33 +60,32 @@ def _with_ratio(row, limits):
 
 
 def _missed(row) -> bool:
-    """Tell whether a level row misses a target (overshoot, standing error, oscillation, rise ratio)."""
+    """A level row missing a target."""
     return (not row.overshoot_kPa <= TARGETS["overshoot_kPa"] or not row.standing_kPa <= TARGETS["standing_kPa"]
             or row.oscillating or (row.direction == "up" and not row.rise_ratio <= TARGETS["rise_ratio"]))
 
 
 def last(result, adaptation=None) -> list:
-    """The level rows of the last repetition (only adaptation on or off if given)."""
+    """Level rows of the last repetition."""
     return [row for row in result["levels"] if row.repetition == standing.REPETITIONS
             and (adaptation is None or row.adaptation == adaptation)]
 
 
 def misses(result) -> int:
-    """Level rows of the last repetition missing a target, plus last pulls with |e| above the target (or unknown)."""
+    """Last-repetition level rows and pulls missing a target."""
     pulls = [row for row in result["pulls"] if row.repetition == standing.REPETITIONS
              and not math.isnan(row.pull_abs_e_kPa) and row.pull_abs_e_kPa > TARGETS["pull_abs_e_kPa"]]
     return sum(map(_missed, last(result))) + len(pulls)
 
 
 def _worst(values):
-    """Largest finite value of ``values`` (NaN when there is none)."""
+    """Largest finite value, or NaN."""
     finite = [v for v in values if not math.isnan(v)]
     return max(finite) if finite else math.nan
 
 
 def summary(result) -> list:
-    """Per speed and adaptation (off, on) after the last repetition: worst overshoot, standing error, settling (s;
-    NaN when a level never settled), oscillating levels, worst rise ratio, misses / levels."""
+    """Per speed and adaptation after the last repetition: worst figures (kPa, s), misses / levels."""
     table = []
     for N in sorted({row.N_rpm for row in result["levels"]}):
         for adaptation in (False, True):
@@ -112,7 +102,7 @@ def summary(result) -> list:
 
 
 def pull_summary(result) -> list:
-    """Per map scale and adaptation: the pull's largest |e| after reaching the reference, first and last pull (kPa)."""
+    """Per map scale and adaptation: first and last pull's |e| (kPa)."""
     rows = result["pulls"]
     return [{"map_scale": scale, "adaptation": adaptation,
              **{f"pull{k}_abs_e_kPa": next(r.pull_abs_e_kPa for r in rows if r.map_scale == scale
@@ -122,25 +112,25 @@ def pull_summary(result) -> list:
 
 
 def choose(results) -> int:
-    """Index of the adopted candidate: fewest misses, then the smallest worst standing error."""
+    """Adopted candidate: fewest misses, then smallest standing error."""
     return min(range(len(results)), key=lambda i: (misses(results[i]),
                                                   float(np.max([r.standing_kPa for r in last(results[i])]))))
 
 
 def _cell(value, digits=2):
-    """Table text of a number (n/a for NaN)."""
+    """Number as text (n/a for NaN)."""
     return "n/a" if isinstance(value, float) and math.isnan(value) else f"{value:.{digits}f}"
 
 
 class StandingResult:
-    """The study's outcome: candidate names, their results (:func:`run`), the adopted index; report and JSON forms."""
+    """The study's candidates, results and adopted index."""
 
     def __init__(self, candidates, results):
         self.candidates, self.results = candidates, results
         self.adopted = choose(results)
 
     def to_dict(self) -> dict:
-        """JSON-ready: per candidate the summary, the pull summary, the misses and every row; the adopted index."""
+        """JSON-ready result."""
         return {"candidates": self.candidates, "adopted": self.adopted, "targets": TARGETS,
                 "results": [{"summary": summary(r), "pulls": pull_summary(r), "misses": misses(r),
                              "levels": [{k: (v if isinstance(v, (bool, str)) else float(v))
@@ -148,7 +138,7 @@ class StandingResult:
                              "pull_rows": [asdict(row) for row in r["pulls"]]} for r in self.results]}
 
     def markdown(self) -> list:
-        """Report lines: per candidate the per-speed table and the pull table, the adopted one named."""
+        """Report lines."""
         lines = ["## Standing-error study", "",
                  f"Every tuned speed × reachable level pairs (both starts) × whole-map scale × adaptation off/on, "
                  f"{standing.REPETITIONS} up/down repetitions of {standing.HOLD_S:g} s per level; the pull holds "

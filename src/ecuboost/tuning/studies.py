@@ -1,9 +1,4 @@
-"""The tune's studies as :class:`~ecuboost.tuning.study.Study` values: candidates, their cases and their rules.
-
-:class:`Settings` are the calibration choices the studies make (λ, Kp schedule, integrator band);
-:class:`Design` turns settings into a calibration dict and verification cases for the tuned
-speeds. Each ``*_study`` function returns the study of one choice, ready to run.
-"""
+"""The tune's studies as :class:`~ecuboost.tuning.study.Study` values: candidates, cases and rules."""
 
 from dataclasses import dataclass, field, replace
 
@@ -36,7 +31,7 @@ ADAPTATIONS = tuple({"enabled": True, "rate_per_s": rate, "band_kPa": band, "lim
 
 
 def band_text(band) -> str:
-    """Text of an integrator band: None, a number (kPa) or {N rpm: band kPa}, e.g. "10 kPa (4 kPa at 2500 rpm)"."""
+    """Integrator band as text, e.g. "10 kPa (4 kPa at 2500 rpm)"."""
     if band is None:
         return "none"
     if not isinstance(band, dict):
@@ -48,7 +43,7 @@ def band_text(band) -> str:
 
 
 def adaptation_text(adaptation, short=False) -> str:
-    """Text of a [feedforward_adaptation] table: "off" (None or disabled), else its rate (1/s), band (kPa), limit (%)."""
+    """[feedforward_adaptation] as text: "off" or rate (1/s), band (kPa), limit (%)."""
     if not (adaptation or {}).get("enabled"):
         return "off"
     rate = f"rate {adaptation['rate_per_s']:g}/s"
@@ -57,9 +52,9 @@ def adaptation_text(adaptation, short=False) -> str:
 
 @dataclass(frozen=True)
 class Settings:
-    """The calibration choices of the studies: λ (s), Kp schedule (e1, e2 kPa, kp_beta), integrator band (kPa, a
-    {N rpm: kPa} table or None), feedforward adaptation ([feedforward_adaptation] table or None), integral
-    structure ([integral] table or None: the band's integrator)."""
+    """The studies' choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa} or None),
+    adaptation and [integral] tables (None: off, the band's integrator).
+    """
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
@@ -68,29 +63,29 @@ class Settings:
     integral: dict = None
 
     def but(self, **changes) -> "Settings":
-        """These settings with ``changes`` (field = value)."""
+        """These settings with ``changes``."""
         return replace(self, **changes)
 
     @property
     def kp_beta_neg(self) -> float:
-        """The Kp schedule's factor for negative errors (kp_beta when the schedule has none)."""
+        """Kp schedule factor for negative errors (default kp_beta)."""
         return self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
 
     def summary(self) -> str:
-        """The settings in one line, as the report states them: λ (s), Kp schedule, integrator band, adaptation."""
+        """The settings in the report's one line."""
         s = self.schedule
         return (f"λ = {self.lam_s:g} s; Kp schedule e1 = {s['e1']:g} kPa, e2 = {s['e2']:g} kPa, "
                 f"kp_beta = {s['kp_beta']:g}, kp_beta_neg = {self.kp_beta_neg:g}; integrator band "
                 f"{band_text(self.i_band_kPa)}; feedforward adaptation {adaptation_text(self.adaptation)}")
 
     def brief(self) -> str:
-        """The settings in the tune's closing line: λ (s), integrator band, kp_beta up / down, adaptation rate."""
+        """The settings in the tune's closing line."""
         return (f"lambda {self.lam_s:g} s; integrator band {band_text(self.i_band_kPa)}; kp_beta "
                 f"{self.schedule['kp_beta']:g} / {self.kp_beta_neg:g}; feedforward adaptation "
                 f"{adaptation_text(self.adaptation, short=True)}")
 
     def notes(self, speeds):
-        """Provenance text for the calibration's ``notes``."""
+        """Provenance for the calibration's ``notes``."""
         band = band_text(self.i_band_kPa) if self.integral is None else "none ([integral] on the predicted error)"
         integral = "" if self.integral is None else (f"; [integral] Ki x{self.integral['ki_beta']:g} beyond "
                                                      f"{self.integral['ki_e2_kPa']:g} kPa, bound "
@@ -103,25 +98,25 @@ class Settings:
 
 @dataclass(frozen=True)
 class Design:
-    """What the studies vary around: base Calibration, per-speed results (pipeline.SpeedResult), plant file."""
+    """What the studies vary around: base Calibration, per-speed results, plant file."""
 
     base: object
     speeds: list
     plant_file: str = None
 
     def calibration(self, settings: Settings) -> dict:
-        """The calibration dict (file layout) of ``settings`` for the tuned speeds."""
+        """File-layout calibration of ``settings``."""
         return pipeline.calibration_dict(self.base, self.speeds, settings.lam_s, settings.schedule,
                                          settings.notes(self.speeds), i_band_kPa=settings.i_band_kPa,
                                          adaptation=settings.adaptation, integral=settings.integral)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
-        """Verification cases of ``settings`` on ``plants`` (name → overrides; default nominal), verify.speed_cases options."""
+        """Verification cases of ``settings`` on ``plants`` (default nominal)."""
         return speed_cases(self.speeds, self.calibration(settings), self.plant_file, plants=plants, **options)
 
 
 def saturating_schedule(results, cal, e2_kPa):
-    """Kp schedule (e1, e2 kPa, kp_beta) whose P term alone saturates the duty at |e| = e2 at every speed."""
+    """Kp schedule (e1, e2 kPa, kp_beta) whose P term saturates the duty at |e| = e2 at every speed."""
     ff, pid = cal["feedforward"], cal["pid"]
     needed = 1.0
     for r in results:
@@ -133,42 +128,42 @@ def saturating_schedule(results, cal, e2_kPa):
 
 
 def _lambda_rule(baseline, rows):
-    """No effects; the index of the λ that rules.choose_lambda selects (None: none qualifies)."""
+    """(no effects, rules.choose_lambda's index)."""
     lam = rules.choose_lambda(dict(zip(LAMBDAS_S, rows)))
     return [], None if lam is None else LAMBDAS_S.index(lam)
 
 
 def _schedule_rule(baseline, rows):
-    """Effects of each schedule against the baseline, and the one rules.choose_schedule adopts."""
+    """(schedule effects, rules.choose_schedule's index)."""
     effects = [rules.schedule_effect(baseline, on) for on in rows]
     return effects, rules.choose_schedule(effects)
 
 
 def _band_rule(baseline, rows):
-    """Effects of each band against the baseline, and the one rules.choose_band adopts."""
+    """(band effects, rules.choose_band's index)."""
     effects = [rules.band_effect(baseline, on) for on in rows]
     return effects, rules.choose_band(effects)
 
 
 def _adaptation_rule(baseline, rows):
-    """Effects of each adaptation against none after the last repetition, and the one rules.choose_adaptation adopts."""
+    """(adaptation effects at the last repetition, rules.choose_adaptation's index)."""
     effects = [rules.adaptation_effect(baseline, on, REPETITIONS, TARGET_FF_ERRORS) for on in rows]
     return effects, rules.choose_adaptation(effects)
 
 
 def lambda_study(design: Design) -> Study:
-    """Both reference steps at every speed for every candidate λ, schedule off; adopts the smallest meeting the target."""
+    """Both steps at every speed per λ, schedule off."""
     return Study("lambda", list(LAMBDAS_S), [design.cases(Settings(lam)) for lam in LAMBDAS_S], _lambda_rule)
 
 
 def band_study(design: Design, settings: Settings, baseline) -> Study:
-    """Integrator bands on the nominal and varied plants, judged against ``baseline`` rows (no band)."""
+    """Integrator bands on all plants against ``baseline`` (no band)."""
     cases = [design.cases(settings.but(i_band_kPa=band), PLANTS) for band in I_BANDS_KPA]
     return Study("i_band", list(I_BANDS_KPA), cases, _band_rule, baseline)
 
 
 def schedule_candidates(design: Design, settings: Settings) -> list:
-    """Per e2 candidate: the symmetric saturating schedule (kp_beta_neg = kp_beta) and the up-only one (kp_beta_neg = 1)."""
+    """Per e2: the symmetric saturating schedule and the up-only one (kp_beta_neg = 1)."""
     off_cal = design.calibration(settings.but(schedule=dict(SCHEDULE_OFF)))
     candidates = []
     for e2 in SCHEDULE_E2_KPA:
@@ -178,15 +173,14 @@ def schedule_candidates(design: Design, settings: Settings) -> list:
 
 
 def schedule_study(design: Design, settings: Settings, baseline) -> Study:
-    """Saturating Kp schedules, symmetric and up-only, on the nominal and varied plants, against ``baseline`` rows."""
+    """Saturating Kp schedules on all plants against ``baseline``."""
     candidates = schedule_candidates(design, settings)
     cases = [design.cases(settings.but(schedule=s), PLANTS) for s in candidates]
     return Study("schedule", candidates, cases, _schedule_rule, baseline)
 
 
 def run_schedule_study(design: Design, settings: Settings, baseline, runner) -> StudyResult:
-    """:func:`schedule_study`'s result on ``runner``: the variations only for candidates the nominal plant does not
-    rule out (rules.schedule_ruled_out); the others get rules.nominal_schedule_effect."""
+    """schedule_study run; variations only for candidates the nominal plant does not rule out."""
     study = schedule_study(design, settings, baseline)
     nominal = {NOMINAL: PLANTS[NOMINAL]}
     first = Study("schedule", study.candidates, [design.cases(settings.but(schedule=s), nominal)
@@ -205,27 +199,26 @@ def run_schedule_study(design: Design, settings: Settings, baseline, runner) -> 
 
 
 def limit_study(design: Design, settings: Settings) -> Study:
-    """The up step at every speed at the physical limit (duty u_hi until p_ic reaches r1, then the feedforward)."""
+    """The up step at every speed at the physical limit."""
     return Study("limit", ["u_hi until p_ic reaches r1"], [design.cases(settings, directions=("up",))],
                  simulate=limit_case)
 
 
 def _error_cases(design, settings, errors=FF_ERRORS, speeds_rpm=None):
-    """REPETITIONS up/down step pairs at every speed (or those of ``speeds_rpm``) and FF error (a fraction or a list)
-    with ``settings``."""
+    """REPETITIONS step pairs per speed and FF error."""
     return [case for err in np.atleast_1d(errors)
             for case in design.cases(settings, ff_error=float(err), directions=("up",), steps=2 * REPETITIONS)
             if speeds_rpm is None or case.N_rpm in speeds_rpm]
 
 
 def ff_error_study(design: Design, settings: Settings) -> Study:
-    """Every FF error at every speed, REPETITIONS up/down step pairs, without adaptation (thesis 4.2)."""
+    """Every FF error at every speed without adaptation (thesis 4.2)."""
     return Study("ff_error", list(FF_ERRORS), [_error_cases(design, settings.but(adaptation=None), err)
                                                for err in FF_ERRORS])
 
 
 def adaptation_bands(band_result) -> list:
-    """Integrator bands to try with the adaptation: the adopted one and the next wider admissible one (None: no band)."""
+    """Bands to try with the adaptation: the adopted one and the next wider admissible one."""
     if band_result is None or band_result.adopted is None:
         return [None]
     wider = [band for band, effect in zip(band_result.candidates, band_result.effects)
@@ -234,31 +227,29 @@ def adaptation_bands(band_result) -> list:
 
 
 def adaptation_candidates(bands) -> list:
-    """Each adaptation candidate at each of ``bands`` (kPa or None): {"feedforward_adaptation": …, "i_band_kPa": …}."""
+    """Each adaptation at each band: {"feedforward_adaptation": …, "i_band_kPa": …}."""
     return [{"feedforward_adaptation": dict(a), "i_band_kPa": band} for band in bands for a in ADAPTATIONS]
 
 
 def _adapted(settings: Settings, candidate) -> Settings:
-    """``settings`` with the adaptation and the integrator band of adaptation-study ``candidate``."""
+    """``settings`` with ``candidate``'s adaptation and band."""
     return settings.but(adaptation=candidate["feedforward_adaptation"], i_band_kPa=candidate["i_band_kPa"])
 
 
 def adaptation_study(design: Design, settings: Settings, baseline, bands) -> Study:
-    """The FF-error cases with each adaptation candidate at each of ``bands`` (kPa or None), against ``baseline``
-    (the same cases without adaptation), every error for every candidate."""
+    """The FF-error cases per adaptation candidate against ``baseline`` (no adaptation)."""
     candidates = adaptation_candidates(bands)
     cases = [_error_cases(design, _adapted(settings, c)) for c in candidates]
     return Study("adaptation", candidates, cases, _adaptation_rule, baseline)
 
 
 def run_adaptation_study(design: Design, settings: Settings, baseline, bands, runner) -> StudyResult:
-    """:func:`adaptation_study`'s result on ``runner``, skipping runs that cannot change the choice (exact FF, then
-    ±20 % if not degraded, then the rest group by group of steps met); unknown effects None."""
+    """adaptation_study run, skipping runs that cannot change the choice; unknown effects None."""
     candidates = adaptation_candidates(bands)
     result = StudyResult("adaptation", candidates, [Rows() for _ in candidates], baseline)
 
     def extend(indices, errors, effect):
-        """Run ``errors`` for candidates ``indices``; their rows in error order and ``effect(off, rows)``."""
+        """Rows of ``errors`` for candidates ``indices`` and their effects."""
         more = Study("adaptation", [candidates[i] for i in indices],
                      [_error_cases(design, _adapted(settings, candidates[i]), errors) for i in indices]).run(runner)
         for i, extra in zip(indices, more.rows):
@@ -266,11 +257,11 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
             result.effects[i] = effect(baseline, result.rows[i])
 
     def target(off, rows):
-        """The effects of rows at the target errors and the exact feedforward."""
+        """Effects at the target errors and exact FF."""
         return rules.target_effect(off, rows, REPETITIONS, TARGET_FF_ERRORS)
 
     def full(off, rows):
-        """The effects of rows at every error."""
+        """Effects at every error."""
         return rules.adaptation_effect(off, rows, REPETITIONS, TARGET_FF_ERRORS)
 
     result.effects = [None] * len(candidates)
@@ -293,8 +284,7 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
 
 
 def _speed_band_rule(baseline, rows):
-    """Effects {N rpm: rules.speed_effect} per pair (with, without adaptation); adopted {N rpm: index of the widest
-    band meeting rules.speed_ok there}."""
+    """({N rpm: speed effects} per pair, {N rpm: widest band meeting rules.speed_ok})."""
     effects, adopted = [], {}
     for k in range(0, len(rows), 2):
         on, off = rows[k], rows[k + 1]
@@ -308,14 +298,13 @@ def _speed_band_rule(baseline, rows):
 
 
 def missing_speeds(design: Design, adapted, off) -> list:
-    """Speeds (rpm) where rows ``adapted`` miss the target (rules.speed_ok) against rows ``off`` without adaptation."""
+    """Speeds (rpm) where ``adapted`` misses the target."""
     return [r.N_rpm for r in design.speeds
             if not rules.speed_ok(rules.speed_effect(adapted, off, r.N_rpm, REPETITIONS, TARGET_FF_ERRORS))]
 
 
 def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner) -> StudyResult:
-    """Each narrower band at ``speeds_rpm`` (rpm), with and without the adaptation (pairs), at ±20 % and exact FF;
-    per speed the widest meeting the target adopted, and run at the other errors too."""
+    """Narrower bands at ``speeds_rpm`` with and without adaptation; per speed the widest meeting the target."""
     bands = [band for band in I_BANDS_KPA if settings.i_band_kPa is None or band < settings.i_band_kPa]
     candidates = [{"feedforward_adaptation": adaptation, "i_band_kPa": band}
                   for band in bands for adaptation in (settings.adaptation, None)]
@@ -332,13 +321,13 @@ def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner)
 
 
 def per_speed_band(design: Design, band, result) -> dict:
-    """Band table {N rpm: kPa} over the tuned speeds: the speed-band ``result``'s adopted band, else ``band`` (kPa)."""
+    """{N rpm: kPa} of the adopted speed bands, else ``band`` (kPa)."""
     return {r.N_rpm: float(result.candidates[result.adopted[r.N_rpm]]["i_band_kPa"]) if r.N_rpm in result.adopted
             else float(band) for r in design.speeds}
 
 
 def with_speeds(rows, result, index_of) -> Rows:
-    """``rows`` with each speed adopted in ``result`` taken from its candidate ``index_of(k)`` (k: the adopted one)."""
+    """``rows`` with each adopted speed's rows from its candidate."""
     replaced = {N: result.rows[index_of(k)].select(N_rpm=N) for N, k in result.adopted.items()}
     return Rows([row for row in rows if row.N_rpm not in replaced]
                 + [row for part in replaced.values() for row in part])

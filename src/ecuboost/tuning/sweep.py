@@ -1,10 +1,7 @@
-"""Run many independent cases in parallel: in-process, a process pool, or a Dask cluster.
+"""Run independent cases in parallel, results in case order; ``fn`` and cases must pickle.
 
-``run_cases(fn, cases, workers, scheduler)``: ``workers <= 1`` and no scheduler runs in this
-process; ``workers > 1`` uses a :class:`ecuboost.tuning.workers.WorkerPool` (its workers end with
-their parent, at once on an interrupt); ``scheduler = "local"`` starts a ``dask.distributed.LocalCluster`` with ``workers`` single-threaded worker
-processes, any other scheduler string is the address of a running Dask scheduler. Results come back
-in case order. ``fn`` and the cases must be picklable (module-level function, plain data).
+``workers <= 1``: in-process; ``workers > 1``: a WorkerPool; ``scheduler = "local"``: a Dask LocalCluster
+of ``workers`` processes; any other scheduler: a Dask scheduler's address.
 """
 
 import itertools
@@ -16,7 +13,7 @@ LOCAL = "local"
 
 
 class Runner:
-    """A pool of workers kept open across several maps: in-process, processes, or a Dask cluster (context manager)."""
+    """Workers kept open across several maps (context manager)."""
 
     def __init__(self, workers=1, scheduler=None):
         """Choose the executor from ``workers`` and ``scheduler`` (see the module docstring); start it on enter."""
@@ -40,7 +37,7 @@ class Runner:
         return self
 
     def map(self, fn, cases):
-        """Return ``[fn(case) for case in cases]`` computed on this runner's workers, in case order."""
+        """``[fn(case) for case in cases]`` on the workers."""
         cases = list(cases)
         if self._client is not None:
             return self._client.gather(self._client.map(fn, cases, pure=False))
@@ -49,7 +46,7 @@ class Runner:
         return [fn(case) for case in cases]
 
     def __exit__(self, kind, *_):
-        """Close the cluster or pool; after an exception (an interrupt) terminate the workers and wait until they are gone."""
+        """Close the workers; after an exception terminate them and wait."""
         for resource in (self._client, self._cluster):
             if resource is not None:
                 resource.close()
@@ -62,12 +59,12 @@ class Runner:
 
 
 def run_cases(fn, cases, workers=1, scheduler=None):
-    """Return ``[fn(case) for case in cases]``, computed in parallel as chosen by ``workers`` and ``scheduler``."""
+    """``[fn(case) for case in cases]`` in parallel."""
     with Runner(workers, scheduler) as runner:
         return runner.map(fn, cases)
 
 
 def grid(**axes):
-    """All combinations of the given axes as dicts, e.g. grid(N=[2000, 3000], lam=[1.0, 1.3])."""
+    """All combinations of the axes as dicts, e.g. grid(N=[2000, 3000], lam=[1.0, 1.3])."""
     names = list(axes)
     return [dict(zip(names, values)) for values in itertools.product(*(axes[n] for n in names))]

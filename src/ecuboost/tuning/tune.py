@@ -1,20 +1,7 @@
-"""The whole tune: experiments at every speed, the studies in order, and the result the report renders.
+"""The whole tune: experiments at every speed, the studies in order, the result the report renders.
 
-Default: identify every speed; the calibration at the requested λ (``lam_s=None``: the λ study
-selects it) with the ``[integral]`` structure and the feedforward adaptation; its rows on the
-nominal plant and the plant variations; the physical limit of the up steps (:mod:`limit`); the
-standing-error study (:mod:`standing_study`: level pairs × map scales 0.8, 1.0, 1.2 × adaptation
-off/on, and the pull).
-
-Exhaustive (``exhaustive=True``): the λ study; the integrator-band study (candidate
-``pid.i_band_kPa`` against none, on the nominal plant and the plant variations;
-:func:`rules.choose_band`); the feedforward-error study (4.2: every error, repeated up/down steps)
-and the feedforward-adaptation study on the same cases, each candidate also with the next wider
-admissible band (:func:`rules.choose_adaptation`); at the speeds where the adopted adaptation still
-misses its target, narrower integrator bands there (:func:`studies.run_speed_band_study`); the
-Kp-schedule study (:func:`rules.choose_schedule`); then the standing-error study at every map scale
-of that band calibration against the same with the ``[integral]`` structure, the one with fewer
-misses adopted.
+Default: the calibration with [integral] and adaptation, plant variations, physical limit, standing-error study.
+Exhaustive adds the λ, band, feedforward-error, adaptation, speed-band and Kp-schedule studies.
 """
 
 import time
@@ -33,7 +20,7 @@ DEFAULT_LAMBDA_S = 1.3
 
 @dataclass
 class TuneOutcome:
-    """A tune's result: per-speed results, final settings and calibration, its rows, the studies, the timings (s)."""
+    """A tune's per-speed results, settings, calibration, rows, studies and timings (s)."""
 
     speeds: list
     settings: plans.Settings
@@ -50,37 +37,37 @@ class TuneOutcome:
 
     @property
     def lam_s(self):
-        """The calibration's λ (s)."""
+        """λ (s)."""
         return self.settings.lam_s
 
     @property
     def schedule(self):
-        """The calibration's Kp schedule (e1, e2 kPa, kp_beta)."""
+        """Kp schedule (e1, e2 kPa, kp_beta)."""
         return self.settings.schedule
 
     @property
     def i_band_kPa(self):
-        """The calibration's integrator band (kPa or {N rpm: kPa}), None without one."""
+        """Integrator band (kPa or {N rpm: kPa}) or None."""
         return self.settings.i_band_kPa
 
     @property
     def adaptation(self):
-        """The calibration's [feedforward_adaptation] table, None when off."""
+        """[feedforward_adaptation] table or None."""
         return self.settings.adaptation
 
     @property
     def nominal(self) -> Rows:
-        """The final calibration's rows on the nominal plant."""
+        """Final rows on the nominal plant."""
         return self.final.select(plant=NOMINAL)
 
     def gains(self):
-        """Per-speed PidGains at the chosen λ, in speed order."""
+        """PidGains per speed."""
         return [design(r.model["K"], r.model["zeta"], r.model["T"], self.lam_s, self.calibration["Ts"],
                        delay_s=r.model["delay_s"]) for r in self.speeds]
 
 
 def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
-    """Per-speed results and the skipped (speed rpm, reason) pairs; raise if no speed could be tuned."""
+    """(per-speed results, skipped (rpm, reason)); raise if none tuned."""
     results, skipped = [], []
     for N in speeds_rpm:
         try:
@@ -94,13 +81,13 @@ def _experiments(rig_factory, speeds_rpm, step_kPa, progress):
 
 
 class _Final:
-    """The final verification runs: rows of the latest settings verified, and their up-step traces for the figures."""
+    """The final verification: rows of the latest settings and their up-step traces."""
 
     def __init__(self):
         self.settings, self.traces = None, {}
 
     def rows(self, tuning, settings, plants, runner) -> Rows:
-        """The verification rows of ``settings`` on ``plants`` (None: the nominal plant); keeps the nominal up traces."""
+        """Rows of ``settings`` on ``plants``, keeping the nominal up traces."""
         cases = tuning.cases(settings, plants)
         results = runner.map(run_traced, cases)
         self.settings = settings
@@ -109,27 +96,26 @@ class _Final:
         return Rows(row for rows, _ in results for row in rows)
 
     def traces_of(self, tuning, settings, runner) -> dict:
-        """{N rpm: verify.TRACE_COLUMNS} of the nominal up steps of ``settings``: the kept ones, or run now when a
-        study's rows became the final ones."""
+        """{N rpm: TRACE_COLUMNS} of the nominal up steps, run if not kept."""
         if self.settings != settings:
             self.rows(tuning, settings, None, runner)
         return self.traces
 
 
 class _Timer:
-    """Wall time (s) per phase of the tune."""
+    """Wall time (s) per phase."""
 
     def __init__(self):
         self.timings, self.last = {}, time.perf_counter()
 
     def lap(self, name):
-        """Record the time since the previous lap as phase ``name``."""
+        """Record the time since the last lap as ``name``."""
         now = time.perf_counter()
         self.timings[name], self.last = now - self.last, now
 
 
 def _adaptation(tuning, settings, done, runner, progress):
-    """Adaptation study, then per-speed bands where it misses the target: settings, (without, with) adaptation rows."""
+    """Adaptation study, then per-speed bands where it misses: (settings, rows without, with)."""
     bands = plans.adaptation_bands(done["i_band"])
     progress(f"feedforward adaptation study: {len(plans.ADAPTATIONS)} candidates x {len(bands)} bands")
     study = done["adaptation"] = plans.run_adaptation_study(tuning, settings, done["ff_error"].all_rows(), bands,
@@ -150,7 +136,7 @@ def _adaptation(tuning, settings, done, runner, progress):
 
 
 def _standing(tuning, candidates, names, *, done, runner, progress, exhaustive):
-    """Run the standing-error study on ``candidates`` (Settings, report ``names``); return the adopted settings."""
+    """Adopted settings of the standing-error study."""
     progress(f"standing-error study: {', '.join(names)}" + (" (every map scale)" if exhaustive else ""))
     study = done["standing"] = standing_study.StandingResult(
         names, [standing_study.run(tuning, c, runner, exhaustive) for c in candidates])
@@ -158,14 +144,13 @@ def _standing(tuning, candidates, names, *, done, runner, progress, exhaustive):
 
 
 def _integral(settings, speeds):
-    """``settings`` with the [integral] structure for ``speeds`` (no band) and the adaptation's hold keys."""
+    """``settings`` with [integral] (no band) and the adaptation's hold keys."""
     adaptation = {**(settings.adaptation or standing_study.DEFAULT_ADAPTATION), **standing_study.ADAPTATION}
     return settings.but(integral=standing_study.integral_section(speeds), i_band_kPa=None, adaptation=adaptation)
 
 
 def _exhaustive(tuning, settings, final, *, done, runner, progress, verified):
-    """The band, feedforward-error, adaptation and schedule studies, then the standing-error study of the band
-    calibration they chose against the [integral] one at every map scale: (settings, final rows, adapted rows)."""
+    """(settings, final rows, adapted rows) of the exhaustive studies."""
     progress(f"integrator band study: {len(plans.I_BANDS_KPA)} candidates")
     done["i_band"] = plans.band_study(tuning, settings, final).run(runner)
     if done["i_band"].adopted is not None:
@@ -187,13 +172,7 @@ def _exhaustive(tuning, settings, final, *, done, runner, progress, verified):
 
 def tune(rig_factory, *, speeds_rpm, lam_s, base_cal, plant_file=None, studies=True, workers=1, scheduler=None,
          progress=print, step_kPa=pipeline.STEP_KPA, exhaustive=False) -> TuneOutcome:
-    """Run the tune on rigs from ``rig_factory()``; ``lam_s=None`` selects λ; verification on the simulator.
-
-    The calibration has the [integral] structure and the feedforward adaptation; ``studies``: the physical limit,
-    the standing-error study and the plant variations; ``exhaustive``: also the λ, band, feedforward-error,
-    adaptation and Kp-schedule studies, and the standing-error study of the band calibration they choose against
-    the [integral] one at every map scale (the better one is adopted).
-    """
+    """Run the tune on rigs from ``rig_factory()``, verified on the simulator; ``lam_s=None`` selects λ."""
     timer = _Timer()
     results, skipped = _experiments(rig_factory, speeds_rpm, step_kPa, progress)
     timer.lap("experiments")

@@ -1,11 +1,4 @@
-"""Closed-loop verification cases on the plant simulator (thesis chapter 4): reference steps and their metrics.
-
-A :class:`Case` is one closed-loop run at one engine speed with one calibration, a feedforward
-error and a plant (name and parameter overrides): from the start reference, ``steps`` reference
-steps alternating between its two levels; :func:`run_case` simulates it and returns one metrics
-row per step. Studies (:mod:`ecuboost.tuning.study`) build lists of cases and run them through
-:class:`ecuboost.tuning.sweep.Runner`.
-"""
+"""Closed-loop verification on the plant simulator (thesis chapter 4): reference steps and their metrics."""
 
 import functools
 from dataclasses import asdict, dataclass
@@ -43,7 +36,7 @@ PLANTS = {NOMINAL: (), **PLANT_VARIATIONS}
 
 @dataclass(frozen=True)
 class Case:
-    """Closed loop at N_rpm with calibration ``cal`` (file-layout dict): ``steps`` steps r0 → r1 → r0 … (kPa)."""
+    """Closed loop at N_rpm with file-layout ``cal``: ``steps`` steps r0 → r1 → r0 … (kPa)."""
 
     N_rpm: float
     r0_kPa: float
@@ -58,19 +51,18 @@ class Case:
 
     @property
     def levels_kPa(self):
-        """Reference before the first step and after each step (kPa)."""
+        """Reference before and after each step (kPa)."""
         return [self.r0_kPa if k % 2 == 0 else self.r1_kPa for k in range(self.steps + 1)]
 
     @property
     def sim_s(self):
-        """Closed-loop seconds this case simulates (warm-up included) (s)."""
+        """Simulated time with warm-up (s)."""
         return self.conditions.warmup_s + PRE_S + self.steps * POST_S
 
 
 @dataclass(frozen=True)
 class StepRow(StepMetrics):
-    """One reference step of a case: its metrics, and where it ran: plant, speed (rpm), levels (kPa), FF error,
-    direction, repetition."""
+    """One reference step: where it ran (plant, rpm, kPa, FF error, direction, repetition) and its metrics."""
 
     plant: str
     N_rpm: float
@@ -85,19 +77,19 @@ class StepRow(StepMetrics):
 
     @classmethod
     def of(cls, case: "Case", r0_kPa, r1_kPa, repetition, metrics: StepMetrics, **extra) -> "StepRow":
-        """The row of the step ``r0_kPa`` → ``r1_kPa`` (kPa) of ``case`` with ``metrics`` (``extra``: subclass fields)."""
+        """Row of step ``r0_kPa`` → ``r1_kPa`` of ``case``."""
         return cls(**asdict(metrics), plant=case.plant, N_rpm=case.N_rpm, r0_kPa=r0_kPa, r1_kPa=r1_kPa,
                    ff_error=case.ff_error, direction="up" if r1_kPa > r0_kPa else "down", repetition=repetition,
                    **extra)
 
     def to_dict(self, *middle) -> dict:
-        """The row as a plain dict: the WHERE fields, the ``middle`` ones, then the metrics."""
+        """Plain dict: WHERE, ``middle``, metrics."""
         row = asdict(self)
         return {**{name: row[name] for name in (*self.WHERE, *middle)}, **row}
 
 
 def scaled_feedforward(cal: dict, r0_kPa, error) -> dict:
-    """Calibration dict whose feedforward step from ``r0_kPa`` is scaled by ``1 + error`` at every speed."""
+    """Calibration whose feedforward step from ``r0_kPa`` is scaled by ``1 + error``."""
     ff = cal["feedforward"]
     lo, hi = cal["pid"]["u_lo"], cal["pid"]["u_hi"]
     rows = []
@@ -109,7 +101,7 @@ def scaled_feedforward(cal: dict, r0_kPa, error) -> dict:
 
 @functools.lru_cache(maxsize=32)
 def plant_parameters(plant_file=None, overrides=()):
-    """Plant parameters from ``plant_file`` (default: the shipped ones) with ('section.key', value) overrides."""
+    """Plant parameters of ``plant_file`` (default shipped) with overrides."""
     from ecuboost.plant import load_plant_parameters
 
     params = load_plant_parameters(plant_file)
@@ -117,7 +109,7 @@ def plant_parameters(plant_file=None, overrides=()):
 
 
 def simulate(case: Case) -> dict:
-    """Simulate ``case`` in compiled code; return measured-data columns (t s, p_ic kPa, wg_dc %, ...), steps from PRE_S."""
+    """Compiled run of ``case``: columns (t s, p_ic kPa, wg_dc %, ...) from PRE_S before the steps."""
     from ecuboost.sim.schedule import Schedule
     from ecuboost.sim.simulate import simulate_closed_loop
 
@@ -135,7 +127,7 @@ TRACE_COLUMNS = ("t", "p_ref", "p_ic", "wg_dc")
 
 
 def step_rows(case: Case, run) -> list:
-    """Per reference step of ``case`` its StepRow, from the closed-loop ``run`` (simulate's columns)."""
+    """StepRow per step of ``run``."""
     levels = case.levels_kPa
     rows = []
     for k in range(case.steps):
@@ -147,18 +139,18 @@ def step_rows(case: Case, run) -> list:
 
 
 def run_case(case: Case) -> list:
-    """Run one case; return its StepRow per reference step."""
+    """StepRow per step of ``case``."""
     return step_rows(case, simulate(case))
 
 
 def run_traced(case: Case) -> tuple:
-    """Run one case; return its StepRows and the TRACE_COLUMNS of the run (for the report's figures)."""
+    """(StepRows, TRACE_COLUMNS) of ``case``."""
     run = simulate(case)
     return step_rows(case, run), {name: run[name] for name in TRACE_COLUMNS}
 
 
 def speed_cases(results, cal, plant_file=None, *, ff_error=0.0, plants=None, directions=DIRECTIONS, steps=1):
-    """Cases per plant (name → overrides; default nominal) and speed result: the step up ("up") and down ("down")."""
+    """Up and down cases per plant and speed result."""
     cases = []
     for plant, overrides in (plants or {NOMINAL: ()}).items():
         for r in results:

@@ -1,13 +1,7 @@
-"""A pool of worker processes that end with their parent: one pipe per worker, nothing shared, no helper threads.
+"""Worker processes that end with their parent: one pipe each, nothing shared, no helper threads.
 
-Each worker reads ``(fn, chunk)`` from its own pipe and answers ``[fn(case) for case in chunk]``
-(or the exception it raised). The parent hands a chunk to each idle worker and waits on the pipes
-and the workers' sentinels together (``multiprocessing.connection.wait``), so a signal reaches its
-handler at once, and a worker that dies is noticed. :meth:`WorkerPool.terminate` ends every
-worker (SIGTERM, then SIGKILL after TERMINATE_WAIT_S) and waits until each is gone; there are no
-queues, locks or feeder threads a dead worker could leave blocked, so an interrupted parent exits
-promptly. Workers ignore SIGINT (the parent's to handle) and get SIGTERM when the parent dies
-(Linux prctl PR_SET_PDEATHSIG), even if it is killed.
+Waiting on pipes and sentinels together lets a signal through at once and notices a dead worker.
+Workers ignore SIGINT and get SIGTERM when the parent dies (Linux PR_SET_PDEATHSIG).
 """
 
 import ctypes
@@ -27,11 +21,11 @@ TERMINATE_WAIT_S = 5.0
 
 
 class WorkerDied(EcuboostError):
-    """A worker process ended while it had work."""
+    """A worker ended while it had work."""
 
 
 def _die_with_parent(parent_pid) -> None:
-    """Ask Linux to send this process SIGTERM when its parent ends; end now if the parent ended before that."""
+    """Get SIGTERM when the parent ends; end now if it already has."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
     except (OSError, AttributeError):
@@ -41,8 +35,7 @@ def _die_with_parent(parent_pid) -> None:
 
 
 def _serve(connection, parent_pid) -> None:
-    """Worker loop: say "ready", then answer each (fn, chunk) on ``connection`` with ("ok", results) or ("error",
-    exception) until None."""
+    """Worker loop: "ready", then ("ok", results) or ("error", exception) per (fn, chunk) until None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with_parent(parent_pid)
@@ -67,11 +60,10 @@ def _serve(connection, parent_pid) -> None:
 
 
 class WorkerPool:
-    """``workers`` processes running chunks of cases; :meth:`map` keeps case order; :meth:`terminate` ends them."""
+    """``workers`` processes running chunks of cases in order."""
 
     def __init__(self, workers):
-        """Start ``workers`` worker processes, each with its own pipe (SIGINT/SIGTERM held back while they start);
-        return once each has said it is ready (and so dies with this process)."""
+        """Start the workers (SIGINT/SIGTERM held back meanwhile); return once each is ready."""
         self.processes, self.connections = [], []
         held = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
         try:
@@ -92,9 +84,7 @@ class WorkerPool:
             raise
 
     def map(self, fn, cases, chunksize=1):
-        """Return ``[fn(case) for case in cases]`` computed on the workers in chunks of ``chunksize``, in case order.
-
-        Any exception (a case's, a dead worker, an interrupt) terminates the workers before it propagates."""
+        """``[fn(case) for case in cases]`` in chunks; any exception terminates the workers first."""
         try:
             return self._map(fn, list(cases), chunksize)
         except BaseException:
@@ -102,7 +92,7 @@ class WorkerPool:
             raise
 
     def _map(self, fn, cases, chunksize):
-        """The work of :meth:`map`, without the cleanup on an exception."""
+        """:meth:`map` without the cleanup."""
         chunks = [cases[i:i + chunksize] for i in range(0, len(cases), chunksize)]
         results, pending, busy = [None] * len(chunks), list(range(len(chunks)))[::-1], {}
         idle = list(range(len(self.processes)))
@@ -122,8 +112,7 @@ class WorkerPool:
         return [value for chunk in results for value in chunk]
 
     def _answer(self, worker, doing, block=False):
-        """Receive worker ``worker``'s next message (waiting for it if ``block``); raise WorkerDied naming what it was
-        ``doing`` if it ended instead."""
+        """Next message of ``worker``; WorkerDied naming what it was ``doing`` if it ended."""
         try:
             if self.connections[worker].poll(None if block else 0):
                 return self.connections[worker].recv()
@@ -134,7 +123,7 @@ class WorkerPool:
         raise WorkerDied(f"sweep worker {process.pid} ended (exit code {process.exitcode}) {doing}")
 
     def close(self):
-        """End the workers after their current work: a stop message each, then wait for them."""
+        """Stop the workers after their current work."""
         for connection in self.connections:
             try:
                 connection.send(None)
@@ -145,7 +134,7 @@ class WorkerPool:
         self._release()
 
     def terminate(self):
-        """End every worker now (SIGTERM, SIGKILL after TERMINATE_WAIT_S) and wait until each is gone."""
+        """SIGTERM, SIGKILL after TERMINATE_WAIT_S, and wait."""
         for process in self.processes:
             if process.is_alive():
                 process.terminate()
@@ -157,11 +146,11 @@ class WorkerPool:
         self._release()
 
     def alive(self):
-        """The process ids of the workers still running."""
+        """Pids of the running workers."""
         return [process.pid for process in self.processes if process.is_alive()]
 
     def _release(self):
-        """Close the pipes and the process handles."""
+        """Close pipes and process handles."""
         for connection in self.connections:
             connection.close()
         for process in self.processes:
