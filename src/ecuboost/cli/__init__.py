@@ -1,12 +1,6 @@
 """The ``ecuboost`` command line: one module per subcommand, imported only when used.
 
-Each subcommand module ``ecuboost.cli.<name>`` has ``add_arguments(parser)`` and
-``run(args) -> int``. A broken optional dependency therefore breaks one command only.
-Errors derived from :class:`ecuboost.errors.EcuboostError`, and any OSError on a file, are
-printed as one line naming what was wrong, with exit code 2; the outputs the command wrote
-before it failed are taken back (one output set per command). SIGINT and SIGTERM raise
-:class:`ecuboost.errors.Interrupted` (commands that stop gracefully catch the signal themselves):
-one line, exit code 130 / 143.
+Errors: one line, exit code 2, outputs taken back; SIGINT / SIGTERM: exit code 130 / 143.
 """
 
 import argparse
@@ -33,21 +27,20 @@ COMMANDS = {
     "import": "read any supported log through a channel map and write the measured-data CSV",
 }
 MODULES = {"import": "importlog"}
-WRITES_WHAT_RAN = ("demo", "bench", "ecu", "plant")
-"""Commands that, ended by a signal, keep what they wrote of the run (marked partial); every other command's
-outputs are all taken back when it fails or is interrupted (``ecuboost.atomicfile.output_set``)."""
 """Subcommands whose module name differs from the command (``import`` is a Python keyword)."""
+WRITES_WHAT_RAN = ("demo", "bench", "ecu", "plant")
+"""Commands that keep what they wrote when ended by a signal (marked partial); others' outputs are taken back."""
 
 
 def _overview() -> str:
-    """Return the usage text listing every subcommand."""
+    """Usage text listing every subcommand."""
     width = max(map(len, COMMANDS))
     rows = "\n".join(f"  {name:<{width}}  {text}" for name, text in COMMANDS.items())
     return f"usage: ecuboost COMMAND [options]\n\ncommands:\n{rows}\n\n'ecuboost COMMAND --help' shows a command's options."
 
 
 def _interrupt(signum, frame):
-    """Signal handler: ignore further SIGINT / SIGTERM (cleanup runs undisturbed) and raise Interrupted."""
+    """Raise Interrupted, ignoring further signals so cleanup runs."""
     for other in (signal.SIGINT, signal.SIGTERM):
         signal.signal(other, signal.SIG_IGN)
     RECEIVED.append(Interrupted(signum))
@@ -55,19 +48,18 @@ def _interrupt(signum, frame):
 
 
 def _os_error_line(exc) -> str:
-    """Return one line for an OSError: the file(s) it names and the reason."""
+    """An OSError as one line: file(s) and reason."""
     names = [str(n) for n in (exc.filename, exc.filename2) if n is not None]
     return f"{' -> '.join(names) or 'file'}: {exc.strerror or exc}"
 
 
 def _one_line(text) -> str:
-    """Return ``text`` on one line: line breaks and other unprintable characters (a damaged file's bytes quoted by a
-    library's message) shown as escapes."""
+    """``text`` on one line, unprintable characters escaped."""
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
 
 
 def _run(name, argv) -> int:
-    """Import, parse and run command ``name`` with SIGINT / SIGTERM raising Interrupted; turn failures into one line."""
+    """Run command ``name``: failures become one line and an exit code."""
     RECEIVED.clear()
     previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -95,7 +87,7 @@ def _run(name, argv) -> int:
 
 
 def main(argv=None) -> int:
-    """Parse ``argv`` (default: sys.argv[1:]), run one subcommand, return its exit code."""
+    """Run one subcommand; its exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
         print(_overview())

@@ -1,4 +1,4 @@
-"""``ecuboost a2l --cal CAL.toml -o ECU.a2l``: the A2L of the ECU peer's XCP slave for a calibration."""
+"""``ecuboost a2l --cal CAL.toml -o ECU.a2l``: the ECU peer's A2L."""
 
 from ecuboost.atomicfile import check_writable
 from ecuboost.cli.logargs import input_paths
@@ -9,14 +9,14 @@ from ecuboost.atomicfile import write_bytes
 
 
 def add_arguments(parser):
-    """Declare the a2l options."""
+    """Declare the options."""
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
     parser.add_argument("-o", "--out", required=True, help="A2L file to write")
     add_xcp_ids(parser)
 
 
 def run(args) -> int:
-    """Write the A2L and say how many characteristics and measurements it holds."""
+    """Write the A2L, count its entries."""
     check_writable(args.out, inputs=input_paths(args))
     text = a2l_text(load_calibration(args.cal), args.xcp_master_id, args.xcp_slave_id)
     write_bytes(args.out, text.encode("latin-1"))

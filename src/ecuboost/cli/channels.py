@@ -1,4 +1,4 @@
-"""``ecuboost channels LOG [--channels MAP.toml]``: a log's channels with unit, rate and range, its records, a starter map."""
+"""``ecuboost channels LOG``: a log's channels, records and a starter map."""
 
 import math
 
@@ -7,7 +7,7 @@ from ecuboost.logs import channelmap, choose_map, read_raw, survey
 
 
 def add_arguments(parser):
-    """Declare the channels options."""
+    """Declare the options."""
     parser.add_argument("log", help="any log ecuboost reads; format from the content")
     parser.add_argument("--channels", metavar="MAP.toml", help="channel map to check against the log "
                                                               "(default: the built-in map chosen from the content)")
@@ -16,12 +16,12 @@ def add_arguments(parser):
 
 
 def _number(value):
-    """Format a float for the table ('-' if NaN)."""
+    """Float as a table cell ('-' if NaN)."""
     return "-" if math.isnan(value) else f"{value:.6g}"
 
 
 def run(args) -> int:
-    """Print the channel table, the records and a starter channel map."""
+    """Print channels, records, starter map."""
     raw = read_raw(args.log, args.dbc, args.signals)
     summaries = survey.channels(raw)
     print(f"{raw.path}: {raw.format}, {len(summaries)} channels")

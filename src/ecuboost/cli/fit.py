@@ -1,4 +1,4 @@
-"""``ecuboost fit LOG... [--heldout LOG...] -o MODEL.toml``: fit the plant's physical parameters to your engine."""
+"""``ecuboost fit LOG... -o MODEL.toml``: fit the plant to your engine."""
 
 import os
 
@@ -14,7 +14,7 @@ from ecuboost.plant import load_plant_parameters  # noqa: E402
 
 
 def add_arguments(parser):
-    """Register the fit options."""
+    """Declare the options."""
     add_log_arguments(parser, "data", many=True)
     parser.add_argument("--heldout", nargs="+", default=[], metavar="LOG",
                         help="records the fit is judged on instead of held-out parts of the training records")
@@ -29,7 +29,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    """Load the records, fit, print the parameters and figures, write the requested outputs."""
+    """Fit, print, write the outputs."""
     from ecuboost.fit import modelfile, summary
     from ecuboost.fit.pipeline import fit_records
 
@@ -37,7 +37,7 @@ def run(args) -> int:
     base = load_plant_parameters(args.model)
 
     def load(path):
-        """One record, read as the options say."""
+        """One record as the options say."""
         return loading.load(path, dbc=args.dbc, channels=args.channels, record=args.record, signals=args.signals)
 
     data = loading.combine([load(path) for path in args.data], [load(path) for path in args.heldout])

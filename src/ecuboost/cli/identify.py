@@ -1,4 +1,4 @@
-"""``ecuboost identify STEP.csv [--json OUT.json]``: identify the second-order model from one logged duty step."""
+"""``ecuboost identify STEP.csv``: the model of one logged duty step."""
 
 import argparse
 import math
@@ -13,7 +13,7 @@ from ecuboost.tuning.identify import Limits, identify_measured, rejected_dict
 
 
 def _pair(text):
-    """Parse 'LO:HI' into a tuple of two finite floats, LO < HI."""
+    """'LO:HI' as two finite floats, LO < HI."""
     try:
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
@@ -24,7 +24,7 @@ def _pair(text):
 
 
 def _window(data, window):
-    """The rows of ``data`` with START <= t < END (s), as MeasuredData; reject an empty window."""
+    """Rows with START <= t < END (s), not empty."""
     t = data["t"]
     keep = (t >= window[0]) & (t < window[1])
     if not keep.any():
@@ -34,7 +34,7 @@ def _window(data, window):
 
 
 def add_arguments(parser):
-    """Declare the options of ``ecuboost identify``."""
+    """Declare the options."""
     add_log_arguments(parser, "step")
     parser.add_argument("--json", dest="json_out", help="write the result as JSON to this file")
     parser.add_argument("--active-region", type=_pair, default=Limits().active_region_pct, metavar="LO:HI",
@@ -44,7 +44,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    """Identify, print K, zeta, T, dead time and NRMSE (or the rejection reason); 1 if rejected."""
+    """Print the model or the rejection (exit 1)."""
     check_writable(args.json_out, inputs=input_paths(args))
     data = read_log(args.step, channels=args.channels, record=args.record, required=("t", "wg_dc", "p_ic"),
                     dbc=args.dbc, signals=args.signals)

@@ -1,4 +1,4 @@
-"""``ecuboost import LOG [--channels MAP.toml] [--record K] -o OUT.csv``: any log to the measured-data CSV schema."""
+"""``ecuboost import LOG -o OUT.csv``: any log as measured-data CSV."""
 
 from ecuboost.atomicfile import check_writable
 from ecuboost.cli.logargs import add_log_arguments, input_paths
@@ -7,13 +7,13 @@ from ecuboost.measured import write_measured
 
 
 def add_arguments(parser):
-    """Declare the import options."""
+    """Declare the options."""
     add_log_arguments(parser, "log")
     parser.add_argument("-o", "--output", required=True, help="schema CSV to write (ecuboost.measured)")
 
 
 def run(args) -> int:
-    """Read the log through its channel map, write the schema CSV, say what came from where."""
+    """Write the CSV, say what came from where."""
     check_writable(args.output, inputs=input_paths(args))
     data = read_log(args.log, channels=args.channels, record=args.record, dbc=args.dbc, signals=args.signals)
     for warning in data.warnings:

@@ -1,10 +1,4 @@
-"""The options of every command that runs the controller for its learned feedforward correction.
-
-``--learned FILE`` starts the controller from the table saved in FILE (an empty table when FILE
-does not exist yet: an ECU's first run) and writes the final table back to it; ``--cal-out CAL``
-writes the calibration with the final table folded into its feedforward map. Both need
-``[feedforward_adaptation] enabled = true`` in the calibration.
-"""
+"""The learned-feedforward options --learned FILE (start from, write back) and --cal-out CAL (table folded in)."""
 
 from ecuboost.calibration import write_calibration
 from ecuboost.controller import folded, start_table, write_learned, zero_table
@@ -21,7 +15,7 @@ def add_arguments(parser):
 
 
 def start(args, cal):
-    """Return the learned table (%) to start from, or None without --learned / --cal-out; raise if cal does not adapt."""
+    """Learned table (%) to start from, or None; raise if the calibration does not adapt."""
     if not (args.learned or args.cal_out):
         return None
     if not cal.adapt_enabled:
@@ -30,7 +24,7 @@ def start(args, cal):
 
 
 def finish(args, cal, table) -> str:
-    """Write the final ``table`` (%) to --learned and the folded calibration to --cal-out; return a summary line."""
+    """Write ``table`` (%) to --learned and --cal-out; a summary line."""
     if table is None:
         return ""
     written = [f"{write_learned(args.learned, cal, table)}"] if args.learned else []

@@ -1,5 +1,4 @@
-"""The options every command that reads measured data shares: the log, --channels, --record, --dbc, --signals;
-and the input files of a command's arguments (outputs are refused where they name one)."""
+"""Options of the commands reading measured data; their input files."""
 
 INPUT_OPTIONS = ("log", "input", "step", "data", "heldout", "channels", "dbc", "signals", "cal", "scenario", "model",
                  "base")
@@ -7,8 +6,7 @@ INPUT_OPTIONS = ("log", "input", "step", "data", "heldout", "channels", "dbc", "
 
 
 def input_paths(args, exclude=()) -> list:
-    """Return every input file path of parsed ``args`` (INPUT_OPTIONS present and set, but ``exclude``: a peer's
-    ``--log`` is its output)."""
+    """Input files of ``args`` but ``exclude`` (a peer's ``--log`` is its output)."""
     paths = []
     for name in (n for n in INPUT_OPTIONS if n not in exclude):
         value = getattr(args, name, None)
@@ -18,7 +16,7 @@ def input_paths(args, exclude=()) -> list:
 
 
 def add_log_arguments(parser, name, many=False):
-    """Declare the log argument ``name`` (one or, ``many``, several) and the --channels, --record, --dbc, --signals options."""
+    """Declare log argument ``name`` (``many``: several) and the map options."""
     parser.add_argument(name, nargs="+" if many else None,
                         help="measured data: any log ecuboost reads (schema CSV, MHD/bootmod3 CSV, delimited text, "
                              ".mlg, .msl, MDF 3/4, .mat, .blf/.asc/.mf4); format from the content")

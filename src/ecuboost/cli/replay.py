@@ -1,4 +1,4 @@
-"""``ecuboost replay LOG [--channels MAP.toml] --cal CAL.toml -o OUT.csv [--learned FILE] [--cal-out CAL.toml]``: the tick over logged inputs."""
+"""``ecuboost replay LOG --cal CAL.toml -o OUT.csv``: the tick over logged inputs."""
 
 import numpy as np
 
@@ -10,7 +10,7 @@ from ecuboost.replay import replay_file
 
 
 def add_arguments(parser):
-    """Declare the replay options."""
+    """Declare the options."""
     add_log_arguments(parser, "input")
     parser.add_argument("--cal", help="calibration TOML (default: the shipped default calibration)")
     parser.add_argument("-o", "--output", required=True, help="output CSV: inputs plus wg_dc and the terms")
@@ -18,7 +18,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    """Replay the input file and print a one-line summary."""
+    """Replay and print a summary line."""
     check_writable(args.output, args.learned, args.cal_out, inputs=input_paths(args))
     cal = load_calibration(args.cal)
     learned = learning.start(args, cal)

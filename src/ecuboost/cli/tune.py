@@ -1,4 +1,4 @@
-"""``ecuboost tune``: step experiments per speed, identification, IMC-PID gains, verification, calibration + report."""
+"""``ecuboost tune``: identify, design and verify per speed; write calibration and report."""
 
 import argparse
 import functools
@@ -14,7 +14,7 @@ from ecuboost.errors import EcuboostError
 
 
 def _speeds(text):
-    """Parse 'START:STOP:STEP' (inclusive, rpm) or a comma list into a list of speeds (rpm)."""
+    """Speeds (rpm) of 'START:STOP:STEP' or a comma list."""
     try:
         if ":" in text:
             start, stop, step = (float(v) for v in text.split(":"))
@@ -32,7 +32,7 @@ def _speeds(text):
 
 
 def _lambda(text):
-    """Parse λ (s, positive) or 'auto' (None: select it by the λ study)."""
+    """λ (s), or None for 'auto'."""
     if text == "auto":
         return None
     try:
@@ -45,7 +45,7 @@ def _lambda(text):
 
 
 def add_arguments(parser):
-    """Declare the options of ``ecuboost tune``."""
+    """Declare the options."""
     parser.add_argument("--plant", choices=("sim", "bus"), default="sim",
                         help="run the experiments on the plant simulator, or in real time over CAN against the plant peer "
                              "(start `ecuboost plant` on the same bus first)")
@@ -79,7 +79,7 @@ def add_arguments(parser):
 
 
 def _rig_factory(args):
-    """(function returning the experiment rig for each speed, function closing it) for the chosen plant."""
+    """(rig per speed, closer) of the plant."""
     if args.plant == "bus":
         from ecuboost.tuning.busrig import BusRig
 
@@ -92,7 +92,7 @@ def _rig_factory(args):
 
 
 def run(args) -> int:
-    """Tune, write the calibration and the report, print the summary table."""
+    """Tune; write and print the results."""
     from ecuboost.tuning import verify
     from ecuboost.tuning.calfile import write_tuned
     from ecuboost.tuning.report import write_report
@@ -105,7 +105,7 @@ def run(args) -> int:
     check_writable(output, directories=[report_dir], inputs=input_paths(args))
 
     def progress(text):
-        """Print one progress line with the elapsed time to stderr."""
+        """Progress line (stderr)."""
         print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr, flush=True)
 
     factory, close = _rig_factory(args)
