@@ -1,6 +1,4 @@
-"""The plant-output paths: p_ic, p_im, m_air, w_tc (and the feeding pressures p_ac, p_bc where logged) simulated by
-the plant on the record's own logged inputs with the actuator as extended, then the signal's sensor terms; the
-share of their error the logged duty's noise adds."""
+"""The plant-output paths (p_ic, p_im, m_air, w_tc, p_ac, p_bc): the plant on the logged inputs, then the sensor."""
 
 import threading
 from concurrent.futures import Future
@@ -23,17 +21,15 @@ NOISE_SIMULATIONS = 8
 NOISE_SPACING_S = 2.0
 NOISE_IMPULSES = 200
 NOISE_BUDGET_S = 600.0
-"""The duty noise's share of a plant output's error: simulations, each with the noise put back at every
-NOISE_SPACING_S (s), interleaved (the plant's answer to one sample of duty has all but died out by then); as many
-as put it back on NOISE_IMPULSES samples, at most NOISE_SIMULATIONS and NOISE_BUDGET_S (s) of simulated time, at
-least one: a short pull takes eight, an hour one."""
+"""Duty-noise simulations: put back every NOISE_SPACING_S (s) on NOISE_IMPULSES samples, at most
+NOISE_SIMULATIONS and NOISE_BUDGET_S (s) simulated, at least one.
+"""
 MIN_DUTY_NOISE_PCT = 0.05
 """Logged duty noise (% duty) below which its share is not simulated: half the step of a duty logged to 0.1 %."""
 
 @dataclass
 class BoostModel(Submodel):
-    """A plant output (p_ic, p_im kPa, m_air kg/s, w_tc rad/s): the plant simulated on the data's wg_dc, N, throttle
-    and ambient with the actuator as extended, then the signal's sensor terms (bias, lag, pulsation)."""
+    """A plant output (kPa, kg/s, rad/s): the plant with the extended actuator on the logged inputs, then the sensor."""
 
     WARMUP_S = 2.0
     """Samples of the first seconds of every record are left out (the simulation starts from steady state)."""
@@ -42,15 +38,14 @@ class BoostModel(Submodel):
     cache: dict = None
     """Simulations shared by the submodels of one dataset: {model key: {output: series}}, the CACHED latest."""
     CACHED = 4
-    """Simulations kept: the nominal and the extended actuator, and the candidates between (one hour at 80 Hz
-    is 9 MB each)."""
+    """Simulations kept: nominal, extended and candidates between (an hour at 80 Hz: 9 MB each)."""
     resolution: dict = None
     """Input resolutions shared by the submodels of one dataset: {output: signal units}."""
     duty_noise: dict = None
     """The duty noise's responses shared by the submodels of one dataset (duty_noise_responses)."""
 
     def __post_init__(self):
-        """Masks without the first WARMUP_S seconds of every record; the plant; the shared caches."""
+        """Masks less WARMUP_S per record; the plant; the shared caches."""
         super().__post_init__()
         self.plant = self.plant or load_plant_parameters()
         self.cache = {} if self.cache is None else self.cache
@@ -58,15 +53,15 @@ class BoostModel(Submodel):
         self.duty_noise = {} if self.duty_noise is None else self.duty_noise
 
     def restriction(self):
-        """All but the first WARMUP_S seconds of every record."""
+        """All but the first WARMUP_S (s) of each record."""
         return super().restriction() & (self.data.since_record_start() >= self.WARMUP_S)
 
     def unsensed(self, model):
-        """The true output of the plant running the actuator of ``model``, before its sensor."""
+        """The true output with ``model``'s actuator, before the sensor."""
         return self.simulate(model)[self.signal]
 
     def simulate(self, model):
-        """Sensor-free plant outputs {PLANT_OUTPUTS name: series} of the actuator of ``model`` on the data's inputs."""
+        """Sensor-free outputs {name: series} with ``model``'s actuator."""
         overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
         if key in self.cache:
@@ -78,8 +73,7 @@ class BoostModel(Submodel):
         return out
 
     def prefetch(self, model):
-        """Start simulate(model) in a second thread; the first call of simulate(model) takes its result (or its
-        exception)."""
+        """Start simulate(model) in a thread; its next call takes the result."""
         overrides = actuator_overrides(model)
         key = repr(sorted(overrides.items()))
         if key in self.cache:
@@ -87,7 +81,7 @@ class BoostModel(Submodel):
         future = Future()
 
         def run():
-            """The simulation, its outcome set on the future."""
+            """Set the simulation's outcome on the future."""
             try:
                 future.set_result(self.run_plant(overrides, ramped=True))
             except BaseException as error:  # handed to the caller of simulate
@@ -97,23 +91,19 @@ class BoostModel(Submodel):
         self.keep(key, future)
 
     def keep(self, key, outputs):
-        """Hold the simulation ``outputs`` (or the future of them) under ``key``, the oldest dropped beyond CACHED."""
+        """Cache ``outputs`` under ``key``, keeping CACHED."""
         while len(self.cache) >= self.CACHED:
             del self.cache[next(iter(self.cache))]
         self.cache[key] = outputs
 
     def run_plant(self, overrides, ramped, parts=None, duty_pct=None):
-        """Sensor-free plant outputs of the plant with actuator ``overrides`` over the records ``parts`` (default
-        all; NaN elsewhere); the logged inputs linear between samples (``ramped``) or held from one to the next;
-        the duty ``duty_pct`` (%, default the logged wg_dc)."""
+        """Sensor-free outputs with actuator ``overrides`` (see replay.plant_on_record)."""
         sensor_free = {"sensor.p_ic_bias_kPa": 0.0, "sensor.p_ic_lag_s": 0.0, "sensor.pulsation_kPa": 0.0}
         plant = self.plant.with_overrides(dict(overrides, **sensor_free), "analysis model")
         return plant_on_record(plant, self.data, PLANT_OUTPUTS, duty_pct, ramped, parts)
 
     def input_resolution(self):
-        """Mean change (signal units) of the nominal output when the inputs are held instead of linear between samples,
-        over the first RESOLUTION_S of the first record: an offset this large may come from how the inputs moved
-        between samples (sparse logs)."""
+        """Mean change (signal units) of the output with inputs held, not ramped: an offset sparse logs explain."""
         if not self.resolution:
             first = self.data.records()[0]
             part = replace(first, stop=min(first.stop, first.start + int(RESOLUTION_S * self.data.fs_hz)))
@@ -127,14 +117,11 @@ class BoostModel(Submodel):
         return self.resolution[self.signal]
 
     def predict(self, model):
-        """Predicted measured output: the simulated one through its sensor (bias, lag, pulsation)."""
+        """The simulated output through its sensor."""
         return measured(model, self.signal, self.data, self.unsensed(model))
 
     def input_noise(self, model):
-        """Expected share (signal units squared) of every sample's squared error that the white noise of the logged
-        duty adds: a log too slow to resolve the ECU's duty noise holds each noisy sample for a whole interval, and
-        the simulated plant answers what the real one averaged away. The plant's answers (duty_noise_responses)
-        through the sensor's gain and lag of ``model``, squared and averaged over the combs' spacing."""
+        """Expected squared error per sample (signal units^2) the logged duty's noise adds: a slow log holds it."""
         responses, spacing = self.duty_noise_responses()
         if not responses:
             return None
@@ -143,11 +130,7 @@ class BoostModel(Submodel):
         return sensor.gain * sensor.gain * spacing / len(responses) * centred_mean(total, spacing)
 
     def duty_noise_responses(self):
-        """([{output: change of the plant's output}], comb spacing in samples): the nominal plant's answers to the
-        logged duty's white noise (Dataset.noise) put back as +-1 standard deviation at the moving samples
-        (noise.moving_samples; not a record's first) of interleaved combs NOISE_SPACING_S apart (NOISE_IMPULSES: the
-        answers to one comb hardly overlap, their sum of squares is the sum of each one's). No answers below
-        MIN_DUTY_NOISE_PCT."""
+        """([{output: change}], spacing): answers to ±1 std duty noise on combs NOISE_SPACING_S apart (squares add)."""
         if "responses" not in self.duty_noise:
             d = self.data
             sigma = d.noise("wg_dc")
@@ -170,12 +153,12 @@ class BoostModel(Submodel):
         return self.duty_noise["responses"], self.duty_noise["spacing"]
 
     def free_parameters(self, model):
-        """The plant outputs have no free parameter of their own."""
+        """None of its own."""
         return (), [], [], []
 
 
 def kicked_duty(duty_pct, kick_pct):
-    """Duty (%) with kicks (%) added, each kick that would leave 0..100 % turned the other way (then clipped)."""
+    """Duty (%) plus kicks (%), a kick leaving 0..100 % reversed, then clipped."""
     kicked = duty_pct + kick_pct
     outside = (kicked < 0.0) | (kicked > 100.0)
     kicked[outside] = duty_pct[outside] - kick_pct[outside]

@@ -1,14 +1,7 @@
-"""Whether a path's data come from another engine than the model's: then the catalogue's level and scale effects are
-not causes, and the analysis points to fitting the engine (``ecuboost fit``) instead.
+"""Whether a path's data come from another engine: then level and scale effects are no causes; ``ecuboost fit`` is.
 
-A catalogue effect is a plausible difference between one engine and its model: a sensor's offset of a few kPa, a
-gain off by some tens of per cent. When a boost gain beyond MAX_GAIN_RATIO (or its inverse) or an offset of a boost
-pressure beyond MAX_BIAS_KPA is what explains a path, or the model (its free parameters fitted) explains under
-MIN_EXPLAINED of the variance of the output with its bias counted, with an error of MIN_RELATIVE_RMS of the output's
-level, and no extension describes it either, the simulated engine is simply another one: the record is reported as
-``different engine`` with the figures and the commands that fit it, and what the catalogue named on that path (the
-gain, an offset standing for the engine's boost level) is withheld, the path's model left as fitted. Analysed
-against a fitted model (``--model``), the same check says whether that fit is still far off.
+Another engine: a gain beyond MAX_GAIN_RATIO or offset beyond MAX_BIAS_KPA explains the path, or the model
+explains under MIN_EXPLAINED (error MIN_RELATIVE_RMS) and no extension does.
 """
 
 import numpy as np
@@ -27,13 +20,11 @@ PLANT_SIGNALS = ("p_ic", "p_im", "m_air", "w_tc")
 """Plant outputs whose nominal error can say that the engine is another."""
 PRESSURES = ("p_ic", "p_im")
 MIN_RELATIVE_RMS = 0.2
-"""The error's RMS must also reach this share of the output's mean level (a pressure's rise above p_amb): a sensor
-offset of a few kPa on a record whose boost barely moves explains little of a small variance and is no other engine."""
+"""Least RMS error, as a share of the output's mean rise above p_amb, of another engine (not a small sensor offset)."""
 
 
 def nominal_share(sub, model):
-    """Share of the variance of the submodel's output (usable samples) that ``model`` explains, its bias counted:
-    1 - mean squared error / variance."""
+    """1 - MSE / variance of the output under ``model`` (usable samples, bias counted)."""
     y = sub.data[sub.signal][sub.usable]
     if y.size == 0 or float(np.var(y)) <= 0.0:
         return 1.0
@@ -42,9 +33,7 @@ def nominal_share(sub, model):
 
 
 def check(sub, start, found, described, source, model_given):
-    """(entry for the report's model_structure or None, ``found`` withheld when the path's engine is another):
-    ``start`` is the model with the free parameters fitted, ``found`` the path's findings, ``described`` whether its
-    extended model describes the output."""
+    """(report entry or None, ``found`` withheld on another engine); ``start``: the fitted model."""
     if sub.signal not in PLANT_SIGNALS:
         return None, found
     share = nominal_share(sub, start)
@@ -74,7 +63,7 @@ def check(sub, start, found, described, source, model_given):
 
 
 def line(m):
-    """One line for the report: the path, its figures and the commands to fit the engine."""
+    """Report line: path, figures, commands to fit the engine."""
     gain = f", a boost gain of x{m['gain_ratio']:.2f} would be needed" if m["gain_ratio"] is not None else ""
     if m["offset"] is not None:
         gain += f", an offset of {m['offset']:+.3g} {m['unit']} would be needed"

@@ -1,13 +1,7 @@
-"""Empirical fallback of a path whose nominal structure cannot describe the data (``model_structure``).
+"""Empirical fallback of a path its nominal structure cannot describe (``model_structure``).
 
-The path's output is a static piecewise-linear map of its driving input (hat functions at KNOTS quantiles of
-the input over the usable samples) with a slope in each other varying input that is constant, linear in the
-driving input or changes along the same hats (p_bc + (p_ac - p_bc) s(u) is one such map): the form of least
-error on held-out halves of the training blocks, seen through a first-order lag of time constant tau_s. The map and
-tau_s are refitted on the training samples for every model the fallback predicts with (linear least squares,
-tau_s by a bounded scalar search: both profiled out), so the effects a fallback can carry (transport delay and
-play on the duty, an aliased pulsation on the output) are estimated and judged on it as on a nominal path, on the
-held-out samples whose inputs stay within their training range (the map is not judged where it extrapolates).
+A piecewise-linear map of the driving input (hats at KNOTS quantiles), slopes in the other inputs, through a
+lag tau_s; refitted per model, so delay, play and pulsation are judged on it within the training range.
 """
 
 from dataclasses import dataclass
@@ -30,8 +24,7 @@ HALF_BLOCKS = 12
 
 
 RIDGE = 1e-4
-"""Weight of the ridge term of the map's least squares, relative to the mean diagonal of its normal matrix (keeps
-hats the training samples barely reach finite)."""
+"""Ridge weight relative to the normal matrix's mean diagonal (keeps barely reached hats finite)."""
 
 
 def varies(x):
@@ -48,18 +41,17 @@ def ridge_solve(G, y):
 
 @dataclass
 class EmpiricalModel(Submodel):
-    """Fallback of the submodel ``path``: static map of its first input, linear in the others, first-order lag."""
+    """Fallback of ``path``: map of its first input, linear in the others, first-order lag."""
 
     empirical = True
     path: object = None
     tau_s: float = 0.0
     """Time constant (s) found last: where the next search starts."""
     slopes: str = "per_knot"
-    """How the slopes in the other inputs change along the map: "none", "linear" (in the driving input) or
-    "per_knot" (chosen by fallback_of)."""
+    """Slopes in the other inputs along the map: "none", "linear" or "per_knot" (fallback_of chooses)."""
 
     def __post_init__(self):
-        """Masks as the path's; the knots of the map from the driving input."""
+        """Masks as the path's; knots from the driving input."""
         super().__post_init__()
         u = self.data[self.inputs[0]][self.usable]
         self.knots = np.unique(np.quantile(u, np.linspace(0.0, 1.0, KNOTS)))
@@ -67,8 +59,7 @@ class EmpiricalModel(Submodel):
         self.heldout = self.heldout & self.within(self.train)
 
     def within(self, train):
-        """Samples whose driving and other varying inputs lie within their range over the samples ``train``: an
-        empirical map fitted there says nothing outside it (held-out samples beyond it judge no effect)."""
+        """Samples whose varying inputs lie in their ``train`` range (the map does not extrapolate)."""
         inside = np.full(len(self.data), bool(train.any()))
         if not train.any():
             return inside
@@ -78,7 +69,7 @@ class EmpiricalModel(Submodel):
         return inside
 
     def view(self, train, heldout):
-        """The fallback fitted on ``train`` and judged on the samples of ``heldout`` within its inputs' range there."""
+        """Fitted on ``train``, judged on ``heldout`` within range."""
         out = super().view(train, heldout)
         out.heldout = out.heldout & self.within(out.train)
         return out
@@ -93,8 +84,7 @@ class EmpiricalModel(Submodel):
         return self.path.through
 
     def drive(self, model):
-        """The driving input as the path sees it: the duty (%) through the model's play and delay, a pressure (kPa)
-        as measured less its sensor's terms."""
+        """Driving input as the path sees it: duty (%) through play and delay, or a pressure (kPa) less its sensor."""
         d, name = self.data, self.inputs[0]
         if name == "wg_dc":
             u = series.play(d[name], model.hysteresis_pct) if model.hysteresis_pct > 0.0 else d[name]
@@ -102,8 +92,7 @@ class EmpiricalModel(Submodel):
         return unmeasured(model, name, d)
 
     def features(self, model):
-        """Columns of the map: hats on the driving input, then each other input (standardised) alone, also times the
-        driving input scaled to 0..1 (slopes "linear") or times each hat instead ("per_knot")."""
+        """Map columns: hats, other inputs standardised, times the driver ("linear") or each hat ("per_knot")."""
         u = self.drive(model)
         eye = np.eye(self.knots.size)
         hats = [np.interp(u, self.knots, eye[j]) for j in range(self.knots.size)] if self.knots.size > 1 else [
@@ -120,13 +109,11 @@ class EmpiricalModel(Submodel):
         return np.column_stack(columns)
 
     def target(self, model):
-        """The measured output less the model's pulsation on it (signal units)."""
+        """Measured output less the pulsation (signal units)."""
         return self.data[self.signal] - pulsation_term(self.data, model.sensor(self.signal).pulsation)
 
     def fitted(self, model, rows=None):
-        """(lagged features, coefficients, tau_s s) of least training error for ``model``: the map by linear least
-        squares and the lag by a bounded search on the map's output, alternated ALTERNATIONS times from the last
-        time constant found."""
+        """(lagged features, coefficients, tau_s s): map by least squares and lag by bounded search, alternated."""
         F, y = self.features(model), self.target(model)
         t, rows = self.data["t"], self.train if rows is None else rows
         tau = self.tau_s
@@ -148,17 +135,16 @@ class EmpiricalModel(Submodel):
         return G, coef, tau
 
     def unsensed(self, model):
-        """The fallback's output (signal units) before the pulsation, map and lag fitted on the training samples."""
+        """Output before the pulsation (signal units)."""
         G, coef, _ = self.fitted(model)
         return G @ coef
 
     def predict(self, model):
-        """Predicted measured output: the map through its lag, plus the model's pulsation on the output."""
+        """Map through its lag plus pulsation."""
         return self.unsensed(model) + pulsation_term(self.data, model.sensor(self.signal).pulsation)
 
     def describe(self, model):
-        """The fitted fallback: driving input, knots and map values at them, per other input the slope (per standard
-        deviation) at each knot, tau_s (s)."""
+        """Driving input, knots and map values, slopes per std at each knot, tau_s (s)."""
         _, coef, tau = self.fitted(model)
         k = self.knots.size if self.knots.size > 1 else 1
         width = {"none": 1, "linear": 2, "per_knot": k}[self.slopes]
@@ -168,8 +154,7 @@ class EmpiricalModel(Submodel):
 
 
 def fallback_of(sub, model):
-    """The empirical fallback of submodel ``sub`` (same data, scheme and usable samples), its slopes in the other
-    inputs of least error on each half of alternating training blocks when fitted on the other (under ``model``)."""
+    """Fallback of ``sub`` with the slopes of least error on alternating training half-blocks."""
     fallback = EmpiricalModel(sub.name, sub.signal, sub.inputs, sub.data, sub.scheme, path=sub)
     if not fallback.others:
         return fallback

@@ -1,9 +1,4 @@
-"""Load measured data (any log ecuboost reads) onto a uniform time grid, in schema units, with warnings.
-
-Files go through :func:`ecuboost.logs.read_log` (format from the content, units by the channel
-map); NaNs and time gaps are interpolated and the affected samples masked out of every fit and
-statistic.
-"""
+"""Load any log onto a uniform time grid in schema units; NaNs and gaps interpolated and masked out of every fit."""
 
 import math
 from dataclasses import dataclass, field
@@ -18,7 +13,7 @@ from ecuboost.measured import ColumnAccess, mask_unreadable
 
 @dataclass(frozen=True)
 class Part:
-    """One record inside a Dataset: its source, sample range start..stop and whether it is held out."""
+    """One record of a Dataset: source, samples start..stop, held out or not."""
 
     source: str
     start: int
@@ -28,7 +23,7 @@ class Part:
 
 @dataclass
 class Dataset(ColumnAccess):
-    """Columns (float64 arrays, schema units) on a uniform grid t (s) at fs_hz, with a validity mask; records end to end."""
+    """Columns (schema units) on a uniform grid t (s) at fs_hz with a validity mask; records end to end."""
 
     columns: dict
     fs_hz: float
@@ -41,26 +36,25 @@ class Dataset(ColumnAccess):
     estimated: dict = field(default_factory=dict)
     """Columns the analysis estimated from others: column -> how."""
     sample_noise: dict = field(default_factory=dict)
-    """White noise (signal units) of each column on its logged samples, before any resampling (noise.moving_noise):
-    column -> standard deviation. Interpolating a jittered log onto the grid smooths the noise the samples carry."""
+    """Column -> white noise std (signal units) on its logged samples, before resampling smoothed it."""
 
     def noise(self, name):
-        """White noise (signal units) of column ``name`` on its logged samples; on the grid for a column without."""
+        """White noise (signal units) of ``name``: logged samples', else the grid's."""
         return self.sample_noise[name] if name in self.sample_noise else moving_noise(self[name])
 
     def records(self):
-        """The records as Parts (one covering everything when the dataset is one record)."""
+        """The records as Parts."""
         return self.parts or (Part(self.source, 0, len(self)),)
 
     def heldout_mask(self) -> np.ndarray:
-        """Samples of records given as held-out data."""
+        """Samples of held-out records."""
         mask = np.zeros(len(self), dtype=bool)
         for part in self.records():
             mask[part.start:part.stop] = part.heldout
         return mask
 
     def since_record_start(self) -> np.ndarray:
-        """Time (s) of every sample since the start of its record."""
+        """Time (s) since each sample's record start."""
         out = np.empty(len(self))
         for part in self.records():
             out[part.start:part.stop] = self["t"][part.start:part.stop] - self["t"][part.start]
@@ -68,11 +62,7 @@ class Dataset(ColumnAccess):
 
 
 def combine(training, heldout=()) -> Dataset:
-    """One Dataset of the ``training`` then the ``heldout`` Datasets end to end on the first one's time step.
-
-    Only the columns every record has are kept (a warning names the others); a record at another rate
-    is interpolated onto the grid, samples with no own sample within half its step masked.
-    """
+    """``training`` then ``heldout`` end to end on the first one's grid; columns all records share, with a warning."""
     records = list(training) + list(heldout)
     if len(records) == 1:
         return records[0]
@@ -104,7 +94,7 @@ def combine(training, heldout=()) -> Dataset:
 
 
 def load(path, dbc=None, channels=None, record=None, signals=None) -> Dataset:
-    """Read a log (``channels``: channel-map TOML, ``record``: K-th record, ``dbc``/``signals``: for bus logs) into a Dataset."""
+    """Read a log (channel map, K-th record, DBC/signals for bus logs) into a Dataset."""
     measured = read_log(path, channels=channels, record=record, dbc=dbc, signals=signals)
     data = prepare(measured.columns, measured.source)
     data.warnings[:0] = measured.warnings
@@ -113,7 +103,7 @@ def load(path, dbc=None, channels=None, record=None, signals=None) -> Dataset:
 
 
 def prepare(raw, source) -> Dataset:
-    """Resample columns (schema units) onto a uniform grid and mask NaNs/gaps; return a Dataset with warnings."""
+    """Dataset of ``columns`` resampled onto a uniform grid, NaNs/gaps masked, with warnings."""
     columns = {name: np.asarray(col, dtype=np.float64) for name, col in raw.items()}
     warnings = mask_unreadable(columns, source)  # one impossible sample must not decide the analysis
     t = columns["t"]

@@ -1,11 +1,4 @@
-"""The latest results of a whole-record evaluation, reused while its inputs are the same.
-
-An effect's search changes one parameter at a time: a sensor term leaves the actuator series as they
-were, a delay leaves the map's pressure, a dynamics fit leaves the static position. A :class:`Memo`
-keys one evaluation by its scalar arguments and by the identity of its array arguments (it holds
-those arrays, so an identity cannot be reused by a new array while the entry lives). Results are
-returned read-only: every caller gets the same array.
-"""
+"""The latest results of a whole-record evaluation, keyed by scalars and array identity (arrays held), read-only."""
 
 from collections import OrderedDict
 
@@ -13,15 +6,15 @@ import numpy as np
 
 
 class Memo:
-    """The ``size`` latest results of one evaluation, keyed by (arrays by identity, hashable scalars)."""
+    """The ``size`` latest results of one evaluation."""
 
     def __init__(self, size):
-        """An empty memo keeping ``size`` results."""
+        """An empty memo of ``size``."""
         self.size = size
         self.entries = OrderedDict()
 
     def get(self, evaluate, arrays, scalars):
-        """``evaluate()`` for the input ``arrays`` (by identity) and ``scalars`` (hashable), from the memo when held."""
+        """``evaluate()`` for ``arrays`` (by identity) and ``scalars``, from the memo when held."""
         key = (tuple(id(a) for a in arrays), scalars)
         held = self.entries.get(key)
         if held is not None and all(a is b for a, b in zip(held[0], arrays)):
@@ -41,5 +34,5 @@ class Memo:
 
 
 def table_key(*tables):
-    """Hashable key of numpy tables (their shapes and bytes)."""
+    """Hashable key of numpy tables."""
     return tuple((t.shape, t.tobytes()) for t in map(np.asarray, tables))

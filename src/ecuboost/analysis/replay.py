@@ -1,4 +1,4 @@
-"""The plant model run open loop on a record's own logged inputs (speed, throttle, duty, ambient conditions)."""
+"""The plant model run open loop on a record's own logged inputs."""
 
 import numpy as np
 
@@ -7,10 +7,7 @@ from ecuboost.sim.simulate import simulate_open_loop
 
 
 def plant_on_record(plant, data, outputs, duty_pct=None, ramped=True, parts=None):
-    """{output: series over the record} of ``plant`` simulated on the logged N (rpm), throttle (%, 100 where not
-    logged) and duty ``duty_pct`` (%, default the logged wg_dc) of the records ``parts`` of ``data`` (default all; NaN
-    elsewhere), each from a warm-up on its first inputs at its median p_amb (kPa) and T_amb (K) (101.3 kPa, 298 K
-    where not logged); the inputs linear between samples (``ramped``) or held from one to the next."""
+    """{output: series} of ``plant`` on the logged inputs of ``parts``, warmed up at the median ambient per record."""
     d = data
     duty_pct = d["wg_dc"] if duty_pct is None else duty_pct
     out = {name: np.full(len(d), np.nan) for name in outputs}

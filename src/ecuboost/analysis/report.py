@@ -1,4 +1,4 @@
-"""Analysis report: JSON (effects, unexplained, coverage), a markdown page with PNG plots, the extended model TOML."""
+"""Analysis report: JSON, a markdown page with PNG plots, the extended model TOML."""
 
 import numpy as np
 
@@ -13,13 +13,12 @@ from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
 
 PLOT_BINS = 4000
-"""A series longer than twice this is drawn as the minimum and maximum of each of this many bins (what a plot
-can show; a one-hour record at 80 Hz has 288,000 samples)."""
+"""Bins of a plotted series' min/max envelope beyond twice this many samples (an hour at 80 Hz is 288,000)."""
 FEEDFORWARD = FeedforwardError.name
 """The feedforward check's effect, reported per node."""
 
 def unexplained(analysis, stats):
-    """Residual structure left after the extension: per non-white signal, dominant frequency and top correlate."""
+    """Per non-white residual after the extension: dominant frequency (Hz) and top correlate."""
     out = []
     for name, sub in analysis.submodels.items():
         after = stats[name]["after"]
@@ -35,7 +34,7 @@ def unexplained(analysis, stats):
 
 
 def nominal_errors(analysis, stats):
-    """What the nominal model (free parameters fitted) gets wrong per checked path: bias, RMS, worst speed region."""
+    """Per checked path, the fitted nominal model's bias, RMS and worst speed region."""
     out = []
     for name, sub in analysis.submodels.items():
         before, after = stats[name]["before"], stats[name]["after"]
@@ -50,8 +49,7 @@ def nominal_errors(analysis, stats):
 
 
 def coverage(analysis):
-    """Per submodel: checked with its signal, inputs, estimated inputs and inputs corrected for their sensor, or not
-    checked with the missing columns."""
+    """Per submodel: checked with its (estimated, sensor-corrected) inputs, or the missing columns."""
     out = {name: {"checked": True, "signal": sub.signal, "inputs": list(sub.inputs),
                   "estimated": {c: how for c, how in analysis.estimated.items() if c in sub.inputs},
                   "corrected": {c: terms for c, terms in analysis.feeds.items() if c in sub.inputs}}
@@ -62,8 +60,7 @@ def coverage(analysis):
 
 
 def build_report(analysis, data):
-    """The JSON-ready report dict: records, validation, nominal errors, effects (ranked), unexplained, coverage,
-    residuals, warnings."""
+    """The JSON-ready report dict."""
     effects = []
     for f in sorted(analysis.findings, key=lambda f: (not f.supported, -f.gain["heldout"]["relative_gain"])):
         effects.append({"name": f.name, "signal": f.signal, "supported": f.supported,
@@ -82,7 +79,7 @@ def build_report(analysis, data):
 
 
 def feedforward_table(report):
-    """Rows of the supported-or-not feedforward bins of the report: (N, p_ref, correction, ci, seconds, note)."""
+    """Feedforward bin rows: (N, p_ref, correction, ci, seconds, note)."""
     for e in report["effects"]:
         if e["name"] == FEEDFORWARD:
             return [(b["N_rpm"], b["p_ref_kPa"], b["correction_pct"], b["ci95_pct"], b["samples_s"], b["note"])
@@ -91,7 +88,7 @@ def feedforward_table(report):
 
 
 def feedforward_path_lines(report):
-    """One line per feedforward check saying how the duty the record needed was found (on or off target)."""
+    """Per feedforward check, how the needed duty was found (on or off target)."""
     out = []
     for e in report["effects"]:
         if e["name"] == FEEDFORWARD and e["evidence"].get("path") == OFF_TARGET:
@@ -104,7 +101,7 @@ def feedforward_path_lines(report):
 
 
 def corrected_calibration(analysis, data):
-    """The ECU's calibration with the supported feedforward corrections added (unsupported nodes unchanged)."""
+    """The ECU's calibration plus the supported feedforward corrections."""
     sub = analysis.submodels.get("feedforward")
     if sub is None:
         raise DataFormatError(f"{data.source}: no feedforward check (missing columns "
@@ -118,7 +115,7 @@ def corrected_calibration(analysis, data):
 
 
 def coverage_lines(report):
-    """One line per path: checked (signal from inputs, estimated inputs) or not (missing columns)."""
+    """Per path: checked (inputs, estimated inputs) or not (missing columns)."""
     out = []
     for name, info in report["coverage"].items():
         if not info["checked"]:
@@ -132,8 +129,7 @@ def coverage_lines(report):
 
 
 def structure_line(m, effects):
-    """One line: a path its structure cannot describe, its empirical fallback (map, lag, explained share) and the
-    effects tested on the fallback, the supported ones with their parameters; or a path whose engine is another."""
+    """A path its structure cannot describe (fallback, its effects) or whose engine is another."""
     if m.get("kind") == "different engine":
         return engine.line(m)
     f = m["fallback"]
@@ -153,7 +149,7 @@ def structure_line(m, effects):
 
 
 def nominal_line(n):
-    """One line: what the nominal model gets wrong on one path (bias, RMS, worst speed band) in the signal's unit."""
+    """The nominal model's error on one path (bias, RMS, worst band) in the signal's unit."""
     if n["rms"] is None:
         return f"{n['path']} ({n['signal']}): no sample to judge it on"
     unit, worst = n["unit"], n["worst_speed_region"]
@@ -163,13 +159,13 @@ def nominal_line(n):
 
 
 def net_gain(heldout):
-    """The held-out gain net of the logged inputs' noise, as text after the raw one ('' without such noise)."""
+    """Held-out gain net of the inputs' noise, as text ('' without)."""
     net = heldout.get("net_of_input_noise")
     return "" if net is None else f" (net {net['relative_gain']:.1%})"
 
 
 def nominal_row(n):
-    """Markdown table row of nominal_errors entry ``n``."""
+    """Markdown row of nominal_errors entry ``n``."""
     unit, worst = n["unit"], n["worst_speed_region"]
     free = ", ".join(f"{k}={v:.4g}" for k, v in n["free_parameters"].items()) or "-"
     if n["rms"] is None:
@@ -180,7 +176,7 @@ def nominal_row(n):
 
 
 def envelope(t_s, y, bins=PLOT_BINS):
-    """(t, y) to plot: the series itself, or for longer ones the minimum and maximum of each of ``bins`` bins."""
+    """(t, y) to plot: the series, or the min and max of ``bins`` bins."""
     if y.size <= 2 * bins:
         return t_s, y
     k = y.size // bins
@@ -190,7 +186,7 @@ def envelope(t_s, y, bins=PLOT_BINS):
 
 
 def write_model(analysis, path):
-    """Write the extended model as a plant model TOML (sections/keys of the plant file) for ``ecuboost sim --model``."""
+    """Write the extended model as a plant model TOML (``--model``)."""
     doc = {}
     for key, value in plant_overrides(analysis.extended).items():
         section, name = key.split(".")
@@ -199,7 +195,7 @@ def write_model(analysis, path):
 
 
 def write_human(analysis, report, directory):
-    """Write report.md with one PNG per submodel (measured vs models, residuals, residual vs input) into ``directory``."""
+    """Write report.md with one PNG per submodel into ``directory``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -214,7 +210,7 @@ def write_human(analysis, report, directory):
 
 
 def summary_lines(report) -> list:
-    """The report's markdown lines from its title to the unexplained residuals (figures in kPa, %, as reported)."""
+    """Markdown lines from the title to the unexplained residuals."""
     lines = [f"# Model discrepancy analysis: {report['source']}", "",
              f"{report['samples']} samples at {report['sample_rate_hz']:.4g} Hz; held-out figures by "
              f"{report['validation']}.", ""]
@@ -250,7 +246,7 @@ def summary_lines(report) -> list:
 
 
 def feedforward_section(table, directory, plt) -> list:
-    """The feedforward corrections' markdown lines (% duty per node) and their plot feedforward.png; none without."""
+    """Markdown of the feedforward corrections (% duty per node) and feedforward.png."""
     if not table:
         return []
     lines = ["", "## Feedforward corrections", "", "![feedforward](feedforward.png)", "",
@@ -273,8 +269,7 @@ def feedforward_section(table, directory, plt) -> list:
 
 
 def plot_submodel(plt, analysis, report, name, sub, path):
-    """Plot one submodel's output, measured against the nominal and extended models, its residuals, and the mean
-    residual over its first input's deciles, to PNG ``path``."""
+    """PNG of one submodel: measured vs nominal and extended, residuals, mean residual per input decile."""
     t = sub.data["t"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 8))
     nominal, extended = sub.predict(analysis.fitted), sub.predict(analysis.extended)

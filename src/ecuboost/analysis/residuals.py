@@ -1,4 +1,4 @@
-"""Residual statistics of one submodel: per region, whiteness (Ljung-Box), spectrum, cross-correlation, direction."""
+"""Residual statistics of one submodel: whiteness (Ljung-Box), spectrum, cross-correlation, direction."""
 
 import numpy as np
 from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
@@ -17,7 +17,7 @@ SPEED_BINS_RPM = (0.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0, 1e9)
 
 
 def ljung_box(x, lags=LJUNG_BOX_LAGS):
-    """Ljung-Box statistic Q and p-value of the series x for autocorrelation up to ``lags``."""
+    """Ljung-Box Q and p-value of x up to ``lags``."""
     x = x - x.mean()
     n = x.size
     denom = np.dot(x, x)
@@ -29,14 +29,14 @@ def ljung_box(x, lags=LJUNG_BOX_LAGS):
 
 
 def decimated(x, fs_hz):
-    """x averaged over consecutive groups of samples down to about DECIMATE_HZ (Hz)."""
+    """x averaged down to about DECIMATE_HZ (Hz)."""
     m = max(1, int(round(fs_hz / DECIMATE_HZ)))
     n = x.size // m * m
     return x[:n].reshape(-1, m).mean(axis=1)
 
 
 def predictable_share(x, order=10):
-    """Share of the variance of x explained by an AR(order) least-squares fit on its own past (0 = white)."""
+    """Variance share of x explained by an AR(order) fit on its past (0 = white)."""
     x = x - x.mean()
     if x.size <= 3 * order:
         return 0.0
@@ -47,7 +47,7 @@ def predictable_share(x, order=10):
 
 
 def whiteness(r, fs_hz):
-    """Ljung-Box test of the residual r (decimated) and its AR-predictable share: {'Q', 'p_value', 'share', 'white'}."""
+    """{'Q', 'p_value', 'share', 'white'} of residual r."""
     x = decimated(r, fs_hz)
     q, p = ljung_box(x)
     share = predictable_share(x)
@@ -55,9 +55,7 @@ def whiteness(r, fs_hz):
 
 
 def welch(x, fs_hz, nperseg):
-    """Welch's power spectral density of x (units^2/Hz, one-sided) over periodic-Hann segments of nperseg samples
-    overlapping by half, each less its mean: (frequencies Hz, densities). scipy.signal.welch's defaults, the
-    segments transformed in one batch."""
+    """Welch PSD of x (units^2/Hz, one-sided; periodic Hann, half overlap, detrended by mean): (Hz, densities)."""
     step = nperseg - nperseg // 2
     segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step]
     window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
@@ -68,22 +66,18 @@ def welch(x, fs_hz, nperseg):
 
 
 def dominant_frequency(r, fs_hz):
-    """Frequency (Hz) of the largest Welch power of residual r, excluding DC."""
+    """Frequency (Hz) of the largest non-DC Welch power of r."""
     f, p = welch(r - r.mean(), fs_hz, int(min(r.size, 8 * fs_hz)))
     return float(f[1:][np.argmax(p[1:])])
 
 
 def cross_correlation(r, x, fs_hz, max_lag_s=1.0):
-    """Largest |normalised cross-correlation| of residual r with input x over lags up to max_lag_s, and its lag (s)."""
+    """Largest |normalised cross-correlation| of r with x up to max_lag_s, and its lag (s)."""
     return cross_correlations(r, {"x": x}, fs_hz, max_lag_s)["x"]
 
 
 def cross_correlations(r, inputs, fs_hz, max_lag_s=1.0):
-    """{name: (corr, lag s)} of residual r with every input {name: series}, one FFT of r shared by all.
-
-    Positive lags: the residual follows the input. Zero-padded to at least the record plus the largest lag, so
-    the circular correlation equals the linear one over the lags looked at.
-    """
+    """{name: (corr, lag s)} of r with every input; positive lag: r follows. Padded so circular equals linear."""
     r = r - r.mean()
     lags = int(max_lag_s * fs_hz)
     n = next_fast_len(r.size + lags + 1, real=True)
@@ -103,7 +97,7 @@ def cross_correlations(r, inputs, fs_hz, max_lag_s=1.0):
 
 
 def centred_spectrum(x, n):
-    """rfft of x less its mean, zero-padded to n, and the sum of squares of x less its mean."""
+    """(rfft of x less its mean padded to n, its sum of squares)."""
     x = x - x.mean()
     return rfft(x, n), float(np.dot(x, x))
 
@@ -114,7 +108,7 @@ BINS = Memo(16)
 
 
 def quantile_bins(x, bins):
-    """(edges, bin of every sample) of ``bins`` quantile bins of x (ties merged)."""
+    """(edges, bin per sample) of ``bins`` quantile bins of x."""
     edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1))) if x.size else x
     if edges.size < 2:
         return edges, None
@@ -122,8 +116,7 @@ def quantile_bins(x, bins):
 
 
 def binned(r, column, mask, bins=10):
-    """Mean residual r (samples of ``mask``) in quantile bins of the input ``column`` over ``mask``: {'x': bin
-    centres, 'mean': means} (empty bins dropped)."""
+    """{'x': centres, 'mean': means} of r in quantile bins of ``column`` over ``mask``."""
     edges, which = BINS.get(lambda: quantile_bins(column[mask], bins), (column, mask), bins)
     if which is None:
         return {"x": [], "mean": []}
@@ -135,7 +128,7 @@ def binned(r, column, mask, bins=10):
 
 
 def summary(sub, model):
-    """Residual statistics of submodel ``sub`` under ``model``: levels over its usable samples, spectra over the record."""
+    """Residual statistics of ``sub`` under ``model``."""
     d = sub.data
     r_full = sub.residual(model)
     mask = sub.usable

@@ -1,5 +1,4 @@
-"""Measured signals through their sensor terms: gain about a reference, bias, first-order lag, exhaust pulsation
-at N/30 Hz (thesis 2.2.1), and the feeding pressures of the solenoid with the terms their own path found taken off."""
+"""Measured signals through their sensor terms: gain, bias, first-order lag, pulsation at N/30 Hz (thesis 2.2.1)."""
 
 import numpy as np
 
@@ -12,22 +11,21 @@ GAIN_REFERENCES = ("p_ic", "p_im")
 
 
 def pulsation_phase(t_s, N_rpm):
-    """Exhaust-valve phase (rad) integrated (trapezoids) from N/30 Hz (4 cylinders, four-stroke, section 2.2.1)."""
+    """Exhaust-valve phase (rad) of N/30 Hz (four cylinders, four-stroke; thesis 2.2.1), trapezoid-integrated."""
     f = pulsation_frequency_Hz(N_rpm)
     steps = 0.5 * (f[1:] + f[:-1]) * np.diff(t_s)
     return 2.0 * np.pi * np.concatenate(([0.0], np.cumsum(steps)))
 
 
 def sensor_lag(t_s, x, tau_s):
-    """First-order lag 1/(tau s + 1) (tau_s in s) of the sampled signal x, FOH-discretised, at rest on x[0]."""
+    """1/(tau s + 1) (tau_s in s) of x, FOH-discretised, at rest on x[0]."""
     if tau_s <= 0.0:
         return x
     return series.first_order_lag(x, float(t_s[1] - t_s[0]), float(tau_s))
 
 
 def centred_mean(x, window):
-    """Mean of x over ``window`` samples centred on each sample (near the ends the whole window, shifted inside), from
-    cumulative sums."""
+    """Centred moving mean of x over ``window`` samples (shifted inside at the ends)."""
     sums = np.concatenate(([0.0], np.cumsum(x)))
     lo = np.maximum(np.arange(x.size) - window // 2, 0)
     hi = np.minimum(lo + window, x.size)
@@ -36,12 +34,12 @@ def centred_mean(x, window):
 
 
 def steady_segments(N_rpm, tol_rpm=20.0):
-    """Segment number of every sample: a new segment starts where speed jumps by more than tol_rpm (rpm)."""
+    """Segment number per sample; speed jumps beyond tol_rpm (rpm) start one."""
     return np.concatenate(([0], np.cumsum(np.abs(np.diff(N_rpm)) > tol_rpm)))
 
 
 def pulsation_term(cols, ab):
-    """Pulsation a*sin(phase) + b*cos(phase) (signal units), a and b per sample (or None: no pulsation)."""
+    """a*sin(phase) + b*cos(phase) (signal units), or None."""
     if ab is None:
         return 0.0
     a, b = ab
@@ -54,7 +52,7 @@ _CRANK = []
 
 
 def crank_sin_cos(t_s, N_rpm):
-    """sin and cos of the exhaust-valve phase over t_s (s) at N_rpm (rpm), kept for the latest pair of arrays."""
+    """sin and cos of the exhaust-valve phase at N_rpm (rpm) over t_s (s), kept for the latest arrays."""
     if not (_CRANK and _CRANK[0] is t_s and _CRANK[1] is N_rpm):
         phase = pulsation_phase(t_s, N_rpm)
         _CRANK[:] = (t_s, N_rpm, np.sin(phase), np.cos(phase))
@@ -62,13 +60,12 @@ def crank_sin_cos(t_s, N_rpm):
 
 
 def gain_reference(signal, cols):
-    """What the gain of ``signal`` scales the rise above: ambient pressure p_amb (kPa) for a boost pressure, else 0."""
+    """What ``signal``'s gain scales the rise above: p_amb (kPa) for boost, else 0."""
     return cols["p_amb"] if signal in GAIN_REFERENCES else 0.0
 
 
 def measured(model, signal, cols, x):
-    """What the sensor of ``signal`` reads for the true series x: gain about its reference, bias, first-order lag,
-    then pulsation."""
+    """What ``signal``'s sensor reads for true x: gain, bias, lag, pulsation."""
     sensor = model.sensor(signal)
     if sensor.gain != 1.0:
         ref = gain_reference(signal, cols)
@@ -78,7 +75,7 @@ def measured(model, signal, cols, x):
 
 
 def unmeasured(model, signal, cols):
-    """The measured ``signal`` with its sensor's pulsation, bias and gain taken off (the lag is not inverted)."""
+    """Measured ``signal`` less pulsation, bias and gain (lag not inverted)."""
     return unsensed(model.sensor(signal), signal, cols)
 
 
@@ -91,9 +88,7 @@ SUPPLIES = Memo(4)
 
 
 def feeding_pressure(model, signal, cols):
-    """The logged feeding pressure ``signal`` (p_ac or p_bc, kPa) with the sensor terms its own path found taken off,
-    the lag too (x = y + lag * dy/dt, the slope of a cubic fitted over one lag); p_ac with its rise above p_amb
-    scaled where the model has a supply_scale."""
+    """Logged p_ac or p_bc (kPa) less its sensor terms, lag too (x = y + tau dy/dt); p_ac scaled by supply_scale."""
     if signal == "p_ac" and model.supply_scale is not None:
         scale = float(model.supply_scale)
         return SUPPLIES.get(lambda: cols["p_amb"] + scale * (cols["p_ac"] - cols["p_amb"]), (cols["p_ac"], cols["p_amb"]),
@@ -103,7 +98,7 @@ def feeding_pressure(model, signal, cols):
         return cols[signal]
 
     def evaluate():
-        """The logged series less the sensor's terms."""
+        """Logged series less the sensor terms."""
         x = unsensed(sensor, signal, cols)
         if sensor.lag_s > 0.0 and x.size >= 5:
             from scipy.signal import savgol_filter  # imported here: scipy.signal takes long to load
@@ -118,7 +113,7 @@ def feeding_pressure(model, signal, cols):
 
 
 def unsensed(sensor, signal, cols):
-    """The measured ``signal`` with the pulsation, bias and gain of ``sensor`` taken off (the lag is not inverted)."""
+    """Measured ``signal`` less ``sensor``'s pulsation, bias and gain (lag not inverted)."""
     x = cols[signal]
     if sensor.pulsation is not None:
         x = x - pulsation_term(cols, sensor.pulsation)

@@ -1,17 +1,7 @@
 """Which samples fit an effect and which judge it: the validation scheme fitted to the record.
 
-- ``held-out records``: records given with ``--heldout`` judge; the training records fit.
-- ``time split``: records of at least TIME_SPLIT_MIN_S: 6 s blocks, two of every three fit, the third judges
-  (not for estimates per operating point, see ``per_operating_point``).
-- ``leave-one-step-out``: shorter records (down to MIN_DURATION_S) whose input steps (p_ref when
-  logged, else the duty) MIN_STEPS to MAX_STEPS times from one hold to another, the holds covering
-  MIN_HOLD_SHARE of the record (a step test): one fold per step,
-  holding out the response from that step to the next step (or the record's end), and one fold of
-  what precedes the first step.
-- ``blocked cross-validation``: other short records: contiguous blocks of at least 1 s dealt
-  round-robin into FOLDS folds.
-In both cross-validations each fold is judged by the model fitted on the others, the held-out figures
-pool the folds, and the reported estimate is fitted on the whole record.
+Held-out records; else a 6 s time split for long records; else leave-one-step-out for a step test; else
+blocked folds. Folds are judged by the model fitted on the others; the estimate uses the whole record.
 """
 
 from dataclasses import dataclass
@@ -37,14 +27,14 @@ MIN_HOLD_S = 0.4
 """Shortest hold (s): a step goes from one hold to the next, with at most one sample between."""
 MIN_STEPS = 3
 MAX_STEPS = 12
-"""Records with this many steps are validated leave-one-step-out (outside: blocked cross-validation) ..."""
+"""Records with MIN_STEPS..MAX_STEPS steps are validated leave-one-step-out (else blocked folds) ..."""
 MIN_HOLD_SHARE = 0.8
 """... when holds cover at least this share of them (a step test, not ramps with an incidental step)."""
 
 
 @dataclass(frozen=True, eq=False)
 class Scheme:
-    """Validation scheme: its name and detail, the fitting mask, and the (train, held-out) masks of its folds."""
+    """Validation scheme: name, detail, fitting mask, (train, held-out) masks of its folds."""
 
     name: str
     detail: str
@@ -55,7 +45,7 @@ class Scheme:
 
     @property
     def heldout(self) -> np.ndarray:
-        """Every sample some fold holds out."""
+        """Samples some fold holds out."""
         return np.logical_or.reduce([h for _, h in self.folds])
 
     def describe(self) -> str:
@@ -64,7 +54,7 @@ class Scheme:
 
 
 def time_split(t_s, valid) -> Scheme:
-    """Time split over t_s (s): SPLIT_BLOCK_S blocks, two of every three train, the third is held out."""
+    """SPLIT_BLOCK_S blocks over t_s (s): two of three train, the third is held out."""
     block = np.floor((t_s - t_s[0]) / SPLIT_BLOCK_S).astype(np.int64)
     heldout = (block % 3) == 2
     train = valid & ~heldout
@@ -73,14 +63,12 @@ def time_split(t_s, valid) -> Scheme:
 
 
 def per_operating_point(scheme, data) -> Scheme:
-    """``scheme`` for estimates made per operating point (a feedforward node): blocked cross-validation in place of the
-    time split, whose held-out block holds the speeds a pull passes then and its training blocks never saw; other
-    schemes as they are."""
+    """``scheme`` for per-node estimates: blocked folds instead of the time split (its held-out speeds go unseen)."""
     return blocked_folds(data["t"], data.valid) if scheme.name == TIME_SPLIT else scheme
 
 
 def blocked_folds(t_s, valid) -> Scheme:
-    """Blocked cross-validation over t_s (s): contiguous blocks dealt round-robin into FOLDS folds."""
+    """Contiguous blocks over t_s (s) dealt round-robin into FOLDS folds."""
     duration = float(t_s[-1] - t_s[0])
     block_s = max(FOLD_BLOCK_S, duration / (3 * FOLDS))
     block = np.minimum(np.floor((t_s - t_s[0]) / block_s).astype(np.int64), int(duration // block_s) - 1)
@@ -90,7 +78,7 @@ def blocked_folds(t_s, valid) -> Scheme:
 
 
 def holds(t_s, u, width, min_hold_s=MIN_HOLD_S):
-    """(start, stop) sample ranges where u stays within ``width`` of its first value for at least min_hold_s (s)."""
+    """(start, stop) ranges where u stays within ``width`` for min_hold_s (s)."""
     out, start = [], 0
     for i in range(1, u.size + 1):
         if i == u.size or abs(u[i] - u[start]) > width:
@@ -101,16 +89,14 @@ def holds(t_s, u, width, min_hold_s=MIN_HOLD_S):
 
 
 def steps(t_s, u, jump, width, min_hold_s=MIN_HOLD_S):
-    """Sample indices where u steps by at least ``jump`` from one hold (``width``) to the next: the first sample
-    after the earlier hold (at most one sample lies between the holds)."""
+    """First sample after each hold where u steps by ``jump`` to the next hold."""
     found = holds(t_s, u, width, min_hold_s)
     return [b0 for (a0, b0), (a1, b1) in zip(found[:-1], found[1:])
             if a1 - b0 <= 1 and abs(float(np.median(u[a1:b1])) - float(np.median(u[a0:b0]))) >= jump]
 
 
 def record_steps(data):
-    """(input name, step sample indices within each record, share of samples in holds) of the first STEP_INPUTS
-    column ``data`` has, or None."""
+    """(input, step indices per record, hold share) of the first STEP_INPUTS column logged, or None."""
     for name, jump, width in STEP_INPUTS:
         if name in data:
             t, u = data["t"], data[name]
@@ -124,8 +110,7 @@ def record_steps(data):
 
 
 def leave_one_step_out(data, name, at, valid) -> Scheme:
-    """One fold per step at the sample indices ``at`` (the samples up to the next step or record end), and one per
-    record's stretch before its first step."""
+    """One fold per step (up to the next step) and one per record's start before its first step."""
     t = data["t"]
     bounds = sorted(set(at) | {p.start for p in data.records()} | {p.stop for p in data.records()})
     folds = []
@@ -139,14 +124,13 @@ def leave_one_step_out(data, name, at, valid) -> Scheme:
 
 
 def heldout_records(train, heldout) -> Scheme:
-    """Records given as held-out judge the model fitted on the training records."""
+    """Held-out records judge the model fitted on the training ones."""
     return Scheme("held-out records", "fitted on the training records, judged on the held-out ones", train,
                   ((train, heldout),), False)
 
 
 def choose(data) -> Scheme:
-    """The scheme fitted to ``data``: held-out records if any, else the time split if long enough, else
-    leave-one-step-out if the input steps, else blocked folds."""
+    """The scheme for ``data`` (see the module docstring)."""
     t, valid = data["t"], data.valid
     heldout = data.heldout_mask()
     duration = float(np.sum(~heldout)) / data.fs_hz
