@@ -1,6 +1,6 @@
 """The plant peer over CAN as a real-time experiment rig (``ecuboost tune --plant bus``).
 
-Sends wg_dc and N_req / throttle_req, keeps the newest valid p_ic; start ``ecuboost plant`` first.
+Sends wg_dc, N_req and throttle_req; keeps the newest valid p_ic.
 """
 
 import time

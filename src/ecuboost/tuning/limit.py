@@ -1,6 +1,6 @@
 """The physical limit of an up step: duty u_hi until p_ic reaches the new reference, then the feedforward.
 
-No controller spools faster (thesis 4.2.1); the report gives every up-step rise time as a ratio to it.
+No controller spools faster (thesis 4.2.1): rise times are reported as ratios to it.
 """
 
 from dataclasses import dataclass

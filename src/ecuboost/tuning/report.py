@@ -62,7 +62,7 @@ def _verification_table(outcome):
 
 
 def _lambda_section(outcome, study, speeds):
-    """The λ study."""
+    """Markdown of the λ study: overshoot (kPa) per speed and λ, the choice."""
     by_lambda = dict(zip(study.candidates, study.rows))
     rows = [[lam] + [_pair(rows, r.N_rpm) for r in outcome.speeds] + [rules.worst(rows)]
             for lam, rows in sorted(by_lambda.items())]
@@ -92,7 +92,7 @@ def _schedule_name(c):
 
 
 def _schedule_section(outcome, sc, speeds):
-    """The Kp-schedule study."""
+    """Markdown of the Kp-schedule study: effects, rise ratios to the limit, per-speed figures."""
     effect_rows = [[c["e1"], c["e2"], c["kp_beta"], c.get("kp_beta_neg", c["kp_beta"]), 100 * e.up_rise_gain,
                     None if e.rise_gain is None else 100 * e.rise_gain, e.overshoot_cost_kPa,
                     e.excess_change_kPa, e.oscillating, e.unsettled]
@@ -128,7 +128,7 @@ def _schedule_section(outcome, sc, speeds):
 
 
 def _limit_section(outcome, study):
-    """The physical limit and the final rise time's ratio to it."""
+    """Markdown of the physical limit and the final rise time's ratio to it."""
     limit = study.rows[0]
     ratios = limit_mod.rise_ratios(limit, outcome.nominal)
     rows = [[f"{row.N_rpm:.0f}", f"{row.r0_kPa:g} → {row.r1_kPa:g}", row.u_hi_s, row.u_ff_pct,
@@ -145,7 +145,7 @@ def _limit_section(outcome, study):
 
 
 def _band_section(outcome, b):
-    """The integrator-band study."""
+    """Markdown of the integrator-band study: effects, overshoot (kPa) and rise (s) per speed."""
     effect_rows = [[band, 100 * e.up_rise_gain, 100 * e.rise_gain, e.worst_kPa,
                     "yes" if e.meets_target else "no", e.excess_kPa, e.iae_kPa_s, e.oscillating,
                     e.unsettled] for band, e in zip(b.candidates, b.effects)]
@@ -168,7 +168,7 @@ def _band_section(outcome, b):
 
 
 def _ff_section(outcome, study, speeds):
-    """The feedforward-error study (first up steps)."""
+    """Markdown of the feedforward-error study (first up steps): tables and degradation limits."""
     rows, errors = study.all_rows(), sorted(study.candidates)
     speeds_rpm = [r.N_rpm for r in outcome.speeds]
     exact = rows.select(ff_error=0.0, repetition=1, direction="up")
@@ -198,7 +198,7 @@ def _ff_section(outcome, study, speeds):
 
 
 def _speed_band_section(outcome, study):
-    """The per-speed band study."""
+    """Markdown of the per-speed band study at the speeds that missed the target."""
     rows = []
     for k, (c, effect) in enumerate(zip(study.candidates, study.effects)):
         for N, e in (effect or {}).items():
@@ -220,7 +220,7 @@ def _speed_band_section(outcome, study):
 
 
 def _variation_section(outcome, speeds):
-    """The plant-variation study."""
+    """Markdown of the plant-variation study: overshoot (kPa) per speed and plant."""
     rows = [[name] + [_pair(outcome.final, r.N_rpm, mark_oscillation=True, plant=name) for r in outcome.speeds]
             for name in verify.PLANTS]
     return ["## Plant variations", "",
@@ -229,7 +229,7 @@ def _variation_section(outcome, speeds):
 
 
 def _study_sections(outcome):
-    """Sections of the studies run."""
+    """Markdown sections of the studies that ran."""
     s, out = outcome.studies, []
     speeds = [f"{r.N_rpm:.0f}" for r in outcome.speeds]
     if "lambda" in s:

@@ -1,6 +1,6 @@
 """The tune studies' rules: targets, a candidate's effect against a baseline, and which candidate to adopt.
 
-Rows (:class:`ecuboost.tuning.study.Rows`) are compared by key: plant, speed, direction, repetition.
+Rows are compared by key (:class:`ecuboost.tuning.study.Key`).
 """
 
 from dataclasses import dataclass, fields, replace

@@ -1,7 +1,7 @@
 """The standing-error study: reachable levels with the whole feedforward map off by ±20 %, repeated.
 
-A :class:`LevelCase` alternates the reference between two levels (standing error: mean |e| over TAIL_S);
-a :class:`PullCase` holds it while the speed ramps (the largest |e| after first reaching it).
+:class:`LevelCase`: the reference alternates between two levels (standing error: mean |e| over TAIL_S);
+:class:`PullCase`: it holds while the speed ramps (largest |e| once reached).
 """
 
 from dataclasses import asdict, dataclass

@@ -52,9 +52,7 @@ def adaptation_text(adaptation, short=False) -> str:
 
 @dataclass(frozen=True)
 class Settings:
-    """The studies' choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa} or None),
-    adaptation and [integral] tables (None: off, the band's integrator).
-    """
+    """The studies' choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa}), tables or None."""
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
