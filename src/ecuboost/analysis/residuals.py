@@ -8,9 +8,9 @@ from ecuboost.analysis.memo import Memo
 
 LJUNG_BOX_LAGS = 20
 WHITE_P = 0.01
-"""Ljung-Box p-value below which residuals may be called non-white ..."""
+"""Ljung-Box p-value below which residuals may be non-white (with MIN_SHARE of their variance predictable)."""
 MIN_SHARE = 0.1
-"""... if also at least this share of their variance is predictable from their own past (AR fit)."""
+"""Least variance share predictable from the residuals' own past (AR fit) for them to be non-white."""
 DECIMATE_HZ = 20.0
 """Residuals are averaged down to about this rate before the whiteness test (sensor noise is white)."""
 SPEED_BINS_RPM = (0.0, 2500.0, 3000.0, 3500.0, 4000.0, 4500.0, 1e9)

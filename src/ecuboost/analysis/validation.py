@@ -27,9 +27,9 @@ MIN_HOLD_S = 0.4
 """Shortest hold (s): a step goes from one hold to the next, with at most one sample between."""
 MIN_STEPS = 3
 MAX_STEPS = 12
-"""Records with MIN_STEPS..MAX_STEPS steps are validated leave-one-step-out (else blocked folds) ..."""
+"""Most steps of a record validated leave-one-step-out (at least MIN_STEPS; else blocked folds)."""
 MIN_HOLD_SHARE = 0.8
-"""... when holds cover at least this share of them (a step test, not ramps with an incidental step)."""
+"""Least share of a record in holds for leave-one-step-out: a step test, not ramps with an incidental step."""
 
 
 @dataclass(frozen=True, eq=False)
