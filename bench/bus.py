@@ -40,7 +40,7 @@ from ecuboost.hil.rtsched import realtime_thread
 from ecuboost.hil.signals import bus_map
 from ecuboost.hil.timing import TickStats, latency_summary, missed_slots
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
-from ecuboost.plant import load_plant_parameters
+from ecuboost.plant import Conditions, load_plant_parameters
 
 P_REF_KPA = 160.0
 N_RPM = 3500.0
@@ -141,8 +141,8 @@ def closed_loop(interface, channel, Ts, seconds, flood=None) -> tuple:
     signal_map = bus_map()
     cal = load_calibration().updated({"Ts": Ts})
     duty = start_duty(cal, {"p_ref": P_REF_KPA, "N": N_RPM})
-    model = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 3.0, N_RPM, 100.0, duty)
-    plant = PlantPeer(_link(interface, channel), signal_map, model, 101.3, 298.0, N_rpm=N_RPM, throttle_pct=100.0,
+    model = settled_plant(load_plant_parameters(), Conditions(warmup_s=3.0), N_RPM, 100.0, duty)
+    plant = PlantPeer(_link(interface, channel), signal_map, model, N_rpm=N_RPM, throttle_pct=100.0,
                       duty_pct=duty)
     ecu = EcuPeer(_link(interface, channel), signal_map, cal, request_timeout_cycles=1e9,
                   xcp_ids=(MASTER_ID, SLAVE_ID) if flood else None)

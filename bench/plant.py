@@ -20,7 +20,7 @@ from ecuboost.calibration import load_calibration
 from ecuboost.controller import Controller, pack
 from ecuboost.controller import new_outputs as new_ctrl_outputs
 from ecuboost.controller import new_state as new_ctrl_state
-from ecuboost.plant import Plant, load_plant_parameters
+from ecuboost.plant import Conditions, Plant, load_plant_parameters
 from ecuboost.sim import Schedule, simulate_open_loop
 from ecuboost.numeric import actuator_pressure
 from ecuboost.numeric.actuator import position_from_pressure
@@ -154,7 +154,7 @@ def main():
                     np.array([[3000.0, 100.0, 30.0, np.nan], [4000.0, 100.0, 50.0, np.nan],
                               [2500.0, 100.0, 10.0, np.nan], [5000.0, 100.0, 80.0, np.nan]]), np.array([0, 1, 1, 1.0]))
     start = time.process_time()
-    cols = simulate_open_loop(params, hour, hour_s, sample_rate_Hz=80.0, warmup_s=5.0)
+    cols = simulate_open_loop(params, hour, hour_s, sample_rate_Hz=80.0, conditions=Conditions(warmup_s=5.0))
     cpu_hour = time.process_time() - start
     py = Plant(params)
     start = time.process_time()

@@ -112,7 +112,8 @@ def record(seed, kind="pull", duration_s=None, fs_hz=None, noise_kPa=None, engin
     span_s = duration_s + 1.0
     if kind == "pull":
         cal = load_calibration().updated({"feedforward_adaptation": {"enabled": False}}, "static map")
-        cols = simulate_closed_loop(plant, cal, pull_schedule(rng, span_s), span_s, ROW_HZ, seed=-1)
+        cols = simulate_closed_loop(plant, cal, pull_schedule(rng, span_s), span_s, sample_rate_Hz=ROW_HZ, seed=-1)
     else:
-        cols = simulate_open_loop(plant, step_schedule(rng, span_s, speeds_rpm), span_s, ROW_HZ, seed=-1)
+        cols = simulate_open_loop(plant, step_schedule(rng, span_s, speeds_rpm), span_s, sample_rate_Hz=ROW_HZ,
+                                  seed=-1)
     return ecu_log(cols, rng, fs_hz, noise_kPa, columns=columns), z, noise_kPa

@@ -15,6 +15,7 @@ from ecuboost.analysis.effects import EFFECTS, load_catalogue
 from ecuboost.analysis.model import nominal_model
 from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
+from ecuboost.plant.conditions import Conditions
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_closed_loop, simulate_open_loop
 
@@ -174,8 +175,8 @@ def generate_plant(seed, effects=None, n_effects=None, duration_s=120.0, fs_hz=N
     params = load_plant_parameters().with_overrides(plant_overrides(effects), "hidden effects")
     noise = {"p_ic": rng.uniform(0.2, 0.6), "p_wg": rng.uniform(0.3, 1.0), "wg_pos": rng.uniform(0.3, 1.0),
              "p_ac": 0.2, "p_bc": 0.2}
-    cols = simulate_open_loop(params, plant_schedule(rng, duration_s), duration_s, fs_hz,
-                              p_amb_kPa=rng.uniform(95.0, 102.0), T_amb_K=rng.uniform(280.0, 305.0), noise=noise,
+    cols = simulate_open_loop(params, plant_schedule(rng, duration_s), duration_s, sample_rate_Hz=fs_hz,
+                              conditions=Conditions(rng.uniform(95.0, 102.0), rng.uniform(280.0, 305.0)), noise=noise,
                               seed=int(rng.integers(0, 2**31 - 1)))
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ac", "p_bc", "p_wg", "wg_pos", "m_air")
     return {name: cols[name] for name in keep}, effects
@@ -189,7 +190,7 @@ MARGIN_KPA = 4.0
 
 def steady_boost(params, N_rpm, duty_pct, settle_s=8.0):
     """Steady p_ic (kPa) of the plant held at full throttle, speed N_rpm and duty duty_pct (%)."""
-    cols = simulate_open_loop(params, Schedule.constant(N_rpm, 100.0, duty_pct), settle_s, 20.0)
+    cols = simulate_open_loop(params, Schedule.constant(N_rpm, 100.0, duty_pct), settle_s, sample_rate_Hz=20.0)
     return float(np.mean(cols["p_ic"][-20:]))
 
 
@@ -259,7 +260,7 @@ def generate_closed_loop(seed, effects=None, duration_s=180.0, fs_hz=None):
             t += rng.uniform(10.0, 15.0)
     schedule = Schedule(np.array(knots), np.array(rows), np.zeros(len(knots)))
     noise = {"p_ic": rng.uniform(0.2, 0.5), "p_wg": 0.5, "wg_pos": 0.5, "p_ac": 0.2, "p_bc": 0.2}
-    cols = simulate_closed_loop(params, cal, schedule, duration_s, fs_hz, noise=noise,
+    cols = simulate_closed_loop(params, cal, schedule, duration_s, sample_rate_Hz=fs_hz, noise=noise,
                                 seed=int(rng.integers(0, 2**31 - 1)))
     keep = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic", "p_ref", "p_ac", "p_bc", "p_wg", "wg_pos",
             "u_ff", "P", "I", "D")
@@ -322,7 +323,7 @@ def generate_pull(seed, effects=None, duration_s=None, fs_hz=None, columns=ECU_C
     if noise_kPa is not None:
         noise["p_ic"] = noise_kPa
     noise_seed = int(rng.integers(0, 2**31 - 1))
-    cols = simulate_closed_loop(params, cal, schedule, span_s, 100.0, noise=noise, seed=noise_seed)
+    cols = simulate_closed_loop(params, cal, schedule, span_s, sample_rate_Hz=100.0, noise=noise, seed=noise_seed)
     sampled = jittered({name: cols[name] for name in columns}, rng, fs_hz)
     if "feedforward_error" in effects:
         hidden = effects["feedforward_error"]["correction_pct"]
@@ -420,8 +421,9 @@ def generate_signals(seed, n_effects=None, duration_s=None, fs_hz=None, sparse=F
         effects = {name: dict(parameters, sensor=signal)}
     noise = {s: float(rng.uniform(*r)) for s, r in SIGNAL_NOISE.items()}
     span_s = duration_s + (1.0 if sparse else 0.0)
-    cols = simulate_open_loop(load_plant_parameters(), plant_schedule(rng, span_s), span_s, 100.0 if sparse else fs_hz,
-                              p_amb_kPa=rng.uniform(95.0, 102.0), T_amb_K=rng.uniform(280.0, 305.0),
+    cols = simulate_open_loop(load_plant_parameters(), plant_schedule(rng, span_s), span_s,
+                              sample_rate_Hz=100.0 if sparse else fs_hz,
+                              conditions=Conditions(rng.uniform(95.0, 102.0), rng.uniform(280.0, 305.0)),
                               noise={"p_ac": 0.2, "p_bc": 0.2}, seed=int(rng.integers(0, 2**31 - 1)))
     for name, parameters in effects.items():
         cols[parameters["sensor"]] = sensed(name, parameters, cols, cols[parameters["sensor"]])

@@ -22,7 +22,7 @@ def wastegate_steps(seed, overrides=None):
     N, throttle = float(rng.uniform(2500.0, 3500.0)), float(rng.uniform(40.0, 70.0))
     duties = rng.choice([10.0, 30.0, 50.0, 70.0, 90.0], 8)
     values = np.array([[N, throttle, d, np.nan] for d in duties])
-    cols = simulate_open_loop(params, Schedule(np.arange(8.0), values, np.zeros(8)), 8.5, 50.0,
+    cols = simulate_open_loop(params, Schedule(np.arange(8.0), values, np.zeros(8)), 8.5, sample_rate_Hz=50.0,
                               noise={"wg_pos": 0.5}, seed=seed)
     return {name: cols[name] for name in COLUMNS}
 

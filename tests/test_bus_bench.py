@@ -146,20 +146,21 @@ def test_bench_refuses_udp_multicast(tmp_path):
     assert result.returncode == 2 and "udp_multicast" in result.stderr
 
 
-def test_peer_processes_get_arguments_their_commands_accept(tmp_path):
-    import argparse
-
+def test_peer_processes_run_the_hil_entry_point_with_specs_it_reads_back(tmp_path):
     from ecuboost.hil.bench import _peer_command
-    from ecuboost.cli import ecu, plant
+    from ecuboost.hil.peerspec import BusEnd, from_json
 
     cal = tmp_path / "cal.toml"
     cal.write_text(default_calibration_path().read_text())
     setup = load_bench_setup(scenario_path("bench_short"), cal_path=str(cal), model_path="model.toml")
-    for name, module in (("plant", plant), ("ecu", ecu)):
-        argv = _peer_command(name, setup, load_calibration(setup.cal_path), "socketcan", "vcan0", "stats.json")
-        assert argv[1:4] == ["-m", "ecuboost", name]
-        parser = argparse.ArgumentParser()
-        module.add_arguments(parser)
-        args = parser.parse_args(argv[4:])
-        assert (args.interface, args.channel, args.stats) == ("socketcan", "vcan0", "stats.json")
-    assert args.cal == str(cal)
+    bus = BusEnd("socketcan", "vcan0", stats_path="stats.json")
+    specs = {}
+    for name in ("plant", "ecu"):
+        argv = _peer_command(name, setup, load_calibration(setup.cal_path), bus)
+        assert argv[1:4] == ["-m", "ecuboost.hil.peerprocess", name] and len(argv) == 5
+        specs[name] = from_json(name, argv[4])
+        assert specs[name].bus == bus
+    assert specs["ecu"].cal_path == str(cal)
+    plant = specs["plant"]
+    assert (plant.conditions, plant.model_path, plant.scenario_path) == (setup.conditions, "model.toml", None)
+    assert (plant.N_rpm, plant.throttle_pct) == (setup.profile(0.0)["N"], setup.profile(0.0)["throttle"])

@@ -133,17 +133,19 @@ def test_without_adaptation_or_controller_the_options_are_refused(tmp_path, caps
 
 def test_the_process_bench_hands_the_table_to_its_ecu_and_starts_the_plant_at_the_learned_duty(tmp_path, adapting):
     from ecuboost.hil.bench import _peer_command, start_duty
+    from ecuboost.hil.peerspec import BusEnd, from_json
     from ecuboost.hil.scenario import load_bench_setup
 
     cal_path, cal = adapting
     setup = load_bench_setup(str(SCENARIOS / "bench_short.toml"), str(cal_path))
     table = zero_table(cal) + 1.25
     nvm = write_learned(tmp_path / "ecu_learned.toml", cal, table)
-    ecu = _peer_command("ecu", setup, cal, "socketcan", "vcan0", tmp_path / "s.json", learned_path=nvm)
-    assert ecu[ecu.index("--learned") + 1] == str(nvm)
-    plant = _peer_command("plant", setup, cal, "socketcan", "vcan0", tmp_path / "s.json", learned_path=nvm)
+    bus = BusEnd("socketcan", "vcan0", stats_path=str(tmp_path / "s.json"))
+    ecu = from_json("ecu", _peer_command("ecu", setup, cal, bus, learned_path=nvm)[-1])
+    assert ecu.learned_path == str(nvm)
+    plant = from_json("plant", _peer_command("plant", setup, cal, bus, learned_path=nvm)[-1])
     start = setup.profile(0.0)
-    assert float(plant[plant.index("--duty") + 1]) == pytest.approx(start_duty(cal, start) + 1.25, rel=1e-12)
+    assert plant.duty_pct == pytest.approx(start_duty(cal, start) + 1.25, rel=1e-12)
 
 
 def test_a_bad_adaptation_key_in_the_calibration_is_one_line(tmp_path, capsys):

@@ -17,7 +17,7 @@ from ecuboost.hil.scenario import load_bench_setup, scenario_path
 from ecuboost.hil.signals import bus_map
 from ecuboost.calibration import load_calibration
 from ecuboost.measured import read_measured
-from ecuboost.plant import load_plant_parameters
+from ecuboost.plant import Conditions, load_plant_parameters
 
 DATA = Path(__file__).parent / "data" / "foreign"
 DBC = DATA / "student_ecu.dbc"
@@ -98,8 +98,8 @@ def test_foreign_run_is_decoded_with_converted_units(runs):
 def test_frames_of_the_ecu_that_the_map_does_not_name_are_ignored_and_counted():
     signal_map = bus_map(DBC, SIGNALS)
     channel = new_virtual_channel()
-    model = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 0.01, 3000.0, 100.0, 20.0)
-    plant = PlantPeer(virtual_link(channel), signal_map, model, 101.3, 298.0, sim_clock=True)
+    model = settled_plant(load_plant_parameters(), Conditions(warmup_s=0.01), 3000.0, 100.0, 20.0)
+    plant = PlantPeer(virtual_link(channel), signal_map, model, sim_clock=True)
     heartbeat = signal_map.db.get_message_by_name("EcuHeartbeat")
     plant.on_frame(can.Message(arbitration_id=heartbeat.frame_id, is_extended_id=False,
                                data=heartbeat.encode({"Beat": 7})), 0.0)

@@ -28,7 +28,7 @@ from ecuboost.hil.lockstep import new_virtual_channel
 from ecuboost.hil.plant import PlantPeer, settled_plant
 from ecuboost.hil.realtime import StopFlag, run_realtime
 from ecuboost.hil.signals import bus_map
-from ecuboost.plant import load_plant_parameters
+from ecuboost.plant import Conditions, load_plant_parameters
 
 MASTER, SLAVE = 0x700, 0x701
 POINT = {"p_ref": 150.0, "N": 3500.0, "throttle": 100.0}
@@ -76,8 +76,8 @@ def bench(cal_path):
     channel = new_virtual_channel()
     signal_map, cal = bus_map(), load_calibration(cal_path)
     duty = start_duty(cal, POINT)
-    model = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 3.0, POINT["N"], 100.0, duty)
-    plant = PlantPeer(_link(channel), signal_map, model, 101.3, 298.0, N_rpm=POINT["N"], duty_pct=duty)
+    model = settled_plant(load_plant_parameters(), Conditions(warmup_s=3.0), POINT["N"], 100.0, duty)
+    plant = PlantPeer(_link(channel), signal_map, model, N_rpm=POINT["N"], duty_pct=duty)
     driver = DriverPeer(_link(channel), signal_map, lambda t: POINT)
     ecu = EcuPeer(_link(channel), signal_map, cal, xcp_ids=(MASTER, SLAVE))
     stop = StopFlag()

@@ -9,7 +9,7 @@ from scipy.optimize import least_squares
 
 from ecuboost.errors import ScenarioError
 from ecuboost.plant import OUTPUT_NAMES, Plant, load_plant_parameters
-from ecuboost.sim import Schedule, simulate_open_loop
+from ecuboost.sim import Conditions, Schedule, simulate_open_loop
 
 P = load_plant_parameters()
 TABLE_N = [2000, 2500, 3000, 3500, 4000, 4500, 5000]
@@ -27,7 +27,8 @@ def settled(duty, N, params=P, throttle=100.0, seconds=12.0):
 def duty_step(N, u0, u1, params=P, dt_s=0.001, after_s=5.0):
     """Time (s, from the step) and p_ic (kPa) of a duty step u0 -> u1 (%) at N (rpm), full throttle."""
     sch = Schedule(np.array([0.0, 1.0]), np.array([[N, 100.0, u0, np.nan], [N, 100.0, u1, np.nan]]), np.zeros(2))
-    cols = simulate_open_loop(params, sch, 1.0 + after_s, sample_rate_Hz=200.0, dt_s=dt_s, warmup_s=15.0)
+    cols = simulate_open_loop(params, sch, 1.0 + after_s, sample_rate_Hz=200.0,
+                              conditions=Conditions(dt_s=dt_s, warmup_s=15.0))
     keep = cols["t"] >= 1.0
     return cols["t"][keep] - 1.0, cols["p_ic"][keep]
 
@@ -165,7 +166,7 @@ def test_recorded_actuator_pressure_follows_the_duty_by_exactly_the_delay(step_s
     sch = Schedule(np.array([0.0, step_s]), np.array([[3000.0, 100.0, 20.0, np.nan], [3000.0, 100.0, 80.0, np.nan]]),
                    np.zeros(2))
     for delay in (0.1, 0.1234):
-        cols = simulate_open_loop(P.with_overrides({"actuator.delay_s": delay}), sch, 1.0, rate_Hz)
+        cols = simulate_open_loop(P.with_overrides({"actuator.delay_s": delay}), sch, 1.0, sample_rate_Hz=rate_Hz)
         t = cols["t"]
         first_row = lambda at: t[np.flatnonzero(t >= at - 1e-9)[0]]  # noqa: E731
         assert t[np.flatnonzero(cols["wg_dc"] > 50.0)[0]] == pytest.approx(first_row(applied_s))

@@ -5,7 +5,7 @@ import pytest
 
 from ecuboost.plant import load_plant_parameters
 
-from ecuboost.sim import Schedule, simulate_open_loop
+from ecuboost.sim import Conditions, Schedule, simulate_open_loop
 
 from ecuboost.numeric import apparent_frequency_Hz, lowpass, pulsation_frequency_Hz
 
@@ -28,7 +28,8 @@ def dominant_frequency(x, fs):
 @pytest.mark.parametrize("N, fs, expected", [(2500.0, 80.0, 10.0 / 3.0), (3000.0, 80.0, 20.0), (2500.0, 100.0, 16.667)])
 def test_sampled_simulation_shows_the_aliased_pulsation(N, fs, expected):
     params = load_plant_parameters().with_overrides({"sensor.pulsation_kPa": 2.0})
-    cols = simulate_open_loop(params, Schedule.constant(N, 100.0, 40.0), 12.0, sample_rate_Hz=fs, warmup_s=10.0)
+    cols = simulate_open_loop(params, Schedule.constant(N, 100.0, 40.0), 12.0, sample_rate_Hz=fs,
+                              conditions=Conditions(warmup_s=10.0))
     assert dominant_frequency(cols["p_ic"], fs) == pytest.approx(expected, abs=0.1)
     tone = cols["p_ic"] - cols["p_ic_smooth"]
     assert np.sqrt(2.0 * np.mean(tone**2)) == pytest.approx(2.0, abs=0.05)

@@ -304,11 +304,8 @@ def test_the_ecu_peer_under_a_hostile_xcp_master_sends_its_duty_every_tick(tmp_p
     start = setup.profile(0.0)
     duty = start_duty(cal, start)
     channel = new_virtual_channel()
-    c = setup.conditions
-    model = settled_plant(setup.plant_parameters(), c.p_amb_kPa, c.T_amb_K, c.dt_s, c.warmup_s,
-                          start["N"], start["throttle"], duty)
-    plant = PlantPeer(virtual_link(channel), signal_map, model, c.p_amb_kPa, c.T_amb_K,
-                      operating_point=setup.profile, N_rpm=start["N"], throttle_pct=start["throttle"],
+    model = settled_plant(setup.plant_parameters(), setup.conditions, start["N"], start["throttle"], duty)
+    plant = PlantPeer(virtual_link(channel), signal_map, model, operating_point=setup.profile, N_rpm=start["N"], throttle_pct=start["throttle"],
                       duty_pct=duty, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=(0x700, 0x701))

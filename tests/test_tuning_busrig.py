@@ -8,10 +8,11 @@ import pytest
 from ecuboost.hil.lockstep import new_virtual_channel
 from ecuboost.hil.plant import settled_plant
 from ecuboost.hil.realtime import StopFlag
+from ecuboost.hil.peerspec import BusEnd
 from ecuboost.hil.serve import serve_plant
 from ecuboost.hil.signals import bus_map
 from ecuboost.errors import BusError
-from ecuboost.plant import load_plant_parameters
+from ecuboost.plant import Conditions, load_plant_parameters
 from ecuboost.tuning.busrig import BusRig
 
 
@@ -19,9 +20,9 @@ from ecuboost.tuning.busrig import BusRig
 def plant_peer():
     """A plant peer serving a fresh virtual channel from a thread; yields the channel name."""
     channel = new_virtual_channel()
-    plant = settled_plant(load_plant_parameters(), 101.3, 298.0, 0.001, 3.0, 4000.0, 100.0, 30.0)
+    plant = settled_plant(load_plant_parameters(), Conditions(warmup_s=3.0), 4000.0, 100.0, 30.0)
     stop = StopFlag()
-    thread = threading.Thread(target=serve_plant, args=(plant, bus_map(), 101.3, 298.0, "virtual", channel),
+    thread = threading.Thread(target=serve_plant, args=(plant, bus_map(), BusEnd("virtual", channel)),
                               kwargs={"N_rpm": 4000.0, "duty_pct": 30.0, "stop": stop}, daemon=True)
     thread.start()
     yield channel

@@ -12,6 +12,7 @@ The loop run on the map shifted at every node gives that response to a map error
 
 import numpy as np
 
+from ecuboost.plant.conditions import Conditions
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_closed_loop
 
@@ -34,7 +35,7 @@ def node_duty(plant, calibration, N_rpm, p_ref_kPa, throttle_pct, p_amb_kPa, T_a
     """Duty (%) the model's closed loop settles at held at N_rpm, throttle_pct and p_ref_kPa, and whether it holds
     p_ref there; where it cannot, the duty limit boost stays on the wrong side of (u_hi below p_ref, u_lo above)."""
     cols = simulate_closed_loop(plant, calibration, Schedule.constant(N_rpm, throttle_pct, np.nan, p_ref_kPa),
-                                SETTLE_S, RATE_HZ, p_amb_kPa, T_amb_K)
+                                SETTLE_S, sample_rate_Hz=RATE_HZ, conditions=Conditions(p_amb_kPa, T_amb_K))
     last = cols["t"] >= cols["t"][-1] - READ_S
     error = float(np.mean(cols["p_ref"][last] - cols["p_ic_true"][last]))
     if abs(error) > HOLD_TOLERANCE_KPA:
@@ -66,8 +67,8 @@ def needed_share(plant, calibration, data, parts):
         values = np.column_stack([data["N"][rows], data["throttle"][rows], np.full(t.size, np.nan),
                                   data["p_ref"][rows]])
         cols = simulate_closed_loop(plant, calibration, Schedule(t, values, np.ones(t.size)), float(t[-1]),
-                                    data.fs_hz, float(np.median(data["p_amb"][rows])),
-                                    float(np.median(data["T_amb"][rows])))
+                                    sample_rate_Hz=data.fs_hz, conditions=Conditions(
+                                        float(np.median(data["p_amb"][rows])), float(np.median(data["T_amb"][rows]))))
         out[rows] = np.interp(t, cols["t"], cols["wg_dc"] - cols["u_ff"])
     return out
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ecuboost.plant.conditions import Conditions
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
 
@@ -80,8 +81,8 @@ def steady_map(plant, N_rpm, duty_lo_pct, duty_hi_pct, throttle_pct, p_amb_kPa, 
     for i, N in enumerate(N_rpm):
         values = np.column_stack([np.full(duty.size, N), np.full(duty.size, throttle_pct), duty,
                                   np.full(duty.size, np.nan)])
-        cols = simulate_open_loop(plant, Schedule(knots, values, np.zeros(duty.size)), float(ends[-1]), RATE_HZ,
-                                  p_amb_kPa, T_amb_K)
+        cols = simulate_open_loop(plant, Schedule(knots, values, np.zeros(duty.size)), float(ends[-1]),
+                                  sample_rate_Hz=RATE_HZ, conditions=Conditions(p_amb_kPa, T_amb_K))
         t, y = cols["t"], cols["p_ic_true"]
         p[i] = [float(np.mean(y[(t > end - READ_S) & (t <= end)])) for end in ends]
     return SteadyMap(np.asarray(N_rpm, float), duty, p)

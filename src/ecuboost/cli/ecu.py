@@ -6,8 +6,8 @@ import json
 from ecuboost.atomicfile import check_writable
 from ecuboost.cli.logargs import input_paths
 from ecuboost.can.busconfig import check_free_ids
-from ecuboost.hil.serve import serve_ecu
-from ecuboost.hil.signals import bus_map
+from ecuboost.hil.peerspec import BusEnd, EcuSpec
+from ecuboost.hil.serve import run_ecu
 from ecuboost.hil.xcpecu import MASTER_ID, SLAVE_ID
 from ecuboost.calibration import load_calibration
 from ecuboost.cli import learning
@@ -79,15 +79,19 @@ def _finish_learning(args, cal, learned) -> None:
         print(learning.finish(args, cal, learned))
 
 
+def bus_end(args) -> BusEnd:
+    """Return the bus and files of a peer command's arguments."""
+    return BusEnd(args.interface, args.channel, args.log, args.stats, args.duration, args.dbc, args.signals)
+
+
 def run(args) -> int:
     """Run the ECU until stopped; print its statistics (and write its learned table)."""
     check_writable(args.log, args.stats, args.xcp_cal_out, args.learned, args.cal_out, inputs=input_paths(args, exclude=("log",)))
-    cal, signal_map = load_calibration(args.cal), bus_map(args.dbc, args.signals)
-    ids = xcp_ids(args, signal_map)
+    cal = load_calibration(args.cal)
+    spec = EcuSpec(bus_end(args), args.cal, xcp_ids(args), args.xcp_cal_out)
     learned = learning.start(args, cal)
     try:
-        stats = serve_ecu(cal, signal_map, args.interface, args.channel, args.log, args.stats, args.duration,
-                          xcp_ids=ids, cal_out=args.xcp_cal_out, learned=learned)
+        stats = run_ecu(spec, cal, learned)
     except Interrupted:
         _finish_learning(args, cal, learned)  # a signal is the ECU's normal end: its learned table is still written
         raise

@@ -4,12 +4,10 @@ import json
 
 from ecuboost.atomicfile import check_writable
 from ecuboost.cli.logargs import input_paths
-from ecuboost.hil.plant import settled_plant
-from ecuboost.hil.scenario import load_bench_setup
-from ecuboost.hil.serve import serve_plant
-from ecuboost.hil.signals import bus_map
-from ecuboost.cli.ecu import add_bus_arguments
-from ecuboost.plant import Conditions, load_plant_parameters
+from ecuboost.hil.peerspec import PlantSpec
+from ecuboost.hil.serve import run_plant
+from ecuboost.cli.ecu import add_bus_arguments, bus_end
+from ecuboost.plant import Conditions
 
 
 def add_arguments(parser):
@@ -31,20 +29,7 @@ def add_arguments(parser):
 def run(args) -> int:
     """Run the plant peer until stopped; print its statistics."""
     check_writable(args.log, args.stats, inputs=input_paths(args, exclude=("log",)))
-    duty = args.duty
-    params = load_plant_parameters(args.model)
-    c = Conditions(args.p_amb, args.T_amb, args.dt, args.warmup)  # ambient kPa, K; step, warm-up s
-    N, throttle, profile = args.N, args.throttle, None
-    if args.pulsation is not None:
-        params = params.with_overrides({"sensor.pulsation_kPa": args.pulsation}, "--pulsation")
-    if args.scenario:
-        setup = load_bench_setup(args.scenario, model_path=args.model)
-        params, profile = setup.plant_parameters(), setup.profile
-        c = setup.conditions
-        N, throttle = profile(0.0)["N"], profile(0.0)["throttle"]
-    plant = settled_plant(params, c.p_amb_kPa, c.T_amb_K, c.dt_s, c.warmup_s, N, throttle, duty)
-    stats = serve_plant(plant, bus_map(args.dbc, args.signals), c.p_amb_kPa, c.T_amb_K, args.interface, args.channel, operating_point=profile, N_rpm=N,
-                        throttle_pct=throttle, duty_pct=duty, log_path=args.log, stats_path=args.stats,
-                        duration_s=args.duration)
-    print(json.dumps(stats, indent=2))
+    spec = PlantSpec(bus_end(args), Conditions(args.p_amb, args.T_amb, args.dt, args.warmup), args.N, args.throttle,
+                     args.duty, args.model, args.scenario, args.pulsation)
+    print(json.dumps(run_plant(spec), indent=2))
     return 0

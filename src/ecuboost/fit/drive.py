@@ -15,6 +15,7 @@ import numpy as np
 from ecuboost.errors import SimulationDiverged
 from ecuboost.fit import parameters
 from ecuboost.sim.schedule import RANGES, Schedule
+from ecuboost.sim import Conditions
 from ecuboost.sim.simulate import simulate_open_loop
 
 OUTPUTS = ("p_ic", "p_im", "m_air", "w_tc", "wg_pos", "p_wg")
@@ -111,8 +112,8 @@ class Drive:
         plant = self.base.with_overrides(parameters.overrides(self.base, z), "fit")
         out = {name: np.full(len(self.data), np.nan) for name in self.outputs}
         for rows, t, schedule, p_amb, T_amb in self.runs:
-            cols = simulate_open_loop(plant, schedule, float(t[-1]), self.data.fs_hz, p_amb, T_amb,
-                                      warmup_s=WARMUP_S, outputs=("t",) + self.outputs)
+            cols = simulate_open_loop(plant, schedule, float(t[-1]), sample_rate_Hz=self.data.fs_hz,
+                                      conditions=Conditions(p_amb, T_amb, warmup_s=WARMUP_S), outputs=("t",) + self.outputs)
             for name in self.outputs:
                 out[name][rows] = np.interp(t, cols["t"], cols[name])
         self.tick()

@@ -29,6 +29,7 @@ from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
 from ecuboost.hil.metrics import step_response_metrics
 from ecuboost.hil.plant import PlantPeer, settled_plant
+from ecuboost.hil.peerspec import BusEnd, EcuSpec, PlantSpec, to_json
 from ecuboost.hil.plot import plot_run
 from ecuboost.hil.realtime import StopFlag, run_realtime, stopping_on_signals
 from ecuboost.can.log import decode_log, read_log
@@ -76,14 +77,12 @@ def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=No
     signal_map = setup.signal_map()
     start = setup.profile(0.0)
     duty = start_duty(cal, start, learned)
-    c = setup.conditions
-    model = settled_plant(setup.plant_parameters(), c.p_amb_kPa, c.T_amb_K, c.dt_s, c.warmup_s,
-                          start["N"], start["throttle"], duty)  # a bad model stops here, before any bus opens
+    model = settled_plant(setup.plant_parameters(), setup.conditions, start["N"], start["throttle"],
+                          duty)  # a bad model stops here, before any bus opens
     recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     on_bus = all(q in signal_map for q in OPERATING_POINT)
-    plant = PlantPeer(virtual_link(channel), signal_map, model, c.p_amb_kPa, c.T_amb_K,
-                      operating_point=None if on_bus else setup.profile,
+    plant = PlantPeer(virtual_link(channel), signal_map, model, operating_point=None if on_bus else setup.profile,
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids, learned=learned)
     peers = [recorder, driver, plant, ecu]
@@ -137,30 +136,18 @@ class _HeldProfile:
         return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
-def _peer_command(name, setup, cal, interface, channel, stats_path, *, xcp_ids=None, cal_out=None, learned_path=None):
-    """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench (the ECU with its learned
-    table in ``learned_path``, if given; the plant at the start duty of calibration ``cal``)."""
-    argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
-            "--stats", str(stats_path)]
-    if setup.dbc_path:
-        argv += ["--dbc", str(setup.dbc_path), "--signals", str(setup.signals_path)]
-    if name == "ecu" and setup.cal_path:
-        argv += ["--cal", str(setup.cal_path)]
-    if name == "ecu" and xcp_ids is not None:
-        argv += ["--xcp", "--xcp-master-id", hex(xcp_ids[0]), "--xcp-slave-id", hex(xcp_ids[1])]
-        argv += ["--xcp-cal-out", str(cal_out)] if cal_out else []
-    if name == "ecu" and learned_path:
-        argv += ["--learned", str(learned_path)]
-    if name == "plant":
+def _peer_command(name, setup, cal, bus, *, xcp_ids=None, cal_out=None, learned_path=None) -> list:
+    """Return the argv of the ``hil.peerprocess`` that runs peer ``name`` on ``bus`` (a BusEnd) for this bench; the
+    plant starts at the duty calibration ``cal`` (with the learned table in ``learned_path``) holds."""
+    if name == "ecu":
+        spec = EcuSpec(bus, setup.cal_path, xcp_ids, str(cal_out) if cal_out else None,
+                       str(learned_path) if learned_path else None)
+    else:
         start = setup.profile(0.0)
-        c = setup.conditions
-        argv += ["--p-amb", str(c.p_amb_kPa), "--T-amb", str(c.T_amb_K), "--N", str(start["N"]),
-                 "--throttle", str(start["throttle"]), "--dt", str(c.dt_s), "--warmup", str(c.warmup_s)]
-        argv += ["--pulsation", str(setup.pulsation_kPa)] if setup.pulsation_kPa is not None else []
         learned = read_learned(learned_path, cal) if learned_path else None
-        argv += ["--duty", str(start_duty(cal, start, learned))]
-        argv += ["--model", str(setup.model_path)] if setup.model_path else []
-    return argv
+        spec = PlantSpec(bus, setup.conditions, start["N"], start["throttle"], start_duty(cal, start, learned),
+                         setup.model_path, pulsation_kPa=setup.pulsation_kPa)
+    return [sys.executable, "-m", "ecuboost.hil.peerprocess", name, to_json(spec)]
 
 
 def _stop(process, name, timeout_s=30.0):
@@ -236,8 +223,9 @@ def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=
     driver_thread = threading.Thread(target=run_realtime, args=(driver, stop))
     try:
         for name in ("plant", "ecu"):
-            processes[name] = subprocess.Popen(_peer_command(name, setup, cal, interface, channel, stats_paths[name],
-                                                             xcp_ids=xcp_ids, cal_out=cal_out,
+            bus = BusEnd(interface, channel, stats_path=str(stats_paths[name]), dbc_path=setup.dbc_path,
+                         signals_path=setup.signals_path)
+            processes[name] = subprocess.Popen(_peer_command(name, setup, cal, bus, xcp_ids=xcp_ids, cal_out=cal_out,
                                                              learned_path=learned_path))
         driver_started = time.monotonic()
         driver_thread.start()
@@ -308,7 +296,7 @@ def bench_run(interface="virtual", channel=None):
     return EmbeddedRun(channel) if interface == "virtual" else ProcessRun(interface, channel)
 
 
-def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
+def evaluate(setup, log_path, out_dir, stats, *, t0=None, meta=None) -> dict:
     """Decode the bus log into run.csv and draw run.png in ``out_dir``; return the metrics (run_bench writes metrics.json)."""
     out_dir = Path(out_dir)
     frames = read_log(log_path)
@@ -394,7 +382,7 @@ def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="
                 "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
                 "wall_time_s": time.monotonic() - started, "log": log_path.name, "ran_s": ran_s}
         try:
-            metrics = evaluate(setup, log_path, out_dir, stats, t0, meta)
+            metrics = evaluate(setup, log_path, out_dir, stats, t0=t0, meta=meta)
             if log_format == "mf4" and interrupt.signum is None:
                 add_decoded_signals(log_path, setup.signal_map().dbc_path)
         except BusError as exc:

@@ -25,22 +25,22 @@ PEER_QUANTITIES = ("p_amb", "T_amb", "N", "throttle", "cmd_echo")
 """What the plant peer sends besides the model's outputs, in the order ``_known`` appends them."""
 
 
-def settled_plant(params, p_amb_kPa, T_amb_K, dt_s, warmup_s, N_rpm, throttle_pct, duty_pct) -> Plant:
-    """Return a Plant (step dt_s) run for warmup_s (s) at speed (rpm), throttle and duty (%) in ambient p, T."""
-    plant = Plant(params, p_amb_kPa, T_amb_K, dt_s)
-    plant.advance(max(warmup_s, dt_s), duty_pct, throttle_pct, N_rpm)
+def settled_plant(params, conditions, N_rpm, throttle_pct, duty_pct) -> Plant:
+    """Return a Plant in ``conditions`` run for their warm-up (s) at speed (rpm), throttle and duty (%)."""
+    c = conditions
+    plant = Plant(params, c.p_amb_kPa, c.T_amb_K, c.dt_s)
+    plant.advance(max(c.warmup_s, c.dt_s), duty_pct, throttle_pct, N_rpm)
     return plant
 
 
 class PlantPeer(Peer):
     """A Plant on the bus; its time advances in whole steps of ``plant.dt_s``."""
 
-    def __init__(self, link, signal_map, plant, p_amb_kPa, T_amb_K, operating_point=None, N_rpm=2500.0,
-                 throttle_pct=100.0, duty_pct=0.0, sim_clock=False, wake_s=WAKE_S):
+    def __init__(self, link, signal_map, plant, *, operating_point=None, N_rpm=2500.0, throttle_pct=100.0,
+                 duty_pct=0.0, sim_clock=False, wake_s=WAKE_S):
         super().__init__(link, signal_map, sim_clock)
         self.plant = plant
         self.period_s = max(1, round(wake_s / plant.dt_s)) * plant.dt_s
-        self.ambient = {"p_amb": p_amb_kPa, "T_amb": T_amb_K}
         self.operating_point = operating_point
         self.N_rpm = N_rpm
         self.throttle_pct = throttle_pct
@@ -109,7 +109,7 @@ class PlantPeer(Peer):
 
     def _known(self) -> tuple:
         """Return every quantity the plant can send, OUTPUT_NAMES then PEER_QUANTITIES (schema units)."""
-        return (*self.plant.out.tolist(), float(self.ambient["p_amb"]), float(self.ambient["T_amb"]),
+        return (*self.plant.out.tolist(), self.plant.p_amb_kPa, self.plant.T_amb_K,
                 float(self.N_rpm), float(self.throttle_pct), float(self._echo))
 
     def _send(self, name, t) -> None:

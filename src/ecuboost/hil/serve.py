@@ -1,8 +1,7 @@
-"""The plant and the ECU as stand-alone real-time bus processes (``ecuboost plant`` / ``ecuboost ecu``).
+"""One peer as a stand-alone real-time bus process: the plant or the ECU from its spec (``hil.peerspec``).
 
-Each opens its bus, optionally logs every frame it sends and receives (python-can Logger),
-runs until SIGINT / SIGTERM or ``duration_s``, then sends its parting frames, flushes the log and
-writes its statistics as JSON.
+Runs until SIGINT / SIGTERM or the spec's duration, then sends its parting frames, closes its frame
+log and writes its statistics as JSON.
 """
 
 import contextlib
@@ -11,93 +10,103 @@ import sys
 import can
 
 from ecuboost.atomicfile import atomic_path
-
-from ecuboost.hil.ecu import EcuPeer, compile_controller
-from ecuboost.can.link import BusLink, open_bus
-from ecuboost.hil.plant import PLANT_INPUTS, PlantPeer
-from ecuboost.hil.realtime import StopFlag, run_realtime, stopping_on_signals
 from ecuboost.calibration import write_calibration
+from ecuboost.can.busconfig import check_free_ids
+from ecuboost.can.link import BusLink, open_bus
 from ecuboost.errors import Interrupted
+from ecuboost.hil.ecu import EcuPeer, compile_controller
+from ecuboost.hil.plant import PLANT_INPUTS, PlantPeer, settled_plant
+from ecuboost.hil.realtime import StopFlag, run_realtime, stopping_on_signals
+from ecuboost.hil.scenario import load_bench_setup
+from ecuboost.hil.signals import bus_map
 from ecuboost.jsonfile import write_json
+from ecuboost.plant import load_plant_parameters
 
 
-def _link(interface, channel, logger, frame_ids=None) -> BusLink:
-    """Open a reconnecting link on ``interface``/``channel``, logging to ``logger`` (a can.Listener) if given.
-
-    ``frame_ids`` (11-bit IDs) become receive filters, so the kernel drops other frames for us.
-    """
+def _link(bus, logger, frame_ids=None) -> BusLink:
+    """Open a reconnecting link on ``bus`` (a BusEnd), logging to ``logger``; ``frame_ids`` (11-bit) become kernel
+    receive filters."""
     filters = None if frame_ids is None else [{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in frame_ids]
-    return BusLink(lambda: open_bus(interface, channel, can_filters=filters), logger=logger)
+    return BusLink(lambda: open_bus(bus.interface, bus.channel, can_filters=filters), logger=logger)
 
 
-def _announce(what, interface, channel):
-    """Return a callback printing one line to stderr when ``what`` has started ticking."""
-    return lambda: print(f"ecuboost {what}: running on {interface} {channel}", file=sys.stderr, flush=True)
+def _serve(make_peer, what, bus, stop, finish=None) -> dict:
+    """Run the peer ``make_peer(logger)`` on ``bus`` until ``stop`` or its duration; close its log, ``finish(peer)``,
+    write its stats (with ``ran_s`` s and ``partial``) and return them.
 
-
-def _finish(stats, stats_path) -> dict:
-    """Write ``stats`` as JSON to ``stats_path`` (if given) and return them."""
-    if stats_path:
-        write_json(stats, stats_path)
-    return stats
-
-
-def _serve(make_peer, what, interface, channel, log_path, stats_path, duration_s, stop, finish=None) -> dict:
-    """Run the peer ``make_peer(logger)`` until ``stop`` or ``duration_s``; close its log, ``finish(peer)``, write its stats.
-
-    Without a given ``stop``, SIGINT / SIGTERM end the run; the log, ``finish`` and the stats still
-    happen, then Interrupted is raised naming the signal. Returns the stats, with ``ran_s`` (s) and
-    ``partial`` (a signal ended it before ``duration_s``; without a duration a signal is its end).
+    Without a given ``stop``, SIGINT / SIGTERM end the run and Interrupted is raised after the stats are written.
     """
     own_stop = stop is None
     stop = StopFlag() if own_stop else stop
+    announce = lambda: print(f"ecuboost {what}: running on {bus.interface} {bus.channel}", file=sys.stderr, flush=True)
     with contextlib.ExitStack() as stack:
         if own_stop:
             stack.enter_context(stopping_on_signals(stop))
-        temporary = stack.enter_context(atomic_path(log_path)) if log_path else None
+        temporary = stack.enter_context(atomic_path(bus.log_path)) if bus.log_path else None
         peer = make_peer(can.Logger(str(temporary)) if temporary else None)
-        ran_s = run_realtime(peer, stop, duration_s, on_started=_announce(what, interface, channel), realtime=True)
+        ran_s = run_realtime(peer, stop, bus.duration_s, on_started=announce, realtime=True)
     if finish is not None:
         finish(peer)
-    ended = {"ran_s": ran_s, "partial": stop.signum is not None and duration_s is not None}
-    stats = _finish({**peer.stats(), **ended}, stats_path)
+    stats = {**peer.stats(), "ran_s": ran_s, "partial": stop.signum is not None and bus.duration_s is not None}
+    if bus.stats_path:
+        write_json(stats, bus.stats_path)
     if own_stop and stop.signum is not None:
         raise Interrupted(stop.signum, f"{what} stopped; " + ", ".join(
-            f"{name} written" for name, path in (("log", log_path), ("stats", stats_path)) if path))
+            f"{name} written" for name, path in (("log", bus.log_path), ("stats", bus.stats_path)) if path))
     return stats
 
 
-def serve_ecu(cal, signal_map, interface, channel, log_path=None, stats_path=None, duration_s=None,
-              stop=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
-    """Run the ECU peer with calibration ``cal`` on ``signal_map``'s bus in real time; return (and write) its stats.
+def serve_ecu(cal, signal_map, bus, *, stop=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
+    """Run the ECU peer with calibration ``cal`` on ``bus`` (a BusEnd) in real time; return (and write) its stats.
 
-    ``xcp_ids``: (master, slave) CAN IDs of its XCP slave; ``cal_out``: where the final calibration is written;
-    ``learned``: the learned feedforward table (%) the ECU starts from, overwritten with its final one.
+    ``cal_out``: where the final calibration goes; ``learned``: the feedforward table (%) to start from,
+    overwritten with the final one.
     """
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
 
-    def make_peer(logger):
-        """Return the ECU peer on a link that logs to ``logger``."""
-        return EcuPeer(_link(interface, channel, logger), signal_map, cal, xcp_ids=xcp_ids, learned=learned)
-
     def finish(ecu):
-        """Write the ECU's final calibration to ``cal_out`` and its learned table into ``learned``, if asked."""
         if cal_out:
             write_calibration(ecu.cal, cal_out)
         if learned is not None:
             learned[...] = ecu.controller.learned
 
-    return _serve(make_peer, "ecu", interface, channel, log_path, stats_path, duration_s, stop, finish)
+    return _serve(lambda logger: EcuPeer(_link(bus, logger), signal_map, cal, xcp_ids=xcp_ids, learned=learned),
+                  "ecu", bus, stop, finish)
 
 
-def serve_plant(plant, signal_map, p_amb_kPa, T_amb_K, interface, channel, operating_point=None, N_rpm=2500.0,
-                throttle_pct=100.0, duty_pct=0.0, log_path=None, stats_path=None, duration_s=None, stop=None) -> dict:
-    """Run the plant peer around ``plant`` on ``signal_map``'s bus in real time; return (and write) its stats."""
+def serve_plant(plant, signal_map, bus, *, operating_point=None, N_rpm=2500.0, throttle_pct=100.0, duty_pct=0.0,
+                stop=None) -> dict:
+    """Run the plant peer around ``plant`` on ``bus`` (a BusEnd) in real time; return (and write) its stats."""
     accepted = [signal_map.codec[name].frame_id for name in signal_map.messages_of(PLANT_INPUTS)]
+    return _serve(lambda logger: PlantPeer(_link(bus, logger, accepted), signal_map, plant,
+                                           operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct,
+                                           duty_pct=duty_pct), "plant", bus, stop)
 
-    def make_peer(logger):
-        """Return the plant peer on a link that logs to ``logger``."""
-        return PlantPeer(_link(interface, channel, logger, accepted), signal_map, plant, p_amb_kPa, T_amb_K,
-                         operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct, duty_pct=duty_pct)
 
-    return _serve(make_peer, "plant", interface, channel, log_path, stats_path, duration_s, stop)
+def run_plant(spec, stop=None) -> dict:
+    """Settle the plant of ``spec`` (a PlantSpec) and serve it; return its stats.
+
+    With a scenario the operating point, conditions and pulsation come from it, not from the spec.
+    """
+    params = load_plant_parameters(spec.model_path)
+    c, N, throttle, profile = spec.conditions, spec.N_rpm, spec.throttle_pct, None
+    if spec.pulsation_kPa is not None:
+        params = params.with_overrides({"sensor.pulsation_kPa": spec.pulsation_kPa}, "--pulsation")
+    if spec.scenario_path:
+        setup = load_bench_setup(spec.scenario_path, model_path=spec.model_path)
+        params, profile, c = setup.plant_parameters(), setup.profile, setup.conditions
+        N, throttle = profile(0.0)["N"], profile(0.0)["throttle"]
+    plant = settled_plant(params, c, N, throttle, spec.duty_pct)
+    return serve_plant(plant, bus_map(spec.bus.dbc_path, spec.bus.signals_path), spec.bus, operating_point=profile,
+                       N_rpm=N, throttle_pct=throttle, duty_pct=spec.duty_pct, stop=stop)
+
+
+def run_ecu(spec, cal, learned=None, stop=None) -> dict:
+    """Serve the ECU of ``spec`` (an EcuSpec) with calibration ``cal``; return its stats.
+
+    ``learned``: the feedforward table (%) to start from, overwritten with the final one.
+    """
+    signal_map = bus_map(spec.bus.dbc_path, spec.bus.signals_path)
+    check_free_ids(signal_map.db, spec.xcp_ids, signal_map.dbc_path)
+    return serve_ecu(cal, signal_map, spec.bus, stop=stop, xcp_ids=spec.xcp_ids, cal_out=spec.xcp_cal_out,
+                     learned=learned)

@@ -25,6 +25,7 @@ from ecuboost.numeric.compiled import kernel, released_kernel
 from ecuboost.controller.layout import P_TS
 from ecuboost.budget import check_memory, check_steps
 from ecuboost.errors import ScenarioError, shown
+from ecuboost.plant.conditions import Conditions
 from ecuboost.plant.engine import new_outputs, new_state, outputs_finite, plant_step, pulsation
 from ecuboost.plant.stepper import diverged
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, O_P_WG, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
@@ -152,15 +153,14 @@ def _columns(rows, closed, outputs=None):
 class Loop:
     """The compiled loop's arrays by name: plant parameters and state, and with a calibration the controller's.
 
-    Each :meth:`run` continues from where the previous one ended, so a caller can warm up, record,
-    switch between closed and open loop, or copy the loop and probe ahead.
+    Each :meth:`run` continues from where the previous one ended (warm up, record, switch loops, copy and probe ahead).
     """
 
-    def __init__(self, params, calibration=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001, learned=None):
-        """A plant at rest from ``params`` (PlantParameters) at ambient p (kPa), T (K), step dt_s (s); a controller
-        from ``calibration`` (Calibration) if given, its learned feedforward correction from ``learned`` (%)."""
-        self.params, self.p_amb_kPa, self.T_amb_K = params, float(p_amb_kPa), float(T_amb_K)
-        self.state = new_state(params, dt_s, self.p_amb_kPa, self.T_amb_K)
+    def __init__(self, params, calibration=None, conditions=Conditions(), learned=None):
+        """A plant at rest in ``conditions`` (ambient, step; not the warm-up); a controller from ``calibration`` if
+        given, starting from the ``learned`` feedforward correction (%)."""
+        self.params, self.p_amb_kPa, self.T_amb_K = params, float(conditions.p_amb_kPa), float(conditions.T_amb_K)
+        self.state = new_state(params, conditions.dt_s, self.p_amb_kPa, self.T_amb_K)
         self.out = new_outputs()
         self.calibration = calibration
         self.closed = calibration is not None
@@ -172,7 +172,7 @@ class Loop:
 
     @property
     def learned(self):
-        """The controller's learned feedforward correction (%), one row per feedforward N (a view of its state)."""
+        """The controller's learned feedforward correction (%), a view of its state."""
         return learned_view(self.calibration, self.cstate)
 
     @property
@@ -196,11 +196,12 @@ class Loop:
         """Whole plant steps covering ``duration_s`` (s), at least one."""
         return max(int(math.ceil(duration_s / self.dt_s - 1e-9)), 1)
 
-    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, noise=None, seed=-1, closed=None, where="simulation"):
-        """Advance ``n_steps`` plant steps on ``schedule`` (times from this run's start, s); fill ``rows`` (n, ROW_LEN)
-        every ``row_dt_s`` (s) from the start, with ``noise`` (ROW_LEN std) from ``seed`` (-1: as is); closed loop
-        by default when there is a controller. A non-finite plant state stops the run: SimulationDiverged naming
-        ``where``, the plant time (s) and the output."""
+    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, *, noise=None, seed=-1, closed=None, where="simulation"):
+        """Advance ``n_steps`` plant steps on ``schedule`` (s from this run's start), filling ``rows`` every
+        ``row_dt_s`` (s) with ``noise`` (ROW_LEN std, seed -1: as is); closed loop by default with a controller.
+
+        A non-finite plant state raises SimulationDiverged naming ``where``, the time (s) and the output.
+        """
         bad = run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
                  row_dt_s, np.zeros((0, ROW_LEN)) if rows is None else rows,
                  np.zeros(ROW_LEN) if noise is None else noise, seed, self.closed if closed is None else closed,
@@ -208,67 +209,82 @@ class Loop:
         if bad >= 0:
             raise diverged(self.out, self.state[S_TIME], where)
 
-    def record(self, schedule, duration_s, rate_Hz, noise=None, seed=-1, closed=None):
+    def record(self, schedule, duration_s, rate_Hz, *, noise=None, seed=-1, closed=None):
         """Run ``duration_s`` (s) on ``schedule`` and return the rows every 1/rate_Hz s, the start's included."""
         rows = np.full((int(math.floor(duration_s * rate_Hz + 1e-9)) + 1, ROW_LEN), np.nan)
-        self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise, seed, closed)
+        self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise=noise, seed=seed, closed=closed)
         return rows
 
 
-def check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s, where="simulation") -> None:
+def check_budget(duration_s, sample_rate_Hz, conditions, where="simulation") -> None:
     """Refuse (BudgetExceeded, naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
     n_rows = math.floor(duration_s * sample_rate_Hz + 1e-9) + 1
     check_memory(2 * n_rows * ROW_LEN * 8, f"{n_rows:.4g} rows ({duration_s:g} s at {sample_rate_Hz:g} Hz)", where)
+    dt_s, warmup_s = conditions.dt_s, conditions.warmup_s
     check_steps((warmup_s + duration_s) / dt_s, f"{warmup_s:g} s of warm-up and {duration_s:g} s at dt = {dt_s:g} s",
                 where)
 
 
-def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-              controller, learned=None, outputs=None):
-    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (only ``outputs``
-    if given; ``learned``: the controller's learned table (%) to start from, overwritten with the final one)."""
-    closed = controller is not None
-    schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
-    for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
+def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
+    """Raise ScenarioError unless duration, sample rate and step are finite and > 0 and the warm-up >= 0."""
+    c = conditions
+    for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", c.dt_s),
+                        ("warmup", c.warmup_s)):
         if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
             raise ScenarioError(f"simulation: {name} = {shown(value)} must be a finite number > 0")
-    check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s)
-    loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s, learned)
+    check_budget(duration_s, sample_rate_Hz, c)
+
+
+def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise, seed, controller, learned=None,
+              outputs=None):
+    """Warm up on the schedule's t = 0 inputs, then run it; return the recorded columns (only ``outputs`` if given).
+
+    ``learned``: the controller's learned table (%) to start from, overwritten with the final one.
+    """
+    closed = controller is not None
+    schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
+    _check_settings(duration_s, sample_rate_Hz, conditions)
+    loop = Loop(params, controller, conditions, learned)
+    warmup_s, dt_s = conditions.warmup_s, conditions.dt_s
     loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1), where=f"simulation, {warmup_s:g} s warm-up")
     loop.state[S_TIME] = 0.0
-    rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
+    rows = loop.record(schedule, duration_s, sample_rate_Hz, noise=_noise_vector(noise), seed=seed)
     if learned is not None:
         learned[...] = loop.learned
     return _columns(rows, closed, outputs)
 
 
-def simulate_open_loop(params, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3, T_amb_K=298.0,
-                       dt_s=0.001, warmup_s=5.0, noise=None, seed=0, outputs=None):
+def simulate_open_loop(params, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(), noise=None,
+                       seed=0, outputs=None):
     """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} at sample_rate_Hz
     (only the columns named in ``outputs``, if given)."""
-    return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-                     None, outputs=outputs)
+    return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
+                     seed=seed, controller=None, outputs=outputs)
 
 
-def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3,
-                         T_amb_K=298.0, dt_s=0.001, warmup_s=5.0, noise=None, seed=0, learned=None):
-    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms
-    (``learned``: the learned feedforward table (%) to start from, overwritten with the final one)."""
-    return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-                     calibration, learned)
+def simulate_closed_loop(params, calibration, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(),
+                         noise=None, seed=0, learned=None):
+    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms.
+
+    ``learned``: the feedforward table (%) to start from, overwritten with the final one.
+    """
+    return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
+                     seed=seed, controller=calibration, learned=learned)
 
 
 def simulate_scenario(scenario, params, calibration=None, learned=None):
-    """Run a loaded Scenario on plant ``params`` (closed loop needs ``calibration``, may start from the ``learned``
-    table, overwritten with the final one); return {schema name: column}."""
+    """Run a loaded Scenario on plant ``params``; return {schema name: column}.
+
+    Closed loop needs ``calibration`` and may start from the ``learned`` table (%), overwritten with the final one.
+    """
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
-    c = scenario.conditions
-    check_budget(scenario.duration_s, scenario.sample_rate_Hz, c.dt_s, c.warmup_s, scenario.source)
-    args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, c.p_amb_kPa, c.T_amb_K, c.dt_s,
-            c.warmup_s, scenario.noise, scenario.seed)
+    check_budget(scenario.duration_s, scenario.sample_rate_Hz, scenario.conditions, scenario.source)
+    options = {"sample_rate_Hz": scenario.sample_rate_Hz, "conditions": scenario.conditions, "noise": scenario.noise,
+               "seed": scenario.seed}
     if scenario.mode == "closed_loop":
         if calibration is None:
             raise ScenarioError(f"{scenario.source}: mode closed_loop needs a calibration")
-        return simulate_closed_loop(params, calibration, *args, learned=learned)
-    return simulate_open_loop(params, *args)
+        return simulate_closed_loop(params, calibration, scenario.schedule, scenario.duration_s, learned=learned,
+                                    **options)
+    return simulate_open_loop(params, scenario.schedule, scenario.duration_s, **options)

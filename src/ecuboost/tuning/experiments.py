@@ -9,6 +9,7 @@ the plant peer over CAN.
 import numpy as np
 
 from ecuboost.measured import MeasuredData
+from ecuboost.plant.conditions import Conditions
 
 LOG_RATE_HZ = 100.0
 """Sample rate of recorded experiments (Hz)."""
@@ -25,7 +26,7 @@ class SimRig:
         """Start a plant at rest from ``params`` (PlantParameters)."""
         from ecuboost.sim.simulate import Loop
 
-        self.loop = Loop(params, None, p_amb_kPa, T_amb_K, dt_s)
+        self.loop = Loop(params, None, Conditions(p_amb_kPa, T_amb_K, dt_s))
         self.throttle_pct = float(throttle_pct)
         self.time_s = 0.0
 

@@ -37,7 +37,7 @@ def limit_run(case: Case):
     cal = Calibration.from_dict(case.cal, "physical-limit case")
     N, r1 = case.N_rpm, case.r1_kPa
     c = case.conditions
-    loop = Loop(plant_parameters(case.plant_file, case.overrides), cal, c.p_amb_kPa, c.T_amb_K, c.dt_s)
+    loop = Loop(plant_parameters(case.plant_file, case.overrides), cal, c)
     loop.run(Schedule.constant(N, THROTTLE_PCT, p_ref_kPa=case.r0_kPa), loop.steps_for(c.warmup_s + PRE_S))
     probe, ticks = loop.copy(), 0
     full = Schedule.constant(N, THROTTLE_PCT, cal.u_hi)

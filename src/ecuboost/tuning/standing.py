@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ecuboost.calibration import Calibration
+from ecuboost.plant.conditions import Conditions
 
 HOLD_S = 4.0
 """Time at each reference level (s)."""
@@ -91,8 +92,8 @@ def _closed_loop(case, cal, schedule, duration_s, learned=None):
     from ecuboost.sim.simulate import simulate_closed_loop
     from ecuboost.tuning.verify import plant_parameters
 
-    return simulate_closed_loop(plant_parameters(case.plant_file), cal, schedule, duration_s, RATE_HZ,
-                                warmup_s=WARMUP_S, learned=learned)
+    return simulate_closed_loop(plant_parameters(case.plant_file), cal, schedule, duration_s, sample_rate_Hz=RATE_HZ,
+                                conditions=Conditions(warmup_s=WARMUP_S), learned=learned)
 
 
 def level_metrics(t_s, y_kPa, r0_kPa, r1_kPa) -> dict:

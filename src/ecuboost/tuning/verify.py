@@ -126,8 +126,7 @@ def simulate(case: Case) -> dict:
     knots = np.array([0.0] + [PRE_S + k * POST_S for k in range(case.steps)])
     schedule = Schedule(knots, np.array(inputs), np.zeros(len(knots)))
     return simulate_closed_loop(plant_parameters(case.plant_file, case.overrides), cal, schedule,
-                                PRE_S + case.steps * POST_S, RATE_HZ, case.conditions.p_amb_kPa,
-                                case.conditions.T_amb_K, case.conditions.dt_s, case.conditions.warmup_s)
+                                PRE_S + case.steps * POST_S, sample_rate_Hz=RATE_HZ, conditions=case.conditions)
 
 
 TRACE_COLUMNS = ("t", "p_ref", "p_ic", "wg_dc")
