@@ -18,6 +18,7 @@ MODULE_TIERS = (
     ("test_analysis_hidden.py", "statistical"), ("test_faults_sweep.py", "statistical"),
     ("test_faults_signals.py", "e2e"), ("test_benchmarks.py", "e2e"), ("test_tools_rates.py", "e2e"),
     ("test_bus_realtime.py", "e2e"), ("test_tuning_workers.py", "e2e"), ("test_cli.py", "e2e"),
+    ("test_hil_peerprocess.py", "e2e"),
 )
 # End-to-end tests that also run in the default command: one of each kind of process-level run.
 SMOKE = (
@@ -28,6 +29,7 @@ SMOKE = (
     "test_faults_signals.py::test_bench_or_demo_on_a_signal_logs_every_sent_frame_and_writes_partial_metrics[[]demo-SIGINT[]]",
     "test_bus_realtime.py::test_deadlines_are_on_the_grid_and_do_not_drift",
     "test_bus_realtime.py::test_an_overrun_counts_misses_and_stays_on_the_grid",
+    "test_hil_peerprocess.py::test_a_signal_ends_the_plant_with_130_or_143_and_partial_stats[[]SIGTERM[]]",
     "test_tuning_workers.py::test_results_come_back_in_case_order_over_several_maps",
 )
 

@@ -41,11 +41,12 @@ def _run_ecu(spec) -> None:
 
 def run(name, text) -> None:
     """Run peer ``name`` from its JSON spec ``text``; raise EcuboostError on bad input, Interrupted on a signal."""
-    from ecuboost.atomicfile import output_set
     from ecuboost.hil.peerspec import from_json
-    from ecuboost.hil.serve import run_plant
 
     spec = from_json(name, text)
+    from ecuboost.atomicfile import output_set
+    from ecuboost.hil.serve import run_plant
+
     with output_set(keep_on_interrupt=True):
         run_plant(spec) if name == "plant" else _run_ecu(spec)
 
