@@ -1,10 +1,7 @@
 """The A2L (ASAM MCD-2 MC) of the ECU peer's XCP slave, written from the calibration spec and its packing.
 
-Every packed calibration field is a CHARACTERISTIC at its address in calibration memory (float64,
-Intel): a number a VALUE, a range two VALUEs, a gain table a CURVE on its own N axis (AXIS_PTS),
-a scalar gain a VALUE, an axis an AXIS_PTS, the feedforward grid a MAP on its two axes; units
-from the spec, limits from its rules. Every controller term is a MEASUREMENT (float32) sampled on
-event channel 0, the tick. IF_DATA XCP names the protocol layer and the CAN identifiers.
+Calibration fields are CHARACTERISTICs (float64, Intel) at their packed addresses; controller terms are
+MEASUREMENTs (float32) on event channel 0, the tick.
 """
 
 import math
@@ -33,7 +30,7 @@ def _compu_method(unit) -> str:
 
 
 def _limits(rule, cal) -> tuple:
-    """Return (lower, upper) of a Number rule (bounds naming another key take its present value)."""
+    """Return (lower, upper) of a Number rule; a bound naming another key takes its value."""
     low, high = -UNBOUNDED, UNBOUNDED
     for op, bound in getattr(rule, "limits", lambda: ())():
         value = bound if isinstance(bound, (int, float)) else _value_of(bound, cal)
@@ -82,7 +79,7 @@ class _Writer:
                            f'{_compu_method(unit)} {count} {limits[0]:.17g} {limits[1]:.17g} /end AXIS_PTS')
 
     def table(self, kind, name, text, index, unit, limits, axes):
-        """Add a CURVE or MAP at packed ``index`` on ``axes`` [(axis name, unit, count, limits)]."""
+        """Add a CURVE or MAP at packed ``index`` on ``axes`` [(name, unit, count, limits)]."""
         self.units.add(unit)
         described = "\n".join(
             f"      /begin AXIS_DESCR COM_AXIS NO_INPUT_QUANTITY {_compu_method(u)} {n} {lo:.17g} {hi:.17g} "
@@ -130,7 +127,7 @@ class _Writer:
 
 
 def a2l_text(cal, master_id, slave_id, event_name="tick") -> str:
-    """Return the A2L of the XCP slave for calibration ``cal`` on CAN IDs ``master_id`` / ``slave_id``."""
+    """Return the A2L of the XCP slave for ``cal`` on CAN IDs ``master_id`` / ``slave_id``."""
     writer = _Writer(cal)
     for field in FIELDS:
         if field.packed:

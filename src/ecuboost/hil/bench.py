@@ -1,15 +1,8 @@
 """The HIL bench: plant, ECU and test driver on one bus, the whole bus recorded, the run evaluated.
 
-How the peers run is an object (:func:`bench_run` picks it from the interface): an
-:class:`EmbeddedRun` (``interface="virtual"``, the default) runs all peers in this process in
-lockstep on simulated time (deterministic); a :class:`ProcessRun` (any other interface, e.g.
-``socketcan`` on vcan0) starts the plant and the ECU as separate ``ecuboost plant`` / ``ecuboost
-ecu`` processes on their own clocks, records the bus and drives the scenario in real time from this
-process, then stops both with SIGTERM. The calibration is loaded once per run and handed to both.
-
-RUN/ receives: ``bus.blf`` (or ``bus.asc``, or ``bus.mf4``: the frames as an MDF4 bus log plus the
-signals decoded through the DBC, with its names and units), ``run.csv`` (measured-data schema, decoded from the
-log through the DBC), ``metrics.json`` and ``run.png``; ``ecu_stats.json`` / ``plant_stats.json``.
+An EmbeddedRun runs every peer here in lockstep; a ProcessRun starts plant and ECU as ``hil.peerprocess``
+processes and drives the scenario in real time. RUN/ receives the bus log, run.csv, metrics.json, run.png
+and each peer's stats.
 """
 
 import json
@@ -61,17 +54,13 @@ PREROLL_S = 1.0
 
 
 def start_duty(cal, point, learned=None) -> float:
-    """Return the duty (%) the controller (with the ``learned`` table) holds at the scenario's first point with zero
-    error: its feedforward."""
+    """Return the duty (%) the controller (with ``learned``) holds at ``point`` with zero error."""
     return Controller(cal, learned).step(point["p_ref"], point["p_ref"], point["N"])
 
 
 def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
-    """Run plant, ECU (calibration ``cal``), driver and recorder in lockstep on a virtual bus until the end or ``stop``;
-    return (stats, s run).
-
-    ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one. The
-    peers are closed, and the log flushed, whatever ends the run.
+    """Run plant, ECU, driver and recorder in lockstep on a virtual bus until the end or ``stop``;
+    return (stats, s run); ``learned`` (%) is overwritten with the ECU's final table.
     """
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
@@ -99,7 +88,7 @@ def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=No
 
 
 class _Seen(can.Listener):
-    """Remembers which frame IDs have been on the bus, and when (time.monotonic) the last frame came."""
+    """The frame IDs seen on the bus, and when (time.monotonic, s) the last frame came."""
 
     def __init__(self):
         self.ids = set()
@@ -121,7 +110,7 @@ class _Seen(can.Listener):
 
 
 class _HeldProfile:
-    """A scenario profile held at its t = 0 point until ``start(offset_s)``, then shifted by offset_s."""
+    """A scenario profile held at t = 0 until ``start(offset_s)``, then shifted by offset_s (s)."""
 
     def __init__(self, profile):
         self.profile = profile
@@ -137,8 +126,9 @@ class _HeldProfile:
 
 
 def _peer_command(name, setup, cal, bus, *, xcp_ids=None, cal_out=None, learned_path=None) -> list:
-    """Return the argv of the ``hil.peerprocess`` that runs peer ``name`` on ``bus`` (a BusEnd) for this bench; the
-    plant starts at the duty calibration ``cal`` (with the learned table in ``learned_path``) holds."""
+    """Return the argv of the ``hil.peerprocess`` running peer ``name`` on ``bus``; the plant starts at the
+    duty (%) ``cal`` holds with the table in ``learned_path``.
+    """
     if name == "ecu":
         spec = EcuSpec(bus, setup.cal_path, xcp_ids, str(cal_out) if cal_out else None,
                        str(learned_path) if learned_path else None)
@@ -151,7 +141,7 @@ def _peer_command(name, setup, cal, bus, *, xcp_ids=None, cal_out=None, learned_
 
 
 def _stop(process, name, timeout_s=30.0):
-    """SIGTERM ``process`` and wait (kill it after ``timeout_s``); return a problem description or None."""
+    """SIGTERM ``process``, kill it after ``timeout_s`` (s); return what went wrong, or None."""
     if process.poll() is None:
         process.send_signal(signal.SIGTERM)
     try:
@@ -165,7 +155,7 @@ def _stop(process, name, timeout_s=30.0):
 
 
 def _enlarge_receive_queue(bus) -> None:
-    """Give a SocketCAN bus's socket a RECORDER_QUEUE_BYTES receive queue (as large as allowed)."""
+    """Give a SocketCAN bus's socket a RECORDER_QUEUE_BYTES receive queue, as far as allowed."""
     sock = getattr(bus, "socket", None)
     if not isinstance(sock, socket.socket):
         return
@@ -178,7 +168,7 @@ def _enlarge_receive_queue(bus) -> None:
 
 
 def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
-    """Wait until frames with all IDs ``wanted`` were seen or ``interrupt`` is set; raise BusError if a process dies or time runs out."""
+    """Wait until every ID in ``wanted`` was seen or ``interrupt``; BusError if a process dies or time runs out."""
     deadline = time.monotonic() + READY_TIMEOUT_S
     while not wanted <= seen.ids and not interrupt.is_set():
         for name, process in processes.items():
@@ -192,14 +182,11 @@ def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
 
 def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=None, cal_out=None, learned=None,
                   interrupt=None) -> tuple:
-    """Start plant and ECU (calibration ``cal``) processes, record the bus, drive the scenario until its end or
-    ``interrupt``; return (stats, t0, s run).
+    """Start plant and ECU processes, record the bus and drive the scenario until its end or ``interrupt``;
+    return (stats, t0, s run).
 
-    With a ``learned`` table (%) the ECU process starts from it (through ``ecu_learned.toml`` in ``out_dir``,
-    which it writes back when it stops) and ``learned`` is overwritten with its final table.
-
-    The driver holds the scenario's first point while the peers start, and for PREROLL_S after both
-    are on the bus; t0 (the log timestamp, s) is when the scenario clock starts.
+    The driver holds the first point until both peers are on the bus and PREROLL_S after; t0 (log time, s) is
+    when the scenario clock starts. ``learned`` (%) travels through ``ecu_learned.toml`` in ``out_dir``.
     """
     signal_map = setup.signal_map()
     missing = [q for q in OPERATING_POINT if q not in signal_map]
@@ -254,7 +241,7 @@ def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=
 
 
 class EmbeddedRun:
-    """Every peer in this process, in lockstep on a virtual bus (simulated time, deterministic)."""
+    """Every peer in this process, in lockstep on a virtual bus."""
 
     interface, where, mode = "virtual", "in-process", "lockstep, one process"
 
@@ -263,8 +250,7 @@ class EmbeddedRun:
         self.channel = channel
 
     def run(self, setup, cal, log_path, out_dir, **options) -> tuple:
-        """:func:`run_embedded` (``options``: its keywords), the peers' statistics written to ``out_dir``;
-        return (stats, t0 = 0 s, s run)."""
+        """:func:`run_embedded`, the peers' stats written to ``out_dir``; return (stats, t0 = 0 s, s run)."""
         stats, ran_s = run_embedded(setup, cal, log_path, channel=self.channel, **options)
         for name, peer_stats in stats.items():
             write_json(peer_stats, Path(out_dir) / f"{name}_stats.json")
@@ -272,7 +258,7 @@ class EmbeddedRun:
 
 
 class ProcessRun:
-    """Plant and ECU as processes on ``interface``/``channel`` on their own clocks, driven in real time from here."""
+    """Plant and ECU as processes on ``interface``/``channel``, driven in real time from here."""
 
     mode = "plant and ECU processes"
 
@@ -286,7 +272,7 @@ class ProcessRun:
         return self.channel
 
     def run(self, setup, cal, log_path, out_dir, stop=None, **options) -> tuple:
-        """:func:`run_processes` (``options``: its keywords, ``stop`` its interrupt); return (stats, t0, s run)."""
+        """:func:`run_processes` with ``stop`` as its interrupt; return (stats, t0, s run)."""
         return run_processes(setup, cal, log_path, out_dir, interface=self.interface, channel=self.channel,
                              interrupt=stop, **options)
 
@@ -297,7 +283,7 @@ def bench_run(interface="virtual", channel=None):
 
 
 def evaluate(setup, log_path, out_dir, stats, *, t0=None, meta=None) -> dict:
-    """Decode the bus log into run.csv and draw run.png in ``out_dir``; return the metrics (run_bench writes metrics.json)."""
+    """Decode the bus log into run.csv and run.png in ``out_dir``; return the metrics."""
     out_dir = Path(out_dir)
     frames = read_log(log_path)
     signal_map = setup.signal_map()
@@ -333,8 +319,7 @@ def evaluate(setup, log_path, out_dir, stats, *, t0=None, meta=None) -> dict:
 
 
 def check_period(cal, duration_s) -> None:
-    """Raise CalibrationError if the ECU's tick ``cal.Ts`` (s) is below the bench's 1 µs resolution, or its ticks over
-    ``duration_s`` (s) beyond the step budget: a period that rounds to 0 µs would never advance the bench's time."""
+    """Raise CalibrationError if ``cal.Ts`` (s) is below TICK_RESOLUTION_S or its ticks exceed the step budget."""
     if not cal.Ts >= TICK_RESOLUTION_S:
         raise CalibrationError(f"{cal.source}: Ts = {cal.Ts:g} s is below the bench's tick resolution of "
                                f"{TICK_RESOLUTION_S:g} s")
@@ -342,7 +327,7 @@ def check_period(cal, duration_s) -> None:
 
 
 def fresh_run_dir(out_dir) -> Path:
-    """Create ``out_dir`` and remove the files an earlier bench run left there (RUN_OUTPUTS), so runs never mix."""
+    """Create ``out_dir`` without an earlier run's files (RUN_OUTPUTS)."""
     out_dir = output_dir(out_dir)
     for pattern in RUN_OUTPUTS:
         for old in out_dir.glob(pattern):
@@ -355,14 +340,11 @@ def fresh_run_dir(out_dir) -> Path:
 
 def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
               learned=None, cal=None) -> dict:
-    """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics.
+    """Run the bench on ``interface``/``channel`` into ``out_dir``; return the metrics.
 
-    ``cal``: the loaded calibration of ``setup.cal_path`` (loaded here when None). ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
-    ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one.
-    SIGINT / SIGTERM end the run early: the log is closed with every frame, the part that ran is
-    evaluated into metrics marked ``partial``, then Interrupted is raised naming the signal. A signal
-    during the evaluation lets it finish (run.csv, run.png) and marks the metrics partial too;
-    metrics.json is written last.
+    ``cal``: the loaded calibration (None: load ``setup.cal_path``); ``learned``: the table (%) to start from,
+    overwritten with the final one. A signal ends the run early: the part that ran is evaluated into metrics
+    marked ``partial``, then Interrupted is raised; metrics.json is written last.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")

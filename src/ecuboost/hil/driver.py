@@ -1,8 +1,5 @@
-"""The test driver as a bus peer: boost requests and engine operating points from a scenario.
-
-``profile(t)`` returns ``{"p_ref": kPa, "N": rpm, "throttle": %}`` for time t (s). Each message
-carrying p_ref, N_req or throttle_req (those the map names) goes out at its cycle time and at
-once when its values change.
+"""The test driver as a bus peer: boost requests and operating points from ``profile(t)``, sent at their
+cycle times and at once on a change.
 """
 
 from ecuboost.hil.peer import Peer
@@ -25,12 +22,12 @@ class DriverPeer(Peer):
         self._last = {}
 
     def _due(self, name, values, t) -> bool:
-        """Tell whether message ``name`` must go out at t (s): first time, changed, or cycle elapsed."""
+        """Tell whether message ``name`` is due at t (s): first, changed, or its cycle elapsed."""
         last = self._last.get(name)
         return last is None or last[1] != values or t - last[0] >= self._cycle[name] - 1e-9
 
     def on_tick(self, t, late_s) -> None:
-        """Send the reference (kPa) and operating point (rpm, %) of the scenario at t (s) when due."""
+        """Send the scenario's reference (kPa) and operating point (rpm, %) at t (s) when due."""
         point = self.profile(t)
         for name in self._cycle:
             values = {q: point[PROFILE_KEYS[q]] for q in self.signal_map.quantities_in(name)}

@@ -1,14 +1,8 @@
-"""The ECU as a bus peer: runs the controller tick every Ts on the newest valid p_ic, N and p_ref.
+"""The ECU as a bus peer: the controller tick every Ts on the newest valid p_ic, N and p_ref.
 
-Each tick sends the message carrying wg_dc; the other messages with ECU quantities (status,
-terms) go out at their cycle times. Fail-safe duty (calibration ``protection.failsafe_duty``) is
-sent while p_ic or N came in no valid frame for ``sensor_timeout_cycles`` cycle times of their
-message, or p_ref for ``request_timeout_cycles``; the PID memory is held meanwhile, as the tick's
-own fail-safe holds it, and closed loop resumes bumplessly when valid frames return (only the
-derivative restarts); the learned feedforward correction (``controller.learned``, started from
-``learned``) is kept too, as an ECU's non-volatile memory is. Round-trip latency, where the command
-is E2E protected and cmd_echo mapped: the echo names the command the plant answered; the time
-from sending that command to receiving the answer is one sample.
+Fail-safe duty while an input's frames time out (sensor / request timeout cycles); the PID memory and the
+learned feedforward correction are held, so closed loop resumes bumplessly. Latency: command sent to the
+sensor frame echoing its E2E counter.
 """
 
 import time
@@ -41,19 +35,18 @@ TICK_SPIN_S = 0.0002
 
 
 def compile_controller(cal) -> None:
-    """Run one tick on a throw-away controller so compilation happens before the first deadline."""
+    """Compile the tick for ``cal`` before the first deadline."""
     Controller(cal).step(float(cal.r_valid_kPa[0]), float(cal.y_valid_kPa[0]), float(cal.N_valid_rpm[0]))
 
 
 class EcuPeer(Peer):
-    """Controller tick on the bus; ``stats()`` gives timing, latency, rejections and mode counts."""
+    """The controller tick on the bus; ``stats()``: timing, latency, rejections, mode counts."""
 
     spin_s = TICK_SPIN_S
 
     def __init__(self, link, signal_map, cal, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3,
                  xcp_ids=None, learned=None):
-        """``xcp_ids``: (master, slave) CAN IDs of an XCP slave on the controller's memory, or None for none;
-        ``learned``: the learned feedforward table (%) to start from."""
+        """``xcp_ids``: (master, slave) CAN IDs of an XCP slave, or None; ``learned``: table (%) to start from."""
         super().__init__(link, signal_map, sim_clock)
         self.cal = cal
         self.period_s = cal.Ts
@@ -87,7 +80,7 @@ class EcuPeer(Peer):
         self._seen_bus_errors = 0
 
     def on_frame(self, msg, t) -> None:
-        """Take a received frame: validate it, keep the newest valid p_ic, N, p_ref, time command echoes."""
+        """Validate a frame; keep the newest valid p_ic, N, p_ref; time command echoes."""
         received_at = time.perf_counter()
         if self.xcp is not None and self.xcp.handles(msg):
             for frame in self.xcp.command(msg, t):
@@ -132,7 +125,7 @@ class EcuPeer(Peer):
         return faults
 
     def on_tick(self, t, late_s) -> None:
-        """Run one controller tick at t (s): duty from the newest valid frames, or fail-safe; send."""
+        """Run one controller tick at t (s) on the newest valid inputs, or fail-safe; send."""
         self.timing.record(late_s)
         self.ticks += 1
         self._input_faults = self._timeouts(t)
@@ -160,11 +153,11 @@ class EcuPeer(Peer):
             self._events = 0
 
     def _recalibrated(self, cal) -> None:
-        """Take ``cal`` (written over XCP, validated, already in the controller) as the ECU's calibration."""
+        """Take ``cal``, written over XCP and already in the controller, as the ECU's calibration."""
         self.cal = cal
 
     def _outputs(self) -> dict:
-        """Return every ECU quantity: duty, mode, fault bits, saturation, counters, terms (zeros in fail-safe)."""
+        """Return every ECU quantity: duty, mode, faults, saturation, counters, terms."""
         terms = self.controller.terms
         return {
             "wg_dc": self.duty, "ecu_mode": self.mode, "ecu_faults": self.faults & 0xFFFF,
@@ -174,7 +167,7 @@ class EcuPeer(Peer):
         }
 
     def _send_message(self, name, t) -> bool:
-        """Send message ``name`` with the ECU quantities it carries; the status message clears the event bits."""
+        """Send message ``name``; the status message clears the event bits."""
         plan = self._plans[name]
         if plan.quantities == DUTY_ONLY:
             values = (self.duty,)
@@ -187,14 +180,14 @@ class EcuPeer(Peer):
         return sent
 
     def _send_command(self, t) -> None:
-        """Send the command message with the current duty (%) and remember when, for the latency echo."""
+        """Send the command with the current duty (%) and remember when, for the latency echo."""
         before = time.perf_counter()
         if self._send_message(self.command_message, t) and self._echo:
             self._sent_at[self.last_counter(self.command_message)] = before
         self.hand_over()
 
     def close(self, t) -> None:
-        """Send the fail-safe duty and a SHUTDOWN status, then close the link (flushing its log)."""
+        """Send the fail-safe duty and a SHUTDOWN status, then close the link."""
         self.duty = self.cal.failsafe_duty
         self.mode = MODE_SHUTDOWN
         self._send_command(t)

@@ -1,8 +1,5 @@
-"""Run several peers in one process over python-can's ``virtual`` interface, on simulated time.
-
-Deterministic: every peer's deadlines are whole microseconds, peers tick in a fixed order, and
-after each tick all frames on the bus are delivered before anything else happens (the virtual
-bus delivers synchronously). Frames carry the simulated time as timestamp.
+"""Several peers in one process over python-can's ``virtual`` bus, on simulated time (whole µs deadlines,
+fixed tick order, every frame delivered before the next tick): deterministic.
 """
 
 import uuid
@@ -27,9 +24,9 @@ def _deliver(peers) -> int:
 
 
 def run_lockstep(peers, duration_s, after_step=None, stop=None) -> float:
-    """Tick ``peers`` (in list order at equal times) up to ``duration_s`` (s) or until ``stop`` is set; return the end time (s).
+    """Tick ``peers`` (list order at equal times) up to ``duration_s`` (s) or ``stop``; return the end time (s).
 
-    ``after_step()`` is called whenever all frames of one instant have been delivered.
+    ``after_step()`` runs once all frames of an instant are delivered.
     """
     table = [(peer, {"k": 0, "us": int(round(peer.period_s * 1e6)), "t": 0.0}) for peer in peers]
     end_us = int(round(duration_s * 1e6))
@@ -51,7 +48,7 @@ def run_lockstep(peers, duration_s, after_step=None, stop=None) -> float:
 
 
 def close_lockstep(peers, t) -> None:
-    """Close ``peers`` last to first at t (s), delivering each one's parting frames to those still open."""
+    """Close ``peers`` last to first at t (s), delivering each one's parting frames."""
     still_open = list(peers)
     while still_open:
         still_open.pop().close(t)
@@ -59,12 +56,12 @@ def close_lockstep(peers, t) -> None:
 
 
 def new_virtual_channel() -> str:
-    """Return a fresh virtual channel name; it ends in letters so log writers keep their own channel number."""
+    """Return a fresh virtual channel name (ending in letters: log writers keep their channel number)."""
     return f"ecuboost-{uuid.uuid4().hex}-virtual"
 
 
 def virtual_link(channel, logger=None) -> BusLink:
-    """Return a BusLink on python-can ``virtual`` channel ``channel`` that keeps frame timestamps."""
+    """Return a BusLink on virtual ``channel`` that keeps frame timestamps."""
     return BusLink(lambda: open_bus("virtual", channel, preserve_timestamps=True), logger=logger)
 
 

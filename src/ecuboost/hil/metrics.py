@@ -1,8 +1,5 @@
-"""Bench metrics from a decoded run: reference-step response of p_ic, plus bus timing figures.
-
-Steps are the changes of p_ref (more than STEP_MIN_KPA); each is evaluated up to the next one with
-``ecuboost.metrics.step_metrics``. The summary keys take the worst step: largest overshoot,
-rise and settling time, largest |steady-state error|; IAE integrates |p_ref − p_ic| over the run.
+"""Bench metrics from a decoded run: the worst p_ref step response of p_ic, IAE over the run (kPa·s),
+and bus timing figures.
 """
 
 import math
@@ -25,7 +22,7 @@ def _finite_or_none(value):
 
 
 def reference_steps(t_s, p_ref_kPa):
-    """Return [(t_step s, r0 kPa, r1 kPa, t_end s)] for each change of p_ref by more than STEP_MIN_KPA."""
+    """Return [(t_step s, r0 kPa, r1 kPa, t_end s)] per change of p_ref over STEP_MIN_KPA."""
     t, r = np.asarray(t_s), np.asarray(p_ref_kPa)
     valid = np.isfinite(r)
     t, r = t[valid], r[valid]
@@ -35,7 +32,7 @@ def reference_steps(t_s, p_ref_kPa):
 
 
 def step_response_metrics(t_s, p_ref_kPa, p_ic_kPa) -> dict:
-    """Return the step-response part of metrics.json (kPa, s) for a run's t, p_ref and p_ic columns."""
+    """Return the step-response part of metrics.json (kPa, s) from t, p_ref and p_ic."""
     t, r, y = (np.asarray(a, dtype=np.float64) for a in (t_s, p_ref_kPa, p_ic_kPa))
     valid = np.isfinite(r) & np.isfinite(y)
     iae = float(np.trapezoid(np.abs(r[valid] - y[valid]), t[valid])) if valid.sum() > 1 else math.nan
@@ -49,7 +46,7 @@ def step_response_metrics(t_s, p_ref_kPa, p_ic_kPa) -> dict:
             v, float) else v for k, v in m.to_dict().items()}})
 
     def worst(key, magnitude=abs):
-        """Largest value of ``key`` over the steps (by ``magnitude``); None if any step never got there."""
+        """Largest ``key`` over the steps by ``magnitude``; None if a step never got there."""
         values = [s[key] for s in steps]
         if not values or any(v is None for v in values):
             return None

@@ -8,16 +8,10 @@ from ecuboost.hil.timing import InputCounts
 
 
 class FramePlan:
-    """One message a peer sends on every cycle, laid out once: its quantities in a fixed order -> one frame.
-
-    The unmapped signals' values and the unit conversion are the signal map's own (taken from
-    ``encode_groups`` once), so a frame carries the bytes ``Peer.send_quantities`` would send (a test
-    checks); the frame object is reused. A message with multiplexed quantities goes through
-    ``send_quantities``.
-    """
+    """One message a peer sends every cycle, laid out once: the bytes of ``Peer.send_quantities``, reused frame."""
 
     def __init__(self, signal_map, name):
-        """Lay out message ``name`` of ``signal_map``: its quantities are ``self.quantities``, in that order."""
+        """Lay out message ``name``; ``self.quantities`` is the order its values come in."""
         self.name = name
         self.quantities = signal_map.quantities_in(name)
         bindings = [signal_map.bindings[q] for q in self.quantities]
@@ -33,22 +27,21 @@ class FramePlan:
         self.frame = signal_map.codec.frame(name, bytes(codec.length))
 
     def payload(self, quantities, counter) -> bytes:
-        """Return the payload carrying ``quantities`` (their own units, in ``self.quantities`` order), E2E ``counter``."""
+        """Return the payload carrying ``quantities`` (own units) with E2E ``counter``."""
         return self.packer.pack([(q - offset) / scale for q, (offset, scale) in zip(quantities, self._units)], counter)
 
 
 class Peer:
     """Send DBC messages by name; subclasses implement ``on_frame(msg, t)`` and ``on_tick(t, late_s)``.
 
-    ``spin_s``: how long (s) before each deadline the real-time runner polls the bus instead of
-    sleeping (0: a peer whose ticks may start a scheduler's wake-up late); ``input``: its bus input counts.
+    ``spin_s``: the time (s) before each deadline the real-time runner polls instead of sleeping.
     """
 
     period_s = 0.01
     spin_s = 0.0
 
     def __init__(self, link, signal_map, sim_clock=False):
-        """Frames get time.time() stamps, or the simulated time t (s) when ``sim_clock`` is set; no map: sends nothing."""
+        """Frames stamped time.time(), or simulated t (s) with ``sim_clock``; no map: sends nothing."""
         self.link = link
         self.signal_map = signal_map
         self.codec = signal_map.codec if signal_map is not None else None
@@ -57,13 +50,13 @@ class Peer:
         self._counters = {}
 
     def _next_counter(self, name) -> int:
-        """Return the E2E counter (0..15) of the next ``name`` frame and remember it as the last one sent."""
+        """Return the next E2E counter (0..15) of ``name`` and remember it."""
         counter = (self._counters.get(name, -1) + 1) & 0xF
         self._counters[name] = counter
         return counter
 
     def send(self, name, values, t) -> bool:
-        """Encode DBC message ``name`` from ``values`` (E2E header added if protected) and send it at t (s)."""
+        """Encode message ``name`` from ``values`` (E2E header if protected) and send it at t (s)."""
         codec = self.codec[name]
         if codec.e2e:
             payload = codec.encode_protected(values, self._next_counter(name))
@@ -73,14 +66,14 @@ class Peer:
         return self.link.send(msg)
 
     def send_quantities(self, name, quantities, t) -> bool:
-        """Send message ``name`` carrying the mapped ``quantities`` (their own units) at t (s); True if all went."""
+        """Send message ``name`` carrying mapped ``quantities`` (own units) at t (s); True if all went."""
         sent = True
         for values in self.signal_map.encode_groups(name, quantities):
             sent = self.send(name, values, t) and sent
         return sent
 
     def send_planned(self, plan, quantities, t) -> bool:
-        """Send ``plan``'s message carrying ``quantities`` (own units, in ``plan.quantities`` order) at t (s)."""
+        """Send ``plan``'s message carrying ``quantities`` (own units) at t (s)."""
         if plan.general:
             return self.send_quantities(plan.name, dict(zip(plan.quantities, quantities)), t)
         frame = plan.frame
@@ -89,18 +82,15 @@ class Peer:
         return self.link.send(frame)
 
     def hand_over(self) -> None:
-        """Let a peer thread of this interpreter that the frame just sent woke run at once (it answers it).
+        """Let the peer thread the frame just sent woke run at once (saves tens of µs per hop between threads).
 
-        Without it the woken thread waits for the interpreter lock until this one blocks on the bus,
-        then needs a second wake-up: tens of µs per hop where peers are threads of one process. Only
-        under SCHED_FIFO, where a zero sleep returns at once; on the normal scheduler it could give
-        the processor away for a whole time slice.
+        Only under SCHED_FIFO: on the normal scheduler a zero sleep may give away a whole time slice.
         """
         if self.input.realtime.get("rt_scheduler") == "SCHED_FIFO" and threading.active_count() > 1:
             time.sleep(0)
 
     def last_counter(self, name) -> int:
-        """Return the E2E counter of the last ``name`` frame this peer sent (-1 before the first)."""
+        """Return the E2E counter of the last ``name`` frame sent (-1 before the first)."""
         return self._counters.get(name, -1)
 
     def on_frame(self, msg, t) -> None:

@@ -1,8 +1,7 @@
-"""The entry point of a peer process the bench starts: ``python -m ecuboost.hil.peerprocess plant|ecu SPEC_JSON``.
+"""Entry point of a bench peer process: ``python -m ecuboost.hil.peerprocess plant|ecu SPEC_JSON``.
 
-SPEC_JSON is a ``hil.peerspec`` spec. Exit codes: 0 at the spec's duration, 2 with one line on bad input,
-130 / 143 on SIGINT / SIGTERM (the stats written, marked partial). The heavy imports wait until the
-signal handlers are in place, so a signal during start-up is one line as well.
+Exit 0 at the spec's duration, 2 with one line on bad input, 130 / 143 on SIGINT / SIGTERM (stats
+written, partial). Heavy imports wait for the signal handlers.
 """
 
 import signal
@@ -22,7 +21,7 @@ def _interrupt(signum, _frame):
 
 
 def _run_ecu(spec) -> None:
-    """Run the ECU of ``spec``, starting from and writing back its learned table (also when a signal ends it)."""
+    """Run the ECU of ``spec``; its learned table is written back, also when a signal ends it."""
     from ecuboost.calibration import load_calibration
     from ecuboost.controller import start_table, write_learned
     from ecuboost.hil.serve import run_ecu
@@ -40,7 +39,7 @@ def _run_ecu(spec) -> None:
 
 
 def run(name, text) -> None:
-    """Run peer ``name`` from its JSON spec ``text``; raise EcuboostError on bad input, Interrupted on a signal."""
+    """Run peer ``name`` from JSON ``text``; EcuboostError on bad input, Interrupted on a signal."""
     from ecuboost.hil.peerspec import from_json
 
     spec = from_json(name, text)

@@ -11,8 +11,7 @@ from ecuboost.plant.conditions import Conditions
 
 @dataclass(frozen=True)
 class BusEnd:
-    """A peer's bus and files: frame log and stats paths, run time (s; None: until a signal), DBC and signal map
-    (None: the shipped contract)."""
+    """A peer's bus, log and stats files, run time (s, None: until a signal), DBC and signal map."""
 
     interface: str
     channel: str
@@ -25,8 +24,7 @@ class BusEnd:
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """The plant peer: conditions, speed (rpm), throttle and duty (%) until the bus sets them, model and scenario
-    files, pulsation amplitude (kPa)."""
+    """The plant peer: conditions, N (rpm), throttle and duty (%) until the bus sets them, files, pulsation (kPa)."""
 
     bus: BusEnd
     conditions: Conditions = Conditions()
@@ -40,8 +38,7 @@ class PlantSpec:
 
 @dataclass(frozen=True)
 class EcuSpec:
-    """The ECU peer: calibration file, XCP (master, slave) CAN IDs, where XCP's final calibration and the learned
-    feedforward table (%) go."""
+    """The ECU peer: calibration, XCP (master, slave) IDs and final calibration, learned table file."""
 
     bus: BusEnd
     cal_path: str | None = None
@@ -60,7 +57,7 @@ def to_json(spec) -> str:
 
 
 def from_json(name, text):
-    """Return the spec of peer ``name`` read from JSON ``text``; raise BusError naming the bad key."""
+    """Return the spec of peer ``name`` from JSON ``text``; BusError naming the bad key."""
     if name not in SPECS:
         raise BusError(f"peer {name!r}: expected one of {', '.join(SPECS)}")
     try:
@@ -71,7 +68,7 @@ def from_json(name, text):
 
 
 def _build(cls, document, where):
-    """Return dataclass ``cls`` from the JSON object ``document``, each value checked against its field's type."""
+    """Return dataclass ``cls`` from JSON object ``document``, each value checked."""
     if not isinstance(document, dict):
         raise BusError(f"{where}: expected a JSON object")
     known = {f.name: f for f in fields(cls)}
@@ -88,7 +85,7 @@ def _build(cls, document, where):
 
 
 def _value(kind, value, where):
-    """Return ``value`` checked to be of type ``kind`` (str, float, int, a spec dataclass, an optional or pair)."""
+    """Return ``value`` checked against type ``kind``."""
     if isinstance(kind, types.UnionType):
         inner = next(k for k in kind.__args__ if k is not type(None))
         return None if value is None else _value(inner, value, where)

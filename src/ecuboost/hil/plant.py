@@ -1,13 +1,8 @@
-"""The plant simulator as a bus peer: steps ``ecuboost.plant.Plant`` at its internal rate.
+"""The plant simulator as a bus peer, advanced in whole steps of its dt_s whenever it wakes.
 
-The model advances in whole steps of its ``dt_s`` to the current time whenever the peer wakes:
-every WAKE_S and on every frame it accepts. The newest valid wg_dc applies from the step at which
-it arrived. The message carrying p_ic (the sensor message) is sent at once on each valid command
-(with cmd_echo = the command's E2E counter, where both are mapped); when no command came for
-ANSWER_SLACK cycle times it is sent every cycle time on its own. The other messages with plant
-outputs go out at their cycle times. Engine speed and throttle come from ``operating_point(t)``
-if given, else from the newest valid N_req / throttle_req (holding ``N_rpm`` / ``throttle_pct``
-until the first one arrives).
+A valid wg_dc applies from the step it arrived in and is answered at once with the sensor message
+(cmd_echo: the command's E2E counter); without commands for ANSWER_SLACK cycles the sensors go out
+on their own. N and throttle come from ``operating_point(t)`` if given, else from N_req / throttle_req.
 """
 
 from ecuboost.can.validation import FrameValidator
@@ -26,7 +21,7 @@ PEER_QUANTITIES = ("p_amb", "T_amb", "N", "throttle", "cmd_echo")
 
 
 def settled_plant(params, conditions, N_rpm, throttle_pct, duty_pct) -> Plant:
-    """Return a Plant in ``conditions`` run for their warm-up (s) at speed (rpm), throttle and duty (%)."""
+    """Return a Plant in ``conditions`` after their warm-up (s) at N (rpm), throttle and duty (%)."""
     c = conditions
     plant = Plant(params, c.p_amb_kPa, c.T_amb_K, c.dt_s)
     plant.advance(max(c.warmup_s, c.dt_s), duty_pct, throttle_pct, N_rpm)
@@ -59,7 +54,7 @@ class PlantPeer(Peer):
         self._echo = 0
 
     def on_frame(self, msg, t) -> None:
-        """Take a valid command (wg_dc %, answered with the sensor message) or operating point (rpm, %)."""
+        """Take a valid command (wg_dc %, answered at once) or operating point (rpm, %)."""
         checked = self.validator.check(msg)
         if checked is None:
             return
@@ -102,18 +97,18 @@ class PlantPeer(Peer):
 
     @staticmethod
     def _next_due(due_s, cycle_s, t_s) -> float:
-        """Return the first slot due_s + k·cycle_s (s) after t_s: cyclic frames stay on their grid."""
+        """Return the first slot due_s + k·cycle_s (s) after t_s."""
         while due_s <= t_s + 1e-9:
             due_s += cycle_s
         return due_s
 
     def _known(self) -> tuple:
-        """Return every quantity the plant can send, OUTPUT_NAMES then PEER_QUANTITIES (schema units)."""
+        """Return every quantity the plant sends, OUTPUT_NAMES then PEER_QUANTITIES."""
         return (*self.plant.out.tolist(), self.plant.p_amb_kPa, self.plant.T_amb_K,
                 float(self.N_rpm), float(self.throttle_pct), float(self._echo))
 
     def _send(self, name, t) -> None:
-        """Send message ``name`` with the plant outputs it carries (schema units), clipped as a sensor saturates."""
+        """Send message ``name`` with the plant outputs it carries, clipped as a sensor saturates."""
         known = self._known()
         self.send_planned(self._plans[name], [known[i] for i in self._places[name]], t)
 

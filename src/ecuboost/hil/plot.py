@@ -1,10 +1,6 @@
 """The bench run plot: boost and reference, duty and its parts, engine speed and ECU mode.
 
-Only p_ref, p_ic, wg_dc and N are needed: a controller term or the ECU mode the bus does not
-carry (a real ECU's DBC) is simply absent from the plot.
-
-matplotlib is imported when a plot is drawn, not before: its first import can take minutes on a
-slow guest (font cache), and the run itself must not wait for it.
+Quantities the bus does not carry are left out; matplotlib is imported only to draw (slow first import).
 """
 
 import numpy as np
@@ -13,7 +9,7 @@ from ecuboost.atomicfile import save_figure
 
 
 def plot_run(columns, path, title="") -> None:
-    """Draw p_ref/p_ic (kPa), wg_dc with u_ff/P/I/D (%), N (rpm) and ECU mode (where logged) over t (s) into PNG ``path``."""
+    """Draw p_ref/p_ic (kPa), duty and its parts (%), N (rpm) and ECU mode over t (s) into PNG ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")

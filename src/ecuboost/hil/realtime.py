@@ -1,14 +1,8 @@
-"""Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period on time.monotonic.
+"""Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period (s) on time.monotonic.
 
-Between deadlines the runner waits on the bus, so frames are handled as they arrive; the last
-``peer.spin_s`` before a deadline it polls the bus instead of sleeping, so the tick starts on time.
-Bus input is bounded, so the tick keeps its deadline whatever the bus carries: once the deadline
-has come, at most LATE_FRAMES_MAX pending frames are taken, then the peer ticks; and at most
-``frame_budget(period)`` frames are handled per slot, after which the slot sleeps to its deadline
-without reading. Both are counted in ``peer.input``: a flood is counted, not obeyed. A tick that
-comes a whole period or more late moves on to the current slot, skipping those it overran (the
-peer counts them as deadline misses from the lateness it is given); the schedule never drifts. SIGINT / SIGTERM end the loop; the peer's ``close`` then
-sends what it owes (the ECU: fail-safe duty) and flushes its log.
+Frames are handled as they arrive, polled for the last ``spin_s`` before a deadline. Bus input per slot is
+bounded (``frame_budget``, LATE_FRAMES_MAX once due) and counted, so a flood cannot take the tick's deadline.
+A tick late by whole periods skips to the current slot (deadline misses).
 """
 
 import contextlib
@@ -33,7 +27,7 @@ def frame_budget(period_s) -> int:
 
 
 class StopFlag:
-    """Set by a signal handler or another thread to end a real-time loop; ``signum`` names the signal, if one."""
+    """Ends a real-time loop when set (by a signal or another thread); ``signum``: the signal, if one."""
 
     def __init__(self):
         self.event = threading.Event()
@@ -56,10 +50,7 @@ class StopFlag:
 
 @contextlib.contextmanager
 def stopping_on_signals(stop: StopFlag):
-    """Within the block, SIGINT and SIGTERM set ``stop`` instead of interrupting; the previous handlers return after.
-
-    Outside the main thread (where Python takes no signals) the block runs unchanged.
-    """
+    """Within the block SIGINT / SIGTERM set ``stop`` instead of interrupting."""
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
@@ -72,11 +63,9 @@ def stopping_on_signals(stop: StopFlag):
 
 
 def take_input(peer, t0, deadline, budget, stop, clock, sleep) -> int:
-    """Handle the frames that come before ``deadline`` (s, on ``clock``; t relative to ``t0``), at most ``budget``.
+    """Handle frames due before ``deadline`` (s on ``clock``), at most ``budget``; return how many.
 
-    Returns how many were handled. Once the deadline has passed, at most LATE_FRAMES_MAX pending
-    frames are taken (a late peer); a spent ``budget`` ``sleep``s (s) to the deadline. Both limits are
-    counted in ``peer.input``.
+    Past the deadline at most LATE_FRAMES_MAX are taken; a spent budget sleeps to the deadline.
     """
     link, spin_s = peer.link, peer.spin_s
     handled = late = 0
@@ -102,11 +91,9 @@ def take_input(peer, t0, deadline, budget, stop, clock, sleep) -> int:
 
 def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on_started=None,
                  realtime=False, sleep=None) -> float:
-    """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return run time (s).
+    """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return the run time (s).
 
-    ``on_started()`` is called once, after the first tick. ``realtime``: ask for SCHED_FIFO and locked
-    memory (``rtsched``); what was granted, or why not, goes into ``peer.input``. ``sleep(s)`` waits
-    without reading the bus (default: on ``stop``, so a stop ends it); give one with a ``clock``.
+    ``on_started()`` runs after the first tick; ``realtime``: ask for SCHED_FIFO and locked memory (``rtsched``).
     """
     sleep = stop.wait if sleep is None else sleep
     period = peer.period_s

@@ -1,12 +1,7 @@
-"""Real-time scheduling for a peer's thread: SCHED_FIFO, locked memory and a fine timer slack, where allowed.
+"""Real-time scheduling for a peer's thread where allowed: SCHED_FIFO, locked memory, a fine timer slack.
 
-Each is asked for and, if the process may not have it (no root, CAP_SYS_NICE, CAP_IPC_LOCK or
-RLIMIT_RTPRIO; not Linux), refused cleanly: the peer then runs on the normal scheduler and the
-report says what was refused and why. Everything is undone when the block ends (memory stays
-locked until the last real-time thread of the process ends). Before the loop starts, every object
-alive is moved out of the garbage collector's reach (``gc.freeze``, which stays: those objects
-live on anyway), so collections stay short: a full one over the interpreter's objects takes
-milliseconds, more than a 1 kHz tick has.
+What the process may not have is refused cleanly and reported; ``gc.freeze`` keeps collections short
+(a full one takes longer than a 1 kHz tick).
 """
 
 import contextlib
@@ -40,7 +35,7 @@ def _libc():
 
 
 def _fifo(priority):
-    """Switch the calling thread to SCHED_FIFO at ``priority``; return (undo, None) or (None, why not)."""
+    """Switch this thread to SCHED_FIFO at ``priority``; (undo, None) or (None, why not)."""
     if not hasattr(os, "sched_setscheduler"):
         return None, "SCHED_FIFO: not on this system"
     before = os.sched_getscheduler(0), os.sched_getparam(0)
@@ -52,7 +47,7 @@ def _fifo(priority):
 
 
 def _memory_locked(libc):
-    """Lock the process's memory (current and future pages, as touched); return (undo, None) or (None, why not)."""
+    """Lock the process's memory as pages are touched; (undo, None) or (None, why not)."""
     global _locked_threads
     with _lock:
         if _locked_threads == 0 and (libc is None or libc.mlockall(LOCK_FLAGS) != 0):
@@ -71,7 +66,7 @@ def _memory_locked(libc):
 
 
 def _timer_slack(libc):
-    """Set the calling thread's timer slack to TIMER_SLACK_NS; return (undo, None) or (None, why not)."""
+    """Set this thread's timer slack to TIMER_SLACK_NS; (undo, None) or (None, why not)."""
     if libc is None:
         return None, "timer slack: no C library"
     before = libc.prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0)
@@ -82,11 +77,9 @@ def _timer_slack(libc):
 
 @contextlib.contextmanager
 def realtime_thread(wanted=True):
-    """Within the block, run the calling thread real-time if ``wanted`` and allowed; yield what was granted.
+    """Within the block run the calling thread real-time if ``wanted`` and allowed; yield what was granted.
 
-    The yielded dict: ``rt_scheduler`` ("SCHED_FIFO" or "SCHED_OTHER"), ``rt_priority``,
-    ``rt_memory_locked``, ``rt_timer_slack_ns`` (None: the system's), ``rt_refused`` (why a part
-    was refused, or None; "not asked" when ``wanted`` is false).
+    Keys: ``rt_scheduler``, ``rt_priority``, ``rt_memory_locked``, ``rt_timer_slack_ns``, ``rt_refused`` (why, or None).
     """
     granted = {"rt_scheduler": "SCHED_OTHER", "rt_priority": 0, "rt_memory_locked": False,
                "rt_timer_slack_ns": None, "rt_refused": None if wanted else "not asked"}

@@ -1,9 +1,5 @@
-"""Bench inputs from a plant scenario file (``ecuboost.plant.load_scenario``, mode closed_loop).
-
-The scenario's segments give p_ref (kPa), N (rpm) and throttle (%) over time; ``p_amb``, ``T_amb``,
-``dt`` (the plant step), ``warmup`` (the plant settles that long at the first segment before the
-run) and ``[sensors] pulsation_kPa`` apply as in ``ecuboost sim``. ``sample_rate``, ``seed`` and
-``[sensors] noise`` are not used on the bench: the bus frames are the samples.
+"""Bench inputs from a closed-loop scenario file: p_ref (kPa), N (rpm), throttle (%) over time and the plant's
+conditions; its sample rate, seed and noise do not apply (the bus frames are the samples).
 """
 
 import math
@@ -28,8 +24,7 @@ the input, and the plant's sensor values reach it (boost follows p_ref, speed an
 
 @dataclass(frozen=True)
 class BenchSetup:
-    """One bench run's inputs: profile t (s) -> {p_ref kPa, N rpm, throttle %}, the plant's conditions (ambient,
-    step, warm-up), file paths."""
+    """One bench run's inputs: profile t (s) -> {p_ref kPa, N rpm, throttle %}, conditions, file paths."""
 
     profile: object
     duration_s: float
@@ -42,11 +37,11 @@ class BenchSetup:
     signals_path: str | None = None
 
     def signal_map(self):
-        """Return the bus's SignalMap: the given DBC and map, or the shipped ecuboost.dbc contract."""
+        """Return the bus's SignalMap (default: the shipped ecuboost.dbc contract)."""
         return bus_map(self.dbc_path, self.signals_path)
 
     def plant_parameters(self):
-        """Return the plant parameters: shipped defaults, the model file, the scenario's pulsation."""
+        """Return the plant parameters: defaults, model file, the scenario's pulsation."""
         params = load_plant_parameters(self.model_path)
         if self.pulsation_kPa is None:
             return params
@@ -64,7 +59,7 @@ def vcan0_present() -> bool:
 
 
 def schedule_profile(schedule):
-    """Return t (s) -> {"p_ref": kPa, "N": rpm, "throttle": %} following a plant Schedule (held or ramped)."""
+    """Return t (s) -> {p_ref kPa, N rpm, throttle %} following a plant Schedule."""
     def at(t_s):
         k = advance_knot(schedule.t, 0, t_s)
         return {name: float(input_at(schedule.t, schedule.values, schedule.ramp, k, t_s, col))
@@ -73,17 +68,15 @@ def schedule_profile(schedule):
 
 
 def resolve_scenario(path) -> Path:
-    """Return ``path``, or the shipped scenario of that name (``demo``, ``bench_short``) if no such file."""
+    """Return ``path``, or the shipped scenario of that name if no such file exists."""
     path = Path(path)
     shipped = scenario_path(str(path))
     return shipped if not path.exists() and path.suffix == "" and shipped.exists() else path
 
 
 def check_bus_ranges(scenario, signal_map) -> None:
-    """Raise ScenarioError naming the segment if a scenario value lies outside the DBC range of a signal carrying it.
-
-    The bench would otherwise send it clipped (or pin the boost that follows it), and run a scenario
-    other than the one written.
+    """Raise ScenarioError naming the segment whose value lies outside the DBC range of a signal carrying it
+    (the bench would send it clipped).
     """
     for name, quantity in BUS_QUANTITIES:
         binding = signal_map.bindings.get(quantity)
@@ -102,7 +95,7 @@ def check_bus_ranges(scenario, signal_map) -> None:
 
 
 def load_bench_setup(path, cal_path=None, model_path=None, dbc_path=None, signals_path=None) -> BenchSetup:
-    """Read a closed-loop scenario file (or shipped scenario name) into a BenchSetup; raise ScenarioError."""
+    """Read a closed-loop scenario file or shipped name into a BenchSetup; ScenarioError if bad."""
     path = resolve_scenario(path)
     scenario = load_scenario(path)
     if scenario.mode != "closed_loop":

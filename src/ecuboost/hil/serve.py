@@ -1,8 +1,4 @@
-"""One peer as a stand-alone real-time bus process: the plant or the ECU from its spec (``hil.peerspec``).
-
-Runs until SIGINT / SIGTERM or the spec's duration, then sends its parting frames, closes its frame
-log and writes its statistics as JSON.
-"""
+"""One peer as a stand-alone real-time bus process, the plant or the ECU, from its spec (``hil.peerspec``)."""
 
 import contextlib
 import sys
@@ -24,17 +20,16 @@ from ecuboost.plant import load_plant_parameters
 
 
 def _link(bus, logger, frame_ids=None) -> BusLink:
-    """Open a reconnecting link on ``bus`` (a BusEnd), logging to ``logger``; ``frame_ids`` (11-bit) become kernel
-    receive filters."""
+    """A reconnecting link on ``bus`` logging to ``logger``; ``frame_ids`` (11-bit) become kernel filters."""
     filters = None if frame_ids is None else [{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in frame_ids]
     return BusLink(lambda: open_bus(bus.interface, bus.channel, can_filters=filters), logger=logger)
 
 
 def _serve(make_peer, what, bus, stop, finish=None) -> dict:
-    """Run the peer ``make_peer(logger)`` on ``bus`` until ``stop`` or its duration; close its log, ``finish(peer)``,
-    write its stats (with ``ran_s`` s and ``partial``) and return them.
+    """Run ``make_peer(logger)`` on ``bus`` until ``stop`` or its duration; close its log, ``finish(peer)``,
+    write and return its stats (``ran_s`` s, ``partial``).
 
-    Without a given ``stop``, SIGINT / SIGTERM end the run and Interrupted is raised after the stats are written.
+    Without a ``stop`` a signal ends the run and Interrupted follows the stats.
     """
     own_stop = stop is None
     stop = StopFlag() if own_stop else stop
@@ -57,10 +52,8 @@ def _serve(make_peer, what, bus, stop, finish=None) -> dict:
 
 
 def serve_ecu(cal, signal_map, bus, *, stop=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
-    """Run the ECU peer with calibration ``cal`` on ``bus`` (a BusEnd) in real time; return (and write) its stats.
-
-    ``cal_out``: where the final calibration goes; ``learned``: the feedforward table (%) to start from,
-    overwritten with the final one.
+    """Run the ECU peer with ``cal`` on ``bus`` in real time; return its stats; ``cal_out``: its final
+    calibration; ``learned`` (%): the table to start from, overwritten with the final one.
     """
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
 
@@ -76,7 +69,7 @@ def serve_ecu(cal, signal_map, bus, *, stop=None, xcp_ids=None, cal_out=None, le
 
 def serve_plant(plant, signal_map, bus, *, operating_point=None, N_rpm=2500.0, throttle_pct=100.0, duty_pct=0.0,
                 stop=None) -> dict:
-    """Run the plant peer around ``plant`` on ``bus`` (a BusEnd) in real time; return (and write) its stats."""
+    """Run the plant peer around ``plant`` on ``bus`` in real time; return its stats."""
     accepted = [signal_map.codec[name].frame_id for name in signal_map.messages_of(PLANT_INPUTS)]
     return _serve(lambda logger: PlantPeer(_link(bus, logger, accepted), signal_map, plant,
                                            operating_point=operating_point, N_rpm=N_rpm, throttle_pct=throttle_pct,
@@ -84,9 +77,8 @@ def serve_plant(plant, signal_map, bus, *, operating_point=None, N_rpm=2500.0, t
 
 
 def run_plant(spec, stop=None) -> dict:
-    """Settle the plant of ``spec`` (a PlantSpec) and serve it; return its stats.
-
-    With a scenario the operating point, conditions and pulsation come from it, not from the spec.
+    """Settle the plant of a PlantSpec and serve it; return its stats (a scenario overrides the spec's
+    operating point, conditions and pulsation).
     """
     params = load_plant_parameters(spec.model_path)
     c, N, throttle, profile = spec.conditions, spec.N_rpm, spec.throttle_pct, None
@@ -102,10 +94,7 @@ def run_plant(spec, stop=None) -> dict:
 
 
 def run_ecu(spec, cal, learned=None, stop=None) -> dict:
-    """Serve the ECU of ``spec`` (an EcuSpec) with calibration ``cal``; return its stats.
-
-    ``learned``: the feedforward table (%) to start from, overwritten with the final one.
-    """
+    """Serve the ECU of an EcuSpec with ``cal``; return its stats; ``learned`` (%) as in serve_ecu."""
     signal_map = bus_map(spec.bus.dbc_path, spec.bus.signals_path)
     check_free_ids(signal_map.db, spec.xcp_ids, signal_map.dbc_path)
     return serve_ecu(cal, signal_map, spec.bus, stop=stop, xcp_ids=spec.xcp_ids, cal_out=spec.xcp_cal_out,

@@ -1,8 +1,5 @@
-"""The bench's quantities on the bus: who sends each, in which unit, and the signal map that places them.
-
-Every peer speaks through a :class:`ecuboost.can.signalmap.SignalMap`; the shipped bus contract
-``ecuboost.dbc`` is one of them (the built-in ``ecuboost_signals.toml``), a user's ECU with its own
-DBC another (``--dbc THEIRS.dbc --signals MAP.toml``). wg_dc, p_ic, N and p_ref are required.
+"""The bench's quantities on the bus: who sends each, in which unit, and the signal map placing them
+(the shipped ``ecuboost.dbc`` or the user's DBC with ``--signals``).
 """
 
 import functools
@@ -44,12 +41,12 @@ def _check_senders(signal_map) -> None:
 
 @functools.lru_cache(maxsize=8)
 def _load(dbc, signals):
-    """Load and check one (DBC, map) pair; both paths as strings (both None: the shipped contract)."""
+    """Load and check one (DBC, map) pair (both None: the shipped contract)."""
     signal_map = open_signal_map(dbc, signals, {q: QUANTITY_UNITS[q] for q in SENDERS}, REQUIRED)
     _check_senders(signal_map)
     return signal_map
 
 
 def bus_map(dbc=None, signals=None):
-    """Return the SignalMap of DBC ``dbc`` with map ``signals``; both None: the shipped ecuboost.dbc contract."""
+    """Return the SignalMap of ``dbc`` with map ``signals`` (both None: the shipped contract)."""
     return _load(*(None if path is None else str(Path(path)) for path in (dbc, signals)))

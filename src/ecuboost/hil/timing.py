@@ -7,12 +7,12 @@ PERCENTILES = (50, 99, 99.9)
 
 
 def missed_slots(late_s, period_s) -> int:
-    """Return how many whole periods (s) a call ``late_s`` (s) after its deadline has overrun."""
+    """Return the whole periods (s) a call ``late_s`` (s) late has overrun."""
     return int(late_s // period_s) if late_s >= period_s else 0
 
 
 def distribution(samples_s, prefix) -> dict:
-    """Return ``{prefix}_p50_ms``, ``_p99_ms``, ``_p99.9_ms`` and ``_max_ms`` of samples (s); None for none."""
+    """Return the p50, p99, p99.9 and max (ms) of samples (s) under ``prefix``; None for none."""
     values = np.asarray(samples_s, dtype=np.float64) * 1e3
     keys = [f"{prefix}_p{p:g}_ms" for p in PERCENTILES] + [f"{prefix}_max_ms"]
     if values.size == 0:
@@ -30,7 +30,7 @@ class TickStats:
         self.deadline_misses = 0
 
     def record(self, late_s) -> None:
-        """Record one call ``late_s`` (s) after its deadline; overruns of whole periods are misses."""
+        """Record one call ``late_s`` (s) after its deadline; whole periods overrun are misses."""
         self.late_s.append(late_s)
         self.deadline_misses += missed_slots(late_s, self.period_s)
 
@@ -46,10 +46,8 @@ def latency_summary(samples_s) -> dict:
 
 
 class InputCounts:
-    """Bus input of a real-time peer: frames handled per slot, and the slots a flood reached.
-
-    ``limited_slots``: the slot's frame budget ran out; ``late_limited_slots``: the tick, already
-    due, took its turn after the LATE_FRAMES_MAX frames a late slot may take (more may have waited).
+    """Bus input of a real-time peer: frames per slot, and the slots whose frame budget ran out
+    (``limited_slots``) or whose due tick went ahead of waiting frames (``late_limited_slots``).
     """
 
     def __init__(self):
@@ -67,15 +65,15 @@ class InputCounts:
         self.most_in_a_slot = max(self.most_in_a_slot, frames)
 
     def record_limited(self) -> None:
-        """Record that a slot's frame budget ran out: the frames beyond it waited for the next slot."""
+        """Record a slot whose frame budget ran out."""
         self.limited_slots += 1
 
     def record_late_limited(self) -> None:
-        """Record that a due tick went ahead after the late frames it may take (any others wait for the next slot)."""
+        """Record a due tick that went ahead of waiting frames."""
         self.late_limited_slots += 1
 
     def summary(self) -> dict:
-        """Return the input counters and what real-time scheduling the peer's thread was granted."""
+        """Return the input counters and the real-time scheduling granted."""
         return {"input_frames": self.frames, "input_limited_slots": self.limited_slots,
                 "input_late_limited_slots": self.late_limited_slots,
                 "input_most_per_slot": self.most_in_a_slot, **self.realtime}

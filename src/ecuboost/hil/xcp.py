@@ -1,19 +1,8 @@
 """An XCP slave (ASAM MCD-1 XCP 1.x) over CAN for the ECU peer: calibration memory and synchronous DAQ.
 
-Bus-agnostic core: :meth:`XcpSlave.command` takes one CTO payload from the master and returns the
-response payloads (several for an UPLOAD in slave block mode); :meth:`XcpSlave.event`
-returns the DTO payloads of the DAQ lists running on an event channel. Byte order Intel, address
-granularity byte, MAX_CTO = MAX_DTO = 8 (classic CAN), dynamic DAQ with absolute ODT numbers, no
-time stamps, no seed & key. Memory is an :class:`XcpMemory`: readable regions, and one writable
-region whose writes are staged and only committed, through ``commit(image)``, when no element is
-left half written (:mod:`ecuboost.hil.xcpaddress`).
-
-The slave is a boundary: every command is answered (an exception inside a handler becomes
-ERR_GENERIC, counted in ``stats["handler_faults"]``), every count is checked before anything is
-allocated, DAQ lists are not reconfigured while one runs (ERR_DAQ_ACTIVE), a half-written
-element left for ``STAGE_TIMEOUT_S`` (the A2L's T1), or abandoned by a write elsewhere, is
-dropped (``stats["cal_discarded"]``), and DOWNLOADs that would commit beyond their time budget
-per tick are ERR_CMD_BUSY (``stats["cal_busy"]``): the master repeats them after the tick.
+Intel byte order, byte granularity, MAX_CTO = MAX_DTO = 8, dynamic DAQ, no time stamps, no seed & key.
+Every command is answered (a handler's exception is ERR_GENERIC, counted); DOWNLOADs beyond the tick's
+commit budget are ERR_CMD_BUSY.
 """
 
 import math
@@ -59,13 +48,12 @@ class _DaqList:
 
 
 class XcpSlave:
-    """The XCP protocol layer of one slave: command handling, DAQ configuration and sampling."""
+    """The XCP protocol layer of one slave: commands, DAQ configuration and sampling."""
 
     def __init__(self, memory, identification, events, commit_budget_s=math.inf):
-        """``identification``: (address, length) of the GET_ID text in ``memory``;
-        ``events``: [(name address, name length, cycle, XCP time unit code)] per event channel;
-        ``commit_budget_s``: the time (s) DOWNLOADs may take between two ticks (:meth:`tick_started`);
-        beyond it a DOWNLOAD that would commit is ERR_CMD_BUSY: a flood of writes cannot take the tick's time."""
+        """``identification``: (address, length) of the GET_ID text; ``events``: (name address, name length,
+        cycle, time unit code) per channel; ``commit_budget_s``: DOWNLOAD time (s) allowed between ticks.
+        """
         self.memory = memory
         self.identification = identification
         self.events = list(events)
@@ -83,7 +71,7 @@ class XcpSlave:
     # -- dispatch -------------------------------------------------------------------------------
 
     def command(self, data: bytes, now=0.0) -> list:
-        """Handle one command packet received at ``now`` (s); return the response packets (bytes) to send."""
+        """Handle one command packet received at ``now`` (s); return the response packets."""
         self.stats["commands"] += 1
         self.expire(now)
         if not data:
@@ -108,11 +96,11 @@ class XcpSlave:
         return [bytes([PID_ERR, code])]
 
     def expire(self, now) -> None:
-        """Drop a half-written calibration element older than STAGE_TIMEOUT_S at ``now`` (s), counted."""
+        """Drop a half-written element older than STAGE_TIMEOUT_S at ``now`` (s)."""
         self.stats["cal_discarded"] += self.memory.expire(now)
 
     def tick_started(self, now) -> None:
-        """Start a new tick at ``now`` (s): the DOWNLOAD time budget is whole again; stale half writes go."""
+        """Start a tick at ``now`` (s): the DOWNLOAD budget is whole again."""
         self._spent_s = 0.0
         self.expire(now)
 
@@ -140,7 +128,7 @@ class XcpSlave:
     # -- standard commands ----------------------------------------------------------------------
 
     def _connect(self, data):
-        """CONNECT: resources CAL/PAG and DAQ, Intel byte order, byte granularity, slave block mode."""
+        """CONNECT: CAL/PAG and DAQ, Intel, byte granularity, slave block mode."""
         self.connected = True
         comm_mode_basic = 0x80 | 0x40  # OPTIONAL (GET_COMM_MODE_INFO), SLAVE_BLOCK_MODE; Intel, byte granularity
         return self._ok(bytes([RESOURCE_CAL_PAG | RESOURCE_DAQ, comm_mode_basic, MAX_CTO]),
@@ -162,7 +150,7 @@ class XcpSlave:
         raise XcpRefused(ERR_CMD_SYNCH)
 
     def _get_comm_mode_info(self, data):
-        """GET_COMM_MODE_INFO: no master block mode, no interleaving, no queue; driver version 1.0."""
+        """GET_COMM_MODE_INFO: no master block mode, interleaving or queue; driver 1.0."""
         return self._ok(bytes([0x00, 0x00, 0x00, 0, 0, 0, 0x10]))
 
     def _get_id(self, data):
@@ -200,7 +188,7 @@ class XcpSlave:
         return self._ok(payload)
 
     def _download(self, data):
-        """DOWNLOAD up to 6 bytes at the MTA (no master block mode: a longer write is several DOWNLOADs)."""
+        """DOWNLOAD up to 6 bytes at the MTA (no master block mode)."""
         n = data[1]
         if not 0 < n <= MAX_CTO - 2:
             raise XcpRefused(ERR_OUT_OF_RANGE, "DOWNLOAD carries 1 to 6 bytes")
@@ -250,7 +238,7 @@ class XcpSlave:
         return self._ok(bytes([0x04, 0xFF, length, cycle, unit, 0]))
 
     def _configurable(self, daq=None) -> None:
-        """Raise ERR_DAQ_ACTIVE while ``daq`` (any list when None) runs: no reconfiguration under sampling."""
+        """Raise ERR_DAQ_ACTIVE while ``daq`` (None: any list) runs."""
         if any(d.running for d in ([daq] if daq is not None else self.daq)):
             raise XcpRefused(ERR_DAQ_ACTIVE, "DAQ list running")
 
@@ -316,7 +304,7 @@ class XcpSlave:
         return self._ok()
 
     def _write_daq(self, data):
-        """WRITE_DAQ: one ODT entry (size bytes at address); the pointer moves to the next entry."""
+        """WRITE_DAQ: one ODT entry (size bytes at address); the pointer moves on."""
         if self._ptr is None:
             raise XcpRefused(ERR_SEQUENCE, "WRITE_DAQ without SET_DAQ_PTR")
         daq, odt, entry = self._ptr
@@ -333,7 +321,7 @@ class XcpSlave:
         return self._ok()
 
     def _set_daq_list_mode(self, data):
-        """SET_DAQ_LIST_MODE: event channel and prescaler of one list (time stamps not supported)."""
+        """SET_DAQ_LIST_MODE: event channel and prescaler of one list."""
         mode = data[1]
         number, event = struct.unpack_from("<HH", data, 2)
         daq = self._daq_list(number)
@@ -350,7 +338,7 @@ class XcpSlave:
         return self._ok(bytes([status, 0, 0]), struct.pack("<H", daq.event or 0), bytes([daq.prescaler, 0]))
 
     def _start_stop_daq_list(self, data):
-        """START_STOP_DAQ_LIST: stop (0), start (1) or select (2) one list; answers its first PID."""
+        """START_STOP_DAQ_LIST: stop (0), start (1) or select (2) one list."""
         mode, number = data[1], struct.unpack_from("<H", data, 2)[0]
         daq = self._daq_list(number)
         if mode > 2:
@@ -385,9 +373,7 @@ class XcpSlave:
             daq.running = daq.selected = False
 
     def event(self, number) -> list:
-        """Sample the DAQ lists running on event channel ``number``; return their DTO packets.
-
-        A list whose sampling fails is stopped and counted (``stats["daq_faults"]``); the others run on."""
+        """Sample the DAQ lists on event channel ``number``; return their DTOs (a failing list stops)."""
         packets = []
         for daq in self.daq:
             if not daq.running or daq.event != number:

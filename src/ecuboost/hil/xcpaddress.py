@@ -1,10 +1,7 @@
 """The XCP slave's address space: readable regions and one writable region whose writes are staged.
 
-A write is staged and only committed, through ``commit(image)``, when no element it touched is
-left half written; a refused commit is an ERR_OUT_OF_RANGE and leaves the memory as it was. Only
-the elements a region declares writable (the A2L's characteristics) take writes. A half-written
-element is dropped when the next write does not continue it, or after STAGE_TIMEOUT_S. A commit
-validates the whole image; whoever writes says whether one may happen now (ERR_CMD_BUSY if not).
+A write commits, through ``commit(image)``, only when no element it touched is half written; a half
+element is dropped when the next write does not continue it, or after STAGE_TIMEOUT_S.
 """
 
 ERR_CMD_SYNCH, ERR_CMD_BUSY, ERR_DAQ_ACTIVE, ERR_GENERIC = 0x00, 0x10, 0x11, 0x31
@@ -24,8 +21,9 @@ class XcpRefused(Exception):
 
 
 class Region:
-    """``size`` bytes at ``base`` read by ``read(offset, n)``; writable when ``element`` (bytes) is set,
-    then only the elements whose indices are in ``writable`` (all of them when None)."""
+    """``size`` bytes at ``base`` read by ``read(offset, n)``; writable per ``element`` (bytes) and ``writable``
+    (element indices, None: all).
+    """
 
     def __init__(self, name, base, size, read, element=None, writable=None):
         self.name, self.base, self.size, self.read, self.element = name, base, size, read, element
@@ -40,14 +38,14 @@ class XcpMemory:
     """The slave's address space: read-only regions and one staged writable region."""
 
     def __init__(self, regions, writable, commit):
-        """``writable`` is a Region with ``element`` set; ``commit(image bytes)`` raises XcpRefused to refuse."""
+        """``writable``: a Region with ``element`` set; ``commit(image)`` raises XcpRefused to refuse."""
         self.regions = list(regions) + [writable]
         self.writable = writable
         self.commit = commit
         self._staged, self._touched, self._end, self._staged_at = None, set(), None, 0.0
 
     def region(self, address, n) -> Region:
-        """Return the region holding [address, address + n); raise ERR_ACCESS_DENIED if none does."""
+        """Return the region holding [address, address + n), else ERR_ACCESS_DENIED."""
         for region in self.regions:
             if region.holds(address, n):
                 return region
@@ -62,7 +60,7 @@ class XcpMemory:
         return region.read(offset, n)
 
     def expire(self, now) -> bool:
-        """Drop a staged write last touched more than STAGE_TIMEOUT_S before ``now`` (s); True if one was."""
+        """Drop a staged write untouched for STAGE_TIMEOUT_S at ``now`` (s); True if one was."""
         if self._staged is None or now - self._staged_at <= STAGE_TIMEOUT_S:
             return False
         self._drop()
@@ -73,19 +71,17 @@ class XcpMemory:
         self._staged, self._touched, self._end = None, set(), None
 
     def _check_writable(self, region, address, n) -> None:
-        """Raise ERR_WRITE_PROTECTED unless every element of [address, address + n) may be written."""
+        """Raise ERR_WRITE_PROTECTED unless all of [address, address + n) is writable."""
         offset, size = address - region.base, region.element
         if region is not self.writable or (region.writable is not None and not all(
                 e in region.writable for e in range(offset // size, (offset + n - 1) // size + 1))):
             raise XcpRefused(ERR_WRITE_PROTECTED, f"0x{address:08X}+{n} is no calibration characteristic")
 
     def write(self, address, data, now=0.0, may_commit=True) -> tuple:
-        """Stage ``data`` at ``address`` at time ``now`` (s); commit once every element touched is whole.
+        """Stage ``data`` at ``address`` at ``now`` (s); return (committed, dropped an unfinished write).
 
-        Return (committed, dropped): whether this write committed, whether it dropped an unfinished
-        earlier one (a write that does not continue it starts afresh). A write that would commit
-        while ``may_commit`` is false is ERR_CMD_BUSY and stages nothing (the master repeats it);
-        one that leaves the memory as it is commits without asking ``commit``."""
+        A write that would commit while ``may_commit`` is false is ERR_CMD_BUSY and stages nothing.
+        """
         region = self.region(address, len(data))
         self._check_writable(region, address, len(data))
         dropped = self._staged is not None and address != self._end

@@ -1,12 +1,7 @@
 """XCP on CAN for the ECU peer: the slave over its controller's memory, on a master and a slave CAN ID.
 
-Commands come in on ``master_id`` and are answered on ``slave_id``; DAQ lists run on event channel
-0, the tick: :meth:`XcpEndpoint.tick` samples the terms and returns the DTO frames right after the
-tick that computed them. A calibration write is applied to the controller's parameters between
-ticks, so it takes effect from the next tick; a refused one never reaches the tick. Validating a
-write takes the whole calibration's checks: between two ticks they may take COMMIT_SHARE of the
-period, further writes are answered ERR_CMD_BUSY (the master repeats them), so a flood of writes
-cannot delay the tick.
+DAQ runs on event channel 0, the tick; a calibration write applies between ticks, and its validation
+may take COMMIT_SHARE of the period (further writes: ERR_CMD_BUSY).
 """
 
 import time
@@ -27,7 +22,7 @@ COMMIT_SHARE = 0.2
 
 
 class XcpEndpoint:
-    """One XCP slave on the bus for ``controller``; ``on_change(cal)`` learns each accepted calibration."""
+    """One XCP slave on the bus for ``controller``; ``on_change(cal)`` gets each accepted calibration."""
 
     def __init__(self, controller, master_id=MASTER_ID, slave_id=SLAVE_ID, on_change=lambda cal: None,
                  sim_clock=False):
@@ -43,7 +38,7 @@ class XcpEndpoint:
         return msg.arbitration_id == self.master_id and not msg.is_extended_id and not msg.is_remote_frame
 
     def _frames(self, payloads, t) -> list:
-        """Return python-can frames on the slave ID carrying ``payloads`` (stamped t s or wall time)."""
+        """Return frames on the slave ID carrying ``payloads``, stamped t (s) or wall time."""
         stamp = t if self.sim_clock else time.time()
         return [can.Message(arbitration_id=self.slave_id, is_extended_id=False, data=p, timestamp=stamp)
                 for p in payloads]
@@ -53,7 +48,7 @@ class XcpEndpoint:
         return self._frames(self.slave.command(bytes(msg.data), t), t)
 
     def tick(self, t) -> list:
-        """Sample the terms of the tick just run at t (s); return the DTO frames of the running DAQ lists."""
+        """Sample the terms of the tick just run at t (s); return the running DAQ lists' DTO frames."""
         self.memory.sample()
         self.slave.tick_started(t)
         return self._frames(self.slave.event(0), t)

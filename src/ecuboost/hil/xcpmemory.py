@@ -1,14 +1,8 @@
-"""The ECU peer's XCP memory: the controller's packed parameter vector and its terms, at fixed addresses.
+"""The ECU peer's XCP memory: the packed calibration vector (float64 at CAL_BASE + 8 i), the last tick's
+terms (float32 at MEAS_BASE + 4 k) and texts at TEXT_BASE.
 
-Calibration memory at CAL_BASE is ``controller.layout.pack(cal)`` (float64, Intel): the element at
-index i of the vector is at CAL_BASE + 8 i, so every calibration field sits where the spec's
-packing puts it. The terms of the last tick (``OUTPUT_SLOTS``) are float32 at MEAS_BASE + 4 k (a DAQ entry holds at
-most 7 bytes on CAN); texts (GET_ID, event names) from TEXT_BASE.
-:func:`unpack` turns a written vector back into a Calibration through the spec (each rule's packed
-form read back), validated like a file; a vector that does not re-pack to itself is refused.
-Only the elements the A2L declares as characteristics (:func:`characteristic_elements`) are
-writable: the header's table offsets, lengths and layout marker are not, and :func:`unpack`
-refuses a vector whose header differs from the present one before reading any table through it.
+Only the A2L's characteristics are writable; :func:`unpack` reads a written vector back through the spec
+and refuses one whose header changed or that does not re-pack to itself.
 """
 
 import numpy as np
@@ -28,7 +22,7 @@ MEAS_ELEMENT = 4
 
 
 def header_index(name) -> int:
-    """Return the header slot index of packed name ``name`` (P_<name> of the controller layout)."""
+    """Return the header slot of packed name ``name`` (P_<name>)."""
     return layout.HEADER_NAMES.index(name)
 
 
@@ -39,7 +33,7 @@ def table_place(params, field) -> tuple:
 
 
 def characteristic_elements(params) -> frozenset:
-    """Return the packed indices of ``params`` the A2L declares as characteristics (values, axes, tables)."""
+    """Return the packed indices the A2L declares as characteristics."""
     indices = {header_index(name) for f in layout.SCALAR_FIELDS for name in f.packed}
     for field in layout.TABLE_FIELDS:
         offset, length = table_place(params, field)
@@ -60,7 +54,7 @@ def _table_header(params) -> np.ndarray:
 
 
 def _read_field(params, field, current):
-    """Return the file-layout (TOML) value of ``field`` read back from ``params``; ``current``: its present value."""
+    """Return the TOML value of ``field`` read back from ``params``; ``current``: its present value."""
     rule = field.rule
     if not field.is_table:
         values = [float(params[header_index(name)]) for name in field.packed]
@@ -78,7 +72,7 @@ def _read_field(params, field, current):
 
 
 def unpack(params, like, source="XCP") -> "Calibration":
-    """Return the Calibration whose packed vector is ``params`` (same shape as ``like``'s); CalibrationError if none."""
+    """Return the Calibration packed as ``params`` (shaped like ``like``'s); CalibrationError if none."""
     if not np.array_equal(_table_header(params), _table_header(layout.pack(like))):
         raise CalibrationError(f"{source}: the table offsets, lengths and layout marker are not writable")
     doc = like.to_dict()
@@ -104,10 +98,10 @@ def _bytes(array, offset, n) -> bytes:
 
 
 class EcuMemory:
-    """The XCP address space of one controller: calibration (its params), terms (float32 mirror), texts."""
+    """The XCP address space of one controller: calibration, terms (float32), texts."""
 
     def __init__(self, controller, on_change, texts):
-        """``on_change(cal)`` gets each validated new calibration; ``texts``: strings placed from TEXT_BASE."""
+        """``on_change(cal)`` gets each validated calibration; ``texts`` go from TEXT_BASE."""
         self.controller = controller
         self.on_change = on_change
         self.terms = np.zeros(len(layout.OUTPUT_SLOTS), dtype="<f4")
@@ -130,7 +124,7 @@ class EcuMemory:
             self.terms[:] = self.controller.out
 
     def _commit(self, image) -> None:
-        """Validate a written calibration image like a file; apply it to the controller, or refuse it."""
+        """Validate a written calibration image like a file; apply it or refuse it."""
         params = np.frombuffer(image, dtype="<f8").astype(np.float64)
         try:
             cal = unpack(params, self.controller.cal)

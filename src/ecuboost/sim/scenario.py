@@ -1,13 +1,4 @@
-"""Scenario files: what to simulate (duration, sample rate, mode, ambient, sensors, input segments).
-
-Top-level keys: ``duration`` (s), ``sample_rate`` (Hz of the written rows), ``mode`` (``open_loop``:
-wg_dc from the segments; ``closed_loop``: p_ref from the segments, controller from a calibration),
-``p_amb`` (kPa), ``T_amb`` (K), optional ``dt`` (s, internal step), ``warmup`` (s, held at the first
-segment's inputs before t = 0), ``seed``. Optional ``[sensors]``: ``noise`` = {column = std in the
-column's unit}, ``pulsation_kPa`` (overrides the model's). ``[[segment]]`` tables: ``t`` (s) and any of
-``N`` (rpm), ``throttle`` (%), ``wg_dc`` (%), ``p_ref`` (kPa), held from ``t`` on; ``ramp = true``
-interpolates linearly from the previous segment instead.
-"""
+"""Scenario files: duration (s), sample rate (Hz), mode, ambient, sensors and input segments (docs/plant.md)."""
 
 import math
 from dataclasses import dataclass
@@ -29,8 +20,7 @@ SEGMENT_KEYS = {"t", "ramp"} | set(INPUT_NAMES)
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario: settings in s, Hz; ambient, step and warm-up ``conditions``; ``schedule`` of the inputs;
-    ``noise`` {column: std}."""
+    """A validated scenario: duration (s), rate (Hz), ``conditions``, input ``schedule``, ``noise`` {column: std}."""
 
     source: str
     duration_s: float
@@ -44,7 +34,7 @@ class Scenario:
 
 
 def _number(where, key, value, lo, hi, lo_open=False):
-    """Return value as a float inside [lo, hi] ((lo, hi] if lo_open), or raise ScenarioError naming where and key."""
+    """Return ``value`` as a float in [lo, hi] ((lo, hi] if lo_open); ScenarioError naming ``where`` and ``key``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ScenarioError(f"{where}: {key} = {value!r} must be a finite number")
     if value < lo or value > hi or (lo_open and value == lo):
@@ -54,14 +44,14 @@ def _number(where, key, value, lo, hi, lo_open=False):
 
 
 def _unknown(where, table, allowed):
-    """Raise ScenarioError naming the first key of table not in allowed."""
+    """Raise ScenarioError naming the first key of ``table`` not ``allowed``."""
     for key in table:
         if key not in allowed:
             raise ScenarioError(f"{where}: unknown key {key!r} (allowed: {', '.join(sorted(allowed))})")
 
 
 def _segments(path, segments, mode):
-    """Build the input Schedule from the [[segment]] tables, forward-filling inputs not given."""
+    """Build the input Schedule from the [[segment]] tables, inputs not given carried forward."""
     if not isinstance(segments, list) or not segments or not all(isinstance(s, dict) for s in segments):
         raise ScenarioError(f"{path}: needs at least one [[segment]] table")
     needed = ("N", "wg_dc") if mode == "open_loop" else ("N", "p_ref")
@@ -96,7 +86,7 @@ def _segments(path, segments, mode):
 
 
 def _sensors(path, table):
-    """Return (noise {column: std}, pulsation_kPa or None) from the [sensors] table."""
+    """Return (noise {column: std}, pulsation_kPa or None) from [sensors]."""
     where = f"{path}: [sensors]"
     if not isinstance(table, dict):
         raise ScenarioError(f"{where} must be a table")
@@ -113,7 +103,7 @@ def _sensors(path, table):
 
 
 def load_scenario(path) -> Scenario:
-    """Read and validate a scenario TOML; raise ScenarioError naming the file, segment and key on bad input."""
+    """Read and validate a scenario TOML; ScenarioError naming the file, segment and key."""
     path = Path(path)
     doc = read_toml(path, ScenarioError, "scenario file")
     _unknown(str(path), doc, TOP_KEYS)

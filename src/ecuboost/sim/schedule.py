@@ -1,8 +1,5 @@
-"""Input schedules: engine speed, throttle, duty and boost reference held or ramped between knots.
-
-A ``Schedule`` has knot times ``t`` (s, from 0, increasing), values ``values[k, IN_*]`` and flags
-``ramp[k]``: from knot k-1 to knot k the inputs ramp linearly if ``ramp[k]``, else knot k-1's values
-are held until knot k.
+"""Input schedules: speed (rpm), throttle, duty (%) and boost reference (kPa) at knot times (s), each interval
+held at its first knot's values or, with ``ramp[k]``, ramped linearly to knot k.
 """
 
 from dataclasses import dataclass
@@ -25,7 +22,7 @@ RANGES = {"N": (1.0, 10000.0), "throttle": (0.0, 100.0), "wg_dc": (0.0, 100.0), 
 
 @dataclass(frozen=True)
 class Schedule:
-    """Knot times (s), input values per knot (columns IN_*) and ramp flags, as float64 arrays."""
+    """Knot times (s), values per knot (columns IN_*) and ramp flags, float64 arrays."""
 
     t: np.ndarray
     values: np.ndarray
@@ -53,13 +50,13 @@ class Schedule:
                                     f"must lie in [{lo:g}, {hi:g}]")
 
     def first(self):
-        """Return the schedule holding this schedule's values at t = 0."""
+        """Return the schedule holding this one's t = 0 values."""
         return Schedule(self.t[:1].copy(), self.values[:1].copy(), np.zeros(1))
 
 
 @kernel
 def advance_knot(t_knots, k, t_s):
-    """Return the index of the last knot at or before t_s (s), searching forward from knot k."""
+    """Return the last knot at or before t_s (s), searching forward from knot k."""
     while k + 1 < t_knots.shape[0] and t_knots[k + 1] <= t_s:
         k += 1
     return k
@@ -67,7 +64,7 @@ def advance_knot(t_knots, k, t_s):
 
 @kernel
 def input_at(t_knots, values, ramp, k, t_s, col):
-    """Value of input column col at t_s (s) in knot k's interval: held, or ramped towards knot k+1."""
+    """Return input ``col`` at t_s (s) in knot k's interval: held, or ramped towards knot k+1."""
     if k + 1 < t_knots.shape[0] and ramp[k + 1] > 0.0:
         w = (t_s - t_knots[k]) / (t_knots[k + 1] - t_knots[k])
         return values[k, col] + w * (values[k + 1, col] - values[k, col])

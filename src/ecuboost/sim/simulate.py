@@ -1,14 +1,8 @@
-"""Compiled fixed-step simulation of the plant, open loop (duty from the schedule) or closed loop.
+"""Compiled fixed-step simulation of the plant, open loop (duty from the schedule) or closed loop (tick every Ts).
 
-In closed loop the controller core's ``tick`` runs every Ts (from the calibration) inside the same
-compiled loop; it sees the measured p_ic of the latest plant step (plus p_ic noise) and its duty is
-held until the next tick. Rows are written at ``sample_rate``; a row at time t belongs to the plant
-step that runs from t0 <= t to t0 + dt. Its inputs are the ones that step holds (the plant sees them
-zero-order held at dt); the plant's states are interpolated between the step's start and end; the
-actuator pressure p_wg, held over the step (the transport delay's output), is that step's value, so
-a duty step shows on p_wg exactly the delay later; the exhaust pulsation is evaluated at the row time
-itself (so it aliases exactly as a sampled sensor signal does, thesis 2.2.1), then per-column noise
-is added. A row at the run's very end, after its last step, takes that step's values.
+A row at time t belongs to the plant step [t0, t0 + dt) holding it: that step's inputs and p_wg (so a duty step
+shows on p_wg exactly the delay later), states interpolated over the step, pulsation at t itself (it aliases as a
+sampled sensor does, thesis 2.2.1), then noise.
 """
 
 import copy
@@ -46,8 +40,7 @@ ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_N
 
 @kernel
 def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_amb, cout, noise):
-    """Fill row k at t_k (s) of the step from prev to out: its inputs, the outputs interpolated with weight w (p_wg
-    the step's own), pulsation at t_k, noise."""
+    """Fill row k at t_k (s) between ``prev`` and ``out`` with weight w: inputs, outputs, pulsation, noise."""
     rows[k, R_T] = t_k
     rows[k, R_IN + IN_N] = N
     rows[k, R_IN + IN_THROTTLE] = th
@@ -75,8 +68,9 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
 @released_kernel  # the analysis simulates the nominal plant in a second thread
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s);
-    return the index of the first step whose plant outputs are not finite (the run stops there), else -1."""
+    """Run n_steps plant steps on the schedule (closed != 0: with the tick), rows every row_dt (s); return the
+    first step with non-finite outputs (the run stops there), else -1.
+    """
     return run_steps(params, state, out, out.copy(), t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
                      closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
 
@@ -84,9 +78,7 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
 @kernel
 def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
               closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """The loop of run_loop without allocation; prev (O_LEN) holds the outputs before the step of a recorded row.
-
-    Stops at the first step whose plant outputs are not finite and returns its index (-1: none)."""
+    """run_loop without allocation; ``prev`` (O_LEN) holds the outputs before a recorded row's step."""
     if seed >= 0:
         np.random.seed(seed)
     dt = state[S_DT]
@@ -132,7 +124,7 @@ def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, 
 
 
 def _noise_vector(noise):
-    """Per-row-column noise standard deviations from {schema name: std} (units of the column)."""
+    """Return the noise std per row column from {schema name: std}."""
     vec = np.zeros(ROW_LEN)
     for name, std in (noise or {}).items():
         if name not in ROW_NAMES or name == "t" or not (math.isfinite(std) and std >= 0.0):
@@ -142,8 +134,7 @@ def _noise_vector(noise):
 
 
 def _columns(rows, closed, outputs=None):
-    """Map the row matrix to {schema name: column}; open loop drops p_ref and controller terms; ``outputs`` (names)
-    keeps only those (each column is a copy out of the row matrix)."""
+    """Return {schema name: column copy} of the rows (open loop: no p_ref or terms; only ``outputs`` if given)."""
     names = ROW_NAMES if closed else tuple(n for n in ROW_NAMES if n not in ("p_ref",) + CONTROL_NAMES)
     if outputs is not None:
         names = tuple(n for n in names if n in outputs)
@@ -151,14 +142,13 @@ def _columns(rows, closed, outputs=None):
 
 
 class Loop:
-    """The compiled loop's arrays by name: plant parameters and state, and with a calibration the controller's.
+    """The compiled loop's arrays: plant parameters and state, and with a calibration the controller's.
 
-    Each :meth:`run` continues from where the previous one ended (warm up, record, switch loops, copy and probe ahead).
+    Each :meth:`run` continues where the last ended (warm up, record, switch loops, copy and probe ahead).
     """
 
     def __init__(self, params, calibration=None, conditions=Conditions(), learned=None):
-        """A plant at rest in ``conditions`` (ambient, step; not the warm-up); a controller from ``calibration`` if
-        given, starting from the ``learned`` feedforward correction (%)."""
+        """A plant at rest in ``conditions`` (no warm-up); a controller from ``calibration`` with ``learned`` (%)."""
         self.params, self.p_amb_kPa, self.T_amb_K = params, float(conditions.p_amb_kPa), float(conditions.T_amb_K)
         self.state = new_state(params, conditions.dt_s, self.p_amb_kPa, self.T_amb_K)
         self.out = new_outputs()
@@ -182,7 +172,7 @@ class Loop:
 
     @property
     def p_ic_kPa(self):
-        """Boost pressure the ECU measures after the last plant step (kPa)."""
+        """Boost pressure the ECU measures after the last step (kPa)."""
         return float(self.out[O_P_IC])
 
     def copy(self) -> "Loop":
@@ -197,10 +187,9 @@ class Loop:
         return max(int(math.ceil(duration_s / self.dt_s - 1e-9)), 1)
 
     def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, *, noise=None, seed=-1, closed=None, where="simulation"):
-        """Advance ``n_steps`` plant steps on ``schedule`` (s from this run's start), filling ``rows`` every
-        ``row_dt_s`` (s) with ``noise`` (ROW_LEN std, seed -1: as is); closed loop by default with a controller.
+        """Advance ``n_steps`` on ``schedule`` (s from this run's start), filling ``rows`` every ``row_dt_s`` (s).
 
-        A non-finite plant state raises SimulationDiverged naming ``where``, the time (s) and the output.
+        ``noise``: ROW_LEN std (seed -1: as is); SimulationDiverged names ``where``, the time (s) and the output.
         """
         bad = run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
                  row_dt_s, np.zeros((0, ROW_LEN)) if rows is None else rows,
@@ -210,14 +199,14 @@ class Loop:
             raise diverged(self.out, self.state[S_TIME], where)
 
     def record(self, schedule, duration_s, rate_Hz, *, noise=None, seed=-1, closed=None):
-        """Run ``duration_s`` (s) on ``schedule`` and return the rows every 1/rate_Hz s, the start's included."""
+        """Run ``duration_s`` (s) on ``schedule``; return the rows every 1/rate_Hz s from the start."""
         rows = np.full((int(math.floor(duration_s * rate_Hz + 1e-9)) + 1, ROW_LEN), np.nan)
         self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise=noise, seed=seed, closed=closed)
         return rows
 
 
 def check_budget(duration_s, sample_rate_Hz, conditions, where="simulation") -> None:
-    """Refuse (BudgetExceeded, naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
+    """Refuse (BudgetExceeded naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
     n_rows = math.floor(duration_s * sample_rate_Hz + 1e-9) + 1
     check_memory(2 * n_rows * ROW_LEN * 8, f"{n_rows:.4g} rows ({duration_s:g} s at {sample_rate_Hz:g} Hz)", where)
     dt_s, warmup_s = conditions.dt_s, conditions.warmup_s
@@ -226,7 +215,7 @@ def check_budget(duration_s, sample_rate_Hz, conditions, where="simulation") -> 
 
 
 def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
-    """Raise ScenarioError unless duration, sample rate and step are finite and > 0 and the warm-up >= 0."""
+    """Raise ScenarioError unless duration, rate and dt are finite and > 0 and the warm-up >= 0 (s)."""
     c = conditions
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", c.dt_s),
                         ("warmup", c.warmup_s)):
@@ -237,10 +226,7 @@ def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
 
 def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise, seed, controller, learned=None,
               outputs=None):
-    """Warm up on the schedule's t = 0 inputs, then run it; return the recorded columns (only ``outputs`` if given).
-
-    ``learned``: the controller's learned table (%) to start from, overwritten with the final one.
-    """
+    """Warm up at the schedule's t = 0 inputs, then run it; return the columns; ``learned`` (%) is overwritten."""
     closed = controller is not None
     schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
     _check_settings(duration_s, sample_rate_Hz, conditions)
@@ -256,27 +242,22 @@ def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise
 
 def simulate_open_loop(params, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(), noise=None,
                        seed=0, outputs=None):
-    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} at sample_rate_Hz
-    (only the columns named in ``outputs``, if given)."""
+    """Simulate the plant with duty from ``schedule``; return {schema name: column} at sample_rate_Hz."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
                      seed=seed, controller=None, outputs=outputs)
 
 
 def simulate_closed_loop(params, calibration, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(),
                          noise=None, seed=0, learned=None):
-    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms.
-
-    ``learned``: the feedforward table (%) to start from, overwritten with the final one.
+    """Simulate plant and controller tick on p_ref from ``schedule``; return the columns with the terms;
+    ``learned`` (%): the table to start from, overwritten with the final one.
     """
     return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
                      seed=seed, controller=calibration, learned=learned)
 
 
 def simulate_scenario(scenario, params, calibration=None, learned=None):
-    """Run a loaded Scenario on plant ``params``; return {schema name: column}.
-
-    Closed loop needs ``calibration`` and may start from the ``learned`` table (%), overwritten with the final one.
-    """
+    """Run a loaded Scenario on ``params`` (closed loop: ``calibration``, ``learned`` as above); return the columns."""
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
     check_budget(scenario.duration_s, scenario.sample_rate_Hz, scenario.conditions, scenario.source)
