@@ -72,13 +72,13 @@ class _Writer:
         self.blocks.append(f'    /begin CHARACTERISTIC {_identifier(name)} "{text}" VALUE {_address(index)} RL_VALUE 0 '
                            f'{_compu_method(unit)} {limits[0]:.17g} {limits[1]:.17g} /end CHARACTERISTIC')
 
-    def axis(self, name, text, index, count, unit, limits):
+    def axis(self, name, text, *, index, count, unit, limits):
         """Add an AXIS_PTS of ``count`` points from packed ``index``."""
         self.units.add(unit)
         self.blocks.append(f'    /begin AXIS_PTS {_identifier(name)} "{text}" {_address(index)} NO_INPUT_QUANTITY RL_AXIS 0 '
                            f'{_compu_method(unit)} {count} {limits[0]:.17g} {limits[1]:.17g} /end AXIS_PTS')
 
-    def table(self, kind, name, text, index, unit, limits, axes):
+    def table(self, kind, name, text, *, index, unit, limits, axes):
         """Add a CURVE or MAP at packed ``index`` on ``axes`` [(name, unit, count, limits)]."""
         self.units.add(unit)
         described = "\n".join(
@@ -104,17 +104,19 @@ class _Writer:
                 self.value(field.key, field.comment, offset + 1, field.unit, gain_limits)
                 return
             axis = f"{field.key}.N"
-            self.axis(axis, "engine speed axis", offset, length, "rpm", (0.0, UNBOUNDED))
-            self.table("CURVE", field.key, field.comment, offset + length, field.unit, gain_limits,
-                       [(axis, "rpm", length, (0.0, UNBOUNDED))])
+            self.axis(axis, "engine speed axis", index=offset, count=length, unit="rpm", limits=(0.0, UNBOUNDED))
+            self.table("CURVE", field.key, field.comment, index=offset + length, unit=field.unit, limits=gain_limits,
+                       axes=[(axis, "rpm", length, (0.0, UNBOUNDED))])
         elif isinstance(rule, Axis):
-            self.axis(field.key, field.comment, offset, length, field.unit, (-UNBOUNDED, UNBOUNDED))
+            self.axis(field.key, field.comment, index=offset, count=length, unit=field.unit,
+                      limits=(-UNBOUNDED, UNBOUNDED))
         elif isinstance(rule, Grid):
             by_key = {f.key: f for f in FIELDS}
             x, y = by_key[rule.columns], by_key[rule.rows]
             axes = [(x.key, x.unit, len(getattr(self.cal, x.attr)), (-UNBOUNDED, UNBOUNDED)),
                     (y.key, y.unit, len(getattr(self.cal, y.attr)), (-UNBOUNDED, UNBOUNDED))]
-            self.table("MAP", field.key, field.comment, offset, field.unit, _limits(rule.cell, self.cal), axes)
+            self.table("MAP", field.key, field.comment, index=offset, unit=field.unit,
+                       limits=_limits(rule.cell, self.cal), axes=axes)
 
     def measurements(self):
         """Add one MEASUREMENT per controller term."""

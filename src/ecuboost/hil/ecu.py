@@ -44,7 +44,7 @@ class EcuPeer(Peer):
 
     spin_s = TICK_SPIN_S
 
-    def __init__(self, link, signal_map, cal, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3,
+    def __init__(self, link, signal_map, cal, *, sim_clock=False, sensor_timeout_cycles=3, request_timeout_cycles=3,
                  xcp_ids=None, learned=None):
         """``xcp_ids``: (master, slave) CAN IDs of an XCP slave, or None; ``learned``: table (%) to start from."""
         super().__init__(link, signal_map, sim_clock)

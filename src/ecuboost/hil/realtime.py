@@ -62,7 +62,7 @@ def stopping_on_signals(stop: StopFlag):
             signal.signal(s, handler)
 
 
-def take_input(peer, t0, deadline, budget, stop, clock, sleep) -> int:
+def take_input(peer, t0, deadline, *, budget, stop, clock, sleep) -> int:
     """Handle frames due before ``deadline`` (s on ``clock``), at most ``budget``; return how many.
 
     Past the deadline at most LATE_FRAMES_MAX are taken; a spent budget sleeps to the deadline.
@@ -89,7 +89,7 @@ def take_input(peer, t0, deadline, budget, stop, clock, sleep) -> int:
     return handled
 
 
-def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on_started=None,
+def run_realtime(peer, stop: StopFlag, duration_s=None, *, clock=time.monotonic, on_started=None,
                  realtime=False, sleep=None) -> float:
     """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return the run time (s).
 
@@ -105,7 +105,8 @@ def run_realtime(peer, stop: StopFlag, duration_s=None, clock=time.monotonic, on
         try:
             while not stop.is_set() and (duration_s is None or k * period <= duration_s + 1e-9):
                 deadline = t0 + k * period
-                peer.input.record_slot(take_input(peer, t0, deadline, budget, stop, clock, sleep))
+                handled = take_input(peer, t0, deadline, budget=budget, stop=stop, clock=clock, sleep=sleep)
+                peer.input.record_slot(handled)
                 if stop.is_set():
                     break
                 late = clock() - deadline

@@ -25,7 +25,7 @@ class Region:
     (element indices, None: all).
     """
 
-    def __init__(self, name, base, size, read, element=None, writable=None):
+    def __init__(self, name, base, size, read, *, element=None, writable=None):
         self.name, self.base, self.size, self.read, self.element = name, base, size, read, element
         self.writable = writable
 

@@ -33,7 +33,7 @@ class Scenario:
     schedule: Schedule
 
 
-def _number(where, key, value, lo, hi, lo_open=False):
+def _number(where, key, value, lo, hi, *, lo_open=False):
     """Return ``value`` as a float in [lo, hi] ((lo, hi] if lo_open); ScenarioError naming ``where`` and ``key``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ScenarioError(f"{where}: {key} = {value!r} must be a finite number")
