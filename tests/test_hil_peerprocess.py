@@ -57,3 +57,20 @@ def test_a_bad_spec_ends_the_process_with_one_line_and_code_2():
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert result.stderr == "ecuboost ecu: error: ecu spec.bus: expected a JSON object\n"
+
+
+def test_the_argv_the_bench_builds_starts_peers_that_run_to_their_duration(tmp_path):
+    from ecuboost.hil.bench import _peer_command
+    from ecuboost.hil.scenario import load_bench_setup, scenario_path
+
+    setup = load_bench_setup(scenario_path("bench_short"))
+    processes = {}
+    for name in ("plant", "ecu"):
+        bus = BusEnd("virtual", new_virtual_channel(), stats_path=str(tmp_path / f"{name}.json"), duration_s=0.3)
+        argv = _peer_command(name, setup, load_calibration(), bus)
+        processes[name] = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for name, process in processes.items():
+        _, err = process.communicate(timeout=120)
+        assert process.returncode == 0, err
+        counters = json.loads((tmp_path / f"{name}.json").read_text())
+        assert counters["partial"] is False and counters["ran_s"] == pytest.approx(0.3, abs=0.05)
