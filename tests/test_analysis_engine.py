@@ -19,7 +19,8 @@ def other():
     """(columns of a 40 s duty-step record of OTHER_ENGINE at 50 Hz with an ECU log's plant columns, its plant)."""
     params = load_plant_parameters().with_overrides(OTHER_ENGINE, "another engine")
     rng = np.random.default_rng(3)
-    cols = simulate_open_loop(params, synthetic.plant_schedule(rng, 40.0), 40.0, sample_rate_Hz=50.0, noise={"p_ic": 0.3}, seed=4)
+    cols = simulate_open_loop(params, synthetic.plant_schedule(rng, 40.0), 40.0, sample_rate_Hz=50.0,
+                              noise={"p_ic": 0.3}, seed=4)
     return {k: cols[k] for k in ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "p_ic")}, params
 
 

@@ -25,8 +25,8 @@ def test_specs_read_back_equal_to_what_was_written():
                            "(char 1)"),
     ("plant", "[1, 2]", "plant spec: expected a JSON object"),
     ("ecu", "{}", "ecu spec: missing key 'bus'"),
-    ("ecu", '{"bus": {"interface": "virtual", "channel": "c"}, "cal": "x"}', "ecu spec: unknown key 'cal'; "
-                                                                     "expected bus, cal_path, xcp_ids, xcp_cal_out, learned_path"),
+    ("ecu", '{"bus": {"interface": "virtual", "channel": "c"}, "cal": "x"}',
+     "ecu spec: unknown key 'cal'; expected bus, cal_path, xcp_ids, xcp_cal_out, learned_path"),
     ("plant", '{"bus": {"interface": "virtual", "channel": 7}}', "plant spec.bus.channel: expected str, got 7"),
     ("plant", '{"bus": {"interface": "virtual", "channel": "c"}, "N_rpm": "fast"}',
      "plant spec.N_rpm: expected a finite number, got 'fast'"),

@@ -305,8 +305,8 @@ def test_the_ecu_peer_under_a_hostile_xcp_master_sends_its_duty_every_tick(tmp_p
     duty = start_duty(cal, start)
     channel = new_virtual_channel()
     model = settled_plant(setup.plant_parameters(), setup.conditions, start["N"], start["throttle"], duty)
-    plant = PlantPeer(virtual_link(channel), signal_map, model, operating_point=setup.profile, N_rpm=start["N"], throttle_pct=start["throttle"],
-                      duty_pct=duty, sim_clock=True)
+    plant = PlantPeer(virtual_link(channel), signal_map, model, operating_point=setup.profile, N_rpm=start["N"],
+                      throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=(0x700, 0x701))
     command_id = signal_map.codec[signal_map.bindings["wg_dc"].message].frame_id

@@ -23,7 +23,8 @@ def plant_on_record(plant, data, outputs, duty_pct=None, ramped=True, parts=None
         ambient = [float(np.median(d[name][rows])) if name in d else default
                    for name, default in (("p_amb", 101.3), ("T_amb", 298.0))]
         cols = simulate_open_loop(plant, Schedule(t, values, np.full(t.size, float(ramped))), float(t[-1]),
-                                  sample_rate_Hz=d.fs_hz, conditions=Conditions(*ambient), outputs=("t",) + tuple(outputs))
+                                  sample_rate_Hz=d.fs_hz, conditions=Conditions(*ambient),
+                                  outputs=("t",) + tuple(outputs))
         for name in outputs:
             out[name][rows] = np.interp(t, cols["t"], cols[name])
     return out

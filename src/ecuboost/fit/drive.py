@@ -113,7 +113,8 @@ class Drive:
         out = {name: np.full(len(self.data), np.nan) for name in self.outputs}
         for rows, t, schedule, p_amb, T_amb in self.runs:
             cols = simulate_open_loop(plant, schedule, float(t[-1]), sample_rate_Hz=self.data.fs_hz,
-                                      conditions=Conditions(p_amb, T_amb, warmup_s=WARMUP_S), outputs=("t",) + self.outputs)
+                                      conditions=Conditions(p_amb, T_amb, warmup_s=WARMUP_S),
+                                      outputs=("t",) + self.outputs)
             for name in self.outputs:
                 out[name][rows] = np.interp(t, cols["t"], cols[name])
         self.tick()

@@ -1,7 +1,5 @@
-"""The A2L (ASAM MCD-2 MC) of the ECU peer's XCP slave, written from the calibration spec and its packing.
-
-Calibration fields are CHARACTERISTICs (float64, Intel) at their packed addresses; controller terms are
-MEASUREMENTs (float32) on event channel 0, the tick.
+"""The A2L (ASAM MCD-2 MC) of the ECU peer's XCP slave: calibration fields as CHARACTERISTICs (float64) at
+their packed addresses, controller terms as MEASUREMENTs (float32) on the tick's event channel.
 """
 
 import math

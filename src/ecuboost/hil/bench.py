@@ -1,8 +1,6 @@
-"""The HIL bench: plant, ECU and test driver on one bus, the whole bus recorded, the run evaluated.
+"""The HIL bench: plant, ECU and driver on one bus, the bus recorded, the run evaluated into RUN/.
 
-An EmbeddedRun runs every peer here in lockstep; a ProcessRun starts plant and ECU as ``hil.peerprocess``
-processes and drives the scenario in real time. RUN/ receives the bus log, run.csv, metrics.json, run.png
-and each peer's stats.
+EmbeddedRun: every peer here, in lockstep; ProcessRun: plant and ECU as ``hil.peerprocess`` processes.
 """
 
 import json
@@ -59,9 +57,7 @@ def start_duty(cal, point, learned=None) -> float:
 
 
 def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
-    """Run plant, ECU, driver and recorder in lockstep on a virtual bus until the end or ``stop``;
-    return (stats, s run); ``learned`` (%) is overwritten with the ECU's final table.
-    """
+    """Run plant, ECU, driver and recorder in lockstep until the end or ``stop``; return (stats, s run)."""
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
     start = setup.profile(0.0)
@@ -185,8 +181,7 @@ def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=
     """Start plant and ECU processes, record the bus and drive the scenario until its end or ``interrupt``;
     return (stats, t0, s run).
 
-    The driver holds the first point until both peers are on the bus and PREROLL_S after; t0 (log time, s) is
-    when the scenario clock starts. ``learned`` (%) travels through ``ecu_learned.toml`` in ``out_dir``.
+    The first point is held until both peers are up, then PREROLL_S; t0 (log time, s) starts the scenario.
     """
     signal_map = setup.signal_map()
     missing = [q for q in OPERATING_POINT if q not in signal_map]
@@ -342,9 +337,8 @@ def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="
               learned=None, cal=None) -> dict:
     """Run the bench on ``interface``/``channel`` into ``out_dir``; return the metrics.
 
-    ``cal``: the loaded calibration (None: load ``setup.cal_path``); ``learned``: the table (%) to start from,
-    overwritten with the final one. A signal ends the run early: the part that ran is evaluated into metrics
-    marked ``partial``, then Interrupted is raised; metrics.json is written last.
+    ``cal`` (None: load ``setup.cal_path``); ``learned`` (%) is overwritten with the final table. A signal ends
+    the run: what ran is evaluated with ``partial``, metrics.json last, then Interrupted.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")

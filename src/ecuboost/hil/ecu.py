@@ -1,8 +1,7 @@
 """The ECU as a bus peer: the controller tick every Ts on the newest valid p_ic, N and p_ref.
 
-Fail-safe duty while an input's frames time out (sensor / request timeout cycles); the PID memory and the
-learned feedforward correction are held, so closed loop resumes bumplessly. Latency: command sent to the
-sensor frame echoing its E2E counter.
+Inputs that time out give fail-safe duty with the PID memory and learned table held (bumpless return).
+Latency: command sent to the sensor frame echoing its E2E counter.
 """
 
 import time

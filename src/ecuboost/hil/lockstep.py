@@ -24,9 +24,9 @@ def _deliver(peers) -> int:
 
 
 def run_lockstep(peers, duration_s, after_step=None, stop=None) -> float:
-    """Tick ``peers`` (list order at equal times) up to ``duration_s`` (s) or ``stop``; return the end time (s).
+    """Tick ``peers`` (list order at equal times) to ``duration_s`` (s) or ``stop``; return the end time (s).
 
-    ``after_step()`` runs once all frames of an instant are delivered.
+    ``after_step()`` runs once an instant's frames are delivered.
     """
     table = [(peer, {"k": 0, "us": int(round(peer.period_s * 1e6)), "t": 0.0}) for peer in peers]
     end_us = int(round(duration_s * 1e6))

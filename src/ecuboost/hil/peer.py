@@ -34,7 +34,7 @@ class FramePlan:
 class Peer:
     """Send DBC messages by name; subclasses implement ``on_frame(msg, t)`` and ``on_tick(t, late_s)``.
 
-    ``spin_s``: the time (s) before each deadline the real-time runner polls instead of sleeping.
+    ``spin_s``: time (s) before a deadline the runner polls instead of sleeping.
     """
 
     period_s = 0.01
@@ -82,9 +82,9 @@ class Peer:
         return self.link.send(frame)
 
     def hand_over(self) -> None:
-        """Let the peer thread the frame just sent woke run at once (saves tens of µs per hop between threads).
+        """Let the peer thread the frame just sent woke run at once (tens of µs per hop between threads).
 
-        Only under SCHED_FIFO: on the normal scheduler a zero sleep may give away a whole time slice.
+        Only under SCHED_FIFO: otherwise a zero sleep may give away a time slice.
         """
         if self.input.realtime.get("rt_scheduler") == "SCHED_FIFO" and threading.active_count() > 1:
             time.sleep(0)

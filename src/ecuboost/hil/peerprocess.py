@@ -1,7 +1,7 @@
 """Entry point of a bench peer process: ``python -m ecuboost.hil.peerprocess plant|ecu SPEC_JSON``.
 
-Exit 0 at the spec's duration, 2 with one line on bad input, 130 / 143 on SIGINT / SIGTERM (stats
-written, partial). Heavy imports wait for the signal handlers.
+Exit 0, 2 with one line on bad input, 130 / 143 on SIGINT / SIGTERM (stats partial); heavy imports
+wait for the signal handlers.
 """
 
 import signal

@@ -1,8 +1,8 @@
 """The plant simulator as a bus peer, advanced in whole steps of its dt_s whenever it wakes.
 
-A valid wg_dc applies from the step it arrived in and is answered at once with the sensor message
-(cmd_echo: the command's E2E counter); without commands for ANSWER_SLACK cycles the sensors go out
-on their own. N and throttle come from ``operating_point(t)`` if given, else from N_req / throttle_req.
+A valid wg_dc applies from its arrival step and is answered at once (cmd_echo: its E2E counter); after
+ANSWER_SLACK cycles without one the sensors go out on their own. N and throttle: ``operating_point(t)``
+or N_req / throttle_req.
 """
 
 from ecuboost.can.validation import FrameValidator

@@ -1,8 +1,7 @@
 """Run one peer in real time: ``on_tick`` at drift-free deadlines t0 + k·period (s) on time.monotonic.
 
-Frames are handled as they arrive, polled for the last ``spin_s`` before a deadline. Bus input per slot is
-bounded (``frame_budget``, LATE_FRAMES_MAX once due) and counted, so a flood cannot take the tick's deadline.
-A tick late by whole periods skips to the current slot (deadline misses).
+Bus input per slot is bounded (``frame_budget``, LATE_FRAMES_MAX once due) and counted, so a flood cannot
+take the tick's deadline; a tick late by whole periods skips to the current slot.
 """
 
 import contextlib
@@ -63,9 +62,8 @@ def stopping_on_signals(stop: StopFlag):
 
 
 def take_input(peer, t0, deadline, *, budget, stop, clock, sleep) -> int:
-    """Handle frames due before ``deadline`` (s on ``clock``), at most ``budget``; return how many.
-
-    Past the deadline at most LATE_FRAMES_MAX are taken; a spent budget sleeps to the deadline.
+    """Handle frames due before ``deadline`` (s on ``clock``), at most ``budget``; return how many
+    (past the deadline at most LATE_FRAMES_MAX).
     """
     link, spin_s = peer.link, peer.spin_s
     handled = late = 0
@@ -93,7 +91,7 @@ def run_realtime(peer, stop: StopFlag, duration_s=None, *, clock=time.monotonic,
                  realtime=False, sleep=None) -> float:
     """Drive ``peer`` at its ``period_s`` until ``stop`` or ``duration_s`` (s); close it; return the run time (s).
 
-    ``on_started()`` runs after the first tick; ``realtime``: ask for SCHED_FIFO and locked memory (``rtsched``).
+    ``realtime``: ask for SCHED_FIFO and locked memory (``rtsched``).
     """
     sleep = stop.wait if sleep is None else sleep
     period = peer.period_s

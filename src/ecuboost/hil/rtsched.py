@@ -1,7 +1,5 @@
-"""Real-time scheduling for a peer's thread where allowed: SCHED_FIFO, locked memory, a fine timer slack.
-
-What the process may not have is refused cleanly and reported; ``gc.freeze`` keeps collections short
-(a full one takes longer than a 1 kHz tick).
+"""Real-time scheduling for a peer's thread where allowed: SCHED_FIFO, locked memory, a 1 ns timer slack;
+refusals are reported, and ``gc.freeze`` keeps collections shorter than a 1 kHz tick.
 """
 
 import contextlib
@@ -77,10 +75,7 @@ def _timer_slack(libc):
 
 @contextlib.contextmanager
 def realtime_thread(wanted=True):
-    """Within the block run the calling thread real-time if ``wanted`` and allowed; yield what was granted.
-
-    Keys: ``rt_scheduler``, ``rt_priority``, ``rt_memory_locked``, ``rt_timer_slack_ns``, ``rt_refused`` (why, or None).
-    """
+    """Within the block run this thread real-time if ``wanted`` and allowed; yield the ``rt_*`` grants."""
     granted = {"rt_scheduler": "SCHED_OTHER", "rt_priority": 0, "rt_memory_locked": False,
                "rt_timer_slack_ns": None, "rt_refused": None if wanted else "not asked"}
     if not wanted:

@@ -27,9 +27,7 @@ def _link(bus, logger, frame_ids=None) -> BusLink:
 
 def _serve(make_peer, what, bus, stop, finish=None) -> dict:
     """Run ``make_peer(logger)`` on ``bus`` until ``stop`` or its duration; close its log, ``finish(peer)``,
-    write and return its stats (``ran_s`` s, ``partial``).
-
-    Without a ``stop`` a signal ends the run and Interrupted follows the stats.
+    write and return its stats; without a ``stop`` a signal ends it, then Interrupted.
     """
     own_stop = stop is None
     stop = StopFlag() if own_stop else stop
@@ -53,7 +51,7 @@ def _serve(make_peer, what, bus, stop, finish=None) -> dict:
 
 def serve_ecu(cal, signal_map, bus, *, stop=None, xcp_ids=None, cal_out=None, learned=None) -> dict:
     """Run the ECU peer with ``cal`` on ``bus`` in real time; return its stats; ``cal_out``: its final
-    calibration; ``learned`` (%): the table to start from, overwritten with the final one.
+    calibration; ``learned`` (%): overwritten with the final table.
     """
     compile_controller(cal)  # before the bus opens, so no frames pile up unread meanwhile
 
@@ -77,9 +75,7 @@ def serve_plant(plant, signal_map, bus, *, operating_point=None, N_rpm=2500.0, t
 
 
 def run_plant(spec, stop=None) -> dict:
-    """Settle the plant of a PlantSpec and serve it; return its stats (a scenario overrides the spec's
-    operating point, conditions and pulsation).
-    """
+    """Settle and serve the plant of a PlantSpec (a scenario sets operating point and conditions); return its stats."""
     params = load_plant_parameters(spec.model_path)
     c, N, throttle, profile = spec.conditions, spec.N_rpm, spec.throttle_pct, None
     if spec.pulsation_kPa is not None:

@@ -46,8 +46,8 @@ def latency_summary(samples_s) -> dict:
 
 
 class InputCounts:
-    """Bus input of a real-time peer: frames per slot, and the slots whose frame budget ran out
-    (``limited_slots``) or whose due tick went ahead of waiting frames (``late_limited_slots``).
+    """Bus input of a real-time peer: frames per slot, slots whose budget ran out, due ticks that went
+    ahead of waiting frames.
     """
 
     def __init__(self):

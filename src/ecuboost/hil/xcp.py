@@ -1,8 +1,7 @@
 """An XCP slave (ASAM MCD-1 XCP 1.x) over CAN for the ECU peer: calibration memory and synchronous DAQ.
 
-Intel byte order, byte granularity, MAX_CTO = MAX_DTO = 8, dynamic DAQ, no time stamps, no seed & key.
-Every command is answered (a handler's exception is ERR_GENERIC, counted); DOWNLOADs beyond the tick's
-commit budget are ERR_CMD_BUSY.
+Intel, byte granularity, MAX_CTO = MAX_DTO = 8, dynamic DAQ, no time stamps, no seed & key; a handler's
+exception is ERR_GENERIC, a DOWNLOAD beyond the tick's commit budget ERR_CMD_BUSY.
 """
 
 import math
@@ -51,8 +50,8 @@ class XcpSlave:
     """The XCP protocol layer of one slave: commands, DAQ configuration and sampling."""
 
     def __init__(self, memory, identification, events, commit_budget_s=math.inf):
-        """``identification``: (address, length) of the GET_ID text; ``events``: (name address, name length,
-        cycle, time unit code) per channel; ``commit_budget_s``: DOWNLOAD time (s) allowed between ticks.
+        """``identification``: (address, length) of the GET_ID text; ``events``: per channel (name address,
+        length, cycle, time unit); ``commit_budget_s``: DOWNLOAD time (s) between ticks.
         """
         self.memory = memory
         self.identification = identification

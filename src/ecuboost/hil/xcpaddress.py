@@ -1,7 +1,5 @@
-"""The XCP slave's address space: readable regions and one writable region whose writes are staged.
-
-A write commits, through ``commit(image)``, only when no element it touched is half written; a half
-element is dropped when the next write does not continue it, or after STAGE_TIMEOUT_S.
+"""The XCP slave's address space: readable regions and one writable region whose writes are staged,
+committed only when no element is half written (dropped if not continued, or after STAGE_TIMEOUT_S).
 """
 
 ERR_CMD_SYNCH, ERR_CMD_BUSY, ERR_DAQ_ACTIVE, ERR_GENERIC = 0x00, 0x10, 0x11, 0x31

@@ -1,7 +1,5 @@
-"""XCP on CAN for the ECU peer: the slave over its controller's memory, on a master and a slave CAN ID.
-
-DAQ runs on event channel 0, the tick; a calibration write applies between ticks, and its validation
-may take COMMIT_SHARE of the period (further writes: ERR_CMD_BUSY).
+"""XCP on CAN for the ECU peer on a master and a slave CAN ID: DAQ on event channel 0 (the tick), calibration
+writes applied between ticks, validation within COMMIT_SHARE of the period (then ERR_CMD_BUSY).
 """
 
 import time

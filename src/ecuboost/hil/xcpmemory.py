@@ -1,8 +1,6 @@
-"""The ECU peer's XCP memory: the packed calibration vector (float64 at CAL_BASE + 8 i), the last tick's
-terms (float32 at MEAS_BASE + 4 k) and texts at TEXT_BASE.
-
-Only the A2L's characteristics are writable; :func:`unpack` reads a written vector back through the spec
-and refuses one whose header changed or that does not re-pack to itself.
+"""The ECU peer's XCP memory: packed calibration (float64 at CAL_BASE + 8 i), last tick's terms (float32 at
+MEAS_BASE + 4 k), texts at TEXT_BASE; only the A2L's characteristics are writable, and :func:`unpack`
+refuses a vector whose header changed or that does not re-pack to itself.
 """
 
 import numpy as np
