@@ -1,10 +1,5 @@
-"""The A2L (ASAM MCD-2 MC) of the ECU peer's XCP slave, written from the calibration spec and its packing.
-
-Every packed calibration field is a CHARACTERISTIC at its address in calibration memory (float64,
-Intel): a number a VALUE, a range two VALUEs, a gain table a CURVE on its own N axis (AXIS_PTS),
-a scalar gain a VALUE, an axis an AXIS_PTS, the feedforward grid a MAP on its two axes; units
-from the spec, limits from its rules. Every controller term is a MEASUREMENT (float32) sampled on
-event channel 0, the tick. IF_DATA XCP names the protocol layer and the CAN identifiers.
+"""The A2L (ASAM MCD-2 MC) of the ECU peer's XCP slave: calibration fields as CHARACTERISTICs (float64) at
+their packed addresses, controller terms as MEASUREMENTs (float32) on the tick's event channel.
 """
 
 import math
@@ -33,7 +28,7 @@ def _compu_method(unit) -> str:
 
 
 def _limits(rule, cal) -> tuple:
-    """Return (lower, upper) of a Number rule (bounds naming another key take its present value)."""
+    """Return (lower, upper) of a Number rule; a bound naming another key takes its value."""
     low, high = -UNBOUNDED, UNBOUNDED
     for op, bound in getattr(rule, "limits", lambda: ())():
         value = bound if isinstance(bound, (int, float)) else _value_of(bound, cal)
@@ -75,14 +70,14 @@ class _Writer:
         self.blocks.append(f'    /begin CHARACTERISTIC {_identifier(name)} "{text}" VALUE {_address(index)} RL_VALUE 0 '
                            f'{_compu_method(unit)} {limits[0]:.17g} {limits[1]:.17g} /end CHARACTERISTIC')
 
-    def axis(self, name, text, index, count, unit, limits):
+    def axis(self, name, text, *, index, count, unit, limits):
         """Add an AXIS_PTS of ``count`` points from packed ``index``."""
         self.units.add(unit)
         self.blocks.append(f'    /begin AXIS_PTS {_identifier(name)} "{text}" {_address(index)} NO_INPUT_QUANTITY RL_AXIS 0 '
                            f'{_compu_method(unit)} {count} {limits[0]:.17g} {limits[1]:.17g} /end AXIS_PTS')
 
-    def table(self, kind, name, text, index, unit, limits, axes):
-        """Add a CURVE or MAP at packed ``index`` on ``axes`` [(axis name, unit, count, limits)]."""
+    def table(self, kind, name, text, *, index, unit, limits, axes):
+        """Add a CURVE or MAP at packed ``index`` on ``axes`` [(name, unit, count, limits)]."""
         self.units.add(unit)
         described = "\n".join(
             f"      /begin AXIS_DESCR COM_AXIS NO_INPUT_QUANTITY {_compu_method(u)} {n} {lo:.17g} {hi:.17g} "
@@ -107,17 +102,19 @@ class _Writer:
                 self.value(field.key, field.comment, offset + 1, field.unit, gain_limits)
                 return
             axis = f"{field.key}.N"
-            self.axis(axis, "engine speed axis", offset, length, "rpm", (0.0, UNBOUNDED))
-            self.table("CURVE", field.key, field.comment, offset + length, field.unit, gain_limits,
-                       [(axis, "rpm", length, (0.0, UNBOUNDED))])
+            self.axis(axis, "engine speed axis", index=offset, count=length, unit="rpm", limits=(0.0, UNBOUNDED))
+            self.table("CURVE", field.key, field.comment, index=offset + length, unit=field.unit, limits=gain_limits,
+                       axes=[(axis, "rpm", length, (0.0, UNBOUNDED))])
         elif isinstance(rule, Axis):
-            self.axis(field.key, field.comment, offset, length, field.unit, (-UNBOUNDED, UNBOUNDED))
+            self.axis(field.key, field.comment, index=offset, count=length, unit=field.unit,
+                      limits=(-UNBOUNDED, UNBOUNDED))
         elif isinstance(rule, Grid):
             by_key = {f.key: f for f in FIELDS}
             x, y = by_key[rule.columns], by_key[rule.rows]
             axes = [(x.key, x.unit, len(getattr(self.cal, x.attr)), (-UNBOUNDED, UNBOUNDED)),
                     (y.key, y.unit, len(getattr(self.cal, y.attr)), (-UNBOUNDED, UNBOUNDED))]
-            self.table("MAP", field.key, field.comment, offset, field.unit, _limits(rule.cell, self.cal), axes)
+            self.table("MAP", field.key, field.comment, index=offset, unit=field.unit,
+                       limits=_limits(rule.cell, self.cal), axes=axes)
 
     def measurements(self):
         """Add one MEASUREMENT per controller term."""
@@ -130,7 +127,7 @@ class _Writer:
 
 
 def a2l_text(cal, master_id, slave_id, event_name="tick") -> str:
-    """Return the A2L of the XCP slave for calibration ``cal`` on CAN IDs ``master_id`` / ``slave_id``."""
+    """Return the A2L of the XCP slave for ``cal`` on CAN IDs ``master_id`` / ``slave_id``."""
     writer = _Writer(cal)
     for field in FIELDS:
         if field.packed:

@@ -1,15 +1,6 @@
-"""The HIL bench: plant, ECU and test driver on one bus, the whole bus recorded, the run evaluated.
+"""The HIL bench: plant, ECU and driver on one bus, the bus recorded, the run evaluated into RUN/.
 
-How the peers run is an object (:func:`bench_run` picks it from the interface): an
-:class:`EmbeddedRun` (``interface="virtual"``, the default) runs all peers in this process in
-lockstep on simulated time (deterministic); a :class:`ProcessRun` (any other interface, e.g.
-``socketcan`` on vcan0) starts the plant and the ECU as separate ``ecuboost plant`` / ``ecuboost
-ecu`` processes on their own clocks, records the bus and drives the scenario in real time from this
-process, then stops both with SIGTERM. The calibration is loaded once per run and handed to both.
-
-RUN/ receives: ``bus.blf`` (or ``bus.asc``, or ``bus.mf4``: the frames as an MDF4 bus log plus the
-signals decoded through the DBC, with its names and units), ``run.csv`` (measured-data schema, decoded from the
-log through the DBC), ``metrics.json`` and ``run.png``; ``ecu_stats.json`` / ``plant_stats.json``.
+EmbeddedRun: every peer here, in lockstep; ProcessRun: plant and ECU as ``hil.peerprocess`` processes.
 """
 
 import json
@@ -29,6 +20,7 @@ from ecuboost.can.link import BusLink, open_bus
 from ecuboost.hil.lockstep import Recorder, close_lockstep, new_virtual_channel, run_lockstep, virtual_link
 from ecuboost.hil.metrics import step_response_metrics
 from ecuboost.hil.plant import PlantPeer, settled_plant
+from ecuboost.hil.peerspec import BusEnd, EcuSpec, PlantSpec, to_json
 from ecuboost.hil.plot import plot_run
 from ecuboost.hil.realtime import StopFlag, run_realtime, stopping_on_signals
 from ecuboost.can.log import decode_log, read_log
@@ -60,30 +52,22 @@ PREROLL_S = 1.0
 
 
 def start_duty(cal, point, learned=None) -> float:
-    """Return the duty (%) the controller (with the ``learned`` table) holds at the scenario's first point with zero
-    error: its feedforward."""
+    """Return the duty (%) the controller (with ``learned``) holds at ``point`` with zero error."""
     return Controller(cal, learned).step(point["p_ref"], point["p_ref"], point["N"])
 
 
 def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
-    """Run plant, ECU (calibration ``cal``), driver and recorder in lockstep on a virtual bus until the end or ``stop``;
-    return (stats, s run).
-
-    ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one. The
-    peers are closed, and the log flushed, whatever ends the run.
-    """
+    """Run plant, ECU, driver and recorder in lockstep until the end or ``stop``; return (stats, s run)."""
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
     start = setup.profile(0.0)
     duty = start_duty(cal, start, learned)
-    c = setup.conditions
-    model = settled_plant(setup.plant_parameters(), c.p_amb_kPa, c.T_amb_K, c.dt_s, c.warmup_s,
-                          start["N"], start["throttle"], duty)  # a bad model stops here, before any bus opens
+    model = settled_plant(setup.plant_parameters(), setup.conditions, start["N"], start["throttle"],
+                          duty)  # a bad model stops here, before any bus opens
     recorder = Recorder(virtual_link(channel, can.Logger(str(log_path))), signal_map, sim_clock=True)
     driver = DriverPeer(virtual_link(channel), signal_map, setup.profile, sim_clock=True)
     on_bus = all(q in signal_map for q in OPERATING_POINT)
-    plant = PlantPeer(virtual_link(channel), signal_map, model, c.p_amb_kPa, c.T_amb_K,
-                      operating_point=None if on_bus else setup.profile,
+    plant = PlantPeer(virtual_link(channel), signal_map, model, operating_point=None if on_bus else setup.profile,
                       N_rpm=start["N"], throttle_pct=start["throttle"], duty_pct=duty, sim_clock=True)
     ecu = EcuPeer(virtual_link(channel), signal_map, cal, sim_clock=True, xcp_ids=xcp_ids, learned=learned)
     peers = [recorder, driver, plant, ecu]
@@ -100,7 +84,7 @@ def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=No
 
 
 class _Seen(can.Listener):
-    """Remembers which frame IDs have been on the bus, and when (time.monotonic) the last frame came."""
+    """The frame IDs seen on the bus, and when (time.monotonic, s) the last frame came."""
 
     def __init__(self):
         self.ids = set()
@@ -122,7 +106,7 @@ class _Seen(can.Listener):
 
 
 class _HeldProfile:
-    """A scenario profile held at its t = 0 point until ``start(offset_s)``, then shifted by offset_s."""
+    """A scenario profile held at t = 0 until ``start(offset_s)``, then shifted by offset_s (s)."""
 
     def __init__(self, profile):
         self.profile = profile
@@ -137,34 +121,23 @@ class _HeldProfile:
         return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
-def _peer_command(name, setup, cal, interface, channel, stats_path, *, xcp_ids=None, cal_out=None, learned_path=None):
-    """Return the argv that starts ``ecuboost plant`` or ``ecuboost ecu`` for this bench (the ECU with its learned
-    table in ``learned_path``, if given; the plant at the start duty of calibration ``cal``)."""
-    argv = [sys.executable, "-m", "ecuboost", name, "--interface", interface, "--channel", channel,
-            "--stats", str(stats_path)]
-    if setup.dbc_path:
-        argv += ["--dbc", str(setup.dbc_path), "--signals", str(setup.signals_path)]
-    if name == "ecu" and setup.cal_path:
-        argv += ["--cal", str(setup.cal_path)]
-    if name == "ecu" and xcp_ids is not None:
-        argv += ["--xcp", "--xcp-master-id", hex(xcp_ids[0]), "--xcp-slave-id", hex(xcp_ids[1])]
-        argv += ["--xcp-cal-out", str(cal_out)] if cal_out else []
-    if name == "ecu" and learned_path:
-        argv += ["--learned", str(learned_path)]
-    if name == "plant":
+def _peer_command(name, setup, cal, bus, *, xcp_ids=None, cal_out=None, learned_path=None) -> list:
+    """Return the argv of the ``hil.peerprocess`` running peer ``name`` on ``bus``; the plant starts at the
+    duty (%) ``cal`` holds with the table in ``learned_path``.
+    """
+    if name == "ecu":
+        spec = EcuSpec(bus, setup.cal_path, xcp_ids, str(cal_out) if cal_out else None,
+                       str(learned_path) if learned_path else None)
+    else:
         start = setup.profile(0.0)
-        c = setup.conditions
-        argv += ["--p-amb", str(c.p_amb_kPa), "--T-amb", str(c.T_amb_K), "--N", str(start["N"]),
-                 "--throttle", str(start["throttle"]), "--dt", str(c.dt_s), "--warmup", str(c.warmup_s)]
-        argv += ["--pulsation", str(setup.pulsation_kPa)] if setup.pulsation_kPa is not None else []
         learned = read_learned(learned_path, cal) if learned_path else None
-        argv += ["--duty", str(start_duty(cal, start, learned))]
-        argv += ["--model", str(setup.model_path)] if setup.model_path else []
-    return argv
+        spec = PlantSpec(bus, setup.conditions, start["N"], start["throttle"], start_duty(cal, start, learned),
+                         setup.model_path, pulsation_kPa=setup.pulsation_kPa)
+    return [sys.executable, "-m", "ecuboost.hil.peerprocess", name, to_json(spec)]
 
 
 def _stop(process, name, timeout_s=30.0):
-    """SIGTERM ``process`` and wait (kill it after ``timeout_s``); return a problem description or None."""
+    """SIGTERM ``process``, kill it after ``timeout_s`` (s); return what went wrong, or None."""
     if process.poll() is None:
         process.send_signal(signal.SIGTERM)
     try:
@@ -178,7 +151,7 @@ def _stop(process, name, timeout_s=30.0):
 
 
 def _enlarge_receive_queue(bus) -> None:
-    """Give a SocketCAN bus's socket a RECORDER_QUEUE_BYTES receive queue (as large as allowed)."""
+    """Give a SocketCAN bus's socket a RECORDER_QUEUE_BYTES receive queue, as far as allowed."""
     sock = getattr(bus, "socket", None)
     if not isinstance(sock, socket.socket):
         return
@@ -191,7 +164,7 @@ def _enlarge_receive_queue(bus) -> None:
 
 
 def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
-    """Wait until frames with all IDs ``wanted`` were seen or ``interrupt`` is set; raise BusError if a process dies or time runs out."""
+    """Wait until every ID in ``wanted`` was seen or ``interrupt``; BusError if a process dies or time runs out."""
     deadline = time.monotonic() + READY_TIMEOUT_S
     while not wanted <= seen.ids and not interrupt.is_set():
         for name, process in processes.items():
@@ -205,14 +178,10 @@ def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
 
 def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=None, cal_out=None, learned=None,
                   interrupt=None) -> tuple:
-    """Start plant and ECU (calibration ``cal``) processes, record the bus, drive the scenario until its end or
-    ``interrupt``; return (stats, t0, s run).
+    """Start plant and ECU processes, record the bus and drive the scenario until its end or ``interrupt``;
+    return (stats, t0, s run).
 
-    With a ``learned`` table (%) the ECU process starts from it (through ``ecu_learned.toml`` in ``out_dir``,
-    which it writes back when it stops) and ``learned`` is overwritten with its final table.
-
-    The driver holds the scenario's first point while the peers start, and for PREROLL_S after both
-    are on the bus; t0 (the log timestamp, s) is when the scenario clock starts.
+    The first point is held until both peers are up, then PREROLL_S; t0 (log time, s) starts the scenario.
     """
     signal_map = setup.signal_map()
     missing = [q for q in OPERATING_POINT if q not in signal_map]
@@ -236,8 +205,9 @@ def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=
     driver_thread = threading.Thread(target=run_realtime, args=(driver, stop))
     try:
         for name in ("plant", "ecu"):
-            processes[name] = subprocess.Popen(_peer_command(name, setup, cal, interface, channel, stats_paths[name],
-                                                             xcp_ids=xcp_ids, cal_out=cal_out,
+            bus = BusEnd(interface, channel, stats_path=str(stats_paths[name]), dbc_path=setup.dbc_path,
+                         signals_path=setup.signals_path)
+            processes[name] = subprocess.Popen(_peer_command(name, setup, cal, bus, xcp_ids=xcp_ids, cal_out=cal_out,
                                                              learned_path=learned_path))
         driver_started = time.monotonic()
         driver_thread.start()
@@ -266,7 +236,7 @@ def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=
 
 
 class EmbeddedRun:
-    """Every peer in this process, in lockstep on a virtual bus (simulated time, deterministic)."""
+    """Every peer in this process, in lockstep on a virtual bus."""
 
     interface, where, mode = "virtual", "in-process", "lockstep, one process"
 
@@ -275,8 +245,7 @@ class EmbeddedRun:
         self.channel = channel
 
     def run(self, setup, cal, log_path, out_dir, **options) -> tuple:
-        """:func:`run_embedded` (``options``: its keywords), the peers' statistics written to ``out_dir``;
-        return (stats, t0 = 0 s, s run)."""
+        """:func:`run_embedded`, the peers' stats written to ``out_dir``; return (stats, t0 = 0 s, s run)."""
         stats, ran_s = run_embedded(setup, cal, log_path, channel=self.channel, **options)
         for name, peer_stats in stats.items():
             write_json(peer_stats, Path(out_dir) / f"{name}_stats.json")
@@ -284,7 +253,7 @@ class EmbeddedRun:
 
 
 class ProcessRun:
-    """Plant and ECU as processes on ``interface``/``channel`` on their own clocks, driven in real time from here."""
+    """Plant and ECU as processes on ``interface``/``channel``, driven in real time from here."""
 
     mode = "plant and ECU processes"
 
@@ -298,7 +267,7 @@ class ProcessRun:
         return self.channel
 
     def run(self, setup, cal, log_path, out_dir, stop=None, **options) -> tuple:
-        """:func:`run_processes` (``options``: its keywords, ``stop`` its interrupt); return (stats, t0, s run)."""
+        """:func:`run_processes` with ``stop`` as its interrupt; return (stats, t0, s run)."""
         return run_processes(setup, cal, log_path, out_dir, interface=self.interface, channel=self.channel,
                              interrupt=stop, **options)
 
@@ -308,8 +277,8 @@ def bench_run(interface="virtual", channel=None):
     return EmbeddedRun(channel) if interface == "virtual" else ProcessRun(interface, channel)
 
 
-def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
-    """Decode the bus log into run.csv and draw run.png in ``out_dir``; return the metrics (run_bench writes metrics.json)."""
+def evaluate(setup, log_path, out_dir, stats, *, t0=None, meta=None) -> dict:
+    """Decode the bus log into run.csv and run.png in ``out_dir``; return the metrics."""
     out_dir = Path(out_dir)
     frames = read_log(log_path)
     signal_map = setup.signal_map()
@@ -345,8 +314,7 @@ def evaluate(setup, log_path, out_dir, stats, t0=None, meta=None) -> dict:
 
 
 def check_period(cal, duration_s) -> None:
-    """Raise CalibrationError if the ECU's tick ``cal.Ts`` (s) is below the bench's 1 µs resolution, or its ticks over
-    ``duration_s`` (s) beyond the step budget: a period that rounds to 0 µs would never advance the bench's time."""
+    """Raise CalibrationError if ``cal.Ts`` (s) is below TICK_RESOLUTION_S or its ticks exceed the step budget."""
     if not cal.Ts >= TICK_RESOLUTION_S:
         raise CalibrationError(f"{cal.source}: Ts = {cal.Ts:g} s is below the bench's tick resolution of "
                                f"{TICK_RESOLUTION_S:g} s")
@@ -354,7 +322,7 @@ def check_period(cal, duration_s) -> None:
 
 
 def fresh_run_dir(out_dir) -> Path:
-    """Create ``out_dir`` and remove the files an earlier bench run left there (RUN_OUTPUTS), so runs never mix."""
+    """Create ``out_dir`` without an earlier run's files (RUN_OUTPUTS)."""
     out_dir = output_dir(out_dir)
     for pattern in RUN_OUTPUTS:
         for old in out_dir.glob(pattern):
@@ -367,14 +335,10 @@ def fresh_run_dir(out_dir) -> Path:
 
 def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
               learned=None, cal=None) -> dict:
-    """Run the bench on ``interface``/``channel``, write RUN/ files into ``out_dir``; return the metrics.
+    """Run the bench on ``interface``/``channel`` into ``out_dir``; return the metrics.
 
-    ``cal``: the loaded calibration of ``setup.cal_path`` (loaded here when None). ``xcp_ids``: (master, slave) CAN IDs of an XCP slave in the ECU peer; ``cal_out``: its final calibration;
-    ``learned``: the ECU's learned feedforward table (%) to start from, overwritten with its final one.
-    SIGINT / SIGTERM end the run early: the log is closed with every frame, the part that ran is
-    evaluated into metrics marked ``partial``, then Interrupted is raised naming the signal. A signal
-    during the evaluation lets it finish (run.csv, run.png) and marks the metrics partial too;
-    metrics.json is written last.
+    ``cal`` (None: load ``setup.cal_path``); ``learned`` (%) is overwritten with the final table. A signal ends
+    the run: what ran is evaluated with ``partial``, metrics.json last, then Interrupted.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")
@@ -394,7 +358,7 @@ def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="
                 "scenario": Path(setup.scenario_path).name, "duration_s": setup.duration_s,
                 "wall_time_s": time.monotonic() - started, "log": log_path.name, "ran_s": ran_s}
         try:
-            metrics = evaluate(setup, log_path, out_dir, stats, t0, meta)
+            metrics = evaluate(setup, log_path, out_dir, stats, t0=t0, meta=meta)
             if log_format == "mf4" and interrupt.signum is None:
                 add_decoded_signals(log_path, setup.signal_map().dbc_path)
         except BusError as exc:

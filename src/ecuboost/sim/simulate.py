@@ -1,14 +1,8 @@
-"""Compiled fixed-step simulation of the plant, open loop (duty from the schedule) or closed loop.
+"""Compiled fixed-step simulation of the plant, open loop (duty from the schedule) or closed loop (tick every Ts).
 
-In closed loop the controller core's ``tick`` runs every Ts (from the calibration) inside the same
-compiled loop; it sees the measured p_ic of the latest plant step (plus p_ic noise) and its duty is
-held until the next tick. Rows are written at ``sample_rate``; a row at time t belongs to the plant
-step that runs from t0 <= t to t0 + dt. Its inputs are the ones that step holds (the plant sees them
-zero-order held at dt); the plant's states are interpolated between the step's start and end; the
-actuator pressure p_wg, held over the step (the transport delay's output), is that step's value, so
-a duty step shows on p_wg exactly the delay later; the exhaust pulsation is evaluated at the row time
-itself (so it aliases exactly as a sampled sensor signal does, thesis 2.2.1), then per-column noise
-is added. A row at the run's very end, after its last step, takes that step's values.
+A row at time t belongs to the plant step [t0, t0 + dt) holding it: that step's inputs and p_wg (so a duty step
+shows on p_wg exactly the delay later), states interpolated over the step, pulsation at t itself (it aliases as a
+sampled sensor does, thesis 2.2.1), then noise.
 """
 
 import copy
@@ -25,6 +19,7 @@ from ecuboost.numeric.compiled import kernel, released_kernel
 from ecuboost.controller.layout import P_TS
 from ecuboost.budget import check_memory, check_steps
 from ecuboost.errors import ScenarioError, shown
+from ecuboost.plant.conditions import Conditions
 from ecuboost.plant.engine import new_outputs, new_state, outputs_finite, plant_step, pulsation
 from ecuboost.plant.stepper import diverged
 from ecuboost.plant.layout import O_LEN, O_P_IC, O_P_SENS, O_P_WG, OUTPUT_NAMES, S_DT, S_PHASE, S_TIME
@@ -45,8 +40,7 @@ ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_N
 
 @kernel
 def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_amb, cout, noise):
-    """Fill row k at t_k (s) of the step from prev to out: its inputs, the outputs interpolated with weight w (p_wg
-    the step's own), pulsation at t_k, noise."""
+    """Fill row k at t_k (s) between ``prev`` and ``out`` with weight w: inputs, outputs, pulsation, noise."""
     rows[k, R_T] = t_k
     rows[k, R_IN + IN_N] = N
     rows[k, R_IN + IN_THROTTLE] = th
@@ -74,8 +68,9 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
 @released_kernel  # the analysis simulates the nominal plant in a second thread
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """Run n_steps plant steps on the schedule, open loop or closed loop (closed != 0); fill rows every row_dt (s);
-    return the index of the first step whose plant outputs are not finite (the run stops there), else -1."""
+    """Run n_steps plant steps on the schedule (closed != 0: with the tick), rows every row_dt (s); return the
+    first step with non-finite outputs (the run stops there), else -1.
+    """
     return run_steps(params, state, out, out.copy(), t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
                      closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
 
@@ -83,9 +78,7 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
 @kernel
 def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
               closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """The loop of run_loop without allocation; prev (O_LEN) holds the outputs before the step of a recorded row.
-
-    Stops at the first step whose plant outputs are not finite and returns its index (-1: none)."""
+    """run_loop without allocation; ``prev`` (O_LEN) holds the outputs before a recorded row's step."""
     if seed >= 0:
         np.random.seed(seed)
     dt = state[S_DT]
@@ -131,7 +124,7 @@ def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, 
 
 
 def _noise_vector(noise):
-    """Per-row-column noise standard deviations from {schema name: std} (units of the column)."""
+    """Return the noise std per row column from {schema name: std}."""
     vec = np.zeros(ROW_LEN)
     for name, std in (noise or {}).items():
         if name not in ROW_NAMES or name == "t" or not (math.isfinite(std) and std >= 0.0):
@@ -141,8 +134,7 @@ def _noise_vector(noise):
 
 
 def _columns(rows, closed, outputs=None):
-    """Map the row matrix to {schema name: column}; open loop drops p_ref and controller terms; ``outputs`` (names)
-    keeps only those (each column is a copy out of the row matrix)."""
+    """Return {schema name: column copy} of the rows (open loop: no p_ref or terms; only ``outputs`` if given)."""
     names = ROW_NAMES if closed else tuple(n for n in ROW_NAMES if n not in ("p_ref",) + CONTROL_NAMES)
     if outputs is not None:
         names = tuple(n for n in names if n in outputs)
@@ -150,17 +142,15 @@ def _columns(rows, closed, outputs=None):
 
 
 class Loop:
-    """The compiled loop's arrays by name: plant parameters and state, and with a calibration the controller's.
+    """The compiled loop's arrays: plant parameters and state, and with a calibration the controller's.
 
-    Each :meth:`run` continues from where the previous one ended, so a caller can warm up, record,
-    switch between closed and open loop, or copy the loop and probe ahead.
+    Each :meth:`run` continues where the last ended (warm up, record, switch loops, copy and probe ahead).
     """
 
-    def __init__(self, params, calibration=None, p_amb_kPa=101.3, T_amb_K=298.0, dt_s=0.001, learned=None):
-        """A plant at rest from ``params`` (PlantParameters) at ambient p (kPa), T (K), step dt_s (s); a controller
-        from ``calibration`` (Calibration) if given, its learned feedforward correction from ``learned`` (%)."""
-        self.params, self.p_amb_kPa, self.T_amb_K = params, float(p_amb_kPa), float(T_amb_K)
-        self.state = new_state(params, dt_s, self.p_amb_kPa, self.T_amb_K)
+    def __init__(self, params, calibration=None, conditions=Conditions(), learned=None):
+        """A plant at rest in ``conditions`` (no warm-up); a controller from ``calibration`` with ``learned`` (%)."""
+        self.params, self.p_amb_kPa, self.T_amb_K = params, float(conditions.p_amb_kPa), float(conditions.T_amb_K)
+        self.state = new_state(params, conditions.dt_s, self.p_amb_kPa, self.T_amb_K)
         self.out = new_outputs()
         self.calibration = calibration
         self.closed = calibration is not None
@@ -172,7 +162,7 @@ class Loop:
 
     @property
     def learned(self):
-        """The controller's learned feedforward correction (%), one row per feedforward N (a view of its state)."""
+        """The controller's learned feedforward correction (%), a view of its state."""
         return learned_view(self.calibration, self.cstate)
 
     @property
@@ -182,7 +172,7 @@ class Loop:
 
     @property
     def p_ic_kPa(self):
-        """Boost pressure the ECU measures after the last plant step (kPa)."""
+        """Boost pressure the ECU measures after the last step (kPa)."""
         return float(self.out[O_P_IC])
 
     def copy(self) -> "Loop":
@@ -196,11 +186,11 @@ class Loop:
         """Whole plant steps covering ``duration_s`` (s), at least one."""
         return max(int(math.ceil(duration_s / self.dt_s - 1e-9)), 1)
 
-    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, noise=None, seed=-1, closed=None, where="simulation"):
-        """Advance ``n_steps`` plant steps on ``schedule`` (times from this run's start, s); fill ``rows`` (n, ROW_LEN)
-        every ``row_dt_s`` (s) from the start, with ``noise`` (ROW_LEN std) from ``seed`` (-1: as is); closed loop
-        by default when there is a controller. A non-finite plant state stops the run: SimulationDiverged naming
-        ``where``, the plant time (s) and the output."""
+    def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, *, noise=None, seed=-1, closed=None, where="simulation"):
+        """Advance ``n_steps`` on ``schedule`` (s from this run's start), filling ``rows`` every ``row_dt_s`` (s).
+
+        ``noise``: ROW_LEN std (seed -1: as is); SimulationDiverged names ``where``, the time (s) and the output.
+        """
         bad = run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
                  row_dt_s, np.zeros((0, ROW_LEN)) if rows is None else rows,
                  np.zeros(ROW_LEN) if noise is None else noise, seed, self.closed if closed is None else closed,
@@ -208,67 +198,74 @@ class Loop:
         if bad >= 0:
             raise diverged(self.out, self.state[S_TIME], where)
 
-    def record(self, schedule, duration_s, rate_Hz, noise=None, seed=-1, closed=None):
-        """Run ``duration_s`` (s) on ``schedule`` and return the rows every 1/rate_Hz s, the start's included."""
+    def record(self, schedule, duration_s, rate_Hz, *, noise=None, seed=-1, closed=None):
+        """Run ``duration_s`` (s) on ``schedule``; return the rows every 1/rate_Hz s from the start."""
         rows = np.full((int(math.floor(duration_s * rate_Hz + 1e-9)) + 1, ROW_LEN), np.nan)
-        self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise, seed, closed)
+        self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise=noise, seed=seed, closed=closed)
         return rows
 
 
-def check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s, where="simulation") -> None:
-    """Refuse (BudgetExceeded, naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
+def check_budget(duration_s, sample_rate_Hz, conditions, where="simulation") -> None:
+    """Refuse (BudgetExceeded naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
     n_rows = math.floor(duration_s * sample_rate_Hz + 1e-9) + 1
     check_memory(2 * n_rows * ROW_LEN * 8, f"{n_rows:.4g} rows ({duration_s:g} s at {sample_rate_Hz:g} Hz)", where)
+    dt_s, warmup_s = conditions.dt_s, conditions.warmup_s
     check_steps((warmup_s + duration_s) / dt_s, f"{warmup_s:g} s of warm-up and {duration_s:g} s at dt = {dt_s:g} s",
                 where)
 
 
-def _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-              controller, learned=None, outputs=None):
-    """Warm up on the schedule's t = 0 inputs, then run the schedule; return the recorded columns (only ``outputs``
-    if given; ``learned``: the controller's learned table (%) to start from, overwritten with the final one)."""
-    closed = controller is not None
-    schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
-    for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", dt_s), ("warmup", warmup_s)):
+def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
+    """Raise ScenarioError unless duration, rate and dt are finite and > 0 and the warm-up >= 0 (s)."""
+    c = conditions
+    for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", c.dt_s),
+                        ("warmup", c.warmup_s)):
         if not (math.isfinite(value) and (value > 0.0 or (name == "warmup" and value == 0.0))):
             raise ScenarioError(f"simulation: {name} = {shown(value)} must be a finite number > 0")
-    check_budget(duration_s, sample_rate_Hz, dt_s, warmup_s)
-    loop = Loop(params, controller, p_amb_kPa, T_amb_K, dt_s, learned)
+    check_budget(duration_s, sample_rate_Hz, c)
+
+
+def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise, seed, controller, learned=None,
+              outputs=None):
+    """Warm up at the schedule's t = 0 inputs, then run it; return the columns; ``learned`` (%) is overwritten."""
+    closed = controller is not None
+    schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
+    _check_settings(duration_s, sample_rate_Hz, conditions)
+    loop = Loop(params, controller, conditions, learned)
+    warmup_s, dt_s = conditions.warmup_s, conditions.dt_s
     loop.run(schedule.first(), max(int(round(warmup_s / dt_s)), 1), where=f"simulation, {warmup_s:g} s warm-up")
     loop.state[S_TIME] = 0.0
-    rows = loop.record(schedule, duration_s, sample_rate_Hz, _noise_vector(noise), seed)
+    rows = loop.record(schedule, duration_s, sample_rate_Hz, noise=_noise_vector(noise), seed=seed)
     if learned is not None:
         learned[...] = loop.learned
     return _columns(rows, closed, outputs)
 
 
-def simulate_open_loop(params, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3, T_amb_K=298.0,
-                       dt_s=0.001, warmup_s=5.0, noise=None, seed=0, outputs=None):
-    """Simulate the plant with duty from ``schedule`` (s, rpm, %); return {schema name: column} at sample_rate_Hz
-    (only the columns named in ``outputs``, if given)."""
-    return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-                     None, outputs=outputs)
+def simulate_open_loop(params, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(), noise=None,
+                       seed=0, outputs=None):
+    """Simulate the plant with duty from ``schedule``; return {schema name: column} at sample_rate_Hz."""
+    return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
+                     seed=seed, controller=None, outputs=outputs)
 
 
-def simulate_closed_loop(params, calibration, schedule, duration_s, sample_rate_Hz=80.0, p_amb_kPa=101.3,
-                         T_amb_K=298.0, dt_s=0.001, warmup_s=5.0, noise=None, seed=0, learned=None):
-    """Simulate plant + controller tick on p_ref from ``schedule`` (kPa); return {schema name: column} with terms
-    (``learned``: the learned feedforward table (%) to start from, overwritten with the final one)."""
-    return _simulate(params, schedule, duration_s, sample_rate_Hz, p_amb_kPa, T_amb_K, dt_s, warmup_s, noise, seed,
-                     calibration, learned)
+def simulate_closed_loop(params, calibration, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(),
+                         noise=None, seed=0, learned=None):
+    """Simulate plant and controller tick on p_ref from ``schedule``; return the columns with the terms;
+    ``learned`` (%): the table to start from, overwritten with the final one.
+    """
+    return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
+                     seed=seed, controller=calibration, learned=learned)
 
 
 def simulate_scenario(scenario, params, calibration=None, learned=None):
-    """Run a loaded Scenario on plant ``params`` (closed loop needs ``calibration``, may start from the ``learned``
-    table, overwritten with the final one); return {schema name: column}."""
+    """Run a loaded Scenario on ``params`` (closed loop: ``calibration``, ``learned`` as above); return the columns."""
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
-    c = scenario.conditions
-    check_budget(scenario.duration_s, scenario.sample_rate_Hz, c.dt_s, c.warmup_s, scenario.source)
-    args = (scenario.schedule, scenario.duration_s, scenario.sample_rate_Hz, c.p_amb_kPa, c.T_amb_K, c.dt_s,
-            c.warmup_s, scenario.noise, scenario.seed)
+    check_budget(scenario.duration_s, scenario.sample_rate_Hz, scenario.conditions, scenario.source)
+    options = {"sample_rate_Hz": scenario.sample_rate_Hz, "conditions": scenario.conditions, "noise": scenario.noise,
+               "seed": scenario.seed}
     if scenario.mode == "closed_loop":
         if calibration is None:
             raise ScenarioError(f"{scenario.source}: mode closed_loop needs a calibration")
-        return simulate_closed_loop(params, calibration, *args, learned=learned)
-    return simulate_open_loop(params, *args)
+        return simulate_closed_loop(params, calibration, scenario.schedule, scenario.duration_s, learned=learned,
+                                    **options)
+    return simulate_open_loop(params, scenario.schedule, scenario.duration_s, **options)

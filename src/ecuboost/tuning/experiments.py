@@ -6,6 +6,7 @@ A rig has ``record(wg_dc_pct, N_rpm, duration_s, rate_hz) -> (t_s, p_ic_kPa)``.
 import numpy as np
 
 from ecuboost.measured import MeasuredData
+from ecuboost.plant.conditions import Conditions
 
 LOG_RATE_HZ = 100.0
 """Sample rate of recorded experiments (Hz)."""
@@ -18,7 +19,7 @@ class SimRig:
         """A plant at rest."""
         from ecuboost.sim.simulate import Loop
 
-        self.loop = Loop(params, None, p_amb_kPa, T_amb_K, dt_s)
+        self.loop = Loop(params, None, Conditions(p_amb_kPa, T_amb_K, dt_s))
         self.throttle_pct = float(throttle_pct)
         self.time_s = 0.0
 
