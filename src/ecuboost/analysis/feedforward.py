@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecuboost.analysis import closed_loop, steady, validation
+from ecuboost.analysis.effects import BLOCK_S
 from ecuboost.analysis.replay import plant_on_record
 from ecuboost.analysis.submodel import Submodel
 from ecuboost.plant import load_plant_parameters
@@ -68,10 +69,8 @@ class FeedforwardModel(Submodel):
     """Samples this long (s) after a transient are not steady."""
     MAX_ERROR_KPA = 15.0
     """Largest |p_ref - p_ic| (kPa) converted to duty on the off-target path."""
-    GAIN_CI_SHARE = 0.15
-    """Half-width of the 95 % interval of the plant model's local gain dp_ic/dduty, relative to the gain: the duty
-    moved by the remaining error is uncertain by that share (the boost path names a boost gain error of 8-20 % where
-    a record shows it; a plant off by more than x1.5 is a different engine)."""
+    MAX_GAIN_SD = 0.5
+    """Largest relative uncertainty (1 sigma) of the local gain: a record that cannot tell its gain."""
 
     calibration: object = None
     plant: object = None
@@ -94,7 +93,8 @@ class FeedforwardModel(Submodel):
         on = self.on_target()[steady_rows]
         held = on.size and np.median(np.abs(d["p_ref"] - d["p_ic"])[steady_rows]) <= self.HELD_KPA
         self.path = ON_TARGET if held and np.mean(on) >= self.ON_TARGET_SHARE else OFF_TARGET
-        self.moved = self.curvature = self.gain = self.behind = None
+        self.moved = self.curvature = self.gain = self.behind = self.map_sd = None
+        self.scale, self.scale_se = 0.0, np.inf
         if self.path == OFF_TARGET:
             self.moved, self.gain, self.curvature = self.needed_duty()
         super().__post_init__()
@@ -173,8 +173,7 @@ class FeedforwardModel(Submodel):
         d = self.data
         if self.path == OFF_TARGET:
             error = np.abs(d["p_ref"] - d["p_ic"]) <= self.MAX_ERROR_KPA
-            settled = (d.since_record_start() >= self.START_S) & (np.abs(self.behind) <= self.BEHIND_KPA)
-            return super().restriction() & self.steady_samples & np.isfinite(self.moved) & error & settled
+            return super().restriction() & self.steady_samples & np.isfinite(self.moved) & error & self.settled()
         inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
         ok = (d["fault"] == 0) if "fault" in d else True
         return super().restriction() & self.on_target() & inside & ok
@@ -193,27 +192,43 @@ class FeedforwardModel(Submodel):
                 & ~within_after(d["t"], moving, self.TRANSIENT_S))
 
     def needed_duty(self):
-        """Per sample (off-target path): the duty (%) the remaining error p_ref - p_ic needs on top of the logged duty
-        (the error less how far the model's boost on the logged inputs is behind its steady value, self.behind kPa),
-        the plant model's local gain (kPa/%) it was converted with (both NaN where the wastegate has no authority left),
-        and the curvature (%): the model's own need at the sample less its bilinear interpolation from the nodes."""
+        """Per sample (off-target path): duty (%) the remaining error needs on top of the logged duty, the local gain
+        (kPa/%) it was converted with and the curvature (%) of the model's need between the nodes.
+
+        The error is p_ref - p_ic less how far the model's boost on the logged inputs is behind its steady value
+        (self.behind, kPa); the model's gain is scaled by the record's own sensitivity (record_scale). NaN where the
+        wastegate has no authority left.
+        """
         d = self.data
         use = self.steady_samples & d.valid
         rows = np.flatnonzero(use) if use.any() else np.arange(len(d))
         median = (lambda name, default: float(np.median(d[name][rows])) if name in d else default)
-        N = d["N"][rows]
+        N, duty = d["N"][rows], d["wg_dc"][rows]
         speeds = np.union1d(np.arange(np.floor(N.min() / self.N_STEP_RPM), np.ceil(N.max() / self.N_STEP_RPM) + 1)
                             * self.N_STEP_RPM, self.N_axis[np.unique(self.nodes[rows] // self.p_ref_axis.size)])
         self.plant = self.plant or load_plant_parameters()
         self.steady_boost = steady.steady_map(self.plant, speeds[speeds > 0.0], self.u_lo, self.u_hi,
                                               median("throttle", 100.0), median("p_amb", 101.3), median("T_amb", 298.0))
-        moved, gain = (np.full(len(d), np.nan) for _ in range(2))
+        moved, gain, self.map_sd = (np.full(len(d), np.nan) for _ in range(3))
         self.behind = np.zeros(len(d))
-        self.behind[rows] = self.steady_boost.boost(N, d["wg_dc"][rows]) - self.model_boost()[rows]
-        duty, gain[rows] = steady.needed_duty(self.steady_boost, N, d["wg_dc"][rows],
-                                              d["p_ref"][rows] - d["p_ic"][rows] - self.behind[rows])
-        moved[rows] = duty - d["wg_dc"][rows]
+        model = self.model_boost()[rows]
+        self.behind[rows] = self.steady_boost.boost(N, duty) - model
+        error = d["p_ref"][rows] - d["p_ic"][rows]
+        needed, secant = steady.needed_duty(self.steady_boost, N, duty, error - self.behind[rows])
+        fit = self.settled()[rows] & np.isfinite(needed) & (np.abs(error) <= self.MAX_ERROR_KPA)
+        self.scale, self.scale_se = steady.record_scale(
+            d["t"][rows][fit], d["p_ic"][rows][fit], model[fit],
+            self.steady_boost.boost(N[fit], np.full(fit.sum(), self.u_lo)), BLOCK_S)
+        moved[rows] = (needed - duty) / (1.0 + self.scale)
+        gain[rows] = secant * (1.0 + self.scale)
+        ends = [steady.interpolation_error(self.steady_boost, N, x) for x in (duty, np.where(np.isfinite(needed),
+                                                                                            needed, duty))]
+        self.map_sd[rows] = np.abs(ends[1] - ends[0]) / gain[rows]
         return moved, gain, self.model_curvature(rows)
+
+    def settled(self):
+        """Samples START_S (s) into their record whose model boost is within BEHIND_KPA of its steady value."""
+        return (self.data.since_record_start() >= self.START_S) & (np.abs(self.behind) <= self.BEHIND_KPA)
 
     def model_boost(self):
         """p_ic (kPa) of the plant model run open loop on the record's logged duty, speed and throttle: with the steady
@@ -234,28 +249,30 @@ class FeedforwardModel(Submodel):
         out[rows] = np.where(np.isfinite(kappa), kappa, 0.0)
         return out
 
-    def gain_interval(self, rows):
-        """Half 95 % interval (% duty) per grid node that the uncertainty of the model's local gain puts on a correction
-        fitted on ``rows``: GAIN_CI_SHARE of the mean duty its bin's remaining error was converted to (0 on target)."""
-        k = self.N_axis.size * self.p_ref_axis.size
+    def gain_sd(self, rows):
+        """Standard deviation (% duty) the gain's uncertainty puts on each sample of ``rows`` (0 on target): the moved
+        duty times the record scale's relative uncertainty (at most MAX_GAIN_SD), and the map's interpolation error."""
         if self.path == ON_TARGET:
-            return np.zeros(k)
-        node = self.bins[rows]
-        count = np.bincount(node, minlength=k)
-        mean = np.bincount(node, weights=self.moved[rows], minlength=k) / np.maximum(count, 1)
-        return self.GAIN_CI_SHARE * np.abs(mean)
+            return np.zeros(int(np.count_nonzero(rows)) if rows.dtype == bool else len(rows))
+        relative = min(self.scale_se / (1.0 + self.scale), self.MAX_GAIN_SD)
+        return np.hypot(np.abs(self.moved[rows]) * relative, self.map_sd[rows])
 
     def describe_path(self):
-        """How the duty the record needed was found: {'path', ...} with the gain's source and per-node median on the
-        off-target path."""
+        """How the duty the record needed was found: {'path', ...}, off target with the gain's source, scale and
+        per-node median (kPa/%)."""
         if self.path == ON_TARGET:
             return {"path": ON_TARGET, "needed_share": self.describe_needed()}
         rows = self.usable
         ny = self.p_ref_axis.size
         gains = {f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa":
                  float(np.median(self.gain[rows & (self.bins == n)])) for n in np.unique(self.bins[rows])}
-        return {"path": OFF_TARGET, "gain_source": "the model given (--model)" if self.plant_given else
-                "the shipped plant", "gain_kPa_per_pct": gains, "gain_ci95_share": self.GAIN_CI_SHARE,
+        model = "the model given (--model)" if self.plant_given else "the shipped plant"
+        told = np.isfinite(self.scale_se) and self.scale_se <= self.MAX_GAIN_SD
+        source = (f"{model}'s steady map scaled by the record's own duty-boost sensitivity" if told else
+                  f"{model}'s steady map: the record does not tell its sensitivity")
+        return {"path": OFF_TARGET, "gain_source": source, "gain_kPa_per_pct": gains,
+                "gain_scale": float(self.scale), "gain_scale_se": float(self.scale_se),
+                "map_error_pct_median": float(np.median(self.map_sd[rows])) if rows.any() else 0.0,
                 "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))
                 if rows.any() else 0.0}
 

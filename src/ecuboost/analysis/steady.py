@@ -87,16 +87,60 @@ def steady_map(plant, N_rpm, duty_lo_pct, duty_hi_pct, throttle_pct, p_amb_kPa, 
     return SteadyMap(np.asarray(N_rpm, float), duty, p)
 
 
-def needed_duty(steady, N_rpm, duty_pct, error_kPa):
-    """Duty (%) that moves the steady boost at (N_rpm, duty_pct) by error_kPa (kPa), and the local gain (kPa/%) it
-    implies: error over the duty change, or the slope at duty_pct where the error is nil. NaN where the wastegate has
-    no authority left (the move is beyond the plant's reach or the gain below MIN_GAIN_KPA_PER_PCT)."""
-    now = steady.boost(N_rpm, duty_pct)
-    target = now + np.asarray(error_kPa, float)
-    duty = steady.duty_for(N_rpm, target)
+def slope(steady, N_rpm, duty_pct):
+    """Local gain dp_ic/dduty (kPa/%) of the steady map, central over one duty step."""
     step = 0.5 * DUTY_STEP_PCT
-    slope = (steady.boost(N_rpm, duty_pct + step) - steady.boost(N_rpm, duty_pct - step)) / (2.0 * step)
+    return (steady.boost(N_rpm, duty_pct + step) - steady.boost(N_rpm, duty_pct - step)) / (2.0 * step)
+
+
+def needed_duty(steady, N_rpm, duty_pct, error_kPa):
+    """Duty (%) that moves the steady boost at (N_rpm, duty_pct) by error_kPa, and its secant gain (kPa/%).
+
+    The gain is the slope where the error is nil; both NaN where the move is beyond the plant's reach or the
+    gain below MIN_GAIN_KPA_PER_PCT.
+    """
+    now = steady.boost(N_rpm, duty_pct)
+    duty = steady.duty_for(N_rpm, now + np.asarray(error_kPa, float))
     moved = duty - duty_pct
-    gain = np.where(np.abs(moved) > 1e-3, np.asarray(error_kPa, float) / np.where(moved == 0, 1.0, moved), slope)
+    gain = np.where(np.abs(moved) > 1e-3, np.asarray(error_kPa, float) / np.where(moved == 0, 1.0, moved),
+                    slope(steady, N_rpm, duty_pct))
     bad = ~np.isfinite(duty) | (gain < MIN_GAIN_KPA_PER_PCT)
     return np.where(bad, np.nan, duty), np.where(bad, np.nan, gain)
+
+
+def interpolation_error(steady, N_rpm, duty_pct):
+    """Signed error (kPa) of the map's linear interpolation at (N_rpm, duty_pct): -f(1 - f)/2 times the second
+    difference of steady boost along duty and along speed at the nearest inner grid point (f: the fraction within
+    the cell), largest at the wastegate-shut knee."""
+    def along(x, axis, values):
+        """Error term (kPa) along ``axis`` of ``values`` (per sample, one per grid point) at x."""
+        if axis.size < 3:
+            return np.zeros(len(x))
+        i = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, axis.size - 2)
+        f = np.clip((x - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
+        j, k = np.clip(np.where(f < 0.5, i, i + 1), 1, axis.size - 2), np.arange(len(x))
+        return -0.5 * f * (1.0 - f) * (values[k, j + 1] - 2.0 * values[k, j] + values[k, j - 1])
+
+    N, duty = np.asarray(N_rpm, float), np.asarray(duty_pct, float)
+    by_speed = np.column_stack([steady.boost(np.full(N.size, n), duty) for n in steady.N_rpm])
+    return along(duty, steady.duty_pct, steady.rows_at(N)) + along(N, steady.N_rpm, by_speed)
+
+
+def record_scale(t_s, measured_kPa, model_kPa, open_kPa, block_s):
+    """The record's own duty-boost sensitivity over the model's, less one, and its standard error.
+
+    Least squares of measured - model boost on [1, model - open-wastegate boost] (kPa) over means of block_s (s)
+    blocks (the samples are correlated): the duty's share of boost is (1 + scale) times the model's.
+    (0, inf) where the record's duty share does not vary enough to tell.
+    """
+    block = np.unique(np.floor(np.asarray(t_s) / block_s), return_inverse=True)[1]
+    n = np.bincount(block)
+    r = np.bincount(block, weights=measured_kPa - model_kPa) / n
+    x = np.bincount(block, weights=model_kPa - open_kPa) / n
+    x = x - x.mean()
+    sxx = float(np.dot(x, x))
+    if x.size < 4 or sxx <= 0.0:
+        return 0.0, np.inf
+    scale = float(np.dot(x, r)) / sxx
+    residual = r - r.mean() - scale * x
+    return scale, float(np.sqrt(np.dot(residual, residual) / (x.size - 2) / sxx))

@@ -30,19 +30,32 @@ NO_STEADY_SAMPLE = "no sample to learn from: spool, transient, duty at a limit o
 
 
 def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
-    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``: the
-    feedback share less the share the record needs with an exact map, fitted per node's bin as the correction times
-    the share of a map error of shift_pct (%) the loop shows at each sample (least squares)."""
+    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``.
+
+    Per node's bin, weighted least squares of the feedback share less the needed share on the share of a map error
+    of shift_pct (%) the loop shows. Each sample weighs by its own variance: the residual variance of an unweighted
+    fit plus the gain's share (sub.gain_sd), which is common to the bin's samples and enters the interval in full.
+    """
     k = sub.N_axis.size * sub.p_ref_axis.size
     node, y, g = sub.bins[rows], (sub.data["u_fb"] - sub.needed)[rows], sub.response(shift_pct)[rows]
     count = np.bincount(node, minlength=k)
-    gg = np.bincount(node, weights=g * g, minlength=k)
-    correction = np.bincount(node, weights=g * y, minlength=k) / np.maximum(gg, 1e-12)
+    correction = per_node(node, y, g, np.ones(y.size), k)
     r = y - g * correction[node]
     sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
+    share = sub.gain_sd(rows)
+    w = 1.0 / (sigma2 + share ** 2) if sigma2 > 0.0 else np.where(share > 0.0, 0.0, 1.0)
+    correction = per_node(node, y, g, w, k)
+    wgg = np.maximum(np.bincount(node, weights=w * g * g, minlength=k), 1e-12)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
-    ci = np.hypot(Z_95 * np.sqrt(sigma2 * per_block / np.maximum(gg, 1e-12)), sub.gain_interval(rows))
-    return correction, ci, count * seconds_per_sample(sub.data)
+    statistical = sigma2 * per_block * np.bincount(node, weights=(w * g) ** 2, minlength=k) / wgg ** 2
+    gain = np.bincount(node, weights=w * g * share, minlength=k) / wgg
+    return correction, Z_95 * np.sqrt(statistical + gain ** 2), count * seconds_per_sample(sub.data)
+
+
+def per_node(node, y, g, w, k):
+    """Weighted least squares of y on g per node (% duty): sum(w g y) / sum(w g g) over each node's samples."""
+    return np.bincount(node, weights=w * g * y, minlength=k) / np.maximum(np.bincount(node, weights=w * g * g,
+                                                                                       minlength=k), 1e-12)
 
 
 def seconds_per_sample(data):
