@@ -42,6 +42,59 @@ def test_the_needed_duty_moves_the_plant_s_steady_boost_by_the_error():
         assert held[1] - held[0] == pytest.approx(error[k], abs=0.4)
 
 
+def test_interpolation_error_of_a_quadratic_row_hand_worked():
+    # one speed, boost = 100 + 0.05 duty^2 on a 10 % grid: linear interpolation at 15 % gives 100 + (5 + 20) / 2
+    # = 112.5 against the true 111.25; the second difference is 0.05 * 200 = 10 kPa, -0.25 / 2 * 10 = -1.25 kPa
+    duty = np.array([0.0, 10.0, 20.0, 30.0])
+    m = steady.SteadyMap(np.array([3000.0]), duty, (100.0 + 0.05 * duty ** 2)[None, :])
+    assert steady.interpolation_error(m, [3000.0], [15.0])[0] == pytest.approx(111.25 - 112.5)
+    assert steady.interpolation_error(m, [3000.0], [20.0])[0] == pytest.approx(0.0)  # on a grid point
+
+
+def test_record_scale_finds_a_duty_share_off_by_ten_percent_and_leaves_a_transient_out():
+    # the record's boost rises 10 % more over the open-wastegate boost than the model's, plus 2 kPa, on 0.5 s blocks
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 10.0, 0.05)
+    open_kPa = np.full(t.size, 120.0)
+    model = open_kPa + 40.0 + 2.0 * t  # the duty's share rises from 40 to 60 kPa over the record
+    measured = model + 0.1 * (model - open_kPa) + 2.0 + rng.normal(0.0, 0.1, t.size)
+    measured[t < 0.5] -= 5.0  # a transient at the start the model does not follow
+    scale, se = steady.record_scale(t, measured, model, open_kPa, 0.5)
+    assert scale == pytest.approx(0.1, abs=3.0 * se) and se < 0.01
+    assert steady.record_scale(t, measured, open_kPa + 50.0, open_kPa, 0.5) == (0.0, np.inf)  # no spread: untold
+
+
+class BinStub:
+    """The parts of a feedforward submodel bin_fit reads: one node, 20 Hz, every sample valid."""
+
+    def __init__(self, u_fb, gain_sd):
+        self.N_axis, self.p_ref_axis = np.array([4000.0]), np.array([170.0])
+        self.bins, self.needed, self.share = np.zeros(u_fb.size, int), np.zeros(u_fb.size), gain_sd
+        self.data = type("Data", (dict,), {"fs_hz": 20.0, "valid": np.ones(u_fb.size, bool)})(u_fb=u_fb)
+
+    def response(self, shift_pct):
+        """The map's error shows in full (off target)."""
+        return np.ones(self.bins.size)
+
+    def gain_sd(self, rows):
+        """The gain's standard deviation (% duty) per sample."""
+        return self.share[rows]
+
+
+def test_a_far_off_stretch_weighs_by_what_it_tells():
+    from ecuboost.analysis.effects.feedforward import bin_fit
+
+    # 40 samples near target say 3 % (+-0.2 alternating); 40 far off say 5 %, their gain's share 2 % duty each
+    near, far = np.tile([2.8, 3.2], 20), np.full(40, 5.0)
+    sub = BinStub(np.r_[near, far], np.r_[np.zeros(40), np.full(40, 2.0)])
+    correction, ci, seconds = bin_fit(sub, np.ones(80, bool))
+    # the near ones decide: their spread (0.04 %^2) is far below the far ones' 4 %^2, so the far ones weigh ~1/100
+    assert abs(correction[0] - 3.0) < 0.05
+    unweighted = 1.96 * np.sqrt((20 * 1.2 ** 2 + 20 * 0.8 ** 2 + 40 * 1.0 ** 2) / 79 * 10.0 / 80)  # about 4 %
+    assert 1.96 * 2.0 * 0.01 < ci[0] < unweighted / 2.0
+    assert seconds[0] == pytest.approx(4.0)
+
+
 @pytest.mark.parametrize("seed, kind", [(0, "limited"), (1, "weak"), (11, "frozen")])
 def test_an_ecu_sitting_off_target_gives_the_correction_per_speed(seed, kind):
     cols, truth, cal = offtarget.generate_offtarget(seed, kind=kind)
@@ -54,7 +107,7 @@ def test_an_ecu_sitting_off_target_gives_the_correction_per_speed(seed, kind):
     assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
     hidden = truth["feedforward_error"]["correction_pct"]
     for b in f.parameters["bins"]:
-        if b["supported"]:  # the interval holds the gain's uncertainty: never narrower than its share of the move
+        if b["supported"]:  # the interval holds the statistical and the gain's uncertainty
             assert abs(b["correction_pct"] - hidden[b["N_rpm"]]) <= b["ci95_pct"] + 0.5
     assert all(g > 0.1 for g in f.evidence["gain_kPa_per_pct"].values())
 
@@ -90,14 +143,8 @@ def offtarget_weak(seed, n_effects=None):
     return offtarget.generate_offtarget(seed, kind="weak", n_effects=n_effects)
 
 
-FROZEN_MISSES = pytest.mark.xfail(strict=True, reason=(
-    "known miss: 15/20 (75 %) corrections found under a frozen integrator; in most misses it froze after winding "
-    "down, leaving boost 9-13 kPa off target, where the gain's 15 % uncertainty alone makes the interval wider "
-    "than 1.5 % duty, so the node is left unsupported"))
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("generator", [offtarget_limited, pytest.param(offtarget_frozen, marks=FROZEN_MISSES),
+@pytest.mark.parametrize("generator", [offtarget_limited, offtarget_frozen,
                                        offtarget_weak])
 def test_off_target_pulls_many_seeds(capsys, generator):
     check(capsys, range(200, 220), range(300, 307), generator)

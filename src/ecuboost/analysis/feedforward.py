@@ -21,6 +21,7 @@ from ecuboost.analysis.submodel import Submodel
 from ecuboost.plant import load_plant_parameters
 
 ON_TARGET = "on target"
+Z_95 = 1.96
 OFF_TARGET = "off target"
 
 
@@ -67,8 +68,13 @@ class FeedforwardModel(Submodel):
     (%), within STEP_WINDOW_S (s)."""
     TRANSIENT_S = 1.0
     """Samples this long (s) after a transient are not steady."""
-    MAX_ERROR_KPA = 15.0
+    MAX_ERROR_KPA = 30.0
     """Largest |p_ref - p_ic| (kPa) converted to duty on the off-target path."""
+    SCALE_START_S = 4.0
+    """The record's sensitivity is fitted from this long (s) into a record: the model's run there has forgotten its
+    start (a warm-up on the record's first inputs, mid-spool)."""
+    QUIET_KPA_PER_S = 2.0
+    """The record's sensitivity is fitted where the model's boost moves at most this fast (kPa/s): quasi-steady."""
     MAX_GAIN_SD = 0.5
     """Largest relative uncertainty (1 sigma) of the local gain: a record that cannot tell its gain."""
 
@@ -215,7 +221,9 @@ class FeedforwardModel(Submodel):
         self.behind[rows] = self.steady_boost.boost(N, duty) - model
         error = d["p_ref"][rows] - d["p_ic"][rows]
         needed, secant = steady.needed_duty(self.steady_boost, N, duty, error - self.behind[rows])
-        fit = self.settled()[rows] & np.isfinite(needed) & (np.abs(error) <= self.MAX_ERROR_KPA)
+        quiet = np.abs(np.gradient(model, d["t"][rows])) <= self.QUIET_KPA_PER_S if rows.size > 1 else False
+        fit = (self.settled()[rows] & np.isfinite(needed) & (np.abs(error) <= self.MAX_ERROR_KPA) & quiet
+               & (d.since_record_start()[rows] >= self.SCALE_START_S))
         self.scale, self.scale_se = steady.record_scale(
             d["t"][rows][fit], d["p_ic"][rows][fit], model[fit],
             self.steady_boost.boost(N[fit], np.full(fit.sum(), self.u_lo)), BLOCK_S)
@@ -267,11 +275,11 @@ class FeedforwardModel(Submodel):
         gains = {f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa":
                  float(np.median(self.gain[rows & (self.bins == n)])) for n in np.unique(self.bins[rows])}
         model = "the model given (--model)" if self.plant_given else "the shipped plant"
-        told = np.isfinite(self.scale_se) and self.scale_se <= self.MAX_GAIN_SD
-        source = (f"{model}'s steady map scaled by the record's own duty-boost sensitivity" if told else
-                  f"{model}'s steady map: the record does not tell its sensitivity")
-        return {"path": OFF_TARGET, "gain_source": source, "gain_kPa_per_pct": gains,
-                "gain_scale": float(self.scale), "gain_scale_se": float(self.scale_se),
+        relative = min(self.scale_se / (1.0 + self.scale), self.MAX_GAIN_SD)
+        source = (f"{model} scaled by the record's own duty-boost sensitivity (x{1.0 + self.scale:.3f})"
+                  if relative < self.MAX_GAIN_SD else f"{model} (the record does not tell its own duty-boost sensitivity)")
+        return {"path": OFF_TARGET, "gain_source": source, "gain_kPa_per_pct": gains, "gain_scale": float(self.scale),
+                "gain_ci95_share": Z_95 * relative,
                 "map_error_pct_median": float(np.median(self.map_sd[rows])) if rows.any() else 0.0,
                 "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))
                 if rows.any() else 0.0}

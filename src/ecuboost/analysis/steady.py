@@ -23,6 +23,8 @@ HOLD_S = 1.5
 READ_S = 0.3
 RATE_HZ = 20.0
 """Rate (Hz) the staircase is recorded at."""
+OUTLIER_MAD = 4.0
+"""Robust deviations (MAD x 1.4826) beyond which a block is left out of the record's sensitivity."""
 MIN_GAIN_KPA_PER_PCT = 0.1
 """Local gain (kPa per % duty) below which the wastegate has no authority left (closed or fully open)."""
 
@@ -130,17 +132,26 @@ def record_scale(t_s, measured_kPa, model_kPa, open_kPa, block_s):
     """The record's own duty-boost sensitivity over the model's, less one, and its standard error.
 
     Least squares of measured - model boost on [1, model - open-wastegate boost] (kPa) over means of block_s (s)
-    blocks (the samples are correlated): the duty's share of boost is (1 + scale) times the model's.
-    (0, inf) where the record's duty share does not vary enough to tell.
+    blocks (the samples are correlated), without the blocks beyond OUTLIER_MAD robust deviations of a Theil-Sen line
+    (a transient the model's run on the log's samples does not follow): the duty's share of boost is (1 + scale)
+    times the model's. (0, inf) where the record's duty share does not vary enough to tell.
     """
     block = np.unique(np.floor(np.asarray(t_s) / block_s), return_inverse=True)[1]
     n = np.bincount(block)
     r = np.bincount(block, weights=measured_kPa - model_kPa) / n
     x = np.bincount(block, weights=model_kPa - open_kPa) / n
-    x = x - x.mean()
-    sxx = float(np.dot(x, x))
-    if x.size < 4 or sxx <= 0.0:
+    i, j = np.triu_indices(x.size, 1)
+    apart = x[j] != x[i]
+    if x.size < 4 or not apart.any():
         return 0.0, np.inf
-    scale = float(np.dot(x, r)) / sxx
-    residual = r - r.mean() - scale * x
-    return scale, float(np.sqrt(np.dot(residual, residual) / (x.size - 2) / sxx))
+    slope = float(np.median((r[j] - r[i])[apart] / (x[j] - x[i])[apart]))
+    residual = r - slope * x
+    residual -= np.median(residual)
+    keep = np.abs(residual) <= OUTLIER_MAD * 1.4826 * max(float(np.median(np.abs(residual))), 1e-9)
+    dx = x[keep] - x[keep].mean()
+    sxx = float(np.dot(dx, dx))
+    if keep.sum() < 4 or sxx <= 0.0:
+        return 0.0, np.inf
+    scale = float(np.dot(dx, r[keep])) / sxx
+    residual = r[keep] - r[keep].mean() - scale * dx
+    return scale, float(np.sqrt(np.dot(residual, residual) / (keep.sum() - 2) / sxx))

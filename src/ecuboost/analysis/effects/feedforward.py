@@ -17,6 +17,7 @@ import numpy as np
 
 from ecuboost.analysis import closed_loop
 from ecuboost.analysis.effects import BLOCK_S, Effect, Finding, record_view, register
+from ecuboost.analysis.feedforward import Z_95
 
 MIN_CORRECTION_PCT = 2.0
 """Smallest supported correction (% duty) that counts."""
@@ -24,7 +25,8 @@ MIN_NODE_S = 1.0
 """Least samples (s) in a supported node's bin."""
 MAX_CI_PCT = 1.5
 """Widest half confidence interval (% duty) of a supported node."""
-Z_95 = 1.96
+VARIANCE_ROUNDS = 6
+"""Rounds of the residual variance's fixed point in bin_fit."""
 NO_STEADY_SAMPLE = "no sample to learn from: spool, transient, duty at a limit or cap, or off the path's samples"
 """Note of a node the record reaches without a sample the check uses."""
 
@@ -33,29 +35,33 @@ def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
     """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``.
 
     Per node's bin, weighted least squares of the feedback share less the needed share on the share of a map error
-    of shift_pct (%) the loop shows. Each sample weighs by its own variance: the residual variance of an unweighted
-    fit plus the gain's share (sub.gain_sd), which is common to the bin's samples and enters the interval in full.
+    of shift_pct (%) the loop shows. Each sample weighs by its own variance, a residual variance common to all plus
+    the gain's share (sub.gain_sd) of the sample; the residual variance is the one whose weighted residuals have a
+    chi-square of their degrees of freedom. The gain's share is common to a bin's samples: it adds in full.
     """
     k = sub.N_axis.size * sub.p_ref_axis.size
     node, y, g = sub.bins[rows], (sub.data["u_fb"] - sub.needed)[rows], sub.response(shift_pct)[rows]
     count = np.bincount(node, minlength=k)
-    correction = per_node(node, y, g, np.ones(y.size), k)
-    r = y - g * correction[node]
-    sigma2 = float(np.dot(r, r)) / max(r.size - np.count_nonzero(count), 1)
-    share = sub.gain_sd(rows)
-    w = 1.0 / (sigma2 + share ** 2) if sigma2 > 0.0 else np.where(share > 0.0, 0.0, 1.0)
+    share2 = sub.gain_sd(rows) ** 2
+    dof = max(y.size - np.count_nonzero(count), 1)
+    w = np.ones(y.size)
+    for _ in range(VARIANCE_ROUNDS):
+        r = y - g * per_node(node, y, g, w, k)[node]
+        sigma2 = float(np.dot(r, r)) / dof if np.all(w == 1.0) else sigma2 * float(np.sum(w * r * r)) / dof
+        sigma2 = max(sigma2, 1e-12)
+        w = 1.0 / (sigma2 + share2)
     correction = per_node(node, y, g, w, k)
     wgg = np.maximum(np.bincount(node, weights=w * g * g, minlength=k), 1e-12)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
     statistical = sigma2 * per_block * np.bincount(node, weights=(w * g) ** 2, minlength=k) / wgg ** 2
-    gain = np.bincount(node, weights=w * g * share, minlength=k) / wgg
+    gain = np.bincount(node, weights=w * g * np.sqrt(share2), minlength=k) / wgg
     return correction, Z_95 * np.sqrt(statistical + gain ** 2), count * seconds_per_sample(sub.data)
 
 
 def per_node(node, y, g, w, k):
     """Weighted least squares of y on g per node (% duty): sum(w g y) / sum(w g g) over each node's samples."""
-    return np.bincount(node, weights=w * g * y, minlength=k) / np.maximum(np.bincount(node, weights=w * g * g,
-                                                                                       minlength=k), 1e-12)
+    wgg = np.bincount(node, weights=w * g * g, minlength=k)
+    return np.bincount(node, weights=w * g * y, minlength=k) / np.maximum(wgg, 1e-12)
 
 
 def seconds_per_sample(data):
