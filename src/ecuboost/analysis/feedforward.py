@@ -1,13 +1,7 @@
-"""The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) and what it says of the map.
+"""The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) per map node.
 
-Two paths, chosen by the record:
-- ``on target`` (an ECU that holds its target): the samples with boost on target; the share the record needs with
-  an exact map comes from the model's closed loop on the record (analysis.closed_loop);
-- ``off target`` (an ECU that does not: a bounded, frozen or weak integrator leaves boost several kPa off p_ref
-  for seconds): at every steady sample the duty the record needed is the logged duty plus the remaining error
-  p_ref - p_ic converted to duty through the plant model's local gain there (analysis.steady), less what the map's
-  linear interpolation between its nodes misses of the model's own need (its curvature).
-Either way the correction per node of the feedforward grid is fitted on the samples of that node's bin.
+On target the share an exact map needs is the model's closed loop's (analysis.closed_loop); off target each
+steady sample needed its duty plus the remaining error through the plant's local gain (analysis.steady).
 """
 
 from dataclasses import dataclass
@@ -21,71 +15,56 @@ from ecuboost.analysis.submodel import Submodel
 from ecuboost.plant import load_plant_parameters
 
 ON_TARGET = "on target"
-Z_95 = 1.96
 OFF_TARGET = "off target"
+Z_95 = 1.96
+"""Two-sided 95 % normal quantile."""
 
 
 @dataclass
 class FeedforwardModel(Submodel):
-    """Feedback share u_fb (% duty) of closed-loop data: what the record needs where the map is exact.
-
-    u_fb = wg_dc - u_ff. The prediction is the correction per node of the feedforward grid (the calibration's
-    axes, else 250 rpm x 10 kPa cells), bilinear as the ECU interpolates its map, plus a share the record needs
-    with an exact map; every sample also belongs to the bin of its nearest node. On target (an ECU that holds its
-    target): samples with boost within TOLERANCE_KPA of p_ref for ON_TARGET_S, off the duty limits and cap, no
-    fault; the correction times the share of a map error the loop shows by then, the needed share from the model's
-    closed loop on the record (analysis.closed_loop; 0 and in full without a calibration to run it on). Off target:
-    the steady samples (steady_mask); the needed share is minus the duty the remaining error needs through the
-    plant model's local gain, plus the model's curvature between the nodes; the correction shows in full.
-    """
+    """Feedback share u_fb (% duty): the map's correction per node, bilinear, plus what an exact map needs."""
 
     TOLERANCE_KPA = 3.0
     """Largest |p_ref - p_ic| (kPa) of an on-target sample."""
     ON_TARGET_S = 1.0
-    """Boost must have been on target this long (s) before a sample counts."""
+    """Time on target (s) before a sample counts."""
     EDGE_PCT = 0.5
-    """Samples within this much (% duty) of a duty limit or cap are saturated."""
+    """Distance (% duty) to a duty limit or cap of a saturated sample."""
     N_STEP_RPM = 250.0
     P_REF_STEP_KPA = 10.0
-    """Cells of the feedforward grid without a calibration."""
+    """Cells (rpm, kPa) of the feedforward grid without a calibration."""
 
     ON_TARGET_SHARE = 0.5
     HELD_KPA = 1.0
-    """The on-target path is taken when at least ON_TARGET_SHARE of the steady samples is on target and the median
-    |p_ref - p_ic| over them is at most HELD_KPA (kPa): an ECU that holds its target (one sitting 2 kPa off within
-    the on-target tolerance has not taken its error)."""
+    """On target: ON_TARGET_SHARE of the steady samples on target, median |p_ref - p_ic| within this (kPa)."""
     START_S = 2.0
-    """The first seconds (s) of every record are not steady on the off-target path (the pull's start, and the model's
-    run on the record starts from a warm-up on its first inputs)."""
+    """Start (s) of a record that is not steady off target (the model's run starts from a warm-up)."""
     BEHIND_KPA = 5.0
-    """Samples whose model boost is more than this (kPa) behind or ahead of its steady value are in a transient."""
+    """Model boost this far (kPa) from its steady value: a transient."""
     AFTER_SPOOL_S = 1.0
-    """Samples this long (s) after a spool phase are not steady (the loop leaves the cap)."""
+    """Time (s) after a spool phase that is not steady."""
     STEP_WINDOW_S = 0.3
     REF_STEP_KPA = 3.0
     THROTTLE_STEP_PCT = 5.0
-    """A reference or throttle transient: p_ref moving by REF_STEP_KPA (kPa), or the throttle by THROTTLE_STEP_PCT
-    (%), within STEP_WINDOW_S (s)."""
+    """A transient: p_ref moving REF_STEP_KPA (kPa) or the throttle THROTTLE_STEP_PCT (%) within STEP_WINDOW_S (s)."""
     TRANSIENT_S = 1.0
-    """Samples this long (s) after a transient are not steady."""
+    """Time (s) after a transient that is not steady."""
     MAX_ERROR_KPA = 30.0
-    """Largest |p_ref - p_ic| (kPa) converted to duty on the off-target path."""
+    """Largest |p_ref - p_ic| (kPa) converted to duty off target."""
     SCALE_START_S = 4.0
-    """The record's sensitivity is fitted from this long (s) into a record: the model's run there has forgotten its
-    start (a warm-up on the record's first inputs, mid-spool)."""
+    """Start (s) of a record left out of its sensitivity: the model's run still forgets its warm-up."""
     QUIET_KPA_PER_S = 2.0
-    """The record's sensitivity is fitted where the model's boost moves at most this fast (kPa/s): quasi-steady."""
+    """Fastest model boost (kPa/s) of a quasi-steady sample for the record's sensitivity."""
     MAX_GAIN_SD = 0.5
     """Largest relative uncertainty (1 sigma) of the local gain: a record that cannot tell its gain."""
 
     calibration: object = None
     plant: object = None
     plant_given: bool = False
-    """Whether ``plant`` is the analysed --model (else the shipped plant)."""
+    """Whether ``plant`` is the analysed --model."""
 
     def __post_init__(self):
-        """Masks, the duty cap, the feedforward grid, every sample's bilinear weights on it and its nearest node, and
-        the feedback share the record needs with an exact map."""
+        """Masks, duty cap, grid and bilinear weights per sample, the path and the needed share."""
         d = self.data
         self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
                                                                              self.calibration.u_hi)
@@ -112,9 +91,7 @@ class FeedforwardModel(Submodel):
             self.needed = np.where(self.usable, self.curvature - self.moved, 0.0)
 
     def needed_share(self):
-        """Feedback share (% duty) the record needs with a map matched to the model at the nodes it uses (setting the
-        exact map, the nodes used and the number held); zeros without a calibration (no controller to run) or a
-        throttle column."""
+        """Feedback share (% duty) the record needs with a map matched to the model (0 without --cal)."""
         d = self.data
         if self.calibration is None or "throttle" not in d:
             return np.zeros(len(d))
@@ -129,8 +106,7 @@ class FeedforwardModel(Submodel):
         return closed_loop.needed_share(self.plant, self.exact, d, d.records())
 
     def describe_needed(self):
-        """How the share the record needs with an exact map was found: {'source', 'nodes_held', 'nodes_at_limit',
-        'rms_pct'} (rms over the usable samples, % duty)."""
+        """How the needed share was found: {'source', 'nodes_held', 'nodes_at_limit', 'rms_pct'} (% duty)."""
         if self.exact is None:
             return {"source": "none: no calibration (--cal) to run the ECU's controller on the model", "nodes_held": 0,
                     "nodes_at_limit": 0, "rms_pct": 0.0}
@@ -139,8 +115,7 @@ class FeedforwardModel(Submodel):
                 "nodes_at_limit": len(self.used_nodes) - self.held_nodes, "rms_pct": rms}
 
     def response(self, shift_pct):
-        """Share (0..1) of a map error of shift_pct (%) the record's feedback share shows at each sample, the model's
-        closed loop run on the shifted map (memoised); ones without a loop to run."""
+        """Share (0..1) of a map error of shift_pct (%) the feedback share shows per sample (memoised)."""
         if self.exact is None:
             return np.ones(len(self.data))
         if shift_pct not in self.responses:
@@ -155,7 +130,7 @@ class FeedforwardModel(Submodel):
         d = self.data
 
         def axis(x, step):
-            """Multiples of step (its unit) covering x."""
+            """Multiples of step covering x."""
             return np.arange(np.floor(x.min() / step), np.ceil(x.max() / step) + 1.0) * step
 
         return axis(d["N"], self.N_STEP_RPM), axis(d["p_ref"], self.P_REF_STEP_KPA)
@@ -169,13 +144,12 @@ class FeedforwardModel(Submodel):
         return near & (since >= self.ON_TARGET_S)
 
     def spooling(self):
-        """Samples with the duty at its cap and boost below target: the turbo still spooling up."""
+        """Samples with the duty at its cap and boost below target: the turbo still spooling."""
         d = self.data
         return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
 
     def restriction(self):
-        """On target: on-target samples off the duty limits and cap, without a logged fault. Off target: the steady
-        samples whose remaining error (at most MAX_ERROR_KPA) the wastegate still has the authority to correct."""
+        """Usable samples: on target, on-target ones off the limits; off target, settled steady ones in reach."""
         d = self.data
         if self.path == OFF_TARGET:
             error = np.abs(d["p_ref"] - d["p_ic"]) <= self.MAX_ERROR_KPA
@@ -185,8 +159,7 @@ class FeedforwardModel(Submodel):
         return super().restriction() & self.on_target() & inside & ok
 
     def steady_mask(self):
-        """Samples off the duty limits and cap, without a logged fault, not in a spool phase nor AFTER_SPOOL_S after
-        one, not in a reference or throttle transient nor TRANSIENT_S after one."""
+        """Samples off the duty limits and cap, no fault, clear of spool phases and transients."""
         d = self.data
         inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
         ok = (d["fault"] == 0) if "fault" in d else np.ones(len(d), bool)
@@ -198,12 +171,10 @@ class FeedforwardModel(Submodel):
                 & ~within_after(d["t"], moving, self.TRANSIENT_S))
 
     def needed_duty(self):
-        """Per sample (off-target path): duty (%) the remaining error needs on top of the logged duty, the local gain
-        (kPa/%) it was converted with and the curvature (%) of the model's need between the nodes.
+        """Off target, per sample: duty (%) the remaining error needs, the gain (kPa/%) and curvature (%).
 
-        The error is p_ref - p_ic less how far the model's boost on the logged inputs is behind its steady value
-        (self.behind, kPa); the model's gain is scaled by the record's own sensitivity (record_scale). NaN where the
-        wastegate has no authority left.
+        The error less self.behind (kPa, the model's boost behind its steady value); the model's gain scaled by the
+        record's own sensitivity.
         """
         d = self.data
         use = self.steady_samples & d.valid
@@ -239,13 +210,11 @@ class FeedforwardModel(Submodel):
         return (self.data.since_record_start() >= self.START_S) & (np.abs(self.behind) <= self.BEHIND_KPA)
 
     def model_boost(self):
-        """p_ic (kPa) of the plant model run open loop on the record's logged duty, speed and throttle: with the steady
-        boost at the logged duty it gives how far the boost is behind its steady value while the pull moves."""
+        """p_ic (kPa) of the plant model run open loop on the record's logged inputs."""
         return plant_on_record(self.plant, self.data, ("p_ic_true",))["p_ic_true"]
 
     def model_curvature(self, rows):
-        """The plant model's steady duty (%) holding p_ref at each sample of ``rows`` less its bilinear interpolation from
-        the grid nodes around it (0 elsewhere and where the model holds one of them with no duty)."""
+        """Model's steady duty (%) holding p_ref at ``rows`` less its bilinear value from the nodes."""
         d, ny = self.data, self.p_ref_axis.size
         out = np.zeros(len(d))
         at_sample = self.steady_boost.duty_for(d["N"][rows], d["p_ref"][rows])
@@ -258,16 +227,14 @@ class FeedforwardModel(Submodel):
         return out
 
     def gain_sd(self, rows):
-        """Standard deviation (% duty) the gain's uncertainty puts on each sample of ``rows`` (0 on target): the moved
-        duty times the record scale's relative uncertainty (at most MAX_GAIN_SD), and the map's interpolation error."""
+        """Standard deviation (% duty) the gain puts on each sample of ``rows`` (0 on target)."""
         if self.path == ON_TARGET:
             return np.zeros(int(np.count_nonzero(rows)) if rows.dtype == bool else len(rows))
         relative = min(self.scale_se / (1.0 + self.scale), self.MAX_GAIN_SD)
         return np.hypot(np.abs(self.moved[rows]) * relative, self.map_sd[rows])
 
     def describe_path(self):
-        """How the duty the record needed was found: {'path', ...}, off target with the gain's source, scale and
-        per-node median (kPa/%)."""
+        """How the needed duty was found: {'path', ...}; off target the gain's source and scale."""
         if self.path == ON_TARGET:
             return {"path": ON_TARGET, "needed_share": self.describe_needed()}
         rows = self.usable
@@ -285,19 +252,19 @@ class FeedforwardModel(Submodel):
                 if rows.any() else 0.0}
 
     def unsensed(self, model):
-        """Predicted feedback share (% duty): the feedforward correction, bilinear on the grid (0 without one)."""
+        """Predicted feedback share (% duty): the needed share plus the shown correction, bilinear."""
         if model.ff_correction is None:
             return self.needed
         shown = self.response(closed_loop.shift_for(model.ff_correction))
         return self.needed + shown * np.sum(np.ravel(model.ff_correction)[self.nodes] * self.weights, axis=1)
 
     def predict(self, model):
-        """Predicted feedback share (% duty); it has no sensor of its own."""
+        """Predicted feedback share (% duty); it has no sensor."""
         return self.unsensed(model)
 
 
 def duty_cap(wg_dc, u_hi, share=0.02):
-    """Highest duty (%) the data sit at for at least ``share`` of the samples (a cap below u_hi), else u_hi."""
+    """Highest duty (%) held by at least ``share`` of the samples (a cap below u_hi), else u_hi."""
     top = float(np.max(wg_dc))
     if top < u_hi - 0.5 and np.mean(wg_dc >= top - 0.1) >= share:
         return top
@@ -305,16 +272,16 @@ def duty_cap(wg_dc, u_hi, share=0.02):
 
 
 def nearest_nodes(x, y, x_axis, y_axis):
-    """Flat index of the node of the grid x_axis by y_axis nearest to each point (x, y), per axis."""
+    """Flat index of the grid node nearest to each point (x, y), per axis."""
     i = np.abs(np.asarray(x)[:, None] - x_axis[None, :]).argmin(axis=1)
     j = np.abs(np.asarray(y)[:, None] - y_axis[None, :]).argmin(axis=1)
     return i * y_axis.size + j
 
 
 def grid_weights(x, y, x_axis, y_axis):
-    """Flat node indices (n, 4) and bilinear weights (n, 4) of the points (x, y) on the grid x_axis by y_axis, clamped."""
+    """Flat node indices (n, 4) and bilinear weights (n, 4) of the points (x, y), clamped."""
     def cell(v, axis):
-        """Lower node index and fraction towards the upper one of v on ``axis`` (clamped; one node: 0)."""
+        """Lower node index and fraction towards the upper one of v on ``axis`` (clamped)."""
         if axis.size == 1:
             return np.zeros(v.size, dtype=np.int64), np.zeros(v.size)
         i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, axis.size - 2)
@@ -330,7 +297,7 @@ def grid_weights(x, y, x_axis, y_axis):
 
 
 def moved_by(x, window):
-    """|x[i] - x[i - window]| (units of x) per sample, 0 for the first ``window`` samples."""
+    """|x[i] - x[i - window]| per sample (units of x), 0 for the first ``window``."""
     out = np.zeros(x.size)
     if x.size > window:
         out[window:] = np.abs(x[window:] - x[:-window])

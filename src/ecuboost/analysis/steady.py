@@ -1,10 +1,6 @@
-"""The plant's steady boost per engine speed and duty, and the duty that moves it by a given error.
+"""The plant's steady boost per speed and duty, and the duty that moves it by a given error (kPa).
 
-A closed-loop record whose ECU does not hold its target still says which duty it needed: the logged duty plus
-the remaining error p_ref - p_ic (kPa) converted to duty through the plant's local gain dp_ic/dduty (kPa/%) at
-that operating point. The gain comes from a plant model (the analysed --model, else the shipped plant): its steady
-p_ic on a grid of speeds and duties, each speed one open-loop staircase of duties (the plant settles from one
-step to the next within HOLD_S), read as p_ic_true (no sensor noise or pulsation).
+Each speed is one open-loop staircase of duties on the plant model, read as p_ic_true.
 """
 
 from dataclasses import dataclass
@@ -15,30 +11,30 @@ from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
 
 DUTY_STEP_PCT = 5.0
-"""Spacing (% duty) of the duty grid of the steady map."""
+"""Spacing (% duty) of the steady map's duty grid."""
 WARMUP_S = 6.0
-"""The staircase's first duty is held this long (s): the plant starts at rest."""
+"""Hold (s) of the staircase's first duty: the plant starts at rest."""
 HOLD_S = 1.5
-"""Every further duty is held this long (s); its steady p_ic is the mean of the last READ_S (s)."""
+"""Hold (s) of every further duty; its steady p_ic is the mean of the last READ_S (s)."""
 READ_S = 0.3
 RATE_HZ = 20.0
-"""Rate (Hz) the staircase is recorded at."""
+"""Rate (Hz) of the staircase's record."""
 OUTLIER_MAD = 4.0
 """Robust deviations (MAD x 1.4826) beyond which a block is left out of the record's sensitivity."""
 MIN_GAIN_KPA_PER_PCT = 0.1
-"""Local gain (kPa per % duty) below which the wastegate has no authority left (closed or fully open)."""
+"""Local gain (kPa/%) below which the wastegate has no authority left."""
 
 
 @dataclass(frozen=True)
 class SteadyMap:
-    """Steady boost p_kPa[i, j] (kPa) of the plant at speed N_rpm[i] and duty duty_pct[j], at one throttle."""
+    """Steady boost p_kPa[i, j] (kPa) at speed N_rpm[i] and duty duty_pct[j], at one throttle."""
 
     N_rpm: np.ndarray
     duty_pct: np.ndarray
     p_kPa: np.ndarray
 
     def rows_at(self, N_rpm):
-        """Steady boost (kPa) over the duty grid at each speed N_rpm (n,), linear between the map's speeds: (n, m)."""
+        """Steady boost (kPa) over the duty grid at each speed N_rpm, linear between the map's speeds: (n, m)."""
         N = np.clip(np.asarray(N_rpm, float), self.N_rpm[0], self.N_rpm[-1])
         i = np.clip(np.searchsorted(self.N_rpm, N, side="right") - 1, 0, max(self.N_rpm.size - 2, 0))
         if self.N_rpm.size == 1:
@@ -47,7 +43,7 @@ class SteadyMap:
         return (1.0 - f) * self.p_kPa[i] + f * self.p_kPa[i + 1]
 
     def boost(self, N_rpm, duty_pct):
-        """Steady boost (kPa) at each (N_rpm, duty_pct), linear in both (clamped to the grids)."""
+        """Steady boost (kPa) at each (N_rpm, duty_pct), linear in both, clamped."""
         rows = self.rows_at(N_rpm)
         d = np.clip(np.asarray(duty_pct, float), self.duty_pct[0], self.duty_pct[-1])
         j = np.clip(np.searchsorted(self.duty_pct, d, side="right") - 1, 0, self.duty_pct.size - 2)
@@ -56,8 +52,7 @@ class SteadyMap:
         return (1.0 - f) * rows[k, j] + f * rows[k, j + 1]
 
     def duty_for(self, N_rpm, p_kPa):
-        """Duty (%) whose steady boost at N_rpm is p_kPa, along the rising part of each row (NaN beyond the duties'
-        reach)."""
+        """Duty (%) whose steady boost at N_rpm is p_kPa, on the rising part of each row (NaN beyond reach)."""
         rows = np.maximum.accumulate(self.rows_at(N_rpm), axis=1)
         p = np.asarray(p_kPa, float)
         j = np.sum(rows < p[:, None], axis=1)
@@ -71,8 +66,7 @@ class SteadyMap:
 
 
 def steady_map(plant, N_rpm, duty_lo_pct, duty_hi_pct, throttle_pct, p_amb_kPa, T_amb_K):
-    """SteadyMap of ``plant`` at the speeds N_rpm (sorted, rpm) over duties duty_lo_pct..duty_hi_pct (%) on the
-    DUTY_STEP_PCT grid, at throttle_pct (%), p_amb_kPa, T_amb_K."""
+    """SteadyMap of ``plant`` at the speeds N_rpm (rpm) over duty_lo_pct..duty_hi_pct (%), throttle_pct (%)."""
     duty = np.arange(np.floor(duty_lo_pct / DUTY_STEP_PCT), np.ceil(duty_hi_pct / DUTY_STEP_PCT) + 1) * DUTY_STEP_PCT
     duty = np.clip(duty, duty_lo_pct, duty_hi_pct)
     duty = np.unique(duty)
@@ -96,11 +90,7 @@ def slope(steady, N_rpm, duty_pct):
 
 
 def needed_duty(steady, N_rpm, duty_pct, error_kPa):
-    """Duty (%) that moves the steady boost at (N_rpm, duty_pct) by error_kPa, and its secant gain (kPa/%).
-
-    The gain is the slope where the error is nil; both NaN where the move is beyond the plant's reach or the
-    gain below MIN_GAIN_KPA_PER_PCT.
-    """
+    """Duty (%) that moves the steady boost by error_kPa, and its secant gain (kPa/%); NaN beyond reach."""
     now = steady.boost(N_rpm, duty_pct)
     duty = steady.duty_for(N_rpm, now + np.asarray(error_kPa, float))
     moved = duty - duty_pct
@@ -111,11 +101,12 @@ def needed_duty(steady, N_rpm, duty_pct, error_kPa):
 
 
 def interpolation_error(steady, N_rpm, duty_pct):
-    """Signed error (kPa) of the map's linear interpolation at (N_rpm, duty_pct): -f(1 - f)/2 times the second
-    difference of steady boost along duty and along speed at the nearest inner grid point (f: the fraction within
-    the cell), largest at the wastegate-shut knee."""
+    """Signed error (kPa) of the map's linear interpolation: -f(1 - f)/2 times the second difference.
+
+    Along duty and along speed, at the nearest inner grid point; largest at the wastegate-shut knee.
+    """
     def along(x, axis, values):
-        """Error term (kPa) along ``axis`` of ``values`` (per sample, one per grid point) at x."""
+        """Error term (kPa) along ``axis`` of ``values`` (one per grid point, per sample) at x."""
         if axis.size < 3:
             return np.zeros(len(x))
         i = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, axis.size - 2)
@@ -131,10 +122,8 @@ def interpolation_error(steady, N_rpm, duty_pct):
 def record_scale(t_s, measured_kPa, model_kPa, open_kPa, block_s):
     """The record's own duty-boost sensitivity over the model's, less one, and its standard error.
 
-    Least squares of measured - model boost on [1, model - open-wastegate boost] (kPa) over means of block_s (s)
-    blocks (the samples are correlated), without the blocks beyond OUTLIER_MAD robust deviations of a Theil-Sen line
-    (a transient the model's run on the log's samples does not follow): the duty's share of boost is (1 + scale)
-    times the model's. (0, inf) where the record's duty share does not vary enough to tell.
+    Least squares of measured - model boost on model - open-wastegate boost (kPa) over block_s (s) means, blocks
+    beyond OUTLIER_MAD of a Theil-Sen line left out; (0, inf) where the duty's share does not vary.
     """
     block = np.unique(np.floor(np.asarray(t_s) / block_s), return_inverse=True)[1]
     n = np.bincount(block)

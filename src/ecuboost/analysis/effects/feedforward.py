@@ -1,16 +1,7 @@
-"""The feedforward_error effect: in closed-loop data the feedback share stays away from zero where the map is off.
+"""The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) per map node.
 
-Per node of the feedforward grid (N x p_ref) the duty correction (% duty to add to the map) is fitted, over
-the on-target samples nearest to that node (its bin: half a cell either side), to the feedback share u_fb
-less the share the record needs with an exact map (the model's closed loop on the record, analysis.closed_loop:
-the integrator settling after the spool, the turbo speeding up, the map's interpolation between nodes where the
-plant's need is curved), as a tuner averages the logged feedback per speed bin. A node is estimated from its own
-bin only: a node the data do not reach is not extrapolated from its neighbour's data. A map error shows in the
-feedback share only as the loop takes it (after the spool the integrator needs seconds): each sample weighs by
-the share of a map error the model's loop shows there. A node is supported when its bin carries at least
-MIN_NODE_S seconds of samples and its 95 % confidence interval (residual variance about the bin fits, inflated
-by the samples per BLOCK_S block: the samples are correlated) is narrower than MAX_CI_PCT either side.
-Unsupported nodes keep the map's duty.
+On target the share an exact map needs is the model's closed loop's (analysis.closed_loop); off target each
+steady sample needed its duty plus the remaining error through the plant's local gain (analysis.steady).
 """
 
 import numpy as np
@@ -24,20 +15,18 @@ MIN_CORRECTION_PCT = 2.0
 MIN_NODE_S = 1.0
 """Least samples (s) in a supported node's bin."""
 MAX_CI_PCT = 1.5
-"""Widest half confidence interval (% duty) of a supported node."""
+"""Widest half 95 % interval (% duty) of a supported node."""
 VARIANCE_ROUNDS = 6
 """Rounds of the residual variance's fixed point in bin_fit."""
 NO_STEADY_SAMPLE = "no sample to learn from: spool, transient, duty at a limit or cap, or off the path's samples"
-"""Note of a node the record reaches without a sample the check uses."""
+"""Note of a node the record reaches without a usable sample."""
 
 
 def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
-    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per grid node from the samples ``rows``.
+    """Corrections (% duty), half 95 % intervals (% duty) and samples (s) per node from the samples ``rows``.
 
-    Per node's bin, weighted least squares of the feedback share less the needed share on the share of a map error
-    of shift_pct (%) the loop shows. Each sample weighs by its own variance, a residual variance common to all plus
-    the gain's share (sub.gain_sd) of the sample; the residual variance is the one whose weighted residuals have a
-    chi-square of their degrees of freedom. The gain's share is common to a bin's samples: it adds in full.
+    Weighted least squares on the shown share per bin; weight 1 / (sigma^2 + gain_sd^2), sigma^2 where the
+    weighted chi-square equals its degrees of freedom. The gain's share is common to a bin: it adds in full.
     """
     k = sub.N_axis.size * sub.p_ref_axis.size
     node, y, g = sub.bins[rows], (sub.data["u_fb"] - sub.needed)[rows], sub.response(shift_pct)[rows]
@@ -59,14 +48,13 @@ def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
 
 
 def per_node(node, y, g, w, k):
-    """Weighted least squares of y on g per node (% duty): sum(w g y) / sum(w g g) over each node's samples."""
+    """Weighted least squares of y on g per node (% duty): sum(w g y) / sum(w g g)."""
     wgg = np.bincount(node, weights=w * g * g, minlength=k)
     return np.bincount(node, weights=w * g * y, minlength=k) / np.maximum(wgg, 1e-12)
 
 
 def seconds_per_sample(data):
-    """Seconds (s) of record one valid sample stands for: the grid step over the share of valid samples (a jittered
-    log leaves grid points far from any logged sample invalid; the log covered them all the same)."""
+    """Seconds (s) one valid sample stands for: the grid step over the share of valid samples (jittered logs)."""
     return 1.0 / (data.fs_hz * max(float(np.mean(data.valid)), 1e-9))
 
 
@@ -81,7 +69,7 @@ def spool_phases(sub):
 
 @register
 class FeedforwardError(Effect):
-    """Duty correction correction_pct (% duty) per node of the feedforward map that on-target data support."""
+    """Duty correction correction_pct (% duty) per node of the feedforward map that the data support."""
 
     name = "feedforward_error"
     needs_motion = False
@@ -90,8 +78,7 @@ class FeedforwardError(Effect):
     """Rows of the default feedforward map (rpm) the tests hide an error at."""
 
     def estimate(self, sub, model):
-        """Corrections per node fitted on the training samples; only supported nodes enter the model. A fold of a
-        cross-validation refits the nodes supported on the record's fitting samples (those its own samples reach)."""
+        """Corrections of the supported nodes on the training samples; a fold refits the whole record's choice."""
         if sub.train.sum() < 10:
             return None
         whole = record_view(sub)
@@ -128,8 +115,7 @@ class FeedforwardError(Effect):
         return Finding(self.name, sub.signal, {"bins": bins}, after, evidence, large)
 
     def reported(self, finding):
-        """Bins under the effect's verdict: a bin is supported only when the effect is; a bin whose own interval and
-        samples sufficed then says why no correction is named."""
+        """Bins under the effect's verdict: supported only when the effect is, else with why none is named."""
         if finding.supported:
             return finding.parameters
         why = (f"no correction named: none reaches {MIN_CORRECTION_PCT:g} % duty" if not finding.large_enough
