@@ -33,12 +33,13 @@ def bin_fit(sub, rows, shift_pct=closed_loop.SHIFT_PCT):
     count = np.bincount(node, minlength=k)
     share2 = sub.gain_sd(rows) ** 2
     dof = max(y.size - np.count_nonzero(count), 1)
-    w = np.ones(y.size)
+    r = y - g * per_node(node, y, g, np.ones(y.size), k)[node]
+    sigma2 = max(float(np.dot(r, r)) / dof, 1e-12)
     for _ in range(VARIANCE_ROUNDS):
-        r = y - g * per_node(node, y, g, w, k)[node]
-        sigma2 = float(np.dot(r, r)) / dof if np.all(w == 1.0) else sigma2 * float(np.sum(w * r * r)) / dof
-        sigma2 = max(sigma2, 1e-12)
         w = 1.0 / (sigma2 + share2)
+        r = y - g * per_node(node, y, g, w, k)[node]
+        sigma2 = max(sigma2 * float(np.sum(w * r * r)) / dof, 1e-12)
+    w = 1.0 / (sigma2 + share2)
     correction = per_node(node, y, g, w, k)
     wgg = np.maximum(np.bincount(node, weights=w * g * g, minlength=k), 1e-12)
     per_block = max(1.0, BLOCK_S * sub.data.fs_hz)
