@@ -1,7 +1,8 @@
-"""The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) per map node.
+"""The feedback share (% duty) a closed-loop record needs with an exact map, from the model's closed loop.
 
-On target the share an exact map needs is the model's closed loop's (analysis.closed_loop); off target each
-steady sample needed its duty plus the remaining error through the plant's local gain (analysis.steady).
+In a pull wg_dc - u_ff is the map's error plus what the pull needs (integrator settling, turbo speeding up,
+curvature between the nodes); the ECU's controller on the plant model with a map matched to the model shows
+the second part alone.
 """
 
 import numpy as np

@@ -1,7 +1,4 @@
-"""The plant's steady boost per speed and duty, and the duty that moves it by a given error (kPa).
-
-Each speed is one open-loop staircase of duties on the plant model, read as p_ic_true.
-"""
+"""The plant's steady boost per speed and duty (one open-loop staircase per speed), and the duty an error needs."""
 
 from dataclasses import dataclass
 
@@ -13,14 +10,14 @@ from ecuboost.sim.simulate import simulate_open_loop
 DUTY_STEP_PCT = 5.0
 """Spacing (% duty) of the steady map's duty grid."""
 WARMUP_S = 6.0
-"""Hold (s) of the staircase's first duty: the plant starts at rest."""
+"""Hold (s) of the staircase's first duty (the plant starts at rest)."""
 HOLD_S = 1.5
-"""Hold (s) of every further duty; its steady p_ic is the mean of the last READ_S (s)."""
+"""Hold (s) of every further duty; its boost is the mean of the last READ_S (s)."""
 READ_S = 0.3
 RATE_HZ = 20.0
 """Rate (Hz) of the staircase's record."""
 OUTLIER_MAD = 4.0
-"""Robust deviations (MAD x 1.4826) beyond which a block is left out of the record's sensitivity."""
+"""Robust deviations (MAD x 1.4826) of a block left out of the record's sensitivity."""
 MIN_GAIN_KPA_PER_PCT = 0.1
 """Local gain (kPa/%) below which the wastegate has no authority left."""
 
@@ -34,7 +31,7 @@ class SteadyMap:
     p_kPa: np.ndarray
 
     def rows_at(self, N_rpm):
-        """Steady boost (kPa) over the duty grid at each speed N_rpm, linear between the map's speeds: (n, m)."""
+        """Steady boost (kPa) over the duty grid at each speed N_rpm, linear between speeds: (n, m)."""
         N = np.clip(np.asarray(N_rpm, float), self.N_rpm[0], self.N_rpm[-1])
         i = np.clip(np.searchsorted(self.N_rpm, N, side="right") - 1, 0, max(self.N_rpm.size - 2, 0))
         if self.N_rpm.size == 1:
@@ -52,7 +49,7 @@ class SteadyMap:
         return (1.0 - f) * rows[k, j] + f * rows[k, j + 1]
 
     def duty_for(self, N_rpm, p_kPa):
-        """Duty (%) whose steady boost at N_rpm is p_kPa, on the rising part of each row (NaN beyond reach)."""
+        """Duty (%) whose steady boost at N_rpm is p_kPa, on each row's rising part (NaN beyond reach)."""
         rows = np.maximum.accumulate(self.rows_at(N_rpm), axis=1)
         p = np.asarray(p_kPa, float)
         j = np.sum(rows < p[:, None], axis=1)
@@ -103,10 +100,10 @@ def needed_duty(steady, N_rpm, duty_pct, error_kPa):
 def interpolation_error(steady, N_rpm, duty_pct):
     """Signed error (kPa) of the map's linear interpolation: -f(1 - f)/2 times the second difference.
 
-    Along duty and along speed, at the nearest inner grid point; largest at the wastegate-shut knee.
+    Along duty and speed, at the nearest inner grid point; largest at the wastegate-shut knee.
     """
     def along(x, axis, values):
-        """Error term (kPa) along ``axis`` of ``values`` (one per grid point, per sample) at x."""
+        """Error term (kPa) along ``axis`` of ``values`` at x."""
         if axis.size < 3:
             return np.zeros(len(x))
         i = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, axis.size - 2)
@@ -120,10 +117,10 @@ def interpolation_error(steady, N_rpm, duty_pct):
 
 
 def record_scale(t_s, measured_kPa, model_kPa, open_kPa, block_s):
-    """The record's own duty-boost sensitivity over the model's, less one, and its standard error.
+    """The record's duty-boost sensitivity over the model's less one, and its standard error.
 
-    Least squares of measured - model boost on model - open-wastegate boost (kPa) over block_s (s) means, blocks
-    beyond OUTLIER_MAD of a Theil-Sen line left out; (0, inf) where the duty's share does not vary.
+    Least squares of measured - model boost on model - open-wastegate boost (kPa), over block_s (s) means, without
+    the blocks beyond OUTLIER_MAD of a Theil-Sen line; (0, inf) where the duty's share does not vary.
     """
     block = np.unique(np.floor(np.asarray(t_s) / block_s), return_inverse=True)[1]
     n = np.bincount(block)

@@ -1,7 +1,7 @@
-"""The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) per map node.
+"""The feedforward_error effect: the duty correction (% duty) per map node the feedback share supports.
 
-On target the share an exact map needs is the model's closed loop's (analysis.closed_loop); off target each
-steady sample needed its duty plus the remaining error through the plant's local gain (analysis.steady).
+Each node from its own bin (half a cell either side), never extrapolated from a neighbour's; supported with
+MIN_NODE_S of samples and a 95 % interval within MAX_CI_PCT. Unsupported nodes keep the map's duty.
 """
 
 import numpy as np
