@@ -32,6 +32,8 @@ ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressu
 """(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
 FREE_SUPPLY = ("the plant model's p_ac on the record's inputs, its rise above p_amb times a factor fitted on the "
                "duty -> position path (supply_scale, a free parameter)")
+STANDARD_P_AMB_KPA = 101.3
+"""Ambient pressure (kPa) of a duty -> position record that logs none, as the simulated supply assumes."""
 SUPPLY_SCALE_RANGE = (0.2, 5.0)
 """Bounds of the free factor on the simulated supply pressure's rise."""
 
@@ -334,12 +336,18 @@ def estimate_feeds(data, plant_params=None):
     """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); where p_ac has
     nothing to be estimated from and the record has duty and position without p_wg, the plant model's p_ac on the
     record's inputs, scaled by a free factor (FREE_SUPPLY); return {column: how} of every estimated column."""
+    free_supply = "p_ac" not in data and "p_ic" not in data and "p_wg" not in data and all(
+        c in data for c in ("wg_dc", "wg_pos", "N"))
+    if free_supply and "p_amb" not in data:
+        data.columns["p_amb"] = np.full(len(data), STANDARD_P_AMB_KPA)
+        data.estimated["p_amb"] = f"{STANDARD_P_AMB_KPA:g} kPa (the standard atmosphere; supply_scale takes its error)"
+        data.warnings.append(f"{data.source}: no column 'p_amb': estimated as {data.estimated['p_amb']}")
     for name, source, offset_kPa, how in ESTIMATED_FEEDS:
         if name not in data and source in data:
             data.columns[name] = data[source] + offset_kPa
             data.estimated[name] = how
             data.warnings.append(f"{data.source}: no column {name!r}: estimated as {how}")
-    if "p_ac" not in data and all(c in data for c in ("wg_dc", "wg_pos", "N")) and "p_wg" not in data:
+    if free_supply:
         plant = plant_params or load_plant_parameters()
         data.columns["p_ac"] = plant_on_record(plant, data, ("p_ac",))["p_ac"]
         data.estimated["p_ac"] = FREE_SUPPLY

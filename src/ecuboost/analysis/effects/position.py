@@ -184,13 +184,17 @@ class PositionDynamics(Effect):
             order["opening_closing"] = selection
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
-        slow_starts = [(w, min(tau, slow_bounds(sub)[1][1])) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
-        sse = [sub.fit_error(with_position_dynamics(after, *x_fast[:3], w, tau))
-               for w, tau in slow_starts]
+        # the one-mode fit bends its fast part to stand in for a slow mode: the slow starts also take grid fast parts
+        fast_starts = [tuple(x_fast[:3])] + [(T_start * f, T_start * f * x_fast[1] / x_fast[0], b)
+                                             for f in (0.7, 1.0, 1.4) for b in (1.3, 1.8, 2.5)]
+        slow_starts = [(*fast, w, min(tau, slow_bounds(sub)[1][1])) for fast in fast_starts for w in (0.15, 0.3)
+                       for tau in (0.6, 1.5, 4.0)]
+        sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in slow_starts]
         order["training_sse_best_slow_start"] = min(sse)
         slow, x_slow, two = False, None, None
         if better_by_min_gain(min(sse), sse_fast):  # a slow mode must help from one of its starts already
-            start = list(x_fast) + list(slow_starts[int(np.argmin(sse))])
+            best = slow_starts[int(np.argmin(sse))]
+            start = list(best[:3]) + [x_fast[3]] + list(best[3:])
             x_slow, two = dynamics_fit(sub, model, sub.train, start, True, symmetric)
             order["training_sse_two_modes"] = sub.fit_error(two)
             if better_by_min_gain(order["training_sse_two_modes"], sse_fast):
