@@ -140,11 +140,17 @@ def generate_sensor(seed, n_effects=None, duration_s=60.0, fs_hz=None):
     return generate(seed, effects={name: effect}, duration_s=duration_s, fs_hz=fs_hz)
 
 
+def position_knobs(parameters):
+    """The position dynamics' plant knobs, with actuator.slow_direction where ``parameters`` name the direction."""
+    return dict(EFFECTS["position_dynamics"].plant_knobs(parameters),
+                **{"actuator.slow_direction": parameters["slow_direction"]} if "slow_direction" in parameters else {})
+
+
 def plant_overrides(effects):
     """Plant parameter-file overrides ('section.key' -> value) that hide ``effects`` in the plant simulation."""
     out = {}
     for name, parameters in effects.items():
-        out.update(EFFECTS[name].plant_knobs(parameters))
+        out.update(position_knobs(parameters) if name == "position_dynamics" else EFFECTS[name].plant_knobs(parameters))
     return out
 
 

@@ -1,12 +1,18 @@
-"""Position dynamics per direction and with a slow mode, hidden in the plant simulation through its knobs."""
+"""Position dynamics per direction and with a slow mode (both ways or one way only), hidden in the plant simulation
+through its knobs."""
 
 import numpy as np
 import pytest
 import synthetic
 from test_analysis_hidden import check
+from test_plant_position_modes import DT_S, actuator_run, reference
 
+from ecuboost.analysis import extend, loading, report
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
+from ecuboost.plant import load_plant_parameters
+from ecuboost.sim.schedule import Schedule
+from ecuboost.sim.simulate import simulate_open_loop
 
 LENGTH_S = 60.0
 
@@ -29,6 +35,38 @@ def plant_slow_mode(seed, n_effects=None):
     return plant_dynamics(seed, "slow_mode", n_effects)
 
 
+def closing_creep(rng):
+    """Hidden dynamics of a wastegate that creeps only while closing: nominal fast dynamics, 15-35 % of the position
+    following a closing-only mode of 0.8-3 s (opening follows the fast dynamics alone)."""
+    drawn = EFFECTS["position_dynamics"].draw(rng, nominal_model(), "slow_mode")
+    return dict(drawn, slow_direction="closing")
+
+
+def plant_closing_creep(seed, n_effects=None):
+    """Plant record whose wastegate creeps on closing only (closing_creep), none if n_effects == 0."""
+    rng = np.random.default_rng(seed + 80_000)
+    effects = {} if n_effects == 0 else {"position_dynamics": closing_creep(rng)}
+    return synthetic.generate_plant(seed, effects=effects, duration_s=LENGTH_S)
+
+
+LAB_COLUMNS = ("t", "N", "wg_dc", "wg_pos", "w_tc", "p_im", "m_air")
+"""What a lab wastegate record logs: PWM, position, shaft speed, p_im, air mass flow (no p_wg, p_ac, p_bc, p_ic,
+throttle nor ambient)."""
+
+
+def lab_record(seed, overrides):
+    """12.5 s at 80 Hz of part load with the duty stepping every 1.25 s between 0 % (wastegate open) and 30-55 %, from
+    the plant with ``overrides``: a LiU course-engine record's columns."""
+    rng = np.random.default_rng(seed)
+    params = load_plant_parameters().with_overrides(overrides, "hidden")
+    N, throttle = float(rng.uniform(3200.0, 3800.0)), float(rng.uniform(60.0, 80.0))
+    duties = np.where(np.arange(10) % 2 == 0, 0.0, rng.uniform(30.0, 55.0, 10))
+    values = np.array([[N, throttle, d, np.nan] for d in duties])
+    cols = simulate_open_loop(params, Schedule(np.arange(10) * 1.25, values, np.zeros(10)), 12.5, 80.0,
+                              noise={"wg_pos": 0.3}, seed=seed)
+    return {name: cols[name] for name in LAB_COLUMNS}
+
+
 def test_the_plant_knobs_carry_the_drawn_dynamics():
     rng = np.random.default_rng(1)
     drawn = EFFECTS["position_dynamics"].draw(rng, nominal_model(), "asymmetric")
@@ -37,7 +75,45 @@ def test_the_plant_knobs_carry_the_drawn_dynamics():
     assert set(knobs["actuator.dynamics_T_s"]) == {drawn["T_open_s"]} and knobs["actuator.slow_share"] == 0.0
 
 
-@pytest.mark.parametrize("generator", [plant_opening_closing, plant_slow_mode])
+@pytest.mark.parametrize("way", ["closing", "opening"])
+def test_a_one_way_slow_mode_leaves_the_other_way_to_the_fast_first_lag(way):
+    T, beta, share, slow_T = 0.15, 2.8, 0.3, 1.2  # the shipped fast dynamics at 4000 rpm
+    knobs = {"actuator.slow_share": share, "actuator.slow_T_s": slow_T, "actuator.slow_direction": way}
+    hold = 8.0  # both modes settle before the closing step
+    static, pos = actuator_run(knobs, [20.0, 60.0], hold)  # opening from rest, then closing (the duty lowers p_wg)
+    k = int(hold / DT_S)
+    opening_T, closing_T = (T, slow_T) if way == "closing" else (slow_T, T)
+    np.testing.assert_allclose(pos[: k - 1], np.clip(reference(static[:k], T, beta, share, opening_T)[1:], 0, 100),
+                               atol=1e-6)
+    down = static[k - 1] + reference(static[k - 1:] - static[k - 1], T, beta, share, closing_T)
+    np.testing.assert_allclose(pos[k - 1:-1], np.clip(down[1:], 0, 100), atol=0.02)
+
+
+def test_the_analysis_model_runs_the_one_way_slow_mode_as_the_plant():
+    truth = {"T_open_s": 0.12, "T_close_s": 0.12, "beta": 1.8, "slow_share": 0.25, "slow_T_s": 1.0,
+             "slow_direction": "closing"}
+    overrides = synthetic.position_knobs(truth)
+    data = loading.prepare(lab_record(5, overrides), "lab record")
+    plant = load_plant_parameters().with_overrides(overrides, "hidden")
+    analysis = extend.analyse(data, plant_params=plant)
+    (n,) = [n for n in report.build_report(analysis, data)["nominal_errors"] if n["path"] == "duty_position"]
+    assert n["rms"] < 0.45  # the position's noise is 0.3 %
+
+
+def test_a_closing_creep_in_a_lab_record_is_named_with_its_time_constant():
+    truth = {"T_open_s": 0.12, "T_close_s": 0.12, "beta": 1.8, "slow_share": 0.25, "slow_T_s": 1.0,
+             "slow_direction": "closing"}
+    data = loading.prepare(lab_record(4, synthetic.position_knobs(truth)), "lab record")
+    rep = report.build_report(extend.analyse(data), data)
+    assert rep["coverage"]["duty_position"]["checked"]
+    (found,) = [e for e in rep["effects"] if e["supported"] and e["name"] == "position_dynamics"]
+    p = found["parameters"]
+    assert p["slow_direction"] == "closing" and p["slow_T_s"] == pytest.approx(1.0, rel=0.25)
+    assert EFFECTS["position_dynamics"].matches(truth, p, data.fs_hz)
+    assert p["slow_mode"].startswith("slow closing mode, share 0.2")
+
+
+@pytest.mark.parametrize("generator", [plant_opening_closing, plant_slow_mode, plant_closing_creep])
 def test_two_speed_dynamics_in_plant_records_are_named(capsys, generator):
     check(capsys, range(0, 2), range(50, 51), generator)
 

@@ -68,6 +68,8 @@ class Model:
     slow_share: float = 0.0
     """Share of the position following a second, slow first-order mode of time constant slow_T_s (s); 0 = none."""
     slow_T_s: float = 1.0
+    slow_direction: str = "both"
+    """Where the slow mode acts: both, closing or opening (the other direction follows the fast first lag)."""
     sensors: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     """signal -> Sensor; a signal without an entry is measured as it is."""
     feeds: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
@@ -138,7 +140,8 @@ def nominal_model(plant_params=None) -> Model:
         dyn_T=np.array(values["actuator.dynamics_T_s"], dtype=float),
         dyn_beta=np.array(values["actuator.dynamics_beta"], dtype=float),
         close_ratio=float(values["actuator.dynamics_close_ratio"]), slow_share=float(values["actuator.slow_share"]),
-        slow_T_s=float(values["actuator.slow_T_s"]), sensors=MappingProxyType({"p_ic": p_ic}),
+        slow_T_s=float(values["actuator.slow_T_s"]), slow_direction=str(values["actuator.slow_direction"]),
+        sensors=MappingProxyType({"p_ic": p_ic}),
     )
 
 
@@ -176,6 +179,7 @@ def actuator_overrides(model) -> dict:
         "actuator.dynamics_close_ratio": float(model.close_ratio),
         "actuator.slow_share": float(model.slow_share),
         "actuator.slow_T_s": float(model.slow_T_s),
+        "actuator.slow_direction": model.slow_direction,
     }
     if model.shape == "quadratic_plateau":
         out["actuator.plateau_pct"] = float(model.plateau_pct)

@@ -162,6 +162,24 @@ def held_lag(x, dt_s, tau_s):
 
 
 @array_kernel
+def directional_held_lag(x, dt_s, tau_s, T_s, close_ratio, closing):
+    """held_lag with tau_s (s) only while closing (``closing``, x below the state) or only while opening, the fast
+    first lag's time constant elsewhere (T_s per sample while opening, close_ratio * T_s while closing)."""
+    e_slow = math.exp(-dt_s / tau_s)
+    out = np.empty(x.size)
+    y = x[0]
+    for i in range(x.size):
+        out[i] = y
+        falls = x[i] < y
+        if falls == closing:
+            e = e_slow
+        else:
+            e = math.exp(-dt_s / (T_s[i] * (close_ratio if falls else 1.0)))
+        y = (1.0 - e) * x[i] + e * y
+    return out
+
+
+@array_kernel
 def masked_sse(y, prediction, mask):
     """Sum of (y - prediction)^2 over the samples where mask is true."""
     total = 0.0
@@ -190,11 +208,18 @@ def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
         z = b1 * gain * g[i] + e_lag * q[i]
 
 
+@kernel
+def slow_time_constant(slow_T_s, T_s):
+    """The slow mode's time constant (s) in one direction: slow_T_s, or T_s where it is 0 (no slow mode that way)."""
+    return slow_T_s if slow_T_s > 0.0 else T_s
+
+
 @array_kernel
 def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, window):
     """Per sample: the variance of the measured position (%^2) that unit white noise on each sample of the static
     position adds through the interval means, eq 2.6 (T_s, beta per sample; the mean of opening and closing,
-    close_ratio * T_s) and the sensor (gain, lag_s s), over ``window`` samples of its pulse response."""
+    close_ratio * T_s, with the slow mode's slow_T_s (opening, closing) s, 0: none that way) and the sensor (gain,
+    lag_s s), over ``window`` samples of its pulse response."""
     n = T_s.size
     out = np.empty(n)
     g = np.empty(window + 1)
@@ -204,8 +229,8 @@ def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, 
             out[i] = out[i - 1]
             continue
         total = 0.0
-        for T in (T_s[i], close_ratio * T_s[i]):
-            pulse_response(g, q, window + 1, dt_s, T, beta[i], slow_share, slow_T_s, gain, lag_s)
+        for T, slow_T in ((T_s[i], slow_T_s[0]), (close_ratio * T_s[i], slow_T_s[1])):
+            pulse_response(g, q, window + 1, dt_s, T, beta[i], slow_share, slow_time_constant(slow_T, T), gain, lag_s)
             for k in range(window):
                 c = 0.5 * (q[k] + q[k + 1])
                 total += c * c
@@ -223,7 +248,7 @@ def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, 
     held at its new value for a share f of the interval, that interval's mean moves by (f - 1/2) delta[k], f in 0..1.
     Each share is fitted to the residual r (measured minus predicted, %) on the samples ``fit`` by linear least squares
     over ``window`` samples of the pulse response of eq 2.6 (T_s, beta at the jump, close_ratio * T_s when it closes,
-    the slow mode's share and slow_T_s), zero where the position is not ``free`` (clipped), through the sensor's gain
+    the slow mode's share and slow_T_s (opening, closing) s, 0: none that way), zero where the position is not ``free`` (clipped), through the sensor's gain
     and lag_s (s); two passes, each jump's fit taking the others' off r. A jump whose timing can move the measured
     position by less than ``resolved`` (%) stays halfway. Returns the change of the true position (%).
     """
@@ -237,8 +262,10 @@ def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, 
         for k in range(jumps.size):
             j = jumps[k]
             m = min(window, n - j)
-            pulse_response(g, q, m, dt_s, T_s[j] * (close_ratio if delta[k] < 0.0 else 1.0), beta[j], slow_share,
-                           slow_T_s, gain, lag_s)
+            closes = delta[k] < 0.0
+            T = T_s[j] * (close_ratio if closes else 1.0)
+            pulse_response(g, q, m, dt_s, T, beta[j], slow_share, slow_time_constant(slow_T_s[int(closes)], T), gain,
+                           lag_s)
             num = den = reach = 0.0
             for i in range(m):
                 if not free[j + i]:

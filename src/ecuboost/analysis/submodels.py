@@ -32,6 +32,10 @@ ESTIMATED_FEEDS = (("p_ac", "p_ic", 5.0, "p_ic + 5 kPa (the intercooler's pressu
 """(feeding pressure, the column it is estimated from, offset kPa, how) when the record lacks it."""
 FREE_SUPPLY = ("the plant model's p_ac on the record's inputs, its rise above p_amb times a factor fitted on the "
                "duty -> position path (supply_scale, a free parameter)")
+FREE_SUPPLY_FROM_P_IM = ("the logged p_im, its rise above p_amb times a factor fitted on the duty -> position path "
+                         "(supply_scale, a free parameter)")
+"""How p_ac is estimated on a duty -> position record without p_ac, p_ic and p_wg: from p_im where logged (its
+dynamics are the record's own, whatever the unlogged throttle), else simulated."""
 STANDARD_P_AMB_KPA = 101.3
 """Ambient pressure (kPa) of a duty -> position record that logs none, as the simulated supply assumes."""
 SUPPLY_SCALE_RANGE = (0.2, 5.0)
@@ -100,7 +104,7 @@ def actuator_position(model, cols, p_wg_kPa, fs_hz):
     N = cols["N"]
     return POSITIONS.get(lambda: position_dynamics(model, N, static, fs_hz), (static, N), (
         table_key(model.dyn_N, model.dyn_T, model.dyn_beta), model.close_ratio, model.slow_share, model.slow_T_s,
-        float(fs_hz)))
+        model.slow_direction, float(fs_hz)))
 
 
 def static_position(model, cols, p_wg_kPa):
@@ -144,14 +148,18 @@ def position_dynamics(model, N_rpm, static, fs_hz):
     else:
         fast = series.directional_lead_lag(midpoints, dt, T, model.close_ratio, beta)
     if model.slow_share > 0.0:
-        fast = (1.0 - model.slow_share) * fast + model.slow_share * slow_mode(midpoints, dt, model.slow_T_s)
+        slow = slow_mode(midpoints, dt, model.slow_T_s, model.slow_direction, T, model.close_ratio)
+        fast = (1.0 - model.slow_share) * fast + model.slow_share * slow
     return np.clip(fast, 0.0, 100.0)
 
 
-def slow_mode(x, dt_s, tau_s):
-    """Response of 1/(tau_s s + 1) (s) to the zero-order-held x at step dt_s (s), at rest on x[0] (as lead_lag's
-    output, it sees x up to the previous sample)."""
-    return series.held_lag(x, float(dt_s), float(tau_s))
+def slow_mode(x, dt_s, tau_s, direction="both", T_s=None, close_ratio=1.0):
+    """Response of 1/(tau_s s + 1) (s) to the zero-order-held x at step dt_s (s), at rest on x[0], as lead_lag's output
+    (it sees x up to the previous sample); with ``direction`` closing or opening only in that direction, elsewhere
+    the fast first lag's (T_s s per sample, close_ratio)."""
+    if direction == "both":
+        return series.held_lag(x, float(dt_s), float(tau_s))
+    return series.directional_held_lag(x, float(dt_s), float(tau_s), T_s, float(close_ratio), direction == "closing")
 
 
 JUMP_KPA = 5.0
@@ -197,12 +205,19 @@ def noise_gains(model, N_rpm, dt_s):
         _, first, back = np.unique(key[starts], return_index=True, return_inverse=True)
         T_u = np.exp(level_T[starts[first]] * NOISE_GAIN_STEP)
         gains = series.noise_gain(dt_s, T_u, level_beta[starts[first]] * NOISE_GAIN_STEP, float(model.close_ratio),
-                                  float(model.slow_share), float(model.slow_T_s), float(sensor.gain),
+                                  float(model.slow_share), slow_time_constants(model), float(sensor.gain),
                                   float(sensor.lag_s), response_window(model, T_u, dt_s))
         return np.repeat(gains[back], np.diff(np.r_[starts, key.size]))
 
     return NOISE_GAINS.get(evaluate, (N_rpm,), (table_key(model.dyn_N, model.dyn_T, model.dyn_beta), model.close_ratio,
-                                               model.slow_share, model.slow_T_s, sensor.gain, sensor.lag_s, dt_s))
+                                               model.slow_share, model.slow_T_s, model.slow_direction, sensor.gain,
+                                               sensor.lag_s, dt_s))
+
+
+def slow_time_constants(model):
+    """The slow mode's time constant (s) while opening and while closing, 0 where it does not act."""
+    return np.array([model.slow_T_s if model.slow_direction in (way, "both") else 0.0
+                     for way in ("opening", "closing")])
 
 
 def response_window(model, T_s, dt_s):
@@ -234,7 +249,7 @@ def timed_jumps(sub, model, p_wg_kPa, position):
     residual = cols["wg_pos"] - measured(model, "wg_pos", cols, position)
     free = (position > 0.0) & (position < 100.0)
     change = series.jump_timing(residual, sub.train, jumps, static[jumps + 1] - static[jumps], dt_s, T, beta,
-                                float(model.close_ratio), float(model.slow_share), float(model.slow_T_s), free,
+                                float(model.close_ratio), float(model.slow_share), slow_time_constants(model), free,
                                 float(sensor.gain), float(sensor.lag_s), window,
                                 JUMP_NOISE * series_noise(cols["wg_pos"]))
     return np.clip(position + change, 0.0, 100.0)
@@ -324,7 +339,7 @@ class DutyPositionModel(PositionModel):
         simulated supply pressure's rise where the record logs no p_ac to feed the map."""
         names, x0, lower, upper = (["u_max", "dp0_kPa"], [model.u_max, model.dp0_kPa],
                                    [model.u_min + model.plateau_pct + 5.0, -60.0], [100.0, 60.0])
-        if self.data.estimated.get("p_ac") == FREE_SUPPLY:
+        if self.data.estimated.get("p_ac") in (FREE_SUPPLY, FREE_SUPPLY_FROM_P_IM):
             names.append("supply_scale")
             x0.append(1.0 if model.supply_scale is None else model.supply_scale)
             lower.append(SUPPLY_SCALE_RANGE[0])
@@ -334,8 +349,9 @@ class DutyPositionModel(PositionModel):
 
 def estimate_feeds(data, plant_params=None):
     """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); where p_ac has
-    nothing to be estimated from and the record has duty and position without p_wg, the plant model's p_ac on the
-    record's inputs, scaled by a free factor (FREE_SUPPLY); return {column: how} of every estimated column."""
+    nothing to be estimated from and the record has duty and position without p_wg, p_im or the plant model's p_ac
+    on the record's inputs, scaled by a free factor (FREE_SUPPLY_FROM_P_IM, FREE_SUPPLY); return {column: how} of
+    every estimated column."""
     free_supply = "p_ac" not in data and "p_ic" not in data and "p_wg" not in data and all(
         c in data for c in ("wg_dc", "wg_pos", "N"))
     if free_supply and "p_amb" not in data:
@@ -347,11 +363,15 @@ def estimate_feeds(data, plant_params=None):
             data.columns[name] = data[source] + offset_kPa
             data.estimated[name] = how
             data.warnings.append(f"{data.source}: no column {name!r}: estimated as {how}")
-    if free_supply:
+    if free_supply and "p_im" in data:
+        data.columns["p_ac"] = np.array(data["p_im"], dtype=float)
+        data.estimated["p_ac"] = FREE_SUPPLY_FROM_P_IM
+    elif free_supply:
         plant = plant_params or load_plant_parameters()
         data.columns["p_ac"] = plant_on_record(plant, data, ("p_ac",))["p_ac"]
         data.estimated["p_ac"] = FREE_SUPPLY
-        data.warnings.append(f"{data.source}: no column 'p_ac' nor 'p_ic': p_ac is {FREE_SUPPLY}")
+    if free_supply:
+        data.warnings.append(f"{data.source}: no column 'p_ac' nor 'p_ic': p_ac is {data.estimated['p_ac']}")
     return dict(data.estimated)
 
 

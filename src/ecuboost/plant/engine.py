@@ -34,7 +34,7 @@ from ecuboost.plant.parameters import (
     P_ETA_VOL, P_EXH_DROP, P_FRIC, P_GAIN_RATIO, P_GAMMA_AIR, P_GAMMA_EXH, P_HYST, P_IC_EFF, P_J, P_LAG, P_LAMBDA,
     P_LIN_UMAX, P_LIN_UMIN, P_PHI_MAX, P_PI_LIN, P_PLATEAU, P_POS_LEN, P_POS_OFF, P_PSI_CRIT_AIR, P_PSI_CRIT_EXH,
     P_PSI_LIN_AIR, P_PSI_LIN_EXH, P_PSI_MAX, P_PULSE, P_QUAD_UMAX, P_QUAD_UMIN, P_RC, P_RT, P_R_AIR, P_R_EXH,
-    P_SHAPE, P_SLOW_SHARE, P_SLOW_T, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC,
+    P_SHAPE, P_SLOW_DIR, P_SLOW_SHARE, P_SLOW_T, P_TEM0, P_TEM_K, P_TEM_MAX, P_TOL, P_T_SCALE, P_U_REF, P_VD, P_V_EM, P_V_IC,
     P_V_IM, P_W_MIN,
 )
 from ecuboost.numeric.restriction import downstream_pressure, outlet_temperature_from_head, psi_squared, upstream_for_psi
@@ -119,6 +119,15 @@ def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
 
 
 @kernel
+def slow_factor(state, direction, opening):
+    """exp(-dt/T) of the slow mode's step: its own where it acts (direction code 0 both, 1 closing, 2 opening), the
+    fast first lag's elsewhere."""
+    if direction == 0 or (direction == 1) != opening:
+        return state[S_SLOW_E]
+    return state[S_E] if opening else state[S_E_CLOSE]
+
+
+@kernel
 def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
     """Advance the actuator one step: return (delayed p_wg kPa, wg_pos %) from duty (%) and feeding pressures."""
     u = hysteresis(wg_dc_pct, state[S_U_HELD], params[P_HYST])
@@ -150,7 +159,8 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
         pos = position_step_at(state, S_X1, state[S_E_CLOSE], state[S_H_CLOSE], state[S_BETA], x_static)
     share = params[P_SLOW_SHARE]
     if share > 0.0:  # a second, slow first-order mode carries that share of the position
-        state[S_SLOW] = state[S_SLOW_E] * state[S_SLOW] + (1.0 - state[S_SLOW_E]) * x_static
+        e = slow_factor(state, int(params[P_SLOW_DIR]), x_static >= state[S_SLOW])
+        state[S_SLOW] = e * state[S_SLOW] + (1.0 - e) * x_static
         pos = (1.0 - share) * pos + share * state[S_SLOW]
     return p_wg, min(max(pos, 0.0), 100.0)
 

@@ -46,7 +46,9 @@ TABLES = {
 }
 """The engine-speed tables: name -> (speed axis key, first value key, second value key) in [actuator]."""
 
-CHOICES = {"actuator.pressure_shape": SHAPES}
+SLOW_DIRECTIONS = {"both": 0, "closing": 1, "opening": 2}
+"""Directions the slow position mode acts in (the other direction follows the fast first lag): name -> code."""
+CHOICES = {"actuator.pressure_shape": SHAPES, "actuator.slow_direction": SLOW_DIRECTIONS}
 """Parameters given by name, packed as their code."""
 
 NONNEGATIVE = {"actuator.plateau_pct", "actuator.delay_s", "actuator.hysteresis_pct", "engine.throttle_area_leak_m2",
@@ -123,7 +125,9 @@ P_PSI_LIN_AIR = P_SHAPE + 5    # derived: Psi at engine.psi_linear_ratio, air an
 P_PSI_LIN_EXH = P_SHAPE + 6
 P_PSI_CRIT_AIR = P_SHAPE + 7   # derived: Psi at the critical pressure ratio, air and exhaust gas
 P_PSI_CRIT_EXH = P_SHAPE + 8
-P_HEADER_LEN = P_SHAPE + 9
+P_SLOW_DIR = P_SHAPE + 9       # code of actuator.slow_direction (SLOW_DIRECTIONS)
+P_HEADER_LEN = P_SHAPE + 10
+CHOICE_INDEX = {"actuator.pressure_shape": P_SHAPE, "actuator.slow_direction": P_SLOW_DIR}
 
 
 @dataclass(frozen=True)
@@ -221,7 +225,7 @@ def _build(values, sources) -> PlantParameters:
     for name, codes in CHOICES.items():
         if values[name] not in codes:
             raise ModelParameterError(f"{source}: {name} = {shown(values[name])} must be one of {sorted(codes)}")
-        header[P_SHAPE] = codes[values[name]]
+        header[CHOICE_INDEX[name]] = codes[values[name]]
     checks = (
         (P_LIN_UMIN, P_LIN_UMAX, "actuator.linear_u_min_pct < actuator.linear_u_max_pct"),
         (P_QUAD_UMIN, P_QUAD_UMAX, "actuator.quadratic_u_min_pct < actuator.quadratic_u_max_pct"),

@@ -8,6 +8,7 @@ from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding
 from ecuboost.analysis.model import Drift
 from ecuboost.analysis.sensing import gain_reference, pulsation_term, sensor_lag
 from ecuboost.plant import load_plant_parameters
+from ecuboost.plant.parameters import SLOW_DIRECTIONS
 
 ALTERNATIONS = 3
 """Rounds of gain and free-parameter fits of gain_error."""
@@ -37,23 +38,31 @@ def step_response(t_s, T_s, beta, slow_share, slow_T_s):
     return step((num, np.polymul(fast_den, [slow_T_s, 1.0])), T=t_s)[1]
 
 
+def directed_slow_T(dynamics, key):
+    """The slow mode's time constant (s) of {T_open_s, T_close_s, slow_T_s, slow_direction} on a step of ``key``
+    (T_open_s or T_close_s): its own where it acts, the fast time constant elsewhere."""
+    way = "opening" if key == "T_open_s" else "closing"
+    return dynamics["slow_T_s"] if dynamics.get("slow_direction", "both") in (way, "both") else dynamics[key]
+
+
 def step_gap(estimate, truth):
     """Largest difference of the opening and of the closing unit-step responses of two position dynamics
-    {T_open_s, T_close_s, beta, slow_share, slow_T_s}, over 10 of the truth's slowest time constants."""
+    {T_open_s, T_close_s, beta, slow_share, slow_T_s, slow_direction}, over 10 of the truth's slowest time constants."""
     gaps = []
     for key in ("T_open_s", "T_close_s"):
-        horizon = 10.0 * max(truth[key], truth["slow_T_s"] if truth["slow_share"] > 0 else 0.0)
+        horizon = 10.0 * max(truth[key], directed_slow_T(truth, key) if truth["slow_share"] > 0 else 0.0)
         t = np.linspace(0.0, horizon, 4000)
-        y = step_response(t, estimate[key], estimate["beta"], estimate["slow_share"], estimate["slow_T_s"])
-        y_true = step_response(t, truth[key], truth["beta"], truth["slow_share"], truth["slow_T_s"])
+        y = step_response(t, estimate[key], estimate["beta"], estimate["slow_share"], directed_slow_T(estimate, key))
+        y_true = step_response(t, truth[key], truth["beta"], truth["slow_share"], directed_slow_T(truth, key))
         gaps.append(float(np.max(np.abs(y - y_true))))
     return max(gaps)
 
 
-def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slow_T_s=1.0):
-    """``model`` with speed-independent opening/closing time constants (s), lead beta and slow mode (share, s)."""
+def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slow_T_s=1.0, slow_direction="both"):
+    """``model`` with speed-independent opening/closing time constants (s), lead beta and slow mode (share, s, where)."""
     return model.with_dynamics(T_open_s, beta).replace(close_ratio=float(T_close_s / T_open_s),
-                                                       slow_share=float(slow_share), slow_T_s=float(slow_T_s))
+                                                       slow_share=float(slow_share), slow_T_s=float(slow_T_s),
+                                                       slow_direction=slow_direction)
 
 
 FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
@@ -79,10 +88,11 @@ ORDER_BLOCK_S = 1.0
 
 def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
     """Least squares of the position dynamics (x = T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask`` from
-    ``start``; with ``symmetric`` T_close is tied to T_open, with ``hold_dp0`` dp0 keeps its start. Returns (x, model)."""
+    ``start``; ``slow`` False or the slow mode's direction; with ``symmetric`` T_close is tied to T_open, with
+    ``hold_dp0`` dp0 keeps its start. Returns (x, model)."""
     def trial(x):
         """The model for parameters x."""
-        return with_position_dynamics(model, *x[:3], *(x[4:] if slow else ())).replace(dp0_kPa=float(x[3]))
+        return with_position_dynamics(model, *x[:3], *((*x[4:], slow) if slow else ())).replace(dp0_kPa=float(x[3]))
 
     lower, upper = FAST_BOUNDS
     if slow:
@@ -161,7 +171,8 @@ class PositionDynamics(Effect):
         if whole is not None:
             found = self.estimate(whole, model)
             p = found.parameters
-            slow, symmetric = found.evidence["modes"] == 2, not found.evidence["opening_closing"]
+            slow = found.evidence["modes"] == 2 and found.evidence["slow_direction"]
+            symmetric = not found.evidence["opening_closing"]
             x, after = dynamics_fit(sub, model, sub.train, [p["T_open_s"], p["T_close_s"], p["beta"],
                                                             found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]][
                                         :6 if slow else 4], slow, symmetric)
@@ -184,34 +195,45 @@ class PositionDynamics(Effect):
             order["opening_closing"] = selection
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
-        # the one-mode fit bends its fast part to stand in for a slow mode: the slow starts also take grid fast parts
-        fast_starts = [tuple(x_fast[:3])] + [(T_start * f, T_start * f * x_fast[1] / x_fast[0], b)
-                                             for f in (0.7, 1.0, 1.4) for b in (1.3, 1.8, 2.5)]
-        slow_starts = [(*fast, w, min(tau, slow_bounds(sub)[1][1])) for fast in fast_starts for w in (0.15, 0.3)
-                       for tau in (0.6, 1.5, 4.0)]
-        sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in slow_starts]
-        order["training_sse_best_slow_start"] = min(sse)
-        slow, x_slow, two = False, None, None
-        if better_by_min_gain(min(sse), sse_fast):  # a slow mode must help from one of its starts already
-            best = slow_starts[int(np.argmin(sse))]
-            start = list(best[:3]) + [x_fast[3]] + list(best[3:])
-            x_slow, two = dynamics_fit(sub, model, sub.train, start, True, symmetric)
-            order["training_sse_two_modes"] = sub.fit_error(two)
-            if better_by_min_gain(order["training_sse_two_modes"], sse_fast):
-                if r_fast is None:
-                    r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
-                slow, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_slow, True,
-                                                                                       symmetric))
-                order["slow_mode"] = selection
+        slow, x_slow, two = self.slow_mode(sub, model, after, x_fast, T_start, symmetric, r_fast, order)
         evidence = {"nominal_T_s": T0, "nominal_beta": beta0, "modes": 2 if slow else 1,
-                    "opening_closing": not symmetric, "order_selection": order}
+                    "opening_closing": not symmetric, "slow_direction": slow or "both", "order_selection": order}
         return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
+
+    def slow_mode(self, sub, model, after, x_fast, T_start, symmetric, r_fast, order):
+        """(direction or False, x, model) of a slow mode on top of the fast dynamics x_fast (``after``): the best start
+        of a grid of shares, time constants and directions on x_fast's fast part, then of that mode on a grid of fast
+        parts around T_start s (the one-mode fit bends its fast part to stand in for a small slow mode), fitted and
+        kept as in estimate; ``order`` takes the evidence."""
+        tau_max = slow_bounds(sub)[1][1]
+        starts = [(*x_fast[:3], w, min(tau, tau_max), way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3)
+                  for tau in (0.6, 1.5, 4.0)]
+        sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in starts]
+        mode = starts[int(np.argmin(sse))][3:]
+        grid = [(T_start * f, T_start * f * ratio, b, *mode) for f in (0.7, 1.0, 1.4, 2.0) for b in (1.3, 1.8, 2.5)
+                for ratio in {1.0, x_fast[1] / x_fast[0]}]
+        starts += grid
+        sse += [sub.fit_error(with_position_dynamics(after, *start)) for start in grid]
+        order["training_sse_best_slow_start"] = min(sse)
+        if not better_by_min_gain(min(sse), sub.fit_error(after)):  # a slow mode must help from one start already
+            return False, None, None
+        *best, way = starts[int(np.argmin(sse))]
+        x_slow, two = dynamics_fit(sub, model, sub.train, best[:3] + [x_fast[3]] + best[3:], way, symmetric)
+        order["training_sse_two_modes"] = sub.fit_error(two)
+        if not better_by_min_gain(order["training_sse_two_modes"], sub.fit_error(after)):
+            return False, None, None
+        if r_fast is None:
+            r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
+        slow, order["slow_mode"] = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_slow, way,
+                                                                                       symmetric))
+        return (way if slow else False), x_slow, two
 
     def found(self, sub, x, after, evidence):
         """Finding of the dynamics x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
         T0, beta0 = evidence["nominal_T_s"], evidence["nominal_beta"]
         parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
-                      "slow_share": float(x[4]), "slow_T_s": float(x[5])}
+                      "slow_share": float(x[4]), "slow_T_s": float(x[5]),
+                      "slow_direction": evidence["slow_direction"] if x[4] > 0 else "both"}
         large = (parameters["slow_share"] > 0 or abs(x[0] - T0) >= 0.2 * T0 or abs(x[1] - T0) >= 0.2 * T0
                  or abs(x[2] - beta0) >= 0.3)
         return Finding(self.name, sub.signal, parameters, after, evidence, bool(large))
@@ -219,7 +241,16 @@ class PositionDynamics(Effect):
     def change(self, model, parameters, cols):
         """Model with the speed-independent dynamics of ``parameters``."""
         return with_position_dynamics(model, parameters["T_open_s"], parameters["T_close_s"], parameters["beta"],
-                                      parameters["slow_share"], parameters["slow_T_s"])
+                                      parameters["slow_share"], parameters["slow_T_s"],
+                                      parameters.get("slow_direction", "both"))
+
+    def reported(self, finding):
+        """The parameters, with the slow mode in words ("slow closing mode, share 0.22, tau 1.0 s") where found."""
+        p = finding.parameters
+        if p["slow_share"] <= 0:
+            return p
+        way = "" if p["slow_direction"] == "both" else f" {p['slow_direction']}"
+        return dict(p, slow_mode=f"slow{way} mode, share {p['slow_share']:.2f}, tau {p['slow_T_s']:.2g} s")
 
     def draw(self, rng, nominal, kind="symmetric"):
         """Hidden dynamics of ``kind``: symmetric (draw_signed), asymmetric (closing 2-3.5 times slower or faster
