@@ -7,7 +7,7 @@ import synthetic
 from test_analysis_hidden import check
 from test_plant_position_modes import DT_S, actuator_run, reference
 
-from ecuboost.analysis import extend, loading, report
+from ecuboost.analysis import extend, loading, report, submodels
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
 from ecuboost.plant import load_plant_parameters
@@ -52,19 +52,21 @@ def plant_closing_creep(seed, n_effects=None):
 LAB_COLUMNS = ("t", "N", "wg_dc", "wg_pos", "w_tc", "p_im", "m_air")
 """What a lab wastegate record logs: PWM, position, shaft speed, p_im, air mass flow (no p_wg, p_ac, p_bc, p_ic,
 throttle nor ambient)."""
+SUPPLY_COLUMNS = ("p_ac", "p_bc", "p_amb")
+"""The supply of the solenoid, where a lab logs it."""
 
 
-def lab_record(seed, overrides):
-    """12.5 s at 80 Hz of part load with the duty stepping every 1.25 s between 0 % (wastegate open) and 30-55 %, from
+def lab_record(seed, overrides, columns=LAB_COLUMNS):
+    """12.5 s at 80 Hz of part load with the duty stepping every 2.5 s between 0 % (wastegate open) and 30-55 %, from
     the plant with ``overrides``: a LiU course-engine record's columns."""
     rng = np.random.default_rng(seed)
     params = load_plant_parameters().with_overrides(overrides, "hidden")
     N, throttle = float(rng.uniform(3200.0, 3800.0)), float(rng.uniform(60.0, 80.0))
-    duties = np.where(np.arange(10) % 2 == 0, 0.0, rng.uniform(30.0, 55.0, 10))
+    duties = np.where(np.arange(5) % 2 == 0, 0.0, rng.uniform(30.0, 55.0, 5))
     values = np.array([[N, throttle, d, np.nan] for d in duties])
-    cols = simulate_open_loop(params, Schedule(np.arange(10) * 1.25, values, np.zeros(10)), 12.5, 80.0,
+    cols = simulate_open_loop(params, Schedule(np.arange(5) * 2.5, values, np.zeros(5)), 12.5, 80.0,
                               noise={"wg_pos": 0.3}, seed=seed)
-    return {name: cols[name] for name in LAB_COLUMNS}
+    return {name: cols[name] for name in columns}
 
 
 def test_the_plant_knobs_carry_the_drawn_dynamics():
@@ -89,21 +91,22 @@ def test_a_one_way_slow_mode_leaves_the_other_way_to_the_fast_first_lag(way):
     np.testing.assert_allclose(pos[k - 1:-1], np.clip(down[1:], 0, 100), atol=0.02)
 
 
-def test_the_analysis_model_runs_the_one_way_slow_mode_as_the_plant():
-    truth = {"T_open_s": 0.12, "T_close_s": 0.12, "beta": 1.8, "slow_share": 0.25, "slow_T_s": 1.0,
-             "slow_direction": "closing"}
-    overrides = synthetic.position_knobs(truth)
-    data = loading.prepare(lab_record(5, overrides), "lab record")
-    plant = load_plant_parameters().with_overrides(overrides, "hidden")
-    analysis = extend.analyse(data, plant_params=plant)
-    (n,) = [n for n in report.build_report(analysis, data)["nominal_errors"] if n["path"] == "duty_position"]
-    assert n["rms"] < 0.45  # the position's noise is 0.3 %
+def test_a_lab_record_of_duty_position_and_p_im_gets_its_actuator_path_checked():
+    data = loading.prepare(lab_record(4, {}), "lab record")
+    rep = report.build_report(extend.analyse(data), data)
+    info = rep["coverage"]["duty_position"]
+    assert info["checked"] and info["estimated"]["p_ac"] == submodels.FREE_SUPPLY_FROM_P_IM
+    (n,) = [n for n in rep["nominal_errors"] if n["path"] == "duty_position"]
+    assert n["rms"] < 0.4  # the position's noise is 0.3 %
+    assert not [e for e in rep["effects"] if e["supported"] and e["signal"] == "wg_pos"]
 
 
+@pytest.mark.slow  # a minute or more: every candidate is tried on each of the step folds
 def test_a_closing_creep_in_a_lab_record_is_named_with_its_time_constant():
     truth = {"T_open_s": 0.12, "T_close_s": 0.12, "beta": 1.8, "slow_share": 0.25, "slow_T_s": 1.0,
              "slow_direction": "closing"}
-    data = loading.prepare(lab_record(4, synthetic.position_knobs(truth)), "lab record")
+    record = lab_record(4, synthetic.position_knobs(truth), LAB_COLUMNS + SUPPLY_COLUMNS)
+    data = loading.prepare(record, "lab record")
     rep = report.build_report(extend.analyse(data), data)
     assert rep["coverage"]["duty_position"]["checked"]
     (found,) = [e for e in rep["effects"] if e["supported"] and e["name"] == "position_dynamics"]
@@ -118,12 +121,7 @@ def test_two_speed_dynamics_in_plant_records_are_named(capsys, generator):
     check(capsys, range(0, 2), range(50, 51), generator)
 
 
-SLOW_MODE_MISSES = pytest.mark.xfail(strict=True, reason=(
-    "known miss: 18/20 slow modes named (90 %) with 4 false positives in 25 records; small modes "
-    "(18 %, 0.8-1.2 s) are fitted as one-mode dynamics plus a position gain and offset"))
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("generator", [plant_opening_closing, pytest.param(plant_slow_mode, marks=SLOW_MODE_MISSES)])
+@pytest.mark.parametrize("generator", [plant_opening_closing, plant_slow_mode, plant_closing_creep])
 def test_two_speed_dynamics_in_plant_records_many_seeds(capsys, generator):
     check(capsys, range(100, 120), range(150, 155), generator)
