@@ -1,7 +1,6 @@
-"""Actuator submodels of :mod:`ecuboost.plant` evaluated over whole records (thesis chapter 2), and the sums over them.
+"""Actuator submodels of ecuboost.plant over whole records (thesis chapter 2), compiled.
 
-Pressure: duty (%) -> hysteresis (play) -> map eq 2.4 / 2.5 / plateau -> transport delay (s).
-Position: actuator pressure (kPa) -> eq 2.1 (gain ratio, p0 offset per sample) -> dynamics eq 2.6.
+Pressure: duty (%) -> play -> map eq 2.4 / 2.5 / plateau -> delay. Position: p_wg (kPa) -> eq 2.1 -> eq 2.6.
 """
 
 import math
@@ -30,8 +29,8 @@ def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plate
 
 @array_kernel
 def play(u_pct, width_pct, start=0.0):
-    """Duty (%) seen through the actuator hysteresis of total width width_pct (%) over the series u_pct, held at first
-    at u_pct[0] - start * width_pct / 2 (start +1: the duty had risen to its first value, -1: it had fallen)."""
+    """Duty (%) through a play of width width_pct (%), held at first at u_pct[0] - start * width_pct / 2 (start +1:
+    the duty had risen to its first value)."""
     out = np.empty(u_pct.size)
     held = u_pct[0] - start * 0.5 * width_pct
     for i in range(u_pct.size):
@@ -107,8 +106,7 @@ def lead_lag(x, dt_s, T_s, beta):
 
 @array_kernel
 def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
-    """eq 2.6 as lead_lag, with the time constant T_s while the first lag rises towards x (opening) and
-    close_ratio * T_s while it falls (closing); T_s (s), beta per sample."""
+    """lead_lag with T_s (s) while the first lag rises towards x (opening), close_ratio * T_s while it falls."""
     out = np.empty(x.size)
     state = np.full(2, x[0])
     e_open = h_open = e_close = h_close = 0.0
@@ -126,8 +124,8 @@ def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
 
 @kernel
 def lag_coefficients(dt_s, tau_s):
-    """(e, b0, b1) of 1/(tau_s s + 1) first-order-hold exact at step dt_s (s): (b0 z + b1)/(z - e) with e = exp(-dt/tau),
-    r = tau/dt, b0 = 1 - r(1 - e), b1 = r(1 - e) - e (unit gain at z = 1); (0, 1, 0), no lag, when tau_s <= 0."""
+    """(e, b0, b1) of 1/(tau_s s + 1), first-order-hold exact at dt_s (s): (b0 z + b1)/(z - e), e = exp(-dt/tau);
+    (0, 1, 0) when tau_s <= 0."""
     if tau_s <= 0.0:
         return 0.0, 1.0, 0.0
     e = math.exp(-dt_s / tau_s)
@@ -137,8 +135,7 @@ def lag_coefficients(dt_s, tau_s):
 
 @array_kernel
 def first_order_lag(x, dt_s, tau_s):
-    """Response of 1/(tau_s s + 1) (tau_s > 0 s), first-order-hold exact at step dt_s (s), to x, at rest on x[0]
-    (lag_coefficients, run in direct form II transposed)."""
+    """Response of 1/(tau_s s + 1) (s), first-order-hold exact at dt_s (s), to x at rest on x[0]."""
     e, b0, b1 = lag_coefficients(dt_s, tau_s)
     out = np.empty(x.size)
     z = (1.0 - b0) * x[0]
@@ -150,8 +147,8 @@ def first_order_lag(x, dt_s, tau_s):
 
 @array_kernel
 def held_lag(x, dt_s, tau_s):
-    """Response of 1/(tau_s s + 1) (tau_s > 0 s) to x zero-order held at step dt_s (s), exact at the samples, at rest
-    on x[0]: y[k+1] = e y[k] + (1 - e) x[k] with e = exp(-dt/tau) (it sees x up to the previous sample)."""
+    """Response of 1/(tau_s s + 1) (s) to x zero-order held at dt_s (s), at rest on x[0], seeing x to the previous
+    sample: y[k+1] = e y[k] + (1 - e) x[k], e = exp(-dt/tau)."""
     e = math.exp(-dt_s / tau_s)
     out = np.empty(x.size)
     y = x[0]
@@ -164,7 +161,7 @@ def held_lag(x, dt_s, tau_s):
 @array_kernel
 def directional_held_lag(x, dt_s, tau_s, T_s, close_ratio, closing):
     """held_lag with tau_s (s) only while closing (``closing``, x below the state) or only while opening, the fast
-    first lag's time constant elsewhere (T_s per sample while opening, close_ratio * T_s while closing)."""
+    first lag's time constant (T_s s, close_ratio * T_s closing) the other way."""
     e_slow = math.exp(-dt_s / tau_s)
     out = np.empty(x.size)
     y = x[0]
@@ -192,9 +189,8 @@ def masked_sse(y, prediction, mask):
 
 @kernel
 def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
-    """Fill g[:m] with the response (%) of the position (eq 2.6, T_s, beta, the slow mode's share and slow_T_s) to a
-    unit mean static position over the first sample interval, and q[:m] with it as its sensor reads it (gain, first-order
-    lag lag_s s, as first_order_lag)."""
+    """Fill g[:m] with the position's response (%) to a unit static position over the first interval (eq 2.6 and the
+    slow mode) and q[:m] with it as its sensor reads it (gain, lag lag_s s)."""
     e, h = dynamics.position_coefficients(T_s, dt_s)
     e_slow = math.exp(-dt_s / slow_T_s)
     e_lag, b0, b1 = lag_coefficients(dt_s, lag_s)
@@ -216,10 +212,9 @@ def slow_time_constant(slow_T_s, T_s):
 
 @array_kernel
 def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, window):
-    """Per sample: the variance of the measured position (%^2) that unit white noise on each sample of the static
-    position adds through the interval means, eq 2.6 (T_s, beta per sample; the mean of opening and closing,
-    close_ratio * T_s, with the slow mode's slow_T_s (opening, closing) s, 0: none that way) and the sensor (gain,
-    lag_s s), over ``window`` samples of its pulse response."""
+    """Per sample: the measured position's variance (%^2) from unit white noise on the static position, through the
+    interval means, eq 2.6 (the mean of opening and closing; slow_T_s (opening, closing) s, 0: none that way) and the
+    sensor, over ``window`` samples."""
     n = T_s.size
     out = np.empty(n)
     g = np.empty(window + 1)
@@ -243,15 +238,11 @@ def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, 
                 resolved):
     """Position change (%) per sample that places each input jump at its least-squares time within its interval.
 
-    The dynamics see each sample interval's mean static position (position_dynamics): the mean of the two samples
-    around a jump assumes it halfway. Jump k lies in the interval after sample jumps[k], its static step delta[k] (%);
-    held at its new value for a share f of the interval, that interval's mean moves by (f - 1/2) delta[k], f in 0..1.
-    Each share is fitted to the residual r (measured minus predicted, %) on the samples ``fit`` by linear least squares
-    over ``window`` samples of the pulse response of eq 2.6 (T_s, beta at the jump, close_ratio * T_s when it closes,
-    the slow mode's share and slow_T_s (opening, closing) s, 0: none that way), zero where the position is not ``free`` (clipped), through the sensor's gain
-    and lag_s (s); two passes, each jump's fit taking the others' off r. A jump whose timing can move the measured
-    position by less than ``resolved`` (%) stays halfway. Returns the change of the true position (%).
-    """
+    Jump k follows sample jumps[k], static step delta[k] (%); held at its new value for a share f of the interval, that
+    interval's mean moves by (f - 1/2) delta[k]. Each f is fitted to the residual r (%) on ``fit`` by linear least
+    squares over ``window`` samples of the pulse response (closing: close_ratio * T_s; slow_T_s (opening, closing) s, 0:
+    none that way), zero where not ``free``; two passes. A jump whose timing moves the position by less than
+    ``resolved`` (%) stays halfway."""
     n = r.size
     r = r.copy()
     out = np.zeros(n)

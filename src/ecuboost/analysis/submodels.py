@@ -1,12 +1,8 @@
-"""Run each actuator submodel on the data's own inputs and fit its free parameters on the training samples; build
-every submodel a record allows (the plant outputs: analysis.boost; the feedforward check: analysis.feedforward).
+"""Actuator submodels over whole records, their free parameters fitted on the training samples, and build().
 
-Pressure submodel: inputs wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa); free parameter u_max (%).
-Position submodel: inputs p_wg (kPa), N (rpm) -> wg_pos (%); free parameter dp0_kPa (opening-pressure
-offset). Boost submodel: inputs wg_dc (%), N (rpm), throttle (%), p_amb (kPa), T_amb (K) -> p_ic (kPa),
-the plant simulated open loop with the (extended) actuator model, then the p_ic sensor terms.
-Feedforward check (closed-loop data): the feedback share wg_dc - u_ff (% duty) at steady state.
-Every other parameter keeps its nominal value unless a supported effect changes it.
+Pressure: wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa), free u_max. Position: p_wg (kPa), N (rpm) -> wg_pos (%), free
+dp0_kPa. Duty -> position: both in one path where p_wg is not logged. Boost and feedforward: analysis.boost,
+analysis.feedforward.
 """
 
 
@@ -80,9 +76,8 @@ def predict_pressure(model, cols):
 
 
 def true_actuator_pressure(model, cols):
-    """The actuator pressure (kPa) the position sees: the measured p_wg less its sensor's pulsation, bias and gain,
-    and, when that sensor lags and the duty and feeding pressures are logged, plus what the lag takes off the
-    modelled pressure (the lag is not inverted on the noisy samples)."""
+    """The actuator pressure (kPa) the position sees: the measured p_wg less its sensor's terms, a lag added back
+    from the modelled pressure (not inverted on the noisy samples)."""
     p = unmeasured(model, "p_wg", cols)
     lag_s = model.sensor("p_wg").lag_s
     if lag_s > 0.0 and all(name in cols for name in ("wg_dc", "p_ac", "p_bc")):
@@ -135,8 +130,7 @@ def scheduled(N_rpm, axis, values):
 
 
 def position_dynamics(model, N_rpm, static, fs_hz):
-    """Wastegate position (%): the static position through the dynamics eq 2.6 of ``model`` (and its slow mode) at
-    the sample rate fs_hz (Hz), clipped to 0..100."""
+    """Wastegate position (%, clipped 0..100): the static position through eq 2.6 and the slow mode at fs_hz (Hz)."""
     T = scheduled(N_rpm, model.dyn_N, model.dyn_T)
     beta = scheduled(N_rpm, model.dyn_N, model.dyn_beta)
     # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
@@ -154,9 +148,9 @@ def position_dynamics(model, N_rpm, static, fs_hz):
 
 
 def slow_mode(x, dt_s, tau_s, direction="both", T_s=None, close_ratio=1.0):
-    """Response of 1/(tau_s s + 1) (s) to the zero-order-held x at step dt_s (s), at rest on x[0], as lead_lag's output
-    (it sees x up to the previous sample); with ``direction`` closing or opening only in that direction, elsewhere
-    the fast first lag's (T_s s per sample, close_ratio)."""
+    """Response of 1/(tau_s s + 1) to the zero-order-held x at step dt_s (s), seen to the previous sample as
+    lead_lag's; one-way (``direction`` closing or opening) with the fast first lag (T_s s, close_ratio) the other way.
+    """
     if direction == "both":
         return series.held_lag(x, float(dt_s), float(tau_s))
     return series.directional_held_lag(x, float(dt_s), float(tau_s), T_s, float(close_ratio), direction == "closing")
@@ -190,8 +184,8 @@ NOISE_GAIN_STEP = 0.01
 
 
 def noise_gains(model, N_rpm, dt_s):
-    """series.noise_gain of ``model``'s position dynamics and wg_pos sensor at every sample of N_rpm (rpm), step dt_s
-    (s): computed once per distinct (T, beta) at NOISE_GAIN_STEP."""
+    """series.noise_gain of ``model``'s position dynamics and wg_pos sensor per sample of N_rpm (rpm), step dt_s (s),
+    once per distinct (T, beta) at NOISE_GAIN_STEP."""
     sensor = model.sensor("wg_pos")
 
     def evaluate():
@@ -221,20 +215,16 @@ def slow_time_constants(model):
 
 
 def response_window(model, T_s, dt_s):
-    """Samples (>= 2) over which the position's pulse response is followed: RESPONSE_WINDOW_T of its slowest time
-    constant (dynamics T_s, the slow mode, the sensor's lag) at step dt_s (s)."""
+    """Samples (>= 2) of RESPONSE_WINDOW_T of the position's slowest time constant at step dt_s (s)."""
     slowest = max(float(T_s.max()) * max(model.close_ratio, 1.0), model.slow_T_s if model.slow_share > 0 else 0.0,
                   model.sensor("wg_pos").lag_s)
     return int(np.ceil(RESPONSE_WINDOW_T * slowest / dt_s)) + 2
 
 
 def timed_jumps(sub, model, p_wg_kPa, position):
-    """``position`` (%, clipped to 0..100) of ``model`` with each jump of p_wg_kPa (kPa) placed at the time within its
-    sample interval that fits the measured wg_pos on the submodel's training samples best (series.jump_timing),
-    where that timing can move the position by JUMP_NOISE times its noise: a logged step does not say where between
-    two samples it came, and eq 2.6 moves fast enough to show it. Only on a cross-validated (short) record, whose
-    estimate rests on a few steps: on a time-split record the timings average out over its many steps, and its
-    whole-record fits stay within the time budget."""
+    """``position`` (%) with each jump of p_wg_kPa placed at its least-squares time within its sample interval
+    (series.jump_timing) on the training samples. Only on cross-validated (short) records: on a time split the timings
+    average out over many steps."""
     if not sub.scheme.refit:
         return position
     jumps = pressure_jumps(p_wg_kPa)
@@ -278,8 +268,7 @@ class PressureModel(Submodel):
 
 
 class PositionModel(Submodel):
-    """Wastegate position wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, dynamics eq 2.6; each jump of
-    p_wg placed at its least-squares time within its sample interval (fitted on the training samples)."""
+    """wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, eq 2.6, each p_wg jump timed within its sample."""
 
     def position_input(self, model):
         """The actuator pressure (kPa) the position follows: the measured p_wg less its sensor terms."""
@@ -296,10 +285,8 @@ class PositionModel(Submodel):
                                       np.array([model.gain_ratio]), np.array([model.dp0_kPa]))
 
     def input_noise(self, model):
-        """Expected share (%^2) of every sample's squared error that the white noise of the measured p_wg
-        (series_noise) adds: its variance through the slope of eq 2.1 over the noise's range (the secant over one
-        standard deviation each way: none where the position is saturated, less at the edge), the interval means,
-        eq 2.6 and the sensor (series.noise_gain). Only on a cross-validated record, as timed_jumps."""
+        """Expected share (%^2) of each sample's squared error that the measured p_wg's white noise adds through
+        eq 2.1's secant slope, eq 2.6 and the sensor (series.noise_gain); only on cross-validated records."""
         if not self.scheme.refit:
             return None
         p_wg = self.position_input(model)
@@ -335,8 +322,7 @@ class DutyPositionModel(PositionModel):
         return None
 
     def free_parameters(self, model):
-        """(names, start, lower, upper) of the free parameters: u_max (%) and dp0_kPa, and the factor supply_scale on the
-        simulated supply pressure's rise where the record logs no p_ac to feed the map."""
+        """(names, start, lower, upper): u_max (%), dp0_kPa, and supply_scale where p_ac has a free scale."""
         names, x0, lower, upper = (["u_max", "dp0_kPa"], [model.u_max, model.dp0_kPa],
                                    [model.u_min + model.plateau_pct + 5.0, -60.0], [100.0, 60.0])
         if self.data.estimated.get("p_ac") in (FREE_SUPPLY, FREE_SUPPLY_FROM_P_IM):
@@ -348,10 +334,8 @@ class DutyPositionModel(PositionModel):
 
 
 def estimate_feeds(data, plant_params=None):
-    """Add the feeding pressures p_ac, p_bc the record lacks from p_ic, p_amb (with a warning, once); where p_ac has
-    nothing to be estimated from and the record has duty and position without p_wg, p_im or the plant model's p_ac
-    on the record's inputs, scaled by a free factor (FREE_SUPPLY_FROM_P_IM, FREE_SUPPLY); return {column: how} of
-    every estimated column."""
+    """Add the feeding pressures the record lacks (ESTIMATED_FEEDS; FREE_SUPPLY_FROM_P_IM or FREE_SUPPLY on a duty
+    -> position record), with a warning each; return {column: how}."""
     free_supply = "p_ac" not in data and "p_ic" not in data and "p_wg" not in data and all(
         c in data for c in ("wg_dc", "wg_pos", "N"))
     if free_supply and "p_amb" not in data:
@@ -376,10 +360,7 @@ def estimate_feeds(data, plant_params=None):
 
 
 def build(data, scheme, plant_params=None, calibration=None):
-    """Submodels the data allow, judged by ``scheme`` (plant outputs on ``plant_params``, feedforward with ``calibration``).
-
-    Returns ({name: submodel}, {name: missing columns}, {column: how it was estimated}).
-    """
+    """({name: submodel}, {name: missing columns}, {column: how estimated}) the data allow, judged by ``scheme``."""
     estimated = estimate_feeds(data, plant_params)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]

@@ -39,15 +39,15 @@ def step_response(t_s, T_s, beta, slow_share, slow_T_s):
 
 
 def directed_slow_T(dynamics, key):
-    """The slow mode's time constant (s) of {T_open_s, T_close_s, slow_T_s, slow_direction} on a step of ``key``
-    (T_open_s or T_close_s): its own where it acts, the fast time constant elsewhere."""
+    """The slow mode's time constant (s) on a step of ``key`` (T_open_s, T_close_s): its own where it acts, else the
+    fast one."""
     way = "opening" if key == "T_open_s" else "closing"
     return dynamics["slow_T_s"] if dynamics.get("slow_direction", "both") in (way, "both") else dynamics[key]
 
 
 def step_gap(estimate, truth):
-    """Largest difference of the opening and of the closing unit-step responses of two position dynamics
-    {T_open_s, T_close_s, beta, slow_share, slow_T_s, slow_direction}, over 10 of the truth's slowest time constants."""
+    """Largest gap of the opening and closing unit-step responses of two position dynamics, over 10 of the truth's
+    slowest time constants."""
     gaps = []
     for key in ("T_open_s", "T_close_s"):
         horizon = 10.0 * max(truth[key], directed_slow_T(truth, key) if truth["slow_share"] > 0 else 0.0)
@@ -87,9 +87,8 @@ ORDER_BLOCK_S = 1.0
 
 
 def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
-    """Least squares of the position dynamics (x = T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask`` from
-    ``start``; ``slow`` False or the slow mode's direction; with ``symmetric`` T_close is tied to T_open, with
-    ``hold_dp0`` dp0 keeps its start. Returns (x, model)."""
+    """(x, model): least squares of x = (T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask``; ``slow`` False or
+    the slow mode's direction, ``symmetric`` ties T_close to T_open, ``hold_dp0`` keeps dp0."""
     def trial(x):
         """The model for parameters x."""
         return with_position_dynamics(model, *x[:3], *((*x[4:], slow) if slow else ())).replace(dp0_kPa=float(x[3]))
@@ -124,8 +123,8 @@ def order_halves(sub):
 
 
 def unseen_half_residual(sub, model, start, slow, symmetric):
-    """Residual on each order half of the dynamics fitted (from ``start``, dp0 held) on the other half, or None if a
-    half is too small (the opening-pressure offset of a short half would wander where the position rests)."""
+    """Residual on each order half of the dynamics fitted (dp0 held) on the other, or None if a half is under 20
+    samples."""
     r = np.zeros(len(sub.data))
     halves = order_halves(sub)
     for fit_on, judge_on in (halves, halves[::-1]):
@@ -136,8 +135,8 @@ def unseen_half_residual(sub, model, start, slow, symmetric):
 
 
 def richer_supported(sub, r_simple, r_rich):
-    """Whether the richer dynamics lower the error on the order halves their fits did not see (blocks of BLOCK_S,
-    seeded bootstrap) by MIN_GAIN with MIN_CONFIDENCE: (supported, evidence)."""
+    """(supported, evidence): whether the richer dynamics lower the unseen-half error by MIN_GAIN with
+    MIN_CONFIDENCE (block bootstrap)."""
     if r_simple is None or r_rich is None:
         return False, {}
     mse_simple, mse_rich = float(np.mean(r_simple[sub.train] ** 2)), float(np.mean(r_rich[sub.train] ** 2))
@@ -154,19 +153,15 @@ def better_by_min_gain(sse_rich, sse_simple):
 
 @register
 class PositionDynamics(Effect):
-    """Speed-independent time constant (s) and lead beta of the position dynamics eq 2.6 -- one for opening and one
-    for closing, and a second, slow first-order mode (share of the position, time constant), when the data support
-    them."""
+    """Speed-independent eq 2.6 per direction (T s, beta) and a slow first-order mode (share, T s, direction)."""
 
     name = "position_dynamics"
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """T, beta with dp0: best of a grid around nominal (nominal first), then least squares with one time constant;
-        separate opening and closing time constants, then a slow mode, each fitted after and kept when it lowers
-        the training error by MIN_GAIN and, fitted on one half of the training blocks, the error on the other half
-        (model order chosen on data the fit did not see). A fold of a cross-validation refits the order chosen on
-        the record's fitting samples."""
+        """One time constant from a grid then least squares; then opening/closing, then a slow mode, each kept when it
+        lowers the training error by MIN_GAIN and the error on unseen order halves. A cross-validation fold refits the
+        order chosen on the record's fitting samples."""
         whole = record_view(sub)
         if whole is not None:
             found = self.estimate(whole, model)
@@ -201,10 +196,9 @@ class PositionDynamics(Effect):
         return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
 
     def slow_mode(self, sub, model, after, x_fast, T_start, symmetric, r_fast, order):
-        """(direction or False, x, model) of a slow mode on top of the fast dynamics x_fast (``after``): the best start
-        of a grid of shares, time constants and directions on x_fast's fast part, then of that mode on a grid of fast
-        parts around T_start s (the one-mode fit bends its fast part to stand in for a small slow mode), fitted and
-        kept as in estimate; ``order`` takes the evidence."""
+        """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares, time
+        constants and directions, then over fast parts around T_start s (a one-mode fit shrinks T and beta to stand
+        in for a small slow mode), fitted and judged as in estimate."""
         tau_max = slow_bounds(sub)[1][1]
         starts = [(*x_fast[:3], w, min(tau, tau_max), way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3)
                   for tau in (0.6, 1.5, 4.0)]
@@ -229,7 +223,7 @@ class PositionDynamics(Effect):
         return (way if slow else False), x_slow, two
 
     def found(self, sub, x, after, evidence):
-        """Finding of the dynamics x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
+        """Finding of x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
         T0, beta0 = evidence["nominal_T_s"], evidence["nominal_beta"]
         parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
                       "slow_share": float(x[4]), "slow_T_s": float(x[5]),
@@ -245,7 +239,7 @@ class PositionDynamics(Effect):
                                       parameters.get("slow_direction", "both"))
 
     def reported(self, finding):
-        """The parameters, with the slow mode in words ("slow closing mode, share 0.22, tau 1.0 s") where found."""
+        """The parameters, with the slow mode in words ("slow closing mode, share 0.22, tau 1 s")."""
         p = finding.parameters
         if p["slow_share"] <= 0:
             return p
@@ -310,9 +304,8 @@ class GainError(Effect):
         return ("actuator.gain_ratio", "gain_ratio") if signal == "wg_pos" else None
 
     def estimate(self, sub, model):
-        """Position: gain ratio with dp0 by least squares, alternating with the submodel's free parameters (u_max too
-        on the duty -> position path), reported relative to the nominal ratio. Boost: least-squares ratio of the
-        measured to the modelled rise above p_amb, through the sensor's lag."""
+        """Position: gain ratio and dp0, alternating with the path's free parameters, relative to nominal. Boost:
+        least-squares ratio of the measured to the modelled rise above p_amb through the sensor's lag."""
         if sub.signal != "wg_pos":
             return self.boost_gain(sub, model)
         after = model
@@ -325,8 +318,7 @@ class GainError(Effect):
         return Finding(self.name, sub.signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
 
     def boost_gain(self, sub, model):
-        """Finding of the boost gain on the plant output ``sub.signal`` (linear least squares on the training split,
-        bounded to GAIN_RANGE times the nominal gain)."""
+        """Finding of the boost gain of ``sub.signal`` (linear least squares, bounded to GAIN_RANGE times nominal)."""
         d, signal = sub.data, sub.signal
         sensor = model.sensor(signal)
         ref = gain_reference(signal, d) * np.ones(len(d))
@@ -404,8 +396,8 @@ class ParameterDrift(Effect):
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """Drift of every parameter with every slow signal fitted (dp0 refitted); the pair of least error kept. A fold
-        of a cross-validation re-estimates the change of the pair chosen on the record's fitting samples."""
+        """Drift of every parameter with every slow signal (dp0 refitted), the least-error pair kept; a fold
+        re-estimates the chosen pair."""
         d = sub.data
         whole = record_view(sub)
         if whole is not None:
