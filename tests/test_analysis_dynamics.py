@@ -10,6 +10,7 @@ from test_plant_position_modes import DT_S, actuator_run, reference
 from ecuboost.analysis import extend, loading, report, submodels
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
+from ecuboost.errors import ModelParameterError
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
@@ -125,3 +126,8 @@ def test_two_speed_dynamics_in_plant_records_are_named(capsys, generator):
 @pytest.mark.parametrize("generator", [plant_opening_closing, plant_slow_mode, plant_closing_creep])
 def test_two_speed_dynamics_in_plant_records_many_seeds(capsys, generator):
     check(capsys, range(100, 120), range(150, 155), generator)
+
+
+def test_an_unknown_slow_direction_is_refused():
+    with pytest.raises(ModelParameterError, match="actuator.slow_direction"):
+        load_plant_parameters().with_overrides({"actuator.slow_direction": "sideways"}, "model file")

@@ -205,15 +205,16 @@ def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
 
 
 @kernel
-def slow_time_constant(slow_T_s, T_s):
-    """The slow mode's time constant (s) in one direction: slow_T_s, or T_s where it is 0 (no slow mode that way)."""
-    return slow_T_s if slow_T_s > 0.0 else T_s
+def slow_time_constant(slow_T_s, T_s, direction, closes):
+    """The slow mode's time constant (s) on a closing or opening step: slow_T_s where it acts (direction code 0 both,
+    1 closing, 2 opening, as the plant's actuator.slow_direction), the fast T_s elsewhere."""
+    return slow_T_s if direction == 0 or (direction == 1) == closes else T_s
 
 
 @array_kernel
-def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, window):
+def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, window, slow_direction=0):
     """Per sample: the measured position's variance (%^2) from unit white noise on the static position, through the
-    interval means, eq 2.6 (the mean of opening and closing; slow_T_s (opening, closing) s, 0: none that way) and the
+    interval means, eq 2.6 (the mean of opening and closing; slow_T_s s acting as slow_direction says) and the
     sensor, over ``window`` samples."""
     n = T_s.size
     out = np.empty(n)
@@ -224,8 +225,10 @@ def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, 
             out[i] = out[i - 1]
             continue
         total = 0.0
-        for T, slow_T in ((T_s[i], slow_T_s[0]), (close_ratio * T_s[i], slow_T_s[1])):
-            pulse_response(g, q, window + 1, dt_s, T, beta[i], slow_share, slow_time_constant(slow_T, T), gain, lag_s)
+        for closes in (False, True):
+            T = T_s[i] * (close_ratio if closes else 1.0)
+            pulse_response(g, q, window + 1, dt_s, T, beta[i], slow_share,
+                           slow_time_constant(slow_T_s, T, slow_direction, closes), gain, lag_s)
             for k in range(window):
                 c = 0.5 * (q[k] + q[k + 1])
                 total += c * c
@@ -235,7 +238,7 @@ def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, 
 
 @array_kernel
 def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, free, gain, lag_s, window,
-                resolved):
+                resolved, slow_direction=0):
     """Position change (%) per sample that places each input jump at its least-squares time within its interval.
 
     Jump k follows sample jumps[k], static step delta[k] (%); held at its new value for a share f of the interval, that
@@ -255,8 +258,8 @@ def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, 
             m = min(window, n - j)
             closes = delta[k] < 0.0
             T = T_s[j] * (close_ratio if closes else 1.0)
-            pulse_response(g, q, m, dt_s, T, beta[j], slow_share, slow_time_constant(slow_T_s[int(closes)], T), gain,
-                           lag_s)
+            pulse_response(g, q, m, dt_s, T, beta[j], slow_share, slow_time_constant(slow_T_s, T, slow_direction, closes),
+                           gain, lag_s)
             num = den = reach = 0.0
             for i in range(m):
                 if not free[j + i]:

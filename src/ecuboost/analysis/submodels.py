@@ -18,6 +18,7 @@ from ecuboost.analysis.sensing import feeding_pressure, measured, sensor_lag, un
 from ecuboost.analysis.submodel import Submodel
 from ecuboost.numeric import SHAPES
 from ecuboost.plant import load_plant_parameters
+from ecuboost.plant.parameters import SLOW_DIRECTIONS
 
 DERIVED = ("u_fb",)
 """Columns build() derives from others; a missing one is reported through its sources."""
@@ -199,19 +200,14 @@ def noise_gains(model, N_rpm, dt_s):
         _, first, back = np.unique(key[starts], return_index=True, return_inverse=True)
         T_u = np.exp(level_T[starts[first]] * NOISE_GAIN_STEP)
         gains = series.noise_gain(dt_s, T_u, level_beta[starts[first]] * NOISE_GAIN_STEP, float(model.close_ratio),
-                                  float(model.slow_share), slow_time_constants(model), float(sensor.gain),
-                                  float(sensor.lag_s), response_window(model, T_u, dt_s))
+                                  float(model.slow_share), float(model.slow_T_s), float(sensor.gain),
+                                  float(sensor.lag_s), response_window(model, T_u, dt_s),
+                                  SLOW_DIRECTIONS[model.slow_direction])
         return np.repeat(gains[back], np.diff(np.r_[starts, key.size]))
 
     return NOISE_GAINS.get(evaluate, (N_rpm,), (table_key(model.dyn_N, model.dyn_T, model.dyn_beta), model.close_ratio,
                                                model.slow_share, model.slow_T_s, model.slow_direction, sensor.gain,
                                                sensor.lag_s, dt_s))
-
-
-def slow_time_constants(model):
-    """The slow mode's time constant (s) while opening and while closing, 0 where it does not act."""
-    return np.array([model.slow_T_s if model.slow_direction in (way, "both") else 0.0
-                     for way in ("opening", "closing")])
 
 
 def response_window(model, T_s, dt_s):
@@ -239,9 +235,9 @@ def timed_jumps(sub, model, p_wg_kPa, position):
     residual = cols["wg_pos"] - measured(model, "wg_pos", cols, position)
     free = (position > 0.0) & (position < 100.0)
     change = series.jump_timing(residual, sub.train, jumps, static[jumps + 1] - static[jumps], dt_s, T, beta,
-                                float(model.close_ratio), float(model.slow_share), slow_time_constants(model), free,
+                                float(model.close_ratio), float(model.slow_share), float(model.slow_T_s), free,
                                 float(sensor.gain), float(sensor.lag_s), window,
-                                JUMP_NOISE * series_noise(cols["wg_pos"]))
+                                JUMP_NOISE * series_noise(cols["wg_pos"]), SLOW_DIRECTIONS[model.slow_direction])
     return np.clip(position + change, 0.0, 100.0)
 
 

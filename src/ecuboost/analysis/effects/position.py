@@ -196,16 +196,16 @@ class PositionDynamics(Effect):
         return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
 
     def slow_mode(self, sub, model, after, x_fast, T_start, symmetric, r_fast, order):
-        """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares, time
-        constants and directions, then over fast parts around T_start s (a one-mode fit shrinks T and beta to stand
-        in for a small slow mode), fitted and judged as in estimate."""
+        """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares and time
+        constants in each direction, then over fast parts around T_start s with each direction's best (a one-mode fit
+        shrinks T and beta to stand in for a small slow mode), fitted and judged as in estimate."""
         tau_max = slow_bounds(sub)[1][1]
         starts = [(*x_fast[:3], w, min(tau, tau_max), way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3)
                   for tau in (0.6, 1.5, 4.0)]
         sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in starts]
-        mode = starts[int(np.argmin(sse))][3:]
-        grid = [(T_start * f, T_start * f * ratio, b, *mode) for f in (0.7, 1.0, 1.4, 2.0) for b in (1.3, 1.8, 2.5)
-                for ratio in {1.0, x_fast[1] / x_fast[0]}]
+        modes = [min((e, start[3:]) for e, start in zip(sse, starts) if start[5] == way)[1] for way in SLOW_DIRECTIONS]
+        grid = [(T_start * f, T_start * f * ratio, b, *mode) for mode in modes for f in (0.7, 1.0, 1.4, 2.0)
+                for b in (1.3, 1.8, 2.5) for ratio in {1.0, x_fast[1] / x_fast[0]}]
         starts += grid
         sse += [sub.fit_error(with_position_dynamics(after, *start)) for start in grid]
         order["training_sse_best_slow_start"] = min(sse)
