@@ -1,8 +1,5 @@
-"""The analysis model: the actuator and sensor values the submodels run with, as one frozen dataclass.
-
-It starts from the plant parameter file (:func:`nominal_model`); supported effects return changed
-copies (:meth:`Model.replace`). :func:`plant_overrides` maps it back onto plant-file keys for
-``ecuboost sim --model``.
+"""The analysis model: the actuator and sensor values the submodels run with, one frozen dataclass, from the plant
+file (nominal_model), changed by supported effects, mapped back onto plant-file keys (plant_overrides).
 """
 
 import copy
@@ -82,8 +79,7 @@ class Model:
     """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
 
     def replace(self, **changes) -> "Model":
-        """Copy with the given fields changed (a shallow copy: the searches make tens of thousands of them, and
-        dataclasses.replace runs the whole constructor)."""
+        """Shallow copy with the given fields changed (searches make tens of thousands; dataclasses.replace is slow)."""
         unknown = set(changes) - MODEL_FIELDS
         if unknown:
             raise TypeError(f"Model has no field {', '.join(sorted(unknown))}")

@@ -121,7 +121,7 @@ def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
 @kernel
 def slow_factor(state, direction, opening):
     """exp(-dt/T) of the slow mode's step: its own where it acts (direction code 0 both, 1 closing, 2 opening), the
-    fast first lag's elsewhere."""
+    fast first lag's the other way."""
     if direction == 0 or (direction == 1) != opening:
         return state[S_SLOW_E]
     return state[S_E] if opening else state[S_E_CLOSE]
