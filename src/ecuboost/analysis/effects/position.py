@@ -31,7 +31,6 @@ def median_dynamics(sub, model):
 def step_response(t_s, T_s, beta, slow_share, slow_T_s):
     """Unit-step response (scipy) of (1 - w)(beta T s + 1)/(T s + 1)^2 + w/(T_slow s + 1) over t_s (s)."""
     from scipy.signal import step  # imported here: scipy.signal takes long to load and only the tests compare steps
-
     fast_den = [T_s * T_s, 2.0 * T_s, 1.0]
     num = np.polyadd((1.0 - slow_share) * np.polymul([beta * T_s, 1.0], [slow_T_s, 1.0]),
                      slow_share * np.asarray(fast_den))
@@ -39,15 +38,13 @@ def step_response(t_s, T_s, beta, slow_share, slow_T_s):
 
 
 def directed_slow_T(dynamics, key):
-    """The slow mode's time constant (s) on a step of ``key`` (T_open_s, T_close_s): its own where it acts, else the
-    fast one."""
+    """The slow mode's time constant (s) on a step of ``key`` (T_open_s, T_close_s): its own where it acts."""
     way = "opening" if key == "T_open_s" else "closing"
     return dynamics["slow_T_s"] if dynamics.get("slow_direction", "both") in (way, "both") else dynamics[key]
 
 
 def step_gap(estimate, truth):
-    """Largest gap of the opening and closing unit-step responses of two position dynamics, over 10 of the truth's
-    slowest time constants."""
+    """Largest gap of the opening and closing unit-step responses, over 10 of the truth's slowest time constants."""
     gaps = []
     for key in ("T_open_s", "T_close_s"):
         horizon = 10.0 * max(truth[key], directed_slow_T(truth, key) if truth["slow_share"] > 0 else 0.0)
@@ -70,8 +67,7 @@ FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
 SLOW_BOUNDS = ([0.0, 0.3], [0.8, 20.0])
 """Bounds of the slow mode's share and time constant (s) ..."""
 SLOW_SETTLES = 3.0
-"""... whose time constant is also at most the record's span over this: a mode that does not settle within the record
-is a gain or a drift, not a mode."""
+"""... and at most the record's span over this: a mode that does not settle within it is a gain or a drift."""
 
 
 def slow_bounds(sub):
@@ -80,10 +76,9 @@ def slow_bounds(sub):
     return SLOW_BOUNDS[0], [SLOW_BOUNDS[1][0], max(SLOW_BOUNDS[0][1] * 2.0,
                                                    min(SLOW_BOUNDS[1][1], float(t[-1] - t[0]) / SLOW_SETTLES))]
 ORDER_BLOCKS = 12
-"""Contiguous blocks (at least ORDER_BLOCK_S each) of the training samples dealt alternately into the two halves that
-select the order of the position dynamics."""
+"""Contiguous training blocks dealt alternately into the two halves that select the dynamics' order."""
 ORDER_BLOCK_S = 1.0
-"""Shortest order block (s): a short record still deals parts of most of its transients into both halves."""
+"""Shortest order block (s): a short record still deals most of its transients into both halves."""
 
 
 def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
@@ -166,12 +161,11 @@ class PositionDynamics(Effect):
         if whole is not None:
             found = self.estimate(whole, model)
             p = found.parameters
-            slow = found.evidence["modes"] == 2 and found.evidence["slow_direction"]
-            symmetric = not found.evidence["opening_closing"]
-            x, after = dynamics_fit(sub, model, sub.train, [p["T_open_s"], p["T_close_s"], p["beta"],
-                                                            found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]][
-                                        :6 if slow else 4], slow, symmetric)
-            return self.found(sub, np.append(x, [0.0, 1.0]) if not slow else x, after, found.evidence)
+            evidence = found.evidence
+            slow, symmetric = evidence["modes"] == 2 and evidence["slow_direction"], not evidence["opening_closing"]
+            x0 = [p["T_open_s"], p["T_close_s"], p["beta"], found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]]
+            x, after = dynamics_fit(sub, model, sub.train, x0[:6 if slow else 4], slow, symmetric)
+            return self.found(sub, np.append(x, [0.0, 1.0]) if not slow else x, after, evidence)
         T0, beta0 = median_dynamics(sub, sub.nominal)
         starts = [(T0, beta0)] + [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8)
                                   for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
@@ -199,9 +193,8 @@ class PositionDynamics(Effect):
         """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares and time
         constants in each direction, then over fast parts around T_start s with each direction's best (a one-mode fit
         shrinks T and beta to stand in for a small slow mode), fitted and judged as in estimate."""
-        tau_max = slow_bounds(sub)[1][1]
-        starts = [(*x_fast[:3], w, min(tau, tau_max), way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3)
-                  for tau in (0.6, 1.5, 4.0)]
+        taus = [min(tau, slow_bounds(sub)[1][1]) for tau in (0.6, 1.5, 4.0)]
+        starts = [(*x_fast[:3], w, tau, way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3) for tau in taus]
         sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in starts]
         modes = [min((e, start[3:]) for e, start in zip(sse, starts) if start[5] == way)[1] for way in SLOW_DIRECTIONS]
         grid = [(T_start * f, T_start * f * ratio, b, *mode) for mode in modes for f in (0.7, 1.0, 1.4, 2.0)
