@@ -8,6 +8,7 @@ from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, Effect, Finding
 from ecuboost.analysis.model import Drift
 from ecuboost.analysis.sensing import gain_reference, pulsation_term, sensor_lag
 from ecuboost.plant import load_plant_parameters
+from ecuboost.plant.parameters import SLOW_DIRECTIONS
 
 ALTERNATIONS = 3
 """Rounds of gain and free-parameter fits of gain_error."""
@@ -30,30 +31,35 @@ def median_dynamics(sub, model):
 def step_response(t_s, T_s, beta, slow_share, slow_T_s):
     """Unit-step response (scipy) of (1 - w)(beta T s + 1)/(T s + 1)^2 + w/(T_slow s + 1) over t_s (s)."""
     from scipy.signal import step  # imported here: scipy.signal takes long to load and only the tests compare steps
-
     fast_den = [T_s * T_s, 2.0 * T_s, 1.0]
     num = np.polyadd((1.0 - slow_share) * np.polymul([beta * T_s, 1.0], [slow_T_s, 1.0]),
                      slow_share * np.asarray(fast_den))
     return step((num, np.polymul(fast_den, [slow_T_s, 1.0])), T=t_s)[1]
 
 
+def directed_slow_T(dynamics, key):
+    """The slow mode's time constant (s) on a step of ``key`` (T_open_s, T_close_s): its own where it acts."""
+    way = "opening" if key == "T_open_s" else "closing"
+    return dynamics["slow_T_s"] if dynamics.get("slow_direction", "both") in (way, "both") else dynamics[key]
+
+
 def step_gap(estimate, truth):
-    """Largest difference of the opening and of the closing unit-step responses of two position dynamics
-    {T_open_s, T_close_s, beta, slow_share, slow_T_s}, over 10 of the truth's slowest time constants."""
+    """Largest gap of the opening and closing unit-step responses, over 10 of the truth's slowest time constants."""
     gaps = []
     for key in ("T_open_s", "T_close_s"):
-        horizon = 10.0 * max(truth[key], truth["slow_T_s"] if truth["slow_share"] > 0 else 0.0)
+        horizon = 10.0 * max(truth[key], directed_slow_T(truth, key) if truth["slow_share"] > 0 else 0.0)
         t = np.linspace(0.0, horizon, 4000)
-        y = step_response(t, estimate[key], estimate["beta"], estimate["slow_share"], estimate["slow_T_s"])
-        y_true = step_response(t, truth[key], truth["beta"], truth["slow_share"], truth["slow_T_s"])
+        y = step_response(t, estimate[key], estimate["beta"], estimate["slow_share"], directed_slow_T(estimate, key))
+        y_true = step_response(t, truth[key], truth["beta"], truth["slow_share"], directed_slow_T(truth, key))
         gaps.append(float(np.max(np.abs(y - y_true))))
     return max(gaps)
 
 
-def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slow_T_s=1.0):
-    """``model`` with speed-independent opening/closing time constants (s), lead beta and slow mode (share, s)."""
+def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slow_T_s=1.0, slow_direction="both"):
+    """``model`` with speed-independent opening/closing time constants (s), lead beta and slow mode (share, s, where)."""
     return model.with_dynamics(T_open_s, beta).replace(close_ratio=float(T_close_s / T_open_s),
-                                                       slow_share=float(slow_share), slow_T_s=float(slow_T_s))
+                                                       slow_share=float(slow_share), slow_T_s=float(slow_T_s),
+                                                       slow_direction=slow_direction)
 
 
 FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
@@ -61,8 +67,7 @@ FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
 SLOW_BOUNDS = ([0.0, 0.3], [0.8, 20.0])
 """Bounds of the slow mode's share and time constant (s) ..."""
 SLOW_SETTLES = 3.0
-"""... whose time constant is also at most the record's span over this: a mode that does not settle within the record
-is a gain or a drift, not a mode."""
+"""... and at most the record's span over this: a mode that does not settle within it is a gain or a drift."""
 
 
 def slow_bounds(sub):
@@ -71,18 +76,17 @@ def slow_bounds(sub):
     return SLOW_BOUNDS[0], [SLOW_BOUNDS[1][0], max(SLOW_BOUNDS[0][1] * 2.0,
                                                    min(SLOW_BOUNDS[1][1], float(t[-1] - t[0]) / SLOW_SETTLES))]
 ORDER_BLOCKS = 12
-"""Contiguous blocks (at least ORDER_BLOCK_S each) of the training samples dealt alternately into the two halves that
-select the order of the position dynamics."""
+"""Contiguous training blocks dealt alternately into the two halves that select the dynamics' order."""
 ORDER_BLOCK_S = 1.0
-"""Shortest order block (s): a short record still deals parts of most of its transients into both halves."""
+"""Shortest order block (s): a short record still deals most of its transients into both halves."""
 
 
 def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
-    """Least squares of the position dynamics (x = T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask`` from
-    ``start``; with ``symmetric`` T_close is tied to T_open, with ``hold_dp0`` dp0 keeps its start. Returns (x, model)."""
+    """(x, model): least squares of x = (T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask``; ``slow`` False or
+    the slow mode's direction, ``symmetric`` ties T_close to T_open, ``hold_dp0`` keeps dp0."""
     def trial(x):
         """The model for parameters x."""
-        return with_position_dynamics(model, *x[:3], *(x[4:] if slow else ())).replace(dp0_kPa=float(x[3]))
+        return with_position_dynamics(model, *x[:3], *((*x[4:], slow) if slow else ())).replace(dp0_kPa=float(x[3]))
 
     lower, upper = FAST_BOUNDS
     if slow:
@@ -114,8 +118,8 @@ def order_halves(sub):
 
 
 def unseen_half_residual(sub, model, start, slow, symmetric):
-    """Residual on each order half of the dynamics fitted (from ``start``, dp0 held) on the other half, or None if a
-    half is too small (the opening-pressure offset of a short half would wander where the position rests)."""
+    """Residual on each order half of the dynamics fitted (dp0 held) on the other, or None if a half is under 20
+    samples."""
     r = np.zeros(len(sub.data))
     halves = order_halves(sub)
     for fit_on, judge_on in (halves, halves[::-1]):
@@ -126,8 +130,8 @@ def unseen_half_residual(sub, model, start, slow, symmetric):
 
 
 def richer_supported(sub, r_simple, r_rich):
-    """Whether the richer dynamics lower the error on the order halves their fits did not see (blocks of BLOCK_S,
-    seeded bootstrap) by MIN_GAIN with MIN_CONFIDENCE: (supported, evidence)."""
+    """(supported, evidence): whether the richer dynamics lower the unseen-half error by MIN_GAIN with
+    MIN_CONFIDENCE (block bootstrap)."""
     if r_simple is None or r_rich is None:
         return False, {}
     mse_simple, mse_rich = float(np.mean(r_simple[sub.train] ** 2)), float(np.mean(r_rich[sub.train] ** 2))
@@ -144,28 +148,24 @@ def better_by_min_gain(sse_rich, sse_simple):
 
 @register
 class PositionDynamics(Effect):
-    """Speed-independent time constant (s) and lead beta of the position dynamics eq 2.6 -- one for opening and one
-    for closing, and a second, slow first-order mode (share of the position, time constant), when the data support
-    them."""
+    """Speed-independent eq 2.6 per direction (T s, beta) and a slow first-order mode (share, T s, direction)."""
 
     name = "position_dynamics"
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """T, beta with dp0: best of a grid around nominal (nominal first), then least squares with one time constant;
-        separate opening and closing time constants, then a slow mode, each fitted after and kept when it lowers
-        the training error by MIN_GAIN and, fitted on one half of the training blocks, the error on the other half
-        (model order chosen on data the fit did not see). A fold of a cross-validation refits the order chosen on
-        the record's fitting samples."""
+        """One time constant from a grid then least squares; then opening/closing, then a slow mode, each kept when it
+        lowers the training error by MIN_GAIN and the error on unseen order halves. A cross-validation fold refits the
+        order chosen on the record's fitting samples."""
         whole = record_view(sub)
         if whole is not None:
             found = self.estimate(whole, model)
             p = found.parameters
-            slow, symmetric = found.evidence["modes"] == 2, not found.evidence["opening_closing"]
-            x, after = dynamics_fit(sub, model, sub.train, [p["T_open_s"], p["T_close_s"], p["beta"],
-                                                            found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]][
-                                        :6 if slow else 4], slow, symmetric)
-            return self.found(sub, np.append(x, [0.0, 1.0]) if not slow else x, after, found.evidence)
+            evidence = found.evidence
+            slow, symmetric = evidence["modes"] == 2 and evidence["slow_direction"], not evidence["opening_closing"]
+            x0 = [p["T_open_s"], p["T_close_s"], p["beta"], found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]]
+            x, after = dynamics_fit(sub, model, sub.train, x0[:6 if slow else 4], slow, symmetric)
+            return self.found(sub, np.append(x, [0.0, 1.0]) if not slow else x, after, evidence)
         T0, beta0 = median_dynamics(sub, sub.nominal)
         starts = [(T0, beta0)] + [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8)
                                   for b in (0.8, 1.3, 1.8, 2.5, 3.5)]
@@ -184,30 +184,43 @@ class PositionDynamics(Effect):
             order["opening_closing"] = selection
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
-        slow_starts = [(w, min(tau, slow_bounds(sub)[1][1])) for w in (0.15, 0.3) for tau in (0.6, 1.5, 4.0)]
-        sse = [sub.fit_error(with_position_dynamics(after, *x_fast[:3], w, tau))
-               for w, tau in slow_starts]
-        order["training_sse_best_slow_start"] = min(sse)
-        slow, x_slow, two = False, None, None
-        if better_by_min_gain(min(sse), sse_fast):  # a slow mode must help from one of its starts already
-            start = list(x_fast) + list(slow_starts[int(np.argmin(sse))])
-            x_slow, two = dynamics_fit(sub, model, sub.train, start, True, symmetric)
-            order["training_sse_two_modes"] = sub.fit_error(two)
-            if better_by_min_gain(order["training_sse_two_modes"], sse_fast):
-                if r_fast is None:
-                    r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
-                slow, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_slow, True,
-                                                                                       symmetric))
-                order["slow_mode"] = selection
+        slow, x_slow, two = self.slow_mode(sub, model, after, x_fast, T_start, symmetric, r_fast, order)
         evidence = {"nominal_T_s": T0, "nominal_beta": beta0, "modes": 2 if slow else 1,
-                    "opening_closing": not symmetric, "order_selection": order}
+                    "opening_closing": not symmetric, "slow_direction": slow or "both", "order_selection": order}
         return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
 
+    def slow_mode(self, sub, model, after, x_fast, T_start, symmetric, r_fast, order):
+        """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares and time
+        constants in each direction, then over fast parts around T_start s with each direction's best (a one-mode fit
+        shrinks T and beta to stand in for a small slow mode), fitted and judged as in estimate."""
+        taus = [min(tau, slow_bounds(sub)[1][1]) for tau in (0.6, 1.5, 4.0)]
+        starts = [(*x_fast[:3], w, tau, way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3) for tau in taus]
+        sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in starts]
+        modes = [min((e, start[3:]) for e, start in zip(sse, starts) if start[5] == way)[1] for way in SLOW_DIRECTIONS]
+        grid = [(T_start * f, T_start * f * ratio, b, *mode) for mode in modes for f in (0.7, 1.0, 1.4, 2.0)
+                for b in (1.3, 1.8, 2.5) for ratio in {1.0, x_fast[1] / x_fast[0]}]
+        starts += grid
+        sse += [sub.fit_error(with_position_dynamics(after, *start)) for start in grid]
+        order["training_sse_best_slow_start"] = min(sse)
+        if not better_by_min_gain(min(sse), sub.fit_error(after)):  # a slow mode must help from one start already
+            return False, None, None
+        *best, way = starts[int(np.argmin(sse))]
+        x_slow, two = dynamics_fit(sub, model, sub.train, best[:3] + [x_fast[3]] + best[3:], way, symmetric)
+        order["training_sse_two_modes"] = sub.fit_error(two)
+        if not better_by_min_gain(order["training_sse_two_modes"], sub.fit_error(after)):
+            return False, None, None
+        if r_fast is None:
+            r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
+        slow, order["slow_mode"] = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_slow, way,
+                                                                                       symmetric))
+        return (way if slow else False), x_slow, two
+
     def found(self, sub, x, after, evidence):
-        """Finding of the dynamics x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
+        """Finding of x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
         T0, beta0 = evidence["nominal_T_s"], evidence["nominal_beta"]
         parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
-                      "slow_share": float(x[4]), "slow_T_s": float(x[5])}
+                      "slow_share": float(x[4]), "slow_T_s": float(x[5]),
+                      "slow_direction": evidence["slow_direction"] if x[4] > 0 else "both"}
         large = (parameters["slow_share"] > 0 or abs(x[0] - T0) >= 0.2 * T0 or abs(x[1] - T0) >= 0.2 * T0
                  or abs(x[2] - beta0) >= 0.3)
         return Finding(self.name, sub.signal, parameters, after, evidence, bool(large))
@@ -215,7 +228,16 @@ class PositionDynamics(Effect):
     def change(self, model, parameters, cols):
         """Model with the speed-independent dynamics of ``parameters``."""
         return with_position_dynamics(model, parameters["T_open_s"], parameters["T_close_s"], parameters["beta"],
-                                      parameters["slow_share"], parameters["slow_T_s"])
+                                      parameters["slow_share"], parameters["slow_T_s"],
+                                      parameters.get("slow_direction", "both"))
+
+    def reported(self, finding):
+        """The parameters, with the slow mode in words ("slow closing mode, share 0.22, tau 1 s")."""
+        p = finding.parameters
+        if p["slow_share"] <= 0:
+            return p
+        way = "" if p["slow_direction"] == "both" else f" {p['slow_direction']}"
+        return dict(p, slow_mode=f"slow{way} mode, share {p['slow_share']:.2f}, tau {p['slow_T_s']:.2g} s")
 
     def draw(self, rng, nominal, kind="symmetric"):
         """Hidden dynamics of ``kind``: symmetric (draw_signed), asymmetric (closing 2-3.5 times slower or faster
@@ -275,9 +297,8 @@ class GainError(Effect):
         return ("actuator.gain_ratio", "gain_ratio") if signal == "wg_pos" else None
 
     def estimate(self, sub, model):
-        """Position: gain ratio with dp0 by least squares, alternating with the submodel's free parameters (u_max too
-        on the duty -> position path), reported relative to the nominal ratio. Boost: least-squares ratio of the
-        measured to the modelled rise above p_amb, through the sensor's lag."""
+        """Position: gain ratio and dp0, alternating with the path's free parameters, relative to nominal. Boost:
+        least-squares ratio of the measured to the modelled rise above p_amb through the sensor's lag."""
         if sub.signal != "wg_pos":
             return self.boost_gain(sub, model)
         after = model
@@ -290,8 +311,7 @@ class GainError(Effect):
         return Finding(self.name, sub.signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
 
     def boost_gain(self, sub, model):
-        """Finding of the boost gain on the plant output ``sub.signal`` (linear least squares on the training split,
-        bounded to GAIN_RANGE times the nominal gain)."""
+        """Finding of the boost gain of ``sub.signal`` (linear least squares, bounded to GAIN_RANGE times nominal)."""
         d, signal = sub.data, sub.signal
         sensor = model.sensor(signal)
         ref = gain_reference(signal, d) * np.ones(len(d))
@@ -369,8 +389,8 @@ class ParameterDrift(Effect):
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """Drift of every parameter with every slow signal fitted (dp0 refitted); the pair of least error kept. A fold
-        of a cross-validation re-estimates the change of the pair chosen on the record's fitting samples."""
+        """Drift of every parameter with every slow signal (dp0 refitted), the least-error pair kept; a fold
+        re-estimates the chosen pair."""
         d = sub.data
         whole = record_view(sub)
         if whole is not None:
