@@ -65,7 +65,7 @@ def lab_record(seed, overrides, columns=LAB_COLUMNS):
     N, throttle = float(rng.uniform(3200.0, 3800.0)), float(rng.uniform(60.0, 80.0))
     duties = np.where(np.arange(5) % 2 == 0, 0.0, rng.uniform(30.0, 55.0, 5))
     values = np.array([[N, throttle, d, np.nan] for d in duties])
-    cols = simulate_open_loop(params, Schedule(np.arange(5) * 2.5, values, np.zeros(5)), 12.5, 80.0,
+    cols = simulate_open_loop(params, Schedule(np.arange(5) * 2.5, values, np.zeros(5)), 12.5, sample_rate_Hz=80.0,
                               noise={"wg_pos": 0.3}, seed=seed)
     return {name: cols[name] for name in columns}
 
