@@ -1,9 +1,11 @@
-"""Test-session set-up: the test tiers, one BLAS thread per process, the numba cache warmed once per session."""
+"""Test-session set-up: the test tiers, one BLAS thread per process, the numba cache warmed once per session, the
+sweeps' rates judged once."""
 
 import os
 from fnmatch import fnmatch
 
 import pytest
+import sweeps
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -14,7 +16,7 @@ MODULE_TIERS = (
     ("test_measured.py", "unit"), ("test_plant_*.py", "unit"), ("test_controller_*.py", "unit"),
     ("test_calibration.py", "unit"), ("test_identify_model.py", "unit"), ("test_tuning_imc.py", "unit"),
     ("test_tuning_metrics.py", "unit"), ("test_bus_codec.py", "unit"), ("test_numeric_*.py", "unit"),
-    ("test_architecture.py", "unit"),
+    ("test_architecture.py", "unit"), ("test_sweeps.py", "unit"),
     ("test_analysis_hidden.py", "statistical"), ("test_faults_sweep.py", "statistical"),
     ("test_faults_signals.py", "e2e"), ("test_benchmarks.py", "e2e"), ("test_tools_rates.py", "e2e"),
     ("test_bus_realtime.py", "e2e"), ("test_tuning_workers.py", "e2e"), ("test_cli.py", "e2e"),
@@ -47,6 +49,8 @@ def pytest_collection_modifyitems(config, items):
         filename = os.path.basename(str(item.fspath))
         tier = "statistical" if own & {"statistical", "slow"} else module_tier(filename)
         item.add_marker(getattr(pytest.mark, tier))
+        if sweeps.is_seed_test(item):
+            sweeps.move_expected_miss(item)
         if tier == "e2e" and any(fnmatch(f"{filename}::{item.name}", pattern) for pattern in SMOKE):
             item.add_marker(pytest.mark.smoke)
 
@@ -60,12 +64,27 @@ def pytest_sessionstart(session):
     warmup.compile_kernels()
 
 
+@pytest.fixture
+def sweep(request, record_property):
+    """The running seed test's handle on its sweep (tests/sweeps.py)."""
+    return sweeps.Seed(request.node, record_property)
+
+
+def pytest_runtest_logreport(report):
+    """Add a seed test's recorded outcome to its sweep (in the controlling process: every worker's reports)."""
+    if report.when == "call":
+        sweeps.collect(report.user_properties)
+
+
 def pytest_sessionfinish(session):
-    """In a test worker: hand the hidden-effect counts to the controlling process."""
+    """In a test worker: hand the hidden-effect counts over; in the controlling process: judge the sweeps' rates."""
     if hasattr(session.config, "workeroutput"):
         import rates
 
         session.config.workeroutput["rates"] = rates.export()
+        return
+    if not sweeps.judge()[0] and session.exitstatus == pytest.ExitCode.OK:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
 @pytest.hookimpl(optionalhook=True)
@@ -77,9 +96,14 @@ def pytest_testnodedown(node, error):
 
 
 def pytest_terminal_summary(terminalreporter):
-    """The hidden-effect rates per generator, record length and effect, when those tests ran."""
+    """The sweeps' verdicts and the hidden-effect rates per generator, record length and effect, when those ran."""
     import rates
 
+    verdicts = sweeps.judge()[1]
+    if verdicts:
+        terminalreporter.write_sep("-", "sweeps (rates judged once per sweep over its seeds)")
+        for line in verdicts:
+            terminalreporter.write_line(line)
     lines = rates.table()
     if lines:
         terminalreporter.write_sep("-", "hidden-effect rates (detected: supported, parameters in tolerance, "

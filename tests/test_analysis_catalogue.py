@@ -7,8 +7,9 @@ import warnings
 
 import numpy as np
 import pytest
+import sweeps
 import synthetic
-from test_analysis_hidden import check
+from test_analysis_hidden import check, check_seed
 
 from scipy.signal import lsim, step
 
@@ -127,28 +128,33 @@ def generate_with(effects, seed, duration_s=40.0, fs_hz=80.0):
 
 
 @pytest.mark.slow
-def test_drift_many_seeds(capsys):
-    check(capsys, range(1200, 1240), range(2200, 2210), synthetic.generate_drift)
+@sweeps.seeds(range(1200, 1240), range(2200, 2210))
+def test_drift_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_drift)
 
 
 @pytest.mark.slow
-def test_sensor_effects_and_boost_gain_many_seeds(capsys):
-    check(capsys, range(1300, 1360), range(2300, 2315), synthetic.generate_signals)
+@sweeps.seeds(range(1300, 1360), range(2300, 2315))
+def test_sensor_effects_and_boost_gain_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_signals)
 
 
 @pytest.mark.slow
-def test_sensor_effects_on_the_feeding_pressures_many_seeds(capsys):
-    check(capsys, range(1700, 1740), range(2700, 2710), synthetic.generate_feeds)
+@sweeps.seeds(range(1700, 1740), range(2700, 2710))
+def test_sensor_effects_on_the_feeding_pressures_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_feeds)
 
 
 @pytest.mark.slow
-def test_position_dynamics_many_seeds(capsys):
-    check(capsys, range(1500, 1530), range(2500, 2510), synthetic.generate_dynamics)
+@sweeps.seeds(range(1500, 1530), range(2500, 2510))
+def test_position_dynamics_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_dynamics)
 
 
 @pytest.mark.slow
-def test_effects_on_the_fallback_many_seeds(capsys):
-    check(capsys, range(1600, 1620), range(2600, 2606), synthetic.generate_rising)
+@sweeps.seeds(range(1600, 1620), range(2600, 2606))
+def test_effects_on_the_fallback_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_rising)
 
 
 def test_a_ramp_logged_at_5_hz_has_no_constant_speed_spectrum_to_show_a_pulsation_peak():

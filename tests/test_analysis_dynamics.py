@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
+import sweeps
 import synthetic
-from test_analysis_hidden import check
+from test_analysis_hidden import check, check_seed
 
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
@@ -49,5 +50,6 @@ SLOW_MODE_MISSES = pytest.mark.xfail(strict=True, reason=(
 
 @pytest.mark.slow
 @pytest.mark.parametrize("generator", [plant_opening_closing, pytest.param(plant_slow_mode, marks=SLOW_MODE_MISSES)])
-def test_two_speed_dynamics_in_plant_records_many_seeds(capsys, generator):
-    check(capsys, range(100, 120), range(150, 155), generator)
+@sweeps.seeds(range(100, 120), range(150, 155))
+def test_two_speed_dynamics_in_plant_records_many_seeds(sweep, generator, seed, n_effects):
+    check_seed(sweep, seed, n_effects, generator)

@@ -5,6 +5,7 @@ counts as detected when it is supported, its parameters are within the tolerance
 ``matches`` and its held-out gain is positive. Any supported effect that was not hidden is a false positive.
 Position dynamics are judged by their step response (T and beta trade off when the data's bandwidth
 is low): the estimated and the true eq 2.6 step responses may differ by at most 5 % of the step.
+Each sweep is one test per seed; its rates are judged once over its seeds (tests/sweeps.py).
 """
 
 import zlib
@@ -12,6 +13,7 @@ import zlib
 import numpy as np
 import pytest
 import rates
+import sweeps
 import synthetic
 
 from ecuboost.analysis import extend, loading
@@ -32,7 +34,6 @@ SHORT_EFFECT_SEEDS = range(20_000, 20_040)
 SHORT_CLEAN_SEEDS = range(30_000, 30_010)
 SHORT_LENGTH_S = (5.0, 15.0)
 """Short records: length (s) drawn per seed, validated by blocked or leave-one-step-out cross-validation."""
-MIN_DETECTION = 0.95
 
 
 def run_seed(seed, n_effects=None, generator=synthetic.generate):
@@ -54,27 +55,43 @@ def hidden_on(params, finding):
     return finding.signal == params.get("sensor", finding.signal)
 
 
+def score_seed(seed, n_effects, generator):
+    """One record's hidden effect names, those detected, the false positives and the failure descriptions."""
+    truth, found, fs_hz, duration_s = run_seed(seed, n_effects, generator)
+    hits, failures = set(), []
+    for name, params in truth.items():
+        f = found.get(name)
+        if (f is not None and hidden_on(params, f) and EFFECTS[name].matches(params, f.parameters, fs_hz)
+                and f.gain["heldout"]["relative_gain"] > 0):
+            hits.add(name)
+        else:
+            failures.append(f"seed {seed}: {name} {params} -> {(f.signal, f.parameters) if f else 'not supported'}")
+    false_pos = set(found) - set(truth)
+    failures += [f"seed {seed}: false positive {name} {found[name].parameters} (hidden {truth})" for name in false_pos]
+    rates.add(generator.__name__, duration_s, set(truth), hits, false_pos)
+    return set(truth), hits, false_pos, failures
+
+
 def score(seeds, n_effects, generator):
     """Per-effect detection counts and false positives over ``seeds``; also the list of failure descriptions."""
     hidden, detected, false_pos, failures = {}, {}, {}, []
     for seed in seeds:
-        truth, found, fs_hz, duration_s = run_seed(seed, n_effects, generator)
-        hits = set()
-        for name, params in truth.items():
+        truth, hits, spurious, missed = score_seed(seed, n_effects, generator)
+        for name in truth:
             hidden[name] = hidden.get(name, 0) + 1
-            f = found.get(name)
-            ok = (f is not None and hidden_on(params, f) and EFFECTS[name].matches(params, f.parameters, fs_hz)
-                  and f.gain["heldout"]["relative_gain"] > 0)
-            detected[name] = detected.get(name, 0) + ok
-            if ok:
-                hits.add(name)
-            else:
-                failures.append(f"seed {seed}: {name} {params} -> {(f.signal, f.parameters) if f else 'not supported'}")
-        for name in set(found) - set(truth):
+            detected[name] = detected.get(name, 0) + (name in hits)
+        for name in spurious:
             false_pos[name] = false_pos.get(name, 0) + 1
-            failures.append(f"seed {seed}: false positive {name} {found[name].parameters} (hidden {truth})")
-        rates.add(generator.__name__, duration_s, set(truth), hits, set(found) - set(truth))
+        failures += missed
     return hidden, detected, false_pos, failures
+
+
+def check_seed(sweep, seed, n_effects, generator):
+    """One seed of a sweep: record its outcome for the sweep's rates; a clean record must give no finding."""
+    truth, hits, false_pos, failures = score_seed(seed, n_effects, generator)
+    sweep.record(n_effects == 0, len(truth), len(hits), len(false_pos), failures)
+    if n_effects == 0 and sweep.expected_miss is None:
+        assert not failures, failures
 
 
 def report(capsys, title, hidden, detected, false_pos, runs):
@@ -96,36 +113,42 @@ def check(capsys, effect_seeds, clean_seeds, generator):
     total = sum(hidden.values())
     rate = sum(detected.values()) / total
     assert not clean_failures, clean_failures
-    assert rate >= MIN_DETECTION, (rate, failures)
+    assert rate >= sweeps.MIN_DETECTION, (rate, failures)
     spurious = sum(false_pos.values()) / len(effect_seeds)
-    assert spurious <= 1.0 - MIN_DETECTION, (spurious, failures)
+    assert spurious <= 1.0 - sweeps.MIN_DETECTION, (spurious, failures)
 
 
-def test_hidden_effects_are_found_and_clean_data_gives_none(capsys):
-    check(capsys, EFFECT_SEEDS, CLEAN_SEEDS, synthetic.generate)
+@sweeps.seeds(EFFECT_SEEDS, CLEAN_SEEDS)
+def test_hidden_effects_are_found_and_clean_data_gives_none(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate)
 
 
-def test_sensor_effects_on_the_actuator_signals_are_found(capsys):
-    check(capsys, SENSOR_SEEDS, CLEAN_SEEDS[:2], synthetic.generate_sensor)
-
-
-@pytest.mark.slow
-def test_sensor_effects_on_the_actuator_signals_many_seeds(capsys):
-    check(capsys, SLOW_SENSOR_SEEDS, SLOW_CLEAN_SEEDS[:10], synthetic.generate_sensor)
-
-
-def test_hidden_effects_in_plant_simulations_are_found(capsys):
-    check(capsys, PLANT_EFFECT_SEEDS, PLANT_CLEAN_SEEDS, synthetic.generate_plant)
+@sweeps.seeds(SENSOR_SEEDS, CLEAN_SEEDS[:2])
+def test_sensor_effects_on_the_actuator_signals_are_found(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_sensor)
 
 
 @pytest.mark.slow
-def test_hidden_effects_many_seeds(capsys):
-    check(capsys, SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS, synthetic.generate)
+@sweeps.seeds(SLOW_SENSOR_SEEDS, SLOW_CLEAN_SEEDS[:10])
+def test_sensor_effects_on_the_actuator_signals_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_sensor)
+
+
+@sweeps.seeds(PLANT_EFFECT_SEEDS, PLANT_CLEAN_SEEDS)
+def test_hidden_effects_in_plant_simulations_are_found(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_plant)
 
 
 @pytest.mark.slow
-def test_hidden_effects_in_plant_simulations_many_seeds(capsys):
-    check(capsys, SLOW_PLANT_EFFECT_SEEDS, SLOW_PLANT_CLEAN_SEEDS, synthetic.generate_plant)
+@sweeps.seeds(SLOW_EFFECT_SEEDS, SLOW_CLEAN_SEEDS)
+def test_hidden_effects_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate)
+
+
+@pytest.mark.slow
+@sweeps.seeds(SLOW_PLANT_EFFECT_SEEDS, SLOW_PLANT_CLEAN_SEEDS)
+def test_hidden_effects_in_plant_simulations_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.generate_plant)
 
 
 @pytest.mark.parametrize("name", synthetic.ACTUATOR_EFFECTS)
@@ -140,15 +163,17 @@ def test_each_effect_alone_is_found_with_its_parameter(name):
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
 
 
+@sweeps.seeds(SHORT_EFFECT_SEEDS[:4], SHORT_CLEAN_SEEDS[:2])
 @pytest.mark.parametrize("generator", (synthetic.generate, synthetic.generate_plant), ids=lambda g: g.__name__)
-def test_hidden_effects_in_short_records_are_found(capsys, generator):
-    check(capsys, SHORT_EFFECT_SEEDS[:4], SHORT_CLEAN_SEEDS[:2], synthetic.with_length(generator, *SHORT_LENGTH_S))
+def test_hidden_effects_in_short_records_are_found(sweep, generator, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.with_length(generator, *SHORT_LENGTH_S))
 
 
 @pytest.mark.slow
+@sweeps.seeds(SHORT_EFFECT_SEEDS, SHORT_CLEAN_SEEDS)
 @pytest.mark.parametrize("generator", (synthetic.generate, synthetic.generate_plant), ids=lambda g: g.__name__)
-def test_hidden_effects_in_short_records_many_seeds(capsys, generator):
-    check(capsys, SHORT_EFFECT_SEEDS, SHORT_CLEAN_SEEDS, synthetic.with_length(generator, *SHORT_LENGTH_S))
+def test_hidden_effects_in_short_records_many_seeds(sweep, generator, seed, n_effects):
+    check_seed(sweep, seed, n_effects, synthetic.with_length(generator, *SHORT_LENGTH_S))
 
 
 def closed_loop_seed(seed, n_effects=None):
@@ -171,19 +196,23 @@ def pull_seed(seed, n_effects=None):
     return synthetic.generate_pull(seed, effects)
 
 
-def test_feedforward_error_in_closed_loop_data(capsys):
-    check(capsys, range(700, 703), range(800, 802), closed_loop_seed)
+@sweeps.seeds(range(700, 703), range(800, 802))
+def test_feedforward_error_in_closed_loop_data(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, closed_loop_seed)
 
 
 @pytest.mark.slow
-def test_feedforward_error_many_seeds(capsys):
-    check(capsys, range(7000, 7015), range(8000, 8008), closed_loop_seed)
+@sweeps.seeds(range(7000, 7015), range(8000, 8008))
+def test_feedforward_error_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, closed_loop_seed)
 
 
-def test_feedforward_error_in_short_sparse_pulls(capsys):
-    check(capsys, range(900, 904), range(950, 952), pull_seed)
+@sweeps.seeds(range(900, 904), range(950, 952))
+def test_feedforward_error_in_short_sparse_pulls(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, pull_seed)
 
 
 @pytest.mark.slow
-def test_feedforward_error_in_pulls_many_seeds(capsys):
-    check(capsys, range(9000, 9030), range(9500, 9510), pull_seed)
+@sweeps.seeds(range(9000, 9030), range(9500, 9510))
+def test_feedforward_error_in_pulls_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, pull_seed)

@@ -3,8 +3,9 @@
 import numpy as np
 import offtarget
 import pytest
+import sweeps
 import synthetic
-from test_analysis_hidden import check
+from test_analysis_hidden import check_seed
 
 from ecuboost.analysis import extend, loading, steady
 from ecuboost.analysis.effects import EFFECTS
@@ -99,8 +100,9 @@ FROZEN_MISSES = pytest.mark.xfail(strict=True, reason=(
 @pytest.mark.slow
 @pytest.mark.parametrize("generator", [offtarget_limited, pytest.param(offtarget_frozen, marks=FROZEN_MISSES),
                                        offtarget_weak])
-def test_off_target_pulls_many_seeds(capsys, generator):
-    check(capsys, range(200, 220), range(300, 307), generator)
+@sweeps.seeds(range(200, 220), range(300, 307))
+def test_off_target_pulls_many_seeds(sweep, generator, seed, n_effects):
+    check_seed(sweep, seed, n_effects, generator)
 
 
 def test_the_command_says_off_target_and_writes_the_corrections(tmp_path, capsys):
