@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs inside the vcan0 guest (see ci-guest.sh): the vcan tests, then the two-process bench
-# on vcan0 recorded by candump as well, then hil/check_bench.py, then the bus timing benchmark
-# on vcan0 (bench/bus.py; its figures are printed, a missed target does not fail the stage).
+# on vcan0 recorded by candump as well (ci-guest.sh checks its files on the host afterwards), then
+# the bus timing benchmark on vcan0 (bench/bus.py; its figures are printed, a missed target does
+# not fail the stage).
 # Each step is timed and recorded in OUT/steps.txt. Usage: guest-stage.sh PYTHON OUT SCENARIO
 set -uo pipefail
 HIL="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -64,9 +65,6 @@ SUMMARY
 
 step vcan-tests env ECUBOOST_NO_WARMUP=1 "$PY" -m pytest -n 0 -p no:cacheprovider -p no:hypothesispytest --color=no -s -m vcan \
     --junitxml="$OUT/vcan-tests.xml" tests/test_vcan_interop.py tests/test_vcan_socketcan.py tests/test_vcan_hil.py
-if step bench bench_on_vcan0; then
-    step check "$PY" "$HIL/check_bench.py" "$OUT/bench" --baseline "$OUT/baseline" \
-        --candump "$OUT/bench/candump.log"
-fi
+step bench bench_on_vcan0
 step bus-bench bus_bench_on_vcan0
 exit "$status"
