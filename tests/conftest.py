@@ -96,13 +96,20 @@ def pytest_testnodedown(node, error):
 
 
 def pytest_terminal_summary(terminalreporter):
-    """The sweeps' verdicts and the hidden-effect rates per generator, record length and effect, when those ran."""
+    """The sweeps' verdicts, the fits' coverage table and the hidden-effect rates table, when those tests ran."""
     import rates
 
     verdicts = sweeps.judge()[1]
     if verdicts:
         terminalreporter.write_sep("-", "sweeps (rates judged once per sweep over its seeds)")
         for line in verdicts:
+            terminalreporter.write_line(line)
+    fits = [row for totals in sweeps.SWEEPS.values() for row in totals["rows"]]
+    if fits:
+        import fit_rates
+
+        terminalreporter.write_sep("-", "hidden-engine fits: coverage per parameter, generator and length")
+        for line in fit_rates.table(fits):
             terminalreporter.write_line(line)
     lines = rates.table()
     if lines:

@@ -89,8 +89,11 @@ def score(seeds, n_effects, generator):
 def check_seed(sweep, seed, n_effects, generator):
     """One seed of a sweep: record its outcome for the sweep's rates; a clean record must give no finding."""
     truth, hits, false_pos, failures = score_seed(seed, n_effects, generator)
-    sweep.record(n_effects == 0, len(truth), len(hits), len(false_pos), failures)
-    if n_effects == 0 and sweep.expected_miss is None:
+    clean = n_effects == 0
+    sweep.record({"effect_records": int(not clean), "clean_records": int(clean), "hidden": len(truth),
+                  "detected": len(hits), "false_positives": 0 if clean else len(false_pos),
+                  "clean_findings": len(false_pos) if clean else 0}, failures)
+    if clean and sweep.expected_miss is None:
         assert not failures, failures
 
 

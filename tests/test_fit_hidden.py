@@ -1,9 +1,12 @@
 """Hidden engines recorded as an ECU logs them: the fit recovers what the record identifies, within its intervals,
 and predicts held-out boost near the noise floor (the hidden engine's own prediction error on the log)."""
 
+import json
+
 import pytest
 
 import fit_rates
+import sweeps
 
 DEFAULT_CASES = (("pull", 10.0, 3), ("pull", 10.0, 8), ("steps", 10.0, 8))
 """(generator, length s, seed) fitted in the default run."""
@@ -34,9 +37,10 @@ def test_a_pull_does_not_claim_the_intake_volume(default_rows):
 
 
 @pytest.mark.slow
-def test_coverage_over_seeds_per_generator_and_length():
-    rows = [fit_rates.row(seed, kind, duration) for duration in SWEEP_LENGTHS_S for kind in ("pull", "steps")
-            for seed in SWEEP_SEEDS]
-    print("\n".join(fit_rates.table(rows)))
-    hits = [covered for r in rows for covered in r["covered"].values()]
-    assert sum(hits) / len(hits) >= 0.9
+@sweeps.cases_of("duration_s, kind, seed", [(duration, kind, seed) for duration in SWEEP_LENGTHS_S
+                                            for kind in ("pull", "steps") for seed in SWEEP_SEEDS], "coverage")
+def test_coverage_over_seeds_per_generator_and_length(sweep, duration_s, kind, seed):
+    r = json.loads(json.dumps(fit_rates.row(seed, kind, duration_s), default=lambda v: v.item()))  # numpy scalars
+    missed = [f"{kind} {duration_s:g} s seed {seed}: {name} outside its interval"
+              for name, covered in r["covered"].items() if not covered]
+    sweep.record({"covered": sum(r["covered"].values()), "fitted": len(r["covered"])}, missed, row=r)

@@ -9,12 +9,15 @@ def no_sweeps(monkeypatch):
     monkeypatch.setattr(sweeps, "SWEEPS", {})
 
 
-def record(name, planned, outcomes, expected_miss=None):
+def record(name, planned, outcomes, expected_miss=None, rule="detection"):
     """Collect (clean, hidden, detected, false positives) outcomes of one sweep as a controlling process gets them."""
     for clean, hidden, detected, false_pos in outcomes:
+        counts = {"effect_records": int(not clean), "clean_records": int(clean), "hidden": hidden,
+                  "detected": detected, "false_positives": 0 if clean else false_pos,
+                  "clean_findings": false_pos if clean else 0}
         sweeps.collect([("other", 1), (sweeps.PROPERTY, {
-            "sweep": name, "planned": planned, "expected_miss": expected_miss, "clean": clean, "hidden": hidden,
-            "detected": detected, "false_positives": false_pos, "failures": [f"{name}: miss"] * (hidden - detected)})])
+            "sweep": name, "planned": planned, "rule": rule, "expected_miss": expected_miss, "counts": counts,
+            "failures": [f"{name}: miss"] * (hidden - detected)})])
 
 
 def test_a_sweep_at_95_percent_passes_and_one_miss_more_fails():
@@ -50,3 +53,12 @@ def test_a_known_miss_that_misses_passes_and_one_that_suddenly_holds_fails():
 def test_a_sweep_with_seeds_missing_is_not_judged():
     record("partial", 10, [(False, 1, 0, 0)] * 3)
     assert sweeps.judge() == (True, ["partial: not judged, 3 of 10 seeds recorded"])
+
+
+def test_a_coverage_sweep_holds_at_90_percent_of_the_fitted_coordinates():
+    for name, covered in (("nine", 9), ("eight", 8)):
+        sweeps.collect([(sweeps.PROPERTY, {"sweep": name, "planned": 1, "rule": "coverage", "expected_miss": None,
+                                           "counts": {"covered": covered, "fitted": 10}, "failures": []})])
+    passed, lines = sweeps.judge()
+    assert not passed and lines == ["eight: FAILED: covered 8/10 = 80% (at least 90%)",
+                                    "nine: passed: covered 9/10 = 90% (at least 90%)"]
