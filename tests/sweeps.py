@@ -15,7 +15,7 @@ EXPECTED_MISS = pytest.StashKey()
 """Stash key of a seed test: (reason, strict) of its sweep's known miss."""
 PROPERTY = "sweep"
 SWEEPS = {}
-"""Sweep name -> rule, planned seeds, known miss, seeds recorded, summed counts, misses (controlling process)."""
+"""Sweep name -> rule, planned seeds, known miss, seeds recorded, summed counts, misses, table rows (controller)."""
 
 
 def seeds(effect_seeds, clean_seeds):
