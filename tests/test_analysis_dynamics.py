@@ -3,8 +3,9 @@ through its knobs."""
 
 import numpy as np
 import pytest
+import sweeps
 import synthetic
-from test_analysis_hidden import check
+from test_analysis_hidden import check, check_seed
 from test_plant_position_modes import DT_S, actuator_run, reference
 
 from ecuboost.analysis import extend, loading, report, submodels
@@ -124,8 +125,9 @@ def test_two_speed_dynamics_in_plant_records_are_named(capsys, generator):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("generator", [plant_opening_closing, plant_slow_mode, plant_closing_creep])
-def test_two_speed_dynamics_in_plant_records_many_seeds(capsys, generator):
-    check(capsys, range(100, 120), range(150, 155), generator)
+@sweeps.seeds(range(100, 120), range(150, 155))
+def test_two_speed_dynamics_in_plant_records_many_seeds(sweep, generator, seed, n_effects):
+    check_seed(sweep, seed, n_effects, generator)
 
 
 def test_an_unknown_slow_direction_is_refused():
