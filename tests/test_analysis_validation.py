@@ -7,7 +7,8 @@ import pytest
 import synthetic
 
 from ecuboost.analysis import extend, loading, submodels, validation
-from ecuboost.analysis.effects import EFFECTS, Finding, heldout_residual, judge
+from ecuboost.analysis.effects import EFFECTS, Finding
+from ecuboost.analysis.selection import Selector, heldout_residual, judge, refit_accepted, refit_one, refit_pair
 from ecuboost.analysis.model import nominal_model
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
@@ -145,8 +146,8 @@ def test_a_fold_too_small_to_estimate_the_feedforward_keeps_the_model_it_started
     fold = sub.view(train, sub.usable & ~train)
     effect = EFFECTS["feedforward_error"]
     assert effect.estimate(fold, analysis.fitted) is None
-    assert extend.refit_one(analysis.fitted, effect, [], fold) is analysis.fitted
-    assert extend.refit_pair(analysis.fitted, effect, effect, [], fold) is analysis.fitted
+    assert refit_one(analysis.fitted, effect, [], fold) is analysis.fitted
+    assert refit_pair(analysis.fitted, effect, effect, [], fold) is analysis.fitted
 
 
 def test_under_cross_validation_a_change_of_nothing_gains_nothing():
@@ -156,11 +157,11 @@ def test_under_cross_validation_a_change_of_nothing_gains_nothing():
     scheme = validation.choose(data)
     sub = submodels.build(data, scheme)[0]["pressure"]
     model = sub.fit_free(nominal_model())
-    refitted = heldout_residual(sub, model, lambda view: extend.refit_accepted(model, [], view))
+    refitted = heldout_residual(sub, model, lambda view: refit_accepted(model, [], view))
     in_sample = sub.residual(model)
     assert scheme.refit and np.mean(refitted[sub.heldout] ** 2) > np.mean(in_sample[sub.heldout] ** 2)
     nothing = judge(sub, model, Finding("nothing", "p_wg", {}, model), lambda view: view.fit_free(model),
-                    lambda view: extend.refit_accepted(model, [], view))
+                    lambda view: refit_accepted(model, [], view))
     assert nothing.gain["heldout"]["relative_gain"] == 0.0 and not nothing.supported
 
 
@@ -191,9 +192,9 @@ def test_an_accepted_effect_that_only_stood_in_for_the_others_is_dropped():
     bias, shape, delay = (EFFECTS[n] for n in ("sensor_bias", "pressure_map_shape", "transport_delay"))
     accepted = [(bias, bias.estimate(sub, start))]
     for effect in (shape, delay):
-        accepted.append((effect, extend.estimate_with(sub, accepted[-1][1].after, effect, [e for e, _ in accepted])))
+        accepted.append((effect, Selector(sub).estimate_with(accepted[-1][1].after, effect, [e for e, _ in accepted])))
     assert abs(accepted[0][1].parameters["bias"]) >= 0.5
-    _, kept, dropped = extend.backward(sub, start, accepted[-1][1].after, accepted)
+    _, kept, dropped = Selector(sub).backward(start, accepted[-1][1].after, accepted)
     assert [e for e, _ in kept] == [shape, delay]
     assert [f.name for f in dropped] == ["sensor_bias"] and "dropped" in dropped[0].evidence
     findings = extend.analyse(data).findings

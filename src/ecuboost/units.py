@@ -46,10 +46,11 @@ ALIASES = {
 QUANTITY_UNITS = {
     "t": "s", "N": "rpm", "wg_dc": "%", "p_ic": "kPa", "p_amb": "kPa", "T_amb": "K", "m_air": "kg/s", "throttle": "%",
     "p_ref": "kPa", "p_wg": "kPa", "wg_pos": "%", "p_ac": "kPa", "p_bc": "kPa", "p_im": "kPa", "w_tc": "rad/s",
-    "N_req": "rpm", "throttle_req": "%", "u_ff": "%", "P": "%", "I": "%", "D": "%", "ff_learn": "%",
+    "N_req": "rpm", "throttle_req": "%", "u_ff": "%", "u_fb": "%", "P": "%", "I": "%", "D": "%", "ff_learn": "%",
     "cmd_echo": "", "ecu_mode": "", "ecu_faults": "", "sat": "", "frames_rejected": "", "deadline_misses": "",
 }
-"""The one signal -> unit table: every quantity of the measured-data schema and of the bus ("": a count or code)."""
+"""The one signal -> unit table: every quantity of the measured-data schema, of the bus and of the analysis (u_fb, the
+feedback share wg_dc - u_ff); "": a count or code."""
 
 
 class UnitError(EcuboostError, ValueError):

@@ -13,9 +13,7 @@ against a fitted model (``--model``), the same check says whether that fit is st
 
 import numpy as np
 
-from ecuboost.analysis.effects import UNITS
-from ecuboost.analysis.effects.position import GainError
-from ecuboost.analysis.effects.sensor import SensorBias
+from ecuboost.units import QUANTITY_UNITS
 
 MIN_EXPLAINED = 0.5
 """Least share of a path's output variance (bias counted) the model explains on the same engine."""
@@ -48,10 +46,10 @@ def check(sub, start, found, described, source, model_given):
     if sub.signal not in PLANT_SIGNALS:
         return None, found
     share = nominal_share(sub, start)
-    supported = {f.name: f.parameters for f in found if f.supported}
-    gain = supported.get(GainError.name, {}).get("gain_ratio")
+    supported = [f for f in found if f.supported]
+    gain = next((f.gain_ratio for f in supported if f.gain_ratio is not None), None)
     far_gain = gain is not None and max(gain, 1.0 / gain) > MAX_GAIN_RATIO
-    bias = supported.get(SensorBias.name, {}).get("bias")
+    bias = next((f.offset for f in supported if f.offset is not None), None)
     far_bias = bias is not None and sub.signal in PRESSURES and abs(bias) > MAX_BIAS_KPA
     r = sub.residual(start)[sub.usable]
     y = sub.data[sub.signal][sub.usable]
@@ -59,7 +57,7 @@ def check(sub, start, found, described, source, model_given):
     large = bool(r.size) and float(np.sqrt(np.mean(r * r))) >= MIN_RELATIVE_RMS * level
     if not (far_gain or far_bias or (share < MIN_EXPLAINED and large and not described)):
         return None, found
-    figures = {"bias": float(np.mean(r)), "rms": float(np.sqrt(np.mean(r * r))), "unit": UNITS[sub.signal],
+    figures = {"bias": float(np.mean(r)), "rms": float(np.sqrt(np.mean(r * r))), "unit": QUANTITY_UNITS[sub.signal],
                "explained_share_nominal": share, "threshold": MIN_EXPLAINED,
                "gain_ratio": gain if far_gain else None, "max_gain_ratio": MAX_GAIN_RATIO,
                "offset": bias if far_bias else None, "max_offset_kPa": MAX_BIAS_KPA}

@@ -3,20 +3,18 @@
 import numpy as np
 
 from ecuboost.analysis import engine, residuals
-from ecuboost.analysis.effects import EFFECTS, UNITS
-from ecuboost.analysis.effects.feedforward import FeedforwardError
+from ecuboost.analysis.effects import EFFECTS, MODEL_STRUCTURE
 from ecuboost.analysis.feedforward import OFF_TARGET
 from ecuboost.analysis.model import plant_overrides
 from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.errors import DataFormatError
 from ecuboost.jsonfile import plain
 from ecuboost.tomlfile import write_toml
+from ecuboost.units import QUANTITY_UNITS
 
 PLOT_BINS = 4000
 """A series longer than twice this is drawn as the minimum and maximum of each of this many bins (what a plot
 can show; a one-hour record at 80 Hz has 288,000 samples)."""
-FEEDFORWARD = FeedforwardError.name
-"""The feedforward check's effect, reported per node."""
 
 def unexplained(analysis, stats):
     """Residual structure left after the extension: per non-white signal, dominant frequency and top correlate."""
@@ -42,7 +40,7 @@ def nominal_errors(analysis, stats):
         regions = before.get("speed_regions", {})
         worst = max(regions, key=lambda k: regions[k]["rms"]) if regions else None
         names, *_ = sub.free_parameters(analysis.fitted)
-        out.append({"path": name, "signal": sub.signal, "unit": UNITS[sub.signal], "samples": before["samples"],
+        out.append({"path": name, "signal": sub.signal, "unit": QUANTITY_UNITS[sub.signal], "samples": before["samples"],
                     "bias": before["mean"], "rms": before["rms"], "rms_extended": after["rms"],
                     "worst_speed_region": dict(regions[worst], region=worst) if worst else None,
                     "free_parameters": {n: getattr(analysis.fitted, n) for n in names}})
@@ -77,14 +75,19 @@ def build_report(analysis, data):
     return plain({"source": data.source, "samples": len(data), "sample_rate_hz": round(data.fs_hz, 6),
                   "records": records, "validation": analysis.scheme.describe(), "warnings": data.warnings,
                   "frames": data.frames, "coverage": coverage(analysis), "nominal_errors": nominal_errors(analysis, stats),
-                  "effects": effects, "model_structure": analysis.structure, "unexplained": unexplained(analysis, stats),
+                  "effects": effects, MODEL_STRUCTURE: analysis.structure, "unexplained": unexplained(analysis, stats),
                   "residuals": stats})
+
+
+def per_node(effect):
+    """Whether a report entry names its parameters per node of the feedforward grid (its bins)."""
+    return "bins" in effect["parameters"]
 
 
 def feedforward_table(report):
     """Rows of the supported-or-not feedforward bins of the report: (N, p_ref, correction, ci, seconds, note)."""
     for e in report["effects"]:
-        if e["name"] == FEEDFORWARD:
+        if per_node(e):
             return [(b["N_rpm"], b["p_ref_kPa"], b["correction_pct"], b["ci95_pct"], b["samples_s"], b["note"])
                     for b in e["parameters"]["bins"]]
     return []
@@ -94,11 +97,11 @@ def feedforward_path_lines(report):
     """One line per feedforward check saying how the duty the record needed was found (on or off target)."""
     out = []
     for e in report["effects"]:
-        if e["name"] == FEEDFORWARD and e["evidence"].get("path") == OFF_TARGET:
+        if per_node(e) and e["evidence"].get("path") == OFF_TARGET:
             out.append(f"feedforward: off target (p_ref - p_ic RMS {e['evidence']['error_kPa_rms']:.2g} kPa on "
                        f"{e['evidence']['samples']} steady samples): the needed duty is the logged one plus the error "
                        f"through the local gain of {e['evidence']['gain_source']} (+-{e['evidence']['gain_ci95_share']:.0%})")
-        elif e["name"] == FEEDFORWARD:
+        elif per_node(e):
             out.append(f"feedforward: on target ({e['evidence']['samples']} samples)")
     return out
 
@@ -137,7 +140,7 @@ def structure_line(m, effects):
     if m.get("kind") == "different engine":
         return engine.line(m)
     f = m["fallback"]
-    unit = UNITS[m["signal"]]
+    unit = QUANTITY_UNITS[m["signal"]]
     line = (f"{m['submodel']} explains {m['explained_share_extended']:.0%} of {m['signal']} (nominal "
             f"{m['explained_share_nominal']:.0%}): its structure does not describe these data; empirical fallback: "
             f"map of {f['driver']} ({len(f['knots'])} knots, {f['map'][0]:.4g} to {f['map'][-1]:.4g} {unit}) with a "
@@ -242,7 +245,7 @@ def summary_lines(report) -> list:
                      f"{params} | {h['before']:.4g} -> {h['after']:.4g} | {h['relative_gain']:.1%}{net_gain(h)} |")
     lines += ["", "## Model structure", ""]
     lines += [f"- {structure_line(m, report['effects'])}"
-              for m in report["model_structure"]] or ["- every checked submodel explains at least half of its output"]
+              for m in report[MODEL_STRUCTURE]] or ["- every checked submodel explains at least half of its output"]
     lines += ["", "## Unexplained", ""]
     lines += [f"- {u['signal']}: residual not white (Ljung-Box p={u['ljung_box_p']:.2g}), dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}" for u in report["unexplained"]] or ["- nothing: residuals are white"]

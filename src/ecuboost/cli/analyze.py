@@ -57,7 +57,7 @@ def run(args) -> int:
     supported = [e for e in rep["effects"] if e["supported"]]
     for e in supported:
         h = e["gain"]["heldout"]
-        shown = "bins below" if e["name"] == report.FEEDFORWARD else e["parameters"]
+        shown = "bins below" if report.per_node(e) else e["parameters"]
         print(f"{e['name']} on {e['signal']}: {shown} (confidence {e['confidence']:.3f}, "
               f"held-out MSE {h['before']:.4g} -> {h['after']:.4g})")
     if not supported:
@@ -66,8 +66,8 @@ def run(args) -> int:
         print(line)
     for N, p_ref, c, ci, seconds, note in report.feedforward_table(rep):
         print(f"feedforward at {N:.0f} rpm, {p_ref:.0f} kPa: {c:+.2f} ± {ci:.2f} % duty ({seconds:.1f} s): {note}")
-    for m in rep["model_structure"]:
-        print(f"model_structure: {report.structure_line(m, rep['effects'])}")
+    for m in rep[report.MODEL_STRUCTURE]:
+        print(f"{report.MODEL_STRUCTURE}: {report.structure_line(m, rep['effects'])}")
     for u in rep["unexplained"]:
         print(f"unexplained: {u['signal']} residual not white, dominant {u['dominant_hz']:.3g} Hz, "
               f"most correlated with {u['most_correlated']}")

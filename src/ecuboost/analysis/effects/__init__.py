@@ -27,8 +27,9 @@ BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
 GRID_STRIDE = 4
 """Spacing (grid points) of the coarse pass of a grid search."""
-UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "m_air": "kg/s", "w_tc": "rad/s", "p_ac": "kPa", "p_bc": "kPa"}
-"""Unit of each signal a submodel predicts."""
+MODEL_STRUCTURE = "model_structure"
+"""What a path whose structure cannot describe its output is reported as (the report's key, a withheld finding's
+reason)."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,16 @@ class Finding:
     def replace(self, **changes) -> "Finding":
         """Copy with the given fields changed."""
         return replace(self, **changes)
+
+    @property
+    def offset(self):
+        """The sensor offset (signal units) the finding names, or None."""
+        return self.parameters.get("bias")
+
+    @property
+    def gain_ratio(self):
+        """The gain ratio (measured over modelled) the finding names, or None."""
+        return self.parameters.get("gain_ratio")
 
 
 class Effect:
@@ -162,82 +173,12 @@ def positive_share(d, picks):
     return positive / picks.shape[0]
 
 
-def heldout_residual(sub, model, refit):
-    """Residual of a model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
-    return heldout_errors(sub, model, refit)[0]
-
-
-def heldout_errors(sub, model, refit):
-    """(residual, expected share of each squared residual the logged inputs' noise adds, Submodel.input_noise) of a
-    model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
-    def share(view, fitted):
-        """The input noise's share per sample of ``fitted`` on ``view`` (zeros without)."""
-        noise = view.input_noise(fitted)
-        return np.zeros(len(sub.data)) if noise is None else noise
-
-    if not sub.scheme.refit:
-        return sub.residual(model), share(sub, model)
-    r, v = np.zeros(len(sub.data)), np.zeros(len(sub.data))
-    for view in sub.folds():
-        fitted = refit(view)
-        r[view.heldout] = view.residual(fitted)[view.heldout]
-        v[view.heldout] = share(view, fitted)[view.heldout]
-    return r, v
-
-
 def record_view(sub):
     """For a fold of a cross-validation (training samples other than the scheme's fitting samples): the submodel
     fitted on the scheme's fitting samples, on which a structure (model order, which parameter drifts with which
     signal, which feedforward nodes are corrected) is chosen before the fold refits it; else None."""
     chosen_on = sub.scheme.fit & sub.usable
     return sub.view(sub.scheme.fit, sub.scheme.heldout) if np.any(chosen_on != sub.train) else None
-
-
-def judge(sub, before, finding, refit, baseline=None) -> Finding:
-    """``finding`` with gain (MSE before/after, train and held-out), confidence and supported from held-out samples.
-
-    ``refit(view)`` re-estimates the extended model on a fold's training samples (cross-validation), and
-    ``baseline(view)`` the model without the effect (default: ``before`` with its free parameters refitted), so
-    that both are judged on samples neither was fitted on; the gain names the validation scheme that produced
-    the held-out figures.
-    """
-    r0, v0 = heldout_errors(sub, before, baseline or before_refitted(before))
-    r1_train = sub.residual(finding.after)
-    r1, v1 = heldout_errors(sub, finding.after, refit)
-    mse0, mse1, rel, confidence = heldout_gain(sub, r0 * r0, r1 * r1)
-    gain = {
-        "metric": f"mean squared error of {sub.signal} ({UNITS[sub.signal]}^2)",
-        "before": float(np.mean(sub.residual(before)[sub.train] ** 2)),
-        "after": float(np.mean(r1_train[sub.train] ** 2)),
-        "heldout": {"before": mse0, "after": mse1, "relative_gain": rel, "scheme": sub.scheme.describe(),
-                    "samples": int(sub.heldout.sum())},
-    }
-    supported = rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE
-    if v0[sub.heldout].any() or v1[sub.heldout].any():
-        # the noise of the logged inputs favours a model that passes less of it (a smoother prediction): the raw
-        # gain must be more than chance (the confidence) and also a gain net of each model's expected share of that
-        # noise (an expectation, which shifts the gain: it adds no chance of its own)
-        net0, net1, net_rel, net_confidence = heldout_gain(sub, r0 * r0 - v0, r1 * r1 - v1)
-        gain["heldout"]["net_of_input_noise"] = {
-            "before": net0, "after": net1, "relative_gain": net_rel, "confidence": net_confidence,
-            "input_noise_before": float(np.mean(v0[sub.heldout])), "input_noise_after": float(np.mean(v1[sub.heldout]))}
-        supported = supported and net_rel >= MIN_GAIN
-    return finding.replace(gain=gain, confidence=confidence, supported=bool(finding.large_enough and supported))
-
-
-def heldout_gain(sub, e0, e1):
-    """(mean before, mean after, relative gain, bootstrap confidence) of the squared errors e0, e1 (output units
-    squared) of two models on the held-out samples: the confidence that their difference's mean over blocks of
-    BLOCK_S is positive."""
-    mse0 = float(np.mean(e0[sub.heldout]))
-    mse1 = float(np.mean(e1[sub.heldout]))
-    confidence = bootstrap_confidence(block_means(e0 - e1, sub.data["t"], sub.heldout, weighted=True))
-    return mse0, mse1, (1.0 - mse1 / mse0 if mse0 > 0 else 0.0), confidence
-
-
-def before_refitted(before):
-    """``view -> before`` with its free parameters fitted on the view's training samples."""
-    return lambda view: view.fit_free(before)
 
 
 def refine_minimum(grid, sse):
