@@ -10,6 +10,7 @@ its plant-file overrides (``plant_knobs``) and the tolerance an estimate must me
 
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from importlib import import_module
 
 import numpy as np
 
@@ -215,12 +216,17 @@ def training_sse(sub, prediction):
     return series.masked_sse(sub.data[sub.signal], prediction, sub.train)
 
 
-def load_catalogue():
-    """Import the effect modules so that every effect is registered; return EFFECTS."""
-    from ecuboost.analysis.effects import pressure  # noqa: F401  (the order is the order candidates are tried in)
-    from ecuboost.analysis.effects import position  # noqa: F401
-    from ecuboost.analysis.effects import sensor  # noqa: F401
-    from ecuboost.analysis.effects import pulsation  # noqa: F401
-    from ecuboost.analysis.effects import feedforward  # noqa: F401
+CATALOGUE = ("pressure", "position", "sensor", "pulsation", "feedforward")
+"""The effect modules in the order their effects are tried (within a module, in the order of their classes)."""
 
+
+def load_catalogue():
+    """Import the CATALOGUE modules so that every effect is registered; return EFFECTS in CATALOGUE order, whichever
+    module was imported first."""
+    rank = {f"{__name__}.{module}": i for i, module in enumerate(CATALOGUE)}
+    for module in CATALOGUE:
+        import_module(f"{__name__}.{module}")
+    ordered = sorted(EFFECTS.items(), key=lambda item: rank[type(item[1]).__module__])
+    EFFECTS.clear()
+    EFFECTS.update(ordered)
     return EFFECTS
