@@ -90,7 +90,7 @@ def generate_offtarget(seed, kind=None, effects=None, n_effects=None, duration_s
 
     Returns (columns, hidden effects with 'covered_rpm', the calibration the ECU ran).
     """
-    from ecuboost.analysis.effects import EFFECTS
+    from oracles import ORACLES
 
     rng = np.random.default_rng(seed + 70_000)
     drawn = str(rng.choice(KINDS))  # drawn either way: a seed replays the same pull whatever kind is asked for
@@ -102,7 +102,7 @@ def generate_offtarget(seed, kind=None, effects=None, n_effects=None, duration_s
     p_ref = float(rng.choice([p for p in base.ff_p_ref if 150.0 <= p <= 180.0]))
     cal = synthetic.matched_column(params, base, p_ref)
     if effects is None:
-        effects = {} if n_effects == 0 else {"feedforward_error": EFFECTS["feedforward_error"].draw(
+        effects = {} if n_effects == 0 else {"feedforward_error": ORACLES["feedforward_error"].draw(
             rng, None, cal.ff_N, magnitude_pct=(3.0, 8.0), smooth=True)}
     if "feedforward_error" in effects:
         cal = synthetic.with_correction(cal, effects["feedforward_error"]["correction_pct"])

@@ -17,6 +17,7 @@ from ecuboost.calibration import load_calibration
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_closed_loop, simulate_open_loop
+from oracles import ORACLES
 
 load_catalogue()
 
@@ -47,7 +48,7 @@ def draw_truth(rng, n_effects, nominal, catalogue=ACTUATOR_EFFECTS):
     names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
     while set(names) in HIDING_PAIRS:
         names = [str(n) for n in rng.choice(catalogue, size=n_effects, replace=False)]
-    return {name: EFFECTS[name].draw(rng, nominal) for name in names}
+    return {name: ORACLES[name].draw(rng, nominal) for name in names}
 
 
 def inputs(rng, duration_s, fs_hz, duty_pct=None):
@@ -136,7 +137,7 @@ def generate_sensor(seed, n_effects=None, duration_s=60.0, fs_hz=None):
         return generate(seed, effects={}, duration_s=duration_s, fs_hz=fs_hz)
     rng = np.random.default_rng(seed + 10_000)
     name = str(rng.choice(sorted(SENSOR_SIGNALS)))
-    effect = dict(EFFECTS[name].draw(rng, nominal_model()), sensor=str(rng.choice(SENSOR_SIGNALS[name])))
+    effect = dict(ORACLES[name].draw(rng, nominal_model()), sensor=str(rng.choice(SENSOR_SIGNALS[name])))
     return generate(seed, effects={name: effect}, duration_s=duration_s, fs_hz=fs_hz)
 
 
@@ -144,7 +145,7 @@ def plant_overrides(effects):
     """Plant parameter-file overrides ('section.key' -> value) that hide ``effects`` in the plant simulation."""
     out = {}
     for name, parameters in effects.items():
-        out.update(EFFECTS[name].plant_knobs(parameters))
+        out.update(ORACLES[name].plant_knobs(parameters))
     return out
 
 
@@ -362,7 +363,7 @@ def generate_drift(seed, n_effects=None, duration_s=None, fs_hz=None):
     rng = np.random.default_rng(seed + 20_000)
     duration_s = duration_s or float(rng.uniform(40.0, 90.0))
     signals = ("t",) + tuple(SLOW_RANGES)
-    effects = {} if n_effects == 0 else {"parameter_drift": EFFECTS["parameter_drift"].draw(rng, nominal_model(),
+    effects = {} if n_effects == 0 else {"parameter_drift": ORACLES["parameter_drift"].draw(rng, nominal_model(),
                                                                                           signals)}
     return generate(seed, effects=effects, duration_s=duration_s, fs_hz=fs_hz,
                     slow=lambda t: slow_profiles(rng, t, SLOW_RANGES))
@@ -415,7 +416,7 @@ def generate_signals(seed, n_effects=None, duration_s=None, fs_hz=None, sparse=F
     if effects is None:
         name = str(rng.choice(sorted(catalogue)))
         signal = str(rng.choice(catalogue[name]))
-        effect = EFFECTS[name]
+        effect = ORACLES[name]
         parameters = effect.draw(rng, nominal_model(), signal) if name == "gain_error" else effect.draw(rng, None)
         effects = {name: dict(parameters, sensor=signal)}
     noise = {s: float(rng.uniform(*r)) for s, r in SIGNAL_NOISE.items()}
@@ -438,7 +439,7 @@ def generate_feeds(seed, n_effects=None, duration_s=None, fs_hz=None):
     effects = {}
     if n_effects != 0:
         name = str(rng.choice(sorted(FEED_EFFECTS)))
-        effects = {name: dict(EFFECTS[name].draw(rng, None), sensor=str(rng.choice(FEED_EFFECTS[name])))}
+        effects = {name: dict(ORACLES[name].draw(rng, None), sensor=str(rng.choice(FEED_EFFECTS[name])))}
     return generate_signals(seed, duration_s=duration_s, fs_hz=fs_hz, effects=effects)
 
 
@@ -448,7 +449,7 @@ def generate_dynamics(seed, n_effects=None, duration_s=None, fs_hz=None):
     rng = np.random.default_rng(seed + 40_000)
     duration_s = duration_s or float(rng.uniform(40.0, 90.0))
     kind = str(rng.choice(("asymmetric", "slow_mode")))
-    effects = {} if n_effects == 0 else {"position_dynamics": EFFECTS["position_dynamics"].draw(rng, nominal_model(),
+    effects = {} if n_effects == 0 else {"position_dynamics": ORACLES["position_dynamics"].draw(rng, nominal_model(),
                                                                                               kind)}
     return generate(seed, effects=effects, duration_s=duration_s, fs_hz=fs_hz)
 
@@ -464,7 +465,7 @@ def generate_rising(seed, n_effects=None, duration_s=60.0, fs_hz=None):
     position from it through the nominal position path."""
     rng = np.random.default_rng(seed + 50_000)
     nominal = nominal_model()
-    effects = {} if n_effects == 0 else {"transport_delay": EFFECTS["transport_delay"].draw(rng, nominal)}
+    effects = {} if n_effects == 0 else {"transport_delay": ORACLES["transport_delay"].draw(rng, nominal)}
     cols, _ = generate(seed, effects={}, duration_s=duration_s, fs_hz=fs_hz)
     t = cols["t"]
     u = np.interp(t - effects.get("transport_delay", {"delay_s": nominal.delay_s})["delay_s"], t, cols["wg_dc"])

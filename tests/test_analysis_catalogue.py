@@ -13,8 +13,8 @@ from test_analysis_hidden import check
 from scipy.signal import lsim, step
 
 from ecuboost.analysis import extend, loading, report, series
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.effects.position import is_slow
+from oracles import ORACLES
 
 
 def test_a_slow_signal_is_one_its_moving_average_follows():
@@ -93,13 +93,13 @@ def test_sensor_effects_on_the_feeding_pressures_are_found_and_not_blamed_on_the
                                           for n, signals in table.items() for s in signals])
 def test_each_sensor_effect_on_each_signal_is_found_with_its_parameter(name, signal):
     rng = np.random.default_rng(len(name) * 31 + len(signal))
-    parameters = EFFECTS[name].draw(rng, None, signal) if name == "gain_error" else EFFECTS[name].draw(rng, None)
+    parameters = ORACLES[name].draw(rng, None, signal) if name == "gain_error" else ORACLES[name].draw(rng, None)
     effects = {name: dict(parameters, sensor=signal)}
     cols, _ = generate_with(effects, seed=len(name) + 7 * len(signal))
     data = loading.prepare(cols, f"{name} on {signal}")
     found = {(f.name, f.signal): f for f in extend.analyse(data).findings if f.supported}
     assert set(found) == {(name, signal)}, {k: f.parameters for k, f in found.items()}
-    assert EFFECTS[name].matches(effects[name], found[name, signal].parameters, data.fs_hz), found[name, signal].parameters
+    assert ORACLES[name].matches(effects[name], found[name, signal].parameters, data.fs_hz), found[name, signal].parameters
 
 
 def test_a_lag_of_the_p_wg_sensor_is_not_taken_for_position_dynamics():
@@ -117,7 +117,7 @@ def test_a_position_sensor_bias_is_told_from_the_opening_pressure_by_the_closed_
     analysis = extend.analyse(data)
     found = {(f.name, f.signal): f for f in analysis.findings if f.supported}
     assert set(found) == {("sensor_bias", "wg_pos")}, {k: f.parameters for k, f in found.items()}
-    assert EFFECTS["sensor_bias"].matches(truth["sensor_bias"], found["sensor_bias", "wg_pos"].parameters, data.fs_hz)
+    assert ORACLES["sensor_bias"].matches(truth["sensor_bias"], found["sensor_bias", "wg_pos"].parameters, data.fs_hz)
     assert abs(analysis.extended.dp0_kPa) < 0.2  # the bias is not traded for an opening-pressure offset
 
 

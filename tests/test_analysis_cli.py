@@ -12,6 +12,7 @@ from ecuboost.analysis.model import nominal_model
 from ecuboost.cli import main
 from ecuboost.measured import read_measured, write_measured
 from ecuboost.plant import load_plant_parameters
+from oracles import ORACLES
 
 def write_toml(path, flat):
     """Write 'section.key' -> value as a two-level TOML file; return the path."""
@@ -39,7 +40,7 @@ def write_scenario(path, seed, duration_s=90.0):
 @pytest.mark.parametrize("name", synthetic.PLANT_EFFECTS)
 def test_analyze_finds_the_effect_added_to_ecuboost_sim(tmp_path, name):
     rng = np.random.default_rng(len(name))
-    effects = {name: EFFECTS[name].draw(rng, nominal_model())}
+    effects = {name: ORACLES[name].draw(rng, nominal_model())}
     model = write_toml(tmp_path / "hidden.toml", synthetic.plant_overrides(effects))
     scenario = write_scenario(tmp_path / "scenario.toml", 40 + len(name))
     csv_path, json_path, out_model = tmp_path / "run.csv", tmp_path / "r.json", tmp_path / "model.toml"
@@ -50,7 +51,7 @@ def test_analyze_finds_the_effect_added_to_ecuboost_sim(tmp_path, name):
     found = {e["name"]: e for e in report["effects"] if e["supported"]}
     assert set(found) == {name}, {n: e["parameters"] for n, e in found.items()}
     effect = found[name]
-    assert EFFECTS[name].matches(effects[name], effect["parameters"], 80.0), effect["parameters"]
+    assert ORACLES[name].matches(effects[name], effect["parameters"], 80.0), effect["parameters"]
     assert effect["gain"]["heldout"]["after"] < effect["gain"]["heldout"]["before"]
     assert (tmp_path / "rep" / "report.md").is_file() and (tmp_path / "rep" / "boost.png").is_file()
     extended = load_plant_parameters(out_model)
@@ -96,5 +97,5 @@ def test_analyze_says_which_fallback_replaced_a_path_and_what_was_tested_on_it(t
     assert f"with a {fallback['tau_s']:.3g} s lag explains {fallback['explained_share']:.0%}" in line
     assert f"tested on it: {', '.join(fallback['tested'])}" in line
     delay = float(line.split("supported: transport_delay delay_s=")[1])
-    assert EFFECTS["transport_delay"].matches(truth["transport_delay"], {"delay_s": delay}, 80.0), delay
+    assert ORACLES["transport_delay"].matches(truth["transport_delay"], {"delay_s": delay}, 80.0), delay
     assert line.split("model_structure: ")[1] in (tmp_path / "rep" / "report.md").read_text()

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from ecuboost.analysis import extend, loading, report, submodels
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
+from oracles import ORACLES
 
 COLUMNS = ("t", "N", "throttle", "wg_dc", "p_amb", "T_amb", "wg_pos")
 """What a lab wastegate record logs of the actuator: PWM and position, with speed, throttle and ambient."""
@@ -45,7 +45,7 @@ def test_a_delay_hidden_in_the_plant_is_named_on_the_duty_position_path():
     data = loading.prepare(wastegate_steps(2, {"actuator.delay_s": 0.3}), "lab record")
     found = {f.name: f for f in extend.analyse(data).findings if f.supported and f.signal == "wg_pos"}
     assert set(found) == {"transport_delay"}, {n: f.parameters for n, f in found.items()}
-    assert EFFECTS["transport_delay"].matches({"delay_s": 0.3}, found["transport_delay"].parameters, 80.0)
+    assert ORACLES["transport_delay"].matches({"delay_s": 0.3}, found["transport_delay"].parameters, 80.0)
 
 
 def test_the_command_checks_the_path_without_a_hand_given_pressure(tmp_path, capsys):

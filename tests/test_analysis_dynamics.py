@@ -5,8 +5,8 @@ import pytest
 import synthetic
 from test_analysis_hidden import check
 
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
+from oracles import ORACLES
 
 LENGTH_S = 60.0
 
@@ -14,7 +14,7 @@ LENGTH_S = 60.0
 def plant_dynamics(seed, kind, n_effects=None):
     """A LENGTH_S plant record with position dynamics of ``kind`` (asymmetric, slow_mode) hidden, none if n_effects == 0."""
     rng = np.random.default_rng(seed + 80_000)
-    effects = {} if n_effects == 0 else {"position_dynamics": EFFECTS["position_dynamics"].draw(rng, nominal_model(),
+    effects = {} if n_effects == 0 else {"position_dynamics": ORACLES["position_dynamics"].draw(rng, nominal_model(),
                                                                                               kind)}
     return synthetic.generate_plant(seed, effects=effects, duration_s=LENGTH_S)
 
@@ -31,8 +31,8 @@ def plant_slow_mode(seed, n_effects=None):
 
 def test_the_plant_knobs_carry_the_drawn_dynamics():
     rng = np.random.default_rng(1)
-    drawn = EFFECTS["position_dynamics"].draw(rng, nominal_model(), "asymmetric")
-    knobs = EFFECTS["position_dynamics"].plant_knobs(drawn)
+    drawn = ORACLES["position_dynamics"].draw(rng, nominal_model(), "asymmetric")
+    knobs = ORACLES["position_dynamics"].plant_knobs(drawn)
     assert knobs["actuator.dynamics_close_ratio"] == pytest.approx(drawn["T_close_s"] / drawn["T_open_s"])
     assert set(knobs["actuator.dynamics_T_s"]) == {drawn["T_open_s"]} and knobs["actuator.slow_share"] == 0.0
 

@@ -7,12 +7,12 @@ import pytest
 import synthetic
 
 from ecuboost.analysis import closed_loop, extend, loading, report
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.effects.feedforward import NO_STEADY_SAMPLE
 from ecuboost.analysis.feedforward import grid_weights, nearest_nodes
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
+from oracles import ORACLES
 
 
 def test_grid_weights_are_bilinear_hand_worked():
@@ -102,7 +102,7 @@ def pull():
     """A 12 s closed-loop pull at 10 Hz with jittered timestamps and a hidden correction at every speed row."""
     rng = np.random.default_rng(5)
     cal = load_calibration()
-    effects = {"feedforward_error": EFFECTS["feedforward_error"].draw(rng, None, cal.ff_N, magnitude_pct=(2.5, 4.0), smooth=True)}
+    effects = {"feedforward_error": ORACLES["feedforward_error"].draw(rng, None, cal.ff_N, magnitude_pct=(2.5, 4.0), smooth=True)}
     return synthetic.generate_pull(41, effects, duration_s=12.0, fs_hz=10.0)
 
 
@@ -113,7 +113,7 @@ def test_a_short_sparse_pull_gives_the_correction_per_speed_with_confidence(pull
     found = {f.name: f for f in analysis.findings if f.supported}
     assert set(found) == {"feedforward_error"}, {n: f.parameters for n, f in found.items()}
     f = found["feedforward_error"]
-    assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
+    assert ORACLES["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
     assert all(b["ci95_pct"] > 0 for b in f.parameters["bins"])
     assert f.evidence["spool_s"] >= 0.0
 

@@ -15,8 +15,8 @@ import rates
 import synthetic
 
 from ecuboost.analysis import extend, loading
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
+from oracles import ORACLES
 
 EFFECT_SEEDS = range(100, 120)
 CLEAN_SEEDS = range(500, 508)
@@ -63,7 +63,7 @@ def score(seeds, n_effects, generator):
         for name, params in truth.items():
             hidden[name] = hidden.get(name, 0) + 1
             f = found.get(name)
-            ok = (f is not None and hidden_on(params, f) and EFFECTS[name].matches(params, f.parameters, fs_hz)
+            ok = (f is not None and hidden_on(params, f) and ORACLES[name].matches(params, f.parameters, fs_hz)
                   and f.gain["heldout"]["relative_gain"] > 0)
             detected[name] = detected.get(name, 0) + ok
             if ok:
@@ -131,12 +131,12 @@ def test_hidden_effects_in_plant_simulations_many_seeds(capsys):
 @pytest.mark.parametrize("name", synthetic.ACTUATOR_EFFECTS)
 def test_each_effect_alone_is_found_with_its_parameter(name):
     rng = np.random.default_rng(zlib.crc32(name.encode()) % 1000)
-    effect = {name: EFFECTS[name].draw(rng, nominal_model())}
+    effect = {name: ORACLES[name].draw(rng, nominal_model())}
     cols, truth = synthetic.generate(7, effects=effect)
     data = loading.prepare(cols, name)
     found = {f.name: f for f in extend.analyse(data).findings if f.supported}
     assert set(found) == {name}, {n: f.parameters for n, f in found.items()}
-    assert EFFECTS[name].matches(truth[name], found[name].parameters, data.fs_hz), found[name].parameters
+    assert ORACLES[name].matches(truth[name], found[name].parameters, data.fs_hz), found[name].parameters
     assert found[name].gain["heldout"]["after"] < found[name].gain["heldout"]["before"]
 
 
@@ -154,7 +154,7 @@ def test_hidden_effects_in_short_records_many_seeds(capsys, generator):
 def closed_loop_seed(seed, n_effects=None):
     """Closed-loop record for ``seed``: a feedforward error per speed unless n_effects == 0."""
     rng = np.random.default_rng(seed)
-    effects = {} if n_effects == 0 else {"feedforward_error": EFFECTS["feedforward_error"].draw(rng, None)}
+    effects = {} if n_effects == 0 else {"feedforward_error": ORACLES["feedforward_error"].draw(rng, None)}
     return synthetic.generate_closed_loop(seed, effects)
 
 
@@ -167,7 +167,7 @@ def pull_seed(seed, n_effects=None):
     rng = np.random.default_rng(seed)
     speeds = synthetic.load_calibration().ff_N
     effects = {} if n_effects == 0 else {
-        "feedforward_error": EFFECTS["feedforward_error"].draw(rng, None, speeds, magnitude_pct=(2.5, 4.0), smooth=True)}
+        "feedforward_error": ORACLES["feedforward_error"].draw(rng, None, speeds, magnitude_pct=(2.5, 4.0), smooth=True)}
     return synthetic.generate_pull(seed, effects)
 
 

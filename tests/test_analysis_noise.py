@@ -5,8 +5,9 @@ import pytest
 
 import synthetic
 from ecuboost.analysis import extend, loading, noise, sensing, submodels, validation
-from ecuboost.analysis.effects import EFFECTS, MIN_GAIN
+from ecuboost.analysis.effects import MIN_GAIN
 from ecuboost.analysis.model import actuator_overrides, nominal_model
+from oracles import ORACLES
 
 
 def test_a_duty_held_at_its_cap_does_not_hide_the_noise_of_the_rest():
@@ -94,7 +95,7 @@ def test_a_sensor_lag_in_a_closed_loop_pull_is_still_found():
         lag = next(f for f in analysis.findings if f.name == "sensor_lag" and f.signal == "p_ic")
         assert lag.supported
         if noise_kPa == 0.0:
-            assert EFFECTS["sensor_lag"].matches(truth["sensor_lag"], lag.parameters, data.fs_hz)
+            assert ORACLES["sensor_lag"].matches(truth["sensor_lag"], lag.parameters, data.fs_hz)
         else:
             assert abs(lag.parameters["lag_s"] - 0.29) < 3.0 / data.fs_hz
 

@@ -7,12 +7,12 @@ import synthetic
 from test_analysis_hidden import check
 
 from ecuboost.analysis import extend, loading, steady
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.effects.feedforward import NO_STEADY_SAMPLE
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
 from ecuboost.plant import load_plant_parameters
+from oracles import ORACLES
 
 
 def test_steady_map_inverse_and_needed_duty_hand_worked():
@@ -51,7 +51,7 @@ def test_an_ecu_sitting_off_target_gives_the_correction_per_speed(seed, kind):
     analysis = extend.analyse(loading.prepare(cols, f"{kind} pull"), calibration=cal)
     (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
     assert f.supported and f.evidence["path"] == "off target"
-    assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
+    assert ORACLES["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
     hidden = truth["feedforward_error"]["correction_pct"]
     for b in f.parameters["bins"]:
         if b["supported"]:  # the interval holds the gain's uncertainty: never narrower than its share of the move

@@ -12,6 +12,7 @@ from ecuboost.analysis.selection import Selector, heldout_residual, judge, refit
 from ecuboost.analysis.model import nominal_model
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
+from oracles import ORACLES
 
 DELAY = {"transport_delay": {"delay_s": 0.25}}
 
@@ -211,7 +212,7 @@ def test_a_pair_of_weak_effects_replaces_the_offset_that_stood_in_for_them():
     found = {f.name: f for f in extend.analyse(data).findings if f.supported}
     assert set(found) == set(truth), {n: f.parameters for n, f in found.items()}
     for name, params in truth.items():
-        assert EFFECTS[name].matches(params, found[name].parameters, data.fs_hz), found[name].parameters
+        assert ORACLES[name].matches(params, found[name].parameters, data.fs_hz), found[name].parameters
     assert found["pressure_map_shape"].evidence["over_single"]["effect"] == "sensor_bias"
 
 
@@ -225,7 +226,7 @@ def test_a_map_shape_is_fitted_with_the_play_it_is_estimated_beside():
     found = {f.name: f for f in extend.analyse(data).findings if f.supported}
     assert set(found) == set(truth), {n: f.parameters for n, f in found.items()}
     for name, params in truth.items():
-        assert EFFECTS[name].matches(params, found[name].parameters, data.fs_hz), found[name].parameters
+        assert ORACLES[name].matches(params, found[name].parameters, data.fs_hz), found[name].parameters
 
 
 def test_a_delay_is_not_held_near_the_one_the_map_limits_were_fitted_under():

@@ -1,11 +1,8 @@
 """Catalogue of candidate effects: one class per effect, registered once in :data:`EFFECTS`.
 
-An effect says which measured signals it can affect, estimates its parameters on a submodel's
-training split and returns the extended, refitted model (``estimate``), changes a model by given
-parameters (``change``), names the plant-file knob that carries it in the extended model file
-(``knob``), and, for the tests that hide it, draws a magnitude the analysis must detect (``draw``),
-its plant-file overrides (``plant_knobs``) and the tolerance an estimate must meet (``matches``).
-:func:`judge` then decides from the held-out split whether the data support an estimate.
+An effect names the signals it is tried on, estimates its parameters on a submodel's training split
+(``estimate``), changes a model by given parameters (``change``) and names its model-file knob (``knob``);
+analysis.selection judges and selects the estimates. The tests' oracles live in tests/oracles.
 """
 
 from dataclasses import dataclass, field, replace
@@ -87,22 +84,6 @@ class Effect:
 
     def change(self, model, parameters, cols):
         """``model`` changed by the effect with the reported ``parameters`` (over the columns ``cols``)."""
-        raise NotImplementedError
-
-    def draw(self, rng, nominal):
-        """Hidden parameters at a magnitude the analysis must detect (for the tests): a sign, then draw_signed."""
-        return self.draw_signed(rng, float(rng.choice((-1.0, 1.0))), nominal)
-
-    def draw_signed(self, rng, sign, nominal):
-        """Hidden parameters drawn from the seeded ``rng``, changing the nominal model in direction ``sign``."""
-        raise NotImplementedError
-
-    def plant_knobs(self, parameters) -> dict:
-        """Plant-file overrides ('section.key' -> value) that hide the effect in the plant simulation."""
-        raise ValueError(f"effect {self.name!r} has no plant knob")
-
-    def matches(self, truth, parameters, fs_hz) -> bool:
-        """Whether estimated ``parameters`` match the hidden ``truth`` within the tests' tolerance."""
         raise NotImplementedError
 
     def reported(self, finding) -> dict:

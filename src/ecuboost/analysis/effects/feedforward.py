@@ -67,8 +67,6 @@ class FeedforwardError(Effect):
     name = "feedforward_error"
     needs_motion = False
     signals = ("u_fb",)
-    DRAW_SPEEDS_RPM = (2500.0, 3500.0, 4500.0)
-    """Rows of the default feedforward map (rpm) the tests hide an error at."""
 
     def estimate(self, sub, model):
         """Corrections per node fitted on the training samples; only supported nodes enter the model. A fold of a
@@ -117,23 +115,3 @@ class FeedforwardError(Effect):
                else "no correction named: the effect is not supported on held-out data")
         return dict(finding.parameters, bins=[dict(b, supported=False, note=why if b["supported"] else b["note"])
                                               for b in finding.parameters["bins"]])
-
-    def draw(self, rng, nominal, speeds=DRAW_SPEEDS_RPM, magnitude_pct=(3.0, 8.0), smooth=False):
-        """A duty correction of magnitude_pct (%) at each of ``speeds`` (rpm), the same at every p_ref.
-
-        Each speed draws its own sign, or (``smooth``) one sign and level for all, varied by up to 0.5 %.
-        """
-        if not smooth:
-            return {"correction_pct": {float(N): -float(rng.choice((-1.0, 1.0)) * rng.uniform(*magnitude_pct))
-                                       for N in speeds}}
-        sign, level = float(rng.choice((-1.0, 1.0))), float(rng.uniform(*magnitude_pct))
-        return {"correction_pct": {float(N): sign * (level + float(rng.uniform(-0.5, 0.5))) for N in speeds}}
-
-    def matches(self, truth, parameters, fs_hz):
-        """The speeds the data cover (truth 'covered_rpm', default all hidden) have supported bins; each within the truth's
-        'tolerance_pct' (default 1 % duty)."""
-        hidden, tolerance = truth["correction_pct"], truth.get("tolerance_pct", 1.0)
-        supported = [b for b in parameters["bins"] if b["supported"]]
-        covered = {b["N_rpm"] for b in supported}
-        return bool(supported) and set(truth.get("covered_rpm", hidden)) <= covered and all(
-            abs(b["correction_pct"] - hidden.get(b["N_rpm"], 0.0)) <= tolerance for b in supported)

@@ -29,11 +29,6 @@ class SensorEffect(Effect):
         """Plant-file key and reported parameter on p_ic; None on other signals."""
         return PLANT_KNOBS[self.name] if signal == "p_ic" else None
 
-    def plant_knobs(self, parameters):
-        """The p_ic sensor knob set to the hidden parameter."""
-        key, reported = PLANT_KNOBS[self.name]
-        return {key: parameters[reported]}
-
     def change(self, model, parameters, cols):
         """Model whose sensor of parameters["sensor"] (default p_ic) has the hidden parameter."""
         _, reported = PLANT_KNOBS[self.name]
@@ -80,14 +75,6 @@ class SensorBias(SensorEffect):
             large = abs(bias - nominal) >= MIN_BIAS + evidence["input_resolution"]
         return Finding(self.name, sub.signal, {"bias": bias}, after, evidence, large)
 
-    def draw_signed(self, rng, sign, nominal):
-        """An offset of 1.5-6 signal units either way."""
-        return {"bias": sign * rng.uniform(1.5, 6.0)}
-
-    def matches(self, truth, parameters, fs_hz):
-        """Offset within 0.3 signal units."""
-        return abs(parameters["bias"] - truth["bias"]) <= 0.3
-
 
 @register
 class SensorLag(SensorEffect):
@@ -113,11 +100,3 @@ class SensorLag(SensorEffect):
         nominal = sub.nominal.sensor(sub.signal).lag_s
         large = abs(tau - nominal) >= max(MIN_LAG_SAMPLES / d.fs_hz, 0.01)
         return Finding(self.name, sub.signal, {"lag_s": tau}, after, {"nominal_lag_s": nominal}, large)
-
-    def draw_signed(self, rng, sign, nominal):
-        """A time constant of 0.05-0.3 s."""
-        return {"lag_s": rng.uniform(0.05, 0.3)}
-
-    def matches(self, truth, parameters, fs_hz):
-        """Time constant within max(0.01 s, one sample)."""
-        return abs(parameters["lag_s"] - truth["lag_s"]) <= max(0.01, 1.0 / fs_hz)
