@@ -1,8 +1,5 @@
-"""Model extension, per submodel in data-flow order (pressure, position, boost): select effects, check the structure.
-
-The submodels share one model, so an effect found upstream (a pulsation on p_wg) cleans the next path's
-input. The feeding pressures p_ac, p_bc are judged last; a sensor error found there is taken off the
-logged pressure and the analysis runs again (FEED_PASSES).
+"""Model extension per submodel in data-flow order: select effects, check the structure, and run again with the
+sensor errors found on the feeding pressures taken off (FEED_PASSES).
 """
 
 from dataclasses import dataclass, field
@@ -35,8 +32,7 @@ SAME_OFFSET_KPA = 0.3
 
 @dataclass(frozen=True)
 class Analysis:
-    """Outcome: validation scheme, submodels, nominal (free parameters fitted) and extended models, findings,
-    missing columns per unchecked submodel, estimated columns."""
+    """Outcome of ``analyse``: scheme, submodels, nominal and extended models, findings, columns."""
 
     scheme: object
     submodels: dict
@@ -46,21 +42,17 @@ class Analysis:
     missing: dict
     estimated: dict
     structure: list
-    """Submodels whose structure cannot reproduce the data (``model_structure``), with the evidence and fallback."""
+    """The report's MODEL_STRUCTURE entries: paths whose structure cannot reproduce the data."""
     fallbacks: dict = field(default_factory=dict)
-    """Submodel name -> the empirical fallback that replaced it (model_structure)."""
+    """Submodel name -> the empirical fallback that replaced it."""
     feeds: dict = field(default_factory=dict)
-    """Feeding pressure -> its sensor terms found on its own path (offset kPa, gain, lag s, pulsation), taken off the
-    logged pressure before it fed the actuator map."""
+    """Feeding pressure -> the sensor terms taken off it (offset kPa, gain, lag s, pulsation)."""
 
 
 def analyse(data, plant_params=None, calibration=None, for_report=False) -> Analysis:
-    """Fit, test every catalogue effect, extend the model; return it.
+    """Fit, test every catalogue effect, extend the model from ``plant_params`` (default: the shipped plant).
 
-    ``plant_params``: the plant the model starts from (default the shipped file); ``calibration``: the
-    one the logged ECU ran (its feedforward axes and Kp), if known; ``for_report``: a report follows, so the
-    plant with the fitted nominal actuator (what the report's residuals before the extension need) is simulated
-    in a second thread while the model is extended.
+    ``calibration``: the one the logged ECU ran; ``for_report``: the report's nominal plant runs meanwhile.
     """
     load_catalogue()
     scheme = validation.choose(data)
@@ -75,8 +67,7 @@ def analyse(data, plant_params=None, calibration=None, for_report=False) -> Anal
 
 
 def settled(found, taken_off):
-    """Whether the feed sensors ``found`` in a pass are those ``taken_off`` before it (same signals, offsets within
-    FEED_SETTLED_KPA, lags within FEED_SETTLED_S)."""
+    """Whether the feed sensors ``found`` are those ``taken_off`` within FEED_SETTLED_KPA and FEED_SETTLED_S."""
     return found.keys() == taken_off.keys() and all(
         abs(found[s].bias - taken_off[s].bias) < FEED_SETTLED_KPA and abs(found[s].lag_s - taken_off[s].lag_s)
         < FEED_SETTLED_S for s in found)
@@ -89,8 +80,7 @@ def feed_sensors(analysis):
 
 
 def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=False) -> Analysis:
-    """One pass of ``analyse`` with the sensor terms ``feeds`` {signal: Sensor} taken off the feeding pressures
-    (``for_report``: see analyse)."""
+    """One pass of ``analyse`` with the sensor terms ``feeds`` {signal: Sensor} off the feeding pressures."""
     subs, missing, estimated = submodels.build(data, scheme, plant_params, calibration)
     model = nominal_model(plant_params).replace(feeds=MappingProxyType(feeds))
     for sub in subs.values():
@@ -140,8 +130,7 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
 
 
 def common_offsets(findings):
-    """``findings`` with supported sensor offsets on two or more BOOST_PRESSURES that agree within SAME_OFFSET_KPA
-    withheld: separate sensors reading the same offset say the plant's boost level is off."""
+    """``findings`` with agreeing offsets on several BOOST_PRESSURES withheld: the plant's boost level is off."""
     offsets = [f for f in findings if f.supported and f.offset is not None and f.signal in BOOST_PRESSURES]
     same = [f for f in offsets if any(g is not f and abs(g.offset - f.offset) <= SAME_OFFSET_KPA for g in offsets)]
     if not same:
@@ -157,14 +146,14 @@ def withheld(findings, reason):
 
 
 def explained_share(sub, model):
-    """Share of the variance of the submodel's measured output (usable samples) that ``model`` explains."""
+    """Share of the variance of the measured output (usable samples) that ``model`` explains."""
     y = sub.data[sub.signal][sub.usable]
     total = float(np.var(y)) if y.size else 0.0
     return 1.0 - float(np.var(sub.residual(model)[sub.usable])) / total if total > 0 else 1.0
 
 
 def describes(sub, model):
-    """Tell whether ``model`` describes the submodel's output: MIN_EXPLAINED of its variance, or a white residual."""
+    """Whether ``model`` explains MIN_EXPLAINED of the output's variance or leaves a white residual."""
     if explained_share(sub, model) >= MIN_EXPLAINED:
         return True
     return whiteness(sub.residual(model)[sub.usable], sub.data.fs_hz)["white"]

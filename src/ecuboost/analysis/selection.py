@@ -1,9 +1,6 @@
 """Stepwise selection of catalogue effects on one submodel, as scikit-learn's SequentialFeatureSelector.
 
-Greedy forward selection of supported effects (else a pair that only together helps), a rival pair
-that beats the best single on a cross-validated record, coordinate-descent backfitting of the accepted
-effects, backward elimination; ``judge`` decides support from the held-out samples. The thresholds
-are the constants below and MIN_GAIN, MIN_CONFIDENCE, BLOCK_S of analysis.effects.
+Thresholds: below, and MIN_GAIN, MIN_CONFIDENCE of analysis.effects.
 """
 
 from functools import partial
@@ -17,7 +14,7 @@ from ecuboost.units import QUANTITY_UNITS
 BACKFIT_PASSES = 2
 """Backfitting passes always made."""
 BACKFIT_TOLERANCE = 1e-3
-"""Share of the training error a further backfitting pass must take off (coupled parameters converge slowly)."""
+"""Share of the training error a further backfitting pass must take off."""
 BACKFIT_MAX_PASSES = 8
 """Backfitting passes at most."""
 PAIR_TRAINING_GAIN = 0.01
@@ -25,13 +22,13 @@ PAIR_TRAINING_GAIN = 0.01
 
 
 class Selector:
-    """Stepwise selection of effects on one submodel ``sub`` (or on one fold of it, for the refits of ``judge``)."""
+    """Stepwise selection on a submodel ``sub`` or one fold of it."""
 
     def __init__(self, sub):
         self.sub = sub
 
     def select(self, model, effects):
-        """Greedy forward selection of supported effects (single, else pairs) on top of ``model``: (model, findings)."""
+        """Forward selection of ``effects`` on ``model``, then backward elimination: (model, findings)."""
         sub = self.sub
         remaining = list(effects)
         accepted, last_round, start = [], [], model
@@ -49,7 +46,7 @@ class Selector:
             single = max(supported, key=lambda r: r[1].gain["heldout"]["relative_gain"]) if supported else None
             if single is None:
                 pair = self.supported_pair(model, results, accepted, baseline)
-            elif sub.scheme.refit:  # a short, cross-validated record: two weak effects may explain what one stands in for
+            elif sub.scheme.refit:  # a short record: two weak effects may explain what one stands in for
                 pair = self.rival_pair(model, results, accepted, baseline, single)
             else:
                 pair = None
@@ -73,8 +70,7 @@ class Selector:
         return model, [f for _, f in accepted] + dropped + rejected
 
     def backward(self, start, model, accepted):
-        """Drop an accepted effect (not one of a pair) the held-out data no longer support once the others are
-        estimated without it: (model, accepted, dropped findings)."""
+        """Drop accepted effects unsupported once the others are estimated without them."""
         sub, dropped = self.sub, []
         while len(accepted) > 1:
             for i, (effect, finding) in enumerate(accepted):
@@ -83,12 +79,12 @@ class Selector:
                 without, others = self.estimated_from(start, accepted[:i] + accepted[i + 1:])
                 kinds = [e for e, _ in others]
                 again = self.estimate_with(without, effect, kinds)
-                judged = None if again is None else judge(sub, without, again, partial(refit_one, without, effect, kinds),
-                                                          partial(refit_accepted, without, kinds))
+                refit, baseline = partial(refit_one, without, effect, kinds), partial(refit_accepted, without, kinds)
+                judged = None if again is None else judge(sub, without, again, refit, baseline)
                 if judged is None or not judged.supported:
                     last = judged or finding
-                    dropped.append(last.replace(supported=False, evidence=dict(
-                        last.evidence, dropped="not supported once the other accepted effects are estimated without it")))
+                    why = "not supported once the other accepted effects are estimated without it"
+                    dropped.append(last.replace(supported=False, evidence=dict(last.evidence, dropped=why)))
                     model, accepted = without, others
                     break
             else:
@@ -96,7 +92,7 @@ class Selector:
         return model, accepted, dropped
 
     def estimated_from(self, start, accepted):
-        """The ``accepted`` (effect, finding) pairs estimated one after another from ``start``, then backfitted."""
+        """``accepted`` re-estimated in turn from ``start``, then backfitted: (model, accepted)."""
         model, out = start, []
         for effect, finding in accepted:
             again = effect.estimate(self.sub, model)
@@ -107,8 +103,7 @@ class Selector:
         return self.backfit(model, out) if len(out) > 1 else (model, out)
 
     def supported_pair(self, model, results, accepted, baseline):
-        """Two candidates that only together give a supported gain over ``baseline`` (interacting effects): (model,
-        accepted) or None."""
+        """The best pair supported only together (interacting effects): (model, accepted) or None."""
         helpful = [(e, f) for e, f in results if f.large_enough and f.gain["heldout"]["relative_gain"] > 0]
         best = None
         for i, (e1, _) in enumerate(helpful):
@@ -126,9 +121,7 @@ class Selector:
         return accepted_pair(after, before, e1, f1, e2, f2)
 
     def rival_pair(self, model, results, accepted, baseline, single):
-        """Two other candidates (each taking PAIR_TRAINING_GAIN of the training error off alone) whose joint estimate
-        fits the training samples better than the best ``single`` (effect, finding) and that the held-out data support
-        over it (a map's plateau and a play an offset stands in for): (model, accepted) or None."""
+        """A pair of other candidates that fits better than ``single`` and is supported over it, or None."""
         sub, (effect, finding) = self.sub, single
         lowering = [(e, f) for e, f in results if e is not effect
                     and f.gain["after"] < (1.0 - PAIR_TRAINING_GAIN) * f.gain["before"]]
@@ -151,13 +144,12 @@ class Selector:
         if not over_single.supported:
             return None
         f2 = judge(sub, model, f2.replace(after=after), partial(refit_pair, model, e1, e2, accepted), baseline)
-        return accepted_pair(after, both[:-2], e1, f1, e2, f2.replace(evidence=dict(
-            f2.evidence, over_single={"effect": effect.name, "relative_gain": over_single.gain["heldout"]["relative_gain"],
-                                      "confidence": over_single.confidence})))
+        over = {"effect": effect.name, "relative_gain": over_single.gain["heldout"]["relative_gain"],
+                "confidence": over_single.confidence}
+        return accepted_pair(after, both[:-2], e1, f1, e2, f2.replace(evidence=dict(f2.evidence, over_single=over)))
 
     def estimate_pair(self, model, e1, e2, accepted):
-        """Effects e1 then e2 estimated on top of ``model`` and backfitted with the accepted ones: (f1, f2, model, all);
-        ``model`` and no findings when the samples cannot estimate one of them."""
+        """e1 then e2 on ``model``, backfitted with ``accepted``: (f1, f2, model, all)."""
         f1 = self.estimate_with(model, e1, [e for e, _ in accepted])
         f2 = None if f1 is None else self.estimate_with(f1.after, e2, [e for e, _ in accepted] + [e1])
         if f2 is None:
@@ -166,7 +158,7 @@ class Selector:
         return f1, f2, after, both
 
     def estimate_with(self, model, effect, accepted):
-        """``effect`` estimated on top of ``model``, the accepted effects re-estimated once with it in place."""
+        """``effect`` estimated on ``model``, again after ``accepted`` are re-estimated around it."""
         sub = self.sub
         finding = effect.estimate(sub, model)
         if finding is None or not accepted:
@@ -182,8 +174,7 @@ class Selector:
                                large_enough=again.large_enough)
 
     def backfit(self, model, accepted):
-        """Coordinate descent over the accepted effects (BACKFIT_PASSES, then while a pass takes BACKFIT_TOLERANCE of
-        the training error off, at most BACKFIT_MAX_PASSES): (model, accepted)."""
+        """Coordinate descent over the accepted effects: (model, accepted)."""
         sub, accepted = self.sub, list(accepted)
         sse = training_sse(sub, sub.predict(model))
         for done in range(1, BACKFIT_MAX_PASSES + 1):
@@ -201,8 +192,7 @@ class Selector:
 
 
 def accepted_pair(after, before, e1, f1, e2, f2):
-    """(model, accepted) with the pair e1, e2 after the ``before`` pairs; f1 shares f2's judgement, each names its
-    partner."""
+    """(model, accepted) with the pair appended; f1 shares f2's judgement, each names its partner."""
     f1 = f1.replace(gain=f2.gain, confidence=f2.confidence, supported=True,
                     evidence=dict(f1.evidence, accepted_with=f2.name))
     f2 = f2.replace(evidence=dict(f2.evidence, accepted_with=f1.name))
@@ -210,7 +200,7 @@ def accepted_pair(after, before, e1, f1, e2, f2):
 
 
 def refit_accepted(model, accepted, view):
-    """``model`` with its free parameters and the ``accepted`` effects re-estimated on the fold ``view``."""
+    """``model``, free parameters and ``accepted`` re-estimated on the fold ``view``."""
     model = view.fit_free(model)
     for effect in accepted:
         again = effect.estimate(view, model)
@@ -219,22 +209,18 @@ def refit_accepted(model, accepted, view):
 
 
 def refit_one(model, effect, accepted, view):
-    """``model`` extended by ``effect`` on the fold ``view`` (``model`` itself where the fold cannot estimate it)."""
+    """``model`` extended by ``effect`` on the fold ``view`` (as is where it cannot be)."""
     finding = Selector(view).estimate_with(model, effect, accepted)
     return model if finding is None else finding.after
 
 
 def refit_pair(model, e1, e2, accepted, view):
-    """``model`` extended by the pair e1, e2 (with the accepted findings) on the fold ``view``."""
+    """``model`` extended by the pair e1, e2 on the fold ``view``."""
     return Selector(view).estimate_pair(model, e1, e2, accepted)[2]
 
 
 def judge(sub, before, finding, refit, baseline=None):
-    """``finding`` with its gain (MSE before/after, training and held-out), confidence and support.
-
-    ``refit(view)`` and ``baseline(view)`` (default: ``before``, free parameters refitted) give a fold's
-    models with and without the effect under cross-validation, so neither is judged on its own samples.
-    """
+    """``finding`` with gain (MSE, output units squared), confidence, support; ``refit``, ``baseline``: per fold."""
     r0, v0 = heldout_errors(sub, before, baseline or before_refitted(before))
     r1_train = sub.residual(finding.after)
     r1, v1 = heldout_errors(sub, finding.after, refit)
@@ -258,15 +244,14 @@ def judge(sub, before, finding, refit, baseline=None):
 
 
 def heldout_residual(sub, model, refit):
-    """Residual (output units) on the held-out samples of ``model``, or per fold of ``refit(view)``."""
+    """Held-out residual (output units) of ``model``, or per fold of ``refit``."""
     return heldout_errors(sub, model, refit)[0]
 
 
 def heldout_errors(sub, model, refit):
-    """(residual, the logged inputs' expected noise share of each squared residual) on the held-out samples, of
-    ``model`` or per fold of ``refit(view)``."""
+    """(held-out residual, expected input-noise share of its squares), of ``model`` or per fold."""
     def share(view, fitted):
-        """The input noise's share per sample of ``fitted`` on ``view`` (zeros without)."""
+        """Input noise share per sample (zeros without)."""
         noise = view.input_noise(fitted)
         return np.zeros(len(sub.data)) if noise is None else noise
 
@@ -281,8 +266,7 @@ def heldout_errors(sub, model, refit):
 
 
 def heldout_gain(sub, e0, e1):
-    """(mean before, mean after, relative gain, confidence) of the held-out squared errors e0, e1 of two models; the
-    confidence is the block bootstrap's that their difference's mean is positive."""
+    """(mean e0, mean e1, relative gain, bootstrap confidence of e0 > e1) on the held-out samples."""
     mse0 = float(np.mean(e0[sub.heldout]))
     mse1 = float(np.mean(e1[sub.heldout]))
     confidence = bootstrap_confidence(block_means(e0 - e1, sub.data["t"], sub.heldout, weighted=True))
@@ -290,5 +274,5 @@ def heldout_gain(sub, e0, e1):
 
 
 def before_refitted(before):
-    """``view -> before`` with its free parameters fitted on the view's training samples."""
+    """``view -> before`` with its free parameters refitted."""
     return lambda view: view.fit_free(before)

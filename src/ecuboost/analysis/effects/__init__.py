@@ -1,8 +1,6 @@
-"""Catalogue of candidate effects: one class per effect, registered once in :data:`EFFECTS`.
+"""Catalogue of candidate effects: one class per effect, registered in :data:`EFFECTS` (CATALOGUE order).
 
-An effect names the signals it is tried on, estimates its parameters on a submodel's training split
-(``estimate``), changes a model by given parameters (``change``) and names its model-file knob (``knob``);
-analysis.selection judges and selects the estimates. The tests' oracles live in tests/oracles.
+analysis.selection judges and selects their estimates; the tests' oracles are in tests/oracles.
 """
 
 from dataclasses import dataclass, field, replace
@@ -32,7 +30,7 @@ reason)."""
 
 @dataclass(frozen=True)
 class Finding:
-    """An effect's estimate: name, affected signal, parameters (reported), the extended model, evidence, judgement."""
+    """An effect's estimate: reported parameters, extended model, evidence, judgement."""
 
     name: str
     signal: str
@@ -50,12 +48,12 @@ class Finding:
 
     @property
     def offset(self):
-        """The sensor offset (signal units) the finding names, or None."""
+        """The sensor offset (signal units) named, or None."""
         return self.parameters.get("bias")
 
     @property
     def gain_ratio(self):
-        """The gain ratio (measured over modelled) the finding names, or None."""
+        """The gain ratio named, or None."""
         return self.parameters.get("gain_ratio")
 
 
@@ -71,23 +69,23 @@ class Effect:
     """Whether the effect shows only where the output moves beyond white noise (dynamics, gains, delays); a level
     effect (an offset) shows on a steady record too."""
     def knob(self, signal):
-        """(plant-file key, reported parameter) that carries the effect on ``signal`` in the model file, or None."""
+        """(plant-file key, reported parameter) carrying the effect on ``signal``, or None."""
         return None
 
     def applies(self, sub) -> bool:
-        """Whether the effect is tried on submodel ``sub``: its path passes one of the effect's signals."""
+        """Whether the effect is tried on ``sub`` (its path passes one of its signals)."""
         return any(signal in self.signals for signal in sub.through)
 
     def estimate(self, sub, model):
-        """Finding with the parameters estimated on the training split and the extended model, or None."""
+        """Finding estimated on the training split, or None."""
         raise NotImplementedError
 
     def change(self, model, parameters, cols):
-        """``model`` changed by the effect with the reported ``parameters`` (over the columns ``cols``)."""
+        """``model`` changed by the reported ``parameters`` (over the columns ``cols``)."""
         raise NotImplementedError
 
     def reported(self, finding) -> dict:
-        """The parameters of ``finding`` as the report states them under its verdict (default: as estimated)."""
+        """``finding``'s parameters as the report states them."""
         return finding.parameters
 
 
@@ -96,7 +94,7 @@ EFFECTS = {}
 
 
 def register(cls):
-    """Class decorator: register one instance of the effect class under its name."""
+    """Class decorator: register one instance of the effect under its name."""
     if cls.name in EFFECTS:
         raise ValueError(f"effect {cls.name!r} registered twice")
     EFFECTS[cls.name] = cls()
@@ -104,21 +102,19 @@ def register(cls):
 
 
 def candidates(sub):
-    """The registered effects tried on submodel ``sub`` (on a fallback only those it can carry; on an output that does
-    not move beyond white noise only level effects), in registration order."""
+    """The effects tried on ``sub`` (on a fallback those it carries; without motion level effects)."""
     tried = [e for e in EFFECTS.values() if e.applies(sub) and (e.on_fallback or not sub.empirical)]
     return tried if moves(sub) else [e for e in tried if not e.needs_motion]
 
 
 def moves(sub):
-    """Whether the submodel's measured output (usable samples) is more than white noise about its mean."""
+    """Whether the output (usable samples) is more than white noise."""
     y = sub.data[sub.signal][sub.usable]
     return y.size > 0 and not whiteness(y - y.mean(), sub.data.fs_hz)["white"]
 
 
 def block_means(values, t_s, mask, block_s=BLOCK_S, weighted=False):
-    """Means of ``values`` over consecutive blocks of block_s (s) restricted to ``mask`` (empty blocks dropped);
-    ``weighted``: each times its sample count over the mean count, so a block the mask cuts short weighs less."""
+    """Means of ``values`` over blocks of block_s (s) within ``mask``; ``weighted`` by sample count."""
     block = np.floor((t_s[mask] - t_s[0]) / block_s).astype(np.int64)
     counts = np.bincount(block)
     sums = np.bincount(block, weights=values[mask])
@@ -128,8 +124,7 @@ def block_means(values, t_s, mask, block_s=BLOCK_S, weighted=False):
 
 @lru_cache(maxsize=1)
 def bootstrap_picks(n, resamples):
-    """Seeded resample indices (resamples, n) of n blocks, shared by every judgement of one submodel (16-bit while
-    they fit: the compiled sum reads them all for every judgement)."""
+    """Seeded resample indices (resamples, n), shared by every judgement."""
     index = np.uint16 if n <= np.iinfo(np.uint16).max + 1 else np.int32
     picks = np.random.default_rng(0).integers(0, n, size=(resamples, n)).astype(index)
     picks.flags.writeable = False
@@ -137,7 +132,7 @@ def bootstrap_picks(n, resamples):
 
 
 def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
-    """Share of seeded bootstrap resamples of the block differences ``d`` with a positive mean; 0 if < 6 blocks."""
+    """Share of bootstrap resamples of block differences ``d`` with a positive mean (0 under 6)."""
     if d.size < 6:
         return 0.0
     return positive_share(d, bootstrap_picks(d.size, resamples))
@@ -145,7 +140,7 @@ def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
 
 @array_kernel
 def positive_share(d, picks):
-    """Share of the rows of ``picks`` (indices into d) whose picked values of d sum to more than 0."""
+    """Share of the rows of ``picks`` whose values of ``d`` sum above 0."""
     positive = 0
     for row in range(picks.shape[0]):
         total = 0.0
@@ -156,15 +151,13 @@ def positive_share(d, picks):
 
 
 def record_view(sub):
-    """For a fold of a cross-validation (training samples other than the scheme's fitting samples): the submodel
-    fitted on the scheme's fitting samples, on which a structure (model order, which parameter drifts with which
-    signal, which feedforward nodes are corrected) is chosen before the fold refits it; else None."""
+    """On a fold, the submodel on the fitting samples, where a structure is chosen; else None."""
     chosen_on = sub.scheme.fit & sub.usable
     return sub.view(sub.scheme.fit, sub.scheme.heldout) if np.any(chosen_on != sub.train) else None
 
 
 def refine_minimum(grid, sse):
-    """Grid point of least sse refined by a parabola through its neighbours."""
+    """Grid point of least sse, refined by a parabola."""
     i = int(np.argmin(sse))
     if 0 < i < len(grid) - 1:
         y0, y1, y2 = sse[i - 1], sse[i], sse[i + 1]
@@ -175,12 +168,7 @@ def refine_minimum(grid, sse):
 
 
 def grid_sse(evaluate, grid, stride=GRID_STRIDE):
-    """Training sse ``evaluate(value)`` over ``grid`` searched coarse to fine: every stride-th point (and the last),
-    then every point within one stride of the best of those. Points not evaluated hold +inf.
-
-    On an sse with one minimum over the grid this finds the grid's own minimum and its neighbours
-    (what refine_minimum needs) with about n/stride + 2 stride evaluations instead of n.
-    """
+    """Training sse ``evaluate(value)`` over ``grid``, coarse then fine near the best; +inf unevaluated."""
     sse = np.full(len(grid), np.inf)
     coarse = sorted(set(range(0, len(grid), stride)) | {len(grid) - 1})
     for i in coarse:
@@ -193,7 +181,7 @@ def grid_sse(evaluate, grid, stride=GRID_STRIDE):
 
 
 def training_sse(sub, prediction):
-    """Sum of squared residuals of ``prediction`` against the measured signal on the training split."""
+    """Sum of squared residuals of ``prediction`` on the training split."""
     return series.masked_sse(sub.data[sub.signal], prediction, sub.train)
 
 
@@ -202,8 +190,7 @@ CATALOGUE = ("pressure", "position", "sensor", "pulsation", "feedforward")
 
 
 def load_catalogue():
-    """Import the CATALOGUE modules so that every effect is registered; return EFFECTS in CATALOGUE order, whichever
-    module was imported first."""
+    """Import the CATALOGUE modules; return EFFECTS in CATALOGUE order."""
     rank = {f"{__name__}.{module}": i for i, module in enumerate(CATALOGUE)}
     for module in CATALOGUE:
         import_module(f"{__name__}.{module}")

@@ -22,21 +22,21 @@ middle, it had risen."""
 
 @register
 class TransportDelay(Effect):
-    """Delay (s) between duty and actuator pressure (section 2.6.1): least squares over a grid of lags."""
+    """Delay (s) between duty and actuator pressure (section 2.6.1)."""
 
     name = "transport_delay"
     on_fallback = True
     signals = ("p_wg",)
 
     def knob(self, signal):
-        """The plant's actuator.delay_s carries delay_s."""
+        """actuator.delay_s carries delay_s."""
         return "actuator.delay_s", "delay_s"
 
     def estimate(self, sub, model):
-        """Delay (s) of least training error on a grid of one sample, refined by a parabola; u_max refitted. On a
-        cross-validated (short) record the map's limits are first refitted at every PROFILE_STEP_S of delay (fit_limits)
-        and the grid searched with those of the best: there the limits, fitted on a few duty levels under the delay the
-        model had, would hold the delay near it (a ramp delayed looks like a shifted map)."""
+        """Delay (s) of least training error on a one-sample grid, refined by a parabola; u_max refitted.
+
+        On a short record the map's limits, which would hold the old delay, are refitted every PROFILE_STEP_S first.
+        """
         d = sub.data
         grid = np.arange(0.0, MAX_DELAY_S + 1e-9, 1.0 / d.fs_hz)
         start, fit = model, sub.fit_free
@@ -62,7 +62,7 @@ class TransportDelay(Effect):
 
 
 def rising_falling(sub, model):
-    """Mean residual (kPa) of p_wg while duty last moved up minus while it last moved down."""
+    """Mean p_wg residual (kPa) while duty last rose minus while it last fell."""
     u = sub.data["wg_dc"]
     step = np.diff(u, prepend=u[0])
     direction = np.sign(step)
@@ -78,25 +78,23 @@ def rising_falling(sub, model):
 
 @register
 class ActuatorHysteresis(Effect):
-    """Play of total width hysteresis_pct (% duty) between the ECU's duty and the solenoid."""
+    """Play of total width hysteresis_pct (% duty) between duty and solenoid."""
 
     name = "actuator_hysteresis"
     on_fallback = True
     signals = ("p_wg",)
 
     def knob(self, signal):
-        """The plant's actuator.hysteresis_pct carries hysteresis_pct."""
+        """actuator.hysteresis_pct carries hysteresis_pct."""
         return "actuator.hysteresis_pct", "hysteresis_pct"
 
     def estimate(self, sub, model):
-        """Width (% duty) of least training error on a grid (each width with the play starting at either edge or in
-        the middle, PLAY_STARTS), then least squares of width, start and the map's fitted limits (u_max; u_min of a
-        linear map, the plateau of one with a plateau: the play and the map act on the same duty axis)."""
+        """Width (% duty) of least training error on a grid, then fitted with its start and the map's limits."""
         grid = np.arange(0.0, MAX_HYSTERESIS_PCT + 1e-9, 0.5)
         starts = {}
 
         def best_start(w):
-            """Training sse of width w (% duty) at its best start of PLAY_STARTS (kept in ``starts``)."""
+            """Training sse of width w (% duty) at its best start."""
             sse = [training_sse(sub, sub.predict(model.replace(hysteresis_pct=w, play_start=s))) for s in PLAY_STARTS]
             starts[w] = PLAY_STARTS[int(np.argmin(sse))]
             return min(sse)
@@ -118,8 +116,7 @@ class ActuatorHysteresis(Effect):
 
 
 def map_fields(model):
-    """(names, start, lower, upper) of the fitted limits of the duty -> pressure map of ``model``: u_max (%), with u_min
-    (%) for the linear map (its own fit sets it) or the plateau (%) for the map with one."""
+    """(names, start, lower, upper) of the map's fitted limits (%)."""
     u_max = (("u_max",), [model.u_max], [model.u_min + model.plateau_pct + 5.0], [100.0])
     if model.shape == "linear":
         return ("u_min",) + u_max[0], [model.u_min] + u_max[1], [0.0] + u_max[2], [40.0] + u_max[3]
@@ -129,7 +126,7 @@ def map_fields(model):
 
 
 def fit_limits(sub, model):
-    """``model`` with the submodel's free parameters and the map's fitted limits (map_fields) refitted together."""
+    """``model`` with the free parameters and the map's limits refitted."""
     names, x0, lower, upper = (list(v) for v in map_fields(model))
     for name, start, lo, hi in zip(*sub.free_parameters(model)):
         if name not in names:
@@ -138,8 +135,7 @@ def fit_limits(sub, model):
 
 
 def play_fields(model):
-    """(names, start, lower, upper) of the hysteresis play's width (% duty) and start when ``model`` has a play, else
-    empty: what a fit of the duty -> pressure map refits with it."""
+    """(names, start, lower, upper) of the play's width (% duty) and start, if any."""
     if model.hysteresis_pct <= 0.0:
         return (), [], [], []
     return (("hysteresis_pct", "play_start"), [model.hysteresis_pct, model.play_start], [0.0, -1.0],
@@ -154,12 +150,11 @@ class PressureMapShape(Effect):
     signals = ("p_wg",)
 
     def knob(self, signal):
-        """The plant's actuator.pressure_shape carries the shape."""
+        """actuator.pressure_shape carries the shape."""
         return "actuator.pressure_shape", "shape"
 
     def estimate(self, sub, model):
-        """Every shape refitted on the training split (u_min/u_max, plateau, and the play's width and start when the
-        model has a play: both act on the duty axis, and a play estimated under another shape is off); the best kept."""
+        """Every shape refitted on the training split with the play; the best kept."""
         play = play_fields(model)
         best = None
         for shape in SHAPES:
@@ -190,5 +185,5 @@ class PressureMapShape(Effect):
         return Finding(self.name, sub.signal, parameters, after, evidence, large)
 
     def change(self, model, parameters, cols):
-        """Model with map ``shape`` (u_min, u_max of the plant file) and plateau_pct (%)."""
+        """Model with map ``shape`` and plateau_pct (%)."""
         return model.with_shape(parameters["shape"], parameters.get("plateau_pct", 0.0))

@@ -12,8 +12,7 @@ MIN_SPECTRUM_SAMPLES = 8
 
 
 def spectral_peak_ratio(residual, fs_hz, apparent_hz):
-    """Welch power of ``residual`` at apparent_hz over the median power of the spectrum (1 = no peak); None over
-    fewer than MIN_SPECTRUM_SAMPLES."""
+    """Welch power at apparent_hz over the spectrum's median (1: no peak); None under MIN_SPECTRUM_SAMPLES."""
     nper = int(min(residual.size, 4 * fs_hz))
     if nper < MIN_SPECTRUM_SAMPLES:
         return None
@@ -24,22 +23,22 @@ def spectral_peak_ratio(residual, fs_hz, apparent_hz):
 
 @register
 class AliasedPulsation(Effect):
-    """Pulsation of amplitude ``amplitude`` (signal units) at N/30 Hz on a sampled signal, seen at its alias."""
+    """Pulsation of ``amplitude`` (signal units) at N/30 Hz, seen at its alias."""
 
     name = "aliased_pulsation"
     on_fallback = True
     signals = ("p_wg", "wg_pos", "p_ic", "p_im", "p_ac", "p_bc")
 
     def applies(self, sub):
-        """Tried on the submodel's own measured output."""
+        """Tried on the submodel's own output."""
         return sub.signal in self.signals
 
     def knob(self, signal):
-        """The plant's sensor.pulsation_kPa carries the p_ic pulsation before the sensor lag."""
+        """sensor.pulsation_kPa carries the p_ic pulsation before the sensor lag."""
         return ("sensor.pulsation_kPa", "amplitude_before_lag") if signal == "p_ic" else None
 
     def estimate(self, sub, model):
-        """Regression of the residual on sin/cos of the crank phase per constant-speed segment (training split)."""
+        """Residual regressed on sin/cos of the crank phase per constant-speed segment."""
         d = sub.data
         if "N" not in d:
             return None

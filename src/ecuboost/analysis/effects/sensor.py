@@ -17,20 +17,20 @@ PLANT_KNOBS = {"sensor_bias": ("sensor.p_ic_bias_kPa", "bias"), "sensor_lag": ("
 
 
 class SensorEffect(Effect):
-    """An effect of the sensor of one measured signal; the plant file carries it for p_ic only."""
+    """An effect of one signal's sensor (a plant knob on p_ic only)."""
 
     signals = ("p_ic", "p_wg", "wg_pos", "p_im", "p_ac", "p_bc")
 
     def applies(self, sub):
-        """Tried on the sensor of the submodel's own measured output."""
+        """Tried on the submodel's own output."""
         return sub.signal in self.signals
 
     def knob(self, signal):
-        """Plant-file key and reported parameter on p_ic; None on other signals."""
+        """Plant-file key and reported parameter on p_ic, else None."""
         return PLANT_KNOBS[self.name] if signal == "p_ic" else None
 
     def change(self, model, parameters, cols):
-        """Model whose sensor of parameters["sensor"] (default p_ic) has the hidden parameter."""
+        """Model whose sensor parameters["sensor"] (default p_ic) has the parameter."""
         _, reported = PLANT_KNOBS[self.name]
         return model.with_sensor(parameters.get("sensor", "p_ic"), **{reported: parameters[reported]})
 
@@ -44,7 +44,7 @@ class SensorBias(SensorEffect):
 
     @staticmethod
     def offset(sub, model):
-        """Least-squares offset (signal units) of the training residual of ``model`` without bias, through the lag."""
+        """Least-squares offset (signal units) of the unbiased training residual through the lag."""
         d = sub.data
         unbiased = sub.predict(model.with_sensor(sub.signal, bias=0.0))
         unit = sensor_lag(d["t"], np.ones(len(d)), model.sensor(sub.signal).lag_s)
@@ -52,8 +52,7 @@ class SensorBias(SensorEffect):
         return float(np.sum(r * u) / np.sum(u * u))
 
     def estimate(self, sub, model):
-        """Least-squares offset (the training residual without bias projected on the sensor's step response),
-        then least squares of the offset together with the submodel's free parameters."""
+        """Least-squares offset, refitted with the free parameters."""
         bias = self.offset(sub, model)
         names, x0, lower, upper = sub.free_parameters(model)
         after = model.with_sensor(sub.signal, bias=bias)
@@ -83,8 +82,7 @@ class SensorLag(SensorEffect):
     name = "sensor_lag"
 
     def estimate(self, sub, model):
-        """Time constant (s) of least training error (less the logged inputs' noise share, Submodel.net_sse) on a
-        0.01 s grid, refined by a parabola."""
+        """Time constant (s) of least net training sse on a 0.01 s grid, refined by a parabola."""
         d = sub.data
         raw = sub.unsensed(model)
         grid = np.arange(0.0, MAX_LAG_S + 1e-9, 0.01)
