@@ -13,7 +13,9 @@ from test_analysis_hidden import check
 from scipy.signal import lsim, step
 
 from ecuboost.analysis import extend, loading, report, series
+from ecuboost.analysis.effects import load_catalogue
 from ecuboost.analysis.effects.position import is_slow
+import oracles
 from oracles import ORACLES
 
 
@@ -25,6 +27,11 @@ def test_a_slow_signal_is_one_its_moving_average_follows():
     assert not is_slow(np.where(np.sin(2 * np.pi * t / 10.0) > 0, 4000.0, 2500.0), 50.0)  # speed steps every 5 s
     assert not is_slow(rng.normal(size=t.size), 50.0)
     assert not is_slow(np.full(t.size, 101.3), 50.0)
+
+
+def test_every_catalogue_effect_has_one_oracle_under_its_name():
+    assert sorted(ORACLES) == sorted(load_catalogue())
+    assert len(oracles.named(oracles.Oracle)) == len(ORACLES)  # no two oracles of one effect
 
 
 def test_opening_and_closing_time_constants_give_the_step_responses_of_eq_2_6():

@@ -1,20 +1,9 @@
-"""Test oracles of the catalogue effects, one module per effect family, registered by effect name in ORACLES.
+"""Test oracles of the catalogue effects, one module per effect family, by effect name in ORACLES.
 
 An oracle draws the hidden parameters the analysis must detect (``draw``), the plant-file overrides that hide them
 in the plant simulation (``plant_knobs``) and says whether an estimate matches the truth (``matches``):
 ``ORACLES["position_dynamics"].draw(rng, nominal, "asymmetric")``.
 """
-
-ORACLES = {}
-"""Effect name -> its registered oracle."""
-
-
-def register(cls):
-    """Class decorator: register one instance of the oracle class under its effect's name."""
-    if cls.name in ORACLES:
-        raise ValueError(f"oracle {cls.name!r} registered twice")
-    ORACLES[cls.name] = cls()
-    return cls
 
 
 class Oracle:
@@ -39,4 +28,13 @@ class Oracle:
         raise NotImplementedError
 
 
-from oracles import feedforward, position, pressure, pulsation, sensor  # noqa: E402,F401  (fill ORACLES)
+from oracles import feedforward, position, pressure, pulsation, sensor  # noqa: E402,F401  (the oracle classes)
+
+
+def named(cls):
+    """``cls`` and its subclasses, those that name an effect."""
+    return ([cls] if cls.name else []) + [leaf for sub in cls.__subclasses__() for leaf in named(sub)]
+
+
+ORACLES = {cls.name: cls() for cls in named(Oracle)}
+"""Effect name -> its oracle."""

@@ -1,10 +1,9 @@
 """Oracle of the feedforward_error effect."""
 
 from ecuboost.analysis.effects import feedforward
-from oracles import Oracle, register
+from oracles import Oracle
 
 
-@register
 class FeedforwardError(Oracle):
     """What the tests hide of ``feedforward_error`` and how close an estimate must come."""
 

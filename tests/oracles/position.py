@@ -4,7 +4,7 @@ import numpy as np
 
 from ecuboost.analysis.effects import position
 from ecuboost.plant import load_plant_parameters
-from oracles import Oracle, register
+from oracles import Oracle
 
 
 def step_response(t_s, T_s, beta, slow_share, slow_T_s):
@@ -30,7 +30,6 @@ def step_gap(estimate, truth):
     return max(gaps)
 
 
-@register
 class PositionDynamics(Oracle):
     """What the tests hide of ``position_dynamics`` and how close an estimate must come."""
 
@@ -77,7 +76,6 @@ class PositionDynamics(Oracle):
         return step_gap(parameters, truth) <= 0.05
 
 
-@register
 class GainError(Oracle):
     """What the tests hide of ``gain_error`` and how close an estimate must come."""
 
@@ -104,7 +102,6 @@ class GainError(Oracle):
         return abs(parameters["gain_ratio"] - truth["gain_ratio"]) <= 0.03
 
 
-@register
 class ParameterDrift(Oracle):
     """What the tests hide of ``parameter_drift`` and how close an estimate must come."""
 

@@ -1,10 +1,9 @@
 """Oracles of the actuator-pressure effects: transport_delay, actuator_hysteresis, pressure_map_shape."""
 
 from ecuboost.analysis.effects import pressure
-from oracles import Oracle, register
+from oracles import Oracle
 
 
-@register
 class TransportDelay(Oracle):
     """What the tests hide of ``transport_delay`` and how close an estimate must come."""
 
@@ -23,7 +22,6 @@ class TransportDelay(Oracle):
         return abs(parameters["delay_s"] - truth["delay_s"]) <= max(0.01, 1.0 / fs_hz)
 
 
-@register
 class ActuatorHysteresis(Oracle):
     """What the tests hide of ``actuator_hysteresis`` and how close an estimate must come."""
 
@@ -42,7 +40,6 @@ class ActuatorHysteresis(Oracle):
         return abs(parameters["hysteresis_pct"] - truth["hysteresis_pct"]) <= 1.0
 
 
-@register
 class PressureMapShape(Oracle):
     """What the tests hide of ``pressure_map_shape`` and how close an estimate must come."""
 

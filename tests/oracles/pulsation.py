@@ -3,10 +3,9 @@
 import numpy as np
 
 from ecuboost.analysis.effects import pulsation
-from oracles import Oracle, register
+from oracles import Oracle
 
 
-@register
 class AliasedPulsation(Oracle):
     """What the tests hide of ``aliased_pulsation`` and how close an estimate must come."""
 

@@ -2,7 +2,7 @@
 
 from ecuboost.analysis.effects import sensor
 from ecuboost.analysis.effects.sensor import PLANT_KNOBS
-from oracles import Oracle, register
+from oracles import Oracle
 
 
 class SensorEffect(Oracle):
@@ -14,7 +14,6 @@ class SensorEffect(Oracle):
         return {key: parameters[reported]}
 
 
-@register
 class SensorBias(SensorEffect):
     """What the tests hide of ``sensor_bias`` and how close an estimate must come."""
 
@@ -29,7 +28,6 @@ class SensorBias(SensorEffect):
         return abs(parameters["bias"] - truth["bias"]) <= 0.3
 
 
-@register
 class SensorLag(SensorEffect):
     """What the tests hide of ``sensor_lag`` and how close an estimate must come."""
 
