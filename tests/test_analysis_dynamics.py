@@ -9,12 +9,12 @@ from test_analysis_hidden import check, check_seed
 from test_plant_position_modes import DT_S, actuator_run, reference
 
 from ecuboost.analysis import extend, loading, report, submodels
-from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.model import nominal_model
 from ecuboost.errors import ModelParameterError
 from ecuboost.plant import load_plant_parameters
 from ecuboost.sim.schedule import Schedule
 from ecuboost.sim.simulate import simulate_open_loop
+from oracles import ORACLES
 
 LENGTH_S = 60.0
 
@@ -22,7 +22,7 @@ LENGTH_S = 60.0
 def plant_dynamics(seed, kind, n_effects=None):
     """A LENGTH_S plant record with position dynamics of ``kind`` (asymmetric, slow_mode) hidden, none if n_effects == 0."""
     rng = np.random.default_rng(seed + 80_000)
-    effects = {} if n_effects == 0 else {"position_dynamics": EFFECTS["position_dynamics"].draw(rng, nominal_model(),
+    effects = {} if n_effects == 0 else {"position_dynamics": ORACLES["position_dynamics"].draw(rng, nominal_model(),
                                                                                               kind)}
     return synthetic.generate_plant(seed, effects=effects, duration_s=LENGTH_S)
 
@@ -40,7 +40,7 @@ def plant_slow_mode(seed, n_effects=None):
 def closing_creep(rng):
     """Hidden dynamics of a wastegate that creeps only while closing: nominal fast dynamics, 15-35 % of the position
     following a closing-only mode of 0.8-3 s (opening follows the fast dynamics alone)."""
-    drawn = EFFECTS["position_dynamics"].draw(rng, nominal_model(), "slow_mode")
+    drawn = ORACLES["position_dynamics"].draw(rng, nominal_model(), "slow_mode")
     return dict(drawn, slow_direction="closing")
 
 
@@ -73,8 +73,8 @@ def lab_record(seed, overrides, columns=LAB_COLUMNS):
 
 def test_the_plant_knobs_carry_the_drawn_dynamics():
     rng = np.random.default_rng(1)
-    drawn = EFFECTS["position_dynamics"].draw(rng, nominal_model(), "asymmetric")
-    knobs = EFFECTS["position_dynamics"].plant_knobs(drawn)
+    drawn = ORACLES["position_dynamics"].draw(rng, nominal_model(), "asymmetric")
+    knobs = ORACLES["position_dynamics"].plant_knobs(drawn)
     assert knobs["actuator.dynamics_close_ratio"] == pytest.approx(drawn["T_close_s"] / drawn["T_open_s"])
     assert set(knobs["actuator.dynamics_T_s"]) == {drawn["T_open_s"]} and knobs["actuator.slow_share"] == 0.0
 
@@ -107,14 +107,14 @@ def test_a_lab_record_of_duty_position_and_p_im_gets_its_actuator_path_checked()
 def test_a_closing_creep_in_a_lab_record_is_named_with_its_time_constant():
     truth = {"T_open_s": 0.12, "T_close_s": 0.12, "beta": 1.8, "slow_share": 0.25, "slow_T_s": 1.0,
              "slow_direction": "closing"}
-    record = lab_record(4, synthetic.position_knobs(truth), LAB_COLUMNS + SUPPLY_COLUMNS)
+    record = lab_record(4, ORACLES["position_dynamics"].plant_knobs(truth), LAB_COLUMNS + SUPPLY_COLUMNS)
     data = loading.prepare(record, "lab record")
     rep = report.build_report(extend.analyse(data), data)
     assert rep["coverage"]["duty_position"]["checked"]
     (found,) = [e for e in rep["effects"] if e["supported"] and e["name"] == "position_dynamics"]
     p = found["parameters"]
     assert p["slow_direction"] == "closing" and p["slow_T_s"] == pytest.approx(1.0, rel=0.25)
-    assert EFFECTS["position_dynamics"].matches(truth, p, data.fs_hz)
+    assert ORACLES["position_dynamics"].matches(truth, p, data.fs_hz)
     assert p["slow_mode"].startswith("slow closing mode, share 0.2")
 
 

@@ -1,15 +1,11 @@
-"""Catalogue of candidate effects: one class per effect, registered once in :data:`EFFECTS`.
+"""Catalogue of candidate effects: one class per effect, registered in :data:`EFFECTS` (CATALOGUE order).
 
-An effect says which measured signals it can affect, estimates its parameters on a submodel's
-training split and returns the extended, refitted model (``estimate``), changes a model by given
-parameters (``change``), names the plant-file knob that carries it in the extended model file
-(``knob``), and, for the tests that hide it, draws a magnitude the analysis must detect (``draw``),
-its plant-file overrides (``plant_knobs``) and the tolerance an estimate must meet (``matches``).
-:func:`judge` then decides from the held-out split whether the data support an estimate.
+analysis.selection judges and selects their estimates; the tests' oracles are in tests/oracles.
 """
 
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from importlib import import_module
 
 import numpy as np
 
@@ -27,13 +23,14 @@ BOOTSTRAP_RESAMPLES = 2000
 """Resamples of the block bootstrap."""
 GRID_STRIDE = 4
 """Spacing (grid points) of the coarse pass of a grid search."""
-UNITS = {"p_wg": "kPa", "wg_pos": "%", "p_ic": "kPa", "u_fb": "%", "p_im": "kPa", "m_air": "kg/s", "w_tc": "rad/s", "p_ac": "kPa", "p_bc": "kPa"}
-"""Unit of each signal a submodel predicts."""
+MODEL_STRUCTURE = "model_structure"
+"""What a path whose structure cannot describe its output is reported as (the report's key, a withheld finding's
+reason)."""
 
 
 @dataclass(frozen=True)
 class Finding:
-    """An effect's estimate: name, affected signal, parameters (reported), the extended model, evidence, judgement."""
+    """An effect's estimate: reported parameters, extended model, evidence, judgement."""
 
     name: str
     signal: str
@@ -49,6 +46,16 @@ class Finding:
         """Copy with the given fields changed."""
         return replace(self, **changes)
 
+    @property
+    def offset(self):
+        """The sensor offset (signal units) named, or None."""
+        return self.parameters.get("bias")
+
+    @property
+    def gain_ratio(self):
+        """The gain ratio named, or None."""
+        return self.parameters.get("gain_ratio")
+
 
 class Effect:
     """One catalogue effect; subclasses set the class attributes and implement the methods."""
@@ -62,39 +69,23 @@ class Effect:
     """Whether the effect shows only where the output moves beyond white noise (dynamics, gains, delays); a level
     effect (an offset) shows on a steady record too."""
     def knob(self, signal):
-        """(plant-file key, reported parameter) that carries the effect on ``signal`` in the model file, or None."""
+        """(plant-file key, reported parameter) carrying the effect on ``signal``, or None."""
         return None
 
     def applies(self, sub) -> bool:
-        """Whether the effect is tried on submodel ``sub``: its path passes one of the effect's signals."""
+        """Whether the effect is tried on ``sub`` (its path passes one of its signals)."""
         return any(signal in self.signals for signal in sub.through)
 
     def estimate(self, sub, model):
-        """Finding with the parameters estimated on the training split and the extended model, or None."""
+        """Finding estimated on the training split, or None."""
         raise NotImplementedError
 
     def change(self, model, parameters, cols):
-        """``model`` changed by the effect with the reported ``parameters`` (over the columns ``cols``)."""
-        raise NotImplementedError
-
-    def draw(self, rng, nominal):
-        """Hidden parameters at a magnitude the analysis must detect (for the tests): a sign, then draw_signed."""
-        return self.draw_signed(rng, float(rng.choice((-1.0, 1.0))), nominal)
-
-    def draw_signed(self, rng, sign, nominal):
-        """Hidden parameters drawn from the seeded ``rng``, changing the nominal model in direction ``sign``."""
-        raise NotImplementedError
-
-    def plant_knobs(self, parameters) -> dict:
-        """Plant-file overrides ('section.key' -> value) that hide the effect in the plant simulation."""
-        raise ValueError(f"effect {self.name!r} has no plant knob")
-
-    def matches(self, truth, parameters, fs_hz) -> bool:
-        """Whether estimated ``parameters`` match the hidden ``truth`` within the tests' tolerance."""
+        """``model`` changed by the reported ``parameters`` (over the columns ``cols``)."""
         raise NotImplementedError
 
     def reported(self, finding) -> dict:
-        """The parameters of ``finding`` as the report states them under its verdict (default: as estimated)."""
+        """``finding``'s parameters as the report states them."""
         return finding.parameters
 
 
@@ -103,7 +94,7 @@ EFFECTS = {}
 
 
 def register(cls):
-    """Class decorator: register one instance of the effect class under its name."""
+    """Class decorator: register one instance of the effect under its name."""
     if cls.name in EFFECTS:
         raise ValueError(f"effect {cls.name!r} registered twice")
     EFFECTS[cls.name] = cls()
@@ -111,21 +102,19 @@ def register(cls):
 
 
 def candidates(sub):
-    """The registered effects tried on submodel ``sub`` (on a fallback only those it can carry; on an output that does
-    not move beyond white noise only level effects), in registration order."""
+    """The effects tried on ``sub`` (on a fallback those it carries; without motion level effects)."""
     tried = [e for e in EFFECTS.values() if e.applies(sub) and (e.on_fallback or not sub.empirical)]
     return tried if moves(sub) else [e for e in tried if not e.needs_motion]
 
 
 def moves(sub):
-    """Whether the submodel's measured output (usable samples) is more than white noise about its mean."""
+    """Whether the output (usable samples) is more than white noise."""
     y = sub.data[sub.signal][sub.usable]
     return y.size > 0 and not whiteness(y - y.mean(), sub.data.fs_hz)["white"]
 
 
 def block_means(values, t_s, mask, block_s=BLOCK_S, weighted=False):
-    """Means of ``values`` over consecutive blocks of block_s (s) restricted to ``mask`` (empty blocks dropped);
-    ``weighted``: each times its sample count over the mean count, so a block the mask cuts short weighs less."""
+    """Means of ``values`` over blocks of block_s (s) within ``mask``; ``weighted`` by sample count."""
     block = np.floor((t_s[mask] - t_s[0]) / block_s).astype(np.int64)
     counts = np.bincount(block)
     sums = np.bincount(block, weights=values[mask])
@@ -135,8 +124,7 @@ def block_means(values, t_s, mask, block_s=BLOCK_S, weighted=False):
 
 @lru_cache(maxsize=1)
 def bootstrap_picks(n, resamples):
-    """Seeded resample indices (resamples, n) of n blocks, shared by every judgement of one submodel (16-bit while
-    they fit: the compiled sum reads them all for every judgement)."""
+    """Seeded resample indices (resamples, n), shared by every judgement."""
     index = np.uint16 if n <= np.iinfo(np.uint16).max + 1 else np.int32
     picks = np.random.default_rng(0).integers(0, n, size=(resamples, n)).astype(index)
     picks.flags.writeable = False
@@ -144,7 +132,7 @@ def bootstrap_picks(n, resamples):
 
 
 def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
-    """Share of seeded bootstrap resamples of the block differences ``d`` with a positive mean; 0 if < 6 blocks."""
+    """Share of bootstrap resamples of block differences ``d`` with a positive mean (0 under 6)."""
     if d.size < 6:
         return 0.0
     return positive_share(d, bootstrap_picks(d.size, resamples))
@@ -152,7 +140,7 @@ def bootstrap_confidence(d, resamples=BOOTSTRAP_RESAMPLES):
 
 @array_kernel
 def positive_share(d, picks):
-    """Share of the rows of ``picks`` (indices into d) whose picked values of d sum to more than 0."""
+    """Share of the rows of ``picks`` whose values of ``d`` sum above 0."""
     positive = 0
     for row in range(picks.shape[0]):
         total = 0.0
@@ -162,86 +150,14 @@ def positive_share(d, picks):
     return positive / picks.shape[0]
 
 
-def heldout_residual(sub, model, refit):
-    """Residual of a model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
-    return heldout_errors(sub, model, refit)[0]
-
-
-def heldout_errors(sub, model, refit):
-    """(residual, expected share of each squared residual the logged inputs' noise adds, Submodel.input_noise) of a
-    model on the held-out samples: of ``model``, or per fold of ``refit(view)``."""
-    def share(view, fitted):
-        """The input noise's share per sample of ``fitted`` on ``view`` (zeros without)."""
-        noise = view.input_noise(fitted)
-        return np.zeros(len(sub.data)) if noise is None else noise
-
-    if not sub.scheme.refit:
-        return sub.residual(model), share(sub, model)
-    r, v = np.zeros(len(sub.data)), np.zeros(len(sub.data))
-    for view in sub.folds():
-        fitted = refit(view)
-        r[view.heldout] = view.residual(fitted)[view.heldout]
-        v[view.heldout] = share(view, fitted)[view.heldout]
-    return r, v
-
-
 def record_view(sub):
-    """For a fold of a cross-validation (training samples other than the scheme's fitting samples): the submodel
-    fitted on the scheme's fitting samples, on which a structure (model order, which parameter drifts with which
-    signal, which feedforward nodes are corrected) is chosen before the fold refits it; else None."""
+    """On a fold, the submodel on the fitting samples, where a structure is chosen; else None."""
     chosen_on = sub.scheme.fit & sub.usable
     return sub.view(sub.scheme.fit, sub.scheme.heldout) if np.any(chosen_on != sub.train) else None
 
 
-def judge(sub, before, finding, refit, baseline=None) -> Finding:
-    """``finding`` with gain (MSE before/after, train and held-out), confidence and supported from held-out samples.
-
-    ``refit(view)`` re-estimates the extended model on a fold's training samples (cross-validation), and
-    ``baseline(view)`` the model without the effect (default: ``before`` with its free parameters refitted), so
-    that both are judged on samples neither was fitted on; the gain names the validation scheme that produced
-    the held-out figures.
-    """
-    r0, v0 = heldout_errors(sub, before, baseline or before_refitted(before))
-    r1_train = sub.residual(finding.after)
-    r1, v1 = heldout_errors(sub, finding.after, refit)
-    mse0, mse1, rel, confidence = heldout_gain(sub, r0 * r0, r1 * r1)
-    gain = {
-        "metric": f"mean squared error of {sub.signal} ({UNITS[sub.signal]}^2)",
-        "before": float(np.mean(sub.residual(before)[sub.train] ** 2)),
-        "after": float(np.mean(r1_train[sub.train] ** 2)),
-        "heldout": {"before": mse0, "after": mse1, "relative_gain": rel, "scheme": sub.scheme.describe(),
-                    "samples": int(sub.heldout.sum())},
-    }
-    supported = rel >= MIN_GAIN and confidence >= MIN_CONFIDENCE
-    if v0[sub.heldout].any() or v1[sub.heldout].any():
-        # the noise of the logged inputs favours a model that passes less of it (a smoother prediction): the raw
-        # gain must be more than chance (the confidence) and also a gain net of each model's expected share of that
-        # noise (an expectation, which shifts the gain: it adds no chance of its own)
-        net0, net1, net_rel, net_confidence = heldout_gain(sub, r0 * r0 - v0, r1 * r1 - v1)
-        gain["heldout"]["net_of_input_noise"] = {
-            "before": net0, "after": net1, "relative_gain": net_rel, "confidence": net_confidence,
-            "input_noise_before": float(np.mean(v0[sub.heldout])), "input_noise_after": float(np.mean(v1[sub.heldout]))}
-        supported = supported and net_rel >= MIN_GAIN
-    return finding.replace(gain=gain, confidence=confidence, supported=bool(finding.large_enough and supported))
-
-
-def heldout_gain(sub, e0, e1):
-    """(mean before, mean after, relative gain, bootstrap confidence) of the squared errors e0, e1 (output units
-    squared) of two models on the held-out samples: the confidence that their difference's mean over blocks of
-    BLOCK_S is positive."""
-    mse0 = float(np.mean(e0[sub.heldout]))
-    mse1 = float(np.mean(e1[sub.heldout]))
-    confidence = bootstrap_confidence(block_means(e0 - e1, sub.data["t"], sub.heldout, weighted=True))
-    return mse0, mse1, (1.0 - mse1 / mse0 if mse0 > 0 else 0.0), confidence
-
-
-def before_refitted(before):
-    """``view -> before`` with its free parameters fitted on the view's training samples."""
-    return lambda view: view.fit_free(before)
-
-
 def refine_minimum(grid, sse):
-    """Grid point of least sse refined by a parabola through its neighbours."""
+    """Grid point of least sse, refined by a parabola."""
     i = int(np.argmin(sse))
     if 0 < i < len(grid) - 1:
         y0, y1, y2 = sse[i - 1], sse[i], sse[i + 1]
@@ -252,12 +168,7 @@ def refine_minimum(grid, sse):
 
 
 def grid_sse(evaluate, grid, stride=GRID_STRIDE):
-    """Training sse ``evaluate(value)`` over ``grid`` searched coarse to fine: every stride-th point (and the last),
-    then every point within one stride of the best of those. Points not evaluated hold +inf.
-
-    On an sse with one minimum over the grid this finds the grid's own minimum and its neighbours
-    (what refine_minimum needs) with about n/stride + 2 stride evaluations instead of n.
-    """
+    """Training sse ``evaluate(value)`` over ``grid``, coarse then fine near the best; +inf unevaluated."""
     sse = np.full(len(grid), np.inf)
     coarse = sorted(set(range(0, len(grid), stride)) | {len(grid) - 1})
     for i in coarse:
@@ -270,16 +181,20 @@ def grid_sse(evaluate, grid, stride=GRID_STRIDE):
 
 
 def training_sse(sub, prediction):
-    """Sum of squared residuals of ``prediction`` against the measured signal on the training split."""
+    """Sum of squared residuals of ``prediction`` on the training split."""
     return series.masked_sse(sub.data[sub.signal], prediction, sub.train)
 
 
-def load_catalogue():
-    """Import the effect modules so that every effect is registered; return EFFECTS."""
-    from ecuboost.analysis.effects import pressure  # noqa: F401  (the order is the order candidates are tried in)
-    from ecuboost.analysis.effects import position  # noqa: F401
-    from ecuboost.analysis.effects import sensor  # noqa: F401
-    from ecuboost.analysis.effects import pulsation  # noqa: F401
-    from ecuboost.analysis.effects import feedforward  # noqa: F401
+CATALOGUE = ("pressure", "position", "sensor", "pulsation", "feedforward")
+"""The effect modules in the order their effects are tried (within a module, in the order of their classes)."""
 
+
+def load_catalogue():
+    """Import the CATALOGUE modules; return EFFECTS in CATALOGUE order."""
+    rank = {f"{__name__}.{module}": i for i, module in enumerate(CATALOGUE)}
+    for module in CATALOGUE:
+        import_module(f"{__name__}.{module}")
+    ordered = sorted(EFFECTS.items(), key=lambda item: rank[type(item[1]).__module__])
+    EFFECTS.clear()
+    EFFECTS.update(ordered)
     return EFFECTS
