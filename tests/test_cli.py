@@ -33,13 +33,13 @@ def test_a_signal_a_parser_turned_into_a_data_error_is_reported_as_the_interrupt
     import sys as system
     import types
 
-    from ecuboost import cli
+    from ecuboost import cli, command
     from ecuboost.errors import DataFormatError
 
     def run(args):
         """Raise the interrupt inside a 'parser' that reports it as unreadable data, as a C reader can."""
         try:
-            cli._interrupt(signal.SIGINT, None)
+            command._interrupt(signal.SIGINT, None)
         except BaseException:
             raise DataFormatError("run.csv: unreadable numeric data") from None
 

@@ -5,11 +5,11 @@ Errors: one line, exit code 2, outputs taken back; SIGINT / SIGTERM: exit code 1
 
 import argparse
 import importlib
-import signal
 import sys
 
 from ecuboost.atomicfile import output_set
-from ecuboost.errors import RECEIVED, EcuboostError, Interrupted, raise_if_received
+from ecuboost.command import run_command
+from ecuboost.errors import raise_if_received
 
 COMMANDS = {
     "demo": "run the HIL bench on the default scenario and calibration, print metrics",
@@ -39,51 +39,19 @@ def _overview() -> str:
     return f"usage: ecuboost COMMAND [options]\n\ncommands:\n{rows}\n\n'ecuboost COMMAND --help' shows a command's options."
 
 
-def _interrupt(signum, frame):
-    """Raise Interrupted, ignoring further signals so cleanup runs."""
-    for other in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(other, signal.SIG_IGN)
-    RECEIVED.append(Interrupted(signum))
-    raise RECEIVED[-1]
-
-
-def _os_error_line(exc) -> str:
-    """An OSError as one line: file(s) and reason."""
-    names = [str(n) for n in (exc.filename, exc.filename2) if n is not None]
-    return f"{' -> '.join(names) or 'file'}: {exc.strerror or exc}"
-
-
-def _one_line(text) -> str:
-    """``text`` on one line, unprintable characters escaped."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
-
-
 def _run(name, argv) -> int:
     """Run command ``name``: failures become one line and an exit code."""
-    RECEIVED.clear()
-    previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    def body():
         module = importlib.import_module(f"ecuboost.cli.{MODULES.get(name, name)}")
         parser = argparse.ArgumentParser(prog=f"ecuboost {name}", description=COMMANDS[name])
         module.add_arguments(parser)
         args = parser.parse_args(argv)
         with output_set(keep_on_interrupt=name in WRITES_WHAT_RAN):
-            code = int(module.run(args) or 0)
+            code = module.run(args)
             raise_if_received()  # a signal whose exception a C callback dropped still ends the command
         return code
-    except (EcuboostError, OSError) as exc:
-        if RECEIVED:  # the signal landed inside a parser that turned it into a data or I/O error
-            print(f"ecuboost {name}: {RECEIVED[0]}", file=sys.stderr)
-            return RECEIVED[0].exit_code
-        line = _os_error_line(exc) if isinstance(exc, OSError) and not isinstance(exc, EcuboostError) else exc
-        print(f"ecuboost {name}: error: {_one_line(line)}", file=sys.stderr)
-        return 2
-    except Interrupted as exc:
-        print(f"ecuboost {name}: {exc}", file=sys.stderr)
-        return exc.exit_code
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+
+    return run_command(f"ecuboost {name}", body)
 
 
 def main(argv=None) -> int:

@@ -4,20 +4,12 @@ Exit 0, 2 with one line on bad input, 130 / 143 on SIGINT / SIGTERM (stats parti
 wait for the signal handlers.
 """
 
-import signal
 import sys
 
-from ecuboost.errors import RECEIVED, EcuboostError, Interrupted
+from ecuboost.command import run_command
+from ecuboost.errors import Interrupted
 
 USAGE = "usage: python -m ecuboost.hil.peerprocess plant|ecu SPEC_JSON"
-
-
-def _interrupt(signum, _frame):
-    """Signal handler: ignore further SIGINT / SIGTERM and raise Interrupted."""
-    for other in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(other, signal.SIG_IGN)
-    RECEIVED.append(Interrupted(signum))
-    raise RECEIVED[-1]
 
 
 def _run_ecu(spec) -> None:
@@ -53,28 +45,14 @@ def run(name, text) -> None:
 def main(argv=None) -> int:
     """Run one peer process from ``argv`` (default: sys.argv[1:]); return its exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    name = argv[0] if argv else "peer"
-    RECEIVED.clear()
-    previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
+
+    def body():
         if len(argv) != 2:
             print(USAGE, file=sys.stderr)
             return 2
-        run(*argv)
-        return 0
-    except (EcuboostError, OSError) as exc:
-        if RECEIVED:  # the signal landed inside a reader that turned it into a data or I/O error
-            print(f"ecuboost {name}: {RECEIVED[0]}", file=sys.stderr)
-            return RECEIVED[0].exit_code
-        reason = f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) and exc.filename else str(exc)
-        print(f"ecuboost {name}: error: {' '.join(reason.split())}", file=sys.stderr)
-        return 2
-    except Interrupted as exc:
-        print(f"ecuboost {name}: {exc}", file=sys.stderr)
-        return exc.exit_code
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+        return run(*argv)
+
+    return run_command(f"ecuboost {argv[0] if argv else 'peer'}", body)
 
 
 if __name__ == "__main__":
