@@ -42,24 +42,22 @@ def test_a_node_the_pull_stops_short_of_is_its_own_bin_not_an_extrapolation():
             "p_ic": 170.0 + rng.normal(0.0, 0.3, t.size), "p_amb": np.full(t.size, 100.0),
             "T_amb": np.full(t.size, 293.0), "throttle": np.full(t.size, 100.0)}
     cal = synthetic.static_calibration()
-    analysis = extend.analyse(loading.prepare(cols, "short pull"), calibration=cal)
-    sub = analysis.submodels["feedforward"]
-    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
-    bins = {b["N_rpm"]: b for b in f.parameters["bins"]}
-    assert set(bins) == {3000.0, 3500.0}
-    on = sub.train
-    shown = sub.response(f.evidence["response_shift_pct"])
-    y = sub.data["u_fb"] - sub.needed
+
+    def bins_of(columns):
+        """Bins by speed and the submodel's usable samples of an analysis of ``columns``."""
+        analysis = extend.analyse(loading.prepare(columns, "short pull"), calibration=cal)
+        (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+        return {b["N_rpm"]: b for b in f.parameters["bins"]}, analysis.submodels["feedforward"], f
+
+    bins, sub, f = bins_of(cols)
+    assert set(bins) == {3000.0, 3500.0} and not f.supported
     for node, nearest in ((3000.0, N < 3250.0), (3500.0, N >= 3250.0)):
-        # each bin from its own samples alone: the feedback share less the share the model's loop needs along the
-        # ramp, fitted on the share of a map error the loop shows (least squares through 0)
-        own = on & nearest
-        expected = float(np.sum(shown[own] * y[own]) / np.sum(shown[own] ** 2))
-        assert bins[node]["correction_pct"] == pytest.approx(expected, abs=1e-9)
-        assert bins[node]["samples_s"] == pytest.approx(np.sum(own) / 20.0)
-    # the 3500 rpm bin holds what its samples show (-1.3 %), not the line through 3000..3360 rpm carried to 3500
-    assert abs(float(np.mean(sub.data["u_fb"][on & (N >= 3250.0)])) + 1.3) < 0.3
-    assert not f.supported
+        assert bins[node]["samples_s"] == pytest.approx(np.sum(sub.train & nearest) / 20.0)
+    # the map 1 % lower over the samples nearest 3500 rpm (the logged duty the same): that bin's correction
+    # rises by 1 %, the 3000 rpm one, fitted on its own samples, does not move
+    lowered, _, _ = bins_of(dict(cols, u_ff=np.where(N >= 3250.0, u_ff - 1.0, u_ff)))
+    assert lowered[3500.0]["correction_pct"] - bins[3500.0]["correction_pct"] == pytest.approx(1.0, abs=1e-9)
+    assert lowered[3000.0]["correction_pct"] == pytest.approx(bins[3000.0]["correction_pct"], abs=1e-9)
 
 
 @pytest.mark.parametrize("N_rpm, p_ref_kPa", [(3000.0, 170.0), (4500.0, 150.0), (5500.0, 180.0)])

@@ -1,7 +1,8 @@
 """The feedforward check of closed-loop data: the feedback share u_fb = wg_dc - u_ff (% duty) per map node.
 
-On target the share an exact map needs is the model's closed loop's (analysis.closed_loop); off target each
-steady sample needed its duty plus the remaining error through the plant's local gain (analysis.steady).
+Each steady sample needed its logged duty plus the remaining error through the plant's local gain
+(analysis.steady), whatever the ECU's controller; on target, a node with too few of them (right after the
+spool) takes the share the calibration's controller needs on the model (analysis.closed_loop).
 """
 
 from dataclasses import dataclass
@@ -57,6 +58,8 @@ class FeedforwardModel(Submodel):
     """Fastest model boost (kPa/s) of a quasi-steady sample for the record's sensitivity."""
     MAX_GAIN_SD = 0.5
     """Largest relative uncertainty (1 sigma) of the local gain: a record that cannot tell its gain."""
+    OWN_NODE_S = 1.0
+    """Steady samples (s) of a node's bin below which, on target, the model's closed loop gives its needed share."""
 
     calibration: object = None
     plant: object = None
@@ -64,7 +67,7 @@ class FeedforwardModel(Submodel):
     """Whether ``plant`` is the analysed --model."""
 
     def __post_init__(self):
-        """Masks, duty cap, grid and bilinear weights per sample, the path and the needed share."""
+        """Masks, duty cap, grid and bilinear weights per sample, the needed duty and which samples use the loop."""
         d = self.data
         self.u_lo, self.u_hi = (0.0, 100.0) if self.calibration is None else (self.calibration.u_lo,
                                                                              self.calibration.u_hi)
@@ -78,17 +81,17 @@ class FeedforwardModel(Submodel):
         on = self.on_target()[steady_rows]
         held = on.size and np.median(np.abs(d["p_ref"] - d["p_ic"])[steady_rows]) <= self.HELD_KPA
         self.path = ON_TARGET if held and np.mean(on) >= self.ON_TARGET_SHARE else OFF_TARGET
-        self.moved = self.curvature = self.gain = self.behind = self.map_sd = None
+        self.map_sd = None
         self.scale, self.scale_se = 0.0, np.inf
-        if self.path == OFF_TARGET:
-            self.moved, self.gain, self.curvature = self.needed_duty()
+        self.moved, self.gain, self.curvature = self.needed_duty()
+        self.looped = np.zeros(len(d), bool)
         super().__post_init__()
         self.responses = {}
-        self.exact, self.used_nodes, self.held_nodes = None, (), 0
-        if self.path == ON_TARGET:
-            self.needed = self.needed_share()
-        else:
-            self.needed = np.where(self.usable, self.curvature - self.moved, 0.0)
+        self.exact, self.used_nodes, self.held_nodes, self.loop_share = None, (), 0, np.zeros(len(d))
+        self.needed = np.where(self.usable & ~self.looped, self.curvature - self.moved, 0.0)
+        if self.looped.any():
+            self.loop_share = self.needed_share()
+            self.needed[self.looped] = self.loop_share[self.looped]
 
     def needed_share(self):
         """Feedback share (% duty) the record needs with a map matched to the model (0 without --cal)."""
@@ -110,7 +113,7 @@ class FeedforwardModel(Submodel):
         if self.exact is None:
             return {"source": "none: no calibration (--cal) to run the ECU's controller on the model", "nodes_held": 0,
                     "nodes_at_limit": 0, "rms_pct": 0.0}
-        rms = float(np.sqrt(np.mean(self.needed[self.usable] ** 2))) if self.usable.any() else 0.0
+        rms = float(np.sqrt(np.mean(self.needed[self.looped] ** 2))) if self.looped.any() else 0.0
         return {"source": "the model's closed loop on the calibration's controller", "nodes_held": self.held_nodes,
                 "nodes_at_limit": len(self.used_nodes) - self.held_nodes, "rms_pct": rms}
 
@@ -119,8 +122,9 @@ class FeedforwardModel(Submodel):
         if self.exact is None:
             return np.ones(len(self.data))
         if shift_pct not in self.responses:
-            self.responses[shift_pct] = closed_loop.response(self.plant, self.exact, self.used_nodes, self.data,
-                                                             self.data.records(), self.needed, shift_pct)
+            shown = closed_loop.response(self.plant, self.exact, self.used_nodes, self.data, self.data.records(),
+                                         self.loop_share, shift_pct)
+            self.responses[shift_pct] = np.where(self.looped, shown, 1.0)
         return self.responses[shift_pct]
 
     def grid(self):
@@ -149,14 +153,19 @@ class FeedforwardModel(Submodel):
         return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
 
     def restriction(self):
-        """Usable samples: on target, on-target ones off the limits; off target, settled steady ones in reach."""
+        """Usable samples: settled steady ones in reach; on target also the loop's where a node has too few of them."""
         d = self.data
+        base = super().restriction() & d.valid
+        error = np.abs(d["p_ref"] - d["p_ic"]) <= self.MAX_ERROR_KPA
+        own = base & self.steady_samples & np.isfinite(self.moved) & error & self.settled()
         if self.path == OFF_TARGET:
-            error = np.abs(d["p_ref"] - d["p_ic"]) <= self.MAX_ERROR_KPA
-            return super().restriction() & self.steady_samples & np.isfinite(self.moved) & error & self.settled()
+            return own
         inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
         ok = (d["fault"] == 0) if "fault" in d else True
-        return super().restriction() & self.on_target() & inside & ok
+        count = np.bincount(self.bins[own], minlength=self.N_axis.size * self.p_ref_axis.size)
+        short = count[self.bins] / (d.fs_hz * max(float(np.mean(d.valid)), 1e-9)) < self.OWN_NODE_S
+        self.looped = base & ~own & short & self.on_target() & inside & ok
+        return own | self.looped
 
     def steady_mask(self):
         """Samples off the duty limits and cap, no fault, clear of spool phases and transients."""
@@ -227,29 +236,30 @@ class FeedforwardModel(Submodel):
         return out
 
     def gain_sd(self, rows):
-        """Standard deviation (% duty) the gain puts on each sample of ``rows`` (0 on target)."""
-        if self.path == ON_TARGET:
-            return np.zeros(int(np.count_nonzero(rows)) if rows.dtype == bool else len(rows))
+        """Standard deviation (% duty) the gain puts on each sample of ``rows`` (0 on the loop's samples)."""
         relative = min(self.scale_se / (1.0 + self.scale), self.MAX_GAIN_SD)
-        return np.hypot(np.abs(self.moved[rows]) * relative, self.map_sd[rows])
+        sd = np.hypot(np.abs(self.moved[rows]) * relative, self.map_sd[rows])
+        return np.where(self.looped[rows] | ~np.isfinite(sd), 0.0, sd)
 
     def describe_path(self):
-        """How the needed duty was found: {'path', ...}; off target the gain's source and scale."""
-        if self.path == ON_TARGET:
-            return {"path": ON_TARGET, "needed_share": self.describe_needed()}
-        rows = self.usable
+        """How the needed duty was found: {'path', 'gain_source', ...}; the loop's nodes and share where it ran."""
+        rows = self.usable & ~self.looped
         ny = self.p_ref_axis.size
-        gains = {f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa":
-                 float(np.median(self.gain[rows & (self.bins == n)])) for n in np.unique(self.bins[rows])}
+        name = (lambda n: f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa")
+        gains = {name(n): float(np.median(self.gain[rows & (self.bins == n)])) for n in np.unique(self.bins[rows])}
         model = "the model given (--model)" if self.plant_given else "the shipped plant"
         relative = min(self.scale_se / (1.0 + self.scale), self.MAX_GAIN_SD)
         source = (f"{model} scaled by the record's own duty-boost sensitivity (x{1.0 + self.scale:.3f})"
                   if relative < self.MAX_GAIN_SD else f"{model} (the record does not tell its own duty-boost sensitivity)")
-        return {"path": OFF_TARGET, "gain_source": source, "gain_kPa_per_pct": gains, "gain_scale": float(self.scale),
-                "gain_ci95_share": Z_95 * relative,
-                "map_error_pct_median": float(np.median(self.map_sd[rows])) if rows.any() else 0.0,
-                "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))
-                if rows.any() else 0.0}
+        out = {"path": self.path, "gain_source": source, "gain_kPa_per_pct": gains, "gain_scale": float(self.scale),
+               "gain_ci95_share": Z_95 * relative,
+               "map_error_pct_median": float(np.median(self.map_sd[rows])) if rows.any() else 0.0,
+               "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))
+               if rows.any() else 0.0, "steady_samples": int(np.count_nonzero(rows)),
+               "closed_loop_nodes": [name(n) for n in np.unique(self.bins[self.looped])]}
+        if self.looped.any():
+            out["needed_share"] = self.describe_needed()
+        return out
 
     def unsensed(self, model):
         """Predicted feedback share (% duty): the needed share plus the shown correction, bilinear."""

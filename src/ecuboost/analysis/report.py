@@ -5,7 +5,7 @@ import numpy as np
 from ecuboost.analysis import engine, residuals
 from ecuboost.analysis.effects import EFFECTS, UNITS
 from ecuboost.analysis.effects.feedforward import FeedforwardError
-from ecuboost.analysis.feedforward import OFF_TARGET
+from ecuboost.analysis.feedforward import FeedforwardModel
 from ecuboost.analysis.model import plant_overrides
 from ecuboost.atomicfile import output_dir, save_figure, write_text
 from ecuboost.errors import DataFormatError
@@ -88,15 +88,19 @@ def feedforward_table(report):
 
 
 def feedforward_path_lines(report):
-    """Per feedforward check, how the needed duty was found (on or off target)."""
+    """Per feedforward check, how the needed duty was found: the steady samples' gain, the loop's nodes."""
     out = []
     for e in report["effects"]:
-        if e["name"] == FEEDFORWARD and e["evidence"].get("path") == OFF_TARGET:
-            out.append(f"feedforward: off target (p_ref - p_ic RMS {e['evidence']['error_kPa_rms']:.2g} kPa on "
-                       f"{e['evidence']['samples']} steady samples): the needed duty is the logged one plus the error "
-                       f"through the local gain of {e['evidence']['gain_source']} (+-{e['evidence']['gain_ci95_share']:.0%})")
-        elif e["name"] == FEEDFORWARD:
-            out.append(f"feedforward: on target ({e['evidence']['samples']} samples)")
+        if e["name"] != FEEDFORWARD:
+            continue
+        ev = e["evidence"]
+        line = (f"feedforward: {ev['path']} (p_ref - p_ic RMS {ev['error_kPa_rms']:.2g} kPa on {ev['steady_samples']} "
+                f"steady samples): the needed duty is the logged one plus the error through the local gain of "
+                f"{ev['gain_source']} (+-{ev['gain_ci95_share']:.0%})")
+        if ev["closed_loop_nodes"]:
+            line += (f"; at {', '.join(ev['closed_loop_nodes'])} (under {FeedforwardModel.OWN_NODE_S:g} s of steady "
+                     f"samples) the share the calibration's controller needs on the model")
+        out.append(line)
     return out
 
 
