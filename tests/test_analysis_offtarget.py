@@ -4,7 +4,7 @@ import numpy as np
 import offtarget
 import pytest
 import synthetic
-from test_analysis_hidden import check
+from test_analysis_hidden import check, pull_seed
 
 from ecuboost.analysis import extend, loading, steady
 from ecuboost.analysis.effects import EFFECTS
@@ -110,6 +110,34 @@ def test_an_ecu_sitting_off_target_gives_the_correction_per_speed(seed, kind):
         if b["supported"]:  # the interval holds the statistical and the gain's uncertainty
             assert abs(b["correction_pct"] - hidden[b["N_rpm"]]) <= b["ci95_pct"] + 0.5
     assert all(g > 0.1 for g in f.evidence["gain_kPa_per_pct"].values())
+
+
+def test_an_ecu_holding_its_target_but_not_running_the_calibration_s_controller_is_read_from_its_steady_samples():
+    # a frozen integrator that still holds target after the spool: the calibration's controller on the model settles
+    # otherwise near the spool's end (+7 % found at 3500 rpm for +4.8 % hidden when its share was subtracted)
+    cols, truth, cal = offtarget.generate_offtarget(214, kind="frozen")
+    analysis = extend.analyse(loading.prepare(cols, "frozen pull on target"), calibration=cal)
+    sub = analysis.submodels["feedforward"]
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert f.evidence["path"] == "on target" and f.supported
+    assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
+    loop_nodes = set(sub.bins[sub.looped])
+    for b in f.parameters["bins"]:
+        node = list(sub.N_axis).index(b["N_rpm"]) * sub.p_ref_axis.size + list(sub.p_ref_axis).index(b["p_ref_kPa"])
+        assert not (b["supported"] and node in loop_nodes)  # every named correction from the steady samples
+
+
+def test_right_after_the_spool_a_node_short_of_steady_samples_takes_the_calibration_s_loop():
+    # the calibration's own controller (generate_pull): at 3500 rpm the record holds target within the 1 s after
+    # the spool that the steady samples leave out; there the share the model's loop needs is subtracted
+    cols, truth, cal = pull_seed(902)
+    analysis = extend.analyse(loading.prepare(cols, "pull"), calibration=cal)
+    sub = analysis.submodels["feedforward"]
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert f.evidence["closed_loop_nodes"] == ["3500 rpm, 180 kPa"]
+    assert f.evidence["needed_share"]["source"].startswith("the model's closed loop")
+    assert np.all(sub.on_target()[sub.looped]) and not np.any(sub.looped & sub.spooling())
+    assert f.supported and EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0)
 
 
 def test_nothing_is_claimed_in_the_spool():
