@@ -84,7 +84,8 @@ class FeedforwardModel(Submodel):
         self.map_sd = None
         self.scale, self.scale_se = 0.0, np.inf
         self.moved, self.gain, self.curvature = self.needed_duty()
-        self.looped = np.zeros(len(d), bool)
+        self.own = self.own_samples()
+        self.looped = self.loop_samples(self.own)
         super().__post_init__()
         self.responses = {}
         self.exact, self.used_nodes, self.held_nodes, self.loop_share = None, (), 0, np.zeros(len(d))
@@ -153,19 +154,25 @@ class FeedforwardModel(Submodel):
         return (d["wg_dc"] >= self.cap - self.EDGE_PCT) & (d["p_ic"] < d["p_ref"] - self.TOLERANCE_KPA)
 
     def restriction(self):
-        """Usable samples: settled steady ones in reach; on target also the loop's where a node has too few of them."""
+        """Usable samples: the settled steady ones, and the loop's where an on-target node has too few of them."""
+        return self.own | self.looped
+
+    def own_samples(self):
+        """Valid settled steady samples at most MAX_ERROR_KPA off target whose needed duty is in reach."""
         d = self.data
-        base = super().restriction() & d.valid
         error = np.abs(d["p_ref"] - d["p_ic"]) <= self.MAX_ERROR_KPA
-        own = base & self.steady_samples & np.isfinite(self.moved) & error & self.settled()
+        return super().restriction() & d.valid & self.steady_samples & np.isfinite(self.moved) & error & self.settled()
+
+    def loop_samples(self, own):
+        """On target, on-target samples off the duty limits of the nodes with under OWN_NODE_S (s) of ``own``."""
+        d = self.data
         if self.path == OFF_TARGET:
-            return own
+            return np.zeros(len(d), bool)
         inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
         ok = (d["fault"] == 0) if "fault" in d else True
         count = np.bincount(self.bins[own], minlength=self.N_axis.size * self.p_ref_axis.size)
         short = count[self.bins] / (d.fs_hz * max(float(np.mean(d.valid)), 1e-9)) < self.OWN_NODE_S
-        self.looped = base & ~own & short & self.on_target() & inside & ok
-        return own | self.looped
+        return super().restriction() & d.valid & ~own & short & self.on_target() & inside & ok
 
     def steady_mask(self):
         """Samples off the duty limits and cap, no fault, clear of spool phases and transients."""
@@ -244,9 +251,8 @@ class FeedforwardModel(Submodel):
     def describe_path(self):
         """How the needed duty was found: {'path', 'gain_source', ...}; the loop's nodes and share where it ran."""
         rows = self.usable & ~self.looped
-        ny = self.p_ref_axis.size
-        name = (lambda n: f"{self.N_axis[n // ny]:g} rpm, {self.p_ref_axis[n % ny]:g} kPa")
-        gains = {name(n): float(np.median(self.gain[rows & (self.bins == n)])) for n in np.unique(self.bins[rows])}
+        gains = {self.node_name(n): float(np.median(self.gain[rows & (self.bins == n)]))
+                 for n in np.unique(self.bins[rows])}
         model = "the model given (--model)" if self.plant_given else "the shipped plant"
         relative = min(self.scale_se / (1.0 + self.scale), self.MAX_GAIN_SD)
         source = (f"{model} scaled by the record's own duty-boost sensitivity (x{1.0 + self.scale:.3f})"
@@ -256,10 +262,15 @@ class FeedforwardModel(Submodel):
                "map_error_pct_median": float(np.median(self.map_sd[rows])) if rows.any() else 0.0,
                "error_kPa_rms": float(np.sqrt(np.mean((self.data["p_ref"] - self.data["p_ic"])[rows] ** 2)))
                if rows.any() else 0.0, "steady_samples": int(np.count_nonzero(rows)),
-               "closed_loop_nodes": [name(n) for n in np.unique(self.bins[self.looped])]}
+               "closed_loop_nodes": [self.node_name(n) for n in np.unique(self.bins[self.looped])]}
         if self.looped.any():
             out["needed_share"] = self.describe_needed()
         return out
+
+    def node_name(self, node):
+        """'N rpm, p_ref kPa' of the flat grid index ``node``."""
+        i, j = divmod(int(node), self.p_ref_axis.size)
+        return f"{self.N_axis[i]:g} rpm, {self.p_ref_axis[j]:g} kPa"
 
     def unsensed(self, model):
         """Predicted feedback share (% duty): the needed share plus the shown correction, bilinear."""
