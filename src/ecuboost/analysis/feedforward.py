@@ -59,7 +59,7 @@ class FeedforwardModel(Submodel):
     MAX_GAIN_SD = 0.5
     """Largest relative uncertainty (1 sigma) of the local gain: a record that cannot tell its gain."""
     OWN_NODE_S = 1.0
-    """Steady samples (s) of a node's bin below which, on target, the model's closed loop gives its needed share."""
+    """Samples (s) a supported node needs; on target a node with fewer steady ones takes the model's closed loop."""
 
     calibration: object = None
     plant: object = None

@@ -8,11 +8,11 @@ import numpy as np
 
 from ecuboost.analysis import closed_loop
 from ecuboost.analysis.effects import BLOCK_S, Effect, Finding, record_view, register
-from ecuboost.analysis.feedforward import Z_95
+from ecuboost.analysis.feedforward import Z_95, FeedforwardModel
 
 MIN_CORRECTION_PCT = 2.0
 """Smallest supported correction (% duty) that counts."""
-MIN_NODE_S = 1.0
+MIN_NODE_S = FeedforwardModel.OWN_NODE_S
 """Least samples (s) in a supported node's bin."""
 MAX_CI_PCT = 1.5
 """Widest half 95 % interval (% duty) of a supported node."""
