@@ -1,5 +1,7 @@
 """Feedforward corrections from pulls whose ECU does not hold its target: the needed duty through the plant's gain."""
 
+import types
+
 import numpy as np
 import offtarget
 import pytest
@@ -9,6 +11,7 @@ from test_analysis_hidden import check, pull_seed
 from ecuboost.analysis import extend, loading, steady
 from ecuboost.analysis.effects import EFFECTS
 from ecuboost.analysis.effects.feedforward import NO_STEADY_SAMPLE
+from ecuboost.analysis.feedforward import FeedforwardModel, grid_weights
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
@@ -49,6 +52,27 @@ def test_interpolation_error_of_a_quadratic_row_hand_worked():
     m = steady.SteadyMap(np.array([3000.0]), duty, (100.0 + 0.05 * duty ** 2)[None, :])
     assert steady.interpolation_error(m, [3000.0], [15.0])[0] == pytest.approx(111.25 - 112.5)
     assert steady.interpolation_error(m, [3000.0], [20.0])[0] == pytest.approx(0.0)  # on a grid point
+
+
+class Columns(dict):
+    """Named columns of one length, as the analysed data."""
+
+    def __len__(self):
+        """Samples per column."""
+        return len(next(iter(self.values())))
+
+
+def test_curvature_between_rows_where_a_neighbouring_column_is_beyond_reach_hand_worked():
+    # boost 1 kPa/% at 3000 rpm (shut at 120 kPa), 2 kPa/% at 4000 rpm; at 3500 rpm the rows average
+    m = steady.SteadyMap(np.array([3000.0, 4000.0]), np.array([0.0, 10.0, 20.0, 30.0]),
+                         np.array([[100.0, 110.0, 120.0, 120.0], [100.0, 120.0, 140.0, 140.0]]))
+    N_axis, p_ref_axis = np.array([3000.0, 4000.0]), np.array([115.0, 135.0])  # 135 kPa beyond 3000 rpm's reach
+    N, p_ref = np.array([3500.0]), np.array([115.0])
+    sub = types.SimpleNamespace(data=Columns(N=N, p_ref=p_ref), N_axis=N_axis, p_ref_axis=p_ref_axis, steady_boost=m)
+    sub.nodes, sub.weights = grid_weights(N, p_ref, N_axis, p_ref_axis)
+    # the need at 3500 rpm is 10 % (115 on 100, 115, 130 kPa); the nodes' bilinear value (15 + 7.5) / 2 = 11.25 %:
+    # the 135 kPa column weighs 0 and its NaN does not count
+    assert FeedforwardModel.model_curvature(sub, np.array([0]))[0] == pytest.approx(10.0 - 11.25)
 
 
 def test_record_scale_finds_a_duty_share_off_by_ten_percent_and_leaves_a_transient_out():

@@ -237,7 +237,8 @@ class FeedforwardModel(Submodel):
         nodes = np.unique(self.nodes[rows])
         at_node = np.full(self.N_axis.size * ny, np.nan)
         at_node[nodes] = self.steady_boost.duty_for(self.N_axis[nodes // ny], self.p_ref_axis[nodes % ny])
-        interpolated = np.sum(at_node[self.nodes[rows]] * self.weights[rows], axis=1)
+        weights = self.weights[rows]  # a node of weight 0 counts not even when beyond reach (NaN)
+        interpolated = np.sum(np.where(weights > 0.0, at_node[self.nodes[rows]], 0.0) * weights, axis=1)
         kappa = at_sample - interpolated
         out[rows] = np.where(np.isfinite(kappa), kappa, 0.0)
         return out
