@@ -168,22 +168,24 @@ class FeedforwardModel(Submodel):
         d = self.data
         if self.path == OFF_TARGET:
             return np.zeros(len(d), bool)
-        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
-        ok = (d["fault"] == 0) if "fault" in d else True
         count = np.bincount(self.bins[own], minlength=self.N_axis.size * self.p_ref_axis.size)
         short = count[self.bins] / (d.fs_hz * max(float(np.mean(d.valid)), 1e-9)) < self.OWN_NODE_S
-        return super().restriction() & d.valid & ~own & short & self.on_target() & inside & ok
+        return super().restriction() & d.valid & ~own & short & self.on_target() & self.off_limits()
+
+    def off_limits(self):
+        """Samples with the duty more than EDGE_PCT (%) from its limits and cap, and no logged fault."""
+        d = self.data
+        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
+        return inside & ((d["fault"] == 0) if "fault" in d else True)
 
     def steady_mask(self):
         """Samples off the duty limits and cap, no fault, clear of spool phases and transients."""
         d = self.data
-        inside = (d["wg_dc"] > self.u_lo + self.EDGE_PCT) & (d["wg_dc"] < self.cap - self.EDGE_PCT)
-        ok = (d["fault"] == 0) if "fault" in d else np.ones(len(d), bool)
         window = max(int(round(self.STEP_WINDOW_S * d.fs_hz)), 1)
         moving = moved_by(d["p_ref"], window) > self.REF_STEP_KPA
         if "throttle" in d:
             moving |= moved_by(d["throttle"], window) > self.THROTTLE_STEP_PCT
-        return (inside & ok & ~within_after(d["t"], self.spooling(), self.AFTER_SPOOL_S)
+        return (self.off_limits() & ~within_after(d["t"], self.spooling(), self.AFTER_SPOOL_S)
                 & ~within_after(d["t"], moving, self.TRANSIENT_S))
 
     def needed_duty(self):
