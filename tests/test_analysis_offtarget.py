@@ -1,14 +1,17 @@
 """Feedforward corrections from pulls whose ECU does not hold its target: the needed duty through the plant's gain."""
 
+import types
+
 import numpy as np
 import offtarget
 import pytest
 import sweeps
 import synthetic
-from test_analysis_hidden import check_seed
+from test_analysis_hidden import check_seed, pull_seed
 
 from ecuboost.analysis import extend, loading, steady
 from ecuboost.analysis.effects.feedforward import NO_STEADY_SAMPLE
+from ecuboost.analysis.feedforward import FeedforwardModel, grid_weights
 from ecuboost.calibration import load_calibration, write_calibration
 from ecuboost.cli import main
 from ecuboost.measured import write_measured
@@ -50,6 +53,27 @@ def test_interpolation_error_of_a_quadratic_row_hand_worked():
     m = steady.SteadyMap(np.array([3000.0]), duty, (100.0 + 0.05 * duty ** 2)[None, :])
     assert steady.interpolation_error(m, [3000.0], [15.0])[0] == pytest.approx(111.25 - 112.5)
     assert steady.interpolation_error(m, [3000.0], [20.0])[0] == pytest.approx(0.0)  # on a grid point
+
+
+class Columns(dict):
+    """Named columns of one length, as the analysed data."""
+
+    def __len__(self):
+        """Samples per column."""
+        return len(next(iter(self.values())))
+
+
+def test_curvature_between_rows_where_a_neighbouring_column_is_beyond_reach_hand_worked():
+    # boost 1 kPa/% at 3000 rpm (shut at 120 kPa), 2 kPa/% at 4000 rpm; at 3500 rpm the rows average
+    m = steady.SteadyMap(np.array([3000.0, 4000.0]), np.array([0.0, 10.0, 20.0, 30.0]),
+                         np.array([[100.0, 110.0, 120.0, 120.0], [100.0, 120.0, 140.0, 140.0]]))
+    N_axis, p_ref_axis = np.array([3000.0, 4000.0]), np.array([115.0, 135.0])  # 135 kPa beyond 3000 rpm's reach
+    N, p_ref = np.array([3500.0]), np.array([115.0])
+    sub = types.SimpleNamespace(data=Columns(N=N, p_ref=p_ref), N_axis=N_axis, p_ref_axis=p_ref_axis, steady_boost=m)
+    sub.nodes, sub.weights = grid_weights(N, p_ref, N_axis, p_ref_axis)
+    # the need at 3500 rpm is 10 % (115 on 100, 115, 130 kPa); the nodes' bilinear value (15 + 7.5) / 2 = 11.25 %:
+    # the 135 kPa column weighs 0 and its NaN does not count
+    assert FeedforwardModel.model_curvature(sub, np.array([0]))[0] == pytest.approx(10.0 - 11.25)
 
 
 def test_record_scale_finds_a_duty_share_off_by_ten_percent_and_leaves_a_transient_out():
@@ -111,6 +135,34 @@ def test_an_ecu_sitting_off_target_gives_the_correction_per_speed(seed, kind):
         if b["supported"]:  # the interval holds the statistical and the gain's uncertainty
             assert abs(b["correction_pct"] - hidden[b["N_rpm"]]) <= b["ci95_pct"] + 0.5
     assert all(g > 0.1 for g in f.evidence["gain_kPa_per_pct"].values())
+
+
+def test_an_ecu_holding_its_target_but_not_running_the_calibration_s_controller_is_read_from_its_steady_samples():
+    # a frozen integrator that still holds target after the spool: the calibration's controller on the model settles
+    # otherwise near the spool's end (+7 % found at 3500 rpm for +4.8 % hidden when its share was subtracted)
+    cols, truth, cal = offtarget.generate_offtarget(214, kind="frozen")
+    analysis = extend.analyse(loading.prepare(cols, "frozen pull on target"), calibration=cal)
+    sub = analysis.submodels["feedforward"]
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert f.evidence["path"] == "on target" and f.supported
+    assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
+    loop_nodes = set(sub.bins[sub.looped])
+    for b in f.parameters["bins"]:
+        node = list(sub.N_axis).index(b["N_rpm"]) * sub.p_ref_axis.size + list(sub.p_ref_axis).index(b["p_ref_kPa"])
+        assert not (b["supported"] and node in loop_nodes)  # every named correction from the steady samples
+
+
+def test_right_after_the_spool_a_node_short_of_steady_samples_takes_the_calibration_s_loop():
+    # the calibration's own controller (generate_pull): at 3500 rpm the record holds target within the 1 s after
+    # the spool that the steady samples leave out; there the share the model's loop needs is subtracted
+    cols, truth, cal = pull_seed(902)
+    analysis = extend.analyse(loading.prepare(cols, "pull"), calibration=cal)
+    sub = analysis.submodels["feedforward"]
+    (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
+    assert f.evidence["closed_loop_nodes"] == ["3500 rpm, 180 kPa"]
+    assert f.evidence["needed_share"]["source"].startswith("the model's closed loop")
+    assert np.all(sub.on_target()[sub.looped]) and not np.any(sub.looped & sub.spooling())
+    assert f.supported and EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0)
 
 
 def test_nothing_is_claimed_in_the_spool():
