@@ -145,7 +145,7 @@ def test_an_ecu_holding_its_target_but_not_running_the_calibration_s_controller_
     sub = analysis.submodels["feedforward"]
     (f,) = [f for f in analysis.findings if f.name == "feedforward_error"]
     assert f.evidence["path"] == "on target" and f.supported
-    assert EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
+    assert ORACLES["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0), f.parameters
     loop_nodes = set(sub.bins[sub.looped])
     for b in f.parameters["bins"]:
         node = list(sub.N_axis).index(b["N_rpm"]) * sub.p_ref_axis.size + list(sub.p_ref_axis).index(b["p_ref_kPa"])
@@ -162,7 +162,7 @@ def test_right_after_the_spool_a_node_short_of_steady_samples_takes_the_calibrat
     assert f.evidence["closed_loop_nodes"] == ["3500 rpm, 180 kPa"]
     assert f.evidence["needed_share"]["source"].startswith("the model's closed loop")
     assert np.all(sub.on_target()[sub.looped]) and not np.any(sub.looped & sub.spooling())
-    assert f.supported and EFFECTS["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0)
+    assert f.supported and ORACLES["feedforward_error"].matches(truth["feedforward_error"], f.parameters, 10.0)
 
 
 def test_nothing_is_claimed_in_the_spool():
