@@ -1,7 +1,4 @@
-"""Actuator submodels of ecuboost.plant over whole records (thesis chapter 2), compiled.
-
-Pressure: duty (%) -> play -> map eq 2.4 / 2.5 / plateau -> delay. Position: p_wg (kPa) -> eq 2.1 -> eq 2.6.
-"""
+"""Compiled actuator submodels over records (thesis ch. 2): duty -> play -> eq 2.4/2.5 -> delay -> eq 2.1 -> 2.6."""
 
 import math
 
@@ -14,7 +11,7 @@ from ecuboost.numeric.tables import interp_clamped
 
 @array_kernel
 def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plateau_pct):
-    """Actuator pressure (kPa) per sample from duty (%) and feeding pressures (kPa), map shape code SHAPE_*."""
+    """p_wg (kPa) from duty (%) and feeding pressures (kPa); map shape SHAPE_*."""
     out = np.empty(u_pct.size)
     if shape == actuator.SHAPE_LINEAR:
         for i in range(u_pct.size):
@@ -29,8 +26,7 @@ def pressure_series(shape, u_pct, p_ac_kPa, p_bc_kPa, u_min, u_max, alpha, plate
 
 @array_kernel
 def play(u_pct, width_pct, start=0.0):
-    """Duty (%) through a play of width width_pct (%), held at first at u_pct[0] - start * width_pct / 2 (start +1:
-    the duty had risen to its first value)."""
+    """Duty (%) through a play of width_pct (%); ``start`` +1: the duty rose to u_pct[0]."""
     out = np.empty(u_pct.size)
     held = u_pct[0] - start * 0.5 * width_pct
     for i in range(u_pct.size):
@@ -40,7 +36,7 @@ def play(u_pct, width_pct, start=0.0):
 
 
 def delayed(t_s, x, delay_s):
-    """Series x delayed by delay_s (s) on the time grid t_s (s), linearly interpolated, held at the start."""
+    """x delayed by delay_s (s) on t_s (s), interpolated, held at first."""
     if delay_s <= 0.0:
         return x
     return shifted(t_s, x, float(delay_s))
@@ -48,7 +44,7 @@ def delayed(t_s, x, delay_s):
 
 @array_kernel
 def shifted(t_s, x, delay_s):
-    """x at t_s - delay_s (delay_s > 0 s) on the increasing grid t_s: np.interp's arithmetic, one forward walk."""
+    """x at t_s - delay_s (s) on increasing t_s, as np.interp, one pass."""
     out = np.empty(x.size)
     j = 0
     for i in range(x.size):
@@ -67,8 +63,7 @@ def shifted(t_s, x, delay_s):
 
 @array_kernel
 def static_position(p_wg_kPa, N_rpm, table_N, table_k, table_p0, ratio, dp0_kPa):
-    """Static wastegate position (%), eq 2.1 with Table 2.1 in N (rpm); gain ratio and p0 offset (kPa) per sample,
-    or one value for all."""
+    """Static wg_pos (%), eq 2.1 with Table 2.1; gain ratio, p0 offset (kPa) per sample or scalar."""
     out = np.empty(p_wg_kPa.size)
     k_N = p0_N = 0.0
     each_ratio, each_dp0 = ratio.size > 1, dp0_kPa.size > 1
@@ -83,7 +78,7 @@ def static_position(p_wg_kPa, N_rpm, table_N, table_k, table_p0, ratio, dp0_kPa)
 
 @array_kernel
 def table_series(x, table_x, table_y):
-    """The table (axis table_x ascending, values table_y) interpolated, clamped, at every sample of x."""
+    """Table interpolated, clamped."""
     out = np.empty(x.size)
     for i in range(x.size):
         out[i] = out[i - 1] if i > 0 and x[i] == x[i - 1] else interp_clamped(x[i], table_x, table_y)
@@ -92,7 +87,7 @@ def table_series(x, table_x, table_y):
 
 @array_kernel
 def lead_lag(x, dt_s, T_s, beta):
-    """Response of (beta*T*s + 1)/(T*s + 1)^2 (eq 2.6, exact ZOH at dt_s) to x, at rest on x[0]; T_s, beta per sample."""
+    """Eq 2.6 (beta*T*s + 1)/(T*s + 1)^2, ZOH-exact at dt_s, from rest on x[0]; T_s, beta per sample."""
     out = np.empty(x.size)
     state = np.full(2, x[0])
     e = h = 0.0
@@ -106,7 +101,7 @@ def lead_lag(x, dt_s, T_s, beta):
 
 @array_kernel
 def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
-    """lead_lag with T_s (s) while the first lag rises towards x (opening), close_ratio * T_s while it falls."""
+    """lead_lag with T_s opening, close_ratio * T_s closing."""
     out = np.empty(x.size)
     state = np.full(2, x[0])
     e_open = h_open = e_close = h_close = 0.0
@@ -124,8 +119,7 @@ def directional_lead_lag(x, dt_s, T_s, close_ratio, beta):
 
 @kernel
 def lag_coefficients(dt_s, tau_s):
-    """(e, b0, b1) of 1/(tau_s s + 1), first-order-hold exact at dt_s (s): (b0 z + b1)/(z - e), e = exp(-dt/tau);
-    (0, 1, 0) when tau_s <= 0."""
+    """(e, b0, b1) of 1/(tau_s s + 1), FOH at dt_s: (b0 z + b1)/(z - e); (0, 1, 0) if tau_s <= 0."""
     if tau_s <= 0.0:
         return 0.0, 1.0, 0.0
     e = math.exp(-dt_s / tau_s)
@@ -135,7 +129,7 @@ def lag_coefficients(dt_s, tau_s):
 
 @array_kernel
 def first_order_lag(x, dt_s, tau_s):
-    """Response of 1/(tau_s s + 1) (s), first-order-hold exact at dt_s (s), to x at rest on x[0]."""
+    """1/(tau_s s + 1), FOH at dt_s (s), on x at rest on x[0]."""
     e, b0, b1 = lag_coefficients(dt_s, tau_s)
     out = np.empty(x.size)
     z = (1.0 - b0) * x[0]
@@ -147,8 +141,7 @@ def first_order_lag(x, dt_s, tau_s):
 
 @array_kernel
 def held_lag(x, dt_s, tau_s):
-    """Response of 1/(tau_s s + 1) (s) to x zero-order held at dt_s (s), at rest on x[0], seeing x to the previous
-    sample: y[k+1] = e y[k] + (1 - e) x[k], e = exp(-dt/tau)."""
+    """1/(tau_s s + 1) on held x, one sample behind: y[k+1] = e y[k] + (1 - e) x[k]."""
     e = math.exp(-dt_s / tau_s)
     out = np.empty(x.size)
     y = x[0]
@@ -160,8 +153,7 @@ def held_lag(x, dt_s, tau_s):
 
 @array_kernel
 def directional_held_lag(x, dt_s, tau_s, T_s, close_ratio, closing):
-    """held_lag with tau_s (s) only while closing (``closing``, x below the state) or only while opening, the fast
-    first lag's time constant (T_s s, close_ratio * T_s closing) the other way."""
+    """held_lag with tau_s one way only, the fast lag (T_s, close_ratio * T_s) the other."""
     e_slow = math.exp(-dt_s / tau_s)
     out = np.empty(x.size)
     y = x[0]
@@ -178,7 +170,7 @@ def directional_held_lag(x, dt_s, tau_s, T_s, close_ratio, closing):
 
 @array_kernel
 def masked_sse(y, prediction, mask):
-    """Sum of (y - prediction)^2 over the samples where mask is true."""
+    """Sum of squared residuals on mask."""
     total = 0.0
     for i in range(y.size):
         if mask[i]:
@@ -189,8 +181,7 @@ def masked_sse(y, prediction, mask):
 
 @kernel
 def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
-    """Fill g[:m] with the position's response (%) to a unit static position over the first interval (eq 2.6 and the
-    slow mode) and q[:m] with it as its sensor reads it (gain, lag lag_s s)."""
+    """Fill g[:m] with wg_pos's response (%) to a unit static pulse, q[:m] as sensed (lag_s s)."""
     e, h = dynamics.position_coefficients(T_s, dt_s)
     e_slow = math.exp(-dt_s / slow_T_s)
     e_lag, b0, b1 = lag_coefficients(dt_s, lag_s)
@@ -206,16 +197,13 @@ def pulse_response(g, q, m, dt_s, T_s, beta, slow_share, slow_T_s, gain, lag_s):
 
 @kernel
 def slow_time_constant(slow_T_s, T_s, direction, closes):
-    """The slow mode's time constant (s) on a closing or opening step: slow_T_s where it acts (direction code 0 both,
-    1 closing, 2 opening, as the plant's actuator.slow_direction), the fast T_s elsewhere."""
+    """Slow T (s) of a step: slow_T_s where slow_direction (0 both, 1 closing, 2 opening) acts, else T_s."""
     return slow_T_s if direction == 0 or (direction == 1) == closes else T_s
 
 
 @array_kernel
 def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, window, slow_direction=0):
-    """Per sample: the measured position's variance (%^2) from unit white noise on the static position, through the
-    interval means, eq 2.6 (the mean of opening and closing; slow_T_s s acting as slow_direction says) and the
-    sensor, over ``window`` samples."""
+    """Per-sample variance (%^2) of sensed wg_pos per unit white noise on the static position."""
     n = T_s.size
     out = np.empty(n)
     g = np.empty(window + 1)
@@ -239,13 +227,10 @@ def noise_gain(dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, gain, lag_s, 
 @array_kernel
 def jump_timing(r, fit, jumps, delta, dt_s, T_s, beta, close_ratio, slow_share, slow_T_s, free, gain, lag_s, window,
                 resolved, slow_direction=0):
-    """Position change (%) per sample that places each input jump at its least-squares time within its interval.
+    """Position change (%) per sample placing each input jump at its least-squares time in its interval.
 
-    Jump k follows sample jumps[k], static step delta[k] (%); held at its new value for a share f of the interval, that
-    interval's mean moves by (f - 1/2) delta[k]. Each f is fitted to the residual r (%) on ``fit`` by linear least
-    squares over ``window`` samples of the pulse response (closing: close_ratio * T_s; slow_T_s (opening, closing) s, 0:
-    none that way), zero where not ``free``; two passes. A jump whose timing moves the position by less than
-    ``resolved`` (%) stays halfway."""
+    Held for a share f of its interval, a jump moves the mean by (f - 1/2) delta[k]; f fitted on ``fit``, two passes.
+    """
     n = r.size
     r = r.copy()
     out = np.zeros(n)

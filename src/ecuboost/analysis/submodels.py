@@ -1,8 +1,4 @@
-"""Actuator submodels over whole records, their free parameters fitted on the training samples, and build().
-
-Pressure: wg_dc (%), p_ac, p_bc (kPa) -> p_wg (kPa), free u_max. Position: p_wg (kPa), N (rpm) -> wg_pos (%), free
-dp0_kPa. Duty -> position: both in one path where p_wg is not logged. Boost and feedforward: analysis.boost,
-analysis.feedforward.
+"""Actuator submodels (pressure, position, duty -> position) fitted on whole records, and build().
 """
 
 
@@ -31,8 +27,7 @@ FREE_SUPPLY = ("the plant model's p_ac on the record's inputs, its rise above p_
                "duty -> position path (supply_scale, a free parameter)")
 FREE_SUPPLY_FROM_P_IM = ("the logged p_im, its rise above p_amb times a factor fitted on the duty -> position path "
                          "(supply_scale, a free parameter)")
-"""How p_ac is estimated on a duty -> position record without p_ac, p_ic and p_wg: from p_im where logged (its
-dynamics are the record's own, whatever the unlogged throttle), else simulated."""
+"""How p_ac is estimated on a duty -> position record without p_ac, p_ic, p_wg: from p_im if logged, else simulated."""
 STANDARD_P_AMB_KPA = 101.3
 """Ambient pressure (kPa) of a duty -> position record that logs none, as the simulated supply assumes."""
 SUPPLY_SCALE_RANGE = (0.2, 5.0)
@@ -41,15 +36,12 @@ SUPPLY_SCALE_RANGE = (0.2, 5.0)
 
 MAP_PRESSURES = Memo(8)
 DELAYED_PRESSURES = Memo(8)
-"""The latest map pressures (per duty, feeding pressures, hysteresis and map) and their delayed series: a search
-over the delay or a sensor term reuses them."""
+"""Cache of the latest map pressures and delayed series, reused by delay and sensor searches."""
 
 
 def map_pressure(model, cols):
-    """Actuator pressure p_wg (kPa) of ``model`` before the transport delay, for the duty and feeding pressures in
-    ``cols``."""
+    """p_wg (kPa) of ``model`` before the transport delay."""
     def evaluate():
-        """The series through the play and the map."""
         u = cols["wg_dc"]
         if model.hysteresis_pct > 0.0:
             u = series.play(u, model.hysteresis_pct, model.play_start)
@@ -63,7 +55,7 @@ def map_pressure(model, cols):
 
 
 def actuator_pressure(model, cols):
-    """True actuator pressure p_wg (kPa) of ``model`` for the duty and feeding pressures in ``cols``."""
+    """True p_wg (kPa) of ``model``."""
     p = map_pressure(model, cols)
     if model.delay_s <= 0.0:
         return p
@@ -72,13 +64,12 @@ def actuator_pressure(model, cols):
 
 
 def predict_pressure(model, cols):
-    """Measured actuator pressure p_wg (kPa) of ``model`` for the duty and feeding pressures in ``cols``."""
+    """Measured p_wg (kPa) of ``model``."""
     return measured(model, "p_wg", cols, actuator_pressure(model, cols))
 
 
 def true_actuator_pressure(model, cols):
-    """The actuator pressure (kPa) the position sees: the measured p_wg less its sensor's terms, a lag added back
-    from the modelled pressure (not inverted on the noisy samples)."""
+    """p_wg (kPa) the position sees: measured less sensor terms, lag added back from the model."""
     p = unmeasured(model, "p_wg", cols)
     lag_s = model.sensor("p_wg").lag_s
     if lag_s > 0.0 and all(name in cols for name in ("wg_dc", "p_ac", "p_bc")):
@@ -90,12 +81,11 @@ def true_actuator_pressure(model, cols):
 STATIC_POSITIONS = Memo(8)
 POSITIONS = Memo(8)
 TABLES = Memo(8)
-"""The latest static positions (per actuator pressure, speed, Table 2.1, gain and offset), positions through the
-dynamics, and speed-scheduled dynamics tables: a search over the dynamics or a sensor term reuses them."""
+"""Cache of the latest static positions, dynamics outputs and speed-scheduled tables."""
 
 
 def actuator_position(model, cols, p_wg_kPa, fs_hz):
-    """True wastegate position (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
+    """True wg_pos (%) of ``model``."""
     static = static_position(model, cols, p_wg_kPa)
     N = cols["N"]
     return POSITIONS.get(lambda: position_dynamics(model, N, static, fs_hz), (static, N), (
@@ -104,12 +94,10 @@ def actuator_position(model, cols, p_wg_kPa, fs_hz):
 
 
 def static_position(model, cols, p_wg_kPa):
-    """Static wastegate position (%) of ``model``, eq 2.1 with its gain ratio, offset and drift, for actuator pressure
-    p_wg_kPa and speed in ``cols``."""
+    """Static wg_pos (%) of ``model``: eq 2.1 with gain ratio, offset and drift."""
     drift = model.drift
 
     def evaluate():
-        """eq 2.1 per sample."""
         dp0 = np.array([model.dp0_kPa])
         ratio = np.array([model.gain_ratio])
         if drift is not None:
@@ -126,12 +114,12 @@ def static_position(model, cols, p_wg_kPa):
 
 
 def scheduled(N_rpm, axis, values):
-    """The speed-scheduled table (axis rpm, values) at every sample of N_rpm."""
+    """Speed-scheduled table (axis rpm, values) at each sample of N_rpm."""
     return TABLES.get(lambda: series.table_series(N_rpm, axis, values), (N_rpm,), table_key(axis, values))
 
 
 def position_dynamics(model, N_rpm, static, fs_hz):
-    """Wastegate position (%, clipped 0..100): the static position through eq 2.6 and the slow mode at fs_hz (Hz)."""
+    """wg_pos (%, 0..100): static position through eq 2.6 and the slow mode."""
     T = scheduled(N_rpm, model.dyn_N, model.dyn_T)
     beta = scheduled(N_rpm, model.dyn_N, model.dyn_beta)
     # the dynamics see each sample interval's mean static position: a zero-order hold of the samples
@@ -149,9 +137,7 @@ def position_dynamics(model, N_rpm, static, fs_hz):
 
 
 def slow_mode(x, dt_s, tau_s, direction="both", T_s=None, close_ratio=1.0):
-    """Response of 1/(tau_s s + 1) to the zero-order-held x at step dt_s (s), seen to the previous sample as
-    lead_lag's; one-way (``direction`` closing or opening) with the fast first lag (T_s s, close_ratio) the other way.
-    """
+    """One-way 1/(tau_s s + 1) of held x at dt_s (s); the fast lag the other way."""
     if direction == "both":
         return series.held_lag(x, float(dt_s), float(tau_s))
     return series.directional_held_lag(x, float(dt_s), float(tau_s), T_s, float(close_ratio), direction == "closing")
@@ -159,9 +145,7 @@ def slow_mode(x, dt_s, tau_s, direction="both", T_s=None, close_ratio=1.0):
 
 JUMP_KPA = 5.0
 JUMP_NOISE = 6.0
-"""An actuator pressure jump: a change from one sample to the next of at least JUMP_KPA (kPa) and JUMP_NOISE times
-the noise of such a change; its timing is fitted where it can move the measured position by JUMP_NOISE times the
-position's noise."""
+"""A p_wg jump: a step >= JUMP_KPA (kPa) and JUMP_NOISE times its noise; timed where it moves wg_pos that much."""
 RESPONSE_WINDOW_T = 8.0
 """Time constants (the slowest of the dynamics, slow mode, sensor lag) of the position's pulse response followed."""
 JUMPS = Memo(4)
@@ -169,9 +153,8 @@ JUMPS = Memo(4)
 
 
 def pressure_jumps(p_wg_kPa):
-    """Indices j of the actuator pressure jumps (JUMP_KPA, JUMP_NOISE): between samples j and j + 1."""
+    """Indices j of the p_wg jumps, between samples j and j + 1."""
     def evaluate():
-        """The jumps of the series."""
         step = max(JUMP_KPA, JUMP_NOISE * np.sqrt(2.0) * series_noise(p_wg_kPa))
         return np.flatnonzero(np.abs(np.diff(p_wg_kPa)) >= step).astype(np.int64)
 
@@ -185,12 +168,10 @@ NOISE_GAIN_STEP = 0.01
 
 
 def noise_gains(model, N_rpm, dt_s):
-    """series.noise_gain of ``model``'s position dynamics and wg_pos sensor per sample of N_rpm (rpm), step dt_s (s),
-    once per distinct (T, beta) at NOISE_GAIN_STEP."""
+    """series.noise_gain per sample of N_rpm (rpm), once per distinct (T, beta)."""
     sensor = model.sensor("wg_pos")
 
     def evaluate():
-        """The gains per sample."""
         T = scheduled(N_rpm, model.dyn_N, model.dyn_T)
         beta = scheduled(N_rpm, model.dyn_N, model.dyn_beta)
         level_T = np.round(np.log(T) / NOISE_GAIN_STEP).astype(np.int64)
@@ -211,16 +192,14 @@ def noise_gains(model, N_rpm, dt_s):
 
 
 def response_window(model, T_s, dt_s):
-    """Samples (>= 2) of RESPONSE_WINDOW_T of the position's slowest time constant at step dt_s (s)."""
+    """Samples (>= 2) in RESPONSE_WINDOW_T slowest time constants."""
     slowest = max(float(T_s.max()) * max(model.close_ratio, 1.0), model.slow_T_s if model.slow_share > 0 else 0.0,
                   model.sensor("wg_pos").lag_s)
     return int(np.ceil(RESPONSE_WINDOW_T * slowest / dt_s)) + 2
 
 
 def timed_jumps(sub, model, p_wg_kPa, position):
-    """``position`` (%) with each jump of p_wg_kPa placed at its least-squares time within its sample interval
-    (series.jump_timing) on the training samples. Only on cross-validated (short) records: on a time split the timings
-    average out over many steps."""
+    """``position`` (%) with each p_wg jump at its least-squares time; cross-validated records only."""
     if not sub.scheme.refit:
         return position
     jumps = pressure_jumps(p_wg_kPa)
@@ -242,47 +221,46 @@ def timed_jumps(sub, model, p_wg_kPa, position):
 
 
 def predict_position(model, cols, p_wg_kPa, fs_hz):
-    """Measured wastegate position wg_pos (%) of ``model`` for actuator pressure p_wg_kPa and speed in ``cols``."""
+    """Measured wg_pos (%) of ``model``."""
     return measured(model, "wg_pos", cols, actuator_position(model, cols, p_wg_kPa, fs_hz))
 
 
 
 class PressureModel(Submodel):
-    """Actuator pressure p_wg (kPa) from duty and feeding pressures: hysteresis, map eq 2.4/2.5, delay."""
+    """p_wg (kPa) from duty and feeding pressures: hysteresis, map eq 2.4/2.5, delay."""
 
     def unsensed(self, model):
-        """True p_wg (kPa) of ``model`` over the whole record, before its sensor."""
+        """True p_wg (kPa), before its sensor."""
         return actuator_pressure(model, self.data)
 
     def predict(self, model):
-        """Predicted measured p_wg (kPa) over the whole record."""
+        """Measured p_wg (kPa)."""
         return measured(model, "p_wg", self.data, self.unsensed(model))
 
     def free_parameters(self, model):
-        """(names, start, lower, upper) of the free parameters: u_max (%)."""
+        """Free parameters: u_max (%)."""
         return ("u_max",), [model.u_max], [model.u_min + model.plateau_pct + 5.0], [100.0]
 
 
 class PositionModel(Submodel):
-    """wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, eq 2.6, each p_wg jump timed within its sample."""
+    """wg_pos (%) from p_wg (kPa): eq 2.1 with gain ratio and drift, eq 2.6, p_wg jumps timed."""
 
     def position_input(self, model):
-        """The actuator pressure (kPa) the position follows: the measured p_wg less its sensor terms."""
+        """p_wg (kPa) the position follows: measured less its sensor terms."""
         return true_actuator_pressure(model, self.data)
 
     def unsensed(self, model):
-        """True wg_pos (%) of ``model`` over the whole record, before its sensor."""
+        """True wg_pos (%), before its sensor."""
         p_wg = self.position_input(model)
         return timed_jumps(self, model, p_wg, actuator_position(model, self.data, p_wg, self.data.fs_hz))
 
     def static_shifted(self, model, p_wg_kPa, shift_kPa):
-        """Static position (%) of ``model`` (eq 2.1, its gain and offset, without a drift) at p_wg_kPa + shift_kPa."""
+        """Static wg_pos (%), eq 2.1 without drift, at p_wg_kPa + shift_kPa."""
         return series.static_position(p_wg_kPa + shift_kPa, self.data["N"], model.pos_N, model.pos_k, model.pos_p0,
                                       np.array([model.gain_ratio]), np.array([model.dp0_kPa]))
 
     def input_noise(self, model):
-        """Expected share (%^2) of each sample's squared error that the measured p_wg's white noise adds through
-        eq 2.1's secant slope, eq 2.6 and the sensor (series.noise_gain); only on cross-validated records."""
+        """Share (%^2) of each sample's squared error from p_wg's white noise; cross-validated records only."""
         if not self.scheme.refit:
             return None
         p_wg = self.position_input(model)
@@ -296,29 +274,29 @@ class PositionModel(Submodel):
         return sigma * sigma * slope * slope * noise_gains(model, cols["N"], dt_s)
 
     def predict(self, model):
-        """Predicted measured wg_pos (%) over the whole record."""
+        """Measured wg_pos (%)."""
         return measured(model, "wg_pos", self.data, self.unsensed(model))
 
     def free_parameters(self, model):
-        """(names, start, lower, upper) of the free parameters: the opening-pressure offset dp0_kPa."""
+        """Free parameters: dp0_kPa."""
         return ("dp0_kPa",), [model.dp0_kPa], [-60.0], [60.0]
 
 
 class DutyPositionModel(PositionModel):
-    """Wastegate position wg_pos (%) from the duty when p_wg is not measured: pressure and position in one path."""
+    """wg_pos (%) from the duty where p_wg is not logged: pressure and position in one path."""
 
     through = ("p_wg", "wg_pos")
 
     def position_input(self, model):
-        """The actuator pressure (kPa) the position follows: the modelled (true) one."""
+        """p_wg (kPa) the position follows: the modelled one."""
         return actuator_pressure(model, self.data)
 
     def input_noise(self, model):
-        """None: the modelled actuator pressure carries no sensor noise."""
+        """None: the modelled p_wg has no sensor noise."""
         return None
 
     def free_parameters(self, model):
-        """(names, start, lower, upper): u_max (%), dp0_kPa, and supply_scale where p_ac has a free scale."""
+        """Free parameters: u_max (%), dp0_kPa, supply_scale if p_ac has one."""
         names, x0, lower, upper = (["u_max", "dp0_kPa"], [model.u_max, model.dp0_kPa],
                                    [model.u_min + model.plateau_pct + 5.0, -60.0], [100.0, 60.0])
         if self.data.estimated.get("p_ac") in (FREE_SUPPLY, FREE_SUPPLY_FROM_P_IM):
@@ -330,8 +308,7 @@ class DutyPositionModel(PositionModel):
 
 
 def estimate_feeds(data, plant_params=None):
-    """Add the feeding pressures the record lacks (ESTIMATED_FEEDS; FREE_SUPPLY_FROM_P_IM or FREE_SUPPLY on a duty
-    -> position record), with a warning each; return {column: how}."""
+    """Add the feeding pressures the record lacks, warning each; return {column: how}."""
     free_supply = "p_ac" not in data and "p_ic" not in data and "p_wg" not in data and all(
         c in data for c in ("wg_dc", "wg_pos", "N"))
     if free_supply and "p_amb" not in data:
@@ -356,7 +333,7 @@ def estimate_feeds(data, plant_params=None):
 
 
 def build(data, scheme, plant_params=None, calibration=None):
-    """({name: submodel}, {name: missing columns}, {column: how estimated}) the data allow, judged by ``scheme``."""
+    """({name: submodel}, {name: missing columns}, {column: how estimated}) by ``scheme``."""
     estimated = estimate_feeds(data, plant_params)
     if "wg_dc" in data and "u_ff" in data:
         data.columns["u_fb"] = data["wg_dc"] - data["u_ff"]

@@ -1,4 +1,4 @@
-"""Effects on the wastegate position wg_pos: position_dynamics, gain_error (also on boost), parameter_drift."""
+"""Effects on wg_pos: position_dynamics, gain_error (also boost), parameter_drift."""
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -12,9 +12,9 @@ from ecuboost.plant.parameters import SLOW_DIRECTIONS
 ALTERNATIONS = 3
 """Rounds of gain and free-parameter fits of gain_error."""
 SLOW_WINDOW_S = 5.0
-"""Window (s) of the centred moving average that a slow signal follows ..."""
+"""Window (s) of the centred moving average of a slow signal."""
 SLOW_SHARE = 0.05
-"""... up to this share of its variance (the rest is faster than the window)."""
+"""Largest share of a slow signal's variance that its moving average leaves."""
 DRIFT_SCALES = {"p0": 10.0, "k": 0.2}
 """Typical change over a record of each drifting parameter (kPa, ratio): the least-squares scale."""
 DRIFT_LARGE = {"p0": 1.0, "k": 0.03}
@@ -22,13 +22,13 @@ DRIFT_LARGE = {"p0": 1.0, "k": 0.03}
 
 
 def median_dynamics(sub, model):
-    """(T_s s, beta) of eq 2.6 in ``model`` at the record's median engine speed."""
+    """(T_s s, beta) of eq 2.6 at the median speed."""
     N = float(np.median(sub.data["N"]))
     return float(np.interp(N, model.dyn_N, model.dyn_T)), float(np.interp(N, model.dyn_N, model.dyn_beta))
 
 
 def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slow_T_s=1.0, slow_direction="both"):
-    """``model`` with speed-independent opening/closing time constants (s), lead beta and slow mode (share, s, where)."""
+    """``model`` with speed-independent eq 2.6 (T s, beta) and slow mode (share, s, direction)."""
     return model.with_dynamics(T_open_s, beta).replace(close_ratio=float(T_close_s / T_open_s),
                                                        slow_share=float(slow_share), slow_T_s=float(slow_T_s),
                                                        slow_direction=slow_direction)
@@ -37,13 +37,13 @@ def with_position_dynamics(model, T_open_s, T_close_s, beta, slow_share=0.0, slo
 FAST_BOUNDS = ([0.005, 0.005, 0.0, -60.0], [2.0, 4.0, 10.0, 60.0])
 """Bounds of T_open (s), T_close (s), beta, dp0 (kPa)."""
 SLOW_BOUNDS = ([0.0, 0.3], [0.8, 20.0])
-"""Bounds of the slow mode's share and time constant (s) ..."""
+"""Bounds of the slow mode's share and time constant (s)."""
 SLOW_SETTLES = 3.0
-"""... and at most the record's span over this: a mode that does not settle within it is a gain or a drift."""
+"""The slow time constant stays under the record's span over this; a slower mode is a gain or a drift."""
 
 
 def slow_bounds(sub):
-    """(lower, upper) bounds of the slow mode's share and time constant (s) on the record of ``sub``."""
+    """Slow mode (share, T s) bounds on ``sub``'s record."""
     t = sub.data["t"]
     return SLOW_BOUNDS[0], [SLOW_BOUNDS[1][0], max(SLOW_BOUNDS[0][1] * 2.0,
                                                    min(SLOW_BOUNDS[1][1], float(t[-1] - t[0]) / SLOW_SETTLES))]
@@ -54,10 +54,8 @@ ORDER_BLOCK_S = 1.0
 
 
 def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
-    """(x, model): least squares of x = (T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask``; ``slow`` False or
-    the slow mode's direction, ``symmetric`` ties T_close to T_open, ``hold_dp0`` keeps dp0."""
+    """(x, model) fit on ``mask``, x = (T_open, T_close, beta, dp0 [, share, T_slow]); ``slow`` False or direction."""
     def trial(x):
-        """The model for parameters x."""
         return with_position_dynamics(model, *x[:3], *((*x[4:], slow) if slow else ())).replace(dp0_kPa=float(x[3]))
 
     lower, upper = FAST_BOUNDS
@@ -68,7 +66,6 @@ def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False)
     free = [i for i in range(len(lower)) if not (symmetric and i == 1) and not (hold_dp0 and i == 3)]
 
     def full(y):
-        """All parameters from the fitted ones y."""
         out = x.copy()
         out[free] = y
         if symmetric:
@@ -81,7 +78,7 @@ def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False)
 
 
 def order_halves(sub):
-    """Two masks of alternating contiguous blocks of the training samples (for the order selection)."""
+    """Two masks of alternating training blocks."""
     t = sub.data["t"]
     span = float(t[-1] - t[0])
     block = np.floor((t - t[0]) / max(ORDER_BLOCK_S, span / ORDER_BLOCKS)).astype(np.int64)
@@ -90,8 +87,7 @@ def order_halves(sub):
 
 
 def unseen_half_residual(sub, model, start, slow, symmetric):
-    """Residual on each order half of the dynamics fitted (dp0 held) on the other, or None if a half is under 20
-    samples."""
+    """Residual on each order half of the fit on the other; None under 20 samples."""
     r = np.zeros(len(sub.data))
     halves = order_halves(sub)
     for fit_on, judge_on in (halves, halves[::-1]):
@@ -102,8 +98,7 @@ def unseen_half_residual(sub, model, start, slow, symmetric):
 
 
 def richer_supported(sub, r_simple, r_rich):
-    """(supported, evidence): whether the richer dynamics lower the unseen-half error by MIN_GAIN with
-    MIN_CONFIDENCE (block bootstrap)."""
+    """(supported, evidence): richer dynamics lower the unseen-half error by MIN_GAIN."""
     if r_simple is None or r_rich is None:
         return False, {}
     mse_simple, mse_rich = float(np.mean(r_simple[sub.train] ** 2)), float(np.mean(r_rich[sub.train] ** 2))
@@ -114,21 +109,19 @@ def richer_supported(sub, r_simple, r_rich):
 
 
 def better_by_min_gain(sse_rich, sse_simple):
-    """Whether a richer fit lowers the training sse by MIN_GAIN (else it cannot do so on unseen data either)."""
+    """Whether a richer fit lowers the training sse by MIN_GAIN."""
     return sse_rich <= (1.0 - MIN_GAIN) * sse_simple
 
 
 @register
 class PositionDynamics(Effect):
-    """Speed-independent eq 2.6 per direction (T s, beta) and a slow first-order mode (share, T s, direction)."""
+    """Eq 2.6 per direction (T s, beta) and a slow first-order mode (share, T s, direction)."""
 
     name = "position_dynamics"
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """One time constant from a grid then least squares; then opening/closing, then a slow mode, each kept when it
-        lowers the training error by MIN_GAIN and the error on unseen order halves. A cross-validation fold refits the
-        order chosen on the record's fitting samples."""
+        """Eq 2.6 fit, enriched (opening/closing, slow mode) while richer_supported; a fold refits the chosen order."""
         whole = record_view(sub)
         if whole is not None:
             found = self.estimate(whole, model)
@@ -162,9 +155,7 @@ class PositionDynamics(Effect):
         return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
 
     def slow_mode(self, sub, model, after, x_fast, T_start, symmetric, r_fast, order):
-        """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares and time
-        constants in each direction, then over fast parts around T_start s with each direction's best (a one-mode fit
-        shrinks T and beta to stand in for a small slow mode), fitted and judged as in estimate."""
+        """(direction or False, x, model) of the best slow mode on x_fast."""
         taus = [min(tau, slow_bounds(sub)[1][1]) for tau in (0.6, 1.5, 4.0)]
         starts = [(*x_fast[:3], w, tau, way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3) for tau in taus]
         sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in starts]
@@ -188,7 +179,7 @@ class PositionDynamics(Effect):
         return (way if slow else False), x_slow, two
 
     def found(self, sub, x, after, evidence):
-        """Finding of x = (T_open, T_close, beta, dp0, share, T_slow) and the extended model."""
+        """Finding of x = (T_open, T_close, beta, dp0, share, T_slow)."""
         T0, beta0 = evidence["nominal_T_s"], evidence["nominal_beta"]
         parameters = {"T_open_s": float(x[0]), "T_close_s": float(x[1]), "beta": float(x[2]),
                       "slow_share": float(x[4]), "slow_T_s": float(x[5]),
@@ -198,13 +189,12 @@ class PositionDynamics(Effect):
         return Finding(self.name, sub.signal, parameters, after, evidence, bool(large))
 
     def change(self, model, parameters, cols):
-        """Model with the speed-independent dynamics of ``parameters``."""
         return with_position_dynamics(model, parameters["T_open_s"], parameters["T_close_s"], parameters["beta"],
                                       parameters["slow_share"], parameters["slow_T_s"],
                                       parameters.get("slow_direction", "both"))
 
     def reported(self, finding):
-        """The parameters, with the slow mode in words ("slow closing mode, share 0.22, tau 1 s")."""
+        """Parameters, slow mode in words."""
         p = finding.parameters
         if p["slow_share"] <= 0:
             return p
@@ -213,24 +203,22 @@ class PositionDynamics(Effect):
 
 
 GAIN_RANGE = (0.2, 5.0)
-"""Gain ratios a gain error can have (bounds of both fits): a rise read inverted, or shrunk or grown beyond them, is
-not a sensor of another range but a path the model does not describe."""
+"""Gain ratio bounds of both fits: beyond them, or inverted, the path is not one the model describes."""
 
 
 @register
 class GainError(Effect):
-    """Gain off by gain_ratio: of the position (k of eq 2.1) or of boost (the rise of p_ic or p_im above p_amb)."""
+    """Gain ratio off: of the position (k of eq 2.1) or of boost (rise of p_ic/p_im above p_amb)."""
 
     name = "gain_error"
     signals = ("wg_pos", "p_ic", "p_im")
 
     def knob(self, signal):
-        """The plant's actuator.gain_ratio carries the position gain_ratio; a boost gain has no plant knob."""
+        """Plant knob actuator.gain_ratio (position only)."""
         return ("actuator.gain_ratio", "gain_ratio") if signal == "wg_pos" else None
 
     def estimate(self, sub, model):
-        """Position: gain ratio and dp0, alternating with the path's free parameters, relative to nominal. Boost:
-        least-squares ratio of the measured to the modelled rise above p_amb through the sensor's lag."""
+        """Position: gain ratio and dp0 fitted with the free parameters. Boost: least-squares ratio of the rise."""
         if sub.signal != "wg_pos":
             return self.boost_gain(sub, model)
         after = model
@@ -243,7 +231,7 @@ class GainError(Effect):
         return Finding(self.name, sub.signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
 
     def boost_gain(self, sub, model):
-        """Finding of the boost gain of ``sub.signal`` (linear least squares, bounded to GAIN_RANGE times nominal)."""
+        """Boost gain Finding of ``sub.signal`` within GAIN_RANGE."""
         d, signal = sub.data, sub.signal
         sensor = model.sensor(signal)
         ref = gain_reference(signal, d) * np.ones(len(d))
@@ -259,7 +247,7 @@ class GainError(Effect):
         return Finding(self.name, signal, {"gain_ratio": ratio}, after, evidence, abs(ratio - 1.0) >= 0.03)
 
     def change(self, model, parameters, cols):
-        """Model with position gain ratio gain_ratio, or the boost gain of parameters["sensor"] (p_ic, p_im)."""
+        """Model with this gain_ratio or boost gain."""
         signal = parameters.get("sensor", "wg_pos")
         if signal != "wg_pos":
             return model.with_sensor(signal, gain=parameters["gain_ratio"])
@@ -267,14 +255,14 @@ class GainError(Effect):
 
 
 def drifted(model, parameter, signal, cols, change_over_record, dp0_kPa):
-    """``model`` whose ``parameter`` (p0 or k) changes by change_over_record over the range of ``signal``."""
+    """``model`` whose p0 or k changes by change_over_record across ``signal``'s range."""
     s = cols[signal]
     drift = Drift(parameter, signal, float(np.mean(s)), change_over_record / float(np.ptp(s)))
     return model.replace(drift=drift, dp0_kPa=dp0_kPa)
 
 
 def is_slow(x, fs_hz, window_s=SLOW_WINDOW_S, share=SLOW_SHARE):
-    """Whether x varies and its centred moving average over window_s (s) leaves at most ``share`` of its variance."""
+    """Whether x's window_s (s) moving average leaves at most ``share`` of its variance."""
     total = float(np.var(x))
     if total <= 0.0 or np.ptp(x) <= 1e-9 * max(1.0, float(np.max(np.abs(x)))):
         return False
@@ -287,7 +275,7 @@ def is_slow(x, fs_hz, window_s=SLOW_WINDOW_S, share=SLOW_SHARE):
 
 
 def slow_signals(sub):
-    """Measured signals a position parameter may follow: time and every other slowly varying column outside the path."""
+    """Time and slow measured signals outside the path."""
     d = sub.data
     path = set(sub.inputs) | {sub.signal} | set(sub.through)
     return [name for name in d.columns if name not in path and (name == "t" or is_slow(d[name], d.fs_hz))]
@@ -295,14 +283,13 @@ def slow_signals(sub):
 
 @register
 class ParameterDrift(Effect):
-    """Linear dependence of the opening pressure p0 (kPa) or of the gain k on any measured slow signal."""
+    """Opening pressure p0 (kPa) or gain k linear in a measured slow signal."""
 
     name = "parameter_drift"
     signals = ("wg_pos",)
 
     def estimate(self, sub, model):
-        """Drift of every parameter with every slow signal (dp0 refitted), the least-error pair kept; a fold
-        re-estimates the chosen pair."""
+        """Least-error drift over all parameters and slow signals; a fold re-estimates that pair."""
         d = sub.data
         whole = record_view(sub)
         if whole is not None:
@@ -324,9 +311,8 @@ class ParameterDrift(Effect):
         return self.found(sub, parameter, signal, total, after, evidence)
 
     def fit(self, sub, model, parameter, signal):
-        """(training sse, change over the record, model) of a drift of ``parameter`` with ``signal`` (dp0 refitted)."""
+        """(training sse, change over record, model) of this drift."""
         def trial(x):
-            """Model with a drift of x[0] over the signal's range and opening-pressure offset x[1] (kPa)."""
             return drifted(model, parameter, signal, sub.data, x[0], x[1])
 
         x = least_squares(lambda x: sub.fit_residual(trial(x), sub.train), [0.0, model.dp0_kPa],
@@ -335,12 +321,10 @@ class ParameterDrift(Effect):
         return sub.fit_error(fitted), float(x[0]), fitted
 
     def found(self, sub, parameter, signal, total, after, evidence):
-        """Finding of a drift of ``parameter`` with ``signal`` by ``total`` over the record."""
         unit = "kPa" if parameter == "p0" else "ratio"
         parameters = {"parameter": parameter, "signal": signal, "change_over_record": total, "unit": unit}
         return Finding(self.name, sub.signal, parameters, after, evidence, abs(total) >= DRIFT_LARGE[parameter])
 
     def change(self, model, parameters, cols):
-        """Model with the drift of ``parameter`` over the record's range of ``signal``."""
         return drifted(model, parameters["parameter"], parameters["signal"], cols, parameters["change_over_record"],
                        model.dp0_kPa)
