@@ -1,5 +1,4 @@
-"""Model extension per submodel in data-flow order: select effects, check the structure, and run again with the
-sensor errors found on the feeding pressures taken off (FEED_PASSES).
+"""Per-submodel extension in data-flow order, rerun with feed sensor errors off.
 """
 
 from dataclasses import dataclass, field
@@ -16,23 +15,22 @@ from ecuboost.analysis.residuals import whiteness
 from ecuboost.analysis.selection import Selector
 
 MIN_EXPLAINED = 0.5
-"""Share of its output's variance below which a submodel's structure is wrong (unless its residual is white): its
-findings are withheld and an empirical fallback (analysis.fallback) takes its place."""
+"""Explained-variance share below which a submodel (residual not white) is replaced by analysis.fallback."""
 FEED_PASSES = 3
-"""Passes at most, each taking off the feeding pressures the sensor errors found the pass before."""
+"""Passes at most, each taking off the feed sensor errors of the last."""
 FEED_SETTLED_KPA = 0.1
-"""Change of a feeding-pressure offset (kPa) from one pass to the next under which it is settled."""
+"""Feed offset change (kPa) between passes under which it is settled."""
 FEED_SETTLED_S = 0.01
-"""Change of a feeding-pressure lag (s) from one pass to the next under which it is settled."""
+"""Feed lag change (s) between passes under which it is settled."""
 BOOST_PRESSURES = ("p_ic", "p_im", "p_ac")
-"""Pressures the plant's boost level sets, each read by its own sensor."""
+"""Pressures the boost level sets, each with its own sensor."""
 SAME_OFFSET_KPA = 0.3
-"""Offsets (kPa) of two boost pressures this close are one offset."""
+"""Boost-pressure offsets (kPa) this close are one."""
 
 
 @dataclass(frozen=True)
 class Analysis:
-    """Outcome of ``analyse``: scheme, submodels, nominal and extended models, findings, columns."""
+    """``analyse``'s outcome."""
 
     scheme: object
     submodels: dict
@@ -42,18 +40,15 @@ class Analysis:
     missing: dict
     estimated: dict
     structure: list
-    """The report's MODEL_STRUCTURE entries: paths whose structure cannot reproduce the data."""
+    """Report MODEL_STRUCTURE entries: paths that cannot reproduce the data."""
     fallbacks: dict = field(default_factory=dict)
-    """Submodel name -> the empirical fallback that replaced it."""
+    """Submodel -> its empirical fallback."""
     feeds: dict = field(default_factory=dict)
-    """Feeding pressure -> the sensor terms taken off it (offset kPa, gain, lag s, pulsation)."""
+    """Feed -> sensor terms taken off it (offset kPa, gain, lag s, pulsation)."""
 
 
 def analyse(data, plant_params=None, calibration=None, for_report=False) -> Analysis:
-    """Fit, test every catalogue effect, extend the model from ``plant_params`` (default: the shipped plant).
-
-    ``calibration``: the one the logged ECU ran; ``for_report``: the report's nominal plant runs meanwhile.
-    """
+    """Fit, test and extend the model of ``plant_params``; ``for_report`` also runs the report's nominal plant."""
     load_catalogue()
     scheme = validation.choose(data)
     feeds = {}
@@ -67,20 +62,20 @@ def analyse(data, plant_params=None, calibration=None, for_report=False) -> Anal
 
 
 def settled(found, taken_off):
-    """Whether the feed sensors ``found`` are those ``taken_off`` within FEED_SETTLED_KPA and FEED_SETTLED_S."""
+    """Whether ``found`` match ``taken_off`` within FEED_SETTLED_*."""
     return found.keys() == taken_off.keys() and all(
         abs(found[s].bias - taken_off[s].bias) < FEED_SETTLED_KPA and abs(found[s].lag_s - taken_off[s].lag_s)
         < FEED_SETTLED_S for s in found)
 
 
 def feed_sensors(analysis):
-    """Sensor terms of the extended model on every feeding pressure with a supported finding."""
+    """Sensor terms on feeds with a supported finding."""
     signals = {f.signal for f in analysis.findings if f.supported and f.signal in submodels.FEEDS}
     return {s: analysis.extended.sensor(s) for s in sorted(signals)}
 
 
 def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=False) -> Analysis:
-    """One pass of ``analyse`` with the sensor terms ``feeds`` {signal: Sensor} off the feeding pressures."""
+    """One pass with sensor terms ``feeds`` off the feeds."""
     subs, missing, estimated = submodels.build(data, scheme, plant_params, calibration)
     model = nominal_model(plant_params).replace(feeds=MappingProxyType(feeds))
     for sub in subs.values():
@@ -130,7 +125,7 @@ def analyse_pass(data, scheme, plant_params, calibration, feeds, for_report=Fals
 
 
 def common_offsets(findings):
-    """``findings`` with agreeing offsets on several BOOST_PRESSURES withheld: the plant's boost level is off."""
+    """Withhold agreeing BOOST_PRESSURES offsets: the boost level is off."""
     offsets = [f for f in findings if f.supported and f.offset is not None and f.signal in BOOST_PRESSURES]
     same = [f for f in offsets if any(g is not f and abs(g.offset - f.offset) <= SAME_OFFSET_KPA for g in offsets)]
     if not same:
@@ -141,19 +136,19 @@ def common_offsets(findings):
 
 
 def withheld(findings, reason):
-    """``findings`` not supported, their evidence naming the ``reason``."""
+    """``findings`` withheld for ``reason``."""
     return [f.replace(supported=False, evidence=dict(f.evidence, withheld=reason)) for f in findings]
 
 
 def explained_share(sub, model):
-    """Share of the variance of the measured output (usable samples) that ``model`` explains."""
+    """Output variance share ``model`` explains."""
     y = sub.data[sub.signal][sub.usable]
     total = float(np.var(y)) if y.size else 0.0
     return 1.0 - float(np.var(sub.residual(model)[sub.usable])) / total if total > 0 else 1.0
 
 
 def describes(sub, model):
-    """Whether ``model`` explains MIN_EXPLAINED of the output's variance or leaves a white residual."""
+    """Whether ``model`` explains MIN_EXPLAINED or leaves white noise."""
     if explained_share(sub, model) >= MIN_EXPLAINED:
         return True
     return whiteness(sub.residual(model)[sub.usable], sub.data.fs_hz)["white"]

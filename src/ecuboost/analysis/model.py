@@ -1,5 +1,4 @@
-"""The analysis model: the actuator and sensor values the submodels run with, one frozen dataclass, from the plant
-file (nominal_model), changed by supported effects, mapped back onto plant-file keys (plant_overrides).
+"""Analysis model: submodel actuator and sensor values, to and from plant keys.
 """
 
 import copy
@@ -13,32 +12,32 @@ from ecuboost.plant import load_plant_parameters
 
 @dataclass(frozen=True, eq=False)
 class Sensor:
-    """Measurement terms of one signal: gain (ratio), bias and pulsation in signal units, first-order lag (s)."""
+    """Sensor terms: gain ratio, bias, pulsation (signal units), lag (s)."""
 
     gain: float = 1.0
-    """Measured over modelled rise of the signal above its reference (ambient pressure for a boost pressure)."""
+    """Measured over modelled rise above the reference (p_amb for a boost pressure)."""
     bias: float = 0.0
     lag_s: float = 0.0
     pulsation: tuple = None
-    """(a, b) per sample: a*sin(phase) + b*cos(phase) at the crank phase of N/30 Hz, or None."""
+    """(a, b) per sample of a*sin + b*cos at the N/30 Hz crank phase, or None."""
     pulsation_amplitude: float = 0.0
-    """Amplitude of the pulsation before the sensor lag (signal units): what the plant's knob takes."""
+    """Pulsation amplitude before the lag (signal units), as the plant knob takes it."""
 
 
 @dataclass(frozen=True)
 class Drift:
-    """Linear dependence of a position parameter ('p0' in kPa or 'k' as a ratio) on a slow signal."""
+    """'p0' (kPa) or 'k' (ratio) linear in a slow signal."""
 
     parameter: str
     signal: str
     center: float
     slope: float
-    """Change per unit of the signal (kPa or ratio)."""
+    """Change per signal unit (kPa or ratio)."""
 
 
 @dataclass(frozen=True, eq=False)
 class Model:
-    """Actuator map (%), delay (s), hysteresis (% duty), position tables (Table 2.1, eq 2.6), drift, sensors, feedforward."""
+    """Map, delay, hysteresis, positions (Table 2.1, eq 2.6), drift, sensors, feedforward."""
 
     shape: str
     u_min: float
@@ -57,29 +56,25 @@ class Model:
     dyn_beta: np.ndarray
     drift: Drift = None
     play_start: float = 0.0
-    """Where the hysteresis play sits at the first sample, from -1 (the duty had fallen to its first value) to +1 (it
-    had risen): the held duty starts at u[0] - play_start * hysteresis_pct / 2. A record does not show the duty before
-    it, so this is estimated with the width."""
+    """Play at the first sample, -1 (duty fell) to +1 (rose): held duty u[0] - play_start * hysteresis_pct / 2."""
     close_ratio: float = 1.0
-    """Time constant of the position dynamics while closing over the one while opening (dyn_T)."""
+    """Closing over opening time constant of the position dynamics."""
     slow_share: float = 0.0
-    """Share of the position following a second, slow first-order mode of time constant slow_T_s (s); 0 = none."""
+    """Share of the position in a slow first-order mode (slow_T_s s); 0 = none."""
     slow_T_s: float = 1.0
     slow_direction: str = "both"
-    """Where the slow mode acts: both, closing or opening (the other direction follows the fast first lag)."""
+    """Where the slow mode acts: both, closing or opening."""
     sensors: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
-    """signal -> Sensor; a signal without an entry is measured as it is."""
+    """signal -> Sensor; a signal without one is measured as is."""
     feeds: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
-    """Feeding pressure (p_ac, p_bc) -> Sensor found on its own path, taken off the logged one before it feeds the
-    actuator map."""
+    """Feeding pressure (p_ac, p_bc) -> Sensor, taken off the logged one before the map."""
     supply_scale: float = None
-    """Where the record logs neither p_ac nor the boost it follows, p_ac is the plant model's on the record's inputs
-    with its rise above p_amb times this factor (a free parameter of the duty -> position path); None: as it is."""
+    """Factor on the simulated p_ac's rise above p_amb where neither p_ac nor boost is logged; None: as is."""
     ff_correction: np.ndarray = None
-    """Duty (%) to add to the feedforward map per node (N rows, p_ref columns of the submodel's grid), or None."""
+    """Duty (%) added per feedforward node (N rows, p_ref columns), or None."""
 
     def replace(self, **changes) -> "Model":
-        """Shallow copy with the given fields changed (searches make tens of thousands; dataclasses.replace is slow)."""
+        """Shallow copy with fields changed (faster than dataclasses.replace)."""
         unknown = set(changes) - MODEL_FIELDS
         if unknown:
             raise TypeError(f"Model has no field {', '.join(sorted(unknown))}")
@@ -89,37 +84,36 @@ class Model:
         return out
 
     def sensor(self, signal) -> Sensor:
-        """Measurement terms of ``signal``."""
         return self.sensors.get(signal, Sensor())
 
     def with_sensor(self, signal, **changes) -> "Model":
-        """Copy with the measurement terms of ``signal`` changed."""
+        """Copy with ``signal``'s terms."""
         sensors = dict(self.sensors)
         sensors[signal] = replace(self.sensor(signal), **changes)
         return replace(self, sensors=MappingProxyType(sensors))
 
     def with_dynamics(self, T_s, beta) -> "Model":
-        """Copy with speed-independent position dynamics T_s (s), beta."""
+        """Copy with T_s (s), beta."""
         return replace(self, dyn_N=np.array([0.0]), dyn_T=np.array([float(T_s)]), dyn_beta=np.array([float(beta)]))
 
     def with_shape(self, shape, plateau_pct=0.0, plant_params=None) -> "Model":
-        """Copy with map ``shape`` and its u_min, u_max (%) from the plant file, plateau plateau_pct (%)."""
+        """Copy with map ``shape`` (plant-file limits), plateau_pct (%)."""
         u_min, u_max = shape_limits((plant_params or load_plant_parameters()).values, shape)
         return replace(self, shape=shape, u_min=u_min, u_max=u_max, plateau_pct=float(plateau_pct))
 
 
 MODEL_FIELDS = frozenset(f.name for f in fields(Model))
-"""The fields Model.replace may change."""
+"""Fields Model.replace may change."""
 
 
 def shape_limits(values, shape):
-    """(u_min, u_max) in % of the map ``shape`` from plant parameter values ('section.key' -> value)."""
+    """(u_min, u_max) (%) of map ``shape``."""
     prefix = "linear" if shape == "linear" else "quadratic"
     return float(values[f"actuator.{prefix}_u_min_pct"]), float(values[f"actuator.{prefix}_u_max_pct"])
 
 
 def nominal_model(plant_params=None) -> Model:
-    """The analysis model holding the actuator and p_ic sensor values of ``plant_params`` (default: the shipped file)."""
+    """Analysis model of ``plant_params`` (default: shipped)."""
     values = (plant_params or load_plant_parameters()).values
     shape = values["actuator.pressure_shape"]
     u_min, u_max = shape_limits(values, shape)
@@ -142,7 +136,7 @@ def nominal_model(plant_params=None) -> Model:
 
 
 def plant_overrides(model) -> dict:
-    """Plant-file overrides ('section.key' -> value) of the whole model (actuator and p_ic sensor)."""
+    """Plant-file overrides of the model."""
     p_ic = model.sensor("p_ic")
     return dict(actuator_overrides(model), **{
         "sensor.p_ic_bias_kPa": float(p_ic.bias),
@@ -152,7 +146,7 @@ def plant_overrides(model) -> dict:
 
 
 def actuator_overrides(model) -> dict:
-    """Plant-file overrides ('section.key' -> value) that make the plant run the actuator of ``model``."""
+    """Plant-file overrides for ``model``'s actuator."""
     prefix = "linear" if model.shape == "linear" else "quadratic"
     dyn_N = model.dyn_N
     if dyn_N.size == 1:

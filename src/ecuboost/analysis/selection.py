@@ -1,6 +1,4 @@
-"""Stepwise selection of catalogue effects on one submodel, as scikit-learn's SequentialFeatureSelector.
-
-Thresholds: below, and MIN_GAIN, MIN_CONFIDENCE of analysis.effects.
+"""Stepwise effect selection, as SequentialFeatureSelector.
 """
 
 from functools import partial
@@ -12,23 +10,23 @@ from ecuboost.analysis.effects import (MIN_CONFIDENCE, MIN_GAIN, block_means, bo
 from ecuboost.units import QUANTITY_UNITS
 
 BACKFIT_PASSES = 2
-"""Backfitting passes always made."""
+"""Backfitting passes at least."""
 BACKFIT_TOLERANCE = 1e-3
-"""Share of the training error a further backfitting pass must take off."""
+"""Training-error share a further pass must take off."""
 BACKFIT_MAX_PASSES = 8
 """Backfitting passes at most."""
 PAIR_TRAINING_GAIN = 0.01
-"""Share of the training error a candidate must take off alone to enter a rival pair."""
+"""Training-error share a candidate must take off alone to enter a rival pair."""
 
 
 class Selector:
-    """Stepwise selection on a submodel ``sub`` or one fold of it."""
+    """Stepwise selection on ``sub`` or one fold."""
 
     def __init__(self, sub):
         self.sub = sub
 
     def select(self, model, effects):
-        """Forward selection of ``effects`` on ``model``, then backward elimination: (model, findings)."""
+        """Forward then backward selection: (model, findings)."""
         sub = self.sub
         remaining = list(effects)
         accepted, last_round, start = [], [], model
@@ -70,7 +68,7 @@ class Selector:
         return model, [f for _, f in accepted] + dropped + rejected
 
     def backward(self, start, model, accepted):
-        """Drop accepted effects unsupported once the others are estimated without them."""
+        """Drop effects unsupported once the rest are refitted."""
         sub, dropped = self.sub, []
         while len(accepted) > 1:
             for i, (effect, finding) in enumerate(accepted):
@@ -92,7 +90,7 @@ class Selector:
         return model, accepted, dropped
 
     def estimated_from(self, start, accepted):
-        """``accepted`` re-estimated in turn from ``start``, then backfitted: (model, accepted)."""
+        """``accepted`` re-estimated from ``start``, backfitted."""
         model, out = start, []
         for effect, finding in accepted:
             again = effect.estimate(self.sub, model)
@@ -103,7 +101,7 @@ class Selector:
         return self.backfit(model, out) if len(out) > 1 else (model, out)
 
     def supported_pair(self, model, results, accepted, baseline):
-        """The best pair supported only together (interacting effects): (model, accepted) or None."""
+        """Best pair supported only together."""
         helpful = [(e, f) for e, f in results if f.large_enough and f.gain["heldout"]["relative_gain"] > 0]
         best = None
         for i, (e1, _) in enumerate(helpful):
@@ -121,7 +119,7 @@ class Selector:
         return accepted_pair(after, before, e1, f1, e2, f2)
 
     def rival_pair(self, model, results, accepted, baseline, single):
-        """A pair of other candidates that fits better than ``single`` and is supported over it, or None."""
+        """Other pair supported over ``single``, or None."""
         sub, (effect, finding) = self.sub, single
         lowering = [(e, f) for e, f in results if e is not effect
                     and f.gain["after"] < (1.0 - PAIR_TRAINING_GAIN) * f.gain["before"]]
@@ -149,7 +147,7 @@ class Selector:
         return accepted_pair(after, both[:-2], e1, f1, e2, f2.replace(evidence=dict(f2.evidence, over_single=over)))
 
     def estimate_pair(self, model, e1, e2, accepted):
-        """e1 then e2 on ``model``, backfitted with ``accepted``: (f1, f2, model, all)."""
+        """e1 then e2, backfitted: (f1, f2, model, all)."""
         f1 = self.estimate_with(model, e1, [e for e, _ in accepted])
         f2 = None if f1 is None else self.estimate_with(f1.after, e2, [e for e, _ in accepted] + [e1])
         if f2 is None:
@@ -158,7 +156,7 @@ class Selector:
         return f1, f2, after, both
 
     def estimate_with(self, model, effect, accepted):
-        """``effect`` estimated on ``model``, again after ``accepted`` are re-estimated around it."""
+        """``effect``, re-estimated after refitting ``accepted``."""
         sub = self.sub
         finding = effect.estimate(sub, model)
         if finding is None or not accepted:
@@ -174,7 +172,7 @@ class Selector:
                                large_enough=again.large_enough)
 
     def backfit(self, model, accepted):
-        """Coordinate descent over the accepted effects: (model, accepted)."""
+        """Coordinate descent over accepted effects."""
         sub, accepted = self.sub, list(accepted)
         sse = training_sse(sub, sub.predict(model))
         for done in range(1, BACKFIT_MAX_PASSES + 1):
@@ -192,7 +190,7 @@ class Selector:
 
 
 def accepted_pair(after, before, e1, f1, e2, f2):
-    """(model, accepted) with the pair appended; f1 shares f2's judgement, each names its partner."""
+    """(model, accepted) plus the pair."""
     f1 = f1.replace(gain=f2.gain, confidence=f2.confidence, supported=True,
                     evidence=dict(f1.evidence, accepted_with=f2.name))
     f2 = f2.replace(evidence=dict(f2.evidence, accepted_with=f1.name))
@@ -200,7 +198,7 @@ def accepted_pair(after, before, e1, f1, e2, f2):
 
 
 def refit_accepted(model, accepted, view):
-    """``model``, free parameters and ``accepted`` re-estimated on the fold ``view``."""
+    """Refit all on fold ``view``."""
     model = view.fit_free(model)
     for effect in accepted:
         again = effect.estimate(view, model)
@@ -209,18 +207,18 @@ def refit_accepted(model, accepted, view):
 
 
 def refit_one(model, effect, accepted, view):
-    """``model`` extended by ``effect`` on the fold ``view`` (as is where it cannot be)."""
+    """``model`` plus ``effect`` on ``view``."""
     finding = Selector(view).estimate_with(model, effect, accepted)
     return model if finding is None else finding.after
 
 
 def refit_pair(model, e1, e2, accepted, view):
-    """``model`` extended by the pair e1, e2 on the fold ``view``."""
+    """``model`` plus e1, e2 on ``view``."""
     return Selector(view).estimate_pair(model, e1, e2, accepted)[2]
 
 
 def judge(sub, before, finding, refit, baseline=None):
-    """``finding`` with gain (MSE, output units squared), confidence, support; ``refit``, ``baseline``: per fold."""
+    """``finding`` with gain (MSE, units^2), confidence, support."""
     r0, v0 = heldout_errors(sub, before, baseline or before_refitted(before))
     r1_train = sub.residual(finding.after)
     r1, v1 = heldout_errors(sub, finding.after, refit)
@@ -244,14 +242,14 @@ def judge(sub, before, finding, refit, baseline=None):
 
 
 def heldout_residual(sub, model, refit):
-    """Held-out residual (output units) of ``model``, or per fold of ``refit``."""
+    """Held-out residual."""
     return heldout_errors(sub, model, refit)[0]
 
 
 def heldout_errors(sub, model, refit):
-    """(held-out residual, expected input-noise share of its squares), of ``model`` or per fold."""
+    """(held-out residual, its input-noise share)."""
     def share(view, fitted):
-        """Input noise share per sample (zeros without)."""
+        """Input noise share (0 if none)."""
         noise = view.input_noise(fitted)
         return np.zeros(len(sub.data)) if noise is None else noise
 
@@ -266,7 +264,7 @@ def heldout_errors(sub, model, refit):
 
 
 def heldout_gain(sub, e0, e1):
-    """(mean e0, mean e1, relative gain, bootstrap confidence of e0 > e1) on the held-out samples."""
+    """(mean e0, mean e1, gain, bootstrap P(e0 > e1))."""
     mse0 = float(np.mean(e0[sub.heldout]))
     mse1 = float(np.mean(e1[sub.heldout]))
     confidence = bootstrap_confidence(block_means(e0 - e1, sub.data["t"], sub.heldout, weighted=True))
@@ -274,5 +272,5 @@ def heldout_gain(sub, e0, e1):
 
 
 def before_refitted(before):
-    """``view -> before`` with its free parameters refitted."""
+    """``before`` refitted on ``view``."""
     return lambda view: view.fit_free(before)

@@ -1,7 +1,4 @@
-"""Mean value model of a turbocharged SI engine with the thesis' wastegate (Eriksson, thesis [2], [4]).
-
-Explicit Euler, throttle and exhaust outflow linearly implicit (time constants < 1 ms).
-Units: kPa, K, kg/s, rad/s, %, rpm, s.
+"""Turbocharged SI engine mean value model, thesis wastegate (Eriksson [2], [4]); explicit Euler, outflows implicit.
 """
 
 import math
@@ -34,12 +31,12 @@ from ecuboost.numeric.restriction import downstream_pressure, outlet_temperature
 from ecuboost.numeric.sensors import PULSATION_HZ_PER_RPM
 
 N_CACHE_RPM = 0.5
-"""Engine-speed change (rpm) that triggers re-interpolating the eq. 2.1 and 2.6 coefficients."""
+"""Speed change (rpm) that re-interpolates the eq. 2.1 and 2.6 coefficients."""
 
 
 @kernel
 def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
-    """(Psi, dPsi/dpi), eq. 2.2c, given x; linear to (1, 0) above pi_lin."""
+    """(Psi, dPsi/dpi), eq. 2.2c, linear above pi_lin."""
     if pi >= pi_lin:
         slope = -psi_lin / (1.0 - pi_lin)
         return slope * (pi - 1.0), slope
@@ -52,14 +49,14 @@ def psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit):
 
 @kernel
 def psi_linearised(pi, gamma, pi_lin, psi_lin, psi_crit):
-    """(Psi, dPsi/dpi), eq. 2.2c; linear above pi_lin, choked below."""
+    """(Psi, dPsi/dpi), eq. 2.2c; choked below, linear above pi_lin."""
     x = pi ** ((gamma - 1.0) / gamma) if pi < pi_lin else 1.0
     return psi_with_power(pi, x, gamma, pi_lin, psi_lin, psi_crit)
 
 
 @kernel
 def compressor(params, p_bc_kPa, p_ac_kPa, T_bc_K, w_rad_s):
-    """Compressor flow (kg/s), power (W), T_ac (K, eq. 2.3) from the ellipse map."""
+    """Flow (kg/s), power (W), T_ac (K, eq. 2.3)."""
     gamma = params[P_GAMMA_AIR]
     cp = params[P_CP_AIR]
     u_tip = params[P_RC] * max(w_rad_s, params[P_W_MIN])
@@ -88,19 +85,19 @@ def throttle_area(params, throttle_pct):
 
 @kernel
 def cylinder_flow(params, p_im_kPa, T_im_K, N_rpm):
-    """Cylinder air flow (kg/s): eta p V_d N/(120 R T)."""
+    """Air flow (kg/s): eta p V_d N/(120 R T)."""
     return params[P_ETA_VOL] * 1000.0 * p_im_kPa * params[P_VD] * N_rpm / (120.0 * params[P_R_AIR] * T_im_K)
 
 
 @kernel
 def exhaust_temperature(params, m_cyl_kg_s):
-    """T_em (K), linear in air flow (kg/s), capped."""
+    """T_em (K), linear in air flow, capped."""
     return min(params[P_TEM0] + params[P_TEM_K] * m_cyl_kg_s, params[P_TEM_MAX])
 
 
 @kernel
 def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
-    """Turbine power (W); x_t = (p_at/p_em)^((gamma-1)/gamma)."""
+    """Turbine power (W), x_t = (p_at/p_em)^((gamma-1)/gamma)."""
     cp = params[P_CP_EXH]
     drop = 1.0 - x_t
     if drop <= 0.0 or m_t_kg_s <= 0.0:
@@ -113,8 +110,7 @@ def turbine_power(params, m_t_kg_s, T_em_K, x_t, w_rad_s):
 
 @kernel
 def slow_factor(state, direction, opening):
-    """exp(-dt/T) of the slow mode's step: its own where it acts (direction code 0 both, 1 closing, 2 opening), the
-    fast first lag's the other way."""
+    """exp(-dt/T) of a slow-mode step, T fast where it does not act."""
     if direction == 0 or (direction == 1) != opening:
         return state[S_SLOW_E]
     return state[S_E] if opening else state[S_E_CLOSE]
@@ -122,7 +118,7 @@ def slow_factor(state, direction, opening):
 
 @kernel
 def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
-    """Advance the actuator one step: return (delayed p_wg kPa, wg_pos %) from duty (%) and feeding pressures."""
+    """One actuator step: (delayed p_wg kPa, wg_pos %)."""
     u = hysteresis(wg_dc_pct, state[S_U_HELD], params[P_HYST])
     state[S_U_HELD] = u
     shape = int(params[P_SHAPE])
@@ -160,7 +156,7 @@ def actuator_step(params, state, wg_dc_pct, N_rpm, p_ac_kPa, p_bc_kPa):
 
 @kernel
 def pulsation(params, state, N_rpm, phase_rad):
-    """Exhaust-valve pulsation on p_ic (kPa) at crank phase (rad): N/30 Hz through the sensor lag (thesis 2.2.1)."""
+    """p_ic pulsation (kPa) at crank phase (rad) through the sensor lag (thesis 2.2.1)."""
     amp = params[P_PULSE]
     if amp == 0.0:
         return 0.0
@@ -172,7 +168,7 @@ def pulsation(params, state, N_rpm, phase_rad):
 
 @kernel
 def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """Intake flows (kg/s), P_c (W), p_ac, p_bc (kPa), T_ac (K), slopes, gains."""
+    """Intake flows (kg/s), P_c (W), p_ac, p_bc (kPa), T_ac (K)."""
     gamma, R = params[P_GAMMA_AIR], params[P_R_AIR]
     # compressor map at the previous feeding pressures, then p_bc and p_ac for this flow (section 2.4.1;
     # one step of its iteration per call: T_ac from the previous p_ac)
@@ -195,7 +191,7 @@ def intake_flows(params, p_ic_kPa, p_im_kPa, w_rad_s, p_ac_kPa, p_bc_kPa, thrott
 
 @kernel
 def exhaust_flows(params, p_em_kPa, wg_pos_pct, m_cyl_kg_s, p_amb_kPa):
-    """Exhaust flows (kg/s), slope, gain, T_em (K), expansion, turbine share."""
+    """Exhaust flows (kg/s), T_em (K), turbine share."""
     m_exh = m_cyl_kg_s * (1.0 + 1.0 / (params[P_LAMBDA] * params[P_AFR]))
     T_em = exhaust_temperature(params, m_cyl_kg_s)
     p_at = p_amb_kPa + params[P_EXH_DROP] * m_exh * m_exh
@@ -221,7 +217,7 @@ def shaft_acceleration(params, w_rad_s, P_t_W, P_c_W):
 
 @kernel
 def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_amb_K):
-    """One step at duty, throttle (%), N (rpm), ambient (kPa, K); fills ``out``."""
+    """One step at duty, throttle (%), N (rpm), ambient (kPa, K)."""
     dt = state[S_DT]
     p_ic, p_im, p_em, w = state[S_P_IC], state[S_P_IM], state[S_P_EM], state[S_W_TC]
     p_wg, wg_pos = actuator_step(params, state, wg_dc_pct, N_rpm, state[S_P_AC], state[S_P_BC])
@@ -265,7 +261,7 @@ def plant_step(params, state, out, wg_dc_pct, throttle_pct, N_rpm, p_amb_kPa, T_
 
 @kernel
 def outputs_finite(out):
-    """Whether all outputs are finite, allocation-free."""
+    """Whether all outputs are finite, without allocating."""
     total = 0.0
     for j in range(out.shape[0]):
         total += out[j] * 0.0
@@ -273,7 +269,7 @@ def outputs_finite(out):
 
 
 def new_state(params, dt_s, p_amb_kPa, T_amb_K):
-    """State at rest (ambient, slow shaft) for step dt_s (s)."""
+    """Rest state for step dt_s (s)."""
     arr = params.array if hasattr(params, "array") else params
     n_delay = delay_length(arr[P_DELAY], dt_s)
     check_memory(8 * n_delay, f"the actuator delay line ({arr[P_DELAY]:g} s at dt = {dt_s:g} s)", "plant")
@@ -290,5 +286,4 @@ def new_state(params, dt_s, p_amb_kPa, T_amb_K):
 
 
 def new_outputs():
-    """Zeroed outputs (O_*)."""
     return np.zeros(O_LEN)

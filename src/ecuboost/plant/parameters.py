@@ -1,9 +1,4 @@
-"""Plant parameter file: load the shipped defaults, apply a model file's overrides, validate, pack for numba.
-
-The packed array ``PlantParameters.array`` holds the scalars at the indices ``P_*`` below, a few
-derived constants, and the two engine-speed tables (eq. 2.1 position table, eq. 2.6 dynamics table)
-after them, located by
-``P_POS_OFF``/``P_POS_LEN`` and ``P_DYN_OFF``/``P_DYN_LEN``.
+"""Plant parameters: shipped defaults, model-file overrides, validation, packing for numba (P_* indices, tables after).
 """
 
 import math
@@ -38,16 +33,16 @@ SCALARS = (
     "sensor.p_ic_bias_kPa", "sensor.p_ic_lag_s", "sensor.pulsation_kPa",
     "actuator.dynamics_close_ratio", "actuator.slow_share", "actuator.slow_T_s",
 )
-"""Every scalar parameter as 'section.key', in packed-array order."""
+"""Scalars as 'section.key', in packed order."""
 
 TABLES = {
     "actuator.position": ("position_N_rpm", "position_k_pct_per_kPa", "position_p0_kPa"),
     "actuator.dynamics": ("dynamics_N_rpm", "dynamics_T_s", "dynamics_beta"),
 }
-"""The engine-speed tables: name -> (speed axis key, first value key, second value key) in [actuator]."""
+"""Speed tables: name -> (axis key, value keys) in [actuator]."""
 
 SLOW_DIRECTIONS = {"both": 0, "closing": 1, "opening": 2}
-"""Directions the slow position mode acts in (the other direction follows the fast first lag): name -> code."""
+"""Slow-mode directions: name -> code."""
 CHOICES = {"actuator.pressure_shape": SHAPES, "actuator.slow_direction": SLOW_DIRECTIONS}
 """Parameters given by name, packed as their code."""
 
@@ -55,7 +50,7 @@ NONNEGATIVE = {"actuator.plateau_pct", "actuator.delay_s", "actuator.hysteresis_
                "engine.exhaust_drop_kPa_s2_per_kg2", "turbo.friction_W_s2", "sensor.p_ic_lag_s",
                "sensor.pulsation_kPa", "turbo.wastegate_area_m2", "turbo.compressor_eta_speed_width",
                "actuator.gain_ratio", "actuator.slow_share"}
-"""Scalars that may be zero; every other scalar except the sensor bias must be > 0."""
+"""Scalars that may be zero; the rest, sensor bias aside, must be > 0."""
 
 _INDEX = {name: i for i, name in enumerate(SCALARS)}
 P_R_AIR = _INDEX["gas.R_air"]
@@ -132,18 +127,18 @@ CHOICE_INDEX = {"actuator.pressure_shape": P_SHAPE, "actuator.slow_direction": P
 
 @dataclass(frozen=True)
 class PlantParameters:
-    """Validated plant parameters: ``values`` ('section.key' -> value), ``sources`` (files read), packed ``array``."""
+    """Validated ``values``, ``sources`` (files read) and packed ``array``."""
 
     values: dict
     sources: tuple
     array: np.ndarray
 
     def __getitem__(self, name):
-        """Return the parameter 'section.key' as given in the files."""
+        """Parameter 'section.key' as given."""
         return self.values[name]
 
     def with_overrides(self, overrides: dict, source="overrides"):
-        """Return new parameters with 'section.key' -> value overrides applied and validated."""
+        """Copy with validated 'section.key' -> value overrides."""
         values = dict(self.values)
         for name, value in overrides.items():
             if name not in values:
@@ -153,12 +148,12 @@ class PlantParameters:
 
 
 def default_plant_path() -> Path:
-    """Path of the plant parameter file shipped in the package."""
+    """The shipped plant file."""
     return Path(str(resources.files("ecuboost") / "data" / "plant.toml"))
 
 
 def _flatten(doc, path):
-    """Map a two-level TOML document to 'section.key' -> value; raise on values outside sections."""
+    """TOML sections to 'section.key' -> value."""
     flat = {}
     for section, table in doc.items():
         if not isinstance(table, dict):
@@ -169,7 +164,7 @@ def _flatten(doc, path):
 
 
 def load_plant_parameters(path=None) -> PlantParameters:
-    """Load the shipped plant parameters, then override them with the model TOML at ``path`` if given."""
+    """Shipped parameters overridden by the model TOML at ``path``."""
     default = default_plant_path()
     values = _flatten(read_toml(default, ModelParameterError, "plant parameter file"), default)
     sources = (str(default),)
@@ -184,7 +179,7 @@ def load_plant_parameters(path=None) -> PlantParameters:
 
 
 def _number(values, name, source):
-    """Return parameter ``name`` as a finite float or raise ModelParameterError naming it."""
+    """Parameter ``name`` as a finite float, or ModelParameterError."""
     value = values[name]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ModelParameterError(f"{source}: {name} = {shown(value)} must be a finite number")
@@ -192,7 +187,7 @@ def _number(values, name, source):
 
 
 def _table(values, name, source):
-    """Return the table ``name`` of TABLES as three float64 arrays, validated."""
+    """TABLES entry ``name`` as three validated float64 arrays."""
     keys = [f"actuator.{key}" for key in TABLES[name]]
     arrays = []
     for key in keys:
@@ -213,7 +208,7 @@ def _table(values, name, source):
 
 
 def _build(values, sources) -> PlantParameters:
-    """Validate ``values`` and pack them into a PlantParameters."""
+    """Validate and pack ``values``."""
     source = " + ".join(sources)
     header = np.empty(P_HEADER_LEN)
     for i, name in enumerate(SCALARS):
