@@ -1,6 +1,4 @@
-"""The HIL bench: plant, ECU and driver on one bus, the bus recorded, the run evaluated into RUN/.
-
-EmbeddedRun: every peer here, in lockstep; ProcessRun: plant and ECU as ``hil.peerprocess`` processes.
+"""HIL bench: plant, ECU and driver on one recorded bus, evaluated into RUN/ (EmbeddedRun or ProcessRun).
 """
 
 import json
@@ -34,30 +32,30 @@ from ecuboost.jsonfile import write_json
 from ecuboost.measured import write_measured
 
 READY_TIMEOUT_S = 600.0
-"""How long (s) the process bench waits for the plant's and ECU's first frames (slow guests)."""
+"""Wait (s) for the plant's and ECU's first frames (slow guests)."""
 RECORDER_QUEUE_BYTES = 32 * 2**20
-"""Receive queue (bytes) asked for the SocketCAN recorder, so a slow moment of this process loses no frame."""
+"""SocketCAN recorder receive queue (bytes), so a slow moment loses no frame."""
 SO_RCVBUFFORCE = 33
-"""Linux socket option (asm-generic/socket.h) that sets SO_RCVBUF beyond rmem_max, for root; not in Python's socket."""
+"""Linux option (asm-generic/socket.h) setting SO_RCVBUF beyond rmem_max, for root; missing in Python's socket."""
 LOG_FORMATS = ("blf", "asc", "mf4")
-"""Bus log formats: python-can's BLF and ASC writers, and its MF4 writer (asammdf)."""
+"""Bus log formats: python-can's BLF, ASC and MF4 (asammdf) writers."""
 OPERATING_POINT = ("N_req", "throttle_req")
-"""Driver quantities that carry the operating point; unmapped, the embedded plant follows the scenario itself."""
+"""Driver quantities carrying the operating point; unmapped, the embedded plant follows the scenario."""
 TICK_RESOLUTION_S = 1e-6
-"""The bench's time resolution (s): lockstep deadlines are whole microseconds."""
+"""Time resolution (s): lockstep deadlines are whole microseconds."""
 RUN_OUTPUTS = ("bus.*", "run.csv", "run.png", "metrics.json", "*_stats.json", "ecu_learned.toml")
-"""The files a bench run writes into RUN/ (glob patterns); an earlier run's are removed first."""
+"""Files (globs) a run writes into RUN/; an earlier run's are removed first."""
 PREROLL_S = 1.0
-"""How long (s) the loop runs at the scenario's first point after both peers are up, before t = 0."""
+"""Time (s) at the first point after both peers are up, before t = 0."""
 
 
 def start_duty(cal, point, learned=None) -> float:
-    """Return the duty (%) the controller (with ``learned``) holds at ``point`` with zero error."""
+    """Duty (%) the controller holds at ``point`` with zero error."""
     return Controller(cal, learned).step(point["p_ref"], point["p_ref"], point["N"])
 
 
 def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=None, learned=None, stop=None) -> tuple:
-    """Run plant, ECU, driver and recorder in lockstep until the end or ``stop``; return (stats, s run)."""
+    """Plant, ECU, driver and recorder in lockstep until the end or ``stop``: (stats, s run)."""
     channel = channel or new_virtual_channel()
     signal_map = setup.signal_map()
     start = setup.profile(0.0)
@@ -84,7 +82,7 @@ def run_embedded(setup, cal, log_path, *, channel=None, xcp_ids=None, cal_out=No
 
 
 class _Seen(can.Listener):
-    """The frame IDs seen on the bus, and when (time.monotonic, s) the last frame came."""
+    """Frame IDs seen and the last one's time.monotonic (s)."""
 
     def __init__(self):
         self.ids = set()
@@ -92,13 +90,12 @@ class _Seen(can.Listener):
         self.changed = threading.Event()
 
     def wait_quiet(self, quiet_s=0.3, limit_s=10.0) -> None:
-        """Return once no frame came for ``quiet_s`` (s), or after ``limit_s`` (s)."""
+        """Once ``quiet_s`` pass without a frame, or after ``limit_s``."""
         end = time.monotonic() + limit_s
         while time.monotonic() - self.last < quiet_s and time.monotonic() < end:
             time.sleep(0.05)
 
     def on_message_received(self, msg):
-        """Note the frame's arrival and ID."""
         self.last = time.monotonic()
         if msg.arbitration_id not in self.ids:
             self.ids.add(msg.arbitration_id)
@@ -106,25 +103,23 @@ class _Seen(can.Listener):
 
 
 class _HeldProfile:
-    """A scenario profile held at t = 0 until ``start(offset_s)``, then shifted by offset_s (s)."""
+    """Scenario held at t = 0 until ``start(offset_s)``, then shifted."""
 
     def __init__(self, profile):
         self.profile = profile
         self.offset_s = None
 
     def start(self, offset_s) -> None:
-        """Let the scenario run from driver time ``offset_s`` (s) on."""
+        """The scenario runs from driver time ``offset_s``."""
         self.offset_s = offset_s
 
     def __call__(self, t_s):
-        """Return the scenario point for driver time t_s (s)."""
+        """Point at driver time t_s."""
         return self.profile(0.0 if self.offset_s is None else max(0.0, t_s - self.offset_s))
 
 
 def _peer_command(name, setup, cal, bus, *, xcp_ids=None, cal_out=None, learned_path=None) -> list:
-    """Return the argv of the ``hil.peerprocess`` running peer ``name`` on ``bus``; the plant starts at the
-    duty (%) ``cal`` holds with the table in ``learned_path``.
-    """
+    """argv of peer ``name``'s ``hil.peerprocess`` on ``bus``; the plant starts at ``cal``'s duty."""
     if name == "ecu":
         spec = EcuSpec(bus, setup.cal_path, xcp_ids, str(cal_out) if cal_out else None,
                        str(learned_path) if learned_path else None)
@@ -137,7 +132,7 @@ def _peer_command(name, setup, cal, bus, *, xcp_ids=None, cal_out=None, learned_
 
 
 def _stop(process, name, timeout_s=30.0):
-    """SIGTERM ``process``, kill it after ``timeout_s`` (s); return what went wrong, or None."""
+    """SIGTERM, then kill after ``timeout_s``: the fault or None."""
     if process.poll() is None:
         process.send_signal(signal.SIGTERM)
     try:
@@ -151,7 +146,7 @@ def _stop(process, name, timeout_s=30.0):
 
 
 def _enlarge_receive_queue(bus) -> None:
-    """Give a SocketCAN bus's socket a RECORDER_QUEUE_BYTES receive queue, as far as allowed."""
+    """Receive queue of RECORDER_QUEUE_BYTES, as far as allowed."""
     sock = getattr(bus, "socket", None)
     if not isinstance(sock, socket.socket):
         return
@@ -164,7 +159,7 @@ def _enlarge_receive_queue(bus) -> None:
 
 
 def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
-    """Wait until every ID in ``wanted`` was seen or ``interrupt``; BusError if a process dies or time runs out."""
+    """Wait for every ID in ``wanted``; BusError if a process dies or on timeout."""
     deadline = time.monotonic() + READY_TIMEOUT_S
     while not wanted <= seen.ids and not interrupt.is_set():
         for name, process in processes.items():
@@ -178,10 +173,9 @@ def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
 
 def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=None, cal_out=None, learned=None,
                   interrupt=None) -> tuple:
-    """Start plant and ECU processes, record the bus and drive the scenario until its end or ``interrupt``;
-    return (stats, t0, s run).
+    """Plant and ECU processes driven through the scenario and recorded: (stats, t0 log s, s run).
 
-    The first point is held until both peers are up, then PREROLL_S; t0 (log time, s) starts the scenario.
+    The first point holds until both peers are up, then PREROLL_S.
     """
     signal_map = setup.signal_map()
     missing = [q for q in OPERATING_POINT if q not in signal_map]
@@ -241,11 +235,11 @@ class EmbeddedRun:
     interface, where, mode = "virtual", "in-process", "lockstep, one process"
 
     def __init__(self, channel=None):
-        """Run on virtual ``channel`` (default: a new one)."""
+        """On virtual ``channel`` (default: new)."""
         self.channel = channel
 
     def run(self, setup, cal, log_path, out_dir, **options) -> tuple:
-        """:func:`run_embedded`, the peers' stats written to ``out_dir``; return (stats, t0 = 0 s, s run)."""
+        """:func:`run_embedded`, stats into ``out_dir``: (stats, 0, s run)."""
         stats, ran_s = run_embedded(setup, cal, log_path, channel=self.channel, **options)
         for name, peer_stats in stats.items():
             write_json(peer_stats, Path(out_dir) / f"{name}_stats.json")
@@ -253,32 +247,31 @@ class EmbeddedRun:
 
 
 class ProcessRun:
-    """Plant and ECU as processes on ``interface``/``channel``, driven in real time from here."""
+    """Plant and ECU processes on ``interface``/``channel``, driven in real time."""
 
     mode = "plant and ECU processes"
 
     def __init__(self, interface, channel):
-        """Run on python-can ``interface`` and ``channel``."""
         self.interface, self.channel = interface, channel
 
     @property
     def where(self):
-        """The bus channel, as the metrics name it."""
+        """Bus channel as the metrics name it."""
         return self.channel
 
     def run(self, setup, cal, log_path, out_dir, stop=None, **options) -> tuple:
-        """:func:`run_processes` with ``stop`` as its interrupt; return (stats, t0, s run)."""
+        """:func:`run_processes` until ``stop``: (stats, t0, s run)."""
         return run_processes(setup, cal, log_path, out_dir, interface=self.interface, channel=self.channel,
                              interrupt=stop, **options)
 
 
 def bench_run(interface="virtual", channel=None):
-    """The run of the peers on ``interface``: EmbeddedRun for "virtual", else ProcessRun."""
+    """EmbeddedRun for "virtual", else ProcessRun."""
     return EmbeddedRun(channel) if interface == "virtual" else ProcessRun(interface, channel)
 
 
 def evaluate(setup, log_path, out_dir, stats, *, t0=None, meta=None) -> dict:
-    """Decode the bus log into run.csv and run.png in ``out_dir``; return the metrics."""
+    """Bus log decoded into ``out_dir``'s run.csv and run.png: the metrics."""
     out_dir = Path(out_dir)
     frames = read_log(log_path)
     signal_map = setup.signal_map()
@@ -314,7 +307,7 @@ def evaluate(setup, log_path, out_dir, stats, *, t0=None, meta=None) -> dict:
 
 
 def check_period(cal, duration_s) -> None:
-    """Raise CalibrationError if ``cal.Ts`` (s) is below TICK_RESOLUTION_S or its ticks exceed the step budget."""
+    """CalibrationError if ``cal.Ts`` is under TICK_RESOLUTION_S or ticks exceed the step budget."""
     if not cal.Ts >= TICK_RESOLUTION_S:
         raise CalibrationError(f"{cal.source}: Ts = {cal.Ts:g} s is below the bench's tick resolution of "
                                f"{TICK_RESOLUTION_S:g} s")
@@ -322,7 +315,7 @@ def check_period(cal, duration_s) -> None:
 
 
 def fresh_run_dir(out_dir) -> Path:
-    """Create ``out_dir`` without an earlier run's files (RUN_OUTPUTS)."""
+    """Create ``out_dir`` without a previous run's RUN_OUTPUTS."""
     out_dir = output_dir(out_dir)
     for pattern in RUN_OUTPUTS:
         for old in out_dir.glob(pattern):
@@ -335,10 +328,9 @@ def fresh_run_dir(out_dir) -> Path:
 
 def run_bench(setup, out_dir, *, interface="virtual", channel=None, log_format="blf", xcp_ids=None, cal_out=None,
               learned=None, cal=None) -> dict:
-    """Run the bench on ``interface``/``channel`` into ``out_dir``; return the metrics.
+    """Bench run into ``out_dir``: the metrics; ``cal`` None: ``setup.cal_path``; ``learned`` (%): final table.
 
-    ``cal`` (None: load ``setup.cal_path``); ``learned`` (%) is overwritten with the final table. A signal ends
-    the run: what ran is evaluated with ``partial``, metrics.json last, then Interrupted.
+    A signal ends the run: evaluated ``partial``, metrics.json last, then Interrupted.
     """
     if log_format not in LOG_FORMATS:
         raise BusError(f"log format {log_format!r}: use one of {', '.join(LOG_FORMATS)}")

@@ -1,7 +1,6 @@
-"""An XCP slave (ASAM MCD-1 XCP 1.x) over CAN for the ECU peer: calibration memory and synchronous DAQ.
+"""XCP 1.x slave over CAN for the ECU peer: calibration memory and synchronous DAQ.
 
-Intel, byte granularity, MAX_CTO = MAX_DTO = 8, dynamic DAQ, no time stamps, no seed & key; a handler's
-exception is ERR_GENERIC, a DOWNLOAD beyond the tick's commit budget ERR_CMD_BUSY.
+Intel, byte granularity, dynamic DAQ, no time stamps, no seed & key; a DOWNLOAD past the commit budget: ERR_CMD_BUSY.
 """
 
 import math
@@ -27,13 +26,13 @@ RESOURCE_CAL_PAG, RESOURCE_DAQ = 0x01, 0x04
 PROTOCOL_LAYER_VERSION, TRANSPORT_LAYER_VERSION = 1, 1
 MAX_ODT_ENTRY_SIZE = MAX_DTO - 1
 MAX_DAQ = 16
-"""DAQ lists one ALLOC_DAQ may ask for (GET_DAQ_PROCESSOR_INFO says so)."""
+"""DAQ lists one ALLOC_DAQ may ask for."""
 MAX_ODT_TOTAL = 0xFC
-"""Absolute ODT numbers (PIDs 0x00 ... 0xFB) over all DAQ lists."""
+"""Absolute ODT numbers (PIDs 0x00 ... 0xFB) over all lists."""
 
 
 class _DaqList:
-    """One dynamic DAQ list: ODTs of (address, size) entries, mode, event channel, prescaler."""
+    """Dynamic DAQ list: ODTs of (address, size), mode, event channel, prescaler."""
 
     def __init__(self):
         self.odts = []
@@ -47,11 +46,11 @@ class _DaqList:
 
 
 class XcpSlave:
-    """The XCP protocol layer of one slave: commands, DAQ configuration and sampling."""
+    """XCP protocol layer of one slave."""
 
     def __init__(self, memory, identification, events, commit_budget_s=math.inf):
-        """``identification``: (address, length) of the GET_ID text; ``events``: per channel (name address,
-        length, cycle, time unit); ``commit_budget_s``: DOWNLOAD time (s) between ticks.
+        """``identification``: GET_ID (address, length); ``events``: per channel (name address, length, cycle, unit);
+        ``commit_budget_s``: DOWNLOAD time per tick.
         """
         self.memory = memory
         self.identification = identification
@@ -70,7 +69,7 @@ class XcpSlave:
     # -- dispatch -------------------------------------------------------------------------------
 
     def command(self, data: bytes, now=0.0) -> list:
-        """Handle one command packet received at ``now`` (s); return the response packets."""
+        """Responses to one command packet received at ``now`` (s)."""
         self.stats["commands"] += 1
         self.expire(now)
         if not data:
@@ -95,16 +94,16 @@ class XcpSlave:
         return [bytes([PID_ERR, code])]
 
     def expire(self, now) -> None:
-        """Drop a half-written element older than STAGE_TIMEOUT_S at ``now`` (s)."""
+        """Drop a staged element older than STAGE_TIMEOUT_S."""
         self.stats["cal_discarded"] += self.memory.expire(now)
 
     def tick_started(self, now) -> None:
-        """Start a tick at ``now`` (s): the DOWNLOAD budget is whole again."""
+        """New tick at ``now`` (s): refill the DOWNLOAD budget."""
         self._spent_s = 0.0
         self.expire(now)
 
     def _handlers(self) -> dict:
-        """Return PID -> handler for every command this slave implements."""
+        """PID -> handler."""
         return {
             CONNECT: self._connect, DISCONNECT: self._disconnect, GET_STATUS: self._get_status,
             SYNCH: self._synch, GET_COMM_MODE_INFO: self._get_comm_mode_info, GET_ID: self._get_id,
@@ -121,53 +120,51 @@ class XcpSlave:
 
     @staticmethod
     def _ok(*fields) -> list:
-        """Return one positive response with ``fields`` (bytes) after the 0xFF."""
+        """Positive response: 0xFF then ``fields``."""
         return [bytes([PID_RES]) + b"".join(fields)]
 
     # -- standard commands ----------------------------------------------------------------------
 
     def _connect(self, data):
-        """CONNECT: CAL/PAG and DAQ, Intel, byte granularity, slave block mode."""
+        """CAL/PAG, DAQ, Intel, byte granularity, slave block mode."""
         self.connected = True
         comm_mode_basic = 0x80 | 0x40  # OPTIONAL (GET_COMM_MODE_INFO), SLAVE_BLOCK_MODE; Intel, byte granularity
         return self._ok(bytes([RESOURCE_CAL_PAG | RESOURCE_DAQ, comm_mode_basic, MAX_CTO]),
                         struct.pack("<HBB", MAX_DTO, PROTOCOL_LAYER_VERSION, TRANSPORT_LAYER_VERSION))
 
     def _disconnect(self, data):
-        """DISCONNECT: stop DAQ, end the session."""
+        """Stop DAQ, end the session."""
         self._stop_all()
         self.connected = False
         return self._ok()
 
     def _get_status(self, data):
-        """GET_STATUS: session status (DAQ running), no resource protected."""
+        """Session status (DAQ running), nothing protected."""
         session = 0x40 if any(d.running for d in self.daq) else 0x00
         return self._ok(bytes([session, 0x00, 0x00]), struct.pack("<H", 0))
 
     def _synch(self, data):
-        """SYNCH: answered with ERR_CMD_SYNCH, as the standard asks."""
+        """Answered ERR_CMD_SYNCH, as the standard asks."""
         raise XcpRefused(ERR_CMD_SYNCH)
 
     def _get_comm_mode_info(self, data):
-        """GET_COMM_MODE_INFO: no master block mode, interleaving or queue; driver 1.0."""
+        """No master block mode, interleaving or queue; driver 1.0."""
         return self._ok(bytes([0x00, 0x00, 0x00, 0, 0, 0, 0x10]))
 
     def _get_id(self, data):
-        """GET_ID: the identification text, to be uploaded from the MTA (mode 0)."""
+        """Identification text, uploaded from the MTA (mode 0)."""
         self.mta, length = self.identification
         return self._ok(bytes([0x00, 0x00, 0x00]), struct.pack("<I", length))
 
     def _set_mta(self, data):
-        """SET_MTA: memory transfer address for UPLOAD / DOWNLOAD."""
         self.mta = struct.unpack_from("<I", data, 4)[0]
         return self._ok()
 
     def _read(self, address, n) -> bytes:
-        """Return ``n`` bytes at ``address``."""
         return self.memory.read(address, n)
 
     def _upload(self, data):
-        """UPLOAD n bytes from the MTA, in ceil(n / 7) responses (slave block mode)."""
+        """n bytes from the MTA in ceil(n / 7) responses (slave block mode)."""
         n = data[1]
         if n == 0:
             raise XcpRefused(ERR_OUT_OF_RANGE)
@@ -177,7 +174,7 @@ class XcpSlave:
         return [bytes([PID_RES]) + payload[i:i + step] for i in range(0, n, step)]
 
     def _short_upload(self, data):
-        """SHORT_UPLOAD up to 7 bytes from the address in the command."""
+        """Up to 7 bytes from the command's address."""
         n = data[1]
         if not 0 < n <= MAX_CTO - 1:
             raise XcpRefused(ERR_OUT_OF_RANGE)
@@ -187,7 +184,7 @@ class XcpSlave:
         return self._ok(payload)
 
     def _download(self, data):
-        """DOWNLOAD up to 6 bytes at the MTA (no master block mode)."""
+        """Up to 6 bytes at the MTA (no master block mode)."""
         n = data[1]
         if not 0 < n <= MAX_CTO - 2:
             raise XcpRefused(ERR_OUT_OF_RANGE, "DOWNLOAD carries 1 to 6 bytes")
@@ -196,7 +193,7 @@ class XcpSlave:
         return self._write(bytes(data[2:2 + n]))
 
     def _write(self, payload):
-        """Write ``payload`` at the MTA through the staged memory; advance the MTA."""
+        """``payload`` at the MTA through the staged memory; the MTA advances."""
         address = self.mta
         started = time.perf_counter()
         try:
@@ -219,16 +216,16 @@ class XcpSlave:
     # -- DAQ ------------------------------------------------------------------------------------
 
     def _get_daq_processor_info(self, data):
-        """GET_DAQ_PROCESSOR_INFO: dynamic config with prescaler, absolute ODT numbers."""
+        """Dynamic config with prescaler, absolute ODT numbers."""
         properties = 0x01 | 0x02  # DAQ_CONFIG_TYPE dynamic, PRESCALER_SUPPORTED
         return self._ok(bytes([properties]), struct.pack("<HHB", MAX_DAQ, len(self.events), 0), bytes([0x00]))
 
     def _get_daq_resolution_info(self, data):
-        """GET_DAQ_RESOLUTION_INFO: byte granularity, entries up to 7 bytes, no time stamps."""
+        """Byte granularity, entries up to 7 bytes, no time stamps."""
         return self._ok(bytes([1, MAX_ODT_ENTRY_SIZE, 1, 0, 0x00]), struct.pack("<H", 0))
 
     def _get_daq_event_info(self, data):
-        """GET_DAQ_EVENT_INFO: DAQ event, one list, name at the MTA, cycle and unit."""
+        """DAQ event, one list, name at the MTA, cycle and unit."""
         number = struct.unpack_from("<H", data, 2)[0]
         if number >= len(self.events):
             raise XcpRefused(ERR_OUT_OF_RANGE)
@@ -237,12 +234,11 @@ class XcpSlave:
         return self._ok(bytes([0x04, 0xFF, length, cycle, unit, 0]))
 
     def _configurable(self, daq=None) -> None:
-        """Raise ERR_DAQ_ACTIVE while ``daq`` (None: any list) runs."""
+        """ERR_DAQ_ACTIVE while ``daq`` (None: any list) runs."""
         if any(d.running for d in ([daq] if daq is not None else self.daq)):
             raise XcpRefused(ERR_DAQ_ACTIVE, "DAQ list running")
 
     def _free_daq(self, data):
-        """FREE_DAQ: drop every DAQ list."""
         self._stop_all()
         self.daq = []
         self._ptr = None
@@ -250,13 +246,13 @@ class XcpSlave:
         return self._ok()
 
     def _daq_list(self, number) -> _DaqList:
-        """Return DAQ list ``number`` or raise ERR_OUT_OF_RANGE."""
+        """DAQ list ``number`` or ERR_OUT_OF_RANGE."""
         if number >= len(self.daq):
             raise XcpRefused(ERR_OUT_OF_RANGE, f"no DAQ list {number}")
         return self.daq[number]
 
     def _alloc_daq(self, data):
-        """ALLOC_DAQ: allocate n empty DAQ lists (after FREE_DAQ)."""
+        """n empty DAQ lists (after FREE_DAQ)."""
         self._configurable()
         if self.daq:
             raise XcpRefused(ERR_SEQUENCE, "ALLOC_DAQ after ALLOC_DAQ without FREE_DAQ")
@@ -267,7 +263,6 @@ class XcpSlave:
         return self._ok()
 
     def _alloc_odt(self, data):
-        """ALLOC_ODT: n ODTs for one DAQ list."""
         daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
         count = data[4]
         self._configurable()
@@ -281,7 +276,6 @@ class XcpSlave:
         return self._ok()
 
     def _alloc_odt_entry(self, data):
-        """ALLOC_ODT_ENTRY: n entries for one ODT."""
         daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
         odt, count = data[4], data[5]
         self._configurable()
@@ -293,7 +287,7 @@ class XcpSlave:
         return self._ok()
 
     def _set_daq_ptr(self, data):
-        """SET_DAQ_PTR: the ODT entry WRITE_DAQ fills next."""
+        """The ODT entry WRITE_DAQ fills next."""
         number, odt, entry = struct.unpack_from("<H", data, 2)[0], data[4], data[5]
         daq = self._daq_list(number)
         self._configurable(daq)
@@ -303,7 +297,7 @@ class XcpSlave:
         return self._ok()
 
     def _write_daq(self, data):
-        """WRITE_DAQ: one ODT entry (size bytes at address); the pointer moves on."""
+        """One ODT entry (size bytes at address); the pointer advances."""
         if self._ptr is None:
             raise XcpRefused(ERR_SEQUENCE, "WRITE_DAQ without SET_DAQ_PTR")
         daq, odt, entry = self._ptr
@@ -320,7 +314,7 @@ class XcpSlave:
         return self._ok()
 
     def _set_daq_list_mode(self, data):
-        """SET_DAQ_LIST_MODE: event channel and prescaler of one list."""
+        """Event channel and prescaler of one list."""
         mode = data[1]
         number, event = struct.unpack_from("<HH", data, 2)
         daq = self._daq_list(number)
@@ -331,13 +325,13 @@ class XcpSlave:
         return self._ok()
 
     def _get_daq_list_mode(self, data):
-        """GET_DAQ_LIST_MODE: current mode, event channel, prescaler of one list."""
+        """Mode, event channel, prescaler of one list."""
         daq = self._daq_list(struct.unpack_from("<H", data, 2)[0])
         status = (0x01 if daq.selected else 0) | (0x40 if daq.running else 0)
         return self._ok(bytes([status, 0, 0]), struct.pack("<H", daq.event or 0), bytes([daq.prescaler, 0]))
 
     def _start_stop_daq_list(self, data):
-        """START_STOP_DAQ_LIST: stop (0), start (1) or select (2) one list."""
+        """Stop (0), start (1) or select (2) one list."""
         mode, number = data[1], struct.unpack_from("<H", data, 2)[0]
         daq = self._daq_list(number)
         if mode > 2:
@@ -350,7 +344,7 @@ class XcpSlave:
         return self._ok(bytes([daq.first_pid]))
 
     def _start_stop_synch(self, data):
-        """START_STOP_SYNCH: stop all (0), start selected (1), stop selected (2)."""
+        """Stop all (0), start selected (1), stop selected (2)."""
         mode = data[1]
         if mode == 0:
             self._stop_all()
@@ -363,16 +357,15 @@ class XcpSlave:
         return self._ok()
 
     def _get_daq_clock(self, data):
-        """GET_DAQ_CLOCK: no DAQ clock (time stamps unsupported): zero."""
+        """Zero: no DAQ clock (no time stamps)."""
         return self._ok(bytes([0, 0, 0]), struct.pack("<I", 0))
 
     def _stop_all(self) -> None:
-        """Stop and unselect every DAQ list."""
         for daq in self.daq:
             daq.running = daq.selected = False
 
     def event(self, number) -> list:
-        """Sample the DAQ lists on event channel ``number``; return their DTOs (a failing list stops)."""
+        """DTOs of the lists on event channel ``number``; a failing list stops."""
         packets = []
         for daq in self.daq:
             if not daq.running or daq.event != number:

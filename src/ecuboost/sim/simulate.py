@@ -1,8 +1,6 @@
-"""Compiled fixed-step simulation of the plant, open loop (duty from the schedule) or closed loop (tick every Ts).
+"""Compiled fixed-step plant simulation, open loop (scheduled duty) or closed loop (tick every Ts).
 
-A row at time t belongs to the plant step [t0, t0 + dt) holding it: that step's inputs and p_wg (so a duty step
-shows on p_wg exactly the delay later), states interpolated over the step, pulsation at t itself (it aliases as a
-sampled sensor does, thesis 2.2.1), then noise.
+A row at t has its plant step's inputs and p_wg, interpolated states, pulsation at t (aliasing, thesis 2.2.1), noise.
 """
 
 import copy
@@ -35,12 +33,12 @@ R_CTRL = R_OUT + O_LEN         # controller terms u_ff, P, I, D, fault, ff_learn
 ROW_LEN = R_CTRL + 6
 CONTROL_NAMES = ("u_ff", "P", "I", "D", "fault", "ff_learn")
 ROW_NAMES = ("t",) + INPUT_NAMES + ("p_amb", "T_amb") + OUTPUT_NAMES + CONTROL_NAMES
-"""Column name of every row index."""
+"""Column name per row index."""
 
 
 @kernel
 def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_amb, cout, noise):
-    """Fill row k at t_k (s) between ``prev`` and ``out`` with weight w: inputs, outputs, pulsation, noise."""
+    """Row k at t_k (s), weight w between ``prev`` and ``out``: inputs, outputs, pulsation, noise."""
     rows[k, R_T] = t_k
     rows[k, R_IN + IN_N] = N
     rows[k, R_IN + IN_THROTTLE] = th
@@ -68,9 +66,7 @@ def _record(rows, k, t_k, w, prev, out, state, params, N, th, duty, r, p_amb, T_
 @released_kernel  # the analysis simulates the nominal plant in a second thread
 def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
              closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """Run n_steps plant steps on the schedule (closed != 0: with the tick), rows every row_dt (s); return the
-    first step with non-finite outputs (the run stops there), else -1.
-    """
+    """n_steps plant steps (closed != 0: with the tick), rows every row_dt: first non-finite step (stops) or -1."""
     return run_steps(params, state, out, out.copy(), t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
                      closed, cparams, cstate, cout, p_amb_kPa, T_amb_K)
 
@@ -78,7 +74,7 @@ def run_loop(params, state, out, t_knots, values, ramp, n_steps, row_dt, rows, n
 @kernel
 def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, rows, noise, seed,
               closed, cparams, cstate, cout, p_amb_kPa, T_amb_K):
-    """run_loop without allocation; ``prev`` (O_LEN) holds the outputs before a recorded row's step."""
+    """run_loop without allocation; ``prev`` (O_LEN): outputs before a recorded row's step."""
     if seed >= 0:
         np.random.seed(seed)
     dt = state[S_DT]
@@ -124,7 +120,7 @@ def run_steps(params, state, out, prev, t_knots, values, ramp, n_steps, row_dt, 
 
 
 def _noise_vector(noise):
-    """Return the noise std per row column from {schema name: std}."""
+    """Noise std per row column from {schema name: std}."""
     vec = np.zeros(ROW_LEN)
     for name, std in (noise or {}).items():
         if name not in ROW_NAMES or name == "t" or not (math.isfinite(std) and std >= 0.0):
@@ -134,7 +130,7 @@ def _noise_vector(noise):
 
 
 def _columns(rows, closed, outputs=None):
-    """Return {schema name: column copy} of the rows (open loop: no p_ref or terms; only ``outputs`` if given)."""
+    """{schema name: column copy} (open loop: no p_ref or terms; only ``outputs`` if given)."""
     names = ROW_NAMES if closed else tuple(n for n in ROW_NAMES if n not in ("p_ref",) + CONTROL_NAMES)
     if outputs is not None:
         names = tuple(n for n in names if n in outputs)
@@ -142,13 +138,10 @@ def _columns(rows, closed, outputs=None):
 
 
 class Loop:
-    """The compiled loop's arrays: plant parameters and state, and with a calibration the controller's.
-
-    Each :meth:`run` continues where the last ended (warm up, record, switch loops, copy and probe ahead).
-    """
+    """The compiled loop's plant and controller arrays; each :meth:`run` continues where the last ended."""
 
     def __init__(self, params, calibration=None, conditions=Conditions(), learned=None):
-        """A plant at rest in ``conditions`` (no warm-up); a controller from ``calibration`` with ``learned`` (%)."""
+        """Plant at rest in ``conditions`` (no warm-up); controller from ``calibration``, ``learned`` (%)."""
         self.params, self.p_amb_kPa, self.T_amb_K = params, float(conditions.p_amb_kPa), float(conditions.T_amb_K)
         self.state = new_state(params, conditions.dt_s, self.p_amb_kPa, self.T_amb_K)
         self.out = new_outputs()
@@ -162,7 +155,7 @@ class Loop:
 
     @property
     def learned(self):
-        """The controller's learned feedforward correction (%), a view of its state."""
+        """Learned feedforward correction (%), a view of the state."""
         return learned_view(self.calibration, self.cstate)
 
     @property
@@ -172,24 +165,24 @@ class Loop:
 
     @property
     def p_ic_kPa(self):
-        """Boost pressure the ECU measures after the last step (kPa)."""
+        """Boost pressure measured after the last step (kPa)."""
         return float(self.out[O_P_IC])
 
     def copy(self) -> "Loop":
-        """An independent loop in the same state."""
+        """Independent copy in the same state."""
         twin = copy.copy(self)
         for name in ("state", "out", "cparams", "cstate", "cout"):
             setattr(twin, name, getattr(self, name).copy())
         return twin
 
     def steps_for(self, duration_s):
-        """Whole plant steps covering ``duration_s`` (s), at least one."""
+        """Whole plant steps covering ``duration_s``, at least one."""
         return max(int(math.ceil(duration_s / self.dt_s - 1e-9)), 1)
 
     def run(self, schedule, n_steps, rows=None, row_dt_s=1.0, *, noise=None, seed=-1, closed=None, where="simulation"):
-        """Advance ``n_steps`` on ``schedule`` (s from this run's start), filling ``rows`` every ``row_dt_s`` (s).
+        """Advance ``n_steps`` on ``schedule`` (s from this run's start), rows every ``row_dt_s``.
 
-        ``noise``: ROW_LEN std (seed -1: as is); SimulationDiverged names ``where``, the time (s) and the output.
+        ``noise``: ROW_LEN std (seed -1: as is).
         """
         bad = run_loop(self.params.array, self.state, self.out, schedule.t, schedule.values, schedule.ramp, n_steps,
                  row_dt_s, np.zeros((0, ROW_LEN)) if rows is None else rows,
@@ -199,14 +192,14 @@ class Loop:
             raise diverged(self.out, self.state[S_TIME], where)
 
     def record(self, schedule, duration_s, rate_Hz, *, noise=None, seed=-1, closed=None):
-        """Run ``duration_s`` (s) on ``schedule``; return the rows every 1/rate_Hz s from the start."""
+        """Rows every 1/rate_Hz s over ``duration_s`` of ``schedule``."""
         rows = np.full((int(math.floor(duration_s * rate_Hz + 1e-9)) + 1, ROW_LEN), np.nan)
         self.run(schedule, self.steps_for(duration_s), rows, 1.0 / rate_Hz, noise=noise, seed=seed, closed=closed)
         return rows
 
 
 def check_budget(duration_s, sample_rate_Hz, conditions, where="simulation") -> None:
-    """Refuse (BudgetExceeded naming ``where``) a run whose rows or plant steps exceed ecuboost.budget."""
+    """BudgetExceeded (naming ``where``) if rows or plant steps exceed ecuboost.budget."""
     n_rows = math.floor(duration_s * sample_rate_Hz + 1e-9) + 1
     check_memory(2 * n_rows * ROW_LEN * 8, f"{n_rows:.4g} rows ({duration_s:g} s at {sample_rate_Hz:g} Hz)", where)
     dt_s, warmup_s = conditions.dt_s, conditions.warmup_s
@@ -215,7 +208,7 @@ def check_budget(duration_s, sample_rate_Hz, conditions, where="simulation") -> 
 
 
 def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
-    """Raise ScenarioError unless duration, rate and dt are finite and > 0 and the warm-up >= 0 (s)."""
+    """ScenarioError unless duration, rate, dt are finite and > 0 and warm-up >= 0 (s)."""
     c = conditions
     for name, value in (("duration", duration_s), ("sample_rate", sample_rate_Hz), ("dt", c.dt_s),
                         ("warmup", c.warmup_s)):
@@ -226,7 +219,7 @@ def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
 
 def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise, seed, controller, learned=None,
               outputs=None):
-    """Warm up at the schedule's t = 0 inputs, then run it; return the columns; ``learned`` (%) is overwritten."""
+    """Warm up at the t = 0 inputs, run the schedule: the columns; ``learned`` (%) is overwritten."""
     closed = controller is not None
     schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
     _check_settings(duration_s, sample_rate_Hz, conditions)
@@ -242,22 +235,20 @@ def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise
 
 def simulate_open_loop(params, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(), noise=None,
                        seed=0, outputs=None):
-    """Simulate the plant with duty from ``schedule``; return {schema name: column} at sample_rate_Hz."""
+    """Plant with duty from ``schedule``: {schema name: column} at sample_rate_Hz."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
                      seed=seed, controller=None, outputs=outputs)
 
 
 def simulate_closed_loop(params, calibration, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(),
                          noise=None, seed=0, learned=None):
-    """Simulate plant and controller tick on p_ref from ``schedule``; return the columns with the terms;
-    ``learned`` (%): the table to start from, overwritten with the final one.
-    """
+    """Plant and controller on p_ref from ``schedule``: columns with terms; ``learned`` (%) in, final out."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
                      seed=seed, controller=calibration, learned=learned)
 
 
 def simulate_scenario(scenario, params, calibration=None, learned=None):
-    """Run a loaded Scenario on ``params`` (closed loop: ``calibration``, ``learned`` as above); return the columns."""
+    """A loaded Scenario on ``params`` (closed loop: ``calibration``, ``learned``): the columns."""
     if scenario.pulsation_kPa is not None:
         params = params.with_overrides({"sensor.pulsation_kPa": scenario.pulsation_kPa}, scenario.source)
     check_budget(scenario.duration_s, scenario.sample_rate_Hz, scenario.conditions, scenario.source)
