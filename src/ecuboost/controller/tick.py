@@ -1,8 +1,7 @@
-"""The ECU tick: feedforward map plus discrete PID at fixed step Ts (thesis ch. 3, fig. 3.1).
+"""ECU tick: feedforward map plus discrete PID at fixed step Ts (thesis ch. 3, fig. 3.1).
 
-Steps setpoint -> observe -> feedforward -> feedback -> output; bad input or overboost gives the
-fail-safe duty. Memory is committed only after a finite output, so a fallback leaves it as it was.
-Anti-windup, integral modes and adaptation: docs/controller.md.
+setpoint -> observe -> feedforward -> feedback -> output; bad input or overboost gives the fail-safe duty, and
+memory is committed only after a finite output. Anti-windup and adaptation: docs/controller.md.
 """
 
 import math
@@ -24,7 +23,7 @@ from ecuboost.numeric.tables import bilinear, interp1, locate
 
 @kernel
 def input_faults(x, lo, hi, bit_nonfinite, bit_range):
-    """Fault bits of one input: bit_nonfinite if NaN/inf, bit_range outside [lo, hi]."""
+    """Fault bits: bit_nonfinite if NaN/inf, bit_range outside [lo, hi]."""
     if not math.isfinite(x):
         return bit_nonfinite
     if x < lo or x > hi:
@@ -34,19 +33,19 @@ def input_faults(x, lo, hi, bit_nonfinite, bit_range):
 
 @kernel
 def gain_at(params, off_index, len_index, N_rpm):
-    """Gain table located by params[off_index], params[len_index], at N (rpm)."""
+    """Gain table at params[off_index], params[len_index], at N (rpm)."""
     return interp1(params, int(params[off_index]), int(params[len_index]), N_rpm)
 
 
 @kernel
 def setpoint(params, r_kPa):
-    """Setpoint step: fault bits of reference r (kPa)."""
+    """Fault bits of reference r (kPa)."""
     return input_faults(r_kPa, params[P_R_MIN], params[P_R_MAX], FAULT_R_NONFINITE, FAULT_R_RANGE)
 
 
 @kernel
 def observe(params, state, y_kPa, N_rpm):
-    """Observe step: fault bits of y (kPa), N (rpm); overboost latch from a valid y."""
+    """Fault bits of y (kPa), N (rpm); overboost latch from a valid y."""
     y_bits = input_faults(y_kPa, params[P_Y_MIN], params[P_Y_MAX], FAULT_Y_NONFINITE, FAULT_Y_RANGE)
     if y_bits == 0:
         if y_kPa > params[P_OVERBOOST]:
@@ -61,7 +60,7 @@ def observe(params, state, y_kPa, N_rpm):
 
 @kernel
 def map_cell(params, r_kPa, N_rpm):
-    """Feedforward cell of (r kPa, N rpm): (j0, j1, fx) on p_ref, (i0, i1, fy) on N, clamped."""
+    """(j0, j1, fx) on p_ref, (i0, i1, fy) on N of (r kPa, N rpm), clamped."""
     j0, j1, fx = locate(params, int(params[P_FF_P_OFF]), int(params[P_FF_P_LEN]), r_kPa)
     i0, i1, fy = locate(params, int(params[P_FF_N_OFF]), int(params[P_FF_N_LEN]), N_rpm)
     return j0, j1, fx, i0, i1, fy
@@ -69,7 +68,7 @@ def map_cell(params, r_kPa, N_rpm):
 
 @kernel
 def feedforward(params, state, j0, j1, fx, i0, i1, fy):
-    """Feedforward step: (map + learned duty, learned duty) (%); learned 0 with adaptation off."""
+    """(map + learned, learned) duty (%); learned 0 with adaptation off."""
     n_p = int(params[P_FF_P_LEN])
     u_map = bilinear(params, int(params[P_FF_DUTY_OFF]), n_p, j0, j1, fx, i0, i1, fy)
     if params[P_ADAPT_ON] == 0.0:
@@ -80,7 +79,7 @@ def feedforward(params, state, j0, j1, fx, i0, i1, fy):
 
 @kernel
 def schedule_factor(mag_kPa, e1_kPa, e2_kPa, beta):
-    """Gain factor of thesis 4.2.1 at |e| (kPa): 1 to e1, linear to beta at e2, then beta."""
+    """Thesis 4.2.1 gain factor at |e| (kPa): 1 to e1, linear to beta at e2, then beta."""
     if mag_kPa <= e1_kPa:
         return 1.0
     if mag_kPa >= e2_kPa:
@@ -90,14 +89,14 @@ def schedule_factor(mag_kPa, e1_kPa, e2_kPa, beta):
 
 @kernel
 def scheduled_kp(params, e_kPa, N_rpm):
-    """Kp(e) (%/kPa), thesis 4.2.1: Kp0 schedule_factor; beta = kp_beta (e > 0), kp_beta_neg (e < 0)."""
+    """Kp(e) (%/kPa) = Kp0 schedule_factor, thesis 4.2.1; beta kp_beta (e > 0), kp_beta_neg (e < 0)."""
     beta = params[P_KP_BETA] if e_kPa > 0.0 else params[P_KP_BETA_NEG]
     return gain_at(params, P_KP_OFF, P_KP_LEN, N_rpm) * schedule_factor(abs(e_kPa), params[P_E1], params[P_E2], beta)
 
 
 @kernel
 def filtered_derivative(params, state, e_d_kPa, N_rpm):
-    """d_n (kPa/s) of eq. 3.4 for e_d = beta_d r - y (kPa); zero step on restart."""
+    """d_n (kPa/s), eq. 3.4, of e_d = beta_d r - y (kPa); zero step on restart."""
     tf = gain_at(params, P_TF_OFF, P_TF_LEN, N_rpm)
     step = 0.0 if state[S_RESTART] != 0.0 else e_d_kPa - state[S_ED_PREV]
     return (tf * state[S_D] + step) / (tf + params[P_TS])
@@ -105,13 +104,13 @@ def filtered_derivative(params, state, e_d_kPa, N_rpm):
 
 @kernel
 def pushes_into_limit(params, u_pct, step_pct):
-    """Whether step (%) pushes u (%) further into the limit it is at."""
+    """Whether step (%) pushes u (%) further into its limit."""
     return (u_pct >= params[P_U_HI] and step_pct > 0.0) or (u_pct <= params[P_U_LO] and step_pct < 0.0)
 
 
 @kernel
 def banded_integral(params, state, e_kPa, N_rpm, u_rest):
-    """I_n = I_(n-1) + Ki Ts e (%); held for |e| (kPa) beyond the band at N or at a limit."""
+    """I_n = I_(n-1) + Ki Ts e (%); held beyond the band at N or at a limit."""
     step = gain_at(params, P_KI_OFF, P_KI_LEN, N_rpm) * params[P_TS] * e_kPa
     if abs(e_kPa) > gain_at(params, P_I_BAND_OFF, P_I_BAND_LEN, N_rpm) or pushes_into_limit(
             params, u_rest + state[S_I], step):
@@ -121,10 +120,10 @@ def banded_integral(params, state, e_kPa, N_rpm, u_rest):
 
 @kernel
 def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
-    """I_n = I_(n-1) + Ki f(|e|) Ts (e + lead d_n) (%), at every error.
+    """I_n = I_(n-1) + Ki f(|e|) Ts (e + lead d_n) (%).
 
-    Held at a limit it pushes into; |I| <= limit_rel u_ff + limit_pct and u_lo - u_ff <= I <= u_hi - u_ff
-    (%); f = 1 until r has been held ki_after_s (s).
+    Held at a limit it pushes into; |I| <= limit_rel u_ff + limit_pct, u_lo - u_ff <= I <= u_hi - u_ff (%);
+    f = 1 once r has held ki_after_s.
     """
     factor = 1.0
     if held_s >= params[P_KI_AFTER]:
@@ -141,7 +140,7 @@ def bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s)
 
 @kernel
 def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
-    """I_n (%): ``bounded_integral`` with [integral] enabled, else ``banded_integral``."""
+    """I_n (%): bounded_integral if [integral] is on, else banded_integral."""
     if params[P_INT_ON] != 0.0:
         return bounded_integral(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s)
     return banded_integral(params, state, e_kPa, N_rpm, u_rest)
@@ -149,7 +148,7 @@ def integrate(params, state, e_kPa, N_rpm, u_rest, u_ff, d_kPa_s, held_s):
 
 @kernel
 def reference_held_s(params, state, r_kPa, N_rpm):
-    """Time (s) r (kPa) and N (rpm) have stayed within the adaptation bands; 0 on a move."""
+    """Time (s) r and N stayed within the adaptation bands; 0 on a move."""
     if abs(r_kPa - state[S_R_HELD]) > params[P_ADAPT_BAND] or abs(N_rpm - state[S_N_HELD]) > params[P_ADAPT_BAND_N]:
         return 0.0
     return state[S_R_TIME] + params[P_TS]
@@ -157,7 +156,7 @@ def reference_held_s(params, state, r_kPa, N_rpm):
 
 @kernel
 def fail_safe(params, state, out, faults):
-    """Fallback: fail-safe duty (%) and fault bits out, PID memory held; returns the duty."""
+    """Fail-safe duty (%) and fault bits out, PID memory held; returns the duty."""
     u = params[P_FAILSAFE]
     state[S_RESTART] = 1.0
     out[OUT_U] = u

@@ -1,4 +1,4 @@
-"""The tune's studies as :class:`~ecuboost.tuning.study.Study` values: candidates, cases and rules."""
+"""The tune's studies as :class:`~ecuboost.tuning.study.Study` values."""
 
 from dataclasses import dataclass, field, replace
 
@@ -10,28 +10,28 @@ from ecuboost.tuning.study import Rows, Study, StudyResult
 from ecuboost.tuning.verify import NOMINAL, PLANTS, speed_cases
 
 SCHEDULE_E1_KPA = 5.0
-"""Schedule e1: below the overshoot target's error scale the IMC Kp0 acts unchanged (kPa)."""
+"""Schedule e1 (kPa): below it the IMC Kp0 acts unchanged."""
 SCHEDULE_E2_KPA = (10.0, 15.0, 20.0, 25.0)
-"""Schedule e2 candidates (kPa): the error beyond which the P term alone saturates the duty."""
+"""Schedule e2 candidates (kPa): where the P term alone saturates the duty."""
 SCHEDULE_OFF = {"e1": SCHEDULE_E1_KPA, "e2": SCHEDULE_E2_KPA[1], "kp_beta": 1.0}
-"""Kp schedule switched off (kp_beta = 1; e1, e2 then have no effect)."""
+"""Kp schedule off (kp_beta = 1)."""
 LAMBDAS_S = (0.5, 0.7, 1.0, 1.3, 1.7, 2.2, 3.0, 4.0, 5.0)
-"""Candidate λ values (s) of the λ selection."""
+"""λ candidates (s)."""
 I_BANDS_KPA = (3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
-"""Integrator band candidates (kPa): the integral runs only while |e| is at most the band."""
+"""Integrator band candidates (kPa): integrate only while |e| is within."""
 FF_ERRORS = (-0.20, -0.15, -0.10, -0.05, 0.0, 0.05, 0.10, 0.15, 0.20)
-"""Feedforward step errors of the section 4.2 and adaptation studies (fractions of the correct step)."""
+"""FF step errors of the section 4.2 and adaptation studies (fractions of the step)."""
 TARGET_FF_ERRORS = (-0.20, 0.20)
-"""The feedforward errors the adaptation must cope with (fractions of the step)."""
+"""FF errors the adaptation must cope with (fractions of the step)."""
 REPETITIONS = 5
-"""Up/down reference step pairs per feedforward-error case; the adaptation learns across them."""
+"""Up/down step pairs per FF-error case; the adaptation learns across them."""
 ADAPTATIONS = tuple({"enabled": True, "rate_per_s": rate, "band_kPa": band, "limit_pct": 15.0}
                     for band in (2.0, 4.0) for rate in (0.25, 0.5, 1.0, 2.0))
-"""Feedforward-adaptation candidates ([feedforward_adaptation] tables)."""
+"""Adaptation candidates ([feedforward_adaptation] tables)."""
 
 
 def band_text(band) -> str:
-    """Integrator band as text, e.g. "10 kPa (4 kPa at 2500 rpm)"."""
+    """Band as text, e.g. "10 kPa (4 kPa at 2500 rpm)"."""
     if band is None:
         return "none"
     if not isinstance(band, dict):
@@ -52,7 +52,7 @@ def adaptation_text(adaptation, short=False) -> str:
 
 @dataclass(frozen=True)
 class Settings:
-    """The studies' choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa}), tables or None."""
+    """Study choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa}), tables."""
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
@@ -61,23 +61,23 @@ class Settings:
     integral: dict = None
 
     def but(self, **changes) -> "Settings":
-        """These settings with ``changes``."""
+        """Copy with ``changes``."""
         return replace(self, **changes)
 
     @property
     def kp_beta_neg(self) -> float:
-        """Kp schedule factor for negative errors (default kp_beta)."""
+        """Kp factor for negative errors (default kp_beta)."""
         return self.schedule.get("kp_beta_neg", self.schedule["kp_beta"])
 
     def summary(self) -> str:
-        """The settings in the report's one line."""
+        """The report's one line."""
         s = self.schedule
         return (f"λ = {self.lam_s:g} s; Kp schedule e1 = {s['e1']:g} kPa, e2 = {s['e2']:g} kPa, "
                 f"kp_beta = {s['kp_beta']:g}, kp_beta_neg = {self.kp_beta_neg:g}; integrator band "
                 f"{band_text(self.i_band_kPa)}; feedforward adaptation {adaptation_text(self.adaptation)}")
 
     def brief(self) -> str:
-        """The settings in the tune's closing line."""
+        """The tune's closing line."""
         return (f"lambda {self.lam_s:g} s; integrator band {band_text(self.i_band_kPa)}; kp_beta "
                 f"{self.schedule['kp_beta']:g} / {self.kp_beta_neg:g}; feedforward adaptation "
                 f"{adaptation_text(self.adaptation, short=True)}")
@@ -96,7 +96,7 @@ class Settings:
 
 @dataclass(frozen=True)
 class Design:
-    """What the studies vary around: base Calibration, per-speed results, plant file."""
+    """Base Calibration, per-speed results and plant file the studies vary around."""
 
     base: object
     speeds: list
@@ -109,12 +109,12 @@ class Design:
                                          adaptation=settings.adaptation, integral=settings.integral)
 
     def cases(self, settings: Settings, plants=None, **options) -> list:
-        """Verification cases of ``settings`` on ``plants`` (default nominal)."""
+        """Verification cases on ``plants`` (default nominal)."""
         return speed_cases(self.speeds, self.calibration(settings), self.plant_file, plants=plants, **options)
 
 
 def saturating_schedule(results, cal, e2_kPa):
-    """Kp schedule (e1, e2 kPa, kp_beta) whose P term saturates the duty at |e| = e2 at every speed."""
+    """Kp schedule (e1, e2 kPa, kp_beta) saturating the duty at |e| = e2 at every speed."""
     ff, pid = cal["feedforward"], cal["pid"]
     needed = 1.0
     for r in results:
@@ -126,42 +126,42 @@ def saturating_schedule(results, cal, e2_kPa):
 
 
 def _lambda_rule(baseline, rows):
-    """(no effects, rules.choose_lambda's index)."""
+    """(no effects, choose_lambda's index)."""
     lam = rules.choose_lambda(dict(zip(LAMBDAS_S, rows)))
     return [], None if lam is None else LAMBDAS_S.index(lam)
 
 
 def _schedule_rule(baseline, rows):
-    """(schedule effects, rules.choose_schedule's index)."""
+    """(effects, choose_schedule's index)."""
     effects = [rules.schedule_effect(baseline, on) for on in rows]
     return effects, rules.choose_schedule(effects)
 
 
 def _band_rule(baseline, rows):
-    """(band effects, rules.choose_band's index)."""
+    """(effects, choose_band's index)."""
     effects = [rules.band_effect(baseline, on) for on in rows]
     return effects, rules.choose_band(effects)
 
 
 def _adaptation_rule(baseline, rows):
-    """(adaptation effects at the last repetition, rules.choose_adaptation's index)."""
+    """(last repetition's effects, choose_adaptation's index)."""
     effects = [rules.adaptation_effect(baseline, on, REPETITIONS, TARGET_FF_ERRORS) for on in rows]
     return effects, rules.choose_adaptation(effects)
 
 
 def lambda_study(design: Design) -> Study:
-    """Both steps at every speed per λ, schedule off."""
+    """Both steps at each speed per λ, schedule off."""
     return Study("lambda", list(LAMBDAS_S), [design.cases(Settings(lam)) for lam in LAMBDAS_S], _lambda_rule)
 
 
 def band_study(design: Design, settings: Settings, baseline) -> Study:
-    """Integrator bands on all plants against ``baseline`` (no band)."""
+    """Bands on all plants vs ``baseline``."""
     cases = [design.cases(settings.but(i_band_kPa=band), PLANTS) for band in I_BANDS_KPA]
     return Study("i_band", list(I_BANDS_KPA), cases, _band_rule, baseline)
 
 
 def schedule_candidates(design: Design, settings: Settings) -> list:
-    """Per e2: the symmetric saturating schedule and the up-only one (kp_beta_neg = 1)."""
+    """Per e2: the symmetric schedule and the up-only one (kp_beta_neg = 1)."""
     off_cal = design.calibration(settings.but(schedule=dict(SCHEDULE_OFF)))
     candidates = []
     for e2 in SCHEDULE_E2_KPA:
@@ -171,14 +171,14 @@ def schedule_candidates(design: Design, settings: Settings) -> list:
 
 
 def schedule_study(design: Design, settings: Settings, baseline) -> Study:
-    """Saturating Kp schedules on all plants against ``baseline``."""
+    """Kp schedules on all plants vs ``baseline``."""
     candidates = schedule_candidates(design, settings)
     cases = [design.cases(settings.but(schedule=s), PLANTS) for s in candidates]
     return Study("schedule", candidates, cases, _schedule_rule, baseline)
 
 
 def run_schedule_study(design: Design, settings: Settings, baseline, runner) -> StudyResult:
-    """schedule_study run; variations only for candidates the nominal plant does not rule out."""
+    """schedule_study, variations only for candidates the nominal plant keeps."""
     study = schedule_study(design, settings, baseline)
     nominal = {NOMINAL: PLANTS[NOMINAL]}
     first = Study("schedule", study.candidates, [design.cases(settings.but(schedule=s), nominal)
@@ -197,7 +197,7 @@ def run_schedule_study(design: Design, settings: Settings, baseline, runner) -> 
 
 
 def limit_study(design: Design, settings: Settings) -> Study:
-    """The up step at every speed at the physical limit."""
+    """The up step at each speed at the physical limit."""
     return Study("limit", ["u_hi until p_ic reaches r1"], [design.cases(settings, directions=("up",))],
                  simulate=limit_case)
 
@@ -210,13 +210,13 @@ def _error_cases(design, settings, errors=FF_ERRORS, speeds_rpm=None):
 
 
 def ff_error_study(design: Design, settings: Settings) -> Study:
-    """Every FF error at every speed without adaptation (thesis 4.2)."""
+    """Every FF error at each speed, unadapted (thesis 4.2)."""
     return Study("ff_error", list(FF_ERRORS), [_error_cases(design, settings.but(adaptation=None), err)
                                                for err in FF_ERRORS])
 
 
 def adaptation_bands(band_result) -> list:
-    """Bands to try with the adaptation: the adopted one and the next wider admissible one."""
+    """The adopted band and the next wider admissible one."""
     if band_result is None or band_result.adopted is None:
         return [None]
     wider = [band for band, effect in zip(band_result.candidates, band_result.effects)
@@ -225,7 +225,7 @@ def adaptation_bands(band_result) -> list:
 
 
 def adaptation_candidates(bands) -> list:
-    """Each adaptation at each band: {"feedforward_adaptation": …, "i_band_kPa": …}."""
+    """Each adaptation at each band."""
     return [{"feedforward_adaptation": dict(a), "i_band_kPa": band} for band in bands for a in ADAPTATIONS]
 
 
@@ -235,19 +235,19 @@ def _adapted(settings: Settings, candidate) -> Settings:
 
 
 def adaptation_study(design: Design, settings: Settings, baseline, bands) -> Study:
-    """The FF-error cases per adaptation candidate against ``baseline`` (no adaptation)."""
+    """FF-error cases per adaptation vs ``baseline``."""
     candidates = adaptation_candidates(bands)
     cases = [_error_cases(design, _adapted(settings, c)) for c in candidates]
     return Study("adaptation", candidates, cases, _adaptation_rule, baseline)
 
 
 def run_adaptation_study(design: Design, settings: Settings, baseline, bands, runner) -> StudyResult:
-    """adaptation_study run, skipping runs that cannot change the choice; unknown effects None."""
+    """adaptation_study, skipping runs that cannot change the choice; unknown effects None."""
     candidates = adaptation_candidates(bands)
     result = StudyResult("adaptation", candidates, [Rows() for _ in candidates], baseline)
 
     def extend(indices, errors, effect):
-        """Rows of ``errors`` for candidates ``indices`` and their effects."""
+        """Rows of ``errors`` for ``indices``, and effects."""
         more = Study("adaptation", [candidates[i] for i in indices],
                      [_error_cases(design, _adapted(settings, candidates[i]), errors) for i in indices]).run(runner)
         for i, extra in zip(indices, more.rows):
@@ -255,7 +255,7 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
             result.effects[i] = effect(baseline, result.rows[i])
 
     def target(off, rows):
-        """Effects at the target errors and exact FF."""
+        """Effects at target errors and exact FF."""
         return rules.target_effect(off, rows, REPETITIONS, TARGET_FF_ERRORS)
 
     def full(off, rows):
@@ -282,7 +282,7 @@ def run_adaptation_study(design: Design, settings: Settings, baseline, bands, ru
 
 
 def _speed_band_rule(baseline, rows):
-    """({N rpm: speed effects} per pair, {N rpm: widest band meeting rules.speed_ok})."""
+    """({N rpm: effects} per pair, {N rpm: widest band passing speed_ok})."""
     effects, adopted = [], {}
     for k in range(0, len(rows), 2):
         on, off = rows[k], rows[k + 1]
@@ -302,7 +302,7 @@ def missing_speeds(design: Design, adapted, off) -> list:
 
 
 def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner) -> StudyResult:
-    """Narrower bands at ``speeds_rpm`` with and without adaptation; per speed the widest meeting the target."""
+    """Narrower bands at ``speeds_rpm``, with and without adaptation; per speed the widest passing."""
     bands = [band for band in I_BANDS_KPA if settings.i_band_kPa is None or band < settings.i_band_kPa]
     candidates = [{"feedforward_adaptation": adaptation, "i_band_kPa": band}
                   for band in bands for adaptation in (settings.adaptation, None)]
@@ -319,13 +319,13 @@ def run_speed_band_study(design: Design, settings: Settings, speeds_rpm, runner)
 
 
 def per_speed_band(design: Design, band, result) -> dict:
-    """{N rpm: kPa} of the adopted speed bands, else ``band`` (kPa)."""
+    """{N rpm: kPa} of adopted speed bands, else ``band`` (kPa)."""
     return {r.N_rpm: float(result.candidates[result.adopted[r.N_rpm]]["i_band_kPa"]) if r.N_rpm in result.adopted
             else float(band) for r in design.speeds}
 
 
 def with_speeds(rows, result, index_of) -> Rows:
-    """``rows`` with each adopted speed's rows from its candidate."""
+    """``rows`` with adopted speeds' rows from their candidates."""
     replaced = {N: result.rows[index_of(k)].select(N_rpm=N) for N, k in result.adopted.items()}
     return Rows([row for row in rows if row.N_rpm not in replaced]
                 + [row for part in replaced.values() for row in part])
