@@ -1,7 +1,6 @@
 """ECU tick: feedforward map plus discrete PID at fixed step Ts (thesis ch. 3, fig. 3.1).
 
-setpoint -> observe -> feedforward -> feedback -> output; bad input or overboost gives the fail-safe duty, and
-memory is committed only after a finite output. Anti-windup and adaptation: docs/controller.md.
+Bad input or overboost gives the fail-safe duty; memory is committed only after a finite output.
 """
 
 import math

@@ -173,10 +173,7 @@ def _wait_ready(seen, wanted, processes, where, interrupt) -> None:
 
 def run_processes(setup, cal, log_path, out_dir, *, interface, channel, xcp_ids=None, cal_out=None, learned=None,
                   interrupt=None) -> tuple:
-    """Plant and ECU processes driven through the scenario and recorded: (stats, t0 log s, s run).
-
-    The first point holds until both peers are up, then PREROLL_S.
-    """
+    """Plant and ECU processes driven through the scenario, recorded: (stats, t0 log s, s run); PREROLL_S first."""
     signal_map = setup.signal_map()
     missing = [q for q in OPERATING_POINT if q not in signal_map]
     if missing:

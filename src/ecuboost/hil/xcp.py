@@ -1,6 +1,4 @@
-"""XCP 1.x slave over CAN for the ECU peer: calibration memory and synchronous DAQ.
-
-Intel, byte granularity, dynamic DAQ, no time stamps, no seed & key; a DOWNLOAD past the commit budget: ERR_CMD_BUSY.
+"""XCP 1.x slave over CAN for the ECU peer: calibration memory and DAQ; no time stamps, no seed & key.
 """
 
 import math

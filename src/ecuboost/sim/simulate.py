@@ -1,6 +1,6 @@
 """Compiled fixed-step plant simulation, open loop (scheduled duty) or closed loop (tick every Ts).
 
-A row at t has its plant step's inputs and p_wg, interpolated states, pulsation at t (aliasing, thesis 2.2.1), noise.
+A row at t: its step's inputs and p_wg, interpolated states, pulsation at t (aliasing, thesis 2.2.1), noise.
 """
 
 import copy
@@ -219,7 +219,7 @@ def _check_settings(duration_s, sample_rate_Hz, conditions) -> None:
 
 def _simulate(params, schedule, duration_s, *, sample_rate_Hz, conditions, noise, seed, controller, learned=None,
               outputs=None):
-    """Warm up at the t = 0 inputs, run the schedule: the columns; ``learned`` (%) is overwritten."""
+    """Warm up at the t = 0 inputs, then run: the columns; ``learned`` (%) overwritten."""
     closed = controller is not None
     schedule.check(("N", "throttle", "p_ref") if closed else ("N", "throttle", "wg_dc"))
     _check_settings(duration_s, sample_rate_Hz, conditions)
@@ -242,7 +242,7 @@ def simulate_open_loop(params, schedule, duration_s, *, sample_rate_Hz=80.0, con
 
 def simulate_closed_loop(params, calibration, schedule, duration_s, *, sample_rate_Hz=80.0, conditions=Conditions(),
                          noise=None, seed=0, learned=None):
-    """Plant and controller on p_ref from ``schedule``: columns with terms; ``learned`` (%) in, final out."""
+    """Closed loop on p_ref from ``schedule``: columns with terms; ``learned`` (%) in, final out."""
     return _simulate(params, schedule, duration_s, sample_rate_Hz=sample_rate_Hz, conditions=conditions, noise=noise,
                      seed=seed, controller=calibration, learned=learned)
 
