@@ -12,7 +12,7 @@ OVERSHOOT_TARGET_KPA = 5.0
 LAMBDA_MARGIN_KPA = 1.0
 """λ margin: the worst overshoot over all speeds stays this far below the target (kPa)."""
 DEGRADED_OVERSHOOT_KPA = 2.0
-"""FF study: degraded when overshooting the nominal response by more (kPa)"""
+"""FF study: overshoot beyond the nominal one (kPa) that degrades a response."""
 DEGRADED_SETTLING = 2.0
 """FF study: also degraded when settling this many times slower than nominal, or never."""
 BAND_MAX_SLOWDOWN = 0.05

@@ -52,7 +52,7 @@ def adaptation_text(adaptation, short=False) -> str:
 
 @dataclass(frozen=True)
 class Settings:
-    """Study choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa}), tables."""
+    """Study choices: λ (s), Kp schedule (e1, e2 kPa, kp_beta), band (kPa, {N rpm: kPa}), tables or None."""
 
     lam_s: float
     schedule: dict = field(default_factory=lambda: dict(SCHEDULE_OFF))
