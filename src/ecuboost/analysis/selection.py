@@ -1,4 +1,4 @@
-"""Stepwise effect selection, as SequentialFeatureSelector.
+"""Stepwise effect selection, as SequentialFeatureSelector; thresholds here and in analysis.effects.
 """
 
 from functools import partial
@@ -190,7 +190,7 @@ class Selector:
 
 
 def accepted_pair(after, before, e1, f1, e2, f2):
-    """(model, accepted) plus the pair."""
+    """(model, accepted) plus the pair, judged as one, each naming its partner."""
     f1 = f1.replace(gain=f2.gain, confidence=f2.confidence, supported=True,
                     evidence=dict(f1.evidence, accepted_with=f2.name))
     f2 = f2.replace(evidence=dict(f2.evidence, accepted_with=f1.name))
@@ -207,7 +207,7 @@ def refit_accepted(model, accepted, view):
 
 
 def refit_one(model, effect, accepted, view):
-    """``model`` plus ``effect`` on ``view``."""
+    """``model`` plus ``effect`` on ``view`` (as is where it cannot be)."""
     finding = Selector(view).estimate_with(model, effect, accepted)
     return model if finding is None else finding.after
 

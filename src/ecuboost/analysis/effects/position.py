@@ -98,7 +98,7 @@ def unseen_half_residual(sub, model, start, slow, symmetric):
 
 
 def richer_supported(sub, r_simple, r_rich):
-    """(supported, evidence): richer dynamics lower the unseen-half error by MIN_GAIN."""
+    """(supported, evidence): richer dynamics lower the unseen-half error by MIN_GAIN at MIN_CONFIDENCE."""
     if r_simple is None or r_rich is None:
         return False, {}
     mse_simple, mse_rich = float(np.mean(r_simple[sub.train] ** 2)), float(np.mean(r_rich[sub.train] ** 2))
@@ -109,7 +109,7 @@ def richer_supported(sub, r_simple, r_rich):
 
 
 def better_by_min_gain(sse_rich, sse_simple):
-    """Whether a richer fit lowers the training sse by MIN_GAIN."""
+    """Whether a richer fit lowers the training sse by MIN_GAIN (else unseen data cannot gain)."""
     return sse_rich <= (1.0 - MIN_GAIN) * sse_simple
 
 
@@ -218,7 +218,7 @@ class GainError(Effect):
         return ("actuator.gain_ratio", "gain_ratio") if signal == "wg_pos" else None
 
     def estimate(self, sub, model):
-        """Position: gain ratio and dp0 fitted with the free parameters. Boost: least-squares ratio of the rise."""
+        """Position: gain ratio and dp0 fitted with the free parameters. Boost: least-squares ratio of measured to modelled rise."""
         if sub.signal != "wg_pos":
             return self.boost_gain(sub, model)
         after = model
