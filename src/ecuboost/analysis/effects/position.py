@@ -109,7 +109,7 @@ def richer_supported(sub, r_simple, r_rich):
 
 
 def better_by_min_gain(sse_rich, sse_simple):
-    """Whether a richer fit lowers the training sse by MIN_GAIN (else unseen data cannot gain)."""
+    """Whether a richer fit lowers the training sse by MIN_GAIN (else unseen data cannot)."""
     return sse_rich <= (1.0 - MIN_GAIN) * sse_simple
 
 
@@ -218,7 +218,7 @@ class GainError(Effect):
         return ("actuator.gain_ratio", "gain_ratio") if signal == "wg_pos" else None
 
     def estimate(self, sub, model):
-        """Position: gain ratio and dp0 fitted with the free parameters. Boost: least-squares ratio of measured to modelled rise."""
+        """Position: gain ratio and dp0 with the free parameters. Boost: least-squares measured/modelled rise."""
         if sub.signal != "wg_pos":
             return self.boost_gain(sub, model)
         after = model
