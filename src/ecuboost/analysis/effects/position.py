@@ -53,19 +53,34 @@ ORDER_BLOCK_S = 1.0
 """Shortest order block (s): a short record still deals most of its transients into both halves."""
 
 
+def static_free(sub, model):
+    """(names, lower, upper) of the path's free static parameters besides dp0 (u_max %, supply_scale on a duty ->
+    position path): fitted with the dynamics, or they take up a slow mode before it is tried."""
+    names, _, lower, upper = sub.free_parameters(model)
+    keep = [i for i, name in enumerate(names) if name != "dp0_kPa"]
+    return [names[i] for i in keep], [lower[i] for i in keep], [upper[i] for i in keep]
+
+
 def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False):
-    """(x, model): least squares of x = (T_open, T_close, beta, dp0 [, share, T_slow]) on ``mask``; ``slow`` False or
-    the slow mode's direction, ``symmetric`` ties T_close to T_open, ``hold_dp0`` keeps dp0."""
+    """(x, model): least squares of x = (T_open, T_close, beta, dp0 [, share, T_slow]) and static_free on ``mask``;
+    ``slow`` False or the slow mode's direction, ``symmetric`` ties T_close to T_open, ``hold_dp0`` keeps dp0 and
+    static_free."""
+    names, static_lower, static_upper = static_free(sub, model)
+    n = 6 if slow else 4
+
     def trial(x):
         """The model for parameters x."""
-        return with_position_dynamics(model, *x[:3], *((*x[4:], slow) if slow else ())).replace(dp0_kPa=float(x[3]))
+        fields = dict(zip(names, map(float, x[n:])), dp0_kPa=float(x[3]))
+        return with_position_dynamics(model, *x[:3], *((*x[4:n], slow) if slow else ())).replace(**fields)
 
     lower, upper = FAST_BOUNDS
     if slow:
         slow_lower, slow_upper = slow_bounds(sub)
         lower, upper = lower + slow_lower, upper + slow_upper
+    lower, upper = lower + static_lower, upper + static_upper
+    start = list(start[:n]) + [getattr(model, name) for name in names]
     x = np.clip(np.asarray(start, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
-    free = [i for i in range(len(lower)) if not (symmetric and i == 1) and not (hold_dp0 and i == 3)]
+    free = [i for i in range(len(lower)) if not (symmetric and i == 1) and not (hold_dp0 and (i == 3 or i >= n))]
 
     def full(y):
         """All parameters from the fitted ones y."""
@@ -77,7 +92,7 @@ def dynamics_fit(sub, model, mask, start, slow, symmetric=False, hold_dp0=False)
 
     fit = least_squares(lambda y: sub.fit_residual(trial(full(y)), mask), x[free],
                         bounds=(np.asarray(lower)[free], np.asarray(upper)[free]), diff_step=1e-3, max_nfev=60)
-    return full(fit.x), trial(full(fit.x))
+    return full(fit.x)[:n], trial(full(fit.x))
 
 
 def order_halves(sub):
@@ -136,7 +151,8 @@ class PositionDynamics(Effect):
             evidence = found.evidence
             slow, symmetric = evidence["modes"] == 2 and evidence["slow_direction"], not evidence["opening_closing"]
             x0 = [p["T_open_s"], p["T_close_s"], p["beta"], found.after.dp0_kPa, p["slow_share"], p["slow_T_s"]]
-            x, after = dynamics_fit(sub, model, sub.train, x0[:6 if slow else 4], slow, symmetric)
+            static = {name: getattr(found.after, name) for name in static_free(sub, model)[0]}
+            x, after = dynamics_fit(sub, model.replace(**static), sub.train, x0[:6 if slow else 4], slow, symmetric)
             return self.found(sub, np.append(x, [0.0, 1.0]) if not slow else x, after, evidence)
         T0, beta0 = median_dynamics(sub, sub.nominal)
         starts = [(T0, beta0)] + [(T0 * f, b) for f in (0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8)
@@ -148,11 +164,11 @@ class PositionDynamics(Effect):
         sse_fast = sub.fit_error(after)
         order = {"training_sse_one_time_constant": sse_fast}
         symmetric, r_fast = True, None
-        x_two, two = dynamics_fit(sub, model, sub.train, x_fast, False)
+        x_two, two = dynamics_fit(sub, after, sub.train, x_fast, False)
         order["training_sse_opening_closing"] = sub.fit_error(two)
         if better_by_min_gain(order["training_sse_opening_closing"], sse_fast):
-            r_fast = unseen_half_residual(sub, model, x_fast, False, True)
-            asymmetric, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_two, False, False))
+            r_fast = unseen_half_residual(sub, after, x_fast, False, True)
+            asymmetric, selection = richer_supported(sub, r_fast, unseen_half_residual(sub, two, x_two, False, False))
             order["opening_closing"] = selection
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
@@ -166,25 +182,34 @@ class PositionDynamics(Effect):
         constants in each direction, then over fast parts around T_start s with each direction's best (a one-mode fit
         shrinks T and beta to stand in for a small slow mode), fitted and judged as in estimate."""
         taus = [min(tau, slow_bounds(sub)[1][1]) for tau in (0.6, 1.5, 4.0)]
+        refit = sub.fit_free if static_free(sub, after)[0] else (lambda trial: trial)
+
+        def tried(starts):
+            """(training sse, model) of each start, the free static parameters refitted where the path has them."""
+            models = [refit(with_position_dynamics(after, *start)) for start in starts]
+            return [sub.fit_error(m) for m in models], models
+
         starts = [(*x_fast[:3], w, tau, way) for way in SLOW_DIRECTIONS for w in (0.15, 0.3) for tau in taus]
-        sse = [sub.fit_error(with_position_dynamics(after, *start)) for start in starts]
+        sse, models = tried(starts)
         modes = [min((e, start[3:]) for e, start in zip(sse, starts) if start[5] == way)[1] for way in SLOW_DIRECTIONS]
         grid = [(T_start * f, T_start * f * ratio, b, *mode) for mode in modes for f in (0.7, 1.0, 1.4, 2.0)
                 for b in (1.3, 1.8, 2.5) for ratio in {1.0, x_fast[1] / x_fast[0]}]
         starts += grid
-        sse += [sub.fit_error(with_position_dynamics(after, *start)) for start in grid]
+        sse, models = [a + b for a, b in zip((sse, models), tried(grid))]
         order["training_sse_best_slow_start"] = min(sse)
         if not better_by_min_gain(min(sse), sub.fit_error(after)):  # a slow mode must help from one start already
             return False, None, None
-        *best, way = starts[int(np.argmin(sse))]
-        x_slow, two = dynamics_fit(sub, model, sub.train, best[:3] + [x_fast[3]] + best[3:], way, symmetric)
+        best_start = int(np.argmin(sse))
+        *best, way = starts[best_start]
+        base = models[best_start]
+        x_slow, two = dynamics_fit(sub, base, sub.train, best[:3] + [base.dp0_kPa] + best[3:], way, symmetric)
         order["training_sse_two_modes"] = sub.fit_error(two)
         if not better_by_min_gain(order["training_sse_two_modes"], sub.fit_error(after)):
             return False, None, None
         if r_fast is None:
-            r_fast = unseen_half_residual(sub, model, x_fast, False, symmetric)
-        slow, order["slow_mode"] = richer_supported(sub, r_fast, unseen_half_residual(sub, model, x_slow, way,
-                                                                                       symmetric))
+            r_fast = unseen_half_residual(sub, after, x_fast, False, symmetric)
+        slow, order["slow_mode"] = richer_supported(sub, r_fast, unseen_half_residual(sub, two, x_slow, way,
+                                                                                     symmetric))
         return (way if slow else False), x_slow, two
 
     def found(self, sub, x, after, evidence):
