@@ -8,7 +8,8 @@ import synthetic
 from test_analysis_hidden import check, check_seed
 from test_plant_position_modes import DT_S, actuator_run, reference
 
-from ecuboost.analysis import extend, loading, report, submodels
+from ecuboost.analysis import extend, loading, report, submodels, validation
+from ecuboost.analysis.effects.position import PositionDynamics
 from ecuboost.analysis.model import nominal_model
 from ecuboost.errors import ModelParameterError
 from ecuboost.plant import load_plant_parameters
@@ -116,6 +117,38 @@ def test_a_closing_creep_in_a_lab_record_is_named_with_its_time_constant():
     assert p["slow_direction"] == "closing" and p["slow_T_s"] == pytest.approx(1.0, rel=0.25)
     assert ORACLES["position_dynamics"].matches(truth, p, data.fs_hz)
     assert p["slow_mode"].startswith("slow closing mode, share 0.2")
+
+
+def lab_closing_creep(seed, n_effects=None):
+    """(lab_record columns, truth): nominal fast dynamics with 20-40 % of the position creeping on closing only with
+    0.6-1.5 s (the LiU records' slow closing mode), none if n_effects == 0; only LAB_COLUMNS are logged."""
+    rng = np.random.default_rng(seed + 90_000)
+    nominal = nominal_model()
+    T, beta = float(np.median(nominal.dyn_T)), float(np.median(nominal.dyn_beta))
+    truth = {"T_open_s": T, "T_close_s": T, "beta": beta, "slow_share": rng.uniform(0.2, 0.4),
+             "slow_T_s": rng.uniform(0.6, 1.5), "slow_direction": "closing"}
+    effects = {} if n_effects == 0 else {"position_dynamics": truth}
+    knobs = ORACLES["position_dynamics"].plant_knobs(truth) if effects else {}
+    return lab_record(seed, knobs), effects
+
+
+def test_a_closing_creep_on_duty_position_and_p_im_alone_is_estimated_with_its_time_constant():
+    truth = {"T_open_s": 0.12, "T_close_s": 0.12, "beta": 1.8, "slow_share": 0.25, "slow_T_s": 1.0,
+             "slow_direction": "closing"}
+    data = loading.prepare(lab_record(4, ORACLES["position_dynamics"].plant_knobs(truth)), "lab record")
+    subs, _, _ = submodels.build(data, validation.choose(data))
+    sub = subs["duty_position"]
+    sub.nominal = sub.fit_free(nominal_model())  # u_max and supply_scale fitted without a slow mode take up some of it
+    p = PositionDynamics().estimate(sub, sub.nominal).parameters
+    assert p["slow_direction"] == "closing" and p["slow_T_s"] == pytest.approx(1.0, rel=0.25)
+    assert p["slow_share"] == pytest.approx(0.25, abs=0.05)
+    assert ORACLES["position_dynamics"].matches(truth, p, data.fs_hz)
+
+
+@pytest.mark.statistical  # a minute per record: every candidate is tried on each of the step folds
+@sweeps.seeds(range(10, 16), range(20, 24))
+def test_a_closing_creep_in_duty_position_lab_records_many_seeds(sweep, seed, n_effects):
+    check_seed(sweep, seed, n_effects, lab_closing_creep)
 
 
 @pytest.mark.parametrize("generator", [plant_opening_closing, plant_slow_mode, plant_closing_creep])
