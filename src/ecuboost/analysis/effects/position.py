@@ -172,12 +172,12 @@ class PositionDynamics(Effect):
             order["opening_closing"] = selection
             if asymmetric:
                 symmetric, x_fast, after, sse_fast, r_fast = False, x_two, two, order["training_sse_opening_closing"], None
-        slow, x_slow, two = self.slow_mode(sub, model, after, x_fast, T_start, symmetric, r_fast, order)
+        slow, x_slow, two = self.slow_mode(sub, after, x_fast, T_start, symmetric, r_fast, order)
         evidence = {"nominal_T_s": T0, "nominal_beta": beta0, "modes": 2 if slow else 1,
                     "opening_closing": not symmetric, "slow_direction": slow or "both", "order_selection": order}
         return self.found(sub, x_slow if slow else np.append(x_fast, [0.0, 1.0]), two if slow else after, evidence)
 
-    def slow_mode(self, sub, model, after, x_fast, T_start, symmetric, r_fast, order):
+    def slow_mode(self, sub, after, x_fast, T_start, symmetric, r_fast, order):
         """(direction or False, x, model) of a slow mode on the fast fit x_fast: the best start over shares and time
         constants in each direction, then over fast parts around T_start s with each direction's best (a one-mode fit
         shrinks T and beta to stand in for a small slow mode), fitted and judged as in estimate."""
