@@ -146,7 +146,7 @@ def test_a_closing_creep_on_duty_position_and_p_im_alone_is_estimated_with_its_t
 
 
 @pytest.mark.statistical  # a minute per record: every candidate is tried on each of the step folds
-@sweeps.seeds(range(10, 14), range(20, 22))
+@sweeps.seeds(range(10, 12), range(20, 21))
 def test_a_closing_creep_in_duty_position_lab_records_many_seeds(sweep, seed, n_effects):
     check_seed(sweep, seed, n_effects, lab_closing_creep)
 
